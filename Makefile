@@ -1,0 +1,27 @@
+# Each target creates the local virtual environment when it is missing.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+.PHONY: test test-all report bench clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e '.[test,report,distributed]'
+	touch $@
+
+test: $(BIN)/.installed
+	$(BIN)/python -m pytest -q -m "not slow" -n 2
+
+test-all: $(BIN)/.installed
+	$(BIN)/python -m pytest -q -n 2
+
+report: $(BIN)/.installed
+	$(BIN)/beamcheck report
+
+bench: $(BIN)/.installed
+	$(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) report results .pytest_cache

@@ -1,0 +1,1 @@
+"""Rotation-based geometrically exact modal Galerkin model (paper Section 2, Eqs. 1-11)."""

@@ -1,0 +1,62 @@
+"""Literal, slow evaluation of the paper's Eq. (11): the test reference for the kernels.
+
+Every nested integral of Eq. (11) is computed as written, by Gauss-Legendre quadrature on
+its own interval ([0, 1] for the outer integral, [S, 1] for xi and [0, xi] for zeta), with
+Phi_k evaluated directly at every point (no shared grid, no cumulative matrix, no
+Lagrangian rewriting). The tip mass enters through the Dirac delta of the xi integral.
+Two typographical slips of the printed Eq. (11) are read as the derivation (Eq. 10)
+requires: inside the zeta integrals the basis is Phi_k(zeta), not Phi_k(S).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from modal_model.basis import phi
+from verification.cases import Case
+
+
+def _gauss(a: float, b: float, n: int):
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (b - a) * x + 0.5 * (b + a), 0.5 * (b - a) * w
+
+
+def eq11_residual(case: Case, n_modes: int, q, v, a, tau: float, n_gauss: int = 64) -> np.ndarray:
+    """Left-hand side of Eq. (11) for j = 1..N (slow: O(n_gauss^3 N))."""
+    q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
+    psi = lambda S: phi(S, n_modes) @ q            # noqa: E731
+    psi_t = lambda S: phi(S, n_modes) @ v          # noqa: E731
+    psi_tt = lambda S: phi(S, n_modes) @ a         # noqa: E731
+    forcing = case.a_x * math.sin(case.Omega * tau)
+
+    def inner(xi: float):
+        """int_0^xi of the four zeta integrands of Eq. (11)."""
+        z, wz = _gauss(0.0, xi, n_gauss)
+        p, pt, ptt = psi(z), psi_t(z), psi_tt(z)
+        s, c = np.sin(p), np.cos(p)
+        return np.array([wz @ (pt * s), wz @ (pt * c),
+                         wz @ (ptt * s + pt**2 * c), wz @ (ptt * c - pt**2 * s)])
+
+    def outer_xi(S: float):
+        """int_S^1 (.) d xi of the inner integrals, with the tip-mass delta at xi = 1."""
+        xi, wxi = _gauss(S, 1.0, n_gauss)
+        inner_vals = np.array([inner(x) for x in xi])        # (n_gauss, 4)
+        tip = inner(1.0)
+        viscous = wxi @ inner_vals[:, :2]
+        inertia = wxi @ inner_vals[:, 2:] + case.gamma * tip[2:]
+        return viscous, inertia, (1.0 - S) + case.gamma
+
+    S, wS = _gauss(0.0, 1.0, n_gauss)
+    P, P2 = phi(S, n_modes), phi(S, n_modes, derivative=2)
+    p = P @ q
+    s, c = np.sin(p), np.cos(p)
+    r = case.J_d * (P.T @ (wS * (P @ a)))                                  # rotary inertia
+    r -= P.T @ (wS * (P2 @ (q + case.eta_d * v)))                           # -int Phi_j Phi_k''
+    r -= case.Gamma_g * (P.T @ (wS * ((1.0 - S) + case.gamma) * s))        # gravity
+    for i, Si in enumerate(S):
+        viscous, inertia, tail_mass = outer_xi(Si)
+        integrand = (case.c_d * (s[i] * viscous[0] + c[i] * viscous[1])
+                     + s[i] * (inertia[0] + forcing * tail_mass) + c[i] * inertia[1])
+        r += wS[i] * P[i] * integrand
+    return r

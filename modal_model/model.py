@@ -1,0 +1,134 @@
+"""ModalBeam: the rotation-based modal model as a solvers.protocol.MechanicalSystem."""
+from __future__ import annotations
+
+import numpy as np
+import scipy.interpolate
+import scipy.linalg
+
+from modal_model import _kernels
+from modal_model.basis import MAX_MODES, beta_roots, phi
+from modal_model.quadrature import chebyshev_grid
+from verification.cases import Case
+
+
+def default_n_quad(n_modes: int) -> int:
+    """Quadrature nodes: enough that Eq. (11) is resolved to round-off at tip rotations of
+    several radians (tests/test_modal_model.py checks that doubling changes nothing)."""
+    return 48 + 8 * n_modes
+
+
+class ModalBeam:
+    """psi(S, tau) = sum_k Phi_k(S) q_k(tau) with all nonlinear terms of Eq. (11) kept.
+
+    Parameters
+    ----------
+    case : Case, the dimensionless groups (Eq. 9) and the excitation.
+    n_modes : N, the number of Galerkin modes, 1 to 20.
+    n_quad : quadrature nodes of the nested integrals (default :func:`default_n_quad`).
+    """
+
+    def __init__(self, case: Case, n_modes: int = 6, n_quad: int | None = None):
+        if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) \
+                or not 1 <= n_modes <= MAX_MODES:
+            raise ValueError(f"n_modes (N) must be an integer in [1, {MAX_MODES}], got {n_modes!r}")
+        if not isinstance(case, Case):
+            raise ValueError(f"case must be a verification.cases.Case, got {type(case).__name__}")
+        self.params = case
+        self.n_modes = self.n_dof = int(n_modes)
+        self.n_quad = default_n_quad(self.n_dof) if n_quad is None else n_quad
+        self.S, self.w, self.C = chebyshev_grid(self.n_quad)
+        self.P = np.ascontiguousarray(phi(self.S, self.n_dof))
+        self.beta = beta_roots(self.n_dof)
+        self.K_diag = self.beta**2                       # int Phi_j' Phi_k' = beta_k^2 delta_jk
+        self.w_G = (1.0 - self.S) + case.gamma           # Eq. (5): m (L - s) + M
+        self.phi_tip = self.P[-1].copy()
+        self._C = np.ascontiguousarray(self.C)
+        self._w = np.ascontiguousarray(self.w)
+
+    # --- protocol -----------------------------------------------------------------
+    def with_params(self, **changes) -> "ModalBeam":
+        return ModalBeam(self.params.replace(**changes), self.n_dof, self.n_quad)
+
+    @property
+    def forcing_period(self) -> float:
+        return self.params.forcing_period
+
+    def _args(self, tau: float):
+        p = self.params
+        return (p.Gamma_eff(tau), p.J_d, p.c_d, p.eta_d, p.gamma, self.P, self._C, self._w,
+                self.w_G, self.K_diag)
+
+    def residual(self, q, v, a, tau):
+        """r = M(q) a + f(q, v, tau), Eq. (11), shape (N,)."""
+        return _kernels.modal_residual(_vec(q), _vec(v), _vec(a), *self._args(tau))
+
+    def jacobians(self, q, v, a, tau):
+        """Exact (dr/dq, dr/dv, dr/da), dense (N, N)."""
+        return _kernels.modal_jacobians(_vec(q), _vec(v), _vec(a), *self._args(tau))
+
+    def mass_matrix(self, q) -> np.ndarray:
+        z = np.zeros(self.n_dof)
+        return self.jacobians(q, z, z, 0.0)[2]
+
+    def psi(self, q):
+        """Centreline rotation at the quadrature nodes, (n_quad,) or (n_quad, n_t)."""
+        return self.P @ np.asarray(q)
+
+    def tip(self, q):
+        """(u_tip shortening, w_tip, psi_tip), Eq. (1) at S = 1; q (N,) or (N, n_t)."""
+        psi = self.psi(q)
+        x_tip = self.w @ np.cos(psi)
+        w_tip = self.w @ np.sin(psi)
+        return 1.0 - x_tip, w_tip, self.phi_tip @ np.asarray(q)
+
+    def centreline(self, q, n_points: int = 101):
+        """(x, z) over L at n_points equally spaced arc lengths, Eq. (1)."""
+        psi = self.psi(q)
+        x_nodes = self.C @ np.cos(psi)
+        z_nodes = self.C @ np.sin(psi)
+        S_out = np.linspace(0.0, 1.0, n_points)
+        interp = scipy.interpolate.BarycentricInterpolator(self.S, np.stack([x_nodes, z_nodes]),
+                                                           axis=1)
+        xz = interp(S_out)
+        return xz[0], xz[1]
+
+    def energy(self, q, v, tau: float = 0.0) -> float:
+        """Kinetic + elastic + gravity potential (Gamma_eff at tau), SPEC section 3."""
+        q, v = _vec(q), _vec(v)
+        kinetic = 0.5 * v @ self.mass_matrix(q) @ v
+        elastic = 0.5 * np.sum(self.K_diag * q * q)
+        gravity = self.params.Gamma_eff(tau) * (self.w @ (self.w_G * np.cos(self.psi(q))))
+        return float(kinetic + elastic + gravity)
+
+    # --- linear analysis about psi = 0 ---------------------------------------------
+    def linear_matrices(self, tau: float = 0.0):
+        """(M0, C0, K(tau)) of the system linearised about psi = 0."""
+        z = np.zeros(self.n_dof)
+        K, C, M = self.jacobians(z, z, z, tau)
+        return M, C, K
+
+    def natural_frequencies(self) -> np.ndarray:
+        """Undamped natural frequencies about psi = 0 under the static gravity Gamma_g."""
+        M, _, K = self.with_params(a_x=0.0).linear_matrices()
+        eig = scipy.linalg.eigh(K, M, eigvals_only=True)
+        if eig[0] <= 0:
+            raise ValueError(f"the straight equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
+                             f" Gamma = {self.params.Gamma_g} exceeds the critical load")
+        return np.sqrt(eig)
+
+    def mode_shape(self, k: int = 0) -> np.ndarray:
+        """Modal amplitudes of the k-th linear mode (about psi = 0), normalised to w_tip = 1."""
+        M, _, K = self.with_params(a_x=0.0).linear_matrices()
+        _, vecs = scipy.linalg.eigh(K, M)
+        shape = vecs[:, k]
+        # w_tip is linear in q for small q: w_tip = int_0^1 psi dS
+        return shape / (self.w @ (self.P @ shape))
+
+    def initial_state(self, w_tip: float):
+        """(q0, v0): the straight equilibrium plus a first-mode rotation with tip deflection
+        w_tip (to first order), at rest."""
+        return w_tip * self.mode_shape(0), np.zeros(self.n_dof)
+
+
+def _vec(x) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=float)

@@ -1,0 +1,74 @@
+"""The one contract between models and solvers.
+
+A mechanical system is written, in dimensionless time tau, as
+
+    r(q, v, a, tau) = M(q) a + f(q, v, tau) = 0,
+
+with q the generalised coordinates (modal amplitudes or finite-element DOFs),
+v = dq/dtau and a = d^2q/dtau^2. The residual is linear in a.
+"""
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class MechanicalSystem(Protocol):
+    """Contract every model implements (numbered, as in SciPy's ``OdeSolver``).
+
+    1. ``n_dof`` : int, the number of unknowns.
+    2. ``residual(q, v, a, tau) -> r`` with shape ``(n_dof,)``.
+    3. ``jacobians(q, v, a, tau) -> (dr/dq, dr/dv, dr/da)``, each ``(n_dof, n_dof)``,
+       dense ``ndarray`` or ``scipy.sparse`` matrix. Exact, not finite differences.
+    4. ``params`` : the frozen :class:`verification.cases.Case` the model was built
+       with; ``with_params(**kw)`` returns a new model with those case fields changed
+       (for example ``Omega`` or ``a_x``). Models never mutate themselves.
+    5. ``forcing_period`` : float, 2 pi / Omega (the period of the excitation).
+    6. ``tip(q) -> (u_tip, w_tip, psi_tip)`` with ``q`` of shape ``(n_dof,)`` or
+       ``(n_dof, n_t)`` (time on the last axis): the tip shortening (positive), the
+       tip transverse displacement, both over L, and the centreline angle at the tip.
+    7. ``centreline(q, n_points) -> (x, z)``: positions of ``n_points`` points of the
+       deformed centreline relative to the clamp (over L), for plots and export.
+    8. ``energy(q, v, tau) -> float`` (optional): kinetic plus potential energy, for
+       conservation tests of undamped, unforced systems.
+    9. ``residual_batch(Q, V, A, tau)`` (optional): the residual at many time samples,
+       time on the last axis, for harmonic balance.
+    """
+
+    n_dof: int
+    params: Any
+    forcing_period: float
+
+    def residual(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: float) -> np.ndarray: ...
+
+    def jacobians(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: float): ...
+
+    def with_params(self, **changes) -> "MechanicalSystem": ...
+
+    def tip(self, q: np.ndarray): ...
+
+    def centreline(self, q: np.ndarray, n_points: int = 101): ...
+
+
+@runtime_checkable
+class AlgebraicProblem(Protocol):
+    """What continuation sees: R(x, lam) = 0 with a named scalar parameter.
+
+    1. ``n_unknowns`` : int, the length of x.
+    2. ``parameter`` : str, the name of the continued case field (``"Omega"``, ``"a_x"``...).
+    3. ``residual(x, lam) -> R`` with shape ``(n_unknowns,)``.
+    4. ``jacobian(x, lam) -> (dR/dx, dR/dlam)``: ``(n, n)`` dense or sparse, and ``(n,)``.
+    5. ``record(x, lam) -> dict``: the quantities stored with each branch point (tip
+       maxima, Floquet multipliers, stability flag...). Called on converged points only.
+    """
+
+    n_unknowns: int
+    parameter: str
+
+    def residual(self, x: np.ndarray, lam: float) -> np.ndarray: ...
+
+    def jacobian(self, x: np.ndarray, lam: float): ...
+
+    def record(self, x: np.ndarray, lam: float) -> dict: ...

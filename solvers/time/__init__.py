@@ -1,0 +1,7 @@
+"""Time integration of a MechanicalSystem: Newmark, generalized-alpha, DOP853.
+
+``integrate`` is the single entry point; the schemes live in their own modules.
+"""
+from solvers.time.integrate import TimeOptions, integrate
+
+__all__ = ["TimeOptions", "integrate"]

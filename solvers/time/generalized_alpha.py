@@ -1,0 +1,91 @@
+"""Implicit Newmark-family step on the residual r(q, v, a, tau) = 0.
+
+Chung & Hulbert (1993) generalized-alpha: the residual is enforced at the intermediate
+state q_{n+1-alpha_f}, v_{n+1-alpha_f}, a_{n+1-alpha_m}, tau_{n+1-alpha_f}, with
+
+    alpha_m = (2 rho - 1) / (rho + 1),  alpha_f = rho / (rho + 1),
+    gamma = 1/2 - alpha_m + alpha_f,     beta = (1 - alpha_m + alpha_f)^2 / 4,
+
+second-order accurate and unconditionally stable for linear problems; rho_inf = 1 gives no
+numerical dissipation, rho_inf < 1 damps the highest frequencies. Newmark's average
+acceleration (trapezoidal) rule is alpha_m = alpha_f = 0, gamma = 1/2, beta = 1/4: it
+conserves the energy of linear undamped systems exactly.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from solvers.linalg import combine, linear_solve
+
+
+@dataclass(frozen=True)
+class AlphaParameters:
+    alpha_m: float
+    alpha_f: float
+    gamma: float
+    beta: float
+
+    @classmethod
+    def newmark(cls) -> "AlphaParameters":
+        return cls(0.0, 0.0, 0.5, 0.25)
+
+    @classmethod
+    def chung_hulbert(cls, rho_inf: float) -> "AlphaParameters":
+        if not 0.0 <= rho_inf <= 1.0:
+            raise ValueError(f"rho_inf must lie in [0, 1], got {rho_inf!r}")
+        alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
+        alpha_f = rho_inf / (rho_inf + 1.0)
+        gamma = 0.5 - alpha_m + alpha_f
+        return cls(alpha_m, alpha_f, gamma, 0.25 * (1.0 - alpha_m + alpha_f) ** 2)
+
+
+@dataclass
+class StepOutcome:
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    converged: bool
+    iterations: int
+    residual_norm: float
+
+
+def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
+               max_newton: int) -> StepOutcome:
+    """One step of size h from (q, v, a) at tau; Newton on a_{n+1} with the exact
+    effective tangent (1-af)(beta h^2 K + gamma h C) + (1-am) M."""
+    am, af, g, b = par.alpha_m, par.alpha_f, par.gamma, par.beta
+    q_pred = q + h * v + h * h * (0.5 - b) * a
+    v_pred = v + h * (1.0 - g) * a
+    a_new = a.copy()
+    tau_a = tau + (1.0 - af) * h
+    scale = max(1.0, float(np.max(np.abs(q))))
+    res_norm = np.inf
+    for it in range(1, max_newton + 1):
+        q_new = q_pred + b * h * h * a_new
+        v_new = v_pred + g * h * a_new
+        q_a = (1.0 - af) * q_new + af * q
+        v_a = (1.0 - af) * v_new + af * v
+        a_a = (1.0 - am) * a_new + am * a
+        r = system.residual(q_a, v_a, a_a, tau_a)
+        res_norm = float(np.linalg.norm(r))
+        if not np.all(np.isfinite(r)):
+            return StepOutcome(q_new, v_new, a_new, False, it, np.inf)
+        K, C, M = system.jacobians(q_a, v_a, a_a, tau_a)
+        S = combine(((1.0 - af) * b * h * h, K), ((1.0 - af) * g * h, C), ((1.0 - am), M))
+        da = -linear_solve(S, r)
+        a_new = a_new + da
+        if b * h * h * float(np.max(np.abs(da))) <= tol * scale:
+            q_new = q_pred + b * h * h * a_new
+            v_new = v_pred + g * h * a_new
+            return StepOutcome(q_new, v_new, a_new, True, it, res_norm)
+    return StepOutcome(q_pred + b * h * h * a_new, v_pred + g * h * a_new, a_new, False,
+                       max_newton, res_norm)
+
+
+def consistent_acceleration(system, q, v, tau) -> np.ndarray:
+    """a(0) from r(q, v, a, tau) = 0 (the residual is linear in a)."""
+    r0 = system.residual(q, v, np.zeros_like(q), tau)
+    _, _, M = system.jacobians(q, v, np.zeros_like(q), tau)
+    return -linear_solve(M, r0)

@@ -1,0 +1,1 @@
+"""Side-by-side verification of the modal and finite-element models."""

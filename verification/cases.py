@@ -1,0 +1,193 @@
+"""Cases: the dimensionless groups of the paper's Eq. (9), frozen and validated.
+
+SI quantities appear only in :meth:`Case.from_si` and in :class:`SIData`; everything a
+model or solver sees is dimensionless (tau = t / T0, lengths over L).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+SQRT2 = math.sqrt(2.0)
+
+
+@dataclass(frozen=True)
+class SIData:
+    """Table 1 of the paper plus the tip mass and g, in SI units (suffix ``_si``)."""
+
+    E_si: float = 200e9
+    rho_si: float = 7880.0
+    h_si: float = 0.0762e-3
+    b_si: float = 4.95e-3
+    L_si: float = 72e-3
+    M_tip_si: float = 0.122e-3
+    g_si: float = 9.81
+
+    @property
+    def A_si(self) -> float:
+        return self.b_si * self.h_si
+
+    @property
+    def I_si(self) -> float:
+        return self.b_si * self.h_si**3 / 12.0
+
+    @property
+    def m_si(self) -> float:
+        return self.rho_si * self.A_si
+
+    @property
+    def EI_si(self) -> float:
+        return self.E_si * self.I_si
+
+    @property
+    def T0_si(self) -> float:
+        """T0 = L^2 sqrt(m / EI) (Eq. 9)."""
+        return self.L_si**2 * math.sqrt(self.m_si / self.EI_si)
+
+
+def _check(name: str, value, low: float | None = None, high: float | None = None,
+           low_open: bool = False, high_open: bool = False) -> None:
+    """Raise ValueError naming ``name`` and its allowed range unless ``value`` fits."""
+    lo = "(" if low_open else "["
+    hi = ")" if high_open else "]"
+    allowed = f"{lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number in {allowed}, got {value!r}")
+    if low is not None and (value < low or (low_open and value == low)):
+        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+    if high is not None and (value > high or (high_open and value == high)):
+        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Case:
+    """Dimensionless description of one excited cantilever (paper Eq. 9 and Eq. 10).
+
+    Parameters
+    ----------
+    Gamma : m g L^3 / EI, the dimensionless weight; also the dimensionless 1 g used to
+        convert RMS levels, whether or not gravity acts.
+    gamma : M / (m L), tip mass over beam mass.
+    J_d : rho I / (m L^2), rotary inertia of the section.
+    c_d : c L^4 / (EI T0), linear viscous damping (beam only).
+    eta_d : eta / (E T0), Kelvin-Voigt material damping.
+    a_x : x0 w^2 T0^2 / L, peak base acceleration.
+    Omega : w T0, excitation frequency.
+    gravity : when False, the static weight is removed (Gamma_eff = -a_x sin(Omega tau)).
+    slenderness : L / h, sets the axial and shear stiffness of the finite-element model.
+    nu, k_shear : Poisson's ratio and shear correction factor (not in the paper: 0.3, 5/6).
+    """
+
+    Gamma: float = 0.298
+    gamma: float = 0.570
+    J_d: float = 2.5e-12
+    c_d: float = 0.034
+    eta_d: float = 0.0023
+    a_x: float = 0.0
+    Omega: float = 3.65
+    gravity: bool = True
+    slenderness: float = 72e-3 / 0.0762e-3
+    nu: float = 0.3
+    k_shear: float = 5.0 / 6.0
+    si: SIData | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        _check("Gamma", self.Gamma, 0.0)
+        _check("gamma", self.gamma, 0.0)
+        _check("J_d", self.J_d, 0.0)
+        _check("c_d", self.c_d, 0.0)
+        _check("eta_d", self.eta_d, 0.0)
+        _check("a_x", self.a_x, 0.0)
+        _check("Omega", self.Omega, 0.0, low_open=True)
+        _check("slenderness", self.slenderness, 1.0, low_open=True)
+        _check("nu", self.nu, -1.0, 0.5, low_open=True, high_open=True)
+        _check("k_shear", self.k_shear, 0.0, 1.0, low_open=True)
+        if not isinstance(self.gravity, bool):
+            raise ValueError(f"gravity must be True or False, got {self.gravity!r}")
+
+    # --- construction -------------------------------------------------------------
+    @classmethod
+    def paper(cls, level: float | None = None, a_x: float | None = None, **changes) -> "Case":
+        """The paper's simulation values (SPEC section 2), excited at ``level`` (g RMS)
+        or at ``a_x``; other fields through ``changes``."""
+        case = cls(**changes)
+        return case.with_excitation(level=level, a_x=a_x)
+
+    @classmethod
+    def from_si(cls, si: SIData | None = None, *, c_d: float = 0.034, eta_d: float = 0.0023,
+                level: float | None = None, a_x: float | None = None, **changes) -> "Case":
+        """Groups computed from SI data (Table 1, tip mass, g) by Eq. (9).
+
+        The paper gives its damping only in dimensionless form, so ``c_d`` and ``eta_d``
+        are taken as given. J_d = rho I / (m L^2) = h^2 / (12 L^2) here is about 9.3e-8,
+        not the paper's 2.5e-12 (both negligible).
+        """
+        si = si or SIData()
+        groups = dict(
+            Gamma=si.m_si * si.g_si * si.L_si**3 / si.EI_si,
+            gamma=si.M_tip_si / (si.m_si * si.L_si),
+            J_d=si.rho_si * si.I_si / (si.m_si * si.L_si**2),
+            c_d=c_d,
+            eta_d=eta_d,
+            slenderness=si.L_si / si.h_si,
+            si=si,
+        )
+        groups.update(changes)
+        return cls(**groups).with_excitation(level=level, a_x=a_x)
+
+    def with_excitation(self, level: float | None = None, a_x: float | None = None) -> "Case":
+        """Set the excitation by RMS level in g (a_x = sqrt(2) level Gamma) or by a_x."""
+        if level is not None and a_x is not None:
+            raise ValueError("give either level or a_x, not both")
+        if level is not None:
+            _check("level", level, 0.0)
+            return self.replace(a_x=SQRT2 * level * self.Gamma)
+        if a_x is not None:
+            return self.replace(a_x=a_x)
+        return self
+
+    def replace(self, **changes) -> "Case":
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise ValueError(f"unknown case field(s) {sorted(unknown)}; known: "
+                             f"{[f.name for f in dataclasses.fields(self)]}")
+        return dataclasses.replace(self, **changes)
+
+    # --- derived quantities -------------------------------------------------------
+    @property
+    def Gamma_g(self) -> float:
+        """The static part of the effective gravity (0 without gravity)."""
+        return self.Gamma if self.gravity else 0.0
+
+    def Gamma_eff(self, tau: float) -> float:
+        """Gamma_eff(tau) = Gamma - a_x sin(Omega tau): gravity plus base acceleration
+        in the clamp frame, acting on beam and tip mass (Eq. 10)."""
+        return self.Gamma_g - self.a_x * math.sin(self.Omega * tau)
+
+    @property
+    def level_g_rms(self) -> float:
+        """RMS base acceleration in g, a_x / (sqrt(2) Gamma)."""
+        return self.a_x / (SQRT2 * self.Gamma) if self.Gamma > 0 else math.nan
+
+    @property
+    def forcing_period(self) -> float:
+        return 2.0 * math.pi / self.Omega
+
+    @property
+    def axial_stiffness(self) -> float:
+        """EA L^2 / EI = 12 (L/h)^2 for a rectangular section."""
+        return 12.0 * self.slenderness**2
+
+    @property
+    def shear_stiffness(self) -> float:
+        """k G A L^2 / EI with G = E / (2 (1 + nu))."""
+        return self.k_shear * self.axial_stiffness / (2.0 * (1.0 + self.nu))
+
+    def to_dict(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "si"}
+        out["level_g_rms"] = self.level_g_rms
+        if self.si is not None:
+            out["si"] = dataclasses.asdict(self.si)
+            out["si"]["T0_si"] = self.si.T0_si
+        return out
