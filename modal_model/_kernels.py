@@ -72,10 +72,15 @@ def _scale_rows(d, A):
 
 
 @njit(cache=True)
-def modal_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
-    """Exact (dr/dq, dr/dv, dr/da) of :func:`modal_residual`, each (N, N)."""
+def modal_residual_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
+    """r of :func:`modal_residual` and its exact (dr/dq, dr/dv, dr/da), each (N, N), sharing
+    the kinematics."""
     psi, psi_t, psi_tt, s, c, Bx, Bz, w_mu, y_x, y_z = _generalised_accelerations(
         q, v, a, P, C, w, gamma, c_d)
+    r = Bx.T @ y_x + Bz.T @ y_z
+    r += J_d * (P.T @ (w * psi_tt))
+    r -= Gamma_eff * (P.T @ (w * w_G * s))
+    r += K_diag * (q + eta_d * v)
     psi_t2 = psi_t * psi_t
     # dr/da = M(q)
     M = Bx.T @ _scale_rows(w_mu, Bx) + Bz.T @ _scale_rows(w_mu, Bz)
@@ -102,4 +107,4 @@ def modal_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_
     for k in range(N):
         Kq[k, k] += K_diag[k]
         Cv[k, k] += eta_d * K_diag[k]
-    return Kq, Cv, M
+    return r, Kq, Cv, M

@@ -14,7 +14,7 @@ from verification.cases import Case
 def default_n_quad(n_modes: int) -> int:
     """Quadrature nodes: enough that Eq. (11) is resolved to round-off at tip rotations of
     several radians (tests/test_modal_model.py checks that doubling changes nothing)."""
-    return 48 + 8 * n_modes
+    return max(48, 40 + 4 * n_modes)
 
 
 class ModalBeam:
@@ -64,7 +64,13 @@ class ModalBeam:
 
     def jacobians(self, q, v, a, tau):
         """Exact (dr/dq, dr/dv, dr/da), dense (N, N)."""
-        return _kernels.modal_jacobians(_vec(q), _vec(v), _vec(a), *self._args(tau))
+        return self.residual_and_jacobians(q, v, a, tau)[1]
+
+    def residual_and_jacobians(self, q, v, a, tau):
+        """(r, (dr/dq, dr/dv, dr/da)) in one kernel call (protocol item 10)."""
+        r, K, C, M = _kernels.modal_residual_jacobians(_vec(q), _vec(v), _vec(a),
+                                                       *self._args(tau))
+        return r, (K, C, M)
 
     def mass_matrix(self, q) -> np.ndarray:
         z = np.zeros(self.n_dof)

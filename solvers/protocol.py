@@ -35,6 +35,10 @@ class MechanicalSystem(Protocol):
        conservation tests of undamped, unforced systems.
     9. ``residual_batch(Q, V, A, tau)`` (optional): the residual at many time samples,
        time on the last axis, for harmonic balance.
+    10. ``residual_and_jacobians(q, v, a, tau) -> (r, (dr/dq, dr/dv, dr/da))`` (optional):
+       both at once when the model can share work between them; Newton loops use it.
+    11. ``initial_state(w_tip) -> (q0, v0)`` (optional): the static equilibrium plus a
+       first-mode lateral perturbation with tip deflection w_tip, at rest.
     """
 
     n_dof: int

@@ -73,3 +73,226 @@ class TimeHistory:
     def save(self, path: str | Path) -> Path:
         return save_npz_with_sidecar(path, {"tau": self.tau, "q": self.q, "v": self.v},
                                      {**self.counters(), **self.meta})
+
+
+# --- periodic orbits and continuation branches (solvers.shooting, solvers.continuation) --
+
+
+@dataclass
+class PeriodicOrbit:
+    """One periodic orbit: states at the step points and densely sampled tip histories.
+
+    Attributes
+    ----------
+    tau : (n_t,) times over one period (n_t = n_steps + 1); q, v : (n_dof, n_t).
+    period : the orbit period; parameter, lam : the continued parameter and its value;
+        Omega : the forcing frequency.
+    multipliers : (2 n_dof,) Floquet multipliers; stable : all |mu| < 1; stability :
+        "stable" | "unstable" | "marginal" (solvers.floquet.classify).
+    tau_dense : (n_d,) and u_tip, w_tip, psi_tip : (n_d,) tip histories (cubic-Hermite
+        dense output of q mapped through system.tip).
+    """
+
+    tau: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    period: float
+    parameter: str
+    lam: float
+    Omega: float
+    multipliers: np.ndarray
+    stable: bool
+    stability: str
+    tau_dense: np.ndarray
+    u_tip: np.ndarray
+    w_tip: np.ndarray
+    psi_tip: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        return {"parameter": self.parameter, self.parameter: self.lam, "Omega": self.Omega,
+                "period": self.period, "stable": self.stable, "stability": self.stability,
+                "multipliers": self.multipliers,
+                "w_tip_max": float(np.max(np.abs(self.w_tip))),
+                "u_tip_max": float(np.max(self.u_tip)),
+                "psi_tip_max": float(np.max(np.abs(self.psi_tip)))}
+
+    def to_json(self) -> dict:
+        return to_jsonable({**self.summary(), **self.meta, "provenance": provenance()})
+
+    def save(self, path: str | Path) -> Path:
+        arrays = {name: getattr(self, name) for name in
+                  ("tau", "q", "v", "multipliers", "tau_dense", "u_tip", "w_tip", "psi_tip")}
+        return save_npz_with_sidecar(path, arrays, {**self.summary(), **self.meta})
+
+
+@dataclass
+class SpecialPoint:
+    """A located fold, branch point or period doubling on a branch.
+
+    Attributes
+    ----------
+    kind : "fold" | "BP" | "PD".
+    lam, x : the located point (converged), or the bracket end nearer the zero of the
+        test function when ``located`` is False.
+    test_values : the test function at the two bracketing points ("a", "b") and at the
+        located point ("located").
+    bracket : (lam_a, lam_b), the parameter at the two consecutive branch points between
+        which the test function changed sign; interval : (0, ds) the arclength bracket.
+    index : position of the point in ``Branch.points``.
+    tangent : unit tangent (dx/ds, dlam/ds) in scaled unknowns at the located point.
+    record : problem.record at the located point; located, message : outcome.
+    """
+
+    kind: str
+    lam: float
+    x: np.ndarray
+    test_values: dict
+    bracket: tuple
+    interval: tuple
+    index: int
+    tangent: np.ndarray
+    record: dict = field(default_factory=dict)
+    located: bool = True
+    message: str = ""
+
+    def to_json(self, parameter: str = "lam") -> dict:
+        return to_jsonable({"kind": self.kind, parameter: self.lam, "bracket": list(self.bracket),
+                            "interval": list(self.interval), "test_values": self.test_values,
+                            "index": self.index, "located": self.located,
+                            "message": self.message, **_scalar_items(self.record)})
+
+
+@dataclass
+class BranchPoint:
+    """One converged point of a branch: unknowns x, parameter lam, problem.record(x, lam),
+    the unit tangent in scaled unknowns, the corrector iterations it took, the step that
+    reached it and ``special`` (the kind when it is a located special point, else "")."""
+
+    x: np.ndarray
+    lam: float
+    record: dict
+    tangent: np.ndarray
+    n_newton: int = 0
+    ds: float = 0.0
+    special: str = ""
+
+
+@dataclass
+class Branch:
+    """A continued branch of solutions of R(x, lam) = 0.
+
+    Attributes
+    ----------
+    parameter : name of lam.
+    points : converged points in order of arclength (located special points included,
+        flagged by ``special``); special_points : SpecialPoint list.
+    success, status, message : outcome (status 0 finished, 1 step size fell below
+        ds_min, 2 the initial point did not converge).
+    n_steps, n_rejected, n_newton, n_residual, n_jacobian, wall_time : counters.
+    """
+
+    parameter: str
+    points: list = field(default_factory=list)
+    special_points: list = field(default_factory=list)
+    success: bool = True
+    status: int = 0
+    message: str = "done"
+    n_steps: int = 0
+    n_rejected: int = 0
+    n_newton: int = 0
+    n_residual: int = 0
+    n_jacobian: int = 0
+    wall_time: float = 0.0
+    meta: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    @property
+    def lam(self) -> np.ndarray:
+        return np.array([pt.lam for pt in self.points])
+
+    @property
+    def x(self) -> np.ndarray:
+        """(n_points, n_unknowns)."""
+        return np.array([pt.x for pt in self.points])
+
+    def column(self, key: str) -> np.ndarray:
+        """A record entry over the branch, points on the first axis."""
+        return np.array([pt.record[key] for pt in self.points])
+
+    def counters(self) -> dict:
+        return {"success": self.success, "status": self.status, "message": self.message,
+                "n_points": len(self.points), "n_steps": self.n_steps,
+                "n_rejected": self.n_rejected, "n_newton": self.n_newton,
+                "n_residual": self.n_residual, "n_jacobian": self.n_jacobian,
+                "wall_time": self.wall_time}
+
+    def to_json(self) -> dict:
+        """Counters, meta, per-point scalars and small vectors (``branch``) and special
+        points; bulky arrays (orbits) only go to :meth:`save`."""
+        branch = [{self.parameter: pt.lam, "special": pt.special, **_scalar_items(pt.record)}
+                  for pt in self.points]
+        return to_jsonable({"parameter": self.parameter, **self.counters(), **self.meta,
+                            "branch": branch,
+                            "special_points": [sp.to_json(self.parameter)
+                                               for sp in self.special_points],
+                            "provenance": provenance()})
+
+    def save(self, path: str | Path) -> Path:
+        """``path.npz`` (x, lam, tangent, every record entry stacked over the points as
+        ``record_<key>``, special points as ``special_x``, ``special_lam``) and the
+        ``path.json`` sidecar (:meth:`to_json` without provenance, which it adds)."""
+        arrays = {"lam": self.lam, "x": self.x,
+                  "tangent": np.array([pt.tangent for pt in self.points]),
+                  "special": np.array([pt.special for pt in self.points], dtype=str),
+                  "special_x": np.array([sp.x for sp in self.special_points]),
+                  "special_lam": np.array([sp.lam for sp in self.special_points])}
+        keys = self.points[0].record.keys() if self.points else ()
+        for key in keys:
+            arrays[f"record_{key}"] = self.column(key)
+        meta = self.to_json()
+        meta.pop("provenance")
+        meta["record_keys"] = list(keys)
+        return save_npz_with_sidecar(path, arrays, meta)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Branch":
+        """Read a branch written by :meth:`save` (special points without their records)."""
+        path = Path(path).with_suffix("")
+        meta = json.loads(path.with_suffix(".json").read_text())
+        with np.load(path.with_suffix(".npz")) as data:
+            arrays = {k: data[k] for k in data.files}
+        keys = meta.pop("record_keys")
+        points = [BranchPoint(arrays["x"][i], float(arrays["lam"][i]),
+                              {k: _item(arrays[f"record_{k}"][i]) for k in keys},
+                              arrays["tangent"][i], special=str(arrays["special"][i]))
+                  for i in range(arrays["lam"].size)]
+        specials = [SpecialPoint(d["kind"], float(arrays["special_lam"][j]),
+                                 arrays["special_x"][j], d["test_values"], tuple(d["bracket"]),
+                                 tuple(d["interval"]), d["index"], np.empty(0),
+                                 located=d["located"], message=d["message"])
+                    for j, d in enumerate(meta.pop("special_points"))]
+        counters = {k: meta.pop(k) for k in ("success", "status", "message", "n_steps",
+                                             "n_rejected", "n_newton", "n_residual",
+                                             "n_jacobian", "wall_time")}
+        parameter = meta.pop("parameter")
+        for key in ("branch", "n_points", "provenance"):
+            meta.pop(key, None)
+        return cls(parameter, points, specials, meta=meta, **counters)
+
+
+def _scalar_items(record: dict) -> dict:
+    """The entries of a record fit for JSON: scalars, strings and 1-D arrays of at most
+    64 entries (for example the multipliers)."""
+    out = {}
+    for key, value in record.items():
+        if isinstance(value, np.ndarray) and (value.ndim > 1 or value.size > 64):
+            continue
+        out[key] = value
+    return out
+
+
+def _item(value):
+    return value.item() if isinstance(value, np.ndarray) and value.ndim == 0 else value

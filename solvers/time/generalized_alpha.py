@@ -68,11 +68,10 @@ def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
         q_a = (1.0 - af) * q_new + af * q
         v_a = (1.0 - af) * v_new + af * v
         a_a = (1.0 - am) * a_new + am * a
-        r = system.residual(q_a, v_a, a_a, tau_a)
+        r, (K, C, M) = residual_and_jacobians(system, q_a, v_a, a_a, tau_a)
         res_norm = float(np.linalg.norm(r))
         if not np.all(np.isfinite(r)):
             return StepOutcome(q_new, v_new, a_new, False, it, np.inf)
-        K, C, M = system.jacobians(q_a, v_a, a_a, tau_a)
         S = combine(((1.0 - af) * b * h * h, K), ((1.0 - af) * g * h, C), ((1.0 - am), M))
         da = -linear_solve(S, r)
         a_new = a_new + da
@@ -82,6 +81,13 @@ def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
             return StepOutcome(q_new, v_new, a_new, True, it, res_norm)
     return StepOutcome(q_pred + b * h * h * a_new, v_pred + g * h * a_new, a_new, False,
                        max_newton, res_norm)
+
+
+def residual_and_jacobians(system, q, v, a, tau):
+    """Protocol item 10 when the model has it, else residual and jacobians separately."""
+    if hasattr(system, "residual_and_jacobians"):
+        return system.residual_and_jacobians(q, v, a, tau)
+    return system.residual(q, v, a, tau), system.jacobians(q, v, a, tau)
 
 
 def consistent_acceleration(system, q, v, tau) -> np.ndarray:

@@ -11,7 +11,8 @@ import scipy.integrate
 
 from solvers.linalg import linear_solve
 from solvers.results import TimeHistory
-from solvers.time.generalized_alpha import AlphaParameters, alpha_step, consistent_acceleration
+from solvers.time.generalized_alpha import (AlphaParameters, alpha_step, consistent_acceleration,
+                                            residual_and_jacobians)
 
 log = logging.getLogger(__name__)
 
@@ -155,8 +156,7 @@ def _integrate_dop853(system, q, v, tau0, tau1, options, store_from) -> TimeHist
 
     def rhs(tau, y):
         qq, vv = y[:n], y[n:]
-        r0 = system.residual(qq, vv, zeros, tau)
-        M = system.jacobians(qq, vv, zeros, tau)[2]
+        r0, (_, _, M) = residual_and_jacobians(system, qq, vv, zeros, tau)
         return np.concatenate([vv, -linear_solve(M, r0)])
 
     start = max(tau0, store_from)

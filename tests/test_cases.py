@@ -1,0 +1,45 @@
+"""Case construction and validation (Eq. 9)."""
+import math
+
+import pytest
+
+from verification.cases import Case, SIData
+
+
+def test_case_level_to_a_x_matches_spec():
+    """SPEC 2: a_x = sqrt(2) level Gamma gives 0.0632, 0.0843, 0.1054 (to the 4 digits quoted)."""
+    for level, a_x in ((0.15, 0.0632), (0.20, 0.0843), (0.25, 0.1054)):
+        assert Case.paper(level=level).a_x == pytest.approx(a_x, abs=5e-5)
+        assert Case.paper(level=level).level_g_rms == pytest.approx(level, rel=1e-14)
+
+
+def test_case_from_si_reproduces_table1_groups():
+    """Table 1 data give Gamma = 0.29815 (the paper rounds it to 0.2982) and gamma = 0.5701;
+    J_d = h^2/(12 L^2) exactly."""
+    case = Case.from_si()
+    assert case.Gamma == pytest.approx(0.29815, abs=5e-6)
+    assert case.gamma == pytest.approx(0.5701, abs=5e-5)
+    si = SIData()
+    assert case.J_d == pytest.approx(si.h_si**2 / (12 * si.L_si**2), rel=1e-13)
+    assert case.si.T0_si == pytest.approx(si.L_si**2 * math.sqrt(si.m_si / si.EI_si), rel=1e-15)
+
+
+def test_case_gamma_eff_combines_gravity_and_base_acceleration():
+    case = Case.paper(a_x=0.1, Omega=2.0)
+    tau = 0.3
+    assert case.Gamma_eff(tau) == pytest.approx(0.298 - 0.1 * math.sin(0.6), rel=1e-15)
+    assert case.replace(gravity=False).Gamma_eff(tau) == pytest.approx(-0.1 * math.sin(0.6))
+
+
+@pytest.mark.parametrize("field,value", [("c_d", -0.1), ("eta_d", -1e-3), ("Omega", 0.0),
+                                         ("a_x", float("nan")), ("gamma", "x"), ("nu", 0.5)])
+def test_case_rejects_bad_fields_with_named_message(field, value):
+    with pytest.raises(ValueError, match=field):
+        Case(**{field: value})
+
+
+def test_case_rejects_negative_level_and_both_excitations():
+    with pytest.raises(ValueError, match="level"):
+        Case.paper(level=-0.1)
+    with pytest.raises(ValueError, match="either"):
+        Case.paper(level=0.1, a_x=0.1)

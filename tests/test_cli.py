@@ -1,0 +1,38 @@
+"""The CLI in-process: JSON shapes and one-line errors with exit code 2."""
+import json
+
+import pytest
+
+from verification.cli import main
+
+
+def _json(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_cli_modes_modal_json(capsys):
+    out = _json(capsys, ["modes", "--model", "modal", "--N", "6", "--json"])
+    assert out["omega"][0] == pytest.approx(1.8235, abs=1e-4)
+    assert out["provenance"]["git_commit"]
+    no_g = _json(capsys, ["modes", "--model", "modal", "--N", "6", "--no-gravity", "--json"])
+    assert no_g["omega"][0] > out["omega"][0]
+
+
+def test_cli_case_json_records_inputs(capsys):
+    out = _json(capsys, ["case", "--level", "0.2", "--json"])
+    assert out["case"]["a_x"] == pytest.approx(0.0843, abs=5e-5)
+
+
+@pytest.mark.parametrize("argv", [
+    ["modes", "--N", "0"], ["modes", "--N", "21"], ["modes", "--N", "x"],
+    ["simulate", "--level", "-0.1"], ["simulate", "--model", "beam"],
+    ["case", "--c-d", "-1"], ["case", "--eta-d", "-0.1"], ["simulate", "--periods", "1"],
+    ["simulate", "--Omega", "nan"], ["modes", "--model", "fem", "--element", "bogus"],
+])
+def test_cli_bad_input_exits_2_with_one_line(capsys, argv):
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main(argv))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("beamcheck: error:")

@@ -1,0 +1,164 @@
+"""The modal model: basis, quadrature, Lagrangian form vs literal Eq. (11), Jacobians,
+symmetry, linear frequencies and the instability threshold."""
+import math
+
+import numpy as np
+import pytest
+
+from modal_model.basis import beta_roots, delta, phi
+from modal_model.direct import eq11_residual
+from modal_model.model import ModalBeam
+from modal_model.quadrature import chebyshev_grid
+from verification.cases import Case
+from verification.exact import heavy_column_frequencies, tip_mass_frequencies
+from verification.linear import threshold
+
+CASE = Case.paper(level=0.20, Omega=3.7)
+
+
+def _large_state(n_modes, seed, tip_rotation=3.0):
+    rng = np.random.default_rng(seed)
+    q = rng.normal(size=n_modes) / np.arange(1, n_modes + 1) ** 2
+    q[0] = tip_rotation
+    return q, 3 * rng.normal(size=n_modes), 10 * rng.normal(size=n_modes)
+
+
+def test_modal_beta_roots_solve_frequency_equation_to_machine_precision():
+    """1 + cos b cosh b = 0 divided by cosh b is satisfied to a few ulps of cos b."""
+    beta = beta_roots(20)
+    assert np.all(np.abs(np.cos(beta) + 1 / np.cosh(beta)) < 4e-16 * (1 + beta))
+    assert beta[0] == pytest.approx(1.8751040687119611, rel=1e-15)
+    assert np.all(np.abs(beta[5:] - (np.arange(6, 21) - 0.5) * np.pi) < 1e-6)
+
+
+def test_modal_basis_boundary_conditions_and_orthonormality_up_to_k20():
+    """Phi_k(0) = 0, Phi_k'(1) = 0, int Delta_j Delta_k = delta_jk and
+    int Phi_j' Phi_k' = beta_k^2 delta_jk hold to round-off for every k <= 20 (the
+    textbook cosh - sigma sinh form already fails these near k = 12)."""
+    S, w, _ = chebyshev_grid(160)
+    P, P1, D = phi(S, 20), phi(S, 20, 1), delta(S, 20)
+    beta = beta_roots(20)
+    assert np.max(np.abs(P[0])) < 1e-14
+    assert np.max(np.abs(P1[-1] / beta)) < 1e-14
+    assert np.max(np.abs(D.T @ (w[:, None] * D) - np.eye(20))) < 1e-12
+    K = P1.T @ (w[:, None] * P1) / np.outer(beta, beta)
+    assert np.max(np.abs(K - np.eye(20))) < 1e-12
+
+
+def test_modal_basis_derivatives_match_finite_differences():
+    S = np.linspace(0.05, 0.95, 7)
+    h = 1e-5
+    for d in (1, 2):
+        fd = (phi(S + h, 8, d - 1) - phi(S - h, 8, d - 1)) / (2 * h)
+        assert np.max(np.abs(fd - phi(S, 8, d)) / beta_roots(8) ** d) < 1e-7
+
+
+@pytest.mark.parametrize("n_modes", [1, 3, 5])
+def test_modal_lagrangian_equals_direct_eq11(n_modes):
+    """The fast Lagrangian form equals the literal nested integrals of Eq. (11) to round-off
+    (1e-12 relative) at tip rotations of 3 rad with velocities and accelerations."""
+    model = ModalBeam(CASE, n_modes)
+    for seed in range(2):
+        q, v, a = _large_state(n_modes, seed)
+        fast = model.residual(q, v, a, 0.37)
+        slow = eq11_residual(CASE, n_modes, q, v, a, 0.37, n_gauss=48)
+        assert np.max(np.abs(fast - slow)) <= 1e-12 * np.max(np.abs(slow))
+
+
+@pytest.mark.parametrize("n_modes", [1, 6, 12])
+def test_modal_jacobians_match_finite_differences(n_modes):
+    """Central differences (step 1e-6) agree with the exact Jacobians to 1e-7 relative."""
+    model = ModalBeam(CASE, n_modes)
+    q, v, a = _large_state(n_modes, 3, tip_rotation=2.5)
+    exact = model.jacobians(q, v, a, 0.21)
+    eps = 1e-6
+    for which in range(3):
+        fd = np.empty((n_modes, n_modes))
+        for j in range(n_modes):
+            plus = [q.copy(), v.copy(), a.copy()]
+            minus = [q.copy(), v.copy(), a.copy()]
+            plus[which][j] += eps
+            minus[which][j] -= eps
+            fd[:, j] = (model.residual(*plus, 0.21) - model.residual(*minus, 0.21)) / (2 * eps)
+        assert np.max(np.abs(fd - exact[which])) <= 1e-7 * np.max(np.abs(exact[which]))
+
+
+def test_modal_mass_matrix_symmetric_positive_definite():
+    model = ModalBeam(CASE, 6)
+    q, _, _ = _large_state(6, 4)
+    M = model.mass_matrix(q)
+    assert np.max(np.abs(M - M.T)) < 1e-14 * np.max(np.abs(M))
+    assert np.min(np.linalg.eigvalsh(M)) > 0
+
+
+@pytest.mark.parametrize("n_modes", [6, 10])
+def test_modal_quadrature_resolves_eq11_to_round_off(n_modes):
+    """Doubling the default quadrature changes the residual by < 1e-12 relative at a tip
+    rotation of 5 rad (beyond anything the parametric response reaches)."""
+    model = ModalBeam(CASE, n_modes)
+    fine = ModalBeam(CASE, n_modes, n_quad=2 * model.n_quad)
+    q, v, a = _large_state(n_modes, 5, tip_rotation=5.0)
+    r = model.residual(q, v, a, 0.1)
+    assert np.max(np.abs(r - fine.residual(q, v, a, 0.1))) < 1e-12 * np.max(np.abs(r))
+
+
+def test_modal_q_to_minus_q_symmetry_to_round_off():
+    """psi -> -psi is a symmetry of Eq. (10): r(-q, -v, -a) = -r(q, v, a), and the tip
+    shortening is even while w_tip and psi_tip are odd."""
+    model = ModalBeam(CASE, 6)
+    q, v, a = _large_state(6, 6)
+    r = model.residual(q, v, a, 0.8)
+    assert np.max(np.abs(model.residual(-q, -v, -a, 0.8) + r)) < 1e-13 * np.max(np.abs(r))
+    u, w, p = model.tip(q)
+    u2, w2, p2 = model.tip(-q)
+    assert (u2, w2, p2) == pytest.approx((u, -w, -p), abs=1e-15)
+
+
+def test_modal_rigid_straight_tip_kinematics():
+    """A uniform rotation is not in the basis, but for any state the tip shortening and
+    deflection satisfy |r_tip| <= 1 (inextensibility) and equal Eq. (1) by fine quadrature."""
+    model = ModalBeam(CASE, 6)
+    q, _, _ = _large_state(6, 7)
+    u, w, _ = model.tip(q)
+    S, wq, _ = chebyshev_grid(400)
+    psi = phi(S, 6) @ q
+    assert 1 - u == pytest.approx(wq @ np.cos(psi), abs=1e-13)
+    assert w == pytest.approx(wq @ np.sin(psi), abs=1e-13)
+
+
+@pytest.mark.accuracy
+def test_modal_omega1_converges_to_tip_mass_root():
+    """Without gravity omega_1 converges to the exact tip-mass root (SPEC 6): within 2e-5
+    relative by N = 12, and algebraically at a rate near 3 (the basis forces Phi''(1) = 0
+    while the tip mass makes psi''(1) nonzero)."""
+    exact = tip_mass_frequencies(CASE.gamma, 1)[0]
+    Ns = np.array([4, 6, 8, 10, 12])
+    errs = np.array([ModalBeam(CASE.replace(gravity=False), N).natural_frequencies()[0] / exact - 1
+                     for N in Ns])
+    assert np.all(errs > 0)                      # Rayleigh-Ritz: upper bounds
+    assert errs[-1] < 2e-5
+    rate = -np.polyfit(np.log(Ns), np.log(errs), 1)[0]
+    assert 2.5 < rate < 3.5
+
+
+@pytest.mark.accuracy
+def test_modal_omega1_with_gravity_matches_independent_heavy_column():
+    """With gravity, N = 20 agrees with the shooting solution of the displacement-form heavy
+    column (verification.exact) within 3e-6 (the N^-3 truncation error at N = 20)."""
+    exact = heavy_column_frequencies(CASE.Gamma, CASE.gamma, 1)[0]
+    modal = ModalBeam(CASE, 20).natural_frequencies()[0]
+    assert abs(modal / exact - 1) < 3e-6
+
+
+@pytest.mark.accuracy
+def test_modal_threshold_within_half_percent_of_paper():
+    """Paper: parametric resonance exists only above 0.1233 g RMS; N = 6, 0.5 %."""
+    result = threshold(ModalBeam(CASE, 6), CASE)
+    assert result["level_g_rms"] == pytest.approx(0.1233, rel=5e-3)
+    assert result["Omega_over_omega_1"] == pytest.approx(2.0, rel=1e-3)
+
+
+def test_modal_rejects_bad_mode_counts():
+    for N in (0, 21, 2.5, True):
+        with pytest.raises(ValueError, match="N"):
+            ModalBeam(CASE, N)

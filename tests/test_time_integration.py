@@ -1,0 +1,77 @@
+"""Newmark / generalized-alpha: order, energy behaviour, failure handling; DOP853 energy
+conservation of the modal model at large amplitude."""
+import math
+
+import numpy as np
+import pytest
+
+from modal_model.model import ModalBeam
+from solvers.time import TimeOptions, integrate
+from tests.reference.oscillators import DuffingMathieu
+from verification.cases import Case
+
+
+@pytest.mark.parametrize("method", ["newmark", "generalized-alpha"])
+def test_newmark_family_converges_at_order_2(method):
+    """Undamped linear oscillator, q(10) against cos(10): observed order 2 +- 0.1."""
+    system = DuffingMathieu(zeta=0.0)
+    dts = np.array([0.1, 0.05, 0.025, 0.0125])
+    errs = [abs(integrate(system, [1.0], [0.0], 0.0, 10.0, dt=dt, method=method,
+                          rho_inf=0.8).q[0, -1] - math.cos(10.0)) for dt in dts]
+    assert np.polyfit(np.log(dts), np.log(errs), 1)[0] == pytest.approx(2.0, abs=0.1)
+
+
+def test_newmark_conserves_energy_of_nonlinear_oscillator_and_alpha_dissipates():
+    """Average acceleration is not exactly conservative for a strongly nonlinear Duffing
+    oscillator (amplitude 1.5, alpha = 1), but its energy error is bounded and O(dt^2): below
+    1e-3 relative over 100 periods at 200 steps per period, with no drift. Generalized-alpha
+    with rho_inf = 0.5 dissipates at coarse steps."""
+    system = DuffingMathieu(zeta=0.0, alpha=1.0)
+    E0 = system.energy([1.5], [0.0])
+    hist = integrate(system, [1.5], [0.0], 0.0, 100 * 2 * math.pi, dt=2 * math.pi / 200)
+    E = np.array([system.energy(hist.q[:, k], hist.v[:, k]) for k in range(hist.tau.size)])
+    assert np.max(np.abs(E / E0 - 1)) < 1e-3
+    damped = integrate(system, [1.5], [0.0], 0.0, 20.0, dt=0.5, method="generalized-alpha",
+                       rho_inf=0.5)
+    Ed = np.array([system.energy(damped.q[:, k], damped.v[:, k]) for k in range(damped.tau.size)])
+    assert Ed[-1] < 0.99 * E0
+
+
+def test_time_options_reject_bad_values():
+    for kw, name in (({"dt": 0.0}, "dt"), ({"dt": -1.0}, "dt"), ({"method": "euler"}, "method"),
+                     ({"rho_inf": 1.5}, "rho_inf")):
+        with pytest.raises(ValueError, match=name):
+            TimeOptions(**kw)
+
+
+class _Exploding(DuffingMathieu):
+    """Residual becomes NaN beyond tau = 1: every step there fails."""
+
+    def residual(self, q, v, a, tau):
+        return super().residual(q, v, a, tau) * (np.nan if tau > 1.0 else 1.0)
+
+
+def test_failed_newton_stops_and_keeps_history():
+    hist = integrate(_Exploding(), [1.0], [0.0], 0.0, 3.0, dt=0.1, max_halvings=2)
+    assert not hist.success and hist.status == 1
+    assert "tau=" in hist.message
+    assert hist.tau[-1] == pytest.approx(1.0, abs=0.11)
+    assert np.all(np.isfinite(hist.q))
+
+
+@pytest.mark.accuracy
+@pytest.mark.parametrize("n_modes", [2, pytest.param(4, marks=pytest.mark.slow)])
+def test_modal_free_oscillation_conserves_energy_at_large_rotation(n_modes):
+    """Undamped, unforced model (gravity kept: it is conservative), tip rotation > 2 rad:
+    DOP853 at rtol 1e-12 conserves energy to 1e-8 relative over 50 linear periods."""
+    case = Case.paper(a_x=0.0, c_d=0.0, eta_d=0.0)
+    model = ModalBeam(case, n_modes)
+    q0, v0 = model.initial_state(1.4)
+    assert abs(model.tip(q0)[2]) > 2.0
+    T1 = 2 * math.pi / model.natural_frequencies()[0]
+    hist = integrate(model, q0, v0, 0.0, 50 * T1, method="dop853", dt=T1 / 4, rtol=1e-12,
+                     atol=1e-13)
+    E0 = model.energy(q0, v0)
+    E = np.array([model.energy(hist.q[:, k], hist.v[:, k]) for k in range(hist.tau.size)])
+    assert hist.success
+    assert np.max(np.abs(E - E0)) < 1e-8 * abs(E0)

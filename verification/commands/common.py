@@ -1,0 +1,57 @@
+"""Arguments shared by several subcommands and their translation into Case / ModelSpec."""
+from __future__ import annotations
+
+import argparse
+
+from verification.cases import Case
+from verification.models import ELEMENTS, MODELS, ModelSpec
+
+
+def add_case_args(p: argparse.ArgumentParser, omega: bool = True) -> None:
+    g = p.add_argument_group("case (dimensionless groups of Eq. 9; defaults: the paper's)")
+    x = g.add_mutually_exclusive_group()
+    x.add_argument("--level", type=float, help="RMS base acceleration in g (a_x = sqrt(2) level Gamma)")
+    x.add_argument("--a-x", dest="a_x", type=float, help="dimensionless peak base acceleration a_x")
+    if omega:
+        g.add_argument("--Omega", type=float, default=3.65, help="excitation frequency Omega = w T0")
+    g.add_argument("--no-gravity", action="store_true", help="remove the static weight (Gamma_eff = -a_x sin)")
+    g.add_argument("--from-si", action="store_true", help="groups from the SI data of Table 1 instead of the paper's rounded values")
+    for name, help_ in (("Gamma", "m g L^3/EI"), ("gamma", "tip mass ratio M/(m L)"),
+                        ("J_d", "rotary inertia rho I/(m L^2)"), ("c_d", "viscous damping"),
+                        ("eta_d", "Kelvin-Voigt damping")):
+        g.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float, help=help_)
+
+
+def case_from_args(args) -> Case:
+    overrides = {k: getattr(args, k) for k in ("Gamma", "gamma", "J_d", "c_d", "eta_d")
+                 if getattr(args, k, None) is not None}
+    if getattr(args, "Omega", None) is not None:
+        overrides["Omega"] = args.Omega
+    overrides["gravity"] = not args.no_gravity
+    if args.from_si:
+        damping = {k: overrides.pop(k) for k in ("c_d", "eta_d") if k in overrides}
+        case = Case.from_si(**damping, **overrides)
+    else:
+        case = Case(**overrides)
+    if args.level is not None and args.level < 0:
+        raise ValueError(f"level must be >= 0 (g RMS), got {args.level!r}")
+    return case.with_excitation(level=args.level, a_x=args.a_x)
+
+
+def add_model_args(p: argparse.ArgumentParser, default_model: str = "modal") -> None:
+    g = p.add_argument_group("model")
+    g.add_argument("--model", default=default_model, help=f"one of {', '.join(MODELS)}")
+    g.add_argument("--N", type=int, default=6, help="modal Galerkin modes, 1 to 20")
+    g.add_argument("--n-quad", dest="n_quad", type=int, default=None, help="modal quadrature nodes")
+    g.add_argument("--elements", type=int, default=16, help="finite elements")
+    g.add_argument("--element", default="reissner", help=f"one of {', '.join(ELEMENTS)}")
+    g.add_argument("--grading", type=float, default=1.0, help="mesh grading towards the clamp (1 = uniform)")
+
+
+def spec_from_args(args) -> ModelSpec:
+    return ModelSpec(model=args.model, N=args.N, n_quad=args.n_quad, elements=args.elements,
+                     element=args.element, grading=args.grading)
+
+
+def add_output_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="write the result as JSON on stdout")

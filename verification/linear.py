@@ -1,0 +1,127 @@
+"""Linear analysis about the straight equilibrium: natural frequencies, and the Floquet
+analysis of the linearised, damped, parametrically excited system (the principal
+instability tongue near Omega = 2 omega_1 and its threshold).
+
+Linearised about psi = 0 the modal model is M0 q'' + C0 q' + K(tau) q = 0 with
+K(tau) = K0 - Gamma_eff(tau) G and Gamma_eff = Gamma - a_x sin(Omega tau) (Eq. 10): a damped
+multi-mode Mathieu system. The straight solution loses stability where a Floquet multiplier
+leaves the unit circle through -1 (period doubling): det(Phi(T) + I) changes sign there,
+which is the smooth test function used for every root here.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from verification.cases import Case
+from verification.models import ModelSpec
+
+log = logging.getLogger(__name__)
+
+
+def natural_frequencies(spec: ModelSpec, case: Case, n_modes: int = 3) -> np.ndarray:
+    """omega_1..omega_n of either model about its gravity-loaded straight equilibrium."""
+    if isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1:
+        raise ValueError(f"n_modes must be an integer >= 1, got {n_modes!r}")
+    model = spec.build(case.replace(a_x=0.0))
+    if spec.model == "modal":
+        if n_modes > spec.N:
+            raise ValueError(f"n_modes must be <= N = {spec.N} for the modal model, got {n_modes}")
+        return model.natural_frequencies()[:n_modes]
+    from fem.modes import natural_frequencies as fe_frequencies
+    return fe_frequencies(model, n_modes)
+
+
+def monodromy(model, case: Case, n_steps: int = 256) -> np.ndarray:
+    """Monodromy matrix over one forcing period of the linearisation about q = 0.
+
+    Fourth-order Magnus integrator (two Gauss points) with matrix exponentials: exact for
+    the stiff constant part, fourth order in the step for the periodic part.
+    """
+    m = model.with_params(**{k: getattr(case, k) for k in ("a_x", "Omega")})
+    T = case.forcing_period
+    h = T / n_steps
+    M0, C0, K0 = m.linear_matrices(0.0)
+    n = M0.shape[0]
+    Minv = np.linalg.inv(M0)
+    G = -(m.linear_matrices(0.5 * math.pi / case.Omega)[2] - K0) / case.a_x if case.a_x else 0 * K0
+    # K(tau) = K0 + a_x sin(Omega tau) G, since d K / d Gamma_eff = -G and Gamma_eff = Gamma_g - a_x sin
+
+    def A(tau):
+        K = K0 + case.a_x * math.sin(case.Omega * tau) * G
+        return np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C0]])
+
+    c1, c2 = 0.5 - math.sqrt(3) / 6, 0.5 + math.sqrt(3) / 6
+    Phi = np.eye(2 * n)
+    for k in range(n_steps):
+        A1, A2 = A((k + c1) * h), A((k + c2) * h)
+        Om = 0.5 * h * (A1 + A2) + (math.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
+        Phi = scipy.linalg.expm(Om) @ Phi
+    return Phi
+
+
+def pd_test(model, case: Case, n_steps: int = 256) -> float:
+    """det(Phi(T) + I): positive outside the tongue, negative inside."""
+    return float(np.linalg.det(monodromy(model, case, n_steps) + np.eye(2 * model.n_dof)))
+
+
+@dataclass(frozen=True)
+class Tongue:
+    """Edges of the principal instability tongue at one a_x (period-doubling points)."""
+
+    a_x: float
+    Omega_low: float
+    Omega_high: float
+
+
+def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int = 256,
+                 xtol: float = 1e-12) -> Tongue:
+    """The two Omega where the straight solution loses/regains stability at case.a_x."""
+    omega_1 = omega_1 or model.natural_frequencies()[0]
+    f = lambda Om: pd_test(model, case.replace(Omega=Om), n_steps)  # noqa: E731
+    centre = _tongue_centre(model, case, omega_1, n_steps)
+    if f(centre) >= 0:
+        raise ValueError(f"a_x = {case.a_x:.6g} is below the instability threshold: the straight "
+                         "solution is stable at every Omega near 2 omega_1")
+    width = 0.02 * omega_1
+    lo = centre - width
+    while f(lo) < 0:
+        lo -= width
+    hi = centre + width
+    while f(hi) < 0:
+        hi += width
+    return Tongue(case.a_x, scipy.optimize.brentq(f, lo, centre, xtol=xtol),
+                  scipy.optimize.brentq(f, centre, hi, xtol=xtol))
+
+
+def _tongue_centre(model, case, omega_1, n_steps):
+    """Omega near 2 omega_1 where the test function is most negative."""
+    res = scipy.optimize.minimize_scalar(
+        lambda Om: pd_test(model, case.replace(Omega=Om), n_steps),
+        bounds=(1.9 * omega_1, 2.1 * omega_1), method="bounded", options={"xatol": 1e-9})
+    return float(res.x)
+
+
+def _critical_a_x(model, case, Omega, n_steps, a_hi):
+    f = lambda ax: pd_test(model, case.replace(a_x=ax, Omega=Omega), n_steps)  # noqa: E731
+    if f(a_hi) > 0:
+        return a_hi
+    return scipy.optimize.brentq(f, 1e-9, a_hi, xtol=1e-13)
+
+
+def threshold(model, case: Case, n_steps: int = 256) -> dict:
+    """Minimum a_x over Omega at which the straight solution becomes unstable."""
+    omega_1 = model.natural_frequencies()[0]
+    a_hi = 4.0 * case.Gamma
+    res = scipy.optimize.minimize_scalar(
+        lambda Om: _critical_a_x(model, case, Om, n_steps, a_hi),
+        bounds=(1.95 * omega_1, 2.05 * omega_1), method="bounded", options={"xatol": 1e-8})
+    a_x = float(res.fun)
+    return {"a_x": a_x, "level_g_rms": a_x / (math.sqrt(2.0) * case.Gamma),
+            "Omega": float(res.x), "Omega_over_omega_1": float(res.x) / omega_1,
+            "omega_1": float(omega_1), "n_steps": n_steps}

@@ -1,0 +1,51 @@
+"""Build either model from one description, so every command treats them alike."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from verification.cases import Case
+
+MODELS = ("modal", "fem")
+ELEMENTS = ("reissner", "corotational")
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """Which model and at what resolution.
+
+    model : "modal" or "fem".
+    N : modal Galerkin modes (1 to 20).
+    n_quad : quadrature nodes of the modal model (None: default).
+    elements, element, grading : finite-element mesh size, formulation and grading.
+    """
+
+    model: str = "modal"
+    N: int = 6
+    n_quad: int | None = None
+    elements: int = 16
+    element: str = "reissner"
+    grading: float = 1.0
+
+    def __post_init__(self):
+        if self.model not in MODELS:
+            raise ValueError(f"model must be one of {MODELS}, got {self.model!r}")
+        if self.model == "fem" and self.element not in ELEMENTS:
+            raise ValueError(f"element must be one of {ELEMENTS}, got {self.element!r}")
+
+    def build(self, case: Case):
+        if self.model == "modal":
+            from modal_model.model import ModalBeam
+            return ModalBeam(case, self.N, self.n_quad)
+        from fem.model import FEBeam
+        return FEBeam(case, n_el=self.elements, element=self.element, grading=self.grading)
+
+    def to_dict(self) -> dict:
+        if self.model == "modal":
+            return {"model": "modal", "N": self.N, "n_quad": self.n_quad}
+        return {"model": "fem", "elements": self.elements, "element": self.element,
+                "grading": self.grading}
+
+    def label(self) -> str:
+        if self.model == "modal":
+            return f"modal N={self.N}"
+        return f"FE {self.element} {self.elements} el."
