@@ -1,10 +1,36 @@
-"""(not yet available) report."""
+"""Build the verification report (report/index.html) from saved results, computing the
+missing ones with the embedded default settings."""
 from __future__ import annotations
+
+import logging
+import sys
+
+from verification.cli import emit
+
+log = logging.getLogger(__name__)
 
 
 def add_args(p):
-    pass
+    p.add_argument("--quick", action="store_true", help="smaller settings (under 2 minutes)")
+    p.add_argument("--out", default="report", help="output directory of index.html")
+    p.add_argument("--results", default=None,
+                   help="directory of saved results (default results/report or results/report-quick)")
+    p.add_argument("--no-compute", action="store_true", help="only render what is saved")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
 
 
 def run(args) -> int:
-    raise ValueError("'report' is not available yet")
+    from verification.report.build import build_report
+    from verification.report.compute import ReportSettings, compute_all
+    from verification.report.store import ResultStore
+    settings = ReportSettings(quick=args.quick)
+    store = ResultStore(args.results or ("results/report-quick" if args.quick else "results/report"))
+    if not args.no_compute:
+        compute_all(store, settings, progress=lambda name: sys.stderr.write(f"[report] {name}\n"))
+    results = store.all()
+    path = build_report(results, args.out)
+    unavailable = [k for k, v in results.items() if "unavailable" in v.get("data", {})]
+    emit({"report": str(path), "sections": sorted(results), "unavailable": unavailable},
+         args.json, f"report written to {path}" + (f" (unavailable: {', '.join(unavailable)})"
+                                                   if unavailable else ""))
+    return 0

@@ -1,0 +1,1 @@
+"""The verification report: ``compute`` saves results, ``build`` renders them to HTML."""

@@ -1,0 +1,167 @@
+"""Compute and save every result the report shows (default and ``--quick`` settings).
+
+Each section is a function ``settings -> dict`` run through the ResultStore, so finished
+sections are not recomputed. A section whose backend is missing or fails is saved as
+``{"unavailable": reason}`` and the report says so instead of showing a number.
+"""
+from __future__ import annotations
+
+import logging
+import traceback
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from verification.cases import Case
+from verification.exact import greenhill_gamma, heavy_column_frequencies, tip_mass_frequencies
+from verification.models import ModelSpec
+
+log = logging.getLogger(__name__)
+
+PAPER = {"omega_1_gravity": 1.8250, "omega_1_no_gravity": 1.9288, "threshold_g_rms": 0.1233,
+         "measured_f1_Hz": 6.0}
+LEVELS = (0.15, 0.20, 0.25)
+
+
+@dataclass(frozen=True)
+class ReportSettings:
+    quick: bool = False
+
+    @property
+    def modal_N(self):
+        return (2, 4, 6, 8) if self.quick else (1, 2, 3, 4, 6, 8, 10, 12)
+
+    @property
+    def threshold_N(self):
+        return (2, 4, 6) if self.quick else (2, 4, 6, 8, 10)
+
+    @property
+    def fe_meshes(self):
+        return (4, 8, 16) if self.quick else (4, 8, 16, 32, 64)
+
+    @property
+    def periods(self):
+        return 300 if self.quick else 1500
+
+
+def section_case(settings: ReportSettings) -> dict:
+    paper, si = Case.paper(), Case.from_si()
+    return {"paper": paper.to_dict(), "from_si": si.to_dict(),
+            "levels": {f"{lv:.2f}": Case.paper(level=lv).a_x for lv in LEVELS}}
+
+
+def section_frequencies(settings: ReportSettings) -> dict:
+    case = Case.paper()
+    out = {"exact_no_gravity": tip_mass_frequencies(case.gamma, 3).tolist(),
+           "exact_gravity": heavy_column_frequencies(case.Gamma, case.gamma, 3).tolist(),
+           "greenhill_no_tip_mass": greenhill_gamma(0.0),
+           "critical_Gamma_tip_mass": greenhill_gamma(case.gamma),
+           "paper": PAPER, "modal": [], "fem": []}
+    for N in settings.modal_N:
+        row = {"N": N}
+        for grav in (True, False):
+            w = ModelSpec("modal", N=N).build(case.replace(gravity=grav)).natural_frequencies()
+            row["gravity" if grav else "no_gravity"] = w[:3].tolist()
+        out["modal"].append(row)
+    try:
+        from verification.linear import natural_frequencies
+        for element in ("reissner", "corotational"):
+            for n_el in settings.fe_meshes:
+                row = {"element": element, "elements": n_el}
+                for grav in (True, False):
+                    spec = ModelSpec("fem", elements=n_el, element=element)
+                    row["gravity" if grav else "no_gravity"] = natural_frequencies(
+                        spec, case.replace(gravity=grav), 3).tolist()
+                out["fem"].append(row)
+    except Exception as err:   # the FE model may not be installed in this build
+        out["fem_unavailable"] = _reason(err)
+    return out
+
+
+def section_threshold(settings: ReportSettings) -> dict:
+    from verification.linear import threshold, tongue_edges
+    case = Case.paper()
+    rows = []
+    for N in settings.threshold_N:
+        model = ModelSpec("modal", N=N).build(case)
+        rows.append({"N": N, **threshold(model, case)})
+    model = ModelSpec("modal", N=6).build(case)
+    th = rows[[r["N"] for r in rows].index(6)]
+    tongue = []
+    for a_x in th["a_x"] * np.array([1.02, 1.1, 1.3, 1.6, 2.0, 2.5, 3.0]):
+        e = tongue_edges(model, case.replace(a_x=float(a_x)), th["omega_1"])
+        tongue.append({"a_x": float(a_x), "Omega_low": e.Omega_low, "Omega_high": e.Omega_high})
+    edges = {}
+    for lv in LEVELS:
+        e = tongue_edges(model, Case.paper(level=lv), th["omega_1"])
+        edges[f"{lv:.2f}"] = {"Omega_low": e.Omega_low, "Omega_high": e.Omega_high}
+    return {"rows": rows, "tongue": tongue, "edges_N6": edges, "paper": PAPER["threshold_g_rms"]}
+
+
+def section_steady(settings: ReportSettings) -> dict:
+    """Time integration at 0.20 g, Omega = 3.65 (inside the tongue) for both models."""
+    from verification.simulate import SimulationOptions, steady_response
+    case = Case.paper(level=0.20, Omega=3.65)
+    out = {}
+    specs = [ModelSpec("modal", N=6), ModelSpec("fem", elements=16, element="reissner"),
+             ModelSpec("fem", elements=16, element="corotational")]
+    for spec in specs:
+        try:
+            res = steady_response(spec.build(case), SimulationOptions(periods=settings.periods))
+            keep = ("w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
+                    "periodicity_defect", "wall_time", "n_steps", "success", "message",
+                    "tau", "u_tip", "w_tip", "psi_tip")
+            out[spec.label()] = {k: res[k] for k in keep if k in res}
+        except Exception as err:
+            out[spec.label()] = {"unavailable": _reason(err)}
+    return {"case": case.to_dict(), "periods": settings.periods, "runs": out}
+
+
+def section_frc(settings: ReportSettings, model: str, level: float, gravity: bool = True) -> dict:
+    """Frequency-response curve (modal: shooting; fem: harmonic balance) at one level."""
+    case = Case.paper(level=level, gravity=gravity)
+    if model == "modal":
+        from verification.frc import frequency_response
+        return _frc_to_dict(frequency_response(ModelSpec("modal", N=6).build(case)))
+    from verification.frc_hb import frequency_response_hb
+    spec = ModelSpec("fem", elements=16, element="reissner")
+    return _frc_to_dict(frequency_response_hb(spec.build(case), n_harmonics=10 if settings.quick else 20))
+
+
+def _frc_to_dict(branch) -> dict:
+    return branch.to_json() if hasattr(branch, "to_json") else branch
+
+
+SECTIONS = {
+    "case": section_case,
+    "frequencies": section_frequencies,
+    "threshold": section_threshold,
+    "steady": section_steady,
+}
+for _lv in LEVELS:
+    SECTIONS[f"frc_modal_{_lv:.2f}"] = (lambda lv: lambda s: section_frc(s, "modal", lv))(_lv)
+SECTIONS["frc_modal_0.20_no_gravity"] = lambda s: section_frc(s, "modal", 0.20, gravity=False)
+SECTIONS["frc_fem_0.20"] = lambda s: section_frc(s, "fem", 0.20)
+
+
+def _reason(err: Exception) -> str:
+    log.debug("section failed:\n%s", traceback.format_exc())
+    return f"{type(err).__name__}: {err}"
+
+
+def compute_all(store, settings: ReportSettings, progress=None) -> dict:
+    """Run every section through the store; a failing section is saved as unavailable."""
+    results = {}
+    for name, fn in SECTIONS.items():
+        if progress:
+            progress(name)
+
+        def run(fn=fn):
+            try:
+                return fn(settings)
+            except Exception as err:
+                return {"unavailable": _reason(err)}
+        results[name] = store.get_or_compute(name, {"settings": asdict(settings),
+                                                    "section": name}, run)
+    return results
+

@@ -1,0 +1,112 @@
+"""Matplotlib figures of the report, each returned as an embeddable PNG data URI."""
+from __future__ import annotations
+
+import base64
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def to_data_uri(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
+
+
+def png_file_to_data_uri(path) -> str:
+    with open(path, "rb") as fh:
+        return "data:image/png;base64," + base64.b64encode(fh.read()).decode()
+
+
+def convergence_plot(series: dict, xlabel: str, title: str) -> str:
+    """series: label -> (resolutions, errors); log-log."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for label, (x, err) in series.items():
+        x, err = np.asarray(x, float), np.abs(np.asarray(err, float))
+        keep = err > 0
+        ax.loglog(x[keep], err[keep], "o-", label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("relative error")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return to_data_uri(fig)
+
+
+def tongue_plot(tongue: list, threshold: dict, level_a_x: dict) -> str:
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    a = [t["a_x"] for t in tongue]
+    ax.plot([t["Omega_low"] for t in tongue], a, "k-")
+    ax.plot([t["Omega_high"] for t in tongue], a, "k-", label="PD boundary (N = 6)")
+    ax.plot(threshold["Omega"], threshold["a_x"], "r*", ms=10,
+            label=f"threshold {threshold['level_g_rms']:.4f} g RMS")
+    for lv, a_x in level_a_x.items():
+        ax.axhline(a_x, color="0.6", lw=0.8, ls=":")
+        ax.annotate(f"{lv} g", (ax.get_xlim()[0], a_x), fontsize=7, va="bottom")
+    ax.set_xlabel(r"$\Omega$")
+    ax.set_ylabel(r"$a_x$")
+    ax.set_title("Principal parametric instability tongue of psi = 0")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return to_data_uri(fig)
+
+
+def time_history_plot(runs: dict, title: str) -> str:
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.2))
+    for label, r in runs.items():
+        if "tau" not in r:
+            continue
+        tau = np.asarray(r["tau"])
+        tn = (tau - tau[0]) / (tau[-1] - tau[0])
+        for ax, key, name in zip(axes, ("w_tip", "psi_tip", "u_tip"),
+                                 (r"$w_{tip}/L$", r"$\psi_{tip}$ [rad]", r"$u_{tip}/L$")):
+            ax.plot(tn, r[key], label=label)
+            ax.set_xlabel(r"$t_n$")
+            ax.set_ylabel(name)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return to_data_uri(fig)
+
+
+def frc_plot(curves: dict, title: str, x_scale: dict | None = None) -> str:
+    """curves: label -> branch dict with 'points' (Omega, w/psi/u maxima, stable)."""
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
+    keys = (("w_tip_max", r"max $|w_{tip}|/L$"), ("psi_tip_max", r"max $|\psi_{tip}|$"),
+            ("u_tip_max", r"max $u_{tip}/L$"))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (label, pts) in enumerate(curves.items()):
+        Om = np.array([p["Omega"] for p in pts]) / (x_scale or {}).get(label, 1.0)
+        stable = np.array([bool(p.get("stable", False)) for p in pts])
+        for ax, (key, name) in zip(axes, keys):
+            y = np.array([p[key] for p in pts])
+            ys = np.where(stable, y, np.nan)
+            yu = np.where(~stable, y, np.nan)
+            ax.plot(Om, ys, "-", color=colors[i % len(colors)], label=f"{label} stable")
+            ax.plot(Om, yu, "--", color=colors[i % len(colors)], label=f"{label} unstable")
+            ax.set_ylabel(name)
+            ax.set_xlabel(r"$\Omega$" if not x_scale else r"$\Omega/\omega_1$")
+            ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return to_data_uri(fig)
+
+
+def snapshots_plot(x: np.ndarray, z: np.ndarray, title: str) -> str:
+    """Deformed centreline at n_t instants (x, z of shape (n_points, n_t))."""
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    n_t = x.shape[1]
+    for k in range(n_t):
+        ax.plot(z[:, k], x[:, k], color=plt.cm.viridis(k / max(1, n_t - 1)), lw=1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("z/L")
+    ax.set_ylabel("x/L")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    return to_data_uri(fig)
