@@ -16,6 +16,15 @@ td.l,th.l{text-align:left}.pass{color:#080;font-weight:bold}.fail{color:#b00;fon
 .note{background:#f8f8f0;border-left:3px solid #cc9;padding:0.4em 0.8em;font-size:0.9em}"""
 
 
+# Records on <body> how many figures decoded, for the headless-browser test.
+IMAGE_CHECK = """window.addEventListener('load', function () {
+  var imgs = document.images, ok = 0;
+  for (var i = 0; i < imgs.length; i++) { if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++; }
+  document.body.setAttribute('data-images-total', imgs.length);
+  document.body.setAttribute('data-images-ok', ok);
+});"""
+
+
 def _fmt(x, digits=7):
     if x is None:
         return "—"
@@ -226,7 +235,7 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
             "<h2>Agreement</h2>" + agree.html())
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>beamcheck report</title>"
             f"<style>{STYLE}</style></head><body>{head}{''.join(body)}"
-            f"{section_provenance(results)}</body></html>")
+            f"{section_provenance(results)}<script>{IMAGE_CHECK}</script></body></html>")
     path = out_dir / "index.html"
     path.write_text(page)
     return path

@@ -149,10 +149,12 @@ def _reason(err: Exception) -> str:
     return f"{type(err).__name__}: {err}"
 
 
-def compute_all(store, settings: ReportSettings, progress=None) -> dict:
-    """Run every section through the store; a failing section is saved as unavailable."""
+def compute_all(store, settings: ReportSettings, sections=None, progress=None) -> dict:
+    """Run the named sections (default: all) through the store; a failing section is saved
+    as unavailable."""
     results = {}
-    for name, fn in SECTIONS.items():
+    for name in sections or SECTIONS:
+        fn = SECTIONS[name]
         if progress:
             progress(name)
 
