@@ -11,11 +11,12 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[test,report,distributed]'
 	touch $@
 
+# One BLAS thread per pytest worker: two workers on two cores, no oversubscription.
 test: $(BIN)/.installed
-	$(BIN)/python -m pytest -q -m "not slow" -n 2
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -m "not slow" -n 2
 
 test-all: $(BIN)/.installed
-	$(BIN)/python -m pytest -q -n 2
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2
 
 report: $(BIN)/.installed
 	$(BIN)/beamcheck report

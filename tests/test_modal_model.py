@@ -152,8 +152,9 @@ def test_modal_omega1_with_gravity_matches_independent_heavy_column():
 
 @pytest.mark.accuracy
 def test_modal_threshold_within_half_percent_of_paper():
-    """Paper: parametric resonance exists only above 0.1233 g RMS; N = 6, 0.5 %."""
-    result = threshold(ModalBeam(CASE, 6), CASE)
+    """Paper: parametric resonance exists only above 0.1233 g RMS; N = 6, 0.5 %. (128 Magnus
+    steps per period: the threshold agrees with 512 steps to 1e-9.)"""
+    result = threshold(ModalBeam(CASE, 6), CASE, n_steps=128)
     assert result["level_g_rms"] == pytest.approx(0.1233, rel=5e-3)
     assert result["Omega_over_omega_1"] == pytest.approx(2.0, rel=1e-3)
 

@@ -1,0 +1,42 @@
+"""Modal model benchmark: cost of one residual + Jacobian evaluation and the simulated time
+per wall second of `simulate` (Newmark, 100 steps per forcing period). Prints numbers only."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from modal_model.model import ModalBeam
+from verification.cases import Case
+from verification.simulate import SimulationOptions, steady_response
+
+
+def per_call(fn, repeat=2000) -> float:
+    fn()
+    start = time.perf_counter()
+    for _ in range(repeat):
+        fn()
+    return (time.perf_counter() - start) / repeat
+
+
+def main():
+    case = Case.paper(level=0.20, Omega=3.65)
+    for N in (2, 6, 10, 20):
+        model = ModalBeam(case, N)
+        q = np.full(N, 0.3) / np.arange(1, N + 1)
+        t_r = per_call(lambda: model.residual(q, q, q, 0.1))
+        t_rj = per_call(lambda: model.residual_and_jacobians(q, q, q, 0.1))
+        print(f"N={N:2d} n_quad={model.n_quad:3d}: residual {t_r * 1e6:7.1f} us, "
+              f"residual+jacobians {t_rj * 1e6:7.1f} us")
+    model = ModalBeam(case, 6)
+    periods = 200
+    res = steady_response(model, SimulationOptions(periods=periods, steps_per_period=100))
+    simulated = periods * case.forcing_period
+    print(f"simulate N=6, {periods} periods, 100 steps/period: {res['wall_time']:.2f} s wall, "
+          f"{simulated / res['wall_time']:.0f} tau per wall second, "
+          f"{res['n_newton'] / res['n_steps']:.2f} Newton iterations per step; "
+          f"1500 periods would take {res['wall_time'] * 1500 / periods:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
