@@ -6,25 +6,45 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+#: Below this size a sparse system is solved densely: LAPACK on a 48 x 48 matrix costs
+#: about 40 us, SuperLU with the CSC conversion about 100 us (benchmarks/bench_fem.py).
+DENSE_SOLVE_MAX = 400
+
 
 def linear_solve(A, b: np.ndarray) -> np.ndarray:
     """Solve ``A x = b`` for a dense ndarray or a scipy.sparse matrix ``A``."""
     if sp.issparse(A):
+        if A.shape[0] <= DENSE_SOLVE_MAX:
+            return scipy.linalg.solve(A.toarray(), b, check_finite=False)
         return spla.spsolve(sp.csc_matrix(A), b)
     return scipy.linalg.solve(A, b, check_finite=False)
 
 
 def factorize(A):
     """Return a callable ``solve(b)`` for repeated solves with the same matrix."""
-    if sp.issparse(A):
+    if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
         lu = spla.splu(sp.csc_matrix(A))
         return lu.solve
-    lu_piv = scipy.linalg.lu_factor(A, check_finite=False)
+    lu_piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
     return lambda b: scipy.linalg.lu_solve(lu_piv, b, check_finite=False)
 
 
+def _same_pattern(matrices) -> bool:
+    first = matrices[0]
+    return all(sp.isspmatrix_csr(m) or isinstance(m, sp.csr_array) for m in matrices) and all(
+        m.indptr is first.indptr or (np.array_equal(m.indptr, first.indptr)
+                                     and np.array_equal(m.indices, first.indices))
+        for m in matrices[1:])
+
+
 def combine(*terms):
-    """Sum of ``coefficient * matrix`` pairs, keeping sparse matrices sparse."""
+    """Sum of ``coefficient * matrix`` pairs, keeping sparse matrices sparse; CSR matrices
+    on one sparsity pattern are summed through their data arrays."""
+    matrices = [m for _, m in terms]
+    if sp.issparse(matrices[0]) and _same_pattern(matrices):
+        data = sum(c * m.data for c, m in terms)
+        first = matrices[0]
+        return sp.csr_matrix((data, first.indices, first.indptr), shape=first.shape)
     total = None
     for coefficient, matrix in terms:
         term = coefficient * matrix

@@ -39,6 +39,13 @@ class ModelSpec:
         from fem.model import FEBeam
         return FEBeam(case, n_el=self.elements, element=self.element, grading=self.grading)
 
+    @property
+    def default_integrator(self) -> tuple[str, float]:
+        """(method, rho_inf): Newmark for the modal model; generalized-alpha with slight
+        dissipation for the FE model, whose nearly massless, shear-stiff rotations make the
+        undamped trapezoidal rule need 7-21 Newton iterations per step (3 with rho_inf = 0.95)."""
+        return ("newmark", 1.0) if self.model == "modal" else ("generalized-alpha", 0.95)
+
     def to_dict(self) -> dict:
         if self.model == "modal":
             return {"model": "modal", "N": self.N, "n_quad": self.n_quad}

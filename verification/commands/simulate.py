@@ -1,6 +1,7 @@
 """Steady parametric response by time integration; maxima over the last response period."""
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 from solvers.provenance import provenance
@@ -17,8 +18,11 @@ def add_args(p):
     add_case_args(p)
     p.add_argument("--periods", type=int, default=1500, help="forcing periods to integrate")
     p.add_argument("--steps-per-period", dest="steps_per_period", type=int, default=100)
-    p.add_argument("--integrator", default="newmark", help="newmark, generalized-alpha or dop853")
-    p.add_argument("--rho-inf", dest="rho_inf", type=float, default=0.9)
+    p.add_argument("--integrator", default=None,
+                   help="newmark, generalized-alpha or dop853 (default: newmark for modal, "
+                        "generalized-alpha for fem)")
+    p.add_argument("--rho-inf", dest="rho_inf", type=float, default=None,
+                   help="generalized-alpha spectral radius (default 0.95)")
     p.add_argument("--w-tip0", dest="w_tip0", type=float, default=0.01,
                    help="initial first-mode tip deflection")
     p.add_argument("--out", help="save the last response period (npz + JSON sidecar) here")
@@ -39,8 +43,10 @@ def _progress_bar(total: float):
 def run(args) -> int:
     case = case_from_args(args)
     spec = spec_from_args(args)
+    method, rho_inf = spec.default_integrator
     options = SimulationOptions(periods=args.periods, steps_per_period=args.steps_per_period,
-                                integrator=args.integrator, rho_inf=args.rho_inf,
+                                integrator=args.integrator or method,
+                                rho_inf=rho_inf if args.rho_inf is None else args.rho_inf,
                                 w_tip0=args.w_tip0)
     model = spec.build(case)
     bar, update = _progress_bar(options.periods * case.forcing_period)
@@ -52,7 +58,7 @@ def run(args) -> int:
     result.update({k: res[k] for k in ("success", "message", "n_steps", "n_newton", "wall_time")})
     result.update(simulated_time_per_wall_second=options.periods * case.forcing_period
                   / max(res["wall_time"], 1e-9),
-                  options=vars(options) if hasattr(options, "__dict__") else {},
+                  options=dataclasses.asdict(options),
                   model=spec.to_dict(), case=case.to_dict(), provenance=provenance())
     if args.out and res.get("success"):
         from solvers.results import save_npz_with_sidecar

@@ -107,7 +107,9 @@ def section_steady(settings: ReportSettings) -> dict:
              ModelSpec("fem", elements=16, element="corotational")]
     for spec in specs:
         try:
-            res = steady_response(spec.build(case), SimulationOptions(periods=settings.periods))
+            method, rho_inf = spec.default_integrator
+            res = steady_response(spec.build(case), SimulationOptions(
+                periods=settings.periods, integrator=method, rho_inf=rho_inf))
             keep = ("w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
                     "periodicity_defect", "wall_time", "n_steps", "success", "message",
                     "tau", "u_tip", "w_tip", "psi_tip")

@@ -1,0 +1,122 @@
+"""Centreline mesh of the clamped beam and its DOF map (SPEC section 4).
+
+The undeformed centreline S in [0, 1] lies on a :class:`skfem.MeshLine`; node 0 is the
+clamp. Each node carries (u, w, theta); the clamp's three DOFs are removed, so the
+reduced vector has n_dof = 3 n_el entries ordered node by node: DOF 3 (i - 1) + c is
+component c (0: u, 1: w, 2: theta) of node i >= 1.
+"""
+from __future__ import annotations
+
+import dataclasses
+import numbers
+from dataclasses import dataclass, field
+
+import numpy as np
+import skfem
+
+MAX_ELEMENTS = 4096
+U, W, THETA = 0, 1, 2
+
+
+def _check_n_el(n_el) -> int:
+    if (isinstance(n_el, bool) or not isinstance(n_el, numbers.Integral)
+            or not 1 <= n_el <= MAX_ELEMENTS):
+        raise ValueError(f"n_el must be an integer in [1, {MAX_ELEMENTS}], got {n_el!r}")
+    return int(n_el)
+
+
+def _check_grading(grading) -> float:
+    if (isinstance(grading, bool) or not isinstance(grading, numbers.Real)
+            or not np.isfinite(grading) or grading <= 0):
+        raise ValueError(f"grading must be a finite number in (0, inf), got {grading!r}")
+    return float(grading)
+
+
+@dataclass(frozen=True)
+class BeamMesh:
+    """Mesh of n_el two-node elements, nodes S_i = (i / n_el)^grading.
+
+    grading = 1 is uniform; grading > 1 refines towards the clamp (S = 0), where the
+    curvature of the cantilever is largest.
+    """
+
+    n_el: int = 16
+    grading: float = 1.0
+    mesh: skfem.MeshLine = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "n_el", _check_n_el(self.n_el))
+        object.__setattr__(self, "grading", _check_grading(self.grading))
+        S = np.linspace(0.0, 1.0, self.n_el + 1) ** self.grading
+        object.__setattr__(self, "mesh", skfem.MeshLine(S))
+
+    def refined(self) -> "BeamMesh":
+        """Twice as many elements with the same grading law (a new mesh)."""
+        return dataclasses.replace(self, n_el=2 * self.n_el)
+
+    @property
+    def S(self) -> np.ndarray:
+        """Node coordinates (n_el + 1,), increasing from the clamp."""
+        return self.mesh.p[0]
+
+    @property
+    def Le(self) -> np.ndarray:
+        """Element lengths (n_el,)."""
+        p = self.mesh.p[0]
+        return np.abs(p[self.mesh.t[1]] - p[self.mesh.t[0]])
+
+    @property
+    def n_dof(self) -> int:
+        return 3 * self.n_el
+
+    def dof(self, node: int, component: int) -> int:
+        """Reduced DOF index of component (U, W or THETA) at node >= 1."""
+        if not 1 <= node <= self.n_el:
+            raise ValueError(f"node must lie in [1, {self.n_el}] (node 0 is clamped), got {node}")
+        return 3 * (node - 1) + component
+
+    @property
+    def edofs(self) -> np.ndarray:
+        """(n_el, 6) reduced DOFs of each element, -1 for the clamped ones."""
+        nodes = self.mesh.t.T  # (n_el, 2), node 0 of element 0 is the clamp
+        full = (3 * nodes[:, :, None] + np.arange(3)).reshape(self.n_el, 6)
+        return np.where(full < 3, -1, full - 3).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class CsrPattern:
+    """Sparsity of the element couplings and where each element entry lands.
+
+    indptr, indices : CSR structure (sorted, no duplicates, int32 as SciPy stores it, so
+    that building a matrix needs no conversion) of an (n_dof, n_dof) matrix;
+    element_map : (n_el, 6, 6) position in the CSR data of entry (i, j) of element e,
+    -1 for clamped rows or columns. Built once with vectorised NumPy (COO -> CSR).
+    """
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    element_map: np.ndarray
+
+    @classmethod
+    def from_edofs(cls, edofs: np.ndarray, n_dof: int) -> "CsrPattern":
+        rows = np.broadcast_to(edofs[:, :, None], edofs.shape + (6,))
+        cols = np.broadcast_to(edofs[:, None, :], edofs.shape + (6,))
+        live = (rows >= 0) & (cols >= 0)
+        keys = np.unique(rows[live] * n_dof + cols[live])
+        r, c = np.divmod(keys, n_dof)
+        indptr = np.searchsorted(r, np.arange(n_dof + 1)).astype(np.int32)
+        element_map = np.full(rows.shape, -1, dtype=np.int64)
+        element_map[live] = np.searchsorted(keys, rows[live] * n_dof + cols[live])
+        return cls(indptr=indptr, indices=c.astype(np.int32), element_map=element_map)
+
+    @property
+    def nnz(self) -> int:
+        return int(self.indices.shape[0])
+
+    def position(self, row: int, col: int) -> int:
+        """Position of entry (row, col) in the CSR data; ValueError if not in the pattern."""
+        start, stop = self.indptr[row], self.indptr[row + 1]
+        k = start + int(np.searchsorted(self.indices[start:stop], col))
+        if k >= stop or self.indices[k] != col:
+            raise ValueError(f"entry ({row}, {col}) is not in the sparsity pattern")
+        return k

@@ -1,0 +1,177 @@
+"""Frequency-response curves of the parametric resonance by shooting and continuation.
+
+For one excitation level the straight solution psi = 0 (q = 0, exact for every Omega) is
+continued in Omega as a period-1 orbit (period 2 pi / Omega); its Floquet multipliers
+locate the two period-doubling (PD) points where a multiplier crosses -1: the edges of the
+principal instability tongue near Omega = 2 omega_1. At the lower PD point the solver
+switches onto the period-2 branch (the subharmonic response, period 4 pi / Omega) along
+the Floquet eigenvector of the multiplier -1 and follows it through its fold (saddle-node)
+back to the trivial solution at the upper PD point, where the period-2 problem has a
+branch point (paper Section 4: "two period-doubling bifurcations appear in the static
+zero-amplitude branch, giving rise to periodic solution branches, one stable and one
+unstable. The two branches coincide at a saddle-node bifurcation near the peak").
+Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip| (Eq. 1 at S = 1), the
+multipliers and the stability flag; the orbit at the step points is kept for plotting.
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from solvers.continuation import continuation, switch_at_period_doubling
+from solvers.options import ContinuationOptions, ShootingOptions
+from solvers.results import Branch, to_jsonable
+from solvers.shooting import ShootingProblem
+
+log = logging.getLogger(__name__)
+
+#: Default search interval of the tongue, in units of 2 omega_1 (at 0.25 g the modal
+#: tongue spans 0.991 to 1.008), and the largest Omega step of the trivial branch in the
+#: same units (the tongue is 0.005 wide at 0.15 g and closes at the threshold).
+TONGUE_SEARCH = (0.97, 1.03)
+TONGUE_STEP = 1e-3
+#: Default upper bound of the nontrivial branch, in units of 2 omega_1 (the hardening
+#: fold lies above the tongue).
+BRANCH_OMEGA_MAX = 1.6
+
+
+@dataclass
+class FrequencyResponse:
+    """Result of :func:`frequency_response`.
+
+    trivial : the period-1 branch of q = 0 with its PD points (``special_points``).
+    branch : the period-2 branch from the lower PD point through the fold to the branch
+        point at the upper PD point (``None`` when the tongue was not found).
+    success, message : outcome; wall_time : seconds; meta : case and options.
+    """
+
+    trivial: Branch
+    branch: Branch | None
+    success: bool
+    message: str
+    wall_time: float
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def pd_points(self) -> list:
+        return [sp for sp in self.trivial.special_points if sp.kind == "PD"]
+
+    def to_json(self) -> dict:
+        """``{"branch": [...], "special_points": [...], ...}``: the period-2 points
+        (Omega, tip maxima, multipliers, stable), the PD points of the trivial solution
+        followed by the special points of the period-2 branch, counters."""
+        branch = self.branch.to_json() if self.branch is not None else {}
+        specials = [sp.to_json("Omega") for sp in self.pd_points]
+        specials += branch.get("special_points", [])
+        out = {"success": self.success, "message": self.message, "wall_time": self.wall_time,
+               "branch": branch.get("branch", []), "special_points": specials,
+               "trivial": {k: v for k, v in self.trivial.to_json().items()
+                           if k not in ("branch", "special_points")},
+               "counters": {k: v for k, v in branch.items()
+                            if k not in ("branch", "special_points", "provenance")},
+               **self.meta}
+        return to_jsonable(out)
+
+    def save(self, directory: str | Path) -> Path:
+        """``directory/trivial.{npz,json}`` and ``directory/branch.{npz,json}`` (orbits in
+        ``record_orbit_q`` etc.)."""
+        directory = Path(directory)
+        self.trivial.save(directory / "trivial")
+        if self.branch is not None:
+            self.branch.save(directory / "branch")
+        return directory
+
+
+def frequency_response(system, Omega_range: tuple | None = None,
+                       shooting: ShootingOptions | None = None,
+                       options: ContinuationOptions | None = None, amplitude: float = 1e-3,
+                       progress=None) -> FrequencyResponse:
+    """The period-2 frequency-response branch of the parametric resonance of ``system``.
+
+    Parameters
+    ----------
+    system : MechanicalSystem whose ``params`` has ``Omega`` (for example ModalBeam) and
+        for which q = 0 is a solution for every Omega.
+    Omega_range : (Omega_min, Omega_max) of the search for the PD points; the period-2
+        branch may run up to max(Omega_max, BRANCH_OMEGA_MAX 2 omega_1). Default
+        TONGUE_SEARCH times 2 omega_1 (``system.natural_frequencies()[0]``). The trivial
+        branch is followed in Omega steps of TONGUE_STEP 2 omega_1 (or
+        TONGUE_STEP (Omega_min + Omega_max) / 2 without natural_frequencies), so a tongue
+        narrower than that can be missed.
+    shooting : ShootingOptions of both problems.
+    options : ContinuationOptions of the period-2 branch (stop_on and the Omega bounds
+        are set here).
+    amplitude : scaled distance from the PD point of the first period-2 point.
+    progress : optional callable(BranchPoint).
+    """
+    start = time.perf_counter()
+    shooting = shooting or ShootingOptions(steps_per_period=32)
+    Omega_min, Omega_max, Omega_top, step = _ranges(system, Omega_range)
+    trivial_problem = ShootingProblem(system, p=1, parameter="Omega", options=shooting)
+    trivial_options = ContinuationOptions(ds=step, ds_max=step,
+                                          lam_min=Omega_min, lam_max=Omega_max,
+                                          detect=("PD",), max_steps=2000)
+    trivial = continuation(trivial_problem, np.zeros(2 * system.n_dof), Omega_min,
+                           trivial_options, progress=progress)
+    meta = {"case": _params_dict(system), "shooting": shooting.__dict__,
+            "Omega_range": [Omega_min, Omega_max]}
+    pds = [sp for sp in trivial.special_points if sp.kind == "PD" and sp.located]
+    if len(pds) < 2:
+        message = (f"found {len(pds)} period-doubling points of the trivial solution in "
+                   f"Omega in [{Omega_min:.6g}, {Omega_max:.6g}]: no parametric resonance "
+                   f"tongue at this level (or widen Omega_range)")
+        log.warning(message)
+        return FrequencyResponse(trivial, None, False, message,
+                                 time.perf_counter() - start, meta)
+    options = options or ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400)
+    options = _replace(options, stop_on=("BP",), lam_min=0.5 * Omega_min,
+                       lam_max=max(Omega_top, Omega_max))
+    branch = switch_at_period_doubling(trivial_problem, pds[0], amplitude, options,
+                                       progress=progress)
+    bps = [sp for sp in branch.special_points if sp.kind == "BP"]
+    closed = bool(bps) and abs(bps[-1].lam - pds[1].lam) < 1e-6 * pds[1].lam
+    if not branch.success:
+        message = f"the period-2 branch stopped early: {branch.message}"
+    elif not closed:
+        message = (f"the period-2 branch did not return to the upper PD point "
+                   f"Omega={pds[1].lam:.10g}: {branch.message}")
+    else:
+        message = (f"period-2 branch from PD Omega={pds[0].lam:.10g} through "
+                   f"{sum(sp.kind == 'fold' for sp in branch.special_points)} fold(s) to "
+                   f"the branch point Omega={bps[-1].lam:.10g}")
+    log.info(message)
+    meta["continuation"] = {k: v for k, v in options.__dict__.items()}
+    return FrequencyResponse(trivial, branch, branch.success and closed, message,
+                             time.perf_counter() - start, meta)
+
+
+def _ranges(system, Omega_range):
+    omega_1 = None
+    if hasattr(system, "natural_frequencies"):
+        omega_1 = float(system.natural_frequencies()[0])
+    if Omega_range is None:
+        if omega_1 is None:
+            raise ValueError("Omega_range is required for a system without "
+                             "natural_frequencies()")
+        Omega_range = tuple(2.0 * omega_1 * f for f in TONGUE_SEARCH)
+    Omega_min, Omega_max = (float(v) for v in Omega_range)
+    if not 0.0 < Omega_min < Omega_max:
+        raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got "
+                         f"{Omega_range!r}")
+    centre = omega_1 if omega_1 is not None else 0.25 * (Omega_min + Omega_max)
+    top = 2.0 * omega_1 * BRANCH_OMEGA_MAX if omega_1 is not None else Omega_max
+    return Omega_min, Omega_max, top, 2.0 * centre * TONGUE_STEP
+
+
+def _replace(options: ContinuationOptions, **changes) -> ContinuationOptions:
+    return dataclasses.replace(options, **changes)
+
+
+def _params_dict(system) -> dict:
+    params = system.params
+    return params.to_dict() if hasattr(params, "to_dict") else dict(params.__dict__)

@@ -1,0 +1,344 @@
+"""The registry of scalar quantities a study or a convergence run computes.
+
+A quantity is a function ``(spec, case, **parameters)`` of a model description
+(:class:`~verification.models.ModelSpec`), a case (Eq. 9 groups, :class:`~verification.cases.Case`)
+and keyword parameters (the resolutions that are not part of the model, such as the time
+step or the number of harmonics, and settings such as the number of periods). It returns
+a float or a dict of floats. Each quantity declares, per model, the resolution axes it
+depends on, so that a study can be validated before anything runs and so that its cache
+key holds exactly the inputs that matter.
+
+Resolution axes (``AXES``):
+    N : modal Galerkin modes; elements, element : finite-element mesh and formulation;
+    harmonics : harmonic-balance harmonics H; dt : time step, given as
+    ``steps_per_period`` (dt = (2 pi / Omega) / steps_per_period).
+
+Quantities that share one computation (``group``: the four frequency-response values, the
+two tongue edges, the three steady-response maxima) are computed once per point.
+"""
+from __future__ import annotations
+
+import functools
+import importlib
+import importlib.util
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from modal_model.basis import MAX_MODES
+from solvers.time.integrate import METHODS
+from verification.cases import Case
+from verification.models import ELEMENTS, MODELS, ModelSpec
+
+#: Resolution axes and the keyword parameter (or ModelSpec field) that carries each one.
+AXES = {"N": "N", "elements": "elements", "element": "element", "harmonics": "harmonics",
+        "dt": "steps_per_period"}
+#: Axes that are fields of ModelSpec, by model.
+MODEL_AXES = {"modal": ("N",), "fem": ("elements", "element")}
+#: Allowed integer ranges of the resolution parameters (inclusive).
+LIMITS = {"N": (1, MAX_MODES), "elements": (1, 4096), "harmonics": (1, 200),
+          "steps_per_period": (4, 100000)}
+#: Frequency-response backends by model: method -> (module, what it is).
+FRC_BACKENDS = {
+    "modal": {"shooting": ("verification.frc", "modal frequency-response curves by shooting "
+                                               "and continuation"),
+              "hb": ("verification.frc_hb", "frequency-response curves by harmonic balance")},
+    "fem": {"hb": ("verification.frc_hb", "frequency-response curves by harmonic balance")},
+}
+#: Resolution axis of each frequency-response method.
+METHOD_AXES = {"shooting": ("dt",), "hb": ("harmonics",)}
+
+
+def check_resolution(name: str, value) -> None:
+    """Raise ValueError unless ``value`` is allowed for resolution parameter ``name``."""
+    if name == "element":
+        if value not in ELEMENTS:
+            raise ValueError(f"element must be one of {ELEMENTS}, got {value!r}")
+        return
+    low, high = LIMITS[name]
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+            or not low <= value <= high:
+        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """One registered quantity.
+
+    Attributes
+    ----------
+    name : registry name (also the row label of results).
+    compute : ``compute(spec, case, **parameters)``, shared by the quantities of ``group``;
+        returns a float, or a dict of which this quantity is entry ``key``.
+    key : entry of the dict returned by ``compute`` (None: the whole value).
+    axes : model -> resolution axes (``AXES`` names) the quantity depends on; models
+        missing here are not supported.
+    defaults : keyword parameters and their defaults (``steps_per_period`` stands for the
+        dt axis, ``harmonics`` for the harmonics axis; the others are settings).
+    methods : model -> allowed values of the ``method`` parameter (first: default); the
+        method adds its ``METHOD_AXES`` and selects a backend in ``FRC_BACKENDS``.
+    ignores : case fields the quantity does not depend on (left out of its cache key).
+    group : quantities of one group share one ``compute`` call.
+    min_N : smallest N for the modal model.
+    description : one line for listings.
+    """
+
+    name: str
+    compute: Callable
+    axes: dict
+    key: str | None = None
+    defaults: dict = field(default_factory=dict)
+    methods: dict = field(default_factory=dict)
+    ignores: tuple = ()
+    group: str = ""
+    min_N: int = 1
+    description: str = ""
+
+    def __post_init__(self):
+        if not self.group:
+            object.__setattr__(self, "group", self.name)
+
+    def __call__(self, spec: ModelSpec, case: Case, **parameters):
+        self.check(spec, parameters)
+        value = self.compute(spec, case, **self.parameters(spec.model, parameters))
+        return value if self.key is None else value[self.key]
+
+    @property
+    def models(self) -> tuple:
+        return tuple(m for m in MODELS if m in self.axes)
+
+    def method(self, model: str, parameters: dict) -> str | None:
+        allowed = self.methods.get(model, ())
+        return parameters.get("method", allowed[0]) if allowed else None
+
+    def resolution_axes(self, model: str, parameters: dict | None = None) -> tuple:
+        """The axes the quantity depends on for ``model`` (and the chosen method)."""
+        if model not in self.axes:
+            raise ValueError(f"quantity {self.name} is not available for the {model} model "
+                             f"(models: {', '.join(self.models)})")
+        method = self.method(model, parameters or {})
+        return tuple(self.axes[model]) + (METHOD_AXES[method] if method else ())
+
+    def parameters(self, model: str, given: dict | None = None) -> dict:
+        """The keyword parameters passed to ``compute``: defaults updated by ``given``,
+        restricted to the resolution axes of ``model`` (and its method)."""
+        given = given or {}
+        axes = self.resolution_axes(model, given)
+        resolution = {AXES[a] for a in ("harmonics", "dt")}
+        out = {k: given.get(k, v) for k, v in self.defaults.items()
+               if k not in resolution or any(AXES[a] == k for a in axes)}
+        method = self.method(model, given)
+        if method:
+            out["method"] = method
+        return out
+
+    def check(self, spec: ModelSpec, parameters: dict | None = None) -> None:
+        """Raise ValueError, naming the reason, if the quantity cannot be computed."""
+        parameters = parameters or {}
+        self.resolution_axes(spec.model, parameters)
+        unknown = set(parameters) - set(self.defaults) - ({"method"} if self.methods else set())
+        if unknown:
+            raise ValueError(f"quantity {self.name} takes no parameter(s) {sorted(unknown)}; "
+                             f"it takes {sorted(self.parameters(spec.model))}")
+        if spec.model == "modal" and spec.N < self.min_N:
+            raise ValueError(f"quantity {self.name} needs N >= {self.min_N}, got N = {spec.N}")
+        method = self.method(spec.model, parameters)
+        if method is not None:
+            _check_method(self.name, spec.model, method)
+        for name, value in self.parameters(spec.model, parameters).items():
+            _check_parameter(name, value)
+
+
+def _check_method(name: str, model: str, method: str) -> None:
+    backends = FRC_BACKENDS[model]
+    if method not in backends:
+        raise ValueError(f"method for {model} must be one of {tuple(backends)}, got {method!r}")
+    module, what = backends[method]
+    if importlib.util.find_spec(module) is None:
+        raise ValueError(f"quantity {name} needs {module} ({what}), which is not available")
+
+
+def _check_parameter(name: str, value) -> None:
+    if name in LIMITS:
+        check_resolution(name, value)
+    elif name == "periods":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 2:
+            raise ValueError(f"periods must be an integer >= 2, got {value!r}")
+    elif name == "integrator":
+        if value not in METHODS:
+            raise ValueError(f"integrator must be one of {METHODS}, got {value!r}")
+    elif name in ("rho_inf", "w_tip0"):
+        low, high = (0.0, 1.0) if name == "rho_inf" else (-1.0, 1.0)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not low <= value <= high:
+            raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}")
+
+
+# --- the computations ---------------------------------------------------------------
+
+
+def natural_frequency(spec: ModelSpec, case: Case, k: int) -> float:
+    """omega_k about the gravity-loaded straight equilibrium (SPEC section 6)."""
+    from verification.linear import natural_frequencies
+    return float(natural_frequencies(spec, case, k)[k - 1])
+
+
+def instability_threshold(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
+    """Smallest a_x (and its RMS level in g and Omega) of the principal tongue."""
+    from verification.linear import threshold
+    res = threshold(spec.build(case), case, steps_per_period)
+    return {"a_x": res["a_x"], "level": res["level_g_rms"], "Omega": res["Omega"]}
+
+
+def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
+    """Period-doubling points of the straight solution at the case's a_x."""
+    from verification.linear import tongue_edges
+    edges = tongue_edges(spec.build(case), case, None, steps_per_period)
+    return {"pd_low": edges.Omega_low, "pd_high": edges.Omega_high}
+
+
+def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
+                       harmonics: int = 20) -> dict:
+    """Fold frequency and peak tip w, psi, u of the period-2 branch (SPEC section 5).
+
+    ``method`` "shooting": verification.frc (Gauss-Legendre shooting with
+    ``steps_per_period`` steps per forcing period); "hb": verification.frc_hb (harmonic
+    balance with ``harmonics`` harmonics of Omega/2).
+    """
+    module, what = FRC_BACKENDS[spec.model][method]
+    try:
+        backend = importlib.import_module(module)
+    except ImportError as err:
+        raise ValueError(f"frequency-response quantities need {module} ({what}): {err}") from None
+    model = spec.build(case)
+    if method == "shooting":
+        from solvers.options import ShootingOptions
+        res = backend.frequency_response(model, shooting=ShootingOptions(
+            steps_per_period=steps_per_period))
+    else:
+        res = backend.frequency_response(model, n_harmonics=harmonics)
+    if not res.success:
+        raise ValueError(f"frequency-response continuation failed: {res.message}")
+    branch = res.branch
+    folds = [sp.lam for sp in branch.special_points if sp.kind == "fold" and sp.located]
+    if not folds:
+        raise ValueError("the frequency-response branch has no located fold")
+    return {"fold_Omega": float(max(folds)),
+            "peak_w": float(np.max(branch.column("w_tip_max"))),
+            "peak_psi": float(np.max(branch.column("psi_tip_max"))),
+            "peak_u": float(np.max(branch.column("u_tip_max")))}
+
+
+def refined_peak(y: np.ndarray) -> float:
+    """Largest value of uniformly sampled y, refined by the parabola through the largest
+    sample and its neighbours (error O(dt^3) for smooth y, below the O(dt^2) of the
+    integrators, so the sampling does not spoil the observed order in dt)."""
+    i = int(np.argmax(y))
+    if i == 0 or i == y.size - 1:
+        return float(y[i])
+    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+    curvature = 2.0 * y1 - y0 - y2
+    return float(y1 + (y2 - y0) ** 2 / (8.0 * curvature)) if curvature > 0 else float(y1)
+
+
+def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, integrator: str,
+           rho_inf: float, w_tip0: float) -> dict:
+    """Maxima of |w_tip|, u_tip and |psi_tip| over the last response period (two forcing
+    periods, SPEC section 5) after ``periods`` forcing periods of time integration."""
+    from verification.simulate import SimulationOptions, steady_response
+    options = SimulationOptions(periods=periods, steps_per_period=steps_per_period,
+                                integrator=integrator, rho_inf=rho_inf, w_tip0=w_tip0)
+    res = steady_response(spec.build(case), options)
+    if not res["success"]:
+        raise ValueError(f"time integration failed: {res['message']}")
+    return {"steady_w": refined_peak(np.abs(res["w_tip"])),
+            "steady_psi": refined_peak(np.abs(res["psi_tip"])),
+            "steady_u": refined_peak(res["u_tip"])}
+
+
+# --- the registry -------------------------------------------------------------------
+
+_BOTH = {"modal": MODEL_AXES["modal"], "fem": MODEL_AXES["fem"]}
+_MODAL_DT = {"modal": ("N", "dt")}
+_MAGNUS = {"steps_per_period": 256}
+_STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "newmark",
+                    "rho_inf": 0.9, "w_tip0": 0.01}
+_FRC_DEFAULTS = {"steps_per_period": 32, "harmonics": 20}
+_FRC_METHODS = {model: tuple(methods) for model, methods in FRC_BACKENDS.items()}
+
+
+def _registry() -> dict:
+    q = []
+    for k in (1, 2, 3):
+        q.append(Quantity(f"omega{k}", functools.partial(natural_frequency, k=k), _BOTH,
+                          ignores=("a_x", "Omega"), min_N=k,
+                          description=f"natural frequency omega_{k} (gravity-loaded)"))
+    q.append(Quantity("threshold", instability_threshold, _MODAL_DT, defaults=_MAGNUS,
+                      ignores=("a_x", "Omega"),
+                      description="instability threshold: a_x, level (g RMS) and Omega "
+                                  "(linear Floquet; dt = Magnus step)"))
+    for key, side in (("pd_low", "lower"), ("pd_high", "upper")):
+        q.append(Quantity(key, tongue, _MODAL_DT, key=key, defaults=_MAGNUS, ignores=("Omega",),
+                          group="tongue",
+                          description=f"{side} tongue edge (PD point of psi = 0) at a_x"))
+    for key, what in (("fold_Omega", "fold frequency"), ("peak_w", "peak max |w_tip|"),
+                      ("peak_psi", "peak max |psi_tip|"), ("peak_u", "peak max u_tip")):
+        q.append(Quantity(key, frequency_response, _BOTH, key=key, defaults=_FRC_DEFAULTS,
+                          methods=_FRC_METHODS, ignores=("Omega",), group="frc",
+                          description=f"{what} of the period-2 frequency-response branch"))
+    steady_axes = {m: axes + ("dt",) for m, axes in _BOTH.items()}
+    for key, what in (("steady_w", "max |w_tip|"), ("steady_psi", "max |psi_tip|"),
+                      ("steady_u", "max u_tip")):
+        q.append(Quantity(key, steady, steady_axes, key=key, defaults=_STEADY_DEFAULTS,
+                          group="steady",
+                          description=f"{what} over the last response period at Omega "
+                                      "(time integration)"))
+    return {quantity.name: quantity for quantity in q}
+
+
+#: The built-in quantities by name (a constant table; pass an extended copy to add one).
+QUANTITIES: dict = _registry()
+
+
+def get(name: str, registry: dict | None = None) -> Quantity:
+    """The quantity ``name`` or a ValueError listing the known ones."""
+    registry = QUANTITIES if registry is None else registry
+    if name not in registry:
+        raise ValueError(f"unknown quantity {name!r}; known: {', '.join(registry)}")
+    return registry[name]
+
+
+def evaluate(name: str, spec: ModelSpec, case: Case, registry: dict | None = None,
+             **parameters):
+    """Compute quantity ``name`` (float or dict of floats) for one model and case."""
+    return get(name, registry)(spec, case, **parameters)
+
+
+def case_dict(case: Case, ignores: tuple = ()) -> dict:
+    """The case as JSON-ready fields, without ``ignores`` (and without the derived level
+    when a_x is ignored); a non-finite level (Gamma = 0) becomes None."""
+    out = case.to_dict()
+    for name in ignores + (("level_g_rms",) if "a_x" in ignores else ()):
+        out.pop(name, None)
+    return {k: None if isinstance(v, float) and not math.isfinite(v) else v
+            for k, v in out.items()}
+
+
+def point_inputs(quantity: Quantity, spec: ModelSpec, case: Case, parameters: dict) -> dict:
+    """The canonical inputs of one point: what its value depends on, nothing more."""
+    return {"quantity": quantity.name, "model": spec.to_dict(),
+            "case": case_dict(case, quantity.ignores),
+            "parameters": dict(sorted(quantity.parameters(spec.model, parameters).items()))}
+
+
+def flatten(name: str, value) -> dict:
+    """{name: value} for a float; {name.key: value} for each entry of a dict value."""
+    if isinstance(value, dict):
+        return {f"{name}.{k}": float(v) for k, v in value.items()}
+    return {name: float(value)}
+
+
+__all__ = ["AXES", "LIMITS", "MODEL_AXES", "QUANTITIES", "Quantity", "case_dict",
+           "check_resolution", "evaluate", "flatten", "get", "point_inputs", "refined_peak"]
