@@ -131,8 +131,11 @@ def frequency_response(system, Omega_range: tuple | None = None,
     options = options or ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400)
     options = _replace(options, stop_on=("BP",), lam_min=0.5 * Omega_min,
                        lam_max=max(Omega_top, Omega_max))
+    branch_problem = trivial_problem.period_doubled()
     branch = switch_at_period_doubling(trivial_problem, pds[0], amplitude, options,
-                                       progress=progress)
+                                       progress=progress, doubled=branch_problem)
+    meta["shooting_counters"] = {"trivial": dict(trivial_problem.counters),
+                                 "branch": dict(branch_problem.counters)}
     bps = [sp for sp in branch.special_points if sp.kind == "BP"]
     closed = bool(bps) and abs(bps[-1].lam - pds[1].lam) < 1e-6 * pds[1].lam
     if not branch.success:

@@ -214,18 +214,21 @@ class Study:
                 for combo in itertools.product(*values)]
 
     def points(self, registry: dict | None = None) -> list:
-        """Every (quantity, model resolution, case, parameters) point, without repeats."""
+        """Every (case, model resolution, quantity, parameters) point of the study.
+
+        Points of different cases may share a key (omega1 does not depend on a_x): they
+        are computed once.
+        """
         registry = QUANTITIES if registry is None else registry
-        points = {}
+        points = []
         for case, model, name in itertools.product(self.cases, self.models, self.quantities):
             quantity = registry[name]
             if model not in quantity.axes:
                 continue
             for spec in self.specs(model):
                 for parameters in self._parameter_sets(quantity, model):
-                    point = Point.make(quantity, spec, case, parameters)
-                    points.setdefault(point.key, point)
-        return list(points.values())
+                    points.append(Point.make(quantity, spec, case, parameters))
+        return points
 
     def _parameter_sets(self, quantity: Quantity, model: str) -> list:
         given = {k: v for k, v in self.parameters.items() if k in quantity.defaults
@@ -592,7 +595,8 @@ class StudyResult:
         point failed or was not computed), error, wall_time, cached (True when read from
         the cache), key.
     success : every point has a value; message : what happened.
-    n_points, n_computed (now), n_cached (from earlier runs), n_failed; wall_time.
+    n_points (distinct points: rows of different cases may share one), n_computed (by
+    this run), n_cached (found in the cache), n_failed; wall_time.
     """
 
     name: str
@@ -641,23 +645,26 @@ def run_study(study: Study, registry: dict | None = None, scheduler: str | None 
     registry = QUANTITIES if registry is None else registry
     start = time.perf_counter()
     points = study.points(registry)
+    unique = {p.key: p for p in points}
     store = Cache(cache or study.cache)
-    cached = {p.key for p in points if store.path(p.key).exists()}
-    tasks = _tasks([p for p in points if p.key not in cached])
+    cached = {key for key in unique if store.path(key).exists()}
+    tasks = _tasks([p for key, p in unique.items() if key not in cached])
     scheduler = study.scheduler if scheduler is None else scheduler
     workers = max_workers or study.max_workers
-    log.info("study %s: %d points, %d cached, %d tasks to run on %s", study.name, len(points),
-             len(cached), len(tasks), scheduler or f"{workers} local processes")
+    log.info("study %s: %d points (%d distinct), %d cached, %d tasks to run on %s", study.name,
+             len(points), len(unique), len(cached), len(tasks),
+             scheduler or f"{workers} local processes")
     errors, message = {}, "done"
     if tasks:
-        errors, message = _execute(tasks, store, scheduler, workers, progress, len(points),
+        errors, message = _execute(tasks, store, scheduler, workers, progress, len(unique),
                                    len(cached), study.name)
-    rows = [_row(p, store.load(p.key), p.key in cached, errors) for p in points]
-    n_failed = sum(row["value"] is None for row in rows)
+    records = {key: store.load(key) for key in unique}
+    rows = [_row(p, records[p.key], p.key in cached, errors) for p in points]
+    n_failed = sum(record is None for record in records.values())
     if n_failed and message == "done":
-        message = f"{n_failed} of {len(points)} points failed (see the rows' error)"
-    return StudyResult(study.name, rows, n_failed == 0, message, len(points),
-                       len(points) - len(cached) - n_failed, len(cached), n_failed,
+        message = f"{n_failed} of {len(unique)} distinct points failed (see the rows' error)"
+    return StudyResult(study.name, rows, n_failed == 0, message, len(unique),
+                       len(unique) - len(cached) - n_failed, len(cached), n_failed,
                        time.perf_counter() - start, study.to_dict())
 
 

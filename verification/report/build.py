@@ -190,25 +190,105 @@ def section_steady(results, agree: Agreement):
             + img)
 
 
-def section_frc(results, agree: Agreement):
-    out = "<h2>5. Frequency-response curves</h2>"
-    curves = {}
-    for name, rec in sorted(results.items()):
-        if not name.startswith("frc_"):
+def _special(d, kind):
+    return [sp["Omega"] for sp in d.get("special_points", []) if sp["kind"] == kind]
+
+
+def _peak(d):
+    return max(d["branch"], key=lambda p: p["w_tip_max"])
+
+
+def _frc_rows(name, d):
+    peak = _peak(d)
+    pd = _special(d, "PD")
+    folds = _special(d, "fold")
+    return [name, pd[0] if pd else None, pd[1] if len(pd) > 1 else None,
+            folds[0] if folds else None, peak["w_tip_max"], max(p["psi_tip_max"] for p in d["branch"]),
+            max(p["u_tip_max"] for p in d["branch"]), len(d["branch"]), d.get("wall_time")]
+
+
+def section_frc(results, agree: Agreement, images_dir: Path):
+    out = ["<h2>5. Frequency-response curves (period-2 branch, stable solid, unstable dashed)</h2>"]
+    curves, rows = {}, []
+    for name in sorted(results):
+        if not name.startswith("frc"):
             continue
         d, err = _data(results, name)
-        if err:
-            out += _na(err)
+        if err or not d.get("branch"):
+            out.append(_na(err or f"{name}: {d.get('message', 'no branch')}"))
             continue
         curves[name] = d
+        rows.append(_frc_rows(name, d))
     if not curves:
-        return out
+        return "".join(out)
+    out.append(table(["curve", "PD Ω low", "PD Ω high", "fold Ω", "peak |w_tip|", "peak |ψ_tip|",
+                      "peak u_tip", "points", "time [s]"], rows))
     for lv in ("0.15", "0.20", "0.25"):
-        sel = {k.replace("frc_", "").replace(f"_{lv}", ""): v["points"] for k, v in curves.items()
-               if k.endswith(lv) and "points" in v}
+        sel = {("modal N=6 (shooting)" if "modal" in k else "FE Reissner 16 el. (HB)"): v["branch"]
+               for k, v in curves.items() if k in (f"frc_modal_{lv}", f"frc_fem_{lv}")}
         if sel:
-            out += f"<img alt='frc {lv} g' src='{figures.frc_plot(sel, f'{lv} g RMS')}'>"
-    return out
+            out.append(f"<h3>{lv} g RMS (paper Figs. 4, 7, 10)</h3>"
+                       f"<img alt='frc {lv} g' src='{figures.frc_plot(sel, f'{lv} g RMS')}'>")
+        d = curves.get(f"frc_modal_{lv}")
+        if d and "peak_orbit" in d:
+            po = d["peak_orbit"]
+            po_Omega = po["Omega"]
+            out.append(f"<img alt='peak time histories {lv} g' src='{figures.time_history_plot({'modal N=6': po}, f'Tip histories over one period at the peak, Ω = {po_Omega:.4f} ({lv} g; paper Figs. 5, 8, 11)')}'>")
+            out.append(_snapshot_images(po, f"{lv} g", images_dir))
+    fam = {k: v["branch"] for k, v in curves.items()
+           if k.startswith("frc13_modal_") or (k.startswith("frc_modal_") and k.count("_") == 2)}
+    if len(fam) > 1:
+        out.append("<h3>Family of curves with increasing a_x (paper Fig. 13)</h3>"
+                   f"<img alt='fig13' src='{figures.family_plot(fam)}'>")
+    g, ng = curves.get("frc_modal_0.20"), curves.get("frc_modal_0.20_no_gravity")
+    if g and ng:
+        sel = {"gravity": g["branch"], "no gravity": ng["branch"]}
+        scale = {"gravity": g["omega_1"], "no gravity": ng["omega_1"]}
+        out.append("<h3>Effect of gravity at 0.20 g (paper Fig. 14)</h3>"
+                   f"<img alt='fig14' src='{figures.frc_plot(sel, '0.20 g RMS against Ω/ω1', scale)}'>")
+        peak_g, peak_ng = _peak(g), _peak(ng)
+        out.append(table(["case", "ω1", "peak |w_tip|", "Ω/ω1 at peak"],
+                         [["gravity", g["omega_1"], peak_g["w_tip_max"], peak_g["Omega"] / g["omega_1"]],
+                          ["no gravity", ng["omega_1"], peak_ng["w_tip_max"], peak_ng["Omega"] / ng["omega_1"]]]))
+    _agreement_frc(results, curves, agree)
+    return "".join(out)
+
+
+def _snapshot_images(po, label, images_dir: Path) -> str:
+    import numpy as np
+    x, z = np.asarray(po["x"]), np.asarray(po["z"])
+    html_ = f"<img alt='snapshots {label}' src='{figures.snapshots_plot(x, z, f'Centreline over one period at the peak ({label}; paper Figs. 6, 9, 12)')}'>"
+    try:
+        from fem.io import render_snapshots
+        path = images_dir / f"snapshots_{label.replace(' ', '_')}.png"
+        render_snapshots(x, z, path, title=f"peak response {label}")
+        html_ += f"<img alt='pyvista snapshots {label}' src='{figures.png_file_to_data_uri(path)}'>"
+    except Exception as err:   # pyvista rendering needs an off-screen OpenGL context
+        html_ += _na(f"pyvista rendering unavailable: {type(err).__name__}: {err}")
+    return html_
+
+
+def _agreement_frc(results, curves, agree: Agreement):
+    th, _ = _data(results, "threshold")
+    for lv in ("0.15", "0.20", "0.25"):
+        d = curves.get(f"frc_modal_{lv}")
+        if d and th:
+            pd, edges = _special(d, "PD"), th["edges_N6"].get(lv)
+            if len(pd) == 2 and edges:
+                agree.add(f"PD Ω low {lv} g", "shooting N=6", pd[0], "linear Floquet N=6", edges["Omega_low"], 1e-6, relative=False)
+                agree.add(f"PD Ω high {lv} g", "shooting N=6", pd[1], "linear Floquet N=6", edges["Omega_high"], 1e-6, relative=False)
+    fe, modal = curves.get("frc_fem_0.20"), curves.get("frc_modal_0.20")
+    if fe and modal:
+        pd_fe, pd_m = _special(fe, "BP") or _special(fe, "PD"), _special(modal, "PD")
+        for i, side in enumerate(("low", "high")):
+            if len(pd_fe) > i and len(pd_m) > i:
+                agree.add(f"branch point Ω {side} 0.20 g", "FE HB", sorted(pd_fe)[i], "modal N=6", pd_m[i], 5e-4, relative=False)
+        f_fe, f_m = _special(fe, "fold"), _special(modal, "fold")
+        if f_fe and f_m:
+            agree.add("fold Ω 0.20 g", "FE HB", f_fe[0], "modal N=6", f_m[0], 5e-3)
+        for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
+            agree.add(f"peak {key} 0.20 g", "FE HB", max(p[key] for p in fe["branch"]), "modal N=6",
+                      max(p[key] for p in modal["branch"]), 5e-3)
 
 
 def section_provenance(results):
@@ -227,7 +307,7 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
     agree = Agreement()
     body = [section_case(results), section_frequencies(results, agree),
             section_threshold(results, agree), section_steady(results, agree),
-            section_frc(results, agree)]
+            section_frc(results, agree, out_dir)]
     head = ("<h1>beamcheck verification report</h1><p>Two independent geometrically exact models "
             "of the axially excited vertical cantilever with tip mass (Farokhi, Kohtanen &amp; "
             "Erturk, MSSP 2023): the rotation-based modal Galerkin model and a 2-D finite-element "

@@ -21,6 +21,8 @@ log = logging.getLogger(__name__)
 PAPER = {"omega_1_gravity": 1.8250, "omega_1_no_gravity": 1.9288, "threshold_g_rms": 0.1233,
          "measured_f1_Hz": 6.0}
 LEVELS = (0.15, 0.20, 0.25)
+#: extra levels of the Fig. 13 family (with LEVELS)
+FIG13_LEVELS = (0.13, 0.175, 0.30)
 
 
 @dataclass(frozen=True)
@@ -119,19 +121,40 @@ def section_steady(settings: ReportSettings) -> dict:
     return {"case": case.to_dict(), "periods": settings.periods, "runs": out}
 
 
-def section_frc(settings: ReportSettings, model: str, level: float, gravity: bool = True) -> dict:
-    """Frequency-response curve (modal: shooting; fem: harmonic balance) at one level."""
+def section_frc(settings: ReportSettings, model: str, level: float, gravity: bool = True,
+                N: int = 6) -> dict:
+    """Frequency-response curve (modal: shooting; fem: harmonic balance) at one level, with
+    the time histories and centreline snapshots of the orbit at peak amplitude."""
+    from verification.commands.frc import compute_frc
     case = Case.paper(level=level, gravity=gravity)
     if model == "modal":
-        from verification.frc import frequency_response
-        return _frc_to_dict(frequency_response(ModelSpec("modal", N=6).build(case)))
-    from verification.frc_hb import frequency_response_hb
-    spec = ModelSpec("fem", elements=16, element="reissner")
-    return _frc_to_dict(frequency_response_hb(spec.build(case), n_harmonics=10 if settings.quick else 20))
+        spec, method = ModelSpec("modal", N=N), "shooting"
+    else:
+        spec, method = ModelSpec("fem", elements=16, element="reissner"), "hb"
+    system = spec.build(case)
+    frc = compute_frc(spec, case, method, 10 if settings.quick else 20)
+    out = frc.to_json()
+    out["omega_1"] = float(natural_frequency(spec, case))
+    if frc.branch is not None and len(frc.branch):
+        out["peak_orbit"] = _peak_orbit(system, frc.branch)
+    return out
 
 
-def _frc_to_dict(branch) -> dict:
-    return branch.to_json() if hasattr(branch, "to_json") else branch
+def natural_frequency(spec: ModelSpec, case: Case) -> float:
+    from verification.linear import natural_frequencies
+    return natural_frequencies(spec, case, 1)[0]
+
+
+def _peak_orbit(system, branch, n_snapshots: int = 16) -> dict:
+    """Tip histories and deformed centrelines over one response period at peak w_tip."""
+    k = int(np.argmax(branch.column("w_tip_max")))
+    rec = branch.points[k].record
+    q, tau = np.asarray(rec["orbit_q"]), np.asarray(rec["orbit_tau"])
+    u, w, psi = system.tip(q)
+    idx = np.linspace(0, q.shape[1] - 1, n_snapshots).round().astype(int)
+    x, z = system.centreline(q[:, idx], 41)
+    return {"Omega": float(branch.points[k].lam), "tau": tau, "u_tip": u, "w_tip": w,
+            "psi_tip": psi, "x": x, "z": z}
 
 
 SECTIONS = {
@@ -143,6 +166,8 @@ SECTIONS = {
 for _lv in LEVELS:
     SECTIONS[f"frc_modal_{_lv:.2f}"] = (lambda lv: lambda s: section_frc(s, "modal", lv))(_lv)
 SECTIONS["frc_modal_0.20_no_gravity"] = lambda s: section_frc(s, "modal", 0.20, gravity=False)
+for _lv in FIG13_LEVELS:
+    SECTIONS[f"frc13_modal_{_lv:.3f}"] = (lambda lv: lambda s: section_frc(s, "modal", lv))(_lv)
 SECTIONS["frc_fem_0.20"] = lambda s: section_frc(s, "fem", 0.20)
 
 

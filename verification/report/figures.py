@@ -11,6 +11,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def frc_plot_file(curves: dict, title: str, path) -> None:
+    """:func:`frc_plot` written to a PNG file."""
+    fig = _frc_figure(curves, title)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
 def to_data_uri(fig) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
@@ -75,7 +82,11 @@ def time_history_plot(runs: dict, title: str) -> str:
 
 
 def frc_plot(curves: dict, title: str, x_scale: dict | None = None) -> str:
-    """curves: label -> branch dict with 'points' (Omega, w/psi/u maxima, stable)."""
+    """curves: label -> list of branch points (Omega, w/psi/u maxima, stable)."""
+    return to_data_uri(_frc_figure(curves, title, x_scale))
+
+
+def _frc_figure(curves: dict, title: str, x_scale: dict | None = None):
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
     keys = (("w_tip_max", r"max $|w_{tip}|/L$"), ("psi_tip_max", r"max $|\psi_{tip}|$"),
             ("u_tip_max", r"max $u_{tip}/L$"))
@@ -95,7 +106,7 @@ def frc_plot(curves: dict, title: str, x_scale: dict | None = None) -> str:
     axes[0].legend(fontsize=6)
     fig.suptitle(title)
     fig.tight_layout()
-    return to_data_uri(fig)
+    return fig
 
 
 def snapshots_plot(x: np.ndarray, z: np.ndarray, title: str) -> str:
@@ -109,4 +120,29 @@ def snapshots_plot(x: np.ndarray, z: np.ndarray, title: str) -> str:
     ax.set_ylabel("x/L")
     ax.set_title(title)
     ax.grid(alpha=0.3)
+    return to_data_uri(fig)
+
+
+def family_plot(curves: dict) -> str:
+    """Peak-amplitude family (paper Fig. 13): max |w_tip| and max |psi_tip| against Omega for
+    several a_x, with the locus of the peaks."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    peaks = []
+    for label, pts in sorted(curves.items()):
+        Om = np.array([p["Omega"] for p in pts])
+        stable = np.array([bool(p.get("stable", False)) for p in pts])
+        for ax, key in zip(axes, ("w_tip_max", "psi_tip_max")):
+            y = np.array([p[key] for p in pts])
+            line, = ax.plot(Om, np.where(stable, y, np.nan), "-", lw=1)
+            ax.plot(Om, np.where(~stable, y, np.nan), ":", lw=1, color=line.get_color())
+        k = int(np.argmax([p["w_tip_max"] for p in pts]))
+        peaks.append((Om[k], pts[k]["w_tip_max"], pts[k]["psi_tip_max"]))
+    peaks.sort()
+    for ax, j, name in zip(axes, (1, 2), (r"max $|w_{tip}|/L$", r"max $|\psi_{tip}|$")):
+        ax.plot([p[0] for p in peaks], [p[j] for p in peaks], "r-", lw=1.5, label="peak locus")
+        ax.set_xlabel(r"$\Omega$")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
     return to_data_uri(fig)
