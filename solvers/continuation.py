@@ -1,0 +1,486 @@
+"""Pseudo-arclength continuation of R(x, lam) = 0 with fold, branch-point and
+period-doubling location and branch switching.
+
+The engine sees only an AlgebraicProblem (solvers.protocol). In scaled unknowns
+z = (x / x_scale, lam / lam_scale), a step from a converged point z_k with unit tangent
+t_k predicts z_k + ds t_k and corrects by Newton on the bordered system (Keller 1977)
+
+    R(x, lam) = 0,    t_k . (z - z_k - ds t_k) = 0,
+
+with the Jacobian [[R_x, R_lam], [t_k^T]] (scaled). The next tangent solves
+[[R_x, R_lam], [t_k^T]] t = (0, 1), normalised, so its orientation follows t_k.
+
+Test functions, evaluated at every converged point (Govaerts, Numerical Methods for
+Bifurcations of Dynamical Equilibria, SIAM 2000, Sect. 3-4; Kuznetsov, Elements of
+Applied Bifurcation Theory, Sect. 10.2):
+
+- fold: dlam/ds, the last component of t;
+- branch point (BP): det [[R_x, R_lam], [t^T]], which changes sign at a simple BP;
+- period doubling (PD): det(I + Phi) = prod (1 + mu_i) from the Floquet multipliers that
+  ``record`` returns under ``multipliers`` (solvers.floquet.period_doubling_test).
+
+A sign change between two consecutive points is located by Brent's method on the
+arclength sigma in (0, ds) along the chord, every trial point corrected with the
+constraint t_k . (z - z_k) = sigma. Problems signal a failed evaluation by raising an
+ArithmeticError (solvers.shooting.ShootingError is one) or a LinAlgError, or by
+returning non-finite values: the corrector then fails and the step is halved.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from solvers.floquet import period_doubling_test
+from solvers.linalg import linear_solve, to_dense
+from solvers.options import ContinuationOptions
+from solvers.results import Branch, BranchPoint, SpecialPoint
+
+log = logging.getLogger(__name__)
+
+_EVALUATION_ERRORS = (ArithmeticError, np.linalg.LinAlgError, RuntimeError)
+
+
+class _CorrectorFailure(Exception):
+    """The corrector did not converge; the message says why."""
+
+
+@dataclass
+class _State:
+    """A converged point in scaled unknowns with everything the tests need."""
+
+    z: np.ndarray
+    Jx: object
+    Jl: np.ndarray
+    t: np.ndarray
+    n_newton: int
+    record: dict | None = None
+    tests: dict | None = None
+
+
+def continuation(problem, x0, lam0: float, options: ContinuationOptions | None = None,
+                 tangent=None, progress=None) -> Branch:
+    """Follow the branch of R(x, lam) = 0 through (x0, lam0).
+
+    Parameters
+    ----------
+    problem : AlgebraicProblem (``residual``, ``jacobian``, ``record``, ``n_unknowns``,
+        ``parameter``).
+    x0, lam0 : starting guess; corrected at fixed lam0 when ``tangent`` is None,
+        otherwise on the hyperplane through (x0, lam0) normal to ``tangent``.
+    options : ContinuationOptions.
+    tangent : optional (n_unknowns + 1,) initial direction (dx, dlam), unscaled; it
+        fixes the orientation (used by branch switching).
+    progress : optional callable ``progress(point: BranchPoint)`` after every point.
+
+    Returns
+    -------
+    Branch whose points are all converged; ``success`` False with a message saying where
+    and why when the step size fell below ``ds_min`` (status 1) or the start did not
+    converge (status 2).
+
+    Examples
+    --------
+    The unit circle x^2 + lam^2 = 1 has folds at lam = +-1:
+
+    >>> import numpy as np
+    >>> class Circle:
+    ...     n_unknowns, parameter = 1, "lam"
+    ...     def residual(self, x, lam): return np.array([x[0]**2 + lam**2 - 1])
+    ...     def jacobian(self, x, lam): return np.array([[2 * x[0]]]), np.array([2 * lam])
+    ...     def record(self, x, lam): return {}
+    >>> b = continuation(Circle(), np.array([1.0]), 0.0, ContinuationOptions(max_steps=40))
+    >>> [round(sp.lam, 10) for sp in b.special_points if sp.kind == "fold"][:1]
+    [1.0]
+    """
+    return _Engine(problem, options or ContinuationOptions(), progress).run(x0, lam0, tangent)
+
+
+def switch_at_period_doubling(problem, point: SpecialPoint, amplitude: float,
+                              options: ContinuationOptions | None = None, direction: int = 1,
+                              progress=None, doubled=None) -> Branch:
+    """Start the period-2 branch at a period-doubling point of ``problem``.
+
+    The doubled problem (``problem.period_doubled()``) has a branch point where the
+    period-1 orbit has the multiplier -1; its new branch leaves along the Floquet
+    eigenvector e of that multiplier. The start is x_PD + amplitude e (e of unit scaled
+    norm, its largest component of the sign of ``direction``), corrected on the
+    hyperplane normal to (e, 0).
+    ``problem`` must provide ``period_doubled()`` (or pass the doubled problem as
+    ``doubled``) and ``monodromy(x, lam)``.
+    """
+    options = options or ContinuationOptions()
+    if point.kind != "PD":
+        raise ValueError(f"point must be a PD special point, got kind {point.kind!r}")
+    mu, vectors = np.linalg.eig(problem.monodromy(point.x, point.lam))
+    e = vectors[:, int(np.argmin(np.abs(mu + 1.0)))]
+    e = np.real(e * np.conj(e[np.argmax(np.abs(e))]))         # the real eigenvector
+    scale = _Engine(problem, options, None).scale
+    t = _orient(np.append(e / scale[:-1], 0.0), direction)
+    x_start = point.x + amplitude * t[:-1] * scale[:-1]
+    doubled = problem.period_doubled() if doubled is None else doubled
+    return continuation(doubled, x_start, point.lam, options, tangent=t * scale,
+                        progress=progress)
+
+
+def switch_at_branch_point(problem, point: SpecialPoint, amplitude: float,
+                           options: ContinuationOptions | None = None, direction: int = 1,
+                           progress=None) -> Branch:
+    """Start the crossing branch at a located branch point.
+
+    At a simple BP the null space of the scaled [R_x, R_lam] is two-dimensional; the new
+    direction is the null vector orthogonal to the tangent of the branch the point was
+    found on (its SVD, dense). The start is z_BP + amplitude t_new.
+    """
+    options = options or ContinuationOptions()
+    if point.kind != "BP":
+        raise ValueError(f"point must be a BP special point, got kind {point.kind!r}")
+    engine = _Engine(problem, options, None)
+    z = engine.to_z(point.x, point.lam)
+    Jx, Jl = engine.scaled_jacobian(z)
+    _, _, Vt = scipy.linalg.svd(np.column_stack([to_dense(Jx), Jl]))
+    null = Vt[-2:].T
+    c = null.T @ point.tangent
+    t_new = _orient(null @ np.array([-c[1], c[0]]), direction)
+    x_start, lam_start = engine.x_lam(z + amplitude * t_new)
+    return continuation(problem, x_start, lam_start, options, tangent=t_new * engine.scale,
+                        progress=progress)
+
+
+class _Engine:
+    """One continuation run: scaling, corrector, tangents, tests, location, counters."""
+
+    def __init__(self, problem, options: ContinuationOptions, progress):
+        self.problem = problem
+        self.opt = options
+        self.progress = progress
+        n = int(problem.n_unknowns)
+        x_scale = np.asarray(options.x_scale, dtype=float).ravel()
+        if x_scale.size not in (1, n):
+            raise ValueError(f"x_scale must be a float or have {n} entries, got "
+                             f"{x_scale.size}")
+        self.scale = np.append(np.broadcast_to(x_scale, (n,)), options.lam_scale)
+        self.n = n
+        self.branch = Branch(problem.parameter)
+
+    # --- scaled unknowns ------------------------------------------------------------
+    def to_z(self, x, lam) -> np.ndarray:
+        return np.append(np.asarray(x, dtype=float), float(lam)) / self.scale
+
+    def x_lam(self, z):
+        y = z * self.scale
+        return y[:-1], float(y[-1])
+
+    def scaled_jacobian(self, z):
+        x, lam = self.x_lam(z)
+        Jx, Jl = self.problem.jacobian(x, lam)
+        self.branch.n_jacobian += 1
+        col = self.scale[:-1]
+        Jx = Jx @ sp.diags(col) if sp.issparse(Jx) else np.asarray(Jx) * col[None, :]
+        return Jx, np.asarray(Jl, dtype=float) * self.scale[-1]
+
+    def bordered(self, Jx, Jl, t):
+        if sp.issparse(Jx):
+            return sp.bmat([[Jx, sp.csr_matrix(Jl[:, None])],
+                            [sp.csr_matrix(t[None, :-1]), t[-1]]], format="csc")
+        return np.block([[Jx, Jl[:, None]], [t[None, :-1], t[-1]]])
+
+    # --- corrector and tangent --------------------------------------------------------
+    def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False):
+        """Newton on R = 0, t . (z - z_guess) = 0; returns (z, Jx, Jl, iterations) with
+        the Jacobian evaluated at the accepted z, or raises _CorrectorFailure.
+
+        ``near_singular`` (used when locating branch points, where the bordered matrix
+        is singular and Newton updates along its null vector are round-off amplified)
+        relaxes the update test to sqrt(newton_tol); the residual test is unchanged.
+        """
+        z = z_guess.copy()
+        tol = math.sqrt(self.opt.newton_tol) if near_singular else self.opt.newton_tol
+        for it in range(self.opt.max_newton + 1):
+            x, lam = self.x_lam(z)
+            try:
+                R = np.asarray(self.problem.residual(x, lam), dtype=float)
+                self.branch.n_residual += 1
+                Jx, Jl = self.scaled_jacobian(z)
+                dz = -np.asarray(linear_solve(self.bordered(Jx, Jl, t),
+                                              np.append(R, t @ (z - z_guess))))
+            except _EVALUATION_ERRORS as err:
+                raise _CorrectorFailure(f"evaluation failed at {self.problem.parameter}="
+                                        f"{lam:.10g}: {err}") from err
+            if not (np.all(np.isfinite(R)) and np.all(np.isfinite(dz))):
+                raise _CorrectorFailure(f"non-finite residual or update at "
+                                        f"{self.problem.parameter}={lam:.10g}")
+            r_norm, step = float(np.max(np.abs(R))), float(np.max(np.abs(dz)))
+            if r_norm <= self.opt.residual_tol and step <= tol * (1.0 + np.max(np.abs(z))):
+                self.branch.n_newton += it
+                return z, Jx, Jl, it
+            if step > max_update:
+                raise _CorrectorFailure(f"Newton update {step:.3g} exceeds {max_update:.3g} "
+                                        f"at {self.problem.parameter}={lam:.10g}")
+            z = z + dz
+        self.branch.n_newton += self.opt.max_newton
+        raise _CorrectorFailure(f"no convergence in {self.opt.max_newton} Newton iterations "
+                                f"near {self.problem.parameter}={lam:.10g} (|R| = {r_norm:.3g}, "
+                                f"last update {step:.3g})")
+
+    def tangent(self, Jx, Jl, t_ref) -> np.ndarray:
+        rhs = np.zeros(self.n + 1)
+        rhs[-1] = 1.0
+        t = np.asarray(linear_solve(self.bordered(Jx, Jl, t_ref), rhs))
+        return t / np.linalg.norm(t)
+
+    def state(self, z, Jx, Jl, t_ref, n_newton) -> _State:
+        """A converged point with tangent, record and test functions."""
+        t = self.tangent(Jx, Jl, t_ref)
+        st = _State(z, Jx, Jl, t, n_newton)
+        x, lam = self.x_lam(z)
+        st.record = self.problem.record(x, lam)
+        st.tests = self.tests(st)
+        return st
+
+    def tests(self, st: _State) -> dict:
+        out = {}
+        if "fold" in self.opt.detect:
+            out["fold"] = float(st.t[-1])
+        if "BP" in self.opt.detect:
+            out["BP"] = _slogdet(self.bordered(st.Jx, st.Jl, st.t))
+        if "PD" in self.opt.detect and "multipliers" in st.record:
+            out["PD"] = period_doubling_test(st.record["multipliers"])
+        return out
+
+    # --- the run ----------------------------------------------------------------------
+    def run(self, x0, lam0, tangent) -> Branch:
+        start = time.perf_counter()
+        try:
+            a = self.start(x0, lam0, tangent)
+        except _CorrectorFailure as fail:
+            self.finish(2, f"the initial point did not converge: {fail}", start)
+            return self.branch
+        self.append(a, 0.0)
+        ds = self.opt.ds
+        while self.branch.n_steps < self.opt.max_steps:
+            try:
+                b = self.step(a, ds)
+            except _CorrectorFailure as fail:
+                self.branch.n_rejected += 1
+                ds *= self.opt.shrink
+                log.debug("step rejected (%s); ds -> %.3g", fail, ds)
+                if ds < self.opt.ds_min:
+                    _, lam = self.x_lam(a.z)
+                    self.finish(1, f"stopped at {self.problem.parameter}={lam:.10g} after "
+                                   f"{self.branch.n_steps} steps: the step size fell below "
+                                   f"ds_min={self.opt.ds_min:g} ({fail}); the "
+                                   f"{len(self.branch.points)} converged points computed so "
+                                   f"far are kept", start)
+                    return self.branch
+                continue
+            self.branch.n_steps += 1
+            b, bound = self.clip_to_bounds(a, b)
+            stop = self.detect_and_locate(a, b)
+            if stop:                       # the points beyond a stop point are dropped
+                self.finish(0, stop, start)
+                return self.branch
+            self.append(b, ds)
+            if bound:
+                self.finish(0, bound, start)
+                return self.branch
+            if b.n_newton <= self.opt.fast_newton:
+                ds = min(ds * self.opt.grow, self.opt.ds_max)
+            a = b
+        self.finish(0, f"max_steps={self.opt.max_steps} reached", start)
+        return self.branch
+
+    def start(self, x0, lam0, tangent) -> _State:
+        z0 = self.to_z(x0, lam0)
+        if tangent is None:
+            t_ref = np.zeros(self.n + 1)
+            t_ref[-1] = 1.0
+        else:
+            t_ref = np.asarray(tangent, dtype=float) / self.scale
+            t_ref /= np.linalg.norm(t_ref)
+        z, Jx, Jl, its = self.correct(z0, t_ref)
+        st = self.state(z, Jx, Jl, t_ref, its)
+        if tangent is None and self.opt.direction < 0:
+            st.t = -st.t
+            st.tests = self.tests(st)
+        return st
+
+    def step(self, a: _State, ds: float) -> _State:
+        z, Jx, Jl, its = self.correct(a.z + ds * a.t, a.t, max_update=10.0 * self.opt.ds_max)
+        t = self.tangent(Jx, Jl, a.t)
+        if t @ a.t < math.cos(self.opt.max_angle):
+            raise _CorrectorFailure(f"the tangent turned by {math.acos(min(1, t @ a.t)):.3g} "
+                                    f"rad > max_angle={self.opt.max_angle:g}")
+        return self.state(z, Jx, Jl, a.t, its)
+
+    def clip_to_bounds(self, a: _State, b: _State):
+        """Replace b by the point on lam_min / lam_max when b lies beyond it."""
+        lam_a, lam_b = self.x_lam(a.z)[1], self.x_lam(b.z)[1]
+        for bound, name in ((self.opt.lam_max, "lam_max"), (self.opt.lam_min, "lam_min")):
+            if (lam_b - bound) * (lam_a - bound) < 0 or lam_b == bound:
+                frac = (bound - lam_a) / (lam_b - lam_a)
+                e_lam = np.zeros(self.n + 1)
+                e_lam[-1] = 1.0
+                z_guess = a.z + frac * (b.z - a.z)
+                z_guess[-1] = bound / self.scale[-1]
+                try:
+                    z, Jx, Jl, its = self.correct(z_guess, e_lam)
+                except _CorrectorFailure:
+                    return b, f"{name}={bound:g} passed (the bound itself did not converge)"
+                return self.state(z, Jx, Jl, a.t, its), f"reached {name}={bound:g}"
+        return b, ""
+
+    def append(self, st: _State, ds: float, special: str = "") -> None:
+        x, lam = self.x_lam(st.z)
+        point = BranchPoint(x, lam, st.record, st.t.copy(), st.n_newton, ds, special)
+        self.branch.points.append(point)
+        if self.progress is not None:
+            self.progress(point)
+
+    def finish(self, status: int, message: str, start: float) -> None:
+        self.branch.status = status
+        self.branch.success = status == 0
+        self.branch.message = message
+        self.branch.wall_time = time.perf_counter() - start
+        (log.info if status == 0 else log.warning)("continuation: %s", message)
+
+    # --- special points ---------------------------------------------------------------
+    def detect_and_locate(self, a: _State, b: _State) -> str:
+        """Locate every test function that changed sign between a and b, in order of
+        arclength; located points are appended to the branch (before b). Returns a stop
+        message, after which nothing more is appended, when a kind in ``stop_on`` was
+        located, else ""."""
+        found = {}
+        for kind, value_a in a.tests.items():
+            if kind in b.tests and _sign(value_a) * _sign(b.tests[kind]) < 0:
+                found[kind] = self.locate(kind, a, b)
+        found = _merge_pitchfork_vertex(found, math.sqrt(self.opt.newton_tol))
+        for sigma, special, st in sorted(found.values(), key=lambda item: item[0]):
+            special.index = len(self.branch.points)
+            self.branch.special_points.append(special)
+            if st is not None:
+                self.append(st, sigma, special.kind)
+            log.info("%s located at %s=%.12g", special.kind, self.problem.parameter,
+                     special.lam)
+            if special.kind in self.opt.stop_on:
+                return f"stopped at the {special.kind} point {self.problem.parameter}=" \
+                       f"{special.lam:.10g}"
+        return ""
+
+    def locate(self, kind: str, a: _State, b: _State):
+        """Brent's method on the test function over the arclength sigma in (0, ds).
+
+        Every trial point is corrected on the hyperplane t_a . (z - z_a) = sigma from a
+        tangent predictor at the nearest point already corrected. Branch points are
+        located to max(locate_tol, sqrt(newton_tol) ds): there the corrector is
+        ill-conditioned, and at a pitchfork vertex the error in lam is quadratic in the
+        error in sigma.
+        """
+        sigma_b = float(a.t @ (b.z - a.z))
+        states = {0.0: a, sigma_b: b}
+        ref_bp = a.tests["BP"][1] if kind == "BP" else 0.0
+        near_singular = kind == "BP"
+        xtol = self.opt.locate_tol
+        if near_singular:
+            xtol = max(xtol, math.sqrt(self.opt.newton_tol) * sigma_b)
+
+        def value(st: _State) -> float:
+            if kind == "BP":
+                sign, logdet = st.tests["BP"]
+                return sign * math.exp(logdet - ref_bp)
+            return st.tests[kind]
+
+        def corrected(sigma: float) -> _State:
+            near = min(states, key=lambda known: abs(known - sigma))
+            st = states[near]
+            guess = st.z + (sigma - near) / float(a.t @ st.t) * st.t
+            z, Jx, Jl, its = self.correct(guess, a.t, near_singular=near_singular)
+            return self.state(z, Jx, Jl, a.t, its)
+
+        def f(sigma: float) -> float:
+            if sigma not in states:
+                try:
+                    states[sigma] = corrected(sigma)
+                except _CorrectorFailure:      # exactly singular at sigma: step aside
+                    states[sigma] = corrected(sigma + 0.5 * xtol)
+            return value(states[sigma])
+
+        lam_a, lam_b = self.x_lam(a.z)[1], self.x_lam(b.z)[1]
+        values = {"a": value(a), "b": value(b)}
+        try:
+            sigma = scipy.optimize.brentq(f, 0.0, sigma_b, xtol=xtol,
+                                          maxiter=self.opt.max_locate)
+            values["located"] = f(sigma)
+            st = states[sigma]
+            message = ""
+        except (_CorrectorFailure, RuntimeError) as fail:
+            sigma, st = (0.0, a) if abs(values["a"]) < abs(values["b"]) else (sigma_b, b)
+            values["located"] = value(st)
+            message = f"not located ({fail}); the bracket end nearer the zero is kept"
+            log.warning("%s %s", kind, message)
+        x, lam = self.x_lam(st.z)
+        special = SpecialPoint(kind, lam, x, values, (lam_a, lam_b), (0.0, sigma_b), -1,
+                               st.t.copy(), st.record, located=not message, message=message)
+        inner = st if 0.0 < sigma < sigma_b and not message else None
+        return sigma, special, inner
+
+
+def _merge_pitchfork_vertex(found: dict, tol: float) -> dict:
+    """A path through a symmetric pitchfork turns at the branch point: lam(s) has a fold
+    exactly there. When a fold and a BP are located within tol * ds of each other in one
+    step, keep one BP at the fold's location (Brent on dlam/ds is well conditioned there,
+    the corrector near the BP is not)."""
+    if "fold" not in found or "BP" not in found:
+        return found
+    (s_fold, fold, st_fold), (s_bp, bp, _) = found["fold"], found["BP"]
+    if not (fold.located and bp.located and abs(s_fold - s_bp) <= tol * bp.interval[1]):
+        return found
+    bp.lam, bp.x, bp.tangent, bp.record = fold.lam, fold.x, fold.tangent, fold.record
+    bp.test_values["fold_located"] = fold.test_values["located"]
+    bp.message = (f"coincides with a fold of the path (symmetric pitchfork); placed at the "
+                  f"fold, {abs(s_fold - s_bp):.2g} in arclength from the zero of the BP test")
+    return {"BP": (s_fold, bp, st_fold)}
+
+
+def _orient(t: np.ndarray, direction: int) -> np.ndarray:
+    """Unit vector along t whose largest x-component has the sign of ``direction``."""
+    t = t / np.linalg.norm(t)
+    return t * direction * np.sign(t[np.argmax(np.abs(t[:-1]))])
+
+
+def _sign(value) -> float:
+    """Sign of a test value (the BP test is a (sign, log|det|) pair)."""
+    return float(value[0]) if isinstance(value, tuple) else float(np.sign(value))
+
+
+def _slogdet(A) -> tuple[float, float]:
+    """(sign, log|det A|) for a dense or sparse square matrix."""
+    if not sp.issparse(A):
+        sign, logdet = np.linalg.slogdet(A)
+        return float(sign), float(logdet)
+    lu = spla.splu(sp.csc_matrix(A))
+    diag = lu.U.diagonal()
+    sign = np.prod(np.sign(diag)) * _permutation_sign(lu.perm_r) * _permutation_sign(lu.perm_c)
+    return float(sign), float(np.sum(np.log(np.abs(diag))))
+
+
+def _permutation_sign(perm: np.ndarray) -> float:
+    """(-1)^(n - number of cycles) of a permutation."""
+    seen = np.zeros(perm.size, dtype=bool)
+    transpositions = 0
+    for start in range(perm.size):
+        length = 0
+        j = start
+        while not seen[j]:
+            seen[j] = True
+            j = perm[j]
+            length += 1
+        transpositions += max(length - 1, 0)
+    return -1.0 if transpositions % 2 else 1.0

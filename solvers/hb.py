@@ -1,0 +1,560 @@
+"""Harmonic balance of any MechanicalSystem, with exact Jacobian and Hill stability.
+
+The periodic response of r(q, v, a, tau) = 0 (solvers.protocol) with response frequency
+w = Omega / p (p = 2 for the parametric resonance of the paper: the base excitation then
+enters at harmonic 2) is sought as the truncated real Fourier series
+
+    q(tau) = X_0 + sum_{k=1}^{H} X_k^c cos(k theta) + X_k^s sin(k theta),  theta = w tau,
+                                                                            # Eq. (HB1)
+    v = w dq/dtheta,  a = w^2 d^2q/dtheta^2,
+
+and the residual is projected on the same 2H + 1 functions (Galerkin):
+
+    R_0 = <r>,  R_k^c = 2 <r cos k theta>,  R_k^s = 2 <r sin k theta>,      # Eq. (HB2)
+
+with <.> the mean over N equispaced phases theta_j = 2 pi j / N (alternating
+frequency-time, Cameron & Griffin 1989; real FFTs numpy.fft.rfft / irfft). The unknowns
+are ordered DOF-major, x[i m + k] = X_k[i] / dof_scale[i] with m = 2H + 1 and k running
+over [const, cos 1, sin 1, ..., cos H, sin H], and the residual rows likewise, multiplied
+by the per-DOF ``residual_scale``. DOF-major order keeps the Jacobian of a
+finite-element model banded (bandwidth m times that of its tangent), so SuperLU's
+default column ordering finds a fill-in close to the banded optimum: at 16 elements,
+H = 30 its factorisation takes 0.14 s against 1.06 s in harmonic-major order.
+
+Number of samples. N >= 4H + 1 is required, and the default is the smallest power of two
+>= 4H + 1 (at least 8). Reasons: (i) a cubic nonlinearity of an H-harmonic signal has
+harmonics up to 3H, which alias onto harmonics <= H only if N <= 4H, so N >= 4H + 1 makes
+the projection exact for cubic terms (the Duffing tests check the single-harmonic closed
+form to round-off); NLvib uses the same N = 4H + 1; (ii) the exact Jacobian below needs
+the DFT bins of the time-domain tangents up to 2H < N / 2. The beam models are not
+polynomial (sin psi, cos psi, the nested integrals of Eq. 11, element rotations), but
+their spectra decay like Bessel functions J_n(A) of the amplitude A <= 3 pi / 4, so the
+aliasing error of the power of two above 4H + 1 is at round-off for every H >= 5;
+tests/test_hb.py checks that doubling N changes the residual of a large-amplitude modal
+state by less than 1e-12 relative.
+
+Exact Jacobian (NLvib-style, built from the time-domain tangents). With K_j, C_j, M_j the
+tangents dr/dq, dr/dv, dr/da at the samples and G[F] the Galerkin matrix of a sampled
+matrix function F (the projection of F psi_l on psi_k, computed from the DFT bins of each
+entry's time series through the product formulas of cos/sin),
+
+    dR/dX = G[K] + G[C] D + G[M] D^2,                                         # Eq. (HB3)
+
+D the derivative in coefficient space (w k on the 2x2 block of harmonic k). Omega enters
+the residual only through w (the forcing phase Omega tau_j = p theta_j is fixed), so
+
+    dR/dOmega = P[(C_j v_j + 2 M_j a_j) / Omega],                             # Eq. (HB4)
+
+P the projection (HB2). Other continuation parameters (a_x, Gamma...) enter the protocol
+only through ``with_params``; their derivative is a central difference of the residual in
+that one scalar (exact to round-off for the parameters that enter affinely, as a_x,
+Gamma, c_d, eta_d do in both beam models), the only finite difference here.
+
+Structure. Each nonzero (i, j) of the time-domain tangent pattern gives a dense
+(2H + 1) x (2H + 1) block coupling the harmonics of DOFs i and j, so a sparse
+(finite-element) tangent gives a sparse Jacobian with nnz = nnz(K) (2H + 1)^2 and a
+bandwidth (2H + 1) times that of K (DOF-major order); the CSR index arrays are built once per pattern and
+reused. Dense (modal) tangents give a dense Jacobian.
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.interpolate
+import scipy.optimize
+import scipy.sparse as sp
+
+from solvers.floquet import classify
+from solvers.hill import HillOptions, HillResult, hill_floquet
+from solvers.linalg import linear_solve
+
+log = logging.getLogger(__name__)
+
+
+def default_n_samples(n_harmonics: int) -> int:
+    """The smallest power of two >= 4H + 1, at least 8 (see the module docstring)."""
+    return max(8, 1 << math.ceil(math.log2(4 * n_harmonics + 1)))
+
+
+# --- the Fourier basis -------------------------------------------------------------
+class FourierBasis:
+    """Real truncated Fourier basis, Eq. (HB1), on N equispaced phases.
+
+    Coefficient arrays have the harmonics on the first axis, in the order
+    [const, cos 1, sin 1, ..., cos H, sin H] (length m = 2H + 1); sampled arrays have time
+    on the last axis.
+    """
+
+    def __init__(self, n_harmonics: int, n_samples: int):
+        self.H = int(n_harmonics)
+        self.N = int(n_samples)
+        self.m = 2 * self.H + 1
+        self.theta = 2.0 * np.pi * np.arange(self.N) / self.N
+        self.k = np.arange(1, self.H + 1)
+        self._build_galerkin_tables()
+
+    # transforms
+    def to_time(self, X: np.ndarray, n_samples: int | None = None) -> np.ndarray:
+        """Samples of the series (HB1), X (m, ...) -> (..., n) (n = N by default; a larger
+        n is exact trigonometric interpolation)."""
+        n = self.N if n_samples is None else int(n_samples)
+        X = np.asarray(X, dtype=float)
+        Z = np.zeros((self.H + 1,) + X.shape[1:], dtype=complex)
+        Z[0] = n * X[0]
+        Z[1:] = 0.5 * n * (X[1::2] - 1j * X[2::2])
+        return np.moveaxis(np.fft.irfft(Z, n=n, axis=0), 0, -1)
+
+    def from_time(self, r: np.ndarray) -> np.ndarray:
+        """Projection (HB2) of samples r (..., N) -> coefficients (m, ...)."""
+        C = np.fft.rfft(np.asarray(r, dtype=float), axis=-1)[..., : self.H + 1] / self.N
+        C = np.moveaxis(C, -1, 0)
+        X = np.empty((self.m,) + C.shape[1:])
+        X[0] = C[0].real
+        X[1::2] = 2.0 * C[1:].real
+        X[2::2] = -2.0 * C[1:].imag
+        return X
+
+    def derivative(self, X: np.ndarray, omega: float) -> np.ndarray:
+        """Coefficients of d/dtau of the series with fundamental frequency omega."""
+        kw = (omega * self.k).reshape((-1,) + (1,) * (X.ndim - 1))
+        out = np.zeros_like(X)
+        out[1::2] = kw * X[2::2]
+        out[2::2] = -kw * X[1::2]
+        return out
+
+    def evaluate(self, X: np.ndarray, theta: float) -> np.ndarray:
+        """The series (HB1) at one phase theta, X (m, n_dof) -> (n_dof,)."""
+        ang = self.k * theta
+        return X[0] + np.cos(ang) @ X[1::2] + np.sin(ang) @ X[2::2]
+
+    # Galerkin matrices
+    def _build_galerkin_tables(self) -> None:
+        """Index/weight tables of the product formulas: with c_n = <F cos n theta>,
+        s_n = <F sin n theta> (c_{-n} = c_n, s_{-n} = -s_n), the projection of
+        F cos(l theta) / F sin(l theta) on cos(k theta) / sin(k theta) is
+        cos-cos: c_{k-l} + c_{k+l};  sin-cos: s_{k+l} + s_{k-l};
+        cos-sin: s_{l+k} + s_{l-k};  sin-sin: c_{k-l} - c_{k+l};
+        the constant is cos(0 theta) with a row weight 1/2."""
+        H, m = self.H, self.m
+        harm = np.concatenate([[0], np.repeat(self.k, 2)])
+        is_sin = np.zeros(m, dtype=bool)
+        is_sin[2::2] = True
+        k = harm[:, None] * np.ones((1, m), dtype=int)
+        l = np.ones((m, 1), dtype=int) * harm[None, :]
+        rs, cs = is_sin[:, None] & np.ones((1, m), bool), np.ones((m, 1), bool) & is_sin[None, :]
+        n1 = np.where(~rs & cs, l - k, k - l)        # first term index
+        n2 = k + l
+        use_s = rs ^ cs                             # sin-cos and cos-sin use s
+        w2 = np.where(rs & cs, -1.0, 1.0)
+        row_weight = np.where(harm == 0, 0.5, 1.0)[:, None] * np.ones((1, m))
+        offset = 2 * H                               # index n -> n + 2H in the full table
+        base = np.where(use_s, 4 * H + 1, 0)        # s table follows the c table
+        self._i1 = (base + n1 + offset).ravel()
+        self._i2 = (base + n2 + offset).ravel()
+        self._w1 = row_weight.ravel()
+        self._w2 = (row_weight * w2).ravel()
+
+    def galerkin(self, F: np.ndarray) -> np.ndarray:
+        """Galerkin matrices of sampled scalar functions, F (P, N) -> (P, m, m), exact for
+        the discrete projection (HB2) since 2H < N / 2."""
+        C = np.fft.rfft(F, axis=-1)[:, : 2 * self.H + 1] / self.N
+        c, s = C.real, -C.imag
+        full = np.concatenate([c[:, :0:-1], c, -s[:, :0:-1], s], axis=1)   # n = -2H..2H
+        G = full[:, self._i1] * self._w1 + full[:, self._i2] * self._w2
+        return G.reshape(F.shape[0], self.m, self.m)
+
+    def right_derivative(self, G: np.ndarray, omega: float, order: int) -> np.ndarray:
+        """G D^order for G (..., m, m), D the derivative in coefficient space."""
+        kw = omega * self.k
+        out = np.zeros_like(G)
+        if order == 1:
+            out[..., 1::2] = -kw * G[..., 2::2]
+            out[..., 2::2] = kw * G[..., 1::2]
+        elif order == 2:
+            out[..., 1::2] = -(kw**2) * G[..., 1::2]
+            out[..., 2::2] = -(kw**2) * G[..., 2::2]
+        else:
+            raise ValueError(f"order must be 1 or 2, got {order!r}")
+        return out
+
+
+# --- time-domain tangents on a fixed pattern ------------------------------------------
+@dataclass
+class _Tangents:
+    """Entries (rows[p], cols[p]) of dr/dq, dr/dv, dr/da at every sample, (P, N) each."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    K: np.ndarray
+    C: np.ndarray
+    M: np.ndarray
+    sparse: bool
+
+
+def _sample_tangents(system, Q, V, A, tau) -> _Tangents:
+    """dr/dq, dr/dv, dr/da at every sample on the union of their sparsity patterns."""
+    n, N = Q.shape
+    if hasattr(system, "jacobians_batch"):
+        return _batch_tangents(system.jacobians_batch(Q, V, A, tau), n, N)
+    mats = [system.jacobians(Q[:, j], V[:, j], A[:, j], float(tau[j])) for j in range(N)]
+    if not any(sp.issparse(M) for trio in mats for M in trio):
+        stack = np.asarray(mats, dtype=float)                       # (N, 3, n, n)
+        vals = stack.reshape(N, 3, n * n).transpose(1, 2, 0)
+        rows, cols = np.divmod(np.arange(n * n), n)
+        return _Tangents(rows, cols, vals[0], vals[1], vals[2], sparse=False)
+    coo = [[sp.coo_matrix(M) for M in trio] for trio in mats]
+    keys = [[c.row.astype(np.int64) * n + c.col for c in trio] for trio in coo]
+    union = np.unique(np.concatenate([k for trio in keys for k in trio]))
+    vals = np.zeros((3, union.size, N))
+    for j in range(N):
+        for t in range(3):
+            np.add.at(vals[t, :, j], np.searchsorted(union, keys[j][t]), coo[j][t].data)
+    rows, cols = np.divmod(union, n)
+    return _Tangents(rows, cols, vals[0], vals[1], vals[2], sparse=True)
+
+
+def _batch_tangents(batch, n: int, N: int) -> _Tangents:
+    """The optional batched format: an object with CSR ``indptr``, ``indices`` common to
+    all samples and data arrays ``dq``, ``dv`` (nnz, N) and ``da`` (nnz, N) or (nnz,)
+    (constant mass), as fem.model.BatchJacobians."""
+    rows = np.repeat(np.arange(n), np.diff(batch.indptr))
+    M = np.asarray(batch.da, dtype=float)
+    M = np.broadcast_to(M[:, None], (M.size, N)) if M.ndim == 1 else M
+    return _Tangents(rows, np.asarray(batch.indices), np.asarray(batch.dq, dtype=float),
+                     np.asarray(batch.dv, dtype=float), M, sparse=True)
+
+
+def _sample_residual(system, Q, V, A, tau) -> np.ndarray:
+    if hasattr(system, "residual_batch"):
+        return np.asarray(system.residual_batch(Q, V, A, tau), dtype=float)
+    return np.stack([system.residual(Q[:, j], V[:, j], A[:, j], float(tau[j]))
+                     for j in range(Q.shape[1])], axis=-1)
+
+
+def _apply(rows, cols, values, X, n_dof) -> np.ndarray:
+    """sum_p values[p, t] X[cols[p], t] into row rows[p]: sampled mat-vec, (n_dof, N)."""
+    contrib = values * X[cols]
+    scatter = sp.csr_matrix((np.ones(rows.size), (rows, np.arange(rows.size))),
+                            shape=(n_dof, rows.size))
+    return scatter @ contrib
+
+
+# --- the problem -----------------------------------------------------------------------
+@dataclass
+class HBSolution:
+    """Outcome of :meth:`HarmonicBalanceProblem.solve` (Newton at a fixed parameter)."""
+
+    x: np.ndarray
+    lam: float
+    success: bool
+    status: int
+    message: str
+    n_iter: int
+    residual_norm: float
+    step_norm: float
+
+
+class HarmonicBalanceProblem:
+    """Periodic orbits of a MechanicalSystem as an AlgebraicProblem R(x, lam) = 0.
+
+    Implements :class:`solvers.protocol.AlgebraicProblem` with the Fourier coefficients
+    (HB1) as unknowns and the projected residual (HB2) with its exact Jacobian (HB3, HB4).
+
+    Parameters
+    ----------
+    system : MechanicalSystem (dense or sparse jacobians).
+    n_harmonics : H >= 1, the harmonics of the response frequency w = Omega / p.
+    p : response period over forcing period (integer >= 1; 2 for parametric resonance).
+    parameter : the continued case field (``system.params``), "Omega" by default.
+    n_samples : N >= 4H + 1 (default :func:`default_n_samples`).
+    dof_scale : (n_dof,) typical size of each coordinate; x = coefficients / dof_scale.
+    residual_scale : (n_dof,) row weights, "auto" (1 / |diag dr/dq| at q = v = a = 0,
+        tau = 0, where nonzero: each equation then measures a displacement error, which
+        balances the axial rows of a finite-element beam, EA ~ 1e7, against the bending
+        rows) or None (ones).
+    hill : :class:`solvers.hill.HillOptions` of the stability analysis in :meth:`record`.
+    n_fine : samples of the fine grid on which :meth:`record` looks for tip maxima before
+        refining each maximum with a bounded scalar search (default max(256, 4 N)).
+    """
+
+    def __init__(self, system, n_harmonics: int = 10, p: int = 2, parameter: str = "Omega",
+                 n_samples: int | None = None, dof_scale=None, residual_scale="auto",
+                 hill: HillOptions | None = None, n_fine: int | None = None):
+        _check_int("n_harmonics", n_harmonics, 1, 200)
+        _check_int("p", p, 1, 64)
+        fields = {f.name for f in dataclasses.fields(system.params)}
+        if parameter not in fields:
+            raise ValueError(f"parameter must be a field of the system's params "
+                             f"{sorted(fields)}, got {parameter!r}")
+        H = int(n_harmonics)
+        N = default_n_samples(H) if n_samples is None else n_samples
+        _check_int("n_samples", N, 4 * H + 1, 1 << 16)
+        self.system = system
+        self.n_dof = int(system.n_dof)
+        self.p = int(p)
+        self.parameter = parameter
+        self.basis = FourierBasis(H, N)
+        self.n_harmonics = H
+        self.n_unknowns = self.n_dof * self.basis.m
+        self.dof_scale = _scale_vector("dof_scale", dof_scale, self.n_dof)
+        self.residual_scale = (self._auto_residual_scale() if isinstance(residual_scale, str)
+                               and residual_scale == "auto"
+                               else _scale_vector("residual_scale", residual_scale, self.n_dof))
+        self.hill_options = hill or HillOptions()
+        self.n_fine = max(256, 4 * N) if n_fine is None else n_fine
+        _check_int("n_fine", self.n_fine, 8, 1 << 20)
+        self._cache_key = None
+        self._cache_system = None
+        self._pattern_key = None
+        self._pattern = None
+        self._linearisation_key = None
+        self._linearisation_cache = None
+
+    # --- coordinates ---------------------------------------------------------------
+    def coefficients(self, x: np.ndarray) -> np.ndarray:
+        """Physical coefficients X (m, n_dof) of the unknowns x."""
+        return np.asarray(x, dtype=float).reshape(self.n_dof, self.basis.m).T * self.dof_scale
+
+    def unknowns(self, X: np.ndarray) -> np.ndarray:
+        """Unknowns x of physical coefficients X (m, n_dof)."""
+        X = np.asarray(X, dtype=float)
+        if X.shape != (self.basis.m, self.n_dof):
+            raise ValueError(f"X must have shape ({self.basis.m}, {self.n_dof}), got {X.shape}")
+        return (X / self.dof_scale).T.ravel()
+
+    def system_at(self, lam: float):
+        """The system with the continued parameter set to lam (the last one is cached)."""
+        lam = float(lam)
+        if self._cache_key != lam:
+            self._cache_system = self.system.with_params(**{self.parameter: lam})
+            self._cache_key = lam
+        return self._cache_system
+
+    def frequency(self, lam: float) -> float:
+        """w = Omega / p, the response frequency."""
+        return self.system_at(lam).params.Omega / self.p
+
+    def period(self, lam: float) -> float:
+        """T = p 2 pi / Omega, the response period."""
+        return 2.0 * np.pi / self.frequency(lam)
+
+    def states(self, x: np.ndarray, lam: float, n_samples: int | None = None):
+        """(tau, q, v, a) at n_samples (default N) phases of one response period."""
+        X = self.coefficients(x)
+        w = self.frequency(lam)
+        b = self.basis
+        DX = b.derivative(X, w)
+        n = b.N if n_samples is None else int(n_samples)
+        tau = 2.0 * np.pi * np.arange(n) / n / w
+        return tau, b.to_time(X, n), b.to_time(DX, n), b.to_time(b.derivative(DX, w), n)
+
+    # --- AlgebraicProblem ------------------------------------------------------------
+    def residual(self, x: np.ndarray, lam: float) -> np.ndarray:
+        """Projected residual (HB2), scaled by ``residual_scale``, shape (n_unknowns,)."""
+        tau, Q, V, A = self.states(x, lam)
+        r = _sample_residual(self.system_at(lam), Q, V, A, tau)
+        return (self.basis.from_time(r) * self.residual_scale).T.ravel()
+
+    def jacobian(self, x: np.ndarray, lam: float):
+        """(dR/dx, dR/dlam): Eq. (HB3) in the scaled unknowns and Eq. (HB4)."""
+        tau, Q, V, A = self.states(x, lam)
+        entry = self._linearisation(x, lam, (tau, Q, V, A))
+        if "J0" not in entry:
+            GK, GC, GM = entry["G"]
+            b, w = self.basis, self.frequency(lam)
+            G = GK + b.right_derivative(GC, w, 1) + b.right_derivative(GM, w, 2)
+            entry["J0"] = self._assemble(entry["tan"], G)
+        return entry["J0"], self._dR_dlam(x, lam, entry["tan"], Q, V, A)
+
+    def _linearisation(self, x, lam, states=None) -> dict:
+        """Time-domain tangents on the orbit and their Galerkin blocks G[K], G[C], G[M]
+        (and the Jacobian once assembled). The last evaluation is cached, so that
+        ``record`` (Hill) at the point the corrector just accepted reuses them."""
+        key = (np.asarray(x, dtype=float).tobytes(), float(lam))
+        if key != self._linearisation_key:
+            tau, Q, V, A = self.states(x, lam) if states is None else states
+            tan = _sample_tangents(self.system_at(lam), Q, V, A, tau)
+            b = self.basis
+            self._linearisation_cache = {
+                "tan": tan, "G": (b.galerkin(tan.K), b.galerkin(tan.C), b.galerkin(tan.M))}
+            self._linearisation_key = key
+        return self._linearisation_cache
+
+    def _dR_dlam(self, x, lam, tan: _Tangents, Q, V, A) -> np.ndarray:
+        if self.parameter == "Omega":
+            s = (_apply(tan.rows, tan.cols, tan.C, V, self.n_dof)
+                 + 2.0 * _apply(tan.rows, tan.cols, tan.M, A, self.n_dof)) / float(lam)
+            return (self.basis.from_time(s) * self.residual_scale).T.ravel()   # Eq. (HB4)
+        h = 1e-6 * max(1.0, abs(float(lam)))
+        return (self.residual(x, lam + h) - self.residual(x, lam - h)) / (2.0 * h)
+
+    def record(self, x: np.ndarray, lam: float) -> dict:
+        """Omega, the tip maxima over the orbit, Hill's multipliers, the stability flag and
+        the harmonic-tail convergence indicator of a converged point."""
+        X = self.coefficients(x)
+        system = self.system_at(lam)
+        hill = self.hill(x, lam)
+        out = {"Omega": float(system.params.Omega), self.parameter: float(lam),
+               "period": self.period(lam)}
+        out.update(self.tip_maxima(x, lam))
+        out.update(multipliers=hill.multipliers, exponents=hill.exponents,
+                   max_abs_multiplier=hill.max_abs_multiplier, stable=hill.stable,
+                   stability=classify(hill.multipliers, self.hill_options.stability_tol),
+                   hb_tail=harmonic_tail(X), n_harmonics=self.n_harmonics, p=self.p)
+        return out
+
+    # --- analysis of a solution ----------------------------------------------------
+    def hill_matrices(self, x: np.ndarray, lam: float):
+        """(J0, J1, J2) of Hill's problem (solvers.hill Eq. H1) in the scaled basis."""
+        J0, _ = self.jacobian(x, lam)
+        entry = self._linearisation(x, lam)
+        _, GC, GM = entry["G"]
+        J1 = GC + 2.0 * self.basis.right_derivative(GM, self.frequency(lam), 1)
+        return J0, self._assemble(entry["tan"], J1), self._assemble(entry["tan"], GM)
+
+    def hill(self, x: np.ndarray, lam: float) -> HillResult:
+        """Floquet exponents and multipliers over the response period by Hill's method."""
+        J0, J1, J2 = self.hill_matrices(x, lam)
+        return hill_floquet(J0, J1, J2, self.n_dof, self.n_harmonics, self.frequency(lam),
+                            self.hill_options)
+
+    def orbit(self, x: np.ndarray, lam: float, n_t: int = 256):
+        """(tau, q, v) of the orbit at n_t phases of one response period, time last."""
+        tau, Q, V, _ = self.states(x, lam, n_t)
+        return tau, Q, V
+
+    def tip_maxima(self, x: np.ndarray, lam: float) -> dict:
+        """max |w_tip|, max u_tip, max |psi_tip| over the orbit: located on the fine grid,
+        then refined by a bounded scalar search on the series (HB1) between the
+        neighbouring grid phases (xatol 1e-12 in theta)."""
+        X = self.coefficients(x)
+        system = self.system_at(lam)
+        u, w, psi = system.tip(self.basis.to_time(X, self.n_fine))
+        out = {}
+        d_theta = 2.0 * np.pi / self.n_fine
+        for name, series, index, sign in (("w_tip_max", w, 1, True), ("u_tip_max", u, 0, False),
+                                          ("psi_tip_max", psi, 2, True)):
+            f = np.abs(series) if sign else series
+            j = int(np.argmax(f))
+
+            def neg(theta, index=index, sign=sign):
+                value = system.tip(self.basis.evaluate(X, theta))[index]
+                return -(abs(value) if sign else value)
+
+            res = scipy.optimize.minimize_scalar(
+                neg, bounds=(j * d_theta - d_theta, j * d_theta + d_theta), method="bounded",
+                options={"xatol": 1e-12})
+            out[name] = float(max(f[j], -res.fun))
+        return out
+
+    # --- Newton at a fixed parameter and initial guesses --------------------------------
+    def solve(self, x0: np.ndarray, lam: float, tol: float = 1e-10,
+              max_iter: int = 30) -> HBSolution:
+        """Newton's method on R(x, lam) = 0 at fixed lam.
+
+        Converged when the correction satisfies |dx|_inf <= tol max(1, |x|_inf); a failure
+        (no convergence in max_iter, non-finite residual, singular Jacobian) returns
+        success False with the reason, the last iterate kept only for diagnosis.
+        """
+        x = np.array(x0, dtype=float)
+        step = np.inf
+        for it in range(1, max_iter + 1):
+            R = self.residual(x, lam)
+            if not np.all(np.isfinite(R)):
+                return self._failed(x, lam, it, np.inf, step, "non-finite residual")
+            J, _ = self.jacobian(x, lam)
+            try:
+                dx = linear_solve(J, -R)
+            except (np.linalg.LinAlgError, RuntimeError) as err:
+                return self._failed(x, lam, it, np.linalg.norm(R), step,
+                                    f"singular Jacobian ({err})")
+            x += dx
+            step = float(np.max(np.abs(dx)))
+            if step <= tol * max(1.0, float(np.max(np.abs(x)))):
+                res = float(np.linalg.norm(self.residual(x, lam)))
+                return HBSolution(x, float(lam), True, 0, "converged", it, res, step)
+        return self._failed(x, lam, max_iter, np.linalg.norm(self.residual(x, lam)), step,
+                            f"no convergence in {max_iter} iterations")
+
+    def _failed(self, x, lam, it, res, step, why) -> HBSolution:
+        message = (f"harmonic balance Newton failed at {self.parameter}={lam:.8g} "
+                   f"(H={self.n_harmonics}, iteration {it}): {why}; |R|={res:.3g}, "
+                   f"last |dx|={step:.3g}")
+        log.warning(message)
+        return HBSolution(x, float(lam), False, 1, message, it, float(res), float(step))
+
+    def guess_from_history(self, history, lam: float) -> np.ndarray:
+        """Unknowns x from the last response period of a time history (solvers.results
+        TimeHistory): the history is interpolated (cubic spline) at the N sample phases of
+        the last period that starts at a whole number of forcing periods (so that the
+        forcing phase matches tau = 0 of the series), then projected (HB2)."""
+        Omega = self.system_at(lam).params.Omega
+        T, T_f = self.period(lam), 2.0 * np.pi / Omega
+        tau = np.asarray(history.tau)
+        start = math.floor((tau[-1] - T) / T_f + 1e-9) * T_f
+        if start < tau[0]:
+            raise ValueError(f"the history (tau {tau[0]:.6g} to {tau[-1]:.6g}) is shorter than "
+                             f"one response period T = {T:.6g}")
+        spline = scipy.interpolate.CubicSpline(tau, history.q, axis=1)
+        samples = spline(start + self.basis.theta / self.frequency(lam))
+        return self.unknowns(self.basis.from_time(samples))
+
+    # --- assembly --------------------------------------------------------------------
+    def _assemble(self, tan: _Tangents, G: np.ndarray):
+        """Global matrix of the blocks G (P, m, m): entry (k, l) of block p sits at row
+        rows[p] m + k, column cols[p] m + l (DOF-major); scaled rows and columns."""
+        G = G * (self.residual_scale[tan.rows] * self.dof_scale[tan.cols])[:, None, None]
+        m, n = self.basis.m, self.n_dof
+        if not tan.sparse:
+            return G.reshape(n, n, m, m).transpose(0, 2, 1, 3).reshape(m * n, m * n)
+        order, indices, indptr = self._csr_pattern(tan)
+        return sp.csr_matrix((G.ravel()[order], indices, indptr), shape=(m * n, m * n))
+
+    def _csr_pattern(self, tan: _Tangents):
+        key = (tan.rows.tobytes(), tan.cols.tobytes())
+        if key != self._pattern_key:
+            m, n = self.basis.m, self.n_dof
+            harm = np.arange(m)
+            R = (tan.rows[:, None, None] * m + harm[None, :, None]) * np.ones((1, 1, m), int)
+            C = (tan.cols[:, None, None] * m + harm[None, None, :]) * np.ones((1, m, 1), int)
+            R, C = R.ravel(), C.ravel()
+            order = np.lexsort((C, R))
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(R, minlength=m * n))])
+            self._pattern = (order, C[order].astype(np.int32), indptr.astype(np.int32))
+            self._pattern_key = key
+        return self._pattern
+
+    def _auto_residual_scale(self) -> np.ndarray:
+        z = np.zeros(self.n_dof)
+        K = self.system.jacobians(z, z, z, 0.0)[0]
+        d = np.abs(K.diagonal() if sp.issparse(K) else np.diag(K))
+        return np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), 1.0)
+
+
+def harmonic_tail(X: np.ndarray, fraction: float = 0.1) -> float:
+    """Share of the oscillating response carried by the highest harmonics:
+    |X_k, k > H - ceil(fraction H)| / |X_k, k >= 1| (Frobenius norms; 0 for a constant).
+    """
+    H = (X.shape[0] - 1) // 2
+    n_top = max(1, math.ceil(fraction * H))
+    total = np.linalg.norm(X[1:])
+    return float(np.linalg.norm(X[1 + 2 * (H - n_top):]) / total) if total > 0 else 0.0
+
+
+def _check_int(name: str, value, low: int, high: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+            or not low <= value <= high:
+        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+
+
+def _scale_vector(name: str, value, n: int) -> np.ndarray:
+    if value is None:
+        return np.ones(n)
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)) or not np.all(arr > 0):
+        raise ValueError(f"{name} must be None or {n} finite positive numbers, got {value!r}")
+    return arr

@@ -1,0 +1,288 @@
+"""Hill's method: Floquet exponents of a periodic orbit from its harmonic-balance matrices.
+
+Linearising r(q, v, a, tau) = 0 about a T-periodic orbit gives the linear periodic system
+
+    M(t) y'' + C(t) y' + K(t) y = 0,    K = dr/dq, C = dr/dv, M = dr/da on the orbit.
+
+Floquet's theorem gives solutions y = exp(lambda t) p(t) with p T-periodic. Expanding p in
+the same truncated real Fourier basis as the harmonic balance (H harmonics of
+w = 2 pi / T) and projecting (Galerkin) gives Hill's quadratic eigenvalue problem
+
+    (J0 + lambda J1 + lambda^2 J2) P = 0,                                   # Eq. (H1)
+    J0 = G[K] + G[C] D + G[M] D^2,  J1 = G[C] + 2 G[M] D,  J2 = G[M],
+
+where G[.] is the Galerkin matrix of a time-varying matrix and D the derivative in
+coefficient space; J0 is exactly the harmonic-balance Jacobian. It is solved in linear
+(first-order) form A z = lambda B z, z = (P, lambda P), by shift-invert about a real shift
+sigma: the eigenvalues mu of (A - sigma B)^{-1} B give lambda = sigma + 1 / mu, and
+(A - sigma B) z = B y needs only a factorisation of Q(sigma) = J0 + sigma J1 + sigma^2 J2
+(Eq. H2 below), so the near-massless rotary DOFs of a finite-element model (J_d ~ 1e-12,
+J2 nearly singular) only send eigenvalues to mu ~ 0 instead of breaking the solve.
+
+Selection of the meaningful exponents. The truncated problem has 2 n_dof (2H + 1)
+eigenvalues: every Floquet exponent lambda appears with its copies lambda + i k w, whose
+eigenvectors are the same p(t) with its spectrum shifted by k harmonics, plus spurious
+eigenvalues of the truncation with eigenvectors piled up at the highest harmonics. Copies
+share one multiplier exp(lambda T), so one copy per exponent is kept: following Lazarus &
+Thomas (C. R. Mecanique 338, 2010, the eigenvector "symmetry" criterion, compared with the
+smallest-imaginary-part criterion by Peletan et al., Nonlinear Dyn. 72, 2013), each
+eigenvector is written in complex exponentials p = sum_k p_k exp(i k w t) and its spectral
+centroid c = sum_k k |p_k|^2 / sum_k |p_k|^2 is computed; copies have centroids that differ
+by integers. Eigenvalues are taken in order of increasing |c|, each one kept unless it is a
+copy of one already kept (equal real part, imaginary parts a nonzero multiple of w apart;
+this settles the tie of a real negative multiplier, whose two central copies a +- i w/2
+have c = +-1/2), until 2 n_dof are kept; eigenvectors with |c| > H/2 (the truncation
+artefacts) are never used. The imaginary-part criterion is not used because it fails for
+stiff systems: the axial modes of the finite-element beam have frequencies ~5e3, far
+beyond H w.
+
+Two paths (:class:`HillOptions`): "dense" computes the whole spectrum (small problems, e.g.
+the modal model), "sparse" only the ``n_eigs`` eigenvalues nearest the shift (ARPACK,
+shift-invert with a sparse LU of Q(sigma); the finite-element model), and reports, among
+the central copies found (|c| <= 1/2), the ``n_report`` of largest real part. Only central
+copies are used because the off-centre ones are less accurate: at a branch point of the
+FE trivial solution (16 elements, H = 20) the copy two harmonics away from lambda = -9e-9
+sits at Re = +5e-6, enough to flag a false instability. The central copy of an exponent
+family with imaginary part nu (mod w) lies at distance about sqrt(Re^2 + nu^2) from
+sigma = 0, so the slow, lightly damped families of the lowest modes, which decide
+stability, are among the eigenvalues nearest the shift; the heavily damped stiff families
+(axial, shear, higher bending modes of the FE model, |Re lambda| >> 1) are left out. The multipliers are exp(lambda T) over the response period T = 2 pi / w.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+log = logging.getLogger(__name__)
+
+HILL_METHODS = ("auto", "dense", "sparse")
+CENTROID_SLACK = 1e-3     # sparse path: central copies |c| <= 1/2 + slack
+SHIFT_NUDGE = 1e-3        # a singular Q(sigma) is retried at sigma + SHIFT_NUDGE w
+COPY_TOL = 1e-7           # copies: equal real parts and imaginary parts k w apart, relative
+
+
+@dataclass(frozen=True)
+class HillOptions:
+    """Options of :func:`hill_floquet` (validated on construction).
+
+    method : "dense" (whole spectrum), "sparse" (``n_eigs`` eigenvalues nearest ``shift``)
+        or "auto" (dense when the linear form has at most ``dense_max`` unknowns).
+    dense_max : the largest 2 n_dof (2H + 1) solved densely by "auto".
+    n_eigs : eigenvalues computed by the sparse path.
+    n_report : exponents reported by the sparse path: the n_report of largest real part
+        among the distinct ones found (a conjugate pair is never split), so that the
+        reported set, and the period-doubling test of solvers.continuation built on it,
+        does not change size from point to point.
+    shift : the real shift sigma of the shift-invert transform.
+    stability_tol : the orbit is unstable when the largest multiplier modulus exceeds
+        1 + stability_tol. Converged Hill multipliers of the test problems match the
+        monodromy matrix to 1e-8 (tests/test_hill.py), so 1e-6 flags only real growth.
+    """
+
+    method: str = "auto"
+    dense_max: int = 1600
+    n_eigs: int = 40
+    n_report: int = 8
+    shift: float = 0.0
+    stability_tol: float = 1e-6
+
+    def __post_init__(self):
+        if self.method not in HILL_METHODS:
+            raise ValueError(f"method must be one of {HILL_METHODS}, got {self.method!r}")
+        if not (isinstance(self.dense_max, (int, np.integer)) and self.dense_max >= 2):
+            raise ValueError(f"dense_max must be an integer >= 2, got {self.dense_max!r}")
+        if not (isinstance(self.n_eigs, (int, np.integer)) and self.n_eigs >= 1):
+            raise ValueError(f"n_eigs must be an integer >= 1, got {self.n_eigs!r}")
+        if not (isinstance(self.n_report, (int, np.integer)) and self.n_report >= 1):
+            raise ValueError(f"n_report must be an integer >= 1, got {self.n_report!r}")
+        if not np.isfinite(self.shift):
+            raise ValueError(f"shift must be a finite real number, got {self.shift!r}")
+        if not (np.isfinite(self.stability_tol) and self.stability_tol >= 0):
+            raise ValueError(f"stability_tol must be a finite number >= 0, got "
+                             f"{self.stability_tol!r}")
+
+
+@dataclass
+class HillResult:
+    """Selected Floquet exponents and multipliers of one periodic orbit.
+
+    Attributes
+    ----------
+    exponents : (n_sel,) complex, the selected exponents lambda (one copy each).
+    multipliers : (n_sel,) complex, exp(lambda T) over the response period T.
+    centroids : (n_sel,) spectral centroids of their eigenvectors (in harmonics).
+    period : T = 2 pi / w.
+    max_real_part : largest Re(lambda) used for the stability decision.
+    max_abs_multiplier : exp(max_real_part T).
+    stable : max_abs_multiplier <= 1 + stability_tol.
+    method : "dense" or "sparse"; n_computed : eigenvalues computed.
+    """
+
+    exponents: np.ndarray
+    multipliers: np.ndarray
+    centroids: np.ndarray
+    period: float
+    max_real_part: float
+    max_abs_multiplier: float
+    stable: bool
+    method: str
+    n_computed: int
+
+
+def hill_floquet(J0, J1, J2, n_dof: int, n_harmonics: int, omega: float,
+                 options: HillOptions | None = None) -> HillResult:
+    """Floquet exponents and multipliers by Hill's method, Eq. (H1).
+
+    Parameters
+    ----------
+    J0, J1, J2 : (n, n) dense or sparse, n = n_dof (2H + 1), in the DOF-major real basis
+        of solvers.hb: index i (2H + 1) + k for DOF i and basis function k of
+        [const, cos w t, sin w t, ..., cos H w t, sin H w t].
+    n_dof, n_harmonics : sizes of the basis.
+    omega : w, the fundamental frequency of the orbit (T = 2 pi / w).
+    options : :class:`HillOptions`.
+    """
+    options = options or HillOptions()
+    n = n_dof * (2 * n_harmonics + 1)
+    if J0.shape != (n, n) or J1.shape != (n, n) or J2.shape != (n, n):
+        raise ValueError(f"J0, J1, J2 must have shape ({n}, {n}) for n_dof={n_dof}, "
+                         f"H={n_harmonics}; got {J0.shape}, {J1.shape}, {J2.shape}")
+    method = options.method
+    if method == "auto":
+        method = "dense" if 2 * n <= options.dense_max else "sparse"
+    k = min(options.n_eigs, 2 * n - 2)
+    try:
+        lam, P = _spectrum(method, J0, J1, J2, options.shift, k)
+    except (RuntimeError, np.linalg.LinAlgError) as err:     # shift on an eigenvalue
+        shift = options.shift + SHIFT_NUDGE * omega
+        log.info("Hill: Q(sigma) singular at sigma=%g (%s); retrying at %g",
+                 options.shift, err, shift)
+        lam, P = _spectrum(method, J0, J1, J2, shift, k)
+    c = spectral_centroids(P, n_dof, n_harmonics)
+    resolved = np.flatnonzero(np.isfinite(lam) & (np.abs(c) <= 0.5 * n_harmonics))
+    if resolved.size == 0:
+        raise ValueError("Hill's method found no resolved eigenvalue: increase n_eigs or "
+                         "n_harmonics")
+    candidates = resolved[np.argsort(np.abs(c[resolved]), kind="stable")]
+    if method == "sparse":
+        candidates = candidates[np.abs(c[candidates]) <= 0.5 + CENTROID_SLACK]
+    chosen = _one_copy_each(lam, candidates, omega, 2 * n_dof)
+    if chosen.size == 0:
+        raise ValueError("Hill's method found no central eigenvalue among the "
+                         f"{lam.size} computed: increase n_eigs")
+    if method == "sparse":
+        chosen = _rightmost(lam, chosen, options.n_report)
+    T = 2.0 * np.pi / omega
+    order = chosen[np.argsort(-lam[chosen].real, kind="stable")]
+    max_re = float(np.max(lam[chosen].real))
+    max_mod = float(np.exp(max_re * T))
+    return HillResult(exponents=lam[order], multipliers=np.exp(lam[order] * T),
+                      centroids=c[order], period=T, max_real_part=max_re,
+                      max_abs_multiplier=max_mod,
+                      stable=bool(max_mod <= 1.0 + options.stability_tol),
+                      method=method, n_computed=int(lam.size))
+
+
+def _rightmost(lam, chosen, n_report):
+    """The n_report exponents of largest real part (largest multiplier moduli), plus the
+    conjugate partner of the last one when the cut would split a pair."""
+    order = chosen[np.argsort(-lam[chosen].real, kind="stable")]
+    keep = list(order[:n_report])
+    rest = order[n_report:]
+    if keep and rest.size and abs(lam[rest[0]] - np.conj(lam[keep[-1]])) \
+            <= COPY_TOL * max(1.0, abs(lam[keep[-1]])) and lam[keep[-1]].imag != 0:
+        keep.append(rest[0])
+    return np.asarray(keep, dtype=int)
+
+
+def _one_copy_each(lam, candidates, omega, limit):
+    """Walk ``candidates`` (ordered by |centroid|) and keep one copy of each exponent:
+    lambda_j is a copy of a kept lambda_i when Re lambda_j = Re lambda_i and
+    (Im lambda_j - Im lambda_i) / w is a nonzero integer (relative tolerance COPY_TOL).
+    This settles the tie of real negative multipliers, whose two central copies
+    a +- i w / 2 have centroids +-1/2. Stop after ``limit`` exponents."""
+    kept = []
+    for j in candidates:
+        scale = max(1.0, abs(lam[j]))
+        shift = (lam[j].imag - lam[kept].imag) / omega
+        copy = (np.abs(lam[j].real - lam[kept].real) <= COPY_TOL * scale) \
+            & (np.abs(shift - np.round(shift)) <= COPY_TOL * scale) & (np.round(shift) != 0)
+        if not np.any(copy):
+            kept.append(j)
+            if len(kept) == limit:
+                break
+    return np.asarray(kept, dtype=int)
+
+
+def spectral_centroids(P: np.ndarray, n_dof: int, n_harmonics: int) -> np.ndarray:
+    """Spectral centroid sum_k k |p_k|^2 / sum_k |p_k|^2 of each column of P.
+
+    P : (n_dof (2H + 1), n_vec) complex coefficients in the DOF-major real basis (see
+    :func:`hill_floquet`); p_{+k} = (P_cos - i P_sin) / 2, p_{-k} = (P_cos + i P_sin) / 2.
+    """
+    blocks = P.reshape(n_dof, 2 * n_harmonics + 1, -1).transpose(1, 0, 2)
+    cos, sin = blocks[1::2], blocks[2::2]
+    plus = np.sum(np.abs(cos - 1j * sin) ** 2, axis=1) / 4.0     # (H, n_vec)
+    minus = np.sum(np.abs(cos + 1j * sin) ** 2, axis=1) / 4.0
+    k = np.arange(1, n_harmonics + 1)[:, None]
+    total = np.sum(np.abs(blocks[0]) ** 2, axis=0) + np.sum(plus + minus, axis=0)
+    return np.sum(k * (plus - minus), axis=0) / np.where(total > 0, total, 1.0)
+
+
+def _shifted_operator(J0, J1, J2, sigma: float):
+    """Factorised Q(sigma) = J0 + sigma J1 + sigma^2 J2 and the two blocks of
+    (A - sigma B)^{-1} B:  z1 = -Q^{-1} ((J1 + sigma J2) y1 + J2 y2), z2 = y1 + sigma z1
+    (Eq. H2)."""
+    Q = J0 + sigma * J1 + sigma**2 * J2
+    L1 = J1 + sigma * J2
+    if sp.issparse(Q):
+        lu = spla.splu(sp.csc_matrix(Q))
+        solve = lu.solve
+    else:
+        lu_piv = scipy.linalg.lu_factor(Q, check_finite=False)
+        solve = lambda b: scipy.linalg.lu_solve(lu_piv, b, check_finite=False)  # noqa: E731
+    return solve, L1
+
+
+def _spectrum(method, J0, J1, J2, sigma, k):
+    if method == "dense":
+        return _dense_spectrum(J0, J1, J2, sigma)
+    return _sparse_spectrum(J0, J1, J2, sigma, k)
+
+
+def _dense_spectrum(J0, J1, J2, sigma):
+    J0, J1, J2 = (_dense(J) for J in (J0, J1, J2))
+    n = J0.shape[0]
+    solve, L1 = _shifted_operator(J0, J1, J2, sigma)
+    z1 = -solve(np.hstack([L1, J2]))                              # Eq. (H2) on identity
+    z2 = np.hstack([np.eye(n), np.zeros((n, n))]) + sigma * z1
+    mu, Z = scipy.linalg.eig(np.vstack([z1, z2]), check_finite=False)
+    with np.errstate(divide="ignore"):
+        lam = np.where(np.abs(mu) > 0, sigma + 1.0 / mu, np.inf)
+    return lam, Z[:n]
+
+
+def _sparse_spectrum(J0, J1, J2, sigma, k):
+    J0, J1, J2 = (sp.csr_matrix(J) for J in (J0, J1, J2))
+    n = J0.shape[0]
+    solve, L1 = _shifted_operator(J0, J1, J2, sigma)
+
+    def matvec(y):
+        y = np.asarray(y).ravel()
+        y1, y2 = y[:n], y[n:]
+        z1 = -solve(L1 @ y1 + J2 @ y2)
+        return np.concatenate([z1, y1 + sigma * z1])
+
+    op = spla.LinearOperator((2 * n, 2 * n), matvec=matvec, dtype=float)
+    v0 = np.ones(2 * n) / np.sqrt(2 * n)             # deterministic start vector
+    mu, Z = spla.eigs(op, k=k, which="LM", v0=v0, tol=1e-12)
+    return sigma + 1.0 / mu, Z[:n]
+
+
+def _dense(J) -> np.ndarray:
+    return J.toarray() if sp.issparse(J) else np.asarray(J)

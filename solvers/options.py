@@ -1,0 +1,170 @@
+"""Frozen, validated option records of the periodic-orbit and continuation solvers.
+
+Problem, algorithm and options are separate (DESIGN.md, convention 4): a
+:class:`~solvers.shooting.ShootingProblem` takes a :class:`ShootingOptions`,
+:func:`~solvers.continuation.continuation` takes a :class:`ContinuationOptions`. Every
+field is checked on construction; a bad value raises ``ValueError`` naming the field, the
+allowed range and the value received.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+#: Kinds of special points the continuation engine knows (fold, branch point,
+#: period doubling).
+SPECIAL_KINDS = ("fold", "BP", "PD")
+
+
+def _number(name: str, value, low: float = -math.inf, high: float = math.inf,
+            low_open: bool = False, allow_inf: bool = False) -> None:
+    lo = "(" if low_open else "["
+    allowed = f"{lo}{low}, {high}]"
+    ok_type = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if not ok_type or math.isnan(value) or (math.isinf(value) and not allow_inf):
+        raise ValueError(f"{name} must be a {'' if allow_inf else 'finite '}number in "
+                         f"{allowed}, got {value!r}")
+    if value < low or value > high or (low_open and value == low):
+        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+
+
+def _integer(name: str, value, low: int, high: int | None = None) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low \
+            or (high is not None and value > high):
+        allowed = f"[{low}, {'inf' if high is None else high}]"
+        raise ValueError(f"{name} must be an integer in {allowed}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class ShootingOptions:
+    """Discretisation of the periodic-orbit (shooting) problem.
+
+    Parameters
+    ----------
+    steps_per_period : fixed Gauss-Legendre steps per forcing period 2 pi / Omega; an
+        orbit of period p 2 pi / Omega uses p * steps_per_period steps. Integer >= 4.
+    stages : Gauss-Legendre stages s in {1, 2, 3} (order 2 s, A-stable, symplectic).
+    newton_tol : the stage Newton iteration of every step stops when the update of the
+        stage displacements h^2 dA is below newton_tol * max(1, |q|) and that of the
+        stage velocities h dA below newton_tol * max(1, |v|). In (0, 1e-4].
+    max_newton : stage Newton iterations per step, integer >= 1.
+    n_sub : samples per step of the cubic-Hermite dense output used for the tip maxima
+        of :meth:`~solvers.shooting.ShootingProblem.record`, integer >= 1.
+    stability_tol : multipliers within this distance of the unit circle are reported as
+        ``marginal`` (see :func:`solvers.floquet.classify`). In [0, 0.1].
+    check_multipliers : when True, ``record`` also integrates with the step halved and
+        reports the change of the multipliers as ``multiplier_error``.
+    fd_step : relative step of the central difference dr/dlam for parameters other
+        than Omega (exact up to round-off when r is affine in the parameter, as it is
+        in a_x, Gamma, c_d and eta_d). In (0, 1e-2].
+    """
+
+    steps_per_period: int = 64
+    stages: int = 2
+    newton_tol: float = 1e-12
+    max_newton: int = 12
+    n_sub: int = 8
+    stability_tol: float = 1e-6
+    check_multipliers: bool = False
+    fd_step: float = 1e-6
+
+    def __post_init__(self):
+        _integer("steps_per_period", self.steps_per_period, 4)
+        _integer("stages", self.stages, 1, 3)
+        _number("newton_tol", self.newton_tol, 0.0, 1e-4, low_open=True)
+        _integer("max_newton", self.max_newton, 1)
+        _integer("n_sub", self.n_sub, 1)
+        _number("stability_tol", self.stability_tol, 0.0, 0.1)
+        _number("fd_step", self.fd_step, 0.0, 1e-2, low_open=True)
+        if not isinstance(self.check_multipliers, bool):
+            raise ValueError(f"check_multipliers must be True or False, "
+                             f"got {self.check_multipliers!r}")
+
+
+@dataclass(frozen=True)
+class ContinuationOptions:
+    """Pseudo-arclength continuation (Keller) with step control and event location.
+
+    Arclength is measured in scaled unknowns z = (x / x_scale, lam / lam_scale).
+
+    Parameters
+    ----------
+    ds, ds_min, ds_max : initial, smallest and largest arclength step,
+        0 < ds_min <= ds <= ds_max.
+    max_steps : accepted continuation steps before the run ends (integer >= 1).
+    newton_tol : a corrector iterate z is accepted when its Newton update is below
+        newton_tol * (1 + |z|) (max norm) ...
+    residual_tol : ... and max |R(x, lam)| <= residual_tol at z itself (no unevaluated
+        point is ever accepted).
+    max_newton : corrector iterations before the step is halved.
+    fast_newton : a step that converged in at most this many iterations lets the next
+        one grow by ``grow``.
+    grow, shrink : step factors, grow >= 1 and 0 < shrink < 1.
+    max_angle : largest angle (rad) between consecutive unit tangents; a step turning
+        more is rejected and halved (guards against jumping between branches).
+    lam_min, lam_max : the run ends at these parameter bounds (the last point is placed
+        on the bound).
+    direction : +1 or -1, the sign of dlam/ds at the start when the tangent has a lam
+        component (ignored when an initial tangent is given).
+    x_scale, lam_scale : scales of the unknowns (a float, or a tuple of floats for
+        x_scale) and of the parameter, > 0.
+    detect : kinds of special points to detect and locate, a subset of
+        ("fold", "BP", "PD"); "PD" needs ``record`` to return ``multipliers``.
+    stop_on : kinds that end the run once located.
+    locate_tol : arclength tolerance of the Brent location of special points, > 0.
+    max_locate : Brent iterations per special point.
+    """
+
+    ds: float = 0.02
+    ds_min: float = 1e-6
+    ds_max: float = 0.2
+    max_steps: int = 500
+    newton_tol: float = 1e-9
+    residual_tol: float = 1e-9
+    max_newton: int = 8
+    fast_newton: int = 3
+    grow: float = 1.5
+    shrink: float = 0.5
+    max_angle: float = 0.6
+    lam_min: float = -math.inf
+    lam_max: float = math.inf
+    direction: int = 1
+    x_scale: float | tuple = 1.0
+    lam_scale: float = 1.0
+    detect: tuple = SPECIAL_KINDS
+    stop_on: tuple = ()
+    locate_tol: float = 1e-10
+    max_locate: int = 60
+
+    def __post_init__(self):
+        _number("ds_min", self.ds_min, 0.0, low_open=True)
+        _number("ds_max", self.ds_max, self.ds_min)
+        _number("ds", self.ds, self.ds_min, self.ds_max)
+        _integer("max_steps", self.max_steps, 1)
+        _number("newton_tol", self.newton_tol, 0.0, 1e-2, low_open=True)
+        _number("residual_tol", self.residual_tol, 0.0, low_open=True)
+        _integer("max_newton", self.max_newton, 1)
+        _integer("fast_newton", self.fast_newton, 0)
+        _number("grow", self.grow, 1.0, 10.0)
+        _number("shrink", self.shrink, 0.0, 1.0, low_open=True)
+        if self.shrink >= 1.0:
+            raise ValueError(f"shrink must lie in (0, 1), got {self.shrink!r}")
+        _number("max_angle", self.max_angle, 0.0, math.pi, low_open=True)
+        _number("lam_min", self.lam_min, allow_inf=True)
+        _number("lam_max", self.lam_max, allow_inf=True)
+        if not self.lam_min < self.lam_max:
+            raise ValueError(f"lam_min must be below lam_max, got lam_min={self.lam_min!r}, "
+                             f"lam_max={self.lam_max!r}")
+        if self.direction not in (1, -1) or isinstance(self.direction, bool):
+            raise ValueError(f"direction must be +1 or -1, got {self.direction!r}")
+        scales = self.x_scale if isinstance(self.x_scale, tuple) else (self.x_scale,)
+        for value in scales:
+            _number("x_scale", value, 0.0, low_open=True)
+        _number("lam_scale", self.lam_scale, 0.0, low_open=True)
+        for name in ("detect", "stop_on"):
+            kinds = getattr(self, name)
+            if not isinstance(kinds, tuple) or not set(kinds) <= set(SPECIAL_KINDS):
+                raise ValueError(f"{name} must be a tuple of kinds from {SPECIAL_KINDS}, "
+                                 f"got {kinds!r}")
+        _number("locate_tol", self.locate_tol, 0.0, low_open=True)
+        _integer("max_locate", self.max_locate, 1)

@@ -1,0 +1,483 @@
+"""Periodic orbits by single shooting with an implicit Gauss-Legendre Runge-Kutta flow.
+
+For a MechanicalSystem r(q, v, a, tau) = M(q) a + f(q, v, tau) = 0 forced with period
+2 pi / Omega, a periodic orbit of period T = p 2 pi / Omega starting at tau0 solves
+
+    R(x, lam) = phi_T(x; lam) - x = 0,     x = (q(tau0), v(tau0)),
+
+where phi_T is the discrete flow over T of the s-stage Gauss-Legendre method (order 2 s,
+A-stable, symplectic; Hairer, Norsett & Wanner, Solving ODEs I, Sect. II.7) applied to
+y = (q, v), y' = (v, a). The stage unknowns are the accelerations A_i: with the Butcher
+matrix (a_ij), nodes c_i and weights b_i,
+
+    V_i = v0 + h sum_j a_ij A_j,   Q_i = q0 + c_i h v0 + h^2 sum_j (a^2)_ij A_j,
+    r(Q_i, V_i, A_i, tau0 + c_i h) = 0,                                      (GL)
+    v1 = v0 + h sum_i b_i A_i,     q1 = q0 + h v0 + h^2 sum_j (b^T a)_j A_j,
+
+solved by Newton with the matrix W_ij = h^2 (a^2)_ij K_i + h a_ij C_i + delta_ij M_i
+(K, C, M = dr/dq, dr/dv, dr/da at stage i). Differentiating (GL) gives the exact step
+sensitivity dA/d(q0, v0, lam) = -W^-1 dG/d(q0, v0, lam) from the same matrix, so
+dR/dx = Phi - I (Phi the monodromy matrix, whose eigenvalues are the Floquet
+multipliers) and dR/dlam come with every residual.
+
+The step count is fixed (scaled time): when lam is Omega, h = T / n depends on Omega
+and the forcing phase Omega tau at every stage is unchanged, so dR/dOmega is the
+derivative through h alone (this assumes, as every model here satisfies, that Omega
+enters the residual only through the phase Omega tau). Other parameters enter through
+a central difference of r at the stages (exact to round-off for residuals affine in the
+parameter, like a_x, Gamma, c_d, eta_d of the modal model).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.polynomial.polynomial as npoly
+import scipy.sparse as sp
+
+from solvers.floquet import classify, multiplier_distance, multipliers
+from solvers import _shooting_kernels as _kernels
+from solvers.linalg import combine, factorize, linear_solve, to_dense
+from solvers.options import ShootingOptions
+from solvers.results import PeriodicOrbit
+
+log = logging.getLogger(__name__)
+
+_MODEL_CACHE = 8
+#: Largest number of stored stage sensitivities (floats) kept for warm starts.
+_MAX_STORED_SENSITIVITY = 4_000_000
+
+
+class ShootingError(ArithmeticError):
+    """The stage Newton iteration of a step failed; the message says where and why."""
+
+
+@dataclass(frozen=True)
+class GaussLegendre:
+    """Butcher tableau of the s-stage Gauss-Legendre method.
+
+    a : (s, s), b : (s,), c : (s,); a2 = a @ a and ba = b @ a enter the position
+    update; extrapolate[i, j] = l_j(1 + c_i) continues the stage accelerations (the
+    Lagrange polynomial through the A_j at c_j) to the next step's nodes.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    a2: np.ndarray
+    ba: np.ndarray
+    extrapolate: np.ndarray
+
+    @property
+    def stages(self) -> int:
+        return self.b.size
+
+
+def gauss_legendre(stages: int) -> GaussLegendre:
+    """The s-stage Gauss-Legendre tableau: c_i the roots of the shifted Legendre
+    polynomial P_s(2c - 1), a_ij = int_0^{c_i} l_j, b_j = int_0^1 l_j."""
+    if stages not in (1, 2, 3):
+        raise ValueError(f"stages must be 1, 2 or 3, got {stages!r}")
+    x, _ = np.polynomial.legendre.leggauss(stages)
+    c = 0.5 * (x + 1.0)
+    a = np.empty((stages, stages))
+    b = np.empty(stages)
+    extrapolate = np.empty((stages, stages))
+    for j in range(stages):
+        others = np.delete(c, j)
+        ell = npoly.polyfromroots(others) / np.prod(c[j] - others)
+        integral = npoly.polyint(ell)
+        a[:, j] = npoly.polyval(c, integral) - npoly.polyval(0.0, integral)
+        b[j] = npoly.polyval(1.0, integral) - npoly.polyval(0.0, integral)
+        extrapolate[:, j] = npoly.polyval(1.0 + c, ell)
+    return GaussLegendre(a, b, c, a @ a, b @ a, extrapolate)
+
+
+@dataclass
+class _Flow:
+    """One integration over the period: end state, sensitivities, samples."""
+
+    y: np.ndarray          # (2n,) state at tau0 + T
+    Z: np.ndarray          # (2n, 2n + 1): [d y / d x | d y / d lam]
+    Y: np.ndarray          # (2n, n_steps + 1) states at the step points
+    stages: np.ndarray     # (n_steps, s, n) converged stage accelerations
+    h: float
+    n_newton: int
+
+
+class ShootingProblem:
+    """Periodic orbits of period p 2 pi / Omega as an AlgebraicProblem R(x, lam) = 0.
+
+    Parameters
+    ----------
+    system : MechanicalSystem (solvers.protocol), forced with period 2 pi / Omega.
+    p : the orbit period in forcing periods (2 for the subharmonic parametric response).
+    parameter : name of the continued field of ``system.params`` ("Omega", "a_x", ...).
+    options : ShootingOptions (or its fields as keyword arguments).
+    tau0 : phase of the orbit start (the forcing fixes the phase: x = (q, v) at tau0).
+
+    Notes
+    -----
+    Implements solvers.protocol.AlgebraicProblem with ``n_unknowns = 2 n_dof``. One
+    integration yields residual and Jacobian together; the last one is cached, so
+    ``residual``, ``jacobian``, ``monodromy`` and ``record`` at the same (x, lam) cost one
+    flow. The converged stages of the previous flow warm-start the next (their effect on
+    the result is below ``newton_tol``). ``counters`` accumulates the work done.
+    A failed stage Newton iteration raises :class:`ShootingError` (an ArithmeticError).
+    The sensitivities use the Newton matrix of the last stage iteration, exact up to the
+    stage tolerance.
+    """
+
+    def __init__(self, system, p: int = 2, parameter: str = "Omega",
+                 options: ShootingOptions | None = None, tau0: float = 0.0, **kw):
+        if isinstance(p, bool) or not isinstance(p, int) or p < 1:
+            raise ValueError(f"p (orbit period in forcing periods) must be an integer >= 1, "
+                             f"got {p!r}")
+        if not hasattr(system.params, parameter):
+            raise ValueError(f"parameter must be a field of the system's params, got "
+                             f"{parameter!r}")
+        if not math.isfinite(tau0):
+            raise ValueError(f"tau0 must be a finite number, got {tau0!r}")
+        self.system = system
+        self.p = p
+        self.parameter = parameter
+        self.options = options or ShootingOptions(**kw)
+        self.tau0 = float(tau0)
+        self.n_dof = int(system.n_dof)
+        self.n_unknowns = 2 * self.n_dof
+        self.n_steps = p * self.options.steps_per_period
+        self._tableau = gauss_legendre(self.options.stages)
+        self._systems: OrderedDict = OrderedDict()
+        self._cache: tuple | None = None
+        self._warm: dict = {}
+        self.counters = {"flows": 0, "steps": 0, "stage_newton": 0, "model_calls": 0,
+                         "flow_time": 0.0}
+
+    # --- construction ---------------------------------------------------------------
+    def period_doubled(self) -> "ShootingProblem":
+        """The same problem for orbits of twice the period (branch switching at a PD)."""
+        return ShootingProblem(self.system, 2 * self.p, self.parameter, self.options,
+                               self.tau0)
+
+    def system_at(self, lam: float):
+        """The system with ``parameter = lam`` (cached)."""
+        lam = float(lam)
+        if getattr(self.system.params, self.parameter) == lam:
+            return self.system
+        if lam not in self._systems:
+            self._systems[lam] = self.system.with_params(**{self.parameter: lam})
+            if len(self._systems) > _MODEL_CACHE:
+                self._systems.popitem(last=False)
+        return self._systems[lam]
+
+    def period(self, lam: float) -> float:
+        return self.p * self.system_at(lam).forcing_period
+
+    # --- AlgebraicProblem -------------------------------------------------------------
+    def residual(self, x: np.ndarray, lam: float) -> np.ndarray:
+        """R(x, lam) = phi_T(x) - x, shape (2 n_dof,)."""
+        return self._evaluate(x, lam).y - np.asarray(x, dtype=float)
+
+    def jacobian(self, x: np.ndarray, lam: float):
+        """(dR/dx = Phi - I, dR/dlam), exact derivatives of the discrete flow."""
+        flow = self._evaluate(x, lam)
+        n2 = self.n_unknowns
+        return flow.Z[:, :n2] - np.eye(n2), flow.Z[:, n2].copy()
+
+    def monodromy(self, x: np.ndarray, lam: float, n_steps: int | None = None) -> np.ndarray:
+        """Phi = d phi_T / d x, (2 n_dof, 2 n_dof)."""
+        return self._evaluate(x, lam, n_steps).Z[:, :self.n_unknowns].copy()
+
+    def record(self, x: np.ndarray, lam: float) -> dict:
+        """Omega, the parameter, period, tip maxima over the orbit, Floquet multipliers,
+        stability and the orbit at the step points (``orbit_tau``, ``orbit_q``,
+        ``orbit_v``; time on the last axis)."""
+        flow = self._evaluate(x, lam)
+        system = self.system_at(lam)
+        mu = multipliers(flow.Z[:, :self.n_unknowns])
+        radius = float(np.max(np.abs(mu)))
+        out = {"Omega": float(system.params.Omega), self.parameter: float(lam),
+               "period": self.period(lam)}
+        out.update(self._tip_maxima(system, flow))
+        out.update(multipliers=mu, max_abs_multiplier=radius, stable=radius < 1.0,
+                   stability=classify(mu, self.options.stability_tol))
+        if self.options.check_multipliers:
+            out["multiplier_error"] = self.multiplier_error(x, lam)
+        n = self.n_dof
+        out.update(orbit_tau=self.tau0 + flow.h * np.arange(self.n_steps + 1),
+                   orbit_q=flow.Y[:n].copy(), orbit_v=flow.Y[n:].copy())
+        return out
+
+    def multiplier_error(self, x: np.ndarray, lam: float) -> float:
+        """Estimated error of the multipliers at (x, lam): their change when the step is
+        halved times 2^(2 s) / (2^(2 s) - 1) (Richardson, the method is of order 2 s)."""
+        mu = multipliers(self.monodromy(x, lam))
+        mu_fine = multipliers(self.monodromy(x, lam, 2 * self.n_steps))
+        order = 2 ** (2 * self.options.stages)
+        return multiplier_distance(mu, mu_fine) * order / (order - 1)
+
+    def orbit(self, x: np.ndarray, lam: float) -> PeriodicOrbit:
+        """The orbit through x with multipliers and densely sampled tip histories."""
+        flow = self._evaluate(x, lam)
+        system = self.system_at(lam)
+        rec = self.record(x, lam)
+        tau_d, Q_d = self._dense(flow)
+        u, w, psi = (np.asarray(t) for t in system.tip(Q_d))
+        n = self.n_dof
+        return PeriodicOrbit(
+            tau=rec["orbit_tau"], q=flow.Y[:n].copy(), v=flow.Y[n:].copy(),
+            period=rec["period"], parameter=self.parameter, lam=float(lam),
+            Omega=rec["Omega"], multipliers=rec["multipliers"], stable=rec["stable"],
+            stability=rec["stability"], tau_dense=tau_d, u_tip=u, w_tip=w, psi_tip=psi,
+            meta={"p": self.p, "n_steps": self.n_steps, "stages": self.options.stages})
+
+    # --- the flow -----------------------------------------------------------------------
+    def _evaluate(self, x, lam, n_steps=None) -> _Flow:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n_unknowns,):
+            raise ValueError(f"x must have shape ({self.n_unknowns},), got {x.shape}")
+        n_steps = self.n_steps if n_steps is None else n_steps
+        key = (x.tobytes(), float(lam), n_steps)
+        if self._cache is not None and self._cache[0] == key:
+            return self._cache[1]
+        start = time.perf_counter()
+        flow = self._flow(x, float(lam), n_steps)
+        self.counters["flows"] += 1
+        self.counters["steps"] += n_steps
+        self.counters["stage_newton"] += flow.n_newton
+        self.counters["flow_time"] += time.perf_counter() - start
+        self._cache = (key, flow)
+        return flow
+
+    def _flow(self, x: np.ndarray, lam: float, n_steps: int) -> _Flow:
+        n, tab = self.n_dof, self._tableau
+        system = self.system_at(lam)
+        h = self.period(lam) / n_steps
+        dr_dlam = self._parameter_derivative(lam)
+        q, v = x[:n].copy(), x[n:].copy()
+        Z = np.zeros((2 * n, 2 * n + 1))
+        Z[:, :2 * n] = np.eye(2 * n)
+        Y = np.empty((2 * n, n_steps + 1))
+        Y[:, 0] = x
+        stages = np.empty((n_steps, tab.stages, n))
+        keep_sensitivity = n_steps * tab.stages * n * (2 * n + 1) <= _MAX_STORED_SENSITIVITY
+        sensitivity = np.empty((n_steps, tab.stages * n, 2 * n + 1)) if keep_sensitivity \
+            else None
+        warm = self._warm.get(n_steps)
+        n_newton = 0
+        A = None
+        for k in range(n_steps):
+            tau = self.tau0 + k * h
+            guesses = self._stage_guesses(system, Y[:, k], tau, A, warm, k, lam)
+            A, stage, its = self._solve_step(system, q, v, tau, h, guesses, lam)
+            n_newton += its
+            E, dA = self._step_derivative(q, v, tau, h, A, stage, dr_dlam, lam)
+            Z = _kernels.propagate(E, Z)
+            q, v = (q + h * v + h * h * (tab.ba @ A), v + h * (tab.b @ A))
+            Y[:n, k + 1], Y[n:, k + 1] = q, v
+            stages[k] = A
+            if keep_sensitivity:
+                sensitivity[k] = dA
+        self._warm[n_steps] = (stages, sensitivity, Y, lam)
+        return _Flow(Y[:, -1].copy(), Z, Y, stages, h, n_newton)
+
+    def _stage_guesses(self, system, y, tau, A_prev, warm, k, lam) -> list:
+        """Initial stage accelerations to try, best first: the previous flow's stages
+        of step k corrected to first order for the change of the step's start state and
+        of lam (their sensitivity is known), then the extrapolation of the previous
+        step (or the consistent acceleration at the start)."""
+        tab, n = self._tableau, self.n_dof
+        guesses = []
+        if warm is not None:
+            stages, sensitivity, Y_old, lam_old = warm
+            guess = stages[k].copy()
+            if sensitivity is not None:
+                delta = np.append(y - Y_old[:, k], lam - lam_old)
+                guess += (sensitivity[k] @ delta).reshape(tab.stages, n)
+            guesses.append(guess)
+        if A_prev is not None:
+            guesses.append(tab.extrapolate @ A_prev)
+        else:
+            zero = np.zeros(n)
+            r, (_, _, M) = _residual_and_jacobians(system, y[:n], y[n:], zero, tau)
+            self.counters["model_calls"] += 1
+            guesses.append(np.tile(-linear_solve(M, r), (tab.stages, 1)))
+        return guesses
+
+    def _solve_step(self, system, q, v, tau, h, guesses, lam):
+        failure = ""
+        for A in guesses:
+            out = _stage_newton(system, q, v, tau, h, self._tableau, A,
+                                self.options.newton_tol, self.options.max_newton)
+            self.counters["model_calls"] += out[2] * self._tableau.stages
+            if out[1] is not None:
+                return out[:3]
+            failure = out[3]
+        raise ShootingError(f"stage Newton iteration failed at tau={tau:.6g} (step size "
+                            f"{h:.3g}) with {self.parameter}={lam:.10g}: {failure}")
+
+    def _parameter_derivative(self, lam: float):
+        """Callable (Q, V, A, tau) -> dr/dlam, or None when lam is Omega (handled through
+        the step size, see the module docstring)."""
+        if self.parameter == "Omega":
+            return None
+        delta = self.options.fd_step * max(1.0, abs(lam))
+        plus, minus = self.system_at(lam + delta), self.system_at(lam - delta)
+
+        def dr_dlam(Q, V, A, tau):
+            self.counters["model_calls"] += 2
+            return (plus.residual(Q, V, A, tau) - minus.residual(Q, V, A, tau)) / (2 * delta)
+
+        return dr_dlam
+
+    def _step_derivative(self, q0, v0, tau, h, A, stage: "_StageMatrix", dr_dlam, lam):
+        """(E, dA): E = d(q1, v1) / d(q0, v0, lam), shape (2n, 2n + 1), from
+        differentiating (GL), and dA = -W^-1 dG/d(q0, v0, lam), (s n, 2n + 1), the stage
+        sensitivity through the factorised stage Newton matrix W."""
+        tab = self._tableau
+        if dr_dlam is None:
+            dG, dh_dlam = np.zeros(A.shape), -h / lam
+        else:
+            Q, V = _stage_states(q0, v0, h, tab, A)
+            dG = np.array([dr_dlam(Q[i], V[i], A[i], tau + tab.c[i] * h)
+                           for i in range(tab.stages)])
+            dh_dlam = 0.0
+        Ks, Cs = stage.dense_stiffness_damping()
+        B = _kernels.sensitivity_rhs(Ks, Cs, A, v0, h, tab.c, tab.a, tab.a2, dG, dh_dlam)
+        dA = -stage.solve(B)
+        return _kernels.step_matrix(dA, A, v0, h, tab.b, tab.ba, dh_dlam), dA
+
+    # --- samples ------------------------------------------------------------------------
+    def _dense(self, flow: _Flow):
+        """Cubic-Hermite samples of q, n_sub per step (fourth-order accurate)."""
+        n, n_sub, h = self.n_dof, self.options.n_sub, flow.h
+        theta = np.arange(n_sub) / n_sub
+        h00 = 2 * theta**3 - 3 * theta**2 + 1
+        h10 = theta**3 - 2 * theta**2 + theta
+        h01 = -2 * theta**3 + 3 * theta**2
+        h11 = theta**3 - theta**2
+        q, v = flow.Y[:n], flow.Y[n:]
+        Q = (q[:, :-1, None] * h00 + h * v[:, :-1, None] * h10 + q[:, 1:, None] * h01
+             + h * v[:, 1:, None] * h11).reshape(n, -1)
+        Q = np.concatenate([Q, q[:, -1:]], axis=1)
+        tau = self.tau0 + h * (np.arange(Q.shape[1]) / n_sub)
+        return tau, Q
+
+    def _tip_maxima(self, system, flow: _Flow) -> dict:
+        """max |w_tip|, max u_tip, max |psi_tip| over the dense samples of the orbit,
+        each refined by the parabola through the largest sample and its neighbours."""
+        _, Q = self._dense(flow)
+        u, w, psi = (np.asarray(t, dtype=float) for t in system.tip(Q))
+        return {"w_tip_max": _periodic_peak(np.abs(w)), "u_tip_max": _periodic_peak(u),
+                "psi_tip_max": _periodic_peak(np.abs(psi))}
+
+
+def _periodic_peak(values: np.ndarray) -> float:
+    """Maximum of a smooth periodic signal sampled over one period (last sample = first):
+    the vertex of the parabola through the largest sample and its two neighbours (error
+    O(spacing^4) for a smooth peak instead of O(spacing^2))."""
+    samples = values[:-1]
+    i = int(np.argmax(samples))
+    y0, y1, y2 = samples[i - 1], samples[i], samples[(i + 1) % samples.size]
+    curvature = y0 - 2.0 * y1 + y2
+    if curvature >= 0.0:                      # a kink (|.| through zero) or flat: no fit
+        return float(y1)
+    return float(y1 - (y0 - y2) ** 2 / (8.0 * curvature))
+
+
+def _residual_and_jacobians(system, q, v, a, tau):
+    """(r, (K, C, M)) through the optional one-call protocol method when present."""
+    both = getattr(system, "residual_and_jacobians", None)
+    if both is not None:
+        return both(q, v, a, tau)
+    return system.residual(q, v, a, tau), system.jacobians(q, v, a, tau)
+
+
+def _stage_states(q0, v0, h, tab: GaussLegendre, A):
+    """Stage positions and velocities (GL) from the stage accelerations A, (s, n)."""
+    V = v0 + h * (tab.a @ A)
+    Q = q0 + h * tab.c[:, None] * v0 + h * h * (tab.a2 @ A)
+    return Q, V
+
+
+class _StageMatrix:
+    """The factorised Newton matrix W of the stage equations (GL) and the stage
+    Jacobians it was built from: numba LU for dense models, SuperLU for sparse ones."""
+
+    def __init__(self, jac, h, tab: GaussLegendre):
+        self._jac = jac
+        if isinstance(jac, tuple):                  # dense (s, n, n) stacks
+            LU, piv = _kernels.factor_newton_matrix(*jac, h, tab.a, tab.a2)
+            self._solve = lambda B: _kernels.lu_solve(LU, piv, B)
+            return
+        s = tab.stages
+        blocks = [[combine((tab.a2[i, j] * h * h, jac[i][0]), (tab.a[i, j] * h, jac[i][1]),
+                           *([(1.0, jac[i][2])] if i == j else [])) for j in range(s)]
+                  for i in range(s)]
+        self._solve = factorize(sp.bmat(blocks, format="csc"))
+
+    def solve(self, B: np.ndarray) -> np.ndarray:
+        """W^-1 B for B of shape (s n,) or (s n, k); the result is (s n, k)."""
+        return np.asarray(self._solve(np.ascontiguousarray(B))).reshape(B.shape[0], -1)
+
+    def dense_stiffness_damping(self):
+        """(s, n, n) stacks of dr/dq and dr/dv at the stages."""
+        if isinstance(self._jac, tuple):
+            return self._jac[0], self._jac[1]
+        return tuple(np.stack([to_dense(J[k]) for J in self._jac]) for k in range(2))
+
+
+def _stage_jacobians(system, Q, V, A, taus):
+    """Stage residuals G (s, n) and Jacobians: dense (s, n, n) stacks (Ks, Cs, Ms), or a
+    list of per-stage (K, C, M) when the model returns sparse matrices."""
+    s, n = A.shape
+    G = np.empty((s, n))
+    stacks = None
+    jac = []
+    for i in range(s):
+        G[i], J = _residual_and_jacobians(system, Q[i], V[i], A[i], taus[i])
+        if sp.issparse(J[0]):
+            jac.append(J)
+            continue
+        if stacks is None:
+            stacks = tuple(np.empty((s, n, n)) for _ in range(3))
+        for stack, block in zip(stacks, J):
+            stack[i] = block
+    return G, (stacks if stacks is not None else jac)
+
+
+def _stage_newton(system, q0, v0, tau, h, tab: GaussLegendre, A, tol, max_newton):
+    """Newton on the stage equations (GL).
+
+    Convergence (Hairer & Wanner, Solving ODEs II, Sect. IV.8): with the update norm d_k
+    and the rate theta = d_k / d_{k-1}, stop when d_k <= tol or
+    theta / (1 - theta) d_k <= tol, both measured as h^2 |dA| against
+    tol * max(1, |q0|) and h |dA| against tol * max(1, |v0|).
+    Returns (A, stage, iterations, message): ``stage`` is the _StageMatrix of the last
+    iteration; on failure it is None and ``message`` says why.
+    """
+    s, n = A.shape
+    scale = min(tol * max(1.0, float(np.max(np.abs(q0)))) / (h * h),
+                tol * max(1.0, float(np.max(np.abs(v0)))) / h)
+    taus = tau + tab.c * h
+    step = previous = math.inf
+    for it in range(1, max_newton + 1):
+        Q, V = _stage_states(q0, v0, h, tab, A)
+        G, jac = _stage_jacobians(system, Q, V, A, taus)
+        if not np.all(np.isfinite(G)):
+            return A, None, it, "non-finite stage residual"
+        stage = _StageMatrix(jac, h, tab)
+        dA = -stage.solve(G.ravel()).reshape(s, n)
+        if not np.all(np.isfinite(dA)):
+            return A, None, it, "singular stage Newton matrix"
+        A = A + dA
+        previous, step = step, float(np.max(np.abs(dA)))
+        theta = step / previous if it > 1 else 1.0
+        if step <= scale or (theta < 0.5 and theta / (1.0 - theta) * step <= scale):
+            return A, stage, it, ""
+    return A, None, max_newton, (f"no convergence in {max_newton} iterations, last "
+                                 f"update of the stage accelerations {step:.3g}")

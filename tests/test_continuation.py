@@ -1,0 +1,261 @@
+"""Pseudo-arclength continuation: folds, branch points, period doublings, switching,
+failure reporting and saved branches, on problems with known answers."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.optimize
+
+from solvers.continuation import continuation, switch_at_branch_point, switch_at_period_doubling
+from solvers.floquet import monodromy_linear, multipliers, nearest_multiplier
+from solvers.options import ContinuationOptions
+from solvers.results import Branch
+from solvers.shooting import ShootingProblem
+from tests.reference.oscillators import DuffingMathieu
+
+
+class Circle:
+    """x^2 + lam^2 = 1: folds exactly at lam = +-1 (x = 0)."""
+
+    n_unknowns, parameter = 1, "lam"
+
+    def residual(self, x, lam):
+        return np.array([x[0] ** 2 + lam**2 - 1.0])
+
+    def jacobian(self, x, lam):
+        return np.array([[2.0 * x[0]]]), np.array([2.0 * lam])
+
+    def record(self, x, lam):
+        return {"radius": float(math.hypot(x[0], lam))}
+
+
+class Pitchfork:
+    """x (lam - x^2) = 0: the branches x = 0 and x^2 = lam cross at the BP (0, 0)."""
+
+    n_unknowns, parameter = 1, "lam"
+
+    def residual(self, x, lam):
+        return np.array([x[0] * (lam - x[0] ** 2)])
+
+    def jacobian(self, x, lam):
+        return np.array([[lam - 3.0 * x[0] ** 2]]), np.array([x[0]])
+
+    def record(self, x, lam):
+        return {}
+
+
+class Breaking:
+    """x = lam, but evaluations fail (ArithmeticError) beyond lam = 0.5."""
+
+    n_unknowns, parameter = 1, "lam"
+
+    def residual(self, x, lam):
+        if lam > 0.5:
+            raise FloatingPointError(f"model undefined at lam={lam}")
+        return np.array([x[0] - lam])
+
+    def jacobian(self, x, lam):
+        return np.array([[1.0]]), np.array([-1.0])
+
+    def record(self, x, lam):
+        return {}
+
+
+def test_continuation_circle_folds_at_plus_minus_one_and_comes_back():
+    """Both folds located to 1e-9 in lam (Brent at locate_tol 1e-10 in arclength; lam is
+    quadratic in the arclength error at a fold), every point on the circle to 1e-9, and
+    the branch returns to its start after one turn."""
+    options = ContinuationOptions(ds=0.05, ds_max=0.1, max_steps=80)
+    branch = continuation(Circle(), np.array([1.0]), 0.0, options)
+    folds = [sp for sp in branch.special_points if sp.kind == "fold"]
+    assert [round(f.lam) for f in folds[:2]] == [1, -1]
+    assert all(abs(abs(f.lam) - 1.0) < 1e-9 and f.located for f in folds)
+    assert np.max(np.abs(branch.column("radius") - 1.0)) < 1e-9
+    angle = np.unwrap(np.arctan2(branch.x[:, 0], branch.lam))
+    turn = np.argmax(np.abs(angle - angle[0]) > 2 * math.pi) - 1
+    assert abs(branch.x[turn, 0] - 1.0) < 0.05 and abs(branch.lam[turn]) < 0.2
+
+
+def test_pitchfork_branch_point_located_and_switched():
+    """The BP of x (lam - x^2) is at (0, 0): located on the trivial branch to 1e-8 in lam;
+    switching follows x = sqrt(lam) up to lam_max. Accepted points satisfy |R| <= 1e-9,
+    so |x - sqrt(lam)| <= 1e-9 / (2 x^2) <= 1e-7 on the points (x >= 0.01) is the bound."""
+    options = ContinuationOptions(ds=0.05, lam_max=1.0)
+    trivial = continuation(Pitchfork(), np.array([0.0]), -1.0, options)
+    bp = [sp for sp in trivial.special_points if sp.kind == "BP"]
+    assert len(bp) == 1 and abs(bp[0].lam) < 1e-8
+    branch = switch_at_branch_point(Pitchfork(), bp[0], 0.01, options)
+    assert branch.success and abs(branch.lam[-1] - 1.0) < 1e-12
+    assert np.max(np.abs(branch.x[:, 0] - np.sqrt(branch.lam))) < 1e-7
+
+
+def test_failing_continuation_keeps_branch_and_says_where():
+    """Evaluations fail beyond lam = 0.5: the run stops (status 1) with a message naming
+    the last converged lam and ds_min; every kept point is converged (|R| <= 1e-9)."""
+    options = ContinuationOptions(ds=0.1, ds_max=0.1, ds_min=1e-4)
+    branch = continuation(Breaking(), np.array([0.0]), 0.0, options)
+    assert not branch.success and branch.status == 1
+    assert "ds_min" in branch.message and f"lam={branch.lam[-1]:.10g}" in branch.message
+    assert branch.lam[-1] <= 0.5 and branch.lam[-1] > 0.5 - 2e-4
+    assert all(abs(pt.x[0] - pt.lam) <= 1e-9 for pt in branch.points)
+
+
+def test_initial_point_that_does_not_converge_reports_status_2():
+    """x^2 + lam^2 = 1 has no solution at lam = 2: status 2, no points stored."""
+    branch = continuation(Circle(), np.array([1.0]), 2.0, ContinuationOptions(max_newton=5))
+    assert branch.status == 2 and not branch.success and len(branch) == 0
+    assert "initial point" in branch.message
+
+
+def test_branch_ends_exactly_on_the_parameter_bound():
+    branch = continuation(Pitchfork(), np.array([0.0]), -1.0,
+                          ContinuationOptions(ds=0.07, lam_max=0.333))
+    assert branch.lam[-1] == pytest.approx(0.333, abs=1e-14) and "lam_max" in branch.message
+
+
+def _forced_duffing_problem():
+    dm = DuffingMathieu(omega0=1.0, zeta=0.05, alpha=1.0, F=0.1, Omega=0.6)
+    return dm, ShootingProblem(dm, p=1, stages=3, steps_per_period=32)
+
+
+def _dop853_orbit_check(dm, x, Omega):
+    """Independent certificate: DOP853 (rtol 1e-12) over one period from x returns the end
+    state and the multipliers of the variational equation."""
+    p = dm.params
+
+    def rhs(tau, y):
+        q, v, Phi = y[0], y[1], y[2:].reshape(2, 2)
+        k = p.omega0**2 + 3 * p.alpha * q * q
+        A = np.array([[0.0, 1.0], [-k, -2 * p.zeta * p.omega0]])
+        a = -2 * p.zeta * p.omega0 * v - p.omega0**2 * q - p.alpha * q**3 + p.F * math.cos(
+            Omega * tau)
+        return np.concatenate([[v, a], (A @ Phi).ravel()])
+
+    y0 = np.concatenate([x, np.eye(2).ravel()])
+    sol = scipy.integrate.solve_ivp(rhs, (0, 2 * math.pi / Omega), y0, method="DOP853",
+                                    rtol=1e-12, atol=1e-12)
+    return sol.y[:2, -1], multipliers(sol.y[2:, -1].reshape(2, 2))
+
+
+def test_forced_duffing_folds_located_and_independently_certified():
+    """Forced Duffing (zeta 0.05, alpha 1, F 0.1): the hardening branch has two folds. At
+    each located fold an independent DOP853 integration (rtol 1e-12) closes the orbit
+    to 1e-7 and its variational equation has a multiplier 1 to 1e-6 (a fold is a
+    periodic orbit with multiplier +1). Gauss-3 at 32 steps: observed closure 1.3e-8 and
+    multiplier defect 4e-8 (they shrink 10x at 48 steps, order 6). Stability changes at
+    each fold."""
+    dm, problem = _forced_duffing_problem()
+    branch = continuation(problem, np.zeros(2), 0.6,
+                          ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.0))
+    folds = [sp for sp in branch.special_points if sp.kind == "fold"]
+    assert branch.success and len(folds) == 2
+    assert 1.2 < folds[0].lam < 1.26 and 1.14 < folds[1].lam < folds[0].lam
+    for fold in folds:
+        end, mu = _dop853_orbit_check(dm, fold.x, fold.lam)
+        assert np.max(np.abs(end - fold.x)) < 1e-7
+        assert abs(nearest_multiplier(mu, 1.0)[1] - 1.0) < 1e-6
+        stable = branch.column("stable")
+        assert stable[fold.index - 1] != stable[fold.index + 1]
+
+
+def test_forced_duffing_continuation_through_folds_and_back():
+    """Continuing back from the end of the forward run (direction -1) crosses the same two
+    folds in reverse order at the same Omega to 1e-8, and ends on the start."""
+    _, problem = _forced_duffing_problem()
+    options = ContinuationOptions(ds=0.05, ds_max=0.1, lam_min=0.6, lam_max=2.0)
+    forward = continuation(problem, np.zeros(2), 0.6, options)
+    back = continuation(problem, forward.x[-1], forward.lam[-1],
+                        ContinuationOptions(ds=0.05, ds_max=0.1, lam_min=0.6, lam_max=2.0,
+                                            direction=-1))
+    f_fwd = [sp.lam for sp in forward.special_points if sp.kind == "fold"]
+    f_back = [sp.lam for sp in back.special_points if sp.kind == "fold"]
+    assert len(f_back) == 2 and np.max(np.abs(np.array(f_fwd) - f_back[::-1])) < 1e-8
+    assert back.lam[-1] == pytest.approx(0.6, abs=1e-12)
+    assert np.max(np.abs(back.x[-1] - forward.x[0])) < 1e-8
+
+
+def _mathieu_pd_reference(dm, bracket):
+    """Root of det(I + Phi(Omega)) from the Magnus monodromy (independent of shooting)."""
+    p = dm.params
+
+    def test(Omega):
+        K = lambda tau: np.array([[p.omega0**2 * (1 - p.delta * math.sin(Omega * tau))]])
+        Phi = monodromy_linear(np.eye(1), np.array([[2 * p.zeta * p.omega0]]), K,
+                               2 * math.pi / Omega, n_steps=64).monodromy
+        return np.linalg.det(np.eye(2) + Phi)
+
+    return scipy.optimize.brentq(test, *bracket, xtol=1e-13)
+
+
+def test_damped_mathieu_pd_points_match_linear_floquet():
+    """The trivial period-1 branch of the damped Mathieu equation (delta 0.3, zeta 0.02)
+    has PD points at the edges of the principal tongue near Omega = 2. Shooting
+    (Gauss-3, 48 steps) and the Magnus reference (order 6, 64 steps) each carry ~1e-10
+    error; the located Omega agree to 1e-8."""
+    dm = DuffingMathieu(delta=0.3, zeta=0.02, Omega=1.7)
+    problem = ShootingProblem(dm, p=1, stages=3, steps_per_period=48)
+    trivial = continuation(problem, np.zeros(2), 1.7,
+                           ContinuationOptions(ds=0.02, ds_max=0.02, lam_max=2.3,
+                                               detect=("PD",)))
+    pds = [sp.lam for sp in trivial.special_points if sp.kind == "PD"]
+    assert len(pds) == 2
+    for lam in pds:
+        assert abs(lam - _mathieu_pd_reference(dm, (lam - 0.01, lam + 0.01))) < 1e-8
+
+
+def test_period_doubling_switch_and_branch_point_switch_reach_same_branch():
+    """Duffing-Mathieu (alpha 1, delta 0.3): the period-2 branch started at the lower PD
+    point (Floquet eigenvector of -1) and the one started at the BP of the trivial
+    period-2 branch (null vector) are the same curve: BP and PD coincide to 1e-8 in
+    Omega, and points of one branch solve the other's problem to 1e-9 with matching
+    amplitude at equal Omega (interpolated, 1e-4)."""
+    dm = DuffingMathieu(alpha=1.0, delta=0.3, zeta=0.02, Omega=1.8)
+    p1 = ShootingProblem(dm, p=1, steps_per_period=32)
+    scan = ContinuationOptions(ds=0.02, ds_max=0.02, lam_max=2.2, detect=("PD", "BP"))
+    pd = [sp for sp in continuation(p1, np.zeros(2), 1.8, scan).special_points
+          if sp.kind == "PD"][0]
+    p2 = p1.period_doubled()
+    bp = [sp for sp in continuation(p2, np.zeros(2), 1.8, scan).special_points
+          if sp.kind == "BP"][0]
+    assert abs(bp.lam - pd.lam) < 1e-8
+    follow = ContinuationOptions(ds=0.02, ds_max=0.05, lam_max=2.2, max_steps=60)
+    via_pd = switch_at_period_doubling(p1, pd, 1e-3, follow)
+    via_bp = switch_at_branch_point(p2, bp, 1e-3, follow)
+    assert via_pd.success and via_bp.success
+    check = ShootingProblem(dm, p=2, steps_per_period=32)
+    for pt in via_pd.points[::5]:
+        assert np.max(np.abs(check.residual(pt.x, pt.lam))) < 1e-9
+    amp_pd, amp_bp = via_pd.column("w_tip_max"), via_bp.column("w_tip_max")
+    grid = np.linspace(max(via_pd.lam[1], via_bp.lam[1]), 2.1, 5)
+    assert np.max(np.abs(np.interp(grid, via_pd.lam, amp_pd)
+                         - np.interp(grid, via_bp.lam, amp_bp))) < 1e-4
+    assert via_pd.column("w_tip_max")[-1] > 0.1          # a genuine period-2 response
+
+
+def test_branch_save_and_load_roundtrip(tmp_path):
+    _, problem = _forced_duffing_problem()
+    branch = continuation(problem, np.zeros(2), 0.6,
+                          ContinuationOptions(ds=0.05, ds_max=0.1, max_steps=25))
+    path = branch.save(tmp_path / "duffing")
+    loaded = Branch.load(path)
+    assert np.array_equal(loaded.lam, branch.lam) and np.array_equal(loaded.x, branch.x)
+    assert np.array_equal(loaded.column("multipliers"), branch.column("multipliers"))
+    assert np.array_equal(loaded.column("orbit_q"), branch.column("orbit_q"))
+    assert [sp.lam for sp in loaded.special_points] == [sp.lam for sp in branch.special_points]
+    assert loaded.message == branch.message and loaded.n_newton == branch.n_newton
+    js = branch.to_json()
+    assert "orbit_q" not in js["branch"][0] and "w_tip_max" in js["branch"][0]
+
+
+@pytest.mark.parametrize("kw, name", [({"ds": 1.0}, "ds"), ({"ds_min": 0.0}, "ds_min"),
+                                      ({"shrink": 1.0}, "shrink"), ({"direction": 0}, "direction"),
+                                      ({"lam_min": 2.0, "lam_max": 1.0}, "lam_min"),
+                                      ({"detect": ("hopf",)}, "detect"),
+                                      ({"x_scale": -1.0}, "x_scale"),
+                                      ({"max_steps": 0}, "max_steps")])
+def test_continuation_options_reject_bad_values(kw, name):
+    with pytest.raises(ValueError, match=name):
+        ContinuationOptions(**kw)

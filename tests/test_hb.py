@@ -1,0 +1,326 @@
+"""Harmonic balance (solvers/hb.py): transforms, exact Jacobian, closed forms, time
+integration and aliasing."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.integrate
+
+from solvers.hb import FourierBasis, HarmonicBalanceProblem, default_n_samples, harmonic_tail
+from tests.reference.oscillators import DuffingMathieu, DuffingParams
+
+# Forced Duffing with three coexisting solutions at Omega = 1.5 (H = 1 amplitudes
+# 1.4433, 1.0229, 0.4516 from the cubic below).
+DUFFING = DuffingParams(omega0=1.0, zeta=0.05, alpha=1.0, F=0.5, Omega=1.5)
+
+
+def duffing_h1_amplitudes(par: DuffingParams) -> np.ndarray:
+    """Real roots R of the single-harmonic relation
+    R^2 [(omega0^2 - Omega^2 + 3/4 alpha R^2)^2 + (2 zeta omega0 Omega)^2] = F^2."""
+    d = par.omega0**2 - par.Omega**2
+    c = (2 * par.zeta * par.omega0 * par.Omega) ** 2
+    u = np.roots([(0.75 * par.alpha) ** 2, 1.5 * par.alpha * d, d * d + c, -par.F**2])
+    return np.sort(np.sqrt(u[np.abs(u.imag) < 1e-12].real))
+
+
+def duffing_h1_coefficients(par: DuffingParams) -> list:
+    """(A, B) of q = A cos(Omega tau) + B sin(Omega tau) for each root R: the linear 2x2
+    system [[k, c], [-c, k]] (A, B) = (F, 0), k = omega0^2 - Omega^2 + 3/4 alpha R^2,
+    c = 2 zeta omega0 Omega."""
+    c = 2 * par.zeta * par.omega0 * par.Omega
+    out = []
+    for R in duffing_h1_amplitudes(par):
+        k = par.omega0**2 - par.Omega**2 + 0.75 * par.alpha * R**2
+        out.append(np.linalg.solve([[k, c], [-c, k]], [par.F, 0.0]))
+    return out
+
+
+def fd_jacobian(problem, x, lam, h=1e-6):
+    cols = [(problem.residual(x + h * e, lam) - problem.residual(x - h * e, lam)) / (2 * h)
+            for e in np.eye(x.size)]
+    return np.column_stack(cols)
+
+
+def h1_guess(problem, coefficients):
+    """Unknowns with harmonic 1 set to (A, B) (or to A alone for a scalar)."""
+    X = np.zeros((problem.basis.m, problem.n_dof))
+    X[1:3, 0] = np.broadcast_to(np.asarray(coefficients, dtype=float), (2,)) \
+        if np.ndim(coefficients) else [coefficients, 0.0]
+    return problem.unknowns(X)
+
+
+def test_fourier_galerkin_blocks_equal_direct_sums():
+    """The Galerkin blocks built from DFT bins with the product formulas equal the direct
+    sums (2/N) sum_j psi_k F psi_l (1/N for the constant row) to round-off (1e-14)."""
+    basis = FourierBasis(4, 20)
+    F = np.random.default_rng(1).standard_normal((3, basis.N))
+    th = basis.theta
+    E = np.vstack([np.ones_like(th)] + [f(k * th) for k in basis.k for f in (np.cos, np.sin)])
+    weights = np.r_[1.0, np.full(2 * basis.H, 2.0)] / basis.N
+    direct = np.einsum("kt,pt,lt->pkl", E * weights[:, None], F, E)
+    assert np.max(np.abs(basis.galerkin(F) - direct)) < 1e-14
+    X = np.random.default_rng(2).standard_normal((basis.m, 2))
+    assert np.max(np.abs(basis.to_time(X) - (E.T @ X).T)) < 1e-14
+    assert np.max(np.abs(basis.from_time(basis.to_time(X)) - X)) < 1e-14
+
+
+def test_hb_jacobian_matches_finite_differences_duffing_mathieu():
+    """dR/dx (Eq. HB3) and dR/dOmega (Eq. HB4) of the p = 2 Duffing-Mathieu problem at a
+    random state against central differences (h = 1e-6: truncation h^2 |R'''| and
+    round-off eps |R| / h are both ~1e-10, so 1e-8 relative)."""
+    system = DuffingMathieu(DuffingParams(alpha=1.0, F=0.3, delta=0.2, zeta=0.05, Omega=1.3))
+    problem = HarmonicBalanceProblem(system, n_harmonics=5, p=2)
+    x = 0.5 * np.random.default_rng(3).standard_normal(problem.n_unknowns)
+    J, dR = problem.jacobian(x, 1.3)
+    scale = np.max(np.abs(J))
+    assert np.max(np.abs(J - fd_jacobian(problem, x, 1.3))) < 1e-8 * scale
+    fd = (problem.residual(x, 1.3 + 1e-6) - problem.residual(x, 1.3 - 1e-6)) / 2e-6
+    assert np.max(np.abs(dR - fd)) < 1e-8 * max(1.0, np.max(np.abs(dR)))
+
+
+def test_hb_jacobian_matches_finite_differences_modal_beam():
+    """Same check on the modal beam (N = 3, H = 4, dense tangents, auto row scaling), at a
+    large-amplitude state (tip rotation ~2 rad), for Omega (exact, HB4) and for a_x (the
+    central difference of the residual, affine in a_x); 1e-7 relative."""
+    from modal_model.model import ModalBeam
+    from verification.cases import Case
+
+    beam = ModalBeam(Case.paper(level=0.20, Omega=3.7), n_modes=3)
+    problem = HarmonicBalanceProblem(beam, n_harmonics=4, p=2)
+    X = np.zeros((problem.basis.m, 3))
+    X[1] = [1.6, -0.05, 0.01]
+    X[2] = [0.4, 0.02, 0.0]
+    X[5, 0] = 0.1
+    x = problem.unknowns(X)
+    J, dR = problem.jacobian(x, 3.7)
+    assert np.max(np.abs(J - fd_jacobian(problem, x, 3.7))) < 1e-7 * np.max(np.abs(J))
+    fd = (problem.residual(x, 3.7 + 1e-6) - problem.residual(x, 3.7 - 1e-6)) / 2e-6
+    assert np.max(np.abs(dR - fd)) < 1e-7 * np.max(np.abs(dR))
+    p_ax = HarmonicBalanceProblem(beam, n_harmonics=4, p=2, parameter="a_x")
+    _, dR_ax = p_ax.jacobian(x, beam.params.a_x)
+    a_x = beam.params.a_x
+    secant = (p_ax.residual(x, a_x + 1e-3) - p_ax.residual(x, a_x)) / 1e-3
+    assert np.max(np.abs(dR_ax - secant)) < 1e-7 * np.max(np.abs(dR_ax))
+
+
+def test_hb_jacobian_matches_finite_differences_fem_sparse():
+    """Sparse (CSR) assembly on the finite-element beam (2 Reissner elements, H = 3) at a
+    bent state: equal to central differences within 1e-6 relative (the FE axial rows,
+    EA ~ 1e7, make the round-off of the difference eps EA |q| / h ~ 1e-3 absolute, i.e.
+    1e-9 of the largest scaled entry)."""
+    from fem.model import FEBeam
+    from verification.cases import Case
+
+    beam = FEBeam(Case.paper(level=0.20, Omega=3.7), n_el=2)
+    problem = HarmonicBalanceProblem(beam, n_harmonics=3, p=2)
+    X = np.zeros((problem.basis.m, beam.n_dof))
+    X[1, 1::3] = [0.2, 0.6]               # w
+    X[1, 2::3] = [0.8, 1.0]               # theta
+    X[0, 0::3] = [-0.05, -0.15]           # u
+    x = problem.unknowns(X)
+    J, dR = problem.jacobian(x, 3.7)
+    assert J.format == "csr"
+    Jd = J.toarray()
+    assert np.max(np.abs(Jd - fd_jacobian(problem, x, 3.7, h=1e-7))) < 1e-6 * np.max(np.abs(Jd))
+    fd = (problem.residual(x, 3.7 + 1e-6) - problem.residual(x, 3.7 - 1e-6)) / 2e-6
+    assert np.max(np.abs(dR - fd)) < 1e-6 * np.max(np.abs(dR))
+
+
+def test_hb_duffing_single_harmonic_equals_closed_form():
+    """With H = 1 (N = 8 >= 4H + 1, exact for the cubic) the three coexisting Duffing
+    solutions at Omega = 1.5 and a natural-parameter sweep of the upper branch satisfy
+    the single-harmonic amplitude relation to round-off (1e-12 relative)."""
+    system = DuffingMathieu(DUFFING)
+    problem = HarmonicBalanceProblem(system, n_harmonics=1, p=1)
+    exact = duffing_h1_amplitudes(DUFFING)
+    found = []
+    for AB in duffing_h1_coefficients(DUFFING):
+        sol = problem.solve(h1_guess(problem, 1.02 * AB), 1.5)
+        assert sol.success, sol.message
+        X = problem.coefficients(sol.x)
+        found.append(np.hypot(X[1, 0], X[2, 0]))
+        assert abs(X[0, 0]) < 1e-14
+    assert np.allclose(np.sort(found), exact, rtol=1e-12, atol=0)
+    x = h1_guess(problem, duffing_h1_coefficients(DUFFING)[-1])
+    for Omega in np.linspace(1.5, 1.9, 9):
+        sol = problem.solve(x, Omega)
+        assert sol.success, sol.message
+        x = sol.x
+        X = problem.coefficients(x)
+        R = np.hypot(X[1, 0], X[2, 0])
+        par = DuffingParams(**{**DUFFING.__dict__, "Omega": Omega})
+        assert np.min(np.abs(duffing_h1_amplitudes(par) - R)) < 1e-12 * R
+
+
+def test_hb_duffing_converged_orbit_is_periodic_under_time_integration():
+    """At H = 15 each of the three Duffing orbits is reproduced by a DOP853 integration
+    over one period (rtol 1e-12) from its HB initial state: |y(T) - y(0)| < 1e-9 (the HB
+    truncation error decays geometrically: below 1e-12 at H = 15). The amplitude error
+    against H = 25 decays geometrically in H (log-linear fit slope < -1 per harmonic)."""
+    system = DuffingMathieu(DUFFING)
+    ref = HarmonicBalanceProblem(system, n_harmonics=25, p=1)
+    p15 = HarmonicBalanceProblem(system, n_harmonics=15, p=1)
+    peaks = []
+    for AB in duffing_h1_coefficients(DUFFING):
+        sol = ref.solve(h1_guess(ref, AB), 1.5)
+        assert sol.success, sol.message
+        peaks.append(ref.tip_maxima(sol.x, 1.5)["w_tip_max"])
+        X = ref.coefficients(sol.x)
+        sol15 = p15.solve(p15.unknowns(X[:p15.basis.m]), 1.5)
+        _, q, v = p15.orbit(sol15.x, 1.5, n_t=64)
+        y0 = np.array([q[0, 0], v[0, 0]])
+
+        def rhs(tau, y):
+            return [y[1], -system.residual(y[:1], y[1:], np.zeros(1), tau)[0]]
+
+        out = scipy.integrate.solve_ivp(rhs, (0.0, p15.period(1.5)), y0, method="DOP853",
+                                        rtol=1e-12, atol=1e-14)
+        assert np.max(np.abs(out.y[:, -1] - y0)) < 1e-9
+    assert np.all(np.diff(peaks) > 0.1)          # three distinct orbits
+    # geometric convergence in H of the upper-branch peak
+    upper = ref.solve(h1_guess(ref, duffing_h1_coefficients(DUFFING)[-1]), 1.5)
+    peak_ref = ref.tip_maxima(upper.x, 1.5)["w_tip_max"]
+    Hs = np.array([1, 3, 5, 7])
+    errors = []
+    for H in Hs:
+        pH = HarmonicBalanceProblem(system, n_harmonics=int(H), p=1)
+        solH = pH.solve(pH.unknowns(ref.coefficients(upper.x)[:pH.basis.m]), 1.5)
+        errors.append(abs(pH.tip_maxima(solH.x, 1.5)["w_tip_max"] - peak_ref))
+    slope = np.polyfit(Hs, np.log(errors), 1)[0]
+    assert slope < -1.0
+
+
+def test_hb_parametric_subharmonic_orbit_p2_is_periodic():
+    """p = 2: the subharmonic (period 2 x 2 pi / Omega) orbit of an undriven Duffing-Mathieu
+    oscillator inside its first tongue is found from a guess at harmonic 1 of Omega / 2
+    and reproduced by DOP853 over one response period to 1e-9; its even harmonics vanish
+    (the orbit has the half-period symmetry q(tau + T/2) = -q(tau)) to 1e-12."""
+    system = DuffingMathieu(DuffingParams(delta=0.3, alpha=1.0, zeta=0.02, Omega=2.1))
+    problem = HarmonicBalanceProblem(system, n_harmonics=15, p=2)
+    sol = problem.solve(h1_guess(problem, 0.5), 2.1)
+    assert sol.success, sol.message
+    X = problem.coefficients(sol.x)
+    assert np.hypot(X[1, 0], X[2, 0]) > 0.1
+    assert np.max(np.abs(X[0])) < 1e-12 and np.max(np.abs(X[3::4])) < 1e-12 \
+        and np.max(np.abs(X[4::4])) < 1e-12
+    _, q, v = problem.orbit(sol.x, 2.1, n_t=64)
+
+    def rhs(tau, y):
+        return [y[1], -system.residual(y[:1], y[1:], np.zeros(1), tau)[0]]
+
+    out = scipy.integrate.solve_ivp(rhs, (0.0, problem.period(2.1)), [q[0, 0], v[0, 0]],
+                                    method="DOP853", rtol=1e-12, atol=1e-14)
+    assert np.max(np.abs(out.y[:, -1] - [q[0, 0], v[0, 0]])) < 1e-9
+
+
+def test_hb_aliasing_residual_unchanged_when_samples_doubled():
+    """Default N (power of two >= 4H + 1) versus 2N on the modal beam (N = 6, H = 10) at
+    an extreme state (tip rotation ~2.4 rad, several harmonics): the projected residual
+    changes by less than 1e-12 relative, i.e. nothing is aliased beyond round-off."""
+    from modal_model.model import ModalBeam
+    from verification.cases import Case
+
+    beam = ModalBeam(Case.paper(level=0.25, Omega=3.8), n_modes=6)
+    pa = HarmonicBalanceProblem(beam, n_harmonics=10, p=2)
+    pb = HarmonicBalanceProblem(beam, n_harmonics=10, p=2, n_samples=2 * pa.basis.N)
+    assert pa.basis.N == default_n_samples(10) == 64
+    rng = np.random.default_rng(4)
+    X = np.zeros((pa.basis.m, 6))
+    X[1, 0], X[2, 0] = 2.0, 0.8
+    X[1:, :] += 0.05 * rng.standard_normal((pa.basis.m - 1, 6)) \
+        / np.arange(1, pa.basis.m)[:, None] ** 2
+    x = pa.unknowns(X)
+    Ra, Rb = pa.residual(x, 3.8), pb.residual(x, 3.8)
+    assert np.max(np.abs(Ra - Rb)) < 1e-12 * np.max(np.abs(Ra))
+
+
+def test_hb_solution_invariant_under_dof_scaling():
+    """The unknown scaling changes x by dof_scale only: the same orbit (1e-12)."""
+    system = DuffingMathieu(DUFFING)
+    plain = HarmonicBalanceProblem(system, n_harmonics=5, p=1)
+    scaled = HarmonicBalanceProblem(system, n_harmonics=5, p=1, dof_scale=[7.0],
+                                    residual_scale=[0.01])
+    AB = duffing_h1_coefficients(DUFFING)[-1]
+    a = plain.solve(h1_guess(plain, AB), 1.5)
+    b = scaled.solve(h1_guess(scaled, AB), 1.5)
+    assert a.success and b.success
+    assert np.max(np.abs(plain.coefficients(a.x) - scaled.coefficients(b.x))) < 1e-12
+
+
+def test_hb_guess_from_time_history_converges_fast():
+    """An FFT of the last period of a converged time integration (solvers.time, generalized
+    alpha at 200 steps per period, 60 periods from rest on the upper-branch basin) is
+    within 1e-3 of the HB orbit and Newton converges from it in at most 4 iterations."""
+    from solvers.time import integrate
+
+    system = DuffingMathieu(DUFFING)
+    problem = HarmonicBalanceProblem(system, n_harmonics=9, p=1)
+    exact = problem.solve(h1_guess(problem, duffing_h1_coefficients(DUFFING)[-1]), 1.5)
+    _, q0, v0 = problem.orbit(exact.x, 1.5, n_t=8)
+    T = problem.period(1.5)
+    hist = integrate(system, q0[:, 0] * 1.01, v0[:, 0], 0.0, 60 * T, method="newmark",
+                     dt=T / 200)
+    assert hist.success
+    guess = problem.guess_from_history(hist, 1.5)
+    assert np.max(np.abs(guess - exact.x)) < 1e-3
+    sol = problem.solve(guess, 1.5)
+    assert sol.success and sol.n_iter <= 4
+    assert np.max(np.abs(sol.x - exact.x)) < 1e-10
+
+
+def test_hb_record_tip_maxima_and_tail_closed_form():
+    """record(): for the H = 1 Duffing orbit q = A cos(theta) + B sin(theta) the refined
+    maximum of |w_tip| = |q| is hypot(A, B) to 1e-12, and the harmonic tail of a series
+    with coefficients X_k = 2^-k is its closed form."""
+    system = DuffingMathieu(DUFFING)
+    problem = HarmonicBalanceProblem(system, n_harmonics=1, p=1)
+    sol = problem.solve(h1_guess(problem, duffing_h1_coefficients(DUFFING)[-1]), 1.5)
+    rec = problem.record(sol.x, 1.5)
+    X = problem.coefficients(sol.x)
+    assert abs(rec["w_tip_max"] - np.hypot(X[1, 0], X[2, 0])) < 1e-12
+    assert rec["Omega"] == 1.5 and isinstance(rec["stable"], bool)
+    H = 10
+    Xs = np.zeros((2 * H + 1, 1))
+    Xs[1::2, 0] = 2.0 ** -np.arange(1, H + 1)
+    expected = 2.0**-10 / np.sqrt(np.sum(4.0 ** -np.arange(1, H + 1)))
+    assert abs(harmonic_tail(Xs) - expected) < 1e-15
+
+
+def test_hb_fem_trivial_solution_has_only_even_harmonics():
+    """The trivial FE solution (straight beam vibrating axially, p = 2) from the static
+    equilibrium: lateral DOFs (w, theta) zero and odd harmonics of Omega / 2 zero to
+    round-off (1e-14 of the axial amplitude), since its period is 2 pi / Omega."""
+    from fem.model import FEBeam
+    from verification.cases import Case
+
+    beam = FEBeam(Case.paper(level=0.20), n_el=4)
+    problem = HarmonicBalanceProblem(beam, n_harmonics=6, p=2)
+    X = np.zeros((problem.basis.m, beam.n_dof))
+    X[0] = beam.static_equilibrium()
+    sol = problem.solve(problem.unknowns(X), 3.6)
+    assert sol.success, sol.message
+    X = problem.coefficients(sol.x)
+    axial = np.max(np.abs(X[3:5, 0::3]))
+    assert axial > 0
+    assert np.max(np.abs(X[:, 1::3])) == 0 and np.max(np.abs(X[:, 2::3])) == 0
+    odd = np.r_[[1 + 4 * j for j in range(3)], [2 + 4 * j for j in range(3)]]
+    assert np.max(np.abs(X[odd])) < 1e-14 * axial
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"n_harmonics": 0}, "n_harmonics"), ({"p": 0}, "p"), ({"parameter": "omega"}, "parameter"),
+    ({"n_harmonics": 4, "n_samples": 16}, "n_samples"), ({"dof_scale": [0.0]}, "dof_scale"),
+    ({"residual_scale": [1.0, 2.0]}, "residual_scale"),
+])
+def test_hb_bad_options_raise_naming_the_parameter(kw, name):
+    with pytest.raises(ValueError, match=name):
+        HarmonicBalanceProblem(DuffingMathieu(DUFFING), **kw)
+
+
+def test_hb_newton_failure_says_where_and_why():
+    """A hopeless Newton run (1 iteration from far away) reports failure with the
+    parameter value and the reason; nothing is returned as converged."""
+    problem = HarmonicBalanceProblem(DuffingMathieu(DUFFING), n_harmonics=3, p=1)
+    sol = problem.solve(h1_guess(problem, 30.0), 1.5, max_iter=1)
+    assert not sol.success and sol.status == 1
+    assert "Omega=1.5" in sol.message and "no convergence" in sol.message
