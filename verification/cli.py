@@ -5,13 +5,19 @@ exits with code 2 and one readable line on stderr.
 """
 from __future__ import annotations
 
-import argparse
-import importlib
-import json
-import logging
-import sys
+import os
 
-from solvers.results import to_jsonable
+# The solvers make many tiny LAPACK calls: BLAS threads only add overhead (set before numpy).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
+import json  # noqa: E402
+import logging  # noqa: E402
+import sys  # noqa: E402
+
+from solvers.results import to_jsonable  # noqa: E402
 
 SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "converge", "study", "report")
 

@@ -15,8 +15,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import scipy.optimize
+
+from solvers.floquet import monodromy_linear
 
 from verification.cases import Case
 from verification.models import ModelSpec
@@ -38,31 +39,19 @@ def natural_frequencies(spec: ModelSpec, case: Case, n_modes: int = 3) -> np.nda
 
 
 def monodromy(model, case: Case, n_steps: int = 256) -> np.ndarray:
-    """Monodromy matrix over one forcing period of the linearisation about q = 0.
+    """Monodromy matrix over one forcing period of the linearisation about q = 0
+    (solvers.floquet.monodromy_linear: Magnus exponentials with Richardson extrapolation).
 
-    Fourth-order Magnus integrator (two Gauss points) with matrix exponentials: exact for
-    the stiff constant part, fourth order in the step for the periodic part.
+    K(tau) = K0 + a_x sin(Omega tau) G, since dK/dGamma_eff = -G and
+    Gamma_eff = Gamma_g - a_x sin(Omega tau).
     """
     m = model.with_params(**{k: getattr(case, k) for k in ("a_x", "Omega")})
-    T = case.forcing_period
-    h = T / n_steps
     M0, C0, K0 = m.linear_matrices(0.0)
-    n = M0.shape[0]
-    Minv = np.linalg.inv(M0)
-    G = -(m.linear_matrices(0.5 * math.pi / case.Omega)[2] - K0) / case.a_x if case.a_x else 0 * K0
-    # K(tau) = K0 + a_x sin(Omega tau) G, since d K / d Gamma_eff = -G and Gamma_eff = Gamma_g - a_x sin
+    G = -(m.with_params(a_x=1.0).linear_matrices(0.5 * math.pi / case.Omega)[2] - K0)
 
-    def A(tau):
-        K = K0 + case.a_x * math.sin(case.Omega * tau) * G
-        return np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C0]])
-
-    c1, c2 = 0.5 - math.sqrt(3) / 6, 0.5 + math.sqrt(3) / 6
-    Phi = np.eye(2 * n)
-    for k in range(n_steps):
-        A1, A2 = A((k + c1) * h), A((k + c2) * h)
-        Om = 0.5 * h * (A1 + A2) + (math.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
-        Phi = scipy.linalg.expm(Om) @ Phi
-    return Phi
+    def K_of_tau(tau):
+        return K0 + case.a_x * math.sin(case.Omega * tau) * G
+    return monodromy_linear(M0, C0, K_of_tau, case.forcing_period, n_steps=n_steps).monodromy
 
 
 def pd_test(model, case: Case, n_steps: int = 256) -> float:
