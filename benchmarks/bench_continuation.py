@@ -78,8 +78,8 @@ def report(level: float, N: int, steps: int, stages: int, out: dict) -> None:
               f"{branch.n_steps} steps ({branch.n_rejected} rejected), "
               f"{branch.n_newton} corrector Newton iterations, {branch.n_residual} residual "
               f"and {branch.n_jacobian} Jacobian calls = {sc['flows']} flows")
-        print(f"      flows {sc['flow_time']:6.2f} s ({1e3 * sc['flow_time'] / max(sc['flows'], 1):.1f}"
-              f" ms each, {sc['steps']} GL steps, "
+        per_flow = 1e3 * sc["flow_time"] / max(sc["flows"], 1)
+        print(f"      flows {sc['flow_time']:6.2f} s ({per_flow:.1f} ms each, {sc['steps']} GL steps, "
               f"{sc['stage_newton'] / max(sc['steps'], 1):.2f} stage Newton iterations per "
               f"step); model calls {sc['model_calls']} x {1e6 * cost:.1f} us = "
               f"{model_time:.2f} s ({100 * model_time / max(branch.wall_time, 1e-9):.0f}% of "
@@ -105,7 +105,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--level", type=float, default=0.20)
     parser.add_argument("--N", type=int, default=6)
-    parser.add_argument("--steps", type=int, default=32)
+    parser.add_argument("--steps", type=int, default=24)
     parser.add_argument("--stages", type=int, default=3)
     parser.add_argument("--convergence", action="store_true",
                         help="repeat with twice the steps per period")

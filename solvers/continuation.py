@@ -22,8 +22,9 @@ Applied Bifurcation Theory, Sect. 10.2):
 A sign change between two consecutive points is located by Brent's method on the
 arclength sigma in (0, ds) along the chord, every trial point corrected with the
 constraint t_k . (z - z_k) = sigma. Problems signal a failed evaluation by raising an
-ArithmeticError (solvers.shooting.ShootingError is one) or a LinAlgError, or by
-returning non-finite values: the corrector then fails and the step is halved.
+ArithmeticError (solvers.shooting.ShootingError is one), a ValueError (LinAlgError, or a
+model rejecting a parameter value) or a RuntimeError, or by returning non-finite values:
+the corrector then fails with that message and the step is halved.
 """
 from __future__ import annotations
 
@@ -45,7 +46,10 @@ from solvers.results import Branch, BranchPoint, SpecialPoint
 
 log = logging.getLogger(__name__)
 
-_EVALUATION_ERRORS = (ArithmeticError, np.linalg.LinAlgError, RuntimeError)
+#: Exceptions of residual/jacobian that mean "cannot evaluate here" (a failed inner
+#: Newton solve, a singular matrix, a parameter the model rejects): the corrector fails
+#: with the exception's message and the step is halved.
+_EVALUATION_ERRORS = (ArithmeticError, ValueError, RuntimeError)
 
 
 class _CorrectorFailure(Exception):
@@ -401,7 +405,8 @@ class _Engine:
             near = min(states, key=lambda known: abs(known - sigma))
             st = states[near]
             guess = st.z + (sigma - near) / float(a.t @ st.t) * st.t
-            z, Jx, Jl, its = self.correct(guess, a.t, near_singular=near_singular)
+            z, Jx, Jl, its = self.correct(guess, a.t, max_update=10.0 * self.opt.ds_max,
+                                          near_singular=near_singular)
             return self.state(z, Jx, Jl, a.t, its)
 
         def f(sigma: float) -> float:

@@ -162,6 +162,8 @@ class FourierBasis:
         """Galerkin matrices of sampled scalar functions, F (P, N) -> (P, m, m), exact for
         the discrete projection (HB2) since 2H < N / 2."""
         C = np.fft.rfft(F, axis=-1)[:, : 2 * self.H + 1] / self.N
+        constant = np.all(F == F[:, :1], axis=1)      # e.g. a constant mass: exact zeros
+        C[constant, 1:] = 0.0
         c, s = C.real, -C.imag
         full = np.concatenate([c[:, :0:-1], c, -s[:, :0:-1], s], axis=1)   # n = -2H..2H
         G = full[:, self._i1] * self._w1 + full[:, self._i2] * self._w2
@@ -272,17 +274,20 @@ class HarmonicBalanceProblem:
     parameter : the continued case field (``system.params``), "Omega" by default.
     n_samples : N >= 4H + 1 (default :func:`default_n_samples`).
     dof_scale : (n_dof,) typical size of each coordinate; x = coefficients / dof_scale.
-    residual_scale : (n_dof,) row weights, "auto" (1 / |diag dr/dq| at q = v = a = 0,
-        tau = 0, where nonzero: each equation then measures a displacement error, which
-        balances the axial rows of a finite-element beam, EA ~ 1e7, against the bending
-        rows) or None (ones).
+    residual_scale : (n_dof,) row weights of the residual, or None (ones, the default).
+        Row weights change what a residual tolerance means: weighting the rows of a
+        finite-element beam by 1 / |diag K| (displacement units) would accept a trivial
+        solution without its axial vibration (axial force errors of 0.05 show as 1e-10),
+        which carries the whole parametric excitation, so the residual is kept in force
+        units by default; its round-off floor there is ~1e-8 at large rotations with
+        16 elements (EA ~ 1e7).
     hill : :class:`solvers.hill.HillOptions` of the stability analysis in :meth:`record`.
     n_fine : samples of the fine grid on which :meth:`record` looks for tip maxima before
         refining each maximum with a bounded scalar search (default max(256, 4 N)).
     """
 
     def __init__(self, system, n_harmonics: int = 10, p: int = 2, parameter: str = "Omega",
-                 n_samples: int | None = None, dof_scale=None, residual_scale="auto",
+                 n_samples: int | None = None, dof_scale=None, residual_scale=None,
                  hill: HillOptions | None = None, n_fine: int | None = None):
         _check_int("n_harmonics", n_harmonics, 1, 200)
         _check_int("p", p, 1, 64)
@@ -301,9 +306,7 @@ class HarmonicBalanceProblem:
         self.n_harmonics = H
         self.n_unknowns = self.n_dof * self.basis.m
         self.dof_scale = _scale_vector("dof_scale", dof_scale, self.n_dof)
-        self.residual_scale = (self._auto_residual_scale() if isinstance(residual_scale, str)
-                               and residual_scale == "auto"
-                               else _scale_vector("residual_scale", residual_scale, self.n_dof))
+        self.residual_scale = _scale_vector("residual_scale", residual_scale, self.n_dof)
         self.hill_options = hill or HillOptions()
         self.n_fine = max(256, 4 * N) if n_fine is None else n_fine
         _check_int("n_fine", self.n_fine, 8, 1 << 20)
@@ -527,12 +530,6 @@ class HarmonicBalanceProblem:
             self._pattern = (order, C[order].astype(np.int32), indptr.astype(np.int32))
             self._pattern_key = key
         return self._pattern
-
-    def _auto_residual_scale(self) -> np.ndarray:
-        z = np.zeros(self.n_dof)
-        K = self.system.jacobians(z, z, z, 0.0)[0]
-        d = np.abs(K.diagonal() if sp.issparse(K) else np.diag(K))
-        return np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), 1.0)
 
 
 def harmonic_tail(X: np.ndarray, fraction: float = 0.1) -> float:

@@ -72,7 +72,8 @@ class HillOptions:
 
     method : "dense" (whole spectrum), "sparse" (``n_eigs`` eigenvalues nearest ``shift``)
         or "auto" (dense when the linear form has at most ``dense_max`` unknowns).
-    dense_max : the largest 2 n_dof (2H + 1) solved densely by "auto".
+    dense_max : the largest 2 n_dof (2H + 1) solved densely by "auto" (a dense
+        eigensolution of 1248 unknowns takes ~1 s, its sparse twin ~0.05 s).
     n_eigs : eigenvalues computed by the sparse path.
     n_report : exponents reported by the sparse path: the n_report of largest real part
         among the distinct ones found (a conjugate pair is never split), so that the
@@ -85,7 +86,7 @@ class HillOptions:
     """
 
     method: str = "auto"
-    dense_max: int = 1600
+    dense_max: int = 600
     n_eigs: int = 40
     n_report: int = 8
     shift: float = 0.0
@@ -237,11 +238,12 @@ def spectral_centroids(P: np.ndarray, n_dof: int, n_harmonics: int) -> np.ndarra
 def _shifted_operator(J0, J1, J2, sigma: float):
     """Factorised Q(sigma) = J0 + sigma J1 + sigma^2 J2 and the two blocks of
     (A - sigma B)^{-1} B:  z1 = -Q^{-1} ((J1 + sigma J2) y1 + J2 y2), z2 = y1 + sigma z1
-    (Eq. H2)."""
-    Q = J0 + sigma * J1 + sigma**2 * J2
-    L1 = J1 + sigma * J2
+    (Eq. H2). Sparse LU with the minimum-degree ordering of A^T + A, which suits the
+    block-banded harmonic-balance matrices (half the time of COLAMD at 16 elements)."""
+    Q = J0 if sigma == 0 else J0 + sigma * J1 + sigma**2 * J2
+    L1 = J1 if sigma == 0 else J1 + sigma * J2
     if sp.issparse(Q):
-        lu = spla.splu(sp.csc_matrix(Q))
+        lu = spla.splu(sp.csc_matrix(Q), permc_spec="MMD_AT_PLUS_A")
         solve = lu.solve
     else:
         lu_piv = scipy.linalg.lu_factor(Q, check_finite=False)
@@ -269,6 +271,8 @@ def _dense_spectrum(J0, J1, J2, sigma):
 
 def _sparse_spectrum(J0, J1, J2, sigma, k):
     J0, J1, J2 = (sp.csr_matrix(J) for J in (J0, J1, J2))
+    J2 = J2.copy()
+    J2.eliminate_zeros()              # a constant mass gives a block-diagonal G[M]
     n = J0.shape[0]
     solve, L1 = _shifted_operator(J0, J1, J2, sigma)
 

@@ -61,6 +61,7 @@ class TimeHistory:
     n_rejected: int = 0
     wall_time: float = 0.0
     meta: dict = field(default_factory=dict)
+    a_final: np.ndarray | None = None
 
     def counters(self) -> dict:
         return {"success": self.success, "status": self.status, "message": self.message,

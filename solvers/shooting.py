@@ -39,8 +39,9 @@ import numpy as np
 import numpy.polynomial.polynomial as npoly
 import scipy.sparse as sp
 
-from solvers.floquet import classify, multiplier_distance, multipliers
 from solvers import _shooting_kernels as _kernels
+from solvers.peaks import periodic_peak
+from solvers.floquet import classify, multiplier_distance, multipliers
 from solvers.linalg import combine, factorize, linear_solve, to_dense
 from solvers.options import ShootingOptions
 from solvers.results import PeriodicOrbit
@@ -372,21 +373,8 @@ class ShootingProblem:
         each refined by the parabola through the largest sample and its neighbours."""
         _, Q = self._dense(flow)
         u, w, psi = (np.asarray(t, dtype=float) for t in system.tip(Q))
-        return {"w_tip_max": _periodic_peak(np.abs(w)), "u_tip_max": _periodic_peak(u),
-                "psi_tip_max": _periodic_peak(np.abs(psi))}
-
-
-def _periodic_peak(values: np.ndarray) -> float:
-    """Maximum of a smooth periodic signal sampled over one period (last sample = first):
-    the vertex of the parabola through the largest sample and its two neighbours (error
-    O(spacing^4) for a smooth peak instead of O(spacing^2))."""
-    samples = values[:-1]
-    i = int(np.argmax(samples))
-    y0, y1, y2 = samples[i - 1], samples[i], samples[(i + 1) % samples.size]
-    curvature = y0 - 2.0 * y1 + y2
-    if curvature >= 0.0:                      # a kink (|.| through zero) or flat: no fit
-        return float(y1)
-    return float(y1 - (y0 - y2) ** 2 / (8.0 * curvature))
+        return {"w_tip_max": periodic_peak(np.abs(w)), "u_tip_max": periodic_peak(u),
+                "psi_tip_max": periodic_peak(np.abs(psi))}
 
 
 def _residual_and_jacobians(system, q, v, a, tau):

@@ -111,7 +111,7 @@ def test_initial_point_that_does_not_converge_reports_status_2():
 
 
 def test_branch_ends_exactly_on_the_parameter_bound():
-    branch = continuation(Pitchfork(), np.array([0.0]), -1.0,
+    branch = continuation(Circle(), np.array([1.0]), 0.0,
                           ContinuationOptions(ds=0.07, lam_max=0.333))
     assert branch.lam[-1] == pytest.approx(0.333, abs=1e-14) and "lam_max" in branch.message
 
@@ -259,3 +259,43 @@ def test_branch_save_and_load_roundtrip(tmp_path):
 def test_continuation_options_reject_bad_values(kw, name):
     with pytest.raises(ValueError, match=name):
         ContinuationOptions(**kw)
+
+
+def _linear_tongue_edge(model, Omega_guess):
+    """Root of det(I + Phi) of the modal linearisation about psi = 0 (Magnus, order 6)."""
+    def test(Omega):
+        m = model.with_params(Omega=Omega)
+        M, C, _ = m.linear_matrices(0.0)
+        mu = monodromy_linear(M, C, lambda tau: m.linear_matrices(tau)[2], m.forcing_period,
+                              n_steps=128).multipliers
+        return float(np.real(np.prod(1.0 + mu)))
+
+    return scipy.optimize.brentq(test, Omega_guess - 1e-4, Omega_guess + 1e-4, xtol=1e-12)
+
+
+@pytest.mark.slow
+def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd():
+    """The 0.20 g modal branch (N = 6, verification.frc defaults): both PD points of the
+    trivial solution equal the linear Floquet tongue edges to 1e-6 in Omega (observed
+    2e-10); the period-2 branch has one fold above the tongue, with the tip slope beyond
+    pi/2 there (SPEC section 6), is stable before the fold and unstable after it, and
+    ends on the branch point at the upper PD point (1e-6)."""
+    from modal_model.model import ModalBeam
+    from verification.cases import Case
+    from verification.frc import frequency_response
+    model = ModalBeam(Case.paper(level=0.20), 6)
+    fr = frequency_response(model)
+    assert fr.success, fr.message
+    low, high = (sp.lam for sp in fr.pd_points)
+    for lam in (low, high):
+        assert abs(lam - _linear_tongue_edge(model, lam)) < 1e-6
+    folds = [sp for sp in fr.branch.special_points if sp.kind == "fold"]
+    assert len(folds) == 1 and folds[0].lam > high
+    assert folds[0].record["psi_tip_max"] > math.pi / 2
+    stable, i = fr.branch.column("stable"), folds[0].index
+    assert stable[1:i - 1].all() and not stable[i + 1:-1].any()
+    bp = fr.branch.special_points[-1]
+    assert bp.kind == "BP" and abs(bp.lam - high) < 1e-6
+    js = fr.to_json()
+    assert {"Omega", "w_tip_max", "u_tip_max", "psi_tip_max", "stable"} <= set(js["branch"][0])
+    assert [sp["kind"] for sp in js["special_points"]] == ["PD", "PD", "fold", "BP"]

@@ -79,7 +79,7 @@ def test_hb_jacobian_matches_finite_differences_duffing_mathieu():
 
 
 def test_hb_jacobian_matches_finite_differences_modal_beam():
-    """Same check on the modal beam (N = 3, H = 4, dense tangents, auto row scaling), at a
+    """Same check on the modal beam (N = 3, H = 4, dense tangents), at a
     large-amplitude state (tip rotation ~2 rad), for Omega (exact, HB4) and for a_x (the
     central difference of the residual, affine in a_x); 1e-7 relative."""
     from modal_model.model import ModalBeam
@@ -105,14 +105,16 @@ def test_hb_jacobian_matches_finite_differences_modal_beam():
 
 def test_hb_jacobian_matches_finite_differences_fem_sparse():
     """Sparse (CSR) assembly on the finite-element beam (2 Reissner elements, H = 3) at a
-    bent state: equal to central differences within 1e-6 relative (the FE axial rows,
-    EA ~ 1e7, make the round-off of the difference eps EA |q| / h ~ 1e-3 absolute, i.e.
-    1e-9 of the largest scaled entry)."""
+    bent state, with row and column weights: equal to central differences within 1e-6
+    relative (the FE axial rows, EA ~ 1e7, make the round-off of the difference
+    eps EA |q| / h ~ 1e-3 absolute, i.e. ~1e-10 of the largest entry, ~1e9)."""
     from fem.model import FEBeam
     from verification.cases import Case
 
     beam = FEBeam(Case.paper(level=0.20, Omega=3.7), n_el=2)
-    problem = HarmonicBalanceProblem(beam, n_harmonics=3, p=2)
+    weights = np.tile([1e-7, 1e-6, 1.0], 2)
+    problem = HarmonicBalanceProblem(beam, n_harmonics=3, p=2, residual_scale=weights,
+                                     dof_scale=np.tile([0.5, 1.0, 2.0], 2))
     X = np.zeros((problem.basis.m, beam.n_dof))
     X[1, 1::3] = [0.2, 0.6]               # w
     X[1, 2::3] = [0.8, 1.0]               # theta

@@ -35,6 +35,12 @@ log = logging.getLogger(__name__)
 #: same units (the tongue is 0.005 wide at 0.15 g and closes at the threshold).
 TONGUE_SEARCH = (0.97, 1.03)
 TONGUE_STEP = 1e-3
+#: Gauss-Legendre s = 3 (order 6) at 48 steps per forcing period. At 24 steps the PD
+#: points already agree with the linear Floquet tongue edges to 2e-10, but near the fold
+#: at 0.20 g (u_tip ~ 0.89, psi_tip ~ 2.1) the tip maxima are off by up to 1e-4 (u_tip
+#: 0.892323 / 0.892420 / 0.892421 at 24 / 48 / 96 steps, N = 4): 48 steps keep every
+#: printed digit of the report (tests/test_frc_crosscheck.py).
+DEFAULT_SHOOTING = ShootingOptions(stages=3, steps_per_period=48)
 #: Default upper bound of the nontrivial branch, in units of 2 omega_1 (the hardening
 #: fold lies above the tongue).
 BRANCH_OMEGA_MAX = 1.6
@@ -103,14 +109,14 @@ def frequency_response(system, Omega_range: tuple | None = None,
         branch is followed in Omega steps of TONGUE_STEP 2 omega_1 (or
         TONGUE_STEP (Omega_min + Omega_max) / 2 without natural_frequencies), so a tongue
         narrower than that can be missed.
-    shooting : ShootingOptions of both problems.
+    shooting : ShootingOptions of both problems (default DEFAULT_SHOOTING).
     options : ContinuationOptions of the period-2 branch (stop_on and the Omega bounds
         are set here).
     amplitude : scaled distance from the PD point of the first period-2 point.
     progress : optional callable(BranchPoint).
     """
     start = time.perf_counter()
-    shooting = shooting or ShootingOptions(steps_per_period=32)
+    shooting = shooting or DEFAULT_SHOOTING
     Omega_min, Omega_max, Omega_top, step = _ranges(system, Omega_range)
     trivial_problem = ShootingProblem(system, p=1, parameter="Omega", options=shooting)
     trivial_options = ContinuationOptions(ds=step, ds_max=step,

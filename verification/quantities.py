@@ -40,13 +40,12 @@ MODEL_AXES = {"modal": ("N",), "fem": ("elements", "element")}
 #: Allowed integer ranges of the resolution parameters (inclusive).
 LIMITS = {"N": (1, MAX_MODES), "elements": (1, 4096), "harmonics": (1, 200),
           "steps_per_period": (4, 100000)}
-#: Frequency-response backends by model: method -> (module, what it is).
-FRC_BACKENDS = {
-    "modal": {"shooting": ("verification.frc", "modal frequency-response curves by shooting "
-                                               "and continuation"),
-              "hb": ("verification.frc_hb", "frequency-response curves by harmonic balance")},
-    "fem": {"hb": ("verification.frc_hb", "frequency-response curves by harmonic balance")},
-}
+#: Frequency-response backends by model: method -> (module, function, what it is).
+_SHOOTING = ("verification.frc", "frequency_response",
+             "frequency-response curves by shooting and continuation")
+_HB = ("verification.frc_hb", "frequency_response_hb",
+       "frequency-response curves by harmonic balance")
+FRC_BACKENDS = {"modal": {"shooting": _SHOOTING, "hb": _HB}, "fem": {"hb": _HB}}
 #: Resolution axis of each frequency-response method.
 METHOD_AXES = {"shooting": ("dt",), "hb": ("harmonics",)}
 
@@ -113,6 +112,12 @@ class Quantity:
         allowed = self.methods.get(model, ())
         return parameters.get("method", allowed[0]) if allowed else None
 
+    def accepted(self, parameters: dict) -> dict:
+        """The entries of ``parameters`` this quantity takes (a study's parameters are
+        shared by all its quantities)."""
+        return {k: v for k, v in parameters.items()
+                if k in self.defaults or (k == "method" and self.methods)}
+
     def resolution_axes(self, model: str, parameters: dict | None = None) -> tuple:
         """The axes the quantity depends on for ``model`` (and the chosen method)."""
         if model not in self.axes:
@@ -155,7 +160,7 @@ def _check_method(name: str, model: str, method: str) -> None:
     backends = FRC_BACKENDS[model]
     if method not in backends:
         raise ValueError(f"method for {model} must be one of {tuple(backends)}, got {method!r}")
-    module, what = backends[method]
+    module, _, what = backends[method]
     if importlib.util.find_spec(module) is None:
         raise ValueError(f"quantity {name} needs {module} ({what}), which is not available")
 
@@ -207,18 +212,18 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
     ``steps_per_period`` steps per forcing period); "hb": verification.frc_hb (harmonic
     balance with ``harmonics`` harmonics of Omega/2).
     """
-    module, what = FRC_BACKENDS[spec.model][method]
+    module, function, what = FRC_BACKENDS[spec.model][method]
     try:
-        backend = importlib.import_module(module)
-    except ImportError as err:
-        raise ValueError(f"frequency-response quantities need {module} ({what}): {err}") from None
+        backend = getattr(importlib.import_module(module), function)
+    except (ImportError, AttributeError) as err:
+        raise ValueError(f"frequency-response quantities need {module}.{function} ({what}): "
+                         f"{err}") from None
     model = spec.build(case)
     if method == "shooting":
         from solvers.options import ShootingOptions
-        res = backend.frequency_response(model, shooting=ShootingOptions(
-            steps_per_period=steps_per_period))
+        res = backend(model, shooting=ShootingOptions(steps_per_period=steps_per_period))
     else:
-        res = backend.frequency_response(model, n_harmonics=harmonics)
+        res = backend(model, n_harmonics=harmonics)
     if not res.success:
         raise ValueError(f"frequency-response continuation failed: {res.message}")
     branch = res.branch
@@ -246,7 +251,10 @@ def refined_peak(y: np.ndarray) -> float:
 def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, integrator: str,
            rho_inf: float, w_tip0: float) -> dict:
     """Maxima of |w_tip|, u_tip and |psi_tip| over the last response period (two forcing
-    periods, SPEC section 5) after ``periods`` forcing periods of time integration."""
+    periods, SPEC section 5) after ``periods`` forcing periods of time integration, and
+    the tip values at the final time tau = periods 2 pi / Omega (a grid point for every
+    steps_per_period: they converge at the order of the integrator, which the maxima, being
+    insensitive to the phase error, need not show)."""
     from verification.simulate import SimulationOptions, steady_response
     options = SimulationOptions(periods=periods, steps_per_period=steps_per_period,
                                 integrator=integrator, rho_inf=rho_inf, w_tip0=w_tip0)
@@ -255,7 +263,9 @@ def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, int
         raise ValueError(f"time integration failed: {res['message']}")
     return {"steady_w": refined_peak(np.abs(res["w_tip"])),
             "steady_psi": refined_peak(np.abs(res["psi_tip"])),
-            "steady_u": refined_peak(res["u_tip"])}
+            "steady_u": refined_peak(res["u_tip"]),
+            "end_w": float(res["w_tip"][-1]), "end_psi": float(res["psi_tip"][-1]),
+            "end_u": float(res["u_tip"][-1])}
 
 
 # --- the registry -------------------------------------------------------------------
@@ -295,6 +305,10 @@ def _registry() -> dict:
                           group="steady",
                           description=f"{what} over the last response period at Omega "
                                       "(time integration)"))
+    for key, what in (("end_w", "w_tip"), ("end_psi", "psi_tip"), ("end_u", "u_tip")):
+        q.append(Quantity(key, steady, steady_axes, key=key, defaults=_STEADY_DEFAULTS,
+                          group="steady",
+                          description=f"{what} at the end of the time integration"))
     return {quantity.name: quantity for quantity in q}
 
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from solvers.peaks import periodic_peak
 from solvers.time import TimeOptions, integrate
 
 log = logging.getLogger(__name__)
@@ -39,21 +40,22 @@ class SimulationOptions:
 
 
 def tip_maxima(system, q: np.ndarray) -> dict:
-    """Maxima of |w_tip|, u_tip (shortening) and |psi_tip| over the samples q (n_dof, n_t)."""
+    """Maxima of |w_tip|, u_tip (shortening) and |psi_tip| over one response period sampled
+    at q (n_dof, n_t), last sample = first, each refined by a parabola (solvers.peaks)."""
     u, w, psi = system.tip(q)
-    out = {"w_tip_max": float(np.max(np.abs(w))), "u_tip_max": float(np.max(u)),
-           "psi_tip_max": float(np.max(np.abs(psi)))}
+    out = {"w_tip_max": periodic_peak(np.abs(w)), "u_tip_max": periodic_peak(u),
+           "psi_tip_max": periodic_peak(np.abs(psi))}
     if hasattr(system, "theta_tip"):
         out["theta_minus_psi_max"] = float(np.max(np.abs(system.theta_tip(q) - psi)))
     return out
 
 
 def steady_response(system, options: SimulationOptions | None = None, q0=None, v0=None,
-                    progress=None) -> dict:
+                    progress=None, a0=None) -> dict:
     """Integrate ``options.periods`` forcing periods and report the last response period.
 
     Starts from ``system.initial_state(w_tip0)`` unless (q0, v0) are given (for example the
-    final state of a run at a nearby Omega). Returns tip maxima, the periodicity defect
+    final state of a run at a nearby Omega, with its acceleration a0 = ``a_final``). Returns tip maxima, the periodicity defect
     (the state change over the last response period: small at a periodic steady state),
     the stored last response period, the final state and the integration counters.
     """
@@ -65,7 +67,7 @@ def steady_response(system, options: SimulationOptions | None = None, q0=None, v
     hist = integrate(system, q0, v0, 0.0, tau1,
                      TimeOptions(method=options.integrator, dt=T / options.steps_per_period,
                                  rho_inf=options.rho_inf),
-                     store_from=tau1 - 2.0 * T, progress=progress)
+                     store_from=tau1 - 2.0 * T, progress=progress, a0=a0)
     result = {"success": hist.success, "message": hist.message, **hist.counters()}
     if not hist.success or hist.tau.size < 2 or hist.tau[-1] < tau1 * (1 - 1e-12):
         result["success"] = False
@@ -76,5 +78,48 @@ def steady_response(system, options: SimulationOptions | None = None, q0=None, v
     result.update(tip_maxima(system, hist.q))
     u, w, psi = system.tip(hist.q)
     result.update(periodicity_defect=defect, tau=hist.tau, u_tip=u, w_tip=w, psi_tip=psi,
-                  q_final=hist.q[:, -1], v_final=hist.v[:, -1], q_last_period=hist.q)
+                  q_final=hist.q[:, -1], v_final=hist.v[:, -1], a_final=hist.a_final,
+                  q_last_period=hist.q)
     return result
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """Steady responses carried up in Omega along the stable branch.
+
+    The first frequency starts from a small first-mode perturbation (inside the tongue);
+    each next frequency, ``Omega_step`` higher, starts from the final state of the previous
+    one and runs ``carry_periods`` (``settle_periods`` at the reported frequencies)."""
+
+    first_periods: int = 1500
+    carry_periods: int = 60
+    settle_periods: int = 400
+    Omega_step: float = 0.01
+    steps_per_period: int = 100
+
+
+def steady_sweep(spec, case, report_Omegas, options: SweepOptions | None = None) -> list:
+    """Steady responses of ``spec`` at ``report_Omegas`` (increasing; the first is the
+    start, inside the instability tongue), carrying the state up in Omega."""
+    options = options or SweepOptions()
+    method, rho_inf = spec.default_integrator
+    report_Omegas = sorted(report_Omegas)
+    grid = [report_Omegas[0]]
+    while grid[-1] < report_Omegas[-1] - 1e-12:
+        nxt = min(grid[-1] + options.Omega_step, report_Omegas[-1])
+        grid += [r for r in report_Omegas if grid[-1] < r < nxt] + [nxt]
+    state, results = {}, []
+    for Omega in grid:
+        reported = any(abs(Omega - r) < 1e-12 for r in report_Omegas)
+        periods = (options.first_periods if not state
+                   else options.settle_periods if reported else options.carry_periods)
+        sim = SimulationOptions(periods=periods, steps_per_period=options.steps_per_period,
+                                integrator=method, rho_inf=rho_inf)
+        res = steady_response(spec.build(case.replace(Omega=float(Omega))), sim, **state)
+        if not res["success"]:
+            results.append({"Omega": float(Omega), **res})
+            break
+        state = {"q0": res["q_final"], "v0": res["v_final"], "a0": res["a_final"]}
+        if reported:
+            results.append({"Omega": float(Omega), **res})
+    return results

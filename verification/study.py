@@ -182,8 +182,11 @@ class Study:
 
     @classmethod
     def from_dict(cls, data: dict, registry: dict | None = None, source: str = "<study>",
-                  text: str | None = None) -> "Study":
-        """Validate a declaration with the layout of the TOML file (see the module doc)."""
+                  text: str | None = None, cases: tuple | None = None) -> "Study":
+        """Validate a declaration with the layout of the TOML file (see the module doc).
+
+        ``cases`` (Case objects) replaces a [cases] table, for studies built in code.
+        """
         registry = QUANTITIES if registry is None else registry
         where = _Locator(source, text)
         _check_keys(data, TOP_KEYS, "", where)
@@ -194,7 +197,9 @@ class Study:
         quantities = _names(data["quantities"], "quantities", list(registry), where)
         models = _names(data["models"], "models", MODELS, where)
         resolution = _resolution(data.get("resolution", {}), models, where)
-        cases = _cases(data.get("cases", {}), where)
+        if cases is not None and "cases" in data:
+            raise where.error("give either a [cases] table or Case objects, not both")
+        cases = tuple(cases) if cases is not None else _cases(data.get("cases", {}), where)
         run = _section(data, "run", RUN_KEYS, where)
         dask = _section(data, "dask", DASK_KEYS, where)
         study = cls(name=str(data.get("name", "study")), quantities=quantities, models=models,
@@ -231,8 +236,7 @@ class Study:
         return points
 
     def _parameter_sets(self, quantity: Quantity, model: str) -> list:
-        given = {k: v for k, v in self.parameters.items() if k in quantity.defaults
-                 or (k == "method" and quantity.methods)}
+        given = quantity.accepted(self.parameters)
         axes = quantity.resolution_axes(model, given)
         swept = [AXES[a] for a in ("harmonics", "dt") if a in axes and AXES[a] in self.resolution]
         return [{**given, **dict(zip(swept, combo))}
@@ -419,8 +423,7 @@ def _check_quantities(study: Study, registry: dict, where: _Locator) -> None:
             raise where.error(f"quantity {name} is not available for the model(s) "
                               f"{', '.join(study.models)} (it needs {', '.join(quantity.models)})",
                               "", "quantities")
-        given = {k: v for k, v in study.parameters.items()
-                 if k in quantity.defaults or (k == "method" and quantity.methods)}
+        given = quantity.accepted(study.parameters)
         used_parameters |= set(given)
         for model in models:
             axes = quantity.resolution_axes(model, given)

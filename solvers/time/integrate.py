@@ -62,11 +62,14 @@ class TimeOptions:
 
 
 def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | None = None,
-              store_from: float | None = None, progress=None, **kw) -> TimeHistory:
+              store_from: float | None = None, progress=None, a0=None, **kw) -> TimeHistory:
     """Integrate ``system`` from (q0, v0) at tau0 to tau1.
 
     Samples are stored at every step from ``store_from`` (default tau0) on. ``progress``
     is an optional callable ``progress(tau)``; keyword arguments build ``TimeOptions``.
+    ``a0`` continues a previous run with its final acceleration (``TimeHistory.a_final``);
+    by default a0 solves r(q0, v0, a0, tau0) = 0, which for the FE model's nearly massless
+    rotations is only well posed at an equilibrated state.
     A step whose Newton iteration fails is halved up to ``max_halvings`` times; after
     that the run stops with ``success=False`` and keeps the history computed so far.
     """
@@ -80,16 +83,16 @@ def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | N
     if options.method == "dop853":
         hist = _integrate_dop853(system, q0, v0, tau0, tau1, options, store_from)
     else:
-        hist = _integrate_alpha(system, q0, v0, tau0, tau1, options, store_from, progress)
+        hist = _integrate_alpha(system, q0, v0, tau0, tau1, options, store_from, progress, a0)
     hist.wall_time = time.perf_counter() - start
     hist.meta.update(method=options.method, dt=options.dt, rho_inf=options.rho_inf,
                      tau0=tau0, tau1=tau1)
     return hist
 
 
-def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress) -> TimeHistory:
+def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress, a0) -> TimeHistory:
     par = options.alpha
-    a = consistent_acceleration(system, q, v, tau0)
+    a = consistent_acceleration(system, q, v, tau0) if a0 is None else np.asarray(a0, float).copy()
     n_steps = int(math.ceil((tau1 - tau0) / options.dt - 1e-9))
     h = (tau1 - tau0) / n_steps
     taus, qs, vs = [], [], []
@@ -117,7 +120,7 @@ def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress) ->
     v_arr = np.array(vs).T if vs else np.empty((q.size, 0))
     return TimeHistory(np.array(taus), q_arr, v_arr, success=status == 0, status=status,
                        message=message, n_steps=k + 1 if status == 0 else k,
-                       n_newton=n_newton, n_rejected=n_rejected)
+                       n_newton=n_newton, n_rejected=n_rejected, a_final=a)
 
 
 class _StepFailure(RuntimeError):

@@ -168,25 +168,38 @@ def section_steady(results, agree: Agreement):
     d, err = _data(results, "steady")
     if err:
         return _na(err)
-    runs = d["runs"]
-    rows = []
-    for label, r in runs.items():
-        if "unavailable" in r:
-            rows.append([label, None, None, None, None, None, r["unavailable"][:80]])
-        else:
-            rows.append([label, r.get("w_tip_max"), r.get("psi_tip_max"), r.get("u_tip_max"),
-                         r.get("theta_minus_psi_max"), r.get("periodicity_defect"),
-                         f"{r.get('wall_time', 0):.1f} s"])
-    modal = runs.get("modal N=6", {})
-    for label, r in runs.items():
-        if label.startswith("FE") and "unavailable" not in r and "w_tip_max" in modal:
-            for key in ("w_tip_max", "psi_tip_max"):
-                agree.add(f"steady {key} (0.20 g, Ω=3.65)", label, r.get(key), "modal N=6", modal[key], 5e-3)
-    ok_runs = {k: v for k, v in runs.items() if "tau" in v}
-    img = (f"<img alt='steady time histories' src='{figures.time_history_plot(ok_runs, 'Last response period, 0.20 g, Ω = 3.65')}'>"
-           if ok_runs else "")
-    return (f"<h2>4. Steady parametric response by time integration (0.20 g, Ω = 3.65, {d['periods']} periods)</h2>"
-            + table(["model", "max|w_tip|", "max|ψ_tip|", "max u_tip", "max|θ−ψ|", "periodicity defect", "wall"], rows)
+    rows, histories = [], {}
+    for label, runs in d["runs"].items():
+        if isinstance(runs, dict):
+            rows.append([label, None, None, None, None, None, None, runs["unavailable"][:90]])
+            continue
+        for r in runs:
+            rows.append([label, r["Omega"], r.get("w_tip_max"), r.get("psi_tip_max"),
+                         r.get("u_tip_max"), r.get("theta_minus_psi_max"),
+                         r.get("periodicity_defect"), f"{r.get('wall_time', 0):.1f} s"])
+            if "tau" in r and r["Omega"] == d["Omegas"][0]:
+                histories[label] = r
+    modal = {r["Omega"]: r for r in d["runs"].get("modal N=6", []) if "w_tip_max" in r} \
+        if isinstance(d["runs"].get("modal N=6"), list) else {}
+    for label, runs in d["runs"].items():
+        if not label.startswith("FE") or isinstance(runs, dict):
+            continue
+        for r in runs:
+            m = modal.get(r["Omega"])
+            if m and "w_tip_max" in r:
+                for key in ("w_tip_max", "psi_tip_max"):
+                    agree.add(f"steady {key} (0.20 g, Ω={r['Omega']:.2f})", label, r[key],
+                              "modal N=6", m[key], 5e-3)
+    first_Omega = d["Omegas"][0]
+    img = (f"<img alt='steady time histories' src='{figures.time_history_plot(histories, f'Last response period, 0.20 g, Ω = {first_Omega}')}'>"
+           if histories else "")
+    return ("<h2>4. Steady parametric response by time integration (0.20 g)</h2>"
+            "<p>The first frequency starts from a small first-mode perturbation inside the tongue "
+            "(1500 forcing periods); the next ones are reached by carrying the state up in Ω along "
+            "the stable branch. The section rotation θ differs from the centreline angle ψ by the "
+            "shear angle (column max|θ−ψ|): part of the model gap.</p>"
+            + table(["model", "Ω", "max|w_tip|", "max|ψ_tip|", "max u_tip", "max|θ−ψ|",
+                     "periodicity defect", "wall"], rows)
             + img)
 
 

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from solvers.provenance import provenance
 from verification.cases import Case
 from verification.exact import greenhill_gamma, heavy_column_frequencies, tip_mass_frequencies
 from verification.models import ModelSpec
@@ -31,7 +32,7 @@ class ReportSettings:
 
     @property
     def modal_N(self):
-        return (2, 4, 6, 8) if self.quick else (1, 2, 3, 4, 6, 8, 10, 12)
+        return (2, 4, 6, 8, 12) if self.quick else (1, 2, 3, 4, 6, 8, 10, 12, 16, 20)
 
     @property
     def threshold_N(self):
@@ -41,9 +42,6 @@ class ReportSettings:
     def fe_meshes(self):
         return (4, 8, 16) if self.quick else (4, 8, 16, 32, 64)
 
-    @property
-    def periods(self):
-        return 300 if self.quick else 1500
 
 
 def section_case(settings: ReportSettings) -> dict:
@@ -100,25 +98,34 @@ def section_threshold(settings: ReportSettings) -> dict:
     return {"rows": rows, "tongue": tongue, "edges_N6": edges, "paper": PAPER["threshold_g_rms"]}
 
 
+def _steady_model(args) -> tuple:
+    """One model's sweep (run in a worker process)."""
+    from verification.simulate import SweepOptions, steady_sweep
+    spec, case, Omegas, sweep = args
+    keep = ("Omega", "w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
+            "periodicity_defect", "wall_time", "n_steps", "success", "message", "tau", "u_tip",
+            "w_tip", "psi_tip")
+    try:
+        runs = steady_sweep(spec, case, Omegas, SweepOptions(**sweep))
+        return spec.label(), [{k: r[k] for k in keep if k in r} for r in runs]
+    except Exception as err:
+        return spec.label(), {"unavailable": _reason(err)}
+
+
 def section_steady(settings: ReportSettings) -> dict:
-    """Time integration at 0.20 g, Omega = 3.65 (inside the tongue) for both models."""
-    from verification.simulate import SimulationOptions, steady_response
-    case = Case.paper(level=0.20, Omega=3.65)
-    out = {}
-    specs = [ModelSpec("modal", N=6), ModelSpec("fem", elements=16, element="reissner"),
-             ModelSpec("fem", elements=16, element="corotational")]
-    for spec in specs:
-        try:
-            method, rho_inf = spec.default_integrator
-            res = steady_response(spec.build(case), SimulationOptions(
-                periods=settings.periods, integrator=method, rho_inf=rho_inf))
-            keep = ("w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
-                    "periodicity_defect", "wall_time", "n_steps", "success", "message",
-                    "tau", "u_tip", "w_tip", "psi_tip")
-            out[spec.label()] = {k: res[k] for k in keep if k in res}
-        except Exception as err:
-            out[spec.label()] = {"unavailable": _reason(err)}
-    return {"case": case.to_dict(), "periods": settings.periods, "runs": out}
+    """Time integration at 0.20 g: Omega = 3.65 (inside the tongue, from a small
+    perturbation), then carried up the stable branch; both models, two processes."""
+    from concurrent.futures import ProcessPoolExecutor
+    case = Case.paper(level=0.20)
+    specs = [ModelSpec("modal", N=6), ModelSpec("fem", elements=16, element="reissner")]
+    if settings.quick:
+        Omegas, sweep = (3.65,), {"steps_per_period": 50}
+    else:
+        specs.append(ModelSpec("fem", elements=16, element="corotational"))
+        Omegas, sweep = (3.65, 3.70, 3.76), {}
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        runs = dict(pool.map(_steady_model, [(s, case, Omegas, sweep) for s in specs]))
+    return {"case": case.to_dict(), "Omegas": list(Omegas), "sweep": sweep, "runs": runs}
 
 
 def section_frc(settings: ReportSettings, model: str, level: float, gravity: bool = True,
@@ -190,7 +197,9 @@ def compute_all(store, settings: ReportSettings, sections=None, progress=None) -
                 return fn(settings)
             except Exception as err:
                 return {"unavailable": _reason(err)}
-        results[name] = store.get_or_compute(name, {"settings": asdict(settings),
-                                                    "section": name}, run)
+        # keyed by the commit too: results of other code are recomputed, not mixed in
+        inputs = {"settings": asdict(settings), "section": name,
+                  "git_commit": provenance()["git_commit"]}
+        results[name] = store.get_or_compute(name, inputs, run)
     return results
 

@@ -1,0 +1,123 @@
+"""Harmonic-balance timings: cost breakdown per Newton iteration, scaling with elements
+and harmonics, and (``--branch``) the full FE frequency-response branch.
+
+Run from the project root:
+
+    .venv/bin/python benchmarks/bench_hb.py                 # breakdown + scaling table
+    .venv/bin/python benchmarks/bench_hb.py --branch        # + the 0.20 g branch (minutes)
+
+Prints wall-clock times only (no assertions). The breakdown is measured at a
+large-amplitude lateral state (tip rotation ~1 rad) of FEBeam at 0.20 g: residual
+(AFT: irfft, batched residual, rfft), Jacobian assembly (batched tangents, Galerkin blocks
+from the DFT bins, CSR assembly), sparse LU factorisation and solve, and Hill's stability
+(sparse shift-invert eigenvalues).
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from fem.model import FEBeam
+from solvers.hb import HarmonicBalanceProblem
+from verification.cases import Case
+
+
+def best_of(f, repeat=3):
+    """Smallest wall time of ``repeat`` calls of f (seconds), and f's last result."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = f()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def lateral_state(problem, beam, amplitude=0.8):
+    """Static equilibrium plus a first-harmonic rigid-like lateral rotation of the beam."""
+    X = np.zeros((problem.basis.m, beam.n_dof))
+    X[0] = beam.static_equilibrium()
+    S = beam.mesh.S[1:]
+    X[1, 1::3] = 0.5 * amplitude * S**2
+    X[1, 2::3] = amplitude * S
+    X[4, 0::3] = -0.1 * amplitude**2 * S
+    return problem.unknowns(X)
+
+
+def breakdown(n_el: int, H: int, element: str) -> dict:
+    beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element)
+    problem = HarmonicBalanceProblem(beam, n_harmonics=H, p=2)
+    x, Omega = lateral_state(problem, beam), 3.7
+    problem.residual(x, Omega)                 # compile / warm up
+    problem.jacobian(x, Omega)
+    out = {"n_el": n_el, "H": H, "n": problem.n_unknowns, "N": problem.basis.N}
+    out["residual"], _ = best_of(lambda: problem.residual(x, Omega))
+
+    def fresh_jacobian():
+        problem._linearisation_key = None        # defeat the cache: full assembly
+        return problem.jacobian(x, Omega)[0]
+
+    out["jacobian"], J = best_of(fresh_jacobian)
+    out["nnz"] = J.nnz
+    A = sp.csc_matrix(J)
+    out["lu"], lu = best_of(lambda: spla.splu(A))
+    out["solve"], _ = best_of(lambda: lu.solve(np.ones(A.shape[0])))
+    out["hill"], hill = best_of(lambda: problem.hill(x, Omega), repeat=1)
+    out["hill_method"] = hill.method
+    return out
+
+
+def print_table(rows) -> None:
+    print(f"{'n_el':>5} {'H':>3} {'unknowns':>8} {'N':>4} {'nnz':>9} {'residual':>9} "
+          f"{'jacobian':>9} {'LU':>8} {'solve':>8} {'hill':>8}")
+    for r in rows:
+        print(f"{r['n_el']:5d} {r['H']:3d} {r['n']:8d} {r['N']:4d} {r['nnz']:9d} "
+              f"{r['residual']*1e3:7.1f}ms {r['jacobian']*1e3:7.1f}ms {r['lu']*1e3:6.1f}ms "
+              f"{r['solve']*1e3:6.2f}ms {r['hill']*1e3:6.0f}ms")
+
+
+def branch(n_el: int, H: int, element: str) -> None:
+    from verification.frc_hb import frequency_response_hb
+
+    beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element)
+    t = time.perf_counter()
+    frc = frequency_response_hb(beam, n_harmonics=H)
+    total = time.perf_counter() - t
+    print(f"\nFE branch, 0.20 g, {n_el} {element} elements, H = {H}: {total:.1f} s")
+    print(f"  {frc.message}")
+    for name, b in (("trivial scan", frc.trivial), ("edge (full H)", frc.edge),
+                    ("lateral", frc.branch)):
+        if b is None:
+            continue
+        c = b.counters()
+        per = c["n_newton"] / max(1, c["n_steps"])
+        print(f"  {name:14s} {c['n_points']:4d} points {c['n_steps']:4d} steps "
+              f"{c['n_rejected']:3d} rejected {c['n_newton']:5d} Newton ({per:.1f}/step) "
+              f"{c['n_jacobian']:5d} Jacobians  {c['wall_time']:.1f} s")
+    for spt in frc.to_json()["special_points"]:
+        print(f"  {spt['kind']:>5} Omega = {spt['Omega']:.8f}  w_tip_max = "
+              f"{spt.get('w_tip_max', 0.0):.5f}  H = {spt.get('n_harmonics')}")
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--element", default="corotational")
+    parser.add_argument("--branch", action="store_true", help="also time the full branch")
+    parser.add_argument("--elements", type=int, default=16)
+    parser.add_argument("--harmonics", type=int, default=20)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    rows = [breakdown(n_el, H, args.element)
+            for n_el, H in ((16, 10), (16, 20), (16, 30), (32, 20), (64, 20))]
+    print(f"Harmonic balance of FEBeam ({args.element}), per evaluation (best of 3):")
+    print_table(rows)
+    if args.branch:
+        branch(args.elements, args.harmonics, args.element)
+
+
+if __name__ == "__main__":
+    main()

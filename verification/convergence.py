@@ -1,0 +1,337 @@
+"""Convergence under refinement: observed orders, Richardson extrapolation, fitted laws.
+
+A quantity f computed at resolutions with step sizes h_1 > h_2 > ... (h = 1/N for the
+modal modes, 1/elements for the mesh, 1/H for the harmonics, dt = (2 pi/Omega)/steps for
+the time step) is assumed to behave as f(h) = f* + C h^p in its asymptotic range.
+
+* Observed order from three consecutive points: for a geometric sequence (h_1/h_2 =
+  h_2/h_3 = r) p = log(|d_1/d_2|) / log(r) with d_1 = f_1 - f_2, d_2 = f_2 - f_3;
+  otherwise p solves (h_1^p - h_2^p) / (h_2^p - h_3^p) = d_1 / d_2 (the same relation,
+  exact for f = f* + C h^p; its left side increases monotonically with p).
+* Richardson extrapolation from the last three points: f* = f_3 + (f_3 - f_2) /
+  ((h_2/h_3)^p - 1). The sequence counts as asymptotic when the orders of the last two
+  triples agree within ``order_tol`` (relative) and the differences keep their sign;
+  the error estimate of f* is then the change of the extrapolated value between the two
+  triples. Otherwise the result says "not asymptotic: <why>" and gives no value.
+* A least-squares fit of log|f - f_ref| against log h over all points (f_ref: the exact
+  value when known, else the extrapolated value, else the finest value, which is then
+  left out), i.e. error ~ C h^p (for the modal model: ~ C N^-p). For N and harmonics an
+  exponential law error ~ C exp(-c n) is fitted too and the better fit named.
+
+The modal omega_1 converges algebraically, like N^-3: every basis function has
+Phi_k''(1) = Delta_k'''(1) / beta_k = 0 (no shear force at the free end of the bare
+clamped-free beam), while the tip mass needs one (psi''(1) != 0 in the free vibration),
+so the Galerkin series cannot represent the tip and converges only algebraically. With gravity the error also alternates between odd
+and even N (local rates about 2.8 and 3.1), so a refinement over consecutive N is not in
+the asymptotic range by the order check, and one over even N is
+(tests/test_convergence.py measures both).
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.optimize
+
+from solvers.provenance import provenance
+from verification.cases import Case
+from verification.quantities import QUANTITIES, flatten
+from verification.study import DEFAULT_CACHE, Study, run_study
+
+#: Refinement axes of ``converge``: the study resolution key of each.
+REFINEMENT_KEYS = {"N": "N", "elements": "elements", "harmonics": "harmonics",
+                   "dt": "steps_per_period"}
+#: Relative agreement of successive order estimates for the asymptotic range.
+ORDER_TOL = 0.05
+#: Differences below this multiple of the values' magnitude count as round-off.
+ROUNDOFF = 1e-12
+
+
+def step_sizes(axis: str, values, case: Case) -> np.ndarray:
+    """h of each resolution value: 1/N, 1/elements, 1/H, or dt = T / steps_per_period."""
+    values = np.asarray(values, dtype=float)
+    if axis == "dt":
+        return case.forcing_period / values
+    if axis not in REFINEMENT_KEYS:
+        raise ValueError(f"axis must be one of {tuple(REFINEMENT_KEYS)}, got {axis!r}")
+    return 1.0 / values
+
+
+def three_point_order(h, f) -> float | None:
+    """Observed order p of f(h) = f* + C h^p from three points (h decreasing), or None
+    when the differences change sign or vanish (no order can be defined)."""
+    h1, h2, h3 = (float(x) for x in h)
+    d1, d2 = f[0] - f[1], f[1] - f[2]
+    if d1 == 0.0 or d2 == 0.0 or (d1 > 0) != (d2 > 0):
+        return None
+    ratio = d1 / d2
+    r1, r2 = h1 / h2, h2 / h3
+    if math.isclose(r1, r2, rel_tol=1e-9):
+        return math.log(ratio) / math.log(r2) if ratio > 1.0 else None
+
+    def g(p):   # (h1^p - h2^p) / (h2^p - h3^p) - ratio, scaled by h3^p
+        return ((r1 * r2) ** p - r2 ** p) / (r2 ** p - 1.0) - ratio
+
+    lo, hi = 1e-6, 60.0
+    if g(lo) * g(hi) > 0:
+        return None
+    return float(scipy.optimize.brentq(g, lo, hi, xtol=1e-12))
+
+
+def observed_orders(h, f) -> list:
+    """Order of every consecutive triple (None where undefined)."""
+    return [three_point_order(h[i:i + 3], f[i:i + 3]) for i in range(len(f) - 2)]
+
+
+@dataclass(frozen=True)
+class Extrapolation:
+    """Richardson extrapolation of a refinement sequence.
+
+    value, error_estimate : the extrapolated limit and its estimated error (None unless
+        ``asymptotic``); finest_error : |value - f_finest|, the estimated error of the
+        finest computation; order : the observed order of the last triple;
+        orders : of every triple; asymptotic : whether the sequence passed the checks;
+        message : what was found, "not asymptotic: <why>" when it failed.
+    """
+
+    value: float | None
+    error_estimate: float | None
+    finest_error: float | None
+    order: float | None
+    orders: tuple
+    asymptotic: bool
+    message: str
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "error_estimate": self.error_estimate,
+                "finest_error": self.finest_error, "order": self.order,
+                "orders": list(self.orders), "asymptotic": self.asymptotic,
+                "message": self.message}
+
+
+def _extrapolate(h, f, p) -> float:
+    return float(f[-1] + (f[-1] - f[-2]) / ((h[-2] / h[-1]) ** p - 1.0))
+
+
+def richardson(h, f, order_tol: float = ORDER_TOL) -> Extrapolation:
+    """Richardson extrapolation of f(h) (h strictly decreasing) with the checks of the
+    module docstring; at least four points are needed to check the asymptotic range."""
+    h = np.asarray(h, dtype=float)
+    f = np.asarray(f, dtype=float)
+    if h.size != f.size or h.size < 3 or np.any(np.diff(h) >= 0):
+        raise ValueError(f"richardson needs >= 3 points with strictly decreasing h, got "
+                         f"h = {h.tolist()}")
+    orders = tuple(observed_orders(h, f))
+    p = orders[-1]
+    d = np.diff(f)
+    scale = max(float(np.max(np.abs(f))), 1e-300)
+    if np.all(np.abs(d[-2:]) <= ROUNDOFF * scale):
+        return Extrapolation(float(f[-1]), float(np.max(np.abs(d[-2:]))), 0.0, None, orders,
+                             True, "converged to round-off: the last differences are "
+                             f"{d[-2]:.3g} and {d[-1]:.3g}")
+    if p is None:
+        return Extrapolation(None, None, None, None, orders, False,
+                             "not asymptotic: the last differences "
+                             f"{-d[-2]:.3g}, {-d[-1]:.3g} change sign or do not decrease")
+    if h.size < 4:
+        return Extrapolation(None, None, None, p, orders, False,
+                             f"not asymptotic: observed order {p:.3g} from 3 points; need at "
+                             "least 4 to check that successive orders agree")
+    q = orders[-2]
+    if q is None or abs(p - q) > order_tol * abs(p):
+        return Extrapolation(None, None, None, p, orders, False,
+                             f"not asymptotic: successive observed orders {q} and {p:.4g} "
+                             f"differ by more than {order_tol:.0%}")
+    value = _extrapolate(h, f, p)
+    # the extrapolated values converge faster than h^p; their last change over
+    # ((h_{n-1}/h_n)^p - 1) therefore bounds the error of the last one
+    error = abs(value - _extrapolate(h[:-1], f[:-1], q)) / ((h[-2] / h[-1]) ** p - 1.0)
+    return Extrapolation(value, float(error), abs(value - float(f[-1])), p, orders, True,
+                         f"asymptotic: orders {q:.4g}, {p:.4g}; extrapolated {value:.12g} "
+                         f"+- {error:.2g}")
+
+
+def fit_error_law(n, h, f, reference: float, kind: str, skip_last: bool = False) -> dict | None:
+    """Least-squares fit of the error |f - reference| over the points.
+
+    kind "algebraic": log|e| = log C + p log h (error ~ C h^p); "exponential":
+    log|e| = log C - c n (error ~ C exp(-c n), n the resolution count). Returns the law,
+    its parameters, the rms residual of log|e| and the points used, or None when fewer
+    than two errors are above round-off.
+    """
+    n, h, f = (np.asarray(x, dtype=float) for x in (n, h, f))
+    if skip_last:
+        n, h, f = n[:-1], h[:-1], f[:-1]
+    e = np.abs(f - reference)
+    keep = e > ROUNDOFF * max(abs(reference), 1e-300)
+    if keep.sum() < 2:
+        return None
+    x = np.log(h[keep]) if kind == "algebraic" else n[keep]
+    slope, intercept = np.polyfit(x, np.log(e[keep]), 1)
+    residual = float(np.sqrt(np.mean((np.polyval([slope, intercept], x)
+                                      - np.log(e[keep])) ** 2)))
+    out = {"kind": kind, "C": float(math.exp(intercept)), "rms_log_residual": residual,
+           "points": int(keep.sum())}
+    if kind == "algebraic":
+        out.update(p=float(slope), law=f"error ~ {out['C']:.3g} h^{slope:.3f}")
+    else:
+        out.update(c=float(-slope), law=f"error ~ {out['C']:.3g} exp(-{-slope:.3f} n)")
+    return out
+
+
+def analyse(axis: str, resolution, h, f, exact: float | None = None) -> dict:
+    """Orders, extrapolation and fitted error laws of one quantity's sequence."""
+    order = np.argsort(-np.asarray(h, dtype=float))
+    n = np.asarray(resolution, dtype=float)[order]
+    h = np.asarray(h, dtype=float)[order]
+    f = np.asarray(f, dtype=float)[order]
+    out = {"values": f.tolist()}
+    if f.size < 3:
+        out.update(observed_order=None, orders=[], extrapolated=None, fits=[],
+                   message=f"not asymptotic: {f.size} point(s); need at least 3 for an order")
+        return out
+    ext = richardson(h, f)
+    if exact is not None:
+        reference, source = float(exact), "exact"
+    elif ext.asymptotic:
+        reference, source = ext.value, "extrapolated"
+    else:
+        reference, source = float(f[-1]), "finest"
+    kinds = ("algebraic", "exponential") if axis in ("N", "harmonics") else ("algebraic",)
+    fits = [fit for kind in kinds
+            if (fit := fit_error_law(n, h, f, reference, kind, skip_last=source == "finest"))]
+    for fit in fits:
+        fit["reference"] = source
+    if exact is not None:
+        out["finest_error_exact"] = abs(float(f[-1]) - float(exact))
+    out.update(reference={"value": reference, "source": source},
+               observed_order=ext.order, orders=list(ext.orders), extrapolated=ext.to_dict(),
+               fits=sorted(fits, key=lambda fit: fit["rms_log_residual"]),
+               message=ext.message)
+    return out
+
+
+# --- the refinement study -------------------------------------------------------------
+
+
+def converge(model: str, axis: str, resolution: dict, quantities, case: Case,
+             parameters: dict | None = None, exact: dict | None = None,
+             scheduler: str | None = None, max_workers: int = 2,
+             cache: str | Path = DEFAULT_CACHE, progress: bool = True,
+             registry: dict | None = None) -> dict:
+    """Run ``quantities`` over the refinement ``resolution[REFINEMENT_KEYS[axis]]`` of
+    ``axis`` (other resolutions fixed) as a cached study and analyse every sequence.
+
+    Returns {"axis", "resolution", "h", "rows", "observed_order", "extrapolated",
+    "fits", "analysis", "failures", "study", "case", "provenance"}; dict-valued quantities
+    (threshold) are analysed entry by entry ("threshold.a_x").
+    """
+    key = REFINEMENT_KEYS.get(axis)
+    if key is None:
+        raise ValueError(f"axis must be one of {tuple(REFINEMENT_KEYS)}, got {axis!r}")
+    levels = resolution.get(key, ())
+    if len(levels) < 2:
+        raise ValueError(f"give a sequence of at least 2 values for {key}, got {list(levels)}")
+    others = [k for k, v in resolution.items() if k != key and len(v) > 1]
+    if others:
+        raise ValueError(f"refine one axis at a time: {key} and {others} both have several "
+                         "values")
+    study = Study.from_dict({"name": f"converge-{model}-{axis}", "quantities": list(quantities),
+                             "models": [model], "resolution": resolution,
+                             "parameters": parameters or {}},
+                            registry, source="<converge>", cases=(case,))
+    registry = QUANTITIES if registry is None else registry
+    for name in study.quantities:
+        quantity = registry[name]
+        axes = quantity.resolution_axes(model, quantity.accepted(study.parameters))
+        if axis not in axes:
+            raise ValueError(f"quantity {name} does not depend on {axis} for the {model} "
+                             f"model (it depends on {', '.join(axes)})")
+    result = run_study(study, registry, scheduler=scheduler, max_workers=max_workers,
+                       cache=cache, progress=progress)
+    return _summarise(result, axis, key, tuple(levels), case, exact or {}, model)
+
+
+def _summarise(result, axis, key, levels, case, exact, model) -> dict:
+    table, failures = {}, []
+    for row in result.rows:
+        if row["value"] is None:
+            failures.append({"quantity": row["quantity"], key: row[key], "error": row["error"]})
+            continue
+        for name, value in flatten(row["quantity"], row["value"]).items():
+            table.setdefault(name, {})[row[key]] = value
+    h_all = dict(zip(levels, step_sizes(axis, levels, case)))
+    rows = [{key: level, "h": float(h_all[level]),
+             **{name: values.get(level) for name, values in table.items()}}
+            for level in sorted(levels, key=lambda lv: -h_all[lv])]
+    analysis = {}
+    for name, values in table.items():
+        res = sorted(values, key=lambda lv: -h_all[lv])
+        analysis[name] = analyse(axis, res, [h_all[r] for r in res], [values[r] for r in res],
+                                 exact.get(name))
+    return {"axis": axis, "model": model, "resolution_key": key, "resolution": list(levels),
+            "h": [float(h_all[lv]) for lv in levels], "rows": rows,
+            "observed_order": {n: a["observed_order"] for n, a in analysis.items()},
+            "extrapolated": {n: a["extrapolated"] for n, a in analysis.items()},
+            "fits": {n: a["fits"] for n, a in analysis.items()},
+            "messages": {n: a["message"] for n, a in analysis.items()},
+            "analysis": analysis, "failures": failures,
+            "study": {k: getattr(result, k) for k in ("name", "success", "message", "n_points",
+                                                       "n_computed", "n_cached", "n_failed",
+                                                       "wall_time")},
+            "case": case.to_dict(), "provenance": provenance()}
+
+
+def write_csv(summary: dict, path: str | Path) -> Path:
+    """The rows of a :func:`converge` summary as CSV (resolution, h, one column a quantity)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns = list(summary["rows"][0]) if summary["rows"] else []
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=columns)
+        writer.writeheader()
+        writer.writerows(summary["rows"])
+    return path
+
+
+def plot(summary: dict, path: str | Path) -> Path:
+    """Log-log plot of |f - f_ref| against the resolution for every quantity, with the
+    fitted algebraic law dashed."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    key = summary["resolution_key"]
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for name, a in summary["analysis"].items():
+        fit = next((fit for fit in a["fits"] if fit["kind"] == "algebraic"), None)
+        if fit is None:
+            continue
+        reference = a["reference"]["value"]
+        rows = [r for r in summary["rows"] if r.get(name) is not None]
+        x = np.array([r[key] for r in rows], dtype=float)
+        h = np.array([r["h"] for r in rows])
+        e = np.abs(np.array([r[name] for r in rows]) - reference)
+        keep = e > 0
+        (line,) = ax.loglog(x[keep], e[keep], "o-", label=f"{name} (p = {fit['p']:.2f})")
+        ax.loglog(x, fit["C"] * h ** fit["p"], "--", color=line.get_color(), lw=0.8)
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xlabel(key)
+    ax.set_ylabel("|f - f_ref|")
+    ax.set_title(f"convergence in {summary['axis']} ({summary['model']} model)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+__all__ = ["Extrapolation", "REFINEMENT_KEYS", "analyse", "converge", "fit_error_law",
+           "observed_orders", "plot", "richardson", "step_sizes", "three_point_order",
+           "write_csv"]

@@ -1,0 +1,179 @@
+"""Frequency-response curves of the parametric resonance by harmonic balance (any model).
+
+The response is sought with H harmonics of Omega / 2 (p = 2, solvers.hb), so that one
+problem holds both the trivial solution and the subharmonic (period-2) branch:
+
+1. the trivial solution (the straight beam vibrating axially: only even harmonics of
+   Omega / 2, lateral DOFs zero; q = 0 for the modal model) is continued in Omega across
+   the tongue window with few harmonics (``trivial_harmonics``: it is nearly linear, and
+   its branch points converge in H at once), detecting the symmetry-breaking branch
+   points (BP) where a lateral Floquet multiplier over the response period reaches +1 (the
+   edges of the principal tongue; the period-1 view calls them period doublings);
+2. the lower branch point is located again with the full H on a short piece of the
+   trivial branch around it;
+3. the lateral branch is started there along the null vector (solvers.continuation
+   switch_at_branch_point) and followed through its fold (hardening) back to the trivial
+   solution, where it stops at the upper branch point.
+
+Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
+stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
+result has the JSON layout of the modal shooting ``frc`` (verification.frc).
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from solvers.continuation import continuation, switch_at_branch_point
+from solvers.hb import HarmonicBalanceProblem
+from solvers.hill import HillOptions
+from solvers.options import ContinuationOptions
+from verification.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse
+
+log = logging.getLogger(__name__)
+
+#: Omega step of the trivial branch in units of 2 omega_1: the tongue is 0.047 wide at
+#: 0.20 g (three steps inside) and 0.005 wide at 0.15 g (pass a smaller ``trivial_step``).
+TRIVIAL_STEP = 2e-3
+#: Harmonics of the trivial branch scan (the full H locates the branch point again).
+TRIVIAL_HARMONICS = 6
+#: Continuation of the lateral branch: arclength steps and corrector tolerances. The
+#: residual is in force units; its round-off floor is ~1e-8 for a 16-element FE beam at
+#: large rotation (EA ~ 1e7) and grows with the elements, hence residual_tol = 1e-6 (an
+#: axial force error of 1e-6 against loads ~0.3); the accuracy of the unknowns comes from
+#: the Newton update test (newton_tol, quadratic convergence behind it).
+LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_steps=400,
+                                      newton_tol=1e-9, residual_tol=1e-6, max_newton=10,
+                                      fast_newton=4, locate_tol=1e-8,
+                                      detect=("fold", "BP"))
+
+
+@dataclass
+class HBFrequencyResponse(FrequencyResponse):
+    """:class:`verification.frc.FrequencyResponse` of the harmonic-balance driver.
+
+    trivial : the trivial branch scanned with ``trivial_harmonics``; edge : the short
+    full-H piece of it that locates the lower branch point again; branch : the lateral
+    branch. The tongue edges are branch points (kind "BP") of the p = 2 problem.
+    """
+
+    edge: object = None
+
+    @property
+    def pd_points(self) -> list:
+        """Tongue edges on the trivial solution: the lower at the full H, then the upper
+        from the scan (the lateral branch ends at the upper one with the full H)."""
+        lower = [sp for sp in self.edge.special_points if sp.kind == "BP"] if self.edge else []
+        scan = [sp for sp in self.trivial.special_points if sp.kind == "BP"]
+        return lower + scan[len(lower):]
+
+    def save(self, directory: str | Path) -> Path:
+        directory = super().save(directory)
+        if self.edge is not None:
+            self.edge.save(Path(directory) / "edge")
+        return directory
+
+
+def frequency_response_hb(system, n_harmonics: int = 20, Omega_range: tuple | None = None,
+                          trivial_harmonics: int = TRIVIAL_HARMONICS,
+                          trivial_step: float | None = None,
+                          options: ContinuationOptions | None = None,
+                          hill: HillOptions | None = None, amplitude: float = 0.05,
+                          progress=None) -> HBFrequencyResponse:
+    """The p = 2 frequency-response branch of ``system`` by harmonic balance.
+
+    Parameters
+    ----------
+    system : MechanicalSystem with ``params.Omega``; its trivial solution starts from
+        ``system.static_equilibrium()`` when it has one (FEBeam), else from q = 0.
+    n_harmonics : H of the lateral branch and of the located branch points.
+    Omega_range : window of the tongue search; default TONGUE_SEARCH times 2 omega_1.
+    trivial_harmonics : H of the trivial-branch scan (at most n_harmonics).
+    trivial_step : Omega step of the scan; default TRIVIAL_STEP times 2 omega_1.
+    options : ContinuationOptions of the lateral branch (default LATERAL_OPTIONS; its
+        stop_on and Omega bounds are set here).
+    hill : HillOptions of the stability of every point.
+    amplitude : scaled distance from the branch point of the first lateral point.
+    progress : optional callable(BranchPoint) after every point of every branch.
+    """
+    start = time.perf_counter()
+    omega_1 = _omega_1(system)
+    lo, hi = Omega_range or tuple(2.0 * omega_1 * f for f in TONGUE_SEARCH)
+    if not 0.0 < lo < hi:
+        raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
+    step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
+    scan = HarmonicBalanceProblem(system, min(trivial_harmonics, n_harmonics), p=2, hill=hill)
+    fine = HarmonicBalanceProblem(system, n_harmonics, p=2, hill=hill)
+    trivial_options = replace(LATERAL_OPTIONS, ds=step, ds_max=step, lam_min=lo, lam_max=hi,
+                              detect=("BP",), max_steps=100000)
+    trivial = continuation(scan, _trivial_guess(system, scan), lo, trivial_options,
+                           progress=progress)
+    meta = {"case": system.params.to_dict(), "n_harmonics": n_harmonics, "p": 2,
+            "trivial_harmonics": scan.n_harmonics, "Omega_range": [lo, hi],
+            "omega_1": omega_1, "n_samples": fine.basis.N}
+    bps = [sp for sp in trivial.special_points if sp.kind == "BP" and sp.located]
+    if len(bps) < 2:
+        return _failed(trivial, f"found {len(bps)} branch points of the trivial solution in "
+                                f"Omega in [{lo:.6g}, {hi:.6g}]: no parametric resonance "
+                                f"tongue at this level (or widen Omega_range, or refine "
+                                f"trivial_step)", start, meta)
+    edge = _relocate(fine, scan, bps[0], step, trivial_options, progress)
+    lower = [sp for sp in edge.special_points if sp.kind == "BP" and sp.located]
+    if not lower:
+        return _failed(trivial, f"the branch point at Omega={bps[0].lam:.10g} (H="
+                                f"{scan.n_harmonics}) was not found again with H="
+                                f"{n_harmonics}: {edge.message}", start, meta, edge)
+    options = replace(options or LATERAL_OPTIONS, stop_on=("BP",), lam_min=lo,
+                      lam_max=max(hi, 2.0 * omega_1 * BRANCH_OMEGA_MAX))
+    branch = switch_at_branch_point(fine, lower[0], amplitude, options, progress=progress)
+    end = [sp for sp in branch.special_points if sp.kind == "BP"]
+    closed = bool(end) and abs(end[-1].lam - bps[1].lam) < 1e-3 * bps[1].lam
+    folds = sum(sp.kind == "fold" for sp in branch.special_points)
+    if not branch.success:
+        message = f"the lateral branch stopped early: {branch.message}"
+    elif not closed:
+        message = (f"the lateral branch did not return to the upper branch point "
+                   f"Omega={bps[1].lam:.10g}: {branch.message}")
+    else:
+        message = (f"lateral branch from BP Omega={lower[0].lam:.10g} through {folds} "
+                   f"fold(s) to the BP Omega={end[-1].lam:.10g} (H={n_harmonics})")
+    log.info(message)
+    meta["continuation"] = {k: v for k, v in options.__dict__.items()}
+    return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
+                               time.perf_counter() - start, meta, edge=edge)
+
+
+def _relocate(fine, scan, bp, step, trivial_options, progress):
+    """The branch point ``bp`` of the scan located again with the full H: continue the
+    trivial solution from bp - step until its first branch point."""
+    X = np.zeros((fine.basis.m, fine.n_dof))
+    X[:scan.basis.m] = scan.coefficients(bp.x)
+    opts = replace(trivial_options, ds=0.5 * step, ds_max=0.5 * step, lam_min=bp.lam - step,
+                   lam_max=bp.lam + step, stop_on=("BP",))
+    return continuation(fine, fine.unknowns(X), bp.lam - step, opts, progress=progress)
+
+
+def _trivial_guess(system, problem) -> np.ndarray:
+    X = np.zeros((problem.basis.m, problem.n_dof))
+    if hasattr(system, "static_equilibrium"):
+        X[0] = system.static_equilibrium()
+    return problem.unknowns(X)
+
+
+def _omega_1(system) -> float:
+    """The first natural frequency about the straight equilibrium (a_x = 0)."""
+    if hasattr(system, "natural_frequencies"):
+        return float(system.natural_frequencies()[0])
+    from fem.modes import natural_frequencies
+
+    return float(natural_frequencies(system.with_params(a_x=0.0), n_modes=1)[0])
+
+
+def _failed(trivial, message, start, meta, edge=None) -> HBFrequencyResponse:
+    log.warning(message)
+    return HBFrequencyResponse(trivial, None, False, message, time.perf_counter() - start,
+                               meta, edge=edge)
