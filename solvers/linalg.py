@@ -15,7 +15,11 @@ def linear_solve(A, b: np.ndarray) -> np.ndarray:
     """Solve ``A x = b`` for a dense ndarray or a scipy.sparse matrix ``A``."""
     if sp.issparse(A):
         if A.shape[0] <= DENSE_SOLVE_MAX:
-            return scipy.linalg.solve(A.toarray(), b, check_finite=False)
+            # LU without the rcond check: the FE tangents are ill-conditioned by nature
+            # (EA ~ 1e7 beside rotary inertia ~ 1e-12); Newton recomputes the residual, so
+            # the warning scipy.linalg.solve would print at every step says nothing useful.
+            return scipy.linalg.lu_solve(scipy.linalg.lu_factor(A.toarray(), check_finite=False),
+                                         b, check_finite=False)
         return spla.spsolve(sp.csc_matrix(A), b)
     return scipy.linalg.solve(A, b, check_finite=False)
 
