@@ -172,8 +172,8 @@ def _check_parameter(name: str, value) -> None:
         if isinstance(value, bool) or not isinstance(value, int) or value < 2:
             raise ValueError(f"periods must be an integer >= 2, got {value!r}")
     elif name == "integrator":
-        if value not in METHODS:
-            raise ValueError(f"integrator must be one of {METHODS}, got {value!r}")
+        if value not in METHODS + ("default",):
+            raise ValueError(f"integrator must be one of {METHODS + ('default',)}, got {value!r}")
     elif name in ("rho_inf", "w_tip0"):
         low, high = (0.0, 1.0) if name == "rho_inf" else (-1.0, 1.0)
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
@@ -236,18 +236,6 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
             "peak_u": float(np.max(branch.column("u_tip_max")))}
 
 
-def refined_peak(y: np.ndarray) -> float:
-    """Largest value of uniformly sampled y, refined by the parabola through the largest
-    sample and its neighbours (error O(dt^3) for smooth y, below the O(dt^2) of the
-    integrators, so the sampling does not spoil the observed order in dt)."""
-    i = int(np.argmax(y))
-    if i == 0 or i == y.size - 1:
-        return float(y[i])
-    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
-    curvature = 2.0 * y1 - y0 - y2
-    return float(y1 + (y2 - y0) ** 2 / (8.0 * curvature)) if curvature > 0 else float(y1)
-
-
 def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, integrator: str,
            rho_inf: float, w_tip0: float) -> dict:
     """Maxima of |w_tip|, u_tip and |psi_tip| over the last response period (two forcing
@@ -256,14 +244,15 @@ def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, int
     steps_per_period: they converge at the order of the integrator, which the maxima, being
     insensitive to the phase error, need not show)."""
     from verification.simulate import SimulationOptions, steady_response
+    if integrator == "default":             # Newmark (modal) / generalized-alpha (fem)
+        integrator, rho_inf = spec.default_integrator
     options = SimulationOptions(periods=periods, steps_per_period=steps_per_period,
                                 integrator=integrator, rho_inf=rho_inf, w_tip0=w_tip0)
     res = steady_response(spec.build(case), options)
     if not res["success"]:
         raise ValueError(f"time integration failed: {res['message']}")
-    return {"steady_w": refined_peak(np.abs(res["w_tip"])),
-            "steady_psi": refined_peak(np.abs(res["psi_tip"])),
-            "steady_u": refined_peak(res["u_tip"]),
+    return {"steady_w": res["w_tip_max"], "steady_psi": res["psi_tip_max"],
+            "steady_u": res["u_tip_max"],
             "end_w": float(res["w_tip"][-1]), "end_psi": float(res["psi_tip"][-1]),
             "end_u": float(res["u_tip"][-1])}
 
@@ -273,9 +262,9 @@ def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, int
 _BOTH = {"modal": MODEL_AXES["modal"], "fem": MODEL_AXES["fem"]}
 _MODAL_DT = {"modal": ("N", "dt")}
 _MAGNUS = {"steps_per_period": 256}
-_STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "newmark",
-                    "rho_inf": 0.9, "w_tip0": 0.01}
-_FRC_DEFAULTS = {"steps_per_period": 32, "harmonics": 20}
+_STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "default",
+                    "rho_inf": 0.95, "w_tip0": 0.01}
+_FRC_DEFAULTS = {"steps_per_period": 48, "harmonics": 20}
 _FRC_METHODS = {model: tuple(methods) for model, methods in FRC_BACKENDS.items()}
 
 
@@ -355,4 +344,4 @@ def flatten(name: str, value) -> dict:
 
 
 __all__ = ["AXES", "LIMITS", "MODEL_AXES", "QUANTITIES", "Quantity", "case_dict",
-           "check_resolution", "evaluate", "flatten", "get", "point_inputs", "refined_peak"]
+           "check_resolution", "evaluate", "flatten", "get", "point_inputs"]
