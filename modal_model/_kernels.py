@@ -51,15 +51,22 @@ def _generalised_accelerations(q, v, a, P, C, w, gamma, c_d):
 
 
 @njit(cache=True)
-def modal_residual(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
-    """r(q, v, a, tau) of Eq. (11) (Lagrangian form); Gamma_eff = Gamma - a_x sin(Omega tau)."""
-    psi, psi_t, psi_tt, s, c, Bx, Bz, w_mu, y_x, y_z = _generalised_accelerations(
-        q, v, a, P, C, w, gamma, c_d)
+def _assemble_residual(q, v, psi_tt, s, Bx, Bz, y_x, y_z, Gamma_eff, J_d, eta_d, P, w, w_G,
+                       K_diag):
     r = Bx.T @ y_x + Bz.T @ y_z
     r += J_d * (P.T @ (w * psi_tt))
     r -= Gamma_eff * (P.T @ (w * w_G * s))
     r += K_diag * (q + eta_d * v)
     return r
+
+
+@njit(cache=True)
+def modal_residual(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
+    """r(q, v, a, tau) of Eq. (11) (Lagrangian form); Gamma_eff = Gamma - a_x sin(Omega tau)."""
+    psi, psi_t, psi_tt, s, c, Bx, Bz, w_mu, y_x, y_z = _generalised_accelerations(
+        q, v, a, P, C, w, gamma, c_d)
+    return _assemble_residual(q, v, psi_tt, s, Bx, Bz, y_x, y_z, Gamma_eff, J_d, eta_d, P, w,
+                              w_G, K_diag)
 
 
 @njit(cache=True)
@@ -77,10 +84,8 @@ def modal_residual_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w
     the kinematics."""
     psi, psi_t, psi_tt, s, c, Bx, Bz, w_mu, y_x, y_z = _generalised_accelerations(
         q, v, a, P, C, w, gamma, c_d)
-    r = Bx.T @ y_x + Bz.T @ y_z
-    r += J_d * (P.T @ (w * psi_tt))
-    r -= Gamma_eff * (P.T @ (w * w_G * s))
-    r += K_diag * (q + eta_d * v)
+    r = _assemble_residual(q, v, psi_tt, s, Bx, Bz, y_x, y_z, Gamma_eff, J_d, eta_d, P, w,
+                           w_G, K_diag)
     psi_t2 = psi_t * psi_t
     # dr/da = M(q)
     M = Bx.T @ _scale_rows(w_mu, Bx) + Bz.T @ _scale_rows(w_mu, Bz)
