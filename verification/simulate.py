@@ -96,6 +96,7 @@ class SweepOptions:
     settle_periods: int = 400
     Omega_step: float = 0.01
     steps_per_period: int = 100
+    w_tip0: float = 0.01
 
 
 def steady_sweep(spec, case, report_Omegas, options: SweepOptions | None = None) -> list:
@@ -114,7 +115,7 @@ def steady_sweep(spec, case, report_Omegas, options: SweepOptions | None = None)
         periods = (options.first_periods if not state
                    else options.settle_periods if reported else options.carry_periods)
         sim = SimulationOptions(periods=periods, steps_per_period=options.steps_per_period,
-                                integrator=method, rho_inf=rho_inf)
+                                integrator=method, rho_inf=rho_inf, w_tip0=options.w_tip0)
         res = steady_response(spec.build(case.replace(Omega=float(Omega))), sim, **state)
         if not res["success"]:
             results.append({"Omega": float(Omega), **res})

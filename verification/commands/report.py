@@ -21,13 +21,14 @@ def add_args(p):
 
 def run(args) -> int:
     from verification.report.build import build_report
-    from verification.report.compute import ReportSettings, compute_all
+    from verification.report.compute import ReportSettings, compute_all, default_sections
     from verification.report.store import ResultStore
     settings = ReportSettings(quick=args.quick)
     store = ResultStore(args.results or ("results/report-quick" if args.quick else "results/report"))
     if not args.no_compute:
         compute_all(store, settings, progress=lambda name: sys.stderr.write(f"[report] {name}\n"))
-    results = store.all()
+    saved = {name: store.load(name) for name in default_sections(settings)}
+    results = {name: rec for name, rec in saved.items() if rec is not None}
     path = build_report(results, args.out)
     unavailable = [k for k, v in results.items() if "unavailable" in v.get("data", {})]
     emit({"report": str(path), "sections": sorted(results), "unavailable": unavailable},

@@ -36,7 +36,12 @@ class ReportSettings:
 
     @property
     def threshold_N(self):
-        return (2, 4, 6) if self.quick else (2, 4, 6, 8, 10)
+        return (6,) if self.quick else (2, 4, 6, 8, 10)
+
+    @property
+    def magnus_steps(self):
+        """128 steps reproduce the 512-step threshold to 1e-9 (tests/test_modal_model.py)."""
+        return 128 if self.quick else 256
 
     @property
     def fe_meshes(self):
@@ -84,18 +89,35 @@ def section_threshold(settings: ReportSettings) -> dict:
     rows = []
     for N in settings.threshold_N:
         model = ModelSpec("modal", N=N).build(case)
-        rows.append({"N": N, **threshold(model, case)})
+        rows.append({"N": N, **threshold(model, case, settings.magnus_steps)})
     model = ModelSpec("modal", N=6).build(case)
     th = rows[[r["N"] for r in rows].index(6)]
     tongue = []
-    for a_x in th["a_x"] * np.array([1.02, 1.1, 1.3, 1.6, 2.0, 2.5, 3.0]):
-        e = tongue_edges(model, case.replace(a_x=float(a_x)), th["omega_1"])
+    factors = (1.05, 1.5, 2.2, 3.0) if settings.quick else (1.02, 1.1, 1.3, 1.6, 2.0, 2.5, 3.0)
+    for a_x in th["a_x"] * np.array(factors):
+        e = tongue_edges(model, case.replace(a_x=float(a_x)), th["omega_1"], settings.magnus_steps)
         tongue.append({"a_x": float(a_x), "Omega_low": e.Omega_low, "Omega_high": e.Omega_high})
     edges = {}
     for lv in LEVELS:
-        e = tongue_edges(model, Case.paper(level=lv), th["omega_1"])
+        e = tongue_edges(model, Case.paper(level=lv), th["omega_1"], settings.magnus_steps)
         edges[f"{lv:.2f}"] = {"Omega_low": e.Omega_low, "Omega_high": e.Omega_high}
     return {"rows": rows, "tongue": tongue, "edges_N6": edges, "paper": PAPER["threshold_g_rms"]}
+
+
+def section_convergence(settings: ReportSettings, cache_dir: str) -> dict:
+    """Refinement studies through verification.convergence: the fold and peaks of the
+    0.20 g modal branch against N, and the time-step order of Newmark (tip values at the
+    final time of a large-amplitude N = 1 run, where the phase error shows)."""
+    from verification.convergence import converge
+    out = {}
+    Ns = (2, 3, 4, 5) if settings.quick else tuple(range(2, 11))
+    out["frc_vs_N"] = converge("modal", "N", {"N": Ns}, ("fold_Omega", "peak_w", "peak_psi", "peak_u"),
+                               Case.paper(level=0.20), cache=cache_dir, progress=False)
+    out["dt"] = converge("modal", "dt", {"N": (1,), "steps_per_period": (32, 64, 128, 256, 512)},
+                         ("end_w", "end_psi"), Case.paper(level=0.20),
+                         parameters={"periods": 4, "w_tip0": 0.3, "integrator": "newmark"},
+                         cache=cache_dir, progress=False)
+    return out
 
 
 def _steady_model(args) -> tuple:
@@ -114,18 +136,26 @@ def _steady_model(args) -> tuple:
 
 def section_steady(settings: ReportSettings) -> dict:
     """Time integration at 0.20 g: Omega = 3.65 (inside the tongue, from a small
-    perturbation), then carried up the stable branch; both models, two processes."""
+    perturbation), then carried up the stable branch; both models, two processes.
+
+    The steady orbits attract weakly (|mu| ~ 0.97 per response period all along the
+    branch), so an integrator's per-period defect d moves its steady state by about
+    d / (1 - |mu|) ~ 30 d: at 100 steps per period the modal w_tip is still 0.5 % from
+    its dt -> 0 limit, hence 160 steps (0.2 %)."""
     from concurrent.futures import ProcessPoolExecutor
     case = Case.paper(level=0.20)
     specs = [ModelSpec("modal", N=6), ModelSpec("fem", elements=16, element="reissner")]
-    if settings.quick:
-        Omegas, sweep = (3.65,), {"steps_per_period": 50}
+    if settings.quick:     # start nearer the orbit so that 600 periods reach it
+        jobs = [(s, (3.65,), {"steps_per_period": 100, "first_periods": 600, "w_tip0": 0.3})
+                for s in specs]
     else:
-        specs.append(ModelSpec("fem", elements=16, element="corotational"))
-        Omegas, sweep = (3.65, 3.70, 3.76), {}
+        sweep = {"steps_per_period": 160, "Omega_step": 0.02}
+        jobs = [(s, (3.65, 3.70, 3.76), sweep) for s in specs]
+        jobs.append((ModelSpec("fem", elements=16, element="corotational"), (3.65,), sweep))
     with ProcessPoolExecutor(max_workers=2) as pool:
-        runs = dict(pool.map(_steady_model, [(s, case, Omegas, sweep) for s in specs]))
-    return {"case": case.to_dict(), "Omegas": list(Omegas), "sweep": sweep, "runs": runs}
+        runs = dict(pool.map(_steady_model, [(s, case, Om, sw) for s, Om, sw in jobs]))
+    return {"case": case.to_dict(), "Omegas": sorted({o for _, Om, _ in jobs for o in Om}),
+            "sweeps": {s.label(): sw for s, _, sw in jobs}, "runs": runs}
 
 
 def section_frc(settings: ReportSettings, model: str, level: float, gravity: bool = True,
@@ -166,6 +196,7 @@ def _peak_orbit(system, branch, n_snapshots: int = 16) -> dict:
 
 SECTIONS = {
     "case": section_case,
+    "convergence": None,    # needs the store's cache directory: bound in compute_all
     "frequencies": section_frequencies,
     "threshold": section_threshold,
     "steady": section_steady,
@@ -183,12 +214,17 @@ def _reason(err: Exception) -> str:
     return f"{type(err).__name__}: {err}"
 
 
+def default_sections(settings: ReportSettings) -> tuple:
+    """Every section; --quick leaves out the extra Fig. 13 levels."""
+    return tuple(k for k in SECTIONS if not (settings.quick and k.startswith("frc13_")))
+
+
 def compute_all(store, settings: ReportSettings, sections=None, progress=None) -> dict:
-    """Run the named sections (default: all) through the store; a failing section is saved
-    as unavailable."""
+    """Run the named sections (default: :func:`default_sections`) through the store; a
+    failing section is saved as unavailable."""
     results = {}
-    for name in sections or SECTIONS:
-        fn = SECTIONS[name]
+    for name in sections or default_sections(settings):
+        fn = SECTIONS[name] or (lambda s: section_convergence(s, str(store.root / "cache")))
         if progress:
             progress(name)
 
