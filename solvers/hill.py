@@ -284,7 +284,14 @@ def _sparse_spectrum(J0, J1, J2, sigma, k):
 
     op = spla.LinearOperator((2 * n, 2 * n), matvec=matvec, dtype=float)
     v0 = np.ones(2 * n) / np.sqrt(2 * n)             # deterministic start vector
-    mu, Z = spla.eigs(op, k=k, which="LM", v0=v0, tol=1e-12)
+    try:
+        mu, Z = spla.eigs(op, k=k, which="LM", v0=v0, tol=1e-12, maxiter=50 * n)
+    except spla.ArpackNoConvergence as err:          # keep the converged pairs
+        log.warning("Hill: ARPACK converged %d of %d eigenvalues; using those",
+                    len(err.eigenvalues), k)
+        mu, Z = err.eigenvalues, err.eigenvectors
+        if len(mu) == 0:
+            raise ValueError("Hill's method: ARPACK converged no eigenvalue") from err
     return sigma + 1.0 / mu, Z[:n]
 
 
