@@ -9,8 +9,8 @@ Run from the project root:
 Prints wall-clock times only (no assertions). The breakdown is measured at a
 large-amplitude lateral state (tip rotation ~1 rad) of FEBeam at 0.20 g: residual
 (AFT: irfft, batched residual, rfft), Jacobian assembly (batched tangents, Galerkin blocks
-from the DFT bins, CSR assembly), sparse LU factorisation and solve, and Hill's stability
-(sparse shift-invert eigenvalues).
+from the DFT bins, CSR assembly), sparse LU factorisation and solve; Hill's stability
+(sparse shift-invert eigenvalues) on the trivial orbit inside the tongue (Omega = 3.645).
 """
 from __future__ import annotations
 
@@ -66,7 +66,10 @@ def breakdown(n_el: int, H: int, element: str) -> dict:
     A = sp.csc_matrix(J)
     out["lu"], lu = best_of(lambda: spla.splu(A))
     out["solve"], _ = best_of(lambda: lu.solve(np.ones(A.shape[0])))
-    out["hill"], hill = best_of(lambda: problem.hill(x, Omega), repeat=1)
+    X0 = np.zeros((problem.basis.m, beam.n_dof))
+    X0[0] = beam.static_equilibrium()
+    trivial = problem.solve(problem.unknowns(X0), 3.645)       # inside the tongue
+    out["hill"], hill = best_of(lambda: problem.hill(trivial.x, 3.645), repeat=1)
     out["hill_method"] = hill.method
     return out
 
@@ -112,7 +115,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     rows = [breakdown(n_el, H, args.element)
-            for n_el, H in ((16, 10), (16, 20), (16, 30), (32, 20), (64, 20))]
+            for n_el, H in ((16, 10), (16, 20), (16, 30), (32, 20))]
     print(f"Harmonic balance of FEBeam ({args.element}), per evaluation (best of 3):")
     print_table(rows)
     if args.branch:

@@ -37,10 +37,9 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from solvers.floquet import period_doubling_test
-from solvers.linalg import linear_solve, to_dense
+from solvers.linalg import linear_solve, solve_and_slogdet, to_dense
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint, SpecialPoint
 
@@ -67,6 +66,7 @@ class _State:
     n_newton: int
     record: dict | None = None
     tests: dict | None = None
+    bp_test: tuple | None = None
 
 
 def continuation(problem, x0, lam0: float, options: ContinuationOptions | None = None,
@@ -193,7 +193,8 @@ class _Engine:
     def bordered(self, Jx, Jl, t):
         if sp.issparse(Jx):
             return sp.bmat([[Jx, sp.csr_matrix(Jl[:, None])],
-                            [sp.csr_matrix(t[None, :-1]), t[-1]]], format="csc")
+                            [sp.csr_matrix(t[None, :-1]), sp.csr_matrix([[t[-1]]])]],
+                           format="csc")
         return np.block([[Jx, Jl[:, None]], [t[None, :-1], t[-1]]])
 
     # --- corrector and tangent --------------------------------------------------------
@@ -234,16 +235,20 @@ class _Engine:
                                 f"near {self.problem.parameter}={lam:.10g} (|R| = {r_norm:.3g}, "
                                 f"last update {step:.3g})")
 
-    def tangent(self, Jx, Jl, t_ref) -> np.ndarray:
+    def tangent(self, Jx, Jl, t_ref):
+        """Unit tangent t (t . t_ref > 0) and the branch-point test (sign, log|det|) of
+        [J; t^T], both from one factorisation of B = [J; t_ref^T]: B y = e_{n+1} gives
+        t = y / |y|, and det [J; t^T] = det B / (t_ref . t) = det B |y|."""
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
-        t = np.asarray(linear_solve(self.bordered(Jx, Jl, t_ref), rhs))
-        return t / np.linalg.norm(t)
+        y, (sign, logdet) = solve_and_slogdet(self.bordered(Jx, Jl, t_ref), rhs)
+        norm = float(np.linalg.norm(y))
+        return y / norm, (sign, logdet + math.log(norm))
 
-    def state(self, z, Jx, Jl, t_ref, n_newton) -> _State:
+    def state(self, z, Jx, Jl, t, bp_test, n_newton) -> _State:
         """A converged point with tangent, record and test functions."""
-        t = self.tangent(Jx, Jl, t_ref)
         st = _State(z, Jx, Jl, t, n_newton)
+        st.bp_test = bp_test
         x, lam = self.x_lam(z)
         st.record = self.problem.record(x, lam)
         st.tests = self.tests(st)
@@ -254,7 +259,7 @@ class _Engine:
         if "fold" in self.opt.detect:
             out["fold"] = float(st.t[-1])
         if "BP" in self.opt.detect:
-            out["BP"] = _slogdet(self.bordered(st.Jx, st.Jl, st.t))
+            out["BP"] = st.bp_test
         if "PD" in self.opt.detect and "multipliers" in st.record:
             out["PD"] = period_doubling_test(st.record["multipliers"])
         return out
@@ -310,19 +315,20 @@ class _Engine:
             t_ref = np.asarray(tangent, dtype=float) / self.scale
             t_ref /= np.linalg.norm(t_ref)
         z, Jx, Jl, its = self.correct(z0, t_ref)
-        st = self.state(z, Jx, Jl, t_ref, its)
+        st = self.state(z, Jx, Jl, *self.tangent(Jx, Jl, t_ref), its)
         if tangent is None and self.opt.direction < 0:
             st.t = -st.t
+            st.bp_test = (-st.bp_test[0], st.bp_test[1])     # det [J; -t^T] = -det [J; t^T]
             st.tests = self.tests(st)
         return st
 
     def step(self, a: _State, ds: float) -> _State:
         z, Jx, Jl, its = self.correct(a.z + ds * a.t, a.t, max_update=10.0 * self.opt.ds_max)
-        t = self.tangent(Jx, Jl, a.t)
+        t, bp_test = self.tangent(Jx, Jl, a.t)
         if t @ a.t < math.cos(self.opt.max_angle):
             raise _CorrectorFailure(f"the tangent turned by {math.acos(min(1, t @ a.t)):.3g} "
                                     f"rad > max_angle={self.opt.max_angle:g}")
-        return self.state(z, Jx, Jl, a.t, its)
+        return self.state(z, Jx, Jl, t, bp_test, its)
 
     def clip_to_bounds(self, a: _State, b: _State):
         """Replace b by the point on lam_min / lam_max when b lies beyond it."""
@@ -338,7 +344,7 @@ class _Engine:
                     z, Jx, Jl, its = self.correct(z_guess, e_lam)
                 except _CorrectorFailure:
                     return b, f"{name}={bound:g} passed (the bound itself did not converge)"
-                return self.state(z, Jx, Jl, a.t, its), f"reached {name}={bound:g}"
+                return self.state(z, Jx, Jl, *self.tangent(Jx, Jl, a.t), its), f"reached {name}={bound:g}"
         return b, ""
 
     def append(self, st: _State, ds: float, special: str = "") -> None:
@@ -407,7 +413,7 @@ class _Engine:
             guess = st.z + (sigma - near) / float(a.t @ st.t) * st.t
             z, Jx, Jl, its = self.correct(guess, a.t, max_update=10.0 * self.opt.ds_max,
                                           near_singular=near_singular)
-            return self.state(z, Jx, Jl, a.t, its)
+            return self.state(z, Jx, Jl, *self.tangent(Jx, Jl, a.t), its)
 
         def f(sigma: float) -> float:
             if sigma not in states:
@@ -465,27 +471,3 @@ def _sign(value) -> float:
     return float(value[0]) if isinstance(value, tuple) else float(np.sign(value))
 
 
-def _slogdet(A) -> tuple[float, float]:
-    """(sign, log|det A|) for a dense or sparse square matrix."""
-    if not sp.issparse(A):
-        sign, logdet = np.linalg.slogdet(A)
-        return float(sign), float(logdet)
-    lu = spla.splu(sp.csc_matrix(A))
-    diag = lu.U.diagonal()
-    sign = np.prod(np.sign(diag)) * _permutation_sign(lu.perm_r) * _permutation_sign(lu.perm_c)
-    return float(sign), float(np.sum(np.log(np.abs(diag))))
-
-
-def _permutation_sign(perm: np.ndarray) -> float:
-    """(-1)^(n - number of cycles) of a permutation."""
-    seen = np.zeros(perm.size, dtype=bool)
-    transpositions = 0
-    for start in range(perm.size):
-        length = 0
-        j = start
-        while not seen[j]:
-            seen[j] = True
-            j = perm[j]
-            length += 1
-        transpositions += max(length - 1, 0)
-    return -1.0 if transpositions % 2 else 1.0

@@ -9,6 +9,9 @@ import scipy.sparse.linalg as spla
 #: Below this size a sparse system is solved densely: LAPACK on a 48 x 48 matrix costs
 #: about 40 us, SuperLU with the CSC conversion about 100 us (benchmarks/bench_fem.py).
 DENSE_SOLVE_MAX = 400
+#: Column ordering of SuperLU: on the banded harmonic-balance Jacobians (DOF-major unknowns)
+#: minimum degree on A^T + A factorises in 36 ms against 46 ms for COLAMD (16 el., H = 20).
+PERMC_SPEC = "MMD_AT_PLUS_A"
 
 
 def linear_solve(A, b: np.ndarray) -> np.ndarray:
@@ -20,17 +23,47 @@ def linear_solve(A, b: np.ndarray) -> np.ndarray:
             # the warning scipy.linalg.solve would print at every step says nothing useful.
             return scipy.linalg.lu_solve(scipy.linalg.lu_factor(A.toarray(), check_finite=False),
                                          b, check_finite=False)
-        return spla.spsolve(sp.csc_matrix(A), b)
+        return spla.spsolve(sp.csc_matrix(A), b, permc_spec=PERMC_SPEC)
     return scipy.linalg.solve(A, b, check_finite=False)
 
 
 def factorize(A):
     """Return a callable ``solve(b)`` for repeated solves with the same matrix."""
     if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
-        lu = spla.splu(sp.csc_matrix(A))
+        lu = spla.splu(sp.csc_matrix(A), permc_spec=PERMC_SPEC)
         return lu.solve
     lu_piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
     return lambda b: scipy.linalg.lu_solve(lu_piv, b, check_finite=False)
+
+
+def solve_and_slogdet(A, b: np.ndarray):
+    """(x, (sign, log|det A|)) of A x = b from a single LU factorisation, dense or sparse."""
+    if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
+        lu = spla.splu(sp.csc_matrix(A), permc_spec=PERMC_SPEC)
+        diag = lu.U.diagonal()
+        sign = np.prod(np.sign(diag)) * _permutation_sign(lu.perm_r) * _permutation_sign(lu.perm_c)
+        return lu.solve(b), (float(sign), float(np.sum(np.log(np.abs(diag)))))
+    lu, piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
+    diag = np.diag(lu)
+    swaps = np.count_nonzero(piv != np.arange(piv.size))
+    sign = np.prod(np.sign(diag)) * (-1.0) ** swaps
+    return (scipy.linalg.lu_solve((lu, piv), b, check_finite=False),
+            (float(sign), float(np.sum(np.log(np.abs(diag))))))
+
+
+def _permutation_sign(perm: np.ndarray) -> float:
+    """(-1)^(n - number of cycles) of a permutation."""
+    seen = np.zeros(perm.size, dtype=bool)
+    transpositions = 0
+    for start in range(perm.size):
+        length = 0
+        j = start
+        while not seen[j]:
+            seen[j] = True
+            j = perm[j]
+            length += 1
+        transpositions += max(length - 1, 0)
+    return -1.0 if transpositions % 2 else 1.0
 
 
 def _same_pattern(matrices) -> bool:

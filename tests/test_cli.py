@@ -36,3 +36,17 @@ def test_cli_bad_input_exits_2_with_one_line(capsys, argv):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("beamcheck: error:")
+
+
+def test_cli_simulate_json_and_vtu_export(capsys, tmp_path):
+    """simulate writes the documented keys and a VTU series that reads back with one frame
+    per stored sample of the last response period (two forcing periods)."""
+    from fem.io import read_centreline_series
+    out = _json(capsys, ["simulate", "--periods", "2", "--steps-per-period", "20", "--json",
+                         "--vtu", str(tmp_path / "run")])
+    for key in ("w_tip_max", "u_tip_max", "psi_tip_max", "provenance", "case", "options"):
+        assert key in out
+    assert out["u_tip_max"] >= 0
+    series = read_centreline_series(out["vtu"])
+    tau = series[-1] if isinstance(series, tuple) else series["tau"]
+    assert len(tau) == 41

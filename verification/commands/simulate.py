@@ -26,6 +26,8 @@ def add_args(p):
     p.add_argument("--w-tip0", dest="w_tip0", type=float, default=0.01,
                    help="initial first-mode tip deflection")
     p.add_argument("--out", help="save the last response period (npz + JSON sidecar) here")
+    p.add_argument("--vtu", help="export the deformed centreline over the last response period "
+                                 "as a VTU series (.pvd, opens in ParaView) under this path")
     add_output_args(p)
 
 
@@ -64,6 +66,10 @@ def run(args) -> int:
         from solvers.results import save_npz_with_sidecar
         save_npz_with_sidecar(args.out, {k: res[k] for k in ("tau", "u_tip", "w_tip", "psi_tip",
                                                              "q_last_period")}, result)
+    if args.vtu and res.get("success"):
+        from fem.io import export_centreline_series
+        x, z = model.centreline(res["q_last_period"], 41)
+        result["vtu"] = str(export_centreline_series(x, z, res["tau"], args.vtu))
     if not res.get("success"):
         sys.stderr.write(f"beamcheck: simulation failed: {res['message']}\n")
         emit(result, args.json, f"failed: {res['message']}")

@@ -272,10 +272,12 @@ def _snapshot_images(po, label, images_dir: Path) -> str:
     x, z = np.asarray(po["x"]), np.asarray(po["z"])
     html_ = f"<img alt='snapshots {label}' src='{figures.snapshots_plot(x, z, f'Centreline over one period at the peak ({label}; paper Figs. 6, 9, 12)')}'>"
     try:
-        from fem.io import render_snapshots
-        path = images_dir / f"snapshots_{label.replace(' ', '_')}.png"
-        render_snapshots(x, z, path, title=f"peak response {label}")
-        html_ += f"<img alt='pyvista snapshots {label}' src='{figures.png_file_to_data_uri(path)}'>"
+        from fem.io import render_animation, render_snapshots
+        stem = images_dir / f"snapshots_{label.replace(' ', '_')}"
+        png = render_snapshots(x, z, stem.with_suffix(".png"), title=f"peak response {label}")
+        gif = render_animation(x, z, stem.with_suffix(".gif"), fps=12)
+        html_ += (f"<img alt='pyvista snapshots {label}' src='{figures.file_to_data_uri(png)}'>"
+                  f"<img alt='animation {label}' src='{figures.file_to_data_uri(gif)}'>")
     except Exception as err:   # pyvista rendering needs an off-screen OpenGL context
         html_ += _na(f"pyvista rendering unavailable: {type(err).__name__}: {err}")
     return html_

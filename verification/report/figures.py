@@ -25,9 +25,11 @@ def to_data_uri(fig) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
 
 
-def png_file_to_data_uri(path) -> str:
+def file_to_data_uri(path) -> str:
+    """A PNG or GIF file as an embeddable data URI."""
+    kind = "gif" if str(path).lower().endswith(".gif") else "png"
     with open(path, "rb") as fh:
-        return "data:image/png;base64," + base64.b64encode(fh.read()).decode()
+        return f"data:image/{kind};base64," + base64.b64encode(fh.read()).decode()
 
 
 def convergence_plot(series: dict, xlabel: str, title: str) -> str:
