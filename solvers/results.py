@@ -252,7 +252,7 @@ class Branch:
                   "special_lam": np.array([sp.lam for sp in self.special_points])}
         keys = self.points[0].record.keys() if self.points else ()
         for key in keys:
-            arrays[f"record_{key}"] = self.column(key)
+            arrays[f"record_{key}"] = _stack_padded([pt.record[key] for pt in self.points])
         meta = self.to_json()
         meta.pop("provenance")
         meta["record_keys"] = list(keys)
@@ -282,6 +282,21 @@ class Branch:
         for key in ("branch", "n_points", "provenance"):
             meta.pop(key, None)
         return cls(parameter, points, specials, meta=meta, **counters)
+
+
+def _stack_padded(values: list) -> np.ndarray:
+    """Stack per-point record entries; entries of different lengths (Hill reports as many
+    multipliers as it selects) are padded with NaN."""
+    arrays = [np.asarray(v) for v in values]
+    shapes = {a.shape for a in arrays}
+    if len(shapes) == 1:
+        return np.stack(arrays)
+    width = max(a.size for a in arrays)
+    dtype = np.result_type(*arrays, np.float64)
+    out = np.full((len(arrays), width), np.nan, dtype=dtype)
+    for row, a in zip(out, arrays):
+        row[:a.size] = a.ravel()
+    return out
 
 
 def _scalar_items(record: dict) -> dict:

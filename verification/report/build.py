@@ -165,42 +165,59 @@ def section_threshold(results, agree: Agreement):
 
 
 def section_steady(results, agree: Agreement):
-    d, err = _data(results, "steady")
-    if err:
-        return _na(err)
-    rows, histories = [], {}
-    for label, runs in d["runs"].items():
-        if isinstance(runs, dict):
-            rows.append([label, None, None, None, None, None, None, runs["unavailable"][:90]])
+    runs, rows, histories, errors = {}, [], {}, []
+    for name in ("steady_modal", "steady_fem_reissner"):
+        d, err = _data(results, name)
+        if err:
+            errors.append(_na(err))
             continue
-        for r in runs:
-            rows.append([label, r["Omega"], r.get("w_tip_max"), r.get("psi_tip_max"),
+        runs[d["label"]] = {r["Omega"]: r for r in d["runs"]}
+        for r in d["runs"]:
+            rows.append([d["label"], r["Omega"], r.get("w_tip_max"), r.get("psi_tip_max"),
                          r.get("u_tip_max"), r.get("theta_minus_psi_max"),
                          r.get("periodicity_defect"), f"{r.get('wall_time', 0):.1f} s"])
-            if "tau" in r and r["Omega"] == d["Omegas"][0]:
-                histories[label] = r
-    modal = {r["Omega"]: r for r in d["runs"].get("modal N=6", []) if "w_tip_max" in r} \
-        if isinstance(d["runs"].get("modal N=6"), list) else {}
-    for label, runs in d["runs"].items():
-        if not label.startswith("FE") or isinstance(runs, dict):
-            continue
-        for r in runs:
-            m = modal.get(r["Omega"])
-            if m and "w_tip_max" in r:
-                for key in ("w_tip_max", "psi_tip_max"):
-                    agree.add(f"steady {key} (0.20 g, Ω={r['Omega']:.2f})", label, r[key],
-                              "modal N=6", m[key], 5e-3)
-    first_Omega = d["Omegas"][0]
-    img = (f"<img alt='steady time histories' src='{figures.time_history_plot(histories, f'Last response period, 0.20 g, Ω = {first_Omega}')}'>"
+        first = d["runs"][0] if d["runs"] else {}
+        if "tau" in first:
+            histories[d["label"]] = first
+    if not runs:
+        return "<h2>4. Steady parametric response by time integration</h2>" + "".join(errors)
+    modal = runs.get("modal N=6", {})
+    for label, by_Omega in runs.items():
+        if label.startswith("FE"):
+            for Omega, r in by_Omega.items():
+                m = modal.get(Omega)
+                if m and "w_tip_max" in r and "w_tip_max" in m:
+                    for key in ("w_tip_max", "psi_tip_max"):
+                        agree.add(f"steady {key} (0.20 g, Ω={Omega:.2f})", label, r[key],
+                                  "modal N=6", m[key], 5e-3)
+    img = (f"<img alt='steady time histories' src='{figures.time_history_plot(histories, 'Last response period, 0.20 g, Ω = 3.65')}'>"
            if histories else "")
     return ("<h2>4. Steady parametric response by time integration (0.20 g)</h2>"
             "<p>The first frequency starts from a small first-mode perturbation inside the tongue "
             "(1500 forcing periods); the next ones are reached by carrying the state up in Ω along "
             "the stable branch. The section rotation θ differs from the centreline angle ψ by the "
-            "shear angle (column max|θ−ψ|): part of the model gap.</p>"
+            "shear angle (column max|θ−ψ|): part of the model gap. The orbits attract weakly "
+            "(|μ| ≈ 0.97 per response period), so these values carry a time-step error about 30 "
+            "times the integrator's per-period defect; near Ω = 3.65 the branch is also steep.</p>"
             + table(["model", "Ω", "max|w_tip|", "max|ψ_tip|", "max u_tip", "max|θ−ψ|",
                      "periodicity defect", "wall"], rows)
-            + img)
+            + "".join(errors) + img)
+
+
+def section_hb_modal(results, agree: Agreement):
+    d, err = _data(results, "hb_modal")
+    if err:
+        return _na(err) if "not computed" not in err else ""
+    rows = [[r["method"], r["H"], r["fold_Omega"], r["w_tip_max"], r["psi_tip_max"],
+             r["u_tip_max"], r.get("hb_tail"), r["wall_time"]] for r in d["rows"]]
+    shoot = next(r for r in d["rows"] if r["method"] == "shooting")
+    best = max((r for r in d["rows"] if r["method"] == "hb"), key=lambda r: r["H"])
+    for key in ("fold_Omega", "w_tip_max", "psi_tip_max", "u_tip_max"):
+        agree.add(f"modal HB H={best['H']} vs shooting: {key} at the fold 0.20 g", "HB",
+                  best[key], "shooting", shoot[key], 2e-6)
+    return ("<h3>Modal model: harmonic balance against shooting (0.20 g, at the fold)</h3>"
+            + table(["method", "H", "fold Ω", "w_tip", "ψ_tip", "u_tip",
+                     "largest top-10% harmonic share", "time [s]"], rows))
 
 
 def _special(d, kind):
@@ -298,40 +315,17 @@ def _agreement_frc(results, curves, agree: Agreement):
         for i, side in enumerate(("low", "high")):
             if len(pd_fe) > i and len(pd_m) > i:
                 agree.add(f"branch point Ω {side} 0.20 g", "FE HB", sorted(pd_fe)[i], "modal N=6", pd_m[i], 5e-4, relative=False)
-        f_fe, f_m = _special(fe, "fold"), _special(modal, "fold")
+        f_fe, f_m = _fold(fe), _fold(modal)
         if f_fe and f_m:
-            agree.add("fold Ω 0.20 g", "FE HB", f_fe[0], "modal N=6", f_m[0], 5e-3)
-        for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-            agree.add(f"peak {key} 0.20 g", "FE HB", max(p[key] for p in fe["branch"]), "modal N=6",
-                      max(p[key] for p in modal["branch"]), 5e-3)
+            agree.add("fold Ω 0.20 g", "FE HB", f_fe["Omega"], "modal N=6", f_m["Omega"], 5e-3)
+            for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
+                agree.add(f"{key} at the fold 0.20 g", "FE HB", f_fe[key], "modal N=6",
+                          f_m[key], 5e-3)
 
 
-def section_convergence(results):
-    d, err = _data(results, "convergence")
-    if err:
-        return _na(err)
-    out = ["<h2>6. Convergence</h2>"]
-    titles = {"frc_vs_N": "Fold frequency and peak tip response of the 0.20 g modal branch against N",
-              "dt": "Newmark time step: tip values at the end of 4 large-amplitude periods (N = 1)"}
-    for name, conv in d.items():
-        key = conv["resolution_key"]
-        quantities = [k for k in conv["rows"][0] if k not in (key, "h")]
-        rows = [[r[key]] + [r.get(q) for q in quantities] for r in conv["rows"]]
-        out.append(f"<h3>{html.escape(titles.get(name, name))}</h3>"
-                   + table([key] + quantities, rows, left=0))
-        summary = []
-        for q in quantities:
-            ex = conv["extrapolated"].get(q, {})
-            order = conv["observed_order"].get(q)
-            summary.append([q, order, ex.get("value"), ex.get("error_estimate"),
-                            html.escape(ex.get("message", ""))])
-        out.append(table(["quantity", "observed order (last three)", "Richardson value",
-                          "error estimate", "verdict"], summary))
-        finest = conv["rows"][-1]
-        series = {q: ([r[key] for r in conv["rows"][:-1]],
-                      [abs(r[q] / finest[q] - 1) for r in conv["rows"][:-1]]) for q in quantities}
-        out.append(f"<img alt='convergence {name}' src='{figures.convergence_plot(series, key, 'difference from the finest resolution')}'>")
-    return "".join(out)
+def _fold(d):
+    """The located fold of a branch (its Omega and tip maxima), or None."""
+    return next((sp for sp in d.get("special_points", []) if sp["kind"] == "fold"), None)
 
 
 def section_provenance(results):
@@ -350,7 +344,8 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
     agree = Agreement()
     body = [section_case(results), section_frequencies(results, agree),
             section_threshold(results, agree), section_steady(results, agree),
-            section_frc(results, agree, out_dir), section_convergence(results)]
+            section_frc(results, agree, out_dir), section_hb_modal(results, agree),
+            section_convergence(results)]
     head = ("<h1>beamcheck verification report</h1><p>Two independent geometrically exact models "
             "of the axially excited vertical cantilever with tip mass (Farokhi, Kohtanen &amp; "
             "Erturk, MSSP 2023): the rotation-based modal Galerkin model and a 2-D finite-element "

@@ -7,7 +7,9 @@ sections are not recomputed. A section whose backend is missing or fails is save
 from __future__ import annotations
 
 import logging
+import time
 import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -24,6 +26,9 @@ PAPER = {"omega_1_gravity": 1.8250, "omega_1_no_gravity": 1.9288, "threshold_g_r
 LEVELS = (0.15, 0.20, 0.25)
 #: extra levels of the Fig. 13 family (with LEVELS)
 FIG13_LEVELS = (0.13, 0.175, 0.30)
+#: Magnus steps per period of the linear Floquet analysis: 128 reproduce the 512-step
+#: threshold to 1e-9 (tests/test_modal_model.py)
+MAGNUS_STEPS = 128
 
 
 @dataclass(frozen=True)
@@ -36,12 +41,7 @@ class ReportSettings:
 
     @property
     def threshold_N(self):
-        return (6,) if self.quick else (2, 4, 6, 8, 10)
-
-    @property
-    def magnus_steps(self):
-        """128 steps reproduce the 512-step threshold to 1e-9 (tests/test_modal_model.py)."""
-        return 128 if self.quick else 256
+        return (6,) if self.quick else (2, 4, 6, 8)
 
     @property
     def fe_meshes(self):
@@ -89,17 +89,17 @@ def section_threshold(settings: ReportSettings) -> dict:
     rows = []
     for N in settings.threshold_N:
         model = ModelSpec("modal", N=N).build(case)
-        rows.append({"N": N, **threshold(model, case, settings.magnus_steps)})
+        rows.append({"N": N, **threshold(model, case, MAGNUS_STEPS)})
     model = ModelSpec("modal", N=6).build(case)
     th = rows[[r["N"] for r in rows].index(6)]
     tongue = []
     factors = (1.05, 1.5, 2.2, 3.0) if settings.quick else (1.02, 1.1, 1.3, 1.6, 2.0, 2.5, 3.0)
     for a_x in th["a_x"] * np.array(factors):
-        e = tongue_edges(model, case.replace(a_x=float(a_x)), th["omega_1"], settings.magnus_steps)
+        e = tongue_edges(model, case.replace(a_x=float(a_x)), th["omega_1"], MAGNUS_STEPS)
         tongue.append({"a_x": float(a_x), "Omega_low": e.Omega_low, "Omega_high": e.Omega_high})
     edges = {}
     for lv in LEVELS:
-        e = tongue_edges(model, Case.paper(level=lv), th["omega_1"], settings.magnus_steps)
+        e = tongue_edges(model, Case.paper(level=lv), th["omega_1"], MAGNUS_STEPS)
         edges[f"{lv:.2f}"] = {"Omega_low": e.Omega_low, "Omega_high": e.Omega_high}
     return {"rows": rows, "tongue": tongue, "edges_N6": edges, "paper": PAPER["threshold_g_rms"]}
 
@@ -120,42 +120,47 @@ def section_convergence(settings: ReportSettings, cache_dir: str) -> dict:
     return out
 
 
-def _steady_model(args) -> tuple:
-    """One model's sweep (run in a worker process)."""
-    from verification.simulate import SweepOptions, steady_sweep
-    spec, case, Omegas, sweep = args
-    keep = ("Omega", "w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
-            "periodicity_defect", "wall_time", "n_steps", "success", "message", "tau", "u_tip",
-            "w_tip", "psi_tip")
-    try:
-        runs = steady_sweep(spec, case, Omegas, SweepOptions(**sweep))
-        return spec.label(), [{k: r[k] for k in keep if k in r} for r in runs]
-    except Exception as err:
-        return spec.label(), {"unavailable": _reason(err)}
-
-
-def section_steady(settings: ReportSettings) -> dict:
-    """Time integration at 0.20 g: Omega = 3.65 (inside the tongue, from a small
-    perturbation), then carried up the stable branch; both models, two processes.
+def section_steady(settings: ReportSettings, model: str, element: str = "reissner") -> dict:
+    """Time integration at 0.20 g for one model: Omega = 3.65 (inside the tongue, from a
+    small perturbation), then carried up the stable branch.
 
     The steady orbits attract weakly (|mu| ~ 0.97 per response period all along the
     branch), so an integrator's per-period defect d moves its steady state by about
     d / (1 - |mu|) ~ 30 d: at 100 steps per period the modal w_tip is still 0.5 % from
     its dt -> 0 limit, hence 160 steps (0.2 %)."""
-    from concurrent.futures import ProcessPoolExecutor
+    from verification.simulate import SweepOptions, steady_sweep
     case = Case.paper(level=0.20)
-    specs = [ModelSpec("modal", N=6), ModelSpec("fem", elements=16, element="reissner")]
+    spec = ModelSpec("modal", N=6) if model == "modal" else ModelSpec("fem", elements=16,
+                                                                      element=element)
     if settings.quick:     # start nearer the orbit so that 600 periods reach it
-        jobs = [(s, (3.65,), {"steps_per_period": 100, "first_periods": 600, "w_tip0": 0.3})
-                for s in specs]
+        Omegas, sweep = (3.65,), {"steps_per_period": 100, "first_periods": 600, "w_tip0": 0.3}
     else:
+        Omegas = (3.65, 3.70, 3.76)
         sweep = {"steps_per_period": 160, "Omega_step": 0.02}
-        jobs = [(s, (3.65, 3.70, 3.76), sweep) for s in specs]
-        jobs.append((ModelSpec("fem", elements=16, element="corotational"), (3.65,), sweep))
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        runs = dict(pool.map(_steady_model, [(s, case, Om, sw) for s, Om, sw in jobs]))
-    return {"case": case.to_dict(), "Omegas": sorted({o for _, Om, _ in jobs for o in Om}),
-            "sweeps": {s.label(): sw for s, _, sw in jobs}, "runs": runs}
+    keep = ("Omega", "w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
+            "periodicity_defect", "wall_time", "n_steps", "success", "message", "tau", "u_tip",
+            "w_tip", "psi_tip")
+    runs = steady_sweep(spec, case, Omegas, SweepOptions(**sweep))
+    return {"label": spec.label(), "case": case.to_dict(), "sweep": sweep,
+            "runs": [{k: r[k] for k in keep if k in r} for r in runs]}
+
+
+def section_hb_modal(settings: ReportSettings, harmonics=(10, 20, 30, 40)) -> dict:
+    """The 0.20 g modal branch by harmonic balance for increasing H against shooting: the
+    located fold and the tip maxima there (a robust comparison: both methods place the
+    fold precisely, whereas branch points are not at the same Omega)."""
+    from verification.commands.frc import compute_frc
+    case, spec = Case.paper(level=0.20), ModelSpec("modal", N=6)
+    rows = []
+    for method, H in [("shooting", None)] + [("hb", H) for H in harmonics]:
+        frc = compute_frc(spec, case, method, H or 0)
+        d = frc.to_json()
+        fold = next(sp for sp in d["special_points"] if sp["kind"] == "fold")
+        rows.append({"method": method, "H": H, "fold_Omega": fold["Omega"],
+                     "w_tip_max": fold["w_tip_max"], "psi_tip_max": fold["psi_tip_max"],
+                     "u_tip_max": fold["u_tip_max"], "wall_time": d["wall_time"],
+                     "hb_tail": max((p.get("hb_tail", 0.0) for p in d["branch"]), default=None)})
+    return {"rows": rows}
 
 
 def section_frc(settings: ReportSettings, model: str, level: float, gravity: bool = True,
@@ -169,7 +174,7 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     else:
         spec, method = ModelSpec("fem", elements=16, element="reissner"), "hb"
     system = spec.build(case)
-    frc = compute_frc(spec, case, method, 10 if settings.quick else 20)
+    frc = compute_frc(spec, case, method, 30)   # H = 20 leaves spurious branch points
     out = frc.to_json()
     out["omega_1"] = float(natural_frequency(spec, case))
     if frc.branch is not None and len(frc.branch):
@@ -194,19 +199,40 @@ def _peak_orbit(system, branch, n_snapshots: int = 16) -> dict:
             "psi_tip": psi, "x": x, "z": z}
 
 
+@dataclass(frozen=True)
+class Section:
+    """A report section: ``fn(settings, **kwargs)``, its rough cost in seconds (longest
+    first keeps both workers busy) and whether --quick computes it."""
+
+    fn: object
+    kwargs: tuple = ()
+    cost: float = 10.0
+    quick: bool = True
+
+    def __call__(self, settings):
+        return self.fn(settings, **dict(self.kwargs))
+
+
 SECTIONS = {
-    "case": section_case,
-    "convergence": None,    # needs the store's cache directory: bound in compute_all
-    "frequencies": section_frequencies,
-    "threshold": section_threshold,
-    "steady": section_steady,
+    "case": Section(section_case, cost=0.0),
+    "frequencies": Section(section_frequencies, cost=20.0),
+    "threshold": Section(section_threshold, cost=55.0),
+    "steady_modal": Section(section_steady, (("model", "modal"),), cost=40.0),
+    "steady_fem_reissner": Section(section_steady, (("model", "fem"),), cost=175.0),
+    "frc_fem_0.20": Section(section_frc, (("model", "fem"), ("level", 0.20)), cost=150.0,
+                            quick=False),
+    "hb_modal": Section(section_hb_modal, cost=60.0, quick=False),
+    "frc_modal_0.20_no_gravity": Section(section_frc, (("model", "modal"), ("level", 0.20),
+                                                        ("gravity", False)), cost=8.0),
 }
 for _lv in LEVELS:
-    SECTIONS[f"frc_modal_{_lv:.2f}"] = (lambda lv: lambda s: section_frc(s, "modal", lv))(_lv)
-SECTIONS["frc_modal_0.20_no_gravity"] = lambda s: section_frc(s, "modal", 0.20, gravity=False)
+    SECTIONS[f"frc_modal_{_lv:.2f}"] = Section(section_frc, (("model", "modal"), ("level", _lv)),
+                                               cost=8.0)
 for _lv in FIG13_LEVELS:
-    SECTIONS[f"frc13_modal_{_lv:.3f}"] = (lambda lv: lambda s: section_frc(s, "modal", lv))(_lv)
-SECTIONS["frc_fem_0.20"] = lambda s: section_frc(s, "fem", 0.20)
+    SECTIONS[f"frc13_modal_{_lv:.3f}"] = Section(section_frc, (("model", "modal"), ("level", _lv)),
+                                                 cost=8.0, quick=False)
+#: runs after the others, in this process: its study has a process pool of its own
+CONVERGENCE = "convergence"
 
 
 def _reason(err: Exception) -> str:
@@ -215,27 +241,43 @@ def _reason(err: Exception) -> str:
 
 
 def default_sections(settings: ReportSettings) -> tuple:
-    """Every section; --quick leaves out the extra Fig. 13 levels."""
-    return tuple(k for k in SECTIONS if not (settings.quick and k.startswith("frc13_")))
+    """Every section --quick or the default settings compute, convergence last."""
+    return tuple(k for k, sec in SECTIONS.items() if sec.quick or not settings.quick) \
+        + (CONVERGENCE,)
 
 
-def compute_all(store, settings: ReportSettings, sections=None, progress=None) -> dict:
-    """Run the named sections (default: :func:`default_sections`) through the store; a
-    failing section is saved as unavailable."""
-    results = {}
-    for name in sections or default_sections(settings):
-        fn = SECTIONS[name] or (lambda s: section_convergence(s, str(store.root / "cache")))
+def _run_section(name: str, settings: ReportSettings, cache_dir: str):
+    """(name, data, wall time) of one section; a failure becomes {"unavailable": reason}."""
+    start = time.perf_counter()
+    try:
+        data = (section_convergence(settings, cache_dir) if name == CONVERGENCE
+                else SECTIONS[name](settings))
+    except Exception as err:
+        data = {"unavailable": _reason(err)}
+    return name, data, time.perf_counter() - start
+
+
+def compute_all(store, settings: ReportSettings, sections=None, progress=None,
+                max_workers: int = 2) -> dict:
+    """Compute the named sections (default: :func:`default_sections`) that the store does
+    not hold for these settings and this commit, two at a time, longest first; each is
+    saved as soon as it finishes, so an interrupted report resumes."""
+    names = list(sections or default_sections(settings))
+    inputs = {name: {"settings": asdict(settings), "section": name,
+                     "git_commit": provenance()["git_commit"]} for name in names}
+    todo = [n for n in names if not store.is_fresh(n, inputs[n])]
+    pooled = sorted((n for n in todo if n != CONVERGENCE), key=lambda n: -SECTIONS[n].cost)
+    cache_dir = str(store.root / "cache")
+    with ProcessPoolExecutor(max_workers=max_workers) as pool:
+        futures = [pool.submit(_run_section, n, settings, cache_dir) for n in pooled]
+        for future in as_completed(futures):
+            name, data, wall = future.result()
+            store.save(name, inputs[name], data, wall)
+            if progress:
+                progress(f"{name} ({wall:.1f} s)")
+    if CONVERGENCE in todo:
+        name, data, wall = _run_section(CONVERGENCE, settings, cache_dir)
+        store.save(name, inputs[name], data, wall)
         if progress:
-            progress(name)
-
-        def run(fn=fn):
-            try:
-                return fn(settings)
-            except Exception as err:
-                return {"unavailable": _reason(err)}
-        # keyed by the commit too: results of other code are recomputed, not mixed in
-        inputs = {"settings": asdict(settings), "section": name,
-                  "git_commit": provenance()["git_commit"]}
-        results[name] = store.get_or_compute(name, inputs, run)
-    return results
-
+            progress(f"{name} ({wall:.1f} s)")
+    return {n: store.load(n) for n in names}

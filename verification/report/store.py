@@ -6,7 +6,6 @@ interrupted ``beamcheck report`` resumes where it stopped.
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 from solvers.provenance import provenance
@@ -25,18 +24,16 @@ class ResultStore:
         p = self.path(name)
         return json.loads(p.read_text()) if p.exists() else None
 
-    def get_or_compute(self, name: str, inputs: dict, compute) -> dict:
-        """The saved result for ``inputs``, or ``compute()`` saved with inputs, wall time
-        and provenance (a result saved as unavailable is tried again)."""
-        inputs = to_jsonable(inputs)
+    def is_fresh(self, name: str, inputs: dict) -> bool:
+        """Saved for exactly these inputs (a result saved as unavailable is not fresh)."""
         saved = self.load(name)
-        if saved is not None and saved.get("inputs") == inputs \
-                and "unavailable" not in saved.get("data", {}):
-            return saved
-        start = time.perf_counter()
-        data = compute()
-        record = {"inputs": inputs, "data": to_jsonable(data),
-                  "wall_time": time.perf_counter() - start, "provenance": provenance()}
+        return (saved is not None and saved.get("inputs") == to_jsonable(inputs)
+                and "unavailable" not in saved.get("data", {}))
+
+    def save(self, name: str, inputs: dict, data: dict, wall_time: float) -> dict:
+        """Write one result atomically with its inputs, wall time and provenance."""
+        record = {"inputs": to_jsonable(inputs), "data": to_jsonable(data),
+                  "wall_time": wall_time, "provenance": provenance()}
         tmp = self.path(name).with_suffix(".tmp")
         tmp.write_text(json.dumps(record))
         tmp.replace(self.path(name))
