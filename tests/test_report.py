@@ -46,3 +46,20 @@ def test_report_figures_load_in_headless_chromium(small_report, tmp_path):
     assert total and ok, proc.stderr[-500:]
     assert int(total.group(1)) >= 1
     assert int(ok.group(1)) == int(total.group(1))
+
+
+@pytest.mark.slow
+def test_quick_report_end_to_end(tmp_path, capsys):
+    """`beamcheck report --quick` computes every quick section, renders them with no
+    section missing, and says which (if any) were unavailable."""
+    import json
+
+    from verification.cli import main
+    assert main(["report", "--quick", "--out", str(tmp_path / "out"),
+                 "--results", str(tmp_path / "results"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["unavailable"] == []
+    text = (tmp_path / "out" / "index.html").read_text()
+    for heading in ("Agreement", "1. Case", "2. Linear", "3. Parametric", "4. Steady",
+                    "5. Frequency-response", "6. Convergence", "Provenance"):
+        assert heading in text

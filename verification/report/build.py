@@ -328,6 +328,34 @@ def _fold(d):
     return next((sp for sp in d.get("special_points", []) if sp["kind"] == "fold"), None)
 
 
+def section_convergence(results):
+    d, err = _data(results, "convergence")
+    if err:
+        return _na(err)
+    out = ["<h2>6. Convergence</h2>"]
+    titles = {"frc_vs_N": "Fold frequency and peak tip response of the 0.20 g modal branch against N",
+              "dt": "Newmark time step: tip values at the end of 4 large-amplitude periods (N = 1)"}
+    for name, conv in d.items():
+        key = conv["resolution_key"]
+        quantities = [k for k in conv["rows"][0] if k not in (key, "h")]
+        rows = [[r[key]] + [r.get(q) for q in quantities] for r in conv["rows"]]
+        out.append(f"<h3>{html.escape(titles.get(name, name))}</h3>"
+                   + table([key] + quantities, rows, left=0))
+        summary = []
+        for q in quantities:
+            ex = conv["extrapolated"].get(q, {})
+            order = conv["observed_order"].get(q)
+            summary.append([q, order, ex.get("value"), ex.get("error_estimate"),
+                            html.escape(ex.get("message", ""))])
+        out.append(table(["quantity", "observed order (last three)", "Richardson value",
+                          "error estimate", "verdict"], summary))
+        finest = conv["rows"][-1]
+        series = {q: ([r[key] for r in conv["rows"][:-1]],
+                      [abs(r[q] / finest[q] - 1) for r in conv["rows"][:-1]]) for q in quantities}
+        out.append(f"<img alt='convergence {name}' src='{figures.convergence_plot(series, key, 'difference from the finest resolution')}'>")
+    return "".join(out)
+
+
 def section_provenance(results):
     rows = [[name, rec.get("wall_time"), rec.get("provenance", {}).get("git_commit", "")[:10]]
             for name, rec in results.items()]
