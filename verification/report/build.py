@@ -281,6 +281,7 @@ def section_frc(results, agree: Agreement, images_dir: Path):
                          [["gravity", g["omega_1"], peak_g["w_tip_max"], peak_g["Omega"] / g["omega_1"]],
                           ["no gravity", ng["omega_1"], peak_ng["w_tip_max"], peak_ng["Omega"] / ng["omega_1"]]]))
     _agreement_frc(results, curves, agree)
+    agreement_hb_vs_time(results, agree)
     return "".join(out)
 
 
@@ -321,6 +322,22 @@ def _agreement_frc(results, curves, agree: Agreement):
             for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
                 agree.add(f"{key} at the fold 0.20 g", "FE HB", f_fe[key], "modal N=6",
                           f_m[key], 5e-3)
+
+
+def agreement_hb_vs_time(results, agree: Agreement):
+    """FE harmonic balance against FE time integration at the same Omega (issue 5)."""
+    fe, _ = _data(results, "frc_fem_0.20")
+    steady, _ = _data(results, "steady_fem_reissner")
+    if not fe or not steady:
+        return
+    runs = {r["Omega"]: r for r in steady["runs"]}
+    for pt in fe.get("at_Omega", []):
+        r = runs.get(pt["Omega"])
+        if r and "w_tip_max" in pt and "w_tip_max" in r:
+            for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
+                agree.add(f"FE {key} HB vs time integration (Ω={pt['Omega']:.2f})",
+                          "FE HB H=30", pt[key], steady["label"] + " Newmark-α", r[key], 1e-3,
+                          relative=False)
 
 
 def _fold(d):

@@ -29,6 +29,9 @@ FIG13_LEVELS = (0.13, 0.175, 0.30)
 #: Magnus steps per period of the linear Floquet analysis: 128 reproduce the 512-step
 #: threshold to 1e-9 (tests/test_modal_model.py)
 MAGNUS_STEPS = 128
+#: frequencies of the time-integration sweep at 0.20 g (inside the tongue, then up the
+#: stable branch), shared with the harmonic-balance comparison
+STEADY_OMEGAS = (3.65, 3.70, 3.76)
 
 
 @dataclass(frozen=True)
@@ -135,7 +138,7 @@ def section_steady(settings: ReportSettings, model: str, element: str = "reissne
     if settings.quick:     # start nearer the orbit so that 600 periods reach it
         Omegas, sweep = (3.65,), {"steps_per_period": 100, "first_periods": 600, "w_tip0": 0.3}
     else:
-        Omegas = (3.65, 3.70, 3.76)
+        Omegas = STEADY_OMEGAS
         sweep = {"steps_per_period": 160, "Omega_step": 0.02}
     keep = ("Omega", "w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
             "periodicity_defect", "wall_time", "n_steps", "success", "message", "tau", "u_tip",
@@ -179,6 +182,28 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     out["omega_1"] = float(natural_frequency(spec, case))
     if frc.branch is not None and len(frc.branch):
         out["peak_orbit"] = _peak_orbit(system, frc.branch)
+        if model == "fem":
+            out["at_Omega"] = _hb_points(system, frc.branch, STEADY_OMEGAS, 30)
+    return out
+
+
+def _hb_points(system, branch, Omegas, n_harmonics) -> list:
+    """Harmonic-balance solutions at exactly ``Omegas`` on the stable part of the branch
+    (Newton at fixed Omega from the nearest stable branch point), for the comparison with
+    time integration at the same frequencies."""
+    from solvers.hb import HarmonicBalanceProblem
+    problem = HarmonicBalanceProblem(system, n_harmonics, p=2)
+    stable = [pt for pt in branch.points if pt.record.get("stable") and not pt.special]
+    out = []
+    for Omega in Omegas:
+        start = min(stable, key=lambda pt: abs(pt.lam - Omega))
+        sol = problem.solve(start.x, Omega)
+        if sol.success:
+            rec = problem.record(sol.x, Omega)
+            out.append({k: rec[k] for k in ("Omega", "w_tip_max", "u_tip_max", "psi_tip_max",
+                                            "stable", "hb_tail")})
+        else:
+            out.append({"Omega": Omega, "message": sol.message})
     return out
 
 
