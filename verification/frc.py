@@ -144,19 +144,26 @@ def frequency_response(system, Omega_range: tuple | None = None,
                                  "branch": dict(branch_problem.counters)}
     bps = [sp for sp in branch.special_points if sp.kind == "BP"]
     closed = bool(bps) and abs(bps[-1].lam - pds[1].lam) < 1e-6 * pds[1].lam
-    if not branch.success:
-        message = f"the period-2 branch stopped early: {branch.message}"
-    elif not closed:
-        message = (f"the period-2 branch did not return to the upper PD point "
-                   f"Omega={pds[1].lam:.10g}: {branch.message}")
-    else:
-        message = (f"period-2 branch from PD Omega={pds[0].lam:.10g} through "
-                   f"{sum(sp.kind == 'fold' for sp in branch.special_points)} fold(s) to "
-                   f"the branch point Omega={bps[-1].lam:.10g}")
+    message = outcome_message(branch, closed, "period-2 branch", ("PD", pds[0].lam),
+                              ("PD", pds[1].lam), bps[-1].lam if bps else None)
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return FrequencyResponse(trivial, branch, branch.success and closed, message,
                              time.perf_counter() - start, meta)
+
+
+def outcome_message(branch, closed: bool, what: str, start: tuple, target: tuple,
+                    end: float | None) -> str:
+    """How a frequency-response branch ended: stopped early, did not return to the upper
+    bifurcation point ``target`` = (kind, Omega), or closed there."""
+    if not branch.success:
+        return f"the {what} stopped early: {branch.message}"
+    if not closed:
+        return (f"the {what} did not return to the upper {target[0]} point "
+                f"Omega={target[1]:.10g}: {branch.message}")
+    folds = sum(sp.kind == "fold" for sp in branch.special_points)
+    return (f"{what} from {start[0]} Omega={start[1]:.10g} through {folds} fold(s) to the "
+            f"branch point Omega={end:.10g}")
 
 
 def _ranges(system, Omega_range):

@@ -32,7 +32,8 @@ from solvers.continuation import continuation, switch_at_branch_point
 from solvers.hb import HarmonicBalanceProblem
 from solvers.hill import HillOptions
 from solvers.options import ContinuationOptions
-from verification.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse
+from verification.frc import (BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse,
+                              outcome_message)
 
 log = logging.getLogger(__name__)
 
@@ -132,15 +133,9 @@ def frequency_response_hb(system, n_harmonics: int = 20, Omega_range: tuple | No
     branch = switch_at_branch_point(fine, lower[0], amplitude, options, progress=progress)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
     closed = bool(end) and abs(end[-1].lam - bps[1].lam) < 1e-3 * bps[1].lam
-    folds = sum(sp.kind == "fold" for sp in branch.special_points)
-    if not branch.success:
-        message = f"the lateral branch stopped early: {branch.message}"
-    elif not closed:
-        message = (f"the lateral branch did not return to the upper branch point "
-                   f"Omega={bps[1].lam:.10g}: {branch.message}")
-    else:
-        message = (f"lateral branch from BP Omega={lower[0].lam:.10g} through {folds} "
-                   f"fold(s) to the BP Omega={end[-1].lam:.10g} (H={n_harmonics})")
+    message = outcome_message(branch, closed, f"lateral branch (H={n_harmonics})",
+                              ("BP", lower[0].lam), ("BP", bps[1].lam),
+                              end[-1].lam if end else None)
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
