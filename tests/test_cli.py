@@ -29,6 +29,9 @@ def test_cli_case_json_records_inputs(capsys):
     ["simulate", "--level", "-0.1"], ["simulate", "--model", "beam"],
     ["case", "--c-d", "-1"], ["case", "--eta-d", "-0.1"], ["simulate", "--periods", "1"],
     ["simulate", "--Omega", "nan"], ["modes", "--model", "fem", "--element", "bogus"],
+    ["modes", "--model", "fem", "--elements", "0"], ["simulate", "--steps-per-period", "0"],
+    ["frc", "--model", "fem", "--harmonics", "0"], ["frc", "--model", "fem", "--method", "shooting"],
+    ["frc", "--method", "collocation"], ["threshold", "--N", "0"],
 ])
 def test_cli_bad_input_exits_2_with_one_line(capsys, argv):
     with pytest.raises(SystemExit) as exc:

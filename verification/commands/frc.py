@@ -23,18 +23,23 @@ def add_args(p):
     add_output_args(p)
 
 
-def compute_frc(spec, case, method: str, harmonics: int, progress=None):
-    """The FrequencyResponse of ``spec`` at ``case`` by shooting or harmonic balance."""
+def check_frc(spec, method: str, harmonics: int) -> None:
+    """ValueError naming the bad option, before anything is computed."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method == "shooting" and spec.model != "modal":
+        raise ValueError("shooting is available for --model modal; use --method hb for fem")
+    if method == "hb" and not 1 <= harmonics <= 60:
+        raise ValueError(f"harmonics must be an integer in [1, 60], got {harmonics}")
+
+
+def compute_frc(spec, case, method: str, harmonics: int, progress=None):
+    """The FrequencyResponse of ``spec`` at ``case`` by shooting or harmonic balance."""
+    check_frc(spec, method, harmonics)
     system = spec.build(case)
     if method == "shooting":
-        if spec.model != "modal":
-            raise ValueError("shooting is available for --model modal; use --method hb for fem")
         from verification.frc import frequency_response
         return frequency_response(system, progress=progress)
-    if not 1 <= harmonics <= 60:
-        raise ValueError(f"harmonics must be an integer in [1, 60], got {harmonics}")
     from verification.frc_hb import frequency_response_hb
     return frequency_response_hb(system, n_harmonics=harmonics, progress=progress)
 
@@ -43,6 +48,8 @@ def run(args) -> int:
     case = case_from_args(args)
     spec = spec_from_args(args)
     method = args.method or ("shooting" if spec.model == "modal" else "hb")
+    check_frc(spec, method, args.harmonics)
+    spec.build(case)                      # validates the resolution before the progress bar
     from tqdm import tqdm
     bar = tqdm(file=sys.stderr, unit="pt", leave=False, mininterval=0.5)
     try:
