@@ -291,9 +291,9 @@ def _snapshot_images(po, label, images_dir: Path) -> str:
     html_ = f"<img alt='snapshots {label}' src='{figures.snapshots_plot(x, z, f'Centreline over one period at the peak ({label}; paper Figs. 6, 9, 12)')}'>"
     try:
         from fem.io import render_animation, render_snapshots
-        stem = images_dir / f"snapshots_{label.replace(' ', '_')}"
-        png = render_snapshots(x, z, stem.with_suffix(".png"), title=f"peak response {label}")
-        gif = render_animation(x, z, stem.with_suffix(".gif"), fps=12)
+        stem = f"snapshots_{label.replace(' ', '_').replace('.', 'p')}"
+        png = render_snapshots(x, z, images_dir / f"{stem}.png", title=f"peak response {label}")
+        gif = render_animation(x, z, images_dir / f"{stem}.gif", fps=12)
         html_ += (f"<img alt='pyvista snapshots {label}' src='{figures.file_to_data_uri(png)}'>"
                   f"<img alt='animation {label}' src='{figures.file_to_data_uri(gif)}'>")
     except Exception as err:   # pyvista rendering needs an off-screen OpenGL context

@@ -180,10 +180,16 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     frc = compute_frc(spec, case, method, 30)   # H = 20 leaves spurious branch points
     out = frc.to_json()
     out["omega_1"] = float(natural_frequency(spec, case))
-    if frc.branch is not None and len(frc.branch):
-        out["peak_orbit"] = _peak_orbit(system, frc.branch)
-        if model == "fem":
+    if frc.branch is None or not len(frc.branch):
+        return out
+    # extras: a failure here must not discard the branch computed above
+    try:
+        if model == "modal":                 # shooting records carry the orbit itself
+            out["peak_orbit"] = _peak_orbit(system, frc.branch)
+        else:
             out["at_Omega"] = _hb_points(system, frc.branch, STEADY_OMEGAS, 30)
+    except Exception as err:
+        out["extras_unavailable"] = _reason(err)
     return out
 
 
