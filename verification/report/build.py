@@ -395,7 +395,13 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
             "of the axially excited vertical cantilever with tip mass (Farokhi, Kohtanen &amp; "
             "Erturk, MSSP 2023): the rotation-based modal Galerkin model and a 2-D finite-element "
             "beam. Every number below was read from saved results.</p>"
-            "<h2>Agreement</h2>" + agree.html())
+            "<h2>Agreement</h2>" + agree.html()
+            + "<p class='note'>Reading the verdicts: the FE rows at the fold use 16 elements, where "
+              "the FE tip rotation and shortening still carry ~1 % mesh error (at 32 elements they "
+              "are within 0.5 %, and the converged models agree to ~0.1 %: README). Time-integration "
+              "steady states carry a time-step error amplified ~30 times by the weak attraction of "
+              "the orbits (|μ| ≈ 0.97 per response period), about 2e-3 at 160 steps per forcing "
+              "period; the harmonic-balance values do not.</p>")
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>beamcheck report</title>"
             f"<style>{STYLE}</style></head><body>{head}{''.join(body)}"
             f"{section_provenance(results)}<script>{IMAGE_CHECK}</script></body></html>")
