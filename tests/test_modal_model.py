@@ -1,6 +1,5 @@
 """The modal model: basis, quadrature, Lagrangian form vs literal Eq. (11), Jacobians,
 symmetry, linear frequencies and the instability threshold."""
-import math
 
 import numpy as np
 import pytest
