@@ -7,10 +7,12 @@ Run from the project root:
     .venv/bin/python benchmarks/bench_hb.py --branch        # + the 0.20 g branch (minutes)
 
 Prints wall-clock times only (no assertions). The breakdown is measured at a
-large-amplitude lateral state (tip rotation ~1 rad) of FEBeam at 0.20 g: residual
-(AFT: irfft, batched residual, rfft), Jacobian assembly (batched tangents, Galerkin blocks
-from the DFT bins, CSR assembly), sparse LU factorisation and solve; Hill's stability
-(sparse shift-invert eigenvalues) on the trivial orbit inside the tongue (Omega = 3.645).
+large-amplitude lateral state (tip rotation ~1 rad) of FEBeam at 0.20 g, in the
+half-period symmetric subspace (solvers.hb Eq. HB5, what frc uses) and once in the full
+basis for comparison: residual (AFT: irfft, batched residual, rfft), Jacobian assembly
+(batched tangents, DFT tables, the Galerkin entries the matrix holds, CSR), sparse LU
+factorisation and solve; Hill's stability (sparse shift-invert eigenvalues, one block
+per subspace) on the trivial orbit inside the tongue (Omega = 3.645).
 """
 from __future__ import annotations
 
@@ -48,13 +50,15 @@ def lateral_state(problem, beam, amplitude=0.8):
     return problem.unknowns(X)
 
 
-def breakdown(n_el: int, H: int, element: str) -> dict:
+def breakdown(n_el: int, H: int, element: str, symmetric: bool = True) -> dict:
     beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element)
-    problem = HarmonicBalanceProblem(beam, n_harmonics=H, p=2)
+    problem = HarmonicBalanceProblem(beam, n_harmonics=H, p=2,
+                                     odd_dofs=beam.lateral_dofs if symmetric else None)
     x, Omega = lateral_state(problem, beam), 3.7
     problem.residual(x, Omega)                 # compile / warm up
     problem.jacobian(x, Omega)
-    out = {"n_el": n_el, "H": H, "n": problem.n_unknowns, "N": problem.basis.N}
+    out = {"n_el": n_el, "H": H, "n": problem.n_unknowns, "N": problem.basis.N,
+           "basis": "symmetric" if symmetric else "full"}
     out["residual"], _ = best_of(lambda: problem.residual(x, Omega))
 
     def fresh_jacobian():
@@ -69,16 +73,21 @@ def breakdown(n_el: int, H: int, element: str) -> dict:
     X0 = np.zeros((problem.basis.m, beam.n_dof))
     X0[0] = beam.static_equilibrium()
     trivial = problem.solve(problem.unknowns(X0), 3.645)       # inside the tongue
-    out["hill"], hill = best_of(lambda: problem.hill(trivial.x, 3.645), repeat=1)
+
+    def fresh_hill():
+        problem._linearisation_key = None
+        return problem.hill(trivial.x, 3.645)
+
+    out["hill"], hill = best_of(fresh_hill, repeat=2)
     out["hill_method"] = hill.method
     return out
 
 
 def print_table(rows) -> None:
-    print(f"{'n_el':>5} {'H':>3} {'unknowns':>8} {'N':>4} {'nnz':>9} {'residual':>9} "
-          f"{'jacobian':>9} {'LU':>8} {'solve':>8} {'hill':>8}")
+    print(f"{'basis':>9} {'n_el':>5} {'H':>3} {'unknowns':>8} {'N':>4} {'nnz':>9} "
+          f"{'residual':>9} {'jacobian':>9} {'LU':>8} {'solve':>8} {'hill':>8}")
     for r in rows:
-        print(f"{r['n_el']:5d} {r['H']:3d} {r['n']:8d} {r['N']:4d} {r['nnz']:9d} "
+        print(f"{r['basis']:>9} {r['n_el']:5d} {r['H']:3d} {r['n']:8d} {r['N']:4d} {r['nnz']:9d} "
               f"{r['residual']*1e3:7.1f}ms {r['jacobian']*1e3:7.1f}ms {r['lu']*1e3:6.1f}ms "
               f"{r['solve']*1e3:6.2f}ms {r['hill']*1e3:6.0f}ms")
 
@@ -108,14 +117,15 @@ def branch(n_el: int, H: int, element: str) -> None:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--element", default="corotational")
+    parser.add_argument("--element", default="reissner")
     parser.add_argument("--branch", action="store_true", help="also time the full branch")
     parser.add_argument("--elements", type=int, default=16)
-    parser.add_argument("--harmonics", type=int, default=20)
+    parser.add_argument("--harmonics", type=int, default=30)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
-    rows = [breakdown(n_el, H, args.element)
-            for n_el, H in ((16, 10), (16, 20), (16, 30), (32, 20))]
+    rows = [breakdown(16, 30, args.element, symmetric=False)]
+    rows += [breakdown(n_el, H, args.element)
+             for n_el, H in ((16, 10), (16, 20), (16, 30), (32, 20), (32, 30))]
     print(f"Harmonic balance of FEBeam ({args.element}), per evaluation (best of 3):")
     print_table(rows)
     if args.branch:

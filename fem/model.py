@@ -119,6 +119,12 @@ class FEBeam:
     def forcing_period(self) -> float:
         return self.params.forcing_period
 
+    @property
+    def lateral_dofs(self) -> np.ndarray:
+        """(n_dof,) booleans: the DOFs that change sign under the mirror w -> -w (w and
+        theta; u does not), the symmetry used by solvers.hb (``odd_dofs``)."""
+        return np.arange(self.n_dof) % 3 != U
+
     def dof(self, node: int, component: str) -> int:
         """Reduced DOF of ``component`` in {"u", "w", "theta"} at node >= 1."""
         comps = {"u": U, "w": W, "theta": THETA}

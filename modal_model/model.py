@@ -53,6 +53,12 @@ class ModalBeam:
     def forcing_period(self) -> float:
         return self.params.forcing_period
 
+    @property
+    def lateral_dofs(self) -> np.ndarray:
+        """(n_dof,) booleans: every modal coordinate changes sign under the mirror
+        psi -> -psi (Eq. 10 is odd in psi), the symmetry used by solvers.hb."""
+        return np.ones(self.n_dof, dtype=bool)
+
     def _args(self, tau: float):
         p = self.params
         return (p.Gamma_eff(tau), p.J_d, p.c_d, p.eta_d, p.gamma, self.P, self._C, self._w,

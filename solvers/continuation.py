@@ -3,9 +3,15 @@ period-doubling location and branch switching.
 
 The engine sees only an AlgebraicProblem (solvers.protocol). In scaled unknowns
 z = (x / x_scale, lam / lam_scale), a step from a converged point z_k with unit tangent
-t_k predicts z_k + ds t_k and corrects by Newton on the bordered system (Keller 1977)
+t_k predicts
 
-    R(x, lam) = 0,    t_k . (z - z_k - ds t_k) = 0,
+    z_p = z_k + ds t_k + ds^2 / 2 (t_k - t_{k-1}) / |z_k - z_{k-1}|,           # Eq. (C1)
+
+(the last term, the path's curvature from the last two tangents, only with the
+"quadratic" predictor and from the second step on) and corrects by Newton on the
+bordered system (Keller 1977)
+
+    R(x, lam) = 0,    t_k . (z - z_p) = 0,
 
 with the Jacobian [[R_x, R_lam], [t_k^T]] (scaled). The next tangent solves
 [[R_x, R_lam], [t_k^T]] t = (0, 1), normalised, so its orientation follows t_k.
@@ -245,13 +251,19 @@ class _Engine:
         norm = float(np.linalg.norm(y))
         return y / norm, (sign, logdet + math.log(norm))
 
-    def state(self, z, Jx, Jl, t, bp_test, n_newton) -> _State:
-        """A converged point with tangent, record and test functions."""
+    def state(self, z, Jx, Jl, t, bp_test, n_newton, record: bool = True) -> _State:
+        """A converged point with tangent, test functions and (``record``, always for
+        the PD test, which reads the multipliers) the problem's record."""
         st = _State(z, Jx, Jl, t, n_newton)
         st.bp_test = bp_test
-        x, lam = self.x_lam(z)
-        st.record = self.problem.record(x, lam)
+        if record or "PD" in self.opt.detect:
+            self.add_record(st)
         st.tests = self.tests(st)
+        return st
+
+    def add_record(self, st: _State) -> _State:
+        if st.record is None:
+            st.record = self.problem.record(*self.x_lam(st.z))
         return st
 
     def tests(self, st: _State) -> dict:
@@ -274,9 +286,10 @@ class _Engine:
             return self.branch
         self.append(a, 0.0)
         ds = self.opt.ds
+        previous = None
         while self.branch.n_steps < self.opt.max_steps:
             try:
-                b = self.step(a, ds)
+                b = self.step(a, ds, previous)
             except _CorrectorFailure as fail:
                 self.branch.n_rejected += 1
                 ds *= self.opt.shrink
@@ -302,7 +315,7 @@ class _Engine:
                 return self.branch
             if b.n_newton <= self.opt.fast_newton:
                 ds = min(ds * self.opt.grow, self.opt.ds_max)
-            a = b
+            previous, a = a, b
         self.finish(0, f"max_steps={self.opt.max_steps} reached", start)
         return self.branch
 
@@ -322,8 +335,16 @@ class _Engine:
             st.tests = self.tests(st)
         return st
 
-    def step(self, a: _State, ds: float) -> _State:
-        z, Jx, Jl, its = self.correct(a.z + ds * a.t, a.t, max_update=10.0 * self.opt.ds_max)
+    def predict(self, a: _State, ds: float, previous: _State | None) -> np.ndarray:
+        """The predictor of Eq. (C1)."""
+        z = a.z + ds * a.t
+        if previous is not None and self.opt.predictor == "quadratic":
+            z = z + 0.5 * ds**2 * (a.t - previous.t) / np.linalg.norm(a.z - previous.z)
+        return z
+
+    def step(self, a: _State, ds: float, previous: _State | None = None) -> _State:
+        z, Jx, Jl, its = self.correct(self.predict(a, ds, previous), a.t,
+                                      max_update=10.0 * self.opt.ds_max)
         t, bp_test = self.tangent(Jx, Jl, a.t)
         if t @ a.t < math.cos(self.opt.max_angle):
             raise _CorrectorFailure(f"the tangent turned by {math.acos(min(1, t @ a.t)):.3g} "
@@ -413,7 +434,7 @@ class _Engine:
             guess = st.z + (sigma - near) / float(a.t @ st.t) * st.t
             z, Jx, Jl, its = self.correct(guess, a.t, max_update=10.0 * self.opt.ds_max,
                                           near_singular=near_singular)
-            return self.state(z, Jx, Jl, *self.tangent(Jx, Jl, a.t), its)
+            return self.state(z, Jx, Jl, *self.tangent(Jx, Jl, a.t), its, record=False)
 
         def f(sigma: float) -> float:
             if sigma not in states:
@@ -429,7 +450,7 @@ class _Engine:
             sigma = scipy.optimize.brentq(f, 0.0, sigma_b, xtol=xtol,
                                           maxiter=self.opt.max_locate)
             values["located"] = f(sigma)
-            st = states[sigma]
+            st = self.add_record(states[sigma])
             message = ""
         except (_CorrectorFailure, RuntimeError) as fail:
             sigma, st = (0.0, a) if abs(values["a"]) < abs(values["b"]) else (sigma_b, b)

@@ -50,6 +50,22 @@ only through ``with_params``; their derivative is a central difference of the re
 that one scalar (exact to round-off for the parameters that enter affinely, as a_x,
 Gamma, c_d, eta_d do in both beam models), the only finite difference here.
 
+Half-period symmetry (``odd_dofs``). The beam is symmetric under the mirror w -> -w, and
+with p = 2 its forcing is periodic with half the response period, so the trivial solution
+and the whole period-2 branch of the parametric resonance satisfy
+
+    q_i(tau + T / 2) = -q_i(tau) for the mirror-odd DOFs (w, theta; every modal q_k),
+    q_i(tau + T / 2) = +q_i(tau) for the others (u),                      # Eq. (HB5)
+
+i.e. the odd DOFs carry only odd harmonics of w and the others only even ones. Given
+``odd_dofs``, the unknowns (and residual rows) are restricted to that subspace, which the
+residual maps into itself: half the unknowns, and the continuation no longer sees the
+symmetry-breaking bifurcations. Those are not physical at 0.20 g (the modal shooting has
+none) but the truncation creates them: at 16 elements and H = 20 the FE branch had a
+branch point at Omega = 3.7435 whose null vector lies entirely (1 - 1.6e-8) in the
+complementary subspace, on harmonics 6-12. Hill's stability is still computed in the full
+basis, so a perturbation that breaks the symmetry is seen as an instability.
+
 Structure. Each nonzero (i, j) of the time-domain tangent pattern gives a dense
 (2H + 1) x (2H + 1) block coupling the harmonics of DOFs i and j, so a sparse
 (finite-element) tangent gives a sparse Jacobian with nnz = nnz(K) (2H + 1)^2 and a
@@ -138,7 +154,10 @@ class FourierBasis:
         F cos(l theta) / F sin(l theta) on cos(k theta) / sin(k theta) is
         cos-cos: c_{k-l} + c_{k+l};  sin-cos: s_{k+l} + s_{k-l};
         cos-sin: s_{l+k} + s_{l-k};  sin-sin: c_{k-l} - c_{k+l};
-        the constant is cos(0 theta) with a row weight 1/2."""
+        the constant is cos(0 theta) with a row weight 1/2. Entry (k, l) of a block is
+        flat index k m + l; the derivative D (w h on the 2x2 block of harmonic h) maps
+        column l of G to column ``partner`` with factor ``d1`` (G D), and D^2 scales
+        column l by ``d2`` (times w and w^2)."""
         H, m = self.H, self.m
         harm = np.concatenate([[0], np.repeat(self.k, 2)])
         is_sin = np.zeros(m, dtype=bool)
@@ -157,31 +176,37 @@ class FourierBasis:
         self._i2 = (base + n2 + offset).ravel()
         self._w1 = row_weight.ravel()
         self._w2 = (row_weight * w2).ravel()
+        slot = np.arange(m)
+        self.partner = np.where(slot == 0, 0, np.where(is_sin, slot - 1, slot + 1))
+        self.d1 = np.where(slot == 0, 0.0, np.where(is_sin, harm, -harm)).astype(float)
+        self.d2 = -(harm.astype(float) ** 2)
+
+    def spectrum_table(self, F: np.ndarray) -> np.ndarray:
+        """The DFT bins of sampled scalar functions F (P, N) that the Galerkin entries
+        read: (P, 8H + 2), [c_n, n = -2H..2H; s_n, n = -2H..2H] (exact zeros beyond the
+        mean for a constant row, e.g. a constant mass)."""
+        F = np.asarray(F, dtype=float)
+        constant = np.all(F == F[:, :1], axis=1)
+        C = np.zeros((F.shape[0], 2 * self.H + 1), dtype=complex)
+        C[constant, 0] = F[constant, 0]
+        if not np.all(constant):
+            C[~constant] = np.fft.rfft(F[~constant], axis=-1)[:, : 2 * self.H + 1] / self.N
+        c, s = C.real, -C.imag
+        return np.concatenate([c[:, :0:-1], c, -s[:, :0:-1], s], axis=1)
+
+    def galerkin_entries(self, table: np.ndarray, p: np.ndarray, kl: np.ndarray) -> np.ndarray:
+        """Entries (p, kl) of the Galerkin blocks of the functions of ``table``
+        (:meth:`spectrum_table`): block p, flat entry kl = k m + l."""
+        flat = table.ravel()
+        row = p * table.shape[1]
+        return flat[row + self._i1[kl]] * self._w1[kl] + flat[row + self._i2[kl]] * self._w2[kl]
 
     def galerkin(self, F: np.ndarray) -> np.ndarray:
         """Galerkin matrices of sampled scalar functions, F (P, N) -> (P, m, m), exact for
         the discrete projection (HB2) since 2H < N / 2."""
-        C = np.fft.rfft(F, axis=-1)[:, : 2 * self.H + 1] / self.N
-        constant = np.all(F == F[:, :1], axis=1)      # e.g. a constant mass: exact zeros
-        C[constant, 1:] = 0.0
-        c, s = C.real, -C.imag
-        full = np.concatenate([c[:, :0:-1], c, -s[:, :0:-1], s], axis=1)   # n = -2H..2H
-        G = full[:, self._i1] * self._w1 + full[:, self._i2] * self._w2
-        return G.reshape(F.shape[0], self.m, self.m)
-
-    def right_derivative(self, G: np.ndarray, omega: float, order: int) -> np.ndarray:
-        """G D^order for G (..., m, m), D the derivative in coefficient space."""
-        kw = omega * self.k
-        out = np.zeros_like(G)
-        if order == 1:
-            out[..., 1::2] = -kw * G[..., 2::2]
-            out[..., 2::2] = kw * G[..., 1::2]
-        elif order == 2:
-            out[..., 1::2] = -(kw**2) * G[..., 1::2]
-            out[..., 2::2] = -(kw**2) * G[..., 2::2]
-        else:
-            raise ValueError(f"order must be 1 or 2, got {order!r}")
-        return out
+        P, mm = F.shape[0], self.m * self.m
+        p, kl = np.divmod(np.arange(P * mm), mm)
+        return self.galerkin_entries(self.spectrum_table(F), p, kl).reshape(P, self.m, self.m)
 
 
 # --- time-domain tangents on a fixed pattern ------------------------------------------
@@ -284,11 +309,16 @@ class HarmonicBalanceProblem:
     hill : :class:`solvers.hill.HillOptions` of the stability analysis in :meth:`record`.
     n_fine : samples of the fine grid on which :meth:`record` looks for tip maxima before
         refining each maximum with a bounded scalar search (default max(256, 4 N)).
+    odd_dofs : None (all harmonics), or (n_dof,) booleans marking the DOFs that change
+        sign under the system's mirror symmetry (``lateral_dofs`` of the beam models):
+        the unknowns are then restricted to the half-period symmetric subspace (HB5);
+        needs p = 2.
     """
 
     def __init__(self, system, n_harmonics: int = 10, p: int = 2, parameter: str = "Omega",
                  n_samples: int | None = None, dof_scale=None, residual_scale=None,
-                 hill: HillOptions | None = None, n_fine: int | None = None):
+                 hill: HillOptions | None = None, n_fine: int | None = None,
+                 odd_dofs=None):
         _check_int("n_harmonics", n_harmonics, 1, 200)
         _check_int("p", p, 1, 64)
         fields = {f.name for f in dataclasses.fields(system.params)}
@@ -304,7 +334,13 @@ class HarmonicBalanceProblem:
         self.parameter = parameter
         self.basis = FourierBasis(H, N)
         self.n_harmonics = H
-        self.n_unknowns = self.n_dof * self.basis.m
+        self.n_full = self.n_dof * self.basis.m
+        self.odd_dofs = None if odd_dofs is None else _odd_dof_mask(odd_dofs, self.n_dof,
+                                                                    self.p)
+        self._kept = _symmetric_subspace(self.odd_dofs, self.basis, self.n_dof)
+        self._masks = {"kept": self._kept, "dropped": ~self._kept,
+                       "all": np.ones(self.n_full, dtype=bool)}
+        self.n_unknowns = int(np.count_nonzero(self._kept))
         self.dof_scale = _scale_vector("dof_scale", dof_scale, self.n_dof)
         self.residual_scale = _scale_vector("residual_scale", residual_scale, self.n_dof)
         self.hill_options = hill or HillOptions()
@@ -318,16 +354,25 @@ class HarmonicBalanceProblem:
         self._linearisation_cache = None
 
     # --- coordinates ---------------------------------------------------------------
+    @property
+    def symmetric(self) -> bool:
+        """True when the unknowns are restricted to the symmetric subspace (HB5)."""
+        return self.odd_dofs is not None
+
     def coefficients(self, x: np.ndarray) -> np.ndarray:
-        """Physical coefficients X (m, n_dof) of the unknowns x."""
-        return np.asarray(x, dtype=float).reshape(self.n_dof, self.basis.m).T * self.dof_scale
+        """Physical coefficients X (m, n_dof) of the unknowns x (zeros outside the
+        symmetric subspace)."""
+        full = np.zeros(self.n_full)
+        full[self._kept] = np.asarray(x, dtype=float)
+        return full.reshape(self.n_dof, self.basis.m).T * self.dof_scale
 
     def unknowns(self, X: np.ndarray) -> np.ndarray:
-        """Unknowns x of physical coefficients X (m, n_dof)."""
+        """Unknowns x of physical coefficients X (m, n_dof); with ``odd_dofs`` the
+        components outside the symmetric subspace are dropped."""
         X = np.asarray(X, dtype=float)
         if X.shape != (self.basis.m, self.n_dof):
             raise ValueError(f"X must have shape ({self.basis.m}, {self.n_dof}), got {X.shape}")
-        return (X / self.dof_scale).T.ravel()
+        return (X / self.dof_scale).T.ravel()[self._kept]
 
     def system_at(self, lam: float):
         """The system with the continued parameter set to lam (the last one is cached)."""
@@ -360,30 +405,28 @@ class HarmonicBalanceProblem:
         """Projected residual (HB2), scaled by ``residual_scale``, shape (n_unknowns,)."""
         tau, Q, V, A = self.states(x, lam)
         r = _sample_residual(self.system_at(lam), Q, V, A, tau)
-        return (self.basis.from_time(r) * self.residual_scale).T.ravel()
+        return (self.basis.from_time(r) * self.residual_scale).T.ravel()[self._kept]
 
     def jacobian(self, x: np.ndarray, lam: float):
         """(dR/dx, dR/dlam): Eq. (HB3) in the scaled unknowns and Eq. (HB4)."""
         tau, Q, V, A = self.states(x, lam)
         entry = self._linearisation(x, lam, (tau, Q, V, A))
         if "J0" not in entry:
-            GK, GC, GM = entry["G"]
-            b, w = self.basis, self.frequency(lam)
-            G = GK + b.right_derivative(GC, w, 1) + b.right_derivative(GM, w, 2)
-            entry["J0"] = self._assemble(entry["tan"], G)
+            entry["J0"] = self._matrix(entry, "kept", _HILL_TERMS["J0"], self.frequency(lam))
         return entry["J0"], self._dR_dlam(x, lam, entry["tan"], Q, V, A)
 
     def _linearisation(self, x, lam, states=None) -> dict:
-        """Time-domain tangents on the orbit and their Galerkin blocks G[K], G[C], G[M]
-        (and the Jacobian once assembled). The last evaluation is cached, so that
-        ``record`` (Hill) at the point the corrector just accepted reuses them."""
+        """Time-domain tangents on the orbit and the DFT tables of their entries (and the
+        Jacobian once assembled). The last evaluation is cached, so that ``record``
+        (Hill) at the point the corrector just accepted reuses them."""
         key = (np.asarray(x, dtype=float).tobytes(), float(lam))
         if key != self._linearisation_key:
             tau, Q, V, A = self.states(x, lam) if states is None else states
             tan = _sample_tangents(self.system_at(lam), Q, V, A, tau)
             b = self.basis
             self._linearisation_cache = {
-                "tan": tan, "G": (b.galerkin(tan.K), b.galerkin(tan.C), b.galerkin(tan.M))}
+                "tan": tan, "tables": {"K": b.spectrum_table(tan.K), "C": b.spectrum_table(tan.C),
+                                       "M": b.spectrum_table(tan.M)}}
             self._linearisation_key = key
         return self._linearisation_cache
 
@@ -391,7 +434,7 @@ class HarmonicBalanceProblem:
         if self.parameter == "Omega":
             s = (_apply(tan.rows, tan.cols, tan.C, V, self.n_dof)
                  + 2.0 * _apply(tan.rows, tan.cols, tan.M, A, self.n_dof)) / float(lam)
-            return (self.basis.from_time(s) * self.residual_scale).T.ravel()   # Eq. (HB4)
+            return (self.basis.from_time(s) * self.residual_scale).T.ravel()[self._kept]  # (HB4)
         h = 1e-6 * max(1.0, abs(float(lam)))
         return (self.residual(x, lam + h) - self.residual(x, lam - h)) / (2.0 * h)
 
@@ -411,19 +454,22 @@ class HarmonicBalanceProblem:
         return out
 
     # --- analysis of a solution ----------------------------------------------------
-    def hill_matrices(self, x: np.ndarray, lam: float):
-        """(J0, J1, J2) of Hill's problem (solvers.hill Eq. H1) in the scaled basis."""
-        J0, _ = self.jacobian(x, lam)
+    def hill_matrices(self, x: np.ndarray, lam: float) -> list:
+        """Hill's problem (solvers.hill Eq. H1) in the scaled full basis, as a list of
+        (J0, J1, J2, mask) diagonal blocks: one block of the whole basis, or with
+        ``odd_dofs`` the symmetric subspace (HB5) and its complement, which the
+        linearisation about a symmetric orbit does not couple. Both are kept:
+        perturbations that break the symmetry belong to the stability question."""
         entry = self._linearisation(x, lam)
-        _, GC, GM = entry["G"]
-        J1 = GC + 2.0 * self.basis.right_derivative(GM, self.frequency(lam), 1)
-        return J0, self._assemble(entry["tan"], J1), self._assemble(entry["tan"], GM)
+        w = self.frequency(lam)
+        subspaces = ("kept", "dropped") if self.symmetric else ("all",)
+        return [tuple(self._matrix(entry, name, _HILL_TERMS[J], w) for J in ("J0", "J1", "J2"))
+                + (self._masks[name],) for name in subspaces]
 
     def hill(self, x: np.ndarray, lam: float) -> HillResult:
         """Floquet exponents and multipliers over the response period by Hill's method."""
-        J0, J1, J2 = self.hill_matrices(x, lam)
-        return hill_floquet(J0, J1, J2, self.n_dof, self.n_harmonics, self.frequency(lam),
-                            self.hill_options)
+        return hill_floquet(self.hill_matrices(x, lam), self.n_dof, self.n_harmonics,
+                            self.frequency(lam), self.hill_options)
 
     def orbit(self, x: np.ndarray, lam: float, n_t: int = 256):
         """(tau, q, v) of the orbit at n_t phases of one response period, time last."""
@@ -507,29 +553,65 @@ class HarmonicBalanceProblem:
         return self.unknowns(self.basis.from_time(samples))
 
     # --- assembly --------------------------------------------------------------------
-    def _assemble(self, tan: _Tangents, G: np.ndarray):
-        """Global matrix of the blocks G (P, m, m): entry (k, l) of block p sits at row
-        rows[p] m + k, column cols[p] m + l (DOF-major); scaled rows and columns."""
-        G = G * (self.residual_scale[tan.rows] * self.dof_scale[tan.cols])[:, None, None]
-        m, n = self.basis.m, self.n_dof
-        if not tan.sparse:
-            return G.reshape(n, n, m, m).transpose(0, 2, 1, 3).reshape(m * n, m * n)
-        order, indices, indptr = self._csr_pattern(tan)
-        return sp.csr_matrix((G.ravel()[order], indices, indptr), shape=(m * n, m * n))
+    def _matrix(self, entry: dict, subspace: str, terms, w: float):
+        """The matrix sum_terms factor G[X] D^order (Eqs. HB3, H1) on the rows and
+        columns of ``subspace`` ("kept": the unknowns; "dropped": the complement of the
+        symmetric subspace HB5; "all"), scaled rows and columns, computing only the
+        Galerkin entries it holds (a quarter of them for the symmetric FE beam).
+        Sparse (CSR) for a sparse tangent pattern, else dense."""
+        pat = self._pattern_for(entry["tan"], subspace)
+        b = self.basis
+        data = np.zeros(pat["p"].size)
+        for name, order, factor in terms:
+            table = entry["tables"][name]
+            if order == 0:
+                data += factor * b.galerkin_entries(table, pat["p"], pat["kl"])
+            elif order == 1:
+                data += (factor * w) * b.d1[pat["l"]] * b.galerkin_entries(
+                    table, pat["p"], pat["kl_partner"])
+            else:
+                data += (factor * w * w) * b.d2[pat["l"]] * b.galerkin_entries(
+                    table, pat["p"], pat["kl"])
+        J = sp.csr_matrix((data * pat["scale"], pat["indices"], pat["indptr"]),
+                          shape=(pat["size"], pat["size"]))
+        return J if entry["tan"].sparse else J.toarray()
 
-    def _csr_pattern(self, tan: _Tangents):
+    def _pattern_for(self, tan: _Tangents, subspace: str) -> dict:
+        """The entries of the Galerkin blocks in CSR order on the rows and columns of
+        ``subspace``: block p, flat entry kl = k m + l (k row, l column slot), the
+        column's derivative partner, the row/column scale, and the CSR index arrays
+        (entry (k, l) of block p sits at row rows[p] m + k, column cols[p] m + l,
+        DOF-major). Cached per tangent pattern."""
         key = (tan.rows.tobytes(), tan.cols.tobytes())
         if key != self._pattern_key:
-            m, n = self.basis.m, self.n_dof
-            harm = np.arange(m)
-            R = (tan.rows[:, None, None] * m + harm[None, :, None]) * np.ones((1, 1, m), int)
-            C = (tan.cols[:, None, None] * m + harm[None, None, :]) * np.ones((1, m, 1), int)
-            R, C = R.ravel(), C.ravel()
-            order = np.lexsort((C, R))
-            indptr = np.concatenate([[0], np.cumsum(np.bincount(R, minlength=m * n))])
-            self._pattern = (order, C[order].astype(np.int32), indptr.astype(np.int32))
+            self._pattern = {}
             self._pattern_key = key
-        return self._pattern
+        if subspace not in self._pattern:
+            m, mask = self.basis.m, self._masks[subspace]
+            p, kl = np.divmod(np.arange(tan.rows.size * m * m), m * m)
+            k, l = np.divmod(kl, m)
+            R, C = tan.rows[p] * m + k, tan.cols[p] * m + l
+            keep = np.flatnonzero(mask[R] & mask[C])
+            position = np.cumsum(mask) - 1                  # full index -> subspace index
+            R, C = position[R[keep]], position[C[keep]]
+            csr = np.lexsort((C, R))
+            order, R, C = keep[csr], R[csr], C[csr]
+            size = int(mask.sum())
+            self._pattern[subspace] = {
+                "p": p[order], "kl": kl[order], "l": l[order],
+                "kl_partner": kl[order] - l[order] + self.basis.partner[l[order]],
+                "scale": self.residual_scale[tan.rows[p[order]]] * self.dof_scale[tan.cols[p[order]]],
+                "indices": C.astype(np.int32), "size": size,
+                "indptr": np.concatenate([[0], np.cumsum(np.bincount(R, minlength=size))]
+                                         ).astype(np.int32)}
+        return self._pattern[subspace]
+
+
+#: The Hill matrices (solvers.hill Eq. H1; J0 is the Jacobian HB3) as sums of
+#: factor G[X] D^order over the tangents X = K (dr/dq), C (dr/dv), M (dr/da).
+_HILL_TERMS = {"J0": (("K", 0, 1.0), ("C", 1, 1.0), ("M", 2, 1.0)),
+               "J1": (("C", 0, 1.0), ("M", 1, 2.0)),
+               "J2": (("M", 0, 1.0),)}
 
 
 def harmonic_tail(X: np.ndarray, fraction: float = 0.1) -> float:
@@ -540,6 +622,25 @@ def harmonic_tail(X: np.ndarray, fraction: float = 0.1) -> float:
     n_top = max(1, math.ceil(fraction * H))
     total = np.linalg.norm(X[1:])
     return float(np.linalg.norm(X[1 + 2 * (H - n_top):]) / total) if total > 0 else 0.0
+
+
+def _odd_dof_mask(odd_dofs, n_dof: int, p: int) -> np.ndarray:
+    mask = np.asarray(odd_dofs)
+    if mask.shape != (n_dof,) or mask.dtype != bool:
+        raise ValueError(f"odd_dofs must be None or {n_dof} booleans, got {odd_dofs!r}")
+    if p != 2:
+        raise ValueError(f"odd_dofs (the half-period symmetry HB5) needs p = 2, got p={p}")
+    return mask
+
+
+def _symmetric_subspace(odd_dofs, basis: FourierBasis, n_dof: int) -> np.ndarray:
+    """(n_dof m,) booleans of the DOF-major coefficients kept: all, or those of Eq. (HB5)
+    (odd harmonics of the odd DOFs, even harmonics, the constant included, of the
+    others)."""
+    if odd_dofs is None:
+        return np.ones(n_dof * basis.m, dtype=bool)
+    odd_harmonic = np.concatenate([[0], np.repeat(basis.k, 2)]) % 2 == 1
+    return (odd_dofs[:, None] == odd_harmonic[None, :]).ravel()
 
 
 def _check_int(name: str, value, low: int, high: int) -> None:

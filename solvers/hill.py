@@ -71,8 +71,10 @@ class HillOptions:
     """Options of :func:`hill_floquet` (validated on construction).
 
     method : "dense" (whole spectrum), "sparse" (``n_eigs`` eigenvalues nearest ``shift``)
-        or "auto" (dense when the linear form has at most ``dense_max`` unknowns).
-    dense_max : the largest 2 n_dof (2H + 1) solved densely by "auto" (a dense
+        or "auto" (dense when the linear form of every block has at most ``dense_max``
+        unknowns).
+    dense_max : the largest linear form, 2 x the block size (2 n_dof (2H + 1) for one
+        block), solved densely by "auto" (a dense
         eigensolution of 1248 unknowns takes ~1 s, its sparse twin ~0.05 s).
     n_eigs : eigenvalues computed by the sparse path.
     n_report : exponents reported by the sparse path: the n_report of largest real part
@@ -135,35 +137,36 @@ class HillResult:
     n_computed: int
 
 
-def hill_floquet(J0, J1, J2, n_dof: int, n_harmonics: int, omega: float,
+def hill_floquet(blocks, n_dof: int, n_harmonics: int, omega: float,
                  options: HillOptions | None = None) -> HillResult:
     """Floquet exponents and multipliers by Hill's method, Eq. (H1).
 
     Parameters
     ----------
-    J0, J1, J2 : (n, n) dense or sparse, n = n_dof (2H + 1), in the DOF-major real basis
-        of solvers.hb: index i (2H + 1) + k for DOF i and basis function k of
-        [const, cos w t, sin w t, ..., cos H w t, sin H w t].
+    blocks : list of (J0, J1, J2, mask): the diagonal blocks of Hill's matrices on
+        subspaces of the basis that the linearisation does not couple (one block of the
+        whole basis, mask None, in general; the half-period symmetric subspace of
+        solvers.hb and its complement for a symmetric orbit). mask: (n,) booleans of the
+        block's basis functions, n = n_dof (2H + 1), in the DOF-major real basis of
+        solvers.hb: index i (2H + 1) + k for DOF i and basis function k of
+        [const, cos w t, sin w t, ..., cos H w t, sin H w t]; J0, J1, J2 dense or sparse.
+        Every family of copies lambda + i k w has members in every block it touches, so
+        the sparse path asks each of B blocks for ceil(n_eigs / B) eigenvalues.
     n_dof, n_harmonics : sizes of the basis.
     omega : w, the fundamental frequency of the orbit (T = 2 pi / w).
     options : :class:`HillOptions`.
     """
     options = options or HillOptions()
     n = n_dof * (2 * n_harmonics + 1)
-    if J0.shape != (n, n) or J1.shape != (n, n) or J2.shape != (n, n):
-        raise ValueError(f"J0, J1, J2 must have shape ({n}, {n}) for n_dof={n_dof}, "
-                         f"H={n_harmonics}; got {J0.shape}, {J1.shape}, {J2.shape}")
+    blocks = [_check_block(block, n, n_dof, n_harmonics) for block in blocks]
     method = options.method
     if method == "auto":
-        method = "dense" if 2 * n <= options.dense_max else "sparse"
-    k = min(options.n_eigs, 2 * n - 2)
-    try:
-        lam, P = _spectrum(method, J0, J1, J2, options.shift, k)
-    except (RuntimeError, np.linalg.LinAlgError) as err:     # shift on an eigenvalue
-        shift = options.shift + SHIFT_NUDGE * omega
-        log.info("Hill: Q(sigma) singular at sigma=%g (%s); retrying at %g",
-                 options.shift, err, shift)
-        lam, P = _spectrum(method, J0, J1, J2, shift, k)
+        largest = max(int(mask.sum()) for *_, mask in blocks)
+        method = "dense" if 2 * largest <= options.dense_max else "sparse"
+    k = -(-options.n_eigs // len(blocks))
+    spectra = [_block_spectrum(method, block, k, options.shift, omega, n) for block in blocks]
+    lam = np.concatenate([s[0] for s in spectra])
+    P = np.hstack([s[1] for s in spectra])
     c = spectral_centroids(P, n_dof, n_harmonics)
     resolved = np.flatnonzero(np.isfinite(lam) & (np.abs(c) <= 0.5 * n_harmonics))
     if resolved.size == 0:
@@ -187,6 +190,33 @@ def hill_floquet(J0, J1, J2, n_dof: int, n_harmonics: int, omega: float,
                       max_abs_multiplier=max_mod,
                       stable=bool(max_mod <= 1.0 + options.stability_tol),
                       method=method, n_computed=int(lam.size))
+
+
+def _check_block(block, n: int, n_dof: int, n_harmonics: int):
+    J0, J1, J2, mask = block
+    mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    size = int(mask.sum())
+    if mask.shape != (n,) or any(J.shape != (size, size) for J in (J0, J1, J2)):
+        raise ValueError(f"every Hill block must have a mask of {n} booleans (n_dof={n_dof}, "
+                         f"H={n_harmonics}) and J0, J1, J2 of its size; got mask "
+                         f"{mask.shape}, {J0.shape}, {J1.shape}, {J2.shape}")
+    return J0, J1, J2, mask
+
+
+def _block_spectrum(method, block, k, shift, omega, n):
+    """Eigenvalues of one block and their eigenvectors in the full basis (zeros outside
+    the block)."""
+    J0, J1, J2, mask = block
+    k = min(k, 2 * int(mask.sum()) - 2)
+    try:
+        lam, P = _spectrum(method, J0, J1, J2, shift, k)
+    except (RuntimeError, np.linalg.LinAlgError) as err:     # shift on an eigenvalue
+        nudged = shift + SHIFT_NUDGE * omega
+        log.info("Hill: Q(sigma) singular at sigma=%g (%s); retrying at %g", shift, err, nudged)
+        lam, P = _spectrum(method, J0, J1, J2, nudged, k)
+    full = np.zeros((n, P.shape[1]), dtype=complex)
+    full[mask] = P
+    return lam, full
 
 
 def _rightmost(lam, chosen, n_report):

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 #: Kinds of special points the continuation engine knows (fold, branch point,
 #: period doubling).
 SPECIAL_KINDS = ("fold", "BP", "PD")
+#: Predictors of the continuation step (solvers.continuation).
+PREDICTORS = ("quadratic", "tangent")
 
 
 def _number(name: str, value, low: float = -math.inf, high: float = math.inf,
@@ -113,6 +115,8 @@ class ContinuationOptions:
     stop_on : kinds that end the run once located.
     locate_tol : arclength tolerance of the Brent location of special points, > 0.
     max_locate : Brent iterations per special point.
+    predictor : "quadratic" (tangent plus the curvature of the path estimated from the
+        last two tangents, solvers.continuation Eq. C1) or "tangent" (Euler).
     """
 
     ds: float = 0.02
@@ -135,6 +139,7 @@ class ContinuationOptions:
     stop_on: tuple = ()
     locate_tol: float = 1e-10
     max_locate: int = 60
+    predictor: str = "quadratic"
 
     def __post_init__(self):
         _number("ds_min", self.ds_min, 0.0, low_open=True)
@@ -168,3 +173,5 @@ class ContinuationOptions:
                                  f"got {kinds!r}")
         _number("locate_tol", self.locate_tol, 0.0, low_open=True)
         _integer("max_locate", self.max_locate, 1)
+        if self.predictor not in PREDICTORS:
+            raise ValueError(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")

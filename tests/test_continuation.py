@@ -299,3 +299,22 @@ def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd():
     js = fr.to_json()
     assert {"Omega", "w_tip_max", "u_tip_max", "psi_tip_max", "stable"} <= set(js["branch"][0])
     assert [sp["kind"] for sp in js["special_points"]] == ["PD", "PD", "fold", "BP"]
+
+
+@pytest.mark.parametrize("predictor, order", [("tangent", 2.0), ("quadratic", 4.0)])
+def test_predictor_error_order_on_the_unit_circle(predictor, order):
+    """Eq. (C1) on x^2 + lam^2 = 1 with exact points and tangents spaced ds apart: the
+    distance of the prediction from the circle falls like ds^2 (Euler) and, with the
+    curvature of the last two tangents, like ds^4 (ds^3 on a general path; the circle's
+    curvature is constant, so the ds^3 term is tangential); observed orders within 0.1."""
+    from solvers.continuation import _Engine, _State
+
+    engine = _Engine(Circle(), ContinuationOptions(predictor=predictor), None)
+
+    def on_circle(phi):
+        z = np.array([math.cos(phi), math.sin(phi)])
+        return _State(z, None, None, np.array([-math.sin(phi), math.cos(phi)]), 0)
+
+    errors = [abs(np.linalg.norm(engine.predict(on_circle(0.3), ds, on_circle(0.3 - ds)))
+                  - 1.0) for ds in (0.02, 0.01)]
+    assert abs(math.log2(errors[0] / errors[1]) - order) < 0.1

@@ -59,6 +59,9 @@ def test_fourier_galerkin_blocks_equal_direct_sums():
     weights = np.r_[1.0, np.full(2 * basis.H, 2.0)] / basis.N
     direct = np.einsum("kt,pt,lt->pkl", E * weights[:, None], F, E)
     assert np.max(np.abs(basis.galerkin(F) - direct)) < 1e-14
+    constant = np.array([[2.0], [-3.0]]) * np.ones((1, basis.N))      # the fast path
+    direct = np.einsum("kt,pt,lt->pkl", E * weights[:, None], constant, E)
+    assert np.max(np.abs(basis.galerkin(constant) - direct)) < 1e-14
     X = np.random.default_rng(2).standard_normal((basis.m, 2))
     assert np.max(np.abs(basis.to_time(X) - (E.T @ X).T)) < 1e-14
     assert np.max(np.abs(basis.from_time(basis.to_time(X)) - X)) < 1e-14
@@ -326,3 +329,70 @@ def test_hb_newton_failure_says_where_and_why():
     sol = problem.solve(h1_guess(problem, 30.0), 1.5, max_iter=1)
     assert not sol.success and sol.status == 1
     assert "Omega=1.5" in sol.message and "no convergence" in sol.message
+
+
+def symmetric_pair(system, H):
+    """The same harmonic-balance problem in the full basis and in the half-period
+    symmetric subspace (Eq. HB5)."""
+    return (HarmonicBalanceProblem(system, n_harmonics=H, p=2),
+            HarmonicBalanceProblem(system, n_harmonics=H, p=2, odd_dofs=system.lateral_dofs))
+
+
+def test_symmetric_subspace_is_invariant_and_its_jacobian_exact():
+    """FE beam (2 Reissner elements, H = 4) at a random symmetric state (odd harmonics in
+    w, theta; even in u): the full residual has no component outside the subspace
+    (1e-12 relative), the restricted residual is the full one's kept part, and the
+    restricted Jacobian equals central differences (1e-6 relative, as for the full
+    sparse Jacobian above); half the unknowns (u: 1 + 2 H/2, w and theta: 2 H/2 each)."""
+    from fem.model import FEBeam
+    from verification.cases import Case
+
+    beam = FEBeam(Case.paper(level=0.20, Omega=3.7), n_el=2)
+    full, sym = symmetric_pair(beam, 4)
+    assert sym.n_unknowns == 2 * (1 + 4) + 4 * 4 and sym.symmetric and not full.symmetric
+    X = 0.3 * np.random.default_rng(5).standard_normal((full.basis.m, beam.n_dof))
+    x = sym.unknowns(X)
+    X_sym = sym.coefficients(x)
+    R_full = full.residual(full.unknowns(X_sym), 3.7)
+    outside = full.unknowns(X_sym) == 0.0
+    assert np.max(np.abs(R_full[outside])) < 1e-12 * np.max(np.abs(R_full))
+    assert np.max(np.abs(sym.residual(x, 3.7) - R_full[~outside])) < 1e-12 * np.max(np.abs(R_full))
+    J, dR = sym.jacobian(x, 3.7)
+    Jd = J.toarray()
+    assert np.max(np.abs(Jd - fd_jacobian(sym, x, 3.7, h=1e-7))) < 1e-6 * np.max(np.abs(Jd))
+    fd = (sym.residual(x, 3.7 + 1e-6) - sym.residual(x, 3.7 - 1e-6)) / 2e-6
+    assert np.max(np.abs(dR - fd)) < 1e-6 * np.max(np.abs(dR))
+
+
+def test_symmetric_solution_solves_the_full_problem_with_the_same_stability():
+    """Parametric Duffing-Mathieu (F = 0, hardening, inside its tongue): Newton in the
+    symmetric subspace converges to a period-2 orbit that solves the full problem (1e-10)
+    and whose Hill multipliers, computed on the two uncoupled blocks, equal those of the
+    full Hill matrix (1e-10)."""
+    from tests.reference.oscillators import DuffingMathieu as Oscillator
+
+    class Symmetric(Oscillator):
+        lateral_dofs = np.array([True])
+
+        def with_params(self, **changes):
+            return Symmetric(self.params, **changes)
+
+    system = Symmetric(DuffingParams(alpha=1.0, delta=0.3, zeta=0.02, Omega=2.1))
+    full, sym = symmetric_pair(system, 9)
+    X = np.zeros((sym.basis.m, 1))
+    X[1, 0] = 0.8
+    sol = sym.solve(sym.unknowns(X), 2.1)
+    assert sol.success and np.max(np.abs(sym.coefficients(sol.x))) > 0.1   # not trivial
+    x_full = full.unknowns(sym.coefficients(sol.x))
+    assert np.max(np.abs(full.residual(x_full, 2.1))) < 1e-10
+    a, b = sym.hill(sol.x, 2.1), full.hill(x_full, 2.1)
+    assert np.max(np.abs(np.sort_complex(a.multipliers) - np.sort_complex(b.multipliers))) < 1e-10
+    assert a.stable == b.stable
+
+
+def test_odd_dofs_rejects_bad_values():
+    system = DuffingMathieu(DUFFING)
+    with pytest.raises(ValueError, match="odd_dofs"):
+        HarmonicBalanceProblem(system, n_harmonics=3, p=2, odd_dofs=[1])
+    with pytest.raises(ValueError, match="p = 2"):
+        HarmonicBalanceProblem(system, n_harmonics=3, p=1, odd_dofs=np.array([True]))

@@ -139,8 +139,9 @@ def test_hill_centroid_shifts_by_one_per_harmonic():
 
 
 def test_hill_rejects_bad_shapes_and_options():
-    with pytest.raises(ValueError, match="shape"):
-        hill_floquet(np.eye(3), np.eye(3), np.eye(3), n_dof=1, n_harmonics=2, omega=1.0)
+    with pytest.raises(ValueError, match="mask"):
+        hill_floquet([(np.eye(3), np.eye(3), np.eye(3), None)], n_dof=1, n_harmonics=2,
+                     omega=1.0)
     for kw, name in [({"method": "qr"}, "method"), ({"n_eigs": 0}, "n_eigs"),
                      ({"stability_tol": -1.0}, "stability_tol"), ({"dense_max": 1}, "dense_max")]:
         with pytest.raises(ValueError, match=name):

@@ -84,7 +84,7 @@ def frequency_response_hb(system, n_harmonics: int = 20, Omega_range: tuple | No
                           trivial_step: float | None = None,
                           options: ContinuationOptions | None = None,
                           hill: HillOptions | None = None, amplitude: float = 0.05,
-                          progress=None) -> HBFrequencyResponse:
+                          symmetric: bool = True, progress=None) -> HBFrequencyResponse:
     """The p = 2 frequency-response branch of ``system`` by harmonic balance.
 
     Parameters
@@ -99,6 +99,9 @@ def frequency_response_hb(system, n_harmonics: int = 20, Omega_range: tuple | No
         stop_on and Omega bounds are set here).
     hill : HillOptions of the stability of every point.
     amplitude : scaled distance from the branch point of the first lateral point.
+    symmetric : continue in the half-period symmetric subspace (solvers.hb Eq. HB5,
+        ``system.lateral_dofs``): half the unknowns, and no spurious symmetry-breaking
+        branch points of the truncation; stability is still judged in the full basis.
     progress : optional callable(BranchPoint) after every point of every branch.
     """
     start = time.perf_counter()
@@ -107,15 +110,18 @@ def frequency_response_hb(system, n_harmonics: int = 20, Omega_range: tuple | No
     if not 0.0 < lo < hi:
         raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
-    scan = HarmonicBalanceProblem(system, min(trivial_harmonics, n_harmonics), p=2, hill=hill)
-    fine = HarmonicBalanceProblem(system, n_harmonics, p=2, hill=hill)
+    odd_dofs = system.lateral_dofs if symmetric else None
+    scan = HarmonicBalanceProblem(system, min(trivial_harmonics, n_harmonics), p=2, hill=hill,
+                                  odd_dofs=odd_dofs)
+    fine = HarmonicBalanceProblem(system, n_harmonics, p=2, hill=hill, odd_dofs=odd_dofs)
     trivial_options = replace(LATERAL_OPTIONS, ds=step, ds_max=step, lam_min=lo, lam_max=hi,
                               detect=("BP",), max_steps=100000)
     trivial = continuation(scan, _trivial_guess(system, scan), lo, trivial_options,
                            progress=progress)
     meta = {"case": system.params.to_dict(), "n_harmonics": n_harmonics, "p": 2,
             "trivial_harmonics": scan.n_harmonics, "Omega_range": [lo, hi],
-            "omega_1": omega_1, "n_samples": fine.basis.N}
+            "omega_1": omega_1, "n_samples": fine.basis.N, "symmetric": fine.symmetric,
+            "n_unknowns": fine.n_unknowns}
     bps = [sp for sp in trivial.special_points if sp.kind == "BP" and sp.located]
     if len(bps) < 2:
         return _failed(trivial, f"found {len(bps)} branch points of the trivial solution in "
