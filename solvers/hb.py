@@ -118,6 +118,8 @@ class FourierBasis:
         """Samples of the series (HB1), X (m, ...) -> (..., n) (n = N by default; a larger
         n is exact trigonometric interpolation)."""
         n = self.N if n_samples is None else int(n_samples)
+        if n < self.m:        # irfft would silently drop the harmonics above n / 2
+            raise ValueError(f"n_samples must be at least 2H + 1 = {self.m}, got {n}")
         X = np.asarray(X, dtype=float)
         Z = np.zeros((self.H + 1,) + X.shape[1:], dtype=complex)
         Z[0] = n * X[0]
@@ -440,17 +442,25 @@ class HarmonicBalanceProblem:
 
     def record(self, x: np.ndarray, lam: float) -> dict:
         """Omega, the tip maxima over the orbit, Hill's multipliers, the stability flag and
-        the harmonic-tail convergence indicator of a converged point."""
+        the harmonic-tail convergence indicator of a converged point. When Hill's method
+        fails (no resolved exponent: far too few harmonics) the point is kept with
+        stable None and the reason under ``stability``."""
         X = self.coefficients(x)
         system = self.system_at(lam)
-        hill = self.hill(x, lam)
         out = {"Omega": float(system.params.Omega), self.parameter: float(lam),
                "period": self.period(lam)}
         out.update(self.tip_maxima(x, lam))
-        out.update(multipliers=hill.multipliers, exponents=hill.exponents,
-                   max_abs_multiplier=hill.max_abs_multiplier, stable=hill.stable,
-                   stability=classify(hill.multipliers, self.hill_options.stability_tol),
-                   hb_tail=harmonic_tail(X), n_harmonics=self.n_harmonics, p=self.p)
+        try:
+            hill = self.hill(x, lam)
+            out.update(multipliers=hill.multipliers, exponents=hill.exponents,
+                       max_abs_multiplier=hill.max_abs_multiplier, stable=hill.stable,
+                       stability=classify(hill.multipliers, self.hill_options.stability_tol))
+        except ValueError as err:        # the point stands; only its stability is unknown
+            log.warning("Hill's method failed at %s=%.8g: %s", self.parameter, lam, err)
+            out.update(multipliers=np.empty(0, dtype=complex), exponents=np.empty(0, dtype=complex),
+                       max_abs_multiplier=math.nan, stable=None,
+                       stability=f"unknown ({err})")
+        out.update(hb_tail=harmonic_tail(X), n_harmonics=self.n_harmonics, p=self.p)
         return out
 
     # --- analysis of a solution ----------------------------------------------------

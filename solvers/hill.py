@@ -184,8 +184,10 @@ def hill_floquet(blocks, n_dof: int, n_harmonics: int, omega: float,
     T = 2.0 * np.pi / omega
     order = chosen[np.argsort(-lam[chosen].real, kind="stable")]
     max_re = float(np.max(lam[chosen].real))
-    max_mod = float(np.exp(max_re * T))
-    return HillResult(exponents=lam[order], multipliers=np.exp(lam[order] * T),
+    with np.errstate(over="ignore"):           # a wildly unstable orbit: inf is the answer
+        max_mod = float(np.exp(max_re * T))
+        multipliers = np.exp(lam[order] * T)
+    return HillResult(exponents=lam[order], multipliers=multipliers,
                       centroids=c[order], period=T, max_real_part=max_re,
                       max_abs_multiplier=max_mod,
                       stable=bool(max_mod <= 1.0 + options.stability_tol),

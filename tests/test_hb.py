@@ -2,6 +2,8 @@
 integration and aliasing."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import scipy.integrate
@@ -396,3 +398,21 @@ def test_odd_dofs_rejects_bad_values():
         HarmonicBalanceProblem(system, n_harmonics=3, p=2, odd_dofs=[1])
     with pytest.raises(ValueError, match="p = 2"):
         HarmonicBalanceProblem(system, n_harmonics=3, p=1, odd_dofs=np.array([True]))
+
+
+def test_record_keeps_the_point_when_hill_fails(monkeypatch):
+    """A converged point whose stability Hill's method cannot decide is recorded with
+    stable None and the reason, its tip maxima intact (no exception into the
+    continuation)."""
+    problem = HarmonicBalanceProblem(DuffingMathieu(DUFFING), n_harmonics=3, p=1)
+    X = np.zeros((problem.basis.m, 1))
+    X[1, 0] = 0.5
+
+    def fail(x, lam):
+        raise ValueError("Hill's method found no central eigenvalue")
+
+    monkeypatch.setattr(problem, "hill", fail)
+    rec = problem.record(problem.unknowns(X), 1.5)
+    assert rec["stable"] is None and rec["stability"].startswith("unknown (Hill")
+    assert math.isnan(rec["max_abs_multiplier"]) and rec["multipliers"].size == 0
+    assert abs(rec["w_tip_max"] - 0.5) < 1e-12

@@ -146,3 +146,36 @@ def test_hill_rejects_bad_shapes_and_options():
                      ({"stability_tol": -1.0}, "stability_tol"), ({"dense_max": 1}, "dense_max")]:
         with pytest.raises(ValueError, match=name):
             HillOptions(**kw)
+
+
+def test_hill_on_modal_beam_orbits_matches_the_shooting_monodromy():
+    """The 0.20 g modal branch (N = 3) by harmonic balance (H = 24, symmetric subspace):
+    at a stable point of the upper branch and an unstable point of the lower one, the
+    shooting orbit (Gauss-Legendre, 64 steps per forcing period, exact monodromy)
+    started from the HB state converges next to it (1e-4), and Hill's dominant
+    multipliers equal the monodromy's to 1e-6, with the same stability flag."""
+    from modal_model.model import ModalBeam
+    from solvers.options import ShootingOptions
+    from solvers.shooting import ShootingProblem
+    from verification.cases import Case
+    from verification.frc_hb import branch_problem, frequency_response_hb
+
+    beam = ModalBeam(Case.paper(level=0.20), 3)
+    frc = frequency_response_hb(beam, n_harmonics=24)
+    assert frc.success
+    problem = branch_problem(beam, 24)
+    shooting = ShootingProblem(beam, p=2, options=ShootingOptions(stages=3, steps_per_period=64))
+    points = frc.branch.points
+    i_fold = int(np.argmax(frc.branch.lam))
+    for pt in (points[i_fold // 2], points[(i_fold + len(points)) // 2]):
+        _, Q, V = problem.orbit(pt.x, pt.lam)
+        x = np.concatenate([Q[:, 0], V[:, 0]])
+        sol = scipy.optimize.root(lambda y: shooting.residual(y, pt.lam), x,
+                                  jac=lambda y: shooting.jacobian(y, pt.lam)[0], tol=1e-13)
+        assert sol.success and np.max(np.abs(sol.x - x)) < 1e-4
+        rec = shooting.record(sol.x, pt.lam)
+        hill = np.asarray(pt.record["multipliers"])
+        dominant = lambda mu: mu[np.argsort(-np.abs(mu))][:2]              # noqa: E731
+        assert np.max(np.abs(np.sort_complex(dominant(hill))
+                             - np.sort_complex(dominant(rec["multipliers"])))) < 1e-6
+        assert pt.record["stable"] == rec["stable"]

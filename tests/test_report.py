@@ -63,3 +63,36 @@ def test_quick_report_end_to_end(tmp_path, capsys):
     for heading in ("Agreement", "1. Case", "2. Linear", "3. Parametric", "4. Steady",
                     "5. Frequency-response", "6. Convergence", "Provenance"):
         assert heading in text
+
+
+def _frc_record(fold_Omega, w, closed=True):
+    """A minimal saved FE frc section: one branch point, the fold, the tongue edges."""
+    fold = {"kind": "fold", "Omega": fold_Omega, "w_tip_max": w, "psi_tip_max": 2.0 * w,
+            "u_tip_max": w}
+    return {"success": closed, "message": "closed" if closed else "did not return",
+            "wall_time": 1.0, "branch": [{"Omega": 3.7, "w_tip_max": w, "hb_tail": 1e-5}],
+            "special_points": [fold], "counters": {"n_newton": 7},
+            "tongue_edges": {"low": 3.623, "high": 3.6706 if closed else None}}
+
+
+def test_fe_refinement_rows_merge_the_frc_branch_and_pick_the_finest_closed_mesh():
+    """The mesh table holds the frc_fem_0.20 branch (16 el.) with the refinement rows, in
+    order; the FE side of the FE-vs-modal agreement is the finest mesh whose branch
+    closed; a row keeps the fold, the tongue edges and the failure message."""
+    from verification.report.build import _fe_rows, _finest_fe_row, section_fe_refinement
+    from verification.report.compute import refinement_row
+
+    rows = [refinement_row(_frc_record(3.8352, 0.8345), 32, 30),
+            refinement_row(_frc_record(3.9, 0.7, closed=False), 64, 30)]
+    fe = _frc_record(3.8384, 0.8352)
+    results = {"fe_hb_elements": {"data": {"axis": "elements", "rows": rows}},
+               "frc_fem_0.20": {"data": fe},
+               "frc_modal_0.20": {"data": _frc_record(3.8346, 0.8342)}}
+    merged = _fe_rows(results, "fe_hb_elements")
+    assert [r["elements"] for r in merged] == [16, 32, 64]
+    assert merged[0]["fold_Omega"] == 3.8384 and merged[2]["bp_high"] is None
+    finest = _finest_fe_row(results, fe)
+    assert finest["elements"] == 32 and finest["w_tip_max"] == 0.8345
+    text = section_fe_refinement(results)
+    assert f"{100 * (3.8352 / 3.8346 - 1):+.3f} %" in text        # Δ fold Ω of 32 el.
+    assert "did not return" in text

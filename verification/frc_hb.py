@@ -72,6 +72,18 @@ class HBFrequencyResponse(FrequencyResponse):
         scan = [sp for sp in self.trivial.special_points if sp.kind == "BP"]
         return lower + scan[len(lower):]
 
+    def to_json(self) -> dict:
+        """The frc JSON plus ``tongue_edges``: the branch points at the full H, the lower
+        one located on the trivial solution, the upper one where the lateral branch ended
+        (None unless it closed)."""
+        out = super().to_json()
+        lower = [sp.lam for sp in self.edge.special_points if sp.kind == "BP"] if self.edge else []
+        end = [sp.lam for sp in self.branch.special_points if sp.kind == "BP"] \
+            if self.branch is not None else []
+        out["tongue_edges"] = {"low": lower[0] if lower else None,
+                               "high": end[-1] if self.success and end else None}
+        return out
+
     def save(self, directory: str | Path) -> Path:
         directory = super().save(directory)
         if self.edge is not None:
@@ -79,7 +91,7 @@ class HBFrequencyResponse(FrequencyResponse):
         return directory
 
 
-def frequency_response_hb(system, n_harmonics: int = 20, Omega_range: tuple | None = None,
+def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | None = None,
                           trivial_harmonics: int = TRIVIAL_HARMONICS,
                           trivial_step: float | None = None,
                           options: ContinuationOptions | None = None,
@@ -110,10 +122,8 @@ def frequency_response_hb(system, n_harmonics: int = 20, Omega_range: tuple | No
     if not 0.0 < lo < hi:
         raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
-    odd_dofs = system.lateral_dofs if symmetric else None
-    scan = HarmonicBalanceProblem(system, min(trivial_harmonics, n_harmonics), p=2, hill=hill,
-                                  odd_dofs=odd_dofs)
-    fine = HarmonicBalanceProblem(system, n_harmonics, p=2, hill=hill, odd_dofs=odd_dofs)
+    scan = branch_problem(system, min(trivial_harmonics, n_harmonics), symmetric, hill)
+    fine = branch_problem(system, n_harmonics, symmetric, hill)
     trivial_options = replace(LATERAL_OPTIONS, ds=step, ds_max=step, lam_min=lo, lam_max=hi,
                               detect=("BP",), max_steps=100000)
     trivial = continuation(scan, _trivial_guess(system, scan), lo, trivial_options,
@@ -146,6 +156,14 @@ def frequency_response_hb(system, n_harmonics: int = 20, Omega_range: tuple | No
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
                                time.perf_counter() - start, meta, edge=edge)
+
+
+def branch_problem(system, n_harmonics: int, symmetric: bool = True,
+                   hill: HillOptions | None = None) -> HarmonicBalanceProblem:
+    """The p = 2 harmonic-balance problem whose unknowns the branches of
+    :func:`frequency_response_hb` hold (in the symmetric subspace HB5 by default)."""
+    return HarmonicBalanceProblem(system, n_harmonics, p=2, hill=hill,
+                                  odd_dofs=system.lateral_dofs if symmetric else None)
 
 
 def _relocate(fine, scan, bp, step, trivial_options, progress):

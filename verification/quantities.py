@@ -205,7 +205,7 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
 
 
 def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
-                       harmonics: int = 20) -> dict:
+                       harmonics: int = 30) -> dict:
     """Fold frequency and peak tip w, psi, u of the period-2 branch (SPEC section 5).
 
     ``method`` "shooting": verification.frc (Gauss-Legendre shooting with
@@ -264,7 +264,7 @@ _MODAL_DT = {"modal": ("N", "dt")}
 _MAGNUS = {"steps_per_period": 256}
 _STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "default",
                     "rho_inf": 0.95, "w_tip0": 0.01}
-_FRC_DEFAULTS = {"steps_per_period": 48, "harmonics": 20}
+_FRC_DEFAULTS = {"steps_per_period": 48, "harmonics": 30}
 _FRC_METHODS = {model: tuple(methods) for model, methods in FRC_BACKENDS.items()}
 
 

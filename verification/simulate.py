@@ -89,7 +89,14 @@ class SweepOptions:
 
     The first frequency starts from a small first-mode perturbation (inside the tongue);
     each next frequency, ``Omega_step`` higher, starts from the final state of the previous
-    one and runs ``carry_periods`` (``settle_periods`` at the reported frequencies)."""
+    one and runs ``carry_periods`` (``settle_periods`` at the reported frequencies).
+
+    ``refine_steps_per_period``: at each reported frequency the steady state is also
+    integrated ``refine_periods`` further with this finer step, from the coarse final
+    state, and reported under "refined". Why: the orbits attract weakly (|mu| ~ 0.97 per
+    response period), so a fixed-step integrator's steady state sits ~30 per-period
+    defects from the true orbit, while starting next to its own orbit the finer run needs
+    only ~100 response periods to forget the coarse one (0.97^100 ~ 0.05)."""
 
     first_periods: int = 1500
     carry_periods: int = 60
@@ -97,6 +104,8 @@ class SweepOptions:
     Omega_step: float = 0.01
     steps_per_period: int = 100
     w_tip0: float = 0.01
+    refine_steps_per_period: int | None = None
+    refine_periods: int = 200
 
 
 def steady_sweep(spec, case, report_Omegas, options: SweepOptions | None = None) -> list:
@@ -122,5 +131,19 @@ def steady_sweep(spec, case, report_Omegas, options: SweepOptions | None = None)
             break
         state = {"q0": res["q_final"], "v0": res["v_final"], "a0": res["a_final"]}
         if reported:
+            if options.refine_steps_per_period:
+                res["refined"] = _refined(spec, case, Omega, method, rho_inf, options, state)
             results.append({"Omega": float(Omega), **res})
     return results
+
+
+def _refined(spec, case, Omega, method, rho_inf, options: SweepOptions, state) -> dict:
+    """The tip maxima of the finer run of :class:`SweepOptions` from ``state``."""
+    sim = SimulationOptions(periods=options.refine_periods,
+                            steps_per_period=options.refine_steps_per_period,
+                            integrator=method, rho_inf=rho_inf, w_tip0=options.w_tip0)
+    res = steady_response(spec.build(case.replace(Omega=float(Omega))), sim, **state)
+    keep = ("w_tip_max", "u_tip_max", "psi_tip_max", "periodicity_defect", "success",
+            "message", "wall_time")
+    return {"steps_per_period": options.refine_steps_per_period,
+            "periods": options.refine_periods, **{k: res[k] for k in keep if k in res}}

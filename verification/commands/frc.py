@@ -17,7 +17,12 @@ def add_args(p):
     add_case_args(p, omega=False)
     p.add_argument("--method", default=None,
                    help="shooting (modal default) or hb (harmonic balance; fem default)")
-    p.add_argument("--harmonics", type=int, default=20, help="harmonic-balance harmonics H")
+    p.add_argument("--harmonics", type=int, default=30,
+                   help="harmonic-balance harmonics H (default 30: the FE branch at 0.20 g "
+                        "needs about 30, README)")
+    p.add_argument("--full-basis", action="store_true",
+                   help="harmonic balance in the full Fourier basis instead of the "
+                        "half-period symmetric subspace (shows symmetry-breaking bifurcations)")
     p.add_argument("--plot", help="write the curve (w, psi, u against Omega) to this PNG")
     p.add_argument("--out", help="save the branches and orbits (npz + JSON) in this directory")
     add_output_args(p)
@@ -33,15 +38,17 @@ def check_frc(spec, method: str, harmonics: int) -> None:
         raise ValueError(f"harmonics must be an integer in [1, 60], got {harmonics}")
 
 
-def compute_frc(spec, case, method: str, harmonics: int, progress=None):
-    """The FrequencyResponse of ``spec`` at ``case`` by shooting or harmonic balance."""
+def compute_frc(spec, case, method: str, harmonics: int, progress=None, symmetric: bool = True):
+    """The FrequencyResponse of ``spec`` at ``case`` by shooting or harmonic balance
+    (``symmetric``: in the half-period symmetric subspace, verification.frc_hb)."""
     check_frc(spec, method, harmonics)
     system = spec.build(case)
     if method == "shooting":
         from verification.frc import frequency_response
         return frequency_response(system, progress=progress)
     from verification.frc_hb import frequency_response_hb
-    return frequency_response_hb(system, n_harmonics=harmonics, progress=progress)
+    return frequency_response_hb(system, n_harmonics=harmonics, symmetric=symmetric,
+                                 progress=progress)
 
 
 def run(args) -> int:
@@ -53,7 +60,8 @@ def run(args) -> int:
     from tqdm import tqdm
     bar = tqdm(file=sys.stderr, unit="pt", leave=False, mininterval=0.5)
     try:
-        frc = compute_frc(spec, case, method, args.harmonics, progress=lambda *_: bar.update(1))
+        frc = compute_frc(spec, case, method, args.harmonics, progress=lambda *_: bar.update(1),
+                          symmetric=not args.full_basis)
     finally:
         bar.close()
     result = frc.to_json()

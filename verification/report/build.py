@@ -176,6 +176,13 @@ def section_steady(results, agree: Agreement):
             rows.append([d["label"], r["Omega"], r.get("w_tip_max"), r.get("psi_tip_max"),
                          r.get("u_tip_max"), r.get("theta_minus_psi_max"),
                          r.get("periodicity_defect"), f"{r.get('wall_time', 0):.1f} s"])
+            fine = r.get("refined")
+            if fine:
+                rows.append([f"{d['label']}, then {fine['periods']} periods at "
+                             f"{fine['steps_per_period']} steps", r["Omega"],
+                             fine.get("w_tip_max"), fine.get("psi_tip_max"),
+                             fine.get("u_tip_max"), None, fine.get("periodicity_defect"),
+                             f"{fine.get('wall_time', 0):.1f} s"])
         first = d["runs"][0] if d["runs"] else {}
         if "tau" in first:
             histories[d["label"]] = first
@@ -312,16 +319,72 @@ def _agreement_frc(results, curves, agree: Agreement):
                 agree.add(f"PD Ω high {lv} g", "shooting N=6", pd[1], "linear Floquet N=6", edges["Omega_high"], 1e-6, relative=False)
     fe, modal = curves.get("frc_fem_0.20"), curves.get("frc_modal_0.20")
     if fe and modal:
-        pd_fe, pd_m = _special(fe, "BP") or _special(fe, "PD"), _special(modal, "PD")
-        for i, side in enumerate(("low", "high")):
-            if len(pd_fe) > i and len(pd_m) > i:
-                agree.add(f"branch point Ω {side} 0.20 g", "FE HB", sorted(pd_fe)[i], "modal N=6", pd_m[i], 5e-4, relative=False)
-        f_fe, f_m = _fold(fe), _fold(modal)
-        if f_fe and f_m:
-            agree.add("fold Ω 0.20 g", "FE HB", f_fe["Omega"], "modal N=6", f_m["Omega"], 5e-3)
+        fe_row = _finest_fe_row(results, fe)
+        label = f"FE HB {fe_row['elements']} el. H={fe_row['H']}"
+        for side in ("low", "high"):
+            ref = _special(modal, "PD")
+            if fe_row.get(f"bp_{side}") is not None and len(ref) == 2:
+                agree.add(f"branch point Ω {side} 0.20 g", label, fe_row[f"bp_{side}"],
+                          "modal N=6", ref[0 if side == "low" else 1], 5e-4, relative=False)
+        f_m = _fold(modal)
+        if "fold_Omega" in fe_row and f_m:
+            agree.add("fold Ω 0.20 g", label, fe_row["fold_Omega"], "modal N=6", f_m["Omega"], 5e-3)
             for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-                agree.add(f"{key} at the fold 0.20 g", "FE HB", f_fe[key], "modal N=6",
+                agree.add(f"{key} at the fold 0.20 g", label, fe_row[key], "modal N=6",
                           f_m[key], 5e-3)
+
+
+def _fe_rows(results, name: str) -> list:
+    """Rows of an FE refinement section with the frc_fem_0.20 branch's row merged in."""
+    from verification.report.compute import FE_HB_H, refinement_row
+    d, _ = _data(results, name)
+    rows = list(d["rows"]) if d else []
+    fe, _ = _data(results, "frc_fem_0.20")
+    if fe and fe.get("branch"):
+        rows.append(refinement_row(fe, 16, FE_HB_H))
+    key = "H" if name == "fe_hb_harmonics" else "elements"
+    return sorted(rows, key=lambda r: r[key])
+
+
+def _finest_fe_row(results, fe) -> dict:
+    """The finest FE mesh whose branch closed (the 16-element one without the mesh
+    section): the FE side of the FE-vs-modal rows."""
+    closed = [r for r in _fe_rows(results, "fe_hb_elements") if r["success"]]
+    from verification.report.compute import FE_HB_H, refinement_row
+    return closed[-1] if closed else refinement_row(fe, 16, FE_HB_H)
+
+
+def section_fe_refinement(results) -> str:
+    """Tables of the FE harmonic-balance branch (0.20 g) refined in H and in the mesh,
+    with the differences from the modal branch (N = 6) at its fold."""
+    modal, _ = _data(results, "frc_modal_0.20")
+    ref = _fold(modal) if modal else None
+    out = []
+    for name, title in (("fe_hb_harmonics", "in the harmonics H (16 Reissner elements)"),
+                        ("fe_hb_elements", "in the mesh (Reissner, H = 30)")):
+        rows = _fe_rows(results, name)
+        if not rows:
+            continue
+        body = []
+        for r in rows:
+            diffs = [(r[k] / ref[k2] - 1.0) if ref and k in r else None
+                     for k, k2 in (("fold_Omega", "Omega"), ("w_tip_max", "w_tip_max"),
+                                   ("psi_tip_max", "psi_tip_max"), ("u_tip_max", "u_tip_max"))]
+            body.append([r["elements"], r["H"], r.get("fold_Omega"), r.get("w_tip_max"),
+                         r.get("psi_tip_max"), r.get("u_tip_max")]
+                        + [None if x is None else f"{100 * x:+.3f} %" for x in diffs]
+                        + [r.get("bp_low"), r.get("bp_high"), r.get("hb_tail_max"),
+                           r["n_points"], r["wall_time"],
+                           "closed" if r["success"] else html.escape(r["message"])])
+        out.append(f"<h3>FE harmonic balance at 0.20 g refined {title}</h3>"
+                   + table(["elements", "H", "fold Ω", "w_tip", "ψ_tip", "u_tip", "Δ fold Ω",
+                            "Δ w", "Δ ψ", "Δ u", "BP Ω low", "BP Ω high",
+                            "largest top-10% harmonic share", "points", "time [s]", "branch"],
+                           body, left=0))
+    if out:
+        out.insert(0, "<p>Values at the located fold; Δ: relative to the modal branch "
+                      "(N = 6, shooting) at its fold.</p>")
+    return "".join(out)
 
 
 def agreement_hb_vs_time(results, agree: Agreement):
@@ -330,13 +393,15 @@ def agreement_hb_vs_time(results, agree: Agreement):
     steady, _ = _data(results, "steady_fem_reissner")
     if not fe or not steady:
         return
-    runs = {r["Omega"]: r for r in steady["runs"]}
+    runs = {r["Omega"]: r.get("refined") or r for r in steady["runs"]}
     for pt in fe.get("at_Omega", []):
         r = runs.get(pt["Omega"])
         if r and "w_tip_max" in pt and "w_tip_max" in r:
+            steps = r.get("steps_per_period", steady.get("sweep", {}).get("steps_per_period"))
             for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
                 agree.add(f"FE {key} HB vs time integration (Ω={pt['Omega']:.2f})",
-                          "FE HB H=30", pt[key], steady["label"] + " Newmark-α", r[key], 1e-3,
+                          f"FE HB H={fe.get('n_harmonics', '')}", pt[key],
+                          f"{steady['label']} gen.-α, {steps} steps/period", r[key], 1e-3,
                           relative=False)
 
 
@@ -389,7 +454,8 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
     agree = Agreement()
     body = [section_case(results), section_frequencies(results, agree),
             section_threshold(results, agree), section_steady(results, agree),
-            section_frc(results, agree, out_dir), section_hb_modal(results, agree),
+            section_frc(results, agree, out_dir), section_fe_refinement(results),
+            section_hb_modal(results, agree),
             section_convergence(results)]
     head = ("<h1>beamcheck verification report</h1><p>Two independent geometrically exact models "
             "of the axially excited vertical cantilever with tip mass (Farokhi, Kohtanen &amp; "

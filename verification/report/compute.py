@@ -32,6 +32,11 @@ MAGNUS_STEPS = 128
 #: frequencies of the time-integration sweep at 0.20 g (inside the tongue, then up the
 #: stable branch), shared with the harmonic-balance comparison
 STEADY_OMEGAS = (3.65, 3.70, 3.76)
+#: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section) and
+#: the refinements of the FE harmonic-balance tables
+FE_HB_H = 30
+FE_HB_HARMONICS = (5, 10, 15, 20, 25, 35, 40)
+FE_HB_MESHES = (8, 32)
 
 
 @dataclass(frozen=True)
@@ -140,9 +145,11 @@ def section_steady(settings: ReportSettings, model: str, element: str = "reissne
     else:
         Omegas = STEADY_OMEGAS
         sweep = {"steps_per_period": 160, "Omega_step": 0.02}
+        if model == "fem":     # the comparison with the FE harmonic balance needs finer dt
+            sweep.update(refine_steps_per_period=480, refine_periods=150)
     keep = ("Omega", "w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
             "periodicity_defect", "wall_time", "n_steps", "success", "message", "tau", "u_tip",
-            "w_tip", "psi_tip")
+            "w_tip", "psi_tip", "refined")
     runs = steady_sweep(spec, case, Omegas, SweepOptions(**sweep))
     return {"label": spec.label(), "case": case.to_dict(), "sweep": sweep,
             "runs": [{k: r[k] for k in keep if k in r} for r in runs]}
@@ -177,7 +184,7 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     else:
         spec, method = ModelSpec("fem", elements=16, element="reissner"), "hb"
     system = spec.build(case)
-    frc = compute_frc(spec, case, method, 30)   # H = 20 leaves spurious branch points
+    frc = compute_frc(spec, case, method, FE_HB_H)   # see the fe_hb_harmonics section
     out = frc.to_json()
     out["omega_1"] = float(natural_frequency(spec, case))
     if frc.branch is None or not len(frc.branch):
@@ -187,7 +194,7 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
         if model == "modal":                 # shooting records carry the orbit itself
             out["peak_orbit"] = _peak_orbit(system, frc.branch)
         else:
-            out["at_Omega"] = _hb_points(system, frc.branch, STEADY_OMEGAS, 30)
+            out["at_Omega"] = _hb_points(system, frc.branch, STEADY_OMEGAS, FE_HB_H)
     except Exception as err:
         out["extras_unavailable"] = _reason(err)
     return out
@@ -197,8 +204,8 @@ def _hb_points(system, branch, Omegas, n_harmonics) -> list:
     """Harmonic-balance solutions at exactly ``Omegas`` on the stable part of the branch
     (Newton at fixed Omega from the nearest stable branch point), for the comparison with
     time integration at the same frequencies."""
-    from solvers.hb import HarmonicBalanceProblem
-    problem = HarmonicBalanceProblem(system, n_harmonics, p=2)
+    from verification.frc_hb import branch_problem
+    problem = branch_problem(system, n_harmonics)
     stable = [pt for pt in branch.points if pt.record.get("stable") and not pt.special]
     out = []
     for Omega in Omegas:
@@ -211,6 +218,44 @@ def _hb_points(system, branch, Omegas, n_harmonics) -> list:
         else:
             out.append({"Omega": Omega, "message": sol.message})
     return out
+
+
+def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:
+    """The FE harmonic-balance branch at 0.20 g (Reissner) refined in H at 16 elements
+    (``axis`` "harmonics") or in the mesh at H = 30 ("elements"); the 16-element, H = 30
+    branch is the frc_fem_0.20 section's. Each row: the located fold and the tip maxima
+    there, the branch points, the largest harmonic tail and the cost."""
+    from verification.commands.frc import compute_frc
+    case = Case.paper(level=0.20)
+    runs = [(16, H) for H in FE_HB_HARMONICS] if axis == "harmonics" else \
+        [(n, FE_HB_H) for n in FE_HB_MESHES]
+    rows = []
+    for n_el, H in runs:
+        try:
+            frc = compute_frc(ModelSpec("fem", elements=n_el, element="reissner"), case, "hb", H)
+        except Exception as err:        # one failed run must not discard the others
+            rows.append({"elements": n_el, "H": H, "success": False, "message": _reason(err),
+                         "wall_time": None, "n_points": 0})
+            continue
+        rows.append(refinement_row(frc.to_json(), n_el, H))
+    return {"axis": axis, "rows": rows}
+
+
+def refinement_row(frc: dict, n_el: int, H: int) -> dict:
+    """One row of the FE refinement tables from an frc JSON record."""
+    folds = [sp for sp in frc["special_points"] if sp["kind"] == "fold"]
+    fold = max(folds, key=lambda sp: sp["Omega"], default=None)      # the hardening fold
+    edges = frc.get("tongue_edges", {})
+    branch = frc.get("branch") or []
+    row = {"elements": n_el, "H": H, "success": frc["success"], "message": frc["message"],
+           "wall_time": frc["wall_time"], "n_points": len(branch), "n_folds": len(folds),
+           "n_newton": frc.get("counters", {}).get("n_newton"),
+           "bp_low": edges.get("low"), "bp_high": edges.get("high"),
+           "hb_tail_max": max((p.get("hb_tail", 0.0) for p in branch), default=None)}
+    if fold is not None:
+        row.update(fold_Omega=fold["Omega"], w_tip_max=fold["w_tip_max"],
+                   psi_tip_max=fold["psi_tip_max"], u_tip_max=fold["u_tip_max"])
+    return row
 
 
 def natural_frequency(spec: ModelSpec, case: Case) -> float:
@@ -253,6 +298,10 @@ SECTIONS = {
     "frc_fem_0.20": Section(section_frc, (("model", "fem"), ("level", 0.20)), cost=150.0,
                             quick=False),
     "hb_modal": Section(section_hb_modal, cost=60.0, quick=False),
+    "fe_hb_harmonics": Section(section_fe_hb_refinement, (("axis", "harmonics"),), cost=400.0,
+                               quick=False),
+    "fe_hb_elements": Section(section_fe_hb_refinement, (("axis", "elements"),), cost=400.0,
+                              quick=False),
     "frc_modal_0.20_no_gravity": Section(section_frc, (("model", "modal"), ("level", 0.20),
                                                         ("gravity", False)), cost=8.0),
 }
