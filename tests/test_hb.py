@@ -263,7 +263,7 @@ def test_hb_guess_from_time_history_converges_fast():
     system = DuffingMathieu(DUFFING)
     problem = HarmonicBalanceProblem(system, n_harmonics=9, p=1)
     exact = problem.solve(h1_guess(problem, duffing_h1_coefficients(DUFFING)[-1]), 1.5)
-    _, q0, v0 = problem.orbit(exact.x, 1.5, n_t=8)
+    _, q0, v0 = problem.orbit(exact.x, 1.5)
     T = problem.period(1.5)
     hist = integrate(system, q0[:, 0] * 1.01, v0[:, 0], 0.0, 60 * T, method="newmark",
                      dt=T / 200)
@@ -416,3 +416,10 @@ def test_record_keeps_the_point_when_hill_fails(monkeypatch):
     assert rec["stable"] is None and rec["stability"].startswith("unknown (Hill")
     assert math.isnan(rec["max_abs_multiplier"]) and rec["multipliers"].size == 0
     assert abs(rec["w_tip_max"] - 0.5) < 1e-12
+
+
+def test_to_time_refuses_too_few_samples():
+    """Fewer than 2H + 1 samples cannot hold the series: irfft would drop harmonics."""
+    basis = FourierBasis(4, 20)
+    with pytest.raises(ValueError, match="n_samples"):
+        basis.to_time(np.ones((basis.m, 1)), 8)
