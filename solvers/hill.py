@@ -74,8 +74,9 @@ class HillOptions:
         or "auto" (dense when the linear form of every block has at most ``dense_max``
         unknowns).
     dense_max : the largest linear form, 2 x the block size (2 n_dof (2H + 1) for one
-        block), solved densely by "auto" (a dense
-        eigensolution of 1248 unknowns takes ~1 s, its sparse twin ~0.05 s).
+        block), solved densely by "auto": a dense eigensolution of 528 unknowns (the
+        symmetric block of 16 FE elements at H = 5) takes 0.3 s, its sparse twin 0.02 s,
+        and Hill's method runs at every point of a branch.
     n_eigs : eigenvalues computed by the sparse path.
     n_report : exponents reported by the sparse path: the n_report of largest real part
         among the distinct ones found (a conjugate pair is never split), so that the
@@ -88,7 +89,7 @@ class HillOptions:
     """
 
     method: str = "auto"
-    dense_max: int = 600
+    dense_max: int = 300
     n_eigs: int = 40
     n_report: int = 8
     shift: float = 0.0

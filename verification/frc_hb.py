@@ -46,8 +46,10 @@ TRIVIAL_HARMONICS = 6
 #: residual is in force units; its round-off floor is ~1e-8 for a 16-element FE beam at
 #: large rotation (EA ~ 1e7) and grows with the elements, hence residual_tol = 1e-6 (an
 #: axial force error of 1e-6 against loads ~0.3); the accuracy of the unknowns comes from
-#: the Newton update test (newton_tol, quadratic convergence behind it).
-LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_steps=400,
+#: the Newton update test (newton_tol, quadratic convergence behind it). A converged
+#: 0.20 g branch takes ~110 points; max_steps = 300 bounds the runs whose H is too small
+#: to close it (H = 20 at 16 elements wanders through spurious folds, README).
+LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_steps=300,
                                       newton_tol=1e-9, residual_tol=1e-6, max_newton=10,
                                       fast_newton=4, locate_tol=1e-8,
                                       detect=("fold", "BP"))

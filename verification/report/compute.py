@@ -35,7 +35,7 @@ STEADY_OMEGAS = (3.65, 3.70, 3.76)
 #: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section) and
 #: the refinements of the FE harmonic-balance tables
 FE_HB_H = 30
-FE_HB_HARMONICS = (5, 10, 15, 20, 25, 35, 40)
+FE_HB_HARMONICS = (5, 10, 15, 20, 25, 35)
 FE_HB_MESHES = (8, 32)
 
 
@@ -294,13 +294,13 @@ SECTIONS = {
     "frequencies": Section(section_frequencies, cost=20.0),
     "threshold": Section(section_threshold, cost=55.0),
     "steady_modal": Section(section_steady, (("model", "modal"),), cost=40.0),
-    "steady_fem_reissner": Section(section_steady, (("model", "fem"),), cost=175.0),
-    "frc_fem_0.20": Section(section_frc, (("model", "fem"), ("level", 0.20)), cost=150.0,
+    "steady_fem_reissner": Section(section_steady, (("model", "fem"),), cost=270.0),
+    "frc_fem_0.20": Section(section_frc, (("model", "fem"), ("level", 0.20)), cost=80.0,
                             quick=False),
     "hb_modal": Section(section_hb_modal, cost=60.0, quick=False),
-    "fe_hb_harmonics": Section(section_fe_hb_refinement, (("axis", "harmonics"),), cost=400.0,
+    "fe_hb_harmonics": Section(section_fe_hb_refinement, (("axis", "harmonics"),), cost=450.0,
                                quick=False),
-    "fe_hb_elements": Section(section_fe_hb_refinement, (("axis", "elements"),), cost=400.0,
+    "fe_hb_elements": Section(section_fe_hb_refinement, (("axis", "elements"),), cost=340.0,
                               quick=False),
     "frc_modal_0.20_no_gravity": Section(section_frc, (("model", "modal"), ("level", 0.20),
                                                         ("gravity", False)), cost=8.0),
