@@ -154,6 +154,10 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     message = outcome_message(branch, closed, f"lateral branch (H={n_harmonics})",
                               ("BP", lower[0].lam), ("BP", bps[1].lam),
                               end[-1].lam if end else None)
+    if not closed:
+        message += (f" ({sum(sp.kind == 'fold' for sp in branch.special_points)} folds "
+                    f"located): with harmonic balance this usually means too few harmonics; "
+                    f"rerun with a larger H (the FE branch at 0.20 g needs ~30, README)")
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,

@@ -374,16 +374,22 @@ def section_fe_refinement(results) -> str:
                          r.get("psi_tip_max"), r.get("u_tip_max")]
                         + [None if x is None else f"{100 * x:+.3f} %" for x in diffs]
                         + [r.get("bp_low"), r.get("bp_high"), r.get("hb_tail_max"),
-                           r["n_points"], r["wall_time"],
+                           r.get("n_folds"), r["n_points"], r["wall_time"],
                            "closed" if r["success"] else html.escape(r["message"])])
         out.append(f"<h3>FE harmonic balance at 0.20 g refined {title}</h3>"
                    + table(["elements", "H", "fold Ω", "w_tip", "ψ_tip", "u_tip", "Δ fold Ω",
                             "Δ w", "Δ ψ", "Δ u", "BP Ω low", "BP Ω high",
-                            "largest top-10% harmonic share", "points", "time [s]", "branch"],
+                            "largest top-10% harmonic share", "folds", "points", "time [s]",
+                            "branch"],
                            body, left=0))
     if out:
-        out.insert(0, "<p>Values at the located fold; Δ: relative to the modal branch "
-                      "(N = 6, shooting) at its fold.</p>")
+        out.insert(0, "<p>Values at the located hardening fold of branches that closed; "
+                      "Δ: relative to the modal branch (N = 6, shooting) at its fold. The "
+                      "converged branch has one fold (and, when it is located, the "
+                      "pitchfork vertex at its end); more folds, or a branch that does not "
+                      "return to the trivial solution, mean too few harmonics. The harmonic "
+                      "share does not tell: the FE truncation error comes back through the "
+                      "stiff axial and shear constraints (README).</p>")
     return "".join(out)
 
 
@@ -462,12 +468,13 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
             "Erturk, MSSP 2023): the rotation-based modal Galerkin model and a 2-D finite-element "
             "beam. Every number below was read from saved results.</p>"
             "<h2>Agreement</h2>" + agree.html()
-            + "<p class='note'>Reading the verdicts: the FE rows at the fold use 16 elements, where "
-              "the FE tip rotation and shortening still carry ~1 % mesh error (at 32 elements they "
-              "are within 0.5 %, and the converged models agree to ~0.1 %: README). Time-integration "
-              "steady states carry a time-step error amplified ~30 times by the weak attraction of "
-              "the orbits (|μ| ≈ 0.97 per response period), about 2e-3 at 160 steps per forcing "
-              "period; the harmonic-balance values do not.</p>")
+            + "<p class='note'>Reading the verdicts: the FE rows at the fold use the finest mesh "
+              "of the mesh table whose branch closed (at 16 elements the FE tip rotation and "
+              "shortening still carry ~1 % mesh error; the converged models agree to ~0.1 %: "
+              "README). Time-integration steady states carry a time-step error amplified ~30 "
+              "times by the weak attraction of the orbits (|μ| ≈ 0.97 per response period), "
+              "about 2e-3 at 160 steps per forcing period: the FE harmonic balance is compared "
+              "with the same sweep continued 150 periods at 480 steps (section 4).</p>")
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>beamcheck report</title>"
             f"<style>{STYLE}</style></head><body>{head}{''.join(body)}"
             f"{section_provenance(results)}<script>{IMAGE_CHECK}</script></body></html>")

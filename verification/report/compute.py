@@ -252,7 +252,7 @@ def refinement_row(frc: dict, n_el: int, H: int) -> dict:
            "n_newton": frc.get("counters", {}).get("n_newton"),
            "bp_low": edges.get("low"), "bp_high": edges.get("high"),
            "hb_tail_max": max((p.get("hb_tail", 0.0) for p in branch), default=None)}
-    if fold is not None:
+    if fold is not None and frc["success"]:     # an unclosed branch's folds are spurious
         row.update(fold_Omega=fold["Omega"], w_tip_max=fold["w_tip_max"],
                    psi_tip_max=fold["psi_tip_max"], u_tip_max=fold["u_tip_max"])
     return row
