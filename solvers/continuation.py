@@ -7,8 +7,8 @@ t_k predicts
 
     z_p = z_k + ds t_k + ds^2 / 2 (t_k - t_{k-1}) / |z_k - z_{k-1}|,           # Eq. (C1)
 
-(the last term, the path's curvature from the last two tangents, only with the
-"quadratic" predictor and from the second step on) and corrects by Newton on the
+(the last term, the path's curvature kappa from the last two tangents, only with the
+"quadratic" predictor, from the second step on, and while ds |kappa| <= QUADRATIC_TURN) and corrects by Newton on the
 bordered system (Keller 1977)
 
     R(x, lam) = 0,    t_k . (z - z_p) = 0,
@@ -55,6 +55,11 @@ log = logging.getLogger(__name__)
 #: Newton solve, a singular matrix, a parameter the model rejects): the corrector fails
 #: with the exception's message and the step is halved.
 _EVALUATION_ERRORS = (ArithmeticError, ValueError, RuntimeError)
+
+
+#: The largest turn ds |kappa| (rad) over a step for which the quadratic predictor keeps
+#: its curvature term (Eq. C1).
+QUADRATIC_TURN = 0.2
 
 
 class _CorrectorFailure(Exception):
@@ -336,10 +341,15 @@ class _Engine:
         return st
 
     def predict(self, a: _State, ds: float, previous: _State | None) -> np.ndarray:
-        """The predictor of Eq. (C1)."""
+        """The predictor of Eq. (C1); the curvature term only while the turn it predicts,
+        ds |kappa|, stays below QUADRATIC_TURN (at a sharp turn such as the pitchfork
+        vertex where a branch rejoins the trivial solution, extrapolating the curvature
+        overshoots onto another branch)."""
         z = a.z + ds * a.t
         if previous is not None and self.opt.predictor == "quadratic":
-            z = z + 0.5 * ds**2 * (a.t - previous.t) / np.linalg.norm(a.z - previous.z)
+            kappa = (a.t - previous.t) / np.linalg.norm(a.z - previous.z)
+            if ds * np.linalg.norm(kappa) <= QUADRATIC_TURN:
+                z = z + 0.5 * ds**2 * kappa
         return z
 
     def step(self, a: _State, ds: float, previous: _State | None = None) -> _State:

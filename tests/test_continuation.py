@@ -318,3 +318,24 @@ def test_predictor_error_order_on_the_unit_circle(predictor, order):
     errors = [abs(np.linalg.norm(engine.predict(on_circle(0.3), ds, on_circle(0.3 - ds)))
                   - 1.0) for ds in (0.02, 0.01)]
     assert abs(math.log2(errors[0] / errors[1]) - order) < 0.1
+
+
+def test_quadratic_predictor_closes_the_branch_at_the_pitchfork_vertex():
+    """Modal N = 2 at 0.20 g: the period-2 branch returns to the upper PD point, where it
+    turns sharply onto the trivial solution. Extrapolating the curvature there once sent
+    the step onto the trivial branch near the lower PD point (a false BP at 3.6274); with
+    the turn limit (QUADRATIC_TURN) both predictors end at the same branch point (1e-6)."""
+    from modal_model.model import ModalBeam
+    from solvers.options import ShootingOptions
+    from verification.cases import Case
+    from verification.frc import frequency_response
+
+    ends = []
+    for predictor in ("tangent", "quadratic"):
+        frc = frequency_response(ModalBeam(Case.paper(level=0.20), 2),
+                                 shooting=ShootingOptions(stages=3, steps_per_period=32),
+                                 options=ContinuationOptions(ds=0.02, ds_max=0.1,
+                                                             predictor=predictor))
+        assert frc.success, frc.message
+        ends.append([sp.lam for sp in frc.branch.special_points if sp.kind == "BP"][-1])
+    assert abs(ends[0] - ends[1]) < 1e-6 and abs(ends[0] - 3.6749) < 1e-3

@@ -343,11 +343,14 @@ def compute_all(store, settings: ReportSettings, sections=None, progress=None,
     not hold for these settings and this commit, two at a time, longest first; each is
     saved as soon as it finishes, so an interrupted report resumes."""
     names = list(sections or default_sections(settings))
-    inputs = {name: {"settings": asdict(settings), "section": name,
-                     "git_commit": provenance()["git_commit"]} for name in names}
+    commit = provenance()["git_commit"]
+    inputs = {name: {"settings": asdict(settings), "section": name, "git_commit": commit}
+              for name in names}
     todo = [n for n in names if not store.is_fresh(n, inputs[n])]
     pooled = sorted((n for n in todo if n != CONVERGENCE), key=lambda n: -SECTIONS[n].cost)
-    cache_dir = str(store.root / "cache")
+    # the study cache is keyed by a point's inputs only: one per commit, so that the
+    # convergence tables of other code are recomputed too (an interruption still resumes)
+    cache_dir = str(store.root / "cache" / str(commit)[:12])
     with ProcessPoolExecutor(max_workers=max_workers) as pool:
         futures = [pool.submit(_run_section, n, settings, cache_dir) for n in pooled]
         for future in as_completed(futures):
