@@ -60,6 +60,12 @@ _EVALUATION_ERRORS = (ArithmeticError, ValueError, RuntimeError)
 #: The largest turn ds |kappa| (rad) over a step for which the quadratic predictor keeps
 #: its curvature term (Eq. C1).
 QUADRATIC_TURN = 0.2
+#: A located zero of a test function must be one: a value above this share of the larger
+#: end value at the located sign change means the function jumped there (the corrector
+#: changed branch along the chord), and the step is rejected and halved. A zero located to
+#: xtol leaves about 2 xtol / ds of it (6e-5 for a branch point), so 1e-2 is a wide margin;
+#: a jump seen at the end of the modal N = 2 harmonic-balance branch left 4e-2 and 0.19.
+LOCATE_JUMP = 1e-2
 
 
 class _CorrectorFailure(Exception):
@@ -295,6 +301,8 @@ class _Engine:
         while self.branch.n_steps < self.opt.max_steps:
             try:
                 b = self.step(a, ds, previous)
+                b, bound = self.clip_to_bounds(a, b)
+                stop = self.detect_and_locate(a, b)
             except _CorrectorFailure as fail:
                 self.branch.n_rejected += 1
                 ds *= self.opt.shrink
@@ -309,8 +317,6 @@ class _Engine:
                     return self.branch
                 continue
             self.branch.n_steps += 1
-            b, bound = self.clip_to_bounds(a, b)
-            stop = self.detect_and_locate(a, b)
             if stop:                       # the points beyond a stop point are dropped
                 self.finish(0, stop, start)
                 return self.branch
@@ -460,13 +466,21 @@ class _Engine:
             sigma = scipy.optimize.brentq(f, 0.0, sigma_b, xtol=xtol,
                                           maxiter=self.opt.max_locate)
             values["located"] = f(sigma)
-            st = self.add_record(states[sigma])
+            st = states[sigma]
             message = ""
         except (_CorrectorFailure, RuntimeError) as fail:
             sigma, st = (0.0, a) if abs(values["a"]) < abs(values["b"]) else (sigma_b, b)
             values["located"] = value(st)
             message = f"not located ({fail}); the bracket end nearer the zero is kept"
             log.warning("%s %s", kind, message)
+        if not message and abs(values["located"]) > LOCATE_JUMP * max(abs(values["a"]),
+                                                                       abs(values["b"])):
+            raise _CorrectorFailure(
+                f"the {kind} test function jumps instead of crossing zero between "
+                f"{self.problem.parameter}={lam_a:.10g} and {lam_b:.10g} (value "
+                f"{values['located']:.3g} at the sign change, {values['a']:.3g} and "
+                f"{values['b']:.3g} at the ends): the step crossed onto another branch")
+        st = self.add_record(st)
         x, lam = self.x_lam(st.z)
         special = SpecialPoint(kind, lam, x, values, (lam_a, lam_b), (0.0, sigma_b), -1,
                                st.t.copy(), st.record, located=not message, message=message)

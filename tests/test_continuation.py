@@ -339,3 +339,23 @@ def test_quadratic_predictor_closes_the_branch_at_the_pitchfork_vertex():
         assert frc.success, frc.message
         ends.append([sp.lam for sp in frc.branch.special_points if sp.kind == "BP"][-1])
     assert abs(ends[0] - ends[1]) < 1e-6 and abs(ends[0] - 3.6749) < 1e-3
+
+
+def test_a_test_function_jump_is_not_located_as_a_branch_point():
+    """Modal N = 2 by harmonic balance (H = 30): a long step near the end of the lateral
+    branch used to cross onto another branch along the chord, where the BP test jumps
+    from 1 to -0.03; Brent "located" a branch point at w_tip = 0.09 (test value 0.04, not a
+    zero). Now such a step is rejected and halved (LOCATE_JUMP), and the branch ends at
+    the trivial solution's branch point (within 2e-4 in Omega, w_tip < 1e-3)."""
+    from modal_model.model import ModalBeam
+    from verification.cases import Case
+    from verification.frc_hb import frequency_response_hb
+
+    frc = frequency_response_hb(ModalBeam(Case.paper(level=0.20), 2), n_harmonics=30)
+    assert frc.success, frc.message
+    end = frc.branch.special_points[-1]
+    scan = [sp.lam for sp in frc.trivial.special_points if sp.kind == "BP"][-1]
+    assert end.kind == "BP" and abs(end.lam - scan) < 2e-4
+    assert end.record["w_tip_max"] < 1e-3
+    assert abs(end.test_values["located"]) <= 1e-2 * max(abs(end.test_values["a"]),
+                                                         abs(end.test_values["b"]))
