@@ -8,8 +8,8 @@ t_k predicts
     z_p = z_k + ds t_k + ds^2 / 2 (t_k - t_{k-1}) / |z_k - z_{k-1}|,           # Eq. (C1)
 
 (the last term, the path's curvature kappa from the last two tangents, only with the
-"quadratic" predictor, from the second step on, and while ds |kappa| <= QUADRATIC_TURN) and corrects by Newton on the
-bordered system (Keller 1977)
+"quadratic" predictor, from the second step on, and while ds |kappa| <= QUADRATIC_TURN)
+and corrects by Newton on the bordered system (Keller 1977)
 
     R(x, lam) = 0,    t_k . (z - z_p) = 0,
 

@@ -340,8 +340,7 @@ class HarmonicBalanceProblem:
         self.odd_dofs = None if odd_dofs is None else _odd_dof_mask(odd_dofs, self.n_dof,
                                                                     self.p)
         self._kept = _symmetric_subspace(self.odd_dofs, self.basis, self.n_dof)
-        self._masks = {"kept": self._kept, "dropped": ~self._kept,
-                       "all": np.ones(self.n_full, dtype=bool)}
+        self._masks = {"kept": self._kept, "dropped": ~self._kept}
         self.n_unknowns = int(np.count_nonzero(self._kept))
         self.dof_scale = _scale_vector("dof_scale", dof_scale, self.n_dof)
         self.residual_scale = _scale_vector("residual_scale", residual_scale, self.n_dof)
@@ -413,9 +412,8 @@ class HarmonicBalanceProblem:
         """(dR/dx, dR/dlam): Eq. (HB3) in the scaled unknowns and Eq. (HB4)."""
         tau, Q, V, A = self.states(x, lam)
         entry = self._linearisation(x, lam, (tau, Q, V, A))
-        if "J0" not in entry:
-            entry["J0"] = self._matrix(entry, "kept", _HILL_TERMS["J0"], self.frequency(lam))
-        return entry["J0"], self._dR_dlam(x, lam, entry["tan"], Q, V, A)
+        J0 = self._matrix(entry, "kept", "J0", self.frequency(lam))
+        return J0, self._dR_dlam(x, lam, entry["tan"], Q, V, A)
 
     def _linearisation(self, x, lam, states=None) -> dict:
         """Time-domain tangents on the orbit and the DFT tables of their entries (and the
@@ -466,14 +464,15 @@ class HarmonicBalanceProblem:
     # --- analysis of a solution ----------------------------------------------------
     def hill_matrices(self, x: np.ndarray, lam: float) -> list:
         """Hill's problem (solvers.hill Eq. H1) in the scaled full basis, as a list of
-        (J0, J1, J2, mask) diagonal blocks: one block of the whole basis, or with
-        ``odd_dofs`` the symmetric subspace (HB5) and its complement, which the
+        (J0, J1, J2, mask) diagonal blocks: one block of the unknowns (the whole basis),
+        or with ``odd_dofs`` the symmetric subspace (HB5) and its complement, which the
         linearisation about a symmetric orbit does not couple. Both are kept:
-        perturbations that break the symmetry belong to the stability question."""
+        perturbations that break the symmetry belong to the stability question. The J0
+        block of the unknowns is the Jacobian the corrector just used."""
         entry = self._linearisation(x, lam)
         w = self.frequency(lam)
-        subspaces = ("kept", "dropped") if self.symmetric else ("all",)
-        return [tuple(self._matrix(entry, name, _HILL_TERMS[J], w) for J in ("J0", "J1", "J2"))
+        subspaces = ("kept", "dropped") if self.symmetric else ("kept",)
+        return [tuple(self._matrix(entry, name, J, w) for J in ("J0", "J1", "J2"))
                 + (self._masks[name],) for name in subspaces]
 
     def hill(self, x: np.ndarray, lam: float) -> HillResult:
@@ -563,17 +562,20 @@ class HarmonicBalanceProblem:
         return self.unknowns(self.basis.from_time(samples))
 
     # --- assembly --------------------------------------------------------------------
-    def _matrix(self, entry: dict, subspace: str, terms, w: float):
-        """The matrix sum_terms factor G[X] D^order (Eqs. HB3, H1) on the rows and
-        columns of ``subspace`` ("kept": the unknowns; "dropped": the complement of the
-        symmetric subspace HB5; "all"), scaled rows and columns, computing only the
-        Galerkin entries it holds (a quarter of them for the symmetric FE beam).
-        Sparse (CSR) for a sparse tangent pattern, else dense."""
+    def _matrix(self, entry: dict, subspace: str, name: str, w: float):
+        """Hill's matrix ``name`` (J0, J1, J2: sum of factor G[X] D^order, Eqs. HB3, H1)
+        on the rows and columns of ``subspace`` ("kept": the unknowns; "dropped": the
+        complement of the symmetric subspace HB5), scaled rows and columns, computing
+        only the Galerkin entries it holds (a quarter of them for the symmetric FE beam);
+        cached with the linearisation ``entry``. Sparse (CSR) for a sparse tangent
+        pattern, else dense."""
+        if (name, subspace) in entry:
+            return entry[(name, subspace)]
         pat = self._pattern_for(entry["tan"], subspace)
         b = self.basis
         data = np.zeros(pat["p"].size)
-        for name, order, factor in terms:
-            table = entry["tables"][name]
+        for tangent, order, factor in _HILL_TERMS[name]:
+            table = entry["tables"][tangent]
             if order == 0:
                 data += factor * b.galerkin_entries(table, pat["p"], pat["kl"])
             elif order == 1:
@@ -584,7 +586,8 @@ class HarmonicBalanceProblem:
                     table, pat["p"], pat["kl"])
         J = sp.csr_matrix((data * pat["scale"], pat["indices"], pat["indptr"]),
                           shape=(pat["size"], pat["size"]))
-        return J if entry["tan"].sparse else J.toarray()
+        entry[(name, subspace)] = J if entry["tan"].sparse else J.toarray()
+        return entry[(name, subspace)]
 
     def _pattern_for(self, tan: _Tangents, subspace: str) -> dict:
         """The entries of the Galerkin blocks in CSR order on the rows and columns of

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from solvers.provenance import provenance
 from verification.report import figures
+from verification.report.compute import FE_HB_H, refinement_row
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:0.6em 0 1.2em;font-size:0.9em}
@@ -336,7 +337,6 @@ def _agreement_frc(results, curves, agree: Agreement):
 
 def _fe_rows(results, name: str) -> list:
     """Rows of an FE refinement section with the frc_fem_0.20 branch's row merged in."""
-    from verification.report.compute import FE_HB_H, refinement_row
     d, _ = _data(results, name)
     rows = list(d["rows"]) if d else []
     fe, _ = _data(results, "frc_fem_0.20")
@@ -350,7 +350,6 @@ def _finest_fe_row(results, fe) -> dict:
     """The finest FE mesh whose branch closed (the 16-element one without the mesh
     section): the FE side of the FE-vs-modal rows."""
     closed = [r for r in _fe_rows(results, "fe_hb_elements") if r["success"]]
-    from verification.report.compute import FE_HB_H, refinement_row
     return closed[-1] if closed else refinement_row(fe, 16, FE_HB_H)
 
 
