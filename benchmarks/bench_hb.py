@@ -11,7 +11,7 @@ large-amplitude lateral state (tip rotation ~1 rad) of FEBeam at 0.20 g, in the
 half-period symmetric subspace (solvers.hb Eq. HB5, what frc uses) and once in the full
 basis for comparison: residual (AFT: irfft, batched residual, rfft), Jacobian assembly
 (batched tangents, DFT tables, the Galerkin entries the matrix holds, CSR), sparse LU
-factorisation and solve; Hill's stability (sparse shift-invert eigenvalues, one block
+factorisation (solvers.linalg, banded order) and solve; Hill's stability (sparse shift-invert eigenvalues, one block
 per subspace) on the trivial orbit inside the tongue (Omega = 3.645).
 """
 from __future__ import annotations
@@ -21,11 +21,10 @@ import logging
 import time
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from fem.model import FEBeam
 from solvers.hb import HarmonicBalanceProblem
+from solvers.linalg import factorize
 from verification.cases import Case
 
 
@@ -40,24 +39,29 @@ def best_of(f, repeat=3):
 
 
 def lateral_state(problem, beam, amplitude=0.8):
-    """Static equilibrium plus a first-harmonic rigid-like lateral rotation of the beam."""
+    """Static equilibrium plus a first-harmonic rigid-like lateral rotation of the beam
+    (the resultants of the mixed form at their static values)."""
     X = np.zeros((problem.basis.m, beam.n_dof))
     X[0] = beam.static_equilibrium()
     S = beam.mesh.S[1:]
-    X[1, 1::3] = 0.5 * amplitude * S**2
-    X[1, 2::3] = amplitude * S
-    X[4, 0::3] = -0.1 * amplitude**2 * S
+    n_q = beam.n_q
+    X[1, 1:n_q:3] = 0.5 * amplitude * S**2
+    X[1, 2:n_q:3] = amplitude * S
+    X[4, 0:n_q:3] = -0.1 * amplitude**2 * S
     return problem.unknowns(X)
 
 
-def breakdown(n_el: int, H: int, element: str, symmetric: bool = True) -> dict:
-    beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element)
+def breakdown(n_el: int, H: int, element: str, symmetric: bool = True, order: int = 1,
+              mixed: bool = True) -> dict:
+    beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element, order=order,
+                  mixed=mixed)
     problem = HarmonicBalanceProblem(beam, n_harmonics=H, p=2,
                                      odd_dofs=beam.lateral_dofs if symmetric else None)
     x, Omega = lateral_state(problem, beam), 3.7
     problem.residual(x, Omega)                 # compile / warm up
     problem.jacobian(x, Omega)
-    out = {"n_el": n_el, "H": H, "n": problem.n_unknowns, "N": problem.basis.N,
+    out = {"n_el": n_el, "p": order, "form": "mixed" if mixed else "displ.", "H": H,
+           "n": problem.n_unknowns, "N": problem.basis.N,
            "basis": "symmetric" if symmetric else "full"}
     out["residual"], _ = best_of(lambda: problem.residual(x, Omega))
 
@@ -67,9 +71,8 @@ def breakdown(n_el: int, H: int, element: str, symmetric: bool = True) -> dict:
 
     out["jacobian"], J = best_of(fresh_jacobian)
     out["nnz"] = J.nnz
-    A = sp.csc_matrix(J)
-    out["lu"], lu = best_of(lambda: spla.splu(A))
-    out["solve"], _ = best_of(lambda: lu.solve(np.ones(A.shape[0])))
+    out["lu"], solve = best_of(lambda: factorize(J))
+    out["solve"], _ = best_of(lambda: solve(np.ones(J.shape[0])))
     X0 = np.zeros((problem.basis.m, beam.n_dof))
     X0[0] = beam.static_equilibrium()
     trivial = problem.solve(problem.unknowns(X0), 3.645)       # inside the tongue
@@ -84,10 +87,11 @@ def breakdown(n_el: int, H: int, element: str, symmetric: bool = True) -> dict:
 
 
 def print_table(rows) -> None:
-    print(f"{'basis':>9} {'n_el':>5} {'H':>3} {'unknowns':>8} {'N':>4} {'nnz':>9} "
-          f"{'residual':>9} {'jacobian':>9} {'LU':>8} {'solve':>8} {'hill':>8}")
+    print(f"{'basis':>9} {'form':>6} {'n_el':>5} {'p':>2} {'H':>3} {'unknowns':>8} {'N':>4} "
+          f"{'nnz':>9} {'residual':>9} {'jacobian':>9} {'LU':>8} {'solve':>8} {'hill':>8}")
     for r in rows:
-        print(f"{r['basis']:>9} {r['n_el']:5d} {r['H']:3d} {r['n']:8d} {r['N']:4d} {r['nnz']:9d} "
+        print(f"{r['basis']:>9} {r['form']:>6} {r['n_el']:5d} {r['p']:2d} {r['H']:3d} "
+              f"{r['n']:8d} {r['N']:4d} {r['nnz']:9d} "
               f"{r['residual']*1e3:7.1f}ms {r['jacobian']*1e3:7.1f}ms {r['lu']*1e3:6.1f}ms "
               f"{r['solve']*1e3:6.2f}ms {r['hill']*1e3:6.0f}ms")
 

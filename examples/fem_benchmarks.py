@@ -20,7 +20,7 @@ import numpy as np
 from fem import FEBeam, natural_frequencies
 from fem.modes import frequency_convergence
 from fem.statics import critical_gravity, end_moment, tip_force
-from tests.reference.elastica import end_loaded_cantilever
+from verification.elastica import end_loaded_cantilever
 from verification.cases import Case
 
 

@@ -2,12 +2,17 @@
 
 Everything here is dimensionless (EI = 1, m = 1, L = 1) and works on plain arrays:
 
-* per-element kinematics ``_reissner_kinematics`` and ``_corotational_kinematics``
-  give three strain measures e(d), their gradient B (3, 6) and Hessians H (3, 6, 6),
-  with element DOFs ``d = (u1, w1, theta1, u2, w2, theta2)``;
-* ``_resultants`` turns them, with the element's section matrix D (3, 3) and the DOF
-  rates ``v``, into the internal force ``f_e`` (6,) and its exact derivatives
-  ``k_e = d f_e / d d`` and ``c_e = d f_e / d v`` (6, 6), for either element;
+* point kinematics ``_reissner_point`` (order-p Simo-Reissner element, at one of its p
+  Gauss points) and ``_corotational_kinematics`` give three strain measures e(d), their
+  gradient B (3, n_e) and Hessians H (3, n_e, n_e), with element DOFs
+  ``d = (u_0, w_0, theta_0, ..., u_p, w_p, theta_p)`` node by node (n_e = 3 (p + 1));
+* ``_element`` turns them, with the section matrices D (n_gp, 3, 3) (integration weights
+  included) and the DOF rates ``v``, into the element residual and its exact
+  derivatives with respect to the DOFs and their rates. In the displacement form the
+  residual is the internal force f_e = sum_g B_g^T sigma_g. In the mixed
+  (Hellinger-Reissner) form the resultants of the stiff strains (``stiff``) are unknowns
+  sigma_s of their own, appended to the element vector, and the element adds their
+  constitutive rows D_s (e_s + eta_d B_s v) - sigma_s (fem.mixed);
 * assembly kernels that scatter the element data of all elements (and of many time
   samples, for harmonic balance) into the reduced vector and into the data arrays of a
   fixed CSR pattern through a precomputed map (COO index arrays -> CSR positions).
@@ -15,7 +20,9 @@ Everything here is dimensionless (EI = 1, m = 1, L = 1) and works on plain array
 Kelvin-Voigt damping acts on the strain rates (SPEC section 2, Eq. 6): every section
 resultant is ``stiffness * (strain + eta_d * strain_rate)``. The strain rate is
 ``B(d) v``; its derivative with respect to ``d`` (the ``H[v]`` terms below) is part of
-the exact tangent.
+the exact tangent. The section matrix must not couple stiff and other strains (true of
+both elements: D is diagonal for Simo-Reissner, and the corotational axial row is
+uncoupled).
 """
 from __future__ import annotations
 
@@ -28,49 +35,62 @@ COROTATIONAL = 1
 
 # --------------------------------------------------------------------------- kinematics
 @njit(cache=True)
-def _reissner_strains(Le, d):
-    """Strains of the linear Simo-Reissner element at its single (reduced) point.
+def _reissner_strains(Nv, Nd, Le, d):
+    """Strains of the order-p Simo-Reissner element at one point with shape values Nv
+    and xi-derivatives Nd (p + 1,).
 
-    r' = (1 + u', w'), theta_m = (theta1 + theta2) / 2 (additive 2-D rotations, hence
-    objective for any angle), eps = r'.t - 1, gamma_s = r'.n, kappa = theta'.
-    eps is written as u' c + w' s - 2 sin^2(theta_m / 2) to avoid cancellation."""
-    du = (d[3] - d[0]) / Le
-    b = (d[4] - d[1]) / Le
-    theta_m = 0.5 * (d[2] + d[5])
-    c = np.cos(theta_m)
-    s = np.sin(theta_m)
-    half = np.sin(0.5 * theta_m)
+    r' = (1 + u', w'), theta interpolated (additive 2-D rotations, hence objective for any
+    angle), eps = r'.t - 1, gamma_s = r'.n, kappa = theta'. eps is written as
+    u' c + w' s - 2 sin^2(theta / 2) to avoid cancellation."""
+    du = 0.0
+    b = 0.0
+    theta = 0.0
+    kappa = 0.0
+    for i in range(Nv.shape[0]):
+        du += Nd[i] * d[3 * i]
+        b += Nd[i] * d[3 * i + 1]
+        theta += Nv[i] * d[3 * i + 2]
+        kappa += Nd[i] * d[3 * i + 2]
+    du /= Le
+    b /= Le
+    kappa /= Le
+    c = np.cos(theta)
+    s = np.sin(theta)
+    half = np.sin(0.5 * theta)
     eps = du * c + b * s - 2.0 * half * half
     gam = -(1.0 + du) * s + b * c
-    kappa = (d[5] - d[2]) / Le
     return eps, gam, kappa, c, s
 
 
 @njit(cache=True)
-def _reissner_kinematics(Le, d, e, B, H, tmp):
-    """Linear Simo-Reissner element, one-point (reduced) integration, locking-free.
+def _reissner_point(Nv, Nd, Le, d, e, B, H, tmp):
+    """Simo-Reissner element of order p at one Gauss point: e, B, H.
 
-    e = (eps, gamma_s, kappa); with a = 1 + u', b = w' and theta_m:
-    B_eps = c a_d + s b_d + gamma theta_m_d, B_gamma = -s a_d + c b_d - (1 + eps) theta_m_d,
-    B_kappa = kappa_d; H_eps = sym(theta_m_d, -s a_d + c b_d) - (1 + eps) theta_m_d^2,
-    H_gamma = -sym(theta_m_d, c a_d + s b_d) - gamma theta_m_d^2, H_kappa = 0.
-    tmp : (>= 4, 6) scratch rows."""
-    eps, gam, kappa, c, s = _reissner_strains(Le, d)
+    e = (eps, gamma_s, kappa); with a = 1 + u', b = w' and theta at the point:
+    B_eps = c a_d + s b_d + gamma theta_d, B_gamma = -s a_d + c b_d - (1 + eps) theta_d,
+    B_kappa = kappa_d; H_eps = sym(theta_d, -s a_d + c b_d) - (1 + eps) theta_d^2,
+    H_gamma = -sym(theta_d, c a_d + s b_d) - gamma theta_d^2, H_kappa = 0.
+    tmp : (>= 3, n_e) scratch rows."""
+    eps, gam, kappa, c, s = _reissner_strains(Nv, Nd, Le, d)
     e[0], e[1], e[2] = eps, gam, kappa
+    n = d.shape[0]
     g1 = tmp[0]  # -s a_d + c b_d
     g2 = tmp[1]  # c a_d + s b_d
-    dt = tmp[2]  # theta_m_d
-    tmp[:4] = 0.0
-    g1[0], g1[3], g1[1], g1[4] = s / Le, -s / Le, -c / Le, c / Le
-    g2[0], g2[3], g2[1], g2[4] = -c / Le, c / Le, -s / Le, s / Le
-    dt[2], dt[5] = 0.5, 0.5
-    for j in range(6):
+    dt = tmp[2]  # theta_d
+    tmp[:3, :n] = 0.0
+    for i in range(Nv.shape[0]):
+        nd = Nd[i] / Le
+        g1[3 * i], g1[3 * i + 1] = -s * nd, c * nd
+        g2[3 * i], g2[3 * i + 1] = c * nd, s * nd
+        dt[3 * i + 2] = Nv[i]
+    for j in range(n):
         B[0, j] = g2[j] + gam * dt[j]
         B[1, j] = g1[j] - (1.0 + eps) * dt[j]
         B[2, j] = 0.0
-    B[2, 2], B[2, 5] = -1.0 / Le, 1.0 / Le
-    for i in range(6):
-        for j in range(6):
+    for i in range(Nv.shape[0]):
+        B[2, 3 * i + 2] = Nd[i] / Le
+    for i in range(n):
+        for j in range(n):
             tt = dt[i] * dt[j]
             H[0, i, j] = dt[i] * g1[j] + g1[i] * dt[j] - (1.0 + eps) * tt
             H[1, i, j] = -(dt[i] * g2[j] + g2[i] * dt[j]) - gam * tt
@@ -127,95 +147,125 @@ def _corotational_kinematics(Le, d, e, B, H, tmp):
 
 
 @njit(cache=True)
-def _kinematics(kind, Le, d, e, B, H, tmp):
-    """Strain measures e (3,), B = de/dd (3, 6) and H = d2e/dd2 (3, 6, 6) of one element."""
+def _kinematics(kind, Nv, Nd, Le, d, e, B, H, tmp):
+    """Strain measures e (3,), B = de/dd (3, n_e) and H = d2e/dd2 (3, n_e, n_e) at one
+    integration point (shape values Nv, Nd; unused by the corotational element)."""
     if kind == REISSNER:
-        _reissner_kinematics(Le, d, e, B, H, tmp)
+        _reissner_point(Nv, Nd, Le, d, e, B, H, tmp)
     else:
         _corotational_kinematics(Le, d, e, B, H, tmp)
 
 
-# --------------------------------------------------------------------------- resultants
+# --------------------------------------------------------------------------- element
 @njit(cache=True)
-def _resultants(B, H, D, e, v, eta, f_e, k_e, c_e, tmp):
-    """Element force and exact tangents from the strain measures (any element).
+def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, r_e, k_e, c_e, e, B, H, tmp):
+    """Residual r_e and exact tangents k_e = d r_e / d(d, sigma), c_e = d r_e / d(v)
+    of one element (overwritten), summed over its n_gp integration points.
 
-    With the section matrix D (3, 3) (integration weight included) and Kelvin-Voigt
-    resultants sigma = D (e + eta B v) (Eq. 6):
-    f_e = B^T sigma, k_e = B^T D (B + eta H[v]) + sum_i sigma_i H_i, c_e = eta B^T D B,
-    H[v] the rows H_i v. Overwrites f_e, k_e, c_e; tmp : (>= 11, 6) scratch rows."""
-    Hv, DB, DBH = tmp[0:3], tmp[3:6], tmp[6:9]
-    total, sigma = tmp[9], tmp[10]
-    for i in range(3):
-        rate = 0.0
-        for j in range(6):
-            acc = 0.0
-            for l in range(6):
-                acc += H[i, j, l] * v[l]
-            Hv[i, j] = acc
-            rate += B[i, j] * v[j]
-        total[i] = e[i] + eta * rate
-    for i in range(3):
-        acc = 0.0
-        for m in range(3):
-            acc += D[i, m] * total[m]
-        sigma[i] = acc
-        for j in range(6):
-            db = 0.0
-            dbh = 0.0
-            for m in range(3):
-                db += D[i, m] * B[m, j]
-                dbh += D[i, m] * (B[m, j] + eta * Hv[m, j])
-            DB[i, j] = db
-            DBH[i, j] = dbh
-    for j in range(6):
-        acc = 0.0
+    Element vector (d (n_e,), sigma (n_gp n_s,)): sigma are the resultants of the stiff
+    strains ``stiff`` (n_s,) at each point, present in the mixed form (n_s >= 1) only.
+    Displacement form: r_e = sum_g B^T D (e + eta B v), k_e = B^T D (B + eta H[v]) +
+    sum_i sigma_i H_i, c_e = eta B^T D B. Mixed form: the stiff rows of sigma are the
+    unknowns, their force is B_s^T sigma_s (k_e: sigma_s H_s and the column B_s^T), and
+    each adds the constitutive row D_s (e_s + eta B_s v) - sigma_s with its derivatives
+    D_s (B_s + eta H_s[v]), -1 and eta D_s B_s. tmp : (>= 8, n_e) scratch rows."""
+    n = d.shape[0]
+    n_s = stiff.shape[0]
+    r_e[:] = 0.0
+    k_e[:, :] = 0.0
+    c_e[:, :] = 0.0
+    Hv, total, sigma = tmp[3:6], tmp[6], tmp[7]
+    is_stiff = np.zeros(3, dtype=np.bool_)
+    for k in range(n_s):
+        is_stiff[stiff[k]] = True
+    for g in range(D.shape[0]):
+        _kinematics(kind, Nv[g], Nd[g], Le, d, e, B, H, tmp)
         for i in range(3):
-            acc += B[i, j] * sigma[i]
-        f_e[j] = acc
-        for l in range(6):
-            k_acc = 0.0
-            c_acc = 0.0
+            rate = 0.0
+            for j in range(n):
+                acc = 0.0
+                for l in range(n):
+                    acc += H[i, j, l] * v[l]
+                Hv[i, j] = acc
+                rate += B[i, j] * v[j]
+            total[i] = e[i] + eta * rate
+        for i in range(3):
+            acc = 0.0
+            for m in range(3):
+                if not is_stiff[m]:
+                    acc += D[g, i, m] * total[m]
+            sigma[i] = acc
+        for k in range(n_s):
+            i = stiff[k]
+            row = n + g * n_s + k
+            sigma[i] = sig[g * n_s + k]
+            r_e[row] = D[g, i, i] * total[i] - sigma[i]
+            k_e[row, row] = -1.0
+            for j in range(n):
+                k_e[row, j] = D[g, i, i] * (B[i, j] + eta * Hv[i, j])
+                c_e[row, j] = eta * D[g, i, i] * B[i, j]
+                k_e[j, row] = B[i, j]
+        for j in range(n):
+            acc = 0.0
             for i in range(3):
-                k_acc += B[i, j] * DBH[i, l] + sigma[i] * H[i, j, l]
-                c_acc += B[i, j] * DB[i, l]
-            k_e[j, l] = k_acc
-            c_e[j, l] = eta * c_acc
+                acc += B[i, j] * sigma[i]
+            r_e[j] += acc
+            for l in range(n):
+                k_acc = 0.0
+                c_acc = 0.0
+                for i in range(3):
+                    k_acc += sigma[i] * H[i, j, l]
+                    if is_stiff[i]:
+                        continue
+                    for m in range(3):
+                        if not is_stiff[m]:
+                            k_acc += B[i, j] * D[g, i, m] * (B[m, l] + eta * Hv[m, l])
+                            c_acc += B[i, j] * D[g, i, m] * B[m, l]
+                k_e[j, l] += k_acc
+                c_e[j, l] += eta * c_acc
 
 
 # --------------------------------------------------------------------------- assembly
 @njit(cache=True)
 def _gather(edofs_e, x, out):
     """Element values from the reduced vector; clamped DOFs (index -1) are zero."""
-    for i in range(6):
+    for i in range(edofs_e.shape[0]):
         out[i] = x[edofs_e[i]] if edofs_e[i] >= 0 else 0.0
 
 
 @njit(cache=True)
-def _assemble(kind, Le, edofs, csr_map, D, eta, q, v, want_matrices, f, k_data, c_data):
-    """Internal force f (n_dof,) and, if want_matrices, the CSR data of dF/dq and
-    dF/dv. Le (n_el,), edofs (n_el, 6) reduced DOF or -1, csr_map (n_el, 6, 6) the CSR
-    data position of each element entry or -1, D (n_el, 3, 3) the section matrices.
-    Outputs are overwritten."""
-    f[:] = 0.0
+def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matrices,
+              r, k_data, c_data):
+    """Residual r and, if want_matrices, the CSR data of dr/dy and dr/dv of all elements.
+
+    Nv, Nd (n_gp, p + 1) shape values and xi-derivatives at the integration points;
+    Le (n_el,); edofs (n_el, n_l) global index of each element entry (its DOFs, then its
+    resultant unknowns in the mixed form) or -1 (clamped); csr_map (n_el, n_l, n_l) the
+    CSR data position of each element entry or -1; D (n_el, n_gp, 3, 3) the section
+    matrices; stiff (n_s,) the strains with resultant unknowns (empty: displacement form).
+    y, v : unknowns and their rates (rates of the resultants unused). Outputs overwritten.
+    """
+    r[:] = 0.0
     if want_matrices:
         k_data[:] = 0.0
         c_data[:] = 0.0
-    d, d_t, e, f_e = np.empty(6), np.empty(6), np.empty(3), np.empty(6)
-    B, H, tmp = np.empty((3, 6)), np.empty((3, 6, 6)), np.empty((11, 6))
-    k_e, c_e = np.empty((6, 6)), np.empty((6, 6))
+    n_l = edofs.shape[1]
+    n = n_l - D.shape[1] * stiff.shape[0]
+    yl, vl = np.empty(n_l), np.empty(n_l)
+    r_e, k_e, c_e = np.empty(n_l), np.empty((n_l, n_l)), np.empty((n_l, n_l))
+    e, B, H, tmp = np.empty(3), np.empty((3, n)), np.empty((3, n, n)), np.empty((8, n))
     for el in range(Le.shape[0]):
-        _gather(edofs[el], q, d)
-        _gather(edofs[el], v, d_t)
-        _kinematics(kind, Le[el], d, e, B, H, tmp)
-        _resultants(B, H, D[el], e, d_t, eta, f_e, k_e, c_e, tmp)
-        for i in range(6):
+        _gather(edofs[el], y, yl)
+        _gather(edofs[el], v, vl)
+        _element(kind, Nv, Nd, Le[el], D[el], stiff, eta, yl[:n], vl[:n], yl[n:],
+                 r_e, k_e, c_e, e, B, H, tmp)
+        for i in range(n_l):
             gi = edofs[el, i]
             if gi < 0:
                 continue
-            f[gi] += f_e[i]
+            r[gi] += r_e[i]
             if want_matrices:
-                for j in range(6):
+                for j in range(n_l):
                     pos = csr_map[el, i, j]
                     if pos >= 0:
                         k_data[pos] += k_e[i, j]
@@ -223,31 +273,33 @@ def _assemble(kind, Le, edofs, csr_map, D, eta, q, v, want_matrices, f, k_data, 
 
 
 @njit(cache=True)
-def _assemble_batch(kind, Le, edofs, csr_map, D, eta, Q, V, want_matrices, F, K_data, C_data):
-    """_assemble at every column of Q, V (n_dof, n_t); F (n_dof, n_t), K_data and
-    C_data (nnz, n_t) hold the internal forces and the CSR data per time sample."""
-    f = np.empty(Q.shape[0])
+def _assemble_batch(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, Y, V, want_matrices,
+                    R, K_data, C_data):
+    """_assemble at every column of Y, V (n, n_t); R (n, n_t), K_data and C_data
+    (nnz, n_t) hold the residuals and the CSR data per time sample."""
+    r = np.empty(Y.shape[0])
     k_data = np.empty(K_data.shape[0])
     c_data = np.empty(C_data.shape[0])
-    for t in range(Q.shape[1]):
-        _assemble(kind, Le, edofs, csr_map, D, eta, np.ascontiguousarray(Q[:, t]),
-                  np.ascontiguousarray(V[:, t]), want_matrices, f, k_data, c_data)
-        F[:, t] = f
+    for t in range(Y.shape[1]):
+        _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta,
+                  np.ascontiguousarray(Y[:, t]), np.ascontiguousarray(V[:, t]),
+                  want_matrices, r, k_data, c_data)
+        R[:, t] = r
         if want_matrices:
             K_data[:, t] = k_data
             C_data[:, t] = c_data
 
 
 @njit(cache=True)
-def _strain_energy(kind, Le, edofs, D, q):
-    """Sum over elements of e^T D e / 2 (the potential of f_int at eta = 0)."""
-    d, e = np.empty(6), np.empty(3)
-    B, H, tmp = np.empty((3, 6)), np.empty((3, 6, 6)), np.empty((4, 6))
-    total = 0.0
+def _strains(kind, Nv, Nd, Le, edofs, q):
+    """Strain measures at every integration point, (n_el, n_gp, 3)."""
+    n = edofs.shape[1]
+    d, e = np.empty(n), np.empty(3)
+    B, H, tmp = np.empty((3, n)), np.empty((3, n, n)), np.empty((3, n))
+    out = np.empty((Le.shape[0], Nv.shape[0], 3))
     for el in range(Le.shape[0]):
         _gather(edofs[el], q, d)
-        _kinematics(kind, Le[el], d, e, B, H, tmp)
-        for i in range(3):
-            for m in range(3):
-                total += 0.5 * e[i] * D[el, i, m] * e[m]
-    return total
+        for g in range(Nv.shape[0]):
+            _kinematics(kind, Nv[g], Nd[g], Le[el], d, e, B, H, tmp)
+            out[el, g] = e
+    return out

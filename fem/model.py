@@ -19,7 +19,7 @@ import scipy.sparse as sp
 
 from fem import _kernels
 from fem.elements import get_element
-from fem.loads import gravity_shape, mass_data, viscous_data
+from fem.loads import MASS_KINDS, gravity_shape, mass_data, viscous_data
 from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
 from fem.section import Section
 from verification.cases import Case
@@ -63,11 +63,22 @@ class FEBeam:
     ----------
     case : the frozen dimensionless case (Eq. 9); ``Case.paper()`` when None.
     n_el : number of elements, integer in [1, 4096].
-    element : "reissner" (linear Simo-Reissner, reduced integration) or
-        "corotational" (Crisfield/Battini, Euler-Bernoulli local element).
-    grading : mesh grading exponent > 0, nodes at S_i = (i / n_el)^grading.
+    element : "reissner" (Simo-Reissner of order p, p-point reduced integration) or
+        "corotational" (Crisfield/Battini, Euler-Bernoulli local element, p = 1).
+    grading : mesh grading exponent > 0, element ends at S_i = (i / n_el)^grading.
+    order : polynomial order p in [1, 10] of the Simo-Reissner element.
+    mass : "lumped" (GLL quadrature) or "consistent"; the element's default when None
+        (lumped for Simo-Reissner, consistent for the corotational element).
+    mixed : the mixed (Hellinger-Reissner) form: the resultants of the stiff strains
+        (axial and shear force for Simo-Reissner, the axial force for the corotational
+        element) at every integration point are unknowns of their own, with the
+        constitutive rows D_s (e_s + eta_d de_s/dtau) - sigma_s = 0 (no mass). Same
+        solutions in time; in harmonic balance only the retained harmonics of the
+        constitutive law are enforced instead of a penalty on all of them (README,
+        "FE harmonic balance"), and Newton keeps the stiff constraints linearised.
 
-    Unknowns: q = (u, w, theta) at nodes 1..n_el (node 0 clamped), n_dof = 3 n_el.
+    Unknowns: q = (u, w, theta) at nodes 1..n_el p (node 0 clamped), n_q = 3 n_el p, then
+    in the mixed form sigma (n_el, n_gp, n_s) element by element: n_dof = n_q + n_sigma.
 
     Examples
     --------
@@ -78,42 +89,113 @@ class FEBeam:
     """
 
     def __init__(self, case: Case | None = None, n_el: int = 16, element: str = "reissner",
-                 grading: float = 1.0) -> None:
+                 grading: float = 1.0, order: int = 1, mass: str | None = None,
+                 mixed: bool = False) -> None:
         case = Case.paper() if case is None else case
         if not isinstance(case, Case):
             raise ValueError(f"case must be a verification.cases.Case, got {type(case).__name__}")
         self.params = case
-        self.element = get_element(element)
-        self.mesh = BeamMesh(n_el=n_el, grading=grading)
+        self.element = get_element(element, order)
+        self.mesh = BeamMesh(n_el=n_el, grading=grading, order=order)
+        self.mass = self.element.default_mass if mass is None else mass
+        if self.mass not in MASS_KINDS:
+            raise ValueError(f"mass must be one of {MASS_KINDS}, got {mass!r}")
+        if not isinstance(mixed, (bool, np.bool_)):
+            raise ValueError(f"mixed must be True or False, got {mixed!r}")
+        self.mixed = bool(mixed)
         self.section = Section.from_case(case)
-        self.n_dof = self.mesh.n_dof
         self._Le = np.ascontiguousarray(self.mesh.Le)
-        self._edofs = np.ascontiguousarray(self.mesh.edofs)
-        self._pattern = CsrPattern.from_edofs(self._edofs, self.n_dof)
+        Nv, Nd = self.element.shape_tables()
+        self._Nv, self._Nd = np.ascontiguousarray(Nv), np.ascontiguousarray(Nd)
         self._D = np.ascontiguousarray(
-            [self.element.section_matrix(Le, self.section) for Le in self._Le])
-        lumped = self.element.lumped_mass
-        self._M_data = mass_data(self.mesh, self._pattern, case.J_d, case.gamma, lumped)
-        self._C_data = viscous_data(self.mesh, self._pattern, case.c_d, lumped)
+            [self.element.section_matrices(Le, self.section) for Le in self._Le])
+        self._stiff = np.array(self.element.stiff if self.mixed else (), dtype=np.int64)
+        self.n_q = self.mesh.n_dof
+        n_res = self._D.shape[1] * self._stiff.size          # resultants per element
+        self.n_sigma = self.mesh.n_el * n_res
+        self.n_dof = self.n_q + self.n_sigma
+        sigma_dofs = self.n_q + np.arange(self.n_sigma).reshape(self.mesh.n_el, n_res)
+        # D_s of every resultant unknown, in their order (element, point, strain)
+        self._resultant_stiffness = self._D[:, :, self._stiff, self._stiff].ravel()
+        self._edofs = np.ascontiguousarray(np.hstack([self.mesh.edofs, sigma_dofs]))
+        self._pattern = CsrPattern.from_edofs(self._edofs, self.n_dof)
+        self._M_data = mass_data(self.mesh, self._pattern, case.J_d, case.gamma, self.mass)
+        self._C_data = viscous_data(self.mesh, self._pattern, case.c_d, self.mass)
         self._M = self._csr(self._M_data.copy())
         self._M.data.flags.writeable = False  # shared by every jacobians() call
         self._C = self._csr(self._C_data)
-        self._g = gravity_shape(self.mesh, case.gamma)
+        self._g = np.concatenate([gravity_shape(self.mesh, case.gamma), np.zeros(self.n_sigma)])
 
     # --- construction ---------------------------------------------------------------
+    def _like(self, case: Case, n_el: int) -> "FEBeam":
+        return FEBeam(case, n_el=n_el, element=self.element.name, grading=self.mesh.grading,
+                      order=self.mesh.order, mass=self.mass, mixed=self.mixed)
+
+    def with_form(self, mixed: bool) -> "FEBeam":
+        """The same model in the mixed (True) or the displacement (False) form."""
+        return FEBeam(self.params, n_el=self.mesh.n_el, element=self.element.name,
+                      grading=self.mesh.grading, order=self.mesh.order, mass=self.mass,
+                      mixed=mixed)
+
+    def displacements(self, y) -> np.ndarray:
+        """The nodal DOFs q (n_q,) + time axes of the unknowns y (either form)."""
+        return np.asarray(y, dtype=float)[: self.n_q]
+
+    def symmetric_tangent(self, y):
+        """(K_s, c): the mixed-form tangent dr/dy at rest (v = 0) as a symmetric, well
+        scaled matrix K_s = C^-1 K C, C = diag(c), c = sqrt(D_s) on the resultants and 1
+        on the nodal DOFs; its eigenvectors z map back as y = c z.
+
+        The resultant rows D_s B_s dy - dsigma become sqrt(D_s) (B_s dy - dsigma /
+        sqrt(D_s)): blocks [[K_g, B_s^T sqrt(D_s)], [sqrt(D_s) B_s, -I]]. Its eigenvalues
+        are those of K, and its Schur complement is the displacement-form tangent, whose
+        own entries reach D_s / Le^2 ~ 1e10 and bury the bending eigenvalues (~1) under a
+        round-off of ~1e-6: frequencies and buckling loads solved here are reproducible
+        to ~1e-11 instead of ~1e-7 (fem.modes, fem.statics)."""
+        if not self.mixed:
+            raise ValueError("symmetric_tangent needs the mixed form (FEBeam(mixed=True))")
+        K = self.tangent_stiffness(y)
+        c = np.concatenate([np.ones(self.n_q), np.sqrt(self._resultant_stiffness)])
+        K_s = (sp.diags(1.0 / c) @ K @ sp.diags(c)).tocsr()
+        return 0.5 * (K_s + K_s.T), c
+
+    def mixed_state(self, q, v=None) -> np.ndarray:
+        """Unknowns of the mixed form at displacements q (n_q,) and rates v: q followed by
+        the resultants D_s (e_s + eta_d B_s v) that make the constitutive rows vanish."""
+        q = np.asarray(q, dtype=float)
+        if not self.mixed:
+            return q.copy()
+        v = np.zeros(self.n_q) if v is None else np.asarray(v, dtype=float)
+        pad = np.zeros(self.n_sigma)
+        r = self._assemble(np.concatenate([q, pad]), np.concatenate([v, pad]), False)[0]
+        return np.concatenate([q, r[self.n_q:]])    # rows D_s (e_s + eta_d e_s') - 0
+
     def with_params(self, **changes) -> "FEBeam":
         """A new model with the case fields ``changes`` (Omega, a_x, Gamma...) replaced."""
-        return FEBeam(self.params.replace(**changes), n_el=self.mesh.n_el,
-                      element=self.element.name, grading=self.mesh.grading)
+        return self._like(self.params.replace(**changes), self.mesh.n_el)
 
     def refined(self) -> "FEBeam":
         """The same model on a mesh with twice as many elements."""
-        return FEBeam(self.params, n_el=2 * self.mesh.n_el, element=self.element.name,
-                      grading=self.mesh.grading)
+        return self._like(self.params, 2 * self.mesh.n_el)
 
     def __repr__(self) -> str:
         return (f"FEBeam(n_el={self.mesh.n_el}, element={self.element.name!r}, "
+                f"order={self.mesh.order}, mass={self.mass!r}, mixed={self.mixed}, "
                 f"grading={self.mesh.grading}, case={self.params!r})")
+
+    @property
+    def order(self) -> int:
+        return self.mesh.order
+
+    def kernel_args(self) -> tuple:
+        """The model's fixed kernel inputs (kind, Nv, Nd, Le, D, eta_d) of fem._kernels."""
+        return (self.element.kernel_id, self._Nv, self._Nd, self._Le, self._D,
+                self.section.eta_d)
+
+    def _sigma_shear(self) -> np.ndarray:
+        """(n_sigma,) booleans: the resultants that change sign under the mirror."""
+        flips = np.array([k != 0 for k in self._stiff], dtype=bool)    # eps does not
+        return np.tile(flips, self.n_sigma // max(1, self._stiff.size))
 
     @property
     def forcing_period(self) -> float:
@@ -123,10 +205,17 @@ class FEBeam:
     def lateral_dofs(self) -> np.ndarray:
         """(n_dof,) booleans: the DOFs that change sign under the mirror w -> -w (w and
         theta; u does not), the symmetry used by solvers.hb (``odd_dofs``)."""
-        return np.arange(self.n_dof) % 3 != U
+        return np.concatenate([np.arange(self.n_q) % 3 != U, self._sigma_shear()])
+
+    @property
+    def algebraic_dofs(self) -> np.ndarray:
+        """(n_dof,) booleans: the resultant unknowns of the mixed form, whose rows are
+        D_s (e_s + eta_d B_s v) - sigma_s (solvers.hb eliminates them, Eq. HB6)."""
+        return np.arange(self.n_dof) >= self.n_q
 
     def dof(self, node: int, component: str) -> int:
-        """Reduced DOF of ``component`` in {"u", "w", "theta"} at node >= 1."""
+        """Reduced DOF of ``component`` in {"u", "w", "theta"} at node >= 1 (the tip is
+        node ``mesh.tip_node``)."""
         comps = {"u": U, "w": W, "theta": THETA}
         if component not in comps:
             raise ValueError(f"component must be one of {list(comps)}, got {component!r}")
@@ -154,9 +243,9 @@ class FEBeam:
         f = np.empty(self.n_dof)
         nnz = self._pattern.nnz if want_matrices else 0
         k_data, c_data = np.empty(nnz), np.empty(nnz)
-        _kernels._assemble(self.element.kernel_id, self._Le, self._edofs,
-                           self._pattern.element_map, self._D, self.section.eta_d,
-                           q, v, want_matrices, f, k_data, c_data)
+        _kernels._assemble(self.element.kernel_id, self._Nv, self._Nd, self._Le, self._edofs,
+                           self._pattern.element_map, self._D, self._stiff,
+                           self.section.eta_d, q, v, want_matrices, f, k_data, c_data)
         return f, k_data, c_data
 
     @property
@@ -184,10 +273,16 @@ class FEBeam:
         v = np.zeros(self.n_dof) if v is None else self._vector(v, "v")
         return self._csr(self._assemble(q, v, True)[1])
 
+    def strains(self, q) -> np.ndarray:
+        """Strain measures e at every integration point, (n_el, n_gp, 3)."""
+        return _kernels._strains(self.element.kernel_id, self._Nv, self._Nd, self._Le,
+                                 np.ascontiguousarray(self.mesh.edofs),
+                                 self.displacements(self._vector(q, "q")))
+
     def strain_energy(self, q) -> float:
-        """Elastic strain energy sum_e e^T D e / 2 at q."""
-        return float(_kernels._strain_energy(self.element.kernel_id, self._Le, self._edofs,
-                                             self._D, self._vector(q, "q")))
+        """Elastic strain energy sum_g e_g^T D_g e_g / 2 at q."""
+        e = self.strains(q)
+        return 0.5 * float(np.einsum("egi,egij,egj->", e, self._D, e))
 
     # --- MechanicalSystem -------------------------------------------------------------
     def residual(self, q, v, a, tau: float) -> np.ndarray:
@@ -229,27 +324,27 @@ class FEBeam:
         F = np.empty((self.n_dof, n_t))
         nnz = self._pattern.nnz if want_matrices else 0
         K, C = np.empty((nnz, n_t)), np.empty((nnz, n_t))
-        _kernels._assemble_batch(self.element.kernel_id, self._Le, self._edofs,
-                                 self._pattern.element_map, self._D, self.section.eta_d,
-                                 Q, V, want_matrices, F, K, C)
+        _kernels._assemble_batch(self.element.kernel_id, self._Nv, self._Nd, self._Le,
+                                 self._edofs, self._pattern.element_map, self._D,
+                                 self._stiff, self.section.eta_d, Q, V, want_matrices,
+                                 F, K, C)
         return F, K, C
 
     # --- post-processing --------------------------------------------------------------
     def _full(self, q) -> np.ndarray:
-        """Nodal (u, w, theta) of all nodes, clamp included: (n_el + 1, 3) + time axes."""
+        """Nodal (u, w, theta) of all nodes, clamp included: (n_nodes, 3) + time axes."""
         q = np.asarray(q, dtype=float)
         if q.shape[0] != self.n_dof or q.ndim > 2:
             raise ValueError(f"q must have shape ({self.n_dof},) or ({self.n_dof}, n_t), "
                              f"got {q.shape}")
-        full = np.zeros((3 * (self.mesh.n_el + 1),) + q.shape[1:])
-        full[3:] = q
-        return full.reshape((self.mesh.n_el + 1, 3) + q.shape[1:])
+        full = np.zeros((3 * self.mesh.n_nodes,) + q.shape[1:])
+        full[3:] = q[: self.n_q]
+        return full.reshape((self.mesh.n_nodes, 3) + q.shape[1:])
 
     def _element_dofs(self, q, e: int) -> np.ndarray:
-        """(6,) + time axes: the DOFs of element e."""
-        nodes = self._full(q)
-        t = self.mesh.mesh.t[:, e]
-        return np.concatenate([nodes[t[0]], nodes[t[1]]], axis=0)
+        """(3 (p + 1),) + time axes: the DOFs of element e, node by node."""
+        nodes = self._full(q)[self.mesh.element_nodes[e]]
+        return nodes.reshape((-1,) + nodes.shape[2:])
 
     def tip(self, q):
         """(u_tip, w_tip, psi_tip): shortening -u (positive), transverse w, and the
@@ -266,21 +361,22 @@ class FEBeam:
 
     def centreline(self, q, n_points: int = 101):
         """Deformed centreline (x, z) at n_points equally spaced S, relative to the clamp
-        over L; shape (n_points,) or (n_points, n_t)."""
+        over L, sampled inside the elements by their own interpolation; shape
+        (n_points,) or (n_points, n_t)."""
         if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
             raise ValueError(f"n_points must be an integer >= 2, got {n_points!r}")
-        nodes = self._full(q)
-        S_nodes = self.mesh.S
+        q = np.asarray(q, dtype=float)
+        ends = self.mesh.vertices
         S = np.linspace(0.0, 1.0, n_points)
-        owner = np.clip(np.searchsorted(S_nodes, S, side="right") - 1, 0, self.mesh.n_el - 1)
-        x = np.empty((n_points,) + nodes.shape[2:])
+        owner = np.clip(np.searchsorted(ends, S, side="right") - 1, 0, self.mesh.n_el - 1)
+        x = np.empty((n_points,) + q.shape[1:])
         z = np.empty_like(x)
         for e in np.unique(owner):
             pts = owner == e
-            xi = (S[pts] - S_nodes[e]) / self._Le[e]
+            xi = (S[pts] - ends[e]) / self._Le[e]
             dx, dz = self.element.shape(self._Le[e], self._element_dofs(q, e), xi)
-            x[pts] = S_nodes[e] + nodes[e, U] + dx
-            z[pts] = nodes[e, W] + dz
+            x[pts] = ends[e] + dx
+            z[pts] = dz
         return x, z
 
     def energy(self, q, v, tau: float = 0.0) -> float:
@@ -315,7 +411,7 @@ class FEBeam:
             raise ValueError(f"w_tip must be a finite number, got {w_tip!r}")
         q_s = self.static_equilibrium()
         _, shapes = natural_modes(self, n_modes=1, q_static=q_s)
-        phi = shapes[:, 0] * (w_tip / shapes[self.dof(self.mesh.n_el, "w"), 0])
-        held = np.arange(W, self.n_dof, 3)
+        phi = shapes[:, 0] * (w_tip / shapes[self.dof(self.mesh.tip_node, "w"), 0])
+        held = np.arange(W, self.n_q, 3)
         n_steps = max(1, int(np.ceil(abs(w_tip) / 0.1)))
         return relaxed_shape(self, q_s, phi, held, n_steps), np.zeros(self.n_dof)

@@ -16,8 +16,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 import scipy.sparse.linalg as spla
+
+#: Mixed-form systems up to this size are solved densely (:func:`_lowest_pairs`).
+DENSE_MODES_MAX = 200
 
 
 
@@ -30,22 +34,41 @@ def _check_n_modes(n_modes, n_dof: int) -> None:
 def natural_modes(beam, n_modes: int = 3, q_static=None):
     """(omega (n_modes,), shapes (n_dof, n_modes)) about q_static (the gravity-loaded
     equilibrium of ``beam`` when None; gravity follows ``beam.params.gravity``).
-    Shapes are M-normalised and sorted by frequency."""
-    _check_n_modes(n_modes, beam.n_dof)
-    q_s = beam.static_equilibrium() if q_static is None else np.asarray(q_static, dtype=float)
-    K = beam.tangent_stiffness(q_s).tocsc()
-    K = 0.5 * (K + K.T)  # symmetric at v = 0 (conservative loads); remove round-off
-    M = beam.mass_matrix.tocsc()
-    n_eig = min(n_modes + 2, beam.n_dof - 1)
-    _, vectors = spla.eigsh(K, k=n_eig, M=M, sigma=0.0, which="LM")
-    omega2 = np.array([(x @ (K @ x)) / (x @ (M @ x)) for x in vectors.T])
+    Shapes are M-normalised and sorted by frequency, in the beam's own unknowns.
+
+    Solved in the mixed form, K_s z = omega^2 M z with the symmetric, well-scaled tangent
+    of :meth:`fem.model.FEBeam.symmetric_tangent` (the resultants carry no mass): the
+    same frequencies as the displacement form, without its round-off floor (omega_1
+    reproducible to 1e-11 instead of 2e-7 at L/h = 945)."""
+    _check_n_modes(n_modes, beam.n_q)
+    mixed = beam if beam.mixed else beam.with_form(True)
+    if q_static is None:
+        y_s = mixed.static_equilibrium()
+    else:
+        q_static = np.asarray(q_static, dtype=float)
+        y_s = q_static if q_static.size == mixed.n_dof else mixed.mixed_state(q_static[:beam.n_q])
+    K, c = mixed.symmetric_tangent(y_s)
+    M = mixed.mass_matrix
+    omega2, vectors = _lowest_pairs(K, M, min(n_modes + 2, beam.n_q - 1))
     order = np.argsort(omega2)[:n_modes]
     if np.any(omega2[order] <= 0):
         raise RuntimeError(f"the equilibrium is unstable (omega^2 = {omega2[order]}): "
                            f"gravity above the buckling load?")
-    shapes = vectors[:, order]
+    shapes = c[:, None] * vectors[:, order]
     shapes /= np.sqrt(np.einsum("ik,ik->k", shapes, M @ shapes))
-    return np.sqrt(omega2[order]), shapes
+    return np.sqrt(omega2[order]), shapes if beam.mixed else shapes[:beam.n_q]
+
+
+def _lowest_pairs(K, M, k: int):
+    """The k eigenpairs of K z = omega^2 M z nearest 0, by shift-invert about 0: ARPACK,
+    or for small systems (where ARPACK cannot build its Krylov space) the dense
+    eigenvectors of K^-1 M (1 / omega^2; the massless resultants give 0)."""
+    if K.shape[0] > DENSE_MODES_MAX:
+        return spla.eigsh(K.tocsc(), k=k, M=M.tocsc(), sigma=0.0, which="LM",
+                          v0=np.ones(K.shape[0]))
+    mu, vectors = scipy.linalg.eig(scipy.linalg.solve(K.toarray(), M.toarray()))
+    top = np.argsort(-np.abs(mu))[:k]
+    return 1.0 / mu[top].real, vectors[:, top].real
 
 
 def natural_frequencies(beam, n_modes: int = 3) -> np.ndarray:

@@ -178,14 +178,14 @@ def solve_static(beam, load, lam_end: float = 1.0, q0=None, n_steps: int | None 
 def end_moment(beam, M: float, n_steps: int = 20, options: StaticOptions | None = None):
     """Cantilever under a tip moment M (EI/L units); M = 2 pi k rolls it into k circles."""
     e = np.zeros(beam.n_dof)
-    e[beam.dof(beam.mesh.n_el, "theta")] = 1.0
+    e[beam.dof(beam.mesh.tip_node, "theta")] = 1.0
     return solve_static(beam, lambda lam: lam * M * e, n_steps=n_steps, options=options)
 
 
 def tip_force(beam, P: float, n_steps: int = 10, options: StaticOptions | None = None):
     """Cantilever under a dead transverse tip force P (EI/L^2 units) along +z."""
     e = np.zeros(beam.n_dof)
-    e[beam.dof(beam.mesh.n_el, "w")] = 1.0
+    e[beam.dof(beam.mesh.tip_node, "w")] = 1.0
     return solve_static(beam, lambda lam: lam * P * e, n_steps=n_steps, options=options)
 
 
@@ -211,8 +211,16 @@ def _loaded(beam, Gamma: float):
     return loaded, loaded.tangent_stiffness(loaded.static_equilibrium()).toarray()
 
 
-def _lowest_eigenvalue(K: np.ndarray) -> float:
-    return float(scipy.linalg.eigh(K, eigvals_only=True, subset_by_index=[0, 0])[0])
+def _critical_eigenvalue(beam, Gamma: float) -> float:
+    """The eigenvalue of smallest modulus of the symmetric mixed tangent
+    (FEBeam.symmetric_tangent) at the straight equilibrium under gravity Gamma: it
+    crosses zero where the tangent becomes singular, and carries a round-off of ~1e-12
+    instead of the displacement form's ~1e-16 EA / Le (the resultant eigenvalues lie
+    below -1)."""
+    loaded = beam.with_form(True).with_params(Gamma=Gamma, gravity=True, a_x=0.0)
+    K, _ = loaded.symmetric_tangent(loaded.static_equilibrium())
+    w = scipy.linalg.eigh(K.toarray(), eigvals_only=True)
+    return float(w[np.argmin(np.abs(w))])
 
 
 def critical_gravity(beam, Gamma_probe: float = 1.0, tol: float = 1e-7,
@@ -222,8 +230,8 @@ def critical_gravity(beam, Gamma_probe: float = 1.0, tol: float = 1e-7,
     The linearised estimate solves (K_0 + Gamma K_G) x = 0 with K_G from the tangent at
     Gamma_probe; a secant iteration on the lowest eigenvalue of the exact tangent along
     the (nonlinear, extensible) straight path then refines it to ``tol`` relative. The
-    lowest eigenvalue carries the round-off of the axial terms, about 1e-16 EA / Le, which
-    limits the attainable ``tol`` to about 1e-7 at L/h = 945.
+    eigenvalue of smallest modulus of the symmetric mixed tangent (``_critical_eigenvalue``)
+    is the secant's function: its round-off (~1e-12) allows ``tol`` down to ~1e-10.
     """
     _positive("Gamma_probe", Gamma_probe)
     _, K0 = _loaded(beam, 0.0)
@@ -235,11 +243,14 @@ def critical_gravity(beam, Gamma_probe: float = 1.0, tol: float = 1e-7,
                               0, math.nan)
     Gamma_lin = -1.0 / nu
     g0, g1 = Gamma_lin * (1 - 1e-4), Gamma_lin * (1 + 1e-4)
-    s0 = _lowest_eigenvalue(_loaded(beam, g0)[1])
-    s1 = _lowest_eigenvalue(_loaded(beam, g1)[1])
+    s0 = _critical_eigenvalue(beam, g0)
+    s1 = _critical_eigenvalue(beam, g1)
     for it in range(1, max_iter + 1):
+        if s1 == s0:          # both eigenvalues at their round-off floor: nothing to gain
+            return BucklingResult(g1, Gamma_lin, True, "converged to the round-off floor "
+                                  "of the lowest eigenvalue", it, s1)
         g0, g1, s0 = g1, g1 - s1 * (g1 - g0) / (s1 - s0), s1
-        s1 = _lowest_eigenvalue(_loaded(beam, g1)[1])
+        s1 = _critical_eigenvalue(beam, g1)
         if abs(g1 - g0) <= tol * abs(g1):
             return BucklingResult(g1, Gamma_lin, True, "converged", it, s1)
     return BucklingResult(g1, Gamma_lin, False, f"secant did not converge in {max_iter} "

@@ -66,6 +66,20 @@ branch point at Omega = 3.7435 whose null vector lies entirely (1 - 1.6e-8) in t
 complementary subspace, on harmonics 6-12. Hill's stability is still computed in the full
 basis, so a perturbation that breaks the symmetry is seen as an instability.
 
+Algebraic DOFs (``system.algebraic_dofs``, optional). A system may declare DOFs y whose
+residual rows read r_y = g(q, v) - y, with y absent from g and from every mass and rate
+term: the resultants of the mixed finite-element form (fem.model, ``mixed``). Their
+harmonics stay unknowns of Newton's method (so that, as in the mixed-integration-point
+Newton of Magisano, Leonetti & Garcea 2017, the tangent carries the linearly updated
+resultants instead of D e(q) recomputed at a poor iterate), but Hill's problem, posed at a
+converged orbit, eliminates them: their rows hold no acceleration and the other rows no
+rate of y, so with S = J0_yy^{-1} (diagonal, -I for unit scales)
+
+    J0' = J0_qq - J0_qy S J0_yq,  J1' = J1_qq - J0_qy S J1_yq,  J2' = J2_qq,    # Eq. (HB6)
+
+the exact Hill problem of the other DOFs, without the infinite eigenvalues of the
+massless rows and with fewer unknowns.
+
 Structure. Each nonzero (i, j) of the time-domain tangent pattern gives a dense
 (2H + 1) x (2H + 1) block coupling the harmonics of DOFs i and j, so a sparse
 (finite-element) tangent gives a sparse Jacobian with nnz = nnz(K) (2H + 1)^2 and a
@@ -315,6 +329,10 @@ class HarmonicBalanceProblem:
         sign under the system's mirror symmetry (``lateral_dofs`` of the beam models):
         the unknowns are then restricted to the half-period symmetric subspace (HB5);
         needs p = 2.
+
+    A system with ``algebraic_dofs`` has those DOFs eliminated from Hill's problem
+    (Eq. HB6). ``stability`` (attribute, True by default): whether :meth:`record` runs
+    Hill's method; :func:`fill_stability` does it afterwards on chosen points.
     """
 
     def __init__(self, system, n_harmonics: int = 10, p: int = 2, parameter: str = "Omega",
@@ -340,11 +358,17 @@ class HarmonicBalanceProblem:
         self.odd_dofs = None if odd_dofs is None else _odd_dof_mask(odd_dofs, self.n_dof,
                                                                     self.p)
         self._kept = _symmetric_subspace(self.odd_dofs, self.basis, self.n_dof)
+        algebraic = np.repeat(_algebraic_mask(system, self.n_dof), self.basis.m)
         self._masks = {"kept": self._kept, "dropped": ~self._kept}
+        for name in ("kept", "dropped"):             # Hill's blocks (Eq. HB6)
+            self._masks[name + "_q"] = self._masks[name] & ~algebraic
+            self._masks[name + "_y"] = self._masks[name] & algebraic
+        self._algebraic = algebraic
         self.n_unknowns = int(np.count_nonzero(self._kept))
         self.dof_scale = _scale_vector("dof_scale", dof_scale, self.n_dof)
         self.residual_scale = _scale_vector("residual_scale", residual_scale, self.n_dof)
         self.hill_options = hill or HillOptions()
+        self.stability = True
         self.n_fine = max(256, 4 * N) if n_fine is None else n_fine
         _check_int("n_fine", self.n_fine, 8, 1 << 20)
         self._cache_key = None
@@ -391,6 +415,11 @@ class HarmonicBalanceProblem:
         """T = p 2 pi / Omega, the response period."""
         return 2.0 * np.pi / self.frequency(lam)
 
+    @property
+    def has_algebraic(self) -> bool:
+        """True when the system declares algebraic DOFs (Eq. HB6)."""
+        return bool(self._algebraic.any())
+
     def states(self, x: np.ndarray, lam: float, n_samples: int | None = None):
         """(tau, q, v, a) at n_samples (default N) phases of one response period."""
         X = self.coefficients(x)
@@ -412,7 +441,7 @@ class HarmonicBalanceProblem:
         """(dR/dx, dR/dlam): Eq. (HB3) in the scaled unknowns and Eq. (HB4)."""
         tau, Q, V, A = self.states(x, lam)
         entry = self._linearisation(x, lam, (tau, Q, V, A))
-        J0 = self._matrix(entry, "kept", "J0", self.frequency(lam))
+        J0 = self._block(entry, "kept", "kept", "J0", self.frequency(lam))
         return J0, self._dR_dlam(x, lam, entry["tan"], Q, V, A)
 
     def _linearisation(self, x, lam, states=None) -> dict:
@@ -440,26 +469,32 @@ class HarmonicBalanceProblem:
 
     def record(self, x: np.ndarray, lam: float) -> dict:
         """Omega, the tip maxima over the orbit, Hill's multipliers, the stability flag and
-        the harmonic-tail convergence indicator of a converged point. When Hill's method
-        fails (no resolved exponent: far too few harmonics) the point is kept with
-        stable None and the reason under ``stability``."""
+        the harmonic-tail convergence indicator of a converged point (the stability only
+        when ``stability`` is True; :func:`fill_stability` adds it to a finished branch)."""
         X = self.coefficients(x)
         system = self.system_at(lam)
         out = {"Omega": float(system.params.Omega), self.parameter: float(lam),
                "period": self.period(lam)}
         out.update(self.tip_maxima(x, lam))
-        try:
-            hill = self.hill(x, lam)
-            out.update(multipliers=hill.multipliers, exponents=hill.exponents,
-                       max_abs_multiplier=hill.max_abs_multiplier, stable=hill.stable,
-                       stability=classify(hill.multipliers, self.hill_options.stability_tol))
-        except ValueError as err:        # the point stands; only its stability is unknown
-            log.warning("Hill's method failed at %s=%.8g: %s", self.parameter, lam, err)
-            out.update(multipliers=np.empty(0, dtype=complex), exponents=np.empty(0, dtype=complex),
-                       max_abs_multiplier=math.nan, stable=None,
-                       stability=f"unknown ({err})")
+        if self.stability:
+            out.update(self.stability_record(x, lam))
         out.update(hb_tail=harmonic_tail(X), n_harmonics=self.n_harmonics, p=self.p)
         return out
+
+    def stability_record(self, x: np.ndarray, lam: float) -> dict:
+        """Hill's multipliers, exponents, largest modulus, stable flag and classification.
+        When Hill's method fails (no resolved exponent: far too few harmonics) the point
+        keeps stable None and the reason under ``stability``."""
+        try:
+            hill = self.hill(x, lam)
+        except ValueError as err:        # the point stands; only its stability is unknown
+            log.warning("Hill's method failed at %s=%.8g: %s", self.parameter, lam, err)
+            return dict(multipliers=np.empty(0, dtype=complex),
+                        exponents=np.empty(0, dtype=complex), max_abs_multiplier=math.nan,
+                        stable=None, stability=f"unknown ({err})")
+        return dict(multipliers=hill.multipliers, exponents=hill.exponents,
+                    max_abs_multiplier=hill.max_abs_multiplier, stable=hill.stable,
+                    stability=classify(hill.multipliers, self.hill_options.stability_tol))
 
     # --- analysis of a solution ----------------------------------------------------
     def hill_matrices(self, x: np.ndarray, lam: float) -> list:
@@ -472,8 +507,8 @@ class HarmonicBalanceProblem:
         entry = self._linearisation(x, lam)
         w = self.frequency(lam)
         subspaces = ("kept", "dropped") if self.symmetric else ("kept",)
-        return [tuple(self._matrix(entry, name, J, w) for J in ("J0", "J1", "J2"))
-                + (self._masks[name],) for name in subspaces]
+        return [tuple(self._hill_block(entry, name, J, w) for J in ("J0", "J1", "J2"))
+                + (self._masks[name + "_q"],) for name in subspaces]
 
     def hill(self, x: np.ndarray, lam: float) -> HillResult:
         """Floquet exponents and multipliers over the response period by Hill's method."""
@@ -562,16 +597,43 @@ class HarmonicBalanceProblem:
         return self.unknowns(self.basis.from_time(samples))
 
     # --- assembly --------------------------------------------------------------------
-    def _matrix(self, entry: dict, subspace: str, name: str, w: float):
+    def _hill_block(self, entry: dict, subspace: str, name: str, w: float):
+        """Hill's matrix ``name`` (J0, J1, J2) on the non-algebraic DOFs of ``subspace``
+        ("kept": the symmetric subspace HB5, or the whole basis; "dropped": its
+        complement), with the algebraic DOFs of the same subspace condensed out
+        (Eq. HB6). Sparse (CSR) for a sparse tangent pattern, else dense."""
+        q = subspace + "_q"
+        J = self._block(entry, q, q, name, w)
+        if not self.has_algebraic or name == "J2":
+            return J
+        key = ("condensed", name, subspace)
+        if key not in entry:
+            y = subspace + "_y"
+            S = 1.0 / self._y_diagonal(entry, y)
+            J_qy = self._block(entry, q, y, "J0", w)
+            J_yq = self._block(entry, y, q, name, w)
+            if sp.issparse(J):
+                entry[key] = (J - J_qy @ sp.diags(S) @ J_yq).tocsr()
+            else:
+                entry[key] = J - (J_qy * S) @ J_yq
+        return entry[key]
+
+    def _y_diagonal(self, entry: dict, y: str) -> np.ndarray:
+        """Diagonal of the J0 block of the algebraic DOFs of ``y`` (-residual_scale
+        dof_scale for rows g - y); the block is diagonal by the contract of Eq. (HB6),
+        and holds no rate or mass term, so it does not depend on w."""
+        J = self._block(entry, y, y, "J0", 0.0)
+        return np.asarray(J.diagonal() if sp.issparse(J) else np.diag(J)).ravel()
+
+    def _block(self, entry: dict, rows: str, cols: str, name: str, w: float):
         """Hill's matrix ``name`` (J0, J1, J2: sum of factor G[X] D^order, Eqs. HB3, H1)
-        on the rows and columns of ``subspace`` ("kept": the unknowns; "dropped": the
-        complement of the symmetric subspace HB5), scaled rows and columns, computing
-        only the Galerkin entries it holds (a quarter of them for the symmetric FE beam);
-        cached with the linearisation ``entry``. Sparse (CSR) for a sparse tangent
-        pattern, else dense."""
-        if (name, subspace) in entry:
-            return entry[(name, subspace)]
-        pat = self._pattern_for(entry["tan"], subspace)
+        on the ``rows`` and ``cols`` subspaces (keys of the masks), scaled rows and
+        columns, computing only the Galerkin entries it holds (a quarter of them for the
+        symmetric FE beam); cached with the linearisation ``entry``. Sparse (CSR) for a
+        sparse tangent pattern, else dense."""
+        if (name, rows, cols) in entry:
+            return entry[(name, rows, cols)]
+        pat = self._pattern_for(entry["tan"], rows, cols)
         b = self.basis
         data = np.zeros(pat["p"].size)
         for tangent, order, factor in _HILL_TERMS[name]:
@@ -585,39 +647,39 @@ class HarmonicBalanceProblem:
                 data += (factor * w * w) * b.d2[pat["l"]] * b.galerkin_entries(
                     table, pat["p"], pat["kl"])
         J = sp.csr_matrix((data * pat["scale"], pat["indices"], pat["indptr"]),
-                          shape=(pat["size"], pat["size"]))
-        entry[(name, subspace)] = J if entry["tan"].sparse else J.toarray()
-        return entry[(name, subspace)]
+                          shape=pat["shape"])
+        entry[(name, rows, cols)] = J if entry["tan"].sparse else J.toarray()
+        return entry[(name, rows, cols)]
 
-    def _pattern_for(self, tan: _Tangents, subspace: str) -> dict:
-        """The entries of the Galerkin blocks in CSR order on the rows and columns of
-        ``subspace``: block p, flat entry kl = k m + l (k row, l column slot), the
-        column's derivative partner, the row/column scale, and the CSR index arrays
-        (entry (k, l) of block p sits at row rows[p] m + k, column cols[p] m + l,
-        DOF-major). Cached per tangent pattern."""
+    def _pattern_for(self, tan: _Tangents, rows: str, cols: str) -> dict:
+        """The entries of the Galerkin blocks in CSR order on the ``rows`` and ``cols``
+        subspaces: block p, flat entry kl = k m + l (k row, l column slot), the column's
+        derivative partner, the row/column scale, and the CSR index arrays (entry (k, l)
+        of block p sits at row rows[p] m + k, column cols[p] m + l, DOF-major). Cached
+        per tangent pattern."""
         key = (tan.rows.tobytes(), tan.cols.tobytes())
         if key != self._pattern_key:
             self._pattern = {}
             self._pattern_key = key
-        if subspace not in self._pattern:
-            m, mask = self.basis.m, self._masks[subspace]
+        if (rows, cols) not in self._pattern:
+            m, r_mask, c_mask = self.basis.m, self._masks[rows], self._masks[cols]
             p, kl = np.divmod(np.arange(tan.rows.size * m * m), m * m)
             k, l = np.divmod(kl, m)
             R, C = tan.rows[p] * m + k, tan.cols[p] * m + l
-            keep = np.flatnonzero(mask[R] & mask[C])
-            position = np.cumsum(mask) - 1                  # full index -> subspace index
-            R, C = position[R[keep]], position[C[keep]]
+            keep = np.flatnonzero(r_mask[R] & c_mask[C])
+            R = (np.cumsum(r_mask) - 1)[R[keep]]             # full index -> subspace index
+            C = (np.cumsum(c_mask) - 1)[C[keep]]
             csr = np.lexsort((C, R))
             order, R, C = keep[csr], R[csr], C[csr]
-            size = int(mask.sum())
-            self._pattern[subspace] = {
+            n_rows = int(r_mask.sum())
+            self._pattern[(rows, cols)] = {
                 "p": p[order], "kl": kl[order], "l": l[order],
                 "kl_partner": kl[order] - l[order] + self.basis.partner[l[order]],
                 "scale": self.residual_scale[tan.rows[p[order]]] * self.dof_scale[tan.cols[p[order]]],
-                "indices": C.astype(np.int32), "size": size,
-                "indptr": np.concatenate([[0], np.cumsum(np.bincount(R, minlength=size))]
+                "indices": C.astype(np.int32), "shape": (n_rows, int(c_mask.sum())),
+                "indptr": np.concatenate([[0], np.cumsum(np.bincount(R, minlength=n_rows))]
                                          ).astype(np.int32)}
-        return self._pattern[subspace]
+        return self._pattern[(rows, cols)]
 
 
 #: The Hill matrices (solvers.hill Eq. H1; J0 is the Jacobian HB3) as sums of
@@ -625,6 +687,48 @@ class HarmonicBalanceProblem:
 _HILL_TERMS = {"J0": (("K", 0, 1.0), ("C", 1, 1.0), ("M", 2, 1.0)),
                "J1": (("C", 0, 1.0), ("M", 1, 2.0)),
                "J2": (("M", 0, 1.0),)}
+
+
+def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 4) -> int:
+    """Hill's stability on a branch continued without it (``problem.stability`` False).
+
+    Hill's method runs at every ``stride``-th point, the last one and every located
+    special point; wherever two neighbouring evaluated points differ in stability (or
+    one is unknown), at every point between them, so that each change of stability is
+    bracketed by adjacent evaluated points. A point between two evaluated neighbours of
+    the same stability takes it, marked ``stability: "bracketed (...)"`` with no
+    multipliers: a multiplier that left and re-entered the unit circle within ``stride``
+    steps would be missed (Hill's cost, ~0.2 s per point of the FE branch, is what this
+    saves). Returns the number of Hill evaluations."""
+    _check_int("stride", stride, 1, 1 << 20)
+    points = branch.points
+    done = {}
+
+    def evaluate(i):
+        if i not in done:
+            done[i] = problem.stability_record(points[i].x, points[i].lam)
+            points[i].record.update(done[i])
+        return done[i]["stable"]
+
+    marks = sorted(set(range(0, len(points), stride)) | {len(points) - 1}
+                   | {i for i, pt in enumerate(points) if pt.special})
+    for i in marks:
+        evaluate(i)
+    for a, b in zip(marks, marks[1:]):
+        if done[a]["stable"] is None or done[a]["stable"] != done[b]["stable"]:
+            for i in range(a + 1, b):
+                evaluate(i)
+            continue
+        for i in range(a + 1, b):
+            points[i].record.update(
+                multipliers=np.empty(0, dtype=complex), exponents=np.empty(0, dtype=complex),
+                max_abs_multiplier=math.nan, stable=done[a]["stable"],
+                stability=f"bracketed ({done[a]['stability']} at both neighbours)")
+    for sp_ in branch.special_points:
+        match = [i for i, pt in enumerate(points) if pt.special and pt.lam == sp_.lam]
+        sp_.record.update(done[match[0]] if match else
+                          problem.stability_record(sp_.x, sp_.lam))
+    return len(done)
 
 
 def harmonic_tail(X: np.ndarray, fraction: float = 0.1) -> float:
@@ -635,6 +739,14 @@ def harmonic_tail(X: np.ndarray, fraction: float = 0.1) -> float:
     n_top = max(1, math.ceil(fraction * H))
     total = np.linalg.norm(X[1:])
     return float(np.linalg.norm(X[1 + 2 * (H - n_top):]) / total) if total > 0 else 0.0
+
+
+def _algebraic_mask(system, n_dof: int) -> np.ndarray:
+    """(n_dof,) booleans of the system's algebraic DOFs (Eq. HB6), none by default."""
+    mask = np.asarray(getattr(system, "algebraic_dofs", np.zeros(n_dof, dtype=bool)))
+    if mask.shape != (n_dof,) or mask.dtype != bool:
+        raise ValueError(f"algebraic_dofs must be {n_dof} booleans, got {mask!r}")
+    return mask
 
 
 def _odd_dof_mask(odd_dofs, n_dof: int, p: int) -> np.ndarray:

@@ -4,14 +4,73 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
 #: Below this size a sparse system is solved densely: LAPACK on a 48 x 48 matrix costs
 #: about 40 us, SuperLU with the CSC conversion about 100 us (benchmarks/bench_fem.py).
 DENSE_SOLVE_MAX = 400
-#: Column ordering of SuperLU: on the banded harmonic-balance Jacobians (DOF-major unknowns)
-#: minimum degree on A^T + A factorises in 36 ms against 46 ms for COLAMD (16 el., H = 20).
-PERMC_SPEC = "MMD_AT_PLUS_A"
+#: A row with more entries than this many times the median is "dense" (the border of a
+#: continuation's bordered system) and is ordered last, outside the band.
+DENSE_ROW_FACTOR = 20
+
+
+def _band_ordering(A) -> np.ndarray:
+    """Symmetric reverse Cuthill-McKee ordering of the pattern of A + A^T with its dense
+    rows last. The harmonic-balance Jacobians are block-banded in the DOF-major order
+    but not quite (the mixed finite-element form numbers its resultants after the nodes),
+    and SuperLU's own orderings misjudge the saddle-point blocks of the mixed form:
+    minimum degree on A^T + A expects diagonal pivots and factorises the 4-element,
+    order-4 mixed Jacobian (H = 30) 2x slower than this banded order, COLAMD 4x (while
+    on the displacement form all three are within 20 %)."""
+    pattern = (abs(A) + abs(A.T)).tocsr()
+    degree = np.diff(pattern.indptr)
+    dense = degree > DENSE_ROW_FACTOR * max(1.0, float(np.median(degree)))
+    if not dense.any():
+        return csgraph.reverse_cuthill_mckee(pattern, symmetric_mode=True)
+    sparse_rows = np.flatnonzero(~dense)
+    inner = pattern[sparse_rows][:, sparse_rows]
+    order = sparse_rows[csgraph.reverse_cuthill_mckee(inner, symmetric_mode=True)]
+    return np.concatenate([order, np.flatnonzero(dense)])
+
+
+_ORDERINGS: dict = {}
+#: Orderings kept: a continuation alternates between a few patterns (the Jacobian, the
+#: bordered system); an ordering costs as much as a factorisation.
+ORDERING_CACHE = 8
+
+
+def _cached_ordering(A) -> np.ndarray:
+    """:func:`_band_ordering` of A, cached by its sparsity pattern (shape, nnz and the
+    CSC column pointers: a stale hit could only cost fill, never accuracy, since any
+    symmetric permutation is a valid ordering)."""
+    key = (A.shape, A.nnz, hash(A.indptr.tobytes()))
+    if key not in _ORDERINGS:
+        if len(_ORDERINGS) >= ORDERING_CACHE:
+            _ORDERINGS.pop(next(iter(_ORDERINGS)))
+        _ORDERINGS[key] = _band_ordering(A)
+    return _ORDERINGS[key]
+
+
+class _BandLU:
+    """Sparse LU (SuperLU) of P A P^T in the banded order P of :func:`_band_ordering`."""
+
+    def __init__(self, A):
+        A = sp.csc_matrix(A)
+        self.perm = _cached_ordering(A)
+        self.lu = spla.splu(A[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL")
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        x = np.empty_like(np.asarray(b, dtype=float))
+        x[self.perm] = self.lu.solve(np.asarray(b, dtype=float)[self.perm])
+        return x
+
+    def slogdet(self):
+        """(sign, log|det A|): the symmetric permutation leaves the determinant as it is."""
+        diag = self.lu.U.diagonal()
+        sign = (np.prod(np.sign(diag)) * _permutation_sign(self.lu.perm_r)
+                * _permutation_sign(self.lu.perm_c))
+        return float(sign), float(np.sum(np.log(np.abs(diag))))
 
 
 def linear_solve(A, b: np.ndarray) -> np.ndarray:
@@ -23,15 +82,14 @@ def linear_solve(A, b: np.ndarray) -> np.ndarray:
             # the warning scipy.linalg.solve would print at every step says nothing useful.
             return scipy.linalg.lu_solve(scipy.linalg.lu_factor(A.toarray(), check_finite=False),
                                          b, check_finite=False)
-        return spla.spsolve(sp.csc_matrix(A), b, permc_spec=PERMC_SPEC)
+        return _BandLU(A).solve(b)
     return scipy.linalg.solve(A, b, check_finite=False)
 
 
 def factorize(A):
     """Return a callable ``solve(b)`` for repeated solves with the same matrix."""
     if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
-        lu = spla.splu(sp.csc_matrix(A), permc_spec=PERMC_SPEC)
-        return lu.solve
+        return _BandLU(A).solve
     lu_piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
     return lambda b: scipy.linalg.lu_solve(lu_piv, b, check_finite=False)
 
@@ -39,10 +97,8 @@ def factorize(A):
 def solve_and_slogdet(A, b: np.ndarray):
     """(x, (sign, log|det A|)) of A x = b from a single LU factorisation, dense or sparse."""
     if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
-        lu = spla.splu(sp.csc_matrix(A), permc_spec=PERMC_SPEC)
-        diag = lu.U.diagonal()
-        sign = np.prod(np.sign(diag)) * _permutation_sign(lu.perm_r) * _permutation_sign(lu.perm_c)
-        return lu.solve(b), (float(sign), float(np.sum(np.log(np.abs(diag)))))
+        lu = _BandLU(A)
+        return lu.solve(b), lu.slogdet()
     lu, piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
     diag = np.diag(lu)
     swaps = np.count_nonzero(piv != np.arange(piv.size))

@@ -72,14 +72,17 @@ def test_fem_strain_energy_is_potential_of_internal_force(element):
     assert np.max(np.abs(grad - f)) < 1e-7 * np.max(np.abs(f))
 
 
-def _element_response(element, Le, d, v):
-    """Strain measures and (f_e, k_e, c_e) of one free element from the kernels."""
-    beam = FEBeam(Case.paper(), 1, element)
-    kind, D = beam.element.kernel_id, beam.element.section_matrix(Le, beam.section)
-    e, B, H, tmp = np.empty(3), np.empty((3, 6)), np.empty((3, 6, 6)), np.empty((11, 6))
-    f_e, k_e, c_e = np.empty(6), np.empty((6, 6)), np.empty((6, 6))
-    _kernels._kinematics(kind, Le, d, e, B, H, tmp)
-    _kernels._resultants(B, H, D, e, v, beam.section.eta_d, f_e, k_e, c_e, tmp)
+def _element_response(element, Le, d, v, order=1):
+    """Strain measures at the first point and f_e of one free element from the kernels."""
+    beam = FEBeam(Case.paper(), 1, element, order=order)
+    kind, Nv, Nd, _, _, eta = beam.kernel_args()
+    D = beam.element.section_matrices(Le, beam.section)
+    n = d.size
+    e, B, H, tmp = np.empty(3), np.empty((3, n)), np.empty((3, n, n)), np.empty((8, n))
+    f_e, k_e, c_e = np.empty(n), np.empty((n, n)), np.empty((n, n))
+    _kernels._element(kind, Nv, Nd, Le, D, np.empty(0, dtype=np.int64), eta, d, v,
+                      np.empty(0), f_e, k_e, c_e, e, B, H, tmp)
+    _kernels._kinematics(kind, Nv[0], Nd[0], Le, d, e, B, H, tmp)
     return e, f_e
 
 

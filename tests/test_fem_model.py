@@ -114,7 +114,7 @@ def test_fem_energy_splits_into_kinetic_strain_and_gravity(element):
     beam = FEBeam(case, 16, element)
     v = np.zeros(beam.n_dof)
     v[1::3] = beam.mesh.S[1:]
-    integral = 1 / 3 + (1 / 16**2 / 6 if beam.element.lumped_mass else 0.0)
+    integral = 1 / 3 + (1 / 16**2 / 6 if beam.mass == "lumped" else 0.0)
     assert beam.energy(np.zeros(beam.n_dof), v) == pytest.approx((integral + case.gamma) / 2,
                                                                  rel=1e-14)
     q_s = beam.static_equilibrium()

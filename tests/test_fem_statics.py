@@ -7,7 +7,7 @@ import pytest
 
 from fem import FEBeam
 from fem.statics import StaticOptions, critical_gravity, end_moment, solve_static, tip_force
-from tests.reference.elastica import end_loaded_cantilever
+from verification.elastica import end_loaded_cantilever
 from verification.cases import Case
 
 ELEMENTS = ["reissner", "corotational"]

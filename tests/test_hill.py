@@ -174,7 +174,7 @@ def test_hill_on_modal_beam_orbits_matches_the_shooting_monodromy():
                                   jac=lambda y: shooting.jacobian(y, pt.lam)[0], tol=1e-13)
         assert sol.success and np.max(np.abs(sol.x - x)) < 1e-4
         rec = shooting.record(sol.x, pt.lam)
-        hill = np.asarray(pt.record["multipliers"])
+        hill = np.asarray(problem.hill(pt.x, pt.lam).multipliers)  # the record may be bracketed
         dominant = lambda mu: mu[np.argsort(-np.abs(mu))][:2]              # noqa: E731
         assert np.max(np.abs(np.sort_complex(dominant(hill))
                              - np.sort_complex(dominant(rec["multipliers"])))) < 1e-6

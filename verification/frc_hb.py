@@ -13,7 +13,8 @@ problem holds both the trivial solution and the subharmonic (period-2) branch:
    trivial branch around it;
 3. the lateral branch is started there along the null vector (solvers.continuation
    switch_at_branch_point) and followed through its fold (hardening) back to the trivial
-   solution, where it stops at the upper branch point.
+   solution, where it stops at the upper branch point; Hill's stability is then computed
+   at every STABILITY_STRIDE-th point and wherever it changes (solvers.hb fill_stability).
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
@@ -29,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from solvers.continuation import continuation, switch_at_branch_point
-from solvers.hb import HarmonicBalanceProblem
+from solvers.hb import HarmonicBalanceProblem, fill_stability
 from solvers.hill import HillOptions
 from solvers.options import ContinuationOptions
 from verification.frc import (BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse,
@@ -49,6 +50,9 @@ TRIVIAL_HARMONICS = 6
 #: the Newton update test (newton_tol, quadratic convergence behind it). A converged
 #: 0.20 g branch takes ~110 points; max_steps = 300 bounds the runs whose H is too small
 #: to close it (H = 20 at 16 elements wanders through spurious folds, README).
+#: Hill's method at every STABILITY_STRIDE-th point of the lateral branch, and wherever the
+#: stability changes between two of them (solvers.hb fill_stability).
+STABILITY_STRIDE = 4
 LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_steps=300,
                                       newton_tol=1e-9, residual_tol=1e-6, max_newton=10,
                                       fast_newton=4, locate_tol=1e-8,
@@ -148,7 +152,14 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
                                 f"{n_harmonics}: {edge.message}", start, meta, edge)
     options = replace(options or LATERAL_OPTIONS, stop_on=("BP",), lam_min=lo,
                       lam_max=max(hi, 2.0 * omega_1 * BRANCH_OMEGA_MAX))
+    # Hill afterwards, where the stability can change, unless a test function needs the
+    # multipliers at every point
+    deferred = not {"PD", "NS"} & set(options.detect)
+    fine.stability = not deferred
     branch = switch_at_branch_point(fine, lower[0], amplitude, options, progress=progress)
+    fine.stability = True
+    if deferred:
+        meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
     closed = bool(end) and abs(end[-1].lam - bps[1].lam) < 1e-3 * bps[1].lam
     message = outcome_message(branch, closed, f"lateral branch (H={n_harmonics})",

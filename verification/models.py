@@ -16,7 +16,11 @@ class ModelSpec:
     model : "modal" or "fem".
     N : modal Galerkin modes (1 to 20).
     n_quad : quadrature nodes of the modal model (None: default).
-    elements, element, grading : finite-element mesh size, formulation and grading.
+    elements, element, grading, order : finite-element mesh size, formulation, grading
+        and polynomial order (fem.elements.reissner).
+    mixed : harmonic balance of the FE model in the mixed form (resultants of the stiff
+        strains as unknowns, fem.model.FEBeam ``mixed``); time integration and shooting
+        always use the displacement form (same solutions, fewer unknowns).
     """
 
     model: str = "modal"
@@ -25,6 +29,8 @@ class ModelSpec:
     elements: int = 16
     element: str = "reissner"
     grading: float = 1.0
+    order: int = 1
+    mixed: bool = True
 
     def __post_init__(self):
         if self.model not in MODELS:
@@ -32,12 +38,15 @@ class ModelSpec:
         if self.model == "fem" and self.element not in ELEMENTS:
             raise ValueError(f"element must be one of {ELEMENTS}, got {self.element!r}")
 
-    def build(self, case: Case):
+    def build(self, case: Case, harmonic_balance: bool = False):
+        """The model at ``case``; for ``harmonic_balance`` the FE model in its
+        harmonic-balance form (mixed unless ``mixed`` is False)."""
         if self.model == "modal":
             from modal_model.model import ModalBeam
             return ModalBeam(case, self.N, self.n_quad)
         from fem.model import FEBeam
-        return FEBeam(case, n_el=self.elements, element=self.element, grading=self.grading)
+        return FEBeam(case, n_el=self.elements, element=self.element, grading=self.grading,
+                      order=self.order, mixed=harmonic_balance and self.mixed)
 
     @property
     def default_integrator(self) -> tuple[str, float]:
@@ -50,9 +59,11 @@ class ModelSpec:
         if self.model == "modal":
             return {"model": "modal", "N": self.N, "n_quad": self.n_quad}
         return {"model": "fem", "elements": self.elements, "element": self.element,
-                "grading": self.grading}
+                "grading": self.grading, "order": self.order, "mixed": self.mixed,
+                "n_unknowns": 3 * self.elements * self.order}
 
     def label(self) -> str:
         if self.model == "modal":
             return f"modal N={self.N}"
-        return f"FE {self.element} {self.elements} el."
+        order = f" p={self.order}" if self.order != 1 else ""
+        return f"FE {self.element} {self.elements} el.{order}"

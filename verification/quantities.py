@@ -218,7 +218,7 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
     except (ImportError, AttributeError) as err:
         raise ValueError(f"frequency-response quantities need {module}.{function} ({what}): "
                          f"{err}") from None
-    model = spec.build(case)
+    model = spec.build(case, harmonic_balance=method == "hb")
     if method == "shooting":
         from solvers.options import ShootingOptions
         res = backend(model, shooting=ShootingOptions(steps_per_period=steps_per_period))

@@ -34,14 +34,27 @@ from fem.elements.base import ElementType, angle_from_section, chord
 class Corotational(ElementType):
     name = "corotational"
     kernel_id = COROTATIONAL
-    lumped_mass = False
+    default_mass = "consistent"
+    stiff = (0,)
 
-    def section_matrix(self, Le, section):
+    def __init__(self, order: int = 1):
+        if order != 1:
+            raise ValueError(f"order must be 1 for the corotational element (two nodes), "
+                             f"got {order!r}")
+
+    def points(self):
+        """One nominal point: the local element's deformations are element-wide."""
+        return np.array([0.5]), np.array([1.0])
+
+    def shape_tables(self):
+        return np.zeros((1, 2)), np.zeros((1, 2))
+
+    def section_matrices(self, Le, section):
         """Linear Euler-Bernoulli local element on (u_l, theta_bar1, theta_bar2):
         EA/L0 for the stretch, EI/L0 [[4, 2], [2, 4]] for the end rotations."""
         EI = section.EI / Le
-        return np.array([[section.EA / Le, 0.0, 0.0], [0.0, 4.0 * EI, 2.0 * EI],
-                         [0.0, 2.0 * EI, 4.0 * EI]])
+        return np.array([[[section.EA / Le, 0.0, 0.0], [0.0, 4.0 * EI, 2.0 * EI],
+                          [0.0, 2.0 * EI, 4.0 * EI]]])
 
     def tip_angle(self, Le, d):
         return np.asarray(d[5], dtype=float)
@@ -56,4 +69,4 @@ class Corotational(ElementType):
         xi = np.asarray(xi, dtype=float)
         xi = xi.reshape(xi.shape + (1,) * np.ndim(dx))
         w_l = ln * ((xi - 2 * xi**2 + xi**3) * tb1 + (xi**3 - xi**2) * tb2)
-        return xi * dx - w_l * s, xi * dz + w_l * c
+        return d[0] + xi * dx - w_l * s, d[1] + xi * dz + w_l * c

@@ -46,11 +46,16 @@ def add_model_args(p: argparse.ArgumentParser, default_model: str = "modal") -> 
     g.add_argument("--elements", type=int, default=16, help="finite elements")
     g.add_argument("--element", default="reissner", help=f"one of {', '.join(ELEMENTS)}")
     g.add_argument("--grading", type=float, default=1.0, help="mesh grading towards the clamp (1 = uniform)")
+    g.add_argument("--order", type=int, default=1,
+                   help="polynomial order of the Simo-Reissner element, 1 to 10")
+    g.add_argument("--displacement-form", dest="mixed", action="store_false",
+                   help="FE harmonic balance in the displacement form (default: mixed form)")
 
 
 def spec_from_args(args) -> ModelSpec:
     return ModelSpec(model=args.model, N=args.N, n_quad=args.n_quad, elements=args.elements,
-                     element=args.element, grading=args.grading)
+                     element=args.element, grading=args.grading, order=args.order,
+                     mixed=args.mixed)
 
 
 def add_output_args(p: argparse.ArgumentParser) -> None:

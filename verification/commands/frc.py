@@ -42,7 +42,7 @@ def compute_frc(spec, case, method: str, harmonics: int, progress=None, symmetri
     """The FrequencyResponse of ``spec`` at ``case`` by shooting or harmonic balance
     (``symmetric``: in the half-period symmetric subspace, verification.frc_hb)."""
     check_frc(spec, method, harmonics)
-    system = spec.build(case)
+    system = spec.build(case, harmonic_balance=method == "hb")
     if method == "shooting":
         from verification.frc import frequency_response
         return frequency_response(system, progress=progress)

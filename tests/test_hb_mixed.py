@@ -1,0 +1,97 @@
+"""Harmonic balance of the mixed finite-element form (fem.model ``mixed``) and the
+condensed Hill problem (solvers.hb Eq. HB6); stability filled on a finished branch."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fem.model import FEBeam
+from solvers.hb import HarmonicBalanceProblem, fill_stability
+from verification.cases import Case
+
+
+def _bent_state(problem, beam):
+    """A large lateral first-harmonic state of the mixed beam, resultants included."""
+    X = np.zeros((problem.basis.m, beam.n_dof))
+    X[0] = beam.static_equilibrium()
+    S, n_q = beam.mesh.S[1:], beam.n_q
+    X[1, 1:n_q:3], X[1, 2:n_q:3] = 0.3 * S**2, 0.9 * S
+    X[4, 0:n_q:3] = -0.05 * S
+    X[2, n_q:] = 0.05                     # some resultant harmonics
+    return problem.unknowns(X)
+
+
+@pytest.fixture(scope="module")
+def mixed_problem():
+    beam = FEBeam(Case.paper(level=0.20, slenderness=20.0), 2, order=2, mixed=True)
+    problem = HarmonicBalanceProblem(beam, n_harmonics=4, p=2, odd_dofs=beam.lateral_dofs)
+    return beam, problem, _bent_state(problem, beam)
+
+
+def test_mixed_hb_jacobian_matches_finite_differences(mixed_problem):
+    """dR/dx (nodal and resultant harmonics, symmetric subspace) and dR/dOmega against
+    central differences, 1e-7 relative (slenderness 20: EA ~ 5e3)."""
+    _, problem, x = mixed_problem
+    J, dR = problem.jacobian(x, 3.7)
+    fd = np.column_stack([(problem.residual(x + 1e-6 * e, 3.7) - problem.residual(x - 1e-6 * e, 3.7))
+                          / 2e-6 for e in np.eye(x.size)])
+    J = J.toarray()
+    assert np.max(np.abs(J - fd)) < 1e-7 * np.max(np.abs(J))
+    fd_lam = (problem.residual(x, 3.7 + 1e-6) - problem.residual(x, 3.7 - 1e-6)) / 2e-6
+    assert np.max(np.abs(dR - fd_lam)) < 1e-7 * np.max(np.abs(dR))
+
+
+@pytest.mark.parametrize("lam", [0.3, 0.2 + 1.1j, -0.7j])
+def test_condensed_hill_problem_is_the_schur_complement(mixed_problem, lam):
+    """Hill's quadratic Q(lam) = J0 + lam J1 + lam^2 J2 on the nodal DOFs (Eq. HB6) equals
+    the Schur complement of the resultants in the uncondensed Q(lam) (both subspaces),
+    to 1e-12 relative."""
+    beam, problem, x = mixed_problem
+    entry = problem._linearisation(x, 3.7)
+    w = problem.frequency(3.7)
+    for subspace, (J0, J1, J2, mask) in zip(("kept", "dropped"), problem.hill_matrices(x, 3.7)):
+        full = [problem._block(entry, subspace, subspace, name, w).toarray()
+                for name in ("J0", "J1", "J2")]
+        Q = full[0] + lam * full[1] + lam**2 * full[2]
+        is_q = problem._masks[subspace + "_q"][problem._masks[subspace]]
+        Qqq, Qqy = Q[np.ix_(is_q, is_q)], Q[np.ix_(is_q, ~is_q)]
+        Qyq, Qyy = Q[np.ix_(~is_q, is_q)], Q[np.ix_(~is_q, ~is_q)]
+        schur = Qqq - Qqy @ np.linalg.solve(Qyy, Qyq)
+        condensed = (J0 + lam * J1 + lam**2 * J2).toarray()
+        assert np.max(np.abs(condensed - schur)) < 1e-12 * np.max(np.abs(schur))
+        assert mask.sum() == is_q.sum()
+
+
+def test_fill_stability_equals_hill_at_every_point():
+    """Modal beam (N = 2, H = 12) lateral branch at 0.20 g: stability filled with stride 3
+    equals Hill at every point (each change bracketed by evaluated neighbours) with fewer
+    evaluations than points."""
+    from modal_model.model import ModalBeam
+    from verification.frc_hb import frequency_response_hb
+
+    beam = ModalBeam(Case.paper(level=0.20), 2)
+    frc = frequency_response_hb(beam, n_harmonics=12)
+    assert frc.success, frc.message
+    problem = HarmonicBalanceProblem(beam, 12, p=2, odd_dofs=beam.lateral_dofs)
+    branch = frc.branch
+    exact = [problem.stability_record(pt.x, pt.lam)["stable"] for pt in branch.points]
+    for pt in branch.points:
+        pt.record.pop("stable", None)
+    n = fill_stability(problem, branch, stride=3)
+    assert [pt.record["stable"] for pt in branch.points] == exact
+    assert n < len(branch.points) and len(set(exact)) == 2
+
+
+@pytest.mark.slow
+def test_mixed_fe_branch_closes_at_20_harmonics():
+    """16 linear elements, H = 20: the mixed form closes the 0.20 g branch with one fold
+    (the displacement form wanders through 11 spurious folds, README), with at most 4
+    Newton iterations per step."""
+    from verification.frc_hb import frequency_response_hb
+
+    frc = frequency_response_hb(FEBeam(Case.paper(level=0.20), 16, mixed=True), n_harmonics=20)
+    assert frc.success, frc.message
+    folds = [sp_ for sp_ in frc.branch.special_points if sp_.kind == "fold"]
+    assert len(folds) == 1 and folds[0].lam == pytest.approx(3.8381, abs=1e-3)
+    counters = frc.branch.counters()
+    assert counters["n_newton"] / counters["n_steps"] <= 4.0
