@@ -23,7 +23,12 @@ Applied Bifurcation Theory, Sect. 10.2):
 - fold: dlam/ds, the last component of t;
 - branch point (BP): det [[R_x, R_lam], [t^T]], which changes sign at a simple BP;
 - period doubling (PD): det(I + Phi) = prod (1 + mu_i) from the Floquet multipliers that
-  ``record`` returns under ``multipliers`` (solvers.floquet.period_doubling_test).
+  ``record`` returns under ``multipliers`` (solvers.floquet.period_doubling_test);
+- Neimark-Sacker (NS, only when asked for in ``detect``): prod_{i<j} (mu_i mu_j - 1)
+  from the same multipliers (solvers.floquet.neimark_sacker_test); a located zero whose
+  multipliers have no complex pair on the unit circle is a neutral saddle and is dropped;
+- the problem's own test functions, when it has ``test_functions(x, lam) -> dict``
+  (solvers.bifurcation_curves: the cusp coefficient of a fold curve).
 
 A sign change between two consecutive points is located by Brent's method on the
 arclength sigma in (0, ds) along the chord, every trial point corrected with the
@@ -44,7 +49,7 @@ import scipy.linalg
 import scipy.optimize
 import scipy.sparse as sp
 
-from solvers.floquet import period_doubling_test
+from solvers.floquet import neimark_sacker_test, period_doubling_test, torus_pair
 from solvers.linalg import linear_solve, solve_and_slogdet, to_dense
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint, SpecialPoint
@@ -122,6 +127,20 @@ def continuation(problem, x0, lam0: float, options: ContinuationOptions | None =
     [1.0]
     """
     return _Engine(problem, options or ContinuationOptions(), progress).run(x0, lam0, tangent)
+
+
+def correct_at(problem, x0, lam: float, options: ContinuationOptions | None = None):
+    """Newton on R(x, lam) = 0 at fixed lam from x0 with the corrector and acceptance
+    tests of :func:`continuation`; returns (x, iterations) or raises ArithmeticError
+    saying why it did not converge."""
+    engine = _Engine(problem, options or ContinuationOptions(), None)
+    e_lam = np.zeros(engine.n + 1)
+    e_lam[-1] = 1.0
+    try:
+        z, _, _, its = engine.correct(engine.to_z(x0, lam), e_lam)
+    except _CorrectorFailure as fail:
+        raise ArithmeticError(str(fail)) from fail
+    return engine.x_lam(z)[0], its
 
 
 def switch_at_period_doubling(problem, point: SpecialPoint, amplitude: float,
@@ -267,7 +286,7 @@ class _Engine:
         the PD test, which reads the multipliers) the problem's record."""
         st = _State(z, Jx, Jl, t, n_newton)
         st.bp_test = bp_test
-        if record or "PD" in self.opt.detect:
+        if record or {"PD", "NS"} & set(self.opt.detect):
             self.add_record(st)
         st.tests = self.tests(st)
         return st
@@ -285,6 +304,10 @@ class _Engine:
             out["BP"] = st.bp_test
         if "PD" in self.opt.detect and "multipliers" in st.record:
             out["PD"] = period_doubling_test(st.record["multipliers"])
+        if "NS" in self.opt.detect and "multipliers" in st.record:
+            out["NS"] = neimark_sacker_test(st.record["multipliers"])
+        if hasattr(self.problem, "test_functions"):
+            out.update(self.problem.test_functions(*self.x_lam(st.z)))
         return out
 
     # --- the run ----------------------------------------------------------------------
@@ -410,6 +433,11 @@ class _Engine:
                 found[kind] = self.locate(kind, a, b)
         found = _merge_pitchfork_vertex(found, math.sqrt(self.opt.newton_tol))
         for sigma, special, st in sorted(found.values(), key=lambda item: item[0]):
+            if special.kind == "NS" and torus_pair(special.record["multipliers"]) is None:
+                log.info("NS test zero at %s=%.10g is a neutral saddle (no complex pair on "
+                         "the unit circle): not a special point", self.problem.parameter,
+                         special.lam)
+                continue
             special.index = len(self.branch.points)
             self.branch.special_points.append(special)
             if st is not None:

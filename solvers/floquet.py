@@ -72,6 +72,29 @@ def period_doubling_test(mu: np.ndarray) -> float:
     return float(np.real(np.prod(1.0 + np.asarray(mu, dtype=complex))))
 
 
+def neimark_sacker_test(mu: np.ndarray) -> float:
+    """Re prod_{i<j} (mu_i mu_j - 1) / (1 + |mu_i mu_j|), the determinant of the
+    bialternate product Phi (.) Phi - I up to positive factors (Govaerts 2000, Sect. 4.4;
+    Kuznetsov, Sect. 10.3): real, and zero when a complex pair crosses the unit circle
+    (mu_i mu_j = |mu_i|^2 = 1) or two real multipliers have mu_i mu_j = 1 (a neutral
+    saddle, see :func:`torus_pair`). The weights keep the product of many factors finite."""
+    mu = np.asarray(mu, dtype=complex)
+    i, j = np.triu_indices(mu.size, 1)
+    products = mu[i] * mu[j]
+    return float(np.real(np.prod((products - 1.0) / (1.0 + np.abs(products)))))
+
+
+def torus_pair(mu: np.ndarray, tol: float = 1e-3):
+    """The complex multiplier (Im > 0) nearest the unit circle when it lies within tol of
+    it (a Neimark-Sacker pair), else None."""
+    mu = np.asarray(mu, dtype=complex)
+    pairs = mu[mu.imag > tol]
+    if pairs.size == 0:
+        return None
+    nearest = pairs[np.argmin(np.abs(np.abs(pairs) - 1.0))]
+    return complex(nearest) if abs(abs(nearest) - 1.0) <= tol else None
+
+
 def multiplier_distance(mu_a: np.ndarray, mu_b: np.ndarray) -> float:
     """Largest |mu_a - mu_b| over the best one-to-one pairing of two multiplier sets."""
     mu_a, mu_b = np.asarray(mu_a, dtype=complex), np.asarray(mu_b, dtype=complex)

@@ -12,8 +12,8 @@ import math
 from dataclasses import dataclass
 
 #: Kinds of special points the continuation engine knows (fold, branch point,
-#: period doubling).
-SPECIAL_KINDS = ("fold", "BP", "PD")
+#: period doubling, Neimark-Sacker).
+SPECIAL_KINDS = ("fold", "BP", "PD", "NS")
 #: Predictors of the continuation step (solvers.continuation).
 PREDICTORS = ("quadratic", "tangent")
 
@@ -111,7 +111,8 @@ class ContinuationOptions:
     x_scale, lam_scale : scales of the unknowns (a float, or a tuple of floats for
         x_scale) and of the parameter, > 0.
     detect : kinds of special points to detect and locate, a subset of
-        ("fold", "BP", "PD"); "PD" needs ``record`` to return ``multipliers``.
+        ("fold", "BP", "PD", "NS"), default ("fold", "BP", "PD"); "PD" and "NS" need
+        ``record`` to return ``multipliers``.
     stop_on : kinds that end the run once located.
     locate_tol : arclength tolerance of the Brent location of special points, > 0.
     max_locate : Brent iterations per special point.
@@ -135,7 +136,7 @@ class ContinuationOptions:
     direction: int = 1
     x_scale: float | tuple = 1.0
     lam_scale: float = 1.0
-    detect: tuple = SPECIAL_KINDS
+    detect: tuple = ("fold", "BP", "PD")
     stop_on: tuple = ()
     locate_tol: float = 1e-10
     max_locate: int = 60

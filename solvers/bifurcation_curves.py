@@ -1,0 +1,421 @@
+"""Two-parameter continuation of folds, period doublings and branch points by a
+minimally augmented (bordered) system.
+
+For R(x; lam, mu) = 0 (any AlgebraicProblem family in two case parameters, see
+:class:`TwoParameterFamily`) a codimension-1 bifurcation is a point where a matrix
+A(x; lam, mu) of size m x m is singular. With bordering vectors b, c (m,) the bordered
+systems (Govaerts, Numerical Methods for Bifurcations of Dynamical Equilibria, SIAM 2000,
+Sect. 3.3; Kuznetsov, Elements of Applied Bifurcation Theory, Sect. 10.2.2)
+
+    [[A, b], [c^T, 0]] [v; g] = [0; 1],        [[A^T, c], [b^T, 0]] [w; g] = [0; 1]    (MA1)
+
+define one scalar g(x; lam, mu) that vanishes exactly where A is singular (v and w are
+then its right and left null vectors); the curve of such points is the zero set of
+
+    F(y, lam; mu) = (R(x)[free], g) = 0,       x[free] = y, x[~free] = x_fixed,       (MA2)
+
+n_free + 1 equations in n_free + 2 unknowns, continued by pseudo-arclength
+(solvers.continuation) with (y, lam) as unknowns and mu as the parameter. Since
+c^T v = 1 and b^T w = 1, differentiating (MA1) gives
+
+    dg = -w^T (dA) v,                                                               (MA3)
+
+and the second derivatives of R this needs are central differences of the Jacobians along
+the null vector (v and w extended by zeros to the full x):
+
+    d/dx (w^T R_x v) = [R_x(x + eps v) - R_x(x - eps v)]^T w / (2 eps),
+    d/dp (w^T R_x v) = w^T [R_p(x + eps v) - R_p(x - eps v)] / (2 eps),  p = lam, mu,  (MA4)
+
+(R_xp v = d/deps R_p(x + eps v) by symmetry of mixed partials). The curve itself is the
+zero set of (MA2), evaluated with the problems' exact Jacobians: the differences (MA4)
+only enter the Newton matrix and change the convergence rate, never the points.
+After every converged point b and c are reset to w and v (normalised), so that (MA1)
+stays well conditioned (Govaerts, Sect. 4.1; BifurcationKit updates them the same way).
+
+Kinds (the matrix A and the rows kept):
+
+- ``"fold"``: A = R_x[free, free]; the folds of the one-parameter branches (saddle-nodes
+  of periodic orbits for shooting or harmonic balance problems).
+- ``"PD"``: A = R_x + 2 I for a shooting problem R = phi_T(x) - x, i.e. A = Phi + I: a
+  Floquet multiplier -1 (period doubling of the period-T orbit).
+- ``"BP"``: A = R_x[crit, crit] with crit the unknowns not in ``free``: the symmetry-breaking
+  branch point of a solution that keeps x[crit] = x_fixed[crit] (= 0) for all parameters
+  (the invariant subspace of the trivial, straight solution). There R_x is block
+  triangular, the free block is regular and the critical block singular. This is how the
+  tongue edges appear in the p = 2 problems (shooting or harmonic balance): a multiplier
+  +1 over 2T, i.e. -1 over the forcing period T.
+
+Codimension-2 points along a curve: extrema of mu (a fold of the curve in its parameter,
+located by the engine: the minimum of the tongue in a_x is the instability threshold) and,
+on fold curves, cusps, where the quadratic coefficient w^T R_xx[v, v] of the normal form
+changes sign (two fold branches meet; Kuznetsov Sect. 8.2).
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from solvers.continuation import continuation, correct_at
+from solvers.linalg import to_dense
+from solvers.options import ContinuationOptions
+from solvers.results import to_jsonable
+
+log = logging.getLogger(__name__)
+
+#: Kinds of bifurcation curves.
+CURVE_KINDS = ("fold", "PD", "BP")
+#: Relative step of the central differences (MA4) along the unit null vector: their error
+#: is ~eps^2 |R_xxxx| plus the Jacobians' noise (the shooting stage tolerance 1e-12) over
+#: eps, both far below what slows Newton.
+FD_STEP = 1e-5
+#: Problems kept per continued parameter (each keeps its own warm starts and caches).
+_PROBLEM_CACHE = 4
+
+
+class TwoParameterFamily:
+    """R(x; lam, mu) = 0 built from one-parameter AlgebraicProblems of a system.
+
+    Parameters
+    ----------
+    build : callable ``build(system, parameter) -> AlgebraicProblem`` continued in the case
+        field ``parameter`` (for example ``lambda s, p: ShootingProblem(s, 2, p)``).
+    system : MechanicalSystem whose ``params`` hold ``lam`` and ``mu``; ``with_params``
+        sets the parameter that a problem does not continue.
+    lam, mu : names of the two case fields (for example "Omega" and "a_x").
+
+    The problem continued in lam (at fixed mu) gives R, R_x and R_lam; the one continued
+    in mu (at fixed lam) gives R_mu, both with the problems' own exact derivatives.
+    """
+
+    def __init__(self, build, system, lam: str, mu: str):
+        if lam == mu:
+            raise ValueError(f"the two parameters must differ, got lam = mu = {lam!r}")
+        for name in (lam, mu):
+            if not hasattr(system.params, name):
+                raise ValueError(f"parameter must be a field of the system's params, got "
+                                 f"{name!r}")
+        self.build, self.system, self.lam, self.mu = build, system, lam, mu
+        self._problems = {lam: OrderedDict(), mu: OrderedDict()}
+        self.n_unknowns = int(self.problem(lam, getattr(system.params, mu)).n_unknowns)
+
+    def problem(self, parameter: str, other: float):
+        """The problem continued in ``parameter`` with the other parameter = ``other``."""
+        cache = self._problems[parameter]
+        key = float(other)
+        if key not in cache:
+            fixed = self.mu if parameter == self.lam else self.lam
+            cache[key] = self.build(self.system.with_params(**{fixed: key}), parameter)
+            if len(cache) > _PROBLEM_CACHE:
+                cache.popitem(last=False)
+        cache.move_to_end(key)
+        return cache[key]
+
+    def residual(self, x, lam: float, mu: float) -> np.ndarray:
+        return np.asarray(self.problem(self.lam, mu).residual(x, lam), dtype=float)
+
+    def jacobian(self, x, lam: float, mu: float, with_mu: bool = True):
+        """(R_x dense, R_lam, R_mu or None)."""
+        R_x, R_lam = self.problem(self.lam, mu).jacobian(x, lam)
+        R_mu = self.problem(self.mu, lam).jacobian(x, mu)[1] if with_mu else None
+        return to_dense(R_x), np.asarray(R_lam, dtype=float), R_mu
+
+    def record(self, x, lam: float, mu: float) -> dict:
+        return self.problem(self.lam, mu).record(x, lam)
+
+
+@dataclass
+class _Linearisation:
+    """Everything (MA1)-(MA4) give at one point (cached per point)."""
+
+    F: np.ndarray
+    J: np.ndarray
+    J_mu: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    cusp: float
+
+
+class SingularityCurve:
+    """The minimally augmented system (MA2) as an AlgebraicProblem for the engine.
+
+    Parameters
+    ----------
+    family : TwoParameterFamily.
+    kind : "fold", "PD" or "BP" (module docstring).
+    free : (n,) booleans or indices of the unknowns that vary along the curve (default all);
+        the others stay at ``x_fixed``. "BP" needs a proper subset (the invariant subspace
+        of the trivial solution), possibly empty.
+    x_fixed : (n,) values of the unknowns outside ``free`` (default zeros).
+    fd_step : relative step eps of (MA4).
+
+    Unknowns are (x[free], lam), the parameter is mu; ``record`` adds lam, mu, g, the null
+    vector and (fold) the cusp coefficient to the family's record. Call
+    :meth:`init_borders` at the start point (done by :func:`continue_curve`).
+    """
+
+    def __init__(self, family: TwoParameterFamily, kind: str = "fold", free=None,
+                 x_fixed=None, fd_step: float = FD_STEP):
+        if kind not in CURVE_KINDS:
+            raise ValueError(f"kind must be one of {CURVE_KINDS}, got {kind!r}")
+        n = family.n_unknowns
+        self.family, self.kind, self.n = family, kind, n
+        self.free = _mask("free", free, n, default=True)
+        self.crit = {"fold": self.free, "PD": np.ones(n, bool), "BP": ~self.free}[kind]
+        if not self.crit.any():
+            raise ValueError("the BP kind needs free to leave out the unknowns of the "
+                             "symmetry-breaking block (free must not be all unknowns)")
+        self.x_fixed = np.zeros(n) if x_fixed is None else np.asarray(x_fixed, float).copy()
+        if self.x_fixed.shape != (n,):
+            raise ValueError(f"x_fixed must have shape ({n},), got {self.x_fixed.shape}")
+        if not 0.0 < fd_step <= 1e-2:
+            raise ValueError(f"fd_step must lie in (0, 1e-2], got {fd_step!r}")
+        self.fd_step = fd_step
+        self.shift = 2.0 if kind == "PD" else 0.0
+        self.n_free = int(np.count_nonzero(self.free))
+        self.n_unknowns = self.n_free + 1
+        self.parameter = family.mu
+        self.b = self.c = None
+        self._cache_key = None
+        self._cache = None
+
+    # --- coordinates ------------------------------------------------------------------
+    def full_x(self, X) -> np.ndarray:
+        """The family's unknowns x from the curve's unknowns X = (x[free], lam)."""
+        x = self.x_fixed.copy()
+        x[self.free] = np.asarray(X, dtype=float)[:-1]
+        return x
+
+    def unknowns(self, x, lam: float) -> np.ndarray:
+        return np.append(np.asarray(x, dtype=float)[self.free], float(lam))
+
+    def matrix(self, R_x: np.ndarray) -> np.ndarray:
+        """A of (MA1): the critical block of R_x, plus 2 I for a PD."""
+        return R_x[np.ix_(self.crit, self.crit)] + self.shift * np.eye(int(self.crit.sum()))
+
+    # --- bordering vectors ------------------------------------------------------------
+    def init_borders(self, X, mu: float) -> None:
+        """b, c from the singular vectors of the smallest singular value of A at (X, mu)."""
+        R_x = self.family.jacobian(self.full_x(X), X[-1], mu, with_mu=False)[0]
+        U, _, Vt = scipy.linalg.svd(self.matrix(R_x))
+        self.b, self.c = U[:, -1].copy(), Vt[-1].copy()
+        self._cache_key = None
+
+    def update_borders(self, X, mu: float) -> None:
+        """b, c <- w / |w|, v / |v| at a converged point (orientation kept)."""
+        lin = self._linearise(X, mu)
+        self.b, self.c = lin.w / np.linalg.norm(lin.w), lin.v / np.linalg.norm(lin.v)
+        self._cache_key = None
+
+    def null_vectors(self, A: np.ndarray):
+        """(v, w, g) of (MA1) from one LU factorisation."""
+        m = A.shape[0]
+        M = np.zeros((m + 1, m + 1))
+        M[:m, :m], M[:m, m], M[m, :m] = A, self.b, self.c
+        lu = scipy.linalg.lu_factor(M, check_finite=False)
+        e = np.zeros(m + 1)
+        e[-1] = 1.0
+        vg = scipy.linalg.lu_solve(lu, e, check_finite=False)
+        wg = scipy.linalg.lu_solve(lu, e, trans=1, check_finite=False)
+        return vg[:m], wg[:m], float(vg[m])
+
+    # --- AlgebraicProblem -------------------------------------------------------------
+    def residual(self, X, mu: float) -> np.ndarray:
+        x, lam = self.full_x(X), float(X[-1])
+        R_x = self.family.jacobian(x, lam, mu, with_mu=False)[0]
+        R = self.family.residual(x, lam, mu)
+        return np.append(R[self.free], self.null_vectors(self.matrix(R_x))[2])
+
+    def jacobian(self, X, mu: float):
+        lin = self._linearise(X, mu)
+        return lin.J, lin.J_mu
+
+    def record(self, X, mu: float) -> dict:
+        x, lam = self.full_x(X), float(X[-1])
+        lin = self._linearise(X, mu)
+        out = dict(self.family.record(x, lam, mu))
+        out.update({self.family.lam: lam, self.family.mu: float(mu), "g": float(lin.F[-1]),
+                    "null_vector": lin.v / np.linalg.norm(lin.v)})
+        if self.kind == "fold":
+            out["cusp_test"] = lin.cusp
+        return out
+
+    def test_functions(self, X, mu: float) -> dict:
+        """The cusp coefficient w^T R_xx[v, v] / (|v|^2 |w|) of a fold curve (its sign
+        change is located by the engine like its own test functions)."""
+        return {"cusp": self._linearise(X, mu).cusp} if self.kind == "fold" else {}
+
+    def _linearise(self, X, mu: float) -> _Linearisation:
+        X = np.asarray(X, dtype=float)
+        key = (X.tobytes(), float(mu), None if self.b is None else self.b.tobytes())
+        if self._cache_key == key:
+            return self._cache
+        if self.b is None:
+            raise RuntimeError("call init_borders before evaluating the curve")
+        x, lam = self.full_x(X), float(X[-1])
+        fam = self.family
+        R_x, R_lam, R_mu = fam.jacobian(x, lam, mu, with_mu=self.n_free > 0)
+        R = fam.residual(x, lam, mu)
+        v, w, g = self.null_vectors(self.matrix(R_x))
+        V, W = np.zeros(self.n), np.zeros(self.n)
+        V[self.crit], W[self.crit] = v, w
+        eps = self.fd_step * max(1.0, float(np.max(np.abs(x)))) / np.linalg.norm(V)
+        plus = fam.jacobian(x + eps * V, lam, mu)
+        minus = fam.jacobian(x - eps * V, lam, mu)
+        grad_x = -(plus[0] - minus[0]).T @ W / (2 * eps)                         # (MA3-4)
+        g_lam = -W @ (plus[1] - minus[1]) / (2 * eps)
+        g_mu = -W @ (plus[2] - minus[2]) / (2 * eps)
+        f = self.free
+        J = np.zeros((self.n_free + 1, self.n_free + 1))
+        J[:-1, :-1] = R_x[np.ix_(f, f)]
+        J[:-1, -1] = R_lam[f]
+        J[-1, :-1] = grad_x[f]
+        J[-1, -1] = g_lam
+        J_mu = np.append(R_mu[f] if self.n_free else np.zeros(0), g_mu)
+        cusp = float(-grad_x @ V) / (float(V @ V) * float(np.linalg.norm(W)))
+        self._cache = _Linearisation(np.append(R[f], g), J, J_mu, v, w, cusp)
+        self._cache_key = key
+        return self._cache
+
+
+@dataclass
+class BifurcationCurve:
+    """Result of :func:`continue_curve`.
+
+    branches : the engine's branches (one per direction run), in the order of the curve;
+    points : converged points of the whole curve as dicts (lam, mu and the family's
+    record scalars); special_points : "minimum" / "maximum" of mu (the engine's folds of
+    the curve, classified), "cusp" (fold curves), "bound" ends are not special.
+    """
+
+    kind: str
+    lam: str
+    mu: str
+    branches: list
+    success: bool
+    message: str
+    wall_time: float
+    points: list = field(default_factory=list)
+    special_points: list = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return to_jsonable({"kind": self.kind, "lam": self.lam, "mu": self.mu,
+                            "success": self.success, "message": self.message,
+                            "wall_time": self.wall_time, "points": self.points,
+                            "special_points": self.special_points,
+                            "counters": [b.counters() for b in self.branches], **self.meta})
+
+
+def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
+                   options: ContinuationOptions | None = None, directions=(1, -1),
+                   progress=None) -> BifurcationCurve:
+    """Follow the bifurcation curve of ``curve`` through a guess (x0, lam0) at mu0.
+
+    Parameters
+    ----------
+    curve : SingularityCurve.
+    x0, lam0 : guess of the family's unknowns and of lam near the curve at mu = mu0
+        (for example a fold located on a one-parameter branch); corrected at fixed mu0.
+    options : ContinuationOptions of the curve (its lam_min / lam_max bound mu); "fold"
+        in ``detect`` locates the extrema of mu, and the cusp test of fold curves is
+        always located.
+    directions : the runs from the start, +1 (mu increasing first) and/or -1; the points
+        of a -1 run come first, reversed, so ``points`` follows the curve.
+    progress : optional callable(BranchPoint).
+    """
+    start = time.perf_counter()
+    options = options or ContinuationOptions()
+    X = curve.unknowns(x0, lam0)
+    curve.init_borders(X, mu0)
+    X0, _ = correct_at(curve, X, mu0, options)
+    curve.init_borders(X0, mu0)
+    borders = (curve.b.copy(), curve.c.copy())
+    detect = ("fold",) if "fold" in options.detect else ()   # the family's PD/BP tests
+
+    def step_done(point):
+        curve.update_borders(point.x, point.lam)
+        if progress is not None:
+            progress(point)
+
+    runs = []
+    for direction in directions:
+        curve.b, curve.c = (v.copy() for v in borders)
+        opts = dataclasses.replace(options, direction=int(direction), detect=detect)
+        runs.append((direction, continuation(curve, X0, mu0, opts, progress=step_done)))
+    ordered = [b for d, b in runs if d < 0] + [b for d, b in runs if d > 0]
+    points, specials = [], []
+    for direction, branch in runs:
+        pts = [_point(curve, p.x, p.lam, p.record, p.special) for p in branch.points]
+        sps = [_special(curve, sp) for sp in branch.special_points]
+        if direction < 0:
+            points = pts[::-1] + points[1:] if points else pts[::-1]
+            specials = sps[::-1] + specials
+        else:
+            points = points + (pts[1:] if points else pts)
+            specials = specials + sps
+    success = all(b.success for _, b in runs)
+    message = "; ".join(f"direction {d:+d}: {b.message}" for d, b in runs)
+    log.info("%s curve: %d points, %s", curve.kind, len(points), message)
+    return BifurcationCurve(curve.kind, curve.family.lam, curve.family.mu, ordered, success,
+                            message, time.perf_counter() - start, points,
+                            [s for s in specials if s is not None])
+
+
+def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
+    out = {k: v for k, v in record.items()
+           if np.isscalar(v) and not isinstance(v, (complex, np.complexfloating))}
+    out.update({curve.family.lam: float(X[-1]), curve.family.mu: float(mu)})
+    if special:
+        out["special"] = special
+    return out
+
+
+def _special(curve: SingularityCurve, sp) -> dict | None:
+    """A located special point of the engine as a curve special point: a fold of the
+    curve in mu is a "minimum" or "maximum" of mu."""
+    kind = sp.kind
+    if kind == "fold":                # dmu/ds from - to + along the run: a minimum
+        kind = "minimum" if sp.test_values["a"] < 0 < sp.test_values["b"] else "maximum"
+    elif kind != "cusp":
+        return None
+    out = _point(curve, sp.x, sp.lam, sp.record or {})
+    out.update(kind=kind, located=sp.located, message=sp.message)
+    return out
+
+
+def _mask(name: str, value, n: int, default: bool) -> np.ndarray:
+    if value is None:
+        return np.full(n, default)
+    value = np.asarray(value)
+    if value.dtype == bool:
+        if value.shape != (n,):
+            raise ValueError(f"{name} must have shape ({n},) as booleans, got {value.shape}")
+        return value.copy()
+    mask = np.zeros(n, bool)
+    if value.size and (value.min() < 0 or value.max() >= n):
+        raise ValueError(f"{name} indices must lie in [0, {n - 1}], got {value!r}")
+    mask[value.astype(int)] = True
+    return mask
+
+
+def points_at(curve: SingularityCurve, result: BifurcationCurve, mu: float,
+              options: ContinuationOptions | None = None) -> list:
+    """The curve's points at the parameter value mu, one per crossing of mu by the
+    computed curve, each corrected at fixed mu (Newton on (MA2)) from the linear
+    interpolation of its two neighbours; a list of curve unknowns X = (x[free], lam)."""
+    out = []
+    for branch in result.branches:
+        for p, q in zip(branch.points, branch.points[1:]):
+            if (p.lam - mu) * (q.lam - mu) > 0 or p.lam == q.lam:
+                continue
+            s = (mu - p.lam) / (q.lam - p.lam)
+            X = correct_at(curve, p.x + s * (q.x - p.x), mu, options)[0]
+            if not any(np.allclose(X, Y, rtol=0, atol=1e-8) for Y in out):
+                out.append(X)
+    return out

@@ -1,0 +1,149 @@
+"""Two-parameter curves of the parametric resonance in the (Omega, a_x) plane.
+
+- The tongue: the edges of the principal instability region of the straight solution,
+  where a Floquet multiplier of the trivial orbit over the forcing period is -1. With
+  shooting (modal model) this is the PD curve of the period-1 trivial orbit
+  (solvers.bifurcation_curves kind "PD": A = Phi(T) + I, x = 0 held fixed); with harmonic
+  balance (p = 2, lateral unknowns odd harmonics of Omega / 2) it is the curve of
+  symmetry-breaking branch points of the trivial solution (kind "BP": the lateral block
+  of the p = 2 Jacobian is singular, the axial unknowns, none for the modal model, follow
+  the trivial solution). Continued in a_x, it turns at the instability threshold: the
+  minimum of a_x along the curve (the linear Floquet threshold of verification.linear).
+- The fold curve: the saddle-node of the period-2 branch (the jump-down frequency)
+  against the level, continued from the fold of one frequency-response curve
+  (verification.frc, verification.frc_hb) by the minimally augmented fold system.
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+
+import numpy as np
+
+from solvers.bifurcation_curves import (BifurcationCurve, SingularityCurve,
+                                        TwoParameterFamily, continue_curve)
+from solvers.hb import HarmonicBalanceProblem
+from solvers.options import ContinuationOptions, ShootingOptions
+from solvers.shooting import ShootingProblem
+
+log = logging.getLogger(__name__)
+
+CURVES = ("tongue", "fold")
+METHODS = ("shooting", "hb")
+#: Arclength steps of the curves: in (Omega, a_x) and the orbit's unknowns, all O(0.1-1).
+CURVE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.05, max_steps=400,
+                                    newton_tol=1e-10, residual_tol=1e-9, max_newton=10,
+                                    fast_newton=4, locate_tol=1e-10, detect=("fold",))
+
+
+def level_to_a_x(case, level: float) -> float:
+    """a_x = sqrt(2) level Gamma (SPEC section 2)."""
+    return math.sqrt(2.0) * level * case.Gamma
+
+
+def family(system, method: str, p: int, shooting: ShootingOptions | None = None,
+           n_harmonics: int = 30) -> TwoParameterFamily:
+    """The (Omega, a_x) family of period-p problems of ``system`` by shooting or harmonic
+    balance (in the half-period symmetric subspace HB5 for p = 2)."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method == "shooting":
+        from verification.frc import DEFAULT_SHOOTING
+        options = shooting or DEFAULT_SHOOTING
+
+        def build(s, parameter):
+            return ShootingProblem(s, p=p, parameter=parameter, options=options)
+    else:
+        odd = system.lateral_dofs if p == 2 else None
+
+        def build(s, parameter):
+            return HarmonicBalanceProblem(s, n_harmonics, p=p, parameter=parameter,
+                                          odd_dofs=odd)
+    return TwoParameterFamily(build, system, "Omega", "a_x")
+
+
+def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
+           options: ContinuationOptions | None = None, n_harmonics: int = 30,
+           shooting: ShootingOptions | None = None, progress=None) -> BifurcationCurve:
+    """The instability tongue of the straight solution of ``system`` over a_x_range.
+
+    Parameters
+    ----------
+    system : ModalBeam (q = 0 is the trivial solution; FEBeam needs its axial vibration,
+        not handled here).
+    a_x_range : (a_x_min, a_x_max); the curve starts on the lower edge at a_x_max and
+        goes down; past the minimum it climbs the upper edge to a_x_max. When a_x_min lies
+        above the minimum, the upper edge is continued separately from a_x_max.
+    method : "shooting" (PD curve of the period-1 orbit) or "hb" (BP curve, p = 2).
+    Omega_start : (Omega_low, Omega_high) guesses of the edges at a_x_max (default: the
+        linear Floquet edges, verification.linear.tongue_edges).
+    """
+    start = time.perf_counter()
+    lo, hi = _check_range("a_x_range", a_x_range)
+    options = dataclasses.replace(options or CURVE_OPTIONS, lam_min=lo, lam_max=hi)
+    if Omega_start is None:
+        from verification.linear import tongue_edges
+        edges = tongue_edges(system, system.params.replace(a_x=hi))
+        Omega_start = (edges.Omega_low, edges.Omega_high)
+    p = 1 if method == "shooting" else 2
+    fam = family(system, method, p, shooting, n_harmonics)
+    curve = SingularityCurve(fam, "PD" if method == "shooting" else "BP", free=[])
+    x0 = np.zeros(fam.n_unknowns)
+    result = continue_curve(curve, x0, Omega_start[0], hi, options, directions=(-1,),
+                            progress=progress)
+    last = result.branches[-1].points[-1]
+    if last.lam <= lo * (1.0 + 1e-12):            # stopped on the lower bound: no minimum
+        upper = continue_curve(curve, x0, Omega_start[1], hi, options, directions=(-1,),
+                               progress=progress)
+        result.points += upper.points[::-1]
+        result.branches += upper.branches
+        result.special_points += upper.special_points
+        result.success &= upper.success
+        result.message += f"; upper edge: {upper.message}"
+    result.wall_time = time.perf_counter() - start
+    result.meta.update(method=method, p=p, a_x_range=[lo, hi])
+    return result
+
+
+def fold_curve(system, a_x_range: tuple, method: str = "shooting", start_level=None,
+               options: ContinuationOptions | None = None, n_harmonics: int = 30,
+               shooting: ShootingOptions | None = None, progress=None) -> BifurcationCurve:
+    """The fold (saddle-node) of the period-2 branch against a_x over a_x_range.
+
+    It starts from the fold of the frequency-response curve at ``system.params.a_x``
+    (clipped into a_x_range; verification.frc or frc_hb by ``method``) and is continued
+    both ways to the ends of the range.
+    """
+    start = time.perf_counter()
+    lo, hi = _check_range("a_x_range", a_x_range)
+    a_x0 = min(max(system.params.a_x, lo), hi)
+    system = system.with_params(a_x=a_x0)
+    if method == "shooting":
+        from verification.frc import frequency_response
+        frc = frequency_response(system, shooting=shooting)
+    else:
+        from verification.frc_hb import frequency_response_hb
+        frc = frequency_response_hb(system, n_harmonics=n_harmonics)
+    folds = [sp for sp in (frc.branch.special_points if frc.branch else [])
+             if sp.kind == "fold" and sp.located]
+    if not folds:
+        raise ArithmeticError(f"no fold on the frequency-response curve at a_x={a_x0:.8g} to "
+                              f"start the fold curve from: {frc.message}")
+    fam = family(system, method, 2, shooting, n_harmonics)
+    curve = SingularityCurve(fam, "fold")
+    options = dataclasses.replace(options or CURVE_OPTIONS, lam_min=lo, lam_max=hi)
+    result = continue_curve(curve, folds[0].x, folds[0].lam, a_x0, options,
+                            directions=(1, -1), progress=progress)
+    result.wall_time = time.perf_counter() - start
+    result.meta.update(method=method, p=2, a_x_range=[lo, hi], start_a_x=a_x0,
+                       start_fold_Omega=folds[0].lam, frc_wall_time=frc.wall_time)
+    return result
+
+
+def _check_range(name: str, value) -> tuple:
+    lo, hi = (float(v) for v in value)
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
+        raise ValueError(f"{name} must satisfy 0 <= min < max, got {tuple(value)!r}")
+    return lo, hi
