@@ -74,6 +74,8 @@ CURVE_KINDS = ("fold", "PD", "BP")
 #: is ~eps^2 |R_xxxx| plus the Jacobians' noise (the shooting stage tolerance 1e-12) over
 #: eps, both far below what slows Newton.
 FD_STEP = 1e-5
+#: Differences of (MA4).
+DIFFERENCES = ("central", "forward")
 #: Problems kept per continued parameter (each keeps its own warm starts and caches).
 _PROBLEM_CACHE = 4
 
@@ -90,7 +92,9 @@ class TwoParameterFamily:
     lam, mu : names of the two case fields (for example "Omega" and "a_x").
 
     The problem continued in lam (at fixed mu) gives R, R_x and R_lam; the one continued
-    in mu (at fixed lam) gives R_mu, both with the problems' own exact derivatives.
+    in mu (at fixed lam) gives R_mu, both with the problems' own exact derivatives. A new
+    value of the fixed parameter makes a new problem, from the last one through its
+    ``with_system(system)`` when it has one (shooting: keeps the warm starts).
     """
 
     def __init__(self, build, system, lam: str, mu: str):
@@ -110,7 +114,10 @@ class TwoParameterFamily:
         key = float(other)
         if key not in cache:
             fixed = self.mu if parameter == self.lam else self.lam
-            cache[key] = self.build(self.system.with_params(**{fixed: key}), parameter)
+            system = self.system.with_params(**{fixed: key})
+            last = next(reversed(cache.values()), None)
+            cache[key] = last.with_system(system) if hasattr(last, "with_system") \
+                else self.build(system, parameter)
             if len(cache) > _PROBLEM_CACHE:
                 cache.popitem(last=False)
         cache.move_to_end(key)
@@ -153,6 +160,8 @@ class SingularityCurve:
         of the trivial solution), possibly empty.
     x_fixed : (n,) values of the unknowns outside ``free`` (default zeros).
     fd_step : relative step eps of (MA4).
+    difference : "central" (MA4), or "forward" (one Jacobian evaluation fewer per Newton
+        iteration, error O(eps) in the Newton matrix: for costly problems).
 
     Unknowns are (x[free], lam), the parameter is mu; ``record`` adds lam, mu, g, the null
     vector and (fold) the cusp coefficient to the family's record. Call
@@ -160,7 +169,7 @@ class SingularityCurve:
     """
 
     def __init__(self, family: TwoParameterFamily, kind: str = "fold", free=None,
-                 x_fixed=None, fd_step: float = FD_STEP):
+                 x_fixed=None, fd_step: float = FD_STEP, difference: str = "central"):
         if kind not in CURVE_KINDS:
             raise ValueError(f"kind must be one of {CURVE_KINDS}, got {kind!r}")
         n = family.n_unknowns
@@ -175,7 +184,9 @@ class SingularityCurve:
             raise ValueError(f"x_fixed must have shape ({n},), got {self.x_fixed.shape}")
         if not 0.0 < fd_step <= 1e-2:
             raise ValueError(f"fd_step must lie in (0, 1e-2], got {fd_step!r}")
-        self.fd_step = fd_step
+        if difference not in DIFFERENCES:
+            raise ValueError(f"difference must be one of {DIFFERENCES}, got {difference!r}")
+        self.fd_step, self.difference = fd_step, difference
         self.shift = 2.0 if kind == "PD" else 0.0
         self.n_free = int(np.count_nonzero(self.free))
         self.n_unknowns = self.n_free + 1
@@ -259,17 +270,21 @@ class SingularityCurve:
             raise RuntimeError("call init_borders before evaluating the curve")
         x, lam = self.full_x(X), float(X[-1])
         fam = self.family
-        R_x, R_lam, R_mu = fam.jacobian(x, lam, mu, with_mu=self.n_free > 0)
+        R_x, R_lam, R_mu = fam.jacobian(x, lam, mu,
+                                        with_mu=self.n_free > 0 or self.difference != "central")
         R = fam.residual(x, lam, mu)
         v, w, g = self.null_vectors(self.matrix(R_x))
         V, W = np.zeros(self.n), np.zeros(self.n)
         V[self.crit], W[self.crit] = v, w
         eps = self.fd_step * max(1.0, float(np.max(np.abs(x)))) / np.linalg.norm(V)
         plus = fam.jacobian(x + eps * V, lam, mu)
-        minus = fam.jacobian(x - eps * V, lam, mu)
-        grad_x = -(plus[0] - minus[0]).T @ W / (2 * eps)                         # (MA3-4)
-        g_lam = -W @ (plus[1] - minus[1]) / (2 * eps)
-        g_mu = -W @ (plus[2] - minus[2]) / (2 * eps)
+        if self.difference == "central":
+            minus, h = fam.jacobian(x - eps * V, lam, mu), 2.0 * eps
+        else:
+            minus, h = (R_x, R_lam, R_mu), eps
+        grad_x = -(plus[0] - minus[0]).T @ W / h                                  # (MA3-4)
+        g_lam = -W @ (plus[1] - minus[1]) / h
+        g_mu = -W @ (plus[2] - minus[2]) / h
         f = self.free
         J = np.zeros((self.n_free + 1, self.n_free + 1))
         J[:-1, :-1] = R_x[np.ix_(f, f)]
@@ -290,7 +305,7 @@ class BifurcationCurve:
     branches : the engine's branches (one per direction run), in the order of the curve;
     points : converged points of the whole curve as dicts (lam, mu and the family's
     record scalars); special_points : "minimum" / "maximum" of mu (the engine's folds of
-    the curve, classified), "cusp" (fold curves), "bound" ends are not special.
+    the curve, classified) and "cusp" (fold curves); problem : the SingularityCurve.
     """
 
     kind: str
@@ -303,6 +318,7 @@ class BifurcationCurve:
     points: list = field(default_factory=list)
     special_points: list = field(default_factory=list)
     meta: dict = field(default_factory=dict)
+    problem: SingularityCurve | None = None
 
     def to_json(self) -> dict:
         return to_jsonable({"kind": self.kind, "lam": self.lam, "mu": self.mu,
@@ -364,7 +380,7 @@ def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
     log.info("%s curve: %d points, %s", curve.kind, len(points), message)
     return BifurcationCurve(curve.kind, curve.family.lam, curve.family.mu, ordered, success,
                             message, time.perf_counter() - start, points,
-                            [s for s in specials if s is not None])
+                            [s for s in specials if s is not None], problem=curve)
 
 
 def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
@@ -404,12 +420,12 @@ def _mask(name: str, value, n: int, default: bool) -> np.ndarray:
     return mask
 
 
-def points_at(curve: SingularityCurve, result: BifurcationCurve, mu: float,
+def points_at(result: BifurcationCurve, mu: float,
               options: ContinuationOptions | None = None) -> list:
     """The curve's points at the parameter value mu, one per crossing of mu by the
     computed curve, each corrected at fixed mu (Newton on (MA2)) from the linear
     interpolation of its two neighbours; a list of curve unknowns X = (x[free], lam)."""
-    out = []
+    curve, out = result.problem, []
     for branch in result.branches:
         for p, q in zip(branch.points, branch.points[1:]):
             if (p.lam - mu) * (q.lam - mu) > 0 or p.lam == q.lam:

@@ -164,6 +164,14 @@ class ShootingProblem:
         return ShootingProblem(self.system, 2 * self.p, self.parameter, self.options,
                                self.tau0)
 
+    def with_system(self, system) -> "ShootingProblem":
+        """The same problem for another system of the same size (a second parameter
+        changed), warm-started from this one's last stages (they only seed the stage
+        Newton iterations)."""
+        other = ShootingProblem(system, self.p, self.parameter, self.options, self.tau0)
+        other._warm = self._warm
+        return other
+
     def system_at(self, lam: float):
         """The system with ``parameter = lam`` (cached)."""
         lam = float(lam)

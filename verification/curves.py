@@ -33,9 +33,14 @@ log = logging.getLogger(__name__)
 CURVES = ("tongue", "fold")
 METHODS = ("shooting", "hb")
 #: Arclength steps of the curves: in (Omega, a_x) and the orbit's unknowns, all O(0.1-1).
-CURVE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.05, max_steps=400,
+CURVE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.15, max_steps=400,
                                     newton_tol=1e-10, residual_tol=1e-9, max_newton=10,
                                     fast_newton=4, locate_tol=1e-10, detect=("fold",))
+
+#: Forward differences (MA4) on the fold curve save a third of the shooting flows; a step
+#: of 1e-6 along the unit null vector balances their truncation error against the
+#: Jacobians' noise (~1e-12 / 1e-6).
+FOLD_FD_STEP = 1e-6
 
 
 def level_to_a_x(case, level: float) -> float:
@@ -66,7 +71,8 @@ def family(system, method: str, p: int, shooting: ShootingOptions | None = None,
 
 def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
            options: ContinuationOptions | None = None, n_harmonics: int = 30,
-           shooting: ShootingOptions | None = None, progress=None) -> BifurcationCurve:
+           shooting: ShootingOptions | None = None, Omega_window=None,
+           progress=None) -> BifurcationCurve:
     """The instability tongue of the straight solution of ``system`` over a_x_range.
 
     Parameters
@@ -79,6 +85,7 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
     method : "shooting" (PD curve of the period-1 orbit) or "hb" (BP curve, p = 2).
     Omega_start : (Omega_low, Omega_high) guesses of the edges at a_x_max (default: the
         linear Floquet edges, verification.linear.tongue_edges).
+    Omega_window : optional (Omega_min, Omega_max) the start edges must lie in.
     """
     start = time.perf_counter()
     lo, hi = _check_range("a_x_range", a_x_range)
@@ -87,6 +94,11 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
         from verification.linear import tongue_edges
         edges = tongue_edges(system, system.params.replace(a_x=hi))
         Omega_start = (edges.Omega_low, edges.Omega_high)
+    if Omega_window is not None and not (Omega_window[0] <= Omega_start[0]
+                                         and Omega_start[1] <= Omega_window[1]):
+        raise ValueError(f"Omega_range {tuple(Omega_window)!r} does not contain the tongue "
+                         f"edges {Omega_start[0]:.8g}, {Omega_start[1]:.8g} at "
+                         f"a_x={hi:.8g}")
     p = 1 if method == "shooting" else 2
     fam = family(system, method, p, shooting, n_harmonics)
     curve = SingularityCurve(fam, "PD" if method == "shooting" else "BP", free=[])
@@ -107,14 +119,15 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
     return result
 
 
-def fold_curve(system, a_x_range: tuple, method: str = "shooting", start_level=None,
+def fold_curve(system, a_x_range: tuple, method: str = "shooting",
                options: ContinuationOptions | None = None, n_harmonics: int = 30,
-               shooting: ShootingOptions | None = None, progress=None) -> BifurcationCurve:
+               shooting: ShootingOptions | None = None, Omega_range=None,
+               progress=None) -> BifurcationCurve:
     """The fold (saddle-node) of the period-2 branch against a_x over a_x_range.
 
     It starts from the fold of the frequency-response curve at ``system.params.a_x``
-    (clipped into a_x_range; verification.frc or frc_hb by ``method``) and is continued
-    both ways to the ends of the range.
+    (clipped into a_x_range; verification.frc or frc_hb by ``method``, with the tongue
+    search window ``Omega_range``) and is continued both ways to the ends of the range.
     """
     start = time.perf_counter()
     lo, hi = _check_range("a_x_range", a_x_range)
@@ -122,17 +135,17 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting", start_level=N
     system = system.with_params(a_x=a_x0)
     if method == "shooting":
         from verification.frc import frequency_response
-        frc = frequency_response(system, shooting=shooting)
+        frc = frequency_response(system, Omega_range, shooting=shooting)
     else:
         from verification.frc_hb import frequency_response_hb
-        frc = frequency_response_hb(system, n_harmonics=n_harmonics)
+        frc = frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range)
     folds = [sp for sp in (frc.branch.special_points if frc.branch else [])
              if sp.kind == "fold" and sp.located]
     if not folds:
         raise ArithmeticError(f"no fold on the frequency-response curve at a_x={a_x0:.8g} to "
                               f"start the fold curve from: {frc.message}")
     fam = family(system, method, 2, shooting, n_harmonics)
-    curve = SingularityCurve(fam, "fold")
+    curve = SingularityCurve(fam, "fold", difference="forward", fd_step=FOLD_FD_STEP)
     options = dataclasses.replace(options or CURVE_OPTIONS, lam_min=lo, lam_max=hi)
     result = continue_curve(curve, folds[0].x, folds[0].lam, a_x0, options,
                             directions=(1, -1), progress=progress)

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 
 from verification.cases import Case
 from verification.models import ELEMENTS, MODELS, ModelSpec
@@ -55,3 +57,47 @@ def spec_from_args(args) -> ModelSpec:
 
 def add_output_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="write the result as JSON on stdout")
+
+
+def parse_range(name: str, text: str) -> tuple[float, float]:
+    """``"A:B"`` -> (A, B) with finite A < B; ValueError naming the option otherwise."""
+    parts = str(text).split(":")
+    try:
+        lo, hi = (float(v) for v in parts)
+    except ValueError:
+        raise ValueError(f"{name} must be a range A:B of two numbers, got {text!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
+        raise ValueError(f"{name} must be a range A:B with finite A < B, got {text!r}")
+    return lo, hi
+
+
+def add_continuation_args(p: argparse.ArgumentParser) -> None:
+    """Control of the continuation runs (defaults: each command's own)."""
+    g = p.add_argument_group("continuation control (defaults: as documented per command)")
+    g.add_argument("--ds", type=float, help="initial arclength step")
+    g.add_argument("--ds-max", dest="ds_max", type=float, help="largest arclength step")
+    g.add_argument("--max-steps", dest="max_steps", type=int, help="continuation steps per run")
+    g.add_argument("--steps-per-period", dest="steps_per_period", type=int,
+                   help="shooting: Gauss-Legendre steps per forcing period (default 48)")
+
+
+def continuation_options_from_args(args, base):
+    """``base`` (a ContinuationOptions) with --ds, --ds-max, --max-steps applied; the
+    record validates them (ValueError naming the field and its range)."""
+    changes = {k: getattr(args, k) for k in ("ds", "ds_max", "max_steps")
+               if getattr(args, k, None) is not None}
+    if "ds_max" in changes and "ds" not in changes:
+        changes["ds"] = min(base.ds, changes["ds_max"])
+    if "ds" in changes and "ds_max" not in changes:
+        changes["ds_max"] = max(base.ds_max, changes["ds"])
+    if "ds" in changes:
+        changes["ds_min"] = min(base.ds_min, changes["ds"])
+    return dataclasses.replace(base, **changes)
+
+
+def shooting_options_from_args(args):
+    """The frequency-response shooting options with --steps-per-period applied."""
+    from verification.frc import DEFAULT_SHOOTING
+    steps = getattr(args, "steps_per_period", None)
+    return DEFAULT_SHOOTING if steps is None else \
+        dataclasses.replace(DEFAULT_SHOOTING, steps_per_period=steps)

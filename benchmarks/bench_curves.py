@@ -1,0 +1,77 @@
+"""Benchmark and acceptance measurements of the two-parameter curves (modal model, N = 6).
+
+- the tongue (PD curve of the trivial orbit, shooting) over 0.12-0.30 g: wall time, its
+  edges at 0.15 / 0.20 / 0.25 g against the linear Floquet edges
+  (verification.linear.tongue_edges, Magnus), its minimum against the linear threshold;
+- the fold curve of the period-2 branch over 0.13-0.30 g (shooting): wall time, its
+  Omega at 0.15 / 0.20 / 0.25 g against the folds of the one-parameter frequency-response
+  curves at those levels (verification.frc).
+
+Run: .venv/bin/python benchmarks/bench_curves.py [--N 6] [--no-fold]
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")     # tiny matrices: no BLAS threads
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+from modal_model.model import ModalBeam  # noqa: E402
+from solvers.bifurcation_curves import points_at  # noqa: E402
+from verification.cases import Case  # noqa: E402
+from verification.curves import fold_curve, level_to_a_x, tongue  # noqa: E402
+from verification.frc import frequency_response  # noqa: E402
+from verification.linear import threshold, tongue_edges  # noqa: E402
+
+LEVELS = (0.15, 0.20, 0.25)
+
+
+def bench_tongue(model, case):
+    start = time.perf_counter()
+    result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.30)))
+    print(f"tongue 0.12-0.30 g: {time.perf_counter() - start:.1f} s, {len(result.points)} "
+          f"points ({result.message})")
+    for level in LEVELS:
+        a_x = level_to_a_x(case, level)
+        edges = tongue_edges(model, case.replace(a_x=a_x), xtol=1e-14)
+        got = sorted(X[-1] for X in points_at(result, a_x))
+        print(f"  {level:.2f} g: Omega {got[0]:.12f} {got[1]:.12f}, minus linear Floquet "
+              f"{got[0] - edges.Omega_low:.2e} {got[1] - edges.Omega_high:.2e}")
+    thr = threshold(model, case)
+    for sp in result.special_points:
+        print(f"  {sp['kind']}: Omega {sp['Omega']:.12f} a_x {sp['a_x']:.14f}; minus linear "
+              f"threshold {sp['Omega'] - thr['Omega']:.2e} {sp['a_x'] - thr['a_x']:.2e}")
+
+
+def bench_fold(model, case):
+    start = time.perf_counter()
+    result = fold_curve(model.with_params(a_x=level_to_a_x(case, 0.20)),
+                               (level_to_a_x(case, 0.13), level_to_a_x(case, 0.30)))
+    print(f"fold curve 0.13-0.30 g: {time.perf_counter() - start:.1f} s (start frc "
+          f"{result.meta['frc_wall_time']:.1f} s), {len(result.points)} points "
+          f"({result.message}); special points {result.special_points}")
+    for level in LEVELS:
+        a_x = level_to_a_x(case, level)
+        frc = frequency_response(model.with_params(a_x=a_x))
+        fold = [sp for sp in frc.branch.special_points if sp.kind == "fold"][0]
+        got = [X[-1] for X in points_at(result, a_x)]
+        print(f"  {level:.2f} g: fold curve Omega {got}, one-parameter fold "
+              f"{fold.lam:.12f}, difference {min(abs(g - fold.lam) for g in got):.2e}")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--N", type=int, default=6)
+    parser.add_argument("--no-fold", action="store_true")
+    args = parser.parse_args()
+    case = Case.paper(level=0.20)
+    model = ModalBeam(case, args.N)
+    bench_tongue(model, case)
+    if not args.no_fold:
+        bench_fold(model, case)
+
+
+if __name__ == "__main__":
+    main()

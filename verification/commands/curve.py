@@ -1,0 +1,106 @@
+"""Two-parameter curves in the (Omega, a_x) plane: the instability tongue (with its minimum,
+the threshold) or the fold of the period-2 branch against the excitation level.
+
+    beamcheck curve --model modal --kind tongue --level-range 0.12:0.30 --json
+    beamcheck curve --model modal --kind fold --level-range 0.13:0.30 --json
+"""
+from __future__ import annotations
+
+import sys
+
+from solvers.provenance import provenance
+from verification.cli import emit
+from verification.commands.common import (add_case_args, add_continuation_args,
+                                          add_model_args, add_output_args, case_from_args,
+                                          continuation_options_from_args, parse_range,
+                                          shooting_options_from_args, spec_from_args)
+from verification.curves import CURVE_OPTIONS, CURVES, METHODS
+
+#: Level of the frequency-response curve whose fold starts the fold curve (clipped into
+#: the range).
+START_LEVEL = 0.20
+
+
+def add_args(p):
+    add_model_args(p)
+    add_case_args(p, omega=False)
+    p.add_argument("--kind", required=True, help=f"one of {', '.join(CURVES)}")
+    p.add_argument("--level-range", dest="level_range", required=True,
+                   help="A:B, RMS levels in g (a_x = sqrt(2) level Gamma) the curve spans")
+    p.add_argument("--Omega-range", dest="Omega_range",
+                   help="A:B, the window the start is sought in (tongue: the edges at the "
+                        "top level must lie in it; fold: the search of the one-parameter "
+                        "branch)")
+    p.add_argument("--method", default=None, help="shooting (modal default) or hb")
+    p.add_argument("--harmonics", type=int, default=30, help="harmonic balance H (default 30)")
+    add_continuation_args(p)
+    add_output_args(p)
+
+
+def check_curve(spec, kind: str, method: str, harmonics: int) -> None:
+    if kind not in CURVES:
+        raise ValueError(f"kind must be one of {CURVES}, got {kind!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if spec.model != "modal":
+        raise ValueError("curve is available for --model modal (the FE curves are not "
+                         "implemented yet)")
+    if method == "hb" and not 1 <= harmonics <= 60:
+        raise ValueError(f"harmonics must be an integer in [1, 60], got {harmonics}")
+
+
+def run(args) -> int:
+    from verification.curves import fold_curve, level_to_a_x, tongue
+
+    case = case_from_args(args)
+    spec = spec_from_args(args)
+    method = args.method or "shooting"
+    check_curve(spec, args.kind, method, args.harmonics)
+    levels = parse_range("--level-range", args.level_range)
+    if levels[0] < 0:
+        raise ValueError(f"--level-range must lie in [0, inf) g, got {args.level_range!r}")
+    Omega_range = parse_range("--Omega-range", args.Omega_range) if args.Omega_range else None
+    if Omega_range is not None and Omega_range[0] <= 0:
+        raise ValueError(f"--Omega-range must lie in (0, inf), got {args.Omega_range!r}")
+    options = continuation_options_from_args(args, CURVE_OPTIONS)
+    shooting = shooting_options_from_args(args)
+    a_x_range = tuple(level_to_a_x(case, v) for v in levels)
+    from tqdm import tqdm
+    bar = tqdm(file=sys.stderr, unit="pt", leave=False, mininterval=0.5)
+    common = dict(method=method, options=options, n_harmonics=args.harmonics,
+                  shooting=shooting, progress=lambda *_: bar.update(1))
+    try:
+        if args.kind == "tongue":
+            result = tongue(spec.build(case.replace(a_x=a_x_range[1])), a_x_range,
+                            Omega_window=Omega_range, **common)
+        else:
+            start = min(max(START_LEVEL, levels[0]), levels[1])
+            system = spec.build(case.replace(a_x=level_to_a_x(case, start)))
+            result = fold_curve(system, a_x_range, Omega_range=Omega_range, **common)
+    finally:
+        bar.close()
+    out = curve_json(result, case)
+    out.update(model=spec.to_dict(), case=case.to_dict(), level_range=list(levels),
+               provenance=provenance())
+    text = [f"{args.kind} curve: {len(out['points'])} points, {result.message}"]
+    text += [f"{sp['kind']:>8} at Omega = {sp['Omega']:.10g}, a_x = {sp['a_x']:.10g} "
+             f"({sp['level_g_rms']:.8g} g RMS)" for sp in out["special_points"]]
+    emit(out, args.json, "\n".join(text))
+    return 0 if result.success else 1
+
+
+def curve_json(result, case) -> dict:
+    """``{"points": [{"Omega", "a_x", "level_g_rms", "w_tip", "psi_tip", "u_tip"}],
+    "special_points": [{"kind", "Omega", "a_x", "level_g_rms"}], ...}``."""
+    def point(p):
+        return {"Omega": p["Omega"], "a_x": p["a_x"],
+                "level_g_rms": p["a_x"] / (2.0 ** 0.5 * case.Gamma),
+                "w_tip": p.get("w_tip_max", 0.0), "psi_tip": p.get("psi_tip_max", 0.0),
+                "u_tip": p.get("u_tip_max", 0.0)}
+
+    specials = [{"kind": sp["kind"], **{k: v for k, v in point(sp).items()
+                                        if k in ("Omega", "a_x", "level_g_rms")},
+                 "located": sp["located"]} for sp in result.special_points]
+    return {"kind": result.kind, "success": result.success, "message": result.message,
+            "wall_time": result.wall_time, "points": [point(p) for p in result.points],
+            "special_points": specials, **result.meta}
