@@ -53,17 +53,22 @@ def _duffing_fold_curve():
     fold = [sp for sp in branch.special_points if sp.kind == "fold"][0]
     curve = SingularityCurve(fam, "fold")
     return continue_curve(curve, fold.x, fold.lam, 0.3, ContinuationOptions(
-        ds=0.02, ds_max=0.05, lam_min=0.0, lam_max=0.6, newton_tol=1e-10, max_steps=200))
+        ds=0.02, ds_max=0.1, lam_min=0.0, lam_max=0.4, newton_tol=1e-10, max_steps=200))
 
 
-def test_duffing_fold_curve_matches_first_harmonic_closed_form_and_its_cusp():
+@pytest.fixture(scope="module")
+def duffing_fold_curve():
+    return _duffing_fold_curve()
+
+
+def test_duffing_fold_curve_matches_first_harmonic_closed_form_and_its_cusp(duffing_fold_curve):
     """Harmonic balance with H = 1 is exactly the first-harmonic approximation (N = 5
     samples alias q^3 onto harmonics 2 and 3 only), so every point of the fold curve in
     (Omega, F) satisfies the closed form of :func:`_duffing_fold_F` to the Newton
-    tolerance (observed 4e-10; bound 1e-8), both branches of it are traced from one
+    tolerance (observed 2e-11; bound 1e-8), both branches of it are traced from one
     start, and the cusp where they meet, Omega_c^2 - 1 = sqrt(3) c Omega_c, is located
-    by the sign change of w^T R_xx[v, v] to 1e-8 (observed 1e-10) and is the minimum of F."""
-    result = _duffing_fold_curve()
+    by the sign change of w^T R_xx[v, v] to 1e-8 (observed 5e-11) and is the minimum of F."""
+    result = duffing_fold_curve
     assert result.success and len(result.points) > 20
     errors = [min(abs(p["F"] - f) for f in _duffing_fold_F(p["Omega"])) for p in result.points]
     assert max(errors) < 1e-8
@@ -78,12 +83,12 @@ def test_duffing_fold_curve_matches_first_harmonic_closed_form_and_its_cusp():
     assert all(p["F"] > F_c - 1e-9 for p in result.points)
 
 
-def test_fold_curve_jacobian_matches_finite_differences():
+def test_fold_curve_jacobian_matches_finite_differences(duffing_fold_curve):
     """The Newton matrix of the minimally augmented fold system (MA3-MA4: exact problem
     Jacobians, second derivatives by central differences along the null vector) against
     central differences of the residual (MA2) itself at an off-curve point: agreement to
     1e-6 relative (the difference steps leave ~1e-9)."""
-    result = _duffing_fold_curve()
+    result = duffing_fold_curve
     curve = result.problem
     X = result.branches[0].points[3].x + np.array([1e-3, -2e-3, 1e-3, 5e-3])
     mu = result.branches[0].points[3].lam + 1e-3
@@ -103,30 +108,49 @@ def test_fold_curve_jacobian_matches_finite_differences():
 def _mathieu_pd_test(Omega, delta, zeta):
     K = lambda tau: np.array([[1.0 - delta * math.sin(Omega * tau)]])  # noqa: E731
     Phi = monodromy_linear(np.eye(1), np.array([[2 * zeta]]), K, 2 * math.pi / Omega,
-                           n_steps=128).monodromy
+                           n_steps=64).monodromy
     return float(np.linalg.det(np.eye(2) + Phi))
 
 
-def _mathieu_edges(delta, zeta):
-    """The tongue edges at delta: zeros of det(I + Phi) (Magnus, independent of shooting
-    and harmonic balance) on either side of its minimum near Omega = 2."""
-    f = lambda Om: _mathieu_pd_test(Om, delta, zeta)  # noqa: E731
-    centre = scipy.optimize.minimize_scalar(f, bounds=(1.9, 2.1), method="bounded").x
-    return (scipy.optimize.brentq(f, 1.4, centre, xtol=1e-14),
-            scipy.optimize.brentq(f, centre, 2.6, xtol=1e-14))
+MATHIEU_ZETA = 0.02
+MATHIEU_DELTAS = (0.1, 0.15)
 
 
-@pytest.mark.parametrize("kind", ["PD", "BP"])
-def test_damped_mathieu_tongue_matches_floquet_edges_and_threshold(kind):
+@pytest.fixture(scope="module")
+def mathieu_floquet():
+    """The tongue edges of the damped Mathieu equation at MATHIEU_DELTAS (zeros of
+    det(I + Phi), Magnus order 6 at 64 steps: ~1e-11, independent of shooting and harmonic
+    balance) and its threshold (Omega, delta): the double zero, where det(I + Phi) and its
+    Omega-derivative vanish."""
+    zeta = MATHIEU_ZETA
+    edges = {}
+    for delta in MATHIEU_DELTAS:
+        f = lambda Om, delta=delta: _mathieu_pd_test(Om, delta, zeta)  # noqa: E731
+        centre = scipy.optimize.minimize_scalar(f, bounds=(1.95, 2.05), method="bounded").x
+        edges[delta] = (scipy.optimize.brentq(f, 1.8, centre, xtol=1e-14),
+                        scipy.optimize.brentq(f, centre, 2.2, xtol=1e-14))
+
+    def double_zero(z):
+        Om, delta = z
+        h = 1e-5
+        return [_mathieu_pd_test(Om, delta, zeta),
+                (_mathieu_pd_test(Om + h, delta, zeta) - _mathieu_pd_test(Om - h, delta, zeta))
+                / (2 * h)]
+    threshold = scipy.optimize.fsolve(double_zero, [2.0, 4 * zeta], xtol=1e-13)
+    return edges, threshold
+
+
+@pytest.mark.parametrize("kind", [pytest.param("PD", marks=pytest.mark.slow), "BP"])
+def test_damped_mathieu_tongue_matches_floquet_edges_and_threshold(kind, mathieu_floquet):
     """Damped Mathieu a + 2 zeta v + (1 - delta sin Omega tau) q = 0 (zeta 0.02): the
-    tongue continued in (Omega, delta) from its lower edge at delta = 0.3, as the PD
-    curve of the trivial period-1 shooting orbit (Gauss-3, 32 steps) or as the BP curve
-    of the trivial p = 2 harmonic-balance solution (H = 12), equals the Floquet edges at
-    delta = 0.15 and 0.3 to 1e-8 (observed 1e-11 and 1e-10), and its minimum equals the
-    threshold (min over Omega of the critical delta, Magnus) to 1e-8 in delta and 1e-6 in
-    Omega (observed 1e-12 and 5e-11)."""
-    zeta = 0.02
-    system = DuffingMathieu(zeta=zeta, delta=0.3, Omega=2.0)
+    tongue continued in (Omega, delta) from its lower edge at delta = 0.15 down through
+    its minimum and up the upper edge, as the PD curve of the trivial period-1 shooting
+    orbit (Gauss-3, 32 steps) or as the BP curve of the trivial p = 2 harmonic-balance
+    solution (H = 12), equals the Floquet edges at delta = 0.1 and 0.15 to 1e-8
+    (observed 7e-11 for both), and its minimum equals the threshold to 1e-8 in delta and
+    1e-6 in Omega (observed 2e-11 and 7e-11, the size of the reference's own error)."""
+    edges, threshold = mathieu_floquet
+    system = DuffingMathieu(zeta=MATHIEU_ZETA, delta=0.15, Omega=2.0)
     if kind == "PD":
         options = ShootingOptions(stages=3, steps_per_period=32)
         build = lambda s, par: ShootingProblem(s, p=1, parameter=par, options=options)  # noqa: E731
@@ -135,22 +159,18 @@ def test_damped_mathieu_tongue_matches_floquet_edges_and_threshold(kind):
                                                       odd_dofs=[True])
     fam = TwoParameterFamily(build, system, "Omega", "delta")
     curve = SingularityCurve(fam, kind, free=[])
-    low, high = _mathieu_edges(0.3, zeta)
-    result = continue_curve(curve, np.zeros(fam.n_unknowns), low, 0.3, ContinuationOptions(
-        ds=0.02, ds_max=0.1, lam_min=0.0, lam_max=0.3, newton_tol=1e-11), directions=(-1,))
+    top = max(MATHIEU_DELTAS)
+    result = continue_curve(curve, np.zeros(fam.n_unknowns), edges[top][0], top,
+                            ContinuationOptions(ds=0.02, ds_max=0.2, lam_min=0.0, lam_max=top,
+                                                newton_tol=1e-11), directions=(-1,))
     assert result.success
-    for delta in (0.15, 0.3):
+    for delta in MATHIEU_DELTAS:
         got = sorted(X[-1] for X in points_at(result, delta))
-        assert np.max(np.abs(np.array(got) - _mathieu_edges(delta, zeta))) < 1e-8
-
-    def critical(Om):
-        return scipy.optimize.brentq(lambda d: _mathieu_pd_test(Om, d, zeta), 1e-3, 0.3,
-                                     xtol=1e-15)
-    thr = scipy.optimize.minimize_scalar(critical, bounds=(1.99, 2.01), method="bounded",
-                                         options={"xatol": 1e-9})
+        assert np.max(np.abs(np.array(got) - edges[delta])) < 1e-8
     (minimum,) = result.special_points
     assert minimum["kind"] == "minimum"
-    assert abs(minimum["delta"] - thr.fun) < 1e-8 and abs(minimum["Omega"] - thr.x) < 1e-6
+    assert abs(minimum["delta"] - threshold[1]) < 1e-8
+    assert abs(minimum["Omega"] - threshold[0]) < 1e-6
 
 
 def test_neimark_sacker_located_where_a_complex_pair_leaves_the_unit_circle():

@@ -53,3 +53,40 @@ def test_cli_simulate_json_and_vtu_export(capsys, tmp_path):
     series = read_centreline_series(out["vtu"])
     tau = series[-1] if isinstance(series, tuple) else series["tau"]
     assert len(tau) == 41
+
+
+@pytest.mark.parametrize("argv", [
+    ["curve", "--kind", "hopf", "--level-range", "0.13:0.3"],
+    ["curve", "--kind", "tongue", "--level-range", "0.3:0.13"],
+    ["curve", "--kind", "tongue", "--level-range", ""],
+    ["curve", "--kind", "tongue", "--level-range", "0.2"],
+    ["curve", "--kind", "tongue", "--level-range", "-0.1:0.2"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--Omega-range", "4:3"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--method", "collocation"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--ds", "-1"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--max-steps", "0"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--steps-per-period", "2"],
+    ["curve", "--kind", "tongue", "--level-range", "0.13:0.3", "--model", "fem"],
+])
+def test_cli_curve_bad_input_exits_2_with_one_line(capsys, argv):
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main(argv))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("beamcheck: error:")
+
+
+@pytest.mark.slow
+def test_cli_curve_tongue_minimum_is_the_linear_floquet_threshold(capsys):
+    """The modal (N = 2) tongue by PD-curve continuation has one special point, its
+    minimum, equal to `beamcheck threshold` (Magnus, minimize_scalar to 1e-8 in Omega)
+    within 1e-8 in a_x and 1e-6 in Omega; the points are on the straight solution."""
+    out = _json(capsys, ["curve", "--kind", "tongue", "--N", "2", "--level-range",
+                         "0.12:0.2", "--json"])
+    thr = _json(capsys, ["threshold", "--N", "2", "--json"])
+    (minimum,) = out["special_points"]
+    assert minimum["kind"] == "minimum"
+    assert abs(minimum["a_x"] - thr["a_x"]) < 1e-8 and abs(minimum["Omega"] - thr["Omega"]) < 1e-6
+    assert minimum["level_g_rms"] == pytest.approx(thr["level_g_rms"], abs=1e-8)
+    assert {"Omega", "a_x", "level_g_rms", "w_tip", "psi_tip", "u_tip"} <= set(out["points"][0])
+    assert max(p["w_tip"] for p in out["points"]) < 1e-12
