@@ -44,6 +44,8 @@ DEFAULT_SHOOTING = ShootingOptions(stages=3, steps_per_period=48)
 #: Default upper bound of the nontrivial branch, in units of 2 omega_1 (the hardening
 #: fold lies above the tongue).
 BRANCH_OMEGA_MAX = 1.6
+#: Continuation of the period-2 branch (its stop_on and Omega bounds are set per run).
+BRANCH_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400)
 
 
 @dataclass
@@ -134,7 +136,7 @@ def frequency_response(system, Omega_range: tuple | None = None,
         log.warning(message)
         return FrequencyResponse(trivial, None, False, message,
                                  time.perf_counter() - start, meta)
-    options = options or ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400)
+    options = options or BRANCH_OPTIONS
     options = _replace(options, stop_on=("BP",), lam_min=0.5 * Omega_min,
                        lam_max=max(Omega_top, Omega_max))
     branch_problem = trivial_problem.period_doubled()

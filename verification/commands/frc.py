@@ -1,15 +1,25 @@
 """Frequency-response curve of the parametric resonance: PD points of the trivial solution,
-the period-2 branch through its fold, Floquet stability of every point."""
+the period-2 branch through its fold, Floquet stability of every point; or, with
+``--parameter``, the period-2 response at a fixed Omega against a case parameter.
+
+    beamcheck frc --model modal --level 0.20 --json
+    beamcheck frc --parameter level --Omega 3.75 --range 0.12:0.30 --json
+"""
 from __future__ import annotations
 
 import sys
 
 from solvers.provenance import provenance
 from verification.cli import emit
-from verification.commands.common import (add_case_args, add_model_args, add_output_args,
-                                          case_from_args, spec_from_args)
+from verification.commands.common import (add_case_args, add_continuation_args,
+                                          add_model_args, add_output_args, case_from_args,
+                                          continuation_options_from_args, parse_range,
+                                          shooting_options_from_args, spec_from_args)
 
 METHODS = ("shooting", "hb")
+#: --parameter values: Omega (the frequency-response curve) or a case parameter at fixed
+#: Omega (verification.frc_parameter.PARAMETERS).
+PARAMETER_CHOICES = ("Omega", "level", "a_x", "Gamma", "c_d", "eta_d", "gamma")
 
 
 def add_args(p):
@@ -23,6 +33,17 @@ def add_args(p):
     p.add_argument("--full-basis", action="store_true",
                    help="harmonic balance in the full Fourier basis instead of the "
                         "half-period symmetric subspace (shows symmetry-breaking bifurcations)")
+    p.add_argument("--parameter", default="Omega",
+                   help=f"continued parameter, one of {', '.join(PARAMETER_CHOICES)} "
+                        f"(default Omega; the others at fixed --Omega over --range)")
+    p.add_argument("--Omega", type=float, help="fixed excitation frequency (with --parameter)")
+    p.add_argument("--range", dest="range_", metavar="A:B",
+                   help="range of the continued parameter (with --parameter; level in g RMS)")
+    p.add_argument("--Omega-min", dest="Omega_min", type=float,
+                   help="lower end of the tongue search (default 0.97 x 2 omega_1)")
+    p.add_argument("--Omega-max", dest="Omega_max", type=float,
+                   help="upper end of the tongue search (default 1.03 x 2 omega_1)")
+    add_continuation_args(p)
     p.add_argument("--plot", help="write the curve (w, psi, u against Omega) to this PNG")
     p.add_argument("--out", help="save the branches and orbits (npz + JSON) in this directory")
     add_output_args(p)
@@ -38,17 +59,63 @@ def check_frc(spec, method: str, harmonics: int) -> None:
         raise ValueError(f"harmonics must be an integer in [1, 60], got {harmonics}")
 
 
-def compute_frc(spec, case, method: str, harmonics: int, progress=None, symmetric: bool = True):
+def compute_frc(spec, case, method: str, harmonics: int, progress=None, symmetric: bool = True,
+                Omega_range=None, options=None, shooting=None):
     """The FrequencyResponse of ``spec`` at ``case`` by shooting or harmonic balance
-    (``symmetric``: in the half-period symmetric subspace, verification.frc_hb)."""
+    (``symmetric``: in the half-period symmetric subspace, verification.frc_hb), with
+    the tongue search window ``Omega_range``, the ContinuationOptions of the period-2
+    branch and the shooting options (None: the drivers' defaults)."""
     check_frc(spec, method, harmonics)
     system = spec.build(case)
     if method == "shooting":
         from verification.frc import frequency_response
-        return frequency_response(system, progress=progress)
+        return frequency_response(system, Omega_range, shooting=shooting, options=options,
+                                  progress=progress)
     from verification.frc_hb import frequency_response_hb
-    return frequency_response_hb(system, n_harmonics=harmonics, symmetric=symmetric,
-                                 progress=progress)
+    return frequency_response_hb(system, n_harmonics=harmonics, Omega_range=Omega_range,
+                                 symmetric=symmetric, options=options, progress=progress)
+
+
+def _Omega_range(args, spec, case):
+    """(Omega_min, Omega_max) from --Omega-min / --Omega-max (a missing end from the
+    default window), or None."""
+    if args.Omega_min is None and args.Omega_max is None:
+        return None
+    from verification.frc import TONGUE_SEARCH
+    from verification.linear import natural_frequencies
+    omega_1 = float(natural_frequencies(spec, case, 1)[0])
+    lo = args.Omega_min if args.Omega_min is not None else 2 * omega_1 * TONGUE_SEARCH[0]
+    hi = args.Omega_max if args.Omega_max is not None else 2 * omega_1 * TONGUE_SEARCH[1]
+    if not 0 < lo < hi:
+        raise ValueError(f"--Omega-min and --Omega-max must satisfy 0 < min < max, got "
+                         f"{lo!r}, {hi!r}")
+    return lo, hi
+
+
+def _branch_options(args, method: str):
+    """The period-2 branch options with --ds, --ds-max, --max-steps applied."""
+    from verification.frc import BRANCH_OPTIONS
+    from verification.frc_hb import LATERAL_OPTIONS
+    base = BRANCH_OPTIONS if method == "shooting" else LATERAL_OPTIONS
+    return continuation_options_from_args(args, base)
+
+
+def _check_parameter_args(args) -> None:
+    if args.parameter not in PARAMETER_CHOICES:
+        raise ValueError(f"parameter must be one of {PARAMETER_CHOICES}, got {args.parameter!r}")
+    if args.parameter == "Omega":
+        if args.Omega is not None or args.range_ is not None:
+            raise ValueError("--Omega and --range go with --parameter (level, a_x, Gamma, "
+                             "c_d, eta_d or gamma)")
+        return
+    if args.Omega is None or args.range_ is None:
+        raise ValueError(f"--parameter {args.parameter} needs --Omega and --range A:B")
+    if not args.Omega > 0 or args.Omega == float("inf"):
+        raise ValueError(f"--Omega must be a finite number > 0, got {args.Omega!r}")
+    lo, _ = parse_range("--range", args.range_)
+    if lo < 0:
+        raise ValueError(f"--range must lie in [0, inf) for {args.parameter}, got "
+                         f"{args.range_!r}")
 
 
 def run(args) -> int:
@@ -56,12 +123,20 @@ def run(args) -> int:
     spec = spec_from_args(args)
     method = args.method or ("shooting" if spec.model == "modal" else "hb")
     check_frc(spec, method, args.harmonics)
+    _check_parameter_args(args)
     spec.build(case)                      # validates the resolution before the progress bar
+    options = _branch_options(args, method)
+    shooting = shooting_options_from_args(args)
+    Omega_range = _Omega_range(args, spec, case)
     from tqdm import tqdm
     bar = tqdm(file=sys.stderr, unit="pt", leave=False, mininterval=0.5)
     try:
+        if args.parameter != "Omega":
+            return _run_parameter(args, spec, case, method, options, shooting, Omega_range,
+                                  lambda *_: bar.update(1))
         frc = compute_frc(spec, case, method, args.harmonics, progress=lambda *_: bar.update(1),
-                          symmetric=not args.full_basis)
+                          symmetric=not args.full_basis, Omega_range=Omega_range,
+                          options=options, shooting=shooting)
     finally:
         bar.close()
     result = frc.to_json()
@@ -79,3 +154,19 @@ def run(args) -> int:
         text.append(f"peak w_tip = {peak['w_tip_max']:.6g} at Omega = {peak['Omega']:.8g}")
     emit(result, args.json, "\n".join(text))
     return 0 if frc.success else 1
+
+
+def _run_parameter(args, spec, case, method, options, shooting, Omega_range, progress) -> int:
+    from verification.frc_parameter import PARAMETER_OPTIONS, parameter_response
+    response = parameter_response(
+        spec.build(case), args.parameter, args.Omega, parse_range("--range", args.range_),
+        method=method, n_harmonics=args.harmonics, shooting=shooting,
+        options=continuation_options_from_args(args, PARAMETER_OPTIONS),
+        Omega_range=Omega_range, progress=progress)
+    result = response.to_json()
+    result.update(model=spec.to_dict(), provenance=provenance())
+    key = "level_g_rms" if args.parameter == "level" else args.parameter
+    text = [response.message]
+    text += [f"{sp['kind']:>5} at {key} = {sp[key]:.10g}" for sp in result["special_points"]]
+    emit(result, args.json, "\n".join(text))
+    return 0 if response.success else 1

@@ -1,0 +1,165 @@
+"""The period-2 response at a fixed excitation frequency against one case parameter.
+
+The response against the level (a_x), Gamma, c_d, eta_d or gamma at fixed Omega (Fig. 13
+of the paper: the amplitude grows fast, then plateaus) is a one-parameter branch of the
+same periodic-orbit problem (shooting or harmonic balance, p = 2) continued in that
+parameter. It is started on the frequency-response curve at the start value of the
+parameter: the branch point of largest w_tip where the curve crosses Omega is corrected
+at fixed Omega, then continued both ways to the ends of the range (through its folds; a
+branch point, where the response returns to the straight solution, ends a run).
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solvers.continuation import continuation, correct_at
+from solvers.options import ContinuationOptions
+from solvers.results import to_jsonable
+
+log = logging.getLogger(__name__)
+
+#: Parameters of ``frc --parameter`` (level is a_x expressed in g RMS).
+PARAMETERS = ("level", "a_x", "Gamma", "c_d", "eta_d", "gamma")
+#: Arclength control of the parameter branch (unknowns O(1), parameters O(0.01-1)).
+PARAMETER_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400, stop_on=("BP",),
+                                        detect=("fold", "BP", "PD"))
+
+
+@dataclass
+class ParameterResponse:
+    """Result of :func:`parameter_response`: ``runs`` the branches from the start in
+    ``directions`` (-1 first; a start on a bound runs inwards only), ``start`` the
+    frequency-response curve it was started from."""
+
+    parameter: str
+    Omega: float
+    runs: list
+    directions: list
+    start: object
+    success: bool
+    message: str
+    wall_time: float
+    meta: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        """The frc layout: ``branch`` (points ordered by the parameter's path, each with
+        the parameter named and, for the level, ``level_g_rms``), ``special_points``."""
+        name = self.meta["continued"]
+        points, specials = [], []
+        for direction, run in zip(self.directions, self.runs):
+            out = run.to_json()
+            if direction < 0:
+                points, specials = out["branch"][::-1], out["special_points"][::-1]
+            else:
+                points += out["branch"][1:] if points else out["branch"]
+                specials += out["special_points"]
+        if self.parameter == "level":
+            scale = 1.0 / (math.sqrt(2.0) * self.meta["case"]["Gamma"])
+            for p in points + specials:
+                p["level_g_rms"] = p[name] * scale
+        return to_jsonable({"parameter": self.parameter, "continued": name,
+                            "Omega": self.Omega, "success": self.success,
+                            "message": self.message, "wall_time": self.wall_time,
+                            "branch": points, "special_points": specials,
+                            "counters": [b.counters() for b in self.runs], **self.meta})
+
+
+def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
+                       method: str = "shooting", n_harmonics: int = 30, shooting=None,
+                       options: ContinuationOptions | None = None, Omega_range=None,
+                       progress=None) -> ParameterResponse:
+    """The period-2 branch of ``system`` at ``Omega`` continued in ``parameter``.
+
+    Parameters
+    ----------
+    system : ModalBeam or FEBeam (its case gives every other parameter).
+    parameter : one of PARAMETERS; ``value_range`` is in its units (g RMS for level).
+    Omega : the fixed excitation frequency.
+    value_range : (A, B), A < B: the run bounds. The start is the case's value when it lies
+        in [A, B] (the level of a case without excitation does not), else B.
+    method, n_harmonics, shooting : the periodic-orbit problem (verification.frc,
+        verification.frc_hb).
+    options : ContinuationOptions of the runs (default PARAMETER_OPTIONS; bounds set here).
+    Omega_range : tongue search window of the start frequency-response curve.
+    """
+    start_time = time.perf_counter()
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
+    lo, hi = (float(v) for v in value_range)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f"range must satisfy A < B (finite), got {tuple(value_range)!r}")
+    if not (math.isfinite(Omega) and Omega > 0):
+        raise ValueError(f"Omega must be a finite number > 0, got {Omega!r}")
+    name = "a_x" if parameter == "level" else parameter
+    to_value = (lambda v: math.sqrt(2.0) * v * system.params.Gamma) if parameter == "level" \
+        else (lambda v: v)
+    lo, hi = to_value(lo), to_value(hi)
+    current = getattr(system.params, name)
+    value0 = current if lo <= current <= hi and (parameter != "level" or current > 0) else hi
+    system = system.with_params(**{name: value0})
+    frc = _frequency_response(system, method, n_harmonics, shooting, Omega_range)
+    if frc.branch is None or len(frc.branch.points) < 2:
+        raise ValueError(f"no period-2 branch at {name}={value0:.8g} to start from: "
+                         f"{frc.message}")
+    fixed = system.with_params(Omega=Omega)
+    problem = _problem(fixed, method, n_harmonics, shooting, name)
+    x0 = _crossing(frc, Omega, value0, fixed, method, n_harmonics, shooting)
+    x0, _ = correct_at(problem, x0, value0, options)
+    opts = dataclasses.replace(options or PARAMETER_OPTIONS, lam_min=lo, lam_max=hi)
+    directions = [d for d in (-1, 1) if (d < 0 and value0 > lo) or (d > 0 and value0 < hi)]
+    runs = [continuation(problem, x0, value0, dataclasses.replace(opts, direction=d),
+                         progress=progress) for d in directions]
+    success = all(b.success for b in runs)
+    message = "; ".join(f"{name} {'down' if d < 0 else 'up'} from {value0:.8g}: {b.message}"
+                        for d, b in zip(directions, runs))
+    meta = {"case": system.params.to_dict(), "method": method, "start_value": value0,
+            "range": [lo, hi], "continued": name, "start_frc_wall_time": frc.wall_time}
+    return ParameterResponse(parameter, Omega, runs, directions, frc, success, message,
+                             time.perf_counter() - start_time, meta)
+
+
+def _frequency_response(system, method, n_harmonics, shooting, Omega_range):
+    if method == "shooting":
+        from verification.frc import frequency_response
+        return frequency_response(system, Omega_range, shooting=shooting)
+    from verification.frc_hb import frequency_response_hb
+    return frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range)
+
+
+def _problem(system, method, n_harmonics, shooting, parameter):
+    """The p = 2 periodic-orbit problem continued in ``parameter``, with the unknowns of
+    the frequency-response branches (harmonic balance: the symmetric subspace HB5)."""
+    if method == "shooting":
+        from solvers.shooting import ShootingProblem
+        from verification.frc import DEFAULT_SHOOTING
+        return ShootingProblem(system, p=2, parameter=parameter,
+                               options=shooting or DEFAULT_SHOOTING)
+    from solvers.hb import HarmonicBalanceProblem
+    return HarmonicBalanceProblem(system, n_harmonics, p=2, parameter=parameter,
+                                  odd_dofs=system.lateral_dofs)
+
+
+def _crossing(frc, Omega, value0, system, method, n_harmonics, shooting) -> np.ndarray:
+    """The unknowns where the frequency-response branch crosses Omega with the largest
+    w_tip, corrected at fixed Omega."""
+    branch = frc.branch
+    omega_problem = _problem(system, method, n_harmonics, shooting, "Omega")
+    best = None
+    for p, q in zip(branch.points, branch.points[1:]):
+        if (p.lam - Omega) * (q.lam - Omega) > 0 or p.lam == q.lam:
+            continue
+        s = (Omega - p.lam) / (q.lam - p.lam)
+        w = (1 - s) * p.record["w_tip_max"] + s * q.record["w_tip_max"]
+        if best is None or w > best[0]:
+            best = (w, p.x + s * (q.x - p.x))
+    if best is None:
+        raise ValueError(f"Omega={Omega:.8g} is not on the period-2 branch at the start "
+                         f"value {value0:.8g} (it spans Omega in [{branch.lam.min():.8g}, "
+                         f"{branch.lam.max():.8g}])")
+    return correct_at(omega_problem, best[1], Omega)[0]
