@@ -44,8 +44,10 @@ DEFAULT_SHOOTING = ShootingOptions(stages=3, steps_per_period=48)
 #: Default upper bound of the nontrivial branch, in units of 2 omega_1 (the hardening
 #: fold lies above the tongue).
 BRANCH_OMEGA_MAX = 1.6
-#: Continuation of the period-2 branch (its stop_on and Omega bounds are set per run).
-BRANCH_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400)
+#: Continuation of the period-2 branch (its stop_on and Omega bounds are set per run),
+#: with Neimark-Sacker detection (a complex pair of multipliers leaving the unit circle).
+BRANCH_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400,
+                                     detect=("fold", "BP", "PD", "NS"))
 
 
 @dataclass
