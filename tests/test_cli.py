@@ -32,6 +32,27 @@ def test_cli_case_json_records_inputs(capsys):
     ["modes", "--model", "fem", "--elements", "0"], ["simulate", "--steps-per-period", "0"],
     ["frc", "--model", "fem", "--harmonics", "0"], ["frc", "--model", "fem", "--method", "shooting"],
     ["frc", "--method", "collocation"], ["threshold", "--N", "0"],
+    ["curve", "--kind", "hopf", "--level-range", "0.13:0.3"],
+    ["curve", "--kind", "tongue", "--level-range", "0.3:0.13"],
+    ["curve", "--kind", "tongue", "--level-range", ""],
+    ["curve", "--kind", "tongue", "--level-range", "0.2"],
+    ["curve", "--kind", "tongue", "--level-range", "-0.1:0.2"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--Omega-range", "4:3"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--method", "collocation"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--ds", "-1"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--max-steps", "0"],
+    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--steps-per-period", "2"],
+    ["curve", "--kind", "tongue", "--level-range", "0.13:0.3", "--model", "fem"],
+    ["frc", "--parameter", "zeta", "--Omega", "3.75", "--range", "0.12:0.3"],
+    ["frc", "--parameter", "level", "--range", "0.12:0.3"],
+    ["frc", "--parameter", "level", "--Omega", "3.75"],
+    ["frc", "--parameter", "level", "--Omega", "3.75", "--range", "0.3:0.12"],
+    ["frc", "--parameter", "level", "--Omega", "3.75", "--range", ":"],
+    ["frc", "--parameter", "level", "--Omega", "-1", "--range", "0.12:0.3"],
+    ["frc", "--parameter", "c_d", "--Omega", "3.75", "--range", "-0.1:0.3"],
+    ["frc", "--Omega", "3.75"], ["frc", "--range", "0.1:0.2"],
+    ["frc", "--Omega-min", "3.7", "--Omega-max", "3.6"], ["frc", "--ds", "0"],
+    ["frc", "--ds-max", "-1"], ["frc", "--max-steps", "0"], ["frc", "--steps-per-period", "3"],
 ])
 def test_cli_bad_input_exits_2_with_one_line(capsys, argv):
     with pytest.raises(SystemExit) as exc:
@@ -55,27 +76,6 @@ def test_cli_simulate_json_and_vtu_export(capsys, tmp_path):
     assert len(tau) == 41
 
 
-@pytest.mark.parametrize("argv", [
-    ["curve", "--kind", "hopf", "--level-range", "0.13:0.3"],
-    ["curve", "--kind", "tongue", "--level-range", "0.3:0.13"],
-    ["curve", "--kind", "tongue", "--level-range", ""],
-    ["curve", "--kind", "tongue", "--level-range", "0.2"],
-    ["curve", "--kind", "tongue", "--level-range", "-0.1:0.2"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--Omega-range", "4:3"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--method", "collocation"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--ds", "-1"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--max-steps", "0"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--steps-per-period", "2"],
-    ["curve", "--kind", "tongue", "--level-range", "0.13:0.3", "--model", "fem"],
-])
-def test_cli_curve_bad_input_exits_2_with_one_line(capsys, argv):
-    with pytest.raises(SystemExit) as exc:
-        raise SystemExit(main(argv))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("beamcheck: error:")
-
-
 @pytest.mark.slow
 def test_cli_curve_tongue_minimum_is_the_linear_floquet_threshold(capsys):
     """The modal (N = 2) tongue by PD-curve continuation has one special point, its
@@ -90,23 +90,3 @@ def test_cli_curve_tongue_minimum_is_the_linear_floquet_threshold(capsys):
     assert minimum["level_g_rms"] == pytest.approx(thr["level_g_rms"], abs=1e-8)
     assert {"Omega", "a_x", "level_g_rms", "w_tip", "psi_tip", "u_tip"} <= set(out["points"][0])
     assert max(p["w_tip"] for p in out["points"]) < 1e-12
-
-
-@pytest.mark.parametrize("argv", [
-    ["frc", "--parameter", "zeta", "--Omega", "3.75", "--range", "0.12:0.3"],
-    ["frc", "--parameter", "level", "--range", "0.12:0.3"],
-    ["frc", "--parameter", "level", "--Omega", "3.75"],
-    ["frc", "--parameter", "level", "--Omega", "3.75", "--range", "0.3:0.12"],
-    ["frc", "--parameter", "level", "--Omega", "3.75", "--range", ":"],
-    ["frc", "--parameter", "level", "--Omega", "-1", "--range", "0.12:0.3"],
-    ["frc", "--parameter", "c_d", "--Omega", "3.75", "--range", "-0.1:0.3"],
-    ["frc", "--Omega", "3.75"], ["frc", "--range", "0.1:0.2"],
-    ["frc", "--Omega-min", "3.7", "--Omega-max", "3.6"], ["frc", "--ds", "0"],
-    ["frc", "--ds-max", "-1"], ["frc", "--max-steps", "0"], ["frc", "--steps-per-period", "3"],
-])
-def test_cli_frc_parameter_and_control_bad_input_exits_2(capsys, argv):
-    with pytest.raises(SystemExit) as exc:
-        raise SystemExit(main(argv))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("beamcheck: error:")
