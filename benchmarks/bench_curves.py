@@ -5,7 +5,9 @@
   (verification.linear.tongue_edges, Magnus), its minimum against the linear threshold;
 - the fold curve of the period-2 branch over 0.13-0.30 g (shooting): wall time, its
   Omega at 0.15 / 0.20 / 0.25 g against the folds of the one-parameter frequency-response
-  curves at those levels (verification.frc).
+  curves at those levels (verification.frc);
+- the response against the level at the fold curve's Omega at 0.15 g (frc --parameter
+  level): its fold against the fold curve's a_x there.
 
 Run: .venv/bin/python benchmarks/bench_curves.py [--N 6] [--no-fold]
 """
@@ -23,6 +25,7 @@ from solvers.bifurcation_curves import points_at  # noqa: E402
 from verification.cases import Case  # noqa: E402
 from verification.curves import fold_curve, level_to_a_x, tongue  # noqa: E402
 from verification.frc import frequency_response  # noqa: E402
+from verification.frc_parameter import parameter_response  # noqa: E402
 from verification.linear import threshold, tongue_edges  # noqa: E402
 
 LEVELS = (0.15, 0.20, 0.25)
@@ -59,6 +62,22 @@ def bench_fold(model, case):
         got = [X[-1] for X in points_at(result, a_x)]
         print(f"  {level:.2f} g: fold curve Omega {got}, one-parameter fold "
               f"{fold.lam:.12f}, difference {min(abs(g - fold.lam) for g in got):.2e}")
+    return result
+
+
+def bench_level(model, case, fold):
+    """The response against the level at the fold curve's Omega at 0.15 g (frc
+    --parameter level, started at 0.30 g) folds at 0.15 g."""
+    a_x = level_to_a_x(case, 0.15)
+    (X,) = points_at(fold, a_x)
+    start = time.perf_counter()
+    response = parameter_response(model.with_params(a_x=level_to_a_x(case, 0.30)), "level",
+                                  float(X[-1]), (0.12, 0.30))
+    folds = [sp["a_x"] for sp in response.to_json()["special_points"] if sp["kind"] == "fold"]
+    print(f"response against the level at Omega = {X[-1]:.10f}, 0.12-0.30 g: "
+          f"{time.perf_counter() - start:.1f} s (start frc "
+          f"{response.meta['start_frc_wall_time']:.1f} s); folds at a_x "
+          f"{folds}, minus the fold curve's {[f'{f - a_x:.2e}' for f in folds]}")
 
 
 def main():
@@ -70,7 +89,7 @@ def main():
     model = ModalBeam(case, args.N)
     bench_tongue(model, case)
     if not args.no_fold:
-        bench_fold(model, case)
+        bench_level(model, case, bench_fold(model, case))
 
 
 if __name__ == "__main__":

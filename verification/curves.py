@@ -36,6 +36,15 @@ METHODS = ("shooting", "hb")
 CURVE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.15, max_steps=400,
                                     newton_tol=1e-10, residual_tol=1e-9, max_newton=10,
                                     fast_newton=4, locate_tol=1e-10, detect=("fold",))
+#: The same with harmonic balance, whose residual is in force units with a round-off floor
+#: of ~1e-8 for the FE beam (verification.frc_hb LATERAL_OPTIONS): the accuracy comes
+#: from the update test.
+HB_CURVE_OPTIONS = dataclasses.replace(CURVE_OPTIONS, residual_tol=1e-6, newton_tol=1e-9)
+
+
+def curve_options(method: str) -> ContinuationOptions:
+    """The default ContinuationOptions of the curves by ``method``."""
+    return HB_CURVE_OPTIONS if method == "hb" else CURVE_OPTIONS
 
 #: Forward differences (MA4) on the fold curve save a third of the shooting flows; a step
 #: of 1e-6 along the unit null vector balances their truncation error against the
@@ -77,23 +86,26 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
 
     Parameters
     ----------
-    system : ModalBeam (q = 0 is the trivial solution; FEBeam needs its axial vibration,
-        not handled here).
+    system : ModalBeam (trivial solution q = 0) or, with ``method="hb"``, FEBeam (whose
+        trivial solution carries its axial vibration: the axial unknowns are free along
+        the curve, the lateral ones stay zero).
     a_x_range : (a_x_min, a_x_max); the curve starts on the lower edge at a_x_max and
         goes down; past the minimum it climbs the upper edge to a_x_max. When a_x_min lies
         above the minimum, the upper edge is continued separately from a_x_max.
     method : "shooting" (PD curve of the period-1 orbit) or "hb" (BP curve, p = 2).
     Omega_start : (Omega_low, Omega_high) guesses of the edges at a_x_max (default: the
-        linear Floquet edges, verification.linear.tongue_edges).
+        linear Floquet edges, verification.linear.tongue_edges, of the modal model of the
+        same case, N = 6 for the FE beam: within ~2e-4 of its edges, README).
     Omega_window : optional (Omega_min, Omega_max) the start edges must lie in.
     """
     start = time.perf_counter()
     lo, hi = _check_range("a_x_range", a_x_range)
-    options = dataclasses.replace(options or CURVE_OPTIONS, lam_min=lo, lam_max=hi)
+    options = dataclasses.replace(options or curve_options(method), lam_min=lo, lam_max=hi)
+    if method == "shooting" and not hasattr(system, "natural_frequencies"):
+        raise ValueError("the shooting tongue needs the trivial solution q = 0 (the modal "
+                         "model); use method='hb' for the FE beam")
     if Omega_start is None:
-        from verification.linear import tongue_edges
-        edges = tongue_edges(system, system.params.replace(a_x=hi))
-        Omega_start = (edges.Omega_low, edges.Omega_high)
+        Omega_start = _linear_edges(system, hi)
     if Omega_window is not None and not (Omega_window[0] <= Omega_start[0]
                                          and Omega_start[1] <= Omega_window[1]):
         raise ValueError(f"Omega_range {tuple(Omega_window)!r} does not contain the tongue "
@@ -101,14 +113,19 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
                          f"a_x={hi:.8g}")
     p = 1 if method == "shooting" else 2
     fam = family(system, method, p, shooting, n_harmonics)
-    curve = SingularityCurve(fam, "PD" if method == "shooting" else "BP", free=[])
-    x0 = np.zeros(fam.n_unknowns)
-    result = continue_curve(curve, x0, Omega_start[0], hi, options, directions=(-1,),
+    if method == "shooting":
+        curve = SingularityCurve(fam, "PD", free=[])
+        starts = [np.zeros(fam.n_unknowns)] * 2
+    else:
+        lateral = _lateral_unknowns(fam.problem("Omega", hi), system)
+        curve = SingularityCurve(fam, "BP", free=~lateral)
+        starts = [_trivial(fam.problem("Omega", hi), system, Om) for Om in Omega_start]
+    result = continue_curve(curve, starts[0], Omega_start[0], hi, options, directions=(-1,),
                             progress=progress)
     last = result.branches[-1].points[-1]
     if last.lam <= lo * (1.0 + 1e-12):            # stopped on the lower bound: no minimum
-        upper = continue_curve(curve, x0, Omega_start[1], hi, options, directions=(-1,),
-                               progress=progress)
+        upper = continue_curve(curve, starts[1], Omega_start[1], hi, options,
+                               directions=(-1,), progress=progress)
         result.points += upper.points[::-1]
         result.branches += upper.branches
         result.special_points += upper.special_points
@@ -117,6 +134,38 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
     result.wall_time = time.perf_counter() - start
     result.meta.update(method=method, p=p, a_x_range=[lo, hi])
     return result
+
+
+def _linear_edges(system, a_x: float) -> tuple:
+    """The linear Floquet tongue edges at a_x (verification.linear) of ``system``, or of
+    the modal model (N = 6) of its case when it has no linear matrices (the FE beam)."""
+    from verification.linear import tongue_edges
+    model = system
+    if not hasattr(system, "linear_matrices"):
+        from modal_model.model import ModalBeam
+        model = ModalBeam(system.params, 6)
+    edges = tongue_edges(model, model.params.replace(a_x=a_x))
+    return edges.Omega_low, edges.Omega_high
+
+
+def _lateral_unknowns(problem: HarmonicBalanceProblem, system) -> np.ndarray:
+    """(n_unknowns,) booleans: the harmonic-balance unknowns of lateral DOFs."""
+    X = np.zeros((problem.basis.m, problem.n_dof))
+    X[:, np.asarray(system.lateral_dofs, dtype=bool)] = 1.0
+    return problem.unknowns(X) != 0.0
+
+
+def _trivial(problem: HarmonicBalanceProblem, system, Omega: float) -> np.ndarray:
+    """The trivial p = 2 solution at Omega (the axial vibration about the static
+    equilibrium, lateral unknowns zero), by Newton from the static equilibrium."""
+    X = np.zeros((problem.basis.m, problem.n_dof))
+    if hasattr(system, "static_equilibrium"):
+        X[0] = system.static_equilibrium()
+    solution = problem.solve(problem.unknowns(X), Omega)
+    if not solution.success:
+        raise ArithmeticError(f"the trivial solution at Omega={Omega:.8g} did not converge: "
+                              f"{solution.message}")
+    return solution.x
 
 
 def fold_curve(system, a_x_range: tuple, method: str = "shooting",
@@ -146,7 +195,7 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting",
                               f"start the fold curve from: {frc.message}")
     fam = family(system, method, 2, shooting, n_harmonics)
     curve = SingularityCurve(fam, "fold", difference="forward", fd_step=FOLD_FD_STEP)
-    options = dataclasses.replace(options or CURVE_OPTIONS, lam_min=lo, lam_max=hi)
+    options = dataclasses.replace(options or curve_options(method), lam_min=lo, lam_max=hi)
     result = continue_curve(curve, folds[0].x, folds[0].lam, a_x0, options,
                             directions=(1, -1), progress=progress)
     result.wall_time = time.perf_counter() - start

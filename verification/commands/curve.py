@@ -3,6 +3,7 @@ the threshold) or the fold of the period-2 branch against the excitation level.
 
     beamcheck curve --model modal --kind tongue --level-range 0.12:0.30 --json
     beamcheck curve --model modal --kind fold --level-range 0.13:0.30 --json
+    beamcheck curve --model fem --elements 16 --harmonics 30 --kind fold --level-range 0.15:0.25
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from verification.commands.common import (add_case_args, add_continuation_args,
                                           add_model_args, add_output_args, case_from_args,
                                           continuation_options_from_args, parse_range,
                                           shooting_options_from_args, spec_from_args)
-from verification.curves import CURVE_OPTIONS, CURVES, METHODS
+from verification.curves import CURVES, METHODS, curve_options
 
 #: Level of the frequency-response curve whose fold starts the fold curve (clipped into
 #: the range).
@@ -31,7 +32,8 @@ def add_args(p):
                    help="A:B, the window the start is sought in (tongue: the edges at the "
                         "top level must lie in it; fold: the search of the one-parameter "
                         "branch)")
-    p.add_argument("--method", default=None, help="shooting (modal default) or hb")
+    p.add_argument("--method", default=None,
+                   help="shooting (modal default) or hb (harmonic balance; fem default)")
     p.add_argument("--harmonics", type=int, default=30, help="harmonic balance H (default 30)")
     add_continuation_args(p)
     add_output_args(p)
@@ -42,9 +44,8 @@ def check_curve(spec, kind: str, method: str, harmonics: int) -> None:
         raise ValueError(f"kind must be one of {CURVES}, got {kind!r}")
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    if spec.model != "modal":
-        raise ValueError("curve is available for --model modal (the FE curves are not "
-                         "implemented yet)")
+    if method == "shooting" and spec.model != "modal":
+        raise ValueError("shooting is available for --model modal; use --method hb for fem")
     if method == "hb" and not 1 <= harmonics <= 60:
         raise ValueError(f"harmonics must be an integer in [1, 60], got {harmonics}")
 
@@ -54,7 +55,7 @@ def run(args) -> int:
 
     case = case_from_args(args)
     spec = spec_from_args(args)
-    method = args.method or "shooting"
+    method = args.method or ("shooting" if spec.model == "modal" else "hb")
     check_curve(spec, args.kind, method, args.harmonics)
     levels = parse_range("--level-range", args.level_range)
     if levels[0] < 0:
@@ -62,7 +63,7 @@ def run(args) -> int:
     Omega_range = parse_range("--Omega-range", args.Omega_range) if args.Omega_range else None
     if Omega_range is not None and Omega_range[0] <= 0:
         raise ValueError(f"--Omega-range must lie in (0, inf), got {args.Omega_range!r}")
-    options = continuation_options_from_args(args, CURVE_OPTIONS)
+    options = continuation_options_from_args(args, curve_options(method))
     shooting = shooting_options_from_args(args)
     a_x_range = tuple(level_to_a_x(case, v) for v in levels)
     from tqdm import tqdm
