@@ -305,7 +305,8 @@ class BifurcationCurve:
     branches : the engine's branches (one per direction run), in the order of the curve;
     points : converged points of the whole curve as dicts (lam, mu and the family's
     record scalars); special_points : "minimum" / "maximum" of mu (the engine's folds of
-    the curve, classified) and "cusp" (fold curves); problem : the SingularityCurve.
+    the curve, classified) and "cusp" (fold curves); problem, options : the
+    SingularityCurve and the ContinuationOptions it was continued with.
     """
 
     kind: str
@@ -319,6 +320,7 @@ class BifurcationCurve:
     special_points: list = field(default_factory=list)
     meta: dict = field(default_factory=dict)
     problem: SingularityCurve | None = None
+    options: ContinuationOptions | None = None
 
     def to_json(self) -> dict:
         return to_jsonable({"kind": self.kind, "lam": self.lam, "mu": self.mu,
@@ -380,7 +382,8 @@ def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
     log.info("%s curve: %d points, %s", curve.kind, len(points), message)
     return BifurcationCurve(curve.kind, curve.family.lam, curve.family.mu, ordered, success,
                             message, time.perf_counter() - start, points,
-                            [s for s in specials if s is not None], problem=curve)
+                            [s for s in specials if s is not None], problem=curve,
+                            options=options)
 
 
 def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
@@ -424,8 +427,10 @@ def points_at(result: BifurcationCurve, mu: float,
               options: ContinuationOptions | None = None) -> list:
     """The curve's points at the parameter value mu, one per crossing of mu by the
     computed curve, each corrected at fixed mu (Newton on (MA2)) from the linear
-    interpolation of its two neighbours; a list of curve unknowns X = (x[free], lam)."""
+    interpolation of its two neighbours (with ``options``, default the curve's own); a
+    list of curve unknowns X = (x[free], lam)."""
     curve, out = result.problem, []
+    options = options or result.options
     for branch in result.branches:
         for p, q in zip(branch.points, branch.points[1:]):
             if (p.lam - mu) * (q.lam - mu) > 0 or p.lam == q.lam:

@@ -24,7 +24,8 @@ ZETA, ALPHA = 0.05, 1.0
 
 def _duffing_hb_family(F=0.3, Omega=0.8):
     system = DuffingMathieu(zeta=ZETA, alpha=ALPHA, F=F, Omega=Omega)
-    build = lambda s, parameter: HarmonicBalanceProblem(s, 1, p=1, parameter=parameter)  # noqa: E731
+    def build(s, parameter):
+        return HarmonicBalanceProblem(s, 1, p=1, parameter=parameter)
     return system, TwoParameterFamily(build, system, "Omega", "F")
 
 
@@ -151,12 +152,12 @@ def test_damped_mathieu_tongue_matches_floquet_edges_and_threshold(kind, mathieu
     1e-6 in Omega (observed 2e-11 and 7e-11, the size of the reference's own error)."""
     edges, threshold = mathieu_floquet
     system = DuffingMathieu(zeta=MATHIEU_ZETA, delta=0.15, Omega=2.0)
-    if kind == "PD":
-        options = ShootingOptions(stages=3, steps_per_period=32)
-        build = lambda s, par: ShootingProblem(s, p=1, parameter=par, options=options)  # noqa: E731
-    else:
-        build = lambda s, par: HarmonicBalanceProblem(s, 12, p=2, parameter=par,  # noqa: E731
-                                                      odd_dofs=[True])
+    options = ShootingOptions(stages=3, steps_per_period=32)
+
+    def build(s, parameter):
+        if kind == "PD":
+            return ShootingProblem(s, p=1, parameter=parameter, options=options)
+        return HarmonicBalanceProblem(s, 12, p=2, parameter=parameter, odd_dofs=[True])
     fam = TwoParameterFamily(build, system, "Omega", "delta")
     curve = SingularityCurve(fam, kind, free=[])
     top = max(MATHIEU_DELTAS)
@@ -183,8 +184,7 @@ def test_neimark_sacker_located_where_a_complex_pair_leaves_the_unit_circle():
     system = DuffingMathieu(zeta=0.05, F=0.2, Omega=1.3)
     problem = ShootingProblem(system, p=1, parameter="zeta",
                               options=ShootingOptions(stages=3, steps_per_period=32))
-    x0 = problem.residual(np.zeros(2), 0.05) * 0.0
-    branch = continuation(problem, x0, 0.05, ContinuationOptions(
+    branch = continuation(problem, np.zeros(2), 0.05, ContinuationOptions(
         ds=0.01, ds_max=0.02, lam_min=-0.05, lam_max=0.05, direction=-1,
         detect=("fold", "BP", "PD", "NS")))
     assert branch.success
@@ -220,9 +220,8 @@ def test_singularity_curve_rejects_bad_input(kw, message):
 
 
 def test_two_parameter_family_rejects_equal_or_unknown_parameters():
-    system, _ = _duffing_hb_family()
-    build = lambda s, par: HarmonicBalanceProblem(s, 1, p=1, parameter=par)  # noqa: E731
+    system, fam = _duffing_hb_family()
     with pytest.raises(ValueError, match="differ"):
-        TwoParameterFamily(build, system, "F", "F")
+        TwoParameterFamily(fam.build, system, "F", "F")
     with pytest.raises(ValueError, match="field"):
-        TwoParameterFamily(build, system, "Omega", "level")
+        TwoParameterFamily(fam.build, system, "Omega", "level")

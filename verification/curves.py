@@ -46,10 +46,12 @@ def curve_options(method: str) -> ContinuationOptions:
     """The default ContinuationOptions of the curves by ``method``."""
     return HB_CURVE_OPTIONS if method == "hb" else CURVE_OPTIONS
 
-#: Forward differences (MA4) on the fold curve save a third of the shooting flows; a step
-#: of 1e-6 along the unit null vector balances their truncation error against the
-#: Jacobians' noise (~1e-12 / 1e-6).
-FOLD_FD_STEP = 1e-6
+#: Differences (MA4) by method (the tongue keeps central ones): forward ones save a third of the
+#: shooting flows, with a step of 1e-6 along the unit null vector balancing their
+#: truncation error against the Jacobians' noise (~1e-12 / 1e-6); the FE harmonic-balance
+#: Jacobian has entries ~EA = 1e7 and round-off ~1e-9, hence central differences with a
+#: step of 1e-4 (noise ~1e-5, truncation ~1e-8, relative).
+CURVE_DIFFERENCES = {"shooting": ("forward", 1e-6), "hb": ("central", 1e-4)}
 
 
 def level_to_a_x(case, level: float) -> float:
@@ -118,7 +120,7 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
         starts = [np.zeros(fam.n_unknowns)] * 2
     else:
         lateral = _lateral_unknowns(fam.problem("Omega", hi), system)
-        curve = SingularityCurve(fam, "BP", free=~lateral)
+        curve = SingularityCurve(fam, "BP", free=~lateral, fd_step=CURVE_DIFFERENCES["hb"][1])
         starts = [_trivial(fam.problem("Omega", hi), system, Om) for Om in Omega_start]
     result = continue_curve(curve, starts[0], Omega_start[0], hi, options, directions=(-1,),
                             progress=progress)
@@ -194,7 +196,8 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting",
         raise ArithmeticError(f"no fold on the frequency-response curve at a_x={a_x0:.8g} to "
                               f"start the fold curve from: {frc.message}")
     fam = family(system, method, 2, shooting, n_harmonics)
-    curve = SingularityCurve(fam, "fold", difference="forward", fd_step=FOLD_FD_STEP)
+    difference, fd_step = CURVE_DIFFERENCES[method]
+    curve = SingularityCurve(fam, "fold", difference=difference, fd_step=fd_step)
     options = dataclasses.replace(options or curve_options(method), lam_min=lo, lam_max=hi)
     result = continue_curve(curve, folds[0].x, folds[0].lam, a_x0, options,
                             directions=(1, -1), progress=progress)
