@@ -177,8 +177,9 @@ class SingularityCurve:
         self.free = _mask("free", free, n, default=True)
         self.crit = {"fold": self.free, "PD": np.ones(n, bool), "BP": ~self.free}[kind]
         if not self.crit.any():
-            raise ValueError("the BP kind needs free to leave out the unknowns of the "
-                             "symmetry-breaking block (free must not be all unknowns)")
+            raise ValueError(f"the singular block of the {kind} kind is empty: free must "
+                             f"leave out the symmetry-breaking unknowns for BP and must not "
+                             f"be empty for fold")
         self.x_fixed = np.zeros(n) if x_fixed is None else np.asarray(x_fixed, float).copy()
         if self.x_fixed.shape != (n,):
             raise ValueError(f"x_fixed must have shape ({n},), got {self.x_fixed.shape}")

@@ -210,7 +210,7 @@ def test_neimark_sacker_test_ignores_real_multipliers_and_flags_neutral_saddles(
 
 
 @pytest.mark.parametrize("kw, message", [
-    ({"kind": "hopf"}, "kind"), ({"kind": "BP"}, "BP kind"), ({"fd_step": 0.1}, "fd_step"),
+    ({"kind": "hopf"}, "kind"), ({"kind": "BP"}, "singular block"), ({"free": []}, "singular block"), ({"fd_step": 0.1}, "fd_step"),
     ({"difference": "backward"}, "difference"), ({"free": [7]}, "free"),
 ])
 def test_singularity_curve_rejects_bad_input(kw, message):

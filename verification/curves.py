@@ -37,9 +37,11 @@ CURVE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.15, max_steps
                                     newton_tol=1e-10, residual_tol=1e-9, max_newton=10,
                                     fast_newton=4, locate_tol=1e-10, detect=("fold",))
 #: The same with harmonic balance, whose residual is in force units with a round-off floor
-#: of ~1e-8 for the FE beam (verification.frc_hb LATERAL_OPTIONS): the accuracy comes
-#: from the update test.
-HB_CURVE_OPTIONS = dataclasses.replace(CURVE_OPTIONS, residual_tol=1e-6, newton_tol=1e-9)
+#: of ~1e-8 for the FE beam (verification.frc_hb LATERAL_OPTIONS). The test function g of
+#: (MA1) is solved from the bordered FE Jacobian (entries up to EA ~ 1e7, condition ~1e9):
+#: its round-off stalls Newton updates at ~2e-8 (8 elements, H = 30), hence newton_tol
+#: 1e-7 (the points are then accurate to about 1e-7, against FE-modal gaps of 1e-4).
+HB_CURVE_OPTIONS = dataclasses.replace(CURVE_OPTIONS, residual_tol=1e-6, newton_tol=1e-7)
 
 
 def curve_options(method: str) -> ContinuationOptions:

@@ -15,7 +15,8 @@ from verification.commands.common import (add_case_args, add_continuation_args,
                                           add_model_args, add_output_args, case_from_args,
                                           continuation_options_from_args, parse_range,
                                           shooting_options_from_args, spec_from_args)
-from verification.curves import CURVES, METHODS, curve_options
+from verification.commands.frc import check_frc
+from verification.curves import CURVES, curve_options
 
 #: Level of the frequency-response curve whose fold starts the fold curve (clipped into
 #: the range).
@@ -40,14 +41,10 @@ def add_args(p):
 
 
 def check_curve(spec, kind: str, method: str, harmonics: int) -> None:
+    """ValueError naming the bad option (the method as for frc)."""
     if kind not in CURVES:
         raise ValueError(f"kind must be one of {CURVES}, got {kind!r}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    if method == "shooting" and spec.model != "modal":
-        raise ValueError("shooting is available for --model modal; use --method hb for fem")
-    if method == "hb" and not 1 <= harmonics <= 60:
-        raise ValueError(f"harmonics must be an integer in [1, 60], got {harmonics}")
+    check_frc(spec, method, harmonics)
 
 
 def run(args) -> int:
