@@ -28,7 +28,20 @@ log = logging.getLogger(__name__)
 PARAMETERS = ("level", "a_x", "Gamma", "c_d", "eta_d", "gamma")
 #: Arclength control of the parameter branch (unknowns O(1), parameters O(0.01-1)).
 PARAMETER_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400, stop_on=("BP",),
-                                        detect=("fold", "BP", "PD"))
+                                        detect=("fold", "BP", "PD", "NS"))
+
+
+def parameter_options(method: str) -> ContinuationOptions:
+    """The default options by method: harmonic balance takes the corrector tolerances of
+    its frequency-response branches (verification.frc_hb LATERAL_OPTIONS: a residual in
+    force units) and detects no PD / NS (Hill's multipliers are over the response
+    period)."""
+    if method != "hb":
+        return PARAMETER_OPTIONS
+    from verification.frc_hb import LATERAL_OPTIONS
+    return dataclasses.replace(PARAMETER_OPTIONS, residual_tol=LATERAL_OPTIONS.residual_tol,
+                               newton_tol=LATERAL_OPTIONS.newton_tol,
+                               max_newton=LATERAL_OPTIONS.max_newton, detect=("fold", "BP"))
 
 
 @dataclass
@@ -85,7 +98,8 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
         in [A, B] (the level of a case without excitation does not), else B.
     method, n_harmonics, shooting : the periodic-orbit problem (verification.frc,
         verification.frc_hb).
-    options : ContinuationOptions of the runs (default PARAMETER_OPTIONS; bounds set here).
+    options : ContinuationOptions of the runs (default :func:`parameter_options`; bounds
+        set here).
     Omega_range : tongue search window of the start frequency-response curve.
     """
     start_time = time.perf_counter()
@@ -109,9 +123,10 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
                          f"{frc.message}")
     fixed = system.with_params(Omega=Omega)
     problem = _problem(fixed, method, n_harmonics, shooting, name)
-    x0 = _crossing(frc, Omega, value0, fixed, method, n_harmonics, shooting)
+    options = options or parameter_options(method)
+    x0 = _crossing(frc, Omega, value0, fixed, method, n_harmonics, shooting, options)
     x0, _ = correct_at(problem, x0, value0, options)
-    opts = dataclasses.replace(options or PARAMETER_OPTIONS, lam_min=lo, lam_max=hi)
+    opts = dataclasses.replace(options, lam_min=lo, lam_max=hi)
     directions = [d for d in (-1, 1) if (d < 0 and value0 > lo) or (d > 0 and value0 < hi)]
     runs = [continuation(problem, x0, value0, dataclasses.replace(opts, direction=d),
                          progress=progress) for d in directions]
@@ -145,7 +160,8 @@ def _problem(system, method, n_harmonics, shooting, parameter):
                                   odd_dofs=system.lateral_dofs)
 
 
-def _crossing(frc, Omega, value0, system, method, n_harmonics, shooting) -> np.ndarray:
+def _crossing(frc, Omega, value0, system, method, n_harmonics, shooting,
+              options) -> np.ndarray:
     """The unknowns where the frequency-response branch crosses Omega with the largest
     w_tip, corrected at fixed Omega."""
     branch = frc.branch
@@ -162,4 +178,4 @@ def _crossing(frc, Omega, value0, system, method, n_harmonics, shooting) -> np.n
         raise ValueError(f"Omega={Omega:.8g} is not on the period-2 branch at the start "
                          f"value {value0:.8g} (it spans Omega in [{branch.lam.min():.8g}, "
                          f"{branch.lam.max():.8g}])")
-    return correct_at(omega_problem, best[1], Omega)[0]
+    return correct_at(omega_problem, best[1], Omega, options)[0]

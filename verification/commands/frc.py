@@ -157,11 +157,11 @@ def run(args) -> int:
 
 
 def _run_parameter(args, spec, case, method, options, shooting, Omega_range, progress) -> int:
-    from verification.frc_parameter import PARAMETER_OPTIONS, parameter_response
+    from verification.frc_parameter import parameter_options, parameter_response
     response = parameter_response(
         spec.build(case), args.parameter, args.Omega, parse_range("--range", args.range_),
         method=method, n_harmonics=args.harmonics, shooting=shooting,
-        options=continuation_options_from_args(args, PARAMETER_OPTIONS),
+        options=continuation_options_from_args(args, parameter_options(method)),
         Omega_range=Omega_range, progress=progress)
     result = response.to_json()
     result.update(model=spec.to_dict(), provenance=provenance())
