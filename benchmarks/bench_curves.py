@@ -9,6 +9,8 @@
 - the response against the level at the fold curve's Omega at 0.15 g (frc --parameter
   level): its fold against the fold curve's a_x there.
 
+Wall and CPU times are printed (on a shared machine the CPU time is the fairer figure).
+
 Run: .venv/bin/python benchmarks/bench_curves.py [--N 6] [--no-fold]
 """
 from __future__ import annotations
@@ -32,9 +34,10 @@ LEVELS = (0.15, 0.20, 0.25)
 
 
 def bench_tongue(model, case):
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.30)))
-    print(f"tongue 0.12-0.30 g: {time.perf_counter() - start:.1f} s, {len(result.points)} "
+    print(f"tongue 0.12-0.30 g: {time.perf_counter() - start:.1f} s (CPU "
+          f"{time.process_time() - cpu:.1f} s), {len(result.points)} "
           f"points ({result.message})")
     for level in LEVELS:
         a_x = level_to_a_x(case, level)
@@ -49,10 +52,11 @@ def bench_tongue(model, case):
 
 
 def bench_fold(model, case):
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result = fold_curve(model.with_params(a_x=level_to_a_x(case, 0.20)),
                                (level_to_a_x(case, 0.13), level_to_a_x(case, 0.30)))
-    print(f"fold curve 0.13-0.30 g: {time.perf_counter() - start:.1f} s (start frc "
+    print(f"fold curve 0.13-0.30 g: {time.perf_counter() - start:.1f} s (CPU "
+          f"{time.process_time() - cpu:.1f} s; start frc "
           f"{result.meta['frc_wall_time']:.1f} s), {len(result.points)} points "
           f"({result.message}); special points {result.special_points}")
     for level in LEVELS:
@@ -70,12 +74,12 @@ def bench_level(model, case, fold):
     --parameter level, started at 0.30 g) folds at 0.15 g."""
     a_x = level_to_a_x(case, 0.15)
     (X,) = points_at(fold, a_x)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     response = parameter_response(model.with_params(a_x=level_to_a_x(case, 0.30)), "level",
                                   float(X[-1]), (0.12, 0.30))
     folds = [sp["a_x"] for sp in response.to_json()["special_points"] if sp["kind"] == "fold"]
     print(f"response against the level at Omega = {X[-1]:.10f}, 0.12-0.30 g: "
-          f"{time.perf_counter() - start:.1f} s (start frc "
+          f"{time.perf_counter() - start:.1f} s (CPU {time.process_time() - cpu:.1f} s; start frc "
           f"{response.meta['start_frc_wall_time']:.1f} s); folds at a_x "
           f"{folds}, minus the fold curve's {[f'{f - a_x:.2e}' for f in folds]}")
 
