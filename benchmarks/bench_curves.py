@@ -7,11 +7,13 @@
   Omega at 0.15 / 0.20 / 0.25 g against the folds of the one-parameter frequency-response
   curves at those levels (verification.frc);
 - the response against the level at the fold curve's Omega at 0.15 g (frc --parameter
-  level): its fold against the fold curve's a_x there.
+  level): its fold against the fold curve's a_x there;
+- with --fem, the FE tongue (harmonic balance) at 8, 16 and 32 elements: its minimum,
+  observed order and Richardson limit.
 
 Wall and CPU times are printed (on a shared machine the CPU time is the fairer figure).
 
-Run: .venv/bin/python benchmarks/bench_curves.py [--N 6] [--no-fold]
+Run: .venv/bin/python benchmarks/bench_curves.py [--N 6] [--no-fold] [--fem]
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")     # tiny matrices: no BLAS threads
 
 import argparse  # noqa: E402
+import math  # noqa: E402
 import time  # noqa: E402
 
 from modal_model.model import ModalBeam  # noqa: E402
@@ -84,16 +87,43 @@ def bench_level(model, case, fold):
           f"{folds}, minus the fold curve's {[f'{f - a_x:.2e}' for f in folds]}")
 
 
+def bench_fem_tongue(case, elements=(8, 16, 32), harmonics: int = 6):
+    """The FE tongue (harmonic balance, BP curve of the trivial axial vibration; the
+    trivial solution converges in H at once, verification.frc_hb) under mesh refinement:
+    its minimum, the observed order and the Richardson limit."""
+    from verification.models import ModelSpec
+    minima = []
+    for n_el in elements:
+        model = ModelSpec("fem", elements=n_el).build(case)
+        start, cpu = time.perf_counter(), time.process_time()
+        result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.30)),
+                        method="hb", n_harmonics=harmonics)
+        (minimum,) = [sp for sp in result.special_points if sp["kind"] == "minimum"]
+        minima.append((minimum["Omega"], minimum["a_x"]))
+        print(f"FE tongue {n_el} el., H = {harmonics}: {time.perf_counter() - start:.1f} s "
+              f"(CPU {time.process_time() - cpu:.1f} s), minimum Omega {minimum['Omega']:.8f} "
+              f"a_x {minimum['a_x']:.8f}")
+    for k, name in enumerate(("Omega", "a_x")):
+        values = [m[k] for m in minima[-3:]]
+        ratio = (values[0] - values[1]) / (values[1] - values[2])
+        order = math.log2(ratio)
+        limit = values[2] - (values[1] - values[2]) / (2.0**order - 1.0)
+        print(f"  minimum {name}: observed order {order:.2f}, Richardson {limit:.8f}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--N", type=int, default=6)
     parser.add_argument("--no-fold", action="store_true")
+    parser.add_argument("--fem", action="store_true", help="also the FE tongue, 8/16/32 el.")
     args = parser.parse_args()
     case = Case.paper(level=0.20)
     model = ModalBeam(case, args.N)
     bench_tongue(model, case)
     if not args.no_fold:
         bench_level(model, case, bench_fold(model, case))
+    if args.fem:
+        bench_fem_tongue(case)
 
 
 if __name__ == "__main__":
