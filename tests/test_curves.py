@@ -36,3 +36,32 @@ def test_modal_fold_curve_passes_through_one_parameter_folds_in_Omega_and_in_lev
     folds = [sp for sp in response.to_json()["special_points"] if sp["kind"] == "fold"]
     assert response.success and len(folds) == 1
     assert abs(folds[0]["a_x"] - a_x) < 1e-7
+
+
+@pytest.mark.slow
+def test_fe_tongue_passes_through_the_branch_points_of_the_trivial_solution():
+    """FE beam (8 Reissner elements, harmonic balance H = 6, p = 2 symmetric subspace):
+    the tongue continued as the BP curve of the trivial axial vibration (lateral block
+    singular, axial unknowns free) meets, at 0.20 g, the two branch points located on
+    the trivial branch continued in Omega with the same discretisation, within 1e-6 (the
+    branch points are located to about sqrt(newton_tol) ds = 2e-7), and has one
+    minimum (the FE threshold, 1 % above the modal one at this coarse mesh; it converges
+    at order 2 in the mesh, benchmarks/bench_curves.py --fem)."""
+    import dataclasses
+
+    from solvers.continuation import continuation
+    from verification.curves import _trivial, tongue
+    from verification.frc_hb import LATERAL_OPTIONS, branch_problem
+    from verification.models import ModelSpec
+    case = Case.paper(level=0.20)
+    model = ModelSpec("fem", elements=8).build(case)
+    result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.25)), method="hb",
+                    n_harmonics=6)
+    assert result.success and [sp["kind"] for sp in result.special_points] == ["minimum"]
+    problem = branch_problem(model, 6)
+    options = dataclasses.replace(LATERAL_OPTIONS, ds=0.005, ds_max=0.005, lam_min=3.6,
+                                  lam_max=3.7, detect=("BP",), max_steps=1000)
+    trivial = continuation(problem, _trivial(problem, model, 3.6), 3.6, options)
+    bps = [sp.lam for sp in trivial.special_points if sp.kind == "BP"]
+    got = sorted(X[-1] for X in points_at(result, case.a_x))
+    assert len(bps) == 2 and max(abs(a - b) for a, b in zip(got, bps)) < 1e-6
