@@ -129,11 +129,12 @@ class PeriodicOrbit:
 
 @dataclass
 class SpecialPoint:
-    """A located fold, branch point or period doubling on a branch.
+    """A located fold, branch point, period doubling or Neimark-Sacker point on a branch.
 
     Attributes
     ----------
-    kind : "fold" | "BP" | "PD".
+    kind : "fold" | "BP" | "PD" | "NS", or the name of one of the problem's own test
+        functions (the "cusp" of a fold curve, solvers.bifurcation_curves).
     lam, x : the located point (converged), or the bracket end nearer the zero of the
         test function when ``located`` is False.
     test_values : the test function at the two bracketing points ("a", "b") and at the
