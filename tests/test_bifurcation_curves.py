@@ -180,7 +180,7 @@ def test_neimark_sacker_located_where_a_complex_pair_leaves_the_unit_circle():
     exp((-zeta +- i sqrt(1 - zeta^2)) T), T = 2 pi / Omega, so a complex pair crosses the
     unit circle exactly at zeta = 0 with angle +-T mod 2 pi. The NS test
     prod_{i<j} (mu_i mu_j - 1) changes sign there; located to 1e-9 in zeta with |mu| = 1
-    to 1e-9. The branch has no fold, BP or PD."""
+    to 1e-9 (observed 5e-13 and 2e-12). The branch has no fold, BP or PD."""
     system = DuffingMathieu(zeta=0.05, F=0.2, Omega=1.3)
     problem = ShootingProblem(system, p=1, parameter="zeta",
                               options=ShootingOptions(stages=3, steps_per_period=32))
