@@ -24,9 +24,9 @@ import numpy as np  # noqa: E402
 import scipy.optimize  # noqa: E402
 
 from modal_model.model import ModalBeam  # noqa: E402
+from physics.case import Case  # noqa: E402
 from solvers.floquet import monodromy_linear  # noqa: E402
 from solvers.options import ShootingOptions  # noqa: E402
-from verification.cases import Case  # noqa: E402
 from verification.frc import frequency_response  # noqa: E402
 
 

@@ -13,9 +13,10 @@ import time
 import numpy as np
 
 from fem import FEBeam
+from physics.case import Case
 from solvers.linalg import combine, linear_solve
 from solvers.time import integrate
-from verification.cases import Case
+from verification.models import initial_state
 
 
 def _per_call(fun, n: int = 2000) -> float:
@@ -40,7 +41,7 @@ def evaluation_costs(beam) -> dict:
 
 
 def periods_per_second(system, periods: int, steps_per_period: int, method: str) -> tuple:
-    q0, v0 = system.initial_state(0.05)
+    q0, v0 = initial_state(system, 0.05)
     T = system.forcing_period
     hist = integrate(system, q0, v0, 0.0, periods * T, dt=T / steps_per_period,
                      method=method, rho_inf=0.9)

@@ -25,8 +25,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from fem.model import FEBeam
+from fem.statics import static_equilibrium
+from physics.case import Case
 from solvers.hb import HarmonicBalanceProblem
-from verification.cases import Case
 
 
 def best_of(f, repeat=3):
@@ -42,7 +43,7 @@ def best_of(f, repeat=3):
 def lateral_state(problem, beam, amplitude=0.8):
     """Static equilibrium plus a first-harmonic rigid-like lateral rotation of the beam."""
     X = np.zeros((problem.basis.m, beam.n_dof))
-    X[0] = beam.static_equilibrium()
+    X[0] = static_equilibrium(beam)
     S = beam.mesh.S[1:]
     X[1, 1::3] = 0.5 * amplitude * S**2
     X[1, 2::3] = amplitude * S
@@ -71,7 +72,7 @@ def breakdown(n_el: int, H: int, element: str, symmetric: bool = True) -> dict:
     out["lu"], lu = best_of(lambda: spla.splu(A))
     out["solve"], _ = best_of(lambda: lu.solve(np.ones(A.shape[0])))
     X0 = np.zeros((problem.basis.m, beam.n_dof))
-    X0[0] = beam.static_equilibrium()
+    X0[0] = static_equilibrium(beam)
     trivial = problem.solve(problem.unknowns(X0), 3.645)       # inside the tongue
 
     def fresh_hill():

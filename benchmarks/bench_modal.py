@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from modal_model.model import ModalBeam
-from verification.cases import Case
+from physics.case import Case
 from verification.simulate import SimulationOptions, steady_response
 
 

@@ -20,8 +20,8 @@ import numpy as np
 from fem import FEBeam, natural_frequencies
 from fem.modes import frequency_convergence
 from fem.statics import critical_gravity, end_moment, tip_force
+from physics.case import Case
 from tests.reference.elastica import end_loaded_cantilever
-from verification.cases import Case
 
 
 def main(argv=None):

@@ -22,7 +22,7 @@ from fem.elements import get_element
 from fem.loads import gravity_shape, mass_data, viscous_data
 from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
 from fem.section import Section
-from verification.cases import Case
+from physics.case import Case
 
 
 
@@ -72,7 +72,8 @@ class FEBeam:
     Examples
     --------
     >>> beam = FEBeam(Case.paper(level=0.20), n_el=16, element="corotational")
-    >>> q0, v0 = beam.initial_state(w_tip=0.05)
+    >>> from fem.states import initial_state
+    >>> q0, v0 = initial_state(beam, w_tip=0.05)
     >>> round(float(beam.tip(q0)[1]), 12)
     0.05
     """
@@ -81,7 +82,7 @@ class FEBeam:
                  grading: float = 1.0) -> None:
         case = Case.paper() if case is None else case
         if not isinstance(case, Case):
-            raise ValueError(f"case must be a verification.cases.Case, got {type(case).__name__}")
+            raise ValueError(f"case must be a physics.case.Case, got {type(case).__name__}")
         self.params = case
         self.element = get_element(element)
         self.mesh = BeamMesh(n_el=n_el, grading=grading)
@@ -289,33 +290,3 @@ class FEBeam:
         q, v = self._vector(q, "q"), self._vector(v, "v")
         kinetic = 0.5 * float(v @ (self._M @ v))
         return kinetic + self.strain_energy(q) - float(self.gravity_load() @ q)
-
-    # --- states -----------------------------------------------------------------------
-    def static_equilibrium(self):
-        """Gravity-loaded straight equilibrium (a_x ignored), q (n_dof,)."""
-        from fem.statics import solve_static
-
-        result = solve_static(self, lambda lam: lam * self.gravity_load(), n_steps=1)
-        if not result.success:
-            raise RuntimeError(f"static equilibrium under gravity failed: {result.message}")
-        return result.q
-
-    def initial_state(self, w_tip: float):
-        """(q0, v0): the static equilibrium plus a lateral perturbation shaped like the
-        first mode about it, scaled to the tip deflection w_tip; v0 = 0.
-
-        The transverse DOFs w are set to the mode shape; u and theta are then relaxed to
-        static equilibrium with w held (fem.statics.relaxed_shape), so that the stiff
-        axial and rotary equations start balanced and the initial acceleration is that of
-        the bending motion only."""
-        from fem.modes import natural_modes
-        from fem.statics import relaxed_shape
-
-        if not np.isfinite(w_tip):
-            raise ValueError(f"w_tip must be a finite number, got {w_tip!r}")
-        q_s = self.static_equilibrium()
-        _, shapes = natural_modes(self, n_modes=1, q_static=q_s)
-        phi = shapes[:, 0] * (w_tip / shapes[self.dof(self.mesh.n_el, "w"), 0])
-        held = np.arange(W, self.n_dof, 3)
-        n_steps = max(1, int(np.ceil(abs(w_tip) / 0.1)))
-        return relaxed_shape(self, q_s, phi, held, n_steps), np.zeros(self.n_dof)

@@ -19,6 +19,7 @@ import numpy as np
 import scipy.optimize
 import scipy.sparse.linalg as spla
 
+from fem.statics import static_equilibrium
 
 
 def _check_n_modes(n_modes, n_dof: int) -> None:
@@ -32,7 +33,7 @@ def natural_modes(beam, n_modes: int = 3, q_static=None):
     equilibrium of ``beam`` when None; gravity follows ``beam.params.gravity``).
     Shapes are M-normalised and sorted by frequency."""
     _check_n_modes(n_modes, beam.n_dof)
-    q_s = beam.static_equilibrium() if q_static is None else np.asarray(q_static, dtype=float)
+    q_s = static_equilibrium(beam) if q_static is None else np.asarray(q_static, dtype=float)
     K = beam.tangent_stiffness(q_s).tocsc()
     K = 0.5 * (K + K.T)  # symmetric at v = 0 (conservative loads); remove round-off
     M = beam.mass_matrix.tocsc()

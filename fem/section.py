@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from verification.cases import Case
+from physics.case import Case
 
 
 @dataclass(frozen=True)

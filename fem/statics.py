@@ -175,6 +175,29 @@ def solve_static(beam, load, lam_end: float = 1.0, q0=None, n_steps: int | None 
                         n_newton, np.array(path_lam), np.array(path_q).T)
 
 
+def static_equilibrium(beam) -> np.ndarray:
+    """The gravity-loaded straight equilibrium of ``beam`` (a_x ignored).
+
+    Parameters
+    ----------
+    beam : FEBeam; gravity follows ``beam.params.gravity``.
+
+    Returns
+    -------
+    q : ndarray (n_dof,), the equilibrium under Gamma_g times the load shape (Eq. 10 at
+        a_x = 0), one Newton load step.
+
+    Raises
+    ------
+    RuntimeError
+        when Newton does not converge (gravity above the buckling load).
+    """
+    result = solve_static(beam, lambda lam: lam * beam.gravity_load(), n_steps=1)
+    if not result.success:
+        raise RuntimeError(f"static equilibrium under gravity failed: {result.message}")
+    return result.q
+
+
 def end_moment(beam, M: float, n_steps: int = 20, options: StaticOptions | None = None):
     """Cantilever under a tip moment M (EI/L units); M = 2 pi k rolls it into k circles."""
     e = np.zeros(beam.n_dof)
@@ -208,7 +231,7 @@ def _loaded(beam, Gamma: float):
     """The model with static gravity Gamma (no base excitation), and its tangent at the
     straight equilibrium (dense)."""
     loaded = beam.with_params(Gamma=Gamma, gravity=True, a_x=0.0)
-    return loaded, loaded.tangent_stiffness(loaded.static_equilibrium()).toarray()
+    return loaded, loaded.tangent_stiffness(static_equilibrium(loaded)).toarray()
 
 
 def _lowest_eigenvalue(K: np.ndarray) -> float:

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from modal_model.basis import phi
-from verification.cases import Case
+from physics.case import Case
 
 
 def _gauss(a: float, b: float, n: int):

@@ -8,7 +8,7 @@ import scipy.linalg
 from modal_model import _kernels
 from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
-from verification.cases import Case
+from physics.case import Case
 
 
 def default_n_quad(n_modes: int) -> int:
@@ -32,7 +32,7 @@ class ModalBeam:
                 or not 1 <= n_modes <= MAX_MODES:
             raise ValueError(f"n_modes (N) must be an integer in [1, {MAX_MODES}], got {n_modes!r}")
         if not isinstance(case, Case):
-            raise ValueError(f"case must be a verification.cases.Case, got {type(case).__name__}")
+            raise ValueError(f"case must be a physics.case.Case, got {type(case).__name__}")
         self.params = case
         self.n_modes = self.n_dof = int(n_modes)
         self.n_quad = default_n_quad(self.n_dof) if n_quad is None else n_quad

@@ -22,7 +22,7 @@ class MechanicalSystem(Protocol):
     2. ``residual(q, v, a, tau) -> r`` with shape ``(n_dof,)``.
     3. ``jacobians(q, v, a, tau) -> (dr/dq, dr/dv, dr/da)``, each ``(n_dof, n_dof)``,
        dense ``ndarray`` or ``scipy.sparse`` matrix. Exact, not finite differences.
-    4. ``params`` : the frozen :class:`verification.cases.Case` the model was built
+    4. ``params`` : the frozen :class:`physics.case.Case` the model was built
        with; ``with_params(**kw)`` returns a new model with those case fields changed
        (for example ``Omega`` or ``a_x``). Models never mutate themselves.
     5. ``forcing_period`` : float, 2 pi / Omega (the period of the excitation).
@@ -38,7 +38,9 @@ class MechanicalSystem(Protocol):
     10. ``residual_and_jacobians(q, v, a, tau) -> (r, (dr/dq, dr/dv, dr/da))`` (optional):
        both at once when the model can share work between them; Newton loops use it.
     11. ``initial_state(w_tip) -> (q0, v0)`` (optional): the static equilibrium plus a
-       first-mode lateral perturbation with tip deflection w_tip, at rest.
+       first-mode lateral perturbation with tip deflection w_tip, at rest (the modal
+       model has it; the FE beam's is ``fem.states.initial_state(beam, w_tip)``, and
+       ``verification.models.initial_state`` serves both).
     """
 
     n_dof: int

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from verification.cases import Case, SIData
+from physics.case import Case, SIData
 
 
 def test_case_level_to_a_x_matches_spec():

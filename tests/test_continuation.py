@@ -281,7 +281,7 @@ def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd():
     pi/2 there (SPEC section 6), is stable before the fold and unstable after it, and
     ends on the branch point at the upper PD point (1e-6)."""
     from modal_model.model import ModalBeam
-    from verification.cases import Case
+    from physics.case import Case
     from verification.frc import frequency_response
     model = ModalBeam(Case.paper(level=0.20), 6)
     fr = frequency_response(model)
@@ -327,7 +327,7 @@ def test_quadratic_predictor_closes_the_branch_at_the_pitchfork_vertex():
     the turn limit (QUADRATIC_TURN) both predictors end at the same branch point (1e-6)."""
     from modal_model.model import ModalBeam
     from solvers.options import ShootingOptions
-    from verification.cases import Case
+    from physics.case import Case
     from verification.frc import frequency_response
 
     ends = []
@@ -348,7 +348,7 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     zero). Now such a step is rejected and halved (LOCATE_JUMP), and the branch ends at
     the trivial solution's branch point (within 2e-4 in Omega, w_tip < 1e-3)."""
     from modal_model.model import ModalBeam
-    from verification.cases import Case
+    from physics.case import Case
     from verification.frc_hb import frequency_response_hb
 
     frc = frequency_response_hb(ModalBeam(Case.paper(level=0.20), 2), n_harmonics=30)

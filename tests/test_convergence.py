@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from verification.cases import Case
+from physics.case import Case
 from verification.cli import main
 from verification.convergence import (analyse, converge, richardson, three_point_order)
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies

@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 
 from fem import FEBeam
+from fem.states import initial_state
+from fem.statics import static_equilibrium
+from physics.case import Case
 from solvers.time import integrate
-from verification.cases import Case
 
 
 @pytest.mark.parametrize("element, method", [("corotational", "newmark"),
@@ -16,7 +18,7 @@ def test_fem_time_integration_converges_at_order_2(element, method):
     tip (w, psi) at tau = 1 against dt = 1e-3; dt = 0.02, 0.01, 0.005 give the observed
     order 2 +- 0.2 (np.polyfit; both schemes are second order; rho_inf = 0.9)."""
     beam = FEBeam(Case.paper(level=0.2), 8, element)
-    q0, v0 = beam.initial_state(0.3)
+    q0, v0 = initial_state(beam, 0.3)
     run = lambda dt: integrate(beam, q0, v0, 0.0, 1.0, dt=dt, method=method, rho_inf=0.9)
     reference = np.array(beam.tip(run(1e-3).q[:, -1]))[1:]
     dts = np.array([0.02, 0.01, 0.005])
@@ -25,7 +27,7 @@ def test_fem_time_integration_converges_at_order_2(element, method):
 
 
 def _energy_history(beam, hist):
-    E_static = beam.energy(beam.static_equilibrium(), np.zeros(beam.n_dof))
+    E_static = beam.energy(static_equilibrium(beam), np.zeros(beam.n_dof))
     return np.array([beam.energy(hist.q[:, k], hist.v[:, k]) - E_static
                      for k in range(hist.tau.size)])
 
@@ -45,7 +47,7 @@ def test_fem_newmark_conserves_energy_and_alpha_dissipates(element):
     known failure of the rule in nonlinear elastodynamics, Simo & Tarnow 1992); the
     Kelvin-Voigt damping of the default case removes the instability."""
     beam = FEBeam(Case.paper(c_d=0.0, eta_d=0.0, slenderness=30.0), 8, element)
-    q0, v0 = beam.initial_state(0.6)
+    q0, v0 = initial_state(beam, 0.6)
     T1 = 3.45
     newmark = integrate(beam, q0, v0, 0.0, 2 * T1, dt=T1 / 300)
     E = _energy_history(beam, newmark)

@@ -6,12 +6,13 @@ import pytest
 from fem import FEBeam
 from fem.io import (export_centreline_series, read_centreline_series, render_animation,
                     render_snapshots)
-from verification.cases import Case
+from fem.states import initial_state
+from physics.case import Case
 
 
 def _shapes(n_t=6):
     beam = FEBeam(Case.paper(), 8, "corotational")
-    q0, _ = beam.initial_state(0.5)
+    q0, _ = initial_state(beam, 0.5)
     Q = np.outer(q0, np.ones(n_t)) * np.linspace(0.2, 1.0, n_t)
     return beam.centreline(Q, 33)
 

@@ -8,7 +8,7 @@ import pytest
 
 from fem import FEBeam, _kernels
 from fem.mesh import THETA, U, W
-from verification.cases import Case
+from physics.case import Case
 
 ELEMENTS = ["reissner", "corotational"]
 

@@ -8,8 +8,10 @@ import scipy.sparse as sp
 
 from fem import FEBeam
 from fem.mesh import BeamMesh
+from fem.states import initial_state
+from fem.statics import static_equilibrium
+from physics.case import Case
 from solvers.protocol import MechanicalSystem
-from verification.cases import Case
 
 ELEMENTS = ["reissner", "corotational"]
 
@@ -94,7 +96,7 @@ def test_fem_initial_state_has_requested_tip_deflection_and_balanced_stiff_dofs(
     residuals vanish (relaxed with w held: < 1e-6 against EA = 1e7), so the initial
     acceleration is that of bending, O(1) (< 10 here)."""
     beam = FEBeam(Case.paper(level=0.2), 16, element)
-    q0, v0 = beam.initial_state(0.3)
+    q0, v0 = initial_state(beam, 0.3)
     assert beam.tip(q0)[1] == pytest.approx(0.3, abs=1e-14) and not np.any(v0)
     r = beam.residual(q0, v0, np.zeros(beam.n_dof), 0.0)
     assert np.max(np.abs(r[0::3])) < 1e-6 and np.max(np.abs(r[2::3])) < 1e-6
@@ -117,6 +119,6 @@ def test_fem_energy_splits_into_kinetic_strain_and_gravity(element):
     integral = 1 / 3 + (1 / 16**2 / 6 if beam.element.lumped_mass else 0.0)
     assert beam.energy(np.zeros(beam.n_dof), v) == pytest.approx((integral + case.gamma) / 2,
                                                                  rel=1e-14)
-    q_s = beam.static_equilibrium()
+    q_s = static_equilibrium(beam)
     exact = -case.Gamma**2 * (1 / 3 + case.gamma + case.gamma**2) / (2 * case.axial_stiffness)
     assert beam.energy(q_s, 0 * v) == pytest.approx(exact, rel=1e-3)

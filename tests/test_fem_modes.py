@@ -6,7 +6,8 @@ import pytest
 
 from fem import FEBeam, natural_frequencies, natural_modes, tip_mass_frequencies
 from fem.modes import frequency_convergence
-from verification.cases import Case
+from fem.statics import static_equilibrium
+from physics.case import Case
 
 ELEMENTS = ["reissner", "corotational"]
 
@@ -60,7 +61,7 @@ def test_fem_mode_shapes_are_mass_orthonormal():
     """The returned shapes satisfy Phi^T M Phi = I to 1e-10 and Phi^T K Phi =
     diag(omega^2) to 1e-8 relative (K symmetric at v = 0)."""
     beam = FEBeam(Case.paper(), 16, "reissner")
-    q_s = beam.static_equilibrium()
+    q_s = static_equilibrium(beam)
     omega, Phi = natural_modes(beam, 3, q_static=q_s)
     M = beam.mass_matrix.toarray()
     K = beam.tangent_stiffness(q_s).toarray()

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from fem import FEBeam
-from fem.statics import StaticOptions, critical_gravity, end_moment, solve_static, tip_force
+from fem.statics import (StaticOptions, critical_gravity, end_moment, solve_static,
+                         static_equilibrium, tip_force)
+from physics.case import Case
 from tests.reference.elastica import end_loaded_cantilever
-from verification.cases import Case
 
 ELEMENTS = ["reissner", "corotational"]
 NO_GRAVITY = Case.paper(gravity=False, gamma=0.0)
@@ -101,7 +102,7 @@ def test_fem_static_gravity_shortening_is_exact():
     case = Case.paper()
     for element in ELEMENTS:
         beam = FEBeam(case, 8, element)
-        q = beam.static_equilibrium()
+        q = static_equilibrium(beam)
         u_tip, w_tip, psi_tip = beam.tip(q)
         exact = case.Gamma * (0.5 + case.gamma) / case.axial_stiffness
         assert u_tip == pytest.approx(exact, rel=1e-9)

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from modal_model.model import ModalBeam
+from physics.case import Case
 from solvers.floquet import multipliers
 from solvers.options import ShootingOptions
 from solvers.shooting import ShootingProblem
 from solvers.time import integrate
-from verification.cases import Case
 from verification.frc import frequency_response
 from verification.simulate import tip_maxima
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
+from fem.statics import static_equilibrium
 from solvers.hb import FourierBasis, HarmonicBalanceProblem, default_n_samples, harmonic_tail
 from tests.reference.oscillators import DuffingMathieu, DuffingParams
 
@@ -88,7 +89,7 @@ def test_hb_jacobian_matches_finite_differences_modal_beam():
     large-amplitude state (tip rotation ~2 rad), for Omega (exact, HB4) and for a_x (the
     central difference of the residual, affine in a_x); 1e-7 relative."""
     from modal_model.model import ModalBeam
-    from verification.cases import Case
+    from physics.case import Case
 
     beam = ModalBeam(Case.paper(level=0.20, Omega=3.7), n_modes=3)
     problem = HarmonicBalanceProblem(beam, n_harmonics=4, p=2)
@@ -114,7 +115,7 @@ def test_hb_jacobian_matches_finite_differences_fem_sparse():
     relative (the FE axial rows, EA ~ 1e7, make the round-off of the difference
     eps EA |q| / h ~ 1e-3 absolute, i.e. ~1e-10 of the largest entry, ~1e9)."""
     from fem.model import FEBeam
-    from verification.cases import Case
+    from physics.case import Case
 
     beam = FEBeam(Case.paper(level=0.20, Omega=3.7), n_el=2)
     weights = np.tile([1e-7, 1e-6, 1.0], 2)
@@ -225,7 +226,7 @@ def test_hb_aliasing_residual_unchanged_when_samples_doubled():
     an extreme state (tip rotation ~2.4 rad, several harmonics): the projected residual
     changes by less than 1e-12 relative, i.e. nothing is aliased beyond round-off."""
     from modal_model.model import ModalBeam
-    from verification.cases import Case
+    from physics.case import Case
 
     beam = ModalBeam(Case.paper(level=0.25, Omega=3.8), n_modes=6)
     pa = HarmonicBalanceProblem(beam, n_harmonics=10, p=2)
@@ -298,12 +299,12 @@ def test_hb_fem_trivial_solution_has_only_even_harmonics():
     equilibrium: lateral DOFs (w, theta) zero and odd harmonics of Omega / 2 zero to
     round-off (1e-14 of the axial amplitude), since its period is 2 pi / Omega."""
     from fem.model import FEBeam
-    from verification.cases import Case
+    from physics.case import Case
 
     beam = FEBeam(Case.paper(level=0.20), n_el=4)
     problem = HarmonicBalanceProblem(beam, n_harmonics=6, p=2)
     X = np.zeros((problem.basis.m, beam.n_dof))
-    X[0] = beam.static_equilibrium()
+    X[0] = static_equilibrium(beam)
     sol = problem.solve(problem.unknowns(X), 3.6)
     assert sol.success, sol.message
     X = problem.coefficients(sol.x)
@@ -347,7 +348,7 @@ def test_symmetric_subspace_is_invariant_and_its_jacobian_exact():
     restricted Jacobian equals central differences (1e-6 relative, as for the full
     sparse Jacobian above); half the unknowns (u: 1 + 2 H/2, w and theta: 2 H/2 each)."""
     from fem.model import FEBeam
-    from verification.cases import Case
+    from physics.case import Case
 
     beam = FEBeam(Case.paper(level=0.20, Omega=3.7), n_el=2)
     full, sym = symmetric_pair(beam, 4)

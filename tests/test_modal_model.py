@@ -8,7 +8,7 @@ from modal_model.basis import beta_roots, delta, phi
 from modal_model.direct import eq11_residual
 from modal_model.model import ModalBeam
 from modal_model.quadrature import chebyshev_grid
-from verification.cases import Case
+from physics.case import Case
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
 from verification.linear import threshold
 

@@ -7,7 +7,7 @@ import pytest
 
 from verification.report.build import build_report
 from verification.report.compute import ReportSettings, compute_all
-from verification.report.store import ResultStore
+from verification.store import ResultStore
 
 
 @pytest.fixture(scope="module")

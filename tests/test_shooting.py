@@ -138,7 +138,7 @@ def test_shooting_modal_trivial_multipliers_match_linear_floquet():
     -1 from shooting (Gauss-2, 32 steps) agree with the Magnus monodromy of the
     linearisation to 1e-7 (the accuracy the PD cross-check to 1e-6 in Omega needs)."""
     from modal_model.model import ModalBeam
-    from verification.cases import Case
+    from physics.case import Case
     model = ModalBeam(Case.paper(level=0.20, Omega=3.65), 6)
     problem = ShootingProblem(model, p=1, steps_per_period=32)
     mu = multipliers(problem.monodromy(np.zeros(12), 3.65))

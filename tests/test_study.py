@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from verification.cases import Case
+from physics.case import Case
 from verification.cli import main
 from verification.quantities import QUANTITIES, Quantity
 from verification.study import Study, run_study

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from modal_model.model import ModalBeam
+from physics.case import Case
 from solvers.time import TimeOptions, integrate
 from tests.reference.oscillators import DuffingMathieu
-from verification.cases import Case
 
 
 @pytest.mark.parametrize("method", ["newmark", "generalized-alpha"])

@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 import scipy.optimize
 
+from physics.case import Case
 from solvers.provenance import provenance
-from verification.cases import Case
 from verification.quantities import QUANTITIES, flatten
 from verification.study import DEFAULT_CACHE, Study, run_study
 

@@ -104,7 +104,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     Parameters
     ----------
     system : MechanicalSystem with ``params.Omega``; its trivial solution starts from
-        ``system.static_equilibrium()`` when it has one (FEBeam), else from q = 0.
+        the static equilibrium when it is an FEBeam (fem.statics.static_equilibrium), else from q = 0.
     n_harmonics : H of the lateral branch and of the located branch points.
     Omega_range : window of the tongue search; default TONGUE_SEARCH times 2 omega_1.
     trivial_harmonics : H of the trivial-branch scan (at most n_harmonics).
@@ -184,8 +184,10 @@ def _relocate(fine, scan, bp, step, trivial_options, progress):
 
 def _trivial_guess(system, problem) -> np.ndarray:
     X = np.zeros((problem.basis.m, problem.n_dof))
-    if hasattr(system, "static_equilibrium"):
-        X[0] = system.static_equilibrium()
+    from fem.model import FEBeam
+    if isinstance(system, FEBeam):
+        from fem.statics import static_equilibrium
+        X[0] = static_equilibrium(system)
     return problem.unknowns(X)
 
 

@@ -19,7 +19,7 @@ import scipy.optimize
 
 from solvers.floquet import monodromy_linear
 
-from verification.cases import Case
+from physics.case import Case
 from verification.models import ModelSpec
 
 log = logging.getLogger(__name__)

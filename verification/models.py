@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from verification.cases import Case
+from physics.case import Case
 
 MODELS = ("modal", "fem")
 ELEMENTS = ("reissner", "corotational")
@@ -56,3 +56,19 @@ class ModelSpec:
         if self.model == "modal":
             return f"modal N={self.N}"
         return f"FE {self.element} {self.elements} el."
+
+
+def initial_state(system, w_tip: float):
+    """(q0, v0) at rest: the static equilibrium plus a first-mode lateral perturbation
+    with tip deflection ``w_tip`` (over L), for either model.
+
+    The modal model builds it itself (``ModalBeam.initial_state``); the FE beam's needs
+    its static and modal analyses (:func:`fem.states.initial_state`).
+    """
+    if hasattr(system, "initial_state"):
+        return system.initial_state(w_tip)
+    from fem.model import FEBeam
+    from fem.states import initial_state as fe_initial_state
+    if not isinstance(system, FEBeam):
+        raise TypeError(f"no initial state for {type(system).__name__}: give q0 and v0")
+    return fe_initial_state(system, w_tip)

@@ -1,7 +1,7 @@
 """The registry of scalar quantities a study or a convergence run computes.
 
 A quantity is a function ``(spec, case, **parameters)`` of a model description
-(:class:`~verification.models.ModelSpec`), a case (Eq. 9 groups, :class:`~verification.cases.Case`)
+(:class:`~verification.models.ModelSpec`), a case (Eq. 9 groups, :class:`~physics.case.Case`)
 and keyword parameters (the resolutions that are not part of the model, such as the time
 step or the number of harmonics, and settings such as the number of periods). It returns
 a float or a dict of floats. Each quantity declares, per model, the resolution axes it
@@ -28,8 +28,8 @@ from typing import Callable
 import numpy as np
 
 from modal_model.basis import MAX_MODES
+from physics.case import Case
 from solvers.time.integrate import METHODS
-from verification.cases import Case
 from verification.models import ELEMENTS, MODELS, ModelSpec
 
 #: Resolution axes and the keyword parameter (or ModelSpec field) that carries each one.

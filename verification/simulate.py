@@ -12,6 +12,7 @@ import numpy as np
 
 from solvers.peaks import periodic_peak
 from solvers.time import TimeOptions, integrate
+from verification.models import initial_state
 
 log = logging.getLogger(__name__)
 
@@ -54,7 +55,8 @@ def steady_response(system, options: SimulationOptions | None = None, q0=None, v
                     progress=None, a0=None) -> dict:
     """Integrate ``options.periods`` forcing periods and report the last response period.
 
-    Starts from ``system.initial_state(w_tip0)`` unless (q0, v0) are given (for example the
+    Starts from ``verification.models.initial_state(system, w_tip0)`` unless (q0, v0) are
+    given (for example the
     final state of a run at a nearby Omega, with its acceleration a0 = ``a_final``). Returns tip maxima, the periodicity defect
     (the state change over the last response period: small at a periodic steady state),
     the stored last response period, the final state and the integration counters.
@@ -62,7 +64,7 @@ def steady_response(system, options: SimulationOptions | None = None, q0=None, v
     options = options or SimulationOptions()
     T = system.forcing_period
     if q0 is None:
-        q0, v0 = system.initial_state(options.w_tip0)
+        q0, v0 = initial_state(system, options.w_tip0)
     tau1 = options.periods * T
     hist = integrate(system, q0, v0, 0.0, tau1,
                      TimeOptions(method=options.integrator, dt=T / options.steps_per_period,

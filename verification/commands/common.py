@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from verification.cases import Case
+from physics.case import Case
 from verification.models import ELEMENTS, MODELS, ModelSpec
 
 

@@ -22,7 +22,7 @@ def add_args(p):
 def run(args) -> int:
     from verification.report.build import build_report
     from verification.report.compute import ReportSettings, compute_all, default_sections
-    from verification.report.store import ResultStore
+    from verification.store import ResultStore
     settings = ReportSettings(quick=args.quick)
     store = ResultStore(args.results or ("results/report-quick" if args.quick else "results/report"))
     if not args.no_compute:

@@ -14,8 +14,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from physics.case import Case
 from solvers.provenance import provenance
-from verification.cases import Case
 from verification.exact import greenhill_gamma, heavy_column_frequencies, tip_mass_frequencies
 from verification.models import ModelSpec
 
@@ -337,6 +337,11 @@ def _run_section(name: str, settings: ReportSettings, cache_dir: str):
     return name, data, time.perf_counter() - start
 
 
+def _fresh(store, name: str, inputs: dict) -> bool:
+    """Saved for exactly these inputs (a section saved as unavailable is not fresh)."""
+    return store.holds(name, inputs) and "unavailable" not in store.load(name)["data"]
+
+
 def compute_all(store, settings: ReportSettings, sections=None, progress=None,
                 max_workers: int = 2) -> dict:
     """Compute the named sections (default: :func:`default_sections`) that the store does
@@ -346,7 +351,7 @@ def compute_all(store, settings: ReportSettings, sections=None, progress=None,
     commit = provenance()["git_commit"]
     inputs = {name: {"settings": asdict(settings), "section": name, "git_commit": commit}
               for name in names}
-    todo = [n for n in names if not store.is_fresh(n, inputs[n])]
+    todo = [n for n in names if not _fresh(store, n, inputs[n])]
     pooled = sorted((n for n in todo if n != CONVERGENCE), key=lambda n: -SECTIONS[n].cost)
     # the study cache is keyed by a point's inputs only: one per commit, so that the
     # convergence tables of other code are recomputed too (an interruption still resumes)
@@ -355,12 +360,12 @@ def compute_all(store, settings: ReportSettings, sections=None, progress=None,
         futures = [pool.submit(_run_section, n, settings, cache_dir) for n in pooled]
         for future in as_completed(futures):
             name, data, wall = future.result()
-            store.save(name, inputs[name], data, wall)
+            store.save(name, inputs[name], wall, data=data)
             if progress:
                 progress(f"{name} ({wall:.1f} s)")
     if CONVERGENCE in todo:
         name, data, wall = _run_section(CONVERGENCE, settings, cache_dir)
-        store.save(name, inputs[name], data, wall)
+        store.save(name, inputs[name], wall, data=data)
         if progress:
             progress(f"{name} ({wall:.1f} s)")
     return {n: store.load(n) for n in names}

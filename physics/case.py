@@ -1,4 +1,4 @@
-"""Cases: the dimensionless groups of the paper's Eq. (9), frozen and validated.
+"""The physical case: the dimensionless groups of the paper's Eq. (9), frozen and validated.
 
 SI quantities appear only in :meth:`Case.from_si` and in :class:`SIData`; everything a
 model or solver sees is dimensionless (tau = t / T0, lengths over L).

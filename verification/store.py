@@ -1,0 +1,63 @@
+"""The result store of studies and of the report: one JSON file per record,
+``<root>/<key>.json``, written atomically (a temporary file renamed), so that a record is
+whole or absent and an interrupted run resumes from what it finished.
+
+A record holds its inputs, its payload (a study point's ``value``, a report section's
+``data``), its wall time and the provenance (version, git commit) of the code that made
+it. Study records refuse NaN (``allow_nan=False``: a point's value is a number or it
+failed); report records may hold NaN padding of unequal branches.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from solvers.provenance import provenance
+from solvers.results import to_jsonable
+
+
+class ResultStore:
+    """Records keyed by name (a report section) or by input hash (a study point).
+
+    Parameters
+    ----------
+    root : directory of the JSON files (created on the first save).
+    allow_nan : whether a record may hold NaN or infinity (written as in JavaScript);
+        when False, saving such a record raises ValueError.
+    """
+
+    def __init__(self, root: str | Path, allow_nan: bool = True):
+        self.root = Path(root)
+        self.allow_nan = allow_nan
+
+    def path(self, key: str) -> Path:
+        """The file of record ``key``."""
+        return self.root / f"{key}.json"
+
+    def __contains__(self, key: str) -> bool:
+        return self.path(key).exists()
+
+    def load(self, key: str) -> dict | None:
+        """The record ``key``, or None when there is none."""
+        path = self.path(key)
+        return json.loads(path.read_text()) if path.exists() else None
+
+    def holds(self, key: str, inputs: dict) -> bool:
+        """Whether record ``key`` exists and was made from exactly ``inputs``."""
+        saved = self.load(key)
+        return saved is not None and saved.get("inputs") == to_jsonable(inputs)
+
+    def save(self, key: str, inputs: dict, wall_time: float, **payload) -> dict:
+        """Write record ``key``: its inputs, the ``payload`` fields, the wall time and the
+        provenance; returns the record as written (JSON types)."""
+        record = to_jsonable({"inputs": inputs, **payload, "wall_time": wall_time,
+                              "provenance": provenance()})
+        self.root.mkdir(parents=True, exist_ok=True)
+        tmp = self.path(key).with_suffix(".tmp")
+        tmp.write_text(json.dumps(record, allow_nan=self.allow_nan))
+        tmp.replace(self.path(key))
+        return record
+
+    def all(self) -> dict:
+        """Every record of the store, by key."""
+        return {p.stem: json.loads(p.read_text()) for p in sorted(self.root.glob("*.json"))}

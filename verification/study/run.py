@@ -1,0 +1,204 @@
+"""Running a study: tasks (the points of one group share one computation) on a pool,
+every finished point written at once to the result store, so that an interrupted study
+resumes without recomputing anything; the rows and counters of the run.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+import sys
+import time
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from solvers.provenance import provenance
+from solvers.results import to_jsonable
+from verification.quantities import QUANTITIES, case_dict
+from verification.store import ResultStore
+from verification.study.declaration import Point, Study, input_hash
+from verification.study.pools import DaskPool, LocalPool
+
+log = logging.getLogger(__name__)
+
+DEFAULT_OUT = Path("results/studies")
+
+
+@dataclass(frozen=True)
+class Task:
+    """The points of one group that share one ``compute`` call."""
+
+    points: tuple
+
+    @property
+    def first(self) -> Point:
+        return self.points[0]
+
+
+def evaluate_task(task: Task) -> dict:
+    """Run one task (in a worker): {"value", "wall_time"} or {"error", "wall_time"}.
+
+    A failing computation is reported, not raised, so that one bad point does not stop a
+    study; it is not cached and is retried when the study runs again.
+    """
+    point = task.first
+    start = time.perf_counter()
+    try:
+        value = point.quantity.compute(point.spec, point.case, **point.parameters)
+    except Exception as err:   # noqa: BLE001 - reported in the row, the study goes on
+        return {"error": f"{type(err).__name__}: {err}", "wall_time": time.perf_counter() - start}
+    return {"value": value, "wall_time": time.perf_counter() - start}
+
+
+def _tasks(points: list) -> list:
+    groups = {}
+    for point in points:
+        shared = {k: v for k, v in point.inputs.items() if k != "quantity"}
+        groups.setdefault((point.quantity.group, input_hash(shared)), []).append(point)
+    return [Task(tuple(group)) for group in groups.values()]
+
+
+
+@dataclass
+class StudyResult:
+    """Rows of a finished (or stopped) study and its counters.
+
+    rows : one dict per point: quantity, model resolution, parameters, case summary
+        (level, a_x, Omega, gravity) and full case, value (float or dict; None when the
+        point failed or was not computed), error, wall_time, cached (True when read from
+        the cache), key.
+    success : every point has a value; message : what happened.
+    n_points (distinct points: rows of different cases may share one), n_computed (by
+    this run), n_cached (found in the cache), n_failed; wall_time.
+    """
+
+    name: str
+    rows: list
+    success: bool
+    message: str
+    n_points: int
+    n_computed: int
+    n_cached: int
+    n_failed: int
+    wall_time: float
+    study: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return to_jsonable({"name": self.name, "success": self.success, "message": self.message,
+                            "n_points": self.n_points, "n_computed": self.n_computed,
+                            "n_cached": self.n_cached, "n_failed": self.n_failed,
+                            "wall_time": self.wall_time, "study": self.study, "rows": self.rows,
+                            "provenance": provenance()})
+
+    def save(self, directory: str | Path = DEFAULT_OUT) -> Path:
+        """Write ``directory/<name>.json`` (what the report reads)."""
+        path = Path(directory) / f"{self.name}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False))
+        return path
+
+    def values(self, quantity: str) -> list:
+        return [row["value"] for row in self.rows if row["quantity"] == quantity]
+
+
+def run_study(study: Study, registry: dict | None = None, scheduler: str | None = None,
+              max_workers: int | None = None, cache: str | Path | None = None,
+              progress: bool = True) -> StudyResult:
+    """Compute every point of ``study`` that is not in the cache, in parallel.
+
+    scheduler : overrides ``study.scheduler`` (None: local processes; "local": a dask
+        LocalCluster; "tcp://HOST:PORT": a running dask scheduler).
+    max_workers, cache : override the study's.
+    progress : a tqdm bar on stderr with the time left.
+
+    A KeyboardInterrupt (Ctrl-C, or raised by a quantity) stops the run after writing
+    every point finished so far, then propagates; a killed local worker ends the run
+    with ``success=False``. Either way the next run resumes from the cache.
+    """
+    registry = QUANTITIES if registry is None else registry
+    start = time.perf_counter()
+    points = study.points(registry)
+    unique = {p.key: p for p in points}
+    store = ResultStore(cache or study.cache, allow_nan=False)
+    cached = {key for key in unique if key in store}
+    tasks = _tasks([p for key, p in unique.items() if key not in cached])
+    scheduler = study.scheduler if scheduler is None else scheduler
+    workers = max_workers or study.max_workers
+    log.info("study %s: %d points (%d distinct), %d cached, %d tasks to run on %s", study.name,
+             len(points), len(unique), len(cached), len(tasks),
+             scheduler or f"{workers} local processes")
+    errors, message = {}, "done"
+    if tasks:
+        errors, message = _execute(tasks, store, scheduler, workers, progress, len(unique),
+                                   len(cached), study.name)
+    records = {key: store.load(key) for key in unique}
+    rows = [_row(p, records[p.key], p.key in cached, errors) for p in points]
+    n_failed = sum(record is None for record in records.values())
+    if n_failed and message == "done":
+        message = f"{n_failed} of {len(unique)} distinct points failed (see the rows' error)"
+    return StudyResult(study.name, rows, n_failed == 0, message, len(unique),
+                       len(unique) - len(cached) - n_failed, len(cached), n_failed,
+                       time.perf_counter() - start, study.to_dict())
+
+
+def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
+    """Run the tasks; write each finished point at once. Returns (errors, message)."""
+    from tqdm import tqdm
+    pool = LocalPool(min(workers, len(tasks))) if scheduler is None \
+        else DaskPool(scheduler, workers)
+    errors, message = {}, "done"
+    bar = tqdm(total=total, initial=initial, desc=name, unit="pt", file=sys.stderr,
+               disable=not progress, dynamic_ncols=True)
+    futures = {}
+    try:
+        futures = {pool.submit(evaluate_task, task): task for task in tasks}
+        for future in pool.as_completed(list(futures)):
+            outcome = future.result()
+            bar.update(_store(futures.pop(future), outcome, store, errors))
+    except BrokenProcessPool as err:
+        message = (f"a worker process died ({err}); {len(futures)} task(s) not run; the "
+                   f"finished points are cached: run the study again to resume")
+        log.error(message)
+        errors.update({p.key: "not computed: a worker process died"
+                       for task in futures.values() for p in task.points})
+    except BaseException:
+        pool.stop()
+        for future, task in futures.items():
+            if pool.finished(future):
+                _store(task, future.result(), store, errors)
+        raise
+    finally:
+        bar.close()
+        pool.close()
+    return errors, message
+
+
+def _store(task: Task, outcome: dict, store: ResultStore, errors: dict) -> int:
+    """Store the points of a finished task (or note its error); how many points."""
+    if "error" in outcome:
+        log.warning("%s failed: %s", task.first.quantity.group, outcome["error"])
+        errors.update({p.key: outcome["error"] for p in task.points})
+    else:
+        value = outcome["value"]
+        for point in task.points:
+            store.save(point.key, point.inputs, outcome["wall_time"],
+                       value=value if point.quantity.key is None else value[point.quantity.key],
+                       computed_with=[p.quantity.name for p in task.points],
+                       finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
+    return len(task.points)
+
+
+def _row(point: Point, record: dict | None, cached: bool, errors: dict) -> dict:
+    case = point.case
+    level = case.level_g_rms
+    row = {"quantity": point.quantity.name, **point.spec.to_dict(), **point.parameters,
+           "level": round(level, 12) if math.isfinite(level) else None, "a_x": case.a_x,
+           "Omega": case.Omega, "gravity": case.gravity,
+           "value": None if record is None else record["value"],
+           "error": errors.get(point.key) if record is None else None,
+           "wall_time": None if record is None else record["wall_time"],
+           "cached": cached, "key": point.key, "case": case_dict(case)}
+    if record is None and row["error"] is None:
+        row["error"] = "not computed"
+    return row
