@@ -4,3 +4,6 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+#: the accuracy table of ``pytest -m accuracy`` (and ``--accuracy-json PATH``)
+pytest_plugins = ["tests.accuracy"]

@@ -274,7 +274,8 @@ def _linear_tongue_edge(model, Omega_guess):
 
 
 @pytest.mark.slow
-def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd():
+@pytest.mark.accuracy
+def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd(accuracy):
     """The 0.20 g modal branch (N = 6, verification.frc defaults): both PD points of the
     trivial solution equal the linear Floquet tongue edges to 1e-6 in Omega (observed
     2e-10); the period-2 branch has one fold above the tongue, with the tip slope beyond
@@ -287,8 +288,9 @@ def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd():
     fr = frequency_response(model)
     assert fr.success, fr.message
     low, high = (sp.lam for sp in fr.pd_points)
-    for lam in (low, high):
-        assert abs(lam - _linear_tongue_edge(model, lam)) < 1e-6
+    for side, lam in (("low", low), ("high", high)):
+        accuracy.check(f"PD Omega {side} 0.20 g, shooting N=6 vs linear Floquet N=6", lam,
+                       _linear_tongue_edge(model, lam), 1e-6, relative=False)
     folds = [sp for sp in fr.branch.special_points if sp.kind == "fold"]
     assert len(folds) == 1 and folds[0].lam > high
     assert folds[0].record["psi_tip_max"] > math.pi / 2

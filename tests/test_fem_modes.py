@@ -47,14 +47,29 @@ def test_fem_first_frequency_with_gravity_matches_converged_modal_value(element)
 @pytest.mark.slow
 @pytest.mark.accuracy
 @pytest.mark.parametrize("element", ELEMENTS)
-def test_fem_first_frequency_512_elements_matches_modal_to_1e5(element):
+def test_fem_first_frequency_512_elements_matches_modal_to_1e5(element, accuracy):
     """512 elements: omega_1 with gravity equals the modal N = 14 value to 1e-5 (both
     converged; the models differ physically only by shear and extensibility, ~1e-6)."""
     from modal_model.model import ModalBeam
 
     omega_modal = ModalBeam(Case.paper(), 14).natural_frequencies()[0]
-    assert natural_frequencies(FEBeam(Case.paper(), 512, element), 1)[0] == \
-        pytest.approx(omega_modal, rel=1e-5)
+    accuracy.check(f"omega_1 gravity, FE {element} 512 el. vs modal N=14",
+                   natural_frequencies(FEBeam(Case.paper(), 512, element), 1)[0], omega_modal,
+                   1e-5)
+
+
+@pytest.mark.accuracy
+@pytest.mark.parametrize("element", ELEMENTS)
+def test_fem_first_frequency_32_elements_matches_heavy_column_to_1e4(element, accuracy):
+    """The report's agreement row: omega_1 with gravity at 32 elements within 1e-4 of the
+    shooting solution of the heavy column with tip mass (verification.exact; second-order
+    elements, measured about 2e-5)."""
+    from verification.exact import heavy_column_frequencies
+
+    case = Case.paper()
+    accuracy.check(f"omega_1 gravity, FE {element} 32 el. vs heavy-column shooting",
+                   natural_frequencies(FEBeam(case, 32, element), 1)[0],
+                   heavy_column_frequencies(case.Gamma, case.gamma, 1)[0], 1e-4)
 
 
 def test_fem_mode_shapes_are_mass_orthonormal():

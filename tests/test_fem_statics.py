@@ -53,7 +53,7 @@ def test_fem_semicircle_tip_error_converges_at_order_2(element):
 @pytest.mark.accuracy
 @pytest.mark.parametrize("element", ELEMENTS)
 @pytest.mark.parametrize("P", [1.0, 2.0, 5.0, 10.0])
-def test_fem_elastica_tip_matches_elliptic_integrals(element, P):
+def test_fem_elastica_tip_matches_elliptic_integrals(element, P, accuracy):
     """Dead transverse tip force P L^2/EI: tip position and slope within 1e-4 of the
     closed form (tests/reference/elastica.py) at 64 elements (second-order elements:
     error ~ (h^2 / 24) int theta'^2 ~ 3e-5 at P = 10; measured <= 7.8e-5 for
@@ -63,9 +63,10 @@ def test_fem_elastica_tip_matches_elliptic_integrals(element, P):
     assert result.success, result.message
     exact = end_loaded_cantilever(P)
     u_tip, w_tip, psi_tip = beam.tip(result.q)
-    assert 1.0 - u_tip == pytest.approx(exact.x_tip, abs=1e-4)
-    assert w_tip == pytest.approx(exact.z_tip, abs=1e-4)
-    assert psi_tip == pytest.approx(exact.theta_tip, abs=1e-4)
+    for name, value, ref in (("x_tip", 1.0 - u_tip, exact.x_tip), ("z_tip", w_tip, exact.z_tip),
+                             ("psi_tip", psi_tip, exact.theta_tip)):
+        accuracy.check(f"elastica P={P:g} {name}, FE {element} 64 el. vs elliptic integrals",
+                       value, ref, 1e-4, relative=False)
 
 
 @pytest.mark.parametrize("element", ELEMENTS)

@@ -35,7 +35,7 @@ def _stable_points(branch, n=3):
 
 @pytest.mark.slow
 @pytest.mark.accuracy
-def test_time_integration_reaches_shooting_orbit(branch_020):
+def test_time_integration_reaches_shooting_orbit(branch_020, accuracy):
     """From the shooting orbit perturbed by 1e-3, 150 forcing periods of DOP853 (rtol 1e-10)
     return to it: tip maxima within 1e-4 at three stable frequencies. (A fixed-step scheme
     needs care here: the orbit attracts weakly, |mu| ~ 0.97 per response period, so a
@@ -51,12 +51,13 @@ def test_time_integration_reaches_shooting_orbit(branch_020):
                          store_from=148 * T, rtol=1e-10, atol=1e-12)
         got = tip_maxima(system, hist.q)
         for key in ("w_tip_max", "u_tip_max", "psi_tip_max"):
-            assert got[key] == pytest.approx(pt.record[key], abs=1e-4)
+            accuracy.check(f"{key} at Omega={pt.lam:.4f}, DOP853 vs shooting (modal N=4)",
+                           got[key], pt.record[key], 1e-4, relative=False)
 
 
 @pytest.mark.slow
 @pytest.mark.accuracy
-def test_shooting_multipliers_match_finite_difference_monodromy(branch_020):
+def test_shooting_multipliers_match_finite_difference_monodromy(branch_020, accuracy):
     """Monodromy by central differences (step 1e-6) of a DOP853 flow at rtol 1e-12 over the
     response period: the dominant (stability-deciding) multipliers agree with the shooting
     ones to 1e-6, and every other one within 3x the shooting's own error estimate
@@ -78,7 +79,9 @@ def test_shooting_multipliers_match_finite_difference_monodromy(branch_020):
     mu_fd = np.sort_complex(multipliers(Phi))
     mu = np.sort_complex(np.asarray(pt.record["multipliers"]))
     dominant = np.abs(mu) > 0.5
-    assert np.max(np.abs(mu_fd[dominant] - mu[dominant])) < 1e-6
+    accuracy.check(f"dominant Floquet multipliers at Omega={pt.lam:.4f}: max |shooting - "
+                   f"finite-difference monodromy|", np.max(np.abs(mu_fd[dominant] - mu[dominant])),
+                   0.0, 1e-6, relative=False)
     problem = ShootingProblem(model, p=2, parameter="Omega",
                               options=ShootingOptions(steps_per_period=48, stages=3))
     estimate = problem.multiplier_error(pt.x, pt.lam)

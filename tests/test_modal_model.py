@@ -126,7 +126,7 @@ def test_modal_rigid_straight_tip_kinematics():
 
 
 @pytest.mark.accuracy
-def test_modal_omega1_converges_to_tip_mass_root():
+def test_modal_omega1_converges_to_tip_mass_root(accuracy):
     """Without gravity omega_1 converges to the exact tip-mass root (SPEC 6): within 2e-5
     relative by N = 12, and algebraically at a rate near 3 (the basis forces Phi''(1) = 0
     while the tip mass makes psi''(1) nonzero)."""
@@ -135,27 +135,38 @@ def test_modal_omega1_converges_to_tip_mass_root():
     errs = np.array([ModalBeam(CASE.replace(gravity=False), N).natural_frequencies()[0] / exact - 1
                      for N in Ns])
     assert np.all(errs > 0)                      # Rayleigh-Ritz: upper bounds
-    assert errs[-1] < 2e-5
+    accuracy.check("omega_1 no gravity, modal N=12 vs exact tip-mass root",
+                   (1 + errs[-1]) * exact, exact, 2e-5)
     rate = -np.polyfit(np.log(Ns), np.log(errs), 1)[0]
     assert 2.5 < rate < 3.5
 
 
 @pytest.mark.accuracy
-def test_modal_omega1_with_gravity_matches_independent_heavy_column():
+def test_modal_omega1_with_gravity_matches_independent_heavy_column(accuracy):
     """With gravity, N = 20 agrees with the shooting solution of the displacement-form heavy
     column (verification.exact) within 3e-6 (the N^-3 truncation error at N = 20)."""
     exact = heavy_column_frequencies(CASE.Gamma, CASE.gamma, 1)[0]
     modal = ModalBeam(CASE, 20).natural_frequencies()[0]
-    assert abs(modal / exact - 1) < 3e-6
+    accuracy.check("omega_1 gravity, modal N=20 vs heavy-column shooting", modal, exact, 3e-6)
 
 
 @pytest.mark.accuracy
-def test_modal_threshold_within_half_percent_of_paper():
+def test_modal_omega1_within_0p2_percent_of_paper(accuracy):
+    """The paper's omega_1 = 1.8250 (its N = 6 model, gravity) against N = 6 here:
+    1.823513, 0.08 % low (README: the converged value is 1.823417); the report accepts
+    2e-3."""
+    accuracy.check("omega_1 gravity, modal N=6 vs paper", ModalBeam(CASE, 6).natural_frequencies()[0],
+                   1.8250, 2e-3)
+
+
+@pytest.mark.accuracy
+def test_modal_threshold_within_half_percent_of_paper(accuracy):
     """Paper: parametric resonance exists only above 0.1233 g RMS; N = 6, 0.5 %. (128 Magnus
     steps per period: the threshold agrees with 512 steps to 1e-9.)"""
     result = threshold(ModalBeam(CASE, 6), CASE, n_steps=128)
-    assert result["level_g_rms"] == pytest.approx(0.1233, rel=5e-3)
-    assert result["Omega_over_omega_1"] == pytest.approx(2.0, rel=1e-3)
+    accuracy.check("threshold [g RMS], modal N=6 vs paper", result["level_g_rms"], 0.1233, 5e-3)
+    accuracy.check("threshold Omega / omega_1, modal N=6 vs 2", result["Omega_over_omega_1"],
+                   2.0, 1e-3)
 
 
 def test_modal_rejects_bad_mode_counts():

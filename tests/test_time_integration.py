@@ -61,7 +61,7 @@ def test_failed_newton_stops_and_keeps_history():
 
 @pytest.mark.accuracy
 @pytest.mark.parametrize("n_modes", [2, pytest.param(4, marks=pytest.mark.slow)])
-def test_modal_free_oscillation_conserves_energy_at_large_rotation(n_modes):
+def test_modal_free_oscillation_conserves_energy_at_large_rotation(n_modes, accuracy):
     """Undamped, unforced model (gravity kept: it is conservative), tip rotation > 2 rad:
     DOP853 at rtol 1e-12 conserves energy to 1e-8 relative over 50 linear periods."""
     case = Case.paper(a_x=0.0, c_d=0.0, eta_d=0.0)
@@ -74,4 +74,5 @@ def test_modal_free_oscillation_conserves_energy_at_large_rotation(n_modes):
     E0 = model.energy(q0, v0)
     E = np.array([model.energy(hist.q[:, k], hist.v[:, k]) for k in range(hist.tau.size)])
     assert hist.success
-    assert np.max(np.abs(E - E0)) < 1e-8 * abs(E0)
+    accuracy.check(f"energy over 50 periods, modal N={n_modes} DOP853 (conserved)",
+                   E[np.argmax(np.abs(E - E0))], E0, 1e-8)

@@ -1,0 +1,99 @@
+"""The cross-model rows of the report's agreement table (verification/report/build.py) as
+accuracy benchmarks, at the report's settings and tolerances (0.20 g; modal N = 6, FE
+Simo-Reissner 16 elements, H = 30). Slow: FE branches and long time integrations."""
+import pytest
+
+from modal_model import ModalBeam
+from physics import Case
+from verification.commands.frc import compute_frc
+from verification.frc import frequency_response
+from verification.frc_hb import branch_problem, frequency_response_hb
+from verification.models import ModelSpec
+from verification.report.compute import FE_HB_H, refinement_row
+from verification.simulate import SimulationOptions, SweepOptions, steady_response, steady_sweep
+
+pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
+CASE = Case.paper(level=0.20)
+FE = ModelSpec("fem", elements=16, element="reissner")
+MODAL = ModelSpec("modal", N=6)
+
+
+def _fold(branch):
+    return next(sp for sp in branch.special_points if sp.kind == "fold")
+
+
+@pytest.fixture(scope="module")
+def modal_frc():
+    frc = frequency_response(MODAL.build(CASE))
+    assert frc.success, frc.message
+    return frc
+
+
+@pytest.fixture(scope="module")
+def fe_frc():
+    frc = compute_frc(FE, CASE, "hb", FE_HB_H)
+    assert frc.success, frc.message
+    return frc
+
+
+def test_modal_hb_h40_matches_shooting_at_the_fold(modal_frc, accuracy):
+    """Harmonic balance H = 40 against shooting, both N = 6: the fold and the tip maxima
+    there within 2e-6 (H = 40 converges the modal branch to 1e-7, README)."""
+    hb = frequency_response_hb(ModalBeam(CASE, 6), n_harmonics=40)
+    assert hb.success, hb.message
+    f_hb, f_sh = _fold(hb.branch), _fold(modal_frc.branch)
+    accuracy.check("fold Omega 0.20 g, modal HB H=40 vs shooting", f_hb.lam, f_sh.lam, 2e-6)
+    for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
+        accuracy.check(f"{key} at the fold 0.20 g, modal HB H=40 vs shooting",
+                       f_hb.record[key], f_sh.record[key], 2e-6)
+
+
+def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
+    """FE 16 elements, H = 30 against modal N = 6: the branch points at the tongue edges
+    within 5e-4 in Omega, the fold and the tip maxima there within 5e-3 relative (the FE
+    mesh error at 16 elements, order 2: README table)."""
+    row = refinement_row(fe_frc.to_json(), FE.elements, FE_HB_H)
+    low, high = (sp.lam for sp in modal_frc.pd_points)
+    accuracy.check("branch point Omega low 0.20 g, FE 16 el. vs modal N=6", row["bp_low"], low,
+                   5e-4, relative=False)
+    accuracy.check("branch point Omega high 0.20 g, FE 16 el. vs modal N=6", row["bp_high"],
+                   high, 5e-4, relative=False)
+    fold = _fold(modal_frc.branch)
+    accuracy.check("fold Omega 0.20 g, FE 16 el. vs modal N=6", row["fold_Omega"], fold.lam, 5e-3)
+    for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
+        accuracy.check(f"{key} at the fold 0.20 g, FE 16 el. vs modal N=6", row[key],
+                       fold.record[key], 5e-3)
+
+
+def test_fe_hb_matches_fe_time_integration(fe_frc, accuracy):
+    """At Omega = 3.70 on the stable branch: generalized-alpha (480 steps per period, 150
+    periods, the report's refined run) started on the HB orbit stays within 1e-3 of it in
+    the tip maxima (the integrator's own orbit is ~30 per-period defects away, README)."""
+    system = FE.build(CASE.replace(Omega=3.70))
+    problem = branch_problem(FE.build(CASE), FE_HB_H)
+    stable = [pt for pt in fe_frc.branch.points if pt.record.get("stable") and not pt.special]
+    start = min(stable, key=lambda pt: abs(pt.lam - 3.70))
+    sol = problem.solve(start.x, 3.70)
+    assert sol.success, sol.message
+    hb = problem.record(sol.x, 3.70)
+    _, Q, V, _ = problem.states(sol.x, 3.70)
+    method, rho_inf = FE.default_integrator
+    res = steady_response(system, SimulationOptions(periods=150, steps_per_period=480,
+                                                    integrator=method, rho_inf=rho_inf),
+                          q0=Q[:, 0], v0=V[:, 0])
+    assert res["success"], res["message"]
+    for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
+        accuracy.check(f"FE {key} at Omega=3.70, HB H=30 vs generalized-alpha", hb[key],
+                       res[key], 1e-3, relative=False)
+
+
+def test_fe_steady_time_integration_matches_modal(accuracy):
+    """Steady response at Omega = 3.65, 0.20 g by time integration (the --quick report's
+    settings: 600 periods from w_tip = 0.3, 100 steps per period) of both models: w_tip
+    and psi_tip within 5e-3."""
+    sweep = SweepOptions(steps_per_period=100, first_periods=600, w_tip0=0.3)
+    fe, modal = (steady_sweep(spec, CASE, (3.65,), sweep)[0] for spec in (FE, MODAL))
+    assert fe["success"] and modal["success"]
+    for key in ("w_tip_max", "psi_tip_max"):
+        accuracy.check(f"steady {key} 0.20 g Omega=3.65, FE 16 el. vs modal N=6", fe[key],
+                       modal[key], 5e-3)
