@@ -15,27 +15,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 from fem import FEBeam  # noqa: E402
 from modal_model import ModalBeam  # noqa: E402
 from physics import Case  # noqa: E402
 from verification import frequency_response, frequency_response_hb  # noqa: E402
-
-
-def stable_difference(fe_branch, modal_branch, key: str):
-    """(Omega, FE minus modal) of ``key`` on the stable parts of both branches, the modal
-    value interpolated at the FE frequencies inside the common stable Omega range."""
-    def stable_part(branch):
-        s = branch.column("stable").astype(bool)
-        lam, y = branch.lam[s], branch.column(key)[s]
-        order = np.argsort(lam)
-        return lam[order], y[order]
-
-    lam_f, y_f = stable_part(fe_branch)
-    lam_m, y_m = stable_part(modal_branch)
-    inside = (lam_f >= lam_m[0]) & (lam_f <= lam_m[-1])
-    return lam_f[inside], y_f[inside] - np.interp(lam_f[inside], lam_m, y_m)
+from verification.compare import stable_difference  # noqa: E402
 
 
 def main(level: float = 0.20, elements: int = 16, harmonics: int = 30, N: int = 6,
@@ -64,7 +49,8 @@ def main(level: float = 0.20, elements: int = 16, harmonics: int = 30, N: int = 
         fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
         for name, frc, style in (("FE", fe, "r-"), ("modal", modal, "b--")):
             top.plot(frc.branch.lam, frc.branch.column("w_tip_max"), style, label=name)
-        lam, diff = stable_difference(fe.branch, modal.branch, "w_tip_max")
+        lam, diff = stable_difference(fe.to_json()["branch"], modal.to_json()["branch"],
+                                      "w_tip_max")
         bottom.plot(lam, diff, "k.-")
         top.set(ylabel="max |w_tip| / L")
         bottom.set(xlabel="Omega", ylabel="FE - modal (stable branch)")

@@ -1,6 +1,7 @@
 """The cross-model rows of the report's agreement table (verification/report/build.py) as
 accuracy benchmarks, at the report's settings and tolerances (0.20 g; modal N = 6, FE
-Simo-Reissner 16 elements, H = 30). Slow: FE branches and long time integrations."""
+Simo-Reissner, H = 30: 16 elements, and 32 for the rows at the fold, where the report
+takes the finest mesh whose branch closed). Slow: FE branches and long time integrations."""
 import pytest
 
 from modal_model import ModalBeam
@@ -29,11 +30,15 @@ def modal_frc():
     return frc
 
 
-@pytest.fixture(scope="module")
-def fe_frc():
-    frc = compute_frc(FE, CASE, "hb", FE_HB_H)
+def _fe_frc(spec):
+    frc = compute_frc(spec, CASE, "hb", FE_HB_H)
     assert frc.success, frc.message
     return frc
+
+
+@pytest.fixture(scope="module")
+def fe_frc():
+    return _fe_frc(FE)
 
 
 def test_modal_hb_h40_matches_shooting_at_the_fold(modal_frc, accuracy):
@@ -48,20 +53,20 @@ def test_modal_hb_h40_matches_shooting_at_the_fold(modal_frc, accuracy):
                        f_hb.record[key], f_sh.record[key], 2e-6)
 
 
-def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
-    """FE 16 elements, H = 30 against modal N = 6: the branch points at the tongue edges
+def test_fe_branch_points_and_fold_match_modal(modal_frc, accuracy):
+    """FE 32 elements, H = 30 against modal N = 6: the branch points at the tongue edges
     within 5e-4 in Omega, the fold and the tip maxima there within 5e-3 relative (the FE
-    mesh error at 16 elements, order 2: README table)."""
-    row = refinement_row(fe_frc.to_json(), FE.elements, FE_HB_H)
+    mesh error, order 2: 0.47 % in psi_tip at 32 elements, 1.2 % at 16, README table)."""
+    spec = ModelSpec("fem", elements=32, element="reissner")
+    row = refinement_row(_fe_frc(spec).to_json(), spec.elements, FE_HB_H)
     low, high = (sp.lam for sp in modal_frc.pd_points)
-    accuracy.check("branch point Omega low 0.20 g, FE 16 el. vs modal N=6", row["bp_low"], low,
-                   5e-4, relative=False)
-    accuracy.check("branch point Omega high 0.20 g, FE 16 el. vs modal N=6", row["bp_high"],
-                   high, 5e-4, relative=False)
+    for side, ref in (("low", low), ("high", high)):
+        accuracy.check(f"branch point Omega {side} 0.20 g, FE 32 el. vs modal N=6",
+                       row[f"bp_{side}"], ref, 5e-4, relative=False)
     fold = _fold(modal_frc.branch)
-    accuracy.check("fold Omega 0.20 g, FE 16 el. vs modal N=6", row["fold_Omega"], fold.lam, 5e-3)
+    accuracy.check("fold Omega 0.20 g, FE 32 el. vs modal N=6", row["fold_Omega"], fold.lam, 5e-3)
     for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-        accuracy.check(f"{key} at the fold 0.20 g, FE 16 el. vs modal N=6", row[key],
+        accuracy.check(f"{key} at the fold 0.20 g, FE 32 el. vs modal N=6", row[key],
                        fold.record[key], 5e-3)
 
 

@@ -3,6 +3,7 @@ import re
 import shutil
 import subprocess
 
+import numpy as np
 import pytest
 
 from verification.report.build import build_report
@@ -96,3 +97,34 @@ def test_fe_refinement_rows_merge_the_frc_branch_and_pick_the_finest_closed_mesh
     text = section_fe_refinement(results)
     assert f"{100 * (3.8352 / 3.8346 - 1):+.3f} %" in text        # Δ fold Ω of 32 el.
     assert "did not return" in text
+
+
+def test_stable_difference_interpolates_at_equal_omega_on_the_stable_parts():
+    """Branch a: y = Omega (stable up to 3.8); branch b: y = 2 Omega - 3 on a coarser grid
+    (stable up to 3.75, last stable point 3.74): a - b = 3 - Omega exactly (b is linear,
+    so interpolation is exact) at a's 13 stable Omegas 3.62, 3.63, ..., 3.74 inside b's
+    stable range; unstable points take no part."""
+    from verification.compare import stable_difference
+
+    a = [{"Omega": om, "w": om, "stable": om <= 3.8} for om in np.linspace(3.6, 3.9, 31)]
+    b = [{"Omega": om, "w": 2 * om - 3, "stable": om <= 3.75} for om in np.linspace(3.62, 3.9, 8)]
+    Omega, diff = stable_difference(a, b, "w")
+    assert np.allclose(Omega, np.linspace(3.62, 3.74, 13))
+    assert np.allclose(diff, 3.0 - Omega, atol=1e-12)
+
+
+def test_report_has_contents_and_fe_minus_modal_plots(tmp_path):
+    """Every h2/h3 heading has an anchor listed in the contents; with an FE and a modal
+    curve at one level the page shows both curves and their difference plot."""
+    from verification.report.build import build_report
+
+    def curve(shift):
+        pts = [{"Omega": om, "w_tip_max": om - 3.6 + shift, "psi_tip_max": 2 * (om - 3.6),
+                "u_tip_max": om - 3.6, "stable": om < 3.8} for om in np.linspace(3.62, 3.85, 24)]
+        return {"branch": pts, "special_points": [], "success": True, "wall_time": 1.0}
+
+    results = {"frc_modal_0.15": {"data": curve(0.0)}, "frc_fem_0.15": {"data": curve(1e-3)}}
+    text = build_report(results, tmp_path).read_text()
+    assert "<nav>" in text and "alt='FE minus modal 0.15 g'" in text
+    ids = re.findall(r"<h[23] id='(sec\d+)'>", text)
+    assert ids and all(f"href='#{i}'" in text for i in ids)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import sys
+from pathlib import Path
 
 from verification.cli import emit
 
@@ -22,11 +23,15 @@ def add_args(p):
 def run(args) -> int:
     from verification.report.build import build_report
     from verification.report.compute import ReportSettings, compute_all, default_sections
+    from verification.report.progress import log_to_file
     from verification.store import ResultStore
     settings = ReportSettings(quick=args.quick)
     store = ResultStore(args.results or ("results/report-quick" if args.quick else "results/report"))
     if not args.no_compute:
-        compute_all(store, settings, progress=lambda name: sys.stderr.write(f"[report] {name}\n"))
+        log_path = Path(args.out) / "report.log"
+        sys.stderr.write(f"[report] computing into {store.root}; logs in {log_path}\n")
+        with log_to_file(log_path, logging.DEBUG if args.verbose else logging.INFO):
+            compute_all(store, settings, progress=True)
     saved = {name: store.load(name) for name in default_sections(settings)}
     results = {name: rec for name, rec in saved.items() if rec is not None}
     path = build_report(results, args.out)

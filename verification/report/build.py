@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 from pathlib import Path
 
 from solvers.provenance import provenance
@@ -14,7 +15,9 @@ table{border-collapse:collapse;margin:0.6em 0 1.2em;font-size:0.9em}
 td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f3f3f3}
 td.l,th.l{text-align:left}.pass{color:#080;font-weight:bold}.fail{color:#b00;font-weight:bold}
 .na{color:#888}img{max-width:100%;margin:0.5em 0}h2{border-bottom:1px solid #ddd;margin-top:2em}
-.note{background:#f8f8f0;border-left:3px solid #cc9;padding:0.4em 0.8em;font-size:0.9em}"""
+.note{background:#f8f8f0;border-left:3px solid #cc9;padding:0.4em 0.8em;font-size:0.9em}
+nav ul{margin:0.2em 0;padding-left:1.4em}nav li{margin:0.1em 0}
+figure{margin:0.5em 0}img.render{max-width:48%;vertical-align:top;margin-right:1%}"""
 
 
 # Records on <body> how many figures decoded, for the headless-browser test.
@@ -262,11 +265,17 @@ def section_frc(results, agree: Agreement, images_dir: Path):
     out.append(table(["curve", "PD Ω low", "PD Ω high", "fold Ω", "peak |w_tip|", "peak |ψ_tip|",
                       "peak u_tip", "points", "time [s]"], rows))
     for lv in ("0.15", "0.20", "0.25"):
-        sel = {("modal N=6 (shooting)" if "modal" in k else "FE Reissner 16 el. (HB)"): v["branch"]
-               for k, v in curves.items() if k in (f"frc_modal_{lv}", f"frc_fem_{lv}")}
+        modal, fe = curves.get(f"frc_modal_{lv}"), curves.get(f"frc_fem_{lv}")
+        sel = {label: d["branch"] for label, d in (("modal N=6 (shooting)", modal),
+                                                    (FE_LABEL, fe)) if d}
         if sel:
             out.append(f"<h3>{lv} g RMS (paper Figs. 4, 7, 10)</h3>"
                        f"<img alt='frc {lv} g' src='{figures.frc_plot(sel, f'{lv} g RMS')}'>")
+        diff = modal and fe and figures.difference_plot(
+            fe["branch"], modal["branch"], "FE − modal",
+            f"{FE_LABEL} minus modal N=6 at equal Ω on the stable branch, {lv} g RMS")
+        if diff:
+            out.append(f"<img alt='FE minus modal {lv} g' src='{diff}'>")
         d = curves.get(f"frc_modal_{lv}")
         if d and "peak_orbit" in d:
             po = d["peak_orbit"]
@@ -293,6 +302,9 @@ def section_frc(results, agree: Agreement, images_dir: Path):
     return "".join(out)
 
 
+FE_LABEL = f"FE Reissner 16 el. (HB, H={FE_HB_H})"
+
+
 def _snapshot_images(po, label, images_dir: Path) -> str:
     import numpy as np
     x, z = np.asarray(po["x"]), np.asarray(po["z"])
@@ -300,10 +312,13 @@ def _snapshot_images(po, label, images_dir: Path) -> str:
     try:
         from fem.io import render_animation, render_snapshots
         stem = f"snapshots_{label.replace(' ', '_').replace('.', 'p')}"
-        png = render_snapshots(x, z, images_dir / f"{stem}.png", title=f"peak response {label}")
-        gif = render_animation(x, z, images_dir / f"{stem}.gif", fps=12)
-        html_ += (f"<img alt='pyvista snapshots {label}' src='{figures.file_to_data_uri(png)}'>"
-                  f"<img alt='animation {label}' src='{figures.file_to_data_uri(gif)}'>")
+        png = figures.crop_to_content(render_snapshots(x, z, images_dir / f"{stem}.png"))
+        gif = figures.crop_to_content(render_animation(x, z, images_dir / f"{stem}.gif", fps=12))
+        html_ += (f"<figure><img alt='pyvista snapshots {label}' class='render' "
+                  f"src='{figures.file_to_data_uri(png)}'>"
+                  f"<img alt='animation {label}' class='render' src='{figures.file_to_data_uri(gif)}'>"
+                  f"<figcaption>Peak response {label}: shapes over one period (blue to red) "
+                  f"and the animation (pyvista)</figcaption></figure>")
     except Exception as err:   # pyvista rendering needs an off-screen OpenGL context
         html_ += _na(f"pyvista rendering unavailable: {type(err).__name__}: {err}")
     return html_
@@ -453,6 +468,31 @@ def section_provenance(results):
                     + [["total compute time [s]", f"{total:.1f}"]]))
 
 
+def with_contents(page: str) -> tuple[str, str]:
+    """(table of contents, page with anchors): every <h2> and <h3> gets an id, and the
+    contents list the h2 headings with their h3 headings nested."""
+    items = []
+
+    def anchor(match):
+        level, title = match.group(1), match.group(2)
+        ident = f"sec{len(items) + 1}"
+        items.append((level, ident, title))
+        return f"<h{level} id='{ident}'>{title}</h{level}>"
+
+    page = re.sub(r"<h([23])>(.*?)</h\1>", anchor, page)
+    toc, open_sub = ["<nav><h2>Contents</h2><ul>"], False
+    for level, ident, title in items:
+        if level == "3" and not open_sub:
+            toc.append("<ul>")
+            open_sub = True
+        elif level == "2" and open_sub:
+            toc.append("</ul>")
+            open_sub = False
+        toc.append(f"<li><a href='#{ident}'>{title}</a></li>")
+    toc.append("</ul>" * (2 if open_sub else 1) + "</nav>")
+    return "".join(toc), page
+
+
 def build_report(results: dict, out_dir: str | Path) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -474,9 +514,12 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
               "times by the weak attraction of the orbits (|μ| ≈ 0.97 per response period), "
               "about 2e-3 at 160 steps per forcing period: the FE harmonic balance is compared "
               "with the same sweep continued 150 periods at 480 steps (section 4).</p>")
+    intro, agreement = head.split("<h2>Agreement</h2>", 1)
+    contents, sections = with_contents("<h2>Agreement</h2>" + agreement + "".join(body)
+                                       + section_provenance(results))
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>beamcheck report</title>"
-            f"<style>{STYLE}</style></head><body>{head}{''.join(body)}"
-            f"{section_provenance(results)}<script>{IMAGE_CHECK}</script></body></html>")
+            f"<style>{STYLE}</style></head><body>{intro}{contents}{sections}"
+            f"<script>{IMAGE_CHECK}</script></body></html>")
     path = out_dir / "index.html"
     path.write_text(page)
     return path

@@ -9,7 +9,8 @@ from __future__ import annotations
 import logging
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import (FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor,
+                                wait)
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ from physics.case import Case
 from solvers.provenance import provenance
 from verification.exact import greenhill_gamma, heavy_column_frequencies, tip_mass_frequencies
 from verification.models import ModelSpec
+from verification.report.progress import SectionProgress
 
 log = logging.getLogger(__name__)
 
@@ -32,6 +34,7 @@ MAGNUS_STEPS = 128
 #: frequencies of the time-integration sweep at 0.20 g (inside the tongue, then up the
 #: stable branch), shared with the harmonic-balance comparison
 STEADY_OMEGAS = (3.65, 3.70, 3.76)
+STEADY_LEVEL = 0.20
 #: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section) and
 #: the refinements of the FE harmonic-balance tables
 FE_HB_H = 30
@@ -137,7 +140,7 @@ def section_steady(settings: ReportSettings, model: str, element: str = "reissne
     d / (1 - |mu|) ~ 30 d: at 100 steps per period the modal w_tip is still 0.5 % from
     its dt -> 0 limit, hence 160 steps (0.2 %)."""
     from verification.simulate import SweepOptions, steady_sweep
-    case = Case.paper(level=0.20)
+    case = Case.paper(level=STEADY_LEVEL)
     spec = ModelSpec("modal", N=6) if model == "modal" else ModelSpec("fem", elements=16,
                                                                       element=element)
     if settings.quick:     # start nearer the orbit so that 600 periods reach it
@@ -193,7 +196,7 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     try:
         if model == "modal":                 # shooting records carry the orbit itself
             out["peak_orbit"] = _peak_orbit(system, frc.branch)
-        else:
+        elif level == STEADY_LEVEL:       # the comparison with the steady sweep
             out["at_Omega"] = _hb_points(system, frc.branch, STEADY_OMEGAS, FE_HB_H)
     except Exception as err:
         out["extras_unavailable"] = _reason(err)
@@ -297,6 +300,10 @@ SECTIONS = {
     "steady_fem_reissner": Section(section_steady, (("model", "fem"),), cost=270.0),
     "frc_fem_0.20": Section(section_frc, (("model", "fem"), ("level", 0.20)), cost=80.0,
                             quick=False),
+    "frc_fem_0.15": Section(section_frc, (("model", "fem"), ("level", 0.15)), cost=70.0,
+                            quick=False),
+    "frc_fem_0.25": Section(section_frc, (("model", "fem"), ("level", 0.25)), cost=95.0,
+                            quick=False),
     "hb_modal": Section(section_hb_modal, cost=60.0, quick=False),
     "fe_hb_harmonics": Section(section_fe_hb_refinement, (("axis", "harmonics"),), cost=450.0,
                                quick=False),
@@ -313,6 +320,7 @@ for _lv in FIG13_LEVELS:
                                                  cost=8.0, quick=False)
 #: runs after the others, in this process: its study has a process pool of its own
 CONVERGENCE = "convergence"
+CONVERGENCE_COST = 30.0
 
 
 def _reason(err: Exception) -> str:
@@ -342,30 +350,59 @@ def _fresh(store, name: str, inputs: dict) -> bool:
     return store.holds(name, inputs) and "unavailable" not in store.load(name)["data"]
 
 
-def compute_all(store, settings: ReportSettings, sections=None, progress=None,
+def expected_cost(store, name: str) -> float:
+    """Seconds a section is expected to take: its last saved wall time (of any commit or
+    settings), else its rough cost."""
+    saved = store.load(name)
+    if saved is not None and saved.get("wall_time"):
+        return float(saved["wall_time"])
+    return SECTIONS[name].cost if name in SECTIONS else CONVERGENCE_COST
+
+
+def compute_all(store, settings: ReportSettings, sections=None, progress: bool = False,
                 max_workers: int = 2) -> dict:
     """Compute the named sections (default: :func:`default_sections`) that the store does
-    not hold for these settings and this commit, two at a time, longest first; each is
-    saved as soon as it finishes, so an interrupted report resumes."""
+    not hold for these settings and this commit, ``max_workers`` at a time, longest
+    first, then the convergence section (its study has a process pool of its own); each
+    is saved as soon as it finishes, so an interrupted report resumes. ``progress``: a
+    bar with the time left and a line per section on stderr."""
     names = list(sections or default_sections(settings))
     commit = provenance()["git_commit"]
     inputs = {name: {"settings": asdict(settings), "section": name, "git_commit": commit}
               for name in names}
     todo = [n for n in names if not _fresh(store, n, inputs[n])]
-    pooled = sorted((n for n in todo if n != CONVERGENCE), key=lambda n: -SECTIONS[n].cost)
+    bar = SectionProgress({n: expected_cost(store, n) for n in todo}, disable=not progress)
     # the study cache is keyed by a point's inputs only: one per commit, so that the
     # convergence tables of other code are recomputed too (an interruption still resumes)
     cache_dir = str(store.root / "cache" / str(commit)[:12])
-    with ProcessPoolExecutor(max_workers=max_workers) as pool:
-        futures = [pool.submit(_run_section, n, settings, cache_dir) for n in pooled]
-        for future in as_completed(futures):
-            name, data, wall = future.result()
-            store.save(name, inputs[name], wall, data=data)
-            if progress:
-                progress(f"{name} ({wall:.1f} s)")
-    if CONVERGENCE in todo:
-        name, data, wall = _run_section(CONVERGENCE, settings, cache_dir)
+
+    def save(name, data, wall):
         store.save(name, inputs[name], wall, data=data)
-        if progress:
-            progress(f"{name} ({wall:.1f} s)")
+        bar.finished(name, wall, failed="unavailable" in data)
+
+    pooled = sorted((n for n in todo if n != CONVERGENCE), key=lambda n: -bar.expected[n])
+    try:
+        with ProcessPoolExecutor(max_workers=max_workers) as pool:
+            _drain(pool, pooled, max_workers, settings, cache_dir, bar, save)
+        with ThreadPoolExecutor(max_workers=1) as thread:
+            _drain(thread, [n for n in todo if n == CONVERGENCE], 1, settings, cache_dir, bar,
+                   save)
+    finally:
+        bar.close()
     return {n: store.load(n) for n in names}
+
+
+def _drain(executor, names: list, slots: int, settings, cache_dir, bar, save) -> None:
+    """Run ``names`` on ``executor``, ``slots`` at a time (so the bar knows which run),
+    saving each as it finishes and refreshing the bar every second."""
+    pending, running = list(names), {}
+    while pending or running:
+        while pending and len(running) < slots:
+            name = pending.pop(0)
+            running[executor.submit(_run_section, name, settings, cache_dir)] = name
+            bar.started(name)
+        done, _ = wait(running, timeout=1.0, return_when=FIRST_COMPLETED)
+        for future in done:
+            running.pop(future)
+            save(*future.result())
+        bar.refresh()

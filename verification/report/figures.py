@@ -10,6 +10,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from verification.compare import stable_difference  # noqa: E402
+
+TIP_KEYS = (("w_tip_max", r"max $|w_{tip}|/L$"), ("psi_tip_max", r"max $|\psi_{tip}|$"),
+            ("u_tip_max", r"max $u_{tip}/L$"))
+
 
 def frc_plot_file(curves: dict, title: str, path) -> None:
     """:func:`frc_plot` written to a PNG file."""
@@ -90,8 +95,7 @@ def frc_plot(curves: dict, title: str, x_scale: dict | None = None) -> str:
 
 def _frc_figure(curves: dict, title: str, x_scale: dict | None = None):
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
-    keys = (("w_tip_max", r"max $|w_{tip}|/L$"), ("psi_tip_max", r"max $|\psi_{tip}|$"),
-            ("u_tip_max", r"max $u_{tip}/L$"))
+    keys = TIP_KEYS
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, (label, pts) in enumerate(curves.items()):
         Om = np.array([p["Omega"] for p in pts]) / (x_scale or {}).get(label, 1.0)
@@ -148,3 +152,50 @@ def family_plot(curves: dict) -> str:
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     return to_data_uri(fig)
+
+
+def difference_plot(points_a: list, points_b: list, label: str, title: str) -> str | None:
+    """Branch a minus branch b (w, psi, u maxima) at equal Omega on their stable parts
+    (:func:`verification.compare.stable_difference`), where the overlaid curves cover each
+    other; None when the stable parts do not overlap."""
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.0))
+    drawn = False
+    for ax, (key, name) in zip(axes, TIP_KEYS):
+        Omega, diff = stable_difference(points_a, points_b, key)
+        drawn |= Omega.size > 0
+        ax.plot(Omega, diff, ".-", lw=1, ms=3)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set(xlabel=r"$\Omega$", ylabel=f"{label}: " + name.replace("max ", r"$\Delta$ "))
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    if not drawn:
+        plt.close(fig)
+        return None
+    return to_data_uri(fig)
+
+
+def crop_to_content(path, margin: int = 12):
+    """Crop a rendered PNG or animated GIF to the bounding box of everything that differs
+    from its corner (background) colour, plus ``margin`` pixels; one box for all frames of
+    an animation. Returns the path."""
+    from PIL import Image, ImageChops, ImageSequence
+
+    with Image.open(path) as image:
+        frames = [frame.convert("RGB") for frame in ImageSequence.Iterator(image)]
+        duration = image.info.get("duration")
+    background = Image.new("RGB", frames[0].size, frames[0].getpixel((0, 0)))
+    boxes = [ImageChops.difference(f, background).getbbox() for f in frames]
+    boxes = [b for b in boxes if b]
+    if not boxes:
+        return path
+    w, h = frames[0].size
+    box = (max(min(b[0] for b in boxes) - margin, 0), max(min(b[1] for b in boxes) - margin, 0),
+           min(max(b[2] for b in boxes) + margin, w), min(max(b[3] for b in boxes) + margin, h))
+    cropped = [f.crop(box) for f in frames]
+    if len(cropped) > 1:
+        cropped[0].save(path, save_all=True, append_images=cropped[1:], duration=duration,
+                        loop=0)
+    else:
+        cropped[0].save(path)
+    return path
