@@ -25,6 +25,17 @@ class ModalBeam:
     case : Case, the dimensionless groups (Eq. 9) and the excitation.
     n_modes : N, the number of Galerkin modes, 1 to 20.
     n_quad : quadrature nodes of the nested integrals (default :func:`default_n_quad`).
+
+    It implements :class:`solvers.protocol.MechanicalSystem`: unknowns q (N,), time tau in
+    units of T0, every Jacobian exact.
+
+    Examples
+    --------
+    >>> from physics import Case
+    >>> beam = ModalBeam(Case.paper(level=0.20), n_modes=6)
+    >>> q0, v0 = beam.initial_state(0.01)
+    >>> round(float(beam.tip(q0)[1]), 4)
+    0.01
     """
 
     def __init__(self, case: Case, n_modes: int = 6, n_quad: int | None = None):
@@ -47,6 +58,7 @@ class ModalBeam:
 
     # --- protocol -----------------------------------------------------------------
     def with_params(self, **changes) -> "ModalBeam":
+        """The same model for the case with the named fields changed (``Omega``, ``a_x``, ...)."""
         return ModalBeam(self.params.replace(**changes), self.n_dof, self.n_quad)
 
     @property
@@ -65,11 +77,22 @@ class ModalBeam:
                 self.w_G, self.K_diag)
 
     def residual(self, q, v, a, tau):
-        """r = M(q) a + f(q, v, tau), Eq. (11), shape (N,)."""
+        """The residual of Eq. (11), r = M(q) a + f(q, v, tau).
+
+        Parameters
+        ----------
+        q, v, a : ndarray (N,), modal coordinates and their first and second tau-derivatives.
+        tau : time (units of T0); sets Gamma_eff(tau) = Gamma_g - a_x sin(Omega tau).
+
+        Returns
+        -------
+        r : ndarray (N,).
+        """
         return _kernels.modal_residual(_vec(q), _vec(v), _vec(a), *self._args(tau))
 
     def jacobians(self, q, v, a, tau):
-        """Exact (dr/dq, dr/dv, dr/da), dense (N, N)."""
+        """Exact (dr/dq, dr/dv, dr/da) at (q, v, a, tau) (arguments as :meth:`residual`),
+        each a dense ndarray (N, N)."""
         return self.residual_and_jacobians(q, v, a, tau)[1]
 
     def residual_and_jacobians(self, q, v, a, tau):
@@ -79,6 +102,7 @@ class ModalBeam:
         return r, (K, C, M)
 
     def mass_matrix(self, q) -> np.ndarray:
+        """M(q) (N, N) of Eq. (11): rotary, beam and tip-mass inertia."""
         z = np.zeros(self.n_dof)
         return self.jacobians(q, z, z, 0.0)[2]
 
@@ -87,14 +111,34 @@ class ModalBeam:
         return self.P @ np.asarray(q)
 
     def tip(self, q):
-        """(u_tip shortening, w_tip, psi_tip), Eq. (1) at S = 1; q (N,) or (N, n_t)."""
+        """Tip response, Eq. (1) at S = 1.
+
+        Parameters
+        ----------
+        q : ndarray (N,) or (N, n_t) (time on the last axis).
+
+        Returns
+        -------
+        u_tip, w_tip, psi_tip : floats or ndarrays (n_t,): the shortening (positive) and the
+            transverse displacement, over L, and the tip rotation [rad].
+        """
         psi = self.psi(q)
         x_tip = self.w @ np.cos(psi)
         w_tip = self.w @ np.sin(psi)
         return 1.0 - x_tip, w_tip, self.phi_tip @ np.asarray(q)
 
     def centreline(self, q, n_points: int = 101):
-        """(x, z) over L at n_points equally spaced arc lengths, Eq. (1)."""
+        """Deformed centreline, Eq. (1), relative to the clamp.
+
+        Parameters
+        ----------
+        q : ndarray (N,) or (N, n_t).
+        n_points : equally spaced arc lengths S in [0, 1].
+
+        Returns
+        -------
+        x, z : ndarrays (n_points,) or (n_points, n_t), over L.
+        """
         psi = self.psi(q)
         x_nodes = self.C @ np.cos(psi)
         z_nodes = self.C @ np.sin(psi)
@@ -137,8 +181,16 @@ class ModalBeam:
         return shape / (self.w @ (self.P @ shape))
 
     def initial_state(self, w_tip: float):
-        """(q0, v0): the straight equilibrium plus a first-mode rotation with tip deflection
-        w_tip (to first order), at rest."""
+        """The straight equilibrium plus a first-mode rotation, at rest.
+
+        Parameters
+        ----------
+        w_tip : tip deflection over L of the perturbation (exact to first order).
+
+        Returns
+        -------
+        q0, v0 : ndarray (N,) each; v0 = 0.
+        """
         return w_tip * self.mode_shape(0), np.zeros(self.n_dof)
 
 

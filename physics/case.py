@@ -14,7 +14,17 @@ SQRT2 = math.sqrt(2.0)
 
 @dataclass(frozen=True)
 class SIData:
-    """Table 1 of the paper plus the tip mass and g, in SI units (suffix ``_si``)."""
+    """Table 1 of the paper plus the tip mass and g, in SI units (suffix ``_si``).
+
+    Parameters
+    ----------
+    E_si, rho_si : Young's modulus [Pa] and density [kg/m^3].
+    h_si, b_si, L_si : thickness, width and length [m].
+    M_tip_si : tip mass [kg]; g_si : gravity [m/s^2].
+
+    The section (A, I), the mass per length m, EI and the time unit T0 = L^2 sqrt(m / EI)
+    of Eq. (9) are properties.
+    """
 
     E_si: float = 200e9
     rho_si: float = 7880.0
@@ -109,8 +119,19 @@ class Case:
     # --- construction -------------------------------------------------------------
     @classmethod
     def paper(cls, level: float | None = None, a_x: float | None = None, **changes) -> "Case":
-        """The paper's simulation values (SPEC section 2), excited at ``level`` (g RMS)
-        or at ``a_x``; other fields through ``changes``."""
+        """The paper's simulation values (SPEC section 2).
+
+        Parameters
+        ----------
+        level : RMS base acceleration in g (a_x = sqrt(2) level Gamma), or
+        a_x : the peak base acceleration itself (not both; neither: a_x = 0).
+        **changes : other fields (for example ``gravity=False``, ``Omega=3.7``).
+
+        Examples
+        --------
+        >>> round(Case.paper(level=0.20).a_x, 6)
+        0.084287
+        """
         case = cls(**changes)
         return case.with_excitation(level=level, a_x=a_x)
 
@@ -137,7 +158,8 @@ class Case:
         return cls(**groups).with_excitation(level=level, a_x=a_x)
 
     def with_excitation(self, level: float | None = None, a_x: float | None = None) -> "Case":
-        """Set the excitation by RMS level in g (a_x = sqrt(2) level Gamma) or by a_x."""
+        """A copy excited at RMS ``level`` in g (a_x = sqrt(2) level Gamma) or at ``a_x``
+        (not both; neither: unchanged)."""
         if level is not None and a_x is not None:
             raise ValueError("give either level or a_x, not both")
         if level is not None:
@@ -148,6 +170,7 @@ class Case:
         return self
 
     def replace(self, **changes) -> "Case":
+        """A validated copy with the named fields changed (ValueError for unknown ones)."""
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
             raise ValueError(f"unknown case field(s) {sorted(unknown)}; known: "
@@ -185,6 +208,7 @@ class Case:
         return self.k_shear * self.axial_stiffness / (2.0 * (1.0 + self.nu))
 
     def to_dict(self) -> dict:
+        """The fields, the RMS level and the SI data (with T0) as a JSON-ready dict."""
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "si"}
         out["level_g_rms"] = self.level_g_rms
         if self.si is not None:

@@ -114,6 +114,12 @@ def frequency_response(system, Omega_range: tuple | None = None,
         are set here).
     amplitude : scaled distance from the PD point of the first period-2 point.
     progress : optional callable(BranchPoint).
+
+    Returns
+    -------
+    FrequencyResponse : the trivial branch with its PD points and the period-2 branch
+        (records: Omega, tip maxima, multipliers, stable); ``success`` when the branch
+        closed on the upper PD point.
     """
     start = time.perf_counter()
     shooting = shooting or DEFAULT_SHOOTING

@@ -117,6 +117,12 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
         ``system.lateral_dofs``): half the unknowns, and no spurious symmetry-breaking
         branch points of the truncation; stability is still judged in the full basis.
     progress : optional callable(BranchPoint) after every point of every branch.
+
+    Returns
+    -------
+    HBFrequencyResponse : the trivial scan with its branch points and the lateral branch
+        (records: Omega, tip maxima, Hill multipliers, stable, hb_tail); ``success`` when
+        the lateral branch returned to the trivial solution.
     """
     start = time.perf_counter()
     omega_1 = _omega_1(system)

@@ -26,7 +26,18 @@ log = logging.getLogger(__name__)
 
 
 def natural_frequencies(spec: ModelSpec, case: Case, n_modes: int = 3) -> np.ndarray:
-    """omega_1..omega_n of either model about its gravity-loaded straight equilibrium."""
+    """Natural frequencies of either model about its gravity-loaded straight equilibrium.
+
+    Parameters
+    ----------
+    spec : which model and resolution.
+    case : the case (a_x is ignored: free vibration; gravity follows ``case.gravity``).
+    n_modes : how many, an integer >= 1 (at most N for the modal model).
+
+    Returns
+    -------
+    omega : ndarray (n_modes,), omega_1..omega_n in the time unit T0 of Eq. (9).
+    """
     if isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1:
         raise ValueError(f"n_modes must be an integer >= 1, got {n_modes!r}")
     model = spec.build(case.replace(a_x=0.0))
@@ -70,7 +81,26 @@ class Tongue:
 
 def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int = 256,
                  xtol: float = 1e-12) -> Tongue:
-    """The two Omega where the straight solution loses/regains stability at case.a_x."""
+    """The edges of the principal instability tongue at ``case.a_x``: the two Omega where
+    the straight solution loses and regains stability (period-doubling points).
+
+    Parameters
+    ----------
+    model : the model (its linearisation about q = 0 is used, Floquet by Magnus steps).
+    case : the case; its a_x sets the level, its Omega is ignored.
+    omega_1 : the first natural frequency (computed from ``model`` when None).
+    n_steps : Magnus steps per forcing period.
+    xtol : tolerance of the edges in Omega.
+
+    Returns
+    -------
+    Tongue : a_x, Omega_low, Omega_high.
+
+    Raises
+    ------
+    ValueError
+        when a_x is below the instability threshold (no tongue).
+    """
     omega_1 = omega_1 or model.natural_frequencies()[0]
     f = lambda Om: pd_test(model, case.replace(Omega=Om), n_steps)  # noqa: E731
     centre = _tongue_centre(model, case, omega_1, n_steps)
@@ -104,7 +134,20 @@ def _critical_a_x(model, case, Omega, n_steps, a_hi):
 
 
 def threshold(model, case: Case, n_steps: int = 256) -> dict:
-    """Minimum a_x over Omega at which the straight solution becomes unstable."""
+    """The instability threshold: the minimum over Omega of the a_x at which the straight
+    solution becomes unstable (the tip of the principal tongue, near Omega = 2 omega_1).
+
+    Parameters
+    ----------
+    model : the model (linear Floquet analysis about q = 0).
+    case : the case (its a_x and Omega are ignored).
+    n_steps : Magnus steps per forcing period (128 reproduce 512 steps to 1e-9).
+
+    Returns
+    -------
+    dict : "a_x", "level_g_rms" (a_x / (sqrt(2) Gamma)), "Omega", "Omega_over_omega_1",
+        "omega_1", "n_steps".
+    """
     omega_1 = model.natural_frequencies()[0]
     a_hi = 4.0 * case.Gamma
     res = scipy.optimize.minimize_scalar(

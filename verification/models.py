@@ -13,10 +13,19 @@ ELEMENTS = ("reissner", "corotational")
 class ModelSpec:
     """Which model and at what resolution.
 
+    Parameters
+    ----------
     model : "modal" or "fem".
     N : modal Galerkin modes (1 to 20).
     n_quad : quadrature nodes of the modal model (None: default).
-    elements, element, grading : finite-element mesh size, formulation and grading.
+    elements, element, grading : finite-element mesh size, formulation ("reissner" or
+        "corotational") and grading.
+
+    Examples
+    --------
+    >>> from physics import Case
+    >>> ModelSpec("fem", elements=8).build(Case.paper()).n_dof
+    24
     """
 
     model: str = "modal"
@@ -33,6 +42,7 @@ class ModelSpec:
             raise ValueError(f"element must be one of {ELEMENTS}, got {self.element!r}")
 
     def build(self, case: Case):
+        """The model (ModalBeam or FEBeam) of this spec for ``case``."""
         if self.model == "modal":
             from modal_model.model import ModalBeam
             return ModalBeam(case, self.N, self.n_quad)
@@ -59,11 +69,20 @@ class ModelSpec:
 
 
 def initial_state(system, w_tip: float):
-    """(q0, v0) at rest: the static equilibrium plus a first-mode lateral perturbation
-    with tip deflection ``w_tip`` (over L), for either model.
+    """The static equilibrium plus a first-mode lateral perturbation, at rest, for either
+    model.
 
     The modal model builds it itself (``ModalBeam.initial_state``); the FE beam's needs
     its static and modal analyses (:func:`fem.states.initial_state`).
+
+    Parameters
+    ----------
+    system : ModalBeam or FEBeam.
+    w_tip : the tip deflection of the perturbation, over L.
+
+    Returns
+    -------
+    q0, v0 : ndarray (n_dof,) each; v0 = 0.
     """
     if hasattr(system, "initial_state"):
         return system.initial_state(w_tip)

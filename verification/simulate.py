@@ -55,11 +55,22 @@ def steady_response(system, options: SimulationOptions | None = None, q0=None, v
                     progress=None, a0=None) -> dict:
     """Integrate ``options.periods`` forcing periods and report the last response period.
 
-    Starts from ``verification.models.initial_state(system, w_tip0)`` unless (q0, v0) are
-    given (for example the
-    final state of a run at a nearby Omega, with its acceleration a0 = ``a_final``). Returns tip maxima, the periodicity defect
-    (the state change over the last response period: small at a periodic steady state),
-    the stored last response period, the final state and the integration counters.
+    Parameters
+    ----------
+    system : MechanicalSystem (ModalBeam or FEBeam) at the case's Omega and a_x.
+    options : periods, steps per period, integrator (default SimulationOptions()).
+    q0, v0 : the initial state; default ``verification.models.initial_state(system,
+        options.w_tip0)``, or for example the final state of a run at a nearby Omega.
+    progress : optional callable of the integrator's progress.
+    a0 : the initial acceleration (``a_final`` of that run), computed when None.
+
+    Returns
+    -------
+    dict : "success", "message", the tip maxima ("w_tip_max", "u_tip_max",
+        "psi_tip_max"), "periodicity_defect" (the state change over the last response
+        period, small at a periodic steady state), the last response period ("tau",
+        "u_tip", "w_tip", "psi_tip", "q_last_period"), the final state ("q_final",
+        "v_final", "a_final") and the integration counters.
     """
     options = options or SimulationOptions()
     T = system.forcing_period

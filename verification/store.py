@@ -31,7 +31,7 @@ class ResultStore:
         self.allow_nan = allow_nan
 
     def path(self, key: str) -> Path:
-        """The file of record ``key``."""
+        """The file of record ``key`` (a section name or an input hash)."""
         return self.root / f"{key}.json"
 
     def __contains__(self, key: str) -> bool:
@@ -48,8 +48,25 @@ class ResultStore:
         return saved is not None and saved.get("inputs") == to_jsonable(inputs)
 
     def save(self, key: str, inputs: dict, wall_time: float, **payload) -> dict:
-        """Write record ``key``: its inputs, the ``payload`` fields, the wall time and the
-        provenance; returns the record as written (JSON types)."""
+        """Write record ``key`` atomically.
+
+        Parameters
+        ----------
+        key : the record's name or input hash.
+        inputs : what the result was computed from (compared by :meth:`holds`).
+        wall_time : seconds it took.
+        **payload : the result fields (``value`` of a study point, ``data`` of a report
+            section, ...).
+
+        Returns
+        -------
+        dict : the record as written (JSON types), with the provenance.
+
+        Raises
+        ------
+        ValueError
+            when the store refuses NaN (``allow_nan=False``) and the record holds one.
+        """
         record = to_jsonable({"inputs": inputs, **payload, "wall_time": wall_time,
                               "provenance": provenance()})
         self.root.mkdir(parents=True, exist_ok=True)

@@ -112,6 +112,8 @@ class _Locator:
 class Study:
     """A validated study declaration (use :meth:`from_toml` or :meth:`from_dict`).
 
+    Parameters
+    ----------
     name : label (file stem of a TOML file by default).
     quantities, models : names (``verification.quantities.QUANTITIES``, "modal"/"fem").
     resolution : key -> tuple of values, keys from ``RESOLUTION_KEYS``.
@@ -179,14 +181,15 @@ class Study:
         return study
 
     def specs(self, model: str) -> list:
-        """The ModelSpec of every resolution of ``model``."""
+        """The ModelSpec of every resolution of ``model`` ("modal" or "fem")."""
         keys = {"modal": ("N", "n_quad"), "fem": ("elements", "element", "grading")}[model]
         values = [self.resolution.get(k, (getattr(ModelSpec, k),)) for k in keys]
         return [ModelSpec(model=model, **dict(zip(keys, combo)))
                 for combo in itertools.product(*values)]
 
     def points(self, registry: dict | None = None) -> list:
-        """Every (case, model resolution, quantity, parameters) point of the study.
+        """Every (case, model resolution, quantity, parameters) point of the study, as
+        :class:`Point` objects (``registry``: the quantities by name, default QUANTITIES).
 
         Points of different cases may share a key (omega1 does not depend on a_x): they
         are computed once.

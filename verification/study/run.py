@@ -37,7 +37,11 @@ class Task:
 
 
 def evaluate_task(task: Task) -> dict:
-    """Run one task (in a worker): {"value", "wall_time"} or {"error", "wall_time"}.
+    """Run one task (in a worker).
+
+    Returns
+    -------
+    dict : {"value", "wall_time"} or {"error", "wall_time"}.
 
     A failing computation is reported, not raised, so that one bad point does not stop a
     study; it is not cached and is retried when the study runs again.
@@ -105,12 +109,20 @@ class StudyResult:
 def run_study(study: Study, registry: dict | None = None, scheduler: str | None = None,
               max_workers: int | None = None, cache: str | Path | None = None,
               progress: bool = True) -> StudyResult:
-    """Compute every point of ``study`` that is not in the cache, in parallel.
+    """Compute every point of ``study`` that is not in the result store, in parallel.
 
+    Parameters
+    ----------
+    study : the validated declaration.
+    registry : the quantities by name (default ``verification.quantities.QUANTITIES``).
     scheduler : overrides ``study.scheduler`` (None: local processes; "local": a dask
         LocalCluster; "tcp://HOST:PORT": a running dask scheduler).
-    max_workers, cache : override the study's.
+    max_workers, cache : override the study's (workers; the store's directory).
     progress : a tqdm bar on stderr with the time left.
+
+    Returns
+    -------
+    StudyResult : the rows (one per point) and the counters.
 
     A KeyboardInterrupt (Ctrl-C, or raised by a quantity) stops the run after writing
     every point finished so far, then propagates; a killed local worker ends the run
