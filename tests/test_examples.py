@@ -1,7 +1,7 @@
 """Every script of the examples gallery runs at small settings (so that none rots) and
 returns what its docstring promises."""
 import importlib.util
-import math
+import re
 from pathlib import Path
 
 import pytest
@@ -67,6 +67,10 @@ def test_fe_animation(tmp_path):
 
 
 def test_fem_benchmarks(capsys):
+    """The roll-up under M = 2 pi closes the circle to round-off with both elements (the
+    elements represent constant curvature exactly), and Gamma_cr is printed for both."""
     _load("fem_benchmarks").main(elements=4, meshes=(2, 4))
     out = capsys.readouterr().out
-    assert "roll-up" in out and "Gamma_cr" in out and not math.isnan(len(out))
+    gaps = [float(g) for g in re.findall(r"\|tip - clamp\| = (\S+),", out)]
+    assert len(gaps) == 2 and max(gaps) < 1e-12
+    assert out.count("Gamma_cr") == 2
