@@ -10,7 +10,8 @@ from verification.commands.frc import compute_frc
 from verification.frc import frequency_response
 from verification.frc_hb import branch_problem, frequency_response_hb
 from verification.models import ModelSpec
-from verification.report.compute import FE_HB_H, refinement_row
+from verification.linear import tongue_edges
+from verification.report.compute import FE_HB_H, MAGNUS_STEPS, refinement_row
 from verification.simulate import SimulationOptions, SweepOptions, steady_response, steady_sweep
 
 pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
@@ -102,3 +103,17 @@ def test_fe_steady_time_integration_matches_modal(accuracy):
     for key in ("w_tip_max", "psi_tip_max"):
         accuracy.check(f"steady {key} 0.20 g Omega=3.65, FE 16 el. vs modal N=6", fe[key],
                        modal[key], 5e-3)
+
+
+@pytest.mark.parametrize("level", [0.15, 0.25])
+def test_modal_pd_points_match_linear_floquet_tongue_edges(level, accuracy):
+    """The PD points of the trivial solution found by shooting continuation (N = 6) equal
+    the linear Floquet tongue edges (128 Magnus steps, as in the report) within 1e-6 in
+    Omega at the other two levels of the report (0.20 g: tests/test_continuation.py)."""
+    case = Case.paper(level=level)
+    model = ModalBeam(case, 6)
+    frc = frequency_response(model)
+    edges = tongue_edges(model, case, n_steps=MAGNUS_STEPS)
+    for side, pd, edge in zip(("low", "high"), frc.pd_points, (edges.Omega_low, edges.Omega_high)):
+        accuracy.check(f"PD Omega {side} {level:.2f} g, shooting N=6 vs linear Floquet N=6",
+                       pd.lam, edge, 1e-6, relative=False)
