@@ -27,7 +27,7 @@ import time  # noqa: E402
 
 from modal_model.model import ModalBeam  # noqa: E402
 from solvers.bifurcation_curves import points_at  # noqa: E402
-from verification.cases import Case  # noqa: E402
+from physics.case import Case  # noqa: E402
 from verification.curves import fold_curve, level_to_a_x, tongue  # noqa: E402
 from verification.frc import frequency_response  # noqa: E402
 from verification.frc_parameter import parameter_response  # noqa: E402

@@ -23,9 +23,10 @@ import time
 import numpy as np
 
 from fem.model import FEBeam
+from fem.statics import static_equilibrium
+from physics.case import Case
 from solvers.hb import HarmonicBalanceProblem
 from solvers.linalg import factorize
-from verification.cases import Case
 
 
 def best_of(f, repeat=3):
@@ -42,7 +43,7 @@ def lateral_state(problem, beam, amplitude=0.8):
     """Static equilibrium plus a first-harmonic rigid-like lateral rotation of the beam
     (the resultants of the mixed form at their static values)."""
     X = np.zeros((problem.basis.m, beam.n_dof))
-    X[0] = beam.static_equilibrium()
+    X[0] = static_equilibrium(beam)
     S = beam.mesh.S[1:]
     n_q = beam.n_q
     X[1, 1:n_q:3] = 0.5 * amplitude * S**2
@@ -74,7 +75,7 @@ def breakdown(n_el: int, H: int, element: str, symmetric: bool = True, order: in
     out["lu"], solve = best_of(lambda: factorize(J))
     out["solve"], _ = best_of(lambda: solve(np.ones(J.shape[0])))
     X0 = np.zeros((problem.basis.m, beam.n_dof))
-    X0[0] = beam.static_equilibrium()
+    X0[0] = static_equilibrium(beam)
     trivial = problem.solve(problem.unknowns(X0), 3.645)       # inside the tongue
 
     def fresh_hill():

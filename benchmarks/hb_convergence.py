@@ -21,7 +21,7 @@ import logging
 import math
 import time
 
-from verification.cases import Case
+from physics.case import Case
 from verification.frc_hb import frequency_response_hb
 from verification.models import ModelSpec
 

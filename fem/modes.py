@@ -23,6 +23,7 @@ import scipy.sparse.linalg as spla
 #: Mixed-form systems up to this size are solved densely (:func:`_lowest_pairs`).
 DENSE_MODES_MAX = 200
 
+from fem.statics import static_equilibrium
 
 
 def _check_n_modes(n_modes, n_dof: int) -> None:
@@ -43,7 +44,7 @@ def natural_modes(beam, n_modes: int = 3, q_static=None):
     _check_n_modes(n_modes, beam.n_q)
     mixed = beam if beam.mixed else beam.with_form(True)
     if q_static is None:
-        y_s = mixed.static_equilibrium()
+        y_s = static_equilibrium(mixed)
     else:
         q_static = np.asarray(q_static, dtype=float)
         y_s = q_static if q_static.size == mixed.n_dof else mixed.mixed_state(q_static[:beam.n_q])

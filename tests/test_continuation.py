@@ -274,21 +274,23 @@ def _linear_tongue_edge(model, Omega_guess):
 
 
 @pytest.mark.slow
-def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd():
+@pytest.mark.accuracy
+def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd(accuracy):
     """The 0.20 g modal branch (N = 6, verification.frc defaults): both PD points of the
     trivial solution equal the linear Floquet tongue edges to 1e-6 in Omega (observed
     2e-10); the period-2 branch has one fold above the tongue, with the tip slope beyond
     pi/2 there (SPEC section 6), is stable before the fold and unstable after it, and
     ends on the branch point at the upper PD point (1e-6)."""
     from modal_model.model import ModalBeam
-    from verification.cases import Case
+    from physics.case import Case
     from verification.frc import frequency_response
     model = ModalBeam(Case.paper(level=0.20), 6)
     fr = frequency_response(model)
     assert fr.success, fr.message
     low, high = (sp.lam for sp in fr.pd_points)
-    for lam in (low, high):
-        assert abs(lam - _linear_tongue_edge(model, lam)) < 1e-6
+    for side, lam in (("low", low), ("high", high)):
+        accuracy.check(f"PD Omega {side} 0.20 g, shooting N=6 vs linear Floquet N=6", lam,
+                       _linear_tongue_edge(model, lam), 1e-6, relative=False)
     folds = [sp for sp in fr.branch.special_points if sp.kind == "fold"]
     assert len(folds) == 1 and folds[0].lam > high
     assert folds[0].record["psi_tip_max"] > math.pi / 2
@@ -327,7 +329,7 @@ def test_quadratic_predictor_closes_the_branch_at_the_pitchfork_vertex():
     the turn limit (QUADRATIC_TURN) both predictors end at the same branch point (1e-6)."""
     from modal_model.model import ModalBeam
     from solvers.options import ShootingOptions
-    from verification.cases import Case
+    from physics.case import Case
     from verification.frc import frequency_response
 
     ends = []
@@ -348,7 +350,7 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     zero). Now such a step is rejected and halved (LOCATE_JUMP), and the branch ends at
     the trivial solution's branch point (within 2e-4 in Omega, w_tip < 1e-3)."""
     from modal_model.model import ModalBeam
-    from verification.cases import Case
+    from physics.case import Case
     from verification.frc_hb import frequency_response_hb
 
     frc = frequency_response_hb(ModalBeam(Case.paper(level=0.20), 2), n_harmonics=30)

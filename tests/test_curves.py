@@ -7,7 +7,7 @@ import pytest
 
 from modal_model.model import ModalBeam
 from solvers.bifurcation_curves import points_at
-from verification.cases import Case
+from physics.case import Case
 from verification.curves import fold_curve, level_to_a_x
 from verification.frc import frequency_response
 from verification.frc_parameter import parameter_response

@@ -6,7 +6,8 @@ import pytest
 
 from fem import FEBeam, natural_frequencies, natural_modes, tip_mass_frequencies
 from fem.modes import frequency_convergence
-from verification.cases import Case
+from fem.statics import static_equilibrium
+from physics.case import Case
 
 ELEMENTS = ["reissner", "corotational"]
 
@@ -46,21 +47,36 @@ def test_fem_first_frequency_with_gravity_matches_converged_modal_value(element)
 @pytest.mark.slow
 @pytest.mark.accuracy
 @pytest.mark.parametrize("element", ELEMENTS)
-def test_fem_first_frequency_512_elements_matches_modal_to_1e5(element):
+def test_fem_first_frequency_512_elements_matches_modal_to_1e5(element, accuracy):
     """512 elements: omega_1 with gravity equals the modal N = 14 value to 1e-5 (both
     converged; the models differ physically only by shear and extensibility, ~1e-6)."""
     from modal_model.model import ModalBeam
 
     omega_modal = ModalBeam(Case.paper(), 14).natural_frequencies()[0]
-    assert natural_frequencies(FEBeam(Case.paper(), 512, element), 1)[0] == \
-        pytest.approx(omega_modal, rel=1e-5)
+    accuracy.check(f"omega_1 gravity, FE {element} 512 el. vs modal N=14",
+                   natural_frequencies(FEBeam(Case.paper(), 512, element), 1)[0], omega_modal,
+                   1e-5)
+
+
+@pytest.mark.accuracy
+@pytest.mark.parametrize("element", ELEMENTS)
+def test_fem_first_frequency_32_elements_matches_heavy_column_to_1e4(element, accuracy):
+    """The report's agreement row: omega_1 with gravity at 32 elements within 1e-4 of the
+    shooting solution of the heavy column with tip mass (verification.exact; second-order
+    elements, measured about 2e-5)."""
+    from verification.exact import heavy_column_frequencies
+
+    case = Case.paper()
+    accuracy.check(f"omega_1 gravity, FE {element} 32 el. vs heavy-column shooting",
+                   natural_frequencies(FEBeam(case, 32, element), 1)[0],
+                   heavy_column_frequencies(case.Gamma, case.gamma, 1)[0], 1e-4)
 
 
 def test_fem_mode_shapes_are_mass_orthonormal():
     """The returned shapes satisfy Phi^T M Phi = I to 1e-10 and Phi^T K Phi =
     diag(omega^2) to 1e-8 relative (K symmetric at v = 0)."""
     beam = FEBeam(Case.paper(), 16, "reissner")
-    q_s = beam.static_equilibrium()
+    q_s = static_equilibrium(beam)
     omega, Phi = natural_modes(beam, 3, q_static=q_s)
     M = beam.mass_matrix.toarray()
     K = beam.tangent_stiffness(q_s).toarray()

@@ -13,7 +13,7 @@ from fem.mesh import THETA, U, W
 from fem.statics import critical_gravity, tip_force
 from verification.elastica import end_loaded_cantilever
 from tests.reference.linear_reissner import element_force_and_tangent
-from verification.cases import Case
+from physics.case import Case
 
 NO_GRAVITY = Case.paper(gravity=False, gamma=0.0)
 
@@ -141,7 +141,7 @@ def test_mixed_eigenproblem_matches_the_displacement_pencil():
     """The scaled mixed eigenproblem (fem.modes) against the displacement-form pencil
     (K, M) solved densely by LAPACK: equal to the latter's round-off floor, 5e-7."""
     beam = FEBeam(Case.paper(), 4, order=4)
-    K = beam.tangent_stiffness(beam.static_equilibrium()).toarray()
+    K = beam.tangent_stiffness(static_equilibrium(beam)).toarray()
     mu = scipy.linalg.eigh(beam.mass_matrix.toarray(), 0.5 * (K + K.T), eigvals_only=True)
     dense = 1.0 / np.sqrt(mu[::-1][:3])
     assert np.allclose(natural_frequencies(beam, 3), dense, rtol=5e-7, atol=0)
@@ -159,7 +159,7 @@ def test_mixed_form_has_the_displacement_form_equilibrium_and_modes():
     mode shapes are the displacement form's with the resultants appended."""
     case = Case.paper(level=0.2)
     disp, mixed = FEBeam(case, 3, order=3), FEBeam(case, 3, order=3, mixed=True)
-    q, y = disp.static_equilibrium(), mixed.static_equilibrium()
+    q, y = static_equilibrium(disp), static_equilibrium(mixed)
     assert np.max(np.abs(q - mixed.displacements(y))) < 1e-18
     assert np.allclose(mixed.mixed_state(q), y, rtol=1e-9, atol=1e-12)
     _, shapes_mixed = natural_modes(mixed, 2)

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from fem import FEBeam
-from fem.statics import StaticOptions, critical_gravity, end_moment, solve_static, tip_force
+from fem.statics import (StaticOptions, critical_gravity, end_moment, solve_static,
+                         static_equilibrium, tip_force)
+from physics.case import Case
 from verification.elastica import end_loaded_cantilever
-from verification.cases import Case
 
 ELEMENTS = ["reissner", "corotational"]
 NO_GRAVITY = Case.paper(gravity=False, gamma=0.0)
@@ -52,7 +53,7 @@ def test_fem_semicircle_tip_error_converges_at_order_2(element):
 @pytest.mark.accuracy
 @pytest.mark.parametrize("element", ELEMENTS)
 @pytest.mark.parametrize("P", [1.0, 2.0, 5.0, 10.0])
-def test_fem_elastica_tip_matches_elliptic_integrals(element, P):
+def test_fem_elastica_tip_matches_elliptic_integrals(element, P, accuracy):
     """Dead transverse tip force P L^2/EI: tip position and slope within 1e-4 of the
     closed form (tests/reference/elastica.py) at 64 elements (second-order elements:
     error ~ (h^2 / 24) int theta'^2 ~ 3e-5 at P = 10; measured <= 7.8e-5 for
@@ -62,9 +63,10 @@ def test_fem_elastica_tip_matches_elliptic_integrals(element, P):
     assert result.success, result.message
     exact = end_loaded_cantilever(P)
     u_tip, w_tip, psi_tip = beam.tip(result.q)
-    assert 1.0 - u_tip == pytest.approx(exact.x_tip, abs=1e-4)
-    assert w_tip == pytest.approx(exact.z_tip, abs=1e-4)
-    assert psi_tip == pytest.approx(exact.theta_tip, abs=1e-4)
+    for name, value, ref in (("x_tip", 1.0 - u_tip, exact.x_tip), ("z_tip", w_tip, exact.z_tip),
+                             ("psi_tip", psi_tip, exact.theta_tip)):
+        accuracy.check(f"elastica P={P:g} {name}, FE {element} 64 el. vs elliptic integrals",
+                       value, ref, 1e-4, relative=False)
 
 
 @pytest.mark.parametrize("element", ELEMENTS)
@@ -101,7 +103,7 @@ def test_fem_static_gravity_shortening_is_exact():
     case = Case.paper()
     for element in ELEMENTS:
         beam = FEBeam(case, 8, element)
-        q = beam.static_equilibrium()
+        q = static_equilibrium(beam)
         u_tip, w_tip, psi_tip = beam.tip(q)
         exact = case.Gamma * (0.5 + case.gamma) / case.axial_stiffness
         assert u_tip == pytest.approx(exact, rel=1e-9)

@@ -7,13 +7,13 @@ import pytest
 
 from fem.model import FEBeam
 from solvers.hb import HarmonicBalanceProblem, fill_stability
-from verification.cases import Case
+from physics.case import Case
 
 
 def _bent_state(problem, beam):
     """A large lateral first-harmonic state of the mixed beam, resultants included."""
     X = np.zeros((problem.basis.m, beam.n_dof))
-    X[0] = beam.static_equilibrium()
+    X[0] = static_equilibrium(beam)
     S, n_q = beam.mesh.S[1:], beam.n_q
     X[1, 1:n_q:3], X[1, 2:n_q:3] = 0.3 * S**2, 0.9 * S
     X[4, 0:n_q:3] = -0.05 * S

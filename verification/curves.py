@@ -27,6 +27,7 @@ from solvers.bifurcation_curves import (BifurcationCurve, SingularityCurve,
 from solvers.hb import HarmonicBalanceProblem
 from solvers.options import ContinuationOptions, ShootingOptions
 from solvers.shooting import ShootingProblem
+from verification.frc_hb import trivial_guess
 
 log = logging.getLogger(__name__)
 
@@ -162,10 +163,7 @@ def _lateral_unknowns(problem: HarmonicBalanceProblem, system) -> np.ndarray:
 def _trivial(problem: HarmonicBalanceProblem, system, Omega: float) -> np.ndarray:
     """The trivial p = 2 solution at Omega (the axial vibration about the static
     equilibrium, lateral unknowns zero), by Newton from the static equilibrium."""
-    X = np.zeros((problem.basis.m, problem.n_dof))
-    if hasattr(system, "static_equilibrium"):
-        X[0] = system.static_equilibrium()
-    solution = problem.solve(problem.unknowns(X), Omega)
+    solution = problem.solve(trivial_guess(system, problem), Omega)
     if not solution.success:
         raise ArithmeticError(f"the trivial solution at Omega={Omega:.8g} did not converge: "
                               f"{solution.message}")

@@ -24,7 +24,7 @@ import numpy as np
 
 from fem import FEBeam, natural_frequencies
 from fem.statics import critical_gravity, end_moment, tip_force
-from verification.cases import Case
+from physics.case import Case
 from verification.elastica import end_loaded_cantilever
 from verification.exact import heavy_column_frequencies
 

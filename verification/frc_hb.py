@@ -108,7 +108,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     Parameters
     ----------
     system : MechanicalSystem with ``params.Omega``; its trivial solution starts from
-        ``system.static_equilibrium()`` when it has one (FEBeam), else from q = 0.
+        the static equilibrium when it is an FEBeam (fem.statics.static_equilibrium), else from q = 0.
     n_harmonics : H of the lateral branch and of the located branch points.
     Omega_range : window of the tongue search; default TONGUE_SEARCH times 2 omega_1.
     trivial_harmonics : H of the trivial-branch scan (at most n_harmonics).
@@ -121,6 +121,12 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
         ``system.lateral_dofs``): half the unknowns, and no spurious symmetry-breaking
         branch points of the truncation; stability is still judged in the full basis.
     progress : optional callable(BranchPoint) after every point of every branch.
+
+    Returns
+    -------
+    HBFrequencyResponse : the trivial scan with its branch points and the lateral branch
+        (records: Omega, tip maxima, Hill multipliers, stable, hb_tail); ``success`` when
+        the lateral branch returned to the trivial solution.
     """
     start = time.perf_counter()
     omega_1 = _omega_1(system)
@@ -132,7 +138,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     fine = branch_problem(system, n_harmonics, symmetric, hill)
     trivial_options = replace(LATERAL_OPTIONS, ds=step, ds_max=step, lam_min=lo, lam_max=hi,
                               detect=("BP",), max_steps=100000)
-    trivial = continuation(scan, _trivial_guess(system, scan), lo, trivial_options,
+    trivial = continuation(scan, trivial_guess(system, scan), lo, trivial_options,
                            progress=progress)
     meta = {"case": system.params.to_dict(), "n_harmonics": n_harmonics, "p": 2,
             "trivial_harmonics": scan.n_harmonics, "Omega_range": [lo, hi],
@@ -193,10 +199,14 @@ def _relocate(fine, scan, bp, step, trivial_options, progress):
     return continuation(fine, fine.unknowns(X), bp.lam - step, opts, progress=progress)
 
 
-def _trivial_guess(system, problem) -> np.ndarray:
+def trivial_guess(system, problem) -> np.ndarray:
+    """Unknowns of ``problem`` at the static equilibrium of ``system`` (zero for the
+    modal model): the start of Newton on the trivial p = 2 solution."""
     X = np.zeros((problem.basis.m, problem.n_dof))
-    if hasattr(system, "static_equilibrium"):
-        X[0] = system.static_equilibrium()
+    from fem.model import FEBeam
+    if isinstance(system, FEBeam):
+        from fem.statics import static_equilibrium
+        X[0] = static_equilibrium(system)
     return problem.unknowns(X)
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from verification.cases import Case
+from physics.case import Case
 
 MODELS = ("modal", "fem")
 ELEMENTS = ("reissner", "corotational")
@@ -13,6 +13,8 @@ ELEMENTS = ("reissner", "corotational")
 class ModelSpec:
     """Which model and at what resolution.
 
+    Parameters
+    ----------
     model : "modal" or "fem".
     N : modal Galerkin modes (1 to 20).
     n_quad : quadrature nodes of the modal model (None: default).
@@ -21,6 +23,12 @@ class ModelSpec:
     mixed : harmonic balance of the FE model in the mixed form (resultants of the stiff
         strains as unknowns, fem.model.FEBeam ``mixed``); time integration and shooting
         always use the displacement form (same solutions, fewer unknowns).
+
+    Examples
+    --------
+    >>> from physics import Case
+    >>> ModelSpec("fem", elements=8).build(Case.paper()).n_dof
+    24
     """
 
     model: str = "modal"
@@ -67,3 +75,28 @@ class ModelSpec:
             return f"modal N={self.N}"
         order = f" p={self.order}" if self.order != 1 else ""
         return f"FE {self.element} {self.elements} el.{order}"
+
+
+def initial_state(system, w_tip: float):
+    """The static equilibrium plus a first-mode lateral perturbation, at rest, for either
+    model.
+
+    The modal model builds it itself (``ModalBeam.initial_state``); the FE beam's needs
+    its static and modal analyses (:func:`fem.states.initial_state`).
+
+    Parameters
+    ----------
+    system : ModalBeam or FEBeam.
+    w_tip : the tip deflection of the perturbation, over L.
+
+    Returns
+    -------
+    q0, v0 : ndarray (n_dof,) each; v0 = 0.
+    """
+    if hasattr(system, "initial_state"):
+        return system.initial_state(w_tip)
+    from fem.model import FEBeam
+    from fem.states import initial_state as fe_initial_state
+    if not isinstance(system, FEBeam):
+        raise TypeError(f"no initial state for {type(system).__name__}: give q0 and v0")
+    return fe_initial_state(system, w_tip)

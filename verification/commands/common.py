@@ -5,7 +5,7 @@ import argparse
 import dataclasses
 import math
 
-from verification.cases import Case
+from physics.case import Case
 from verification.models import ELEMENTS, MODELS, ModelSpec
 
 

@@ -1,61 +1,28 @@
-"""Studies: models x resolutions x cases x quantities, run in parallel, cached, resumable.
+"""Study declarations: the TOML file (or dict) of models x resolutions x cases x
+quantities, validated completely before anything runs.
 
-A study is declared in a TOML file (:meth:`Study.from_toml`) or built in code / from the
-command line (:meth:`Study.from_dict`). It is validated completely before anything runs:
-an unknown key or quantity, a missing field or a resolution out of range raises
-ValueError naming the file, the line and the reason. Example (examples/study_small.toml)::
-
-    name = "small"
-    quantities = ["omega1", "threshold"]
-    models = ["modal"]
-
-    [resolution]            # every entry: a value, a list, "A:B" or "A:B:step" (inclusive)
-    N = "2:4"               # modal; fem needs elements (element defaults to "reissner")
-    steps_per_period = [16] # the dt axis; harmonics = "5:30:5" for harmonic balance
-
-    [cases]                 # the product of levels (or a_x), gravity and Omega
-    levels = [0.15, 0.20]   # g RMS
-    gravity = [true, false]
-
-    [parameters]            # settings of the quantities (periods, integrator, ...)
-    [run]                   # max_workers = 2, cache = "results/cache"
-    [dask]                  # scheduler = "tcp://HOST:PORT", or local = true (LocalCluster)
-
-Points run in local processes (``ProcessPoolExecutor``, 2 workers, spawned so that they
-start clean) or on dask.distributed. Every finished point is written at once to the
-cache directory as ``<sha256 of the canonical JSON of its inputs>.json`` with its inputs,
-value, wall time and provenance, so an interrupted study (Ctrl-C, a killed worker) resumes
-without recomputing any finished point. Quantities of one group (the tongue edges, the
-frequency-response values, the steady maxima) are computed by one call per point.
+An unknown key or quantity, a missing field or a resolution out of range raises
+ValueError naming the file, the line and the reason (see :mod:`verification.study` for
+the file layout). A validated :class:`Study` expands into :class:`Point` objects, each
+keyed by the sha256 of its inputs (:func:`input_hash`), the key of its stored result.
 """
 from __future__ import annotations
 
-import concurrent.futures
 import hashlib
 import itertools
 import json
-import logging
-import math
-import multiprocessing
 import re
-import sys
-import time
 import tomllib
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from solvers.provenance import provenance
+from physics.case import Case
 from solvers.results import to_jsonable
-from verification.cases import Case
 from verification.models import MODELS, ModelSpec
 from verification.quantities import (AXES, LIMITS, MODEL_AXES, QUANTITIES, Quantity,
-                                     case_dict, check_resolution, point_inputs)
-
-log = logging.getLogger(__name__)
+                                     check_resolution, point_inputs)
 
 DEFAULT_CACHE = Path("results/cache")
-DEFAULT_OUT = Path("results/studies")
 #: Resolution keys of a study: the axes, with dt given as steps_per_period.
 RESOLUTION_KEYS = ("N", "n_quad", "elements", "element", "grading", "harmonics",
                    "steps_per_period")
@@ -145,6 +112,8 @@ class _Locator:
 class Study:
     """A validated study declaration (use :meth:`from_toml` or :meth:`from_dict`).
 
+    Parameters
+    ----------
     name : label (file stem of a TOML file by default).
     quantities, models : names (``verification.quantities.QUANTITIES``, "modal"/"fem").
     resolution : key -> tuple of values, keys from ``RESOLUTION_KEYS``.
@@ -212,14 +181,15 @@ class Study:
         return study
 
     def specs(self, model: str) -> list:
-        """The ModelSpec of every resolution of ``model``."""
+        """The ModelSpec of every resolution of ``model`` ("modal" or "fem")."""
         keys = {"modal": ("N", "n_quad"), "fem": ("elements", "element", "grading")}[model]
         values = [self.resolution.get(k, (getattr(ModelSpec, k),)) for k in keys]
         return [ModelSpec(model=model, **dict(zip(keys, combo)))
                 for combo in itertools.product(*values)]
 
     def points(self, registry: dict | None = None) -> list:
-        """Every (case, model resolution, quantity, parameters) point of the study.
+        """Every (case, model resolution, quantity, parameters) point of the study, as
+        :class:`Point` objects (``registry``: the quantities by name, default QUANTITIES).
 
         Points of different cases may share a key (omega1 does not depend on a_x): they
         are computed once.
@@ -453,281 +423,3 @@ def _blame(message: str, study: Study) -> tuple:
     if " N " in message or message.startswith("N "):
         return "resolution", "N"
     return "", "quantities"
-
-
-# --- the cache ------------------------------------------------------------------------
-
-
-class Cache:
-    """One JSON file per finished point: ``<directory>/<key>.json``."""
-
-    def __init__(self, directory: str | Path):
-        self.directory = Path(directory)
-
-    def path(self, key: str) -> Path:
-        return self.directory / f"{key}.json"
-
-    def load(self, key: str) -> dict | None:
-        path = self.path(key)
-        return json.loads(path.read_text()) if path.exists() else None
-
-    def save(self, key: str, record: dict) -> None:
-        """Write atomically (a temporary file renamed), so a record is whole or absent."""
-        self.directory.mkdir(parents=True, exist_ok=True)
-        tmp = self.path(key).with_suffix(".tmp")
-        tmp.write_text(json.dumps(to_jsonable(record), allow_nan=False))
-        tmp.replace(self.path(key))
-
-
-# --- running --------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Task:
-    """The points of one group that share one ``compute`` call."""
-
-    points: tuple
-
-    @property
-    def first(self) -> Point:
-        return self.points[0]
-
-
-def evaluate_task(task: Task) -> dict:
-    """Run one task (in a worker): {"value", "wall_time"} or {"error", "wall_time"}.
-
-    A failing computation is reported, not raised, so that one bad point does not stop a
-    study; it is not cached and is retried when the study runs again.
-    """
-    point = task.first
-    start = time.perf_counter()
-    try:
-        value = point.quantity.compute(point.spec, point.case, **point.parameters)
-    except Exception as err:   # noqa: BLE001 - reported in the row, the study goes on
-        return {"error": f"{type(err).__name__}: {err}", "wall_time": time.perf_counter() - start}
-    return {"value": value, "wall_time": time.perf_counter() - start}
-
-
-def _tasks(points: list) -> list:
-    groups = {}
-    for point in points:
-        shared = {k: v for k, v in point.inputs.items() if k != "quantity"}
-        groups.setdefault((point.quantity.group, input_hash(shared)), []).append(point)
-    return [Task(tuple(group)) for group in groups.values()]
-
-
-def _record(point: Point, outcome: dict, task: Task) -> dict:
-    value = outcome["value"]
-    return {"inputs": point.inputs,
-            "value": value if point.quantity.key is None else value[point.quantity.key],
-            "wall_time": outcome["wall_time"],
-            "computed_with": [p.quantity.name for p in task.points],
-            "finished": time.strftime("%Y-%m-%dT%H:%M:%S"), "provenance": provenance()}
-
-
-class _LocalPool:
-    """Spawned local processes (clean interpreters, no inherited threads)."""
-
-    def __init__(self, max_workers: int):
-        self.pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers, mp_context=multiprocessing.get_context("spawn"))
-
-    def submit(self, task: Task):
-        return self.pool.submit(evaluate_task, task)
-
-    def as_completed(self, futures):
-        return concurrent.futures.as_completed(futures)
-
-    def stop(self) -> None:
-        """Cancel what has not started and wait for what is running."""
-        self.pool.shutdown(wait=True, cancel_futures=True)
-
-    @staticmethod
-    def finished(future) -> bool:
-        return future.done() and not future.cancelled() and future.exception() is None
-
-    def close(self) -> None:
-        self.pool.shutdown(wait=True)
-
-
-class _DaskPool:
-    """dask.distributed: a scheduler address, or "local" for a LocalCluster."""
-
-    def __init__(self, scheduler: str, n_workers: int):
-        try:
-            from distributed import Client, LocalCluster
-        except ImportError as err:
-            raise ValueError(f"a dask scheduler needs dask.distributed: {err}") from None
-        self.cluster = None
-        if scheduler == "local":
-            self.cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1,
-                                        processes=True, dashboard_address=None)
-            self.client = Client(self.cluster)
-        else:
-            try:
-                self.client = Client(scheduler, timeout="10s")
-            except OSError as err:
-                raise ValueError(f"cannot reach the dask scheduler {scheduler}: {err}") from None
-
-    def submit(self, task: Task):
-        return self.client.submit(evaluate_task, task, pure=False)
-
-    def as_completed(self, futures):
-        from distributed import as_completed
-        return as_completed(futures)
-
-    def stop(self) -> None:
-        pass
-
-    @staticmethod
-    def finished(future) -> bool:
-        return future.status == "finished"
-
-    def close(self) -> None:
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-
-
-@dataclass
-class StudyResult:
-    """Rows of a finished (or stopped) study and its counters.
-
-    rows : one dict per point: quantity, model resolution, parameters, case summary
-        (level, a_x, Omega, gravity) and full case, value (float or dict; None when the
-        point failed or was not computed), error, wall_time, cached (True when read from
-        the cache), key.
-    success : every point has a value; message : what happened.
-    n_points (distinct points: rows of different cases may share one), n_computed (by
-    this run), n_cached (found in the cache), n_failed; wall_time.
-    """
-
-    name: str
-    rows: list
-    success: bool
-    message: str
-    n_points: int
-    n_computed: int
-    n_cached: int
-    n_failed: int
-    wall_time: float
-    study: dict = field(default_factory=dict)
-
-    def to_json(self) -> dict:
-        return to_jsonable({"name": self.name, "success": self.success, "message": self.message,
-                            "n_points": self.n_points, "n_computed": self.n_computed,
-                            "n_cached": self.n_cached, "n_failed": self.n_failed,
-                            "wall_time": self.wall_time, "study": self.study, "rows": self.rows,
-                            "provenance": provenance()})
-
-    def save(self, directory: str | Path = DEFAULT_OUT) -> Path:
-        """Write ``directory/<name>.json`` (what the report reads)."""
-        path = Path(directory) / f"{self.name}.json"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False))
-        return path
-
-    def values(self, quantity: str) -> list:
-        return [row["value"] for row in self.rows if row["quantity"] == quantity]
-
-
-def run_study(study: Study, registry: dict | None = None, scheduler: str | None = None,
-              max_workers: int | None = None, cache: str | Path | None = None,
-              progress: bool = True) -> StudyResult:
-    """Compute every point of ``study`` that is not in the cache, in parallel.
-
-    scheduler : overrides ``study.scheduler`` (None: local processes; "local": a dask
-        LocalCluster; "tcp://HOST:PORT": a running dask scheduler).
-    max_workers, cache : override the study's.
-    progress : a tqdm bar on stderr with the time left.
-
-    A KeyboardInterrupt (Ctrl-C, or raised by a quantity) stops the run after writing
-    every point finished so far, then propagates; a killed local worker ends the run
-    with ``success=False``. Either way the next run resumes from the cache.
-    """
-    registry = QUANTITIES if registry is None else registry
-    start = time.perf_counter()
-    points = study.points(registry)
-    unique = {p.key: p for p in points}
-    store = Cache(cache or study.cache)
-    cached = {key for key in unique if store.path(key).exists()}
-    tasks = _tasks([p for key, p in unique.items() if key not in cached])
-    scheduler = study.scheduler if scheduler is None else scheduler
-    workers = max_workers or study.max_workers
-    log.info("study %s: %d points (%d distinct), %d cached, %d tasks to run on %s", study.name,
-             len(points), len(unique), len(cached), len(tasks),
-             scheduler or f"{workers} local processes")
-    errors, message = {}, "done"
-    if tasks:
-        errors, message = _execute(tasks, store, scheduler, workers, progress, len(unique),
-                                   len(cached), study.name)
-    records = {key: store.load(key) for key in unique}
-    rows = [_row(p, records[p.key], p.key in cached, errors) for p in points]
-    n_failed = sum(record is None for record in records.values())
-    if n_failed and message == "done":
-        message = f"{n_failed} of {len(unique)} distinct points failed (see the rows' error)"
-    return StudyResult(study.name, rows, n_failed == 0, message, len(unique),
-                       len(unique) - len(cached) - n_failed, len(cached), n_failed,
-                       time.perf_counter() - start, study.to_dict())
-
-
-def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
-    """Run the tasks; write each finished point at once. Returns (errors, message)."""
-    from tqdm import tqdm
-    pool = _LocalPool(min(workers, len(tasks))) if scheduler is None \
-        else _DaskPool(scheduler, workers)
-    errors, message = {}, "done"
-    bar = tqdm(total=total, initial=initial, desc=name, unit="pt", file=sys.stderr,
-               disable=not progress, dynamic_ncols=True)
-    futures = {}
-    try:
-        futures = {pool.submit(task): task for task in tasks}
-        for future in pool.as_completed(list(futures)):
-            outcome = future.result()
-            bar.update(_store(futures.pop(future), outcome, store, errors))
-    except BrokenProcessPool as err:
-        message = (f"a worker process died ({err}); {len(futures)} task(s) not run; the "
-                   f"finished points are cached: run the study again to resume")
-        log.error(message)
-        errors.update({p.key: "not computed: a worker process died"
-                       for task in futures.values() for p in task.points})
-    except BaseException:
-        pool.stop()
-        for future, task in futures.items():
-            if pool.finished(future):
-                _store(task, future.result(), store, errors)
-        raise
-    finally:
-        bar.close()
-        pool.close()
-    return errors, message
-
-
-def _store(task: Task, outcome: dict, store: Cache, errors: dict) -> int:
-    """Cache the points of a finished task (or note its error); how many points."""
-    if "error" in outcome:
-        log.warning("%s failed: %s", task.first.quantity.group, outcome["error"])
-        errors.update({p.key: outcome["error"] for p in task.points})
-    else:
-        for point in task.points:
-            store.save(point.key, _record(point, outcome, task))
-    return len(task.points)
-
-
-def _row(point: Point, record: dict | None, cached: bool, errors: dict) -> dict:
-    case = point.case
-    level = case.level_g_rms
-    row = {"quantity": point.quantity.name, **point.spec.to_dict(), **point.parameters,
-           "level": round(level, 12) if math.isfinite(level) else None, "a_x": case.a_x,
-           "Omega": case.Omega, "gravity": case.gravity,
-           "value": None if record is None else record["value"],
-           "error": errors.get(point.key) if record is None else None,
-           "wall_time": None if record is None else record["wall_time"],
-           "cached": cached, "key": point.key, "case": case_dict(case)}
-    if record is None and row["error"] is None:
-        row["error"] = "not computed"
-    return row
-
-
-__all__ = ["Cache", "DEFAULT_CACHE", "DEFAULT_OUT", "Point", "Study",
-           "StudyResult", "evaluate_task", "input_hash", "parse_values", "run_study"]
