@@ -10,7 +10,7 @@ import scipy.linalg
 
 from fem import FEBeam, natural_frequencies, natural_modes
 from fem.mesh import THETA, U, W
-from fem.statics import critical_gravity, tip_force
+from fem.statics import critical_gravity, static_equilibrium, tip_force
 from verification.elastica import end_loaded_cantilever
 from tests.reference.linear_reissner import element_force_and_tangent
 from physics.case import Case

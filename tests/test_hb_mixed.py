@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from fem.model import FEBeam
+from fem.statics import static_equilibrium
 from solvers.hb import HarmonicBalanceProblem, fill_stability
 from physics.case import Case
 
