@@ -1,7 +1,7 @@
 """The cross-model rows of the report's agreement table (verification/report/build.py) as
 accuracy benchmarks, at the report's settings and tolerances (0.20 g; modal N = 6, FE
-Simo-Reissner, H = 30: 16 elements, and 32 for the rows at the fold, where the report
-takes the finest mesh whose branch closed). Slow: FE branches and long time integrations."""
+Simo-Reissner 4 elements of order 4, mixed harmonic balance H = 30). Slow: FE branches and
+long time integrations."""
 import pytest
 
 from modal_model import ModalBeam
@@ -16,7 +16,7 @@ from verification.simulate import SimulationOptions, SweepOptions, steady_respon
 
 pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
 CASE = Case.paper(level=0.20)
-FE = ModelSpec("fem", elements=16, element="reissner")
+FE = ModelSpec("fem")          # the report's FE model: 4 elements of order 4, mixed HB
 MODAL = ModelSpec("modal", N=6)
 
 
@@ -54,20 +54,20 @@ def test_modal_hb_h40_matches_shooting_at_the_fold(modal_frc, accuracy):
                        f_hb.record[key], f_sh.record[key], 2e-6)
 
 
-def test_fe_branch_points_and_fold_match_modal(modal_frc, accuracy):
-    """FE 32 elements, H = 30 against modal N = 6: the branch points at the tongue edges
-    within 5e-4 in Omega, the fold and the tip maxima there within 5e-3 relative (the FE
-    mesh error, order 2: 0.47 % in psi_tip at 32 elements, 1.2 % at 16, README table)."""
-    spec = ModelSpec("fem", elements=32, element="reissner")
-    row = refinement_row(_fe_frc(spec).to_json(), spec.elements, FE_HB_H)
+def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
+    """The report's FE branch (4 elements of order 4, mixed HB, H = 30) against modal
+    N = 6: the branch points at the tongue edges within 5e-4 in Omega, the fold and the
+    tip maxima there within 5e-3 relative (measured: fold 1.0e-4, psi 1.8e-3, u 1.4e-3;
+    the modal model's own N = 6 to 12 change is of the same size, README)."""
+    row = refinement_row(fe_frc.to_json(), FE, FE_HB_H)
     low, high = (sp.lam for sp in modal_frc.pd_points)
     for side, ref in (("low", low), ("high", high)):
-        accuracy.check(f"branch point Omega {side} 0.20 g, FE 32 el. vs modal N=6",
+        accuracy.check(f"branch point Omega {side} 0.20 g, FE vs modal N=6",
                        row[f"bp_{side}"], ref, 5e-4, relative=False)
     fold = _fold(modal_frc.branch)
-    accuracy.check("fold Omega 0.20 g, FE 32 el. vs modal N=6", row["fold_Omega"], fold.lam, 5e-3)
+    accuracy.check("fold Omega 0.20 g, FE vs modal N=6", row["fold_Omega"], fold.lam, 5e-3)
     for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-        accuracy.check(f"{key} at the fold 0.20 g, FE 32 el. vs modal N=6", row[key],
+        accuracy.check(f"{key} at the fold 0.20 g, FE vs modal N=6", row[key],
                        fold.record[key], 5e-3)
 
 
@@ -101,7 +101,7 @@ def test_fe_steady_time_integration_matches_modal(accuracy):
     fe, modal = (steady_sweep(spec, CASE, (3.65,), sweep)[0] for spec in (FE, MODAL))
     assert fe["success"] and modal["success"]
     for key in ("w_tip_max", "psi_tip_max"):
-        accuracy.check(f"steady {key} 0.20 g Omega=3.65, FE 16 el. vs modal N=6", fe[key],
+        accuracy.check(f"steady {key} 0.20 g Omega=3.65, FE vs modal N=6", fe[key],
                        modal[key], 5e-3)
 
 

@@ -77,25 +77,26 @@ def _frc_record(fold_Omega, w, closed=True):
 
 
 def test_fe_refinement_rows_merge_the_frc_branch_and_pick_the_finest_closed_mesh():
-    """The mesh table holds the frc_fem_0.20 branch (16 el.) with the refinement rows, in
+    """The mesh table holds the frc_fem_0.20 branch (default mesh) with the refinement rows, in
     order; the FE side of the FE-vs-modal agreement is the finest mesh whose branch
     closed; a row keeps the fold, the tongue edges and the failure message."""
     from verification.report.build import _fe_rows, _finest_fe_row, section_fe_refinement
+    from verification.models import ModelSpec
     from verification.report.compute import refinement_row
 
-    rows = [refinement_row(_frc_record(3.8352, 0.8345), 32, 30),
-            refinement_row(_frc_record(3.9, 0.7, closed=False), 64, 30)]
+    rows = [refinement_row(_frc_record(3.8352, 0.8345), ModelSpec("fem", elements=8), 30),
+            refinement_row(_frc_record(3.9, 0.7, closed=False), ModelSpec("fem", elements=16), 30)]
     fe = _frc_record(3.8384, 0.8352)
     results = {"fe_hb_elements": {"data": {"axis": "elements", "rows": rows}},
                "frc_fem_0.20": {"data": fe},
                "frc_modal_0.20": {"data": _frc_record(3.8346, 0.8342)}}
     merged = _fe_rows(results, "fe_hb_elements")
-    assert [r["elements"] for r in merged] == [16, 32, 64]
+    assert [r["elements"] for r in merged] == [4, 8, 16]
     assert merged[0]["fold_Omega"] == 3.8384 and merged[2]["bp_high"] is None
     finest = _finest_fe_row(results, fe)
-    assert finest["elements"] == 32 and finest["w_tip_max"] == 0.8345
+    assert finest["elements"] == 8 and finest["w_tip_max"] == 0.8345
     text = section_fe_refinement(results)
-    assert f"{100 * (3.8352 / 3.8346 - 1):+.3f} %" in text        # Δ fold Ω of 32 el.
+    assert f"{100 * (3.8352 / 3.8346 - 1):+.3f} %" in text        # Δ fold Ω of 8 el.
     assert "did not return" in text
 
 
@@ -128,3 +129,17 @@ def test_report_has_contents_and_fe_minus_modal_plots(tmp_path):
     assert "<nav>" in text and "alt='FE minus modal 0.15 g'" in text
     ids = re.findall(r"<h[23] id='(sec\d+)'>", text)
     assert ids and all(f"href='#{i}'" in text for i in ids)
+
+
+def test_fe_order_section_renders_and_adds_agreement_rows():
+    """A small order study (semicircle: 2 reference elements, p = 2..4) renders as a table
+    and a plot, and its best error within 60 unknowns becomes an agreement row."""
+    from verification.fe_order import order_study
+    from verification.report.build import Agreement, section_fe_order
+
+    study = order_study("semicircle", reference_mesh=2, h_meshes=(1, 2), p_orders=(2, 3, 4))
+    assert study["p_refinement"][-1]["error"] < study["p_refinement"][0]["error"] / 100
+    agree = Agreement()
+    text = section_fe_order({"fe_order": {"data": {"studies": [study]}}}, agree)
+    assert "semicircle" in text and "<img" in text
+    assert len(agree.rows) == 1 and agree.rows[0][5] == study["p_refinement"][-1]["error"]

@@ -7,6 +7,8 @@ from physics.case import Case
 
 MODELS = ("modal", "fem")
 ELEMENTS = ("reissner", "corotational")
+#: Order of the Simo-Reissner element when none is given.
+DEFAULT_ORDER = 4
 
 
 @dataclass(frozen=True)
@@ -19,7 +21,11 @@ class ModelSpec:
     N : modal Galerkin modes (1 to 20).
     n_quad : quadrature nodes of the modal model (None: default).
     elements, element, grading, order : finite-element mesh size, formulation, grading
-        and polynomial order (fem.elements.reissner).
+        and polynomial order (fem.elements.reissner; None: DEFAULT_ORDER for
+        Simo-Reissner, 1 for the two-node corotational element). The default FE model,
+        4 elements of order 4 (48 unknowns), has the fold values of the 0.20 g branch
+        within 5e-7 of the mesh limit at the same H (README, "Finite elements of any
+        order").
     mixed : harmonic balance of the FE model in the mixed form (resultants of the stiff
         strains as unknowns, fem.model.FEBeam ``mixed``); time integration and shooting
         always use the displacement form (same solutions, fewer unknowns).
@@ -27,17 +33,17 @@ class ModelSpec:
     Examples
     --------
     >>> from physics import Case
-    >>> ModelSpec("fem", elements=8).build(Case.paper()).n_dof
+    >>> ModelSpec("fem", elements=8, order=1).build(Case.paper()).n_dof
     24
     """
 
     model: str = "modal"
     N: int = 6
     n_quad: int | None = None
-    elements: int = 16
+    elements: int = 4
     element: str = "reissner"
     grading: float = 1.0
-    order: int = 1
+    order: int | None = None
     mixed: bool = True
 
     def __post_init__(self):
@@ -54,7 +60,14 @@ class ModelSpec:
             return ModalBeam(case, self.N, self.n_quad)
         from fem.model import FEBeam
         return FEBeam(case, n_el=self.elements, element=self.element, grading=self.grading,
-                      order=self.order, mixed=harmonic_balance and self.mixed)
+                      order=self.p, mixed=harmonic_balance and self.mixed)
+
+    @property
+    def p(self) -> int:
+        """The element order in use (``order``, or the element's default)."""
+        if self.order is not None:
+            return self.order
+        return DEFAULT_ORDER if self.element == "reissner" else 1
 
     @property
     def default_integrator(self) -> tuple[str, float]:
@@ -67,13 +80,13 @@ class ModelSpec:
         if self.model == "modal":
             return {"model": "modal", "N": self.N, "n_quad": self.n_quad}
         return {"model": "fem", "elements": self.elements, "element": self.element,
-                "grading": self.grading, "order": self.order, "mixed": self.mixed,
-                "n_unknowns": 3 * self.elements * self.order}
+                "grading": self.grading, "order": self.p, "mixed": self.mixed,
+                "n_unknowns": 3 * self.elements * self.p}
 
     def label(self) -> str:
         if self.model == "modal":
             return f"modal N={self.N}"
-        order = f" p={self.order}" if self.order != 1 else ""
+        order = f" p={self.p}" if self.p != 1 else ""
         return f"FE {self.element} {self.elements} el.{order}"
 
 

@@ -45,11 +45,12 @@ def add_model_args(p: argparse.ArgumentParser, default_model: str = "modal") -> 
     g.add_argument("--model", default=default_model, help=f"one of {', '.join(MODELS)}")
     g.add_argument("--N", type=int, default=6, help="modal Galerkin modes, 1 to 20")
     g.add_argument("--n-quad", dest="n_quad", type=int, default=None, help="modal quadrature nodes")
-    g.add_argument("--elements", type=int, default=16, help="finite elements")
+    g.add_argument("--elements", type=int, default=4, help="finite elements (default 4)")
     g.add_argument("--element", default="reissner", help=f"one of {', '.join(ELEMENTS)}")
     g.add_argument("--grading", type=float, default=1.0, help="mesh grading towards the clamp (1 = uniform)")
-    g.add_argument("--order", type=int, default=1,
-                   help="polynomial order of the Simo-Reissner element, 1 to 10")
+    g.add_argument("--order", type=int, default=None,
+                   help="polynomial order of the Simo-Reissner element, 1 to 10 "
+                        "(default 4; 1 for the corotational element)")
     g.add_argument("--displacement-form", dest="mixed", action="store_false",
                    help="FE harmonic balance in the displacement form (default: mixed form)")
 

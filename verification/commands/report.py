@@ -13,6 +13,8 @@ log = logging.getLogger(__name__)
 
 def add_args(p):
     p.add_argument("--quick", action="store_true", help="smaller settings (under 2 minutes)")
+    p.add_argument("--full", action="store_true",
+                   help="also the FE branches at 0.15 and 0.25 g and the FE refinement tables")
     p.add_argument("--out", default="report", help="output directory of index.html")
     p.add_argument("--results", default=None,
                    help="directory of saved results (default results/report or results/report-quick)")
@@ -25,8 +27,12 @@ def run(args) -> int:
     from verification.report.compute import ReportSettings, compute_all, default_sections
     from verification.report.progress import log_to_file
     from verification.store import ResultStore
-    settings = ReportSettings(quick=args.quick)
-    store = ResultStore(args.results or ("results/report-quick" if args.quick else "results/report"))
+    if args.quick and args.full:
+        raise ValueError("--quick and --full exclude each other")
+    settings = ReportSettings(quick=args.quick, full=args.full)
+    default_dir = ("results/report-quick" if args.quick else
+                   "results/report-full" if args.full else "results/report")
+    store = ResultStore(args.results or default_dir)
     if not args.no_compute:
         log_path = Path(args.out) / "report.log"
         sys.stderr.write(f"[report] computing into {store.root}; logs in {log_path}\n")

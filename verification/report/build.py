@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 from solvers.provenance import provenance
+from verification.models import ModelSpec
 from verification.report import figures
 from verification.report.compute import FE_HB_H, refinement_row
 
@@ -302,7 +303,7 @@ def section_frc(results, agree: Agreement, images_dir: Path):
     return "".join(out)
 
 
-FE_LABEL = f"FE Reissner 16 el. (HB, H={FE_HB_H})"
+FE_LABEL = f"{ModelSpec('fem').label()} (HB mixed, H={FE_HB_H})"
 
 
 def _snapshot_images(po, label, images_dir: Path) -> str:
@@ -356,16 +357,16 @@ def _fe_rows(results, name: str) -> list:
     rows = list(d["rows"]) if d else []
     fe, _ = _data(results, "frc_fem_0.20")
     if fe and fe.get("branch"):
-        rows.append(refinement_row(fe, 16, FE_HB_H))
-    key = "H" if name == "fe_hb_harmonics" else "elements"
-    return sorted(rows, key=lambda r: r[key])
+        rows.append(refinement_row(fe, ModelSpec("fem"), FE_HB_H))
+    key = "H" if name == "fe_hb_harmonics" else "n_unknowns"
+    return sorted(rows, key=lambda r: (r.get(key) or 0, r["elements"]))
 
 
 def _finest_fe_row(results, fe) -> dict:
-    """The finest FE mesh whose branch closed (the 16-element one without the mesh
+    """The finest FE mesh whose branch closed (the default one without the mesh
     section): the FE side of the FE-vs-modal rows."""
     closed = [r for r in _fe_rows(results, "fe_hb_elements") if r["success"]]
-    return closed[-1] if closed else refinement_row(fe, 16, FE_HB_H)
+    return closed[-1] if closed else refinement_row(fe, ModelSpec("fem"), FE_HB_H)
 
 
 def section_fe_refinement(results) -> str:
@@ -374,8 +375,8 @@ def section_fe_refinement(results) -> str:
     modal, _ = _data(results, "frc_modal_0.20")
     ref = _fold(modal) if modal else None
     out = []
-    for name, title in (("fe_hb_harmonics", "in the harmonics H (16 Reissner elements)"),
-                        ("fe_hb_elements", "in the mesh (Reissner, H = 30)")):
+    for name, title in (("fe_hb_harmonics", f"in the harmonics H ({ModelSpec('fem').label()})"),
+                        ("fe_hb_elements", f"in the mesh (Reissner, H = {FE_HB_H})")):
         rows = _fe_rows(results, name)
         if not rows:
             continue
@@ -384,14 +385,15 @@ def section_fe_refinement(results) -> str:
             diffs = [(r[k] / ref[k2] - 1.0) if ref and k in r else None
                      for k, k2 in (("fold_Omega", "Omega"), ("w_tip_max", "w_tip_max"),
                                    ("psi_tip_max", "psi_tip_max"), ("u_tip_max", "u_tip_max"))]
-            body.append([r["elements"], r["H"], r.get("fold_Omega"), r.get("w_tip_max"),
+            body.append([f"{r['elements']} x {r.get('order', 1)}", r["H"], r.get("fold_Omega"),
+                         r.get("w_tip_max"),
                          r.get("psi_tip_max"), r.get("u_tip_max")]
                         + [None if x is None else f"{100 * x:+.3f} %" for x in diffs]
                         + [r.get("bp_low"), r.get("bp_high"), r.get("hb_tail_max"),
                            r.get("n_folds"), r["n_points"], r["wall_time"],
                            "closed" if r["success"] else html.escape(r["message"])])
         out.append(f"<h3>FE harmonic balance at 0.20 g refined {title}</h3>"
-                   + table(["elements", "H", "fold Ω", "w_tip", "ψ_tip", "u_tip", "Δ fold Ω",
+                   + table(["elements x order", "H", "fold Ω", "w_tip", "ψ_tip", "u_tip", "Δ fold Ω",
                             "Δ w", "Δ ψ", "Δ u", "BP Ω low", "BP Ω high",
                             "largest top-10% harmonic share", "folds", "points", "time [s]",
                             "branch"],
@@ -428,6 +430,41 @@ def agreement_hb_vs_time(results, agree: Agreement):
 def _fold(d):
     """The located fold of a branch (its Omega and tip maxima), or None."""
     return next((sp for sp in d.get("special_points", []) if sp["kind"] == "fold"), None)
+
+
+def section_fe_order(results, agree: Agreement):
+    """FE accuracy per unknown (verification.fe_order): p-refinement on 2 elements and
+    h-refinement at orders 1, 2, 4, 6 for each benchmark, with the extension/shear effect."""
+    d, err = _data(results, "fe_order")
+    if err:
+        return _na(err)
+    out = ["<h2>FE elements of order p: accuracy per unknown</h2>"
+           "<p>Errors against the same FE model's p-converged value (4 elements of order "
+           "10), L/h = 945. The last column is what separates the converged FE value from the "
+           "inextensible, unshearable reference (elliptic integrals, 2/π, 7.837347, "
+           "heavy-column shooting): the physics of extension and shear, O((h/L)²), not "
+           "error (README).</p>"]
+    rows = []
+    for study in d["studies"]:
+        name = study["benchmark"]
+        series = {f"h, p = {p}": ([r["n_unknowns"] for r in h["rows"]],
+                                  [r["error"] for r in h["rows"]])
+                  for p, h in study["h_refinement"].items()}
+        series["p = 1..8 on 2 elements"] = ([r["n_unknowns"] for r in study["p_refinement"]],
+                                            [r["error"] for r in study["p_refinement"]])
+        orders = ", ".join(f"p={p}: {h['observed_order']:.2f}"
+                           for p, h in study["h_refinement"].items())
+        within = [r for r in study["p_refinement"] if r["n_unknowns"] <= 60]
+        best = min(within, key=lambda r: r["error"]) if within else None
+        rows.append([name, orders, best and best["n_unknowns"], best and best["error"],
+                     study["extension_and_shear"]])
+        out.append(f"<img alt='fe order {name}' src='{figures.convergence_plot(series, 'unknowns', name)}'>")
+        if best:
+            agree.add(f"FE {name}, <= 60 unknowns vs p-converged", f"{best['n_unknowns']} unknowns",
+                      best["error"], "target", 0.0, 1e-8, relative=False)
+    out.insert(1, table(["benchmark", "observed h-orders (last three meshes)",
+                         "unknowns (best <= 60)", "error there", "extension and shear"], rows))
+    return "".join(out)
 
 
 def section_convergence(results):
@@ -500,6 +537,7 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
     body = [section_case(results), section_frequencies(results, agree),
             section_threshold(results, agree), section_steady(results, agree),
             section_frc(results, agree, out_dir), section_fe_refinement(results),
+            section_fe_order(results, agree),
             section_hb_modal(results, agree),
             section_convergence(results)]
     head = ("<h1>beamcheck verification report</h1><p>Two independent geometrically exact models "
@@ -507,10 +545,11 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
             "Erturk, MSSP 2023): the rotation-based modal Galerkin model and a 2-D finite-element "
             "beam. Every number below was read from saved results.</p>"
             "<h2>Agreement</h2>" + agree.html()
-            + "<p class='note'>Reading the verdicts: the FE rows at the fold use the finest mesh "
-              "of the mesh table whose branch closed (at 16 elements the FE tip rotation and "
-              "shortening still carry ~1 % mesh error; the converged models agree to ~0.1 %: "
-              "README). Time-integration steady states carry a time-step error amplified ~30 "
+            + "<p class='note'>Reading the verdicts: the FE rows at the fold use the default FE "
+              "model (4 elements of order 4, mesh-converged to 5e-7 at the fold) or, with "
+              "--full, the finest mesh of the mesh table whose branch closed; what is left "
+              "between the models there is the harmonic truncation of the FE branch and the "
+              "modal model's N = 6 (README). Time-integration steady states carry a time-step error amplified ~30 "
               "times by the weak attraction of the orbits (|μ| ≈ 0.97 per response period), "
               "about 2e-3 at 160 steps per forcing period: the FE harmonic balance is compared "
               "with the same sweep continued 150 periods at 480 steps (section 4).</p>")

@@ -38,13 +38,17 @@ STEADY_LEVEL = 0.20
 #: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section) and
 #: the refinements of the FE harmonic-balance tables
 FE_HB_H = 30
-FE_HB_HARMONICS = (5, 10, 15, 20, 25, 35)
-FE_HB_MESHES = (8, 32)
+FE_HB_HARMONICS = (10, 15, 20, 25, 40)
+FE_HB_MESHES = ((2, 4), (6, 4), (4, 6))
 
 
 @dataclass(frozen=True)
 class ReportSettings:
+    """quick: the two-minute settings; full: also the sections marked ``full_only`` (the
+    FE branches at 0.15 and 0.25 g, the FE refinement tables)."""
+
     quick: bool = False
+    full: bool = False
 
     @property
     def modal_N(self):
@@ -85,7 +89,7 @@ def section_frequencies(settings: ReportSettings) -> dict:
             for n_el in settings.fe_meshes:
                 row = {"element": element, "elements": n_el}
                 for grav in (True, False):
-                    spec = ModelSpec("fem", elements=n_el, element=element)
+                    spec = ModelSpec("fem", elements=n_el, element=element, order=1)
                     row["gravity" if grav else "no_gravity"] = natural_frequencies(
                         spec, case.replace(gravity=grav), 3).tolist()
                 out["fem"].append(row)
@@ -141,8 +145,7 @@ def section_steady(settings: ReportSettings, model: str, element: str = "reissne
     its dt -> 0 limit, hence 160 steps (0.2 %)."""
     from verification.simulate import SweepOptions, steady_sweep
     case = Case.paper(level=STEADY_LEVEL)
-    spec = ModelSpec("modal", N=6) if model == "modal" else ModelSpec("fem", elements=16,
-                                                                      element=element)
+    spec = ModelSpec("modal", N=6) if model == "modal" else ModelSpec("fem", element=element)
     if settings.quick:     # start nearer the orbit so that 600 periods reach it
         Omegas, sweep = (3.65,), {"steps_per_period": 100, "first_periods": 600, "w_tip0": 0.3}
     else:
@@ -185,8 +188,8 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     if model == "modal":
         spec, method = ModelSpec("modal", N=N), "shooting"
     else:
-        spec, method = ModelSpec("fem", elements=16, element="reissner"), "hb"
-    system = spec.build(case)
+        spec, method = ModelSpec("fem"), "hb"
+    system = spec.build(case, harmonic_balance=method == "hb")
     frc = compute_frc(spec, case, method, FE_HB_H)   # see the fe_hb_harmonics section
     out = frc.to_json()
     out["omega_1"] = float(natural_frequency(spec, case))
@@ -224,33 +227,43 @@ def _hb_points(system, branch, Omegas, n_harmonics) -> list:
 
 
 def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:
-    """The FE harmonic-balance branch at 0.20 g (Reissner) refined in H at 16 elements
-    (``axis`` "harmonics") or in the mesh at H = 30 ("elements"); the 16-element, H = 30
-    branch is the frc_fem_0.20 section's. Each row: the located fold and the tip maxima
-    there, the branch points, the largest harmonic tail and the cost."""
+    """The FE harmonic-balance branch at 0.20 g (mixed form) refined in H on the default
+    mesh (``axis`` "harmonics") or in the mesh at H = FE_HB_H ("elements"); the default
+    mesh at FE_HB_H is the frc_fem_0.20 section's. Each row: the located fold and the tip
+    maxima there, the branch points, the largest harmonic tail and the cost."""
     from verification.commands.frc import compute_frc
     case = Case.paper(level=0.20)
-    runs = [(16, H) for H in FE_HB_HARMONICS] if axis == "harmonics" else \
-        [(n, FE_HB_H) for n in FE_HB_MESHES]
+    default = ModelSpec("fem")
+    runs = [(default, H) for H in FE_HB_HARMONICS] if axis == "harmonics" else \
+        [(ModelSpec("fem", elements=n, order=p), FE_HB_H) for n, p in FE_HB_MESHES]
     rows = []
-    for n_el, H in runs:
+    for spec, H in runs:
         try:
-            frc = compute_frc(ModelSpec("fem", elements=n_el, element="reissner"), case, "hb", H)
+            frc = compute_frc(spec, case, "hb", H)
         except Exception as err:        # one failed run must not discard the others
-            rows.append({"elements": n_el, "H": H, "success": False, "message": _reason(err),
-                         "wall_time": None, "n_points": 0})
+            rows.append({"elements": spec.elements, "order": spec.p, "H": H, "success": False,
+                         "message": _reason(err), "wall_time": None, "n_points": 0})
             continue
-        rows.append(refinement_row(frc.to_json(), n_el, H))
+        rows.append(refinement_row(frc.to_json(), spec, H))
     return {"axis": axis, "rows": rows}
 
 
-def refinement_row(frc: dict, n_el: int, H: int) -> dict:
+def section_fe_order(settings: ReportSettings) -> dict:
+    """FE accuracy per unknown: h- and p-refinement of the static, buckling and frequency
+    benchmarks (verification.fe_order)."""
+    from verification.fe_order import BENCHMARKS, order_study
+    return {"studies": [order_study(name) for name in BENCHMARKS]}
+
+
+def refinement_row(frc: dict, spec: ModelSpec, H: int) -> dict:
     """One row of the FE refinement tables from an frc JSON record."""
+    n_el = spec.elements
     folds = [sp for sp in frc["special_points"] if sp["kind"] == "fold"]
     fold = max(folds, key=lambda sp: sp["Omega"], default=None)      # the hardening fold
     edges = frc.get("tongue_edges", {})
     branch = frc.get("branch") or []
-    row = {"elements": n_el, "H": H, "success": frc["success"], "message": frc["message"],
+    row = {"elements": n_el, "order": spec.p, "n_unknowns": 3 * n_el * spec.p, "H": H,
+           "success": frc["success"], "message": frc["message"],
            "wall_time": frc["wall_time"], "n_points": len(branch), "n_folds": len(folds),
            "n_newton": frc.get("counters", {}).get("n_newton"),
            "bp_low": edges.get("low"), "bp_high": edges.get("high"),
@@ -281,12 +294,14 @@ def _peak_orbit(system, branch, n_snapshots: int = 16) -> dict:
 @dataclass(frozen=True)
 class Section:
     """A report section: ``fn(settings, **kwargs)``, its rough cost in seconds (longest
-    first keeps both workers busy) and whether --quick computes it."""
+    first keeps both workers busy), whether --quick computes it and whether only --full
+    does."""
 
     fn: object
     kwargs: tuple = ()
     cost: float = 10.0
     quick: bool = True
+    full_only: bool = False
 
     def __call__(self, settings):
         return self.fn(settings, **dict(self.kwargs))
@@ -301,14 +316,15 @@ SECTIONS = {
     "frc_fem_0.20": Section(section_frc, (("model", "fem"), ("level", 0.20)), cost=80.0,
                             quick=False),
     "frc_fem_0.15": Section(section_frc, (("model", "fem"), ("level", 0.15)), cost=70.0,
-                            quick=False),
+                            quick=False, full_only=True),
     "frc_fem_0.25": Section(section_frc, (("model", "fem"), ("level", 0.25)), cost=95.0,
-                            quick=False),
+                            quick=False, full_only=True),
     "hb_modal": Section(section_hb_modal, cost=60.0, quick=False),
-    "fe_hb_harmonics": Section(section_fe_hb_refinement, (("axis", "harmonics"),), cost=450.0,
-                               quick=False),
-    "fe_hb_elements": Section(section_fe_hb_refinement, (("axis", "elements"),), cost=340.0,
-                              quick=False),
+    "fe_hb_harmonics": Section(section_fe_hb_refinement, (("axis", "harmonics"),), cost=900.0,
+                               quick=False, full_only=True),
+    "fe_hb_elements": Section(section_fe_hb_refinement, (("axis", "elements"),), cost=600.0,
+                              quick=False, full_only=True),
+    "fe_order": Section(section_fe_order, cost=50.0, quick=False),
     "frc_modal_0.20_no_gravity": Section(section_frc, (("model", "modal"), ("level", 0.20),
                                                         ("gravity", False)), cost=8.0),
 }
@@ -329,8 +345,9 @@ def _reason(err: Exception) -> str:
 
 
 def default_sections(settings: ReportSettings) -> tuple:
-    """Every section --quick or the default settings compute, convergence last."""
-    return tuple(k for k, sec in SECTIONS.items() if sec.quick or not settings.quick) \
+    """Every section --quick, the default or --full settings compute, convergence last."""
+    return tuple(k for k, sec in SECTIONS.items()
+                 if (sec.quick or not settings.quick) and (settings.full or not sec.full_only)) \
         + (CONVERGENCE,)
 
 
