@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.polynomial.polynomial as npoly
+import scipy.optimize
 import scipy.sparse as sp
 
 from solvers import _shooting_kernels as _kernels
@@ -367,6 +368,53 @@ class ShootingProblem:
         Q = np.concatenate([Q, q[:, -1:]], axis=1)
         tau = self.tau0 + h * (np.arange(Q.shape[1]) / n_sub)
         return tau, Q
+
+    def tip_maxima(self, x: np.ndarray, lam: float, xatol: float = 1e-11) -> dict:
+        """max |w_tip|, max u_tip, max |psi_tip| over the orbit of the discrete flow, each
+        a smooth function of (x, lam) (the amplitude functionals of solvers.extrema).
+
+        The largest cubic-Hermite sample locates the peak; Brent's method on the time
+        tau within one step either side refines it, every trial state q(tau) reached by
+        one Gauss-Legendre step of the fractional size tau - tau_k from the step point
+        tau_k before it (order 2 s, like the flow, instead of the O(h^4) of the Hermite
+        samples that ``record`` uses).
+        """
+        flow = self._evaluate(x, lam)
+        system = self.system_at(lam)
+        tau_d, Q = self._dense(flow)
+        u, w, psi = (np.asarray(t, dtype=float) for t in system.tip(Q))
+        period = self.period(lam)
+        out = {}
+        for name, series, index, mirror in (("w_tip_max", w, 1, True), ("u_tip_max", u, 0, False),
+                                            ("psi_tip_max", psi, 2, True)):
+            j = int(np.argmax(np.abs(series) if mirror else series))
+
+            def negative(tau, index=index, mirror=mirror):
+                value = system.tip(self._state_at(system, flow, tau % period))[index]
+                return -(abs(value) if mirror else value)
+
+            peak = tau_d[j] - self.tau0
+            res = scipy.optimize.minimize_scalar(
+                negative, bounds=(peak - flow.h, peak + flow.h), method="bounded",
+                options={"xatol": xatol})
+            out[name] = -float(res.fun)
+        return out
+
+    def _state_at(self, system, flow: _Flow, t: float) -> np.ndarray:
+        """q at tau0 + t (0 <= t < T): one Gauss-Legendre step of size t - k h from the
+        step point k = floor(t / h)."""
+        n, tab = self.n_dof, self._tableau
+        k = min(int(t // flow.h), self.n_steps - 1)
+        h = t - k * flow.h
+        q, v = flow.Y[:n, k], flow.Y[n:, k]
+        if h <= 0.0:
+            return q.copy()
+        A, stage, _, why = _stage_newton(system, q, v, self.tau0 + k * flow.h, h, tab,
+                                         flow.stages[k].copy(), self.options.newton_tol,
+                                         self.options.max_newton)
+        if stage is None:
+            raise ShootingError(f"fractional step at tau={self.tau0 + t:.6g} failed: {why}")
+        return q + h * v + h * h * (tab.ba @ A)
 
     def _tip_maxima(self, system, flow: _Flow) -> dict:
         """max |w_tip|, max u_tip, max |psi_tip| over the dense samples of the orbit,

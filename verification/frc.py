@@ -54,6 +54,8 @@ class FrequencyResponse:
     branch : the period-2 branch from the lower PD point through the fold to the branch
         point at the upper PD point (``None`` when the tongue was not found).
     success, message : outcome; wall_time : seconds; meta : case and options.
+    problem, options : the AlgebraicProblem and ContinuationOptions of ``branch`` (what
+        solvers.extrema needs to locate points between its stored ones).
     """
 
     trivial: Branch
@@ -62,10 +64,18 @@ class FrequencyResponse:
     message: str
     wall_time: float
     meta: dict = field(default_factory=dict)
+    problem: object = None
+    options: ContinuationOptions | None = None
 
     @property
     def pd_points(self) -> list:
         return [sp for sp in self.trivial.special_points if sp.kind == "PD"]
+
+    def tongue_edges(self) -> tuple:
+        """(Omega_low, Omega_high) of the tongue the branch connects (None where not
+        found): the PD points of the trivial solution."""
+        edges = [sp.lam for sp in self.pd_points]
+        return (edges + [None, None])[:2]
 
     def to_json(self) -> dict:
         """``{"branch": [...], "special_points": [...], ...}``: the period-2 points
@@ -149,7 +159,7 @@ def frequency_response(system, Omega_range: tuple | None = None,
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return FrequencyResponse(trivial, branch, branch.success and closed, message,
-                             time.perf_counter() - start, meta)
+                             time.perf_counter() - start, meta, branch_problem, options)
 
 
 def outcome_message(branch, closed: bool, what: str, start: tuple, target: tuple,

@@ -79,12 +79,18 @@ class HBFrequencyResponse(FrequencyResponse):
         one located on the trivial solution, the upper one where the lateral branch ended
         (None unless it closed)."""
         out = super().to_json()
+        low, high = self.tongue_edges()
+        out["tongue_edges"] = {"low": low, "high": high}
+        return out
+
+    def tongue_edges(self) -> tuple:
+        """(Omega_low, Omega_high) at the full H: the lower branch point located on the
+        trivial solution, the upper one where the lateral branch ended (None unless it
+        closed)."""
         lower = [sp.lam for sp in self.edge.special_points if sp.kind == "BP"] if self.edge else []
         end = [sp.lam for sp in self.branch.special_points if sp.kind == "BP"] \
             if self.branch is not None else []
-        out["tongue_edges"] = {"low": lower[0] if lower else None,
-                               "high": end[-1] if self.success and end else None}
-        return out
+        return (lower[0] if lower else None, end[-1] if self.success and end else None)
 
     def save(self, directory: str | Path) -> Path:
         directory = super().save(directory)
@@ -161,7 +167,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
-                               time.perf_counter() - start, meta, edge=edge)
+                               time.perf_counter() - start, meta, fine, options, edge=edge)
 
 
 def branch_problem(system, n_harmonics: int, symmetric: bool = True,

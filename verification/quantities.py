@@ -190,6 +190,12 @@ def natural_frequency(spec: ModelSpec, case: Case, k: int) -> float:
     return float(natural_frequencies(spec, case, k)[k - 1])
 
 
+def natural_frequency_no_gravity(spec: ModelSpec, case: Case) -> float:
+    """omega_1 of the case without gravity (the exact tip-mass frequency equation's root
+    in the limit, SPEC section 6)."""
+    return natural_frequency(spec, case.replace(gravity=False), 1)
+
+
 def instability_threshold(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
     """Smallest a_x (and its RMS level in g and Omega) of the principal tongue."""
     from verification.linear import threshold
@@ -206,7 +212,10 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
 
 def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
                        harmonics: int = 30) -> dict:
-    """Fold frequency and peak tip w, psi, u of the period-2 branch (SPEC section 5).
+    """Values of the period-2 branch (SPEC section 5): the fold (its Omega and the tip
+    maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along the
+    continuous branch (located extrema, solvers.extrema) and the tongue edges the branch
+    connects.
 
     ``method`` "shooting": verification.frc (Gauss-Legendre shooting with
     ``steps_per_period`` steps per forcing period); "hb": verification.frc_hb (harmonic
@@ -226,14 +235,26 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
         res = backend(model, n_harmonics=harmonics)
     if not res.success:
         raise ValueError(f"frequency-response continuation failed: {res.message}")
-    branch = res.branch
-    folds = [sp.lam for sp in branch.special_points if sp.kind == "fold" and sp.located]
+    return branch_values(res)
+
+
+def branch_values(res) -> dict:
+    """fold_Omega, fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u, pd_low, pd_high of a
+    successful frequency response (verification.frc / frc_hb result): the fold of largest
+    Omega, its orbit's tip maxima, the located amplitude maxima and the tongue edges."""
+    from solvers.extrema import locate_extrema
+    folds = [sp for sp in res.branch.special_points if sp.kind == "fold" and sp.located]
     if not folds:
         raise ValueError("the frequency-response branch has no located fold")
-    return {"fold_Omega": float(max(folds)),
-            "peak_w": float(np.max(branch.column("w_tip_max"))),
-            "peak_psi": float(np.max(branch.column("psi_tip_max"))),
-            "peak_u": float(np.max(branch.column("u_tip_max")))}
+    fold = max(folds, key=lambda sp: sp.lam)
+    at_fold = res.problem.tip_maxima(fold.x, fold.lam)
+    peaks = locate_extrema(res.problem, res.branch, res.options)
+    low, high = res.tongue_edges()
+    out = {"fold_Omega": float(fold.lam), "pd_low": low, "pd_high": high}
+    for short, name in (("w", "w_tip_max"), ("psi", "psi_tip_max"), ("u", "u_tip_max")):
+        out[f"fold_{short}"] = float(at_fold[name])
+        out[f"peak_{short}"] = float(peaks[name].value)
+    return out
 
 
 def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, integrator: str,
@@ -274,6 +295,9 @@ def _registry() -> dict:
         q.append(Quantity(f"omega{k}", functools.partial(natural_frequency, k=k), _BOTH,
                           ignores=("a_x", "Omega"), min_N=k,
                           description=f"natural frequency omega_{k} (gravity-loaded)"))
+    q.append(Quantity("omega1_no_gravity", natural_frequency_no_gravity, _BOTH,
+                      ignores=("a_x", "Omega"),
+                      description="natural frequency omega_1 without gravity"))
     q.append(Quantity("threshold", instability_threshold, _MODAL_DT, defaults=_MAGNUS,
                       ignores=("a_x", "Omega"),
                       description="instability threshold: a_x, level (g RMS) and Omega "
@@ -282,9 +306,17 @@ def _registry() -> dict:
         q.append(Quantity(key, tongue, _MODAL_DT, key=key, defaults=_MAGNUS, ignores=("Omega",),
                           group="tongue",
                           description=f"{side} tongue edge (PD point of psi = 0) at a_x"))
-    for key, what in (("fold_Omega", "fold frequency"), ("peak_w", "peak max |w_tip|"),
-                      ("peak_psi", "peak max |psi_tip|"), ("peak_u", "peak max u_tip")):
-        q.append(Quantity(key, frequency_response, _BOTH, key=key, defaults=_FRC_DEFAULTS,
+    frc = (("fold_Omega", "fold_Omega", "fold frequency"),
+           ("fold_w", "fold_w", "max |w_tip| at the fold"),
+           ("fold_psi", "fold_psi", "max |psi_tip| at the fold"),
+           ("fold_u", "fold_u", "max u_tip at the fold"),
+           ("peak_w", "peak_w", "peak max |w_tip| (located extremum)"),
+           ("peak_psi", "peak_psi", "peak max |psi_tip| (located extremum)"),
+           ("peak_u", "peak_u", "peak max u_tip (located extremum)"),
+           ("branch_pd_low", "pd_low", "lower tongue edge where the branch starts"),
+           ("branch_pd_high", "pd_high", "upper tongue edge where the branch ends"))
+    for name, key, what in frc:
+        q.append(Quantity(name, frequency_response, _BOTH, key=key, defaults=_FRC_DEFAULTS,
                           methods=_FRC_METHODS, ignores=("Omega",), group="frc",
                           description=f"{what} of the period-2 frequency-response branch"))
     steady_axes = {m: axes + ("dt",) for m, axes in _BOTH.items()}

@@ -1,0 +1,254 @@
+"""Amplitude extrema of a continued branch, located as special points.
+
+Along a branch (x(s), lam(s)) of R(x, lam) = 0 an amplitude functional
+
+    A(s) = max over the orbit of f(tip(q(tau; x(s), lam(s)))),   f = |w_tip|, |psi_tip|, u_tip,
+
+is a smooth function of the arclength s, and its peak is the point where dA/ds = 0.
+The maximum over the *stored* points misses it by O(ds^2) (1.5e-3 in u_tip at 0.15 g);
+here it is bracketed between stored points and located on the continuous branch, like a
+fold, with the problem's own pseudo-arclength corrector (solvers.continuation):
+
+1. the bracket is the stored point of the largest recorded amplitude and its two
+   neighbours; it is parametrised by the arclength sigma along the chords of its two
+   steps (continuous at the middle point);
+2. every trial point at sigma is corrected on the hyperplane normal to its chord
+   (c . (z - z_j) = sigma - sigma_j in scaled unknowns z), from the cubic Hermite
+   interpolant of the two stored points and their tangents;
+3. Brent's method (parabolic interpolation with golden-section safeguard, scipy's
+   ``minimize_scalar(method="bounded")``) maximises A(sigma) over the bracket; when the
+   maximum lands on a bracket end the bracket moves one step that way and the search is
+   repeated (so an inaccurate recorded amplitude cannot pick the wrong bracket).
+
+Why the value and not the zero of dA/ds: near the peak A = A* - c (sigma - sigma*)^2 / 2,
+so an error e in the located arclength costs only c e^2 / 2 in the value: with e ~ 1e-7
+(the Brent tolerance) the value is exact to round-off, which is all the reported quantity
+needs. The derivative dA/ds = grad A . t (envelope theorem: the gradient of the tip value
+at the maximising phase) would need tip gradients that the MechanicalSystem protocol does
+not provide (the FE psi_tip is a nonlinear function of the element DOFs) and, for
+shooting, the flow sensitivities at the interior peak time; Brent on A needs neither and
+converges superlinearly to the same point.
+
+The amplitude of a point is ``problem.tip_maxima(x, lam)`` (a dict with ``w_tip_max``,
+``psi_tip_max``, ``u_tip_max``), the exact maximum over the problem's own orbit:
+solvers.hb.HarmonicBalanceProblem (the Fourier series, Brent on the phase) and
+solvers.shooting.ShootingProblem (the discrete flow, Brent on the time with fractional
+Gauss-Legendre steps).
+"""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from solvers.continuation import _CorrectorFailure, _Engine
+from solvers.options import ContinuationOptions
+from solvers.results import Branch, to_jsonable
+
+log = logging.getLogger(__name__)
+
+#: The amplitude functionals (keys of ``tip_maxima`` and of the branch records).
+AMPLITUDES = ("w_tip_max", "psi_tip_max", "u_tip_max")
+#: Brent tolerance on the bracket arclength, relative to the bracket length.
+SIGMA_TOL = 1e-7
+#: Bracket moves before the search gives up (the recorded maximum is that far off).
+MAX_MOVES = 8
+
+
+@dataclass
+class Extremum:
+    """The located maximum of one amplitude along a branch.
+
+    Attributes
+    ----------
+    name : the amplitude (``w_tip_max``, ``psi_tip_max`` or ``u_tip_max``).
+    value : its maximum over the continuous branch; lam, x : the point where it is
+        reached (converged).
+    stored_max : the largest value over the stored points (for comparison).
+    bracket : (lam_a, lam_b) of the stored points bracketing it; index : the stored
+        point of the largest recorded amplitude at the end of the search.
+    located : True for an interior maximum; False when it lies at an end of the branch
+        (``value`` is then that end point's) or the search failed (``message``).
+    n_corrections : corrector solves spent.
+    """
+
+    name: str
+    value: float
+    lam: float
+    x: np.ndarray
+    stored_max: float
+    bracket: tuple
+    index: int
+    located: bool = True
+    message: str = ""
+    n_corrections: int = 0
+    meta: dict = field(default_factory=dict)
+
+    def to_json(self, parameter: str = "lam") -> dict:
+        return to_jsonable({"name": self.name, "value": self.value, parameter: self.lam,
+                            "stored_max": self.stored_max, "bracket": list(self.bracket),
+                            "index": self.index, "located": self.located,
+                            "message": self.message, "n_corrections": self.n_corrections})
+
+
+class BranchPath:
+    """The continuous branch between stored points: corrected points at arclength sigma
+    along the chords of consecutive stored points (steps 1-2 of the module docstring)."""
+
+    def __init__(self, problem, branch: Branch, options: ContinuationOptions | None = None):
+        if len(branch.points) < 2:
+            raise ValueError(f"the branch needs at least 2 points, got {len(branch.points)}")
+        self.problem = problem
+        self.branch = branch
+        self.engine = _Engine(problem, options or ContinuationOptions(), None)
+        self.z = np.array([self.engine.to_z(pt.x, pt.lam) for pt in branch.points])
+        chords = np.diff(self.z, axis=0)
+        self.length = np.linalg.norm(chords, axis=1)
+        if np.any(self.length == 0.0):
+            raise ValueError("the branch has two consecutive identical points")
+        self.normal = chords / self.length[:, None]
+        self.t = np.array([_unit(pt.tangent) if np.size(pt.tangent) == self.z.shape[1]
+                           else self.normal[min(i, len(self.normal) - 1)]
+                           for i, pt in enumerate(branch.points)])
+        self.n_corrections = 0
+
+    def point(self, step: int, sigma: float):
+        """(x, lam) at arclength sigma in [0, length[step]] along chord ``step``."""
+        if sigma <= 0.0:
+            return self.engine.x_lam(self.z[step])
+        if sigma >= self.length[step]:
+            return self.engine.x_lam(self.z[step + 1])
+        L, u = self.length[step], sigma / self.length[step]
+        t0, t1 = self.t[step], self.t[step + 1]
+        if t0 @ self.normal[step] <= 0.0 or t1 @ self.normal[step] <= 0.0:
+            t0 = t1 = self.normal[step]                 # tangents not along the chord
+        guess = ((2 * u**3 - 3 * u**2 + 1) * self.z[step] + (u**3 - 2 * u**2 + u) * L * t0
+                 + (-2 * u**3 + 3 * u**2) * self.z[step + 1] + (u**3 - u**2) * L * t1)
+        normal = self.normal[step]
+        guess += (self.z[step] + sigma * normal - guess) @ normal * normal   # on the plane
+        self.n_corrections += 1
+        z = self.engine.correct(guess, normal, max_update=10.0 * L)[0]
+        return self.engine.x_lam(z)
+
+
+def locate_extrema(problem, branch: Branch, options: ContinuationOptions | None = None,
+                   names=AMPLITUDES, sigma_tol: float = SIGMA_TOL) -> dict:
+    """The maximum of each amplitude in ``names`` along ``branch``.
+
+    Parameters
+    ----------
+    problem : the AlgebraicProblem the branch was continued with; it must provide
+        ``tip_maxima(x, lam) -> dict`` (HarmonicBalanceProblem, ShootingProblem).
+    branch : a finished Branch (its points and their unit tangents in scaled unknowns).
+    options : the ContinuationOptions of the branch (its scaling and corrector
+        tolerances); default ContinuationOptions().
+    names : amplitudes to locate (entries of ``tip_maxima``).
+    sigma_tol : Brent tolerance on the arclength, relative to the bracket length.
+
+    Returns
+    -------
+    {name: Extremum}.
+    """
+    if not hasattr(problem, "tip_maxima"):
+        raise ValueError(f"problem {type(problem).__name__} has no tip_maxima(x, lam): the "
+                         "amplitude functional of the extrema")
+    path = BranchPath(problem, branch, options)
+    amplitudes = _Amplitudes(path)
+    return {name: _locate_one(path, amplitudes, name, sigma_tol) for name in names}
+
+
+class _Amplitudes:
+    """problem.tip_maxima at (step, sigma) of the path, stored points read once."""
+
+    def __init__(self, path: BranchPath):
+        self.path = path
+        self.cache = {}
+
+    def __call__(self, step: int, sigma: float) -> dict:
+        path = self.path
+        if sigma <= 0.0 or sigma >= path.length[step]:
+            index = step + (sigma > 0.0)
+            key = ("point", index)
+            if key not in self.cache:
+                pt = path.branch.points[index]
+                self.cache[key] = path.problem.tip_maxima(pt.x, pt.lam)
+            return self.cache[key]
+        key = (step, sigma)
+        if key not in self.cache:
+            self.cache[key] = path.problem.tip_maxima(*path.point(step, sigma))
+        return self.cache[key]
+
+
+def _locate_one(path: BranchPath, amplitudes, name: str, sigma_tol: float) -> Extremum:
+    """Steps 1-3 of the module docstring for one amplitude."""
+    branch = path.branch
+    stored = np.array([pt.record[name] for pt in branch.points], dtype=float)
+    n_steps = stored.size - 1
+    i = int(np.argmax(stored))
+    start = path.n_corrections
+    seen = set()
+    while i not in seen and len(seen) < MAX_MOVES:
+        seen.add(i)
+        steps = [s for s in (i - 1, i) if 0 <= s < n_steps]
+        try:
+            step, sigma, value = _search(path, amplitudes, name, steps, sigma_tol)
+        except _CorrectorFailure as fail:
+            return _stored(branch, stored, name, i, f"not located ({fail}); the stored "
+                                                    f"point is kept", path, start)
+        at_start = step == steps[0] and sigma <= 0.0
+        at_end = step == steps[-1] and sigma >= path.length[step]
+        if not (at_start or at_end):
+            x, lam = path.point(step, sigma)
+            return Extremum(name, value, lam, x, float(stored.max()),
+                            (branch.points[steps[0]].lam, branch.points[steps[-1] + 1].lam),
+                            i, True, "", path.n_corrections - start)
+        j = steps[0] if at_start else steps[-1] + 1
+        if j in (0, n_steps):
+            return _stored(branch, stored, name, j, "the maximum lies at an end of the branch",
+                           path, start, value)
+        i = j
+    return _stored(branch, stored, name, i, f"no maximum inside the bracket after "
+                                            f"{len(seen)} moves", path, start)
+
+
+def _stored(branch, stored, name, i, message, path, start, value=None) -> Extremum:
+    pt = branch.points[i]
+    log.info("%s maximum: %s", name, message)
+    return Extremum(name, float(stored[i] if value is None else value), pt.lam, pt.x,
+                    float(stored.max()), (pt.lam, pt.lam), i, False, message,
+                    path.n_corrections - start)
+
+
+def _search(path: BranchPath, amplitudes, name: str, steps: list, sigma_tol: float):
+    """Brent's maximisation of the amplitude over the consecutive ``steps`` (arclength
+    along their chords, continuous at the shared point). Returns (step, sigma, value) of
+    the best point found, the bracket ends included."""
+    offsets = np.concatenate([[0.0], np.cumsum(path.length[steps])])
+
+    def where(sigma: float):
+        k = min(int(np.searchsorted(offsets, sigma, side="right")) - 1, len(steps) - 1)
+        return steps[max(k, 0)], sigma - offsets[max(k, 0)]
+
+    def value(sigma: float) -> float:
+        return amplitudes(*where(sigma))[name]
+
+    total = float(offsets[-1])
+    res = scipy.optimize.minimize_scalar(lambda s: -value(s), bounds=(0.0, total),
+                                         method="bounded", options={"xatol": sigma_tol * total})
+    candidates = [(value(0.0), 0.0), (value(total), total), (-float(res.fun), float(res.x))]
+    best, sigma = max(candidates, key=lambda c: c[0])
+    step, s = where(sigma)
+    if sigma >= total:
+        step, s = steps[-1], float(path.length[steps[-1]])
+    return step, s, best
+
+
+def _unit(t) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    return t / np.linalg.norm(t)
+
+
+__all__ = ["AMPLITUDES", "BranchPath", "Extremum", "locate_extrema"]
