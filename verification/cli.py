@@ -19,7 +19,8 @@ import sys  # noqa: E402
 
 from solvers.results import to_jsonable  # noqa: E402
 
-SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "converge", "study", "report")
+SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "converge", "study", "crosscheck",
+               "report")
 
 
 class _Parser(argparse.ArgumentParser):

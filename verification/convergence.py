@@ -154,6 +154,82 @@ def richardson(h, f, order_tol: float = ORDER_TOL) -> Extrapolation:
                          f"+- {error:.2g}")
 
 
+@dataclass(frozen=True)
+class Limit:
+    """The limit of a refinement sequence with an error estimate meant to be honest
+    outside the asymptotic range (:func:`limit`).
+
+    value, error : the estimate and its error bar; status : "converged" (round-off),
+    "extrapolated" (stable observed order), "formal" (too few points to check the order:
+    Richardson with the method's formal order, the whole correction as the error) or
+    "unresolved" (value = the finest, error = its last change; the sequence does not
+    say where it goes); order, orders : observed orders; message : why.
+    """
+
+    value: float
+    error: float
+    status: str
+    order: float | None
+    orders: tuple
+    message: str
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "error": self.error, "status": self.status,
+                "order": self.order, "orders": list(self.orders), "message": self.message}
+
+
+def limit(h, f, formal_order: float | None = None, order_tol: float = 0.1,
+          window: int = 3) -> Limit:
+    """Limit of f(h) (h strictly decreasing) with an error bar.
+
+    With the observed orders p_i of the last ``window`` triples all defined and within
+    ``order_tol`` (relative) of the last one, each triple's Richardson value f*_i is formed
+    with its own order; the estimate is the last one and its error
+    max(|f*_last - f_finest|, max f*_i - min f*_i): the whole extrapolation correction or
+    the spread of the extrapolations, whichever is larger. With fewer than two triples the
+    order cannot be checked: given ``formal_order`` the estimate is Richardson with it,
+    error the whole correction (status "formal"; "unresolved" when a single observed order
+    is more than ``order_tol`` off it). Otherwise "unresolved".
+    """
+    h = np.asarray(h, dtype=float)
+    f = np.asarray(f, dtype=float)
+    if h.size != f.size or h.size < 2 or np.any(np.diff(h) >= 0):
+        raise ValueError(f"limit needs >= 2 points with strictly decreasing h, got "
+                         f"h = {h.tolist()}")
+    d = np.abs(np.diff(f))
+    scale = max(float(np.max(np.abs(f))), 1e-300)
+    orders = tuple(observed_orders(h, f))
+    last_change = float(d[-1])
+    if d.size >= 2 and np.all(d[-2:] <= ROUNDOFF * scale):
+        return Limit(float(f[-1]), float(max(d[-2:].max(), ROUNDOFF * scale)), "converged",
+                     None, orders, "converged to round-off")
+    recent = orders[-window:]
+    if len(recent) >= 2:
+        p = recent[-1]
+        if all(q is not None for q in recent) and                 max(abs(q - p) for q in recent) <= order_tol * abs(p):
+            k = len(recent)
+            values = [_extrapolate(h[:f.size - j], f[:f.size - j], recent[-1 - j])
+                      for j in range(k)]
+            value = values[0]
+            error = max(abs(value - float(f[-1])), max(values) - min(values))
+            return Limit(value, float(error), "extrapolated", p, orders,
+                         f"orders {', '.join(f'{q:.3g}' for q in recent)} stable within "
+                         f"{order_tol:.0%}")
+        shown = ", ".join("-" if q is None else f"{q:.3g}" for q in recent)
+        return Limit(float(f[-1]), last_change, "unresolved", p, orders,
+                     f"observed orders {shown} not stable within {order_tol:.0%}")
+    if formal_order is None:
+        return Limit(float(f[-1]), last_change, "unresolved", recent[-1] if recent else None,
+                     orders, f"{f.size} points: too few to check the order")
+    if recent and (recent[-1] is None or abs(recent[-1] - formal_order) > order_tol * formal_order):
+        return Limit(float(f[-1]), last_change, "unresolved", recent[-1], orders,
+                     f"observed order {recent[-1]} is not the formal order {formal_order:g}")
+    value = _extrapolate(h, f, formal_order)
+    return Limit(value, abs(value - float(f[-1])), "formal", formal_order, orders,
+                 f"Richardson with the formal order {formal_order:g} (not checked: "
+                 f"{f.size} points); the error bar is the whole correction")
+
+
 def fit_error_law(n, h, f, reference: float, kind: str, skip_last: bool = False) -> dict | None:
     """Least-squares fit of the error |f - reference| over the points.
 
@@ -332,6 +408,6 @@ def plot(summary: dict, path: str | Path) -> Path:
     return path
 
 
-__all__ = ["Extrapolation", "REFINEMENT_KEYS", "analyse", "converge", "fit_error_law",
+__all__ = ["Extrapolation", "Limit", "REFINEMENT_KEYS", "limit", "analyse", "converge", "fit_error_law",
            "observed_orders", "plot", "richardson", "step_sizes", "three_point_order",
            "write_csv"]

@@ -1,0 +1,131 @@
+"""The converged cross-check: limits with error bars (verification.convergence.limit),
+verdicts, the time-step extrapolation of steady states and the crosscheck command."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from solvers.continuation import continuation
+from solvers.hb import HarmonicBalanceProblem
+from solvers.options import ContinuationOptions
+from tests.reference.oscillators import DuffingMathieu, DuffingParams
+from verification import crosscheck
+from verification.cli import main
+from verification.convergence import limit
+from verification.steady_map import compare_with_branch, integrator_steady_state
+
+
+def test_limit_of_an_exact_power_law_is_exact_with_the_correction_as_error_bar():
+    """f = 2 + 3 h^3 over h = 1/N, N = 6..20 (not geometric): every observed order is 3,
+    the extrapolation is exact to round-off; the error bar is the whole correction
+    |f* - f_20| = 3 / 20^3 (the extrapolations agree, so the spread is smaller)."""
+    N = np.arange(6, 22, 2)
+    res = limit(1.0 / N, 2.0 + 3.0 * N**-3.0)
+    assert res.status == "extrapolated" and res.order == pytest.approx(3.0, rel=1e-8)
+    assert abs(res.value - 2.0) < 1e-13
+    assert res.error == pytest.approx(3.0 / 20**3, rel=1e-9)
+
+
+def test_limit_error_bar_covers_the_truth_before_the_asymptotic_range():
+    """f = 1 + h^2 + 5 h^3, h = 1/N: the observed order drifts from 2.5 towards 2. Over
+    N = 4..64 it drifts by more than the tolerance (2.51, 2.34, 2.21): "unresolved", the
+    finest value with its last change; over N = 8..256 it is called stable (2.21, 2.12,
+    2.06) and the error bar (2.3e-5) contains the truth (the value is 4.8e-7 off)."""
+    def f(N):
+        return 1.0 + N**-2.0 + 5.0 * N**-3.0
+    N = np.array([4, 8, 16, 32, 64])
+    drifting = limit(1.0 / N, f(N))
+    assert drifting.status == "unresolved" and drifting.value == f(64)
+    assert drifting.error == pytest.approx(f(32) - f(64))
+    N = np.array([8, 16, 32, 64, 128, 256])
+    res = limit(1.0 / N, f(N))
+    assert res.status == "extrapolated"
+    assert abs(res.value - 1.0) <= res.error < 1e-4
+
+
+def test_limit_with_two_points_uses_the_formal_order_and_its_whole_correction():
+    res = limit([0.5, 0.25], [1.25, 1.0625], formal_order=2.0)       # 1 + h^2
+    assert res.status == "formal" and res.value == pytest.approx(1.0)
+    assert res.error == pytest.approx(0.0625)
+    assert limit([0.5, 0.25], [1.25, 1.0625]).status == "unresolved"
+    with pytest.raises(ValueError, match="decreasing"):
+        limit([0.25, 0.5], [1.0, 2.0])
+
+
+@pytest.mark.parametrize("fem, expected", [
+    ({"value": 1.0 + 2e-6, "error": 1e-6, "status": "formal"}, "agree"),
+    ({"value": 1.0 + 5e-5, "error": 1e-6, "status": "formal"}, "disagree"),
+    ({"value": 1.0 + 2e-6, "error": 1e-3, "status": "formal"}, "unresolved"),
+    ({"value": 1.0 + 2e-6, "error": 1e-6, "status": "unresolved"}, "unresolved"),
+    ({"value": None, "error": None, "status": "not computed"}, "unresolved")])
+def test_verdict(fem, expected):
+    """agree: |difference| <= combined error <= tolerance; disagree: the difference is
+    outside the combined error; unresolved: error bars wider than the tolerance or a side
+    without a resolved limit."""
+    modal = {"value": 1.0, "error": 2e-6, "status": "extrapolated", "resolution": "N"}
+    row = crosscheck.verdict("omega1", modal, {**fem, "resolution": "FE"}, 1e-5)
+    assert row["verdict"] == expected
+    assert set(row) >= {"quantity", "modal", "fem", "difference", "relative_difference",
+                        "combined_error", "verdict"}
+
+
+def test_time_integration_steady_state_extrapolates_to_the_hb_orbit():
+    """Forced Duffing (1 DOF): Newmark's steady state found as the fixed point of its
+    one-period map at 50, 100, 200 steps, Richardson-extrapolated at the observed order 2,
+    equals the harmonic-balance orbit (H = 15, converged to ~1e-12) within its error bar
+    and 1e-6 (measured 1.5e-7), while the finest step alone is 1e-4 off."""
+    system = DuffingMathieu(DuffingParams(omega0=1.0, zeta=0.05, alpha=1.0, F=0.1, Omega=0.8))
+    problem = HarmonicBalanceProblem(system, 15, p=1)
+    options = ContinuationOptions(ds=0.05, ds_max=0.2, lam_min=0.8, lam_max=1.0)
+    branch = continuation(problem, np.zeros(problem.n_unknowns), 0.8, options)
+    for pt in branch.points:
+        pt.record["stable"] = True                        # below the fold: stable
+    (row,) = compare_with_branch(problem, branch, Omegas=(0.95,), steps=(50, 100, 200),
+                                 names=("w_tip_max",))
+    w = row["w_tip_max"]
+    assert w["limit"]["status"] == "formal" and w["limit"]["orders"][0] == pytest.approx(2.0, abs=0.05)
+    assert abs(w["difference"]) <= w["limit"]["error"]
+    assert abs(w["relative_difference"]) < 1e-6
+    assert abs(w["finest_relative_difference"]) > 1e-5
+
+
+def test_integrator_steady_state_reports_non_convergence():
+    system = DuffingMathieu(DuffingParams(omega0=1.0, zeta=0.05, alpha=1.0, F=0.1, Omega=0.8))
+    with pytest.raises(ValueError, match="did not converge"):
+        integrator_steady_state(system, np.array([0.5, 0.0]), 20, p=1, max_iter=1)
+
+
+def test_fem_resolution_rejects_bad_values():
+    with pytest.raises(ValueError, match="n_el"):
+        crosscheck.FEResolution(0)
+    with pytest.raises(ValueError, match="order must be 1"):
+        crosscheck.fem_quantities(None, crosscheck.FEResolution(4, order=2))
+
+
+def test_crosscheck_cli_bad_input_exits_2(capsys):
+    assert main(["crosscheck", "--modal-N", "6", "--fem-elements", "none"]) == 2
+    assert "modal_N needs at least 2" in capsys.readouterr().err
+    assert main(["crosscheck", "--fem-elements", "4.5"]) == 2
+
+
+@pytest.mark.slow
+def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
+    """A small run (modal N = 2, 3, 4 at H = 10, FE 2 and 3 elements at H = 10) writes one
+    row per quantity with the documented fields, and a second run reads every point from
+    the cache."""
+    args = ["crosscheck", "--level", "0.25", "--modal-N", "2,3,4", "--modal-harmonics", "10",
+            "--modal-harmonics-check", "12", "--fem-elements", "2,3", "--fem-harmonics", "10",
+            "--cache", str(tmp_path), "--no-progress", "--json"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert [r["quantity"] for r in first["rows"]] == list(crosscheck.QUANTITY_NAMES)
+    for row in first["rows"]:
+        assert row["verdict"] in ("agree", "disagree", "unresolved")
+        assert set(row["modal"]) == {"value", "error", "resolution"}
+    assert first["rows"][0]["modal"]["value"] == pytest.approx(1.8234, abs=2e-2)
+    assert main(args) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert all(s["n_computed"] == 0 for s in second["study"])
+    assert second["rows"] == first["rows"]

@@ -1,0 +1,98 @@
+"""The converged cross-check: each model's limit with an error bar, and their agreement.
+
+One row per quantity (omega1, omega1_no_gravity, threshold, pd_low, pd_high, fold_Omega,
+fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u): the modal limit in N (harmonic
+balance branches), the FE limit in the mesh, their difference, the combined error and the
+verdict agree / disagree / unresolved (verification/crosscheck.py). Finished points are
+cached like a study's, so an interrupted run resumes. Examples:
+
+    beamcheck crosscheck --level 0.20 --json
+    beamcheck crosscheck --level 0.20 --no-gravity --fem-elements 8,16,32
+    beamcheck crosscheck --level 0.20 --fem-elements none --scheduler tcp://HOST:8786
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from verification import crosscheck
+from verification.cli import emit
+from verification.commands.common import add_case_args, add_output_args, case_from_args
+from verification.study import DEFAULT_CACHE, parse_values
+
+
+def add_args(p):
+    add_case_args(p, omega=False)
+    g = p.add_argument_group("resolutions (A:B, A:B:step or a,b,c)")
+    g.add_argument("--modal-N", dest="modal_N", default=_csv(crosscheck.MODAL_N),
+                   help="modal N-sequence (default %(default)s)")
+    g.add_argument("--modal-harmonics", dest="modal_harmonics", type=int,
+                   default=crosscheck.MODAL_HARMONICS, help="H of the modal branches")
+    g.add_argument("--modal-harmonics-check", dest="modal_harmonics_check", type=int,
+                   default=crosscheck.MODAL_HARMONICS_CHECK,
+                   help="H of the H-error check at the finest N (0: none)")
+    g.add_argument("--fem-elements", dest="fem_elements", default=_csv(crosscheck.FE_ELEMENTS),
+                   help="FE mesh sequence, or 'none' for the modal side only")
+    g.add_argument("--fem-harmonics", dest="fem_harmonics", type=int,
+                   default=crosscheck.FE_HARMONICS, help="H of the FE branches")
+    g.add_argument("--fem-order", dest="fem_order", type=int, default=1,
+                   help="FE element order (today: 1)")
+    r = p.add_argument_group("running")
+    r.add_argument("--scheduler", help="dask scheduler tcp://HOST:PORT, or 'local' for a "
+                                       "LocalCluster (default: local processes)")
+    r.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
+    r.add_argument("--cache", default=str(DEFAULT_CACHE), help="cache directory")
+    r.add_argument("--no-progress", dest="progress", action="store_false")
+    p.add_argument("--out", help="also write the result JSON to this file")
+    add_output_args(p)
+
+
+def _csv(values) -> str:
+    return ",".join(str(v) for v in values)
+
+
+def _integers(text: str, name: str) -> tuple:
+    if text.strip().lower() == "none":
+        return ()
+    values = parse_values(text, name)
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+        raise ValueError(f"{name} must be integers, got {text!r}")
+    return tuple(values)
+
+
+def _text(result: dict) -> str:
+    def fmt(side):
+        if side["value"] is None:
+            return f"{'-':>14} {'':>9}"
+        err = "-" if side["error"] is None else f"{side['error']:.1e}"
+        return f"{side['value']:14.9f} +-{err:>8}"
+
+    lines = [f"{'quantity':>17} {'modal':>25} {'FE':>25} {'rel. diff':>10} verdict"]
+    for row in result["rows"]:
+        rel = row["relative_difference"]
+        lines.append(f"{row['quantity']:>17} {fmt(row['modal'])} {fmt(row['fem'])} "
+                     f"{'-' if rel is None else f'{rel:10.2e}':>10} {row['verdict']}")
+    t = result["timing"]
+    lines.append(f"{t['wall_time']:.1f} s (computed {t['computed_cpu_time']:.1f} s of "
+                 f"worker time; modal points {t['modal_cpu_time']:.1f} s)")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    if not 1 <= args.workers <= 64:
+        raise ValueError(f"--workers must be in [1, 64], got {args.workers}")
+    case = case_from_args(args)
+    if args.level is None and args.a_x is None:
+        case = case.with_excitation(level=0.20)
+    result = crosscheck.run(case, modal_N=_integers(args.modal_N, "modal-N"),
+                            fem_elements=_integers(args.fem_elements, "fem-elements"),
+                            fem_harmonics=args.fem_harmonics, fem_order=args.fem_order,
+                            modal_harmonics=args.modal_harmonics,
+                            modal_harmonics_check=args.modal_harmonics_check or None,
+                            scheduler=args.scheduler, max_workers=args.workers,
+                            cache=args.cache, progress=args.progress)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(result, indent=1))
+    emit(result, args.json, _text(result))
+    return 0

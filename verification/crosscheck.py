@@ -1,0 +1,264 @@
+"""The converged cross-check: each model's limit with an error bar, and their agreement.
+
+For one case (0.20 g by default) every quantity of ``QUANTITY_NAMES`` is computed
+
+* by the modal model over the N-sequence ``MODAL_N`` (harmonic balance with
+  ``MODAL_HARMONICS`` harmonics for the branch values, whose own H-error is measured at
+  the finest N against ``MODAL_HARMONICS_CHECK`` and added to the error bar), and
+  extrapolated to N -> infinity by :func:`verification.convergence.limit`;
+* by the FE model over a mesh sequence at fixed H through :func:`fem_quantities` (the
+  interface the FE side is written against: an :class:`FEResolution` in, the quantities
+  out), extrapolated in the mesh with the element's formal order when the sequence is too
+  short to check it;
+
+and the two limits are compared (:func:`verdict`). Everything runs as a cached study
+(verification.study: every finished point is kept, an interrupted run resumes; local
+processes or a dask scheduler).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from solvers.provenance import provenance
+from solvers.results import to_jsonable
+from verification.cases import Case
+from verification.convergence import limit
+from verification.models import ModelSpec
+from verification.quantities import QUANTITIES, Quantity, frequency_response, natural_frequency
+from verification.study import DEFAULT_CACHE, Study, run_study
+
+log = logging.getLogger(__name__)
+
+#: The compared quantities (row names, as in the studies).
+QUANTITY_NAMES = ("omega1", "omega1_no_gravity", "threshold", "pd_low", "pd_high",
+                  "fold_Omega", "fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")
+#: Quantities of the branch (they carry the harmonic-balance H-error).
+BRANCH_NAMES = QUANTITY_NAMES[5:]
+#: Relative tolerance of the agreement (issue 12 acceptance): 1e-5 for frequencies and
+#: the threshold, 1e-4 for the tip values at the fold and the peaks.
+TOLERANCE = {name: 1e-5 for name in QUANTITY_NAMES[:6]} | \
+    {name: 1e-4 for name in QUANTITY_NAMES[6:]}
+#: Modal N-sequence: even N only (with gravity the error of omega_1 alternates between
+#: odd and even N, verification.convergence), up to the basis limit 20.
+MODAL_N = (6, 8, 10, 12, 14, 16, 18, 20)
+#: Harmonics of the modal branch, and of the check of its H-error at the finest N.
+MODAL_HARMONICS = 40
+MODAL_HARMONICS_CHECK = 50
+#: Formal mesh order of today's two-node elements (README: observed 2.0).
+FE_FORMAL_ORDER = 2.0
+#: Default FE sequence: what fits in the command's time budget with today's element.
+FE_ELEMENTS = (8, 16)
+FE_HARMONICS = 30
+#: Modal registry quantity (and dict key) of each row.
+_MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {"threshold": ("threshold", "a_x")}
+
+
+@dataclass(frozen=True)
+class FEResolution:
+    """One FE resolution: elements, polynomial order of the element, harmonics H."""
+
+    n_el: int
+    order: int = 1
+    H: int = FE_HARMONICS
+
+    def __post_init__(self):
+        for name, low in (("n_el", 1), ("order", 1), ("H", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+
+    def label(self) -> str:
+        return f"{self.n_el} el. p={self.order} H={self.H}"
+
+
+def fem_quantities(case: Case, resolution: FEResolution) -> dict:
+    """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity and the
+    branch values (verification.quantities.branch_values of the harmonic-balance
+    frequency response, verification.frc_hb), keyed by row name; the threshold is not
+    computed for the FE model (its rows stay unresolved).
+
+    Today's element is the two-node Simo-Reissner beam (order 1); a high-order element
+    plugs in here.
+    """
+    if resolution.order != 1:
+        raise ValueError(f"order must be 1 for today's FE element, got {resolution.order}")
+    spec = ModelSpec(model="fem", elements=resolution.n_el, element="reissner")
+    out = {"omega1": natural_frequency(spec, case, 1),
+           "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1)}
+    out.update(frequency_response(spec, case, "hb", harmonics=resolution.H))
+    return out
+
+
+def _fem_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int) -> dict:
+    return fem_quantities(case, FEResolution(spec.elements, order, fem_harmonics))
+
+
+#: The FE quantities as a study group (one branch per resolution, cached per point).
+FEM_QUANTITIES = {f"fem_{name}": Quantity(f"fem_{name}", _fem_point,
+                                          {"fem": ("elements", "element")}, key=name,
+                                          defaults={"fem_harmonics": FE_HARMONICS, "order": 1},
+                                          ignores=("Omega",), group="fem_crosscheck")
+                  for name in QUANTITY_NAMES if name != "threshold"}
+REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
+
+
+# --- running -----------------------------------------------------------------------------
+
+def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: int = FE_HARMONICS,
+        fem_order: int = 1, modal_harmonics: int = MODAL_HARMONICS,
+        modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK, scheduler: str | None = None,
+        max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
+    """Compute both sides as one cached study and compare them.
+
+    Returns {"case", "rows", "modal", "fem", "study", "timing", "settings", "provenance"}:
+    ``rows`` one dict per quantity (:func:`verdict`), ``modal`` / ``fem`` the sequences
+    and limits.
+    """
+    modal_N = sorted(set(int(n) for n in modal_N))
+    fem_elements = sorted(set(int(n) for n in fem_elements))
+    if len(modal_N) < 2:
+        raise ValueError(f"modal_N needs at least 2 values, got {modal_N}")
+    FEResolution(fem_elements[0] if fem_elements else 1, fem_order, fem_harmonics)
+    start = time.perf_counter()
+    modal_names = sorted({_MODAL_SOURCE[n][0] for n in QUANTITY_NAMES})
+    declaration = {"name": "crosscheck", "quantities": modal_names, "models": ["modal"],
+                   "resolution": {"N": modal_N, "harmonics": [modal_harmonics]},
+                   "parameters": {"method": "hb"}}
+    if fem_elements:
+        declaration["quantities"] = modal_names + list(FEM_QUANTITIES)
+        declaration["models"] = ["modal", "fem"]
+        declaration["resolution"]["elements"] = fem_elements
+        declaration["parameters"].update(fem_harmonics=fem_harmonics, order=fem_order)
+    studies = [Study.from_dict(declaration, REGISTRY, source="<crosscheck>", cases=(case,))]
+    if modal_harmonics_check:
+        studies.append(Study.from_dict(
+            {"name": "crosscheck-H", "quantities": list(BRANCH_NAMES), "models": ["modal"],
+             "resolution": {"N": [modal_N[-1]], "harmonics": [modal_harmonics_check]},
+             "parameters": {"method": "hb"}}, REGISTRY, source="<crosscheck>", cases=(case,)))
+    results = [run_study(s, REGISTRY, scheduler=scheduler, max_workers=max_workers,
+                         cache=cache, progress=progress) for s in studies]
+    rows = [row for res in results for row in res.rows]
+    modal = modal_side(rows, modal_N, modal_harmonics, modal_harmonics_check)
+    fem = fem_side(rows, fem_elements, fem_harmonics, fem_order)
+    table = [verdict(name, modal[name], fem[name], TOLERANCE[name]) for name in QUANTITY_NAMES]
+    timing = {"wall_time": time.perf_counter() - start,
+              "computed_cpu_time": sum(r["wall_time"] or 0.0 for r in rows if not r["cached"]),
+              "modal_cpu_time": sum(r["wall_time"] or 0.0 for r in rows
+                                    if r.get("model") == "modal")}
+    return to_jsonable({
+        "case": case.to_dict(), "rows": table, "modal": modal, "fem": fem,
+        "settings": {"modal_N": modal_N, "modal_harmonics": modal_harmonics,
+                     "modal_harmonics_check": modal_harmonics_check,
+                     "fem_elements": fem_elements, "fem_harmonics": fem_harmonics,
+                     "fem_order": fem_order, "tolerance": TOLERANCE},
+        "study": [{k: getattr(r, k) for k in ("name", "success", "message", "n_points",
+                                              "n_computed", "n_cached", "n_failed")}
+                  for r in results],
+        "timing": timing, "provenance": provenance()})
+
+
+def _values(rows, quantity: str, key_name: str, key: str | None = None, **match) -> dict:
+    """{resolution: value} of the rows of ``quantity`` that match."""
+    out = {}
+    for row in rows:
+        if row["quantity"] != quantity or row["value"] is None:
+            continue
+        if any(row.get(k) != v for k, v in match.items()):
+            continue
+        value = row["value"][key] if key else row["value"]
+        if value is not None:
+            out[row[key_name]] = float(value)
+    return out
+
+
+def modal_side(rows, modal_N, harmonics: int, harmonics_check: int | None) -> dict:
+    """Per quantity: the N-sequence, its limit in N (h = 1/N) and, for the branch values,
+    the H-error at the finest N (|f(H_check) - f(H)|), added to the error bar."""
+    out = {}
+    for name in QUANTITY_NAMES:
+        quantity, key = _MODAL_SOURCE[name]
+        match = {"model": "modal"}
+        if name in BRANCH_NAMES:
+            match["harmonics"] = harmonics
+        seq = _values(rows, quantity, "N", key, **match)
+        entry = _side(seq, "N", None, f"modal N={max(seq) if seq else '-'}")
+        if name in BRANCH_NAMES and harmonics_check and seq:
+            check = _values(rows, quantity, "N", key, model="modal", harmonics=harmonics_check)
+            n_max = max(seq)
+            h_error = abs(check[n_max] - seq[n_max]) if n_max in check else math.inf
+            entry["H_error"] = h_error
+            entry["error"] = entry["error"] + h_error if entry["error"] is not None else None
+            entry["resolution"] += f", HB H={harmonics} (H-error {h_error:.2g} from H=" \
+                                   f"{harmonics_check})"
+        elif name in BRANCH_NAMES:
+            entry["resolution"] += f", HB H={harmonics} (H-error not measured)"
+        out[name] = entry
+    return out
+
+
+def fem_side(rows, fem_elements, fem_harmonics: int, order: int) -> dict:
+    """Per quantity: the mesh sequence at fixed H and its limit (h = 1/elements, the formal
+    order when too short to check); the H-error is not estimated by this sequence."""
+    out = {}
+    for name in QUANTITY_NAMES:
+        if name == "threshold" or not fem_elements:
+            out[name] = {"value": None, "error": None, "status": "not computed",
+                         "resolution": "not computed by the FE side", "sequence": {}}
+            continue
+        seq = _values(rows, f"fem_{name}", "elements", None, model="fem")
+        label = f"FE reissner {max(seq) if seq else '-'} el. p={order} H={fem_harmonics} " \
+                f"(H-error not estimated)"
+        out[name] = _side(seq, "elements", FE_FORMAL_ORDER, label)
+    return out
+
+
+def _side(seq: dict, axis: str, formal_order, label: str) -> dict:
+    """{"value", "error", "status", "resolution", "sequence", "limit"} of one sequence."""
+    levels = sorted(seq)
+    if not levels:
+        return {"value": None, "error": None, "status": "failed", "resolution": label,
+                "sequence": {}}
+    if len(levels) == 1:
+        return {"value": seq[levels[0]], "error": None, "status": "unresolved",
+                "resolution": f"{label}: one resolution", "sequence": seq}
+    lim = limit(1.0 / np.array(levels, dtype=float), [seq[n] for n in levels], formal_order)
+    return {"value": lim.value, "error": lim.error, "status": lim.status,
+            "resolution": f"{label}, {lim.status} ({lim.message})",
+            "sequence": {str(n): seq[n] for n in levels}, "limit": lim.to_dict()}
+
+
+def verdict(name: str, modal: dict, fem: dict, tolerance: float) -> dict:
+    """One row: both limits, their difference, the combined error (root sum of squares)
+    and the verdict: "agree" when the difference is within the combined error and the
+    combined error within the tolerance (relative to the modal value), "disagree" when
+    the difference exceeds the combined error, else "unresolved" (a side without a
+    resolved limit, or error bars wider than the tolerance)."""
+    row = {"quantity": name,
+           "modal": {k: modal.get(k) for k in ("value", "error", "resolution")},
+           "fem": {k: fem.get(k) for k in ("value", "error", "resolution")},
+           "difference": None, "relative_difference": None, "combined_error": None,
+           "tolerance": tolerance, "verdict": "unresolved"}
+    if modal.get("value") is None or fem.get("value") is None:
+        return row
+    difference = fem["value"] - modal["value"]
+    row["difference"] = difference
+    row["relative_difference"] = difference / abs(modal["value"])
+    if modal.get("error") is None or fem.get("error") is None:
+        return row
+    combined = math.hypot(modal["error"], fem["error"])
+    row["combined_error"] = combined
+    resolved = modal["status"] != "unresolved" and fem["status"] != "unresolved"
+    if abs(difference) > combined and resolved:
+        row["verdict"] = "disagree"
+    elif resolved and combined <= tolerance * abs(modal["value"]):
+        row["verdict"] = "agree"
+    return row
+
+
+__all__ = ["BRANCH_NAMES", "FEResolution", "FEM_QUANTITIES", "MODAL_N", "QUANTITY_NAMES",
+           "REGISTRY", "TOLERANCE", "fem_quantities", "run", "verdict"]
