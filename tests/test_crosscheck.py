@@ -31,14 +31,17 @@ def test_limit_of_an_exact_power_law_is_exact_with_the_correction_as_error_bar()
 def test_limit_error_bar_covers_the_truth_before_the_asymptotic_range():
     """f = 1 + h^2 + 5 h^3, h = 1/N: the observed order drifts from 2.5 towards 2. Over
     N = 4..64 it drifts by more than the tolerance (2.51, 2.34, 2.21): "unresolved", the
-    finest value with its last change; over N = 8..256 it is called stable (2.21, 2.12,
+    finest value with an error bar that covers the truth (the larger of its last change
+    and the correction at the smallest recent order); over N = 8..256 it is called stable (2.21, 2.12,
     2.06) and the error bar (2.3e-5) contains the truth (the value is 4.8e-7 off)."""
     def f(N):
         return 1.0 + N**-2.0 + 5.0 * N**-3.0
     N = np.array([4, 8, 16, 32, 64])
     drifting = limit(1.0 / N, f(N))
     assert drifting.status == "unresolved" and drifting.value == f(64)
+    # error bar: the last change, larger here than the correction at order 2.21
     assert drifting.error == pytest.approx(f(32) - f(64))
+    assert drifting.error >= f(64) - 1.0
     N = np.array([8, 16, 32, 64, 128, 256])
     res = limit(1.0 / N, f(N))
     assert res.status == "extrapolated"

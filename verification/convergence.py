@@ -163,7 +163,9 @@ class Limit:
     "extrapolated" (stable observed order), "formal" (too few points to check the order:
     Richardson with the method's formal order, the whole correction as the error) or
     "unresolved" (value = the finest, error = its last change; the sequence does not
-    say where it goes); order, orders : observed orders; message : why.
+    say where it goes; error = its last change, or the Richardson correction with the
+    smallest recent positive order when larger); order, orders : observed orders;
+    message : why.
     """
 
     value: float
@@ -216,18 +218,31 @@ def limit(h, f, formal_order: float | None = None, order_tol: float = 0.1,
                          f"orders {', '.join(f'{q:.3g}' for q in recent)} stable within "
                          f"{order_tol:.0%}")
         shown = ", ".join("-" if q is None else f"{q:.3g}" for q in recent)
-        return Limit(float(f[-1]), last_change, "unresolved", p, orders,
+        return Limit(float(f[-1]), _unresolved_error(h, d, recent), "unresolved", p, orders,
                      f"observed orders {shown} not stable within {order_tol:.0%}")
     if formal_order is None:
-        return Limit(float(f[-1]), last_change, "unresolved", recent[-1] if recent else None,
-                     orders, f"{f.size} points: too few to check the order")
+        return Limit(float(f[-1]), _unresolved_error(h, d, recent), "unresolved",
+                     recent[-1] if recent else None, orders,
+                     f"{f.size} points: too few to check the order")
     if recent and (recent[-1] is None or abs(recent[-1] - formal_order) > order_tol * formal_order):
-        return Limit(float(f[-1]), last_change, "unresolved", recent[-1], orders,
-                     f"observed order {recent[-1]} is not the formal order {formal_order:g}")
+        return Limit(float(f[-1]), _unresolved_error(h, d, recent), "unresolved", recent[-1],
+                     orders, f"observed order {recent[-1]} is not the formal order "
+                             f"{formal_order:g}")
     value = _extrapolate(h, f, formal_order)
     return Limit(value, abs(value - float(f[-1])), "formal", formal_order, orders,
                  f"Richardson with the formal order {formal_order:g} (not checked: "
                  f"{f.size} points); the error bar is the whole correction")
+
+
+def _unresolved_error(h, d, orders) -> float:
+    """Error bar of the finest value of an unresolved sequence: its last change, or the
+    Richardson correction with the smallest positive recent order when that is larger
+    (the distance to the limit if the order does not fall below it)."""
+    last = float(d[-1])
+    positive = [q for q in orders if q is not None and q > 0]
+    if not positive:
+        return last
+    return max(last, last / ((h[-2] / h[-1]) ** min(positive) - 1.0))
 
 
 def fit_error_law(n, h, f, reference: float, kind: str, skip_last: bool = False) -> dict | None:

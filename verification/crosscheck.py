@@ -126,20 +126,22 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
     FEResolution(fem_elements[0] if fem_elements else 1, fem_order, fem_harmonics)
     start = time.perf_counter()
     modal_names = sorted({_MODAL_SOURCE[n][0] for n in QUANTITY_NAMES})
-    declaration = {"name": "crosscheck", "quantities": modal_names, "models": ["modal"],
-                   "resolution": {"N": modal_N, "harmonics": [modal_harmonics]},
-                   "parameters": {"method": "hb"}}
-    if fem_elements:
-        declaration["quantities"] = modal_names + list(FEM_QUANTITIES)
-        declaration["models"] = ["modal", "fem"]
-        declaration["resolution"]["elements"] = fem_elements
-        declaration["parameters"].update(fem_harmonics=fem_harmonics, order=fem_order)
-    studies = [Study.from_dict(declaration, REGISTRY, source="<crosscheck>", cases=(case,))]
+    studies = [Study.from_dict({"name": "crosscheck-modal", "quantities": modal_names,
+                                "models": ["modal"],
+                                "resolution": {"N": modal_N, "harmonics": [modal_harmonics]},
+                                "parameters": {"method": "hb"}},
+                               REGISTRY, source="<crosscheck>", cases=(case,))]
     if modal_harmonics_check:
         studies.append(Study.from_dict(
-            {"name": "crosscheck-H", "quantities": list(BRANCH_NAMES), "models": ["modal"],
+            {"name": "crosscheck-modal-H", "quantities": list(BRANCH_NAMES), "models": ["modal"],
              "resolution": {"N": [modal_N[-1]], "harmonics": [modal_harmonics_check]},
              "parameters": {"method": "hb"}}, REGISTRY, source="<crosscheck>", cases=(case,)))
+    if fem_elements:
+        studies.append(Study.from_dict(
+            {"name": "crosscheck-fem", "quantities": list(FEM_QUANTITIES), "models": ["fem"],
+             "resolution": {"elements": fem_elements},
+             "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order}},
+            REGISTRY, source="<crosscheck>", cases=(case,)))
     results = [run_study(s, REGISTRY, scheduler=scheduler, max_workers=max_workers,
                          cache=cache, progress=progress) for s in studies]
     rows = [row for res in results for row in res.rows]
