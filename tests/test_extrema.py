@@ -76,8 +76,8 @@ def test_shooting_tip_maxima_converge_at_order_6_to_the_closed_form():
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["hb", "shooting"])
 def test_located_peak_equals_dense_resampling(kind):
-    """The located maximum equals the maximum of the branch densely resampled (corrected
-    points every 5e-5 of the bracket around it) to 1e-8, and exceeds every sample."""
+    """The located maximum equals the maximum of the branch densely resampled (40 corrected
+    points, 5e-5 of the bracket apart, around it) to 1e-8, and exceeds every sample."""
     system = DuffingMathieu(DUFFING)
     problem = HarmonicBalanceProblem(system, 5, p=1) if kind == "hb" else \
         ShootingProblem(system, p=1, options=ShootingOptions(stages=3, steps_per_period=32))
@@ -95,8 +95,9 @@ def test_located_peak_equals_dense_resampling(kind):
     assert peak.value > peak.stored_max
 
 
-def _resample_around(problem, path, peak, n=41, width=1e-3) -> list:
-    """Amplitudes of n corrected points within +-width (of the bracket) of the peak."""
+def _resample_around(problem, path, peak, name="w_tip_max", n=40, width=1e-3) -> list:
+    """Amplitudes of n corrected points within +-width (of the bracket) of the peak (n
+    even: the located point itself is not among them)."""
     i = peak.index
     L0, L1 = path.length[i - 1], path.length[i]
     z = path.engine.to_z(peak.x, peak.lam)
@@ -107,7 +108,7 @@ def _resample_around(problem, path, peak, n=41, width=1e-3) -> list:
     for s in sigma + width * (L0 + L1) * np.linspace(-1.0, 1.0, n):
         step, local = (i - 1, s) if s <= L0 else (i, s - L0)
         out.append(problem.tip_maxima(*path.point(step, min(max(local, 0.0),
-                                                            path.length[step])))["w_tip_max"])
+                                                            path.length[step])))[name])
     return out
 
 
@@ -128,3 +129,22 @@ def test_locate_extrema_refuses_a_problem_without_tip_maxima():
         n_unknowns, parameter = 1, "lam"
     with pytest.raises(ValueError, match="tip_maxima"):
         locate_extrema(Bare(), None)
+
+
+@pytest.mark.slow
+def test_modal_beam_located_peaks_equal_dense_resampling():
+    """Modal beam (N = 3, H = 12, 0.20 g) harmonic-balance branch: each located peak of
+    max |w_tip|, max |psi_tip|, max u_tip equals the dense resampling around it to 1e-8
+    and exceeds the stored maximum (at N = 6, H = 40 by 1.5e-4, 1.0e-3 and 3.2e-4)."""
+    from modal_model.model import ModalBeam
+    from verification.cases import Case
+    from verification.frc_hb import frequency_response_hb
+
+    res = frequency_response_hb(ModalBeam(Case.paper(level=0.2), 3), n_harmonics=12)
+    assert res.success
+    path = BranchPath(res.problem, res.branch, res.options)
+    for name, peak in locate_extrema(res.problem, res.branch, res.options).items():
+        near = _resample_around(res.problem, path, peak, name)
+        assert peak.located
+        assert 0.0 <= peak.value - max(near) < 1e-8 * peak.value
+        assert peak.value > peak.stored_max
