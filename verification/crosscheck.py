@@ -149,9 +149,9 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
     fem = fem_side(rows, fem_elements, fem_harmonics, fem_order)
     table = [verdict(name, modal[name], fem[name], TOLERANCE[name]) for name in QUANTITY_NAMES]
     timing = {"wall_time": time.perf_counter() - start,
-              "computed_cpu_time": sum(r["wall_time"] or 0.0 for r in rows if not r["cached"]),
-              "modal_cpu_time": sum(r["wall_time"] or 0.0 for r in rows
-                                    if r.get("model") == "modal")}
+              "computed_worker_time": _task_time(r for r in rows if not r["cached"]),
+              "modal_worker_time": _task_time(r for r in rows if r.get("model") == "modal"),
+              "fem_worker_time": _task_time(r for r in rows if r.get("model") == "fem")}
     return to_jsonable({
         "case": case.to_dict(), "rows": table, "modal": modal, "fem": fem,
         "settings": {"modal_N": modal_N, "modal_harmonics": modal_harmonics,
@@ -162,6 +162,15 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
                                               "n_computed", "n_cached", "n_failed")}
                   for r in results],
         "timing": timing, "provenance": provenance()})
+
+
+def _task_time(rows) -> float:
+    """Worker seconds of the tasks behind ``rows`` (the points of one group share one
+    task and its time)."""
+    tasks = {(REGISTRY[r["quantity"]].group, r["key"] if REGISTRY[r["quantity"]].group ==
+              r["quantity"] else r.get("N"), r.get("elements"), r.get("harmonics"), r["model"]):
+             r["wall_time"] or 0.0 for r in rows}
+    return float(sum(tasks.values()))
 
 
 def _values(rows, quantity: str, key_name: str, key: str | None = None, **match) -> dict:

@@ -73,8 +73,9 @@ def _text(result: dict) -> str:
         lines.append(f"{row['quantity']:>17} {fmt(row['modal'])} {fmt(row['fem'])} "
                      f"{'-' if rel is None else f'{rel:10.2e}':>10} {row['verdict']}")
     t = result["timing"]
-    lines.append(f"{t['wall_time']:.1f} s (computed {t['computed_cpu_time']:.1f} s of "
-                 f"worker time; modal points {t['modal_cpu_time']:.1f} s)")
+    lines.append(f"{t['wall_time']:.1f} s; worker time of the computed points "
+                 f"{t['computed_worker_time']:.1f} s (all modal points {t['modal_worker_time']:.1f} s,"
+                 f" FE {t['fem_worker_time']:.1f} s)")
     return "\n".join(lines)
 
 
