@@ -53,5 +53,16 @@ def spec_from_args(args) -> ModelSpec:
                      element=args.element, grading=args.grading)
 
 
+def add_running_args(p: argparse.ArgumentParser) -> None:
+    """--scheduler, --workers, --cache, --no-progress of the commands that run studies."""
+    from verification.study import DEFAULT_CACHE
+    r = p.add_argument_group("running")
+    r.add_argument("--scheduler", help="dask scheduler tcp://HOST:PORT, or 'local' for a "
+                                       "LocalCluster (default: local processes)")
+    r.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
+    r.add_argument("--cache", default=str(DEFAULT_CACHE), help="cache directory")
+    r.add_argument("--no-progress", dest="progress", action="store_false")
+
+
 def add_output_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="write the result as JSON on stdout")

@@ -11,11 +11,12 @@ a,b,c; exactly one of them must hold several values (the refinement). Examples:
 from __future__ import annotations
 
 from verification.cli import emit
-from verification.commands.common import add_case_args, add_output_args, case_from_args
+from verification.commands.common import (add_case_args, add_output_args, add_running_args,
+                                          case_from_args)
 from verification.convergence import REFINEMENT_KEYS, converge, plot, write_csv
 from verification.models import MODELS
 from verification.quantities import QUANTITIES
-from verification.study import DEFAULT_CACHE, parse_values
+from verification.study import parse_values
 
 SETTINGS = ("periods", "integrator", "rho_inf", "w_tip0", "method")
 
@@ -42,12 +43,7 @@ def add_args(p):
     p.add_argument("--exact", action="append", default=[], metavar="QUANTITY=VALUE",
                    help="known limit of a quantity (repeatable): errors are taken from it")
     add_case_args(p)
-    r = p.add_argument_group("running")
-    r.add_argument("--scheduler", help="dask scheduler tcp://HOST:PORT, or 'local' for a "
-                                       "LocalCluster (default: local processes)")
-    r.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
-    r.add_argument("--cache", default=str(DEFAULT_CACHE), help="cache directory")
-    r.add_argument("--no-progress", dest="progress", action="store_false")
+    add_running_args(p)
     p.add_argument("--csv", help="write the rows to this CSV file")
     p.add_argument("--plot", help="write a log-log error plot to this PNG file")
     add_output_args(p)

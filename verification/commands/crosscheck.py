@@ -17,8 +17,9 @@ from pathlib import Path
 
 from verification import crosscheck
 from verification.cli import emit
-from verification.commands.common import add_case_args, add_output_args, case_from_args
-from verification.study import DEFAULT_CACHE, parse_values
+from verification.commands.common import (add_case_args, add_output_args, add_running_args,
+                                          case_from_args)
+from verification.study import parse_values
 
 
 def add_args(p):
@@ -37,12 +38,7 @@ def add_args(p):
                    default=crosscheck.FE_HARMONICS, help="H of the FE branches")
     g.add_argument("--fem-order", dest="fem_order", type=int, default=1,
                    help="FE element order (today: 1)")
-    r = p.add_argument_group("running")
-    r.add_argument("--scheduler", help="dask scheduler tcp://HOST:PORT, or 'local' for a "
-                                       "LocalCluster (default: local processes)")
-    r.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
-    r.add_argument("--cache", default=str(DEFAULT_CACHE), help="cache directory")
-    r.add_argument("--no-progress", dest="progress", action="store_false")
+    add_running_args(p)
     p.add_argument("--out", help="also write the result JSON to this file")
     add_output_args(p)
 
