@@ -69,7 +69,8 @@ class Extremum:
         reached (converged).
     stored_max : the largest value over the stored points (for comparison).
     bracket : (lam_a, lam_b) of the stored points bracketing it; index : the stored
-        point of the largest recorded amplitude at the end of the search.
+        point of the largest recorded amplitude at the end of the search (an index of
+        ``BranchPath.points``, the branch's distinct points).
     located : True for an interior maximum; False when it lies at an end of the branch
         (``value`` is then that end point's) or the search failed (``message``).
     n_corrections : corrector solves spent.
@@ -99,20 +100,23 @@ class BranchPath:
     along the chords of consecutive stored points (steps 1-2 of the module docstring)."""
 
     def __init__(self, problem, branch: Branch, options: ContinuationOptions | None = None):
-        if len(branch.points) < 2:
-            raise ValueError(f"the branch needs at least 2 points, got {len(branch.points)}")
         self.problem = problem
-        self.branch = branch
         self.engine = _Engine(problem, options or ContinuationOptions(), None)
-        self.z = np.array([self.engine.to_z(pt.x, pt.lam) for pt in branch.points])
+        self.points, z = [], []
+        for pt in branch.points:             # a located point may repeat a stored one
+            zi = self.engine.to_z(pt.x, pt.lam)
+            if not z or np.any(zi != z[-1]):
+                self.points.append(pt)
+                z.append(zi)
+        if len(self.points) < 2:
+            raise ValueError("the branch needs at least 2 distinct points")
+        self.z = np.array(z)
         chords = np.diff(self.z, axis=0)
         self.length = np.linalg.norm(chords, axis=1)
-        if np.any(self.length == 0.0):
-            raise ValueError("the branch has two consecutive identical points")
         self.normal = chords / self.length[:, None]
         self.t = np.array([_unit(pt.tangent) if np.size(pt.tangent) == self.z.shape[1]
                            else self.normal[min(i, len(self.normal) - 1)]
-                           for i, pt in enumerate(branch.points)])
+                           for i, pt in enumerate(self.points)])
         self.n_corrections = 0
 
     def point(self, step: int, sigma: float):
@@ -173,7 +177,7 @@ class _Amplitudes:
             index = step + (sigma > 0.0)
             key = ("point", index)
             if key not in self.cache:
-                pt = path.branch.points[index]
+                pt = path.points[index]
                 self.cache[key] = path.problem.tip_maxima(pt.x, pt.lam)
             return self.cache[key]
         key = (step, sigma)
@@ -184,8 +188,8 @@ class _Amplitudes:
 
 def _locate_one(path: BranchPath, amplitudes, name: str, sigma_tol: float) -> Extremum:
     """Steps 1-3 of the module docstring for one amplitude."""
-    branch = path.branch
-    stored = np.array([pt.record[name] for pt in branch.points], dtype=float)
+    points = path.points
+    stored = np.array([pt.record[name] for pt in points], dtype=float)
     n_steps = stored.size - 1
     i = int(np.argmax(stored))
     start = path.n_corrections
@@ -196,26 +200,26 @@ def _locate_one(path: BranchPath, amplitudes, name: str, sigma_tol: float) -> Ex
         try:
             step, sigma, value = _search(path, amplitudes, name, steps, sigma_tol)
         except _CorrectorFailure as fail:
-            return _stored(branch, stored, name, i, f"not located ({fail}); the stored "
+            return _stored(points, stored, name, i, f"not located ({fail}); the stored "
                                                     f"point is kept", path, start)
         at_start = step == steps[0] and sigma <= 0.0
         at_end = step == steps[-1] and sigma >= path.length[step]
         if not (at_start or at_end):
             x, lam = path.point(step, sigma)
             return Extremum(name, value, lam, x, float(stored.max()),
-                            (branch.points[steps[0]].lam, branch.points[steps[-1] + 1].lam),
+                            (points[steps[0]].lam, points[steps[-1] + 1].lam),
                             i, True, "", path.n_corrections - start)
         j = steps[0] if at_start else steps[-1] + 1
         if j in (0, n_steps):
-            return _stored(branch, stored, name, j, "the maximum lies at an end of the branch",
+            return _stored(points, stored, name, j, "the maximum lies at an end of the branch",
                            path, start, value)
         i = j
-    return _stored(branch, stored, name, i, f"no maximum inside the bracket after "
+    return _stored(points, stored, name, i, f"no maximum inside the bracket after "
                                             f"{len(seen)} moves", path, start)
 
 
-def _stored(branch, stored, name, i, message, path, start, value=None) -> Extremum:
-    pt = branch.points[i]
+def _stored(points, stored, name, i, message, path, start, value=None) -> Extremum:
+    pt = points[i]
     log.info("%s maximum: %s", name, message)
     return Extremum(name, float(stored[i] if value is None else value), pt.lam, pt.x,
                     float(stored.max()), (pt.lam, pt.lam), i, False, message,
@@ -241,8 +245,6 @@ def _search(path: BranchPath, amplitudes, name: str, steps: list, sigma_tol: flo
     candidates = [(value(0.0), 0.0), (value(total), total), (-float(res.fun), float(res.x))]
     best, sigma = max(candidates, key=lambda c: c[0])
     step, s = where(sigma)
-    if sigma >= total:
-        step, s = steps[-1], float(path.length[steps[-1]])
     return step, s, best
 
 
