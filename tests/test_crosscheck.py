@@ -132,3 +132,20 @@ def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
     second = json.loads(capsys.readouterr().out)
     assert all(s["n_computed"] == 0 for s in second["study"])
     assert second["rows"] == first["rows"]
+
+
+def test_report_renders_a_saved_crosscheck_result():
+    """The report's table reads a saved result: one row per quantity with its verdict."""
+    from verification.report.crosscheck import crosscheck_html
+
+    side = {"value": 1.0, "error": 1e-6, "status": "extrapolated", "resolution": "r",
+            "sequence": {"6": 1.1, "8": 1.05}, "limit": {"order": 3.0}}
+    rows = [crosscheck.verdict(name, side, side, crosscheck.TOLERANCE[name])
+            for name in crosscheck.QUANTITY_NAMES]
+    result = {"case": {"level_g_rms": 0.2, "gravity": True}, "rows": rows,
+              "modal": {name: side for name in crosscheck.QUANTITY_NAMES},
+              "settings": {"modal_N": [6, 8], "modal_harmonics": 40, "fem_elements": [8],
+                           "fem_harmonics": 30}}
+    text = crosscheck_html(result)
+    assert text.count("<span class='pass'>agree</span>") == len(crosscheck.QUANTITY_NAMES)
+    assert "N = 8" in text and "peak_psi" in text
