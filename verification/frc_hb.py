@@ -59,43 +59,47 @@ LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_step
 class HBFrequencyResponse(FrequencyResponse):
     """:class:`verification.frc.FrequencyResponse` of the harmonic-balance driver.
 
-    trivial : the trivial branch scanned with ``trivial_harmonics``; edge : the short
-    full-H piece of it that locates the lower branch point again; branch : the lateral
-    branch. The tongue edges are branch points (kind "BP") of the p = 2 problem.
+    trivial : the trivial branch scanned with ``trivial_harmonics``; edge, edge_high : the
+    short full-H pieces of it that locate the lower and the upper branch point again;
+    branch : the lateral branch. The tongue edges are branch points (kind "BP") of the
+    p = 2 problem.
     """
 
     edge: object = None
+    edge_high: object = None
 
     @property
     def pd_points(self) -> list:
-        """Tongue edges on the trivial solution: the lower at the full H, then the upper
-        from the scan (the lateral branch ends at the upper one with the full H)."""
-        lower = [sp for sp in self.edge.special_points if sp.kind == "BP"] if self.edge else []
+        """Tongue edges on the trivial solution: each at the full H where located again,
+        else from the scan."""
         scan = [sp for sp in self.trivial.special_points if sp.kind == "BP"]
-        return lower + scan[len(lower):]
+        full = [[sp for sp in e.special_points if sp.kind == "BP"] if e is not None else []
+                for e in (self.edge, self.edge_high)]
+        return [f[0] if f else s for f, s in zip(full, scan)] + scan[2:]
 
     def to_json(self) -> dict:
-        """The frc JSON plus ``tongue_edges``: the branch points at the full H, the lower
-        one located on the trivial solution, the upper one where the lateral branch ended
-        (None unless it closed)."""
+        """The frc JSON plus ``tongue_edges`` (:meth:`tongue_edges`)."""
         out = super().to_json()
         low, high = self.tongue_edges()
         out["tongue_edges"] = {"low": low, "high": high}
         return out
 
     def tongue_edges(self) -> tuple:
-        """(Omega_low, Omega_high) at the full H: the lower branch point located on the
-        trivial solution, the upper one where the lateral branch ended (None unless it
-        closed)."""
-        lower = [sp.lam for sp in self.edge.special_points if sp.kind == "BP"] if self.edge else []
-        end = [sp.lam for sp in self.branch.special_points if sp.kind == "BP"] \
-            if self.branch is not None else []
-        return (lower[0] if lower else None, end[-1] if self.success and end else None)
+        """(Omega_low, Omega_high) at the full H, both located on the trivial solution
+        (None where not found, the upper also unless the lateral branch closed). Not the
+        branch point where the lateral branch ends: at the pitchfork vertex the corrector
+        is ill-conditioned, and unless that point merged with the fold of the path it can
+        be off by 1e-4 to 2e-3 (modal N = 4 at H = 20 and 40; exact at H = 30, merged)."""
+        edges = [[sp.lam for sp in e.special_points if sp.kind == "BP" and sp.located]
+                 if e is not None else [] for e in (self.edge, self.edge_high)]
+        return (edges[0][0] if edges[0] else None,
+                edges[1][0] if edges[1] and self.success else None)
 
     def save(self, directory: str | Path) -> Path:
         directory = super().save(directory)
-        if self.edge is not None:
-            self.edge.save(Path(directory) / "edge")
+        for name in ("edge", "edge_high"):
+            if getattr(self, name) is not None:
+                getattr(self, name).save(Path(directory) / name)
         return directory
 
 
@@ -166,8 +170,10 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
                     f"rerun with a larger H (the FE branch at 0.20 g needs ~30, README)")
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
+    edge_high = _relocate(fine, scan, bps[1], step, trivial_options, progress) if closed else None
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
-                               time.perf_counter() - start, meta, fine, options, edge=edge)
+                               time.perf_counter() - start, meta, fine, options, edge=edge,
+                               edge_high=edge_high)
 
 
 def branch_problem(system, n_harmonics: int, symmetric: bool = True,
