@@ -115,9 +115,10 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
         max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
     """Compute both sides as one cached study and compare them.
 
-    Returns {"case", "rows", "modal", "fem", "study", "timing", "settings", "provenance"}:
-    ``rows`` one dict per quantity (:func:`verdict`), ``modal`` / ``fem`` the sequences
-    and limits.
+    Returns {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
+    "settings", "provenance"}: ``rows`` one dict per quantity (:func:`verdict`),
+    ``modal`` / ``fem`` the sequences and limits (a failed point leaves its resolution out
+    of the sequence), ``failures`` the points that failed and why.
     """
     modal_N = sorted(set(int(n) for n in modal_N))
     fem_elements = sorted(set(int(n) for n in fem_elements))
@@ -152,8 +153,11 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
               "computed_worker_time": _task_time(r for r in rows if not r["cached"]),
               "modal_worker_time": _task_time(r for r in rows if r.get("model") == "modal"),
               "fem_worker_time": _task_time(r for r in rows if r.get("model") == "fem")}
+    failures = [{k: row.get(k) for k in ("quantity", "model", "N", "elements", "harmonics",
+                                          "error")} for row in rows if row["value"] is None]
     return to_jsonable({
         "case": case.to_dict(), "rows": table, "modal": modal, "fem": fem,
+        "success": not failures, "failures": failures,
         "settings": {"modal_N": modal_N, "modal_harmonics": modal_harmonics,
                      "modal_harmonics_check": modal_harmonics_check,
                      "fem_elements": fem_elements, "fem_harmonics": fem_harmonics,
@@ -200,12 +204,19 @@ def modal_side(rows, modal_N, harmonics: int, harmonics_check: int | None) -> di
         entry = _side(seq, "N", None, f"modal N={max(seq) if seq else '-'}")
         if name in BRANCH_NAMES and harmonics_check and seq:
             check = _values(rows, quantity, "N", key, model="modal", harmonics=harmonics_check)
-            n_max = max(seq)
-            h_error = abs(check[n_max] - seq[n_max]) if n_max in check else math.inf
-            entry["H_error"] = h_error
-            entry["error"] = entry["error"] + h_error if entry["error"] is not None else None
-            entry["resolution"] += f", HB H={harmonics} (H-error {h_error:.2g} from H=" \
-                                   f"{harmonics_check})"
+            common = sorted(set(check) & set(seq))
+            if common:
+                n = common[-1]
+                h_error = abs(check[n] - seq[n])
+                entry["H_error"] = h_error
+                if entry["error"] is not None:
+                    entry["error"] += h_error
+                entry["resolution"] += f", HB H={harmonics} (H-error {h_error:.2g} from H=" \
+                                       f"{harmonics_check} at N={n})"
+            else:
+                entry.update(H_error=None, error=None, status="unresolved")
+                entry["resolution"] += f", HB H={harmonics} (the H={harmonics_check} check " \
+                                       f"failed: H-error unknown)"
         elif name in BRANCH_NAMES:
             entry["resolution"] += f", HB H={harmonics} (H-error not measured)"
         out[name] = entry

@@ -68,6 +68,9 @@ def _text(result: dict) -> str:
         rel = row["relative_difference"]
         lines.append(f"{row['quantity']:>17} {fmt(row['modal'])} {fmt(row['fem'])} "
                      f"{'-' if rel is None else f'{rel:10.2e}':>10} {row['verdict']}")
+    for fail in result["failures"]:
+        lines.append(f"failed: {fail['quantity']} {fail['model']} N={fail['N']} "
+                     f"elements={fail['elements']}: {fail['error']}")
     t = result["timing"]
     lines.append(f"{t['wall_time']:.1f} s; worker time of the computed points "
                  f"{t['computed_worker_time']:.1f} s (all modal points {t['modal_worker_time']:.1f} s,"
@@ -92,4 +95,4 @@ def run(args) -> int:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(result, indent=1))
     emit(result, args.json, _text(result))
-    return 0
+    return 0 if result["success"] else 1
