@@ -82,6 +82,8 @@ class Quantity:
     group : quantities of one group share one ``compute`` call.
     min_N : smallest N for the modal model.
     description : one line for listings.
+    revision : bumped when the definition changes, so that cached values of the old
+        definition are not reused (part of the cache key when nonzero).
     """
 
     name: str
@@ -94,6 +96,7 @@ class Quantity:
     group: str = ""
     min_N: int = 1
     description: str = ""
+    revision: int = 0
 
     def __post_init__(self):
         if not self.group:
@@ -317,7 +320,7 @@ def _registry() -> dict:
            ("branch_pd_high", "pd_high", "upper tongue edge where the branch ends"))
     for name, key, what in frc:
         q.append(Quantity(name, frequency_response, _BOTH, key=key, defaults=_FRC_DEFAULTS,
-                          methods=_FRC_METHODS, ignores=("Omega",), group="frc",
+                          methods=_FRC_METHODS, ignores=("Omega",), group="frc", revision=1,
                           description=f"{what} of the period-2 frequency-response branch"))
     steady_axes = {m: axes + ("dt",) for m, axes in _BOTH.items()}
     for key, what in (("steady_w", "max |w_tip|"), ("steady_psi", "max |psi_tip|"),
@@ -363,9 +366,12 @@ def case_dict(case: Case, ignores: tuple = ()) -> dict:
 
 def point_inputs(quantity: Quantity, spec: ModelSpec, case: Case, parameters: dict) -> dict:
     """The canonical inputs of one point: what its value depends on, nothing more."""
-    return {"quantity": quantity.name, "model": spec.to_dict(),
-            "case": case_dict(case, quantity.ignores),
-            "parameters": dict(sorted(quantity.parameters(spec.model, parameters).items()))}
+    inputs = {"quantity": quantity.name, "model": spec.to_dict(),
+              "case": case_dict(case, quantity.ignores),
+              "parameters": dict(sorted(quantity.parameters(spec.model, parameters).items()))}
+    if quantity.revision:
+        inputs["revision"] = quantity.revision
+    return inputs
 
 
 def flatten(name: str, value) -> dict:
