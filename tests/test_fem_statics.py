@@ -55,7 +55,7 @@ def test_fem_semicircle_tip_error_converges_at_order_2(element):
 @pytest.mark.parametrize("P", [1.0, 2.0, 5.0, 10.0])
 def test_fem_elastica_tip_matches_elliptic_integrals(element, P, accuracy):
     """Dead transverse tip force P L^2/EI: tip position and slope within 1e-4 of the
-    closed form (tests/reference/elastica.py) at 64 elements (second-order elements:
+    closed form (verification/elastica.py) at 64 elements (second-order elements:
     error ~ (h^2 / 24) int theta'^2 ~ 3e-5 at P = 10; measured <= 7.8e-5 for
     Simo-Reissner, <= 3.7e-5 corotational; extensibility adds only P/EA ~ 1e-6)."""
     beam = FEBeam(NO_GRAVITY, 64, element)

@@ -20,7 +20,7 @@ import sys  # noqa: E402
 from solvers.results import to_jsonable  # noqa: E402
 
 SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "curve", "converge", "study",
-               "report")
+               "crosscheck", "report")
 
 
 class _Parser(argparse.ArgumentParser):
