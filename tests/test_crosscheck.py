@@ -103,8 +103,8 @@ def test_integrator_steady_state_reports_non_convergence():
 def test_fem_resolution_rejects_bad_values():
     with pytest.raises(ValueError, match="n_el"):
         crosscheck.FEResolution(0)
-    with pytest.raises(ValueError, match="order must be 1"):
-        crosscheck.fem_quantities(None, crosscheck.FEResolution(4, order=2))
+    with pytest.raises(ValueError, match=r"order must be an integer in \[1, 10\]"):
+        crosscheck.FEResolution(4, order=11)
 
 
 def test_crosscheck_cli_bad_input_exits_2(capsys):
@@ -119,7 +119,8 @@ def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
     row per quantity with the documented fields, and a second run reads every point from
     the cache."""
     args = ["crosscheck", "--level", "0.25", "--modal-N", "2,3,4", "--modal-harmonics", "10",
-            "--modal-harmonics-check", "12", "--fem-elements", "2,3", "--fem-harmonics", "10",
+            "--modal-harmonics-check", "12", "--fem-elements", "2,3", "--fem-order", "1",
+            "--fem-harmonics", "10",
             "--cache", str(tmp_path), "--no-progress", "--json"]
     assert main(args) == 0
     first = json.loads(capsys.readouterr().out)

@@ -6,10 +6,11 @@ For one case (0.20 g by default) every quantity of ``QUANTITY_NAMES`` is compute
   ``MODAL_HARMONICS`` harmonics for the branch values, whose own H-error is measured at
   the finest N against ``MODAL_HARMONICS_CHECK`` and added to the error bar), and
   extrapolated to N -> infinity by :func:`verification.convergence.limit`;
-* by the FE model over a mesh sequence at fixed H through :func:`fem_quantities` (the
-  interface the FE side is written against: an :class:`FEResolution` in, the quantities
-  out), extrapolated in the mesh with the element's formal order when the sequence is too
-  short to check it;
+* by the FE model over a mesh sequence of order-p elements at fixed H through
+  :func:`fem_quantities` (an :class:`FEResolution` in, the quantities out; harmonic
+  balance of the mixed form), extrapolated in the mesh with the observed order, or the
+  formal 2p (measured on the static and frequency benchmarks, README) when the sequence
+  is too short to check it;
 
 and the two limits are compared (:func:`verdict`). Everything runs as a cached study
 (verification.study: every finished point is kept, an interrupted run resumes; local
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fem.gll import MAX_ORDER
 from solvers.provenance import provenance
 from solvers.results import to_jsonable
 from physics.case import Case
@@ -49,11 +51,12 @@ MODAL_N = (6, 8, 10, 12, 14, 16, 18, 20)
 #: Harmonics of the modal branch, and of the check of its H-error at the finest N.
 MODAL_HARMONICS = 40
 MODAL_HARMONICS_CHECK = 50
-#: Formal mesh order of today's two-node elements (README: observed 2.0).
-FE_FORMAL_ORDER = 2.0
-#: Default FE sequence: what fits in the command's time budget with today's element.
-FE_ELEMENTS = (8, 16)
-FE_HARMONICS = 30
+#: Default FE sequence: 2 and 4 elements of order 4 (the default FE model is the finer;
+#: the fold values of 4 and 6 elements differ by 5e-7, README), H = 20, the smallest H at
+#: which the mixed-form branch closes with one fold (README, "FE harmonic balance").
+FE_ELEMENTS = (2, 4)
+FE_ORDER = 4
+FE_HARMONICS = 20
 #: Modal registry quantity (and dict key) of each row.
 _MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {"threshold": ("threshold", "a_x")}
 
@@ -63,14 +66,15 @@ class FEResolution:
     """One FE resolution: elements, polynomial order of the element, harmonics H."""
 
     n_el: int
-    order: int = 1
+    order: int = FE_ORDER
     H: int = FE_HARMONICS
 
     def __post_init__(self):
-        for name, low in (("n_el", 1), ("order", 1), ("H", 1)):
+        for name, low, high in (("n_el", 1, 4096), ("order", 1, MAX_ORDER), ("H", 1, 200)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+                    or not low <= value <= high:
+                raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
 
     def label(self) -> str:
         return f"{self.n_el} el. p={self.order} H={self.H}"
@@ -79,15 +83,10 @@ class FEResolution:
 def fem_quantities(case: Case, resolution: FEResolution) -> dict:
     """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity and the
     branch values (verification.quantities.branch_values of the harmonic-balance
-    frequency response, verification.frc_hb), keyed by row name; the threshold is not
-    computed for the FE model (its rows stay unresolved).
-
-    Today's element is the two-node Simo-Reissner beam (order 1); a high-order element
-    plugs in here.
-    """
-    if resolution.order != 1:
-        raise ValueError(f"order must be 1 for today's FE element, got {resolution.order}")
-    spec = ModelSpec(model="fem", elements=resolution.n_el, element="reissner")
+    frequency response of the mixed form, verification.frc_hb), keyed by row name; the
+    threshold is not computed for the FE model (its rows stay unresolved)."""
+    spec = ModelSpec(model="fem", elements=resolution.n_el, element="reissner",
+                     order=resolution.order)
     out = {"omega1": natural_frequency(spec, case, 1),
            "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1)}
     out.update(frequency_response(spec, case, "hb", harmonics=resolution.H))
@@ -101,7 +100,8 @@ def _fem_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int) -> d
 #: The FE quantities as a study group (one branch per resolution, cached per point).
 FEM_QUANTITIES = {f"fem_{name}": Quantity(f"fem_{name}", _fem_point,
                                           {"fem": ("elements", "element")}, key=name,
-                                          defaults={"fem_harmonics": FE_HARMONICS, "order": 1},
+                                          defaults={"fem_harmonics": FE_HARMONICS,
+                                                    "order": FE_ORDER},
                                           ignores=("Omega",), group="fem_crosscheck")
                   for name in QUANTITY_NAMES if name != "threshold"}
 REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
@@ -110,7 +110,7 @@ REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
 # --- running -----------------------------------------------------------------------------
 
 def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: int = FE_HARMONICS,
-        fem_order: int = 1, modal_harmonics: int = MODAL_HARMONICS,
+        fem_order: int = FE_ORDER, modal_harmonics: int = MODAL_HARMONICS,
         modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK, scheduler: str | None = None,
         max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
     """Compute both sides as one cached study and compare them.
@@ -235,7 +235,7 @@ def fem_side(rows, fem_elements, fem_harmonics: int, order: int) -> dict:
         seq = _values(rows, f"fem_{name}", "elements", None, model="fem")
         label = f"FE reissner {max(seq) if seq else '-'} el. p={order} H={fem_harmonics} " \
                 f"(H-error not estimated)"
-        out[name] = _side(seq, "elements", FE_FORMAL_ORDER, label)
+        out[name] = _side(seq, "elements", 2.0 * order, label)
     return out
 
 

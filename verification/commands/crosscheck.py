@@ -7,7 +7,7 @@ verdict agree / disagree / unresolved (verification/crosscheck.py). Finished poi
 cached like a study's, so an interrupted run resumes. Examples:
 
     beamcheck crosscheck --level 0.20 --json
-    beamcheck crosscheck --level 0.20 --no-gravity --fem-elements 8,16,32
+    beamcheck crosscheck --level 0.20 --no-gravity --fem-elements 2,4,6 --fem-order 4
     beamcheck crosscheck --level 0.20 --fem-elements none --scheduler tcp://HOST:8786
 """
 from __future__ import annotations
@@ -36,8 +36,8 @@ def add_args(p):
                    help="FE mesh sequence, or 'none' for the modal side only")
     g.add_argument("--fem-harmonics", dest="fem_harmonics", type=int,
                    default=crosscheck.FE_HARMONICS, help="H of the FE branches")
-    g.add_argument("--fem-order", dest="fem_order", type=int, default=1,
-                   help="FE element order (today: 1)")
+    g.add_argument("--fem-order", dest="fem_order", type=int, default=crosscheck.FE_ORDER,
+                   help="FE element order, 1 to 10 (default %(default)s)")
     add_running_args(p)
     p.add_argument("--out", help="also write the result JSON to this file")
     add_output_args(p)
