@@ -165,3 +165,21 @@ def test_mixed_form_has_the_displacement_form_equilibrium_and_modes():
     _, shapes_mixed = natural_modes(mixed, 2)
     _, shapes = natural_modes(disp, 2)
     assert np.allclose(shapes_mixed[:disp.n_dof], shapes, rtol=0, atol=1e-9)
+
+
+def test_converge_cli_refines_in_the_order(tmp_path, capsys):
+    """`beamcheck converge --order 2:5` on 2 elements: one row per order, omega_1 changing
+    by less at each order (exponential convergence), the order in every row's model."""
+    import json
+
+    from verification.cli import main
+
+    assert main(["converge", "--model", "fem", "--elements", "2", "--order", "2:5",
+                 "--quantity", "omega1", "--no-progress", "--cache", str(tmp_path),
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    values = [row["omega1"] for row in out["rows"]]
+    assert [row["order"] for row in out["rows"]] == [2, 3, 4, 5]
+    changes = np.abs(np.diff(values))
+    assert np.all(changes[1:] < changes[:-1] / 10)
+    assert main(["converge", "--model", "fem", "--order", "0:2", "--quantity", "omega1"]) == 2

@@ -42,8 +42,8 @@ from verification.quantities import QUANTITIES, flatten
 from verification.study import DEFAULT_CACHE, Study, run_study
 
 #: Refinement axes of ``converge``: the study resolution key of each.
-REFINEMENT_KEYS = {"N": "N", "elements": "elements", "harmonics": "harmonics",
-                   "dt": "steps_per_period"}
+REFINEMENT_KEYS = {"N": "N", "elements": "elements", "order": "order",
+                   "harmonics": "harmonics", "dt": "steps_per_period"}
 #: Relative agreement of successive order estimates for the asymptotic range.
 ORDER_TOL = 0.05
 #: Differences below this multiple of the values' magnitude count as round-off.
@@ -51,7 +51,9 @@ ROUNDOFF = 1e-12
 
 
 def step_sizes(axis: str, values, case: Case) -> np.ndarray:
-    """h of each resolution value: 1/N, 1/elements, 1/H, or dt = T / steps_per_period."""
+    """h of each resolution value: 1/N, 1/elements, 1/order, 1/H, or dt = T /
+    steps_per_period (p-refinement converges exponentially: its orders are reported as
+    observed, and Richardson only applies once they settle)."""
     values = np.asarray(values, dtype=float)
     if axis == "dt":
         return case.forcing_period / values

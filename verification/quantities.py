@@ -33,12 +33,12 @@ from solvers.time.integrate import METHODS
 from verification.models import ELEMENTS, MODELS, ModelSpec
 
 #: Resolution axes and the keyword parameter (or ModelSpec field) that carries each one.
-AXES = {"N": "N", "elements": "elements", "element": "element", "harmonics": "harmonics",
-        "dt": "steps_per_period"}
+AXES = {"N": "N", "elements": "elements", "element": "element", "order": "order",
+        "harmonics": "harmonics", "dt": "steps_per_period"}
 #: Axes that are fields of ModelSpec, by model.
-MODEL_AXES = {"modal": ("N",), "fem": ("elements", "element")}
+MODEL_AXES = {"modal": ("N",), "fem": ("elements", "element", "order")}
 #: Allowed integer ranges of the resolution parameters (inclusive).
-LIMITS = {"N": (1, MAX_MODES), "elements": (1, 4096), "harmonics": (1, 200),
+LIMITS = {"N": (1, MAX_MODES), "elements": (1, 4096), "order": (1, 10), "harmonics": (1, 200),
           "steps_per_period": (4, 100000)}
 #: Frequency-response backends by model: method -> (module, function, what it is).
 _SHOOTING = ("verification.frc", "frequency_response",

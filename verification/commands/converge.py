@@ -4,7 +4,8 @@ Every resolution option takes a value, a range A:B or A:B:step (inclusive) or a 
 a,b,c; exactly one of them must hold several values (the refinement). Examples:
 
     beamcheck converge --model modal --N 1:10 --quantity omega1,threshold --json
-    beamcheck converge --model fem --elements 2,4,8,16,32,64 --quantity omega1
+    beamcheck converge --model fem --elements 2,4,8,16,32,64 --order 1 --quantity omega1
+    beamcheck converge --model fem --elements 2 --order 1:8 --quantity omega1,omega2
     beamcheck converge --model modal --N 1 --steps-per-period 32,64,128,256,512 \\
         --quantity end_w --periods 4 --w-tip0 0.3
 """
@@ -14,7 +15,7 @@ from verification.cli import emit
 from verification.commands.common import (add_case_args, add_output_args, add_running_args,
                                           case_from_args)
 from verification.convergence import REFINEMENT_KEYS, converge, plot, write_csv
-from verification.models import MODELS
+from verification.models import MODELS, ModelSpec
 from verification.quantities import QUANTITIES
 from verification.study import parse_values
 
@@ -28,6 +29,7 @@ def add_args(p):
     g.add_argument("--n-quad", dest="n_quad", type=int, help="modal quadrature nodes")
     g.add_argument("--elements", help="finite elements (default 16)")
     g.add_argument("--element", help="reissner or corotational (default reissner)")
+    g.add_argument("--order", help="Simo-Reissner element order, 1 to 10 (default 4)")
     g.add_argument("--grading", type=float, help="FE mesh grading (default 1)")
     g.add_argument("--harmonics", help="harmonic-balance harmonics H")
     g.add_argument("--steps-per-period", dest="steps_per_period",
@@ -51,7 +53,7 @@ def add_args(p):
 
 def _resolution(args) -> dict:
     out = {}
-    for key in ("N", "elements", "element", "harmonics", "steps_per_period"):
+    for key in ("N", "elements", "element", "order", "harmonics", "steps_per_period"):
         raw = getattr(args, key)
         if raw is not None:
             out[key] = parse_values(raw, f"--{key.replace('_', '-')}")
@@ -61,7 +63,7 @@ def _resolution(args) -> dict:
     if args.model == "modal":
         out.setdefault("N", (6,))
     else:
-        out.setdefault("elements", (16,))
+        out.setdefault("elements", (ModelSpec.elements,))
     return out
 
 
@@ -69,7 +71,8 @@ def _axis(resolution: dict) -> str:
     axes = [axis for axis, key in REFINEMENT_KEYS.items() if len(resolution.get(key, ())) > 1]
     if len(axes) != 1:
         raise ValueError("give several values (A:B or a,b,c) for exactly one of --N, "
-                         f"--elements, --harmonics, --steps-per-period; got {axes or 'none'}")
+                         f"--elements, --order, --harmonics, --steps-per-period; got "
+                         f"{axes or 'none'}")
     return axes[0]
 
 

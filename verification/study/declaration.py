@@ -24,7 +24,7 @@ from verification.quantities import (AXES, LIMITS, MODEL_AXES, QUANTITIES, Quant
 
 DEFAULT_CACHE = Path("results/cache")
 #: Resolution keys of a study: the axes, with dt given as steps_per_period.
-RESOLUTION_KEYS = ("N", "n_quad", "elements", "element", "grading", "harmonics",
+RESOLUTION_KEYS = ("N", "n_quad", "elements", "element", "order", "grading", "harmonics",
                    "steps_per_period")
 TOP_KEYS = ("name", "quantities", "models", "resolution", "cases", "parameters", "run", "dask")
 CASE_LISTS = ("levels", "a_x", "gravity", "Omega")
@@ -182,7 +182,7 @@ class Study:
 
     def specs(self, model: str) -> list:
         """The ModelSpec of every resolution of ``model`` ("modal" or "fem")."""
-        keys = {"modal": ("N", "n_quad"), "fem": ("elements", "element", "grading")}[model]
+        keys = {"modal": ("N", "n_quad"), "fem": ("elements", "element", "order", "grading")}[model]
         values = [self.resolution.get(k, (getattr(ModelSpec, k),)) for k in keys]
         return [ModelSpec(model=model, **dict(zip(keys, combo)))
                 for combo in itertools.product(*values)]
@@ -300,7 +300,7 @@ def _resolution(table: dict, models: tuple, where: _Locator) -> dict:
         out[key] = values
     for model in models:
         for axis in MODEL_AXES[model]:
-            if axis not in out and axis != "element":
+            if axis not in out and axis not in ("element", "order"):     # these default
                 raise where.error(f"missing field {axis!r} in [resolution] (the {model} model "
                                   f"needs it; allowed range {list(LIMITS[axis])})",
                                   "resolution")
@@ -308,7 +308,7 @@ def _resolution(table: dict, models: tuple, where: _Locator) -> dict:
 
 
 def _check_resolution_value(key: str, value) -> None:
-    if key in ("N", "elements", "element", "harmonics", "steps_per_period"):
+    if key in ("N", "elements", "element", "order", "harmonics", "steps_per_period"):
         check_resolution(key, value)
     elif key == "n_quad":
         if isinstance(value, bool) or not isinstance(value, int) or not 8 <= value <= 4096:
