@@ -162,3 +162,22 @@ def test_located_peaks_do_not_reuse_cached_values_of_the_stored_point_maxima():
     spec, case = ModelSpec("modal", N=4), Case.paper(level=0.2)
     assert point_inputs(QUANTITIES["peak_u"], spec, case, {})["revision"] == 1
     assert "revision" not in point_inputs(QUANTITIES["omega1"], spec, case, {})
+
+
+def test_fem_side_adds_the_h_error_or_leaves_branch_rows_unresolved():
+    """Synthetic FE rows (2 and 4 elements at H = 20, the finest also at H = 30): the
+    branch rows carry |f(30) - f(20)| in their error bar; without the check they are
+    unresolved, while omega1 (no H) keeps its mesh error bar."""
+    def row(name, n, H, value):
+        return {"quantity": f"fem_{name}", "model": "fem", "elements": n,
+                "fem_harmonics": H, "value": value}
+
+    rows = [row("fold_psi", 2, 20, 2.1150), row("fold_psi", 4, 20, 2.1153),
+            row("fold_psi", 4, 30, 2.1193), row("omega1", 2, 20, 1.8234170),
+            row("omega1", 4, 20, 1.8234166)]
+    with_check = crosscheck.fem_side(rows, [2, 4], 20, 4, harmonics_check=30)
+    assert with_check["fold_psi"]["H_error"] == pytest.approx(0.0040, abs=1e-12)
+    assert with_check["fold_psi"]["error"] > 0.0040
+    without = crosscheck.fem_side(rows, [2, 4], 20, 4)
+    assert without["fold_psi"]["status"] == "unresolved" and without["fold_psi"]["error"] is None
+    assert without["omega1"]["error"] is not None

@@ -57,6 +57,10 @@ MODAL_HARMONICS_CHECK = 50
 FE_ELEMENTS = (2, 4)
 FE_ORDER = 4
 FE_HARMONICS = 20
+#: H of the FE H-error check on the finest mesh (None: not run, and the branch rows of
+#: the FE side stay unresolved: their H-error, 1.8e-3 in psi_tip at H = 20, is not
+#: negligible). Off by default: one FE branch at H = 40 takes ~6 CPU minutes.
+FE_HARMONICS_CHECK = None
 #: Modal registry quantity (and dict key) of each row.
 _MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {"threshold": ("threshold", "a_x")}
 
@@ -110,7 +114,8 @@ REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
 # --- running -----------------------------------------------------------------------------
 
 def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: int = FE_HARMONICS,
-        fem_order: int = FE_ORDER, modal_harmonics: int = MODAL_HARMONICS,
+        fem_order: int = FE_ORDER, fem_harmonics_check: int | None = FE_HARMONICS_CHECK,
+        modal_harmonics: int = MODAL_HARMONICS,
         modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK, scheduler: str | None = None,
         max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
     """Compute both sides as one cached study and compare them.
@@ -143,11 +148,17 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
              "resolution": {"elements": fem_elements},
              "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order}},
             REGISTRY, source="<crosscheck>", cases=(case,)))
+        if fem_harmonics_check:
+            studies.append(Study.from_dict(
+                {"name": "crosscheck-fem-H", "quantities": [f"fem_{n}" for n in BRANCH_NAMES],
+                 "models": ["fem"], "resolution": {"elements": [fem_elements[-1]]},
+                 "parameters": {"fem_harmonics": fem_harmonics_check, "order": fem_order}},
+                REGISTRY, source="<crosscheck>", cases=(case,)))
     results = [run_study(s, REGISTRY, scheduler=scheduler, max_workers=max_workers,
                          cache=cache, progress=progress) for s in studies]
     rows = [row for res in results for row in res.rows]
     modal = modal_side(rows, modal_N, modal_harmonics, modal_harmonics_check)
-    fem = fem_side(rows, fem_elements, fem_harmonics, fem_order)
+    fem = fem_side(rows, fem_elements, fem_harmonics, fem_order, fem_harmonics_check)
     table = [verdict(name, modal[name], fem[name], TOLERANCE[name]) for name in QUANTITY_NAMES]
     timing = {"wall_time": time.perf_counter() - start,
               "computed_worker_time": _task_time(r for r in rows if not r["cached"]),
@@ -161,7 +172,8 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
         "settings": {"modal_N": modal_N, "modal_harmonics": modal_harmonics,
                      "modal_harmonics_check": modal_harmonics_check,
                      "fem_elements": fem_elements, "fem_harmonics": fem_harmonics,
-                     "fem_order": fem_order, "tolerance": TOLERANCE},
+                     "fem_order": fem_order, "fem_harmonics_check": fem_harmonics_check,
+                     "tolerance": TOLERANCE},
         "study": [{k: getattr(r, k) for k in ("name", "success", "message", "n_points",
                                               "n_computed", "n_cached", "n_failed")}
                   for r in results],
@@ -223,20 +235,44 @@ def modal_side(rows, modal_N, harmonics: int, harmonics_check: int | None) -> di
     return out
 
 
-def fem_side(rows, fem_elements, fem_harmonics: int, order: int) -> dict:
+def fem_side(rows, fem_elements, fem_harmonics: int, order: int,
+             harmonics_check: int | None = None) -> dict:
     """Per quantity: the mesh sequence at fixed H and its limit (h = 1/elements, the formal
-    order when too short to check); the H-error is not estimated by this sequence."""
+    order 2p when too short to check); for the branch values the H-error on the finest
+    mesh (|f(H_check) - f(H)|) is added to the error bar, or, without the check, they are
+    unresolved."""
     out = {}
     for name in QUANTITY_NAMES:
         if name == "threshold" or not fem_elements:
             out[name] = {"value": None, "error": None, "status": "not computed",
                          "resolution": "not computed by the FE side", "sequence": {}}
             continue
-        seq = _values(rows, f"fem_{name}", "elements", None, model="fem")
-        label = f"FE reissner {max(seq) if seq else '-'} el. p={order} H={fem_harmonics} " \
-                f"(H-error not estimated)"
-        out[name] = _side(seq, "elements", 2.0 * order, label)
+        fem_rows = [r for r in rows if r.get("fem_harmonics", fem_harmonics) == fem_harmonics]
+        seq = _values(fem_rows, f"fem_{name}", "elements", None, model="fem")
+        label = f"FE reissner {max(seq) if seq else '-'} el. p={order} H={fem_harmonics}"
+        entry = _side(seq, "elements", 2.0 * order, label)
+        if name in BRANCH_NAMES:
+            _add_fem_h_error(entry, rows, name, seq, fem_harmonics, harmonics_check)
+        out[name] = entry
     return out
+
+
+def _add_fem_h_error(entry: dict, rows, name: str, seq: dict, harmonics: int,
+                     harmonics_check: int | None) -> None:
+    """The FE branch value's H-error on the finest mesh, added to its error bar; without
+    the check the row is unresolved (its error unknown)."""
+    check = _values([r for r in rows if r.get("fem_harmonics") == harmonics_check],
+                    f"fem_{name}", "elements", None, model="fem") if harmonics_check else {}
+    common = sorted(set(check) & set(seq))
+    if not common:
+        entry.update(H_error=None, error=None, status="unresolved")
+        entry["resolution"] += " (H-error not estimated: --fem-harmonics-check)"
+        return
+    h_error = abs(check[common[-1]] - seq[common[-1]])
+    entry["H_error"] = h_error
+    if entry["error"] is not None:
+        entry["error"] += h_error
+    entry["resolution"] += f" (H-error {h_error:.2g} from H={harmonics_check})"
 
 
 def _side(seq: dict, axis: str, formal_order, label: str) -> dict:

@@ -36,6 +36,9 @@ def add_args(p):
                    help="FE mesh sequence, or 'none' for the modal side only")
     g.add_argument("--fem-harmonics", dest="fem_harmonics", type=int,
                    default=crosscheck.FE_HARMONICS, help="H of the FE branches")
+    g.add_argument("--fem-harmonics-check", dest="fem_harmonics_check", type=int, default=0,
+                   help="H of the FE H-error check on the finest mesh (0: none, the FE "
+                        "branch rows then stay unresolved)")
     g.add_argument("--fem-order", dest="fem_order", type=int, default=crosscheck.FE_ORDER,
                    help="FE element order, 1 to 10 (default %(default)s)")
     add_running_args(p)
@@ -87,6 +90,7 @@ def run(args) -> int:
     result = crosscheck.run(case, modal_N=_integers(args.modal_N, "modal-N"),
                             fem_elements=_integers(args.fem_elements, "fem-elements"),
                             fem_harmonics=args.fem_harmonics, fem_order=args.fem_order,
+                            fem_harmonics_check=args.fem_harmonics_check or None,
                             modal_harmonics=args.modal_harmonics,
                             modal_harmonics_check=args.modal_harmonics_check or None,
                             scheduler=args.scheduler, max_workers=args.workers,
