@@ -9,7 +9,7 @@ from pathlib import Path
 from solvers.provenance import provenance
 from verification.models import ModelSpec
 from verification.report import figures
-from verification.report.compute import FE_HB_H, refinement_row
+from verification.report.compute import CROSSCHECKS, FE_HB_H, refinement_row
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:0.6em 0 1.2em;font-size:0.9em}
@@ -432,6 +432,15 @@ def _fold(d):
     return next((sp for sp in d.get("special_points", []) if sp["kind"] == "fold"), None)
 
 
+def section_crosscheck(results, name: str) -> str:
+    """A saved converged cross-check (verification.report.crosscheck), or nothing."""
+    from verification.report.crosscheck import crosscheck_html
+    d, err = _data(results, name)
+    if err or not d:
+        return _na(err) if err else ""
+    return crosscheck_html(d)
+
+
 def section_fe_order(results, agree: Agreement):
     """FE accuracy per unknown (verification.fe_order): p-refinement on 2 elements and
     h-refinement at orders 1, 2, 4, 6 for each benchmark, with the extension/shear effect."""
@@ -540,6 +549,7 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
             section_fe_order(results, agree),
             section_hb_modal(results, agree),
             section_convergence(results)]
+    checks = "".join(section_crosscheck(results, name) for name in CROSSCHECKS)
     head = ("<h1>beamcheck verification report</h1><p>Two independent geometrically exact models "
             "of the axially excited vertical cantilever with tip mass (Farokhi, Kohtanen &amp; "
             "Erturk, MSSP 2023): the rotation-based modal Galerkin model and a 2-D finite-element "
@@ -554,7 +564,7 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
               "about 2e-3 at 160 steps per forcing period: the FE harmonic balance is compared "
               "with the same sweep continued 150 periods at 480 steps (section 4).</p>")
     intro, agreement = head.split("<h2>Agreement</h2>", 1)
-    contents, sections = with_contents("<h2>Agreement</h2>" + agreement + "".join(body)
+    contents, sections = with_contents(checks + "<h2>Agreement</h2>" + agreement + "".join(body)
                                        + section_provenance(results))
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>beamcheck report</title>"
             f"<style>{STYLE}</style></head><body>{intro}{contents}{sections}"

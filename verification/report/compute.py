@@ -334,9 +334,25 @@ for _lv in LEVELS:
 for _lv in FIG13_LEVELS:
     SECTIONS[f"frc13_modal_{_lv:.3f}"] = Section(section_frc, (("model", "modal"), ("level", _lv)),
                                                  cost=8.0, quick=False)
-#: runs after the others, in this process: its study has a process pool of its own
+#: run after the others, in this process: their studies have a process pool of their own
 CONVERGENCE = "convergence"
 CONVERGENCE_COST = 30.0
+#: The converged cross-checks (verification.crosscheck) by section name: (level, gravity,
+#: only with --full); the 0.20 g one leads the report.
+CROSSCHECKS = {"crosscheck_0.20": (0.20, True, False), "crosscheck_0.15": (0.15, True, True),
+               "crosscheck_0.25": (0.25, True, True),
+               "crosscheck_0.20_no_gravity": (0.20, False, True)}
+CROSSCHECK_COST = 300.0
+STUDY_SECTIONS = (CONVERGENCE, *CROSSCHECKS)
+
+
+def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> dict:
+    """One converged cross-check with the command's default resolutions, its points
+    cached with the report's study cache."""
+    from verification import crosscheck
+    level, gravity, _ = CROSSCHECKS[name]
+    return crosscheck.run(Case.paper(level=level, gravity=gravity), cache=cache_dir,
+                          progress=False)
 
 
 def _reason(err: Exception) -> str:
@@ -345,18 +361,25 @@ def _reason(err: Exception) -> str:
 
 
 def default_sections(settings: ReportSettings) -> tuple:
-    """Every section --quick, the default or --full settings compute, convergence last."""
+    """Every section --quick, the default or --full settings compute, the studies
+    (convergence, cross-checks; not with --quick) last."""
+    checks = () if settings.quick else tuple(
+        name for name, (*_, full_only) in CROSSCHECKS.items() if settings.full or not full_only)
     return tuple(k for k, sec in SECTIONS.items()
                  if (sec.quick or not settings.quick) and (settings.full or not sec.full_only)) \
-        + (CONVERGENCE,)
+        + (CONVERGENCE,) + checks
 
 
 def _run_section(name: str, settings: ReportSettings, cache_dir: str):
     """(name, data, wall time) of one section; a failure becomes {"unavailable": reason}."""
     start = time.perf_counter()
     try:
-        data = (section_convergence(settings, cache_dir) if name == CONVERGENCE
-                else SECTIONS[name](settings))
+        if name == CONVERGENCE:
+            data = section_convergence(settings, cache_dir)
+        elif name in CROSSCHECKS:
+            data = section_crosscheck(settings, cache_dir, name)
+        else:
+            data = SECTIONS[name](settings)
     except Exception as err:
         data = {"unavailable": _reason(err)}
     return name, data, time.perf_counter() - start
@@ -373,7 +396,9 @@ def expected_cost(store, name: str) -> float:
     saved = store.load(name)
     if saved is not None and saved.get("wall_time"):
         return float(saved["wall_time"])
-    return SECTIONS[name].cost if name in SECTIONS else CONVERGENCE_COST
+    if name in SECTIONS:
+        return SECTIONS[name].cost
+    return CROSSCHECK_COST if name in CROSSCHECKS else CONVERGENCE_COST
 
 
 def compute_all(store, settings: ReportSettings, sections=None, progress: bool = False,
@@ -397,13 +422,13 @@ def compute_all(store, settings: ReportSettings, sections=None, progress: bool =
         store.save(name, inputs[name], wall, data=data)
         bar.finished(name, wall, failed="unavailable" in data)
 
-    pooled = sorted((n for n in todo if n != CONVERGENCE), key=lambda n: -bar.expected[n])
+    pooled = sorted((n for n in todo if n not in STUDY_SECTIONS), key=lambda n: -bar.expected[n])
     try:
         with ProcessPoolExecutor(max_workers=max_workers) as pool:
             _drain(pool, pooled, max_workers, settings, cache_dir, bar, save)
         with ThreadPoolExecutor(max_workers=1) as thread:
-            _drain(thread, [n for n in todo if n == CONVERGENCE], 1, settings, cache_dir, bar,
-                   save)
+            _drain(thread, [n for n in todo if n in STUDY_SECTIONS], 1, settings, cache_dir,
+                   bar, save)
     finally:
         bar.close()
     return {n: store.load(n) for n in names}
