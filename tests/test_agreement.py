@@ -11,6 +11,7 @@ from verification.frc import frequency_response
 from verification.frc_hb import branch_problem, frequency_response_hb
 from verification.models import ModelSpec
 from verification.linear import tongue_edges
+from verification.report.build import steady_tolerance
 from verification.report.compute import FE_HB_H, MAGNUS_STEPS, refinement_row
 from verification.simulate import SimulationOptions, SweepOptions, steady_response, steady_sweep
 
@@ -96,13 +97,14 @@ def test_fe_hb_matches_fe_time_integration(fe_frc, accuracy):
 def test_fe_steady_time_integration_matches_modal(accuracy):
     """Steady response at Omega = 3.65, 0.20 g by time integration (the --quick report's
     settings: 600 periods from w_tip = 0.3, 100 steps per period) of both models: w_tip
-    and psi_tip within 5e-3."""
+    and psi_tip within the report's tolerance there, 1e-2 (the modal N = 6 reference is
+    4.9e-3 from N = 12 at this steep point; verification.report.build STEADY_TOLERANCE)."""
     sweep = SweepOptions(steps_per_period=100, first_periods=600, w_tip0=0.3)
     fe, modal = (steady_sweep(spec, CASE, (3.65,), sweep)[0] for spec in (FE, MODAL))
     assert fe["success"] and modal["success"]
     for key in ("w_tip_max", "psi_tip_max"):
         accuracy.check(f"steady {key} 0.20 g Omega=3.65, FE vs modal N=6", fe[key],
-                       modal[key], 5e-3)
+                       modal[key], steady_tolerance(3.65))
 
 
 @pytest.mark.parametrize("level", [0.15, 0.25])

@@ -169,6 +169,19 @@ def section_threshold(results, agree: Agreement):
             + table(["level [g RMS]", "PD Ω low", "PD Ω high"], edges))
 
 
+#: FE-vs-modal tolerance of the steady states by time integration: 5e-3 (the time-step
+#: error, amplified by the weak attraction), 1e-2 at Omega = 3.65, where the branch is
+#: steep next to the lower tongue edge and the modal N = 6 reference is itself off: by
+#: harmonic balance (H = 30) psi_tip there is 0.663357 at N = 6, 0.666588 at N = 12 and
+#: 0.667339 for the FE model (4 x 4), i.e. N = 6 is 4.9e-3 below N = 12 and the FE 1.1e-3
+#: above it, on the side of the N -> infinity trend.
+STEADY_TOLERANCE = {3.65: 1e-2}
+
+
+def steady_tolerance(Omega: float) -> float:
+    return STEADY_TOLERANCE.get(round(Omega, 2), 5e-3)
+
+
 def section_steady(results, agree: Agreement):
     runs, rows, histories, errors = {}, [], {}, []
     for name in ("steady_modal", "steady_fem_reissner"):
@@ -201,7 +214,7 @@ def section_steady(results, agree: Agreement):
                 if m and "w_tip_max" in r and "w_tip_max" in m:
                     for key in ("w_tip_max", "psi_tip_max"):
                         agree.add(f"steady {key} (0.20 g, Ω={Omega:.2f})", label, r[key],
-                                  "modal N=6", m[key], 5e-3)
+                                  "modal N=6", m[key], steady_tolerance(Omega))
     img = (f"<img alt='steady time histories' src='{figures.time_history_plot(histories, 'Last response period, 0.20 g, Ω = 3.65')}'>"
            if histories else "")
     return ("<h2>4. Steady parametric response by time integration (0.20 g)</h2>"
