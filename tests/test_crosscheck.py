@@ -137,7 +137,7 @@ def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
 
 def test_report_renders_a_saved_crosscheck_result():
     """The report's table reads a saved result: one row per quantity with its verdict."""
-    from verification.report.crosscheck import crosscheck_html
+    from verification.report.build import crosscheck_html
 
     side = {"value": 1.0, "error": 1e-6, "status": "extrapolated", "resolution": "r",
             "sequence": {"6": 1.1, "8": 1.05}, "limit": {"order": 3.0}}
