@@ -67,7 +67,8 @@ def main(argv=None) -> None:
     for H in (int(h) for h in args.harmonics.split(",")):
         row = branch_row(spec, case, H)
         fold = row.get("fold", {})
-        print(f"{spec.label():>24} {args.form:>12} H={H:3d} closed={row['closed']!s:5} "
+        form = args.form if args.model == "fem" else "-"
+        print(f"{spec.label():>24} {form:>12} H={H:3d} closed={row['closed']!s:5} "
               f"folds={row.get('n_folds', 0):2d} " + " ".join(
                   f"{fold.get(k, math.nan):.7f}" for k in
                   ("Omega", "w_tip_max", "psi_tip_max", "u_tip_max"))

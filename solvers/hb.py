@@ -609,7 +609,7 @@ class HarmonicBalanceProblem:
         key = ("condensed", name, subspace)
         if key not in entry:
             y = subspace + "_y"
-            S = 1.0 / self._y_diagonal(entry, y)
+            S = 1.0 / self._y_diagonal(y)
             J_qy = self._block(entry, q, y, "J0", w)
             J_yq = self._block(entry, y, q, name, w)
             if sp.issparse(J):
@@ -618,12 +618,11 @@ class HarmonicBalanceProblem:
                 entry[key] = J - (J_qy * S) @ J_yq
         return entry[key]
 
-    def _y_diagonal(self, entry: dict, y: str) -> np.ndarray:
-        """Diagonal of the J0 block of the algebraic DOFs of ``y`` (-residual_scale
-        dof_scale for rows g - y); the block is diagonal by the contract of Eq. (HB6),
-        and holds no rate or mass term, so it does not depend on w."""
-        J = self._block(entry, y, y, "J0", 0.0)
-        return np.asarray(J.diagonal() if sp.issparse(J) else np.diag(J)).ravel()
+    def _y_diagonal(self, y: str) -> np.ndarray:
+        """The J0 block of the algebraic DOFs of ``y``, diagonal by the contract of
+        Eq. (HB6): rows g - y give -residual_scale dof_scale of each coefficient's DOF."""
+        dof = np.flatnonzero(self._masks[y]) // self.basis.m
+        return -(self.residual_scale * self.dof_scale)[dof]
 
     def _block(self, entry: dict, rows: str, cols: str, name: str, w: float):
         """Hill's matrix ``name`` (J0, J1, J2: sum of factor G[X] D^order, Eqs. HB3, H1)

@@ -216,19 +216,10 @@ def modal_side(rows, modal_N, harmonics: int, harmonics_check: int | None) -> di
         entry = _side(seq, "N", None, f"modal N={max(seq) if seq else '-'}")
         if name in BRANCH_NAMES and harmonics_check and seq:
             check = _values(rows, quantity, "N", key, model="modal", harmonics=harmonics_check)
-            common = sorted(set(check) & set(seq))
-            if common:
-                n = common[-1]
-                h_error = abs(check[n] - seq[n])
-                entry["H_error"] = h_error
-                if entry["error"] is not None:
-                    entry["error"] += h_error
-                entry["resolution"] += f", HB H={harmonics} (H-error {h_error:.2g} from H=" \
-                                       f"{harmonics_check} at N={n})"
-            else:
+            entry["resolution"] += f", HB H={harmonics}"
+            if not _add_h_error(entry, seq, check, harmonics_check, "N"):
                 entry.update(H_error=None, error=None, status="unresolved")
-                entry["resolution"] += f", HB H={harmonics} (the H={harmonics_check} check " \
-                                       f"failed: H-error unknown)"
+                entry["resolution"] += f" (the H={harmonics_check} check failed: H-error unknown)"
         elif name in BRANCH_NAMES:
             entry["resolution"] += f", HB H={harmonics} (H-error not measured)"
         out[name] = entry
@@ -263,16 +254,24 @@ def _add_fem_h_error(entry: dict, rows, name: str, seq: dict, harmonics: int,
     the check the row is unresolved (its error unknown)."""
     check = _values([r for r in rows if r.get("fem_harmonics") == harmonics_check],
                     f"fem_{name}", "elements", None, model="fem") if harmonics_check else {}
-    common = sorted(set(check) & set(seq))
-    if not common:
+    if not _add_h_error(entry, seq, check, harmonics_check, "elements"):
         entry.update(H_error=None, error=None, status="unresolved")
         entry["resolution"] += " (H-error not estimated: --fem-harmonics-check)"
-        return
-    h_error = abs(check[common[-1]] - seq[common[-1]])
+
+
+def _add_h_error(entry: dict, seq: dict, check: dict, harmonics_check, axis: str) -> bool:
+    """Add |f(H_check) - f(H)| at the finest resolution both sequences hold to the
+    entry's error bar (and say so in its resolution); False when there is none."""
+    common = sorted(set(check) & set(seq))
+    if not common:
+        return False
+    n = common[-1]
+    h_error = abs(check[n] - seq[n])
     entry["H_error"] = h_error
     if entry["error"] is not None:
         entry["error"] += h_error
-    entry["resolution"] += f" (H-error {h_error:.2g} from H={harmonics_check})"
+    entry["resolution"] += f" (H-error {h_error:.2g} from H={harmonics_check} at {axis}={n})"
+    return True
 
 
 def _side(seq: dict, axis: str, formal_order, label: str) -> dict:

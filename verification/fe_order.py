@@ -26,10 +26,9 @@ from fem import FEBeam, natural_frequencies
 from fem.statics import critical_gravity, end_moment, tip_force
 from physics.case import Case
 from verification.elastica import end_loaded_cantilever
-from verification.exact import heavy_column_frequencies
+from verification.exact import greenhill_gamma, heavy_column_frequencies
 
 NO_GRAVITY = Case.paper(gravity=False, gamma=0.0)
-GREENHILL = 7.837347  # (9/4) j^2, j the first zero of J_{-1/3}
 BENCHMARKS = ("elastica", "semicircle", "greenhill", "omega1", "omega2", "omega3")
 REFERENCE_ORDER = 10
 H_ORDERS = (1, 2, 4, 6)
@@ -68,7 +67,7 @@ def inextensible_limit(benchmark: str) -> np.ndarray:
     if benchmark == "semicircle":
         return np.array([1.0, 2.0 / math.pi, math.pi])
     if benchmark == "greenhill":
-        return np.array([GREENHILL])
+        return np.array([greenhill_gamma(0.0)])     # 7.837347, (9/4) j^2
     case = Case.paper()
     return np.array([heavy_column_frequencies(case.Gamma, case.gamma, 3)[int(benchmark[-1]) - 1]])
 
