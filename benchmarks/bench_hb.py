@@ -7,12 +7,14 @@ Run from the project root:
     .venv/bin/python benchmarks/bench_hb.py --branch        # + the 0.20 g branch (minutes)
 
 Prints wall-clock times only (no assertions). The breakdown is measured at a
-large-amplitude lateral state (tip rotation ~1 rad) of FEBeam at 0.20 g, in the
-half-period symmetric subspace (solvers.hb Eq. HB5, what frc uses) and once in the full
-basis for comparison: residual (AFT: irfft, batched residual, rfft), Jacobian assembly
-(batched tangents, DFT tables, the Galerkin entries the matrix holds, CSR), sparse LU
-factorisation (solvers.linalg, banded order) and solve; Hill's stability (sparse shift-invert eigenvalues, one block
-per subspace) on the trivial orbit inside the tongue (Omega = 3.645).
+large-amplitude lateral state (tip rotation ~1 rad) of the mixed FEBeam at 0.20 g, in the
+half-period symmetric subspace (solvers.hb Eq. HB5) with the harmonics per DOF of
+``HarmonicBalanceProblem.of`` (H of the rotations; what frc uses): residual (AFT: irfft,
+batched residual, rfft), Jacobian assembly (batched tangents, DFT tables, the Galerkin
+entries the matrix holds, CSR), factorisation (solvers.linalg: the resultants condensed
+out, dense or banded sparse LU of the rest) and solve; Hill's stability (shift-invert
+eigenvalues, one block per subspace) on the trivial orbit inside the tongue
+(Omega = 3.645).
 """
 from __future__ import annotations
 
@@ -52,18 +54,15 @@ def lateral_state(problem, beam, amplitude=0.8):
     return problem.unknowns(X)
 
 
-def breakdown(n_el: int, H: int, element: str, symmetric: bool = True, order: int = 1,
-              mixed: bool = True) -> dict:
+def breakdown(n_el: int, H: int, element: str, order: int = 1, mixed: bool = True) -> dict:
     beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element, order=order,
                   mixed=mixed)
-    problem = HarmonicBalanceProblem(beam, n_harmonics=H, p=2,
-                                     odd_dofs=beam.lateral_dofs if symmetric else None)
+    problem = HarmonicBalanceProblem.of(beam, H, p=2, odd_dofs=beam.lateral_dofs)
     x, Omega = lateral_state(problem, beam), 3.7
     problem.residual(x, Omega)                 # compile / warm up
     problem.jacobian(x, Omega)
     out = {"n_el": n_el, "p": order, "form": "mixed" if mixed else "displ.", "H": H,
-           "n": problem.n_unknowns, "N": problem.basis.N,
-           "basis": "symmetric" if symmetric else "full"}
+           "n": problem.n_unknowns, "N": problem.basis.N, "basis": "symmetric"}
     out["residual"], _ = best_of(lambda: problem.residual(x, Omega))
 
     def fresh_jacobian():
@@ -72,7 +71,7 @@ def breakdown(n_el: int, H: int, element: str, symmetric: bool = True, order: in
 
     out["jacobian"], J = best_of(fresh_jacobian)
     out["nnz"] = J.nnz
-    out["lu"], solve = best_of(lambda: factorize(J))
+    out["lu"], solve = best_of(lambda: factorize(J, problem.eliminable))
     out["solve"], _ = best_of(lambda: solve(np.ones(J.shape[0])))
     X0 = np.zeros((problem.basis.m, beam.n_dof))
     X0[0] = static_equilibrium(beam)
@@ -97,14 +96,16 @@ def print_table(rows) -> None:
               f"{r['solve']*1e3:6.2f}ms {r['hill']*1e3:6.0f}ms")
 
 
-def branch(n_el: int, H: int, element: str) -> None:
+def branch(n_el: int, H: int, element: str, order: int) -> None:
     from verification.frc_hb import frequency_response_hb
 
-    beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element)
+    beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element, order=order,
+                  mixed=True)
     t = time.perf_counter()
     frc = frequency_response_hb(beam, n_harmonics=H)
     total = time.perf_counter() - t
-    print(f"\nFE branch, 0.20 g, {n_el} {element} elements, H = {H}: {total:.1f} s")
+    print(f"\nFE branch, 0.20 g, {n_el} {element} elements of order {order}, H = {H}: "
+          f"{total:.1f} s")
     print(f"  {frc.message}")
     for name, b in (("trivial scan", frc.trivial), ("edge (full H)", frc.edge),
                     ("lateral", frc.branch)):
@@ -124,17 +125,17 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--element", default="reissner")
     parser.add_argument("--branch", action="store_true", help="also time the full branch")
-    parser.add_argument("--elements", type=int, default=16)
+    parser.add_argument("--elements", type=int, default=4)
+    parser.add_argument("--order", type=int, default=4)
     parser.add_argument("--harmonics", type=int, default=30)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
-    rows = [breakdown(16, 30, args.element, symmetric=False)]
-    rows += [breakdown(n_el, H, args.element)
-             for n_el, H in ((16, 10), (16, 20), (16, 30), (32, 20), (32, 30))]
+    rows = [breakdown(n_el, H, args.element, order=p)
+            for n_el, p, H in ((16, 1, 20), (16, 1, 30), (2, 4, 30), (4, 4, 20), (4, 4, 30))]
     print(f"Harmonic balance of FEBeam ({args.element}), per evaluation (best of 3):")
     print_table(rows)
     if args.branch:
-        branch(args.elements, args.harmonics, args.element)
+        branch(args.elements, args.harmonics, args.element, args.order)
 
 
 if __name__ == "__main__":

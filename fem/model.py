@@ -12,6 +12,7 @@ one sparsity pattern (that of the element couplings), assembled in numba kernels
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +25,11 @@ from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
 from fem.section import Section
 from physics.case import Case
 
+#: Harmonics of the centreline and the resultants over those of the rotation in harmonic
+#: balance (``harmonics_per_dof``). At 0.20 g (4 elements of order 4, rotation H = 20)
+#: 1.5 leaves the fold's psi_tip 2.2e-4 below its H = 40 value, the modal model's own
+#: H-error there; 1 (one H for all DOFs) leaves 1.8e-3 and 1.25 leaves 2.8e-4 (README).
+CENTRELINE_HARMONICS = 1.5
 
 
 @dataclass(frozen=True)
@@ -207,6 +213,21 @@ class FEBeam:
         """(n_dof,) booleans: the DOFs that change sign under the mirror w -> -w (w and
         theta; u does not), the symmetry used by solvers.hb (``odd_dofs``)."""
         return np.concatenate([np.arange(self.n_q) % 3 != U, self._sigma_shear()])
+
+    def harmonics_per_dof(self, n_harmonics: int,
+                          centreline: float | None = None) -> np.ndarray:
+        """(n_dof,) harmonics of each DOF for harmonic balance (solvers.hb
+        ``dof_harmonics``): the rotations theta carry n_harmonics, the centreline u, w and
+        the resultants ceil(centreline n_harmonics). Those are nonlinear functions of the
+        rotation (u' = (1 + eps) cos theta - 1, w' = (1 + eps) sin theta, the strains of
+        Eq. 10), whose spectra reach further than theta's; the modal model integrates them
+        exactly from psi, so this layout gives both models the same truncation in the
+        rotation. ``centreline`` defaults to CENTRELINE_HARMONICS."""
+        factor = CENTRELINE_HARMONICS if centreline is None else centreline
+        wide = math.ceil(factor * n_harmonics)
+        rotation = np.concatenate([np.arange(self.n_q) % 3 == THETA,
+                                   np.zeros(self.n_sigma, dtype=bool)])
+        return np.where(rotation, n_harmonics, wide)
 
     @property
     def algebraic_dofs(self) -> np.ndarray:

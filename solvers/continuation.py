@@ -50,7 +50,7 @@ import scipy.optimize
 import scipy.sparse as sp
 
 from solvers.floquet import neimark_sacker_test, period_doubling_test, torus_pair
-from solvers.linalg import linear_solve, solve_and_slogdet, to_dense
+from solvers.linalg import factorization, to_dense
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint, SpecialPoint
 
@@ -209,6 +209,10 @@ class _Engine:
         self.scale = np.append(np.broadcast_to(x_scale, (n,)), options.lam_scale)
         self.n = n
         self.branch = Branch(problem.parameter)
+        # unknowns the problem's Jacobian holds in a diagonal block (the resultants of the
+        # mixed FE form): condensed out of every bordered solve (solvers.linalg)
+        self.eliminate = getattr(problem, "eliminable", None)
+        self._last_factorization = None
 
     # --- scaled unknowns ------------------------------------------------------------
     def to_z(self, x, lam) -> np.ndarray:
@@ -236,7 +240,9 @@ class _Engine:
     # --- corrector and tangent --------------------------------------------------------
     def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False):
         """Newton on R = 0, t . (z - z_guess) = 0; returns (z, Jx, Jl, iterations) with
-        the Jacobian evaluated at the accepted z, or raises _CorrectorFailure.
+        the Jacobian evaluated at the accepted z, or raises _CorrectorFailure. The
+        factorisation of the last bordered matrix, [J(z); t^T], is kept for
+        :meth:`tangent`.
 
         ``near_singular`` (used when locating branch points, where the bordered matrix
         is singular and Newton updates along its null vector are round-off amplified)
@@ -250,8 +256,8 @@ class _Engine:
                 R = np.asarray(self.problem.residual(x, lam), dtype=float)
                 self.branch.n_residual += 1
                 Jx, Jl = self.scaled_jacobian(z)
-                dz = -np.asarray(linear_solve(self.bordered(Jx, Jl, t),
-                                              np.append(R, t @ (z - z_guess))))
+                lu = factorization(self.bordered(Jx, Jl, t), self.eliminate)
+                dz = -np.asarray(lu.solve(np.append(R, t @ (z - z_guess))))
             except _EVALUATION_ERRORS as err:
                 raise _CorrectorFailure(f"evaluation failed at {self.problem.parameter}="
                                         f"{lam:.10g}: {err}") from err
@@ -261,6 +267,7 @@ class _Engine:
             r_norm, step = float(np.max(np.abs(R))), float(np.max(np.abs(dz)))
             if r_norm <= self.opt.residual_tol and step <= tol * (1.0 + np.max(np.abs(z))):
                 self.branch.n_newton += it
+                self._last_factorization = (Jx, t, lu)
                 return z, Jx, Jl, it
             if step > max_update:
                 raise _CorrectorFailure(f"Newton update {step:.3g} exceeds {max_update:.3g} "
@@ -273,11 +280,18 @@ class _Engine:
 
     def tangent(self, Jx, Jl, t_ref):
         """Unit tangent t (t . t_ref > 0) and the branch-point test (sign, log|det|) of
-        [J; t^T], both from one factorisation of B = [J; t_ref^T]: B y = e_{n+1} gives
-        t = y / |y|, and det [J; t^T] = det B / (t_ref . t) = det B |y|."""
+        [J; t^T], both from one factorisation of B = [J; t_ref^T]
+        (the corrector's last one when it was of this B): B y = e_{n+1} gives t = y / |y|,
+        and det [J; t^T] = det B / (t_ref . t) = det B |y|."""
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
-        y, (sign, logdet) = solve_and_slogdet(self.bordered(Jx, Jl, t_ref), rhs)
+        last = self._last_factorization
+        if last is not None and last[0] is Jx and np.array_equal(last[1], t_ref):
+            lu = last[2]
+        else:
+            lu = factorization(self.bordered(Jx, Jl, t_ref), self.eliminate)
+        y = lu.solve(rhs)
+        sign, logdet = lu.slogdet()
         norm = float(np.linalg.norm(y))
         return y / norm, (sign, logdet + math.log(norm))
 

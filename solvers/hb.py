@@ -66,6 +66,15 @@ branch point at Omega = 3.7435 whose null vector lies entirely (1 - 1.6e-8) in t
 complementary subspace, on harmonics 6-12. Hill's stability is still computed in the full
 basis, so a perturbation that breaks the symmetry is seen as an instability.
 
+Harmonics per DOF (``dof_harmonics``). A DOF i may carry only its first H_i <= H
+harmonics: its higher coefficients are no unknowns and its residual is projected on the
+same H_i harmonics (Galerkin), so the system stays square; the samples follow the largest
+H. The finite-element beam needs it: its centreline u, w (u' = (1 + eps) cos theta - 1,
+w' = (1 + eps) sin theta) and its resultants are nonlinear functions of the rotation,
+with wider spectra, whereas the modal model carries the rotation alone and integrates
+the centreline exactly. Truncating u, w at the rotation's H is what made the FE branch
+converge more slowly in H than the modal one (README).
+
 Algebraic DOFs (``system.algebraic_dofs``, optional). A system may declare DOFs y whose
 residual rows read r_y = g(q, v) - y, with y absent from g and from every mass and rate
 term: the resultants of the mixed finite-element form (fem.model, ``mixed``). Their
@@ -98,9 +107,10 @@ import scipy.interpolate
 import scipy.optimize
 import scipy.sparse as sp
 
+from solvers._hb_kernels import accumulate_galerkin
 from solvers.floquet import classify
 from solvers.hill import HillOptions, HillResult, hill_floquet
-from solvers.linalg import linear_solve
+from solvers.linalg import linear_solve, schur_complement
 
 log = logging.getLogger(__name__)
 
@@ -210,12 +220,18 @@ class FourierBasis:
         c, s = C.real, -C.imag
         return np.concatenate([c[:, :0:-1], c, -s[:, :0:-1], s], axis=1)
 
-    def galerkin_entries(self, table: np.ndarray, p: np.ndarray, kl: np.ndarray) -> np.ndarray:
+    def galerkin_entries(self, table: np.ndarray, p: np.ndarray, kl: np.ndarray,
+                         out: np.ndarray | None = None, slot_factor: np.ndarray | None = None,
+                         slot: np.ndarray | None = None, factor: float = 1.0) -> np.ndarray:
         """Entries (p, kl) of the Galerkin blocks of the functions of ``table``
-        (:meth:`spectrum_table`): block p, flat entry kl = k m + l."""
-        flat = table.ravel()
-        row = p * table.shape[1]
-        return flat[row + self._i1[kl]] * self._w1[kl] + flat[row + self._i2[kl]] * self._w2[kl]
+        (:meth:`spectrum_table`): block p, flat entry kl = k m + l; with ``out``, added
+        to it times factor slot_factor[slot] (the column factors of G D and G D^2)."""
+        out = np.zeros(np.size(p)) if out is None else out
+        slot_factor = np.ones(1) if slot_factor is None else slot_factor
+        slot = np.zeros(np.size(p), dtype=np.int64) if slot is None else slot
+        accumulate_galerkin(out, table, p, kl, self._i1, self._w1, self._i2, self._w2,
+                            slot_factor, slot, float(factor))
+        return out
 
     def galerkin(self, F: np.ndarray) -> np.ndarray:
         """Galerkin matrices of sampled scalar functions, F (P, N) -> (P, m, m), exact for
@@ -329,6 +345,8 @@ class HarmonicBalanceProblem:
         sign under the system's mirror symmetry (``lateral_dofs`` of the beam models):
         the unknowns are then restricted to the half-period symmetric subspace (HB5);
         needs p = 2.
+    dof_harmonics : None (every DOF carries all H harmonics), or (n_dof,) integers in
+        [1, H]: the harmonics of each DOF (see "Harmonics per DOF" above).
 
     A system with ``algebraic_dofs`` has those DOFs eliminated from Hill's problem
     (Eq. HB6). ``stability`` (attribute, True by default): whether :meth:`record` runs
@@ -338,7 +356,7 @@ class HarmonicBalanceProblem:
     def __init__(self, system, n_harmonics: int = 10, p: int = 2, parameter: str = "Omega",
                  n_samples: int | None = None, dof_scale=None, residual_scale=None,
                  hill: HillOptions | None = None, n_fine: int | None = None,
-                 odd_dofs=None):
+                 odd_dofs=None, dof_harmonics=None):
         _check_int("n_harmonics", n_harmonics, 1, 200)
         _check_int("p", p, 1, 64)
         fields = {f.name for f in dataclasses.fields(system.params)}
@@ -357,9 +375,12 @@ class HarmonicBalanceProblem:
         self.n_full = self.n_dof * self.basis.m
         self.odd_dofs = None if odd_dofs is None else _odd_dof_mask(odd_dofs, self.n_dof,
                                                                     self.p)
-        self._kept = _symmetric_subspace(self.odd_dofs, self.basis, self.n_dof)
+        self.dof_harmonics = _dof_harmonics(dof_harmonics, self.n_dof, H)
+        truncated = _truncation(self.dof_harmonics, self.basis)
+        symmetric = _symmetric_subspace(self.odd_dofs, self.basis, self.n_dof)
+        self._kept = symmetric & truncated
         algebraic = np.repeat(_algebraic_mask(system, self.n_dof), self.basis.m)
-        self._masks = {"kept": self._kept, "dropped": ~self._kept}
+        self._masks = {"kept": self._kept, "dropped": ~symmetric & truncated}
         for name in ("kept", "dropped"):             # Hill's blocks (Eq. HB6)
             self._masks[name + "_q"] = self._masks[name] & ~algebraic
             self._masks[name + "_y"] = self._masks[name] & algebraic
@@ -377,6 +398,18 @@ class HarmonicBalanceProblem:
         self._pattern = None
         self._linearisation_key = None
         self._linearisation_cache = None
+
+    @classmethod
+    def of(cls, system, n_harmonics: int, **options) -> "HarmonicBalanceProblem":
+        """The problem with the system's own harmonics per DOF when it has
+        ``harmonics_per_dof(H)`` (the FE beam: its rotations carry n_harmonics, its
+        centreline more), else n_harmonics for every DOF; the basis is the largest.
+        ``options``: the other arguments of the constructor."""
+        if not hasattr(system, "harmonics_per_dof"):
+            return cls(system, n_harmonics, **options)
+        _check_int("n_harmonics", n_harmonics, 1, 200)
+        counts = np.asarray(system.harmonics_per_dof(n_harmonics))
+        return cls(system, int(counts.max()), dof_harmonics=counts, **options)
 
     # --- coordinates ---------------------------------------------------------------
     @property
@@ -419,6 +452,15 @@ class HarmonicBalanceProblem:
     def has_algebraic(self) -> bool:
         """True when the system declares algebraic DOFs (Eq. HB6)."""
         return bool(self._algebraic.any())
+
+    @property
+    def eliminable(self) -> np.ndarray | None:
+        """Indices of the unknowns that are harmonics of algebraic DOFs: their block of
+        the Jacobian is diagonal (-residual_scale dof_scale, Eq. HB6), so every linear
+        solve condenses them out first (solvers.linalg); None without algebraic DOFs."""
+        if not self.has_algebraic:
+            return None
+        return np.flatnonzero(self._algebraic[self._kept])
 
     def states(self, x: np.ndarray, lam: float, n_samples: int | None = None):
         """(tau, q, v, a) at n_samples (default N) phases of one response period."""
@@ -561,7 +603,7 @@ class HarmonicBalanceProblem:
                 return self._failed(x, lam, it, np.inf, step, "non-finite residual")
             J, _ = self.jacobian(x, lam)
             try:
-                dx = linear_solve(J, -R)
+                dx = linear_solve(J, -R, self.eliminable)
             except (np.linalg.LinAlgError, RuntimeError) as err:
                 return self._failed(x, lam, it, np.linalg.norm(R), step,
                                     f"singular Jacobian ({err})")
@@ -609,13 +651,13 @@ class HarmonicBalanceProblem:
         key = ("condensed", name, subspace)
         if key not in entry:
             y = subspace + "_y"
-            S = 1.0 / self._y_diagonal(y)
+            d = self._y_diagonal(y)
             J_qy = self._block(entry, q, y, "J0", w)
             J_yq = self._block(entry, y, q, name, w)
             if sp.issparse(J):
-                entry[key] = (J - J_qy @ sp.diags(S) @ J_yq).tocsr()
+                entry[key] = schur_complement(J, J_qy, d, J_yq)
             else:
-                entry[key] = J - (J_qy * S) @ J_yq
+                entry[key] = J - (J_qy / d) @ J_yq
         return entry[key]
 
     def _y_diagonal(self, y: str) -> np.ndarray:
@@ -636,15 +678,10 @@ class HarmonicBalanceProblem:
         b = self.basis
         data = np.zeros(pat["p"].size)
         for tangent, order, factor in _HILL_TERMS[name]:
-            table = entry["tables"][tangent]
-            if order == 0:
-                data += factor * b.galerkin_entries(table, pat["p"], pat["kl"])
-            elif order == 1:
-                data += (factor * w) * b.d1[pat["l"]] * b.galerkin_entries(
-                    table, pat["p"], pat["kl_partner"])
-            else:
-                data += (factor * w * w) * b.d2[pat["l"]] * b.galerkin_entries(
-                    table, pat["p"], pat["kl"])
+            slot_factor, kl = ((np.ones(b.m), pat["kl"]), (w * b.d1, pat["kl_partner"]),
+                               (w * w * b.d2, pat["kl"]))[order]
+            b.galerkin_entries(entry["tables"][tangent], pat["p"], kl, data, slot_factor,
+                               pat["l"], factor)
         J = sp.csr_matrix((data * pat["scale"], pat["indices"], pat["indptr"]),
                           shape=pat["shape"])
         entry[(name, rows, cols)] = J if entry["tan"].sparse else J.toarray()
@@ -765,6 +802,24 @@ def _symmetric_subspace(odd_dofs, basis: FourierBasis, n_dof: int) -> np.ndarray
         return np.ones(n_dof * basis.m, dtype=bool)
     odd_harmonic = np.concatenate([[0], np.repeat(basis.k, 2)]) % 2 == 1
     return (odd_dofs[:, None] == odd_harmonic[None, :]).ravel()
+
+
+def _dof_harmonics(dof_harmonics, n_dof: int, H: int) -> np.ndarray:
+    """(n_dof,) harmonics of each DOF: all H by default, else each in [1, H]."""
+    if dof_harmonics is None:
+        return np.full(n_dof, H)
+    counts = np.asarray(dof_harmonics)
+    if counts.shape != (n_dof,) or not np.issubdtype(counts.dtype, np.integer) \
+            or counts.min() < 1 or counts.max() > H:
+        raise ValueError(f"dof_harmonics must be None or {n_dof} integers in [1, {H}] "
+                         f"(n_harmonics), got {dof_harmonics!r}")
+    return counts.astype(int)
+
+
+def _truncation(dof_harmonics: np.ndarray, basis: FourierBasis) -> np.ndarray:
+    """(n_dof m,) booleans of the DOF-major coefficients within each DOF's harmonics."""
+    harmonic = np.concatenate([[0], np.repeat(basis.k, 2)])
+    return (harmonic[None, :] <= dof_harmonics[:, None]).ravel()
 
 
 def _check_int(name: str, value, low: int, high: int) -> None:

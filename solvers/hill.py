@@ -273,6 +273,8 @@ def _shifted_operator(J0, J1, J2, sigma: float):
     (A - sigma B)^{-1} B:  z1 = -Q^{-1} ((J1 + sigma J2) y1 + J2 y2), z2 = y1 + sigma z1
     (Eq. H2). Sparse LU with the minimum-degree ordering of A^T + A, which suits the
     block-banded harmonic-balance matrices (half the time of COLAMD at 16 elements)."""
+    if not sp.issparse(J0):              # a dense condensed block (solvers.linalg)
+        J1, J2 = _dense(J1), _dense(J2)
     Q = J0 if sigma == 0 else J0 + sigma * J1 + sigma**2 * J2
     L1 = J1 if sigma == 0 else J1 + sigma * J2
     if sp.issparse(Q):
@@ -303,9 +305,10 @@ def _dense_spectrum(J0, J1, J2, sigma):
 
 
 def _sparse_spectrum(J0, J1, J2, sigma, k):
-    J0, J1, J2 = (sp.csr_matrix(J) for J in (J0, J1, J2))
-    J2 = J2.copy()
-    J2.eliminate_zeros()              # a constant mass gives a block-diagonal G[M]
+    J0, J1, J2 = (J if isinstance(J, np.ndarray) else sp.csr_matrix(J) for J in (J0, J1, J2))
+    if sp.issparse(J2):
+        J2 = J2.copy()
+        J2.eliminate_zeros()          # a constant mass gives a block-diagonal G[M]
     n = J0.shape[0]
     solve, L1 = _shifted_operator(J0, J1, J2, sigma)
 

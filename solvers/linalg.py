@@ -73,38 +73,137 @@ class _BandLU:
         return float(sign), float(np.sum(np.log(np.abs(diag))))
 
 
-def linear_solve(A, b: np.ndarray) -> np.ndarray:
-    """Solve ``A x = b`` for a dense ndarray or a scipy.sparse matrix ``A``."""
-    if sp.issparse(A):
-        if A.shape[0] <= DENSE_SOLVE_MAX:
-            # LU without the rcond check: the FE tangents are ill-conditioned by nature
-            # (EA ~ 1e7 beside rotary inertia ~ 1e-12); Newton recomputes the residual, so
-            # the warning scipy.linalg.solve would print at every step says nothing useful.
-            return scipy.linalg.lu_solve(scipy.linalg.lu_factor(A.toarray(), check_finite=False),
-                                         b, check_finite=False)
-        return _BandLU(A).solve(b)
-    return scipy.linalg.solve(A, b, check_finite=False)
+class _DenseLU:
+    """LAPACK LU without the rcond check: the FE tangents are ill-conditioned by nature
+    (EA ~ 1e7 beside rotary inertia ~ 1e-12); Newton recomputes the residual, so the
+    warning scipy.linalg.solve would print at every step says nothing useful."""
+
+    def __init__(self, A):
+        self.lu, self.piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return scipy.linalg.lu_solve((self.lu, self.piv), b, check_finite=False)
+
+    def slogdet(self):
+        diag = np.diag(self.lu)
+        swaps = np.count_nonzero(self.piv != np.arange(self.piv.size))
+        sign = np.prod(np.sign(diag)) * (-1.0) ** swaps
+        return float(sign), float(np.sum(np.log(np.abs(diag))))
 
 
-def factorize(A):
+#: Schur complements of at most this many unknowns are formed densely, one group of
+#: eliminated unknowns at a time (a 2000 x 2000 array is 32 MB) ...
+DENSE_SCHUR_MAX = 4000
+#: ... and kept dense when at least this share of their entries is nonzero: the
+#: 4-element, order-4 FE beam (H = 30) fills 45 % and its dense LU takes 36 ms against
+#: 115 ms for the banded sparse LU of the uncondensed matrix; 16 linear elements fill 12 %.
+DENSE_FILL = 0.2
+
+
+def schur_complement(A_rr, A_ry, d: np.ndarray, A_yr):
+    """A_rr - A_ry diag(d)^-1 A_yr: the matrix left after eliminating unknowns y whose
+    own block is the diagonal diag(d); sparse in, a dense ndarray or CSR out (DENSE_FILL).
+
+    Up to DENSE_SCHUR_MAX unknowns the product is summed group by group: the eliminated
+    unknowns whose rows of A_yr share one pattern (the resultants of one finite element)
+    couple the same unknowns, so each group adds one dense block product (BLAS), about
+    ten times faster than the sparse product of the whole."""
+    if A_rr.shape[0] > DENSE_SCHUR_MAX:
+        return (A_rr - A_ry @ sp.diags(1.0 / d) @ A_yr).tocsr()
+    A_ry, A_yr = sp.csc_matrix(A_ry), sp.csr_matrix(A_yr)
+    S, dense_ry, dense_yr = A_rr.toarray(), A_ry.toarray(), A_yr.toarray() / d[:, None]
+    for ys in _pattern_groups(A_yr):
+        cols = A_yr.indices[A_yr.indptr[ys[0]]:A_yr.indptr[ys[0] + 1]]
+        rows = np.unique(np.concatenate([A_ry.indices[A_ry.indptr[j]:A_ry.indptr[j + 1]]
+                                         for j in ys]))
+        S[np.ix_(rows, cols)] -= dense_ry[np.ix_(rows, ys)] @ dense_yr[np.ix_(ys, cols)]
+    return S if np.count_nonzero(S) >= DENSE_FILL * S.size else sp.csr_matrix(S)
+
+
+def _pattern_groups(A) -> list:
+    """Row indices of a CSR matrix grouped by identical column patterns."""
+    groups: dict = {}
+    for i in range(A.shape[0]):
+        key = A.indices[A.indptr[i]:A.indptr[i + 1]].tobytes()
+        groups.setdefault(key, []).append(i)
+    return [np.array(g) for g in groups.values()]
+
+
+class _CondensedLU:
+    """Solve A x = b by eliminating the unknowns y whose block A_yy is diagonal
+    (static condensation: the resultants of the mixed finite-element form). With
+    D = A_yy and r the other unknowns,
+
+        S x_r = b_r - A_ry D^-1 b_y,   x_y = D^-1 (b_y - A_yr x_r),   det A = det D det S,
+
+    exact, and S has the pattern of A_rr when every y couples only to unknowns that
+    already couple with each other (the DOFs of one element): 40 % fewer unknowns for the
+    mixed FE harmonic balance. S hides the stiff axial and shear terms (EA / Le ~ 1e10
+    against bending ~ 1) that the saddle-point form keeps apart, which costs digits; one
+    step of iterative refinement with A restores them (the Newton iteration counts of
+    the uncondensed solve, 167 against 164 on the 16-element branch, where unrefined
+    solves took 221)."""
+
+    def __init__(self, A, eliminate):
+        A = self.A = sp.csr_matrix(A)
+        y = np.asarray(eliminate, dtype=np.int64)
+        keep = np.ones(A.shape[0], dtype=bool)
+        keep[y] = False
+        self.r, self.y = np.flatnonzero(keep), y
+        rows_y, rows_r = A[y], A[self.r]
+        A_yy = rows_y[:, y]
+        self.d = A_yy.diagonal()
+        if np.any(self.d == 0.0) or abs(A_yy - sp.diags(self.d)).max() != 0.0:
+            raise ValueError("eliminate must index unknowns whose block of A is diagonal "
+                             "with a nonzero diagonal")
+        self.A_ry, self.A_yr = rows_r[:, y], rows_y[:, self.r]
+        self.inner = factorization(schur_complement(rows_r[:, self.r], self.A_ry, self.d,
+                                              self.A_yr))
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        b = np.asarray(b, dtype=float)
+        x = self._solve(b)
+        return x + self._solve(b - self.A @ x)
+
+    def _solve(self, b: np.ndarray) -> np.ndarray:
+        b_y = b[self.y] / self.d
+        x = np.empty_like(b)
+        x[self.r] = self.inner.solve(b[self.r] - self.A_ry @ b_y)
+        x[self.y] = b_y - (self.A_yr @ x[self.r]) / self.d
+        return x
+
+    def slogdet(self):
+        sign, logdet = self.inner.slogdet()
+        return (sign * float(np.prod(np.sign(self.d))),
+                logdet + float(np.sum(np.log(np.abs(self.d)))))
+
+
+def factorization(A, eliminate=None):
+    """The factorisation of A that suits it (an object with ``solve(b)`` and
+    ``slogdet()``): condensed when ``eliminate`` names unknowns
+    with a diagonal block, banded sparse LU above DENSE_SOLVE_MAX, else dense LU."""
+    if eliminate is not None and len(eliminate) and sp.issparse(A):
+        return _CondensedLU(A, eliminate)
+    if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
+        return _BandLU(A)
+    return _DenseLU(A)
+
+
+def linear_solve(A, b: np.ndarray, eliminate=None) -> np.ndarray:
+    """Solve ``A x = b`` for a dense ndarray or a scipy.sparse matrix ``A``; ``eliminate``
+    (optional indices of unknowns whose block of A is diagonal) is condensed first."""
+    return factorization(A, eliminate).solve(b)
+
+
+def factorize(A, eliminate=None):
     """Return a callable ``solve(b)`` for repeated solves with the same matrix."""
-    if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
-        return _BandLU(A).solve
-    lu_piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
-    return lambda b: scipy.linalg.lu_solve(lu_piv, b, check_finite=False)
+    return factorization(A, eliminate).solve
 
 
-def solve_and_slogdet(A, b: np.ndarray):
-    """(x, (sign, log|det A|)) of A x = b from a single LU factorisation, dense or sparse."""
-    if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
-        lu = _BandLU(A)
-        return lu.solve(b), lu.slogdet()
-    lu, piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
-    diag = np.diag(lu)
-    swaps = np.count_nonzero(piv != np.arange(piv.size))
-    sign = np.prod(np.sign(diag)) * (-1.0) ** swaps
-    return (scipy.linalg.lu_solve((lu, piv), b, check_finite=False),
-            (float(sign), float(np.sum(np.log(np.abs(diag))))))
+def solve_and_slogdet(A, b: np.ndarray, eliminate=None):
+    """(x, (sign, log|det A|)) of A x = b from a single factorisation, dense or sparse."""
+    lu = factorization(A, eliminate)
+    return lu.solve(b), lu.slogdet()
 
 
 def _permutation_sign(perm: np.ndarray) -> float:

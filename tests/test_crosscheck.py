@@ -153,14 +153,15 @@ def test_report_renders_a_saved_crosscheck_result():
 
 
 def test_located_peaks_do_not_reuse_cached_values_of_the_stored_point_maxima():
-    """The frequency-response quantities changed definition (located extrema): their
-    revision is part of the cache key, the other quantities' keys are unchanged."""
+    """The frequency-response quantities changed definition (located extrema, then the
+    FE harmonics per DOF): their revision is part of the cache key, the other
+    quantities' keys are unchanged."""
     from physics.case import Case
     from verification.models import ModelSpec
     from verification.quantities import QUANTITIES, point_inputs
 
     spec, case = ModelSpec("modal", N=4), Case.paper(level=0.2)
-    assert point_inputs(QUANTITIES["peak_u"], spec, case, {})["revision"] == 1
+    assert point_inputs(QUANTITIES["peak_u"], spec, case, {})["revision"] == 2
     assert "revision" not in point_inputs(QUANTITIES["omega1"], spec, case, {})
 
 

@@ -424,3 +424,41 @@ def test_to_time_refuses_too_few_samples():
     basis = FourierBasis(4, 20)
     with pytest.raises(ValueError, match="n_samples"):
         basis.to_time(np.ones((basis.m, 1)), 8)
+
+
+def test_dof_harmonics_jacobian_exact_and_residual_a_projection():
+    """Mixed FE beam (2 Reissner elements of order 2), theta at H = 3 and the centreline
+    and resultants at 5 (fem.model harmonics_per_dof, factor 1.5), symmetric subspace: the
+    unknowns are exactly the coefficients within each DOF's harmonics, the residual is
+    the full-basis residual's part on them (1e-12 relative), and the Jacobian equals
+    central differences (1e-6 relative, as for the uniform sparse Jacobian)."""
+    from fem.model import FEBeam
+    from physics.case import Case
+
+    beam = FEBeam(Case.paper(level=0.20, Omega=3.7), n_el=2, order=2, mixed=True)
+    counts = beam.harmonics_per_dof(3, 1.5)
+    assert set(counts) == {3, 5}
+    odd = beam.lateral_dofs
+    full = HarmonicBalanceProblem(beam, n_harmonics=5, p=2, odd_dofs=odd)
+    cut = HarmonicBalanceProblem(beam, n_harmonics=5, p=2, odd_dofs=odd, dof_harmonics=counts)
+    per_dof = [(c + 1) // 2 * 2 if o else 1 + c // 2 * 2 for c, o in zip(counts, odd)]
+    assert cut.n_unknowns == sum(per_dof) < full.n_unknowns
+    X = 0.3 * np.random.default_rng(7).standard_normal((full.basis.m, beam.n_dof))
+    X[:, beam.n_q:] = 0.0
+    x = cut.unknowns(X)
+    X_cut = cut.coefficients(x)
+    harmonic = np.concatenate([[0], np.repeat(np.arange(1, 6), 2)])
+    assert np.all(X_cut[harmonic[:, None] > counts[None, :]] == 0.0)
+    R_full = full.residual(full.unknowns(X_cut), 3.7)
+    inside = full.unknowns(cut.coefficients(np.arange(1, cut.n_unknowns + 1.0))) != 0.0
+    assert np.max(np.abs(cut.residual(x, 3.7) - R_full[inside])) < 1e-12 * np.max(np.abs(R_full))
+    Jd = cut.jacobian(x, 3.7)[0].toarray()
+    assert np.max(np.abs(Jd - fd_jacobian(cut, x, 3.7, h=1e-7))) < 1e-6 * np.max(np.abs(Jd))
+
+
+@pytest.mark.parametrize("counts", [np.array([3.0]), np.array([0]), np.array([4]),
+                                    np.array([3, 3])])
+def test_dof_harmonics_rejects_bad_values(counts):
+    """Non-integers, counts outside [1, H] and a wrong length name the parameter."""
+    with pytest.raises(ValueError, match=r"dof_harmonics must be None or 1 integers in \[1, 3\]"):
+        HarmonicBalanceProblem(DuffingMathieu(DUFFING), n_harmonics=3, p=1, dof_harmonics=counts)

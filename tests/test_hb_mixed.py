@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from fem.model import FEBeam
 from fem.statics import static_equilibrium
 from solvers.hb import HarmonicBalanceProblem, fill_stability
+from solvers.linalg import to_dense
 from physics.case import Case
 
 
@@ -58,7 +60,7 @@ def test_condensed_hill_problem_is_the_schur_complement(mixed_problem, lam):
         Qqq, Qqy = Q[np.ix_(is_q, is_q)], Q[np.ix_(is_q, ~is_q)]
         Qyq, Qyy = Q[np.ix_(~is_q, is_q)], Q[np.ix_(~is_q, ~is_q)]
         schur = Qqq - Qqy @ np.linalg.solve(Qyy, Qyq)
-        condensed = (J0 + lam * J1 + lam**2 * J2).toarray()
+        condensed = to_dense(J0) + lam * to_dense(J1) + lam**2 * to_dense(J2)
         assert np.max(np.abs(condensed - schur)) < 1e-12 * np.max(np.abs(schur))
         assert mask.sum() == is_q.sum()
 
@@ -96,3 +98,31 @@ def test_mixed_fe_branch_closes_at_20_harmonics():
     assert len(folds) == 1 and folds[0].lam == pytest.approx(3.8381, abs=1e-3)
     counters = frc.branch.counters()
     assert counters["n_newton"] / counters["n_steps"] <= 4.0
+
+
+@pytest.mark.parametrize("dense", [True, False])
+def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, dense):
+    """The bordered Jacobian of the mixed problem solved with its resultant harmonics
+    condensed out (solvers.linalg, dense and sparse Schur complement) equals the direct
+    sparse LU to 1e-10 relative, with the same sign and log|det| (the branch-point
+    test); a non-diagonal block named for elimination is refused."""
+    from solvers import linalg
+
+    monkeypatch.setattr(linalg, "DENSE_FILL", 0.0 if dense else 2.0)
+    monkeypatch.setattr(linalg, "DENSE_SOLVE_MAX", 400 if dense else 0)
+    _, problem, x = mixed_problem
+    J, dR = problem.jacobian(x, 3.7)
+    rng = np.random.default_rng(3)
+    border = rng.standard_normal((1, J.shape[1] + 1))
+    A = sp.vstack([sp.hstack([J, sp.csr_matrix(dR[:, None])]), sp.csr_matrix(border)],
+                  format="csr")
+    b = rng.standard_normal(A.shape[0])
+    direct = linalg._DenseLU(A.toarray())
+    condensed = linalg.factorization(A, problem.eliminable)
+    assert isinstance(condensed.inner, linalg._DenseLU if dense else linalg._BandLU)
+    x_direct, x_condensed = direct.solve(b), condensed.solve(b)
+    assert np.max(np.abs(x_condensed - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
+    (s1, l1), (s2, l2) = direct.slogdet(), condensed.slogdet()
+    assert s1 == s2 and abs(l1 - l2) < 1e-9 * abs(l1)
+    with pytest.raises(ValueError, match="eliminate"):
+        linalg.factorization(A, np.arange(problem.n_unknowns // 2))

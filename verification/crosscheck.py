@@ -106,7 +106,8 @@ FEM_QUANTITIES = {f"fem_{name}": Quantity(f"fem_{name}", _fem_point,
                                           {"fem": ("elements", "element")}, key=name,
                                           defaults={"fem_harmonics": FE_HARMONICS,
                                                     "order": FE_ORDER},
-                                          ignores=("Omega",), group="fem_crosscheck")
+                                          ignores=("Omega",), group="fem_crosscheck",
+                                          revision=1)
                   for name in QUANTITY_NAMES if name != "threshold"}
 REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
 

@@ -78,8 +78,8 @@ def family(system, method: str, p: int, shooting: ShootingOptions | None = None,
         odd = system.lateral_dofs if p == 2 else None
 
         def build(s, parameter):
-            return HarmonicBalanceProblem(s, n_harmonics, p=p, parameter=parameter,
-                                          odd_dofs=odd)
+            return HarmonicBalanceProblem.of(s, n_harmonics, p=p, parameter=parameter,
+                                             odd_dofs=odd)
     return TwoParameterFamily(build, system, "Omega", "a_x")
 
 

@@ -152,7 +152,8 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
                            progress=progress)
     meta = {"case": system.params.to_dict(), "n_harmonics": n_harmonics, "p": 2,
             "trivial_harmonics": scan.n_harmonics, "Omega_range": [lo, hi],
-            "omega_1": omega_1, "n_samples": fine.basis.N, "symmetric": fine.symmetric,
+            "omega_1": omega_1, "basis_harmonics": fine.n_harmonics,
+            "n_samples": fine.basis.N, "symmetric": fine.symmetric,
             "n_unknowns": fine.n_unknowns}
     bps = [sp for sp in trivial.special_points if sp.kind == "BP" and sp.located]
     if len(bps) < 2:
@@ -197,8 +198,8 @@ def branch_problem(system, n_harmonics: int, symmetric: bool = True,
                    hill: HillOptions | None = None) -> HarmonicBalanceProblem:
     """The p = 2 harmonic-balance problem whose unknowns the branches of
     :func:`frequency_response_hb` hold (in the symmetric subspace HB5 by default)."""
-    return HarmonicBalanceProblem(system, n_harmonics, p=2, hill=hill,
-                                  odd_dofs=system.lateral_dofs if symmetric else None)
+    return HarmonicBalanceProblem.of(system, n_harmonics, p=2, hill=hill,
+                                     odd_dofs=system.lateral_dofs if symmetric else None)
 
 
 def _relocate(fine, scan, bp, step, trivial_options, progress):

@@ -156,8 +156,8 @@ def _problem(system, method, n_harmonics, shooting, parameter):
         return ShootingProblem(system, p=2, parameter=parameter,
                                options=shooting or DEFAULT_SHOOTING)
     from solvers.hb import HarmonicBalanceProblem
-    return HarmonicBalanceProblem(system, n_harmonics, p=2, parameter=parameter,
-                                  odd_dofs=system.lateral_dofs)
+    return HarmonicBalanceProblem.of(system, n_harmonics, p=2, parameter=parameter,
+                                     odd_dofs=system.lateral_dofs)
 
 
 def _crossing(frc, Omega, value0, system, method, n_harmonics, shooting,

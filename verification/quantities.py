@@ -320,7 +320,7 @@ def _registry() -> dict:
            ("branch_pd_high", "pd_high", "upper tongue edge where the branch ends"))
     for name, key, what in frc:
         q.append(Quantity(name, frequency_response, _BOTH, key=key, defaults=_FRC_DEFAULTS,
-                          methods=_FRC_METHODS, ignores=("Omega",), group="frc", revision=1,
+                          methods=_FRC_METHODS, ignores=("Omega",), group="frc", revision=2,
                           description=f"{what} of the period-2 frequency-response branch"))
     steady_axes = {m: axes + ("dt",) for m, axes in _BOTH.items()}
     for key, what in (("steady_w", "max |w_tip|"), ("steady_psi", "max |psi_tip|"),
