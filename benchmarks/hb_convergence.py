@@ -4,7 +4,8 @@ Run from the project root (minutes per row; rows are appended to a JSON-lines fi
 interrupted run keeps what it finished):
 
     .venv/bin/python benchmarks/hb_convergence.py --form mixed --elements 4 --order 4 \\
-        --harmonics 10,15,20,25,30,40 [--stiffness-scale 0.01] [--out rows.jsonl]
+        --harmonics 10,15,20,25,30,40 [--stiffness-scale 0.01] [--centreline-harmonics 1]
+        [--out rows.jsonl]
 
 Each row: the FE discretisation, the form (mixed: resultants of the stiff strains as
 unknowns; displacement: the penalty form), H, whether the lateral branch closed, its fold
@@ -56,6 +57,9 @@ def main(argv=None) -> None:
     parser.add_argument("--form", default="mixed", choices=("mixed", "displacement"))
     parser.add_argument("--harmonics", default="10,15,20,25,30,40")
     parser.add_argument("--stiffness-scale", type=float, default=1.0)
+    parser.add_argument("--centreline-harmonics", type=float, default=None,
+                        help="harmonics of u, w and the resultants over theta's (FE; "
+                             "1 = one H for all DOFs; default 1.5)")
     parser.add_argument("--level", type=float, default=0.20)
     parser.add_argument("--out", help="append the rows to this JSON-lines file")
     args = parser.parse_args(argv)
@@ -63,7 +67,8 @@ def main(argv=None) -> None:
     case = Case.paper(level=args.level)
     case = case.replace(slenderness=case.slenderness * math.sqrt(args.stiffness_scale))
     spec = ModelSpec(args.model, N=args.N, elements=args.elements, order=args.order,
-                     mixed=args.form == "mixed")
+                     mixed=args.form == "mixed",
+                     centreline_harmonics=args.centreline_harmonics)
     for H in (int(h) for h in args.harmonics.split(",")):
         row = branch_row(spec, case, H)
         fold = row.get("fold", {})

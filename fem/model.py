@@ -82,6 +82,8 @@ class FEBeam:
         solutions in time; in harmonic balance only the retained harmonics of the
         constitutive law are enforced instead of a penalty on all of them (README,
         "FE harmonic balance"), and Newton keeps the stiff constraints linearised.
+    centreline_harmonics : harmonics of u, w and the resultants over those of theta in
+        harmonic balance (:meth:`harmonics_per_dof`), in [1, 4].
 
     Unknowns: q = (u, w, theta) at nodes 1..n_el p (node 0 clamped), n_q = 3 n_el p, then
     in the mixed form sigma (n_el, n_gp, n_s) element by element: n_dof = n_q + n_sigma.
@@ -97,7 +99,8 @@ class FEBeam:
 
     def __init__(self, case: Case | None = None, n_el: int = 16, element: str = "reissner",
                  grading: float = 1.0, order: int = 1, mass: str | None = None,
-                 mixed: bool = False) -> None:
+                 mixed: bool = False,
+                 centreline_harmonics: float = CENTRELINE_HARMONICS) -> None:
         case = Case.paper() if case is None else case
         if not isinstance(case, Case):
             raise ValueError(f"case must be a physics.case.Case, got {type(case).__name__}")
@@ -110,6 +113,11 @@ class FEBeam:
         if not isinstance(mixed, (bool, np.bool_)):
             raise ValueError(f"mixed must be True or False, got {mixed!r}")
         self.mixed = bool(mixed)
+        if isinstance(centreline_harmonics, bool) or not isinstance(
+                centreline_harmonics, (int, float)) or not 1.0 <= centreline_harmonics <= 4.0:
+            raise ValueError(f"centreline_harmonics must be a number in [1, 4], got "
+                             f"{centreline_harmonics!r}")
+        self.centreline_harmonics = float(centreline_harmonics)
         self.section = Section.from_case(case)
         self._Le = np.ascontiguousarray(self.mesh.Le)
         Nv, Nd = self.element.shape_tables()
@@ -136,13 +144,14 @@ class FEBeam:
     # --- construction ---------------------------------------------------------------
     def _like(self, case: Case, n_el: int) -> "FEBeam":
         return FEBeam(case, n_el=n_el, element=self.element.name, grading=self.mesh.grading,
-                      order=self.mesh.order, mass=self.mass, mixed=self.mixed)
+                      order=self.mesh.order, mass=self.mass, mixed=self.mixed,
+                      centreline_harmonics=self.centreline_harmonics)
 
     def with_form(self, mixed: bool) -> "FEBeam":
         """The same model in the mixed (True) or the displacement (False) form."""
         return FEBeam(self.params, n_el=self.mesh.n_el, element=self.element.name,
                       grading=self.mesh.grading, order=self.mesh.order, mass=self.mass,
-                      mixed=mixed)
+                      mixed=mixed, centreline_harmonics=self.centreline_harmonics)
 
     def displacements(self, y) -> np.ndarray:
         """The nodal DOFs q (n_q,) + time axes of the unknowns y (either form)."""
@@ -214,17 +223,15 @@ class FEBeam:
         theta; u does not), the symmetry used by solvers.hb (``odd_dofs``)."""
         return np.concatenate([np.arange(self.n_q) % 3 != U, self._sigma_shear()])
 
-    def harmonics_per_dof(self, n_harmonics: int,
-                          centreline: float | None = None) -> np.ndarray:
+    def harmonics_per_dof(self, n_harmonics: int) -> np.ndarray:
         """(n_dof,) harmonics of each DOF for harmonic balance (solvers.hb
         ``dof_harmonics``): the rotations theta carry n_harmonics, the centreline u, w and
-        the resultants ceil(centreline n_harmonics). Those are nonlinear functions of the
+        the resultants ceil(centreline_harmonics n_harmonics). Those are nonlinear functions of the
         rotation (u' = (1 + eps) cos theta - 1, w' = (1 + eps) sin theta, the strains of
         Eq. 10), whose spectra reach further than theta's; the modal model integrates them
         exactly from psi, so this layout gives both models the same truncation in the
-        rotation. ``centreline`` defaults to CENTRELINE_HARMONICS."""
-        factor = CENTRELINE_HARMONICS if centreline is None else centreline
-        wide = math.ceil(factor * n_harmonics)
+        rotation."""
+        wide = math.ceil(self.centreline_harmonics * n_harmonics)
         rotation = np.concatenate([np.arange(self.n_q) % 3 == THETA,
                                    np.zeros(self.n_sigma, dtype=bool)])
         return np.where(rotation, n_harmonics, wide)

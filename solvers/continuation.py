@@ -45,12 +45,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import scipy.optimize
 import scipy.sparse as sp
 
 from solvers.floquet import neimark_sacker_test, period_doubling_test, torus_pair
-from solvers.linalg import factorization, to_dense
+from solvers.linalg import factorization
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint, SpecialPoint
 
@@ -71,6 +70,8 @@ QUADRATIC_TURN = 0.2
 #: xtol leaves about 2 xtol / ds of it (6e-5 for a branch point), so 1e-2 is a wide margin;
 #: a jump seen at the end of the modal N = 2 harmonic-balance branch left 4e-2 and 0.19.
 LOCATE_JUMP = 1e-2
+#: Inverse iterations for the null vector of the bordered matrix at a branch point.
+BRANCH_SWITCH_ITERATIONS = 3
 
 
 class _CorrectorFailure(Exception):
@@ -176,8 +177,11 @@ def switch_at_branch_point(problem, point: SpecialPoint, amplitude: float,
     """Start the crossing branch at a located branch point.
 
     At a simple BP the null space of the scaled [R_x, R_lam] is two-dimensional; the new
-    direction is the null vector orthogonal to the tangent of the branch the point was
-    found on (its SVD, dense). The start is z_BP + amplitude t_new.
+    direction is its vector orthogonal to the tangent t of the branch the point was found
+    on, i.e. the null vector of the bordered matrix B = [[R_x, R_lam], [t^T]], found by
+    inverse iteration with one factorisation of B (singular at the BP up to the location
+    tolerance, so BRANCH_SWITCH_ITERATIONS iterations converge; a dense SVD costs 4 s at
+    the 2432 unknowns of the FE branch). The start is z_BP + amplitude t_new.
     """
     options = options or ContinuationOptions()
     if point.kind != "BP":
@@ -185,10 +189,14 @@ def switch_at_branch_point(problem, point: SpecialPoint, amplitude: float,
     engine = _Engine(problem, options, None)
     z = engine.to_z(point.x, point.lam)
     Jx, Jl = engine.scaled_jacobian(z)
-    _, _, Vt = scipy.linalg.svd(np.column_stack([to_dense(Jx), Jl]))
-    null = Vt[-2:].T
-    c = null.T @ point.tangent
-    t_new = _orient(null @ np.array([-c[1], c[0]]), direction)
+    t = np.asarray(point.tangent, dtype=float) / np.linalg.norm(point.tangent)
+    lu = factorization(engine.bordered(Jx, Jl, t), engine.eliminate)
+    v = np.random.default_rng(0).standard_normal(z.size)       # deterministic start
+    for _ in range(BRANCH_SWITCH_ITERATIONS):
+        v = lu.solve(v)
+        v /= np.linalg.norm(v)
+    t_new = _orient(v - (v @ t) * t, direction)
+    t_new /= np.linalg.norm(t_new)
     x_start, lam_start = engine.x_lam(z + amplitude * t_new)
     return continuation(problem, x_start, lam_start, options, tangent=t_new * engine.scale,
                         progress=progress)

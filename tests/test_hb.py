@@ -428,7 +428,8 @@ def test_to_time_refuses_too_few_samples():
 
 def test_dof_harmonics_jacobian_exact_and_residual_a_projection():
     """Mixed FE beam (2 Reissner elements of order 2), theta at H = 3 and the centreline
-    and resultants at 5 (fem.model harmonics_per_dof, factor 1.5), symmetric subspace: the
+    and resultants at 5 (fem.model harmonics_per_dof, default factor 1.5), symmetric
+    subspace (through HarmonicBalanceProblem.of, one H for all with factor 1): the
     unknowns are exactly the coefficients within each DOF's harmonics, the residual is
     the full-basis residual's part on them (1e-12 relative), and the Jacobian equals
     central differences (1e-6 relative, as for the uniform sparse Jacobian)."""
@@ -436,13 +437,16 @@ def test_dof_harmonics_jacobian_exact_and_residual_a_projection():
     from physics.case import Case
 
     beam = FEBeam(Case.paper(level=0.20, Omega=3.7), n_el=2, order=2, mixed=True)
-    counts = beam.harmonics_per_dof(3, 1.5)
+    counts = beam.harmonics_per_dof(3)
     assert set(counts) == {3, 5}
     odd = beam.lateral_dofs
     full = HarmonicBalanceProblem(beam, n_harmonics=5, p=2, odd_dofs=odd)
     cut = HarmonicBalanceProblem(beam, n_harmonics=5, p=2, odd_dofs=odd, dof_harmonics=counts)
     per_dof = [(c + 1) // 2 * 2 if o else 1 + c // 2 * 2 for c, o in zip(counts, odd)]
     assert cut.n_unknowns == sum(per_dof) < full.n_unknowns
+    assert HarmonicBalanceProblem.of(beam, 3, p=2, odd_dofs=odd).n_unknowns == cut.n_unknowns
+    uniform = FEBeam(beam.params, n_el=2, order=2, mixed=True, centreline_harmonics=1)
+    assert HarmonicBalanceProblem.of(uniform, 3, p=2).n_harmonics == 3
     X = 0.3 * np.random.default_rng(7).standard_normal((full.basis.m, beam.n_dof))
     X[:, beam.n_q:] = 0.0
     x = cut.unknowns(X)
@@ -462,3 +466,11 @@ def test_dof_harmonics_rejects_bad_values(counts):
     """Non-integers, counts outside [1, H] and a wrong length name the parameter."""
     with pytest.raises(ValueError, match=r"dof_harmonics must be None or 1 integers in \[1, 3\]"):
         HarmonicBalanceProblem(DuffingMathieu(DUFFING), n_harmonics=3, p=1, dof_harmonics=counts)
+
+
+@pytest.mark.parametrize("value", [0.5, 5.0, True, "1.5"])
+def test_fe_centreline_harmonics_rejects_bad_values(value):
+    from fem.model import FEBeam
+
+    with pytest.raises(ValueError, match=r"centreline_harmonics must be a number in \[1, 4\]"):
+        FEBeam(n_el=2, centreline_harmonics=value)

@@ -51,15 +51,16 @@ MODAL_N = (6, 8, 10, 12, 14, 16, 18, 20)
 #: Harmonics of the modal branch, and of the check of its H-error at the finest N.
 MODAL_HARMONICS = 40
 MODAL_HARMONICS_CHECK = 50
-#: Default FE sequence: 2 and 4 elements of order 4 (the default FE model is the finer;
-#: the fold values of 4 and 6 elements differ by 5e-7, README), H = 20, the smallest H at
-#: which the mixed-form branch closes with one fold (README, "FE harmonic balance").
-FE_ELEMENTS = (2, 4)
+#: Default FE sequence: 3 and 4 elements of order 4 (the default FE model is the finer),
+#: H = 30 in the rotation with the centreline at 1.5 H (fem.model harmonics_per_dof): the
+#: fold values of 3 and 4 elements differ by at most 5e-6, those of H = 30 and 40 by at
+#: most 1.2e-5 (README, "FE harmonic balance").
+FE_ELEMENTS = (3, 4)
 FE_ORDER = 4
-FE_HARMONICS = 20
+FE_HARMONICS = 30
 #: H of the FE H-error check on the finest mesh (None: not run, and the branch rows of
-#: the FE side stay unresolved: their H-error, 1.8e-3 in psi_tip at H = 20, is not
-#: negligible). Off by default: one FE branch at H = 40 takes ~6 CPU minutes.
+#: the FE side stay unresolved). Off by default: the FE branch at H = 40 takes ~8 CPU
+#: minutes (4 elements of order 4; H = 30: ~3).
 FE_HARMONICS_CHECK = None
 #: Modal registry quantity (and dict key) of each row.
 _MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {"threshold": ("threshold", "a_x")}

@@ -29,6 +29,9 @@ class ModelSpec:
     mixed : harmonic balance of the FE model in the mixed form (resultants of the stiff
         strains as unknowns, fem.model.FEBeam ``mixed``); time integration and shooting
         always use the displacement form (same solutions, fewer unknowns).
+    centreline_harmonics : FE harmonic balance: harmonics of the centreline and the
+        resultants over those of the rotation (fem.model.FEBeam; None: its default,
+        CENTRELINE_HARMONICS = 1.5).
 
     Examples
     --------
@@ -45,6 +48,7 @@ class ModelSpec:
     grading: float = 1.0
     order: int | None = None
     mixed: bool = True
+    centreline_harmonics: float | None = None
 
     def __post_init__(self):
         if self.model not in MODELS:
@@ -59,8 +63,10 @@ class ModelSpec:
             from modal_model.model import ModalBeam
             return ModalBeam(case, self.N, self.n_quad)
         from fem.model import FEBeam
+        layout = {} if self.centreline_harmonics is None else {
+            "centreline_harmonics": self.centreline_harmonics}
         return FEBeam(case, n_el=self.elements, element=self.element, grading=self.grading,
-                      order=self.p, mixed=harmonic_balance and self.mixed)
+                      order=self.p, mixed=harmonic_balance and self.mixed, **layout)
 
     @property
     def p(self) -> int:
@@ -81,6 +87,7 @@ class ModelSpec:
             return {"model": "modal", "N": self.N, "n_quad": self.n_quad}
         return {"model": "fem", "elements": self.elements, "element": self.element,
                 "grading": self.grading, "order": self.p, "mixed": self.mixed,
+                "centreline_harmonics": self.centreline_harmonics,
                 "n_unknowns": 3 * self.elements * self.p}
 
     def label(self) -> str:
