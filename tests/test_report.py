@@ -143,3 +143,31 @@ def test_fe_order_section_renders_and_adds_agreement_rows():
     text = section_fe_order({"fe_order": {"data": {"studies": [study]}}}, agree)
     assert "semicircle" in text and "<img" in text
     assert len(agree.rows) == 1 and agree.rows[0][5] == study["p_refinement"][-1]["error"]
+
+
+def test_curves_section_checks_the_tongue_minimum_against_the_threshold():
+    """The two-parameter section renders both plots and its agreement row compares the
+    tongue's located minimum with the linear Floquet threshold at 1e-8: equal passes,
+    a 1e-6 relative offset fails."""
+    from verification.report.build import Agreement, section_curves
+
+    def point(Omega, level):
+        return {"Omega": Omega, "a_x": level * 0.42, "level_g_rms": level, "w_tip": 0.0,
+                "psi_tip": 0.0, "u_tip": 0.0}
+
+    minimum = {"kind": "minimum", "Omega": 3.645, "a_x": 0.0518741, "level_g_rms": 0.1233,
+               "located": True}
+    curves = {"levels": [0.12, 0.30], "tongue": {
+        "points": [point(3.61, 0.3), point(3.645, 0.1233), point(3.69, 0.3)],
+        "special_points": [minimum], "wall_time": 1.0},
+        "fold": {"points": [point(3.70, 0.13), point(3.85, 0.3)], "special_points": [],
+                 "wall_time": 1.0},
+        "response": [{"Omega": 3.75, "special_points": [{"kind": "fold", "level_g_rms": 0.14}],
+                      "branch": [{"level_g_rms": lv, "w_tip_max": 0.7 + lv, "psi_tip_max": 1.4,
+                                  "stable": True} for lv in (0.14, 0.2, 0.3)]}]}
+    for a_x, verdict in ((minimum["a_x"], "pass"), (minimum["a_x"] * (1 + 1e-6), "FAIL")):
+        agree = Agreement()
+        html = section_curves({"curves": {"data": curves},
+                               "threshold": {"data": {"rows": [{"N": 6, "a_x": a_x}]}}}, agree)
+        assert "Two-parameter curves" in html and html.count("<img") == 2
+        assert len(agree.rows) == 1 and verdict in agree.rows[0][-1]

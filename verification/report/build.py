@@ -182,6 +182,38 @@ def steady_tolerance(Omega: float) -> float:
     return STEADY_TOLERANCE.get(round(Omega, 2), 5e-3)
 
 
+def section_curves(results, agree: Agreement):
+    """Tongue, fold curve and the response against the level (modal N = 6, shooting):
+    the tongue's minimum against the linear Floquet threshold, the folds of the
+    frequency-response curves against the fold curve."""
+    d, err = _data(results, "curves")
+    if err:
+        return _na(err) if "not computed" not in err else ""
+    th, _ = _data(results, "threshold")
+    minimum = next((sp for sp in d["tongue"]["special_points"] if sp["kind"] == "minimum"),
+                   None)
+    if th and minimum:
+        th6 = next(r for r in th["rows"] if r["N"] == 6)
+        agree.add("tongue minimum a_x (curve) vs threshold", "PD curve N=6", minimum["a_x"],
+                  "linear Floquet N=6", th6["a_x"], 1e-8)
+    folds = {}
+    for lv in ("0.15", "0.20", "0.25"):
+        frc, _ = _data(results, f"frc_modal_{lv}")
+        fold = _fold(frc) if frc else None
+        if fold:
+            folds[lv] = fold["Omega"]
+    rows = [[r["Omega"], sp["kind"], sp["level_g_rms"]] for r in d["response"]
+            for sp in r["special_points"]]
+    return ("<h2>3b. Two-parameter curves: tongue, fold curve, response against the level</h2>"
+            f"<p>Continuation in (Ω, a_x) over {d['levels'][0]}-{d['levels'][1]} g RMS: "
+            f"tongue {len(d['tongue']['points'])} points ({d['tongue']['wall_time']:.0f} s), "
+            f"fold curve {len(d['fold']['points'])} points ({d['fold']['wall_time']:.0f} s).</p>"
+            f"<img alt='curves' src='{figures.curves_plot(d['tongue'], d['fold'], folds)}'>"
+            f"<img alt='response against the level' "
+            f"src='{figures.level_response_plot(d['response'])}'>"
+            + table(["Ω", "special point", "level [g RMS]"], rows))
+
+
 def section_steady(results, agree: Agreement):
     runs, rows, histories, errors = {}, [], {}, []
     for name in ("steady_modal", "steady_fem_reissner"):
@@ -588,7 +620,8 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     agree = Agreement()
     body = [section_case(results), section_frequencies(results, agree),
-            section_threshold(results, agree), section_steady(results, agree),
+            section_threshold(results, agree), section_curves(results, agree),
+            section_steady(results, agree),
             section_frc(results, agree, out_dir), section_fe_refinement(results),
             section_fe_order(results, agree),
             section_hb_modal(results, agree),

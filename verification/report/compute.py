@@ -40,6 +40,11 @@ STEADY_LEVEL = 0.20
 FE_HB_H = 30
 FE_HB_HARMONICS = (10, 15, 20, 25, 40)
 FE_HB_MESHES = ((2, 4), (6, 4), (4, 6))
+#: Levels (g RMS) of the two-parameter curves (the threshold, 0.1233, inside), and the
+#: frequencies of the response
+#: against the level (inside the hysteresis range of 0.20 g: 3.6705 to 3.8342)
+CURVE_LEVELS = (0.12, 0.30)
+RESPONSE_OMEGAS = (3.75, 3.80)
 
 
 @dataclass(frozen=True)
@@ -226,6 +231,27 @@ def _hb_points(system, branch, Omegas, n_harmonics) -> list:
     return out
 
 
+def section_curves(settings: ReportSettings) -> dict:
+    """The two-parameter picture of the modal model (N = 6, shooting): the tongue (PD
+    curve of the straight solution, its minimum the threshold) and the fold curve of the
+    period-2 branch over CURVE_LEVELS, and the response against the level at
+    RESPONSE_OMEGAS (verification.curves, verification.frc_parameter)."""
+    from verification.commands.curve import START_LEVEL, curve_json
+    from verification.curves import fold_curve, level_to_a_x, tongue
+    from verification.frc_parameter import parameter_response
+    case, spec = Case.paper(), ModelSpec("modal", N=6)
+    a_x_range = tuple(level_to_a_x(case, v) for v in CURVE_LEVELS)
+    out = {"levels": list(CURVE_LEVELS),
+           "tongue": curve_json(tongue(spec.build(case.replace(a_x=a_x_range[1])),
+                                       a_x_range), case),
+           "fold": curve_json(fold_curve(spec.build(Case.paper(level=START_LEVEL)),
+                                         a_x_range), case)}
+    out["response"] = [parameter_response(spec.build(Case.paper(level=START_LEVEL)), "level",
+                                          Omega, CURVE_LEVELS).to_json()
+                       for Omega in RESPONSE_OMEGAS]
+    return out
+
+
 def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:
     """The FE harmonic-balance branch at 0.20 g (mixed form) refined in H on the default
     mesh (``axis`` "harmonics") or in the mesh at H = FE_HB_H ("elements"); the default
@@ -325,6 +351,7 @@ SECTIONS = {
     "fe_hb_elements": Section(section_fe_hb_refinement, (("axis", "elements"),), cost=600.0,
                               quick=False, full_only=True),
     "fe_order": Section(section_fe_order, cost=50.0, quick=False),
+    "curves": Section(section_curves, cost=60.0, quick=False),
     "frc_modal_0.20_no_gravity": Section(section_frc, (("model", "modal"), ("level", 0.20),
                                                         ("gravity", False)), cost=8.0),
 }

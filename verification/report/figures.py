@@ -154,6 +154,53 @@ def family_plot(curves: dict) -> str:
     return to_data_uri(fig)
 
 
+def curves_plot(tongue: dict, fold: dict, folds: dict) -> str:
+    """The (Omega, level) plane: the tongue edges with their minimum (the threshold), the
+    fold curve of the period-2 branch and the folds of one-parameter branches on it."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for curve, style, label in ((tongue, "k-", "tongue (PD curve)"),
+                                (fold, "b-", "fold curve (jump-down)")):
+        pts = sorted(curve["points"], key=lambda p: p["level_g_rms"])
+        if curve is tongue:     # two edges meeting at the minimum: plot in path order
+            pts = curve["points"]
+        ax.plot([p["Omega"] for p in pts], [p["level_g_rms"] for p in pts], style, lw=1,
+                label=label)
+    for sp in tongue["special_points"]:
+        if sp["kind"] == "minimum":
+            ax.plot(sp["Omega"], sp["level_g_rms"], "r*", ms=10,
+                    label=f"minimum {sp['level_g_rms']:.5f} g RMS")
+    if folds:
+        ax.plot(list(folds.values()), [float(k) for k in folds], "bo", mfc="none",
+                label="folds of the frequency-response curves")
+    ax.set_xlabel(r"$\Omega$")
+    ax.set_ylabel("level [g RMS]")
+    ax.set_title("Modal N = 6: tongue and fold curve")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return to_data_uri(fig)
+
+
+def level_response_plot(responses: list) -> str:
+    """max |w_tip| and max |psi_tip| against the level at fixed Omega (stable solid)."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for r in responses:
+        pts = r["branch"]
+        level = np.array([p["level_g_rms"] for p in pts])
+        stable = np.array([bool(p.get("stable", False)) for p in pts])
+        for ax, key in zip(axes, ("w_tip_max", "psi_tip_max")):
+            y = np.array([p[key] for p in pts])
+            line, = ax.plot(level, np.where(stable, y, np.nan), "-", lw=1,
+                            label=f"Ω = {r['Omega']:g}")
+            ax.plot(level, np.where(~stable, y, np.nan), ":", lw=1, color=line.get_color())
+    for ax, name in zip(axes, (r"max $|w_{tip}|/L$", r"max $|\psi_{tip}|$")):
+        ax.set_xlabel("level [g RMS]")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    return to_data_uri(fig)
+
+
 def difference_plot(points_a: list, points_b: list, label: str, title: str) -> str | None:
     """Branch a minus branch b (w, psi, u maxima) at equal Omega on their stable parts
     (:func:`verification.compare.stable_difference`), where the overlaid curves cover each
