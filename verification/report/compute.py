@@ -35,10 +35,12 @@ MAGNUS_STEPS = 128
 #: stable branch), shared with the harmonic-balance comparison
 STEADY_OMEGAS = (3.65, 3.70, 3.76)
 STEADY_LEVEL = 0.20
-#: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section) and
-#: the refinements of the FE harmonic-balance tables
-FE_HB_H = 30
-FE_HB_HARMONICS = (10, 15, 20, 25, 40)
+#: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section and of
+#: the FE side of the report's cross-checks; rotation H = 20, centreline 30: fold values
+#: within 2.3e-4 of H = 40 at a third of the H = 30 cost) and the refinements of the FE
+#: harmonic-balance tables
+FE_HB_H = 20
+FE_HB_HARMONICS = (10, 15, 25, 30, 40)
 FE_HB_MESHES = ((2, 4), (6, 4), (4, 6))
 #: Levels (g RMS) of the two-parameter curves (the threshold, 0.1233, inside), and the
 #: frequencies of the response
@@ -374,12 +376,14 @@ STUDY_SECTIONS = (CONVERGENCE, *CROSSCHECKS)
 
 
 def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> dict:
-    """One converged cross-check with the command's default resolutions, its points
-    cached with the report's study cache."""
+    """One converged cross-check with the command's default resolutions but the FE side
+    at H = FE_HB_H (without the FE H-check its branch rows are unresolved at any H; the
+    command's H = 30 costs three times as much), its points cached with the report's
+    study cache."""
     from verification import crosscheck
     level, gravity, _ = CROSSCHECKS[name]
-    return crosscheck.run(Case.paper(level=level, gravity=gravity), cache=cache_dir,
-                          progress=False)
+    return crosscheck.run(Case.paper(level=level, gravity=gravity), fem_harmonics=FE_HB_H,
+                          cache=cache_dir, progress=False)
 
 
 def _reason(err: Exception) -> str:
