@@ -409,6 +409,10 @@ class HarmonicBalanceProblem:
             return cls(system, n_harmonics, **options)
         _check_int("n_harmonics", n_harmonics, 1, 200)
         counts = np.asarray(system.harmonics_per_dof(n_harmonics))
+        if counts.max() > 200:
+            raise ValueError(f"n_harmonics must be at most {n_harmonics * 200 // counts.max()} "
+                             f"for this model, whose DOFs carry up to {counts.max()} harmonics "
+                             f"at n_harmonics={n_harmonics} (the basis allows 200)")
         return cls(system, int(counts.max()), dof_harmonics=counts, **options)
 
     # --- coordinates ---------------------------------------------------------------

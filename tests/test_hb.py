@@ -474,3 +474,12 @@ def test_fe_centreline_harmonics_rejects_bad_values(value):
 
     with pytest.raises(ValueError, match=r"centreline_harmonics must be a number in \[1, 4\]"):
         FEBeam(n_el=2, centreline_harmonics=value)
+
+
+def test_per_dof_layout_too_many_harmonics_names_the_limit():
+    """H = 150 with the centreline at 1.5 H exceeds the 200-harmonic basis: the error names
+    n_harmonics and the largest H this model allows."""
+    from fem.model import FEBeam
+
+    with pytest.raises(ValueError, match=r"n_harmonics must be at most 133 for this model"):
+        HarmonicBalanceProblem.of(FEBeam(n_el=1, mixed=True), 150)
