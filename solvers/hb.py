@@ -135,6 +135,8 @@ class FourierBasis:
         self.m = 2 * self.H + 1
         self.theta = 2.0 * np.pi * np.arange(self.N) / self.N
         self.k = np.arange(1, self.H + 1)
+        #: the harmonic of each coefficient slot [const, cos 1, sin 1, ..., cos H, sin H]
+        self.slot_harmonic = np.concatenate([[0], np.repeat(self.k, 2)])
         self._build_galerkin_tables()
 
     # transforms
@@ -185,7 +187,7 @@ class FourierBasis:
         column l of G to column ``partner`` with factor ``d1`` (G D), and D^2 scales
         column l by ``d2`` (times w and w^2)."""
         H, m = self.H, self.m
-        harm = np.concatenate([[0], np.repeat(self.k, 2)])
+        harm = self.slot_harmonic
         is_sin = np.zeros(m, dtype=bool)
         is_sin[2::2] = True
         k = harm[:, None] * np.ones((1, m), dtype=int)
@@ -804,7 +806,7 @@ def _symmetric_subspace(odd_dofs, basis: FourierBasis, n_dof: int) -> np.ndarray
     others)."""
     if odd_dofs is None:
         return np.ones(n_dof * basis.m, dtype=bool)
-    odd_harmonic = np.concatenate([[0], np.repeat(basis.k, 2)]) % 2 == 1
+    odd_harmonic = basis.slot_harmonic % 2 == 1
     return (odd_dofs[:, None] == odd_harmonic[None, :]).ravel()
 
 
@@ -822,8 +824,7 @@ def _dof_harmonics(dof_harmonics, n_dof: int, H: int) -> np.ndarray:
 
 def _truncation(dof_harmonics: np.ndarray, basis: FourierBasis) -> np.ndarray:
     """(n_dof m,) booleans of the DOF-major coefficients within each DOF's harmonics."""
-    harmonic = np.concatenate([[0], np.repeat(basis.k, 2)])
-    return (harmonic[None, :] <= dof_harmonics[:, None]).ravel()
+    return (basis.slot_harmonic[None, :] <= dof_harmonics[:, None]).ravel()
 
 
 def _check_int(name: str, value, low: int, high: int) -> None:

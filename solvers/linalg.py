@@ -158,7 +158,7 @@ class _CondensedLU:
                              "with a nonzero diagonal")
         self.A_ry, self.A_yr = rows_r[:, y], rows_y[:, self.r]
         self.inner = factorization(schur_complement(rows_r[:, self.r], self.A_ry, self.d,
-                                              self.A_yr))
+                                                    self.A_yr))
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         b = np.asarray(b, dtype=float)
@@ -198,12 +198,6 @@ def linear_solve(A, b: np.ndarray, eliminate=None) -> np.ndarray:
 def factorize(A, eliminate=None):
     """Return a callable ``solve(b)`` for repeated solves with the same matrix."""
     return factorization(A, eliminate).solve
-
-
-def solve_and_slogdet(A, b: np.ndarray, eliminate=None):
-    """(x, (sign, log|det A|)) of A x = b from a single factorisation, dense or sparse."""
-    lu = factorization(A, eliminate)
-    return lu.solve(b), lu.slogdet()
 
 
 def _permutation_sign(perm: np.ndarray) -> float:

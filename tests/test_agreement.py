@@ -1,6 +1,6 @@
 """The cross-model rows of the report's agreement table (verification/report/build.py) as
 accuracy benchmarks, at the report's settings and tolerances (0.20 g; modal N = 6, FE
-Simo-Reissner 4 elements of order 4, mixed harmonic balance H = 30). Slow: FE branches and
+Simo-Reissner 4 elements of order 4, mixed harmonic balance, rotation H = 20). Slow: FE branches and
 long time integrations."""
 import pytest
 
@@ -56,7 +56,7 @@ def test_modal_hb_h40_matches_shooting_at_the_fold(modal_frc, accuracy):
 
 
 def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
-    """The report's FE branch (4 elements of order 4, mixed HB, H = 30) against modal
+    """The report's FE branch (4 elements of order 4, mixed HB, rotation H = 20) against modal
     N = 6: the branch points at the tongue edges within 5e-4 in Omega, the fold and the
     tip maxima there within 5e-3 relative (measured: fold 1.0e-4, psi 1.8e-3, u 1.4e-3;
     the modal model's own N = 6 to 12 change is of the same size, README)."""
@@ -77,7 +77,8 @@ def test_fe_hb_matches_fe_time_integration(fe_frc, accuracy):
     periods, the report's refined run) started on the HB orbit stays within 1e-3 of it in
     the tip maxima (the integrator's own orbit is ~30 per-period defects away, README)."""
     system = FE.build(CASE.replace(Omega=3.70))
-    problem = branch_problem(FE.build(CASE), FE_HB_H)
+    hb_system = FE.build(CASE, harmonic_balance=True)        # the branch's mixed form
+    problem = branch_problem(hb_system, FE_HB_H)
     stable = [pt for pt in fe_frc.branch.points if pt.record.get("stable") and not pt.special]
     start = min(stable, key=lambda pt: abs(pt.lam - 3.70))
     sol = problem.solve(start.x, 3.70)
@@ -87,10 +88,11 @@ def test_fe_hb_matches_fe_time_integration(fe_frc, accuracy):
     method, rho_inf = FE.default_integrator
     res = steady_response(system, SimulationOptions(periods=150, steps_per_period=480,
                                                     integrator=method, rho_inf=rho_inf),
-                          q0=Q[:, 0], v0=V[:, 0])
+                          q0=hb_system.displacements(Q[:, 0]),
+                          v0=hb_system.displacements(V[:, 0]))
     assert res["success"], res["message"]
     for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-        accuracy.check(f"FE {key} at Omega=3.70, HB H=30 vs generalized-alpha", hb[key],
+        accuracy.check(f"FE {key} at Omega=3.70, HB H={FE_HB_H} vs generalized-alpha", hb[key],
                        res[key], 1e-3, relative=False)
 
 

@@ -87,12 +87,14 @@ def test_fill_stability_equals_hill_at_every_point():
 
 @pytest.mark.slow
 def test_mixed_fe_branch_closes_at_20_harmonics():
-    """16 linear elements, H = 20: the mixed form closes the 0.20 g branch with one fold
-    (the displacement form wanders through 11 spurious folds, README), with at most 4
-    Newton iterations per step."""
+    """16 linear elements, H = 20 for every DOF: the mixed form closes the 0.20 g branch
+    with one fold (the displacement form wanders through 11 spurious folds, README), with
+    at most 4 Newton iterations per step. (With the centreline at 1.5 H these linear
+    elements do not close at H = 20: README, "FE harmonic balance".)"""
     from verification.frc_hb import frequency_response_hb
 
-    frc = frequency_response_hb(FEBeam(Case.paper(level=0.20), 16, mixed=True), n_harmonics=20)
+    beam = FEBeam(Case.paper(level=0.20), 16, mixed=True, centreline_harmonics=1)
+    frc = frequency_response_hb(beam, n_harmonics=20)
     assert frc.success, frc.message
     folds = [sp_ for sp_ in frc.branch.special_points if sp_.kind == "fold"]
     assert len(folds) == 1 and folds[0].lam == pytest.approx(3.8381, abs=1e-3)
