@@ -1,7 +1,7 @@
 """The cross-model rows of the report's agreement table (verification/report/build.py) as
 accuracy benchmarks, at the report's settings and tolerances (0.20 g; modal N = 6, FE
-Simo-Reissner 4 elements of order 4, mixed harmonic balance, rotation H = 20). Slow: FE branches and
-long time integrations."""
+Simo-Reissner 4 elements of order 4, mixed harmonic balance, rotation H = 20). Slow: FE
+branches and long time integrations."""
 import pytest
 
 from modal_model import ModalBeam
@@ -56,8 +56,8 @@ def test_modal_hb_h40_matches_shooting_at_the_fold(modal_frc, accuracy):
 
 
 def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
-    """The report's FE branch (4 elements of order 4, mixed HB, rotation H = 20) against modal
-    N = 6: the branch points at the tongue edges within 5e-4 in Omega, the fold and the
+    """The report's FE branch (4 elements of order 4, mixed HB, rotation H = 20) against
+    modal N = 6: the branch points at the tongue edges within 5e-4 in Omega, the fold and the
     tip maxima there within 5e-3 relative (measured: fold 1.0e-4, psi 1.8e-3, u 1.4e-3;
     the modal model's own N = 6 to 12 change is of the same size, README)."""
     row = refinement_row(fe_frc.to_json(), FE, FE_HB_H)
