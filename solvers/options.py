@@ -8,6 +8,8 @@ allowed range and the value received.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from dataclasses import dataclass
 
@@ -141,6 +143,20 @@ class ContinuationOptions:
     locate_tol: float = 1e-10
     max_locate: int = 60
     predictor: str = "quadratic"
+
+    def with_steps(self, ds=None, ds_max=None, max_steps=None) -> "ContinuationOptions":
+        """These options with the step controls that are given (None: kept): ds_max
+        alone caps ds, ds alone raises ds_max to it, and ds_min follows ds down; the
+        record validates the result (ValueError naming the field and its range)."""
+        changes = {k: v for k, v in (("ds", ds), ("ds_max", ds_max), ("max_steps", max_steps))
+                   if v is not None}
+        if "ds_max" in changes and "ds" not in changes:
+            changes["ds"] = min(self.ds, changes["ds_max"])
+        if "ds" in changes and "ds_max" not in changes:
+            changes["ds_max"] = max(self.ds_max, changes["ds"])
+        if "ds" in changes:
+            changes["ds_min"] = min(self.ds_min, changes["ds"])
+        return dataclasses.replace(self, **changes)
 
     def __post_init__(self):
         _number("ds_min", self.ds_min, 0.0, low_open=True)

@@ -11,9 +11,12 @@ from verification.frc import frequency_response
 from verification.frc_hb import branch_problem, frequency_response_hb
 from verification.models import ModelSpec
 from verification.linear import tongue_edges
-from verification.report.build import steady_tolerance
-from verification.report.compute import FE_HB_H, MAGNUS_STEPS, refinement_row
-from verification.simulate import SimulationOptions, SweepOptions, steady_response, steady_sweep
+from solvers.extrema import AMPLITUDES
+from verification.report.build import TIME_INTEGRATION_TOLERANCE, steady_tolerance
+from verification.report.compute import (FE_HB_H, MAGNUS_STEPS, MODAL_HB_H, STEADY_OMEGAS,
+                                         refinement_row)
+from verification.simulate import SweepOptions, steady_sweep
+from verification.steady_map import STEPS, compare_with_branch
 
 pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
 CASE = Case.paper(level=0.20)
@@ -72,28 +75,33 @@ def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
                        fold.record[key], 5e-3)
 
 
-def test_fe_hb_matches_fe_time_integration(fe_frc, accuracy):
-    """At Omega = 3.70 on the stable branch: generalized-alpha (480 steps per period, 150
-    periods, the report's refined run) started on the HB orbit stays within 1e-3 of it in
-    the tip maxima (the integrator's own orbit is ~30 per-period defects away, README)."""
-    system = FE.build(CASE.replace(Omega=3.70))
-    hb_system = FE.build(CASE, harmonic_balance=True)        # the branch's mixed form
-    problem = branch_problem(hb_system, FE_HB_H)
-    stable = [pt for pt in fe_frc.branch.points if pt.record.get("stable") and not pt.special]
-    start = min(stable, key=lambda pt: abs(pt.lam - 3.70))
-    sol = problem.solve(start.x, 3.70)
-    assert sol.success, sol.message
-    hb = problem.record(sol.x, 3.70)
-    _, Q, V, _ = problem.states(sol.x, 3.70)
-    method, rho_inf = FE.default_integrator
-    res = steady_response(system, SimulationOptions(periods=150, steps_per_period=480,
-                                                    integrator=method, rho_inf=rho_inf),
-                          q0=hb_system.displacements(Q[:, 0]),
-                          v0=hb_system.displacements(V[:, 0]))
-    assert res["success"], res["message"]
-    for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-        accuracy.check(f"FE {key} at Omega=3.70, HB H={FE_HB_H} vs generalized-alpha", hb[key],
-                       res[key], 1e-3, relative=False)
+def _time_integration_matches_branch(spec, problem, branch, accuracy):
+    """The integrator's own steady states at the report's frequencies (verification.
+    steady_map), extrapolated in dt, against the harmonic-balance branch within the
+    report's tolerance (1e-4; measured <= 1.3e-6 FE, 2.8e-7 modal), each difference
+    inside its extrapolation error bar."""
+    method, rho_inf = spec.default_integrator
+    rows = compare_with_branch(problem, branch, STEADY_OMEGAS, STEPS, method, rho_inf,
+                               system=spec.build(CASE))
+    for row in rows:
+        for key in AMPLITUDES:
+            e = row[key]
+            accuracy.check(f"{spec.label()} {key} at Omega={row['Omega']:.2f}, {method} dt->0 "
+                           f"vs HB H={problem.n_harmonics}", e["limit"]["value"],
+                           row["branch"][key], TIME_INTEGRATION_TOLERANCE)
+            assert abs(e["difference"]) <= e["limit"]["error"]
+
+
+def test_fe_time_integration_extrapolated_in_dt_matches_the_fe_branch(fe_frc, accuracy):
+    problem = branch_problem(FE.build(CASE, harmonic_balance=True), FE_HB_H)
+    _time_integration_matches_branch(FE, problem, fe_frc.branch, accuracy)
+
+
+def test_modal_time_integration_extrapolated_in_dt_matches_the_modal_branch(accuracy):
+    frc = compute_frc(MODAL, CASE, "hb", MODAL_HB_H)
+    assert frc.success, frc.message
+    problem = branch_problem(MODAL.build(CASE, harmonic_balance=True), MODAL_HB_H)
+    _time_integration_matches_branch(MODAL, problem, frc.branch, accuracy)
 
 
 def test_fe_steady_time_integration_matches_modal(accuracy):

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from physics.case import Case
 from solvers.continuation import continuation
 from solvers.hb import HarmonicBalanceProblem
 from solvers.options import ContinuationOptions
@@ -15,6 +16,7 @@ from verification import crosscheck
 from verification.cli import main
 from verification.convergence import limit
 from verification.steady_map import compare_with_branch, integrator_steady_state
+from verification.study import run_study
 
 
 def test_limit_of_an_exact_power_law_is_exact_with_the_correction_as_error_bar():
@@ -182,3 +184,19 @@ def test_fem_side_adds_the_h_error_or_leaves_branch_rows_unresolved():
     without = crosscheck.fem_side(rows, [2, 4], 20, 4)
     assert without["fold_psi"]["status"] == "unresolved" and without["fold_psi"]["error"] is None
     assert without["omega1"]["error"] is not None
+
+
+def test_a_seeded_fe_branch_is_read_by_the_crosscheck_study(tmp_path):
+    """seed_fem_point writes a branch computed elsewhere (the report's FE branch) where
+    the cross-check's FE study looks for it: that study then computes nothing and reads
+    the values back unchanged."""
+    case = Case.paper(level=0.20)
+    resolution = crosscheck.FEResolution(2, order=1, H=10)
+    names = [n for n in crosscheck.QUANTITY_NAMES if n != "threshold"]
+    values = {name: 1.0 + 0.125 * i for i, name in enumerate(names)}
+    crosscheck.seed_fem_point(case, resolution, values, tmp_path, 3.0)
+    study = crosscheck._fem_study(case, [2], 10, 1)
+    result = run_study(study, crosscheck.REGISTRY, cache=tmp_path, progress=False)
+    assert result.n_cached == result.n_points == len(names) and result.n_computed == 0
+    assert {r["quantity"]: r["value"] for r in result.rows} == \
+        {f"fem_{k}": v for k, v in values.items()}

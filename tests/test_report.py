@@ -171,3 +171,30 @@ def test_curves_section_checks_the_tongue_minimum_against_the_threshold():
                                "threshold": {"data": {"rows": [{"N": 6, "a_x": a_x}]}}}, agree)
         assert "Two-parameter curves" in html and html.count("<img") == 2
         assert len(agree.rows) == 1 and verdict in agree.rows[0][-1]
+
+
+def test_steady_section_checks_time_integration_extrapolated_against_the_branch():
+    """The steady section renders the integrators' dt-extrapolated steady states of both
+    models (modal from its own section, FE from the frc_fem_0.20 section) and adds one
+    agreement row per model, frequency and amplitude at TIME_INTEGRATION_TOLERANCE: a
+    difference of 1e-6 passes, 1e-3 fails."""
+    from verification.report.build import TIME_INTEGRATION_TOLERANCE, Agreement, section_steady
+
+    def block(label, offset):
+        keys = ("w_tip_max", "psi_tip_max", "u_tip_max")
+        row = {"Omega": 3.70, "steps_per_period": [100, 200, 400], "method": "newmark",
+               "rho_inf": 1.0, "branch": {k: 1.0 for k in keys}, "newton_iterations": [4, 5, 5],
+               "period_maps": 30, "wall_time": 2.0}
+        row.update({k: {"sequence": [1.004, 1.001, 1.00025], "limit": {
+            "value": 1.0 + offset, "error": 2.5e-4}, "relative_difference": offset,
+            "finest_relative_difference": 2.5e-4} for k in keys})
+        return {"label": label, "n_harmonics": 30, "rows": [row]}
+
+    results = {"steady_modal": {"data": {"label": "modal N=6", "runs": [],
+                                         "time_integration": block("modal N=6", 1e-6)}},
+               "frc_fem_0.20": {"data": {"time_integration": block("FE", 1e-3)}}}
+    agree = Agreement()
+    html = section_steady(results, agree)
+    assert "extrapolated in the time step" in html
+    assert len(agree.rows) == 6 and all(r[6] == TIME_INTEGRATION_TOLERANCE for r in agree.rows)
+    assert [("pass" in r[-1]) for r in agree.rows] == [True] * 3 + [False] * 3

@@ -151,6 +151,10 @@ BAD = [
      'steps_per_period = [16]\n', 5, "used by none of the quantities"),
     ('quantities = ["steady_w"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
      '[parameters]\nperiods = 1\n', 6, "periods must be an integer >= 2"),
+    ('quantities = ["fold_Omega"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
+     '[parameters]\nds_max = 0\n', 6, "ds_max must be a finite number > 0"),
+    ('quantities = ["fold_Omega"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
+     '[parameters]\nmax_steps = 2.5\n', 6, "max_steps must be an integer >= 1"),
     ('quantities = ["threshold"]\nmodels = ["fem"]\n[resolution]\nelements = 4\n', 1,
      "not available for the model(s) fem"),
     ('quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\n[cases]\n'
@@ -206,3 +210,22 @@ def test_example_study_file_validates():
     """examples/study_small.toml: 2 levels x 2 gravity x 3 N x 4 quantities = 48 rows."""
     study = Study.from_toml(Path(__file__).parent.parent / "examples" / "study_small.toml")
     assert len(study.points()) == 48 and len(study.cases) == 4
+
+
+def test_study_continuation_controls_reach_the_branch(tmp_path):
+    """[parameters] ds, ds_max, max_steps, Omega_min, Omega_max are the frc command's
+    continuation controls: a tongue window that misses the tongue, or too few steps for
+    the branch to close, makes the point fail with the driver's reason; the defaults
+    compute it (modal N = 2, harmonic balance H = 6)."""
+    base = {"quantities": ["fold_Omega"], "models": ["modal"],
+            "resolution": {"N": [2], "harmonics": [6]}}
+    for parameters, reason in (({"max_steps": 3}, "continuation failed"),
+                               ({"Omega_min": 1.0, "Omega_max": 2.0}, "tongue")):
+        study = Study.from_dict({**base, "parameters": {"method": "hb", **parameters}},
+                                cases=(Case.paper(level=0.2),))
+        (row,) = run_study(study, cache=tmp_path, progress=False).rows
+        assert row["value"] is None and reason in row["error"], row["error"]
+    study = Study.from_dict({**base, "parameters": {"method": "hb", "ds_max": 0.3}},
+                            cases=(Case.paper(level=0.2),))
+    (row,) = run_study(study, cache=tmp_path, progress=False).rows
+    assert 3.7 < row["value"] < 4.0

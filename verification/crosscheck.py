@@ -31,8 +31,10 @@ from solvers.results import to_jsonable
 from physics.case import Case
 from verification.convergence import limit
 from verification.models import ModelSpec
-from verification.quantities import QUANTITIES, Quantity, frequency_response, natural_frequency
-from verification.study import DEFAULT_CACHE, Study, run_study
+from verification.quantities import (QUANTITIES, Quantity, branch_values, frequency_response,
+                                     natural_frequency)
+from verification.store import ResultStore
+from verification.study import DEFAULT_CACHE, Study, run_study, save_points
 
 log = logging.getLogger(__name__)
 
@@ -84,18 +86,51 @@ class FEResolution:
     def label(self) -> str:
         return f"{self.n_el} el. p={self.order} H={self.H}"
 
+    def spec(self) -> ModelSpec:
+        """The FE model of this resolution (Simo-Reissner)."""
+        return ModelSpec(model="fem", elements=self.n_el, element="reissner", order=self.order)
+
 
 def fem_quantities(case: Case, resolution: FEResolution) -> dict:
     """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity and the
     branch values (verification.quantities.branch_values of the harmonic-balance
     frequency response of the mixed form, verification.frc_hb), keyed by row name; the
     threshold is not computed for the FE model (its rows stay unresolved)."""
-    spec = ModelSpec(model="fem", elements=resolution.n_el, element="reissner",
-                     order=resolution.order)
-    out = {"omega1": natural_frequency(spec, case, 1),
-           "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1)}
-    out.update(frequency_response(spec, case, "hb", harmonics=resolution.H))
-    return out
+    spec = resolution.spec()
+    return {**_fem_frequencies(spec, case),
+            **frequency_response(spec, case, "hb", harmonics=resolution.H)}
+
+
+def _fem_frequencies(spec: ModelSpec, case: Case) -> dict:
+    return {"omega1": natural_frequency(spec, case, 1),
+            "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1)}
+
+
+def fem_branch_quantities(case: Case, resolution: FEResolution, frc) -> dict:
+    """:func:`fem_quantities` from a branch computed elsewhere: ``frc``, the successful
+    harmonic-balance frequency response (verification.frc_hb) of ``resolution.spec()`` at
+    ``case`` with ``resolution.H`` harmonics, i.e. the very computation
+    :func:`fem_quantities` would make."""
+    return {**_fem_frequencies(resolution.spec(), case), **branch_values(frc)}
+
+
+def seed_fem_point(case: Case, resolution: FEResolution, values: dict, cache,
+                   wall_time: float) -> None:
+    """Write :func:`fem_branch_quantities` ``values`` into the cross-check's cache as
+    :func:`run` would write them, so that a run with that resolution reads them instead of
+    computing the branch again (the report's FE branch at 0.20 g)."""
+    study = _fem_study(case, [resolution.n_el], resolution.H, resolution.order)
+    save_points(study.points(REGISTRY), values, wall_time, ResultStore(cache, allow_nan=False))
+
+
+def _fem_study(case: Case, fem_elements, fem_harmonics: int, fem_order: int,
+               name: str = "crosscheck-fem", names=None) -> Study:
+    """The FE side's study: the quantities ``names`` (default all) over the meshes."""
+    names = FEM_QUANTITIES if names is None else names
+    return Study.from_dict({"name": name, "quantities": list(names), "models": ["fem"],
+                            "resolution": {"elements": list(fem_elements)},
+                            "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order}},
+                           REGISTRY, source="<crosscheck>", cases=(case,))
 
 
 def _fem_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int) -> dict:
@@ -145,17 +180,10 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
              "resolution": {"N": [modal_N[-1]], "harmonics": [modal_harmonics_check]},
              "parameters": {"method": "hb"}}, REGISTRY, source="<crosscheck>", cases=(case,)))
     if fem_elements:
-        studies.append(Study.from_dict(
-            {"name": "crosscheck-fem", "quantities": list(FEM_QUANTITIES), "models": ["fem"],
-             "resolution": {"elements": fem_elements},
-             "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order}},
-            REGISTRY, source="<crosscheck>", cases=(case,)))
+        studies.append(_fem_study(case, fem_elements, fem_harmonics, fem_order))
         if fem_harmonics_check:
-            studies.append(Study.from_dict(
-                {"name": "crosscheck-fem-H", "quantities": [f"fem_{n}" for n in BRANCH_NAMES],
-                 "models": ["fem"], "resolution": {"elements": [fem_elements[-1]]},
-                 "parameters": {"fem_harmonics": fem_harmonics_check, "order": fem_order}},
-                REGISTRY, source="<crosscheck>", cases=(case,)))
+            studies.append(_fem_study(case, fem_elements[-1:], fem_harmonics_check, fem_order,
+                                      "crosscheck-fem-H", [f"fem_{n}" for n in BRANCH_NAMES]))
     results = [run_study(s, REGISTRY, scheduler=scheduler, max_workers=max_workers,
                          cache=cache, progress=progress) for s in studies]
     rows = [row for res in results for row in res.rows]
@@ -319,5 +347,6 @@ def verdict(name: str, modal: dict, fem: dict, tolerance: float) -> dict:
     return row
 
 
-__all__ = ["BRANCH_NAMES", "FEResolution", "FEM_QUANTITIES", "MODAL_N", "QUANTITY_NAMES",
+__all__ = ["BRANCH_NAMES", "FEResolution", "FEM_QUANTITIES", "fem_branch_quantities",
+           "seed_fem_point", "MODAL_N", "QUANTITY_NAMES",
            "REGISTRY", "TOLERANCE", "fem_quantities", "run", "verdict"]

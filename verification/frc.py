@@ -50,6 +50,23 @@ BRANCH_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400,
                                      detect=("fold", "BP", "PD", "NS"))
 
 
+def tongue_window(spec, case, Omega_min=None, Omega_max=None):
+    """The window (Omega_min, Omega_max) the tongue is sought in, a missing end from the
+    default TONGUE_SEARCH window around 2 omega_1 of ``spec`` at ``case``; None when
+    neither end is given (the drivers' default). Raises ValueError unless
+    0 < Omega_min < Omega_max."""
+    if Omega_min is None and Omega_max is None:
+        return None
+    from verification.linear import natural_frequencies
+    omega_1 = float(natural_frequencies(spec, case, 1)[0])
+    lo = Omega_min if Omega_min is not None else 2 * omega_1 * TONGUE_SEARCH[0]
+    hi = Omega_max if Omega_max is not None else 2 * omega_1 * TONGUE_SEARCH[1]
+    if not 0 < lo < hi:
+        raise ValueError(f"Omega_min and Omega_max must satisfy 0 < Omega_min < Omega_max, got "
+                         f"{lo!r}, {hi!r}")
+    return lo, hi
+
+
 @dataclass
 class FrequencyResponse:
     """Result of :func:`frequency_response`.

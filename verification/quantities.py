@@ -177,6 +177,15 @@ def _check_parameter(name: str, value) -> None:
     elif name == "integrator":
         if value not in METHODS + ("default",):
             raise ValueError(f"integrator must be one of {METHODS + ('default',)}, got {value!r}")
+    elif name in _CONTINUATION:
+        if value is None:
+            return
+        if name == "max_steps":
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"max_steps must be an integer >= 1, got {value!r}")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not 0 < value < math.inf:
+            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     elif name in ("rho_inf", "w_tip0"):
         low, high = (0.0, 1.0) if name == "rho_inf" else (-1.0, 1.0)
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
@@ -214,7 +223,8 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
 
 
 def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
-                       harmonics: int = 30) -> dict:
+                       harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
+                       ds_max=None, max_steps=None) -> dict:
     """Values of the period-2 branch (SPEC section 5): the fold (its Omega and the tip
     maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along the
     continuous branch (located extrema, solvers.extrema) and the tongue edges the branch
@@ -222,7 +232,10 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
 
     ``method`` "shooting": verification.frc (Gauss-Legendre shooting with
     ``steps_per_period`` steps per forcing period); "hb": verification.frc_hb (harmonic
-    balance with ``harmonics`` harmonics of Omega/2).
+    balance with ``harmonics`` harmonics of Omega/2). ``Omega_min``, ``Omega_max``: the
+    window the tongue is sought in (verification.frc.tongue_window); ``ds``, ``ds_max``,
+    ``max_steps``: the period-2 branch's step controls (ContinuationOptions.with_steps);
+    None keeps the drivers' defaults, as the CLI's --Omega-min ... --max-steps do.
     """
     module, function, what = FRC_BACKENDS[spec.model][method]
     try:
@@ -230,12 +243,18 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
     except (ImportError, AttributeError) as err:
         raise ValueError(f"frequency-response quantities need {module}.{function} ({what}): "
                          f"{err}") from None
+    from verification.frc import BRANCH_OPTIONS, tongue_window
+    from verification.frc_hb import LATERAL_OPTIONS
     model = spec.build(case, harmonic_balance=method == "hb")
+    window = {"Omega_range": tongue_window(spec, case, Omega_min, Omega_max),
+              "options": (BRANCH_OPTIONS if method == "shooting" else LATERAL_OPTIONS)
+              .with_steps(ds, ds_max, max_steps)}
     if method == "shooting":
         from solvers.options import ShootingOptions
-        res = backend(model, shooting=ShootingOptions(steps_per_period=steps_per_period))
+        res = backend(model, shooting=ShootingOptions(steps_per_period=steps_per_period),
+                      **window)
     else:
-        res = backend(model, n_harmonics=harmonics)
+        res = backend(model, n_harmonics=harmonics, **window)
     if not res.success:
         raise ValueError(f"frequency-response continuation failed: {res.message}")
     return branch_values(res)
@@ -288,7 +307,10 @@ _MODAL_DT = {"modal": ("N", "dt")}
 _MAGNUS = {"steps_per_period": 256}
 _STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "default",
                     "rho_inf": 0.95, "w_tip0": 0.01}
-_FRC_DEFAULTS = {"steps_per_period": 48, "harmonics": 30}
+#: the continuation controls (None: the drivers' defaults) as in ``beamcheck frc``
+_CONTINUATION = {"Omega_min": None, "Omega_max": None, "ds": None, "ds_max": None,
+                 "max_steps": None}
+_FRC_DEFAULTS = {"steps_per_period": 48, "harmonics": 30, **_CONTINUATION}
 _FRC_METHODS = {model: tuple(methods) for model, methods in FRC_BACKENDS.items()}
 
 

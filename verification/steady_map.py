@@ -7,14 +7,23 @@ per-period defect d moves the state it settles to by ~d / (1 - |mu|) (README). B
 avoided here: the integrator's own periodic steady state is the fixed point of its
 one-response-period map P_dt (two forcing periods, p = 2),
 
-    P_dt(y) - y = 0,    y = (q, v) at tau = 0 (mod 2 T_f),                      # Eq. (TM1)
+    P_dt(y) - y = 0,    y = (q, v, a) at tau = 0 (mod 2 T_f),                   # Eq. (TM1)
 
-found by Newton's method started from the harmonic-balance orbit. The Jacobian of P_dt
-is a forward difference (one map per unknown): it only steers the iteration, whose
+found by Newton's method started from the harmonic-balance orbit. The state carries the
+acceleration, the scheme's own third state variable, so that no start needs
+r(q, v, a) = 0 solved for a: the FE model's nearly massless rotations make that
+ill-posed off an equilibrated state. The Jacobian of P_dt is a forward difference (one
+map per unknown), then updated by Broyden's rank-one formula and reused from step size
+to step size and from frequency to frequency; it only steers the iteration, whose
 converged point is exact to the residual tolerance. The tip maxima over that orbit
-converge like dt^2 (Newmark) and are Richardson-extrapolated in dt
+converge like dt^2 (Newmark, generalized-alpha) and are Richardson-extrapolated in dt
 (verification.convergence.limit) and compared with the branch (harmonic balance at the
 same Omega, whose H-error is far below the dt-error).
+
+For the FE model use generalized-alpha (rho_inf < 1): under Newmark's trapezoidal rule
+the stiff, overdamped axial and shear modes keep amplification factors near -1, so
+P_dt - I is nearly singular in their directions and every step needs many Newton
+iterations; rho_inf = 0.9 damps them by 0.9 per step.
 """
 from __future__ import annotations
 
@@ -22,9 +31,10 @@ import logging
 import time
 
 import numpy as np
+import scipy.linalg
 
 from solvers.extrema import AMPLITUDES
-from solvers.linalg import linear_solve
+from solvers.time.generalized_alpha import consistent_acceleration
 from solvers.time.integrate import TimeOptions, integrate
 from verification.convergence import limit
 from verification.simulate import tip_maxima
@@ -35,103 +45,221 @@ log = logging.getLogger(__name__)
 STEPS = (100, 200, 400)
 #: Stable-branch frequencies at 0.20 g (between the lower PD point and the fold).
 OMEGAS = (3.65, 3.70, 3.76)
-#: Newton tolerance of the fixed point (max norm of P(y) - y), relative to |y|.
-MAP_TOL = 1e-11
-#: Forward-difference step of the map's Jacobian, relative to max(1, |y|).
+#: Newton tolerance of the fixed point: max norm of P(y) - y in q and in v, relative to
+#: max(1, that block's max norm). The orbit attracts weakly (1 - |mu| ~ 0.03), so the
+#: state is within ~30 MAP_TOL of the fixed point: 3e-9, far below the dt-differences
+#: that are extrapolated.
+MAP_TOL = 1e-10
+#: Newton tolerance of each time step in the maps: the map's noise stays far below
+#: MAP_TOL (at the integrators' default, 1e-10, it is ~1e-11 and Newton stalls there).
+STEP_TOL = 1e-12
+#: Tip deflection, relative to the branch's largest, below which a branch point is left
+#: out as a start: the straight solution, or the lateral branch next to a tongue edge,
+#: where its stability is marginal (at 0.15 g the small-amplitude points next to the
+#: upper edge are flagged stable and lead away from the large-amplitude branch).
+NONTRIVIAL = 0.05
+#: Forward-difference step of the map's Jacobian, relative to max(1, |y_j|).
 FD_STEP = 1e-7
 
 
 def period_map(system, y: np.ndarray, steps_per_period: int, method: str = "newmark",
                rho_inf: float = 1.0, p: int = 2):
-    """The state after p forcing periods from y = (q, v) at tau = 0, and the history."""
+    """The state (q, v, a) after p forcing periods from y = (q, v, a) at tau = 0, and the
+    history."""
     n = system.n_dof
     T = system.forcing_period
-    options = TimeOptions(method=method, dt=T / steps_per_period, rho_inf=rho_inf)
-    hist = integrate(system, y[:n], y[n:], 0.0, p * T, options)
+    options = TimeOptions(method=method, dt=T / steps_per_period, rho_inf=rho_inf,
+                          newton_tol=STEP_TOL)
+    hist = integrate(system, y[:n], y[n:2 * n], 0.0, p * T, options, a0=y[2 * n:])
     if not hist.success:
         raise ValueError(f"time integration failed: {hist.message}")
-    return np.concatenate([hist.q[:, -1], hist.v[:, -1]]), hist
+    return np.concatenate([hist.q[:, -1], hist.v[:, -1], hist.a_final]), hist
 
 
 def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
                             method: str = "newmark", rho_inf: float = 1.0, p: int = 2,
-                            tol: float = MAP_TOL, max_iter: int = 12, jacobian=None) -> dict:
+                            tol: float = MAP_TOL, max_iter: int = 20, jacobian=None,
+                            jacobian_steps: int | None = None) -> dict:
     """Fixed point of the one-response-period map (Eq. TM1) from y0 by Newton's method.
 
-    ``jacobian`` : dP/dy to reuse (the chord method; from another step size it still
-    steers well, the map's Jacobian being the monodromy matrix up to O(dt^2)); computed
-    by forward differences at the first iterate when None.
+    y0 : (q, v, a), or (q, v) with a from the equations of motion at tau = 0.
+    jacobian : an approximation of dP/dy - I to start from (from another step size or
+        frequency it still steers well, the map's Jacobian being the monodromy matrix up
+        to O(dt^2)); Broyden-updated after every step. Computed by forward differences
+        of the map at ``jacobian_steps`` steps per period (default steps_per_period) when
+        None, and again when a Newton step, halved up to MAX_HALVINGS times, does not
+        reduce the residual or makes the integration fail; if that fresh one fails too,
+        from this map itself.
     Returns {"y", "history" (the orbit over one response period), "tip" (tip maxima over
-    it), "n_iter", "residual", "jacobian"}; raises ValueError when Newton does not
-    converge.
+    it), "n_iter", "n_maps" (period maps integrated), "residual", "jacobian"}; raises
+    ValueError when Newton does not converge, saying how far it got.
     """
+    n = system.n_dof
     y = np.asarray(y0, dtype=float).copy()
-    for it in range(1, max_iter + 1):
-        Py, hist = period_map(system, y, steps_per_period, method, rho_inf, p)
-        R = Py - y
-        scale = max(1.0, float(np.max(np.abs(y))))
-        residual = float(np.max(np.abs(R)))
-        if residual <= tol * scale:
-            return {"y": y, "history": hist, "tip": tip_maxima(system, hist.q),
-                    "n_iter": it - 1, "residual": residual, "jacobian": jacobian}
-        if jacobian is None:
-            jacobian = _map_jacobian(system, y, Py, steps_per_period, method, rho_inf, p)
-        y = y - linear_solve(jacobian - np.eye(y.size), R)
-    raise ValueError(f"the fixed point of the period map at {steps_per_period} steps per "
-                     f"period did not converge in {max_iter} Newton iterations (|P(y) - y| = "
-                     f"{residual:.3g})")
+    if y.size == 2 * n:
+        y = np.concatenate([y, consistent_acceleration(system, y[:n], y[n:], 0.0)])
+    if y.size != 3 * n:
+        raise ValueError(f"y0 must have 2 n_dof or 3 n_dof = {3 * n} entries, got {y.size}")
+    maps = _Maps(system, steps_per_period, method, rho_inf, p)
+    Py, hist = maps(y)
+    R = Py - y
+    residual = _residual(R, y, n)
+    # Jacobians to fall back on when the current one fails: the coarse map's, then this
+    # map's own (near a fold, where a multiplier approaches 1, the coarse one can be too
+    # far off in that direction)
+    fallbacks = list(dict.fromkeys((jacobian_steps or steps_per_period, steps_per_period)))
+    B, pending, n_iter = jacobian, list(fallbacks), 0
+    while residual > tol:
+        if n_iter == max_iter:
+            raise ValueError(f"the fixed point of the period map at {steps_per_period} steps "
+                             f"per period did not converge in {max_iter} Newton iterations "
+                             f"(relative |P(y) - y| = {residual:.3g})")
+        if B is None:
+            B = maps.jacobian(y, pending.pop(0)) - np.eye(y.size)
+        trial = _reducing_step(maps, y, -scipy.linalg.solve(B, R), residual)
+        if trial is None:
+            if not pending:
+                raise ValueError(f"the period map at {steps_per_period} steps per period: "
+                                 f"no Newton step reduces |P(y) - y| = {residual:.3g}")
+            B = None
+            continue
+        y_new, Py, hist, R_new, residual = trial
+        s = y_new - y
+        B = B + np.outer(R_new - R - B @ s, s) / (s @ s)          # Broyden's update
+        y, R, pending, n_iter = y_new, R_new, list(fallbacks), n_iter + 1
+    return {"y": y, "history": hist, "tip": tip_maxima(system, hist.q), "n_iter": n_iter,
+            "n_maps": maps.count, "residual": residual, "jacobian": B}
 
 
-def _map_jacobian(system, y, Py, steps_per_period, method, rho_inf, p) -> np.ndarray:
-    """Forward differences of the period map, one column per unknown."""
-    eps = FD_STEP * max(1.0, float(np.max(np.abs(y))))
-    J = np.empty((y.size, y.size))
-    for j in range(y.size):
-        e = np.zeros(y.size)
-        e[j] = eps
-        J[:, j] = (period_map(system, y + e, steps_per_period, method, rho_inf, p)[0] - Py) / eps
-    return J
+#: Halvings of a Newton step of the period map before its Jacobian is recomputed.
+MAX_HALVINGS = 3
+
+
+class _Maps:
+    """The period map at one step size, counting the maps integrated."""
+
+    def __init__(self, system, steps_per_period, method, rho_inf, p):
+        self.system, self.steps, self.args = system, steps_per_period, (method, rho_inf, p)
+        self.count = 0
+
+    def __call__(self, y, steps=None):
+        self.count += 1
+        return period_map(self.system, y, steps or self.steps, *self.args)
+
+    def jacobian(self, y, steps) -> np.ndarray:
+        """Forward differences of the map at ``steps`` per period, one column per unknown."""
+        Py = self(y, steps)[0]
+        J = np.empty((y.size, y.size))
+        for j in range(y.size):
+            e = np.zeros(y.size)
+            e[j] = FD_STEP * max(1.0, abs(y[j]))
+            J[:, j] = (self(y + e, steps)[0] - Py) / e[j]
+        return J
+
+
+def _reducing_step(maps, y, step, residual):
+    """(y, P(y), history, P(y) - y, residual) at the first of y + step, y + step / 2, ...
+    (MAX_HALVINGS halvings) whose map succeeds with a smaller residual, or None."""
+    for _ in range(MAX_HALVINGS + 1):
+        trial = y + step
+        try:
+            Py, hist = maps(trial)
+        except ValueError:             # the integration failed: too long a step
+            step = step / 2
+            continue
+        R = Py - trial
+        r = _residual(R, trial, maps.system.n_dof)
+        if r < residual:
+            return trial, Py, hist, R, r
+        step = step / 2
+    return None
+
+
+def _residual(R: np.ndarray, y: np.ndarray, n: int) -> float:
+    """max over the q and v blocks of |R| / max(1, |y|) (MAP_TOL); a follows them."""
+    return max(float(np.max(np.abs(R[k:k + n]))) / max(1.0, float(np.max(np.abs(y[k:k + n]))))
+               for k in (0, n))
+
+
+def stable_lateral_points(branch) -> list:
+    """The stable, regular points of ``branch`` off the straight solution."""
+    largest = max((pt.record.get("w_tip_max", 0.0) for pt in branch.points), default=0.0)
+    return [pt for pt in branch.points if pt.record.get("stable") and not pt.special
+            and pt.record.get("w_tip_max", 0.0) > NONTRIVIAL * largest]
 
 
 def hb_orbit_at(problem, branch, Omega: float):
-    """The harmonic-balance solution at Omega on the stable part of ``branch``: Newton at
-    fixed Omega from the nearest stable point. Returns (x, tip maxima)."""
-    stable = [pt for pt in branch.points if pt.record.get("stable")]
+    """The harmonic-balance solution at Omega on the stable part of ``branch`` off the
+    straight solution: Newton at fixed Omega from the straight-line interpolation
+    between the two consecutive stable points that bracket Omega (a lone nearest point
+    can be far along a steep branch), else from the nearest stable point. Returns
+    (x, tip maxima)."""
+    stable = stable_lateral_points(branch)
     if not stable:
-        raise ValueError("the branch has no stable point")
-    start = min(stable, key=lambda pt: abs(pt.lam - Omega))
-    sol = problem.solve(start.x, Omega)
+        raise ValueError("the branch has no stable point off the straight solution")
+    x0 = _bracketed_start(branch, {id(pt) for pt in stable}, Omega)
+    if x0 is None:
+        x0 = min(stable, key=lambda pt: abs(pt.lam - Omega)).x
+    sol = problem.solve(x0, Omega)
     if not sol.success:
         raise ValueError(sol.message)
     return sol.x, problem.tip_maxima(sol.x, Omega)
 
 
+def _bracketed_start(branch, stable_ids: set, Omega: float):
+    """x interpolated at Omega between consecutive stable branch points that bracket it
+    (the one of largest amplitude when several do), or None."""
+    pairs = [(a, b) for a, b in zip(branch.points[:-1], branch.points[1:])
+             if id(a) in stable_ids and id(b) in stable_ids
+             and min(a.lam, b.lam) <= Omega <= max(a.lam, b.lam) and a.lam != b.lam]
+    if not pairs:
+        return None
+    a, b = max(pairs, key=lambda ab: ab[0].record.get("w_tip_max", 0.0))
+    t = (Omega - a.lam) / (b.lam - a.lam)
+    return (1.0 - t) * np.asarray(a.x) + t * np.asarray(b.x)
+
+
 def compare_with_branch(problem, branch, Omegas=OMEGAS, steps=STEPS, method: str = "newmark",
-                        rho_inf: float = 1.0, names=AMPLITUDES, progress=None) -> list:
+                        rho_inf: float = 1.0, names=AMPLITUDES, system=None,
+                        progress=None) -> list:
     """At each Omega: the integrator's steady tip maxima ``names`` at every
-    steps-per-period, their limit in dt (order checked; Newmark's formal order 2 when too
-    few points), and the harmonic-balance values of the branch. One dict per Omega."""
+    steps-per-period, their limit in dt (order checked; the schemes' formal order 2 when
+    too few points), and the harmonic-balance values of the branch. One dict per Omega.
+
+    system : the model that is integrated in time (default: the branch's). Its DOFs must
+        be the first ``system.n_dof`` of the branch's system: the FE model's displacement
+        form against the branch of its mixed form (fem.model.FEBeam, q before the
+        resultants).
+    """
     rows = []
     for Omega in Omegas:
         start = time.perf_counter()
         x, branch_tip = hb_orbit_at(problem, branch, Omega)
-        system = problem.system_at(Omega)
-        _, Q, V, _ = problem.states(x, Omega)
-        y = np.concatenate([Q[:, 0], V[:, 0]])          # the orbit at tau = 0
-        states, jacobian = {}, None
-        for n in steps:
-            states[n] = integrator_steady_state(system, y, n, method, rho_inf, problem.p,
-                                                jacobian=jacobian)
-            y, jacobian = states[n]["y"], states[n]["jacobian"]
+        model = (problem.system_at(Omega) if system is None
+                 else system.with_params(Omega=Omega))
+        n = model.n_dof
+        _, Q, V, A = problem.states(x, Omega)
+        y = np.concatenate([Q[:n, 0], V[:n, 0], A[:n, 0]])        # the orbit at tau = 0
+        # one map turns the physical acceleration into the scheme's own state variable
+        # (generalized-alpha's lags it), which Newton would otherwise see as a large,
+        # stiff initial transient
+        y = period_map(model, y, steps[0], method, rho_inf, problem.p)[0]
+        states, jacobian = {}, None          # a fresh Jacobian at each Omega
+        for k in steps:
+            states[k] = integrator_steady_state(model, y, k, method, rho_inf, problem.p,
+                                                jacobian=jacobian, jacobian_steps=steps[0])
+            y, jacobian = states[k]["y"], states[k]["jacobian"]
             if progress is not None:
-                progress(f"Omega={Omega:g}: {n} steps per period, "
-                         f"{states[n]['n_iter']} Newton iterations")
-        dt = np.array([system.forcing_period / n for n in steps])
-        row = {"Omega": Omega, "steps_per_period": list(steps), "branch": branch_tip,
-               "newton_iterations": [states[n]["n_iter"] for n in steps]}
+                progress(f"Omega={Omega:g}: {k} steps per period, "
+                         f"{states[k]['n_iter']} Newton iterations")
+        dt = np.array([model.forcing_period / k for k in steps])
+        row = {"Omega": Omega, "steps_per_period": list(steps), "method": method,
+               "rho_inf": rho_inf, "branch": branch_tip,
+               "newton_iterations": [states[k]["n_iter"] for k in steps],
+               "period_maps": sum(states[k]["n_maps"] for k in steps)}
         for name in names:
             value = branch_tip[name]
-            seq = [states[n]["tip"][name] for n in steps]
+            seq = [states[k]["tip"][name] for k in steps]
             lim = limit(dt, seq, formal_order=2.0)
             row[name] = {"sequence": seq, "limit": lim.to_dict(),
                          "difference": lim.value - value,
@@ -144,4 +272,4 @@ def compare_with_branch(problem, branch, Omegas=OMEGAS, steps=STEPS, method: str
 
 
 __all__ = ["OMEGAS", "STEPS", "compare_with_branch", "hb_orbit_at",
-           "integrator_steady_state", "period_map"]
+           "integrator_steady_state", "period_map", "stable_lateral_points"]

@@ -99,17 +99,9 @@ def add_continuation_args(p: argparse.ArgumentParser) -> None:
 
 
 def continuation_options_from_args(args, base):
-    """``base`` (a ContinuationOptions) with --ds, --ds-max, --max-steps applied; the
-    record validates them (ValueError naming the field and its range)."""
-    changes = {k: getattr(args, k) for k in ("ds", "ds_max", "max_steps")
-               if getattr(args, k, None) is not None}
-    if "ds_max" in changes and "ds" not in changes:
-        changes["ds"] = min(base.ds, changes["ds_max"])
-    if "ds" in changes and "ds_max" not in changes:
-        changes["ds_max"] = max(base.ds_max, changes["ds"])
-    if "ds" in changes:
-        changes["ds_min"] = min(base.ds_min, changes["ds"])
-    return dataclasses.replace(base, **changes)
+    """``base`` (a ContinuationOptions) with --ds, --ds-max, --max-steps applied
+    (ContinuationOptions.with_steps)."""
+    return base.with_steps(*(getattr(args, k, None) for k in ("ds", "ds_max", "max_steps")))
 
 
 def shooting_options_from_args(args):

@@ -79,17 +79,8 @@ def compute_frc(spec, case, method: str, harmonics: int, progress=None, symmetri
 def _Omega_range(args, spec, case):
     """(Omega_min, Omega_max) from --Omega-min / --Omega-max (a missing end from the
     default window), or None."""
-    if args.Omega_min is None and args.Omega_max is None:
-        return None
-    from verification.frc import TONGUE_SEARCH
-    from verification.linear import natural_frequencies
-    omega_1 = float(natural_frequencies(spec, case, 1)[0])
-    lo = args.Omega_min if args.Omega_min is not None else 2 * omega_1 * TONGUE_SEARCH[0]
-    hi = args.Omega_max if args.Omega_max is not None else 2 * omega_1 * TONGUE_SEARCH[1]
-    if not 0 < lo < hi:
-        raise ValueError(f"--Omega-min and --Omega-max must satisfy 0 < min < max, got "
-                         f"{lo!r}, {hi!r}")
-    return lo, hi
+    from verification.frc import tongue_window
+    return tongue_window(spec, case, args.Omega_min, args.Omega_max)
 
 
 def _branch_options(args, method: str):

@@ -214,51 +214,90 @@ def section_curves(results, agree: Agreement):
             + table(["Ω", "special point", "level [g RMS]"], rows))
 
 
+#: Time integration extrapolated in dt against the same model's harmonic-balance branch
+#: (issue 12: 1e-4; measured ~1e-6, the dt-extrapolation's residue).
+TIME_INTEGRATION_TOLERANCE = 1e-4
+
+
 def section_steady(results, agree: Agreement):
-    runs, rows, histories, errors = {}, [], {}, []
+    rows, histories, errors, maps = [], {}, [], []
+    runs = {}
     for name in ("steady_modal", "steady_fem_reissner"):
         d, err = _data(results, name)
         if err:
-            errors.append(_na(err))
+            if "not computed" not in err:
+                errors.append(_na(err))
             continue
         runs[d["label"]] = {r["Omega"]: r for r in d["runs"]}
         for r in d["runs"]:
             rows.append([d["label"], r["Omega"], r.get("w_tip_max"), r.get("psi_tip_max"),
                          r.get("u_tip_max"), r.get("theta_minus_psi_max"),
                          r.get("periodicity_defect"), f"{r.get('wall_time', 0):.1f} s"])
-            fine = r.get("refined")
-            if fine:
-                rows.append([f"{d['label']}, then {fine['periods']} periods at "
-                             f"{fine['steps_per_period']} steps", r["Omega"],
-                             fine.get("w_tip_max"), fine.get("psi_tip_max"),
-                             fine.get("u_tip_max"), None, fine.get("periodicity_defect"),
-                             f"{fine.get('wall_time', 0):.1f} s"])
-        first = d["runs"][0] if d["runs"] else {}
-        if "tau" in first:
-            histories[d["label"]] = first
-    if not runs:
+        if d["runs"] and "tau" in d["runs"][0]:
+            histories[d["label"]] = d["runs"][0]
+        if "time_integration" in d:
+            maps.append(d["time_integration"])
+    fe, _ = _data(results, "frc_fem_0.20")
+    if fe and "time_integration" in fe:
+        maps.append(fe["time_integration"])
+    if not rows and not maps:
         return "<h2>4. Steady parametric response by time integration</h2>" + "".join(errors)
     modal = runs.get("modal N=6", {})
-    for label, by_Omega in runs.items():
+    for label, by_Omega in runs.items():              # --quick: the two transients
         if label.startswith("FE"):
             for Omega, r in by_Omega.items():
                 m = modal.get(Omega)
                 if m and "w_tip_max" in r and "w_tip_max" in m:
                     for key in ("w_tip_max", "psi_tip_max"):
-                        agree.add(f"steady {key} (0.20 g, Ω={Omega:.2f})", label, r[key],
-                                  "modal N=6", m[key], steady_tolerance(Omega))
+                        agree.add(f"steady {key} (0.20 g, Ω={Omega:.2f}), transient", label,
+                                  r[key], "modal N=6", m[key], steady_tolerance(Omega))
     img = (f"<img alt='steady time histories' src='{figures.time_history_plot(histories, 'Last response period, 0.20 g, Ω = 3.65')}'>"
            if histories else "")
-    return ("<h2>4. Steady parametric response by time integration (0.20 g)</h2>"
-            "<p>The first frequency starts from a small first-mode perturbation inside the tongue "
-            "(1500 forcing periods); the next ones are reached by carrying the state up in Ω along "
-            "the stable branch. The section rotation θ differs from the centreline angle ψ by the "
-            "shear angle (column max|θ−ψ|): part of the model gap. The orbits attract weakly "
-            "(|μ| ≈ 0.97 per response period), so these values carry a time-step error about 30 "
-            "times the integrator's per-period defect; near Ω = 3.65 the branch is also steep.</p>"
-            + table(["model", "Ω", "max|w_tip|", "max|ψ_tip|", "max u_tip", "max|θ−ψ|",
-                     "periodicity defect", "wall"], rows)
-            + "".join(errors) + img)
+    out = ["<h2>4. Steady parametric response by time integration (0.20 g)</h2>"]
+    if rows:
+        out.append("<p>From a first-mode tip deflection of 0.3 inside the tongue (Ω = 3.65), "
+                   "600 forcing periods at 100 steps: the straight state is left and the orbit "
+                   "reached. The section rotation θ differs from the centreline angle ψ by the "
+                   "shear angle (column max|θ−ψ|). The orbits attract weakly (|μ| ≈ 0.97 per "
+                   "response period), so a transient's values carry a time-step error about 30 "
+                   "times the integrator's per-period defect; the next table removes it.</p>"
+                   + table(["model", "Ω", "max|w_tip|", "max|ψ_tip|", "max u_tip", "max|θ−ψ|",
+                            "periodicity defect", "wall"], rows))
+    if maps:
+        out.append(_time_integration_html(maps, agree))
+    return "".join(out + errors) + img
+
+
+def _time_integration_html(maps, agree: Agreement) -> str:
+    """The integrators' own steady states (fixed points of the one-period map) at several
+    steps per period, extrapolated in dt, against each model's harmonic-balance branch."""
+    body = []
+    for d in maps:
+        for r in d["rows"]:
+            steps = r["steps_per_period"]
+            for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
+                e = r[key]
+                body.append([d["label"], r["Omega"], key, e["sequence"][-1], e["limit"]["value"],
+                             e["limit"]["error"], r["branch"][key], e["relative_difference"],
+                             e["finest_relative_difference"]])
+                agree.add(f"{key} (0.20 g, Ω={r['Omega']:.2f}), time integration dt→0 vs HB",
+                          f"{d['label']} {r['method']}", e["limit"]["value"],
+                          f"HB H={d['n_harmonics']}", r["branch"][key],
+                          TIME_INTEGRATION_TOLERANCE)
+        first = d["rows"][0] if d["rows"] else None
+        if first:
+            body.append([f"{d['label']}: {first['method']} (ρ∞ = {first['rho_inf']}), "
+                         f"{', '.join(map(str, steps))} steps per forcing period, "
+                         f"{sum(r['period_maps'] for r in d['rows'])} period maps, "
+                         f"{sum(r['wall_time'] for r in d['rows']):.0f} s", *[None] * 8])
+    return ("<h3>The integrators' steady states extrapolated in the time step</h3>"
+            "<p>Each integrator's own periodic orbit is the fixed point of its one-response-"
+            "period map, found by Newton's method from the harmonic-balance orbit (Broyden-"
+            "updated forward-difference Jacobian); its tip maxima converge like dt² and are "
+            "Richardson-extrapolated (error bar: the whole correction). Relative differences "
+            "to the model's own harmonic-balance branch at the same Ω.</p>"
+            + table(["model", "Ω", "quantity", "finest dt", "dt → 0", "error bar", "HB branch",
+                     "rel. diff. (dt → 0)", "rel. diff. (finest)"], body))
 
 
 def section_hb_modal(results, agree: Agreement):
@@ -344,7 +383,6 @@ def section_frc(results, agree: Agreement, images_dir: Path):
                          [["gravity", g["omega_1"], peak_g["w_tip_max"], peak_g["Omega"] / g["omega_1"]],
                           ["no gravity", ng["omega_1"], peak_ng["w_tip_max"], peak_ng["Omega"] / ng["omega_1"]]]))
     _agreement_frc(results, curves, agree)
-    agreement_hb_vs_time(results, agree)
     return "".join(out)
 
 
@@ -452,24 +490,6 @@ def section_fe_refinement(results) -> str:
                       "share does not tell: the FE truncation error comes back through the "
                       "stiff axial and shear constraints (README).</p>")
     return "".join(out)
-
-
-def agreement_hb_vs_time(results, agree: Agreement):
-    """FE harmonic balance against FE time integration at the same Omega (issue 5)."""
-    fe, _ = _data(results, "frc_fem_0.20")
-    steady, _ = _data(results, "steady_fem_reissner")
-    if not fe or not steady:
-        return
-    runs = {r["Omega"]: r.get("refined") or r for r in steady["runs"]}
-    for pt in fe.get("at_Omega", []):
-        r = runs.get(pt["Omega"])
-        if r and "w_tip_max" in pt and "w_tip_max" in r:
-            steps = r.get("steps_per_period", steady.get("sweep", {}).get("steps_per_period"))
-            for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-                agree.add(f"FE {key} HB vs time integration (Ω={pt['Omega']:.2f})",
-                          f"FE HB H={fe.get('n_harmonics', '')}", pt[key],
-                          f"{steady['label']} gen.-α, {steps} steps/period", r[key], 1e-3,
-                          relative=False)
 
 
 def _fold(d):
@@ -636,10 +656,9 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
               "model (4 elements of order 4, mesh-converged to 5e-7 at the fold) or, with "
               "--full, the finest mesh of the mesh table whose branch closed; what is left "
               "between the models there is the harmonic truncation of the FE branch and the "
-              "modal model's N = 6 (README). Time-integration steady states carry a time-step error amplified ~30 "
-              "times by the weak attraction of the orbits (|μ| ≈ 0.97 per response period), "
-              "about 2e-3 at 160 steps per forcing period: the FE harmonic balance is compared "
-              "with the same sweep continued 150 periods at 480 steps (section 4).</p>")
+              "modal model's N = 6 (README). Time integration is compared with each model's "
+              "branch through the integrator's own periodic orbit, extrapolated in the time "
+              "step (section 4).</p>")
     intro, agreement = head.split("<h2>Agreement</h2>", 1)
     contents, sections = with_contents(checks + "<h2>Agreement</h2>" + agreement + "".join(body)
                                        + section_provenance(results))

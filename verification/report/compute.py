@@ -31,10 +31,12 @@ FIG13_LEVELS = (0.13, 0.175, 0.30)
 #: Magnus steps per period of the linear Floquet analysis: 128 reproduce the 512-step
 #: threshold to 1e-9 (tests/test_modal_model.py)
 MAGNUS_STEPS = 128
-#: frequencies of the time-integration sweep at 0.20 g (inside the tongue, then up the
-#: stable branch), shared with the harmonic-balance comparison
+#: frequencies at 0.20 g of the time integration against the branches (on the stable
+#: branch; the transient runs at the first, inside the tongue) and the harmonics of the
+#: modal harmonic-balance branch there (converged to ~1e-7, far below the dt-error)
 STEADY_OMEGAS = (3.65, 3.70, 3.76)
 STEADY_LEVEL = 0.20
+MODAL_HB_H = 30
 #: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section and of
 #: the FE side of the report's cross-checks; rotation H = 20, centreline 30: fold values
 #: within 2.3e-4 of H = 40 at a third of the H = 30 cost) and the refinements of the FE
@@ -143,29 +145,44 @@ def section_convergence(settings: ReportSettings, cache_dir: str) -> dict:
 
 
 def section_steady(settings: ReportSettings, model: str, element: str = "reissner") -> dict:
-    """Time integration at 0.20 g for one model: Omega = 3.65 (inside the tongue, from a
-    small perturbation), then carried up the stable branch.
+    """Time integration at 0.20 g for one model.
 
-    The steady orbits attract weakly (|mu| ~ 0.97 per response period all along the
-    branch), so an integrator's per-period defect d moves its steady state by about
-    d / (1 - |mu|) ~ 30 d: at 100 steps per period the modal w_tip is still 0.5 % from
-    its dt -> 0 limit, hence 160 steps (0.2 %)."""
+    runs: a transient at Omega = 3.65 (inside the tongue) from a first-mode tip deflection
+    of 0.3, 600 forcing periods at 100 steps: the straight state is left and the orbit
+    reached. The orbits attract weakly (|mu| ~ 0.97 per response period), so such a run
+    carries a time-step error ~30 times the integrator's per-period defect.
+    time_integration (modal, not with --quick): the integrator's own steady states at
+    STEADY_OMEGAS, extrapolated in dt, against the harmonic-balance branch (N = 6, H =
+    MODAL_HB_H; verification.steady_map); the FE ones are in the frc_fem_0.20 section,
+    which has the FE branch."""
     from verification.simulate import SweepOptions, steady_sweep
     case = Case.paper(level=STEADY_LEVEL)
     spec = ModelSpec("modal", N=6) if model == "modal" else ModelSpec("fem", element=element)
-    if settings.quick:     # start nearer the orbit so that 600 periods reach it
-        Omegas, sweep = (3.65,), {"steps_per_period": 100, "first_periods": 600, "w_tip0": 0.3}
-    else:
-        Omegas = STEADY_OMEGAS
-        sweep = {"steps_per_period": 160, "Omega_step": 0.02}
-        if model == "fem":     # the comparison with the FE harmonic balance needs finer dt
-            sweep.update(refine_steps_per_period=480, refine_periods=150)
+    sweep = {"steps_per_period": 100, "first_periods": 600, "w_tip0": 0.3}
     keep = ("Omega", "w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max",
             "periodicity_defect", "wall_time", "n_steps", "success", "message", "tau", "u_tip",
-            "w_tip", "psi_tip", "refined")
-    runs = steady_sweep(spec, case, Omegas, SweepOptions(**sweep))
-    return {"label": spec.label(), "case": case.to_dict(), "sweep": sweep,
-            "runs": [{k: r[k] for k in keep if k in r} for r in runs]}
+            "w_tip", "psi_tip")
+    runs = steady_sweep(spec, case, (STEADY_OMEGAS[0],), SweepOptions(**sweep))
+    out = {"label": spec.label(), "case": case.to_dict(), "sweep": sweep,
+           "runs": [{k: r[k] for k in keep if k in r} for r in runs]}
+    if model == "modal" and not settings.quick:
+        from verification.commands.frc import compute_frc
+        from verification.frc_hb import branch_problem
+        frc = compute_frc(spec, case, "hb", MODAL_HB_H)
+        problem = branch_problem(spec.build(case, harmonic_balance=True), MODAL_HB_H)
+        out["time_integration"] = time_integration(spec, case, problem, frc.branch)
+    return out
+
+
+def time_integration(spec: ModelSpec, case: Case, problem, branch) -> dict:
+    """The integrator's steady states at STEADY_OMEGAS extrapolated in dt against the
+    harmonic-balance ``branch`` (verification.steady_map), with the model's default
+    integrator."""
+    from verification.steady_map import STEPS, compare_with_branch
+    method, rho_inf = spec.default_integrator
+    return {"label": spec.label(), "n_harmonics": problem.n_harmonics,
+            "rows": compare_with_branch(problem, branch, STEADY_OMEGAS, STEPS, method, rho_inf,
+                                        system=spec.build(case))}
 
 
 def section_hb_modal(settings: ReportSettings, harmonics=(10, 20, 30, 40)) -> dict:
@@ -206,31 +223,24 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     try:
         if model == "modal":                 # shooting records carry the orbit itself
             out["peak_orbit"] = _peak_orbit(system, frc.branch)
-        elif level == STEADY_LEVEL:       # the comparison with the steady sweep
-            out["at_Omega"] = _hb_points(system, frc.branch, STEADY_OMEGAS, FE_HB_H)
+        elif level == STEADY_LEVEL:
+            out.update(_fem_extras(spec, case, system, frc))
     except Exception as err:
         out["extras_unavailable"] = _reason(err)
     return out
 
 
-def _hb_points(system, branch, Omegas, n_harmonics) -> list:
-    """Harmonic-balance solutions at exactly ``Omegas`` on the stable part of the branch
-    (Newton at fixed Omega from the nearest stable branch point), for the comparison with
-    time integration at the same frequencies."""
+def _fem_extras(spec: ModelSpec, case: Case, system, frc) -> dict:
+    """At 0.20 g: time integration against the FE branch, and the branch's cross-check
+    quantities, which the report's cross-check then reads instead of recomputing the
+    branch (:func:`seed_crosscheck`)."""
+    from verification.crosscheck import FEResolution, fem_branch_quantities
     from verification.frc_hb import branch_problem
-    problem = branch_problem(system, n_harmonics)
-    stable = [pt for pt in branch.points if pt.record.get("stable") and not pt.special]
-    out = []
-    for Omega in Omegas:
-        start = min(stable, key=lambda pt: abs(pt.lam - Omega))
-        sol = problem.solve(start.x, Omega)
-        if sol.success:
-            rec = problem.record(sol.x, Omega)
-            out.append({k: rec[k] for k in ("Omega", "w_tip_max", "u_tip_max", "psi_tip_max",
-                                            "stable", "hb_tail")})
-        else:
-            out.append({"Omega": Omega, "message": sol.message})
-    return out
+    resolution = FEResolution(spec.elements, spec.p, FE_HB_H)
+    return {"time_integration": time_integration(spec, case, branch_problem(system, FE_HB_H),
+                                                 frc.branch),
+            "crosscheck_fem": {"resolution": asdict(resolution), "wall_time": frc.wall_time,
+                               "values": fem_branch_quantities(case, resolution, frc)}}
 
 
 def section_curves(settings: ReportSettings) -> dict:
@@ -322,14 +332,15 @@ def _peak_orbit(system, branch, n_snapshots: int = 16) -> dict:
 @dataclass(frozen=True)
 class Section:
     """A report section: ``fn(settings, **kwargs)``, its rough cost in seconds (longest
-    first keeps both workers busy), whether --quick computes it and whether only --full
-    does."""
+    first keeps both workers busy), whether --quick computes it, whether only --full
+    does and whether only --quick does."""
 
     fn: object
     kwargs: tuple = ()
     cost: float = 10.0
     quick: bool = True
     full_only: bool = False
+    quick_only: bool = False
 
     def __call__(self, settings):
         return self.fn(settings, **dict(self.kwargs))
@@ -339,9 +350,11 @@ SECTIONS = {
     "case": Section(section_case, cost=0.0),
     "frequencies": Section(section_frequencies, cost=20.0),
     "threshold": Section(section_threshold, cost=55.0),
-    "steady_modal": Section(section_steady, (("model", "modal"),), cost=40.0),
-    "steady_fem_reissner": Section(section_steady, (("model", "fem"),), cost=270.0),
-    "frc_fem_0.20": Section(section_frc, (("model", "fem"), ("level", 0.20)), cost=80.0,
+    "steady_modal": Section(section_steady, (("model", "modal"),), cost=30.0),
+    # without --quick the FE time integration is that of the frc_fem_0.20 section
+    "steady_fem_reissner": Section(section_steady, (("model", "fem"),), cost=60.0,
+                                   quick_only=True),
+    "frc_fem_0.20": Section(section_frc, (("model", "fem"), ("level", 0.20)), cost=180.0,
                             quick=False),
     "frc_fem_0.15": Section(section_frc, (("model", "fem"), ("level", 0.15)), cost=70.0,
                             quick=False, full_only=True),
@@ -397,7 +410,8 @@ def default_sections(settings: ReportSettings) -> tuple:
     checks = () if settings.quick else tuple(
         name for name, (*_, full_only) in CROSSCHECKS.items() if settings.full or not full_only)
     return tuple(k for k, sec in SECTIONS.items()
-                 if (sec.quick or not settings.quick) and (settings.full or not sec.full_only)) \
+                 if (sec.quick or not settings.quick) and (settings.full or not sec.full_only)
+                 and (settings.quick or not sec.quick_only)) \
         + (CONVERGENCE,) + checks
 
 
@@ -414,6 +428,11 @@ def _run_section(name: str, settings: ReportSettings, cache_dir: str):
     except Exception as err:
         data = {"unavailable": _reason(err)}
     return name, data, time.perf_counter() - start
+
+
+def section_inputs(settings: ReportSettings, name: str, commit) -> dict:
+    """What a saved section is keyed by: the settings, its name and the git commit."""
+    return {"settings": asdict(settings), "section": name, "git_commit": commit}
 
 
 def _fresh(store, name: str, inputs: dict) -> bool:
@@ -441,8 +460,7 @@ def compute_all(store, settings: ReportSettings, sections=None, progress: bool =
     bar with the time left and a line per section on stderr."""
     names = list(sections or default_sections(settings))
     commit = provenance()["git_commit"]
-    inputs = {name: {"settings": asdict(settings), "section": name, "git_commit": commit}
-              for name in names}
+    inputs = {name: section_inputs(settings, name, commit) for name in names}
     todo = [n for n in names if not _fresh(store, n, inputs[n])]
     bar = SectionProgress({n: expected_cost(store, n) for n in todo}, disable=not progress)
     # the study cache is keyed by a point's inputs only: one per commit, so that the
@@ -457,12 +475,33 @@ def compute_all(store, settings: ReportSettings, sections=None, progress: bool =
     try:
         with ProcessPoolExecutor(max_workers=max_workers) as pool:
             _drain(pool, pooled, max_workers, settings, cache_dir, bar, save)
+        for name in (n for n in todo if n in CROSSCHECKS):
+            seed_crosscheck(store, name, settings, commit, cache_dir)
         with ThreadPoolExecutor(max_workers=1) as thread:
             _drain(thread, [n for n in todo if n in STUDY_SECTIONS], 1, settings, cache_dir,
                    bar, save)
     finally:
         bar.close()
     return {n: store.load(n) for n in names}
+
+
+def seed_crosscheck(store, name: str, settings: ReportSettings, commit, cache_dir: str) -> bool:
+    """Hand the FE branch of the frc_fem section at the cross-check's level (its
+    ``crosscheck_fem`` quantities, saved by this commit with these settings) to the
+    cross-check's cache when its resolution is one of the cross-check's meshes, so the
+    branch is not computed twice. Whether it did."""
+    from verification.crosscheck import FE_ELEMENTS, FE_ORDER, FEResolution, seed_fem_point
+    level, gravity, _ = CROSSCHECKS[name]
+    source = f"frc_fem_{level:.2f}"
+    if not gravity or not _fresh(store, source, section_inputs(settings, source, commit)):
+        return False
+    seed = store.load(source)["data"].get("crosscheck_fem")
+    if not seed or seed["resolution"]["n_el"] not in FE_ELEMENTS \
+            or (seed["resolution"]["order"], seed["resolution"]["H"]) != (FE_ORDER, FE_HB_H):
+        return False
+    seed_fem_point(Case.paper(level=level, gravity=gravity), FEResolution(**seed["resolution"]),
+                   seed["values"], cache_dir, seed["wall_time"])
+    return True
 
 
 def _drain(executor, names: list, slots: int, settings, cache_dir, bar, save) -> None:

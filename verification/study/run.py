@@ -192,13 +192,18 @@ def _store(task: Task, outcome: dict, store: ResultStore, errors: dict) -> int:
         log.warning("%s failed: %s", task.first.quantity.group, outcome["error"])
         errors.update({p.key: outcome["error"] for p in task.points})
     else:
-        value = outcome["value"]
-        for point in task.points:
-            store.save(point.key, point.inputs, outcome["wall_time"],
-                       value=value if point.quantity.key is None else value[point.quantity.key],
-                       computed_with=[p.quantity.name for p in task.points],
-                       finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
+        save_points(task.points, outcome["value"], outcome["wall_time"], store)
     return len(task.points)
+
+
+def save_points(points, value, wall_time: float, store: ResultStore) -> None:
+    """Write the points computed together by one ``compute`` call (``value`` its result:
+    a dict keyed by the quantities' ``key``, or the value of a single point)."""
+    for point in points:
+        store.save(point.key, point.inputs, wall_time,
+                   value=value if point.quantity.key is None else value[point.quantity.key],
+                   computed_with=[p.quantity.name for p in points],
+                   finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
 
 
 def _row(point: Point, record: dict | None, cached: bool, errors: dict) -> dict:
