@@ -54,6 +54,7 @@ def run(args) -> int:
     spec = spec_from_args(args)
     method = args.method or ("shooting" if spec.model == "modal" else "hb")
     check_curve(spec, args.kind, method, args.harmonics)
+    hb = method == "hb"              # the FE model's harmonic balance is in its mixed form
     levels = parse_range("--level-range", args.level_range)
     if levels[0] < 0:
         raise ValueError(f"--level-range must lie in [0, inf) g, got {args.level_range!r}")
@@ -69,11 +70,13 @@ def run(args) -> int:
                   shooting=shooting, progress=lambda *_: bar.update(1))
     try:
         if args.kind == "tongue":
-            result = tongue(spec.build(case.replace(a_x=a_x_range[1])), a_x_range,
+            result = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=hb),
+                            a_x_range,
                             Omega_window=Omega_range, **common)
         else:
             start = min(max(START_LEVEL, levels[0]), levels[1])
-            system = spec.build(case.replace(a_x=level_to_a_x(case, start)))
+            system = spec.build(case.replace(a_x=level_to_a_x(case, start)),
+                                harmonic_balance=hb)
             result = fold_curve(system, a_x_range, Omega_range=Omega_range, **common)
     finally:
         bar.close()

@@ -150,7 +150,8 @@ def run(args) -> int:
 def _run_parameter(args, spec, case, method, options, shooting, Omega_range, progress) -> int:
     from verification.frc_parameter import parameter_options, parameter_response
     response = parameter_response(
-        spec.build(case), args.parameter, args.Omega, parse_range("--range", args.range_),
+        spec.build(case, harmonic_balance=method == "hb"), args.parameter, args.Omega,
+        parse_range("--range", args.range_),
         method=method, n_harmonics=args.harmonics, shooting=shooting,
         options=continuation_options_from_args(args, parameter_options(method)),
         Omega_range=Omega_range, progress=progress)
