@@ -192,7 +192,7 @@ def test_a_seeded_fe_branch_is_read_by_the_crosscheck_study(tmp_path):
     the values back unchanged."""
     case = Case.paper(level=0.20)
     resolution = crosscheck.FEResolution(2, order=1, H=10)
-    names = [n for n in crosscheck.QUANTITY_NAMES if n != "threshold"]
+    names = list(crosscheck.QUANTITY_NAMES)
     values = {name: 1.0 + 0.125 * i for i, name in enumerate(names)}
     crosscheck.seed_fem_point(case, resolution, values, tmp_path, 3.0)
     study = crosscheck._fem_study(case, [2], 10, 1)
@@ -200,3 +200,19 @@ def test_a_seeded_fe_branch_is_read_by_the_crosscheck_study(tmp_path):
     assert result.n_cached == result.n_points == len(names) and result.n_computed == 0
     assert {r["quantity"]: r["value"] for r in result.rows} == \
         {f"fem_{k}": v for k, v in values.items()}
+
+
+def test_fe_threshold_is_the_tongue_minimum_whatever_the_range(monkeypatch):
+    """The FE threshold is a property of the model: with the cross-check's tolerances the
+    located tongue minimum of a coarse FE model (2 linear elements) is the same from the
+    0.12-0.20 g and the 0.12-0.30 g curves to 1e-9 (with the curves' default tolerances
+    it moved by 2.3e-6 on the default mesh), and the same H = 6 and H = 10."""
+    case = Case.paper(level=0.20)
+    spec = crosscheck.FEResolution(2, order=1).spec()
+    values = []
+    for levels, harmonics in (((0.12, 0.20), 6), ((0.12, 0.30), 6), ((0.12, 0.20), 10)):
+        monkeypatch.setattr(crosscheck, "FE_THRESHOLD_LEVELS", levels)
+        monkeypatch.setattr(crosscheck, "FE_THRESHOLD_HARMONICS", harmonics)
+        values.append(crosscheck.fem_threshold(spec, case))
+    assert 0.05 < values[0] < 0.07
+    assert max(values) - min(values) < 1e-9 * values[0]

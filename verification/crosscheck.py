@@ -18,6 +18,7 @@ processes or a dask scheduler).
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -64,6 +65,14 @@ FE_HARMONICS = 30
 #: the FE side stay unresolved). Off by default: the FE branch at H = 40 takes ~8 CPU
 #: minutes (4 elements of order 4; H = 30: ~3).
 FE_HARMONICS_CHECK = None
+#: The FE threshold (:func:`fem_threshold`): the tongue over these levels (g RMS), with
+#: H = 6 (the straight solution converges in H at once: H = 6, 10, 14 give the same
+#: minimum to 1e-12) and Newton tolerances tighter than the harmonic-balance curves'
+#: default (with newton_tol 1e-7 the located minimum moves by 2.3e-6 with the range;
+#: with these both ranges agree to 4e-11).
+FE_THRESHOLD_LEVELS = (0.12, 0.20)
+FE_THRESHOLD_HARMONICS = 6
+FE_THRESHOLD_TOLERANCES = {"newton_tol": 1e-11, "residual_tol": 1e-9}
 #: Modal registry quantity (and dict key) of each row.
 _MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {"threshold": ("threshold", "a_x")}
 
@@ -92,18 +101,44 @@ class FEResolution:
 
 
 def fem_quantities(case: Case, resolution: FEResolution) -> dict:
-    """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity and the
-    branch values (verification.quantities.branch_values of the harmonic-balance
-    frequency response of the mixed form, verification.frc_hb), keyed by row name; the
-    threshold is not computed for the FE model (its rows stay unresolved)."""
+    """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity, the
+    threshold (:func:`fem_threshold`) and the branch values
+    (verification.quantities.branch_values of the harmonic-balance frequency response of
+    the mixed form, verification.frc_hb), keyed by row name."""
     spec = resolution.spec()
-    return {**_fem_frequencies(spec, case),
+    return {**_fem_linear(spec, case),
             **frequency_response(spec, case, "hb", harmonics=resolution.H)}
 
 
-def _fem_frequencies(spec: ModelSpec, case: Case) -> dict:
+def _fem_linear(spec: ModelSpec, case: Case) -> dict:
+    """omega1, omega1_no_gravity and the threshold (None, with a warning, when the tongue
+    cannot be followed on this mesh: its row then lacks this resolution, the others keep
+    their values)."""
+    try:
+        threshold = fem_threshold(spec, case)
+    except (ValueError, ArithmeticError) as err:
+        log.warning("FE threshold at %s: %s", spec.label(), err)
+        threshold = None
     return {"omega1": natural_frequency(spec, case, 1),
-            "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1)}
+            "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1),
+            "threshold": threshold}
+
+
+def fem_threshold(spec: ModelSpec, case: Case) -> float:
+    """a_x at the minimum of the FE tongue (verification.curves.tongue: the branch-point
+    curve of the straight solution's harmonic balance, mixed form, p = 2) over
+    FE_THRESHOLD_LEVELS, with FE_THRESHOLD_HARMONICS and FE_THRESHOLD_TOLERANCES."""
+    from verification.curves import HB_CURVE_OPTIONS, level_to_a_x, tongue
+    a_x_range = tuple(level_to_a_x(case, v) for v in FE_THRESHOLD_LEVELS)
+    options = dataclasses.replace(HB_CURVE_OPTIONS, **FE_THRESHOLD_TOLERANCES)
+    result = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=True),
+                    a_x_range, method="hb", n_harmonics=FE_THRESHOLD_HARMONICS,
+                    options=options)
+    minima = [sp for sp in result.special_points if sp["kind"] == "minimum" and sp["located"]]
+    if not result.success or not minima:
+        raise ValueError(f"the FE tongue has no located minimum over {FE_THRESHOLD_LEVELS} g: "
+                         f"{result.message}")
+    return float(minima[0]["a_x"])
 
 
 def fem_branch_quantities(case: Case, resolution: FEResolution, frc) -> dict:
@@ -111,7 +146,7 @@ def fem_branch_quantities(case: Case, resolution: FEResolution, frc) -> dict:
     harmonic-balance frequency response (verification.frc_hb) of ``resolution.spec()`` at
     ``case`` with ``resolution.H`` harmonics, i.e. the very computation
     :func:`fem_quantities` would make."""
-    return {**_fem_frequencies(resolution.spec(), case), **branch_values(frc)}
+    return {**_fem_linear(resolution.spec(), case), **branch_values(frc)}
 
 
 def seed_fem_point(case: Case, resolution: FEResolution, values: dict, cache,
@@ -143,8 +178,8 @@ FEM_QUANTITIES = {f"fem_{name}": Quantity(f"fem_{name}", _fem_point,
                                           defaults={"fem_harmonics": FE_HARMONICS,
                                                     "order": FE_ORDER},
                                           ignores=("Omega",), group="fem_crosscheck",
-                                          revision=1)
-                  for name in QUANTITY_NAMES if name != "threshold"}
+                                          revision=2)
+                  for name in QUANTITY_NAMES}
 REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
 
 
@@ -264,7 +299,7 @@ def fem_side(rows, fem_elements, fem_harmonics: int, order: int,
     unresolved."""
     out = {}
     for name in QUANTITY_NAMES:
-        if name == "threshold" or not fem_elements:
+        if not fem_elements:
             out[name] = {"value": None, "error": None, "status": "not computed",
                          "resolution": "not computed by the FE side", "sequence": {}}
             continue
