@@ -87,14 +87,15 @@ def bench_level(model, case, fold):
           f"{folds}, minus the fold curve's {[f'{f - a_x:.2e}' for f in folds]}")
 
 
-def bench_fem_tongue(case, elements=(8, 16, 32), harmonics: int = 6):
-    """The FE tongue (harmonic balance, BP curve of the trivial axial vibration; the
-    trivial solution converges in H at once, verification.frc_hb) under mesh refinement:
-    its minimum, the observed order and the Richardson limit."""
+def bench_fem_tongue(case, elements=(1, 2, 4), harmonics: int = 6):
+    """The FE tongue (harmonic balance of the mixed form, BP curve of the trivial axial
+    vibration; the trivial solution converges in H at once, verification.frc_hb) under
+    mesh refinement with elements of order 4: its minimum, the observed order and the
+    Richardson limit."""
     from verification.models import ModelSpec
     minima = []
     for n_el in elements:
-        model = ModelSpec("fem", elements=n_el).build(case)
+        model = ModelSpec("fem", elements=n_el).build(case, harmonic_balance=True)
         start, cpu = time.perf_counter(), time.process_time()
         result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.30)),
                         method="hb", n_harmonics=harmonics)
@@ -115,7 +116,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--N", type=int, default=6)
     parser.add_argument("--no-fold", action="store_true")
-    parser.add_argument("--fem", action="store_true", help="also the FE tongue, 8/16/32 el.")
+    parser.add_argument("--fem", action="store_true", help="also the FE tongue, 1/2/4 el. of order 4")
     args = parser.parse_args()
     case = Case.paper(level=0.20)
     model = ModalBeam(case, args.N)

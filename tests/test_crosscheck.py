@@ -203,7 +203,7 @@ def test_a_seeded_fe_branch_is_read_by_the_crosscheck_study(tmp_path):
 
 
 def test_fe_threshold_is_the_tongue_minimum_whatever_the_range(monkeypatch):
-    """The FE threshold is a property of the model: with the cross-check's tolerances the
+    """The FE threshold is a property of the model: with the tongue's tolerances the
     located tongue minimum of a coarse FE model (2 linear elements) is the same from the
     0.12-0.20 g and the 0.12-0.30 g curves to 1e-9 (with the curves' default tolerances
     it moved by 2.3e-6 on the default mesh), and the same H = 6 and H = 10."""

@@ -40,7 +40,8 @@ def test_modal_fold_curve_passes_through_one_parameter_folds_in_Omega_and_in_lev
 
 @pytest.mark.slow
 def test_fe_tongue_passes_through_the_branch_points_of_the_trivial_solution():
-    """FE beam (8 Reissner elements, harmonic balance H = 6, p = 2 symmetric subspace):
+    """FE beam (8 Reissner elements of order 4 in the mixed form, harmonic balance H = 6,
+    p = 2 symmetric subspace):
     the tongue continued as the BP curve of the trivial axial vibration (lateral block
     singular, axial unknowns free) meets, at 0.20 g, the two branch points located on
     the trivial branch continued in Omega with the same discretisation, within 1e-6 (the
@@ -54,7 +55,7 @@ def test_fe_tongue_passes_through_the_branch_points_of_the_trivial_solution():
     from verification.frc_hb import LATERAL_OPTIONS, branch_problem
     from verification.models import ModelSpec
     case = Case.paper(level=0.20)
-    model = ModelSpec("fem", elements=8).build(case)
+    model = ModelSpec("fem", elements=8).build(case, harmonic_balance=True)   # mixed form
     result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.25)), method="hb",
                     n_harmonics=6)
     assert result.success and [sp["kind"] for sp in result.special_points] == ["minimum"]

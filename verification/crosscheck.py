@@ -18,7 +18,6 @@ processes or a dask scheduler).
 """
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import time
@@ -67,12 +66,9 @@ FE_HARMONICS = 30
 FE_HARMONICS_CHECK = None
 #: The FE threshold (:func:`fem_threshold`): the tongue over these levels (g RMS), with
 #: H = 6 (the straight solution converges in H at once: H = 6, 10, 14 give the same
-#: minimum to 1e-12) and Newton tolerances tighter than the harmonic-balance curves'
-#: default (with newton_tol 1e-7 the located minimum moves by 2.3e-6 with the range;
-#: with these both ranges agree to 4e-11).
+#: minimum to 1e-12).
 FE_THRESHOLD_LEVELS = (0.12, 0.20)
 FE_THRESHOLD_HARMONICS = 6
-FE_THRESHOLD_TOLERANCES = {"newton_tol": 1e-11, "residual_tol": 1e-9}
 #: Modal registry quantity (and dict key) of each row.
 _MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {"threshold": ("threshold", "a_x")}
 
@@ -127,13 +123,12 @@ def _fem_linear(spec: ModelSpec, case: Case) -> dict:
 def fem_threshold(spec: ModelSpec, case: Case) -> float:
     """a_x at the minimum of the FE tongue (verification.curves.tongue: the branch-point
     curve of the straight solution's harmonic balance, mixed form, p = 2) over
-    FE_THRESHOLD_LEVELS, with FE_THRESHOLD_HARMONICS and FE_THRESHOLD_TOLERANCES."""
-    from verification.curves import HB_CURVE_OPTIONS, level_to_a_x, tongue
+    FE_THRESHOLD_LEVELS, with FE_THRESHOLD_HARMONICS (and the tongue's own tolerances,
+    verification.curves HB_TONGUE_OPTIONS)."""
+    from verification.curves import level_to_a_x, tongue
     a_x_range = tuple(level_to_a_x(case, v) for v in FE_THRESHOLD_LEVELS)
-    options = dataclasses.replace(HB_CURVE_OPTIONS, **FE_THRESHOLD_TOLERANCES)
     result = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=True),
-                    a_x_range, method="hb", n_harmonics=FE_THRESHOLD_HARMONICS,
-                    options=options)
+                    a_x_range, method="hb", n_harmonics=FE_THRESHOLD_HARMONICS)
     minima = [sp for sp in result.special_points if sp["kind"] == "minimum" and sp["located"]]
     if not result.success or not minima:
         raise ValueError(f"the FE tongue has no located minimum over {FE_THRESHOLD_LEVELS} g: "

@@ -43,11 +43,19 @@ CURVE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.15, max_steps
 #: its round-off stalls Newton updates at ~2e-8 (8 elements, H = 30), hence newton_tol
 #: 1e-7 (the points are then accurate to about 1e-7, against FE-modal gaps of 1e-4).
 HB_CURVE_OPTIONS = dataclasses.replace(CURVE_OPTIONS, residual_tol=1e-6, newton_tol=1e-7)
+#: The harmonic-balance tongue: the branch-point curve of the straight solution, whose
+#: bordered lateral block converges further (4 x 4 elements of order 4, H = 6 and 20).
+#: With HB_CURVE_OPTIONS its located minimum, the FE threshold, was 2.3e-6 off and moved
+#: with the curve's range; with these both ranges and H = 6, 10, 14, 20 agree to 1e-11.
+HB_TONGUE_OPTIONS = dataclasses.replace(HB_CURVE_OPTIONS, residual_tol=1e-9, newton_tol=1e-11)
 
 
-def curve_options(method: str) -> ContinuationOptions:
-    """The default ContinuationOptions of the curves by ``method``."""
-    return HB_CURVE_OPTIONS if method == "hb" else CURVE_OPTIONS
+def curve_options(method: str, kind: str = "fold") -> ContinuationOptions:
+    """The default ContinuationOptions of the ``kind`` ("fold" or "tongue") curves by
+    ``method``."""
+    if method != "hb":
+        return CURVE_OPTIONS
+    return HB_TONGUE_OPTIONS if kind == "tongue" else HB_CURVE_OPTIONS
 
 #: Differences (MA4) by method (the tongue keeps central ones): forward ones save a third of the
 #: shooting flows, with a step of 1e-6 along the unit null vector balancing their
@@ -105,7 +113,8 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
     """
     start = time.perf_counter()
     lo, hi = _check_range("a_x_range", a_x_range)
-    options = dataclasses.replace(options or curve_options(method), lam_min=lo, lam_max=hi)
+    options = dataclasses.replace(options or curve_options(method, "tongue"), lam_min=lo,
+                                  lam_max=hi)
     if method == "shooting" and not hasattr(system, "natural_frequencies"):
         raise ValueError("the shooting tongue needs the trivial solution q = 0 (the modal "
                          "model); use method='hb' for the FE beam")

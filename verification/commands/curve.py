@@ -61,7 +61,7 @@ def run(args) -> int:
     Omega_range = parse_range("--Omega-range", args.Omega_range) if args.Omega_range else None
     if Omega_range is not None and Omega_range[0] <= 0:
         raise ValueError(f"--Omega-range must lie in (0, inf), got {args.Omega_range!r}")
-    options = continuation_options_from_args(args, curve_options(method))
+    options = continuation_options_from_args(args, curve_options(method, args.kind))
     shooting = shooting_options_from_args(args)
     a_x_range = tuple(level_to_a_x(case, v) for v in levels)
     from tqdm import tqdm
