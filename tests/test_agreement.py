@@ -13,10 +13,9 @@ from verification.models import ModelSpec
 from verification.linear import tongue_edges
 from solvers.extrema import AMPLITUDES
 from verification.report.build import TIME_INTEGRATION_TOLERANCE, steady_tolerance
-from verification.report.compute import (FE_HB_H, MAGNUS_STEPS, MODAL_HB_H, STEADY_OMEGAS,
-                                         refinement_row)
+from verification.report.compute import (FE_HB_H, MAGNUS_STEPS, MODAL_HB_H, refinement_row,
+                                         time_integration)
 from verification.simulate import SweepOptions, steady_sweep
-from verification.steady_map import STEPS, compare_with_branch
 
 pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
 CASE = Case.paper(level=0.20)
@@ -76,19 +75,17 @@ def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
 
 
 def _time_integration_matches_branch(spec, problem, branch, accuracy):
-    """The integrator's own steady states at the report's frequencies (verification.
-    steady_map), extrapolated in dt, against the harmonic-balance branch within the
-    report's tolerance (1e-4; measured <= 1.3e-6 FE, 2.8e-7 modal), each difference
-    inside its extrapolation error bar."""
-    method, rho_inf = spec.default_integrator
-    rows = compare_with_branch(problem, branch, STEADY_OMEGAS, STEPS, method, rho_inf,
-                               system=spec.build(CASE))
-    for row in rows:
+    """The integrator's own steady states at the report's frequencies (the report's
+    time_integration, verification.steady_map), extrapolated in dt, against the
+    harmonic-balance branch within the report's tolerance (1e-4; measured <= 1.3e-6 FE,
+    2.8e-7 modal), each difference inside its extrapolation error bar."""
+    result = time_integration(spec, CASE, problem, branch)
+    for row in result["rows"]:
         for key in AMPLITUDES:
             e = row[key]
-            accuracy.check(f"{spec.label()} {key} at Omega={row['Omega']:.2f}, {method} dt->0 "
-                           f"vs HB H={problem.n_harmonics}", e["limit"]["value"],
-                           row["branch"][key], TIME_INTEGRATION_TOLERANCE)
+            accuracy.check(f"{spec.label()} {key} at Omega={row['Omega']:.2f}, "
+                           f"{row['method']} dt->0 vs HB H={problem.n_harmonics}",
+                           e["limit"]["value"], row["branch"][key], TIME_INTEGRATION_TOLERANCE)
             assert abs(e["difference"]) <= e["limit"]["error"]
 
 

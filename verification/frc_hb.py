@@ -33,8 +33,8 @@ from solvers.continuation import continuation, switch_at_branch_point
 from solvers.hb import HarmonicBalanceProblem, fill_stability
 from solvers.hill import HillOptions
 from solvers.options import ContinuationOptions
-from verification.frc import (BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse,
-                              outcome_message)
+from verification.frc import (BRANCH_OMEGA_MAX, BRANCH_OPTIONS, TONGUE_SEARCH,
+                              FrequencyResponse, outcome_message)
 
 log = logging.getLogger(__name__)
 
@@ -58,6 +58,12 @@ LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_step
                                       fast_newton=4, locate_tol=1e-8,
                                       detect=("fold", "BP"))
 
+
+
+def branch_options(method: str) -> ContinuationOptions:
+    """The default ContinuationOptions of the period-2 branch by ``method``: shooting
+    (verification.frc BRANCH_OPTIONS) or harmonic balance (LATERAL_OPTIONS)."""
+    return BRANCH_OPTIONS if method == "shooting" else LATERAL_OPTIONS
 
 @dataclass
 class HBFrequencyResponse(FrequencyResponse):

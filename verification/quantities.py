@@ -243,12 +243,11 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
     except (ImportError, AttributeError) as err:
         raise ValueError(f"frequency-response quantities need {module}.{function} ({what}): "
                          f"{err}") from None
-    from verification.frc import BRANCH_OPTIONS, tongue_window
-    from verification.frc_hb import LATERAL_OPTIONS
+    from verification.frc import tongue_window
+    from verification.frc_hb import branch_options
     model = spec.build(case, harmonic_balance=method == "hb")
     window = {"Omega_range": tongue_window(spec, case, Omega_min, Omega_max),
-              "options": (BRANCH_OPTIONS if method == "shooting" else LATERAL_OPTIONS)
-              .with_steps(ds, ds_max, max_steps)}
+              "options": branch_options(method).with_steps(ds, ds_max, max_steps)}
     if method == "shooting":
         from solvers.options import ShootingOptions
         res = backend(model, shooting=ShootingOptions(steps_per_period=steps_per_period),

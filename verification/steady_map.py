@@ -13,8 +13,8 @@ found by Newton's method started from the harmonic-balance orbit. The state carr
 acceleration, the scheme's own third state variable, so that no start needs
 r(q, v, a) = 0 solved for a: the FE model's nearly massless rotations make that
 ill-posed off an equilibrated state. The Jacobian of P_dt is a forward difference (one
-map per unknown), then updated by Broyden's rank-one formula and reused from step size
-to step size and from frequency to frequency; it only steers the iteration, whose
+map per unknown of the coarsest map, once per frequency), then updated by Broyden's
+rank-one formula and reused for the finer steps; it only steers the iteration, whose
 converged point is exact to the residual tolerance. The tip maxima over that orbit
 converge like dt^2 (Newmark, generalized-alpha) and are Richardson-extrapolated in dt
 (verification.convergence.limit) and compared with the branch (harmonic balance at the
@@ -115,7 +115,9 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
                              f"per period did not converge in {max_iter} Newton iterations "
                              f"(relative |P(y) - y| = {residual:.3g})")
         if B is None:
-            B = maps.jacobian(y, pending.pop(0)) - np.eye(y.size)
+            steps = pending.pop(0)
+            B = maps.jacobian(y, steps, Py if steps == steps_per_period else None) \
+                - np.eye(y.size)
         trial = _reducing_step(maps, y, -scipy.linalg.solve(B, R), residual)
         if trial is None:
             if not pending:
@@ -146,9 +148,10 @@ class _Maps:
         self.count += 1
         return period_map(self.system, y, steps or self.steps, *self.args)
 
-    def jacobian(self, y, steps) -> np.ndarray:
-        """Forward differences of the map at ``steps`` per period, one column per unknown."""
-        Py = self(y, steps)[0]
+    def jacobian(self, y, steps, Py=None) -> np.ndarray:
+        """Forward differences of the map at ``steps`` per period, one column per unknown
+        (``Py``: the map at y with those steps, when already integrated)."""
+        Py = self(y, steps)[0] if Py is None else Py
         J = np.empty((y.size, y.size))
         for j in range(y.size):
             e = np.zeros(y.size)

@@ -85,10 +85,8 @@ def _Omega_range(args, spec, case):
 
 def _branch_options(args, method: str):
     """The period-2 branch options with --ds, --ds-max, --max-steps applied."""
-    from verification.frc import BRANCH_OPTIONS
-    from verification.frc_hb import LATERAL_OPTIONS
-    base = BRANCH_OPTIONS if method == "shooting" else LATERAL_OPTIONS
-    return continuation_options_from_args(args, base)
+    from verification.frc_hb import branch_options
+    return continuation_options_from_args(args, branch_options(method))
 
 
 def _check_parameter_args(args) -> None:
