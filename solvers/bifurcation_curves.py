@@ -60,9 +60,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse as sp
 
 from solvers.continuation import continuation, correct_at
-from solvers.linalg import to_dense
+from solvers.linalg import bordered_matrix, factorization
 from solvers.options import ContinuationOptions
 from solvers.results import to_jsonable
 
@@ -78,6 +79,10 @@ FD_STEP = 1e-5
 DIFFERENCES = ("central", "forward")
 #: Problems kept per continued parameter (each keeps its own warm starts and caches).
 _PROBLEM_CACHE = 4
+#: Inverse iterations for the start borders b, c of a sparse A (singular up to the start
+#: point's location tolerance, so a few converge; a dense SVD of the 3392 unknowns of the
+#: FE branch would take half a minute).
+BORDER_ITERATIONS = 4
 
 
 class TwoParameterFamily:
@@ -126,11 +131,23 @@ class TwoParameterFamily:
     def residual(self, x, lam: float, mu: float) -> np.ndarray:
         return np.asarray(self.problem(self.lam, mu).residual(x, lam), dtype=float)
 
+    @property
+    def eliminable(self):
+        """Unknowns the problems hold in a diagonal block of R_x (the resultants of the
+        mixed FE form; solvers.linalg condenses them), or None."""
+        return getattr(self.problem(self.lam, getattr(self.system.params, self.mu)),
+                       "eliminable", None)
+
     def jacobian(self, x, lam: float, mu: float, with_mu: bool = True):
-        """(R_x dense, R_lam, R_mu or None)."""
+        """(R_x as the problem gives it, dense or sparse; R_lam; R_mu or None). R_mu from
+        the mu-problem's ``parameter_derivative`` when it has one (no Jacobian)."""
         R_x, R_lam = self.problem(self.lam, mu).jacobian(x, lam)
-        R_mu = self.problem(self.mu, lam).jacobian(x, mu)[1] if with_mu else None
-        return to_dense(R_x), np.asarray(R_lam, dtype=float), R_mu
+        R_mu = None
+        if with_mu:
+            other = self.problem(self.mu, lam)
+            R_mu = (other.parameter_derivative(x, mu) if hasattr(other, "parameter_derivative")
+                    else other.jacobian(x, mu)[1])
+        return R_x, np.asarray(R_lam, dtype=float), R_mu
 
     def record(self, x, lam: float, mu: float) -> dict:
         return self.problem(self.lam, mu).record(x, lam)
@@ -141,7 +158,7 @@ class _Linearisation:
     """Everything (MA1)-(MA4) give at one point (cached per point)."""
 
     F: np.ndarray
-    J: np.ndarray
+    J: object            # dense ndarray or CSR, as the family's R_x
     J_mu: np.ndarray
     v: np.ndarray
     w: np.ndarray
@@ -195,6 +212,9 @@ class SingularityCurve:
         self.b = self.c = None
         self._cache_key = None
         self._cache = None
+        # the condensable unknowns among the curve's unknowns and among A's
+        self.eliminable = _positions(family.eliminable, self.free)
+        self._crit_eliminable = _positions(family.eliminable, self.crit)
 
     # --- coordinates ------------------------------------------------------------------
     def full_x(self, X) -> np.ndarray:
@@ -206,16 +226,30 @@ class SingularityCurve:
     def unknowns(self, x, lam: float) -> np.ndarray:
         return np.append(np.asarray(x, dtype=float)[self.free], float(lam))
 
-    def matrix(self, R_x: np.ndarray) -> np.ndarray:
-        """A of (MA1): the critical block of R_x, plus 2 I for a PD."""
-        return R_x[np.ix_(self.crit, self.crit)] + self.shift * np.eye(int(self.crit.sum()))
+    def matrix(self, R_x):
+        """A of (MA1): the critical block of R_x, plus 2 I for a PD (sparse for a sparse
+        R_x)."""
+        A = _block(R_x, self.crit, self.crit)
+        if self.shift:
+            eye = sp.identity(A.shape[0], format="csr") if sp.issparse(A) else np.eye(A.shape[0])
+            A = A + self.shift * eye
+        return A
 
     # --- bordering vectors ------------------------------------------------------------
     def init_borders(self, X, mu: float) -> None:
-        """b, c from the singular vectors of the smallest singular value of A at (X, mu)."""
-        R_x = self.family.jacobian(self.full_x(X), X[-1], mu, with_mu=False)[0]
-        U, _, Vt = scipy.linalg.svd(self.matrix(R_x))
-        self.b, self.c = U[:, -1].copy(), Vt[-1].copy()
+        """b, c from the singular vectors of the smallest singular value of A at (X, mu):
+        a dense SVD, or for a sparse A inverse iteration with A and A^T."""
+        A = self.matrix(self.family.jacobian(self.full_x(X), X[-1], mu, with_mu=False)[0])
+        if sp.issparse(A):
+            lu = factorization(A, self._crit_eliminable)
+            w = v = np.random.default_rng(0).standard_normal(A.shape[0])
+            for _ in range(BORDER_ITERATIONS):
+                v, w = lu.solve(v), lu.solve(w, transposed=True)
+                v, w = v / np.linalg.norm(v), w / np.linalg.norm(w)
+            self.b, self.c = w, v
+        else:
+            U, _, Vt = scipy.linalg.svd(A)
+            self.b, self.c = U[:, -1].copy(), Vt[-1].copy()
         self._cache_key = None
 
     def update_borders(self, X, mu: float) -> None:
@@ -224,24 +258,20 @@ class SingularityCurve:
         self.b, self.c = lin.w / np.linalg.norm(lin.w), lin.v / np.linalg.norm(lin.v)
         self._cache_key = None
 
-    def null_vectors(self, A: np.ndarray):
-        """(v, w, g) of (MA1) from one LU factorisation."""
+    def null_vectors(self, A):
+        """(v, w, g) of (MA1) from one factorisation (condensed for the mixed FE form)."""
         m = A.shape[0]
-        M = np.zeros((m + 1, m + 1))
-        M[:m, :m], M[:m, m], M[m, :m] = A, self.b, self.c
-        lu = scipy.linalg.lu_factor(M, check_finite=False)
+        lu = factorization(bordered_matrix(A, self.b, np.append(self.c, 0.0)),
+                           self._crit_eliminable)
         e = np.zeros(m + 1)
         e[-1] = 1.0
-        vg = scipy.linalg.lu_solve(lu, e, check_finite=False)
-        wg = scipy.linalg.lu_solve(lu, e, trans=1, check_finite=False)
-        return vg[:m], wg[:m], float(vg[m])
+        vg = lu.solve(e)
+        return vg[:m], lu.solve(e, transposed=True)[:m], float(vg[m])
 
     # --- AlgebraicProblem -------------------------------------------------------------
     def residual(self, X, mu: float) -> np.ndarray:
-        x, lam = self.full_x(X), float(X[-1])
-        R_x = self.family.jacobian(x, lam, mu, with_mu=False)[0]
-        R = self.family.residual(x, lam, mu)
-        return np.append(R[self.free], self.null_vectors(self.matrix(R_x))[2])
+        """F of (MA2), from the linearisation the engine's Jacobian reads next."""
+        return self._linearise(X, mu).F
 
     def jacobian(self, X, mu: float):
         lin = self._linearise(X, mu)
@@ -287,11 +317,7 @@ class SingularityCurve:
         g_lam = -W @ (plus[1] - minus[1]) / h
         g_mu = -W @ (plus[2] - minus[2]) / h
         f = self.free
-        J = np.zeros((self.n_free + 1, self.n_free + 1))
-        J[:-1, :-1] = R_x[np.ix_(f, f)]
-        J[:-1, -1] = R_lam[f]
-        J[-1, :-1] = grad_x[f]
-        J[-1, -1] = g_lam
+        J = bordered_matrix(_block(R_x, f, f), R_lam[f], np.append(grad_x[f], g_lam))
         J_mu = np.append(R_mu[f] if self.n_free else np.zeros(0), g_mu)
         cusp = float(-grad_x @ V) / (float(V @ V) * float(np.linalg.norm(W)))
         self._cache = _Linearisation(np.append(R[f], g), J, J_mu, v, w, cusp)
@@ -371,7 +397,7 @@ def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
     points, specials = [], []
     for direction, branch in runs:
         pts = [_point(curve, p.x, p.lam, p.record, p.special) for p in branch.points]
-        sps = [_special(curve, sp) for sp in branch.special_points]
+        sps = [_special(curve, point) for point in branch.special_points]
         if direction < 0:
             points = pts[::-1] + points[1:] if points else pts[::-1]
             specials = sps[::-1] + specials
@@ -396,17 +422,33 @@ def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
     return out
 
 
-def _special(curve: SingularityCurve, sp) -> dict | None:
+def _special(curve: SingularityCurve, point) -> dict | None:
     """A located special point of the engine as a curve special point: a fold of the
     curve in mu is a "minimum" or "maximum" of mu."""
-    kind = sp.kind
+    kind = point.kind
     if kind == "fold":                # dmu/ds from - to + along the run: a minimum
-        kind = "minimum" if sp.test_values["a"] < 0 < sp.test_values["b"] else "maximum"
+        kind = "minimum" if point.test_values["a"] < 0 < point.test_values["b"] else "maximum"
     elif kind != "cusp":
         return None
-    out = _point(curve, sp.x, sp.lam, sp.record or {})
-    out.update(kind=kind, located=sp.located, message=sp.message)
+    out = _point(curve, point.x, point.lam, point.record or {})
+    out.update(kind=kind, located=point.located, message=point.message)
     return out
+
+
+def _block(M, rows: np.ndarray, cols: np.ndarray):
+    """M[rows][:, cols] for boolean masks, dense or sparse; M itself when both are
+    all True."""
+    if rows.all() and cols.all():
+        return M
+    return M[rows][:, cols] if sp.issparse(M) else M[np.ix_(rows, cols)]
+
+
+def _positions(indices, mask: np.ndarray):
+    """Positions among the True entries of ``mask`` of the ``indices`` inside it (None
+    for None)."""
+    if indices is None:
+        return None
+    return np.flatnonzero(np.isin(np.flatnonzero(mask), indices))
 
 
 def _mask(name: str, value, n: int, default: bool) -> np.ndarray:

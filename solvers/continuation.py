@@ -49,7 +49,7 @@ import scipy.optimize
 import scipy.sparse as sp
 
 from solvers.floquet import neimark_sacker_test, period_doubling_test, torus_pair
-from solvers.linalg import factorization
+from solvers.linalg import bordered_matrix, factorization
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint, SpecialPoint
 
@@ -67,9 +67,12 @@ QUADRATIC_TURN = 0.2
 #: A located zero of a test function must be one: a value above this share of the larger
 #: end value at the located sign change means the function jumped there (the corrector
 #: changed branch along the chord), and the step is rejected and halved. A zero located to
-#: xtol leaves about 2 xtol / ds of it (6e-5 for a branch point), so 1e-2 is a wide margin;
-#: a jump seen at the end of the modal N = 2 harmonic-balance branch left 4e-2 and 0.19.
-LOCATE_JUMP = 1e-2
+#: xtol leaves about 2 xtol / ds of it (6e-5 for a branch point), so 1e-3 is a margin of
+#: 16; jumps seen: 4e-2 and 0.19 at the end of the modal N = 2 harmonic-balance branch,
+#: 3.1e-3 at the end of the FE branch (4 elements of order 4, H = 30), where the trial
+#: points near the pitchfork vertex converged onto the trivial solution at Omega = 3.6243,
+#: 0.046 below the branch point (with 1e-2 that was taken for the branch point).
+LOCATE_JUMP = 1e-3
 #: Inverse iterations for the null vector of the bordered matrix at a branch point.
 BRANCH_SWITCH_ITERATIONS = 3
 
@@ -235,15 +238,17 @@ class _Engine:
         Jx, Jl = self.problem.jacobian(x, lam)
         self.branch.n_jacobian += 1
         col = self.scale[:-1]
-        Jx = Jx @ sp.diags(col) if sp.issparse(Jx) else np.asarray(Jx) * col[None, :]
+        if np.any(col != 1.0):
+            if sp.issparse(Jx):
+                Jx = sp.csr_matrix(Jx)
+                Jx = sp.csr_matrix((Jx.data * col[Jx.indices], Jx.indices, Jx.indptr),
+                                   shape=Jx.shape)
+            else:
+                Jx = np.asarray(Jx) * col[None, :]
         return Jx, np.asarray(Jl, dtype=float) * self.scale[-1]
 
     def bordered(self, Jx, Jl, t):
-        if sp.issparse(Jx):
-            return sp.bmat([[Jx, sp.csr_matrix(Jl[:, None])],
-                            [sp.csr_matrix(t[None, :-1]), sp.csr_matrix([[t[-1]]])]],
-                           format="csc")
-        return np.block([[Jx, Jl[:, None]], [t[None, :-1], t[-1]]])
+        return bordered_matrix(Jx, Jl, t)
 
     # --- corrector and tangent --------------------------------------------------------
     def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False):

@@ -107,7 +107,7 @@ import scipy.interpolate
 import scipy.optimize
 import scipy.sparse as sp
 
-from solvers._hb_kernels import accumulate_galerkin
+from solvers._hb_kernels import accumulate_galerkin, galerkin_pattern
 from solvers.floquet import classify
 from solvers.hill import HillOptions, HillResult, hill_floquet
 from solvers.linalg import linear_solve, schur_complement
@@ -231,8 +231,8 @@ class FourierBasis:
         out = np.zeros(np.size(p)) if out is None else out
         slot_factor = np.ones(1) if slot_factor is None else slot_factor
         slot = np.zeros(np.size(p), dtype=np.int64) if slot is None else slot
-        accumulate_galerkin(out, table, p, kl, self._i1, self._w1, self._i2, self._w2,
-                            slot_factor, slot, float(factor))
+        accumulate_galerkin(out, table, np.any(table != 0.0, axis=1), p, kl, self._i1,
+                            self._w1, self._i2, self._w2, slot_factor, slot, float(factor))
         return out
 
     def galerkin(self, F: np.ndarray) -> np.ndarray:
@@ -492,6 +492,12 @@ class HarmonicBalanceProblem:
         J0 = self._block(entry, "kept", "kept", "J0", self.frequency(lam))
         return J0, self._dR_dlam(x, lam, entry["tan"], Q, V, A)
 
+    def parameter_derivative(self, x: np.ndarray, lam: float) -> np.ndarray:
+        """dR/dlam alone (HB4), without assembling dR/dx when lam is not Omega."""
+        if self.parameter == "Omega":
+            return self.jacobian(x, lam)[1]
+        return self._dR_dlam(x, lam, None, None, None, None)
+
     def _linearisation(self, x, lam, states=None) -> dict:
         """Time-domain tangents on the orbit and the DFT tables of their entries (and the
         Jacobian once assembled). The last evaluation is cached, so that ``record``
@@ -705,22 +711,17 @@ class HarmonicBalanceProblem:
             self._pattern_key = key
         if (rows, cols) not in self._pattern:
             m, r_mask, c_mask = self.basis.m, self._masks[rows], self._masks[cols]
-            p, kl = np.divmod(np.arange(tan.rows.size * m * m), m * m)
-            k, l = np.divmod(kl, m)
-            R, C = tan.rows[p] * m + k, tan.cols[p] * m + l
-            keep = np.flatnonzero(r_mask[R] & c_mask[C])
-            R = (np.cumsum(r_mask) - 1)[R[keep]]             # full index -> subspace index
-            C = (np.cumsum(c_mask) - 1)[C[keep]]
-            csr = np.lexsort((C, R))
-            order, R, C = keep[csr], R[csr], C[csr]
-            n_rows = int(r_mask.sum())
+            row_sub = np.where(r_mask, np.cumsum(r_mask) - 1, -1)   # full -> subspace
+            col_sub = np.where(c_mask, np.cumsum(c_mask) - 1, -1)
+            p, kl, C, counts = galerkin_pattern(tan.rows, tan.cols,
+                                                np.lexsort((tan.cols, tan.rows)), m,
+                                                row_sub, col_sub)
+            l = kl % m
             self._pattern[(rows, cols)] = {
-                "p": p[order], "kl": kl[order], "l": l[order],
-                "kl_partner": kl[order] - l[order] + self.basis.partner[l[order]],
-                "scale": self.residual_scale[tan.rows[p[order]]] * self.dof_scale[tan.cols[p[order]]],
-                "indices": C.astype(np.int32), "shape": (n_rows, int(c_mask.sum())),
-                "indptr": np.concatenate([[0], np.cumsum(np.bincount(R, minlength=n_rows))]
-                                         ).astype(np.int32)}
+                "p": p, "kl": kl, "l": l, "kl_partner": kl - l + self.basis.partner[l],
+                "scale": self.residual_scale[tan.rows[p]] * self.dof_scale[tan.cols[p]],
+                "indices": C.astype(np.int32), "shape": (counts.size, int(c_mask.sum())),
+                "indptr": np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)}
         return self._pattern[(rows, cols)]
 
 

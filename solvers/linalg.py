@@ -7,6 +7,8 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
+from solvers._linalg_kernels import bordered_csr, dense_schur, split_counts, split_fill
+
 #: Below this size a sparse system is solved densely: LAPACK on a 48 x 48 matrix costs
 #: about 40 us, SuperLU with the CSC conversion about 100 us (benchmarks/bench_fem.py).
 DENSE_SOLVE_MAX = 400
@@ -60,9 +62,11 @@ class _BandLU:
         self.perm = _cached_ordering(A)
         self.lu = spla.splu(A[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL")
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
+    def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
+        """A^-1 b, or A^-T b when ``transposed``."""
         x = np.empty_like(np.asarray(b, dtype=float))
-        x[self.perm] = self.lu.solve(np.asarray(b, dtype=float)[self.perm])
+        x[self.perm] = self.lu.solve(np.asarray(b, dtype=float)[self.perm],
+                                     trans="T" if transposed else "N")
         return x
 
     def slogdet(self):
@@ -81,8 +85,10 @@ class _DenseLU:
     def __init__(self, A):
         self.lu, self.piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        return scipy.linalg.lu_solve((self.lu, self.piv), b, check_finite=False)
+    def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
+        """A^-1 b, or A^-T b when ``transposed``."""
+        return scipy.linalg.lu_solve((self.lu, self.piv), b, trans=int(transposed),
+                                     check_finite=False)
 
     def slogdet(self):
         diag = np.diag(self.lu)
@@ -104,29 +110,38 @@ def schur_complement(A_rr, A_ry, d: np.ndarray, A_yr):
     """A_rr - A_ry diag(d)^-1 A_yr: the matrix left after eliminating unknowns y whose
     own block is the diagonal diag(d); sparse in, a dense ndarray or CSR out (DENSE_FILL).
 
-    Up to DENSE_SCHUR_MAX unknowns the product is summed group by group: the eliminated
-    unknowns whose rows of A_yr share one pattern (the resultants of one finite element)
-    couple the same unknowns, so each group adds one dense block product (BLAS), about
-    ten times faster than the sparse product of the whole."""
+    Up to DENSE_SCHUR_MAX unknowns the product is summed group by group in a numba kernel
+    (solvers._linalg_kernels.dense_schur): the eliminated unknowns whose rows of A_yr
+    share one pattern (the resultants of one finite element) couple the same unknowns,
+    so each group adds one dense block product (BLAS)."""
     if A_rr.shape[0] > DENSE_SCHUR_MAX:
         return (A_rr - A_ry @ sp.diags(1.0 / d) @ A_yr).tocsr()
-    A_ry, A_yr = sp.csc_matrix(A_ry), sp.csr_matrix(A_yr)
-    S, dense_ry, dense_yr = A_rr.toarray(), A_ry.toarray(), A_yr.toarray() / d[:, None]
-    for ys in _pattern_groups(A_yr):
-        cols = A_yr.indices[A_yr.indptr[ys[0]]:A_yr.indptr[ys[0] + 1]]
-        rows = np.unique(np.concatenate([A_ry.indices[A_ry.indptr[j]:A_ry.indptr[j + 1]]
-                                         for j in ys]))
-        S[np.ix_(rows, cols)] -= dense_ry[np.ix_(rows, ys)] @ dense_yr[np.ix_(ys, cols)]
+    A_rr, A_ry, A_yr = sp.csr_matrix(A_rr), sp.csc_matrix(A_ry), sp.csr_matrix(A_yr)
+    group_ptr, group_ys = _cached_groups(A_yr)
+    S = dense_schur(A_rr.indptr, A_rr.indices, A_rr.data, A_ry.indptr, A_ry.indices,
+                    A_ry.data, A_yr.indptr, A_yr.indices, A_yr.data, 1.0 / d,
+                    group_ptr, group_ys, A_rr.shape[0])
     return S if np.count_nonzero(S) >= DENSE_FILL * S.size else sp.csr_matrix(S)
 
 
-def _pattern_groups(A) -> list:
-    """Row indices of a CSR matrix grouped by identical column patterns."""
-    groups: dict = {}
-    for i in range(A.shape[0]):
-        key = A.indices[A.indptr[i]:A.indptr[i + 1]].tobytes()
-        groups.setdefault(key, []).append(i)
-    return [np.array(g) for g in groups.values()]
+_GROUPS: dict = {}
+
+
+def _cached_groups(A) -> tuple:
+    """Rows of a CSR matrix grouped by identical column patterns, as (pointer, rows)
+    arrays, cached by the pattern (shape, nnz, row pointers): any grouping gives the exact
+    Schur complement, so a stale hit could only cost speed."""
+    key = (A.shape, A.nnz, hash(A.indptr.tobytes()))
+    if key not in _GROUPS:
+        if len(_GROUPS) >= ORDERING_CACHE:
+            _GROUPS.pop(next(iter(_GROUPS)))
+        groups: dict = {}
+        for i in range(A.shape[0]):
+            groups.setdefault(A.indices[A.indptr[i]:A.indptr[i + 1]].tobytes(), []).append(i)
+        rows = list(groups.values())
+        _GROUPS[key] = (np.cumsum([0] + [len(g) for g in rows]).astype(np.int64),
+                        np.concatenate(rows).astype(np.int64))
+    return _GROUPS[key]
 
 
 class _CondensedLU:
@@ -142,34 +157,41 @@ class _CondensedLU:
     against bending ~ 1) that the saddle-point form keeps apart, which costs digits; one
     step of iterative refinement with A restores them (the Newton iteration counts of
     the uncondensed solve, 167 against 164 on the 16-element branch, where unrefined
-    solves took 221)."""
+    solves took 221). The blocks are cut from A in one pass over its entries
+    (solvers._linalg_kernels.split_fill)."""
 
     def __init__(self, A, eliminate):
         A = self.A = sp.csr_matrix(A)
         y = np.asarray(eliminate, dtype=np.int64)
-        keep = np.ones(A.shape[0], dtype=bool)
-        keep[y] = False
-        self.r, self.y = np.flatnonzero(keep), y
-        rows_y, rows_r = A[y], A[self.r]
-        A_yy = rows_y[:, y]
-        self.d = A_yy.diagonal()
-        if np.any(self.d == 0.0) or abs(A_yy - sp.diags(self.d)).max() != 0.0:
+        pos_r, pos_y = np.full(A.shape[0], -1, np.int64), np.full(A.shape[0], -1, np.int64)
+        pos_y[y] = np.arange(y.size)
+        self.r, self.y = np.flatnonzero(pos_y < 0), y
+        pos_r[self.r] = np.arange(self.r.size)
+        ptr = split_counts(A.indptr, A.indices, pos_r, pos_y)
+        rr_i, rr_d, ry_i, ry_d, yr_i, yr_d, self.d, off = split_fill(
+            A.indptr, A.indices, A.data, pos_r, pos_y, *ptr)
+        if np.any(self.d == 0.0) or off != 0.0:
             raise ValueError("eliminate must index unknowns whose block of A is diagonal "
                              "with a nonzero diagonal")
-        self.A_ry, self.A_yr = rows_r[:, y], rows_y[:, self.r]
-        self.inner = factorization(schur_complement(rows_r[:, self.r], self.A_ry, self.d,
-                                                    self.A_yr))
+        n_r, n_y = self.r.size, y.size
+        A_rr = sp.csr_matrix((rr_d, rr_i, ptr[0]), shape=(n_r, n_r))
+        self.A_ry = sp.csr_matrix((ry_d, ry_i, ptr[1]), shape=(n_r, n_y))
+        self.A_yr = sp.csr_matrix((yr_d, yr_i, ptr[2]), shape=(n_y, n_r))
+        self.inner = factorization(schur_complement(A_rr, self.A_ry, self.d, self.A_yr))
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
+    def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
+        """A^-1 b, or A^-T b when ``transposed`` (A^T condenses the same way, with the
+        transposed Schur complement)."""
         b = np.asarray(b, dtype=float)
-        x = self._solve(b)
-        return x + self._solve(b - self.A @ x)
+        x = self._solve(b, transposed)
+        return x + self._solve(b - (self.A.T if transposed else self.A) @ x, transposed)
 
-    def _solve(self, b: np.ndarray) -> np.ndarray:
+    def _solve(self, b: np.ndarray, transposed: bool) -> np.ndarray:
+        into, out_of = (self.A_yr.T, self.A_ry.T) if transposed else (self.A_ry, self.A_yr)
         b_y = b[self.y] / self.d
         x = np.empty_like(b)
-        x[self.r] = self.inner.solve(b[self.r] - self.A_ry @ b_y)
-        x[self.y] = b_y - (self.A_yr @ x[self.r]) / self.d
+        x[self.r] = self.inner.solve(b[self.r] - into @ b_y, transposed)
+        x[self.y] = b_y - (out_of @ x[self.r]) / self.d
         return x
 
     def slogdet(self):
@@ -236,6 +258,18 @@ def combine(*terms):
         term = coefficient * matrix
         total = term if total is None else total + term
     return total
+
+
+def bordered_matrix(A, column: np.ndarray, row: np.ndarray):
+    """[[A, column], [row^T]] (row has n + 1 entries); for a sparse A a CSR matrix with
+    the pattern of A plus the border whatever the values, so that the orderings and groups
+    cached here stay valid along a continuation."""
+    if not sp.issparse(A):
+        return np.block([[A, column[:, None]], [row[None, :-1], row[-1]]])
+    A = sp.csr_matrix(A)
+    arrays = bordered_csr(A.indptr, A.indices, A.data, np.asarray(column, dtype=float),
+                          np.asarray(row, dtype=float))
+    return sp.csr_matrix(arrays[::-1], shape=(A.shape[0] + 1, A.shape[0] + 1))
 
 
 def to_dense(A) -> np.ndarray:

@@ -104,10 +104,11 @@ def test_mixed_fe_branch_closes_at_20_harmonics():
 
 @pytest.mark.parametrize("dense", [True, False])
 def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, dense):
-    """The bordered Jacobian of the mixed problem solved with its resultant harmonics
-    condensed out (solvers.linalg, dense and sparse Schur complement) equals the direct
-    sparse LU to 1e-10 relative, with the same sign and log|det| (the branch-point
-    test); a non-diagonal block named for elimination is refused."""
+    """The bordered Jacobian of the mixed problem (solvers.linalg.bordered_matrix equal to
+    the scipy block matrix) solved with its resultant harmonics condensed out (dense and
+    sparse Schur complement), for A and for A^T, equals the direct LU to 1e-10 relative,
+    with the same sign and log|det| (the branch-point test); a non-diagonal block named
+    for elimination is refused."""
     from solvers import linalg
 
     monkeypatch.setattr(linalg, "DENSE_FILL", 0.0 if dense else 2.0)
@@ -115,15 +116,17 @@ def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, den
     _, problem, x = mixed_problem
     J, dR = problem.jacobian(x, 3.7)
     rng = np.random.default_rng(3)
-    border = rng.standard_normal((1, J.shape[1] + 1))
-    A = sp.vstack([sp.hstack([J, sp.csr_matrix(dR[:, None])]), sp.csr_matrix(border)],
-                  format="csr")
+    border = rng.standard_normal(J.shape[1] + 1)
+    A = linalg.bordered_matrix(J, dR, border)
+    reference = sp.vstack([sp.hstack([J, dR[:, None]]), border[None, :]], format="csr")
+    assert abs(A - reference).max() == 0.0 and A.has_sorted_indices
     b = rng.standard_normal(A.shape[0])
     direct = linalg._DenseLU(A.toarray())
     condensed = linalg.factorization(A, problem.eliminable)
     assert isinstance(condensed.inner, linalg._DenseLU if dense else linalg._BandLU)
-    x_direct, x_condensed = direct.solve(b), condensed.solve(b)
-    assert np.max(np.abs(x_condensed - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
+    for transposed in (False, True):
+        x_direct, x_condensed = (lu.solve(b, transposed) for lu in (direct, condensed))
+        assert np.max(np.abs(x_condensed - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
     (s1, l1), (s2, l2) = direct.slogdet(), condensed.slogdet()
     assert s1 == s2 and abs(l1 - l2) < 1e-9 * abs(l1)
     with pytest.raises(ValueError, match="eliminate"):

@@ -198,7 +198,8 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting",
         frc = frequency_response(system, Omega_range, shooting=shooting)
     else:
         from verification.frc_hb import frequency_response_hb
-        frc = frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range)
+        frc = frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range,
+                                    stability=False)     # only its fold is read
     folds = [sp for sp in (frc.branch.special_points if frc.branch else [])
              if sp.kind == "fold" and sp.located]
     if not folds:

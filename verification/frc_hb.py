@@ -118,7 +118,8 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
                           trivial_step: float | None = None,
                           options: ContinuationOptions | None = None,
                           hill: HillOptions | None = None, amplitude: float = 0.05,
-                          symmetric: bool = True, progress=None) -> HBFrequencyResponse:
+                          symmetric: bool = True, stability: bool = True,
+                          progress=None) -> HBFrequencyResponse:
     """The p = 2 frequency-response branch of ``system`` by harmonic balance.
 
     Parameters
@@ -136,6 +137,9 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     symmetric : continue in the half-period symmetric subspace (solvers.hb Eq. HB5,
         ``system.lateral_dofs``): half the unknowns, and no spurious symmetry-breaking
         branch points of the truncation; stability is still judged in the full basis.
+    stability : Hill's stability of the lateral branch (False: left out, the records'
+        ``stable`` None; for a caller that needs only its geometry, as the start of a
+        fold curve).
     progress : optional callable(BranchPoint) after every point of every branch.
 
     Returns
@@ -181,7 +185,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     fine.stability = not deferred
     branch = switch_at_branch_point(fine, lower[0], amplitude, options, progress=progress)
     fine.stability = True
-    if deferred:
+    if deferred and stability:
         meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
     closed = bool(end) and abs(end[-1].lam - bps[1].lam) < 1e-3 * bps[1].lam
@@ -210,12 +214,18 @@ def branch_problem(system, n_harmonics: int, symmetric: bool = True,
 
 def _relocate(fine, scan, bp, step, trivial_options, progress):
     """The branch point ``bp`` of the scan located again with the full H: continue the
-    trivial solution from bp - step until its first branch point."""
+    trivial solution from bp - step until its first branch point. Without Hill's
+    stability (the straight solution's is the scan's; at the full H it cost 40 % of this
+    relocation's time)."""
     X = np.zeros((fine.basis.m, fine.n_dof))
     X[:scan.basis.m] = scan.coefficients(bp.x)
     opts = replace(trivial_options, ds=0.5 * step, ds_max=0.5 * step, lam_min=bp.lam - step,
                    lam_max=bp.lam + step, stop_on=("BP",))
-    return continuation(fine, fine.unknowns(X), bp.lam - step, opts, progress=progress)
+    stability, fine.stability = fine.stability, False
+    try:
+        return continuation(fine, fine.unknowns(X), bp.lam - step, opts, progress=progress)
+    finally:
+        fine.stability = stability
 
 
 def trivial_guess(system, problem) -> np.ndarray:

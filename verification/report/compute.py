@@ -385,17 +385,26 @@ CROSSCHECKS = {"crosscheck_0.20": (0.20, True, False), "crosscheck_0.15": (0.15,
                "crosscheck_0.25": (0.25, True, True),
                "crosscheck_0.20_no_gravity": (0.20, False, True)}
 CROSSCHECK_COST = 300.0
+#: The modal side of the report's cross-checks: H = 30, its H-error measured against
+#: H = 40 at N = 20 (the command's 40 / 50 cost twice as much; the H = 30 modal fold
+#: values are within 1.2e-5 of H = 40, so the modal error bars of the branch rows grow to
+#: about that, a tenth of their 1e-4 tolerance).
+REPORT_MODAL_HARMONICS = 30
+REPORT_MODAL_HARMONICS_CHECK = 40
 STUDY_SECTIONS = (CONVERGENCE, *CROSSCHECKS)
 
 
 def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> dict:
     """One converged cross-check with the command's default resolutions but the FE side
     at H = FE_HB_H (without the FE H-check its branch rows are unresolved at any H; the
-    command's H = 30 costs three times as much), its points cached with the report's
-    study cache."""
+    command's H = 30 costs three times as much) and the modal branches at
+    REPORT_MODAL_HARMONICS, checked at REPORT_MODAL_HARMONICS_CHECK, its points cached
+    with the report's study cache."""
     from verification import crosscheck
     level, gravity, _ = CROSSCHECKS[name]
     return crosscheck.run(Case.paper(level=level, gravity=gravity), fem_harmonics=FE_HB_H,
+                          modal_harmonics=REPORT_MODAL_HARMONICS,
+                          modal_harmonics_check=REPORT_MODAL_HARMONICS_CHECK,
                           cache=cache_dir, progress=False)
 
 
