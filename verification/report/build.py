@@ -6,6 +6,8 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
+
 from solvers.provenance import provenance
 from verification.models import ModelSpec
 from verification.report import figures
@@ -182,6 +184,30 @@ def steady_tolerance(Omega: float) -> float:
     return STEADY_TOLERANCE.get(round(Omega, 2), 5e-3)
 
 
+def _fe_curves_html(modal: dict, fe: dict) -> str:
+    """The FE curves (report --full) against the modal ones: the tongue minima and the fold
+    curves' Omega at the FE points' levels (the modal curve interpolated linearly in the
+    level, which is far finer than N = 6's own error, ~1e-4)."""
+    minima = [next((sp for sp in c["tongue"]["special_points"] if sp["kind"] == "minimum"),
+                   None) for c in (modal, fe)]
+    pts = sorted(modal["fold"]["points"], key=lambda p: p["level_g_rms"])
+    levels = np.array([p["level_g_rms"] for p in pts])
+    omegas = np.array([p["Omega"] for p in pts])
+    diffs = [p["Omega"] / np.interp(p["level_g_rms"], levels, omegas) - 1.0
+             for p in fe["fold"]["points"] if levels[0] <= p["level_g_rms"] <= levels[-1]]
+    text = (f"<p>{fe['model']} (harmonic balance, dashed): tongue {len(fe['tongue']['points'])} "
+            f"points ({fe['tongue']['wall_time']:.0f} s), fold curve {len(fe['fold']['points'])} "
+            f"points ({fe['fold']['wall_time']:.0f} s).")
+    if all(minima):
+        text += (f" Tongue minimum: FE {minima[1]['level_g_rms']:.7f} g RMS at Ω = "
+                 f"{minima[1]['Omega']:.7f}, modal N = 6 {minima[0]['level_g_rms']:.7f} g RMS "
+                 f"at Ω = {minima[0]['Omega']:.7f}.")
+    if diffs:
+        text += (f" Fold curve Ω, FE / modal N = 6 - 1: {min(diffs):.2e} to {max(diffs):.2e} "
+                 f"over {len(diffs)} FE points (the modal N = 6 error).")
+    return text + "</p>"
+
+
 def section_curves(results, agree: Agreement):
     """Tongue, fold curve and the response against the level (modal N = 6, shooting):
     the tongue's minimum against the linear Floquet threshold, the folds of the
@@ -204,11 +230,13 @@ def section_curves(results, agree: Agreement):
             folds[lv] = fold["Omega"]
     rows = [[r["Omega"], sp["kind"], sp["level_g_rms"]] for r in d["response"]
             for sp in r["special_points"]]
+    fe, _ = _data(results, "curves_fem")
     return ("<h2>3b. Two-parameter curves: tongue, fold curve, response against the level</h2>"
             f"<p>Continuation in (Ω, a_x) over {d['levels'][0]}-{d['levels'][1]} g RMS: "
             f"tongue {len(d['tongue']['points'])} points ({d['tongue']['wall_time']:.0f} s), "
             f"fold curve {len(d['fold']['points'])} points ({d['fold']['wall_time']:.0f} s).</p>"
-            f"<img alt='curves' src='{figures.curves_plot(d['tongue'], d['fold'], folds)}'>"
+            + (_fe_curves_html(d, fe) if fe else "") +
+            f"<img alt='curves' src='{figures.curves_plot(d['tongue'], d['fold'], folds, fe)}'>"
             f"<img alt='response against the level' "
             f"src='{figures.level_response_plot(d['response'])}'>"
             + table(["Ω", "special point", "level [g RMS]"], rows))

@@ -48,6 +48,8 @@ FE_HB_MESHES = ((2, 4), (6, 4), (4, 6))
 #: frequencies of the response
 #: against the level (inside the hysteresis range of 0.20 g: 3.6705 to 3.8342)
 CURVE_LEVELS = (0.12, 0.30)
+#: harmonics of the FE tongue (the straight solution's axial vibration)
+FE_TONGUE_H = 6
 RESPONSE_OMEGAS = (3.75, 3.80)
 
 
@@ -248,20 +250,40 @@ def section_curves(settings: ReportSettings) -> dict:
     curve of the straight solution, its minimum the threshold) and the fold curve of the
     period-2 branch over CURVE_LEVELS, and the response against the level at
     RESPONSE_OMEGAS (verification.curves, verification.frc_parameter)."""
-    from verification.commands.curve import START_LEVEL, curve_json
-    from verification.curves import fold_curve, level_to_a_x, tongue
+    from verification.commands.curve import START_LEVEL
     from verification.frc_parameter import parameter_response
-    case, spec = Case.paper(), ModelSpec("modal", N=6)
-    a_x_range = tuple(level_to_a_x(case, v) for v in CURVE_LEVELS)
-    out = {"levels": list(CURVE_LEVELS),
-           "tongue": curve_json(tongue(spec.build(case.replace(a_x=a_x_range[1])),
-                                       a_x_range), case),
-           "fold": curve_json(fold_curve(spec.build(Case.paper(level=START_LEVEL)),
-                                         a_x_range), case)}
+    spec = ModelSpec("modal", N=6)
+    out = _two_parameter_curves(spec, "shooting", {})
     out["response"] = [parameter_response(spec.build(Case.paper(level=START_LEVEL)), "level",
                                           Omega, CURVE_LEVELS).to_json()
                        for Omega in RESPONSE_OMEGAS]
     return out
+
+
+def section_curves_fem(settings: ReportSettings) -> dict:
+    """The same tongue and fold curve of the default FE model (mixed form, harmonic
+    balance): the tongue at H = FE_TONGUE_H (the straight solution converges in H at
+    once: its minimum equals that of H = 20 to 1e-11, README), the fold curve at
+    H = FE_HB_H; drawn over the modal ones."""
+    return _two_parameter_curves(ModelSpec("fem"), "hb",
+                                 {"tongue": FE_TONGUE_H, "fold": FE_HB_H})
+
+
+def _two_parameter_curves(spec: ModelSpec, method: str, harmonics: dict) -> dict:
+    """{"levels", "tongue", "fold"}: the curves over CURVE_LEVELS as ``beamcheck curve``
+    computes them (its options by method and kind; ``harmonics`` H by kind for harmonic
+    balance)."""
+    from verification.commands.curve import START_LEVEL, curve_json
+    from verification.curves import fold_curve, level_to_a_x, tongue
+    case, hb = Case.paper(), method == "hb"
+    a_x_range = tuple(level_to_a_x(case, v) for v in CURVE_LEVELS)
+    H = {kind: {"n_harmonics": harmonics[kind]} if hb else {} for kind in ("tongue", "fold")}
+    edges = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=hb), a_x_range,
+                   method=method, **H["tongue"])
+    fold = fold_curve(spec.build(Case.paper(level=START_LEVEL), harmonic_balance=hb),
+                      a_x_range, method=method, **H["fold"])
+    return {"levels": list(CURVE_LEVELS), "model": spec.label(),
+            "tongue": curve_json(edges, case), "fold": curve_json(fold, case)}
 
 
 def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:
@@ -367,6 +389,7 @@ SECTIONS = {
                               quick=False, full_only=True),
     "fe_order": Section(section_fe_order, cost=50.0, quick=False),
     "curves": Section(section_curves, cost=60.0, quick=False),
+    "curves_fem": Section(section_curves_fem, cost=300.0, quick=False, full_only=True),
     "frc_modal_0.20_no_gravity": Section(section_frc, (("model", "modal"), ("level", 0.20),
                                                         ("gravity", False)), cost=8.0),
 }

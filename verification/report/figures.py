@@ -154,30 +154,37 @@ def family_plot(curves: dict) -> str:
     return to_data_uri(fig)
 
 
-def curves_plot(tongue: dict, fold: dict, folds: dict) -> str:
+def curves_plot(tongue: dict, fold: dict, folds: dict, fe: dict | None = None) -> str:
     """The (Omega, level) plane: the tongue edges with their minimum (the threshold), the
-    fold curve of the period-2 branch and the folds of one-parameter branches on it."""
+    fold curve of the period-2 branch and the folds of one-parameter branches on it; with
+    ``fe`` (the FE section's tongue and fold) its curves dashed over them."""
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
-    for curve, style, label in ((tongue, "k-", "tongue (PD curve)"),
-                                (fold, "b-", "fold curve (jump-down)")):
-        pts = sorted(curve["points"], key=lambda p: p["level_g_rms"])
-        if curve is tongue:     # two edges meeting at the minimum: plot in path order
-            pts = curve["points"]
-        ax.plot([p["Omega"] for p in pts], [p["level_g_rms"] for p in pts], style, lw=1,
-                label=label)
-    for sp in tongue["special_points"]:
-        if sp["kind"] == "minimum":
-            ax.plot(sp["Omega"], sp["level_g_rms"], "r*", ms=10,
-                    label=f"minimum {sp['level_g_rms']:.5f} g RMS")
+    _curve_lines(ax, tongue, fold, "-", "")
+    if fe is not None:
+        _curve_lines(ax, fe["tongue"], fe["fold"], "--", f" {fe['model']}")
     if folds:
         ax.plot(list(folds.values()), [float(k) for k in folds], "bo", mfc="none",
                 label="folds of the frequency-response curves")
     ax.set_xlabel(r"$\Omega$")
     ax.set_ylabel("level [g RMS]")
-    ax.set_title("Modal N = 6: tongue and fold curve")
-    ax.legend(fontsize=8)
+    ax.set_title("Tongue and fold curve" + (" (FE dashed)" if fe else " (modal N = 6)"))
+    ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     return to_data_uri(fig)
+
+
+def _curve_lines(ax, tongue: dict, fold: dict, style: str, label: str) -> None:
+    """One model's tongue (in path order: two edges meeting at the minimum), fold curve
+    and tongue minimum."""
+    fold_pts = sorted(fold["points"], key=lambda p: p["level_g_rms"])
+    for pts, color, name in ((tongue["points"], "k", "tongue (PD curve)"),
+                             (fold_pts, "b", "fold curve (jump-down)")):
+        ax.plot([p["Omega"] for p in pts], [p["level_g_rms"] for p in pts], color + style,
+                lw=1, label=name + label)
+    for sp in tongue["special_points"]:
+        if sp["kind"] == "minimum":
+            ax.plot(sp["Omega"], sp["level_g_rms"], "r*" if not label else "rx", ms=9,
+                    label=f"minimum {sp['level_g_rms']:.5f} g RMS{label}")
 
 
 def level_response_plot(responses: list) -> str:
