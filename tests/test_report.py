@@ -172,16 +172,19 @@ def test_curves_section_checks_the_tongue_minimum_against_the_threshold():
         assert "Two-parameter curves" in html and html.count("<img") == 2
         assert len(agree.rows) == 1 and verdict in agree.rows[0][-1]
     # with the FE curves (report --full) drawn over them: their fold curve's Omega against
-    # the modal one interpolated at the FE levels (here 1e-4 above it at both ends and at
-    # a level in between, where the modal curve is interpolated)
+    # the modal one at the FE levels, on the nearer of the modal curve's two sides (it
+    # turns at its lowest level): 1e-4 above the upper side at its ends and in between
+    # (interpolated), 2e-4 above the lower side
+    curves["fold"]["points"] = [point(3.85, 0.3), point(3.70, 0.13), point(3.60, 0.3)]
     fe = {"model": "FE reissner 4 el. p=4", "tongue": curves["tongue"], "fold": {
-        "points": [point(Omega * (1 + 1e-4), level) for Omega, level in
-                   ((3.70, 0.13), (3.775, 0.215), (3.85, 0.3))],
+        "points": [point(Omega * (1 + rel), level) for Omega, level, rel in
+                   ((3.70, 0.13, 1e-4), (3.775, 0.215, 1e-4), (3.85, 0.3, 1e-4),
+                    (3.65, 0.215, 2e-4))],
         "special_points": [], "wall_time": 2.0}}
     html = section_curves({"curves": {"data": curves}, "curves_fem": {"data": fe}},
                           Agreement())
     assert "FE reissner 4 el. p=4" in html and html.count("<img") == 2
-    assert "1.00e-04 to 1.00e-04 over 3 FE points" in html
+    assert "1.00e-04 to 2.00e-04 over 4 FE points" in html
 
 
 def test_steady_section_checks_time_integration_extrapolated_against_the_branch():

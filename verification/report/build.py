@@ -186,15 +186,12 @@ def steady_tolerance(Omega: float) -> float:
 
 def _fe_curves_html(modal: dict, fe: dict) -> str:
     """The FE curves (report --full) against the modal ones: the tongue minima and the fold
-    curves' Omega at the FE points' levels (the modal curve interpolated linearly in the
-    level, which is far finer than N = 6's own error, ~1e-4)."""
+    curves' Omega at the FE points' levels (:func:`_relative_to_curve`; the linear
+    interpolation is far finer than N = 6's own error, ~1e-4)."""
     minima = [next((sp for sp in c["tongue"]["special_points"] if sp["kind"] == "minimum"),
                    None) for c in (modal, fe)]
-    pts = sorted(modal["fold"]["points"], key=lambda p: p["level_g_rms"])
-    levels = np.array([p["level_g_rms"] for p in pts])
-    omegas = np.array([p["Omega"] for p in pts])
-    diffs = [p["Omega"] / np.interp(p["level_g_rms"], levels, omegas) - 1.0
-             for p in fe["fold"]["points"] if levels[0] <= p["level_g_rms"] <= levels[-1]]
+    diffs = [d for d in (_relative_to_curve(p, modal["fold"]["points"])
+                         for p in fe["fold"]["points"]) if d is not None]
     text = (f"<p>{fe['model']} (harmonic balance, dashed): tongue {len(fe['tongue']['points'])} "
             f"points ({fe['tongue']['wall_time']:.0f} s), fold curve {len(fe['fold']['points'])} "
             f"points ({fe['fold']['wall_time']:.0f} s).")
@@ -206,6 +203,23 @@ def _fe_curves_html(modal: dict, fe: dict) -> str:
         text += (f" Fold curve Ω, FE / modal N = 6 - 1: {min(diffs):.2e} to {max(diffs):.2e} "
                  f"over {len(diffs)} FE points (the modal N = 6 error).")
     return text + "</p>"
+
+
+def _relative_to_curve(point: dict, path: list) -> float | None:
+    """Omega of ``point`` relative to the fold curve ``path`` (points in path order) at its
+    level, minus 1: the curve turns at its lowest level (the cusp near the threshold, two
+    fold branches over the same levels), so each side is interpolated linearly in the
+    level and the nearer one taken; None outside the curve's levels."""
+    turn = int(np.argmin([p["level_g_rms"] for p in path]))
+    values = []
+    for side in (path[:turn + 1], path[turn:]):
+        side = sorted(side, key=lambda p: p["level_g_rms"])
+        levels = [p["level_g_rms"] for p in side]
+        if len(side) > 1 and levels[0] <= point["level_g_rms"] <= levels[-1]:
+            values.append(np.interp(point["level_g_rms"], levels, [p["Omega"] for p in side]))
+    if not values:
+        return None
+    return point["Omega"] / min(values, key=lambda v: abs(v - point["Omega"])) - 1.0
 
 
 def section_curves(results, agree: Agreement):

@@ -48,8 +48,13 @@ FE_HB_MESHES = ((2, 4), (6, 4), (4, 6))
 #: frequencies of the response
 #: against the level (inside the hysteresis range of 0.20 g: 3.6705 to 3.8342)
 CURVE_LEVELS = (0.12, 0.30)
-#: harmonics of the FE tongue (the straight solution's axial vibration)
+#: harmonics of the FE tongue (the straight solution's axial vibration), and the levels
+#: of the FE fold curve: from 0.13 g, since below it the curve turns at a cusp 1e-4 g
+#: above the threshold that the FE corrector, at its residual floor (~1e-8), does not
+#: resolve (over 0.12-0.30 g the run stalled there after 500 s, 103 points; the modal
+#: curve turns there cleanly)
 FE_TONGUE_H = 6
+FE_FOLD_LEVELS = (0.13, 0.30)
 RESPONSE_OMEGAS = (3.75, 3.80)
 
 
@@ -262,26 +267,28 @@ def section_curves(settings: ReportSettings) -> dict:
 
 def section_curves_fem(settings: ReportSettings) -> dict:
     """The same tongue and fold curve of the default FE model (mixed form, harmonic
-    balance): the tongue at H = FE_TONGUE_H (the straight solution converges in H at
-    once: its minimum equals that of H = 20 to 1e-11, README), the fold curve at
-    H = FE_HB_H; drawn over the modal ones."""
+    balance), drawn over the modal ones: the tongue at H = FE_TONGUE_H (the straight
+    solution converges in H at once: its minimum equals that of H = 20 to 1e-11, README),
+    the fold curve at H = FE_HB_H over FE_FOLD_LEVELS."""
     return _two_parameter_curves(ModelSpec("fem"), "hb",
-                                 {"tongue": FE_TONGUE_H, "fold": FE_HB_H})
+                                 {"tongue": FE_TONGUE_H, "fold": FE_HB_H}, FE_FOLD_LEVELS)
 
 
-def _two_parameter_curves(spec: ModelSpec, method: str, harmonics: dict) -> dict:
-    """{"levels", "tongue", "fold"}: the curves over CURVE_LEVELS as ``beamcheck curve``
-    computes them (its options by method and kind; ``harmonics`` H by kind for harmonic
-    balance)."""
+def _two_parameter_curves(spec: ModelSpec, method: str, harmonics: dict,
+                          fold_levels: tuple = CURVE_LEVELS) -> dict:
+    """{"levels", "model", "tongue", "fold"}: the tongue over CURVE_LEVELS and the fold
+    curve over ``fold_levels`` as ``beamcheck curve`` computes them (its options by method
+    and kind; ``harmonics`` H by kind for harmonic balance)."""
     from verification.commands.curve import START_LEVEL, curve_json
     from verification.curves import fold_curve, level_to_a_x, tongue
     case, hb = Case.paper(), method == "hb"
-    a_x_range = tuple(level_to_a_x(case, v) for v in CURVE_LEVELS)
+    a_x_range, fold_range = (tuple(level_to_a_x(case, v) for v in levels)
+                             for levels in (CURVE_LEVELS, fold_levels))
     H = {kind: {"n_harmonics": harmonics[kind]} if hb else {} for kind in ("tongue", "fold")}
     edges = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=hb), a_x_range,
                    method=method, **H["tongue"])
     fold = fold_curve(spec.build(Case.paper(level=START_LEVEL), harmonic_balance=hb),
-                      a_x_range, method=method, **H["fold"])
+                      fold_range, method=method, **H["fold"])
     return {"levels": list(CURVE_LEVELS), "model": spec.label(),
             "tongue": curve_json(edges, case), "fold": curve_json(fold, case)}
 
