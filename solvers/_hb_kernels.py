@@ -28,7 +28,6 @@ def accumulate_galerkin(out, table, nonzero, p, kl, i1, w1, i2, w2, slot_factor,
         out[j] += factor * slot_factor[slot[j]] * value
 
 
-
 @njit(cache=True)
 def galerkin_pattern(rows, cols, order, m, row_sub, col_sub):
     """The entries of the Galerkin blocks on a subspace in CSR order, without sorting.

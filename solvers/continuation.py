@@ -193,7 +193,7 @@ def switch_at_branch_point(problem, point: SpecialPoint, amplitude: float,
     z = engine.to_z(point.x, point.lam)
     Jx, Jl = engine.scaled_jacobian(z)
     t = np.asarray(point.tangent, dtype=float) / np.linalg.norm(point.tangent)
-    lu = factorization(engine.bordered(Jx, Jl, t), engine.eliminate)
+    lu = factorization(bordered_matrix(Jx, Jl, t), engine.eliminate)
     v = np.random.default_rng(0).standard_normal(z.size)       # deterministic start
     for _ in range(BRANCH_SWITCH_ITERATIONS):
         v = lu.solve(v)
@@ -247,9 +247,6 @@ class _Engine:
                 Jx = np.asarray(Jx) * col[None, :]
         return Jx, np.asarray(Jl, dtype=float) * self.scale[-1]
 
-    def bordered(self, Jx, Jl, t):
-        return bordered_matrix(Jx, Jl, t)
-
     # --- corrector and tangent --------------------------------------------------------
     def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False):
         """Newton on R = 0, t . (z - z_guess) = 0; returns (z, Jx, Jl, iterations) with
@@ -269,7 +266,7 @@ class _Engine:
                 R = np.asarray(self.problem.residual(x, lam), dtype=float)
                 self.branch.n_residual += 1
                 Jx, Jl = self.scaled_jacobian(z)
-                lu = factorization(self.bordered(Jx, Jl, t), self.eliminate)
+                lu = factorization(bordered_matrix(Jx, Jl, t), self.eliminate)
                 dz = -np.asarray(lu.solve(np.append(R, t @ (z - z_guess))))
             except _EVALUATION_ERRORS as err:
                 raise _CorrectorFailure(f"evaluation failed at {self.problem.parameter}="
@@ -302,7 +299,7 @@ class _Engine:
         if last is not None and last[0] is Jx and np.array_equal(last[1], t_ref):
             lu = last[2]
         else:
-            lu = factorization(self.bordered(Jx, Jl, t_ref), self.eliminate)
+            lu = factorization(bordered_matrix(Jx, Jl, t_ref), self.eliminate)
         y = lu.solve(rhs)
         sign, logdet = lu.slogdet()
         norm = float(np.linalg.norm(y))

@@ -224,15 +224,19 @@ class FourierBasis:
 
     def galerkin_entries(self, table: np.ndarray, p: np.ndarray, kl: np.ndarray,
                          out: np.ndarray | None = None, slot_factor: np.ndarray | None = None,
-                         slot: np.ndarray | None = None, factor: float = 1.0) -> np.ndarray:
+                         slot: np.ndarray | None = None, factor: float = 1.0,
+                         nonzero: np.ndarray | None = None) -> np.ndarray:
         """Entries (p, kl) of the Galerkin blocks of the functions of ``table``
         (:meth:`spectrum_table`): block p, flat entry kl = k m + l; with ``out``, added
-        to it times factor slot_factor[slot] (the column factors of G D and G D^2)."""
+        to it times factor slot_factor[slot] (the column factors of G D and G D^2).
+        ``nonzero``: the table's rows that are not all zero (:func:`nonzero_rows`; computed
+        when not given), whose entries alone are summed."""
         out = np.zeros(np.size(p)) if out is None else out
         slot_factor = np.ones(1) if slot_factor is None else slot_factor
         slot = np.zeros(np.size(p), dtype=np.int64) if slot is None else slot
-        accumulate_galerkin(out, table, np.any(table != 0.0, axis=1), p, kl, self._i1,
-                            self._w1, self._i2, self._w2, slot_factor, slot, float(factor))
+        nonzero = nonzero_rows(table) if nonzero is None else nonzero
+        accumulate_galerkin(out, table, nonzero, p, kl, self._i1, self._w1, self._i2,
+                            self._w2, slot_factor, slot, float(factor))
         return out
 
     def galerkin(self, F: np.ndarray) -> np.ndarray:
@@ -241,6 +245,12 @@ class FourierBasis:
         P, mm = F.shape[0], self.m * self.m
         p, kl = np.divmod(np.arange(P * mm), mm)
         return self.galerkin_entries(self.spectrum_table(F), p, kl).reshape(P, self.m, self.m)
+
+
+def nonzero_rows(table: np.ndarray) -> np.ndarray:
+    """Rows of a spectrum table that are not all zero (a tangent entry that vanishes on
+    the whole orbit, as most of a lumped mass, adds nothing to any Galerkin entry)."""
+    return np.any(table != 0.0, axis=1)
 
 
 # --- time-domain tangents on a fixed pattern ------------------------------------------
@@ -506,10 +516,11 @@ class HarmonicBalanceProblem:
         if key != self._linearisation_key:
             tau, Q, V, A = self.states(x, lam) if states is None else states
             tan = _sample_tangents(self.system_at(lam), Q, V, A, tau)
-            b = self.basis
+            tables = {name: self.basis.spectrum_table(getattr(tan, name))
+                      for name in ("K", "C", "M")}
             self._linearisation_cache = {
-                "tan": tan, "tables": {"K": b.spectrum_table(tan.K), "C": b.spectrum_table(tan.C),
-                                       "M": b.spectrum_table(tan.M)}}
+                "tan": tan, "tables": tables,
+                "nonzero": {name: nonzero_rows(t) for name, t in tables.items()}}
             self._linearisation_key = key
         return self._linearisation_cache
 
@@ -693,7 +704,7 @@ class HarmonicBalanceProblem:
             slot_factor, kl = ((np.ones(b.m), pat["kl"]), (w * b.d1, pat["kl_partner"]),
                                (w * w * b.d2, pat["kl"]))[order]
             b.galerkin_entries(entry["tables"][tangent], pat["p"], kl, data, slot_factor,
-                               pat["l"], factor)
+                               pat["l"], factor, entry["nonzero"][tangent])
         J = sp.csr_matrix((data * pat["scale"], pat["indices"], pat["indptr"]),
                           shape=pat["shape"])
         entry[(name, rows, cols)] = J if entry["tan"].sparse else J.toarray()

@@ -42,16 +42,22 @@ _ORDERINGS: dict = {}
 ORDERING_CACHE = 8
 
 
-def _cached_ordering(A) -> np.ndarray:
-    """:func:`_band_ordering` of A, cached by its sparsity pattern (shape, nnz and the
-    CSC column pointers: a stale hit could only cost fill, never accuracy, since any
-    symmetric permutation is a valid ordering)."""
+def _by_pattern(store: dict, A, build):
+    """build(A), cached in ``store`` by A's sparsity pattern (shape, nnz and the
+    compressed pointers), at most ORDERING_CACHE of them. For what only steers the work
+    (an ordering, a grouping): a stale hit could cost speed, never accuracy."""
     key = (A.shape, A.nnz, hash(A.indptr.tobytes()))
-    if key not in _ORDERINGS:
-        if len(_ORDERINGS) >= ORDERING_CACHE:
-            _ORDERINGS.pop(next(iter(_ORDERINGS)))
-        _ORDERINGS[key] = _band_ordering(A)
-    return _ORDERINGS[key]
+    if key not in store:
+        if len(store) >= ORDERING_CACHE:
+            store.pop(next(iter(store)))
+        store[key] = build(A)
+    return store[key]
+
+
+def _cached_ordering(A) -> np.ndarray:
+    """:func:`_band_ordering` of a CSC matrix A by its pattern (any symmetric permutation
+    is a valid ordering)."""
+    return _by_pattern(_ORDERINGS, A, _band_ordering)
 
 
 class _BandLU:
@@ -128,20 +134,20 @@ _GROUPS: dict = {}
 
 
 def _cached_groups(A) -> tuple:
+    """:func:`_pattern_groups` of a CSR matrix by its pattern (any grouping gives the
+    exact Schur complement)."""
+    return _by_pattern(_GROUPS, A, _pattern_groups)
+
+
+def _pattern_groups(A) -> tuple:
     """Rows of a CSR matrix grouped by identical column patterns, as (pointer, rows)
-    arrays, cached by the pattern (shape, nnz, row pointers): any grouping gives the exact
-    Schur complement, so a stale hit could only cost speed."""
-    key = (A.shape, A.nnz, hash(A.indptr.tobytes()))
-    if key not in _GROUPS:
-        if len(_GROUPS) >= ORDERING_CACHE:
-            _GROUPS.pop(next(iter(_GROUPS)))
-        groups: dict = {}
-        for i in range(A.shape[0]):
-            groups.setdefault(A.indices[A.indptr[i]:A.indptr[i + 1]].tobytes(), []).append(i)
-        rows = list(groups.values())
-        _GROUPS[key] = (np.cumsum([0] + [len(g) for g in rows]).astype(np.int64),
-                        np.concatenate(rows).astype(np.int64))
-    return _GROUPS[key]
+    arrays."""
+    groups: dict = {}
+    for i in range(A.shape[0]):
+        groups.setdefault(A.indices[A.indptr[i]:A.indptr[i + 1]].tobytes(), []).append(i)
+    rows = list(groups.values())
+    return (np.cumsum([0] + [len(g) for g in rows]).astype(np.int64),
+            np.concatenate(rows).astype(np.int64))
 
 
 class _CondensedLU:
