@@ -73,6 +73,8 @@ QUADRATIC_TURN = 0.2
 #: points near the pitchfork vertex converged onto the trivial solution at Omega = 3.6243,
 #: 0.046 below the branch point (with 1e-2 that was taken for the branch point).
 LOCATE_JUMP = 1e-3
+#: A chord update larger than this share of the one before hands over to Newton.
+CHORD_RATE = 0.25
 #: Inverse iterations for the null vector of the bordered matrix at a branch point.
 BRANCH_SWITCH_ITERATIONS = 3
 
@@ -248,45 +250,79 @@ class _Engine:
         return Jx, np.asarray(Jl, dtype=float) * self.scale[-1]
 
     # --- corrector and tangent --------------------------------------------------------
-    def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False):
-        """Newton on R = 0, t . (z - z_guess) = 0; returns (z, Jx, Jl, iterations) with
-        the Jacobian evaluated at the accepted z, or raises _CorrectorFailure. The
+    def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False,
+                chord: bool = True):
+        """Newton on R = 0, t . (z - z_guess) = 0; returns (z, Jx, Jl, Newton updates)
+        with the Jacobian evaluated at the accepted z, or raises _CorrectorFailure. The
         factorisation of the last bordered matrix, [J(z); t^T], is kept for
         :meth:`tangent`.
 
+        Between Newton updates the last factorisation is reused (chord updates, at most
+        ``max_chord`` in all) while each update is at most CHORD_RATE of the one before:
+        after a Newton update from the predictor the chord contracts at a rate of the
+        order of that update (1e-3 on the FE branch), so a corrector needs two
+        Jacobians, the first and the one at the accepted z, whose Newton update is the
+        acceptance test whatever came before.
         ``near_singular`` (used when locating branch points, where the bordered matrix
         is singular and Newton updates along its null vector are round-off amplified)
         relaxes the update test to sqrt(newton_tol); the residual test is unchanged.
         """
         z = z_guess.copy()
         tol = math.sqrt(self.opt.newton_tol) if near_singular else self.opt.newton_tol
-        for it in range(self.opt.max_newton + 1):
-            x, lam = self.x_lam(z)
+        lu, previous, chords = None, math.inf, 0 if chord else self.opt.max_chord
+        for its in range(self.opt.max_newton + 1):
+            while True:
+                lam = self.x_lam(z)[1]
+                R, dz = self._update(z, z_guess, t, lu)
+                r_norm, step = float(np.max(np.abs(R))), float(np.max(np.abs(dz)))
+                converged = r_norm <= self.opt.residual_tol \
+                    and step <= tol * (1.0 + np.max(np.abs(z)))
+                if lu is None or converged or step > CHORD_RATE * previous \
+                        or chords >= self.opt.max_chord:
+                    break                          # a Newton update at this z
+                z, previous, chords = z + dz, step, chords + 1
+                self.branch.n_chord += 1
             try:
-                R = np.asarray(self.problem.residual(x, lam), dtype=float)
-                self.branch.n_residual += 1
                 Jx, Jl = self.scaled_jacobian(z)
                 lu = factorization(bordered_matrix(Jx, Jl, t), self.eliminate)
                 dz = -np.asarray(lu.solve(np.append(R, t @ (z - z_guess))))
             except _EVALUATION_ERRORS as err:
                 raise _CorrectorFailure(f"evaluation failed at {self.problem.parameter}="
                                         f"{lam:.10g}: {err}") from err
-            if not (np.all(np.isfinite(R)) and np.all(np.isfinite(dz))):
-                raise _CorrectorFailure(f"non-finite residual or update at "
-                                        f"{self.problem.parameter}={lam:.10g}")
+            self._check_finite(R, dz, lam)
             r_norm, step = float(np.max(np.abs(R))), float(np.max(np.abs(dz)))
             if r_norm <= self.opt.residual_tol and step <= tol * (1.0 + np.max(np.abs(z))):
-                self.branch.n_newton += it
+                self.branch.n_newton += its
                 self._last_factorization = (Jx, t, lu)
-                return z, Jx, Jl, it
+                return z, Jx, Jl, its
             if step > max_update:
                 raise _CorrectorFailure(f"Newton update {step:.3g} exceeds {max_update:.3g} "
                                         f"at {self.problem.parameter}={lam:.10g}")
-            z = z + dz
+            z, previous = z + dz, step
         self.branch.n_newton += self.opt.max_newton
         raise _CorrectorFailure(f"no convergence in {self.opt.max_newton} Newton iterations "
                                 f"near {self.problem.parameter}={lam:.10g} (|R| = {r_norm:.3g}, "
                                 f"last update {step:.3g})")
+
+    def _update(self, z, z_guess, t, lu):
+        """R(z) and, when a factorisation ``lu`` is given, the chord update
+        -lu^-1 (R, t . (z - z_guess)) (else zeros)."""
+        x, lam = self.x_lam(z)
+        try:
+            R = np.asarray(self.problem.residual(x, lam), dtype=float)
+            self.branch.n_residual += 1
+            dz = np.zeros(z.size) if lu is None else \
+                -np.asarray(lu.solve(np.append(R, t @ (z - z_guess))))
+        except _EVALUATION_ERRORS as err:
+            raise _CorrectorFailure(f"evaluation failed at {self.problem.parameter}="
+                                    f"{lam:.10g}: {err}") from err
+        self._check_finite(R, dz, lam)
+        return R, dz
+
+    def _check_finite(self, R, dz, lam: float) -> None:
+        if not (np.all(np.isfinite(R)) and np.all(np.isfinite(dz))):
+            raise _CorrectorFailure(f"non-finite residual or update at "
+                                    f"{self.problem.parameter}={lam:.10g}")
 
     def tangent(self, Jx, Jl, t_ref):
         """Unit tangent t (t . t_ref > 0) and the branch-point test (sign, log|det|) of
@@ -501,7 +537,7 @@ class _Engine:
             st = states[near]
             guess = st.z + (sigma - near) / float(a.t @ st.t) * st.t
             z, Jx, Jl, its = self.correct(guess, a.t, max_update=10.0 * self.opt.ds_max,
-                                          near_singular=near_singular)
+                                          near_singular=near_singular, chord=False)
             return self.state(z, Jx, Jl, *self.tangent(Jx, Jl, a.t), its, record=False)
 
         def f(sigma: float) -> float:

@@ -101,6 +101,10 @@ class ContinuationOptions:
     residual_tol : ... and max |R(x, lam)| <= residual_tol at z itself (no unevaluated
         point is ever accepted).
     max_newton : corrector iterations before the step is halved.
+    max_chord : chord updates (with the corrector's last factorisation, no new
+        Jacobian) a corrector may make between Newton updates, in all, integer >= 0 (0:
+        Newton only); each must shrink by solvers.continuation.CHORD_RATE or Newton
+        takes over.
     fast_newton : a step that converged in at most this many iterations lets the next
         one grow by ``grow``.
     grow, shrink : step factors, grow >= 1 and 0 < shrink < 1.
@@ -129,6 +133,7 @@ class ContinuationOptions:
     newton_tol: float = 1e-9
     residual_tol: float = 1e-9
     max_newton: int = 8
+    max_chord: int = 8
     fast_newton: int = 3
     grow: float = 1.5
     shrink: float = 0.5
@@ -166,6 +171,7 @@ class ContinuationOptions:
         _number("newton_tol", self.newton_tol, 0.0, 1e-2, low_open=True)
         _number("residual_tol", self.residual_tol, 0.0, low_open=True)
         _integer("max_newton", self.max_newton, 1)
+        _integer("max_chord", self.max_chord, 0)
         _integer("fast_newton", self.fast_newton, 0)
         _number("grow", self.grow, 1.0, 10.0)
         _number("shrink", self.shrink, 0.0, 1.0, low_open=True)

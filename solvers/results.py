@@ -191,7 +191,8 @@ class Branch:
         flagged by ``special``); special_points : SpecialPoint list.
     success, status, message : outcome (status 0 finished, 1 step size fell below
         ds_min, 2 the initial point did not converge).
-    n_steps, n_rejected, n_newton, n_residual, n_jacobian, wall_time : counters.
+    n_steps, n_rejected, n_newton, n_chord, n_residual, n_jacobian, wall_time : counters
+        (n_newton: corrector updates with a fresh Jacobian, n_chord: with a reused one).
     """
 
     parameter: str
@@ -203,6 +204,7 @@ class Branch:
     n_steps: int = 0
     n_rejected: int = 0
     n_newton: int = 0
+    n_chord: int = 0
     n_residual: int = 0
     n_jacobian: int = 0
     wall_time: float = 0.0
@@ -228,7 +230,7 @@ class Branch:
         return {"success": self.success, "status": self.status, "message": self.message,
                 "n_points": len(self.points), "n_steps": self.n_steps,
                 "n_rejected": self.n_rejected, "n_newton": self.n_newton,
-                "n_residual": self.n_residual, "n_jacobian": self.n_jacobian,
+                "n_chord": self.n_chord, "n_residual": self.n_residual, "n_jacobian": self.n_jacobian,
                 "wall_time": self.wall_time}
 
     def to_json(self) -> dict:
@@ -279,6 +281,7 @@ class Branch:
         counters = {k: meta.pop(k) for k in ("success", "status", "message", "n_steps",
                                              "n_rejected", "n_newton", "n_residual",
                                              "n_jacobian", "wall_time")}
+        counters["n_chord"] = meta.pop("n_chord", 0)       # saved before chord updates
         parameter = meta.pop("parameter")
         for key in ("branch", "n_points", "provenance"):
             meta.pop(key, None)

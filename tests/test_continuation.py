@@ -177,6 +177,27 @@ def test_forced_duffing_continuation_through_folds_and_back():
     assert np.max(np.abs(back.x[-1] - forward.x[0])) < 1e-8
 
 
+def test_chord_updates_save_jacobians_and_change_no_located_fold():
+    """The corrector's chord updates (the factorisation of its last Newton update reused
+    while the updates shrink 4x each) end on the same acceptance test as Newton alone:
+    the forced Duffing branch has the same two folds to 1e-9 with and without them
+    (max_chord = 0), every point's residual is within residual_tol, and the chord run
+    needs fewer Jacobians."""
+    _, problem = _forced_duffing_problem()
+    runs = {}
+    for max_chord in (0, 8):
+        options = ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.0, max_chord=max_chord)
+        runs[max_chord] = continuation(problem, np.zeros(2), 0.6, options)
+    folds = {k: np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
+             for k, b in runs.items()}
+    assert folds[0].size == folds[8].size == 2
+    assert np.max(np.abs(folds[0] - folds[8])) < 1e-9
+    assert runs[0].n_chord == 0 < runs[8].n_chord
+    assert runs[8].n_jacobian < runs[0].n_jacobian
+    worst = max(np.max(np.abs(problem.residual(pt.x, pt.lam))) for pt in runs[8].points)
+    assert worst <= ContinuationOptions().residual_tol
+
+
 def _mathieu_pd_reference(dm, bracket):
     """Root of det(I + Phi(Omega)) from the Magnus monodromy (independent of shooting)."""
     p = dm.params
@@ -255,7 +276,8 @@ def test_branch_save_and_load_roundtrip(tmp_path):
                                       ({"lam_min": 2.0, "lam_max": 1.0}, "lam_min"),
                                       ({"detect": ("hopf",)}, "detect"),
                                       ({"x_scale": -1.0}, "x_scale"),
-                                      ({"max_steps": 0}, "max_steps")])
+                                      ({"max_steps": 0}, "max_steps"),
+                                      ({"max_chord": -1}, "max_chord")])
 def test_continuation_options_reject_bad_values(kw, name):
     with pytest.raises(ValueError, match=name):
         ContinuationOptions(**kw)
