@@ -225,6 +225,9 @@ class _Engine:
         # unknowns the problem's Jacobian holds in a diagonal block (the resultants of the
         # mixed FE form): condensed out of every bordered solve (solvers.linalg)
         self.eliminate = getattr(problem, "eliminable", None)
+        # chord updates only pay where a residual costs much less than a Jacobian and its
+        # factorisation (harmonic balance; a shooting residual is the whole flow)
+        self.max_chord = options.max_chord if getattr(problem, "cheap_residual", False) else 0
         self._last_factorization = None
 
     # --- scaled unknowns ------------------------------------------------------------
@@ -257,8 +260,8 @@ class _Engine:
         factorisation of the last bordered matrix, [J(z); t^T], is kept for
         :meth:`tangent`.
 
-        Between Newton updates the last factorisation is reused (chord updates, at most
-        ``max_chord`` in all) while each update is at most CHORD_RATE of the one before:
+        For a problem with ``cheap_residual`` True, between Newton updates the last
+        factorisation is reused (chord updates, at most ``max_chord`` in all) while each update is at most CHORD_RATE of the one before:
         after a Newton update from the predictor the chord contracts at a rate of the
         order of that update (1e-3 on the FE branch), so a corrector needs two
         Jacobians, the first and the one at the accepted z, whose Newton update is the
@@ -269,7 +272,7 @@ class _Engine:
         """
         z = z_guess.copy()
         tol = math.sqrt(self.opt.newton_tol) if near_singular else self.opt.newton_tol
-        lu, previous, chords = None, math.inf, 0 if chord else self.opt.max_chord
+        lu, previous, chords, budget = None, math.inf, 0, self.max_chord if chord else 0
         for its in range(self.opt.max_newton + 1):
             while True:
                 lam = self.x_lam(z)[1]
@@ -278,7 +281,7 @@ class _Engine:
                 converged = r_norm <= self.opt.residual_tol \
                     and step <= tol * (1.0 + np.max(np.abs(z)))
                 if lu is None or converged or step > CHORD_RATE * previous \
-                        or chords >= self.opt.max_chord:
+                        or chords >= budget:
                     break                          # a Newton update at this z
                 z, previous, chords = z + dz, step, chords + 1
                 self.branch.n_chord += 1
@@ -487,10 +490,9 @@ class _Engine:
         arclength; located points are appended to the branch (before b). Returns a stop
         message, after which nothing more is appended, when a kind in ``stop_on`` was
         located, else ""."""
-        found = {}
-        for kind, value_a in a.tests.items():
-            if kind in b.tests and _sign(value_a) * _sign(b.tests[kind]) < 0:
-                found[kind] = self.locate(kind, a, b)
+        changed = [kind for kind, value_a in a.tests.items()
+                   if kind in b.tests and _sign(value_a) * _sign(b.tests[kind]) < 0]
+        found = {kind: self.locate(kind, a, b, chord="BP" not in changed) for kind in changed}
         found = _merge_pitchfork_vertex(found, math.sqrt(self.opt.newton_tol))
         for sigma, special, st in sorted(found.values(), key=lambda item: item[0]):
             if special.kind == "NS" and torus_pair(special.record["multipliers"]) is None:
@@ -509,14 +511,15 @@ class _Engine:
                        f"{special.lam:.10g}"
         return ""
 
-    def locate(self, kind: str, a: _State, b: _State):
+    def locate(self, kind: str, a: _State, b: _State, chord: bool = True):
         """Brent's method on the test function over the arclength sigma in (0, ds).
 
         Every trial point is corrected on the hyperplane t_a . (z - z_a) = sigma from a
         tangent predictor at the nearest point already corrected. Branch points are
         located to max(locate_tol, sqrt(newton_tol) ds): there the corrector is
         ill-conditioned, and at a pitchfork vertex the error in lam is quadratic in the
-        error in sigma.
+        error in sigma. ``chord``: the trial correctors may use chord updates (not in a
+        step where a branch point is located, :meth:`correct`).
         """
         sigma_b = float(a.t @ (b.z - a.z))
         states = {0.0: a, sigma_b: b}
@@ -537,7 +540,7 @@ class _Engine:
             st = states[near]
             guess = st.z + (sigma - near) / float(a.t @ st.t) * st.t
             z, Jx, Jl, its = self.correct(guess, a.t, max_update=10.0 * self.opt.ds_max,
-                                          near_singular=near_singular, chord=False)
+                                          near_singular=near_singular, chord=chord)
             return self.state(z, Jx, Jl, *self.tangent(Jx, Jl, a.t), its, record=False)
 
         def f(sigma: float) -> float:

@@ -464,6 +464,10 @@ class HarmonicBalanceProblem:
         """T = p 2 pi / Omega, the response period."""
         return 2.0 * np.pi / self.frequency(lam)
 
+    #: The residual (AFT: two FFTs and the batched model residual) costs a tenth of the
+    #: Jacobian and its factorisation or less: the corrector may take chord updates.
+    cheap_residual = True
+
     @property
     def has_algebraic(self) -> bool:
         """True when the system declares algebraic DOFs (Eq. HB6)."""

@@ -68,6 +68,11 @@ class AlgebraicProblem(Protocol):
     4. ``jacobian(x, lam) -> (dR/dx, dR/dlam)``: ``(n, n)`` dense or sparse, and ``(n,)``.
     5. ``record(x, lam) -> dict``: the quantities stored with each branch point (tip
        maxima, Floquet multipliers, stability flag...). Called on converged points only.
+    6. ``eliminable`` (optional): indices of unknowns whose block of dR/dx is diagonal,
+       condensed out of every solve (solvers.linalg).
+    7. ``cheap_residual`` (optional, default False): True when a residual costs much
+       less than a Jacobian and its factorisation, so that the corrector may reuse a
+       factorisation for chord updates (solvers.continuation).
     """
 
     n_unknowns: int

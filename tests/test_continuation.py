@@ -177,13 +177,30 @@ def test_forced_duffing_continuation_through_folds_and_back():
     assert np.max(np.abs(back.x[-1] - forward.x[0])) < 1e-8
 
 
+class _CheapResidual:
+    """A problem that declares its residual cheap, so that the corrector takes chord
+    updates (a shooting residual is the whole flow: it does not, by default)."""
+
+    cheap_residual = True
+
+    def __init__(self, problem):
+        self._problem = problem
+
+    def __getattr__(self, name):
+        return getattr(self._problem, name)
+
+
 def test_chord_updates_save_jacobians_and_change_no_located_fold():
     """The corrector's chord updates (the factorisation of its last Newton update reused
     while the updates shrink 4x each) end on the same acceptance test as Newton alone:
     the forced Duffing branch has the same two folds to 1e-9 with and without them
     (max_chord = 0), every point's residual is within residual_tol, and the chord run
-    needs fewer Jacobians."""
-    _, problem = _forced_duffing_problem()
+    needs fewer Jacobians; without ``cheap_residual`` the corrector takes none."""
+    _, shooting = _forced_duffing_problem()
+    problem = _CheapResidual(shooting)
+    plain = continuation(shooting, np.zeros(2), 0.6, ContinuationOptions(ds=0.05, ds_max=0.1,
+                                                                         lam_max=2.0))
+    assert plain.n_chord == 0
     runs = {}
     for max_chord in (0, 8):
         options = ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.0, max_chord=max_chord)

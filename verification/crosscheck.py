@@ -34,7 +34,7 @@ from verification.models import ModelSpec
 from verification.quantities import (QUANTITIES, Quantity, branch_values, frequency_response,
                                      natural_frequency)
 from verification.store import ResultStore
-from verification.study import DEFAULT_CACHE, Study, run_study, save_points
+from verification.study import DEFAULT_CACHE, Study, run_studies, save_points
 
 log = logging.getLogger(__name__)
 
@@ -214,8 +214,8 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
         if fem_harmonics_check:
             studies.append(_fem_study(case, fem_elements[-1:], fem_harmonics_check, fem_order,
                                       "crosscheck-fem-H", [f"fem_{n}" for n in BRANCH_NAMES]))
-    results = [run_study(s, REGISTRY, scheduler=scheduler, max_workers=max_workers,
-                         cache=cache, progress=progress) for s in studies]
+    results = run_studies(studies, REGISTRY, scheduler=scheduler, max_workers=max_workers,
+                          cache=cache, progress=progress, cost=expected_cost)
     rows = [row for res in results for row in res.rows]
     modal = modal_side(rows, modal_N, modal_harmonics, modal_harmonics_check)
     fem = fem_side(rows, fem_elements, fem_harmonics, fem_order, fem_harmonics_check)
@@ -238,6 +238,17 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
                                               "n_computed", "n_cached", "n_failed")}
                   for r in results],
         "timing": timing, "provenance": provenance()})
+
+
+def expected_cost(point) -> float:
+    """A point's rough relative cost, so that the longest start first: FE branches
+    (elements^3 H^3: the dense condensed LU) before the modal ones (N^3 H^3; a linear
+    quantity, without H, as H = 20: the N = 20 threshold costs about half the N = 20
+    branch at H = 30)."""
+    H = point.parameters.get("fem_harmonics", point.parameters.get("harmonics", 20))
+    if point.spec.model == "fem":
+        return 1e6 * (point.spec.elements * H) ** 3
+    return float(point.spec.N * H) ** 3
 
 
 def _task_time(rows) -> float:

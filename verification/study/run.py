@@ -128,30 +128,55 @@ def run_study(study: Study, registry: dict | None = None, scheduler: str | None 
     every point finished so far, then propagates; a killed local worker ends the run
     with ``success=False``. Either way the next run resumes from the cache.
     """
+    return run_studies([study], registry, scheduler, max_workers, cache, progress)[0]
+
+
+def run_studies(studies: list, registry: dict | None = None, scheduler: str | None = None,
+                max_workers: int | None = None, cache: str | Path | None = None,
+                progress: bool = True, cost=None) -> list:
+    """:func:`run_study` of several studies at once: their uncomputed tasks share one
+    pool (so that one study's last long task does not leave the workers of the next
+    idle), submitted longest first by ``cost(point) -> float`` of a task's first point
+    when given. The scheduler, workers and cache are the first study's unless given.
+    Returns one StudyResult per study (its wall time: the whole run's)."""
     registry = QUANTITIES if registry is None else registry
     start = time.perf_counter()
-    points = study.points(registry)
-    unique = {p.key: p for p in points}
-    store = ResultStore(cache or study.cache, allow_nan=False)
+    points = [study.points(registry) for study in studies]
+    unique = {p.key: p for study_points in points for p in study_points}
+    first = studies[0]
+    store = ResultStore(cache or first.cache, allow_nan=False)
     cached = {key for key in unique if key in store}
     tasks = _tasks([p for key, p in unique.items() if key not in cached])
-    scheduler = study.scheduler if scheduler is None else scheduler
-    workers = max_workers or study.max_workers
-    log.info("study %s: %d points (%d distinct), %d cached, %d tasks to run on %s", study.name,
-             len(points), len(unique), len(cached), len(tasks),
+    if cost is not None:
+        tasks.sort(key=lambda task: -cost(task.first))
+    scheduler = first.scheduler if scheduler is None else scheduler
+    workers = max_workers or first.max_workers
+    name = "+".join(study.name for study in studies)
+    log.info("study %s: %d distinct points, %d cached, %d tasks to run on %s", name,
+             len(unique), len(cached), len(tasks),
              scheduler or f"{workers} local processes")
     errors, message = {}, "done"
     if tasks:
         errors, message = _execute(tasks, store, scheduler, workers, progress, len(unique),
-                                   len(cached), study.name)
+                                   len(cached), name)
     records = {key: store.load(key) for key in unique}
+    wall = time.perf_counter() - start
+    return [_result(study, study_points, records, cached, errors, message, wall)
+            for study, study_points in zip(studies, points)]
+
+
+def _result(study: Study, points: list, records: dict, cached: set, errors: dict,
+            message: str, wall_time: float) -> StudyResult:
+    """The StudyResult of one study's ``points`` from the store's ``records``."""
+    keys = {p.key for p in points}
     rows = [_row(p, records[p.key], p.key in cached, errors) for p in points]
-    n_failed = sum(record is None for record in records.values())
+    n_failed = sum(records[key] is None for key in keys)
+    n_cached = len(keys & cached)
     if n_failed and message == "done":
-        message = f"{n_failed} of {len(unique)} distinct points failed (see the rows' error)"
-    return StudyResult(study.name, rows, n_failed == 0, message, len(unique),
-                       len(unique) - len(cached) - n_failed, len(cached), n_failed,
-                       time.perf_counter() - start, study.to_dict())
+        message = f"{n_failed} of {len(keys)} distinct points failed (see the rows' error)"
+    return StudyResult(study.name, rows, n_failed == 0, message, len(keys),
+                       len(keys) - n_cached - n_failed, n_cached, n_failed, wall_time,
+                       study.to_dict())
 
 
 def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
