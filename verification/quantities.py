@@ -252,8 +252,8 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
         from solvers.options import ShootingOptions
         res = backend(model, shooting=ShootingOptions(steps_per_period=steps_per_period),
                       **window)
-    else:
-        res = backend(model, n_harmonics=harmonics, **window)
+    else:                  # without Hill: no value here depends on the stability
+        res = backend(model, n_harmonics=harmonics, stability=False, **window)
     if not res.success:
         raise ValueError(f"frequency-response continuation failed: {res.message}")
     return branch_values(res)
@@ -303,7 +303,11 @@ def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, int
 
 _BOTH = {"modal": MODEL_AXES["modal"], "fem": MODEL_AXES["fem"]}
 _MODAL_DT = {"modal": ("N", "dt")}
-_MAGNUS = {"steps_per_period": 256}
+#: Magnus steps per period of the linear Floquet quantities (threshold, tongue edges): 128
+#: give the 512-step threshold to 4e-11 at N = 20 and 1e-9 at N = 6 in half the time of
+#: 256 (tests/test_modal_model.py)
+MAGNUS_STEPS = 128
+_MAGNUS = {"steps_per_period": MAGNUS_STEPS}
 _STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "default",
                     "rho_inf": 0.95, "w_tip0": 0.01}
 #: the continuation controls (None: the drivers' defaults) as in ``beamcheck frc``

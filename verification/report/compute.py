@@ -19,6 +19,7 @@ from physics.case import Case
 from solvers.provenance import provenance
 from verification.exact import greenhill_gamma, heavy_column_frequencies, tip_mass_frequencies
 from verification.models import ModelSpec
+from verification.quantities import MAGNUS_STEPS
 from verification.report.progress import SectionProgress
 
 log = logging.getLogger(__name__)
@@ -28,9 +29,6 @@ PAPER = {"omega_1_gravity": 1.8250, "omega_1_no_gravity": 1.9288, "threshold_g_r
 LEVELS = (0.15, 0.20, 0.25)
 #: extra levels of the Fig. 13 family (with LEVELS)
 FIG13_LEVELS = (0.13, 0.175, 0.30)
-#: Magnus steps per period of the linear Floquet analysis: 128 reproduce the 512-step
-#: threshold to 1e-9 (tests/test_modal_model.py)
-MAGNUS_STEPS = 128
 #: frequencies at 0.20 g of the time integration against the branches (on the stable
 #: branch; the transient runs at the first, inside the tongue) and the harmonics of the
 #: modal harmonic-balance branch there (converged to ~1e-7, far below the dt-error)
