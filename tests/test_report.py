@@ -33,6 +33,23 @@ def test_report_reads_saved_results_and_resumes(small_report):
     assert text.count("<img") >= 1
 
 
+def test_study_sections_have_their_points_computed_in_the_report_pool(tmp_path, monkeypatch):
+    """A study section's points run as tasks of the report's pool, written to the study
+    cache; the section itself then finds every point there and computes none."""
+    from physics.case import Case
+    from verification.report import compute
+    omega1 = [("omega", {"model": "modal", "axis": "N", "resolution": {"N": (2, 3, 4)},
+                         "quantities": ("omega1",), "case": Case.paper()})]
+    monkeypatch.setattr(compute, "_convergence_runs", lambda settings: omega1)
+    store = ResultStore(tmp_path / "results")
+    tasks = compute.study_tasks(("convergence",), ReportSettings(quick=True),
+                                str(tmp_path / "cache"))
+    assert len(tasks) == 3
+    out = compute_all(store, ReportSettings(quick=True), sections=("convergence",))
+    study = out["convergence"]["data"]["omega"]["study"]
+    assert study["n_points"] == study["n_cached"] == 3 and study["n_computed"] == 0
+
+
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
 def test_report_figures_load_in_headless_chromium(small_report, tmp_path):
     path, _ = small_report

@@ -322,6 +322,17 @@ def converge(model: str, axis: str, resolution: dict, quantities, case: Case,
     "fits", "analysis", "failures", "study", "case", "provenance"}; dict-valued quantities
     (threshold) are analysed entry by entry ("threshold.a_x").
     """
+    study = convergence_study(model, axis, resolution, quantities, case, parameters, registry)
+    result = run_study(study, registry, scheduler=scheduler, max_workers=max_workers,
+                       cache=cache, progress=progress)
+    key = REFINEMENT_KEYS[axis]
+    return _summarise(result, axis, key, tuple(resolution[key]), case, exact or {}, model)
+
+
+def convergence_study(model: str, axis: str, resolution: dict, quantities, case: Case,
+                      parameters: dict | None = None, registry: dict | None = None) -> Study:
+    """The validated study :func:`converge` runs (one axis refined, every quantity
+    depending on it)."""
     key = REFINEMENT_KEYS.get(axis)
     if key is None:
         raise ValueError(f"axis must be one of {tuple(REFINEMENT_KEYS)}, got {axis!r}")
@@ -343,9 +354,7 @@ def converge(model: str, axis: str, resolution: dict, quantities, case: Case,
         if axis not in axes:
             raise ValueError(f"quantity {name} does not depend on {axis} for the {model} "
                              f"model (it depends on {', '.join(axes)})")
-    result = run_study(study, registry, scheduler=scheduler, max_workers=max_workers,
-                       cache=cache, progress=progress)
-    return _summarise(result, axis, key, tuple(levels), case, exact or {}, model)
+    return study
 
 
 def _summarise(result, axis, key, levels, case, exact, model) -> dict:

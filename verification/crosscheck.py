@@ -149,8 +149,14 @@ def seed_fem_point(case: Case, resolution: FEResolution, values: dict, cache,
     """Write :func:`fem_branch_quantities` ``values`` into the cross-check's cache as
     :func:`run` would write them, so that a run with that resolution reads them instead of
     computing the branch again (the report's FE branch at 0.20 g)."""
-    study = _fem_study(case, [resolution.n_el], resolution.H, resolution.order)
-    save_points(study.points(REGISTRY), values, wall_time, ResultStore(cache, allow_nan=False))
+    save_points(fem_points(case, resolution), values, wall_time,
+                ResultStore(cache, allow_nan=False))
+
+
+def fem_points(case: Case, resolution: FEResolution) -> list:
+    """The study points of the FE side at one resolution (what :func:`seed_fem_point`
+    writes)."""
+    return _fem_study(case, [resolution.n_el], resolution.H, resolution.order).points(REGISTRY)
 
 
 def _fem_study(case: Case, fem_elements, fem_harmonics: int, fem_order: int,
@@ -180,24 +186,19 @@ REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
 
 # --- running -----------------------------------------------------------------------------
 
-def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: int = FE_HARMONICS,
-        fem_order: int = FE_ORDER, fem_harmonics_check: int | None = FE_HARMONICS_CHECK,
-        modal_harmonics: int = MODAL_HARMONICS,
-        modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK, scheduler: str | None = None,
-        max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
-    """Compute both sides as one cached study and compare them.
-
-    Returns {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
-    "settings", "provenance"}: ``rows`` one dict per quantity (:func:`verdict`),
-    ``modal`` / ``fem`` the sequences and limits (a failed point leaves its resolution out
-    of the sequence), ``failures`` the points that failed and why.
-    """
+def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
+                       fem_harmonics: int = FE_HARMONICS, fem_order: int = FE_ORDER,
+                       fem_harmonics_check: int | None = FE_HARMONICS_CHECK,
+                       modal_harmonics: int = MODAL_HARMONICS,
+                       modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK) -> list:
+    """The studies :func:`run` computes (the modal N-sequence, its H-check, the FE mesh
+    sequence and its H-check), validated: for a caller that runs their tasks elsewhere
+    (the report's pool) before :func:`run` reads them from the cache."""
     modal_N = sorted(set(int(n) for n in modal_N))
     fem_elements = sorted(set(int(n) for n in fem_elements))
     if len(modal_N) < 2:
         raise ValueError(f"modal_N needs at least 2 values, got {modal_N}")
     FEResolution(fem_elements[0] if fem_elements else 1, fem_order, fem_harmonics)
-    start = time.perf_counter()
     modal_names = sorted({_MODAL_SOURCE[n][0] for n in QUANTITY_NAMES})
     studies = [Study.from_dict({"name": "crosscheck-modal", "quantities": modal_names,
                                 "models": ["modal"],
@@ -214,6 +215,26 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
         if fem_harmonics_check:
             studies.append(_fem_study(case, fem_elements[-1:], fem_harmonics_check, fem_order,
                                       "crosscheck-fem-H", [f"fem_{n}" for n in BRANCH_NAMES]))
+    return studies
+
+
+def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: int = FE_HARMONICS,
+        fem_order: int = FE_ORDER, fem_harmonics_check: int | None = FE_HARMONICS_CHECK,
+        modal_harmonics: int = MODAL_HARMONICS,
+        modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK, scheduler: str | None = None,
+        max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
+    """Compute both sides as one cached study and compare them.
+
+    Returns {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
+    "settings", "provenance"}: ``rows`` one dict per quantity (:func:`verdict`),
+    ``modal`` / ``fem`` the sequences and limits (a failed point leaves its resolution out
+    of the sequence), ``failures`` the points that failed and why.
+    """
+    modal_N = sorted(set(int(n) for n in modal_N))
+    fem_elements = sorted(set(int(n) for n in fem_elements))
+    start = time.perf_counter()
+    studies = crosscheck_studies(case, modal_N, fem_elements, fem_harmonics, fem_order,
+                                 fem_harmonics_check, modal_harmonics, modal_harmonics_check)
     results = run_studies(studies, REGISTRY, scheduler=scheduler, max_workers=max_workers,
                           cache=cache, progress=progress, cost=expected_cost)
     rows = [row for res in results for row in res.rows]

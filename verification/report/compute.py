@@ -6,6 +6,7 @@ sections are not recomputed. A section whose backend is missing or fails is save
 """
 from __future__ import annotations
 
+import json
 import logging
 import time
 import traceback
@@ -21,6 +22,8 @@ from verification.exact import greenhill_gamma, heavy_column_frequencies, tip_ma
 from verification.models import ModelSpec
 from verification.quantities import MAGNUS_STEPS
 from verification.report.progress import SectionProgress
+from verification.store import ResultStore
+from verification.study import save_points
 
 log = logging.getLogger(__name__)
 
@@ -138,15 +141,21 @@ def section_convergence(settings: ReportSettings, cache_dir: str) -> dict:
     0.20 g modal branch against N, and the time-step order of Newmark (tip values at the
     final time of a large-amplitude N = 1 run, where the phase error shows)."""
     from verification.convergence import converge
-    out = {}
+    return {key: converge(**kwargs, cache=cache_dir, progress=False)
+            for key, kwargs in _convergence_runs(settings)}
+
+
+def _convergence_runs(settings: ReportSettings) -> list:
+    """(key, converge keyword arguments) of the convergence section's studies."""
     Ns = (2, 3, 4, 5) if settings.quick else tuple(range(2, 11))
-    out["frc_vs_N"] = converge("modal", "N", {"N": Ns}, ("fold_Omega", "peak_w", "peak_psi", "peak_u"),
-                               Case.paper(level=0.20), cache=cache_dir, progress=False)
-    out["dt"] = converge("modal", "dt", {"N": (1,), "steps_per_period": (32, 64, 128, 256, 512)},
-                         ("end_w", "end_psi"), Case.paper(level=0.20),
-                         parameters={"periods": 4, "w_tip0": 0.3, "integrator": "newmark"},
-                         cache=cache_dir, progress=False)
-    return out
+    case = Case.paper(level=0.20)
+    return [("frc_vs_N", {"model": "modal", "axis": "N", "resolution": {"N": Ns},
+                          "quantities": ("fold_Omega", "peak_w", "peak_psi", "peak_u"),
+                          "case": case}),
+            ("dt", {"model": "modal", "axis": "dt",
+                    "resolution": {"N": (1,), "steps_per_period": (32, 64, 128, 256, 512)},
+                    "quantities": ("end_w", "end_psi"), "case": case,
+                    "parameters": {"periods": 4, "w_tip0": 0.3, "integrator": "newmark"}})]
 
 
 def section_steady(settings: ReportSettings, model: str, element: str = "reissner") -> dict:
@@ -429,11 +438,71 @@ def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> d
     REPORT_MODAL_HARMONICS, checked at REPORT_MODAL_HARMONICS_CHECK, its points cached
     with the report's study cache."""
     from verification import crosscheck
+    case, kwargs = _crosscheck_arguments(name)
+    return crosscheck.run(case, **kwargs, cache=cache_dir, progress=False)
+
+
+def _crosscheck_arguments(name: str) -> tuple:
+    """(case, keyword arguments) of the cross-check section ``name``."""
     level, gravity, _ = CROSSCHECKS[name]
-    return crosscheck.run(Case.paper(level=level, gravity=gravity), fem_harmonics=FE_HB_H,
-                          modal_harmonics=REPORT_MODAL_HARMONICS,
-                          modal_harmonics_check=REPORT_MODAL_HARMONICS_CHECK,
-                          cache=cache_dir, progress=False)
+    return Case.paper(level=level, gravity=gravity), {
+        "fem_harmonics": FE_HB_H, "modal_harmonics": REPORT_MODAL_HARMONICS,
+        "modal_harmonics_check": REPORT_MODAL_HARMONICS_CHECK}
+
+
+def section_studies(name: str, settings: ReportSettings) -> list:
+    """The studies (verification.study) a study section runs."""
+    if name == CONVERGENCE:
+        from verification.convergence import convergence_study
+        return [convergence_study(**kwargs) for _, kwargs in _convergence_runs(settings)]
+    from verification.crosscheck import crosscheck_studies
+    case, kwargs = _crosscheck_arguments(name)
+    return crosscheck_studies(case, **kwargs)
+
+
+def study_tasks(names, settings: ReportSettings, cache_dir: str, skip=frozenset()) -> dict:
+    """label -> Task: the uncomputed tasks of the study sections ``names`` (keys in
+    ``skip`` left out: the FE points the frc_fem sections will seed), to run in the
+    report's pool beside the other sections; the sections then read them from the
+    cache."""
+    from verification.crosscheck import REGISTRY, expected_cost
+    from verification.study import pending_tasks
+    store = ResultStore(cache_dir, allow_nan=False)
+    out = {}
+    for name in names:
+        tasks = pending_tasks(section_studies(name, settings), store, REGISTRY, expected_cost)
+        for task in (t for t in tasks if not {p.key for p in t.points} & skip):
+            point = task.first
+            H = point.parameters.get("harmonics", point.parameters.get("fem_harmonics"))
+            out[f"{name} #{len(out) + 1} {point.spec.label()}" + (f" H={H}" if H else "")] = task
+    return out
+
+
+def seeded_keys(names) -> frozenset:
+    """Keys of the cross-check FE points that :func:`seed_crosscheck` will write from the
+    frc_fem sections among ``names`` (computed in this run or saved)."""
+    from verification.crosscheck import FE_ELEMENTS, FE_ORDER, FEResolution, fem_points
+    spec = ModelSpec("fem")
+    if spec.elements not in FE_ELEMENTS or spec.p != FE_ORDER:
+        return frozenset()
+    keys = set()
+    for name in (n for n in names if n in CROSSCHECKS):
+        level, gravity, _ = CROSSCHECKS[name]
+        if gravity and f"frc_fem_{level:.2f}" in names:
+            resolution = FEResolution(spec.elements, spec.p, FE_HB_H)
+            keys |= {p.key for p in fem_points(Case.paper(level=level), resolution)}
+    return frozenset(keys)
+
+
+def _previous_wall(cache_root, key: str, default: float) -> float:
+    """The wall time of point ``key`` in any saved study cache (other commits), else
+    ``default``: the progress bar's estimate."""
+    for path in sorted(cache_root.glob(f"*/{key}.json")):
+        try:
+            return float(json.loads(path.read_text())["wall_time"])
+        except (OSError, ValueError, KeyError):
+            continue
+    return default
 
 
 def _reason(err: Exception) -> str:
@@ -492,34 +561,67 @@ def compute_all(store, settings: ReportSettings, sections=None, progress: bool =
                 max_workers: int = 2) -> dict:
     """Compute the named sections (default: :func:`default_sections`) that the store does
     not hold for these settings and this commit, ``max_workers`` at a time, longest
-    first, then the convergence section (its study has a process pool of its own); each
-    is saved as soon as it finishes, so an interrupted report resumes. ``progress``: a
-    bar with the time left and a line per section on stderr."""
+    first; each is saved as soon as it finishes, so an interrupted report resumes. The
+    study sections (convergence, cross-checks) have their points computed in the same
+    pool, task by task (written to the study cache as they finish), and are then
+    assembled in this process from the cache. ``progress``: a bar with the time left and
+    a line per section on stderr."""
     names = list(sections or default_sections(settings))
     commit = provenance()["git_commit"]
     inputs = {name: section_inputs(settings, name, commit) for name in names}
     todo = [n for n in names if not _fresh(store, n, inputs[n])]
-    bar = SectionProgress({n: expected_cost(store, n) for n in todo}, disable=not progress)
     # the study cache is keyed by a point's inputs only: one per commit, so that the
     # convergence tables of other code are recomputed too (an interruption still resumes)
-    cache_dir = str(store.root / "cache" / str(commit)[:12])
+    cache_root = store.root / "cache"
+    cache_dir = str(cache_root / str(commit)[:12])
+    studies = [n for n in todo if n in STUDY_SECTIONS]
+    tasks = study_tasks(studies, settings, cache_dir, seeded_keys(names))
+    expected = {n: STUDY_ASSEMBLY_COST if n in studies else expected_cost(store, n)
+                for n in todo}
+    expected.update({label: _previous_wall(cache_root, task.first.key, STUDY_TASK_COST)
+                     for label, task in tasks.items()})
+    bar = SectionProgress(expected, disable=not progress)
+    study_store = ResultStore(cache_dir, allow_nan=False)
 
-    def save(name, data, wall):
-        store.save(name, inputs[name], wall, data=data)
-        bar.finished(name, wall, failed="unavailable" in data)
+    def save(name, result, wall):
+        if name in tasks:                   # a study point: to the cache its section reads
+            if "error" in result:
+                log.warning("%s failed: %s (its section retries it)", name, result["error"])
+            else:
+                save_points(tasks[name].points, result["value"], result["wall_time"],
+                            study_store)
+            bar.finished(name, wall, failed="error" in result)
+            return
+        store.save(name, inputs[name], wall, data=result)
+        bar.finished(name, wall, failed="unavailable" in result)
 
-    pooled = sorted((n for n in todo if n not in STUDY_SECTIONS), key=lambda n: -bar.expected[n])
+    jobs = [(n, _run_section, (n, settings, cache_dir)) for n in todo if n not in studies]
+    jobs += [(label, _run_task, (label, task)) for label, task in tasks.items()]
+    jobs.sort(key=lambda job: -expected[job[0]])
     try:
         with ProcessPoolExecutor(max_workers=max_workers) as pool:
-            _drain(pool, pooled, max_workers, settings, cache_dir, bar, save)
-        for name in (n for n in todo if n in CROSSCHECKS):
+            _drain(pool, jobs, max_workers, bar, save)
+        for name in (n for n in studies if n in CROSSCHECKS):
             seed_crosscheck(store, name, settings, commit, cache_dir)
         with ThreadPoolExecutor(max_workers=1) as thread:
-            _drain(thread, [n for n in todo if n in STUDY_SECTIONS], 1, settings, cache_dir,
+            _drain(thread, [(n, _run_section, (n, settings, cache_dir)) for n in studies], 1,
                    bar, save)
     finally:
         bar.close()
     return {n: store.load(n) for n in names}
+
+
+#: Seconds the progress bar expects for a study section whose points the pool computed
+#: (it reads them from the cache), and for a study point never timed before.
+STUDY_ASSEMBLY_COST = 2.0
+STUDY_TASK_COST = 10.0
+
+
+def _run_task(label: str, task):
+    """(label, outcome of verification.study.evaluate_task, wall time) in a worker."""
+    from verification.study import evaluate_task
+    start = time.perf_counter()
+    return label, evaluate_task(task), time.perf_counter() - start
 
 
 def seed_crosscheck(store, name: str, settings: ReportSettings, commit, cache_dir: str) -> bool:
@@ -541,14 +643,15 @@ def seed_crosscheck(store, name: str, settings: ReportSettings, commit, cache_di
     return True
 
 
-def _drain(executor, names: list, slots: int, settings, cache_dir, bar, save) -> None:
-    """Run ``names`` on ``executor``, ``slots`` at a time (so the bar knows which run),
-    saving each as it finishes and refreshing the bar every second."""
-    pending, running = list(names), {}
+def _drain(executor, jobs: list, slots: int, bar, save) -> None:
+    """Run ``jobs`` ((name, fn, args): fn(*args) returns (name, result, wall time)) on
+    ``executor``, ``slots`` at a time (so the bar knows which run), saving each as it
+    finishes and refreshing the bar every second."""
+    pending, running = list(jobs), {}
     while pending or running:
         while pending and len(running) < slots:
-            name = pending.pop(0)
-            running[executor.submit(_run_section, name, settings, cache_dir)] = name
+            name, fn, args = pending.pop(0)
+            running[executor.submit(fn, *args)] = name
             bar.started(name)
         done, _ = wait(running, timeout=1.0, return_when=FIRST_COMPLETED)
         for future in done:

@@ -146,9 +146,7 @@ def run_studies(studies: list, registry: dict | None = None, scheduler: str | No
     first = studies[0]
     store = ResultStore(cache or first.cache, allow_nan=False)
     cached = {key for key in unique if key in store}
-    tasks = _tasks([p for key, p in unique.items() if key not in cached])
-    if cost is not None:
-        tasks.sort(key=lambda task: -cost(task.first))
+    tasks = pending_tasks(studies, store, registry, cost)
     scheduler = first.scheduler if scheduler is None else scheduler
     workers = max_workers or first.max_workers
     name = "+".join(study.name for study in studies)
@@ -163,6 +161,19 @@ def run_studies(studies: list, registry: dict | None = None, scheduler: str | No
     wall = time.perf_counter() - start
     return [_result(study, study_points, records, cached, errors, message, wall)
             for study, study_points in zip(studies, points)]
+
+
+def pending_tasks(studies: list, store: ResultStore, registry: dict | None = None,
+                  cost=None) -> list:
+    """The tasks of ``studies`` whose points ``store`` does not hold yet, longest first
+    by ``cost(point)`` when given (for a caller that runs them on a pool of its own and
+    writes them with :func:`save_points`)."""
+    registry = QUANTITIES if registry is None else registry
+    unique = {p.key: p for study in studies for p in study.points(registry)}
+    tasks = _tasks([p for key, p in unique.items() if key not in store])
+    if cost is not None:
+        tasks.sort(key=lambda task: -cost(task.first))
+    return tasks
 
 
 def _result(study: Study, points: list, records: dict, cached: set, errors: dict,
