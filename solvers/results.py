@@ -48,6 +48,9 @@ class TimeHistory:
     q, v : (n_dof, n_t) coordinates and velocities.
     success, status, message : outcome (status 0 done, 1 Newton failure, 2 interrupted).
     n_steps, n_newton, n_rejected : counters; wall_time in seconds.
+    a_final : the scheme's acceleration at the end (to continue the run).
+    sensitivity : (3 n_dof, 3 n_dof) derivative of the final (q, v, a) with respect to
+        the initial one, when asked for (solvers.time.integrate ``sensitivity``).
     """
 
     tau: np.ndarray
@@ -62,6 +65,7 @@ class TimeHistory:
     wall_time: float = 0.0
     meta: dict = field(default_factory=dict)
     a_final: np.ndarray | None = None
+    sensitivity: np.ndarray | None = None
 
     def counters(self) -> dict:
         return {"success": self.success, "status": self.status, "message": self.message,

@@ -50,6 +50,21 @@ def test_study_sections_have_their_points_computed_in_the_report_pool(tmp_path, 
     assert study["n_points"] == study["n_cached"] == 3 and study["n_computed"] == 0
 
 
+def test_report_study_tasks_plan_each_point_once(tmp_path):
+    """The convergence section's branch values against N are the cross-check's modal
+    points (fold_Omega and the three peaks at N = 6 to 20): the plan holds each point
+    once."""
+    from verification.crosscheck import MODAL_N, REGISTRY
+    from verification.report import compute
+    settings = ReportSettings()
+    tasks = compute.study_tasks(("convergence", "crosscheck_0.20"), settings, str(tmp_path))
+    keys = [p.key for task in tasks.values() for p in task.points]
+    assert len(keys) == len(set(keys))
+    conv, cross = ({p.key for study in compute.section_studies(name, settings)
+                    for p in study.points(REGISTRY)} for name in ("convergence", "crosscheck_0.20"))
+    assert len(conv & cross) == 4 * len(MODAL_N)
+
+
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
 def test_report_figures_load_in_headless_chromium(small_report, tmp_path):
     path, _ = small_report

@@ -37,6 +37,33 @@ def test_newmark_conserves_energy_of_nonlinear_oscillator_and_alpha_dissipates()
     assert Ed[-1] < 0.99 * E0
 
 
+@pytest.mark.parametrize("method, rho_inf", [("newmark", 1.0), ("generalized-alpha", 0.8)])
+def test_sensitivity_is_the_derivative_of_the_discrete_flow(method, rho_inf):
+    """The carried step derivatives equal central differences of the whole run in every
+    initial (q, v, a), for the modal beam (N = 2, gravity, base excitation, one forcing
+    period at 40 steps, large rotation): to 1e-9 of the largest entry (observed 3e-11,
+    the differences' own error at step 1e-6)."""
+    model = ModalBeam(Case.paper(level=0.20), 2)
+    n, T = model.n_dof, model.forcing_period
+    q0, v0 = np.array([0.6, -0.05]), np.array([0.1, 0.2])
+    options = TimeOptions(method=method, rho_inf=rho_inf, dt=T / 40, newton_tol=1e-13)
+    a0 = np.array([0.3, -0.2])
+
+    def final(y):
+        hist = integrate(model, y[:n], y[n:2 * n], 0.0, T, options, a0=y[2 * n:])
+        return np.concatenate([hist.q[:, -1], hist.v[:, -1], hist.a_final])
+
+    y0 = np.concatenate([q0, v0, a0])
+    Z = integrate(model, q0, v0, 0.0, T, options, a0=a0, sensitivity=True).sensitivity
+    step = 1e-6
+    fd = np.column_stack([(final(y0 + step * e) - final(y0 - step * e)) / (2 * step)
+                          for e in np.eye(3 * n)])
+    assert Z.shape == (3 * n, 3 * n)
+    assert np.max(np.abs(Z - fd)) < 1e-9 * np.max(np.abs(fd))
+    with pytest.raises(ValueError, match="sensitivity"):
+        integrate(model, q0, v0, 0.0, T, dt=T / 40, method="dop853", sensitivity=True)
+
+
 def test_time_options_reject_bad_values():
     for kw, name in (({"dt": 0.0}, "dt"), ({"dt": -1.0}, "dt"), ({"method": "euler"}, "method"),
                      ({"rho_inf": 1.5}, "rho_inf")):

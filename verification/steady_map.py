@@ -12,10 +12,11 @@ one-response-period map P_dt (two forcing periods, p = 2),
 found by Newton's method started from the harmonic-balance orbit. The state carries the
 acceleration, the scheme's own third state variable, so that no start needs
 r(q, v, a) = 0 solved for a: the FE model's nearly massless rotations make that
-ill-posed off an equilibrated state. The Jacobian of P_dt is a forward difference (one
-map per unknown of the coarsest map, once per frequency), then updated by Broyden's
-rank-one formula and reused for the finer steps; it only steers the iteration, whose
-converged point is exact to the residual tolerance. The tip maxima over that orbit
+ill-posed off an equilibrated state. The Jacobian of P_dt is exact, the step derivatives
+carried through one map of the coarsest step (solvers.time.integrate ``sensitivity``;
+forward differences had cost one map per unknown), once per frequency, then updated by
+Broyden's rank-one formula and reused for the finer steps; it only steers the iteration,
+whose converged point is exact to the residual tolerance. The tip maxima over that orbit
 converge like dt^2 (Newmark, generalized-alpha) and are Richardson-extrapolated in dt
 (verification.convergence.limit) and compared with the branch (harmonic balance at the
 same Omega, whose H-error is far below the dt-error).
@@ -58,19 +59,18 @@ STEP_TOL = 1e-12
 #: where its stability is marginal (at 0.15 g the small-amplitude points next to the
 #: upper edge are flagged stable and lead away from the large-amplitude branch).
 NONTRIVIAL = 0.05
-#: Forward-difference step of the map's Jacobian, relative to max(1, |y_j|).
-FD_STEP = 1e-7
 
 
 def period_map(system, y: np.ndarray, steps_per_period: int, method: str = "newmark",
-               rho_inf: float = 1.0, p: int = 2):
+               rho_inf: float = 1.0, p: int = 2, sensitivity: bool = False):
     """The state (q, v, a) after p forcing periods from y = (q, v, a) at tau = 0, and the
-    history."""
+    history (with ``sensitivity``, its ``sensitivity``: the map's exact Jacobian)."""
     n = system.n_dof
     T = system.forcing_period
     options = TimeOptions(method=method, dt=T / steps_per_period, rho_inf=rho_inf,
                           newton_tol=STEP_TOL)
-    hist = integrate(system, y[:n], y[n:2 * n], 0.0, p * T, options, a0=y[2 * n:])
+    hist = integrate(system, y[:n], y[n:2 * n], 0.0, p * T, options, a0=y[2 * n:],
+                     sensitivity=sensitivity)
     if not hist.success:
         raise ValueError(f"time integration failed: {hist.message}")
     return np.concatenate([hist.q[:, -1], hist.v[:, -1], hist.a_final]), hist
@@ -85,8 +85,8 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     y0 : (q, v, a), or (q, v) with a from the equations of motion at tau = 0.
     jacobian : an approximation of dP/dy - I to start from (from another step size or
         frequency it still steers well, the map's Jacobian being the monodromy matrix up
-        to O(dt^2)); Broyden-updated after every step. Computed by forward differences
-        of the map at ``jacobian_steps`` steps per period (default steps_per_period) when
+        to O(dt^2)); Broyden-updated after every step. Computed exactly from the map at
+        ``jacobian_steps`` steps per period (default steps_per_period) when
         None, and again when a Newton step, halved up to MAX_HALVINGS times, does not
         reduce the residual or makes the integration fail; if that fresh one fails too,
         from this map itself.
@@ -116,8 +116,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
                              f"(relative |P(y) - y| = {residual:.3g})")
         if B is None:
             steps = pending.pop(0)
-            B = maps.jacobian(y, steps, Py if steps == steps_per_period else None) \
-                - np.eye(y.size)
+            B = maps.jacobian(y, steps) - np.eye(y.size)
         trial = _reducing_step(maps, y, -scipy.linalg.solve(B, R), residual)
         if trial is None:
             if not pending:
@@ -148,16 +147,11 @@ class _Maps:
         self.count += 1
         return period_map(self.system, y, steps or self.steps, *self.args)
 
-    def jacobian(self, y, steps, Py=None) -> np.ndarray:
-        """Forward differences of the map at ``steps`` per period, one column per unknown
-        (``Py``: the map at y with those steps, when already integrated)."""
-        Py = self(y, steps)[0] if Py is None else Py
-        J = np.empty((y.size, y.size))
-        for j in range(y.size):
-            e = np.zeros(y.size)
-            e[j] = FD_STEP * max(1.0, abs(y[j]))
-            J[:, j] = (self(y + e, steps)[0] - Py) / e[j]
-        return J
+    def jacobian(self, y, steps) -> np.ndarray:
+        """The exact Jacobian of the map at ``steps`` per period (one map carrying the
+        step derivatives, solvers.time.integrate ``sensitivity``)."""
+        self.count += 1
+        return period_map(self.system, y, steps, *self.args, sensitivity=True)[1].sensitivity
 
 
 def _reducing_step(maps, y, step, residual):

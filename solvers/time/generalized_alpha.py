@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solvers.linalg import combine, linear_solve
+from solvers.linalg import combine, factorize, linear_solve
 
 
 @dataclass(frozen=True)
@@ -49,12 +49,16 @@ class StepOutcome:
     converged: bool
     iterations: int
     residual_norm: float
+    Z: np.ndarray | None = None
 
 
 def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
-               max_newton: int) -> StepOutcome:
+               max_newton: int, Z: np.ndarray | None = None) -> StepOutcome:
     """One step of size h from (q, v, a) at tau; Newton on a_{n+1} with the exact
-    effective tangent (1-af)(beta h^2 K + gamma h C) + (1-am) M."""
+    effective tangent S = (1-af)(beta h^2 K + gamma h C) + (1-am) M.
+
+    ``Z`` (optional, (3 n, m)): derivatives of (q, v, a) with respect to m parameters,
+    carried through the step (:func:`step_sensitivity`) into ``StepOutcome.Z``."""
     am, af, g, b = par.alpha_m, par.alpha_f, par.gamma, par.beta
     q_pred = q + h * v + h * h * (0.5 - b) * a
     v_pred = v + h * (1.0 - g) * a
@@ -73,14 +77,38 @@ def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
         if not np.all(np.isfinite(r)):
             return StepOutcome(q_new, v_new, a_new, False, it, np.inf)
         S = combine(((1.0 - af) * b * h * h, K), ((1.0 - af) * g * h, C), ((1.0 - am), M))
-        da = -linear_solve(S, r)
+        solve = factorize(S)
+        da = -solve(r)
         a_new = a_new + da
         if b * h * h * float(np.max(np.abs(da))) <= tol * scale:
             q_new = q_pred + b * h * h * a_new
             v_new = v_pred + g * h * a_new
-            return StepOutcome(q_new, v_new, a_new, True, it, res_norm)
+            Z_new = None if Z is None else step_sensitivity(Z, h, par, (K, C, M), solve)
+            return StepOutcome(q_new, v_new, a_new, True, it, res_norm, Z_new)
     return StepOutcome(q_pred + b * h * h * a_new, v_pred + g * h * a_new, a_new, False,
                        max_newton, res_norm)
+
+
+def step_sensitivity(Z: np.ndarray, h: float, par: AlphaParameters, tangents, solve):
+    """d(q, v, a)_{n+1} = G d(q, v, a)_n applied to the columns of Z, G the derivative of
+    the step: with the residual r(q_a, v_a, a_a) = 0 at the intermediate state,
+
+        S da_{n+1} = -(K dq + ((1-af) h K + C) dv
+                       + ((1-af) h^2 (1/2 - beta) K + (1-af) h (1-gamma) C + am M) da),
+        dq_{n+1} = dq + h dv + h^2 ((1/2 - beta) da + beta da_{n+1}),
+        dv_{n+1} = dv + h ((1 - gamma) da + gamma da_{n+1}),
+
+    K, C, M the tangents and ``solve`` the factorised S of the step's last Newton
+    iteration (at the converged state to the size of its last update)."""
+    am, af, g, b = par.alpha_m, par.alpha_f, par.gamma, par.beta
+    K, C, M = tangents
+    n = Z.shape[0] // 3
+    dq, dv, da = Z[:n], Z[n:2 * n], Z[2 * n:]
+    rhs = K @ (dq + (1.0 - af) * h * dv + (1.0 - af) * h * h * (0.5 - b) * da) \
+        + C @ (dv + (1.0 - af) * h * (1.0 - g) * da) + am * (M @ da)
+    da_new = -solve(rhs)
+    return np.vstack([dq + h * dv + h * h * ((0.5 - b) * da + b * da_new),
+                      dv + h * ((1.0 - g) * da + g * da_new), da_new])
 
 
 def residual_and_jacobians(system, q, v, a, tau):

@@ -62,7 +62,8 @@ class TimeOptions:
 
 
 def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | None = None,
-              store_from: float | None = None, progress=None, a0=None, **kw) -> TimeHistory:
+              store_from: float | None = None, progress=None, a0=None,
+              sensitivity: bool = False, **kw) -> TimeHistory:
     """Integrate ``system`` from (q0, v0) at tau0 to tau1.
 
     Samples are stored at every step from ``store_from`` (default tau0) on. ``progress``
@@ -72,6 +73,10 @@ def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | N
     rotations is only well posed at an equilibrated state.
     A step whose Newton iteration fails is halved up to ``max_halvings`` times; after
     that the run stops with ``success=False`` and keeps the history computed so far.
+    ``sensitivity`` (fixed-step schemes): also the exact derivative of the final (q, v, a)
+    with respect to the initial one, ``TimeHistory.sensitivity``, carried step by step
+    (solvers.time.generalized_alpha step_sensitivity): one solve with 3 n_dof right-hand
+    sides per step instead of one integration per unknown by finite differences.
     """
     options = options or TimeOptions(**kw)
     if not tau1 > tau0:
@@ -81,18 +86,24 @@ def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | N
     store_from = tau0 if store_from is None else store_from
     start = time.perf_counter()
     if options.method == "dop853":
+        if sensitivity:
+            raise ValueError("sensitivity needs a fixed-step method (newmark or "
+                             "generalized-alpha), not dop853")
         hist = _integrate_dop853(system, q0, v0, tau0, tau1, options, store_from)
     else:
-        hist = _integrate_alpha(system, q0, v0, tau0, tau1, options, store_from, progress, a0)
+        hist = _integrate_alpha(system, q0, v0, tau0, tau1, options, store_from, progress, a0,
+                                sensitivity)
     hist.wall_time = time.perf_counter() - start
     hist.meta.update(method=options.method, dt=options.dt, rho_inf=options.rho_inf,
                      tau0=tau0, tau1=tau1)
     return hist
 
 
-def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress, a0) -> TimeHistory:
+def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress, a0,
+                     sensitivity: bool = False) -> TimeHistory:
     par = options.alpha
     a = consistent_acceleration(system, q, v, tau0) if a0 is None else np.asarray(a0, float).copy()
+    Z = np.eye(3 * q.size) if sensitivity else None
     n_steps = int(math.ceil((tau1 - tau0) / options.dt - 1e-9))
     h = (tau1 - tau0) / n_steps
     taus, qs, vs = [], [], []
@@ -103,7 +114,8 @@ def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress, a0
     for k in range(n_steps):
         tau = tau0 + k * h
         try:
-            q, v, a, iters, rejected = _robust_step(system, q, v, a, tau, h, par, options)
+            q, v, a, Z, iters, rejected = _robust_step(system, q, v, a, Z, tau, h, par,
+                                                       options)
         except _StepFailure as fail:
             n_newton += fail.iterations
             status, message = 1, str(fail)
@@ -120,7 +132,8 @@ def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress, a0
     v_arr = np.array(vs).T if vs else np.empty((q.size, 0))
     return TimeHistory(np.array(taus), q_arr, v_arr, success=status == 0, status=status,
                        message=message, n_steps=k + 1 if status == 0 else k,
-                       n_newton=n_newton, n_rejected=n_rejected, a_final=a)
+                       n_newton=n_newton, n_rejected=n_rejected, a_final=a,
+                       sensitivity=Z if status == 0 else None)
 
 
 class _StepFailure(RuntimeError):
@@ -129,24 +142,25 @@ class _StepFailure(RuntimeError):
         self.iterations = iterations
 
 
-def _robust_step(system, q, v, a, tau, h, par, options):
-    """A step of size h, split into 2^k substeps (k <= max_halvings) while Newton fails."""
+def _robust_step(system, q, v, a, Z, tau, h, par, options):
+    """A step of size h, split into 2^k substeps (k <= max_halvings) while Newton fails;
+    the sensitivity Z (or None) follows the substeps."""
     iterations = 0
     for level in range(options.max_halvings + 1):
         n_sub = 2**level
         hs = h / n_sub
-        qs, vs, as_ = q, v, a
+        qs, vs, as_, Zs = q, v, a, Z
         ok = True
         for j in range(n_sub):
             out = alpha_step(system, qs, vs, as_, tau + j * hs, hs, par, options.newton_tol,
-                             options.max_newton)
+                             options.max_newton, Zs)
             iterations += out.iterations
             if not out.converged:
                 ok = False
                 break
-            qs, vs, as_ = out.q, out.v, out.a
+            qs, vs, as_, Zs = out.q, out.v, out.a, out.Z
         if ok:
-            return qs, vs, as_, iterations, level
+            return qs, vs, as_, Zs, iterations, level
     raise _StepFailure(
         f"Newton did not converge at tau={tau + j * hs:.6g} with step {hs:.3g} after "
         f"{options.max_halvings} halvings (residual norm {out.residual_norm:.3g}); "

@@ -619,7 +619,9 @@ def section_convergence(results):
     if err:
         return _na(err)
     out = ["<h2>6. Convergence</h2>"]
-    titles = {"frc_vs_N": "Fold frequency and peak tip response of the 0.20 g modal branch against N",
+    titles = {"frc_vs_N": "Fold frequency and peak tip response of the 0.20 g modal branch "
+                          "against N (harmonic balance, the cross-check's points; shooting "
+                          "with --quick)",
               "dt": "Newmark time step: tip values at the end of 4 large-amplitude periods (N = 1)"}
     for name, conv in d.items():
         key = conv["resolution_key"]

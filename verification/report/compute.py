@@ -146,10 +146,16 @@ def section_convergence(settings: ReportSettings, cache_dir: str) -> dict:
 
 
 def _convergence_runs(settings: ReportSettings) -> list:
-    """(key, converge keyword arguments) of the convergence section's studies."""
-    Ns = (2, 3, 4, 5) if settings.quick else tuple(range(2, 11))
+    """(key, converge keyword arguments) of the convergence section's studies. Without
+    --quick the branch values against N are the cross-check's modal points (harmonic
+    balance at REPORT_MODAL_HARMONICS, N = 6 to 20: computed once for both sections);
+    with it shooting at N = 2 to 5."""
+    from verification.crosscheck import MODAL_N
     case = Case.paper(level=0.20)
-    return [("frc_vs_N", {"model": "modal", "axis": "N", "resolution": {"N": Ns},
+    branch = {"resolution": {"N": (2, 3, 4, 5)}} if settings.quick else {
+        "resolution": {"N": MODAL_N, "harmonics": (REPORT_MODAL_HARMONICS,)},
+        "parameters": {"method": "hb"}}
+    return [("frc_vs_N", {"model": "modal", "axis": "N", **branch,
                           "quantities": ("fold_Omega", "peak_w", "peak_psi", "peak_u"),
                           "case": case}),
             ("dt", {"model": "modal", "axis": "dt",
@@ -461,17 +467,18 @@ def section_studies(name: str, settings: ReportSettings) -> list:
 
 
 def study_tasks(names, settings: ReportSettings, cache_dir: str, skip=frozenset()) -> dict:
-    """label -> Task: the uncomputed tasks of the study sections ``names`` (keys in
-    ``skip`` left out: the FE points the frc_fem sections will seed), to run in the
-    report's pool beside the other sections; the sections then read them from the
+    """label -> Task: the uncomputed tasks of the study sections ``names``, each once
+    (keys in ``skip`` left out: the FE points the frc_fem sections will seed), to run in
+    the report's pool beside the other sections; the sections then read them from the
     cache."""
     from verification.crosscheck import REGISTRY, expected_cost
     from verification.study import pending_tasks
     store = ResultStore(cache_dir, allow_nan=False)
-    out = {}
+    out, planned = {}, set(skip)
     for name in names:
         tasks = pending_tasks(section_studies(name, settings), store, REGISTRY, expected_cost)
-        for task in (t for t in tasks if not {p.key for p in t.points} & skip):
+        for task in (t for t in tasks if not {p.key for p in t.points} & planned):
+            planned |= {p.key for p in task.points}
             point = task.first
             H = point.parameters.get("harmonics", point.parameters.get("fem_harmonics"))
             out[f"{name} #{len(out) + 1} {point.spec.label()}" + (f" H={H}" if H else "")] = task
