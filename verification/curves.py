@@ -27,7 +27,7 @@ from solvers.bifurcation_curves import (BifurcationCurve, SingularityCurve,
 from solvers.hb import HarmonicBalanceProblem
 from solvers.options import ContinuationOptions, ShootingOptions
 from solvers.shooting import ShootingProblem
-from verification.frc_hb import trivial_guess
+from verification.frc_hb import frequency_response_by, trivial_guess
 
 log = logging.getLogger(__name__)
 
@@ -182,24 +182,21 @@ def _trivial(problem: HarmonicBalanceProblem, system, Omega: float) -> np.ndarra
 def fold_curve(system, a_x_range: tuple, method: str = "shooting",
                options: ContinuationOptions | None = None, n_harmonics: int = 30,
                shooting: ShootingOptions | None = None, Omega_range=None,
-               progress=None) -> BifurcationCurve:
+               progress=None, frc=None) -> BifurcationCurve:
     """The fold (saddle-node) of the period-2 branch against a_x over a_x_range.
 
     It starts from the fold of the frequency-response curve at ``system.params.a_x``
     (clipped into a_x_range; verification.frc or frc_hb by ``method``, with the tongue
-    search window ``Omega_range``) and is continued both ways to the ends of the range.
+    search window ``Omega_range``; ``frc`` when already computed) and is continued both
+    ways to the ends of the range.
     """
     start = time.perf_counter()
     lo, hi = _check_range("a_x_range", a_x_range)
     a_x0 = min(max(system.params.a_x, lo), hi)
     system = system.with_params(a_x=a_x0)
-    if method == "shooting":
-        from verification.frc import frequency_response
-        frc = frequency_response(system, Omega_range, shooting=shooting)
-    else:
-        from verification.frc_hb import frequency_response_hb
-        frc = frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range,
-                                    stability=False)     # only its fold is read
+    if frc is None:                                      # only its fold is read
+        frc = frequency_response_by(system, method, n_harmonics, shooting, Omega_range,
+                                    stability=False)
     folds = [sp for sp in (frc.branch.special_points if frc.branch else [])
              if sp.kind == "fold" and sp.located]
     if not folds:

@@ -34,7 +34,7 @@ from solvers.hb import HarmonicBalanceProblem, fill_stability
 from solvers.hill import HillOptions
 from solvers.options import ContinuationOptions
 from verification.frc import (BRANCH_OMEGA_MAX, BRANCH_OPTIONS, TONGUE_SEARCH,
-                              FrequencyResponse, outcome_message)
+                              FrequencyResponse, frequency_response, outcome_message)
 
 log = logging.getLogger(__name__)
 
@@ -58,6 +58,17 @@ LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_step
                                       fast_newton=4, locate_tol=1e-8,
                                       detect=("fold", "BP"))
 
+
+
+def frequency_response_by(system, method: str, n_harmonics: int = 30, shooting=None,
+                          Omega_range=None, stability: bool = True):
+    """The frequency-response curve of ``system`` by ``method``: "shooting"
+    (verification.frc, ``shooting`` options) or "hb" (:func:`frequency_response_hb` with
+    ``n_harmonics``; ``stability`` False leaves Hill out)."""
+    if method == "shooting":
+        return frequency_response(system, Omega_range, shooting=shooting)
+    return frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range,
+                                 stability=stability)
 
 
 def branch_options(method: str) -> ContinuationOptions:

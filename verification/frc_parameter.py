@@ -86,7 +86,7 @@ class ParameterResponse:
 def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
                        method: str = "shooting", n_harmonics: int = 30, shooting=None,
                        options: ContinuationOptions | None = None, Omega_range=None,
-                       progress=None) -> ParameterResponse:
+                       progress=None, start=None) -> ParameterResponse:
     """The period-2 branch of ``system`` at ``Omega`` continued in ``parameter``.
 
     Parameters
@@ -101,6 +101,8 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
     options : ContinuationOptions of the runs (default :func:`parameter_options`; bounds
         set here).
     Omega_range : tongue search window of the start frequency-response curve.
+    start : that frequency-response curve when already computed (``method``'s, of
+        ``system`` at the start value: the case's when it lies in the range), else None.
     """
     start_time = time.perf_counter()
     if parameter not in PARAMETERS:
@@ -117,7 +119,10 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
     current = getattr(system.params, name)
     value0 = current if lo <= current <= hi and (parameter != "level" or current > 0) else hi
     system = system.with_params(**{name: value0})
-    frc = _frequency_response(system, method, n_harmonics, shooting, Omega_range)
+    frc = start
+    if frc is None:
+        from verification.frc_hb import frequency_response_by
+        frc = frequency_response_by(system, method, n_harmonics, shooting, Omega_range)
     if frc.branch is None or len(frc.branch.points) < 2:
         raise ValueError(f"no period-2 branch at {name}={value0:.8g} to start from: "
                          f"{frc.message}")
@@ -137,14 +142,6 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
             "range": [lo, hi], "continued": name, "start_frc_wall_time": frc.wall_time}
     return ParameterResponse(parameter, Omega, runs, directions, frc, success, message,
                              time.perf_counter() - start_time, meta)
-
-
-def _frequency_response(system, method, n_harmonics, shooting, Omega_range):
-    if method == "shooting":
-        from verification.frc import frequency_response
-        return frequency_response(system, Omega_range, shooting=shooting)
-    from verification.frc_hb import frequency_response_hb
-    return frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range)
 
 
 def _problem(system, method, n_harmonics, shooting, parameter):

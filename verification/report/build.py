@@ -346,10 +346,16 @@ def section_hb_modal(results, agree: Agreement):
     d, err = _data(results, "hb_modal")
     if err:
         return _na(err) if "not computed" not in err else ""
+    shooting, err = _data(results, "frc_modal_0.20")      # the same model and case
+    fold = None if err else _fold(shooting)
+    if fold is None:
+        return _na(f"the shooting branch of frc_modal_0.20 is missing ({err or 'no fold'})")
+    shoot = {"method": "shooting", "H": None, "fold_Omega": fold["Omega"],
+             **{k: fold[k] for k in ("w_tip_max", "psi_tip_max", "u_tip_max")},
+             "wall_time": shooting["wall_time"]}
     rows = [[r["method"], r["H"], r["fold_Omega"], r["w_tip_max"], r["psi_tip_max"],
-             r["u_tip_max"], r.get("hb_tail"), r["wall_time"]] for r in d["rows"]]
-    shoot = next(r for r in d["rows"] if r["method"] == "shooting")
-    best = max((r for r in d["rows"] if r["method"] == "hb"), key=lambda r: r["H"])
+             r["u_tip_max"], r.get("hb_tail"), r["wall_time"]] for r in [shoot] + d["rows"]]
+    best = max(d["rows"], key=lambda r: r["H"])
     for key in ("fold_Omega", "w_tip_max", "psi_tip_max", "u_tip_max"):
         agree.add(f"modal HB H={best['H']} vs shooting: {key} at the fold 0.20 g", "HB",
                   best[key], "shooting", shoot[key], 2e-6)

@@ -206,17 +206,17 @@ def time_integration(spec: ModelSpec, case: Case, problem, branch) -> dict:
 
 
 def section_hb_modal(settings: ReportSettings, harmonics=(10, 20, 30, 40)) -> dict:
-    """The 0.20 g modal branch by harmonic balance for increasing H against shooting: the
-    located fold and the tip maxima there (a robust comparison: both methods place the
-    fold precisely, whereas branch points are not at the same Omega)."""
+    """The 0.20 g modal branch (N = 6) by harmonic balance for increasing H: the located
+    fold and the tip maxima there (a robust comparison: both methods place the fold
+    precisely, whereas branch points are not at the same Omega), against the shooting
+    branch of the frc_modal_0.20 section (the same model and case: not computed twice)."""
     from verification.commands.frc import compute_frc
     case, spec = Case.paper(level=0.20), ModelSpec("modal", N=6)
     rows = []
-    for method, H in [("shooting", None)] + [("hb", H) for H in harmonics]:
-        frc = compute_frc(spec, case, method, H or 0)
-        d = frc.to_json()
+    for H in harmonics:
+        d = compute_frc(spec, case, "hb", H).to_json()
         fold = next(sp for sp in d["special_points"] if sp["kind"] == "fold")
-        rows.append({"method": method, "H": H, "fold_Omega": fold["Omega"],
+        rows.append({"method": "hb", "H": H, "fold_Omega": fold["Omega"],
                      "w_tip_max": fold["w_tip_max"], "psi_tip_max": fold["psi_tip_max"],
                      "u_tip_max": fold["u_tip_max"], "wall_time": d["wall_time"],
                      "hb_tail": max((p.get("hb_tail", 0.0) for p in d["branch"]), default=None)})
@@ -267,13 +267,17 @@ def section_curves(settings: ReportSettings) -> dict:
     """The two-parameter picture of the modal model (N = 6, shooting): the tongue (PD
     curve of the straight solution, its minimum the threshold) and the fold curve of the
     period-2 branch over CURVE_LEVELS, and the response against the level at
-    RESPONSE_OMEGAS (verification.curves, verification.frc_parameter)."""
+    RESPONSE_OMEGAS (verification.curves, verification.frc_parameter), all started from
+    one frequency-response curve at START_LEVEL."""
     from verification.commands.curve import START_LEVEL
+    from verification.frc_hb import frequency_response_by
     from verification.frc_parameter import parameter_response
     spec = ModelSpec("modal", N=6)
-    out = _two_parameter_curves(spec, "shooting", {})
-    out["response"] = [parameter_response(spec.build(Case.paper(level=START_LEVEL)), "level",
-                                          Omega, CURVE_LEVELS).to_json()
+    system = spec.build(Case.paper(level=START_LEVEL))
+    start = frequency_response_by(system, "shooting")
+    out = _two_parameter_curves(spec, "shooting", {}, start=start)
+    out["response"] = [parameter_response(system, "level", Omega, CURVE_LEVELS,
+                                          start=start).to_json()
                        for Omega in RESPONSE_OMEGAS]
     return out
 
@@ -288,10 +292,11 @@ def section_curves_fem(settings: ReportSettings) -> dict:
 
 
 def _two_parameter_curves(spec: ModelSpec, method: str, harmonics: dict,
-                          fold_levels: tuple = CURVE_LEVELS) -> dict:
+                          fold_levels: tuple = CURVE_LEVELS, start=None) -> dict:
     """{"levels", "model", "tongue", "fold"}: the tongue over CURVE_LEVELS and the fold
     curve over ``fold_levels`` as ``beamcheck curve`` computes them (its options by method
-    and kind; ``harmonics`` H by kind for harmonic balance)."""
+    and kind; ``harmonics`` H by kind for harmonic balance; ``start``: the fold curve's
+    start frequency response at START_LEVEL when already computed)."""
     from verification.commands.curve import START_LEVEL, curve_json
     from verification.curves import fold_curve, level_to_a_x, tongue
     case, hb = Case.paper(), method == "hb"
@@ -301,7 +306,7 @@ def _two_parameter_curves(spec: ModelSpec, method: str, harmonics: dict,
     edges = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=hb), a_x_range,
                    method=method, **H["tongue"])
     fold = fold_curve(spec.build(Case.paper(level=START_LEVEL), harmonic_balance=hb),
-                      fold_range, method=method, **H["fold"])
+                      fold_range, method=method, frc=start, **H["fold"])
     return {"levels": list(CURVE_LEVELS), "model": spec.label(),
             "tongue": curve_json(edges, case), "fold": curve_json(fold, case)}
 
