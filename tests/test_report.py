@@ -52,16 +52,17 @@ def test_study_sections_have_their_points_computed_in_the_report_pool(tmp_path, 
 
 def test_report_study_tasks_plan_each_point_once(tmp_path):
     """The convergence section's branch values against N are the cross-check's modal
-    points (fold_Omega and the three peaks at N = 6 to 20): the plan holds each point
-    once."""
+    points (fold_Omega and the three peaks at N = 6 to 20): the plan holds each point of
+    both sections once, in one task per shared computation."""
     from verification.crosscheck import MODAL_N, REGISTRY
     from verification.report import compute
     settings = ReportSettings()
-    tasks = compute.study_tasks(("convergence", "crosscheck_0.20"), settings, str(tmp_path))
+    names = ("convergence", "crosscheck_0.20")
+    tasks = compute.study_tasks(names, settings, str(tmp_path))
     keys = [p.key for task in tasks.values() for p in task.points]
-    assert len(keys) == len(set(keys))
     conv, cross = ({p.key for study in compute.section_studies(name, settings)
-                    for p in study.points(REGISTRY)} for name in ("convergence", "crosscheck_0.20"))
+                    for p in study.points(REGISTRY)} for name in names)
+    assert len(keys) == len(set(keys)) and set(keys) == conv | cross
     assert len(conv & cross) == 4 * len(MODAL_N)
 
 

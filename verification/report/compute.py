@@ -472,21 +472,22 @@ def section_studies(name: str, settings: ReportSettings) -> list:
 
 
 def study_tasks(names, settings: ReportSettings, cache_dir: str, skip=frozenset()) -> dict:
-    """label -> Task: the uncomputed tasks of the study sections ``names``, each once
-    (keys in ``skip`` left out: the FE points the frc_fem sections will seed), to run in
-    the report's pool beside the other sections; the sections then read them from the
-    cache."""
+    """label -> Task: the uncomputed tasks of the study sections ``names``, planned over
+    all of them at once so that a computation two sections share (the convergence
+    section's branch values against N are the cross-check's modal points) runs once and
+    stores every point of both (tasks with keys in ``skip`` left out: the FE points the
+    frc_fem sections will seed), to run in the report's pool beside the other sections;
+    the sections then read them from the cache."""
     from verification.crosscheck import REGISTRY, expected_cost
     from verification.study import pending_tasks
-    store = ResultStore(cache_dir, allow_nan=False)
-    out, planned = {}, set(skip)
-    for name in names:
-        tasks = pending_tasks(section_studies(name, settings), store, REGISTRY, expected_cost)
-        for task in (t for t in tasks if not {p.key for p in t.points} & planned):
-            planned |= {p.key for p in task.points}
-            point = task.first
-            H = point.parameters.get("harmonics", point.parameters.get("fem_harmonics"))
-            out[f"{name} #{len(out) + 1} {point.spec.label()}" + (f" H={H}" if H else "")] = task
+    studies = [study for name in names for study in section_studies(name, settings)]
+    tasks = pending_tasks(studies, ResultStore(cache_dir, allow_nan=False), REGISTRY,
+                          expected_cost)
+    out = {}
+    for task in (t for t in tasks if not {p.key for p in t.points} & skip):
+        point = task.first
+        H = point.parameters.get("harmonics", point.parameters.get("fem_harmonics"))
+        out[f"study point #{len(out) + 1} {point.spec.label()}" + (f" H={H}" if H else "")] = task
     return out
 
 
