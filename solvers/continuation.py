@@ -255,8 +255,8 @@ class _Engine:
     # --- corrector and tangent --------------------------------------------------------
     def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False,
                 chord: bool = True):
-        """Newton on R = 0, t . (z - z_guess) = 0; returns (z, Jx, Jl, Newton updates)
-        with the Jacobian evaluated at the accepted z, or raises _CorrectorFailure. The
+        """Newton on R = 0, t . (z - z_guess) = 0; returns (z, Jx, Jl, updates) with the
+        Jacobian evaluated at the accepted z, or raises _CorrectorFailure. The
         factorisation of the last bordered matrix, [J(z); t^T], is kept for
         :meth:`tangent`.
 
@@ -297,7 +297,7 @@ class _Engine:
             if r_norm <= self.opt.residual_tol and step <= tol * (1.0 + np.max(np.abs(z))):
                 self.branch.n_newton += its
                 self._last_factorization = (Jx, t, lu)
-                return z, Jx, Jl, its
+                return z, Jx, Jl, its + chords
             if step > max_update:
                 raise _CorrectorFailure(f"Newton update {step:.3g} exceeds {max_update:.3g} "
                                         f"at {self.problem.parameter}={lam:.10g}")

@@ -483,3 +483,28 @@ def test_per_dof_layout_too_many_harmonics_names_the_limit():
 
     with pytest.raises(ValueError, match=r"n_harmonics must be at most 133 for this model"):
         HarmonicBalanceProblem.of(FEBeam(n_el=1, mixed=True), 150)
+
+
+@pytest.mark.slow
+def test_modal_branch_at_015g_closes_at_the_upper_tongue_edge_with_chord_updates():
+    """0.15 g, modal N = 20, H = 50 (the cross-check's H-check): the lateral branch
+    returns to the upper tongue edge through one fold. With chord updates the step control
+    must count them: counting Newton updates alone let every step grow, and this branch
+    stepped over the branch point at the pitchfork vertex and ran back to the lower edge.
+    The end is the upper edge located on the straight solution to 1e-6 (the vertex is
+    ill-conditioned), and the fold equals that of Newton alone (max_chord = 0) to 1e-9."""
+    import dataclasses
+
+    from physics.case import Case
+    from verification.frc_hb import LATERAL_OPTIONS, frequency_response_hb
+    from verification.models import ModelSpec
+    system = ModelSpec("modal", N=20).build(Case.paper(level=0.15), harmonic_balance=True)
+    folds = []
+    for options in (LATERAL_OPTIONS, dataclasses.replace(LATERAL_OPTIONS, max_chord=0)):
+        frc = frequency_response_hb(system, n_harmonics=50, stability=False, options=options)
+        assert frc.success, frc.message
+        kinds = [sp.kind for sp in frc.branch.special_points]
+        assert kinds == ["fold", "BP"]
+        assert abs(frc.branch.special_points[-1].lam - frc.tongue_edges()[1]) < 1e-6
+        folds.append(frc.branch.special_points[0].lam)
+    assert abs(folds[0] - folds[1]) < 1e-9
