@@ -261,11 +261,11 @@ class _Engine:
         :meth:`tangent`.
 
         For a problem with ``cheap_residual`` True, between Newton updates the last
-        factorisation is reused (chord updates, at most ``max_chord`` in all) while each update is at most CHORD_RATE of the one before:
-        after a Newton update from the predictor the chord contracts at a rate of the
-        order of that update (1e-3 on the FE branch), so a corrector needs two
-        Jacobians, the first and the one at the accepted z, whose Newton update is the
-        acceptance test whatever came before.
+        factorisation is reused (chord updates, at most ``max_chord`` in all) while each
+        update is at most CHORD_RATE of the one before: after a Newton update from the
+        predictor the chord contracts by 0.01 to 0.1 per update on the FE branch, so a
+        corrector needs two Jacobians, the first and the one at the accepted z, whose
+        Newton update is the acceptance test whatever came before.
         ``near_singular`` (used when locating branch points, where the bordered matrix
         is singular and Newton updates along its null vector are round-off amplified)
         relaxes the update test to sqrt(newton_tol); the residual test is unchanged.

@@ -143,15 +143,15 @@ class _Maps:
         self.system, self.steps, self.args = system, steps_per_period, (method, rho_inf, p)
         self.count = 0
 
-    def __call__(self, y, steps=None):
+    def __call__(self, y, steps=None, sensitivity: bool = False):
         self.count += 1
-        return period_map(self.system, y, steps or self.steps, *self.args)
+        return period_map(self.system, y, steps or self.steps, *self.args,
+                          sensitivity=sensitivity)
 
     def jacobian(self, y, steps) -> np.ndarray:
         """The exact Jacobian of the map at ``steps`` per period (one map carrying the
         step derivatives, solvers.time.integrate ``sensitivity``)."""
-        self.count += 1
-        return period_map(self.system, y, steps, *self.args, sensitivity=True)[1].sensitivity
+        return self(y, steps, sensitivity=True)[1].sensitivity
 
 
 def _reducing_step(maps, y, step, residual):

@@ -23,7 +23,7 @@ from verification.models import ModelSpec
 from verification.quantities import MAGNUS_STEPS
 from verification.report.progress import SectionProgress
 from verification.store import ResultStore
-from verification.study import save_points
+from verification.study import evaluate_task, store_outcome
 
 log = logging.getLogger(__name__)
 
@@ -597,12 +597,8 @@ def compute_all(store, settings: ReportSettings, sections=None, progress: bool =
     study_store = ResultStore(cache_dir, allow_nan=False)
 
     def save(name, result, wall):
-        if name in tasks:                   # a study point: to the cache its section reads
-            if "error" in result:
-                log.warning("%s failed: %s (its section retries it)", name, result["error"])
-            else:
-                save_points(tasks[name].points, result["value"], result["wall_time"],
-                            study_store)
+        if name in tasks:      # a study point, to the cache its section reads (or retries)
+            store_outcome(tasks[name], result, study_store, {})
             bar.finished(name, wall, failed="error" in result)
             return
         store.save(name, inputs[name], wall, data=result)
@@ -631,10 +627,9 @@ STUDY_TASK_COST = 10.0
 
 
 def _run_task(label: str, task):
-    """(label, outcome of verification.study.evaluate_task, wall time) in a worker."""
-    from verification.study import evaluate_task
-    start = time.perf_counter()
-    return label, evaluate_task(task), time.perf_counter() - start
+    """(label, outcome of verification.study.evaluate_task, its wall time) in a worker."""
+    outcome = evaluate_task(task)
+    return label, outcome, outcome["wall_time"]
 
 
 def seed_crosscheck(store, name: str, settings: ReportSettings, commit, cache_dir: str) -> bool:

@@ -35,7 +35,8 @@ their keys), :mod:`~verification.study.run` (tasks, execution, rows),
 """
 from verification.study.declaration import DEFAULT_CACHE, Point, Study, input_hash, parse_values
 from verification.study.run import (DEFAULT_OUT, StudyResult, evaluate_task, pending_tasks,
-                                    run_studies, run_study, save_points)
+                                    run_studies, run_study, save_points, store_outcome)
 
 __all__ = ["DEFAULT_CACHE", "DEFAULT_OUT", "Point", "Study", "StudyResult", "evaluate_task", "save_points",
-           "input_hash", "parse_values", "pending_tasks", "run_studies", "run_study"]
+           "input_hash", "parse_values", "pending_tasks", "run_studies", "run_study",
+           "store_outcome"]

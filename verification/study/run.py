@@ -146,7 +146,7 @@ def run_studies(studies: list, registry: dict | None = None, scheduler: str | No
     first = studies[0]
     store = ResultStore(cache or first.cache, allow_nan=False)
     cached = {key for key in unique if key in store}
-    tasks = pending_tasks(studies, store, registry, cost)
+    tasks = _pending(unique, store, cost)
     scheduler = first.scheduler if scheduler is None else scheduler
     workers = max_workers or first.max_workers
     name = "+".join(study.name for study in studies)
@@ -169,7 +169,12 @@ def pending_tasks(studies: list, store: ResultStore, registry: dict | None = Non
     by ``cost(point)`` when given (for a caller that runs them on a pool of its own and
     writes them with :func:`save_points`)."""
     registry = QUANTITIES if registry is None else registry
-    unique = {p.key: p for study in studies for p in study.points(registry)}
+    return _pending({p.key: p for study in studies for p in study.points(registry)}, store,
+                    cost)
+
+
+def _pending(unique: dict, store: ResultStore, cost) -> list:
+    """The tasks of the points ``unique`` (by key) that ``store`` does not hold."""
     tasks = _tasks([p for key, p in unique.items() if key not in store])
     if cost is not None:
         tasks.sort(key=lambda task: -cost(task.first))
@@ -203,7 +208,7 @@ def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
         futures = {pool.submit(evaluate_task, task): task for task in tasks}
         for future in pool.as_completed(list(futures)):
             outcome = future.result()
-            bar.update(_store(futures.pop(future), outcome, store, errors))
+            bar.update(store_outcome(futures.pop(future), outcome, store, errors))
     except BrokenProcessPool as err:
         message = (f"a worker process died ({err}); {len(futures)} task(s) not run; the "
                    f"finished points are cached: run the study again to resume")
@@ -214,7 +219,7 @@ def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
         pool.stop()
         for future, task in futures.items():
             if pool.finished(future):
-                _store(task, future.result(), store, errors)
+                store_outcome(task, future.result(), store, errors)
         raise
     finally:
         bar.close()
@@ -222,8 +227,9 @@ def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
     return errors, message
 
 
-def _store(task: Task, outcome: dict, store: ResultStore, errors: dict) -> int:
-    """Store the points of a finished task (or note its error); how many points."""
+def store_outcome(task: Task, outcome: dict, store: ResultStore, errors: dict) -> int:
+    """Store the points of a finished task (or note its error in ``errors``); how many
+    points."""
     if "error" in outcome:
         log.warning("%s failed: %s", task.first.quantity.group, outcome["error"])
         errors.update({p.key: outcome["error"] for p in task.points})
