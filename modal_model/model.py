@@ -5,7 +5,7 @@ import numpy as np
 import scipy.interpolate
 import scipy.linalg
 
-from modal_model import _kernels
+from modal_model import _kernels, recovery
 from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case
@@ -126,6 +126,23 @@ class ModalBeam:
         x_tip = self.w @ np.cos(psi)
         w_tip = self.w @ np.sin(psi)
         return 1.0 - x_tip, w_tip, self.phi_tip @ np.asarray(q)
+
+    def tip_rotation_from_moments(self, q, v, a, tau, omega: float) -> np.ndarray:
+        """psi(1, tau) on a periodic orbit recovered from the moment balance (protocol
+        item 12, modal_model.recovery Eqs. R1-R2): it converges in N like the integrals
+        (N^-3), the series value :meth:`tip` like N^-2.
+
+        Parameters
+        ----------
+        q, v, a : ndarray (N, n_t) at n_t equispaced phases of one period.
+        tau : ndarray (n_t,), their times.
+        omega : the orbit's fundamental frequency.
+
+        Returns
+        -------
+        psi_tip : ndarray (n_t,) [rad].
+        """
+        return recovery.tip_rotation_from_moments(self, q, v, a, tau, omega)
 
     def centreline(self, q, n_points: int = 101):
         """Deformed centreline, Eq. (1), relative to the clamp.

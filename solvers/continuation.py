@@ -139,14 +139,23 @@ def correct_at(problem, x0, lam: float, options: ContinuationOptions | None = No
     """Newton on R(x, lam) = 0 at fixed lam from x0 with the corrector and acceptance
     tests of :func:`continuation`; returns (x, iterations) or raises ArithmeticError
     saying why it did not converge."""
+    x, _, its = correct_along(problem, x0, lam, None, options)
+    return x, its
+
+
+def correct_along(problem, x0, lam0: float, direction, options: ContinuationOptions | None = None):
+    """Newton on R(x, lam) = 0 restricted to the hyperplane through (x0, lam0) normal to
+    ``direction`` (an unscaled (dx, dlam), n_unknowns + 1; None: dlam, i.e. fixed lam),
+    the corrector and acceptance tests of :func:`continuation`: unlike a fixed-lam
+    solve it also converges at and near a fold. Returns (x, lam, iterations) or raises
+    ArithmeticError saying why it did not converge."""
     engine = _Engine(problem, options or ContinuationOptions(), None)
-    e_lam = np.zeros(engine.n + 1)
-    e_lam[-1] = 1.0
     try:
-        z, _, _, its = engine.correct(engine.to_z(x0, lam), e_lam)
+        z, _, _, its = engine.correct(engine.to_z(x0, lam0), engine.unit_normal(direction))
     except _CorrectorFailure as fail:
         raise ArithmeticError(str(fail)) from fail
-    return engine.x_lam(z)[0], its
+    x, lam = engine.x_lam(z)
+    return x, lam, its
 
 
 def switch_at_period_doubling(problem, point: SpecialPoint, amplitude: float,
@@ -416,14 +425,19 @@ class _Engine:
         self.finish(0, f"max_steps={self.opt.max_steps} reached", start)
         return self.branch
 
+    def unit_normal(self, direction) -> np.ndarray:
+        """The unit vector in scaled unknowns of an unscaled direction (dx, dlam); None:
+        the lam axis (a fixed-lam corrector)."""
+        if direction is None:
+            normal = np.zeros(self.n + 1)
+            normal[-1] = 1.0
+            return normal
+        normal = np.asarray(direction, dtype=float) / self.scale
+        return normal / np.linalg.norm(normal)
+
     def start(self, x0, lam0, tangent) -> _State:
         z0 = self.to_z(x0, lam0)
-        if tangent is None:
-            t_ref = np.zeros(self.n + 1)
-            t_ref[-1] = 1.0
-        else:
-            t_ref = np.asarray(tangent, dtype=float) / self.scale
-            t_ref /= np.linalg.norm(t_ref)
+        t_ref = self.unit_normal(tangent)
         z, Jx, Jl, its = self.correct(z0, t_ref)
         st = self.state(z, Jx, Jl, *self.tangent(Jx, Jl, t_ref), its)
         if tangent is None and self.opt.direction < 0:

@@ -120,6 +120,26 @@ def default_n_samples(n_harmonics: int) -> int:
     return max(8, 1 << math.ceil(math.log2(4 * n_harmonics + 1)))
 
 
+def _refined_max(samples: np.ndarray, value) -> float:
+    """The maximum of a periodic function of the phase: the largest of its equispaced
+    ``samples``, refined by a bounded search of ``value(theta)`` over the neighbouring
+    phases (xatol 1e-12)."""
+    d_theta = 2.0 * np.pi / samples.size
+    j = int(np.argmax(samples))
+    res = scipy.optimize.minimize_scalar(
+        lambda theta: -value(theta), bounds=(j * d_theta - d_theta, j * d_theta + d_theta),
+        method="bounded", options={"xatol": 1e-12})
+    return float(max(samples[j], -res.fun))
+
+
+def _trigonometric_value(spectrum: np.ndarray, theta: float) -> float:
+    """The real trigonometric polynomial sum_k c_k exp(i k theta) + c.c. (the constant
+    once) at phase theta, ``spectrum`` = (c_0, ..., c_H) as numpy's ``rfft`` divided by
+    the number of samples (below the Nyquist frequency)."""
+    terms = spectrum * np.exp(1j * np.arange(spectrum.size) * theta)
+    return float(terms[0].real + 2.0 * terms[1:].real.sum())
+
+
 # --- the Fourier basis -------------------------------------------------------------
 class FourierBasis:
     """Real truncated Fourier basis, Eq. (HB1), on N equispaced phases.
@@ -592,25 +612,31 @@ class HarmonicBalanceProblem:
     def tip_maxima(self, x: np.ndarray, lam: float) -> dict:
         """max |w_tip|, max u_tip, max |psi_tip| over the orbit: located on the fine grid,
         then refined by a bounded scalar search on the series (HB1) between the
-        neighbouring grid phases (xatol 1e-12 in theta)."""
+        neighbouring grid phases (xatol 1e-12 in theta). A system with the optional
+        capability ``tip_rotation_from_moments(q, v, a, tau, omega)`` (protocol item 12)
+        adds ``psi_tip_balance_max``, the maximum of that recovered tip rotation projected
+        on the retained harmonics, refined the same way on that trigonometric series."""
         X = self.coefficients(x)
         system = self.system_at(lam)
         u, w, psi = system.tip(self.basis.to_time(X, self.n_fine))
         out = {}
-        d_theta = 2.0 * np.pi / self.n_fine
         for name, series, index, sign in (("w_tip_max", w, 1, True), ("u_tip_max", u, 0, False),
                                           ("psi_tip_max", psi, 2, True)):
-            f = np.abs(series) if sign else series
-            j = int(np.argmax(f))
+            def value(theta, index=index, sign=sign):
+                v = system.tip(self.basis.evaluate(X, theta))[index]
+                return abs(v) if sign else v
 
-            def neg(theta, index=index, sign=sign):
-                value = system.tip(self.basis.evaluate(X, theta))[index]
-                return -(abs(value) if sign else value)
-
-            res = scipy.optimize.minimize_scalar(
-                neg, bounds=(j * d_theta - d_theta, j * d_theta + d_theta), method="bounded",
-                options={"xatol": 1e-12})
-            out[name] = float(max(f[j], -res.fun))
+            out[name] = _refined_max(np.abs(series) if sign else series, value)
+        if hasattr(system, "tip_rotation_from_moments"):
+            # projected on the retained harmonics, where harmonic balance enforces the
+            # equations (above them the truncated orbit's residual is not zero: kept, it
+            # made the H = 40 value at N = 20 4e-6 off, projected 4e-8)
+            tau, Q, V, A = self.states(x, lam)
+            psi_m = system.tip_rotation_from_moments(Q, V, A, tau, self.frequency(lam))
+            spectrum = np.fft.rfft(psi_m)[: self.basis.H + 1] / psi_m.size
+            samples = np.fft.irfft(spectrum * self.n_fine, n=self.n_fine)
+            out["psi_tip_balance_max"] = _refined_max(
+                np.abs(samples), lambda theta: abs(_trigonometric_value(spectrum, theta)))
         return out
 
     # --- Newton at a fixed parameter and initial guesses --------------------------------

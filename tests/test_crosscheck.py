@@ -122,7 +122,7 @@ def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
     the cache."""
     args = ["crosscheck", "--level", "0.25", "--modal-N", "2,3,4", "--modal-harmonics", "10",
             "--modal-harmonics-check", "12", "--fem-elements", "2,3", "--fem-order", "1",
-            "--fem-harmonics", "10",
+            "--fem-harmonics", "10", "--fem-harmonics-check", "12",
             "--cache", str(tmp_path), "--no-progress", "--json"]
     assert main(args) == 0
     first = json.loads(capsys.readouterr().out)
@@ -168,20 +168,23 @@ def test_located_peaks_do_not_reuse_cached_values_of_the_stored_point_maxima():
 
 
 def test_fem_side_adds_the_h_error_or_leaves_branch_rows_unresolved():
-    """Synthetic FE rows (2 and 4 elements at H = 20, the finest also at H = 30): the
-    branch rows carry |f(30) - f(20)| in their error bar; without the check they are
-    unresolved, while omega1 (no H) keeps its mesh error bar."""
+    """Synthetic FE rows (2 and 4 elements at H = 20, the finest with its H = 30 check
+    value): the branch rows are corrected by f(30) - f(20) and carry its size in their
+    error bar; without the check they are unresolved, while omega1 (no H) keeps its mesh
+    error bar."""
     def row(name, n, H, value):
         return {"quantity": f"fem_{name}", "model": "fem", "elements": n,
                 "fem_harmonics": H, "value": value}
 
     rows = [row("fold_psi", 2, 20, 2.1150), row("fold_psi", 4, 20, 2.1153),
-            row("fold_psi", 4, 30, 2.1193), row("omega1", 2, 20, 1.8234170),
-            row("omega1", 4, 20, 1.8234166)]
+            row("fold_psi" + crosscheck.HCHECK, 4, 20, 2.1193),
+            row("omega1", 2, 20, 1.8234170), row("omega1", 4, 20, 1.8234166)]
     with_check = crosscheck.fem_side(rows, [2, 4], 20, 4, harmonics_check=30)
     assert with_check["fold_psi"]["H_error"] == pytest.approx(0.0040, abs=1e-12)
     assert with_check["fold_psi"]["error"] > 0.0040
     without = crosscheck.fem_side(rows, [2, 4], 20, 4)
+    assert with_check["fold_psi"]["value"] == pytest.approx(
+        without["fold_psi"]["value"] + 0.0040, abs=1e-12)
     assert without["fold_psi"]["status"] == "unresolved" and without["fold_psi"]["error"] is None
     assert without["omega1"]["error"] is not None
 
@@ -192,7 +195,7 @@ def test_a_seeded_fe_branch_is_read_by_the_crosscheck_study(tmp_path):
     the values back unchanged."""
     case = Case.paper(level=0.20)
     resolution = crosscheck.FEResolution(2, order=1, H=10)
-    names = list(crosscheck.QUANTITY_NAMES)
+    names = [name.removeprefix("fem_") for name in crosscheck.FEM_QUANTITIES]
     values = {name: 1.0 + 0.125 * i for i, name in enumerate(names)}
     crosscheck.seed_fem_point(case, resolution, values, tmp_path, 3.0)
     study = crosscheck._fem_study(case, [2], 10, 1)
@@ -216,3 +219,26 @@ def test_fe_threshold_is_the_tongue_minimum_whatever_the_range(monkeypatch):
         values.append(crosscheck.fem_threshold(spec, case))
     assert 0.05 < values[0] < 0.07
     assert max(values) - min(values) < 1e-9 * values[0]
+
+
+def test_h_check_values_equal_the_whole_branch_at_the_new_harmonics():
+    """The H = 16 check of an H = 12 branch (modal N = 3, 0.20 g; the fold located again
+    on a short piece of the branch, the amplitudes at the H = 12 peaks' Omega) against the
+    whole H = 16 branch: the fold values agree to the locate tolerance, and the peak
+    values, stationary along the branch, to 1e-3 of their change from H = 12 to 16."""
+    from modal_model import ModalBeam
+    from verification.frc_hb import frequency_response_hb
+    from verification.quantities import branch_values, fold_and_peaks
+
+    beam = ModalBeam(Case.paper(level=0.20), 3)
+    coarse = frequency_response_hb(beam, n_harmonics=12, stability=False)
+    at_12 = branch_values(coarse)
+    at_16 = branch_values(frequency_response_hb(beam, n_harmonics=16, stability=False))
+    check = crosscheck.h_check_values(
+        coarse, *fold_and_peaks(coarse.problem, coarse.branch, coarse.options), 16)
+    for name in crosscheck.BRANCH_NAMES:
+        value = check[name + crosscheck.HCHECK]
+        if name.startswith("fold"):
+            assert value == pytest.approx(at_16[name], rel=1e-8), name
+        else:
+            assert abs(value - at_16[name]) <= 1e-3 * abs(at_16[name] - at_12[name]), name

@@ -10,7 +10,9 @@ For one case (0.20 g by default) every quantity of ``QUANTITY_NAMES`` is compute
   :func:`fem_quantities` (an :class:`FEResolution` in, the quantities out; harmonic
   balance of the mixed form), extrapolated in the mesh with the observed order, or the
   formal 2p (measured on the static and frequency benchmarks, README) when the sequence
-  is too short to check it;
+  is too short to check it; the H-error of its branch values, measured on every mesh
+  by computing the fold and the peaks again with ``FE_HARMONICS_CHECK`` harmonics
+  (:func:`h_check_values`), is added to the error bar at the finest mesh;
 
 and the two limits are compared (:func:`verdict`). Everything runs as a cached study
 (verification.study: every finished point is kept, an interrupted run resumes; local
@@ -31,8 +33,9 @@ from solvers.results import to_jsonable
 from physics.case import Case
 from verification.convergence import limit
 from verification.models import ModelSpec
-from verification.quantities import (QUANTITIES, Quantity, branch_values, frequency_response,
-                                     natural_frequency)
+from verification.frc_hb import fold_window, solve_at_harmonics
+from verification.quantities import (QUANTITIES, Quantity, fold_and_peaks,
+                                     frequency_response_run, natural_frequency, point_values)
 from verification.store import ResultStore
 from verification.study import DEFAULT_CACHE, Study, run_studies, save_points
 
@@ -60,17 +63,24 @@ MODAL_HARMONICS_CHECK = 50
 FE_ELEMENTS = (3, 4)
 FE_ORDER = 4
 FE_HARMONICS = 30
-#: H of the FE H-error check on the finest mesh (None: not run, and the branch rows of
-#: the FE side stay unresolved). Off by default: the FE branch at H = 40 takes ~8 CPU
-#: minutes (4 elements of order 4; H = 30: ~3).
-FE_HARMONICS_CHECK = None
+#: H of the FE H-error check (0 or None: not run, and the branch rows of the FE side stay
+#: unresolved): the fold and the peaks of every FE branch again with this H
+#: (:func:`h_check_values`: a fraction of the whole H = 40 branch, which takes ~6 CPU
+#: minutes at 4 elements of order 4).
+FE_HARMONICS_CHECK = 40
+#: Suffix of the H-check values of the branch rows (``fold_Omega_hcheck``, ...).
+HCHECK = "_hcheck"
 #: The FE threshold (:func:`fem_threshold`): the tongue over these levels (g RMS), with
 #: H = 6 (the straight solution converges in H at once: H = 6, 10, 14 give the same
 #: minimum to 1e-12).
 FE_THRESHOLD_LEVELS = (0.12, 0.20)
 FE_THRESHOLD_HARMONICS = 6
-#: Modal registry quantity (and dict key) of each row.
-_MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {"threshold": ("threshold", "a_x")}
+#: Modal registry quantity (and dict key) of each row: the tip-rotation rows take the tip
+#: rotation recovered from the moment balance (modal_model.recovery), which converges in N
+#: like the integrals (order 3) where the series value at the tip converges at order 1.7-2.
+_MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {
+    "threshold": ("threshold", "a_x"), "fold_psi": ("fold_psi_balance", None),
+    "peak_psi": ("peak_psi_balance", None)}
 
 
 @dataclass(frozen=True)
@@ -96,14 +106,15 @@ class FEResolution:
         return ModelSpec(model="fem", elements=self.n_el, element="reissner", order=self.order)
 
 
-def fem_quantities(case: Case, resolution: FEResolution) -> dict:
+def fem_quantities(case: Case, resolution: FEResolution,
+                   harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
     """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity, the
     threshold (:func:`fem_threshold`) and the branch values
     (verification.quantities.branch_values of the harmonic-balance frequency response of
-    the mixed form, verification.frc_hb), keyed by row name."""
-    spec = resolution.spec()
-    return {**_fem_linear(spec, case),
-            **frequency_response(spec, case, "hb", harmonics=resolution.H)}
+    the mixed form, verification.frc_hb), keyed by row name; with ``harmonics_check``
+    also the branch rows at that H (:func:`h_check_values`), keyed ``name + HCHECK``."""
+    frc = frequency_response_run(resolution.spec(), case, "hb", harmonics=resolution.H)
+    return fem_branch_quantities(case, resolution, frc, harmonics_check)
 
 
 def _fem_linear(spec: ModelSpec, case: Case) -> dict:
@@ -136,12 +147,40 @@ def fem_threshold(spec: ModelSpec, case: Case) -> float:
     return float(minima[0]["a_x"])
 
 
-def fem_branch_quantities(case: Case, resolution: FEResolution, frc) -> dict:
+def fem_branch_quantities(case: Case, resolution: FEResolution, frc,
+                          harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
     """:func:`fem_quantities` from a branch computed elsewhere: ``frc``, the successful
     harmonic-balance frequency response (verification.frc_hb) of ``resolution.spec()`` at
     ``case`` with ``resolution.H`` harmonics, i.e. the very computation
     :func:`fem_quantities` would make."""
-    return {**_fem_linear(resolution.spec(), case), **branch_values(frc)}
+    low, high = frc.tongue_edges()
+    fold, peaks = fold_and_peaks(frc.problem, frc.branch, frc.options)
+    out = {**_fem_linear(resolution.spec(), case), "pd_low": low, "pd_high": high,
+           **point_values(frc.problem, fold, peaks)}
+    if harmonics_check:
+        out.update(h_check_values(frc, fold, peaks, harmonics_check))
+    return out
+
+
+def h_check_values(frc, fold, peaks: dict, harmonics_check: int) -> dict:
+    """The branch rows of ``frc`` again with ``harmonics_check`` harmonics, keyed
+    ``name + HCHECK``: the fold located again on a short piece of the branch
+    (verification.frc_hb.fold_window), and each amplitude at the point of the new H's
+    branch next to its peak (solve_at_harmonics), which is the new H's peak value to
+    second order in the peak's shift, the amplitude being stationary there. None each,
+    with a warning, when a solve fails (the rows then have no H-error, and stay
+    unresolved)."""
+    try:
+        fine, fine_fold = fold_window(frc, fold, harmonics_check)
+        at_peaks = {}
+        for name, peak in peaks.items():
+            at_peaks[name] = fine.tip_maxima(*solve_at_harmonics(frc, fine, peak.x,
+                                                                 peak.lam))[name]
+        values = point_values(fine, fine_fold, at_peaks)
+    except (ValueError, ArithmeticError) as err:
+        log.warning("FE H-check with H=%d: %s", harmonics_check, err)
+        values = {}
+    return {name + HCHECK: values.get(name) for name in BRANCH_NAMES}
 
 
 def seed_fem_point(case: Case, resolution: FEResolution, values: dict, cache,
@@ -160,27 +199,33 @@ def fem_points(case: Case, resolution: FEResolution) -> list:
 
 
 def _fem_study(case: Case, fem_elements, fem_harmonics: int, fem_order: int,
-               name: str = "crosscheck-fem", names=None) -> Study:
-    """The FE side's study: the quantities ``names`` (default all) over the meshes."""
-    names = FEM_QUANTITIES if names is None else names
-    return Study.from_dict({"name": name, "quantities": list(names), "models": ["fem"],
+               harmonics_check: int | None = FE_HARMONICS_CHECK) -> Study:
+    """The FE side's study: its quantities over the meshes (the H-check values only
+    with ``harmonics_check``)."""
+    names = [n for n in FEM_QUANTITIES if harmonics_check or not n.endswith(HCHECK)]
+    return Study.from_dict({"name": "crosscheck-fem", "quantities": names, "models": ["fem"],
                             "resolution": {"elements": list(fem_elements)},
-                            "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order}},
+                            "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order,
+                                           "harmonics_check": int(harmonics_check or 0)}},
                            REGISTRY, source="<crosscheck>", cases=(case,))
 
 
-def _fem_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int) -> dict:
-    return fem_quantities(case, FEResolution(spec.elements, order, fem_harmonics))
+def _fem_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int,
+               harmonics_check: int) -> dict:
+    return fem_quantities(case, FEResolution(spec.elements, order, fem_harmonics),
+                          harmonics_check or None)
 
 
-#: The FE quantities as a study group (one branch per resolution, cached per point).
-FEM_QUANTITIES = {f"fem_{name}": Quantity(f"fem_{name}", _fem_point,
-                                          {"fem": ("elements", "element")}, key=name,
-                                          defaults={"fem_harmonics": FE_HARMONICS,
-                                                    "order": FE_ORDER},
-                                          ignores=("Omega",), group="fem_crosscheck",
-                                          revision=2)
-                  for name in QUANTITY_NAMES}
+#: The FE quantities as a study group (one branch per resolution, cached per point): the
+#: rows, and the branch rows at the check's H.
+FEM_QUANTITIES = {f"fem_{key}": Quantity(f"fem_{key}", _fem_point,
+                                         {"fem": ("elements", "element")}, key=key,
+                                         defaults={"fem_harmonics": FE_HARMONICS,
+                                                   "order": FE_ORDER,
+                                                   "harmonics_check": FE_HARMONICS_CHECK},
+                                         ignores=("Omega",), group="fem_crosscheck",
+                                         revision=3)
+                  for key in QUANTITY_NAMES + tuple(n + HCHECK for n in BRANCH_NAMES)}
 REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
 
 
@@ -199,6 +244,11 @@ def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
     if len(modal_N) < 2:
         raise ValueError(f"modal_N needs at least 2 values, got {modal_N}")
     FEResolution(fem_elements[0] if fem_elements else 1, fem_order, fem_harmonics)
+    for name, check, H in (("fem_harmonics_check", fem_harmonics_check, fem_harmonics),
+                           ("modal_harmonics_check", modal_harmonics_check, modal_harmonics)):
+        if check and not (isinstance(check, (int, np.integer)) and H < check <= 200):
+            raise ValueError(f"{name} must be 0 (none) or an integer in ({H}, 200], got "
+                             f"{check!r}")
     modal_names = sorted({_MODAL_SOURCE[n][0] for n in QUANTITY_NAMES})
     studies = [Study.from_dict({"name": "crosscheck-modal", "quantities": modal_names,
                                 "models": ["modal"],
@@ -207,14 +257,13 @@ def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
                                REGISTRY, source="<crosscheck>", cases=(case,))]
     if modal_harmonics_check:
         studies.append(Study.from_dict(
-            {"name": "crosscheck-modal-H", "quantities": list(BRANCH_NAMES), "models": ["modal"],
+            {"name": "crosscheck-modal-H",
+             "quantities": [_MODAL_SOURCE[n][0] for n in BRANCH_NAMES], "models": ["modal"],
              "resolution": {"N": [modal_N[-1]], "harmonics": [modal_harmonics_check]},
              "parameters": {"method": "hb"}}, REGISTRY, source="<crosscheck>", cases=(case,)))
     if fem_elements:
-        studies.append(_fem_study(case, fem_elements, fem_harmonics, fem_order))
-        if fem_harmonics_check:
-            studies.append(_fem_study(case, fem_elements[-1:], fem_harmonics_check, fem_order,
-                                      "crosscheck-fem-H", [f"fem_{n}" for n in BRANCH_NAMES]))
+        studies.append(_fem_study(case, fem_elements, fem_harmonics, fem_order,
+                                  fem_harmonics_check))
     return studies
 
 
@@ -344,25 +393,31 @@ def _add_fem_h_error(entry: dict, rows, name: str, seq: dict, harmonics: int,
                      harmonics_check: int | None) -> None:
     """The FE branch value's H-error on the finest mesh, added to its error bar; without
     the check the row is unresolved (its error unknown)."""
-    check = _values([r for r in rows if r.get("fem_harmonics") == harmonics_check],
-                    f"fem_{name}", "elements", None, model="fem") if harmonics_check else {}
+    check = _values([r for r in rows if r.get("fem_harmonics") == harmonics],
+                    f"fem_{name}{HCHECK}", "elements", None,
+                    model="fem") if harmonics_check else {}
     if not _add_h_error(entry, seq, check, harmonics_check, "elements"):
         entry.update(H_error=None, error=None, status="unresolved")
         entry["resolution"] += " (H-error not estimated: --fem-harmonics-check)"
 
 
 def _add_h_error(entry: dict, seq: dict, check: dict, harmonics_check, axis: str) -> bool:
-    """Add |f(H_check) - f(H)| at the finest resolution both sequences hold to the
-    entry's error bar (and say so in its resolution); False when there is none."""
+    """Correct the entry's value by f(H_check) - f(H) at the finest resolution both
+    sequences hold (the finer H is the better estimate; its H-error, taken to be that
+    of every resolution), add its size to the error bar (conservative: it bounds the
+    error of f(H), not only of f(H_check)) and say so in its resolution; False when
+    there is no such resolution."""
     common = sorted(set(check) & set(seq))
     if not common:
         return False
     n = common[-1]
-    h_error = abs(check[n] - seq[n])
-    entry["H_error"] = h_error
+    correction = check[n] - seq[n]
+    entry["H_error"] = abs(correction)
+    entry["value"] += correction
     if entry["error"] is not None:
-        entry["error"] += h_error
-    entry["resolution"] += f" (H-error {h_error:.2g} from H={harmonics_check} at {axis}={n})"
+        entry["error"] += abs(correction)
+    entry["resolution"] += (f" (H-correction {correction:+.2g} from H={harmonics_check} at "
+                            f"{axis}={n}, its size added to the error bar)")
     return True
 
 

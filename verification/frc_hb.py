@@ -29,9 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from solvers.continuation import continuation, switch_at_branch_point
+from solvers.continuation import continuation, correct_along, switch_at_branch_point
 from solvers.hb import HarmonicBalanceProblem, fill_stability
 from solvers.hill import HillOptions
+from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
 from verification.frc import (BRANCH_OMEGA_MAX, BRANCH_OPTIONS, TONGUE_SEARCH,
                               FrequencyResponse, frequency_response, outcome_message)
@@ -223,18 +224,76 @@ def branch_problem(system, n_harmonics: int, symmetric: bool = True,
                                      odd_dofs=system.lateral_dofs if symmetric else None)
 
 
+#: Stored points before the fold from which :func:`fold_window` continues.
+WINDOW_MARGIN = 2
+
+
+def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
+                margin: int = WINDOW_MARGIN) -> tuple:
+    """The fold ``fold`` of ``res``'s lateral branch located again with ``n_harmonics``,
+    for the H-error of the fold values at a fraction of the cost of the whole branch:
+    the stored point ``margin`` points before it, its harmonics padded with zeros
+    (:func:`lifted`), is corrected at the new H and continued along the secant of the
+    stored branch, with the branch's own options, without Hill's stability, until the
+    fold is located.
+
+    Returns
+    -------
+    (problem, fold): the problem at the new H and its located fold (SpecialPoint).
+    Raises ValueError when the continuation does not reach the fold.
+    """
+    coarse, points = res.problem, res.branch.points
+    fine = branch_problem(coarse.system, n_harmonics, coarse.symmetric, coarse.hill_options)
+    fine.stability = False
+    first = max(fold.index - margin, 0)
+    a, b = points[first], points[first + 1]
+    secant = np.append(lifted(coarse, fine, b.x) - lifted(coarse, fine, a.x), b.lam - a.lam)
+    options = replace(res.options, detect=("fold",), stop_on=("fold",),
+                      max_steps=4 * margin + 4, ds=max(b.ds, res.options.ds_min))
+    branch = continuation(fine, lifted(coarse, fine, a.x), a.lam, options, tangent=secant)
+    found = [sp for sp in branch.special_points if sp.kind == "fold" and sp.located]
+    if not found:
+        raise ValueError(f"the fold at Omega={fold.lam:.10g} was not located again with "
+                         f"H={n_harmonics}: {branch.message}")
+    return fine, found[0]
+
+
+def solve_at_harmonics(res: HBFrequencyResponse, fine: HarmonicBalanceProblem,
+                       x: np.ndarray, lam: float) -> tuple:
+    """(x, lam) on ``fine``'s branch next to the point (x, lam) of ``res``'s problem: its
+    lifted harmonics corrected on the hyperplane normal to the coarse branch's tangent
+    there (solvers.continuation.correct_along; ArithmeticError when it fails). A
+    quantity stationary along the branch at (x, lam), such as an amplitude at its
+    peak, takes there its value at the fine H to second order in the shift of its
+    stationary point."""
+    coarse = res.problem
+    J, dR_dlam = coarse.jacobian(x, lam)
+    direction = np.append(lifted(coarse, fine, linear_solve(J, -dR_dlam, coarse.eliminable)),
+                          1.0)
+    x_fine, lam_fine, _ = correct_along(fine, lifted(coarse, fine, x), lam, direction,
+                                        res.options)
+    return x_fine, lam_fine
+
+
+def lifted(coarse: HarmonicBalanceProblem, fine: HarmonicBalanceProblem,
+           x: np.ndarray) -> np.ndarray:
+    """The unknowns x of ``coarse`` as unknowns of ``fine`` (more harmonics, zero)."""
+    X = np.zeros((fine.basis.m, fine.n_dof))
+    X[:coarse.basis.m] = coarse.coefficients(x)
+    return fine.unknowns(X)
+
+
 def _relocate(fine, scan, bp, step, trivial_options, progress):
     """The branch point ``bp`` of the scan located again with the full H: continue the
     trivial solution from bp - step until its first branch point. Without Hill's
     stability (the straight solution's is the scan's; at the full H it cost 40 % of this
     relocation's time)."""
-    X = np.zeros((fine.basis.m, fine.n_dof))
-    X[:scan.basis.m] = scan.coefficients(bp.x)
     opts = replace(trivial_options, ds=0.5 * step, ds_max=0.5 * step, lam_min=bp.lam - step,
                    lam_max=bp.lam + step, stop_on=("BP",))
     stability, fine.stability = fine.stability, False
     try:
-        return continuation(fine, fine.unknowns(X), bp.lam - step, opts, progress=progress)
+        return continuation(fine, lifted(scan, fine, bp.x), bp.lam - step, opts,
+                            progress=progress)
     finally:
         fine.stability = stability
 

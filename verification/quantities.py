@@ -237,6 +237,16 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
     ``max_steps``: the period-2 branch's step controls (ContinuationOptions.with_steps);
     None keeps the drivers' defaults, as the CLI's --Omega-min ... --max-steps do.
     """
+    return branch_values(frequency_response_run(spec, case, method, steps_per_period,
+                                                harmonics, Omega_min, Omega_max, ds, ds_max,
+                                                max_steps))
+
+
+def frequency_response_run(spec: ModelSpec, case: Case, method: str,
+                           steps_per_period: int = 32, harmonics: int = 30, Omega_min=None,
+                           Omega_max=None, ds=None, ds_max=None, max_steps=None):
+    """The successful frequency response (verification.frc / frc_hb result) behind
+    :func:`frequency_response` (same arguments); ValueError when it fails."""
     module, function, what = FRC_BACKENDS[spec.model][method]
     try:
         backend = getattr(importlib.import_module(module), function)
@@ -256,25 +266,54 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
         res = backend(model, n_harmonics=harmonics, stability=False, **window)
     if not res.success:
         raise ValueError(f"frequency-response continuation failed: {res.message}")
-    return branch_values(res)
+    return res
 
 
 def branch_values(res) -> dict:
     """fold_Omega, fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u, pd_low, pd_high of a
-    successful frequency response (verification.frc / frc_hb result): the fold of largest
-    Omega, its orbit's tip maxima, the located amplitude maxima and the tongue edges."""
-    from solvers.extrema import locate_extrema
-    folds = [sp for sp in res.branch.special_points if sp.kind == "fold" and sp.located]
+    successful frequency response (verification.frc / frc_hb result): the tongue edges,
+    and the values at the fold and the peaks of its branch (:func:`fold_and_peaks`,
+    :func:`point_values`)."""
+    low, high = res.tongue_edges()
+    fold, peaks = fold_and_peaks(res.problem, res.branch, res.options)
+    return {"pd_low": low, "pd_high": high, **point_values(res.problem, fold, peaks)}
+
+
+def last_fold(branch):
+    """The located fold of largest Omega of ``branch`` (ValueError when there is none)."""
+    folds = [sp for sp in branch.special_points if sp.kind == "fold" and sp.located]
     if not folds:
         raise ValueError("the frequency-response branch has no located fold")
-    fold = max(folds, key=lambda sp: sp.lam)
-    at_fold = res.problem.tip_maxima(fold.x, fold.lam)
-    peaks = locate_extrema(res.problem, res.branch, res.options)
-    low, high = res.tongue_edges()
-    out = {"fold_Omega": float(fold.lam), "pd_low": low, "pd_high": high}
-    for short, name in (("w", "w_tip_max"), ("psi", "psi_tip_max"), ("u", "u_tip_max")):
+    return max(folds, key=lambda sp: sp.lam)
+
+
+def fold_and_peaks(problem, branch, options) -> tuple:
+    """(fold, peaks): :func:`last_fold` and the located maxima along ``branch`` of the
+    amplitudes the problem records (solvers.extrema.Extremum by name, with the
+    problem's own ``options``): max |w_tip|, max u_tip, max |psi_tip| and, where the
+    problem records it (the modal model's harmonic balance, modal_model.recovery), the
+    tip rotation recovered from the moment balance."""
+    from solvers.extrema import AMPLITUDES, locate_extrema
+    fold = last_fold(branch)
+    names = AMPLITUDES + tuple(n for n in ("psi_tip_balance_max",)
+                               if n in branch.points[0].record)
+    return fold, locate_extrema(problem, branch, options, names=names)
+
+
+#: Row name suffix of each amplitude (fold_w, peak_w, ...).
+_AMPLITUDE_ROWS = {"w_tip_max": "w", "psi_tip_max": "psi", "u_tip_max": "u",
+                   "psi_tip_balance_max": "psi_balance"}
+
+
+def point_values(problem, fold, peaks: dict) -> dict:
+    """fold_Omega, the tip maxima of the fold's orbit (fold_w, ...) and the peak values
+    (peak_w, ...; ``peaks`` maps each amplitude to an Extremum or to its value)."""
+    at_fold = problem.tip_maxima(fold.x, fold.lam)
+    out = {"fold_Omega": float(fold.lam)}
+    for name, peak in peaks.items():
+        short = _AMPLITUDE_ROWS[name]
         out[f"fold_{short}"] = float(at_fold[name])
-        out[f"peak_{short}"] = float(peaks[name].value)
+        out[f"peak_{short}"] = float(getattr(peak, "value", peak))
     return out
 
 
@@ -347,6 +386,14 @@ def _registry() -> dict:
         q.append(Quantity(name, frequency_response, _BOTH, key=key, defaults=_FRC_DEFAULTS,
                           methods=_FRC_METHODS, ignores=("Omega",), group="frc", revision=2,
                           description=f"{what} of the period-2 frequency-response branch"))
+    for name, what in (("fold_psi_balance", "max |psi_tip| at the fold"),
+                       ("peak_psi_balance", "peak max |psi_tip| (located extremum)")):
+        q.append(Quantity(name, frequency_response, {"modal": MODEL_AXES["modal"]}, key=name,
+                          defaults=_FRC_DEFAULTS, methods={"modal": ("hb",)},
+                          ignores=("Omega",), group="frc", revision=2,
+                          description=f"{what} of the period-2 frequency-response branch, "
+                                      "the tip rotation recovered from the moment balance "
+                                      "(modal harmonic balance)"))
     steady_axes = {m: axes + ("dt",) for m, axes in _BOTH.items()}
     for key, what in (("steady_w", "max |w_tip|"), ("steady_psi", "max |psi_tip|"),
                       ("steady_u", "max u_tip")):

@@ -36,9 +36,11 @@ def add_args(p):
                    help="FE mesh sequence, or 'none' for the modal side only")
     g.add_argument("--fem-harmonics", dest="fem_harmonics", type=int,
                    default=crosscheck.FE_HARMONICS, help="H of the FE branches")
-    g.add_argument("--fem-harmonics-check", dest="fem_harmonics_check", type=int, default=0,
-                   help="H of the FE H-error check on the finest mesh (0: none, the FE "
-                        "branch rows then stay unresolved)")
+    g.add_argument("--fem-harmonics-check", dest="fem_harmonics_check", type=int,
+                   default=crosscheck.FE_HARMONICS_CHECK,
+                   help="H of the FE H-error check: the fold and the peaks of every FE "
+                        "branch again with this H on a window of the branch (default "
+                        "%(default)s; 0: none, the FE branch rows then stay unresolved)")
     g.add_argument("--fem-order", dest="fem_order", type=int, default=crosscheck.FE_ORDER,
                    help="FE element order, 1 to 10 (default %(default)s)")
     add_running_args(p)

@@ -155,8 +155,11 @@ def _convergence_runs(settings: ReportSettings) -> list:
     branch = {"resolution": {"N": (2, 3, 4, 5)}} if settings.quick else {
         "resolution": {"N": MODAL_N, "harmonics": (REPORT_MODAL_HARMONICS,)},
         "parameters": {"method": "hb"}}
-    return [("frc_vs_N", {"model": "modal", "axis": "N", **branch,
-                          "quantities": ("fold_Omega", "peak_w", "peak_psi", "peak_u"),
+    # the tip rotation twice: the series value and the moment-balance recovery, which the
+    # cross-check compares (modal_model.recovery; harmonic balance only)
+    quantities = ("fold_Omega", "peak_w", "peak_psi", "peak_u") + \
+        (() if settings.quick else ("peak_psi_balance",))
+    return [("frc_vs_N", {"model": "modal", "axis": "N", **branch, "quantities": quantities,
                           "case": case}),
             ("dt", {"model": "modal", "axis": "dt",
                     "resolution": {"N": (1,), "steps_per_period": (32, 64, 128, 256, 512)},
