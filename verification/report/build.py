@@ -567,8 +567,12 @@ def crosscheck_html(result: dict) -> str:
             f"N = {', '.join(map(str, levels))} (harmonic balance H = "
             f"{settings['modal_harmonics']}), FE elements "
             f"{', '.join(map(str, settings['fem_elements'])) or 'none'} (H = "
-            f"{settings['fem_harmonics']}); resolutions and error estimates per side are in "
-            f"the saved JSON.")
+            f"{settings['fem_harmonics']}, H-check {settings.get('fem_harmonics_check')}); "
+            f"the modal tip rotation is the one recovered from the moment balance; "
+            f"resolutions and error estimates per side are in the saved JSON. The error bars "
+            f"are discretisation errors only: differences beyond them in the fold and tip "
+            f"values of the large orbit are extension and shear, which the inextensible modal "
+            f"model leaves out (they scale as 1/EA; README, 'What the cross-check shows').")
     return ("<h2>Converged cross-check</h2>"
             + table(["quantity", "modal limit", "error", "FE limit", "error", "rel. difference",
                      "combined error", "tolerance", "verdict"], rows)
