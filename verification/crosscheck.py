@@ -34,7 +34,7 @@ from physics.case import Case
 from verification.convergence import limit
 from verification.models import ModelSpec
 from verification.frc_hb import fold_window, solve_at_harmonics
-from verification.quantities import (QUANTITIES, Quantity, fold_and_peaks,
+from verification.quantities import (QUANTITIES, Quantity, branch_values, fold_and_peaks,
                                      frequency_response_run, natural_frequency, point_values)
 from verification.store import ResultStore
 from verification.study import DEFAULT_CACHE, Study, run_studies, save_points
@@ -153,12 +153,10 @@ def fem_branch_quantities(case: Case, resolution: FEResolution, frc,
     harmonic-balance frequency response (verification.frc_hb) of ``resolution.spec()`` at
     ``case`` with ``resolution.H`` harmonics, i.e. the very computation
     :func:`fem_quantities` would make."""
-    low, high = frc.tongue_edges()
-    fold, peaks = fold_and_peaks(frc.problem, frc.branch, frc.options)
-    out = {**_fem_linear(resolution.spec(), case), "pd_low": low, "pd_high": high,
-           **point_values(frc.problem, fold, peaks)}
+    located = fold_and_peaks(frc.problem, frc.branch, frc.options)
+    out = {**_fem_linear(resolution.spec(), case), **branch_values(frc, located)}
     if harmonics_check:
-        out.update(h_check_values(frc, fold, peaks, harmonics_check))
+        out.update(h_check_values(frc, *located, harmonics_check))
     return out
 
 

@@ -269,13 +269,13 @@ def frequency_response_run(spec: ModelSpec, case: Case, method: str,
     return res
 
 
-def branch_values(res) -> dict:
+def branch_values(res, located: tuple | None = None) -> dict:
     """fold_Omega, fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u, pd_low, pd_high of a
     successful frequency response (verification.frc / frc_hb result): the tongue edges,
-    and the values at the fold and the peaks of its branch (:func:`fold_and_peaks`,
-    :func:`point_values`)."""
+    and the values at the fold and the peaks of its branch (:func:`fold_and_peaks`, or
+    ``located``, its result when the caller has it; :func:`point_values`)."""
     low, high = res.tongue_edges()
-    fold, peaks = fold_and_peaks(res.problem, res.branch, res.options)
+    fold, peaks = located or fold_and_peaks(res.problem, res.branch, res.options)
     return {"pd_low": low, "pd_high": high, **point_values(res.problem, fold, peaks)}
 
 
@@ -287,22 +287,21 @@ def last_fold(branch):
     return max(folds, key=lambda sp: sp.lam)
 
 
+#: Row name suffix of each amplitude (fold_w, peak_w, ...).
+_AMPLITUDE_ROWS = {"w_tip_max": "w", "psi_tip_max": "psi", "u_tip_max": "u",
+                   "psi_tip_balance_max": "psi_balance"}
+
+
 def fold_and_peaks(problem, branch, options) -> tuple:
     """(fold, peaks): :func:`last_fold` and the located maxima along ``branch`` of the
     amplitudes the problem records (solvers.extrema.Extremum by name, with the
     problem's own ``options``): max |w_tip|, max u_tip, max |psi_tip| and, where the
     problem records it (the modal model's harmonic balance, modal_model.recovery), the
     tip rotation recovered from the moment balance."""
-    from solvers.extrema import AMPLITUDES, locate_extrema
+    from solvers.extrema import locate_extrema
     fold = last_fold(branch)
-    names = AMPLITUDES + tuple(n for n in ("psi_tip_balance_max",)
-                               if n in branch.points[0].record)
+    names = tuple(n for n in _AMPLITUDE_ROWS if n in branch.points[0].record)
     return fold, locate_extrema(problem, branch, options, names=names)
-
-
-#: Row name suffix of each amplitude (fold_w, peak_w, ...).
-_AMPLITUDE_ROWS = {"w_tip_max": "w", "psi_tip_max": "psi", "u_tip_max": "u",
-                   "psi_tip_balance_max": "psi_balance"}
 
 
 def point_values(problem, fold, peaks: dict) -> dict:
