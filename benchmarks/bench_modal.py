@@ -1,5 +1,7 @@
-"""Modal model benchmark: cost of one residual + Jacobian evaluation and the simulated time
-per wall second of `simulate` (Newmark, 100 steps per forcing period). Prints numbers only."""
+"""Modal model benchmark: cost of one residual + Jacobian evaluation, per call and per sample
+of the batched kernels that harmonic balance calls (225 samples: H = 40), and the simulated
+time per wall second of `simulate` (Newmark, 100 steps per forcing period). Prints numbers
+only."""
 from __future__ import annotations
 
 import time
@@ -26,8 +28,13 @@ def main():
         q = np.full(N, 0.3) / np.arange(1, N + 1)
         t_r = per_call(lambda: model.residual(q, q, q, 0.1))
         t_rj = per_call(lambda: model.residual_and_jacobians(q, q, q, 0.1))
+        Q = np.tile(q[:, None], (1, 225))
+        tau = np.linspace(0.0, 1.0, 225)
+        t_rb = per_call(lambda: model.residual_batch(Q, Q, Q, tau), repeat=20) / 225
+        t_jb = per_call(lambda: model.jacobians_batch(Q, Q, Q, tau), repeat=20) / 225
         print(f"N={N:2d} n_quad={model.n_quad:3d}: residual {t_r * 1e6:7.1f} us, "
-              f"residual+jacobians {t_rj * 1e6:7.1f} us")
+              f"residual+jacobians {t_rj * 1e6:7.1f} us; batched, per sample: residual "
+              f"{t_rb * 1e6:6.1f} us, jacobians {t_jb * 1e6:6.1f} us")
     model = ModalBeam(case, 6)
     periods = 200
     res = steady_response(model, SimulationOptions(periods=periods, steps_per_period=100))

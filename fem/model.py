@@ -13,7 +13,6 @@ one sparsity pattern (that of the element couplings), assembled in numba kernels
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -24,42 +23,13 @@ from fem.loads import MASS_KINDS, gravity_shape, mass_data, viscous_data
 from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
 from fem.section import Section
 from physics.case import Case
+from solvers.protocol import BatchJacobians
 
 #: Harmonics of the centreline and the resultants over those of the rotation in harmonic
 #: balance (``harmonics_per_dof``). At 0.20 g (4 elements of order 4, rotation H = 20)
 #: 1.5 leaves the fold's psi_tip 2.2e-4 below its H = 40 value, the modal model's own
 #: H-error there; 1 (one H for all DOFs) leaves 1.8e-3 and 1.25 leaves 2.8e-4 (README).
 CENTRELINE_HARMONICS = 1.5
-
-
-@dataclass(frozen=True)
-class BatchJacobians:
-    """Jacobians at n_t time samples on one CSR pattern (for harmonic balance).
-
-    ``indptr`` and ``indices`` describe the common CSR structure of all matrices;
-    ``dq`` and ``dv`` are (nnz, n_t) data arrays of dr/dq and dr/dv at each sample and
-    ``da`` the (nnz,) data of the constant dr/da = M. ``matrix(name, k)`` builds one CSR
-    matrix; element-level sums (for example sum_k w_k dq[:, k]) can be formed directly on
-    the data arrays.
-    """
-
-    indptr: np.ndarray
-    indices: np.ndarray
-    dq: np.ndarray
-    dv: np.ndarray
-    da: np.ndarray
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        n = self.indptr.shape[0] - 1
-        return n, n
-
-    def matrix(self, name: str, k: int | None = None) -> sp.csr_matrix:
-        """CSR matrix of ``name`` in {"dq", "dv", "da"} at sample k (da needs no k)."""
-        if name not in ("dq", "dv", "da"):
-            raise ValueError(f"name must be one of 'dq', 'dv', 'da', got {name!r}")
-        data = self.da if name == "da" else getattr(self, name)[:, k]
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
 
 
 class FEBeam:

@@ -4,12 +4,25 @@ Lagrangian form (SPEC section 3), evaluated on the Chebyshev-Lobatto grid.
 Notation (all arrays on the n quadrature nodes, P[i, k] = Phi_k(S_i)):
   psi = P q,  x = C cos psi,  z = C sin psi                         # Eq. (1)
   B_x = dx/dq = -C (sin psi * P),  B_z = dz/dq = C (cos psi * P)
-  x_tt = B_x a - C (cos psi psi_t^2),  z_tt = B_z a - C (sin psi psi_t^2)
+  x_tt = C (-sin psi psi_tt - cos psi psi_t^2),  z_tt = C (cos psi psi_tt - sin psi psi_t^2)
   r = B_x^T (W_mu x_tt + c_d W x_t) + B_z^T (W_mu z_tt + c_d W z_t)   # inertia, Eq. (6) viscous
       + J_d P^T W psi_tt + K (q + eta_d v)                             # rotary inertia, Eqs. (3), (6) KV
       - Gamma_eff P^T W ((1 - S) + gamma) sin psi                      # Eq. (5)
 W = diag(w) are the Clenshaw-Curtis weights, W_mu = W + gamma e_tip e_tip^T adds the tip
 mass (the Dirac delta of Eq. 7), K = diag(beta_k^2) = int Phi' Phi'^T.
+
+Why the kernels never form B_x, B_z: every product B^T W_mu C diag(d) P of the Jacobians
+is P^T [diag(sin or cos psi) G_mu diag(d)] P with the constant G_mu = C^T W_mu C (and
+G = C^T W C), so the x- and z-terms of each Jacobian add up to one n x n middle matrix
+built entrywise from cos(psi_i - psi_j) and sin(psi_i - psi_j) (Eqs. K1-K3 below), and
+each Jacobian costs one product with P (n^2 N) instead of the eight C-products of the
+B-form; the residual, P^T (cos psi C^T y_z - sin psi C^T y_x), costs O(n^2).
+
+  dr/da = P^T [G_mu o cos_ij + diag(J_d w)] P                                    (K1)
+  dr/dv = P^T [2 G_mu o sin_ij psi_t,j + c_d G o cos_ij] P + eta_d K              (K2)
+  dr/dq = P^T [G_mu o (sin_ij psi_tt,j - cos_ij psi_t,j^2) + c_d G o sin_ij psi_t,j
+               - diag(cos psi C^T y_x + sin psi C^T y_z + Gamma_eff w w_G cos psi)] P + K  (K3)
+with cos_ij = cos(psi_i - psi_j), sin_ij = sin(psi_i - psi_j), y = W_mu x_tt + c_d W x_t.
 """
 from __future__ import annotations
 
@@ -18,98 +31,116 @@ from numba import njit
 
 
 @njit(cache=True)
-def _kinematics(q, v, P, C):
-    psi = P @ q
-    psi_t = P @ v
+def _loads(q, v, a, c_d, gamma, P, C, w):
+    """psi, psi_t, psi_tt, sin, cos at the nodes and C^T y_x, C^T y_z (the moments of the
+    inertial and viscous loads outboard of each node, y of the module docstring). The
+    products with P and C are taken a few columns at a time (one matrix traversal each)."""
+    N = q.size
+    n = w.size
+    qva = np.empty((N, 3))
+    qva[:, 0] = q
+    qva[:, 1] = v
+    qva[:, 2] = a
+    nodal = P @ qva
+    psi = nodal[:, 0].copy()
+    psi_t = nodal[:, 1].copy()
+    psi_tt = nodal[:, 2].copy()
     s = np.sin(psi)
     c = np.cos(psi)
-    n, N = P.shape
-    SP = np.empty((n, N))
-    CP = np.empty((n, N))
+    rates = np.empty((n, 4))                  # integrands of x_t, z_t, x_tt, z_tt
     for i in range(n):
-        for k in range(N):
-            SP[i, k] = s[i] * P[i, k]
-            CP[i, k] = c[i] * P[i, k]
-    Bx = -(C @ SP)
-    Bz = C @ CP
-    return psi, psi_t, s, c, Bx, Bz
+        psi_t2 = psi_t[i] * psi_t[i]
+        rates[i, 0] = -s[i] * psi_t[i]
+        rates[i, 1] = c[i] * psi_t[i]
+        rates[i, 2] = -s[i] * psi_tt[i] - c[i] * psi_t2
+        rates[i, 3] = c[i] * psi_tt[i] - s[i] * psi_t2
+    xz = C @ rates
+    y = np.empty((n, 2))
+    for i in range(n):
+        w_mu = w[i] + (gamma if i == n - 1 else 0.0)
+        y[i, 0] = w_mu * xz[i, 2] + c_d * w[i] * xz[i, 0]
+        y[i, 1] = w_mu * xz[i, 3] + c_d * w[i] * xz[i, 1]
+    tails = C.T @ y
+    return psi, psi_t, psi_tt, s, c, tails[:, 0].copy(), tails[:, 1].copy()
 
 
 @njit(cache=True)
-def _generalised_accelerations(q, v, a, P, C, w, gamma, c_d):
-    psi, psi_t, s, c, Bx, Bz = _kinematics(q, v, P, C)
-    psi_tt = P @ a
-    x_tt = Bx @ a - C @ (c * psi_t * psi_t)
-    z_tt = Bz @ a - C @ (s * psi_t * psi_t)
-    x_t = Bx @ v
-    z_t = Bz @ v
-    w_mu = w.copy()
-    w_mu[-1] += gamma
-    y_x = w_mu * x_tt + c_d * w * x_t
-    y_z = w_mu * z_tt + c_d * w * z_t
-    return psi, psi_t, psi_tt, s, c, Bx, Bz, w_mu, y_x, y_z
-
-
-@njit(cache=True)
-def _assemble_residual(q, v, psi_tt, s, Bx, Bz, y_x, y_z, Gamma_eff, J_d, eta_d, P, w, w_G,
-                       K_diag):
-    r = Bx.T @ y_x + Bz.T @ y_z
-    r += J_d * (P.T @ (w * psi_tt))
-    r -= Gamma_eff * (P.T @ (w * w_G * s))
-    r += K_diag * (q + eta_d * v)
-    return r
+def _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, eta_d, P, w, w_G, K_diag):
+    nodal = c * tail_z - s * tail_x + J_d * w * psi_tt - Gamma_eff * w * w_G * s
+    return P.T @ nodal + K_diag * (q + eta_d * v)
 
 
 @njit(cache=True)
 def modal_residual(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
     """r(q, v, a, tau) of Eq. (11) (Lagrangian form); Gamma_eff = Gamma - a_x sin(Omega tau)."""
-    psi, psi_t, psi_tt, s, c, Bx, Bz, w_mu, y_x, y_z = _generalised_accelerations(
-        q, v, a, P, C, w, gamma, c_d)
-    return _assemble_residual(q, v, psi_tt, s, Bx, Bz, y_x, y_z, Gamma_eff, J_d, eta_d, P, w,
-                              w_G, K_diag)
+    psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
+    return _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, eta_d, P, w, w_G,
+                     K_diag)
 
 
 @njit(cache=True)
-def _scale_rows(d, A):
-    out = np.empty_like(A)
-    for i in range(A.shape[0]):
-        for k in range(A.shape[1]):
-            out[i, k] = d[i] * A[i, k]
-    return out
+def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, c_d, w, w_G, G, G_mu):
+    """The middle matrices of Eqs. (K1)-(K3), stacked (3n, n): M, then C_v, then K_q."""
+    n = s.size
+    mid = np.empty((3 * n, n))
+    for i in range(n):
+        for j in range(n):
+            cos_ij = c[i] * c[j] + s[i] * s[j]
+            sin_ij = s[i] * c[j] - c[i] * s[j]
+            gm, g = G_mu[i, j], c_d * G[i, j]
+            mid[i, j] = gm * cos_ij
+            mid[n + i, j] = 2.0 * gm * sin_ij * psi_t[j] + g * cos_ij
+            mid[2 * n + i, j] = gm * (sin_ij * psi_tt[j] - cos_ij * psi_t[j] * psi_t[j]) \
+                + g * sin_ij * psi_t[j]
+        mid[i, i] += J_d * w[i]
+        mid[2 * n + i, i] -= c[i] * tail_x[i] + s[i] * tail_z[i] + Gamma_eff * w[i] * w_G[i] * c[i]
+    return mid
 
 
 @njit(cache=True)
-def modal_residual_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
-    """r of :func:`modal_residual` and its exact (dr/dq, dr/dv, dr/da), each (N, N), sharing
-    the kinematics."""
-    psi, psi_t, psi_tt, s, c, Bx, Bz, w_mu, y_x, y_z = _generalised_accelerations(
-        q, v, a, P, C, w, gamma, c_d)
-    r = _assemble_residual(q, v, psi_tt, s, Bx, Bz, y_x, y_z, Gamma_eff, J_d, eta_d, P, w,
-                           w_G, K_diag)
-    psi_t2 = psi_t * psi_t
-    # dr/da = M(q)
-    M = Bx.T @ _scale_rows(w_mu, Bx) + Bz.T @ _scale_rows(w_mu, Bz)
-    M += J_d * (P.T @ _scale_rows(w, P))
-    # dr/dv: convective terms through psi_t^2, viscous terms, Kelvin-Voigt
-    Dx = C @ _scale_rows(-2.0 * c * psi_t, P)
-    Dz = C @ _scale_rows(-2.0 * s * psi_t, P)
-    Cv = Bx.T @ _scale_rows(w_mu, Dx) + Bz.T @ _scale_rows(w_mu, Dz)
-    Cv += c_d * (Bx.T @ _scale_rows(w, Bx) + Bz.T @ _scale_rows(w, Bz))
-    # dr/dq: derivative of B_x, B_z themselves ...
-    tail_x = C.T @ y_x
-    tail_z = C.T @ y_z
-    Kq = -(P.T @ _scale_rows(c * tail_x + s * tail_z, P))
-    # ... of the accelerations and velocities they multiply ...
-    Ex = C @ _scale_rows(s * psi_t2 - c * psi_tt, P)
-    Ez = C @ _scale_rows(-c * psi_t2 - s * psi_tt, P)
-    Fx = C @ _scale_rows(-c * psi_t, P)
-    Fz = C @ _scale_rows(-s * psi_t, P)
-    Kq += Bx.T @ (_scale_rows(w_mu, Ex) + c_d * _scale_rows(w, Fx))
-    Kq += Bz.T @ (_scale_rows(w_mu, Ez) + c_d * _scale_rows(w, Fz))
-    # ... gravity and elasticity
-    Kq -= Gamma_eff * (P.T @ _scale_rows(w * w_G * c, P))
-    N = q.size
+def modal_residual_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G,
+                             K_diag, G, G_mu):
+    """r of :func:`modal_residual` and its exact (dr/dq, dr/dv, dr/da) of Eqs. (K1)-(K3),
+    each (N, N); G = C^T W C and G_mu = C^T W_mu C."""
+    psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
+    r = _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, eta_d, P, w, w_G,
+                  K_diag)
+    n, N = P.shape
+    MP = _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, c_d, w, w_G, G,
+                  G_mu) @ P
+    M = P.T @ MP[:n]
+    Cv = P.T @ MP[n:2 * n]
+    Kq = P.T @ MP[2 * n:]
     for k in range(N):
         Kq[k, k] += K_diag[k]
         Cv[k, k] += eta_d * K_diag[k]
     return r, Kq, Cv, M
+
+
+@njit(cache=True)
+def modal_residual_batch(Q, V, A, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
+    """:func:`modal_residual` at n_t samples: Q, V, A (N, n_t), Gamma_eff (n_t,) -> (N, n_t)."""
+    out = np.empty(Q.shape)
+    for j in range(Q.shape[1]):
+        out[:, j] = modal_residual(np.ascontiguousarray(Q[:, j]), np.ascontiguousarray(V[:, j]),
+                                   np.ascontiguousarray(A[:, j]), Gamma_eff[j], J_d, c_d,
+                                   eta_d, gamma, P, C, w, w_G, K_diag)
+    return out
+
+
+@njit(cache=True)
+def modal_jacobians_batch(Q, V, A, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag,
+                          G, G_mu):
+    """The Jacobians of :func:`modal_residual_jacobians` at n_t samples, row-major
+    flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t)."""
+    N, n_t = Q.shape
+    out = np.empty((3, N * N, n_t))
+    for j in range(n_t):
+        _, Kq, Cv, M = modal_residual_jacobians(
+            np.ascontiguousarray(Q[:, j]), np.ascontiguousarray(V[:, j]),
+            np.ascontiguousarray(A[:, j]), Gamma_eff[j], J_d, c_d, eta_d, gamma, P, C, w,
+            w_G, K_diag, G, G_mu)
+        out[0, :, j] = Kq.ravel()
+        out[1, :, j] = Cv.ravel()
+        out[2, :, j] = M.ravel()
+    return out

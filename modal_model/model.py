@@ -9,6 +9,7 @@ from modal_model import _kernels, recovery
 from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case
+from solvers.protocol import BatchJacobians
 
 
 def default_n_quad(n_modes: int) -> int:
@@ -55,6 +56,9 @@ class ModalBeam:
         self.phi_tip = self.P[-1].copy()
         self._C = np.ascontiguousarray(self.C)
         self._w = np.ascontiguousarray(self.w)
+        # G = C^T W C and G_mu = C^T W_mu C, constant, for the Jacobians (modal_model._kernels)
+        self._G = np.ascontiguousarray(self.C.T @ (self.w[:, None] * self.C))
+        self._G_mu = np.ascontiguousarray(self._G + case.gamma * np.outer(self.C[-1], self.C[-1]))
 
     # --- protocol -----------------------------------------------------------------
     def with_params(self, **changes) -> "ModalBeam":
@@ -71,10 +75,15 @@ class ModalBeam:
         psi -> -psi (Eq. 10 is odd in psi), the symmetry used by solvers.hb."""
         return np.ones(self.n_dof, dtype=bool)
 
-    def _args(self, tau: float):
+    def _args(self, Gamma_eff):
         p = self.params
-        return (p.Gamma_eff(tau), p.J_d, p.c_d, p.eta_d, p.gamma, self.P, self._C, self._w,
+        return (Gamma_eff, p.J_d, p.c_d, p.eta_d, p.gamma, self.P, self._C, self._w,
                 self.w_G, self.K_diag)
+
+    def _Gamma_eff(self, tau) -> np.ndarray:
+        """Gamma_eff at the samples ``tau`` (n_t,), Eq. (5) with the base excitation."""
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        return np.array([self.params.Gamma_eff(float(t)) for t in tau])
 
     def residual(self, q, v, a, tau):
         """The residual of Eq. (11), r = M(q) a + f(q, v, tau).
@@ -88,7 +97,8 @@ class ModalBeam:
         -------
         r : ndarray (N,).
         """
-        return _kernels.modal_residual(_vec(q), _vec(v), _vec(a), *self._args(tau))
+        return _kernels.modal_residual(_vec(q), _vec(v), _vec(a),
+                                       *self._args(self.params.Gamma_eff(tau)))
 
     def jacobians(self, q, v, a, tau):
         """Exact (dr/dq, dr/dv, dr/da) at (q, v, a, tau) (arguments as :meth:`residual`),
@@ -97,9 +107,26 @@ class ModalBeam:
 
     def residual_and_jacobians(self, q, v, a, tau):
         """(r, (dr/dq, dr/dv, dr/da)) in one kernel call (protocol item 10)."""
-        r, K, C, M = _kernels.modal_residual_jacobians(_vec(q), _vec(v), _vec(a),
-                                                       *self._args(tau))
+        r, K, C, M = _kernels.modal_residual_jacobians(
+            _vec(q), _vec(v), _vec(a), *self._args(self.params.Gamma_eff(tau)), self._G,
+            self._G_mu)
         return r, (K, C, M)
+
+    def residual_batch(self, Q, V, A, tau) -> np.ndarray:
+        """:meth:`residual` at n_t samples (protocol item 9): Q, V, A (N, n_t), tau
+        (n_t,) -> (N, n_t), in one kernel call."""
+        return _kernels.modal_residual_batch(_batch(Q), _batch(V), _batch(A),
+                                             *self._args(self._Gamma_eff(tau)))
+
+    def jacobians_batch(self, Q, V, A, tau) -> BatchJacobians:
+        """:meth:`jacobians` at n_t samples (protocol item 9), as dense N x N patterns in
+        the :class:`solvers.protocol.BatchJacobians` format, in one kernel call."""
+        K, C, M = _kernels.modal_jacobians_batch(
+            _batch(Q), _batch(V), _batch(A), *self._args(self._Gamma_eff(tau)), self._G,
+            self._G_mu)
+        N = self.n_dof
+        return BatchJacobians(indptr=np.arange(0, N * N + 1, N), indices=np.tile(np.arange(N), N),
+                              dq=K, dv=C, da=M, dense=True)
 
     def mass_matrix(self, q) -> np.ndarray:
         """M(q) (N, N) of Eq. (11): rotary, beam and tip-mass inertia."""
@@ -213,3 +240,9 @@ class ModalBeam:
 
 def _vec(x) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=float)
+
+
+def _batch(X) -> np.ndarray:
+    """Samples (N, n_t), time last, as a C-contiguous float array."""
+    X = np.asarray(X, dtype=float)
+    return np.ascontiguousarray(X if X.ndim == 2 else X[:, None])

@@ -75,6 +75,10 @@ QUADRATIC_TURN = 0.2
 LOCATE_JUMP = 1e-3
 #: A chord update larger than this share of the one before hands over to Newton.
 CHORD_RATE = 0.25
+#: Chord updates a fixed-factorisation correction (:meth:`_Engine.chord_correct`) may
+#: take, and the share of the Newton update tolerance it converges to.
+CHORD_MAX_UPDATES = 30
+CHORD_TARGET = 1e-3
 #: Inverse iterations for the null vector of the bordered matrix at a branch point.
 BRANCH_SWITCH_ITERATIONS = 3
 
@@ -315,6 +319,38 @@ class _Engine:
         raise _CorrectorFailure(f"no convergence in {self.opt.max_newton} Newton iterations "
                                 f"near {self.problem.parameter}={lam:.10g} (|R| = {r_norm:.3g}, "
                                 f"last update {step:.3g})")
+
+    def chord_correct(self, z_guess, t, lu):
+        """The point of R = 0, t . (z - z_guess) = 0 by chord updates with a given
+        factorisation ``lu`` of a bordered matrix [J; t_0^T] at a point near it (any
+        nearby Jacobian and border serve: the iteration's fixed point is the root), no
+        Jacobian evaluated. With contraction rate rho = |dz_k| / |dz_k-1| <= CHORD_RATE the
+        error of z is at most |dz| / (1 - rho). A Newton corrector's last update is
+        below newton_tol (1 + |z|) and its point, converged quadratically, is far more
+        accurate than that; so the chord updates go on to CHORD_TARGET times it, or to
+        where they stop contracting (round-off) when they are within (1 - CHORD_RATE)
+        newton_tol (1 + |z|) by then, with |R(z)| <= residual_tol at the accepted z and
+        at least one measured contraction. Returns z, or None when the updates do not
+        contract before that (the caller then corrects with Newton)."""
+        z, previous = z_guess.copy(), math.inf
+        for _ in range(CHORD_MAX_UPDATES):
+            R, dz = self._update(z, z_guess, t, lu)
+            step = float(np.max(np.abs(dz)))
+            tol = self.opt.newton_tol * (1.0 + np.max(np.abs(z)))
+            small_residual = float(np.max(np.abs(R))) <= self.opt.residual_tol
+            if step > CHORD_RATE * previous:
+                ok = small_residual and previous <= (1.0 - CHORD_RATE) * tol
+                return z if ok else None
+            if previous < math.inf and small_residual and step <= CHORD_TARGET * tol:
+                return z
+            z, previous = z + dz, step
+            self.branch.n_chord += 1
+        return None
+
+    @property
+    def last_factorization(self):
+        """The factorisation of the last corrector's bordered matrix at its accepted z."""
+        return None if self._last_factorization is None else self._last_factorization[2]
 
     def _update(self, z, z_guess, t, lu):
         """R(z) and, when a factorisation ``lu`` is given, the chord update

@@ -14,16 +14,21 @@ fold, with the problem's own pseudo-arclength corrector (solvers.continuation):
    steps (continuous at the middle point);
 2. every trial point at sigma is corrected on the hyperplane normal to its chord
    (c . (z - z_j) = sigma - sigma_j in scaled unknowns z), from the cubic Hermite
-   interpolant of the two stored points and their tangents;
+   interpolant of the two stored points and their tangents, by chord updates with the
+   factorisation of the last trial point's Newton corrector (solvers.continuation
+   _Engine.chord_correct: a residual and a back substitution per update, where a Newton
+   corrector costs two Jacobians and their factorisations), Newton when they do not
+   contract (the first trial points; Brent's later ones are close to each other);
 3. Brent's method (parabolic interpolation with golden-section safeguard, scipy's
    ``minimize_scalar(method="bounded")``) maximises A(sigma) over the bracket; when the
    maximum lands on a bracket end the bracket moves one step that way and the search is
    repeated (so an inaccurate recorded amplitude cannot pick the wrong bracket).
 
 Why the value and not the zero of dA/ds: near the peak A = A* - c (sigma - sigma*)^2 / 2,
-so an error e in the located arclength costs only c e^2 / 2 in the value: with e ~ 1e-7
-(the Brent tolerance) the value is exact to round-off, which is all the reported quantity
-needs. The derivative dA/ds = grad A . t (envelope theorem: the gradient of the tip value
+so an error e in the located arclength costs only c e^2 / 2 in the value: with e below
+1e-6 of the bracket (the Brent tolerance) the value is exact to about 1e-12 on the
+branches here (c up to ~100 in the scaled arclength), which is all the reported quantity
+needs; a tighter tolerance only spends trial points on the corrector's noise. The derivative dA/ds = grad A . t (envelope theorem: the gradient of the tip value
 at the maximising phase) would need tip gradients that the MechanicalSystem protocol does
 not provide (the FE psi_tip is a nonlinear function of the element DOFs) and, for
 shooting, the flow sensitivities at the interior peak time; Brent on A needs neither and
@@ -52,8 +57,9 @@ log = logging.getLogger(__name__)
 
 #: The amplitude functionals (keys of ``tip_maxima`` and of the branch records).
 AMPLITUDES = ("w_tip_max", "psi_tip_max", "u_tip_max")
-#: Brent tolerance on the bracket arclength, relative to the bracket length.
-SIGMA_TOL = 1e-7
+#: Brent tolerance on the bracket arclength, relative to the bracket length (module
+#: docstring: the value's error is quadratic in it).
+SIGMA_TOL = 1e-6
 #: Bracket moves before the search gives up (the recorded maximum is that far off).
 MAX_MOVES = 8
 
@@ -118,6 +124,7 @@ class BranchPath:
                            else self.normal[min(i, len(self.normal) - 1)]
                            for i, pt in enumerate(self.points)])
         self.n_corrections = 0
+        self._lu = None                    # the last Newton corrector's factorisation
 
     def point(self, step: int, sigma: float):
         """(x, lam) at arclength sigma in [0, length[step]] along chord ``step``."""
@@ -134,7 +141,10 @@ class BranchPath:
         normal = self.normal[step]
         guess += (self.z[step] + sigma * normal - guess) @ normal * normal   # on the plane
         self.n_corrections += 1
-        z = self.engine.correct(guess, normal, max_update=10.0 * L)[0]
+        z = None if self._lu is None else self.engine.chord_correct(guess, normal, self._lu)
+        if z is None:
+            z = self.engine.correct(guess, normal, max_update=10.0 * L)[0]
+            self._lu = self.engine.last_factorization
         return self.engine.x_lam(z)
 
 

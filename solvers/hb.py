@@ -311,12 +311,14 @@ def _sample_tangents(system, Q, V, A, tau) -> _Tangents:
 def _batch_tangents(batch, n: int, N: int) -> _Tangents:
     """The optional batched format: an object with CSR ``indptr``, ``indices`` common to
     all samples and data arrays ``dq``, ``dv`` (nnz, N) and ``da`` (nnz, N) or (nnz,)
-    (constant mass), as fem.model.BatchJacobians."""
+    (constant mass), as solvers.protocol.BatchJacobians (dense with its ``dense`` flag,
+    the modal model's)."""
     rows = np.repeat(np.arange(n), np.diff(batch.indptr))
     M = np.asarray(batch.da, dtype=float)
     M = np.broadcast_to(M[:, None], (M.size, N)) if M.ndim == 1 else M
     return _Tangents(rows, np.asarray(batch.indices), np.asarray(batch.dq, dtype=float),
-                     np.asarray(batch.dv, dtype=float), M, sparse=True)
+                     np.asarray(batch.dv, dtype=float), M,
+                     sparse=not getattr(batch, "dense", False))
 
 
 def _sample_residual(system, Q, V, A, tau) -> np.ndarray:

@@ -9,9 +9,11 @@ v = dq/dtau and a = d^2q/dtau^2. The residual is linear in a.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+import scipy.sparse as sp
 
 
 @runtime_checkable
@@ -33,8 +35,10 @@ class MechanicalSystem(Protocol):
        deformed centreline relative to the clamp (over L), for plots and export.
     8. ``energy(q, v, tau) -> float`` (optional): kinetic plus potential energy, for
        conservation tests of undamped, unforced systems.
-    9. ``residual_batch(Q, V, A, tau)`` (optional): the residual at many time samples,
-       time on the last axis, for harmonic balance.
+    9. ``residual_batch(Q, V, A, tau)`` and ``jacobians_batch(Q, V, A, tau) ->
+       BatchJacobians`` (optional): the residual and the Jacobians at many time samples,
+       time on the last axis, for harmonic balance (one kernel call instead of one per
+       sample).
     10. ``residual_and_jacobians(q, v, a, tau) -> (r, (dr/dq, dr/dv, dr/da))`` (optional):
        both at once when the model can share work between them; Newton loops use it.
     11. ``initial_state(w_tip) -> (q0, v0)`` (optional): the static equilibrium plus a
@@ -88,3 +92,38 @@ class AlgebraicProblem(Protocol):
     def jacobian(self, x: np.ndarray, lam: float): ...
 
     def record(self, x: np.ndarray, lam: float) -> dict: ...
+
+
+@dataclass(frozen=True)
+class BatchJacobians:
+    """Jacobians at n_t time samples on one CSR pattern (for harmonic balance; protocol item 9).
+
+    ``indptr`` and ``indices`` describe the common CSR structure of all matrices;
+    ``dq`` and ``dv`` are (nnz, n_t) data arrays of dr/dq and dr/dv at each sample and
+    ``da`` the (nnz,) data of a constant dr/da = M (the FE beam) or (nnz, n_t) of a
+    state-dependent one (the modal model). ``matrix(name, k)`` builds one CSR
+    matrix; element-level sums (for example sum_k w_k dq[:, k]) can be formed directly on
+    the data arrays.
+    """
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    dq: np.ndarray
+    dv: np.ndarray
+    da: np.ndarray
+    #: True: the pattern is the full row-major one and the matrices are used dense (the
+    #: modal model's).
+    dense: bool = False
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        n = self.indptr.shape[0] - 1
+        return n, n
+
+    def matrix(self, name: str, k: int | None = None) -> sp.csr_matrix:
+        """CSR matrix of ``name`` in {"dq", "dv", "da"} at sample k (da needs no k)."""
+        if name not in ("dq", "dv", "da"):
+            raise ValueError(f"name must be one of 'dq', 'dv', 'da', got {name!r}")
+        data = getattr(self, name)
+        data = data if data.ndim == 1 else data[:, k]
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)

@@ -9,7 +9,9 @@ import pytest
 import scipy.integrate
 import scipy.optimize
 
-from solvers.continuation import continuation, switch_at_branch_point, switch_at_period_doubling
+from solvers.continuation import (_Engine, continuation, switch_at_branch_point,
+                                  switch_at_period_doubling)
+from solvers.linalg import bordered_matrix, factorization
 from solvers.floquet import monodromy_linear, multipliers, nearest_multiplier
 from solvers.options import ContinuationOptions
 from solvers.results import Branch
@@ -213,6 +215,33 @@ def test_chord_updates_save_jacobians_and_change_no_located_fold():
     assert runs[8].n_jacobian < runs[0].n_jacobian
     worst = max(np.max(np.abs(problem.residual(pt.x, pt.lam))) for pt in runs[8].points)
     assert worst <= ContinuationOptions().residual_tol
+
+
+def test_chord_correct_with_a_nearby_factorisation_lands_on_the_exact_point():
+    """_Engine.chord_correct (the extrema's trial points, solvers.extrema) with the
+    factorisation of [J; t^T] at a point 0.05 rad away on the unit circle converges, with
+    no Jacobian evaluated, to the exact intersection of the circle with the hyperplane
+    (here the radius) through the guess (to 1e-11, a hundredth of newton_tol: the
+    updates go on to CHORD_TARGET of it); from a point 1.2 rad away the updates do not
+    contract by CHORD_RATE and it hands back None (the caller's Newton then takes over)."""
+    engine = _Engine(Circle(), ContinuationOptions(), None)
+
+    def on_circle(phi):
+        return np.array([math.cos(phi), math.sin(phi)])
+
+    def factorised_at(phi):
+        z = on_circle(phi)
+        Jx, Jl = engine.scaled_jacobian(z)
+        return factorization(bordered_matrix(Jx, Jl, np.array([-z[1], z[0]])))
+
+    normal = np.array([-math.sin(0.4), math.cos(0.4)])           # the tangent at 0.4 rad
+    guess = 1.02 * on_circle(0.4)             # off the circle; the plane is the radius
+    n_jacobian = engine.branch.n_jacobian
+    z = engine.chord_correct(guess, normal, factorised_at(0.45))
+    exact = on_circle(0.4)
+    assert engine.branch.n_jacobian == n_jacobian + 1             # only the one factorised
+    assert np.max(np.abs(z - exact)) < 1e-11
+    assert engine.chord_correct(guess, normal, factorised_at(1.6)) is None
 
 
 def _mathieu_pd_reference(dm, bracket):

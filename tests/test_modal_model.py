@@ -82,6 +82,25 @@ def test_modal_jacobians_match_finite_differences(n_modes):
         assert np.max(np.abs(fd - exact[which])) <= 1e-7 * np.max(np.abs(exact[which]))
 
 
+@pytest.mark.parametrize("n_modes", [1, 6, 20])
+def test_modal_batched_kernels_equal_the_sample_by_sample_ones(n_modes):
+    """residual_batch and jacobians_batch (one kernel call for all harmonic-balance samples)
+    give, at every sample, exactly the per-sample residual and Jacobians, in the dense
+    row-major BatchJacobians layout (the finite-difference test above checks the values)."""
+    model = ModalBeam(CASE, n_modes)
+    rng = np.random.default_rng(5)
+    Q, V, A = (rng.normal(size=(n_modes, 9)) for _ in range(3))
+    tau = rng.uniform(0.0, 2.0, size=9)
+    R = model.residual_batch(Q, V, A, tau)
+    batch = model.jacobians_batch(Q, V, A, tau)
+    assert batch.dense and batch.shape == (n_modes, n_modes)
+    for j in range(tau.size):
+        args = Q[:, j], V[:, j], A[:, j], tau[j]
+        assert np.array_equal(R[:, j], model.residual(*args))
+        for name, exact in zip(("dq", "dv", "da"), model.jacobians(*args)):
+            assert np.array_equal(batch.matrix(name, j).toarray(), exact)
+
+
 def test_modal_mass_matrix_symmetric_positive_definite():
     model = ModalBeam(CASE, 6)
     q, _, _ = _large_state(6, 4)

@@ -10,9 +10,9 @@ For one case (0.20 g by default) every quantity of ``QUANTITY_NAMES`` is compute
   :func:`fem_quantities` (an :class:`FEResolution` in, the quantities out; harmonic
   balance of the mixed form), extrapolated in the mesh with the observed order, or the
   formal 2p (measured on the static and frequency benchmarks, README) when the sequence
-  is too short to check it; the H-error of its branch values, measured on every mesh
-  by computing the fold and the peaks again with ``FE_HARMONICS_CHECK`` harmonics
-  (:func:`h_check_values`), is added to the error bar at the finest mesh;
+  is too short to check it; the H-error of its branch values, measured on the finest
+  mesh by computing the fold and the peaks again with ``FE_HARMONICS_CHECK`` harmonics
+  (:func:`h_check_values`), is added to its error bar;
 
 and the two limits are compared (:func:`verdict`). Everything runs as a cached study
 (verification.study: every finished point is kept, an interrupted run resumes; local
@@ -72,8 +72,10 @@ FE_HARMONICS_CHECK = 40
 HCHECK = "_hcheck"
 #: The FE threshold (:func:`fem_threshold`): the tongue over these levels (g RMS), with
 #: H = 6 (the straight solution converges in H at once: H = 6, 10, 14 give the same
-#: minimum to 1e-12).
-FE_THRESHOLD_LEVELS = (0.12, 0.20)
+#: minimum to 1e-12). The minimum lies at 0.123 g with gravity and 0.130 g without (modal
+#: N = 6); 0.12-0.15 g gives the 0.12-0.20 g minimum to 6e-14 at 3 elements, in 14.3 s
+#: instead of 16.9 s (11.7 s instead of 19.9 s without gravity).
+FE_THRESHOLD_LEVELS = (0.12, 0.15)
 FE_THRESHOLD_HARMONICS = 6
 #: Modal registry quantity (and dict key) of each row: the tip-rotation rows take the tip
 #: rotation recovered from the moment balance (modal_model.recovery), which converges in N
@@ -153,8 +155,15 @@ def fem_branch_quantities(case: Case, resolution: FEResolution, frc,
     harmonic-balance frequency response (verification.frc_hb) of ``resolution.spec()`` at
     ``case`` with ``resolution.H`` harmonics, i.e. the very computation
     :func:`fem_quantities` would make."""
+    return {**_fem_linear(resolution.spec(), case),
+            **_fem_branch_rows(frc, harmonics_check)}
+
+
+def _fem_branch_rows(frc, harmonics_check: int | None) -> dict:
+    """The branch rows of ``frc`` (verification.quantities.branch_values) and, with
+    ``harmonics_check``, their H-check values (:func:`h_check_values`)."""
     located = fold_and_peaks(frc.problem, frc.branch, frc.options)
-    out = {**_fem_linear(resolution.spec(), case), **branch_values(frc, located)}
+    out = branch_values(frc, located)
     if harmonics_check:
         out.update(h_check_values(frc, *located, harmonics_check))
     return out
@@ -199,30 +208,48 @@ def fem_points(case: Case, resolution: FEResolution) -> list:
 def _fem_study(case: Case, fem_elements, fem_harmonics: int, fem_order: int,
                harmonics_check: int | None = FE_HARMONICS_CHECK) -> Study:
     """The FE side's study: its quantities over the meshes (the H-check values only
-    with ``harmonics_check``)."""
+    with ``harmonics_check``, which :func:`crosscheck_studies` asks of the finest mesh
+    alone)."""
     names = [n for n in FEM_QUANTITIES if harmonics_check or not n.endswith(HCHECK)]
-    return Study.from_dict({"name": "crosscheck-fem", "quantities": names, "models": ["fem"],
+    suffix = "-hcheck" if harmonics_check else ""
+    return Study.from_dict({"name": "crosscheck-fem" + suffix, "quantities": names,
+                            "models": ["fem"],
                             "resolution": {"elements": list(fem_elements)},
                             "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order,
                                            "harmonics_check": int(harmonics_check or 0)}},
                            REGISTRY, source="<crosscheck>", cases=(case,))
 
 
-def _fem_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int,
-               harmonics_check: int) -> dict:
-    return fem_quantities(case, FEResolution(spec.elements, order, fem_harmonics),
-                          harmonics_check or None)
+def _fem_branch_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int,
+                      harmonics_check: int) -> dict:
+    resolution = FEResolution(spec.elements, order, fem_harmonics)
+    frc = frequency_response_run(resolution.spec(), case, "hb", harmonics=resolution.H)
+    return _fem_branch_rows(frc, harmonics_check or None)
 
 
-#: The FE quantities as a study group (one branch per resolution, cached per point): the
-#: rows, and the branch rows at the check's H.
-FEM_QUANTITIES = {f"fem_{key}": Quantity(f"fem_{key}", _fem_point,
-                                         {"fem": ("elements", "element")}, key=key,
-                                         defaults={"fem_harmonics": FE_HARMONICS,
-                                                   "order": FE_ORDER,
-                                                   "harmonics_check": FE_HARMONICS_CHECK},
-                                         ignores=("Omega",), group="fem_crosscheck",
-                                         revision=3)
+def _fem_linear_point(spec: ModelSpec, case: Case, order: int) -> dict:
+    return _fem_linear(FEResolution(spec.elements, order).spec(), case)
+
+
+#: Rows that depend neither on H nor on the level (a_x): their own task per mesh, beside
+#: the branch's (so the mesh's two tasks run in parallel), shared by every level and H.
+LINEAR_NAMES = QUANTITY_NAMES[:3]
+
+
+def _fem_quantity(key: str) -> Quantity:
+    if key in LINEAR_NAMES:
+        return Quantity(f"fem_{key}", _fem_linear_point, {"fem": ("elements", "element")},
+                        key=key, defaults={"order": FE_ORDER}, ignores=("a_x", "Omega"),
+                        group="fem_crosscheck_linear", revision=3)
+    return Quantity(f"fem_{key}", _fem_branch_point, {"fem": ("elements", "element")},
+                    key=key, defaults={"fem_harmonics": FE_HARMONICS, "order": FE_ORDER,
+                                       "harmonics_check": FE_HARMONICS_CHECK},
+                    ignores=("Omega",), group="fem_crosscheck", revision=3)
+
+
+#: The FE quantities as study groups (per resolution one task for the linear rows and one
+#: branch for the others, cached per point): the rows, and the branch rows at the check's H.
+FEM_QUANTITIES = {f"fem_{key}": _fem_quantity(key)
                   for key in QUANTITY_NAMES + tuple(n + HCHECK for n in BRANCH_NAMES)}
 REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
 
@@ -259,8 +286,10 @@ def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
              "quantities": [_MODAL_SOURCE[n][0] for n in BRANCH_NAMES], "models": ["modal"],
              "resolution": {"N": [modal_N[-1]], "harmonics": [modal_harmonics_check]},
              "parameters": {"method": "hb"}}, REGISTRY, source="<crosscheck>", cases=(case,)))
+    if len(fem_elements) > 1:     # the H-check only where it is used: the finest mesh
+        studies.append(_fem_study(case, fem_elements[:-1], fem_harmonics, fem_order, None))
     if fem_elements:
-        studies.append(_fem_study(case, fem_elements, fem_harmonics, fem_order,
+        studies.append(_fem_study(case, fem_elements[-1:], fem_harmonics, fem_order,
                                   fem_harmonics_check))
     return studies
 
@@ -310,10 +339,13 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
 
 def expected_cost(point) -> float:
     """A point's rough relative cost, so that the longest start first: FE branches
-    (elements^3 H^3: the dense condensed LU) before the modal ones (N^3 H^3; a linear
+    (elements^3 H^3: the dense condensed LU; the linear rows' tongue at H = 6) before the
+    modal ones (N^3 H^3; a linear
     quantity, without H, as H = 20: the N = 20 threshold costs about half the N = 20
     branch at H = 30)."""
     H = point.parameters.get("fem_harmonics", point.parameters.get("harmonics", 20))
+    if point.spec.model == "fem" and "fem_harmonics" not in point.parameters:
+        H = FE_THRESHOLD_HARMONICS                      # the linear rows: the H = 6 tongue
     if point.spec.model == "fem":
         return 1e6 * (point.spec.elements * H) ** 3
     return float(point.spec.N * H) ** 3

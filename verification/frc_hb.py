@@ -149,9 +149,9 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     symmetric : continue in the half-period symmetric subspace (solvers.hb Eq. HB5,
         ``system.lateral_dofs``): half the unknowns, and no spurious symmetry-breaking
         branch points of the truncation; stability is still judged in the full basis.
-    stability : Hill's stability of the lateral branch (False: left out, the records'
-        ``stable`` None; for a caller that needs only its geometry, as the start of a
-        fold curve).
+    stability : Hill's stability of the trivial scan and the lateral branch (False: left
+        out, the records' ``stable`` None; for a caller that needs only their geometry, as
+        the start of a fold curve or the cross-check's values).
     progress : optional callable(BranchPoint) after every point of every branch.
 
     Returns
@@ -167,6 +167,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
         raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
     scan = branch_problem(system, min(trivial_harmonics, n_harmonics), symmetric, hill)
+    scan.stability = stability          # its branch points come from the BP test alone
     fine = branch_problem(system, n_harmonics, symmetric, hill)
     trivial_options = replace(LATERAL_OPTIONS, ds=step, ds_max=step, lam_min=lo, lam_max=hi,
                               detect=("BP",), max_steps=100000)

@@ -126,8 +126,20 @@ def _tongue_centre(model, case, omega_1, n_steps):
     return float(res.x)
 
 
-def _critical_a_x(model, case, Omega, n_steps, a_hi):
+#: Relative half-width of the bracket of the critical a_x around the previous one.
+CRITICAL_BRACKET = 0.02
+
+
+def _critical_a_x(model, case, Omega, n_steps, a_hi, guess=None):
+    """The a_x where the straight solution loses stability at Omega (a_hi when it does
+    not below it): Brent on the PD test, in a bracket of CRITICAL_BRACKET around ``guess``
+    (the previous Omega's; the minimiser's trial Omegas are close, so this halves the
+    test evaluations) or in (1e-9, a_hi)."""
     f = lambda ax: pd_test(model, case.replace(a_x=ax, Omega=Omega), n_steps)  # noqa: E731
+    if guess is not None:
+        lo, hi = guess * (1.0 - CRITICAL_BRACKET), min(guess * (1.0 + CRITICAL_BRACKET), a_hi)
+        if f(lo) > 0 > f(hi):
+            return scipy.optimize.brentq(f, lo, hi, xtol=1e-13)
     if f(a_hi) > 0:
         return a_hi
     return scipy.optimize.brentq(f, 1e-9, a_hi, xtol=1e-13)
@@ -150,9 +162,15 @@ def threshold(model, case: Case, n_steps: int = 256) -> dict:
     """
     omega_1 = model.natural_frequencies()[0]
     a_hi = 4.0 * case.Gamma
-    res = scipy.optimize.minimize_scalar(
-        lambda Om: _critical_a_x(model, case, Om, n_steps, a_hi),
-        bounds=(1.95 * omega_1, 2.05 * omega_1), method="bounded", options={"xatol": 1e-8})
+    last = []                        # the previous critical a_x brackets the next one
+
+    def critical(Omega):
+        a_x = _critical_a_x(model, case, Omega, n_steps, a_hi, last[-1] if last else None)
+        if a_x < a_hi:
+            last.append(a_x)
+        return a_x
+    res = scipy.optimize.minimize_scalar(critical, bounds=(1.95 * omega_1, 2.05 * omega_1),
+                                         method="bounded", options={"xatol": 1e-8})
     a_x = float(res.fun)
     return {"a_x": a_x, "level_g_rms": a_x / (math.sqrt(2.0) * case.Gamma),
             "Omega": float(res.x), "Omega_over_omega_1": float(res.x) / omega_1,
