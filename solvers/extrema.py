@@ -26,13 +26,14 @@ fold, with the problem's own pseudo-arclength corrector (solvers.continuation):
 
 Why the value and not the zero of dA/ds: near the peak A = A* - c (sigma - sigma*)^2 / 2,
 so an error e in the located arclength costs only c e^2 / 2 in the value: with e below
-1e-6 of the bracket (the Brent tolerance) the value is exact to about 1e-12 on the
-branches here (c up to ~100 in the scaled arclength), which is all the reported quantity
-needs; a tighter tolerance only spends trial points on the corrector's noise. The derivative dA/ds = grad A . t (envelope theorem: the gradient of the tip value
-at the maximising phase) would need tip gradients that the MechanicalSystem protocol does
-not provide (the FE psi_tip is a nonlinear function of the element DOFs) and, for
-shooting, the flow sensitivities at the interior peak time; Brent on A needs neither and
-converges superlinearly to the same point.
+1e-6 of the bracket (the Brent tolerance) the value is exact to round-off (on the modal
+N = 8, H = 20 branch at 0.20 g the peaks with 1e-5 and 1e-6 differ by 1e-14), which is
+all the reported quantity needs; a tighter tolerance only spends trial points on the
+corrector's noise. The derivative dA/ds = grad A . t (envelope theorem: the gradient of
+the tip value at the maximising phase) would need tip gradients that the
+MechanicalSystem protocol does not provide (the FE psi_tip is a nonlinear function of the
+element DOFs) and, for shooting, the flow sensitivities at the interior peak time; Brent
+on A needs neither and converges superlinearly to the same point.
 
 The amplitude of a point is ``problem.tip_maxima(x, lam)`` (a dict with ``w_tip_max``,
 ``psi_tip_max``, ``u_tip_max``), the exact maximum over the problem's own orbit:
