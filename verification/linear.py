@@ -133,8 +133,8 @@ CRITICAL_BRACKET = 0.02
 def _critical_a_x(model, case, Omega, n_steps, a_hi, guess=None):
     """The a_x where the straight solution loses stability at Omega (a_hi when it does
     not below it): Brent on the PD test, in a bracket of CRITICAL_BRACKET around ``guess``
-    (the previous Omega's; the minimiser's trial Omegas are close, so this halves the
-    test evaluations) or in (1e-9, a_hi)."""
+    (the previous Omega's; the minimiser's trial Omegas are close: 104 PD tests instead
+    of 151 at N = 12) or in (1e-9, a_hi)."""
     f = lambda ax: pd_test(model, case.replace(a_x=ax, Omega=Omega), n_steps)  # noqa: E731
     if guess is not None:
         lo, hi = guess * (1.0 - CRITICAL_BRACKET), min(guess * (1.0 + CRITICAL_BRACKET), a_hi)
