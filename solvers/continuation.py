@@ -542,7 +542,12 @@ class _Engine:
         located, else ""."""
         changed = [kind for kind, value_a in a.tests.items()
                    if kind in b.tests and _sign(value_a) * _sign(b.tests[kind]) < 0]
-        found = {kind: self.locate(kind, a, b, chord="BP" not in changed) for kind in changed}
+        stops = [kind for kind in changed if kind in self.opt.stop_on]
+        if stops and self.opt.bracket_stops:
+            found = {stops[0]: self.bracketed(stops[0], a, b)}
+        else:
+            found = {kind: self.locate(kind, a, b, chord="BP" not in changed)
+                     for kind in changed}
         found = _merge_pitchfork_vertex(found, math.sqrt(self.opt.newton_tol))
         for sigma, special, st in sorted(found.values(), key=lambda item: item[0]):
             if special.kind == "NS" and torus_pair(special.record["multipliers"]) is None:
@@ -580,10 +585,7 @@ class _Engine:
             xtol = max(xtol, math.sqrt(self.opt.newton_tol) * sigma_b)
 
         def value(st: _State) -> float:
-            if kind == "BP":
-                sign, logdet = st.tests["BP"]
-                return sign * math.exp(logdet - ref_bp)
-            return st.tests[kind]
+            return _test_value(kind, st, ref_bp)
 
         def corrected(sigma: float) -> _State:
             near = min(states, key=lambda known: abs(known - sigma))
@@ -601,7 +603,6 @@ class _Engine:
                     states[sigma] = corrected(sigma + 0.5 * xtol)
             return value(states[sigma])
 
-        lam_a, lam_b = self.x_lam(a.z)[1], self.x_lam(b.z)[1]
         values = {"a": value(a), "b": value(b)}
         try:
             sigma = scipy.optimize.brentq(f, 0.0, sigma_b, xtol=xtol,
@@ -616,17 +617,45 @@ class _Engine:
             log.warning("%s %s", kind, message)
         if not message and abs(values["located"]) > LOCATE_JUMP * max(abs(values["a"]),
                                                                        abs(values["b"])):
+            lam_a, lam_b = self.x_lam(a.z)[1], self.x_lam(b.z)[1]
             raise _CorrectorFailure(
                 f"the {kind} test function jumps instead of crossing zero between "
                 f"{self.problem.parameter}={lam_a:.10g} and {lam_b:.10g} (value "
                 f"{values['located']:.3g} at the sign change, {values['a']:.3g} and "
                 f"{values['b']:.3g} at the ends): the step crossed onto another branch")
-        st = self.add_record(st)
-        x, lam = self.x_lam(st.z)
-        special = SpecialPoint(kind, lam, x, values, (lam_a, lam_b), (0.0, sigma_b), -1,
-                               st.t.copy(), st.record, located=not message, message=message)
+        special = self.special_point(kind, st, a, b, values, message)
         inner = st if 0.0 < sigma < sigma_b and not message else None
         return sigma, special, inner
+
+    def bracketed(self, kind: str, a: _State, b: _State):
+        """A stop of ``bracket_stops``: the special point is the bracket end nearer the
+        zero of the test function (``located`` False), no trial point is corrected."""
+        ref_bp = a.tests["BP"][1] if kind == "BP" else 0.0
+        values = {"a": _test_value(kind, a, ref_bp), "b": _test_value(kind, b, ref_bp)}
+        sigma_b = float(a.t @ (b.z - a.z))
+        sigma, st = (0.0, a) if abs(values["a"]) < abs(values["b"]) else (sigma_b, b)
+        values["located"] = values["a" if st is a else "b"]
+        return sigma, self.special_point(kind, st, a, b, values,
+                                         "bracketed, not located (bracket_stops)"), None
+
+    def special_point(self, kind: str, st: _State, a: _State, b: _State, values: dict,
+                      message: str) -> SpecialPoint:
+        """The SpecialPoint of ``kind`` at ``st`` (located unless there is a ``message``),
+        bracketed by the consecutive points a and b."""
+        st = self.add_record(st)
+        x, lam = self.x_lam(st.z)
+        return SpecialPoint(kind, lam, x, values, (self.x_lam(a.z)[1], self.x_lam(b.z)[1]),
+                            (0.0, float(a.t @ (b.z - a.z))), -1, st.t.copy(), st.record,
+                            located=not message, message=message)
+
+
+def _test_value(kind: str, st: _State, ref_bp: float) -> float:
+    """The test function ``kind`` at st; the branch-point determinant relative to
+    exp(ref_bp) (its log|det| at the bracket's start)."""
+    if kind == "BP":
+        sign, logdet = st.tests["BP"]
+        return sign * math.exp(logdet - ref_bp)
+    return st.tests[kind]
 
 
 def _merge_pitchfork_vertex(found: dict, tol: float) -> dict:

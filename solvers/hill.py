@@ -58,6 +58,8 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from solvers.linalg import factorization, with_substructures
+
 log = logging.getLogger(__name__)
 
 HILL_METHODS = ("auto", "dense", "sparse")
@@ -278,12 +280,8 @@ def _shifted_operator(J0, J1, J2, sigma: float):
     Q = J0 if sigma == 0 else J0 + sigma * J1 + sigma**2 * J2
     L1 = J1 if sigma == 0 else J1 + sigma * J2
     if sp.issparse(Q):
-        lu = spla.splu(sp.csc_matrix(Q), permc_spec="MMD_AT_PLUS_A")
-        solve = lu.solve
-    else:
-        lu_piv = scipy.linalg.lu_factor(Q, check_finite=False)
-        solve = lambda b: scipy.linalg.lu_solve(lu_piv, b, check_finite=False)  # noqa: E731
-    return solve, L1
+        return spla.splu(sp.csc_matrix(Q), permc_spec="MMD_AT_PLUS_A").solve, L1
+    return factorization(with_substructures(Q, J0)).solve, L1
 
 
 def _spectrum(method, J0, J1, J2, sigma, k):

@@ -1,6 +1,9 @@
 """One place that branches on dense (modal) versus sparse (finite-element) matrices."""
 from __future__ import annotations
 
+import zlib
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
@@ -127,7 +130,11 @@ def schur_complement(A_rr, A_ry, d: np.ndarray, A_yr):
     S = dense_schur(A_rr.indptr, A_rr.indices, A_rr.data, A_ry.indptr, A_ry.indices,
                     A_ry.data, A_yr.indptr, A_yr.indices, A_yr.data, 1.0 / d,
                     group_ptr, group_ys, A_rr.shape[0])
-    return S if np.count_nonzero(S) >= DENSE_FILL * S.size else sp.csr_matrix(S)
+    if np.count_nonzero(S) < DENSE_FILL * S.size:
+        return sp.csr_matrix(S)
+    plan = _exact_cached(_SUBSTRUCTURES, (A_rr, A_ry, A_yr),
+                         lambda: _substructures(_schur_pattern(A_rr, A_ry, A_yr)))
+    return with_substructures(S, plan)
 
 
 _GROUPS: dict = {}
@@ -206,14 +213,184 @@ class _CondensedLU:
                 logdet + float(np.sum(np.log(np.abs(self.d)))))
 
 
+#: A dense Schur complement is factorised by substructures (:class:`_SubstructuredLU`)
+#: when that costs less than this share of the flops of its dense LU.
+SUBSTRUCTURE_GAIN = 0.5
+
+
+@dataclass(frozen=True)
+class _Substructures:
+    """Independent groups of unknowns (``interiors``) whose closed neighbourhood in the
+    matrix graph is a clique, each with the positions of its neighbours within the
+    remaining unknowns (``boundaries``, ``separator``)."""
+    interiors: tuple
+    boundaries: tuple
+    separator: np.ndarray
+
+
+def _substructures(pattern) -> _Substructures | None:
+    """The substructures of a matrix from its sparsity pattern, or None when eliminating
+    them would not save SUBSTRUCTURE_GAIN of the dense LU's flops.
+
+    Unknowns with the same closed neighbourhood are grouped (all harmonics of the nodes
+    inside one finite element, the element's own resultants already condensed out). A
+    group whose neighbourhood is a clique is simplicial: eliminating it creates no fill,
+    and its Schur update touches only its neighbours. Groups are taken largest first,
+    none adjacent to one already taken, so their eliminations are independent; the
+    element ends (and the border of a bordered system) form the separator."""
+    pattern = _stored(pattern)
+    pattern = sp.csr_matrix((pattern + pattern.T + sp.identity(pattern.shape[0])) != 0)
+    pattern.sort_indices()
+    ptr, rows = _pattern_groups(pattern)
+    n_groups, n = ptr.size - 1, pattern.shape[0]
+    group_of = np.empty(n, np.int64)
+    for g in range(n_groups):
+        group_of[rows[ptr[g]:ptr[g + 1]]] = g
+    adjacent = np.zeros((n_groups, n_groups), dtype=bool)
+    for g in range(n_groups):
+        first = rows[ptr[g]]
+        adjacent[g, group_of[pattern.indices[pattern.indptr[first]:pattern.indptr[first + 1]]]] = True
+    taken, blocked = [], np.zeros(n_groups, dtype=bool)
+    for g in np.argsort(-np.diff(ptr), kind="stable"):
+        near = np.flatnonzero(adjacent[g])
+        if not blocked[g] and adjacent[np.ix_(near, near)].all():
+            taken.append(g)
+            blocked[near] = True
+    interior = np.zeros(n, dtype=bool)
+    for g in taken:
+        interior[rows[ptr[g]:ptr[g + 1]]] = True
+    separator = np.flatnonzero(~interior)
+    position = np.full(n, -1, np.int64)
+    position[separator] = np.arange(separator.size)
+    interiors, boundaries = [], []
+    for g in taken:
+        interiors.append(np.sort(rows[ptr[g]:ptr[g + 1]]))
+        near = np.flatnonzero(adjacent[g] & ~np.isin(np.arange(n_groups), taken))
+        boundaries.append(np.sort(position[np.concatenate(
+            [rows[ptr[h]:ptr[h + 1]] for h in near] or [np.zeros(0, np.int64)])]))
+    flops = sum(i.size**3 / 1.5 + 2 * i.size * b.size * (i.size + b.size)
+                for i, b in zip(interiors, boundaries)) + separator.size**3 / 1.5
+    if not taken or flops > SUBSTRUCTURE_GAIN * n**3 / 1.5:
+        return None
+    return _Substructures(tuple(interiors), tuple(boundaries), separator)
+
+
+class SubstructuredArray(np.ndarray):
+    """A dense matrix that carries the :class:`_Substructures` of its sparsity pattern
+    (``substructures``, None: unknown) to :func:`factorization`. Views and the results of
+    arithmetic carry none: a plan is valid only for its own pattern (see
+    :func:`with_substructures`)."""
+
+    substructures = None
+
+    def __array_finalize__(self, obj):
+        self.substructures = None
+
+
+def with_substructures(A: np.ndarray, plan) -> np.ndarray:
+    """A as a :class:`SubstructuredArray` with ``plan`` (a plan, None, or a matrix whose
+    plan to take: valid when A's pattern is within that matrix's, as for
+    Q = J0 + sigma J1 + sigma^2 J2 of Hill's problem, whose matrices share one pattern)."""
+    if isinstance(plan, np.ndarray):
+        plan = getattr(plan, "substructures", None)
+    out = np.asarray(A).view(SubstructuredArray)
+    out.substructures = plan
+    return out
+
+
+def _schur_pattern(A_rr, A_ry, A_yr):
+    """Sparsity pattern of A_rr - A_ry D^-1 A_yr (of :func:`schur_complement`) from the
+    stored entries, whatever their values: a plan is cached by pattern, and an entry that
+    is zero at one state (the lateral-axial coupling on the straight solution) is not at
+    the next."""
+    return (_stored(A_rr) + _stored(A_ry) @ _stored(A_yr)).tocsr()
+
+
+def _stored(A):
+    """The pattern of the stored entries of a sparse matrix, as ones."""
+    A = sp.csr_matrix(A)
+    return sp.csr_matrix((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
+
+
+_SUBSTRUCTURES: dict = {}
+
+
+def _exact_cached(store: dict, key_matrices: tuple, build):
+    """build(), cached in ``store`` by the exact sparsity patterns of the sparse
+    ``key_matrices`` (CRC-32 of their index arrays), at most ORDERING_CACHE entries:
+    unlike an ordering, a substructure plan is only valid for its own pattern."""
+    key = tuple((m.shape, m.nnz, zlib.crc32(np.ascontiguousarray(m.indptr)),
+                 zlib.crc32(np.ascontiguousarray(m.indices))) for m in key_matrices)
+    if key not in store:
+        if len(store) >= ORDERING_CACHE:
+            store.pop(next(iter(store)))
+        store[key] = build()
+    return store[key]
+
+
+class _SubstructuredLU:
+    """LU of a dense matrix A by :class:`_Substructures`: with I a substructure, B its
+    neighbours in the separator s,
+
+        X_I = A_II^-1 A_IB,   S = A_ss - sum_I A_BI X_I,   det A = det S prod det A_II,
+
+    exact (the substructures couple only through their neighbours). The 4-element, order-4
+    FE harmonic balance (H = 30) factorises its 2432 condensed unknowns as four blocks of
+    363-484 and a separator of 363 (the three inner element ends)."""
+
+    def __init__(self, A: np.ndarray, plan: _Substructures):
+        self.plan, A = plan, np.asarray(A).view(np.ndarray)
+        s = plan.separator
+        S = A[np.ix_(s, s)]
+        self.blocks = []
+        for I, B in zip(plan.interiors, plan.boundaries):
+            lu = _DenseLU(A[np.ix_(I, I)])
+            X = lu.solve(A[np.ix_(I, s[B])])
+            A_BI = A[np.ix_(s[B], I)]
+            S[np.ix_(B, B)] -= A_BI @ X
+            self.blocks.append((lu, X, A_BI))
+        self.separator = _DenseLU(S)
+
+    def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
+        """A^-1 b, or A^-T b when ``transposed``."""
+        b = np.asarray(b, dtype=float)
+        x = np.empty_like(b)
+        s = self.plan.separator
+        b_s = b[s].copy()
+        inner = []
+        for I, B, (lu, X, A_BI) in zip(self.plan.interiors, self.plan.boundaries, self.blocks):
+            if transposed:
+                b_s[B] -= X.T @ b[I]
+            else:
+                y = lu.solve(b[I])
+                b_s[B] -= A_BI @ y
+                inner.append(y)
+        x[s] = x_s = self.separator.solve(b_s, transposed)
+        for k, (I, B, (lu, X, A_BI)) in enumerate(zip(self.plan.interiors, self.plan.boundaries,
+                                                       self.blocks)):
+            x[I] = (lu.solve(b[I] - A_BI.T @ x_s[B], transposed=True)
+                    if transposed else inner[k] - X @ x_s[B])
+        return x
+
+    def slogdet(self):
+        sign, logdet = self.separator.slogdet()
+        for lu, _, _ in self.blocks:
+            block_sign, block_logdet = lu.slogdet()
+            sign, logdet = sign * block_sign, logdet + block_logdet
+        return sign, logdet
+
+
 def factorization(A, eliminate=None):
     """The factorisation of A that suits it (an object with ``solve(b)`` and
     ``slogdet()``): condensed when ``eliminate`` names unknowns
-    with a diagonal block, banded sparse LU above DENSE_SOLVE_MAX, else dense LU."""
+    with a diagonal block, banded sparse LU above DENSE_SOLVE_MAX, by substructures for a
+    :class:`SubstructuredArray` that has them, else dense LU."""
     if eliminate is not None and len(eliminate) and sp.issparse(A):
         return _CondensedLU(A, eliminate)
     if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
         return _BandLU(A)
+    if getattr(A, "substructures", None) is not None:
+        return _SubstructuredLU(A, A.substructures)
     return _DenseLU(A)
 
 

@@ -120,6 +120,13 @@ class ContinuationOptions:
         ("fold", "BP", "PD", "NS"), default ("fold", "BP", "PD"); "PD" and "NS" need
         ``record`` to return ``multipliers``.
     stop_on : kinds that end the run once located.
+    bracket_stops : a kind of ``stop_on`` ends the run at the first step over which its
+        test changes sign, without locating it (or any other sign change of that step):
+        the special point is the bracket end nearer the zero, ``located`` False. For a
+        caller that locates that point better elsewhere: the pitchfork vertex where a
+        lateral branch returns to the trivial solution is its fold and its branch point
+        at once, ill-conditioned on the lateral branch and well-conditioned on the
+        trivial one (verification.frc_hb).
     locate_tol : arclength tolerance of the Brent location of special points, > 0.
     max_locate : Brent iterations per special point.
     predictor : "quadratic" (tangent plus the curvature of the path estimated from the
@@ -145,6 +152,7 @@ class ContinuationOptions:
     lam_scale: float = 1.0
     detect: tuple = ("fold", "BP", "PD")
     stop_on: tuple = ()
+    bracket_stops: bool = False
     locate_tol: float = 1e-10
     max_locate: int = 60
     predictor: str = "quadratic"
@@ -194,6 +202,8 @@ class ContinuationOptions:
             if not isinstance(kinds, tuple) or not set(kinds) <= set(SPECIAL_KINDS):
                 raise ValueError(f"{name} must be a tuple of kinds from {SPECIAL_KINDS}, "
                                  f"got {kinds!r}")
+        if not isinstance(self.bracket_stops, bool):
+            raise ValueError(f"bracket_stops must be True or False, got {self.bracket_stops!r}")
         _number("locate_tol", self.locate_tol, 0.0, low_open=True)
         _integer("max_locate", self.max_locate, 1)
         if self.predictor not in PREDICTORS:

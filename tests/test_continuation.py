@@ -2,6 +2,7 @@
 failure reporting and saved branches, on problems with known answers."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -92,6 +93,26 @@ def test_pitchfork_branch_point_located_and_switched():
     branch = switch_at_branch_point(Pitchfork(), bp[0], 0.01, options)
     assert branch.success and abs(branch.lam[-1] - 1.0) < 1e-12
     assert np.max(np.abs(branch.x[:, 0] - np.sqrt(branch.lam))) < 1e-7
+
+
+def test_bracketed_stop_ends_the_run_without_locating():
+    """``bracket_stops``: the trivial branch of x (lam - x^2) stops at the step over its
+    branch point (lam = 0), reported unlocated at the bracket end nearer the zero of the
+    test function, without the residuals of Brent's trial points; located, the same
+    stop lies inside that bracket to 1e-8."""
+    options = ContinuationOptions(ds=0.05, ds_max=0.05, lam_max=1.0, stop_on=("BP",),
+                                  bracket_stops=True)
+    branch = continuation(Pitchfork(), np.array([0.0]), -1.0, options)
+    (bp,) = branch.special_points
+    assert bp.kind == "BP" and not bp.located and "bracketed" in bp.message
+    assert bp.lam in bp.bracket and bp.bracket[0] < 0.0 < bp.bracket[1]
+    located = continuation(Pitchfork(), np.array([0.0]), -1.0,
+                           dataclasses.replace(options, bracket_stops=False))
+    (exact,) = located.special_points
+    assert exact.located and abs(exact.lam) < 1e-8 and exact.bracket == bp.bracket
+    assert branch.counters()["n_residual"] < located.counters()["n_residual"]
+    with pytest.raises(ValueError, match="bracket_stops"):
+        ContinuationOptions(bracket_stops=1)
 
 
 def test_failing_continuation_keeps_branch_and_says_where():
@@ -415,8 +436,10 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     """Modal N = 2 by harmonic balance (H = 30): a long step near the end of the lateral
     branch used to cross onto another branch along the chord, where the BP test jumps
     from 1 to -0.03; Brent "located" a branch point at w_tip = 0.09 (test value 0.04, not a
-    zero). Now such a step is rejected and halved (LOCATE_JUMP), and the branch ends at
-    the trivial solution's branch point (within 2e-4 in Omega, w_tip < 1e-3)."""
+    zero). Such a step is rejected and halved (LOCATE_JUMP); the lateral branch's end is
+    now bracketed (``bracket_stops``) and replaced by the branch point located on the
+    trivial solution (verification.frc_hb), which the scan found within 2e-4 in Omega,
+    with w_tip < 1e-3."""
     from modal_model.model import ModalBeam
     from physics.case import Case
     from verification.frc_hb import frequency_response_hb

@@ -102,17 +102,19 @@ def test_mixed_fe_branch_closes_at_20_harmonics():
     assert counters["n_newton"] / counters["n_steps"] <= 4.0
 
 
-@pytest.mark.parametrize("dense", [True, False])
-def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, dense):
+@pytest.mark.parametrize("inner", ["dense", "sparse", "substructured"])
+def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, inner):
     """The bordered Jacobian of the mixed problem (solvers.linalg.bordered_matrix equal to
-    the scipy block matrix) solved with its resultant harmonics condensed out (dense and
-    sparse Schur complement), for A and for A^T, equals the direct LU to 1e-10 relative,
-    with the same sign and log|det| (the branch-point test); a non-diagonal block named
-    for elimination is refused."""
+    the scipy block matrix) solved with its resultant harmonics condensed out (dense,
+    sparse and substructured Schur complement), for A and for A^T, equals the direct LU
+    to 1e-10 relative, with the same sign and log|det| (the branch-point test); a
+    non-diagonal block named for elimination is refused."""
     from solvers import linalg
 
-    monkeypatch.setattr(linalg, "DENSE_FILL", 0.0 if dense else 2.0)
-    monkeypatch.setattr(linalg, "DENSE_SOLVE_MAX", 400 if dense else 0)
+    monkeypatch.setattr(linalg, "DENSE_FILL", 2.0 if inner == "sparse" else 0.0)
+    monkeypatch.setattr(linalg, "DENSE_SOLVE_MAX", 0 if inner == "sparse" else 400)
+    monkeypatch.setattr(linalg, "SUBSTRUCTURE_GAIN", 1.0 if inner == "substructured" else 0.0)
+    monkeypatch.setattr(linalg, "_SUBSTRUCTURES", {})
     _, problem, x = mixed_problem
     J, dR = problem.jacobian(x, 3.7)
     rng = np.random.default_rng(3)
@@ -123,7 +125,14 @@ def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, den
     b = rng.standard_normal(A.shape[0])
     direct = linalg._DenseLU(A.toarray())
     condensed = linalg.factorization(A, problem.eliminable)
-    assert isinstance(condensed.inner, linalg._DenseLU if dense else linalg._BandLU)
+    assert type(condensed.inner).__name__ == {"dense": "_DenseLU", "sparse": "_BandLU",
+                                              "substructured": "_SubstructuredLU"}[inner]
+    if inner == "substructured":      # element 1 (node 1), element 2 (nodes 3, 4)
+        beam, plan = mixed_problem[0], condensed.inner.plan
+        middle = np.zeros((problem.basis.m, beam.n_dof))
+        middle[:, [beam.dof(2, c) for c in ("u", "w", "theta")]] = 1.0
+        assert len(plan.interiors) == 2
+        assert plan.separator.size == np.count_nonzero(problem.unknowns(middle)) + 1
     for transposed in (False, True):
         x_direct, x_condensed = (lu.solve(b, transposed) for lu in (direct, condensed))
         assert np.max(np.abs(x_condensed - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
@@ -131,3 +140,53 @@ def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, den
     assert s1 == s2 and abs(l1 - l2) < 1e-9 * abs(l1)
     with pytest.raises(ValueError, match="eliminate"):
         linalg.factorization(A, np.arange(problem.n_unknowns // 2))
+
+
+def test_hill_by_substructures_equals_hill_by_dense_lu(mixed_problem, monkeypatch):
+    """The shift-invert Hill problem (sparse path) of the mixed beam factorised by
+    substructures (solvers.linalg._SubstructuredLU, the plan carried by the condensed J0)
+    gives the exponents of the dense LU to 1e-10 relative."""
+    from solvers import linalg
+    from solvers.hill import HillOptions
+
+    beam, _, x = mixed_problem
+    problem = HarmonicBalanceProblem(beam, n_harmonics=4, p=2, odd_dofs=beam.lateral_dofs,
+                                     hill=HillOptions(method="sparse", n_eigs=12))
+    monkeypatch.setattr(linalg, "DENSE_FILL", 0.0)
+    exponents = []
+    for gain in (1.0, 0.0):
+        monkeypatch.setattr(linalg, "SUBSTRUCTURE_GAIN", gain)
+        monkeypatch.setattr(linalg, "_SUBSTRUCTURES", {})
+        problem._linearisation_key = None
+        J0 = problem.hill_matrices(x, 3.7)[0][0]
+        assert (getattr(J0, "substructures", None) is not None) == (gain == 1.0)
+        exponents.append(np.sort_complex(problem.hill(x, 3.7).exponents))
+    assert np.max(np.abs(exponents[0] - exponents[1])) < 1e-10 * np.max(np.abs(exponents[1]))
+
+
+def test_substructures_planned_on_the_straight_state_serve_the_bent_one(mixed_problem,
+                                                                         monkeypatch):
+    """A substructure plan is cached by the stored pattern, not by the values: on the
+    straight solution the lateral-axial couplings vanish, and a plan made there must
+    factorise a bent state of the same pattern exactly (solve 1e-10, log|det| 1e-12)."""
+    from solvers import linalg
+
+    monkeypatch.setattr(linalg, "DENSE_FILL", 0.0)
+    monkeypatch.setattr(linalg, "SUBSTRUCTURE_GAIN", 1.0)
+    monkeypatch.setattr(linalg, "_SUBSTRUCTURES", {})
+    beam, problem, x = mixed_problem
+    X0 = np.zeros((problem.basis.m, beam.n_dof))
+    X0[0] = static_equilibrium(beam)
+    J_straight = problem.jacobian(problem.unknowns(X0), 3.7)[0]
+    linalg.factorization(J_straight, problem.eliminable)            # plans, cached
+    J = problem.jacobian(x, 3.7)[0]
+    assert np.array_equal(J.indptr, J_straight.indptr)
+    assert np.array_equal(J.indices, J_straight.indices)
+    lu = linalg.factorization(J, problem.eliminable)
+    assert type(lu.inner).__name__ == "_SubstructuredLU" and len(linalg._SUBSTRUCTURES) == 1
+    b = np.random.default_rng(5).standard_normal(J.shape[0])
+    direct = linalg._DenseLU(J.toarray())
+    x_direct = direct.solve(b)
+    assert np.max(np.abs(lu.solve(b) - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
+    (s1, l1), (s2, l2) = direct.slogdet(), lu.slogdet()
+    assert s1 == s2 and abs(l1 - l2) < 1e-12 * abs(l1)

@@ -167,7 +167,9 @@ def test_hill_on_modal_beam_orbits_matches_the_shooting_monodromy():
     shooting = ShootingProblem(beam, p=2, options=ShootingOptions(stages=3, steps_per_period=64))
     points = frc.branch.points
     i_fold = int(np.argmax(frc.branch.lam))
-    for pt in (points[i_fold // 2], points[(i_fold + len(points)) // 2]):
+    middle = 0.5 * (points[i_fold].lam + points[-1].lam)       # of the lower branch
+    lower = min(points[i_fold + 1:], key=lambda pt: abs(pt.lam - middle))
+    for pt in (points[i_fold // 2], lower):
         _, Q, V = problem.orbit(pt.x, pt.lam)
         x = np.concatenate([Q[:, 0], V[:, 0]])
         sol = scipy.optimize.root(lambda y: shooting.residual(y, pt.lam), x,

@@ -34,6 +34,7 @@ from solvers.hb import HarmonicBalanceProblem, fill_stability
 from solvers.hill import HillOptions
 from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
+from solvers.results import BranchPoint
 from verification.frc import (BRANCH_OMEGA_MAX, BRANCH_OPTIONS, TONGUE_SEARCH,
                               FrequencyResponse, frequency_response, outcome_message)
 
@@ -190,8 +191,8 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
         return _failed(trivial, f"the branch point at Omega={bps[0].lam:.10g} (H="
                                 f"{scan.n_harmonics}) was not found again with H="
                                 f"{n_harmonics}: {edge.message}", start, meta, edge)
-    options = replace(options or LATERAL_OPTIONS, stop_on=("BP",), lam_min=lo,
-                      lam_max=max(hi, 2.0 * omega_1 * BRANCH_OMEGA_MAX))
+    options = replace(options or LATERAL_OPTIONS, stop_on=("BP",), bracket_stops=True,
+                      lam_min=lo, lam_max=max(hi, 2.0 * omega_1 * BRANCH_OMEGA_MAX))
     # Hill afterwards, where the stability can change, unless a test function needs the
     # multipliers at every point
     deferred = not {"PD", "NS"} & set(options.detect)
@@ -200,8 +201,10 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     fine.stability = True
     if deferred and stability:
         meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE)
+    ends = branch.special_points and branch.special_points[-1].kind == "BP"
+    edge_high = _relocate(fine, scan, bps[1], step, trivial_options, progress) if ends else None
+    closed = edge_high is not None and _end_at_vertex(branch, edge_high, options)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
-    closed = bool(end) and abs(end[-1].lam - bps[1].lam) < 1e-3 * bps[1].lam
     message = outcome_message(branch, closed, f"lateral branch (H={n_harmonics})",
                               ("BP", lower[0].lam), ("BP", bps[1].lam),
                               end[-1].lam if end else None)
@@ -211,7 +214,6 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
                     f"rerun with a larger H (the FE branch at 0.20 g needs ~30, README)")
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
-    edge_high = _relocate(fine, scan, bps[1], step, trivial_options, progress) if closed else None
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
                                time.perf_counter() - start, meta, fine, options, edge=edge,
                                edge_high=edge_high)
@@ -249,7 +251,7 @@ def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
     first = max(fold.index - margin, 0)
     a, b = points[first], points[first + 1]
     secant = np.append(lifted(coarse, fine, b.x) - lifted(coarse, fine, a.x), b.lam - a.lam)
-    options = replace(res.options, detect=("fold",), stop_on=("fold",),
+    options = replace(res.options, detect=("fold",), stop_on=("fold",), bracket_stops=False,
                       max_steps=4 * margin + 4, ds=max(b.ds, res.options.ds_min))
     branch = continuation(fine, lifted(coarse, fine, a.x), a.lam, options, tangent=secant)
     found = [sp for sp in branch.special_points if sp.kind == "fold" and sp.located]
@@ -282,6 +284,41 @@ def lifted(coarse: HarmonicBalanceProblem, fine: HarmonicBalanceProblem,
     X = np.zeros((fine.basis.m, fine.n_dof))
     X[:coarse.basis.m] = coarse.coefficients(x)
     return fine.unknowns(X)
+
+
+#: The bracketed end of the lateral branch is the pitchfork vertex when it lies within
+#: this many times its step's arclength of the vertex located on the trivial solution (the
+#: step passed through the vertex: the chord from either end to it is at most the step's
+#: arclength, itself at most 1 / cos(max_angle) = 1.2 times the projected step).
+VERTEX_REACH = 2.0
+
+
+def _end_at_vertex(branch, edge_high, options: ContinuationOptions) -> bool:
+    """Whether the lateral branch returned to the trivial solution at the branch point
+    of ``edge_high``; if so its end, bracketed (``bracket_stops``), is replaced by that
+    branch point: the same pitchfork vertex, located on the trivial solution, where it is
+    a simple branch point, instead of on the lateral branch, where it is a fold and a
+    branch point at once and its location cost 25-70 s of the 4-element FE branch (two
+    thirds of it in trial points that fell onto the trivial solution, rejected as
+    test-function jumps). The vertex is appended as the last point, so that the branch
+    closes on the trivial solution (its record, of the relocation, carries no
+    stability: the vertex is neutrally stable)."""
+    located = [sp for sp in edge_high.special_points if sp.kind == "BP" and sp.located]
+    if not located:
+        return False
+    vertex, end = located[0], branch.special_points[-1]
+    scale = np.append(np.broadcast_to(np.asarray(options.x_scale, dtype=float).ravel(),
+                                      end.x.shape), options.lam_scale)     # as the engine's
+    distance = float(np.linalg.norm((np.append(end.x, end.lam)
+                                     - np.append(vertex.x, vertex.lam)) / scale))
+    if distance > VERTEX_REACH * abs(end.interval[1]):
+        return False
+    branch.points.append(BranchPoint(vertex.x, vertex.lam, vertex.record, vertex.tangent,
+                                     special="BP"))
+    branch.special_points[-1] = replace(
+        vertex, index=len(branch.points) - 1, bracket=end.bracket, interval=end.interval,
+        message="the pitchfork vertex, located on the trivial solution")
+    return True
 
 
 def _relocate(fine, scan, bp, step, trivial_options, progress):
