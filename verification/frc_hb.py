@@ -109,10 +109,11 @@ class HBFrequencyResponse(FrequencyResponse):
 
     def tongue_edges(self) -> tuple:
         """(Omega_low, Omega_high) at the full H, both located on the trivial solution
-        (None where not found, the upper also unless the lateral branch closed). Not the
-        branch point where the lateral branch ends: at the pitchfork vertex the corrector
-        is ill-conditioned, and unless that point merged with the fold of the path it can
-        be off by 1e-4 to 2e-3 (modal N = 4 at H = 20 and 40; exact at H = 30, merged)."""
+        (None where not found, the upper also unless the lateral branch closed). The
+        lateral branch ends at the same point (:func:`_end_at_vertex`): located on the
+        lateral branch, where the corrector is ill-conditioned at the pitchfork vertex,
+        it had been off by 1e-4 to 2e-3 (modal N = 4 at H = 20 and 40) unless it merged
+        with the fold of the path."""
         edges = [[sp.lam for sp in e.special_points if sp.kind == "BP" and sp.located]
                  if e is not None else [] for e in (self.edge, self.edge_high)]
         return (edges[0][0] if edges[0] else None,
