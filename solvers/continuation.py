@@ -220,6 +220,15 @@ def switch_at_branch_point(problem, point: SpecialPoint, amplitude: float,
                         progress=progress)
 
 
+def unknown_scale(options: ContinuationOptions, n: int) -> np.ndarray:
+    """The scales of (x, lam) in which the continuation measures its arclength: x_scale
+    (a float or n floats) and lam_scale."""
+    x_scale = np.asarray(options.x_scale, dtype=float).ravel()
+    if x_scale.size not in (1, n):
+        raise ValueError(f"x_scale must be a float or have {n} entries, got {x_scale.size}")
+    return np.append(np.broadcast_to(x_scale, (n,)), options.lam_scale)
+
+
 class _Engine:
     """One continuation run: scaling, corrector, tangents, tests, location, counters."""
 
@@ -228,11 +237,7 @@ class _Engine:
         self.opt = options
         self.progress = progress
         n = int(problem.n_unknowns)
-        x_scale = np.asarray(options.x_scale, dtype=float).ravel()
-        if x_scale.size not in (1, n):
-            raise ValueError(f"x_scale must be a float or have {n} entries, got "
-                             f"{x_scale.size}")
-        self.scale = np.append(np.broadcast_to(x_scale, (n,)), options.lam_scale)
+        self.scale = unknown_scale(options, n)
         self.n = n
         self.branch = Branch(problem.parameter)
         # unknowns the problem's Jacobian holds in a diagonal block (the resultants of the

@@ -49,11 +49,16 @@ def _by_pattern(store: dict, A, build):
     """build(A), cached in ``store`` by A's sparsity pattern (shape, nnz and the
     compressed pointers), at most ORDERING_CACHE of them. For what only steers the work
     (an ordering, a grouping): a stale hit could cost speed, never accuracy."""
-    key = (A.shape, A.nnz, hash(A.indptr.tobytes()))
+    return _cached(store, (A.shape, A.nnz, hash(A.indptr.tobytes())), lambda: build(A))
+
+
+def _cached(store: dict, key, build):
+    """build(), cached in ``store`` under ``key``, at most ORDERING_CACHE entries (the
+    oldest goes first)."""
     if key not in store:
         if len(store) >= ORDERING_CACHE:
             store.pop(next(iter(store)))
-        store[key] = build(A)
+        store[key] = build()
     return store[key]
 
 
@@ -248,8 +253,9 @@ def _substructures(pattern) -> _Substructures | None:
         group_of[rows[ptr[g]:ptr[g + 1]]] = g
     adjacent = np.zeros((n_groups, n_groups), dtype=bool)
     for g in range(n_groups):
-        first = rows[ptr[g]]
-        adjacent[g, group_of[pattern.indices[pattern.indptr[first]:pattern.indptr[first + 1]]]] = True
+        first = rows[ptr[g]]                    # a group's rows share one pattern
+        adjacent[g, group_of[pattern.indices[pattern.indptr[first]:
+                                             pattern.indptr[first + 1]]]] = True
     taken, blocked = [], np.zeros(n_groups, dtype=bool)
     for g in np.argsort(-np.diff(ptr), kind="stable"):
         near = np.flatnonzero(adjacent[g])
@@ -262,10 +268,12 @@ def _substructures(pattern) -> _Substructures | None:
     separator = np.flatnonzero(~interior)
     position = np.full(n, -1, np.int64)
     position[separator] = np.arange(separator.size)
+    is_taken = np.zeros(n_groups, dtype=bool)
+    is_taken[taken] = True
     interiors, boundaries = [], []
     for g in taken:
         interiors.append(np.sort(rows[ptr[g]:ptr[g + 1]]))
-        near = np.flatnonzero(adjacent[g] & ~np.isin(np.arange(n_groups), taken))
+        near = np.flatnonzero(adjacent[g] & ~is_taken)
         boundaries.append(np.sort(position[np.concatenate(
             [rows[ptr[h]:ptr[h + 1]] for h in near] or [np.zeros(0, np.int64)])]))
     flops = sum(i.size**3 / 1.5 + 2 * i.size * b.size * (i.size + b.size)
@@ -319,13 +327,9 @@ def _exact_cached(store: dict, key_matrices: tuple, build):
     """build(), cached in ``store`` by the exact sparsity patterns of the sparse
     ``key_matrices`` (CRC-32 of their index arrays), at most ORDERING_CACHE entries:
     unlike an ordering, a substructure plan is only valid for its own pattern."""
-    key = tuple((m.shape, m.nnz, zlib.crc32(np.ascontiguousarray(m.indptr)),
-                 zlib.crc32(np.ascontiguousarray(m.indices))) for m in key_matrices)
-    if key not in store:
-        if len(store) >= ORDERING_CACHE:
-            store.pop(next(iter(store)))
-        store[key] = build()
-    return store[key]
+    return _cached(store, tuple((m.shape, m.nnz, zlib.crc32(np.ascontiguousarray(m.indptr)),
+                                 zlib.crc32(np.ascontiguousarray(m.indices)))
+                                for m in key_matrices), build)
 
 
 class _SubstructuredLU:
@@ -335,8 +339,9 @@ class _SubstructuredLU:
         X_I = A_II^-1 A_IB,   S = A_ss - sum_I A_BI X_I,   det A = det S prod det A_II,
 
     exact (the substructures couple only through their neighbours). The 4-element, order-4
-    FE harmonic balance (H = 30) factorises its 2432 condensed unknowns as four blocks of
-    363-484 and a separator of 363 (the three inner element ends)."""
+    FE harmonic balance (H = 30) factorises its 2432 condensed unknowns and the border as
+    four blocks of 363-484 and a separator of 364 (the three inner element ends and the
+    border)."""
 
     def __init__(self, A: np.ndarray, plan: _Substructures):
         self.plan, A = plan, np.asarray(A).view(np.ndarray)

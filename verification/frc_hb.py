@@ -29,7 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from solvers.continuation import continuation, correct_along, switch_at_branch_point
+from solvers.continuation import (continuation, correct_along, switch_at_branch_point,
+                                  unknown_scale)
 from solvers.hb import HarmonicBalanceProblem, fill_stability
 from solvers.hill import HillOptions
 from solvers.linalg import linear_solve
@@ -202,7 +203,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     fine.stability = True
     if deferred and stability:
         meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE)
-    ends = branch.special_points and branch.special_points[-1].kind == "BP"
+    ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"
     edge_high = _relocate(fine, scan, bps[1], step, trivial_options, progress) if ends else None
     closed = edge_high is not None and _end_at_vertex(branch, edge_high, options)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
@@ -308,10 +309,8 @@ def _end_at_vertex(branch, edge_high, options: ContinuationOptions) -> bool:
     if not located:
         return False
     vertex, end = located[0], branch.special_points[-1]
-    scale = np.append(np.broadcast_to(np.asarray(options.x_scale, dtype=float).ravel(),
-                                      end.x.shape), options.lam_scale)     # as the engine's
-    distance = float(np.linalg.norm((np.append(end.x, end.lam)
-                                     - np.append(vertex.x, vertex.lam)) / scale))
+    distance = float(np.linalg.norm((np.append(end.x, end.lam) - np.append(vertex.x, vertex.lam))
+                                    / unknown_scale(options, end.x.size)))
     if distance > VERTEX_REACH * abs(end.interval[1]):
         return False
     branch.points.append(BranchPoint(vertex.x, vertex.lam, vertex.record, vertex.tangent,
