@@ -22,7 +22,7 @@ from fem.elements import get_element
 from fem.loads import MASS_KINDS, gravity_shape, mass_data, viscous_data
 from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
 from fem.section import Section
-from physics.case import Case
+from physics.case import Case, with_forcing
 from solvers.protocol import BatchJacobians
 
 #: Harmonics of the centreline and the resultants over those of the rotation in harmonic
@@ -157,8 +157,9 @@ class FEBeam:
         return np.concatenate([q, r[self.n_q:]])    # rows D_s (e_s + eta_d e_s') - 0
 
     def with_params(self, **changes) -> "FEBeam":
-        """A new model with the case fields ``changes`` (Omega, a_x, Gamma...) replaced."""
-        return self._like(self.params.replace(**changes), self.mesh.n_el)
+        """The model with the case fields ``changes`` (Omega, a_x, Gamma...) replaced
+        (physics.case.with_forcing: a shallow copy when only Omega and a_x change)."""
+        return with_forcing(self, changes, lambda case: self._like(case, self.mesh.n_el))
 
     def refined(self) -> "FEBeam":
         """The same model on a mesh with twice as many elements."""

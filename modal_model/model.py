@@ -8,7 +8,7 @@ import scipy.linalg
 from modal_model import _kernels, recovery
 from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
-from physics.case import Case
+from physics.case import Case, with_forcing
 from solvers.protocol import BatchJacobians
 
 
@@ -62,8 +62,9 @@ class ModalBeam:
 
     # --- protocol -----------------------------------------------------------------
     def with_params(self, **changes) -> "ModalBeam":
-        """The same model for the case with the named fields changed (``Omega``, ``a_x``, ...)."""
-        return ModalBeam(self.params.replace(**changes), self.n_dof, self.n_quad)
+        """The same model for the case with the named fields changed (``Omega``, ``a_x``, ...;
+        physics.case.with_forcing: a shallow copy when only Omega and a_x change)."""
+        return with_forcing(self, changes, lambda case: ModalBeam(case, self.n_dof, self.n_quad))
 
     @property
     def forcing_period(self) -> float:

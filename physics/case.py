@@ -5,6 +5,7 @@ model or solver sees is dimensionless (tau = t / T0, lengths over L).
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
@@ -215,3 +216,22 @@ class Case:
             out["si"] = dataclasses.asdict(self.si)
             out["si"]["T0_si"] = self.si.T0_si
         return out
+
+
+#: The Case fields that set only the base excitation (Eq. 9: Gamma_eff = Gamma_g -
+#: a_x sin(Omega tau)): no model precomputes anything from them.
+FORCING_FIELDS = frozenset({"Omega", "a_x"})
+
+
+def with_forcing(model, changes: dict, rebuild):
+    """``model`` for its case with the fields ``changes`` replaced: when they are all
+    FORCING_FIELDS a shallow copy sharing every precomputed array (a continuation in Omega
+    builds a model per trial point: 10 ms each for the FE model of 3 elements of order 4,
+    29 % of its threshold's tongue), else ``rebuild(case)``."""
+    case = model.params.replace(**changes)
+    if changes.keys() <= FORCING_FIELDS:
+        new = copy.copy(model)
+        new.params = case
+        return new
+    return rebuild(case)
+

@@ -125,6 +125,21 @@ class LinearFloquet:
         return classify(self.multipliers)
 
 
+@dataclass(frozen=True)
+class ParametricStiffness:
+    """K(tau) = K0 + sin(Omega tau) K1, the stiffness of a parametrically excited system
+    (for example Eq. 10 linearised about psi = 0). Callable like any ``K_of_tau``; given to
+    :func:`monodromy_linear` it lets the Magnus exponents be formed from three constant
+    matrices, since then [A(t2), A(t1)] = (sin Omega t1 - sin Omega t2) [A0, B]."""
+
+    K0: np.ndarray
+    K1: np.ndarray
+    Omega: float
+
+    def __call__(self, tau: float) -> np.ndarray:
+        return self.K0 + math.sin(self.Omega * tau) * self.K1
+
+
 def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
                      tau0: float = 0.0, n_steps: int = 256) -> LinearFloquet:
     """Monodromy matrix of the linear periodic system M a + C v + K(tau) q = 0.
@@ -136,12 +151,13 @@ def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
     expands in h^4, h^6, ... and the Richardson combination (16 Phi_h - Phi_2h) / 15 of
     the n_steps and n_steps / 2 results is of order 6. Exponentials integrate the stiff,
     strongly damped modes without the spurious |R(z)| -> 1 of A-stable Runge-Kutta
-    methods.
+    methods. The step exponentials of a period are evaluated as one stack.
 
     Parameters
     ----------
     M, C : (n, n) constant mass and damping matrices (dense).
-    K_of_tau : callable tau -> (n, n) stiffness, periodic with ``period``.
+    K_of_tau : callable tau -> (n, n) stiffness, periodic with ``period``; a
+        :class:`ParametricStiffness` is evaluated from its constant parts.
     period : T > 0, the period over which the state is transported.
     tau0 : start of the period.
     n_steps : Magnus steps over T (even, >= 4).
@@ -170,15 +186,23 @@ def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
     M_inv = np.linalg.inv(M)
     n = M.shape[0]
 
-    def A_of(tau):
+    def first_order(K, damped=True):
+        """[[0, I], [-M^-1 K, -M^-1 C]], or [[0, 0], [-M^-1 K, 0]] for a stiffness part."""
         A = np.zeros((2 * n, 2 * n))
-        A[:n, n:] = np.eye(n)
-        A[n:, :n] = -M_inv @ np.atleast_2d(K_of_tau(tau))
-        A[n:, n:] = -M_inv @ C
+        if damped:
+            A[:n, n:] = np.eye(n)
+            A[n:, n:] = -M_inv @ C
+        A[n:, :n] = -M_inv @ np.atleast_2d(K)
         return A
 
-    fine = _magnus_monodromy(A_of, tau0, period, n_steps)
-    coarse = _magnus_monodromy(A_of, tau0, period, n_steps // 2)
+    if isinstance(K_of_tau, ParametricStiffness):
+        exponents = _parametric_exponents(first_order(K_of_tau.K0),
+                                          first_order(K_of_tau.K1, damped=False),
+                                          K_of_tau.Omega)
+    else:
+        exponents = _generic_exponents(lambda tau: first_order(K_of_tau(tau)))
+    fine = _magnus_monodromy(exponents(tau0, period, n_steps))
+    coarse = _magnus_monodromy(exponents(tau0, period, n_steps // 2))
     mu_fine = multipliers(fine)
     error = multiplier_distance(mu_fine, multipliers(coarse)) / 15.0
     extrapolated = fine + (fine - coarse) / 15.0
@@ -186,14 +210,43 @@ def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
                          n_steps)
 
 
-def _magnus_monodromy(A_of, tau0: float, period: float, n_steps: int) -> np.ndarray:
-    """Product of fourth-order Magnus step exponentials over one period."""
+_GAUSS = np.array([0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0])
+_COMMUTATOR = math.sqrt(3.0) / 12.0
+
+
+def _gauss_times(tau0: float, period: float, n_steps: int):
+    """(h, (n_steps, 2) Gauss-point times) of n_steps equal steps over one period."""
     h = period / n_steps
-    c1, c2 = 0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0
-    Phi = np.eye(A_of(tau0).shape[0])
-    for k in range(n_steps):
-        tau = tau0 + k * h
-        A1, A2 = A_of(tau + c1 * h), A_of(tau + c2 * h)
-        Omega4 = 0.5 * h * (A1 + A2) + math.sqrt(3.0) / 12.0 * h * h * (A2 @ A1 - A1 @ A2)
-        Phi = scipy.linalg.expm(Omega4) @ Phi
+    return h, tau0 + h * (np.arange(n_steps)[:, None] + _GAUSS[None, :])
+
+
+def _generic_exponents(A_of):
+    """Magnus exponents of every step, A(tau) evaluated at the Gauss points."""
+    def exponents(tau0, period, n_steps):
+        h, taus = _gauss_times(tau0, period, n_steps)
+        A1 = np.array([A_of(t) for t in taus[:, 0]])
+        A2 = np.array([A_of(t) for t in taus[:, 1]])
+        return 0.5 * h * (A1 + A2) + _COMMUTATOR * h * h * (A2 @ A1 - A1 @ A2)
+    return exponents
+
+
+def _parametric_exponents(A0, B, Omega):
+    """Magnus exponents of every step for A(tau) = A0 + sin(Omega tau) B."""
+    commutator = A0 @ B - B @ A0
+
+    def exponents(tau0, period, n_steps):
+        h, taus = _gauss_times(tau0, period, n_steps)
+        s1, s2 = np.sin(Omega * taus[:, 0]), np.sin(Omega * taus[:, 1])
+        return (h * A0[None] + (0.5 * h * (s1 + s2))[:, None, None] * B[None]
+                + (_COMMUTATOR * h * h * (s1 - s2))[:, None, None] * commutator[None])
+    return exponents
+
+
+def _magnus_monodromy(exponents: np.ndarray) -> np.ndarray:
+    """Product of the step exponentials exp(exponents[k]), the first step rightmost."""
+    steps = scipy.linalg.expm(exponents)
+    Phi = steps[0]
+    for E in steps[1:]:
+        Phi = E @ Phi
     return Phi
+

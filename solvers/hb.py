@@ -111,8 +111,15 @@ from solvers._hb_kernels import accumulate_galerkin, galerkin_pattern
 from solvers.floquet import classify
 from solvers.hill import HillOptions, HillResult, hill_floquet
 from solvers.linalg import linear_solve, schur_complement
+from solvers.peaks import parabolic_minimum
 
 log = logging.getLogger(__name__)
+
+
+#: Phase tolerance of the located tip maxima (the value's error is quadratic in it), and
+#: the span of the three phases below which they are converged
+PEAK_PHASE_TOL = 1e-9
+PEAK_PHASE_SPAN = 1e-6
 
 
 def default_n_samples(n_harmonics: int) -> int:
@@ -121,15 +128,23 @@ def default_n_samples(n_harmonics: int) -> int:
 
 
 def _refined_max(samples: np.ndarray, value) -> float:
-    """The maximum of a periodic function of the phase: the largest of its equispaced
-    ``samples``, refined by a bounded search of ``value(theta)`` over the neighbouring
-    phases (xatol 1e-12)."""
+    """The maximum of a smooth periodic function of the phase: the largest of its
+    equispaced ``samples``, refined from it and its two neighbours by successive
+    parabolic interpolation on ``value(theta)`` to 1e-9 in theta (the value is quadratic
+    in that error); Brent's bounded search over the neighbouring phases where the
+    parabola fails (a flat or kinked top)."""
     d_theta = 2.0 * np.pi / samples.size
     j = int(np.argmax(samples))
-    res = scipy.optimize.minimize_scalar(
-        lambda theta: -value(theta), bounds=(j * d_theta - d_theta, j * d_theta + d_theta),
-        method="bounded", options={"xatol": 1e-12})
-    return float(max(samples[j], -res.fun))
+    x = [(j - 1) * d_theta, j * d_theta, (j + 1) * d_theta]
+    y = [-samples[j - 1], -samples[j], -samples[(j + 1) % samples.size]]
+    try:
+        return -parabolic_minimum(lambda theta, _: -value(theta), x, y, (x[0], x[2]),
+                                  PEAK_PHASE_TOL, span_tol=PEAK_PHASE_SPAN,
+                                  noise_span=PEAK_PHASE_SPAN)[1]
+    except ArithmeticError:
+        res = scipy.optimize.minimize_scalar(lambda theta: -value(theta), bounds=(x[0], x[2]),
+                                             method="bounded", options={"xatol": 1e-12})
+        return float(max(samples[j], -res.fun))
 
 
 def _trigonometric_value(spectrum: np.ndarray, theta: float) -> float:

@@ -43,3 +43,28 @@ def test_case_rejects_negative_level_and_both_excitations():
         Case.paper(level=-0.1)
     with pytest.raises(ValueError, match="either"):
         Case.paper(level=0.1, a_x=0.1)
+
+
+@pytest.mark.parametrize("model", ["modal", "fem"])
+def test_with_params_of_the_forcing_shares_the_model_and_equals_a_rebuilt_one(model):
+    """Changing only Omega and a_x gives a shallow copy (physics.case.with_forcing) whose
+    residual equals that of a model built for the new case, bit for bit; any other field
+    (gamma) rebuilds the model."""
+    import numpy as np
+
+    from fem.model import FEBeam
+    from modal_model.model import ModalBeam
+    case = Case.paper(level=0.20, Omega=3.7)
+    build = (lambda c: ModalBeam(c, 4)) if model == "modal" else (
+        lambda c: FEBeam(c, n_el=2, order=2, mixed=True))
+    base = build(case)
+    moved = base.with_params(Omega=3.6, a_x=0.1)
+    assert moved.params == case.replace(Omega=3.6, a_x=0.1) and base.params == case
+    rng = np.random.default_rng(0)
+    q, v, a = (0.1 * rng.normal(size=base.n_dof) for _ in range(3))
+    fresh = build(case.replace(Omega=3.6, a_x=0.1))
+    assert np.array_equal(moved.residual(q, v, a, 0.7), fresh.residual(q, v, a, 0.7))
+    assert not np.array_equal(base.residual(q, v, a, 0.7), moved.residual(q, v, a, 0.7))
+    heavier = base.with_params(gamma=0.8)
+    assert np.array_equal(heavier.residual(q, v, a, 0.7),
+                          build(case.replace(gamma=0.8)).residual(q, v, a, 0.7))

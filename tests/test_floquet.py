@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from solvers.floquet import (_magnus_monodromy, classify, floquet_exponents, monodromy_linear,
-                             multiplier_distance, multipliers, nearest_multiplier,
-                             period_doubling_test)
+from solvers.floquet import (ParametricStiffness, _generic_exponents, _magnus_monodromy,
+                             _parametric_exponents, classify, floquet_exponents,
+                             monodromy_linear, multiplier_distance, multipliers,
+                             nearest_multiplier, period_doubling_test)
 
 ZETA, DELTA, OMEGA = 0.02, 0.3, 2.05
 
@@ -59,16 +60,34 @@ def test_monodromy_linear_determinant_is_liouville_exact():
     assert abs(np.prod(res.multipliers).real / math.exp(-np.trace(C) * math.pi) - 1) < 1e-12
 
 
-def test_magnus_monodromy_converges_at_order_4():
+@pytest.mark.parametrize("form", ["generic", "parametric"])
+def test_magnus_monodromy_converges_at_order_4(form):
     """The unextrapolated Magnus product has global error O(h^4): the fitted log-log slope
-    over 16..128 steps must lie in [3.8, 4.2]."""
+    over 16..128 steps must lie in [3.8, 4.2], with the exponents from A(tau) at the Gauss
+    points or from the constant parts of A = A0 + sin(Omega tau) B."""
     T = 2 * math.pi / OMEGA
     ref = monodromy_linear(np.eye(1), np.array([[2 * ZETA]]), _mathieu_K, T, n_steps=1024)
+    exponents = _generic_exponents(_mathieu_A) if form == "generic" else _parametric_exponents(
+        _mathieu_A(0.0), np.array([[0.0, 0.0], [DELTA, 0.0]]), OMEGA)
     steps = np.array([16, 32, 64, 128])
-    errors = [np.max(np.abs(_magnus_monodromy(_mathieu_A, 0.0, T, int(n)) - ref.monodromy))
+    errors = [np.max(np.abs(_magnus_monodromy(exponents(0.0, T, int(n))) - ref.monodromy))
               for n in steps]
     slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]
     assert 3.8 < slope < 4.2
+
+
+def test_parametric_stiffness_gives_the_generic_monodromy():
+    """Two modes, K(tau) = K0 + sin(Omega tau) K1 with coupled K1: the monodromy from the
+    constant parts (ParametricStiffness) equals that from K(tau) at the Gauss points to
+    round-off (1e-13), and ParametricStiffness evaluates K(tau)."""
+    K0, K1 = np.array([[1.0, 0.2], [0.2, 6.0]]), np.array([[-0.3, 0.1], [0.1, -0.5]])
+    M, C = np.array([[1.0, 0.1], [0.1, 2.0]]), np.diag([0.04, 0.1])
+    K = ParametricStiffness(K0, K1, OMEGA)
+    assert np.array_equal(K(0.3), K0 + math.sin(OMEGA * 0.3) * K1)
+    T = 2 * math.pi / OMEGA
+    fast = monodromy_linear(M, C, K, T, n_steps=64)
+    generic = monodromy_linear(M, C, lambda tau: K0 + math.sin(OMEGA * tau) * K1, T, n_steps=64)
+    assert np.max(np.abs(fast.monodromy - generic.monodromy)) < 1e-13
 
 
 def test_monodromy_linear_constant_coefficients_equal_matrix_exponential():

@@ -188,6 +188,27 @@ def test_modal_threshold_within_half_percent_of_paper(accuracy):
                    2.0, 1e-3)
 
 
+def test_modal_threshold_is_the_stationary_point_of_the_critical_level():
+    """At the returned threshold (N = 2, 128 Magnus steps) the PD test changes sign across
+    a_x (1 +- 1e-10), and the critical a_x at Omega +- h (h = 1e-5 Omega) is higher on both
+    sides, with a central slope that puts the minimum within 1e-7 Omega of the returned
+    Omega (the cubic term's bias on this stencil is ~1e-10 Omega)."""
+    from verification.linear import _critical_a_x, pd_test
+    model = ModalBeam(CASE, 2)
+    res = threshold(model, CASE, n_steps=128)
+    a, Om = res["a_x"], res["Omega"]
+    below, above = (pd_test(model, CASE.replace(a_x=a * (1 + s * 1e-10), Omega=Om), 128)
+                    for s in (-1, 1))
+    assert below > 0 > above
+    h = 1e-5 * Om
+    left, right = (_critical_a_x(model, CASE, Om + s * h, 128, 4 * CASE.Gamma, a)
+                   for s in (-1, 1))
+    curvature = (left + right - 2 * a) / h ** 2
+    assert left > a and right > a and curvature > 0
+    offset = (right - left) / (2 * h) / curvature
+    assert abs(offset) < 1e-7 * Om
+
+
 def test_modal_rejects_bad_mode_counts():
     for N in (0, 21, 2.5, True):
         with pytest.raises(ValueError, match="N"):

@@ -10,6 +10,7 @@ which is the smooth test function used for every root here.
 """
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from dataclasses import dataclass
@@ -17,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from solvers.floquet import monodromy_linear
+from solvers.floquet import ParametricStiffness, monodromy_linear
+from solvers.peaks import parabolic_minimum
 
 from physics.case import Case
 from verification.models import ModelSpec
@@ -56,13 +58,19 @@ def monodromy(model, case: Case, n_steps: int = 256) -> np.ndarray:
     K(tau) = K0 + a_x sin(Omega tau) G, since dK/dGamma_eff = -G and
     Gamma_eff = Gamma_g - a_x sin(Omega tau).
     """
-    m = model.with_params(**{k: getattr(case, k) for k in ("a_x", "Omega")})
-    M0, C0, K0 = m.linear_matrices(0.0)
-    G = -(m.with_params(a_x=1.0).linear_matrices(0.5 * math.pi / case.Omega)[2] - K0)
+    M0, C0, K0, G = _mathieu_matrices(model)
+    return monodromy_linear(M0, C0, ParametricStiffness(K0, case.a_x * G, case.Omega),
+                            case.forcing_period, n_steps=n_steps).monodromy
 
-    def K_of_tau(tau):
-        return K0 + case.a_x * math.sin(case.Omega * tau) * G
-    return monodromy_linear(M0, C0, K_of_tau, case.forcing_period, n_steps=n_steps).monodromy
+
+@functools.lru_cache(maxsize=8)
+def _mathieu_matrices(model):
+    """(M0, C0, K0, G) of ``model`` linearised about q = 0: they depend on neither a_x
+    nor Omega, so the threshold's and the tongue's PD tests share them."""
+    M0, C0, K0 = model.with_params(a_x=0.0).linear_matrices(0.0)
+    unit = model.with_params(a_x=1.0)
+    G = -(unit.linear_matrices(0.5 * math.pi / unit.params.Omega)[2] - K0)
+    return M0, C0, K0, G
 
 
 def pd_test(model, case: Case, n_steps: int = 256) -> float:
@@ -103,8 +111,8 @@ def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int =
     """
     omega_1 = omega_1 or model.natural_frequencies()[0]
     f = lambda Om: pd_test(model, case.replace(Omega=Om), n_steps)  # noqa: E731
-    centre = _tongue_centre(model, case, omega_1, n_steps)
-    if f(centre) >= 0:
+    centre, f_centre = _inside_tongue(f, omega_1)
+    if f_centre >= 0:
         raise ValueError(f"a_x = {case.a_x:.6g} is below the instability threshold: the straight "
                          "solution is stable at every Omega near 2 omega_1")
     width = 0.02 * omega_1
@@ -118,28 +126,43 @@ def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int =
                   scipy.optimize.brentq(f, centre, hi, xtol=xtol))
 
 
-def _tongue_centre(model, case, omega_1, n_steps):
-    """Omega near 2 omega_1 where the test function is most negative."""
-    res = scipy.optimize.minimize_scalar(
-        lambda Om: pd_test(model, case.replace(Omega=Om), n_steps),
-        bounds=(1.9 * omega_1, 2.1 * omega_1), method="bounded", options={"xatol": 1e-9})
-    return float(res.x)
+def _inside_tongue(f, omega_1):
+    """(Omega, f there) inside the tongue: 2 omega_1 when the test function ``f`` is
+    negative there (the tongue's tip lies within 1e-4 of it for the paper's case), else
+    the minimiser of ``f`` near it."""
+    f_2w = f(2.0 * omega_1)
+    if f_2w < 0:
+        return 2.0 * omega_1, f_2w
+    res = scipy.optimize.minimize_scalar(f, bounds=(1.9 * omega_1, 2.1 * omega_1),
+                                         method="bounded", options={"xatol": 1e-9})
+    return float(res.x), float(res.fun)
 
 
-#: Relative half-width of the bracket of the critical a_x around the previous one.
-CRITICAL_BRACKET = 0.02
+#: The threshold's tolerances. CRITICAL_RTOL: of the critical a_x at one Omega (secant).
+#: The critical a_x is quadratic about its minimum (at 0.20 g, N = 6, a_x''/a_x = 2800),
+#: so its 1e-12 noise resolves the minimum's Omega to ~2e-8 only: the minimisation stops
+#: when the vertex is within THRESHOLD_OMEGA_RTOL of the best point and the three Omegas
+#: span less than THRESHOLD_SPAN (a distant point biases the vertex by the cubic term);
+#: below NOISE_SPAN a non-convex parabola is the noise, and the best point is the result.
+CRITICAL_RTOL = 1e-12
+THRESHOLD_OMEGA_RTOL = 1e-8
+THRESHOLD_SPAN = 1e-5
+NOISE_SPAN = 1e-6
+#: Relative spacing of the first three Omegas about 2 omega_1, and the most parabolic steps
+THRESHOLD_SPACING = 5e-4
+THRESHOLD_MAX_STEPS = 50
 
 
 def _critical_a_x(model, case, Omega, n_steps, a_hi, guess=None):
     """The a_x where the straight solution loses stability at Omega (a_hi when it does
-    not below it): Brent on the PD test, in a bracket of CRITICAL_BRACKET around ``guess``
-    (the previous Omega's; the minimiser's trial Omegas are close: 104 PD tests instead
-    of 151 at N = 12) or in (1e-9, a_hi)."""
+    not below it): the secant method on the PD test from ``guess`` (a prediction from the
+    neighbouring Omegas), or Brent in (1e-9, a_hi) without one or when the secant fails."""
     f = lambda ax: pd_test(model, case.replace(a_x=ax, Omega=Omega), n_steps)  # noqa: E731
     if guess is not None:
-        lo, hi = guess * (1.0 - CRITICAL_BRACKET), min(guess * (1.0 + CRITICAL_BRACKET), a_hi)
-        if f(lo) > 0 > f(hi):
-            return scipy.optimize.brentq(f, lo, hi, xtol=1e-13)
+        sol = scipy.optimize.root_scalar(f, x0=guess, x1=guess * (1.0 + 1e-6), method="secant",
+                                         xtol=CRITICAL_RTOL * guess, rtol=CRITICAL_RTOL)
+        if sol.converged and 0.0 < sol.root < a_hi:
+            return float(sol.root)
     if f(a_hi) > 0:
         return a_hi
     return scipy.optimize.brentq(f, 1e-9, a_hi, xtol=1e-13)
@@ -148,6 +171,12 @@ def _critical_a_x(model, case, Omega, n_steps, a_hi, guess=None):
 def threshold(model, case: Case, n_steps: int = 256) -> dict:
     """The instability threshold: the minimum over Omega of the a_x at which the straight
     solution becomes unstable (the tip of the principal tongue, near Omega = 2 omega_1).
+
+    The critical a_x(Omega) is smooth and convex about its minimum. It is minimised by
+    successive parabolic interpolation (solvers.peaks.parabolic_minimum) from three Omegas
+    about 2 omega_1, each new critical a_x found by the secant method from the parabola's
+    prediction: about 37 PD tests instead of 104 for Brent's bounded minimisation, the
+    same threshold to 2e-12 at N = 6 to 20.
 
     Parameters
     ----------
@@ -159,19 +188,26 @@ def threshold(model, case: Case, n_steps: int = 256) -> dict:
     -------
     dict : "a_x", "level_g_rms" (a_x / (sqrt(2) Gamma)), "Omega", "Omega_over_omega_1",
         "omega_1", "n_steps".
+
+    Raises
+    ------
+    ArithmeticError
+        when the critical a_x is not convex about the current Omegas (above its noise),
+        its minimum leaves 1.95-2.05 omega_1, or THRESHOLD_MAX_STEPS steps do not converge.
     """
     omega_1 = model.natural_frequencies()[0]
     a_hi = 4.0 * case.Gamma
-    last = []                        # the previous critical a_x brackets the next one
-
-    def critical(Omega):
-        a_x = _critical_a_x(model, case, Omega, n_steps, a_hi, last[-1] if last else None)
-        if a_x < a_hi:
-            last.append(a_x)
-        return a_x
-    res = scipy.optimize.minimize_scalar(critical, bounds=(1.95 * omega_1, 2.05 * omega_1),
-                                         method="bounded", options={"xatol": 1e-8})
-    a_x = float(res.fun)
+    x = [2.0 * omega_1 * (1.0 + k * THRESHOLD_SPACING) for k in (-1, 0, 1)]
+    y = []
+    for Omega in x:
+        y.append(_critical_a_x(model, case, Omega, n_steps, a_hi, y[-1] if y else None))
+    try:
+        Omega, a_x = parabolic_minimum(
+            lambda Om, guess: _critical_a_x(model, case, Om, n_steps, a_hi, guess), x, y,
+            (1.95 * omega_1, 2.05 * omega_1), THRESHOLD_OMEGA_RTOL * x[1],
+            THRESHOLD_SPAN * x[1], NOISE_SPAN * x[1], THRESHOLD_MAX_STEPS)
+    except ArithmeticError as err:
+        raise ArithmeticError(f"threshold: the critical a_x about 2 omega_1: {err}") from err
     return {"a_x": a_x, "level_g_rms": a_x / (math.sqrt(2.0) * case.Gamma),
-            "Omega": float(res.x), "Omega_over_omega_1": float(res.x) / omega_1,
+            "Omega": Omega, "Omega_over_omega_1": Omega / omega_1,
             "omega_1": float(omega_1), "n_steps": n_steps}
