@@ -110,7 +110,9 @@ def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int =
         when a_x is below the instability threshold (no tongue).
     """
     omega_1 = omega_1 or model.natural_frequencies()[0]
-    f = lambda Om: pd_test(model, case.replace(Omega=Om), n_steps)  # noqa: E731
+    # cached: Brent evaluates the bracket ends again, already known from the search
+    f = functools.lru_cache(maxsize=None)(
+        lambda Om: pd_test(model, case.replace(Omega=Om), n_steps))
     centre, f_centre = _inside_tongue(f, omega_1)
     if f_centre >= 0:
         raise ValueError(f"a_x = {case.a_x:.6g} is below the instability threshold: the straight "
