@@ -222,10 +222,19 @@ def _relative_to_curve(point: dict, path: list) -> float | None:
     return point["Omega"] / min(values, key=lambda v: abs(v - point["Omega"])) - 1.0
 
 
+def _curve_label(curves: dict) -> str:
+    """How the modal tongue was computed: the PD curve of shooting or the branch-point
+    curve of harmonic balance (the period-2 problem's view of the same points)."""
+    if curves.get("method", "shooting") == "shooting":
+        return "PD curve, shooting N=6"
+    H = curves.get("harmonics", {})
+    return f"BP curve, HB N=6 H={H.get('tongue')}; fold curve H={H.get('fold')}"
+
+
 def section_curves(results, agree: Agreement):
-    """Tongue, fold curve and the response against the level (modal N = 6, shooting):
-    the tongue's minimum against the linear Floquet threshold, the folds of the
-    frequency-response curves against the fold curve."""
+    """Tongue, fold curve and the response against the level (modal N = 6, by the method
+    the section records): the tongue's minimum against the linear Floquet threshold, the
+    folds of the frequency-response curves against the fold curve."""
     d, err = _data(results, "curves")
     if err:
         return _na(err) if "not computed" not in err else ""
@@ -234,7 +243,7 @@ def section_curves(results, agree: Agreement):
                    None)
     if th and minimum:
         th6 = next(r for r in th["rows"] if r["N"] == 6)
-        agree.add("tongue minimum a_x (curve) vs threshold", "PD curve N=6", minimum["a_x"],
+        agree.add("tongue minimum a_x (curve) vs threshold", _curve_label(d), minimum["a_x"],
                   "linear Floquet N=6", th6["a_x"], 1e-8)
     folds = {}
     for lv in ("0.15", "0.20", "0.25"):
@@ -246,7 +255,8 @@ def section_curves(results, agree: Agreement):
             for sp in r["special_points"]]
     fe, _ = _data(results, "curves_fem")
     return ("<h2>3b. Two-parameter curves: tongue, fold curve, response against the level</h2>"
-            f"<p>Continuation in (Ω, a_x) over {d['levels'][0]}-{d['levels'][1]} g RMS: "
+            f"<p>Continuation in (Ω, a_x) over {d['levels'][0]}-{d['levels'][1]} g RMS "
+            f"({_curve_label(d)}): "
             f"tongue {len(d['tongue']['points'])} points ({d['tongue']['wall_time']:.0f} s), "
             f"fold curve {len(d['fold']['points'])} points ({d['fold']['wall_time']:.0f} s).</p>"
             + (_fe_curves_html(d, fe) if fe else "") +

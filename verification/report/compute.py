@@ -49,12 +49,12 @@ FE_HB_MESHES = ((2, 4), (6, 4), (4, 6))
 #: frequencies of the response
 #: against the level (inside the hysteresis range of 0.20 g: 3.6705 to 3.8342)
 CURVE_LEVELS = (0.12, 0.30)
-#: harmonics of the FE tongue (the straight solution's axial vibration), and the levels
-#: of the FE fold curve: from 0.13 g, since below it the curve turns at a cusp 1e-4 g
-#: above the threshold that the FE corrector, at its residual floor (~1e-8), does not
-#: resolve (over 0.12-0.30 g the run stalled there after 500 s, 103 points; the modal
-#: curve turns there cleanly)
-FE_TONGUE_H = 6
+#: harmonics of the tongues (the straight solution: the FE model's axial vibration, the
+#: modal model's psi = 0), and the levels of the FE fold curve: from 0.13 g, since below
+#: it the curve turns at a cusp 1e-4 g above the threshold that the FE corrector, at its
+#: residual floor (~1e-8), does not resolve (over 0.12-0.30 g the run stalled there after
+#: 500 s, 103 points; the modal curve turns there cleanly)
+TONGUE_H = 6
 FE_FOLD_LEVELS = (0.13, 0.30)
 RESPONSE_OMEGAS = (3.75, 3.80)
 
@@ -267,31 +267,35 @@ def _fem_extras(spec: ModelSpec, case: Case, system, frc) -> dict:
 
 
 def section_curves(settings: ReportSettings) -> dict:
-    """The two-parameter picture of the modal model (N = 6, shooting): the tongue (PD
-    curve of the straight solution, its minimum the threshold) and the fold curve of the
-    period-2 branch over CURVE_LEVELS, and the response against the level at
-    RESPONSE_OMEGAS (verification.curves, verification.frc_parameter), all started from
-    one frequency-response curve at START_LEVEL."""
+    """The two-parameter picture of the modal model (N = 6) by harmonic balance: the
+    tongue (branch-point curve of the straight solution at TONGUE_H, its minimum the
+    threshold) and the fold curve of the period-2 branch over CURVE_LEVELS, and the
+    response against the level at RESPONSE_OMEGAS (verification.curves,
+    verification.frc_parameter) at MODAL_HB_H, where the 0.20 g branch is within 1e-7 of
+    shooting (section hb_modal), all started from one frequency-response curve at
+    START_LEVEL. By shooting the section took 144 s instead of 30 s, with the same tongue
+    minimum to 6e-15 and the response's folds to 1.5e-8 g (README)."""
     from verification.commands.curve import START_LEVEL
     from verification.frc_hb import frequency_response_by
     from verification.frc_parameter import parameter_response
     spec = ModelSpec("modal", N=6)
-    system = spec.build(Case.paper(level=START_LEVEL))
-    start = frequency_response_by(system, "shooting")
-    out = _two_parameter_curves(spec, "shooting", {}, start=start)
-    out["response"] = [parameter_response(system, "level", Omega, CURVE_LEVELS,
-                                          start=start).to_json()
+    system = spec.build(Case.paper(level=START_LEVEL), harmonic_balance=True)
+    start = frequency_response_by(system, "hb", MODAL_HB_H)
+    out = _two_parameter_curves(spec, "hb", {"tongue": TONGUE_H, "fold": MODAL_HB_H},
+                                start=start)
+    out["response"] = [parameter_response(system, "level", Omega, CURVE_LEVELS, method="hb",
+                                          n_harmonics=MODAL_HB_H, start=start).to_json()
                        for Omega in RESPONSE_OMEGAS]
     return out
 
 
 def section_curves_fem(settings: ReportSettings) -> dict:
     """The same tongue and fold curve of the default FE model (mixed form, harmonic
-    balance), drawn over the modal ones: the tongue at H = FE_TONGUE_H (the straight
+    balance), drawn over the modal ones: the tongue at H = TONGUE_H (the straight
     solution converges in H at once: its minimum equals that of H = 20 to 1e-11, README),
     the fold curve at H = FE_HB_H over FE_FOLD_LEVELS."""
     return _two_parameter_curves(ModelSpec("fem"), "hb",
-                                 {"tongue": FE_TONGUE_H, "fold": FE_HB_H}, FE_FOLD_LEVELS)
+                                 {"tongue": TONGUE_H, "fold": FE_HB_H}, FE_FOLD_LEVELS)
 
 
 def _two_parameter_curves(spec: ModelSpec, method: str, harmonics: dict,
@@ -310,8 +314,9 @@ def _two_parameter_curves(spec: ModelSpec, method: str, harmonics: dict,
                    method=method, **H["tongue"])
     fold = fold_curve(spec.build(Case.paper(level=START_LEVEL), harmonic_balance=hb),
                       fold_range, method=method, frc=start, **H["fold"])
-    return {"levels": list(CURVE_LEVELS), "model": spec.label(),
-            "tongue": curve_json(edges, case), "fold": curve_json(fold, case)}
+    return {"levels": list(CURVE_LEVELS), "model": spec.label(), "method": method,
+            "harmonics": harmonics, "tongue": curve_json(edges, case),
+            "fold": curve_json(fold, case)}
 
 
 def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:

@@ -176,7 +176,7 @@ def curves_plot(tongue: dict, fold: dict, folds: dict, fe: dict | None = None) -
 def _curve_lines(ax, tongue: dict, fold: dict, style: str, label: str) -> None:
     """One model's tongue, fold curve (both in path order: the tongue's two edges meet at
     its minimum, the fold curve's two sides at its cusp) and tongue minimum."""
-    for pts, color, name in ((tongue["points"], "k", "tongue (PD curve)"),
+    for pts, color, name in ((tongue["points"], "k", "tongue"),
                              (fold["points"], "b", "fold curve (jump-down)")):
         ax.plot([p["Omega"] for p in pts], [p["level_g_rms"] for p in pts], color + style,
                 lw=1, label=name + label)
