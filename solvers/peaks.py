@@ -14,11 +14,11 @@ def periodic_peak(values: np.ndarray) -> float:
     O(spacing^4) for a smooth peak instead of O(spacing^2))."""
     samples = np.asarray(values, dtype=float)[:-1]
     i = int(np.argmax(samples))
-    y0, y1, y2 = samples[i - 1], samples[i], samples[(i + 1) % samples.size]
-    curvature = y0 - 2.0 * y1 + y2
-    if curvature >= 0.0:                      # a kink (|.| through zero) or flat: no fit
-        return float(y1)
-    return float(y1 - (y0 - y2) ** 2 / (8.0 * curvature))
+    y = [samples[i - 1], samples[i], samples[(i + 1) % samples.size]]
+    vertex, value, _ = _parabola((-1.0, 0.0, 1.0), [-v for v in y])
+    if vertex is None:                        # a kink (|.| through zero) or flat: no fit
+        return float(y[1])
+    return float(-value)
 
 
 def _parabola(x, y):
