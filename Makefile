@@ -5,10 +5,13 @@ BIN := $(VENV)/bin
 
 .PHONY: test test-all report bench clean
 
+# Neither upgrading pip nor byte-compiling the 1.1 GB of dependencies (VTK alone 0.56 GB;
+# Python compiles what it imports on first use): 62 s instead of 86 s on a 2-core
+# machine. The pip of Python 3.11's venv (22.3 or later) installs the editable package
+# (PEP 660).
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,report,distributed]'
+	$(BIN)/python -m pip install -q --no-compile -e '.[test,report,distributed]'
 	touch $@
 
 # One BLAS thread per pytest worker: two workers on two cores, no oversubscription.

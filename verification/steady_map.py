@@ -12,11 +12,15 @@ one-response-period map P_dt (two forcing periods, p = 2),
 found by Newton's method started from the harmonic-balance orbit. The state carries the
 acceleration, the scheme's own third state variable, so that no start needs
 r(q, v, a) = 0 solved for a: the FE model's nearly massless rotations make that
-ill-posed off an equilibrated state. The Jacobian of P_dt is exact, the step derivatives
-carried through one map of the coarsest step (solvers.time.integrate ``sensitivity``;
-forward differences had cost one map per unknown), once per frequency, then updated by
-Broyden's rank-one formula and reused for the finer steps; it only steers the iteration,
-whose converged point is exact to the residual tolerance. The tip maxima over that orbit
+ill-posed off an equilibrated state. At each step size Newton starts from the fixed
+point predicted by y(dt) = y(0) + C dt^2 through the two coarser ones (the first finer
+one through the coarsest and the branch's orbit, y(0)), with the exact Jacobian of P_dt
+there, the step derivatives carried through one map (solvers.time.integrate
+``sensitivity``; forward differences had cost one map per unknown), then updated by
+Broyden's rank-one formula: two iterations per finer step size on the FE branch, where
+the coarsest step's Jacobian, carried over, had taken 8 to 9 with a start at the coarser
+fixed point (README). It only steers the iteration, whose converged point is exact to
+the residual tolerance. The tip maxima over that orbit
 converge like dt^2 (Newmark, generalized-alpha) and are Richardson-extrapolated in dt
 (verification.convergence.limit) and compared with the branch (harmonic balance at the
 same Omega, whose H-error is far below the dt-error).
@@ -78,21 +82,16 @@ def period_map(system, y: np.ndarray, steps_per_period: int, method: str = "newm
 
 def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
                             method: str = "newmark", rho_inf: float = 1.0, p: int = 2,
-                            tol: float = MAP_TOL, max_iter: int = 20, jacobian=None,
-                            jacobian_steps: int | None = None) -> dict:
+                            tol: float = MAP_TOL, max_iter: int = 20) -> dict:
     """Fixed point of the one-response-period map (Eq. TM1) from y0 by Newton's method.
 
     y0 : (q, v, a), or (q, v) with a from the equations of motion at tau = 0.
-    jacobian : an approximation of dP/dy - I to start from (from another step size or
-        frequency it still steers well, the map's Jacobian being the monodromy matrix up
-        to O(dt^2)); Broyden-updated after every step. Computed exactly from the map at
-        ``jacobian_steps`` steps per period (default steps_per_period) when
-        None, and again when a Newton step, halved up to MAX_HALVINGS times, does not
-        reduce the residual or makes the integration fail; if that fresh one fails too,
-        from this map itself.
+    The Jacobian dP/dy - I is computed exactly by the map at y0 that gives the first
+    residual, Broyden-updated after every step, and computed again where a Newton step, halved up to MAX_HALVINGS times,
+    does not reduce the residual or makes the integration fail.
     Returns {"y", "history" (the orbit over one response period), "tip" (tip maxima over
-    it), "n_iter", "n_maps" (period maps integrated), "residual", "jacobian"}; raises
-    ValueError when Newton does not converge, saying how far it got.
+    it), "n_iter", "n_maps" (period maps integrated), "residual"}; raises ValueError when
+    Newton does not converge, saying how far it got.
     """
     n = system.n_dof
     y = np.asarray(y0, dtype=float).copy()
@@ -101,25 +100,20 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     if y.size != 3 * n:
         raise ValueError(f"y0 must have 2 n_dof or 3 n_dof = {3 * n} entries, got {y.size}")
     maps = _Maps(system, steps_per_period, method, rho_inf, p)
-    Py, hist = maps(y)
+    Py, hist = maps(y, sensitivity=True)          # the residual and the Jacobian at y0
     R = Py - y
     residual = _residual(R, y, n)
-    # Jacobians to fall back on when the current one fails: the coarse map's, then this
-    # map's own (near a fold, where a multiplier approaches 1, the coarse one can be too
-    # far off in that direction)
-    fallbacks = list(dict.fromkeys((jacobian_steps or steps_per_period, steps_per_period)))
-    B, pending, n_iter = jacobian, list(fallbacks), 0
+    B, fresh, n_iter = hist.sensitivity - np.eye(y.size), True, 0
     while residual > tol:
         if n_iter == max_iter:
             raise ValueError(f"the fixed point of the period map at {steps_per_period} steps "
                              f"per period did not converge in {max_iter} Newton iterations "
                              f"(relative |P(y) - y| = {residual:.3g})")
         if B is None:
-            steps = pending.pop(0)
-            B = maps.jacobian(y, steps) - np.eye(y.size)
+            B, fresh = maps.jacobian(y) - np.eye(y.size), True
         trial = _reducing_step(maps, y, -scipy.linalg.solve(B, R), residual)
         if trial is None:
-            if not pending:
+            if fresh:
                 raise ValueError(f"the period map at {steps_per_period} steps per period: "
                                  f"no Newton step reduces |P(y) - y| = {residual:.3g}")
             B = None
@@ -127,9 +121,9 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
         y_new, Py, hist, R_new, residual = trial
         s = y_new - y
         B = B + np.outer(R_new - R - B @ s, s) / (s @ s)          # Broyden's update
-        y, R, pending, n_iter = y_new, R_new, list(fallbacks), n_iter + 1
+        y, R, fresh, n_iter = y_new, R_new, False, n_iter + 1
     return {"y": y, "history": hist, "tip": tip_maxima(system, hist.q), "n_iter": n_iter,
-            "n_maps": maps.count, "residual": residual, "jacobian": B}
+            "n_maps": maps.count, "residual": residual}
 
 
 #: Halvings of a Newton step of the period map before its Jacobian is recomputed.
@@ -143,15 +137,14 @@ class _Maps:
         self.system, self.steps, self.args = system, steps_per_period, (method, rho_inf, p)
         self.count = 0
 
-    def __call__(self, y, steps=None, sensitivity: bool = False):
+    def __call__(self, y, sensitivity: bool = False):
         self.count += 1
-        return period_map(self.system, y, steps or self.steps, *self.args,
-                          sensitivity=sensitivity)
+        return period_map(self.system, y, self.steps, *self.args, sensitivity=sensitivity)
 
-    def jacobian(self, y, steps) -> np.ndarray:
-        """The exact Jacobian of the map at ``steps`` per period (one map carrying the
-        step derivatives, solvers.time.integrate ``sensitivity``)."""
-        return self(y, steps, sensitivity=True)[1].sensitivity
+    def jacobian(self, y) -> np.ndarray:
+        """The exact Jacobian of the map (one map carrying the step derivatives,
+        solvers.time.integrate ``sensitivity``)."""
+        return self(y, sensitivity=True)[1].sensitivity
 
 
 def _reducing_step(maps, y, step, residual):
@@ -236,16 +229,17 @@ def compare_with_branch(problem, branch, Omegas=OMEGAS, steps=STEPS, method: str
                  else system.with_params(Omega=Omega))
         n = model.n_dof
         _, Q, V, A = problem.states(x, Omega)
-        y = np.concatenate([Q[:n, 0], V[:n, 0], A[:n, 0]])        # the orbit at tau = 0
+        # the orbit at tau = 0: the fixed point's limit dt -> 0
+        y_limit = np.concatenate([Q[:n, 0], V[:n, 0], A[:n, 0]])
         # one map turns the physical acceleration into the scheme's own state variable
         # (generalized-alpha's lags it), which Newton would otherwise see as a large,
         # stiff initial transient
-        y = period_map(model, y, steps[0], method, rho_inf, problem.p)[0]
-        states, jacobian = {}, None          # a fresh Jacobian at each Omega
-        for k in steps:
-            states[k] = integrator_steady_state(model, y, k, method, rho_inf, problem.p,
-                                                jacobian=jacobian, jacobian_steps=steps[0])
-            y, jacobian = states[k]["y"], states[k]["jacobian"]
+        y = period_map(model, y_limit, steps[0], method, rho_inf, problem.p)[0]
+        states = {}
+        for i, k in enumerate(steps):
+            if i:
+                y = _predicted_state(y_limit, steps[:i], states, k)
+            states[k] = integrator_steady_state(model, y, k, method, rho_inf, problem.p)
             if progress is not None:
                 progress(f"Omega={Omega:g}: {k} steps per period, "
                          f"{states[k]['n_iter']} Newton iterations")
@@ -266,6 +260,17 @@ def compare_with_branch(problem, branch, Omegas=OMEGAS, steps=STEPS, method: str
         rows.append(row)
         log.info("time integration at Omega=%g: %.1f s", Omega, row["wall_time"])
     return rows
+
+
+def _predicted_state(y_limit: np.ndarray, done: tuple, states: dict, steps: int) -> np.ndarray:
+    """The fixed point at ``steps`` per period predicted from the last two known ones
+    (the branch's orbit ``y_limit`` being that of dt -> 0), assuming y(dt) = y(0) + C dt^2:
+    the start of Newton at a finer step, its residual ~100 times smaller than from the
+    coarser fixed point."""
+    known = [(0.0, y_limit)] + [(1.0 / k, states[k]["y"]) for k in done]
+    (h1, y1), (h2, y2) = known[-2:]
+    h = 1.0 / steps
+    return y2 + (y2 - y1) * (h * h - h2 * h2) / (h2 * h2 - h1 * h1)
 
 
 __all__ = ["OMEGAS", "STEPS", "compare_with_branch", "hb_orbit_at",

@@ -382,11 +382,24 @@ def _peak(d):
     return max(d["branch"], key=lambda p: p["w_tip_max"])
 
 
+def _edges(d) -> list:
+    """The tongue edges of a frequency-response record: the PD points of shooting, the
+    branch points (at the full H) of harmonic balance."""
+    if "tongue_edges" in d:
+        return [v for v in (d["tongue_edges"]["low"], d["tongue_edges"]["high"]) if v is not None]
+    return _special(d, "PD")
+
+
+def _method_label(d) -> str:
+    """"HB H=..." of a harmonic-balance frequency-response record, else "shooting"."""
+    return f"HB H={d['n_harmonics']}" if "n_harmonics" in d else "shooting"
+
+
 def _frc_rows(name, d):
     peak = _peak(d)
-    pd = _special(d, "PD")
+    pd = _edges(d)
     folds = _special(d, "fold")
-    return [name, pd[0] if pd else None, pd[1] if len(pd) > 1 else None,
+    return [name, _method_label(d), pd[0] if pd else None, pd[1] if len(pd) > 1 else None,
             folds[0] if folds else None, peak["w_tip_max"], max(p["psi_tip_max"] for p in d["branch"]),
             max(p["u_tip_max"] for p in d["branch"]), len(d["branch"]), d.get("wall_time")]
 
@@ -405,12 +418,13 @@ def section_frc(results, agree: Agreement, images_dir: Path):
         rows.append(_frc_rows(name, d))
     if not curves:
         return "".join(out)
-    out.append(table(["curve", "PD Ω low", "PD Ω high", "fold Ω", "peak |w_tip|", "peak |ψ_tip|",
+    out.append(table(["curve", "method", "PD/BP Ω low", "PD/BP Ω high", "fold Ω", "peak |w_tip|",
+                      "peak |ψ_tip|",
                       "peak u_tip", "points", "time [s]"], rows))
     for lv in ("0.15", "0.20", "0.25"):
         modal, fe = curves.get(f"frc_modal_{lv}"), curves.get(f"frc_fem_{lv}")
-        sel = {label: d["branch"] for label, d in (("modal N=6 (shooting)", modal),
-                                                    (FE_LABEL, fe)) if d}
+        sel = {label: d["branch"] for label, d in
+               ((f"modal N=6 ({_method_label(modal or {})})", modal), (FE_LABEL, fe)) if d}
         if sel:
             out.append(f"<h3>{lv} g RMS (paper Figs. 4, 7, 10)</h3>"
                        f"<img alt='frc {lv} g' src='{figures.frc_plot(sel, f'{lv} g RMS')}'>")
@@ -471,10 +485,10 @@ def _agreement_frc(results, curves, agree: Agreement):
     for lv in ("0.15", "0.20", "0.25"):
         d = curves.get(f"frc_modal_{lv}")
         if d and th:
-            pd, edges = _special(d, "PD"), th["edges_N6"].get(lv)
+            pd, edges, label = _edges(d), th["edges_N6"].get(lv), f"{_method_label(d)} N=6"
             if len(pd) == 2 and edges:
-                agree.add(f"PD Ω low {lv} g", "shooting N=6", pd[0], "linear Floquet N=6", edges["Omega_low"], 1e-6, relative=False)
-                agree.add(f"PD Ω high {lv} g", "shooting N=6", pd[1], "linear Floquet N=6", edges["Omega_high"], 1e-6, relative=False)
+                agree.add(f"PD Ω low {lv} g", label, pd[0], "linear Floquet N=6", edges["Omega_low"], 1e-6, relative=False)
+                agree.add(f"PD Ω high {lv} g", label, pd[1], "linear Floquet N=6", edges["Omega_high"], 1e-6, relative=False)
     fe, modal = curves.get("frc_fem_0.20"), curves.get("frc_modal_0.20")
     if fe and modal:
         fe_row = _finest_fe_row(results, fe)

@@ -12,7 +12,7 @@ import time
 import traceback
 from concurrent.futures import (FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor,
                                 wait)
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -38,6 +38,10 @@ FIG13_LEVELS = (0.13, 0.175, 0.30)
 STEADY_OMEGAS = (3.65, 3.70, 3.76)
 STEADY_LEVEL = 0.20
 MODAL_HB_H = 30
+#: Largest turn of the tangent per step of the modal harmonic-balance frequency-response
+#: curves (the default 0.6 gives 21-28 points, drawn as visible polygons; 0.2 gives 33-54,
+#: like shooting, for 1-3 s more per curve)
+FRC_MAX_ANGLE = 0.2
 #: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section and of
 #: the FE side of the report's cross-checks; rotation H = 20, centreline 30: fold values
 #: within 2.3e-4 of H = 40 at a third of the H = 30 cost) and the refinements of the FE
@@ -227,25 +231,31 @@ def section_hb_modal(settings: ReportSettings, harmonics=(10, 20, 30, 40)) -> di
 
 
 def section_frc(settings: ReportSettings, model: str, level: float, gravity: bool = True,
-                N: int = 6) -> dict:
-    """Frequency-response curve (modal: shooting; fem: harmonic balance) at one level, with
-    the time histories and centreline snapshots of the orbit at peak amplitude."""
+                N: int = 6, method: str = "hb") -> dict:
+    """Frequency-response curve at one level by harmonic balance (modal: H = MODAL_HB_H,
+    fem: FE_HB_H; see the hb_modal and fe_hb_harmonics sections) or, for the modal
+    model, by shooting (the frc_modal_0.20 section: the reference of hb_modal), with the
+    time histories and centreline snapshots of the orbit at peak amplitude. By shooting
+    each modal curve took 16-37 s instead of about 5 s (README)."""
     from verification.commands.frc import compute_frc
+    from verification.frc_hb import branch_options
     case = Case.paper(level=level, gravity=gravity)
-    if model == "modal":
-        spec, method = ModelSpec("modal", N=N), "shooting"
-    else:
-        spec, method = ModelSpec("fem"), "hb"
+    spec = ModelSpec("modal", N=N) if model == "modal" else ModelSpec("fem")
     system = spec.build(case, harmonic_balance=method == "hb")
-    frc = compute_frc(spec, case, method, FE_HB_H)   # see the fe_hb_harmonics section
+    # the FE branch at 0.20 g keeps the cross-check's options: it is seeded into it
+    options = replace(branch_options("hb"), max_angle=FRC_MAX_ANGLE) \
+        if (model, method) == ("modal", "hb") else None
+    frc = compute_frc(spec, case, method, MODAL_HB_H if model == "modal" else FE_HB_H,
+                      options=options)
     out = frc.to_json()
+    out["method"] = method
     out["omega_1"] = float(natural_frequency(spec, case))
     if frc.branch is None or not len(frc.branch):
         return out
     # extras: a failure here must not discard the branch computed above
     try:
-        if model == "modal":                 # shooting records carry the orbit itself
-            out["peak_orbit"] = _peak_orbit(system, frc.branch)
+        if model == "modal":
+            out["peak_orbit"] = _peak_orbit(system, frc)
         elif level == STEADY_LEVEL:
             out.update(_fem_extras(spec, case, system, frc))
     except Exception as err:
@@ -372,15 +382,24 @@ def natural_frequency(spec: ModelSpec, case: Case) -> float:
     return natural_frequencies(spec, case, 1)[0]
 
 
-def _peak_orbit(system, branch, n_snapshots: int = 16) -> dict:
-    """Tip histories and deformed centrelines over one response period at peak w_tip."""
-    k = int(np.argmax(branch.column("w_tip_max")))
-    rec = branch.points[k].record
-    q, tau = np.asarray(rec["orbit_q"]), np.asarray(rec["orbit_tau"])
+#: Phases of the harmonic-balance orbit at the peak (the shooting orbit has its own).
+PEAK_ORBIT_SAMPLES = 128
+
+
+def _peak_orbit(system, frc, n_snapshots: int = 16) -> dict:
+    """Tip histories and deformed centrelines over one response period at peak w_tip (a
+    shooting record carries its orbit; a harmonic-balance one is sampled from its series)."""
+    branch = frc.branch
+    point = branch.points[int(np.argmax(branch.column("w_tip_max")))]
+    if "orbit_q" in point.record:
+        q, tau = np.asarray(point.record["orbit_q"]), np.asarray(point.record["orbit_tau"])
+    else:
+        tau, q, _, _ = frc.problem.states(point.x, point.lam, PEAK_ORBIT_SAMPLES)
+        tau, q = np.append(tau, frc.problem.period(point.lam)), np.hstack([q, q[:, :1]])
     u, w, psi = system.tip(q)
     idx = np.linspace(0, q.shape[1] - 1, n_snapshots).round().astype(int)
     x, z = system.centreline(q[:, idx], 41)
-    return {"Omega": float(branch.points[k].lam), "tau": tau, "u_tip": u, "w_tip": w,
+    return {"Omega": float(point.lam), "tau": tau, "u_tip": u, "w_tip": w,
             "psi_tip": psi, "x": x, "z": z}
 
 
@@ -427,8 +446,9 @@ SECTIONS = {
                                                         ("gravity", False)), cost=8.0),
 }
 for _lv in LEVELS:
-    SECTIONS[f"frc_modal_{_lv:.2f}"] = Section(section_frc, (("model", "modal"), ("level", _lv)),
-                                               cost=8.0)
+    SECTIONS[f"frc_modal_{_lv:.2f}"] = Section(
+        section_frc, (("model", "modal"), ("level", _lv))
+        + ((("method", "shooting"),) if _lv == STEADY_LEVEL else ()), cost=8.0)
 for _lv in FIG13_LEVELS:
     SECTIONS[f"frc13_modal_{_lv:.3f}"] = Section(section_frc, (("model", "modal"), ("level", _lv)),
                                                  cost=8.0, quick=False)
