@@ -404,7 +404,7 @@ def _frc_rows(name, d):
             max(p["u_tip_max"] for p in d["branch"]), len(d["branch"]), d.get("wall_time")]
 
 
-def section_frc(results, agree: Agreement, images_dir: Path):
+def section_frc(results, agree: Agreement, renders: "Renders"):
     out = ["<h2>5. Frequency-response curves (period-2 branch, stable solid, unstable dashed)</h2>"]
     curves, rows = {}, []
     for name in sorted(results):
@@ -438,7 +438,7 @@ def section_frc(results, agree: Agreement, images_dir: Path):
             po = d["peak_orbit"]
             po_Omega = po["Omega"]
             out.append(f"<img alt='peak time histories {lv} g' src='{figures.time_history_plot({'modal N=6': po}, f'Tip histories over one period at the peak, Ω = {po_Omega:.4f} ({lv} g; paper Figs. 5, 8, 11)')}'>")
-            out.append(_snapshot_images(po, f"{lv} g", images_dir))
+            out.append(_snapshot_images(po, f"{lv} g", renders))
     fam = {k: v["branch"] for k, v in curves.items()
            if k.startswith("frc13_modal_") or (k.startswith("frc_modal_") and k.count("_") == 2)}
     if len(fam) > 1:
@@ -461,23 +461,54 @@ def section_frc(results, agree: Agreement, images_dir: Path):
 FE_LABEL = f"{ModelSpec('fem').label()} (HB mixed, H={FE_HB_H})"
 
 
-def _snapshot_images(po, label, images_dir: Path) -> str:
-    import numpy as np
+def _snapshot_images(po, label, renders: "Renders") -> str:
     x, z = np.asarray(po["x"]), np.asarray(po["z"])
-    html_ = f"<img alt='snapshots {label}' src='{figures.snapshots_plot(x, z, f'Centreline over one period at the peak ({label}; paper Figs. 6, 9, 12)')}'>"
-    try:
-        from fem.io import render_animation, render_snapshots
+    return (f"<img alt='snapshots {label}' src='{figures.snapshots_plot(x, z, f'Centreline over one period at the peak ({label}; paper Figs. 6, 9, 12)')}'>"
+            + renders.submit(x, z, label))
+
+
+class Renders:
+    """The pyvista renders of the peak orbits (snapshots and animation), drawn in a process
+    of their own while this one draws the matplotlib figures (they took 11 s of the
+    build's 32 s); :meth:`submit` returns a placeholder that :meth:`fill` replaces."""
+
+    def __init__(self, images_dir: Path):
+        from concurrent.futures import ProcessPoolExecutor
+        self.images_dir, self.jobs = images_dir, {}
+        self.pool = ProcessPoolExecutor(max_workers=1)
+
+    def submit(self, x, z, label: str) -> str:
         stem = f"snapshots_{label.replace(' ', '_').replace('.', 'p')}"
-        png = figures.crop_to_content(render_snapshots(x, z, images_dir / f"{stem}.png"))
-        gif = figures.crop_to_content(render_animation(x, z, images_dir / f"{stem}.gif", fps=12))
-        html_ += (f"<figure><img alt='pyvista snapshots {label}' class='render' "
-                  f"src='{figures.file_to_data_uri(png)}'>"
-                  f"<img alt='animation {label}' class='render' src='{figures.file_to_data_uri(gif)}'>"
-                  f"<figcaption>Peak response {label}: shapes over one period (blue to red) "
-                  f"and the animation (pyvista)</figcaption></figure>")
-    except Exception as err:   # pyvista rendering needs an off-screen OpenGL context
-        html_ += _na(f"pyvista rendering unavailable: {type(err).__name__}: {err}")
-    return html_
+        token = f"<!--render {stem}-->"
+        self.jobs[token] = (label, self.pool.submit(_rendered, x, z, self.images_dir / stem))
+        return token
+
+    def fill(self, page: str) -> str:
+        """``page`` with every placeholder replaced by its renders (or why they are
+        missing)."""
+        for token, (label, job) in self.jobs.items():
+            try:
+                png, gif = job.result()
+                html_ = (f"<figure><img alt='pyvista snapshots {label}' class='render' "
+                         f"src='{png}'><img alt='animation {label}' class='render' "
+                         f"src='{gif}'><figcaption>Peak response {label}: shapes over one "
+                         f"period (blue to red) and the animation (pyvista)</figcaption>"
+                         f"</figure>")
+            except Exception as err:   # pyvista rendering needs an off-screen OpenGL context
+                html_ = _na(f"pyvista rendering unavailable: {type(err).__name__}: {err}")
+            page = page.replace(token, html_)
+        return page
+
+    def close(self) -> None:
+        self.pool.shutdown(cancel_futures=True)
+
+
+def _rendered(x, z, stem: Path) -> tuple:
+    """(PNG, GIF) data URIs of the snapshots and the animation, cropped to the beam."""
+    from fem.io import render_animation, render_snapshots
+    png = figures.crop_to_content(render_snapshots(x, z, stem.with_suffix(".png")))
+    gif = figures.crop_to_content(render_animation(x, z, stem.with_suffix(".gif"), fps=12))
+    return figures.file_to_data_uri(png), figures.file_to_data_uri(gif)
 
 
 def _agreement_frc(results, curves, agree: Agreement):
@@ -716,11 +747,23 @@ def with_contents(page: str) -> tuple[str, str]:
 def build_report(results: dict, out_dir: str | Path) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    renders = Renders(out_dir)
+    try:
+        page = renders.fill(_page(results, renders))
+    finally:
+        renders.close()
+    path = out_dir / "index.html"
+    path.write_text(page)
+    return path
+
+
+def _page(results: dict, renders: Renders) -> str:
+    """The report's HTML, the pyvista renders as :class:`Renders` placeholders."""
     agree = Agreement()
     body = [section_case(results), section_frequencies(results, agree),
             section_threshold(results, agree), section_curves(results, agree),
             section_steady(results, agree),
-            section_frc(results, agree, out_dir), section_fe_refinement(results),
+            section_frc(results, agree, renders), section_fe_refinement(results),
             section_fe_order(results, agree),
             section_hb_modal(results, agree),
             section_convergence(results)]
@@ -743,6 +786,4 @@ def build_report(results: dict, out_dir: str | Path) -> Path:
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>beamcheck report</title>"
             f"<style>{STYLE}</style></head><body>{intro}{contents}{sections}"
             f"<script>{IMAGE_CHECK}</script></body></html>")
-    path = out_dir / "index.html"
-    path.write_text(page)
-    return path
+    return page

@@ -26,14 +26,15 @@ class SectionProgress:
 
     The bar advances by a section's expected cost when it finishes and, while it runs, by
     its elapsed time (capped at ``RUNNING_CAP`` of the expected cost), so tqdm's rate and
-    time left track the work done on both workers.
+    time left track the work done on both workers; the rate is the average since the start
+    (tqdm's moving average had shown 139 hours left after the first second).
     """
 
     def __init__(self, expected: dict, disable: bool = False):
         self.expected = {name: max(float(cost), 1.0) for name, cost in expected.items()}
         self.running, self.done = {}, 0.0
         self.bar = tqdm(total=sum(self.expected.values()), file=sys.stderr, disable=disable,
-                        desc="report", unit="s", dynamic_ncols=True,
+                        desc="report", unit="s", dynamic_ncols=True, smoothing=0.0,
                         bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed} elapsed, "
                                    "{remaining} left{postfix}")
 
