@@ -15,7 +15,8 @@ from tests.reference.oscillators import DuffingMathieu, DuffingParams
 from verification import crosscheck
 from verification.cli import main
 from verification.convergence import limit
-from verification.steady_map import compare_with_branch, integrator_steady_state
+from verification.steady_map import (_predicted_state, compare_with_branch,
+                                     integrator_steady_state)
 from verification.study import run_study
 
 
@@ -94,6 +95,24 @@ def test_time_integration_steady_state_extrapolates_to_the_hb_orbit():
     assert abs(w["difference"]) <= w["limit"]["error"]
     assert abs(w["relative_difference"]) < 1e-6
     assert abs(w["finest_relative_difference"]) > 1e-5
+    # started from the predicted fixed point with their own Jacobian, the finer step
+    # sizes converge in at most two Newton iterations
+    assert max(row["newton_iterations"][1:]) <= 2
+
+
+def test_period_map_start_is_exact_for_a_step_error_quadratic_in_dt():
+    """y(dt) = y(0) + C dt^2 exactly: the predicted fixed point at a finer step equals it,
+    from the branch's orbit y(0) and one step size, and from two step sizes."""
+    rng = np.random.default_rng(3)
+    y0, C = rng.normal(size=6), rng.normal(size=6)
+
+    def exact(k):
+        return y0 + C / k**2
+
+    states = {k: {"y": exact(k)} for k in (50, 100)}
+    for done, k in (((50,), 100), ((50, 100), 200)):
+        np.testing.assert_allclose(_predicted_state(y0, done, states, k), exact(k),
+                                   rtol=0, atol=1e-15)
 
 
 def test_integrator_steady_state_reports_non_convergence():

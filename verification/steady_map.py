@@ -87,8 +87,9 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
 
     y0 : (q, v, a), or (q, v) with a from the equations of motion at tau = 0.
     The Jacobian dP/dy - I is computed exactly by the map at y0 that gives the first
-    residual, Broyden-updated after every step, and computed again where a Newton step, halved up to MAX_HALVINGS times,
-    does not reduce the residual or makes the integration fail.
+    residual, Broyden-updated after every step, and computed again where a Newton step,
+    halved up to MAX_HALVINGS times, does not reduce the residual or makes the
+    integration fail.
     Returns {"y", "history" (the orbit over one response period), "tip" (tip maxima over
     it), "n_iter", "n_maps" (period maps integrated), "residual"}; raises ValueError when
     Newton does not converge, saying how far it got.

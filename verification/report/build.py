@@ -463,7 +463,8 @@ FE_LABEL = f"{ModelSpec('fem').label()} (HB mixed, H={FE_HB_H})"
 
 def _snapshot_images(po, label, renders: "Renders") -> str:
     x, z = np.asarray(po["x"]), np.asarray(po["z"])
-    return (f"<img alt='snapshots {label}' src='{figures.snapshots_plot(x, z, f'Centreline over one period at the peak ({label}; paper Figs. 6, 9, 12)')}'>"
+    title = f"Centreline over one period at the peak ({label}; paper Figs. 6, 9, 12)"
+    return (f"<img alt='snapshots {label}' src='{figures.snapshots_plot(x, z, title)}'>"
             + renders.submit(x, z, label))
 
 
