@@ -18,7 +18,7 @@ one through the coarsest and the branch's orbit, y(0)), with the exact Jacobian 
 there, the step derivatives carried through one map (solvers.time.integrate
 ``sensitivity``; forward differences had cost one map per unknown), then updated by
 Broyden's rank-one formula: two iterations per finer step size on the FE branch, where
-the coarsest step's Jacobian, carried over, had taken 8 to 9 with a start at the coarser
+the coarsest step's Jacobian, carried over, had taken 6 to 9 with a start at the coarser
 fixed point (README). It only steers the iteration, whose converged point is exact to
 the residual tolerance. The tip maxima over that orbit
 converge like dt^2 (Newmark, generalized-alpha) and are Richardson-extrapolated in dt

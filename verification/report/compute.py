@@ -38,10 +38,11 @@ FIG13_LEVELS = (0.13, 0.175, 0.30)
 STEADY_OMEGAS = (3.65, 3.70, 3.76)
 STEADY_LEVEL = 0.20
 MODAL_HB_H = 30
-#: Largest turn of the tangent per step of the modal harmonic-balance frequency-response
-#: curves (the default 0.6 gives 21-28 points, drawn as visible polygons; 0.2 gives 33-54,
-#: like shooting, for 1-3 s more per curve)
-FRC_MAX_ANGLE = 0.2
+#: Largest turn of the tangent and largest step of the modal harmonic-balance
+#: frequency-response curves: the defaults (0.6, 0.4) give 21-28 points, drawn as visible
+#: polygons (Omega steps up to 0.085); these give 41-65 points, Omega steps up to 0.024,
+#: like shooting, for 1-3 s more per curve
+FRC_STEPS = {"max_angle": 0.2, "ds_max": 0.1}
 #: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section and of
 #: the FE side of the report's cross-checks; rotation H = 20, centreline 30: fold values
 #: within 2.3e-4 of H = 40 at a third of the H = 30 cost) and the refinements of the FE
@@ -243,7 +244,7 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     spec = ModelSpec("modal", N=N) if model == "modal" else ModelSpec("fem")
     system = spec.build(case, harmonic_balance=method == "hb")
     # the FE branch at 0.20 g keeps the cross-check's options: it is seeded into it
-    options = replace(branch_options("hb"), max_angle=FRC_MAX_ANGLE) \
+    options = replace(branch_options("hb"), **FRC_STEPS) \
         if (model, method) == ("modal", "hb") else None
     frc = compute_frc(spec, case, method, MODAL_HB_H if model == "modal" else FE_HB_H,
                       options=options)
