@@ -237,7 +237,7 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     fem: FE_HB_H; see the hb_modal and fe_hb_harmonics sections) or, for the modal
     model, by shooting (the frc_modal_0.20 section: the reference of hb_modal), with the
     time histories and centreline snapshots of the orbit at peak amplitude. By shooting
-    each modal curve took 16-37 s instead of about 5 s (README)."""
+    each modal curve took 16-37 s instead of 4-7 s (README)."""
     from verification.commands.frc import compute_frc
     from verification.frc_hb import branch_options
     case = Case.paper(level=level, gravity=gravity)
