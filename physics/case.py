@@ -234,4 +234,3 @@ def with_forcing(model, changes: dict, rebuild):
         new.params = case
         return new
     return rebuild(case)
-

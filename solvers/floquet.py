@@ -249,4 +249,3 @@ def _magnus_monodromy(exponents: np.ndarray) -> np.ndarray:
     for E in steps[1:]:
         Phi = E @ Phi
     return Phi
-

@@ -249,7 +249,6 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     frc = compute_frc(spec, case, method, MODAL_HB_H if model == "modal" else FE_HB_H,
                       options=options)
     out = frc.to_json()
-    out["method"] = method
     out["omega_1"] = float(natural_frequency(spec, case))
     if frc.branch is None or not len(frc.branch):
         return out
