@@ -2,16 +2,20 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+EXTRAS := [test,report,distributed]
 
 .PHONY: test test-all report bench clean
 
-# Neither upgrading pip nor byte-compiling the 1.1 GB of dependencies (VTK alone 0.56 GB;
-# Python compiles what it imports on first use): 62 s instead of 86 s on a 2-core
-# machine. The pip of Python 3.11's venv (22.3 or later) installs the editable package
-# (PEP 660).
+# The dependencies (1.1 GB, VTK alone 0.56 GB) are installed by uv, which fetches and
+# unpacks them in parallel and does not byte-compile them (Python compiles what it imports
+# on first use): 24 s instead of 55-62 s with pip on a 2-core machine, same versions.
+# uv itself comes from pip into the venv, so nothing is installed outside it; where uv
+# cannot be had, pip installs the same set.
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --no-compile -e '.[test,report,distributed]'
+	( $(BIN)/python -m pip install -q 'uv>=0.5' && \
+	  $(BIN)/uv pip install -q --python $(BIN)/python -e '.$(EXTRAS)' ) || \
+	$(BIN)/python -m pip install -q --no-compile -e '.$(EXTRAS)'
 	touch $@
 
 # One BLAS thread per pytest worker: two workers on two cores, no oversubscription.
