@@ -158,9 +158,11 @@ def _kinematics(kind, Nv, Nd, Le, d, e, B, H, tmp):
 
 # --------------------------------------------------------------------------- element
 @njit(cache=True)
-def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, r_e, k_e, c_e, e, B, H, tmp):
-    """Residual r_e and exact tangents k_e = d r_e / d(d, sigma), c_e = d r_e / d(v)
-    of one element (overwritten), summed over its n_gp integration points.
+def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e, c_e, e, B,
+             H, tmp):
+    """Residual r_e and, if want_matrices, the exact tangents k_e = d r_e / d(d, sigma),
+    c_e = d r_e / d(v) of one element (overwritten), summed over its n_gp integration
+    points (a residual alone skips the n_e^2 loops: a third of the cost).
 
     Element vector (d (n_e,), sigma (n_gp n_s,)): sigma are the resultants of the stiff
     strains ``stiff`` (n_s,) at each point, present in the mixed form (n_s >= 1) only.
@@ -172,8 +174,9 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, r_e, k_e, c_e, e, B, H,
     n = d.shape[0]
     n_s = stiff.shape[0]
     r_e[:] = 0.0
-    k_e[:, :] = 0.0
-    c_e[:, :] = 0.0
+    if want_matrices:
+        k_e[:, :] = 0.0
+        c_e[:, :] = 0.0
     Hv, total, sigma = tmp[3:6], tmp[6], tmp[7]
     is_stiff = np.zeros(3, dtype=np.bool_)
     for k in range(n_s):
@@ -183,10 +186,11 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, r_e, k_e, c_e, e, B, H,
         for i in range(3):
             rate = 0.0
             for j in range(n):
-                acc = 0.0
-                for l in range(n):
-                    acc += H[i, j, l] * v[l]
-                Hv[i, j] = acc
+                if want_matrices:
+                    acc = 0.0
+                    for l in range(n):
+                        acc += H[i, j, l] * v[l]
+                    Hv[i, j] = acc
                 rate += B[i, j] * v[j]
             total[i] = e[i] + eta * rate
         for i in range(3):
@@ -200,6 +204,8 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, r_e, k_e, c_e, e, B, H,
             row = n + g * n_s + k
             sigma[i] = sig[g * n_s + k]
             r_e[row] = D[g, i, i] * total[i] - sigma[i]
+            if not want_matrices:
+                continue
             k_e[row, row] = -1.0
             for j in range(n):
                 k_e[row, j] = D[g, i, i] * (B[i, j] + eta * Hv[i, j])
@@ -210,6 +216,8 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, r_e, k_e, c_e, e, B, H,
             for i in range(3):
                 acc += B[i, j] * sigma[i]
             r_e[j] += acc
+            if not want_matrices:
+                continue
             for l in range(n):
                 k_acc = 0.0
                 c_acc = 0.0
@@ -258,7 +266,7 @@ def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matric
         _gather(edofs[el], y, yl)
         _gather(edofs[el], v, vl)
         _element(kind, Nv, Nd, Le[el], D[el], stiff, eta, yl[:n], vl[:n], yl[n:],
-                 r_e, k_e, c_e, e, B, H, tmp)
+                 want_matrices, r_e, k_e, c_e, e, B, H, tmp)
         for i in range(n_l):
             gi = edofs[el, i]
             if gi < 0:

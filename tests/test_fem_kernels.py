@@ -73,15 +73,21 @@ def test_fem_strain_energy_is_potential_of_internal_force(element):
 
 
 def _element_response(element, Le, d, v, order=1):
-    """Strain measures at the first point and f_e of one free element from the kernels."""
+    """Strain measures at the first point and f_e of one free element from the kernels
+    (the residual-only call, which skips the tangents, must give the same f_e)."""
     beam = FEBeam(Case.paper(), 1, element, order=order)
     kind, Nv, Nd, _, _, eta = beam.kernel_args()
     D = beam.element.section_matrices(Le, beam.section)
     n = d.size
     e, B, H, tmp = np.empty(3), np.empty((3, n)), np.empty((3, n, n)), np.empty((8, n))
     f_e, k_e, c_e = np.empty(n), np.empty((n, n)), np.empty((n, n))
-    _kernels._element(kind, Nv, Nd, Le, D, np.empty(0, dtype=np.int64), eta, d, v,
-                      np.empty(0), f_e, k_e, c_e, e, B, H, tmp)
+    stiff = np.empty(0, dtype=np.int64)
+    _kernels._element(kind, Nv, Nd, Le, D, stiff, eta, d, v, np.empty(0), True, f_e, k_e,
+                      c_e, e, B, H, tmp)
+    residual_only = np.empty(n)
+    _kernels._element(kind, Nv, Nd, Le, D, stiff, eta, d, v, np.empty(0), False,
+                      residual_only, k_e, c_e, e, B, H, tmp)
+    assert np.array_equal(residual_only, f_e)       # the same sums, without the tangents
     _kernels._kinematics(kind, Nv[0], Nd[0], Le, d, e, B, H, tmp)
     return e, f_e
 
