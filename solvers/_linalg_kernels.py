@@ -35,35 +35,40 @@ def split_counts(indptr, indices, pos_r, pos_y):
 
 
 @njit(cache=True)
-def split_fill(indptr, indices, data, pos_r, pos_y, rr_ptr, ry_ptr, yr_ptr):
-    """The blocks rr, ry, yr of a CSR matrix as CSR (index, data) arrays on the row
-    pointers of :func:`split_counts`, the diagonal d of the block yy, and the largest
-    |entry| of yy off its diagonal (zero when yy is diagonal, as condensation needs)."""
+def split_sources(indptr, indices, pos_r, pos_y, rr_ptr, ry_ptr, yr_ptr):
+    """Where the blocks rr, ry, yr of a CSR matrix come from: their CSR column indices on
+    the row pointers of :func:`split_counts` and the positions of their entries in the
+    matrix's data array, the position of each diagonal entry of the block yy (-1 when
+    missing) and the positions of its off-diagonal entries (which condensation needs to
+    be zero). A pattern's sources serve every matrix of that pattern: the blocks of one
+    are then gathers of its data."""
     n_y = yr_ptr.size - 1
-    rr_i, rr_d = np.empty(rr_ptr[-1], np.int64), np.empty(rr_ptr[-1])
-    ry_i, ry_d = np.empty(ry_ptr[-1], np.int64), np.empty(ry_ptr[-1])
-    yr_i, yr_d = np.empty(yr_ptr[-1], np.int64), np.empty(yr_ptr[-1])
-    d = np.zeros(n_y)
-    off = 0.0
+    rr_i, rr_src = np.empty(rr_ptr[-1], np.int64), np.empty(rr_ptr[-1], np.int64)
+    ry_i, ry_src = np.empty(ry_ptr[-1], np.int64), np.empty(ry_ptr[-1], np.int64)
+    yr_i, yr_src = np.empty(yr_ptr[-1], np.int64), np.empty(yr_ptr[-1], np.int64)
+    d_src = np.full(n_y, -1, np.int64)
+    off_src = np.empty(indptr[-1], np.int64)
+    n_off = 0
     fill_rr, fill_ry, fill_yr = rr_ptr[:-1].copy(), ry_ptr[:-1].copy(), yr_ptr[:-1].copy()
     for i in range(indptr.size - 1):
         a, b = pos_r[i], pos_y[i]
         for e in range(indptr[i], indptr[i + 1]):
             j = indices[e]
             if a >= 0 and pos_r[j] >= 0:
-                rr_i[fill_rr[a]], rr_d[fill_rr[a]] = pos_r[j], data[e]
+                rr_i[fill_rr[a]], rr_src[fill_rr[a]] = pos_r[j], e
                 fill_rr[a] += 1
             elif a >= 0:
-                ry_i[fill_ry[a]], ry_d[fill_ry[a]] = pos_y[j], data[e]
+                ry_i[fill_ry[a]], ry_src[fill_ry[a]] = pos_y[j], e
                 fill_ry[a] += 1
             elif pos_r[j] >= 0:
-                yr_i[fill_yr[b]], yr_d[fill_yr[b]] = pos_r[j], data[e]
+                yr_i[fill_yr[b]], yr_src[fill_yr[b]] = pos_r[j], e
                 fill_yr[b] += 1
             elif j == i:
-                d[b] = data[e]
+                d_src[b] = e
             else:
-                off = max(off, abs(data[e]))
-    return rr_i, rr_d, ry_i, ry_d, yr_i, yr_d, d, off
+                off_src[n_off] = e
+                n_off += 1
+    return rr_i, rr_src, ry_i, ry_src, yr_i, yr_src, d_src, off_src[:n_off]
 
 
 @njit(cache=True)
@@ -113,25 +118,39 @@ def dense_schur(rr_ptr, rr_i, rr_d, ry_col_ptr, ry_rows, ry_d, yr_ptr, yr_i, yr_
 
 
 @njit(cache=True)
-def bordered_csr(indptr, indices, data, column, row):
-    """CSR arrays of [[A, column], [row^T]] for an (n, n) CSR matrix A: every row gains
-    its border entry last, then the dense row (n + 1 entries)."""
+def bordered_pattern(indptr, indices):
+    """CSR pointers and (int32) indices of [[A, column], [row^T]] for the (n, n) pattern
+    of A: every row gains its border entry last, then the dense row (n + 1 entries)."""
     n = indptr.size - 1
-    nnz = indptr[-1]
-    out_ptr = np.empty(n + 2, np.int64)
-    out_i = np.empty(nnz + 2 * n + 1, np.int64)
-    out_d = np.empty(nnz + 2 * n + 1)
+    out_ptr = np.empty(n + 2, np.int32)
+    out_i = np.empty(indptr[-1] + 2 * n + 1, np.int32)
     out_ptr[0] = 0
     k = 0
     for i in range(n):
         for e in range(indptr[i], indptr[i + 1]):
-            out_i[k], out_d[k] = indices[e], data[e]
+            out_i[k] = indices[e]
             k += 1
-        out_i[k], out_d[k] = n, column[i]
+        out_i[k] = n
         k += 1
         out_ptr[i + 1] = k
     for j in range(n + 1):
-        out_i[k], out_d[k] = j, row[j]
+        out_i[k] = j
         k += 1
     out_ptr[n + 1] = k
-    return out_ptr, out_i, out_d
+    return out_ptr, out_i
+
+
+@njit(cache=True)
+def bordered_data(indptr, data, column, row):
+    """The data array of [[A, column], [row^T]] in the order of :func:`bordered_pattern`."""
+    n = indptr.size - 1
+    out = np.empty(indptr[-1] + 2 * n + 1)
+    k = 0
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            out[k] = data[e]
+            k += 1
+        out[k] = column[i]
+        k += 1
+    out[k:] = row
+    return out

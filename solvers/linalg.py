@@ -10,7 +10,8 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
-from solvers._linalg_kernels import bordered_csr, dense_schur, split_counts, split_fill
+from solvers._linalg_kernels import (bordered_data, bordered_pattern, dense_schur, split_counts,
+                                     split_sources)
 
 #: Below this size a sparse system is solved densely: LAPACK on a 48 x 48 matrix costs
 #: about 40 us, SuperLU with the CSC conversion about 100 us (benchmarks/bench_fem.py).
@@ -175,26 +176,24 @@ class _CondensedLU:
     against bending ~ 1) that the saddle-point form keeps apart, which costs digits; one
     step of iterative refinement with A restores them (the Newton iteration counts of
     the uncondensed solve, 167 against 164 on the 16-element branch, where unrefined
-    solves took 221). The blocks are cut from A in one pass over its entries
-    (solvers._linalg_kernels.split_fill)."""
+    solves took 221). The blocks are gathered from A's data by a :class:`_Split` of its
+    pattern, cached for the bordered matrices of :func:`bordered_matrix`."""
 
     def __init__(self, A, eliminate):
         A = self.A = sp.csr_matrix(A)
-        y = np.asarray(eliminate, dtype=np.int64)
-        pos_r, pos_y = np.full(A.shape[0], -1, np.int64), np.full(A.shape[0], -1, np.int64)
-        pos_y[y] = np.arange(y.size)
-        self.r, self.y = np.flatnonzero(pos_y < 0), y
-        pos_r[self.r] = np.arange(self.r.size)
-        ptr = split_counts(A.indptr, A.indices, pos_r, pos_y)
-        rr_i, rr_d, ry_i, ry_d, yr_i, yr_d, self.d, off = split_fill(
-            A.indptr, A.indices, A.data, pos_r, pos_y, *ptr)
-        if np.any(self.d == 0.0) or off != 0.0:
+        split = _split_of(A, np.asarray(eliminate, dtype=np.int64))
+        self.r, self.y = split.r, split.y
+        data = A.data
+        self.d = data[split.d_src]
+        if np.any(split.d_src < 0) or np.any(self.d == 0.0) or np.any(data[split.off_src]):
             raise ValueError("eliminate must index unknowns whose block of A is diagonal "
                              "with a nonzero diagonal")
-        n_r, n_y = self.r.size, y.size
-        A_rr = sp.csr_matrix((rr_d, rr_i, ptr[0]), shape=(n_r, n_r))
-        self.A_ry = sp.csr_matrix((ry_d, ry_i, ptr[1]), shape=(n_r, n_y))
-        self.A_yr = sp.csr_matrix((yr_d, yr_i, ptr[2]), shape=(n_y, n_r))
+        n_r, n_y = self.r.size, self.y.size
+        A_rr = sp.csr_matrix((data[split.rr_src], split.rr_i, split.rr_ptr), shape=(n_r, n_r))
+        self.A_ry = sp.csc_matrix((data[split.ry_src], split.ry_rows, split.ry_ptr),
+                                  shape=(n_r, n_y))
+        self.A_yr = sp.csr_matrix((data[split.yr_src], split.yr_i, split.yr_ptr),
+                                  shape=(n_y, n_r))
         self.inner = factorization(schur_complement(A_rr, self.A_ry, self.d, self.A_yr))
 
     def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
@@ -216,6 +215,59 @@ class _CondensedLU:
         sign, logdet = self.inner.slogdet()
         return (sign * float(np.prod(np.sign(self.d))),
                 logdet + float(np.sum(np.log(np.abs(self.d)))))
+
+
+@dataclass(frozen=True)
+class _Split:
+    """The blocks rr (CSR), ry (CSC) and yr (CSR) of a CSR pattern for the eliminated
+    unknowns y: their index arrays and the positions of their entries in the matrix's
+    data (solvers._linalg_kernels.split_sources), the positions of the diagonal of yy
+    and of its off-diagonal entries."""
+    r: np.ndarray
+    y: np.ndarray
+    rr_ptr: np.ndarray
+    rr_i: np.ndarray
+    rr_src: np.ndarray
+    ry_ptr: np.ndarray
+    ry_rows: np.ndarray
+    ry_src: np.ndarray
+    yr_ptr: np.ndarray
+    yr_i: np.ndarray
+    yr_src: np.ndarray
+    d_src: np.ndarray
+    off_src: np.ndarray
+
+
+def _split(A, y: np.ndarray) -> _Split:
+    """The :class:`_Split` of the pattern of the CSR matrix A for the unknowns y."""
+    n = A.shape[0]
+    pos_r, pos_y = np.full(n, -1, np.int64), np.full(n, -1, np.int64)
+    pos_y[y] = np.arange(y.size)
+    r = np.flatnonzero(pos_y < 0)
+    pos_r[r] = np.arange(r.size)
+    rr_ptr, ry_ptr, yr_ptr = split_counts(A.indptr, A.indices, pos_r, pos_y)
+    rr_i, rr_src, ry_i, ry_src, yr_i, yr_src, d_src, off_src = split_sources(
+        A.indptr, A.indices, pos_r, pos_y, rr_ptr, ry_ptr, yr_ptr)
+    # ry by columns: the order of its entries in CSC (exact in floats below 2^53)
+    by_column = sp.csr_matrix((np.arange(ry_src.size, dtype=float), ry_i, ry_ptr),
+                              shape=(r.size, y.size)).tocsc()
+    return _Split(r, y, rr_ptr, rr_i, rr_src, by_column.indptr, by_column.indices,
+                  ry_src[by_column.data.astype(np.int64)], yr_ptr, yr_i, yr_src, d_src,
+                  off_src)
+
+
+_SPLITS: dict = {}
+
+
+def _split_of(A, y: np.ndarray) -> _Split:
+    """:func:`_split` of A, cached when A's index arrays are (views of) the read-only
+    ones of :func:`bordered_matrix`: found by their memory, which the cache keeps alive
+    and nothing can write, else computed."""
+    if A.indices.flags.writeable or A.indptr.flags.writeable:
+        return _split(A, y)
+    key = (A.indices.ctypes.data, A.indices.size, A.indptr.ctypes.data, A.indptr.size,
+           y.size, zlib.crc32(y))
+    return _cached(_SPLITS, key, lambda: (A.indices, A.indptr, _split(A, y)))[2]
 
 
 #: A dense Schur complement is factorised by substructures (:class:`_SubstructuredLU`)
@@ -448,16 +500,28 @@ def combine(*terms):
     return total
 
 
+_BORDERS: dict = {}
+
+
 def bordered_matrix(A, column: np.ndarray, row: np.ndarray):
     """[[A, column], [row^T]] (row has n + 1 entries); for a sparse A a CSR matrix with
-    the pattern of A plus the border whatever the values, so that the orderings and groups
-    cached here stay valid along a continuation."""
+    the pattern of A plus the border whatever the values, on read-only index arrays
+    cached by A's exact pattern, so that the orderings, groups and condensation plans
+    cached here stay valid (and the plans are found by identity) along a continuation."""
     if not sp.issparse(A):
         return np.block([[A, column[:, None]], [row[None, :-1], row[-1]]])
     A = sp.csr_matrix(A)
-    arrays = bordered_csr(A.indptr, A.indices, A.data, np.asarray(column, dtype=float),
-                          np.asarray(row, dtype=float))
-    return sp.csr_matrix(arrays[::-1], shape=(A.shape[0] + 1, A.shape[0] + 1))
+    ptr, indices = _exact_cached(_BORDERS, (A,), lambda: _read_only(
+        *bordered_pattern(A.indptr, A.indices)))
+    data = bordered_data(A.indptr, A.data, np.asarray(column, dtype=float),
+                         np.asarray(row, dtype=float))
+    return sp.csr_matrix((data, indices, ptr), shape=(A.shape[0] + 1, A.shape[0] + 1))
+
+
+def _read_only(*arrays) -> tuple:
+    for array in arrays:
+        array.flags.writeable = False
+    return arrays
 
 
 def to_dense(A) -> np.ndarray:
