@@ -42,11 +42,13 @@ def test_sensitivity_is_the_derivative_of_the_discrete_flow(method, rho_inf):
     """The carried step derivatives equal central differences of the whole run in every
     initial (q, v, a), for the modal beam (N = 2, gravity, base excitation, one forcing
     period at 40 steps, large rotation): to 1e-9 of the largest entry (observed 3e-11,
-    the differences' own error at step 1e-6)."""
+    the differences' own error at step 1e-6). Newton stops once its estimated error is
+    below newton_tol, so the flow is smooth only to that: 1e-15 keeps its noise in the
+    differences (newton_tol / step) a thousand times below the tolerance."""
     model = ModalBeam(Case.paper(level=0.20), 2)
     n, T = model.n_dof, model.forcing_period
     q0, v0 = np.array([0.6, -0.05]), np.array([0.1, 0.2])
-    options = TimeOptions(method=method, rho_inf=rho_inf, dt=T / 40, newton_tol=1e-13)
+    options = TimeOptions(method=method, rho_inf=rho_inf, dt=T / 40, newton_tol=1e-15)
     a0 = np.array([0.3, -0.2])
 
     def final(y):

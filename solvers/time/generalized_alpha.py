@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solvers.linalg import combine, factorize, linear_solve
+from solvers.linalg import DENSE_SOLVE_MAX, combine, factorize, linear_solve, to_dense
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
     a_new = a.copy()
     tau_a = tau + (1.0 - af) * h
     scale = max(1.0, float(np.max(np.abs(q))))
-    res_norm = np.inf
+    res_norm, previous = np.inf, np.inf
     for it in range(1, max_newton + 1):
         q_new = q_pred + b * h * h * a_new
         v_new = v_pred + g * h * a_new
@@ -80,13 +80,29 @@ def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
         solve = factorize(S)
         da = -solve(r)
         a_new = a_new + da
-        if b * h * h * float(np.max(np.abs(da))) <= tol * scale:
+        update = b * h * h * float(np.max(np.abs(da)))
+        if _converged(update, previous, tol * scale):
             q_new = q_pred + b * h * h * a_new
             v_new = v_pred + g * h * a_new
             Z_new = None if Z is None else step_sensitivity(Z, h, par, (K, C, M), solve)
             return StepOutcome(q_new, v_new, a_new, True, it, res_norm, Z_new)
+        previous = update
     return StepOutcome(q_pred + b * h * h * a_new, v_pred + g * h * a_new, a_new, False,
                        max_newton, res_norm)
+
+
+def _converged(update: float, previous: float, tol: float) -> bool:
+    """Whether the q-error left after a Newton update of size ``update`` (the one before
+    it ``previous``) is within ``tol``: the update itself, or its geometric bound
+    update rho / (1 - rho) with the measured contraction rho = update / previous < 1. On
+    the FE orbit the updates go 2e-3, 1e-6, 3e-11 (in a): the bound accepts after the
+    second (its error 1e-14 in q) where the update alone needed the third."""
+    if update <= tol:
+        return True
+    if not np.isfinite(previous):            # no contraction measured yet
+        return False
+    rho = update / previous
+    return rho < 1.0 and update * rho / (1.0 - rho) <= tol
 
 
 def step_sensitivity(Z: np.ndarray, h: float, par: AlphaParameters, tangents, solve):
@@ -103,6 +119,8 @@ def step_sensitivity(Z: np.ndarray, h: float, par: AlphaParameters, tangents, so
     am, af, g, b = par.alpha_m, par.alpha_f, par.gamma, par.beta
     K, C, M = tangents
     n = Z.shape[0] // 3
+    if n <= DENSE_SOLVE_MAX:       # sparse products with 3 n columns cost 3x the dense ones
+        K, C, M = to_dense(K), to_dense(C), to_dense(M)
     dq, dv, da = Z[:n], Z[n:2 * n], Z[2 * n:]
     rhs = K @ (dq + (1.0 - af) * h * dv + (1.0 - af) * h * h * (0.5 - b) * da) \
         + C @ (dv + (1.0 - af) * h * (1.0 - g) * da) + am * (M @ da)

@@ -27,7 +27,8 @@ class TimeOptions:
         "dop853" (adaptive explicit Runge-Kutta of order 8, a reference for small models).
     dt : step for the fixed-step schemes; the output sample spacing for dop853.
     rho_inf : spectral radius at infinity of generalized-alpha, in [0, 1].
-    newton_tol : Newton stops when the correction of q is below newton_tol * max(1, |q|).
+    newton_tol : Newton stops when the correction of q, or the error left after it as
+        bounded from the measured contraction, is below newton_tol * max(1, |q|).
     max_newton : Newton iterations per step before the step is halved.
     max_halvings : how many times a failing step is halved before the run stops.
     rtol, atol : tolerances of dop853.
