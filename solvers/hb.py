@@ -790,17 +790,19 @@ _HILL_TERMS = {"J0": (("K", 0, 1.0), ("C", 1, 1.0), ("M", 2, 1.0)),
                "J2": (("M", 0, 1.0),)}
 
 
-def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 4) -> int:
+def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8) -> int:
     """Hill's stability on a branch continued without it (``problem.stability`` False).
 
     Hill's method runs at every ``stride``-th point, the last one and every located
     special point; wherever two neighbouring evaluated points differ in stability (or
-    one is unknown), at every point between them, so that each change of stability is
-    bracketed by adjacent evaluated points. A point between two evaluated neighbours of
-    the same stability takes it, marked ``stability: "bracketed (...)"`` with no
-    multipliers: a multiplier that left and re-entered the unit circle within ``stride``
-    steps would be missed (Hill's cost, ~0.2 s per point of the FE branch, is what this
-    saves). Returns the number of Hill evaluations."""
+    one is unknown), at the point halfway between them, recursively (bisection), so that
+    each change of stability is bracketed by adjacent evaluated points at the cost of
+    log2(stride) evaluations. A point between two evaluated neighbours of the same
+    stability takes it, marked ``stability: "bracketed (...)"`` with no multipliers: a
+    multiplier that left and re-entered the unit circle within ``stride`` steps would be
+    missed (Hill's cost, about 1 s per point of the default FE branch, is what this
+    saves: 11 evaluations of its 51 points instead of 17 with stride 4 and every point
+    between a change's neighbours). Returns the number of Hill evaluations."""
     _check_int("stride", stride, 1, 1 << 20)
     points = branch.points
     done = {}
@@ -811,20 +813,29 @@ def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 4) -> 
             points[i].record.update(done[i])
         return done[i]["stable"]
 
-    marks = sorted(set(range(0, len(points), stride)) | {len(points) - 1}
-                   | {i for i, pt in enumerate(points) if pt.special})
-    for i in marks:
-        evaluate(i)
-    for a, b in zip(marks, marks[1:]):
+    def bracket(a, b):
+        """Evaluated a < b: bisect down to adjacent points wherever they differ, else
+        give the points between them the stability of both."""
+        if b - a < 2:
+            return
         if done[a]["stable"] is None or done[a]["stable"] != done[b]["stable"]:
-            for i in range(a + 1, b):
-                evaluate(i)
-            continue
+            mid = (a + b) // 2
+            evaluate(mid)
+            bracket(a, mid)
+            bracket(mid, b)
+            return
         for i in range(a + 1, b):
             points[i].record.update(
                 multipliers=np.empty(0, dtype=complex), exponents=np.empty(0, dtype=complex),
                 max_abs_multiplier=math.nan, stable=done[a]["stable"],
                 stability=f"bracketed ({done[a]['stability']} at both neighbours)")
+
+    marks = sorted(set(range(0, len(points), stride)) | {len(points) - 1}
+                   | {i for i, pt in enumerate(points) if pt.special})
+    for i in marks:
+        evaluate(i)
+    for a, b in zip(marks, marks[1:]):
+        bracket(a, b)
     for sp_ in branch.special_points:
         match = [i for i, pt in enumerate(points) if pt.special and pt.lam == sp_.lam]
         sp_.record.update(done[match[0]] if match else

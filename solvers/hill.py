@@ -79,7 +79,10 @@ class HillOptions:
         block), solved densely by "auto": a dense eigensolution of 528 unknowns (the
         symmetric block of 16 FE elements at H = 5) takes 0.3 s, its sparse twin 0.02 s,
         and Hill's method runs at every point of a branch.
-    n_eigs : eigenvalues computed by the sparse path.
+    n_eigs : eigenvalues computed by the sparse path. 24 and 40 give the same multipliers
+        (to 2e-13) and stability at every point of the modal (N = 6, H = 30) and FE
+        (default mesh, H = 20) branches at 0.15-0.25 g; 24 costs 0.77 s per FE point
+        instead of 1.08 s.
     n_report : exponents reported by the sparse path: the n_report of largest real part
         among the distinct ones found (a conjugate pair is never split), so that the
         reported set, and the period-doubling test of solvers.continuation built on it,
@@ -92,7 +95,7 @@ class HillOptions:
 
     method: str = "auto"
     dense_max: int = 300
-    n_eigs: int = 40
+    n_eigs: int = 24
     n_report: int = 8
     shift: float = 0.0
     stability_tol: float = 1e-6

@@ -14,7 +14,8 @@ problem holds both the trivial solution and the subharmonic (period-2) branch:
 3. the lateral branch is started there along the null vector (solvers.continuation
    switch_at_branch_point) and followed through its fold (hardening) back to the trivial
    solution, where it stops at the upper branch point; Hill's stability is then computed
-   at every STABILITY_STRIDE-th point and wherever it changes (solvers.hb fill_stability).
+   at every STABILITY_STRIDE-th point and wherever it changes (solvers.hb fill_stability),
+   on the trivial scan as on the lateral branch.
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
@@ -55,7 +56,7 @@ TRIVIAL_HARMONICS = 6
 #: to close it (H = 20 at 16 elements wanders through spurious folds, README).
 #: Hill's method at every STABILITY_STRIDE-th point of the lateral branch, and wherever the
 #: stability changes between two of them (solvers.hb fill_stability).
-STABILITY_STRIDE = 4
+STABILITY_STRIDE = 8
 LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_steps=300,
                                       newton_tol=1e-9, residual_tol=1e-6, max_newton=10,
                                       fast_newton=4, locate_tol=1e-8,
@@ -170,17 +171,19 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
         raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
     scan = branch_problem(system, min(trivial_harmonics, n_harmonics), symmetric, hill)
-    scan.stability = stability          # its branch points come from the BP test alone
+    scan.stability = False     # its branch points come from the BP test alone; Hill after
     fine = branch_problem(system, n_harmonics, symmetric, hill)
     trivial_options = replace(LATERAL_OPTIONS, ds=step, ds_max=step, lam_min=lo, lam_max=hi,
                               detect=("BP",), max_steps=100000)
     trivial = continuation(scan, trivial_guess(system, scan), lo, trivial_options,
                            progress=progress)
+    scan.stability = stability
+    trivial_hill = fill_stability(scan, trivial, STABILITY_STRIDE) if stability else 0
     meta = {"case": system.params.to_dict(), "n_harmonics": n_harmonics, "p": 2,
             "trivial_harmonics": scan.n_harmonics, "Omega_range": [lo, hi],
             "omega_1": omega_1, "basis_harmonics": fine.n_harmonics,
             "n_samples": fine.basis.N, "symmetric": fine.symmetric,
-            "n_unknowns": fine.n_unknowns}
+            "n_unknowns": fine.n_unknowns, "trivial_hill_evaluations": trivial_hill}
     bps = [sp for sp in trivial.special_points if sp.kind == "BP" and sp.located]
     if len(bps) < 2:
         return _failed(trivial, f"found {len(bps)} branch points of the trivial solution in "
