@@ -43,12 +43,13 @@ MODAL_HB_H = 30
 #: polygons (Omega steps up to 0.085); these give 41-65 points, Omega steps up to 0.024,
 #: like shooting, for 1-3 s more per curve
 FRC_STEPS = {"max_angle": 0.2, "ds_max": 0.1}
-#: harmonics of the FE branch at 0.20 g (FE_HB_H: that of the frc_fem_0.20 section and of
-#: the FE side of the report's cross-checks; rotation H = 20, centreline 30: fold values
-#: within 2.3e-4 of H = 40 at a third of the H = 30 cost) and the refinements of the FE
-#: harmonic-balance tables
-FE_HB_H = 20
-FE_HB_HARMONICS = (10, 15, 25, 30, 40)
+#: harmonics of the FE branches (FE_HB_H: that of the frc_fem sections and of the FE side
+#: of the report's cross-checks, the command's default; rotation H = 30, centreline 45:
+#: fold values within 1.2e-5 of H = 40, where H = 20 leaves 2.3e-4 and so cross-check
+#: error bars wider than the 1e-4 tolerance, for 50 s instead of 25 s per branch) and the
+#: refinements of the FE harmonic-balance tables
+FE_HB_H = 30
+FE_HB_HARMONICS = (10, 15, 20, 25, 40)
 FE_HB_MESHES = ((2, 4), (6, 4), (4, 6))
 #: Levels (g RMS) of the two-parameter curves (the threshold, 0.1233, inside), and the
 #: frequencies of the response
@@ -471,11 +472,9 @@ STUDY_SECTIONS = (CONVERGENCE, *CROSSCHECKS)
 
 
 def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> dict:
-    """One converged cross-check with the command's default resolutions but the FE side
-    at H = FE_HB_H (without the FE H-check its branch rows are unresolved at any H; the
-    command's H = 30 costs three times as much) and the modal branches at
-    REPORT_MODAL_HARMONICS, checked at REPORT_MODAL_HARMONICS_CHECK, its points cached
-    with the report's study cache."""
+    """One converged cross-check with the command's default FE resolutions (H = FE_HB_H,
+    checked at H = 40) and the modal branches at REPORT_MODAL_HARMONICS, checked at
+    REPORT_MODAL_HARMONICS_CHECK, its points cached with the report's study cache."""
     from verification import crosscheck
     case, kwargs = _crosscheck_arguments(name)
     return crosscheck.run(case, **kwargs, cache=cache_dir, progress=False)
