@@ -151,6 +151,8 @@ def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
     for row in first["rows"]:
         assert row["verdict"] in ("agree", "disagree", "unresolved")
         assert set(row["modal"]) == {"value", "error", "resolution"}
+        assert isinstance(row["fem"]["extensibility"], float)   # the EA x 10 check ran
+    assert first["settings"]["fem_stiffness_check"] == 10.0
     assert first["rows"][0]["modal"]["value"] == pytest.approx(1.8234, abs=2e-2)
     assert main(args) == 0
     second = json.loads(capsys.readouterr().out)
@@ -208,6 +210,47 @@ def test_fem_side_adds_the_h_error_or_leaves_branch_rows_unresolved():
         without["fold_psi"]["value"] + 0.0040, abs=1e-12)
     assert without["fold_psi"]["status"] == "unresolved" and without["fold_psi"]["error"] is None
     assert without["omega1"]["error"] is not None
+
+
+def test_extensibility_extrapolation_is_exact_for_a_value_linear_in_one_over_EA():
+    """f = f0 + a / EA on the finest mesh (4 elements) at EA and at 10 EA: the corrected
+    FE value is f0 to round-off, the correction a / EA (the limit minus the FE value) is
+    kept, a tenth of it joins the error bar; a row without its stiff value is
+    unresolved, and the coarser mesh's value plays no part."""
+    f0, a, EA, k = 2.1192, -0.031, 1.0e3, 10.0
+
+    def row(name, n, value):
+        return {"quantity": f"fem_{name}", "model": "fem", "elements": n, "value": value}
+
+    fem = {name: {"value": f0 + a / EA + 1e-6, "error": 2e-6, "status": "extrapolated",
+                  "resolution": "FE", "sequence": {"3": 7.0, "4": f0 + a / EA}}
+           for name in ("fold_psi", "fold_u")}
+    crosscheck.add_extensibility(fem, [row("fold_psi", 4, f0 + a / (k * EA)),
+                                       row("fold_psi", 3, 99.0)], 4, k)
+    psi = fem["fold_psi"]
+    assert psi["value"] == pytest.approx(f0 + 1e-6, abs=1e-14)
+    assert psi["extensibility"] == pytest.approx(-a / EA, abs=1e-14)
+    assert psi["finite_stiffness_value"] == pytest.approx(f0 + a / EA + 1e-6, abs=1e-15)
+    assert psi["error"] == pytest.approx(2e-6 + abs(a / EA) / k, abs=1e-15)
+    assert "inextensible limit" in psi["resolution"]
+    assert fem["fold_u"]["status"] == "unresolved" and fem["fold_u"]["error"] is None
+
+
+def test_the_stiffness_check_is_a_study_of_the_finest_mesh_at_k_times_EA():
+    """The stiff study holds the finest mesh only, on the case with the slenderness times
+    sqrt(k) (EA and GA_s times k, EI unchanged); a factor outside [2, 1e4] is refused."""
+    case = Case.paper(level=0.20)
+    studies = crosscheck.crosscheck_studies(case, fem_stiffness_check=10.0)
+    stiff = [s for s in studies if s.name == "crosscheck-fem-stiff"]
+    assert len(stiff) == 1
+    points = stiff[0].points(crosscheck.REGISTRY)
+    assert {p.spec.elements for p in points} == {crosscheck.FE_ELEMENTS[-1]}
+    assert [p.case.slenderness for p in points] == \
+        pytest.approx([case.slenderness * 10**0.5] * len(points), rel=1e-15)
+    assert all(s.name != "crosscheck-fem-stiff"
+               for s in crosscheck.crosscheck_studies(case, fem_stiffness_check=None))
+    with pytest.raises(ValueError, match="fem_stiffness_check"):
+        crosscheck.crosscheck_studies(case, fem_stiffness_check=1.5)
 
 
 def test_a_seeded_fe_branch_is_read_by_the_crosscheck_study(tmp_path):

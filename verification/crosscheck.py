@@ -12,9 +12,13 @@ For one case (0.20 g by default) every quantity of ``QUANTITY_NAMES`` is compute
   formal 2p (measured on the static and frequency benchmarks, README) when the sequence
   is too short to check it; the H-error of its branch values, measured on the finest
   mesh by computing the fold and the peaks again with ``FE_HARMONICS_CHECK`` harmonics
-  (:func:`h_check_values`), is added to its error bar;
+  (:func:`h_check_values`), is added to its error bar; and, with ``FE_STIFFNESS_CHECK``,
+  carried to the inextensible, unshearable limit that the modal model describes
+  (:func:`add_extensibility`: the finest mesh again with EA and GA_s times k,
+  extrapolated linearly in 1/EA), the correction kept as the physical effect of
+  extension and shear;
 
-and the two limits are compared (:func:`verdict`). Everything runs as a cached study
+and the two limits of the same physics are compared (:func:`verdict`). Everything runs as a cached study
 (verification.study: every finished point is kept, an interrupted run resumes; local
 processes or a dask scheduler).
 """
@@ -68,6 +72,13 @@ FE_HARMONICS = 30
 #: (:func:`h_check_values`: a fraction of the whole H = 40 branch, which takes ~6 CPU
 #: minutes at 4 elements of order 4).
 FE_HARMONICS_CHECK = 40
+#: Stiffness factor k of the FE extensibility check (0 or None: not run, and the FE side
+#: keeps its finite axial and shear stiffness): every quantity again on the finest mesh
+#: with EA and GA_s times k (slenderness times sqrt(k)), which the FE side's values are
+#: extrapolated from, linearly in 1/EA, to the inextensible limit (:func:`add_extensibility`;
+#: at 0.20 g the FE-minus-modal differences shrink ten- to fifteen-fold from EA to 10 EA,
+#: README "What the cross-check shows").
+FE_STIFFNESS_CHECK = 10.0
 #: Suffix of the H-check values of the branch rows (``fold_Omega_hcheck``, ...).
 HCHECK = "_hcheck"
 #: The FE threshold (:func:`fem_threshold`): the tongue over these levels (g RMS), with
@@ -206,13 +217,14 @@ def fem_points(case: Case, resolution: FEResolution) -> list:
 
 
 def _fem_study(case: Case, fem_elements, fem_harmonics: int, fem_order: int,
-               harmonics_check: int | None = FE_HARMONICS_CHECK) -> Study:
+               harmonics_check: int | None = FE_HARMONICS_CHECK,
+               name: str = "crosscheck-fem") -> Study:
     """The FE side's study: its quantities over the meshes (the H-check values only
     with ``harmonics_check``, which :func:`crosscheck_studies` asks of the finest mesh
     alone)."""
     names = [n for n in FEM_QUANTITIES if harmonics_check or not n.endswith(HCHECK)]
     suffix = "-hcheck" if harmonics_check else ""
-    return Study.from_dict({"name": "crosscheck-fem" + suffix, "quantities": names,
+    return Study.from_dict({"name": name + suffix, "quantities": names,
                             "models": ["fem"],
                             "resolution": {"elements": list(fem_elements)},
                             "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order,
@@ -256,14 +268,22 @@ REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
 
 # --- running -----------------------------------------------------------------------------
 
+def stiffened(case: Case, factor: float) -> Case:
+    """``case`` with the FE model's axial and shear stiffness EA, GA_s times ``factor``
+    (both scale with the slenderness squared; EI and the modal model are unchanged)."""
+    return case.replace(slenderness=case.slenderness * math.sqrt(factor))
+
+
 def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
                        fem_harmonics: int = FE_HARMONICS, fem_order: int = FE_ORDER,
                        fem_harmonics_check: int | None = FE_HARMONICS_CHECK,
                        modal_harmonics: int = MODAL_HARMONICS,
-                       modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK) -> list:
+                       modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
+                       fem_stiffness_check: float | None = FE_STIFFNESS_CHECK) -> list:
     """The studies :func:`run` computes (the modal N-sequence, its H-check, the FE mesh
-    sequence and its H-check), validated: for a caller that runs their tasks elsewhere
-    (the report's pool) before :func:`run` reads them from the cache."""
+    sequence, its H-check and its stiffness check), validated: for a caller that runs
+    their tasks elsewhere (the report's pool) before :func:`run` reads them from the
+    cache."""
     modal_N = sorted(set(int(n) for n in modal_N))
     fem_elements = sorted(set(int(n) for n in fem_elements))
     if len(modal_N) < 2:
@@ -274,6 +294,10 @@ def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
         if check and not (isinstance(check, (int, np.integer)) and H < check <= 200):
             raise ValueError(f"{name} must be 0 (none) or an integer in ({H}, 200], got "
                              f"{check!r}")
+    if fem_stiffness_check and not (isinstance(fem_stiffness_check, (int, float, np.number))
+                                    and 2.0 <= fem_stiffness_check <= 1e4):
+        raise ValueError(f"fem_stiffness_check must be 0 (none) or a number in [2, 1e4], got "
+                         f"{fem_stiffness_check!r}")
     modal_names = sorted({_MODAL_SOURCE[n][0] for n in QUANTITY_NAMES})
     studies = [Study.from_dict({"name": "crosscheck-modal", "quantities": modal_names,
                                 "models": ["modal"],
@@ -291,13 +315,17 @@ def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
     if fem_elements:
         studies.append(_fem_study(case, fem_elements[-1:], fem_harmonics, fem_order,
                                   fem_harmonics_check))
+    if fem_elements and fem_stiffness_check:
+        studies.append(_fem_study(stiffened(case, fem_stiffness_check), fem_elements[-1:],
+                                  fem_harmonics, fem_order, None, "crosscheck-fem-stiff"))
     return studies
 
 
 def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: int = FE_HARMONICS,
         fem_order: int = FE_ORDER, fem_harmonics_check: int | None = FE_HARMONICS_CHECK,
         modal_harmonics: int = MODAL_HARMONICS,
-        modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK, scheduler: str | None = None,
+        modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
+        fem_stiffness_check: float | None = FE_STIFFNESS_CHECK, scheduler: str | None = None,
         max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
     """Compute both sides as one cached study and compare them.
 
@@ -310,12 +338,17 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
     fem_elements = sorted(set(int(n) for n in fem_elements))
     start = time.perf_counter()
     studies = crosscheck_studies(case, modal_N, fem_elements, fem_harmonics, fem_order,
-                                 fem_harmonics_check, modal_harmonics, modal_harmonics_check)
+                                 fem_harmonics_check, modal_harmonics, modal_harmonics_check,
+                                 fem_stiffness_check)
     results = run_studies(studies, REGISTRY, scheduler=scheduler, max_workers=max_workers,
                           cache=cache, progress=progress, cost=expected_cost)
     rows = [row for res in results for row in res.rows]
-    modal = modal_side(rows, modal_N, modal_harmonics, modal_harmonics_check)
-    fem = fem_side(rows, fem_elements, fem_harmonics, fem_order, fem_harmonics_check)
+    own = [row for row in rows if row["case"]["slenderness"] == case.slenderness]
+    modal = modal_side(own, modal_N, modal_harmonics, modal_harmonics_check)
+    fem = fem_side(own, fem_elements, fem_harmonics, fem_order, fem_harmonics_check)
+    if fem_elements and fem_stiffness_check:
+        stiff = [row for row in rows if row["case"]["slenderness"] != case.slenderness]
+        add_extensibility(fem, stiff, fem_elements[-1], fem_stiffness_check)
     table = [verdict(name, modal[name], fem[name], TOLERANCE[name]) for name in QUANTITY_NAMES]
     timing = {"wall_time": time.perf_counter() - start,
               "computed_worker_time": _task_time(r for r in rows if not r["cached"]),
@@ -330,7 +363,7 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
                      "modal_harmonics_check": modal_harmonics_check,
                      "fem_elements": fem_elements, "fem_harmonics": fem_harmonics,
                      "fem_order": fem_order, "fem_harmonics_check": fem_harmonics_check,
-                     "tolerance": TOLERANCE},
+                     "fem_stiffness_check": fem_stiffness_check, "tolerance": TOLERANCE},
         "study": [{k: getattr(r, k) for k in ("name", "success", "message", "n_points",
                                               "n_computed", "n_cached", "n_failed")}
                   for r in results],
@@ -352,11 +385,11 @@ def expected_cost(point) -> float:
 
 
 def _task_time(rows) -> float:
-    """Worker seconds of the tasks behind ``rows`` (the points of one group share one
-    task and its time)."""
+    """Worker seconds of the tasks behind ``rows`` (the points of one group and case
+    share one task and its time)."""
     tasks = {(REGISTRY[r["quantity"]].group, r["key"] if REGISTRY[r["quantity"]].group ==
-              r["quantity"] else r.get("N"), r.get("elements"), r.get("harmonics"), r["model"]):
-             r["wall_time"] or 0.0 for r in rows}
+              r["quantity"] else r.get("N"), r.get("elements"), r.get("harmonics"), r["model"],
+              r["case"]["slenderness"]): r["wall_time"] or 0.0 for r in rows}
     return float(sum(tasks.values()))
 
 
@@ -451,6 +484,35 @@ def _add_h_error(entry: dict, seq: dict, check: dict, harmonics_check, axis: str
     return True
 
 
+def add_extensibility(fem: dict, stiff_rows, finest: int, factor: float) -> None:
+    """Carry each FE entry of :func:`fem_side` to the inextensible limit (EA, GA_s ->
+    infinity) that the modal model describes: with f(1) its value on the finest mesh and
+    f(k) that of the same mesh with the stiffness times k (``stiff_rows``), linear
+    extrapolation in 1/EA adds the correction (f(k) - f(1)) k / (k - 1), kept as
+    ``extensibility`` (the limit minus the FE value: the effect of extension and shear)
+    beside ``finite_stiffness_value``. The error of the extrapolation, with
+    f = f0 + a / EA + b / EA^2, is b / (k EA^2): at most |correction| / k where the
+    quadratic term is no larger than the linear one (|b / EA| <= |a|), which is added to
+    the error bar. Without f(k) the entry is unresolved."""
+    for name, entry in fem.items():
+        base = entry.get("sequence", {}).get(str(finest))
+        if entry.get("value") is None or base is None:
+            continue
+        stiff = _values(stiff_rows, f"fem_{name}", "elements", None, model="fem").get(finest)
+        if stiff is None:
+            entry.update(error=None, status="unresolved", extensibility=None)
+            entry["resolution"] += f" (the EA x {factor:g} check failed: not extrapolated)"
+            continue
+        correction = (stiff - base) * factor / (factor - 1.0)
+        entry.update(finite_stiffness_value=entry["value"], extensibility=correction)
+        entry["value"] += correction
+        if entry["error"] is not None:
+            entry["error"] += abs(correction) / factor
+        entry["resolution"] += (f" (inextensible limit: {correction:+.2g} from EA x {factor:g} "
+                                f"at elements={finest}, 1/{factor:g} of it added to the error "
+                                f"bar)")
+
+
 def _side(seq: dict, axis: str, formal_order, label: str) -> dict:
     """{"value", "error", "status", "resolution", "sequence", "limit"} of one sequence."""
     levels = sorted(seq)
@@ -474,7 +536,7 @@ def verdict(name: str, modal: dict, fem: dict, tolerance: float) -> dict:
     resolved limit, or error bars wider than the tolerance)."""
     row = {"quantity": name,
            "modal": {k: modal.get(k) for k in ("value", "error", "resolution")},
-           "fem": {k: fem.get(k) for k in ("value", "error", "resolution")},
+           "fem": {k: fem.get(k) for k in ("value", "error", "resolution", "extensibility")},
            "difference": None, "relative_difference": None, "combined_error": None,
            "tolerance": tolerance, "verdict": "unresolved"}
     if modal.get("value") is None or fem.get("value") is None:
@@ -494,6 +556,7 @@ def verdict(name: str, modal: dict, fem: dict, tolerance: float) -> dict:
     return row
 
 
-__all__ = ["BRANCH_NAMES", "FEResolution", "FEM_QUANTITIES", "fem_branch_quantities",
+__all__ = ["BRANCH_NAMES", "FEResolution", "FEM_QUANTITIES", "add_extensibility",
+           "fem_branch_quantities", "stiffened",
            "seed_fem_point", "MODAL_N", "QUANTITY_NAMES",
            "REGISTRY", "TOLERANCE", "fem_quantities", "run", "verdict"]

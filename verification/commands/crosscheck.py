@@ -2,8 +2,10 @@
 
 One row per quantity (omega1, omega1_no_gravity, threshold, pd_low, pd_high, fold_Omega,
 fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u): the modal limit in N (harmonic
-balance branches), the FE limit in the mesh, their difference, the combined error and the
-verdict agree / disagree / unresolved (verification/crosscheck.py). Finished points are
+balance branches), the FE limit in the mesh and H carried to the inextensible limit of
+the modal model (EA, GA_s -> infinity: --fem-stiffness-check), their difference, the
+combined error, the verdict agree / disagree / unresolved, and the FE effect of extension
+and shear (verification/crosscheck.py). Finished points are
 cached like a study's, so an interrupted run resumes. Examples:
 
     beamcheck crosscheck --level 0.20 --json
@@ -43,6 +45,12 @@ def add_args(p):
                         "%(default)s; 0: none, the FE branch rows then stay unresolved)")
     g.add_argument("--fem-order", dest="fem_order", type=int, default=crosscheck.FE_ORDER,
                    help="FE element order, 1 to 10 (default %(default)s)")
+    g.add_argument("--fem-stiffness-check", dest="fem_stiffness_check", type=float,
+                   default=crosscheck.FE_STIFFNESS_CHECK,
+                   help="factor k of the FE extensibility check: the finest mesh again with "
+                        "EA and GA_s times k, the FE limits extrapolated in 1/EA to the "
+                        "inextensible one of the modal model (default %(default)s; 0: none, "
+                        "the FE side keeps its finite stiffness)")
     add_running_args(p)
     p.add_argument("--out", help="also write the result JSON to this file")
     add_output_args(p)
@@ -68,11 +76,15 @@ def _text(result: dict) -> str:
         err = "-" if side["error"] is None else f"{side['error']:.1e}"
         return f"{side['value']:14.9f} +-{err:>8}"
 
-    lines = [f"{'quantity':>17} {'modal':>25} {'FE':>25} {'rel. diff':>10} verdict"]
+    lines = [f"{'quantity':>17} {'modal':>25} {'FE':>25} {'rel. diff':>10} verdict   "
+             f"FE ext./shear"]
     for row in result["rows"]:
-        rel = row["relative_difference"]
+        rel, ext = row["relative_difference"], row["fem"].get("extensibility")
+        effect = "-" if ext is None or row["modal"]["value"] is None \
+            else f"{-ext / abs(row['modal']['value']):.2e}"
         lines.append(f"{row['quantity']:>17} {fmt(row['modal'])} {fmt(row['fem'])} "
-                     f"{'-' if rel is None else f'{rel:10.2e}':>10} {row['verdict']}")
+                     f"{'-' if rel is None else f'{rel:10.2e}':>10} {row['verdict']:<10}"
+                     f"{effect:>10}")
     for fail in result["failures"]:
         lines.append(f"failed: {fail['quantity']} {fail['model']} N={fail['N']} "
                      f"elements={fail['elements']}: {fail['error']}")
@@ -95,6 +107,7 @@ def run(args) -> int:
                             fem_harmonics_check=args.fem_harmonics_check or None,
                             modal_harmonics=args.modal_harmonics,
                             modal_harmonics_check=args.modal_harmonics_check or None,
+                            fem_stiffness_check=args.fem_stiffness_check or None,
                             scheduler=args.scheduler, max_workers=args.workers,
                             cache=args.cache, progress=args.progress)
     if args.out:

@@ -611,9 +611,12 @@ def crosscheck_html(result: dict) -> str:
     rows = []
     for row in result["rows"]:
         m, f = row["modal"], row["fem"]
+        ext = f.get("extensibility")
+        effect = None if ext is None or m["value"] is None else -ext / abs(m["value"])
         rows.append([row["quantity"], m["value"], m["error"], f["value"], f["error"],
                      row["relative_difference"], row["combined_error"], row["tolerance"],
-                     f"<span class='{_VERDICT_CLASS[row['verdict']]}'>{row['verdict']}</span>"])
+                     f"<span class='{_VERDICT_CLASS[row['verdict']]}'>{row['verdict']}</span>",
+                     effect])
     settings = result["settings"]
     levels = settings["modal_N"]
     history = [[name, *(side.get("sequence", {}).get(str(n)) for n in levels),
@@ -625,13 +628,22 @@ def crosscheck_html(result: dict) -> str:
             f"{', '.join(map(str, settings['fem_elements'])) or 'none'} (H = "
             f"{settings['fem_harmonics']}, H-check {settings.get('fem_harmonics_check')}); "
             f"the modal tip rotation is the one recovered from the moment balance; "
-            f"resolutions and error estimates per side are in the saved JSON. The error bars "
-            f"are discretisation errors only: differences beyond them in the fold and tip "
-            f"values of the large orbit are extension and shear, which the inextensible modal "
-            f"model leaves out (they scale as 1/EA; README, 'What the cross-check shows').")
+            f"resolutions and error estimates per side are in the saved JSON. "
+            + (f"The FE limits are carried to the inextensible, unshearable limit of the "
+               f"modal model: the finest mesh again with EA and GA_s times "
+               f"{settings['fem_stiffness_check']:g}, extrapolated linearly in 1/EA (1/"
+               f"{settings['fem_stiffness_check']:g} of the correction added to the error "
+               f"bar); the last column is the effect of extension and shear on the FE value "
+               f"relative to the modal one (README, 'What the cross-check shows')."
+               if settings.get("fem_stiffness_check") else
+               f"The FE limits keep the beam's finite EA: differences beyond the error bars "
+               f"in the fold and tip values of the large orbit are extension and shear, which "
+               f"the inextensible modal model leaves out (they scale as 1/EA; README, 'What "
+               f"the cross-check shows')."))
     return ("<h2>Converged cross-check</h2>"
             + table(["quantity", "modal limit", "error", "FE limit", "error", "rel. difference",
-                     "combined error", "tolerance", "verdict"], rows)
+                     "combined error", "tolerance", "verdict", "FE ext./shear effect"],
+                    rows)
             + f"<p class='note'>{html.escape(note)}</p>"
             + "<h3>Modal convergence in N</h3>"
             + table(["quantity", *(f"N = {n}" for n in levels), "order", "limit"], history))
