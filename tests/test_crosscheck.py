@@ -175,6 +175,11 @@ def test_report_renders_a_saved_crosscheck_result():
     text = crosscheck_html(result)
     assert text.count("<span class='pass'>agree</span>") == len(crosscheck.QUANTITY_NAMES)
     assert "N = 8" in text and "peak_psi" in text
+    assert "convergence histories" not in text          # no FE side saved: no figure
+    side["limit"]["value"] = 1.0
+    result["fem"] = {name: side for name in crosscheck.QUANTITY_NAMES}
+    assert "<img alt='cross-check convergence histories' src='data:image/png" in \
+        crosscheck_html(result)
 
 
 def test_located_peaks_do_not_reuse_cached_values_of_the_stored_point_maxima():

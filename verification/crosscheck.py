@@ -521,7 +521,8 @@ def _side(seq: dict, axis: str, formal_order, label: str) -> dict:
                 "sequence": {}}
     if len(levels) == 1:
         return {"value": seq[levels[0]], "error": None, "status": "unresolved",
-                "resolution": f"{label}: one resolution", "sequence": seq}
+                "resolution": f"{label}: one resolution",
+                "sequence": {str(levels[0]): seq[levels[0]]}}
     lim = limit(1.0 / np.array(levels, dtype=float), [seq[n] for n in levels], formal_order)
     return {"value": lim.value, "error": lim.error, "status": lim.status,
             "resolution": f"{label}, {lim.status} ({lim.message})",

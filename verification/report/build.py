@@ -645,8 +645,19 @@ def crosscheck_html(result: dict) -> str:
                      "combined error", "tolerance", "verdict", "FE ext./shear effect"],
                     rows)
             + f"<p class='note'>{html.escape(note)}</p>"
+            + _crosscheck_histories(result)
             + "<h3>Modal convergence in N</h3>"
             + table(["quantity", *(f"N = {n}" for n in levels), "order", "limit"], history))
+
+
+def _crosscheck_histories(result: dict) -> str:
+    """The two convergence histories of every row approaching the common limit
+    (:func:`figures.crosscheck_history_plot`), or nothing without sequences."""
+    uri = figures.crosscheck_history_plot(result)
+    return ("<h3>Convergence histories</h3><p class='note'>Each side's sequence, carried by "
+            "its H-correction (and, for the FE side, to the inextensible limit), against its "
+            "resolution h; the dashed line is the combined error bar.</p>"
+            f"<img alt='cross-check convergence histories' src='{uri}'>") if uri else ""
 
 
 def section_crosscheck(results, name: str) -> str:

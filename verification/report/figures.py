@@ -8,6 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 import numpy as np  # noqa: E402
 
 from verification.compare import stable_difference  # noqa: E402
@@ -225,6 +226,49 @@ def difference_plot(points_a: list, points_b: list, label: str, title: str) -> s
     if not drawn:
         plt.close(fig)
         return None
+    return to_data_uri(fig)
+
+
+def crosscheck_history_plot(result: dict) -> str | None:
+    """Per quantity of a converged cross-check (verification.crosscheck run): both
+    convergence histories approaching the common limit, |f - L| / |L| against h (1/N for
+    the modal model, 1/elements for the FE model), L the modal limit. Each sequence is
+    shifted by its side's corrections (the H-correction; for the FE side also the
+    extensibility correction to the inextensible limit), so that both approach the same
+    physics at the same H; the dashed line is the combined error bar. None without
+    sequences."""
+    rows = [r for r in result["rows"] if r["modal"]["value"] is not None]
+    if not rows or "fem" not in result:
+        return None
+    n_col = 4
+    n_row = -(-len(rows) // n_col)
+    fig, axes = plt.subplots(n_row, n_col, figsize=(12, 2.4 * n_row), squeeze=False)
+    for ax, row in zip(axes.flat, rows):
+        target = row["modal"]["value"]
+        for side, marker, label in (("modal", "o-", "modal, h = 1/N"),
+                                    ("fem", "s-", "FE, h = 1/elements")):
+            entry = result[side].get(row["quantity"], {})
+            limit = entry.get("limit", {}).get("value")
+            if not entry.get("sequence") or limit is None or entry["value"] is None:
+                continue
+            shift = entry["value"] - limit
+            n = np.array(sorted(int(k) for k in entry["sequence"]), dtype=float)
+            f = np.array([entry["sequence"][str(int(k))] for k in n]) + shift
+            err = np.abs(f - target) / abs(target)
+            keep = err > 0
+            ax.loglog(1.0 / n[keep], err[keep], marker, ms=3, lw=1, label=label)
+        if row["combined_error"]:
+            ax.axhline(row["combined_error"] / abs(target), color="k", ls="--", lw=0.8)
+        ax.set_title(row["quantity"], fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[len(rows):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize=7)
+    fig.supxlabel("h", fontsize=9)
+    fig.supylabel("relative distance from the modal limit", fontsize=9)
+    fig.tight_layout()
     return to_data_uri(fig)
 
 
