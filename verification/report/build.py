@@ -613,10 +613,13 @@ def crosscheck_html(result: dict) -> str:
         m, f = row["modal"], row["fem"]
         ext = f.get("extensibility")
         effect = None if ext is None or m["value"] is None else -ext / abs(m["value"])
-        rows.append([row["quantity"], m["value"], m["error"], f["value"], f["error"],
-                     row["relative_difference"], row["combined_error"], row["tolerance"],
+        # limits to 10 digits (they differ in the 8th to 10th), errors to 2
+        rows.append([row["quantity"], _fmt(m["value"], 10), _fmt(m["error"], 2),
+                     _fmt(f["value"], 10), _fmt(f["error"], 2),
+                     _fmt(row["relative_difference"], 2), _fmt(row["combined_error"], 2),
+                     row["tolerance"],
                      f"<span class='{_VERDICT_CLASS[row['verdict']]}'>{row['verdict']}</span>",
-                     effect])
+                     _fmt(effect, 2)])
     settings = result["settings"]
     levels = settings["modal_N"]
     history = [[name, *(side.get("sequence", {}).get(str(n)) for n in levels),
