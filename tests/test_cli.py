@@ -1,9 +1,12 @@
 """The CLI in-process: JSON shapes and one-line errors with exit code 2."""
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
-from verification.cli import main
+from verification.cli import SUBCOMMANDS, main
 
 
 def _json(capsys, argv):
@@ -91,3 +94,19 @@ def test_cli_curve_tongue_minimum_is_the_linear_floquet_threshold(capsys):
     assert minimum["level_g_rms"] == pytest.approx(thr["level_g_rms"], abs=1e-8)
     assert {"Omega", "a_x", "level_g_rms", "w_tip", "psi_tip", "u_tip"} <= set(out["points"][0])
     assert max(p["w_tip"] for p in out["points"]) < 1e-12
+
+
+def test_cli_help_lists_every_subcommand_without_importing_them():
+    """``beamcheck --help`` lists the ten subcommands with the first line of their module
+    docstrings and imports none of their modules, nor scipy or numba (in a fresh
+    interpreter, so that the other tests' imports do not count)."""
+    code = ("import sys\nfrom verification.cli import main\ntry:\n    main(['--help'])\n"
+            "except SystemExit as exit:\n    assert exit.code == 0\n"
+            "print(sorted(m for m in sys.modules if m.startswith('verification.commands.')),"
+            " 'scipy' in sys.modules, 'numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=Path(__file__).parents[1]).stdout
+    assert out.splitlines()[-1] == "[] False False"
+    for name in SUBCOMMANDS:
+        assert f"    {name} " in out
+    assert "Show a case: the dimensionless groups of Eq. (9)" in out

@@ -12,10 +12,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import ast  # noqa: E402
 import importlib  # noqa: E402
 import json  # noqa: E402
 import logging  # noqa: E402
 import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 from solvers.results import to_jsonable  # noqa: E402
 
@@ -31,17 +33,36 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser with every subcommand listed, but only ``command``'s module imported
+    and its options added: the others are listed with the first line of their module's
+    docstring, read from the source (importing all ten modules, and so scipy, numba,
+    matplotlib and dask, took 3.5 s of every call; ``beamcheck --help`` 4.8 s)."""
     parser = _Parser(prog="beamcheck", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in SUBCOMMANDS:
+        if name != command:
+            sub.add_parser(name, help=_summary(name))
+            continue
         module = importlib.import_module(f"verification.commands.{name}")
         p = sub.add_parser(name, help=module.__doc__.splitlines()[0],
                            description=module.__doc__)
         module.add_args(p)
         p.set_defaults(_run=module.run)
     return parser
+
+
+def _summary(name: str) -> str:
+    """The first line of subcommand ``name``'s module docstring, without importing it."""
+    source = (Path(__file__).parent / "commands" / f"{name}.py").read_text(encoding="utf-8")
+    return ast.get_docstring(ast.parse(source)).splitlines()[0]
+
+
+def _command(argv: list) -> str | None:
+    """The subcommand named in ``argv`` (the first word that is no option: the global
+    options take no value), or None."""
+    return next((a for a in argv if not a.startswith("-")), None)
 
 
 def emit(result: dict, as_json: bool, text: str) -> None:
@@ -53,8 +74,8 @@ def emit(result: dict, as_json: bool, text: str) -> None:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(_command(argv)).parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
     try:
