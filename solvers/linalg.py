@@ -138,8 +138,8 @@ def schur_complement(A_rr, A_ry, d: np.ndarray, A_yr):
                     group_ptr, group_ys, A_rr.shape[0])
     if np.count_nonzero(S) < DENSE_FILL * S.size:
         return sp.csr_matrix(S)
-    plan = _exact_cached(_SUBSTRUCTURES, (A_rr, A_ry, A_yr),
-                         lambda: _substructures(_schur_pattern(A_rr, A_ry, A_yr)))
+    plan = _exact_cached(_SUBSTRUCTURES, (A_rr, A_ry, A_yr), lambda: _substructures(
+        _schur_pattern(A_rr, A_ry, A_yr, group_ptr, group_ys)))
     return with_substructures(S, plan)
 
 
@@ -358,12 +358,19 @@ def with_substructures(A: np.ndarray, plan) -> np.ndarray:
     return out
 
 
-def _schur_pattern(A_rr, A_ry, A_yr):
-    """Sparsity pattern of A_rr - A_ry D^-1 A_yr (of :func:`schur_complement`) from the
-    stored entries, whatever their values: a plan is cached by pattern, and an entry that
-    is zero at one state (the lateral-axial coupling on the straight solution) is not at
-    the next."""
-    return (_stored(A_rr) + _stored(A_ry) @ _stored(A_yr)).tocsr()
+def _schur_pattern(A_rr, A_ry, A_yr, group_ptr, group_ys):
+    """Sparsity pattern of A_rr - A_ry D^-1 A_yr (of :func:`schur_complement`: A_rr and
+    A_yr CSR, A_ry CSC, with A_yr's row groups) from the stored entries, whatever their
+    values: a plan is cached by pattern, and an entry that is zero at one state (the
+    lateral-axial coupling on the straight solution) is not at the next. Summed by the
+    Schur kernel on ones with D = -I, whose terms are all positive and cannot cancel:
+    20-30 ms where scipy's sparse product of the patterns took 0.64 s (3 el. p = 4,
+    H = 30)."""
+    ones = [np.ones(M.nnz) for M in (A_rr, A_ry, A_yr)]
+    S = dense_schur(A_rr.indptr, A_rr.indices, ones[0], A_ry.indptr, A_ry.indices, ones[1],
+                    A_yr.indptr, A_yr.indices, ones[2], -np.ones(A_yr.shape[0]), group_ptr,
+                    group_ys, A_rr.shape[0])
+    return sp.csr_matrix(S != 0.0)
 
 
 def _stored(A):

@@ -128,6 +128,11 @@ def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, inn
     assert type(condensed.inner).__name__ == {"dense": "_DenseLU", "sparse": "_BandLU",
                                               "substructured": "_SubstructuredLU"}[inner]
     if inner == "substructured":      # element 1 (node 1), element 2 (nodes 3, 4)
+        A_rr, A_ry, A_yr = (condensed.A[condensed.r][:, condensed.r],
+                            sp.csc_matrix(condensed.A_ry), condensed.A_yr)
+        by_kernel = linalg._schur_pattern(A_rr, A_ry, A_yr, *linalg._cached_groups(A_yr))
+        by_product = linalg._stored(A_rr) + linalg._stored(A_ry) @ linalg._stored(A_yr)
+        assert np.array_equal(by_kernel.toarray(), by_product.toarray() != 0)
         beam, plan = mixed_problem[0], condensed.inner.plan
         middle = np.zeros((problem.basis.m, beam.n_dof))
         middle[:, [beam.dof(2, c) for c in ("u", "w", "theta")]] = 1.0
