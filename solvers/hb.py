@@ -801,7 +801,7 @@ def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8) -> 
     stability takes it, marked ``stability: "bracketed (...)"`` with no multipliers: a
     multiplier that left and re-entered the unit circle within ``stride`` steps would be
     missed (Hill's cost, about 1 s per point of the default FE branch, is what this
-    saves: 11 evaluations of its 51 points instead of 17 with stride 4 and every point
+    saves: 10 evaluations of its 51 points instead of 17 with stride 4 and every point
     between a change's neighbours). Returns the number of Hill evaluations."""
     _check_int("stride", stride, 1, 1 << 20)
     points = branch.points

@@ -513,6 +513,14 @@ def add_extensibility(fem: dict, stiff_rows, finest: int, factor: float) -> None
                                 f"bar)")
 
 
+def extensibility_effect(row: dict) -> float | None:
+    """The effect of extension and shear on the FE value of a :func:`verdict` row,
+    relative to the modal limit: minus its ``extensibility`` correction over |modal|, or
+    None without the stiffness check."""
+    correction, modal = row["fem"].get("extensibility"), row["modal"]["value"]
+    return None if correction is None or modal is None else -correction / abs(modal)
+
+
 def _side(seq: dict, axis: str, formal_order, label: str) -> dict:
     """{"value", "error", "status", "resolution", "sequence", "limit"} of one sequence."""
     levels = sorted(seq)
@@ -558,6 +566,7 @@ def verdict(name: str, modal: dict, fem: dict, tolerance: float) -> dict:
 
 
 __all__ = ["BRANCH_NAMES", "FEResolution", "FEM_QUANTITIES", "add_extensibility",
+           "extensibility_effect",
            "fem_branch_quantities", "stiffened",
            "seed_fem_point", "MODAL_N", "QUANTITY_NAMES",
            "REGISTRY", "TOLERANCE", "fem_quantities", "run", "verdict"]

@@ -177,7 +177,6 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
                               detect=("BP",), max_steps=100000)
     trivial = continuation(scan, trivial_guess(system, scan), lo, trivial_options,
                            progress=progress)
-    scan.stability = stability
     trivial_hill = fill_stability(scan, trivial, STABILITY_STRIDE) if stability else 0
     meta = {"case": system.params.to_dict(), "n_harmonics": n_harmonics, "p": 2,
             "trivial_harmonics": scan.n_harmonics, "Omega_range": [lo, hi],

@@ -79,9 +79,8 @@ def _text(result: dict) -> str:
     lines = [f"{'quantity':>17} {'modal':>25} {'FE':>25} {'rel. diff':>10} verdict   "
              f"FE ext./shear"]
     for row in result["rows"]:
-        rel, ext = row["relative_difference"], row["fem"].get("extensibility")
-        effect = "-" if ext is None or row["modal"]["value"] is None \
-            else f"{-ext / abs(row['modal']['value']):.2e}"
+        rel, effect = row["relative_difference"], crosscheck.extensibility_effect(row)
+        effect = "-" if effect is None else f"{effect:.2e}"
         lines.append(f"{row['quantity']:>17} {fmt(row['modal'])} {fmt(row['fem'])} "
                      f"{'-' if rel is None else f'{rel:10.2e}':>10} {row['verdict']:<10}"
                      f"{effect:>10}")

@@ -607,19 +607,18 @@ _VERDICT_CLASS = {"agree": "pass", "disagree": "fail", "unresolved": "na"}
 def crosscheck_html(result: dict) -> str:
     """The rows (both limits with their error bars, difference, combined error, verdict)
     and the modal N-sequences behind them, as HTML."""
+    from verification.crosscheck import extensibility_effect
     case = result["case"]
     rows = []
     for row in result["rows"]:
         m, f = row["modal"], row["fem"]
-        ext = f.get("extensibility")
-        effect = None if ext is None or m["value"] is None else -ext / abs(m["value"])
         # limits to 10 digits (they differ in the 8th to 10th), errors to 2
         rows.append([row["quantity"], _fmt(m["value"], 10), _fmt(m["error"], 2),
                      _fmt(f["value"], 10), _fmt(f["error"], 2),
                      _fmt(row["relative_difference"], 2), _fmt(row["combined_error"], 2),
                      row["tolerance"],
                      f"<span class='{_VERDICT_CLASS[row['verdict']]}'>{row['verdict']}</span>",
-                     _fmt(effect, 2)])
+                     _fmt(extensibility_effect(row), 2)])
     settings = result["settings"]
     levels = settings["modal_N"]
     history = [[name, *(side.get("sequence", {}).get(str(n)) for n in levels),
