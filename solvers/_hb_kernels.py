@@ -1,10 +1,12 @@
-"""Numba kernel of the harmonic-balance Jacobian assembly (solvers.hb, Eq. HB3).
+"""Numba kernels of the harmonic-balance Jacobian assembly (solvers.hb, Eq. HB3).
 
 Each Jacobian entry is a Galerkin entry of one sampled tangent entry: two DFT bins of its
 spectrum table combined by the product formulas of cos / sin, times the derivative factor
 of its column slot. The numpy form of the same gathers builds four temporaries of the
-size of the Jacobian per term; this loop reads each bin once (3-4x faster at 1.8e6
-entries, the 4-element order-4 FE beam at H = 30).
+size of the Jacobian per term; these loops read each bin once (3-4x faster at 1.8e6
+entries, the 4-element order-4 FE beam at H = 30). :func:`galerkin_fill` walks the
+block structure itself (as :func:`galerkin_pattern`), so that an entry costs its table
+reads and one write: no index arrays of the size of the Jacobian are read.
 """
 from __future__ import annotations
 
@@ -30,49 +32,116 @@ def accumulate_galerkin(out, table, nonzero, p, kl, i1, w1, i2, w2, slot_factor,
 
 @njit(cache=True)
 def galerkin_pattern(rows, cols, order, m, row_sub, col_sub):
-    """The entries of the Galerkin blocks on a subspace in CSR order, without sorting.
+    """The CSR pattern of the Galerkin blocks on a subspace, without sorting.
 
     rows, cols : DOFs of the tangent entries p; order : the entries sorted by (row, col);
     m : coefficients per DOF; row_sub, col_sub : unknown index (DOF-major, dof m + slot)
-    -> index in the row / column subspace, or -1 outside it. Returns (p, kl, column,
-    row_counts) of every entry (block p, flat entry kl = k m + l, its subspace column)
-    ordered by subspace row, then column (rows and slots ascending, entries by column)."""
+    -> index in the row / column subspace, or -1 outside it. Returns the subspace column
+    of every entry (block p, entry (k, l)) and the entry count of every subspace row, in
+    CSR order (rows and slots ascending, entries by column), the order in which
+    :func:`galerkin_fill` fills them."""
     counts = np.zeros(max(row_sub.max() + 1, 0), np.int64)
     empty = np.empty(0, np.int64)
-    total = _walk_pattern(rows, cols, order, m, row_sub, col_sub, empty, empty, empty,
-                          counts, False)
-    p_out, kl_out, col_out = (np.empty(total, np.int64), np.empty(total, np.int64),
-                              np.empty(total, np.int64))
-    _walk_pattern(rows, cols, order, m, row_sub, col_sub, p_out, kl_out, col_out, counts,
-                  True)
-    return p_out, kl_out, col_out, counts
+    total = _walk_pattern(rows, cols, order, m, row_sub, col_sub, empty, counts, False)
+    col_out = np.empty(total, np.int64)
+    _walk_pattern(rows, cols, order, m, row_sub, col_sub, col_out, counts, True)
+    return col_out, counts
 
 
 @njit(cache=True)
-def _walk_pattern(rows, cols, order, m, row_sub, col_sub, p_out, kl_out, col_out, counts,
-                  fill):
+def _walk_pattern(rows, cols, order, m, row_sub, col_sub, col_out, counts, fill):
     """The loop of :func:`galerkin_pattern`: counts the entries, or (``fill``) stores
-    them and their row counts."""
+    their columns and the row counts."""
+    groups = _row_groups(rows, order)
+    slot_ptr, slots = _retained_slots(col_sub, m)
     t = 0
-    start = 0
-    while start < order.size:
-        i = rows[order[start]]
-        stop = start
-        while stop < order.size and rows[order[stop]] == i:
-            stop += 1
+    for g in range(groups.size - 1):
+        i = rows[order[groups[g]]]
         for k in range(m):
             r = row_sub[i * m + k]
             if r < 0:
                 continue
-            for q in range(start, stop):
+            for q in range(groups[g], groups[g + 1]):
                 c = cols[order[q]]
-                for l in range(m):
-                    s = col_sub[c * m + l]
-                    if s < 0:
-                        continue
-                    if fill:
-                        p_out[t], kl_out[t], col_out[t] = order[q], k * m + l, s
-                        counts[r] += 1
-                    t += 1
-        start = stop
+                if fill:
+                    for j in range(slot_ptr[c], slot_ptr[c + 1]):
+                        col_out[t + j - slot_ptr[c]] = col_sub[c * m + slots[j]]
+                    counts[r] += slot_ptr[c + 1] - slot_ptr[c]
+                t += slot_ptr[c + 1] - slot_ptr[c]
     return t
+
+
+@njit(cache=True)
+def _row_groups(rows, order):
+    """Pointers into ``order`` (tangent entries sorted by row) to the first entry of
+    every row DOF, and the end."""
+    starts = [0]
+    for q in range(1, order.size):
+        if rows[order[q]] != rows[order[q - 1]]:
+            starts.append(q)
+    starts.append(order.size)
+    return np.array(starts, np.int64)
+
+
+@njit(cache=True)
+def _retained_slots(sub, m):
+    """Per DOF, the coefficient slots l that the subspace map ``sub`` (DOF-major) keeps,
+    as CSR (pointers, slots)."""
+    n_dof = sub.size // m
+    ptr = np.zeros(n_dof + 1, np.int64)
+    slots = np.empty(sub.size, np.int64)
+    for c in range(n_dof):
+        n = ptr[c]
+        for l in range(m):
+            if sub[c * m + l] >= 0:
+                slots[n] = l
+                n += 1
+        ptr[c + 1] = n
+    return ptr, slots
+
+
+@njit(cache=True)
+def galerkin_fill(rows, cols, order, m, row_sub, col_sub, n_out, tables, nonzeros,
+                  term_orders, term_factors, i1, w1, i2, w2, partner, d1w, d2w, row_scale,
+                  col_scale):
+    """The data of a Galerkin matrix sum_t factor_t G[X_t] D^order_t on a subspace, in
+    the CSR order of :func:`galerkin_pattern` (same arguments rows ... col_sub; n_out its
+    entry count), scaled by row_scale[DOF of the row] col_scale[DOF of the column].
+
+    tables, nonzeros : per term, the spectrum table (solvers.hb spectrum_table) of the
+    tangent entries and its rows that are not zero; term_orders : 0 (G), 1 (G D: column
+    slot l read at its partner slot, times d1w[l] = w d1[l]) or 2 (G D^2: times
+    d2w[l] = w^2 d2[l]); i1, w1, i2, w2 : the product-formula tables of the basis. The
+    terms of one row of one block are summed over the block's retained column slots
+    in one pass each."""
+    groups = _row_groups(rows, order)
+    slot_ptr, slots = _retained_slots(col_sub, m)
+    out = np.empty(n_out)
+    buffer = np.empty(m)
+    t = 0
+    for g in range(groups.size - 1):
+        i = rows[order[groups[g]]]
+        for k in range(m):
+            if row_sub[i * m + k] < 0:
+                continue
+            for q in range(groups[g], groups[g + 1]):
+                entry = order[q]
+                c = cols[entry]
+                first, last = slot_ptr[c], slot_ptr[c + 1]
+                buffer[:last - first] = 0.0
+                for term in range(term_orders.size):
+                    if not nonzeros[term][entry]:
+                        continue
+                    row = tables[term][entry]
+                    f, o = term_factors[term], term_orders[term]
+                    for j in range(first, last):
+                        l = slots[j]
+                        e = k * m + (partner[l] if o == 1 else l)
+                        weight = f * (d1w[l] if o == 1 else d2w[l] if o == 2 else 1.0)
+                        buffer[j - first] += weight * (row[i1[e]] * w1[e]
+                                                       + row[i2[e]] * w2[e])
+                scale = row_scale[i] * col_scale[c]
+                for j in range(last - first):
+                    out[t + j] = buffer[j] * scale
+                t += last - first
+    return out

@@ -107,10 +107,10 @@ import scipy.interpolate
 import scipy.optimize
 import scipy.sparse as sp
 
-from solvers._hb_kernels import accumulate_galerkin, galerkin_pattern
+from solvers._hb_kernels import accumulate_galerkin, galerkin_fill, galerkin_pattern
 from solvers.floquet import classify
 from solvers.hill import HillOptions, HillResult, hill_floquet
-from solvers.linalg import linear_solve, schur_complement
+from solvers.linalg import linear_solve, read_only, schur_complement
 from solvers.peaks import parabolic_minimum
 
 log = logging.getLogger(__name__)
@@ -283,8 +283,9 @@ class FourierBasis:
 
 
 def nonzero_rows(table: np.ndarray) -> np.ndarray:
-    """Rows of a spectrum table that are not all zero (a tangent entry that vanishes on
-    the whole orbit, as most of a lumped mass, adds nothing to any Galerkin entry)."""
+    """Rows of a spectrum table, or of sampled tangent entries, that are not all zero (a
+    tangent entry that vanishes on the whole orbit, as most of a lumped mass, adds
+    nothing to any Galerkin entry)."""
     return np.any(table != 0.0, axis=1)
 
 
@@ -543,6 +544,33 @@ class HarmonicBalanceProblem:
         J0 = self._block(entry, "kept", "kept", "J0", self.frequency(lam))
         return J0, self._dR_dlam(x, lam, entry["tan"], Q, V, A)
 
+    def jacobian_operator(self, x: np.ndarray, lam: float):
+        """``apply(dx, dlam) = dR/dx dx + dR/dlam dlam`` at (x, lam) (Eqs. HB3, HB4)
+        without assembling dR/dx: the sampled tangents applied to the samples of dx and
+        of its two derivatives, projected (HB2), which is the Jacobian's product exactly
+        (its Galerkin entries are the same projection). 2-3 ms a product on the
+        3-element order-4 FE beam at H = 30, where the Jacobian takes 55 ms and its
+        factorisation as long (AlgebraicProblem item 8)."""
+        tau, Q, V, A = self.states(x, lam)
+        tan = _sample_tangents(self.system_at(lam), Q, V, A, tau)
+        dR_dlam = self._dR_dlam(x, lam, tan, Q, V, A)
+        b, w = self.basis, self.frequency(lam)
+        # the entries that are not zero on the whole orbit (of the FE beam's lumped mass
+        # 36 of 1440, of its damping 424)
+        kept = [nonzero_rows(values) for values in (tan.K, tan.C, tan.M)]
+        terms = [(tan.rows[k], tan.cols[k], values[k])
+                 for k, values in zip(kept, (tan.K, tan.C, tan.M))]
+
+        def apply(dx: np.ndarray, dlam: float) -> np.ndarray:
+            X = self.coefficients(dx)
+            DX = b.derivative(X, w)
+            s = sum(_apply(rows, cols, values, b.to_time(Y), self.n_dof)
+                    for (rows, cols, values), Y in zip(terms, (X, DX, b.derivative(DX, w))))
+            product = (b.from_time(s) * self.residual_scale).T.ravel()[self._kept]
+            return product + dR_dlam * float(dlam)
+
+        return apply
+
     def parameter_derivative(self, x: np.ndarray, lam: float) -> np.ndarray:
         """dR/dlam alone (HB4), without assembling dR/dx when lam is not Omega."""
         if self.parameter == "Omega":
@@ -744,25 +772,25 @@ class HarmonicBalanceProblem:
         sparse tangent pattern, else dense."""
         if (name, rows, cols) in entry:
             return entry[(name, rows, cols)]
-        pat = self._pattern_for(entry["tan"], rows, cols)
-        b = self.basis
-        data = np.zeros(pat["p"].size)
-        for tangent, order, factor in _HILL_TERMS[name]:
-            slot_factor, kl = ((np.ones(b.m), pat["kl"]), (w * b.d1, pat["kl_partner"]),
-                               (w * w * b.d2, pat["kl"]))[order]
-            b.galerkin_entries(entry["tables"][tangent], pat["p"], kl, data, slot_factor,
-                               pat["l"], factor, entry["nonzero"][tangent])
-        J = sp.csr_matrix((data * pat["scale"], pat["indices"], pat["indptr"]),
-                          shape=pat["shape"])
+        tan, pat, b = entry["tan"], self._pattern_for(entry["tan"], rows, cols), self.basis
+        terms = _HILL_TERMS[name]
+        data = galerkin_fill(
+            tan.rows, tan.cols, pat["order"], b.m, pat["row_sub"], pat["col_sub"],
+            pat["indices"].size, tuple(entry["tables"][t] for t, _, _ in terms),
+            tuple(entry["nonzero"][t] for t, _, _ in terms),
+            np.array([o for _, o, _ in terms]), np.array([f for _, _, f in terms]),
+            b._i1, b._w1, b._i2, b._w2, b.partner, w * b.d1, w * w * b.d2,
+            self.residual_scale, self.dof_scale)
+        J = sp.csr_matrix((data, pat["indices"], pat["indptr"]), shape=pat["shape"])
         entry[(name, rows, cols)] = J if entry["tan"].sparse else J.toarray()
         return entry[(name, rows, cols)]
 
     def _pattern_for(self, tan: _Tangents, rows: str, cols: str) -> dict:
-        """The entries of the Galerkin blocks in CSR order on the ``rows`` and ``cols``
-        subspaces: block p, flat entry kl = k m + l (k row, l column slot), the column's
-        derivative partner, the row/column scale, and the CSR index arrays (entry (k, l)
-        of block p sits at row rows[p] m + k, column cols[p] m + l, DOF-major). Cached
-        per tangent pattern."""
+        """The CSR pattern of the Galerkin blocks on the ``rows`` and ``cols`` subspaces
+        (entry (k, l) of block p sits at row rows[p] m + k, column cols[p] m + l,
+        DOF-major) and what walks it (solvers._hb_kernels galerkin_fill): the tangent
+        entries sorted by (row, column) and the maps of the unknowns to the subspaces.
+        Cached per tangent pattern."""
         key = (tan.rows.tobytes(), tan.cols.tobytes())
         if key != self._pattern_key:
             self._pattern = {}
@@ -771,15 +799,14 @@ class HarmonicBalanceProblem:
             m, r_mask, c_mask = self.basis.m, self._masks[rows], self._masks[cols]
             row_sub = np.where(r_mask, np.cumsum(r_mask) - 1, -1)   # full -> subspace
             col_sub = np.where(c_mask, np.cumsum(c_mask) - 1, -1)
-            p, kl, C, counts = galerkin_pattern(tan.rows, tan.cols,
-                                                np.lexsort((tan.cols, tan.rows)), m,
-                                                row_sub, col_sub)
-            l = kl % m
+            order = np.lexsort((tan.cols, tan.rows))
+            C, counts = galerkin_pattern(tan.rows, tan.cols, order, m, row_sub, col_sub)
+            # read-only: solvers.linalg then finds its plans for them by their memory
+            indices, indptr = read_only(C.astype(np.int32),
+                                        np.concatenate([[0], np.cumsum(counts)]).astype(np.int32))
             self._pattern[(rows, cols)] = {
-                "p": p, "kl": kl, "l": l, "kl_partner": kl - l + self.basis.partner[l],
-                "scale": self.residual_scale[tan.rows[p]] * self.dof_scale[tan.cols[p]],
-                "indices": C.astype(np.int32), "shape": (counts.size, int(c_mask.sum())),
-                "indptr": np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)}
+                "order": order, "row_sub": row_sub, "col_sub": col_sub, "indices": indices,
+                "indptr": indptr, "shape": (counts.size, int(c_mask.sum()))}
         return self._pattern[(rows, cols)]
 
 
@@ -802,7 +829,11 @@ def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8) -> 
     multiplier that left and re-entered the unit circle within ``stride`` steps would be
     missed (Hill's cost, about 1 s per point of the default FE branch, is what this
     saves: 10 evaluations of its 51 points instead of 17 with stride 4 and every point
-    between a change's neighbours). Returns the number of Hill evaluations."""
+    between a change's neighbours). A marginal point (a multiplier on the unit circle
+    within the tolerance: a fold or a branch point, where the stability changes) agrees
+    with either neighbour: 8 evaluations instead of 10 on the 3-element order-4 branch
+    at H = 30, whose fold would otherwise be bisected against its unstable side.
+    Returns the number of Hill evaluations."""
     _check_int("stride", stride, 1, 1 << 20)
     points = branch.points
     done = {}
@@ -815,20 +846,26 @@ def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8) -> 
 
     def bracket(a, b):
         """Evaluated a < b: bisect down to adjacent points wherever they differ, else
-        give the points between them the stability of both."""
+        give the points between them the stability of both. A marginal end (a
+        multiplier on the unit circle: a fold or branch point, where the stability
+        changes) agrees with either."""
         if b - a < 2:
             return
-        if done[a]["stable"] is None or done[a]["stable"] != done[b]["stable"]:
+        ends = [done[a], done[b]]
+        decided = [e for e in ends if e["stability"] != "marginal"] or ends
+        if any(e["stable"] is None for e in ends) \
+                or any(e["stable"] != decided[0]["stable"] for e in decided):
             mid = (a + b) // 2
             evaluate(mid)
             bracket(a, mid)
             bracket(mid, b)
             return
+        where = "at both neighbours" if len(decided) == 2 else "beside a marginal point"
         for i in range(a + 1, b):
             points[i].record.update(
                 multipliers=np.empty(0, dtype=complex), exponents=np.empty(0, dtype=complex),
-                max_abs_multiplier=math.nan, stable=done[a]["stable"],
-                stability=f"bracketed ({done[a]['stability']} at both neighbours)")
+                max_abs_multiplier=math.nan, stable=decided[0]["stable"],
+                stability=f"bracketed ({decided[0]['stability']} {where})")
 
     marks = sorted(set(range(0, len(points), stride)) | {len(points) - 1}
                    | {i for i, pt in enumerate(points) if pt.special})

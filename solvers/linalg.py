@@ -203,6 +203,12 @@ class _CondensedLU:
         x = self._solve(b, transposed)
         return x + self._solve(b - (self.A.T if transposed else self.A) @ x, transposed)
 
+    def unrefined_solve(self, b: np.ndarray) -> np.ndarray:
+        """A^-1 b without the refinement step: 1e-8 relative instead of 3e-14 on the
+        bordered FE Jacobian (3 elements of order 4, H = 30), in 1.8 ms instead of 6.2
+        (:func:`chord_solver`)."""
+        return self._solve(np.asarray(b, dtype=float), False)
+
     def _solve(self, b: np.ndarray, transposed: bool) -> np.ndarray:
         into, out_of = (self.A_yr.T, self.A_ry.T) if transposed else (self.A_ry, self.A_yr)
         b_y = b[self.y] / self.d
@@ -220,9 +226,9 @@ class _CondensedLU:
 @dataclass(frozen=True)
 class _Split:
     """The blocks rr (CSR), ry (CSC) and yr (CSR) of a CSR pattern for the eliminated
-    unknowns y: their index arrays and the positions of their entries in the matrix's
-    data (solvers._linalg_kernels.split_sources), the positions of the diagonal of yy
-    and of its off-diagonal entries."""
+    unknowns y: their (read-only, int32) index arrays and the positions of their entries
+    in the matrix's data (solvers._linalg_kernels.split_sources), the positions of the
+    diagonal of yy and of its off-diagonal entries."""
     r: np.ndarray
     y: np.ndarray
     rr_ptr: np.ndarray
@@ -251,7 +257,10 @@ def _split(A, y: np.ndarray) -> _Split:
     # ry by columns: the order of its entries in CSC (exact in floats below 2^53)
     by_column = sp.csr_matrix((np.arange(ry_src.size, dtype=float), ry_i, ry_ptr),
                               shape=(r.size, y.size)).tocsc()
-    return _Split(r, y, rr_ptr, rr_i, rr_src, by_column.indptr, by_column.indices,
+    rr_ptr, rr_i, ry_ptr, ry_rows, yr_ptr, yr_i = read_only(*(
+        index.astype(np.int32) for index in (rr_ptr, rr_i, by_column.indptr,
+                                             by_column.indices, yr_ptr, yr_i)))
+    return _Split(r, y, rr_ptr, rr_i, rr_src, ry_ptr, ry_rows,
                   ry_src[by_column.data.astype(np.int64)], yr_ptr, yr_i, yr_src, d_src,
                   off_src)
 
@@ -260,14 +269,8 @@ _SPLITS: dict = {}
 
 
 def _split_of(A, y: np.ndarray) -> _Split:
-    """:func:`_split` of A, cached when A's index arrays are (views of) the read-only
-    ones of :func:`bordered_matrix`: found by their memory, which the cache keeps alive
-    and nothing can write, else computed."""
-    if A.indices.flags.writeable or A.indptr.flags.writeable:
-        return _split(A, y)
-    key = (A.indices.ctypes.data, A.indices.size, A.indptr.ctypes.data, A.indptr.size,
-           y.size, zlib.crc32(y))
-    return _cached(_SPLITS, key, lambda: (A.indices, A.indptr, _split(A, y)))[2]
+    """:func:`_split` of A, cached by A's exact pattern and y."""
+    return _exact_cached(_SPLITS, (A,), lambda: _split(A, y), extra=(y.size, zlib.crc32(y)))
 
 
 #: A dense Schur complement is factorised by substructures (:class:`_SubstructuredLU`)
@@ -382,13 +385,27 @@ def _stored(A):
 _SUBSTRUCTURES: dict = {}
 
 
-def _exact_cached(store: dict, key_matrices: tuple, build):
+def _exact_cached(store: dict, key_matrices: tuple, build, extra=()):
     """build(), cached in ``store`` by the exact sparsity patterns of the sparse
-    ``key_matrices`` (CRC-32 of their index arrays), at most ORDERING_CACHE entries:
-    unlike an ordering, a substructure plan is only valid for its own pattern."""
-    return _cached(store, tuple((m.shape, m.nnz, zlib.crc32(np.ascontiguousarray(m.indptr)),
-                                 zlib.crc32(np.ascontiguousarray(m.indices)))
-                                for m in key_matrices), build)
+    ``key_matrices`` (:func:`_pattern_key`; and the hashable ``extra``), at most
+    ORDERING_CACHE entries: unlike an ordering, a plan is only valid for its own
+    pattern. The cache keeps the key's index arrays alive with the result."""
+    key = tuple(_pattern_key(m) for m in key_matrices) + tuple(extra)
+    alive = tuple((m.indices, m.indptr) for m in key_matrices)
+    return _cached(store, key, lambda: (alive, build()))[1]
+
+
+def _pattern_key(m) -> tuple:
+    """A key of the exact pattern of a sparse matrix: the memory of its index arrays
+    when both are read-only (views of the read-only arrays of :func:`bordered_matrix`,
+    of a :class:`_Split` or of the harmonic-balance Jacobian's pattern: nothing can
+    write them, and :func:`_exact_cached` keeps them alive), else the CRC-32 of their
+    contents (1-2 ms for the 2.6e6 entries of the FE Jacobian, 3 el. p = 4, H = 30)."""
+    if not (m.indices.flags.writeable or m.indptr.flags.writeable):
+        return (m.shape, m.indices.ctypes.data, m.indices.size, m.indptr.ctypes.data,
+                m.indptr.size)
+    return (m.shape, m.nnz, zlib.crc32(np.ascontiguousarray(m.indptr)),
+            zlib.crc32(np.ascontiguousarray(m.indices)))
 
 
 class _SubstructuredLU:
@@ -458,6 +475,15 @@ def factorization(A, eliminate=None):
     return _DenseLU(A)
 
 
+def chord_solver(factorization_):
+    """The solve of a factorisation for updates that only need to contract (chord
+    updates): the condensed LU's without its refinement step, whose relative error (1e-8
+    on the FE branch) only perturbs a contraction rate of 0.01 to 0.1, while the
+    iteration's fixed point stays the exact root; else its solve. Not for a Krylov
+    preconditioner that must reach below that error (its round-off floors the residual)."""
+    return getattr(factorization_, "unrefined_solve", factorization_.solve)
+
+
 def linear_solve(A, b: np.ndarray, eliminate=None) -> np.ndarray:
     """Solve ``A x = b`` for a dense ndarray or a scipy.sparse matrix ``A``; ``eliminate``
     (optional indices of unknowns whose block of A is diagonal) is condensed first."""
@@ -518,14 +544,15 @@ def bordered_matrix(A, column: np.ndarray, row: np.ndarray):
     if not sp.issparse(A):
         return np.block([[A, column[:, None]], [row[None, :-1], row[-1]]])
     A = sp.csr_matrix(A)
-    ptr, indices = _exact_cached(_BORDERS, (A,), lambda: _read_only(
+    ptr, indices = _exact_cached(_BORDERS, (A,), lambda: read_only(
         *bordered_pattern(A.indptr, A.indices)))
     data = bordered_data(A.indptr, A.data, np.asarray(column, dtype=float),
                          np.asarray(row, dtype=float))
     return sp.csr_matrix((data, indices, ptr), shape=(A.shape[0] + 1, A.shape[0] + 1))
 
 
-def _read_only(*arrays) -> tuple:
+def read_only(*arrays) -> tuple:
+    """The arrays, made read-only (index arrays that plans are cached for)."""
     for array in arrays:
         array.flags.writeable = False
     return arrays

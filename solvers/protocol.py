@@ -82,6 +82,10 @@ class AlgebraicProblem(Protocol):
     7. ``cheap_residual`` (optional, default False): True when a residual costs much
        less than a Jacobian and its factorisation, so that the corrector may reuse a
        factorisation for chord updates (solvers.continuation).
+    8. ``jacobian_operator(x, lam) -> apply`` (optional): ``apply(dx, dlam)`` returns
+       dR/dx dx + dR/dlam dlam at (x, lam), exact, without assembling dR/dx; with it and
+       ``cheap_residual`` a continuation step accepts its corrector on a chord update and
+       refines its tangent with the corrector's factorisation (one Jacobian per step).
     """
 
     n_unknowns: int

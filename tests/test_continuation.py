@@ -238,6 +238,43 @@ def test_chord_updates_save_jacobians_and_change_no_located_fold():
     assert worst <= ContinuationOptions().residual_tol
 
 
+class _WithJacobianOperator(_CheapResidual):
+    """:class:`_CheapResidual` with the optional ``jacobian_operator`` (from its exact
+    Jacobian), so that the steps accept chord updates and refine their tangents."""
+
+    def jacobian_operator(self, x, lam):
+        J, J_lam = self._problem.jacobian(x, lam)
+        return lambda dx, dlam: J @ dx + J_lam * dlam
+
+
+def test_steps_accepted_on_chord_updates_keep_the_folds_and_save_jacobians():
+    """With a ``jacobian_operator`` a step is accepted on a chord update and its tangent
+    refined (_Engine.refined_tangent, GMRES preconditioned by the corrector's
+    factorisation): the forced Duffing branch has the same two folds to 1e-9 as with
+    Newton alone, every point's residual is within residual_tol, every stored tangent
+    is the factorised tangent at its point to 1e-8, and fewer Jacobians are assembled
+    than with chord updates alone."""
+    _, shooting = _forced_duffing_problem()
+    options = ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.0)
+    newton = continuation(shooting, np.zeros(2), 0.6, options)
+    chords = continuation(_CheapResidual(shooting), np.zeros(2), 0.6, options)
+    problem = _WithJacobianOperator(shooting)
+    refined = continuation(problem, np.zeros(2), 0.6, options)
+    folds = [np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
+             for b in (newton, refined)]
+    assert folds[0].size == folds[1].size == 2
+    assert np.max(np.abs(folds[0] - folds[1])) < 1e-9
+    assert refined.n_jacobian < chords.n_jacobian
+    engine = _Engine(problem, options, None)
+    assert np.all(engine.scale == 1.0)        # stored tangents are those of the steps
+    for a, b in zip(refined.points, refined.points[1:]):
+        assert np.max(np.abs(problem.residual(b.x, b.lam))) <= options.residual_tol
+        if not b.special:
+            z = engine.to_z(b.x, b.lam)
+            exact, _ = engine.tangent(*engine.scaled_jacobian(z), a.tangent)
+            assert np.max(np.abs(b.tangent - exact)) < 1e-8
+
+
 def test_chord_correct_with_a_nearby_factorisation_lands_on_the_exact_point():
     """_Engine.chord_correct (the extrema's trial points, solvers.extrema) with the
     factorisation of [J; t^T] at a point 0.05 rad away on the unit circle converges, with

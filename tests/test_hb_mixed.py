@@ -44,6 +44,40 @@ def test_mixed_hb_jacobian_matches_finite_differences(mixed_problem):
     assert np.max(np.abs(dR - fd_lam)) < 1e-7 * np.max(np.abs(dR))
 
 
+def test_jacobian_operator_is_the_assembled_jacobian(mixed_problem):
+    """jacobian_operator(x, lam)(dx, dlam) (the sampled tangents applied to dx, AFT)
+    equals dR/dx dx + dR/dlam dlam of the assembled Jacobian to 1e-13 relative, for
+    several directions."""
+    _, problem, x = mixed_problem
+    J, dR = problem.jacobian(x, 3.7)
+    apply = problem.jacobian_operator(x, 3.7)
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        dx, dlam = rng.standard_normal(x.size), float(rng.standard_normal())
+        exact = J @ dx + dR * dlam
+        assert np.max(np.abs(apply(dx, dlam) - exact)) < 1e-13 * np.max(np.abs(exact))
+
+
+def test_unrefined_condensed_solve_is_close_and_refinement_restores_it(mixed_problem):
+    """The chord updates' solve (solvers.linalg chord_solver: the condensed LU without
+    its refinement step) is within 1e-6 relative of the direct LU on the bordered mixed
+    Jacobian, the refined solve within 1e-10; a dense LU's chord solver is its solve."""
+    from solvers import linalg
+
+    _, problem, x = mixed_problem
+    J, dR = problem.jacobian(x, 3.7)
+    rng = np.random.default_rng(4)
+    A = linalg.bordered_matrix(J, dR, rng.standard_normal(J.shape[1] + 1))
+    b = rng.standard_normal(A.shape[0])
+    direct = linalg._DenseLU(A.toarray()).solve(b)
+    condensed = linalg.factorization(A, problem.eliminable)
+    scale = np.max(np.abs(direct))
+    assert np.max(np.abs(linalg.chord_solver(condensed)(b) - direct)) < 1e-6 * scale
+    assert np.max(np.abs(condensed.solve(b) - direct)) < 1e-10 * scale
+    dense = linalg._DenseLU(A.toarray())
+    assert linalg.chord_solver(dense) == dense.solve
+
+
 @pytest.mark.parametrize("lam", [0.3, 0.2 + 1.1j, -0.7j])
 def test_condensed_hill_problem_is_the_schur_complement(mixed_problem, lam):
     """Hill's quadratic Q(lam) = J0 + lam J1 + lam^2 J2 on the nodal DOFs (Eq. HB6) equals
