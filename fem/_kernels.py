@@ -34,7 +34,7 @@ COROTATIONAL = 1
 
 
 # --------------------------------------------------------------------------- kinematics
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _reissner_strains(Nv, Nd, Le, d):
     """Strains of the order-p Simo-Reissner element at one point with shape values Nv
     and xi-derivatives Nd (p + 1,).
@@ -62,9 +62,9 @@ def _reissner_strains(Nv, Nd, Le, d):
     return eps, gam, kappa, c, s
 
 
-@njit(cache=True)
-def _reissner_point(Nv, Nd, Le, d, e, B, H, tmp):
-    """Simo-Reissner element of order p at one Gauss point: e, B, H.
+@njit(cache=True, nogil=True)
+def _reissner_point(Nv, Nd, Le, d, e, B, H, tmp, hessian):
+    """Simo-Reissner element of order p at one Gauss point: e, B and (``hessian``) H.
 
     e = (eps, gamma_s, kappa); with a = 1 + u', b = w' and theta at the point:
     B_eps = c a_d + s b_d + gamma theta_d, B_gamma = -s a_d + c b_d - (1 + eps) theta_d,
@@ -89,6 +89,8 @@ def _reissner_point(Nv, Nd, Le, d, e, B, H, tmp):
         B[2, j] = 0.0
     for i in range(Nv.shape[0]):
         B[2, 3 * i + 2] = Nd[i] / Le
+    if not hessian:
+        return
     for i in range(n):
         for j in range(n):
             tt = dt[i] * dt[j]
@@ -97,7 +99,7 @@ def _reissner_point(Nv, Nd, Le, d, e, B, H, tmp):
             H[2, i, j] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _corotational_local(Le, d):
     """Chord length change u_l, local rotations and the chord frame of the element.
 
@@ -120,8 +122,8 @@ def _corotational_local(Le, d):
     return u_l, tb1, tb2, ln, c, s
 
 
-@njit(cache=True)
-def _corotational_kinematics(Le, d, e, B, H, tmp):
+@njit(cache=True, nogil=True)
+def _corotational_kinematics(Le, d, e, B, H, tmp, hessian):
     """Corotational 2-D element (Crisfield / Battini), e = (u_l, theta_bar1, theta_bar2).
 
     B = [r; e3 - z/l_n; e6 - z/l_n] with r = (-c, -s, 0, c, s, 0),
@@ -139,6 +141,8 @@ def _corotational_kinematics(Le, d, e, B, H, tmp):
         B[2, j] = -z[j] / ln
     B[1, 2] += 1.0
     B[2, 5] += 1.0
+    if not hessian:
+        return
     for i in range(6):
         for j in range(6):
             H[0, i, j] = z[i] * z[j] / ln
@@ -146,18 +150,19 @@ def _corotational_kinematics(Le, d, e, B, H, tmp):
             H[2, i, j] = H[1, i, j]
 
 
-@njit(cache=True)
-def _kinematics(kind, Nv, Nd, Le, d, e, B, H, tmp):
-    """Strain measures e (3,), B = de/dd (3, n_e) and H = d2e/dd2 (3, n_e, n_e) at one
-    integration point (shape values Nv, Nd; unused by the corotational element)."""
+@njit(cache=True, nogil=True)
+def _kinematics(kind, Nv, Nd, Le, d, e, B, H, tmp, hessian=True):
+    """Strain measures e (3,), B = de/dd (3, n_e) and, with ``hessian`` (a residual
+    alone needs none), H = d2e/dd2 (3, n_e, n_e) at one integration point (shape values
+    Nv, Nd; unused by the corotational element)."""
     if kind == REISSNER:
-        _reissner_point(Nv, Nd, Le, d, e, B, H, tmp)
+        _reissner_point(Nv, Nd, Le, d, e, B, H, tmp, hessian)
     else:
-        _corotational_kinematics(Le, d, e, B, H, tmp)
+        _corotational_kinematics(Le, d, e, B, H, tmp, hessian)
 
 
 # --------------------------------------------------------------------------- element
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e, c_e, e, B,
              H, tmp):
     """Residual r_e and, if want_matrices, the exact tangents k_e = d r_e / d(d, sigma),
@@ -182,7 +187,7 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
     for k in range(n_s):
         is_stiff[stiff[k]] = True
     for g in range(D.shape[0]):
-        _kinematics(kind, Nv[g], Nd[g], Le, d, e, B, H, tmp)
+        _kinematics(kind, Nv[g], Nd[g], Le, d, e, B, H, tmp, want_matrices)
         for i in range(3):
             rate = 0.0
             for j in range(n):
@@ -234,14 +239,14 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
 
 
 # --------------------------------------------------------------------------- assembly
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _gather(edofs_e, x, out):
     """Element values from the reduced vector; clamped DOFs (index -1) are zero."""
     for i in range(edofs_e.shape[0]):
         out[i] = x[edofs_e[i]] if edofs_e[i] >= 0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matrices,
               r, k_data, c_data):
     """Residual r and, if want_matrices, the CSR data of dr/dy and dr/dv of all elements.
@@ -280,7 +285,7 @@ def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matric
                         c_data[pos] += c_e[i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _assemble_batch(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, Y, V, want_matrices,
                     R, K_data, C_data):
     """_assemble at every column of Y, V (n, n_t); R (n, n_t), K_data and C_data
@@ -298,7 +303,7 @@ def _assemble_batch(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, Y, V, want_
             C_data[:, t] = c_data
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _strains(kind, Nv, Nd, Le, edofs, q):
     """Strain measures at every integration point, (n_el, n_gp, 3)."""
     n = edofs.shape[1]
@@ -308,6 +313,6 @@ def _strains(kind, Nv, Nd, Le, edofs, q):
     for el in range(Le.shape[0]):
         _gather(edofs[el], q, d)
         for g in range(Nv.shape[0]):
-            _kinematics(kind, Nv[g], Nd[g], Le[el], d, e, B, H, tmp)
+            _kinematics(kind, Nv[g], Nd[g], Le[el], d, e, B, H, tmp, False)
             out[el, g] = e
     return out

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _loads(q, v, a, c_d, gamma, P, C, w):
     """psi, psi_t, psi_tt, sin, cos at the nodes and C^T y_x, C^T y_z (the moments of the
     inertial and viscous loads outboard of each node, y of the module docstring). The
@@ -64,13 +64,13 @@ def _loads(q, v, a, c_d, gamma, P, C, w):
     return psi, psi_t, psi_tt, s, c, tails[:, 0].copy(), tails[:, 1].copy()
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, eta_d, P, w, w_G, K_diag):
     nodal = c * tail_z - s * tail_x + J_d * w * psi_tt - Gamma_eff * w * w_G * s
     return P.T @ nodal + K_diag * (q + eta_d * v)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def modal_residual(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
     """r(q, v, a, tau) of Eq. (11) (Lagrangian form); Gamma_eff = Gamma - a_x sin(Omega tau)."""
     psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
@@ -78,7 +78,7 @@ def modal_residual(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_d
                      K_diag)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, c_d, w, w_G, G, G_mu):
     """The middle matrices of Eqs. (K1)-(K3), stacked (3n, n): M, then C_v, then K_q."""
     n = s.size
@@ -97,7 +97,7 @@ def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, c_d, w, w_G, G
     return mid
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def modal_residual_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G,
                              K_diag, G, G_mu):
     """r of :func:`modal_residual` and its exact (dr/dq, dr/dv, dr/da) of Eqs. (K1)-(K3),
@@ -117,7 +117,7 @@ def modal_residual_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w
     return r, Kq, Cv, M
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def modal_residual_batch(Q, V, A, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
     """:func:`modal_residual` at n_t samples: Q, V, A (N, n_t), Gamma_eff (n_t,) -> (N, n_t)."""
     out = np.empty(Q.shape)
@@ -128,7 +128,7 @@ def modal_residual_batch(Q, V, A, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def modal_jacobians_batch(Q, V, A, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag,
                           G, G_mu):
     """The Jacobians of :func:`modal_residual_jacobians` at n_t samples, row-major

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def accumulate_galerkin(out, table, nonzero, p, kl, i1, w1, i2, w2, slot_factor, slot,
                         factor):
     """out[j] += factor slot_factor[slot[j]] (table[p[j], i1[kl[j]]] w1[kl[j]]
@@ -30,7 +30,7 @@ def accumulate_galerkin(out, table, nonzero, p, kl, i1, w1, i2, w2, slot_factor,
         out[j] += factor * slot_factor[slot[j]] * value
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def galerkin_pattern(rows, cols, order, m, row_sub, col_sub):
     """The CSR pattern of the Galerkin blocks on a subspace, without sorting.
 
@@ -48,7 +48,7 @@ def galerkin_pattern(rows, cols, order, m, row_sub, col_sub):
     return col_out, counts
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _walk_pattern(rows, cols, order, m, row_sub, col_sub, col_out, counts, fill):
     """The loop of :func:`galerkin_pattern`: counts the entries, or (``fill``) stores
     their columns and the row counts."""
@@ -71,7 +71,7 @@ def _walk_pattern(rows, cols, order, m, row_sub, col_sub, col_out, counts, fill)
     return t
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _row_groups(rows, order):
     """Pointers into ``order`` (tangent entries sorted by row) to the first entry of
     every row DOF, and the end."""
@@ -83,7 +83,7 @@ def _row_groups(rows, order):
     return np.array(starts, np.int64)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _retained_slots(sub, m):
     """Per DOF, the coefficient slots l that the subspace map ``sub`` (DOF-major) keeps,
     as CSR (pointers, slots)."""
@@ -100,7 +100,7 @@ def _retained_slots(sub, m):
     return ptr, slots
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def galerkin_fill(rows, cols, order, m, row_sub, col_sub, n_out, tables, nonzeros,
                   term_orders, term_factors, i1, w1, i2, w2, partner, d1w, d2w, row_scale,
                   col_scale):

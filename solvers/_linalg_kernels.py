@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def split_counts(indptr, indices, pos_r, pos_y):
     """Stored entries per row of the blocks rr, ry (rows r) and yr (rows y) of a CSR
     matrix, for :func:`split_fill`; pos_r / pos_y map an index to its place among the
@@ -34,7 +34,7 @@ def split_counts(indptr, indices, pos_r, pos_y):
     return np.cumsum(rr), np.cumsum(ry), np.cumsum(yr)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def split_sources(indptr, indices, pos_r, pos_y, rr_ptr, ry_ptr, yr_ptr):
     """Where the blocks rr, ry, yr of a CSR matrix come from: their CSR column indices on
     the row pointers of :func:`split_counts` and the positions of their entries in the
@@ -71,7 +71,7 @@ def split_sources(indptr, indices, pos_r, pos_y, rr_ptr, ry_ptr, yr_ptr):
     return rr_i, rr_src, ry_i, ry_src, yr_i, yr_src, d_src, off_src[:n_off]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def dense_schur(rr_ptr, rr_i, rr_d, ry_col_ptr, ry_rows, ry_d, yr_ptr, yr_i, yr_d, d_inv,
                 group_ptr, group_ys, n_r):
     """S = A_rr - A_ry diag(d_inv) A_yr as a dense (n_r, n_r) array: A_rr and A_yr in CSR,
@@ -117,7 +117,7 @@ def dense_schur(rr_ptr, rr_i, rr_d, ry_col_ptr, ry_rows, ry_d, yr_ptr, yr_i, yr_
     return S
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def bordered_pattern(indptr, indices):
     """CSR pointers and (int32) indices of [[A, column], [row^T]] for the (n, n) pattern
     of A: every row gains its border entry last, then the dense row (n + 1 entries)."""
@@ -140,7 +140,7 @@ def bordered_pattern(indptr, indices):
     return out_ptr, out_i
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def bordered_data(indptr, data, column, row):
     """The data array of [[A, column], [row^T]] in the order of :func:`bordered_pattern`."""
     n = indptr.size - 1

@@ -817,7 +817,8 @@ _HILL_TERMS = {"J0": (("K", 0, 1.0), ("C", 1, 1.0), ("M", 2, 1.0)),
                "J2": (("M", 0, 1.0),)}
 
 
-def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8) -> int:
+def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8,
+                   ahead: dict | None = None, specials: bool = True) -> int:
     """Hill's stability on a branch continued without it (``problem.stability`` False).
 
     Hill's method runs at every ``stride``-th point, the last one and every located
@@ -833,14 +834,19 @@ def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8) -> 
     within the tolerance: a fold or a branch point, where the stability changes) agrees
     with either neighbour: 8 evaluations instead of 10 on the 3-element order-4 branch
     at H = 30, whose fold would otherwise be bisected against its unstable side.
-    Returns the number of Hill evaluations."""
+    ``ahead``: point index -> Future of ``problem.stability_record`` at that point,
+    evaluations started while the branch was continued (verification.frc_hb), used
+    instead of evaluating again; ``specials`` False leaves the special points to
+    :func:`special_point_stability`. Returns the number of Hill evaluations at points."""
     _check_int("stride", stride, 1, 1 << 20)
     points = branch.points
     done = {}
+    ahead = ahead or {}
 
     def evaluate(i):
         if i not in done:
-            done[i] = problem.stability_record(points[i].x, points[i].lam)
+            done[i] = ahead[i].result() if i in ahead else \
+                problem.stability_record(points[i].x, points[i].lam)
             points[i].record.update(done[i])
         return done[i]["stable"]
 
@@ -873,11 +879,27 @@ def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8) -> 
         evaluate(i)
     for a, b in zip(marks, marks[1:]):
         bracket(a, b)
-    for sp_ in branch.special_points:
-        match = [i for i, pt in enumerate(points) if pt.special and pt.lam == sp_.lam]
-        sp_.record.update(done[match[0]] if match else
-                          problem.stability_record(sp_.x, sp_.lam))
+    if specials:
+        special_point_stability(problem, branch)
     return len(done)
+
+
+#: The keys of :meth:`HarmonicBalanceProblem.stability_record`.
+STABILITY_KEYS = ("multipliers", "exponents", "max_abs_multiplier", "stable", "stability")
+
+
+def special_point_stability(problem: HarmonicBalanceProblem, branch) -> None:
+    """The stability of the special points of a branch whose points have theirs
+    (:func:`fill_stability`): a special point's record takes that of the point it is,
+    and Hill's method runs at one that is none of them (a stop bracketed beyond the
+    last point)."""
+    for sp_ in branch.special_points:
+        same = [pt for pt in branch.points
+                if pt.lam == sp_.lam and np.array_equal(pt.x, sp_.x)]
+        if not same:
+            sp_.record.update(problem.stability_record(sp_.x, sp_.lam))
+        elif "stable" in same[0].record:
+            sp_.record.update({key: same[0].record[key] for key in STABILITY_KEYS})
 
 
 def harmonic_tail(X: np.ndarray, fraction: float = 0.1) -> float:

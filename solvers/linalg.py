@@ -1,6 +1,7 @@
 """One place that branches on dense (modal) versus sparse (finite-element) matrices."""
 from __future__ import annotations
 
+import threading
 import zlib
 from dataclasses import dataclass
 
@@ -53,14 +54,20 @@ def _by_pattern(store: dict, A, build):
     return _cached(store, (A.shape, A.nnz, hash(A.indptr.tobytes())), lambda: build(A))
 
 
+#: The caches are shared by the threads of a process (verification.frc_hb runs Hill's
+#: method beside the continuation).
+_CACHE_LOCK = threading.RLock()
+
+
 def _cached(store: dict, key, build):
     """build(), cached in ``store`` under ``key``, at most ORDERING_CACHE entries (the
     oldest goes first)."""
-    if key not in store:
-        if len(store) >= ORDERING_CACHE:
-            store.pop(next(iter(store)))
-        store[key] = build()
-    return store[key]
+    with _CACHE_LOCK:
+        if key not in store:
+            if len(store) >= ORDERING_CACHE:
+                store.pop(next(iter(store)))
+            store[key] = build()
+        return store[key]
 
 
 def _cached_ordering(A) -> np.ndarray:

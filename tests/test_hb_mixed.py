@@ -102,7 +102,9 @@ def test_condensed_hill_problem_is_the_schur_complement(mixed_problem, lam):
 def test_fill_stability_equals_hill_at_every_point():
     """Modal beam (N = 2, H = 12) lateral branch at 0.20 g: stability filled with stride 3
     equals Hill at every point (each change bracketed by evaluated neighbours) with fewer
-    evaluations than points."""
+    evaluations than points; the branch's own stability (Hill in the side thread of
+    frequency_response_hb, stride 8) equals it too, and its fold carries the stability of
+    its point."""
     from modal_model.model import ModalBeam
     from verification.frc_hb import frequency_response_hb
 
@@ -112,6 +114,9 @@ def test_fill_stability_equals_hill_at_every_point():
     problem = HarmonicBalanceProblem(beam, 12, p=2, odd_dofs=beam.lateral_dofs)
     branch = frc.branch
     exact = [problem.stability_record(pt.x, pt.lam)["stable"] for pt in branch.points]
+    assert [pt.record.get("stable") for pt in branch.points[:-1]] == exact[:-1]
+    fold = [sp_ for sp_ in branch.special_points if sp_.kind == "fold"][0]
+    assert fold.record["stability"] == branch.points[fold.index].record["stability"]
     for pt in branch.points:
         pt.record.pop("stable", None)
     n = fill_stability(problem, branch, stride=3)
