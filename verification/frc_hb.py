@@ -186,23 +186,25 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     fine = branch_problem(system, n_harmonics, symmetric, hill)
     trivial_options = replace(LATERAL_OPTIONS, ds=step, ds_max=step, lam_min=lo, lam_max=hi,
                               detect=("BP",), max_steps=100000)
-    trivial = continuation(scan, trivial_guess(system, scan), lo, trivial_options,
-                           progress=progress)
     meta = {"case": system.params.to_dict(), "n_harmonics": n_harmonics, "p": 2,
             "trivial_harmonics": scan.n_harmonics, "Omega_range": [lo, hi],
             "omega_1": omega_1, "basis_harmonics": fine.n_harmonics,
             "n_samples": fine.basis.N, "symmetric": fine.symmetric,
             "n_unknowns": fine.n_unknowns}
-    # Hill's method and the upper tongue edge in a second thread, on a problem of their
-    # own, while this one continues the lateral branch (work not yet started is dropped
-    # when this one fails or is interrupted)
+    # A second thread relocates the tongue edges at the full H (the lower one while the
+    # scan goes on) and runs Hill's method, on problems of their own, while this one
+    # continues; work not yet started is dropped when this one fails or is interrupted
     side = ThreadPoolExecutor(max_workers=1, thread_name_prefix="beamcheck-side")
     try:
+        edges: dict = {}
+        trivial = continuation(scan, trivial_guess(system, scan), lo, trivial_options,
+                               progress=_relocate_first_edge(side, fine, scan, step,
+                                                             trivial_options, edges, progress))
         trivial_hill = side.submit(fill_stability, scan, trivial, STABILITY_STRIDE) \
             if stability else None
-        result = _lateral_branch(system, fine, scan, trivial, side, step, trivial_options,
-                                 options, hill, amplitude, symmetric, stability, progress,
-                                 meta, start)
+        result = _lateral_branch(system, fine, scan, trivial, side, edges, step,
+                                 trivial_options, options, hill, amplitude, symmetric,
+                                 stability, progress, meta, start)
         meta["trivial_hill_evaluations"] = trivial_hill.result() if stability else 0
     finally:
         side.shutdown(wait=True, cancel_futures=True)
@@ -210,11 +212,27 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     return result
 
 
-def _lateral_branch(system, fine, scan, trivial, side, step, trivial_options, options, hill,
-                    amplitude, symmetric, stability, progress, meta, start):
+def _relocate_first_edge(side, fine, scan, step, trivial_options, edges: dict, progress):
+    """A progress hook for the trivial scan that submits the relocation of its first
+    located branch point with the full H (:func:`_relocate` on ``fine``, which nothing
+    else uses until it is done) to the thread pool ``side`` as soon as it is appended
+    (``edges``: its Omega -> Future), then calls ``progress``."""
+    def hook(point):
+        if point.special == "BP" and not edges:
+            edges[point.lam] = side.submit(_relocate, fine, scan, point, step,
+                                           trivial_options, None)
+        if progress is not None:
+            progress(point)
+
+    return hook
+
+
+def _lateral_branch(system, fine, scan, trivial, side, edges, step, trivial_options,
+                    options, hill, amplitude, symmetric, stability, progress, meta, start):
     """Steps 2 and 3 of :func:`frequency_response_hb` after the trivial scan: the tongue
-    edges located again with the full H, the lateral branch between them and its
-    stability, with the upper edge and Hill's method on the thread pool ``side``."""
+    edges located again with the full H (the lower one started by the scan, in
+    ``edges``), the lateral branch between them and its stability, with the edges and
+    Hill's method on the thread pool ``side``."""
     lo, hi = meta["Omega_range"]
     omega_1 = meta["omega_1"]
     n_harmonics = meta["n_harmonics"]
@@ -226,7 +244,8 @@ def _lateral_branch(system, fine, scan, trivial, side, step, trivial_options, op
                                 f"trivial_step)", start, meta)
     ahead = branch_problem(system, n_harmonics, symmetric, hill)     # the side thread's
     edge_high = side.submit(_relocate, ahead, scan, bps[1], step, trivial_options, None)
-    edge = _relocate(fine, scan, bps[0], step, trivial_options, progress)
+    edge = edges[bps[0].lam].result() if bps[0].lam in edges else \
+        _relocate(fine, scan, bps[0], step, trivial_options, progress)
     lower = [sp for sp in edge.special_points if sp.kind == "BP" and sp.located]
     if not lower:
         return _failed(trivial, f"the branch point at Omega={bps[0].lam:.10g} (H="
