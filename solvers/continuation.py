@@ -98,8 +98,6 @@ class _State:
     """A converged point in scaled unknowns with everything the tests need."""
 
     z: np.ndarray
-    Jx: object
-    Jl: np.ndarray
     t: np.ndarray
     n_newton: int
     record: dict | None = None
@@ -447,10 +445,10 @@ class _Engine:
         norm = float(np.linalg.norm(y))
         return y / norm, (sign, logdet + math.log(norm))
 
-    def state(self, z, Jx, Jl, t, bp_test, n_newton, record: bool = True) -> _State:
+    def state(self, z, t, bp_test, n_newton, record: bool = True) -> _State:
         """A converged point with tangent, test functions and (``record``, always for
         the PD test, which reads the multipliers) the problem's record."""
-        st = _State(z, Jx, Jl, t, n_newton)
+        st = _State(z, t, n_newton)
         st.bp_test = bp_test
         if record or {"PD", "NS"} & set(self.opt.detect):
             self.add_record(st)
@@ -533,7 +531,7 @@ class _Engine:
         z0 = self.to_z(x0, lam0)
         t_ref = self.unit_normal(tangent)
         z, Jx, Jl, its = self.correct(z0, t_ref)
-        st = self.state(z, Jx, Jl, *self.tangent(Jx, Jl, t_ref), its)
+        st = self.state(z, *self.tangent(Jx, Jl, t_ref), its)
         if tangent is None and self.opt.direction < 0:
             st.t = -st.t
             st.bp_test = (-st.bp_test[0], st.bp_test[1])     # det [J; -t^T] = -det [J; t^T]
@@ -561,7 +559,7 @@ class _Engine:
         if t @ a.t < math.cos(self.opt.max_angle):
             raise _CorrectorFailure(f"the tangent turned by {math.acos(min(1, t @ a.t)):.3g} "
                                     f"rad > max_angle={self.opt.max_angle:g}")
-        return self.state(z, Jx, Jl, t, bp_test, its)
+        return self.state(z, t, bp_test, its)
 
     def clip_to_bounds(self, a: _State, b: _State):
         """Replace b by the point on lam_min / lam_max when b lies beyond it."""
@@ -577,7 +575,7 @@ class _Engine:
                     z, Jx, Jl, its = self.correct(z_guess, e_lam)
                 except _CorrectorFailure:
                     return b, f"{name}={bound:g} passed (the bound itself did not converge)"
-                return self.state(z, Jx, Jl, *self.tangent(Jx, Jl, a.t), its), f"reached {name}={bound:g}"
+                return self.state(z, *self.tangent(Jx, Jl, a.t), its), f"reached {name}={bound:g}"
         return b, ""
 
     def append(self, st: _State, ds: float, special: str = "") -> None:
@@ -653,7 +651,7 @@ class _Engine:
             guess = st.z + (sigma - near) / float(a.t @ st.t) * st.t
             z, Jx, Jl, its = self.correct(guess, a.t, max_update=10.0 * self.opt.ds_max,
                                           near_singular=near_singular, chord=chord)
-            return self.state(z, Jx, Jl, *self.tangent(Jx, Jl, a.t), its, record=False)
+            return self.state(z, *self.tangent(Jx, Jl, a.t), its, record=False)
 
         def f(sigma: float) -> float:
             if sigma not in states:

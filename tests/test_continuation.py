@@ -441,7 +441,7 @@ def test_predictor_error_order_on_the_unit_circle(predictor, order):
 
     def on_circle(phi):
         z = np.array([math.cos(phi), math.sin(phi)])
-        return _State(z, None, None, np.array([-math.sin(phi), math.cos(phi)]), 0)
+        return _State(z, np.array([-math.sin(phi), math.cos(phi)]), 0)
 
     errors = [abs(np.linalg.norm(engine.predict(on_circle(0.3), ds, on_circle(0.3 - ds)))
                   - 1.0) for ds in (0.02, 0.01)]
