@@ -419,9 +419,12 @@ class _Engine:
         ``jacobian_operator``, to TANGENT_TOL (preconditioned, the residual is the
         error of y). On the FE branch (3 elements of order 4, H = 30) that takes 3-9
         products and gives the factorised tangent to 4e-12. Branch-point test: det B
-        has the sign of det B_0 while B_0^-1 B is that close to the identity (its real
-        eigenvalues stay positive), and its log|det| is taken from B_0 (the magnitude
-        only scales the jump check of a location). When GMRES has not converged in
+        has the sign of det B_0 when every eigenvalue of I - B_0^-1 B is below 1 in
+        modulus (the real eigenvalues of B_0^-1 B are then positive); the chord updates
+        that accepted z contracted by CHORD_RATE under that iteration matrix (with B
+        between their iterates).
+        Its log|det| is taken from B_0 (the magnitude only scales the jump check of a
+        location, whose trial points are factorised). When GMRES has not converged in
         TANGENT_PRODUCTS products, the Jacobian at z is assembled instead."""
         lu = self._last_factorization[2]
         x, lam = self.x_lam(z)
