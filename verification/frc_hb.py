@@ -194,81 +194,106 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     # A second thread relocates the tongue edges at the full H (the lower one while the
     # scan goes on) and runs Hill's method, on problems of their own, while this one
     # continues; work not yet started is dropped when this one fails or is interrupted
-    side = ThreadPoolExecutor(max_workers=1, thread_name_prefix="beamcheck-side")
+    run = _Run(system, scan, fine, ThreadPoolExecutor(max_workers=1,
+                                                      thread_name_prefix="beamcheck-side"),
+               step, trivial_options, options, hill, amplitude, symmetric, stability,
+               progress, meta, start)
     try:
         edges: dict = {}
         trivial = continuation(scan, trivial_guess(system, scan), lo, trivial_options,
-                               progress=_relocate_first_edge(side, fine, scan, step,
-                                                             trivial_options, edges, progress))
-        trivial_hill = side.submit(fill_stability, scan, trivial, STABILITY_STRIDE) \
+                               progress=_relocate_first_edge(run, edges))
+        trivial_hill = run.side.submit(fill_stability, scan, trivial, STABILITY_STRIDE) \
             if stability else None
-        result = _lateral_branch(system, fine, scan, trivial, side, edges, step,
-                                 trivial_options, options, hill, amplitude, symmetric,
-                                 stability, progress, meta, start)
+        result = _lateral_branch(run, trivial, edges)
         meta["trivial_hill_evaluations"] = trivial_hill.result() if stability else 0
     finally:
-        side.shutdown(wait=True, cancel_futures=True)
+        run.side.shutdown(wait=True, cancel_futures=True)
     result.wall_time = time.perf_counter() - start       # the side thread's work included
     return result
 
 
-def _relocate_first_edge(side, fine, scan, step, trivial_options, edges: dict, progress):
+@dataclass
+class _Run:
+    """The settings of one :func:`frequency_response_hb` call, its problems (``scan`` of
+    the trivial scan, ``fine`` of the lateral branch) and its second thread ``side``."""
+
+    system: object
+    scan: HarmonicBalanceProblem
+    fine: HarmonicBalanceProblem
+    side: ThreadPoolExecutor
+    step: float
+    trivial_options: ContinuationOptions
+    options: ContinuationOptions | None
+    hill: HillOptions | None
+    amplitude: float
+    symmetric: bool
+    stability: bool
+    progress: object
+    meta: dict
+    start: float
+
+    def relocated(self, problem, bp, progress=None):
+        """:func:`_relocate` of the branch point ``bp`` on ``problem``."""
+        return _relocate(problem, self.scan, bp, self.step, self.trivial_options, progress)
+
+
+def _relocate_first_edge(run: _Run, edges: dict):
     """A progress hook for the trivial scan that submits the relocation of its first
-    located branch point with the full H (:func:`_relocate` on ``fine``, which nothing
-    else uses until it is done) to the thread pool ``side`` as soon as it is appended
-    (``edges``: its Omega -> Future), then calls ``progress``."""
+    located branch point with the full H (on ``run.fine``, which nothing else uses until
+    it is done) to the second thread as soon as it is appended (``edges``: its Omega ->
+    Future), then calls the run's progress."""
     def hook(point):
         if point.special == "BP" and not edges:
-            edges[point.lam] = side.submit(_relocate, fine, scan, point, step,
-                                           trivial_options, None)
-        if progress is not None:
-            progress(point)
+            edges[point.lam] = run.side.submit(run.relocated, run.fine, point)
+        if run.progress is not None:
+            run.progress(point)
 
     return hook
 
 
-def _lateral_branch(system, fine, scan, trivial, side, edges, step, trivial_options,
-                    options, hill, amplitude, symmetric, stability, progress, meta, start):
+def _lateral_branch(run: _Run, trivial, edges: dict):
     """Steps 2 and 3 of :func:`frequency_response_hb` after the trivial scan: the tongue
     edges located again with the full H (the lower one started by the scan, in
     ``edges``), the lateral branch between them and its stability, with the edges and
-    Hill's method on the thread pool ``side``."""
+    Hill's method on the second thread."""
+    meta, fine = run.meta, run.fine
     lo, hi = meta["Omega_range"]
-    omega_1 = meta["omega_1"]
     n_harmonics = meta["n_harmonics"]
     bps = [sp for sp in trivial.special_points if sp.kind == "BP" and sp.located]
     if len(bps) < 2:
         return _failed(trivial, f"found {len(bps)} branch points of the trivial solution in "
                                 f"Omega in [{lo:.6g}, {hi:.6g}]: no parametric resonance "
                                 f"tongue at this level (or widen Omega_range, or refine "
-                                f"trivial_step)", start, meta)
-    ahead = branch_problem(system, n_harmonics, symmetric, hill)     # the side thread's
-    edge_high = side.submit(_relocate, ahead, scan, bps[1], step, trivial_options, None)
+                                f"trivial_step)", run.start, meta)
+    ahead = branch_problem(run.system, n_harmonics, run.symmetric, run.hill)  # the side's
+    edge_high = run.side.submit(run.relocated, ahead, bps[1])
     edge = edges[bps[0].lam].result() if bps[0].lam in edges else \
-        _relocate(fine, scan, bps[0], step, trivial_options, progress)
+        run.relocated(fine, bps[0], run.progress)
     lower = [sp for sp in edge.special_points if sp.kind == "BP" and sp.located]
     if not lower:
         return _failed(trivial, f"the branch point at Omega={bps[0].lam:.10g} (H="
-                                f"{scan.n_harmonics}) was not found again with H="
-                                f"{n_harmonics}: {edge.message}", start, meta, edge)
-    options = replace(options or LATERAL_OPTIONS, stop_on=("BP",), bracket_stops=True,
-                      lam_min=lo, lam_max=max(hi, 2.0 * omega_1 * BRANCH_OMEGA_MAX))
+                                f"{run.scan.n_harmonics}) was not found again with H="
+                                f"{n_harmonics}: {edge.message}", run.start, meta, edge)
+    options = replace(run.options or LATERAL_OPTIONS, stop_on=("BP",), bracket_stops=True,
+                      lam_min=lo, lam_max=max(hi, 2.0 * meta["omega_1"] * BRANCH_OMEGA_MAX))
     # Hill afterwards, where the stability can change, unless a test function needs the
     # multipliers at every point
     deferred = not {"PD", "NS"} & set(options.detect)
+    hill_later = deferred and run.stability
     fine.stability = not deferred
     hill_ahead = {}
-    hook = _hill_ahead(side, ahead, hill_ahead, progress) if deferred and stability \
-        else progress
-    branch = switch_at_branch_point(fine, lower[0], amplitude, options, progress=hook)
+    hook = _hill_ahead(run.side, ahead, hill_ahead, run.progress) if hill_later \
+        else run.progress
+    branch = switch_at_branch_point(fine, lower[0], run.amplitude, options, progress=hook)
     fine.stability = True
-    if deferred and stability:
-        meta["hill_evaluations"] = side.submit(fill_stability, ahead, branch,
-                                               STABILITY_STRIDE, hill_ahead, False).result()
+    if hill_later:
+        meta["hill_evaluations"] = run.side.submit(fill_stability, ahead, branch,
+                                                   STABILITY_STRIDE, hill_ahead,
+                                                   False).result()
     ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"
     edge_high = edge_high.result() if ends else None
     closed = edge_high is not None and _end_at_vertex(branch, edge_high, options)
-    if deferred and stability:          # after the end is replaced by the vertex
+    if hill_later:                      # after the end is replaced by the vertex
         special_point_stability(ahead, branch)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
     message = outcome_message(branch, closed, f"lateral branch (H={n_harmonics})",
@@ -281,8 +306,8 @@ def _lateral_branch(system, fine, scan, trivial, side, edges, step, trivial_opti
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
-                               time.perf_counter() - start, meta, fine, options, edge=edge,
-                               edge_high=edge_high)
+                               time.perf_counter() - run.start, meta, fine, options,
+                               edge=edge, edge_high=edge_high)
 
 
 def _hill_ahead(side, problem, futures: dict, progress):
