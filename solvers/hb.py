@@ -274,6 +274,20 @@ class FourierBasis:
                             self._w2, slot_factor, slot, float(factor))
         return out
 
+    def galerkin_block(self, rows, cols, pattern: dict, terms, omega: float, row_scale,
+                       col_scale) -> np.ndarray:
+        """The CSR data of sum_t factor_t G[X_t] D^order_t on a subspace pattern of
+        ``HarmonicBalanceProblem._pattern_for`` (tangent entries ``rows``, ``cols``),
+        rows and columns scaled by the DOF scales; ``terms``: (spectrum table, its
+        nonzero rows, order 0-2, factor) per term, D at frequency ``omega``
+        (solvers._hb_kernels galerkin_fill)."""
+        return galerkin_fill(
+            rows, cols, pattern["order"], self.m, pattern["row_sub"], pattern["col_sub"],
+            pattern["indices"].size, tuple(t[0] for t in terms), tuple(t[1] for t in terms),
+            np.array([t[2] for t in terms]), np.array([t[3] for t in terms], dtype=float),
+            self._i1, self._w1, self._i2, self._w2, self.partner, omega * self.d1,
+            omega * omega * self.d2, row_scale, col_scale)
+
     def galerkin(self, F: np.ndarray) -> np.ndarray:
         """Galerkin matrices of sampled scalar functions, F (P, N) -> (P, m, m), exact for
         the discrete projection (HB2) since 2H < N / 2."""
@@ -772,15 +786,11 @@ class HarmonicBalanceProblem:
         sparse tangent pattern, else dense."""
         if (name, rows, cols) in entry:
             return entry[(name, rows, cols)]
-        tan, pat, b = entry["tan"], self._pattern_for(entry["tan"], rows, cols), self.basis
-        terms = _HILL_TERMS[name]
-        data = galerkin_fill(
-            tan.rows, tan.cols, pat["order"], b.m, pat["row_sub"], pat["col_sub"],
-            pat["indices"].size, tuple(entry["tables"][t] for t, _, _ in terms),
-            tuple(entry["nonzero"][t] for t, _, _ in terms),
-            np.array([o for _, o, _ in terms]), np.array([f for _, _, f in terms]),
-            b._i1, b._w1, b._i2, b._w2, b.partner, w * b.d1, w * w * b.d2,
-            self.residual_scale, self.dof_scale)
+        tan, pat = entry["tan"], self._pattern_for(entry["tan"], rows, cols)
+        terms = [(entry["tables"][t], entry["nonzero"][t], order, factor)
+                 for t, order, factor in _HILL_TERMS[name]]
+        data = self.basis.galerkin_block(tan.rows, tan.cols, pat, terms, w,
+                                         self.residual_scale, self.dof_scale)
         J = sp.csr_matrix((data, pat["indices"], pat["indptr"]), shape=pat["shape"])
         entry[(name, rows, cols)] = J if entry["tan"].sparse else J.toarray()
         return entry[(name, rows, cols)]

@@ -396,9 +396,10 @@ def _exact_cached(store: dict, key_matrices: tuple, build, extra=()):
     """build(), cached in ``store`` by the exact sparsity patterns of the sparse
     ``key_matrices`` (:func:`_pattern_key`; and the hashable ``extra``), at most
     ORDERING_CACHE entries: unlike an ordering, a plan is only valid for its own
-    pattern. The cache keeps the key's index arrays alive with the result."""
+    pattern. The cache keeps the index arrays alive that are keyed by their memory."""
     key = tuple(_pattern_key(m) for m in key_matrices) + tuple(extra)
-    alive = tuple((m.indices, m.indptr) for m in key_matrices)
+    alive = tuple((m.indices, m.indptr) for m in key_matrices
+                  if not (m.indices.flags.writeable or m.indptr.flags.writeable))
     return _cached(store, key, lambda: (alive, build()))[1]
 
 
