@@ -27,7 +27,7 @@ from modal_model.model import ModalBeam  # noqa: E402
 from physics.case import Case  # noqa: E402
 from solvers.floquet import monodromy_linear  # noqa: E402
 from solvers.options import ShootingOptions  # noqa: E402
-from verification.frc import frequency_response  # noqa: E402
+from analysis.response import frequency_response  # noqa: E402
 
 
 def model_call_cost(model, repeats: int = 2000) -> float:

@@ -18,8 +18,8 @@ import time
 from modal_model.model import ModalBeam
 from solvers.extrema import locate_extrema
 from physics.case import Case
-from verification.frc_hb import frequency_response_hb
-from verification.models import ModelSpec
+from analysis.frc_hb import frequency_response_hb
+from analysis.models import ModelSpec
 from verification.quantities import instability_threshold, tongue
 
 

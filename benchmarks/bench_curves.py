@@ -2,10 +2,10 @@
 
 - the tongue (PD curve of the trivial orbit, shooting) over 0.12-0.30 g: wall time, its
   edges at 0.15 / 0.20 / 0.25 g against the linear Floquet edges
-  (verification.linear.tongue_edges, Magnus), its minimum against the linear threshold;
+  (analysis.linear.tongue_edges, Magnus), its minimum against the linear threshold;
 - the fold curve of the period-2 branch over 0.13-0.30 g (shooting): wall time, its
   Omega at 0.15 / 0.20 / 0.25 g against the folds of the one-parameter frequency-response
-  curves at those levels (verification.frc);
+  curves at those levels (analysis.frc);
 - the response against the level at the fold curve's Omega at 0.15 g (frc --parameter
   level): its fold against the fold curve's a_x there;
 - with --fem, the FE tongue (harmonic balance) at 8, 16 and 32 elements: its minimum,
@@ -28,10 +28,10 @@ import time  # noqa: E402
 from modal_model.model import ModalBeam  # noqa: E402
 from solvers.bifurcation_curves import points_at  # noqa: E402
 from physics.case import Case  # noqa: E402
-from verification.curves import fold_curve, level_to_a_x, tongue  # noqa: E402
-from verification.frc import frequency_response  # noqa: E402
-from verification.frc_parameter import parameter_response  # noqa: E402
-from verification.linear import threshold, tongue_edges  # noqa: E402
+from analysis.curves import fold_curve, level_to_a_x, tongue  # noqa: E402
+from analysis.response import frequency_response  # noqa: E402
+from analysis.frc_parameter import parameter_response  # noqa: E402
+from analysis.linear import threshold, tongue_edges  # noqa: E402
 
 LEVELS = (0.15, 0.20, 0.25)
 
@@ -89,10 +89,10 @@ def bench_level(model, case, fold):
 
 def bench_fem_tongue(case, elements=(1, 2, 4), harmonics: int = 6):
     """The FE tongue (harmonic balance of the mixed form, BP curve of the trivial axial
-    vibration; the trivial solution converges in H at once, verification.frc_hb) under
+    vibration; the trivial solution converges in H at once, analysis.frc_hb) under
     mesh refinement with elements of order 4: its minimum, the observed order and the
     Richardson limit."""
-    from verification.models import ModelSpec
+    from analysis.models import ModelSpec
     minima = []
     for n_el in elements:
         model = ModelSpec("fem", elements=n_el).build(case, harmonic_balance=True)

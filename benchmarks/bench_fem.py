@@ -16,7 +16,7 @@ from fem import FEBeam
 from physics.case import Case
 from solvers.linalg import combine, linear_solve
 from solvers.time import integrate
-from verification.models import initial_state
+from analysis.models import initial_state
 
 
 def _per_call(fun, n: int = 2000) -> float:

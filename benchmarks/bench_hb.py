@@ -97,7 +97,7 @@ def print_table(rows) -> None:
 
 
 def branch(n_el: int, H: int, element: str, order: int) -> None:
-    from verification.frc_hb import frequency_response_hb
+    from analysis.frc_hb import frequency_response_hb
 
     beam = FEBeam(Case.paper(level=0.20), n_el=n_el, element=element, order=order,
                   mixed=True)

@@ -10,7 +10,7 @@ import numpy as np
 
 from modal_model.model import ModalBeam
 from physics.case import Case
-from verification.simulate import SimulationOptions, steady_response
+from analysis.simulate import SimulationOptions, steady_response
 
 
 def per_call(fn, repeat=2000) -> float:

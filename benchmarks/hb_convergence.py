@@ -23,8 +23,8 @@ import math
 import time
 
 from physics.case import Case
-from verification.frc_hb import frequency_response_hb
-from verification.models import ModelSpec
+from analysis.frc_hb import frequency_response_hb
+from analysis.models import ModelSpec
 
 
 def branch_row(spec: ModelSpec, case: Case, H: int) -> dict:

@@ -3,7 +3,7 @@
 At each level the model's branch is computed by harmonic balance (modal N = 6, H = 30; FE
 the default mesh, H = 20) and, at three frequencies on its stable part (a quarter, half
 and three quarters of the way from the lowest stable point to the fold), the
-integrator's own periodic orbit (verification.steady_map: the fixed point of the
+integrator's own periodic orbit (analysis.steady_map: the fixed point of the
 one-period map, at 100, 200 and 400 steps per forcing period) is extrapolated in dt and
 compared with the branch. Run from the project root (minutes per FE level); one JSON
 line per level is appended to ``--out``:
@@ -21,10 +21,10 @@ from physics.case import Case
 from solvers.extrema import AMPLITUDES
 from solvers.provenance import provenance
 from solvers.results import to_jsonable
-from verification.commands.frc import compute_frc
-from verification.frc_hb import branch_problem
-from verification.models import ModelSpec
-from verification.steady_map import STEPS, compare_with_branch, stable_lateral_points
+from analysis.response import model_response
+from analysis.frc_hb import branch_problem
+from analysis.models import ModelSpec
+from analysis.steady_map import STEPS, compare_with_branch, stable_lateral_points
 
 HARMONICS = {"modal": 30, "fem": 20}
 FRACTIONS = (0.25, 0.5, 0.75)
@@ -42,7 +42,7 @@ def level_row(spec: ModelSpec, level: float) -> dict:
     case = Case.paper(level=level)
     H = HARMONICS[spec.model]
     start = time.perf_counter()
-    frc = compute_frc(spec, case, "hb", H)
+    frc = model_response(spec, case, "hb", n_harmonics=H)
     if not frc.success:
         return {"level": level, "success": False, "message": frc.message}
     branch_time = time.perf_counter() - start

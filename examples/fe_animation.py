@@ -14,7 +14,7 @@ from pathlib import Path
 from fem import FEBeam
 from fem.io import export_centreline_series
 from physics import Case
-from verification import SimulationOptions, steady_response
+from analysis import SimulationOptions, steady_response
 
 
 def main(elements: int = 16, periods: int = 600, steps_per_period: int = 100,

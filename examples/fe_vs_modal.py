@@ -19,8 +19,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 from fem import FEBeam  # noqa: E402
 from modal_model import ModalBeam  # noqa: E402
 from physics import Case  # noqa: E402
-from verification import frequency_response, frequency_response_hb  # noqa: E402
-from verification.compare import stable_difference  # noqa: E402
+from analysis import frequency_response, frequency_response_hb  # noqa: E402
+from analysis.compare import stable_difference  # noqa: E402
 
 
 def main(level: float = 0.20, elements: int = 16, harmonics: int = 30, N: int = 6,

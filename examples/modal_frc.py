@@ -18,12 +18,12 @@ import numpy as np  # noqa: E402
 
 from modal_model import ModalBeam  # noqa: E402
 from physics import Case  # noqa: E402
-from verification import frequency_response  # noqa: E402
+from analysis import frequency_response  # noqa: E402
 
 
 def main(level: float = 0.20, N: int = 6, plot: str | None = "modal_frc.png"):
     """Compute, print the special points of, and plot the curve; returns the
-    :class:`verification.frc.FrequencyResponse`.
+    :class:`analysis.frc.FrequencyResponse`.
 
     Parameters
     ----------

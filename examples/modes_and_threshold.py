@@ -11,7 +11,7 @@ which the principal tongue opens, near Omega = 2 omega_1 (paper: 0.1233 g RMS).
 Run: python examples/modes_and_threshold.py
 """
 from physics import Case
-from verification import ModelSpec, natural_frequencies, threshold
+from analysis import ModelSpec, natural_frequencies, threshold
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
 
 

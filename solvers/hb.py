@@ -845,7 +845,7 @@ def fill_stability(problem: HarmonicBalanceProblem, branch, stride: int = 8,
     with either neighbour: 8 evaluations instead of 10 on the 3-element order-4 branch
     at H = 30, whose fold would otherwise be bisected against its unstable side.
     ``ahead``: point index -> Future of ``problem.stability_record`` at that point,
-    evaluations started while the branch was continued (verification.frc_hb), used
+    evaluations started while the branch was continued (analysis.frc_hb), used
     instead of evaluating again; ``specials`` False leaves the special points to
     :func:`special_point_stability`. Returns the number of Hill evaluations at points."""
     _check_int("stride", stride, 1, 1 << 20)

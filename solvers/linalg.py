@@ -54,7 +54,7 @@ def _by_pattern(store: dict, A, build):
     return _cached(store, (A.shape, A.nnz, hash(A.indptr.tobytes())), lambda: build(A))
 
 
-#: The caches are shared by the threads of a process (verification.frc_hb runs Hill's
+#: The caches are shared by the threads of a process (analysis.frc_hb runs Hill's
 #: method beside the continuation).
 _CACHE_LOCK = threading.RLock()
 

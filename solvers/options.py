@@ -126,7 +126,7 @@ class ContinuationOptions:
         caller that locates that point better elsewhere: the pitchfork vertex where a
         lateral branch returns to the trivial solution is its fold and its branch point
         at once, ill-conditioned on the lateral branch and well-conditioned on the
-        trivial one (verification.frc_hb).
+        trivial one (analysis.frc_hb).
     locate_tol : arclength tolerance of the Brent location of special points, > 0.
     max_locate : Brent iterations per special point.
     predictor : "quadratic" (tangent plus the curvature of the path estimated from the

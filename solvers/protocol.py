@@ -44,7 +44,7 @@ class MechanicalSystem(Protocol):
     11. ``initial_state(w_tip) -> (q0, v0)`` (optional): the static equilibrium plus a
        first-mode lateral perturbation with tip deflection w_tip, at rest (the modal
        model has it; the FE beam's is ``fem.states.initial_state(beam, w_tip)``, and
-       ``verification.models.initial_state`` serves both).
+       ``analysis.models.initial_state`` serves both).
     12. ``tip_rotation_from_moments(q, v, a, tau, omega) -> psi_tip`` (optional): the tip
        rotation on a periodic orbit (samples at equispaced phases of one period, time
        last; omega its fundamental frequency) recovered from the moment balance instead

@@ -6,16 +6,16 @@ import pytest
 
 from modal_model import ModalBeam
 from physics import Case
-from verification.commands.frc import compute_frc
-from verification.frc import frequency_response
-from verification.frc_hb import branch_problem, frequency_response_hb
-from verification.models import ModelSpec
-from verification.linear import tongue_edges
+from analysis.response import model_response
+from analysis.response import frequency_response
+from analysis.frc_hb import branch_problem, frequency_response_hb
+from analysis.models import ModelSpec
+from analysis.linear import tongue_edges
 from solvers.extrema import AMPLITUDES
 from verification.report.build import TIME_INTEGRATION_TOLERANCE, steady_tolerance
 from verification.report.compute import (FE_HB_H, MAGNUS_STEPS, MODAL_HB_H, refinement_row,
                                          time_integration)
-from verification.simulate import SweepOptions, steady_sweep
+from analysis.simulate import SweepOptions, steady_sweep
 
 pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
 CASE = Case.paper(level=0.20)
@@ -35,7 +35,7 @@ def modal_frc():
 
 
 def _fe_frc(spec):
-    frc = compute_frc(spec, CASE, "hb", FE_HB_H)
+    frc = model_response(spec, CASE, "hb", n_harmonics=FE_HB_H)
     assert frc.success, frc.message
     return frc
 
@@ -76,7 +76,7 @@ def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
 
 def _time_integration_matches_branch(spec, problem, branch, accuracy):
     """The integrator's own steady states at the report's frequencies (the report's
-    time_integration, verification.steady_map), extrapolated in dt, against the
+    time_integration, analysis.steady_map), extrapolated in dt, against the
     harmonic-balance branch within the report's tolerance (1e-4; measured <= 1.3e-6 FE,
     2.8e-7 modal), each difference inside its extrapolation error bar."""
     result = time_integration(spec, CASE, problem, branch)
@@ -95,7 +95,7 @@ def test_fe_time_integration_extrapolated_in_dt_matches_the_fe_branch(fe_frc, ac
 
 
 def test_modal_time_integration_extrapolated_in_dt_matches_the_modal_branch(accuracy):
-    frc = compute_frc(MODAL, CASE, "hb", MODAL_HB_H)
+    frc = model_response(MODAL, CASE, "hb", n_harmonics=MODAL_HB_H)
     assert frc.success, frc.message
     problem = branch_problem(MODAL.build(CASE, harmonic_balance=True), MODAL_HB_H)
     _time_integration_matches_branch(MODAL, problem, frc.branch, accuracy)

@@ -102,7 +102,7 @@ def test_cli_help_lists_every_subcommand_without_importing_them():
     interpreter, so that the other tests' imports do not count)."""
     code = ("import sys\nfrom verification.cli import main\ntry:\n    main(['--help'])\n"
             "except SystemExit as exit:\n    assert exit.code == 0\n"
-            "print(sorted(m for m in sys.modules if m.startswith('verification.commands.')),"
+            "print(sorted(m for m in sys.modules if m.startswith('verification.cli.')),"
             " 'scipy' in sys.modules, 'numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=Path(__file__).parents[1]).stdout

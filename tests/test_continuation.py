@@ -402,14 +402,14 @@ def _linear_tongue_edge(model, Omega_guess):
 @pytest.mark.slow
 @pytest.mark.accuracy
 def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd(accuracy):
-    """The 0.20 g modal branch (N = 6, verification.frc defaults): both PD points of the
+    """The 0.20 g modal branch (N = 6, analysis.frc defaults): both PD points of the
     trivial solution equal the linear Floquet tongue edges to 1e-6 in Omega (observed
     2e-10); the period-2 branch has one fold above the tongue, with the tip slope beyond
     pi/2 there (SPEC section 6), is stable before the fold and unstable after it, and
     ends on the branch point at the upper PD point (1e-6)."""
     from modal_model.model import ModalBeam
     from physics.case import Case
-    from verification.frc import frequency_response
+    from analysis.response import frequency_response
     model = ModalBeam(Case.paper(level=0.20), 6)
     fr = frequency_response(model)
     assert fr.success, fr.message
@@ -456,7 +456,7 @@ def test_quadratic_predictor_closes_the_branch_at_the_pitchfork_vertex():
     from modal_model.model import ModalBeam
     from solvers.options import ShootingOptions
     from physics.case import Case
-    from verification.frc import frequency_response
+    from analysis.response import frequency_response
 
     ends = []
     for predictor in ("tangent", "quadratic"):
@@ -475,11 +475,11 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     from 1 to -0.03; Brent "located" a branch point at w_tip = 0.09 (test value 0.04, not a
     zero). Such a step is rejected and halved (LOCATE_JUMP); the lateral branch's end is
     now bracketed (``bracket_stops``) and replaced by the branch point located on the
-    trivial solution (verification.frc_hb), which the scan found within 2e-4 in Omega,
+    trivial solution (analysis.frc_hb), which the scan found within 2e-4 in Omega,
     with w_tip < 1e-3."""
     from modal_model.model import ModalBeam
     from physics.case import Case
-    from verification.frc_hb import frequency_response_hb
+    from analysis.frc_hb import frequency_response_hb
 
     frc = frequency_response_hb(ModalBeam(Case.paper(level=0.20), 2), n_harmonics=30)
     assert frc.success, frc.message

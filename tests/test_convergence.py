@@ -7,7 +7,8 @@ import pytest
 
 from physics.case import Case
 from verification.cli import main
-from verification.convergence import (analyse, converge, richardson, three_point_order)
+from analysis.extrapolation import analyse, richardson, three_point_order
+from verification.convergence import converge
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
 
 

@@ -14,8 +14,8 @@ from solvers.options import ContinuationOptions
 from tests.reference.oscillators import DuffingMathieu, DuffingParams
 from verification import crosscheck
 from verification.cli import main
-from verification.convergence import limit
-from verification.steady_map import (_predicted_state, compare_with_branch,
+from analysis.extrapolation import limit
+from analysis.steady_map import (_predicted_state, compare_with_branch,
                                      integrator_steady_state)
 from verification.study import run_study
 
@@ -187,7 +187,7 @@ def test_located_peaks_do_not_reuse_cached_values_of_the_stored_point_maxima():
     FE harmonics per DOF): their revision is part of the cache key, the other
     quantities' keys are unchanged."""
     from physics.case import Case
-    from verification.models import ModelSpec
+    from analysis.models import ModelSpec
     from verification.quantities import QUANTITIES, point_inputs
 
     spec, case = ModelSpec("modal", N=4), Case.paper(level=0.2)
@@ -296,7 +296,7 @@ def test_h_check_values_equal_the_whole_branch_at_the_new_harmonics():
     whole H = 16 branch: the fold values agree to the locate tolerance, and the peak
     values, stationary along the branch, to 1e-3 of their change from H = 12 to 16."""
     from modal_model import ModalBeam
-    from verification.frc_hb import frequency_response_hb
+    from analysis.frc_hb import frequency_response_hb
     from verification.quantities import branch_values, fold_and_peaks
 
     beam = ModalBeam(Case.paper(level=0.20), 3)

@@ -1,4 +1,4 @@
-"""The modal model's two-parameter curves (verification.curves) against one-parameter
+"""The modal model's two-parameter curves (analysis.curves) against one-parameter
 branches: the fold curve through the folds of the frequency-response curves and through
 the fold of the response against the level at fixed Omega."""
 from __future__ import annotations
@@ -8,9 +8,9 @@ import pytest
 from modal_model.model import ModalBeam
 from solvers.bifurcation_curves import points_at
 from physics.case import Case
-from verification.curves import fold_curve, level_to_a_x
-from verification.frc import frequency_response
-from verification.frc_parameter import parameter_response
+from analysis.curves import fold_curve, level_to_a_x
+from analysis.response import frequency_response
+from analysis.frc_parameter import parameter_response
 
 
 @pytest.mark.slow
@@ -51,9 +51,9 @@ def test_fe_tongue_passes_through_the_branch_points_of_the_trivial_solution():
     import dataclasses
 
     from solvers.continuation import continuation
-    from verification.curves import _trivial, tongue
-    from verification.frc_hb import LATERAL_OPTIONS, branch_problem
-    from verification.models import ModelSpec
+    from analysis.curves import _trivial, tongue
+    from analysis.frc_hb import LATERAL_OPTIONS, branch_problem
+    from analysis.models import ModelSpec
     case = Case.paper(level=0.20)
     model = ModelSpec("fem", elements=8).build(case, harmonic_balance=True)   # mixed form
     result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.25)), method="hb",

@@ -138,7 +138,7 @@ def test_modal_beam_located_peaks_equal_dense_resampling():
     and exceeds the stored maximum (at N = 6, H = 40 by 1.5e-4, 1.0e-3 and 3.2e-4)."""
     from modal_model.model import ModalBeam
     from physics.case import Case
-    from verification.frc_hb import frequency_response_hb
+    from analysis.frc_hb import frequency_response_hb
 
     res = frequency_response_hb(ModalBeam(Case.paper(level=0.2), 3), n_harmonics=12)
     assert res.success

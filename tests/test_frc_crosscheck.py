@@ -11,8 +11,8 @@ from solvers.floquet import multipliers
 from solvers.options import ShootingOptions
 from solvers.shooting import ShootingProblem
 from solvers.time import integrate
-from verification.frc import frequency_response
-from verification.simulate import tip_maxima
+from analysis.response import frequency_response
+from analysis.simulate import tip_maxima
 
 
 @pytest.fixture(scope="module")

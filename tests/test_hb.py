@@ -496,8 +496,8 @@ def test_modal_branch_at_015g_closes_at_the_upper_tongue_edge_with_chord_updates
     import dataclasses
 
     from physics.case import Case
-    from verification.frc_hb import LATERAL_OPTIONS, frequency_response_hb
-    from verification.models import ModelSpec
+    from analysis.frc_hb import LATERAL_OPTIONS, frequency_response_hb
+    from analysis.models import ModelSpec
     system = ModelSpec("modal", N=20).build(Case.paper(level=0.15), harmonic_balance=True)
     folds = []
     for options in (LATERAL_OPTIONS, dataclasses.replace(LATERAL_OPTIONS, max_chord=0)):

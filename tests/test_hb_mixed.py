@@ -106,7 +106,7 @@ def test_fill_stability_equals_hill_at_every_point():
     frequency_response_hb, stride 8) equals it too, and its fold carries the stability of
     its point."""
     from modal_model.model import ModalBeam
-    from verification.frc_hb import frequency_response_hb
+    from analysis.frc_hb import frequency_response_hb
 
     beam = ModalBeam(Case.paper(level=0.20), 2)
     frc = frequency_response_hb(beam, n_harmonics=12)
@@ -130,7 +130,7 @@ def test_mixed_fe_branch_closes_at_20_harmonics():
     with one fold (the displacement form wanders through 11 spurious folds, README), with
     at most 4 Newton iterations per step. (With the centreline at 1.5 H these linear
     elements do not close at H = 20: README, "FE harmonic balance".)"""
-    from verification.frc_hb import frequency_response_hb
+    from analysis.frc_hb import frequency_response_hb
 
     beam = FEBeam(Case.paper(level=0.20), 16, mixed=True, centreline_harmonics=1)
     frc = frequency_response_hb(beam, n_harmonics=20)

@@ -158,7 +158,7 @@ def test_hill_on_modal_beam_orbits_matches_the_shooting_monodromy():
     from solvers.options import ShootingOptions
     from solvers.shooting import ShootingProblem
     from physics.case import Case
-    from verification.frc_hb import branch_problem, frequency_response_hb
+    from analysis.frc_hb import branch_problem, frequency_response_hb
 
     beam = ModalBeam(Case.paper(level=0.20), 3)
     frc = frequency_response_hb(beam, n_harmonics=24)

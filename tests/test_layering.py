@@ -1,6 +1,10 @@
-"""The package layering of the README's architecture section, checked on the source:
-verification -> {fem, modal_model} -> solvers, all of them may use physics, which uses
-none of them; and no import cycle between modules (lazy imports inside functions count).
+"""The layering of the README's architecture table, checked on the source: six floors,
+each importing only the floors below it,
+
+    verification.cli -> verification.report -> verification -> analysis
+        -> {fem, modal_model} -> solvers -> physics,
+
+and no import cycle between modules (lazy imports inside functions count).
 """
 from __future__ import annotations
 
@@ -10,11 +14,23 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("physics", "solvers", "modal_model", "fem", "verification")
-#: what each package may import (besides itself)
+PACKAGES = ("physics", "solvers", "modal_model", "fem", "analysis", "verification")
+#: the layers: a package, or a subpackage of verification that stands on a floor of its own
+SUBLAYERS = ("verification.report", "verification.cli")
+_MODELS = {"physics", "solvers", "modal_model", "fem"}
+#: what each layer may import (besides itself)
 ALLOWED = {"physics": set(), "solvers": {"physics"}, "modal_model": {"physics", "solvers"},
            "fem": {"physics", "solvers"},
-           "verification": {"physics", "solvers", "modal_model", "fem"}}
+           "analysis": _MODELS,
+           "verification": _MODELS | {"analysis"},
+           "verification.report": _MODELS | {"analysis", "verification"},
+           "verification.cli": _MODELS | {"analysis", "verification", "verification.report"}}
+
+
+def layer(module: str) -> str:
+    """The layer of a module: its sublayer of verification, else its package."""
+    return next((s for s in SUBLAYERS if module == s or module.startswith(s + ".")),
+                module.split(".")[0])
 
 
 def _module_name(path: Path) -> str:
@@ -42,12 +58,17 @@ def graph() -> dict:
     return {name: _imports(path, set(modules)) - {name} for name, path in modules.items()}
 
 
-def test_packages_import_only_downwards(graph):
-    """No module of physics, solvers, fem or modal_model imports a package above it."""
+def test_layers_import_only_downwards(graph):
+    """No module imports a layer above its own (the report no CLI module, the analyses no
+    verification, the solvers no model)."""
     wrong = [(mod, dep) for mod, deps in graph.items() for dep in deps
-             if dep.split(".")[0] != mod.split(".")[0]
-             and dep.split(".")[0] not in ALLOWED[mod.split(".")[0]]]
+             if layer(dep) != layer(mod) and layer(dep) not in ALLOWED[layer(mod)]]
     assert wrong == []
+
+
+def test_every_module_has_a_layer(graph):
+    """The floors cover the whole library: every module's layer is one of ALLOWED."""
+    assert {layer(mod) for mod in graph} == set(ALLOWED)
 
 
 def test_no_import_cycles(graph):

@@ -10,7 +10,7 @@ from modal_model.model import ModalBeam
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
-from verification.linear import threshold
+from analysis.linear import threshold
 
 CASE = Case.paper(level=0.20, Omega=3.7)
 
@@ -193,7 +193,7 @@ def test_modal_threshold_is_the_stationary_point_of_the_critical_level():
     a_x (1 +- 1e-10), and the critical a_x at Omega +- h (h = 1e-5 Omega) is higher on both
     sides, with a central slope that puts the minimum within 1e-7 Omega of the returned
     Omega (the cubic term's bias on this stencil is ~1e-10 Omega)."""
-    from verification.linear import _critical_a_x, pd_test
+    from analysis.linear import _critical_a_x, pd_test
     model = ModalBeam(CASE, 2)
     res = threshold(model, CASE, n_steps=128)
     a, Om = res["a_x"], res["Omega"]

@@ -52,8 +52,8 @@ def test_recovered_tip_rotation_converges_like_the_integrals():
     recovered tip rotation converges in N at the order of w_tip (about 3), the series
     value at a lower one (about 2), and both approach one limit: at N = 20 the series
     is still 4.5e-4 below it, the recovery 1.5e-5."""
-    from verification.convergence import three_point_order
-    from verification.frc_hb import branch_problem, frequency_response_hb
+    from analysis.extrapolation import three_point_order
+    from analysis.frc_hb import branch_problem, frequency_response_hb
 
     case = Case.paper(level=0.20)
     res = frequency_response_hb(ModalBeam(case, 4), n_harmonics=20, stability=False)

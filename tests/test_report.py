@@ -114,7 +114,7 @@ def test_fe_refinement_rows_merge_the_frc_branch_and_pick_the_finest_closed_mesh
     order; the FE side of the FE-vs-modal agreement is the finest mesh whose branch
     closed; a row keeps the fold, the tongue edges and the failure message."""
     from verification.report.build import _fe_rows, _finest_fe_row, section_fe_refinement
-    from verification.models import ModelSpec
+    from analysis.models import ModelSpec
     from verification.report.compute import refinement_row
 
     rows = [refinement_row(_frc_record(3.8352, 0.8345), ModelSpec("fem", elements=8), 30),
@@ -138,7 +138,7 @@ def test_stable_difference_interpolates_at_equal_omega_on_the_stable_parts():
     (stable up to 3.75, last stable point 3.74): a - b = 3 - Omega exactly (b is linear,
     so interpolation is exact) at a's 13 stable Omegas 3.62, 3.63, ..., 3.74 inside b's
     stable range; unstable points take no part."""
-    from verification.compare import stable_difference
+    from analysis.compare import stable_difference
 
     a = [{"Omega": om, "w": om, "stable": om <= 3.8} for om in np.linspace(3.6, 3.9, 31)]
     b = [{"Omega": om, "w": 2 * om - 3, "stable": om <= 3.75} for om in np.linspace(3.62, 3.9, 8)]

@@ -35,9 +35,9 @@ from fem.gll import MAX_ORDER
 from solvers.provenance import provenance
 from solvers.results import to_jsonable
 from physics.case import Case
-from verification.convergence import limit
-from verification.models import ModelSpec
-from verification.frc_hb import fold_window, solve_at_harmonics
+from analysis.extrapolation import limit
+from analysis.models import ModelSpec
+from analysis.frc_hb import fold_window, solve_at_harmonics
 from verification.quantities import (QUANTITIES, Quantity, branch_values, fold_and_peaks,
                                      frequency_response_run, natural_frequency, point_values)
 from verification.store import ResultStore
@@ -124,7 +124,7 @@ def fem_quantities(case: Case, resolution: FEResolution,
     """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity, the
     threshold (:func:`fem_threshold`) and the branch values
     (verification.quantities.branch_values of the harmonic-balance frequency response of
-    the mixed form, verification.frc_hb), keyed by row name; with ``harmonics_check``
+    the mixed form, analysis.frc_hb), keyed by row name; with ``harmonics_check``
     also the branch rows at that H (:func:`h_check_values`), keyed ``name + HCHECK``."""
     frc = frequency_response_run(resolution.spec(), case, "hb", harmonics=resolution.H)
     return fem_branch_quantities(case, resolution, frc, harmonics_check)
@@ -145,11 +145,11 @@ def _fem_linear(spec: ModelSpec, case: Case) -> dict:
 
 
 def fem_threshold(spec: ModelSpec, case: Case) -> float:
-    """a_x at the minimum of the FE tongue (verification.curves.tongue: the branch-point
+    """a_x at the minimum of the FE tongue (analysis.curves.tongue: the branch-point
     curve of the straight solution's harmonic balance, mixed form, p = 2) over
     FE_THRESHOLD_LEVELS, with FE_THRESHOLD_HARMONICS (and the tongue's own tolerances,
-    verification.curves HB_TONGUE_OPTIONS)."""
-    from verification.curves import level_to_a_x, tongue
+    analysis.curves HB_TONGUE_OPTIONS)."""
+    from analysis.curves import level_to_a_x, tongue
     a_x_range = tuple(level_to_a_x(case, v) for v in FE_THRESHOLD_LEVELS)
     result = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=True),
                     a_x_range, method="hb", n_harmonics=FE_THRESHOLD_HARMONICS)
@@ -163,7 +163,7 @@ def fem_threshold(spec: ModelSpec, case: Case) -> float:
 def fem_branch_quantities(case: Case, resolution: FEResolution, frc,
                           harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
     """:func:`fem_quantities` from a branch computed elsewhere: ``frc``, the successful
-    harmonic-balance frequency response (verification.frc_hb) of ``resolution.spec()`` at
+    harmonic-balance frequency response (analysis.frc_hb) of ``resolution.spec()`` at
     ``case`` with ``resolution.H`` harmonics, i.e. the very computation
     :func:`fem_quantities` would make."""
     return {**_fem_linear(resolution.spec(), case),
@@ -183,7 +183,7 @@ def _fem_branch_rows(frc, harmonics_check: int | None) -> dict:
 def h_check_values(frc, fold, peaks: dict, harmonics_check: int) -> dict:
     """The branch rows of ``frc`` again with ``harmonics_check`` harmonics, keyed
     ``name + HCHECK``: the fold located again on a short piece of the branch
-    (verification.frc_hb.fold_window), and each amplitude at the point of the new H's
+    (analysis.frc_hb.fold_window), and each amplitude at the point of the new H's
     branch next to its peak (solve_at_harmonics), which is the new H's peak value to
     second order in the peak's shift, the amplitude being stationary there. None each,
     with a warning, when a solve fails (the rows then have no H-error, and stay

@@ -1,7 +1,7 @@
 """The registry of scalar quantities a study or a convergence run computes.
 
 A quantity is a function ``(spec, case, **parameters)`` of a model description
-(:class:`~verification.models.ModelSpec`), a case (Eq. 9 groups, :class:`~physics.case.Case`)
+(:class:`~analysis.models.ModelSpec`), a case (Eq. 9 groups, :class:`~physics.case.Case`)
 and keyword parameters (the resolutions that are not part of the model, such as the time
 step or the number of harmonics, and settings such as the number of periods). It returns
 a float or a dict of floats. Each quantity declares, per model, the resolution axes it
@@ -19,8 +19,6 @@ two tongue edges, the three steady-response maxima) are computed once per point.
 from __future__ import annotations
 
 import functools
-import importlib
-import importlib.util
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -29,8 +27,9 @@ import numpy as np
 
 from modal_model.basis import MAX_MODES
 from physics.case import Case
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
 from solvers.time.integrate import METHODS
-from verification.models import ELEMENTS, MODELS, ModelSpec
+from analysis.models import ELEMENTS, MODELS, ModelSpec
 
 #: Resolution axes and the keyword parameter (or ModelSpec field) that carries each one.
 AXES = {"N": "N", "elements": "elements", "element": "element", "order": "order",
@@ -40,26 +39,22 @@ MODEL_AXES = {"modal": ("N",), "fem": ("elements", "element", "order")}
 #: Allowed integer ranges of the resolution parameters (inclusive).
 LIMITS = {"N": (1, MAX_MODES), "elements": (1, 4096), "order": (1, 10), "harmonics": (1, 200),
           "steps_per_period": (4, 100000)}
-#: Frequency-response backends by model: method -> (module, function, what it is).
-_SHOOTING = ("verification.frc", "frequency_response",
-             "frequency-response curves by shooting and continuation")
-_HB = ("verification.frc_hb", "frequency_response_hb",
-       "frequency-response curves by harmonic balance")
-FRC_BACKENDS = {"modal": {"shooting": _SHOOTING, "hb": _HB}, "fem": {"hb": _HB}}
+#: Frequency-response methods by model (analysis.response), the default first.
+FRC_METHODS = {model: ModelSpec(model).methods for model in MODELS}
 #: Resolution axis of each frequency-response method.
 METHOD_AXES = {"shooting": ("dt",), "hb": ("harmonics",)}
 
 
 def check_resolution(name: str, value) -> None:
-    """Raise ValueError unless ``value`` is allowed for resolution parameter ``name``."""
+    """Raise BadInput unless ``value`` is allowed for resolution parameter ``name``."""
     if name == "element":
         if value not in ELEMENTS:
-            raise ValueError(f"element must be one of {ELEMENTS}, got {value!r}")
+            raise BadInput(f"element must be one of {ELEMENTS}, got {value!r}")
         return
     low, high = LIMITS[name]
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
             or not low <= value <= high:
-        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+        raise BadInput(f"{name} must be an integer in [{low}, {high}], got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -77,7 +72,7 @@ class Quantity:
     defaults : keyword parameters and their defaults (``steps_per_period`` stands for the
         dt axis, ``harmonics`` for the harmonics axis; the others are settings).
     methods : model -> allowed values of the ``method`` parameter (first: default); the
-        method adds its ``METHOD_AXES`` and selects a backend in ``FRC_BACKENDS``.
+        method adds its ``METHOD_AXES`` (analysis.response).
     ignores : case fields the quantity does not depend on (left out of its cache key).
     group : quantities of one group share one ``compute`` call.
     min_N : smallest N for the modal model.
@@ -124,7 +119,7 @@ class Quantity:
     def resolution_axes(self, model: str, parameters: dict | None = None) -> tuple:
         """The axes the quantity depends on for ``model`` (and the chosen method)."""
         if model not in self.axes:
-            raise ValueError(f"quantity {self.name} is not available for the {model} model "
+            raise BadInput(f"quantity {self.name} is not available for the {model} model "
                              f"(models: {', '.join(self.models)})")
         method = self.method(model, parameters or {})
         return tuple(self.axes[model]) + (METHOD_AXES[method] if method else ())
@@ -143,29 +138,26 @@ class Quantity:
         return out
 
     def check(self, spec: ModelSpec, parameters: dict | None = None) -> None:
-        """Raise ValueError, naming the reason, if the quantity cannot be computed."""
+        """Raise BadInput, naming the reason, if the quantity cannot be computed."""
         parameters = parameters or {}
         self.resolution_axes(spec.model, parameters)
         unknown = set(parameters) - set(self.defaults) - ({"method"} if self.methods else set())
         if unknown:
-            raise ValueError(f"quantity {self.name} takes no parameter(s) {sorted(unknown)}; "
+            raise BadInput(f"quantity {self.name} takes no parameter(s) {sorted(unknown)}; "
                              f"it takes {sorted(self.parameters(spec.model))}")
         if spec.model == "modal" and spec.N < self.min_N:
-            raise ValueError(f"quantity {self.name} needs N >= {self.min_N}, got N = {spec.N}")
+            raise BadInput(f"quantity {self.name} needs N >= {self.min_N}, got N = {spec.N}")
         method = self.method(spec.model, parameters)
         if method is not None:
-            _check_method(self.name, spec.model, method)
+            _check_method(spec.model, method)
         for name, value in self.parameters(spec.model, parameters).items():
             _check_parameter(name, value)
 
 
-def _check_method(name: str, model: str, method: str) -> None:
-    backends = FRC_BACKENDS[model]
-    if method not in backends:
-        raise ValueError(f"method for {model} must be one of {tuple(backends)}, got {method!r}")
-    module, _, what = backends[method]
-    if importlib.util.find_spec(module) is None:
-        raise ValueError(f"quantity {name} needs {module} ({what}), which is not available")
+def _check_method(model: str, method: str) -> None:
+    if method not in FRC_METHODS[model]:
+        raise BadInput(f"method for {model} must be one of {FRC_METHODS[model]}, got "
+                       f"{method!r}")
 
 
 def _check_parameter(name: str, value) -> None:
@@ -173,24 +165,24 @@ def _check_parameter(name: str, value) -> None:
         check_resolution(name, value)
     elif name == "periods":
         if isinstance(value, bool) or not isinstance(value, int) or value < 2:
-            raise ValueError(f"periods must be an integer >= 2, got {value!r}")
+            raise BadInput(f"periods must be an integer >= 2, got {value!r}")
     elif name == "integrator":
         if value not in METHODS + ("default",):
-            raise ValueError(f"integrator must be one of {METHODS + ('default',)}, got {value!r}")
+            raise BadInput(f"integrator must be one of {METHODS + ('default',)}, got {value!r}")
     elif name in _CONTINUATION:
         if value is None:
             return
         if name == "max_steps":
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"max_steps must be an integer >= 1, got {value!r}")
+                raise BadInput(f"max_steps must be an integer >= 1, got {value!r}")
         elif isinstance(value, bool) or not isinstance(value, (int, float)) \
                 or not 0 < value < math.inf:
-            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+            raise BadInput(f"{name} must be a finite number > 0, got {value!r}")
     elif name in ("rho_inf", "w_tip0"):
         low, high = (0.0, 1.0) if name == "rho_inf" else (-1.0, 1.0)
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
                 or not low <= value <= high:
-            raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}")
+            raise BadInput(f"{name} must be a number in [{low}, {high}], got {value!r}")
 
 
 # --- the computations ---------------------------------------------------------------
@@ -198,7 +190,7 @@ def _check_parameter(name: str, value) -> None:
 
 def natural_frequency(spec: ModelSpec, case: Case, k: int) -> float:
     """omega_k about the gravity-loaded straight equilibrium (SPEC section 6)."""
-    from verification.linear import natural_frequencies
+    from analysis.linear import natural_frequencies
     return float(natural_frequencies(spec, case, k)[k - 1])
 
 
@@ -210,14 +202,14 @@ def natural_frequency_no_gravity(spec: ModelSpec, case: Case) -> float:
 
 def instability_threshold(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
     """Smallest a_x (and its RMS level in g and Omega) of the principal tongue."""
-    from verification.linear import threshold
+    from analysis.linear import threshold
     res = threshold(spec.build(case), case, steps_per_period)
     return {"a_x": res["a_x"], "level": res["level_g_rms"], "Omega": res["Omega"]}
 
 
 def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
     """Period-doubling points of the straight solution at the case's a_x."""
-    from verification.linear import tongue_edges
+    from analysis.linear import tongue_edges
     edges = tongue_edges(spec.build(case), case, None, steps_per_period)
     return {"pd_low": edges.Omega_low, "pd_high": edges.Omega_high}
 
@@ -230,10 +222,10 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
     continuous branch (located extrema, solvers.extrema) and the tongue edges the branch
     connects.
 
-    ``method`` "shooting": verification.frc (Gauss-Legendre shooting with
-    ``steps_per_period`` steps per forcing period); "hb": verification.frc_hb (harmonic
+    ``method`` "shooting": analysis.frc (Gauss-Legendre shooting with
+    ``steps_per_period`` steps per forcing period); "hb": analysis.frc_hb (harmonic
     balance with ``harmonics`` harmonics of Omega/2). ``Omega_min``, ``Omega_max``: the
-    window the tongue is sought in (verification.frc.tongue_window); ``ds``, ``ds_max``,
+    window the tongue is sought in (analysis.frc.tongue_window); ``ds``, ``ds_max``,
     ``max_steps``: the period-2 branch's step controls (ContinuationOptions.with_steps);
     None keeps the drivers' defaults, as the CLI's --Omega-min ... --max-steps do.
     """
@@ -245,33 +237,28 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
 def frequency_response_run(spec: ModelSpec, case: Case, method: str,
                            steps_per_period: int = 32, harmonics: int = 30, Omega_min=None,
                            Omega_max=None, ds=None, ds_max=None, max_steps=None):
-    """The successful frequency response (verification.frc / frc_hb result) behind
-    :func:`frequency_response` (same arguments); ValueError when it fails."""
-    module, function, what = FRC_BACKENDS[spec.model][method]
-    try:
-        backend = getattr(importlib.import_module(module), function)
-    except (ImportError, AttributeError) as err:
-        raise ValueError(f"frequency-response quantities need {module}.{function} ({what}): "
-                         f"{err}") from None
-    from verification.frc import tongue_window
-    from verification.frc_hb import branch_options
-    model = spec.build(case, harmonic_balance=method == "hb")
+    """The successful frequency response (analysis.response) behind
+    :func:`frequency_response` (same arguments); ConvergenceFailure when it fails."""
+    from analysis.frc import tongue_window
+    from analysis.response import branch_options, model_response
     window = {"Omega_range": tongue_window(spec, case, Omega_min, Omega_max),
               "options": branch_options(method).with_steps(ds, ds_max, max_steps)}
     if method == "shooting":
         from solvers.options import ShootingOptions
-        res = backend(model, shooting=ShootingOptions(steps_per_period=steps_per_period),
-                      **window)
+        res = model_response(spec, case, method,
+                             shooting=ShootingOptions(steps_per_period=steps_per_period),
+                             **window)
     else:                  # without Hill: no value here depends on the stability
-        res = backend(model, n_harmonics=harmonics, stability=False, **window)
+        res = model_response(spec, case, method, n_harmonics=harmonics, stability=False,
+                             **window)
     if not res.success:
-        raise ValueError(f"frequency-response continuation failed: {res.message}")
+        raise ConvergenceFailure(f"frequency-response continuation failed: {res.message}")
     return res
 
 
 def branch_values(res, located: tuple | None = None) -> dict:
     """fold_Omega, fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u, pd_low, pd_high of a
-    successful frequency response (verification.frc / frc_hb result): the tongue edges,
+    successful frequency response (analysis.frc / frc_hb result): the tongue edges,
     and the values at the fold and the peaks of its branch (:func:`fold_and_peaks`, or
     ``located``, its result when the caller has it; :func:`point_values`)."""
     low, high = res.tongue_edges()
@@ -280,10 +267,10 @@ def branch_values(res, located: tuple | None = None) -> dict:
 
 
 def last_fold(branch):
-    """The located fold of largest Omega of ``branch`` (ValueError when there is none)."""
+    """The located fold of largest Omega of ``branch`` (NoSolution when there is none)."""
     folds = [sp for sp in branch.special_points if sp.kind == "fold" and sp.located]
     if not folds:
-        raise ValueError("the frequency-response branch has no located fold")
+        raise NoSolution("the frequency-response branch has no located fold")
     return max(folds, key=lambda sp: sp.lam)
 
 
@@ -323,14 +310,14 @@ def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, int
     the tip values at the final time tau = periods 2 pi / Omega (a grid point for every
     steps_per_period: they converge at the order of the integrator, which the maxima, being
     insensitive to the phase error, need not show)."""
-    from verification.simulate import SimulationOptions, steady_response
+    from analysis.simulate import SimulationOptions, steady_response
     if integrator == "default":             # Newmark (modal) / generalized-alpha (fem)
         integrator, rho_inf = spec.default_integrator
     options = SimulationOptions(periods=periods, steps_per_period=steps_per_period,
                                 integrator=integrator, rho_inf=rho_inf, w_tip0=w_tip0)
     res = steady_response(spec.build(case), options)
     if not res["success"]:
-        raise ValueError(f"time integration failed: {res['message']}")
+        raise ConvergenceFailure(f"time integration failed: {res['message']}")
     return {"steady_w": res["w_tip_max"], "steady_psi": res["psi_tip_max"],
             "steady_u": res["u_tip_max"],
             "end_w": float(res["w_tip"][-1]), "end_psi": float(res["psi_tip"][-1]),
@@ -352,7 +339,6 @@ _STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "def
 _CONTINUATION = {"Omega_min": None, "Omega_max": None, "ds": None, "ds_max": None,
                  "max_steps": None}
 _FRC_DEFAULTS = {"steps_per_period": 48, "harmonics": 30, **_CONTINUATION}
-_FRC_METHODS = {model: tuple(methods) for model, methods in FRC_BACKENDS.items()}
 
 
 def _registry() -> dict:
@@ -383,7 +369,7 @@ def _registry() -> dict:
            ("branch_pd_high", "pd_high", "upper tongue edge where the branch ends"))
     for name, key, what in frc:
         q.append(Quantity(name, frequency_response, _BOTH, key=key, defaults=_FRC_DEFAULTS,
-                          methods=_FRC_METHODS, ignores=("Omega",), group="frc", revision=2,
+                          methods=FRC_METHODS, ignores=("Omega",), group="frc", revision=2,
                           description=f"{what} of the period-2 frequency-response branch"))
     for name, what in (("fold_psi_balance", "max |psi_tip| at the fold"),
                        ("peak_psi_balance", "peak max |psi_tip| (located extremum)")):
@@ -412,10 +398,10 @@ QUANTITIES: dict = _registry()
 
 
 def get(name: str, registry: dict | None = None) -> Quantity:
-    """The quantity ``name`` or a ValueError listing the known ones."""
+    """The quantity ``name`` or a BadInput listing the known ones."""
     registry = QUANTITIES if registry is None else registry
     if name not in registry:
-        raise ValueError(f"unknown quantity {name!r}; known: {', '.join(registry)}")
+        raise BadInput(f"unknown quantity {name!r}; known: {', '.join(registry)}")
     return registry[name]
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from solvers.provenance import provenance
-from verification.models import ModelSpec
+from analysis.models import ModelSpec
 from verification.report import figures
 from verification.report.compute import CROSSCHECKS, FE_HB_H, refinement_row
 

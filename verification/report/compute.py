@@ -19,7 +19,7 @@ import numpy as np
 from physics.case import Case
 from solvers.provenance import provenance
 from verification.exact import greenhill_gamma, heavy_column_frequencies, tip_mass_frequencies
-from verification.models import ModelSpec
+from analysis.models import ModelSpec
 from verification.quantities import MAGNUS_STEPS
 from verification.report.progress import SectionProgress
 from verification.store import ResultStore
@@ -107,7 +107,7 @@ def section_frequencies(settings: ReportSettings) -> dict:
             row["gravity" if grav else "no_gravity"] = w[:3].tolist()
         out["modal"].append(row)
     try:
-        from verification.linear import natural_frequencies
+        from analysis.linear import natural_frequencies
         for element in ("reissner", "corotational"):
             for n_el in settings.fe_meshes:
                 row = {"element": element, "elements": n_el}
@@ -122,7 +122,7 @@ def section_frequencies(settings: ReportSettings) -> dict:
 
 
 def section_threshold(settings: ReportSettings) -> dict:
-    from verification.linear import threshold, tongue_edges
+    from analysis.linear import threshold, tongue_edges
     case = Case.paper()
     rows = []
     for N in settings.threshold_N:
@@ -182,9 +182,9 @@ def section_steady(settings: ReportSettings, model: str, element: str = "reissne
     carries a time-step error ~30 times the integrator's per-period defect.
     time_integration (modal, not with --quick): the integrator's own steady states at
     STEADY_OMEGAS, extrapolated in dt, against the harmonic-balance branch (N = 6, H =
-    MODAL_HB_H; verification.steady_map); the FE ones are in the frc_fem_0.20 section,
+    MODAL_HB_H; analysis.steady_map); the FE ones are in the frc_fem_0.20 section,
     which has the FE branch."""
-    from verification.simulate import SweepOptions, steady_sweep
+    from analysis.simulate import SweepOptions, steady_sweep
     case = Case.paper(level=STEADY_LEVEL)
     spec = ModelSpec("modal", N=6) if model == "modal" else ModelSpec("fem", element=element)
     sweep = {"steps_per_period": 100, "first_periods": 600, "w_tip0": 0.3}
@@ -195,9 +195,9 @@ def section_steady(settings: ReportSettings, model: str, element: str = "reissne
     out = {"label": spec.label(), "case": case.to_dict(), "sweep": sweep,
            "runs": [{k: r[k] for k in keep if k in r} for r in runs]}
     if model == "modal" and not settings.quick:
-        from verification.commands.frc import compute_frc
-        from verification.frc_hb import branch_problem
-        frc = compute_frc(spec, case, "hb", MODAL_HB_H)
+        from analysis.response import model_response
+        from analysis.frc_hb import branch_problem
+        frc = model_response(spec, case, "hb", n_harmonics=MODAL_HB_H)
         problem = branch_problem(spec.build(case, harmonic_balance=True), MODAL_HB_H)
         out["time_integration"] = time_integration(spec, case, problem, frc.branch)
     return out
@@ -205,9 +205,9 @@ def section_steady(settings: ReportSettings, model: str, element: str = "reissne
 
 def time_integration(spec: ModelSpec, case: Case, problem, branch) -> dict:
     """The integrator's steady states at STEADY_OMEGAS extrapolated in dt against the
-    harmonic-balance ``branch`` (verification.steady_map), with the model's default
+    harmonic-balance ``branch`` (analysis.steady_map), with the model's default
     integrator."""
-    from verification.steady_map import STEPS, compare_with_branch
+    from analysis.steady_map import STEPS, compare_with_branch
     method, rho_inf = spec.default_integrator
     return {"label": spec.label(), "n_harmonics": problem.n_harmonics,
             "rows": compare_with_branch(problem, branch, STEADY_OMEGAS, STEPS, method, rho_inf,
@@ -219,11 +219,11 @@ def section_hb_modal(settings: ReportSettings, harmonics=(10, 20, 30, 40)) -> di
     fold and the tip maxima there (a robust comparison: both methods place the fold
     precisely, whereas branch points are not at the same Omega), against the shooting
     branch of the frc_modal_0.20 section (the same model and case: not computed twice)."""
-    from verification.commands.frc import compute_frc
+    from analysis.response import model_response
     case, spec = Case.paper(level=0.20), ModelSpec("modal", N=6)
     rows = []
     for H in harmonics:
-        d = compute_frc(spec, case, "hb", H).to_json()
+        d = model_response(spec, case, "hb", n_harmonics=H).to_json()
         fold = next(sp for sp in d["special_points"] if sp["kind"] == "fold")
         rows.append({"method": "hb", "H": H, "fold_Omega": fold["Omega"],
                      "w_tip_max": fold["w_tip_max"], "psi_tip_max": fold["psi_tip_max"],
@@ -239,15 +239,15 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     model, by shooting (the frc_modal_0.20 section: the reference of hb_modal), with the
     time histories and centreline snapshots of the orbit at peak amplitude. By shooting
     each modal curve took 16-37 s instead of 4-7 s (README)."""
-    from verification.commands.frc import compute_frc
-    from verification.frc_hb import branch_options
+    from analysis.response import model_response
+    from analysis.frc_hb import branch_options
     case = Case.paper(level=level, gravity=gravity)
     spec = ModelSpec("modal", N=N) if model == "modal" else ModelSpec("fem")
     system = spec.build(case, harmonic_balance=method == "hb")
     # the FE branch at 0.20 g keeps the cross-check's options: it is seeded into it
     options = replace(branch_options("hb"), **FRC_STEPS) \
         if (model, method) == ("modal", "hb") else None
-    frc = compute_frc(spec, case, method, MODAL_HB_H if model == "modal" else FE_HB_H,
+    frc = model_response(spec, case, method, n_harmonics=MODAL_HB_H if model == "modal" else FE_HB_H,
                       options=options)
     out = frc.to_json()
     out["omega_1"] = float(natural_frequency(spec, case))
@@ -269,7 +269,7 @@ def _fem_extras(spec: ModelSpec, case: Case, system, frc) -> dict:
     quantities, which the report's cross-check then reads instead of recomputing the
     branch (:func:`seed_crosscheck`)."""
     from verification.crosscheck import FEResolution, fem_branch_quantities
-    from verification.frc_hb import branch_problem
+    from analysis.frc_hb import branch_problem
     resolution = FEResolution(spec.elements, spec.p, FE_HB_H)
     return {"time_integration": time_integration(spec, case, branch_problem(system, FE_HB_H),
                                                  frc.branch),
@@ -281,17 +281,17 @@ def section_curves(settings: ReportSettings) -> dict:
     """The two-parameter picture of the modal model (N = 6) by harmonic balance: the
     tongue (branch-point curve of the straight solution at TONGUE_H, its minimum the
     threshold) and the fold curve of the period-2 branch over CURVE_LEVELS, and the
-    response against the level at RESPONSE_OMEGAS (verification.curves,
-    verification.frc_parameter) at MODAL_HB_H, where the 0.20 g branch is within 1e-7 of
+    response against the level at RESPONSE_OMEGAS (analysis.curves,
+    analysis.frc_parameter) at MODAL_HB_H, where the 0.20 g branch is within 1e-7 of
     shooting (section hb_modal), all started from one frequency-response curve at
     START_LEVEL. By shooting the section took 144 s instead of 30 s, with the same tongue
     minimum to 6e-15 and the response's folds to 1.5e-8 g (README)."""
-    from verification.commands.curve import START_LEVEL
-    from verification.frc_hb import frequency_response_by
-    from verification.frc_parameter import parameter_response
+    from analysis.curves import START_LEVEL
+    from analysis.response import frequency_response
+    from analysis.frc_parameter import parameter_response
     spec = ModelSpec("modal", N=6)
     system = spec.build(Case.paper(level=START_LEVEL), harmonic_balance=True)
-    start = frequency_response_by(system, "hb", MODAL_HB_H)
+    start = frequency_response(system, "hb", n_harmonics=MODAL_HB_H)
     out = _two_parameter_curves(spec, "hb", {"tongue": TONGUE_H, "fold": MODAL_HB_H},
                                 start=start)
     out["response"] = [parameter_response(system, "level", Omega, CURVE_LEVELS, method="hb",
@@ -315,8 +315,8 @@ def _two_parameter_curves(spec: ModelSpec, method: str, harmonics: dict,
     curve over ``fold_levels`` as ``beamcheck curve`` computes them (its options by method
     and kind; ``harmonics`` H by kind for harmonic balance; ``start``: the fold curve's
     start frequency response at START_LEVEL when already computed)."""
-    from verification.commands.curve import START_LEVEL, curve_json
-    from verification.curves import fold_curve, level_to_a_x, tongue
+    from analysis.curves import START_LEVEL, curve_json
+    from analysis.curves import fold_curve, level_to_a_x, tongue
     case, hb = Case.paper(), method == "hb"
     a_x_range, fold_range = (tuple(level_to_a_x(case, v) for v in levels)
                              for levels in (CURVE_LEVELS, fold_levels))
@@ -335,7 +335,7 @@ def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:
     mesh (``axis`` "harmonics") or in the mesh at H = FE_HB_H ("elements"); the default
     mesh at FE_HB_H is the frc_fem_0.20 section's. Each row: the located fold and the tip
     maxima there, the branch points, the largest harmonic tail and the cost."""
-    from verification.commands.frc import compute_frc
+    from analysis.response import model_response
     case = Case.paper(level=0.20)
     default = ModelSpec("fem")
     runs = [(default, H) for H in FE_HB_HARMONICS] if axis == "harmonics" else \
@@ -343,7 +343,7 @@ def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:
     rows = []
     for spec, H in runs:
         try:
-            frc = compute_frc(spec, case, "hb", H)
+            frc = model_response(spec, case, "hb", n_harmonics=H)
         except Exception as err:        # one failed run must not discard the others
             rows.append({"elements": spec.elements, "order": spec.p, "H": H, "success": False,
                          "message": _reason(err), "wall_time": None, "n_points": 0})
@@ -379,7 +379,7 @@ def refinement_row(frc: dict, spec: ModelSpec, H: int) -> dict:
 
 
 def natural_frequency(spec: ModelSpec, case: Case) -> float:
-    from verification.linear import natural_frequencies
+    from analysis.linear import natural_frequencies
     return natural_frequencies(spec, case, 1)[0]
 
 

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 import numpy as np  # noqa: E402
 
-from verification.compare import stable_difference  # noqa: E402
+from analysis.compare import stable_difference  # noqa: E402
 
 TIP_KEYS = (("w_tip_max", r"max $|w_{tip}|/L$"), ("psi_tip_max", r"max $|\psi_{tip}|$"),
             ("u_tip_max", r"max $u_{tip}/L$"))
@@ -210,7 +210,7 @@ def level_response_plot(responses: list) -> str:
 
 def difference_plot(points_a: list, points_b: list, label: str, title: str) -> str | None:
     """Branch a minus branch b (w, psi, u maxima) at equal Omega on their stable parts
-    (:func:`verification.compare.stable_difference`), where the overlaid curves cover each
+    (:func:`analysis.compare.stable_difference`), where the overlaid curves cover each
     other; None when the stable parts do not overlap."""
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.0))
     drawn = False

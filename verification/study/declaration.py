@@ -18,7 +18,7 @@ from pathlib import Path
 
 from physics.case import Case
 from solvers.results import to_jsonable
-from verification.models import MODELS, ModelSpec
+from analysis.models import MODELS, ModelSpec
 from verification.quantities import (AXES, LIMITS, MODEL_AXES, QUANTITIES, Quantity,
                                      check_resolution, point_inputs)
 

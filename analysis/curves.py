@@ -8,10 +8,10 @@
   symmetry-breaking branch points of the trivial solution (kind "BP": the lateral block
   of the p = 2 Jacobian is singular, the axial unknowns, none for the modal model, follow
   the trivial solution). Continued in a_x, it turns at the instability threshold: the
-  minimum of a_x along the curve (the linear Floquet threshold of verification.linear).
+  minimum of a_x along the curve (the linear Floquet threshold of analysis.linear).
 - The fold curve: the saddle-node of the period-2 branch (the jump-down frequency)
   against the level, continued from the fold of one frequency-response curve
-  (verification.frc, verification.frc_hb) by the minimally augmented fold system.
+  (analysis.frc, analysis.frc_hb) by the minimally augmented fold system.
 """
 from __future__ import annotations
 
@@ -27,18 +27,22 @@ from solvers.bifurcation_curves import (BifurcationCurve, SingularityCurve,
 from solvers.hb import HarmonicBalanceProblem
 from solvers.options import ContinuationOptions, ShootingOptions
 from solvers.shooting import ShootingProblem
-from verification.frc_hb import frequency_response_by, trivial_guess
+from analysis.frc_hb import trivial_guess
+from analysis.response import frequency_response
 
 log = logging.getLogger(__name__)
 
 CURVES = ("tongue", "fold")
+#: Level (g RMS) of the frequency-response curve whose fold starts the fold curve
+#: (clipped into the curve's range).
+START_LEVEL = 0.20
 METHODS = ("shooting", "hb")
 #: Arclength steps of the curves: in (Omega, a_x) and the orbit's unknowns, all O(0.1-1).
 CURVE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.15, max_steps=400,
                                     newton_tol=1e-10, residual_tol=1e-9, max_newton=10,
                                     fast_newton=4, locate_tol=1e-10, detect=("fold",))
 #: The same with harmonic balance, whose residual is in force units with a round-off floor
-#: of ~1e-8 for the FE beam (verification.frc_hb LATERAL_OPTIONS). The test function g of
+#: of ~1e-8 for the FE beam (analysis.frc_hb LATERAL_OPTIONS). The test function g of
 #: (MA1) is solved from the bordered FE Jacobian (entries up to EA ~ 1e7, condition ~1e9):
 #: its round-off stalls Newton updates at ~2e-8 (8 elements, H = 30), hence newton_tol
 #: 1e-7 (the points are then accurate to about 1e-7, against FE-modal gaps of 1e-4).
@@ -77,7 +81,7 @@ def family(system, method: str, p: int, shooting: ShootingOptions | None = None,
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if method == "shooting":
-        from verification.frc import DEFAULT_SHOOTING
+        from analysis.frc import DEFAULT_SHOOTING
         options = shooting or DEFAULT_SHOOTING
 
         def build(s, parameter):
@@ -107,7 +111,7 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
         above the minimum, the upper edge is continued separately from a_x_max.
     method : "shooting" (PD curve of the period-1 orbit) or "hb" (BP curve, p = 2).
     Omega_start : (Omega_low, Omega_high) guesses of the edges at a_x_max (default: the
-        linear Floquet edges, verification.linear.tongue_edges, of the modal model of the
+        linear Floquet edges, analysis.linear.tongue_edges, of the modal model of the
         same case, N = 6 for the FE beam: within ~2e-4 of its edges, README).
     Omega_window : optional (Omega_min, Omega_max) the start edges must lie in.
     """
@@ -151,9 +155,9 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
 
 
 def _linear_edges(system, a_x: float) -> tuple:
-    """The linear Floquet tongue edges at a_x (verification.linear) of ``system``, or of
+    """The linear Floquet tongue edges at a_x (analysis.linear) of ``system``, or of
     the modal model (N = 6) of its case when it has no linear matrices (the FE beam)."""
-    from verification.linear import tongue_edges
+    from analysis.linear import tongue_edges
     model = system
     if not hasattr(system, "linear_matrices"):
         from modal_model.model import ModalBeam
@@ -186,7 +190,7 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting",
     """The fold (saddle-node) of the period-2 branch against a_x over a_x_range.
 
     It starts from the fold of the frequency-response curve at ``system.params.a_x``
-    (clipped into a_x_range; verification.frc or frc_hb by ``method``, with the tongue
+    (clipped into a_x_range; analysis.frc or frc_hb by ``method``, with the tongue
     search window ``Omega_range``; ``frc`` when already computed) and is continued both
     ways to the ends of the range.
     """
@@ -195,8 +199,8 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting",
     a_x0 = min(max(system.params.a_x, lo), hi)
     system = system.with_params(a_x=a_x0)
     if frc is None:                                      # only its fold is read
-        frc = frequency_response_by(system, method, n_harmonics, shooting, Omega_range,
-                                    stability=False)
+        frc = frequency_response(system, method, n_harmonics=n_harmonics, shooting=shooting,
+                                 Omega_range=Omega_range, stability=False)
     folds = [sp for sp in (frc.branch.special_points if frc.branch else [])
              if sp.kind == "fold" and sp.located]
     if not folds:
@@ -219,3 +223,20 @@ def _check_range(name: str, value) -> tuple:
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
         raise ValueError(f"{name} must satisfy 0 <= min < max, got {tuple(value)!r}")
     return lo, hi
+
+
+def curve_json(result, case) -> dict:
+    """``{"points": [{"Omega", "a_x", "level_g_rms", "w_tip", "psi_tip", "u_tip"}],
+    "special_points": [{"kind", "Omega", "a_x", "level_g_rms"}], ...}``."""
+    def point(p):
+        return {"Omega": p["Omega"], "a_x": p["a_x"],
+                "level_g_rms": p["a_x"] / (2.0 ** 0.5 * case.Gamma),
+                "w_tip": p.get("w_tip_max", 0.0), "psi_tip": p.get("psi_tip_max", 0.0),
+                "u_tip": p.get("u_tip_max", 0.0)}
+
+    specials = [{"kind": sp["kind"], **{k: v for k, v in point(sp).items()
+                                        if k in ("Omega", "a_x", "level_g_rms")},
+                 "located": sp["located"]} for sp in result.special_points]
+    return {"kind": result.kind, "success": result.success, "message": result.message,
+            "wall_time": result.wall_time, "points": [point(p) for p in result.points],
+            "special_points": specials, **result.meta}

@@ -57,7 +57,7 @@ def tongue_window(spec, case, Omega_min=None, Omega_max=None):
     0 < Omega_min < Omega_max."""
     if Omega_min is None and Omega_max is None:
         return None
-    from verification.linear import natural_frequencies
+    from analysis.linear import natural_frequencies
     omega_1 = float(natural_frequencies(spec, case, 1)[0])
     lo = Omega_min if Omega_min is not None else 2 * omega_1 * TONGUE_SEARCH[0]
     hi = Omega_max if Omega_max is not None else 2 * omega_1 * TONGUE_SEARCH[1]
@@ -124,7 +124,7 @@ class FrequencyResponse:
         return directory
 
 
-def frequency_response(system, Omega_range: tuple | None = None,
+def frequency_response_shooting(system, Omega_range: tuple | None = None,
                        shooting: ShootingOptions | None = None,
                        options: ContinuationOptions | None = None, amplitude: float = 1e-3,
                        progress=None) -> FrequencyResponse:

@@ -41,8 +41,8 @@ import scipy.linalg
 from solvers.extrema import AMPLITUDES
 from solvers.time.generalized_alpha import consistent_acceleration
 from solvers.time.integrate import TimeOptions, integrate
-from verification.convergence import limit
-from verification.simulate import tip_maxima
+from analysis.extrapolation import limit
+from analysis.simulate import tip_maxima
 
 log = logging.getLogger(__name__)
 

@@ -9,16 +9,16 @@ from __future__ import annotations
 
 import sys
 
+from analysis.response import branch_options, check_method, model_response
 from solvers.provenance import provenance
-from verification.cli import emit
-from verification.commands.common import (add_case_args, add_continuation_args,
+from verification.cli.output import emit
+from verification.cli.common import (add_case_args, add_continuation_args,
                                           add_model_args, add_output_args, case_from_args,
                                           continuation_options_from_args, parse_range,
                                           shooting_options_from_args, spec_from_args)
 
-METHODS = ("shooting", "hb")
 #: --parameter values: Omega (the frequency-response curve) or a case parameter at fixed
-#: Omega (verification.frc_parameter.PARAMETERS).
+#: Omega (analysis.frc_parameter.PARAMETERS).
 PARAMETER_CHOICES = ("Omega", "level", "a_x", "Gamma", "c_d", "eta_d", "gamma")
 
 
@@ -49,43 +49,15 @@ def add_args(p):
     add_output_args(p)
 
 
-def check_frc(spec, method: str, harmonics: int) -> None:
-    """ValueError naming the bad option, before anything is computed."""
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    if method == "shooting" and spec.model != "modal":
-        raise ValueError("shooting is available for --model modal; use --method hb for fem")
-    if method == "hb" and not 1 <= harmonics <= 60:
-        raise ValueError(f"harmonics must be an integer in [1, 60], got {harmonics}")
-
-
-def compute_frc(spec, case, method: str, harmonics: int, progress=None, symmetric: bool = True,
-                Omega_range=None, options=None, shooting=None):
-    """The FrequencyResponse of ``spec`` at ``case`` by shooting or harmonic balance
-    (``symmetric``: in the half-period symmetric subspace, verification.frc_hb), with
-    the tongue search window ``Omega_range``, the ContinuationOptions of the period-2
-    branch and the shooting options (None: the drivers' defaults)."""
-    check_frc(spec, method, harmonics)
-    system = spec.build(case, harmonic_balance=method == "hb")
-    if method == "shooting":
-        from verification.frc import frequency_response
-        return frequency_response(system, Omega_range, shooting=shooting, options=options,
-                                  progress=progress)
-    from verification.frc_hb import frequency_response_hb
-    return frequency_response_hb(system, n_harmonics=harmonics, Omega_range=Omega_range,
-                                 symmetric=symmetric, options=options, progress=progress)
-
-
 def _Omega_range(args, spec, case):
     """(Omega_min, Omega_max) from --Omega-min / --Omega-max (a missing end from the
     default window), or None."""
-    from verification.frc import tongue_window
+    from analysis.frc import tongue_window
     return tongue_window(spec, case, args.Omega_min, args.Omega_max)
 
 
 def _branch_options(args, method: str):
     """The period-2 branch options with --ds, --ds-max, --max-steps applied."""
-    from verification.frc_hb import branch_options
     return continuation_options_from_args(args, branch_options(method))
 
 
@@ -110,8 +82,8 @@ def _check_parameter_args(args) -> None:
 def run(args) -> int:
     case = case_from_args(args)
     spec = spec_from_args(args)
-    method = args.method or ("shooting" if spec.model == "modal" else "hb")
-    check_frc(spec, method, args.harmonics)
+    method = args.method or spec.default_method
+    check_method(method, spec, args.harmonics)
     _check_parameter_args(args)
     spec.build(case)                      # validates the resolution before the progress bar
     options = _branch_options(args, method)
@@ -123,9 +95,9 @@ def run(args) -> int:
         if args.parameter != "Omega":
             return _run_parameter(args, spec, case, method, options, shooting, Omega_range,
                                   lambda *_: bar.update(1))
-        frc = compute_frc(spec, case, method, args.harmonics, progress=lambda *_: bar.update(1),
-                          symmetric=not args.full_basis, Omega_range=Omega_range,
-                          options=options, shooting=shooting)
+        frc = model_response(spec, case, method, n_harmonics=args.harmonics,
+                             progress=lambda *_: bar.update(1), symmetric=not args.full_basis,
+                             Omega_range=Omega_range, options=options, shooting=shooting)
     finally:
         bar.close()
     result = frc.to_json()
@@ -146,7 +118,7 @@ def run(args) -> int:
 
 
 def _run_parameter(args, spec, case, method, options, shooting, Omega_range, progress) -> int:
-    from verification.frc_parameter import parameter_options, parameter_response
+    from analysis.frc_parameter import parameter_options, parameter_response
     response = parameter_response(
         spec.build(case, harmonic_balance=method == "hb"), args.parameter, args.Omega,
         parse_range("--range", args.range_),

@@ -14,12 +14,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import ast  # noqa: E402
 import importlib  # noqa: E402
-import json  # noqa: E402
 import logging  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from solvers.results import to_jsonable  # noqa: E402
 
 SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "curve", "converge", "study",
                "crosscheck", "report")
@@ -45,7 +43,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         if name != command:
             sub.add_parser(name, help=_summary(name))
             continue
-        module = importlib.import_module(f"verification.commands.{name}")
+        module = importlib.import_module(f"verification.cli.{name}")
         p = sub.add_parser(name, help=module.__doc__.splitlines()[0],
                            description=module.__doc__)
         module.add_args(p)
@@ -55,7 +53,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 def _summary(name: str) -> str:
     """The first line of subcommand ``name``'s module docstring, without importing it."""
-    source = (Path(__file__).parent / "commands" / f"{name}.py").read_text(encoding="utf-8")
+    source = (Path(__file__).parent / f"{name}.py").read_text(encoding="utf-8")
     return ast.get_docstring(ast.parse(source)).splitlines()[0]
 
 
@@ -63,14 +61,6 @@ def _command(argv: list) -> str | None:
     """The subcommand named in ``argv`` (the first word that is no option: the global
     options take no value), or None."""
     return next((a for a in argv if not a.startswith("-")), None)
-
-
-def emit(result: dict, as_json: bool, text: str) -> None:
-    """Write a command's result: JSON on stdout with --json, else the human summary."""
-    if as_json:
-        sys.stdout.write(json.dumps(to_jsonable(result), indent=2) + "\n")
-    else:
-        sys.stdout.write(text.rstrip() + "\n")
 
 
 def main(argv=None) -> int:

@@ -6,8 +6,8 @@ only such files). See verification/study.py and examples/study_small.toml.
 """
 from __future__ import annotations
 
-from verification.cli import emit
-from verification.commands.common import add_output_args
+from verification.cli.output import emit
+from verification.cli.common import add_output_args
 from verification.study import DEFAULT_OUT, Study, run_study
 
 

@@ -28,7 +28,7 @@ alternated, ratio 0.62; its CPU time ratio 0.79).
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
-result has the JSON layout of the modal shooting ``frc`` (verification.frc).
+result has the JSON layout of the modal shooting ``frc`` (analysis.frc).
 """
 from __future__ import annotations
 
@@ -48,8 +48,7 @@ from solvers.hill import HillOptions
 from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
 from solvers.results import BranchPoint
-from verification.frc import (BRANCH_OMEGA_MAX, BRANCH_OPTIONS, TONGUE_SEARCH,
-                              FrequencyResponse, frequency_response, outcome_message)
+from analysis.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse, outcome_message
 
 log = logging.getLogger(__name__)
 
@@ -74,26 +73,9 @@ LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_step
                                       detect=("fold", "BP"))
 
 
-
-def frequency_response_by(system, method: str, n_harmonics: int = 30, shooting=None,
-                          Omega_range=None, stability: bool = True):
-    """The frequency-response curve of ``system`` by ``method``: "shooting"
-    (verification.frc, ``shooting`` options) or "hb" (:func:`frequency_response_hb` with
-    ``n_harmonics``; ``stability`` False leaves Hill out)."""
-    if method == "shooting":
-        return frequency_response(system, Omega_range, shooting=shooting)
-    return frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range,
-                                 stability=stability)
-
-
-def branch_options(method: str) -> ContinuationOptions:
-    """The default ContinuationOptions of the period-2 branch by ``method``: shooting
-    (verification.frc BRANCH_OPTIONS) or harmonic balance (LATERAL_OPTIONS)."""
-    return BRANCH_OPTIONS if method == "shooting" else LATERAL_OPTIONS
-
 @dataclass
 class HBFrequencyResponse(FrequencyResponse):
-    """:class:`verification.frc.FrequencyResponse` of the harmonic-balance driver.
+    """:class:`analysis.frc.FrequencyResponse` of the harmonic-balance driver.
 
     trivial : the trivial branch scanned with ``trivial_harmonics``; edge, edge_high : the
     short full-H pieces of it that locate the lower and the upper branch point again;

@@ -11,11 +11,11 @@ a,b,c; exactly one of them must hold several values (the refinement). Examples:
 """
 from __future__ import annotations
 
-from verification.cli import emit
-from verification.commands.common import (add_case_args, add_output_args, add_running_args,
+from verification.cli.output import emit
+from verification.cli.common import (add_case_args, add_output_args, add_running_args,
                                           case_from_args)
 from verification.convergence import REFINEMENT_KEYS, converge, plot, write_csv
-from verification.models import MODELS, ModelSpec
+from analysis.models import MODELS, ModelSpec
 from verification.quantities import QUANTITIES
 from verification.study import parse_values
 

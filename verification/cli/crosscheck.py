@@ -18,8 +18,8 @@ import json
 from pathlib import Path
 
 from verification import crosscheck
-from verification.cli import emit
-from verification.commands.common import (add_case_args, add_output_args, add_running_args,
+from verification.cli.output import emit
+from verification.cli.common import (add_case_args, add_output_args, add_running_args,
                                           case_from_args)
 from verification.study import parse_values
 

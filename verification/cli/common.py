@@ -6,7 +6,7 @@ import dataclasses
 import math
 
 from physics.case import Case
-from verification.models import ELEMENTS, MODELS, ModelSpec
+from analysis.models import ELEMENTS, MODELS, ModelSpec
 
 
 def add_case_args(p: argparse.ArgumentParser, omega: bool = True) -> None:
@@ -106,7 +106,7 @@ def continuation_options_from_args(args, base):
 
 def shooting_options_from_args(args):
     """The frequency-response shooting options with --steps-per-period applied."""
-    from verification.frc import DEFAULT_SHOOTING
+    from analysis.frc import DEFAULT_SHOOTING
     steps = getattr(args, "steps_per_period", None)
     return DEFAULT_SHOOTING if steps is None else \
         dataclasses.replace(DEFAULT_SHOOTING, steps_per_period=steps)

@@ -5,10 +5,10 @@ import dataclasses
 import sys
 
 from solvers.provenance import provenance
-from verification.cli import emit
-from verification.commands.common import (add_case_args, add_model_args, add_output_args,
+from verification.cli.output import emit
+from verification.cli.common import (add_case_args, add_model_args, add_output_args,
                                           case_from_args, spec_from_args)
-from verification.simulate import SimulationOptions, steady_response
+from analysis.simulate import SimulationOptions, steady_response
 
 SCALARS = ("w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max", "periodicity_defect")
 

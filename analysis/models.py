@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from physics.case import Case
+from physics.errors import BadInput
 
 MODELS = ("modal", "fem")
 ELEMENTS = ("reissner", "corotational")
@@ -52,9 +53,9 @@ class ModelSpec:
 
     def __post_init__(self):
         if self.model not in MODELS:
-            raise ValueError(f"model must be one of {MODELS}, got {self.model!r}")
+            raise BadInput(f"model must be one of {MODELS}, got {self.model!r}")
         if self.model == "fem" and self.element not in ELEMENTS:
-            raise ValueError(f"element must be one of {ELEMENTS}, got {self.element!r}")
+            raise BadInput(f"element must be one of {ELEMENTS}, got {self.element!r}")
 
     def build(self, case: Case, harmonic_balance: bool = False):
         """The model at ``case``; for ``harmonic_balance`` the FE model in its
@@ -74,6 +75,18 @@ class ModelSpec:
         if self.order is not None:
             return self.order
         return DEFAULT_ORDER if self.element == "reissner" else 1
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """The frequency-response methods of this model (analysis.response), the default
+        first: shooting and harmonic balance for the modal model, harmonic balance for
+        the FE model (its stiff axial and shear modes make shooting's implicit steps
+        costly)."""
+        return ("shooting", "hb") if self.model == "modal" else ("hb",)
+
+    @property
+    def default_method(self) -> str:
+        return self.methods[0]
 
     @property
     def default_integrator(self) -> tuple[str, float]:

@@ -6,7 +6,7 @@ import logging
 import sys
 from pathlib import Path
 
-from verification.cli import emit
+from verification.cli.output import emit
 
 log = logging.getLogger(__name__)
 

@@ -33,12 +33,12 @@ PARAMETER_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400, stop
 
 def parameter_options(method: str) -> ContinuationOptions:
     """The default options by method: harmonic balance takes the corrector tolerances of
-    its frequency-response branches (verification.frc_hb LATERAL_OPTIONS: a residual in
+    its frequency-response branches (analysis.frc_hb LATERAL_OPTIONS: a residual in
     force units) and detects no PD / NS (Hill's multipliers are over the response
     period)."""
     if method != "hb":
         return PARAMETER_OPTIONS
-    from verification.frc_hb import LATERAL_OPTIONS
+    from analysis.frc_hb import LATERAL_OPTIONS
     return dataclasses.replace(PARAMETER_OPTIONS, residual_tol=LATERAL_OPTIONS.residual_tol,
                                newton_tol=LATERAL_OPTIONS.newton_tol,
                                max_newton=LATERAL_OPTIONS.max_newton, detect=("fold", "BP"))
@@ -96,8 +96,8 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
     Omega : the fixed excitation frequency.
     value_range : (A, B), A < B: the run bounds. The start is the case's value when it lies
         in [A, B] (the level of a case without excitation does not), else B.
-    method, n_harmonics, shooting : the periodic-orbit problem (verification.frc,
-        verification.frc_hb).
+    method, n_harmonics, shooting : the periodic-orbit problem (analysis.frc,
+        analysis.frc_hb).
     options : ContinuationOptions of the runs (default :func:`parameter_options`; bounds
         set here).
     Omega_range : tongue search window of the start frequency-response curve.
@@ -121,8 +121,9 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
     system = system.with_params(**{name: value0})
     frc = start
     if frc is None:
-        from verification.frc_hb import frequency_response_by
-        frc = frequency_response_by(system, method, n_harmonics, shooting, Omega_range)
+        from analysis.response import frequency_response
+        frc = frequency_response(system, method, n_harmonics=n_harmonics, shooting=shooting,
+                                 Omega_range=Omega_range)
     if frc.branch is None or len(frc.branch.points) < 2:
         raise ValueError(f"no period-2 branch at {name}={value0:.8g} to start from: "
                          f"{frc.message}")
@@ -149,7 +150,7 @@ def _problem(system, method, n_harmonics, shooting, parameter):
     the frequency-response branches (harmonic balance: the symmetric subspace HB5)."""
     if method == "shooting":
         from solvers.shooting import ShootingProblem
-        from verification.frc import DEFAULT_SHOOTING
+        from analysis.frc import DEFAULT_SHOOTING
         return ShootingProblem(system, p=2, parameter=parameter,
                                options=shooting or DEFAULT_SHOOTING)
     from solvers.hb import HarmonicBalanceProblem

@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 from solvers.provenance import provenance
-from verification.cli import emit
-from verification.commands.common import add_case_args, add_output_args, case_from_args
+from verification.cli.output import emit
+from verification.cli.common import add_case_args, add_output_args, case_from_args
 
 
 def add_args(p):

@@ -22,7 +22,7 @@ from solvers.floquet import ParametricStiffness, monodromy_linear
 from solvers.peaks import parabolic_minimum
 
 from physics.case import Case
-from verification.models import ModelSpec
+from analysis.models import ModelSpec
 
 log = logging.getLogger(__name__)
 

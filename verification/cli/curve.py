@@ -9,19 +9,14 @@ from __future__ import annotations
 
 import sys
 
+from analysis.response import check_method
 from solvers.provenance import provenance
-from verification.cli import emit
-from verification.commands.common import (add_case_args, add_continuation_args,
+from verification.cli.output import emit
+from verification.cli.common import (add_case_args, add_continuation_args,
                                           add_model_args, add_output_args, case_from_args,
                                           continuation_options_from_args, parse_range,
                                           shooting_options_from_args, spec_from_args)
-from verification.commands.frc import check_frc
-from verification.curves import CURVES, curve_options
-
-#: Level of the frequency-response curve whose fold starts the fold curve (clipped into
-#: the range).
-START_LEVEL = 0.20
-
+from analysis.curves import CURVES, START_LEVEL, curve_json, curve_options
 
 def add_args(p):
     add_model_args(p)
@@ -44,15 +39,15 @@ def check_curve(spec, kind: str, method: str, harmonics: int) -> None:
     """ValueError naming the bad option (the method as for frc)."""
     if kind not in CURVES:
         raise ValueError(f"kind must be one of {CURVES}, got {kind!r}")
-    check_frc(spec, method, harmonics)
+    check_method(method, spec, harmonics)
 
 
 def run(args) -> int:
-    from verification.curves import fold_curve, level_to_a_x, tongue
+    from analysis.curves import fold_curve, level_to_a_x, tongue
 
     case = case_from_args(args)
     spec = spec_from_args(args)
-    method = args.method or ("shooting" if spec.model == "modal" else "hb")
+    method = args.method or spec.default_method
     check_curve(spec, args.kind, method, args.harmonics)
     hb = method == "hb"              # the FE model's harmonic balance is in its mixed form
     levels = parse_range("--level-range", args.level_range)
@@ -88,20 +83,3 @@ def run(args) -> int:
              f"({sp['level_g_rms']:.8g} g RMS)" for sp in out["special_points"]]
     emit(out, args.json, "\n".join(text))
     return 0 if result.success else 1
-
-
-def curve_json(result, case) -> dict:
-    """``{"points": [{"Omega", "a_x", "level_g_rms", "w_tip", "psi_tip", "u_tip"}],
-    "special_points": [{"kind", "Omega", "a_x", "level_g_rms"}], ...}``."""
-    def point(p):
-        return {"Omega": p["Omega"], "a_x": p["a_x"],
-                "level_g_rms": p["a_x"] / (2.0 ** 0.5 * case.Gamma),
-                "w_tip": p.get("w_tip_max", 0.0), "psi_tip": p.get("psi_tip_max", 0.0),
-                "u_tip": p.get("u_tip_max", 0.0)}
-
-    specials = [{"kind": sp["kind"], **{k: v for k, v in point(sp).items()
-                                        if k in ("Omega", "a_x", "level_g_rms")},
-                 "located": sp["located"]} for sp in result.special_points]
-    return {"kind": result.kind, "success": result.success, "message": result.message,
-            "wall_time": result.wall_time, "points": [point(p) for p in result.points],
-            "special_points": specials, **result.meta}

@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 from solvers.provenance import provenance
-from verification.cli import emit
-from verification.commands.common import (add_case_args, add_model_args, add_output_args,
+from verification.cli.output import emit
+from verification.cli.common import (add_case_args, add_model_args, add_output_args,
                                           case_from_args, spec_from_args)
-from verification.linear import natural_frequencies
+from analysis.linear import natural_frequencies
 
 
 def add_args(p):
