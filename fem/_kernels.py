@@ -221,19 +221,35 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
             for i in range(3):
                 acc += B[i, j] * sigma[i]
             r_e[j] += acc
-            if not want_matrices:
-                continue
+        if not want_matrices:
+            continue
+        # the tangents as sums of 3 outer products: DB = D (B + eta H[v]) and DC = D B over
+        # the non-stiff strains (a third of the products of the triple sum), stored in
+        # the kinematics' scratch rows and, once DB is formed, over H[v]
+        DB, DC = tmp[:3], tmp[3:6]
+        for i in range(3):
+            for l in range(n):
+                acc = 0.0
+                if not is_stiff[i]:
+                    for m in range(3):
+                        if not is_stiff[m]:
+                            acc += D[g, i, m] * (B[m, l] + eta * Hv[m, l])
+                DB[i, l] = acc
+        for i in range(3):
+            for l in range(n):
+                acc = 0.0
+                if not is_stiff[i]:
+                    for m in range(3):
+                        if not is_stiff[m]:
+                            acc += D[g, i, m] * B[m, l]
+                DC[i, l] = acc
+        for j in range(n):
             for l in range(n):
                 k_acc = 0.0
                 c_acc = 0.0
                 for i in range(3):
-                    k_acc += sigma[i] * H[i, j, l]
-                    if is_stiff[i]:
-                        continue
-                    for m in range(3):
-                        if not is_stiff[m]:
-                            k_acc += B[i, j] * D[g, i, m] * (B[m, l] + eta * Hv[m, l])
-                            c_acc += B[i, j] * D[g, i, m] * B[m, l]
+                    k_acc += sigma[i] * H[i, j, l] + B[i, j] * DB[i, l]
+                    c_acc += B[i, j] * DC[i, l]
                 k_e[j, l] += k_acc
                 c_e[j, l] += eta * c_acc
 
