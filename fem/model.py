@@ -303,6 +303,23 @@ class FEBeam:
         r = self._M @ a + self._C @ v + f - self.load_vector(tau)
         return r, (self._csr(k_data), self._csr(c_data + self._C_data), self._M)
 
+    def compiled_kernel(self):
+        """The compiled residual and effective tangent of the time loop (protocol item 13,
+        fem._time_kernels); None in the mixed form (its resultant rows carry no mass)."""
+        if self.mixed:
+            return None
+        from fem import _time_kernels
+        from solvers.time.compiled import CompiledKernel
+        p = self.params
+        data = (self.element.kernel_id, self._Nv, self._Nd, self._Le, self._edofs,
+                self._pattern.element_map, self._D, self._stiff, float(self.section.eta_d),
+                self._pattern.indptr.astype(np.int64), self._pattern.indices.astype(np.int64),
+                self._M_data, self._C_data, self._g, float(p.Gamma_g), float(p.a_x),
+                float(p.Omega))
+        rows = np.repeat(np.arange(self.n_dof), np.diff(self._pattern.indptr))
+        bandwidth = int(np.max(np.abs(self._pattern.indices - rows)))
+        return CompiledKernel(_time_kernels.residual_tangent, data, bandwidth)
+
     def residual_batch(self, Q, V, A, tau) -> np.ndarray:
         """Residuals at n_t samples: Q, V, A (n_dof, n_t), tau (n_t,) -> (n_dof, n_t)."""
         tau = np.atleast_1d(np.asarray(tau, dtype=float))

@@ -113,6 +113,17 @@ class ModalBeam:
             self._G_mu)
         return r, (K, C, M)
 
+    def compiled_kernel(self):
+        """The compiled residual and effective tangent of the time loop (protocol item 13,
+        modal_model._time_kernels); the tangents are dense (bandwidth N - 1)."""
+        from modal_model import _time_kernels
+        from solvers.time.compiled import CompiledKernel
+        p = self.params
+        scalars = (p.Gamma_g, p.a_x, p.Omega, p.J_d, p.c_d, p.eta_d, p.gamma)
+        data = (*(float(x) for x in scalars), self.P, self._C, self._w, self.w_G, self.K_diag,
+                self._G, self._G_mu)
+        return CompiledKernel(_time_kernels.residual_tangent, data, self.n_dof - 1)
+
     def residual_batch(self, Q, V, A, tau) -> np.ndarray:
         """:meth:`residual` at n_t samples (protocol item 9): Q, V, A (N, n_t), tau
         (n_t,) -> (N, n_t), in one kernel call."""

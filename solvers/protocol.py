@@ -50,6 +50,15 @@ class MechanicalSystem(Protocol):
        last; omega its fundamental frequency) recovered from the moment balance instead
        of read off the unknowns, for a model whose point value at the tip converges
        slower than its integrals (the modal model, modal_model.recovery).
+    13. ``compiled_kernel() -> CompiledKernel | None`` (optional): the residual and the
+       effective tangent as a numba-jitted ``kernel(q, v, a, tau, data, c_q, c_v, c_a,
+       want, r, S)`` with its fixed inputs ``data`` (a tuple of arrays and scalars) and
+       the tangents' half-bandwidth (solvers.time.compiled.CompiledKernel): the kernel
+       overwrites r with the residual and, if ``want``, the band array S (n_dof,
+       2 bandwidth + 1) with c_q dr/dq + c_v dr/dv + c_a dr/da, entry (i, j) at
+       S[i, bandwidth + j - i]. The Newmark-family integrators then run their steps,
+       Newton iterations and band LU in compiled code; None, or no such method, keeps
+       the Python loop over items 2 and 3 (or 10).
     """
 
     n_dof: int

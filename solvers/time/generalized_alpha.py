@@ -19,6 +19,9 @@ import numpy as np
 
 from solvers.linalg import DENSE_SOLVE_MAX, combine, factorize, linear_solve, to_dense
 
+#: The accuracy order of both schemes (tests/test_time_integration.py observes it).
+ORDER = 2
+
 
 @dataclass(frozen=True)
 class AlphaParameters:
@@ -89,6 +92,39 @@ def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
         previous = update
     return StepOutcome(q_pred + b * h * h * a_new, v_pred + g * h * a_new, a_new, False,
                        max_newton, res_norm)
+
+
+class StepFailure(RuntimeError):
+    """A step that failed after every halving; ``iterations`` counts its Newton iterations."""
+
+    def __init__(self, message: str, iterations: int):
+        super().__init__(message)
+        self.iterations = iterations
+
+
+def robust_step(system, q, v, a, Z, tau, h, par, options):
+    """A step of size h, split into 2^k substeps (k <= max_halvings) while Newton fails;
+    the sensitivity Z (or None) follows the substeps."""
+    iterations = 0
+    for level in range(options.max_halvings + 1):
+        n_sub = 2**level
+        hs = h / n_sub
+        qs, vs, as_, Zs = q, v, a, Z
+        ok = True
+        for j in range(n_sub):
+            out = alpha_step(system, qs, vs, as_, tau + j * hs, hs, par, options.newton_tol,
+                             options.max_newton, Zs)
+            iterations += out.iterations
+            if not out.converged:
+                ok = False
+                break
+            qs, vs, as_, Zs = out.q, out.v, out.a, out.Z
+        if ok:
+            return qs, vs, as_, Zs, iterations, level
+    raise StepFailure(
+        f"Newton did not converge at tau={tau + j * hs:.6g} with step {hs:.3g} after "
+        f"{options.max_halvings} halvings (residual norm {out.residual_norm:.3g}); "
+        f"history kept up to tau={tau:.6g}", iterations)
 
 
 def _converged(update: float, previous: float, tol: float) -> bool:

@@ -11,8 +11,10 @@ import scipy.integrate
 
 from solvers.linalg import linear_solve
 from solvers.results import TimeHistory
-from solvers.time.generalized_alpha import (AlphaParameters, alpha_step, consistent_acceleration,
-                                            residual_and_jacobians)
+from solvers.time._kernels import NEWTON_FAILED
+from solvers.time.compiled import CHUNK_STEPS, CompiledLoop, compiled_kernel
+from solvers.time.generalized_alpha import (AlphaParameters, StepFailure, consistent_acceleration,
+                                            residual_and_jacobians, robust_step)
 
 log = logging.getLogger(__name__)
 
@@ -32,6 +34,13 @@ class TimeOptions:
     max_newton : Newton iterations per step before the step is halved.
     max_halvings : how many times a failing step is halved before the run stops.
     rtol, atol : tolerances of dop853.
+    compiled : run the fixed-step schemes in compiled code when the system provides a
+        compiled kernel (protocol item 13, solvers.time.compiled); the same steps as the
+        Python loop, which runs otherwise (and always with ``sensitivity``).
+    reuse_tangent : in compiled code, keep the factorised effective tangent across Newton
+        iterations and steps while the updates contract by REFRESH_CONTRACTION or better
+        (chord iterations); the converged states then differ from full Newton's by up to
+        the Newton tolerance instead of round-off.
     """
 
     method: str = "newmark"
@@ -42,6 +51,8 @@ class TimeOptions:
     max_halvings: int = 6
     rtol: float = 1e-10
     atol: float = 1e-12
+    compiled: bool = True
+    reuse_tangent: bool = False
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -54,6 +65,9 @@ class TimeOptions:
             raise ValueError(f"newton_tol must be > 0, got {self.newton_tol!r}")
         if int(self.max_newton) < 1:
             raise ValueError(f"max_newton must be >= 1, got {self.max_newton!r}")
+        for name in ("compiled", "reuse_tangent"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
 
     @property
     def alpha(self) -> AlphaParameters:
@@ -102,70 +116,103 @@ def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | N
 
 def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress, a0,
                      sensitivity: bool = False) -> TimeHistory:
-    par = options.alpha
     a = consistent_acceleration(system, q, v, tau0) if a0 is None else np.asarray(a0, float).copy()
-    Z = np.eye(3 * q.size) if sensitivity else None
     n_steps = int(math.ceil((tau1 - tau0) / options.dt - 1e-9))
-    h = (tau1 - tau0) / n_steps
-    taus, qs, vs = [], [], []
+    run = _Run(q, v, a, np.eye(3 * q.size) if sensitivity else None, tau0,
+               (tau1 - tau0) / n_steps, n_steps, store_from)
+    compiled = None if sensitivity or not options.compiled else compiled_kernel(system)
+    if compiled is None:
+        _python_steps(system, run, options, progress)
+    else:
+        _compiled_steps(system, CompiledLoop(compiled, q.size, tau0, run.h, options.alpha,
+                                             options), run, options, progress)
+    return run.history()
+
+
+class _Run:
+    """The state of a fixed-step run: (q, v, a) and the sensitivity Z after ``k`` steps of
+    size h from tau0, the stored states (from step ``first`` on), counters and outcome."""
+
+    def __init__(self, q, v, a, Z, tau0, h, n_steps, store_from):
+        self.q, self.v, self.a = (np.ascontiguousarray(x, dtype=float) for x in (q, v, a))
+        self.Z, self.tau0, self.h, self.n_steps = Z, tau0, h, n_steps
+        self.first = _first_stored(tau0, h, n_steps, store_from)
+        self.Q = np.empty((q.size, max(0, n_steps + 1 - self.first)))
+        self.V = np.empty_like(self.Q)
+        self.k = self.n_newton = self.n_rejected = 0
+        self.status, self.message = 0, "done"
+        self._store()
+
+    def tau(self, k: int) -> float:
+        return self.tau0 + k * self.h
+
+    def _store(self):
+        column = self.k - self.first
+        if column >= 0:
+            self.Q[:, column], self.V[:, column] = self.q, self.v
+
+    def advance(self, step):
+        """Take the result of :func:`_robust_step` as step k."""
+        q, v, a, self.Z, iterations, rejected = step
+        self.q[:], self.v[:], self.a[:] = q, v, a
+        self.n_newton += iterations
+        self.n_rejected += rejected
+        self.k += 1
+        self._store()
+
+    def fail(self, failure: "_StepFailure"):
+        self.n_newton += failure.iterations
+        self.status, self.message = 1, str(failure)
+        log.warning(self.message)
+
+    def history(self) -> TimeHistory:
+        stored = max(0, self.k + 1 - self.first)
+        taus = self.tau0 + np.arange(self.first, self.first + stored) * self.h
+        return TimeHistory(taus, self.Q[:, :stored], self.V[:, :stored],
+                           success=self.status == 0, status=self.status,
+                           message=self.message, n_steps=self.k, n_newton=self.n_newton,
+                           n_rejected=self.n_rejected, a_final=self.a,
+                           sensitivity=self.Z if self.status == 0 else None)
+
+
+def _first_stored(tau0: float, h: float, n_steps: int, store_from: float) -> int:
+    """The first step count m whose state is stored: tau0 + m h >= store_from (to 1e-12
+    relative for m >= 1; m = 0 exactly); n_steps + 1 when none is."""
     if tau0 >= store_from:
-        taus.append(tau0), qs.append(q.copy()), vs.append(v.copy())
-    n_newton = n_rejected = 0
-    status, message = 0, "done"
-    for k in range(n_steps):
-        tau = tau0 + k * h
-        try:
-            q, v, a, Z, iters, rejected = _robust_step(system, q, v, a, Z, tau, h, par,
-                                                       options)
-        except _StepFailure as fail:
-            n_newton += fail.iterations
-            status, message = 1, str(fail)
-            log.warning(message)
-            break
-        n_newton += iters
-        n_rejected += rejected
-        tau_next = tau0 + (k + 1) * h
-        if tau_next >= store_from - 1e-12 * abs(store_from):
-            taus.append(tau_next), qs.append(q.copy()), vs.append(v.copy())
+        return 0
+    taus = tau0 + np.arange(1, n_steps + 1) * h
+    return 1 + int(np.searchsorted(taus, store_from - 1e-12 * abs(store_from), side="left"))
+
+
+def _robust(system, run: _Run, options):
+    """Step run.k in Python (halved while Newton fails); False once it cannot be done."""
+    try:
+        run.advance(robust_step(system, run.q, run.v, run.a, run.Z, run.tau(run.k), run.h,
+                                options.alpha, options))
+    except StepFailure as failure:
+        run.fail(failure)
+        return False
+    return True
+
+
+def _python_steps(system, run: _Run, options, progress):
+    while run.k < run.n_steps and _robust(system, run, options):
         if progress is not None:
-            progress(tau_next)
-    q_arr = np.array(qs).T if qs else np.empty((q.size, 0))
-    v_arr = np.array(vs).T if vs else np.empty((q.size, 0))
-    return TimeHistory(np.array(taus), q_arr, v_arr, success=status == 0, status=status,
-                       message=message, n_steps=k + 1 if status == 0 else k,
-                       n_newton=n_newton, n_rejected=n_rejected, a_final=a,
-                       sensitivity=Z if status == 0 else None)
+            progress(run.tau(run.k))
 
 
-class _StepFailure(RuntimeError):
-    def __init__(self, message: str, iterations: int):
-        super().__init__(message)
-        self.iterations = iterations
-
-
-def _robust_step(system, q, v, a, Z, tau, h, par, options):
-    """A step of size h, split into 2^k substeps (k <= max_halvings) while Newton fails;
-    the sensitivity Z (or None) follows the substeps."""
-    iterations = 0
-    for level in range(options.max_halvings + 1):
-        n_sub = 2**level
-        hs = h / n_sub
-        qs, vs, as_, Zs = q, v, a, Z
-        ok = True
-        for j in range(n_sub):
-            out = alpha_step(system, qs, vs, as_, tau + j * hs, hs, par, options.newton_tol,
-                             options.max_newton, Zs)
-            iterations += out.iterations
-            if not out.converged:
-                ok = False
-                break
-            qs, vs, as_, Zs = out.q, out.v, out.a, out.Z
-        if ok:
-            return qs, vs, as_, Zs, iterations, level
-    raise _StepFailure(
-        f"Newton did not converge at tau={tau + j * hs:.6g} with step {hs:.3g} after "
-        f"{options.max_halvings} halvings (residual norm {out.residual_norm:.3g}); "
-        f"history kept up to tau={tau:.6g}", iterations)
+def _compiled_steps(system, loop: CompiledLoop, run: _Run, options, progress):
+    """Chunks of CHUNK_STEPS compiled steps; a step whose Newton iteration fails there
+    is redone (and halved) in Python."""
+    while run.k < run.n_steps:
+        status, run.k, iterations = loop.run(run.q, run.v, run.a, run.k,
+                                             min(run.n_steps, run.k + CHUNK_STEPS), run.Q,
+                                             run.V, run.first)
+        run.n_newton += iterations
+        if status == NEWTON_FAILED and not _robust(system, run, options):
+            return
+        if progress is not None:
+            progress(run.tau(run.k))
 
 
 def _integrate_dop853(system, q, v, tau0, tau1, options, store_from) -> TimeHistory:
