@@ -1,4 +1,8 @@
-"""Steady parametric response by time integration; maxima over the last response period."""
+"""Steady parametric response by time integration; maxima over the last response period.
+
+By default the run is continued at half the step to estimate the time-step error of the
+maxima (Richardson, order 2: analysis.simulate.steady_response); ``--rtol`` chooses the
+step for a relative accuracy of the maxima, ``--no-error-check`` skips the check."""
 from __future__ import annotations
 
 import dataclasses
@@ -11,6 +15,9 @@ from verification.cli.common import (add_case_args, add_model_args, add_output_a
 from analysis.simulate import SimulationOptions, steady_response
 
 SCALARS = ("w_tip_max", "u_tip_max", "psi_tip_max", "theta_minus_psi_max", "periodicity_defect")
+#: The time-step error estimate and the runs it compares (analysis.simulate).
+CHECK = ("steps_per_period", "periods", "time_step_error", "relative_time_step_error",
+         "step_converged", "time_step_check")
 
 
 def add_args(p):
@@ -25,6 +32,13 @@ def add_args(p):
                    help="generalized-alpha spectral radius (default 0.95)")
     p.add_argument("--w-tip0", dest="w_tip0", type=float, default=0.01,
                    help="initial first-mode tip deflection")
+    p.add_argument("--rtol", type=float, default=None,
+                   help="relative accuracy of the tip maxima, in (0, 1): the step is refined "
+                        "until their estimated time-step error meets it")
+    p.add_argument("--no-error-check", dest="error_check", action="store_false",
+                   help="skip the run at half the step that estimates the time-step error")
+    p.add_argument("--check-periods", dest="check_periods", type=int, default=None,
+                   help="forcing periods of each check run (default: a third of --periods)")
     p.add_argument("--out", help="save the last response period (npz + JSON sidecar) here")
     p.add_argument("--vtu", help="export the deformed centreline over the last response period "
                                  "as a VTU series (.pvd, opens in ParaView) under this path")
@@ -32,14 +46,37 @@ def add_args(p):
 
 
 def _progress_bar(total: float):
+    """A bar of the simulated time over all runs; its total grows when the step is refined."""
     from tqdm import tqdm
     bar = tqdm(total=total, unit="tau", file=sys.stderr, leave=False, mininterval=0.5,
                bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} tau [{elapsed}<{remaining}]")
 
     def update(tau):
         bar.n = tau
+        bar.total = max(bar.total, tau)
         bar.refresh() if bar.n >= bar.total else bar.update(0)
     return bar, update
+
+
+def _summary(result: dict) -> str:
+    """One line per tip quantity, the maxima with their time-step error; then the step."""
+    errors = result.get("time_step_error") or {}
+    limits = result.get("step_converged") or {}
+    lines = []
+    for k in SCALARS:
+        if k not in result:
+            continue
+        line = f"{k} = {result[k]:.8g}"
+        if k in errors:
+            line += f" +- {errors[k]:.2g} (time step; step-converged {limits[k]:.8g})"
+        lines.append(line)
+    check = result.get("time_step_check")
+    if check:
+        lines.append(f"time step: {result['steps_per_period']} steps per forcing period, "
+                     f"relative error <= {result['relative_time_step_error']:.2g} (Richardson "
+                     f"from {check['steps_per_period'][0]} and {check['steps_per_period'][1]}, "
+                     f"order {check['order']})")
+    return "\n".join(lines)
 
 
 def run(args) -> int:
@@ -49,16 +86,18 @@ def run(args) -> int:
     options = SimulationOptions(periods=args.periods, steps_per_period=args.steps_per_period,
                                 integrator=args.integrator or method,
                                 rho_inf=rho_inf if args.rho_inf is None else args.rho_inf,
-                                w_tip0=args.w_tip0)
+                                w_tip0=args.w_tip0, error_check=args.error_check,
+                                check_periods=args.check_periods, rtol=args.rtol)
     model = spec.build(case)
-    bar, update = _progress_bar(options.periods * case.forcing_period)
+    planned = options.periods + (options.periods_per_check if options.checked else 0)
+    bar, update = _progress_bar(planned * case.forcing_period)
     try:
         res = steady_response(model, options, progress=update)
     finally:
         bar.close()
-    result = {k: res[k] for k in SCALARS if k in res}
+    result = {k: res[k] for k in SCALARS + CHECK if k in res}
     result.update({k: res[k] for k in ("success", "message", "n_steps", "n_newton", "wall_time")})
-    result.update(simulated_time_per_wall_second=options.periods * case.forcing_period
+    result.update(simulated_time_per_wall_second=res["simulated_time"]
                   / max(res["wall_time"], 1e-9),
                   options=dataclasses.asdict(options),
                   model=spec.to_dict(), case=case.to_dict(), provenance=provenance())
@@ -74,5 +113,5 @@ def run(args) -> int:
         sys.stderr.write(f"beamcheck: simulation failed: {res['message']}\n")
         emit(result, args.json, f"failed: {res['message']}")
         return 1
-    emit(result, args.json, "\n".join(f"{k} = {result[k]:.8g}" for k in SCALARS if k in result))
+    emit(result, args.json, _summary(result))
     return 0
