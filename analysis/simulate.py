@@ -14,7 +14,6 @@ import numpy as np
 from physics.errors import BadInput
 from solvers.peaks import periodic_peak
 from solvers.time import ORDER, TimeOptions, integrate
-from analysis.extrapolation import limit
 from analysis.models import initial_state
 
 log = logging.getLogger(__name__)
@@ -205,6 +204,7 @@ def time_step_errors(coarse: dict, fine: dict) -> dict:
     h/2: the Richardson limit M* with its error bar (analysis.extrapolation.limit with
     the integrators' order) and the estimated error of either run's value,
     |M - M*| + bar, a bound while the order holds."""
+    from analysis.extrapolation import limit   # scipy.optimize: 0.6 s of imports
     h = [1.0 / coarse["steps_per_period"], 1.0 / fine["steps_per_period"]]
     out = {}
     for key in MAXIMA:

@@ -223,35 +223,38 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
             r_e[j] += acc
         if not want_matrices:
             continue
-        # the tangents as sums of 3 outer products: DB = D (B + eta H[v]) and DC = D B over
-        # the non-stiff strains (a third of the products of the triple sum), stored in
-        # the kinematics' scratch rows and, once DB is formed, over H[v]
-        DB, DC = tmp[:3], tmp[3:6]
+        # the tangents as sums of 3 outer products with DC = D B (in the kinematics'
+        # scratch rows) and DB = D (B + eta H[v]) (over H[v]): a third of the products
+        # of the triple sum
+        DC, DB = tmp[:3], Hv
+        _section_product(D[g], is_stiff, B, DC)
         for i in range(3):
             for l in range(n):
-                acc = 0.0
-                if not is_stiff[i]:
-                    for m in range(3):
-                        if not is_stiff[m]:
-                            acc += D[g, i, m] * (B[m, l] + eta * Hv[m, l])
-                DB[i, l] = acc
+                DB[i, l] = B[i, l] + eta * Hv[i, l]
+        _section_product(D[g], is_stiff, DB, DB)
+        for j in range(n):               # rows as axpys over contiguous rows (vectorised)
+            k_row, c_row = k_e[j], c_e[j]
+            for i in range(3):
+                s_i, b_ij, eb_ij = sigma[i], B[i, j], eta * B[i, j]
+                H_ij, DB_i, DC_i = H[i, j], DB[i], DC[i]
+                for l in range(n):
+                    k_row[l] += s_i * H_ij[l] + b_ij * DB_i[l]
+                    c_row[l] += eb_ij * DC_i[l]
+
+
+@njit(cache=True, nogil=True)
+def _section_product(D_g, is_stiff, X, out):
+    """out = D_g X (3, n) over the non-stiff strains (zero rows for the stiff ones),
+    column by column, so that out may be X."""
+    for l in range(X.shape[1]):
+        column = (X[0, l], X[1, l], X[2, l])
         for i in range(3):
-            for l in range(n):
-                acc = 0.0
-                if not is_stiff[i]:
-                    for m in range(3):
-                        if not is_stiff[m]:
-                            acc += D[g, i, m] * B[m, l]
-                DC[i, l] = acc
-        for j in range(n):
-            for l in range(n):
-                k_acc = 0.0
-                c_acc = 0.0
-                for i in range(3):
-                    k_acc += sigma[i] * H[i, j, l] + B[i, j] * DB[i, l]
-                    c_acc += B[i, j] * DC[i, l]
-                k_e[j, l] += k_acc
-                c_e[j, l] += eta * c_acc
+            acc = 0.0
+            if not is_stiff[i]:
+                for m in range(3):
+                    if not is_stiff[m]:
+                        acc += D_g[i, m] * column[m]
+            out[i, l] = acc
 
 
 # --------------------------------------------------------------------------- assembly

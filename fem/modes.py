@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 import scipy.sparse.linalg as spla
 
 #: Mixed-form systems up to this size are solved densely (:func:`_lowest_pairs`).
@@ -87,6 +86,7 @@ def tip_mass_frequencies(gamma: float, n_modes: int = 3) -> np.ndarray:
     """Exact no-gravity omega_k = b_k^2 of the Euler-Bernoulli cantilever with tip mass
     gamma (roots of the frequency equation above, bracketed on a fine grid of b and
     divided by cosh b for scaling)."""
+    import scipy.optimize      # only here: 0.4 s of imports every FE run would pay
     if not math.isfinite(gamma) or gamma < 0:
         raise ValueError(f"gamma must be a finite number in [0, inf), got {gamma!r}")
     f = lambda b: _frequency_equation(b, gamma) / math.cosh(b)

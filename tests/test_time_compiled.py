@@ -31,18 +31,17 @@ def _band(A: np.ndarray, w: int) -> np.ndarray:
 
 @pytest.mark.parametrize("n, w", [(1, 0), (7, 6), (30, 4), (48, 14)])
 def test_band_lu_solves_like_dense_lu_with_pivoting(n, w):
-    """Random band matrices whose diagonal is small, so that partial pivoting swaps rows
-    (the interchanges widen U to 2 w): the solution equals numpy's dense solve to 1e-12
-    relative (the matrices' condition numbers stay below ~1e3)."""
+    """Random band matrices whose diagonal is small, so that the threshold pivoting swaps
+    rows (the interchanges widen U to 2 w): the solution equals numpy's dense solve to
+    1e-12 times the condition number, relative."""
     rng = np.random.default_rng(n + w)
     A = rng.normal(size=(n, n)) * (np.abs(np.subtract.outer(np.arange(n), np.arange(n))) <= w)
-    A[np.diag_indices(n)] *= 1e-3
-    A += np.eye(n) * 1e-3
+    A[np.diag_indices(n)] *= 1e-5         # below the pivoting threshold: rows swap
     b = rng.normal(size=n)
-    W, piv = np.zeros((n, 3 * w + 1)), np.zeros(n, dtype=np.int64)
-    assert band_factor(_band(A, w), W, piv)
+    W, piv, ext = np.zeros((n, 3 * w + 1)), np.zeros(n, dtype=np.int64), np.zeros(n, np.int64)
+    assert band_factor(_band(A, w), W, piv, ext)
     x = b.copy()
-    band_solve(W, piv, x)
+    band_solve(W, piv, ext, x)
     exact = np.linalg.solve(A, b)
     assert np.max(np.abs(x - exact)) < 1e-12 * np.linalg.cond(A) * np.max(np.abs(exact))
     if n > 1:
@@ -50,8 +49,8 @@ def test_band_lu_solves_like_dense_lu_with_pivoting(n, w):
 
 
 def test_band_lu_reports_a_singular_matrix():
-    W, piv = np.zeros((3, 4)), np.zeros(3, dtype=np.int64)
-    assert not band_factor(_band(np.diag([1.0, 0.0, 2.0]), 1), W, piv)
+    W, piv, ext = np.zeros((3, 4)), np.zeros(3, dtype=np.int64), np.zeros(3, dtype=np.int64)
+    assert not band_factor(_band(np.diag([1.0, 0.0, 2.0]), 1), W, piv, ext)
 
 
 def _state(system, seed: int):

@@ -18,6 +18,9 @@ from numba import njit
 
 #: Return codes of :func:`alpha_chunk`.
 DONE, NEWTON_FAILED = 0, 1
+#: Threshold of the partial pivoting of :func:`band_factor` (UMFPACK's for its
+#: symmetric strategy, which prefers diagonal pivots).
+PIVOT_THRESHOLD = 1e-3
 #: A reused factorisation is refreshed when a Newton update shrinks by less than this
 #: factor (the chord iteration then contracts too slowly to be worth its residuals).
 REFRESH_CONTRACTION = 0.2
@@ -25,18 +28,28 @@ REFRESH_CONTRACTION = 0.2
 
 # --------------------------------------------------------------------------- band LU
 @njit(cache=True, nogil=True)
-def band_factor(S, W, piv) -> bool:
-    """LU with partial pivoting of the band matrix S (n, 2 w + 1), S[i, w + j - i] =
-    A[i, j], into W (n, 3 w + 1) and the pivot rows piv (n,); False if A is singular.
+def band_factor(S, W, piv, ext) -> bool:
+    """LU with threshold partial pivoting of the band matrix S (n, 2 w + 1), S[i, w + j - i]
+    = A[i, j], into W (n, 3 w + 1), the pivot rows piv (n,) and the last nonzero column
+    ext (n,) of each row of U; False if A is singular.
 
-    W[i, w + j - i] holds U[i, j] for j >= i (row interchanges widen U to 2 w above the
-    diagonal) and the multiplier of row i at elimination step j for j < i; as in LAPACK's
+    The diagonal stays the pivot unless it is below PIVOT_THRESHOLD times the largest
+    entry of its column (threshold pivoting, as in UMFPACK's symmetric strategy): the
+    effective tangents are near-symmetric positive definite, for which elimination on
+    the diagonal is stable, and keep their diagonal pivots, so that U keeps the width w
+    instead of the 2 w that interchanges make (the FE tangents of 48 and 192 unknowns,
+    w = 14: no interchange, entries not grown, a third less time than partial pivoting,
+    which swaps most rows; a random band matrix with a small diagonal still pivots,
+    tests/test_time_compiled.py). W[i, w + j - i] holds U[i, j] for
+    j >= i and the multiplier of row i at elimination step j for j < i; as in LAPACK's
     band factorisation the multipliers are not permuted by later interchanges, so
     :func:`band_solve` applies interchange and elimination step by step."""
     n, width = S.shape
     w = (width - 1) // 2
     W[:, :] = 0.0
     W[:, :width] = S
+    for i in range(n):
+        ext[i] = min(n - 1, i + w)
     for k in range(n):
         last = min(n - 1, k + w)
         p = k
@@ -45,15 +58,19 @@ def band_factor(S, W, piv) -> bool:
             value = abs(W[i, w + k - i])
             if value > best:
                 best, p = value, i
-        piv[k] = p
         if best == 0.0 or not np.isfinite(best):
             return False
-        right = min(n - 1, k + 2 * w)
+        if abs(W[k, w]) >= PIVOT_THRESHOLD * best:
+            p = k
+        piv[k] = p
         if p != k:
+            right = max(ext[k], ext[p])
             for j in range(k, right + 1):
                 tmp = W[k, w + j - k]
                 W[k, w + j - k] = W[p, w + j - p]
                 W[p, w + j - p] = tmp
+            ext[k] = ext[p] = right
+        right = ext[k]
         pivot = W[k, w]
         for i in range(k + 1, last + 1):
             factor = W[i, w + k - i] / pivot
@@ -61,12 +78,13 @@ def band_factor(S, W, piv) -> bool:
             if factor != 0.0:
                 for j in range(k + 1, right + 1):
                     W[i, w + j - i] -= factor * W[k, w + j - k]
+                ext[i] = max(ext[i], right)
     return True
 
 
 @njit(cache=True, nogil=True)
-def band_solve(W, piv, b):
-    """Overwrite b with A^-1 b from :func:`band_factor`'s W and piv."""
+def band_solve(W, piv, ext, b):
+    """Overwrite b with A^-1 b from :func:`band_factor`'s W, piv and ext."""
     n = W.shape[0]
     w = (W.shape[1] - 1) // 3
     for k in range(n):
@@ -79,7 +97,7 @@ def band_solve(W, piv, b):
             b[i] -= W[i, w + k - i] * b[k]
     for k in range(n - 1, -1, -1):
         acc = b[k]
-        for j in range(k + 1, min(n, k + 2 * w + 1)):
+        for j in range(k + 1, ext[k] + 1):
             acc -= W[k, w + j - k] * b[j]
         b[k] = acc / W[k, w]
 
@@ -111,13 +129,13 @@ def alpha_step(kernel, data, q, v, a, tau, h, par, tol, max_newton, reuse, work,
     overwriting them when Newton converges. Returns (converged, iterations).
 
     par = (alpha_m, alpha_f, gamma, beta); work = (q_pred, v_pred, a_new, q_a, v_a, a_a,
-    r, S, W, piv, valid): scratch vectors, the band tangent S, its factorisation (W, piv)
-    and valid[0], whether W factorises the effective tangent of step h. With ``reuse``
+    r, S, W, piv, ext, valid): scratch vectors, the band tangent S, its factorisation
+    (W, piv, ext) and valid[0], whether W factorises the effective tangent of step h. With ``reuse``
     the factorisation is kept while Newton contracts by at least REFRESH_CONTRACTION per
     update (within the step and into the next steps), else every iteration refactorises
     at the current iterate, as the Python step does."""
     am, af, g, b = par
-    q_pred, v_pred, a_new, q_a, v_a, a_a, r, S, W, piv, valid = work
+    q_pred, v_pred, a_new, q_a, v_a, a_a, r, S, W, piv, ext, valid = work
     n = q.shape[0]
     c_q, c_v, c_a = (1.0 - af) * b * h * h, (1.0 - af) * g * h, 1.0 - am
     for i in range(n):
@@ -136,14 +154,14 @@ def alpha_step(kernel, data, q, v, a, tau, h, par, tol, max_newton, reuse, work,
             v_a[i] = (1.0 - af) * v_new + af * v[i]
             a_a[i] = (1.0 - am) * a_new[i] + am * a[i]
         kernel(q_a, v_a, a_a, tau_a, data, c_q, c_v, c_a, refresh, r, S)
-        if not np.all(np.isfinite(r)):
+        if not np.isfinite(_max_abs(r)):
             return False, it
         if refresh:
             counts[1] += 1
-            valid[0] = band_factor(S, W, piv)
+            valid[0] = band_factor(S, W, piv, ext)
             if not valid[0]:
                 return False, it
-        band_solve(W, piv, r)                      # r is now -da
+        band_solve(W, piv, ext, r)                 # r is now -da
         update = b * h * h * _max_abs(r)
         for i in range(n):
             a_new[i] -= r[i]

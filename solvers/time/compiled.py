@@ -92,7 +92,7 @@ class CompiledLoop:
         self.work = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
                      np.empty(n), np.empty(n), np.zeros((n, 2 * w + 1)),
                      np.zeros((n, 3 * w + 1)), np.zeros(n, dtype=np.int64),
-                     np.zeros(1, dtype=np.bool_))
+                     np.zeros(n, dtype=np.int64), np.zeros(1, dtype=np.bool_))
 
     def run(self, q, v, a, k: int, k_stop: int, Q, V, first_stored: int):
         counts = np.zeros(2, dtype=np.int64)

@@ -7,7 +7,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.integrate
 
 from solvers.linalg import linear_solve
 from solvers.results import TimeHistory
@@ -216,6 +215,8 @@ def _compiled_steps(system, loop: CompiledLoop, run: _Run, options, progress):
 
 
 def _integrate_dop853(system, q, v, tau0, tau1, options, store_from) -> TimeHistory:
+    import scipy.integrate          # 0.4 s of imports that the fixed-step schemes do not need
+
     n = q.size
     zeros = np.zeros(n)
 
