@@ -18,8 +18,8 @@ from numba import types
 
 from solvers.time import _kernels
 
-#: Steps per call of the compiled loop: 256 steps of the default FE model take ~10 ms,
-#: so progress is reported (and Ctrl-C seen) that often at no measurable cost.
+#: Steps per call of the compiled loop: 256 steps of the default FE model take ~30 ms
+#: (a call's own cost is ~0.1 ms), so progress is reported and Ctrl-C seen that often.
 CHUNK_STEPS = 256
 
 

@@ -38,8 +38,12 @@ class TimeOptions:
         Python loop, which runs otherwise (and always with ``sensitivity``).
     reuse_tangent : in compiled code, keep the factorised effective tangent across Newton
         iterations and steps while the updates contract by REFRESH_CONTRACTION or better
-        (chord iterations); the converged states then differ from full Newton's by up to
-        the Newton tolerance instead of round-off.
+        (chord iterations, stopped by the same contraction bound). Each step then leaves
+        an error up to newton_tol where full Newton's quadratic convergence leaves far
+        less, and the run amplifies it: the FE beam's tip maxima after 600 forcing
+        periods move by 1e-9 (round-off, 3e-15, without it). The modal beam keeps one
+        factorisation for a whole run; the FE beam refactorises about once per step
+        (its stiff axial and shear directions turn with the sections). Off by default.
     """
 
     method: str = "newmark"
@@ -151,7 +155,7 @@ class _Run:
             self.Q[:, column], self.V[:, column] = self.q, self.v
 
     def advance(self, step):
-        """Take the result of :func:`_robust_step` as step k."""
+        """Take the result of solvers.time.generalized_alpha ``robust_step`` as step k."""
         q, v, a, self.Z, iterations, rejected = step
         self.q[:], self.v[:], self.a[:] = q, v, a
         self.n_newton += iterations
@@ -159,7 +163,7 @@ class _Run:
         self.k += 1
         self._store()
 
-    def fail(self, failure: "_StepFailure"):
+    def fail(self, failure: StepFailure):
         self.n_newton += failure.iterations
         self.status, self.message = 1, str(failure)
         log.warning(self.message)
