@@ -164,10 +164,12 @@ def _kinematics(kind, Nv, Nd, Le, d, e, B, H, tmp, hessian=True):
 # --------------------------------------------------------------------------- element
 @njit(cache=True, nogil=True)
 def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e, c_e, e, B,
-             H, tmp):
+             H, tmp, c_k=1.0, c_c=1.0, combined=False):
     """Residual r_e and, if want_matrices, the exact tangents k_e = d r_e / d(d, sigma),
     c_e = d r_e / d(v) of one element (overwritten), summed over its n_gp integration
-    points (a residual alone skips the n_e^2 loops: a third of the cost).
+    points (a residual alone skips the n_e^2 loops: a third of the cost). ``combined``:
+    k_e receives c_k k_e + c_c c_e instead and c_e is left alone (the effective tangent
+    of an implicit step in a quarter less time).
 
     Element vector (d (n_e,), sigma (n_gp n_s,)): sigma are the resultants of the stiff
     strains ``stiff`` (n_s,) at each point, present in the mixed form (n_s >= 1) only.
@@ -181,7 +183,9 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
     r_e[:] = 0.0
     if want_matrices:
         k_e[:, :] = 0.0
-        c_e[:, :] = 0.0
+        if not combined:
+            c_e[:, :] = 0.0
+    k_w = c_k if combined else 1.0                 # the weight of d r_e / d(d, sigma)
     Hv, total, sigma = tmp[3:6], tmp[6], tmp[7]
     is_stiff = np.zeros(3, dtype=np.bool_)
     for k in range(n_s):
@@ -211,11 +215,15 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
             r_e[row] = D[g, i, i] * total[i] - sigma[i]
             if not want_matrices:
                 continue
-            k_e[row, row] = -1.0
+            k_e[row, row] = -k_w
             for j in range(n):
-                k_e[row, j] = D[g, i, i] * (B[i, j] + eta * Hv[i, j])
-                c_e[row, j] = eta * D[g, i, i] * B[i, j]
-                k_e[j, row] = B[i, j]
+                k_e[j, row] = k_w * B[i, j]
+                if combined:
+                    k_e[row, j] = D[g, i, i] * ((c_k + c_c * eta) * B[i, j]
+                                                + c_k * eta * Hv[i, j])
+                else:
+                    k_e[row, j] = D[g, i, i] * (B[i, j] + eta * Hv[i, j])
+                    c_e[row, j] = eta * D[g, i, i] * B[i, j]
         for j in range(n):
             acc = 0.0
             for i in range(3):
@@ -232,11 +240,19 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
             for l in range(n):
                 DB[i, l] = B[i, l] + eta * Hv[i, l]
         _section_product(D[g], is_stiff, DB, DB)
+        if combined:                     # B^T (c_k DB + c_c eta DC): both in one product
+            for i in range(3):
+                for l in range(n):
+                    DB[i, l] = c_k * DB[i, l] + c_c * eta * DC[i, l]
         for j in range(n):               # rows as axpys over contiguous rows (vectorised)
             k_row, c_row = k_e[j], c_e[j]
             for i in range(3):
-                s_i, b_ij, eb_ij = sigma[i], B[i, j], eta * B[i, j]
+                s_i, b_ij, eb_ij = k_w * sigma[i], B[i, j], eta * B[i, j]
                 H_ij, DB_i, DC_i = H[i, j], DB[i], DC[i]
+                if combined:
+                    for l in range(n):
+                        k_row[l] += s_i * H_ij[l] + b_ij * DB_i[l]
+                    continue
                 for l in range(n):
                     k_row[l] += s_i * H_ij[l] + b_ij * DB_i[l]
                     c_row[l] += eb_ij * DC_i[l]
@@ -267,8 +283,9 @@ def _gather(edofs_e, x, out):
 
 @njit(cache=True, nogil=True)
 def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matrices,
-              r, k_data, c_data):
-    """Residual r and, if want_matrices, the CSR data of dr/dy and dr/dv of all elements.
+              r, k_data, c_data, c_k=1.0, c_c=1.0, combined=False):
+    """Residual r and, if want_matrices, the CSR data of dr/dy and dr/dv of all elements
+    (``combined``: of c_k dr/dy + c_c dr/dv in k_data, c_data unused; :func:`_element`).
 
     Nv, Nd (n_gp, p + 1) shape values and xi-derivatives at the integration points;
     Le (n_el,); edofs (n_el, n_l) global index of each element entry (its DOFs, then its
@@ -280,7 +297,8 @@ def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matric
     r[:] = 0.0
     if want_matrices:
         k_data[:] = 0.0
-        c_data[:] = 0.0
+        if not combined:
+            c_data[:] = 0.0
     n_l = edofs.shape[1]
     n = n_l - D.shape[1] * stiff.shape[0]
     yl, vl = np.empty(n_l), np.empty(n_l)
@@ -290,7 +308,7 @@ def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matric
         _gather(edofs[el], y, yl)
         _gather(edofs[el], v, vl)
         _element(kind, Nv, Nd, Le[el], D[el], stiff, eta, yl[:n], vl[:n], yl[n:],
-                 want_matrices, r_e, k_e, c_e, e, B, H, tmp)
+                 want_matrices, r_e, k_e, c_e, e, B, H, tmp, c_k, c_c, combined)
         for i in range(n_l):
             gi = edofs[el, i]
             if gi < 0:
@@ -301,7 +319,8 @@ def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matric
                     pos = csr_map[el, i, j]
                     if pos >= 0:
                         k_data[pos] += k_e[i, j]
-                        c_data[pos] += c_e[i, j]
+                        if not combined:
+                            c_data[pos] += c_e[i, j]
 
 
 @njit(cache=True, nogil=True)

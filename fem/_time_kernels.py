@@ -5,8 +5,9 @@ item 13, solvers.time._kernels), in the displacement form:
     S = c_q df_int/dq + c_v (C_visc + df_int/dv) + c_a M,
 
 the same terms as FEBeam.residual and FEBeam.jacobians, from the same element kernels
-(fem._kernels._assemble into the model's CSR pattern), then scattered into the band
-layout S[i, w + j - i] of the loop. Gamma_eff = Gamma_g - a_x sin(Omega tau).
+(fem._kernels._assemble, its weighted sum of the two tangents, into the model's CSR
+pattern), then scattered into the band layout S[i, w + j - i] of the loop.
+Gamma_eff = Gamma_g - a_x sin(Omega tau).
 """
 from __future__ import annotations
 
@@ -26,10 +27,9 @@ def residual_tangent(q, v, a, tau, data, c_q, c_v, c_a, want, r, S):
     (kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta_d, indptr, indices, M_data, C_data, g,
      Gamma_g, a_x, Omega) = data
     n = q.shape[0]
-    nnz = M_data.shape[0] if want else 0
-    k_data, c_data = np.empty(nnz), np.empty(nnz)
-    _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta_d, q, v, want, r, k_data,
-              c_data)
+    s_data = np.empty(M_data.shape[0] if want else 0)     # c_q df_int/dq + c_v df_int/dv
+    _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta_d, q, v, want, r, s_data,
+              s_data, c_q, c_v, True)
     Gamma_eff = Gamma_g - a_x * np.sin(Omega * tau)
     for i in range(n):
         inertia = 0.0
@@ -44,5 +44,4 @@ def residual_tangent(q, v, a, tau, data, c_q, c_v, c_a, want, r, S):
     S[:, :] = 0.0
     for i in range(n):
         for k in range(indptr[i], indptr[i + 1]):
-            S[i, w + indices[k] - i] = (c_q * k_data[k] + c_v * (c_data[k] + C_data[k])
-                                        + c_a * M_data[k])
+            S[i, w + indices[k] - i] = s_data[k] + c_v * C_data[k] + c_a * M_data[k]

@@ -114,6 +114,29 @@ def test_compiled_tangent_matches_finite_differences(model):
         assert np.all(column[outside] == 0.0)
 
 
+@pytest.mark.parametrize("element, order, mixed", [("reissner", 3, False),
+                                                   ("reissner", 2, True),
+                                                   ("corotational", 1, False),
+                                                   ("corotational", 1, True)])
+def test_combined_element_tangent_is_the_weighted_sum(element, order, mixed):
+    """fem._kernels._assemble with ``combined`` gives c_k dr/dy + c_c dr/dv of its two
+    separate tangents (both elements, both forms, a moving state): to 1e-12 of the
+    largest entry (the same products, summed in another order), the same residual."""
+    from fem import _kernels
+    beam = FEBeam(Case.paper(level=0.2), n_el=3, element=element, order=order, mixed=mixed)
+    rng = np.random.default_rng(4)
+    y, v = 0.2 * rng.normal(size=beam.n_dof), 0.3 * rng.normal(size=beam.n_dof)
+    nnz = beam._pattern.nnz
+    args = (beam.element.kernel_id, beam._Nv, beam._Nd, beam._Le, beam._edofs,
+            beam._pattern.element_map, beam._D, beam._stiff, beam.section.eta_d, y, v, True)
+    r, k, c = np.empty(beam.n_dof), np.empty(nnz), np.empty(nnz)
+    _kernels._assemble(*args, r, k, c)
+    r_s, s = np.empty(beam.n_dof), np.empty(nnz)
+    _kernels._assemble(*args, r_s, s, np.empty(0), 0.3, 0.7, True)
+    assert np.array_equal(r, r_s)
+    assert np.max(np.abs(s - (0.3 * k + 0.7 * c))) <= 1e-12 * np.max(np.abs(k))
+
+
 def _both_loops(system, q0, v0, tau1, **kw):
     runs = [integrate(system, q0, v0, 0.0, tau1, compiled=c, **kw) for c in (True, False)]
     for hist in runs:
