@@ -18,7 +18,8 @@ Each process is timed whole (start to exit, imports and model set-up included), 
 three alternated ``--repeats`` times on a shared machine; medians and their ratios are
 printed and written with the machine and commit to benchmarks/results/time_integration.json.
 The default mesh is also run once in-process by the Python loop, whose tip maxima the
-compiled run's must equal to 1e-10.
+compiled run's must equal to 1e-10, and once with simulate's default time-step check
+(200 more periods at half the step), which Exudyn's run has no counterpart of.
 
 Run from the project root: .venv/bin/python benchmarks/bench_time_integration.py
 [--repeats 3] [--periods 600]
@@ -148,10 +149,11 @@ def _timed(command: list[str]) -> tuple[float, float, dict]:
     return wall, cpu, json.loads(done.stdout[done.stdout.index("{"):])
 
 
-def beamcheck_command(periods: int, elements: int) -> list[str]:
+def beamcheck_command(periods: int, elements: int, check: bool = False) -> list[str]:
+    """The beamcheck run; without ``check`` the same work as Exudyn's (no time-step check)."""
     return [str(Path(sys.executable).parent / "beamcheck"), "simulate", "--model", "fem",
             "--elements", str(elements), "--level", str(LEVEL), "--Omega", str(OMEGA),
-            "--periods", str(periods), "--no-error-check", "--json"]
+            "--periods", str(periods), *([] if check else ["--no-error-check"]), "--json"]
 
 
 def exudyn_command(periods: int) -> list[str]:
@@ -198,7 +200,8 @@ def main(argv=None) -> int:
         skip = f"exudyn is not installed ({err}); pip install -e '.[bench]'"
         print(f"Exudyn skipped: {skip}")
     runs = {"beamcheck_fem_4x4": lambda periods: beamcheck_command(periods, 4),
-            "beamcheck_fem_16x4": lambda periods: beamcheck_command(periods, 16)}
+            "beamcheck_fem_16x4": lambda periods: beamcheck_command(periods, 16),
+            "beamcheck_fem_4x4_checked": lambda periods: beamcheck_command(periods, 4, True)}
     if skip is None:
         runs["exudyn_ancf_16"] = exudyn_command
     for command in runs.values():                          # warm-up: fills the caches
@@ -211,8 +214,8 @@ def main(argv=None) -> int:
             cpus[name].append(cpu)
     figures = {name: {"wall_median_s": statistics.median(walls[name]), "walls_s": walls[name],
                       "cpu_median_s": statistics.median(cpus[name]), "cpus_s": cpus[name],
-                      **{k: outputs[name].get(k) for k in MAXIMA + ("wall_time", "n_steps",
-                                                                     "n_newton", "solve_time")
+                      **{k: outputs[name].get(k) for k in MAXIMA + (
+                          "wall_time", "n_steps", "n_newton", "solve_time", "time_step_error")
                          if k in outputs[name]}}
                for name in runs}
     reference = python_loop_maxima(args.periods)
@@ -228,7 +231,7 @@ def main(argv=None) -> int:
         print(f"  {name:20s} {fig['wall_median_s']:7.2f} s wall {fig['cpu_median_s']:7.2f} s CPU"
               f"   psi_tip_max {fig.get('psi_tip_max', math.nan):.6f}")
     if skip is None:
-        for name in ("beamcheck_fem_4x4", "beamcheck_fem_16x4"):
+        for name in ("beamcheck_fem_4x4", "beamcheck_fem_16x4", "beamcheck_fem_4x4_checked"):
             ratios = {kind: figures["exudyn_ancf_16"][f"{kind}_median_s"]
                       / figures[name][f"{kind}_median_s"] for kind in ("wall", "cpu")}
             result[f"exudyn_over_{name}"] = ratios
