@@ -29,6 +29,7 @@ from solvers.options import ContinuationOptions, ShootingOptions
 from solvers.shooting import ShootingProblem
 from analysis.frc_hb import trivial_guess
 from analysis.response import frequency_response
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
 
 log = logging.getLogger(__name__)
 
@@ -79,7 +80,7 @@ def family(system, method: str, p: int, shooting: ShootingOptions | None = None,
     """The (Omega, a_x) family of period-p problems of ``system`` by shooting or harmonic
     balance (in the half-period symmetric subspace HB5 for p = 2)."""
     if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        raise BadInput(f"method must be one of {METHODS}, got {method!r}")
     if method == "shooting":
         from analysis.frc import DEFAULT_SHOOTING
         options = shooting or DEFAULT_SHOOTING
@@ -120,13 +121,13 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
     options = dataclasses.replace(options or curve_options(method, "tongue"), lam_min=lo,
                                   lam_max=hi)
     if method == "shooting" and not hasattr(system, "natural_frequencies"):
-        raise ValueError("the shooting tongue needs the trivial solution q = 0 (the modal "
+        raise BadInput("the shooting tongue needs the trivial solution q = 0 (the modal "
                          "model); use method='hb' for the FE beam")
     if Omega_start is None:
         Omega_start = _linear_edges(system, hi)
     if Omega_window is not None and not (Omega_window[0] <= Omega_start[0]
                                          and Omega_start[1] <= Omega_window[1]):
-        raise ValueError(f"Omega_range {tuple(Omega_window)!r} does not contain the tongue "
+        raise BadInput(f"Omega_range {tuple(Omega_window)!r} does not contain the tongue "
                          f"edges {Omega_start[0]:.8g}, {Omega_start[1]:.8g} at "
                          f"a_x={hi:.8g}")
     p = 1 if method == "shooting" else 2
@@ -178,7 +179,7 @@ def _trivial(problem: HarmonicBalanceProblem, system, Omega: float) -> np.ndarra
     equilibrium, lateral unknowns zero), by Newton from the static equilibrium."""
     solution = problem.solve(trivial_guess(system, problem), Omega)
     if not solution.success:
-        raise ArithmeticError(f"the trivial solution at Omega={Omega:.8g} did not converge: "
+        raise ConvergenceFailure(f"the trivial solution at Omega={Omega:.8g} did not converge: "
                               f"{solution.message}")
     return solution.x
 
@@ -204,7 +205,7 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting",
     folds = [sp for sp in (frc.branch.special_points if frc.branch else [])
              if sp.kind == "fold" and sp.located]
     if not folds:
-        raise ArithmeticError(f"no fold on the frequency-response curve at a_x={a_x0:.8g} to "
+        raise NoSolution(f"no fold on the frequency-response curve at a_x={a_x0:.8g} to "
                               f"start the fold curve from: {frc.message}")
     fam = family(system, method, 2, shooting, n_harmonics)
     difference, fd_step = CURVE_DIFFERENCES[method]
@@ -221,7 +222,7 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting",
 def _check_range(name: str, value) -> tuple:
     lo, hi = (float(v) for v in value)
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
-        raise ValueError(f"{name} must satisfy 0 <= min < max, got {tuple(value)!r}")
+        raise BadInput(f"{name} must satisfy 0 <= min < max, got {tuple(value)!r}")
     return lo, hi
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
+from physics.errors import BadInput
 
 #: Relative agreement of successive order estimates for the asymptotic range.
 ORDER_TOL = 0.05
@@ -94,7 +95,7 @@ def richardson(h, f, order_tol: float = ORDER_TOL) -> Extrapolation:
     h = np.asarray(h, dtype=float)
     f = np.asarray(f, dtype=float)
     if h.size != f.size or h.size < 3 or np.any(np.diff(h) >= 0):
-        raise ValueError(f"richardson needs >= 3 points with strictly decreasing h, got "
+        raise BadInput(f"richardson needs >= 3 points with strictly decreasing h, got "
                          f"h = {h.tolist()}")
     orders = tuple(observed_orders(h, f))
     p = orders[-1]
@@ -168,7 +169,7 @@ def limit(h, f, formal_order: float | None = None, order_tol: float = 0.1,
     h = np.asarray(h, dtype=float)
     f = np.asarray(f, dtype=float)
     if h.size != f.size or h.size < 2 or np.any(np.diff(h) >= 0):
-        raise ValueError(f"limit needs >= 2 points with strictly decreasing h, got "
+        raise BadInput(f"limit needs >= 2 points with strictly decreasing h, got "
                          f"h = {h.tolist()}")
     d = np.abs(np.diff(f))
     scale = max(float(np.max(np.abs(f))), 1e-300)

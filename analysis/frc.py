@@ -16,6 +16,7 @@ multipliers and the stability flag; the orbit at the step points is kept for plo
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import time
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ from solvers.continuation import continuation, switch_at_period_doubling
 from solvers.options import ContinuationOptions, ShootingOptions
 from solvers.results import Branch, to_jsonable
 from solvers.shooting import ShootingProblem
+from physics.errors import BadInput
 
 log = logging.getLogger(__name__)
 
@@ -53,7 +55,7 @@ BRANCH_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400,
 def tongue_window(spec, case, Omega_min=None, Omega_max=None):
     """The window (Omega_min, Omega_max) the tongue is sought in, a missing end from the
     default TONGUE_SEARCH window around 2 omega_1 of ``spec`` at ``case``; None when
-    neither end is given (the drivers' default). Raises ValueError unless
+    neither end is given (the drivers' default). Raises BadInput unless
     0 < Omega_min < Omega_max."""
     if Omega_min is None and Omega_max is None:
         return None
@@ -62,7 +64,7 @@ def tongue_window(spec, case, Omega_min=None, Omega_max=None):
     lo = Omega_min if Omega_min is not None else 2 * omega_1 * TONGUE_SEARCH[0]
     hi = Omega_max if Omega_max is not None else 2 * omega_1 * TONGUE_SEARCH[1]
     if not 0 < lo < hi:
-        raise ValueError(f"Omega_min and Omega_max must satisfy 0 < Omega_min < Omega_max, got "
+        raise BadInput(f"Omega_min and Omega_max must satisfy 0 < Omega_min < Omega_max, got "
                          f"{lo!r}, {hi!r}")
     return lo, hi
 
@@ -115,13 +117,27 @@ class FrequencyResponse:
         return to_jsonable(out)
 
     def save(self, directory: str | Path) -> Path:
-        """``directory/trivial.{npz,json}`` and ``directory/branch.{npz,json}`` (orbits in
-        ``record_orbit_q`` etc.)."""
+        """``directory/trivial.{npz,json}``, ``directory/branch.{npz,json}`` (orbits in
+        ``record_orbit_q`` etc.) and ``directory/response.json`` (outcome and meta)."""
         directory = Path(directory)
         self.trivial.save(directory / "trivial")
         if self.branch is not None:
             self.branch.save(directory / "branch")
+        outcome = {"success": self.success, "message": self.message,
+                   "wall_time": self.wall_time, "meta": self.meta}
+        (directory / "response.json").write_text(json.dumps(to_jsonable(outcome), indent=1))
         return directory
+
+    @staticmethod
+    def saved_parts(directory: str | Path) -> dict:
+        """The branches and the outcome written by :meth:`save`: ``{"trivial", "branch"
+        (None when absent), "success", "message", "wall_time", "meta"}``."""
+        directory = Path(directory)
+        parts = json.loads((directory / "response.json").read_text())
+        parts["trivial"] = Branch.load(directory / "trivial")
+        parts["branch"] = Branch.load(directory / "branch") \
+            if (directory / "branch.json").exists() else None
+        return parts
 
 
 def frequency_response_shooting(system, Omega_range: tuple | None = None,
@@ -168,7 +184,7 @@ def frequency_response_shooting(system, Omega_range: tuple | None = None,
         message = (f"found {len(pds)} period-doubling points of the trivial solution in "
                    f"Omega in [{Omega_min:.6g}, {Omega_max:.6g}]: no parametric resonance "
                    f"tongue at this level (or widen Omega_range)")
-        log.warning(message)
+        log.info(message)         # the result carries it
         return FrequencyResponse(trivial, None, False, message,
                                  time.perf_counter() - start, meta)
     options = options or BRANCH_OPTIONS
@@ -209,12 +225,12 @@ def _ranges(system, Omega_range):
         omega_1 = float(system.natural_frequencies()[0])
     if Omega_range is None:
         if omega_1 is None:
-            raise ValueError("Omega_range is required for a system without "
+            raise BadInput("Omega_range is required for a system without "
                              "natural_frequencies()")
         Omega_range = tuple(2.0 * omega_1 * f for f in TONGUE_SEARCH)
     Omega_min, Omega_max = (float(v) for v in Omega_range)
     if not 0.0 < Omega_min < Omega_max:
-        raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got "
+        raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got "
                          f"{Omega_range!r}")
     centre = omega_1 if omega_1 is not None else 0.25 * (Omega_min + Omega_max)
     top = 2.0 * omega_1 * BRANCH_OMEGA_MAX if omega_1 is not None else Omega_max

@@ -41,13 +41,14 @@ from pathlib import Path
 
 import numpy as np
 
+from physics.errors import BadInput, NoSolution
 from solvers.continuation import (continuation, correct_along, switch_at_branch_point,
                                   unknown_scale)
 from solvers.hb import HarmonicBalanceProblem, fill_stability, special_point_stability
 from solvers.hill import HillOptions
 from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
-from solvers.results import BranchPoint
+from solvers.results import Branch, BranchPoint
 from analysis.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse, outcome_message
 
 log = logging.getLogger(__name__)
@@ -121,6 +122,22 @@ class HBFrequencyResponse(FrequencyResponse):
                 getattr(self, name).save(Path(directory) / name)
         return directory
 
+    @classmethod
+    def load(cls, directory: str | Path, system) -> "HBFrequencyResponse":
+        """The response :meth:`save` wrote for ``system`` (the model it was computed for),
+        with its problem and continuation options rebuilt from the saved meta."""
+        directory = Path(directory)
+        parts = cls.saved_parts(directory)
+        edges = {name: Branch.load(directory / name) if (directory / f"{name}.json").exists()
+                 else None for name in ("edge", "edge_high")}
+        meta = parts["meta"]
+        problem = branch_problem(system, meta["n_harmonics"], meta["symmetric"])
+        options = ContinuationOptions(**{k: tuple(v) if isinstance(v, list) else v
+                                         for k, v in meta["continuation"].items()}) \
+            if "continuation" in meta else None
+        return cls(parts["trivial"], parts["branch"], parts["success"], parts["message"],
+                   parts["wall_time"], meta, problem, options, **edges)
+
 
 def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | None = None,
                           trivial_harmonics: int = TRIVIAL_HARMONICS,
@@ -161,7 +178,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     omega_1 = _omega_1(system)
     lo, hi = Omega_range or tuple(2.0 * omega_1 * f for f in TONGUE_SEARCH)
     if not 0.0 < lo < hi:
-        raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
+        raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
     scan = branch_problem(system, min(trivial_harmonics, n_harmonics), symmetric, hill)
     scan.stability = False     # its branch points come from the BP test alone; Hill after
@@ -292,6 +309,24 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
                                edge=edge, edge_high=edge_high)
 
 
+def add_stability(res: HBFrequencyResponse) -> int:
+    """Hill's stability on the lateral branch of a response computed without it
+    (``stability=False``), as :func:`frequency_response_hb` gives it: at every
+    STABILITY_STRIDE-th point and wherever it changes (solvers.hb fill_stability), before
+    the pitchfork vertex that closes the branch (neutrally stable, left without), then at
+    the special points. Returns the number of Hill evaluations."""
+    branch = res.branch
+    vertex = branch.points.pop() if res.success else None       # _end_at_vertex's point
+    try:
+        evaluations = fill_stability(res.problem, branch, STABILITY_STRIDE, specials=False)
+    finally:
+        if vertex is not None:
+            branch.points.append(vertex)
+    special_point_stability(res.problem, branch)
+    res.meta["hill_evaluations"] = evaluations
+    return evaluations
+
+
 def _hill_ahead(side, problem, futures: dict, progress):
     """A progress hook for the lateral branch that submits Hill's method
     (``problem.stability_record``) to the thread pool ``side`` at every
@@ -333,7 +368,7 @@ def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
     Returns
     -------
     (problem, fold): the problem at the new H and its located fold (SpecialPoint).
-    Raises ValueError when the continuation does not reach the fold.
+    Raises NoSolution when the continuation does not reach the fold.
     """
     coarse, points = res.problem, res.branch.points
     fine = branch_problem(coarse.system, n_harmonics, coarse.symmetric, coarse.hill_options)
@@ -346,7 +381,7 @@ def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
     branch = continuation(fine, lifted(coarse, fine, a.x), a.lam, options, tangent=secant)
     found = [sp for sp in branch.special_points if sp.kind == "fold" and sp.located]
     if not found:
-        raise ValueError(f"the fold at Omega={fold.lam:.10g} was not located again with "
+        raise NoSolution(f"the fold at Omega={fold.lam:.10g} was not located again with "
                          f"H={n_harmonics}: {branch.message}")
     return fine, found[0]
 
@@ -445,6 +480,6 @@ def _omega_1(system) -> float:
 
 
 def _failed(trivial, message, start, meta, edge=None) -> HBFrequencyResponse:
-    log.warning(message)
+    log.info(message)                 # the result carries it
     return HBFrequencyResponse(trivial, None, False, message, time.perf_counter() - start,
                                meta, edge=edge)

@@ -21,6 +21,7 @@ import numpy as np
 from solvers.continuation import continuation, correct_at
 from solvers.options import ContinuationOptions
 from solvers.results import to_jsonable
+from physics.errors import BadInput, NoSolution
 
 log = logging.getLogger(__name__)
 
@@ -106,12 +107,12 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
     """
     start_time = time.perf_counter()
     if parameter not in PARAMETERS:
-        raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
+        raise BadInput(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
     lo, hi = (float(v) for v in value_range)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"range must satisfy A < B (finite), got {tuple(value_range)!r}")
+        raise BadInput(f"range must satisfy A < B (finite), got {tuple(value_range)!r}")
     if not (math.isfinite(Omega) and Omega > 0):
-        raise ValueError(f"Omega must be a finite number > 0, got {Omega!r}")
+        raise BadInput(f"Omega must be a finite number > 0, got {Omega!r}")
     name = "a_x" if parameter == "level" else parameter
     to_value = (lambda v: math.sqrt(2.0) * v * system.params.Gamma) if parameter == "level" \
         else (lambda v: v)
@@ -125,7 +126,7 @@ def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
         frc = frequency_response(system, method, n_harmonics=n_harmonics, shooting=shooting,
                                  Omega_range=Omega_range)
     if frc.branch is None or len(frc.branch.points) < 2:
-        raise ValueError(f"no period-2 branch at {name}={value0:.8g} to start from: "
+        raise NoSolution(f"no period-2 branch at {name}={value0:.8g} to start from: "
                          f"{frc.message}")
     fixed = system.with_params(Omega=Omega)
     problem = _problem(fixed, method, n_harmonics, shooting, name)
@@ -173,7 +174,7 @@ def _crossing(frc, Omega, value0, system, method, n_harmonics, shooting,
         if best is None or w > best[0]:
             best = (w, p.x + s * (q.x - p.x))
     if best is None:
-        raise ValueError(f"Omega={Omega:.8g} is not on the period-2 branch at the start "
+        raise NoSolution(f"Omega={Omega:.8g} is not on the period-2 branch at the start "
                          f"value {value0:.8g} (it spans Omega in [{branch.lam.min():.8g}, "
                          f"{branch.lam.max():.8g}])")
     return correct_at(omega_problem, best[1], Omega, options)[0]

@@ -23,6 +23,7 @@ from solvers.peaks import parabolic_minimum
 
 from physics.case import Case
 from analysis.models import ModelSpec
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
 
 log = logging.getLogger(__name__)
 
@@ -41,11 +42,11 @@ def natural_frequencies(spec: ModelSpec, case: Case, n_modes: int = 3) -> np.nda
     omega : ndarray (n_modes,), omega_1..omega_n in the time unit T0 of Eq. (9).
     """
     if isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1:
-        raise ValueError(f"n_modes must be an integer >= 1, got {n_modes!r}")
+        raise BadInput(f"n_modes must be an integer >= 1, got {n_modes!r}")
     model = spec.build(case.replace(a_x=0.0))
     if spec.model == "modal":
         if n_modes > spec.N:
-            raise ValueError(f"n_modes must be <= N = {spec.N} for the modal model, got {n_modes}")
+            raise BadInput(f"n_modes must be <= N = {spec.N} for the modal model, got {n_modes}")
         return model.natural_frequencies()[:n_modes]
     from fem.modes import natural_frequencies as fe_frequencies
     return fe_frequencies(model, n_modes)
@@ -115,7 +116,7 @@ def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int =
         lambda Om: pd_test(model, case.replace(Omega=Om), n_steps))
     centre, f_centre = _inside_tongue(f, omega_1)
     if f_centre >= 0:
-        raise ValueError(f"a_x = {case.a_x:.6g} is below the instability threshold: the straight "
+        raise NoSolution(f"a_x = {case.a_x:.6g} is below the instability threshold: the straight "
                          "solution is stable at every Omega near 2 omega_1")
     width = 0.02 * omega_1
     lo = centre - width
@@ -209,7 +210,7 @@ def threshold(model, case: Case, n_steps: int = 256) -> dict:
             (1.95 * omega_1, 2.05 * omega_1), THRESHOLD_OMEGA_RTOL * x[1],
             THRESHOLD_SPAN * x[1], NOISE_SPAN * x[1], THRESHOLD_MAX_STEPS)
     except ArithmeticError as err:
-        raise ArithmeticError(f"threshold: the critical a_x about 2 omega_1: {err}") from err
+        raise ConvergenceFailure(f"threshold: the critical a_x about 2 omega_1: {err}") from err
     return {"a_x": a_x, "level_g_rms": a_x / (math.sqrt(2.0) * case.Gamma),
             "Omega": Omega, "Omega_over_omega_1": Omega / omega_1,
             "omega_1": float(omega_1), "n_steps": n_steps}

@@ -131,5 +131,5 @@ def initial_state(system, w_tip: float):
     from fem.model import FEBeam
     from fem.states import initial_state as fe_initial_state
     if not isinstance(system, FEBeam):
-        raise TypeError(f"no initial state for {type(system).__name__}: give q0 and v0")
+        raise BadInput(f"no initial state for {type(system).__name__}: give q0 and v0")
     return fe_initial_state(system, w_tip)

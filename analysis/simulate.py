@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from physics.errors import BadInput
 from solvers.peaks import periodic_peak
 from solvers.time import TimeOptions, integrate
 from analysis.models import initial_state
@@ -32,10 +33,10 @@ class SimulationOptions:
 
     def __post_init__(self):
         if isinstance(self.periods, bool) or not isinstance(self.periods, int) or self.periods < 2:
-            raise ValueError(f"periods must be an integer >= 2, got {self.periods!r}")
+            raise BadInput(f"periods must be an integer >= 2, got {self.periods!r}")
         if isinstance(self.steps_per_period, bool) or not isinstance(self.steps_per_period, int) \
                 or not 4 <= self.steps_per_period <= 100000:
-            raise ValueError(f"steps_per_period must be an integer in [4, 100000], got "
+            raise BadInput(f"steps_per_period must be an integer in [4, 100000], got "
                              f"{self.steps_per_period!r}")
         TimeOptions(method=self.integrator, rho_inf=self.rho_inf)   # validates both
 

@@ -43,6 +43,7 @@ from solvers.time.generalized_alpha import consistent_acceleration
 from solvers.time.integrate import TimeOptions, integrate
 from analysis.extrapolation import limit
 from analysis.simulate import tip_maxima
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
 
 log = logging.getLogger(__name__)
 
@@ -76,7 +77,7 @@ def period_map(system, y: np.ndarray, steps_per_period: int, method: str = "newm
     hist = integrate(system, y[:n], y[n:2 * n], 0.0, p * T, options, a0=y[2 * n:],
                      sensitivity=sensitivity)
     if not hist.success:
-        raise ValueError(f"time integration failed: {hist.message}")
+        raise ConvergenceFailure(f"time integration failed: {hist.message}")
     return np.concatenate([hist.q[:, -1], hist.v[:, -1], hist.a_final]), hist
 
 
@@ -91,7 +92,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     halved up to MAX_HALVINGS times, does not reduce the residual or makes the
     integration fail.
     Returns {"y", "history" (the orbit over one response period), "tip" (tip maxima over
-    it), "n_iter", "n_maps" (period maps integrated), "residual"}; raises ValueError when
+    it), "n_iter", "n_maps" (period maps integrated), "residual"}; raises ConvergenceFailure when
     Newton does not converge, saying how far it got.
     """
     n = system.n_dof
@@ -99,7 +100,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     if y.size == 2 * n:
         y = np.concatenate([y, consistent_acceleration(system, y[:n], y[n:], 0.0)])
     if y.size != 3 * n:
-        raise ValueError(f"y0 must have 2 n_dof or 3 n_dof = {3 * n} entries, got {y.size}")
+        raise BadInput(f"y0 must have 2 n_dof or 3 n_dof = {3 * n} entries, got {y.size}")
     maps = _Maps(system, steps_per_period, method, rho_inf, p)
     Py, hist = maps(y, sensitivity=True)          # the residual and the Jacobian at y0
     R = Py - y
@@ -107,7 +108,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     B, fresh, n_iter = hist.sensitivity - np.eye(y.size), True, 0
     while residual > tol:
         if n_iter == max_iter:
-            raise ValueError(f"the fixed point of the period map at {steps_per_period} steps "
+            raise ConvergenceFailure(f"the fixed point of the period map at {steps_per_period} steps "
                              f"per period did not converge in {max_iter} Newton iterations "
                              f"(relative |P(y) - y| = {residual:.3g})")
         if B is None:
@@ -115,7 +116,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
         trial = _reducing_step(maps, y, -scipy.linalg.solve(B, R), residual)
         if trial is None:
             if fresh:
-                raise ValueError(f"the period map at {steps_per_period} steps per period: "
+                raise ConvergenceFailure(f"the period map at {steps_per_period} steps per period: "
                                  f"no Newton step reduces |P(y) - y| = {residual:.3g}")
             B = None
             continue
@@ -187,13 +188,13 @@ def hb_orbit_at(problem, branch, Omega: float):
     (x, tip maxima)."""
     stable = stable_lateral_points(branch)
     if not stable:
-        raise ValueError("the branch has no stable point off the straight solution")
+        raise NoSolution("the branch has no stable point off the straight solution")
     x0 = _bracketed_start(branch, {id(pt) for pt in stable}, Omega)
     if x0 is None:
         x0 = min(stable, key=lambda pt: abs(pt.lam - Omega)).x
     sol = problem.solve(x0, Omega)
     if not sol.success:
-        raise ValueError(sol.message)
+        raise ConvergenceFailure(sol.message)
     return sol.x, problem.tip_maxima(sol.x, Omega)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.polynomial import legendre
+from physics.errors import BadInput
 
 MAX_ORDER = 10
 
@@ -20,7 +21,7 @@ def gll_nodes(p: int) -> tuple[np.ndarray, np.ndarray]:
     Exact for polynomials of degree 2p - 1; weights 2 / (p (p + 1) P_p(x_i)^2) on [-1, 1].
     """
     if p < 1:
-        raise ValueError(f"p must be an integer >= 1, got {p!r}")
+        raise BadInput(f"p must be an integer >= 1, got {p!r}")
     coeffs = np.zeros(p + 1)
     coeffs[p] = 1.0
     interior = legendre.legroots(legendre.legder(coeffs)) if p > 1 else np.empty(0)

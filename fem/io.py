@@ -20,6 +20,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+from physics.errors import BadInput
 
 logger = logging.getLogger(__name__)
 
@@ -30,7 +31,7 @@ def _check_xz(x, z):
     if x.ndim == 1:
         x, z = x[:, None], z[:, None]
     if x.ndim != 2 or x.shape != z.shape or x.shape[0] < 2:
-        raise ValueError(f"x and z must have the same shape (n_points >= 2, n_t), got "
+        raise BadInput(f"x and z must have the same shape (n_points >= 2, n_t), got "
                          f"{x.shape} and {z.shape}")
     return x, z
 
@@ -56,7 +57,7 @@ def export_centreline_series(x, z, tau, path) -> Path:
     x, z = _check_xz(x, z)
     tau = np.atleast_1d(np.asarray(tau, dtype=float))
     if tau.shape != (x.shape[1],):
-        raise ValueError(f"tau must have shape ({x.shape[1]},), got {tau.shape}")
+        raise BadInput(f"tau must have shape ({x.shape[1]},), got {tau.shape}")
     path = Path(path).with_suffix(".pvd")
     path.parent.mkdir(parents=True, exist_ok=True)
     n_points = x.shape[0]
@@ -142,7 +143,7 @@ def render_animation(x, z, path, fps: int = 20, window_size=(480, 480)) -> Path:
 
     x, z = _check_xz(x, z)
     if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1:
-        raise ValueError(f"fps must be an integer >= 1, got {fps!r}")
+        raise BadInput(f"fps must be an integer >= 1, got {fps!r}")
     pv, plotter = _plotter(window_size)
     plotter.set_background("white")
     _frame_camera(plotter, x, z)

@@ -19,6 +19,7 @@ import numpy as np
 
 from fem.gll import gauss_points, gll_nodes, lagrange
 from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
+from physics.errors import BadInput
 
 MASS_KINDS = ("lumped", "consistent")
 
@@ -29,7 +30,7 @@ def reference_mass(order: int, kind: str) -> np.ndarray:
     if kind == "lumped":
         return np.diag(weights)
     if kind != "consistent":
-        raise ValueError(f"mass must be one of {MASS_KINDS}, got {kind!r}")
+        raise BadInput(f"mass must be one of {MASS_KINDS}, got {kind!r}")
     xi, w = gauss_points(order + 1)
     Nv, _ = lagrange(nodes, xi)
     return Nv.T @ (w[:, None] * Nv)

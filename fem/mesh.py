@@ -18,6 +18,7 @@ import numpy as np
 import skfem
 
 from fem.gll import MAX_ORDER, gll_nodes
+from physics.errors import BadInput
 
 MAX_ELEMENTS = 4096
 U, W, THETA = 0, 1, 2
@@ -26,21 +27,21 @@ U, W, THETA = 0, 1, 2
 def _check_n_el(n_el) -> int:
     if (isinstance(n_el, bool) or not isinstance(n_el, numbers.Integral)
             or not 1 <= n_el <= MAX_ELEMENTS):
-        raise ValueError(f"n_el must be an integer in [1, {MAX_ELEMENTS}], got {n_el!r}")
+        raise BadInput(f"n_el must be an integer in [1, {MAX_ELEMENTS}], got {n_el!r}")
     return int(n_el)
 
 
 def _check_order(order) -> int:
     if (isinstance(order, bool) or not isinstance(order, numbers.Integral)
             or not 1 <= order <= MAX_ORDER):
-        raise ValueError(f"order must be an integer in [1, {MAX_ORDER}], got {order!r}")
+        raise BadInput(f"order must be an integer in [1, {MAX_ORDER}], got {order!r}")
     return int(order)
 
 
 def _check_grading(grading) -> float:
     if (isinstance(grading, bool) or not isinstance(grading, numbers.Real)
             or not np.isfinite(grading) or grading <= 0):
-        raise ValueError(f"grading must be a finite number in (0, inf), got {grading!r}")
+        raise BadInput(f"grading must be a finite number in (0, inf), got {grading!r}")
     return float(grading)
 
 
@@ -111,7 +112,7 @@ class BeamMesh:
     def dof(self, node: int, component: int) -> int:
         """Reduced DOF index of component (U, W or THETA) at node >= 1."""
         if not 1 <= node <= self.tip_node:
-            raise ValueError(f"node must lie in [1, {self.tip_node}] (node 0 is clamped), "
+            raise BadInput(f"node must lie in [1, {self.tip_node}] (node 0 is clamped), "
                              f"got {node}")
         return 3 * (node - 1) + component
 

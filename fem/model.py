@@ -24,6 +24,7 @@ from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
 from fem.section import Section
 from physics.case import Case, with_forcing
 from solvers.protocol import BatchJacobians
+from physics.errors import BadInput
 
 #: Harmonics of the centreline and the resultants over those of the rotation in harmonic
 #: balance (``harmonics_per_dof``). At 0.20 g (4 elements of order 4, rotation H = 20)
@@ -73,19 +74,19 @@ class FEBeam:
                  centreline_harmonics: float = CENTRELINE_HARMONICS) -> None:
         case = Case.paper() if case is None else case
         if not isinstance(case, Case):
-            raise ValueError(f"case must be a physics.case.Case, got {type(case).__name__}")
+            raise BadInput(f"case must be a physics.case.Case, got {type(case).__name__}")
         self.params = case
         self.element = get_element(element, order)
         self.mesh = BeamMesh(n_el=n_el, grading=grading, order=order)
         self.mass = self.element.default_mass if mass is None else mass
         if self.mass not in MASS_KINDS:
-            raise ValueError(f"mass must be one of {MASS_KINDS}, got {mass!r}")
+            raise BadInput(f"mass must be one of {MASS_KINDS}, got {mass!r}")
         if not isinstance(mixed, (bool, np.bool_)):
-            raise ValueError(f"mixed must be True or False, got {mixed!r}")
+            raise BadInput(f"mixed must be True or False, got {mixed!r}")
         self.mixed = bool(mixed)
         if isinstance(centreline_harmonics, bool) or not isinstance(
                 centreline_harmonics, (int, float)) or not 1.0 <= centreline_harmonics <= 4.0:
-            raise ValueError(f"centreline_harmonics must be a number in [1, 4], got "
+            raise BadInput(f"centreline_harmonics must be a number in [1, 4], got "
                              f"{centreline_harmonics!r}")
         self.centreline_harmonics = float(centreline_harmonics)
         self.section = Section.from_case(case)
@@ -139,7 +140,7 @@ class FEBeam:
         round-off of ~1e-6: frequencies and buckling loads solved here are reproducible
         to ~1e-11 instead of ~1e-7 (fem.modes, fem.statics)."""
         if not self.mixed:
-            raise ValueError("symmetric_tangent needs the mixed form (FEBeam(mixed=True))")
+            raise BadInput("symmetric_tangent needs the mixed form (FEBeam(mixed=True))")
         K = self.tangent_stiffness(y)
         c = np.concatenate([np.ones(self.n_q), np.sqrt(self._resultant_stiffness)])
         K_s = (sp.diags(1.0 / c) @ K @ sp.diags(c)).tocsr()
@@ -218,7 +219,7 @@ class FEBeam:
         node ``mesh.tip_node``)."""
         comps = {"u": U, "w": W, "theta": THETA}
         if component not in comps:
-            raise ValueError(f"component must be one of {list(comps)}, got {component!r}")
+            raise BadInput(f"component must be one of {list(comps)}, got {component!r}")
         return self.mesh.dof(node, comps[component])
 
     # --- matrices and vectors ---------------------------------------------------------
@@ -229,14 +230,14 @@ class FEBeam:
     def _vector(self, x, name: str) -> np.ndarray:
         x = np.ascontiguousarray(x, dtype=float)
         if x.shape != (self.n_dof,):
-            raise ValueError(f"{name} must have shape ({self.n_dof},), got {x.shape}")
+            raise BadInput(f"{name} must have shape ({self.n_dof},), got {x.shape}")
         return x
 
     def _batch(self, X, name: str, n_t: int | None = None) -> np.ndarray:
         X = np.ascontiguousarray(X, dtype=float)
         if X.ndim != 2 or X.shape[0] != self.n_dof or (n_t is not None and X.shape[1] != n_t):
             want = f"({self.n_dof}, {'n_t' if n_t is None else n_t})"
-            raise ValueError(f"{name} must have shape {want}, got {X.shape}")
+            raise BadInput(f"{name} must have shape {want}, got {X.shape}")
         return X
 
     def _assemble(self, q, v, want_matrices: bool):
@@ -335,7 +336,7 @@ class FEBeam:
         """Nodal (u, w, theta) of all nodes, clamp included: (n_nodes, 3) + time axes."""
         q = np.asarray(q, dtype=float)
         if q.shape[0] != self.n_dof or q.ndim > 2:
-            raise ValueError(f"q must have shape ({self.n_dof},) or ({self.n_dof}, n_t), "
+            raise BadInput(f"q must have shape ({self.n_dof},) or ({self.n_dof}, n_t), "
                              f"got {q.shape}")
         full = np.zeros((3 * self.mesh.n_nodes,) + q.shape[1:])
         full[3:] = q[: self.n_q]
@@ -364,7 +365,7 @@ class FEBeam:
         over L, sampled inside the elements by their own interpolation; shape
         (n_points,) or (n_points, n_t)."""
         if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
-            raise ValueError(f"n_points must be an integer >= 2, got {n_points!r}")
+            raise BadInput(f"n_points must be an integer >= 2, got {n_points!r}")
         q = np.asarray(q, dtype=float)
         ends = self.mesh.vertices
         S = np.linspace(0.0, 1.0, n_points)

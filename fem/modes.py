@@ -24,12 +24,13 @@ import scipy.sparse.linalg as spla
 DENSE_MODES_MAX = 200
 
 from fem.statics import static_equilibrium
+from physics.errors import BadInput, NoSolution
 
 
 def _check_n_modes(n_modes, n_dof: int) -> None:
     if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) \
             or not 1 <= n_modes < n_dof:
-        raise ValueError(f"n_modes must be an integer in [1, {n_dof - 1}], got {n_modes!r}")
+        raise BadInput(f"n_modes must be an integer in [1, {n_dof - 1}], got {n_modes!r}")
 
 
 def natural_modes(beam, n_modes: int = 3, q_static=None):
@@ -53,7 +54,7 @@ def natural_modes(beam, n_modes: int = 3, q_static=None):
     omega2, vectors = _lowest_pairs(K, M, min(n_modes + 2, beam.n_q - 1))
     order = np.argsort(omega2)[:n_modes]
     if np.any(omega2[order] <= 0):
-        raise RuntimeError(f"the equilibrium is unstable (omega^2 = {omega2[order]}): "
+        raise NoSolution(f"the equilibrium is unstable (omega^2 = {omega2[order]}): "
                            f"gravity above the buckling load?")
     shapes = c[:, None] * vectors[:, order]
     shapes /= np.sqrt(np.einsum("ik,ik->k", shapes, M @ shapes))
@@ -88,7 +89,7 @@ def tip_mass_frequencies(gamma: float, n_modes: int = 3) -> np.ndarray:
     gamma (roots of the frequency equation above, bracketed on a fine grid of b and
     divided by cosh b for scaling)."""
     if not math.isfinite(gamma) or gamma < 0:
-        raise ValueError(f"gamma must be a finite number in [0, inf), got {gamma!r}")
+        raise BadInput(f"gamma must be a finite number in [0, inf), got {gamma!r}")
     f = lambda b: _frequency_equation(b, gamma) / math.cosh(b)
     grid = np.linspace(1e-3, math.pi * (n_modes + 1), 400 * (n_modes + 1))
     values = np.array([f(b) for b in grid])

@@ -11,6 +11,7 @@ import numpy as np
 from fem.mesh import W
 from fem.modes import natural_modes
 from fem.statics import relaxed_shape, static_equilibrium
+from physics.errors import BadInput
 
 
 def initial_state(beam, w_tip: float) -> tuple[np.ndarray, np.ndarray]:
@@ -32,7 +33,7 @@ def initial_state(beam, w_tip: float) -> tuple[np.ndarray, np.ndarray]:
     q0, v0 : ndarray (n_dof,) each; v0 = 0.
     """
     if not np.isfinite(w_tip):
-        raise ValueError(f"w_tip must be a finite number, got {w_tip!r}")
+        raise BadInput(f"w_tip must be a finite number, got {w_tip!r}")
     q_s = static_equilibrium(beam)
     _, shapes = natural_modes(beam, n_modes=1, q_static=q_s)
     phi = shapes[:, 0] * (w_tip / shapes[beam.dof(beam.mesh.tip_node, "w"), 0])

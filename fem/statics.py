@@ -23,6 +23,7 @@ import numpy as np
 import scipy.linalg
 
 from solvers.linalg import linear_solve
+from physics.errors import BadInput, ConvergenceFailure
 
 logger = logging.getLogger(__name__)
 
@@ -31,7 +32,7 @@ def _positive(name: str, value, integer: bool = False) -> None:
     ok = isinstance(value, int) if integer else isinstance(value, (int, float))
     if isinstance(value, bool) or not ok or not math.isfinite(value) or value <= 0:
         kind = "an integer" if integer else "a number"
-        raise ValueError(f"{name} must be {kind} in (0, inf), got {value!r}")
+        raise BadInput(f"{name} must be {kind} in (0, inf), got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,7 @@ class StaticOptions:
         _positive("max_newton", self.max_newton, integer=True)
         if isinstance(self.max_halvings, bool) or not isinstance(self.max_halvings, int) \
                 or self.max_halvings < 0:
-            raise ValueError(f"max_halvings must be an integer in [0, inf), "
+            raise BadInput(f"max_halvings must be an integer in [0, inf), "
                              f"got {self.max_halvings!r}")
 
 
@@ -125,7 +126,7 @@ def relaxed_shape(beam, q_static: np.ndarray, shape: np.ndarray, held, n_steps: 
         guess[free] += shape[free] / n_steps
         q, ok, _, norm_r = newton(beam, f_ext, guess, options, free=free)
         if not ok:
-            raise RuntimeError(f"relaxing the initial shape failed at amplitude step {k}/"
+            raise ConvergenceFailure(f"relaxing the initial shape failed at amplitude step {k}/"
                                f"{n_steps} (|R|={norm_r:.3e})")
     return q
 
@@ -194,7 +195,7 @@ def static_equilibrium(beam) -> np.ndarray:
     """
     result = solve_static(beam, lambda lam: lam * beam.gravity_load(), n_steps=1)
     if not result.success:
-        raise RuntimeError(f"static equilibrium under gravity failed: {result.message}")
+        raise ConvergenceFailure(f"static equilibrium under gravity failed: {result.message}")
     return result.q
 
 

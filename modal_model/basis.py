@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 import scipy.optimize
+from physics.errors import BadInput
 
 MAX_MODES = 20
 
@@ -31,7 +32,7 @@ def _frequency_function(beta: float) -> float:
 def beta_roots(n_modes: int) -> np.ndarray:
     """The first ``n_modes`` roots of 1 + cos(beta) cosh(beta) = 0, to machine precision."""
     if not (isinstance(n_modes, int) and 1 <= n_modes <= 4 * MAX_MODES):
-        raise ValueError(f"n_modes must be an integer in [1, {4 * MAX_MODES}], got {n_modes!r}")
+        raise BadInput(f"n_modes must be an integer in [1, {4 * MAX_MODES}], got {n_modes!r}")
     roots = []
     for k in range(1, n_modes + 1):
         centre = (k - 0.5) * math.pi
@@ -54,7 +55,7 @@ def _sigma_terms(beta: np.ndarray):
 def phi(S: np.ndarray, n_modes: int, derivative: int = 0) -> np.ndarray:
     """Phi_k^(d)(S) for k = 1..n_modes, shape (len(S), n_modes); derivative d in 0, 1, 2."""
     if derivative not in (0, 1, 2):
-        raise ValueError(f"derivative must be 0, 1 or 2, got {derivative!r}")
+        raise BadInput(f"derivative must be 0, 1 or 2, got {derivative!r}")
     S = np.asarray(S, dtype=float)[:, None]
     beta = beta_roots(n_modes)[None, :]
     sigma, growth = _sigma_terms(beta)

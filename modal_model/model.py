@@ -10,6 +10,7 @@ from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case, with_forcing
 from solvers.protocol import BatchJacobians
+from physics.errors import BadInput, NoSolution
 
 
 def default_n_quad(n_modes: int) -> int:
@@ -42,9 +43,9 @@ class ModalBeam:
     def __init__(self, case: Case, n_modes: int = 6, n_quad: int | None = None):
         if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) \
                 or not 1 <= n_modes <= MAX_MODES:
-            raise ValueError(f"n_modes (N) must be an integer in [1, {MAX_MODES}], got {n_modes!r}")
+            raise BadInput(f"n_modes (N) must be an integer in [1, {MAX_MODES}], got {n_modes!r}")
         if not isinstance(case, Case):
-            raise ValueError(f"case must be a physics.case.Case, got {type(case).__name__}")
+            raise BadInput(f"case must be a physics.case.Case, got {type(case).__name__}")
         self.params = case
         self.n_modes = self.n_dof = int(n_modes)
         self.n_quad = default_n_quad(self.n_dof) if n_quad is None else n_quad
@@ -213,7 +214,7 @@ class ModalBeam:
         M, _, K = self.with_params(a_x=0.0).linear_matrices()
         eig = scipy.linalg.eigh(K, M, eigvals_only=True)
         if eig[0] <= 0:
-            raise ValueError(f"the straight equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
+            raise NoSolution(f"the straight equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
                              f" Gamma = {self.params.Gamma_g} exceeds the critical load")
         return np.sqrt(eig)
 

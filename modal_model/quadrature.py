@@ -11,13 +11,14 @@ import functools
 
 import numpy as np
 from numpy.polynomial import chebyshev
+from physics.errors import BadInput
 
 
 @functools.lru_cache(maxsize=None)
 def chebyshev_grid(n: int):
     """Nodes S (n,), increasing from 0 to 1, weights w (n,) and cumulative matrix C (n, n)."""
     if not (isinstance(n, int) and 4 <= n <= 1024):
-        raise ValueError(f"n_quad must be an integer in [4, 1024], got {n!r}")
+        raise BadInput(f"n_quad must be an integer in [4, 1024], got {n!r}")
     t = -np.cos(np.pi * np.arange(n) / (n - 1))          # Lobatto nodes on [-1, 1], increasing
     V = chebyshev.chebvander(t, n - 1)                   # V[i, k] = T_k(t_i)
     # Antiderivatives of T_k from -1, evaluated at the nodes; factor 1/2 maps [-1, 1] to [0, 1].

@@ -9,6 +9,7 @@ import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from physics.errors import BadInput
 
 SQRT2 = math.sqrt(2.0)
 
@@ -59,16 +60,16 @@ class SIData:
 
 def _check(name: str, value, low: float | None = None, high: float | None = None,
            low_open: bool = False, high_open: bool = False) -> None:
-    """Raise ValueError naming ``name`` and its allowed range unless ``value`` fits."""
+    """Raise BadInput naming ``name`` and its allowed range unless ``value`` fits."""
     lo = "(" if low_open else "["
     hi = ")" if high_open else "]"
     allowed = f"{lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must be a finite number in {allowed}, got {value!r}")
     if low is not None and (value < low or (low_open and value == low)):
-        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must lie in {allowed}, got {value!r}")
     if high is not None and (value > high or (high_open and value == high)):
-        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must lie in {allowed}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,7 @@ class Case:
         _check("nu", self.nu, -1.0, 0.5, low_open=True, high_open=True)
         _check("k_shear", self.k_shear, 0.0, 1.0, low_open=True)
         if not isinstance(self.gravity, bool):
-            raise ValueError(f"gravity must be True or False, got {self.gravity!r}")
+            raise BadInput(f"gravity must be True or False, got {self.gravity!r}")
 
     # --- construction -------------------------------------------------------------
     @classmethod
@@ -162,7 +163,7 @@ class Case:
         """A copy excited at RMS ``level`` in g (a_x = sqrt(2) level Gamma) or at ``a_x``
         (not both; neither: unchanged)."""
         if level is not None and a_x is not None:
-            raise ValueError("give either level or a_x, not both")
+            raise BadInput("give either level or a_x, not both")
         if level is not None:
             _check("level", level, 0.0)
             return self.replace(a_x=SQRT2 * level * self.Gamma)
@@ -174,7 +175,7 @@ class Case:
         """A validated copy with the named fields changed (ValueError for unknown ones)."""
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
-            raise ValueError(f"unknown case field(s) {sorted(unknown)}; known: "
+            raise BadInput(f"unknown case field(s) {sorted(unknown)}; known: "
                              f"{[f.name for f in dataclasses.fields(self)]}")
         return dataclasses.replace(self, **changes)
 

@@ -3,7 +3,7 @@
 Problem, algorithm and options are separate (DESIGN.md, convention 4): a
 :class:`~solvers.shooting.ShootingProblem` takes a :class:`ShootingOptions`,
 :func:`~solvers.continuation.continuation` takes a :class:`ContinuationOptions`. Every
-field is checked on construction; a bad value raises ``ValueError`` naming the field, the
+field is checked on construction; a bad value raises ``BadInput`` (a ValueError) naming the field, the
 allowed range and the value received.
 """
 from __future__ import annotations
@@ -12,6 +12,8 @@ import dataclasses
 
 import math
 from dataclasses import dataclass
+
+from physics.errors import BadInput
 
 #: Kinds of special points the continuation engine knows (fold, branch point,
 #: period doubling, Neimark-Sacker).
@@ -26,17 +28,17 @@ def _number(name: str, value, low: float = -math.inf, high: float = math.inf,
     allowed = f"{lo}{low}, {high}]"
     ok_type = isinstance(value, (int, float)) and not isinstance(value, bool)
     if not ok_type or math.isnan(value) or (math.isinf(value) and not allow_inf):
-        raise ValueError(f"{name} must be a {'' if allow_inf else 'finite '}number in "
+        raise BadInput(f"{name} must be a {'' if allow_inf else 'finite '}number in "
                          f"{allowed}, got {value!r}")
     if value < low or value > high or (low_open and value == low):
-        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must lie in {allowed}, got {value!r}")
 
 
 def _integer(name: str, value, low: int, high: int | None = None) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < low \
             or (high is not None and value > high):
         allowed = f"[{low}, {'inf' if high is None else high}]"
-        raise ValueError(f"{name} must be an integer in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must be an integer in {allowed}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -81,7 +83,7 @@ class ShootingOptions:
         _number("stability_tol", self.stability_tol, 0.0, 0.1)
         _number("fd_step", self.fd_step, 0.0, 1e-2, low_open=True)
         if not isinstance(self.check_multipliers, bool):
-            raise ValueError(f"check_multipliers must be True or False, "
+            raise BadInput(f"check_multipliers must be True or False, "
                              f"got {self.check_multipliers!r}")
 
 
@@ -163,6 +165,9 @@ class ContinuationOptions:
         record validates the result (ValueError naming the field and its range)."""
         changes = {k: v for k, v in (("ds", ds), ("ds_max", ds_max), ("max_steps", max_steps))
                    if v is not None}
+        for name in ("ds", "ds_max"):
+            if name in changes:
+                _number(name, changes[name], 0.0, low_open=True)
         if "ds_max" in changes and "ds" not in changes:
             changes["ds"] = min(self.ds, changes["ds_max"])
         if "ds" in changes and "ds_max" not in changes:
@@ -184,15 +189,15 @@ class ContinuationOptions:
         _number("grow", self.grow, 1.0, 10.0)
         _number("shrink", self.shrink, 0.0, 1.0, low_open=True)
         if self.shrink >= 1.0:
-            raise ValueError(f"shrink must lie in (0, 1), got {self.shrink!r}")
+            raise BadInput(f"shrink must lie in (0, 1), got {self.shrink!r}")
         _number("max_angle", self.max_angle, 0.0, math.pi, low_open=True)
         _number("lam_min", self.lam_min, allow_inf=True)
         _number("lam_max", self.lam_max, allow_inf=True)
         if not self.lam_min < self.lam_max:
-            raise ValueError(f"lam_min must be below lam_max, got lam_min={self.lam_min!r}, "
+            raise BadInput(f"lam_min must be below lam_max, got lam_min={self.lam_min!r}, "
                              f"lam_max={self.lam_max!r}")
         if self.direction not in (1, -1) or isinstance(self.direction, bool):
-            raise ValueError(f"direction must be +1 or -1, got {self.direction!r}")
+            raise BadInput(f"direction must be +1 or -1, got {self.direction!r}")
         scales = self.x_scale if isinstance(self.x_scale, tuple) else (self.x_scale,)
         for value in scales:
             _number("x_scale", value, 0.0, low_open=True)
@@ -200,11 +205,11 @@ class ContinuationOptions:
         for name in ("detect", "stop_on"):
             kinds = getattr(self, name)
             if not isinstance(kinds, tuple) or not set(kinds) <= set(SPECIAL_KINDS):
-                raise ValueError(f"{name} must be a tuple of kinds from {SPECIAL_KINDS}, "
+                raise BadInput(f"{name} must be a tuple of kinds from {SPECIAL_KINDS}, "
                                  f"got {kinds!r}")
         if not isinstance(self.bracket_stops, bool):
-            raise ValueError(f"bracket_stops must be True or False, got {self.bracket_stops!r}")
+            raise BadInput(f"bracket_stops must be True or False, got {self.bracket_stops!r}")
         _number("locate_tol", self.locate_tol, 0.0, low_open=True)
         _integer("max_locate", self.max_locate, 1)
         if self.predictor not in PREDICTORS:
-            raise ValueError(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")
+            raise BadInput(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")

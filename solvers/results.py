@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -11,19 +12,25 @@ from solvers.provenance import provenance
 
 
 def to_jsonable(value):
-    """Convert numpy scalars/arrays (and nested containers) to JSON-ready Python objects."""
+    """Convert numpy scalars/arrays (and nested containers) to JSON-ready Python objects,
+    strict JSON: a non-finite float (a missing value) becomes None, never NaN or
+    Infinity."""
     if isinstance(value, dict):
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [to_jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
         if np.iscomplexobj(value):
-            return {"real": value.real.tolist(), "imag": value.imag.tolist()}
-        return value.tolist()
+            return {"real": to_jsonable(value.real), "imag": to_jsonable(value.imag)}
+        if value.dtype.kind == "f" and not np.isfinite(value).all():
+            return to_jsonable(value.astype(object))
+        return value.tolist() if value.dtype != object else [to_jsonable(v) for v in value]
     if isinstance(value, np.generic):
-        return value.item()
+        return to_jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     if isinstance(value, complex):
-        return {"real": value.real, "imag": value.imag}
+        return {"real": to_jsonable(value.real), "imag": to_jsonable(value.imag)}
     return value
 
 
@@ -34,7 +41,8 @@ def save_npz_with_sidecar(path: str | Path, arrays: dict, meta: dict) -> Path:
     np.savez_compressed(path.with_suffix(".npz"), **arrays)
     sidecar = dict(meta)
     sidecar["provenance"] = provenance()
-    path.with_suffix(".json").write_text(json.dumps(to_jsonable(sidecar), indent=2))
+    path.with_suffix(".json").write_text(json.dumps(to_jsonable(sidecar), indent=2,
+                                                     allow_nan=False))
     return path.with_suffix(".npz")
 
 
@@ -249,14 +257,20 @@ class Branch:
                             "provenance": provenance()})
 
     def save(self, path: str | Path) -> Path:
-        """``path.npz`` (x, lam, tangent, every record entry stacked over the points as
-        ``record_<key>``, special points as ``special_x``, ``special_lam``) and the
-        ``path.json`` sidecar (:meth:`to_json` without provenance, which it adds)."""
+        """``path.npz`` (x, lam, tangent, step ds and corrector iterations per point, every
+        record entry stacked over the points as ``record_<key>``, special points as
+        ``special_x``, ``special_lam``, ``special_tangent``) and the ``path.json`` sidecar
+        (:meth:`to_json` without provenance, which it adds): :meth:`load` restores the
+        branch, its special points with their scalar records."""
         arrays = {"lam": self.lam, "x": self.x,
                   "tangent": np.array([pt.tangent for pt in self.points]),
+                  "ds": np.array([pt.ds for pt in self.points], dtype=float),
+                  "n_newton": np.array([pt.n_newton for pt in self.points], dtype=int),
                   "special": np.array([pt.special for pt in self.points], dtype=str),
                   "special_x": np.array([sp.x for sp in self.special_points]),
-                  "special_lam": np.array([sp.lam for sp in self.special_points])}
+                  "special_lam": np.array([sp.lam for sp in self.special_points]),
+                  "special_tangent": _stack_padded([sp.tangent for sp in self.special_points])
+                  if self.special_points else np.empty(0)}
         keys = self.points[0].record.keys() if self.points else ()
         for key in keys:
             arrays[f"record_{key}"] = _stack_padded([pt.record[key] for pt in self.points])
@@ -267,29 +281,42 @@ class Branch:
 
     @classmethod
     def load(cls, path: str | Path) -> "Branch":
-        """Read a branch written by :meth:`save` (special points without their records)."""
+        """Read a branch written by :meth:`save` (special points with the scalar entries
+        of their records)."""
         path = Path(path).with_suffix("")
         meta = json.loads(path.with_suffix(".json").read_text())
         with np.load(path.with_suffix(".npz")) as data:
             arrays = {k: data[k] for k in data.files}
         keys = meta.pop("record_keys")
+        n = arrays["lam"].size
+        ds = arrays.get("ds", np.zeros(n))
+        n_newton = arrays.get("n_newton", np.zeros(n, dtype=int))
         points = [BranchPoint(arrays["x"][i], float(arrays["lam"][i]),
                               {k: _item(arrays[f"record_{k}"][i]) for k in keys},
-                              arrays["tangent"][i], special=str(arrays["special"][i]))
-                  for i in range(arrays["lam"].size)]
+                              arrays["tangent"][i], int(n_newton[i]), float(ds[i]),
+                              special=str(arrays["special"][i]))
+                  for i in range(n)]
+        parameter = meta.pop("parameter")
+        tangents = arrays.get("special_tangent", np.empty(0))
         specials = [SpecialPoint(d["kind"], float(arrays["special_lam"][j]),
                                  arrays["special_x"][j], d["test_values"], tuple(d["bracket"]),
-                                 tuple(d["interval"]), d["index"], np.empty(0),
+                                 tuple(d["interval"]), d["index"],
+                                 tangents[j] if tangents.size else np.empty(0),
+                                 record={k: v for k, v in d.items()
+                                         if k not in _SPECIAL_FIELDS and k != parameter},
                                  located=d["located"], message=d["message"])
                     for j, d in enumerate(meta.pop("special_points"))]
         counters = {k: meta.pop(k) for k in ("success", "status", "message", "n_steps",
                                              "n_rejected", "n_newton", "n_residual",
                                              "n_jacobian", "wall_time")}
         counters["n_chord"] = meta.pop("n_chord", 0)       # saved before chord updates
-        parameter = meta.pop("parameter")
         for key in ("branch", "n_points", "provenance"):
             meta.pop(key, None)
         return cls(parameter, points, specials, meta=meta, **counters)
+
+
+#: The fields of :meth:`SpecialPoint.to_json` that are not entries of its record.
+_SPECIAL_FIELDS = ("kind", "bracket", "interval", "test_values", "index", "located", "message")
 
 
 def _stack_padded(values: list) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The cross-model rows of the report's agreement table (verification/report/build.py) as
+"""The cross-model rows of the report's agreement table (verification.verdicts) as
 accuracy benchmarks, at the report's settings and tolerances (0.20 g; modal N = 6, FE
 Simo-Reissner 4 elements of order 4, mixed harmonic balance, rotation H = 20). Slow: FE
 branches and long time integrations."""
@@ -12,12 +12,16 @@ from analysis.frc_hb import branch_problem, frequency_response_hb
 from analysis.models import ModelSpec
 from analysis.linear import tongue_edges
 from solvers.extrema import AMPLITUDES
-from verification.report.build import TIME_INTEGRATION_TOLERANCE, steady_tolerance
-from verification.report.compute import (FE_HB_H, MAGNUS_STEPS, MODAL_HB_H, refinement_row,
-                                         time_integration)
+from verification.quantities import MAGNUS_STEPS
+from verification.report.sections.time import time_integration
+from verification.report.settings import ReportSettings
+from verification.verdicts import TIME_INTEGRATION_TOL as TIME_INTEGRATION_TOLERANCE
+from verification.verdicts import refinement_row, steady_tolerance
 from analysis.simulate import SweepOptions, steady_sweep
 
 pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
+SETTINGS = ReportSettings()
+FE_HB_H, MODAL_HB_H = SETTINGS.fe_harmonics, SETTINGS.modal_harmonics
 CASE = Case.paper(level=0.20)
 FE = ModelSpec("fem")          # the report's FE model: 4 elements of order 4, mixed HB
 MODAL = ModelSpec("modal", N=6)
@@ -62,7 +66,7 @@ def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
     modal N = 6: the branch points at the tongue edges within 5e-4 in Omega, the fold and the
     tip maxima there within 5e-3 relative (measured: fold 1.0e-4, psi 1.8e-3, u 1.4e-3;
     the modal model's own N = 6 to 12 change is of the same size, README)."""
-    row = refinement_row(fe_frc.to_json(), FE, FE_HB_H)
+    row = refinement_row(fe_frc.to_json(), FE.elements, FE.p, FE_HB_H)
     low, high = (sp.lam for sp in modal_frc.pd_points)
     for side, ref in (("low", low), ("high", high)):
         accuracy.check(f"branch point Omega {side} 0.20 g, FE vs modal N=6",
@@ -79,7 +83,7 @@ def _time_integration_matches_branch(spec, problem, branch, accuracy):
     time_integration, analysis.steady_map), extrapolated in dt, against the
     harmonic-balance branch within the report's tolerance (1e-4; measured <= 1.3e-6 FE,
     2.8e-7 modal), each difference inside its extrapolation error bar."""
-    result = time_integration(spec, CASE, problem, branch)
+    result = time_integration(spec, CASE, problem, branch, SETTINGS.steady_Omegas)
     for row in result["rows"]:
         for key in AMPLITUDES:
             e = row[key]
@@ -105,7 +109,7 @@ def test_fe_steady_time_integration_matches_modal(accuracy):
     """Steady response at Omega = 3.65, 0.20 g by time integration (the --quick report's
     settings: 600 periods from w_tip = 0.3, 100 steps per period) of both models: w_tip
     and psi_tip within the report's tolerance there, 1e-2 (the modal N = 6 reference is
-    4.9e-3 from N = 12 at this steep point; verification.report.build STEADY_TOLERANCE)."""
+    4.9e-3 from N = 12 at this steep point; verification.verdicts STEADY_TOL_BY_OMEGA)."""
     sweep = SweepOptions(steps_per_period=100, first_periods=600, w_tip0=0.3)
     fe, modal = (steady_sweep(spec, CASE, (3.65,), sweep)[0] for spec in (FE, MODAL))
     assert fe["success"] and modal["success"]

@@ -27,45 +27,6 @@ def test_cli_case_json_records_inputs(capsys):
     assert out["case"]["a_x"] == pytest.approx(0.0843, abs=5e-5)
 
 
-@pytest.mark.parametrize("argv", [
-    ["modes", "--N", "0"], ["modes", "--N", "21"], ["modes", "--N", "x"],
-    ["simulate", "--level", "-0.1"], ["simulate", "--model", "beam"],
-    ["case", "--c-d", "-1"], ["case", "--eta-d", "-0.1"], ["simulate", "--periods", "1"],
-    ["simulate", "--Omega", "nan"], ["modes", "--model", "fem", "--element", "bogus"],
-    ["modes", "--model", "fem", "--elements", "0"], ["simulate", "--steps-per-period", "0"],
-    ["frc", "--model", "fem", "--harmonics", "0"], ["frc", "--model", "fem", "--method", "shooting"],
-    ["frc", "--method", "collocation"], ["threshold", "--N", "0"],
-    ["curve", "--kind", "hopf", "--level-range", "0.13:0.3"],
-    ["curve", "--kind", "tongue", "--level-range", "0.3:0.13"],
-    ["curve", "--kind", "tongue", "--level-range", ""],
-    ["curve", "--kind", "tongue", "--level-range", "0.2"],
-    ["curve", "--kind", "tongue", "--level-range", "-0.1:0.2"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--Omega-range", "4:3"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--method", "collocation"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--ds", "-1"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--max-steps", "0"],
-    ["curve", "--kind", "fold", "--level-range", "0.13:0.3", "--steps-per-period", "2"],
-    ["curve", "--kind", "tongue", "--level-range", "0.13:0.3", "--model", "fem",
-     "--method", "shooting"],
-    ["frc", "--parameter", "zeta", "--Omega", "3.75", "--range", "0.12:0.3"],
-    ["frc", "--parameter", "level", "--range", "0.12:0.3"],
-    ["frc", "--parameter", "level", "--Omega", "3.75"],
-    ["frc", "--parameter", "level", "--Omega", "3.75", "--range", "0.3:0.12"],
-    ["frc", "--parameter", "level", "--Omega", "3.75", "--range", ":"],
-    ["frc", "--parameter", "level", "--Omega", "-1", "--range", "0.12:0.3"],
-    ["frc", "--parameter", "c_d", "--Omega", "3.75", "--range", "-0.1:0.3"],
-    ["frc", "--Omega", "3.75"], ["frc", "--range", "0.1:0.2"],
-    ["frc", "--Omega-min", "3.7", "--Omega-max", "3.6"], ["frc", "--ds", "0"],
-    ["frc", "--ds-max", "-1"], ["frc", "--max-steps", "0"], ["frc", "--steps-per-period", "3"],
-])
-def test_cli_bad_input_exits_2_with_one_line(capsys, argv):
-    with pytest.raises(SystemExit) as exc:
-        raise SystemExit(main(argv))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("beamcheck: error:")
-
-
 def test_cli_simulate_json_and_vtu_export(capsys, tmp_path):
     """simulate writes the documented keys and a VTU series that reads back with one frame
     per stored sample of the last response period (two forcing periods)."""

@@ -8,11 +8,14 @@ import numpy as np
 import pytest
 
 from physics.case import Case
+from physics.errors import ConvergenceFailure
 from solvers.continuation import continuation
 from solvers.hb import HarmonicBalanceProblem
 from solvers.options import ContinuationOptions
 from tests.reference.oscillators import DuffingMathieu, DuffingParams
 from verification import crosscheck
+from verification.crosscheck import fe_points
+from verification.verdicts import crosscheck_row
 from verification.cli import main
 from analysis.extrapolation import limit
 from analysis.steady_map import (_predicted_state, compare_with_branch,
@@ -71,7 +74,7 @@ def test_verdict(fem, expected):
     outside the combined error; unresolved: error bars wider than the tolerance or a side
     without a resolved limit."""
     modal = {"value": 1.0, "error": 2e-6, "status": "extrapolated", "resolution": "N"}
-    row = crosscheck.verdict("omega1", modal, {**fem, "resolution": "FE"}, 1e-5)
+    row = crosscheck_row("omega1", modal, {**fem, "resolution": "FE"}, 1e-5)
     assert row["verdict"] == expected
     assert set(row) >= {"quantity", "modal", "fem", "difference", "relative_difference",
                         "combined_error", "verdict"}
@@ -117,7 +120,7 @@ def test_period_map_start_is_exact_for_a_step_error_quadratic_in_dt():
 
 def test_integrator_steady_state_reports_non_convergence():
     system = DuffingMathieu(DuffingParams(omega0=1.0, zeta=0.05, alpha=1.0, F=0.1, Omega=0.8))
-    with pytest.raises(ValueError, match="did not converge"):
+    with pytest.raises(ConvergenceFailure, match="did not converge"):
         integrator_steady_state(system, np.array([0.5, 0.0]), 20, p=1, max_iter=1)
 
 
@@ -144,7 +147,7 @@ def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
     args = ["crosscheck", "--level", "0.25", "--modal-N", "2,3,4", "--modal-harmonics", "10",
             "--modal-harmonics-check", "12", "--fem-elements", "2,3", "--fem-order", "1",
             "--fem-harmonics", "10", "--fem-harmonics-check", "0",
-            "--cache", str(tmp_path), "--no-progress", "--json"]
+            "--cache", str(tmp_path), "--no-progress", "--json", "--allow-failures"]
     assert main(args) == 0
     first = json.loads(capsys.readouterr().out)
     assert [r["quantity"] for r in first["rows"]] == list(crosscheck.QUANTITY_NAMES)
@@ -160,26 +163,27 @@ def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
     assert second["rows"] == first["rows"]
 
 
-def test_report_renders_a_saved_crosscheck_result():
+def test_report_renders_a_saved_crosscheck_result(tmp_path):
     """The report's table reads a saved result: one row per quantity with its verdict."""
-    from verification.report.build import crosscheck_html
+    from verification.report.render import build_report
 
     side = {"value": 1.0, "error": 1e-6, "status": "extrapolated", "resolution": "r",
             "sequence": {"6": 1.1, "8": 1.05}, "limit": {"order": 3.0}}
-    rows = [crosscheck.verdict(name, side, side, crosscheck.TOLERANCE[name])
+    rows = [crosscheck_row(name, side, side, crosscheck.TOLERANCE[name])
             for name in crosscheck.QUANTITY_NAMES]
     result = {"case": {"level_g_rms": 0.2, "gravity": True}, "rows": rows,
               "modal": {name: side for name in crosscheck.QUANTITY_NAMES},
               "settings": {"modal_N": [6, 8], "modal_harmonics": 40, "fem_elements": [8],
-                           "fem_harmonics": 30}}
-    text = crosscheck_html(result)
+                           "fem_harmonics": 30, "fem_harmonics_check": 40,
+                           "fem_stiffness_check": 10.0}}
+    text = build_report({"crosscheck_0.20": {"data": result}}, tmp_path)[0].read_text()
     assert text.count("<span class='pass'>agree</span>") == len(crosscheck.QUANTITY_NAMES)
     assert "N = 8" in text and "peak_psi" in text
     assert "convergence histories" not in text          # no FE side saved: no figure
     side["limit"]["value"] = 1.0
     result["fem"] = {name: side for name in crosscheck.QUANTITY_NAMES}
-    assert "<img alt='cross-check convergence histories' src='data:image/png" in \
-        crosscheck_html(result)
+    text = build_report({"crosscheck_0.20": {"data": result}}, tmp_path)[0].read_text()
+    assert "<img alt='cross-check convergence histories' src='data:image/png" in text
 
 
 def test_located_peaks_do_not_reuse_cached_values_of_the_stored_point_maxima():
@@ -258,20 +262,25 @@ def test_the_stiffness_check_is_a_study_of_the_finest_mesh_at_k_times_EA():
         crosscheck.crosscheck_studies(case, fem_stiffness_check=1.5)
 
 
-def test_a_seeded_fe_branch_is_read_by_the_crosscheck_study(tmp_path):
-    """seed_fem_point writes a branch computed elsewhere (the report's FE branch) where
-    the cross-check's FE study looks for it: that study then computes nothing and reads
-    the values back unchanged."""
+def test_the_fe_branch_rows_share_one_stored_response(tmp_path, monkeypatch):
+    """The FE branch rows of a cross-check study computed with a store keep their
+    frequency response there (verification.branches): the same response asked for again
+    (the report's FE section) is read back, not computed, and gives the same branch
+    values to the last digit."""
+    from analysis.models import ModelSpec
+    from verification import branches
+    from verification.quantities import branch_values
+
     case = Case.paper(level=0.20)
-    resolution = crosscheck.FEResolution(2, order=1, H=10)
-    names = [name.removeprefix("fem_") for name in crosscheck.FEM_QUANTITIES]
-    values = {name: 1.0 + 0.125 * i for i, name in enumerate(names)}
-    crosscheck.seed_fem_point(case, resolution, values, tmp_path, 3.0)
-    study = crosscheck._fem_study(case, [2], 10, 1)
-    result = run_study(study, crosscheck.REGISTRY, cache=tmp_path, progress=False)
-    assert result.n_cached == result.n_points == len(names) and result.n_computed == 0
-    assert {r["quantity"]: r["value"] for r in result.rows} == \
-        {f"fem_{k}": v for k, v in values.items()}
+    spec = ModelSpec("fem", elements=1, order=4)
+    first = branches.stored_response(spec, case, 10, tmp_path)
+    assert first.success, first.message
+    calls = []
+    monkeypatch.setattr(branches, "model_response", lambda *a, **k: calls.append(a))
+    again = branches.stored_response(spec, case, 10, tmp_path)
+    assert calls == []
+    assert branch_values(again) == branch_values(first)
+    assert [pt.lam for pt in again.branch.points] == [pt.lam for pt in first.branch.points]
 
 
 def test_fe_threshold_is_the_tongue_minimum_whatever_the_range(monkeypatch):
@@ -283,8 +292,8 @@ def test_fe_threshold_is_the_tongue_minimum_whatever_the_range(monkeypatch):
     spec = crosscheck.FEResolution(2, order=1).spec()
     values = []
     for levels, harmonics in (((0.12, 0.20), 6), ((0.12, 0.30), 6), ((0.12, 0.20), 10)):
-        monkeypatch.setattr(crosscheck, "FE_THRESHOLD_LEVELS", levels)
-        monkeypatch.setattr(crosscheck, "FE_THRESHOLD_HARMONICS", harmonics)
+        monkeypatch.setattr(fe_points, "FE_THRESHOLD_LEVELS", levels)
+        monkeypatch.setattr(fe_points, "FE_THRESHOLD_HARMONICS", harmonics)
         values.append(crosscheck.fem_threshold(spec, case))
     assert 0.05 < values[0] < 0.07
     assert max(values) - min(values) < 1e-9 * values[0]

@@ -4,6 +4,8 @@ gravity (SPEC section 6)."""
 import numpy as np
 import pytest
 
+from physics.errors import NoSolution
+
 from fem import FEBeam, natural_frequencies, natural_modes, tip_mass_frequencies
 from fem.modes import frequency_convergence
 from fem.statics import static_equilibrium
@@ -92,5 +94,5 @@ def test_fem_gravity_lowers_frequency_and_buckled_state_is_rejected():
     without = natural_frequencies(FEBeam(Case.paper(gravity=False), 16, "corotational"), 1)[0]
     assert with_g < without
     assert with_g == pytest.approx(1.8234, abs=5e-4) and without == pytest.approx(1.9272, abs=5e-4)
-    with pytest.raises(RuntimeError, match="unstable"):
+    with pytest.raises(NoSolution, match="unstable"):
         natural_frequencies(FEBeam(Case.paper(Gamma=3.0), 16, "corotational"), 1)

@@ -23,6 +23,7 @@ from physics.case import Case
 from solvers.provenance import provenance
 from verification.quantities import QUANTITIES, flatten
 from verification.study import DEFAULT_CACHE, Study, run_study
+from physics.errors import BadInput
 
 #: Refinement axes of ``converge``: the study resolution key of each.
 REFINEMENT_KEYS = {"N": "N", "elements": "elements", "order": "order",
@@ -37,7 +38,7 @@ def step_sizes(axis: str, values, case: Case) -> np.ndarray:
     if axis == "dt":
         return case.forcing_period / values
     if axis not in REFINEMENT_KEYS:
-        raise ValueError(f"axis must be one of {tuple(REFINEMENT_KEYS)}, got {axis!r}")
+        raise BadInput(f"axis must be one of {tuple(REFINEMENT_KEYS)}, got {axis!r}")
     return 1.0 / values
 
 
@@ -69,13 +70,13 @@ def convergence_study(model: str, axis: str, resolution: dict, quantities, case:
     depending on it)."""
     key = REFINEMENT_KEYS.get(axis)
     if key is None:
-        raise ValueError(f"axis must be one of {tuple(REFINEMENT_KEYS)}, got {axis!r}")
+        raise BadInput(f"axis must be one of {tuple(REFINEMENT_KEYS)}, got {axis!r}")
     levels = resolution.get(key, ())
     if len(levels) < 2:
-        raise ValueError(f"give a sequence of at least 2 values for {key}, got {list(levels)}")
+        raise BadInput(f"give a sequence of at least 2 values for {key}, got {list(levels)}")
     others = [k for k, v in resolution.items() if k != key and len(v) > 1]
     if others:
-        raise ValueError(f"refine one axis at a time: {key} and {others} both have several "
+        raise BadInput(f"refine one axis at a time: {key} and {others} both have several "
                          "values")
     study = Study.from_dict({"name": f"converge-{model}-{axis}", "quantities": list(quantities),
                              "models": [model], "resolution": resolution,
@@ -86,7 +87,7 @@ def convergence_study(model: str, axis: str, resolution: dict, quantities, case:
         quantity = registry[name]
         axes = quantity.resolution_axes(model, quantity.accepted(study.parameters))
         if axis not in axes:
-            raise ValueError(f"quantity {name} does not depend on {axis} for the {model} "
+            raise BadInput(f"quantity {name} does not depend on {axis} for the {model} "
                              f"model (it depends on {', '.join(axes)})")
     return study
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import scipy.optimize
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
+from physics.errors import BadInput
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,7 @@ def _length_equation(p: float, P: float) -> float:
 def end_loaded_cantilever(P: float) -> ElasticaTip:
     """Exact tip position and slope for the dimensionless tip force P = P L^2 / EI > 0."""
     if not math.isfinite(P) or P <= 0:
-        raise ValueError(f"P must be a finite number in (0, inf), got {P!r}")
+        raise BadInput(f"P must be a finite number in (0, inf), got {P!r}")
     p = scipy.optimize.brentq(_length_equation, 1.0 / math.sqrt(2.0) + 1e-15, 1.0 - 1e-15,
                               args=(P,), xtol=1e-15, rtol=1e-15)
     m = p * p

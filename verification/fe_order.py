@@ -27,6 +27,7 @@ from fem.statics import critical_gravity, end_moment, tip_force
 from physics.case import Case
 from verification.elastica import end_loaded_cantilever
 from verification.exact import greenhill_gamma, heavy_column_frequencies
+from physics.errors import BadInput, ConvergenceFailure
 
 NO_GRAVITY = Case.paper(gravity=False, gamma=0.0)
 BENCHMARKS = ("elastica", "semicircle", "greenhill", "omega1", "omega2", "omega3")
@@ -36,7 +37,7 @@ H_ORDERS = (1, 2, 4, 6)
 
 def _tip(beam, result) -> np.ndarray:
     if not result.success:
-        raise ValueError(f"static solve failed: {result.message}")
+        raise ConvergenceFailure(f"static solve failed: {result.message}")
     return np.array(beam.tip(result.q))
 
 
@@ -56,7 +57,7 @@ def evaluate(benchmark: str, n_el: int, order: int) -> np.ndarray:
         k = int(benchmark[-1])
         beam = FEBeam(Case.paper(), n_el, order=order)
         return np.array([natural_frequencies(beam, 3)[k - 1]])
-    raise ValueError(f"benchmark must be one of {BENCHMARKS}, got {benchmark!r}")
+    raise BadInput(f"benchmark must be one of {BENCHMARKS}, got {benchmark!r}")
 
 
 def inextensible_limit(benchmark: str) -> np.ndarray:

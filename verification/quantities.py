@@ -79,6 +79,9 @@ class Quantity:
     description : one line for listings.
     revision : bumped when the definition changes, so that cached values of the old
         definition are not reused (part of the cache key when nonzero).
+    uses_store : ``compute`` also takes ``store``, the directory of the study's cache,
+        where it keeps intermediate results that other computations share
+        (verification.branches); not part of the cache key.
     """
 
     name: str
@@ -92,6 +95,7 @@ class Quantity:
     min_N: int = 1
     description: str = ""
     revision: int = 0
+    uses_store: bool = False
 
     def __post_init__(self):
         if not self.group:

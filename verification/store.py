@@ -4,8 +4,7 @@ whole or absent and an interrupted run resumes from what it finished.
 
 A record holds its inputs, its payload (a study point's ``value``, a report section's
 ``data``), its wall time and the provenance (version, git commit) of the code that made
-it. Study records refuse NaN (``allow_nan=False``: a point's value is a number or it
-failed); report records may hold NaN padding of unequal branches.
+it. Records are strict JSON: a missing value is null, never NaN or Infinity.
 """
 from __future__ import annotations
 
@@ -22,13 +21,10 @@ class ResultStore:
     Parameters
     ----------
     root : directory of the JSON files (created on the first save).
-    allow_nan : whether a record may hold NaN or infinity (written as in JavaScript);
-        when False, saving such a record raises ValueError.
     """
 
-    def __init__(self, root: str | Path, allow_nan: bool = True):
+    def __init__(self, root: str | Path):
         self.root = Path(root)
-        self.allow_nan = allow_nan
 
     def path(self, key: str) -> Path:
         """The file of record ``key`` (a section name or an input hash)."""
@@ -61,17 +57,13 @@ class ResultStore:
         Returns
         -------
         dict : the record as written (JSON types), with the provenance.
-
-        Raises
-        ------
-        ValueError
-            when the store refuses NaN (``allow_nan=False``) and the record holds one.
+        A non-finite number in the payload is written as null (solvers.results.to_jsonable).
         """
         record = to_jsonable({"inputs": inputs, **payload, "wall_time": wall_time,
                               "provenance": provenance()})
         self.root.mkdir(parents=True, exist_ok=True)
         tmp = self.path(key).with_suffix(".tmp")
-        tmp.write_text(json.dumps(record, allow_nan=self.allow_nan))
+        tmp.write_text(json.dumps(record, allow_nan=False))
         tmp.replace(self.path(key))
         return record
 

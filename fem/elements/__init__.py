@@ -4,6 +4,7 @@ from __future__ import annotations
 from fem.elements.base import ElementType
 from fem.elements.corotational import Corotational
 from fem.elements.reissner import Reissner
+from physics.errors import BadInput
 
 ELEMENTS: dict[str, type[ElementType]] = {
     Reissner.name: Reissner,
@@ -15,7 +16,7 @@ def get_element(name: str, order: int = 1) -> ElementType:
     """The element formulation called ``name`` of polynomial order ``order``; ValueError
     lists the allowed names (and orders)."""
     if name not in ELEMENTS:
-        raise ValueError(f"element must be one of {sorted(ELEMENTS)}, got {name!r}")
+        raise BadInput(f"element must be one of {sorted(ELEMENTS)}, got {name!r}")
     return ELEMENTS[name](order)
 
 

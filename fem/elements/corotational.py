@@ -29,6 +29,7 @@ import numpy as np
 
 from fem._kernels import COROTATIONAL
 from fem.elements.base import ElementType, angle_from_section, chord
+from physics.errors import BadInput
 
 
 class Corotational(ElementType):
@@ -39,7 +40,7 @@ class Corotational(ElementType):
 
     def __init__(self, order: int = 1):
         if order != 1:
-            raise ValueError(f"order must be 1 for the corotational element (two nodes), "
+            raise BadInput(f"order must be 1 for the corotational element (two nodes), "
                              f"got {order!r}")
 
     def points(self):

@@ -39,6 +39,7 @@ import numpy as np
 from fem._kernels import REISSNER
 from fem.elements.base import ElementType, angle_from_section
 from fem.gll import MAX_ORDER, gauss_points, gll_nodes, lagrange
+from physics.errors import BadInput
 
 
 class Reissner(ElementType):
@@ -50,7 +51,7 @@ class Reissner(ElementType):
     def __init__(self, order: int = 1):
         if isinstance(order, bool) or not isinstance(order, (int, np.integer)) \
                 or not 1 <= order <= MAX_ORDER:
-            raise ValueError(f"order must be an integer in [1, {MAX_ORDER}], got {order!r}")
+            raise BadInput(f"order must be an integer in [1, {MAX_ORDER}], got {order!r}")
         self.order = int(order)
         self._nodes = gll_nodes(self.order)[0]
         self._xi_g, self._w_g = gauss_points(self.order)

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.integrate
 
+from physics.errors import BadInput
 from solvers.linalg import linear_solve
 from solvers.results import TimeHistory
 from solvers.time.generalized_alpha import (AlphaParameters, alpha_step, consistent_acceleration,
@@ -45,15 +46,15 @@ class TimeOptions:
 
     def __post_init__(self):
         if self.method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+            raise BadInput(f"method must be one of {METHODS}, got {self.method!r}")
         if not (isinstance(self.dt, (int, float)) and math.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"dt must be a finite number > 0, got {self.dt!r}")
+            raise BadInput(f"dt must be a finite number > 0, got {self.dt!r}")
         if not 0.0 <= self.rho_inf <= 1.0:
-            raise ValueError(f"rho_inf must lie in [0, 1], got {self.rho_inf!r}")
+            raise BadInput(f"rho_inf must lie in [0, 1], got {self.rho_inf!r}")
         if not self.newton_tol > 0:
-            raise ValueError(f"newton_tol must be > 0, got {self.newton_tol!r}")
+            raise BadInput(f"newton_tol must be > 0, got {self.newton_tol!r}")
         if int(self.max_newton) < 1:
-            raise ValueError(f"max_newton must be >= 1, got {self.max_newton!r}")
+            raise BadInput(f"max_newton must be >= 1, got {self.max_newton!r}")
 
     @property
     def alpha(self) -> AlphaParameters:
@@ -81,14 +82,14 @@ def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | N
     """
     options = options or TimeOptions(**kw)
     if not tau1 > tau0:
-        raise ValueError(f"tau1 must exceed tau0, got tau0={tau0!r}, tau1={tau1!r}")
+        raise BadInput(f"tau1 must exceed tau0, got tau0={tau0!r}, tau1={tau1!r}")
     q0 = np.asarray(q0, dtype=float).copy()
     v0 = np.asarray(v0, dtype=float).copy()
     store_from = tau0 if store_from is None else store_from
     start = time.perf_counter()
     if options.method == "dop853":
         if sensitivity:
-            raise ValueError("sensitivity needs a fixed-step method (newmark or "
+            raise BadInput("sensitivity needs a fixed-step method (newmark or "
                              "generalized-alpha), not dop853")
         hist = _integrate_dop853(system, q0, v0, tau0, tau1, options, store_from)
     else:

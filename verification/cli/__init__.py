@@ -1,7 +1,8 @@
 """``beamcheck`` command line: ``main(argv=None)``, one module per subcommand.
 
-Results go to stdout (JSON with ``--json``); progress and logs go to stderr. Bad input
-exits with code 2 and one readable line on stderr.
+Results go to stdout (JSON with ``--json``); progress and logs go to stderr. Exit
+status: 0 success (every verdict passes), 1 a verdict that did not pass or a computation
+that failed, 2 bad input; each failure is one line on stderr (``--debug``: the traceback).
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse that reports errors in one line (exit code 2)."""
 
     def error(self, message):
-        sys.stderr.write(f"beamcheck: error: {message}\n")
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
         raise SystemExit(2)
 
 
@@ -64,18 +65,54 @@ def _command(argv: list) -> str | None:
 
 
 def main(argv=None) -> int:
+    """Run ``beamcheck`` with ``argv`` (default: the process's arguments) and return its
+    exit status: 0 success, 1 a verdict that did not pass or a computation that failed
+    (numerical failure, or an internal error), 2 bad input, 130 interrupted. Every
+    failure is one line on stderr naming the command; ``--debug`` raises it instead (the
+    traceback)."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser(_command(argv)).parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
-                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
+    try:
+        args = build_parser(_command(argv)).parse_args(argv)
+    except SystemExit as stop:                    # --help, --version, or a bad option
+        return int(stop.code or 0)
+    _configure_logging(args.verbose)
+    where = f"beamcheck {args.command}"
     try:
         return int(args._run(args) or 0)
-    except ValueError as err:
-        sys.stderr.write(f"beamcheck: error: {err}\n")
-        return 2
     except KeyboardInterrupt:
-        sys.stderr.write("beamcheck: interrupted; finished points are kept in the cache\n")
+        sys.stderr.write(f"{where}: interrupted; finished points are kept in the cache\n")
         return 130
+    except Exception as err:
+        if debug:
+            raise
+        status, what = _classify(err)
+        sys.stderr.write(f"{where}: {what}: {_one_line(err)}\n")
+        return status
+
+
+def _configure_logging(verbose: bool) -> None:
+    """Warnings on stderr, and the progress lines (verification.progress) when stderr is
+    no terminal; everything with ``-v``."""
+    logging.basicConfig(level=logging.DEBUG if verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    logging.getLogger("beamcheck.progress").setLevel(logging.INFO)
+
+
+def _classify(err: Exception) -> tuple[int, str]:
+    """(exit status, kind) of an exception that ends a command."""
+    from physics.errors import BadInput, NumericalFailure
+    if isinstance(err, BadInput):
+        return 2, "error"
+    if isinstance(err, NumericalFailure):
+        return 1, "failed"
+    return 1, (f"internal error ({type(err).__name__}; rerun with --debug for the "
+               f"traceback)")
+
+
+def _one_line(err: Exception) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ import math
 
 from physics.case import Case
 from analysis.models import ELEMENTS, MODELS, ModelSpec
+from physics.errors import BadInput
 
 
 def add_case_args(p: argparse.ArgumentParser, omega: bool = True) -> None:
@@ -36,7 +37,7 @@ def case_from_args(args) -> Case:
     else:
         case = Case(**overrides)
     if args.level is not None and args.level < 0:
-        raise ValueError(f"level must be >= 0 (g RMS), got {args.level!r}")
+        raise BadInput(f"level must be >= 0 (g RMS), got {args.level!r}")
     return case.with_excitation(level=args.level, a_x=args.a_x)
 
 
@@ -72,19 +73,25 @@ def add_running_args(p: argparse.ArgumentParser) -> None:
     r.add_argument("--no-progress", dest="progress", action="store_false")
 
 
+def add_verdict_args(p: argparse.ArgumentParser) -> None:
+    """--allow-failures of the commands whose exit status reports their verdicts."""
+    p.add_argument("--allow-failures", action="store_true",
+                   help="exit 0 even when a verdict does not pass (exploratory use)")
+
+
 def add_output_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="write the result as JSON on stdout")
 
 
 def parse_range(name: str, text: str) -> tuple[float, float]:
-    """``"A:B"`` -> (A, B) with finite A < B; ValueError naming the option otherwise."""
+    """``"A:B"`` -> (A, B) with finite A < B; BadInput naming the option otherwise."""
     parts = str(text).split(":")
     try:
         lo, hi = (float(v) for v in parts)
     except ValueError:
-        raise ValueError(f"{name} must be a range A:B of two numbers, got {text!r}") from None
+        raise BadInput(f"{name} must be a range A:B of two numbers, got {text!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
-        raise ValueError(f"{name} must be a range A:B with finite A < B, got {text!r}")
+        raise BadInput(f"{name} must be a range A:B with finite A < B, got {text!r}")
     return lo, hi
 
 

@@ -1,7 +1,12 @@
 """Convergence under refinement of one resolution: observed order, Richardson, error law.
 
 Every resolution option takes a value, a range A:B or A:B:step (inclusive) or a list
-a,b,c; exactly one of them must hold several values (the refinement). Examples:
+a,b,c; exactly one of them must hold several values (the refinement).
+
+Each sequence's verdict is "resolved" (asymptotic, or converged to round-off) or
+"unresolved" (not asymptotic: more or finer resolutions would tell). Exit status: 0 when
+every point was computed, whatever the verdicts; 1 when a point failed (--allow-failures:
+0); 2 for bad input. Examples:
 
     beamcheck converge --model modal --N 1:10 --quantity omega1,threshold --json
     beamcheck converge --model fem --elements 2,4,8,16,32,64 --order 1 --quantity omega1
@@ -13,11 +18,13 @@ from __future__ import annotations
 
 from verification.cli.output import emit
 from verification.cli.common import (add_case_args, add_output_args, add_running_args,
+                                     add_verdict_args,
                                           case_from_args)
 from verification.convergence import REFINEMENT_KEYS, converge, plot, write_csv
 from analysis.models import MODELS, ModelSpec
 from verification.quantities import QUANTITIES
 from verification.study import parse_values
+from physics.errors import BadInput
 
 SETTINGS = ("periods", "integrator", "rho_inf", "w_tip0", "method")
 
@@ -46,6 +53,7 @@ def add_args(p):
                    help="known limit of a quantity (repeatable): errors are taken from it")
     add_case_args(p)
     add_running_args(p)
+    add_verdict_args(p)
     p.add_argument("--csv", help="write the rows to this CSV file")
     p.add_argument("--plot", help="write a log-log error plot to this PNG file")
     add_output_args(p)
@@ -70,7 +78,7 @@ def _resolution(args) -> dict:
 def _axis(resolution: dict) -> str:
     axes = [axis for axis, key in REFINEMENT_KEYS.items() if len(resolution.get(key, ())) > 1]
     if len(axes) != 1:
-        raise ValueError("give several values (A:B or a,b,c) for exactly one of --N, "
+        raise BadInput("give several values (A:B or a,b,c) for exactly one of --N, "
                          f"--elements, --order, --harmonics, --steps-per-period; got "
                          f"{axes or 'none'}")
     return axes[0]
@@ -85,7 +93,7 @@ def _exact(items) -> dict:
         except ValueError:
             sep = ""
         if not sep:
-            raise ValueError(f"--exact must be QUANTITY=VALUE, got {item!r}")
+            raise BadInput(f"--exact must be QUANTITY=VALUE, got {item!r}")
     return out
 
 
@@ -98,7 +106,8 @@ def _text(summary: dict) -> str:
             f"{row[n]:>22.14g}" if row.get(n) is not None else f"{'failed':>22}" for n in names))
     for name, a in summary["analysis"].items():
         fit = (a["fits"] or [{}])[0].get("law", "no fit")
-        lines.append(f"{name}: {a['message']}; best fit {fit}")
+        status = "resolved" if (a.get("extrapolated") or {}).get("asymptotic") else "unresolved"
+        lines.append(f"{name}: {status}: {a['message']}; best fit {fit}")
     for failure in summary["failures"]:
         lines.append(f"failed: {failure}")
     return "\n".join(lines)
@@ -117,5 +126,8 @@ def run(args) -> int:
         summary["csv"] = str(write_csv(summary, args.csv))
     if args.plot:
         summary["plot"] = str(plot(summary, args.plot))
+    summary["verdicts"] = {name: "resolved" if (a.get("extrapolated") or {}).get("asymptotic")
+                           else "unresolved" for name, a in summary["analysis"].items()}
+    summary["passed"] = summary["study"]["success"]
     emit(summary, args.json, _text(summary))
-    return 0 if summary["study"]["success"] else 1
+    return 0 if summary["passed"] or args.allow_failures else 1

@@ -5,8 +5,11 @@ fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u): the modal limit in N (harmo
 balance branches), the FE limit in the mesh and H carried to the inextensible limit of
 the modal model (EA, GA_s -> infinity: --fem-stiffness-check), their difference, the
 combined error, the verdict agree / disagree / unresolved, and the FE effect of extension
-and shear (verification/crosscheck.py). Finished points are
-cached like a study's, so an interrupted run resumes. Examples:
+and shear (verification.crosscheck). Finished points are
+cached like a study's, so an interrupted run resumes.
+
+Exit status: 0 when every row agrees; 1 when a row disagrees or is unresolved, or a point
+failed (--allow-failures: 0); 2 for bad input. Examples:
 
     beamcheck crosscheck --level 0.20 --json
     beamcheck crosscheck --level 0.20 --no-gravity --fem-elements 2,4,6 --fem-order 4
@@ -17,11 +20,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from verification import crosscheck
+from verification import crosscheck, verdicts
 from verification.cli.output import emit
 from verification.cli.common import (add_case_args, add_output_args, add_running_args,
+                                     add_verdict_args,
                                           case_from_args)
 from verification.study import parse_values
+from physics.errors import BadInput
 
 
 def add_args(p):
@@ -52,6 +57,7 @@ def add_args(p):
                         "inextensible one of the modal model (default %(default)s; 0: none, "
                         "the FE side keeps its finite stiffness)")
     add_running_args(p)
+    add_verdict_args(p)
     p.add_argument("--out", help="also write the result JSON to this file")
     add_output_args(p)
 
@@ -65,7 +71,7 @@ def _integers(text: str, name: str) -> tuple:
         return ()
     values = parse_values(text, name)
     if not all(isinstance(v, int) and not isinstance(v, bool) for v in values):
-        raise ValueError(f"{name} must be integers, got {text!r}")
+        raise BadInput(f"{name} must be integers, got {text!r}")
     return tuple(values)
 
 
@@ -96,7 +102,7 @@ def _text(result: dict) -> str:
 
 def run(args) -> int:
     if not 1 <= args.workers <= 64:
-        raise ValueError(f"--workers must be in [1, 64], got {args.workers}")
+        raise BadInput(f"--workers must be in [1, 64], got {args.workers}")
     case = case_from_args(args)
     if args.level is None and args.a_x is None:
         case = case.with_excitation(level=0.20)
@@ -111,6 +117,10 @@ def run(args) -> int:
                             cache=args.cache, progress=args.progress)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(result, indent=1))
+        Path(args.out).write_text(json.dumps(result, indent=1, allow_nan=False))
+    outcome = verdicts.outcome((), result["rows"],
+                               [(f"{f['quantity']} {f['model']}", f["error"])
+                                for f in result["failures"]])
+    result["passed"], result["problems"] = outcome["passed"], outcome["problems"]
     emit(result, args.json, _text(result))
-    return 0 if result["success"] else 1
+    return 0 if outcome["passed"] or args.allow_failures else 1

@@ -7,11 +7,11 @@ the threshold) or the fold of the period-2 branch against the excitation level.
 """
 from __future__ import annotations
 
-import sys
-
 from analysis.response import check_method
+from physics.errors import BadInput, NoSolution
 from solvers.provenance import provenance
 from verification.cli.output import emit
+from verification.progress import progress_bar
 from verification.cli.common import (add_case_args, add_continuation_args,
                                           add_model_args, add_output_args, case_from_args,
                                           continuation_options_from_args, parse_range,
@@ -36,9 +36,9 @@ def add_args(p):
 
 
 def check_curve(spec, kind: str, method: str, harmonics: int) -> None:
-    """ValueError naming the bad option (the method as for frc)."""
+    """BadInput naming the bad option (the method as for frc)."""
     if kind not in CURVES:
-        raise ValueError(f"kind must be one of {CURVES}, got {kind!r}")
+        raise BadInput(f"kind must be one of {CURVES}, got {kind!r}")
     check_method(method, spec, harmonics)
 
 
@@ -52,15 +52,14 @@ def run(args) -> int:
     hb = method == "hb"              # the FE model's harmonic balance is in its mixed form
     levels = parse_range("--level-range", args.level_range)
     if levels[0] < 0:
-        raise ValueError(f"--level-range must lie in [0, inf) g, got {args.level_range!r}")
+        raise BadInput(f"--level-range must lie in [0, inf) g, got {args.level_range!r}")
     Omega_range = parse_range("--Omega-range", args.Omega_range) if args.Omega_range else None
     if Omega_range is not None and Omega_range[0] <= 0:
-        raise ValueError(f"--Omega-range must lie in (0, inf), got {args.Omega_range!r}")
+        raise BadInput(f"--Omega-range must lie in (0, inf), got {args.Omega_range!r}")
     options = continuation_options_from_args(args, curve_options(method, args.kind))
     shooting = shooting_options_from_args(args)
     a_x_range = tuple(level_to_a_x(case, v) for v in levels)
-    from tqdm import tqdm
-    bar = tqdm(file=sys.stderr, unit="pt", leave=False, mininterval=0.5)
+    bar = progress_bar(desc="curve", unit="pt", leave=False)
     common = dict(method=method, options=options, n_harmonics=args.harmonics,
                   shooting=shooting, progress=lambda *_: bar.update(1))
     try:
@@ -72,7 +71,10 @@ def run(args) -> int:
             start = min(max(START_LEVEL, levels[0]), levels[1])
             system = spec.build(case.replace(a_x=level_to_a_x(case, start)),
                                 harmonic_balance=hb)
-            result = fold_curve(system, a_x_range, Omega_range=Omega_range, **common)
+            try:
+                result = fold_curve(system, a_x_range, Omega_range=Omega_range, **common)
+            except NoSolution as err:
+                raise _below_threshold(spec, case, levels) or err from err
     finally:
         bar.close()
     out = curve_json(result, case)
@@ -83,3 +85,20 @@ def run(args) -> int:
              f"({sp['level_g_rms']:.8g} g RMS)" for sp in out["special_points"]]
     emit(out, args.json, "\n".join(text))
     return 0 if result.success else 1
+
+
+def _below_threshold(spec, case, levels: tuple):
+    """NoSolution saying that the fold curve needs levels above the instability threshold,
+    when ``levels`` lie below it (the modal model's linear Floquet threshold at the same N,
+    or N = 6 for the FE model); None otherwise."""
+    from analysis.linear import threshold
+    from analysis.models import ModelSpec
+    from verification.quantities import MAGNUS_STEPS
+    modal = spec if spec.model == "modal" else ModelSpec("modal", N=6)
+    level = threshold(modal.build(case), case, MAGNUS_STEPS)["level_g_rms"]
+    if levels[1] >= level:
+        return None
+    return NoSolution(f"no parametric-resonance tongue below {level:.4f} g RMS (the "
+                      f"instability threshold of {modal.label()}): the fold curve exists only "
+                      f"above it, and --level-range {levels[0]:g}:{levels[1]:g} lies below; "
+                      f"try a range that ends above {level:.4f}")

@@ -7,15 +7,15 @@ the period-2 branch through its fold, Floquet stability of every point; or, with
 """
 from __future__ import annotations
 
-import sys
-
 from analysis.response import branch_options, check_method, model_response
 from solvers.provenance import provenance
 from verification.cli.output import emit
+from verification.progress import progress_bar
 from verification.cli.common import (add_case_args, add_continuation_args,
                                           add_model_args, add_output_args, case_from_args,
                                           continuation_options_from_args, parse_range,
                                           shooting_options_from_args, spec_from_args)
+from physics.errors import BadInput
 
 #: --parameter values: Omega (the frequency-response curve) or a case parameter at fixed
 #: Omega (analysis.frc_parameter.PARAMETERS).
@@ -63,19 +63,19 @@ def _branch_options(args, method: str):
 
 def _check_parameter_args(args) -> None:
     if args.parameter not in PARAMETER_CHOICES:
-        raise ValueError(f"parameter must be one of {PARAMETER_CHOICES}, got {args.parameter!r}")
+        raise BadInput(f"parameter must be one of {PARAMETER_CHOICES}, got {args.parameter!r}")
     if args.parameter == "Omega":
         if args.Omega is not None or args.range_ is not None:
-            raise ValueError("--Omega and --range go with --parameter (level, a_x, Gamma, "
+            raise BadInput("--Omega and --range go with --parameter (level, a_x, Gamma, "
                              "c_d, eta_d or gamma)")
         return
     if args.Omega is None or args.range_ is None:
-        raise ValueError(f"--parameter {args.parameter} needs --Omega and --range A:B")
+        raise BadInput(f"--parameter {args.parameter} needs --Omega and --range A:B")
     if not args.Omega > 0 or args.Omega == float("inf"):
-        raise ValueError(f"--Omega must be a finite number > 0, got {args.Omega!r}")
+        raise BadInput(f"--Omega must be a finite number > 0, got {args.Omega!r}")
     lo, _ = parse_range("--range", args.range_)
     if lo < 0:
-        raise ValueError(f"--range must lie in [0, inf) for {args.parameter}, got "
+        raise BadInput(f"--range must lie in [0, inf) for {args.parameter}, got "
                          f"{args.range_!r}")
 
 
@@ -89,8 +89,7 @@ def run(args) -> int:
     options = _branch_options(args, method)
     shooting = shooting_options_from_args(args)
     Omega_range = _Omega_range(args, spec, case)
-    from tqdm import tqdm
-    bar = tqdm(file=sys.stderr, unit="pt", leave=False, mininterval=0.5)
+    bar = progress_bar(desc="frc", unit="pt", leave=False)
     try:
         if args.parameter != "Omega":
             return _run_parameter(args, spec, case, method, options, shooting, Omega_range,

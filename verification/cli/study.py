@@ -2,13 +2,20 @@
 
 The file is validated before anything runs; finished points are cached (results/cache)
 so an interrupted study resumes; the rows are saved to DIR/<name>.json (the report reads
-only such files). See verification/study.py and examples/study_small.toml.
+only such files). See verification.study and examples/study_small.toml.
+
+Exit status: 0 when every point was computed; 1 when a point failed (--allow-failures:
+0); 2 for a bad file or option.
+
+    beamcheck study examples/study_small.toml
+    beamcheck study examples/study_small.toml --scheduler tcp://HOST:8786
 """
 from __future__ import annotations
 
 from verification.cli.output import emit
-from verification.cli.common import add_output_args
+from verification.cli.common import add_output_args, add_verdict_args
 from verification.study import DEFAULT_OUT, Study, run_study
+from physics.errors import BadInput
 
 
 def add_args(p):
@@ -19,6 +26,7 @@ def add_args(p):
     p.add_argument("--cache", help="cache directory (default: the file's, or results/cache)")
     p.add_argument("--out", default=str(DEFAULT_OUT), help="where <name>.json is written")
     p.add_argument("--no-progress", dest="progress", action="store_false")
+    add_verdict_args(p)
     add_output_args(p)
 
 
@@ -36,7 +44,7 @@ def _text(result, path) -> str:
 
 def run(args) -> int:
     if args.workers is not None and not 1 <= args.workers <= 64:
-        raise ValueError(f"--workers must be in [1, 64], got {args.workers}")
+        raise BadInput(f"--workers must be in [1, 64], got {args.workers}")
     study = Study.from_toml(args.file)
     result = run_study(study, scheduler=args.scheduler, max_workers=args.workers,
                        cache=args.cache, progress=args.progress)
@@ -44,4 +52,4 @@ def run(args) -> int:
     out = result.to_json()
     out["saved"] = str(path)
     emit(out, args.json, _text(result, path))
-    return 0 if result.success else 1
+    return 0 if result.success or args.allow_failures else 1

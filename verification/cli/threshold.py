@@ -6,6 +6,7 @@ from verification.cli.output import emit
 from verification.cli.common import (add_case_args, add_model_args, add_output_args,
                                           case_from_args, spec_from_args)
 from analysis.linear import threshold, tongue_edges
+from physics.errors import BadInput
 
 
 def add_args(p):
@@ -19,10 +20,10 @@ def run(args) -> int:
     case = case_from_args(args)
     spec = spec_from_args(args)
     if spec.model != "modal":
-        raise ValueError("threshold is computed with --model modal (the FE trivial solution "
+        raise BadInput("threshold is computed with --model modal (the FE trivial solution "
                          "is not static; use 'beamcheck frc --model fem' for its branch points)")
     if args.steps < 16:
-        raise ValueError(f"--steps must be >= 16, got {args.steps}")
+        raise BadInput(f"--steps must be >= 16, got {args.steps}")
     model = spec.build(case)
     result = threshold(model, case, args.steps)
     if case.a_x > result["a_x"]:

@@ -11,6 +11,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+plain = logging.getLogger("beamcheck.progress")
+
 #: a running section counts as at most this share of its expected cost until it finishes
 RUNNING_CAP = 0.95
 
@@ -22,7 +24,8 @@ class SectionProgress:
     ----------
     expected : section name -> expected cost in seconds (the wall time of its last saved
         record when there is one, else the section's rough cost).
-    disable : no output (for tests and non-terminal use).
+    disable : no bar (for tests and non-terminal use): a log record per finished section
+        on the ``beamcheck.progress`` logger instead.
 
     The bar advances by a section's expected cost when it finishes and, while it runs, by
     its elapsed time (capped at ``RUNNING_CAP`` of the expected cost), so tqdm's rate and
@@ -45,9 +48,12 @@ class SectionProgress:
     def finished(self, name: str, wall: float, failed: bool = False) -> None:
         self.running.pop(name, None)
         self.done += self.expected[name]
+        line = f"{'FAILED' if failed else 'done':6s} {name:28s} {wall:7.1f} s"
         if not self.bar.disable:
-            self.bar.write(f"  {'unavailable' if failed else 'done':11s} {name:28s} "
-                           f"{wall:7.1f} s", file=sys.stderr)
+            self.bar.write("  " + line, file=sys.stderr)
+        else:
+            plain.info("report: %s (%.0f %% of the expected work)", line,
+                       100 * self.done / max(self.bar.total, 1.0))
         self.refresh()
 
     def refresh(self) -> None:
@@ -63,10 +69,15 @@ class SectionProgress:
         self.bar.close()
 
 
+def _errors_and_progress(record: logging.LogRecord) -> bool:
+    return record.levelno >= logging.ERROR or record.name == plain.name
+
+
 @contextlib.contextmanager
 def log_to_file(path: str | Path, level: int = logging.INFO):
     """Send the log records of this process (and of worker processes forked meanwhile) to
-    ``path``; the terminal handlers keep only errors until the block ends."""
+    ``path``; the terminal handlers keep only errors and the plain progress lines until
+    the block ends."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     root = logging.getLogger()
@@ -74,9 +85,9 @@ def log_to_file(path: str | Path, level: int = logging.INFO):
     handler.setFormatter(logging.Formatter("%(asctime)s %(process)d %(levelname)s "
                                            "%(name)s: %(message)s"))
     handler.setLevel(level)
-    terminal = [(h, h.level) for h in root.handlers]
-    for h, _ in terminal:
-        h.setLevel(logging.ERROR)
+    terminal = list(root.handlers)
+    for h in terminal:
+        h.addFilter(_errors_and_progress)
     old_level = root.level
     root.setLevel(min(level, old_level or level))
     root.addHandler(handler)
@@ -86,5 +97,5 @@ def log_to_file(path: str | Path, level: int = logging.INFO):
         root.removeHandler(handler)
         handler.close()
         root.setLevel(old_level)
-        for h, lvl in terminal:
-            h.setLevel(lvl)
+        for h in terminal:
+            h.removeFilter(_errors_and_progress)

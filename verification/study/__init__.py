@@ -3,7 +3,7 @@
 A study is declared in a TOML file (:meth:`Study.from_toml`) or built in code / from the
 command line (:meth:`Study.from_dict`). It is validated completely before anything runs:
 an unknown key or quantity, a missing field or a resolution out of range raises
-ValueError naming the file, the line and the reason. Example (examples/study_small.toml)::
+BadInput naming the file, the line and the reason. Example (examples/study_small.toml)::
 
     name = "small"
     quantities = ["omega1", "threshold"]

@@ -2,7 +2,7 @@
 quantities, validated completely before anything runs.
 
 An unknown key or quantity, a missing field or a resolution out of range raises
-ValueError naming the file, the line and the reason (see :mod:`verification.study` for
+BadInput naming the file, the line and the reason (see :mod:`verification.study` for
 the file layout). A validated :class:`Study` expands into :class:`Point` objects, each
 keyed by the sha256 of its inputs (:func:`input_hash`), the key of its stored result.
 """
@@ -21,6 +21,7 @@ from solvers.results import to_jsonable
 from analysis.models import MODELS, ModelSpec
 from verification.quantities import (AXES, LIMITS, MODEL_AXES, QUANTITIES, Quantity,
                                      check_resolution, point_inputs)
+from physics.errors import BadInput
 
 DEFAULT_CACHE = Path("results/cache")
 #: Resolution keys of a study: the axes, with dt given as steps_per_period.
@@ -50,9 +51,9 @@ def parse_values(value, name: str) -> tuple:
     else:
         items = [value]
     if not items:
-        raise ValueError(f"{name} must not be empty")
+        raise BadInput(f"{name} must not be empty")
     if len(set(items)) != len(items):
-        raise ValueError(f"{name} has repeated values: {items}")
+        raise BadInput(f"{name} has repeated values: {items}")
     return tuple(items)
 
 
@@ -62,11 +63,11 @@ def _parse_text(text: str, name: str) -> list:
         parts = [int(p) for p in text.split(":")]
         start, stop, step = parts[0], parts[1], parts[2] if len(parts) == 3 else 1
         if step < 1 or stop < start:
-            raise ValueError(f"{name} range {text!r} must have A <= B and step >= 1")
+            raise BadInput(f"{name} range {text!r} must have A <= B and step >= 1")
         return list(range(start, stop + 1, step))
     items = [t.strip() for t in text.split(",")]
     if any(not t for t in items):
-        raise ValueError(f"{name} must be a value, a list A,B,C or a range A:B[:step], "
+        raise BadInput(f"{name} must be a value, a list A,B,C or a range A:B[:step], "
                          f"got {text!r}")
     return [_number_or_text(t) for t in items]
 
@@ -99,10 +100,10 @@ class _Locator:
                 full = ".".join([table] * bool(table) + prefix)
                 self.lines.setdefault((full, key), number)
 
-    def error(self, reason: str, table: str = "", key: str | None = None) -> ValueError:
+    def error(self, reason: str, table: str = "", key: str | None = None) -> BadInput:
         line = self.lines.get((table, key)) or self.lines.get((table, None))
         where = f"{self.source}:{line}" if line else self.source
-        return ValueError(f"{where}: {reason}")
+        return BadInput(f"{where}: {reason}")
 
 
 # --- the study ------------------------------------------------------------------------
@@ -140,12 +141,16 @@ class Study:
         """Read and validate a TOML study file; errors name the file and the line."""
         path = Path(path)
         if not path.is_file():
-            raise ValueError(f"study file {str(path)!r} does not exist")
-        text = path.read_text()
+            raise BadInput(f"study file {str(path)!r} does not exist")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as err:
+            raise BadInput(f"{path}: not a TOML study file (not UTF-8 text: byte "
+                           f"{err.object[err.start]:#04x} at offset {err.start})") from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
-            raise ValueError(f"{path}: not valid TOML: {err}") from None
+            raise BadInput(f"{path}: not valid TOML: {err}") from None
         data.setdefault("name", path.stem)
         return cls.from_dict(data, registry, source=str(path), text=text)
 
@@ -312,11 +317,11 @@ def _check_resolution_value(key: str, value) -> None:
         check_resolution(key, value)
     elif key == "n_quad":
         if isinstance(value, bool) or not isinstance(value, int) or not 8 <= value <= 4096:
-            raise ValueError(f"n_quad must be an integer in [8, 4096], got {value!r}")
+            raise BadInput(f"n_quad must be an integer in [8, 4096], got {value!r}")
     elif key == "grading":
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
                 or not 0 < value <= 10:
-            raise ValueError(f"grading must be a number in (0, 10], got {value!r}")
+            raise BadInput(f"grading must be a number in (0, 10], got {value!r}")
 
 
 def _cases(table: dict, where: _Locator) -> tuple:
@@ -347,7 +352,7 @@ def _cases(table: dict, where: _Locator) -> tuple:
 
 def _case(values: dict, fixed: dict, from_si: bool) -> Case:
     if not isinstance(from_si, bool):
-        raise ValueError(f"from_si must be true or false, got {from_si!r}")
+        raise BadInput(f"from_si must be true or false, got {from_si!r}")
     groups = dict(fixed, gravity=values["gravity"], Omega=values["Omega"])
     excitation = {"level": values.get("levels"), "a_x": values.get("a_x")}
     if from_si:

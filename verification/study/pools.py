@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+from physics.errors import BadInput
 
 
 class LocalPool:
@@ -40,7 +41,7 @@ class DaskPool:
         try:
             from distributed import Client, LocalCluster
         except ImportError as err:
-            raise ValueError(f"a dask scheduler needs dask.distributed: {err}") from None
+            raise BadInput(f"a dask scheduler needs dask.distributed: {err}") from None
         self.cluster = None
         if scheduler == "local":
             self.cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1,
@@ -50,7 +51,7 @@ class DaskPool:
             try:
                 self.client = Client(scheduler, timeout="10s")
             except OSError as err:
-                raise ValueError(f"cannot reach the dask scheduler {scheduler}: {err}") from None
+                raise BadInput(f"cannot reach the dask scheduler {scheduler}: {err}") from None
 
     def submit(self, fn, *args):
         return self.client.submit(fn, *args, pure=False)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import sys
 import time
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -15,6 +14,7 @@ from pathlib import Path
 
 from solvers.provenance import provenance
 from solvers.results import to_jsonable
+from verification.progress import progress_bar
 from verification.quantities import QUANTITIES, case_dict
 from verification.store import ResultStore
 from verification.study.declaration import Point, Study, input_hash
@@ -27,9 +27,12 @@ DEFAULT_OUT = Path("results/studies")
 
 @dataclass(frozen=True)
 class Task:
-    """The points of one group that share one ``compute`` call."""
+    """The points of one group that share one ``compute`` call; ``store`` the study
+    cache's directory, for a quantity that keeps shared intermediate results there
+    (``Quantity.uses_store``)."""
 
     points: tuple
+    store: str | None = None
 
     @property
     def first(self) -> Point:
@@ -48,21 +51,20 @@ def evaluate_task(task: Task) -> dict:
     """
     point = task.first
     start = time.perf_counter()
+    extra = {"store": task.store} if point.quantity.uses_store else {}
     try:
-        value = point.quantity.compute(point.spec, point.case, **point.parameters)
+        value = point.quantity.compute(point.spec, point.case, **point.parameters, **extra)
     except Exception as err:   # noqa: BLE001 - reported in the row, the study goes on
         return {"error": f"{type(err).__name__}: {err}", "wall_time": time.perf_counter() - start}
     return {"value": value, "wall_time": time.perf_counter() - start}
 
 
-def _tasks(points: list) -> list:
+def _tasks(points: list, store: str | None = None) -> list:
     groups = {}
     for point in points:
         shared = {k: v for k, v in point.inputs.items() if k != "quantity"}
         groups.setdefault((point.quantity.group, input_hash(shared)), []).append(point)
-    return [Task(tuple(group)) for group in groups.values()]
-
-
+    return [Task(tuple(group), store) for group in groups.values()]
 
 @dataclass
 class StudyResult:
@@ -118,7 +120,8 @@ def run_study(study: Study, registry: dict | None = None, scheduler: str | None 
     scheduler : overrides ``study.scheduler`` (None: local processes; "local": a dask
         LocalCluster; "tcp://HOST:PORT": a running dask scheduler).
     max_workers, cache : override the study's (workers; the store's directory).
-    progress : a tqdm bar on stderr with the time left.
+    progress : a progress bar on stderr with the time left (plain log lines when stderr
+        is not a terminal, verification.progress).
 
     Returns
     -------
@@ -144,7 +147,7 @@ def run_studies(studies: list, registry: dict | None = None, scheduler: str | No
     points = [study.points(registry) for study in studies]
     unique = {p.key: p for study_points in points for p in study_points}
     first = studies[0]
-    store = ResultStore(cache or first.cache, allow_nan=False)
+    store = ResultStore(cache or first.cache)
     cached = {key for key in unique if key in store}
     tasks = _pending(unique, store, cost)
     scheduler = first.scheduler if scheduler is None else scheduler
@@ -175,7 +178,7 @@ def pending_tasks(studies: list, store: ResultStore, registry: dict | None = Non
 
 def _pending(unique: dict, store: ResultStore, cost) -> list:
     """The tasks of the points ``unique`` (by key) that ``store`` does not hold."""
-    tasks = _tasks([p for key, p in unique.items() if key not in store])
+    tasks = _tasks([p for key, p in unique.items() if key not in store], str(store.root))
     if cost is not None:
         tasks.sort(key=lambda task: -cost(task.first))
     return tasks
@@ -197,12 +200,11 @@ def _result(study: Study, points: list, records: dict, cached: set, errors: dict
 
 def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
     """Run the tasks; write each finished point at once. Returns (errors, message)."""
-    from tqdm import tqdm
     pool = LocalPool(min(workers, len(tasks))) if scheduler is None \
         else DaskPool(scheduler, workers)
     errors, message = {}, "done"
-    bar = tqdm(total=total, initial=initial, desc=name, unit="pt", file=sys.stderr,
-               disable=not progress, dynamic_ncols=True)
+    bar = progress_bar(total=total, initial=initial, desc=name, unit="pt",
+                       disable=not progress)
     futures = {}
     try:
         futures = {pool.submit(evaluate_task, task): task for task in tasks}

@@ -1,0 +1,205 @@
+"""The FE side of the cross-check: its quantities at one resolution (the frequencies, the
+threshold, the branch values and their check at a higher H), registered as study groups,
+the branch shared with the report through verification.branches."""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from analysis.models import ModelSpec
+from analysis.frc_hb import fold_window, solve_at_harmonics
+from fem.gll import MAX_ORDER
+from physics.case import Case
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
+from verification.branches import response_key, stored_response
+from verification.crosscheck.settings import (BRANCH_NAMES, FE_HARMONICS, FE_HARMONICS_CHECK,
+                                              FE_ORDER, FE_THRESHOLD_HARMONICS,
+                                              FE_THRESHOLD_LEVELS, HCHECK, LINEAR_NAMES,
+                                              QUANTITY_NAMES)
+from verification.quantities import (QUANTITIES, Quantity, branch_values, fold_and_peaks,
+                                     natural_frequency, point_values)
+from verification.study import Study
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class FEResolution:
+    """One FE resolution: elements, polynomial order of the element, harmonics H."""
+
+    n_el: int
+    order: int = FE_ORDER
+    H: int = FE_HARMONICS
+
+    def __post_init__(self):
+        for name, low, high in (("n_el", 1, 4096), ("order", 1, MAX_ORDER), ("H", 1, 200)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+                    or not low <= value <= high:
+                raise BadInput(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+
+    def label(self) -> str:
+        return f"{self.n_el} el. p={self.order} H={self.H}"
+
+    def spec(self) -> ModelSpec:
+        """The FE model of this resolution (Simo-Reissner)."""
+        return ModelSpec(model="fem", elements=self.n_el, element="reissner", order=self.order)
+
+
+def fem_quantities(case: Case, resolution: FEResolution,
+                   harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
+    """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity, the
+    threshold (:func:`fem_threshold`) and the branch values
+    (verification.quantities.branch_values of the harmonic-balance frequency response of
+    the mixed form, analysis.frc_hb), keyed by row name; with ``harmonics_check``
+    also the branch rows at that H (:func:`h_check_values`), keyed ``name + HCHECK``."""
+    return fem_branch_quantities(case, resolution, _branch(case, resolution), harmonics_check)
+
+
+def _fem_linear(spec: ModelSpec, case: Case) -> dict:
+    """omega1, omega1_no_gravity and the threshold (None, with a warning, when the tongue
+    cannot be followed on this mesh: its row then lacks this resolution, the others keep
+    their values)."""
+    try:
+        threshold = fem_threshold(spec, case)
+    except ArithmeticError as err:
+        log.warning("FE threshold at %s: %s", spec.label(), err)
+        threshold = None
+    return {"omega1": natural_frequency(spec, case, 1),
+            "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1),
+            "threshold": threshold}
+
+
+def fem_threshold(spec: ModelSpec, case: Case) -> float:
+    """a_x at the minimum of the FE tongue (analysis.curves.tongue: the branch-point
+    curve of the straight solution's harmonic balance, mixed form, p = 2) over
+    FE_THRESHOLD_LEVELS, with FE_THRESHOLD_HARMONICS (and the tongue's own tolerances,
+    analysis.curves HB_TONGUE_OPTIONS)."""
+    from analysis.curves import level_to_a_x, tongue
+    a_x_range = tuple(level_to_a_x(case, v) for v in FE_THRESHOLD_LEVELS)
+    result = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=True),
+                    a_x_range, method="hb", n_harmonics=FE_THRESHOLD_HARMONICS)
+    minima = [sp for sp in result.special_points if sp["kind"] == "minimum" and sp["located"]]
+    if not result.success or not minima:
+        raise NoSolution(f"the FE tongue has no located minimum over {FE_THRESHOLD_LEVELS} g: "
+                         f"{result.message}")
+    return float(minima[0]["a_x"])
+
+
+def fem_branch_quantities(case: Case, resolution: FEResolution, frc,
+                          harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
+    """:func:`fem_quantities` from a branch computed elsewhere: ``frc``, the successful
+    harmonic-balance frequency response (analysis.frc_hb) of ``resolution.spec()`` at
+    ``case`` with ``resolution.H`` harmonics, i.e. the very computation
+    :func:`fem_quantities` would make."""
+    return {**_fem_linear(resolution.spec(), case),
+            **_fem_branch_rows(frc, harmonics_check)}
+
+
+def _fem_branch_rows(frc, harmonics_check: int | None) -> dict:
+    """The branch rows of ``frc`` (verification.quantities.branch_values) and, with
+    ``harmonics_check``, their H-check values (:func:`h_check_values`)."""
+    located = fold_and_peaks(frc.problem, frc.branch, frc.options)
+    out = branch_values(frc, located)
+    if harmonics_check:
+        out.update(h_check_values(frc, *located, harmonics_check))
+    return out
+
+
+def h_check_values(frc, fold, peaks: dict, harmonics_check: int) -> dict:
+    """The branch rows of ``frc`` again with ``harmonics_check`` harmonics, keyed
+    ``name + HCHECK``: the fold located again on a short piece of the branch
+    (analysis.frc_hb.fold_window), and each amplitude at the point of the new H's
+    branch next to its peak (solve_at_harmonics), which is the new H's peak value to
+    second order in the peak's shift, the amplitude being stationary there. None each,
+    with a warning, when a solve fails (the rows then have no H-error, and stay
+    unresolved)."""
+    try:
+        fine, fine_fold = fold_window(frc, fold, harmonics_check)
+        at_peaks = {}
+        for name, peak in peaks.items():
+            at_peaks[name] = fine.tip_maxima(*solve_at_harmonics(frc, fine, peak.x,
+                                                                 peak.lam))[name]
+        values = point_values(fine, fine_fold, at_peaks)
+    except ArithmeticError as err:
+        log.warning("FE H-check with H=%d: %s", harmonics_check, err)
+        values = {}
+    return {name + HCHECK: values.get(name) for name in BRANCH_NAMES}
+
+
+def _fem_study(case: Case, fem_elements, fem_harmonics: int, fem_order: int,
+               harmonics_check: int | None = FE_HARMONICS_CHECK,
+               name: str = "crosscheck-fem") -> Study:
+    """The FE side's study: its quantities over the meshes (the H-check values only
+    with ``harmonics_check``, which :func:`crosscheck_studies` asks of the finest mesh
+    alone)."""
+    names = [n for n in FEM_QUANTITIES if harmonics_check or not n.endswith(HCHECK)]
+    suffix = "-hcheck" if harmonics_check else ""
+    return Study.from_dict({"name": name + suffix, "quantities": names,
+                            "models": ["fem"],
+                            "resolution": {"elements": list(fem_elements)},
+                            "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order,
+                                           "harmonics_check": int(harmonics_check or 0)}},
+                           REGISTRY, source="<crosscheck>", cases=(case,))
+
+
+def _fem_branch_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int,
+                      harmonics_check: int, store=None) -> dict:
+    """The branch rows of one FE resolution, its branch read from (or kept in) the stored
+    responses under ``store`` (verification.branches), where the report's FE sections
+    find it too."""
+    resolution = FEResolution(spec.elements, order, fem_harmonics)
+    return _fem_branch_rows(_branch(case, resolution, store), harmonics_check or None)
+
+
+def _branch(case: Case, resolution: "FEResolution", store=None):
+    """The successful FE frequency response of ``resolution`` at ``case`` (stored under
+    ``store`` when given); ConvergenceFailure when it did not close."""
+    frc = stored_response(resolution.spec(), case, resolution.H, store)
+    if not frc.success:
+        raise ConvergenceFailure(f"FE frequency response at {resolution.label()} failed: "
+                                 f"{frc.message}")
+    return frc
+
+
+def stored_response_key(point) -> str | None:
+    """The key of the stored response (verification.branches) a study point's task reads
+    or writes, None for a point that reads none: the branch rows of the FE side."""
+    if point.quantity.compute is not _fem_branch_point:
+        return None
+    return response_key(FEResolution(point.spec.elements, point.parameters["order"],
+                                     point.parameters["fem_harmonics"]).spec(),
+                        point.case, point.parameters["fem_harmonics"])
+
+
+def _fem_linear_point(spec: ModelSpec, case: Case, order: int) -> dict:
+    return _fem_linear(FEResolution(spec.elements, order).spec(), case)
+
+
+def _fem_quantity(key: str) -> Quantity:
+    if key in LINEAR_NAMES:
+        return Quantity(f"fem_{key}", _fem_linear_point, {"fem": ("elements", "element")},
+                        key=key, defaults={"order": FE_ORDER}, ignores=("a_x", "Omega"),
+                        group="fem_crosscheck_linear", revision=3)
+    return Quantity(f"fem_{key}", _fem_branch_point, {"fem": ("elements", "element")},
+                    key=key, defaults={"fem_harmonics": FE_HARMONICS, "order": FE_ORDER,
+                                       "harmonics_check": FE_HARMONICS_CHECK},
+                    ignores=("Omega",), group="fem_crosscheck", revision=3, uses_store=True)
+
+
+#: The FE quantities as study groups (per resolution one task for the linear rows and one
+#: branch for the others, cached per point): the rows, and the branch rows at the check's H.
+FEM_QUANTITIES = {f"fem_{key}": _fem_quantity(key)
+                  for key in QUANTITY_NAMES + tuple(n + HCHECK for n in BRANCH_NAMES)}
+
+
+REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}
+
+
+def stiffened(case: Case, factor: float) -> Case:
+    """``case`` with the FE model's axial and shear stiffness EA, GA_s times ``factor``
+    (both scale with the slenderness squared; EI and the modal model are unchanged)."""
+    return case.replace(slenderness=case.slenderness * math.sqrt(factor))

@@ -1,0 +1,80 @@
+"""The cross-check's compared quantities, tolerances and default resolutions."""
+from __future__ import annotations
+
+from verification.verdicts import CROSSCHECK_TOLERANCE
+
+
+#: The compared quantities (row names, as in the studies).
+QUANTITY_NAMES = ("omega1", "omega1_no_gravity", "threshold", "pd_low", "pd_high",
+                  "fold_Omega", "fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")
+#: Quantities of the branch (they carry the harmonic-balance H-error).
+BRANCH_NAMES = QUANTITY_NAMES[5:]
+#: Rows that depend neither on H nor on the level (a_x): their own task per mesh, beside
+#: the branch's (so the mesh's two tasks run in parallel), shared by every level and H.
+LINEAR_NAMES = QUANTITY_NAMES[:3]
+#: Relative tolerance of each row (verification.verdicts).
+TOLERANCE = {name: CROSSCHECK_TOLERANCE[name] for name in QUANTITY_NAMES}
+
+
+#: Modal N-sequence: even N only (with gravity the error of omega_1 alternates between
+#: odd and even N, verification.convergence), up to the basis limit 20.
+MODAL_N = (6, 8, 10, 12, 14, 16, 18, 20)
+
+
+#: Harmonics of the modal branch, and of the check of its H-error at the finest N.
+MODAL_HARMONICS = 40
+
+
+MODAL_HARMONICS_CHECK = 50
+
+
+#: Default FE sequence: 3 and 4 elements of order 4 (the default FE model is the finer),
+#: H = 30 in the rotation with the centreline at 1.5 H (fem.model harmonics_per_dof): the
+#: fold values of 3 and 4 elements differ by at most 5e-6, those of H = 30 and 40 by at
+#: most 1.2e-5 (README, "FE harmonic balance").
+FE_ELEMENTS = (3, 4)
+
+
+FE_ORDER = 4
+
+
+FE_HARMONICS = 30
+
+
+#: H of the FE H-error check (0 or None: not run, and the branch rows of the FE side stay
+#: unresolved): the fold and the peaks of every FE branch again with this H
+#: (:func:`h_check_values`: a fraction of the whole H = 40 branch, which takes ~6 CPU
+#: minutes at 4 elements of order 4).
+FE_HARMONICS_CHECK = 40
+
+
+#: Stiffness factor k of the FE extensibility check (0 or None: not run, and the FE side
+#: keeps its finite axial and shear stiffness): every quantity again on the finest mesh
+#: with EA and GA_s times k (slenderness times sqrt(k)), which the FE side's values are
+#: extrapolated from, linearly in 1/EA, to the inextensible limit (:func:`add_extensibility`;
+#: at 0.20 g the FE-minus-modal differences shrink ten- to fifteen-fold from EA to 10 EA,
+#: README "What the cross-check shows").
+FE_STIFFNESS_CHECK = 10.0
+
+
+#: Suffix of the H-check values of the branch rows (``fold_Omega_hcheck``, ...).
+HCHECK = "_hcheck"
+
+
+#: The FE threshold (:func:`fem_threshold`): the tongue over these levels (g RMS), with
+#: H = 6 (the straight solution converges in H at once: H = 6, 10, 14 give the same
+#: minimum to 1e-12). The minimum lies at 0.123 g with gravity and 0.130 g without (modal
+#: N = 6); 0.12-0.15 g gives the 0.12-0.20 g minimum to 6e-14 at 3 elements, in 14.3 s
+#: instead of 16.9 s (11.7 s instead of 19.9 s without gravity).
+FE_THRESHOLD_LEVELS = (0.12, 0.15)
+
+
+FE_THRESHOLD_HARMONICS = 6
+
+
+#: Modal registry quantity (and dict key) of each row: the tip-rotation rows take the tip
+#: rotation recovered from the moment balance (modal_model.recovery), which converges in N
+#: like the integrals (order 3) where the series value at the tip converges at order 1.7-2.
+_MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES} | {
+    "threshold": ("threshold", "a_x"), "fold_psi": ("fold_psi_balance", None),
+    "peak_psi": ("peak_psi_balance", None)}
