@@ -40,6 +40,11 @@ class SimulationOptions:
         TimeOptions(method=self.integrator, rho_inf=self.rho_inf)   # validates both
 
 
+#: The amplitudes of the tip response (keys of :func:`tip_maxima` and of the maxima of the
+#: models' observables that the periodic-orbit problems record).
+AMPLITUDES = ("w_tip_max", "psi_tip_max", "u_tip_max")
+
+
 def tip_maxima(system, q: np.ndarray) -> dict:
     """Maxima of |w_tip|, u_tip (shortening) and |psi_tip| over one response period sampled
     at q (n_dof, n_t), last sample = first, each refined by a parabola (solvers.peaks)."""

@@ -38,11 +38,10 @@ import time
 import numpy as np
 import scipy.linalg
 
-from solvers.extrema import AMPLITUDES
 from solvers.time.generalized_alpha import consistent_acceleration
 from solvers.time.integrate import TimeOptions, integrate
 from analysis.extrapolation import limit
-from analysis.simulate import tip_maxima
+from analysis.simulate import AMPLITUDES, tip_maxima
 
 log = logging.getLogger(__name__)
 
@@ -194,7 +193,7 @@ def hb_orbit_at(problem, branch, Omega: float):
     sol = problem.solve(x0, Omega)
     if not sol.success:
         raise ValueError(sol.message)
-    return sol.x, problem.tip_maxima(sol.x, Omega)
+    return sol.x, problem.observable_maxima(sol.x, Omega)
 
 
 def _bracketed_start(branch, stable_ids: set, Omega: float):

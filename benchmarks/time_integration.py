@@ -18,7 +18,7 @@ import json
 import time
 
 from physics.case import Case
-from solvers.extrema import AMPLITUDES
+from analysis.simulate import AMPLITUDES
 from solvers.provenance import provenance
 from solvers.results import to_jsonable
 from analysis.response import model_response

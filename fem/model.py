@@ -23,6 +23,7 @@ from fem.loads import MASS_KINDS, gravity_shape, mass_data, viscous_data
 from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
 from fem.section import Section
 from physics.case import Case, with_forcing
+from solvers.observables import Observable
 from solvers.protocol import BatchJacobians
 
 #: Harmonics of the centreline and the resultants over those of the rotation in harmonic
@@ -353,6 +354,18 @@ class FEBeam:
         nodes = self._full(q)
         psi = self.element.tip_angle(self._Le[-1], self._element_dofs(q, self.mesh.n_el - 1))
         return -nodes[-1, U], nodes[-1, W], psi
+
+    #: The tip response as solvers.observables: the deflection and the rotation change
+    #: sign under the mirror w -> -w (their maxima are of the magnitude), the shortening
+    #: does not.
+    observables = (Observable("w_tip", magnitude=True), Observable("psi_tip", magnitude=True),
+                   Observable("u_tip"))
+
+    def observe(self, q) -> np.ndarray:
+        """:attr:`observables` at q (n_dof,) or (n_dof, n_t): the rows w_tip, psi_tip,
+        u_tip of :meth:`tip`, shape (3,) or (3, n_t)."""
+        u, w, psi = self.tip(q)
+        return np.array([w, psi, u])
 
     def theta_tip(self, q):
         """Section rotation theta at the tip node (differs from psi_tip by the shear angle

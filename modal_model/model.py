@@ -9,6 +9,7 @@ from modal_model import _kernels, recovery
 from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case, with_forcing
+from solvers.observables import Observable
 from solvers.protocol import BatchJacobians
 
 
@@ -155,22 +156,33 @@ class ModalBeam:
         w_tip = self.w @ np.sin(psi)
         return 1.0 - x_tip, w_tip, self.phi_tip @ np.asarray(q)
 
-    def tip_rotation_from_moments(self, q, v, a, tau, omega: float) -> np.ndarray:
-        """psi(1, tau) on a periodic orbit recovered from the moment balance (protocol
-        item 12, modal_model.recovery Eqs. R1-R2): it converges in N like the integrals
-        (N^-3), the series value :meth:`tip` like N^-2.
+    #: The tip response as solvers.observables: the deflection and the rotation change
+    #: sign under the mirror psi -> -psi (their maxima are of the magnitude), the
+    #: shortening does not.
+    observables = (Observable("w_tip", magnitude=True), Observable("psi_tip", magnitude=True),
+                   Observable("u_tip"))
+    #: The tip rotation recovered from the moment balance over a periodic orbit
+    #: (modal_model.recovery): it converges in N like the integrals (N^-3), the series
+    #: value of :meth:`tip` like N^-2.
+    orbit_observables = recovery.ORBIT_OBSERVABLES
+
+    def observe(self, q) -> np.ndarray:
+        """:attr:`observables` at q (N,) or (N, n_t): the rows w_tip, psi_tip, u_tip of
+        :meth:`tip`, shape (3,) or (3, n_t)."""
+        u, w, psi = self.tip(q)
+        return np.array([w, psi, u])
+
+    def observe_orbit(self, q, v, a, tau, omega: float) -> np.ndarray:
+        """:attr:`orbit_observables` on a periodic orbit, (1, n_t): the tip rotation
+        recovered from the moment balance (modal_model.recovery Eqs. R1-R2).
 
         Parameters
         ----------
         q, v, a : ndarray (N, n_t) at n_t equispaced phases of one period.
         tau : ndarray (n_t,), their times.
         omega : the orbit's fundamental frequency.
-
-        Returns
-        -------
-        psi_tip : ndarray (n_t,) [rad].
         """
-        return recovery.tip_rotation_from_moments(self, q, v, a, tau, omega)
+        return recovery.observe_orbit(self, q, v, a, tau, omega)
 
     def centreline(self, q, n_points: int = 101):
         """Deformed centreline, Eq. (1), relative to the clamp.

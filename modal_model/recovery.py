@@ -24,13 +24,21 @@ psi_St - m) dS (tests/test_recovery.py: to round-off), so (R1) is the moment of 
 the loads of the Lagrangian model, and (R2) is exact on the exact solution; on the
 Galerkin solution its error comes from the integrals only. On a harmonic-balance orbit,
 whose equations hold only in the retained harmonics, the recovered signal is to be
-projected on them (solvers.hb tip_maxima does): its higher harmonics are the truncation's
-residual, not the solution's (at N = 20, 0.20 g, the H = 40 value is then 4e-8 from
-H = 50 instead of 4e-6).
+projected on them (solvers.hb does so with every orbit observable): its higher harmonics
+are the truncation's residual, not the solution's (at N = 20, 0.20 g, the H = 40 value is
+then 4e-8 from H = 50 instead of 4e-6).
+
+The model offers it as its orbit observable ``psi_tip_balance`` (solvers.observables), a
+magnitude like the series value ``psi_tip``.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from solvers.observables import Observable
+
+#: The orbit observables of the modal model (modal_model.ModalBeam.orbit_observables).
+ORBIT_OBSERVABLES = (Observable("psi_tip_balance", magnitude=True),)
 
 
 def _tail(C: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -83,6 +91,12 @@ def tip_rotation_from_moments(beam, q, v, a, tau, omega: float) -> np.ndarray:
     """
     rhs = beam.w @ bending_moment(beam, q, v, a, tau)       # int_0^1 m dS
     return kelvin_voigt_periodic(rhs, omega, beam.params.eta_d)
+
+
+def observe_orbit(beam, q, v, a, tau, omega: float) -> np.ndarray:
+    """The :data:`ORBIT_OBSERVABLES` on a periodic orbit, (1, n_t): the recovered tip
+    rotation of :func:`tip_rotation_from_moments`."""
+    return tip_rotation_from_moments(beam, q, v, a, tau, omega)[None, :]
 
 
 def kelvin_voigt_periodic(rhs: np.ndarray, omega: float, eta_d: float) -> np.ndarray:

@@ -1,13 +1,15 @@
-"""Amplitude extrema of a continued branch, located as special points.
+"""Extrema of the observables along a continued branch, located as special points.
 
-Along a branch (x(s), lam(s)) of R(x, lam) = 0 an amplitude functional
+Along a branch (x(s), lam(s)) of R(x, lam) = 0 the maximum over the orbit of an
+observable m of the system (solvers.observables; of its magnitude where it says so),
 
-    A(s) = max over the orbit of f(tip(q(tau; x(s), lam(s)))),   f = |w_tip|, |psi_tip|, u_tip,
+    A(s) = max over tau of m(q(tau; x(s), lam(s))),
 
 is a smooth function of the arclength s, and its peak is the point where dA/ds = 0.
-The maximum over the *stored* points misses it by O(ds^2) (1.5e-3 in u_tip at 0.15 g);
-here it is bracketed between stored points and located on the continuous branch, like a
-fold, with the problem's own pseudo-arclength corrector (solvers.continuation):
+The maximum over the *stored* points misses it by O(ds^2) (by 1.5e-3 in one of the beam
+models' amplitudes at 0.15 g); here it is bracketed between stored points and located on
+the continuous branch, like a fold, with the problem's own pseudo-arclength corrector
+(solvers.continuation):
 
 1. the bracket is the stored point of the largest recorded amplitude and its two
    neighbours; it is parametrised by the arclength sigma along the chords of its two
@@ -15,8 +17,9 @@ fold, with the problem's own pseudo-arclength corrector (solvers.continuation):
 2. every trial point at sigma is corrected on the hyperplane normal to its chord
    (c . (z - z_j) = sigma - sigma_j in scaled unknowns z), from the cubic Hermite
    interpolant of the two stored points and their tangents, by chord updates with the
-   factorisation of the last trial point's Newton corrector (solvers.continuation
-   _Engine.chord_correct: a residual and a back substitution per update, where a Newton
+   factorisation of the last trial point's Newton corrector
+   (solvers.continuation.Corrector.chord_correct: a residual and a back substitution
+   per update, where a Newton
    corrector costs two Jacobians and their factorisations), Newton when they do not
    contract (the first trial points; Brent's later ones are close to each other);
 3. Brent's method (parabolic interpolation with golden-section safeguard, scipy's
@@ -30,16 +33,16 @@ so an error e in the located arclength costs only c e^2 / 2 in the value: with e
 N = 8, H = 20 branch at 0.20 g the peaks with 1e-5 and 1e-6 differ by 1e-14), which is
 all the reported quantity needs; a tighter tolerance only spends trial points on the
 corrector's noise. The derivative dA/ds = grad A . t (envelope theorem: the gradient of
-the tip value at the maximising phase) would need tip gradients that the
-MechanicalSystem protocol does not provide (the FE psi_tip is a nonlinear function of the
-element DOFs) and, for shooting, the flow sensitivities at the interior peak time; Brent
-on A needs neither and converges superlinearly to the same point.
+the observable at the maximising phase) would need gradients of the observables that
+the MechanicalSystem protocol does not provide (a nonlinear function of the unknowns for
+the finite-element model) and, for shooting, the flow sensitivities at the interior peak
+time; Brent on A needs neither and converges superlinearly to the same point.
 
-The amplitude of a point is ``problem.tip_maxima(x, lam)`` (a dict with ``w_tip_max``,
-``psi_tip_max``, ``u_tip_max``), the exact maximum over the problem's own orbit:
-solvers.hb.HarmonicBalanceProblem (the Fourier series, Brent on the phase) and
-solvers.shooting.ShootingProblem (the discrete flow, Brent on the time with fractional
-Gauss-Legendre steps).
+The amplitudes of a point are ``problem.observable_maxima(x, lam)`` (a dict keyed
+``Observable.key``), the exact maxima over the problem's own orbit:
+solvers.hb.HarmonicBalanceProblem (the Fourier series, parabolic interpolation on the
+phase) and solvers.shooting.ShootingProblem (the discrete flow, Brent on the time with
+fractional Gauss-Legendre steps); the names to locate are keys of it.
 """
 from __future__ import annotations
 
@@ -50,14 +53,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
+from physics.errors import BadInput
 from solvers.continuation import _CorrectorFailure, _Engine
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, to_jsonable
 
 log = logging.getLogger(__name__)
 
-#: The amplitude functionals (keys of ``tip_maxima`` and of the branch records).
-AMPLITUDES = ("w_tip_max", "psi_tip_max", "u_tip_max")
 #: Brent tolerance on the bracket arclength, relative to the bracket length (module
 #: docstring: the value's error is quadratic in it).
 SIGMA_TOL = 1e-6
@@ -71,7 +73,7 @@ class Extremum:
 
     Attributes
     ----------
-    name : the amplitude (``w_tip_max``, ``psi_tip_max`` or ``u_tip_max``).
+    name : the amplitude, a key of ``problem.observable_maxima``.
     value : its maximum over the continuous branch; lam, x : the point where it is
         reached (converged).
     stored_max : the largest value over the stored points (for comparison).
@@ -116,7 +118,8 @@ class BranchPath:
                 self.points.append(pt)
                 z.append(zi)
         if len(self.points) < 2:
-            raise ValueError("the branch needs at least 2 distinct points")
+            raise BadInput(f"branch must have at least 2 distinct points, got "
+                           f"{len(self.points)}")
         self.z = np.array(z)
         chords = np.diff(self.z, axis=0)
         self.length = np.linalg.norm(chords, axis=1)
@@ -150,33 +153,40 @@ class BranchPath:
 
 
 def locate_extrema(problem, branch: Branch, options: ContinuationOptions | None = None,
-                   names=AMPLITUDES, sigma_tol: float = SIGMA_TOL) -> dict:
+                   names=None, sigma_tol: float = SIGMA_TOL) -> dict:
     """The maximum of each amplitude in ``names`` along ``branch``.
 
     Parameters
     ----------
     problem : the AlgebraicProblem the branch was continued with; it must provide
-        ``tip_maxima(x, lam) -> dict`` (HarmonicBalanceProblem, ShootingProblem).
+        ``observable_maxima(x, lam) -> dict`` (HarmonicBalanceProblem, ShootingProblem)
+        and ``observable_keys``, the keys of that dict.
     branch : a finished Branch (its points and their unit tangents in scaled unknowns).
     options : the ContinuationOptions of the branch (its scaling and corrector
         tolerances); default ContinuationOptions().
-    names : amplitudes to locate (entries of ``tip_maxima``).
+    names : amplitudes to locate, keys of ``observable_maxima`` recorded at every point
+        (default all of ``problem.observable_keys``).
     sigma_tol : Brent tolerance on the arclength, relative to the bracket length.
 
     Returns
     -------
     {name: Extremum}.
     """
-    if not hasattr(problem, "tip_maxima"):
-        raise ValueError(f"problem {type(problem).__name__} has no tip_maxima(x, lam): the "
-                         "amplitude functional of the extrema")
+    if not hasattr(problem, "observable_maxima"):
+        raise BadInput(f"problem {type(problem).__name__} has no observable_maxima(x, lam): "
+                       "the amplitude functional of the extrema")
+    names = problem.observable_keys if names is None else tuple(names)
+    unknown = set(names) - set(problem.observable_keys)
+    if unknown:
+        raise BadInput(f"names must be among the problem's observable_keys "
+                       f"{problem.observable_keys}, got {sorted(unknown)}")
     path = BranchPath(problem, branch, options)
     amplitudes = _Amplitudes(path)
     return {name: _locate_one(path, amplitudes, name, sigma_tol) for name in names}
 
 
 class _Amplitudes:
-    """problem.tip_maxima at (step, sigma) of the path, stored points read once."""
+    """problem.observable_maxima at (step, sigma) of the path, stored points read once."""
 
     def __init__(self, path: BranchPath):
         self.path = path
@@ -189,11 +199,11 @@ class _Amplitudes:
             key = ("point", index)
             if key not in self.cache:
                 pt = path.points[index]
-                self.cache[key] = path.problem.tip_maxima(pt.x, pt.lam)
+                self.cache[key] = path.problem.observable_maxima(pt.x, pt.lam)
             return self.cache[key]
         key = (step, sigma)
         if key not in self.cache:
-            self.cache[key] = path.problem.tip_maxima(*path.point(step, sigma))
+            self.cache[key] = path.problem.observable_maxima(*path.point(step, sigma))
         return self.cache[key]
 
 
@@ -264,4 +274,4 @@ def _unit(t) -> np.ndarray:
     return t / np.linalg.norm(t)
 
 
-__all__ = ["AMPLITUDES", "BranchPath", "Extremum", "locate_extrema"]
+__all__ = ["BranchPath", "Extremum", "locate_extrema"]

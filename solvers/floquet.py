@@ -7,10 +7,10 @@ orbit is asymptotically stable when every |mu_i| < 1. A real multiplier leaving 
 unit circle through +1 marks a fold or branch point, one through -1 a period doubling.
 
 :func:`monodromy_linear` computes Phi for linear periodic systems
-M a + C v + K(tau) q = 0 (for example a model linearised about psi = 0) with a
-fourth-order Magnus integrator (Blanes, Casas, Oteo & Ros, Phys. Rep. 470, 2009, Eq. 4.9)
-and one Richardson extrapolation; it shares no code with the shooting integrator, so the
-two check each other.
+M a + C v + K(tau) q = 0 (for example a model linearised about its straight equilibrium)
+with a fourth-order Magnus integrator (Blanes, Casas, Oteo & Ros, Phys. Rep. 470, 2009,
+Eq. 4.9) and one Richardson extrapolation; it shares no code with the shooting integrator,
+so the two check each other.
 """
 from __future__ import annotations
 
@@ -128,9 +128,10 @@ class LinearFloquet:
 @dataclass(frozen=True)
 class ParametricStiffness:
     """K(tau) = K0 + sin(Omega tau) K1, the stiffness of a parametrically excited system
-    (for example Eq. 10 linearised about psi = 0). Callable like any ``K_of_tau``; given to
-    :func:`monodromy_linear` it lets the Magnus exponents be formed from three constant
-    matrices, since then [A(t2), A(t1)] = (sin Omega t1 - sin Omega t2) [A0, B]."""
+    (for example Eq. 10 linearised about the straight equilibrium). Callable like any
+    ``K_of_tau``; given to :func:`monodromy_linear` it lets the Magnus exponents be formed
+    from three constant matrices, since then
+    [A(t2), A(t1)] = (sin Omega t1 - sin Omega t2) [A0, B]."""
 
     K0: np.ndarray
     K1: np.ndarray

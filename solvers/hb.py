@@ -27,7 +27,7 @@ harmonics up to 3H, which alias onto harmonics <= H only if N <= 4H, so N >= 4H 
 the projection exact for cubic terms (the Duffing tests check the single-harmonic closed
 form to round-off); NLvib uses the same N = 4H + 1; (ii) the exact Jacobian below needs
 the DFT bins of the time-domain tangents up to 2H < N / 2. The beam models are not
-polynomial (sin psi, cos psi, the nested integrals of Eq. 11, element rotations), but
+polynomial (trigonometric functions of the rotation, the nested integrals of Eq. 11), but
 their spectra decay like Bessel functions J_n(A) of the amplitude A <= 3 pi / 4, so the
 aliasing error of the power of two above 4H + 1 is at round-off for every H >= 5;
 tests/test_hb.py checks that doubling N changes the residual of a large-amplitude modal
@@ -35,7 +35,8 @@ state by less than 1e-12 relative.
 
 Exact Jacobian (NLvib-style, built from the time-domain tangents). With K_j, C_j, M_j the
 tangents dr/dq, dr/dv, dr/da at the samples and G[F] the Galerkin matrix of a sampled
-matrix function F (the projection of F psi_l on psi_k, computed from the DFT bins of each
+matrix function F (the projection of F e_l on e_k, e_k the basis functions of (HB1),
+computed from the DFT bins of each
 entry's time series through the product formulas of cos/sin),
 
     dR/dX = G[K] + G[C] D + G[M] D^2,                                         # Eq. (HB3)
@@ -111,12 +112,14 @@ from solvers._hb_kernels import accumulate_galerkin, galerkin_fill, galerkin_pat
 from solvers.floquet import classify
 from solvers.hill import HillOptions, HillResult, hill_floquet
 from solvers.linalg import linear_solve, read_only, schur_complement
+from solvers.observables import maximum_keys, observables_of, observe, orbit_observables_of
 from solvers.peaks import parabolic_minimum
 
 log = logging.getLogger(__name__)
 
 
-#: Phase tolerance of the located tip maxima (the value's error is quadratic in it), and
+#: Phase tolerance of the located maxima of the observables (the value's error is quadratic
+#: in it), and
 #: the span of the three phases below which they are converged
 PEAK_PHASE_TOL = 1e-9
 PEAK_PHASE_SPAN = 1e-6
@@ -403,8 +406,9 @@ class HarmonicBalanceProblem:
         units by default; its round-off floor there is ~1e-8 at large rotations with
         16 elements (EA ~ 1e7).
     hill : :class:`solvers.hill.HillOptions` of the stability analysis in :meth:`record`.
-    n_fine : samples of the fine grid on which :meth:`record` looks for tip maxima before
-        refining each maximum with a bounded scalar search (default max(256, 4 N)).
+    n_fine : samples of the fine grid on which :meth:`record` looks for the maxima of the
+        observables before refining each with a bounded scalar search (default
+        max(256, 4 N)).
     odd_dofs : None (all harmonics), or (n_dof,) booleans marking the DOFs that change
         sign under the system's mirror symmetry (``lateral_dofs`` of the beam models):
         the unknowns are then restricted to the half-period symmetric subspace (HB5);
@@ -616,14 +620,15 @@ class HarmonicBalanceProblem:
         return (self.residual(x, lam + h) - self.residual(x, lam - h)) / (2.0 * h)
 
     def record(self, x: np.ndarray, lam: float) -> dict:
-        """Omega, the tip maxima over the orbit, Hill's multipliers, the stability flag and
-        the harmonic-tail convergence indicator of a converged point (the stability only
-        when ``stability`` is True; :func:`fill_stability` adds it to a finished branch)."""
+        """Omega, the maxima of the observables over the orbit, Hill's multipliers, the
+        stability flag and the harmonic-tail convergence indicator of a converged point (the
+        stability only when ``stability`` is True; :func:`fill_stability` adds it to a
+        finished branch)."""
         X = self.coefficients(x)
         system = self.system_at(lam)
         out = {"Omega": float(system.params.Omega), self.parameter: float(lam),
                "period": self.period(lam)}
-        out.update(self.tip_maxima(x, lam))
+        out.update(self.observable_maxima(x, lam))
         if self.stability:
             out.update(self.stability_record(x, lam))
         out.update(hb_tail=harmonic_tail(X), n_harmonics=self.n_harmonics, p=self.p)
@@ -668,34 +673,42 @@ class HarmonicBalanceProblem:
         tau, Q, V, _ = self.states(x, lam, n_t)
         return tau, Q, V
 
-    def tip_maxima(self, x: np.ndarray, lam: float) -> dict:
-        """max |w_tip|, max u_tip, max |psi_tip| over the orbit: located on the fine grid,
-        then refined by a bounded scalar search on the series (HB1) between the
-        neighbouring grid phases (xatol 1e-12 in theta). A system with the optional
-        capability ``tip_rotation_from_moments(q, v, a, tau, omega)`` (protocol item 12)
-        adds ``psi_tip_balance_max``, the maximum of that recovered tip rotation projected
-        on the retained harmonics, refined the same way on that trigonometric series."""
+    @property
+    def observable_keys(self) -> tuple:
+        """The keys of :meth:`observable_maxima`: the system's observables, then its orbit
+        observables."""
+        return maximum_keys(self.system)
+
+    def observable_maxima(self, x: np.ndarray, lam: float) -> dict:
+        """The maximum over the orbit of every observable of the system
+        (solvers.observables), under its ``key``: located on the fine grid, then refined
+        by successive parabolic interpolation on the series (HB1) between the
+        neighbouring grid phases (:func:`_refined_max`). The system's orbit observables
+        (protocol item 12) follow, each projected on the retained harmonics and refined
+        the same way on that trigonometric series."""
         X = self.coefficients(x)
         system = self.system_at(lam)
-        u, w, psi = system.tip(self.basis.to_time(X, self.n_fine))
+        samples = observe(system, self.basis.to_time(X, self.n_fine))
         out = {}
-        for name, series, index, sign in (("w_tip_max", w, 1, True), ("u_tip_max", u, 0, False),
-                                          ("psi_tip_max", psi, 2, True)):
-            def value(theta, index=index, sign=sign):
-                v = system.tip(self.basis.evaluate(X, theta))[index]
-                return abs(v) if sign else v
+        for i, ob in enumerate(observables_of(system)):
+            def value(theta, i=i, ob=ob):
+                return ob.measure(observe(system, self.basis.evaluate(X, theta))[i])
 
-            out[name] = _refined_max(np.abs(series) if sign else series, value)
-        if hasattr(system, "tip_rotation_from_moments"):
+            out[ob.key] = _refined_max(ob.measure(samples[i]), value)
+        orbit = orbit_observables_of(system)
+        if orbit:
             # projected on the retained harmonics, where harmonic balance enforces the
             # equations (above them the truncated orbit's residual is not zero: kept, it
-            # made the H = 40 value at N = 20 4e-6 off, projected 4e-8)
+            # made the modal model's recovered value at H = 40, N = 20 4e-6 off,
+            # projected 4e-8)
             tau, Q, V, A = self.states(x, lam)
-            psi_m = system.tip_rotation_from_moments(Q, V, A, tau, self.frequency(lam))
-            spectrum = np.fft.rfft(psi_m)[: self.basis.H + 1] / psi_m.size
-            samples = np.fft.irfft(spectrum * self.n_fine, n=self.n_fine)
-            out["psi_tip_balance_max"] = _refined_max(
-                np.abs(samples), lambda theta: abs(_trigonometric_value(spectrum, theta)))
+            histories = system.observe_orbit(Q, V, A, tau, self.frequency(lam))
+            for ob, history in zip(orbit, histories):
+                spectrum = np.fft.rfft(history)[: self.basis.H + 1] / history.size
+                fine = np.fft.irfft(spectrum * self.n_fine, n=self.n_fine)
+                out[ob.key] = _refined_max(
+                    ob.measure(fine),
+                    lambda theta, ob=ob, c=spectrum: ob.measure(_trigonometric_value(c, theta)))
         return out
 
     # --- Newton at a fixed parameter and initial guesses --------------------------------

@@ -52,8 +52,8 @@ class ShootingOptions:
         stage displacements h^2 dA is below newton_tol * max(1, |q|) and that of the
         stage velocities h dA below newton_tol * max(1, |v|). In (0, 1e-4].
     max_newton : stage Newton iterations per step, integer >= 1.
-    n_sub : samples per step of the cubic-Hermite dense output used for the tip maxima
-        of :meth:`~solvers.shooting.ShootingProblem.record`, integer >= 1.
+    n_sub : samples per step of the cubic-Hermite dense output used for the maxima of
+        the observables in :meth:`~solvers.shooting.ShootingProblem.record`, integer >= 1.
     stability_tol : multipliers within this distance of the unit circle are reported as
         ``marginal`` (see :func:`solvers.floquet.classify`). In [0, 0.1].
     check_multipliers : when True, ``record`` also integrates with the step halved and

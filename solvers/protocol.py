@@ -28,9 +28,10 @@ class MechanicalSystem(Protocol):
        with; ``with_params(**kw)`` returns a new model with those case fields changed
        (for example ``Omega`` or ``a_x``). Models never mutate themselves.
     5. ``forcing_period`` : float, 2 pi / Omega (the period of the excitation).
-    6. ``tip(q) -> (u_tip, w_tip, psi_tip)`` with ``q`` of shape ``(n_dof,)`` or
-       ``(n_dof, n_t)`` (time on the last axis): the tip shortening (positive), the
-       tip transverse displacement, both over L, and the centreline angle at the tip.
+    6. ``observables`` and ``observe(q)``: the model's named scalar outputs and their
+       values at q of shape ``(n_dof,)`` or ``(n_dof, n_t)`` (time on the last axis), as
+       solvers.observables specifies; what the periodic-orbit problems maximise over an
+       orbit and record.
     7. ``centreline(q, n_points) -> (x, z)``: positions of ``n_points`` points of the
        deformed centreline relative to the clamp (over L), for plots and export.
     8. ``energy(q, v, tau) -> float`` (optional): kinetic plus potential energy, for
@@ -41,20 +42,19 @@ class MechanicalSystem(Protocol):
        sample).
     10. ``residual_and_jacobians(q, v, a, tau) -> (r, (dr/dq, dr/dv, dr/da))`` (optional):
        both at once when the model can share work between them; Newton loops use it.
-    11. ``initial_state(w_tip) -> (q0, v0)`` (optional): the static equilibrium plus a
-       first-mode lateral perturbation with tip deflection w_tip, at rest (the modal
-       model has it; the FE beam's is ``fem.states.initial_state(beam, w_tip)``, and
-       ``analysis.models.initial_state`` serves both).
-    12. ``tip_rotation_from_moments(q, v, a, tau, omega) -> psi_tip`` (optional): the tip
-       rotation on a periodic orbit (samples at equispaced phases of one period, time
-       last; omega its fundamental frequency) recovered from the moment balance instead
-       of read off the unknowns, for a model whose point value at the tip converges
-       slower than its integrals (the modal model, modal_model.recovery).
+    11. ``initial_state(amplitude) -> (q0, v0)`` (optional): a static equilibrium plus a
+       perturbation of the model's own measure ``amplitude``, at rest (used by the
+       analyses, not by the solvers).
+    12. ``orbit_observables`` and ``observe_orbit(q, v, a, tau, omega)`` (optional):
+       quantities of a whole periodic orbit (solvers.observables items 3-4), for a model
+       that recovers a value from the equations of motion over the orbit more accurately
+       than from the unknowns at one instant.
     """
 
     n_dof: int
     params: Any
     forcing_period: float
+    observables: tuple
 
     def residual(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: float) -> np.ndarray: ...
 
@@ -62,7 +62,7 @@ class MechanicalSystem(Protocol):
 
     def with_params(self, **changes) -> "MechanicalSystem": ...
 
-    def tip(self, q: np.ndarray): ...
+    def observe(self, q: np.ndarray) -> np.ndarray: ...
 
     def centreline(self, q: np.ndarray, n_points: int = 101): ...
 
@@ -75,8 +75,9 @@ class AlgebraicProblem(Protocol):
     2. ``parameter`` : str, the name of the continued case field (``"Omega"``, ``"a_x"``...).
     3. ``residual(x, lam) -> R`` with shape ``(n_unknowns,)``.
     4. ``jacobian(x, lam) -> (dR/dx, dR/dlam)``: ``(n, n)`` dense or sparse, and ``(n,)``.
-    5. ``record(x, lam) -> dict``: the quantities stored with each branch point (tip
-       maxima, Floquet multipliers, stability flag...). Called on converged points only.
+    5. ``record(x, lam) -> dict``: the quantities stored with each branch point (the
+       maxima of the observables, Floquet multipliers, stability flag...). Called on
+       converged points only.
     6. ``eliminable`` (optional): indices of unknowns whose block of dR/dx is diagonal,
        condensed out of every solve (solvers.linalg).
     7. ``cheap_residual`` (optional, default False): True when a residual costs much
@@ -106,7 +107,7 @@ class BatchJacobians:
     ``dq`` and ``dv`` are (nnz, n_t) data arrays of dr/dq and dr/dv at each sample and
     ``da`` the (nnz,) data of a constant dr/da = M (the FE beam) or (nnz, n_t) of a
     state-dependent one (the modal model). ``matrix(name, k)`` builds one CSR
-    matrix; element-level sums (for example sum_k w_k dq[:, k]) can be formed directly on
+    matrix; element-level sums (for example sum_k c_k dq[:, k]) can be formed directly on
     the data arrays.
     """
 

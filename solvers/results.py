@@ -80,12 +80,12 @@ class TimeHistory:
                                      {**self.counters(), **self.meta})
 
 
-# --- periodic orbits and continuation branches (solvers.shooting, solvers.continuation) --
+# --- periodic orbits and continuation branches (solvers.shooting, solvers.continuation) ---
 
 
 @dataclass
 class PeriodicOrbit:
-    """One periodic orbit: states at the step points and densely sampled tip histories.
+    """One periodic orbit: states at the step points and densely sampled observables.
 
     Attributes
     ----------
@@ -94,8 +94,9 @@ class PeriodicOrbit:
         Omega : the forcing frequency.
     multipliers : (2 n_dof,) Floquet multipliers; stable : all |mu| < 1; stability :
         "stable" | "unstable" | "marginal" (solvers.floquet.classify).
-    tau_dense : (n_d,) and u_tip, w_tip, psi_tip : (n_d,) tip histories (cubic-Hermite
-        dense output of q mapped through system.tip).
+    tau_dense : (n_d,) times of the dense output (cubic Hermite) of q.
+    observables : the system's solvers.observables.Observable records; histories : their
+        values at tau_dense, {name: (n_d,)}.
     """
 
     tau: np.ndarray
@@ -109,25 +110,28 @@ class PeriodicOrbit:
     stable: bool
     stability: str
     tau_dense: np.ndarray
-    u_tip: np.ndarray
-    w_tip: np.ndarray
-    psi_tip: np.ndarray
+    observables: tuple
+    histories: dict
     meta: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
+        """Parameter, period, stability and the maximum of every observable over the
+        orbit (under its ``key``)."""
         return {"parameter": self.parameter, self.parameter: self.lam, "Omega": self.Omega,
                 "period": self.period, "stable": self.stable, "stability": self.stability,
                 "multipliers": self.multipliers,
-                "w_tip_max": float(np.max(np.abs(self.w_tip))),
-                "u_tip_max": float(np.max(self.u_tip)),
-                "psi_tip_max": float(np.max(np.abs(self.psi_tip)))}
+                **{ob.key: float(np.max(ob.measure(self.histories[ob.name])))
+                   for ob in self.observables}}
 
     def to_json(self) -> dict:
         return to_jsonable({**self.summary(), **self.meta, "provenance": provenance()})
 
     def save(self, path: str | Path) -> Path:
+        """``path.npz`` (tau, q, v, multipliers, tau_dense and each observable's history
+        under its name) and the ``path.json`` sidecar (:meth:`summary` and meta)."""
         arrays = {name: getattr(self, name) for name in
-                  ("tau", "q", "v", "multipliers", "tau_dense", "u_tip", "w_tip", "psi_tip")}
+                  ("tau", "q", "v", "multipliers", "tau_dense")}
+        arrays.update(self.histories)
         return save_npz_with_sidecar(path, arrays, {**self.summary(), **self.meta})
 
 

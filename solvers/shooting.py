@@ -44,6 +44,7 @@ from solvers import _shooting_kernels as _kernels
 from solvers.peaks import periodic_peak
 from solvers.floquet import classify, multiplier_distance, multipliers
 from solvers.linalg import combine, factorize, linear_solve, to_dense
+from solvers.observables import observables_of, observe
 from solvers.options import ShootingOptions
 from solvers.results import PeriodicOrbit
 
@@ -203,16 +204,16 @@ class ShootingProblem:
         return self._evaluate(x, lam, n_steps).Z[:, :self.n_unknowns].copy()
 
     def record(self, x: np.ndarray, lam: float) -> dict:
-        """Omega, the parameter, period, tip maxima over the orbit, Floquet multipliers,
-        stability and the orbit at the step points (``orbit_tau``, ``orbit_q``,
-        ``orbit_v``; time on the last axis)."""
+        """Omega, the parameter, period, the maxima of the observables over the orbit
+        (:meth:`_sampled_maxima`), Floquet multipliers, stability and the orbit at the step
+        points (``orbit_tau``, ``orbit_q``, ``orbit_v``; time on the last axis)."""
         flow = self._evaluate(x, lam)
         system = self.system_at(lam)
         mu = multipliers(flow.Z[:, :self.n_unknowns])
         radius = float(np.max(np.abs(mu)))
         out = {"Omega": float(system.params.Omega), self.parameter: float(lam),
                "period": self.period(lam)}
-        out.update(self._tip_maxima(system, flow))
+        out.update(self._sampled_maxima(system, flow))
         out.update(multipliers=mu, max_abs_multiplier=radius, stable=radius < 1.0,
                    stability=classify(mu, self.options.stability_tol))
         if self.options.check_multipliers:
@@ -231,18 +232,21 @@ class ShootingProblem:
         return multiplier_distance(mu, mu_fine) * order / (order - 1)
 
     def orbit(self, x: np.ndarray, lam: float) -> PeriodicOrbit:
-        """The orbit through x with multipliers and densely sampled tip histories."""
+        """The orbit through x with multipliers and the densely sampled histories of the
+        system's observables."""
         flow = self._evaluate(x, lam)
         system = self.system_at(lam)
         rec = self.record(x, lam)
         tau_d, Q_d = self._dense(flow)
-        u, w, psi = (np.asarray(t) for t in system.tip(Q_d))
+        observables = observables_of(system)
+        histories = dict(zip((ob.name for ob in observables), observe(system, Q_d)))
         n = self.n_dof
         return PeriodicOrbit(
             tau=rec["orbit_tau"], q=flow.Y[:n].copy(), v=flow.Y[n:].copy(),
             period=rec["period"], parameter=self.parameter, lam=float(lam),
             Omega=rec["Omega"], multipliers=rec["multipliers"], stable=rec["stable"],
-            stability=rec["stability"], tau_dense=tau_d, u_tip=u, w_tip=w, psi_tip=psi,
+            stability=rec["stability"], tau_dense=tau_d, observables=observables,
+            histories=histories,
             meta={"p": self.p, "n_steps": self.n_steps, "stages": self.options.stages})
 
     # --- the flow -----------------------------------------------------------------------
@@ -377,9 +381,16 @@ class ShootingProblem:
         tau = self.tau0 + h * (np.arange(Q.shape[1]) / n_sub)
         return tau, Q
 
-    def tip_maxima(self, x: np.ndarray, lam: float, xatol: float = 1e-11) -> dict:
-        """max |w_tip|, max u_tip, max |psi_tip| over the orbit of the discrete flow, each
-        a smooth function of (x, lam) (the amplitude functionals of solvers.extrema).
+    @property
+    def observable_keys(self) -> tuple:
+        """The keys of :meth:`observable_maxima` and of the maxima in :meth:`record`: the
+        system's pointwise observables (its orbit observables are harmonic balance's)."""
+        return tuple(ob.key for ob in observables_of(self.system))
+
+    def observable_maxima(self, x: np.ndarray, lam: float, xatol: float = 1e-11) -> dict:
+        """The maximum over the orbit of the discrete flow of every observable of the
+        system (solvers.observables), under its ``key``; each a smooth function of
+        (x, lam) (the amplitude functionals of solvers.extrema).
 
         The largest cubic-Hermite sample locates the peak; Brent's method on the time
         tau within one step either side refines it, every trial state q(tau) reached by
@@ -390,22 +401,21 @@ class ShootingProblem:
         flow = self._evaluate(x, lam)
         system = self.system_at(lam)
         tau_d, Q = self._dense(flow)
-        u, w, psi = (np.asarray(t, dtype=float) for t in system.tip(Q))
+        samples = observe(system, Q)
         period = self.period(lam)
         out = {}
-        for name, series, index, mirror in (("w_tip_max", w, 1, True), ("u_tip_max", u, 0, False),
-                                            ("psi_tip_max", psi, 2, True)):
-            j = int(np.argmax(np.abs(series) if mirror else series))
+        for i, ob in enumerate(observables_of(system)):
+            j = int(np.argmax(ob.measure(samples[i])))
 
-            def negative(tau, index=index, mirror=mirror):
-                value = system.tip(self._state_at(system, flow, tau % period))[index]
-                return -(abs(value) if mirror else value)
+            def negative(tau, i=i, ob=ob):
+                state = self._state_at(system, flow, tau % period)
+                return -ob.measure(observe(system, state)[i])
 
             peak = tau_d[j] - self.tau0
             res = scipy.optimize.minimize_scalar(
                 negative, bounds=(peak - flow.h, peak + flow.h), method="bounded",
                 options={"xatol": xatol})
-            out[name] = -float(res.fun)
+            out[ob.key] = -float(res.fun)
         return out
 
     def _state_at(self, system, flow: _Flow, t: float) -> np.ndarray:
@@ -424,13 +434,13 @@ class ShootingProblem:
             raise ShootingError(f"fractional step at tau={self.tau0 + t:.6g} failed: {why}")
         return q + h * v + h * h * (tab.ba @ A)
 
-    def _tip_maxima(self, system, flow: _Flow) -> dict:
-        """max |w_tip|, max u_tip, max |psi_tip| over the dense samples of the orbit,
-        each refined by the parabola through the largest sample and its neighbours."""
+    def _sampled_maxima(self, system, flow: _Flow) -> dict:
+        """The maximum of every observable over the dense samples of the orbit, each
+        refined by the parabola through the largest sample and its neighbours."""
         _, Q = self._dense(flow)
-        u, w, psi = (np.asarray(t, dtype=float) for t in system.tip(Q))
-        return {"w_tip_max": periodic_peak(np.abs(w)), "u_tip_max": periodic_peak(u),
-                "psi_tip_max": periodic_peak(np.abs(psi))}
+        samples = observe(system, Q)
+        return {ob.key: periodic_peak(ob.measure(values))
+                for ob, values in zip(observables_of(system), samples)}
 
 
 def _residual_and_jacobians(system, q, v, a, tau):

@@ -11,7 +11,7 @@ from analysis.response import frequency_response
 from analysis.frc_hb import branch_problem, frequency_response_hb
 from analysis.models import ModelSpec
 from analysis.linear import tongue_edges
-from solvers.extrema import AMPLITUDES
+from analysis.simulate import AMPLITUDES
 from verification.report.build import TIME_INTEGRATION_TOLERANCE, steady_tolerance
 from verification.report.compute import (FE_HB_H, MAGNUS_STEPS, MODAL_HB_H, refinement_row,
                                          time_integration)

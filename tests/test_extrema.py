@@ -50,7 +50,7 @@ def test_hb_duffing_peak_equals_single_harmonic_closed_form():
     assert min(abs(f - peak.lam) for f in folds) > 1e-3          # the peak is not the fold
 
 
-def test_shooting_tip_maxima_converge_at_order_6_to_the_closed_form():
+def test_shooting_observable_maxima_converge_at_order_6_to_the_closed_form():
     """Linear forced oscillator (alpha = 0): the orbit is A cos(W t - phi) with
     A = F / sqrt((w0^2 - W^2)^2 + (2 zeta w0 W)^2). The maximum from fractional
     Gauss-Legendre steps (s = 3) converges at the method's order 6 (measured 6.0: errors
@@ -67,7 +67,7 @@ def test_shooting_tip_maxima_converge_at_order_6_to_the_closed_form():
         for _ in range(3):                       # Newton on the linear problem
             R = problem.residual(x, par.Omega)
             x = x - np.linalg.solve(problem.jacobian(x, par.Omega)[0], R)
-        errors.append(abs(problem.tip_maxima(x, par.Omega)["w_tip_max"] - exact))
+        errors.append(abs(problem.observable_maxima(x, par.Omega)["w_tip_max"] - exact))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(np.abs(orders - 6.0) < 0.2)
     assert errors[1] < 1e-8 * exact
@@ -87,7 +87,7 @@ def test_located_peak_equals_dense_resampling(kind):
     samples = []
     for step in (peak.index - 1, peak.index):
         for s in np.linspace(0.0, path.length[step], 11):
-            samples.append(problem.tip_maxima(*path.point(step, s))["w_tip_max"])
+            samples.append(problem.observable_maxima(*path.point(step, s))["w_tip_max"])
     near = _resample_around(problem, path, peak)
     assert peak.located and peak.value >= max(samples) - 1e-12
     assert peak.value >= max(near) - 1e-12
@@ -107,7 +107,7 @@ def _resample_around(problem, path, peak, name="w_tip_max", n=40, width=1e-3) ->
     out = []
     for s in sigma + width * (L0 + L1) * np.linspace(-1.0, 1.0, n):
         step, local = (i - 1, s) if s <= L0 else (i, s - L0)
-        out.append(problem.tip_maxima(*path.point(step, min(max(local, 0.0),
+        out.append(problem.observable_maxima(*path.point(step, min(max(local, 0.0),
                                                             path.length[step])))[name])
     return out
 
@@ -124,10 +124,10 @@ def test_maximum_at_the_end_of_a_monotone_branch_is_reported_as_such():
     assert peak.value == pytest.approx(branch.points[-1].record["w_tip_max"], rel=1e-12)
 
 
-def test_locate_extrema_refuses_a_problem_without_tip_maxima():
+def test_locate_extrema_refuses_a_problem_without_observable_maxima():
     class Bare:
         n_unknowns, parameter = 1, "lam"
-    with pytest.raises(ValueError, match="tip_maxima"):
+    with pytest.raises(ValueError, match="observable_maxima"):
         locate_extrema(Bare(), None)
 
 

@@ -172,7 +172,7 @@ def test_hb_duffing_converged_orbit_is_periodic_under_time_integration():
     for AB in duffing_h1_coefficients(DUFFING):
         sol = ref.solve(h1_guess(ref, AB), 1.5)
         assert sol.success, sol.message
-        peaks.append(ref.tip_maxima(sol.x, 1.5)["w_tip_max"])
+        peaks.append(ref.observable_maxima(sol.x, 1.5)["w_tip_max"])
         X = ref.coefficients(sol.x)
         sol15 = p15.solve(p15.unknowns(X[:p15.basis.m]), 1.5)
         _, q, v = p15.orbit(sol15.x, 1.5, n_t=64)
@@ -187,13 +187,13 @@ def test_hb_duffing_converged_orbit_is_periodic_under_time_integration():
     assert np.all(np.diff(peaks) > 0.1)          # three distinct orbits
     # geometric convergence in H of the upper-branch peak
     upper = ref.solve(h1_guess(ref, duffing_h1_coefficients(DUFFING)[-1]), 1.5)
-    peak_ref = ref.tip_maxima(upper.x, 1.5)["w_tip_max"]
+    peak_ref = ref.observable_maxima(upper.x, 1.5)["w_tip_max"]
     Hs = np.array([1, 3, 5, 7])
     errors = []
     for H in Hs:
         pH = HarmonicBalanceProblem(system, n_harmonics=int(H), p=1)
         solH = pH.solve(pH.unknowns(ref.coefficients(upper.x)[:pH.basis.m]), 1.5)
-        errors.append(abs(pH.tip_maxima(solH.x, 1.5)["w_tip_max"] - peak_ref))
+        errors.append(abs(pH.observable_maxima(solH.x, 1.5)["w_tip_max"] - peak_ref))
     slope = np.polyfit(Hs, np.log(errors), 1)[0]
     assert slope < -1.0
 
@@ -276,7 +276,7 @@ def test_hb_guess_from_time_history_converges_fast():
     assert np.max(np.abs(sol.x - exact.x)) < 1e-10
 
 
-def test_hb_record_tip_maxima_and_tail_closed_form():
+def test_hb_record_observable_maxima_and_tail_closed_form():
     """record(): for the H = 1 Duffing orbit q = A cos(theta) + B sin(theta) the refined
     maximum of |w_tip| = |q| is hypot(A, B) to 1e-12, and the harmonic tail of a series
     with coefficients X_k = 2^-k is its closed form."""

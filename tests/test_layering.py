@@ -4,11 +4,13 @@ each importing only the floors below it,
     verification.cli -> verification.report -> verification -> analysis
         -> {fem, modal_model} -> solvers -> physics,
 
-and no import cycle between modules (lazy imports inside functions count).
+and no import cycle between modules (lazy imports inside functions count); and the solvers
+name no quantity of the beam.
 """
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -88,3 +90,18 @@ def test_no_import_cycles(graph):
         if mod not in state:
             visit(mod, [mod])
     assert cycles == []
+
+
+#: The beam's tip and its response (tip, w_tip, u_tip, psi_tip and the keys built from
+#: them), as a word or a word's start ("multipliers" holds no such name).
+_BEAM_OBSERVABLE = re.compile(r"(?<![A-Za-z0-9])(?:[uw]_|psi_)?tip(?![a-z])")
+
+
+def test_solvers_name_no_beam_observable():
+    """The solvers see a model's outputs only through its observables
+    (solvers.observables): no line of solvers/ names the tip or its response."""
+    hits = [f"{path.relative_to(ROOT)}:{number}: {line.strip()}"
+            for path in sorted((ROOT / "solvers").rglob("*.py"))
+            for number, line in enumerate(path.read_text().splitlines(), 1)
+            if _BEAM_OBSERVABLE.search(line)]
+    assert hits == []

@@ -68,7 +68,7 @@ def test_recovered_tip_rotation_converges_like_the_integrals():
         sol = problem.solve(problem.unknowns(guess), Omega)
         assert sol.success
         X = problem.coefficients(sol.x)
-        amplitudes = problem.tip_maxima(sol.x, Omega)
+        amplitudes = problem.observable_maxima(sol.x, Omega)
         values[N] = (amplitudes["psi_tip_max"], amplitudes["psi_tip_balance_max"],
                      amplitudes["w_tip_max"])
     h = 1.0 / np.array([12.0, 16.0, 20.0])

@@ -192,7 +192,7 @@ def h_check_values(frc, fold, peaks: dict, harmonics_check: int) -> dict:
         fine, fine_fold = fold_window(frc, fold, harmonics_check)
         at_peaks = {}
         for name, peak in peaks.items():
-            at_peaks[name] = fine.tip_maxima(*solve_at_harmonics(frc, fine, peak.x,
+            at_peaks[name] = fine.observable_maxima(*solve_at_harmonics(frc, fine, peak.x,
                                                                  peak.lam))[name]
         values = point_values(fine, fine_fold, at_peaks)
     except (ValueError, ArithmeticError) as err:

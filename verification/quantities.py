@@ -294,7 +294,7 @@ def fold_and_peaks(problem, branch, options) -> tuple:
 def point_values(problem, fold, peaks: dict) -> dict:
     """fold_Omega, the tip maxima of the fold's orbit (fold_w, ...) and the peak values
     (peak_w, ...; ``peaks`` maps each amplitude to an Extremum or to its value)."""
-    at_fold = problem.tip_maxima(fold.x, fold.lam)
+    at_fold = problem.observable_maxima(fold.x, fold.lam)
     out = {"fold_Omega": float(fold.lam)}
     for name, peak in peaks.items():
         short = _AMPLITUDE_ROWS[name]

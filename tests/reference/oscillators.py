@@ -15,6 +15,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from solvers.observables import Observable
+
+
+class TipObservables:
+    """The beam models' observables (solvers.observables) for a test system whose first
+    coordinate plays the tip deflection (``tip`` gives the shortening and the rotation as
+    zeros): its periodic-orbit records carry the beam's keys (w_tip_max, ...)."""
+
+    observables = (Observable("w_tip", magnitude=True), Observable("psi_tip", magnitude=True),
+                   Observable("u_tip"))
+
+    def tip(self, q):
+        q = np.asarray(q)
+        return np.zeros_like(q[0]), q[0], np.zeros_like(q[0])
+
+    def observe(self, q):
+        u, w, psi = self.tip(q)
+        return np.array([w, psi, u])
+
 
 @dataclass(frozen=True)
 class DuffingParams:
@@ -26,7 +45,7 @@ class DuffingParams:
     Omega: float = 2.0
 
 
-class DuffingMathieu:
+class DuffingMathieu(TipObservables):
     """1-DOF Duffing-Mathieu oscillator implementing solvers.protocol.MechanicalSystem."""
 
     n_dof = 1
@@ -55,10 +74,6 @@ class DuffingMathieu:
         K = np.array([[self._stiffness(tau) + 3 * p.alpha * q[0] ** 2]])
         return K, np.array([[2 * p.zeta * p.omega0]]), np.eye(1)
 
-    def tip(self, q):
-        q = np.asarray(q)
-        return np.zeros_like(q[0]), q[0], np.zeros_like(q[0])
-
     def centreline(self, q, n_points=2):
         return np.linspace(0, 1, n_points), np.zeros(n_points)
 
@@ -76,7 +91,7 @@ class Mathieu2Params:
     Omega: float = 2.0
 
 
-class Mathieu2DOF:
+class Mathieu2DOF(TipObservables):
     """M a + C v + K(tau) q = 0 with K(tau) = K0 (1 - delta sin Omega tau) + coupling."""
 
     n_dof = 2
@@ -105,10 +120,6 @@ class Mathieu2DOF:
     def jacobians(self, q, v, a, tau):
         M, C, K = self.matrices(tau)
         return K, C, M
-
-    def tip(self, q):
-        q = np.asarray(q)
-        return np.zeros_like(q[0]), q[0], np.zeros_like(q[0])
 
     def centreline(self, q, n_points=2):
         return np.linspace(0, 1, n_points), np.zeros(n_points)

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tests.reference.oscillators import TipObservables
+
 
 @dataclass(frozen=True)
 class StuartLandauParams:
@@ -30,7 +32,7 @@ class StuartLandauParams:
     Omega: float = 1.3
 
 
-class StuartLandau:
+class StuartLandau(TipObservables):
     """1-DOF MechanicalSystem with an exactly known limit cycle (see module docstring)."""
 
     n_dof = 1
@@ -56,10 +58,6 @@ class StuartLandau:
         K = np.array([[p.omega**2 + 4.0 * q[0] * v[0]]])
         C = np.array([[-2.0 * (p.r - rho2) + 4.0 * v[0] ** 2 / p.omega**2]])
         return K, C, np.eye(1)
-
-    def tip(self, q):
-        q = np.asarray(q)
-        return np.zeros_like(q[0]), q[0], np.zeros_like(q[0])
 
     def centreline(self, q, n_points=2):
         return np.linspace(0, 1, n_points), np.zeros(n_points)
