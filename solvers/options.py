@@ -3,15 +3,18 @@
 Problem, algorithm and options are separate (DESIGN.md, convention 4): a
 :class:`~solvers.shooting.ShootingProblem` takes a :class:`ShootingOptions`,
 :func:`~solvers.continuation.continuation` takes a :class:`ContinuationOptions`. Every
-field is checked on construction; a bad value raises ``ValueError`` naming the field, the
-allowed range and the value received.
+field is checked on construction; a bad value raises ``physics.errors.BadInput`` (a
+``ValueError``) naming the field, the allowed range and the value received.
 """
 from __future__ import annotations
 
 import dataclasses
-
 import math
 from dataclasses import dataclass
+
+import numpy as np
+
+from physics.errors import BadInput
 
 #: Kinds of special points the continuation engine knows (fold, branch point,
 #: period doubling, Neimark-Sacker).
@@ -20,23 +23,30 @@ SPECIAL_KINDS = ("fold", "BP", "PD", "NS")
 PREDICTORS = ("quadratic", "tangent")
 
 
-def _number(name: str, value, low: float = -math.inf, high: float = math.inf,
-            low_open: bool = False, allow_inf: bool = False) -> None:
-    lo = "(" if low_open else "["
-    allowed = f"{lo}{low}, {high}]"
+def check_number(name: str, value, low: float = -math.inf, high: float = math.inf,
+                 low_open: bool = False, allow_inf: bool = False,
+                 high_open: bool = False) -> None:
+    """BadInput naming ``name``, the range [low, high] (open at an end with ``low_open``,
+    ``high_open``) and the value unless ``value`` is a real number in it (finite unless
+    ``allow_inf``)."""
+    lo, hi = "(" if low_open else "[", ")" if high_open else "]"
+    allowed = f"{lo}{low}, {high}{hi}"
     ok_type = isinstance(value, (int, float)) and not isinstance(value, bool)
     if not ok_type or math.isnan(value) or (math.isinf(value) and not allow_inf):
-        raise ValueError(f"{name} must be a {'' if allow_inf else 'finite '}number in "
-                         f"{allowed}, got {value!r}")
-    if value < low or value > high or (low_open and value == low):
-        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must be a {'' if allow_inf else 'finite '}number in "
+                       f"{allowed}, got {value!r}")
+    if value < low or value > high or (low_open and value == low) \
+            or (high_open and value == high):
+        raise BadInput(f"{name} must lie in {allowed}, got {value!r}")
 
 
-def _integer(name: str, value, low: int, high: int | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low \
+def check_integer(name: str, value, low: int, high: int | None = None) -> None:
+    """BadInput naming ``name``, the range [low, high] (no upper bound for None) and the
+    value unless ``value`` is an integer (Python or numpy) in it."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low \
             or (high is not None and value > high):
         allowed = f"[{low}, {'inf' if high is None else high}]"
-        raise ValueError(f"{name} must be an integer in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must be an integer in {allowed}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -73,16 +83,16 @@ class ShootingOptions:
     fd_step: float = 1e-6
 
     def __post_init__(self):
-        _integer("steps_per_period", self.steps_per_period, 4)
-        _integer("stages", self.stages, 1, 3)
-        _number("newton_tol", self.newton_tol, 0.0, 1e-4, low_open=True)
-        _integer("max_newton", self.max_newton, 1)
-        _integer("n_sub", self.n_sub, 1)
-        _number("stability_tol", self.stability_tol, 0.0, 0.1)
-        _number("fd_step", self.fd_step, 0.0, 1e-2, low_open=True)
+        check_integer("steps_per_period", self.steps_per_period, 4)
+        check_integer("stages", self.stages, 1, 3)
+        check_number("newton_tol", self.newton_tol, 0.0, 1e-4, low_open=True)
+        check_integer("max_newton", self.max_newton, 1)
+        check_integer("n_sub", self.n_sub, 1)
+        check_number("stability_tol", self.stability_tol, 0.0, 0.1)
+        check_number("fd_step", self.fd_step, 0.0, 1e-2, low_open=True)
         if not isinstance(self.check_multipliers, bool):
-            raise ValueError(f"check_multipliers must be True or False, "
-                             f"got {self.check_multipliers!r}")
+            raise BadInput(f"check_multipliers must be True or False, "
+                           f"got {self.check_multipliers!r}")
 
 
 @dataclass(frozen=True)
@@ -160,7 +170,7 @@ class ContinuationOptions:
     def with_steps(self, ds=None, ds_max=None, max_steps=None) -> "ContinuationOptions":
         """These options with the step controls that are given (None: kept): ds_max
         alone caps ds, ds alone raises ds_max to it, and ds_min follows ds down; the
-        record validates the result (ValueError naming the field and its range)."""
+        record validates the result (BadInput naming the field and its range)."""
         changes = {k: v for k, v in (("ds", ds), ("ds_max", ds_max), ("max_steps", max_steps))
                    if v is not None}
         if "ds_max" in changes and "ds" not in changes:
@@ -172,39 +182,37 @@ class ContinuationOptions:
         return dataclasses.replace(self, **changes)
 
     def __post_init__(self):
-        _number("ds_min", self.ds_min, 0.0, low_open=True)
-        _number("ds_max", self.ds_max, self.ds_min)
-        _number("ds", self.ds, self.ds_min, self.ds_max)
-        _integer("max_steps", self.max_steps, 1)
-        _number("newton_tol", self.newton_tol, 0.0, 1e-2, low_open=True)
-        _number("residual_tol", self.residual_tol, 0.0, low_open=True)
-        _integer("max_newton", self.max_newton, 1)
-        _integer("max_chord", self.max_chord, 0)
-        _integer("fast_newton", self.fast_newton, 0)
-        _number("grow", self.grow, 1.0, 10.0)
-        _number("shrink", self.shrink, 0.0, 1.0, low_open=True)
-        if self.shrink >= 1.0:
-            raise ValueError(f"shrink must lie in (0, 1), got {self.shrink!r}")
-        _number("max_angle", self.max_angle, 0.0, math.pi, low_open=True)
-        _number("lam_min", self.lam_min, allow_inf=True)
-        _number("lam_max", self.lam_max, allow_inf=True)
+        check_number("ds_min", self.ds_min, 0.0, low_open=True)
+        check_number("ds_max", self.ds_max, self.ds_min)
+        check_number("ds", self.ds, self.ds_min, self.ds_max)
+        check_integer("max_steps", self.max_steps, 1)
+        check_number("newton_tol", self.newton_tol, 0.0, 1e-2, low_open=True)
+        check_number("residual_tol", self.residual_tol, 0.0, low_open=True)
+        check_integer("max_newton", self.max_newton, 1)
+        check_integer("max_chord", self.max_chord, 0)
+        check_integer("fast_newton", self.fast_newton, 0)
+        check_number("grow", self.grow, 1.0, 10.0)
+        check_number("shrink", self.shrink, 0.0, 1.0, low_open=True, high_open=True)
+        check_number("max_angle", self.max_angle, 0.0, math.pi, low_open=True)
+        check_number("lam_min", self.lam_min, allow_inf=True)
+        check_number("lam_max", self.lam_max, allow_inf=True)
         if not self.lam_min < self.lam_max:
-            raise ValueError(f"lam_min must be below lam_max, got lam_min={self.lam_min!r}, "
-                             f"lam_max={self.lam_max!r}")
+            raise BadInput(f"lam_min must be below lam_max, got lam_min={self.lam_min!r}, "
+                           f"lam_max={self.lam_max!r}")
         if self.direction not in (1, -1) or isinstance(self.direction, bool):
-            raise ValueError(f"direction must be +1 or -1, got {self.direction!r}")
+            raise BadInput(f"direction must be +1 or -1, got {self.direction!r}")
         scales = self.x_scale if isinstance(self.x_scale, tuple) else (self.x_scale,)
         for value in scales:
-            _number("x_scale", value, 0.0, low_open=True)
-        _number("lam_scale", self.lam_scale, 0.0, low_open=True)
+            check_number("x_scale", value, 0.0, low_open=True)
+        check_number("lam_scale", self.lam_scale, 0.0, low_open=True)
         for name in ("detect", "stop_on"):
             kinds = getattr(self, name)
             if not isinstance(kinds, tuple) or not set(kinds) <= set(SPECIAL_KINDS):
-                raise ValueError(f"{name} must be a tuple of kinds from {SPECIAL_KINDS}, "
-                                 f"got {kinds!r}")
+                raise BadInput(f"{name} must be a tuple of kinds from {SPECIAL_KINDS}, "
+                               f"got {kinds!r}")
         if not isinstance(self.bracket_stops, bool):
-            raise ValueError(f"bracket_stops must be True or False, got {self.bracket_stops!r}")
-        _number("locate_tol", self.locate_tol, 0.0, low_open=True)
-        _integer("max_locate", self.max_locate, 1)
+            raise BadInput(f"bracket_stops must be True or False, got {self.bracket_stops!r}")
+        check_number("locate_tol", self.locate_tol, 0.0, low_open=True)
+        check_integer("max_locate", self.max_locate, 1)
         if self.predictor not in PREDICTORS:
-            raise ValueError(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")
+            raise BadInput(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")

@@ -87,10 +87,11 @@ def test_condensed_hill_problem_is_the_schur_complement(mixed_problem, lam):
     entry = problem._linearisation(x, 3.7)
     w = problem.frequency(3.7)
     for subspace, (J0, J1, J2, mask) in zip(("kept", "dropped"), problem.hill_matrices(x, 3.7)):
-        full = [problem._block(entry, subspace, subspace, name, w).toarray()
+        full = [problem._assembly.block(entry, subspace, subspace, name, w).toarray()
                 for name in ("J0", "J1", "J2")]
         Q = full[0] + lam * full[1] + lam**2 * full[2]
-        is_q = problem._masks[subspace + "_q"][problem._masks[subspace]]
+        masks = problem._space.masks
+        is_q = masks[subspace + "_q"][masks[subspace]]
         Qqq, Qqy = Q[np.ix_(is_q, is_q)], Q[np.ix_(is_q, ~is_q)]
         Qyq, Qyy = Q[np.ix_(~is_q, is_q)], Q[np.ix_(~is_q, ~is_q)]
         schur = Qqq - Qqy @ np.linalg.solve(Qyy, Qyq)

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from solvers.hb import _refined_max, _trigonometric_value
+from solvers.hb.basis import trigonometric_value
+from solvers.hb.maxima import refined_max
 from solvers.peaks import parabolic_minimum
 
 
@@ -52,7 +53,7 @@ def test_refined_orbit_maximum_equals_the_exact_maximum_of_a_trigonometric_polyn
     k = np.arange(spectrum.size)
 
     def value(theta):
-        return _trigonometric_value(spectrum, theta)
+        return trigonometric_value(spectrum, theta)
     theta = 2 * np.pi * np.arange(64) / 64
     samples = np.array([value(t) for t in theta])
     dense = np.linspace(0, 2 * np.pi, 100001)
@@ -62,4 +63,4 @@ def test_refined_orbit_maximum_equals_the_exact_maximum_of_a_trigonometric_polyn
         d2 = -2 * (k ** 2 * spectrum * np.exp(1j * k * t)).real.sum()
         t -= d1 / d2
     exact = value(t)
-    assert abs(_refined_max(samples, value) - exact) < 1e-13 * abs(exact)
+    assert abs(refined_max(samples, value) - exact) < 1e-13 * abs(exact)

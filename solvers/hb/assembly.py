@@ -1,0 +1,144 @@
+"""The exact Jacobian of harmonic balance and Hill's matrices, assembled from the sampled
+tangents on subspaces of the coefficients.
+
+With K_j, C_j, M_j the tangents dr/dq, dr/dv, dr/da at the samples (solvers.hb.sampling)
+and G[F] the Galerkin matrix of a sampled matrix function F (solvers.hb.basis),
+
+    dR/dX = G[K] + G[C] D + G[M] D^2,                                         # Eq. (HB3)
+
+D the derivative in coefficient space (w k on the 2x2 block of harmonic k) (NLvib-style,
+built from the time-domain tangents). Hill's matrices (solvers.hill Eq. H1) are J0 = dR/dX,
+J1 = G[C] + 2 G[M] D and J2 = G[M], in the full basis or on a subspace (solvers.hb.subspace).
+
+Structure. Each nonzero (i, j) of the time-domain tangent pattern gives a dense
+(2H + 1) x (2H + 1) block coupling the harmonics of DOFs i and j, so a sparse
+(finite-element) tangent gives a sparse Jacobian with nnz = nnz(K) (2H + 1)^2 and a
+bandwidth (2H + 1) times that of K (DOF-major order); the CSR index arrays are built once
+per pattern and reused. Dense (modal) tangents give a dense Jacobian.
+
+Algebraic DOFs. A system may declare DOFs y whose residual rows read r_y = g(q, v) - y,
+with y absent from g and from every mass and rate term: the resultants of the mixed
+finite-element form (fem.model, ``mixed``). Their harmonics stay unknowns of Newton's
+method (so that, as in the mixed-integration-point Newton of Magisano, Leonetti & Garcea
+2017, the tangent carries the linearly updated resultants instead of D e(q) recomputed at
+a poor iterate), but Hill's problem, posed at a converged orbit, eliminates them: their
+rows hold no acceleration and the other rows no rate of y, so with S = J0_yy^{-1}
+(diagonal, -I for unit scales)
+
+    J0' = J0_qq - J0_qy S J0_yq,  J1' = J1_qq - J0_qy S J1_yq,  J2' = J2_qq,    # Eq. (HB6)
+
+the exact Hill problem of the other DOFs, without the infinite eigenvalues of the
+massless rows and with fewer unknowns.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from solvers._hb_kernels import galerkin_pattern
+from solvers.hb.basis import FourierBasis, nonzero_rows
+from solvers.hb.sampling import Tangents, sample_tangents
+from solvers.hb.subspace import CoefficientSpace
+from solvers.linalg import read_only, schur_complement
+
+#: The Hill matrices (solvers.hill Eq. H1; J0 is the Jacobian HB3) as sums of
+#: factor G[X] D^order over the tangents X = K (dr/dq), C (dr/dv), M (dr/da).
+_HILL_TERMS = {"J0": (("K", 0, 1.0), ("C", 1, 1.0), ("M", 2, 1.0)),
+               "J1": (("C", 0, 1.0), ("M", 1, 2.0)),
+               "J2": (("M", 0, 1.0),)}
+
+
+class GalerkinAssembly:
+    """Hill's matrices (J0 the Jacobian, Eq. HB3) on the subspaces of a
+    :class:`~solvers.hb.subspace.CoefficientSpace`, rows scaled by ``residual_scale``
+    and columns by ``dof_scale`` (both (n_dof,)), from a linearisation
+    (:meth:`linearise`) that caches every block it gives."""
+
+    def __init__(self, basis: FourierBasis, space: CoefficientSpace,
+                 residual_scale: np.ndarray, dof_scale: np.ndarray):
+        self.basis, self.space = basis, space
+        self.residual_scale, self.dof_scale = residual_scale, dof_scale
+        self._pattern_key = None
+        self._pattern = None
+
+    def linearise(self, system, states) -> dict:
+        """The time-domain tangents of ``system`` at the samples ``states`` = (tau, Q, V,
+        A) and the DFT tables of their entries, the cache of the blocks assembled from
+        them."""
+        tau, Q, V, A = states
+        tan = sample_tangents(system, Q, V, A, tau)
+        tables = {name: self.basis.spectrum_table(getattr(tan, name))
+                  for name in ("K", "C", "M")}
+        return {"tan": tan, "tables": tables,
+                "nonzero": {name: nonzero_rows(t) for name, t in tables.items()}}
+
+    def hill_block(self, entry: dict, subspace: str, name: str, w: float):
+        """Hill's matrix ``name`` (J0, J1, J2) on the non-algebraic DOFs of ``subspace``
+        ("kept": the symmetric subspace HB5, or the whole basis; "dropped": its
+        complement), with the algebraic DOFs of the same subspace condensed out
+        (Eq. HB6). Sparse (CSR) for a sparse tangent pattern, else dense."""
+        q = subspace + "_q"
+        J = self.block(entry, q, q, name, w)
+        if not self.space.algebraic.any() or name == "J2":
+            return J
+        key = ("condensed", name, subspace)
+        if key not in entry:
+            y = subspace + "_y"
+            d = self._y_diagonal(y)
+            J_qy = self.block(entry, q, y, "J0", w)
+            J_yq = self.block(entry, y, q, name, w)
+            if sp.issparse(J):
+                entry[key] = schur_complement(J, J_qy, d, J_yq)
+            else:
+                entry[key] = J - (J_qy / d) @ J_yq
+        return entry[key]
+
+    def _y_diagonal(self, y: str) -> np.ndarray:
+        """The J0 block of the algebraic DOFs of ``y``, diagonal by the contract of
+        Eq. (HB6): rows g - y give -residual_scale dof_scale of each coefficient's DOF."""
+        dof = np.flatnonzero(self.space.masks[y]) // self.basis.m
+        return -(self.residual_scale * self.dof_scale)[dof]
+
+    def block(self, entry: dict, rows: str, cols: str, name: str, w: float):
+        """Hill's matrix ``name`` (J0, J1, J2: sum of factor G[X] D^order, Eqs. HB3, H1)
+        on the ``rows`` and ``cols`` subspaces (keys of the masks), scaled rows and
+        columns, computing only the Galerkin entries it holds (a quarter of them for the
+        symmetric FE beam); cached with the linearisation ``entry``. Sparse (CSR) for a
+        sparse tangent pattern, else dense."""
+        if (name, rows, cols) in entry:
+            return entry[(name, rows, cols)]
+        tan, pat = entry["tan"], self.pattern(entry["tan"], rows, cols)
+        terms = [(entry["tables"][t], entry["nonzero"][t], order, factor)
+                 for t, order, factor in _HILL_TERMS[name]]
+        data = self.basis.galerkin_block(tan.rows, tan.cols, pat, terms, w,
+                                         self.residual_scale, self.dof_scale)
+        J = sp.csr_matrix((data, pat["indices"], pat["indptr"]), shape=pat["shape"])
+        entry[(name, rows, cols)] = J if entry["tan"].sparse else J.toarray()
+        return entry[(name, rows, cols)]
+
+    def pattern(self, tan: Tangents, rows: str, cols: str) -> dict:
+        """The CSR pattern of the Galerkin blocks on the ``rows`` and ``cols`` subspaces
+        (entry (k, l) of block p sits at row rows[p] m + k, column cols[p] m + l,
+        DOF-major) and what walks it (solvers._hb_kernels galerkin_fill): the tangent
+        entries sorted by (row, column) and the maps of the unknowns to the subspaces.
+        Cached per tangent pattern."""
+        key = (tan.rows.tobytes(), tan.cols.tobytes())
+        if key != self._pattern_key:
+            self._pattern = {}
+            self._pattern_key = key
+        if (rows, cols) not in self._pattern:
+            m, r_mask, c_mask = self.basis.m, self.space.masks[rows], self.space.masks[cols]
+            row_sub = np.where(r_mask, np.cumsum(r_mask) - 1, -1)   # full -> subspace
+            col_sub = np.where(c_mask, np.cumsum(c_mask) - 1, -1)
+            order = np.lexsort((tan.cols, tan.rows))
+            C, counts = galerkin_pattern(tan.rows, tan.cols, order, m, row_sub, col_sub)
+            # read-only: solvers.linalg then finds its plans for them by their memory
+            indices, indptr = read_only(C.astype(np.int32),
+                                        np.concatenate([[0], np.cumsum(counts)]).astype(np.int32))
+            self._pattern[(rows, cols)] = {
+                "order": order, "row_sub": row_sub, "col_sub": col_sub, "indices": indices,
+                "indptr": indptr, "shape": (counts.size, int(c_mask.sum()))}
+        return self._pattern[(rows, cols)]
+
+
+__all__ = ["GalerkinAssembly"]
