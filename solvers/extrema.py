@@ -54,7 +54,7 @@ import numpy as np
 import scipy.optimize
 
 from physics.errors import BadInput
-from solvers.continuation import _CorrectorFailure, _Engine
+from solvers.continuation import Corrector, CorrectorFailure
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, to_jsonable
 
@@ -110,10 +110,10 @@ class BranchPath:
 
     def __init__(self, problem, branch: Branch, options: ContinuationOptions | None = None):
         self.problem = problem
-        self.engine = _Engine(problem, options or ContinuationOptions(), None)
+        self.corrector = Corrector(problem, options or ContinuationOptions())
         self.points, z = [], []
         for pt in branch.points:             # a located point may repeat a stored one
-            zi = self.engine.to_z(pt.x, pt.lam)
+            zi = self.corrector.to_z(pt.x, pt.lam)
             if not z or np.any(zi != z[-1]):
                 self.points.append(pt)
                 z.append(zi)
@@ -133,9 +133,9 @@ class BranchPath:
     def point(self, step: int, sigma: float):
         """(x, lam) at arclength sigma in [0, length[step]] along chord ``step``."""
         if sigma <= 0.0:
-            return self.engine.x_lam(self.z[step])
+            return self.corrector.x_lam(self.z[step])
         if sigma >= self.length[step]:
-            return self.engine.x_lam(self.z[step + 1])
+            return self.corrector.x_lam(self.z[step + 1])
         L, u = self.length[step], sigma / self.length[step]
         t0, t1 = self.t[step], self.t[step + 1]
         if t0 @ self.normal[step] <= 0.0 or t1 @ self.normal[step] <= 0.0:
@@ -145,11 +145,11 @@ class BranchPath:
         normal = self.normal[step]
         guess += (self.z[step] + sigma * normal - guess) @ normal * normal   # on the plane
         self.n_corrections += 1
-        z = None if self._lu is None else self.engine.chord_correct(guess, normal, self._lu)
+        z = None if self._lu is None else self.corrector.chord_correct(guess, normal, self._lu)
         if z is None:
-            z = self.engine.correct(guess, normal, max_update=10.0 * L)[0]
-            self._lu = self.engine.last_factorization
-        return self.engine.x_lam(z)
+            z = self.corrector.correct(guess, normal, max_update=10.0 * L)[0]
+            self._lu = self.corrector.last_factorization
+        return self.corrector.x_lam(z)
 
 
 def locate_extrema(problem, branch: Branch, options: ContinuationOptions | None = None,
@@ -220,7 +220,7 @@ def _locate_one(path: BranchPath, amplitudes, name: str, sigma_tol: float) -> Ex
         steps = [s for s in (i - 1, i) if 0 <= s < n_steps]
         try:
             step, sigma, value = _search(path, amplitudes, name, steps, sigma_tol)
-        except _CorrectorFailure as fail:
+        except CorrectorFailure as fail:
             return _stored(points, stored, name, i, f"not located ({fail}); the stored "
                                                     f"point is kept", path, start)
         at_start = step == steps[0] and sigma <= 0.0

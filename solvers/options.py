@@ -113,8 +113,14 @@ class ContinuationOptions:
     max_newton : corrector iterations before the step is halved.
     max_chord : chord updates (with the corrector's last factorisation, no new
         Jacobian) a corrector may make between Newton updates, in all, integer >= 0 (0:
-        Newton only); each must shrink by solvers.continuation.CHORD_RATE or Newton
-        takes over.
+        Newton only); each must shrink by ``chord_rate`` or Newton takes over.
+    chord_rate : a chord update larger than this share of the one before hands over to
+        Newton; a chord update accepts a point only with this contraction (its distance
+        to the root is then at most |dz| / (1 - chord_rate)). In (0, 1).
+    chord_max_updates, chord_target : the chord updates a fixed-factorisation correction
+        (solvers.continuation.Corrector.chord_correct, the trial points of
+        solvers.extrema) may take, integer >= 1, and the share of the Newton update
+        tolerance it converges to, in (0, 1].
     fast_newton : a step that converged in at most this many iterations lets the next
         one grow by ``grow``.
     grow, shrink : step factors, grow >= 1 and 0 < shrink < 1.
@@ -140,7 +146,28 @@ class ContinuationOptions:
     locate_tol : arclength tolerance of the Brent location of special points, > 0.
     max_locate : Brent iterations per special point.
     predictor : "quadratic" (tangent plus the curvature of the path estimated from the
-        last two tangents, solvers.continuation Eq. C1) or "tangent" (Euler).
+        last two tangents, solvers.continuation.stepping Eq. C1) or "tangent" (Euler).
+    quadratic_turn : the largest turn ds |kappa| (rad) over a step for which the
+        quadratic predictor keeps its curvature term, in [0, pi].
+    update_limit : a step's corrector fails (the step is halved) on a Newton update
+        larger than update_limit * ds_max, in scaled unknowns: it is leaving for
+        another branch. > 0.
+    locate_jump : a located zero of a test function must be one: a value above this
+        share of the larger end value at the located sign change means the function
+        jumped there (the corrector changed branch along the chord), and the step is
+        rejected and halved. In (0, 1]. A zero located to xtol leaves about 2 xtol / ds
+        of it (6e-5 for a branch point), so 1e-3 is a margin of 16; jumps seen: 4e-2 and
+        0.19 at the end of the modal N = 2 harmonic-balance branch, 3.1e-3 at the end of
+        the FE branch (4 elements of order 4, H = 30), where the trial points near the
+        pitchfork vertex converged onto the trivial solution at Omega = 3.6243, 0.046
+        below the branch point (with 1e-2 that was taken for the branch point).
+    tangent_tol, tangent_products : GMRES for a tangent at a point accepted on a chord
+        update (solvers.continuation.tangent.refined_tangent): the relative tolerance of
+        its preconditioned residual, in (0, 1e-2], and its largest number of products,
+        integer >= 1 (a Jacobian and its factorisation cost about 12 products of the FE
+        branch, beyond which the Jacobian is assembled instead).
+    branch_switch_iterations : inverse iterations for the null vector of the bordered
+        matrix at a branch point (solvers.continuation.switching), integer >= 1.
     """
 
     ds: float = 0.02
@@ -166,6 +193,15 @@ class ContinuationOptions:
     locate_tol: float = 1e-10
     max_locate: int = 60
     predictor: str = "quadratic"
+    quadratic_turn: float = 0.2
+    update_limit: float = 10.0
+    locate_jump: float = 1e-3
+    chord_rate: float = 0.25
+    chord_max_updates: int = 30
+    chord_target: float = 1e-3
+    tangent_tol: float = 1e-9
+    tangent_products: int = 12
+    branch_switch_iterations: int = 3
 
     def with_steps(self, ds=None, ds_max=None, max_steps=None) -> "ContinuationOptions":
         """These options with the step controls that are given (None: kept): ds_max
@@ -216,3 +252,12 @@ class ContinuationOptions:
         check_integer("max_locate", self.max_locate, 1)
         if self.predictor not in PREDICTORS:
             raise BadInput(f"predictor must be one of {PREDICTORS}, got {self.predictor!r}")
+        check_number("quadratic_turn", self.quadratic_turn, 0.0, math.pi)
+        check_number("update_limit", self.update_limit, 0.0, low_open=True)
+        check_number("locate_jump", self.locate_jump, 0.0, 1.0, low_open=True)
+        check_number("chord_rate", self.chord_rate, 0.0, 1.0, low_open=True, high_open=True)
+        check_integer("chord_max_updates", self.chord_max_updates, 1)
+        check_number("chord_target", self.chord_target, 0.0, 1.0, low_open=True)
+        check_number("tangent_tol", self.tangent_tol, 0.0, 1e-2, low_open=True)
+        check_integer("tangent_products", self.tangent_products, 1)
+        check_integer("branch_switch_iterations", self.branch_switch_iterations, 1)

@@ -10,8 +10,9 @@ import pytest
 import scipy.integrate
 import scipy.optimize
 
-from solvers.continuation import (_Engine, continuation, switch_at_branch_point,
+from solvers.continuation import (Corrector, continuation, switch_at_branch_point,
                                   switch_at_period_doubling)
+from solvers.continuation.tangent import tangent
 from solvers.linalg import bordered_matrix, factorization
 from solvers.floquet import monodromy_linear, multipliers, nearest_multiplier
 from solvers.options import ContinuationOptions
@@ -249,7 +250,8 @@ class _WithJacobianOperator(_CheapResidual):
 
 def test_steps_accepted_on_chord_updates_keep_the_folds_and_save_jacobians():
     """With a ``jacobian_operator`` a step is accepted on a chord update and its tangent
-    refined (_Engine.refined_tangent, GMRES preconditioned by the corrector's
+    refined (solvers.continuation.tangent.refined_tangent, GMRES preconditioned by the
+    corrector's
     factorisation): the forced Duffing branch has the same two folds to 1e-9 as with
     Newton alone, every point's residual is within residual_tol, every stored tangent
     is the factorised tangent at its point to 1e-8, and fewer Jacobians are assembled
@@ -265,41 +267,41 @@ def test_steps_accepted_on_chord_updates_keep_the_folds_and_save_jacobians():
     assert folds[0].size == folds[1].size == 2
     assert np.max(np.abs(folds[0] - folds[1])) < 1e-9
     assert refined.n_jacobian < chords.n_jacobian
-    engine = _Engine(problem, options, None)
-    assert np.all(engine.scale == 1.0)        # stored tangents are those of the steps
+    corrector = Corrector(problem, options)
+    assert np.all(corrector.scale == 1.0)     # stored tangents are those of the steps
     for a, b in zip(refined.points, refined.points[1:]):
         assert np.max(np.abs(problem.residual(b.x, b.lam))) <= options.residual_tol
         if not b.special:
-            z = engine.to_z(b.x, b.lam)
-            exact, _ = engine.tangent(*engine.scaled_jacobian(z), a.tangent)
+            z = corrector.to_z(b.x, b.lam)
+            exact, _ = tangent(corrector, *corrector.scaled_jacobian(z), a.tangent)
             assert np.max(np.abs(b.tangent - exact)) < 1e-8
 
 
 def test_chord_correct_with_a_nearby_factorisation_lands_on_the_exact_point():
-    """_Engine.chord_correct (the extrema's trial points, solvers.extrema) with the
+    """Corrector.chord_correct (the extrema's trial points, solvers.extrema) with the
     factorisation of [J; t^T] at a point 0.05 rad away on the unit circle converges, with
     no Jacobian evaluated, to the exact intersection of the circle with the hyperplane
     (here the radius) through the guess (to 1e-11, a hundredth of newton_tol: the
-    updates go on to CHORD_TARGET of it); from a point 1.2 rad away the updates do not
-    contract by CHORD_RATE and it hands back None (the caller's Newton then takes over)."""
-    engine = _Engine(Circle(), ContinuationOptions(), None)
+    updates go on to chord_target of it); from a point 1.2 rad away the updates do not
+    contract by chord_rate and it hands back None (the caller's Newton then takes over)."""
+    corrector = Corrector(Circle(), ContinuationOptions())
 
     def on_circle(phi):
         return np.array([math.cos(phi), math.sin(phi)])
 
     def factorised_at(phi):
         z = on_circle(phi)
-        Jx, Jl = engine.scaled_jacobian(z)
+        Jx, Jl = corrector.scaled_jacobian(z)
         return factorization(bordered_matrix(Jx, Jl, np.array([-z[1], z[0]])))
 
     normal = np.array([-math.sin(0.4), math.cos(0.4)])           # the tangent at 0.4 rad
     guess = 1.02 * on_circle(0.4)             # off the circle; the plane is the radius
-    n_jacobian = engine.branch.n_jacobian
-    z = engine.chord_correct(guess, normal, factorised_at(0.45))
+    n_jacobian = corrector.branch.n_jacobian
+    z = corrector.chord_correct(guess, normal, factorised_at(0.45))
     exact = on_circle(0.4)
-    assert engine.branch.n_jacobian == n_jacobian + 1             # only the one factorised
+    assert corrector.branch.n_jacobian == n_jacobian + 1             # only the one factorised
     assert np.max(np.abs(z - exact)) < 1e-11
-    assert engine.chord_correct(guess, normal, factorised_at(1.6)) is None
+    assert corrector.chord_correct(guess, normal, factorised_at(1.6)) is None
 
 
 def _mathieu_pd_reference(dm, bracket):
@@ -435,15 +437,16 @@ def test_predictor_error_order_on_the_unit_circle(predictor, order):
     distance of the prediction from the circle falls like ds^2 (Euler) and, with the
     curvature of the last two tangents, like ds^4 (ds^3 on a general path; the circle's
     curvature is constant, so the ds^3 term is tangential); observed orders within 0.1."""
-    from solvers.continuation import _Engine, _State
+    from solvers.continuation.events import State
+    from solvers.continuation.stepping import predict
 
-    engine = _Engine(Circle(), ContinuationOptions(predictor=predictor), None)
+    options = ContinuationOptions(predictor=predictor)
 
     def on_circle(phi):
         z = np.array([math.cos(phi), math.sin(phi)])
-        return _State(z, np.array([-math.sin(phi), math.cos(phi)]), 0)
+        return State(z, np.array([-math.sin(phi), math.cos(phi)]), 0)
 
-    errors = [abs(np.linalg.norm(engine.predict(on_circle(0.3), ds, on_circle(0.3 - ds)))
+    errors = [abs(np.linalg.norm(predict(on_circle(0.3), ds, on_circle(0.3 - ds), options))
                   - 1.0) for ds in (0.02, 0.01)]
     assert abs(math.log2(errors[0] / errors[1]) - order) < 0.1
 
@@ -452,7 +455,7 @@ def test_quadratic_predictor_closes_the_branch_at_the_pitchfork_vertex():
     """Modal N = 2 at 0.20 g: the period-2 branch returns to the upper PD point, where it
     turns sharply onto the trivial solution. Extrapolating the curvature there once sent
     the step onto the trivial branch near the lower PD point (a false BP at 3.6274); with
-    the turn limit (QUADRATIC_TURN) both predictors end at the same branch point (1e-6)."""
+    the turn limit (quadratic_turn) both predictors end at the same branch point (1e-6)."""
     from modal_model.model import ModalBeam
     from solvers.options import ShootingOptions
     from physics.case import Case
@@ -473,7 +476,7 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     """Modal N = 2 by harmonic balance (H = 30): a long step near the end of the lateral
     branch used to cross onto another branch along the chord, where the BP test jumps
     from 1 to -0.03; Brent "located" a branch point at w_tip = 0.09 (test value 0.04, not a
-    zero). Such a step is rejected and halved (LOCATE_JUMP); the lateral branch's end is
+    zero). Such a step is rejected and halved (locate_jump); the lateral branch's end is
     now bracketed (``bracket_stops``) and replaced by the branch point located on the
     trivial solution (analysis.frc_hb), which the scan found within 2e-4 in Omega,
     with w_tip < 1e-3."""

@@ -100,7 +100,7 @@ def _resample_around(problem, path, peak, name="w_tip_max", n=40, width=1e-3) ->
     even: the located point itself is not among them)."""
     i = peak.index
     L0, L1 = path.length[i - 1], path.length[i]
-    z = path.engine.to_z(peak.x, peak.lam)
+    z = path.corrector.to_z(peak.x, peak.lam)
     sigma = float((z - path.z[i - 1]) @ path.normal[i - 1])
     if sigma > L0:
         sigma = L0 + float((z - path.z[i]) @ path.normal[i])
