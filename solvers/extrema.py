@@ -47,7 +47,6 @@ fractional Gauss-Legendre steps); the names to locate are keys of it.
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

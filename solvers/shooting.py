@@ -5,20 +5,12 @@ For a MechanicalSystem r(q, v, a, tau) = M(q) a + f(q, v, tau) = 0 forced with p
 
     R(x, lam) = phi_T(x; lam) - x = 0,     x = (q(tau0), v(tau0)),
 
-where phi_T is the discrete flow over T of the s-stage Gauss-Legendre method (order 2 s,
-A-stable, symplectic; Hairer, Norsett & Wanner, Solving ODEs I, Sect. II.7) applied to
-y = (q, v), y' = (v, a). The stage unknowns are the accelerations A_i: with the Butcher
-matrix (a_ij), nodes c_i and weights b_i,
-
-    V_i = v0 + h sum_j a_ij A_j,   Q_i = q0 + c_i h v0 + h^2 sum_j (a^2)_ij A_j,
-    r(Q_i, V_i, A_i, tau0 + c_i h) = 0,                                      (GL)
-    v1 = v0 + h sum_i b_i A_i,     q1 = q0 + h v0 + h^2 sum_j (b^T a)_j A_j,
-
-solved by Newton with the matrix W_ij = h^2 (a^2)_ij K_i + h a_ij C_i + delta_ij M_i
-(K, C, M = dr/dq, dr/dv, dr/da at stage i). Differentiating (GL) gives the exact step
-sensitivity dA/d(q0, v0, lam) = -W^-1 dG/d(q0, v0, lam) from the same matrix, so
-dR/dx = Phi - I (Phi the monodromy matrix, whose eigenvalues are the Floquet
-multipliers) and dR/dlam come with every residual.
+where phi_T is the discrete flow over T of n fixed steps of the s-stage Gauss-Legendre
+method (solvers.gauss_legendre, Eq. GL) applied to y = (q, v), y' = (v, a).
+Differentiating (GL) gives the exact step sensitivity dA/d(q0, v0, lam) =
+-W^-1 dG/d(q0, v0, lam) from the stage Newton matrix W, so dR/dx = Phi - I (Phi the
+monodromy matrix, whose eigenvalues are the Floquet multipliers) and dR/dlam come with
+every residual.
 
 The step count is fixed (scaled time): when lam is Omega, h = T / n depends on Omega
 and the forcing phase Omega tau at every stage is unchanged, so dR/dOmega is the
@@ -36,14 +28,15 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.polynomial.polynomial as npoly
 import scipy.optimize
-import scipy.sparse as sp
 
+from physics.errors import BadInput
 from solvers import _shooting_kernels as _kernels
-from solvers.peaks import periodic_peak
 from solvers.floquet import classify, multiplier_distance, multipliers
-from solvers.linalg import combine, factorize, linear_solve, to_dense
+from solvers.gauss_legendre import (StageMatrix, gauss_legendre, residual_and_jacobians,
+                                    stage_newton, stage_states)
+from solvers.linalg import linear_solve
+from solvers.peaks import periodic_peak
 from solvers.observables import observables_of, observe
 from solvers.options import ShootingOptions
 from solvers.results import PeriodicOrbit
@@ -58,46 +51,6 @@ _MAX_STORED_SENSITIVITY = 4_000_000
 class ShootingError(ArithmeticError):
     """The stage Newton iteration of a step failed; the message says where and why."""
 
-
-@dataclass(frozen=True)
-class GaussLegendre:
-    """Butcher tableau of the s-stage Gauss-Legendre method.
-
-    a : (s, s), b : (s,), c : (s,); a2 = a @ a and ba = b @ a enter the position
-    update; extrapolate[i, j] = l_j(1 + c_i) continues the stage accelerations (the
-    Lagrange polynomial through the A_j at c_j) to the next step's nodes.
-    """
-
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-    a2: np.ndarray
-    ba: np.ndarray
-    extrapolate: np.ndarray
-
-    @property
-    def stages(self) -> int:
-        return self.b.size
-
-
-def gauss_legendre(stages: int) -> GaussLegendre:
-    """The s-stage Gauss-Legendre tableau: c_i the roots of the shifted Legendre
-    polynomial P_s(2c - 1), a_ij = int_0^{c_i} l_j, b_j = int_0^1 l_j."""
-    if stages not in (1, 2, 3):
-        raise ValueError(f"stages must be 1, 2 or 3, got {stages!r}")
-    x, _ = np.polynomial.legendre.leggauss(stages)
-    c = 0.5 * (x + 1.0)
-    a = np.empty((stages, stages))
-    b = np.empty(stages)
-    extrapolate = np.empty((stages, stages))
-    for j in range(stages):
-        others = np.delete(c, j)
-        ell = npoly.polyfromroots(others) / np.prod(c[j] - others)
-        integral = npoly.polyint(ell)
-        a[:, j] = npoly.polyval(c, integral) - npoly.polyval(0.0, integral)
-        b[j] = npoly.polyval(1.0, integral) - npoly.polyval(0.0, integral)
-        extrapolate[:, j] = npoly.polyval(1.0 + c, ell)
-    return GaussLegendre(a, b, c, a @ a, b @ a, extrapolate)
 
 
 @dataclass
@@ -138,13 +91,13 @@ class ShootingProblem:
     def __init__(self, system, p: int = 2, parameter: str = "Omega",
                  options: ShootingOptions | None = None, tau0: float = 0.0, **kw):
         if isinstance(p, bool) or not isinstance(p, int) or p < 1:
-            raise ValueError(f"p (orbit period in forcing periods) must be an integer >= 1, "
-                             f"got {p!r}")
+            raise BadInput(f"p (orbit period in forcing periods) must be an integer >= 1, "
+                           f"got {p!r}")
         if not hasattr(system.params, parameter):
-            raise ValueError(f"parameter must be a field of the system's params, got "
-                             f"{parameter!r}")
+            raise BadInput(f"parameter must be a field of the system's params, got "
+                           f"{parameter!r}")
         if not math.isfinite(tau0):
-            raise ValueError(f"tau0 must be a finite number, got {tau0!r}")
+            raise BadInput(f"tau0 must be a finite number, got {tau0!r}")
         self.system = system
         self.p = p
         self.parameter = parameter
@@ -253,7 +206,7 @@ class ShootingProblem:
     def _evaluate(self, x, lam, n_steps=None) -> _Flow:
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n_unknowns,):
-            raise ValueError(f"x must have shape ({self.n_unknowns},), got {x.shape}")
+            raise BadInput(f"x must have shape ({self.n_unknowns},), got {x.shape}")
         n_steps = self.n_steps if n_steps is None else n_steps
         key = (x.tobytes(), float(lam), n_steps)
         if self._cache is not None and self._cache[0] == key:
@@ -317,7 +270,7 @@ class ShootingProblem:
             guesses.append(tab.extrapolate @ A_prev)
         else:
             zero = np.zeros(n)
-            r, (_, _, M) = _residual_and_jacobians(system, y[:n], y[n:], zero, tau)
+            r, (_, _, M) = residual_and_jacobians(system, y[:n], y[n:], zero, tau)
             self.counters["model_calls"] += 1
             guesses.append(np.tile(-linear_solve(M, r), (tab.stages, 1)))
         return guesses
@@ -325,7 +278,7 @@ class ShootingProblem:
     def _solve_step(self, system, q, v, tau, h, guesses, lam):
         failure = ""
         for A in guesses:
-            out = _stage_newton(system, q, v, tau, h, self._tableau, A,
+            out = stage_newton(system, q, v, tau, h, self._tableau, A,
                                 self.options.newton_tol, self.options.max_newton)
             self.counters["model_calls"] += out[2] * self._tableau.stages
             if out[1] is not None:
@@ -348,7 +301,7 @@ class ShootingProblem:
 
         return dr_dlam
 
-    def _step_derivative(self, q0, v0, tau, h, A, stage: "_StageMatrix", dr_dlam, lam):
+    def _step_derivative(self, q0, v0, tau, h, A, stage: "StageMatrix", dr_dlam, lam):
         """(E, dA): E = d(q1, v1) / d(q0, v0, lam), shape (2n, 2n + 1), from
         differentiating (GL), and dA = -W^-1 dG/d(q0, v0, lam), (s n, 2n + 1), the stage
         sensitivity through the factorised stage Newton matrix W."""
@@ -356,7 +309,7 @@ class ShootingProblem:
         if dr_dlam is None:
             dG, dh_dlam = np.zeros(A.shape), -h / lam
         else:
-            Q, V = _stage_states(q0, v0, h, tab, A)
+            Q, V = stage_states(q0, v0, h, tab, A)
             dG = np.array([dr_dlam(Q[i], V[i], A[i], tau + tab.c[i] * h)
                            for i in range(tab.stages)])
             dh_dlam = 0.0
@@ -427,7 +380,7 @@ class ShootingProblem:
         q, v = flow.Y[:n, k], flow.Y[n:, k]
         if h <= 0.0:
             return q.copy()
-        A, stage, _, why = _stage_newton(system, q, v, self.tau0 + k * flow.h, h, tab,
+        A, stage, _, why = stage_newton(system, q, v, self.tau0 + k * flow.h, h, tab,
                                          flow.stages[k].copy(), self.options.newton_tol,
                                          self.options.max_newton)
         if stage is None:
@@ -441,97 +394,3 @@ class ShootingProblem:
         samples = observe(system, Q)
         return {ob.key: periodic_peak(ob.measure(values))
                 for ob, values in zip(observables_of(system), samples)}
-
-
-def _residual_and_jacobians(system, q, v, a, tau):
-    """(r, (K, C, M)) through the optional one-call protocol method when present."""
-    both = getattr(system, "residual_and_jacobians", None)
-    if both is not None:
-        return both(q, v, a, tau)
-    return system.residual(q, v, a, tau), system.jacobians(q, v, a, tau)
-
-
-def _stage_states(q0, v0, h, tab: GaussLegendre, A):
-    """Stage positions and velocities (GL) from the stage accelerations A, (s, n)."""
-    V = v0 + h * (tab.a @ A)
-    Q = q0 + h * tab.c[:, None] * v0 + h * h * (tab.a2 @ A)
-    return Q, V
-
-
-class _StageMatrix:
-    """The factorised Newton matrix W of the stage equations (GL) and the stage
-    Jacobians it was built from: numba LU for dense models, SuperLU for sparse ones."""
-
-    def __init__(self, jac, h, tab: GaussLegendre):
-        self._jac = jac
-        if isinstance(jac, tuple):                  # dense (s, n, n) stacks
-            LU, piv = _kernels.factor_newton_matrix(*jac, h, tab.a, tab.a2)
-            self._solve = lambda B: _kernels.lu_solve(LU, piv, B)
-            return
-        s = tab.stages
-        blocks = [[combine((tab.a2[i, j] * h * h, jac[i][0]), (tab.a[i, j] * h, jac[i][1]),
-                           *([(1.0, jac[i][2])] if i == j else [])) for j in range(s)]
-                  for i in range(s)]
-        self._solve = factorize(sp.bmat(blocks, format="csc"))
-
-    def solve(self, B: np.ndarray) -> np.ndarray:
-        """W^-1 B for B of shape (s n,) or (s n, k); the result is (s n, k)."""
-        return np.asarray(self._solve(np.ascontiguousarray(B))).reshape(B.shape[0], -1)
-
-    def dense_stiffness_damping(self):
-        """(s, n, n) stacks of dr/dq and dr/dv at the stages."""
-        if isinstance(self._jac, tuple):
-            return self._jac[0], self._jac[1]
-        return tuple(np.stack([to_dense(J[k]) for J in self._jac]) for k in range(2))
-
-
-def _stage_jacobians(system, Q, V, A, taus):
-    """Stage residuals G (s, n) and Jacobians: dense (s, n, n) stacks (Ks, Cs, Ms), or a
-    list of per-stage (K, C, M) when the model returns sparse matrices."""
-    s, n = A.shape
-    G = np.empty((s, n))
-    stacks = None
-    jac = []
-    for i in range(s):
-        G[i], J = _residual_and_jacobians(system, Q[i], V[i], A[i], taus[i])
-        if sp.issparse(J[0]):
-            jac.append(J)
-            continue
-        if stacks is None:
-            stacks = tuple(np.empty((s, n, n)) for _ in range(3))
-        for stack, block in zip(stacks, J):
-            stack[i] = block
-    return G, (stacks if stacks is not None else jac)
-
-
-def _stage_newton(system, q0, v0, tau, h, tab: GaussLegendre, A, tol, max_newton):
-    """Newton on the stage equations (GL).
-
-    Convergence (Hairer & Wanner, Solving ODEs II, Sect. IV.8): with the update norm d_k
-    and the rate theta = d_k / d_{k-1}, stop when d_k <= tol or
-    theta / (1 - theta) d_k <= tol, both measured as h^2 |dA| against
-    tol * max(1, |q0|) and h |dA| against tol * max(1, |v0|).
-    Returns (A, stage, iterations, message): ``stage`` is the _StageMatrix of the last
-    iteration; on failure it is None and ``message`` says why.
-    """
-    s, n = A.shape
-    scale = min(tol * max(1.0, float(np.max(np.abs(q0)))) / (h * h),
-                tol * max(1.0, float(np.max(np.abs(v0)))) / h)
-    taus = tau + tab.c * h
-    step = previous = math.inf
-    for it in range(1, max_newton + 1):
-        Q, V = _stage_states(q0, v0, h, tab, A)
-        G, jac = _stage_jacobians(system, Q, V, A, taus)
-        if not np.all(np.isfinite(G)):
-            return A, None, it, "non-finite stage residual"
-        stage = _StageMatrix(jac, h, tab)
-        dA = -stage.solve(G.ravel()).reshape(s, n)
-        if not np.all(np.isfinite(dA)):
-            return A, None, it, "singular stage Newton matrix"
-        A = A + dA
-        previous, step = step, float(np.max(np.abs(dA)))
-        theta = step / previous if it > 1 else 1.0
-        if step <= scale or (theta < 0.5 and theta / (1.0 - theta) * step <= scale):
-            return A, stage, it, ""
-    return A, None, max_newton, (f"no convergence in {max_newton} iterations, last "
-                                 f"update of the stage accelerations {step:.3g}")

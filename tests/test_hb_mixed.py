@@ -8,8 +8,11 @@ import scipy.sparse as sp
 
 from fem.model import FEBeam
 from fem.statics import static_equilibrium
+from solvers import linalg
 from solvers.hb import HarmonicBalanceProblem, fill_stability
-from solvers.linalg import to_dense
+from solvers.linalg import condensed as condensation, lu as factorisations, substructures, to_dense
+from solvers.linalg.lu import DenseLU
+from solvers.linalg.patterns import stored
 from physics.case import Case
 
 
@@ -62,19 +65,18 @@ def test_unrefined_condensed_solve_is_close_and_refinement_restores_it(mixed_pro
     """The chord updates' solve (solvers.linalg chord_solver: the condensed LU without
     its refinement step) is within 1e-6 relative of the direct LU on the bordered mixed
     Jacobian, the refined solve within 1e-10; a dense LU's chord solver is its solve."""
-    from solvers import linalg
 
     _, problem, x = mixed_problem
     J, dR = problem.jacobian(x, 3.7)
     rng = np.random.default_rng(4)
     A = linalg.bordered_matrix(J, dR, rng.standard_normal(J.shape[1] + 1))
     b = rng.standard_normal(A.shape[0])
-    direct = linalg._DenseLU(A.toarray()).solve(b)
+    direct = DenseLU(A.toarray()).solve(b)
     condensed = linalg.factorization(A, problem.eliminable)
     scale = np.max(np.abs(direct))
     assert np.max(np.abs(linalg.chord_solver(condensed)(b) - direct)) < 1e-6 * scale
     assert np.max(np.abs(condensed.solve(b) - direct)) < 1e-10 * scale
-    dense = linalg._DenseLU(A.toarray())
+    dense = DenseLU(A.toarray())
     assert linalg.chord_solver(dense) == dense.solve
 
 
@@ -149,12 +151,12 @@ def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, inn
     sparse and substructured Schur complement), for A and for A^T, equals the direct LU
     to 1e-10 relative, with the same sign and log|det| (the branch-point test); a
     non-diagonal block named for elimination is refused."""
-    from solvers import linalg
 
-    monkeypatch.setattr(linalg, "DENSE_FILL", 2.0 if inner == "sparse" else 0.0)
-    monkeypatch.setattr(linalg, "DENSE_SOLVE_MAX", 0 if inner == "sparse" else 400)
-    monkeypatch.setattr(linalg, "SUBSTRUCTURE_GAIN", 1.0 if inner == "substructured" else 0.0)
-    monkeypatch.setattr(linalg, "_SUBSTRUCTURES", {})
+    monkeypatch.setattr(condensation, "DENSE_FILL", 2.0 if inner == "sparse" else 0.0)
+    monkeypatch.setattr(factorisations, "DENSE_SOLVE_MAX", 0 if inner == "sparse" else 400)
+    monkeypatch.setattr(substructures, "SUBSTRUCTURE_GAIN",
+                        1.0 if inner == "substructured" else 0.0)
+    monkeypatch.setattr(condensation, "_SUBSTRUCTURES", {})
     _, problem, x = mixed_problem
     J, dR = problem.jacobian(x, 3.7)
     rng = np.random.default_rng(3)
@@ -163,15 +165,16 @@ def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, inn
     reference = sp.vstack([sp.hstack([J, dR[:, None]]), border[None, :]], format="csr")
     assert abs(A - reference).max() == 0.0 and A.has_sorted_indices
     b = rng.standard_normal(A.shape[0])
-    direct = linalg._DenseLU(A.toarray())
+    direct = DenseLU(A.toarray())
     condensed = linalg.factorization(A, problem.eliminable)
-    assert type(condensed.inner).__name__ == {"dense": "_DenseLU", "sparse": "_BandLU",
-                                              "substructured": "_SubstructuredLU"}[inner]
+    assert type(condensed.inner).__name__ == {"dense": "DenseLU", "sparse": "BandLU",
+                                              "substructured": "SubstructuredLU"}[inner]
     if inner == "substructured":      # element 1 (node 1), element 2 (nodes 3, 4)
         A_rr, A_ry, A_yr = (condensed.A[condensed.r][:, condensed.r],
                             sp.csc_matrix(condensed.A_ry), condensed.A_yr)
-        by_kernel = linalg._schur_pattern(A_rr, A_ry, A_yr, *linalg._cached_groups(A_yr))
-        by_product = linalg._stored(A_rr) + linalg._stored(A_ry) @ linalg._stored(A_yr)
+        by_kernel = condensation._schur_pattern(A_rr, A_ry, A_yr,
+                                                 *condensation._cached_groups(A_yr))
+        by_product = stored(A_rr) + stored(A_ry) @ stored(A_yr)
         assert np.array_equal(by_kernel.toarray(), by_product.toarray() != 0)
         beam, plan = mixed_problem[0], condensed.inner.plan
         middle = np.zeros((problem.basis.m, beam.n_dof))
@@ -189,19 +192,18 @@ def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, inn
 
 def test_hill_by_substructures_equals_hill_by_dense_lu(mixed_problem, monkeypatch):
     """The shift-invert Hill problem (sparse path) of the mixed beam factorised by
-    substructures (solvers.linalg._SubstructuredLU, the plan carried by the condensed J0)
+    substructures (solvers.linalg.lu.SubstructuredLU, the plan carried by the condensed J0)
     gives the exponents of the dense LU to 1e-10 relative."""
-    from solvers import linalg
     from solvers.hill import HillOptions
 
     beam, _, x = mixed_problem
     problem = HarmonicBalanceProblem(beam, n_harmonics=4, p=2, odd_dofs=beam.lateral_dofs,
                                      hill=HillOptions(method="sparse", n_eigs=12))
-    monkeypatch.setattr(linalg, "DENSE_FILL", 0.0)
+    monkeypatch.setattr(condensation, "DENSE_FILL", 0.0)
     exponents = []
     for gain in (1.0, 0.0):
-        monkeypatch.setattr(linalg, "SUBSTRUCTURE_GAIN", gain)
-        monkeypatch.setattr(linalg, "_SUBSTRUCTURES", {})
+        monkeypatch.setattr(substructures, "SUBSTRUCTURE_GAIN", gain)
+        monkeypatch.setattr(condensation, "_SUBSTRUCTURES", {})
         problem._linearisation_key = None
         J0 = problem.hill_matrices(x, 3.7)[0][0]
         assert (getattr(J0, "substructures", None) is not None) == (gain == 1.0)
@@ -214,11 +216,10 @@ def test_substructures_planned_on_the_straight_state_serve_the_bent_one(mixed_pr
     """A substructure plan is cached by the stored pattern, not by the values: on the
     straight solution the lateral-axial couplings vanish, and a plan made there must
     factorise a bent state of the same pattern exactly (solve 1e-10, log|det| 1e-12)."""
-    from solvers import linalg
 
-    monkeypatch.setattr(linalg, "DENSE_FILL", 0.0)
-    monkeypatch.setattr(linalg, "SUBSTRUCTURE_GAIN", 1.0)
-    monkeypatch.setattr(linalg, "_SUBSTRUCTURES", {})
+    monkeypatch.setattr(condensation, "DENSE_FILL", 0.0)
+    monkeypatch.setattr(substructures, "SUBSTRUCTURE_GAIN", 1.0)
+    monkeypatch.setattr(condensation, "_SUBSTRUCTURES", {})
     beam, problem, x = mixed_problem
     X0 = np.zeros((problem.basis.m, beam.n_dof))
     X0[0] = static_equilibrium(beam)
@@ -227,11 +228,12 @@ def test_substructures_planned_on_the_straight_state_serve_the_bent_one(mixed_pr
     J = problem.jacobian(x, 3.7)[0]
     assert np.array_equal(J.indptr, J_straight.indptr)
     assert np.array_equal(J.indices, J_straight.indices)
-    lu = linalg.factorization(J, problem.eliminable)
-    assert type(lu.inner).__name__ == "_SubstructuredLU" and len(linalg._SUBSTRUCTURES) == 1
+    factorised = linalg.factorization(J, problem.eliminable)
+    assert type(factorised.inner).__name__ == "SubstructuredLU"
+    assert len(condensation._SUBSTRUCTURES) == 1
     b = np.random.default_rng(5).standard_normal(J.shape[0])
-    direct = linalg._DenseLU(J.toarray())
+    direct = DenseLU(J.toarray())
     x_direct = direct.solve(b)
-    assert np.max(np.abs(lu.solve(b) - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
-    (s1, l1), (s2, l2) = direct.slogdet(), lu.slogdet()
+    assert np.max(np.abs(factorised.solve(b) - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
+    (s1, l1), (s2, l2) = direct.slogdet(), factorised.slogdet()
     assert s1 == s2 and abs(l1 - l2) < 1e-12 * abs(l1)

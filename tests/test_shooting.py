@@ -8,8 +8,9 @@ import pytest
 import scipy.integrate
 
 from solvers.floquet import floquet_exponents, monodromy_linear, multiplier_distance, multipliers
+from solvers.gauss_legendre import gauss_legendre
 from solvers.options import ShootingOptions
-from solvers.shooting import ShootingProblem, gauss_legendre
+from solvers.shooting import ShootingProblem
 from tests.reference.oscillators import DuffingMathieu
 from tests.reference.stuart_landau import StuartLandau
 

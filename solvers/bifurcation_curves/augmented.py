@@ -1,5 +1,6 @@
-"""Two-parameter continuation of folds, period doublings and branch points by a
-minimally augmented (bordered) system.
+"""The minimally augmented (bordered) system of a codimension-1 bifurcation as an
+AlgebraicProblem: a curve of folds, period doublings or branch points of a
+:class:`~solvers.bifurcation_curves.family.TwoParameterFamily`.
 
 For R(x; lam, mu) = 0 (any AlgebraicProblem family in two case parameters, see
 :class:`TwoParameterFamily`) a codimension-1 bifurcation is a point where a matrix
@@ -52,22 +53,15 @@ changes sign (two fold branches meet; Kuznetsov Sect. 8.2).
 """
 from __future__ import annotations
 
-import dataclasses
-import logging
-import time
-from collections import OrderedDict
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from solvers.continuation import continuation, correct_at
+from physics.errors import BadInput
+from solvers.bifurcation_curves.family import TwoParameterFamily
 from solvers.linalg import bordered_matrix, factorization
-from solvers.options import ContinuationOptions
-from solvers.results import to_jsonable
-
-log = logging.getLogger(__name__)
 
 #: Kinds of bifurcation curves.
 CURVE_KINDS = ("fold", "PD", "BP")
@@ -77,80 +71,10 @@ CURVE_KINDS = ("fold", "PD", "BP")
 FD_STEP = 1e-5
 #: Differences of (MA4).
 DIFFERENCES = ("central", "forward")
-#: Problems kept per continued parameter (each keeps its own warm starts and caches).
-_PROBLEM_CACHE = 4
 #: Inverse iterations for the start borders b, c of a sparse A (singular up to the start
 #: point's location tolerance, so a few converge; a dense SVD of the 3392 unknowns of the
 #: FE branch would take half a minute).
 BORDER_ITERATIONS = 4
-
-
-class TwoParameterFamily:
-    """R(x; lam, mu) = 0 built from one-parameter AlgebraicProblems of a system.
-
-    Parameters
-    ----------
-    build : callable ``build(system, parameter) -> AlgebraicProblem`` continued in the case
-        field ``parameter`` (for example ``lambda s, p: ShootingProblem(s, 2, p)``).
-    system : MechanicalSystem whose ``params`` hold ``lam`` and ``mu``; ``with_params``
-        sets the parameter that a problem does not continue.
-    lam, mu : names of the two case fields (for example "Omega" and "a_x").
-
-    The problem continued in lam (at fixed mu) gives R, R_x and R_lam; the one continued
-    in mu (at fixed lam) gives R_mu, both with the problems' own exact derivatives. A new
-    value of the fixed parameter makes a new problem, from the last one through its
-    ``with_system(system)`` when it has one (shooting: keeps the warm starts).
-    """
-
-    def __init__(self, build, system, lam: str, mu: str):
-        if lam == mu:
-            raise ValueError(f"the two parameters must differ, got lam = mu = {lam!r}")
-        for name in (lam, mu):
-            if not hasattr(system.params, name):
-                raise ValueError(f"parameter must be a field of the system's params, got "
-                                 f"{name!r}")
-        self.build, self.system, self.lam, self.mu = build, system, lam, mu
-        self._problems = {lam: OrderedDict(), mu: OrderedDict()}
-        self.n_unknowns = int(self.problem(lam, getattr(system.params, mu)).n_unknowns)
-
-    def problem(self, parameter: str, other: float):
-        """The problem continued in ``parameter`` with the other parameter = ``other``."""
-        cache = self._problems[parameter]
-        key = float(other)
-        if key not in cache:
-            fixed = self.mu if parameter == self.lam else self.lam
-            system = self.system.with_params(**{fixed: key})
-            last = next(reversed(cache.values()), None)
-            cache[key] = last.with_system(system) if hasattr(last, "with_system") \
-                else self.build(system, parameter)
-            if len(cache) > _PROBLEM_CACHE:
-                cache.popitem(last=False)
-        cache.move_to_end(key)
-        return cache[key]
-
-    def residual(self, x, lam: float, mu: float) -> np.ndarray:
-        return np.asarray(self.problem(self.lam, mu).residual(x, lam), dtype=float)
-
-    @property
-    def eliminable(self):
-        """Unknowns the problems hold in a diagonal block of R_x (the resultants of the
-        mixed FE form; solvers.linalg condenses them), or None."""
-        return getattr(self.problem(self.lam, getattr(self.system.params, self.mu)),
-                       "eliminable", None)
-
-    def jacobian(self, x, lam: float, mu: float, with_mu: bool = True):
-        """(R_x as the problem gives it, dense or sparse; R_lam; R_mu or None). R_mu from
-        the mu-problem's ``parameter_derivative`` when it has one (no Jacobian)."""
-        R_x, R_lam = self.problem(self.lam, mu).jacobian(x, lam)
-        R_mu = None
-        if with_mu:
-            other = self.problem(self.mu, lam)
-            R_mu = (other.parameter_derivative(x, mu) if hasattr(other, "parameter_derivative")
-                    else other.jacobian(x, mu)[1])
-        return R_x, np.asarray(R_lam, dtype=float), R_mu
-
-    def record(self, x, lam: float, mu: float) -> dict:
-        return self.problem(self.lam, mu).record(x, lam)
 
 
 @dataclass
@@ -188,22 +112,22 @@ class SingularityCurve:
     def __init__(self, family: TwoParameterFamily, kind: str = "fold", free=None,
                  x_fixed=None, fd_step: float = FD_STEP, difference: str = "central"):
         if kind not in CURVE_KINDS:
-            raise ValueError(f"kind must be one of {CURVE_KINDS}, got {kind!r}")
+            raise BadInput(f"kind must be one of {CURVE_KINDS}, got {kind!r}")
         n = family.n_unknowns
         self.family, self.kind, self.n = family, kind, n
         self.free = _mask("free", free, n, default=True)
         self.crit = {"fold": self.free, "PD": np.ones(n, bool), "BP": ~self.free}[kind]
         if not self.crit.any():
-            raise ValueError(f"the singular block of the {kind} kind is empty: free must "
-                             f"leave out the symmetry-breaking unknowns for BP and must not "
-                             f"be empty for fold")
+            raise BadInput(f"the singular block of the {kind} kind is empty: free must "
+                           f"leave out the symmetry-breaking unknowns for BP and must not "
+                           f"be empty for fold")
         self.x_fixed = np.zeros(n) if x_fixed is None else np.asarray(x_fixed, float).copy()
         if self.x_fixed.shape != (n,):
-            raise ValueError(f"x_fixed must have shape ({n},), got {self.x_fixed.shape}")
+            raise BadInput(f"x_fixed must have shape ({n},), got {self.x_fixed.shape}")
         if not 0.0 < fd_step <= 1e-2:
-            raise ValueError(f"fd_step must lie in (0, 1e-2], got {fd_step!r}")
+            raise BadInput(f"fd_step must lie in (0, 1e-2], got {fd_step!r}")
         if difference not in DIFFERENCES:
-            raise ValueError(f"difference must be one of {DIFFERENCES}, got {difference!r}")
+            raise BadInput(f"difference must be one of {DIFFERENCES}, got {difference!r}")
         self.fd_step, self.difference = fd_step, difference
         self.shift = 2.0 if kind == "PD" else 0.0
         self.n_free = int(np.count_nonzero(self.free))
@@ -325,115 +249,6 @@ class SingularityCurve:
         return self._cache
 
 
-@dataclass
-class BifurcationCurve:
-    """Result of :func:`continue_curve`.
-
-    branches : the engine's branches (one per direction run), in the order of the curve;
-    points : converged points of the whole curve as dicts (lam, mu and the family's
-    record scalars); special_points : "minimum" / "maximum" of mu (the engine's folds of
-    the curve, classified) and "cusp" (fold curves); problem, options : the
-    SingularityCurve and the ContinuationOptions it was continued with.
-    """
-
-    kind: str
-    lam: str
-    mu: str
-    branches: list
-    success: bool
-    message: str
-    wall_time: float
-    points: list = field(default_factory=list)
-    special_points: list = field(default_factory=list)
-    meta: dict = field(default_factory=dict)
-    problem: SingularityCurve | None = None
-    options: ContinuationOptions | None = None
-
-    def to_json(self) -> dict:
-        return to_jsonable({"kind": self.kind, "lam": self.lam, "mu": self.mu,
-                            "success": self.success, "message": self.message,
-                            "wall_time": self.wall_time, "points": self.points,
-                            "special_points": self.special_points,
-                            "counters": [b.counters() for b in self.branches], **self.meta})
-
-
-def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
-                   options: ContinuationOptions | None = None, directions=(1, -1),
-                   progress=None) -> BifurcationCurve:
-    """Follow the bifurcation curve of ``curve`` through a guess (x0, lam0) at mu0.
-
-    Parameters
-    ----------
-    curve : SingularityCurve.
-    x0, lam0 : guess of the family's unknowns and of lam near the curve at mu = mu0
-        (for example a fold located on a one-parameter branch); corrected at fixed mu0.
-    options : ContinuationOptions of the curve (its lam_min / lam_max bound mu); "fold"
-        in ``detect`` locates the extrema of mu, and the cusp test of fold curves is
-        always located.
-    directions : the runs from the start, +1 (mu increasing first) and/or -1; the points
-        of a -1 run come first, reversed, so ``points`` follows the curve.
-    progress : optional callable(BranchPoint).
-    """
-    start = time.perf_counter()
-    options = options or ContinuationOptions()
-    X = curve.unknowns(x0, lam0)
-    curve.init_borders(X, mu0)
-    X0, _ = correct_at(curve, X, mu0, options)
-    curve.init_borders(X0, mu0)
-    borders = (curve.b.copy(), curve.c.copy())
-    detect = ("fold",) if "fold" in options.detect else ()   # the family's PD/BP tests
-
-    def step_done(point):
-        curve.update_borders(point.x, point.lam)
-        if progress is not None:
-            progress(point)
-
-    runs = []
-    for direction in directions:
-        curve.b, curve.c = (v.copy() for v in borders)
-        opts = dataclasses.replace(options, direction=int(direction), detect=detect)
-        runs.append((direction, continuation(curve, X0, mu0, opts, progress=step_done)))
-    ordered = [b for d, b in runs if d < 0] + [b for d, b in runs if d > 0]
-    points, specials = [], []
-    for direction, branch in runs:
-        pts = [_point(curve, p.x, p.lam, p.record, p.special) for p in branch.points]
-        sps = [_special(curve, point) for point in branch.special_points]
-        if direction < 0:
-            points = pts[::-1] + points[1:] if points else pts[::-1]
-            specials = sps[::-1] + specials
-        else:
-            points = points + (pts[1:] if points else pts)
-            specials = specials + sps
-    success = all(b.success for _, b in runs)
-    message = "; ".join(f"direction {d:+d}: {b.message}" for d, b in runs)
-    log.info("%s curve: %d points, %s", curve.kind, len(points), message)
-    return BifurcationCurve(curve.kind, curve.family.lam, curve.family.mu, ordered, success,
-                            message, time.perf_counter() - start, points,
-                            [s for s in specials if s is not None], problem=curve,
-                            options=options)
-
-
-def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
-    out = {k: v for k, v in record.items()
-           if np.isscalar(v) and not isinstance(v, (complex, np.complexfloating))}
-    out.update({curve.family.lam: float(X[-1]), curve.family.mu: float(mu)})
-    if special:
-        out["special"] = special
-    return out
-
-
-def _special(curve: SingularityCurve, point) -> dict | None:
-    """A located special point of the engine as a curve special point: a fold of the
-    curve in mu is a "minimum" or "maximum" of mu."""
-    kind = point.kind
-    if kind == "fold":                # dmu/ds from - to + along the run: a minimum
-        kind = "minimum" if point.test_values["a"] < 0 < point.test_values["b"] else "maximum"
-    elif kind != "cusp":
-        return None
-    out = _point(curve, point.x, point.lam, point.record or {})
-    out.update(kind=kind, located=point.located, message=point.message)
-    return out
-
 
 def _block(M, rows: np.ndarray, cols: np.ndarray):
     """M[rows][:, cols] for boolean masks, dense or sparse; M itself when both are
@@ -457,29 +272,14 @@ def _mask(name: str, value, n: int, default: bool) -> np.ndarray:
     value = np.asarray(value)
     if value.dtype == bool:
         if value.shape != (n,):
-            raise ValueError(f"{name} must have shape ({n},) as booleans, got {value.shape}")
+            raise BadInput(f"{name} must have shape ({n},) as booleans, got {value.shape}")
         return value.copy()
     mask = np.zeros(n, bool)
     if value.size and (value.min() < 0 or value.max() >= n):
-        raise ValueError(f"{name} indices must lie in [0, {n - 1}], got {value!r}")
+        raise BadInput(f"{name} indices must lie in [0, {n - 1}], got {value!r}")
     mask[value.astype(int)] = True
     return mask
 
 
-def points_at(result: BifurcationCurve, mu: float,
-              options: ContinuationOptions | None = None) -> list:
-    """The curve's points at the parameter value mu, one per crossing of mu by the
-    computed curve, each corrected at fixed mu (Newton on (MA2)) from the linear
-    interpolation of its two neighbours (with ``options``, default the curve's own); a
-    list of curve unknowns X = (x[free], lam)."""
-    curve, out = result.problem, []
-    options = options or result.options
-    for branch in result.branches:
-        for p, q in zip(branch.points, branch.points[1:]):
-            if (p.lam - mu) * (q.lam - mu) > 0 or p.lam == q.lam:
-                continue
-            s = (mu - p.lam) / (q.lam - p.lam)
-            X = correct_at(curve, p.x + s * (q.x - p.x), mu, options)[0]
-            if not any(np.allclose(X, Y, rtol=0, atol=1e-8) for Y in out):
-                out.append(X)
-    return out
+
+__all__ = ["CURVE_KINDS", "DIFFERENCES", "FD_STEP", "SingularityCurve"]

@@ -1,0 +1,151 @@
+"""The continuation of a bifurcation curve (solvers.bifurcation_curves.augmented) in both
+directions from a start, its codimension-2 points (extrema of mu, cusps) and its points at
+a given mu."""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solvers.bifurcation_curves.augmented import SingularityCurve
+from solvers.continuation import continuation, correct_at
+from solvers.options import ContinuationOptions
+from solvers.results import to_jsonable
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class BifurcationCurve:
+    """Result of :func:`continue_curve`.
+
+    branches : the engine's branches (one per direction run), in the order of the curve;
+    points : converged points of the whole curve as dicts (lam, mu and the family's
+    record scalars); special_points : "minimum" / "maximum" of mu (the engine's folds of
+    the curve, classified) and "cusp" (fold curves); problem, options : the
+    SingularityCurve and the ContinuationOptions it was continued with.
+    """
+
+    kind: str
+    lam: str
+    mu: str
+    branches: list
+    success: bool
+    message: str
+    wall_time: float
+    points: list = field(default_factory=list)
+    special_points: list = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+    problem: SingularityCurve | None = None
+    options: ContinuationOptions | None = None
+
+    def to_json(self) -> dict:
+        return to_jsonable({"kind": self.kind, "lam": self.lam, "mu": self.mu,
+                            "success": self.success, "message": self.message,
+                            "wall_time": self.wall_time, "points": self.points,
+                            "special_points": self.special_points,
+                            "counters": [b.counters() for b in self.branches], **self.meta})
+
+
+def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
+                   options: ContinuationOptions | None = None, directions=(1, -1),
+                   progress=None) -> BifurcationCurve:
+    """Follow the bifurcation curve of ``curve`` through a guess (x0, lam0) at mu0.
+
+    Parameters
+    ----------
+    curve : SingularityCurve.
+    x0, lam0 : guess of the family's unknowns and of lam near the curve at mu = mu0
+        (for example a fold located on a one-parameter branch); corrected at fixed mu0.
+    options : ContinuationOptions of the curve (its lam_min / lam_max bound mu); "fold"
+        in ``detect`` locates the extrema of mu, and the cusp test of fold curves is
+        always located.
+    directions : the runs from the start, +1 (mu increasing first) and/or -1; the points
+        of a -1 run come first, reversed, so ``points`` follows the curve.
+    progress : optional callable(BranchPoint).
+    """
+    start = time.perf_counter()
+    options = options or ContinuationOptions()
+    X = curve.unknowns(x0, lam0)
+    curve.init_borders(X, mu0)
+    X0, _ = correct_at(curve, X, mu0, options)
+    curve.init_borders(X0, mu0)
+    borders = (curve.b.copy(), curve.c.copy())
+    detect = ("fold",) if "fold" in options.detect else ()   # the family's PD/BP tests
+
+    def step_done(point):
+        curve.update_borders(point.x, point.lam)
+        if progress is not None:
+            progress(point)
+
+    runs = []
+    for direction in directions:
+        curve.b, curve.c = (v.copy() for v in borders)
+        opts = dataclasses.replace(options, direction=int(direction), detect=detect)
+        runs.append((direction, continuation(curve, X0, mu0, opts, progress=step_done)))
+    ordered = [b for d, b in runs if d < 0] + [b for d, b in runs if d > 0]
+    points, specials = [], []
+    for direction, branch in runs:
+        pts = [_point(curve, p.x, p.lam, p.record, p.special) for p in branch.points]
+        sps = [_special(curve, point) for point in branch.special_points]
+        if direction < 0:
+            points = pts[::-1] + points[1:] if points else pts[::-1]
+            specials = sps[::-1] + specials
+        else:
+            points = points + (pts[1:] if points else pts)
+            specials = specials + sps
+    success = all(b.success for _, b in runs)
+    message = "; ".join(f"direction {d:+d}: {b.message}" for d, b in runs)
+    log.info("%s curve: %d points, %s", curve.kind, len(points), message)
+    return BifurcationCurve(curve.kind, curve.family.lam, curve.family.mu, ordered, success,
+                            message, time.perf_counter() - start, points,
+                            [s for s in specials if s is not None], problem=curve,
+                            options=options)
+
+
+def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
+    out = {k: v for k, v in record.items()
+           if np.isscalar(v) and not isinstance(v, (complex, np.complexfloating))}
+    out.update({curve.family.lam: float(X[-1]), curve.family.mu: float(mu)})
+    if special:
+        out["special"] = special
+    return out
+
+
+def _special(curve: SingularityCurve, point) -> dict | None:
+    """A located special point of the engine as a curve special point: a fold of the
+    curve in mu is a "minimum" or "maximum" of mu."""
+    kind = point.kind
+    if kind == "fold":                # dmu/ds from - to + along the run: a minimum
+        kind = "minimum" if point.test_values["a"] < 0 < point.test_values["b"] else "maximum"
+    elif kind != "cusp":
+        return None
+    out = _point(curve, point.x, point.lam, point.record or {})
+    out.update(kind=kind, located=point.located, message=point.message)
+    return out
+
+
+
+def points_at(result: BifurcationCurve, mu: float,
+              options: ContinuationOptions | None = None) -> list:
+    """The curve's points at the parameter value mu, one per crossing of mu by the
+    computed curve, each corrected at fixed mu (Newton on (MA2)) from the linear
+    interpolation of its two neighbours (with ``options``, default the curve's own); a
+    list of curve unknowns X = (x[free], lam)."""
+    curve, out = result.problem, []
+    options = options or result.options
+    for branch in result.branches:
+        for p, q in zip(branch.points, branch.points[1:]):
+            if (p.lam - mu) * (q.lam - mu) > 0 or p.lam == q.lam:
+                continue
+            s = (mu - p.lam) / (q.lam - p.lam)
+            X = correct_at(curve, p.x + s * (q.x - p.x), mu, options)[0]
+            if not any(np.allclose(X, Y, rtol=0, atol=1e-8) for Y in out):
+                out.append(X)
+    return out
+
+
+__all__ = ["BifurcationCurve", "continue_curve", "points_at"]
