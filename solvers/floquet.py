@@ -21,6 +21,8 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from physics.errors import BadInput
+
 #: Default distance from the unit circle within which stability is undecided: the
 #: shooting multipliers are accurate to about 1e-8 at the default discretisation
 #: (tests/test_shooting.py), and a multiplier this close to the circle belongs to a
@@ -179,9 +181,9 @@ def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
     """
     if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 4 \
             or n_steps % 2:
-        raise ValueError(f"n_steps must be an even integer >= 4, got {n_steps!r}")
+        raise BadInput(f"n_steps must be an even integer >= 4, got {n_steps!r}")
     if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
-        raise ValueError(f"period must be a finite number > 0, got {period!r}")
+        raise BadInput(f"period must be a finite number > 0, got {period!r}")
     M = np.atleast_2d(np.asarray(M, dtype=float))
     C = np.atleast_2d(np.asarray(C, dtype=float))
     M_inv = np.linalg.inv(M)

@@ -58,6 +58,7 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from physics.errors import BadInput, ConvergenceFailure
 from solvers.linalg import factorization, with_substructures
 
 log = logging.getLogger(__name__)
@@ -102,18 +103,18 @@ class HillOptions:
 
     def __post_init__(self):
         if self.method not in HILL_METHODS:
-            raise ValueError(f"method must be one of {HILL_METHODS}, got {self.method!r}")
+            raise BadInput(f"method must be one of {HILL_METHODS}, got {self.method!r}")
         if not (isinstance(self.dense_max, (int, np.integer)) and self.dense_max >= 2):
-            raise ValueError(f"dense_max must be an integer >= 2, got {self.dense_max!r}")
+            raise BadInput(f"dense_max must be an integer >= 2, got {self.dense_max!r}")
         if not (isinstance(self.n_eigs, (int, np.integer)) and self.n_eigs >= 1):
-            raise ValueError(f"n_eigs must be an integer >= 1, got {self.n_eigs!r}")
+            raise BadInput(f"n_eigs must be an integer >= 1, got {self.n_eigs!r}")
         if not (isinstance(self.n_report, (int, np.integer)) and self.n_report >= 1):
-            raise ValueError(f"n_report must be an integer >= 1, got {self.n_report!r}")
+            raise BadInput(f"n_report must be an integer >= 1, got {self.n_report!r}")
         if not np.isfinite(self.shift):
-            raise ValueError(f"shift must be a finite real number, got {self.shift!r}")
+            raise BadInput(f"shift must be a finite real number, got {self.shift!r}")
         if not (np.isfinite(self.stability_tol) and self.stability_tol >= 0):
-            raise ValueError(f"stability_tol must be a finite number >= 0, got "
-                             f"{self.stability_tol!r}")
+            raise BadInput(f"stability_tol must be a finite number >= 0, got "
+                           f"{self.stability_tol!r}")
 
 
 @dataclass
@@ -176,15 +177,15 @@ def hill_floquet(blocks, n_dof: int, n_harmonics: int, omega: float,
     c = spectral_centroids(P, n_dof, n_harmonics)
     resolved = np.flatnonzero(np.isfinite(lam) & (np.abs(c) <= 0.5 * n_harmonics))
     if resolved.size == 0:
-        raise ValueError("Hill's method found no resolved eigenvalue: increase n_eigs or "
-                         "n_harmonics")
+        raise ConvergenceFailure("Hill's method found no resolved eigenvalue: increase "
+                                 "n_eigs or n_harmonics")
     candidates = resolved[np.argsort(np.abs(c[resolved]), kind="stable")]
     if method == "sparse":
         candidates = candidates[np.abs(c[candidates]) <= 0.5 + CENTROID_SLACK]
     chosen = _one_copy_each(lam, candidates, omega, 2 * n_dof)
     if chosen.size == 0:
-        raise ValueError("Hill's method found no central eigenvalue among the "
-                         f"{lam.size} computed: increase n_eigs")
+        raise ConvergenceFailure("Hill's method found no central eigenvalue among the "
+                                 f"{lam.size} computed: increase n_eigs")
     if method == "sparse":
         chosen = _rightmost(lam, chosen, options.n_report)
     T = 2.0 * np.pi / omega
@@ -205,9 +206,9 @@ def _check_block(block, n: int, n_dof: int, n_harmonics: int):
     mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
     size = int(mask.sum())
     if mask.shape != (n,) or any(J.shape != (size, size) for J in (J0, J1, J2)):
-        raise ValueError(f"every Hill block must have a mask of {n} booleans (n_dof={n_dof}, "
-                         f"H={n_harmonics}) and J0, J1, J2 of its size; got mask "
-                         f"{mask.shape}, {J0.shape}, {J1.shape}, {J2.shape}")
+        raise BadInput(f"every Hill block must have a mask of {n} booleans (n_dof={n_dof}, "
+                       f"H={n_harmonics}) and J0, J1, J2 of its size; got mask "
+                       f"{mask.shape}, {J0.shape}, {J1.shape}, {J2.shape}")
     return J0, J1, J2, mask
 
 
@@ -328,7 +329,7 @@ def _sparse_spectrum(J0, J1, J2, sigma, k):
                     len(err.eigenvalues), k)
         mu, Z = err.eigenvalues, err.eigenvectors
         if len(mu) == 0:
-            raise ValueError("Hill's method: ARPACK converged no eigenvalue") from err
+            raise ConvergenceFailure("Hill's method: ARPACK converged no eigenvalue") from err
     return sigma + 1.0 / mu, Z[:n]
 
 

@@ -15,6 +15,8 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import scipy.sparse as sp
 
+from physics.errors import BadInput, NoSolution
+
 
 @runtime_checkable
 class MechanicalSystem(Protocol):
@@ -65,6 +67,17 @@ class MechanicalSystem(Protocol):
     def observe(self, q: np.ndarray) -> np.ndarray: ...
 
     def centreline(self, q: np.ndarray, n_points: int = 101): ...
+
+
+def with_parameter(system, name: str, value: float):
+    """``system.with_params(name=value)`` (item 4), a NoSolution when the model rejects the
+    value (its case validation raises a ValueError, physics.errors.BadInput or the
+    physics.case check): a continuation stepping out of the model's domain then halves
+    its step (solvers.continuation.corrector) instead of stopping."""
+    try:
+        return system.with_params(**{name: value})
+    except ValueError as err:
+        raise NoSolution(f"{name}={value:.10g} is outside the model's domain: {err}") from err
 
 
 @runtime_checkable
@@ -128,7 +141,7 @@ class BatchJacobians:
     def matrix(self, name: str, k: int | None = None) -> sp.csr_matrix:
         """CSR matrix of ``name`` in {"dq", "dv", "da"} at sample k (da needs no k)."""
         if name not in ("dq", "dv", "da"):
-            raise ValueError(f"name must be one of 'dq', 'dv', 'da', got {name!r}")
+            raise BadInput(f"name must be one of 'dq', 'dv', 'da', got {name!r}")
         data = getattr(self, name)
         data = data if data.ndim == 1 else data[:, k]
         return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)

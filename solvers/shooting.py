@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from physics.errors import BadInput
+from physics.errors import BadInput, ConvergenceFailure
 from solvers import _shooting_kernels as _kernels
 from solvers.floquet import classify, multiplier_distance, multipliers
 from solvers.gauss_legendre import (StageMatrix, gauss_legendre, residual_and_jacobians,
@@ -39,6 +39,7 @@ from solvers.linalg import linear_solve
 from solvers.peaks import periodic_peak
 from solvers.observables import observables_of, observe
 from solvers.options import ShootingOptions
+from solvers.protocol import with_parameter
 from solvers.results import PeriodicOrbit
 
 log = logging.getLogger(__name__)
@@ -48,7 +49,7 @@ _MODEL_CACHE = 8
 _MAX_STORED_SENSITIVITY = 4_000_000
 
 
-class ShootingError(ArithmeticError):
+class ShootingError(ConvergenceFailure):
     """The stage Newton iteration of a step failed; the message says where and why."""
 
 
@@ -83,7 +84,7 @@ class ShootingProblem:
     ``residual``, ``jacobian``, ``monodromy`` and ``record`` at the same (x, lam) cost one
     flow. The converged stages of the previous flow warm-start the next (their effect on
     the result is below ``newton_tol``). ``counters`` accumulates the work done.
-    A failed stage Newton iteration raises :class:`ShootingError` (an ArithmeticError).
+    A failed stage Newton iteration raises :class:`ShootingError` (a ConvergenceFailure).
     The sensitivities use the Newton matrix of the last stage iteration, exact up to the
     stage tolerance.
     """
@@ -133,7 +134,7 @@ class ShootingProblem:
         if getattr(self.system.params, self.parameter) == lam:
             return self.system
         if lam not in self._systems:
-            self._systems[lam] = self.system.with_params(**{self.parameter: lam})
+            self._systems[lam] = with_parameter(self.system, self.parameter, lam)
             if len(self._systems) > _MODEL_CACHE:
                 self._systems.popitem(last=False)
         return self._systems[lam]

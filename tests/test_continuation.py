@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 import scipy.integrate
 import scipy.optimize
+import scipy.sparse
 
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
 from solvers.continuation import (Corrector, continuation, switch_at_branch_point,
                                   switch_at_period_doubling)
 from solvers.continuation.tangent import tangent
@@ -52,7 +54,7 @@ class Pitchfork:
 
 
 class Breaking:
-    """x = lam, but evaluations fail (ArithmeticError) beyond lam = 0.5."""
+    """x = lam, but evaluations fail (FloatingPointError) beyond lam = 0.5."""
 
     n_unknowns, parameter = 1, "lam"
 
@@ -383,10 +385,87 @@ def test_branch_save_and_load_roundtrip(tmp_path):
                                       ({"detect": ("hopf",)}, "detect"),
                                       ({"x_scale": -1.0}, "x_scale"),
                                       ({"max_steps": 0}, "max_steps"),
-                                      ({"max_chord": -1}, "max_chord")])
+                                      ({"max_chord": -1}, "max_chord"),
+                                      ({"quadratic_turn": -0.1}, r"quadratic_turn .*\[0\.0, "),
+                                      ({"update_limit": 0.0}, r"update_limit .*\(0\.0, "),
+                                      ({"locate_jump": 1.5}, r"locate_jump .*\(0\.0, 1\.0\]"),
+                                      ({"chord_rate": 1.0}, r"chord_rate .*\(0\.0, 1\.0\)"),
+                                      ({"chord_max_updates": 0}, r"chord_max_updates .*\[1, "),
+                                      ({"chord_target": 0.0}, r"chord_target .*\(0\.0, 1\.0\]"),
+                                      ({"tangent_tol": 0.1}, r"tangent_tol .*\(0\.0, 0\.01\]"),
+                                      ({"tangent_products": 2.5}, r"tangent_products .*\[1, "),
+                                      ({"branch_switch_iterations": 0},
+                                       r"branch_switch_iterations .*\[1, ")])
 def test_continuation_options_reject_bad_values(kw, name):
-    with pytest.raises(ValueError, match=name):
+    """Every field, the tuning knobs of the corrector, tangent, predictor and location
+    included, is checked on construction: BadInput naming the field and its range."""
+    with pytest.raises(BadInput, match=name):
         ContinuationOptions(**kw)
+
+
+class _FailsOnce(Circle):
+    """The unit circle whose residual raises ``error`` at its first evaluation beyond
+    lam = 0.5, and evaluates as usual after that."""
+
+    def __init__(self, error: Exception):
+        self.error, self.raised = error, False
+
+    def residual(self, x, lam):
+        if lam > 0.5 and not self.raised:
+            self.raised = True
+            raise self.error
+        return super().residual(x, lam)
+
+
+@pytest.mark.parametrize("error", [ConvergenceFailure("stage Newton failed"),
+                                   NoSolution("Omega outside the model's domain"),
+                                   np.linalg.LinAlgError("singular matrix"),
+                                   FloatingPointError("overflow")])
+def test_a_numerical_failure_in_the_residual_halves_the_step(error):
+    """A residual that cannot be evaluated once (a numerical failure: a failed inner
+    Newton solve, a parameter outside the model's domain, a singular factorisation, an
+    overflow) costs one rejected, halved step: the branch around the circle has the
+    folds of the run without the failure (to 1e-12) and one rejection more."""
+    options = ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=60)
+    clean = continuation(Circle(), np.array([1.0]), 0.0, options)
+    failed = continuation(_FailsOnce(error), np.array([1.0]), 0.0, options)
+    folds = [np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
+             for b in (clean, failed)]
+    assert failed.success and failed.n_rejected == clean.n_rejected + 1
+    assert folds[0].size == folds[1].size == 2
+    assert np.max(np.abs(folds[0] - folds[1])) < 1e-12
+
+
+@pytest.mark.parametrize("error", [ValueError("a bug"), TypeError("a bug"), KeyError("a bug"),
+                                   RuntimeError("a bug"), ZeroDivisionError("a bug")])
+def test_a_programming_error_in_the_residual_propagates(error):
+    """Any other exception (a plain ValueError, a TypeError...) is a programming error:
+    continuation raises it instead of halving the step around it."""
+    with pytest.raises(type(error), match="a bug"):
+        continuation(_FailsOnce(error), np.array([1.0]), 0.0,
+                     ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=80))
+
+
+def test_a_parameter_the_model_rejects_is_a_numerical_failure():
+    """A parameter value outside the model's domain (its validation raises a ValueError)
+    is a NoSolution of the problem's residual (solvers.protocol.with_parameter), which
+    the corrector treats as a failed evaluation; an exactly singular sparse matrix is a
+    LinAlgError (SuperLU's RuntimeError converted), like a dense one's."""
+    from solvers.hb import HarmonicBalanceProblem
+
+    class Positive(DuffingMathieu):
+        def with_params(self, **changes):
+            if changes.get("Omega", 1.0) <= 0.0:
+                raise BadInput(f"Omega must lie in (0, inf), got {changes['Omega']!r}")
+            return Positive(self.params, **changes)
+
+    problem = HarmonicBalanceProblem(Positive(), 1, p=1)
+    with pytest.raises(NoSolution, match="Omega=-0.5 is outside"):
+        problem.residual(np.zeros(problem.n_unknowns), -0.5)
+    singular = scipy.sparse.identity(500, format="lil")
+    singular[7, 7] = 0.0
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        factorization(singular.tocsr())
 
 
 def _linear_tongue_edge(model, Omega_guess):

@@ -1,4 +1,4 @@
-"""Harmonic balance (solvers/hb.py): transforms, exact Jacobian, closed forms, time
+"""Harmonic balance (solvers.hb): transforms, exact Jacobian, closed forms, time
 integration and aliasing."""
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import pytest
 import scipy.integrate
 
 from fem.statics import static_equilibrium
+from physics.errors import ConvergenceFailure
 from solvers.hb import FourierBasis, HarmonicBalanceProblem, default_n_samples, harmonic_tail
 from tests.reference.oscillators import DuffingMathieu, DuffingParams
 
@@ -410,7 +411,7 @@ def test_record_keeps_the_point_when_hill_fails(monkeypatch):
     X[1, 0] = 0.5
 
     def fail(x, lam):
-        raise ValueError("Hill's method found no central eigenvalue")
+        raise ConvergenceFailure("Hill's method found no central eigenvalue")
 
     monkeypatch.setattr(problem, "hill", fail)
     rec = problem.record(problem.unknowns(X), 1.5)

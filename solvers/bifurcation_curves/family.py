@@ -8,6 +8,7 @@ from collections import OrderedDict
 import numpy as np
 
 from physics.errors import BadInput
+from solvers.protocol import with_parameter
 
 #: Problems kept per continued parameter (each keeps its own warm starts and caches).
 _PROBLEM_CACHE = 4
@@ -47,7 +48,7 @@ class TwoParameterFamily:
         key = float(other)
         if key not in cache:
             fixed = self.mu if parameter == self.lam else self.lam
-            system = self.system.with_params(**{fixed: key})
+            system = with_parameter(self.system, fixed, key)
             last = next(reversed(cache.values()), None)
             cache[key] = last.with_system(system) if hasattr(last, "with_system") \
                 else self.build(system, parameter)

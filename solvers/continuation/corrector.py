@@ -11,11 +11,14 @@ last factorisation may be reused (chord updates) while they contract. A point is
 on an update below newton_tol (1 + |z|) (max norm) with max |R| <= residual_tol at the
 point itself: no unevaluated point is ever accepted.
 
-Problems signal a failed evaluation by raising an ArithmeticError
-(solvers.shooting.ShootingError is one), a ValueError (LinAlgError, or a model rejecting
-a parameter value) or a RuntimeError, or by returning non-finite values: the corrector
-then fails with that message (:class:`CorrectorFailure`) and a continuation step is
-halved.
+A problem signals that it cannot be evaluated at a point by raising one of
+:data:`EVALUATION_ERRORS`, or by returning non-finite values: the corrector then fails
+with that message (:class:`CorrectorFailure`) and a continuation step is halved. Those
+are the numerical failures: a physics.errors.NumericalFailure (the stage Newton failure
+of solvers.shooting.ShootingError, a parameter value the model rejects,
+solvers.protocol.with_parameter), a singular factorisation (numpy.linalg.LinAlgError,
+which solvers.linalg raises for SuperLU's too), a floating-point overflow. Any other
+exception is a programming error and propagates: a step is never halved around a bug.
 """
 from __future__ import annotations
 
@@ -24,15 +27,15 @@ import math
 import numpy as np
 import scipy.sparse as sp
 
-from physics.errors import BadInput, ConvergenceFailure
+from physics.errors import BadInput, ConvergenceFailure, NumericalFailure
 from solvers.linalg import bordered_matrix, chord_solver, factorization
 from solvers.options import ContinuationOptions
 from solvers.results import Branch
 
 #: Exceptions of residual/jacobian that mean "cannot evaluate here" (a failed inner
-#: Newton solve, a singular matrix, a parameter the model rejects): the corrector fails
-#: with the exception's message.
-EVALUATION_ERRORS = (ArithmeticError, ValueError, RuntimeError)
+#: Newton solve, a parameter the model rejects, a singular matrix, an overflow): the
+#: corrector fails with the exception's message.
+EVALUATION_ERRORS = (NumericalFailure, np.linalg.LinAlgError, FloatingPointError, OverflowError)
 
 
 class CorrectorFailure(ConvergenceFailure):

@@ -171,12 +171,16 @@ class Events:
 
         values = {"a": value(a), "b": value(b)}
         try:
-            sigma = scipy.optimize.brentq(f, 0.0, sigma_b, xtol=xtol,
-                                          maxiter=self.opt.max_locate)
+            sigma, result = scipy.optimize.brentq(f, 0.0, sigma_b, xtol=xtol,
+                                                  maxiter=self.opt.max_locate,
+                                                  full_output=True, disp=False)
+            if not result.converged:
+                raise CorrectorFailure(f"Brent's method did not converge in "
+                                       f"{result.iterations} iterations")
             values["located"] = f(sigma)
             st = states[sigma]
             message = ""
-        except (CorrectorFailure, RuntimeError) as fail:
+        except CorrectorFailure as fail:
             sigma, st = (0.0, a) if abs(values["a"]) < abs(values["b"]) else (sigma_b, b)
             values["located"] = value(st)
             message = f"not located ({fail}); the bracket end nearer the zero is kept"

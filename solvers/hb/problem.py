@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.interpolate
 
-from physics.errors import BadInput
+from physics.errors import BadInput, NumericalFailure
 from solvers.floquet import classify
 from solvers.hb.assembly import GalerkinAssembly
 from solvers.hb.basis import FourierBasis, default_n_samples, harmonic_tail, nonzero_rows
@@ -45,6 +45,7 @@ from solvers.hill import HillOptions, HillResult, hill_floquet
 from solvers.linalg import linear_solve
 from solvers.observables import maximum_keys, orbit_observables_of
 from solvers.options import check_integer
+from solvers.protocol import with_parameter
 
 log = logging.getLogger(__name__)
 
@@ -178,7 +179,7 @@ class HarmonicBalanceProblem:
         """The system with the continued parameter set to lam (the last one is cached)."""
         lam = float(lam)
         if self._cache_key != lam:
-            self._cache_system = self.system.with_params(**{self.parameter: lam})
+            self._cache_system = with_parameter(self.system, self.parameter, lam)
             self._cache_key = lam
         return self._cache_system
 
@@ -305,7 +306,7 @@ class HarmonicBalanceProblem:
         keeps stable None and the reason under ``stability``."""
         try:
             hill = self.hill(x, lam)
-        except ValueError as err:        # the point stands; only its stability is unknown
+        except NumericalFailure as err:  # the point stands; only its stability is unknown
             log.warning("Hill's method failed at %s=%.8g: %s", self.parameter, lam, err)
             return dict(multipliers=np.empty(0, dtype=complex),
                         exponents=np.empty(0, dtype=complex), max_abs_multiplier=math.nan,
@@ -375,7 +376,7 @@ class HarmonicBalanceProblem:
             J, _ = self.jacobian(x, lam)
             try:
                 dx = linear_solve(J, -R, self.eliminable)
-            except (np.linalg.LinAlgError, RuntimeError) as err:
+            except np.linalg.LinAlgError as err:
                 return self._failed(x, lam, it, np.linalg.norm(R), step,
                                     f"singular Jacobian ({err})")
             x += dx

@@ -53,12 +53,16 @@ def _cached_ordering(A) -> np.ndarray:
 
 
 class BandLU:
-    """Sparse LU (SuperLU) of P A P^T in the banded order P of :func:`_band_ordering`."""
+    """Sparse LU (SuperLU) of P A P^T in the banded order P of :func:`_band_ordering`;
+    numpy.linalg.LinAlgError, like a dense LU's, for a matrix SuperLU finds singular."""
 
     def __init__(self, A):
         A = sp.csc_matrix(A)
         self.perm = _cached_ordering(A)
-        self.lu = spla.splu(A[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL")
+        try:
+            self.lu = spla.splu(A[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL")
+        except RuntimeError as err:          # SuperLU: "Factor is exactly singular"
+            raise np.linalg.LinAlgError(f"sparse LU failed: {err}") from err
 
     def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
         """A^-1 b, or A^-T b when ``transposed``."""
