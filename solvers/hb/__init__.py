@@ -11,12 +11,14 @@ The package is cut along its seams:
 - :mod:`solvers.hb.assembly`: the exact Jacobian (HB3) and Hill's matrices on those
   subspaces, the algebraic DOFs condensed out of Hill's problem (HB6);
 - :mod:`solvers.hb.problem`: :class:`HarmonicBalanceProblem` (HB4: dR/dOmega);
+- :mod:`solvers.hb.newton`: Newton's method at a fixed parameter;
 - :mod:`solvers.hb.maxima`: the maxima of the system's observables over an orbit;
 - :mod:`solvers.hb.stability`: Hill's stability scheduled along a finished branch
   (Hill's method itself is solvers.hill).
 """
 from solvers.hb.basis import FourierBasis, default_n_samples, harmonic_tail
-from solvers.hb.problem import HarmonicBalanceProblem, HBSolution
+from solvers.hb.newton import HBSolution
+from solvers.hb.problem import HarmonicBalanceProblem
 from solvers.hb.stability import STABILITY_KEYS, fill_stability, special_point_stability
 
 __all__ = ["FourierBasis", "HBSolution", "HarmonicBalanceProblem", "STABILITY_KEYS",

@@ -29,7 +29,6 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.interpolate
@@ -39,29 +38,15 @@ from solvers.floquet import classify
 from solvers.hb.assembly import GalerkinAssembly
 from solvers.hb.basis import FourierBasis, default_n_samples, harmonic_tail, nonzero_rows
 from solvers.hb.maxima import orbit_maxima, series_maxima
+from solvers.hb.newton import HBSolution, newton_at
 from solvers.hb.sampling import Tangents, apply_sampled, sample_residual, sample_tangents
 from solvers.hb.subspace import CoefficientSpace
 from solvers.hill import HillOptions, HillResult, hill_floquet
-from solvers.linalg import linear_solve
 from solvers.observables import maximum_keys, orbit_observables_of
 from solvers.options import check_integer
 from solvers.protocol import with_parameter
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class HBSolution:
-    """Outcome of :meth:`HarmonicBalanceProblem.solve` (Newton at a fixed parameter)."""
-
-    x: np.ndarray
-    lam: float
-    success: bool
-    status: int
-    message: str
-    n_iter: int
-    residual_norm: float
-    step_norm: float
 
 
 class HarmonicBalanceProblem:
@@ -361,38 +346,9 @@ class HarmonicBalanceProblem:
     # --- Newton at a fixed parameter and initial guesses --------------------------------
     def solve(self, x0: np.ndarray, lam: float, tol: float = 1e-10,
               max_iter: int = 30) -> HBSolution:
-        """Newton's method on R(x, lam) = 0 at fixed lam.
-
-        Converged when the correction satisfies |dx|_inf <= tol max(1, |x|_inf); a failure
-        (no convergence in max_iter, non-finite residual, singular Jacobian) returns
-        success False with the reason, the last iterate kept only for diagnosis.
-        """
-        x = np.array(x0, dtype=float)
-        step = np.inf
-        for it in range(1, max_iter + 1):
-            R = self.residual(x, lam)
-            if not np.all(np.isfinite(R)):
-                return self._failed(x, lam, it, np.inf, step, "non-finite residual")
-            J, _ = self.jacobian(x, lam)
-            try:
-                dx = linear_solve(J, -R, self.eliminable)
-            except np.linalg.LinAlgError as err:
-                return self._failed(x, lam, it, np.linalg.norm(R), step,
-                                    f"singular Jacobian ({err})")
-            x += dx
-            step = float(np.max(np.abs(dx)))
-            if step <= tol * max(1.0, float(np.max(np.abs(x)))):
-                res = float(np.linalg.norm(self.residual(x, lam)))
-                return HBSolution(x, float(lam), True, 0, "converged", it, res, step)
-        return self._failed(x, lam, max_iter, np.linalg.norm(self.residual(x, lam)), step,
-                            f"no convergence in {max_iter} iterations")
-
-    def _failed(self, x, lam, it, res, step, why) -> HBSolution:
-        message = (f"harmonic balance Newton failed at {self.parameter}={lam:.8g} "
-                   f"(H={self.n_harmonics}, iteration {it}): {why}; |R|={res:.3g}, "
-                   f"last |dx|={step:.3g}")
-        log.warning(message)
-        return HBSolution(x, float(lam), False, 1, message, it, float(res), float(step))
+        """Newton's method on R(x, lam) = 0 at fixed lam from x0
+        (:func:`solvers.hb.newton.newton_at`, its convergence test and failures)."""
+        return newton_at(self, x0, lam, tol, max_iter)
 
     def guess_from_history(self, history, lam: float) -> np.ndarray:
         """Unknowns x from the last response period of a time history (solvers.results
@@ -420,4 +376,4 @@ def _scale_vector(name: str, value, n: int) -> np.ndarray:
     return arr
 
 
-__all__ = ["HBSolution", "HarmonicBalanceProblem"]
+__all__ = ["HarmonicBalanceProblem"]
