@@ -11,7 +11,7 @@ from analysis.response import frequency_response
 from analysis.frc_hb import branch_problem, frequency_response_hb
 from analysis.models import ModelSpec
 from analysis.linear import tongue_edges
-from solvers.extrema import AMPLITUDES
+from analysis.simulate import AMPLITUDES
 from verification.quantities import MAGNUS_STEPS
 from verification.report.sections.time import time_integration
 from verification.report.settings import ReportSettings
