@@ -264,7 +264,7 @@ def analyse(axis: str, resolution, h, f, exact: float | None = None) -> dict:
         reference, source = ext.value, "extrapolated"
     else:
         reference, source = float(f[-1]), "finest"
-    kinds = ("algebraic", "exponential") if axis in ("N", "harmonics") else ("algebraic",)
+    kinds = ("algebraic", "exponential") if axis in ("N", "n_harmonics") else ("algebraic",)
     fits = [fit for kind in kinds
             if (fit := fit_error_law(n, h, f, reference, kind, skip_last=source == "finest"))]
     for fit in fits:

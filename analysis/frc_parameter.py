@@ -1,6 +1,6 @@
 """The period-2 response at a fixed excitation frequency against one case parameter.
 
-The response against the level (a_x), Gamma, c_d, eta_d or gamma at fixed Omega (Fig. 13
+The response against the level (a_x), Gamma, c_d, eta_d or the tip mass ratio at fixed Omega (Fig. 13
 of the paper: the amplitude grows fast, then plateaus) is a one-parameter branch of the
 same periodic-orbit problem (shooting or harmonic balance, p = 2) continued in that
 parameter. It is started on the frequency-response curve at the start value of the
@@ -26,7 +26,7 @@ from physics.errors import BadInput, NoSolution
 log = logging.getLogger(__name__)
 
 #: Parameters of ``frc --parameter`` (level is a_x expressed in g RMS).
-PARAMETERS = ("level", "a_x", "Gamma", "c_d", "eta_d", "gamma")
+PARAMETERS = ("level", "a_x", "Gamma", "c_d", "eta_d", "tip_mass_ratio")
 #: Arclength control of the parameter branch (unknowns O(1), parameters O(0.01-1)).
 PARAMETER_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400, stop_on=("BP",),
                                         detect=("fold", "BP", "PD", "NS"))

@@ -21,12 +21,12 @@ class ModelSpec:
     model : "modal" or "fem".
     N : modal Galerkin modes (1 to 20).
     n_quad : quadrature nodes of the modal model (None: default).
-    elements, element, grading, order : finite-element mesh size, formulation, grading
+    n_el, element, grading, order : finite-element mesh size, formulation, grading
         and polynomial order (fem.elements.reissner; None: DEFAULT_ORDER for
-        Simo-Reissner, 1 for the two-node corotational element). The default FE model,
-        4 elements of order 4 (48 unknowns), has the fold values of the 0.20 g branch
-        within 5e-7 of the mesh limit at the same H (README, "Finite elements of any
-        order").
+        Simo-Reissner, 1 for the two-node corotational element, resolved on
+        construction). The default FE model, 4 elements of order 4 (48 unknowns), has the
+        fold values of the 0.20 g branch within 5e-7 of the mesh limit at the same H
+        (the FE refinement tables of the report).
     mixed : harmonic balance of the FE model in the mixed form (resultants of the stiff
         strains as unknowns, fem.model.FEBeam ``mixed``); time integration and shooting
         always use the displacement form (same solutions, fewer unknowns).
@@ -37,14 +37,14 @@ class ModelSpec:
     Examples
     --------
     >>> from physics import Case
-    >>> ModelSpec("fem", elements=8, order=1).build(Case.paper()).n_dof
+    >>> ModelSpec("fem", n_el=8, order=1).build(Case.paper()).n_dof
     24
     """
 
     model: str = "modal"
     N: int = 6
     n_quad: int | None = None
-    elements: int = 4
+    n_el: int = 4
     element: str = "reissner"
     grading: float = 1.0
     order: int | None = None
@@ -56,6 +56,9 @@ class ModelSpec:
             raise BadInput(f"model must be one of {MODELS}, got {self.model!r}")
         if self.model == "fem" and self.element not in ELEMENTS:
             raise BadInput(f"element must be one of {ELEMENTS}, got {self.element!r}")
+        if self.order is None:
+            object.__setattr__(self, "order",
+                               DEFAULT_ORDER if self.element == "reissner" else 1)
 
     def build(self, case: Case, harmonic_balance: bool = False):
         """The model at ``case``; for ``harmonic_balance`` the FE model in its
@@ -66,15 +69,8 @@ class ModelSpec:
         from fem.model import FEBeam
         layout = {} if self.centreline_harmonics is None else {
             "centreline_harmonics": self.centreline_harmonics}
-        return FEBeam(case, n_el=self.elements, element=self.element, grading=self.grading,
-                      order=self.p, mixed=harmonic_balance and self.mixed, **layout)
-
-    @property
-    def p(self) -> int:
-        """The element order in use (``order``, or the element's default)."""
-        if self.order is not None:
-            return self.order
-        return DEFAULT_ORDER if self.element == "reissner" else 1
+        return FEBeam(case, n_el=self.n_el, element=self.element, grading=self.grading,
+                      order=self.order, mixed=harmonic_balance and self.mixed, **layout)
 
     @property
     def methods(self) -> tuple[str, ...]:
@@ -98,16 +94,16 @@ class ModelSpec:
     def to_dict(self) -> dict:
         if self.model == "modal":
             return {"model": "modal", "N": self.N, "n_quad": self.n_quad}
-        return {"model": "fem", "elements": self.elements, "element": self.element,
-                "grading": self.grading, "order": self.p, "mixed": self.mixed,
+        return {"model": "fem", "n_el": self.n_el, "element": self.element,
+                "grading": self.grading, "order": self.order, "mixed": self.mixed,
                 "centreline_harmonics": self.centreline_harmonics,
-                "n_unknowns": 3 * self.elements * self.p}
+                "n_unknowns": 3 * self.n_el * self.order}
 
     def label(self) -> str:
         if self.model == "modal":
             return f"modal N={self.N}"
-        order = f" p={self.p}" if self.p != 1 else ""
-        return f"FE {self.element} {self.elements} el.{order}"
+        order = f" p={self.order}" if self.order != 1 else ""
+        return f"FE {self.element} {self.n_el} el.{order}"
 
 
 def initial_state(system, w_tip: float):

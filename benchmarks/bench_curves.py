@@ -95,7 +95,7 @@ def bench_fem_tongue(case, elements=(1, 2, 4), harmonics: int = 6):
     from analysis.models import ModelSpec
     minima = []
     for n_el in elements:
-        model = ModelSpec("fem", elements=n_el).build(case, harmonic_balance=True)
+        model = ModelSpec("fem", n_el=n_el).build(case, harmonic_balance=True)
         start, cpu = time.perf_counter(), time.process_time()
         result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.30)),
                         method="hb", n_harmonics=harmonics)

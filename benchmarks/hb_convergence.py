@@ -66,7 +66,7 @@ def main(argv=None) -> None:
     logging.basicConfig(level=logging.WARNING)
     case = Case.paper(level=args.level)
     case = case.replace(slenderness=case.slenderness * math.sqrt(args.stiffness_scale))
-    spec = ModelSpec(args.model, N=args.N, elements=args.elements, order=args.order,
+    spec = ModelSpec(args.model, N=args.N, n_el=args.elements, order=args.order,
                      mixed=args.form == "mixed",
                      centreline_harmonics=args.centreline_harmonics)
     for H in (int(h) for h in args.harmonics.split(",")):

@@ -34,7 +34,7 @@ def main(elements: int = 32, meshes=(4, 8, 16, 32, 64), out: str | None = None) 
     meshes : the mesh sequence of the frequency-convergence table.
     out : directory for the roll-up VTU series and PNG, or None.
     """
-    no_gravity = Case.paper(gravity=False, gamma=0.0)
+    no_gravity = Case.paper(gravity=False, tip_mass_ratio=0.0)
     for element in ("reissner", "corotational"):
         beam = FEBeam(no_gravity, max(elements // 2, 2), element)
         rollup = end_moment(beam, 2 * math.pi, n_steps=16)

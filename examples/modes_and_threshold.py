@@ -26,9 +26,9 @@ def main(N: int = 6, elements: int = 16, n_steps: int = 128) -> dict:
         512-step threshold to 1e-9).
     """
     case = Case.paper()
-    out = {"exact_gravity": heavy_column_frequencies(case.Gamma, case.gamma, 3),
-           "exact_no_gravity": tip_mass_frequencies(case.gamma, 3)}
-    for spec in (ModelSpec("modal", N=N), ModelSpec("fem", elements=elements)):
+    out = {"exact_gravity": heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 3),
+           "exact_no_gravity": tip_mass_frequencies(case.tip_mass_ratio, 3)}
+    for spec in (ModelSpec("modal", N=N), ModelSpec("fem", n_el=elements)):
         out[spec.label()] = natural_frequencies(spec, case, 3)
     for name, omega in out.items():
         print(f"{name:>22s}: omega_1..3 = " + "  ".join(f"{w:.6f}" for w in omega))

@@ -106,12 +106,12 @@ class FEBeam:
         self._resultant_stiffness = self._D[:, :, self._stiff, self._stiff].ravel()
         self._edofs = np.ascontiguousarray(np.hstack([self.mesh.edofs, sigma_dofs]))
         self._pattern = CsrPattern.from_edofs(self._edofs, self.n_dof)
-        self._M_data = mass_data(self.mesh, self._pattern, case.J_d, case.gamma, self.mass)
+        self._M_data = mass_data(self.mesh, self._pattern, case.J_d, case.tip_mass_ratio, self.mass)
         self._C_data = viscous_data(self.mesh, self._pattern, case.c_d, self.mass)
         self._M = self._csr(self._M_data.copy())
         self._M.data.flags.writeable = False  # shared by every jacobians() call
         self._C = self._csr(self._C_data)
-        self._g = np.concatenate([gravity_shape(self.mesh, case.gamma), np.zeros(self.n_sigma)])
+        self._g = np.concatenate([gravity_shape(self.mesh, case.tip_mass_ratio), np.zeros(self.n_sigma)])
 
     # --- construction ---------------------------------------------------------------
     def _like(self, case: Case, n_el: int) -> "FEBeam":

@@ -136,7 +136,7 @@ def frequency_convergence(case, element: str, n_els=(4, 8, 16, 32, 64), n_modes:
 
     omega = np.array([natural_frequencies(FEBeam(case, n, element), n_modes) for n in n_els])
     if reference is None:
-        reference = (tip_mass_frequencies(case.gamma, n_modes) if not case.gravity else
+        reference = (tip_mass_frequencies(case.tip_mass_ratio, n_modes) if not case.gravity else
                      natural_frequencies(FEBeam(case, 8 * max(n_els), element), n_modes))
     reference = np.asarray(reference, dtype=float)
     error = np.abs(omega / reference - 1.0)

@@ -44,8 +44,8 @@ def eq11_residual(case: Case, n_modes: int, q, v, a, tau: float, n_gauss: int = 
         inner_vals = np.array([inner(x) for x in xi])        # (n_gauss, 4)
         tip = inner(1.0)
         viscous = wxi @ inner_vals[:, :2]
-        inertia = wxi @ inner_vals[:, 2:] + case.gamma * tip[2:]
-        return viscous, inertia, (1.0 - S) + case.gamma
+        inertia = wxi @ inner_vals[:, 2:] + case.tip_mass_ratio * tip[2:]
+        return viscous, inertia, (1.0 - S) + case.tip_mass_ratio
 
     S, wS = _gauss(0.0, 1.0, n_gauss)
     P, P2 = phi(S, n_modes), phi(S, n_modes, derivative=2)
@@ -53,7 +53,7 @@ def eq11_residual(case: Case, n_modes: int, q, v, a, tau: float, n_gauss: int = 
     s, c = np.sin(p), np.cos(p)
     r = case.J_d * (P.T @ (wS * (P @ a)))                                  # rotary inertia
     r -= P.T @ (wS * (P2 @ (q + case.eta_d * v)))                           # -int Phi_j Phi_k''
-    r -= case.Gamma_g * (P.T @ (wS * ((1.0 - S) + case.gamma) * s))        # gravity
+    r -= case.Gamma_g * (P.T @ (wS * ((1.0 - S) + case.tip_mass_ratio) * s))        # gravity
     for i, Si in enumerate(S):
         viscous, inertia, tail_mass = outer_xi(Si)
         integrand = (case.c_d * (s[i] * viscous[0] + c[i] * viscous[1])

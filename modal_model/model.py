@@ -54,13 +54,13 @@ class ModalBeam:
         self.P = np.ascontiguousarray(phi(self.S, self.n_dof))
         self.beta = beta_roots(self.n_dof)
         self.K_diag = self.beta**2                       # int Phi_j' Phi_k' = beta_k^2 delta_jk
-        self.w_G = (1.0 - self.S) + case.gamma           # Eq. (5): m (L - s) + M
+        self.w_G = (1.0 - self.S) + case.tip_mass_ratio           # Eq. (5): m (L - s) + M
         self.phi_tip = self.P[-1].copy()
         self._C = np.ascontiguousarray(self.C)
         self._w = np.ascontiguousarray(self.w)
         # G = C^T W C and G_mu = C^T W_mu C, constant, for the Jacobians (modal_model._kernels)
         self._G = np.ascontiguousarray(self.C.T @ (self.w[:, None] * self.C))
-        self._G_mu = np.ascontiguousarray(self._G + case.gamma * np.outer(self.C[-1], self.C[-1]))
+        self._G_mu = np.ascontiguousarray(self._G + case.tip_mass_ratio * np.outer(self.C[-1], self.C[-1]))
 
     # --- protocol -----------------------------------------------------------------
     def with_params(self, **changes) -> "ModalBeam":
@@ -80,7 +80,7 @@ class ModalBeam:
 
     def _args(self, Gamma_eff):
         p = self.params
-        return (Gamma_eff, p.J_d, p.c_d, p.eta_d, p.gamma, self.P, self._C, self._w,
+        return (Gamma_eff, p.J_d, p.c_d, p.eta_d, p.tip_mass_ratio, self.P, self._C, self._w,
                 self.w_G, self.K_diag)
 
     def _Gamma_eff(self, tau) -> np.ndarray:

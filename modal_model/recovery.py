@@ -70,7 +70,7 @@ def bending_moment(beam, q, v, a, tau) -> np.ndarray:
     gamma_eff = p.Gamma_g - p.a_x * np.sin(p.Omega * np.asarray(tau, dtype=float))
     fx = -x_tt - p.c_d * x_t - gamma_eff
     fz = -z_tt - p.c_d * z_t
-    Fx, Fz = -p.gamma * (x_tt[-1] + gamma_eff), -p.gamma * z_tt[-1]
+    Fx, Fz = -p.tip_mass_ratio * (x_tt[-1] + gamma_eff), -p.tip_mass_ratio * z_tt[-1]
     return (_tail(C, x * fz - z * fx) - (x * _tail(C, fz) - z * _tail(C, fx))
             + (x[-1] - x) * Fz - (z[-1] - z) * Fx - p.J_d * _tail(C, psi_tt))
 

@@ -80,7 +80,8 @@ class Case:
     ----------
     Gamma : m g L^3 / EI, the dimensionless weight; also the dimensionless 1 g used to
         convert RMS levels, whether or not gravity acts.
-    gamma : M / (m L), tip mass over beam mass.
+    tip_mass_ratio : M / (m L), tip mass over beam mass (the paper's gamma; the command
+        line and study files also take it as ``gamma``, :data:`PAPER_SYMBOLS`).
     J_d : rho I / (m L^2), rotary inertia of the section.
     c_d : c L^4 / (EI T0), linear viscous damping (beam only).
     eta_d : eta / (E T0), Kelvin-Voigt material damping.
@@ -92,7 +93,7 @@ class Case:
     """
 
     Gamma: float = 0.298
-    gamma: float = 0.570
+    tip_mass_ratio: float = 0.570
     J_d: float = 2.5e-12
     c_d: float = 0.034
     eta_d: float = 0.0023
@@ -106,7 +107,7 @@ class Case:
 
     def __post_init__(self) -> None:
         _check("Gamma", self.Gamma, 0.0)
-        _check("gamma", self.gamma, 0.0)
+        _check("tip_mass_ratio", self.tip_mass_ratio, 0.0)
         _check("J_d", self.J_d, 0.0)
         _check("c_d", self.c_d, 0.0)
         _check("eta_d", self.eta_d, 0.0)
@@ -149,7 +150,7 @@ class Case:
         si = si or SIData()
         groups = dict(
             Gamma=si.m_si * si.g_si * si.L_si**3 / si.EI_si,
-            gamma=si.M_tip_si / (si.m_si * si.L_si),
+            tip_mass_ratio=si.M_tip_si / (si.m_si * si.L_si),
             J_d=si.rho_si * si.I_si / (si.m_si * si.L_si**2),
             c_d=c_d,
             eta_d=eta_d,
@@ -217,6 +218,16 @@ class Case:
             out["si"] = dataclasses.asdict(self.si)
             out["si"]["T0_si"] = self.si.T0_si
         return out
+
+
+#: The paper's symbol (Eq. 9) of each field whose name spells it out: the command line and
+#: study files take either (:func:`field_name`).
+PAPER_SYMBOLS = {"gamma": "tip_mass_ratio"}
+
+
+def field_name(name: str) -> str:
+    """The Case field a command-line or study-file name stands for."""
+    return PAPER_SYMBOLS.get(name, name)
 
 
 #: The Case fields that set only the base excitation (Eq. 9: Gamma_eff = Gamma_g -

@@ -21,7 +21,7 @@ from analysis.simulate import SweepOptions, steady_sweep
 
 pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
 SETTINGS = ReportSettings()
-FE_HB_H, MODAL_HB_H = SETTINGS.fe_harmonics, SETTINGS.modal_harmonics
+FE_HB_H, MODAL_HB_H = SETTINGS.fe_n_harmonics, SETTINGS.modal_n_harmonics
 CASE = Case.paper(level=0.20)
 FE = ModelSpec("fem")          # the report's FE model: 4 elements of order 4, mixed HB
 MODAL = ModelSpec("modal", N=6)
@@ -66,7 +66,7 @@ def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
     modal N = 6: the branch points at the tongue edges within 5e-4 in Omega, the fold and the
     tip maxima there within 5e-3 relative (measured: fold 1.0e-4, psi 1.8e-3, u 1.4e-3;
     the modal model's own N = 6 to 12 change is of the same size, README)."""
-    row = refinement_row(fe_frc.to_json(), FE.elements, FE.p, FE_HB_H)
+    row = refinement_row(fe_frc.to_json(), FE.n_el, FE.order, FE_HB_H)
     low, high = (sp.lam for sp in modal_frc.pd_points)
     for side, ref in (("low", low), ("high", high)):
         accuracy.check(f"branch point Omega {side} 0.20 g, FE vs modal N=6",

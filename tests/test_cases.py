@@ -18,7 +18,7 @@ def test_case_from_si_reproduces_table1_groups():
     J_d = h^2/(12 L^2) exactly."""
     case = Case.from_si()
     assert case.Gamma == pytest.approx(0.29815, abs=5e-6)
-    assert case.gamma == pytest.approx(0.5701, abs=5e-5)
+    assert case.tip_mass_ratio == pytest.approx(0.5701, abs=5e-5)
     si = SIData()
     assert case.J_d == pytest.approx(si.h_si**2 / (12 * si.L_si**2), rel=1e-13)
     assert case.si.T0_si == pytest.approx(si.L_si**2 * math.sqrt(si.m_si / si.EI_si), rel=1e-15)
@@ -32,7 +32,7 @@ def test_case_gamma_eff_combines_gravity_and_base_acceleration():
 
 
 @pytest.mark.parametrize("field,value", [("c_d", -0.1), ("eta_d", -1e-3), ("Omega", 0.0),
-                                         ("a_x", float("nan")), ("gamma", "x"), ("nu", 0.5)])
+                                         ("a_x", float("nan")), ("tip_mass_ratio", "x"), ("nu", 0.5)])
 def test_case_rejects_bad_fields_with_named_message(field, value):
     with pytest.raises(ValueError, match=field):
         Case(**{field: value})
@@ -65,6 +65,6 @@ def test_with_params_of_the_forcing_shares_the_model_and_equals_a_rebuilt_one(mo
     fresh = build(case.replace(Omega=3.6, a_x=0.1))
     assert np.array_equal(moved.residual(q, v, a, 0.7), fresh.residual(q, v, a, 0.7))
     assert not np.array_equal(base.residual(q, v, a, 0.7), moved.residual(q, v, a, 0.7))
-    heavier = base.with_params(gamma=0.8)
+    heavier = base.with_params(tip_mass_ratio=0.8)
     assert np.array_equal(heavier.residual(q, v, a, 0.7),
-                          build(case.replace(gamma=0.8)).residual(q, v, a, 0.7))
+                          build(case.replace(tip_mass_ratio=0.8)).residual(q, v, a, 0.7))

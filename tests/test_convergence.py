@@ -57,7 +57,7 @@ def test_analyse_fits_algebraic_and_exponential_laws():
     """For N and harmonics both laws are fitted and the better one is listed first:
     exponential for f = exp(-0.8 n), algebraic (p = 2) for f = n^-2."""
     n = np.arange(4, 12, dtype=float)
-    spectral = analyse("harmonics", n, 1 / n, np.exp(-0.8 * n), exact=0.0)
+    spectral = analyse("n_harmonics", n, 1 / n, np.exp(-0.8 * n), exact=0.0)
     assert spectral["fits"][0]["kind"] == "exponential"
     assert spectral["fits"][0]["c"] == pytest.approx(0.8, rel=1e-9)
     algebraic = analyse("N", n, 1 / n, n**-2.0, exact=0.0)
@@ -96,7 +96,7 @@ def test_modal_omega1_converges_like_N_cubed(tmp_path):
     it is, and the extrapolated value lies within its stated error (4e-8) of the
     independent heavy-column shooting (verification.exact)."""
     case = Case.paper(gravity=False)
-    exact = float(tip_mass_frequencies(case.gamma, 1)[0])
+    exact = float(tip_mass_frequencies(case.tip_mass_ratio, 1)[0])
     out = converge("modal", "N", {"N": tuple(range(4, 13))}, ["omega1"], case,
                    exact={"omega1": exact}, cache=tmp_path / "cache", progress=False)
     a = out["analysis"]["omega1"]

@@ -173,8 +173,8 @@ def test_report_renders_a_saved_crosscheck_result(tmp_path):
             for name in crosscheck.QUANTITY_NAMES]
     result = {"case": {"level_g_rms": 0.2, "gravity": True}, "rows": rows,
               "modal": {name: side for name in crosscheck.QUANTITY_NAMES},
-              "settings": {"modal_N": [6, 8], "modal_harmonics": 40, "fem_elements": [8],
-                           "fem_harmonics": 30, "fem_harmonics_check": 40,
+              "settings": {"modal_N": [6, 8], "modal_n_harmonics": 40, "fem_n_el": [8],
+                           "fem_n_harmonics": 30, "fem_n_harmonics_check": 40,
                            "fem_stiffness_check": 10.0}}
     text = build_report({"crosscheck_0.20": {"data": result}}, tmp_path)[0].read_text()
     assert text.count("<span class='pass'>agree</span>") == len(crosscheck.QUANTITY_NAMES)
@@ -205,13 +205,13 @@ def test_fem_side_adds_the_h_error_or_leaves_branch_rows_unresolved():
     error bar; without the check they are unresolved, while omega1 (no H) keeps its mesh
     error bar."""
     def row(name, n, H, value):
-        return {"quantity": f"fem_{name}", "model": "fem", "elements": n,
-                "fem_harmonics": H, "value": value}
+        return {"quantity": f"fem_{name}", "model": "fem", "n_el": n,
+                "fem_n_harmonics": H, "value": value}
 
     rows = [row("fold_psi", 2, 20, 2.1150), row("fold_psi", 4, 20, 2.1153),
             row("fold_psi" + crosscheck.HCHECK, 4, 20, 2.1193),
             row("omega1", 2, 20, 1.8234170), row("omega1", 4, 20, 1.8234166)]
-    with_check = crosscheck.fem_side(rows, [2, 4], 20, 4, harmonics_check=30)
+    with_check = crosscheck.fem_side(rows, [2, 4], 20, 4, n_harmonics_check=30)
     assert with_check["fold_psi"]["H_error"] == pytest.approx(0.0040, abs=1e-12)
     assert with_check["fold_psi"]["error"] > 0.0040
     without = crosscheck.fem_side(rows, [2, 4], 20, 4)
@@ -229,7 +229,7 @@ def test_extensibility_extrapolation_is_exact_for_a_value_linear_in_one_over_EA(
     f0, a, EA, k = 2.1192, -0.031, 1.0e3, 10.0
 
     def row(name, n, value):
-        return {"quantity": f"fem_{name}", "model": "fem", "elements": n, "value": value}
+        return {"quantity": f"fem_{name}", "model": "fem", "n_el": n, "value": value}
 
     fem = {name: {"value": f0 + a / EA + 1e-6, "error": 2e-6, "status": "extrapolated",
                   "resolution": "FE", "sequence": {"3": 7.0, "4": f0 + a / EA}}
@@ -253,7 +253,7 @@ def test_the_stiffness_check_is_a_study_of_the_finest_mesh_at_k_times_EA():
     stiff = [s for s in studies if s.name == "crosscheck-fem-stiff"]
     assert len(stiff) == 1
     points = stiff[0].points(crosscheck.REGISTRY)
-    assert {p.spec.elements for p in points} == {crosscheck.FE_ELEMENTS[-1]}
+    assert {p.spec.n_el for p in points} == {crosscheck.FE_ELEMENTS[-1]}
     assert [p.case.slenderness for p in points] == \
         pytest.approx([case.slenderness * 10**0.5] * len(points), rel=1e-15)
     assert all(s.name != "crosscheck-fem-stiff"
@@ -272,7 +272,7 @@ def test_the_fe_branch_rows_share_one_stored_response(tmp_path, monkeypatch):
     from verification.quantities import branch_values
 
     case = Case.paper(level=0.20)
-    spec = ModelSpec("fem", elements=1, order=4)
+    spec = ModelSpec("fem", n_el=1, order=4)
     first = branches.stored_response(spec, case, 10, tmp_path)
     assert first.success, first.message
     calls = []

@@ -55,7 +55,7 @@ def test_fe_tongue_passes_through_the_branch_points_of_the_trivial_solution():
     from analysis.frc_hb import LATERAL_OPTIONS, branch_problem
     from analysis.models import ModelSpec
     case = Case.paper(level=0.20)
-    model = ModelSpec("fem", elements=8).build(case, harmonic_balance=True)   # mixed form
+    model = ModelSpec("fem", n_el=8).build(case, harmonic_balance=True)   # mixed form
     result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.25)), method="hb",
                     n_harmonics=6)
     assert result.success and [sp["kind"] for sp in result.special_points] == ["minimum"]

@@ -117,8 +117,8 @@ def test_fem_energy_splits_into_kinetic_strain_and_gravity(element):
     v = np.zeros(beam.n_dof)
     v[1::3] = beam.mesh.S[1:]
     integral = 1 / 3 + (1 / 16**2 / 6 if beam.mass == "lumped" else 0.0)
-    assert beam.energy(np.zeros(beam.n_dof), v) == pytest.approx((integral + case.gamma) / 2,
+    assert beam.energy(np.zeros(beam.n_dof), v) == pytest.approx((integral + case.tip_mass_ratio) / 2,
                                                                  rel=1e-14)
     q_s = static_equilibrium(beam)
-    exact = -case.Gamma**2 * (1 / 3 + case.gamma + case.gamma**2) / (2 * case.axial_stiffness)
+    exact = -case.Gamma**2 * (1 / 3 + case.tip_mass_ratio + case.tip_mass_ratio**2) / (2 * case.axial_stiffness)
     assert beam.energy(q_s, 0 * v) == pytest.approx(exact, rel=1e-3)

@@ -71,7 +71,7 @@ def test_fem_first_frequency_32_elements_matches_heavy_column_to_1e4(element, ac
     case = Case.paper()
     accuracy.check(f"omega_1 gravity, FE {element} 32 el. vs heavy-column shooting",
                    natural_frequencies(FEBeam(case, 32, element), 1)[0],
-                   heavy_column_frequencies(case.Gamma, case.gamma, 1)[0], 1e-4)
+                   heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 1)[0], 1e-4)
 
 
 def test_fem_mode_shapes_are_mass_orthonormal():

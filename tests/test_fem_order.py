@@ -15,7 +15,7 @@ from verification.elastica import end_loaded_cantilever
 from tests.reference.linear_reissner import element_force_and_tangent
 from physics.case import Case
 
-NO_GRAVITY = Case.paper(gravity=False, gamma=0.0)
+NO_GRAVITY = Case.paper(gravity=False, tip_mass_ratio=0.0)
 
 
 def _state(beam, seed):
@@ -130,7 +130,7 @@ def test_order_p_greenhill_within_60_unknowns():
     """Self-weight buckling of the column without tip mass: 2 elements of order 6 (36
     unknowns) within 1e-8 of 4 elements of order 10 (measured 2.6e-10); the converged
     value differs from the inextensible 7.837347 by the extensibility, 6.8e-7."""
-    column = Case.paper(gravity=True, gamma=0.0)
+    column = Case.paper(gravity=True, tip_mass_ratio=0.0)
     reference = critical_gravity(FEBeam(column, 4, order=10)).Gamma_cr
     assert critical_gravity(FEBeam(column, 2, order=6)).Gamma_cr == pytest.approx(
         reference, rel=1e-8)

@@ -12,7 +12,7 @@ from physics.case import Case
 from verification.elastica import end_loaded_cantilever
 
 ELEMENTS = ["reissner", "corotational"]
-NO_GRAVITY = Case.paper(gravity=False, gamma=0.0)
+NO_GRAVITY = Case.paper(gravity=False, tip_mass_ratio=0.0)
 GREENHILL = 7.837347  # (9/4) j^2, j the first zero of J_{-1/3}
 
 
@@ -105,7 +105,7 @@ def test_fem_static_gravity_shortening_is_exact():
         beam = FEBeam(case, 8, element)
         q = static_equilibrium(beam)
         u_tip, w_tip, psi_tip = beam.tip(q)
-        exact = case.Gamma * (0.5 + case.gamma) / case.axial_stiffness
+        exact = case.Gamma * (0.5 + case.tip_mass_ratio) / case.axial_stiffness
         assert u_tip == pytest.approx(exact, rel=1e-9)
         assert np.max(np.abs(q[1::3])) == 0.0 and np.max(np.abs(q[2::3])) == 0.0
 

@@ -149,7 +149,7 @@ def test_modal_omega1_converges_to_tip_mass_root(accuracy):
     """Without gravity omega_1 converges to the exact tip-mass root (SPEC 6): within 2e-5
     relative by N = 12, and algebraically at a rate near 3 (the basis forces Phi''(1) = 0
     while the tip mass makes psi''(1) nonzero)."""
-    exact = tip_mass_frequencies(CASE.gamma, 1)[0]
+    exact = tip_mass_frequencies(CASE.tip_mass_ratio, 1)[0]
     Ns = np.array([4, 6, 8, 10, 12])
     errs = np.array([ModalBeam(CASE.replace(gravity=False), N).natural_frequencies()[0] / exact - 1
                      for N in Ns])
@@ -164,7 +164,7 @@ def test_modal_omega1_converges_to_tip_mass_root(accuracy):
 def test_modal_omega1_with_gravity_matches_independent_heavy_column(accuracy):
     """With gravity, N = 20 agrees with the shooting solution of the displacement-form heavy
     column (verification.exact) within 3e-6 (the N^-3 truncation error at N = 20)."""
-    exact = heavy_column_frequencies(CASE.Gamma, CASE.gamma, 1)[0]
+    exact = heavy_column_frequencies(CASE.Gamma, CASE.tip_mass_ratio, 1)[0]
     modal = ModalBeam(CASE, 20).natural_frequencies()[0]
     accuracy.check("omega_1 gravity, modal N=20 vs heavy-column shooting", modal, exact, 3e-6)
 

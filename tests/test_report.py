@@ -194,7 +194,7 @@ def _frc_record(fold_Omega, w, closed=True, elements=4):
                                           "u_tip_max": w, "hb_tail": 1e-5}],
             "special_points": [fold], "counters": {"n_newton": 7},
             "tongue_edges": {"low": 3.623, "high": 3.6706 if closed else None},
-            "mesh": {"elements": elements, "order": 4}, "n_harmonics": 30}
+            "mesh": {"n_el": elements, "order": 4}, "n_harmonics": 30}
 
 
 def test_fe_refinement_rows_merge_the_frc_branch_and_pick_the_finest_closed_mesh(tmp_path):
@@ -207,10 +207,10 @@ def test_fe_refinement_rows_merge_the_frc_branch_and_pick_the_finest_closed_mesh
                "frc_fem_0.20": {"data": _frc_record(3.8384, 0.8352)},
                "frc_modal_0.20": {"data": _frc_record(3.8346, 0.8342)}}
     merged = verdicts.fe_rows(results, "fe_hb_elements")
-    assert [r["elements"] for r in merged] == [4, 8, 16]
+    assert [r["n_el"] for r in merged] == [4, 8, 16]
     assert merged[0]["fold_Omega"] == 3.8384 and merged[2]["bp_high"] is None
     finest = verdicts.finest_fe_row(results)
-    assert finest["elements"] == 8 and finest["w_tip_max"] == 0.8345
+    assert finest["n_el"] == 8 and finest["w_tip_max"] == 0.8345
     text = build_report(results, tmp_path)[0].read_text()
     assert f"{100 * (3.8352 / 3.8346 - 1):+.3f} %" in text        # Δ fold Ω of 8 el.
     assert "did not return" in text
@@ -237,7 +237,7 @@ def test_report_has_contents_and_fe_minus_modal_plots(tmp_path):
         pts = [{"Omega": om, "w_tip_max": om - 3.6 + shift, "psi_tip_max": 2 * (om - 3.6),
                 "u_tip_max": om - 3.6, "stable": om < 3.8} for om in np.linspace(3.62, 3.85, 24)]
         return {"branch": pts, "special_points": [], "success": True, "wall_time": 1.0,
-                "mesh": {"elements": 4, "order": 4}, "n_harmonics": 30}
+                "mesh": {"n_el": 4, "order": 4}, "n_harmonics": 30}
 
     results = {"frc_modal_0.15": {"data": curve(0.0)}, "frc_fem_0.15": {"data": curve(1e-3)}}
     text = build_report(results, tmp_path)[0].read_text()

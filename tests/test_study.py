@@ -138,7 +138,7 @@ BAD = [
     ('quantities = ["omega1"]\nmodels = ["modal"]\n\n[resolution]\nN = [2, 50]\n', 5,
      "N must be an integer in [1, 20], got 50"),
     ('quantities = ["omega1"]\nmodels = ["fem"]\n[resolution]\nN = 2\n', 3,
-     "missing field 'elements'"),
+     "missing field 'n_el'"),
     ('quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\nstep = 3\n', 5,
      "unknown key 'step' in [resolution]"),
     ('quantities = ["omega1"]\nmodels = ["modal"]\ncolour = 1\n[resolution]\nN = 2\n', 3,
@@ -155,7 +155,7 @@ BAD = [
      '[parameters]\nds_max = 0\n', 6, "ds_max must be a finite number > 0"),
     ('quantities = ["fold_Omega"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
      '[parameters]\nmax_steps = 2.5\n', 6, "max_steps must be an integer >= 1"),
-    ('quantities = ["threshold"]\nmodels = ["fem"]\n[resolution]\nelements = 4\n', 1,
+    ('quantities = ["threshold"]\nmodels = ["fem"]\n[resolution]\nn_el = 4\n', 1,
      "not available for the model(s) fem"),
     ('quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\n[cases]\n'
      'levels = [0.2]\nc_d = -1.0\n', 7, "c_d must lie in"),
@@ -218,7 +218,7 @@ def test_study_continuation_controls_reach_the_branch(tmp_path):
     the branch to close, makes the point fail with the driver's reason; the defaults
     compute it (modal N = 2, harmonic balance H = 6)."""
     base = {"quantities": ["fold_Omega"], "models": ["modal"],
-            "resolution": {"N": [2], "harmonics": [6]}}
+            "resolution": {"N": [2], "n_harmonics": [6]}}
     for parameters, reason in (({"max_steps": 3}, "continuation failed"),
                                ({"Omega_min": 1.0, "Omega_max": 2.0}, "tongue")):
         study = Study.from_dict({**base, "parameters": {"method": "hb", **parameters}},

@@ -26,8 +26,8 @@ from verification.study import DEFAULT_CACHE, Study, run_study
 from physics.errors import BadInput
 
 #: Refinement axes of ``converge``: the study resolution key of each.
-REFINEMENT_KEYS = {"N": "N", "elements": "elements", "order": "order",
-                   "harmonics": "harmonics", "dt": "steps_per_period"}
+REFINEMENT_KEYS = {"N": "N", "n_el": "n_el", "order": "order",
+                   "n_harmonics": "n_harmonics", "dt": "steps_per_period"}
 
 
 def step_sizes(axis: str, values, case: Case) -> np.ndarray:

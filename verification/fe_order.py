@@ -29,7 +29,7 @@ from verification.elastica import end_loaded_cantilever
 from verification.exact import greenhill_gamma, heavy_column_frequencies
 from physics.errors import BadInput, ConvergenceFailure
 
-NO_GRAVITY = Case.paper(gravity=False, gamma=0.0)
+NO_GRAVITY = Case.paper(gravity=False, tip_mass_ratio=0.0)
 BENCHMARKS = ("elastica", "semicircle", "greenhill", "omega1", "omega2", "omega3")
 REFERENCE_ORDER = 10
 H_ORDERS = (1, 2, 4, 6)
@@ -70,7 +70,7 @@ def inextensible_limit(benchmark: str) -> np.ndarray:
     if benchmark == "greenhill":
         return np.array([greenhill_gamma(0.0)])     # 7.837347, (9/4) j^2
     case = Case.paper()
-    return np.array([heavy_column_frequencies(case.Gamma, case.gamma, 3)[int(benchmark[-1]) - 1]])
+    return np.array([heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 3)[int(benchmark[-1]) - 1]])
 
 
 def _error(value: np.ndarray, reference: np.ndarray) -> float:
@@ -98,13 +98,13 @@ def order_study(benchmark: str, reference_mesh: int = 4, h_meshes=(1, 2, 4, 8),
     limit = inextensible_limit(benchmark)
 
     def row(n_el, p):
-        return {"elements": n_el, "order": p, "n_unknowns": 3 * n_el * p,
+        return {"n_el": n_el, "order": p, "n_unknowns": 3 * n_el * p,
                 "error": _error(evaluate(benchmark, n_el, p), reference)}
 
     h_rows = {p: [row(n, p) for n in h_meshes if 3 * n * p > 3] for p in H_ORDERS}
     p_rows = [row(p_mesh, p) for p in p_orders]
     return {"benchmark": benchmark, "reference": reference.tolist(),
-            "reference_resolution": {"elements": reference_mesh, "order": REFERENCE_ORDER},
+            "reference_resolution": {"n_el": reference_mesh, "order": REFERENCE_ORDER},
             "inextensible_limit": limit.tolist(),
             "extension_and_shear": _error(reference, limit),
             "h_refinement": {str(p): {"rows": rows, "observed_order": observed_order(

@@ -9,8 +9,8 @@ depends on, so that a study can be validated before anything runs and so that it
 key holds exactly the inputs that matter.
 
 Resolution axes (``AXES``):
-    N : modal Galerkin modes; elements, element : finite-element mesh and formulation;
-    harmonics : harmonic-balance harmonics H; dt : time step, given as
+    N : modal Galerkin modes; n_el, element, order : finite-element mesh, formulation and
+    element order; n_harmonics : harmonic-balance harmonics H; dt : time step, given as
     ``steps_per_period`` (dt = (2 pi / Omega) / steps_per_period).
 
 Quantities that share one computation (``group``: the four frequency-response values, the
@@ -32,17 +32,17 @@ from solvers.time.integrate import METHODS
 from analysis.models import ELEMENTS, MODELS, ModelSpec
 
 #: Resolution axes and the keyword parameter (or ModelSpec field) that carries each one.
-AXES = {"N": "N", "elements": "elements", "element": "element", "order": "order",
-        "harmonics": "harmonics", "dt": "steps_per_period"}
+AXES = {"N": "N", "n_el": "n_el", "element": "element", "order": "order",
+        "n_harmonics": "n_harmonics", "dt": "steps_per_period"}
 #: Axes that are fields of ModelSpec, by model.
-MODEL_AXES = {"modal": ("N",), "fem": ("elements", "element", "order")}
+MODEL_AXES = {"modal": ("N",), "fem": ("n_el", "element", "order")}
 #: Allowed integer ranges of the resolution parameters (inclusive).
-LIMITS = {"N": (1, MAX_MODES), "elements": (1, 4096), "order": (1, 10), "harmonics": (1, 200),
+LIMITS = {"N": (1, MAX_MODES), "n_el": (1, 4096), "order": (1, 10), "n_harmonics": (1, 200),
           "steps_per_period": (4, 100000)}
 #: Frequency-response methods by model (analysis.response), the default first.
 FRC_METHODS = {model: ModelSpec(model).methods for model in MODELS}
 #: Resolution axis of each frequency-response method.
-METHOD_AXES = {"shooting": ("dt",), "hb": ("harmonics",)}
+METHOD_AXES = {"shooting": ("dt",), "hb": ("n_harmonics",)}
 
 
 def check_resolution(name: str, value) -> None:
@@ -70,7 +70,7 @@ class Quantity:
     axes : model -> resolution axes (``AXES`` names) the quantity depends on; models
         missing here are not supported.
     defaults : keyword parameters and their defaults (``steps_per_period`` stands for the
-        dt axis, ``harmonics`` for the harmonics axis; the others are settings).
+        dt axis, ``n_harmonics`` for the harmonics axis; the others are settings).
     methods : model -> allowed values of the ``method`` parameter (first: default); the
         method adds its ``METHOD_AXES`` (analysis.response).
     ignores : case fields the quantity does not depend on (left out of its cache key).
@@ -133,7 +133,7 @@ class Quantity:
         restricted to the resolution axes of ``model`` (and its method)."""
         given = given or {}
         axes = self.resolution_axes(model, given)
-        resolution = {AXES[a] for a in ("harmonics", "dt")}
+        resolution = {AXES[a] for a in ("n_harmonics", "dt")}
         out = {k: given.get(k, v) for k, v in self.defaults.items()
                if k not in resolution or any(AXES[a] == k for a in axes)}
         method = self.method(model, given)
@@ -219,7 +219,7 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
 
 
 def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
-                       harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
+                       n_harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
                        ds_max=None, max_steps=None) -> dict:
     """Values of the period-2 branch (SPEC section 5): the fold (its Omega and the tip
     maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along the
@@ -228,18 +228,18 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
 
     ``method`` "shooting": analysis.frc (Gauss-Legendre shooting with
     ``steps_per_period`` steps per forcing period); "hb": analysis.frc_hb (harmonic
-    balance with ``harmonics`` harmonics of Omega/2). ``Omega_min``, ``Omega_max``: the
+    balance with ``n_harmonics`` harmonics of Omega/2). ``Omega_min``, ``Omega_max``: the
     window the tongue is sought in (analysis.frc.tongue_window); ``ds``, ``ds_max``,
     ``max_steps``: the period-2 branch's step controls (ContinuationOptions.with_steps);
     None keeps the drivers' defaults, as the CLI's --Omega-min ... --max-steps do.
     """
     return branch_values(frequency_response_run(spec, case, method, steps_per_period,
-                                                harmonics, Omega_min, Omega_max, ds, ds_max,
+                                                n_harmonics, Omega_min, Omega_max, ds, ds_max,
                                                 max_steps))
 
 
 def frequency_response_run(spec: ModelSpec, case: Case, method: str,
-                           steps_per_period: int = 32, harmonics: int = 30, Omega_min=None,
+                           steps_per_period: int = 32, n_harmonics: int = 30, Omega_min=None,
                            Omega_max=None, ds=None, ds_max=None, max_steps=None):
     """The successful frequency response (analysis.response) behind
     :func:`frequency_response` (same arguments); ConvergenceFailure when it fails."""
@@ -253,7 +253,7 @@ def frequency_response_run(spec: ModelSpec, case: Case, method: str,
                              shooting=ShootingOptions(steps_per_period=steps_per_period),
                              **window)
     else:                  # without Hill: no value here depends on the stability
-        res = model_response(spec, case, method, n_harmonics=harmonics, stability=False,
+        res = model_response(spec, case, method, n_harmonics=n_harmonics, stability=False,
                              **window)
     if not res.success:
         raise ConvergenceFailure(f"frequency-response continuation failed: {res.message}")
@@ -342,7 +342,7 @@ _STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "def
 #: the continuation controls (None: the drivers' defaults) as in ``beamcheck frc``
 _CONTINUATION = {"Omega_min": None, "Omega_max": None, "ds": None, "ds_max": None,
                  "max_steps": None}
-_FRC_DEFAULTS = {"steps_per_period": 48, "harmonics": 30, **_CONTINUATION}
+_FRC_DEFAULTS = {"steps_per_period": 48, "n_harmonics": 30, **_CONTINUATION}
 
 
 def _registry() -> dict:

@@ -138,9 +138,9 @@ def _frequency_rows(results: dict) -> list:
             Row("ω1 gravity", "modal N=6", modal.get(6, modal[top])["gravity"][0], "paper",
                 d["paper"]["omega_1_gravity"], PAPER_FREQUENCY_TOL)]
     for element in ("reissner", "corotational"):
-        fine = [r for r in d["fem"] if r["element"] == element and r["elements"] >= 32]
+        fine = [r for r in d["fem"] if r["element"] == element and r["n_el"] >= 32]
         if fine:
-            rows.append(Row("ω1 gravity", f"FE {element} {fine[0]['elements']} el.",
+            rows.append(Row("ω1 gravity", f"FE {element} {fine[0]['n_el']} el.",
                             fine[0]["gravity"][0], "heavy-column shooting", exact_g,
                             FE_FREQUENCY_TOL))
     return rows
@@ -245,7 +245,7 @@ def _frc_rows(results: dict) -> list:
     if fe is None or modal is None:
         return rows
     fe_row = finest_fe_row(results)
-    label = f"FE HB {fe_row['elements']} el. H={fe_row['H']}"
+    label = f"FE HB {fe_row['n_el']} el. H={fe_row['H']}"
     pd = [sp["Omega"] for sp in modal.get("special_points", []) if sp["kind"] == "PD"]
     for i, side in enumerate(("low", "high")):
         rows.append(Row(f"branch point Ω {side} 0.20 g", label, fe_row.get(f"bp_{side}"),
@@ -259,7 +259,7 @@ def _frc_rows(results: dict) -> list:
     return rows
 
 
-def refinement_row(frc: dict, elements: int, order: int, H: int) -> dict:
+def refinement_row(frc: dict, n_el: int, order: int, H: int) -> dict:
     """One row of the FE refinement tables from a saved frequency-response record: its
     tongue edges, the located hardening fold and the tip maxima there (only for a branch
     that closed: an unclosed branch's folds are spurious), and the cost."""
@@ -267,7 +267,7 @@ def refinement_row(frc: dict, elements: int, order: int, H: int) -> dict:
     fold = max(folds, key=lambda sp: sp["Omega"], default=None)
     edges = frc.get("tongue_edges", {})
     branch = frc.get("branch") or []
-    row = {"elements": elements, "order": order, "n_unknowns": 3 * elements * order, "H": H,
+    row = {"n_el": n_el, "order": order, "n_unknowns": 3 * n_el * order, "H": H,
            "success": frc["success"], "message": frc["message"],
            "wall_time": frc["wall_time"], "n_points": len(branch), "n_folds": len(folds),
            "n_newton": frc.get("counters", {}).get("n_newton"),
@@ -286,9 +286,9 @@ def fe_rows(results: dict, name: str) -> list:
     fe = _data(results, "frc_fem_0.20")
     if fe and fe.get("branch"):
         mesh = fe["mesh"]
-        rows.append(refinement_row(fe, mesh["elements"], mesh["order"], fe["n_harmonics"]))
+        rows.append(refinement_row(fe, mesh["n_el"], mesh["order"], fe["n_harmonics"]))
     key = "H" if name == "fe_hb_harmonics" else "n_unknowns"
-    return sorted(rows, key=lambda r: (r.get(key) or 0, r["elements"]))
+    return sorted(rows, key=lambda r: (r.get(key) or 0, r["n_el"]))
 
 
 def finest_fe_row(results: dict) -> dict:
@@ -298,7 +298,7 @@ def finest_fe_row(results: dict) -> dict:
     if closed:
         return closed[-1]
     fe = _data(results, "frc_fem_0.20")
-    return refinement_row(fe, fe["mesh"]["elements"], fe["mesh"]["order"], fe["n_harmonics"])
+    return refinement_row(fe, fe["mesh"]["n_el"], fe["mesh"]["order"], fe["n_harmonics"])
 
 
 def _fe_order_rows(results: dict) -> list:

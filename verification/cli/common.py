@@ -5,9 +5,19 @@ import argparse
 import dataclasses
 import math
 
-from physics.case import Case
+from physics.case import Case, field_name
 from analysis.models import ELEMENTS, MODELS, ModelSpec
 from physics.errors import BadInput
+
+
+#: The API's name of each option that the command line spells its own way (the case
+#: groups' are physics.case.PAPER_SYMBOLS): the one place the two vocabularies meet.
+API_NAMES = {"elements": "n_el", "harmonics": "n_harmonics"}
+
+
+def api_name(option: str) -> str:
+    """The API / JSON / study-file name of a command-line option's destination."""
+    return API_NAMES.get(option, field_name(option))
 
 
 def add_case_args(p: argparse.ArgumentParser, omega: bool = True) -> None:
@@ -19,14 +29,22 @@ def add_case_args(p: argparse.ArgumentParser, omega: bool = True) -> None:
         g.add_argument("--Omega", type=float, default=3.65, help="excitation frequency Omega = w T0")
     g.add_argument("--no-gravity", action="store_true", help="remove the static weight (Gamma_eff = -a_x sin)")
     g.add_argument("--from-si", action="store_true", help="groups from the SI data of Table 1 instead of the paper's rounded values")
-    for name, help_ in (("Gamma", "m g L^3/EI"), ("gamma", "tip mass ratio M/(m L)"),
-                        ("J_d", "rotary inertia rho I/(m L^2)"), ("c_d", "viscous damping"),
-                        ("eta_d", "Kelvin-Voigt damping")):
+    for name, help_ in CASE_OPTIONS:
         g.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float, help=help_)
 
 
+#: The case groups the command line sets, by option name (--gamma is the paper's symbol of
+#: the tip_mass_ratio field: physics.case.PAPER_SYMBOLS).
+CASE_OPTIONS = (("Gamma", "m g L^3/EI"), ("gamma", "tip mass ratio M/(m L)"),
+                ("J_d", "rotary inertia rho I/(m L^2)"), ("c_d", "viscous damping"),
+                ("eta_d", "Kelvin-Voigt damping"),
+                ("slenderness", "L/h: the FE model's axial and shear stiffness"),
+                ("nu", "Poisson's ratio of the FE model's shear stiffness"),
+                ("k_shear", "shear correction factor of the FE model"))
+
+
 def case_from_args(args) -> Case:
-    overrides = {k: getattr(args, k) for k in ("Gamma", "gamma", "J_d", "c_d", "eta_d")
+    overrides = {api_name(k): getattr(args, k) for k, _ in CASE_OPTIONS
                  if getattr(args, k, None) is not None}
     if getattr(args, "Omega", None) is not None:
         overrides["Omega"] = args.Omega
@@ -57,7 +75,7 @@ def add_model_args(p: argparse.ArgumentParser, default_model: str = "modal") -> 
 
 
 def spec_from_args(args) -> ModelSpec:
-    return ModelSpec(model=args.model, N=args.N, n_quad=args.n_quad, elements=args.elements,
+    return ModelSpec(model=args.model, N=args.N, n_quad=args.n_quad, n_el=args.elements,
                      element=args.element, grading=args.grading, order=args.order,
                      mixed=args.mixed)
 

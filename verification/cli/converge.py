@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from verification.cli.output import emit
 from verification.cli.common import (add_case_args, add_output_args, add_running_args,
-                                     add_verdict_args,
+                                     add_verdict_args, api_name,
                                           case_from_args)
 from verification.convergence import REFINEMENT_KEYS, converge, plot, write_csv
 from analysis.models import MODELS, ModelSpec
@@ -61,17 +61,17 @@ def add_args(p):
 
 def _resolution(args) -> dict:
     out = {}
-    for key in ("N", "elements", "element", "order", "harmonics", "steps_per_period"):
-        raw = getattr(args, key)
+    for option in ("N", "elements", "element", "order", "harmonics", "steps_per_period"):
+        raw = getattr(args, option)
         if raw is not None:
-            out[key] = parse_values(raw, f"--{key.replace('_', '-')}")
+            out[api_name(option)] = parse_values(raw, f"--{option.replace('_', '-')}")
     for key in ("n_quad", "grading"):
         if getattr(args, key) is not None:
             out[key] = (getattr(args, key),)
     if args.model == "modal":
         out.setdefault("N", (6,))
     else:
-        out.setdefault("elements", (ModelSpec.elements,))
+        out.setdefault("n_el", (ModelSpec.n_el,))
     return out
 
 

@@ -34,16 +34,16 @@ def add_args(p):
     g = p.add_argument_group("resolutions (A:B, A:B:step or a,b,c)")
     g.add_argument("--modal-N", dest="modal_N", default=_csv(crosscheck.MODAL_N),
                    help="modal N-sequence (default %(default)s)")
-    g.add_argument("--modal-harmonics", dest="modal_harmonics", type=int,
+    g.add_argument("--modal-harmonics", dest="modal_n_harmonics", type=int,
                    default=crosscheck.MODAL_HARMONICS, help="H of the modal branches")
-    g.add_argument("--modal-harmonics-check", dest="modal_harmonics_check", type=int,
+    g.add_argument("--modal-harmonics-check", dest="modal_n_harmonics_check", type=int,
                    default=crosscheck.MODAL_HARMONICS_CHECK,
                    help="H of the H-error check at the finest N (0: none)")
-    g.add_argument("--fem-elements", dest="fem_elements", default=_csv(crosscheck.FE_ELEMENTS),
+    g.add_argument("--fem-elements", dest="fem_n_el", default=_csv(crosscheck.FE_ELEMENTS),
                    help="FE mesh sequence, or 'none' for the modal side only")
-    g.add_argument("--fem-harmonics", dest="fem_harmonics", type=int,
+    g.add_argument("--fem-harmonics", dest="fem_n_harmonics", type=int,
                    default=crosscheck.FE_HARMONICS, help="H of the FE branches")
-    g.add_argument("--fem-harmonics-check", dest="fem_harmonics_check", type=int,
+    g.add_argument("--fem-harmonics-check", dest="fem_n_harmonics_check", type=int,
                    default=crosscheck.FE_HARMONICS_CHECK,
                    help="H of the FE H-error check: the fold and the peaks of every FE "
                         "branch again with this H on a window of the branch (default "
@@ -92,7 +92,7 @@ def _text(result: dict) -> str:
                      f"{effect:>10}")
     for fail in result["failures"]:
         lines.append(f"failed: {fail['quantity']} {fail['model']} N={fail['N']} "
-                     f"elements={fail['elements']}: {fail['error']}")
+                     f"n_el={fail['n_el']}: {fail['error']}")
     t = result["timing"]
     lines.append(f"{t['wall_time']:.1f} s; worker time of the computed points "
                  f"{t['computed_worker_time']:.1f} s (all modal points {t['modal_worker_time']:.1f} s,"
@@ -107,11 +107,11 @@ def run(args) -> int:
     if args.level is None and args.a_x is None:
         case = case.with_excitation(level=0.20)
     result = crosscheck.run(case, modal_N=_integers(args.modal_N, "modal-N"),
-                            fem_elements=_integers(args.fem_elements, "fem-elements"),
-                            fem_harmonics=args.fem_harmonics, fem_order=args.fem_order,
-                            fem_harmonics_check=args.fem_harmonics_check or None,
-                            modal_harmonics=args.modal_harmonics,
-                            modal_harmonics_check=args.modal_harmonics_check or None,
+                            fem_n_el=_integers(args.fem_n_el, "fem-elements"),
+                            fem_n_harmonics=args.fem_n_harmonics, fem_order=args.fem_order,
+                            fem_n_harmonics_check=args.fem_n_harmonics_check or None,
+                            modal_n_harmonics=args.modal_n_harmonics,
+                            modal_n_harmonics_check=args.modal_n_harmonics_check or None,
                             fem_stiffness_check=args.fem_stiffness_check or None,
                             scheduler=args.scheduler, max_workers=args.workers,
                             cache=args.cache, progress=args.progress)

@@ -8,6 +8,7 @@ the period-2 branch through its fold, Floquet stability of every point; or, with
 from __future__ import annotations
 
 from analysis.response import branch_options, check_method, model_response
+from physics.case import field_name
 from solvers.provenance import provenance
 from verification.cli.output import emit
 from verification.progress import progress_bar
@@ -18,7 +19,7 @@ from verification.cli.common import (add_case_args, add_continuation_args,
 from physics.errors import BadInput
 
 #: --parameter values: Omega (the frequency-response curve) or a case parameter at fixed
-#: Omega (analysis.frc_parameter.PARAMETERS).
+#: Omega (analysis.frc_parameter.PARAMETERS; gamma, the paper's symbol, is tip_mass_ratio).
 PARAMETER_CHOICES = ("Omega", "level", "a_x", "Gamma", "c_d", "eta_d", "gamma")
 
 
@@ -118,15 +119,16 @@ def run(args) -> int:
 
 def _run_parameter(args, spec, case, method, options, shooting, Omega_range, progress) -> int:
     from analysis.frc_parameter import parameter_options, parameter_response
+    parameter = field_name(args.parameter)
     response = parameter_response(
-        spec.build(case, harmonic_balance=method == "hb"), args.parameter, args.Omega,
+        spec.build(case, harmonic_balance=method == "hb"), parameter, args.Omega,
         parse_range("--range", args.range_),
         method=method, n_harmonics=args.harmonics, shooting=shooting,
         options=continuation_options_from_args(args, parameter_options(method)),
         Omega_range=Omega_range, progress=progress)
     result = response.to_json()
     result.update(model=spec.to_dict(), provenance=provenance())
-    key = "level_g_rms" if args.parameter == "level" else args.parameter
+    key = "level_g_rms" if parameter == "level" else parameter
     text = [response.message]
     text += [f"{sp['kind']:>5} at {key} = {sp[key]:.10g}" for sp in result["special_points"]]
     emit(result, args.json, "\n".join(text))

@@ -32,7 +32,7 @@ def add_args(p):
 
 def _text(result, path) -> str:
     lines = [f"{row['quantity']:>12} {row['model']:>5} "
-             f"{'N=' + str(row['N']) if row['model'] == 'modal' else str(row['elements']) + ' el.':>8}"
+             f"{'N=' + str(row['N']) if row['model'] == 'modal' else str(row['n_el']) + ' el.':>8}"
              f" level={row['level']} gravity={row['gravity']}: "
              f"{row['value'] if row['value'] is not None else 'failed: ' + str(row['error'])}"
              for row in result.rows]

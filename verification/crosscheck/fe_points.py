@@ -32,31 +32,31 @@ class FEResolution:
 
     n_el: int
     order: int = FE_ORDER
-    H: int = FE_HARMONICS
+    n_harmonics: int = FE_HARMONICS
 
     def __post_init__(self):
-        for name, low, high in (("n_el", 1, 4096), ("order", 1, MAX_ORDER), ("H", 1, 200)):
+        for name, low, high in (("n_el", 1, 4096), ("order", 1, MAX_ORDER), ("n_harmonics", 1, 200)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
                     or not low <= value <= high:
                 raise BadInput(f"{name} must be an integer in [{low}, {high}], got {value!r}")
 
     def label(self) -> str:
-        return f"{self.n_el} el. p={self.order} H={self.H}"
+        return f"{self.n_el} el. p={self.order} H={self.n_harmonics}"
 
     def spec(self) -> ModelSpec:
         """The FE model of this resolution (Simo-Reissner)."""
-        return ModelSpec(model="fem", elements=self.n_el, element="reissner", order=self.order)
+        return ModelSpec(model="fem", n_el=self.n_el, element="reissner", order=self.order)
 
 
 def fem_quantities(case: Case, resolution: FEResolution,
-                   harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
+                   n_harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
     """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity, the
     threshold (:func:`fem_threshold`) and the branch values
     (verification.quantities.branch_values of the harmonic-balance frequency response of
-    the mixed form, analysis.frc_hb), keyed by row name; with ``harmonics_check``
+    the mixed form, analysis.frc_hb), keyed by row name; with ``n_harmonics_check``
     also the branch rows at that H (:func:`h_check_values`), keyed ``name + HCHECK``."""
-    return fem_branch_quantities(case, resolution, _branch(case, resolution), harmonics_check)
+    return fem_branch_quantities(case, resolution, _branch(case, resolution), n_harmonics_check)
 
 
 def _fem_linear(spec: ModelSpec, case: Case) -> dict:
@@ -90,27 +90,27 @@ def fem_threshold(spec: ModelSpec, case: Case) -> float:
 
 
 def fem_branch_quantities(case: Case, resolution: FEResolution, frc,
-                          harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
+                          n_harmonics_check: int | None = FE_HARMONICS_CHECK) -> dict:
     """:func:`fem_quantities` from a branch computed elsewhere: ``frc``, the successful
     harmonic-balance frequency response (analysis.frc_hb) of ``resolution.spec()`` at
-    ``case`` with ``resolution.H`` harmonics, i.e. the very computation
+    ``case`` with ``resolution.n_harmonics`` harmonics, i.e. the very computation
     :func:`fem_quantities` would make."""
     return {**_fem_linear(resolution.spec(), case),
-            **_fem_branch_rows(frc, harmonics_check)}
+            **_fem_branch_rows(frc, n_harmonics_check)}
 
 
-def _fem_branch_rows(frc, harmonics_check: int | None) -> dict:
+def _fem_branch_rows(frc, n_harmonics_check: int | None) -> dict:
     """The branch rows of ``frc`` (verification.quantities.branch_values) and, with
-    ``harmonics_check``, their H-check values (:func:`h_check_values`)."""
+    ``n_harmonics_check``, their H-check values (:func:`h_check_values`)."""
     located = fold_and_peaks(frc.problem, frc.branch, frc.options)
     out = branch_values(frc, located)
-    if harmonics_check:
-        out.update(h_check_values(frc, *located, harmonics_check))
+    if n_harmonics_check:
+        out.update(h_check_values(frc, *located, n_harmonics_check))
     return out
 
 
-def h_check_values(frc, fold, peaks: dict, harmonics_check: int) -> dict:
-    """The branch rows of ``frc`` again with ``harmonics_check`` harmonics, keyed
+def h_check_values(frc, fold, peaks: dict, n_harmonics_check: int) -> dict:
+    """The branch rows of ``frc`` again with ``n_harmonics_check`` harmonics, keyed
     ``name + HCHECK``: the fold located again on a short piece of the branch
     (analysis.frc_hb.fold_window), and each amplitude at the point of the new H's
     branch next to its peak (solve_at_harmonics), which is the new H's peak value to
@@ -118,47 +118,47 @@ def h_check_values(frc, fold, peaks: dict, harmonics_check: int) -> dict:
     with a warning, when a solve fails (the rows then have no H-error, and stay
     unresolved)."""
     try:
-        fine, fine_fold = fold_window(frc, fold, harmonics_check)
+        fine, fine_fold = fold_window(frc, fold, n_harmonics_check)
         at_peaks = {}
         for name, peak in peaks.items():
             at_peaks[name] = fine.observable_maxima(*solve_at_harmonics(frc, fine, peak.x,
                                                                  peak.lam))[name]
         values = point_values(fine, fine_fold, at_peaks)
     except ArithmeticError as err:
-        log.warning("FE H-check with H=%d: %s", harmonics_check, err)
+        log.warning("FE H-check with H=%d: %s", n_harmonics_check, err)
         values = {}
     return {name + HCHECK: values.get(name) for name in BRANCH_NAMES}
 
 
-def _fem_study(case: Case, fem_elements, fem_harmonics: int, fem_order: int,
-               harmonics_check: int | None = FE_HARMONICS_CHECK,
+def _fem_study(case: Case, fem_n_el, fem_n_harmonics: int, fem_order: int,
+               n_harmonics_check: int | None = FE_HARMONICS_CHECK,
                name: str = "crosscheck-fem") -> Study:
     """The FE side's study: its quantities over the meshes (the H-check values only
-    with ``harmonics_check``, which :func:`crosscheck_studies` asks of the finest mesh
+    with ``n_harmonics_check``, which :func:`crosscheck_studies` asks of the finest mesh
     alone)."""
-    names = [n for n in FEM_QUANTITIES if harmonics_check or not n.endswith(HCHECK)]
-    suffix = "-hcheck" if harmonics_check else ""
+    names = [n for n in FEM_QUANTITIES if n_harmonics_check or not n.endswith(HCHECK)]
+    suffix = "-hcheck" if n_harmonics_check else ""
     return Study.from_dict({"name": name + suffix, "quantities": names,
                             "models": ["fem"],
-                            "resolution": {"elements": list(fem_elements)},
-                            "parameters": {"fem_harmonics": fem_harmonics, "order": fem_order,
-                                           "harmonics_check": int(harmonics_check or 0)}},
+                            "resolution": {"n_el": list(fem_n_el)},
+                            "parameters": {"fem_n_harmonics": fem_n_harmonics, "order": fem_order,
+                                           "n_harmonics_check": int(n_harmonics_check or 0)}},
                            REGISTRY, source="<crosscheck>", cases=(case,))
 
 
-def _fem_branch_point(spec: ModelSpec, case: Case, fem_harmonics: int, order: int,
-                      harmonics_check: int, store=None) -> dict:
+def _fem_branch_point(spec: ModelSpec, case: Case, fem_n_harmonics: int, order: int,
+                      n_harmonics_check: int, store=None) -> dict:
     """The branch rows of one FE resolution, its branch read from (or kept in) the stored
     responses under ``store`` (verification.branches), where the report's FE sections
     find it too."""
-    resolution = FEResolution(spec.elements, order, fem_harmonics)
-    return _fem_branch_rows(_branch(case, resolution, store), harmonics_check or None)
+    resolution = FEResolution(spec.n_el, order, fem_n_harmonics)
+    return _fem_branch_rows(_branch(case, resolution, store), n_harmonics_check or None)
 
 
 def _branch(case: Case, resolution: "FEResolution", store=None):
     """The successful FE frequency response of ``resolution`` at ``case`` (stored under
     ``store`` when given); ConvergenceFailure when it did not close."""
-    frc = stored_response(resolution.spec(), case, resolution.H, store)
+    frc = stored_response(resolution.spec(), case, resolution.n_harmonics, store)
     if not frc.success:
         raise ConvergenceFailure(f"FE frequency response at {resolution.label()} failed: "
                                  f"{frc.message}")
@@ -170,23 +170,23 @@ def stored_response_key(point) -> str | None:
     or writes, None for a point that reads none: the branch rows of the FE side."""
     if point.quantity.compute is not _fem_branch_point:
         return None
-    return response_key(FEResolution(point.spec.elements, point.parameters["order"],
-                                     point.parameters["fem_harmonics"]).spec(),
-                        point.case, point.parameters["fem_harmonics"])
+    return response_key(FEResolution(point.spec.n_el, point.parameters["order"],
+                                     point.parameters["fem_n_harmonics"]).spec(),
+                        point.case, point.parameters["fem_n_harmonics"])
 
 
 def _fem_linear_point(spec: ModelSpec, case: Case, order: int) -> dict:
-    return _fem_linear(FEResolution(spec.elements, order).spec(), case)
+    return _fem_linear(FEResolution(spec.n_el, order).spec(), case)
 
 
 def _fem_quantity(key: str) -> Quantity:
     if key in LINEAR_NAMES:
-        return Quantity(f"fem_{key}", _fem_linear_point, {"fem": ("elements", "element")},
+        return Quantity(f"fem_{key}", _fem_linear_point, {"fem": ("n_el", "element")},
                         key=key, defaults={"order": FE_ORDER}, ignores=("a_x", "Omega"),
                         group="fem_crosscheck_linear", revision=3)
-    return Quantity(f"fem_{key}", _fem_branch_point, {"fem": ("elements", "element")},
-                    key=key, defaults={"fem_harmonics": FE_HARMONICS, "order": FE_ORDER,
-                                       "harmonics_check": FE_HARMONICS_CHECK},
+    return Quantity(f"fem_{key}", _fem_branch_point, {"fem": ("n_el", "element")},
+                    key=key, defaults={"fem_n_harmonics": FE_HARMONICS, "order": FE_ORDER,
+                                       "n_harmonics_check": FE_HARMONICS_CHECK},
                     ignores=("Omega",), group="fem_crosscheck", revision=3, uses_store=True)
 
 

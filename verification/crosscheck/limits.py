@@ -23,7 +23,7 @@ def _values(rows, quantity: str, key_name: str, key: str | None = None, **match)
     return out
 
 
-def modal_side(rows, modal_N, harmonics: int, harmonics_check: int | None) -> dict:
+def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None) -> dict:
     """Per quantity: the N-sequence, its limit in N (h = 1/N) and, for the branch values,
     the H-error at the finest N (|f(H_check) - f(H)|), added to the error bar."""
     out = {}
@@ -31,56 +31,56 @@ def modal_side(rows, modal_N, harmonics: int, harmonics_check: int | None) -> di
         quantity, key = _MODAL_SOURCE[name]
         match = {"model": "modal"}
         if name in BRANCH_NAMES:
-            match["harmonics"] = harmonics
+            match["n_harmonics"] = harmonics
         seq = _values(rows, quantity, "N", key, **match)
         entry = _side(seq, "N", None, f"modal N={max(seq) if seq else '-'}")
-        if name in BRANCH_NAMES and harmonics_check and seq:
-            check = _values(rows, quantity, "N", key, model="modal", harmonics=harmonics_check)
+        if name in BRANCH_NAMES and n_harmonics_check and seq:
+            check = _values(rows, quantity, "N", key, model="modal", harmonics=n_harmonics_check)
             entry["resolution"] += f", HB H={harmonics}"
-            if not _add_h_error(entry, seq, check, harmonics_check, "N"):
+            if not _add_h_error(entry, seq, check, n_harmonics_check, "N"):
                 entry.update(H_error=None, error=None, status="unresolved")
-                entry["resolution"] += f" (the H={harmonics_check} check failed: H-error unknown)"
+                entry["resolution"] += f" (the H={n_harmonics_check} check failed: H-error unknown)"
         elif name in BRANCH_NAMES:
             entry["resolution"] += f", HB H={harmonics} (H-error not measured)"
         out[name] = entry
     return out
 
 
-def fem_side(rows, fem_elements, fem_harmonics: int, order: int,
-             harmonics_check: int | None = None) -> dict:
+def fem_side(rows, fem_n_el, fem_n_harmonics: int, order: int,
+             n_harmonics_check: int | None = None) -> dict:
     """Per quantity: the mesh sequence at fixed H and its limit (h = 1/elements, the formal
     order 2p when too short to check); for the branch values the H-error on the finest
     mesh (|f(H_check) - f(H)|) is added to the error bar, or, without the check, they are
     unresolved."""
     out = {}
     for name in QUANTITY_NAMES:
-        if not fem_elements:
+        if not fem_n_el:
             out[name] = {"value": None, "error": None, "status": "not computed",
                          "resolution": "not computed by the FE side", "sequence": {}}
             continue
-        fem_rows = [r for r in rows if r.get("fem_harmonics", fem_harmonics) == fem_harmonics]
-        seq = _values(fem_rows, f"fem_{name}", "elements", None, model="fem")
-        label = f"FE reissner {max(seq) if seq else '-'} el. p={order} H={fem_harmonics}"
-        entry = _side(seq, "elements", 2.0 * order, label)
+        fem_rows = [r for r in rows if r.get("fem_n_harmonics", fem_n_harmonics) == fem_n_harmonics]
+        seq = _values(fem_rows, f"fem_{name}", "n_el", None, model="fem")
+        label = f"FE reissner {max(seq) if seq else '-'} el. p={order} H={fem_n_harmonics}"
+        entry = _side(seq, "n_el", 2.0 * order, label)
         if name in BRANCH_NAMES:
-            _add_fem_h_error(entry, rows, name, seq, fem_harmonics, harmonics_check)
+            _add_fem_h_error(entry, rows, name, seq, fem_n_harmonics, n_harmonics_check)
         out[name] = entry
     return out
 
 
 def _add_fem_h_error(entry: dict, rows, name: str, seq: dict, harmonics: int,
-                     harmonics_check: int | None) -> None:
+                     n_harmonics_check: int | None) -> None:
     """The FE branch value's H-error on the finest mesh, added to its error bar; without
     the check the row is unresolved (its error unknown)."""
-    check = _values([r for r in rows if r.get("fem_harmonics") == harmonics],
-                    f"fem_{name}{HCHECK}", "elements", None,
-                    model="fem") if harmonics_check else {}
-    if not _add_h_error(entry, seq, check, harmonics_check, "elements"):
+    check = _values([r for r in rows if r.get("fem_n_harmonics") == harmonics],
+                    f"fem_{name}{HCHECK}", "n_el", None,
+                    model="fem") if n_harmonics_check else {}
+    if not _add_h_error(entry, seq, check, n_harmonics_check, "n_el"):
         entry.update(H_error=None, error=None, status="unresolved")
         entry["resolution"] += " (H-error not estimated: --fem-harmonics-check)"
 
 
-def _add_h_error(entry: dict, seq: dict, check: dict, harmonics_check, axis: str) -> bool:
+def _add_h_error(entry: dict, seq: dict, check: dict, n_harmonics_check, axis: str) -> bool:
     """Correct the entry's value by f(H_check) - f(H) at the finest resolution both
     sequences hold (the finer H is the better estimate; its H-error, taken to be that
     of every resolution), add its size to the error bar (conservative: it bounds the
@@ -95,7 +95,7 @@ def _add_h_error(entry: dict, seq: dict, check: dict, harmonics_check, axis: str
     entry["value"] += correction
     if entry["error"] is not None:
         entry["error"] += abs(correction)
-    entry["resolution"] += (f" (H-correction {correction:+.2g} from H={harmonics_check} at "
+    entry["resolution"] += (f" (H-correction {correction:+.2g} from H={n_harmonics_check} at "
                             f"{axis}={n}, its size added to the error bar)")
     return True
 
@@ -114,7 +114,7 @@ def add_extensibility(fem: dict, stiff_rows, finest: int, factor: float) -> None
         base = entry.get("sequence", {}).get(str(finest))
         if entry.get("value") is None or base is None:
             continue
-        stiff = _values(stiff_rows, f"fem_{name}", "elements", None, model="fem").get(finest)
+        stiff = _values(stiff_rows, f"fem_{name}", "n_el", None, model="fem").get(finest)
         if stiff is None:
             entry.update(error=None, status="unresolved", extensibility=None)
             entry["resolution"] += f" (the EA x {factor:g} check failed: not extrapolated)"
@@ -125,7 +125,7 @@ def add_extensibility(fem: dict, stiff_rows, finest: int, factor: float) -> None
         if entry["error"] is not None:
             entry["error"] += abs(correction) / factor
         entry["resolution"] += (f" (inextensible limit: {correction:+.2g} from EA x {factor:g} "
-                                f"at elements={finest}, 1/{factor:g} of it added to the error "
+                                f"at n_el={finest}, 1/{factor:g} of it added to the error "
                                 f"bar)")
 
 

@@ -21,23 +21,23 @@ from verification.study import DEFAULT_CACHE, Study, run_studies
 from verification.verdicts import crosscheck_row
 
 
-def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
-                       fem_harmonics: int = FE_HARMONICS, fem_order: int = FE_ORDER,
-                       fem_harmonics_check: int | None = FE_HARMONICS_CHECK,
-                       modal_harmonics: int = MODAL_HARMONICS,
-                       modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
+def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_n_el=FE_ELEMENTS,
+                       fem_n_harmonics: int = FE_HARMONICS, fem_order: int = FE_ORDER,
+                       fem_n_harmonics_check: int | None = FE_HARMONICS_CHECK,
+                       modal_n_harmonics: int = MODAL_HARMONICS,
+                       modal_n_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
                        fem_stiffness_check: float | None = FE_STIFFNESS_CHECK) -> list:
     """The studies :func:`run` computes (the modal N-sequence, its H-check, the FE mesh
     sequence, its H-check and its stiffness check), validated: for a caller that runs
     their tasks elsewhere (the report's pool) before :func:`run` reads them from the
     cache."""
     modal_N = sorted(set(int(n) for n in modal_N))
-    fem_elements = sorted(set(int(n) for n in fem_elements))
+    fem_n_el = sorted(set(int(n) for n in fem_n_el))
     if len(modal_N) < 2:
         raise BadInput(f"modal_N needs at least 2 values, got {modal_N}")
-    FEResolution(fem_elements[0] if fem_elements else 1, fem_order, fem_harmonics)
-    for name, check, H in (("fem_harmonics_check", fem_harmonics_check, fem_harmonics),
-                           ("modal_harmonics_check", modal_harmonics_check, modal_harmonics)):
+    FEResolution(fem_n_el[0] if fem_n_el else 1, fem_order, fem_n_harmonics)
+    for name, check, H in (("fem_n_harmonics_check", fem_n_harmonics_check, fem_n_harmonics),
+                           ("modal_n_harmonics_check", modal_n_harmonics_check, modal_n_harmonics)):
         if check and not (isinstance(check, (int, np.integer)) and H < check <= 200):
             raise BadInput(f"{name} must be 0 (none) or an integer in ({H}, 200], got "
                              f"{check!r}")
@@ -48,30 +48,30 @@ def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS,
     modal_names = sorted({_MODAL_SOURCE[n][0] for n in QUANTITY_NAMES})
     studies = [Study.from_dict({"name": "crosscheck-modal", "quantities": modal_names,
                                 "models": ["modal"],
-                                "resolution": {"N": modal_N, "harmonics": [modal_harmonics]},
+                                "resolution": {"N": modal_N, "n_harmonics": [modal_n_harmonics]},
                                 "parameters": {"method": "hb"}},
                                REGISTRY, source="<crosscheck>", cases=(case,))]
-    if modal_harmonics_check:
+    if modal_n_harmonics_check:
         studies.append(Study.from_dict(
             {"name": "crosscheck-modal-H",
              "quantities": [_MODAL_SOURCE[n][0] for n in BRANCH_NAMES], "models": ["modal"],
-             "resolution": {"N": [modal_N[-1]], "harmonics": [modal_harmonics_check]},
+             "resolution": {"N": [modal_N[-1]], "n_harmonics": [modal_n_harmonics_check]},
              "parameters": {"method": "hb"}}, REGISTRY, source="<crosscheck>", cases=(case,)))
-    if len(fem_elements) > 1:     # the H-check only where it is used: the finest mesh
-        studies.append(_fem_study(case, fem_elements[:-1], fem_harmonics, fem_order, None))
-    if fem_elements:
-        studies.append(_fem_study(case, fem_elements[-1:], fem_harmonics, fem_order,
-                                  fem_harmonics_check))
-    if fem_elements and fem_stiffness_check:
-        studies.append(_fem_study(stiffened(case, fem_stiffness_check), fem_elements[-1:],
-                                  fem_harmonics, fem_order, None, "crosscheck-fem-stiff"))
+    if len(fem_n_el) > 1:     # the H-check only where it is used: the finest mesh
+        studies.append(_fem_study(case, fem_n_el[:-1], fem_n_harmonics, fem_order, None))
+    if fem_n_el:
+        studies.append(_fem_study(case, fem_n_el[-1:], fem_n_harmonics, fem_order,
+                                  fem_n_harmonics_check))
+    if fem_n_el and fem_stiffness_check:
+        studies.append(_fem_study(stiffened(case, fem_stiffness_check), fem_n_el[-1:],
+                                  fem_n_harmonics, fem_order, None, "crosscheck-fem-stiff"))
     return studies
 
 
-def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: int = FE_HARMONICS,
-        fem_order: int = FE_ORDER, fem_harmonics_check: int | None = FE_HARMONICS_CHECK,
-        modal_harmonics: int = MODAL_HARMONICS,
-        modal_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
+def run(case: Case, modal_N=MODAL_N, fem_n_el=FE_ELEMENTS, fem_n_harmonics: int = FE_HARMONICS,
+        fem_order: int = FE_ORDER, fem_n_harmonics_check: int | None = FE_HARMONICS_CHECK,
+        modal_n_harmonics: int = MODAL_HARMONICS,
+        modal_n_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
         fem_stiffness_check: float | None = FE_STIFFNESS_CHECK, scheduler: str | None = None,
         max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
     """Compute both sides as one cached study and compare them.
@@ -82,35 +82,35 @@ def run(case: Case, modal_N=MODAL_N, fem_elements=FE_ELEMENTS, fem_harmonics: in
     of the sequence), ``failures`` the points that failed and why.
     """
     modal_N = sorted(set(int(n) for n in modal_N))
-    fem_elements = sorted(set(int(n) for n in fem_elements))
+    fem_n_el = sorted(set(int(n) for n in fem_n_el))
     start = time.perf_counter()
-    studies = crosscheck_studies(case, modal_N, fem_elements, fem_harmonics, fem_order,
-                                 fem_harmonics_check, modal_harmonics, modal_harmonics_check,
+    studies = crosscheck_studies(case, modal_N, fem_n_el, fem_n_harmonics, fem_order,
+                                 fem_n_harmonics_check, modal_n_harmonics, modal_n_harmonics_check,
                                  fem_stiffness_check)
     results = run_studies(studies, REGISTRY, scheduler=scheduler, max_workers=max_workers,
                           cache=cache, progress=progress, cost=expected_cost)
     rows = [row for res in results for row in res.rows]
     own = [row for row in rows if row["case"]["slenderness"] == case.slenderness]
-    modal = modal_side(own, modal_N, modal_harmonics, modal_harmonics_check)
-    fem = fem_side(own, fem_elements, fem_harmonics, fem_order, fem_harmonics_check)
-    if fem_elements and fem_stiffness_check:
+    modal = modal_side(own, modal_N, modal_n_harmonics, modal_n_harmonics_check)
+    fem = fem_side(own, fem_n_el, fem_n_harmonics, fem_order, fem_n_harmonics_check)
+    if fem_n_el and fem_stiffness_check:
         stiff = [row for row in rows if row["case"]["slenderness"] != case.slenderness]
-        add_extensibility(fem, stiff, fem_elements[-1], fem_stiffness_check)
+        add_extensibility(fem, stiff, fem_n_el[-1], fem_stiffness_check)
     table = [crosscheck_row(name, modal[name], fem[name], TOLERANCE[name])
              for name in QUANTITY_NAMES]
     timing = {"wall_time": time.perf_counter() - start,
               "computed_worker_time": _task_time(r for r in rows if not r["cached"]),
               "modal_worker_time": _task_time(r for r in rows if r.get("model") == "modal"),
               "fem_worker_time": _task_time(r for r in rows if r.get("model") == "fem")}
-    failures = [{k: row.get(k) for k in ("quantity", "model", "N", "elements", "harmonics",
+    failures = [{k: row.get(k) for k in ("quantity", "model", "N", "n_el", "n_harmonics",
                                           "error")} for row in rows if row["value"] is None]
     return to_jsonable({
         "case": case.to_dict(), "rows": table, "modal": modal, "fem": fem,
         "success": not failures, "failures": failures,
-        "settings": {"modal_N": modal_N, "modal_harmonics": modal_harmonics,
-                     "modal_harmonics_check": modal_harmonics_check,
-                     "fem_elements": fem_elements, "fem_harmonics": fem_harmonics,
-                     "fem_order": fem_order, "fem_harmonics_check": fem_harmonics_check,
+        "settings": {"modal_N": modal_N, "modal_n_harmonics": modal_n_harmonics,
+                     "modal_n_harmonics_check": modal_n_harmonics_check,
+                     "fem_n_el": fem_n_el, "fem_n_harmonics": fem_n_harmonics,
+                     "fem_order": fem_order, "fem_n_harmonics_check": fem_n_harmonics_check,
                      "fem_stiffness_check": fem_stiffness_check, "tolerance": TOLERANCE},
         "study": [{k: getattr(r, k) for k in ("name", "success", "message", "n_points",
                                               "n_computed", "n_cached", "n_failed")}
@@ -124,11 +124,11 @@ def expected_cost(point) -> float:
     modal ones (N^3 H^3; a linear
     quantity, without H, as H = 20: the N = 20 threshold costs about half the N = 20
     branch at H = 30)."""
-    H = point.parameters.get("fem_harmonics", point.parameters.get("harmonics", 20))
-    if point.spec.model == "fem" and "fem_harmonics" not in point.parameters:
+    H = point.parameters.get("fem_n_harmonics", point.parameters.get("n_harmonics", 20))
+    if point.spec.model == "fem" and "fem_n_harmonics" not in point.parameters:
         H = FE_THRESHOLD_HARMONICS                      # the linear rows: the H = 6 tongue
     if point.spec.model == "fem":
-        return 1e6 * (point.spec.elements * H) ** 3
+        return 1e6 * (point.spec.n_el * H) ** 3
     return float(point.spec.N * H) ** 3
 
 
@@ -136,6 +136,6 @@ def _task_time(rows) -> float:
     """Worker seconds of the tasks behind ``rows`` (the points of one group and case
     share one task and its time)."""
     tasks = {(REGISTRY[r["quantity"]].group, r["key"] if REGISTRY[r["quantity"]].group ==
-              r["quantity"] else r.get("N"), r.get("elements"), r.get("harmonics"), r["model"],
+              r["quantity"] else r.get("N"), r.get("n_el"), r.get("n_harmonics"), r["model"],
               r["case"]["slenderness"]): r["wall_time"] or 0.0 for r in rows}
     return float(sum(tasks.values()))

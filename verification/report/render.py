@@ -122,12 +122,13 @@ def view_case(results: dict) -> dict:
     if err:
         return {"error": err}
     paper, si = d["paper"], d["from_si"]
-    keys = ("Gamma", "gamma", "J_d", "c_d", "eta_d", "slenderness", "nu", "k_shear")
+    keys = ("Gamma", "tip_mass_ratio", "J_d", "c_d", "eta_d", "slenderness", "nu", "k_shear")
     return {"rows": [[k, paper[k], si[k]] for k in keys],
             "si_rows": [[k, v] for k, v in si["si"].items()],
             "levels": [[f"{lv} g RMS", a] for lv, a in d["levels"].items()],
             "J_d_si": si["J_d"], "J_d": paper["J_d"], "Gamma_si": si["Gamma"],
-            "gamma_si": si["gamma"], "Gamma": paper["Gamma"], "gamma": paper["gamma"]}
+            "gamma_si": si["tip_mass_ratio"], "Gamma": paper["Gamma"],
+            "gamma": paper["tip_mass_ratio"]}
 
 
 def view_frequencies(results: dict) -> dict:
@@ -144,7 +145,7 @@ def view_frequencies(results: dict) -> dict:
                      r["gravity"][1] if len(r["gravity"]) > 1 else None,
                      r["no_gravity"][1] if len(r["no_gravity"]) > 1 else None])
     for r in d["fem"]:
-        rows.append([f"FE {r['element']} {r['elements']} el.", r["gravity"][0],
+        rows.append([f"FE {r['element']} {r['n_el']} el.", r["gravity"][0],
                      r["no_gravity"][0], r["gravity"][1], r["no_gravity"][1]])
     modal = {r["N"]: r for r in d["modal"]}
     series = {"modal, no gravity (vs exact)":
@@ -155,7 +156,7 @@ def view_frequencies(results: dict) -> dict:
     for el in ("reissner", "corotational"):
         rs = [r for r in d["fem"] if r["element"] == el]
         if rs:
-            fe_series[f"FE {el}, gravity"] = ([r["elements"] for r in rs],
+            fe_series[f"FE {el}, gravity"] = ([r["n_el"] for r in rs],
                                               [r["gravity"][0] / ex_g[0] - 1 for r in rs])
     n6 = modal.get(6, modal[max(modal)])
     return {"rows": rows,
@@ -293,7 +294,7 @@ def _frc_summary(name: str, d: dict) -> list:
 
 def _fe_label(fe: dict) -> str:
     mesh = fe.get("mesh") or {}
-    return (f"FE reissner {mesh.get('elements')} el. p={mesh.get('order')} "
+    return (f"FE reissner {mesh.get('n_el')} el. p={mesh.get('order')} "
             f"(HB mixed, H={fe.get('n_harmonics')})")
 
 
@@ -366,7 +367,7 @@ def view_fe_refinement(results: dict) -> dict:
             diffs = [(r[k] / ref[k2] - 1.0) if ref and k in r else None
                      for k, k2 in (("fold_Omega", "Omega"), ("w_tip_max", "w_tip_max"),
                                    ("psi_tip_max", "psi_tip_max"), ("u_tip_max", "u_tip_max"))]
-            body.append([f"{r['elements']} x {r.get('order', 1)}", r["H"], r.get("fold_Omega"),
+            body.append([f"{r['n_el']} x {r.get('order', 1)}", r["H"], r.get("fold_Omega"),
                          r.get("w_tip_max"), r.get("psi_tip_max"), r.get("u_tip_max")]
                         + [None if x is None else f"{100 * x:+.3f} %" for x in diffs]
                         + [r.get("bp_low"), r.get("bp_high"), r.get("hb_tail_max"),

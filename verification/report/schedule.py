@@ -175,7 +175,7 @@ def study_tasks(names, settings: ReportSettings, cache_dir: str) -> dict:
     out = {}
     for task in tasks:
         point = task.first
-        H = point.parameters.get("harmonics", point.parameters.get("fem_harmonics"))
+        H = point.parameters.get("n_harmonics", point.parameters.get("fem_n_harmonics"))
         out[f"study point #{len(out) + 1} {point.spec.label()}" + (f" H={H}" if H else "")] = task
     return out
 
@@ -189,7 +189,7 @@ def _response_sections(names, settings: ReportSettings) -> dict:
         if section is None or not section.uses_cache:
             continue
         level = dict(section.kwargs)["level"]
-        out[response_key(ModelSpec("fem"), Case.paper(level=level), settings.fe_harmonics)] = name
+        out[response_key(ModelSpec("fem"), Case.paper(level=level), settings.fe_n_harmonics)] = name
     return out
 
 

@@ -24,15 +24,15 @@ class ReportSettings:
     fig13_levels : further levels of the paper's Fig. 13 family.
     steady_level, steady_Omegas : time integration at this level and these frequencies (the
         first, inside the tongue, is the transient's).
-    modal_harmonics, modal_harmonics_check : H of the modal harmonic-balance branches (within
+    modal_n_harmonics, modal_n_harmonics_check : H of the modal harmonic-balance branches (within
         1e-7 of shooting at 0.20 g) and of the check of their H-error in the cross-checks.
-    fe_harmonics : H of the FE branches (fold values within 1.2e-5 of H = 40).
-    fe_refinement_harmonics, fe_refinement_meshes : the FE refinement tables (--full): H on
-        the default mesh, and (elements, order) at ``fe_harmonics``.
-    hb_modal_harmonics : H of the modal harmonic balance against shooting.
+    fe_n_harmonics : H of the FE branches (fold values within 1.2e-5 of H = 40).
+    fe_refinement_n_harmonics, fe_refinement_meshes : the FE refinement tables (--full): H on
+        the default mesh, and (elements, order) at ``fe_n_harmonics``.
+    hb_modal_n_harmonics : H of the modal harmonic balance against shooting.
     curve_levels : the level range of the two-parameter curves (the threshold inside);
         fe_fold_levels : that of the FE fold curve.
-    tongue_harmonics : H of the tongues (the straight solution converges in H at once).
+    tongue_n_harmonics : H of the tongues (the straight solution converges in H at once).
     response_Omegas : frequencies of the response against the level (inside the hysteresis
         of 0.20 g).
     frc_max_angle, frc_ds_max : tangent turn and step of the modal harmonic-balance curves
@@ -45,15 +45,15 @@ class ReportSettings:
     fig13_levels: tuple = (0.13, 0.175, 0.30)
     steady_level: float = 0.20
     steady_Omegas: tuple = (3.65, 3.70, 3.76)
-    modal_harmonics: int = 30
-    modal_harmonics_check: int = 40
-    fe_harmonics: int = 30
-    fe_refinement_harmonics: tuple = (10, 15, 20, 25, 40)
+    modal_n_harmonics: int = 30
+    modal_n_harmonics_check: int = 40
+    fe_n_harmonics: int = 30
+    fe_refinement_n_harmonics: tuple = (10, 15, 20, 25, 40)
     fe_refinement_meshes: tuple = ((2, 4), (6, 4), (4, 6))
-    hb_modal_harmonics: tuple = (10, 20, 30, 40)
+    hb_modal_n_harmonics: tuple = (10, 20, 30, 40)
     curve_levels: tuple = (0.12, 0.30)
     fe_fold_levels: tuple = (0.13, 0.30)
-    tongue_harmonics: int = 6
+    tongue_n_harmonics: int = 6
     response_Omegas: tuple = (3.75, 3.80)
     frc_max_angle: float = 0.2
     frc_ds_max: float = 0.1

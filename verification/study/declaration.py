@@ -16,7 +16,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from physics.case import Case
+from physics.case import Case, field_name
 from solvers.results import to_jsonable
 from analysis.models import MODELS, ModelSpec
 from verification.quantities import (AXES, LIMITS, MODEL_AXES, QUANTITIES, Quantity,
@@ -25,11 +25,11 @@ from physics.errors import BadInput
 
 DEFAULT_CACHE = Path("results/cache")
 #: Resolution keys of a study: the axes, with dt given as steps_per_period.
-RESOLUTION_KEYS = ("N", "n_quad", "elements", "element", "order", "grading", "harmonics",
+RESOLUTION_KEYS = ("N", "n_quad", "n_el", "element", "order", "grading", "n_harmonics",
                    "steps_per_period")
 TOP_KEYS = ("name", "quantities", "models", "resolution", "cases", "parameters", "run", "dask")
 CASE_LISTS = ("levels", "a_x", "gravity", "Omega")
-CASE_SCALARS = ("Gamma", "gamma", "J_d", "c_d", "eta_d", "slenderness", "nu", "k_shear",
+CASE_SCALARS = ("Gamma", "gamma", "tip_mass_ratio", "J_d", "c_d", "eta_d", "slenderness", "nu", "k_shear",
                 "from_si")
 RUN_KEYS = ("max_workers", "cache")
 DASK_KEYS = ("scheduler", "local", "n_workers")
@@ -187,7 +187,7 @@ class Study:
 
     def specs(self, model: str) -> list:
         """The ModelSpec of every resolution of ``model`` ("modal" or "fem")."""
-        keys = {"modal": ("N", "n_quad"), "fem": ("elements", "element", "order", "grading")}[model]
+        keys = {"modal": ("N", "n_quad"), "fem": ("n_el", "element", "order", "grading")}[model]
         values = [self.resolution.get(k, (getattr(ModelSpec, k),)) for k in keys]
         return [ModelSpec(model=model, **dict(zip(keys, combo)))
                 for combo in itertools.product(*values)]
@@ -213,7 +213,7 @@ class Study:
     def _parameter_sets(self, quantity: Quantity, model: str) -> list:
         given = quantity.accepted(self.parameters)
         axes = quantity.resolution_axes(model, given)
-        swept = [AXES[a] for a in ("harmonics", "dt") if a in axes and AXES[a] in self.resolution]
+        swept = [AXES[a] for a in ("n_harmonics", "dt") if a in axes and AXES[a] in self.resolution]
         return [{**given, **dict(zip(swept, combo))}
                 for combo in itertools.product(*(self.resolution[k] for k in swept))]
 
@@ -313,7 +313,7 @@ def _resolution(table: dict, models: tuple, where: _Locator) -> dict:
 
 
 def _check_resolution_value(key: str, value) -> None:
-    if key in ("N", "elements", "element", "order", "harmonics", "steps_per_period"):
+    if key in ("N", "n_el", "element", "order", "n_harmonics", "steps_per_period"):
         check_resolution(key, value)
     elif key == "n_quad":
         if isinstance(value, bool) or not isinstance(value, int) or not 8 <= value <= 4096:
@@ -336,7 +336,7 @@ def _cases(table: dict, where: _Locator) -> tuple:
         lists[key] = raw if isinstance(raw, list) else [raw]
         if not lists[key]:
             raise where.error(f"{key} must not be empty", "cases", key)
-    fixed = {k: table[k] for k in CASE_SCALARS if k in table}
+    fixed = {field_name(k): table[k] for k in CASE_SCALARS if k in table}
     from_si = fixed.pop("from_si", False)
     cases = []
     for combo in itertools.product(*lists.values()):

@@ -24,10 +24,10 @@ def section_frequencies(settings: ReportSettings) -> dict:
     heavy-column shooting), the paper's, the modal model's against N and the FE model's
     (linear elements) against the mesh."""
     case = Case.paper()
-    out = {"exact_no_gravity": tip_mass_frequencies(case.gamma, 3).tolist(),
-           "exact_gravity": heavy_column_frequencies(case.Gamma, case.gamma, 3).tolist(),
+    out = {"exact_no_gravity": tip_mass_frequencies(case.tip_mass_ratio, 3).tolist(),
+           "exact_gravity": heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 3).tolist(),
            "greenhill_no_tip_mass": greenhill_gamma(0.0),
-           "critical_Gamma_tip_mass": greenhill_gamma(case.gamma),
+           "critical_Gamma_tip_mass": greenhill_gamma(case.tip_mass_ratio),
            "paper": PAPER, "modal": [], "fem": []}
     for N in settings.modal_N:
         row = {"N": N}
@@ -37,8 +37,8 @@ def section_frequencies(settings: ReportSettings) -> dict:
         out["modal"].append(row)
     for element in ("reissner", "corotational"):
         for n_el in settings.fe_meshes:
-            row = {"element": element, "elements": n_el}
-            spec = ModelSpec("fem", elements=n_el, element=element, order=1)
+            row = {"element": element, "n_el": n_el}
+            spec = ModelSpec("fem", n_el=n_el, element=element, order=1)
             for gravity in (True, False):
                 row["gravity" if gravity else "no_gravity"] = natural_frequencies(
                     spec, case.replace(gravity=gravity), 3).tolist()

@@ -37,15 +37,15 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     if model == "modal":
         options = replace(branch_options(method), max_angle=settings.frc_max_angle,
                           ds_max=settings.frc_ds_max) if method == "hb" else None
-        frc = model_response(spec, case, method, n_harmonics=settings.modal_harmonics,
+        frc = model_response(spec, case, method, n_harmonics=settings.modal_n_harmonics,
                              options=options)
     else:
-        frc = stored_response(spec, case, settings.fe_harmonics, cache_dir)
+        frc = stored_response(spec, case, settings.fe_n_harmonics, cache_dir)
         if frc.success:
             add_stability(frc)
     out = frc.to_json()
     out["omega_1"] = float(natural_frequencies(spec, case, 1)[0])
-    out["mesh"] = {"elements": spec.elements, "order": spec.p} if model == "fem" else None
+    out["mesh"] = {"n_el": spec.n_el, "order": spec.order} if model == "fem" else None
     if frc.branch is None or not len(frc.branch):
         return out
     if model == "modal":
@@ -53,7 +53,7 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     elif level == settings.steady_level:
         out["time_integration"] = time_integration(
             spec, case, branch_problem(spec.build(case, harmonic_balance=True),
-                                       settings.fe_harmonics), frc.branch,
+                                       settings.fe_n_harmonics), frc.branch,
             settings.steady_Omegas)
     return out
 
@@ -81,7 +81,7 @@ def section_hb_modal(settings: ReportSettings) -> dict:
     frc_modal_0.20 section (the same model and case)."""
     case, spec = Case.paper(level=0.20), ModelSpec("modal", N=6)
     rows = []
-    for H in settings.hb_modal_harmonics:
+    for H in settings.hb_modal_n_harmonics:
         d = model_response(spec, case, "hb", n_harmonics=H).to_json()
         fold = next(sp for sp in d["special_points"] if sp["kind"] == "fold")
         rows.append({"method": "hb", "H": H, "fold_Omega": fold["Omega"],
@@ -93,26 +93,26 @@ def section_hb_modal(settings: ReportSettings) -> dict:
 
 def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:
     """The FE harmonic-balance branch at 0.20 g (mixed form) refined in H on the default
-    mesh (``axis`` "harmonics") or in the mesh at ``settings.fe_harmonics`` ("elements");
+    mesh (``axis`` "harmonics") or in the mesh at ``settings.fe_n_harmonics`` ("elements");
     the default mesh at that H is the frc_fem_0.20 section's. Each row: the located fold
     and the tip maxima there, the branch points, the largest harmonic tail and the cost;
     a run too coarse to close its branch, or whose continuation fails, is a row that says
     so (too few harmonics is what the table shows)."""
     case = Case.paper(level=0.20)
-    runs = [(ModelSpec("fem"), H) for H in settings.fe_refinement_harmonics] \
+    runs = [(ModelSpec("fem"), H) for H in settings.fe_refinement_n_harmonics] \
         if axis == "harmonics" else \
-        [(ModelSpec("fem", elements=n, order=p), settings.fe_harmonics)
+        [(ModelSpec("fem", n_el=n, order=p), settings.fe_n_harmonics)
          for n, p in settings.fe_refinement_meshes]
     rows = []
     for spec, H in runs:
         try:
             frc = model_response(spec, case, "hb", n_harmonics=H)
         except NumericalFailure as err:
-            rows.append({"elements": spec.elements, "order": spec.p, "H": H, "success": False,
+            rows.append({"n_el": spec.n_el, "order": spec.order, "H": H, "success": False,
                          "message": f"{type(err).__name__}: {err}", "wall_time": None,
                          "n_points": 0})
             continue
-        rows.append(refinement_row(frc.to_json(), spec.elements, spec.p, H))
+        rows.append(refinement_row(frc.to_json(), spec.n_el, spec.order, H))
     return {"axis": axis, "rows": rows}
 
 
@@ -123,10 +123,10 @@ def section_curves(settings: ReportSettings) -> dict:
     the level at ``settings.response_Omegas``, all started from one frequency-response
     curve at START_LEVEL."""
     spec = ModelSpec("modal", N=6)
-    H = settings.modal_harmonics
+    H = settings.modal_n_harmonics
     system = spec.build(Case.paper(level=START_LEVEL), harmonic_balance=True)
     start = frequency_response(system, "hb", n_harmonics=H)
-    out = _two_parameter_curves(spec, {"tongue": settings.tongue_harmonics, "fold": H},
+    out = _two_parameter_curves(spec, {"tongue": settings.tongue_n_harmonics, "fold": H},
                                 settings.curve_levels, settings.curve_levels, start)
     out["response"] = [parameter_response(system, "level", Omega, settings.curve_levels,
                                           method="hb", n_harmonics=H, start=start).to_json()
@@ -137,8 +137,8 @@ def section_curves(settings: ReportSettings) -> dict:
 def section_curves_fem(settings: ReportSettings) -> dict:
     """The same tongue and fold curve of the default FE model (mixed form, harmonic
     balance), drawn over the modal ones (the FE fold curve over its own levels)."""
-    return _two_parameter_curves(ModelSpec("fem"), {"tongue": settings.tongue_harmonics,
-                                                    "fold": settings.fe_harmonics},
+    return _two_parameter_curves(ModelSpec("fem"), {"tongue": settings.tongue_n_harmonics,
+                                                    "fold": settings.fe_n_harmonics},
                                  settings.curve_levels, settings.fe_fold_levels)
 
 

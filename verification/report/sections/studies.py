@@ -32,7 +32,7 @@ def convergence_runs(settings: ReportSettings) -> list:
     sections); with it shooting at N = 2 to 5."""
     case = Case.paper(level=0.20)
     branch = {"resolution": {"N": (2, 3, 4, 5)}} if settings.quick else {
-        "resolution": {"N": crosscheck.MODAL_N, "harmonics": (settings.modal_harmonics,)},
+        "resolution": {"N": crosscheck.MODAL_N, "n_harmonics": (settings.modal_n_harmonics,)},
         "parameters": {"method": "hb"}}
     # the tip rotation twice: the series value and the moment-balance recovery, which the
     # cross-check compares (modal_model.recovery; harmonic balance only)
@@ -49,7 +49,7 @@ def convergence_runs(settings: ReportSettings) -> list:
 def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> dict:
     """One converged cross-check with the command's FE resolutions at the report's FE
     harmonics and the modal branches at the modal harmonics, checked at
-    ``settings.modal_harmonics_check``, its points cached with the report's studies."""
+    ``settings.modal_n_harmonics_check``, its points cached with the report's studies."""
     case, kwargs = crosscheck_arguments(settings, name)
     return crosscheck.run(case, **kwargs, cache=cache_dir, progress=False)
 
@@ -58,8 +58,8 @@ def crosscheck_arguments(settings: ReportSettings, name: str) -> tuple:
     """(case, keyword arguments of verification.crosscheck.run) of the section ``name``."""
     level, gravity, _ = CROSSCHECKS[name]
     return Case.paper(level=level, gravity=gravity), {
-        "fem_harmonics": settings.fe_harmonics, "modal_harmonics": settings.modal_harmonics,
-        "modal_harmonics_check": settings.modal_harmonics_check}
+        "fem_n_harmonics": settings.fe_n_harmonics, "modal_n_harmonics": settings.modal_n_harmonics,
+        "modal_n_harmonics_check": settings.modal_n_harmonics_check}
 
 
 def section_studies(name: str, settings: ReportSettings) -> list:

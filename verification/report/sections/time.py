@@ -34,7 +34,7 @@ def section_steady(settings: ReportSettings, model: str) -> dict:
     out = {"label": spec.label(), "case": case.to_dict(), "sweep": sweep,
            "runs": [{k: r[k] for k in RUN_KEYS if k in r} for r in runs]}
     if model == "modal" and not settings.quick:
-        H = settings.modal_harmonics
+        H = settings.modal_n_harmonics
         frc = model_response(spec, case, "hb", n_harmonics=H)
         problem = branch_problem(spec.build(case, harmonic_balance=True), H)
         out["time_integration"] = time_integration(spec, case, problem, frc.branch,
