@@ -20,7 +20,7 @@ from pathlib import Path  # noqa: E402
 
 
 SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "curve", "converge", "study",
-               "crosscheck", "report")
+               "crosscheck", "report", "auto")
 
 
 class _Parser(argparse.ArgumentParser):
