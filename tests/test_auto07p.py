@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from analysis.auto07p.export import AutoOptions, export
-from analysis.auto07p.read import collocation_states, read_solutions
-from analysis.auto07p.response import beam_multipliers, frequency_response_auto
+from analysis.auto07p.read import StoredSolution, collocation_states, read_solutions
+from analysis.auto07p.response import beam_multipliers, frequency_response_auto, stored_orbit
 from analysis.auto07p.run import auto_missing
 from analysis.response import frequency_response
 from modal_model import ModalBeam
@@ -145,6 +145,22 @@ def test_beam_multipliers_drop_the_autonomous_and_oscillator_multipliers():
     assert np.allclose(got, beam_mu)
 
 
+def test_collocation_states_reproduce_polynomials_of_degree_ncol():
+    """On a nonuniform mesh of NTST intervals with NCOL + 1 equally spaced points each,
+    the interpolant is exact (to round-off) for a polynomial of degree NCOL, at the mesh
+    points and between them."""
+    ntst, ncol = 7, 4
+    mesh = np.sort(np.concatenate([[0.0, 1.0], np.random.default_rng(2).uniform(0, 1, 6)]))
+    t = np.concatenate([np.linspace(a, b, ncol + 1)[:-1] for a, b in zip(mesh, mesh[1:])]
+                       + [[1.0]])
+    poly = np.polynomial.Polynomial([0.3, -1.0, 2.0, 0.5, -0.7])
+    solution = StoredSolution(1, 1, 0, 1, t, np.stack([poly(t), 2 * poly(t)]), np.zeros(14),
+                              ntst, ncol)
+    t_fine = np.linspace(0.0, 1.0, 1001)
+    assert np.allclose(collocation_states(solution, t_fine),
+                       [poly(t_fine), 2 * poly(t_fine)], atol=1e-12, rtol=0)
+
+
 def test_options_are_validated_naming_the_constant():
     for kwargs, name in ((dict(ntst=5), "ntst"), (dict(ncol=8), "ncol"),
                          (dict(epss=0.0), "epss"), (dict(jac=2), "jac"),
@@ -253,17 +269,22 @@ def test_auto_stability_matches_its_multipliers(branches_n4):
 @needs_auto
 def test_auto_solution_measures_are_the_maxima_of_its_stored_orbit(branches_n4):
     """The tip maxima AUTO reports (PVLS: the collocation polynomials maximised) equal
-    those of the orbit stored in s.period2 sampled at 2e5 points through the same
-    polynomials and the model's own tip map: to 1e-9, the 11 digits the files carry."""
+    those of the orbit stored in s.period2 mapped back to the beam and sampled at 500
+    points per stored one through the same polynomials: to 1e-9, the 11 digits the files
+    carry. The orbit's tau follows the forcing phase: the oscillator's x is
+    sin(Omega tau)."""
     auto, _, directory = branches_n4
     beam = ModalBeam(Case.paper(level=0.20), n_modes=4)
     stored = {sol.label: sol for sol in read_solutions(directory / "s.period2")}
     for sp in auto.branch.special_points:
         solution = stored[sp.record["auto_label"]]
-        u, w, psi = beam.tip(collocation_states(solution, np.linspace(0, 1, 200001))[:4])
-        assert sp.record["w_tip_max"] == pytest.approx(np.max(np.abs(w)), abs=1e-9)
-        assert sp.record["u_tip_max"] == pytest.approx(np.max(u), abs=1e-9)
-        assert sp.record["psi_tip_max"] == pytest.approx(np.max(np.abs(psi)), abs=1e-9)
+        orbit = stored_orbit(beam, solution, sp.record, refine=500)
+        assert sp.record["w_tip_max"] == pytest.approx(np.max(np.abs(orbit.w_tip)), abs=1e-9)
+        assert sp.record["u_tip_max"] == pytest.approx(np.max(orbit.u_tip), abs=1e-9)
+        assert sp.record["psi_tip_max"] == pytest.approx(np.max(np.abs(orbit.psi_tip)),
+                                                         abs=1e-9)
+        assert np.allclose(solution.U[8], np.sin(sp.lam * orbit.tau), atol=1e-9)
+        assert orbit.tau[-1] - orbit.tau[0] == pytest.approx(4 * np.pi / sp.lam, rel=1e-10)
 
 
 def test_auto_crosscheck_is_skipped_without_auto(monkeypatch, tmp_path):

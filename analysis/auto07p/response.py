@@ -18,13 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from analysis.auto07p.export import AutoOptions, export
-from analysis.auto07p.read import (END_TYPES, SPECIAL_TYPES, read_diagram, read_multipliers,
-                                   read_solutions)
+from analysis.auto07p.read import (END_TYPES, SPECIAL_TYPES, collocation_states,
+                                   read_diagram, read_multipliers, read_solutions)
 from analysis.auto07p.run import find_auto, run_driver
 from analysis.frc import FrequencyResponse, outcome_message
 from physics.errors import NumericalFailure
 from solvers.floquet import classify
-from solvers.results import Branch, BranchPoint, SpecialPoint
+from solvers.results import Branch, BranchPoint, PeriodicOrbit, SpecialPoint
 
 #: Stability within this distance of the unit circle is "marginal": AUTO prints the
 #: multipliers with 6 significant digits.
@@ -78,7 +78,7 @@ def _respond(beam, options, Omega_range, directory: Path, installation, timeout,
     if not (directory / "b.trivial").is_file():
         raise NumericalFailure(f"AUTO-07p wrote no trivial branch in {directory}:\n"
                                f"{run.log[-2000:]}")
-    trivial = read_branch(directory, "trivial", beam.n_dof)
+    trivial = read_branch(directory, "trivial", beam)
     pds = [sp for sp in trivial.special_points if sp.kind == "PD"]
     if len(pds) < 2:
         windows = files.windows
@@ -90,7 +90,7 @@ def _respond(beam, options, Omega_range, directory: Path, installation, timeout,
         last = run.log.strip().splitlines()[-1:] or ["no output"]
         return FrequencyResponse(trivial, None, False, f"the period-2 run of AUTO-07p "
                                  f"failed: {last[0]}", run.run_time, meta)
-    branch = read_branch(directory, "period2", beam.n_dof)
+    branch = read_branch(directory, "period2", beam)
     bps = [sp for sp in branch.special_points if sp.kind == "BP"]
     closed = bool(bps) and abs(bps[-1].lam - pds[1].lam) < 1e-6 * pds[1].lam
     message = outcome_message(branch, closed, "period-2 branch (AUTO-07p)",
@@ -100,9 +100,10 @@ def _respond(beam, options, Omega_range, directory: Path, installation, timeout,
                              run.run_time, meta)
 
 
-def read_branch(directory: Path, name: str, n_modes: int) -> Branch:
-    """The Branch of AUTO's ``b./d./s.<name>`` in ``directory``: a point per line of the
-    diagram, the located special points with the stored orbit of each."""
+def read_branch(directory: Path, name: str, beam) -> Branch:
+    """The Branch of AUTO's ``b./d./s.<name>`` in ``directory`` for ``beam`` (the
+    ModalBeam exported): a point per line of the diagram, the located special points
+    with their stored orbits (``orbit_tau``, ``orbit_q``, ``orbit_v``)."""
     points = read_diagram(directory / f"b.{name}")
     multipliers = read_multipliers(directory / f"d.{name}")
     orbits = {sol.label: sol for sol in read_solutions(directory / f"s.{name}")}
@@ -112,8 +113,10 @@ def read_branch(directory: Path, name: str, n_modes: int) -> Branch:
         kind = SPECIAL_TYPES.get(point.type, "")
         branch.points.append(BranchPoint(np.empty(0), record["Omega"], record, np.empty(0),
                                          special=kind))
+        if kind and point.label in orbits:
+            orbit = stored_orbit(beam, orbits[point.label], record)
+            record.update(orbit_tau=orbit.tau, orbit_q=orbit.q, orbit_v=orbit.v)
         if kind:
-            record.update(_orbit(orbits.get(point.label), n_modes))
             neighbours = [points[max(i - 1, 0)].values["Omega"],
                           points[min(i + 1, len(points) - 1)].values["Omega"]]
             branch.special_points.append(SpecialPoint(
@@ -156,13 +159,31 @@ def beam_multipliers(mu: np.ndarray, period: float) -> np.ndarray:
     return mu[np.lexsort((-mu.imag, -np.abs(mu)))]
 
 
-def _orbit(solution, n_modes: int) -> dict:
-    """The stored orbit as orbit_tau (the forcing phase from the oscillator: x = sin,
-    y = cos of Omega tau), orbit_q, orbit_v (time on the last axis); {} without one."""
-    if solution is None:
-        return {}
-    Omega, period = solution.PAR[0], solution.PAR[10]
-    x0, y0 = solution.U[2 * n_modes:, 0]
+def stored_orbit(beam, solution, record: dict, refine: int = 8) -> PeriodicOrbit:
+    """An orbit of AUTO's solution file mapped back to the beam.
+
+    Parameters
+    ----------
+    beam : the ModalBeam exported.
+    solution : StoredSolution (analysis.auto07p.read).
+    record : the point's record (multipliers and stability).
+    refine : tip samples per stored point, through the collocation polynomials.
+
+    Returns
+    -------
+    PeriodicOrbit : q, v at AUTO's NTST NCOL + 1 points, time tau from the forcing phase
+        (the oscillator is at x = sin(Omega tau), y = cos(Omega tau)), tip histories of
+        Eq. (1) at S = 1 on the refined samples.
+    """
+    n = beam.n_dof
+    Omega, period = float(solution.PAR[0]), float(solution.PAR[10])
+    x0, y0 = solution.U[2 * n:2 * n + 2, 0]
     tau0 = (np.arctan2(x0, y0) % (2.0 * np.pi)) / Omega
-    return {"orbit_tau": tau0 + period * solution.t, "orbit_q": solution.U[:n_modes],
-            "orbit_v": solution.U[n_modes:2 * n_modes]}
+    t_dense = np.linspace(0.0, 1.0, refine * (solution.t.size - 1) + 1)
+    u, w, psi = beam.tip(collocation_states(solution, t_dense)[:n])
+    return PeriodicOrbit(tau=tau0 + period * solution.t, q=solution.U[:n].copy(),
+                         v=solution.U[n:2 * n].copy(), period=period, parameter="Omega",
+                         lam=Omega, Omega=Omega,
+                         multipliers=record.get("multipliers", np.empty(0, dtype=complex)),
+                         stable=record["stable"], stability=record.get("stability", "unknown"),
+                         tau_dense=tau0 + period * t_dense, u_tip=u, w_tip=w, psi_tip=psi)
