@@ -7,7 +7,11 @@ trivial solution), the fold Omega and the tip maxima of the fold's orbit are put
 side with their differences from AUTO's. Where the numbers part, the discretisations
 explain it: shooting's Gauss-Legendre steps per period (analysis.frc.DEFAULT_SHOOTING,
 order 6 in the step), the harmonic balance's truncation at H harmonics, AUTO's NTST and
-NCOL (order 2 NCOL at the mesh points).
+NCOL (order 2 NCOL at the mesh points). For the modal model at N = 6 and 0.20 g, AUTO's
+fold Omega does not move with NTST 200 or NCOL 5; shooting is 1.4e-7 below it at 48
+steps per period and 2e-9 at 96 (the order-6 ratio), the harmonic balance 6.6e-7 above
+at H = 30 and 6e-9 at H = 40; the PD points agree to 1e-10 (shooting) and 1e-8 (the
+harmonic balance's tongue edges).
 
 :func:`auto_crosscheck` returns JSON-ready rows; without AUTO-07p it returns no rows and
 the reason (``skipped``), which is no error.

@@ -28,7 +28,7 @@ import numpy as np
 #: 132 characters of free-form Fortran).
 _PER_LINE = 4
 
-_TEMPLATE = string.Template(r"""! ${name}.f90: beamcheck's rotation-based modal model as an AUTO-07p equations file.
+_TEMPLATE = string.Template(r"""! ${name}.f90: beamcheck's rotation-based modal model for AUTO-07p.
 ! Written by analysis.auto07p for N = ${n_modes} modes and ${n_quad} quadrature nodes.
 !
 ! State U(1:N) = q, U(N+1:2N) = v = dq/dtau, U(2N+1:2N+2) = (x, y), the forcing oscillator

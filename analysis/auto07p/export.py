@@ -46,7 +46,10 @@ class AutoOptions:
     ntst : mesh intervals of the period-2 orbit (NTST); the trivial orbit, half as long,
         gets ntst // 2, so both have the same mesh density. Integer in [10, 2000].
     ncol : collocation points per interval (NCOL), integer in [2, 7]; the orbit is exact
-        to O(h^(2 ncol)) at the mesh points, O(h^(ncol + 1)) between them.
+        to O(h^(2 ncol)) at the mesh points, O(h^(ncol + 1)) between them. At 100 and 4
+        the PD points and the fold Omega have the 11 digits AUTO prints (NTST 200 or
+        NCOL 5 change none of them, modal N = 6 at 0.20 and 0.25 g), the fold's tip
+        maxima about 7 (NTST 200 moves psi_tip by 4e-8 at 0.20 g, 1.4e-7 at 0.25 g).
     epsl, epsu : relative Newton tolerances of the parameters and the solution (EPSL,
         EPSU), in (0, 1e-4]; 1e-12, EPSS / 100 as AUTO's manual asks (100 to 1000 times
         EPSL), so the test functions are smooth at the scale EPSS resolves.
@@ -56,7 +59,10 @@ class AutoOptions:
         Omega; 1e-10, a hundredth of the 1e-8 at which the PD points are compared (at
         1e-8 they were off by up to 8e-9, modal N = 2, 0.20 g).
     jac : 1, the exact DFDU and DFDP of the equations file; 0, AUTO's differences
-        (central, step 1e-7 (1 + max |U|), in U; forward in the parameters).
+        (central, step 1e-7 (1 + max |U|), in U; forward in the parameters). Both give
+        the same branch to the printed digits; the differences cost 2 NDIM evaluations
+        of the equations per Jacobian instead of about three, 6 times the CPU time of
+        the whole run at N = 6.
     ds, ds_max : first and largest arclength step of the period-2 branch (DS, DSMAX).
     max_steps : steps of the period-2 run (NMX), integer >= 10.
     """
