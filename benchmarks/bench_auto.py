@@ -87,7 +87,7 @@ def machine() -> dict:
                platform.processor()) if Path("/proc/cpuinfo").is_file() else platform.processor()
     version = subprocess.run(["dpkg-query", "-W", "-f", "${Version}", "auto-07p"],
                              capture_output=True, text=True).stdout or "unknown"
-    return {"cpu": cpu, "cores": os.cpu_count(), "load_average": os.getloadavg(),
+    return {"cpu": cpu, "cores": os.cpu_count(), "load_average_at_end": os.getloadavg(),
             "auto07p": version, "omp_threads": os.environ["OMP_NUM_THREADS"]}
 
 
@@ -101,11 +101,12 @@ def main(argv=None) -> int:
     if missing:
         print(f"bench_auto: skipped: {missing}")
         return 0
+    load_at_start = os.getloadavg()
     case = Case.paper(level=LEVEL)
     warm = ModalBeam(case, n_modes=2)
     for method in ("shooting", "hb"):
         frequency_response(warm, method)
-    figures, processes = [], []
+    figures, ratios, processes = [], [], []
     print(f"{'N':>3} {'solver':<22} {'wall [s]':>9} {'CPU [s]':>9} {'points':>7} "
           f"{'fold Omega':>14}")
     for N in args.N:
@@ -119,8 +120,9 @@ def main(argv=None) -> int:
                   f"{row['points']:>7} {row['fold_Omega'] or float('nan'):>14.10f}")
             figures.append({"N": N, "solver": solver, **row})
         for method in ("shooting", "hb"):
-            print(f"{N:>3} AUTO-07p / {method:<11} wall {rows['auto07p']['wall'] / rows[method]['wall']:6.2f}"
-                  f"  CPU {rows['auto07p']['cpu'] / rows[method]['cpu']:6.2f}")
+            wall, cpu = (rows["auto07p"][k] / rows[method][k] for k in ("wall", "cpu"))
+            ratios.append({"N": N, "ratio": f"auto07p / {method}", "wall": wall, "cpu": cpu})
+            print(f"{N:>3} AUTO-07p / {method:<11} wall {wall:6.2f}  CPU {cpu:6.2f}")
     for N in args.processes:
         common = ["--N", str(N), "--level", str(LEVEL)]
         for argv in (["auto", *common], ["frc", *common], ["frc", *common, "--method", "hb"]):
@@ -130,9 +132,10 @@ def main(argv=None) -> int:
                   f"max RSS {p['max_rss_mb']:6.0f} MB  exit {p['exit']}")
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / ".gitignore").write_text("*\n")
-    out = {"benchmark": "bench_auto", "level_g_rms": LEVEL, "machine": machine(),
+    out = {"benchmark": "bench_auto", "level_g_rms": LEVEL,
+           "machine": {**machine(), "load_average_at_start": load_at_start},
            "provenance": provenance(), "auto_options": dataclasses.asdict(AutoOptions()),
-           "figures": figures, "processes": processes}
+           "figures": figures, "ratios": ratios, "processes": processes}
     (RESULTS / "auto.json").write_text(json.dumps(out, indent=2))
     print(f"wrote {RESULTS / 'auto.json'}")
     return 0

@@ -15,7 +15,11 @@ from __future__ import annotations
 
 import sys
 
-from analysis.auto07p.export import AutoOptions
+from analysis.auto07p.export import AutoOptions, Windows, export
+from analysis.auto07p.response import frequency_response_auto
+from analysis.auto07p.run import auto_missing
+from modal_model import ModalBeam
+from physics.errors import BadInput, NumericalFailure
 from solvers.provenance import provenance
 from verification.cli.common import add_case_args, add_output_args, case_from_args
 from verification.cli.output import emit
@@ -72,14 +76,12 @@ def _Omega_range(args, beam):
     default window), or None."""
     if args.Omega_min is None and args.Omega_max is None:
         return None
-    from analysis.auto07p.export import Windows
     default = Windows.of(beam)
     return (default.Omega_min if args.Omega_min is None else args.Omega_min,
             default.Omega_max if args.Omega_max is None else args.Omega_max)
 
 
 def _check(args) -> None:
-    from physics.errors import BadInput
     if args.timeout is not None and not args.timeout > 0:
         raise BadInput(f"timeout must be a number of seconds > 0, got {args.timeout!r}")
     if args.export_only and not args.out:
@@ -87,15 +89,12 @@ def _check(args) -> None:
 
 
 def run(args) -> int:
-    from analysis.auto07p.run import auto_missing
-    from modal_model import ModalBeam
     _check(args)
     case = case_from_args(args)
     beam = ModalBeam(case, n_modes=args.N, n_quad=args.n_quad)
     options = _options(args)
     Omega_range = _Omega_range(args, beam)
     if args.export_only:
-        from analysis.auto07p.export import export
         files = export(beam, args.out, options, Omega_range)
         result = {"files": files.to_dict(), "case": case.to_dict(), "provenance": provenance()}
         emit(result, args.json, f"wrote {files.equations.name}, "
@@ -111,8 +110,6 @@ def run(args) -> int:
 
 
 def _run_auto(args, beam, options, Omega_range) -> int:
-    from analysis.auto07p.response import frequency_response_auto
-    from physics.errors import NumericalFailure
     try:
         frc = frequency_response_auto(beam, options, Omega_range, args.out, args.timeout)
     except NumericalFailure as err:
