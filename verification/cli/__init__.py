@@ -24,11 +24,32 @@ SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "curve", "conver
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports errors in one line (exit code 2)."""
+    """argparse that reports errors in one line (exit code 2) and prints descriptions as
+    written, so that the examples of a subcommand's docstring stay one per line."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         sys.stderr.write(f"beamcheck: error: {message}\n")
         raise SystemExit(2)
+
+
+class _Version(argparse.Action):
+    """``--version``: the package version and the git commit of the code (read only when
+    asked: it runs git)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from solvers.provenance import provenance
+        info = provenance()
+        dirty = ", modified" if info["git_dirty"] else ""
+        sys.stdout.write(f"beamcheck {info['beamcheck_version']} "
+                         f"(git {info['git_commit']}{dirty})\n")
+        parser.exit()
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -38,6 +59,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     matplotlib and dask, took 3.5 s of every call; ``beamcheck --help`` 4.8 s)."""
     parser = _Parser(prog="beamcheck", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
+    parser.add_argument("--version", action=_Version,
+                        help="print the version and the git commit, then exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in SUBCOMMANDS:
         if name != command:
