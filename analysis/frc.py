@@ -71,6 +71,8 @@ def tongue_window(spec, case, Omega_min=None, Omega_max=None):
 class FrequencyResponse:
     """Result of :func:`frequency_response`.
 
+    Attributes
+    ----------
     trivial : the period-1 branch of q = 0 with its PD points (``special_points``).
     branch : the period-2 branch from the lower PD point through the fold to the branch
         point at the upper PD point (``None`` when the tongue was not found).

@@ -59,8 +59,9 @@ def steady_response(system, options: SimulationOptions | None = None, q0=None, v
     ----------
     system : MechanicalSystem (ModalBeam or FEBeam) at the case's Omega and a_x.
     options : periods, steps per period, integrator (default SimulationOptions()).
-    q0, v0 : the initial state; default ``analysis.models.initial_state(system,
-        options.w_tip0)``, or for example the final state of a run at a nearby Omega.
+    q0, v0 : the initial state; default
+        ``analysis.models.initial_state(system, options.w_tip0)``, or for example the
+        final state of a run at a nearby Omega.
     progress : optional callable of the integrator's progress.
     a0 : the initial acceleration (``a_final`` of that run), computed when None.
 
