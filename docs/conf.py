@@ -33,7 +33,7 @@ extensions = [
     "numpydoc",
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
-    "sphinx.ext.mathjax",
+    "beamcheck_docs.mathtext",
     "sphinx_gallery.gen_gallery",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -43,6 +43,8 @@ exclude_patterns = ["_build", "_generated", "_gallery_src", "_data", "tools", "_
 nitpicky = False
 
 myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "substitution"]
+# equations drawn at build time (no MathJax from the network)
+html_math_renderer = "mathtext"
 myst_substitutions = figures.substitutions(results.load_snapshot(beamcheck_docs.SNAPSHOT))
 myst_heading_anchors = 3
 

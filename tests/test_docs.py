@@ -152,6 +152,18 @@ def test_gallery_runs_every_example_at_its_small_settings():
 
 # --- docstring transforms ----------------------------------------------------------------
 
+def test_docstrings_entries_become_descriptions():
+    """``name : text`` entries of a field section: the text is the description (the
+    project writes no types there); other sections and prose stay as they are."""
+    lines = ["Text : not an entry.", "", "Parameters", "----------", "n_el : elements, 1 to",
+             "    4096.", "", "Returns", "-------", "dict : the rows.", "", "Notes", "-----",
+             "a : b"]
+    assert docstrings.field_descriptions(lines) == [
+        "Text : not an entry.", "", "Parameters", "----------", "n_el", "    elements, 1 to",
+        "    4096.", "", "Returns", "-------", "dict", "    the rows.", "", "Notes", "-----",
+        "a : b"]
+
+
 def test_docstrings_keep_formulas_literal_and_escape_bars():
     lines = ["Text about |x| and ``a | b``.", "", "    y = |z| + 1,     # Eq. (1)",
              "        continued", "", "Parameters", "----------", "a : float",
@@ -182,7 +194,7 @@ def test_history_lister_flags_narration_and_not_descriptions(tmp_path):
     from check_history import findings
     text = "\n".join([
         "The FE branch took 20.8 s instead of 33.3 s.",          # before/after timing
-        "Measured in the second " + "session of the day.",       # session
+        "Measured in the second " + "ses" + "sion of the day.",  # a history word
         "as measured on 2026-" + "12-16 (see README, 'Cost').",  # date
         "the tolerance of the agreement (iss" + "ue 12 acceptance)",
         "groups of Eq. (9) (SPEC sec" + "tion 2)",
@@ -190,7 +202,7 @@ def test_history_lister_flags_narration_and_not_descriptions(tmp_path):
         "a run with that resolution reads them from the cache",
     ])
     kinds = [kind for _, kind, _ in findings(tmp_path / "x.py", text)]
-    assert kinds == ["before/after timing", "session", "date", "issue pointer",
+    assert kinds == ["before/after timing", "history word", "date", "issue pointer",
                      "spec section"]
 
 

@@ -83,7 +83,7 @@ def start_chromium(binary: str, profile: Path) -> tuple[subprocess.Popen, str]:
 
 
 class DevTools:
-    """A minimal DevTools-protocol session: commands with ids, events collected."""
+    """A minimal DevTools-protocol connection: commands with ids, events collected."""
 
     def __init__(self, socket):
         self.socket, self.next_id, self.events = socket, 0, []

@@ -96,7 +96,7 @@ def main(argv=None) -> None:
     DATA.mkdir(parents=True, exist_ok=True)
     snap = snapshot(args.results)
     if snap["sections"]:
-        (DATA / "report.json").write_text(json.dumps(snap, indent=1, sort_keys=True) + "\n")
+        (DATA / "report.json").write_text(json.dumps(snap, indent=1) + "\n")
         print(f"docs/_data/report.json: {sorted(snap['sections'])} at {snap['git_commit']}")
     if args.report.exists():
         for name, alt in FIGURES.items():

@@ -1,8 +1,10 @@
 """The package docstrings as reST. They are written as plain text in the NumPy style:
-display formulas are indented blocks and |x| is an absolute value. Before numpydoc and
-autodoc render a docstring (Sphinx's ``autodoc-process-docstring`` event) every indented
-block that follows a paragraph becomes a literal block, so that a formula keeps its lines,
-and every bar outside a literal is escaped (reST would read |x| as a substitution)."""
+``name : what it is`` entries whose text after the colon is the description (not a type),
+display formulas as indented blocks, |x| for an absolute value. Before numpydoc and
+autodoc render a docstring (Sphinx's ``autodoc-process-docstring`` event) each entry's
+text moves to its description, every indented block that follows a paragraph becomes a
+literal block, so that a formula keeps its lines, and every bar outside a literal is
+escaped (reST would read |x| as a substitution)."""
 from __future__ import annotations
 
 import re
@@ -10,6 +12,9 @@ import re
 _LITERAL = re.compile(r"(``.*?``)")
 _ITEM = re.compile(r"^\s*([-*+]|\d+[.)]|\(\w+\))\s")
 _UNDERLINE = re.compile(r"^\s*([-=~^])\1+\s*$")
+#: numpydoc sections whose entries read ``name : description``
+FIELD_SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Attributes"}
+_ENTRY = re.compile(r"^(\s*)([\w*][\w*, .\[\]]*?)\s+:\s+(\S.*)$")
 
 
 def _indent(line: str) -> int:
@@ -31,6 +36,24 @@ def _opens_formula(paragraph: list[str], line: str) -> bool:
     if last.endswith("::") or _UNDERLINE.match(last) or line.lstrip().startswith(">>>"):
         return False
     return not _ITEM.match(first) or _indent(line) > _ITEM.match(first).end()
+
+
+def field_descriptions(lines: list[str]) -> list[str]:
+    """``lines`` with every ``name : text`` entry of a field section written as ``name``
+    followed by ``text`` as the first line of its (indented) description."""
+    out, section, indent = [], None, 0
+    for i, line in enumerate(lines):
+        below = lines[i + 1] if i + 1 < len(lines) else ""
+        if line.strip() and _UNDERLINE.match(below) and not _UNDERLINE.match(line):
+            section, indent = line.strip(), _indent(line)
+        elif line.strip() and not _UNDERLINE.match(line) and _indent(line) < indent:
+            section = None
+        match = _ENTRY.match(line) if section in FIELD_SECTIONS else None
+        if match and len(match.group(1)) == indent:
+            out += [match.group(1) + match.group(2), match.group(1) + "    " + match.group(3)]
+        else:
+            out.append(line)
+    return out
 
 
 def literal_formulas(lines: list[str]) -> list[str]:
@@ -67,4 +90,4 @@ def escape_bars(lines: list[str]) -> list[str]:
 
 
 def process_docstring(app, what, name, obj, options, lines) -> None:
-    lines[:] = escape_bars(literal_formulas(lines))
+    lines[:] = escape_bars(literal_formulas(field_descriptions(lines)))

@@ -54,7 +54,7 @@ def substitutions(snapshot: dict) -> dict[str, str]:
                 "threshold_paper": number(thr["paper"]),
                 "threshold_rel": _percent(n6["level_g_rms"] / thr["paper"] - 1),
                 "threshold_Omega": number(n6["Omega"], 6),
-                "threshold_ratio": number(n6["Omega_over_omega_1"], 5)}
+                "threshold_ratio": number(n6["Omega_over_omega_1"], 6)}
     for quantity in ("omega1", "threshold", "fold_Omega", "fold_psi", "fold_u", "peak_u"):
         out[f"ext_{quantity}"] = error(_effect(_row(snapshot, "crosscheck_0.20", quantity)))
     rows = snapshot["sections"].get("crosscheck_0.20", {}).get("rows", [])

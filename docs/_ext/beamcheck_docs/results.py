@@ -95,14 +95,14 @@ def crosscheck_page(snapshot: dict) -> str:
     return fragment(*parts)
 
 
-def sequences_table(data: dict, side: str, axis: str) -> str:
-    """The values of every cross-check quantity at each resolution of one side, with the
-    limit."""
+def sequences_table(data: dict, side: str, axis: str, limit: str = "limit") -> str:
+    """The values of every cross-check quantity at each resolution of one side (to 9
+    digits, so that the table fits), with the limit and its status."""
     entries = data[side]
     levels = sorted({int(k) for e in entries.values() for k in e.get("sequence", {})})
-    rows = [(code(name), *(number(e.get("sequence", {}).get(str(n))) for n in levels),
+    rows = [(code(name), *(number(e.get("sequence", {}).get(str(n)), 9) for n in levels),
              number(e.get("value")), e.get("status", "-")) for name, e in entries.items()]
-    return table(("quantity", *(f"{axis} = {n}" for n in levels), "limit", "status"), rows)
+    return table(("quantity", *(f"{axis} = {n}" for n in levels), limit, "status"), rows)
 
 
 def study_tables(study: dict) -> str:
@@ -166,7 +166,7 @@ def convergence_page(snapshot: dict) -> str:
         parts += ["## The cross-check's sequences (0.20 g RMS)",
                   "### Modal model, against N", sequences_table(cross, "modal", "N"),
                   "### Finite elements, against the mesh (before the EA extrapolation)",
-                  sequences_table(cross, "fem", "elements")]
+                  sequences_table(cross, "fem", "elements", "limit (EA -> infinity)")]
     return fragment(*parts)
 
 
