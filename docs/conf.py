@@ -37,9 +37,7 @@ extensions = [
     "sphinx_gallery.gen_gallery",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-exclude_patterns = ["_build", "_generated", "_gallery_src", "_data", "tools", "_ext",
-                    "gallery/*.ipynb", "gallery/*.py", "gallery/*.zip",
-                    "gallery/*.md5", "gallery/*.json"]
+exclude_patterns = ["_build", "_generated", "_gallery_src", "_data", "tools", "_ext"]
 nitpicky = False
 
 myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "substitution"]

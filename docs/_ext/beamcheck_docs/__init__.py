@@ -22,9 +22,6 @@ from beamcheck_docs import (api_reference, cli_reference, docstrings, gallery, r
                             study_reference)
 
 DOCS = Path(__file__).resolve().parents[2]
-ROOT = DOCS.parent
-GENERATED = DOCS / "_generated"
-GALLERY_SOURCES = DOCS / "_gallery_src"
 SNAPSHOT = DOCS / "_data" / "report.json"
 
 
