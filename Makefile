@@ -1,46 +1,56 @@
-# Each target creates the local virtual environment when it is missing.
+# Each target creates the local virtual environment when it is missing and installs the
+# extras it needs into it, at the versions of requirements/lock.txt.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-EXTRAS := [test,report,distributed]
+LOCK := requirements/lock.txt
+# The extras of the tests: the tests of the report's renders, of dask clusters and of the
+# documentation's generators are skipped, with their reason, without theirs; CI passes
+# TEST_EXTRAS=test,report,distributed,docs so that none is skipped.
+TEST_EXTRAS ?= test
 
-.PHONY: test test-all report bench docs docs-check docs-data clean
+.PHONY: test test-all report bench lint lock docs docs-check docs-data clean
 
-# The dependencies (1.1 GB, VTK alone 0.56 GB) are installed by uv, which fetches and
-# unpacks them in parallel and does not byte-compile them (Python compiles what it imports
-# on first use), the same versions as pip in about half its time. uv itself comes from pip
-# into the venv, so nothing is installed outside it; where uv cannot be had, pip installs
-# the same set.
-$(BIN)/.installed: pyproject.toml
+# The venv, with uv (from pip, into the venv: nothing is installed outside it), which
+# fetches and unpacks the packages in parallel and does not byte-compile them.
+$(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	( $(BIN)/python -m pip install -q 'uv>=0.5' && \
-	  $(BIN)/uv pip install -q --python $(BIN)/python -e '.$(EXTRAS)' ) || \
-	$(BIN)/python -m pip install -q --no-compile -e '.$(EXTRAS)'
+	$(BIN)/python -m pip install -q 'uv>=0.5' || true
+
+# One stamp per set of extras (the part after the dash); where uv cannot be had, pip
+# installs the same set.
+$(BIN)/.installed-%: pyproject.toml $(LOCK) | $(BIN)/python
+	$(BIN)/uv pip install -q --python $(BIN)/python -c $(LOCK) -e '.[$*]' || \
+	$(BIN)/python -m pip install -q --no-compile -c $(LOCK) -e '.[$*]'
 	touch $@
 
 # One BLAS thread per pytest worker: two workers on two cores, no oversubscription.
-test: $(BIN)/.installed
+test: $(BIN)/.installed-$(TEST_EXTRAS)
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -m "not slow" -n 2
 
-test-all: $(BIN)/.installed
+test-all: $(BIN)/.installed-$(TEST_EXTRAS)
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2
 
-report: $(BIN)/.installed
+report: $(BIN)/.installed-report
 	$(BIN)/beamcheck report
 
-bench: $(BIN)/.installed
+bench: $(BIN)/.installed-test,report
 	$(BIN)/python benchmarks/run_all.py
 
-# The documentation's own dependencies (the docs extra), into the same venv.
-$(BIN)/.installed-docs: $(BIN)/.installed
-	$(BIN)/uv pip install -q --python $(BIN)/python -e '.[docs]' || \
-	$(BIN)/python -m pip install -q --no-compile -e '.[docs]'
-	touch $@
+# ruff (lint and format) on everything, mypy on physics, solvers and the public API.
+lint: $(BIN)/.installed-lint
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+
+# The pinned versions of every extra (after a change of pyproject.toml's dependencies).
+lock: | $(BIN)/python
+	$(BIN)/uv pip compile pyproject.toml --all-extras --python-version 3.11 -q -o $(LOCK)
 
 # The site, docs/_build/html: Sphinx with warnings as errors (the gallery runs the examples
 # at small settings; the results pages read the committed snapshot docs/_data), then a
 # check of every link inside it.
-docs: $(BIN)/.installed-docs
+docs: $(BIN)/.installed-docs,report,distributed
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
 	$(BIN)/python docs/tools/check_links.py docs/_build/html
 
@@ -53,7 +63,7 @@ docs-check: docs
 
 # The results snapshot and the figures of the docs, from the report's saved results
 # (run make report first).
-docs-data: $(BIN)/.installed
+docs-data: $(BIN)/.installed-report
 	$(BIN)/python docs/tools/snapshot_results.py
 
 clean:
