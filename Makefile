@@ -31,7 +31,12 @@ test: $(BIN)/.installed-$(TEST_EXTRAS)
 test-all: $(BIN)/.installed-$(TEST_EXTRAS)
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2
 
+# AUTO-07p, the report's third solver of the modal model, from Debian's packages where apt
+# can install it (else its section says it was skipped, and why).
 report: $(BIN)/.installed-report
+	@[ -d /usr/lib/auto-07p ] && command -v gfortran >/dev/null || \
+	  (apt-get install -y -qq auto-07p gfortran >/dev/null 2>&1 || \
+	   echo "AUTO-07p not installed (apt-get install auto-07p gfortran): its section is skipped")
 	$(BIN)/beamcheck report
 
 bench: $(BIN)/.installed-test,report

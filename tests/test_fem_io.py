@@ -39,6 +39,7 @@ def test_fem_export_rejects_mismatched_shapes(tmp_path):
 def test_fem_renders_snapshots_png_and_animation_gif(tmp_path):
     """Off-screen rendering produces a PNG with drawn (non-white) pixels and a GIF with
     one frame per sample."""
+    pytest.importorskip("pyvista", reason="the report extra (pyvista) renders the snapshots")
     from PIL import Image
 
     x, z = _shapes(4)

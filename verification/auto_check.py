@@ -23,18 +23,24 @@ import dataclasses
 from analysis.auto07p.export import AutoOptions
 from analysis.auto07p.response import frequency_response_auto
 from analysis.auto07p.run import auto_missing
+from analysis.frc import DEFAULT_SHOOTING
 from analysis.response import frequency_response
 from modal_model import ModalBeam
 from physics.case import Case
 from physics.errors import NumericalFailure
 from solvers.results import to_jsonable
 from verification.quantities import last_fold
+from verification.verdicts import auto_verdict
 
 #: The excitation levels [g RMS] and the numbers of modes of the default comparison.
 LEVELS = (0.15, 0.20, 0.25)
 N_MODES = (6, 10)
 #: beamcheck's methods compared with AUTO-07p, and the compared quantities.
 METHODS = ("shooting", "hb")
+#: Shooting at the default steps per period and at twice as many, extrapolated with the
+#: order 2 s of s-stage Gauss-Legendre: beamcheck's step-converged value, which the
+#: verdict compares with AUTO's (verification.verdicts AUTO_TOLERANCE).
+CONVERGED = "shooting_dt0"
 QUANTITIES = ("pd_low", "pd_high", "fold_Omega", "fold_w", "fold_psi", "fold_u")
 _MAXIMA = {"fold_w": "w_tip_max", "fold_psi": "psi_tip_max", "fold_u": "u_tip_max"}
 
@@ -60,7 +66,9 @@ def auto_crosscheck(cases: dict | None = None, n_modes=N_MODES, methods=METHODS,
     -------
     dict : ``skipped`` (bool) and ``reason``; ``rows``, one per case, N and quantity:
         case, a_x, N, quantity, the value by "auto07p" and by each method (None where
-        that run failed) and ``<method>_minus_auto07p``; ``runs``, one per computation:
+        that run failed), ``<method>_minus_auto07p``, and with shooting the
+        step-converged value (CONVERGED) and the ``verdict`` of its agreement with AUTO's
+        (verification.verdicts.auto_verdict); ``runs``, one per computation:
         case, N, method, success, message, wall_time [s]; ``auto_options``.
     """
     options = options or AutoOptions()
@@ -79,8 +87,25 @@ def auto_crosscheck(cases: dict | None = None, n_modes=N_MODES, methods=METHODS,
                 values[method] = _solve(out["runs"], label, N, method,
                                         lambda: frequency_response(beam, method),
                                         beamcheck_values)
+            if "shooting" in methods:
+                values[CONVERGED] = _step_converged(out["runs"], label, N, beam,
+                                                    values["shooting"])
             out["rows"] += _rows(label, case, N, values)
     return to_jsonable(out)
+
+
+def _step_converged(runs: list, label: str, N: int, beam, coarse: dict | None) -> dict | None:
+    """Shooting's values extrapolated in the step: at DEFAULT_SHOOTING (``coarse``) and
+    at twice its steps per period, f* = f_2 + (f_2 - f_1) / (2^(2 s) - 1)."""
+    shooting = dataclasses.replace(DEFAULT_SHOOTING,
+                                   steps_per_period=2 * DEFAULT_SHOOTING.steps_per_period)
+    fine = _solve(runs, label, N, f"shooting {shooting.steps_per_period} steps",
+                  lambda: frequency_response(beam, "shooting", shooting=shooting),
+                  beamcheck_values)
+    if coarse is None or fine is None:
+        return None
+    factor = 2.0 ** (2 * DEFAULT_SHOOTING.stages) - 1.0
+    return {key: fine[key] + (fine[key] - coarse[key]) / factor for key in QUANTITIES}
 
 
 def auto_values(frc) -> dict:
@@ -126,5 +151,7 @@ def _rows(label: str, case: Case, N: int, values: dict) -> list:
             if method != "auto07p":
                 row[f"{method}_minus_auto07p"] = None if found is None or reference is None \
                     else found[quantity] - reference[quantity]
+        if CONVERGED in values:
+            row["verdict"] = auto_verdict(quantity, row[CONVERGED], row["auto07p"])
         rows.append(row)
     return rows

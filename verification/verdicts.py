@@ -59,6 +59,12 @@ FE_FOLD_TOL = 5e-3
 FE_ORDER_TOL = 1e-8
 FE_ORDER_UNKNOWNS = 60
 
+#: AUTO-07p against beamcheck's step-converged shooting of the same modal model
+#: (relative): the PD points, the fold Omega, the tip maxima at the fold (AUTO's
+#: collocation at NTST 100, NCOL 4 is converged to about 1e-9 in the fold Omega).
+AUTO_TOLERANCE = {"pd_low": 1e-8, "pd_high": 1e-8, "fold_Omega": 1e-7, "fold_w": 2e-6,
+                  "fold_psi": 2e-6, "fold_u": 2e-6}
+
 LEVELS = ("0.15", "0.20", "0.25")
 TIP_KEYS = ("w_tip_max", "psi_tip_max", "u_tip_max")
 
@@ -316,9 +322,26 @@ def _fe_order_rows(results: dict) -> list:
     return rows
 
 
+def auto_verdict(quantity: str, value: float | None, auto: float | None) -> str:
+    """"pass" when ``value`` is within AUTO_TOLERANCE of AUTO-07p's ``auto`` (relative),
+    "fail" when not, "missing" without both."""
+    return Row(quantity, "beamcheck", value, "AUTO-07p", auto,
+               AUTO_TOLERANCE[quantity]).to_dict()["verdict"]
+
+
+def _auto_rows(results: dict) -> list:
+    """The AUTO-07p section's comparisons (none when it was skipped: no AUTO-07p)."""
+    d = _data(results, "auto07p")
+    if not d or d.get("skipped"):
+        return []
+    return [Row(f"{r['quantity']} {r['case']} N={r['N']}, AUTO-07p", "shooting dt→0",
+                r.get("shooting_dt0"), "AUTO-07p", r["auto07p"],
+                AUTO_TOLERANCE[r["quantity"]]) for r in d["rows"]]
+
+
 #: The agreement rules in the report's order, each reading the saved sections.
 RULES = (_frequency_rows, _threshold_row, _curve_rows, _steady_rows, _frc_rows,
-         _fe_order_rows, _hb_modal_rows)
+         _fe_order_rows, _hb_modal_rows, _auto_rows)
 
 
 def agreement(results: dict) -> list:
@@ -375,6 +398,6 @@ def outcome(agreement_rows: list = (), crosscheck_rows: list = (),
     return {"passed": not problems, "problems": problems}
 
 
-__all__ = ["CROSSCHECK_TOLERANCE", "RULES", "Row", "agreement", "crosscheck_row",
+__all__ = ["AUTO_TOLERANCE", "CROSSCHECK_TOLERANCE", "auto_verdict", "RULES", "Row", "agreement", "crosscheck_row",
            "fe_rows", "finest_fe_row", "method_label", "outcome", "pd_points", "refinement_row",
            "steady_tolerance"]

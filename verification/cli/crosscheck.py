@@ -14,6 +14,7 @@ failed (--allow-failures: 0); 2 for bad input. Examples:
     beamcheck crosscheck --level 0.20 --json
     beamcheck crosscheck --level 0.20 --no-gravity --fem-elements 2,4,6 --fem-order 4
     beamcheck crosscheck --level 0.20 --fem-elements none --scheduler tcp://HOST:8786
+    beamcheck crosscheck --auto --auto-N 6
 """
 from __future__ import annotations
 
@@ -56,6 +57,13 @@ def add_args(p):
                         "EA and GA_s times k, the FE limits extrapolated in 1/EA to the "
                         "inextensible one of the modal model (default %(default)s; 0: none, "
                         "the FE side keeps its finite stiffness)")
+    a = p.add_argument_group("AUTO-07p (the paper's solver) on the modal model")
+    a.add_argument("--auto", action="store_true",
+                   help="instead: AUTO-07p's PD points, fold Omega and fold values against "
+                        "shooting (also step-converged) and harmonic balance, at --level "
+                        "(default 0.15, 0.20 and 0.25 g)")
+    a.add_argument("--auto-N", dest="auto_N", default="6,10",
+                   help="N of the AUTO-07p comparison (default %(default)s)")
     add_running_args(p)
     add_verdict_args(p)
     p.add_argument("--out", help="also write the result JSON to this file")
@@ -103,6 +111,8 @@ def _text(result: dict) -> str:
 def run(args) -> int:
     if not 1 <= args.workers <= 64:
         raise BadInput(f"--workers must be in [1, 64], got {args.workers}")
+    if args.auto:
+        return _run_auto(args)
     case = case_from_args(args)
     if args.level is None and args.a_x is None:
         case = case.with_excitation(level=0.20)
@@ -124,3 +134,38 @@ def run(args) -> int:
     result["passed"], result["problems"] = outcome["passed"], outcome["problems"]
     emit(result, args.json, _text(result))
     return 0 if outcome["passed"] or args.allow_failures else 1
+
+
+def _run_auto(args) -> int:
+    """``--auto``: verification.auto_check at --level (or its three default levels)."""
+    from analysis.auto07p.run import auto_missing
+    from verification.auto_check import auto_crosscheck, default_cases
+    N = _integers(args.auto_N, "auto-N")
+    for n in N:
+        if not 1 <= n <= 20:
+            raise BadInput(f"--auto-N must be integers in [1, 20], got {args.auto_N!r}")
+    case = case_from_args(args)
+    cases = default_cases() if args.level is None and args.a_x is None else \
+        {f"a_x = {case.a_x:.6g}": case}
+    missing = auto_missing()
+    if missing:
+        raise BadInput(missing)
+    result = auto_crosscheck(cases, n_modes=N)
+    rows = result["rows"]
+    result["passed"] = all(r.get("verdict") == "pass" for r in rows) and bool(rows)
+    lines = [f"{'case':>12} {'N':>3} {'quantity':>11} {'AUTO-07p':>16} {'dt->0 - AUTO':>13} "
+             f"{'shooting - AUTO':>16} {'HB - AUTO':>10} verdict"]
+    for r in rows:
+        def diff(key):
+            value = r.get(key)
+            return "-" if value is None else f"{value:.2e}"
+        lines.append(f"{r['case']:>12} {r['N']:>3} {r['quantity']:>11} "
+                     f"{r['auto07p'] if r['auto07p'] is not None else float('nan'):16.11f} "
+                     f"{diff('shooting_dt0_minus_auto07p'):>13} "
+                     f"{diff('shooting_minus_auto07p'):>16} {diff('hb_minus_auto07p'):>10} "
+                     f"{r.get('verdict', '-')}")
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(result, indent=1, allow_nan=False))
+    emit(result, args.json, "\n".join(lines))
+    return 0 if result["passed"] or args.allow_failures else 1

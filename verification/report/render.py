@@ -447,6 +447,25 @@ def view_crosscheck(results: dict, name: str) -> dict | None:
             "history": history, "plot": figures.crosscheck_history_plot(d)}
 
 
+def view_auto07p(results: dict) -> dict:
+    d, err = _data(results, "auto07p")
+    if err:
+        return {"error": None if "not computed" in err else err, "skipped": None}
+    if d.get("skipped"):
+        return {"skipped": d["reason"]}
+    tables = {}
+    for r in d["rows"]:
+        tables.setdefault(r["N"], []).append(
+            [r["case"], r["quantity"], number(r["auto07p"], 11), number(r.get("shooting"), 11),
+             number(r.get("shooting_dt0"), 11), number(r.get("hb"), 11),
+             number(r.get("shooting_minus_auto07p"), 2), number(r.get("shooting_dt0_minus_auto07p"), 2),
+             number(r.get("hb_minus_auto07p"), 2), verdict_span(r.get("verdict", "missing"))])
+    runs = [[r["case"], r["N"], r["method"], r["success"], r["wall_time"]] for r in d["runs"]]
+    options = d["auto_options"]
+    return {"skipped": None, "tables": sorted(tables.items()), "runs": runs,
+            "ntst": options.get("ntst"), "ncol": options.get("ncol")}
+
+
 def view_provenance(results: dict) -> dict:
     rows = [[name, rec.get("wall_time"), rec.get("provenance", {}).get("git_commit", "")[:10]]
             for name, rec in results.items()]
@@ -461,7 +480,8 @@ def view_provenance(results: dict) -> dict:
 BODY = (("agreement", view_verdicts), ("case", view_case), ("frequencies", view_frequencies),
         ("threshold", view_threshold), ("curves", view_curves), ("steady", view_steady),
         ("frc", view_frc), ("fe_refinement", view_fe_refinement), ("fe_order", view_fe_order),
-        ("hb_modal", view_hb_modal), ("convergence", view_convergence),
+        ("hb_modal", view_hb_modal), ("auto07p", view_auto07p),
+        ("convergence", view_convergence),
         ("provenance", view_provenance))
 
 

@@ -26,7 +26,7 @@ from verification import verdicts
 from verification.branches import response_key
 from verification.crosscheck import REGISTRY, expected_cost as point_cost, stored_response_key
 from verification.report.progress import SectionProgress
-from verification.report.sections import linear, response, studies, time as time_sections
+from verification.report.sections import auto, linear, response, studies, time as time_sections
 from verification.report.settings import ReportSettings
 from verification.store import ResultStore
 from verification.study import evaluate_task, pending_tasks, store_outcome
@@ -86,6 +86,7 @@ def section_registry(settings: ReportSettings) -> dict:
                               full_only=True),
         "frc_modal_0.20_no_gravity": Section(frc, (("model", "modal"), ("level", 0.20),
                                                    ("gravity", False)), cost=8.0),
+        "auto07p": Section(auto.section_auto07p, cost=150.0, quick=False),
     }
     for lv in settings.levels:
         out[f"frc_fem_{lv:.2f}"] = Section(frc, fe + (("level", lv),),

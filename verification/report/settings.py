@@ -78,6 +78,11 @@ class ReportSettings:
         return (4, 8, 16) if self.quick else (4, 8, 16, 32, 64)
 
     @property
+    def auto_N(self) -> tuple:
+        """N of the AUTO-07p comparison (N = 6, the paper's; with --full also N = 10)."""
+        return (6, 10) if self.full else (6,)
+
+    @property
     def tongue_factors(self) -> tuple:
         """a_x over the threshold at which the tongue's edges are drawn."""
         return (1.05, 1.5, 2.2, 3.0) if self.quick else (1.02, 1.1, 1.3, 1.6, 2.0, 2.5, 3.0)
