@@ -71,7 +71,7 @@ CURVE_DIFFERENCES = {"shooting": ("forward", 1e-6), "hb": ("central", 1e-4)}
 
 
 def level_to_a_x(case, level: float) -> float:
-    """a_x = sqrt(2) level Gamma (SPEC section 2)."""
+    """a_x = sqrt(2) level Gamma: the RMS level in g as the peak acceleration of Eq. (9)."""
     return math.sqrt(2.0) * level * case.Gamma
 
 
@@ -113,7 +113,7 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
     method : "shooting" (PD curve of the period-1 orbit) or "hb" (BP curve, p = 2).
     Omega_start : (Omega_low, Omega_high) guesses of the edges at a_x_max (default: the
         linear Floquet edges, analysis.linear.tongue_edges, of the modal model of the
-        same case, N = 6 for the FE beam: within ~2e-4 of its edges, README).
+        same case, N = 6 for the FE beam: within ~2e-4 of its edges).
     Omega_window : optional (Omega_min, Omega_max) the start edges must lie in.
     """
     start = time.perf_counter()

@@ -22,9 +22,8 @@ harmonic-balance problem of their own, while the lateral branch is continued: Hi
 every STABILITY_STRIDE-th and every special point as soon as it is appended, the
 bisection afterwards (the numba kernels release the GIL; solvers.linalg locks its shared
 caches). The results are those of the sequential order: every evaluation is a function
-of its point alone. The 3-element order-4 FE branch at H = 30 takes 20.8 s as a whole
-process instead of 33.3 s before this and the changes of its commit (median of three,
-alternated, ratio 0.62; its CPU time ratio 0.79).
+of its point alone; Hill's method leaves the critical path (benchmarks/bench_hb.py
+measures the branch).
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
@@ -64,7 +63,7 @@ TRIVIAL_HARMONICS = 6
 #: axial force error of 1e-6 against loads ~0.3); the accuracy of the unknowns comes from
 #: the Newton update test (newton_tol, quadratic convergence behind it). A converged
 #: 0.20 g branch takes ~110 points; max_steps = 300 bounds the runs whose H is too small
-#: to close it (H = 20 at 16 elements wanders through spurious folds, README).
+#: to close it (H = 20 at 16 elements wanders through spurious folds).
 #: Hill's method at every STABILITY_STRIDE-th point of the lateral branch, and wherever the
 #: stability changes between two of them (solvers.hb fill_stability).
 STABILITY_STRIDE = 8
@@ -301,7 +300,7 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     if not closed:
         message += (f" ({sum(sp.kind == 'fold' for sp in branch.special_points)} folds "
                     f"located): with harmonic balance this usually means too few harmonics; "
-                    f"rerun with a larger H (the FE branch at 0.20 g needs ~30, README)")
+                    f"rerun with a larger H (the FE branch at 0.20 g needs ~30)")
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,

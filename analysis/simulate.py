@@ -1,7 +1,7 @@
 """Steady-state response by direct time integration, for either model.
 
 The parametric response is subharmonic: its period is 2 forcing periods (4 pi / Omega,
-SPEC section 5). Maxima are taken over the last response period.
+the quantities of the report). Maxima are taken over the last response period.
 """
 from __future__ import annotations
 

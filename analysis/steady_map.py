@@ -3,7 +3,7 @@ compared with the periodic branch.
 
 Along the stable branch the orbit attracts weakly (|mu| ~ 0.97 per response period), so
 a fixed-step integrator started anywhere needs thousands of periods to settle, and its
-per-period defect d moves the state it settles to by ~d / (1 - |mu|) (README). Both are
+per-period defect d moves the state it settles to by ~d / (1 - |mu|). Both are
 avoided here: the integrator's own periodic steady state is the fixed point of its
 one-response-period map P_dt (two forcing periods, p = 2),
 
@@ -19,10 +19,10 @@ there, the step derivatives carried through one map (solvers.time.integrate
 ``sensitivity``; forward differences had cost one map per unknown), then updated by
 Broyden's rank-one formula: two iterations per finer step size on the FE branch, where
 the coarsest step's Jacobian, carried over, had taken 6 to 9 with a start at the coarser
-fixed point (README). It only steers the iteration, whose converged point is exact to
+fixed point. It only steers the iteration, whose converged point is exact to
 the residual tolerance. The tip maxima over that orbit
 converge like dt^2 (Newmark, generalized-alpha) and are Richardson-extrapolated in dt
-(verification.convergence.limit) and compared with the branch (harmonic balance at the
+(analysis.extrapolation.limit) and compared with the branch (harmonic balance at the
 same Omega, whose H-error is far below the dt-error).
 
 For the FE model use generalized-alpha (rho_inf < 1): under Newmark's trapezoidal rule

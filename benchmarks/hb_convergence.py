@@ -11,8 +11,8 @@ Each row: the FE discretisation, the form (mixed: resultants of the stiff strain
 unknowns; displacement: the penalty form), H, whether the lateral branch closed, its fold
 count, the values at the hardening fold (Omega, max w_tip, max psi_tip, max u_tip), the
 Newton iterations per continuation step and the wall time. ``--stiffness-scale`` divides
-L/h by sqrt(scale), i.e. multiplies EA and GA_s by ``scale`` (the diagnosis of README,
-"FE harmonic balance"). ``--model modal`` gives the modal model's rows (N modes).
+L/h by sqrt(scale), i.e. multiplies EA and GA_s by ``scale`` (the FE truncation error
+that comes back through the stiff axial and shear constraints scales with them). ``--model modal`` gives the modal model's rows (N modes).
 """
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ the number of Galerkin modes N grows.
 fits the observed order of every sequence and, where three successive values are in the
 asymptotic range, extrapolates by Richardson with an error estimate. omega_1 converges
 like N^-3 (every basis function has Phi_k''(1) = 0 while the tip mass makes psi''(1)
-nonzero, README).
+nonzero).
 
 Run: python examples/convergence_study.py
 """

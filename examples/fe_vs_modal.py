@@ -6,8 +6,8 @@ balance in the half-period symmetric subspace (w, theta odd harmonics of Omega/2
 ones), with Hill's stability at every point; the modal model (inextensible) by shooting.
 Printed: the fold of both branches and the tip maxima there; plotted: both curves and
 their difference FE minus modal at equal Omega on the stable branch (interpolated), which
-the overlaid curves hide. The defaults (16 elements, H = 30) take about 80 s; 8 elements
-about 35 s (README: the FE branch needs about 30 harmonics).
+the overlaid curves hide. The FE branch needs about 30 harmonics at 0.20 g; its cost grows
+with the elements.
 
 Run: python examples/fe_vs_modal.py   (writes fe_vs_modal.png)
 """

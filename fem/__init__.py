@@ -1,4 +1,4 @@
-"""2-D geometrically exact finite-element beam (SPEC section 4): Simo-Reissner and
+"""2-D geometrically exact finite-element beam : Simo-Reissner and
 corotational elements, statics, modes, initial states, export and rendering (fem.io, lazy
 imports).
 

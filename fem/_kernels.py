@@ -1,4 +1,4 @@
-"""Numba kernels of the 2-D geometrically exact beam (SPEC section 4).
+"""Numba kernels of the 2-D geometrically exact beam.
 
 Everything here is dimensionless (EI = 1, m = 1, L = 1) and works on plain arrays:
 
@@ -17,7 +17,7 @@ Everything here is dimensionless (EI = 1, m = 1, L = 1) and works on plain array
   samples, for harmonic balance) into the reduced vector and into the data arrays of a
   fixed CSR pattern through a precomputed map (COO index arrays -> CSR positions).
 
-Kelvin-Voigt damping acts on the strain rates (SPEC section 2, Eq. 6): every section
+Kelvin-Voigt damping acts on the strain rates (Eq. 6): every section
 resultant is ``stiffness * (strain + eta_d * strain_rate)``. The strain rate is
 ``B(d) v``; its derivative with respect to ``d`` (the ``H[v]`` terms below) is part of
 the exact tangent. The section matrix must not couple stiff and other strains (true of

@@ -1,4 +1,4 @@
-"""Inertia, viscous damping and the effective-gravity loads (SPEC sections 2 and 4).
+"""Inertia, viscous damping and the effective-gravity loads (Eqs. 6 and 10).
 
 In the clamp frame every material point feels the axial body force -Gamma_eff(tau)
 per unit mass, Gamma_eff = Gamma - a_x sin(Omega tau) (Eq. 10): a distributed load

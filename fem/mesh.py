@@ -1,4 +1,4 @@
-"""Centreline mesh of the clamped beam and its DOF map (SPEC section 4).
+"""Centreline mesh of the clamped beam and its DOF map.
 
 The undeformed centreline S in [0, 1] is cut into n_el elements whose ends lie on a
 :class:`skfem.MeshLine`; an element of order p carries p + 1 nodes, its two ends and p - 1

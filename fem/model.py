@@ -1,6 +1,6 @@
 """FEBeam: the 2-D geometrically exact finite-element beam as a MechanicalSystem.
 
-Semi-discrete equations of motion in the clamp frame (SPEC section 4, Eq. 6, Eq. 10):
+Semi-discrete equations of motion in the clamp frame (Eq. 6, Eq. 10):
 
     r(q, v, a, tau) = M a + C_visc v + f_int(q, v) - Gamma_eff(tau) g = 0,
 
@@ -30,12 +30,12 @@ from physics.errors import BadInput
 #: Harmonics of the centreline and the resultants over those of the rotation in harmonic
 #: balance (``harmonics_per_dof``). At 0.20 g (4 elements of order 4, rotation H = 20)
 #: 1.5 leaves the fold's psi_tip 2.2e-4 below its H = 40 value, the modal model's own
-#: H-error there; 1 (one H for all DOFs) leaves 1.8e-3 and 1.25 leaves 2.8e-4 (README).
+#: H-error there; 1 (one H for all DOFs) leaves 1.8e-3 and 1.25 leaves 2.8e-4.
 CENTRELINE_HARMONICS = 1.5
 
 
 class FEBeam:
-    """Geometrically exact 2-D finite-element cantilever with tip mass (SPEC section 4).
+    """Geometrically exact 2-D finite-element cantilever with tip mass.
 
     Parameters
     ----------
@@ -52,8 +52,8 @@ class FEBeam:
         element) at every integration point are unknowns of their own, with the
         constitutive rows D_s (e_s + eta_d de_s/dtau) - sigma_s = 0 (no mass). Same
         solutions in time; in harmonic balance only the retained harmonics of the
-        constitutive law are enforced instead of a penalty on all of them (README,
-        "FE harmonic balance"), and Newton keeps the stiff constraints linearised.
+        constitutive law are enforced instead of a penalty on all of them, and Newton
+        keeps the stiff constraints linearised.
     centreline_harmonics : harmonics of u, w and the resultants over those of theta in
         harmonic balance (:meth:`harmonics_per_dof`), in [1, 4].
 

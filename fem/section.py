@@ -1,7 +1,7 @@
 """Section and material of the beam in the dimensionless form of Eq. (9).
 
-With EI = 1, m = 1 and L = 1: EA = 12 (L/h)^2, GA_s = k EA / (2 (1 + nu)) (SPEC
-section 4; nu = 0.3 and k = 5/6 are not in the paper), rho I = J_d, Kelvin-Voigt
+With EI = 1, m = 1 and L = 1: EA = 12 (L/h)^2, GA_s = k EA / (2 (1 + nu)) (the
+rectangular section; nu = 0.3 and k = 5/6 are not in the paper), rho I = J_d, Kelvin-Voigt
 coefficient eta_d on every strain rate (Eq. 6).
 """
 from __future__ import annotations

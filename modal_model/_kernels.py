@@ -1,5 +1,5 @@
 """Numba kernels of the modal model: residual and exact Jacobians of Eq. (11) in its
-Lagrangian form (SPEC section 3), evaluated on the Chebyshev-Lobatto grid.
+Lagrangian form (the energies of the docs' modal model page), evaluated on the Chebyshev-Lobatto grid.
 
 Notation (all arrays on the n quadrature nodes, P[i, k] = Phi_k(S_i)):
   psi = P q,  x = C cos psi,  z = C sin psi                         # Eq. (1)

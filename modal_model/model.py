@@ -207,7 +207,7 @@ class ModalBeam:
         return xz[0], xz[1]
 
     def energy(self, q, v, tau: float = 0.0) -> float:
-        """Kinetic + elastic + gravity potential (Gamma_eff at tau), SPEC section 3."""
+        """Kinetic + elastic + gravity potential (Gamma_eff at tau) of the Lagrangian form."""
         q, v = _vec(q), _vec(v)
         kinetic = 0.5 * v @ self.mass_matrix(q) @ v
         elastic = 0.5 * np.sum(self.K_diag * q * q)

@@ -7,7 +7,7 @@ nonzero: the series misses a boundary layer at the tip, and the tip value lies i
 The positions, velocities and accelerations of Eq. (1) are integrals of psi and converge
 like N^-3, as do the frequencies and the tip displacements. So does, then, the bending
 moment computed from them by the moment balance of the part (S, 1] of the beam about the
-section at S (SPEC sections 2-3, loads per unit length in the clamp frame):
+section at S (loads per unit length in the clamp frame, Eq. 10):
 
     m(S) = int_S^1 (r(xi) - r(S)) x f(xi) dxi + (r(1) - r(S)) x F_tip
            - J_d int_S^1 psi_tt dxi,                                                  (R1)

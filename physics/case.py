@@ -122,7 +122,7 @@ class Case:
     # --- construction -------------------------------------------------------------
     @classmethod
     def paper(cls, level: float | None = None, a_x: float | None = None, **changes) -> "Case":
-        """The paper's simulation values (SPEC section 2).
+        """The paper's simulation values (its Table 1, rounded).
 
         Parameters
         ----------

@@ -51,7 +51,7 @@ def fe_frc():
 
 def test_modal_hb_h40_matches_shooting_at_the_fold(modal_frc, accuracy):
     """Harmonic balance H = 40 against shooting, both N = 6: the fold and the tip maxima
-    there within 2e-6 (H = 40 converges the modal branch to 1e-7, README)."""
+    there within 2e-6 (H = 40 converges the modal branch to 1e-7)."""
     hb = frequency_response_hb(ModalBeam(CASE, 6), n_harmonics=40)
     assert hb.success, hb.message
     f_hb, f_sh = _fold(hb.branch), _fold(modal_frc.branch)
@@ -65,7 +65,7 @@ def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
     """The report's FE branch (4 elements of order 4, mixed HB, rotation H = 20) against
     modal N = 6: the branch points at the tongue edges within 5e-4 in Omega, the fold and the
     tip maxima there within 5e-3 relative (measured: fold 1.0e-4, psi 1.8e-3, u 1.4e-3;
-    the modal model's own N = 6 to 12 change is of the same size, README)."""
+    the modal model's own N = 6 to 12 change is of the same size)."""
     row = refinement_row(fe_frc.to_json(), FE.n_el, FE.order, FE_HB_H)
     low, high = (sp.lam for sp in modal_frc.pd_points)
     for side, ref in (("low", low), ("high", high)):

@@ -486,7 +486,7 @@ def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd(accuracy):
     """The 0.20 g modal branch (N = 6, analysis.frc defaults): both PD points of the
     trivial solution equal the linear Floquet tongue edges to 1e-6 in Omega (observed
     2e-10); the period-2 branch has one fold above the tongue, with the tip slope beyond
-    pi/2 there (SPEC section 6), is stable before the fold and unstable after it, and
+    pi/2 there (the paper's 0.15 g response), is stable before the fold and unstable after it, and
     ends on the branch point at the upper PD point (1e-6)."""
     from modal_model.model import ModalBeam
     from physics.case import Case

@@ -1,6 +1,6 @@
 """Natural frequencies of the finite-element beam: convergence to the exact no-gravity
 values at the observed order, and agreement with the converged modal model with
-gravity (SPEC section 6)."""
+gravity (the exact tip-mass frequency equation and heavy-column shooting)."""
 import numpy as np
 import pytest
 

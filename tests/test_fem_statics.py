@@ -1,4 +1,4 @@
-"""Static benchmarks of the finite-element beam (SPEC section 6): roll-up under an end
+"""Static benchmarks of the finite-element beam: roll-up under an end
 moment, the end-loaded elastica in closed form, Greenhill's self-weight buckling."""
 import math
 

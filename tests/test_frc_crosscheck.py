@@ -1,4 +1,4 @@
-"""Cross-checks of the modal frequency-response curve (issue 3, item 5): the period-2
+"""Cross-checks of the modal frequency-response curve : the period-2
 orbits found by shooting are reached by plain time integration, and their Floquet
 multipliers agree with a monodromy matrix built independently by finite differences of an
 adaptive DOP853 flow."""

@@ -130,9 +130,9 @@ def test_fill_stability_equals_hill_at_every_point():
 @pytest.mark.slow
 def test_mixed_fe_branch_closes_at_20_harmonics():
     """16 linear elements, H = 20 for every DOF: the mixed form closes the 0.20 g branch
-    with one fold (the displacement form wanders through 11 spurious folds, README), with
+    with one fold (the displacement form wanders through 11 spurious folds), with
     at most 4 Newton iterations per step. (With the centreline at 1.5 H these linear
-    elements do not close at H = 20: README, "FE harmonic balance".)"""
+    elements do not close at H = 20.)"""
     from analysis.frc_hb import frequency_response_hb
 
     beam = FEBeam(Case.paper(level=0.20), 16, mixed=True, centreline_harmonics=1)

@@ -172,7 +172,7 @@ def test_modal_omega1_with_gravity_matches_independent_heavy_column(accuracy):
 @pytest.mark.accuracy
 def test_modal_omega1_within_0p2_percent_of_paper(accuracy):
     """The paper's omega_1 = 1.8250 (its N = 6 model, gravity) against N = 6 here:
-    1.823513, 0.08 % low (README: the converged value is 1.823417); the report accepts
+    1.823513, 0.08 % low (the converged value is 1.823417); the report accepts
     2e-3."""
     accuracy.check("omega_1 gravity, modal N=6 vs paper", ModalBeam(CASE, 6).natural_frequencies()[0],
                    1.8250, 2e-3)

@@ -1,5 +1,5 @@
 """Accuracy of the finite-element beam per unknown: h-refinement at fixed order and
-p-refinement on a fixed mesh, for four benchmarks with known limits (issue: p-elements).
+p-refinement on a fixed mesh, for four benchmarks with known limits.
 
 Benchmarks (no gravity unless stated; L/h = 945):
 

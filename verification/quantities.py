@@ -193,14 +193,14 @@ def _check_parameter(name: str, value) -> None:
 
 
 def natural_frequency(spec: ModelSpec, case: Case, k: int) -> float:
-    """omega_k about the gravity-loaded straight equilibrium (SPEC section 6)."""
+    """omega_k about the gravity-loaded straight equilibrium."""
     from analysis.linear import natural_frequencies
     return float(natural_frequencies(spec, case, k)[k - 1])
 
 
 def natural_frequency_no_gravity(spec: ModelSpec, case: Case) -> float:
     """omega_1 of the case without gravity (the exact tip-mass frequency equation's root
-    in the limit, SPEC section 6)."""
+    in the limit)."""
     return natural_frequency(spec, case.replace(gravity=False), 1)
 
 
@@ -221,7 +221,7 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
 def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
                        n_harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
                        ds_max=None, max_steps=None) -> dict:
-    """Values of the period-2 branch (SPEC section 5): the fold (its Omega and the tip
+    """Values of the period-2 branch: the fold (its Omega and the tip
     maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along the
     continuous branch (located extrema, solvers.extrema) and the tongue edges the branch
     connects.
@@ -310,7 +310,7 @@ def point_values(problem, fold, peaks: dict) -> dict:
 def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, integrator: str,
            rho_inf: float, w_tip0: float) -> dict:
     """Maxima of |w_tip|, u_tip and |psi_tip| over the last response period (two forcing
-    periods, SPEC section 5) after ``periods`` forcing periods of time integration, and
+    periods) after ``periods`` forcing periods of time integration, and
     the tip values at the final time tau = periods 2 pi / Omega (a grid point for every
     steps_per_period: they converge at the order of the integrator, which the maxima, being
     insensitive to the phase error, need not show)."""

@@ -1,6 +1,6 @@
 """Simo-Reissner element of any order p = 1..10 with reduced (p-point Gauss) integration.
 
-Kinematics (SPEC section 4): u, w and theta are interpolated with the Lagrange
+Kinematics: u, w and theta are interpolated with the Lagrange
 polynomials of the p + 1 Gauss-Lobatto-Legendre nodes (fem.gll); at each integration
 point r' = (1 + u', w'), and the strains are eps = r'.t(theta) - 1 (axial),
 gamma_s = r'.n(theta) (shear), kappa = theta' (bending), with the real section

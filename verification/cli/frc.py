@@ -30,7 +30,7 @@ def add_args(p):
                    help="shooting (modal default) or hb (harmonic balance; fem default)")
     p.add_argument("--harmonics", type=int, default=30,
                    help="harmonic-balance harmonics H (default 30: the FE branch at 0.20 g "
-                        "needs about 30, README)")
+                        "needs about 30)")
     p.add_argument("--full-basis", action="store_true",
                    help="harmonic balance in the full Fourier basis instead of the "
                         "half-period symmetric subspace (shows symmetry-breaking bifurcations)")

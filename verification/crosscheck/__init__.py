@@ -9,7 +9,7 @@ For one case (0.20 g by default) every quantity of ``QUANTITY_NAMES`` is compute
 * by the FE model over a mesh sequence of order-p elements at fixed H through
   :func:`fem_quantities` (an :class:`FEResolution` in, the quantities out; harmonic
   balance of the mixed form), extrapolated in the mesh with the observed order, or the
-  formal 2p (measured on the static and frequency benchmarks, README) when the sequence
+  formal 2p (measured on the static and frequency benchmarks, verification.fe_order) when the sequence
   is too short to check it; the H-error of its branch values, measured on the finest
   mesh by computing the fold and the peaks again with ``FE_HARMONICS_CHECK`` harmonics
   (:func:`h_check_values`), is added to its error bar; and, with ``FE_STIFFNESS_CHECK``,

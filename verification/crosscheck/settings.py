@@ -31,13 +31,9 @@ MODAL_HARMONICS_CHECK = 50
 #: Default FE sequence: 3 and 4 elements of order 4 (the default FE model is the finer),
 #: H = 30 in the rotation with the centreline at 1.5 H (fem.model harmonics_per_dof): the
 #: fold values of 3 and 4 elements differ by at most 5e-6, those of H = 30 and 40 by at
-#: most 1.2e-5 (README, "FE harmonic balance").
+#: most 1.2e-5 (the report's FE refinement tables).
 FE_ELEMENTS = (3, 4)
-
-
 FE_ORDER = 4
-
-
 FE_HARMONICS = 30
 
 
@@ -53,7 +49,7 @@ FE_HARMONICS_CHECK = 40
 #: with EA and GA_s times k (slenderness times sqrt(k)), which the FE side's values are
 #: extrapolated from, linearly in 1/EA, to the inextensible limit (:func:`add_extensibility`;
 #: at 0.20 g the FE-minus-modal differences shrink ten- to fifteen-fold from EA to 10 EA,
-#: README "What the cross-check shows").
+#: the docs' cross-check page).
 FE_STIFFNESS_CHECK = 10.0
 
 
@@ -64,8 +60,8 @@ HCHECK = "_hcheck"
 #: The FE threshold (:func:`fem_threshold`): the tongue over these levels (g RMS), with
 #: H = 6 (the straight solution converges in H at once: H = 6, 10, 14 give the same
 #: minimum to 1e-12). The minimum lies at 0.123 g with gravity and 0.130 g without (modal
-#: N = 6); 0.12-0.15 g gives the 0.12-0.20 g minimum to 6e-14 at 3 elements, in 14.3 s
-#: instead of 16.9 s (11.7 s instead of 19.9 s without gravity).
+#: N = 6); 0.12-0.15 g gives the 0.12-0.20 g minimum to 6e-14 at 3 elements, on a
+#: shorter curve.
 FE_THRESHOLD_LEVELS = (0.12, 0.15)
 
 
