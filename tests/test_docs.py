@@ -244,9 +244,7 @@ def test_json_reference_of_crosscheck_rows_matches_the_saved_result():
 def test_version_names_the_version_and_the_commit(capsys):
     from solvers.provenance import provenance
     from verification.cli import main
-    with pytest.raises(SystemExit) as exit_:
-        main(["--version"])
-    assert exit_.value.code == 0
+    assert main(["--version"]) == 0
     out = capsys.readouterr().out
     info = provenance()
     assert out.startswith(f"beamcheck {info['beamcheck_version']} (git {info['git_commit']}")
@@ -254,8 +252,7 @@ def test_version_names_the_version_and_the_commit(capsys):
 
 def test_subcommand_help_keeps_its_examples_one_per_line(capsys):
     from verification.cli import main
-    with pytest.raises(SystemExit):
-        main(["converge", "--help"])
+    assert main(["converge", "--help"]) == 0
     out = capsys.readouterr().out
     assert "\n    beamcheck converge --model modal --N 1:10 --quantity omega1,threshold --json\n" \
         in out
