@@ -47,7 +47,7 @@ class ModelSpec:
     n_el: int = 4
     element: str = "reissner"
     grading: float = 1.0
-    order: int | None = None
+    order: int = None  # type: ignore[assignment]  # None: the element's default
     mixed: bool = True
     centreline_harmonics: float | None = None
 
@@ -67,7 +67,7 @@ class ModelSpec:
             from modal_model.model import ModalBeam
             return ModalBeam(case, self.N, self.n_quad)
         from fem.model import FEBeam
-        layout = {} if self.centreline_harmonics is None else {
+        layout: dict = {} if self.centreline_harmonics is None else {
             "centreline_harmonics": self.centreline_harmonics}
         return FEBeam(case, n_el=self.n_el, element=self.element, grading=self.grading,
                       order=self.order, mixed=harmonic_balance and self.mixed, **layout)

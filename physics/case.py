@@ -148,7 +148,7 @@ class Case:
         not the paper's 2.5e-12 (both negligible).
         """
         si = si or SIData()
-        groups = dict(
+        groups: dict = dict(
             Gamma=si.m_si * si.g_si * si.L_si**3 / si.EI_si,
             tip_mass_ratio=si.M_tip_si / (si.m_si * si.L_si),
             J_d=si.rho_si * si.I_si / (si.m_si * si.L_si**2),

@@ -303,7 +303,7 @@ def finest_fe_row(results: dict) -> dict:
     closed = [r for r in fe_rows(results, "fe_hb_elements") if r["success"]]
     if closed:
         return closed[-1]
-    fe = _data(results, "frc_fem_0.20")
+    fe = _data(results, "frc_fem_0.20") or {}
     return refinement_row(fe, fe["mesh"]["n_el"], fe["mesh"]["order"], fe["n_harmonics"])
 
 
@@ -385,8 +385,7 @@ def crosscheck_row(name: str, modal: dict, fem: dict, tolerance: float) -> dict:
 PASSING = ("pass", "agree")
 
 
-def outcome(agreement_rows: list = (), crosscheck_rows: list = (),
-            failures: list = ()) -> dict:
+def outcome(agreement_rows=(), crosscheck_rows=(), failures=()) -> dict:
     """``{"passed": bool, "problems": [...]}`` from saved verdicts: every agreement row
     must pass, every cross-check row agree, nothing may have failed (``failures``: (what,
     why) pairs); each problem is a one-line string naming what did not pass."""
