@@ -221,6 +221,31 @@ def test_fem_side_adds_the_h_error_or_leaves_branch_rows_unresolved():
     assert without["omega1"]["error"] is not None
 
 
+def test_modal_side_reads_its_h_check_from_the_rows_a_study_writes():
+    """The modal branch rows as a study writes them (verification.study.run's rows of the
+    cross-check's own modal studies), one point at the check's H: the branch rows are
+    corrected by f(H_check) - f(H) at the finest N and carry its size in their error
+    bar."""
+    from verification.study.run import _row
+
+    case = Case.paper(level=0.20)
+    studies = [s for s in crosscheck.crosscheck_studies(case, modal_N=(6, 8, 10, 12),
+                                                        modal_n_harmonics=10,
+                                                        modal_n_harmonics_check=12)
+               if s.name.startswith("crosscheck-modal")]
+    rows = []
+    for study in studies:
+        for point in study.points(crosscheck.REGISTRY):
+            if point.quantity.name != "fold_Omega":
+                continue
+            H = point.parameters["n_harmonics"]
+            value = 3.8 + 1.0 / point.spec.N**3 + 1e-6 * (H == 12)
+            rows.append(_row(point, {"value": value, "wall_time": 0.0}, False, {}))
+    side = crosscheck.modal_side(rows, [6, 8, 10, 12], 10, 12)["fold_Omega"]
+    assert side["H_error"] == pytest.approx(1e-6, rel=1e-6)
+    assert side["error"] is not None and side["error"] >= 1e-6
+
+
 def test_extensibility_extrapolation_is_exact_for_a_value_linear_in_one_over_EA():
     """f = f0 + a / EA on the finest mesh (4 elements) at EA and at 10 EA: the corrected
     FE value is f0 to round-off, the correction a / EA (the limit minus the FE value) is

@@ -35,7 +35,8 @@ def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None) -> 
         seq = _values(rows, quantity, "N", key, **match)
         entry = _side(seq, "N", None, f"modal N={max(seq) if seq else '-'}")
         if name in BRANCH_NAMES and n_harmonics_check and seq:
-            check = _values(rows, quantity, "N", key, model="modal", harmonics=n_harmonics_check)
+            check = _values(rows, quantity, "N", key, model="modal",
+                            n_harmonics=n_harmonics_check)
             entry["resolution"] += f", HB H={harmonics}"
             if not _add_h_error(entry, seq, check, n_harmonics_check, "N"):
                 entry.update(H_error=None, error=None, status="unresolved")
