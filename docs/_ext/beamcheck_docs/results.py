@@ -179,7 +179,7 @@ def fe_order_tables(study: dict) -> str:
     orders = ", ".join(f"p = {p}: {number(h['observed_order'], 3)}"
                        for p, h in study["h_refinement"].items())
     res = study["reference_resolution"]
-    return (f"Reference: the same FE model on {res['elements']} elements of order "
+    return (f"Reference: the same FE model on {res['n_el']} elements of order "
             f"{res['order']}. Extension and shear (converged FE value against the "
             f"inextensible, unshearable limit): {error(study['extension_and_shear'])}. "
             f"Observed orders under h-refinement (last three meshes): {orders}.\n\n"
