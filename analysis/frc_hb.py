@@ -22,9 +22,8 @@ harmonic-balance problem of their own, while the lateral branch is continued: Hi
 every STABILITY_STRIDE-th and every special point as soon as it is appended, the
 bisection afterwards (the numba kernels release the GIL; solvers.linalg locks its shared
 caches). The results are those of the sequential order: every evaluation is a function
-of its point alone. The 3-element order-4 FE branch at H = 30 takes 20.8 s as a whole
-process instead of 33.3 s before this and the changes of its commit (median of three,
-alternated, ratio 0.62; its CPU time ratio 0.79).
+of its point alone; Hill's method leaves the critical path (benchmarks/bench_hb.py
+measures the branch).
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
@@ -41,13 +40,14 @@ from pathlib import Path
 
 import numpy as np
 
+from physics.errors import BadInput, NoSolution
 from solvers.continuation import (continuation, correct_along, switch_at_branch_point,
                                   unknown_scale)
 from solvers.hb import HarmonicBalanceProblem, fill_stability, special_point_stability
 from solvers.hill import HillOptions
 from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
-from solvers.results import BranchPoint
+from solvers.results import Branch, BranchPoint
 from analysis.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse, outcome_message
 
 log = logging.getLogger(__name__)
@@ -63,7 +63,7 @@ TRIVIAL_HARMONICS = 6
 #: axial force error of 1e-6 against loads ~0.3); the accuracy of the unknowns comes from
 #: the Newton update test (newton_tol, quadratic convergence behind it). A converged
 #: 0.20 g branch takes ~110 points; max_steps = 300 bounds the runs whose H is too small
-#: to close it (H = 20 at 16 elements wanders through spurious folds, README).
+#: to close it (H = 20 at 16 elements wanders through spurious folds).
 #: Hill's method at every STABILITY_STRIDE-th point of the lateral branch, and wherever the
 #: stability changes between two of them (solvers.hb fill_stability).
 STABILITY_STRIDE = 8
@@ -121,6 +121,22 @@ class HBFrequencyResponse(FrequencyResponse):
                 getattr(self, name).save(Path(directory) / name)
         return directory
 
+    @classmethod
+    def load(cls, directory: str | Path, system) -> "HBFrequencyResponse":
+        """The response :meth:`save` wrote for ``system`` (the model it was computed for),
+        with its problem and continuation options rebuilt from the saved meta."""
+        directory = Path(directory)
+        parts = cls.saved_parts(directory)
+        edges = {name: Branch.load(directory / name) if (directory / f"{name}.json").exists()
+                 else None for name in ("edge", "edge_high")}
+        meta = parts["meta"]
+        problem = branch_problem(system, meta["n_harmonics"], meta["symmetric"])
+        options = ContinuationOptions(**{k: tuple(v) if isinstance(v, list) else v
+                                         for k, v in meta["continuation"].items()}) \
+            if "continuation" in meta else None
+        return cls(parts["trivial"], parts["branch"], parts["success"], parts["message"],
+                   parts["wall_time"], meta, problem, options, **edges)
+
 
 def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | None = None,
                           trivial_harmonics: int = TRIVIAL_HARMONICS,
@@ -161,7 +177,7 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
     omega_1 = _omega_1(system)
     lo, hi = Omega_range or tuple(2.0 * omega_1 * f for f in TONGUE_SEARCH)
     if not 0.0 < lo < hi:
-        raise ValueError(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
+        raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
     scan = branch_problem(system, min(trivial_harmonics, n_harmonics), symmetric, hill)
     scan.stability = False     # its branch points come from the BP test alone; Hill after
@@ -284,12 +300,30 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     if not closed:
         message += (f" ({sum(sp.kind == 'fold' for sp in branch.special_points)} folds "
                     f"located): with harmonic balance this usually means too few harmonics; "
-                    f"rerun with a larger H (the FE branch at 0.20 g needs ~30, README)")
+                    f"rerun with a larger H (the FE branch at 0.20 g needs ~30)")
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
     return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
                                time.perf_counter() - run.start, meta, fine, options,
                                edge=edge, edge_high=edge_high)
+
+
+def add_stability(res: HBFrequencyResponse) -> int:
+    """Hill's stability on the lateral branch of a response computed without it
+    (``stability=False``), as :func:`frequency_response_hb` gives it: at every
+    STABILITY_STRIDE-th point and wherever it changes (solvers.hb fill_stability), before
+    the pitchfork vertex that closes the branch (neutrally stable, left without), then at
+    the special points. Returns the number of Hill evaluations."""
+    branch = res.branch
+    vertex = branch.points.pop() if res.success else None       # _end_at_vertex's point
+    try:
+        evaluations = fill_stability(res.problem, branch, STABILITY_STRIDE, specials=False)
+    finally:
+        if vertex is not None:
+            branch.points.append(vertex)
+    special_point_stability(res.problem, branch)
+    res.meta["hill_evaluations"] = evaluations
+    return evaluations
 
 
 def _hill_ahead(side, problem, futures: dict, progress):
@@ -333,7 +367,7 @@ def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
     Returns
     -------
     (problem, fold): the problem at the new H and its located fold (SpecialPoint).
-    Raises ValueError when the continuation does not reach the fold.
+    Raises NoSolution when the continuation does not reach the fold.
     """
     coarse, points = res.problem, res.branch.points
     fine = branch_problem(coarse.system, n_harmonics, coarse.symmetric, coarse.hill_options)
@@ -346,7 +380,7 @@ def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
     branch = continuation(fine, lifted(coarse, fine, a.x), a.lam, options, tangent=secant)
     found = [sp for sp in branch.special_points if sp.kind == "fold" and sp.located]
     if not found:
-        raise ValueError(f"the fold at Omega={fold.lam:.10g} was not located again with "
+        raise NoSolution(f"the fold at Omega={fold.lam:.10g} was not located again with "
                          f"H={n_harmonics}: {branch.message}")
     return fine, found[0]
 
@@ -445,6 +479,6 @@ def _omega_1(system) -> float:
 
 
 def _failed(trivial, message, start, meta, edge=None) -> HBFrequencyResponse:
-    log.warning(message)
+    log.info(message)                 # the result carries it
     return HBFrequencyResponse(trivial, None, False, message, time.perf_counter() - start,
                                meta, edge=edge)

@@ -1,7 +1,7 @@
 """Steady-state response by direct time integration, for either model.
 
 The parametric response is subharmonic: its period is 2 forcing periods (4 pi / Omega,
-SPEC section 5). Maxima are taken over the last response period.
+the quantities of the report). Maxima are taken over the last response period.
 """
 from __future__ import annotations
 
@@ -19,8 +19,10 @@ from analysis.models import initial_state
 log = logging.getLogger(__name__)
 
 
-#: The tip maxima whose time-step error is estimated.
-MAXIMA = ("w_tip_max", "u_tip_max", "psi_tip_max")
+#: The amplitudes of the tip response (keys of :func:`tip_maxima` and of the maxima of the
+#: models' observables that the periodic-orbit problems record); their time-step errors
+#: are estimated.
+AMPLITUDES = ("w_tip_max", "psi_tip_max", "u_tip_max")
 #: Tip maxima below this (in L or rad) are the remnants of a decayed response: their
 #: relative time-step errors are taken against it rather than against themselves.
 RESPONSE_FLOOR = 1e-3
@@ -207,7 +209,7 @@ def time_step_errors(coarse: dict, fine: dict) -> dict:
     from analysis.extrapolation import limit   # scipy.optimize: 0.6 s of imports
     h = [1.0 / coarse["steps_per_period"], 1.0 / fine["steps_per_period"]]
     out = {}
-    for key in MAXIMA:
+    for key in AMPLITUDES:
         values = [coarse[key], fine[key]]
         lim = limit(h, values, formal_order=ORDER)
         out[key] = {"limit": lim.value, "errors": [abs(v - lim.value) + lim.error
@@ -216,7 +218,7 @@ def time_step_errors(coarse: dict, fine: dict) -> dict:
 
 
 def _relative_error(run: dict, errors: dict, which: int) -> float:
-    return max(errors[k]["errors"][which] / max(abs(run[k]), RESPONSE_FLOOR) for k in MAXIMA)
+    return max(errors[k]["errors"][which] / max(abs(run[k]), RESPONSE_FLOOR) for k in AMPLITUDES)
 
 
 def _checked(system, options: SimulationOptions, coarse: dict, clock: _Clock) -> dict:
@@ -264,14 +266,14 @@ def _summed(reported: dict, runs: list, message: str, check=None) -> dict:
         out.update(time_step_error=None, relative_time_step_error=None, step_converged=None)
         return out
     errors, which, coarse, fine = check
-    out["time_step_error"] = {k: errors[k]["errors"][which] for k in MAXIMA}
+    out["time_step_error"] = {k: errors[k]["errors"][which] for k in AMPLITUDES}
     out["relative_time_step_error"] = _relative_error(reported, errors, which)
-    out["step_converged"] = {k: errors[k]["limit"] for k in MAXIMA}
+    out["step_converged"] = {k: errors[k]["limit"] for k in AMPLITUDES}
     out["time_step_check"] = {
         "order": ORDER, "steps_per_period": [coarse["steps_per_period"],
                                              fine["steps_per_period"]],
         "periods": [coarse["periods"], fine["periods"]],
-        **{k: [coarse[k], fine[k]] for k in MAXIMA + ("periodicity_defect",)}}
+        **{k: [coarse[k], fine[k]] for k in AMPLITUDES + ("periodicity_defect",)}}
     return out
 
 

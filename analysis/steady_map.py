@@ -3,7 +3,7 @@ compared with the periodic branch.
 
 Along the stable branch the orbit attracts weakly (|mu| ~ 0.97 per response period), so
 a fixed-step integrator started anywhere needs thousands of periods to settle, and its
-per-period defect d moves the state it settles to by ~d / (1 - |mu|) (README). Both are
+per-period defect d moves the state it settles to by ~d / (1 - |mu|). Both are
 avoided here: the integrator's own periodic steady state is the fixed point of its
 one-response-period map P_dt (two forcing periods, p = 2),
 
@@ -19,10 +19,10 @@ there, the step derivatives carried through one map (solvers.time.integrate
 ``sensitivity``; forward differences had cost one map per unknown), then updated by
 Broyden's rank-one formula: two iterations per finer step size on the FE branch, where
 the coarsest step's Jacobian, carried over, had taken 6 to 9 with a start at the coarser
-fixed point (README). It only steers the iteration, whose converged point is exact to
+fixed point. It only steers the iteration, whose converged point is exact to
 the residual tolerance. The tip maxima over that orbit
 converge like dt^2 (Newmark, generalized-alpha) and are Richardson-extrapolated in dt
-(verification.convergence.limit) and compared with the branch (harmonic balance at the
+(analysis.extrapolation.limit) and compared with the branch (harmonic balance at the
 same Omega, whose H-error is far below the dt-error).
 
 For the FE model use generalized-alpha (rho_inf < 1): under Newmark's trapezoidal rule
@@ -38,11 +38,11 @@ import time
 import numpy as np
 import scipy.linalg
 
-from solvers.extrema import AMPLITUDES
 from solvers.time.generalized_alpha import consistent_acceleration
 from solvers.time.integrate import TimeOptions, integrate
 from analysis.extrapolation import limit
-from analysis.simulate import tip_maxima
+from analysis.simulate import AMPLITUDES, tip_maxima
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
 
 log = logging.getLogger(__name__)
 
@@ -76,7 +76,7 @@ def period_map(system, y: np.ndarray, steps_per_period: int, method: str = "newm
     hist = integrate(system, y[:n], y[n:2 * n], 0.0, p * T, options, a0=y[2 * n:],
                      sensitivity=sensitivity)
     if not hist.success:
-        raise ValueError(f"time integration failed: {hist.message}")
+        raise ConvergenceFailure(f"time integration failed: {hist.message}")
     return np.concatenate([hist.q[:, -1], hist.v[:, -1], hist.a_final]), hist
 
 
@@ -91,7 +91,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     halved up to MAX_HALVINGS times, does not reduce the residual or makes the
     integration fail.
     Returns {"y", "history" (the orbit over one response period), "tip" (tip maxima over
-    it), "n_iter", "n_maps" (period maps integrated), "residual"}; raises ValueError when
+    it), "n_iter", "n_maps" (period maps integrated), "residual"}; raises ConvergenceFailure when
     Newton does not converge, saying how far it got.
     """
     n = system.n_dof
@@ -99,7 +99,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     if y.size == 2 * n:
         y = np.concatenate([y, consistent_acceleration(system, y[:n], y[n:], 0.0)])
     if y.size != 3 * n:
-        raise ValueError(f"y0 must have 2 n_dof or 3 n_dof = {3 * n} entries, got {y.size}")
+        raise BadInput(f"y0 must have 2 n_dof or 3 n_dof = {3 * n} entries, got {y.size}")
     maps = _Maps(system, steps_per_period, method, rho_inf, p)
     Py, hist = maps(y, sensitivity=True)          # the residual and the Jacobian at y0
     R = Py - y
@@ -107,7 +107,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     B, fresh, n_iter = hist.sensitivity - np.eye(y.size), True, 0
     while residual > tol:
         if n_iter == max_iter:
-            raise ValueError(f"the fixed point of the period map at {steps_per_period} steps "
+            raise ConvergenceFailure(f"the fixed point of the period map at {steps_per_period} steps "
                              f"per period did not converge in {max_iter} Newton iterations "
                              f"(relative |P(y) - y| = {residual:.3g})")
         if B is None:
@@ -115,7 +115,7 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
         trial = _reducing_step(maps, y, -scipy.linalg.solve(B, R), residual)
         if trial is None:
             if fresh:
-                raise ValueError(f"the period map at {steps_per_period} steps per period: "
+                raise ConvergenceFailure(f"the period map at {steps_per_period} steps per period: "
                                  f"no Newton step reduces |P(y) - y| = {residual:.3g}")
             B = None
             continue
@@ -187,14 +187,14 @@ def hb_orbit_at(problem, branch, Omega: float):
     (x, tip maxima)."""
     stable = stable_lateral_points(branch)
     if not stable:
-        raise ValueError("the branch has no stable point off the straight solution")
+        raise NoSolution("the branch has no stable point off the straight solution")
     x0 = _bracketed_start(branch, {id(pt) for pt in stable}, Omega)
     if x0 is None:
         x0 = min(stable, key=lambda pt: abs(pt.lam - Omega)).x
     sol = problem.solve(x0, Omega)
     if not sol.success:
-        raise ValueError(sol.message)
-    return sol.x, problem.tip_maxima(sol.x, Omega)
+        raise ConvergenceFailure(sol.message)
+    return sol.x, problem.observable_maxima(sol.x, Omega)
 
 
 def _bracketed_start(branch, stable_ids: set, Omega: float):

@@ -1,6 +1,6 @@
 """FEBeam: the 2-D geometrically exact finite-element beam as a MechanicalSystem.
 
-Semi-discrete equations of motion in the clamp frame (SPEC section 4, Eq. 6, Eq. 10):
+Semi-discrete equations of motion in the clamp frame (Eq. 6, Eq. 10):
 
     r(q, v, a, tau) = M a + C_visc v + f_int(q, v) - Gamma_eff(tau) g = 0,
 
@@ -23,17 +23,19 @@ from fem.loads import MASS_KINDS, gravity_shape, mass_data, viscous_data
 from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
 from fem.section import Section
 from physics.case import Case, with_forcing
+from solvers.observables import Observable
 from solvers.protocol import BatchJacobians
+from physics.errors import BadInput
 
 #: Harmonics of the centreline and the resultants over those of the rotation in harmonic
 #: balance (``harmonics_per_dof``). At 0.20 g (4 elements of order 4, rotation H = 20)
 #: 1.5 leaves the fold's psi_tip 2.2e-4 below its H = 40 value, the modal model's own
-#: H-error there; 1 (one H for all DOFs) leaves 1.8e-3 and 1.25 leaves 2.8e-4 (README).
+#: H-error there; 1 (one H for all DOFs) leaves 1.8e-3 and 1.25 leaves 2.8e-4.
 CENTRELINE_HARMONICS = 1.5
 
 
 class FEBeam:
-    """Geometrically exact 2-D finite-element cantilever with tip mass (SPEC section 4).
+    """Geometrically exact 2-D finite-element cantilever with tip mass.
 
     Parameters
     ----------
@@ -50,8 +52,8 @@ class FEBeam:
         element) at every integration point are unknowns of their own, with the
         constitutive rows D_s (e_s + eta_d de_s/dtau) - sigma_s = 0 (no mass). Same
         solutions in time; in harmonic balance only the retained harmonics of the
-        constitutive law are enforced instead of a penalty on all of them (README,
-        "FE harmonic balance"), and Newton keeps the stiff constraints linearised.
+        constitutive law are enforced instead of a penalty on all of them, and Newton
+        keeps the stiff constraints linearised.
     centreline_harmonics : harmonics of u, w and the resultants over those of theta in
         harmonic balance (:meth:`harmonics_per_dof`), in [1, 4].
 
@@ -73,19 +75,19 @@ class FEBeam:
                  centreline_harmonics: float = CENTRELINE_HARMONICS) -> None:
         case = Case.paper() if case is None else case
         if not isinstance(case, Case):
-            raise ValueError(f"case must be a physics.case.Case, got {type(case).__name__}")
+            raise BadInput(f"case must be a physics.case.Case, got {type(case).__name__}")
         self.params = case
         self.element = get_element(element, order)
         self.mesh = BeamMesh(n_el=n_el, grading=grading, order=order)
         self.mass = self.element.default_mass if mass is None else mass
         if self.mass not in MASS_KINDS:
-            raise ValueError(f"mass must be one of {MASS_KINDS}, got {mass!r}")
+            raise BadInput(f"mass must be one of {MASS_KINDS}, got {mass!r}")
         if not isinstance(mixed, (bool, np.bool_)):
-            raise ValueError(f"mixed must be True or False, got {mixed!r}")
+            raise BadInput(f"mixed must be True or False, got {mixed!r}")
         self.mixed = bool(mixed)
         if isinstance(centreline_harmonics, bool) or not isinstance(
                 centreline_harmonics, (int, float)) or not 1.0 <= centreline_harmonics <= 4.0:
-            raise ValueError(f"centreline_harmonics must be a number in [1, 4], got "
+            raise BadInput(f"centreline_harmonics must be a number in [1, 4], got "
                              f"{centreline_harmonics!r}")
         self.centreline_harmonics = float(centreline_harmonics)
         self.section = Section.from_case(case)
@@ -104,12 +106,12 @@ class FEBeam:
         self._resultant_stiffness = self._D[:, :, self._stiff, self._stiff].ravel()
         self._edofs = np.ascontiguousarray(np.hstack([self.mesh.edofs, sigma_dofs]))
         self._pattern = CsrPattern.from_edofs(self._edofs, self.n_dof)
-        self._M_data = mass_data(self.mesh, self._pattern, case.J_d, case.gamma, self.mass)
+        self._M_data = mass_data(self.mesh, self._pattern, case.J_d, case.tip_mass_ratio, self.mass)
         self._C_data = viscous_data(self.mesh, self._pattern, case.c_d, self.mass)
         self._M = self._csr(self._M_data.copy())
         self._M.data.flags.writeable = False  # shared by every jacobians() call
         self._C = self._csr(self._C_data)
-        self._g = np.concatenate([gravity_shape(self.mesh, case.gamma), np.zeros(self.n_sigma)])
+        self._g = np.concatenate([gravity_shape(self.mesh, case.tip_mass_ratio), np.zeros(self.n_sigma)])
 
     # --- construction ---------------------------------------------------------------
     def _like(self, case: Case, n_el: int) -> "FEBeam":
@@ -139,7 +141,7 @@ class FEBeam:
         round-off of ~1e-6: frequencies and buckling loads solved here are reproducible
         to ~1e-11 instead of ~1e-7 (fem.modes, fem.statics)."""
         if not self.mixed:
-            raise ValueError("symmetric_tangent needs the mixed form (FEBeam(mixed=True))")
+            raise BadInput("symmetric_tangent needs the mixed form (FEBeam(mixed=True))")
         K = self.tangent_stiffness(y)
         c = np.concatenate([np.ones(self.n_q), np.sqrt(self._resultant_stiffness)])
         K_s = (sp.diags(1.0 / c) @ K @ sp.diags(c)).tocsr()
@@ -218,7 +220,7 @@ class FEBeam:
         node ``mesh.tip_node``)."""
         comps = {"u": U, "w": W, "theta": THETA}
         if component not in comps:
-            raise ValueError(f"component must be one of {list(comps)}, got {component!r}")
+            raise BadInput(f"component must be one of {list(comps)}, got {component!r}")
         return self.mesh.dof(node, comps[component])
 
     # --- matrices and vectors ---------------------------------------------------------
@@ -229,14 +231,14 @@ class FEBeam:
     def _vector(self, x, name: str) -> np.ndarray:
         x = np.ascontiguousarray(x, dtype=float)
         if x.shape != (self.n_dof,):
-            raise ValueError(f"{name} must have shape ({self.n_dof},), got {x.shape}")
+            raise BadInput(f"{name} must have shape ({self.n_dof},), got {x.shape}")
         return x
 
     def _batch(self, X, name: str, n_t: int | None = None) -> np.ndarray:
         X = np.ascontiguousarray(X, dtype=float)
         if X.ndim != 2 or X.shape[0] != self.n_dof or (n_t is not None and X.shape[1] != n_t):
             want = f"({self.n_dof}, {'n_t' if n_t is None else n_t})"
-            raise ValueError(f"{name} must have shape {want}, got {X.shape}")
+            raise BadInput(f"{name} must have shape {want}, got {X.shape}")
         return X
 
     def _assemble(self, q, v, want_matrices: bool):
@@ -352,7 +354,7 @@ class FEBeam:
         """Nodal (u, w, theta) of all nodes, clamp included: (n_nodes, 3) + time axes."""
         q = np.asarray(q, dtype=float)
         if q.shape[0] != self.n_dof or q.ndim > 2:
-            raise ValueError(f"q must have shape ({self.n_dof},) or ({self.n_dof}, n_t), "
+            raise BadInput(f"q must have shape ({self.n_dof},) or ({self.n_dof}, n_t), "
                              f"got {q.shape}")
         full = np.zeros((3 * self.mesh.n_nodes,) + q.shape[1:])
         full[3:] = q[: self.n_q]
@@ -371,6 +373,18 @@ class FEBeam:
         psi = self.element.tip_angle(self._Le[-1], self._element_dofs(q, self.mesh.n_el - 1))
         return -nodes[-1, U], nodes[-1, W], psi
 
+    #: The tip response as solvers.observables: the deflection and the rotation change
+    #: sign under the mirror w -> -w (their maxima are of the magnitude), the shortening
+    #: does not.
+    observables = (Observable("w_tip", magnitude=True), Observable("psi_tip", magnitude=True),
+                   Observable("u_tip"))
+
+    def observe(self, q) -> np.ndarray:
+        """:attr:`observables` at q (n_dof,) or (n_dof, n_t): the rows w_tip, psi_tip,
+        u_tip of :meth:`tip`, shape (3,) or (3, n_t)."""
+        u, w, psi = self.tip(q)
+        return np.array([w, psi, u])
+
     def theta_tip(self, q):
         """Section rotation theta at the tip node (differs from psi_tip by the shear angle
         for the Simo-Reissner element)."""
@@ -381,7 +395,7 @@ class FEBeam:
         over L, sampled inside the elements by their own interpolation; shape
         (n_points,) or (n_points, n_t)."""
         if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
-            raise ValueError(f"n_points must be an integer >= 2, got {n_points!r}")
+            raise BadInput(f"n_points must be an integer >= 2, got {n_points!r}")
         q = np.asarray(q, dtype=float)
         ends = self.mesh.vertices
         S = np.linspace(0.0, 1.0, n_points)

@@ -23,12 +23,13 @@ import scipy.sparse.linalg as spla
 DENSE_MODES_MAX = 200
 
 from fem.statics import static_equilibrium
+from physics.errors import BadInput, NoSolution
 
 
 def _check_n_modes(n_modes, n_dof: int) -> None:
     if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) \
             or not 1 <= n_modes < n_dof:
-        raise ValueError(f"n_modes must be an integer in [1, {n_dof - 1}], got {n_modes!r}")
+        raise BadInput(f"n_modes must be an integer in [1, {n_dof - 1}], got {n_modes!r}")
 
 
 def natural_modes(beam, n_modes: int = 3, q_static=None):
@@ -52,7 +53,7 @@ def natural_modes(beam, n_modes: int = 3, q_static=None):
     omega2, vectors = _lowest_pairs(K, M, min(n_modes + 2, beam.n_q - 1))
     order = np.argsort(omega2)[:n_modes]
     if np.any(omega2[order] <= 0):
-        raise RuntimeError(f"the equilibrium is unstable (omega^2 = {omega2[order]}): "
+        raise NoSolution(f"the equilibrium is unstable (omega^2 = {omega2[order]}): "
                            f"gravity above the buckling load?")
     shapes = c[:, None] * vectors[:, order]
     shapes /= np.sqrt(np.einsum("ik,ik->k", shapes, M @ shapes))
@@ -88,7 +89,7 @@ def tip_mass_frequencies(gamma: float, n_modes: int = 3) -> np.ndarray:
     divided by cosh b for scaling)."""
     import scipy.optimize      # only here: 0.4 s of imports every FE run would pay
     if not math.isfinite(gamma) or gamma < 0:
-        raise ValueError(f"gamma must be a finite number in [0, inf), got {gamma!r}")
+        raise BadInput(f"gamma must be a finite number in [0, inf), got {gamma!r}")
     f = lambda b: _frequency_equation(b, gamma) / math.cosh(b)
     grid = np.linspace(1e-3, math.pi * (n_modes + 1), 400 * (n_modes + 1))
     values = np.array([f(b) for b in grid])
@@ -135,7 +136,7 @@ def frequency_convergence(case, element: str, n_els=(4, 8, 16, 32, 64), n_modes:
 
     omega = np.array([natural_frequencies(FEBeam(case, n, element), n_modes) for n in n_els])
     if reference is None:
-        reference = (tip_mass_frequencies(case.gamma, n_modes) if not case.gravity else
+        reference = (tip_mass_frequencies(case.tip_mass_ratio, n_modes) if not case.gravity else
                      natural_frequencies(FEBeam(case, 8 * max(n_els), element), n_modes))
     reference = np.asarray(reference, dtype=float)
     error = np.abs(omega / reference - 1.0)

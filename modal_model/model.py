@@ -9,7 +9,9 @@ from modal_model import _kernels, recovery
 from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case, with_forcing
+from solvers.observables import Observable
 from solvers.protocol import BatchJacobians
+from physics.errors import BadInput, NoSolution
 
 
 def default_n_quad(n_modes: int) -> int:
@@ -42,9 +44,9 @@ class ModalBeam:
     def __init__(self, case: Case, n_modes: int = 6, n_quad: int | None = None):
         if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) \
                 or not 1 <= n_modes <= MAX_MODES:
-            raise ValueError(f"n_modes (N) must be an integer in [1, {MAX_MODES}], got {n_modes!r}")
+            raise BadInput(f"n_modes (N) must be an integer in [1, {MAX_MODES}], got {n_modes!r}")
         if not isinstance(case, Case):
-            raise ValueError(f"case must be a physics.case.Case, got {type(case).__name__}")
+            raise BadInput(f"case must be a physics.case.Case, got {type(case).__name__}")
         self.params = case
         self.n_modes = self.n_dof = int(n_modes)
         self.n_quad = default_n_quad(self.n_dof) if n_quad is None else n_quad
@@ -52,13 +54,13 @@ class ModalBeam:
         self.P = np.ascontiguousarray(phi(self.S, self.n_dof))
         self.beta = beta_roots(self.n_dof)
         self.K_diag = self.beta**2                       # int Phi_j' Phi_k' = beta_k^2 delta_jk
-        self.w_G = (1.0 - self.S) + case.gamma           # Eq. (5): m (L - s) + M
+        self.w_G = (1.0 - self.S) + case.tip_mass_ratio           # Eq. (5): m (L - s) + M
         self.phi_tip = self.P[-1].copy()
         self._C = np.ascontiguousarray(self.C)
         self._w = np.ascontiguousarray(self.w)
         # G = C^T W C and G_mu = C^T W_mu C, constant, for the Jacobians (modal_model._kernels)
         self._G = np.ascontiguousarray(self.C.T @ (self.w[:, None] * self.C))
-        self._G_mu = np.ascontiguousarray(self._G + case.gamma * np.outer(self.C[-1], self.C[-1]))
+        self._G_mu = np.ascontiguousarray(self._G + case.tip_mass_ratio * np.outer(self.C[-1], self.C[-1]))
 
     # --- protocol -----------------------------------------------------------------
     def with_params(self, **changes) -> "ModalBeam":
@@ -78,7 +80,7 @@ class ModalBeam:
 
     def _args(self, Gamma_eff):
         p = self.params
-        return (Gamma_eff, p.J_d, p.c_d, p.eta_d, p.gamma, self.P, self._C, self._w,
+        return (Gamma_eff, p.J_d, p.c_d, p.eta_d, p.tip_mass_ratio, self.P, self._C, self._w,
                 self.w_G, self.K_diag)
 
     def _Gamma_eff(self, tau) -> np.ndarray:
@@ -119,7 +121,7 @@ class ModalBeam:
         from modal_model import _time_kernels
         from solvers.time.compiled import CompiledKernel
         p = self.params
-        scalars = (p.Gamma_g, p.a_x, p.Omega, p.J_d, p.c_d, p.eta_d, p.gamma)
+        scalars = (p.Gamma_g, p.a_x, p.Omega, p.J_d, p.c_d, p.eta_d, p.tip_mass_ratio)
         data = (*(float(x) for x in scalars), self.P, self._C, self._w, self.w_G, self.K_diag,
                 self._G, self._G_mu)
         return CompiledKernel(_time_kernels.residual_tangent, data, self.n_dof - 1)
@@ -166,22 +168,33 @@ class ModalBeam:
         w_tip = self.w @ np.sin(psi)
         return 1.0 - x_tip, w_tip, self.phi_tip @ np.asarray(q)
 
-    def tip_rotation_from_moments(self, q, v, a, tau, omega: float) -> np.ndarray:
-        """psi(1, tau) on a periodic orbit recovered from the moment balance (protocol
-        item 12, modal_model.recovery Eqs. R1-R2): it converges in N like the integrals
-        (N^-3), the series value :meth:`tip` like N^-2.
+    #: The tip response as solvers.observables: the deflection and the rotation change
+    #: sign under the mirror psi -> -psi (their maxima are of the magnitude), the
+    #: shortening does not.
+    observables = (Observable("w_tip", magnitude=True), Observable("psi_tip", magnitude=True),
+                   Observable("u_tip"))
+    #: The tip rotation recovered from the moment balance over a periodic orbit
+    #: (modal_model.recovery): it converges in N like the integrals (N^-3), the series
+    #: value of :meth:`tip` like N^-2.
+    orbit_observables = recovery.ORBIT_OBSERVABLES
+
+    def observe(self, q) -> np.ndarray:
+        """:attr:`observables` at q (N,) or (N, n_t): the rows w_tip, psi_tip, u_tip of
+        :meth:`tip`, shape (3,) or (3, n_t)."""
+        u, w, psi = self.tip(q)
+        return np.array([w, psi, u])
+
+    def observe_orbit(self, q, v, a, tau, omega: float) -> np.ndarray:
+        """:attr:`orbit_observables` on a periodic orbit, (1, n_t): the tip rotation
+        recovered from the moment balance (modal_model.recovery Eqs. R1-R2).
 
         Parameters
         ----------
         q, v, a : ndarray (N, n_t) at n_t equispaced phases of one period.
         tau : ndarray (n_t,), their times.
         omega : the orbit's fundamental frequency.
-
-        Returns
-        -------
-        psi_tip : ndarray (n_t,) [rad].
         """
-        return recovery.tip_rotation_from_moments(self, q, v, a, tau, omega)
+        return recovery.observe_orbit(self, q, v, a, tau, omega)
 
     def centreline(self, q, n_points: int = 101):
         """Deformed centreline, Eq. (1), relative to the clamp.
@@ -205,7 +218,7 @@ class ModalBeam:
         return xz[0], xz[1]
 
     def energy(self, q, v, tau: float = 0.0) -> float:
-        """Kinetic + elastic + gravity potential (Gamma_eff at tau), SPEC section 3."""
+        """Kinetic + elastic + gravity potential (Gamma_eff at tau) of the Lagrangian form."""
         q, v = _vec(q), _vec(v)
         kinetic = 0.5 * v @ self.mass_matrix(q) @ v
         elastic = 0.5 * np.sum(self.K_diag * q * q)
@@ -224,7 +237,7 @@ class ModalBeam:
         M, _, K = self.with_params(a_x=0.0).linear_matrices()
         eig = scipy.linalg.eigh(K, M, eigvals_only=True)
         if eig[0] <= 0:
-            raise ValueError(f"the straight equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
+            raise NoSolution(f"the straight equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
                              f" Gamma = {self.params.Gamma_g} exceeds the critical load")
         return np.sqrt(eig)
 

@@ -9,6 +9,7 @@ import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from physics.errors import BadInput
 
 SQRT2 = math.sqrt(2.0)
 
@@ -59,16 +60,16 @@ class SIData:
 
 def _check(name: str, value, low: float | None = None, high: float | None = None,
            low_open: bool = False, high_open: bool = False) -> None:
-    """Raise ValueError naming ``name`` and its allowed range unless ``value`` fits."""
+    """Raise BadInput naming ``name`` and its allowed range unless ``value`` fits."""
     lo = "(" if low_open else "["
     hi = ")" if high_open else "]"
     allowed = f"{lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must be a finite number in {allowed}, got {value!r}")
     if low is not None and (value < low or (low_open and value == low)):
-        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must lie in {allowed}, got {value!r}")
     if high is not None and (value > high or (high_open and value == high)):
-        raise ValueError(f"{name} must lie in {allowed}, got {value!r}")
+        raise BadInput(f"{name} must lie in {allowed}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,8 @@ class Case:
     ----------
     Gamma : m g L^3 / EI, the dimensionless weight; also the dimensionless 1 g used to
         convert RMS levels, whether or not gravity acts.
-    gamma : M / (m L), tip mass over beam mass.
+    tip_mass_ratio : M / (m L), tip mass over beam mass (the paper's gamma; the command
+        line and study files also take it as ``gamma``, :data:`PAPER_SYMBOLS`).
     J_d : rho I / (m L^2), rotary inertia of the section.
     c_d : c L^4 / (EI T0), linear viscous damping (beam only).
     eta_d : eta / (E T0), Kelvin-Voigt material damping.
@@ -91,7 +93,7 @@ class Case:
     """
 
     Gamma: float = 0.298
-    gamma: float = 0.570
+    tip_mass_ratio: float = 0.570
     J_d: float = 2.5e-12
     c_d: float = 0.034
     eta_d: float = 0.0023
@@ -105,7 +107,7 @@ class Case:
 
     def __post_init__(self) -> None:
         _check("Gamma", self.Gamma, 0.0)
-        _check("gamma", self.gamma, 0.0)
+        _check("tip_mass_ratio", self.tip_mass_ratio, 0.0)
         _check("J_d", self.J_d, 0.0)
         _check("c_d", self.c_d, 0.0)
         _check("eta_d", self.eta_d, 0.0)
@@ -115,12 +117,12 @@ class Case:
         _check("nu", self.nu, -1.0, 0.5, low_open=True, high_open=True)
         _check("k_shear", self.k_shear, 0.0, 1.0, low_open=True)
         if not isinstance(self.gravity, bool):
-            raise ValueError(f"gravity must be True or False, got {self.gravity!r}")
+            raise BadInput(f"gravity must be True or False, got {self.gravity!r}")
 
     # --- construction -------------------------------------------------------------
     @classmethod
     def paper(cls, level: float | None = None, a_x: float | None = None, **changes) -> "Case":
-        """The paper's simulation values (SPEC section 2).
+        """The paper's simulation values (its Table 1, rounded).
 
         Parameters
         ----------
@@ -146,9 +148,9 @@ class Case:
         not the paper's 2.5e-12 (both negligible).
         """
         si = si or SIData()
-        groups = dict(
+        groups: dict = dict(
             Gamma=si.m_si * si.g_si * si.L_si**3 / si.EI_si,
-            gamma=si.M_tip_si / (si.m_si * si.L_si),
+            tip_mass_ratio=si.M_tip_si / (si.m_si * si.L_si),
             J_d=si.rho_si * si.I_si / (si.m_si * si.L_si**2),
             c_d=c_d,
             eta_d=eta_d,
@@ -162,7 +164,7 @@ class Case:
         """A copy excited at RMS ``level`` in g (a_x = sqrt(2) level Gamma) or at ``a_x``
         (not both; neither: unchanged)."""
         if level is not None and a_x is not None:
-            raise ValueError("give either level or a_x, not both")
+            raise BadInput("give either level or a_x, not both")
         if level is not None:
             _check("level", level, 0.0)
             return self.replace(a_x=SQRT2 * level * self.Gamma)
@@ -174,7 +176,7 @@ class Case:
         """A validated copy with the named fields changed (ValueError for unknown ones)."""
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
-            raise ValueError(f"unknown case field(s) {sorted(unknown)}; known: "
+            raise BadInput(f"unknown case field(s) {sorted(unknown)}; known: "
                              f"{[f.name for f in dataclasses.fields(self)]}")
         return dataclasses.replace(self, **changes)
 
@@ -216,6 +218,16 @@ class Case:
             out["si"] = dataclasses.asdict(self.si)
             out["si"]["T0_si"] = self.si.T0_si
         return out
+
+
+#: The paper's symbol (Eq. 9) of each field whose name spells it out: the command line and
+#: study files take either (:func:`field_name`).
+PAPER_SYMBOLS = {"gamma": "tip_mass_ratio"}
+
+
+def field_name(name: str) -> str:
+    """The Case field a command-line or study-file name stands for."""
+    return PAPER_SYMBOLS.get(name, name)
 
 
 #: The Case fields that set only the base excitation (Eq. 9: Gamma_eff = Gamma_g -

@@ -9,9 +9,12 @@ import numpy as np
 import pytest
 import scipy.integrate
 import scipy.optimize
+import scipy.sparse
 
-from solvers.continuation import (_Engine, continuation, switch_at_branch_point,
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
+from solvers.continuation import (Corrector, continuation, switch_at_branch_point,
                                   switch_at_period_doubling)
+from solvers.continuation.tangent import tangent
 from solvers.linalg import bordered_matrix, factorization
 from solvers.floquet import monodromy_linear, multipliers, nearest_multiplier
 from solvers.options import ContinuationOptions
@@ -51,7 +54,7 @@ class Pitchfork:
 
 
 class Breaking:
-    """x = lam, but evaluations fail (ArithmeticError) beyond lam = 0.5."""
+    """x = lam, but evaluations fail (FloatingPointError) beyond lam = 0.5."""
 
     n_unknowns, parameter = 1, "lam"
 
@@ -249,7 +252,8 @@ class _WithJacobianOperator(_CheapResidual):
 
 def test_steps_accepted_on_chord_updates_keep_the_folds_and_save_jacobians():
     """With a ``jacobian_operator`` a step is accepted on a chord update and its tangent
-    refined (_Engine.refined_tangent, GMRES preconditioned by the corrector's
+    refined (solvers.continuation.tangent.refined_tangent, GMRES preconditioned by the
+    corrector's
     factorisation): the forced Duffing branch has the same two folds to 1e-9 as with
     Newton alone, every point's residual is within residual_tol, every stored tangent
     is the factorised tangent at its point to 1e-8, and fewer Jacobians are assembled
@@ -265,41 +269,41 @@ def test_steps_accepted_on_chord_updates_keep_the_folds_and_save_jacobians():
     assert folds[0].size == folds[1].size == 2
     assert np.max(np.abs(folds[0] - folds[1])) < 1e-9
     assert refined.n_jacobian < chords.n_jacobian
-    engine = _Engine(problem, options, None)
-    assert np.all(engine.scale == 1.0)        # stored tangents are those of the steps
+    corrector = Corrector(problem, options)
+    assert np.all(corrector.scale == 1.0)     # stored tangents are those of the steps
     for a, b in zip(refined.points, refined.points[1:]):
         assert np.max(np.abs(problem.residual(b.x, b.lam))) <= options.residual_tol
         if not b.special:
-            z = engine.to_z(b.x, b.lam)
-            exact, _ = engine.tangent(*engine.scaled_jacobian(z), a.tangent)
+            z = corrector.to_z(b.x, b.lam)
+            exact, _ = tangent(corrector, *corrector.scaled_jacobian(z), a.tangent)
             assert np.max(np.abs(b.tangent - exact)) < 1e-8
 
 
 def test_chord_correct_with_a_nearby_factorisation_lands_on_the_exact_point():
-    """_Engine.chord_correct (the extrema's trial points, solvers.extrema) with the
+    """Corrector.chord_correct (the extrema's trial points, solvers.extrema) with the
     factorisation of [J; t^T] at a point 0.05 rad away on the unit circle converges, with
     no Jacobian evaluated, to the exact intersection of the circle with the hyperplane
     (here the radius) through the guess (to 1e-11, a hundredth of newton_tol: the
-    updates go on to CHORD_TARGET of it); from a point 1.2 rad away the updates do not
-    contract by CHORD_RATE and it hands back None (the caller's Newton then takes over)."""
-    engine = _Engine(Circle(), ContinuationOptions(), None)
+    updates go on to chord_target of it); from a point 1.2 rad away the updates do not
+    contract by chord_rate and it hands back None (the caller's Newton then takes over)."""
+    corrector = Corrector(Circle(), ContinuationOptions())
 
     def on_circle(phi):
         return np.array([math.cos(phi), math.sin(phi)])
 
     def factorised_at(phi):
         z = on_circle(phi)
-        Jx, Jl = engine.scaled_jacobian(z)
+        Jx, Jl = corrector.scaled_jacobian(z)
         return factorization(bordered_matrix(Jx, Jl, np.array([-z[1], z[0]])))
 
     normal = np.array([-math.sin(0.4), math.cos(0.4)])           # the tangent at 0.4 rad
     guess = 1.02 * on_circle(0.4)             # off the circle; the plane is the radius
-    n_jacobian = engine.branch.n_jacobian
-    z = engine.chord_correct(guess, normal, factorised_at(0.45))
+    n_jacobian = corrector.branch.n_jacobian
+    z = corrector.chord_correct(guess, normal, factorised_at(0.45))
     exact = on_circle(0.4)
-    assert engine.branch.n_jacobian == n_jacobian + 1             # only the one factorised
+    assert corrector.branch.n_jacobian == n_jacobian + 1             # only the one factorised
     assert np.max(np.abs(z - exact)) < 1e-11
-    assert engine.chord_correct(guess, normal, factorised_at(1.6)) is None
+    assert corrector.chord_correct(guess, normal, factorised_at(1.6)) is None
 
 
 def _mathieu_pd_reference(dm, bracket):
@@ -381,10 +385,87 @@ def test_branch_save_and_load_roundtrip(tmp_path):
                                       ({"detect": ("hopf",)}, "detect"),
                                       ({"x_scale": -1.0}, "x_scale"),
                                       ({"max_steps": 0}, "max_steps"),
-                                      ({"max_chord": -1}, "max_chord")])
+                                      ({"max_chord": -1}, "max_chord"),
+                                      ({"quadratic_turn": -0.1}, r"quadratic_turn .*\[0\.0, "),
+                                      ({"update_limit": 0.0}, r"update_limit .*\(0\.0, "),
+                                      ({"locate_jump": 1.5}, r"locate_jump .*\(0\.0, 1\.0\]"),
+                                      ({"chord_rate": 1.0}, r"chord_rate .*\(0\.0, 1\.0\)"),
+                                      ({"chord_max_updates": 0}, r"chord_max_updates .*\[1, "),
+                                      ({"chord_target": 0.0}, r"chord_target .*\(0\.0, 1\.0\]"),
+                                      ({"tangent_tol": 0.1}, r"tangent_tol .*\(0\.0, 0\.01\]"),
+                                      ({"tangent_products": 2.5}, r"tangent_products .*\[1, "),
+                                      ({"branch_switch_iterations": 0},
+                                       r"branch_switch_iterations .*\[1, ")])
 def test_continuation_options_reject_bad_values(kw, name):
-    with pytest.raises(ValueError, match=name):
+    """Every field, the tuning knobs of the corrector, tangent, predictor and location
+    included, is checked on construction: BadInput naming the field and its range."""
+    with pytest.raises(BadInput, match=name):
         ContinuationOptions(**kw)
+
+
+class _FailsOnce(Circle):
+    """The unit circle whose residual raises ``error`` at its first evaluation beyond
+    lam = 0.5, and evaluates as usual after that."""
+
+    def __init__(self, error: Exception):
+        self.error, self.raised = error, False
+
+    def residual(self, x, lam):
+        if lam > 0.5 and not self.raised:
+            self.raised = True
+            raise self.error
+        return super().residual(x, lam)
+
+
+@pytest.mark.parametrize("error", [ConvergenceFailure("stage Newton failed"),
+                                   NoSolution("Omega outside the model's domain"),
+                                   np.linalg.LinAlgError("singular matrix"),
+                                   FloatingPointError("overflow")])
+def test_a_numerical_failure_in_the_residual_halves_the_step(error):
+    """A residual that cannot be evaluated once (a numerical failure: a failed inner
+    Newton solve, a parameter outside the model's domain, a singular factorisation, an
+    overflow) costs one rejected, halved step: the branch around the circle has the
+    folds of the run without the failure (to 1e-12) and one rejection more."""
+    options = ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=60)
+    clean = continuation(Circle(), np.array([1.0]), 0.0, options)
+    failed = continuation(_FailsOnce(error), np.array([1.0]), 0.0, options)
+    folds = [np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
+             for b in (clean, failed)]
+    assert failed.success and failed.n_rejected == clean.n_rejected + 1
+    assert folds[0].size == folds[1].size == 2
+    assert np.max(np.abs(folds[0] - folds[1])) < 1e-12
+
+
+@pytest.mark.parametrize("error", [ValueError("a bug"), TypeError("a bug"), KeyError("a bug"),
+                                   RuntimeError("a bug"), ZeroDivisionError("a bug")])
+def test_a_programming_error_in_the_residual_propagates(error):
+    """Any other exception (a plain ValueError, a TypeError...) is a programming error:
+    continuation raises it instead of halving the step around it."""
+    with pytest.raises(type(error), match="a bug"):
+        continuation(_FailsOnce(error), np.array([1.0]), 0.0,
+                     ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=80))
+
+
+def test_a_parameter_the_model_rejects_is_a_numerical_failure():
+    """A parameter value outside the model's domain (its validation raises a ValueError)
+    is a NoSolution of the problem's residual (solvers.protocol.with_parameter), which
+    the corrector treats as a failed evaluation; an exactly singular sparse matrix is a
+    LinAlgError (SuperLU's RuntimeError converted), like a dense one's."""
+    from solvers.hb import HarmonicBalanceProblem
+
+    class Positive(DuffingMathieu):
+        def with_params(self, **changes):
+            if changes.get("Omega", 1.0) <= 0.0:
+                raise BadInput(f"Omega must lie in (0, inf), got {changes['Omega']!r}")
+            return Positive(self.params, **changes)
+
+    problem = HarmonicBalanceProblem(Positive(), 1, p=1)
+    with pytest.raises(NoSolution, match="Omega=-0.5 is outside"):
+        problem.residual(np.zeros(problem.n_unknowns), -0.5)
+    singular = scipy.sparse.identity(500, format="lil")
+    singular[7, 7] = 0.0
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        factorization(singular.tocsr())
 
 
 def _linear_tongue_edge(model, Omega_guess):
@@ -405,7 +486,7 @@ def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd(accuracy):
     """The 0.20 g modal branch (N = 6, analysis.frc defaults): both PD points of the
     trivial solution equal the linear Floquet tongue edges to 1e-6 in Omega (observed
     2e-10); the period-2 branch has one fold above the tongue, with the tip slope beyond
-    pi/2 there (SPEC section 6), is stable before the fold and unstable after it, and
+    pi/2 there (the paper's 0.15 g response), is stable before the fold and unstable after it, and
     ends on the branch point at the upper PD point (1e-6)."""
     from modal_model.model import ModalBeam
     from physics.case import Case
@@ -435,15 +516,16 @@ def test_predictor_error_order_on_the_unit_circle(predictor, order):
     distance of the prediction from the circle falls like ds^2 (Euler) and, with the
     curvature of the last two tangents, like ds^4 (ds^3 on a general path; the circle's
     curvature is constant, so the ds^3 term is tangential); observed orders within 0.1."""
-    from solvers.continuation import _Engine, _State
+    from solvers.continuation.events import State
+    from solvers.continuation.stepping import predict
 
-    engine = _Engine(Circle(), ContinuationOptions(predictor=predictor), None)
+    options = ContinuationOptions(predictor=predictor)
 
     def on_circle(phi):
         z = np.array([math.cos(phi), math.sin(phi)])
-        return _State(z, np.array([-math.sin(phi), math.cos(phi)]), 0)
+        return State(z, np.array([-math.sin(phi), math.cos(phi)]), 0)
 
-    errors = [abs(np.linalg.norm(engine.predict(on_circle(0.3), ds, on_circle(0.3 - ds)))
+    errors = [abs(np.linalg.norm(predict(on_circle(0.3), ds, on_circle(0.3 - ds), options))
                   - 1.0) for ds in (0.02, 0.01)]
     assert abs(math.log2(errors[0] / errors[1]) - order) < 0.1
 
@@ -452,7 +534,7 @@ def test_quadratic_predictor_closes_the_branch_at_the_pitchfork_vertex():
     """Modal N = 2 at 0.20 g: the period-2 branch returns to the upper PD point, where it
     turns sharply onto the trivial solution. Extrapolating the curvature there once sent
     the step onto the trivial branch near the lower PD point (a false BP at 3.6274); with
-    the turn limit (QUADRATIC_TURN) both predictors end at the same branch point (1e-6)."""
+    the turn limit (quadratic_turn) both predictors end at the same branch point (1e-6)."""
     from modal_model.model import ModalBeam
     from solvers.options import ShootingOptions
     from physics.case import Case
@@ -473,7 +555,7 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     """Modal N = 2 by harmonic balance (H = 30): a long step near the end of the lateral
     branch used to cross onto another branch along the chord, where the BP test jumps
     from 1 to -0.03; Brent "located" a branch point at w_tip = 0.09 (test value 0.04, not a
-    zero). Such a step is rejected and halved (LOCATE_JUMP); the lateral branch's end is
+    zero). Such a step is rejected and halved (locate_jump); the lateral branch's end is
     now bracketed (``bracket_stops``) and replaced by the branch point located on the
     trivial solution (analysis.frc_hb), which the scan found within 2e-4 in Omega,
     with w_tip < 1e-3."""

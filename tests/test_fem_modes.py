@@ -1,8 +1,10 @@
 """Natural frequencies of the finite-element beam: convergence to the exact no-gravity
 values at the observed order, and agreement with the converged modal model with
-gravity (SPEC section 6)."""
+gravity (the exact tip-mass frequency equation and heavy-column shooting)."""
 import numpy as np
 import pytest
+
+from physics.errors import NoSolution
 
 from fem import FEBeam, natural_frequencies, natural_modes, tip_mass_frequencies
 from fem.modes import frequency_convergence
@@ -69,7 +71,7 @@ def test_fem_first_frequency_32_elements_matches_heavy_column_to_1e4(element, ac
     case = Case.paper()
     accuracy.check(f"omega_1 gravity, FE {element} 32 el. vs heavy-column shooting",
                    natural_frequencies(FEBeam(case, 32, element), 1)[0],
-                   heavy_column_frequencies(case.Gamma, case.gamma, 1)[0], 1e-4)
+                   heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 1)[0], 1e-4)
 
 
 def test_fem_mode_shapes_are_mass_orthonormal():
@@ -92,5 +94,5 @@ def test_fem_gravity_lowers_frequency_and_buckled_state_is_rejected():
     without = natural_frequencies(FEBeam(Case.paper(gravity=False), 16, "corotational"), 1)[0]
     assert with_g < without
     assert with_g == pytest.approx(1.8234, abs=5e-4) and without == pytest.approx(1.9272, abs=5e-4)
-    with pytest.raises(RuntimeError, match="unstable"):
+    with pytest.raises(NoSolution, match="unstable"):
         natural_frequencies(FEBeam(Case.paper(Gamma=3.0), 16, "corotational"), 1)

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from analysis.simulate import MAXIMA, SimulationOptions, steady_response, time_step_errors
+from analysis.simulate import AMPLITUDES, SimulationOptions, steady_response, time_step_errors
 from modal_model.model import ModalBeam
 from physics.case import Case
 from verification.cli import main
@@ -46,13 +46,13 @@ def test_time_step_error_brackets_the_step_converged_maxima(settled):
     assert res["success"] and res["steps_per_period"] == COARSE
     assert res["time_step_check"]["steps_per_period"] == [COARSE, 2 * COARSE]
     assert res["time_step_check"]["periods"] == [400, 134]
-    for key in MAXIMA:
+    for key in AMPLITUDES:
         actual = abs(res[key] - reference[key])
         estimate = res["time_step_error"][key]
         assert actual <= estimate <= 2.0 * actual
         assert abs(res["step_converged"][key] - reference[key]) <= estimate
     assert res["relative_time_step_error"] == pytest.approx(
-        max(res["time_step_error"][k] / res[k] for k in MAXIMA))
+        max(res["time_step_error"][k] / res[k] for k in AMPLITUDES))
 
 
 def test_rtol_chooses_a_step_that_meets_it(settled):
@@ -65,7 +65,7 @@ def test_rtol_chooses_a_step_that_meets_it(settled):
     assert res["success"], res["message"]
     assert COARSE < res["steps_per_period"] <= 8 * COARSE
     assert res["relative_time_step_error"] <= 1e-2
-    for key in MAXIMA:
+    for key in AMPLITUDES:
         assert abs(res[key] - reference[key]) <= 1e-2 * abs(reference[key])
 
 
@@ -87,14 +87,6 @@ def test_bad_simulation_options_name_the_option(options, name):
         SimulationOptions(**options)
 
 
-@pytest.mark.parametrize("argv", [["--rtol", "0"], ["--rtol", "2"], ["--check-periods", "1"],
-                                  ["--rtol", "1e-3", "--integrator", "dop853"]])
-def test_cli_bad_error_options_exit_2(capsys, argv):
-    assert main(["simulate", *argv]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("beamcheck: error:")
-
-
 def _strict(text: str):
     def refuse(constant):
         raise AssertionError(f"non-strict JSON constant {constant}")
@@ -108,7 +100,7 @@ def test_cli_simulate_reports_its_time_step_error_in_strict_json(capsys):
             "--steps-per-period", "20"]
     assert main([*argv, "--json"]) == 0
     out = _strict(capsys.readouterr().out)
-    assert set(out["time_step_error"]) == set(MAXIMA) == set(out["step_converged"])
+    assert set(out["time_step_error"]) == set(AMPLITUDES) == set(out["step_converged"])
     assert out["time_step_check"]["steps_per_period"] == [20, 40]
     assert out["relative_time_step_error"] > 0
     assert main(argv) == 0

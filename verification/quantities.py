@@ -9,8 +9,8 @@ depends on, so that a study can be validated before anything runs and so that it
 key holds exactly the inputs that matter.
 
 Resolution axes (``AXES``):
-    N : modal Galerkin modes; elements, element : finite-element mesh and formulation;
-    harmonics : harmonic-balance harmonics H; dt : time step, given as
+    N : modal Galerkin modes; n_el, element, order : finite-element mesh, formulation and
+    element order; n_harmonics : harmonic-balance harmonics H; dt : time step, given as
     ``steps_per_period`` (dt = (2 pi / Omega) / steps_per_period).
 
 Quantities that share one computation (``group``: the four frequency-response values, the
@@ -32,17 +32,17 @@ from solvers.time.integrate import METHODS
 from analysis.models import ELEMENTS, MODELS, ModelSpec
 
 #: Resolution axes and the keyword parameter (or ModelSpec field) that carries each one.
-AXES = {"N": "N", "elements": "elements", "element": "element", "order": "order",
-        "harmonics": "harmonics", "dt": "steps_per_period"}
+AXES = {"N": "N", "n_el": "n_el", "element": "element", "order": "order",
+        "n_harmonics": "n_harmonics", "dt": "steps_per_period"}
 #: Axes that are fields of ModelSpec, by model.
-MODEL_AXES = {"modal": ("N",), "fem": ("elements", "element", "order")}
+MODEL_AXES = {"modal": ("N",), "fem": ("n_el", "element", "order")}
 #: Allowed integer ranges of the resolution parameters (inclusive).
-LIMITS = {"N": (1, MAX_MODES), "elements": (1, 4096), "order": (1, 10), "harmonics": (1, 200),
+LIMITS = {"N": (1, MAX_MODES), "n_el": (1, 4096), "order": (1, 10), "n_harmonics": (1, 200),
           "steps_per_period": (4, 100000)}
 #: Frequency-response methods by model (analysis.response), the default first.
 FRC_METHODS = {model: ModelSpec(model).methods for model in MODELS}
 #: Resolution axis of each frequency-response method.
-METHOD_AXES = {"shooting": ("dt",), "hb": ("harmonics",)}
+METHOD_AXES = {"shooting": ("dt",), "hb": ("n_harmonics",)}
 
 
 def check_resolution(name: str, value) -> None:
@@ -70,7 +70,7 @@ class Quantity:
     axes : model -> resolution axes (``AXES`` names) the quantity depends on; models
         missing here are not supported.
     defaults : keyword parameters and their defaults (``steps_per_period`` stands for the
-        dt axis, ``harmonics`` for the harmonics axis; the others are settings).
+        dt axis, ``n_harmonics`` for the harmonics axis; the others are settings).
     methods : model -> allowed values of the ``method`` parameter (first: default); the
         method adds its ``METHOD_AXES`` (analysis.response).
     ignores : case fields the quantity does not depend on (left out of its cache key).
@@ -79,6 +79,9 @@ class Quantity:
     description : one line for listings.
     revision : bumped when the definition changes, so that cached values of the old
         definition are not reused (part of the cache key when nonzero).
+    uses_store : ``compute`` also takes ``store``, the directory of the study's cache,
+        where it keeps intermediate results that other computations share
+        (verification.branches); not part of the cache key.
     """
 
     name: str
@@ -92,6 +95,7 @@ class Quantity:
     min_N: int = 1
     description: str = ""
     revision: int = 0
+    uses_store: bool = False
 
     def __post_init__(self):
         if not self.group:
@@ -129,7 +133,7 @@ class Quantity:
         restricted to the resolution axes of ``model`` (and its method)."""
         given = given or {}
         axes = self.resolution_axes(model, given)
-        resolution = {AXES[a] for a in ("harmonics", "dt")}
+        resolution = {AXES[a] for a in ("n_harmonics", "dt")}
         out = {k: given.get(k, v) for k, v in self.defaults.items()
                if k not in resolution or any(AXES[a] == k for a in axes)}
         method = self.method(model, given)
@@ -189,14 +193,14 @@ def _check_parameter(name: str, value) -> None:
 
 
 def natural_frequency(spec: ModelSpec, case: Case, k: int) -> float:
-    """omega_k about the gravity-loaded straight equilibrium (SPEC section 6)."""
+    """omega_k about the gravity-loaded straight equilibrium."""
     from analysis.linear import natural_frequencies
     return float(natural_frequencies(spec, case, k)[k - 1])
 
 
 def natural_frequency_no_gravity(spec: ModelSpec, case: Case) -> float:
     """omega_1 of the case without gravity (the exact tip-mass frequency equation's root
-    in the limit, SPEC section 6)."""
+    in the limit)."""
     return natural_frequency(spec, case.replace(gravity=False), 1)
 
 
@@ -215,27 +219,27 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
 
 
 def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
-                       harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
+                       n_harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
                        ds_max=None, max_steps=None) -> dict:
-    """Values of the period-2 branch (SPEC section 5): the fold (its Omega and the tip
+    """Values of the period-2 branch: the fold (its Omega and the tip
     maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along the
     continuous branch (located extrema, solvers.extrema) and the tongue edges the branch
     connects.
 
     ``method`` "shooting": analysis.frc (Gauss-Legendre shooting with
     ``steps_per_period`` steps per forcing period); "hb": analysis.frc_hb (harmonic
-    balance with ``harmonics`` harmonics of Omega/2). ``Omega_min``, ``Omega_max``: the
+    balance with ``n_harmonics`` harmonics of Omega/2). ``Omega_min``, ``Omega_max``: the
     window the tongue is sought in (analysis.frc.tongue_window); ``ds``, ``ds_max``,
     ``max_steps``: the period-2 branch's step controls (ContinuationOptions.with_steps);
     None keeps the drivers' defaults, as the CLI's --Omega-min ... --max-steps do.
     """
     return branch_values(frequency_response_run(spec, case, method, steps_per_period,
-                                                harmonics, Omega_min, Omega_max, ds, ds_max,
+                                                n_harmonics, Omega_min, Omega_max, ds, ds_max,
                                                 max_steps))
 
 
 def frequency_response_run(spec: ModelSpec, case: Case, method: str,
-                           steps_per_period: int = 32, harmonics: int = 30, Omega_min=None,
+                           steps_per_period: int = 32, n_harmonics: int = 30, Omega_min=None,
                            Omega_max=None, ds=None, ds_max=None, max_steps=None):
     """The successful frequency response (analysis.response) behind
     :func:`frequency_response` (same arguments); ConvergenceFailure when it fails."""
@@ -249,7 +253,7 @@ def frequency_response_run(spec: ModelSpec, case: Case, method: str,
                              shooting=ShootingOptions(steps_per_period=steps_per_period),
                              **window)
     else:                  # without Hill: no value here depends on the stability
-        res = model_response(spec, case, method, n_harmonics=harmonics, stability=False,
+        res = model_response(spec, case, method, n_harmonics=n_harmonics, stability=False,
                              **window)
     if not res.success:
         raise ConvergenceFailure(f"frequency-response continuation failed: {res.message}")
@@ -294,7 +298,7 @@ def fold_and_peaks(problem, branch, options) -> tuple:
 def point_values(problem, fold, peaks: dict) -> dict:
     """fold_Omega, the tip maxima of the fold's orbit (fold_w, ...) and the peak values
     (peak_w, ...; ``peaks`` maps each amplitude to an Extremum or to its value)."""
-    at_fold = problem.tip_maxima(fold.x, fold.lam)
+    at_fold = problem.observable_maxima(fold.x, fold.lam)
     out = {"fold_Omega": float(fold.lam)}
     for name, peak in peaks.items():
         short = _AMPLITUDE_ROWS[name]
@@ -306,7 +310,7 @@ def point_values(problem, fold, peaks: dict) -> dict:
 def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, integrator: str,
            rho_inf: float, w_tip0: float) -> dict:
     """Maxima of |w_tip|, u_tip and |psi_tip| over the last response period (two forcing
-    periods, SPEC section 5) after ``periods`` forcing periods of time integration, and
+    periods) after ``periods`` forcing periods of time integration, and
     the tip values at the final time tau = periods 2 pi / Omega (a grid point for every
     steps_per_period: they converge at the order of the integrator, which the maxima, being
     insensitive to the phase error, need not show)."""
@@ -338,7 +342,7 @@ _STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "def
 #: the continuation controls (None: the drivers' defaults) as in ``beamcheck frc``
 _CONTINUATION = {"Omega_min": None, "Omega_max": None, "ds": None, "ds_max": None,
                  "max_steps": None}
-_FRC_DEFAULTS = {"steps_per_period": 48, "harmonics": 30, **_CONTINUATION}
+_FRC_DEFAULTS = {"steps_per_period": 48, "n_harmonics": 30, **_CONTINUATION}
 
 
 def _registry() -> dict:

@@ -1,6 +1,6 @@
 """Simo-Reissner element of any order p = 1..10 with reduced (p-point Gauss) integration.
 
-Kinematics (SPEC section 4): u, w and theta are interpolated with the Lagrange
+Kinematics: u, w and theta are interpolated with the Lagrange
 polynomials of the p + 1 Gauss-Lobatto-Legendre nodes (fem.gll); at each integration
 point r' = (1 + u', w'), and the strains are eps = r'.t(theta) - 1 (axial),
 gamma_s = r'.n(theta) (shear), kappa = theta' (bending), with the real section
@@ -39,6 +39,7 @@ import numpy as np
 from fem._kernels import REISSNER
 from fem.elements.base import ElementType, angle_from_section
 from fem.gll import MAX_ORDER, gauss_points, gll_nodes, lagrange
+from physics.errors import BadInput
 
 
 class Reissner(ElementType):
@@ -50,7 +51,7 @@ class Reissner(ElementType):
     def __init__(self, order: int = 1):
         if isinstance(order, bool) or not isinstance(order, (int, np.integer)) \
                 or not 1 <= order <= MAX_ORDER:
-            raise ValueError(f"order must be an integer in [1, {MAX_ORDER}], got {order!r}")
+            raise BadInput(f"order must be an integer in [1, {MAX_ORDER}], got {order!r}")
         self.order = int(order)
         self._nodes = gll_nodes(self.order)[0]
         self._xi_g, self._w_g = gauss_points(self.order)

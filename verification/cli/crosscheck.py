@@ -5,23 +5,29 @@ fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u): the modal limit in N (harmo
 balance branches), the FE limit in the mesh and H carried to the inextensible limit of
 the modal model (EA, GA_s -> infinity: --fem-stiffness-check), their difference, the
 combined error, the verdict agree / disagree / unresolved, and the FE effect of extension
-and shear (verification/crosscheck.py). Finished points are
-cached like a study's, so an interrupted run resumes. Examples:
+and shear (verification.crosscheck). Finished points are
+cached like a study's, so an interrupted run resumes.
+
+Exit status: 0 when every row agrees; 1 when a row disagrees or is unresolved, or a point
+failed (--allow-failures: 0); 2 for bad input. Examples:
 
     beamcheck crosscheck --level 0.20 --json
     beamcheck crosscheck --level 0.20 --no-gravity --fem-elements 2,4,6 --fem-order 4
     beamcheck crosscheck --level 0.20 --fem-elements none --scheduler tcp://HOST:8786
+    beamcheck crosscheck --auto --auto-N 6
 """
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from verification import crosscheck
+from verification import crosscheck, verdicts
 from verification.cli.output import emit
 from verification.cli.common import (add_case_args, add_output_args, add_running_args,
+                                     add_verdict_args,
                                           case_from_args)
 from verification.study import parse_values
+from physics.errors import BadInput
 
 
 def add_args(p):
@@ -29,16 +35,16 @@ def add_args(p):
     g = p.add_argument_group("resolutions (A:B, A:B:step or a,b,c)")
     g.add_argument("--modal-N", dest="modal_N", default=_csv(crosscheck.MODAL_N),
                    help="modal N-sequence (default %(default)s)")
-    g.add_argument("--modal-harmonics", dest="modal_harmonics", type=int,
+    g.add_argument("--modal-harmonics", dest="modal_n_harmonics", type=int,
                    default=crosscheck.MODAL_HARMONICS, help="H of the modal branches")
-    g.add_argument("--modal-harmonics-check", dest="modal_harmonics_check", type=int,
+    g.add_argument("--modal-harmonics-check", dest="modal_n_harmonics_check", type=int,
                    default=crosscheck.MODAL_HARMONICS_CHECK,
                    help="H of the H-error check at the finest N (0: none)")
-    g.add_argument("--fem-elements", dest="fem_elements", default=_csv(crosscheck.FE_ELEMENTS),
+    g.add_argument("--fem-elements", dest="fem_n_el", default=_csv(crosscheck.FE_ELEMENTS),
                    help="FE mesh sequence, or 'none' for the modal side only")
-    g.add_argument("--fem-harmonics", dest="fem_harmonics", type=int,
+    g.add_argument("--fem-harmonics", dest="fem_n_harmonics", type=int,
                    default=crosscheck.FE_HARMONICS, help="H of the FE branches")
-    g.add_argument("--fem-harmonics-check", dest="fem_harmonics_check", type=int,
+    g.add_argument("--fem-harmonics-check", dest="fem_n_harmonics_check", type=int,
                    default=crosscheck.FE_HARMONICS_CHECK,
                    help="H of the FE H-error check: the fold and the peaks of every FE "
                         "branch again with this H on a window of the branch (default "
@@ -51,7 +57,15 @@ def add_args(p):
                         "EA and GA_s times k, the FE limits extrapolated in 1/EA to the "
                         "inextensible one of the modal model (default %(default)s; 0: none, "
                         "the FE side keeps its finite stiffness)")
+    a = p.add_argument_group("AUTO-07p (the paper's solver) on the modal model")
+    a.add_argument("--auto", action="store_true",
+                   help="instead: AUTO-07p's PD points, fold Omega and fold values against "
+                        "shooting (also step-converged) and harmonic balance, at --level "
+                        "(default 0.15, 0.20 and 0.25 g)")
+    a.add_argument("--auto-N", dest="auto_N", default="6,10",
+                   help="N of the AUTO-07p comparison (default %(default)s)")
     add_running_args(p)
+    add_verdict_args(p)
     p.add_argument("--out", help="also write the result JSON to this file")
     add_output_args(p)
 
@@ -65,7 +79,7 @@ def _integers(text: str, name: str) -> tuple:
         return ()
     values = parse_values(text, name)
     if not all(isinstance(v, int) and not isinstance(v, bool) for v in values):
-        raise ValueError(f"{name} must be integers, got {text!r}")
+        raise BadInput(f"{name} must be integers, got {text!r}")
     return tuple(values)
 
 
@@ -86,7 +100,7 @@ def _text(result: dict) -> str:
                      f"{effect:>10}")
     for fail in result["failures"]:
         lines.append(f"failed: {fail['quantity']} {fail['model']} N={fail['N']} "
-                     f"elements={fail['elements']}: {fail['error']}")
+                     f"n_el={fail['n_el']}: {fail['error']}")
     t = result["timing"]
     lines.append(f"{t['wall_time']:.1f} s; worker time of the computed points "
                  f"{t['computed_worker_time']:.1f} s (all modal points {t['modal_worker_time']:.1f} s,"
@@ -96,21 +110,62 @@ def _text(result: dict) -> str:
 
 def run(args) -> int:
     if not 1 <= args.workers <= 64:
-        raise ValueError(f"--workers must be in [1, 64], got {args.workers}")
+        raise BadInput(f"--workers must be in [1, 64], got {args.workers}")
+    if args.auto:
+        return _run_auto(args)
     case = case_from_args(args)
     if args.level is None and args.a_x is None:
         case = case.with_excitation(level=0.20)
     result = crosscheck.run(case, modal_N=_integers(args.modal_N, "modal-N"),
-                            fem_elements=_integers(args.fem_elements, "fem-elements"),
-                            fem_harmonics=args.fem_harmonics, fem_order=args.fem_order,
-                            fem_harmonics_check=args.fem_harmonics_check or None,
-                            modal_harmonics=args.modal_harmonics,
-                            modal_harmonics_check=args.modal_harmonics_check or None,
+                            fem_n_el=_integers(args.fem_n_el, "fem-elements"),
+                            fem_n_harmonics=args.fem_n_harmonics, fem_order=args.fem_order,
+                            fem_n_harmonics_check=args.fem_n_harmonics_check or None,
+                            modal_n_harmonics=args.modal_n_harmonics,
+                            modal_n_harmonics_check=args.modal_n_harmonics_check or None,
                             fem_stiffness_check=args.fem_stiffness_check or None,
                             scheduler=args.scheduler, max_workers=args.workers,
                             cache=args.cache, progress=args.progress)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(result, indent=1))
+        Path(args.out).write_text(json.dumps(result, indent=1, allow_nan=False))
+    outcome = verdicts.outcome((), result["rows"],
+                               [(f"{f['quantity']} {f['model']}", f["error"])
+                                for f in result["failures"]])
+    result["passed"], result["problems"] = outcome["passed"], outcome["problems"]
     emit(result, args.json, _text(result))
-    return 0 if result["success"] else 1
+    return 0 if outcome["passed"] or args.allow_failures else 1
+
+
+def _run_auto(args) -> int:
+    """``--auto``: verification.auto_check at --level (or its three default levels)."""
+    from analysis.auto07p.run import auto_missing
+    from verification.auto_check import auto_crosscheck, default_cases
+    N = _integers(args.auto_N, "auto-N")
+    for n in N:
+        if not 1 <= n <= 20:
+            raise BadInput(f"--auto-N must be integers in [1, 20], got {args.auto_N!r}")
+    case = case_from_args(args)
+    cases = default_cases() if args.level is None and args.a_x is None else \
+        {f"a_x = {case.a_x:.6g}": case}
+    missing = auto_missing()
+    if missing:
+        raise BadInput(missing)
+    result = auto_crosscheck(cases, n_modes=N)
+    rows = result["rows"]
+    result["passed"] = all(r.get("verdict") == "pass" for r in rows) and bool(rows)
+    lines = [f"{'case':>12} {'N':>3} {'quantity':>11} {'AUTO-07p':>16} {'dt->0 - AUTO':>13} "
+             f"{'shooting - AUTO':>16} {'HB - AUTO':>10} verdict"]
+    for r in rows:
+        def diff(key):
+            value = r.get(key)
+            return "-" if value is None else f"{value:.2e}"
+        lines.append(f"{r['case']:>12} {r['N']:>3} {r['quantity']:>11} "
+                     f"{r['auto07p'] if r['auto07p'] is not None else float('nan'):16.11f} "
+                     f"{diff('shooting_dt0_minus_auto07p'):>13} "
+                     f"{diff('shooting_minus_auto07p'):>16} {diff('hb_minus_auto07p'):>10} "
+                     f"{r.get('verdict', '-')}")
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(result, indent=1, allow_nan=False))
+    emit(result, args.json, "\n".join(lines))
+    return 0 if result["passed"] or args.allow_failures else 1

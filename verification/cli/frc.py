@@ -7,18 +7,19 @@ the period-2 branch through its fold, Floquet stability of every point; or, with
 """
 from __future__ import annotations
 
-import sys
-
 from analysis.response import branch_options, check_method, model_response
+from physics.case import field_name
 from solvers.provenance import provenance
 from verification.cli.output import emit
+from verification.progress import progress_bar
 from verification.cli.common import (add_case_args, add_continuation_args,
                                           add_model_args, add_output_args, case_from_args,
                                           continuation_options_from_args, parse_range,
                                           shooting_options_from_args, spec_from_args)
+from physics.errors import BadInput
 
 #: --parameter values: Omega (the frequency-response curve) or a case parameter at fixed
-#: Omega (analysis.frc_parameter.PARAMETERS).
+#: Omega (analysis.frc_parameter.PARAMETERS; gamma, the paper's symbol, is tip_mass_ratio).
 PARAMETER_CHOICES = ("Omega", "level", "a_x", "Gamma", "c_d", "eta_d", "gamma")
 
 
@@ -29,7 +30,7 @@ def add_args(p):
                    help="shooting (modal default) or hb (harmonic balance; fem default)")
     p.add_argument("--harmonics", type=int, default=30,
                    help="harmonic-balance harmonics H (default 30: the FE branch at 0.20 g "
-                        "needs about 30, README)")
+                        "needs about 30)")
     p.add_argument("--full-basis", action="store_true",
                    help="harmonic balance in the full Fourier basis instead of the "
                         "half-period symmetric subspace (shows symmetry-breaking bifurcations)")
@@ -63,19 +64,19 @@ def _branch_options(args, method: str):
 
 def _check_parameter_args(args) -> None:
     if args.parameter not in PARAMETER_CHOICES:
-        raise ValueError(f"parameter must be one of {PARAMETER_CHOICES}, got {args.parameter!r}")
+        raise BadInput(f"parameter must be one of {PARAMETER_CHOICES}, got {args.parameter!r}")
     if args.parameter == "Omega":
         if args.Omega is not None or args.range_ is not None:
-            raise ValueError("--Omega and --range go with --parameter (level, a_x, Gamma, "
+            raise BadInput("--Omega and --range go with --parameter (level, a_x, Gamma, "
                              "c_d, eta_d or gamma)")
         return
     if args.Omega is None or args.range_ is None:
-        raise ValueError(f"--parameter {args.parameter} needs --Omega and --range A:B")
+        raise BadInput(f"--parameter {args.parameter} needs --Omega and --range A:B")
     if not args.Omega > 0 or args.Omega == float("inf"):
-        raise ValueError(f"--Omega must be a finite number > 0, got {args.Omega!r}")
+        raise BadInput(f"--Omega must be a finite number > 0, got {args.Omega!r}")
     lo, _ = parse_range("--range", args.range_)
     if lo < 0:
-        raise ValueError(f"--range must lie in [0, inf) for {args.parameter}, got "
+        raise BadInput(f"--range must lie in [0, inf) for {args.parameter}, got "
                          f"{args.range_!r}")
 
 
@@ -89,8 +90,7 @@ def run(args) -> int:
     options = _branch_options(args, method)
     shooting = shooting_options_from_args(args)
     Omega_range = _Omega_range(args, spec, case)
-    from tqdm import tqdm
-    bar = tqdm(file=sys.stderr, unit="pt", leave=False, mininterval=0.5)
+    bar = progress_bar(desc="frc", unit="pt", leave=False)
     try:
         if args.parameter != "Omega":
             return _run_parameter(args, spec, case, method, options, shooting, Omega_range,
@@ -119,15 +119,16 @@ def run(args) -> int:
 
 def _run_parameter(args, spec, case, method, options, shooting, Omega_range, progress) -> int:
     from analysis.frc_parameter import parameter_options, parameter_response
+    parameter = field_name(args.parameter)
     response = parameter_response(
-        spec.build(case, harmonic_balance=method == "hb"), args.parameter, args.Omega,
+        spec.build(case, harmonic_balance=method == "hb"), parameter, args.Omega,
         parse_range("--range", args.range_),
         method=method, n_harmonics=args.harmonics, shooting=shooting,
         options=continuation_options_from_args(args, parameter_options(method)),
         Omega_range=Omega_range, progress=progress)
     result = response.to_json()
     result.update(model=spec.to_dict(), provenance=provenance())
-    key = "level_g_rms" if args.parameter == "level" else args.parameter
+    key = "level_g_rms" if parameter == "level" else parameter
     text = [response.message]
     text += [f"{sp['kind']:>5} at {key} = {sp[key]:.10g}" for sp in result["special_points"]]
     emit(result, args.json, "\n".join(text))

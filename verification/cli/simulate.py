@@ -10,6 +10,7 @@ import sys
 
 from solvers.provenance import provenance
 from verification.cli.output import emit
+from verification.progress import progress_bar
 from verification.cli.common import (add_case_args, add_model_args, add_output_args,
                                           case_from_args, spec_from_args)
 from analysis.simulate import SimulationOptions, steady_response
@@ -46,15 +47,14 @@ def add_args(p):
 
 
 def _progress_bar(total: float):
-    """A bar of the simulated time over all runs; its total grows when the step is refined."""
-    from tqdm import tqdm
-    bar = tqdm(total=total, unit="tau", file=sys.stderr, leave=False, mininterval=0.5,
-               bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} tau [{elapsed}<{remaining}]")
+    """The simulated time over all runs (a bar on a terminal, log lines elsewhere); its
+    total grows when the step is refined."""
+    bar = progress_bar(total, desc="simulate", unit="tau", leave=False,
+                       bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} tau [{elapsed}<{remaining}]")
 
     def update(tau):
-        bar.n = tau
         bar.total = max(bar.total, tau)
-        bar.refresh() if bar.n >= bar.total else bar.update(0)
+        bar.update(tau - bar.n)
     return bar, update
 
 
