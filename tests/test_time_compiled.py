@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from analysis.models import ModelSpec, initial_state
+from analysis.simulate import AMPLITUDES, SimulationOptions, steady_response
 from fem.model import FEBeam
 from modal_model.model import ModalBeam
 from physics.case import Case
@@ -267,3 +268,21 @@ def test_reused_tangent_keeps_the_newton_tolerance():
     full, chord = (integrate(system, q0, v0, 0.0, T, dt=T / 100, reuse_tangent=r)
                    for r in (False, True))
     assert np.max(np.abs(full.q - chord.q)) < 1e-10 * 100 * max(1.0, np.max(np.abs(full.q)))
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_simulated_tip_maxima_equal_the_python_loops(model):
+    """``steady_response`` (6 forcing periods at 0.20 g from a first-mode start of tip
+    deflection 0.3, the models' default integrators) reports the same tip maxima and
+    periodicity defect with the compiled loop as with the Python loop, to 1e-10
+    relative: the two loops take the same Newton iterates (observed ~1e-15)."""
+    system = MODELS[model](Case.paper(level=0.2))
+    method, rho_inf = ModelSpec(model).default_integrator
+    runs = [steady_response(system, SimulationOptions(periods=6, integrator=method,
+                                                      rho_inf=rho_inf, w_tip0=0.3,
+                                                      compiled=compiled))
+            for compiled in (True, False)]
+    assert all(run["success"] for run in runs)
+    assert runs[0]["n_newton"] == runs[1]["n_newton"]
+    for key in (*AMPLITUDES, "periodicity_defect"):
+        assert abs(runs[0][key] - runs[1][key]) <= 1e-10 * abs(runs[1][key]), key
