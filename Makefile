@@ -39,7 +39,7 @@ report: $(BIN)/.installed-report
 	   echo "AUTO-07p not installed (apt-get install auto-07p gfortran): its section is skipped")
 	$(BIN)/beamcheck report
 
-bench: $(BIN)/.installed-test,report
+bench: $(BIN)/.installed-test,report,bench
 	$(BIN)/python benchmarks/run_all.py
 
 # ruff (lint and format) on everything, mypy on physics, solvers and the public API.

@@ -15,14 +15,19 @@ tolerance is relative 1e-6: at its default, 1e-8, Newton stalls at ~1e-7 on this
 axial stiffness (EA L^2 / EI = 1.07e7) and the adaptive step falls to ~1e-4 of the period.
 
 Each process is timed whole (start to exit, imports and model set-up included), the
-three alternated ``--repeats`` times on a shared machine; medians and their ratios are
-printed and written with the machine and commit to benchmarks/results/time_integration.json.
-The default mesh is also run once in-process by the Python loop, whose tip maxima the
-compiled run's must equal to 1e-10, and once with simulate's default time-step check
-(200 more periods at half the step), which Exudyn's run has no counterpart of.
+runs alternated ``--repeats`` times on a shared machine; CPU times (user + system) do not
+depend on the machine's load, wall times do. Medians and the ratios Exudyn / beamcheck
+are printed and written with the machine (load averages at start and end), the commit
+and the command to benchmarks/results/time_integration.json. The default mesh is also
+run once in-process by the Python loop, whose tip maxima the compiled run's must equal to
+1e-10, and once with simulate's default time-step check (a third more periods at half
+the step), which Exudyn's run has no counterpart of. Without Exudyn its runs are skipped,
+and the reason is written.
 
-Run from the project root: .venv/bin/python benchmarks/bench_time_integration.py
-[--repeats 3] [--periods 600]
+Run from the project root:
+
+    .venv/bin/python benchmarks/bench_time_integration.py [--repeats 3] [--periods 600]
+                                                          [--n-el 4 16]
 """
 from __future__ import annotations
 
@@ -37,10 +42,14 @@ import sys
 import time
 from pathlib import Path
 
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from analysis.simulate import AMPLITUDES, SimulationOptions, steady_response  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
-RESULTS = ROOT / "benchmarks" / "results" / "time_integration.json"
+RESULTS = ROOT / "benchmarks" / "results"
 LEVEL, OMEGA = 0.20, 3.65
-MAXIMA = ("w_tip_max", "u_tip_max", "psi_tip_max")
 
 
 def exudyn_run(periods: int, n_el: int, steps_per_period: int = 200) -> dict:
@@ -90,7 +99,7 @@ def exudyn_run(periods: int, n_el: int, steps_per_period: int = 200) -> dict:
         for k in (0, 1):
             mbs.AddObject(CoordinateSpringDamper(markerNumbers=[ground, coordinate(node, k)],
                                                  stiffness=0.0, damping=case.c_d * share))
-    tip = mbs.AddObject(MassPoint2D(mass=case.gamma, nodeNumber=nodes[-1]))
+    tip = mbs.AddObject(MassPoint2D(mass=case.tip_mass_ratio, nodeNumber=nodes[-1]))
     esym = exu.symbolic
     ratio, Omega = case.a_x / case.Gamma, case.Omega
 
@@ -164,7 +173,6 @@ def exudyn_command(periods: int) -> list[str]:
 def python_loop_maxima(periods: int) -> dict:
     """The default mesh's tip maxima from the Python step loop (in-process)."""
     from analysis.models import ModelSpec
-    from analysis.simulate import SimulationOptions, steady_response
     from physics.case import Case
 
     spec = ModelSpec("fem")
@@ -172,77 +180,101 @@ def python_loop_maxima(periods: int) -> dict:
     res = steady_response(spec.build(Case.paper(level=LEVEL, Omega=OMEGA)),
                           SimulationOptions(periods=periods, integrator=method,
                                             rho_inf=rho_inf, compiled=False))
-    return {k: res[k] for k in MAXIMA}
+    return {k: res[k] for k in AMPLITUDES}
 
 
-def _machine() -> dict:
+def _cpu_model() -> str:
     import platform
-    cpu = next((line.split(":", 1)[1].strip() for line in
-                Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor()) \
-        if Path("/proc/cpuinfo").exists() else platform.processor()
-    return {"cpu": cpu, "cores": os.cpu_count(), "load_average": os.getloadavg()}
+    info = Path("/proc/cpuinfo")
+    names = [line.partition(":")[2].strip() for line in
+             (info.read_text().splitlines() if info.is_file() else [])
+             if line.startswith("model name")]
+    return names[0] if names else platform.processor()
+
+
+def _runs(args, exudyn_missing: str | None) -> dict:
+    """name -> (command of a given number of periods, its description)."""
+    runs = {f"beamcheck_fem_{n}x4": (lambda periods, n=n: beamcheck_command(periods, n),
+                                     f"beamcheck, {n} elements of order 4")
+            for n in args.n_el}
+    runs["beamcheck_fem_4x4_checked"] = (lambda periods: beamcheck_command(periods, 4, True),
+                                         "beamcheck, 4 elements of order 4, time-step check")
+    if exudyn_missing is None:
+        runs["exudyn_ancf_16"] = (exudyn_command, "Exudyn, 16 ANCF cable elements")
+    return runs
+
+
+def _figures(runs: dict, repeats: int, periods: int) -> list[dict]:
+    for command, _ in runs.values():                       # warm-up: fills the caches
+        _timed(command(2))
+    walls, cpus, outputs = ({name: [] for name in runs} for _ in range(3))
+    for _ in range(repeats):                               # alternated
+        for name, (command, _) in runs.items():
+            wall, cpu, outputs[name] = _timed(command(periods))
+            walls[name].append(wall)
+            cpus[name].append(cpu)
+    keep = AMPLITUDES + ("n_steps", "n_newton", "solve_time", "relative_time_step_error")
+    return [{"run": name, "what": what, "wall": statistics.median(walls[name]),
+             "cpu": statistics.median(cpus[name]), "walls": walls[name], "cpus": cpus[name],
+             **{k: outputs[name][k] for k in keep if k in outputs[name]}}
+            for name, (_, what) in runs.items()]
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--periods", type=int, default=600)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--n-el", dest="n_el", type=int, nargs="+", default=[4, 16],
+                   help="beamcheck meshes (elements of order 4) to time; 4 is the default")
     p.add_argument("--exudyn-run", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.exudyn_run:
         print(json.dumps(exudyn_run(args.periods, 16)))
         return 0
     try:
-        import exudyn  # noqa: F401
-        skip = None
+        import exudyn
+        missing, version = None, exudyn.__version__
     except ImportError as err:
-        skip = f"exudyn is not installed ({err}); pip install -e '.[bench]'"
-        print(f"Exudyn skipped: {skip}")
-    runs = {"beamcheck_fem_4x4": lambda periods: beamcheck_command(periods, 4),
-            "beamcheck_fem_16x4": lambda periods: beamcheck_command(periods, 16),
-            "beamcheck_fem_4x4_checked": lambda periods: beamcheck_command(periods, 4, True)}
-    if skip is None:
-        runs["exudyn_ancf_16"] = exudyn_command
-    for command in runs.values():                          # warm-up: fills the caches
-        _timed(command(2))
-    walls, cpus, outputs = ({name: [] for name in runs} for _ in range(3))
-    for _ in range(args.repeats):                          # alternated
-        for name, command in runs.items():
-            wall, cpu, outputs[name] = _timed(command(args.periods))
-            walls[name].append(wall)
-            cpus[name].append(cpu)
-    figures = {name: {"wall_median_s": statistics.median(walls[name]), "walls_s": walls[name],
-                      "cpu_median_s": statistics.median(cpus[name]), "cpus_s": cpus[name],
-                      **{k: outputs[name].get(k) for k in MAXIMA + (
-                          "wall_time", "n_steps", "n_newton", "solve_time", "time_step_error")
-                         if k in outputs[name]}}
-               for name in runs}
+        missing, version = f"exudyn is not installed ({err}); pip install -e '.[bench]'", None
+        print(f"bench_time_integration: Exudyn skipped: {missing}")
+    load_at_start = os.getloadavg()
+    figures = _figures(_runs(args, missing), args.repeats, args.periods)
+    by_run = {row["run"]: row for row in figures}
     reference = python_loop_maxima(args.periods)
-    compiled = figures["beamcheck_fem_4x4"]
-    worst = max(abs(compiled[k] - reference[k]) / abs(reference[k]) for k in MAXIMA)
-    result = {"case": {"level": LEVEL, "Omega": OMEGA, "periods": args.periods},
-              "figures": figures, "python_loop_maxima": reference,
-              "compiled_vs_python_max_relative_difference": worst,
-              "exudyn": outputs.get("exudyn_ancf_16", {}).get("version") or f"skipped: {skip}"}
+    worst = max(abs(by_run["beamcheck_fem_4x4"][k] - reference[k]) / abs(reference[k])
+                for k in AMPLITUDES)
     print(f"{args.periods} forcing periods at {LEVEL:.2f} g, Omega = {OMEGA}; whole processes, "
           f"median of {args.repeats} alternated runs:")
-    for name, fig in figures.items():
-        print(f"  {name:20s} {fig['wall_median_s']:7.2f} s wall {fig['cpu_median_s']:7.2f} s CPU"
-              f"   psi_tip_max {fig.get('psi_tip_max', math.nan):.6f}")
-    if skip is None:
-        for name in ("beamcheck_fem_4x4", "beamcheck_fem_16x4", "beamcheck_fem_4x4_checked"):
-            ratios = {kind: figures["exudyn_ancf_16"][f"{kind}_median_s"]
-                      / figures[name][f"{kind}_median_s"] for kind in ("wall", "cpu")}
-            result[f"exudyn_over_{name}"] = ratios
-            print(f"  Exudyn / {name}: {ratios['wall']:.2f} (wall), {ratios['cpu']:.2f} (CPU)")
+    for row in figures:
+        print(f"  {row['run']:26s} {row['wall']:7.2f} s wall {row['cpu']:7.2f} s CPU"
+              f"   psi_tip_max {row.get('psi_tip_max', math.nan):.6f}")
+    ratios = []
+    if missing is None:
+        for row in figures:
+            if row["run"].startswith("beamcheck"):
+                ratio = {"ratio": f"exudyn_ancf_16 / {row['run']}",
+                         **{k: by_run["exudyn_ancf_16"][k] / row[k] for k in ("wall", "cpu")}}
+                ratios.append(ratio)
+                print(f"  {ratio['ratio']}: {ratio['wall']:.2f} (wall), {ratio['cpu']:.2f} (CPU)")
     print(f"  compiled against Python loop (default mesh): max relative difference of the "
           f"tip maxima {worst:.1e}")
     from solvers.provenance import provenance
     from solvers.results import to_jsonable
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(to_jsonable({**result, "machine": _machine(),
-                                               "provenance": provenance()}), indent=2))
+    out = {"benchmark": "bench_time_integration",
+           "command": " ".join(["python benchmarks/bench_time_integration.py",
+                                *(argv if argv is not None else sys.argv[1:])]),
+           "case": {"level_g_rms": LEVEL, "Omega": OMEGA, "periods": args.periods},
+           "machine": {"cpu": _cpu_model(), "cores": os.cpu_count(),
+                       "load_average_at_start": load_at_start,
+                       "load_average_at_end": os.getloadavg(),
+                       "omp_threads": os.environ.get("OMP_NUM_THREADS", "unset"),
+                       "exudyn": version or f"skipped: {missing}"},
+           "provenance": provenance(), "figures": figures, "ratios": ratios,
+           "python_loop": {**reference, "compiled_max_relative_difference": worst}}
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / ".gitignore").write_text("*\n")
+    (RESULTS / "time_integration.json").write_text(json.dumps(to_jsonable(out), indent=2))
+    print(f"wrote {RESULTS / 'time_integration.json'}")
     return 0
 
 
