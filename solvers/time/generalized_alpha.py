@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from physics.errors import ConvergenceFailure
 from solvers.linalg import DENSE_SOLVE_MAX, combine, factorize, linear_solve, to_dense
 
 #: The accuracy order of both schemes (tests/test_time_integration.py observes it).
@@ -94,7 +95,7 @@ def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
                        max_newton, res_norm)
 
 
-class StepFailure(RuntimeError):
+class StepFailure(ConvergenceFailure):
     """A step that failed after every halving; ``iterations`` counts its Newton iterations."""
 
     def __init__(self, message: str, iterations: int):
