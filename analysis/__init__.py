@@ -23,6 +23,7 @@ _ENTRY_POINTS = {
     "FrequencyResponse": "analysis.frc",
     "frequency_response": "analysis.response",
     "model_response": "analysis.response",
+    "load_response": "analysis.response",
     "frequency_response_hb": "analysis.frc_hb",
     "frequency_response_shooting": "analysis.frc",
     "parameter_response": "analysis.frc_parameter",

@@ -130,6 +130,97 @@ class FrequencyResponse:
         (directory / "response.json").write_text(json.dumps(to_jsonable(outcome), indent=1))
         return directory
 
+    @classmethod
+    def load(cls, directory: str | Path) -> "FrequencyResponse":
+        """The data of a response :meth:`save` wrote (``beamcheck frc --out DIR``): its
+        branches, outcome and meta, without the problem and options (None). A response
+        of the harmonic-balance driver loads with
+        :meth:`analysis.frc_hb.HBFrequencyResponse.load` (or analysis.load_response,
+        which picks the class)."""
+        parts = cls.saved_parts(directory)
+        if "n_harmonics" in parts["meta"]:
+            raise BadInput(f"{directory} holds a harmonic-balance response: load it with "
+                           f"HBFrequencyResponse.load or analysis.load_response")
+        return cls(parts["trivial"], parts["branch"], parts["success"], parts["message"],
+                   parts["wall_time"], parts["meta"])
+
+    @property
+    def omega_1(self) -> float | None:
+        """The first natural frequency the tongue is sought around: from the meta
+        (harmonic balance), else from the system of the problem (None when unknown, as
+        for a loaded shooting response)."""
+        if "omega_1" in self.meta:
+            return float(self.meta["omega_1"])
+        system = getattr(self.problem, "system", None)
+        if system is not None and hasattr(system, "natural_frequencies"):
+            return float(system.natural_frequencies()[0])
+        return None
+
+    def label(self) -> str:
+        """The model (when the problem is known) and the method, for legends."""
+        method = f"HB H={self.meta['n_harmonics']}" if "n_harmonics" in self.meta \
+            else "shooting"
+        system = getattr(self.problem, "system", None)
+        if hasattr(system, "n_modes"):
+            return f"modal N={system.n_modes} ({method})"
+        if hasattr(system, "mesh"):
+            return f"FE {system.mesh.n_el} el. p={system.mesh.order} ({method})"
+        return method
+
+    def plot(self, ax=None, key="w_tip_max", *, others: dict | None = None,
+             label: str | None = None, x: str = "Omega", special_points: bool = True):
+        """The tip maximum ``key`` ("w_tip_max", "psi_tip_max", "u_tip_max", or a
+        sequence of them side by side) against ``x`` ("Omega" or "Omega/omega_1"), stable
+        solid, unstable dashed, the PD / BP / fold / NS points marked and labelled; with
+        ``others`` (label -> response, for example the other model's) those on the same
+        axes. The report draws the same (analysis.plotting). Returns the axes (a list
+        for a sequence of keys)."""
+        from analysis.plotting import plot_tip_maxima
+        curves = {label or self.label(): self, **(others or {})}
+        if x not in ("Omega", "Omega/omega_1"):
+            raise BadInput(f"x must be 'Omega' or 'Omega/omega_1', got {x!r}")
+        scale = {name: _omega_1_of(name, r) for name, r in curves.items()} \
+            if x == "Omega/omega_1" else None
+        return plot_tip_maxima(curves, key, ax, scale, special_points)
+
+    def to_dataframe(self, special: bool = False):
+        """One row per point of the period-2 branch (Omega, the tip maxima, stable,
+        special: the kind of a located special point, and the other scalar records), or
+        with ``special`` the special points: the tongue edges on the trivial solution,
+        then those of the branch (kind, Omega, located, tip maxima ...). Needs pandas
+        (the ``table`` extra)."""
+        from solvers.tables import dataframe, scalar_entries
+        columns = ["Omega", "w_tip_max", "psi_tip_max", "u_tip_max", "stable"]
+        if special:
+            return dataframe([scalar_entries(sp) for sp in self.to_json()["special_points"]],
+                             ["kind"] + columns[:1] + ["located"] + columns[1:])
+        return dataframe(self.branch.table() if self.branch is not None else [],
+                         columns + ["special"])
+
+    def special_points_dataframe(self):
+        """:meth:`to_dataframe` of the special points."""
+        return self.to_dataframe(special=True)
+
+    def __repr__(self) -> str:
+        n = len(self.branch) if self.branch is not None else 0
+        specials = self.pd_points + (self.branch.special_points if n else [])
+        kinds = ", ".join(sp.kind for sp in specials) or "none"
+        return (f"{type(self).__name__}({self.label()}: {n} points, special points {kinds}, "
+                f"success={self.success}, message={self.message!r})")
+
+    def _repr_html_(self) -> str:
+        from solvers.tables import html_summary, scalar_entries
+        data = self.to_json()
+        window = data.get("Omega_range") or [None, None]
+        return html_summary(
+            f"Frequency response, {self.label()}",
+            [("level a_x", data.get("case", {}).get("a_x")), ("Omega window", f"{window[0]:.6g} "
+              f"to {window[1]:.6g}" if None not in window else None),
+             ("points", len(data["branch"])), ("success", self.success),
+             ("message", self.message), ("wall time [s]", self.wall_time)],
+            [scalar_entries(sp) for sp in data["special_points"]],
+            ["kind", "Omega", "w_tip_max", "psi_tip_max", "u_tip_max", "located"])
+
     @staticmethod
     def saved_parts(directory: str | Path) -> dict:
         """The branches and the outcome written by :meth:`save`: ``{"trivial", "branch"
@@ -140,6 +231,15 @@ class FrequencyResponse:
         parts["branch"] = Branch.load(directory / "branch") \
             if (directory / "branch.json").exists() else None
         return parts
+
+
+def _omega_1_of(label: str, response) -> float:
+    """omega_1 of a response drawn against Omega/omega_1 (BadInput when unknown)."""
+    omega_1 = response.omega_1 if hasattr(response, "omega_1") else response.get("omega_1")
+    if omega_1 is None:
+        raise BadInput(f"the response {label!r} does not know omega_1 (a loaded shooting "
+                       f"response): draw it against Omega")
+    return omega_1
 
 
 def frequency_response_shooting(system, Omega_range: tuple | None = None,

@@ -74,7 +74,7 @@ LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_step
                                       detect=("fold", "BP"))
 
 
-@dataclass
+@dataclass(repr=False)                  # FrequencyResponse's one-line repr
 class HBFrequencyResponse(FrequencyResponse):
     """:class:`analysis.frc.FrequencyResponse` of the harmonic-balance driver.
 
@@ -123,15 +123,18 @@ class HBFrequencyResponse(FrequencyResponse):
         return directory
 
     @classmethod
-    def load(cls, directory: str | Path, system) -> "HBFrequencyResponse":
+    def load(cls, directory: str | Path, system=None) -> "HBFrequencyResponse":
         """The response :meth:`save` wrote for ``system`` (the model it was computed for),
-        with its problem and continuation options rebuilt from the saved meta."""
+        with its problem and continuation options rebuilt from the saved meta; without
+        ``system`` its data only (the problem None: enough to plot and tabulate it, not
+        to locate points between its stored ones)."""
         directory = Path(directory)
         parts = cls.saved_parts(directory)
         edges = {name: Branch.load(directory / name) if (directory / f"{name}.json").exists()
                  else None for name in ("edge", "edge_high")}
         meta = parts["meta"]
-        problem = branch_problem(system, meta["n_harmonics"], meta["symmetric"])
+        problem = branch_problem(system, meta["n_harmonics"], meta["symmetric"]) \
+            if system is not None else None
         options = ContinuationOptions(**{k: tuple(v) if isinstance(v, list) else v
                                          for k, v in meta["continuation"].items()}) \
             if "continuation" in meta else None

@@ -83,6 +83,46 @@ class ParameterResponse:
                             "branch": points, "special_points": specials,
                             "counters": [b.counters() for b in self.runs], **self.meta})
 
+    def __repr__(self) -> str:
+        kinds = ", ".join(sp.kind for run in self.runs for sp in run.special_points) or "none"
+        return (f"ParameterResponse({self.parameter} at Omega={self.Omega:g}: "
+                f"{sum(len(run) for run in self.runs)} points, special points {kinds}, "
+                f"success={self.success}, message={self.message!r})")
+
+    def _repr_html_(self) -> str:
+        from analysis.plotting import parameter_key
+        from solvers.tables import html_summary, scalar_entries
+        data = self.to_json()
+        return html_summary(f"Response against {self.parameter} at Omega = {self.Omega:g}",
+                            [("range", data["range"]), ("points", len(data["branch"])),
+                             ("success", self.success), ("message", self.message),
+                             ("wall time [s]", self.wall_time)],
+                            [scalar_entries(sp) for sp in data["special_points"]],
+                            ["kind", parameter_key(data), "w_tip_max", "located"])
+
+    def to_dataframe(self, special: bool = False):
+        """One row per point in the order of the parameter's path (the parameter, for the
+        level also ``level_g_rms``, the tip maxima, stable, special), or with
+        ``special`` the special points. Needs pandas (the ``table`` extra)."""
+        from analysis.plotting import parameter_key
+        from solvers.tables import dataframe, scalar_entries
+        data = self.to_json()
+        rows = data["special_points"] if special else data["branch"]
+        first = ["kind", parameter_key(data), "located"] if special else \
+            [parameter_key(data), "w_tip_max", "psi_tip_max", "u_tip_max", "stable", "special"]
+        return dataframe([scalar_entries(r) for r in rows], first)
+
+    def special_points_dataframe(self):
+        """:meth:`to_dataframe` of the special points."""
+        return self.to_dataframe(special=True)
+
+    def plot(self, ax=None, key: str = "w_tip_max", special_points: bool = True):
+        """The tip maximum ``key`` against the parameter (the level in g RMS), stable
+        solid, unstable dotted, its folds and branch points marked; the report draws the
+        same (analysis.plotting.plot_parameter_response). Returns the axes."""
+        from analysis.plotting import plot_parameter_response
+        return plot_parameter_response([self], key, ax, special_points)
+
 
 def parameter_response(system, parameter: str, Omega: float, value_range: tuple,
                        method: str = "shooting", n_harmonics: int = 30, shooting=None,

@@ -9,8 +9,11 @@ harmonic-balance coefficients with Hill's stability
 """
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 from analysis.frc import BRANCH_OPTIONS, FrequencyResponse, frequency_response_shooting
-from analysis.frc_hb import LATERAL_OPTIONS, frequency_response_hb
+from analysis.frc_hb import LATERAL_OPTIONS, HBFrequencyResponse, frequency_response_hb
 from analysis.models import ModelSpec
 from physics.case import Case
 from physics.errors import BadInput
@@ -97,5 +100,16 @@ def model_response(spec: ModelSpec, case: Case, method: str | None = None,
                               **kwargs)
 
 
+def load_response(directory, system=None) -> FrequencyResponse:
+    """The frequency response that ``FrequencyResponse.save`` (``beamcheck frc --out
+    DIR``) wrote to ``directory``, of the class of the method that computed it: an
+    :class:`~analysis.frc_hb.HBFrequencyResponse` (with its problem when ``system``, the
+    model it was computed for, is given) or a :class:`~analysis.frc.FrequencyResponse`."""
+    meta = json.loads((Path(directory) / "response.json").read_text())["meta"]
+    if "n_harmonics" in meta:
+        return HBFrequencyResponse.load(directory, system)
+    return FrequencyResponse.load(directory)
+
+
 __all__ = ["METHODS", "branch_options", "check_method", "frequency_response",
-           "model_response"]
+           "load_response", "model_response"]

@@ -242,6 +242,58 @@ class Branch:
         """A record entry over the branch, points on the first axis."""
         return np.array([pt.record[key] for pt in self.points])
 
+    def __repr__(self) -> str:
+        lam = self.lam
+        span = f" in [{lam.min():.6g}, {lam.max():.6g}]" if lam.size else ""
+        kinds = ", ".join(sp.kind for sp in self.special_points) or "none"
+        return (f"Branch({self.parameter}{span}: {len(self.points)} points, special points "
+                f"{kinds}, success={self.success}, message={self.message!r})")
+
+    def _repr_html_(self) -> str:
+        from solvers.tables import html_summary
+        return html_summary(f"Branch in {self.parameter}",
+                            [("points", len(self.points)), ("steps", self.n_steps),
+                             ("success", self.success), ("message", self.message),
+                             ("wall time [s]", self.wall_time)],
+                            self.special_points_table(), ["kind", self.parameter, "located"])
+
+    def special_points_table(self) -> list:
+        """One dict per special point: kind, the parameter, located, index, the bracket
+        and the scalar entries of its record."""
+        from solvers.tables import scalar_entries
+        return [{"kind": sp.kind, self.parameter: sp.lam, "located": sp.located,
+                 "index": sp.index, "bracket_low": min(sp.bracket), "bracket_high": max(sp.bracket),
+                 **scalar_entries(sp.record), "message": sp.message}
+                for sp in self.special_points]
+
+    def to_dataframe(self, special: bool = False):
+        """One row per point (the parameter, ``special``: the kind of a located special
+        point or "", and the scalar record entries: the observables' maxima, ``stable``
+        ...), or with ``special`` the special points (:meth:`special_points_table`).
+        Needs pandas (the ``table`` extra)."""
+        from solvers.tables import dataframe
+        if special:
+            return dataframe(self.special_points_table(), ["kind", self.parameter, "located"])
+        return dataframe(self.table(), [self.parameter, "special"])
+
+    def table(self) -> list:
+        """One dict per point: the parameter, ``special`` and the scalar record entries."""
+        from solvers.tables import scalar_entries
+        return [{**scalar_entries(pt.record), self.parameter: pt.lam, "special": pt.special}
+                for pt in self.points]
+
+    def special_points_dataframe(self):
+        """:meth:`to_dataframe` of the special points."""
+        return self.to_dataframe(special=True)
+
+    def plot(self, y: str, ax=None, x: str | None = None, special_points: bool = True,
+             label: str | None = None, color=None):
+        """The record entry ``y`` against the parameter (or the entry ``x``), stable solid
+        and unstable dashed, special points marked (solvers.plotting.plot_branch).
+        Returns the axes."""
+        from solvers.plotting import plot_branch
+        return plot_branch(self, y, ax, x, special_points, label, color)
+
     def counters(self) -> dict:
         return {"success": self.success, "status": self.status, "message": self.message,
                 "n_points": len(self.points), "n_steps": self.n_steps,
@@ -275,12 +327,20 @@ class Branch:
                   "special_lam": np.array([sp.lam for sp in self.special_points]),
                   "special_tangent": _stack_padded([sp.tangent for sp in self.special_points])
                   if self.special_points else np.empty(0)}
-        keys = self.points[0].record.keys() if self.points else ()
+        keys = list(dict.fromkeys(k for pt in self.points for k in pt.record))
+        missing = {}
         for key in keys:
-            arrays[f"record_{key}"] = _stack_padded([pt.record[key] for pt in self.points])
+            values = [pt.record.get(key, _MISSING) for pt in self.points]
+            absent = [i for i, v in enumerate(values) if v is _MISSING]
+            if absent:         # a point without the entry (Hill's stability left out)
+                missing[key] = absent
+                filler = _filler(next(v for v in values if v is not _MISSING))
+                values = [filler if v is _MISSING else v for v in values]
+            arrays[f"record_{key}"] = _stack_padded(values)
         meta = self.to_json()
         meta.pop("provenance")
-        meta["record_keys"] = list(keys)
+        meta["record_keys"] = keys
+        meta["record_missing"] = missing
         return save_npz_with_sidecar(path, arrays, meta)
 
     @classmethod
@@ -292,11 +352,13 @@ class Branch:
         with np.load(path.with_suffix(".npz")) as data:
             arrays = {k: data[k] for k in data.files}
         keys = meta.pop("record_keys")
+        missing = {k: set(v) for k, v in meta.pop("record_missing", {}).items()}
         n = arrays["lam"].size
         ds = arrays.get("ds", np.zeros(n))
         n_newton = arrays.get("n_newton", np.zeros(n, dtype=int))
         points = [BranchPoint(arrays["x"][i], float(arrays["lam"][i]),
-                              {k: _item(arrays[f"record_{k}"][i]) for k in keys},
+                              {k: _item(arrays[f"record_{k}"][i]) for k in keys
+                               if i not in missing.get(k, ())},
                               arrays["tangent"][i], int(n_newton[i]), float(ds[i]),
                               special=str(arrays["special"][i]))
                   for i in range(n)]
@@ -321,6 +383,22 @@ class Branch:
 
 #: The fields of :meth:`SpecialPoint.to_json` that are not entries of its record.
 _SPECIAL_FIELDS = ("kind", "bracket", "interval", "test_values", "index", "located", "message")
+
+
+#: A record entry a point does not have.
+_MISSING = object()
+
+
+def _filler(example):
+    """A stand-in of the type of ``example`` for a point without that record entry (the
+    sidecar lists the points, :meth:`Branch.load` leaves it out again)."""
+    if isinstance(example, (bool, np.bool_)):
+        return False
+    if isinstance(example, str):
+        return ""
+    if np.ndim(example) > 0:
+        return np.empty(0, dtype=np.asarray(example).dtype)
+    return np.nan
 
 
 def _stack_padded(values: list) -> np.ndarray:

@@ -22,6 +22,7 @@ from analysis.extrapolation import analyse
 from physics.case import Case
 from solvers.provenance import provenance
 from verification.quantities import QUANTITIES, flatten
+from verification.results import JSONResult
 from verification.study import DEFAULT_CACHE, Study, run_study
 from physics.errors import BadInput
 
@@ -49,19 +50,21 @@ def converge(model: str, axis: str, resolution: dict, quantities, case: Case,
              parameters: dict | None = None, exact: dict | None = None,
              scheduler: str | None = None, max_workers: int = 2,
              cache: str | Path = DEFAULT_CACHE, progress: bool = True,
-             registry: dict | None = None) -> dict:
+             registry: dict | None = None) -> ConvergenceResult:
     """Run ``quantities`` over the refinement ``resolution[REFINEMENT_KEYS[axis]]`` of
     ``axis`` (other resolutions fixed) as a cached study and analyse every sequence.
 
-    Returns {"axis", "resolution", "h", "rows", "observed_order", "extrapolated",
-    "fits", "analysis", "failures", "study", "case", "provenance"}; dict-valued quantities
-    (threshold) are analysed entry by entry ("threshold.a_x").
+    Returns a :class:`ConvergenceResult`, the dict {"axis", "resolution", "h", "rows",
+    "observed_order", "extrapolated", "fits", "analysis", "failures", "study", "case",
+    "provenance"}; dict-valued quantities (threshold) are analysed entry by entry
+    ("threshold.a_x").
     """
     study = convergence_study(model, axis, resolution, quantities, case, parameters, registry)
     result = run_study(study, registry, scheduler=scheduler, max_workers=max_workers,
                        cache=cache, progress=progress)
     key = REFINEMENT_KEYS[axis]
-    return _summarise(result, axis, key, tuple(resolution[key]), case, exact or {}, model)
+    return ConvergenceResult(_summarise(result, axis, key, tuple(resolution[key]), case,
+                                        exact or {}, model))
 
 
 def convergence_study(model: str, axis: str, resolution: dict, quantities, case: Case,
@@ -136,37 +139,70 @@ def write_csv(summary: dict, path: str | Path) -> Path:
 
 def plot(summary: dict, path: str | Path) -> Path:
     """Log-log plot of |f - f_ref| against the resolution for every quantity, with the
-    fitted algebraic law dashed."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import matplotlib.ticker
+    fitted algebraic law dashed (verification.plotting.plot_convergence), written to the
+    PNG file ``path`` without touching pyplot's state."""
+    from matplotlib.figure import Figure
 
-    key = summary["resolution_key"]
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    for name, a in summary["analysis"].items():
-        fit = next((fit for fit in a["fits"] if fit["kind"] == "algebraic"), None)
-        if fit is None:
-            continue
-        reference = a["reference"]["value"]
-        rows = [r for r in summary["rows"] if r.get(name) is not None]
-        x = np.array([r[key] for r in rows], dtype=float)
-        h = np.array([r["h"] for r in rows])
-        e = np.abs(np.array([r[name] for r in rows]) - reference)
-        keep = e > 0
-        (line,) = ax.loglog(x[keep], e[keep], "o-", label=f"{name} (p = {fit['p']:.2f})")
-        ax.loglog(x, fit["C"] * h ** fit["p"], "--", color=line.get_color(), lw=0.8)
-    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-    ax.set_xlabel(key)
-    ax.set_ylabel("|f - f_ref|")
-    ax.set_title(f"convergence in {summary['axis']} ({summary['model']} model)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    from verification.plotting import plot_convergence
+    fig = Figure(figsize=(6.4, 4.4))
+    plot_convergence(summary, fig.add_subplot())
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
     return path
 
 
-__all__ = ["REFINEMENT_KEYS", "converge", "convergence_study", "plot", "step_sizes", "write_csv"]
+class ConvergenceResult(JSONResult):
+    """The dict of :func:`converge` (``beamcheck converge --json``), with :meth:`plot`,
+    :meth:`to_dataframe` and a notebook display."""
+
+    title = "convergence study"
+    required = ("axis", "resolution_key", "rows", "analysis")
+
+    def quantities(self) -> list:
+        """The analysed quantities (entries "threshold.a_x" of dict-valued ones)."""
+        return list(self["analysis"])
+
+    def to_dataframe(self, summary: bool = False):
+        """One row per resolution (the resolution, h and every quantity's value), or with
+        ``summary`` one row per quantity: observed order, extrapolated limit and its error
+        estimate, whether the sequence is asymptotic, the best fitted law and the
+        message. Needs pandas (the ``table`` extra)."""
+        from solvers.tables import dataframe
+        if not summary:
+            return dataframe(self["rows"], [self["resolution_key"], "h"])
+        return dataframe([_summary_row(name, a) for name, a in self["analysis"].items()],
+                         ["quantity", "observed_order", "limit", "error_estimate",
+                          "asymptotic"])
+
+    def plot(self, ax=None, reference: str = "limit", quantities=None):
+        """The error of each quantity against the resolution, log-log: from the limit
+        (exact or extrapolated) with the fitted law, the observed order and the limit in
+        the legend (``beamcheck converge --plot``), or with ``reference="finest"`` the
+        difference from the finest resolution (the report's figure). Returns the axes."""
+        from verification.plotting import plot_convergence
+        return plot_convergence(self, ax, reference, quantities)
+
+    def summary_items(self) -> list:
+        levels = self["resolution"]
+        return [("model", self.get("model")),
+                ("refined", f"{self['resolution_key']} in {min(levels)}..{max(levels)}"),
+                ("success", (self.get("study") or {}).get("success")),
+                ("failures", len(self.get("failures", [])))]
+
+    def summary_table(self) -> tuple:
+        return ([_summary_row(name, a) for name, a in self["analysis"].items()],
+                ["quantity", "observed_order", "limit", "error_estimate", "asymptotic"])
+
+
+def _summary_row(name: str, analysis: dict) -> dict:
+    extrapolated = analysis.get("extrapolated") or {}
+    return {"quantity": name, "observed_order": analysis.get("observed_order"),
+            "limit": extrapolated.get("value"),
+            "error_estimate": extrapolated.get("error_estimate"),
+            "asymptotic": bool(extrapolated.get("asymptotic")),
+            "fit": (analysis.get("fits") or [{}])[0].get("law"),
+            "message": analysis.get("message")}
+
+
+__all__ = ["ConvergenceResult", "REFINEMENT_KEYS", "converge", "convergence_study", "plot", "step_sizes", "write_csv"]

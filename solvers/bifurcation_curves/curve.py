@@ -49,6 +49,49 @@ class BifurcationCurve:
                             "special_points": self.special_points,
                             "counters": [b.counters() for b in self.branches], **self.meta})
 
+    def __repr__(self) -> str:
+        kinds = ", ".join(sp["kind"] for sp in self.special_points) or "none"
+        return (f"BifurcationCurve({self.kind} in ({self.lam}, {self.mu}): {len(self.points)} "
+                f"points, special points {kinds}, success={self.success}, "
+                f"message={self.message!r})")
+
+    def _repr_html_(self) -> str:
+        from solvers.tables import html_summary
+        return html_summary(f"{self.kind} curve in ({self.lam}, {self.mu})",
+                            [("points", len(self.points)), ("success", self.success),
+                             ("message", self.message), ("wall time [s]", self.wall_time)],
+                            self.special_points, ["kind", self.lam, self.mu, "located"])
+
+    def to_dataframe(self, special: bool = False):
+        """One row per point of the curve (lam, mu and the family's record scalars), or
+        with ``special`` its minima, maxima and cusps. Needs pandas (the ``table``
+        extra)."""
+        from solvers.tables import dataframe
+        return dataframe(self.special_points if special else self.points,
+                         (["kind"] if special else []) + [self.lam, self.mu])
+
+    def special_points_dataframe(self):
+        """:meth:`to_dataframe` of the special points."""
+        return self.to_dataframe(special=True)
+
+    def plot(self, ax=None, y: str | None = None, color: str = "k", label: str | None = None,
+             special_points: bool = True):
+        """The curve in the (lam, ``y``) plane (``y`` default mu, or another entry of
+        its points) in path order, its minima, maxima and cusps marked and labelled.
+        Returns the axes (analysis.plotting.plot_curves draws tongue and fold curve
+        together, against the level too)."""
+        from solvers.plotting import axes, mark_special_points
+        ax = axes(ax)
+        y = y or self.mu
+        ax.plot([p[self.lam] for p in self.points], [p[y] for p in self.points], color + "-",
+                lw=1, label=label or f"{self.kind} curve")
+        if special_points:
+            mark_special_points(ax, self.special_points, self.lam, y, color)
+        ax.set_xlabel(self.lam)
+        ax.set_ylabel(y)
+        ax.grid(alpha=0.3)
+        return ax
+
 
 def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
                    options: ContinuationOptions | None = None, directions=(1, -1),

@@ -24,7 +24,7 @@ processes or a dask scheduler).
 
 Modules: ``settings`` (quantities, tolerances, default resolutions), ``fe_points`` (the FE
 quantities as study groups), ``limits`` (each side's limit and error bar), ``run`` (the
-studies and the rows); the verdict rule is verification.verdicts.crosscheck_row.
+studies and the rows), ``result`` (the result: its dict drawn and tabulated); the verdict rule is verification.verdicts.crosscheck_row.
 """
 from verification.crosscheck.fe_points import (FEM_QUANTITIES, REGISTRY, FEResolution,
                                               fem_branch_quantities, fem_quantities,
@@ -32,6 +32,7 @@ from verification.crosscheck.fe_points import (FEM_QUANTITIES, REGISTRY, FEResol
                                               stored_response_key, stiffened)
 from verification.crosscheck.limits import (add_extensibility, extensibility_effect, fem_side,
                                             modal_side)
+from verification.crosscheck.result import CrosscheckResult
 from verification.crosscheck.run import crosscheck_studies, expected_cost, run
 from verification.crosscheck.settings import (BRANCH_NAMES, FE_ELEMENTS, FE_HARMONICS,
                                               FE_HARMONICS_CHECK, FE_ORDER,
@@ -39,7 +40,7 @@ from verification.crosscheck.settings import (BRANCH_NAMES, FE_ELEMENTS, FE_HARM
                                               MODAL_HARMONICS, MODAL_HARMONICS_CHECK, MODAL_N,
                                               QUANTITY_NAMES, TOLERANCE)
 
-__all__ = ["BRANCH_NAMES", "FEM_QUANTITIES", "FEResolution", "FE_ELEMENTS", "FE_HARMONICS",
+__all__ = ["BRANCH_NAMES", "CrosscheckResult", "FEM_QUANTITIES", "FEResolution", "FE_ELEMENTS", "FE_HARMONICS",
            "FE_HARMONICS_CHECK", "FE_ORDER", "FE_STIFFNESS_CHECK", "HCHECK", "LINEAR_NAMES",
            "MODAL_HARMONICS", "MODAL_HARMONICS_CHECK", "MODAL_N", "QUANTITY_NAMES", "REGISTRY",
            "TOLERANCE", "add_extensibility", "crosscheck_studies", "expected_cost",

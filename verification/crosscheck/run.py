@@ -12,6 +12,7 @@ from solvers.provenance import provenance
 from solvers.results import to_jsonable
 from verification.crosscheck.fe_points import REGISTRY, FEResolution, _fem_study, stiffened
 from verification.crosscheck.limits import add_extensibility, fem_side, modal_side
+from verification.crosscheck.result import CrosscheckResult
 from verification.crosscheck.settings import (BRANCH_NAMES, FE_ELEMENTS, FE_HARMONICS,
                                               FE_HARMONICS_CHECK, FE_ORDER,
                                               FE_STIFFNESS_CHECK, FE_THRESHOLD_HARMONICS,
@@ -73,10 +74,11 @@ def run(case: Case, modal_N=MODAL_N, fem_n_el=FE_ELEMENTS, fem_n_harmonics: int 
         modal_n_harmonics: int = MODAL_HARMONICS,
         modal_n_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
         fem_stiffness_check: float | None = FE_STIFFNESS_CHECK, scheduler: str | None = None,
-        max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
+        max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> CrosscheckResult:
     """Compute both sides as one cached study and compare them.
 
-    Returns {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
+    Returns a :class:`~verification.crosscheck.result.CrosscheckResult`, the dict
+    {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
     "settings", "provenance"}: ``rows`` one dict per quantity (verification.verdicts.crosscheck_row),
     ``modal`` / ``fem`` the sequences and limits (a failed point leaves its resolution out
     of the sequence), ``failures`` the points that failed and why.
@@ -104,7 +106,7 @@ def run(case: Case, modal_N=MODAL_N, fem_n_el=FE_ELEMENTS, fem_n_harmonics: int 
               "fem_worker_time": _task_time(r for r in rows if r.get("model") == "fem")}
     failures = [{k: row.get(k) for k in ("quantity", "model", "N", "n_el", "n_harmonics",
                                           "error")} for row in rows if row["value"] is None]
-    return to_jsonable({
+    return CrosscheckResult(to_jsonable({
         "case": case.to_dict(), "rows": table, "modal": modal, "fem": fem,
         "success": not failures, "failures": failures,
         "settings": {"modal_N": modal_N, "modal_n_harmonics": modal_n_harmonics,
@@ -115,7 +117,7 @@ def run(case: Case, modal_N=MODAL_N, fem_n_el=FE_ELEMENTS, fem_n_harmonics: int 
         "study": [{k: getattr(r, k) for k in ("name", "success", "message", "n_points",
                                               "n_computed", "n_cached", "n_failed")}
                   for r in results],
-        "timing": timing, "provenance": provenance()})
+        "timing": timing, "provenance": provenance()}))
 
 
 def expected_cost(point) -> float:

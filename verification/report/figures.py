@@ -1,4 +1,8 @@
-"""Matplotlib figures of the report, each returned as an embeddable PNG data URI."""
+"""Matplotlib figures of the report, each returned as an embeddable PNG data URI. The
+figures of the results a user also draws in Python (frequency responses, two-parameter
+curves, convergence and cross-check histories) are those of analysis.plotting and
+verification.plotting; the others (time histories, shapes, the linear tongue, the
+families and differences of branches) are the report's own."""
 from __future__ import annotations
 
 import base64
@@ -8,18 +12,20 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.ticker import NullFormatter  # noqa: E402
 import numpy as np  # noqa: E402
 
+from analysis import plotting  # noqa: E402
 from analysis.compare import stable_difference  # noqa: E402
+from solvers.plotting import stability_lines  # noqa: E402
+from verification.plotting import (crosscheck_figure, plot_convergence,  # noqa: E402
+                                   plot_error_series)
 
-TIP_KEYS = (("w_tip_max", r"max $|w_{tip}|/L$"), ("psi_tip_max", r"max $|\psi_{tip}|$"),
-            ("u_tip_max", r"max $u_{tip}/L$"))
+TIP_KEYS = tuple(plotting.TIP_KEYS.items())
 
 
 def frc_plot_file(curves: dict, title: str, path) -> None:
     """:func:`frc_plot` written to a PNG file."""
-    fig = _frc_figure(curves, title)
+    fig = plotting.frequency_response_figure(curves, title)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
 
@@ -39,17 +45,18 @@ def file_to_data_uri(path) -> str:
 
 
 def convergence_plot(series: dict, xlabel: str, title: str) -> str:
-    """series: label -> (resolutions, errors); log-log."""
+    """series: label -> (resolutions, errors); log-log
+    (verification.plotting.plot_error_series)."""
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
-    for label, (x, err) in series.items():
-        x, err = np.asarray(x, float), np.abs(np.asarray(err, float))
-        keep = err > 0
-        ax.loglog(x[keep], err[keep], "o-", label=label)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("relative error")
-    ax.set_title(title)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    plot_error_series(series, xlabel, title, ax)
+    return to_data_uri(fig)
+
+
+def convergence_study_plot(summary: dict) -> str:
+    """A convergence study's differences from its finest resolution, log-log
+    (verification.plotting.plot_convergence with reference "finest")."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    plot_convergence(summary, ax, reference="finest")
     return to_data_uri(fig)
 
 
@@ -90,30 +97,9 @@ def time_history_plot(runs: dict, title: str) -> str:
 
 
 def frc_plot(curves: dict, title: str, x_scale: dict | None = None) -> str:
-    """curves: label -> list of branch points (Omega, w/psi/u maxima, stable)."""
-    return to_data_uri(_frc_figure(curves, title, x_scale))
-
-
-def _frc_figure(curves: dict, title: str, x_scale: dict | None = None):
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
-    keys = TIP_KEYS
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, (label, pts) in enumerate(curves.items()):
-        Om = np.array([p["Omega"] for p in pts]) / (x_scale or {}).get(label, 1.0)
-        stable = np.array([bool(p.get("stable", False)) for p in pts])
-        for ax, (key, name) in zip(axes, keys):
-            y = np.array([p[key] for p in pts])
-            ys = np.where(stable, y, np.nan)
-            yu = np.where(~stable, y, np.nan)
-            ax.plot(Om, ys, "-", color=colors[i % len(colors)], label=f"{label} stable")
-            ax.plot(Om, yu, "--", color=colors[i % len(colors)], label=f"{label} unstable")
-            ax.set_ylabel(name)
-            ax.set_xlabel(r"$\Omega$" if not x_scale else r"$\Omega/\omega_1$")
-            ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=6)
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    """curves: label -> list of branch points (Omega, w/psi/u maxima, stable)
+    (analysis.plotting.frequency_response_figure)."""
+    return to_data_uri(plotting.frequency_response_figure(curves, title, x_scale))
 
 
 def snapshots_plot(x: np.ndarray, z: np.ndarray, title: str) -> str:
@@ -139,9 +125,7 @@ def family_plot(curves: dict) -> str:
         Om = np.array([p["Omega"] for p in pts])
         stable = np.array([bool(p.get("stable", False)) for p in pts])
         for ax, key in zip(axes, ("w_tip_max", "psi_tip_max")):
-            y = np.array([p[key] for p in pts])
-            line, = ax.plot(Om, np.where(stable, y, np.nan), "-", lw=1)
-            ax.plot(Om, np.where(~stable, y, np.nan), ":", lw=1, color=line.get_color())
+            stability_lines(ax, Om, [p[key] for p in pts], stable, styles=("-", ":"), lw=1)
         k = int(np.argmax([p["w_tip_max"] for p in pts]))
         peaks.append((Om[k], pts[k]["w_tip_max"], pts[k]["psi_tip_max"]))
     peaks.sort()
@@ -158,54 +142,15 @@ def family_plot(curves: dict) -> str:
 def curves_plot(tongue: dict, fold: dict, folds: dict, fe: dict | None = None) -> str:
     """The (Omega, level) plane: the tongue edges with their minimum (the threshold), the
     fold curve of the period-2 branch and the folds of one-parameter branches on it; with
-    ``fe`` (the FE section's tongue and fold) its curves dashed over them."""
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
-    _curve_lines(ax, tongue, fold, "-", "")
-    if fe is not None:
-        _curve_lines(ax, fe["tongue"], fe["fold"], "--", f" {fe['model']}")
-    if folds:
-        ax.plot(list(folds.values()), [float(k) for k in folds], "bo", mfc="none",
-                label="folds of the frequency-response curves")
-    ax.set_xlabel(r"$\Omega$")
-    ax.set_ylabel("level [g RMS]")
-    ax.set_title("Tongue and fold curve" + (" (FE dashed)" if fe else " (modal N = 6)"))
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    return to_data_uri(fig)
-
-
-def _curve_lines(ax, tongue: dict, fold: dict, style: str, label: str) -> None:
-    """One model's tongue, fold curve (both in path order: the tongue's two edges meet at
-    its minimum, the fold curve's two sides at its cusp) and tongue minimum."""
-    for pts, color, name in ((tongue["points"], "k", "tongue"),
-                             (fold["points"], "b", "fold curve (jump-down)")):
-        ax.plot([p["Omega"] for p in pts], [p["level_g_rms"] for p in pts], color + style,
-                lw=1, label=name + label)
-    for sp in tongue["special_points"]:
-        if sp["kind"] == "minimum":
-            ax.plot(sp["Omega"], sp["level_g_rms"], "r*" if not label else "rx", ms=9,
-                    label=f"minimum {sp['level_g_rms']:.5f} g RMS{label}")
+    ``fe`` (the FE section's tongue and fold) its curves dashed over them
+    (analysis.plotting.curves_figure)."""
+    return to_data_uri(plotting.curves_figure(tongue, fold, folds, fe))
 
 
 def level_response_plot(responses: list) -> str:
-    """max |w_tip| and max |psi_tip| against the level at fixed Omega (stable solid)."""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    for r in responses:
-        pts = r["branch"]
-        level = np.array([p["level_g_rms"] for p in pts])
-        stable = np.array([bool(p.get("stable", False)) for p in pts])
-        for ax, key in zip(axes, ("w_tip_max", "psi_tip_max")):
-            y = np.array([p[key] for p in pts])
-            line, = ax.plot(level, np.where(stable, y, np.nan), "-", lw=1,
-                            label=f"Ω = {r['Omega']:g}")
-            ax.plot(level, np.where(~stable, y, np.nan), ":", lw=1, color=line.get_color())
-    for ax, name in zip(axes, (r"max $|w_{tip}|/L$", r"max $|\psi_{tip}|$")):
-        ax.set_xlabel("level [g RMS]")
-        ax.set_ylabel(name)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    return to_data_uri(fig)
+    """max |w_tip| and max |psi_tip| against the level at fixed Omega (stable solid;
+    analysis.plotting.parameter_response_figure)."""
+    return to_data_uri(plotting.parameter_response_figure(responses))
 
 
 def difference_plot(points_a: list, points_b: list, label: str, title: str) -> str | None:
@@ -231,45 +176,10 @@ def difference_plot(points_a: list, points_b: list, label: str, title: str) -> s
 
 def crosscheck_history_plot(result: dict) -> str | None:
     """Per quantity of a converged cross-check (verification.crosscheck run): both
-    convergence histories approaching the common limit, |f - L| / |L| against h (1/N for
-    the modal model, 1/elements for the FE model), L the modal limit. Each sequence is
-    shifted by its side's corrections (the H-correction; for the FE side also the
-    extensibility correction to the inextensible limit), so that both approach the same
-    physics at the same H; the dashed line is the combined error bar. None without
-    sequences."""
-    rows = [r for r in result["rows"] if r["modal"]["value"] is not None]
-    if not rows or "fem" not in result:
-        return None
-    n_col = 4
-    n_row = -(-len(rows) // n_col)
-    fig, axes = plt.subplots(n_row, n_col, figsize=(12, 2.4 * n_row), squeeze=False)
-    for ax, row in zip(axes.flat, rows):
-        target = row["modal"]["value"]
-        for side, marker, label in (("modal", "o-", "modal, h = 1/N"),
-                                    ("fem", "s-", "FE, h = 1/elements")):
-            entry = result[side].get(row["quantity"], {})
-            limit = entry.get("limit", {}).get("value")
-            if not entry.get("sequence") or limit is None or entry["value"] is None:
-                continue
-            shift = entry["value"] - limit
-            n = np.array(sorted(int(k) for k in entry["sequence"]), dtype=float)
-            f = np.array([entry["sequence"][str(int(k))] for k in n]) + shift
-            err = np.abs(f - target) / abs(target)
-            keep = err > 0
-            ax.loglog(1.0 / n[keep], err[keep], marker, ms=3, lw=1, label=label)
-        if row["combined_error"]:
-            ax.axhline(row["combined_error"] / abs(target), color="k", ls="--", lw=0.8)
-        ax.set_title(row["quantity"], fontsize=9)
-        ax.grid(True, which="both", alpha=0.3)
-        ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.tick_params(labelsize=7)
-    for ax in axes.flat[len(rows):]:
-        ax.set_visible(False)
-    axes.flat[0].legend(fontsize=7)
-    fig.supxlabel("h", fontsize=9)
-    fig.supylabel("relative distance from the modal limit", fontsize=9)
-    fig.tight_layout()
-    return to_data_uri(fig)
+    convergence histories approaching the common limit with the combined error bar
+    (verification.plotting.crosscheck_figure). None without sequences."""
+    fig = crosscheck_figure(result)
+    return None if fig is None else to_data_uri(fig)
 
 
 def crop_to_content(path, margin: int = 12):

@@ -417,15 +417,10 @@ def view_convergence(results: dict) -> dict:
             ex = conv["extrapolated"].get(q, {})
             summary.append([q, conv["observed_order"].get(q), ex.get("value"),
                             ex.get("error_estimate"), ex.get("message", "")])
-        finest = conv["rows"][-1]
-        series = {q: ([r[key] for r in conv["rows"][:-1]],
-                      [abs(r[q] / finest[q] - 1) for r in conv["rows"][:-1]]) for q in quantities}
         studies.append({"name": name, "title": titles.get(name, name), "key": key,
                         "header": [key] + quantities,
                         "rows": [[r[key]] + [r.get(q) for q in quantities] for r in conv["rows"]],
-                        "summary": summary,
-                        "plot": figures.convergence_plot(series, key, "difference from the "
-                                                                      "finest resolution")})
+                        "summary": summary, "plot": figures.convergence_study_plot(conv)})
     return {"studies": studies}
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from solvers.provenance import provenance
 from solvers.results import to_jsonable
 from verification.progress import progress_bar
-from verification.quantities import QUANTITIES, case_dict
+from verification.quantities import QUANTITIES, case_dict, flatten
 from verification.store import ResultStore
 from verification.study.declaration import Point, Study, input_hash
 from verification.study.pools import DaskPool, LocalPool
@@ -106,6 +106,41 @@ class StudyResult:
 
     def values(self, quantity: str) -> list:
         return [row["value"] for row in self.rows if row["quantity"] == quantity]
+
+    @classmethod
+    def load(cls, path: str | Path) -> "StudyResult":
+        """The study :meth:`save` wrote (``beamcheck study``: ``DIR/<name>.json``)."""
+        data = json.loads(Path(path).read_text())
+        return cls(**{f: data[f] for f in ("name", "rows", "success", "message", "n_points",
+                                          "n_computed", "n_cached", "n_failed",
+                                          "wall_time")}, study=data.get("study", {}))
+
+    def to_dataframe(self):
+        """One row per point and value: the quantity (an entry of a dict-valued one as
+        "threshold.a_x"), its model resolution and parameters, the case summary (level,
+        a_x, Omega, gravity), value, error, wall_time, cached. Needs pandas (the
+        ``table`` extra)."""
+        from solvers.tables import dataframe
+        rows = []
+        for row in self.rows:
+            base = {k: v for k, v in row.items() if k not in ("case", "value")}
+            values = flatten(row["quantity"], row["value"]) if row["value"] is not None \
+                else {row["quantity"]: None}
+            rows += [{**base, "quantity": name, "value": value} for name, value in values.items()]
+        return dataframe(rows, ["quantity", "model", "value", "error"])
+
+    def __repr__(self) -> str:
+        return (f"StudyResult({self.name}: {self.n_points} points, {self.n_computed} "
+                f"computed, {self.n_cached} cached, {self.n_failed} failed, "
+                f"success={self.success})")
+
+    def _repr_html_(self) -> str:
+        from solvers.tables import html_summary
+        return html_summary(f"Study {self.name}",
+                            [("points", self.n_points), ("computed", self.n_computed),
+                             ("cached", self.n_cached), ("failed", self.n_failed),
+                             ("success", self.success), ("message", self.message),
+                             ("wall time [s]", self.wall_time)])
 
 
 def run_study(study: Study, registry: dict | None = None, scheduler: str | None = None,
