@@ -29,14 +29,16 @@ version = release
 
 extensions = [
     "beamcheck_docs",
-    "myst_parser",
+    "myst_nb",
     "numpydoc",
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "beamcheck_docs.mathtext",
     "sphinx_gallery.gen_gallery",
 ]
-source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+# myst_nb parses the Markdown pages (MyST) and runs those that are notebooks
+# (docs/tutorials: ``file_format: mystnb``) at every build, failing it on an error
+source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
 exclude_patterns = ["_build", "_generated", "_gallery_src", "_data", "tools", "_ext"]
 nitpicky = False
 
@@ -45,6 +47,11 @@ myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "substitution"]
 html_math_renderer = "mathtext"
 myst_substitutions = figures.substitutions(results.load_snapshot(beamcheck_docs.SNAPSHOT))
 myst_heading_anchors = 3
+nb_execution_mode = "force"
+nb_execution_timeout = 600
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
+nb_merge_streams = True
 
 autosummary_generate = True
 autodoc_default_options = {"members": False}

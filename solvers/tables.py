@@ -20,12 +20,19 @@ def pandas():
 
 def dataframe(rows: list, columns: list | None = None):
     """A DataFrame of ``rows`` (dicts), with the ``columns`` first when given (in that
-    order; those no row has are left out) and the others after them."""
+    order; those no row has are left out) and the others after them; a column of
+    booleans with missing entries (the stability of a point where it was not computed)
+    has pandas' nullable "boolean" dtype."""
     pd = pandas()
     frame = pd.DataFrame.from_records(rows) if rows else pd.DataFrame(columns=columns or [])
     if columns:
         first = [c for c in columns if c in frame.columns]
         frame = frame[first + [c for c in frame.columns if c not in first]]
+    for name in frame.columns:        # True / False / missing: pandas' nullable boolean,
+        values = frame[name].dropna()  # whose missing entries select nothing in a mask
+        if frame[name].dtype == object and len(values) and \
+                all(isinstance(v, (bool, np.bool_)) for v in values):
+            frame[name] = frame[name].astype("boolean")
     return frame
 
 
