@@ -211,11 +211,10 @@ class FrequencyResponse:
     def _repr_html_(self) -> str:
         from solvers.tables import html_summary, scalar_entries
         data = self.to_json()
-        window = data.get("Omega_range") or [None, None]
+        low, high = data.get("Omega_range") or (None, None)
         return html_summary(
             f"Frequency response, {self.label()}",
-            [("level a_x", data.get("case", {}).get("a_x")), ("Omega window", f"{window[0]:.6g} "
-              f"to {window[1]:.6g}" if None not in window else None),
+            [("a_x", data.get("case", {}).get("a_x")), ("Omega from", low), ("Omega to", high),
              ("points", len(data["branch"])), ("success", self.success),
              ("message", self.message), ("wall time [s]", self.wall_time)],
             [scalar_entries(sp) for sp in data["special_points"]],

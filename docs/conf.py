@@ -39,7 +39,9 @@ extensions = [
 # myst_nb parses the Markdown pages (MyST) and runs those that are notebooks
 # (docs/tutorials: ``file_format: mystnb``) at every build, failing it on an error
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
-exclude_patterns = ["_build", "_generated", "_gallery_src", "_data", "tools", "_ext"]
+# sphinx-gallery's notebooks of its examples are downloads, not pages
+exclude_patterns = ["_build", "_generated", "_gallery_src", "_data", "tools", "_ext",
+                    "gallery/*.ipynb"]
 nitpicky = False
 
 myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "substitution"]

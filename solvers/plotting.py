@@ -66,8 +66,8 @@ def mark_special_points(ax, points, x: str, y: str, color=None, x_scale: float =
         px, py = float(point[x]) / x_scale, float(point[y])
         label = kind if kind not in seen else None
         seen.add(kind)
-        mark, = ax.plot([px], [py], MARKERS.get(kind, "x"), ms=6, mfc="none" if kind != "minimum"
-                        else "r", mec=color or "k", color=color or "k", ls="none", label=label)
+        mark, = ax.plot([px], [py], MARKERS.get(kind, "x"), ms=6, mfc="none",
+                        color=color or "k", ls="none", label=label)
         drawn.append(mark)
         if annotate:
             ax.annotate(kind, (px, py), textcoords="offset points", xytext=(4, 4), fontsize=7)
@@ -78,11 +78,12 @@ def plot_branch(branch, y: str, ax=None, x: str | None = None, special_points: b
                 label: str | None = None, color=None):
     """One record entry ``y`` of a :class:`~solvers.results.Branch` against its
     parameter (or the record entry ``x``), stable solid and unstable dashed (the record's
-    ``stable``; without it solid), its special points marked. Returns the axes."""
+    ``stable``; a point without it counts as unstable, a branch without it is solid),
+    its special points marked. Returns the axes."""
     ax = axes(ax)
     xs = branch.lam if x is None else branch.column(x)
-    stable = branch.column("stable") if branch.points and "stable" in branch.points[0].record \
-        else np.ones(len(branch), dtype=bool)
+    judged = any("stable" in pt.record for pt in branch.points)
+    stable = [pt.record.get("stable", False) if judged else True for pt in branch.points]
     labels = (f"{label} stable", f"{label} unstable") if label else (None, None)
     line, _ = stability_lines(ax, xs, branch.column(y), stable, labels, color=color)
     if special_points:

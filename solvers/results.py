@@ -1,4 +1,8 @@
-"""Result objects: arrays in ``.npz`` plus a JSON sidecar with inputs and provenance."""
+"""Result objects: arrays in ``.npz`` plus a JSON sidecar with inputs and provenance.
+
+The solvers' records (time histories, periodic orbits, branches with their special
+points) are kept in one module, past 400 lines, because they share that file layout and
+its readers; their tables and drawings live in solvers.tables and solvers.plotting."""
 from __future__ import annotations
 
 import json
@@ -250,37 +254,22 @@ class Branch:
                 f"{kinds}, success={self.success}, message={self.message!r})")
 
     def _repr_html_(self) -> str:
-        from solvers.tables import html_summary
-        return html_summary(f"Branch in {self.parameter}",
-                            [("points", len(self.points)), ("steps", self.n_steps),
-                             ("success", self.success), ("message", self.message),
-                             ("wall time [s]", self.wall_time)],
-                            self.special_points_table(), ["kind", self.parameter, "located"])
+        from solvers.tables import branch_html
+        return branch_html(self)
 
-    def special_points_table(self) -> list:
-        """One dict per special point: kind, the parameter, located, index, the bracket
-        and the scalar entries of its record."""
-        from solvers.tables import scalar_entries
-        return [{"kind": sp.kind, self.parameter: sp.lam, "located": sp.located,
-                 "index": sp.index, "bracket_low": min(sp.bracket), "bracket_high": max(sp.bracket),
-                 **scalar_entries(sp.record), "message": sp.message}
-                for sp in self.special_points]
+    def table(self, special: bool = False) -> list:
+        """One dict per point (the parameter, ``special``: the kind of a located special
+        point or "", and the scalar record entries: the observables' maxima, ``stable``
+        ...), or with ``special`` per special point (kind, the parameter, located, index,
+        the bracket and the scalar record entries)."""
+        from solvers.tables import branch_rows
+        return branch_rows(self, special)
 
     def to_dataframe(self, special: bool = False):
-        """One row per point (the parameter, ``special``: the kind of a located special
-        point or "", and the scalar record entries: the observables' maxima, ``stable``
-        ...), or with ``special`` the special points (:meth:`special_points_table`).
-        Needs pandas (the ``table`` extra)."""
+        """:meth:`table` as a DataFrame (pandas: the ``table`` extra)."""
         from solvers.tables import dataframe
-        if special:
-            return dataframe(self.special_points_table(), ["kind", self.parameter, "located"])
-        return dataframe(self.table(), [self.parameter, "special"])
-
-    def table(self) -> list:
-        """One dict per point: the parameter, ``special`` and the scalar record entries."""
-        from solvers.tables import scalar_entries
-        return [{**scalar_entries(pt.record), self.parameter: pt.lam, "special": pt.special}
-                for pt in self.points]
+        first = ["kind", self.parameter, "located"] if special else [self.parameter, "special"]
+        return dataframe(self.table(special), first)
 
     def special_points_dataframe(self):
         """:meth:`to_dataframe` of the special points."""

@@ -76,4 +76,27 @@ def html_summary(title: str, items: list, table: list | None = None,
     return "\n".join(parts)
 
 
-__all__ = ["cell", "dataframe", "html_summary", "pandas", "scalar_entries"]
+def branch_rows(branch, special: bool = False) -> list:
+    """The rows of :meth:`solvers.results.Branch.table`."""
+    name = branch.parameter
+    if special:
+        return [{"kind": sp.kind, name: sp.lam, "located": sp.located, "index": sp.index,
+                 "bracket_low": min(sp.bracket), "bracket_high": max(sp.bracket),
+                 **scalar_entries(sp.record), "message": sp.message}
+                for sp in branch.special_points]
+    return [{**scalar_entries(pt.record), name: pt.lam, "special": pt.special}
+            for pt in branch.points]
+
+
+def branch_html(branch) -> str:
+    """The notebook display of a :class:`~solvers.results.Branch`."""
+    return html_summary(f"Branch in {branch.parameter}",
+                        [("points", len(branch.points)), ("steps", branch.n_steps),
+                         ("success", branch.success), ("message", branch.message),
+                         ("wall time [s]", branch.wall_time)],
+                        branch_rows(branch, special=True),
+                        ["kind", branch.parameter, "located"])
+
+
+__all__ = ["branch_html", "branch_rows", "cell", "dataframe", "html_summary", "pandas",
+           "scalar_entries"]

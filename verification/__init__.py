@@ -20,6 +20,8 @@ import warnings
 #: public name -> the module that defines it
 _ENTRY_POINTS = {
     "converge": "verification.convergence",
+    "ConvergenceResult": "verification.convergence",
+    "CrosscheckResult": "verification.crosscheck",
     "crosscheck": "verification.crosscheck",
     "Study": "verification.study",
     "run_study": "verification.study",

@@ -41,8 +41,9 @@ class JSONResult(dict):
         except (OSError, ValueError) as err:
             raise BadInput(f"path must be a JSON file of a {cls.title}, got {str(path)!r}: "
                            f"{err}") from err
-        missing = [k for k in cls.required if k not in data]
-        if not isinstance(data, dict) or missing:
+        missing = [k for k in cls.required if k not in data] if isinstance(data, dict) \
+            else list(cls.required)
+        if missing:
             raise BadInput(f"{str(path)!r} is not a {cls.title}: it lacks {missing}")
         return cls(data)
 
