@@ -82,8 +82,8 @@ class HillOptions:
         and Hill's method runs at every point of a branch.
     n_eigs : eigenvalues computed by the sparse path. 24 and 40 give the same multipliers
         (to 2e-13) and stability at every point of the modal (N = 6, H = 30) and FE
-        (default mesh, H = 20) branches at 0.15-0.25 g; 24 costs 0.77 s per FE point
-        instead of 1.08 s.
+        (default mesh, H = 20) branches at 0.15-0.25 g; 24 costs about 30 % less per FE
+        point.
     n_report : exponents reported by the sparse path: the n_report of largest real part
         among the distinct ones found (a conjugate pair is never split), so that the
         reported set, and the period-doubling test of solvers.continuation built on it,

@@ -26,8 +26,8 @@ same H_i harmonics (Galerkin), so the system stays square; the samples follow th
 H. The finite-element beam needs it: its centreline u, w (u' = (1 + eps) cos theta - 1,
 w' = (1 + eps) sin theta) and its resultants are nonlinear functions of the rotation,
 with wider spectra, whereas the modal model carries the rotation alone and integrates
-the centreline exactly. Truncating u, w at the rotation's H is what made the FE branch
-converge more slowly in H than the modal one (README).
+the centreline exactly. Truncated at the rotation's H, u and w would make the FE branch
+converge more slowly in H than the modal one.
 
 Algebraic DOFs (``system.algebraic_dofs``, optional): DOFs whose residual rows read
 g(q, v) - y (the resultants of the mixed finite-element form), eliminated from Hill's

@@ -20,8 +20,8 @@ from solvers.linalg.substructures import plan_substructures, with_substructures
 #: eliminated unknowns at a time (a 2000 x 2000 array is 32 MB) ...
 DENSE_SCHUR_MAX = 4000
 #: ... and kept dense when at least this share of their entries is nonzero: the
-#: 4-element, order-4 FE beam (H = 30) fills 45 % and its dense LU takes 36 ms against
-#: 115 ms for the banded sparse LU of the uncondensed matrix; 16 linear elements fill 12 %.
+#: 4-element, order-4 FE beam (H = 30) fills 45 % and its dense LU is about 3x faster than
+#: the banded sparse LU of the uncondensed matrix; 16 linear elements fill 12 %.
 DENSE_FILL = 0.2
 
 
