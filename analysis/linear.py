@@ -1,12 +1,22 @@
-"""Linear analysis about the straight equilibrium: natural frequencies, and the Floquet
-analysis of the linearised, damped, parametrically excited system (the principal
-instability tongue near Omega = 2 omega_1 and its threshold).
+"""Linear analysis about the static equilibrium: natural frequencies, the linear forced
+response, and the Floquet analysis of the linearised, damped, parametrically excited
+system (the principal instability tongue near Omega = 2 omega_1 and its threshold).
 
 Linearised about psi = 0 the modal model is M0 q'' + C0 q' + K(tau) q = 0 with
 K(tau) = K0 - Gamma_eff(tau) G and Gamma_eff = Gamma - a_x sin(Omega tau) (Eq. 10): a damped
 multi-mode Mathieu system. The straight solution loses stability where a Floquet multiplier
 leaves the unit circle through -1 (period doubling): det(Phi(T) + I) changes sign there,
-which is the smooth test function used for every root here.
+which is the smooth test function used for every root here. The tongue needs the straight
+beam to be a solution (``Case.straight``: the weight along the axis, no transverse base
+motion).
+
+Forced (a transverse body acceleration, physics.case Eq. B1) the beam has no trivial
+solution; linearised about its static equilibrium q_s, with the forcing of amplitude F,
+
+    M q'' + C q' + K (q - q_s) = F sin(Omega tau),   q = q_s + Im(X e^{i Omega tau}),
+    X = (K - Omega^2 M + i Omega C)^{-1} F,                                      (L1)
+
+the small-amplitude limit of the primary resonance (:func:`linear_forced_response`).
 """
 from __future__ import annotations
 
@@ -17,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
+import scipy.sparse
+import scipy.sparse.linalg
 
 from solvers.floquet import ParametricStiffness, monodromy_linear
 from solvers.peaks import parabolic_minimum
@@ -29,12 +41,14 @@ log = logging.getLogger(__name__)
 
 
 def natural_frequencies(spec: ModelSpec, case: Case, n_modes: int = 3) -> np.ndarray:
-    """Natural frequencies of either model about its gravity-loaded straight equilibrium.
+    """Natural frequencies of either model about its static equilibrium under the weight
+    (straight upright or hanging, sagged horizontal or inclined).
 
     Parameters
     ----------
     spec : which model and resolution.
-    case : the case (a_x is ignored: free vibration; gravity follows ``case.gravity``).
+    case : the case (a_x and a_z are ignored: free vibration; gravity follows
+        ``case.gravity`` and ``case.gravity_angle``).
     n_modes : how many, an integer >= 1 (at most N for the modal model).
 
     Returns
@@ -43,13 +57,52 @@ def natural_frequencies(spec: ModelSpec, case: Case, n_modes: int = 3) -> np.nda
     """
     if isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1:
         raise BadInput(f"n_modes must be an integer >= 1, got {n_modes!r}")
-    model = spec.build(case.replace(a_x=0.0))
-    if spec.model == "modal":
-        if n_modes > spec.N:
-            raise BadInput(f"n_modes must be <= N = {spec.N} for the modal model, got {n_modes}")
-        return model.natural_frequencies()[:n_modes]
+    if spec.model == "modal" and n_modes > spec.N:
+        raise BadInput(f"n_modes must be <= N = {spec.N} for the modal model, got {n_modes}")
+    return system_frequencies(spec.build(case.replace(a_x=0.0, a_z=0.0)), n_modes)
+
+
+def system_frequencies(system, n_modes: int = 1) -> np.ndarray:
+    """omega_1..omega_n of a built model (ModalBeam or FEBeam) about its static
+    equilibrium, the base motion ignored."""
+    if hasattr(system, "natural_frequencies"):
+        return system.natural_frequencies()[:n_modes]
     from fem.modes import natural_frequencies as fe_frequencies
-    return fe_frequencies(model, n_modes)
+    return fe_frequencies(system.with_params(a_x=0.0, a_z=0.0), n_modes)
+
+
+def linear_forced_response(system, Omega: float | None = None, q_static=None) -> np.ndarray:
+    """The complex amplitude X (n_dof,) of Eq. (L1): the response of ``system`` linearised
+    about its static equilibrium to its base motion at ``Omega`` (default the case's).
+
+    Parameters
+    ----------
+    system : a MechanicalSystem with ``static_equilibrium()`` and ``with_params``
+        (ModalBeam, FEBeam in either form).
+    Omega : the excitation frequency.
+    q_static : the static equilibrium when known (default ``system.static_equilibrium()``).
+
+    Returns
+    -------
+    X : complex ndarray (n_dof,); q(tau) = q_s + Re(X) sin(Omega tau) + Im(X) cos(Omega tau).
+
+    The forcing F is read off the residual, r(q_s, 0, 0, tau) = r_free(q_s) - F sin(Omega
+    tau) with r_free that of the system without base motion, at Omega tau = pi / 2; K, C,
+    M are the exact Jacobians there. Its parametric part (a_x on a straight beam, which
+    forces nothing linearly) is left out with the rest of the nonlinearity.
+    """
+    Omega = system.params.Omega if Omega is None else float(Omega)
+    system = system.with_params(Omega=Omega)
+    free = system.with_params(a_x=0.0, a_z=0.0)
+    q_s = free.static_equilibrium() if q_static is None else np.asarray(q_static, dtype=float)
+    zero = np.zeros(system.n_dof)
+    F = free.residual(q_s, zero, zero, 0.0) - system.residual(q_s, zero, zero,
+                                                              0.5 * math.pi / Omega)
+    K, C, M = free.jacobians(q_s, zero, zero, 0.0)
+    D = K - Omega**2 * M + 1j * Omega * C
+    if scipy.sparse.issparse(D):
+        return scipy.sparse.linalg.spsolve(D.tocsc(), F.astype(complex))
+    return np.linalg.solve(D, F.astype(complex))
 
 
 def monodromy(model, case: Case, n_steps: int = 256) -> np.ndarray:
@@ -59,6 +112,7 @@ def monodromy(model, case: Case, n_steps: int = 256) -> np.ndarray:
     K(tau) = K0 + a_x sin(Omega tau) G, since dK/dGamma_eff = -G and
     Gamma_eff = Gamma_g - a_x sin(Omega tau).
     """
+    require_straight(case)
     M0, C0, K0, G = _mathieu_matrices(model)
     return monodromy_linear(M0, C0, ParametricStiffness(K0, case.a_x * G, case.Omega),
                             case.forcing_period, n_steps=n_steps).monodromy
@@ -72,6 +126,16 @@ def _mathieu_matrices(model):
     unit = model.with_params(a_x=1.0)
     G = -(unit.linear_matrices(0.5 * math.pi / unit.params.Omega)[2] - K0)
     return M0, C0, K0, G
+
+
+def require_straight(case: Case) -> None:
+    """BadInput unless the straight beam solves ``case`` (``Case.straight``): the tongue
+    and the threshold are the instability of that solution."""
+    if not case.straight:
+        raise BadInput(f"the instability threshold and tongue are those of the straight beam, "
+                       f"which needs no transverse body acceleration (a_z = 0 and the weight "
+                       f"along the axis, gravity_angle 0 or pi); got a_z = {case.a_z!r}, "
+                       f"gravity_angle = {case.gravity_angle!r}")
 
 
 def pd_test(model, case: Case, n_steps: int = 256) -> float:
@@ -198,6 +262,7 @@ def threshold(model, case: Case, n_steps: int = 256) -> dict:
         when the critical a_x is not convex about the current Omegas (above its noise),
         its minimum leaves 1.95-2.05 omega_1, or THRESHOLD_MAX_STEPS steps do not converge.
     """
+    require_straight(case)
     omega_1 = model.natural_frequencies()[0]
     a_hi = 4.0 * case.Gamma
     x = [2.0 * omega_1 * (1.0 + k * THRESHOLD_SPACING) for k in (-1, 0, 1)]

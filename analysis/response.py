@@ -1,16 +1,21 @@
-"""The frequency-response curve of the parametric resonance, by any method: the one entry
-point that every command, study and report section calls.
+"""The frequency-response curve, by any method: the one entry point that every command,
+study and report section calls.
 
-``method`` "shooting" continues periodic orbits of the discrete flow with their Floquet
-multipliers (:func:`analysis.frc.frequency_response_shooting`); "hb" continues the
-harmonic-balance coefficients with Hill's stability
-(:func:`analysis.frc_hb.frequency_response_hb`). Both return a
-:class:`~analysis.frc.FrequencyResponse` with the same JSON layout.
+The case's excitation chooses the response (``Case.excitation``): a parametric case (the
+straight beam a solution: the weight along the axis, axial base motion) has the
+period-2 branch of its principal tongue near 2 omega_1; a forced case (a transverse body
+acceleration) the period-1 primary resonance near omega_1
+(:func:`analysis.frc_primary.frequency_response_primary`). ``method`` "shooting"
+continues periodic orbits of the discrete flow with their Floquet multipliers
+(:func:`analysis.frc.frequency_response_shooting`); "hb" continues the harmonic-balance
+coefficients with Hill's stability (:func:`analysis.frc_hb.frequency_response_hb`). All
+return a :class:`~analysis.frc.FrequencyResponse` with the same JSON layout.
 """
 from __future__ import annotations
 
 from analysis.frc import BRANCH_OPTIONS, FrequencyResponse, frequency_response_shooting
 from analysis.frc_hb import LATERAL_OPTIONS, frequency_response_hb
+from analysis.frc_primary import HB_OPTIONS, SHOOTING_OPTIONS, frequency_response_primary
 from analysis.models import ModelSpec
 from physics.case import Case
 from physics.errors import BadInput
@@ -37,18 +42,38 @@ def check_method(method: str, spec: ModelSpec | None = None,
                        f"{n_harmonics!r}")
 
 
-def branch_options(method: str) -> ContinuationOptions:
-    """The default ContinuationOptions of the period-2 branch by ``method``."""
+def branch_options(method: str, case: Case | None = None) -> ContinuationOptions:
+    """The default ContinuationOptions of the branch by ``method``: of the period-2 branch,
+    or of the forced response when ``case`` is forced."""
     check_method(method)
+    if case is not None and case.excitation == "forced":
+        return SHOOTING_OPTIONS if method == "shooting" else HB_OPTIONS
     return BRANCH_OPTIONS if method == "shooting" else LATERAL_OPTIONS
+
+
+def period_multiple(case: Case, value: int | None = None) -> int:
+    """The response period over the forcing period: ``value``, or the problem's own (2
+    for a parametric case, 1 for a forced one). BadInput for another value of a
+    parametric case (its branch grows out of the tongue's period doublings) or one out
+    of [1, 8]."""
+    if value is None:
+        return 2 if case.excitation == "parametric" else 1
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 8:
+        raise BadInput(f"period_multiple must be an integer in [1, 8], got {value!r}")
+    if case.excitation == "parametric" and value != 2:
+        raise BadInput(f"period_multiple of a parametric case must be 2 (its subharmonic "
+                       f"response), got {value}")
+    return value
 
 
 def frequency_response(system, method: str = "shooting", *, n_harmonics: int = 30,
                        Omega_range: tuple | None = None,
                        shooting: ShootingOptions | None = None,
                        options: ContinuationOptions | None = None, symmetric: bool = True,
-                       stability: bool = True, progress=None) -> FrequencyResponse:
-    """The period-2 frequency-response branch of ``system`` by ``method``.
+                       stability: bool = True, period: int | None = None,
+                       to_peaks: bool = False, progress=None) -> FrequencyResponse:
+    """The frequency-response branch of ``system`` by ``method``: the period-2 branch of
+    a parametric case, the period-1 primary resonance of a forced one.
 
     Parameters
     ----------
@@ -57,18 +82,24 @@ def frequency_response(system, method: str = "shooting", *, n_harmonics: int = 3
     method : "shooting" or "hb".
     n_harmonics : H of the harmonic balance (ignored by shooting).
     Omega_range : (Omega_min, Omega_max) of the tongue search; default 0.97 to 1.03 times
-        2 omega_1.
+        2 omega_1. Forced: of the branch, default analysis.frc_primary.PRIMARY_WINDOW
+        times omega_1.
     shooting : ShootingOptions (shooting only; default analysis.frc.DEFAULT_SHOOTING).
-    options : ContinuationOptions of the period-2 branch (default :func:`branch_options`).
-    symmetric : harmonic balance in the half-period symmetric subspace (hb only).
+    options : ContinuationOptions of the branch (default :func:`branch_options`).
+    symmetric : harmonic balance in the half-period symmetric subspace (hb, parametric
+        only; the forced response is in the full basis).
     stability : Hill's stability of every point (hb only; shooting always has its
         Floquet multipliers).
+    period : the response period in forcing periods (:func:`period_multiple`).
+    to_peaks : forced only: stop past the peak's fold and the peaks
+        (analysis.frc_primary).
     progress : optional callable(BranchPoint) after every point.
 
     Returns
     -------
     FrequencyResponse : the trivial branch with its tongue edges and the period-2 branch;
-        ``success`` when the branch returned to the upper edge.
+        ``success`` when the branch returned to the upper edge. Forced: a
+        PrimaryFrequencyResponse, ``success`` when the branch reached Omega_max.
 
     Examples
     --------
@@ -79,6 +110,12 @@ def frequency_response(system, method: str = "shooting", *, n_harmonics: int = 3
     True
     """
     check_method(method, n_harmonics=n_harmonics)
+    p = period_multiple(system.params, period)
+    if system.params.excitation == "forced":
+        return frequency_response_primary(system, method, n_harmonics=n_harmonics, p=p,
+                                          Omega_range=Omega_range, shooting=shooting,
+                                          options=options, stability=stability,
+                                          to_peaks=to_peaks, progress=progress)
     if method == "shooting":
         return frequency_response_shooting(system, Omega_range, shooting=shooting,
                                            options=options, progress=progress)
@@ -98,4 +135,4 @@ def model_response(spec: ModelSpec, case: Case, method: str | None = None,
 
 
 __all__ = ["METHODS", "branch_options", "check_method", "frequency_response",
-           "model_response"]
+           "model_response", "period_multiple"]

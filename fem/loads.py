@@ -1,9 +1,10 @@
-"""Inertia, viscous damping and the effective-gravity loads (SPEC sections 2 and 4).
+"""Inertia, viscous damping and the body-acceleration loads (SPEC sections 2 and 4).
 
-In the clamp frame every material point feels the axial body force -Gamma_eff(tau)
-per unit mass, Gamma_eff = Gamma - a_x sin(Omega tau) (Eq. 10): a distributed load
--Gamma_eff along -x on the beam (unit mass per length) and -gamma Gamma_eff on the tip
-mass. Viscous damping -c_d v per unit length acts on the beam translations only (Eq. 6).
+In the clamp frame every material point feels the uniform body force -(G_x, G_z)(tau)
+per unit mass (physics.case Eq. B1; upright G_x = Gamma_eff = Gamma - a_x sin(Omega tau),
+Eq. 10): distributed loads -G_x along x and -G_z along z on the beam (unit mass per
+length) and gamma times them on the tip mass. Viscous damping -c_d v per unit length acts
+on the beam translations only (Eq. 6).
 
 Mass: the element's mass of its Lagrange interpolation (fem.gll) per translation (unit
 mass per length) and for the rotation (rotary inertia rho I = J_d), either consistent,
@@ -75,14 +76,14 @@ def viscous_data(mesh: BeamMesh, pattern: CsrPattern, c_d: float, kind: str) -> 
     return _assemble_constant(mesh, pattern, reference_mass(mesh.order, kind), c_d, 0.0)
 
 
-def gravity_shape(mesh: BeamMesh, gamma: float) -> np.ndarray:
-    """g (n_dof,) with f_ext(tau) = Gamma_eff(tau) g: consistent nodal loads of the
-    distributed -Gamma_eff (Le times the GLL weights) plus -gamma Gamma_eff at the tip,
-    along x."""
+def gravity_shape(mesh: BeamMesh, gamma: float, component: int = U) -> np.ndarray:
+    """g (n_dof,) with f_ext(tau) = G(tau) g: consistent nodal loads of the distributed
+    body force -G (Le times the GLL weights) plus -gamma G at the tip, along x (the axial
+    G_x = Gamma_eff, ``component`` U) or z (the transverse G_z, ``component`` W)."""
     weights = gll_nodes(mesh.order)[1]
     nodal = np.zeros(mesh.n_nodes)
     np.add.at(nodal, mesh.element_nodes, mesh.Le[:, None] * weights[None, :])
     nodal[-1] += gamma
     g = np.zeros(mesh.n_dof)
-    g[U::3] = -nodal[1:]
+    g[component::3] = -nodal[1:]
     return g

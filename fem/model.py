@@ -2,11 +2,13 @@
 
 Semi-discrete equations of motion in the clamp frame (SPEC section 4, Eq. 6, Eq. 10):
 
-    r(q, v, a, tau) = M a + C_visc v + f_int(q, v) - Gamma_eff(tau) g = 0,
+    r(q, v, a, tau) = M a + C_visc v + f_int(q, v) - G_x(tau) g_x - G_z(tau) g_z = 0,
 
 with M the constant mass (beam, rotary J_d, tip mass gamma), C_visc = c_d times the
 translational beam mass, f_int the element internal forces with Kelvin-Voigt damping
-on the strain rates, and g the effective-gravity load shape (fem.loads). The Jacobians
+on the strain rates, and g_x, g_z the load shapes of the body acceleration (fem.loads;
+physics.case Eq. B1, upright G_x = Gamma_eff of Eq. 10 and G_z = -a_z sin(Omega tau)):
+dead loads, without load stiffness. The Jacobians
 are dr/dq = d f_int/dq, dr/dv = C_visc + d f_int/dv and dr/da = M, all CSR matrices on
 one sparsity pattern (that of the element couplings), assembled in numba kernels.
 """
@@ -111,7 +113,9 @@ class FEBeam:
         self._M = self._csr(self._M_data.copy())
         self._M.data.flags.writeable = False  # shared by every jacobians() call
         self._C = self._csr(self._C_data)
-        self._g = np.concatenate([gravity_shape(self.mesh, case.tip_mass_ratio), np.zeros(self.n_sigma)])
+        pad = np.zeros(self.n_sigma)
+        self._g = np.concatenate([gravity_shape(self.mesh, case.tip_mass_ratio), pad])
+        self._g_z = np.concatenate([gravity_shape(self.mesh, case.tip_mass_ratio, W), pad])
 
     # --- construction ---------------------------------------------------------------
     def _like(self, case: Case, n_el: int) -> "FEBeam":
@@ -256,12 +260,29 @@ class FEBeam:
         return self._M
 
     def gravity_load(self) -> np.ndarray:
-        """Static load Gamma_g g (a_x ignored)."""
-        return self.params.Gamma_g * self._g
+        """Static load of the weight, G_x g_x + G_z g_z with (G_x, G_z) = Gamma_g (cos
+        theta, sin theta) (the base motion ignored)."""
+        G_x, G_z = self.params.static_gravity
+        return self._body_load(G_x, G_z)
+
+    def static_equilibrium(self) -> np.ndarray:
+        """The equilibrium (n_dof,) under the weight alone (fem.statics.static_equilibrium):
+        straight upright or hanging, sagged when the weight has a transverse component."""
+        from fem.statics import static_equilibrium
+        return static_equilibrium(self)
 
     def load_vector(self, tau: float) -> np.ndarray:
-        """f_ext(tau) = Gamma_eff(tau) g (Eq. 10)."""
-        return self.params.Gamma_eff(tau) * self._g
+        """f_ext(tau) = G_x(tau) g_x + G_z(tau) g_z (Eq. B1; upright G_x = Gamma_eff, Eq. 10)."""
+        return self._body_load(self.params.Gamma_eff(tau), self.params.Gamma_eff_z(tau))
+
+    def _body_load(self, G_x, G_z) -> np.ndarray:
+        """G_x g_x + G_z g_z for scalars, or (n_dof, n_t) for samples (n_t,) of both
+        (the transverse shape only where G_z is not zero throughout)."""
+        if np.ndim(G_x) == 0:
+            load = G_x * self._g
+            return load + G_z * self._g_z if G_z != 0.0 else load
+        load = np.outer(self._g, G_x)
+        return load + np.outer(self._g_z, G_z) if np.any(G_z != 0.0) else load
 
     def internal_force(self, q, v=None) -> np.ndarray:
         """f_int(q, v) (n_dof,), Kelvin-Voigt on the strain rates; v = 0 when None."""
@@ -288,7 +309,8 @@ class FEBeam:
 
     # --- MechanicalSystem -------------------------------------------------------------
     def residual(self, q, v, a, tau: float) -> np.ndarray:
-        """r = M a + C_visc v + f_int(q, v) - Gamma_eff(tau) g, shape (n_dof,)."""
+        """r = M a + C_visc v + f_int(q, v) - f_ext(tau) (:meth:`load_vector`), shape
+        (n_dof,)."""
         q, v, a = self._vector(q, "q"), self._vector(v, "v"), self._vector(a, "a")
         f = self._assemble(q, v, False)[0]
         return self._M @ a + self._C @ v + f - self.load_vector(tau)
@@ -310,8 +332,9 @@ class FEBeam:
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
         F, _, _ = self._assemble_batch(Q, V, tau, False)
         A = self._batch(A, "A", tau.size)
-        Gamma_eff = np.array([self.params.Gamma_eff(t) for t in tau])
-        return self._M @ A + self._C @ V + F - np.outer(self._g, Gamma_eff)
+        G_x = np.array([self.params.Gamma_eff(t) for t in tau])
+        G_z = np.array([self.params.Gamma_eff_z(t) for t in tau])
+        return self._M @ A + self._C @ V + F - self._body_load(G_x, G_z)
 
     def jacobians_batch(self, Q, V, A, tau) -> BatchJacobians:
         """Jacobians at n_t samples (see :class:`BatchJacobians` for the format)."""
@@ -394,8 +417,8 @@ class FEBeam:
         return x, z
 
     def energy(self, q, v, tau: float = 0.0) -> float:
-        """Kinetic + strain + gravity potential with constant Gamma_eff = Gamma_g
-        (the conserved quantity of the undamped, unforced system); tau is unused."""
+        """Kinetic + strain + potential of the weight (:meth:`gravity_load`, a dead load):
+        the conserved quantity of the undamped system without base motion; tau is unused."""
         q, v = self._vector(q, "q"), self._vector(v, "v")
         kinetic = 0.5 * float(v @ (self._M @ v))
         return kinetic + self.strain_energy(q) - float(self.gravity_load() @ q)

@@ -27,6 +27,11 @@ from physics.errors import BadInput, ConvergenceFailure
 
 logger = logging.getLogger(__name__)
 
+#: Load steps of a weight with a transverse component (the horizontal cantilever sags by
+#: about 0.1 L under the paper's Gamma and tip mass; Newton from the straight beam alone
+#: converges too, these steps keep every increment well inside its basin).
+SAG_STEPS = 4
+
 
 def _positive(name: str, value, integer: bool = False) -> None:
     ok = isinstance(value, int) if integer else isinstance(value, (int, float))
@@ -177,23 +182,28 @@ def solve_static(beam, load, lam_end: float = 1.0, q0=None, n_steps: int | None 
 
 
 def static_equilibrium(beam) -> np.ndarray:
-    """The gravity-loaded straight equilibrium of ``beam`` (a_x ignored).
+    """The equilibrium of ``beam`` under its weight (the base motion ignored).
 
     Parameters
     ----------
-    beam : FEBeam; gravity follows ``beam.params.gravity``.
+    beam : FEBeam; gravity follows ``beam.params.gravity`` and its direction
+        ``beam.params.gravity_angle`` (physics.case Eq. B1).
 
     Returns
     -------
-    q : ndarray (n_dof,), the equilibrium under Gamma_g times the load shape (Eq. 10 at
-        a_x = 0), one Newton load step.
+    q : ndarray (n_dof,), the equilibrium under the weight's load
+        (:meth:`fem.model.FEBeam.gravity_load`): straight and axially compressed upright
+        (one Newton load step), sagged when the weight has a transverse component (its
+        load in SAG_STEPS steps).
 
     Raises
     ------
     RuntimeError
         when Newton does not converge (gravity above the buckling load).
     """
-    result = solve_static(beam, lambda lam: lam * beam.gravity_load(), n_steps=1)
+    load = beam.gravity_load()
+    steps = 1 if beam.params.static_gravity[1] == 0.0 else SAG_STEPS
+    result = solve_static(beam, lambda lam: lam * load, n_steps=steps)
     if not result.success:
         raise ConvergenceFailure(f"static equilibrium under gravity failed: {result.message}")
     return result.q

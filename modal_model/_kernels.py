@@ -8,8 +8,11 @@ Notation (all arrays on the n quadrature nodes, P[i, k] = Phi_k(S_i)):
   r = B_x^T (W_mu x_tt + c_d W x_t) + B_z^T (W_mu z_tt + c_d W z_t)   # inertia, Eq. (6) viscous
       + J_d P^T W psi_tt + K (q + eta_d v)                             # rotary inertia, Eqs. (3), (6) KV
       - Gamma_eff P^T W ((1 - S) + gamma) sin psi                      # Eq. (5)
+      + Gamma_z P^T W ((1 - S) + gamma) cos psi                        # Eq. (B3)
 W = diag(w) are the Clenshaw-Curtis weights, W_mu = W + gamma e_tip e_tip^T adds the tip
-mass (the Dirac delta of Eq. 7), K = diag(beta_k^2) = int Phi' Phi'^T.
+mass (the Dirac delta of Eq. 7), K = diag(beta_k^2) = int Phi' Phi'^T. Gamma_eff and
+Gamma_z are the axial and transverse components G_x, G_z of the body acceleration
+(physics.case Eq. B1; docs/explanation/models.md, Eqs. B2-B3).
 
 Why the kernels never form B_x, B_z: every product B^T W_mu C diag(d) P of the Jacobians
 is P^T [diag(sin or cos psi) G_mu diag(d)] P with the constant G_mu = C^T W_mu C (and
@@ -21,7 +24,8 @@ B-form; the residual, P^T (cos psi C^T y_z - sin psi C^T y_x), costs O(n^2).
   dr/da = P^T [G_mu o cos_ij + diag(J_d w)] P                                    (K1)
   dr/dv = P^T [2 G_mu o sin_ij psi_t,j + c_d G o cos_ij] P + eta_d K              (K2)
   dr/dq = P^T [G_mu o (sin_ij psi_tt,j - cos_ij psi_t,j^2) + c_d G o sin_ij psi_t,j
-               - diag(cos psi C^T y_x + sin psi C^T y_z + Gamma_eff w w_G cos psi)] P + K  (K3)
+               - diag(cos psi C^T y_x + sin psi C^T y_z
+                      + w w_G (Gamma_eff cos psi + Gamma_z sin psi))] P + K                  (K3)
 with cos_ij = cos(psi_i - psi_j), sin_ij = sin(psi_i - psi_j), y = W_mu x_tt + c_d W x_t.
 """
 from __future__ import annotations
@@ -65,21 +69,25 @@ def _loads(q, v, a, c_d, gamma, P, C, w):
 
 
 @njit(cache=True, nogil=True)
-def _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, eta_d, P, w, w_G, K_diag):
-    nodal = c * tail_z - s * tail_x + J_d * w * psi_tt - Gamma_eff * w * w_G * s
+def _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G,
+              K_diag):
+    nodal = c * tail_z - s * tail_x + J_d * w * psi_tt - Gamma_eff * w * w_G * s \
+        + Gamma_z * w * w_G * c                                              # Eq. (B3)
     return P.T @ nodal + K_diag * (q + eta_d * v)
 
 
 @njit(cache=True, nogil=True)
-def modal_residual(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
-    """r(q, v, a, tau) of Eq. (11) (Lagrangian form); Gamma_eff = Gamma - a_x sin(Omega tau)."""
+def modal_residual(q, v, a, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
+    """r(q, v, a, tau) of Eq. (11) (Lagrangian form) with the body acceleration (Gamma_eff,
+    Gamma_z) = (G_x, G_z)(tau) of Eq. (B1); upright Gamma_eff = Gamma - a_x sin(Omega tau)."""
     psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
-    return _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, eta_d, P, w, w_G,
-                     K_diag)
+    return _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w,
+                     w_G, K_diag)
 
 
 @njit(cache=True, nogil=True)
-def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, c_d, w, w_G, G, G_mu):
+def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, w, w_G, G,
+             G_mu):
     """The middle matrices of Eqs. (K1)-(K3), stacked (3n, n): M, then C_v, then K_q."""
     n = s.size
     mid = np.empty((3 * n, n))
@@ -94,20 +102,21 @@ def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, c_d, w, w_G, G
                 + g * sin_ij * psi_t[j]
         mid[i, i] += J_d * w[i]
         mid[2 * n + i, i] -= c[i] * tail_x[i] + s[i] * tail_z[i] + Gamma_eff * w[i] * w_G[i] * c[i]
+        mid[2 * n + i, i] -= Gamma_z * w[i] * w_G[i] * s[i]                  # Eq. (B3)
     return mid
 
 
 @njit(cache=True, nogil=True)
-def modal_residual_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G,
-                             K_diag, G, G_mu):
+def modal_residual_jacobians(q, v, a, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w,
+                             w_G, K_diag, G, G_mu):
     """r of :func:`modal_residual` and its exact (dr/dq, dr/dv, dr/da) of Eqs. (K1)-(K3),
     each (N, N); G = C^T W C and G_mu = C^T W_mu C."""
     psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
-    r = _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, eta_d, P, w, w_G,
-                  K_diag)
+    r = _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w,
+                  w_G, K_diag)
     n, N = P.shape
-    MP = _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, J_d, c_d, w, w_G, G,
-                  G_mu) @ P
+    MP = _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, w, w_G,
+                  G, G_mu) @ P
     M = P.T @ MP[:n]
     Cv = P.T @ MP[n:2 * n]
     Kq = P.T @ MP[2 * n:]
@@ -118,19 +127,21 @@ def modal_residual_jacobians(q, v, a, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w
 
 
 @njit(cache=True, nogil=True)
-def modal_residual_batch(Q, V, A, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
-    """:func:`modal_residual` at n_t samples: Q, V, A (N, n_t), Gamma_eff (n_t,) -> (N, n_t)."""
+def modal_residual_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G,
+                         K_diag):
+    """:func:`modal_residual` at n_t samples: Q, V, A (N, n_t), Gamma_eff and Gamma_z (n_t,)
+    -> (N, n_t)."""
     out = np.empty(Q.shape)
     for j in range(Q.shape[1]):
         out[:, j] = modal_residual(np.ascontiguousarray(Q[:, j]), np.ascontiguousarray(V[:, j]),
-                                   np.ascontiguousarray(A[:, j]), Gamma_eff[j], J_d, c_d,
-                                   eta_d, gamma, P, C, w, w_G, K_diag)
+                                   np.ascontiguousarray(A[:, j]), Gamma_eff[j], Gamma_z[j],
+                                   J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag)
     return out
 
 
 @njit(cache=True, nogil=True)
-def modal_jacobians_batch(Q, V, A, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag,
-                          G, G_mu):
+def modal_jacobians_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G,
+                          K_diag, G, G_mu):
     """The Jacobians of :func:`modal_residual_jacobians` at n_t samples, row-major
     flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t)."""
     N, n_t = Q.shape
@@ -138,8 +149,8 @@ def modal_jacobians_batch(Q, V, A, Gamma_eff, J_d, c_d, eta_d, gamma, P, C, w, w
     for j in range(n_t):
         _, Kq, Cv, M = modal_residual_jacobians(
             np.ascontiguousarray(Q[:, j]), np.ascontiguousarray(V[:, j]),
-            np.ascontiguousarray(A[:, j]), Gamma_eff[j], J_d, c_d, eta_d, gamma, P, C, w,
-            w_G, K_diag, G, G_mu)
+            np.ascontiguousarray(A[:, j]), Gamma_eff[j], Gamma_z[j], J_d, c_d, eta_d, gamma,
+            P, C, w, w_G, K_diag, G, G_mu)
         out[0, :, j] = Kq.ravel()
         out[1, :, j] = Cv.ravel()
         out[2, :, j] = M.ravel()

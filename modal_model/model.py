@@ -5,7 +5,7 @@ import numpy as np
 import scipy.interpolate
 import scipy.linalg
 
-from modal_model import _kernels, recovery
+from modal_model import _kernels, recovery, statics
 from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case, with_forcing
@@ -78,15 +78,18 @@ class ModalBeam:
         psi -> -psi (Eq. 10 is odd in psi), the symmetry used by solvers.hb."""
         return np.ones(self.n_dof, dtype=bool)
 
-    def _args(self, Gamma_eff):
+    def _args(self, tau):
+        """The kernel arguments at time ``tau`` (a float, or (n_t,) samples): the body
+        acceleration (G_x, G_z) of Eq. (B1) there and the model's arrays."""
         p = self.params
-        return (Gamma_eff, p.J_d, p.c_d, p.eta_d, p.tip_mass_ratio, self.P, self._C, self._w,
+        if np.ndim(tau) == 0:
+            body = (p.Gamma_eff(tau), p.Gamma_eff_z(tau))
+        else:
+            tau = np.atleast_1d(np.asarray(tau, dtype=float))
+            body = (np.array([p.Gamma_eff(float(t)) for t in tau]),
+                    np.array([p.Gamma_eff_z(float(t)) for t in tau]))
+        return (*body, p.J_d, p.c_d, p.eta_d, p.tip_mass_ratio, self.P, self._C, self._w,
                 self.w_G, self.K_diag)
-
-    def _Gamma_eff(self, tau) -> np.ndarray:
-        """Gamma_eff at the samples ``tau`` (n_t,), Eq. (5) with the base excitation."""
-        tau = np.atleast_1d(np.asarray(tau, dtype=float))
-        return np.array([self.params.Gamma_eff(float(t)) for t in tau])
 
     def residual(self, q, v, a, tau):
         """The residual of Eq. (11), r = M(q) a + f(q, v, tau).
@@ -94,14 +97,14 @@ class ModalBeam:
         Parameters
         ----------
         q, v, a : ndarray (N,), modal coordinates and their first and second tau-derivatives.
-        tau : time (units of T0); sets Gamma_eff(tau) = Gamma_g - a_x sin(Omega tau).
+        tau : time (units of T0); sets the body acceleration (G_x, G_z)(tau) of Eq. (B1),
+            upright G_x = Gamma_eff = Gamma_g - a_x sin(Omega tau).
 
         Returns
         -------
         r : ndarray (N,).
         """
-        return _kernels.modal_residual(_vec(q), _vec(v), _vec(a),
-                                       *self._args(self.params.Gamma_eff(tau)))
+        return _kernels.modal_residual(_vec(q), _vec(v), _vec(a), *self._args(float(tau)))
 
     def jacobians(self, q, v, a, tau):
         """Exact (dr/dq, dr/dv, dr/da) at (q, v, a, tau) (arguments as :meth:`residual`),
@@ -111,21 +114,20 @@ class ModalBeam:
     def residual_and_jacobians(self, q, v, a, tau):
         """(r, (dr/dq, dr/dv, dr/da)) in one kernel call (protocol item 10)."""
         r, K, C, M = _kernels.modal_residual_jacobians(
-            _vec(q), _vec(v), _vec(a), *self._args(self.params.Gamma_eff(tau)), self._G,
-            self._G_mu)
+            _vec(q), _vec(v), _vec(a), *self._args(float(tau)), self._G, self._G_mu)
         return r, (K, C, M)
 
     def residual_batch(self, Q, V, A, tau) -> np.ndarray:
         """:meth:`residual` at n_t samples (protocol item 9): Q, V, A (N, n_t), tau
         (n_t,) -> (N, n_t), in one kernel call."""
         return _kernels.modal_residual_batch(_batch(Q), _batch(V), _batch(A),
-                                             *self._args(self._Gamma_eff(tau)))
+                                             *self._args(np.atleast_1d(tau)))
 
     def jacobians_batch(self, Q, V, A, tau) -> BatchJacobians:
         """:meth:`jacobians` at n_t samples (protocol item 9), as dense N x N patterns in
         the :class:`solvers.protocol.BatchJacobians` format, in one kernel call."""
         K, C, M = _kernels.modal_jacobians_batch(
-            _batch(Q), _batch(V), _batch(A), *self._args(self._Gamma_eff(tau)), self._G,
+            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G,
             self._G_mu)
         N = self.n_dof
         return BatchJacobians(indptr=np.arange(0, N * N + 1, N), indices=np.tile(np.arange(N), N),
@@ -207,39 +209,56 @@ class ModalBeam:
         return xz[0], xz[1]
 
     def energy(self, q, v, tau: float = 0.0) -> float:
-        """Kinetic + elastic + gravity potential (Gamma_eff at tau), SPEC section 3."""
+        """Kinetic + elastic + potential of the body acceleration (G_x, G_z) at tau
+        (Eq. B2), SPEC section 3."""
         q, v = _vec(q), _vec(v)
         kinetic = 0.5 * v @ self.mass_matrix(q) @ v
         elastic = 0.5 * np.sum(self.K_diag * q * q)
-        gravity = self.params.Gamma_eff(tau) * (self.w @ (self.w_G * np.cos(self.psi(q))))
-        return float(kinetic + elastic + gravity)
+        psi = self.psi(q)
+        body = self.w @ (self.w_G * (self.params.Gamma_eff(tau) * np.cos(psi)
+                                     + self.params.Gamma_eff_z(tau) * np.sin(psi)))
+        return float(kinetic + elastic + body)
 
-    # --- linear analysis about psi = 0 ---------------------------------------------
-    def linear_matrices(self, tau: float = 0.0):
-        """(M0, C0, K(tau)) of the system linearised about psi = 0."""
+    # --- linear analysis about the static equilibrium ---------------------------------
+    def static_equilibrium(self) -> np.ndarray:
+        """q_s (N,) at rest under the weight (modal_model.statics, Eq. S1): 0 for the
+        upright or hanging beam, the sagged state of a horizontal or inclined one."""
+        return statics.static_equilibrium(self)
+
+    def linear_matrices(self, tau: float = 0.0, q0=None):
+        """(M0, C0, K(tau)) of the system linearised about q0 (default psi = 0)."""
         z = np.zeros(self.n_dof)
-        K, C, M = self.jacobians(z, z, z, tau)
+        K, C, M = self.jacobians(z if q0 is None else _vec(q0), z, z, tau)
         return M, C, K
 
+    def _free(self) -> "ModalBeam":
+        """The model without base motion (free vibration under the weight alone)."""
+        return self.with_params(a_x=0.0, a_z=0.0)
+
     def natural_frequencies(self) -> np.ndarray:
-        """Undamped natural frequencies about psi = 0 under the static gravity Gamma_g."""
-        M, _, K = self.with_params(a_x=0.0).linear_matrices()
+        """Undamped natural frequencies about the static equilibrium
+        (:meth:`static_equilibrium`) under the weight Gamma_g."""
+        free = self._free()
+        M, _, K = free.linear_matrices(q0=free.static_equilibrium())
         eig = scipy.linalg.eigh(K, M, eigvals_only=True)
         if eig[0] <= 0:
-            raise NoSolution(f"the straight equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
+            raise NoSolution(f"the equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
                              f" Gamma = {self.params.Gamma_g} exceeds the critical load")
         return np.sqrt(eig)
 
     def mode_shape(self, k: int = 0) -> np.ndarray:
-        """Modal amplitudes of the k-th linear mode (about psi = 0), normalised to w_tip = 1."""
-        M, _, K = self.with_params(a_x=0.0).linear_matrices()
+        """Modal amplitudes of the k-th linear mode about the static equilibrium,
+        normalised to w_tip = 1 (to first order)."""
+        free = self._free()
+        q_s = free.static_equilibrium()
+        M, _, K = free.linear_matrices(q0=q_s)
         _, vecs = scipy.linalg.eigh(K, M)
         shape = vecs[:, k]
-        # w_tip is linear in q for small q: w_tip = int_0^1 psi dS
-        return shape / (self.w @ (self.P @ shape))
+        # the tip deflection's derivative: d w_tip = int_0^1 cos(psi_s) d psi dS
+        return shape / (self.w @ (np.cos(self.P @ q_s) * (self.P @ shape)))
 
     def initial_state(self, w_tip: float):
-        """The straight equilibrium plus a first-mode rotation, at rest.
+        """The static equilibrium plus a first-mode rotation, at rest.
 
         Parameters
         ----------
@@ -249,7 +268,8 @@ class ModalBeam:
         -------
         q0, v0 : ndarray (N,) each; v0 = 0.
         """
-        return w_tip * self.mode_shape(0), np.zeros(self.n_dof)
+        return self._free().static_equilibrium() + w_tip * self.mode_shape(0), \
+            np.zeros(self.n_dof)
 
 
 def _vec(x) -> np.ndarray:

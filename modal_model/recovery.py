@@ -11,9 +11,10 @@ section at S (SPEC sections 2-3, loads per unit length in the clamp frame):
 
     m(S) = int_S^1 (r(xi) - r(S)) x f(xi) dxi + (r(1) - r(S)) x F_tip
            - J_d int_S^1 psi_tt dxi,                                                  (R1)
-    f = -r_tt - c_d r_t - Gamma_eff e_x,   F_tip = -gamma (r_tt(1) + Gamma_eff e_x),
+    f = -r_tt - c_d r_t - G,   F_tip = -gamma (r_tt(1) + G),   G = (G_x, G_z),
 
-with a x b = a_x b_z - a_z b_x and r = (x, z) of Eq. (1). The constitutive law
+with a x b = a_x b_z - a_z b_x, r = (x, z) of Eq. (1) and G the body acceleration of
+Eq. (B1) (G_x = Gamma_eff). The constitutive law
 psi_S + eta_d psi_St = m (Eq. 6, Kelvin-Voigt), integrated over S with psi(0) = 0, gives
 
     psi(1) + eta_d d psi(1)/dtau = int_0^1 m dS,                                       (R2)
@@ -54,7 +55,7 @@ def bending_moment(beam, q, v, a, tau) -> np.ndarray:
     ----------
     beam : modal_model.ModalBeam.
     q, v, a : ndarray (N,) or (N, n_t), modal coordinates and their tau-derivatives.
-    tau : float or ndarray (n_t,), the times (they set Gamma_eff).
+    tau : float or ndarray (n_t,), the times (they set the body acceleration G).
 
     Returns
     -------
@@ -67,10 +68,11 @@ def bending_moment(beam, q, v, a, tau) -> np.ndarray:
     x_t, z_t = -(C @ (s * psi_t)), C @ (c * psi_t)
     x_tt = -(C @ (s * psi_tt + c * psi_t**2))
     z_tt = C @ (c * psi_tt - s * psi_t**2)
-    gamma_eff = p.Gamma_g - p.a_x * np.sin(p.Omega * np.asarray(tau, dtype=float))
-    fx = -x_tt - p.c_d * x_t - gamma_eff
-    fz = -z_tt - p.c_d * z_t
-    Fx, Fz = -p.tip_mass_ratio * (x_tt[-1] + gamma_eff), -p.tip_mass_ratio * z_tt[-1]
+    phase = np.sin(p.Omega * np.asarray(tau, dtype=float))
+    G_x, G_z = p.static_gravity[0] - p.a_x * phase, p.static_gravity[1] - p.a_z * phase
+    fx = -x_tt - p.c_d * x_t - G_x
+    fz = -z_tt - p.c_d * z_t - G_z
+    Fx, Fz = -p.tip_mass_ratio * (x_tt[-1] + G_x), -p.tip_mass_ratio * (z_tt[-1] + G_z)
     return (_tail(C, x * fz - z * fx) - (x * _tail(C, fz) - z * _tail(C, fx))
             + (x[-1] - x) * Fz - (z[-1] - z) * Fx - p.J_d * _tail(C, psi_tt))
 

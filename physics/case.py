@@ -2,6 +2,18 @@
 
 SI quantities appear only in :meth:`Case.from_si` and in :class:`SIData`; everything a
 model or solver sees is dimensionless (tau = t / T0, lengths over L).
+
+The body acceleration. In the frame of the clamp every material point (beam and tip mass)
+feels one uniform acceleration field, gravity plus minus the base acceleration. With the
+beam's axis e_x at the angle ``gravity_angle`` (theta) from the upward vertical, which is
+cos(theta) e_x + sin(theta) e_z in the beam's frame (theta = pi/2: z points up and a
+horizontal beam sags towards w < 0), and the base displacement along
+(a_x e_x + a_z e_z) sin(Omega tau) / Omega^2, the load per unit mass is -(G_x, G_z) with
+
+    G_x(tau) = Gamma_g cos(theta) - a_x sin(Omega tau) = Gamma_eff(tau),           (B1)
+    G_z(tau) = Gamma_g sin(theta) - a_z sin(Omega tau),
+
+G_x being the paper's effective gravity of Eq. (10) (theta = 0, a_z = 0).
 """
 from __future__ import annotations
 
@@ -85,9 +97,13 @@ class Case:
     J_d : rho I / (m L^2), rotary inertia of the section.
     c_d : c L^4 / (EI T0), linear viscous damping (beam only).
     eta_d : eta / (E T0), Kelvin-Voigt material damping.
-    a_x : x0 w^2 T0^2 / L, peak base acceleration.
+    a_x : x0 w^2 T0^2 / L, peak axial base acceleration.
     Omega : w T0, excitation frequency.
     gravity : when False, the static weight is removed (Gamma_eff = -a_x sin(Omega tau)).
+    a_z : z0 w^2 T0^2 / L, peak transverse base acceleration (in the units of a_x; an RMS
+        level of L g is a_z = sqrt(2) L Gamma).
+    gravity_angle : theta [rad] in [-pi, pi], the beam's axis from the upward vertical: 0
+        upright (the paper), pi/2 horizontal, pi hanging (Eq. B1).
     slenderness : L / h, sets the axial and shear stiffness of the finite-element model.
     nu, k_shear : Poisson's ratio and shear correction factor (not in the paper: 0.3, 5/6).
     """
@@ -103,6 +119,8 @@ class Case:
     slenderness: float = 72e-3 / 0.0762e-3
     nu: float = 0.3
     k_shear: float = 5.0 / 6.0
+    a_z: float = 0.0
+    gravity_angle: float = 0.0
     si: SIData | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -116,6 +134,8 @@ class Case:
         _check("slenderness", self.slenderness, 1.0, low_open=True)
         _check("nu", self.nu, -1.0, 0.5, low_open=True, high_open=True)
         _check("k_shear", self.k_shear, 0.0, 1.0, low_open=True)
+        _check("a_z", self.a_z, 0.0)
+        _check("gravity_angle", self.gravity_angle, -math.pi, math.pi)
         if not isinstance(self.gravity, bool):
             raise BadInput(f"gravity must be True or False, got {self.gravity!r}")
 
@@ -128,15 +148,18 @@ class Case:
         ----------
         level : RMS base acceleration in g (a_x = sqrt(2) level Gamma), or
         a_x : the peak base acceleration itself (not both; neither: a_x = 0).
-        **changes : other fields (for example ``gravity=False``, ``Omega=3.7``).
+        **changes : other fields (for example ``gravity=False``, ``Omega=3.7``,
+            ``a_z=0.01``, ``gravity_angle=math.pi / 2``) and ``direction`` of
+            :meth:`with_excitation`.
 
         Examples
         --------
         >>> round(Case.paper(level=0.20).a_x, 6)
         0.084287
         """
+        direction = changes.pop("direction", None)
         case = cls(**changes)
-        return case.with_excitation(level=level, a_x=a_x)
+        return case.with_excitation(level=level, a_x=a_x, direction=direction)
 
     @classmethod
     def from_si(cls, si: SIData | None = None, *, c_d: float = 0.034, eta_d: float = 0.0023,
@@ -148,6 +171,7 @@ class Case:
         not the paper's 2.5e-12 (both negligible).
         """
         si = si or SIData()
+        direction = changes.pop("direction", None)
         groups = dict(
             Gamma=si.m_si * si.g_si * si.L_si**3 / si.EI_si,
             tip_mass_ratio=si.M_tip_si / (si.m_si * si.L_si),
@@ -158,16 +182,36 @@ class Case:
             si=si,
         )
         groups.update(changes)
-        return cls(**groups).with_excitation(level=level, a_x=a_x)
+        return cls(**groups).with_excitation(level=level, a_x=a_x, direction=direction)
 
-    def with_excitation(self, level: float | None = None, a_x: float | None = None) -> "Case":
-        """A copy excited at RMS ``level`` in g (a_x = sqrt(2) level Gamma) or at ``a_x``
-        (not both; neither: unchanged)."""
+    def with_excitation(self, level: float | None = None, a_x: float | None = None,
+                        direction: float | None = None) -> "Case":
+        """A copy excited at RMS ``level`` in g or at the axial amplitude ``a_x`` (not
+        both; neither: unchanged).
+
+        Parameters
+        ----------
+        level : RMS base acceleration in g along ``direction``: its peak sqrt(2) level
+            Gamma splits into a_x = A cos(direction), a_z = A sin(direction).
+        a_x : the axial amplitude itself (a_z unchanged).
+        direction : angle [rad] in [0, pi/2] of the base motion from the beam's axis (0
+            axial, pi/2 transverse); default the case's own (:attr:`excitation_angle`).
+
+        Examples
+        --------
+        >>> round(Case.paper().with_excitation(level=0.05, direction=math.pi / 2).a_z, 6)
+        0.021071
+        """
         if level is not None and a_x is not None:
             raise BadInput("give either level or a_x, not both")
+        if direction is not None:
+            _check("direction", direction, 0.0, 0.5 * math.pi)
         if level is not None:
             _check("level", level, 0.0)
-            return self.replace(a_x=SQRT2 * level * self.Gamma)
+            cos, sin = quarter_turn_cos_sin(self.excitation_angle if direction is None
+                                            else direction)
+            amplitude = SQRT2 * level * self.Gamma
+            return self.replace(a_x=amplitude * cos, a_z=amplitude * sin)
         if a_x is not None:
             return self.replace(a_x=a_x)
         return self
@@ -183,18 +227,50 @@ class Case:
     # --- derived quantities -------------------------------------------------------
     @property
     def Gamma_g(self) -> float:
-        """The static part of the effective gravity (0 without gravity)."""
+        """The weight, Gamma, whatever its direction (0 without gravity)."""
         return self.Gamma if self.gravity else 0.0
 
+    @property
+    def static_gravity(self) -> tuple[float, float]:
+        """(G_x, G_z) of Eq. (B1) without the base motion: Gamma_g (cos theta, sin theta)."""
+        cos, sin = quarter_turn_cos_sin(self.gravity_angle)
+        return self.Gamma_g * cos, self.Gamma_g * sin
+
     def Gamma_eff(self, tau: float) -> float:
-        """Gamma_eff(tau) = Gamma - a_x sin(Omega tau): gravity plus base acceleration
-        in the clamp frame, acting on beam and tip mass (Eq. 10)."""
-        return self.Gamma_g - self.a_x * math.sin(self.Omega * tau)
+        """Gamma_eff(tau) = Gamma_g cos(theta) - a_x sin(Omega tau), the axial component
+        G_x of the body acceleration (Eq. B1; Eq. 10 upright): gravity plus base
+        acceleration in the clamp frame, acting on beam and tip mass."""
+        return self.static_gravity[0] - self.a_x * math.sin(self.Omega * tau)
+
+    def Gamma_eff_z(self, tau: float) -> float:
+        """G_z(tau) = Gamma_g sin(theta) - a_z sin(Omega tau), the transverse component of
+        the body acceleration (Eq. B1)."""
+        return self.static_gravity[1] - self.a_z * math.sin(self.Omega * tau)
+
+    @property
+    def straight(self) -> bool:
+        """Whether the straight beam q = 0 is a solution at every tau: no transverse body
+        acceleration (a_z = 0, the weight along the axis or none). Its excitation is then
+        purely parametric; otherwise the beam is forced (:attr:`excitation`)."""
+        return self.a_z == 0.0 and self.static_gravity[1] == 0.0
+
+    @property
+    def excitation(self) -> str:
+        """"parametric" (:attr:`straight`: the period-2 response of a tongue near 2 omega_1)
+        or "forced" (a transverse body acceleration: the period-1 primary resonance near
+        omega_1)."""
+        return "parametric" if self.straight else "forced"
+
+    @property
+    def excitation_angle(self) -> float:
+        """The base motion's angle from the beam's axis, atan2(a_z, a_x) (0 without one)."""
+        return math.atan2(self.a_z, self.a_x)
 
     @property
     def level_g_rms(self) -> float:
-        """RMS base acceleration in g, a_x / (sqrt(2) Gamma)."""
-        return self.a_x / (SQRT2 * self.Gamma) if self.Gamma > 0 else math.nan
+        """RMS base acceleration in g, hypot(a_x, a_z) / (sqrt(2) Gamma)."""
+        return math.hypot(self.a_x, self.a_z) / (SQRT2 * self.Gamma) if self.Gamma > 0 \
+            else math.nan
 
     @property
     def forcing_period(self) -> float:
@@ -211,8 +287,11 @@ class Case:
         return self.k_shear * self.axial_stiffness / (2.0 * (1.0 + self.nu))
 
     def to_dict(self) -> dict:
-        """The fields, the RMS level and the SI data (with T0) as a JSON-ready dict."""
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "si"}
+        """The fields, the RMS level and the SI data (with T0) as a JSON-ready dict; the
+        fields of :data:`DIRECTION_FIELDS` only where they differ from the paper's upright,
+        axially shaken beam (so that its records read as before they existed)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "si"
+               and not (f.name in DIRECTION_FIELDS and getattr(self, f.name) == 0.0)}
         out["level_g_rms"] = self.level_g_rms
         if self.si is not None:
             out["si"] = dataclasses.asdict(self.si)
@@ -230,9 +309,20 @@ def field_name(name: str) -> str:
     return PAPER_SYMBOLS.get(name, name)
 
 
-#: The Case fields that set only the base excitation (Eq. 9: Gamma_eff = Gamma_g -
-#: a_x sin(Omega tau)): no model precomputes anything from them.
-FORCING_FIELDS = frozenset({"Omega", "a_x"})
+#: The Case fields that set only the base excitation (Eq. B1): no model precomputes
+#: anything from them.
+FORCING_FIELDS = frozenset({"Omega", "a_x", "a_z"})
+#: The fields of the body acceleration's direction (Eq. B1), zero for the paper's beam.
+DIRECTION_FIELDS = ("a_z", "gravity_angle")
+
+
+def quarter_turn_cos_sin(angle: float) -> tuple[float, float]:
+    """(cos, sin) of ``angle`` [rad], exact at the multiples of pi/2 (math.cos(pi/2) is
+    6e-17: a horizontal beam's weight then has no axial component at all)."""
+    quarter = angle / (0.5 * math.pi)
+    if abs(quarter - round(quarter)) < 1e-15:
+        return ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[round(quarter) % 4]
+    return math.cos(angle), math.sin(angle)
 
 
 def with_forcing(model, changes: dict, rebuild):
