@@ -54,15 +54,19 @@ BRANCH_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400,
 
 def tongue_window(spec, case, Omega_min=None, Omega_max=None):
     """The window (Omega_min, Omega_max) the tongue is sought in, a missing end from the
-    default TONGUE_SEARCH window around 2 omega_1 of ``spec`` at ``case``; None when
-    neither end is given (the drivers' default). Raises BadInput unless
-    0 < Omega_min < Omega_max."""
+    default TONGUE_SEARCH window around 2 omega_1 of ``spec`` at ``case`` (of a forced
+    case: the window of its branch, analysis.frc_primary.PRIMARY_WINDOW around
+    omega_1); None when neither end is given (the drivers' default). Raises BadInput
+    unless 0 < Omega_min < Omega_max."""
     if Omega_min is None and Omega_max is None:
         return None
+    from analysis.frc_primary import PRIMARY_WINDOW
     from analysis.linear import natural_frequencies
     omega_1 = float(natural_frequencies(spec, case, 1)[0])
-    lo = Omega_min if Omega_min is not None else 2 * omega_1 * TONGUE_SEARCH[0]
-    hi = Omega_max if Omega_max is not None else 2 * omega_1 * TONGUE_SEARCH[1]
+    centre, factors = (2 * omega_1, TONGUE_SEARCH) if case.excitation == "parametric" \
+        else (omega_1, PRIMARY_WINDOW)
+    lo = Omega_min if Omega_min is not None else centre * factors[0]
+    hi = Omega_max if Omega_max is not None else centre * factors[1]
     if not 0 < lo < hi:
         raise BadInput(f"Omega_min and Omega_max must satisfy 0 < Omega_min < Omega_max, got "
                          f"{lo!r}, {hi!r}")

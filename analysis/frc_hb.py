@@ -358,8 +358,9 @@ WINDOW_MARGIN = 2
 
 def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
                 margin: int = WINDOW_MARGIN) -> tuple:
-    """The fold ``fold`` of ``res``'s lateral branch located again with ``n_harmonics``,
-    for the H-error of the fold values at a fraction of the cost of the whole branch:
+    """The fold ``fold`` of ``res``'s branch (lateral, or forced: analysis.frc_primary)
+    located again with ``n_harmonics`` (the same period and subspace), for the H-error
+    of the fold values at a fraction of the cost of the whole branch:
     the stored point ``margin`` points before it, its harmonics padded with zeros
     (:func:`lifted`), is corrected at the new H and continued along the secant of the
     stored branch, with the branch's own options, without Hill's stability, until the
@@ -371,7 +372,8 @@ def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
     Raises NoSolution when the continuation does not reach the fold.
     """
     coarse, points = res.problem, res.branch.points
-    fine = branch_problem(coarse.system, n_harmonics, coarse.symmetric, coarse.hill_options)
+    fine = HarmonicBalanceProblem.of(coarse.system, n_harmonics, p=coarse.p,
+                                     hill=coarse.hill_options, odd_dofs=coarse.odd_dofs)
     fine.stability = False
     first = max(fold.index - margin, 0)
     a, b = points[first], points[first + 1]

@@ -51,6 +51,10 @@ log = logging.getLogger(__name__)
 #: orbit is nearly linear, to above the hardening fold of the default levels (at 1.2 rad
 #: of tip rotation the fold lies at 1.05-1.1 omega_1).
 PRIMARY_WINDOW = (0.8, 1.3)
+#: Default harmonics (of Omega / p): on the upright beam at 0.06 g (tip rotation 1.14 rad)
+#: the fold's tip values at H = 16 are within 3e-7 of H = 20-24 (modal N = 3), those at
+#: H = 10 and 12 within 6e-7 and 1e-5 (the error is not monotone in H).
+PRIMARY_HARMONICS = 16
 #: Hill's method at every STABILITY_STRIDE-th point of a harmonic-balance branch, and
 #: wherever the stability changes between two of them.
 STABILITY_STRIDE = 8
@@ -120,7 +124,8 @@ class PrimaryFrequencyResponse(FrequencyResponse):
                    meta, problem, options)
 
 
-def frequency_response_primary(system, method: str = "hb", *, n_harmonics: int = 20,
+def frequency_response_primary(system, method: str = "hb", *,
+                               n_harmonics: int = PRIMARY_HARMONICS,
                                p: int = 1, Omega_range: tuple | None = None,
                                shooting: ShootingOptions | None = None,
                                options: ContinuationOptions | None = None,
@@ -282,5 +287,5 @@ def linear_start(problem, system, Omega: float) -> np.ndarray:
     return problem.unknowns(coefficients)
 
 
-__all__ = ["HB_OPTIONS", "PRIMARY_WINDOW", "PrimaryFrequencyResponse", "SHOOTING_OPTIONS",
+__all__ = ["HB_OPTIONS", "PRIMARY_HARMONICS", "PRIMARY_WINDOW", "PrimaryFrequencyResponse", "SHOOTING_OPTIONS",
            "frequency_response_primary", "hb_problem", "linear_start"]

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 from analysis.frc import BRANCH_OPTIONS, FrequencyResponse, frequency_response_shooting
 from analysis.frc_hb import LATERAL_OPTIONS, frequency_response_hb
-from analysis.frc_primary import HB_OPTIONS, SHOOTING_OPTIONS, frequency_response_primary
+from analysis.frc_primary import (HB_OPTIONS, PRIMARY_HARMONICS, SHOOTING_OPTIONS,
+                                  frequency_response_primary)
 from analysis.models import ModelSpec
 from physics.case import Case
 from physics.errors import BadInput
@@ -24,6 +25,14 @@ from solvers.options import ContinuationOptions, ShootingOptions
 #: The methods, and the largest number of harmonics a command accepts.
 METHODS = ("shooting", "hb")
 MAX_HARMONICS = 60
+#: Default harmonics of the period-2 parametric branch (of Omega / 2; the FE branch at
+#: 0.20 g needs about 30, README); the forced response's are PRIMARY_HARMONICS (of Omega).
+PARAMETRIC_HARMONICS = 30
+
+
+def default_harmonics(case: Case) -> int:
+    """PARAMETRIC_HARMONICS or, for a forced case, PRIMARY_HARMONICS."""
+    return PARAMETRIC_HARMONICS if case.excitation == "parametric" else PRIMARY_HARMONICS
 
 
 def check_method(method: str, spec: ModelSpec | None = None,
@@ -66,7 +75,7 @@ def period_multiple(case: Case, value: int | None = None) -> int:
     return value
 
 
-def frequency_response(system, method: str = "shooting", *, n_harmonics: int = 30,
+def frequency_response(system, method: str = "shooting", *, n_harmonics: int | None = None,
                        Omega_range: tuple | None = None,
                        shooting: ShootingOptions | None = None,
                        options: ContinuationOptions | None = None, symmetric: bool = True,
@@ -80,7 +89,8 @@ def frequency_response(system, method: str = "shooting", *, n_harmonics: int = 3
     system : a MechanicalSystem (ModalBeam, FEBeam; for "hb" an FEBeam built for harmonic
         balance, ``ModelSpec.build(case, harmonic_balance=True)``).
     method : "shooting" or "hb".
-    n_harmonics : H of the harmonic balance (ignored by shooting).
+    n_harmonics : H of the harmonic balance (ignored by shooting; default
+        :func:`default_harmonics`).
     Omega_range : (Omega_min, Omega_max) of the tongue search; default 0.97 to 1.03 times
         2 omega_1. Forced: of the branch, default analysis.frc_primary.PRIMARY_WINDOW
         times omega_1.
@@ -110,6 +120,7 @@ def frequency_response(system, method: str = "shooting", *, n_harmonics: int = 3
     True
     """
     check_method(method, n_harmonics=n_harmonics)
+    n_harmonics = default_harmonics(system.params) if n_harmonics is None else n_harmonics
     p = period_multiple(system.params, period)
     if system.params.excitation == "forced":
         return frequency_response_primary(system, method, n_harmonics=n_harmonics, p=p,
@@ -134,5 +145,5 @@ def model_response(spec: ModelSpec, case: Case, method: str | None = None,
                               **kwargs)
 
 
-__all__ = ["METHODS", "branch_options", "check_method", "frequency_response",
-           "model_response", "period_multiple"]
+__all__ = ["METHODS", "PARAMETRIC_HARMONICS", "branch_options", "check_method",
+           "default_harmonics", "frequency_response", "model_response", "period_multiple"]

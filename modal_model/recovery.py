@@ -95,6 +95,14 @@ def tip_rotation_from_moments(beam, q, v, a, tau, omega: float) -> np.ndarray:
     return kelvin_voigt_periodic(rhs, omega, beam.params.eta_d)
 
 
+def tip_rotation_at_rest(beam, q) -> float:
+    """psi(1) of a static state q (N,) from the moment balance, Eq. (R2) at rest:
+    int_0^1 m dS with v = a = 0 (the body acceleration at tau = 0, where the base motion's
+    sin(Omega tau) vanishes)."""
+    zero = np.zeros(beam.n_dof)
+    return float(beam.w @ bending_moment(beam, q, zero, zero, 0.0))
+
+
 def observe_orbit(beam, q, v, a, tau, omega: float) -> np.ndarray:
     """The :data:`ORBIT_OBSERVABLES` on a periodic orbit, (1, n_t): the recovered tip
     rotation of :func:`tip_rotation_from_moments`."""

@@ -193,7 +193,8 @@ def _check_parameter(name: str, value) -> None:
 
 
 def natural_frequency(spec: ModelSpec, case: Case, k: int) -> float:
-    """omega_k about the gravity-loaded straight equilibrium (SPEC section 6)."""
+    """omega_k about the static equilibrium under the weight (SPEC section 6; straight
+    upright, sagged across the vertical)."""
     from analysis.linear import natural_frequencies
     return float(natural_frequencies(spec, case, k)[k - 1])
 
@@ -202,6 +203,21 @@ def natural_frequency_no_gravity(spec: ModelSpec, case: Case) -> float:
     """omega_1 of the case without gravity (the exact tip-mass frequency equation's root
     in the limit, SPEC section 6)."""
     return natural_frequency(spec, case.replace(gravity=False), 1)
+
+
+def static_tip(spec: ModelSpec, case: Case) -> dict:
+    """The tip values at the static equilibrium under the weight alone (the base motion
+    ignored): static_w, static_psi [rad], static_u (the shortening, SPEC section 5); for
+    the modal model also static_psi_balance, the tip rotation of the moment balance
+    (modal_model.recovery), which converges in N like the integrals."""
+    model = spec.build(case.replace(a_x=0.0, a_z=0.0))
+    q = model.static_equilibrium()
+    u, w, psi = model.tip(q)
+    out = {"static_w": float(w), "static_psi": float(psi), "static_u": float(u)}
+    if spec.model == "modal":
+        from modal_model.recovery import tip_rotation_at_rest
+        out["static_psi_balance"] = float(tip_rotation_at_rest(model, q))
+    return out
 
 
 def instability_threshold(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
@@ -221,10 +237,12 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
 def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
                        n_harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
                        ds_max=None, max_steps=None) -> dict:
-    """Values of the period-2 branch (SPEC section 5): the fold (its Omega and the tip
-    maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along the
-    continuous branch (located extrema, solvers.extrema) and the tongue edges the branch
-    connects.
+    """Values of the frequency-response branch (SPEC section 5): the fold (its Omega and
+    the tip maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along
+    the continuous branch (located extrema, solvers.extrema) and the tongue edges the
+    branch connects: the period-2 branch of a parametric case; the period-1 primary
+    resonance of a forced one, up to its peak's fold and the peaks (no tongue edges,
+    None).
 
     ``method`` "shooting": analysis.frc (Gauss-Legendre shooting with
     ``steps_per_period`` steps per forcing period); "hb": analysis.frc_hb (harmonic
@@ -246,7 +264,9 @@ def frequency_response_run(spec: ModelSpec, case: Case, method: str,
     from analysis.frc import tongue_window
     from analysis.response import branch_options, model_response
     window = {"Omega_range": tongue_window(spec, case, Omega_min, Omega_max),
-              "options": branch_options(method).with_steps(ds, ds_max, max_steps)}
+              "options": branch_options(method, case).with_steps(ds, ds_max, max_steps)}
+    if case.excitation == "forced":        # only the fold of the peak and the peaks
+        window["to_peaks"] = True
     if method == "shooting":
         from solvers.options import ShootingOptions
         res = model_response(spec, case, method,
@@ -331,6 +351,8 @@ def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, int
 # --- the registry -------------------------------------------------------------------
 
 _BOTH = {"modal": MODEL_AXES["modal"], "fem": MODEL_AXES["fem"]}
+#: The case fields of the base motion, which free vibration and statics ignore.
+_FREE = ("a_x", "a_z", "Omega")
 _MODAL_DT = {"modal": ("N", "dt")}
 #: Magnus steps per period of the linear Floquet quantities (threshold, tongue edges): 128
 #: give the 512-step threshold to 4e-11 at N = 20 and 1e-9 at N = 6 in half the time of
@@ -349,11 +371,19 @@ def _registry() -> dict:
     q = []
     for k in (1, 2, 3):
         q.append(Quantity(f"omega{k}", functools.partial(natural_frequency, k=k), _BOTH,
-                          ignores=("a_x", "Omega"), min_N=k,
+                          ignores=_FREE, min_N=k,
                           description=f"natural frequency omega_{k} (gravity-loaded)"))
     q.append(Quantity("omega1_no_gravity", natural_frequency_no_gravity, _BOTH,
-                      ignores=("a_x", "Omega"),
+                      ignores=_FREE + ("gravity_angle",),
                       description="natural frequency omega_1 without gravity"))
+    for key, what in (("static_w", "w_tip"), ("static_psi", "psi_tip"),
+                      ("static_u", "u_tip (shortening)")):
+        q.append(Quantity(key, static_tip, _BOTH, key=key, ignores=_FREE, group="static",
+                          description=f"{what} at the static equilibrium under the weight"))
+    q.append(Quantity("static_psi_balance", static_tip, {"modal": MODEL_AXES["modal"]},
+                      key="static_psi_balance", ignores=_FREE, group="static",
+                      description="psi_tip at the static equilibrium, recovered from the "
+                                  "moment balance (modal)"))
     q.append(Quantity("threshold", instability_threshold, _MODAL_DT, defaults=_MAGNUS,
                       ignores=("a_x", "Omega"),
                       description="instability threshold: a_x, level (g RMS) and Omega "

@@ -24,10 +24,11 @@ from dataclasses import dataclass
 
 #: Cross-check tolerance on the combined error bar, relative to the modal limit: 1e-5 for
 #: the frequencies, the threshold and the fold frequency, 1e-4 for the tip values at the
-#: fold and at the peaks.
+#: fold and at the peaks, 1e-5 for the static tip values of a sagged beam.
 CROSSCHECK_TOLERANCE = {name: 1e-5 for name in ("omega1", "omega1_no_gravity", "threshold",
                                                  "pd_low", "pd_high", "fold_Omega")} | \
-    {name: 1e-4 for name in ("fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")}
+    {name: 1e-4 for name in ("fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")} | \
+    {name: 1e-5 for name in ("static_w", "static_psi", "static_u")}
 #: Modal omega_1 at its finest N against the exact roots (the algebraic N^-3 convergence
 #: leaves about 1e-6 at N = 20).
 MODAL_FREQUENCY_TOL = 2e-5

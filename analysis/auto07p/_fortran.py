@@ -24,6 +24,8 @@ import string
 
 import numpy as np
 
+from physics.errors import BadInput
+
 #: Values per line of a DATA statement (25 characters each: the lines stay under the
 #: 132 characters of free-form Fortran).
 _PER_LINE = 4
@@ -379,8 +381,12 @@ def _data(name: str, array: np.ndarray) -> str:
 def fortran_source(beam, name: str, Omega: float) -> str:
     """The equations file of ``beam`` (a ModalBeam); STPNT starts at ``Omega``."""
     case = beam.params
+    if not case.straight:
+        raise BadInput("the AUTO-07p equations are those of the axially excited beam (a_z = 0, "
+                       "the weight along the axis): this case has a transverse body acceleration")
     data = "\n".join([_data("P", beam.P), _data("CQ", beam.C), _data("GQ", beam._G),
                       _data("WQ", beam.w), _data("SQ", beam.S), _data("KD", beam.K_diag)])
-    parameters = [Omega, case.a_x, case.Gamma_g, case.tip_mass_ratio, case.J_d, case.c_d, case.eta_d]
+    parameters = [Omega, case.a_x, case.static_gravity[0], case.tip_mass_ratio, case.J_d,
+                  case.c_d, case.eta_d]
     return _TEMPLATE.substitute(name=name, n_modes=beam.n_dof, n_quad=beam.n_quad, data=data,
                                 parameters=", &\n       ".join(_number(v) for v in parameters))

@@ -23,8 +23,19 @@ def api_name(option: str) -> str:
 def add_case_args(p: argparse.ArgumentParser, omega: bool = True) -> None:
     g = p.add_argument_group("case (dimensionless groups of Eq. 9; defaults: the paper's)")
     x = g.add_mutually_exclusive_group()
-    x.add_argument("--level", type=float, help="RMS base acceleration in g (a_x = sqrt(2) level Gamma)")
-    x.add_argument("--a-x", dest="a_x", type=float, help="dimensionless peak base acceleration a_x")
+    x.add_argument("--level", type=float, help="RMS base acceleration in g along --excitation "
+                                               "(axial: a_x = sqrt(2) level Gamma)")
+    x.add_argument("--a-x", dest="a_x", type=float, help="dimensionless peak axial base acceleration a_x")
+    g.add_argument("--a-z", dest="a_z", type=float,
+                   help="dimensionless peak transverse base acceleration a_z (with --a-x or "
+                        "alone, not with --level)")
+    g.add_argument("--excitation", default=None,
+                   help="direction of the base motion of --level: axial (default), transverse, "
+                        "or its angle from the beam's axis in degrees, 0 to 90")
+    g.add_argument("--gravity-angle", dest="gravity_angle", type=float, default=None,
+                   metavar="DEG",
+                   help="the beam's axis from the upward vertical in degrees, -180 to 180: 0 "
+                        "upright (default), 90 horizontal, 180 hanging")
     if omega:
         g.add_argument("--Omega", type=float, default=3.65, help="excitation frequency Omega = w T0")
     g.add_argument("--no-gravity", action="store_true", help="remove the static weight (Gamma_eff = -a_x sin)")
@@ -43,12 +54,44 @@ CASE_OPTIONS = (("Gamma", "m g L^3/EI"), ("gamma", "tip mass ratio M/(m L)"),
                 ("k_shear", "shear correction factor of the FE model"))
 
 
+#: The named directions of --excitation, in degrees from the beam's axis.
+EXCITATIONS = {"axial": 0.0, "transverse": 90.0}
+
+
+def excitation_direction(args) -> float | None:
+    """The direction [rad] of the base motion --excitation names (None: not given)."""
+    text = getattr(args, "excitation", None)
+    if text is None:
+        return None
+    try:
+        degrees = EXCITATIONS[text] if text in EXCITATIONS else float(text)
+    except ValueError:
+        raise BadInput(f"excitation must be axial, transverse or an angle in degrees in "
+                       f"[0, 90], got {text!r}") from None
+    if not 0.0 <= degrees <= 90.0:
+        raise BadInput(f"excitation must be axial, transverse or an angle in degrees in "
+                       f"[0, 90], got {text!r}")
+    return math.radians(degrees)
+
+
 def case_from_args(args) -> Case:
     overrides = {api_name(k): getattr(args, k) for k, _ in CASE_OPTIONS
                  if getattr(args, k, None) is not None}
     if getattr(args, "Omega", None) is not None:
         overrides["Omega"] = args.Omega
     overrides["gravity"] = not args.no_gravity
+    if getattr(args, "gravity_angle", None) is not None:
+        if not -180.0 <= args.gravity_angle <= 180.0:
+            raise BadInput(f"gravity-angle must lie in [-180, 180] degrees, got "
+                           f"{args.gravity_angle!r}")
+        overrides["gravity_angle"] = math.radians(args.gravity_angle)
+    a_z = getattr(args, "a_z", None)
+    direction = excitation_direction(args)
+    if a_z is not None:
+        if args.level is not None:
+            raise BadInput("--a-z goes with --a-x or alone, not with --level (give the "
+                           "direction of --level by --excitation)")
+        overrides["a_z"] = a_z
     if args.from_si:
         damping = {k: overrides.pop(k) for k in ("c_d", "eta_d") if k in overrides}
         case = Case.from_si(**damping, **overrides)
@@ -56,7 +99,11 @@ def case_from_args(args) -> Case:
         case = Case(**overrides)
     if args.level is not None and args.level < 0:
         raise BadInput(f"level must be >= 0 (g RMS), got {args.level!r}")
-    return case.with_excitation(level=args.level, a_x=args.a_x)
+    if direction is not None and args.level is None and (args.a_x is not None or a_z is not None):
+        raise BadInput("--excitation sets the direction of --level; with --a-x / --a-z the "
+                       "amplitudes give it")
+    return case.with_excitation(level=args.level, a_x=args.a_x,
+                                direction=direction if args.level is not None else None)
 
 
 def add_model_args(p: argparse.ArgumentParser, default_model: str = "modal") -> None:

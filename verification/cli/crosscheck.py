@@ -1,17 +1,24 @@
 """The converged cross-check: each model's limit with an error bar, and their agreement.
 
-One row per quantity (omega1, omega1_no_gravity, threshold, pd_low, pd_high, fold_Omega,
-fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u): the modal limit in N (harmonic
-balance branches), the FE limit in the mesh and H carried to the inextensible limit of
-the modal model (EA, GA_s -> infinity: --fem-stiffness-check), their difference, the
-combined error, the verdict agree / disagree / unresolved, and the FE effect of extension
-and shear (verification.crosscheck). Finished points are
-cached like a study's, so an interrupted run resumes.
+One row per quantity of the configuration: for the paper's upright beam shaken along its
+axis (default level 0.20 g) omega1, omega1_no_gravity, threshold, pd_low, pd_high,
+fold_Omega, fold_w, fold_psi, fold_u, peak_w, peak_psi, peak_u; shaken across its axis
+(--excitation transverse, or --gravity-angle 90 for the horizontal cantilever: forced, the
+period-1 primary resonance near omega_1; default level 0.06 g) omega1, omega1_no_gravity,
+the static tip values static_w, static_psi, static_u where the beam sags, and the fold and
+peak rows. Each row: the modal limit in N (harmonic balance branches), the FE limit in the
+mesh and H carried to the inextensible limit of the modal model (EA, GA_s -> infinity:
+--fem-stiffness-check), their difference, the combined error, the verdict agree /
+disagree / unresolved, and the FE effect of extension and shear
+(verification.crosscheck). Finished points are cached like a study's, so an interrupted
+run resumes.
 
 Exit status: 0 when every row agrees; 1 when a row disagrees or is unresolved, or a point
 failed (--allow-failures: 0); 2 for bad input. Examples:
 
     beamcheck crosscheck --level 0.20 --json
+    beamcheck crosscheck --excitation transverse
+    beamcheck crosscheck --gravity-angle 90 --excitation transverse --level 0.06
     beamcheck crosscheck --level 0.20 --no-gravity --fem-elements 2,4,6 --fem-order 4
     beamcheck crosscheck --level 0.20 --fem-elements none --scheduler tcp://HOST:8786
 """
@@ -23,39 +30,46 @@ from pathlib import Path
 from verification import crosscheck, verdicts
 from verification.cli.output import emit
 from verification.cli.common import (add_case_args, add_output_args, add_running_args,
-                                     add_verdict_args,
-                                          case_from_args)
+                                     add_verdict_args, case_from_args, excitation_direction)
 from verification.study import parse_values
 from physics.errors import BadInput
 
 
+def _defaults(field: str) -> str:
+    """ "(default A; forced: B)": a resolution's default in both configurations."""
+    show = (lambda v: _csv(v) if isinstance(v, tuple) else v)
+    return (f"(default {show(getattr(crosscheck.PARAMETRIC, field))}; forced: "
+            f"{show(getattr(crosscheck.FORCED, field))})")
+
+
 def add_args(p):
     add_case_args(p, omega=False)
-    g = p.add_argument_group("resolutions (A:B, A:B:step or a,b,c)")
-    g.add_argument("--modal-N", dest="modal_N", default=_csv(crosscheck.MODAL_N),
-                   help="modal N-sequence (default %(default)s)")
+    g = p.add_argument_group("resolutions (A:B, A:B:step or a,b,c; defaults by configuration: "
+                             "parametric, and forced by a transverse body acceleration)")
+    g.add_argument("--modal-N", dest="modal_N", help=f"modal N-sequence {_defaults('modal_N')}")
     g.add_argument("--modal-harmonics", dest="modal_n_harmonics", type=int,
-                   default=crosscheck.MODAL_HARMONICS, help="H of the modal branches")
+                   help=f"H of the modal branches {_defaults('modal_n_harmonics')}")
     g.add_argument("--modal-harmonics-check", dest="modal_n_harmonics_check", type=int,
-                   default=crosscheck.MODAL_HARMONICS_CHECK,
-                   help="H of the H-error check at the finest N (0: none)")
-    g.add_argument("--fem-elements", dest="fem_n_el", default=_csv(crosscheck.FE_ELEMENTS),
-                   help="FE mesh sequence, or 'none' for the modal side only")
+                   help="H of the H-error check at the finest N (0: none) "
+                        f"{_defaults('modal_n_harmonics_check')}")
+    g.add_argument("--fem-elements", dest="fem_n_el",
+                   help="FE mesh sequence, or 'none' for the modal side only "
+                        f"{_defaults('fem_n_el')}")
     g.add_argument("--fem-harmonics", dest="fem_n_harmonics", type=int,
-                   default=crosscheck.FE_HARMONICS, help="H of the FE branches")
+                   help=f"H of the FE branches {_defaults('fem_n_harmonics')}")
     g.add_argument("--fem-harmonics-check", dest="fem_n_harmonics_check", type=int,
-                   default=crosscheck.FE_HARMONICS_CHECK,
                    help="H of the FE H-error check: the fold and the peaks of every FE "
-                        "branch again with this H on a window of the branch (default "
-                        "%(default)s; 0: none, the FE branch rows then stay unresolved)")
-    g.add_argument("--fem-order", dest="fem_order", type=int, default=crosscheck.FE_ORDER,
-                   help="FE element order, 1 to 10 (default %(default)s)")
+                        "branch again with this H on a window of the branch (0: none, the "
+                        "FE branch rows then stay unresolved) "
+                        f"{_defaults('fem_n_harmonics_check')}")
+    g.add_argument("--fem-order", dest="fem_order", type=int,
+                   help=f"FE element order, 1 to 10 {_defaults('fem_order')}")
     g.add_argument("--fem-stiffness-check", dest="fem_stiffness_check", type=float,
-                   default=crosscheck.FE_STIFFNESS_CHECK,
-                   help="factor k of the FE extensibility check: the finest mesh again with "
-                        "EA and GA_s times k, the FE limits extrapolated in 1/EA to the "
-                        "inextensible one of the modal model (default %(default)s; 0: none, "
-                        "the FE side keeps its finite stiffness)")
+                   help="factor k of the FE extensibility check: a mesh (the finest; forced: "
+                        "2 elements when in the sequence) again with EA and GA_s times k, the FE limits "
+                        "extrapolated in 1/EA to the inextensible one of the modal model (0: "
+                        "none, the FE side keeps its finite stiffness) "
+                        f"{_defaults('fem_stiffness_check')}")
     add_running_args(p)
     add_verdict_args(p)
     p.add_argument("--out", help="also write the result JSON to this file")
@@ -104,17 +118,21 @@ def run(args) -> int:
     if not 1 <= args.workers <= 64:
         raise BadInput(f"--workers must be in [1, 64], got {args.workers}")
     case = case_from_args(args)
-    if args.level is None and args.a_x is None:
-        case = case.with_excitation(level=0.20)
-    result = crosscheck.run(case, modal_N=_integers(args.modal_N, "modal-N"),
-                            fem_n_el=_integers(args.fem_n_el, "fem-elements"),
-                            fem_n_harmonics=args.fem_n_harmonics, fem_order=args.fem_order,
-                            fem_n_harmonics_check=args.fem_n_harmonics_check or None,
-                            modal_n_harmonics=args.modal_n_harmonics,
-                            modal_n_harmonics_check=args.modal_n_harmonics_check or None,
-                            fem_stiffness_check=args.fem_stiffness_check or None,
-                            scheduler=args.scheduler, max_workers=args.workers,
-                            cache=args.cache, progress=args.progress)
+    if args.level is None and args.a_x is None and args.a_z is None:
+        direction = excitation_direction(args)
+        probe = case.with_excitation(level=1.0, direction=direction)
+        case = case.with_excitation(level=crosscheck.resolutions(probe).level,
+                                    direction=direction)
+    given = {name: getattr(args, name) for name in
+             ("fem_n_harmonics", "fem_order", "fem_n_harmonics_check", "modal_n_harmonics",
+              "modal_n_harmonics_check", "fem_stiffness_check")
+             if getattr(args, name) is not None}
+    if args.modal_N is not None:
+        given["modal_N"] = _integers(args.modal_N, "modal-N")
+    if args.fem_n_el is not None:
+        given["fem_n_el"] = _integers(args.fem_n_el, "fem-elements")
+    result = crosscheck.run(case, scheduler=args.scheduler, max_workers=args.workers,
+                            cache=args.cache, progress=args.progress, **given)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(result, indent=1, allow_nan=False))

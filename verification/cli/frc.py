@@ -1,13 +1,20 @@
-"""Frequency-response curve of the parametric resonance: PD points of the trivial solution,
-the period-2 branch through its fold, Floquet stability of every point; or, with
-``--parameter``, the period-2 response at a fixed Omega against a case parameter.
+"""Frequency-response curve: of the parametric resonance (the upright beam shaken along its
+axis), PD points of the trivial solution and the period-2 branch through its fold; of the
+primary resonance of a forced beam (--excitation transverse, or the weight across the
+axis, --gravity-angle 90), the period-1 branch near omega_1 from the linear response at
+small amplitude through its folds; Floquet (shooting) or Hill (harmonic balance)
+stability of every point; or, with ``--parameter``, the period-2 response at a fixed
+Omega against a case parameter.
 
     beamcheck frc --model modal --level 0.20 --json
+    beamcheck frc --excitation transverse --level 0.06 --json
+    beamcheck frc --model fem --gravity-angle 90 --excitation transverse --level 0.06 --harmonics 12
     beamcheck frc --parameter level --Omega 3.75 --range 0.12:0.30 --json
 """
 from __future__ import annotations
 
-from analysis.response import branch_options, check_method, model_response
+from analysis.response import (branch_options, check_method, default_harmonics,
+                               model_response, period_multiple)
 from physics.case import field_name
 from solvers.provenance import provenance
 from verification.cli.output import emit
@@ -28,12 +35,16 @@ def add_args(p):
     add_case_args(p, omega=False)
     p.add_argument("--method", default=None,
                    help="shooting (modal default) or hb (harmonic balance; fem default)")
-    p.add_argument("--harmonics", type=int, default=30,
-                   help="harmonic-balance harmonics H (default 30: the FE branch at 0.20 g "
-                        "needs about 30, README)")
+    p.add_argument("--harmonics", type=int, default=None,
+                   help="harmonic-balance harmonics H (default 30 of Omega/2: the FE branch at "
+                        "0.20 g needs about 30, README; forced: 16 of Omega)")
     p.add_argument("--full-basis", action="store_true",
                    help="harmonic balance in the full Fourier basis instead of the "
-                        "half-period symmetric subspace (shows symmetry-breaking bifurcations)")
+                        "half-period symmetric subspace (shows symmetry-breaking "
+                        "bifurcations; a forced response is always in the full basis)")
+    p.add_argument("--period-multiple", dest="period_multiple", type=int, default=None,
+                   help="the response period in forcing periods (default the problem's: 2 "
+                        "for the parametric resonance, 1 for a forced beam)")
     p.add_argument("--parameter", default="Omega",
                    help=f"continued parameter, one of {', '.join(PARAMETER_CHOICES)} "
                         f"(default Omega; the others at fixed --Omega over --range)")
@@ -41,9 +52,11 @@ def add_args(p):
     p.add_argument("--range", dest="range_", metavar="A:B",
                    help="range of the continued parameter (with --parameter; level in g RMS)")
     p.add_argument("--Omega-min", dest="Omega_min", type=float,
-                   help="lower end of the tongue search (default 0.97 x 2 omega_1)")
+                   help="lower end of the tongue search (default 0.97 x 2 omega_1; forced: "
+                        "of the branch, 0.8 omega_1)")
     p.add_argument("--Omega-max", dest="Omega_max", type=float,
-                   help="upper end of the tongue search (default 1.03 x 2 omega_1)")
+                   help="upper end of the tongue search (default 1.03 x 2 omega_1; forced: "
+                        "of the branch, 1.3 omega_1)")
     add_continuation_args(p)
     p.add_argument("--plot", help="write the curve (w, psi, u against Omega) to this PNG")
     p.add_argument("--out", help="save the branches and orbits (npz + JSON) in this directory")
@@ -57,14 +70,18 @@ def _Omega_range(args, spec, case):
     return tongue_window(spec, case, args.Omega_min, args.Omega_max)
 
 
-def _branch_options(args, method: str):
-    """The period-2 branch options with --ds, --ds-max, --max-steps applied."""
-    return continuation_options_from_args(args, branch_options(method))
+def _branch_options(args, method: str, case):
+    """The branch options with --ds, --ds-max, --max-steps applied."""
+    return continuation_options_from_args(args, branch_options(method, case))
 
 
-def _check_parameter_args(args) -> None:
+def _check_parameter_args(args, case) -> None:
     if args.parameter not in PARAMETER_CHOICES:
         raise BadInput(f"parameter must be one of {PARAMETER_CHOICES}, got {args.parameter!r}")
+    if args.parameter != "Omega" and case.excitation == "forced":
+        raise BadInput("--parameter continues the period-2 parametric response; a forced "
+                       "case (a transverse body acceleration) has its frequency response "
+                       "only (--parameter Omega)")
     if args.parameter == "Omega":
         if args.Omega is not None or args.range_ is not None:
             raise BadInput("--Omega and --range go with --parameter (level, a_x, Gamma, "
@@ -84,10 +101,13 @@ def run(args) -> int:
     case = case_from_args(args)
     spec = spec_from_args(args)
     method = args.method or spec.default_method
+    if args.harmonics is None:
+        args.harmonics = default_harmonics(case)
     check_method(method, spec, args.harmonics)
-    _check_parameter_args(args)
+    _check_parameter_args(args, case)
+    period = period_multiple(case, args.period_multiple)
     spec.build(case)                      # validates the resolution before the progress bar
-    options = _branch_options(args, method)
+    options = _branch_options(args, method, case)
     shooting = shooting_options_from_args(args)
     Omega_range = _Omega_range(args, spec, case)
     bar = progress_bar(desc="frc", unit="pt", leave=False)
@@ -97,7 +117,8 @@ def run(args) -> int:
                                   lambda *_: bar.update(1))
         frc = model_response(spec, case, method, n_harmonics=args.harmonics,
                              progress=lambda *_: bar.update(1), symmetric=not args.full_basis,
-                             Omega_range=Omega_range, options=options, shooting=shooting)
+                             Omega_range=Omega_range, options=options, shooting=shooting,
+                             period=period)
     finally:
         bar.close()
     result = frc.to_json()

@@ -1,6 +1,9 @@
 """The converged cross-check: each model's limit with an error bar, and their agreement.
 
-For one case (0.20 g by default) every quantity of ``QUANTITY_NAMES`` is computed
+For one case (0.20 g by default) every quantity of its configuration (``QUANTITY_NAMES``
+for the paper's parametric one; for a forced one, a transverse body acceleration, omega_1,
+the static sag where there is one and the primary resonance's fold and peaks:
+:func:`quantity_names`, with the default resolutions :func:`resolutions`) is computed
 
 * by the modal model over the N-sequence ``MODAL_N`` (harmonic balance with
   ``MODAL_HARMONICS`` harmonics for the branch values, whose own H-error is measured at
@@ -32,17 +35,20 @@ from verification.crosscheck.fe_points import (FEM_QUANTITIES, REGISTRY, FEResol
                                               stored_response_key, stiffened)
 from verification.crosscheck.limits import (add_extensibility, extensibility_effect, fem_side,
                                             modal_side)
-from verification.crosscheck.run import crosscheck_studies, expected_cost, run
+from verification.crosscheck.run import configuration, crosscheck_studies, expected_cost, run
 from verification.crosscheck.settings import (BRANCH_NAMES, FE_ELEMENTS, FE_HARMONICS,
                                               FE_HARMONICS_CHECK, FE_ORDER,
-                                              FE_STIFFNESS_CHECK, HCHECK, LINEAR_NAMES,
-                                              MODAL_HARMONICS, MODAL_HARMONICS_CHECK, MODAL_N,
-                                              QUANTITY_NAMES, TOLERANCE)
+                                              FE_STIFFNESS_CHECK, FORCED, HCHECK,
+                                              LINEAR_NAMES, MODAL_HARMONICS,
+                                              MODAL_HARMONICS_CHECK, MODAL_N, PARAMETRIC,
+                                              QUANTITY_NAMES, STATIC_NAMES, TOLERANCE,
+                                              Resolutions, quantity_names, resolutions)
 
 __all__ = ["BRANCH_NAMES", "FEM_QUANTITIES", "FEResolution", "FE_ELEMENTS", "FE_HARMONICS",
-           "FE_HARMONICS_CHECK", "FE_ORDER", "FE_STIFFNESS_CHECK", "HCHECK", "LINEAR_NAMES",
-           "MODAL_HARMONICS", "MODAL_HARMONICS_CHECK", "MODAL_N", "QUANTITY_NAMES", "REGISTRY",
-           "TOLERANCE", "add_extensibility", "crosscheck_studies", "expected_cost",
+           "FE_HARMONICS_CHECK", "FE_ORDER", "FE_STIFFNESS_CHECK", "FORCED", "HCHECK",
+           "LINEAR_NAMES", "MODAL_HARMONICS", "MODAL_HARMONICS_CHECK", "MODAL_N", "PARAMETRIC",
+           "QUANTITY_NAMES", "REGISTRY", "Resolutions", "STATIC_NAMES", "TOLERANCE",
+           "add_extensibility", "configuration", "crosscheck_studies", "expected_cost",
            "extensibility_effect", "fem_branch_quantities", "fem_quantities", "fem_side",
-           "fem_threshold", "h_check_values", "modal_side", "run", "stiffened",
-           "stored_response_key"]
+           "fem_threshold", "h_check_values", "modal_side", "quantity_names", "resolutions",
+           "run", "stiffened", "stored_response_key"]

@@ -11,6 +11,7 @@ import numpy as np
 
 from analysis.models import ModelSpec
 from analysis.frc_hb import fold_window, solve_at_harmonics
+from analysis.response import model_response
 from fem.gll import MAX_ORDER
 from physics.case import Case
 from physics.errors import BadInput, ConvergenceFailure, NoSolution
@@ -18,9 +19,9 @@ from verification.branches import response_key, stored_response
 from verification.crosscheck.settings import (BRANCH_NAMES, FE_HARMONICS, FE_HARMONICS_CHECK,
                                               FE_ORDER, FE_THRESHOLD_HARMONICS,
                                               FE_THRESHOLD_LEVELS, HCHECK, LINEAR_NAMES,
-                                              QUANTITY_NAMES)
+                                              QUANTITY_NAMES, STATIC_NAMES, quantity_names)
 from verification.quantities import (QUANTITIES, Quantity, branch_values, fold_and_peaks,
-                                     natural_frequency, point_values)
+                                     natural_frequency, point_values, static_tip)
 from verification.study import Study
 
 log = logging.getLogger(__name__)
@@ -60,17 +61,20 @@ def fem_quantities(case: Case, resolution: FEResolution,
 
 
 def _fem_linear(spec: ModelSpec, case: Case) -> dict:
-    """omega1, omega1_no_gravity and the threshold (None, with a warning, when the tongue
-    cannot be followed on this mesh: its row then lacks this resolution, the others keep
-    their values)."""
+    """omega1, omega1_no_gravity and, for a parametric case, the threshold (None, with a
+    warning, when the tongue cannot be followed on this mesh: its row then lacks this
+    resolution, the others keep their values), for a forced one the static tip values
+    (verification.quantities.static_tip)."""
+    out = {"omega1": natural_frequency(spec, case, 1),
+           "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1)}
+    if case.excitation == "forced":
+        return out | static_tip(spec, case)
     try:
-        threshold = fem_threshold(spec, case)
+        out["threshold"] = fem_threshold(spec, case)
     except ArithmeticError as err:
         log.warning("FE threshold at %s: %s", spec.label(), err)
-        threshold = None
-    return {"omega1": natural_frequency(spec, case, 1),
-            "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1),
-            "threshold": threshold}
+        out["threshold"] = None
+    return out
 
 
 def fem_threshold(spec: ModelSpec, case: Case) -> float:
@@ -136,7 +140,9 @@ def _fem_study(case: Case, fem_n_el, fem_n_harmonics: int, fem_order: int,
     """The FE side's study: its quantities over the meshes (the H-check values only
     with ``n_harmonics_check``, which :func:`crosscheck_studies` asks of the finest mesh
     alone)."""
-    names = [n for n in FEM_QUANTITIES if n_harmonics_check or not n.endswith(HCHECK)]
+    rows = quantity_names(case) + (tuple(n + HCHECK for n in BRANCH_NAMES)
+                                   if n_harmonics_check else ())
+    names = [f"fem_{n}" for n in rows]
     suffix = "-hcheck" if n_harmonics_check else ""
     return Study.from_dict({"name": name + suffix, "quantities": names,
                             "models": ["fem"],
@@ -157,8 +163,14 @@ def _fem_branch_point(spec: ModelSpec, case: Case, fem_n_harmonics: int, order: 
 
 def _branch(case: Case, resolution: "FEResolution", store=None):
     """The successful FE frequency response of ``resolution`` at ``case`` (stored under
-    ``store`` when given); ConvergenceFailure when it did not close."""
-    frc = stored_response(resolution.spec(), case, resolution.n_harmonics, store)
+    ``store`` when given; a forced case's, which only the cross-check reads, up to its
+    peak's fold and the peaks and not stored); ConvergenceFailure when it did not
+    close."""
+    if case.excitation == "forced":
+        frc = model_response(resolution.spec(), case, "hb", n_harmonics=resolution.n_harmonics,
+                             stability=False, to_peaks=True)
+    else:
+        frc = stored_response(resolution.spec(), case, resolution.n_harmonics, store)
     if not frc.success:
         raise ConvergenceFailure(f"FE frequency response at {resolution.label()} failed: "
                                  f"{frc.message}")
@@ -168,7 +180,7 @@ def _branch(case: Case, resolution: "FEResolution", store=None):
 def stored_response_key(point) -> str | None:
     """The key of the stored response (verification.branches) a study point's task reads
     or writes, None for a point that reads none: the branch rows of the FE side."""
-    if point.quantity.compute is not _fem_branch_point:
+    if point.quantity.compute is not _fem_branch_point or point.case.excitation == "forced":
         return None
     return response_key(FEResolution(point.spec.n_el, point.parameters["order"],
                                      point.parameters["fem_n_harmonics"]).spec(),
@@ -180,9 +192,9 @@ def _fem_linear_point(spec: ModelSpec, case: Case, order: int) -> dict:
 
 
 def _fem_quantity(key: str) -> Quantity:
-    if key in LINEAR_NAMES:
+    if key in LINEAR_NAMES + STATIC_NAMES:
         return Quantity(f"fem_{key}", _fem_linear_point, {"fem": ("n_el", "element")},
-                        key=key, defaults={"order": FE_ORDER}, ignores=("a_x", "Omega"),
+                        key=key, defaults={"order": FE_ORDER}, ignores=("a_x", "a_z", "Omega"),
                         group="fem_crosscheck_linear", revision=3)
     return Quantity(f"fem_{key}", _fem_branch_point, {"fem": ("n_el", "element")},
                     key=key, defaults={"fem_n_harmonics": FE_HARMONICS, "order": FE_ORDER,
@@ -192,8 +204,8 @@ def _fem_quantity(key: str) -> Quantity:
 
 #: The FE quantities as study groups (per resolution one task for the linear rows and one
 #: branch for the others, cached per point): the rows, and the branch rows at the check's H.
-FEM_QUANTITIES = {f"fem_{key}": _fem_quantity(key)
-                  for key in QUANTITY_NAMES + tuple(n + HCHECK for n in BRANCH_NAMES)}
+FEM_QUANTITIES = {f"fem_{key}": _fem_quantity(key) for key in
+                  QUANTITY_NAMES + STATIC_NAMES + tuple(n + HCHECK for n in BRANCH_NAMES)}
 
 
 REGISTRY = {**QUANTITIES, **FEM_QUANTITIES}

@@ -23,11 +23,13 @@ def _values(rows, quantity: str, key_name: str, key: str | None = None, **match)
     return out
 
 
-def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None) -> dict:
-    """Per quantity: the N-sequence, its limit in N (h = 1/N) and, for the branch values,
-    the H-error at the finest N (|f(H_check) - f(H)|), added to the error bar."""
+def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None,
+               names=QUANTITY_NAMES) -> dict:
+    """Per quantity of ``names`` (the configuration's rows, settings.quantity_names): the
+    N-sequence, its limit in N (h = 1/N) and, for the branch values, the H-error at the
+    finest N (|f(H_check) - f(H)|), added to the error bar."""
     out = {}
-    for name in QUANTITY_NAMES:
+    for name in names:
         quantity, key = _MODAL_SOURCE[name]
         match = {"model": "modal"}
         if name in BRANCH_NAMES:
@@ -35,7 +37,8 @@ def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None) -> 
         seq = _values(rows, quantity, "N", key, **match)
         entry = _side(seq, "N", None, f"modal N={max(seq) if seq else '-'}")
         if name in BRANCH_NAMES and n_harmonics_check and seq:
-            check = _values(rows, quantity, "N", key, model="modal", harmonics=n_harmonics_check)
+            check = _values(rows, quantity, "N", key, model="modal",
+                            n_harmonics=n_harmonics_check)
             entry["resolution"] += f", HB H={harmonics}"
             if not _add_h_error(entry, seq, check, n_harmonics_check, "N"):
                 entry.update(H_error=None, error=None, status="unresolved")
@@ -47,13 +50,13 @@ def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None) -> 
 
 
 def fem_side(rows, fem_n_el, fem_n_harmonics: int, order: int,
-             n_harmonics_check: int | None = None) -> dict:
-    """Per quantity: the mesh sequence at fixed H and its limit (h = 1/elements, the formal
-    order 2p when too short to check); for the branch values the H-error on the finest
-    mesh (|f(H_check) - f(H)|) is added to the error bar, or, without the check, they are
-    unresolved."""
+             n_harmonics_check: int | None = None, names=QUANTITY_NAMES) -> dict:
+    """Per quantity of ``names``: the mesh sequence at fixed H and its limit (h =
+    1/elements, the formal order 2p when too short to check); for the branch values the
+    H-error on the finest mesh (|f(H_check) - f(H)|) is added to the error bar, or,
+    without the check, they are unresolved."""
     out = {}
-    for name in QUANTITY_NAMES:
+    for name in names:
         if not fem_n_el:
             out[name] = {"value": None, "error": None, "status": "not computed",
                          "resolution": "not computed by the FE side", "sequence": {}}
@@ -100,10 +103,11 @@ def _add_h_error(entry: dict, seq: dict, check: dict, n_harmonics_check, axis: s
     return True
 
 
-def add_extensibility(fem: dict, stiff_rows, finest: int, factor: float) -> None:
+def add_extensibility(fem: dict, stiff_rows, n_el: int, factor: float) -> None:
     """Carry each FE entry of :func:`fem_side` to the inextensible limit (EA, GA_s ->
-    infinity) that the modal model describes: with f(1) its value on the finest mesh and
-    f(k) that of the same mesh with the stiffness times k (``stiff_rows``), linear
+    infinity) that the modal model describes: with f(1) its value on the mesh of ``n_el``
+    elements (the finest, or a coarser one whose mesh error is negligible against the
+    effect) and f(k) that of the same mesh with the stiffness times k (``stiff_rows``), linear
     extrapolation in 1/EA adds the correction (f(k) - f(1)) k / (k - 1), kept as
     ``extensibility`` (the limit minus the FE value: the effect of extension and shear)
     beside ``finite_stiffness_value``. The error of the extrapolation, with
@@ -111,10 +115,10 @@ def add_extensibility(fem: dict, stiff_rows, finest: int, factor: float) -> None
     quadratic term is no larger than the linear one (|b / EA| <= |a|), which is added to
     the error bar. Without f(k) the entry is unresolved."""
     for name, entry in fem.items():
-        base = entry.get("sequence", {}).get(str(finest))
+        base = entry.get("sequence", {}).get(str(n_el))
         if entry.get("value") is None or base is None:
             continue
-        stiff = _values(stiff_rows, f"fem_{name}", "n_el", None, model="fem").get(finest)
+        stiff = _values(stiff_rows, f"fem_{name}", "n_el", None, model="fem").get(n_el)
         if stiff is None:
             entry.update(error=None, status="unresolved", extensibility=None)
             entry["resolution"] += f" (the EA x {factor:g} check failed: not extrapolated)"
@@ -125,7 +129,7 @@ def add_extensibility(fem: dict, stiff_rows, finest: int, factor: float) -> None
         if entry["error"] is not None:
             entry["error"] += abs(correction) / factor
         entry["resolution"] += (f" (inextensible limit: {correction:+.2g} from EA x {factor:g} "
-                                f"at n_el={finest}, 1/{factor:g} of it added to the error "
+                                f"at n_el={n_el}, 1/{factor:g} of it added to the error "
                                 f"bar)")
 
 

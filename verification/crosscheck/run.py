@@ -2,6 +2,7 @@
 verdict of every row."""
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -12,106 +13,128 @@ from solvers.provenance import provenance
 from solvers.results import to_jsonable
 from verification.crosscheck.fe_points import REGISTRY, FEResolution, _fem_study, stiffened
 from verification.crosscheck.limits import add_extensibility, fem_side, modal_side
-from verification.crosscheck.settings import (BRANCH_NAMES, FE_ELEMENTS, FE_HARMONICS,
-                                              FE_HARMONICS_CHECK, FE_ORDER,
-                                              FE_STIFFNESS_CHECK, FE_THRESHOLD_HARMONICS,
-                                              MODAL_HARMONICS, MODAL_HARMONICS_CHECK, MODAL_N,
-                                              QUANTITY_NAMES, TOLERANCE, _MODAL_SOURCE)
+from verification.crosscheck.settings import (BRANCH_NAMES, FE_THRESHOLD_HARMONICS,
+                                              TOLERANCE, _MODAL_SOURCE, Resolutions,
+                                              quantity_names, resolutions)
 from verification.study import DEFAULT_CACHE, Study, run_studies
 from verification.verdicts import crosscheck_row
 
 
-def crosscheck_studies(case: Case, modal_N=MODAL_N, fem_n_el=FE_ELEMENTS,
-                       fem_n_harmonics: int = FE_HARMONICS, fem_order: int = FE_ORDER,
-                       fem_n_harmonics_check: int | None = FE_HARMONICS_CHECK,
-                       modal_n_harmonics: int = MODAL_HARMONICS,
-                       modal_n_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
-                       fem_stiffness_check: float | None = FE_STIFFNESS_CHECK) -> list:
-    """The studies :func:`run` computes (the modal N-sequence, its H-check, the FE mesh
-    sequence, its H-check and its stiffness check), validated: for a caller that runs
-    their tasks elsewhere (the report's pool) before :func:`run` reads them from the
-    cache."""
-    modal_N = sorted(set(int(n) for n in modal_N))
-    fem_n_el = sorted(set(int(n) for n in fem_n_el))
+def configuration(case: Case, **overrides) -> Resolutions:
+    """The resolutions of ``case``'s cross-check: its configuration's defaults
+    (settings.resolutions) with ``overrides`` (Resolutions fields) replaced, validated.
+    A check of 0 or None is not run; the stiffness check runs on ``fem_stiffness_n_el``
+    when that is one of the meshes, else on the finest."""
+    unknown = set(overrides) - {f.name for f in dataclasses.fields(Resolutions)}
+    if unknown:
+        raise BadInput(f"unknown cross-check setting(s) {sorted(unknown)}")
+    res = dataclasses.replace(resolutions(case), **overrides)
+    modal_N = tuple(sorted(set(int(n) for n in res.modal_N)))
+    fem_n_el = tuple(sorted(set(int(n) for n in res.fem_n_el)))
     if len(modal_N) < 2:
-        raise BadInput(f"modal_N needs at least 2 values, got {modal_N}")
-    FEResolution(fem_n_el[0] if fem_n_el else 1, fem_order, fem_n_harmonics)
-    for name, check, H in (("fem_n_harmonics_check", fem_n_harmonics_check, fem_n_harmonics),
-                           ("modal_n_harmonics_check", modal_n_harmonics_check, modal_n_harmonics)):
+        raise BadInput(f"modal_N needs at least 2 values, got {list(modal_N)}")
+    FEResolution(fem_n_el[0] if fem_n_el else 1, res.fem_order, res.fem_n_harmonics)
+    for name, check, H in (("fem_n_harmonics_check", res.fem_n_harmonics_check,
+                            res.fem_n_harmonics),
+                           ("modal_n_harmonics_check", res.modal_n_harmonics_check,
+                            res.modal_n_harmonics)):
         if check and not (isinstance(check, (int, np.integer)) and H < check <= 200):
             raise BadInput(f"{name} must be 0 (none) or an integer in ({H}, 200], got "
                              f"{check!r}")
-    if fem_stiffness_check and not (isinstance(fem_stiffness_check, (int, float, np.number))
-                                    and 2.0 <= fem_stiffness_check <= 1e4):
+    k = res.fem_stiffness_check
+    if k and not (isinstance(k, (int, float, np.number)) and 2.0 <= k <= 1e4):
         raise BadInput(f"fem_stiffness_check must be 0 (none) or a number in [2, 1e4], got "
-                         f"{fem_stiffness_check!r}")
-    modal_names = sorted({_MODAL_SOURCE[n][0] for n in QUANTITY_NAMES})
+                         f"{k!r}")
+    stiff_mesh = res.fem_stiffness_n_el if res.fem_stiffness_n_el in fem_n_el else \
+        (fem_n_el[-1] if fem_n_el else None)
+    return dataclasses.replace(res, modal_N=modal_N, fem_n_el=fem_n_el,
+                               fem_n_harmonics_check=res.fem_n_harmonics_check or None,
+                               modal_n_harmonics_check=res.modal_n_harmonics_check or None,
+                               fem_stiffness_check=k or None, fem_stiffness_n_el=stiff_mesh)
+
+
+def crosscheck_studies(case: Case, **overrides) -> list:
+    """The studies :func:`run` computes (the modal N-sequence, its H-check, the FE mesh
+    sequence, its H-check and its stiffness check) for ``case`` with the resolutions of
+    :func:`configuration` (``overrides``: Resolutions fields), validated: for a caller
+    that runs their tasks elsewhere (the report's pool) before :func:`run` reads them
+    from the cache."""
+    res = configuration(case, **overrides)
+    names = quantity_names(case)
+    branch = [n for n in names if n in BRANCH_NAMES]
+    modal_names = sorted({_MODAL_SOURCE[n][0] for n in names})
     studies = [Study.from_dict({"name": "crosscheck-modal", "quantities": modal_names,
                                 "models": ["modal"],
-                                "resolution": {"N": modal_N, "n_harmonics": [modal_n_harmonics]},
+                                "resolution": {"N": list(res.modal_N),
+                                               "n_harmonics": [res.modal_n_harmonics]},
                                 "parameters": {"method": "hb"}},
                                REGISTRY, source="<crosscheck>", cases=(case,))]
-    if modal_n_harmonics_check:
+    if res.modal_n_harmonics_check:
         studies.append(Study.from_dict(
-            {"name": "crosscheck-modal-H",
-             "quantities": [_MODAL_SOURCE[n][0] for n in BRANCH_NAMES], "models": ["modal"],
-             "resolution": {"N": [modal_N[-1]], "n_harmonics": [modal_n_harmonics_check]},
+            {"name": "crosscheck-modal-H", "quantities": [_MODAL_SOURCE[n][0] for n in branch],
+             "models": ["modal"],
+             "resolution": {"N": [res.modal_N[-1]], "n_harmonics": [res.modal_n_harmonics_check]},
              "parameters": {"method": "hb"}}, REGISTRY, source="<crosscheck>", cases=(case,)))
+    fem_n_el = res.fem_n_el
     if len(fem_n_el) > 1:     # the H-check only where it is used: the finest mesh
-        studies.append(_fem_study(case, fem_n_el[:-1], fem_n_harmonics, fem_order, None))
+        studies.append(_fem_study(case, fem_n_el[:-1], res.fem_n_harmonics, res.fem_order, None))
     if fem_n_el:
-        studies.append(_fem_study(case, fem_n_el[-1:], fem_n_harmonics, fem_order,
-                                  fem_n_harmonics_check))
-    if fem_n_el and fem_stiffness_check:
-        studies.append(_fem_study(stiffened(case, fem_stiffness_check), fem_n_el[-1:],
-                                  fem_n_harmonics, fem_order, None, "crosscheck-fem-stiff"))
+        studies.append(_fem_study(case, fem_n_el[-1:], res.fem_n_harmonics, res.fem_order,
+                                  res.fem_n_harmonics_check))
+    if fem_n_el and res.fem_stiffness_check:
+        studies.append(_fem_study(stiffened(case, res.fem_stiffness_check),
+                                  (res.fem_stiffness_n_el,), res.fem_n_harmonics,
+                                  res.fem_order, None, "crosscheck-fem-stiff"))
     return studies
 
 
-def run(case: Case, modal_N=MODAL_N, fem_n_el=FE_ELEMENTS, fem_n_harmonics: int = FE_HARMONICS,
-        fem_order: int = FE_ORDER, fem_n_harmonics_check: int | None = FE_HARMONICS_CHECK,
-        modal_n_harmonics: int = MODAL_HARMONICS,
-        modal_n_harmonics_check: int | None = MODAL_HARMONICS_CHECK,
-        fem_stiffness_check: float | None = FE_STIFFNESS_CHECK, scheduler: str | None = None,
-        max_workers: int = 2, cache=DEFAULT_CACHE, progress: bool = True) -> dict:
+def run(case: Case, *, scheduler: str | None = None, max_workers: int = 2,
+        cache=DEFAULT_CACHE, progress: bool = True, **overrides) -> dict:
     """Compute both sides as one cached study and compare them.
+
+    Parameters
+    ----------
+    case : the case; its configuration (settings.quantity_names, settings.resolutions)
+        sets the rows and the default resolutions.
+    scheduler, max_workers, cache, progress : how the studies run (verification.study).
+    **overrides : Resolutions fields (modal_N, fem_n_el, fem_n_harmonics, ...; a check
+        of 0 or None is not run).
 
     Returns {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
     "settings", "provenance"}: ``rows`` one dict per quantity (verification.verdicts.crosscheck_row),
     ``modal`` / ``fem`` the sequences and limits (a failed point leaves its resolution out
     of the sequence), ``failures`` the points that failed and why.
     """
-    modal_N = sorted(set(int(n) for n in modal_N))
-    fem_n_el = sorted(set(int(n) for n in fem_n_el))
+    res = configuration(case, **overrides)
+    names = quantity_names(case)
     start = time.perf_counter()
-    studies = crosscheck_studies(case, modal_N, fem_n_el, fem_n_harmonics, fem_order,
-                                 fem_n_harmonics_check, modal_n_harmonics, modal_n_harmonics_check,
-                                 fem_stiffness_check)
+    studies = crosscheck_studies(case, **dataclasses.asdict(res))
     results = run_studies(studies, REGISTRY, scheduler=scheduler, max_workers=max_workers,
                           cache=cache, progress=progress, cost=expected_cost)
-    rows = [row for res in results for row in res.rows]
+    rows = [row for r in results for row in r.rows]
     own = [row for row in rows if row["case"]["slenderness"] == case.slenderness]
-    modal = modal_side(own, modal_N, modal_n_harmonics, modal_n_harmonics_check)
-    fem = fem_side(own, fem_n_el, fem_n_harmonics, fem_order, fem_n_harmonics_check)
-    if fem_n_el and fem_stiffness_check:
+    modal = modal_side(own, res.modal_N, res.modal_n_harmonics, res.modal_n_harmonics_check,
+                       names)
+    fem = fem_side(own, res.fem_n_el, res.fem_n_harmonics, res.fem_order,
+                   res.fem_n_harmonics_check, names)
+    if res.fem_n_el and res.fem_stiffness_check:
         stiff = [row for row in rows if row["case"]["slenderness"] != case.slenderness]
-        add_extensibility(fem, stiff, fem_n_el[-1], fem_stiffness_check)
-    table = [crosscheck_row(name, modal[name], fem[name], TOLERANCE[name])
-             for name in QUANTITY_NAMES]
+        add_extensibility(fem, stiff, res.fem_stiffness_n_el, res.fem_stiffness_check)
+    table = [crosscheck_row(name, modal[name], fem[name], TOLERANCE[name]) for name in names]
     timing = {"wall_time": time.perf_counter() - start,
               "computed_worker_time": _task_time(r for r in rows if not r["cached"]),
               "modal_worker_time": _task_time(r for r in rows if r.get("model") == "modal"),
               "fem_worker_time": _task_time(r for r in rows if r.get("model") == "fem")}
     failures = [{k: row.get(k) for k in ("quantity", "model", "N", "n_el", "n_harmonics",
                                           "error")} for row in rows if row["value"] is None]
+    settings = {k: v for k, v in dataclasses.asdict(res).items() if k != "level"}
+    if case.excitation == "parametric":        # the paper's record, as it always read
+        settings.pop("fem_stiffness_n_el")
     return to_jsonable({
         "case": case.to_dict(), "rows": table, "modal": modal, "fem": fem,
         "success": not failures, "failures": failures,
-        "settings": {"modal_N": modal_N, "modal_n_harmonics": modal_n_harmonics,
-                     "modal_n_harmonics_check": modal_n_harmonics_check,
-                     "fem_n_el": fem_n_el, "fem_n_harmonics": fem_n_harmonics,
-                     "fem_order": fem_order, "fem_n_harmonics_check": fem_n_harmonics_check,
-                     "fem_stiffness_check": fem_stiffness_check, "tolerance": TOLERANCE},
+        "settings": {**settings, "modal_N": list(res.modal_N), "fem_n_el": list(res.fem_n_el),
+                     "tolerance": {n: TOLERANCE[n] for n in names}},
         "study": [{k: getattr(r, k) for k in ("name", "success", "message", "n_points",
                                               "n_computed", "n_cached", "n_failed")}
                   for r in results],

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import math
 import json
 import re
 import tomllib
@@ -28,9 +29,12 @@ DEFAULT_CACHE = Path("results/cache")
 RESOLUTION_KEYS = ("N", "n_quad", "n_el", "element", "order", "grading", "n_harmonics",
                    "steps_per_period")
 TOP_KEYS = ("name", "quantities", "models", "resolution", "cases", "parameters", "run", "dask")
-CASE_LISTS = ("levels", "a_x", "gravity", "Omega")
+CASE_LISTS = ("levels", "a_x", "a_z", "gravity", "Omega")
+#: ``excitation`` (the direction of ``levels``: "axial", "transverse" or degrees from the
+#: beam's axis) and ``gravity_angle_deg`` (the axis from the upward vertical, degrees) as
+#: on the command line (--excitation, --gravity-angle).
 CASE_SCALARS = ("Gamma", "gamma", "tip_mass_ratio", "J_d", "c_d", "eta_d", "slenderness", "nu", "k_shear",
-                "from_si")
+                "from_si", "excitation", "gravity_angle_deg")
 RUN_KEYS = ("max_workers", "cache")
 DASK_KEYS = ("scheduler", "local", "n_workers")
 MAX_WORKERS = 64
@@ -326,11 +330,19 @@ def _check_resolution_value(key: str, value) -> None:
 
 def _cases(table: dict, where: _Locator) -> tuple:
     _check_keys(table, CASE_LISTS + CASE_SCALARS, "cases", where)
-    if "levels" in table and "a_x" in table:
-        raise where.error("give either levels or a_x, not both", "cases", "a_x")
+    for amplitude in ("a_x", "a_z"):
+        if "levels" in table and amplitude in table:
+            raise where.error(f"give either levels or {amplitude}, not both", "cases",
+                              amplitude)
+    if "excitation" in table and "levels" not in table:
+        raise where.error("excitation is the direction of levels: give levels", "cases",
+                          "excitation")
     lists = {}
+    defaults = {"gravity": [True], "Omega": [3.65]}
+    if not {"a_x", "a_z"} & set(table):
+        defaults["levels"] = [0.20]
     for key in CASE_LISTS:
-        raw = table.get(key, {"levels": [0.20], "gravity": [True], "Omega": [3.65]}.get(key))
+        raw = table.get(key, defaults.get(key))
         if raw is None:
             continue
         lists[key] = raw if isinstance(raw, list) else [raw]
@@ -338,6 +350,10 @@ def _cases(table: dict, where: _Locator) -> tuple:
             raise where.error(f"{key} must not be empty", "cases", key)
     fixed = {field_name(k): table[k] for k in CASE_SCALARS if k in table}
     from_si = fixed.pop("from_si", False)
+    try:
+        _directions(fixed)
+    except ValueError as err:
+        raise where.error(f"cases: {err}", "cases", str(err).split()[0]) from None
     cases = []
     for combo in itertools.product(*lists.values()):
         values = dict(zip(lists, combo))
@@ -350,11 +366,37 @@ def _cases(table: dict, where: _Locator) -> tuple:
     return tuple(dict.fromkeys(cases))
 
 
+def _directions(fixed: dict) -> None:
+    """The command line's directions in ``fixed`` as Case fields, in place: excitation
+    (axial, transverse or degrees in [0, 90]) as ``direction`` [rad], gravity_angle_deg
+    (degrees in [-180, 180]) as ``gravity_angle`` [rad]."""
+    if "excitation" in fixed:
+        text = fixed.pop("excitation")
+        degrees = {"axial": 0.0, "transverse": 90.0}.get(text, text)
+        if isinstance(degrees, bool) or not isinstance(degrees, (int, float)) \
+                or not 0.0 <= degrees <= 90.0:
+            raise BadInput(f"excitation must be axial, transverse or an angle in degrees in "
+                           f"[0, 90], got {text!r}")
+        fixed["direction"] = math.radians(degrees)
+    if "gravity_angle_deg" in fixed:
+        degrees = fixed.pop("gravity_angle_deg")
+        if isinstance(degrees, bool) or not isinstance(degrees, (int, float)) \
+                or not -180.0 <= degrees <= 180.0:
+            raise BadInput(f"gravity_angle_deg must be a number in [-180, 180], got "
+                           f"{degrees!r}")
+        fixed["gravity_angle"] = math.radians(degrees)
+
+
 def _case(values: dict, fixed: dict, from_si: bool) -> Case:
     if not isinstance(from_si, bool):
         raise BadInput(f"from_si must be true or false, got {from_si!r}")
+    fixed = dict(fixed)
+    direction = fixed.pop("direction", None)
     groups = dict(fixed, gravity=values["gravity"], Omega=values["Omega"])
-    excitation = {"level": values.get("levels"), "a_x": values.get("a_x")}
+    if values.get("a_z") is not None:
+        groups["a_z"] = values["a_z"]
+    excitation = {"level": values.get("levels"), "a_x": values.get("a_x"),
+                  "direction": direction}
     if from_si:
         damping = {k: groups.pop(k) for k in ("c_d", "eta_d") if k in groups}
         return Case.from_si(**damping, **groups, **excitation)
