@@ -42,7 +42,7 @@ from physics.errors import BadInput
 from solvers.continuation import continuation, unknown_scale
 from solvers.hb import HarmonicBalanceProblem, fill_stability, special_point_stability
 from solvers.options import ContinuationOptions, ShootingOptions
-from solvers.results import Branch, to_jsonable
+from solvers.results import to_jsonable
 from solvers.shooting import ShootingProblem
 
 log = logging.getLogger(__name__)
@@ -107,21 +107,6 @@ class PrimaryFrequencyResponse(FrequencyResponse):
         directory.mkdir(parents=True, exist_ok=True)
         (directory / "response.json").write_text(json.dumps(to_jsonable(outcome), indent=1))
         return directory
-
-    @classmethod
-    def load(cls, directory: str | Path, system) -> "PrimaryFrequencyResponse":
-        """The harmonic-balance response :meth:`save` wrote for ``system``, with its
-        problem and continuation options rebuilt from the saved meta."""
-        directory = Path(directory)
-        parts = json.loads((directory / "response.json").read_text())
-        meta = parts["meta"]
-        branch = Branch.load(directory / "branch") if (directory / "branch.json").exists() \
-            else None
-        problem = hb_problem(system, meta["n_harmonics"], meta["p"])
-        options = ContinuationOptions(**{k: tuple(v) if isinstance(v, list) else v
-                                         for k, v in meta["continuation"].items()})
-        return cls(None, branch, parts["success"], parts["message"], parts["wall_time"],
-                   meta, problem, options)
 
 
 def frequency_response_primary(system, method: str = "hb", *,

@@ -10,7 +10,10 @@ CASE_COMMANDS = ("case", "modes", "threshold", "frc", "curve", "converge", "cros
 BAD_CASE = (["--level", "-1"], ["--level", "nan"], ["--level", "inf"], ["--level", "abc"],
             ["--a-x", "-0.1"], ["--a-x", "nan"], ["--Gamma", "-1"], ["--gamma", "nan"],
             ["--c-d", "-1"], ["--eta-d", "inf"], ["--J-d", "-1"],
-            ["--level", "0.2", "--a-x", "0.1"])
+            ["--level", "0.2", "--a-x", "0.1"], ["--a-z", "-0.1"], ["--a-z", "nan"],
+            ["--excitation", "sideways", "--level", "0.1"], ["--excitation", "120", "--level", "0.1"],
+            ["--gravity-angle", "200"], ["--gravity-angle", "nan"],
+            ["--level", "0.1", "--a-z", "0.01"], ["--excitation", "transverse", "--a-x", "0.1"])
 #: what each command needs besides the bad option to reach its validation
 NEEDS = {"curve": ["--kind", "fold", "--level-range", "0.15:0.25"],
          "converge": ["--N", "4:6", "--quantity", "omega1"]}
@@ -28,7 +31,10 @@ BAD_COMMAND = {
             ["--parameter", "level", "--Omega", "3.7", "--range", "-1:0.3"],
             ["--Omega-min", "4", "--Omega-max", "3"], ["--Omega-min", "-1"],
             ["--ds", "0"], ["--ds", "-1"], ["--ds-max", "nan"], ["--max-steps", "0"],
-            ["--steps-per-period", "2"], ["--harmonics", "ten"]),
+            ["--steps-per-period", "2"], ["--harmonics", "ten"],
+            ["--parameter", "level", "--Omega", "1.8", "--range", "0.01:0.1", "--excitation",
+             "transverse", "--level", "0.05"], ["--period-multiple", "1"],
+            ["--period-multiple", "0", "--excitation", "transverse", "--level", "0.05"]),
     "curve": (["--kind", "foo", "--level-range", "0.1:0.2"], ["--kind", "tongue"],
               ["--kind", "tongue", "--level-range", "0.3:0.1"],
               ["--kind", "tongue", "--level-range", "abc"],
@@ -37,7 +43,8 @@ BAD_COMMAND = {
               ["--kind", "fold", "--level-range", "0.15:0.25", "--harmonics", "0",
                "--method", "hb"],
               ["--kind", "fold", "--level-range", "0.15:inf"]),
-    "threshold": (["--model", "fem"], ["--steps", "8"]),
+    "threshold": (["--model", "fem"], ["--steps", "8"],
+                  ["--excitation", "transverse", "--level", "0.06"], ["--gravity-angle", "90"]),
     "converge": (["--N", "6", "--quantity", "omega1"], ["--N", "4:6", "--quantity", "foo"],
                  ["--N", "4:6", "--elements", "2:4", "--quantity", "omega1"],
                  ["--N", "4:6", "--quantity", "omega1", "--exact", "foo"],

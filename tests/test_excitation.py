@@ -12,6 +12,7 @@ from modal_model.direct import eq11_residual
 from modal_model.model import ModalBeam
 from physics.case import Case, quarter_turn_cos_sin
 from physics.errors import BadInput
+from tests.reference.finite_differences import residual_jacobians_fd
 
 #: An inclined beam (37 degrees) shaken at 40 degrees from its axis: every term of Eq. B1.
 INCLINED = Case.paper(level=0.3, direction=math.radians(40.0), Omega=1.9,
@@ -100,16 +101,8 @@ def test_modal_jacobians_with_transverse_body_force_match_finite_differences(n_m
     model = ModalBeam(INCLINED.replace(a_z=0.5), n_modes)
     q, v, a = _large_state(n_modes, 3)
     exact = model.jacobians(q, v, a, 0.21)
-    eps = 1e-6
-    for which in range(3):
-        fd = np.empty((n_modes, n_modes))
-        for j in range(n_modes):
-            plus = [q.copy(), v.copy(), a.copy()]
-            minus = [q.copy(), v.copy(), a.copy()]
-            plus[which][j] += eps
-            minus[which][j] -= eps
-            fd[:, j] = (model.residual(*plus, 0.21) - model.residual(*minus, 0.21)) / (2 * eps)
-        assert np.max(np.abs(fd - exact[which])) <= 1e-7 * np.max(np.abs(exact[which]))
+    for fd, ex in zip(residual_jacobians_fd(model.residual, q, v, a, 0.21), exact):
+        assert np.max(np.abs(fd - ex)) <= 1e-7 * np.max(np.abs(ex))
 
 
 def test_modal_batch_kernels_carry_the_transverse_body_force():

@@ -11,6 +11,7 @@ from modal_model.quadrature import chebyshev_grid
 from physics.case import Case
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
 from analysis.linear import threshold
+from tests.reference.finite_differences import residual_jacobians_fd
 
 CASE = Case.paper(level=0.20, Omega=3.7)
 
@@ -70,16 +71,8 @@ def test_modal_jacobians_match_finite_differences(n_modes):
     model = ModalBeam(CASE, n_modes)
     q, v, a = _large_state(n_modes, 3, tip_rotation=2.5)
     exact = model.jacobians(q, v, a, 0.21)
-    eps = 1e-6
-    for which in range(3):
-        fd = np.empty((n_modes, n_modes))
-        for j in range(n_modes):
-            plus = [q.copy(), v.copy(), a.copy()]
-            minus = [q.copy(), v.copy(), a.copy()]
-            plus[which][j] += eps
-            minus[which][j] -= eps
-            fd[:, j] = (model.residual(*plus, 0.21) - model.residual(*minus, 0.21)) / (2 * eps)
-        assert np.max(np.abs(fd - exact[which])) <= 1e-7 * np.max(np.abs(exact[which]))
+    for fd, ex in zip(residual_jacobians_fd(model.residual, q, v, a, 0.21), exact):
+        assert np.max(np.abs(fd - ex)) <= 1e-7 * np.max(np.abs(ex))
 
 
 @pytest.mark.parametrize("n_modes", [1, 6, 20])

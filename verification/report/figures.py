@@ -212,10 +212,17 @@ def difference_plot(points_a: list, points_b: list, label: str, title: str) -> s
     """Branch a minus branch b (w, psi, u maxima) at equal Omega on their stable parts
     (:func:`analysis.compare.stable_difference`), where the overlaid curves cover each
     other; None when the stable parts do not overlap."""
+    return differences_plot({key: stable_difference(points_a, points_b, key)
+                             for key, _ in TIP_KEYS}, label, title)
+
+
+def differences_plot(differences: dict, label: str, title: str) -> str | None:
+    """Differences against Omega: ``differences`` maps each key of TIP_KEYS to (Omega,
+    difference) arrays; None when all are empty."""
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.0))
     drawn = False
     for ax, (key, name) in zip(axes, TIP_KEYS):
-        Omega, diff = stable_difference(points_a, points_b, key)
+        Omega, diff = (np.asarray(v, dtype=float) for v in differences[key])
         drawn |= Omega.size > 0
         ax.plot(Omega, diff, ".-", lw=1, ms=3)
         ax.axhline(0.0, color="k", lw=0.5)

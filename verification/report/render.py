@@ -20,7 +20,8 @@ from verification import verdicts
 from verification.report import figures
 from verification.report.renders import Renders
 from verification.report.schedule import VERDICTS
-from verification.report.sections.studies import CROSSCHECKS
+from verification.report.sections.primary import CONFIGURATIONS, crosscheck_section
+from verification.report.sections.studies import CROSSCHECKS, FORCED_CROSSCHECKS
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:0.6em 0 1.2em;font-size:0.9em}
@@ -447,6 +448,42 @@ def view_crosscheck(results: dict, name: str) -> dict | None:
             "history": history, "plot": figures.crosscheck_history_plot(d)}
 
 
+def _primary_row(d: dict) -> list:
+    folds = [sp["Omega"] for sp in d.get("special_points", []) if sp["kind"] == "fold"]
+    branch = d["branch"]
+    return [d["label"], d["omega_1"], d["static_tip"]["w_tip"], ", ".join(
+        number(f, 8) for f in folds) or "-", max(p["w_tip_max"] for p in branch),
+        max(p["psi_tip_max"] for p in branch), max(p["u_tip_max"] for p in branch),
+        len(branch), d.get("wall_time")]
+
+
+def view_primary(results: dict) -> dict:
+    """Per forced configuration: both models' period-1 curves, FE minus modal along each
+    stable stretch of the branch, and the configuration's cross-check."""
+    configurations = []
+    for name in CONFIGURATIONS:
+        d, err = _data(results, f"primary_{name}")
+        check = view_crosscheck(results, crosscheck_section(name))
+        if err and "not computed" in err and check is None:
+            continue
+        entry = {"name": name, "error": err, "crosscheck": check, "rows": [],
+                 "plot": None, "differences": []}
+        if d:
+            entry["title"], entry["case"] = d["title"], d["case"]
+            sides = {k: d[k] for k in ("modal", "fem") if d[k].get("branch")}
+            entry["rows"] = [_primary_row(side) for side in sides.values()]
+            entry["plot"] = figures.frc_plot({side["label"]: side["branch"]
+                                              for side in sides.values()},
+                                             f"{d['case']['level_g_rms']:.3g} g RMS, {d['title']}")
+            for k, diff in enumerate(d.get("differences", [])):
+                entry["differences"].append(figures.differences_plot(
+                    {key: (diff["Omega"], diff[key]) for key, _ in figures.TIP_KEYS},
+                    "FE − modal", f"{d['fem']['label']} minus {d['modal']['label']} at equal "
+                    f"Ω (the modal orbit solved there), stable stretch {k + 1}"))
+        configurations.append(entry)
+    return {"configurations": configurations}
+
+
 def view_provenance(results: dict) -> dict:
     rows = [[name, rec.get("wall_time"), rec.get("provenance", {}).get("git_commit", "")[:10]]
             for name, rec in results.items()]
@@ -460,7 +497,8 @@ def view_provenance(results: dict) -> dict:
 #: (template, view) of the body's sections in order; a view taking ``renders`` gets it.
 BODY = (("agreement", view_verdicts), ("case", view_case), ("frequencies", view_frequencies),
         ("threshold", view_threshold), ("curves", view_curves), ("steady", view_steady),
-        ("frc", view_frc), ("fe_refinement", view_fe_refinement), ("fe_order", view_fe_order),
+        ("frc", view_frc), ("primary", view_primary), ("fe_refinement", view_fe_refinement),
+        ("fe_order", view_fe_order),
         ("hb_modal", view_hb_modal), ("convergence", view_convergence),
         ("provenance", view_provenance))
 
@@ -470,6 +508,8 @@ def render_page(results: dict, renders: Renders) -> str:
     env, headings = environment(), Headings()
     parts = []
     for name in CROSSCHECKS:
+        if name in FORCED_CROSSCHECKS:              # in their configuration's section
+            continue
         view = view_crosscheck(results, name)
         if view is not None:
             parts.append(env.get_template("sections/crosscheck.html.j2").render(

@@ -26,7 +26,8 @@ from verification import verdicts
 from verification.branches import response_key
 from verification.crosscheck import REGISTRY, expected_cost as point_cost, stored_response_key
 from verification.report.progress import SectionProgress
-from verification.report.sections import linear, response, studies, time as time_sections
+from verification.report.sections import (linear, primary, response, studies,
+                                          time as time_sections)
 from verification.report.settings import ReportSettings
 from verification.store import ResultStore
 from verification.study import evaluate_task, pending_tasks, store_outcome
@@ -98,6 +99,9 @@ def section_registry(settings: ReportSettings) -> dict:
     for lv in settings.fig13_levels:
         out[f"frc13_modal_{lv:.3f}"] = Section(frc, (("model", "modal"), ("level", lv)),
                                                cost=8.0, quick=False)
+    for name in primary.CONFIGURATIONS:        # the forced configurations, with --full
+        out[f"primary_{name}"] = Section(primary.section_primary, (("configuration", name),),
+                                         cost=400.0, quick=False, full_only=True)
     return out
 
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 from physics.case import Case
 from verification import crosscheck
 from verification.convergence import converge, convergence_study
+from verification.report.sections.primary import (CONFIGURATIONS, configuration_case,
+                                                  crosscheck_section)
 from verification.report.settings import ReportSettings
 
 CONVERGENCE = "convergence"
@@ -14,6 +16,10 @@ CONVERGENCE = "convergence"
 CROSSCHECKS = {"crosscheck_0.20": (0.20, True, False), "crosscheck_0.15": (0.15, True, True),
                "crosscheck_0.25": (0.25, True, True),
                "crosscheck_0.20_no_gravity": (0.20, False, True)}
+#: The cross-checks of the forced configurations (verification.report.sections.primary),
+#: with --full, at their configuration's default resolutions.
+FORCED_CROSSCHECKS = {crosscheck_section(name): name for name in CONFIGURATIONS}
+CROSSCHECKS |= {name: (None, True, True) for name in FORCED_CROSSCHECKS}
 STUDY_SECTIONS = (CONVERGENCE, *CROSSCHECKS)
 
 
@@ -56,6 +62,8 @@ def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> d
 
 def crosscheck_arguments(settings: ReportSettings, name: str) -> tuple:
     """(case, keyword arguments of verification.crosscheck.run) of the section ``name``."""
+    if name in FORCED_CROSSCHECKS:
+        return configuration_case(FORCED_CROSSCHECKS[name]), {}
     level, gravity, _ = CROSSCHECKS[name]
     return Case.paper(level=level, gravity=gravity), {
         "fem_n_harmonics": settings.fe_n_harmonics, "modal_n_harmonics": settings.modal_n_harmonics,
