@@ -13,10 +13,13 @@ return a :class:`~analysis.frc.FrequencyResponse` with the same JSON layout.
 """
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 from analysis.frc import BRANCH_OPTIONS, FrequencyResponse, frequency_response_shooting
-from analysis.frc_hb import LATERAL_OPTIONS, frequency_response_hb
+from analysis.frc_hb import LATERAL_OPTIONS, HBFrequencyResponse, frequency_response_hb
 from analysis.frc_primary import (HB_OPTIONS, PRIMARY_HARMONICS, SHOOTING_OPTIONS,
-                                  frequency_response_primary)
+                                  PrimaryFrequencyResponse, frequency_response_primary)
 from analysis.models import ModelSpec
 from physics.case import Case
 from physics.errors import BadInput
@@ -145,5 +148,20 @@ def model_response(spec: ModelSpec, case: Case, method: str | None = None,
                               **kwargs)
 
 
+def load_response(directory, system=None) -> FrequencyResponse:
+    """The frequency response that ``FrequencyResponse.save`` (``beamcheck frc --out
+    DIR``) wrote to ``directory``, of the class of the method that computed it: a
+    :class:`~analysis.frc_primary.PrimaryFrequencyResponse` of a forced case, an
+    :class:`~analysis.frc_hb.HBFrequencyResponse` (with its problem when ``system``, the
+    model it was computed for, is given) or a :class:`~analysis.frc.FrequencyResponse`."""
+    meta = json.loads((Path(directory) / "response.json").read_text())["meta"]
+    if meta.get("excitation") == "forced":
+        return PrimaryFrequencyResponse.load(directory, system)
+    if "n_harmonics" in meta:
+        return HBFrequencyResponse.load(directory, system)
+    return FrequencyResponse.load(directory)
+
+
 __all__ = ["METHODS", "PARAMETRIC_HARMONICS", "branch_options", "check_method",
-           "default_harmonics", "frequency_response", "model_response", "period_multiple"]
+           "default_harmonics", "frequency_response", "load_response", "model_response",
+           "period_multiple"]

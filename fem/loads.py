@@ -1,4 +1,4 @@
-"""Inertia, viscous damping and the body-acceleration loads (SPEC sections 2 and 4).
+"""Inertia, viscous damping and the body-acceleration loads (Eqs. 6, 10 and B1).
 
 In the clamp frame every material point feels the uniform body force -(G_x, G_z)(tau)
 per unit mass (physics.case Eq. B1; upright G_x = Gamma_eff = Gamma - a_x sin(Omega tau),

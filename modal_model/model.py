@@ -210,7 +210,7 @@ class ModalBeam:
 
     def energy(self, q, v, tau: float = 0.0) -> float:
         """Kinetic + elastic + potential of the body acceleration (G_x, G_z) at tau
-        (Eq. B2), SPEC section 3."""
+        (Eq. B2) of the Lagrangian form."""
         q, v = _vec(q), _vec(v)
         kinetic = 0.5 * v @ self.mass_matrix(q) @ v
         elastic = 0.5 * np.sum(self.K_diag * q * q)

@@ -142,7 +142,7 @@ class Case:
     # --- construction -------------------------------------------------------------
     @classmethod
     def paper(cls, level: float | None = None, a_x: float | None = None, **changes) -> "Case":
-        """The paper's simulation values (SPEC section 2).
+        """The paper's simulation values (its Table 1, rounded).
 
         Parameters
         ----------
@@ -172,7 +172,7 @@ class Case:
         """
         si = si or SIData()
         direction = changes.pop("direction", None)
-        groups = dict(
+        groups: dict = dict(
             Gamma=si.m_si * si.g_si * si.L_si**3 / si.EI_si,
             tip_mass_ratio=si.M_tip_si / (si.m_si * si.L_si),
             J_d=si.rho_si * si.I_si / (si.m_si * si.L_si**2),

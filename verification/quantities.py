@@ -193,21 +193,21 @@ def _check_parameter(name: str, value) -> None:
 
 
 def natural_frequency(spec: ModelSpec, case: Case, k: int) -> float:
-    """omega_k about the static equilibrium under the weight (SPEC section 6; straight
-    upright, sagged across the vertical)."""
+    """omega_k about the static equilibrium under the weight (straight upright, sagged
+    across the vertical)."""
     from analysis.linear import natural_frequencies
     return float(natural_frequencies(spec, case, k)[k - 1])
 
 
 def natural_frequency_no_gravity(spec: ModelSpec, case: Case) -> float:
     """omega_1 of the case without gravity (the exact tip-mass frequency equation's root
-    in the limit, SPEC section 6)."""
+    in the limit)."""
     return natural_frequency(spec, case.replace(gravity=False), 1)
 
 
 def static_tip(spec: ModelSpec, case: Case) -> dict:
     """The tip values at the static equilibrium under the weight alone (the base motion
-    ignored): static_w, static_psi [rad], static_u (the shortening, SPEC section 5); for
+    ignored): static_w, static_psi [rad], static_u (the shortening); for
     the modal model also static_psi_balance, the tip rotation of the moment balance
     (modal_model.recovery), which converges in N like the integrals."""
     model = spec.build(case.replace(a_x=0.0, a_z=0.0))
@@ -237,7 +237,7 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
 def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
                        n_harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
                        ds_max=None, max_steps=None) -> dict:
-    """Values of the frequency-response branch (SPEC section 5): the fold (its Omega and
+    """Values of the frequency-response branch: the fold (its Omega and
     the tip maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along
     the continuous branch (located extrema, solvers.extrema) and the tongue edges the
     branch connects: the period-2 branch of a parametric case; the period-1 primary
@@ -330,7 +330,7 @@ def point_values(problem, fold, peaks: dict) -> dict:
 def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, integrator: str,
            rho_inf: float, w_tip0: float) -> dict:
     """Maxima of |w_tip|, u_tip and |psi_tip| over the last response period (two forcing
-    periods, SPEC section 5) after ``periods`` forcing periods of time integration, and
+    periods) after ``periods`` forcing periods of time integration, and
     the tip values at the final time tau = periods 2 pi / Omega (a grid point for every
     steps_per_period: they converge at the order of the integrator, which the maxima, being
     insensitive to the phase error, need not show)."""

@@ -13,6 +13,7 @@ from solvers.provenance import provenance
 from solvers.results import to_jsonable
 from verification.crosscheck.fe_points import REGISTRY, FEResolution, _fem_study, stiffened
 from verification.crosscheck.limits import add_extensibility, fem_side, modal_side
+from verification.crosscheck.result import CrosscheckResult
 from verification.crosscheck.settings import (BRANCH_NAMES, FE_THRESHOLD_HARMONICS,
                                               TOLERANCE, _MODAL_SOURCE, Resolutions,
                                               quantity_names, resolutions)
@@ -89,7 +90,7 @@ def crosscheck_studies(case: Case, **overrides) -> list:
 
 
 def run(case: Case, *, scheduler: str | None = None, max_workers: int = 2,
-        cache=DEFAULT_CACHE, progress: bool = True, **overrides) -> dict:
+        cache=DEFAULT_CACHE, progress: bool = True, **overrides) -> CrosscheckResult:
     """Compute both sides as one cached study and compare them.
 
     Parameters
@@ -100,8 +101,10 @@ def run(case: Case, *, scheduler: str | None = None, max_workers: int = 2,
     **overrides : Resolutions fields (modal_N, fem_n_el, fem_n_harmonics, ...; a check
         of 0 or None is not run).
 
-    Returns {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
-    "settings", "provenance"}: ``rows`` one dict per quantity (verification.verdicts.crosscheck_row),
+    Returns a :class:`~verification.crosscheck.result.CrosscheckResult`, the dict
+    {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
+    "settings", "provenance"}: ``rows`` one dict per quantity
+    (verification.verdicts.crosscheck_row),
     ``modal`` / ``fem`` the sequences and limits (a failed point leaves its resolution out
     of the sequence), ``failures`` the points that failed and why.
     """
@@ -130,7 +133,7 @@ def run(case: Case, *, scheduler: str | None = None, max_workers: int = 2,
     settings = {k: v for k, v in dataclasses.asdict(res).items() if k != "level"}
     if case.excitation == "parametric":        # the paper's record, as it always read
         settings.pop("fem_stiffness_n_el")
-    return to_jsonable({
+    return CrosscheckResult(to_jsonable({
         "case": case.to_dict(), "rows": table, "modal": modal, "fem": fem,
         "success": not failures, "failures": failures,
         "settings": {**settings, "modal_N": list(res.modal_N), "fem_n_el": list(res.fem_n_el),
@@ -138,7 +141,7 @@ def run(case: Case, *, scheduler: str | None = None, max_workers: int = 2,
         "study": [{k: getattr(r, k) for k in ("name", "success", "message", "n_points",
                                               "n_computed", "n_cached", "n_failed")}
                   for r in results],
-        "timing": timing, "provenance": provenance()})
+        "timing": timing, "provenance": provenance()}))
 
 
 def expected_cost(point) -> float:
