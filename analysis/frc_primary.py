@@ -290,5 +290,6 @@ def linear_start(problem, system, Omega: float) -> np.ndarray:
     return problem.unknowns(coefficients)
 
 
-__all__ = ["HB_OPTIONS", "PRIMARY_HARMONICS", "PRIMARY_WINDOW", "PrimaryFrequencyResponse", "SHOOTING_OPTIONS",
+__all__ = ["HB_OPTIONS", "PRIMARY_HARMONICS", "PRIMARY_WINDOW", "PrimaryFrequencyResponse",
+           "SHOOTING_OPTIONS",
            "frequency_response_primary", "hb_problem", "linear_start"]

@@ -18,8 +18,13 @@ from pathlib import Path
 
 from analysis.frc import BRANCH_OPTIONS, FrequencyResponse, frequency_response_shooting
 from analysis.frc_hb import LATERAL_OPTIONS, HBFrequencyResponse, frequency_response_hb
-from analysis.frc_primary import (HB_OPTIONS, PRIMARY_HARMONICS, SHOOTING_OPTIONS,
-                                  PrimaryFrequencyResponse, frequency_response_primary)
+from analysis.frc_primary import (
+    HB_OPTIONS,
+    PRIMARY_HARMONICS,
+    SHOOTING_OPTIONS,
+    PrimaryFrequencyResponse,
+    frequency_response_primary,
+)
 from analysis.models import ModelSpec
 from physics.case import Case
 from physics.errors import BadInput

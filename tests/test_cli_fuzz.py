@@ -11,7 +11,8 @@ BAD_CASE = (["--level", "-1"], ["--level", "nan"], ["--level", "inf"], ["--level
             ["--a-x", "-0.1"], ["--a-x", "nan"], ["--Gamma", "-1"], ["--gamma", "nan"],
             ["--c-d", "-1"], ["--eta-d", "inf"], ["--J-d", "-1"],
             ["--level", "0.2", "--a-x", "0.1"], ["--a-z", "-0.1"], ["--a-z", "nan"],
-            ["--excitation", "sideways", "--level", "0.1"], ["--excitation", "120", "--level", "0.1"],
+            ["--excitation", "sideways", "--level", "0.1"],
+            ["--excitation", "120", "--level", "0.1"],
             ["--gravity-angle", "200"], ["--gravity-angle", "nan"],
             ["--level", "0.1", "--a-z", "0.01"], ["--excitation", "transverse", "--a-x", "0.1"])
 #: what each command needs besides the bad option to reach its validation

@@ -58,8 +58,8 @@ def test_case_body_acceleration_components_and_exact_quarter_turns():
     theta = math.radians(37.0)
     assert INCLINED.Gamma_eff(tau) == pytest.approx(0.298 * math.cos(theta) - INCLINED.a_x * phase,
                                                     rel=1e-15)
-    assert INCLINED.Gamma_eff_z(tau) == pytest.approx(0.298 * math.sin(theta) - INCLINED.a_z * phase,
-                                                      rel=1e-15)
+    assert INCLINED.Gamma_eff_z(tau) == pytest.approx(
+        0.298 * math.sin(theta) - INCLINED.a_z * phase, rel=1e-15)
     assert [quarter_turn_cos_sin(k * math.pi / 2) for k in (-2, -1, 0, 1, 2)] == \
         [(-1.0, 0.0), (0.0, -1.0), (1.0, 0.0), (0.0, 1.0), (-1.0, 0.0)]
     assert Case.paper(gravity_angle=HORIZONTAL).static_gravity == (0.0, 0.298)
@@ -75,6 +75,27 @@ def test_case_excitation_kind_and_dict_of_the_paper_case():
     assert Case.paper(gravity_angle=HORIZONTAL).excitation == "forced"
     assert Case.paper(gravity_angle=HORIZONTAL, gravity=False).excitation == "parametric"
     assert INCLINED.to_dict()["a_z"] == INCLINED.a_z
+
+
+def test_an_axial_excitation_given_with_its_directions_is_the_paper_case_to_the_bit():
+    """A zero transverse forcing and an upright beam given explicitly (direction 0,
+    a_z = 0, gravity angle 0; SI construction alike) is the paper's case: equal fields and
+    dict (the keys of its stored results, which it finds again), and both models'
+    residuals and tangents identical to the bit at a large state."""
+    paper = Case.paper(level=0.2, Omega=3.7)
+    explicit = Case.paper(level=0.2, Omega=3.7, direction=0.0, a_z=0.0, gravity_angle=0.0)
+    assert explicit == paper and explicit.to_dict() == paper.to_dict()
+    si = Case.from_si(level=0.2, Omega=3.7)
+    assert Case.from_si(level=0.2, Omega=3.7, direction=0.0).to_dict() == si.to_dict()
+    q, v, a = _large_state(6, 5)
+    fast, given = ModalBeam(paper, 6), ModalBeam(explicit, 6)
+    assert np.array_equal(fast.residual(q, v, a, 0.3), given.residual(q, v, a, 0.3))
+    assert all(np.array_equal(x, y) for x, y in zip(fast.jacobians(q, v, a, 0.3),
+                                                     given.jacobians(q, v, a, 0.3)))
+    fe, fe_given = FEBeam(paper, 2, order=3), FEBeam(explicit, 2, order=3)
+    rng = np.random.default_rng(8)
+    y = [0.3 * rng.normal(size=fe.n_dof) for _ in range(3)]
+    assert np.array_equal(fe.residual(*y, 0.3), fe_given.residual(*y, 0.3))
 
 
 # --- the modal model's transverse terms -------------------------------------------------

@@ -8,8 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from analysis.frc_primary import (HB_OPTIONS, PrimaryFrequencyResponse,
-                                  frequency_response_primary)
+from analysis.frc_primary import HB_OPTIONS, PrimaryFrequencyResponse, frequency_response_primary
 from analysis.linear import linear_forced_response, threshold
 from analysis.models import ModelSpec
 from analysis.response import frequency_response, period_multiple
@@ -27,7 +26,7 @@ TIGHT = dataclasses.replace(HB_OPTIONS, newton_tol=1e-14, residual_tol=1e-13)
 
 def _modal_linear_closed_form(beam: ModalBeam, Omega: float) -> complex:
     """The complex tip-deflection amplitude of the upright modal model linearised about
-    psi = 0 by hand (SPEC section 3 at psi = 0: x = S, z = C psi): M0 = J_d P^T W P +
+    psi = 0 by hand (Eqs. 1 and B3 at psi = 0: x = S, z = C psi): M0 = J_d P^T W P +
     B^T W_mu B with B = C P, K0 = diag(beta^2) - Gamma P^T W w_G P, C0 = c_d B^T W B +
     eta_d diag(beta^2), and the forcing a_z P^T W w_G of Eq. (B3) at cos psi = 1."""
     p = beam.params

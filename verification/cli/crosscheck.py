@@ -28,19 +28,26 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from verification import crosscheck, verdicts
-from verification.cli.output import emit
-from verification.cli.common import (add_case_args, add_output_args, add_running_args,
-                                     add_verdict_args, case_from_args, excitation_direction)
-from verification.study import parse_values
 from physics.errors import BadInput
+from verification import crosscheck, verdicts
+from verification.cli.common import (
+    add_case_args,
+    add_output_args,
+    add_running_args,
+    add_verdict_args,
+    case_from_args,
+    excitation_direction,
+)
+from verification.cli.output import emit
+from verification.study import parse_values
 
 
 def _defaults(field: str) -> str:
     """ "(default A; forced: B)": a resolution's default in both configurations."""
-    show = (lambda v: _csv(v) if isinstance(v, tuple) else v)
-    return (f"(default {show(getattr(crosscheck.PARAMETRIC, field))}; forced: "
-            f"{show(getattr(crosscheck.FORCED, field))})")
+    def show(resolutions):
+        value = getattr(resolutions, field)
+        return _csv(value) if isinstance(value, tuple) else value
+    return f"(default {show(crosscheck.PARAMETRIC)}; forced: {show(crosscheck.FORCED)})"
 
 
 def add_args(p):
@@ -66,10 +73,10 @@ def add_args(p):
     g.add_argument("--fem-order", dest="fem_order", type=int,
                    help=f"FE element order, 1 to 10 {_defaults('fem_order')}")
     g.add_argument("--fem-stiffness-check", dest="fem_stiffness_check", type=float,
-                   help="factor k of the FE extensibility check: a mesh (the finest; forced: "
-                        "2 elements when in the sequence) again with EA and GA_s times k, the FE limits "
-                        "extrapolated in 1/EA to the inextensible one of the modal model (0: "
-                        "none, the FE side keeps its finite stiffness) "
+                   help="factor k of the FE extensibility check: a mesh (the finest; "
+                        "forced: 2 elements when in the sequence) again with EA and GA_s "
+                        "times k, the FE limits extrapolated in 1/EA to the inextensible one "
+                        "of the modal model (0: none, the FE side keeps its finite stiffness) "
                         f"{_defaults('fem_stiffness_check')}")
     a = p.add_argument_group("AUTO-07p (the paper's solver) on the modal model")
     a.add_argument("--auto", action="store_true",

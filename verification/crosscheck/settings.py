@@ -127,7 +127,7 @@ class Resolutions:
 PARAMETRIC = Resolutions(0.20, MODAL_N, MODAL_HARMONICS, MODAL_HARMONICS_CHECK, FE_ELEMENTS,
                          FE_ORDER, FE_HARMONICS, FE_HARMONICS_CHECK, FE_STIFFNESS_CHECK)
 #: The forced configurations at 0.06 g transverse (upright and horizontal: the tip rotation
-#: at the peak's fold 1.14 and 1.16 rad). The period-1 orbit carries harmonics of Omega,
+#: at the peak's fold 1.14 and 1.17 rad). The period-1 orbit carries harmonics of Omega,
 #: not of Omega / 2: H = 10 leaves the fold's tip values 5e-6 from H = 14 (whose own error,
 #: from H = 16-24, is below 3e-7), the fold Omega 1e-9. FE meshes of 2 and 3 elements of
 #: order 4 are within 3e-7 and 1e-8 of 4 elements; the extensibility correction, a

@@ -6,8 +6,11 @@ from __future__ import annotations
 from physics.case import Case
 from verification import crosscheck
 from verification.convergence import converge, convergence_study
-from verification.report.sections.primary import (CONFIGURATIONS, configuration_case,
-                                                  crosscheck_section)
+from verification.report.sections.primary import (
+    CONFIGURATIONS,
+    configuration_case,
+    crosscheck_section,
+)
 from verification.report.settings import ReportSettings
 
 CONVERGENCE = "convergence"
