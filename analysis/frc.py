@@ -37,6 +37,11 @@ log = logging.getLogger(__name__)
 #: same units (the tongue is 0.005 wide at 0.15 g and closes at the threshold).
 TONGUE_SEARCH = (0.97, 1.03)
 TONGUE_STEP = 1e-3
+#: Default window of a forced case's period-1 branch (analysis.frc_primary) in units of
+#: omega_1: from below the resonance, where the orbit is nearly linear, to above the
+#: hardening fold of the default levels (at 1.2 rad of tip rotation the fold lies at
+#: 1.05-1.1 omega_1).
+PRIMARY_WINDOW = (0.8, 1.3)
 #: Gauss-Legendre s = 3 (order 6) at 48 steps per forcing period. At 24 steps the PD
 #: points already agree with the linear Floquet tongue edges to 2e-10, but near the fold
 #: at 0.20 g (u_tip ~ 0.89, psi_tip ~ 2.1) the tip maxima are off by up to 1e-4 (u_tip
@@ -55,12 +60,11 @@ BRANCH_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400,
 def tongue_window(spec, case, Omega_min=None, Omega_max=None):
     """The window (Omega_min, Omega_max) the tongue is sought in, a missing end from the
     default TONGUE_SEARCH window around 2 omega_1 of ``spec`` at ``case`` (of a forced
-    case: the window of its branch, analysis.frc_primary.PRIMARY_WINDOW around
+    case: the window of its branch, PRIMARY_WINDOW around
     omega_1); None when neither end is given (the drivers' default). Raises BadInput
     unless 0 < Omega_min < Omega_max."""
     if Omega_min is None and Omega_max is None:
         return None
-    from analysis.frc_primary import PRIMARY_WINDOW
     from analysis.linear import natural_frequencies
     omega_1 = float(natural_frequencies(spec, case, 1)[0])
     centre, factors = (2 * omega_1, TONGUE_SEARCH) if case.excitation == "parametric" \

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.frc import DEFAULT_SHOOTING, FrequencyResponse
+from analysis.frc import DEFAULT_SHOOTING, PRIMARY_WINDOW, FrequencyResponse
 from analysis.linear import linear_forced_response, system_frequencies
 from physics.errors import BadInput
 from solvers.continuation import continuation, unknown_scale
@@ -47,10 +47,6 @@ from solvers.shooting import ShootingProblem
 
 log = logging.getLogger(__name__)
 
-#: Default window of the branch in units of omega_1: from below the resonance, where the
-#: orbit is nearly linear, to above the hardening fold of the default levels (at 1.2 rad
-#: of tip rotation the fold lies at 1.05-1.1 omega_1).
-PRIMARY_WINDOW = (0.8, 1.3)
 #: Default harmonics (of Omega / p): on the upright beam at 0.06 g (tip rotation 1.14 rad)
 #: the fold's tip values at H = 16 are within 3e-7 of H = 20-24 (modal N = 3), those at
 #: H = 10 and 12 within 6e-7 and 1e-5 (the error is not monotone in H).

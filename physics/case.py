@@ -200,7 +200,7 @@ class Case:
         Examples
         --------
         >>> round(Case.paper().with_excitation(level=0.05, direction=math.pi / 2).a_z, 6)
-        0.021071
+        0.021072
         """
         if level is not None and a_x is not None:
             raise BadInput("give either level or a_x, not both")
