@@ -19,7 +19,7 @@ branch, found thus:
    the cross-check's rows need: the peak's fold and the peaks, at about half the cost);
 3. its stability is that of the Floquet multipliers (shooting, at every point) or Hill's
    method (harmonic balance: at every STABILITY_STRIDE-th point and wherever it changes,
-   solvers.hb fill_stability).
+   solvers.hb fill_stability, and at every point between two folds).
 
 Every point carries Omega, the maxima over the orbit of |w_tip|, u_tip, |psi_tip| (and the
 modal model's orbit observables), the multipliers and the stability flag: the JSON layout
@@ -198,7 +198,8 @@ def frequency_response_primary(system, method: str = "hb", *,
                     n_unknowns=problem.n_unknowns)
         if stability and branch.points:
             meta["hill_evaluations"] = fill_stability(problem, branch, STABILITY_STRIDE,
-                                                      specials=False)
+                                                      specials=False) + \
+                between_folds_stability(problem, branch)
             special_point_stability(problem, branch)
         problem.stability = True
     else:
@@ -264,6 +265,21 @@ def continue_past_peaks(problem, branch, options: ContinuationOptions, progress=
     return False
 
 
+def between_folds_stability(problem, branch) -> int:
+    """Hill's method at every point between two consecutive folds of ``branch`` (the
+    middle of a hysteresis, unstable for a saddle-node pair): a stretch shorter than the
+    stride of :func:`solvers.hb.fill_stability` lies between two stable evaluated points
+    and would take their stability. Returns the number of evaluations."""
+    folds = sorted(sp.index for sp in branch.special_points if sp.kind == "fold")
+    count = 0
+    for first, last in zip(folds, folds[1:]):
+        for point in branch.points[first + 1:last]:
+            if point.record.get("stability", "").startswith("bracketed"):
+                point.record.update(problem.stability_record(point.x, point.lam))
+                count += 1
+    return count
+
+
 def hb_problem(system, n_harmonics: int, p: int = 1) -> HarmonicBalanceProblem:
     """The period-p harmonic-balance problem of the forced response, full basis (the FE
     beam's own harmonics per DOF, solvers.hb HarmonicBalanceProblem.of)."""
@@ -287,5 +303,5 @@ def linear_start(problem, system, Omega: float) -> np.ndarray:
 
 
 __all__ = ["HB_OPTIONS", "PRIMARY_HARMONICS", "PRIMARY_WINDOW", "PrimaryFrequencyResponse",
-           "SHOOTING_OPTIONS",
+           "SHOOTING_OPTIONS", "between_folds_stability",
            "frequency_response_primary", "hb_problem", "linear_start"]

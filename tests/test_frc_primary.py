@@ -112,6 +112,20 @@ def test_energy_balance_over_a_period_at_the_fold(model):
     assert power_in == pytest.approx(dissipated, rel=1e-7)
 
 
+def test_the_middle_of_the_hysteresis_is_unstable_and_the_rest_stable():
+    """The horizontal beam at 0.06 g (modal N = 20, H = 16, the report's curve): Hill's
+    method marks every point between the two folds unstable (one real multiplier beyond
+    1, the saddle-node pair), though they are four, fewer than the stride of the
+    stability's bisection between two stable points, and the branch stable outside them
+    (no other bifurcation in the window)."""
+    case = Case.paper(level=0.06, direction=TRANSVERSE, gravity_angle=HORIZONTAL)
+    res = frequency_response_primary(ModalBeam(case, 20), "hb", n_harmonics=16)
+    first, last = sorted(sp.index for sp in res.branch.special_points if sp.kind == "fold")
+    stable = [point.record["stable"] for point in res.branch.points]
+    assert last - first >= 2 and not any(stable[first + 1:last])
+    assert all(stable[:first]) and all(stable[last + 1:])
+
+
 def test_modal_harmonic_balance_and_shooting_find_the_same_fold():
     """The fold of the upright beam at 0.06 g shaken sideways (modal N = 3): harmonic
     balance (H = 20, within 2e-8 of H = 24) and shooting (Gauss-Legendre s = 3, 48 steps
