@@ -1,14 +1,13 @@
 """The body acceleration in any direction (physics.case Eq. B1): the case's fields, the
-modal model's transverse terms (Eq. B3) against their literal twin and finite
-differences, the mirror symmetry, and both models' static sag against the linear
-closed form."""
+modal model's transverse terms (Eq. B3) against finite differences (their literal twin:
+tests/test_modal_model.py), the mirror symmetry, and both models' static sag against the
+linear closed form."""
 import math
 
 import numpy as np
 import pytest
 
 from fem.model import FEBeam
-from modal_model.direct import eq11_residual
 from modal_model.model import ModalBeam
 from physics.case import Case, quarter_turn_cos_sin
 from physics.errors import BadInput
@@ -99,20 +98,6 @@ def test_an_axial_excitation_given_with_its_directions_is_the_paper_case_to_the_
 
 
 # --- the modal model's transverse terms -------------------------------------------------
-
-@pytest.mark.parametrize("n_modes", [1, 3, 5])
-def test_modal_transverse_terms_equal_their_literal_virtual_work(n_modes):
-    """Eq. (B3) of the kernels, the integral identity applied, equals the transverse
-    body force's virtual work through z(S) as written (modal_model.direct, nested Gauss
-    quadrature) to round-off (1e-12 relative) at a tip rotation of 2.5 rad, with every
-    other term of Eq. (11)."""
-    model = ModalBeam(INCLINED, n_modes)
-    for seed in range(2):
-        q, v, a = _large_state(n_modes, seed)
-        fast = model.residual(q, v, a, 0.37)
-        slow = eq11_residual(INCLINED, n_modes, q, v, a, 0.37, n_gauss=48)
-        assert np.max(np.abs(fast - slow)) <= 1e-12 * np.max(np.abs(slow))
-
 
 @pytest.mark.parametrize("n_modes", [1, 6])
 def test_modal_jacobians_with_transverse_body_force_match_finite_differences(n_modes):

@@ -1,5 +1,6 @@
 """The modal model: basis, quadrature, Lagrangian form vs literal Eq. (11), Jacobians,
 symmetry, linear frequencies and the instability threshold."""
+import math
 
 import numpy as np
 import pytest
@@ -14,6 +15,9 @@ from analysis.linear import threshold
 from tests.reference.finite_differences import residual_jacobians_fd
 
 CASE = Case.paper(level=0.20, Omega=3.7)
+#: An inclined beam (37 degrees) shaken at 40 degrees from its axis: every term of Eq. B1.
+INCLINED = Case.paper(level=0.3, direction=math.radians(40.0), Omega=1.9,
+                      gravity_angle=math.radians(37.0))
 
 
 def _large_state(n_modes, seed, tip_rotation=3.0):
@@ -53,15 +57,18 @@ def test_modal_basis_derivatives_match_finite_differences():
         assert np.max(np.abs(fd - phi(S, 8, d)) / beta_roots(8) ** d) < 1e-7
 
 
+@pytest.mark.parametrize("case", [CASE, INCLINED], ids=["paper", "inclined"])
 @pytest.mark.parametrize("n_modes", [1, 3, 5])
-def test_modal_lagrangian_equals_direct_eq11(n_modes):
+def test_modal_lagrangian_equals_direct_eq11(n_modes, case):
     """The fast Lagrangian form equals the literal nested integrals of Eq. (11) to round-off
-    (1e-12 relative) at tip rotations of 3 rad with velocities and accelerations."""
-    model = ModalBeam(CASE, n_modes)
+    (1e-12 relative) at tip rotations of 3 rad with velocities and accelerations; on the
+    inclined beam shaken obliquely with the transverse body force's terms (Eq. B3, the
+    integral identity applied) against its virtual work through z(S) as written."""
+    model = ModalBeam(case, n_modes)
     for seed in range(2):
         q, v, a = _large_state(n_modes, seed)
         fast = model.residual(q, v, a, 0.37)
-        slow = eq11_residual(CASE, n_modes, q, v, a, 0.37, n_gauss=48)
+        slow = eq11_residual(case, n_modes, q, v, a, 0.37, n_gauss=48)
         assert np.max(np.abs(fast - slow)) <= 1e-12 * np.max(np.abs(slow))
 
 
