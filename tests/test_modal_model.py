@@ -1,5 +1,6 @@
 """The modal model: basis, quadrature, Lagrangian form vs literal Eq. (11), Jacobians,
 symmetry, linear frequencies and the instability threshold."""
+import math
 
 import numpy as np
 import pytest
@@ -11,8 +12,12 @@ from modal_model.quadrature import chebyshev_grid
 from physics.case import Case
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
 from analysis.linear import threshold
+from tests.reference.finite_differences import residual_jacobians_fd
 
 CASE = Case.paper(level=0.20, Omega=3.7)
+#: An inclined beam (37 degrees) shaken at 40 degrees from its axis: every term of Eq. B1.
+INCLINED = Case.paper(level=0.3, direction=math.radians(40.0), Omega=1.9,
+                      gravity_angle=math.radians(37.0))
 
 
 def _large_state(n_modes, seed, tip_rotation=3.0):
@@ -52,15 +57,18 @@ def test_modal_basis_derivatives_match_finite_differences():
         assert np.max(np.abs(fd - phi(S, 8, d)) / beta_roots(8) ** d) < 1e-7
 
 
+@pytest.mark.parametrize("case", [CASE, INCLINED], ids=["paper", "inclined"])
 @pytest.mark.parametrize("n_modes", [1, 3, 5])
-def test_modal_lagrangian_equals_direct_eq11(n_modes):
+def test_modal_lagrangian_equals_direct_eq11(n_modes, case):
     """The fast Lagrangian form equals the literal nested integrals of Eq. (11) to round-off
-    (1e-12 relative) at tip rotations of 3 rad with velocities and accelerations."""
-    model = ModalBeam(CASE, n_modes)
+    (1e-12 relative) at tip rotations of 3 rad with velocities and accelerations; on the
+    inclined beam shaken obliquely with the transverse body force's terms (Eq. B3, the
+    integral identity applied) against its virtual work through z(S) as written."""
+    model = ModalBeam(case, n_modes)
     for seed in range(2):
         q, v, a = _large_state(n_modes, seed)
         fast = model.residual(q, v, a, 0.37)
-        slow = eq11_residual(CASE, n_modes, q, v, a, 0.37, n_gauss=48)
+        slow = eq11_residual(case, n_modes, q, v, a, 0.37, n_gauss=48)
         assert np.max(np.abs(fast - slow)) <= 1e-12 * np.max(np.abs(slow))
 
 
@@ -70,16 +78,8 @@ def test_modal_jacobians_match_finite_differences(n_modes):
     model = ModalBeam(CASE, n_modes)
     q, v, a = _large_state(n_modes, 3, tip_rotation=2.5)
     exact = model.jacobians(q, v, a, 0.21)
-    eps = 1e-6
-    for which in range(3):
-        fd = np.empty((n_modes, n_modes))
-        for j in range(n_modes):
-            plus = [q.copy(), v.copy(), a.copy()]
-            minus = [q.copy(), v.copy(), a.copy()]
-            plus[which][j] += eps
-            minus[which][j] -= eps
-            fd[:, j] = (model.residual(*plus, 0.21) - model.residual(*minus, 0.21)) / (2 * eps)
-        assert np.max(np.abs(fd - exact[which])) <= 1e-7 * np.max(np.abs(exact[which]))
+    for fd, ex in zip(residual_jacobians_fd(model.residual, q, v, a, 0.21), exact):
+        assert np.max(np.abs(fd - ex)) <= 1e-7 * np.max(np.abs(ex))
 
 
 @pytest.mark.parametrize("n_modes", [1, 6, 20])
