@@ -338,8 +338,8 @@ class FEBeam:
         data = (self.element.kernel_id, self._Nv, self._Nd, self._Le, self._edofs,
                 self._pattern.element_map, self._D, self._stiff, float(self.section.eta_d),
                 self._pattern.indptr.astype(np.int64), self._pattern.indices.astype(np.int64),
-                self._M_data, self._C_data, self._g, float(p.Gamma_g), float(p.a_x),
-                float(p.Omega))
+                self._M_data, self._C_data, self._g, self._g_z,
+                *(float(x) for x in (*p.static_gravity, p.a_x, p.a_z, p.Omega)))
         rows = np.repeat(np.arange(self.n_dof), np.diff(self._pattern.indptr))
         bandwidth = int(np.max(np.abs(self._pattern.indices - rows)))
         return CompiledKernel(_time_kernels.residual_tangent, data, bandwidth)

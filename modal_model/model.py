@@ -123,7 +123,8 @@ class ModalBeam:
         from modal_model import _time_kernels
         from solvers.time.compiled import CompiledKernel
         p = self.params
-        scalars = (p.Gamma_g, p.a_x, p.Omega, p.J_d, p.c_d, p.eta_d, p.tip_mass_ratio)
+        scalars = (*p.static_gravity, p.a_x, p.a_z, p.Omega, p.J_d, p.c_d, p.eta_d,
+                   p.tip_mass_ratio)
         data = (*(float(x) for x in scalars), self.P, self._C, self._w, self.w_G, self.K_diag,
                 self._G, self._G_mu)
         return CompiledKernel(_time_kernels.residual_tangent, data, self.n_dof - 1)

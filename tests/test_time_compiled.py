@@ -19,6 +19,11 @@ from solvers.time.compiled import CHUNK_STEPS, compiled_kernel
 
 MODELS = {"modal": lambda case: ModalBeam(case, 3),
           "fem": lambda case: FEBeam(case, n_el=2, order=3)}
+#: the paper's upright beam shaken along its axis, and a beam inclined by 37 degrees shaken
+#: at 40 degrees from its axis (both components of the body acceleration of Eq. B1)
+CASES = {"paper": Case.paper(level=0.2),
+         "inclined": Case.paper(gravity_angle=math.radians(37.0)).with_excitation(
+             level=0.1, direction=math.radians(40.0))}
 
 
 def _band(A: np.ndarray, w: int) -> np.ndarray:
@@ -66,13 +71,14 @@ def _kernel_call(compiled, q, v, a, tau, coefficients):
     return r, S
 
 
+@pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("model", MODELS)
-def test_compiled_kernel_equals_residual_and_jacobians(model):
+def test_compiled_kernel_equals_residual_and_jacobians(model, case):
     """At random states (rotations ~0.3 rad) and two times of a forced case, the kernel's
     residual and its tangent for unit coefficients (dr/dq, dr/dv, dr/da in turn) equal
     the model's residual and jacobians to 1e-12 of their largest entry (the same element
     sums in another order), and the residual-only call gives the same residual."""
-    system = MODELS[model](Case.paper(level=0.2))
+    system = MODELS[model](CASES[case])
     compiled = compiled_kernel(system)
     w = compiled.bandwidth
     for seed, tau in ((0, 0.3), (1, 2.1)):
