@@ -112,10 +112,11 @@ def sensitivity_rhs(Ks, Cs, A, v0, h, c, a, a2, dG_dlam, dh_dlam):
 
 @njit(cache=True, error_model="numpy")
 def step_matrix(dA, A, v0, h, b, ba, dh_dlam):
-    """d(q1, v1)/d(q0, v0, lam), (2n, 2n + 1), from the stage sensitivities dA
-    ((s n, 2 n + 1)): q1 = q0 + h v0 + h^2 sum_j (b a)_j A_j, v1 = v0 + h sum_j b_j A_j."""
+    """d(q1, v1)/d(q0, v0, lam, mu), (2n, 2n + 1 + k), from the stage sensitivities dA
+    ((s n, 2 n + 1 + k); mu: k further parameters that do not change the step size):
+    q1 = q0 + h v0 + h^2 sum_j (b a)_j A_j, v1 = v0 + h sum_j b_j A_j."""
     s, n = A.shape
-    m = 2 * n + 1
+    m = dA.shape[1]
     E = np.zeros((2 * n, m))
     for j in range(s):
         for r in range(n):
@@ -138,7 +139,8 @@ def step_matrix(dA, A, v0, h, b, ba, dh_dlam):
 
 @njit(cache=True, error_model="numpy")
 def propagate(E, Z):
-    """[Phi | P] <- [E_y Phi | E_y P + E_lam]: chain rule through one step."""
+    """[Phi | P] <- [E_y Phi | E_y P + E_lam]: chain rule through one step (P: one column
+    per parameter)."""
     n2 = Z.shape[0]
     out = np.zeros_like(Z)
     for r in range(n2):
@@ -147,5 +149,6 @@ def propagate(E, Z):
             if e != 0.0:
                 for col in range(Z.shape[1]):
                     out[r, col] += e * Z[k, col]
-        out[r, n2] += E[r, n2]
+        for col in range(n2, Z.shape[1]):
+            out[r, col] += E[r, col]
     return out

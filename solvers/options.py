@@ -135,7 +135,9 @@ class ContinuationOptions:
     detect : kinds of special points to detect and locate, a subset of
         ("fold", "BP", "PD", "NS"), default ("fold", "BP", "PD"); "PD" and "NS" need
         ``record`` to return ``multipliers``.
-    stop_on : kinds that end the run once located.
+    stop_on : kinds that end the run once located: of ("fold", "BP", "PD", "NS"), or
+        names of the problem's own test functions (``test_functions``, solvers.continuation
+        events; an amplitude reached, analysis.backbone).
     bracket_stops : a kind of ``stop_on`` ends the run at the first step over which its
         test changes sign, without locating it (or any other sign change of that step):
         the special point is the bracket end nearer the zero, ``located`` False. For a
@@ -244,11 +246,13 @@ class ContinuationOptions:
         for value in scales:
             check_number("x_scale", value, 0.0, low_open=True)
         check_number("lam_scale", self.lam_scale, 0.0, low_open=True)
-        for name in ("detect", "stop_on"):
-            kinds = getattr(self, name)
-            if not isinstance(kinds, tuple) or not set(kinds) <= set(SPECIAL_KINDS):
-                raise BadInput(f"{name} must be a tuple of kinds from {SPECIAL_KINDS}, "
-                               f"got {kinds!r}")
+        if not isinstance(self.detect, tuple) or not set(self.detect) <= set(SPECIAL_KINDS):
+            raise BadInput(f"detect must be a tuple of kinds from {SPECIAL_KINDS}, got "
+                           f"{self.detect!r}")
+        if not isinstance(self.stop_on, tuple) \
+                or not all(isinstance(k, str) and k for k in self.stop_on):
+            raise BadInput(f"stop_on must be a tuple of kinds from {SPECIAL_KINDS} or names "
+                           f"of the problem's test functions, got {self.stop_on!r}")
         if not isinstance(self.bracket_stops, bool):
             raise BadInput(f"bracket_stops must be True or False, got {self.bracket_stops!r}")
         check_number("locate_tol", self.locate_tol, 0.0, low_open=True)

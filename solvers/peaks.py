@@ -25,6 +25,8 @@ def _parabola(x, y):
     """(vertex, value there, curvature) of the parabola through three points (vertex and
     value None when it is not convex)."""
     (x0, x1, x2), (y0, y1, y2) = x, y
+    if not x0 < x1 < x2:                      # a repeated point: no parabola through them
+        return None, None, math.nan
     d01, d12 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
     curvature = (d12 - d01) / (x2 - x0)
     if not curvature > 0:

@@ -59,7 +59,7 @@ class _Flow:
     """One integration over the period: end state, sensitivities, samples."""
 
     y: np.ndarray          # (2n,) state at tau0 + T
-    Z: np.ndarray          # (2n, 2n + 1): [d y / d x | d y / d lam]
+    Z: np.ndarray          # (2n, 2n + 1 + k): [d y / d x | d y / d lam | d y / d mu]
     Y: np.ndarray          # (2n, n_steps + 1) states at the step points
     stages: np.ndarray     # (n_steps, s, n) converged stage accelerations
     h: float
@@ -76,6 +76,10 @@ class ShootingProblem:
     parameter : name of the continued field of ``system.params`` ("Omega", "a_x", ...).
     options : ShootingOptions (or its fields as keyword arguments).
     tau0 : phase of the orbit start (the forcing fixes the phase: x = (q, v) at tau0).
+    sensitivities : callables ``dr_dmu(Q, V, A, tau) -> (n_dof,)``, the derivatives of the
+        system's residual with respect to further scalars mu it depends on (the unfolding
+        parameter of solvers.shooting_autonomous); the flow then also carries
+        d phi_T / d mu, exact like dR/dlam (:meth:`parameter_sensitivities`).
 
     Notes
     -----
@@ -90,7 +94,8 @@ class ShootingProblem:
     """
 
     def __init__(self, system, p: int = 2, parameter: str = "Omega",
-                 options: ShootingOptions | None = None, tau0: float = 0.0, **kw):
+                 options: ShootingOptions | None = None, tau0: float = 0.0,
+                 sensitivities: tuple = (), **kw):
         if isinstance(p, bool) or not isinstance(p, int) or p < 1:
             raise BadInput(f"p (orbit period in forcing periods) must be an integer >= 1, "
                            f"got {p!r}")
@@ -104,6 +109,7 @@ class ShootingProblem:
         self.parameter = parameter
         self.options = options or ShootingOptions(**kw)
         self.tau0 = float(tau0)
+        self.sensitivities = tuple(sensitivities)
         self.n_dof = int(system.n_dof)
         self.n_unknowns = 2 * self.n_dof
         self.n_steps = p * self.options.steps_per_period
@@ -118,13 +124,14 @@ class ShootingProblem:
     def period_doubled(self) -> "ShootingProblem":
         """The same problem for orbits of twice the period (branch switching at a PD)."""
         return ShootingProblem(self.system, 2 * self.p, self.parameter, self.options,
-                               self.tau0)
+                               self.tau0, self.sensitivities)
 
     def with_system(self, system) -> "ShootingProblem":
         """The same problem for another system of the same size (a second parameter
         changed), warm-started from this one's last stages (they only seed the stage
         Newton iterations)."""
-        other = ShootingProblem(system, self.p, self.parameter, self.options, self.tau0)
+        other = ShootingProblem(system, self.p, self.parameter, self.options, self.tau0,
+                                self.sensitivities)
         other._warm = self._warm
         return other
 
@@ -152,6 +159,10 @@ class ShootingProblem:
         flow = self._evaluate(x, lam)
         n2 = self.n_unknowns
         return flow.Z[:, :n2] - np.eye(n2), flow.Z[:, n2].copy()
+
+    def parameter_sensitivities(self, x: np.ndarray, lam: float) -> np.ndarray:
+        """d phi_T / d mu of the ``sensitivities``, (2 n_dof, k)."""
+        return self._evaluate(x, lam).Z[:, self.n_unknowns + 1:].copy()
 
     def monodromy(self, x: np.ndarray, lam: float, n_steps: int | None = None) -> np.ndarray:
         """Phi = d phi_T / d x, (2 n_dof, 2 n_dof)."""
@@ -227,7 +238,7 @@ class ShootingProblem:
         h = self.period(lam) / n_steps
         dr_dlam = self._parameter_derivative(lam)
         q, v = x[:n].copy(), x[n:].copy()
-        Z = np.zeros((2 * n, 2 * n + 1))
+        Z = np.zeros((2 * n, 2 * n + 1 + len(self.sensitivities)))
         Z[:, :2 * n] = np.eye(2 * n)
         Y = np.empty((2 * n, n_steps + 1))
         Y[:, 0] = x
@@ -249,7 +260,7 @@ class ShootingProblem:
             Y[:n, k + 1], Y[n:, k + 1] = q, v
             stages[k] = A
             if keep_sensitivity:
-                sensitivity[k] = dA
+                sensitivity[k] = dA[:, :2 * n + 1]
         self._warm[n_steps] = (stages, sensitivity, Y, lam)
         return _Flow(Y[:, -1].copy(), Z, Y, stages, h, n_newton)
 
@@ -303,9 +314,10 @@ class ShootingProblem:
         return dr_dlam
 
     def _step_derivative(self, q0, v0, tau, h, A, stage: "StageMatrix", dr_dlam, lam):
-        """(E, dA): E = d(q1, v1) / d(q0, v0, lam), shape (2n, 2n + 1), from
-        differentiating (GL), and dA = -W^-1 dG/d(q0, v0, lam), (s n, 2n + 1), the stage
-        sensitivity through the factorised stage Newton matrix W."""
+        """(E, dA): E = d(q1, v1) / d(q0, v0, lam, mu), shape (2n, 2n + 1 + k), from
+        differentiating (GL), and dA = -W^-1 dG/d(q0, v0, lam, mu), (s n, 2n + 1 + k), the
+        stage sensitivity through the factorised stage Newton matrix W (mu: the k
+        ``sensitivities``)."""
         tab = self._tableau
         if dr_dlam is None:
             dG, dh_dlam = np.zeros(A.shape), -h / lam
@@ -316,6 +328,11 @@ class ShootingProblem:
             dh_dlam = 0.0
         Ks, Cs = stage.dense_stiffness_damping()
         B = _kernels.sensitivity_rhs(Ks, Cs, A, v0, h, tab.c, tab.a, tab.a2, dG, dh_dlam)
+        if self.sensitivities:
+            Q, V = stage_states(q0, v0, h, tab, A)
+            dG_mu = [np.concatenate([dr(Q[i], V[i], A[i], tau + tab.c[i] * h)
+                                     for i in range(tab.stages)]) for dr in self.sensitivities]
+            B = np.column_stack([B] + dG_mu)
         dA = -stage.solve(B)
         return _kernels.step_matrix(dA, A, v0, h, tab.b, tab.ba, dh_dlam), dA
 

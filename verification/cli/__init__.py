@@ -21,7 +21,7 @@ from pathlib import Path  # noqa: E402
 
 
 SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "curve", "converge", "study",
-               "crosscheck", "report", "auto")
+               "crosscheck", "report", "auto", "backbone")
 
 
 class _Parser(argparse.ArgumentParser):
