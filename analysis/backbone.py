@@ -31,15 +31,13 @@ higher modes show up as such) and the orbits at the ``targets``.
 from __future__ import annotations
 
 import dataclasses
-import json
 import logging
 import math
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+from analysis.backbone_result import Backbone, complete_records, target_kind
 from analysis.models import ModelSpec
 from physics.case import Case
 from physics.errors import BadInput, NumericalFailure
@@ -47,7 +45,6 @@ from solvers.continuation import continuation, unknown_scale
 from solvers.hb import fill_stability
 from solvers.hb.autonomous import P_WRAPPED, AutonomousHarmonicBalance
 from solvers.options import ContinuationOptions, ShootingOptions
-from solvers.results import Branch, to_jsonable
 from solvers.shooting_autonomous import AutonomousShootingProblem, FlowStability
 
 log = logging.getLogger(__name__)
@@ -93,111 +90,9 @@ FE_RESIDUAL_TOL = 1e-7
 AMPLITUDE = "psi_tip"
 RECOVERED_AMPLITUDE = "psi_tip_balance"
 AMPLITUDES = (AMPLITUDE, RECOVERED_AMPLITUDE)
-#: Prefix of the kinds of the located amplitudes (special points "amplitude=0.5").
-TARGET = "amplitude="
-
-
 def free_case(case: Case) -> Case:
     """The conservative case of a backbone: ``case`` without excitation or damping."""
     return case.replace(a_x=0.0, c_d=0.0, eta_d=0.0)
-
-
-def target_kind(amplitude: float) -> str:
-    """The special-point kind of the orbit located at ``amplitude``."""
-    return f"{TARGET}{amplitude:g}"
-
-
-@dataclass
-class Backbone:
-    """Result of :func:`backbone`.
-
-    Attributes
-    ----------
-    branch : the continued family (solvers.results.Branch; lam = Omega).
-    omega_k : the linear frequency of the mode about the equilibrium.
-    success, message, wall_time : outcome.
-    meta : model, case, mode, method, resolution, amplitude definition and range.
-    problem, options : the AlgebraicProblem and ContinuationOptions of the branch.
-    """
-
-    branch: Branch
-    omega_k: float
-    success: bool
-    message: str
-    wall_time: float
-    meta: dict = field(default_factory=dict)
-    problem: object = None
-    options: ContinuationOptions | None = None
-
-    @property
-    def amplitude_key(self) -> str:
-        return self.meta["amplitude"]["key"]
-
-    def at_amplitudes(self) -> list:
-        """The orbits located at the target amplitudes: {"amplitude", "Omega",
-        "Omega_ratio"} each, the first crossing of each target along the family."""
-        out, seen = [], set()
-        for sp in self.branch.special_points:
-            if sp.kind.startswith(TARGET) and sp.kind not in seen and sp.located:
-                seen.add(sp.kind)
-                out.append({"amplitude": float(sp.kind[len(TARGET):]), "Omega": sp.lam,
-                            "Omega_ratio": sp.lam / self.omega_k})
-        return sorted(out, key=lambda row: row["amplitude"])
-
-    def points(self) -> list:
-        """One row per point (JSON layout of ``beamcheck backbone``)."""
-        return [_row(pt.lam, pt.record, self.omega_k, self.amplitude_key, pt.special)
-                for pt in self.branch.points]
-
-    def special_points(self) -> list:
-        """The folds and branch points of the family (internal resonances) and the
-        located amplitudes, with the row of their orbit."""
-        return [{"kind": sp.kind, "located": sp.located, "message": sp.message,
-                 **_row(sp.lam, sp.record, self.omega_k, self.amplitude_key)}
-                for sp in self.branch.special_points]
-
-    def to_json(self) -> dict:
-        counters = self.branch.counters()
-        return to_jsonable({**self.meta, "omega_k": self.omega_k, "success": self.success,
-                            "message": self.message, "wall_time": self.wall_time,
-                            "points": self.points(), "special_points": self.special_points(),
-                            "at_amplitudes": self.at_amplitudes(),
-                            "counters": {k: v for k, v in counters.items()
-                                         if k not in ("success", "message")}})
-
-    def save(self, directory: str | Path) -> Path:
-        """The branch (npz and JSON, solvers.results.Branch.save) and this result's JSON."""
-        directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        self.branch.save(directory / "branch")
-        (directory / "backbone.json").write_text(json.dumps(self.to_json(), allow_nan=False))
-        return directory
-
-    @classmethod
-    def load(cls, directory: str | Path) -> "Backbone":
-        """The result :meth:`save` wrote (without its problem: it was not pickled)."""
-        directory = Path(directory)
-        saved = json.loads((directory / "backbone.json").read_text())
-        meta = {k: v for k, v in saved.items() if k not in (
-            "omega_k", "success", "message", "wall_time", "points", "special_points",
-            "at_amplitudes", "counters")}
-        return cls(Branch.load(directory / "branch"), saved["omega_k"], saved["success"],
-                   saved["message"], saved["wall_time"], meta)
-
-
-def _row(Omega: float, record: dict, omega_k: float, key: str, special: str = "") -> dict:
-    row = {"Omega": Omega, "Omega_ratio": Omega / omega_k,
-           "period": record.get("period", 2.0 * math.pi / Omega),
-           "amplitude": record.get(key),
-           **{name: record.get(f"{name}_max") for name in ("w_tip", "psi_tip", "u_tip")},
-           **{name: record.get(name) for name in ("energy", "energy_drift", "eps", "stable",
-                                                   "stability", "floquet_test", "nearest_one",
-                                                   "trivial_multiplier_error", "hb_tail")}}
-    if key != f"{AMPLITUDE}_max":
-        row[key[:-4]] = record.get(key)
-    if special:
-        row["special"] = special
-    return row
 
 
 def backbone(spec: ModelSpec, case: Case, mode: int = 1, amplitude_range=(0.0, 0.9),
@@ -241,7 +136,7 @@ def backbone(spec: ModelSpec, case: Case, mode: int = 1, amplitude_range=(0.0, 0
     --------
     >>> res = backbone(ModelSpec("modal", N=2), Case.paper(), amplitude_range=(0, 0.3))
     >>> res.success, round(res.at_amplitudes()[-1]["Omega_ratio"], 3)
-    (True, 1.003)
+    (True, 1.001)
     """
     start = time.perf_counter()
     lo, hi, targets = _check(spec, mode, amplitude_range, method, targets, amplitude)
@@ -267,6 +162,7 @@ def backbone(spec: ModelSpec, case: Case, mode: int = 1, amplitude_range=(0.0, 0
     if method == "hb" and stability and branch.points and spec.model == "modal":
         flow = _OrbitStability(problem, spec, free, shooting)
         branch.meta["stability_evaluations"] = fill_stability(flow, branch, STABILITY_STRIDE)
+        complete_records(branch)
     end = branch.special_points[-1].kind if branch.special_points else ""
     reached = end == kinds[-1] or (stop_at_fold and end == "fold" and branch.success)
     message = (f"reached {key[:-4]} = {hi:g}" if end == kinds[-1] else

@@ -1,0 +1,96 @@
+"""Backbone curves of the beam models (analysis.backbone): the small-amplitude limit is
+the linear frequency about the static equilibrium (gravity on), harmonic balance and
+shooting give the same family, the orbits are conservative, and bad input is refused."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.backbone import Backbone, backbone, free_case
+from analysis.models import ModelSpec
+from fem.modes import natural_modes
+from fem.statics import static_equilibrium
+from physics.case import Case
+from physics.errors import BadInput
+
+CASE = Case.paper()                   # upright, tip mass, gravity on
+
+
+def linear_limit(res: Backbone) -> float:
+    """Omega at zero amplitude from the family's small-amplitude points: the fit of
+    Omega = Omega_0 + kappa A^2 + kappa_2 A^4 (the backbone's expansion is even in A)."""
+    A = np.array([pt["amplitude"] for pt in res.points()])
+    Omega = np.array([pt["Omega"] for pt in res.points()])
+    coeffs = np.polyfit(A ** 2, Omega, 2)
+    return float(coeffs[-1])
+
+
+@pytest.mark.parametrize("spec", [ModelSpec("modal", N=4),
+                                  ModelSpec("fem", n_el=2, order=4)], ids=["modal", "fem"])
+def test_small_amplitude_limit_is_the_linear_frequency(spec):
+    """Omega(A) -> omega_1 as A -> 0, omega_1 from the linear eigenproblem about the
+    equilibrium under gravity, computed independently of the family (the modal model's
+    natural_frequencies, fem.modes.natural_modes about fem.statics.static_equilibrium):
+    to 1e-10 relative (the fit's truncation, kappa_3 A^6 at A = 0.02, is ~1e-12; the
+    points' Newton error 1e-11)."""
+    res = backbone(spec, CASE, amplitude_range=(0.0, 0.02), amplitude_step=0.004,
+                   stability=False)
+    assert res.success, res.message
+    system = spec.build(free_case(CASE))
+    if spec.model == "modal":
+        omega_1 = system.natural_frequencies()[0]
+    else:
+        omega_1 = natural_modes(system, 1, q_static=static_equilibrium(system))[0][0]
+    assert len(res.points()) >= 4
+    assert linear_limit(res) == pytest.approx(omega_1, rel=1e-10)
+    assert res.omega_k == pytest.approx(omega_1, rel=1e-12)
+
+
+def test_modal_backbone_by_hb_and_shooting_agree_and_are_conservative():
+    """The modal backbone (N = 4) to psi_tip = 0.9: harmonic balance (H = 20) and shooting
+    (Gauss-Legendre s = 3, 64 steps) locate the orbit at psi_tip = 0.5 at the same
+    frequency to 1e-8 (the shooting's order-6 error); every orbit has eps = 0 to 1e-12
+    and its energy constant to 1e-9; the first mode's family hardens and stays stable
+    (its other multipliers on the unit circle), the trivial pair within 1e-4 of 1 (a
+    Jordan block: the square root of the monodromy's error)."""
+    spec = ModelSpec("modal", N=4)
+    hb = backbone(spec, CASE, amplitude_range=(0.0, 0.9), targets=(0.5,))
+    shot = backbone(spec, CASE, amplitude_range=(0.0, 0.9), targets=(0.5,),
+                    method="shooting", amplitude_step=0.05)
+    assert hb.success and shot.success, (hb.message, shot.message)
+    at = [{row["amplitude"]: row["Omega"] for row in res.at_amplitudes()} for res in (hb, shot)]
+    assert at[0][0.5] == pytest.approx(at[1][0.5], rel=1e-8)
+    for res in (hb, shot):
+        points = res.points()
+        assert max(abs(pt["eps"]) for pt in points) < 1e-12
+        assert max(pt["energy_drift"] for pt in points) < 1e-9
+        ratios = [pt["Omega_ratio"] for pt in points]
+        assert np.all(np.diff(ratios) > 0) and ratios[-1] > 1.01
+        checked = [pt for pt in points if pt.get("trivial_multiplier_error") is not None]
+        assert checked and all(pt["stable"] for pt in checked)
+        assert max(pt["trivial_multiplier_error"] for pt in checked) < 1e-4
+
+
+def test_backbone_saves_and_loads_its_json(tmp_path):
+    """A saved backbone reads back with the same points and located amplitudes."""
+    res = backbone(ModelSpec("modal", N=2), CASE, amplitude_range=(0.0, 0.3), targets=(0.2,))
+    loaded = Backbone.load(res.save(tmp_path / "b"))
+    assert loaded.to_json()["points"] == res.to_json()["points"]
+    assert loaded.at_amplitudes() == res.at_amplitudes()
+    assert [row["amplitude"] for row in res.at_amplitudes()] == [0.2, 0.3]
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"mode": 0}, "mode"), ({"mode": 5}, "mode"), ({"amplitude_range": (0.5, 0.1)},
+                                                   "amplitude_range"),
+    ({"amplitude_range": (0.0, float("nan"))}, "amplitude_range"),
+    ({"method": "foo"}, "method"), ({"amplitude": "w_tip"}, "amplitude"),
+    ({"targets": (2.0,)}, "targets"), ({"amplitude_step": 0.0}, "amplitude_step")])
+def test_bad_input_names_the_parameter(kw, name):
+    with pytest.raises(BadInput, match=name):
+        backbone(ModelSpec("modal", N=4), CASE, **kw)
+
+
+def test_fem_shooting_is_refused():
+    with pytest.raises(BadInput, match="shooting"):
+        backbone(ModelSpec("fem", n_el=1, order=3), CASE, method="shooting")
