@@ -44,7 +44,8 @@ from physics.errors import BadInput, NumericalFailure
 from solvers.continuation import continuation, unknown_scale
 from solvers.hb import fill_stability
 from solvers.hb.autonomous import P_WRAPPED, AutonomousHarmonicBalance
-from solvers.options import ContinuationOptions, ShootingOptions
+from solvers.options import (ContinuationOptions, ShootingOptions, check_integer,
+                             check_number)
 from solvers.shooting_autonomous import AutonomousShootingProblem, FlowStability
 
 log = logging.getLogger(__name__)
@@ -139,7 +140,8 @@ def backbone(spec: ModelSpec, case: Case, mode: int = 1, amplitude_range=(0.0, 0
     (True, 1.001)
     """
     start = time.perf_counter()
-    lo, hi, targets = _check(spec, mode, amplitude_range, method, targets, amplitude)
+    lo, hi, targets = check_arguments(spec, mode, amplitude_range, method, targets,
+                                      amplitude, n_harmonics, amplitude_step)
     free = free_case(case)
     system, q_eq, omega_k, shape = _mode(spec, free, mode, method)
     key = f"{amplitude}_max"
@@ -184,8 +186,6 @@ def stepped(options: ContinuationOptions, amplitude_step: float, direction) -> C
     direction (unit tip rotation, ``direction`` in the unknowns and Omega) the arclength
     per unit amplitude is |direction / scale|, so ds_max is amplitude_step times that
     (the family's path per unit amplitude grows little with it), ds a third of it."""
-    if not (isinstance(amplitude_step, (int, float)) and 0.0 < amplitude_step <= 1.0):
-        raise BadInput(f"amplitude_step must be a number in (0, 1], got {amplitude_step!r}")
     scale = unknown_scale(options, np.size(direction) - 1)
     ds_max = amplitude_step * float(np.linalg.norm(np.asarray(direction) / scale))
     return dataclasses.replace(options, ds=ds_max / 3.0, ds_max=ds_max,
@@ -247,8 +247,14 @@ def _stability_source(spec: ModelSpec, method: str, stability: bool) -> str:
             f"every {STABILITY_STRIDE}-th point and where it changes")
 
 
-def _check(spec: ModelSpec, mode, amplitude_range, method: str, targets,
-           amplitude: str) -> tuple:
+def check_arguments(spec: ModelSpec, mode=1, amplitude_range=(0.0, 0.9), method: str = "hb",
+                    targets=(), amplitude: str = AMPLITUDE,
+                    n_harmonics: int = DEFAULT_HARMONICS,
+                    amplitude_step: float = AMPLITUDE_STEP) -> tuple:
+    """The arguments of :func:`backbone` checked before anything is built (BadInput naming
+    the one out of range); returns (lo, hi, the targets below hi, sorted)."""
+    check_integer("n_harmonics", n_harmonics, 1, 200)
+    check_number("amplitude_step", amplitude_step, 0.0, 1.0, low_open=True)
     if method not in METHODS:
         raise BadInput(f"method must be one of {METHODS}, got {method!r}")
     if amplitude not in AMPLITUDES:
@@ -341,5 +347,5 @@ def _resolution(spec: ModelSpec, method: str, n_harmonics: int, problem) -> dict
 
 
 __all__ = ["AMPLITUDES", "BACKBONE_OPTIONS", "Backbone", "DEFAULT_HARMONICS",
-           "DEFAULT_SHOOTING", "METHODS", "START_AMPLITUDE", "backbone", "free_case",
-           "target_kind"]
+           "DEFAULT_SHOOTING", "METHODS", "START_AMPLITUDE", "backbone", "check_arguments",
+           "free_case", "target_kind"]

@@ -3,6 +3,8 @@ the linear frequency about the static equilibrium (gravity on), harmonic balance
 shooting give the same family, the orbits are conservative, and bad input is refused."""
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,8 @@ from fem.modes import natural_modes
 from fem.statics import static_equilibrium
 from physics.case import Case
 from physics.errors import BadInput
+from verification.backbone_check import BACKBONE_NAMES
+from verification.cli import main
 
 CASE = Case.paper()                   # upright, tip mass, gravity on
 
@@ -94,3 +98,22 @@ def test_bad_input_names_the_parameter(kw, name):
 def test_fem_shooting_is_refused():
     with pytest.raises(BadInput, match="shooting"):
         backbone(ModelSpec("fem", n_el=1, order=3), CASE, method="shooting")
+
+
+def test_cli_backbone_crosscheck_rows_and_exit_status(capsys, tmp_path):
+    """``beamcheck backbone --crosscheck`` at small resolutions (modal N = 2, 3 at H = 6,
+    no FE side): strict JSON with one row per compared amplitude, each with the modal
+    limit, no FE value and the verdict of a one-sided row; exit 1 (unresolved rows)
+    unless --allow-failures."""
+    argv = ["backbone", "--crosscheck", "--modal-N", "2,3", "--modal-harmonics", "6",
+            "--modal-harmonics-check", "8", "--fem-elements", "none", "--no-progress",
+            "--cache", str(tmp_path / "c"), "--out", str(tmp_path / "x.json"), "--json"]
+    assert main(argv) == 1
+    out = json.loads(capsys.readouterr().out,
+                     parse_constant=lambda token: pytest.fail(f"non-finite {token}"))
+    assert [row["quantity"] for row in out["rows"]] == list(BACKBONE_NAMES)
+    for row in out["rows"]:
+        assert row["modal"]["value"] > 1.8 and row["fem"]["value"] is None
+        assert row["verdict"] == "unresolved"
+    assert json.loads((tmp_path / "x.json").read_text())["rows"] == out["rows"]
+    assert main(argv + ["--allow-failures"]) == 0          # now from the cache

@@ -36,6 +36,8 @@ COMMANDS = {
               "--method", "hb", "--harmonics", "6"],
     "converge": ["converge", "--model", "modal", "--N", "2:4", "--quantity", "omega1",
                  "--no-progress"],
+    "backbone": ["backbone", "--N", "2", "--amplitude-range", "0:0.3", "--targets", "0.2",
+                 "--cache", "none"],
 }
 
 

@@ -1,11 +1,10 @@
 """The backbone cross-check: the first mode's backbone of both models, each converged with an
-error bar, compared at given tip rotations and at the first internal resonance.
+error bar, compared at given tip rotations.
 
 Rows (BACKBONE_NAMES): the frequency Omega of the orbit whose amplitude (max |psi_tip|) is
-each of BACKBONE_AMPLITUDES, and the amplitude and frequency of the family's first fold in
-Omega, where its first internal resonance turns it (analysis.backbone: a j:1 resonance
-with a higher mode). Each model computes the backbone (harmonic balance, the excitation
-and damping removed) up to the first fold or the last amplitude:
+each of BACKBONE_AMPLITUDES. Each model computes the backbone (harmonic balance, the
+excitation and damping removed) up to BACKBONE_END, or its first fold if that comes
+before:
 
 * the modal model over the N-sequence BACKBONE_MODAL_N at BACKBONE_MODAL_HARMONICS, its
   amplitude the tip rotation recovered from the moment balance (modal_model.recovery:
@@ -17,9 +16,14 @@ and damping removed) up to the first fold or the last amplitude:
   unshearable limit of the modal model (EA, GA_s times BACKBONE_FE_STIFFNESS, linear in
   1/EA: verification.crosscheck.add_extensibility);
 
-and each row's verdict is verification.verdicts.crosscheck_row's. The backbones run as
-cached study points (verification.study); a backbone asked for by the command line is
-kept on disk by its inputs (:func:`stored_backbone`).
+and each row's verdict is verification.verdicts.crosscheck_row's. The first fold of the
+family (an internal resonance j:1 with a higher mode) is no row: it is not a converged
+quantity of a harmonic-balance backbone. With H harmonics the family meets the
+resonances with j <= H only, and the first of them lies between psi_tip = 2.2 and 2.4
+depending on N and H (modal N = 6 to 12, H = 30 and 40: 2.23, 2.37, 2.21, 2.37; H = 40
+moves it by 0.13), where the continuous family has resonances of every order. The
+backbones run as cached study points (verification.study); a backbone asked for by the
+command line is kept on disk by its inputs (:func:`stored_backbone`).
 """
 from __future__ import annotations
 
@@ -33,6 +37,7 @@ from analysis.backbone import RECOVERED_AMPLITUDE, Backbone, backbone
 from analysis.models import ModelSpec
 from physics.case import Case
 from physics.errors import BadInput, ConvergenceFailure
+from solvers.options import check_integer, check_number
 from solvers.provenance import provenance
 from solvers.results import to_jsonable
 from verification.crosscheck import add_extensibility, stiffened
@@ -46,11 +51,10 @@ log = logging.getLogger(__name__)
 
 #: The compared tip rotations [rad] and the rows.
 BACKBONE_AMPLITUDES = (0.5, 1.0, 1.5, 2.0)
-BACKBONE_NAMES = tuple(f"backbone_Omega_{a:g}" for a in BACKBONE_AMPLITUDES) + (
-    "resonance_psi", "resonance_Omega")
-#: Where the backbones end at the latest (the first fold of the default beam lies at
-#: psi_tip ~ 2.2-2.3, the 9:1 resonance with mode 2: modal N = 6 at H = 20 to 40).
-BACKBONE_END = 2.6
+BACKBONE_NAMES = tuple(f"backbone_Omega_{a:g}" for a in BACKBONE_AMPLITUDES)
+#: Where the backbones end: past the last compared amplitude, before the first fold (an
+#: internal resonance, module docstring).
+BACKBONE_END = 2.1
 #: The step along the family [rad of amplitude]: the rows are located, not interpolated,
 #: so it sets the cost, not the accuracy.
 BACKBONE_STEP = 0.05
@@ -97,9 +101,9 @@ def stored_backbone(spec: ModelSpec, case: Case, root: str | Path | None,
 
 def backbone_values(spec: ModelSpec, case: Case, method: str, n_harmonics: int,
                     amplitude_step: float = BACKBONE_STEP) -> dict:
-    """The rows of one model at one resolution: Omega at each of BACKBONE_AMPLITUDES and
-    the amplitude and frequency of the first fold (None when the family reaches
-    BACKBONE_END without one). ConvergenceFailure when the family stops before."""
+    """The rows of one model at one resolution: Omega at each of BACKBONE_AMPLITUDES (None
+    beyond a fold that ends the family before it). ConvergenceFailure when the family
+    stops for another reason."""
     amplitude = RECOVERED_AMPLITUDE if spec.model == "modal" else "psi_tip"
     res = backbone(spec, case, amplitude_range=(0.0, BACKBONE_END), method=method,
                    n_harmonics=n_harmonics, targets=BACKBONE_AMPLITUDES, stability=False,
@@ -108,11 +112,8 @@ def backbone_values(spec: ModelSpec, case: Case, method: str, n_harmonics: int,
         raise ConvergenceFailure(f"the backbone of {spec.label()} at H={n_harmonics}: "
                                  f"{res.message}")
     found = {row["amplitude"]: row["Omega"] for row in res.at_amplitudes()}
-    folds = [sp for sp in res.branch.special_points if sp.kind == "fold" and sp.located]
     out = {f"backbone_Omega_{a:g}": found.get(a) for a in BACKBONE_AMPLITUDES}
-    out.update(resonance_psi=folds[0].record[res.amplitude_key] if folds else None,
-               resonance_Omega=folds[0].lam if folds else None,
-               n_points=len(res.branch.points), omega_k=res.omega_k)
+    out.update(n_points=len(res.branch.points), omega_k=res.omega_k)
     return out
 
 
@@ -143,6 +144,13 @@ def backbone_studies(case: Case, modal_N=BACKBONE_MODAL_N, fem_n_el=BACKBONE_FE_
     modal_N, fem_n_el = sorted(set(modal_N)), sorted(set(fem_n_el))
     if len(modal_N) < 2:
         raise BadInput(f"modal_N needs at least 2 values, got {modal_N}")
+    for name, check, H in (("modal_n_harmonics_check", modal_n_harmonics_check,
+                            modal_n_harmonics),
+                           ("fem_n_harmonics_check", fem_n_harmonics_check, fem_n_harmonics)):
+        if check:                                   # the check must refine H
+            check_integer(name, check, H + 1, 200)
+    if fem_stiffness_check:
+        check_number("fem_stiffness_check", fem_stiffness_check, 2.0, 1e4)
 
     def study(name, model, resolution, H, on=case):
         return Study.from_dict({"name": name, "quantities": list(BACKBONE_NAMES),

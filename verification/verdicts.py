@@ -29,9 +29,8 @@ CROSSCHECK_TOLERANCE = {name: 1e-5 for name in ("omega1", "omega1_no_gravity", "
                                                  "pd_low", "pd_high", "fold_Omega")} | \
     {name: 1e-4 for name in ("fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")}
 #: Backbone cross-check tolerance, relative to the modal limit: 1e-5 for the frequencies at
-#: the compared tip rotations and at the first internal resonance, 1e-4 for its amplitude.
-BACKBONE_TOLERANCE = {f"backbone_Omega_{a:g}": 1e-5 for a in (0.5, 1.0, 1.5, 2.0)} | \
-    {"resonance_Omega": 1e-5, "resonance_psi": 1e-4}
+#: the compared tip rotations (verification.backbone_check).
+BACKBONE_TOLERANCE = {f"backbone_Omega_{a:g}": 1e-5 for a in (0.5, 1.0, 1.5, 2.0)}
 #: Modal omega_1 at its finest N against the exact roots (the algebraic N^-3 convergence
 #: leaves about 1e-6 at N = 20).
 MODAL_FREQUENCY_TOL = 2e-5

@@ -8,18 +8,37 @@ tip rotation |psi_tip| in rad (analysis.backbone); the curve starts from the lin
 (omega_k about the static equilibrium) and ends at the orbit whose amplitude is the upper
 end. A computed backbone is kept under --cache and read again for the same inputs.
 
+With --crosscheck, the first mode's backbone of both models instead, each converged in its
+resolution with an error bar (verification.backbone_check): the frequency at tip rotations
+0.5, 1, 1.5 and 2 rad, each modal limit against the FE limit with its verdict
+(verification.verdicts.BACKBONE_TOLERANCE); --model, --mode, --method and the
+single-backbone options are then not used, the points are cached like a study's.
+
+Exit status: 0 when the backbone reached the upper amplitude (--crosscheck: every row
+agrees); 1 when it stopped before (a row disagrees or is unresolved, or a point failed;
+--allow-failures: 0); 2 for bad input. Examples:
+
     beamcheck backbone --model modal --mode 1 --amplitude-range 0:0.9 --json
     beamcheck backbone --model fem --amplitude-range 0:2 --targets 0.5,1,1.5 --json
     beamcheck backbone --model modal --method shooting --gamma 0 --no-gravity
+    beamcheck backbone --crosscheck --json
 """
 from __future__ import annotations
 
-from analysis.backbone import (AMPLITUDE_STEP, AMPLITUDES, DEFAULT_HARMONICS, METHODS)
+import json
+from pathlib import Path
+
+from analysis.backbone import (AMPLITUDE_STEP, AMPLITUDES, DEFAULT_HARMONICS, METHODS,
+                               check_arguments)
 from physics.errors import BadInput
 from solvers.provenance import provenance
+from verification import backbone_check, verdicts
 from verification.backbone_check import stored_backbone
 from verification.cli.common import (add_case_args, add_model_args, add_output_args,
-                                     case_from_args, parse_range, spec_from_args)
+                                     add_verdict_args, case_from_args, parse_range,
+                                     spec_from_args)
+from verification.cli.crosscheck import _csv, _integers
+from verification.cli.crosscheck import _text as crosscheck_text
 from verification.cli.output import emit
 from verification.progress import progress_bar
 from verification.study import parse_values
@@ -52,9 +71,49 @@ def add_args(p):
     g.add_argument("--no-stability", dest="stability", action="store_false",
                    help="leave out the Floquet multipliers of the modal model")
     g.add_argument("--cache", default="results/cache",
-                   help="directory of the stored backbones (default %(default)s; 'none': "
-                        "compute, keep nothing)")
+                   help="directory of the stored backbones and cross-check points "
+                        "(default %(default)s; 'none': compute, keep nothing)")
+    _add_crosscheck_args(p)
+    add_verdict_args(p)
+    p.add_argument("--out", help="also write the result JSON to this file")
     add_output_args(p)
+
+
+def _add_crosscheck_args(p):
+    b = backbone_check
+    g = p.add_argument_group("the cross-check of both models' first backbone (--crosscheck)")
+    g.add_argument("--crosscheck", action="store_true",
+                   help="the backbone rows of both models, converged, with their verdicts")
+    g.add_argument("--modal-N", dest="modal_N", default=_csv(b.BACKBONE_MODAL_N),
+                   help="modal N-sequence (default %(default)s)")
+    g.add_argument("--modal-harmonics", dest="modal_n_harmonics", type=int,
+                   default=b.BACKBONE_MODAL_HARMONICS, help="H of the modal backbones "
+                                                            "(default %(default)s)")
+    g.add_argument("--modal-harmonics-check", dest="modal_n_harmonics_check", type=int,
+                   default=b.BACKBONE_MODAL_HARMONICS_CHECK,
+                   help="H of the H-error check at the finest N (0: none; default "
+                        "%(default)s)")
+    g.add_argument("--fem-elements", dest="fem_n_el", default=_csv(b.BACKBONE_FE_ELEMENTS),
+                   help="FE mesh sequence, or 'none' for the modal side only (default "
+                        "%(default)s)")
+    g.add_argument("--fem-order", dest="fem_order", type=int, default=b.BACKBONE_FE_ORDER,
+                   help="FE element order, 1 to 10 (default %(default)s)")
+    g.add_argument("--fem-harmonics", dest="fem_n_harmonics", type=int,
+                   default=b.BACKBONE_FE_HARMONICS, help="H of the FE backbones (default "
+                                                         "%(default)s)")
+    g.add_argument("--fem-harmonics-check", dest="fem_n_harmonics_check", type=int,
+                   default=b.BACKBONE_FE_HARMONICS_CHECK,
+                   help="H of the FE H-error check on the finest mesh (0: none; default "
+                        "%(default)s)")
+    g.add_argument("--fem-stiffness-check", dest="fem_stiffness_check", type=float,
+                   default=b.BACKBONE_FE_STIFFNESS,
+                   help="factor k of the FE extensibility check: the finest mesh again "
+                        "with EA and GA_s times k, extrapolated to the inextensible modal "
+                        "limit (0: none; default %(default)s)")
+    g.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
+    g.add_argument("--scheduler", help="dask scheduler tcp://HOST:PORT (default: local "
+                                       "processes)")
+    g.add_argument("--no-progress", dest="progress", action="store_false")
 
 
 def _targets(text: str) -> tuple:
@@ -85,9 +144,14 @@ def _text(result: dict) -> str:
 
 
 def run(args) -> int:
+    if args.crosscheck:
+        return _run_crosscheck(args)
     case = case_from_args(args)
     spec = spec_from_args(args)
     amplitude_range = parse_range("--amplitude-range", args.amplitude_range)
+    targets = _targets(args.targets)
+    check_arguments(spec, args.mode, amplitude_range, args.method, targets, args.amplitude,
+                    args.harmonics, args.amplitude_step)
     spec.build(case)                       # validates the resolution before the bar
     bar = progress_bar(total=100.0, desc="backbone", unit="%", leave=False)
     key = f"{args.amplitude}_max"
@@ -101,12 +165,44 @@ def run(args) -> int:
         res = stored_backbone(spec, case, None if args.cache == "none" else args.cache,
                               mode=args.mode, amplitude_range=amplitude_range,
                               method=args.method, n_harmonics=args.harmonics,
-                              targets=_targets(args.targets), stability=args.stability,
+                              targets=targets, stability=args.stability,
                               amplitude=args.amplitude, amplitude_step=args.amplitude_step,
                               stop_at_fold=args.stop_at_fold, progress=progress)
     finally:
         bar.close()
     result = res.to_json()
     result["provenance"] = provenance()
+    _write(result, args.out)
     emit(result, args.json, _text(result))
     return 0 if res.success else 1
+
+
+def _run_crosscheck(args) -> int:
+    """--crosscheck: verification.backbone_check.run and the verdicts of its rows."""
+    if not 1 <= args.workers <= 64:
+        raise BadInput(f"--workers must be in [1, 64], got {args.workers}")
+    if args.cache == "none":
+        raise BadInput("--cache must be a directory with --crosscheck (its points are "
+                       "cached like a study's), got 'none'")
+    result = backbone_check.run(
+        case_from_args(args), modal_N=_integers(args.modal_N, "modal-N"),
+        fem_n_el=_integers(args.fem_n_el, "fem-elements"),
+        modal_n_harmonics=args.modal_n_harmonics,
+        modal_n_harmonics_check=args.modal_n_harmonics_check or None,
+        fem_order=args.fem_order, fem_n_harmonics=args.fem_n_harmonics,
+        fem_n_harmonics_check=args.fem_n_harmonics_check or None,
+        fem_stiffness_check=args.fem_stiffness_check or None, scheduler=args.scheduler,
+        max_workers=args.workers, cache=args.cache, progress=args.progress)
+    outcome = verdicts.outcome((), result["rows"],
+                               [(f"{f['quantity']} {f['model']}", f["error"])
+                                for f in result["failures"]])
+    result["passed"], result["problems"] = outcome["passed"], outcome["problems"]
+    _write(result, args.out)
+    emit(result, args.json, crosscheck_text(result))
+    return 0 if outcome["passed"] or args.allow_failures else 1
+
+
+def _write(result: dict, out: str | None) -> None:
+    if out:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(json.dumps(result, indent=1, allow_nan=False))
