@@ -50,9 +50,11 @@ from solvers.shooting_autonomous import AutonomousShootingProblem, FlowStability
 
 log = logging.getLogger(__name__)
 
-#: The methods, and the default harmonics of harmonic balance (the modal orbit at
-#: psi_tip = 2 carries harmonics down to 1e-11 of the first at H = 20: its frequency
-#: changes by 2e-12 from H = 20 to 30, analysis.backbone tests).
+#: The methods, and the default harmonics of harmonic balance. Measured on the modal
+#: backbone (N = 6): from H = 20 to 30 the frequency changes by 5e-13 at psi_tip = 1,
+#: 1.4e-8 at 1.5 and 1.0e-5 at 2 (from 30 to 40: 1e-16, 2.4e-10, 8.7e-7); near 2 rad the
+#: family approaches internal resonances with higher modes and needs H = 30 to 40
+#: (verification.backbone_check uses 30 with a check at 40).
 METHODS = ("hb", "shooting")
 DEFAULT_HARMONICS = 20
 #: The shooting of a backbone: Gauss-Legendre s = 3 at 64 steps per period.
