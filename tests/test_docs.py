@@ -226,6 +226,8 @@ def test_json_reference_documents_every_subcommand():
     ["simulate", "--periods", "2", "--steps-per-period", "20", "--json"],
     ["converge", "--model", "modal", "--N", "2:4", "--quantity", "omega1", "--json",
      "--no-progress", "--workers", "1"],
+    ["backbone", "--N", "2", "--amplitude-range", "0:0.3", "--targets", "0.2", "--cache",
+     "none", "--json"],
 ], ids=lambda argv: argv[0])
 def test_json_reference_matches_the_output(argv, capsys, tmp_path):
     if argv[0] == "converge":
