@@ -117,3 +117,27 @@ def test_cli_backbone_crosscheck_rows_and_exit_status(capsys, tmp_path):
         assert row["verdict"] == "unresolved"
     assert json.loads((tmp_path / "x.json").read_text())["rows"] == out["rows"]
     assert main(argv + ["--allow-failures"]) == 0          # now from the cache
+
+
+def test_report_backbone_section_is_full_only_and_renders(tmp_path):
+    """The backbone section runs with --full only; saved, it renders its rows with their
+    verdicts, the drawn backbones and the convergence histories (the rows of a small
+    modal-only cross-check, N = 2, 3 at H = 6)."""
+    from verification import backbone_check
+    from verification.report import schedule
+    from verification.report.render import build_report
+    from verification.report.settings import ReportSettings
+
+    assert "backbone" in schedule.default_sections(ReportSettings(full=True))
+    assert "backbone" not in schedule.default_sections(ReportSettings())
+    data = backbone_check.run(CASE, modal_N=(2, 3), fem_n_el=(), modal_n_harmonics=6,
+                              modal_n_harmonics_check=8, cache=tmp_path / "c",
+                              progress=False, max_workers=1)
+    res = backbone(ModelSpec("modal", N=2), CASE, amplitude_range=(0.0, 0.3))
+    data["curves"] = {"modal N=2": {"omega_k": res.omega_k, "wall_time": res.wall_time,
+                                    "amplitude": [pt["amplitude"] for pt in res.points()],
+                                    "Omega_ratio": [pt["Omega_ratio"] for pt in res.points()]}}
+    text = build_report({"backbone": {"data": data, "wall_time": 12.0}}, tmp_path / "out")[0] \
+        .read_text()
+    assert "Backbone of mode 1" in text and "backbone_Omega_1.5" in text
+    assert text.count("<img") >= 1 and "modal N=2" in text

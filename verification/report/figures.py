@@ -272,6 +272,19 @@ def crosscheck_history_plot(result: dict) -> str | None:
     return to_data_uri(fig)
 
 
+def backbone_plot(curves: dict) -> str:
+    """Omega / omega_1 against the tip rotation amplitude of each backbone of ``curves``
+    (label -> {"amplitude", "Omega_ratio"})."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for label, curve in curves.items():
+        ax.plot(curve["Omega_ratio"], curve["amplitude"], label=label)
+    ax.set_xlabel(r"$\Omega/\omega_1$")
+    ax.set_ylabel(r"max $|\psi_{tip}|$ [rad]")
+    ax.set_title("backbone of mode 1 (free, undamped orbits)")
+    ax.legend()
+    return to_data_uri(fig)
+
+
 def crop_to_content(path, margin: int = 12):
     """Crop a rendered PNG or animated GIF to the bounding box of everything that differs
     from its corner (background) colour, plus ``margin`` pixels; one box for all frames of

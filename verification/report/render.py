@@ -466,6 +466,19 @@ def view_auto07p(results: dict) -> dict:
             "ntst": options.get("ntst"), "ncol": options.get("ncol")}
 
 
+def view_backbone(results: dict) -> dict:
+    """The backbone section (--full): its rows with verdicts and convergence histories (the
+    cross-check's view) and both backbones drawn."""
+    view = view_crosscheck(results, "backbone")
+    if view is None or "error" in view:
+        return view or {"error": None}
+    curves = _data(results, "backbone")[0]["curves"]
+    drawn = [[label, number(c["omega_k"], 10), len(c["amplitude"]), number(c["wall_time"], 3)]
+             for label, c in curves.items()]
+    return {**view, "drawn": drawn, "backbones": figures.backbone_plot(curves),
+            "wall_time": results["backbone"].get("wall_time")}
+
+
 def view_provenance(results: dict) -> dict:
     rows = [[name, rec.get("wall_time"), rec.get("provenance", {}).get("git_commit", "")[:10]]
             for name, rec in results.items()]
@@ -481,7 +494,7 @@ BODY = (("agreement", view_verdicts), ("case", view_case), ("frequencies", view_
         ("threshold", view_threshold), ("curves", view_curves), ("steady", view_steady),
         ("frc", view_frc), ("fe_refinement", view_fe_refinement), ("fe_order", view_fe_order),
         ("hb_modal", view_hb_modal), ("auto07p", view_auto07p),
-        ("convergence", view_convergence),
+        ("backbone", view_backbone), ("convergence", view_convergence),
         ("provenance", view_provenance))
 
 

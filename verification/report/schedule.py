@@ -26,7 +26,7 @@ from verification import verdicts
 from verification.branches import response_key
 from verification.crosscheck import REGISTRY, expected_cost as point_cost, stored_response_key
 from verification.report.progress import SectionProgress
-from verification.report.sections import auto, linear, response, studies, time as time_sections
+from verification.report.sections import auto, backbone, linear, response, studies, time as time_sections
 from verification.report.settings import ReportSettings
 from verification.store import ResultStore
 from verification.study import evaluate_task, pending_tasks, store_outcome
@@ -87,6 +87,8 @@ def section_registry(settings: ReportSettings) -> dict:
         "frc_modal_0.20_no_gravity": Section(frc, (("model", "modal"), ("level", 0.20),
                                                    ("gravity", False)), cost=8.0),
         "auto07p": Section(auto.section_auto07p, cost=150.0, quick=False),
+        "backbone": Section(backbone.section_backbone, cost=900.0, quick=False,
+                            full_only=True, uses_cache=True),
     }
     for lv in settings.levels:
         out[f"frc_fem_{lv:.2f}"] = Section(frc, fe + (("level", lv),),
@@ -138,7 +140,8 @@ def compute_verdicts(store: ResultStore, names) -> dict:
     missing = [(name, "not computed") for name, rec in records.items() if rec is None]
     failed = [(f"section {name}", why) for name, why in failures(saved) + missing]
     rows = verdicts.agreement(saved)
-    checks = [{"section": name, **row} for name in names if name in studies.CROSSCHECKS
+    checks = [{"section": name, **row} for name in names
+              if (name in studies.CROSSCHECKS or name == "backbone")
               and saved.get(name, {}).get("status", "done") == "done"
               for row in saved[name]["data"]["rows"]]
     result = {"agreement": rows, "crosscheck": checks,
