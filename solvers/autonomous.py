@@ -171,6 +171,15 @@ def orbit_energy(system, Q, V) -> dict:
             "energy_drift": float((values.max() - values.min()) / max(1.0, abs(mean)))}
 
 
+def split_unknowns(y, n_unknowns: int) -> tuple:
+    """(the orbit's unknowns, eps) of an autonomous problem's y (eps last), BadInput
+    unless y has n_unknowns entries."""
+    y = np.asarray(y, dtype=float)
+    if y.shape != (n_unknowns,):
+        raise BadInput(f"y must have shape ({n_unknowns},), got {y.shape}")
+    return y[:-1], float(y[-1])
+
+
 def check_direction(name: str, c, n_dof: int) -> np.ndarray:
     """The phase direction c of Eq. (A1) as a float array, BadInput unless it is n_dof
     finite numbers, not all zero."""
@@ -182,4 +191,5 @@ def check_direction(name: str, c, n_dof: int) -> np.ndarray:
 
 
 __all__ = ["CONSERVATIVE_TOL", "UnfoldedSystem", "check_conservative",
-           "check_direction", "conservative_stability", "orbit_energy", "unfolding_damping"]
+           "check_direction", "conservative_stability", "orbit_energy", "split_unknowns",
+           "unfolding_damping"]

@@ -22,7 +22,8 @@ import numpy as np
 
 from physics.errors import BadInput
 from solvers.autonomous import (UnfoldedSystem, check_conservative, check_direction,
-                                conservative_stability, orbit_energy, unfolding_damping)
+                                conservative_stability, orbit_energy, split_unknowns,
+                                unfolding_damping)
 from solvers.floquet import multipliers
 from solvers.linalg import bordered_matrix
 from solvers.options import ShootingOptions
@@ -86,10 +87,7 @@ class AutonomousShootingProblem:
         return self._inner[1]
 
     def _split(self, y):
-        y = np.asarray(y, dtype=float)
-        if y.shape != (self.n_unknowns,):
-            raise BadInput(f"y must have shape ({self.n_unknowns},), got {y.shape}")
-        return y[:-1], float(y[-1])
+        return split_unknowns(y, self.n_unknowns)
 
     def period(self, Omega: float) -> float:
         return 2.0 * math.pi / float(Omega)
@@ -144,8 +142,6 @@ class AutonomousShootingProblem:
     def guess(self, q0, v0) -> np.ndarray:
         """Unknowns y of a start state (q0, v0), eps = 0."""
         return np.concatenate([np.asarray(q0, dtype=float), np.asarray(v0, dtype=float), [0.0]])
-
-
 
 
 class FlowStability:

@@ -26,7 +26,7 @@ import scipy.sparse as sp
 
 from physics.errors import BadInput
 from solvers.autonomous import (check_conservative, check_direction, conservative_stability,
-                                orbit_energy, unfolding_damping)
+                                orbit_energy, split_unknowns, unfolding_damping)
 from solvers.hb.basis import harmonic_tail
 from solvers.hb.problem import HarmonicBalanceProblem
 from solvers.linalg import bordered_matrix, combine
@@ -125,10 +125,7 @@ class AutonomousHarmonicBalance:
         return self._G_on[1]
 
     def _split(self, y):
-        y = np.asarray(y, dtype=float)
-        if y.shape != (self.n_unknowns,):
-            raise BadInput(f"y must have shape ({self.n_unknowns},), got {y.shape}")
-        return y[:-1], float(y[-1])
+        return split_unknowns(y, self.n_unknowns)
 
     # --- AlgebraicProblem -------------------------------------------------------------
     def residual(self, y, Omega: float) -> np.ndarray:
