@@ -44,8 +44,7 @@ from physics.errors import BadInput, NumericalFailure
 from solvers.continuation import continuation, unknown_scale
 from solvers.hb import fill_stability
 from solvers.hb.autonomous import P_WRAPPED, AutonomousHarmonicBalance
-from solvers.options import (ContinuationOptions, ShootingOptions, check_integer,
-                             check_number)
+from solvers.options import ContinuationOptions, ShootingOptions, check_integer, check_number
 from solvers.shooting_autonomous import AutonomousShootingProblem, FlowStability
 
 log = logging.getLogger(__name__)

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from scipy.special import ellipk
 
-from analysis.models import ModelSpec
 from analysis.backbone import free_case
+from analysis.models import ModelSpec
 from fem.statics import static_equilibrium
 from physics.case import Case
 from physics.errors import BadInput
