@@ -56,7 +56,8 @@ def test_modal_backbone_by_hb_and_shooting_agree_and_are_conservative():
     frequency to 1e-8 (the shooting's order-6 error); every orbit has eps = 0 to 1e-12
     and its energy constant to 1e-9; the first mode's family hardens and stays stable
     (its other multipliers on the unit circle), the trivial pair within 1e-4 of 1 (a
-    Jordan block: the square root of the monodromy's error)."""
+    Jordan block: the square root of the monodromy's error). The unfolded problem is
+    regular along the family: no fold or branch point is detected below 0.9 rad."""
     spec = ModelSpec("modal", N=4)
     hb = backbone(spec, CASE, amplitude_range=(0.0, 0.9), targets=(0.5,))
     shot = backbone(spec, CASE, amplitude_range=(0.0, 0.9), targets=(0.5,),
@@ -73,6 +74,8 @@ def test_modal_backbone_by_hb_and_shooting_agree_and_are_conservative():
         checked = [pt for pt in points if pt.get("trivial_multiplier_error") is not None]
         assert checked and all(pt["stable"] for pt in checked)
         assert max(pt["trivial_multiplier_error"] for pt in checked) < 1e-4
+        assert {sp["kind"] for sp in res.special_points()} == {"amplitude=0.5",
+                                                                "amplitude=0.9"}
 
 
 def test_backbone_saves_and_loads_its_json(tmp_path):
