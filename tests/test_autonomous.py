@@ -4,6 +4,7 @@ Duffing oscillator, with exact Jacobians, the unfolding parameter at zero and th
 conserved along each orbit."""
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 
@@ -190,3 +191,47 @@ def test_conservative_stability_sets_the_trivial_pair_aside():
     assert out["floquet_test"] > 0 and out["nearest_one"] == pytest.approx(abs(rot - 1))
     out = conservative_stability([1.0, 1.0, 2.0, 0.5], 2.0, 1e-6)
     assert out["stability"] == "unstable" and out["floquet_test"] < 0
+
+
+class Pendulum(FreeDuffing):
+    """a + sin q = 0: a softening family, its nonlinearity not a polynomial (the
+    harmonic balance samples it)."""
+
+    def with_params(self, **changes) -> "Pendulum":
+        return Pendulum(self.params, **changes)
+
+    def residual(self, q, v, a, tau):
+        return a + np.sin(q)
+
+    def jacobians(self, q, v, a, tau):
+        return np.array([[math.cos(q[0])]]), np.zeros((1, 1)), np.eye(1)
+
+    def energy(self, q, v, tau=0.0):
+        return 0.5 * v[0] ** 2 + 1.0 - math.cos(q[0])
+
+
+def test_pendulum_backbone_matches_the_complete_elliptic_integral():
+    """The pendulum's period 4 K(k), k = sin(A / 2), down to Omega = 0.8 (A = 1.8 rad):
+    harmonic balance at H = 15 and shooting at 64 steps (order 6) within 1e-10 at every
+    point (the measured 4.4e-12 and 5.1e-11)."""
+    system = Pendulum(zeta=0.0, alpha=0.0, F=0.0, Omega=1.0)
+    options = dataclasses.replace(OPTIONS, lam_max=math.inf, lam_min=0.8)
+
+    def exact(A):
+        return math.pi / (2.0 * ellipk(math.sin(A / 2.0) ** 2))
+
+    hb = AutonomousHarmonicBalance(system, 15, [1.0])
+    X = np.zeros((hb.hb.basis.m, 1))
+    dX = X.copy()
+    X[1, 0], dX[1, 0] = 1e-3, 1.0
+    branch = continuation(hb, hb.guess(X), 1.0, options, tangent=np.append(hb.guess(dX), 0.0))
+    assert branch.success and branch.points[-1].lam == pytest.approx(0.8)
+    errors = [abs(pt.lam / exact(abs(hb.states(pt.x, pt.lam)[1][0, 0])) - 1.0)
+              for pt in branch.points]
+    assert max(errors) < 1e-10
+    shot = AutonomousShootingProblem(system, [1.0], options=ShootingOptions(stages=3,
+                                                                            steps_per_period=64))
+    branch = continuation(shot, shot.guess([1e-3], [0.0]), 1.0, options,
+                          tangent=np.array([1.0, 0.0, 0.0, 0.0]))
+    assert branch.success and branch.points[-1].lam == pytest.approx(0.8)
+    assert max(abs(pt.lam / exact(abs(pt.x[0])) - 1.0) for pt in branch.points) < 1e-10
