@@ -48,6 +48,13 @@ def time_run(spec: ModelSpec, method: str, end: float) -> dict:
             "at_amplitudes": res.at_amplitudes()}
 
 
+def _cpu_name() -> str:
+    info = Path("/proc/cpuinfo")
+    lines = info.read_text().splitlines() if info.is_file() else []
+    return next((line.split(":", 1)[1].strip() for line in lines
+                 if line.startswith("model name")), platform.processor())
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--end", type=float, default=2.0, help="amplitude [rad] (default 2)")
@@ -69,7 +76,7 @@ def main(argv=None) -> int:
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / ".gitignore").write_text("*\n")
     out = {"end": args.end, "figures": figures, "cpu_ratios": ratios,
-           "machine": {"cpu": platform.processor(), "cores": os.cpu_count(),
+           "machine": {"cpu": _cpu_name(), "cores": os.cpu_count(),
                        "load_average_at_start": load_at_start,
                        "load_average_at_end": os.getloadavg()},
            "provenance": provenance()}
