@@ -68,6 +68,18 @@ def check_conservative(system, q_ref) -> None:
                        f"the damping to zero")
 
 
+def conservative_reference(system, reference=None) -> np.ndarray:
+    """The reference state (n_dof,) of an autonomous problem (default zeros), BadInput
+    unless it has the system's size or unless the system is conservative there
+    (:func:`check_conservative`)."""
+    n = int(system.n_dof)
+    reference = np.zeros(n) if reference is None else np.asarray(reference, dtype=float)
+    if reference.shape != (n,):
+        raise BadInput(f"reference must have shape ({n},), got {reference.shape}")
+    check_conservative(system, reference)
+    return reference
+
+
 def unfolding_damping(system, q_ref):
     """D of Eq. (A2): dr/da at q_ref at rest, the mass matrix there (dense or sparse as
     the system gives it); symmetric positive definite on the inertial DOFs and zero on
@@ -190,6 +202,6 @@ def check_direction(name: str, c, n_dof: int) -> np.ndarray:
     return c
 
 
-__all__ = ["CONSERVATIVE_TOL", "UnfoldedSystem", "check_conservative",
+__all__ = ["CONSERVATIVE_TOL", "UnfoldedSystem", "check_conservative", "conservative_reference",
            "check_direction", "conservative_stability", "orbit_energy", "split_unknowns",
            "unfolding_damping"]

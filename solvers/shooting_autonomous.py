@@ -20,8 +20,7 @@ import math
 
 import numpy as np
 
-from physics.errors import BadInput
-from solvers.autonomous import (UnfoldedSystem, check_conservative, check_direction,
+from solvers.autonomous import (UnfoldedSystem, check_direction, conservative_reference,
                                 conservative_stability, orbit_energy, split_unknowns,
                                 unfolding_damping)
 from solvers.floquet import multipliers
@@ -57,10 +56,7 @@ class AutonomousShootingProblem:
     def __init__(self, system, phase_direction, damping=None, reference=None,
                  options: ShootingOptions | None = None, **kw):
         n = int(system.n_dof)
-        reference = np.zeros(n) if reference is None else np.asarray(reference, dtype=float)
-        if reference.shape != (n,):
-            raise BadInput(f"reference must have shape ({n},), got {reference.shape}")
-        check_conservative(system, reference)
+        reference = conservative_reference(system, reference)
         self.system = system
         self.n_dof = n
         self.n_unknowns = 2 * n + 1

@@ -25,8 +25,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from physics.errors import BadInput
-from solvers.autonomous import (check_conservative, check_direction, conservative_stability,
-                                orbit_energy, split_unknowns, unfolding_damping)
+from solvers.autonomous import (check_direction, conservative_reference,
+                                conservative_stability, orbit_energy, split_unknowns,
+                                unfolding_damping)
 from solvers.hb.basis import harmonic_tail
 from solvers.hb.problem import HarmonicBalanceProblem
 from solvers.linalg import bordered_matrix, combine
@@ -65,10 +66,7 @@ class AutonomousHarmonicBalance:
     def __init__(self, system, n_harmonics: int, phase_direction, damping=None,
                  reference=None, symmetric: bool = True, hill=None):
         n = int(system.n_dof)
-        reference = np.zeros(n) if reference is None else np.asarray(reference, dtype=float)
-        if reference.shape != (n,):
-            raise BadInput(f"reference must have shape ({n},), got {reference.shape}")
-        check_conservative(system, reference)
+        reference = conservative_reference(system, reference)
         self.system = system
         self.hb = HarmonicBalanceProblem.of(
             system, n_harmonics, p=P_WRAPPED, hill=hill,
