@@ -144,3 +144,44 @@ def test_report_backbone_section_is_full_only_and_renders(tmp_path):
         .read_text()
     assert "Backbone of mode 1" in text and "backbone_Omega_1.5" in text
     assert text.count("<img") >= 1 and "modal N=2" in text
+
+
+def quadrature_period(system, A: float, n: int = 60) -> float:
+    """The exact period of the 1-DOF conservative orbit with turning points +-A from its
+    energy E = m(q) v^2 / 2 + V(q) (system.energy; V even: the mirror symmetry):
+    T = 4 int_0^A sqrt(m(q) / (2 (V(A) - V(q)))) dq, with q = A sin(theta) a smooth
+    integrand, by n-point Gauss-Legendre."""
+    def energy(q, v):
+        return system.energy(np.array([q]), np.array([v]))
+
+    theta, weights = np.polynomial.legendre.leggauss(n)
+    theta, weights = (theta + 1.0) * np.pi / 4.0, weights * np.pi / 4.0
+    VA = energy(A, 0.0)
+    total = 0.0
+    for t, w in zip(theta, weights):
+        q = A * np.sin(t)
+        mass = 2.0 * (energy(q, 1.0) - energy(q, 0.0))
+        total += w * np.sqrt(mass / (2.0 * (VA - energy(q, 0.0)))) * A * np.cos(t)
+    return 4.0 * total
+
+
+@pytest.mark.parametrize("method", ["hb", "shooting"])
+def test_single_mode_backbone_matches_the_period_from_its_energy(method):
+    """The modal model with N = 1 (gravity and tip mass on) is a 1-DOF conservative
+    oscillator whose exact period follows from its energy by quadrature
+    (:func:`quadrature_period`, independent of both solvers). Its backbone to
+    psi_tip = 1.5 (the modal coordinate to 1.02) agrees with it within 1e-10 at every
+    point of amplitude >= 0.05 (the measured 9e-12 by harmonic balance, 1.3e-11 by
+    shooting; below, the quadrature loses digits to V(A) - V(q) cancelling: 7e-9 at
+    A = 7e-4)."""
+    res = backbone(ModelSpec("modal", N=1), CASE, amplitude_range=(0.0, 1.5), method=method,
+                   stability=False, amplitude_step=0.1)
+    assert res.success, res.message
+    system = ModelSpec("modal", N=1).build(free_case(CASE))
+    errors = []
+    for pt in res.branch.points:
+        A = abs(pt.x[0]) if method == "shooting" else \
+            abs(res.problem.states(pt.x, pt.lam)[1][0, 0])
+        if A >= 0.05:
+            errors.append(abs(pt.lam * quadrature_period(system, A) / (2 * np.pi) - 1.0))
+    assert len(errors) >= 10 and max(errors) < 1e-10
