@@ -124,8 +124,8 @@ def test_cli_backbone_crosscheck_rows_and_exit_status(capsys, tmp_path):
 
 def test_report_backbone_section_is_full_only_and_renders(tmp_path):
     """The backbone section runs with --full only; saved, it renders its rows with their
-    verdicts, the drawn backbones and the convergence histories (the rows of a small
-    modal-only cross-check, N = 2, 3 at H = 6)."""
+    verdicts, the drawn backbones with a forced response over them and the convergence
+    histories (the rows of a small modal-only cross-check, N = 2, 3 at H = 6)."""
     from verification import backbone_check
     from verification.report import schedule
     from verification.report.render import build_report
@@ -140,8 +140,11 @@ def test_report_backbone_section_is_full_only_and_renders(tmp_path):
     data["curves"] = {"modal N=2": {"omega_k": res.omega_k, "wall_time": res.wall_time,
                                     "amplitude": [pt["amplitude"] for pt in res.points()],
                                     "Omega_ratio": [pt["Omega_ratio"] for pt in res.points()]}}
-    text = build_report({"backbone": {"data": data, "wall_time": 12.0}}, tmp_path / "out")[0] \
-        .read_text()
+    forced = {"omega_1": res.omega_k, "branch": [
+        {"Omega": 2.0 * res.omega_k * r, "psi_tip_max": a} for r, a in ((1.001, 0.1), (1.002, 0.2))]}
+    text = build_report({"backbone": {"data": data, "wall_time": 12.0},
+                         "frc_modal_0.20": {"data": forced, "wall_time": 1.0}},
+                        tmp_path / "out")[0].read_text()
     assert "Backbone of mode 1" in text and "backbone_Omega_1.5" in text
     assert text.count("<img") >= 1 and "modal N=2" in text
 

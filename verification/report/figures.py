@@ -272,16 +272,19 @@ def crosscheck_history_plot(result: dict) -> str | None:
     return to_data_uri(fig)
 
 
-def backbone_plot(curves: dict) -> str:
+def backbone_plot(curves: dict, responses: dict | None = None) -> str:
     """Omega / omega_1 against the tip rotation amplitude of each backbone of ``curves``
-    (label -> {"amplitude", "Omega_ratio"})."""
+    (label -> {"amplitude", "Omega_ratio"}), and of each forced response of ``responses``
+    (label -> the same, its response frequency Omega / 2 over omega_1) dotted over them."""
     fig, ax = plt.subplots(figsize=(6, 4))
     for label, curve in curves.items():
         ax.plot(curve["Omega_ratio"], curve["amplitude"], label=label)
-    ax.set_xlabel(r"$\Omega/\omega_1$")
+    for label, curve in (responses or {}).items():
+        ax.plot(curve["Omega_ratio"], curve["amplitude"], ":", lw=1, label=label)
+    ax.set_xlabel(r"$\Omega/\omega_1$ (forced: $\Omega/2\omega_1$)")
     ax.set_ylabel(r"max $|\psi_{tip}|$ [rad]")
     ax.set_title("backbone of mode 1 (free, undamped orbits)")
-    ax.legend()
+    ax.legend(fontsize=8)
     return to_data_uri(fig)
 
 

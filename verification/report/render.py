@@ -475,8 +475,26 @@ def view_backbone(results: dict) -> dict:
     curves = _data(results, "backbone")[0]["curves"]
     drawn = [[label, number(c["omega_k"], 10), len(c["amplitude"]), number(c["wall_time"], 3)]
              for label, c in curves.items()]
-    return {**view, "drawn": drawn, "backbones": figures.backbone_plot(curves),
-            "wall_time": results["backbone"].get("wall_time")}
+    return {**view, "drawn": drawn, "backbones": figures.backbone_plot(
+        curves, _period_two_responses(results)), "wall_time": results["backbone"].get("wall_time")}
+
+
+def _period_two_responses(results: dict) -> dict:
+    """The modal frequency-response curves of the default case (gravity on) at their
+    response frequency Omega / 2 over omega_1, for drawing over the backbone."""
+    out = {}
+    for name in sorted(results):
+        if not (name.startswith("frc_modal_") and name[len("frc_modal_"):].replace(".", "")
+                .isdigit()):
+            continue
+        d, err = _data(results, name)
+        points = [] if err else [pt for pt in d.get("branch", [])
+                                 if pt.get("psi_tip_max") is not None]
+        if points:
+            out[f"forced {name[len('frc_modal_'):]} g"] = {
+                "Omega_ratio": [pt["Omega"] / (2.0 * d["omega_1"]) for pt in points],
+                "amplitude": [pt["psi_tip_max"] for pt in points]}
+    return out
 
 
 def view_provenance(results: dict) -> dict:
