@@ -127,7 +127,7 @@ def test_report_backbone_section_is_full_only_and_renders(tmp_path):
     verdicts, the drawn backbones with a forced response over them and the convergence
     histories (the rows of a small modal-only cross-check, N = 2, 3 at H = 6)."""
     from verification import backbone_check
-    from verification.report import schedule
+    from verification.report import render, schedule
     from verification.report.render import build_report
     from verification.report.settings import ReportSettings
 
@@ -140,13 +140,16 @@ def test_report_backbone_section_is_full_only_and_renders(tmp_path):
     data["curves"] = {"modal N=2": {"omega_k": res.omega_k, "wall_time": res.wall_time,
                                     "amplitude": [pt["amplitude"] for pt in res.points()],
                                     "Omega_ratio": [pt["Omega_ratio"] for pt in res.points()]}}
-    forced = {"omega_1": res.omega_k, "branch": [
-        {"Omega": 2.0 * res.omega_k * r, "psi_tip_max": a} for r, a in ((1.001, 0.1), (1.002, 0.2))]}
-    text = build_report({"backbone": {"data": data, "wall_time": 12.0},
-                         "frc_modal_0.20": {"data": forced, "wall_time": 1.0}},
-                        tmp_path / "out")[0].read_text()
+    results = {"backbone": {"data": data, "wall_time": 12.0}}
+    text = build_report(results, tmp_path / "out")[0].read_text()
     assert "Backbone of mode 1" in text and "backbone_Omega_1.5" in text
     assert text.count("<img") >= 1 and "modal N=2" in text
+    forced = {"omega_1": 2.0, "branch": [{"Omega": 4.004, "psi_tip_max": 0.1},
+                                         {"Omega": 4.008, "psi_tip_max": 0.2}]}
+    results["frc_modal_0.20"] = {"data": forced, "wall_time": 1.0}
+    drawn = render._period_two_responses(results)
+    assert drawn["forced 0.20 g"]["Omega_ratio"] == pytest.approx([1.001, 1.002])
+    assert render.view_backbone(results)["backbones"].startswith("data:image/png")
 
 
 def quadrature_period(system, A: float, n: int = 60) -> float:
