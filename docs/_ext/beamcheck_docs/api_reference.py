@@ -20,9 +20,9 @@ PACKAGES = {
     "verification": "What compares the two models: the cross-check, convergence studies, "
                     "studies and their store, the report and the command line.",
 }
-#: Modules documented beside a package's entry points (the error types, the CLI and the
-#: study file format, which the reference pages link to).
-EXTRA_MODULES = {"physics": ("physics.errors",),
+#: Modules documented beside a package's entry points (the error types, the backbone
+#: curves, the CLI and the study file format, which the reference pages link to).
+EXTRA_MODULES = {"physics": ("physics.errors",), "analysis": ("analysis.backbone",),
                  "verification": ("verification.cli", "verification.study.declaration")}
 
 
