@@ -61,7 +61,9 @@ BAD_COMMAND = {
                  ["--crosscheck", "--modal-harmonics-check", "5"]),
     "simulate": (["--periods", "1"], ["--steps-per-period", "1"], ["--integrator", "foo"],
                  ["--Omega", "0"], ["--Omega", "-1"], ["--Omega", "nan"],
-                 ["--model", "fem", "--elements", "0"]),
+                 ["--model", "fem", "--elements", "0"], ["--rtol", "0"], ["--rtol", "2"],
+                 ["--rtol", "nan"], ["--rtol", "x"], ["--check-periods", "1"],
+                 ["--check-periods", "x"], ["--rtol", "1e-3", "--integrator", "dop853"]),
     "study": (["does/not/exist.toml"],),
 }
 
