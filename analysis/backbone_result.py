@@ -77,6 +77,19 @@ class Backbone:
                  **_row(sp.lam, sp.record, self.omega_k, self.amplitude_key)}
                 for sp in self.branch.special_points]
 
+    def curve(self) -> dict:
+        """{"Omega_ratio", "amplitude"}: the backbone as :func:`plot_backbones` draws it."""
+        points = self.points()
+        return {"Omega_ratio": [pt["Omega_ratio"] for pt in points],
+                "amplitude": [pt["amplitude"] for pt in points]}
+
+    def plot(self, ax=None, others: dict | None = None, label: str | None = None):
+        """The backbone (Omega / omega_k against the amplitude) with ``others`` (label ->
+        Backbone, for example the other model's) on the same axes; the report draws the
+        same (:func:`plot_backbones`). Returns the axes."""
+        curves = {label or self.meta.get("label", "backbone"): self, **(others or {})}
+        return plot_backbones(curves, ax)
+
     def to_json(self) -> dict:
         counters = self.branch.counters()
         return to_jsonable({**self.meta, "omega_k": self.omega_k, "success": self.success,
@@ -119,6 +132,23 @@ def _row(Omega: float, record: dict, omega_k: float, key: str, special: str = ""
         row["special"] = special
     return row
 
+def plot_backbones(curves: dict, ax=None, dotted: dict | None = None):
+    """Omega / omega_k against the amplitude of each backbone of ``curves`` (label ->
+    Backbone or its :meth:`Backbone.curve` layout), and of each curve of ``dotted`` (the
+    same layout; the report's forced responses at Omega / 2) dotted. Returns the axes."""
+    from solvers.plotting import axes
+    ax = axes(ax)
+    for label, curve in curves.items():
+        curve = curve.curve() if isinstance(curve, Backbone) else curve
+        ax.plot(curve["Omega_ratio"], curve["amplitude"], label=label)
+    for label, curve in (dotted or {}).items():
+        ax.plot(curve["Omega_ratio"], curve["amplitude"], ":", lw=1, label=label)
+    ax.set_xlabel(r"$\Omega/\omega_k$")
+    ax.set_ylabel(r"max $|\psi_{tip}|$ [rad]")
+    ax.legend(fontsize=8)
+    return ax
+
+
 def complete_records(branch: Branch) -> None:
     """Every point's record with the STABILITY_SCALARS (NaN where the stability was
     bracketed or failed), so that the records stack into the saved branch."""
@@ -126,4 +156,5 @@ def complete_records(branch: Branch) -> None:
         for key in STABILITY_SCALARS:
             pt.record.setdefault(key, math.nan)
 
-__all__ = ["Backbone", "STABILITY_SCALARS", "TARGET", "complete_records", "target_kind"]
+__all__ = ["Backbone", "STABILITY_SCALARS", "TARGET", "complete_records", "plot_backbones",
+           "target_kind"]

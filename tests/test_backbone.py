@@ -84,6 +84,8 @@ def test_backbone_saves_and_loads_its_json(tmp_path):
     loaded = Backbone.load(res.save(tmp_path / "b"))
     assert loaded.to_json()["points"] == res.to_json()["points"]
     assert loaded.at_amplitudes() == res.at_amplitudes()
+    line = res.plot(others={"loaded": loaded}).get_lines()[1]      # draws itself, as saved
+    assert list(line.get_xdata()) == loaded.curve()["Omega_ratio"]
     assert [row["amplitude"] for row in res.at_amplitudes()] == [0.2, 0.3]
 
 
@@ -138,8 +140,7 @@ def test_report_backbone_section_is_full_only_and_renders(tmp_path):
                               progress=False, max_workers=1)
     res = backbone(ModelSpec("modal", N=2), CASE, amplitude_range=(0.0, 0.3))
     data["curves"] = {"modal N=2": {"omega_k": res.omega_k, "wall_time": res.wall_time,
-                                    "amplitude": [pt["amplitude"] for pt in res.points()],
-                                    "Omega_ratio": [pt["Omega_ratio"] for pt in res.points()]}}
+                                    **res.curve()}}
     results = {"backbone": {"data": data, "wall_time": 12.0}}
     text = build_report(results, tmp_path / "out")[0].read_text()
     assert "Backbone of mode 1" in text and "backbone_Omega_1.5" in text

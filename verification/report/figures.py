@@ -183,19 +183,13 @@ def crosscheck_history_plot(result: dict) -> str | None:
 
 
 def backbone_plot(curves: dict, responses: dict | None = None) -> str:
-    """Omega / omega_1 against the tip rotation amplitude of each backbone of ``curves``
-    (label -> {"amplitude", "Omega_ratio"}), and of each forced response of ``responses``
-    (label -> the same, its response frequency Omega / 2 over omega_1) dotted over them."""
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for label, curve in curves.items():
-        ax.plot(curve["Omega_ratio"], curve["amplitude"], label=label)
-    for label, curve in (responses or {}).items():
-        ax.plot(curve["Omega_ratio"], curve["amplitude"], ":", lw=1, label=label)
+    """The backbones of ``curves`` with the forced ``responses`` at their response frequency
+    Omega / 2 dotted over them (analysis.backbone_result.plot_backbones)."""
+    from analysis.backbone_result import plot_backbones
+    ax = plot_backbones(curves, dotted=responses)
     ax.set_xlabel(r"$\Omega/\omega_1$ (forced: $\Omega/2\omega_1$)")
-    ax.set_ylabel(r"max $|\psi_{tip}|$ [rad]")
     ax.set_title("backbone of mode 1 (free, undamped orbits)")
-    ax.legend(fontsize=8)
-    return to_data_uri(fig)
+    return to_data_uri(ax.figure)
 
 
 def crop_to_content(path, margin: int = 12):

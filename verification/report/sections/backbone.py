@@ -26,7 +26,5 @@ def section_backbone(settings: ReportSettings, cache_dir: str) -> dict:
     for label, spec in DRAWN.items():
         res = backbone_check.stored_backbone(spec, case, cache_dir, amplitude_range=(0.0, end),
                                              stability=False)
-        curves[label] = {"omega_k": res.omega_k, "wall_time": res.wall_time,
-                         "amplitude": [pt["amplitude"] for pt in res.points()],
-                         "Omega_ratio": [pt["Omega_ratio"] for pt in res.points()]}
+        curves[label] = {"omega_k": res.omega_k, "wall_time": res.wall_time, **res.curve()}
     return {**result, "curves": curves}
