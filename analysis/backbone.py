@@ -93,8 +93,13 @@ AMPLITUDE = "psi_tip"
 RECOVERED_AMPLITUDE = "psi_tip_balance"
 AMPLITUDES = (AMPLITUDE, RECOVERED_AMPLITUDE)
 def free_case(case: Case) -> Case:
-    """The conservative case of a backbone: ``case`` without excitation or damping."""
-    return case.replace(a_x=0.0, c_d=0.0, eta_d=0.0)
+    """The conservative case of a backbone: ``case`` without excitation (axial and
+    transverse) or damping. BadInput for a weight across the beam (its equilibrium sags,
+    and the backbone is computed about the straight one): upright or hanging only."""
+    if case.static_gravity[1] != 0.0:
+        raise BadInput(f"gravity_angle must be 0 (upright) or +-pi (hanging) for a backbone, "
+                       f"or gravity off (the straight equilibrium), got {case.gravity_angle!r}")
+    return case.replace(a_x=0.0, a_z=0.0, c_d=0.0, eta_d=0.0)
 
 
 def backbone(spec: ModelSpec, case: Case, mode: int = 1, amplitude_range=(0.0, 0.9),

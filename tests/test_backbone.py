@@ -100,6 +100,18 @@ def test_bad_input_names_the_parameter(kw, name):
         backbone(ModelSpec("modal", N=4), CASE, **kw)
 
 
+def test_a_sagging_beam_is_refused_a_hanging_one_is_straight():
+    """Gravity across the beam sags its equilibrium: refused, naming gravity_angle. The
+    hanging beam (gravity_angle = pi) is straight, its weight a tension: its backbone
+    starts at its own omega_1, above the upright one's."""
+    with pytest.raises(BadInput, match="gravity_angle"):
+        backbone(ModelSpec("modal", N=2), CASE.replace(gravity_angle=np.pi / 2))
+    hanging = backbone(ModelSpec("modal", N=2), CASE.replace(gravity_angle=np.pi),
+                       amplitude_range=(0.0, 0.1), stability=False)
+    upright = ModelSpec("modal", N=2).build(free_case(CASE)).natural_frequencies()[0]
+    assert hanging.success and hanging.omega_k > upright
+
+
 def test_fem_shooting_is_refused():
     with pytest.raises(BadInput, match="shooting"):
         backbone(ModelSpec("fem", n_el=1, order=3), CASE, method="shooting")

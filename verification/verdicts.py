@@ -24,10 +24,11 @@ from dataclasses import dataclass
 
 #: Cross-check tolerance on the combined error bar, relative to the modal limit: 1e-5 for
 #: the frequencies, the threshold and the fold frequency, 1e-4 for the tip values at the
-#: fold and at the peaks.
+#: fold and at the peaks, 1e-5 for the static tip values of a sagged beam.
 CROSSCHECK_TOLERANCE = {name: 1e-5 for name in ("omega1", "omega1_no_gravity", "threshold",
                                                  "pd_low", "pd_high", "fold_Omega")} | \
-    {name: 1e-4 for name in ("fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")}
+    {name: 1e-4 for name in ("fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")} | \
+    {name: 1e-5 for name in ("static_w", "static_psi", "static_u")}
 #: Backbone cross-check tolerance, relative to the modal limit: 1e-5 for the frequencies at
 #: the compared tip rotations (verification.backbone_check).
 BACKBONE_TOLERANCE = {f"backbone_Omega_{a:g}": 1e-5 for a in (0.5, 1.0, 1.5, 2.0)}
