@@ -189,6 +189,16 @@ def crosscheck_history_plot(result: dict) -> str | None:
     return None if fig is None else to_data_uri(fig)
 
 
+def backbone_plot(curves: dict, responses: dict | None = None) -> str:
+    """The backbones of ``curves`` with the forced ``responses`` at their response frequency
+    Omega / 2 dotted over them (analysis.backbone_result.plot_backbones)."""
+    from analysis.backbone_result import plot_backbones
+    ax = plot_backbones(curves, dotted=responses)
+    ax.set_xlabel(r"$\Omega/\omega_1$ (forced: $\Omega/2\omega_1$)")
+    ax.set_title("backbone of mode 1 (free, undamped orbits)")
+    return to_data_uri(ax.figure)
+
+
 def crop_to_content(path, margin: int = 12):
     """Crop a rendered PNG or animated GIF to the bounding box of everything that differs
     from its corner (background) colour, plus ``margin`` pixels; one box for all frames of

@@ -498,6 +498,37 @@ def view_auto07p(results: dict) -> dict:
             "ntst": options.get("ntst"), "ncol": options.get("ncol")}
 
 
+def view_backbone(results: dict) -> dict:
+    """The backbone section (--full): its rows with verdicts and convergence histories (the
+    cross-check's view) and both backbones drawn."""
+    view = view_crosscheck(results, "backbone")
+    if view is None or "error" in view:
+        return view or {"error": None}
+    curves = _data(results, "backbone")[0]["curves"]
+    drawn = [[label, number(c["omega_k"], 10), len(c["amplitude"]), number(c["wall_time"], 3)]
+             for label, c in curves.items()]
+    return {**view, "drawn": drawn, "backbones": figures.backbone_plot(
+        curves, _period_two_responses(results)), "wall_time": results["backbone"].get("wall_time")}
+
+
+def _period_two_responses(results: dict) -> dict:
+    """The modal frequency-response curves of the default case (gravity on) at their
+    response frequency Omega / 2 over omega_1, for drawing over the backbone."""
+    out = {}
+    for name in sorted(results):
+        if not (name.startswith("frc_modal_") and name[len("frc_modal_"):].replace(".", "")
+                .isdigit()):
+            continue
+        d, err = _data(results, name)
+        points = [] if err else [pt for pt in d.get("branch", [])
+                                 if pt.get("psi_tip_max") is not None]
+        if points:
+            out[f"forced {name[len('frc_modal_'):]} g"] = {
+                "Omega_ratio": [pt["Omega"] / (2.0 * d["omega_1"]) for pt in points],
+                "amplitude": [pt["psi_tip_max"] for pt in points]}
+    return out
+
+
 def view_provenance(results: dict) -> dict:
     rows = [[name, rec.get("wall_time"), rec.get("provenance", {}).get("git_commit", "")[:10]]
             for name, rec in results.items()]
@@ -513,7 +544,7 @@ BODY = (("agreement", view_verdicts), ("case", view_case), ("frequencies", view_
         ("threshold", view_threshold), ("curves", view_curves), ("steady", view_steady),
         ("frc", view_frc), ("primary", view_primary), ("fe_refinement", view_fe_refinement),
         ("fe_order", view_fe_order), ("hb_modal", view_hb_modal), ("auto07p", view_auto07p),
-        ("convergence", view_convergence),
+        ("backbone", view_backbone), ("convergence", view_convergence),
         ("provenance", view_provenance))
 
 
