@@ -50,6 +50,7 @@ from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint
 from analysis.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse, outcome_message
+from analysis.models import ModelSpec
 
 log = logging.getLogger(__name__)
 
@@ -291,7 +292,7 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
                                                    False).result()
     ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"
     edge_high = edge_high.result() if ends else None
-    closed = edge_high is not None and _end_at_vertex(branch, edge_high, options)
+    closed = edge_high is not None and _end_at_vertex(branch, edge_high, options, fine)
     if hill_later:                      # after the end is replaced by the vertex
         special_point_stability(ahead, branch)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
@@ -347,9 +348,42 @@ def _hill_ahead(side, problem, futures: dict, progress):
 def branch_problem(system, n_harmonics: int, symmetric: bool = True,
                    hill: HillOptions | None = None) -> HarmonicBalanceProblem:
     """The p = 2 harmonic-balance problem whose unknowns the branches of
-    :func:`frequency_response_hb` hold (in the symmetric subspace HB5 by default)."""
+    :func:`frequency_response_hb` hold (in the symmetric subspace HB5 by default), its
+    arclength measured by :func:`arclength_weights`."""
     return HarmonicBalanceProblem.of(system, n_harmonics, p=2, hill=hill,
-                                     odd_dofs=system.lateral_dofs if symmetric else None)
+                                     odd_dofs=system.lateral_dofs if symmetric else None,
+                                     arclength_weights=arclength_weights(system))
+
+
+#: The arclength of the FE branches (:func:`arclength_weights`) counts the unknowns as
+#: the default mesh (ModelSpec's n_el elements, uniform) counts them: with unit weights.
+ARCLENGTH_ELEMENTS = ModelSpec.n_el
+
+
+def arclength_weights(system) -> np.ndarray | None:
+    """The weights of an FEBeam's DOFs in the arclength of its branches (solvers.hb
+    ``arclength_weights``), None for another model (unit weights): ARCLENGTH_ELEMENTS
+    times the share of the beam's length of the element each DOF belongs to (the mean of
+    the two at a node shared by two elements), for u, w, theta and the resultants alike.
+    Every element then weighs in the squared norm of a change as one of the default mesh
+    does, whatever the number of elements: the norm samples the same fields, so a branch
+    takes the same steps at any mesh (benchmarks/bench_hb_scaling.py), where unit
+    weights made its arclength grow like the square root of the number of elements. On
+    the default mesh every weight is exactly 1 (its steps are those of unit weights)."""
+    if not hasattr(system, "mesh"):
+        return None
+    from fem.model import FEBeam
+    if not isinstance(system, FEBeam):
+        return None
+    mesh = system.mesh
+    share, count = np.zeros(mesh.n_nodes), np.zeros(mesh.n_nodes)
+    np.add.at(share, mesh.element_nodes, np.broadcast_to(mesh.Le[:, None],
+                                                         mesh.element_nodes.shape))
+    np.add.at(count, mesh.element_nodes, 1.0)
+    nodal = np.repeat((share / count)[1:], 3)                  # node 0 is clamped
+    resultants = np.repeat(mesh.Le, system.n_sigma // mesh.n_el)
+    length = mesh.vertices[-1] - mesh.vertices[0]
+    return ARCLENGTH_ELEMENTS / length * np.concatenate([nodal, resultants])
 
 
 #: Stored points before the fold from which :func:`fold_window` continues.
@@ -418,7 +452,7 @@ def lifted(coarse: HarmonicBalanceProblem, fine: HarmonicBalanceProblem,
 VERTEX_REACH = 2.0
 
 
-def _end_at_vertex(branch, edge_high, options: ContinuationOptions) -> bool:
+def _end_at_vertex(branch, edge_high, options: ContinuationOptions, problem) -> bool:
     """Whether the lateral branch returned to the trivial solution at the branch point
     of ``edge_high``; if so its end, bracketed (``bracket_stops``), is replaced by that
     branch point: the same pitchfork vertex, located on the trivial solution, where it is
@@ -433,7 +467,7 @@ def _end_at_vertex(branch, edge_high, options: ContinuationOptions) -> bool:
         return False
     vertex, end = located[0], branch.special_points[-1]
     distance = float(np.linalg.norm((np.append(end.x, end.lam) - np.append(vertex.x, vertex.lam))
-                                    / unknown_scale(options, end.x.size)))
+                                    / unknown_scale(options, end.x.size, problem)))
     if distance > VERTEX_REACH * abs(end.interval[1]):
         return False
     branch.points.append(BranchPoint(vertex.x, vertex.lam, vertex.record, vertex.tangent,

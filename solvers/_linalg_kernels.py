@@ -1,4 +1,5 @@
-"""Numba kernels of the static condensation in solvers.linalg (``_CondensedLU``).
+"""Numba kernels of solvers.linalg: the Schur complement of the static condensation, the
+bordered matrices, and the fronts of the frontal LU with its separator.
 
 The harmonic-balance Jacobian of the mixed FE beam holds ~40 % of its entries (dense
 harmonic blocks): slicing it into blocks with scipy's fancy indexing and forming the Schur
@@ -10,65 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-
-
-@njit(cache=True, nogil=True)
-def split_counts(indptr, indices, pos_r, pos_y):
-    """Stored entries per row of the blocks rr, ry (rows r) and yr (rows y) of a CSR
-    matrix, for :func:`split_fill`; pos_r / pos_y map an index to its place among the
-    kept / eliminated unknowns (-1 elsewhere)."""
-    n_r = np.count_nonzero(pos_r >= 0)
-    n_y = np.count_nonzero(pos_y >= 0)
-    rr, ry, yr = (np.zeros(n_r + 1, np.int64), np.zeros(n_r + 1, np.int64),
-                  np.zeros(n_y + 1, np.int64))
-    for i in range(indptr.size - 1):
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            if pos_r[i] >= 0:
-                if pos_r[j] >= 0:
-                    rr[pos_r[i] + 1] += 1
-                else:
-                    ry[pos_r[i] + 1] += 1
-            elif pos_r[j] >= 0:
-                yr[pos_y[i] + 1] += 1
-    return np.cumsum(rr), np.cumsum(ry), np.cumsum(yr)
-
-
-@njit(cache=True, nogil=True)
-def split_sources(indptr, indices, pos_r, pos_y, rr_ptr, ry_ptr, yr_ptr):
-    """Where the blocks rr, ry, yr of a CSR matrix come from: their CSR column indices on
-    the row pointers of :func:`split_counts` and the positions of their entries in the
-    matrix's data array, the position of each diagonal entry of the block yy (-1 when
-    missing) and the positions of its off-diagonal entries (which condensation needs to
-    be zero). A pattern's sources serve every matrix of that pattern: the blocks of one
-    are then gathers of its data."""
-    n_y = yr_ptr.size - 1
-    rr_i, rr_src = np.empty(rr_ptr[-1], np.int64), np.empty(rr_ptr[-1], np.int64)
-    ry_i, ry_src = np.empty(ry_ptr[-1], np.int64), np.empty(ry_ptr[-1], np.int64)
-    yr_i, yr_src = np.empty(yr_ptr[-1], np.int64), np.empty(yr_ptr[-1], np.int64)
-    d_src = np.full(n_y, -1, np.int64)
-    off_src = np.empty(indptr[-1], np.int64)
-    n_off = 0
-    fill_rr, fill_ry, fill_yr = rr_ptr[:-1].copy(), ry_ptr[:-1].copy(), yr_ptr[:-1].copy()
-    for i in range(indptr.size - 1):
-        a, b = pos_r[i], pos_y[i]
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            if a >= 0 and pos_r[j] >= 0:
-                rr_i[fill_rr[a]], rr_src[fill_rr[a]] = pos_r[j], e
-                fill_rr[a] += 1
-            elif a >= 0:
-                ry_i[fill_ry[a]], ry_src[fill_ry[a]] = pos_y[j], e
-                fill_ry[a] += 1
-            elif pos_r[j] >= 0:
-                yr_i[fill_yr[b]], yr_src[fill_yr[b]] = pos_r[j], e
-                fill_yr[b] += 1
-            elif j == i:
-                d_src[b] = e
-            else:
-                off_src[n_off] = e
-                n_off += 1
-    return rr_i, rr_src, ry_i, ry_src, yr_i, yr_src, d_src, off_src[:n_off]
 
 
 @njit(cache=True, nogil=True)
@@ -154,3 +96,98 @@ def bordered_data(indptr, data, column, row):
         k += 1
     out[k:] = row
     return out
+
+
+@njit(cache=True, nogil=True)
+def front_blocks(indptr, indices, data, rows, n_interior, ys, loc, yloc):
+    """The dense blocks of one front of solvers.linalg.frontal (CSR matrix A, with the
+    unknowns ``rows``, interior first, and the eliminated unknowns ``ys`` whose block of A
+    is diagonal):
+
+        F = A[rows, rows] - A[rows, ys] diag(d)^-1 A[ys, rows],   d = diag A[ys, ys],
+
+    without the entries of A between two boundary unknowns (those go to the separator
+    once, not once per front), and B = A[rows, ys], C = diag(d)^-1 A[ys, rows]. ``loc``
+    and ``yloc`` are (n,) workspaces of -1, left as they were. ``bad`` is True when a row
+    of ys holds a nonzero outside the front and its own diagonal, or a zero diagonal:
+    the block of ys is then not diagonal, or ys couples beyond the front."""
+    n_f, n_y = rows.size, ys.size
+    for a in range(n_f):
+        loc[rows[a]] = a
+    for b in range(n_y):
+        yloc[ys[b]] = b
+    F = np.zeros((n_f, n_f))
+    B = np.zeros((n_f, n_y))
+    C = np.zeros((n_y, n_f))
+    d = np.zeros(n_y)
+    bad = False
+    for a in range(n_f):
+        i = rows[a]
+        for e in range(indptr[i], indptr[i + 1]):
+            c = loc[indices[e]]
+            if c >= 0:
+                if a < n_interior or c < n_interior:
+                    F[a, c] = data[e]
+            elif yloc[indices[e]] >= 0:
+                B[a, yloc[indices[e]]] = data[e]
+    for b in range(n_y):
+        y = ys[b]
+        for e in range(indptr[y], indptr[y + 1]):
+            j = indices[e]
+            if j == y:
+                d[b] = data[e]
+            elif loc[j] >= 0:
+                C[b, loc[j]] = data[e]
+            elif data[e] != 0.0:
+                bad = True
+        if d[b] == 0.0:
+            bad = True
+        else:
+            C[b] /= d[b]
+    if n_y > 0:
+        F -= B @ C
+    for a in range(n_f):
+        loc[rows[a]] = -1
+    for b in range(n_y):
+        yloc[ys[b]] = -1
+    return F, B, C, d, bad
+
+
+@njit(cache=True, nogil=True)
+def _add_to_separator(p, q, value, n_band, kl, ku, band, border_col, border_row, corner):
+    """A[p, q] += value in the storage of solvers.linalg.banded.BorderedBandLU: the band
+    (LAPACK dgbtrf layout, kl extra rows on top) for p, q < n_band, else the border
+    column, row or corner."""
+    if p < n_band and q < n_band:
+        if p - q > kl or q - p > ku:
+            raise ValueError("separator entry outside its band")
+        band[kl + ku + p - q, q] += value
+    elif p < n_band:
+        border_col[p, q - n_band] += value
+    elif q < n_band:
+        border_row[p - n_band, q] += value
+    else:
+        corner[p - n_band, q - n_band] += value
+
+
+@njit(cache=True, nogil=True)
+def add_separator_entries(indptr, indices, data, separator, position, n_band, kl, ku, band,
+                          border_col, border_row, corner):
+    """Add the entries of the CSR matrix A between two separator unknowns (``separator``
+    in their order; ``position``: index -> its place there, -1 elsewhere)."""
+    for p in range(separator.size):
+        i = separator[p]
+        for e in range(indptr[i], indptr[i + 1]):
+            q = position[indices[e]]
+            if q >= 0:
+                _add_to_separator(p, q, data[e], n_band, kl, ku, band, border_col,
+                                  border_row, corner)
+
+
+@njit(cache=True, nogil=True)
+def add_separator_block(G, where, n_band, kl, ku, band, border_col, border_row, corner):
+    """Add the dense block G at the separator places ``where`` (rows and columns)."""
+    for a in range(where.size):
+        for b in range(where.size):
+            _add_to_separator(where[a], where[b], G[a, b], n_band, kl, ku, band, border_col,
+                              border_row, corner)

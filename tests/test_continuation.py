@@ -275,7 +275,7 @@ def test_steps_accepted_on_chord_updates_keep_the_folds_and_save_jacobians():
         assert np.max(np.abs(problem.residual(b.x, b.lam))) <= options.residual_tol
         if not b.special:
             z = corrector.to_z(b.x, b.lam)
-            exact, _ = tangent(corrector, *corrector.scaled_jacobian(z), a.tangent)
+            exact, _ = tangent(corrector, *corrector.jacobian(z), a.tangent)
             assert np.max(np.abs(b.tangent - exact)) < 1e-8
 
 
@@ -293,7 +293,7 @@ def test_chord_correct_with_a_nearby_factorisation_lands_on_the_exact_point():
 
     def factorised_at(phi):
         z = on_circle(phi)
-        Jx, Jl = corrector.scaled_jacobian(z)
+        Jx, Jl = corrector.jacobian(z)
         return factorization(bordered_matrix(Jx, Jl, np.array([-z[1], z[0]])))
 
     normal = np.array([-math.sin(0.4), math.cos(0.4)])           # the tangent at 0.4 rad
@@ -571,3 +571,21 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     assert end.record["w_tip_max"] < 1e-3
     assert abs(end.test_values["located"]) <= 1e-2 * max(abs(end.test_values["a"]),
                                                          abs(end.test_values["b"]))
+
+
+def test_bordered_factorisation_in_scaled_unknowns():
+    """Corrector.bordered_factorization with x_scale and lam_scale != 1 (the problem's
+    Jacobian factorised as it is, bordered by t / scale) solves [[R_x S, R_lam s], [t^T]]
+    and its transpose to 1e-14 and gives its sign and log|det| (dense, explicitly
+    scaled)."""
+    corrector = Corrector(Circle(), ContinuationOptions(x_scale=3.0, lam_scale=0.5))
+    z = corrector.to_z(np.array([0.6]), 0.8)
+    Jx, Jl = corrector.jacobian(z)
+    t = np.array([0.8, -0.6])
+    lu = corrector.bordered_factorization(Jx, Jl, t)
+    scaled = np.array([[Jx[0, 0] * 3.0, Jl[0] * 0.5], t])
+    b = np.array([0.3, -1.1])
+    assert np.max(np.abs(lu.solve(b) - np.linalg.solve(scaled, b))) < 1e-14
+    assert np.max(np.abs(lu.solve(b, True) - np.linalg.solve(scaled.T, b))) < 1e-14
+    sign, logdet = lu.slogdet()
+    assert (sign, logdet) == pytest.approx(tuple(np.linalg.slogdet(scaled)), abs=1e-14)

@@ -10,7 +10,7 @@ from fem.model import FEBeam
 from fem.statics import static_equilibrium
 from solvers import linalg
 from solvers.hb import HarmonicBalanceProblem, fill_stability
-from solvers.linalg import condensed as condensation, lu as factorisations, substructures, to_dense
+from solvers.linalg import condensed as condensation, substructures, to_dense
 from solvers.linalg.lu import DenseLU
 from solvers.linalg.patterns import stored
 from physics.case import Case
@@ -61,8 +61,8 @@ def test_jacobian_operator_is_the_assembled_jacobian(mixed_problem):
         assert np.max(np.abs(apply(dx, dlam) - exact)) < 1e-13 * np.max(np.abs(exact))
 
 
-def test_unrefined_condensed_solve_is_close_and_refinement_restores_it(mixed_problem):
-    """The chord updates' solve (solvers.linalg chord_solver: the condensed LU without
+def test_unrefined_frontal_solve_is_close_and_refinement_restores_it(mixed_problem):
+    """The chord updates' solve (solvers.linalg chord_solver: the frontal LU without
     its refinement step) is within 1e-6 relative of the direct LU on the bordered mixed
     Jacobian, the refined solve within 1e-10; a dense LU's chord solver is its solve."""
 
@@ -144,50 +144,19 @@ def test_mixed_fe_branch_closes_at_20_harmonics():
     assert counters["n_newton"] / counters["n_steps"] <= 4.0
 
 
-@pytest.mark.parametrize("inner", ["dense", "sparse", "substructured"])
-def test_condensed_solve_equals_the_direct_solve(mixed_problem, monkeypatch, inner):
-    """The bordered Jacobian of the mixed problem (solvers.linalg.bordered_matrix equal to
-    the scipy block matrix) solved with its resultant harmonics condensed out (dense,
-    sparse and substructured Schur complement), for A and for A^T, equals the direct LU
-    to 1e-10 relative, with the same sign and log|det| (the branch-point test); a
-    non-diagonal block named for elimination is refused."""
-
-    monkeypatch.setattr(condensation, "DENSE_FILL", 2.0 if inner == "sparse" else 0.0)
-    monkeypatch.setattr(factorisations, "DENSE_SOLVE_MAX", 0 if inner == "sparse" else 400)
-    monkeypatch.setattr(substructures, "SUBSTRUCTURE_GAIN",
-                        1.0 if inner == "substructured" else 0.0)
-    monkeypatch.setattr(condensation, "_SUBSTRUCTURES", {})
+def test_schur_pattern_by_kernel_is_the_product_of_the_patterns(mixed_problem):
+    """The pattern of the condensed Hill matrices (solvers.linalg.condensed
+    _schur_pattern, summed by the Schur kernel on ones) equals that of
+    A_rr + A_ry A_yr from scipy's product of the stored patterns."""
     _, problem, x = mixed_problem
-    J, dR = problem.jacobian(x, 3.7)
-    rng = np.random.default_rng(3)
-    border = rng.standard_normal(J.shape[1] + 1)
-    A = linalg.bordered_matrix(J, dR, border)
-    reference = sp.vstack([sp.hstack([J, dR[:, None]]), border[None, :]], format="csr")
-    assert abs(A - reference).max() == 0.0 and A.has_sorted_indices
-    b = rng.standard_normal(A.shape[0])
-    direct = DenseLU(A.toarray())
-    condensed = linalg.factorization(A, problem.eliminable)
-    assert type(condensed.inner).__name__ == {"dense": "DenseLU", "sparse": "BandLU",
-                                              "substructured": "SubstructuredLU"}[inner]
-    if inner == "substructured":      # element 1 (node 1), element 2 (nodes 3, 4)
-        A_rr, A_ry, A_yr = (condensed.A[condensed.r][:, condensed.r],
-                            sp.csc_matrix(condensed.A_ry), condensed.A_yr)
-        by_kernel = condensation._schur_pattern(A_rr, A_ry, A_yr,
-                                                 *condensation._cached_groups(A_yr))
-        by_product = stored(A_rr) + stored(A_ry) @ stored(A_yr)
-        assert np.array_equal(by_kernel.toarray(), by_product.toarray() != 0)
-        beam, plan = mixed_problem[0], condensed.inner.plan
-        middle = np.zeros((problem.basis.m, beam.n_dof))
-        middle[:, [beam.dof(2, c) for c in ("u", "w", "theta")]] = 1.0
-        assert len(plan.interiors) == 2
-        assert plan.separator.size == np.count_nonzero(problem.unknowns(middle)) + 1
-    for transposed in (False, True):
-        x_direct, x_condensed = (lu.solve(b, transposed) for lu in (direct, condensed))
-        assert np.max(np.abs(x_condensed - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
-    (s1, l1), (s2, l2) = direct.slogdet(), condensed.slogdet()
-    assert s1 == s2 and abs(l1 - l2) < 1e-9 * abs(l1)
-    with pytest.raises(ValueError, match="eliminate"):
-        linalg.factorization(A, np.arange(problem.n_unknowns // 2))
+    A = sp.csr_matrix(problem.jacobian(x, 3.7)[0])
+    y = np.asarray(problem.eliminable)
+    r = np.setdiff1d(np.arange(A.shape[0]), y)
+    A_rr, A_ry, A_yr = A[r][:, r], sp.csc_matrix(A[r][:, y]), A[y][:, r]
+    by_kernel = condensation._schur_pattern(A_rr, A_ry, A_yr,
+                                             *condensation._cached_groups(A_yr))
+    by_product = stored(A_rr) + stored(A_ry) @ stored(A_yr)
+    assert np.array_equal(by_kernel.toarray(), by_product.toarray() != 0)
 
 
 def test_hill_by_substructures_equals_hill_by_dense_lu(mixed_problem, monkeypatch):
@@ -211,29 +180,24 @@ def test_hill_by_substructures_equals_hill_by_dense_lu(mixed_problem, monkeypatc
     assert np.max(np.abs(exponents[0] - exponents[1])) < 1e-10 * np.max(np.abs(exponents[1]))
 
 
-def test_substructures_planned_on_the_straight_state_serve_the_bent_one(mixed_problem,
-                                                                         monkeypatch):
-    """A substructure plan is cached by the stored pattern, not by the values: on the
-    straight solution the lateral-axial couplings vanish, and a plan made there must
-    factorise a bent state of the same pattern exactly (solve 1e-10, log|det| 1e-12)."""
+def test_arclength_of_a_field_does_not_grow_with_the_mesh():
+    """The arclength norm of branch_problem (analysis.frc_hb arclength_weights) of one
+    field, a bent state sampled at 4 and at 16 elements of order 4: equal to 5 % (two
+    samplings of the same integrals; the tip node, a sample beyond the element's own,
+    weighs 1 / n_el), where unit weights differ by the factor 2 = sqrt(16 / 4); on the
+    default mesh every scale is exactly 1 (the steps of unit
+    weights), and a modal problem has none."""
+    from analysis.frc_hb import branch_problem
+    from modal_model.model import ModalBeam
 
-    monkeypatch.setattr(condensation, "DENSE_FILL", 0.0)
-    monkeypatch.setattr(substructures, "SUBSTRUCTURE_GAIN", 1.0)
-    monkeypatch.setattr(condensation, "_SUBSTRUCTURES", {})
-    beam, problem, x = mixed_problem
-    X0 = np.zeros((problem.basis.m, beam.n_dof))
-    X0[0] = static_equilibrium(beam)
-    J_straight = problem.jacobian(problem.unknowns(X0), 3.7)[0]
-    linalg.factorization(J_straight, problem.eliminable)            # plans, cached
-    J = problem.jacobian(x, 3.7)[0]
-    assert np.array_equal(J.indptr, J_straight.indptr)
-    assert np.array_equal(J.indices, J_straight.indices)
-    factorised = linalg.factorization(J, problem.eliminable)
-    assert type(factorised.inner).__name__ == "SubstructuredLU"
-    assert len(condensation._SUBSTRUCTURES) == 1
-    b = np.random.default_rng(5).standard_normal(J.shape[0])
-    direct = DenseLU(J.toarray())
-    x_direct = direct.solve(b)
-    assert np.max(np.abs(factorised.solve(b) - x_direct)) < 1e-10 * np.max(np.abs(x_direct))
-    (s1, l1), (s2, l2) = direct.slogdet(), factorised.slogdet()
-    assert s1 == s2 and abs(l1 - l2) < 1e-12 * abs(l1)
+    norms = {}
+    for n_el in (4, 16):
+        beam = FEBeam(Case.paper(level=0.20), n_el, order=4, mixed=True)
+        problem = branch_problem(beam, 4)
+        x = _bent_state(problem, beam)
+        norms[n_el] = (np.linalg.norm(x / problem.arclength_scale), np.linalg.norm(x))
+        if n_el == 4:
+            assert np.all(problem.arclength_scale == 1.0)
+    assert norms[16][0] == pytest.approx(norms[4][0], rel=0.05)
+    assert norms[16][1] == pytest.approx(2.0 * norms[4][1], rel=0.05)
+    assert branch_problem(ModalBeam(Case.paper(level=0.20), 2), 4).arclength_scale is None

@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.sparse as sp
 
 from physics.errors import BadInput, ConvergenceFailure, NumericalFailure
 from solvers.linalg import bordered_matrix, chord_solver, factorization
@@ -42,13 +41,17 @@ class CorrectorFailure(ConvergenceFailure):
     """The corrector did not converge; the message says why and where."""
 
 
-def unknown_scale(options: ContinuationOptions, n: int) -> np.ndarray:
+def unknown_scale(options: ContinuationOptions, n: int, problem=None) -> np.ndarray:
     """The scales of (x, lam) in which the continuation measures its arclength: x_scale
-    (a float or n floats) and lam_scale."""
+    (a float or n floats), times the problem's own ``arclength_scale`` when it has one
+    (n floats, or None: a discretised field's unknowns weighted by their share of it, so
+    that the arclength of a branch does not grow with the mesh), and lam_scale."""
     x_scale = np.asarray(options.x_scale, dtype=float).ravel()
     if x_scale.size not in (1, n):
         raise BadInput(f"x_scale must be a float or have {n} entries, got {x_scale.size}")
-    return np.append(np.broadcast_to(x_scale, (n,)), options.lam_scale)
+    own = getattr(problem, "arclength_scale", None)
+    scale = np.broadcast_to(x_scale, (n,)) if own is None else x_scale * own
+    return np.append(scale, options.lam_scale)
 
 
 class Corrector:
@@ -63,7 +66,7 @@ class Corrector:
 
     The public interface, for continuation and for callers that correct points of a
     branch themselves (solvers.extrema): :meth:`to_z` / :meth:`x_lam` (scaled unknowns),
-    :meth:`unit_normal`, :meth:`scaled_jacobian`, :meth:`correct` (Newton, Eq. C2),
+    :meth:`unit_normal`, :meth:`jacobian`, :meth:`correct` (Newton, Eq. C2),
     :meth:`chord_correct` (with a given factorisation, no Jacobian),
     :attr:`last_factorization` and :meth:`bordered_factorization`. Both correctors raise
     :class:`CorrectorFailure` saying why they did not converge.
@@ -73,7 +76,7 @@ class Corrector:
         self.problem = problem
         self.opt = options
         self.n = int(problem.n_unknowns)
-        self.scale = unknown_scale(options, self.n)
+        self.scale = unknown_scale(options, self.n, problem)
         self.branch = Branch(problem.parameter) if branch is None else branch
         # unknowns the problem's Jacobian holds in a diagonal block (the resultants of the
         # mixed FE form): condensed out of every bordered solve (solvers.linalg)
@@ -106,20 +109,13 @@ class Corrector:
         normal = np.asarray(direction, dtype=float) / self.scale
         return normal / np.linalg.norm(normal)
 
-    def scaled_jacobian(self, z):
-        """(R_x, R_lam) at z in scaled unknowns (columns times the scales)."""
+    def jacobian(self, z):
+        """(R_x, R_lam) at z as the problem gives them, unscaled: the factorisations of
+        :meth:`bordered_factorization` carry the scales."""
         x, lam = self.x_lam(z)
         Jx, Jl = self.problem.jacobian(x, lam)
         self.branch.n_jacobian += 1
-        col = self.scale[:-1]
-        if np.any(col != 1.0):
-            if sp.issparse(Jx):
-                Jx = sp.csr_matrix(Jx)
-                Jx = sp.csr_matrix((Jx.data * col[Jx.indices], Jx.indices, Jx.indptr),
-                                   shape=Jx.shape)
-            else:
-                Jx = np.asarray(Jx) * col[None, :]
-        return Jx, np.asarray(Jl, dtype=float) * self.scale[-1]
+        return Jx, np.asarray(Jl, dtype=float)
 
     # --- correctors -----------------------------------------------------------------
     def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False,
@@ -168,8 +164,8 @@ class Corrector:
                 z, previous, chords = z + dz, step, chords + 1
                 self.branch.n_chord += 1
             try:
-                Jx, Jl = self.scaled_jacobian(z)
-                lu = factorization(bordered_matrix(Jx, Jl, t), self.eliminate)
+                Jx, Jl = self.jacobian(z)
+                lu = self.bordered_factorization(Jx, Jl, t)
                 self._last_factorization = (Jx, t, lu)
                 dz = -np.asarray(lu.solve(np.append(R, t @ (z - z_guess))))
             except EVALUATION_ERRORS as err:
@@ -223,12 +219,20 @@ class Corrector:
         return None if self._last_factorization is None else self._last_factorization[2]
 
     def bordered_factorization(self, Jx, Jl, t):
-        """The factorisation of [[Jx, Jl], [t^T]]: the last Newton corrector's when it was
-        of this Jacobian (the same object) and border, else a new one."""
+        """The factorisation of the bordered Jacobian in scaled unknowns, [[R_x S, R_lam
+        s], [t^T]] with S, s the scales of x and lam (:meth:`jacobian` gives R_x, R_lam):
+        the last Newton corrector's when it was of this Jacobian (the same object) and
+        border, else a new one. That matrix is [[R_x, R_lam], [(t / scale)^T]]
+        diag(scale): the problem's Jacobian is factorised as it is, bordered by
+        t / scale, and the solutions are divided by the scales (no pass over the
+        Jacobian's entries)."""
         last = self._last_factorization
         if last is not None and last[0] is Jx and np.array_equal(last[1], t):
             return last[2]
-        return factorization(bordered_matrix(Jx, Jl, t), self.eliminate)
+        if np.all(self.scale == 1.0):
+            return factorization(bordered_matrix(Jx, Jl, t), self.eliminate)
+        return _ScaledFactorization(factorization(bordered_matrix(Jx, Jl, t / self.scale),
+                                                  self.eliminate), self.scale)
 
     def _update(self, z, z_guess, t, lu):
         """R(z) and, when a factorisation ``lu`` is given, the chord update
@@ -249,6 +253,26 @@ class Corrector:
         if not (np.all(np.isfinite(R)) and np.all(np.isfinite(dz))):
             raise CorrectorFailure(f"non-finite residual or update at "
                                    f"{self.problem.parameter}={lam:.10g}")
+
+
+class _ScaledFactorization:
+    """The factorisation of B diag(scale) from one of B (``lu``): solutions divided by
+    the scales, det B diag(scale) = det B prod(scale) (the scales are positive)."""
+
+    def __init__(self, lu, scale: np.ndarray):
+        self.lu, self.scale = lu, scale
+
+    def solve(self, b, transposed: bool = False):
+        if transposed:
+            return self.lu.solve(np.asarray(b, dtype=float) / self.scale, True)
+        return self.lu.solve(b) / self.scale
+
+    def unrefined_solve(self, b):
+        return chord_solver(self.lu)(b) / self.scale
+
+    def slogdet(self):
+        sign, logdet = self.lu.slogdet()
+        return sign, logdet + float(np.sum(np.log(self.scale)))
 
 
 def correct_at(problem, x0, lam: float, options: ContinuationOptions | None = None):

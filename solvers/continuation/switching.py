@@ -30,7 +30,7 @@ def switch_at_period_doubling(problem, point: SpecialPoint, amplitude: float,
     mu, vectors = np.linalg.eig(problem.monodromy(point.x, point.lam))
     e = vectors[:, int(np.argmin(np.abs(mu + 1.0)))]
     e = np.real(e * np.conj(e[np.argmax(np.abs(e))]))         # the real eigenvector
-    scale = unknown_scale(options, int(problem.n_unknowns))
+    scale = unknown_scale(options, int(problem.n_unknowns), problem)
     t = _orient(np.append(e / scale[:-1], 0.0), direction)
     x_start = point.x + amplitude * t[:-1] * scale[:-1]
     doubled = problem.period_doubled() if doubled is None else doubled
@@ -55,7 +55,7 @@ def switch_at_branch_point(problem, point: SpecialPoint, amplitude: float,
         raise BadInput(f"point must be a BP special point, got kind {point.kind!r}")
     corrector = Corrector(problem, options)
     z = corrector.to_z(point.x, point.lam)
-    Jx, Jl = corrector.scaled_jacobian(z)
+    Jx, Jl = corrector.jacobian(z)
     t = np.asarray(point.tangent, dtype=float) / np.linalg.norm(point.tangent)
     lu = corrector.bordered_factorization(Jx, Jl, t)
     v = np.random.default_rng(0).standard_normal(z.size)       # deterministic start

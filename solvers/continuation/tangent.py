@@ -60,7 +60,7 @@ def refined_tangent(corrector: Corrector, z, t_ref):
                          start, x0=start.copy(), rtol=options.tangent_tol, atol=0.0,
                          restart=options.tangent_products, maxiter=1)
     if info != 0:
-        return tangent(corrector, *corrector.scaled_jacobian(z), t_ref)
+        return tangent(corrector, *corrector.jacobian(z), t_ref)
     sign, logdet = lu.slogdet()
     norm = float(np.linalg.norm(y))
     return y / norm, (sign, logdet + math.log(norm))

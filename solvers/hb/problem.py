@@ -80,6 +80,11 @@ class HarmonicBalanceProblem:
         needs p = 2.
     dof_harmonics : None (every DOF carries all H harmonics), or (n_dof,) integers in
         [1, H]: the harmonics of each DOF (solvers.hb.subspace, "Harmonics per DOF").
+    arclength_weights : None, or (n_dof,) positive weights of the DOFs in the arclength
+        of a continuation (the quadrature weights of the field each DOF samples, so that
+        the norm of a change of the unknowns approximates a norm of the field whatever
+        the mesh): the problem's ``arclength_scale``, by which solvers.continuation
+        divides the unknowns, is 1 / (sqrt(weight) dof_scale) of each unknown's DOF.
 
     A system with ``algebraic_dofs`` has those DOFs eliminated from Hill's problem
     (Eq. HB6). ``stability`` (attribute, True by default): whether :meth:`record` runs
@@ -89,7 +94,7 @@ class HarmonicBalanceProblem:
     def __init__(self, system, n_harmonics: int = 10, p: int = 2, parameter: str = "Omega",
                  n_samples: int | None = None, dof_scale=None, residual_scale=None,
                  hill: HillOptions | None = None, n_fine: int | None = None,
-                 odd_dofs=None, dof_harmonics=None):
+                 odd_dofs=None, dof_harmonics=None, arclength_weights=None):
         check_integer("n_harmonics", n_harmonics, 1, 200)
         check_integer("p", p, 1, 64)
         fields = {f.name for f in dataclasses.fields(system.params)}
@@ -112,6 +117,9 @@ class HarmonicBalanceProblem:
         self.n_unknowns = int(np.count_nonzero(self._kept))
         self.dof_scale = _scale_vector("dof_scale", dof_scale, self.n_dof)
         self.residual_scale = _scale_vector("residual_scale", residual_scale, self.n_dof)
+        self.arclength_scale = None if arclength_weights is None else (1.0 / (np.sqrt(
+            _scale_vector("arclength_weights", arclength_weights, self.n_dof))
+            * self.dof_scale)).repeat(self.basis.m)[self._kept]
         self._assembly = GalerkinAssembly(self.basis, self._space, self.residual_scale,
                                           self.dof_scale)
         self.hill_options = hill or HillOptions()

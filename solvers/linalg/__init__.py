@@ -6,6 +6,9 @@
   :func:`combine`;
 - :mod:`solvers.linalg.lu`: the factorisations (dense LU, banded sparse LU, dense LU by
   substructures);
+- :mod:`solvers.linalg.frontal`: the LU by fronts of the mixed finite-element Jacobian
+  (its resultants condensed inside each element), at a cost linear in the mesh, with
+  its separator factorised by :mod:`solvers.linalg.banded`;
 - :mod:`solvers.linalg.condensed`: static condensation of unknowns with a diagonal block
   (the resultants of the mixed finite-element form), :func:`schur_complement`;
 - :mod:`solvers.linalg.substructures`: the substructuring plans a dense matrix carries

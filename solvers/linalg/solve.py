@@ -6,25 +6,25 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from solvers.linalg.condensed import CondensedLU
+from solvers.linalg.frontal import FrontalLU
 from solvers.linalg.lu import plain_factorization
 
 
 def factorization(A, eliminate=None):
     """The factorisation of A that suits it (an object with ``solve(b)`` and
-    ``slogdet()``): condensed when ``eliminate`` names unknowns with a diagonal block
-    (solvers.linalg.condensed), else banded sparse LU above DENSE_SOLVE_MAX, by
-    substructures for a SubstructuredArray that has them, dense LU otherwise
-    (solvers.linalg.lu)."""
+    ``slogdet()``): by fronts with the unknowns ``eliminate`` (whose block is diagonal)
+    condensed in them when it names any (solvers.linalg.frontal), else banded sparse LU
+    above DENSE_SOLVE_MAX, by substructures for a SubstructuredArray that has them,
+    dense LU otherwise (solvers.linalg.lu)."""
     if eliminate is not None and len(eliminate) and sp.issparse(A):
-        return CondensedLU(A, eliminate)
+        return FrontalLU(A, eliminate)
     return plain_factorization(A)
 
 
 def chord_solver(factorization_):
     """The solve of a factorisation for updates that only need to contract (chord
-    updates): the condensed LU's without its refinement step, whose relative error (1e-8
-    on the FE branch) only perturbs a contraction rate of 0.01 to 0.1, while the
+    updates): the frontal LU's without its refinement step, whose relative error (1e-8
+    to 1e-5 on the FE branch) only perturbs a contraction rate of 0.01 to 0.1, while the
     iteration's fixed point stays the exact root; else its solve. Not for a Krylov
     preconditioner that must reach below that error (its round-off floors the residual)."""
     return getattr(factorization_, "unrefined_solve", factorization_.solve)
