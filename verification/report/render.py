@@ -417,15 +417,10 @@ def view_convergence(results: dict) -> dict:
             ex = conv["extrapolated"].get(q, {})
             summary.append([q, conv["observed_order"].get(q), ex.get("value"),
                             ex.get("error_estimate"), ex.get("message", "")])
-        finest = conv["rows"][-1]
-        series = {q: ([r[key] for r in conv["rows"][:-1]],
-                      [abs(r[q] / finest[q] - 1) for r in conv["rows"][:-1]]) for q in quantities}
         studies.append({"name": name, "title": titles.get(name, name), "key": key,
                         "header": [key] + quantities,
                         "rows": [[r[key]] + [r.get(q) for q in quantities] for r in conv["rows"]],
-                        "summary": summary,
-                        "plot": figures.convergence_plot(series, key, "difference from the "
-                                                                      "finest resolution")})
+                        "summary": summary, "plot": figures.convergence_study_plot(conv)})
     return {"studies": studies}
 
 
@@ -447,6 +442,25 @@ def view_crosscheck(results: dict, name: str) -> dict | None:
             "history": history, "plot": figures.crosscheck_history_plot(d)}
 
 
+def view_auto07p(results: dict) -> dict:
+    d, err = _data(results, "auto07p")
+    if err:
+        return {"error": None if "not computed" in err else err, "skipped": None}
+    if d.get("skipped"):
+        return {"skipped": d["reason"]}
+    tables = {}
+    for r in d["rows"]:
+        tables.setdefault(r["N"], []).append(
+            [r["case"], r["quantity"], number(r["auto07p"], 11), number(r.get("shooting"), 11),
+             number(r.get("shooting_dt0"), 11), number(r.get("hb"), 11),
+             number(r.get("shooting_minus_auto07p"), 2), number(r.get("shooting_dt0_minus_auto07p"), 2),
+             number(r.get("hb_minus_auto07p"), 2), verdict_span(r.get("verdict", "missing"))])
+    runs = [[r["case"], r["N"], r["method"], r["success"], r["wall_time"]] for r in d["runs"]]
+    options = d["auto_options"]
+    return {"skipped": None, "tables": sorted(tables.items()), "runs": runs,
+            "ntst": options.get("ntst"), "ncol": options.get("ncol")}
+
+
 def view_provenance(results: dict) -> dict:
     rows = [[name, rec.get("wall_time"), rec.get("provenance", {}).get("git_commit", "")[:10]]
             for name, rec in results.items()]
@@ -461,7 +475,8 @@ def view_provenance(results: dict) -> dict:
 BODY = (("agreement", view_verdicts), ("case", view_case), ("frequencies", view_frequencies),
         ("threshold", view_threshold), ("curves", view_curves), ("steady", view_steady),
         ("frc", view_frc), ("fe_refinement", view_fe_refinement), ("fe_order", view_fe_order),
-        ("hb_modal", view_hb_modal), ("convergence", view_convergence),
+        ("hb_modal", view_hb_modal), ("auto07p", view_auto07p),
+        ("convergence", view_convergence),
         ("provenance", view_provenance))
 
 
