@@ -15,6 +15,7 @@ from solvers.linalg import frontal
 from solvers.linalg.banded import BorderedBandLU
 from solvers.linalg.frontal import FrontalLU, plan_fronts
 from solvers.linalg.lu import DenseLU
+from tests.test_hb_mixed import _bent_state
 
 
 def _band_storage(T, kl, ku):
@@ -77,17 +78,6 @@ def test_bordered_band_lu_at_a_fold_of_its_band():
     assert lu.slogdet()[0] == dense.slogdet()[0]
 
 
-def _bent(problem, beam):
-    """A large lateral first-harmonic state of the mixed beam."""
-    X = np.zeros((problem.basis.m, beam.n_dof))
-    X[0] = static_equilibrium(beam)
-    S, n_q = beam.mesh.S[1:], beam.n_q
-    X[1, 1:n_q:3], X[1, 2:n_q:3] = 0.3 * S**2, 0.9 * S
-    X[4, 0:n_q:3] = -0.05 * S
-    X[2, n_q:] = 0.05
-    return problem.unknowns(X)
-
-
 def _problem(n_el, order=4, n_harmonics=4):
     beam = FEBeam(Case.paper(level=0.20, slenderness=20.0), n_el, order=order, mixed=True)
     problem = HarmonicBalanceProblem(beam, n_harmonics=n_harmonics, p=2,
@@ -99,7 +89,7 @@ def _problem(n_el, order=4, n_harmonics=4):
 def bordered():
     """The bordered Jacobian of 3 elements of order 4 (H = 4) at a bent state."""
     beam, problem = _problem(3)
-    J, dR = problem.jacobian(_bent(problem, beam), 3.7)
+    J, dR = problem.jacobian(_bent_state(problem, beam), 3.7)
     border = np.random.default_rng(3).standard_normal(J.shape[1] + 1)
     return problem, J, linalg.bordered_matrix(J, dR, border)
 
@@ -138,7 +128,7 @@ def test_fronts_are_the_elements_and_the_separator_is_banded_at_any_mesh(monkeyp
     plans = {}
     for n_el in (8, 16):
         beam, problem = _problem(n_el)
-        J, dR = problem.jacobian(_bent(problem, beam), 3.7)
+        J, dR = problem.jacobian(_bent_state(problem, beam), 3.7)
         A = linalg.bordered_matrix(J, dR, np.ones(J.shape[1] + 1))
         plans[n_el] = plan = plan_fronts(A, problem.eliminable)
         ends = np.zeros((problem.basis.m, beam.n_dof))
@@ -164,7 +154,7 @@ def test_frontal_plan_of_the_straight_state_serves_the_bent_one(monkeypatch):
     X0[0] = static_equilibrium(beam)
     J_straight = problem.jacobian(problem.unknowns(X0), 3.7)[0]
     linalg.factorization(J_straight, problem.eliminable)
-    J = problem.jacobian(_bent(problem, beam), 3.7)[0]
+    J = problem.jacobian(_bent_state(problem, beam), 3.7)[0]
     assert np.array_equal(J.indices, J_straight.indices)
     assert abs(J - J_straight).max() > 0.0
     lu = linalg.factorization(J, problem.eliminable)

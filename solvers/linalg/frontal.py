@@ -18,7 +18,7 @@ block-tridiagonal along a beam (its element ends) plus the border, factorised ba
 (solvers.linalg.banded). Exact: det A = det D prod det F_II det S_ss. A front costs a
 fixed number of dense products (at order 4 and H = 30: 606 unknowns, the y-elimination a
 GEMM of 606 x 364 x 606), so the factorisation grows like the number of elements, where
-a dense Schur complement of all nodes grew like its cube (benchmarks/bench_hb.py).
+a dense Schur complement of all nodes grew like its cube (benchmarks/bench_hb_scaling.py).
 One step of iterative refinement with A restores the digits the elimination of the stiff
 axial and shear resultants (EA / Le ~ 1e10 against bending ~ 1) costs.
 """
