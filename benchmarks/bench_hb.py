@@ -31,13 +31,14 @@ from solvers.hb import HarmonicBalanceProblem
 from solvers.linalg import factorize
 
 
-def best_of(f, repeat=3):
-    """Smallest wall time of ``repeat`` calls of f (seconds), and f's last result."""
+def best_of(f, repeat=3, clock=time.perf_counter):
+    """Smallest time of ``repeat`` calls of f (seconds of ``clock``: wall by default),
+    and f's last result."""
     best, out = np.inf, None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = clock()
         out = f()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, clock() - t)
     return best, out
 
 
