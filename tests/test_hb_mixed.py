@@ -201,3 +201,19 @@ def test_arclength_of_a_field_does_not_grow_with_the_mesh():
     assert norms[16][0] == pytest.approx(norms[4][0], rel=0.05)
     assert norms[16][1] == pytest.approx(2.0 * norms[4][1], rel=0.05)
     assert branch_problem(ModalBeam(Case.paper(level=0.20), 2), 4).arclength_scale is None
+
+
+def test_sparse_schur_complement_is_the_sparse_product(mixed_problem, monkeypatch):
+    """Above DENSE_SCHUR_MAX the Schur complement is summed as CSR one block product per
+    group of resultants: equal to scipy's A_rr - A_ry D^-1 A_yr to 1e-14 relative."""
+    _, problem, x = mixed_problem
+    monkeypatch.setattr(condensation, "DENSE_SCHUR_MAX", 0)
+    A = sp.csr_matrix(problem.jacobian(x, 3.7)[0])
+    y = np.asarray(problem.eliminable)
+    r = np.setdiff1d(np.arange(A.shape[0]), y)
+    A_rr, A_ry, A_yr = A[r][:, r], A[r][:, y], A[y][:, r]
+    d = A.diagonal()[y]
+    exact = (A_rr - A_ry @ sp.diags(1.0 / d) @ A_yr).toarray()
+    S = linalg.schur_complement(A_rr, A_ry, d, A_yr)
+    assert sp.issparse(S)
+    assert np.max(np.abs(S.toarray() - exact)) < 1e-14 * np.max(np.abs(exact))

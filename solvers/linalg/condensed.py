@@ -27,11 +27,13 @@ def schur_complement(A_rr, A_ry, d: np.ndarray, A_yr):
     Up to DENSE_SCHUR_MAX unknowns the product is summed group by group in a numba kernel
     (solvers._linalg_kernels.dense_schur): the eliminated unknowns whose rows of A_yr
     share one pattern (the resultants of one finite element) couple the same unknowns,
-    so each group adds one dense block product (BLAS)."""
-    if A_rr.shape[0] > DENSE_SCHUR_MAX:
-        return (A_rr - A_ry @ sp.diags(1.0 / d) @ A_yr).tocsr()
+    so each group adds one dense block product (BLAS). Above, the same block products
+    are summed into a sparse matrix (:func:`_sparse_schur`)."""
     A_rr, A_ry, A_yr = sp.csr_matrix(A_rr), sp.csc_matrix(A_ry), sp.csr_matrix(A_yr)
+    A_yr.sort_indices()
     group_ptr, group_ys = _cached_groups(A_yr)
+    if A_rr.shape[0] > DENSE_SCHUR_MAX:
+        return _sparse_schur(A_rr, A_ry, d, A_yr, group_ptr, group_ys)
     S = dense_schur(A_rr.indptr, A_rr.indices, A_rr.data, A_ry.indptr, A_ry.indices,
                     A_ry.data, A_yr.indptr, A_yr.indices, A_yr.data, 1.0 / d,
                     group_ptr, group_ys, A_rr.shape[0])
@@ -40,6 +42,31 @@ def schur_complement(A_rr, A_ry, d: np.ndarray, A_yr):
     plan = exact_cached(_SUBSTRUCTURES, (A_rr, A_ry, A_yr), lambda: plan_substructures(
         _schur_pattern(A_rr, A_ry, A_yr, group_ptr, group_ys)))
     return with_substructures(S, plan)
+
+
+def _sparse_schur(A_rr, A_ry, d, A_yr, group_ptr, group_ys):
+    """:func:`schur_complement` as CSR, one dense block product per group of eliminated
+    unknowns (A_yr CSR with sorted indices, whose rows in a group share their columns;
+    A_ry CSC): a cost linear in the number of groups (the elements), where scipy's
+    sparse product of the whole blocks grew faster than the mesh
+    (benchmarks/bench_hb_scaling.py)."""
+    heads, tails, values = [A_rr.tocoo().row], [A_rr.tocoo().col], [A_rr.tocoo().data]
+    for g in range(group_ptr.size - 1):
+        ys = group_ys[group_ptr[g]:group_ptr[g + 1]]
+        cols = A_yr.indices[A_yr.indptr[ys[0]]:A_yr.indptr[ys[0] + 1]]
+        C = np.stack([A_yr.data[A_yr.indptr[i]:A_yr.indptr[i + 1]] for i in ys]) \
+            / d[ys][:, None]
+        R = A_ry[:, ys]
+        rows = np.unique(R.indices)
+        B = np.zeros((rows.size, ys.size))
+        B[np.searchsorted(rows, R.indices), np.repeat(np.arange(ys.size), np.diff(R.indptr))] \
+            = R.data
+        heads.append(np.repeat(rows, cols.size))
+        tails.append(np.tile(cols, rows.size))
+        values.append(-(B @ C).ravel())
+    return sp.csr_matrix((np.concatenate(values), (np.concatenate(heads),
+                                                   np.concatenate(tails))),
+                         shape=A_rr.shape)
 
 
 _GROUPS: dict = {}
