@@ -9,6 +9,7 @@ The entry points load on first use, so that importing the package stays cheap:
 >>> round(float(natural_frequencies(ModelSpec("modal", N=6), Case.paper(), 1)[0]), 4)
 1.8235
 """
+
 import importlib
 
 #: public name -> the module that defines it

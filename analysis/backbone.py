@@ -28,6 +28,7 @@ the Floquet multipliers with the conservative classification (solvers.autonomous
 special points are the folds and branch points of the family (internal resonances with
 higher modes show up as such) and the orbits at the ``targets``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -68,10 +69,18 @@ STABILITY_STRIDE = 8
 #: The continuation of a backbone: tight Newton tolerances (a point's last Newton update,
 #: below newton_tol, is its error: frequencies good to 1e-11), folds and branch points
 #: located; its steps are set from the amplitude step (:func:`stepped`).
-BACKBONE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-8, ds_max=0.02, max_steps=5000,
-                                       newton_tol=1e-11, residual_tol=1e-9, max_newton=10,
-                                       fast_newton=4, detect=("fold", "BP"),
-                                       max_angle=0.3)
+BACKBONE_OPTIONS = ContinuationOptions(
+    ds=0.01,
+    ds_min=1e-8,
+    ds_max=0.02,
+    max_steps=5000,
+    newton_tol=1e-11,
+    residual_tol=1e-9,
+    max_newton=10,
+    fast_newton=4,
+    detect=("fold", "BP"),
+    max_angle=0.3,
+)
 #: The largest step along the family in units of the amplitude (rad of tip rotation):
 #: 61 points from the linear limit to 0.9 rad.
 AMPLITUDE_STEP = 0.015
@@ -80,9 +89,11 @@ AMPLITUDE_STEP = 0.015
 #: out as spurious real pairs; a period of its flow from the orbit, in the displacement
 #: form, has stage Newton iterations that diverge on the nearly massless rotations
 #: (J_d = 2.5e-12).
-FE_STABILITY = ("not computed for the FE model: Hill's method misses its undamped modes "
-                "above H Omega, and the Gauss-Legendre flow of its nearly massless "
-                "rotations does not converge")
+FE_STABILITY = (
+    "not computed for the FE model: Hill's method misses its undamped modes "
+    "above H Omega, and the Gauss-Legendre flow of its nearly massless "
+    "rotations does not converge"
+)
 #: The FE model's residual is in force units; its round-off floor is ~1e-8 at large
 #: rotation (analysis.frc_hb), hence a looser residual test (the accuracy of the unknowns
 #: comes from the Newton update test).
@@ -92,22 +103,36 @@ FE_RESIDUAL_TOL = 1e-7
 AMPLITUDE = "psi_tip"
 RECOVERED_AMPLITUDE = "psi_tip_balance"
 AMPLITUDES = (AMPLITUDE, RECOVERED_AMPLITUDE)
+
+
 def free_case(case: Case) -> Case:
     """The conservative case of a backbone: ``case`` without excitation (axial and
     transverse) or damping. BadInput for a weight across the beam (its equilibrium sags,
     and the backbone is computed about the straight one): upright or hanging only."""
     if case.static_gravity[1] != 0.0:
-        raise BadInput(f"gravity_angle must be 0 (upright) or +-pi (hanging) for a backbone, "
-                       f"or gravity off (the straight equilibrium), got {case.gravity_angle!r}")
+        raise BadInput(
+            f"gravity_angle must be 0 (upright) or +-pi (hanging) for a backbone, "
+            f"or gravity off (the straight equilibrium), got {case.gravity_angle!r}"
+        )
     return case.replace(a_x=0.0, a_z=0.0, c_d=0.0, eta_d=0.0)
 
 
-def backbone(spec: ModelSpec, case: Case, mode: int = 1, amplitude_range=(0.0, 0.9),
-             method: str = "hb", n_harmonics: int = DEFAULT_HARMONICS,
-             shooting: ShootingOptions | None = None,
-             options: ContinuationOptions | None = None, targets=(), stability: bool = True,
-             amplitude: str = AMPLITUDE, amplitude_step: float = AMPLITUDE_STEP,
-             stop_at_fold: bool = False, progress=None) -> Backbone:
+def backbone(
+    spec: ModelSpec,
+    case: Case,
+    mode: int = 1,
+    amplitude_range=(0.0, 0.9),
+    method: str = "hb",
+    n_harmonics: int = DEFAULT_HARMONICS,
+    shooting: ShootingOptions | None = None,
+    options: ContinuationOptions | None = None,
+    targets=(),
+    stability: bool = True,
+    amplitude: str = AMPLITUDE,
+    amplitude_step: float = AMPLITUDE_STEP,
+    stop_at_fold: bool = False,
+    progress=None,
+) -> Backbone:
     """The backbone of mode ``mode`` of the model ``spec`` at ``case`` (its excitation and
     damping removed, :func:`free_case`).
 
@@ -146,8 +171,9 @@ def backbone(spec: ModelSpec, case: Case, mode: int = 1, amplitude_range=(0.0, 0
     (True, 1.001)
     """
     start = time.perf_counter()
-    lo, hi, targets = check_arguments(spec, mode, amplitude_range, method, targets,
-                                      amplitude, n_harmonics, amplitude_step)
+    lo, hi, targets = check_arguments(
+        spec, mode, amplitude_range, method, targets, amplitude, n_harmonics, amplitude_step
+    )
     free = free_case(case)
     system, q_eq, omega_k, shape = _mode(spec, free, mode, method)
     key = f"{amplitude}_max"
@@ -163,28 +189,43 @@ def backbone(spec: ModelSpec, case: Case, mode: int = 1, amplitude_range=(0.0, 0
     y0, direction = _start(problem, method, q_eq, shape, a0)
     if options is None:
         base = stepped(base, amplitude_step, direction)
-    run_options = dataclasses.replace(base, stop_on=kinds[-1:] + (("fold",) if stop_at_fold
-                                                                  else ()))
-    branch = continuation(tested, y0, omega_k, run_options, tangent=direction,
-                          progress=progress)
+    run_options = dataclasses.replace(
+        base, stop_on=kinds[-1:] + (("fold",) if stop_at_fold else ())
+    )
+    branch = continuation(tested, y0, omega_k, run_options, tangent=direction, progress=progress)
     if method == "hb" and stability and branch.points and spec.model == "modal":
         flow = _OrbitStability(problem, spec, free, shooting)
         branch.meta["stability_evaluations"] = fill_stability(flow, branch, STABILITY_STRIDE)
         complete_records(branch)
     end = branch.special_points[-1].kind if branch.special_points else ""
     reached = end == kinds[-1] or (stop_at_fold and end == "fold" and branch.success)
-    message = (f"reached {key[:-4]} = {hi:g}" if end == kinds[-1] else
-               f"stopped at the first fold, {key[:-4]} = "
-               f"{branch.special_points[-1].record.get(key, math.nan):.6g}" if reached else
-               f"did not reach {key[:-4]} = {hi:g}: {branch.message}")
-    meta = {"model": spec.to_dict(), "label": spec.label(), "case": free.to_dict(),
-            "mode": mode, "method": method,
-            "resolution": _resolution(spec, method, n_harmonics, problem),
-            "stability": _stability_source(spec, method, stability),
-            "amplitude": {"key": key, "range": [lo, hi], "start": a0, "targets": list(targets),
-                          "definition": f"max over the orbit of |{key[:-4]}| [rad]"}}
-    return Backbone(branch, omega_k, reached, message, time.perf_counter() - start, meta,
-                    problem, run_options)
+    message = (
+        f"reached {key[:-4]} = {hi:g}"
+        if end == kinds[-1]
+        else f"stopped at the first fold, {key[:-4]} = "
+        f"{branch.special_points[-1].record.get(key, math.nan):.6g}"
+        if reached
+        else f"did not reach {key[:-4]} = {hi:g}: {branch.message}"
+    )
+    meta = {
+        "model": spec.to_dict(),
+        "label": spec.label(),
+        "case": free.to_dict(),
+        "mode": mode,
+        "method": method,
+        "resolution": _resolution(spec, method, n_harmonics, problem),
+        "stability": _stability_source(spec, method, stability),
+        "amplitude": {
+            "key": key,
+            "range": [lo, hi],
+            "start": a0,
+            "targets": list(targets),
+            "definition": f"max over the orbit of |{key[:-4]}| [rad]",
+        },
+    }
+    return Backbone(
+        branch, omega_k, reached, message, time.perf_counter() - start, meta, problem, run_options
+    )
 
 
 def stepped(options: ContinuationOptions, amplitude_step: float, direction) -> ContinuationOptions:
@@ -194,8 +235,9 @@ def stepped(options: ContinuationOptions, amplitude_step: float, direction) -> C
     (the family's path per unit amplitude grows little with it), ds a third of it."""
     scale = unknown_scale(options, np.size(direction) - 1)
     ds_max = amplitude_step * float(np.linalg.norm(np.asarray(direction) / scale))
-    return dataclasses.replace(options, ds=ds_max / 3.0, ds_max=ds_max,
-                               ds_min=min(options.ds_min, 1e-6 * ds_max))
+    return dataclasses.replace(
+        options, ds=ds_max / 3.0, ds_max=ds_max, ds_min=min(options.ds_min, 1e-6 * ds_max)
+    )
 
 
 class _AmplitudeTests:
@@ -233,12 +275,16 @@ class _OrbitStability:
         """The record, or stable None with the reason when the flow fails there."""
         _, Q, V, _ = self._problem.states(y, Omega)
         try:
-            return self._flow.record(Q[:self._n, 0], V[:self._n, 0], Omega)
+            return self._flow.record(Q[: self._n, 0], V[: self._n, 0], Omega)
         except NumericalFailure as err:
             log.warning("no stability at Omega=%.10g: %s", Omega, err)
-            return {"multipliers": np.empty(0, dtype=complex),
-                    "exponents": np.empty(0, dtype=complex), "max_abs_multiplier": math.nan,
-                    "stable": None, "stability": f"unknown ({err})"}
+            return {
+                "multipliers": np.empty(0, dtype=complex),
+                "exponents": np.empty(0, dtype=complex),
+                "max_abs_multiplier": math.nan,
+                "stable": None,
+                "stability": f"unknown ({err})",
+            }
 
 
 def _stability_source(spec: ModelSpec, method: str, stability: bool) -> str:
@@ -249,14 +295,22 @@ def _stability_source(spec: ModelSpec, method: str, stability: bool) -> str:
         return "the monodromy of the shooting flow, at every point"
     if not stability:
         return "not computed (stability=False)"
-    return (f"the monodromy of one period of the Gauss-Legendre flow from the orbit, at "
-            f"every {STABILITY_STRIDE}-th point and where it changes")
+    return (
+        f"the monodromy of one period of the Gauss-Legendre flow from the orbit, at "
+        f"every {STABILITY_STRIDE}-th point and where it changes"
+    )
 
 
-def check_arguments(spec: ModelSpec, mode=1, amplitude_range=(0.0, 0.9), method: str = "hb",
-                    targets=(), amplitude: str = AMPLITUDE,
-                    n_harmonics: int = DEFAULT_HARMONICS,
-                    amplitude_step: float = AMPLITUDE_STEP) -> tuple:
+def check_arguments(
+    spec: ModelSpec,
+    mode=1,
+    amplitude_range=(0.0, 0.9),
+    method: str = "hb",
+    targets=(),
+    amplitude: str = AMPLITUDE,
+    n_harmonics: int = DEFAULT_HARMONICS,
+    amplitude_step: float = AMPLITUDE_STEP,
+) -> tuple:
     """The arguments of :func:`backbone` checked before anything is built (BadInput naming
     the one out of range); returns (lo, hi, the targets below hi, sorted)."""
     check_integer("n_harmonics", n_harmonics, 1, 200)
@@ -266,28 +320,39 @@ def check_arguments(spec: ModelSpec, mode=1, amplitude_range=(0.0, 0.9), method:
     if amplitude not in AMPLITUDES:
         raise BadInput(f"amplitude must be one of {AMPLITUDES}, got {amplitude!r}")
     if amplitude == RECOVERED_AMPLITUDE and (spec.model, method) != ("modal", "hb"):
-        raise BadInput(f"amplitude {RECOVERED_AMPLITUDE} is the modal model's by harmonic "
-                       f"balance; the {spec.model} model by {method} has {AMPLITUDE}")
+        raise BadInput(
+            f"amplitude {RECOVERED_AMPLITUDE} is the modal model's by harmonic "
+            f"balance; the {spec.model} model by {method} has {AMPLITUDE}"
+        )
     if method == "shooting" and spec.model != "modal":
-        raise BadInput("method shooting is available for the modal model only (the FE "
-                       "model's stiff axial and shear modes make its implicit steps "
-                       "costly); use hb")
-    if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or mode < 1 \
-            or (spec.model == "modal" and mode > spec.N):
+        raise BadInput(
+            "method shooting is available for the modal model only (the FE "
+            "model's stiff axial and shear modes make its implicit steps "
+            "costly); use hb"
+        )
+    if (
+        isinstance(mode, bool)
+        or not isinstance(mode, (int, np.integer))
+        or mode < 1
+        or (spec.model == "modal" and mode > spec.N)
+    ):
         top = spec.N if spec.model == "modal" else "n_dof"
         raise BadInput(f"mode must be an integer in [1, {top}], got {mode!r}")
     try:
         lo, hi = (float(v) for v in amplitude_range)
     except (TypeError, ValueError):
-        raise BadInput(f"amplitude_range must be two numbers (lo, hi), got "
-                       f"{amplitude_range!r}") from None
+        raise BadInput(
+            f"amplitude_range must be two numbers (lo, hi), got {amplitude_range!r}"
+        ) from None
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
-        raise BadInput(f"amplitude_range must satisfy 0 <= lo < hi (finite), got "
-                       f"{amplitude_range!r}")
+        raise BadInput(
+            f"amplitude_range must satisfy 0 <= lo < hi (finite), got {amplitude_range!r}"
+        )
     targets = tuple(sorted(float(a) for a in targets))
     if any(not lo < a < hi for a in targets):
-        raise BadInput(f"targets must lie inside the amplitude range ({lo:g}, {hi:g}), got "
-                       f"{targets!r}")
+        raise BadInput(
+            f"targets must lie inside the amplitude range ({lo:g}, {hi:g}), got {targets!r}"
+        )
     return lo, hi, tuple(a for a in targets if a != hi)
 
 
@@ -303,14 +368,17 @@ def _mode(spec: ModelSpec, case: Case, mode: int, method: str):
     else:
         from fem.modes import natural_modes
         from fem.statics import static_equilibrium
+
         q_eq = static_equilibrium(system)
         omegas, shapes = natural_modes(system, mode, q_static=q_eq)
         omega_k, shape = float(omegas[mode - 1]), shapes[:, mode - 1]
-    psi = list(system.observables).index(next(ob for ob in system.observables
-                                              if ob.name == AMPLITUDE))
+    psi = list(system.observables).index(
+        next(ob for ob in system.observables if ob.name == AMPLITUDE)
+    )
     delta = 1e-6
-    slope = (system.observe(q_eq + delta * shape)[psi]
-             - system.observe(q_eq - delta * shape)[psi]) / (2 * delta)
+    slope = (
+        system.observe(q_eq + delta * shape)[psi] - system.observe(q_eq - delta * shape)[psi]
+    ) / (2 * delta)
     return system, q_eq, omega_k, shape / slope
 
 
@@ -322,8 +390,9 @@ def _problem(system, q_eq, shape, method: str, n_harmonics: int, shooting):
     c = np.asarray(mass @ shape).ravel()
     if method == "hb":
         return AutonomousHarmonicBalance(system, n_harmonics, c, reference=q_eq)
-    return AutonomousShootingProblem(system, c, reference=q_eq,
-                                     options=shooting or DEFAULT_SHOOTING)
+    return AutonomousShootingProblem(
+        system, c, reference=q_eq, options=shooting or DEFAULT_SHOOTING
+    )
 
 
 def _start(problem, method: str, q_eq, shape, a0: float):
@@ -336,22 +405,38 @@ def _start(problem, method: str, q_eq, shape, a0: float):
         X[0], X[1], dX[1] = q_eq, a0 * shape, shape
         return problem.guess(X), np.append(problem.guess(dX), 0.0)
     zero = np.zeros_like(q_eq)
-    return problem.guess(q_eq + a0 * shape, zero), \
-        np.append(problem.guess(shape, zero), 0.0)
+    return problem.guess(q_eq + a0 * shape, zero), np.append(problem.guess(shape, zero), 0.0)
 
 
 def _resolution(spec: ModelSpec, method: str, n_harmonics: int, problem) -> dict:
-    out = {"label": spec.label(), **spec.to_dict(), "method": method,
-           "n_unknowns": problem.n_unknowns}
+    out = {
+        "label": spec.label(),
+        **spec.to_dict(),
+        "method": method,
+        "n_unknowns": problem.n_unknowns,
+    }
     if method == "hb":
-        out.update(n_harmonics=n_harmonics, n_samples=problem.hb.basis.N,
-                   wrapped_p=P_WRAPPED, symmetric=problem.hb.symmetric)
+        out.update(
+            n_harmonics=n_harmonics,
+            n_samples=problem.hb.basis.N,
+            wrapped_p=P_WRAPPED,
+            symmetric=problem.hb.symmetric,
+        )
     else:
-        out.update(steps_per_period=problem.options.steps_per_period,
-                   stages=problem.options.stages)
+        out.update(steps_per_period=problem.options.steps_per_period, stages=problem.options.stages)
     return out
 
 
-__all__ = ["AMPLITUDES", "BACKBONE_OPTIONS", "Backbone", "DEFAULT_HARMONICS",
-           "DEFAULT_SHOOTING", "METHODS", "START_AMPLITUDE", "backbone", "check_arguments",
-           "free_case", "target_kind"]
+__all__ = [
+    "AMPLITUDES",
+    "BACKBONE_OPTIONS",
+    "Backbone",
+    "DEFAULT_HARMONICS",
+    "DEFAULT_SHOOTING",
+    "METHODS",
+    "START_AMPLITUDE",
+    "backbone",
+    "check_arguments",
+    "free_case",
+    "target_kind",
+]

@@ -7,6 +7,7 @@ A row per orbit: Omega, Omega / omega_k, the period, the amplitude, the maxima o
 parameter eps and, where computed, the conservative Floquet classification
 (solvers.autonomous.conservative_stability); null where an entry was not computed.
 """
+
 from __future__ import annotations
 
 import json
@@ -24,9 +25,11 @@ STABILITY_SCALARS = ("trivial_multiplier_error", "floquet_test", "nearest_one")
 #: Prefix of the kinds of the located amplitudes (special points "amplitude=0.5").
 TARGET = "amplitude="
 
+
 def target_kind(amplitude: float) -> str:
     """The special-point kind of the orbit located at ``amplitude``."""
     return f"{TARGET}{amplitude:g}"
+
 
 @dataclass
 class Backbone:
@@ -61,27 +64,42 @@ class Backbone:
         for sp in self.branch.special_points:
             if sp.kind.startswith(TARGET) and sp.kind not in seen and sp.located:
                 seen.add(sp.kind)
-                out.append({"amplitude": float(sp.kind[len(TARGET):]), "Omega": sp.lam,
-                            "Omega_ratio": sp.lam / self.omega_k})
+                out.append(
+                    {
+                        "amplitude": float(sp.kind[len(TARGET) :]),
+                        "Omega": sp.lam,
+                        "Omega_ratio": sp.lam / self.omega_k,
+                    }
+                )
         return sorted(out, key=lambda row: row["amplitude"])
 
     def points(self) -> list:
         """One row per point (JSON layout of ``beamcheck backbone``)."""
-        return [_row(pt.lam, pt.record, self.omega_k, self.amplitude_key, pt.special)
-                for pt in self.branch.points]
+        return [
+            _row(pt.lam, pt.record, self.omega_k, self.amplitude_key, pt.special)
+            for pt in self.branch.points
+        ]
 
     def special_points(self) -> list:
         """The folds and branch points of the family (internal resonances) and the
         located amplitudes, with the row of their orbit."""
-        return [{"kind": sp.kind, "located": sp.located, "message": sp.message,
-                 **_row(sp.lam, sp.record, self.omega_k, self.amplitude_key)}
-                for sp in self.branch.special_points]
+        return [
+            {
+                "kind": sp.kind,
+                "located": sp.located,
+                "message": sp.message,
+                **_row(sp.lam, sp.record, self.omega_k, self.amplitude_key),
+            }
+            for sp in self.branch.special_points
+        ]
 
     def curve(self) -> dict:
         """{"Omega_ratio", "amplitude"}: the backbone as :func:`plot_backbones` draws it."""
         points = self.points()
-        return {"Omega_ratio": [pt["Omega_ratio"] for pt in points],
-                "amplitude": [pt["amplitude"] for pt in points]}
+        return {
+            "Omega_ratio": [pt["Omega_ratio"] for pt in points],
+            "amplitude": [pt["amplitude"] for pt in points],
+        }
 
     def plot(self, ax=None, others: dict | None = None, label: str | None = None):
         """The backbone (Omega / omega_k against the amplitude) with ``others`` (label ->
@@ -92,12 +110,19 @@ class Backbone:
 
     def to_json(self) -> dict:
         counters = self.branch.counters()
-        return to_jsonable({**self.meta, "omega_k": self.omega_k, "success": self.success,
-                            "message": self.message, "wall_time": self.wall_time,
-                            "points": self.points(), "special_points": self.special_points(),
-                            "at_amplitudes": self.at_amplitudes(),
-                            "counters": {k: v for k, v in counters.items()
-                                         if k not in ("success", "message")}})
+        return to_jsonable(
+            {
+                **self.meta,
+                "omega_k": self.omega_k,
+                "success": self.success,
+                "message": self.message,
+                "wall_time": self.wall_time,
+                "points": self.points(),
+                "special_points": self.special_points(),
+                "at_amplitudes": self.at_amplitudes(),
+                "counters": {k: v for k, v in counters.items() if k not in ("success", "message")},
+            }
+        )
 
     def save(self, directory: str | Path) -> Path:
         """The branch (npz and JSON, solvers.results.Branch.save) and this result's JSON."""
@@ -112,31 +137,66 @@ class Backbone:
         """The result :meth:`save` wrote (without its problem: it was not pickled)."""
         directory = Path(directory)
         saved = json.loads((directory / "backbone.json").read_text())
-        meta = {k: v for k, v in saved.items() if k not in (
-            "omega_k", "success", "message", "wall_time", "points", "special_points",
-            "at_amplitudes", "counters")}
-        return cls(Branch.load(directory / "branch"), saved["omega_k"], saved["success"],
-                   saved["message"], saved["wall_time"], meta)
+        meta = {
+            k: v
+            for k, v in saved.items()
+            if k
+            not in (
+                "omega_k",
+                "success",
+                "message",
+                "wall_time",
+                "points",
+                "special_points",
+                "at_amplitudes",
+                "counters",
+            )
+        }
+        return cls(
+            Branch.load(directory / "branch"),
+            saved["omega_k"],
+            saved["success"],
+            saved["message"],
+            saved["wall_time"],
+            meta,
+        )
+
 
 def _row(Omega: float, record: dict, omega_k: float, key: str, special: str = "") -> dict:
-    row = {"Omega": Omega, "Omega_ratio": Omega / omega_k,
-           "period": record.get("period", 2.0 * math.pi / Omega),
-           "amplitude": record.get(key),
-           **{name: record.get(f"{name}_max") for name in ("w_tip", "psi_tip", "u_tip")},
-           **{name: record.get(name) for name in ("energy", "energy_drift", "eps", "stable",
-                                                   "stability", "floquet_test", "nearest_one",
-                                                   "trivial_multiplier_error", "hb_tail")}}
+    row = {
+        "Omega": Omega,
+        "Omega_ratio": Omega / omega_k,
+        "period": record.get("period", 2.0 * math.pi / Omega),
+        "amplitude": record.get(key),
+        **{name: record.get(f"{name}_max") for name in ("w_tip", "psi_tip", "u_tip")},
+        **{
+            name: record.get(name)
+            for name in (
+                "energy",
+                "energy_drift",
+                "eps",
+                "stable",
+                "stability",
+                "floquet_test",
+                "nearest_one",
+                "trivial_multiplier_error",
+                "hb_tail",
+            )
+        },
+    }
     if key != "psi_tip_max":
         row[key[:-4]] = record.get(key)
     if special:
         row["special"] = special
     return row
 
+
 def plot_backbones(curves: dict, ax=None, dotted: dict | None = None):
     """Omega / omega_k against the amplitude of each backbone of ``curves`` (label ->
     Backbone or its :meth:`Backbone.curve` layout), and of each curve of ``dotted`` (the
     same layout; the report's forced responses at Omega / 2) dotted. Returns the axes."""
     from solvers.plotting import axes
+
     ax = axes(ax)
     for label, curve in curves.items():
         curve = curve.curve() if isinstance(curve, Backbone) else curve
@@ -156,5 +216,12 @@ def complete_records(branch: Branch) -> None:
         for key in STABILITY_SCALARS:
             pt.record.setdefault(key, math.nan)
 
-__all__ = ["Backbone", "STABILITY_SCALARS", "TARGET", "complete_records", "plot_backbones",
-           "target_kind"]
+
+__all__ = [
+    "Backbone",
+    "STABILITY_SCALARS",
+    "TARGET",
+    "complete_records",
+    "plot_backbones",
+    "target_kind",
+]

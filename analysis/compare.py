@@ -1,5 +1,6 @@
 """Comparing two frequency-response branches where their curves cover each other: the
 difference along the stable branch at equal Omega."""
+
 from __future__ import annotations
 
 import numpy as np

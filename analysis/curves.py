@@ -13,6 +13,7 @@
   against the level, continued from the fold of one frequency-response curve
   (analysis.frc, analysis.frc_hb) by the minimally augmented fold system.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -22,14 +23,18 @@ import time
 
 import numpy as np
 
-from solvers.bifurcation_curves import (BifurcationCurve, SingularityCurve,
-                                        TwoParameterFamily, continue_curve)
-from solvers.hb import HarmonicBalanceProblem
-from solvers.options import ContinuationOptions, ShootingOptions
-from solvers.shooting import ShootingProblem
 from analysis.frc_hb import trivial_guess
 from analysis.response import frequency_response
 from physics.errors import BadInput, ConvergenceFailure, NoSolution
+from solvers.bifurcation_curves import (
+    BifurcationCurve,
+    SingularityCurve,
+    TwoParameterFamily,
+    continue_curve,
+)
+from solvers.hb import HarmonicBalanceProblem
+from solvers.options import ContinuationOptions, ShootingOptions
+from solvers.shooting import ShootingProblem
 
 log = logging.getLogger(__name__)
 
@@ -39,9 +44,18 @@ CURVES = ("tongue", "fold")
 START_LEVEL = 0.20
 METHODS = ("shooting", "hb")
 #: Arclength steps of the curves: in (Omega, a_x) and the orbit's unknowns, all O(0.1-1).
-CURVE_OPTIONS = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.15, max_steps=400,
-                                    newton_tol=1e-10, residual_tol=1e-9, max_newton=10,
-                                    fast_newton=4, locate_tol=1e-10, detect=("fold",))
+CURVE_OPTIONS = ContinuationOptions(
+    ds=0.01,
+    ds_min=1e-7,
+    ds_max=0.15,
+    max_steps=400,
+    newton_tol=1e-10,
+    residual_tol=1e-9,
+    max_newton=10,
+    fast_newton=4,
+    locate_tol=1e-10,
+    detect=("fold",),
+)
 #: The same with harmonic balance, whose residual is in force units with a round-off floor
 #: of ~1e-8 for the FE beam (analysis.frc_hb LATERAL_OPTIONS). The test function g of
 #: (MA1) is solved from the bordered FE Jacobian (entries up to EA ~ 1e7, condition ~1e9):
@@ -62,6 +76,7 @@ def curve_options(method: str, kind: str = "fold") -> ContinuationOptions:
         return CURVE_OPTIONS
     return HB_TONGUE_OPTIONS if kind == "tongue" else HB_CURVE_OPTIONS
 
+
 #: Differences (MA4) by method (the tongue keeps central ones): forward ones save a third of the
 #: shooting flows, with a step of 1e-6 along the unit null vector balancing their
 #: truncation error against the Jacobians' noise (~1e-12 / 1e-6); the FE harmonic-balance
@@ -75,14 +90,16 @@ def level_to_a_x(case, level: float) -> float:
     return math.sqrt(2.0) * level * case.Gamma
 
 
-def family(system, method: str, p: int, shooting: ShootingOptions | None = None,
-           n_harmonics: int = 30) -> TwoParameterFamily:
+def family(
+    system, method: str, p: int, shooting: ShootingOptions | None = None, n_harmonics: int = 30
+) -> TwoParameterFamily:
     """The (Omega, a_x) family of period-p problems of ``system`` by shooting or harmonic
     balance (in the half-period symmetric subspace HB5 for p = 2)."""
     if method not in METHODS:
         raise BadInput(f"method must be one of {METHODS}, got {method!r}")
     if method == "shooting":
         from analysis.frc import DEFAULT_SHOOTING
+
         options = shooting or DEFAULT_SHOOTING
 
         def build(s, parameter):
@@ -91,15 +108,22 @@ def family(system, method: str, p: int, shooting: ShootingOptions | None = None,
         odd = system.lateral_dofs if p == 2 else None
 
         def build(s, parameter):
-            return HarmonicBalanceProblem.of(s, n_harmonics, p=p, parameter=parameter,
-                                             odd_dofs=odd)
+            return HarmonicBalanceProblem.of(s, n_harmonics, p=p, parameter=parameter, odd_dofs=odd)
+
     return TwoParameterFamily(build, system, "Omega", "a_x")
 
 
-def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
-           options: ContinuationOptions | None = None, n_harmonics: int = 30,
-           shooting: ShootingOptions | None = None, Omega_window=None,
-           progress=None) -> BifurcationCurve:
+def tongue(
+    system,
+    a_x_range: tuple,
+    method: str = "shooting",
+    Omega_start=None,
+    options: ContinuationOptions | None = None,
+    n_harmonics: int = 30,
+    shooting: ShootingOptions | None = None,
+    Omega_window=None,
+    progress=None,
+) -> BifurcationCurve:
     """The instability tongue of the straight solution of ``system`` over a_x_range.
 
     Parameters
@@ -118,18 +142,24 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
     """
     start = time.perf_counter()
     lo, hi = _check_range("a_x_range", a_x_range)
-    options = dataclasses.replace(options or curve_options(method, "tongue"), lam_min=lo,
-                                  lam_max=hi)
+    options = dataclasses.replace(
+        options or curve_options(method, "tongue"), lam_min=lo, lam_max=hi
+    )
     if method == "shooting" and not hasattr(system, "natural_frequencies"):
-        raise BadInput("the shooting tongue needs the trivial solution q = 0 (the modal "
-                         "model); use method='hb' for the FE beam")
+        raise BadInput(
+            "the shooting tongue needs the trivial solution q = 0 (the modal "
+            "model); use method='hb' for the FE beam"
+        )
     if Omega_start is None:
         Omega_start = _linear_edges(system, hi)
-    if Omega_window is not None and not (Omega_window[0] <= Omega_start[0]
-                                         and Omega_start[1] <= Omega_window[1]):
-        raise BadInput(f"Omega_range {tuple(Omega_window)!r} does not contain the tongue "
-                         f"edges {Omega_start[0]:.8g}, {Omega_start[1]:.8g} at "
-                         f"a_x={hi:.8g}")
+    if Omega_window is not None and not (
+        Omega_window[0] <= Omega_start[0] and Omega_start[1] <= Omega_window[1]
+    ):
+        raise BadInput(
+            f"Omega_range {tuple(Omega_window)!r} does not contain the tongue "
+            f"edges {Omega_start[0]:.8g}, {Omega_start[1]:.8g} at "
+            f"a_x={hi:.8g}"
+        )
     p = 1 if method == "shooting" else 2
     fam = family(system, method, p, shooting, n_harmonics)
     if method == "shooting":
@@ -139,12 +169,14 @@ def tongue(system, a_x_range: tuple, method: str = "shooting", Omega_start=None,
         lateral = _lateral_unknowns(fam.problem("Omega", hi), system)
         curve = SingularityCurve(fam, "BP", free=~lateral, fd_step=CURVE_DIFFERENCES["hb"][1])
         starts = [_trivial(fam.problem("Omega", hi), system, Om) for Om in Omega_start]
-    result = continue_curve(curve, starts[0], Omega_start[0], hi, options, directions=(-1,),
-                            progress=progress)
+    result = continue_curve(
+        curve, starts[0], Omega_start[0], hi, options, directions=(-1,), progress=progress
+    )
     last = result.branches[-1].points[-1]
-    if last.lam <= lo * (1.0 + 1e-12):            # stopped on the lower bound: no minimum
-        upper = continue_curve(curve, starts[1], Omega_start[1], hi, options,
-                               directions=(-1,), progress=progress)
+    if last.lam <= lo * (1.0 + 1e-12):  # stopped on the lower bound: no minimum
+        upper = continue_curve(
+            curve, starts[1], Omega_start[1], hi, options, directions=(-1,), progress=progress
+        )
         result.points += upper.points[::-1]
         result.branches += upper.branches
         result.special_points += upper.special_points
@@ -159,9 +191,11 @@ def _linear_edges(system, a_x: float) -> tuple:
     """The linear Floquet tongue edges at a_x (analysis.linear) of ``system``, or of
     the modal model (N = 6) of its case when it has no linear matrices (the FE beam)."""
     from analysis.linear import tongue_edges
+
     model = system
     if not hasattr(system, "linear_matrices"):
         from modal_model.model import ModalBeam
+
         model = ModalBeam(system.params, 6)
     edges = tongue_edges(model, model.params.replace(a_x=a_x))
     return edges.Omega_low, edges.Omega_high
@@ -179,15 +213,23 @@ def _trivial(problem: HarmonicBalanceProblem, system, Omega: float) -> np.ndarra
     equilibrium, lateral unknowns zero), by Newton from the static equilibrium."""
     solution = problem.solve(trivial_guess(system, problem), Omega)
     if not solution.success:
-        raise ConvergenceFailure(f"the trivial solution at Omega={Omega:.8g} did not converge: "
-                              f"{solution.message}")
+        raise ConvergenceFailure(
+            f"the trivial solution at Omega={Omega:.8g} did not converge: {solution.message}"
+        )
     return solution.x
 
 
-def fold_curve(system, a_x_range: tuple, method: str = "shooting",
-               options: ContinuationOptions | None = None, n_harmonics: int = 30,
-               shooting: ShootingOptions | None = None, Omega_range=None,
-               progress=None, frc=None) -> BifurcationCurve:
+def fold_curve(
+    system,
+    a_x_range: tuple,
+    method: str = "shooting",
+    options: ContinuationOptions | None = None,
+    n_harmonics: int = 30,
+    shooting: ShootingOptions | None = None,
+    Omega_range=None,
+    progress=None,
+    frc=None,
+) -> BifurcationCurve:
     """The fold (saddle-node) of the period-2 branch against a_x over a_x_range.
 
     It starts from the fold of the frequency-response curve at ``system.params.a_x``
@@ -199,23 +241,41 @@ def fold_curve(system, a_x_range: tuple, method: str = "shooting",
     lo, hi = _check_range("a_x_range", a_x_range)
     a_x0 = min(max(system.params.a_x, lo), hi)
     system = system.with_params(a_x=a_x0)
-    if frc is None:                                      # only its fold is read
-        frc = frequency_response(system, method, n_harmonics=n_harmonics, shooting=shooting,
-                                 Omega_range=Omega_range, stability=False)
-    folds = [sp for sp in (frc.branch.special_points if frc.branch else [])
-             if sp.kind == "fold" and sp.located]
+    if frc is None:  # only its fold is read
+        frc = frequency_response(
+            system,
+            method,
+            n_harmonics=n_harmonics,
+            shooting=shooting,
+            Omega_range=Omega_range,
+            stability=False,
+        )
+    folds = [
+        sp
+        for sp in (frc.branch.special_points if frc.branch else [])
+        if sp.kind == "fold" and sp.located
+    ]
     if not folds:
-        raise NoSolution(f"no fold on the frequency-response curve at a_x={a_x0:.8g} to "
-                              f"start the fold curve from: {frc.message}")
+        raise NoSolution(
+            f"no fold on the frequency-response curve at a_x={a_x0:.8g} to "
+            f"start the fold curve from: {frc.message}"
+        )
     fam = family(system, method, 2, shooting, n_harmonics)
     difference, fd_step = CURVE_DIFFERENCES[method]
     curve = SingularityCurve(fam, "fold", difference=difference, fd_step=fd_step)
     options = dataclasses.replace(options or curve_options(method), lam_min=lo, lam_max=hi)
-    result = continue_curve(curve, folds[0].x, folds[0].lam, a_x0, options,
-                            directions=(1, -1), progress=progress)
+    result = continue_curve(
+        curve, folds[0].x, folds[0].lam, a_x0, options, directions=(1, -1), progress=progress
+    )
     result.wall_time = time.perf_counter() - start
-    result.meta.update(method=method, p=2, a_x_range=[lo, hi], start_a_x=a_x0,
-                       start_fold_Omega=folds[0].lam, frc_wall_time=frc.wall_time)
+    result.meta.update(
+        method=method,
+        p=2,
+        a_x_range=[lo, hi],
+        start_a_x=a_x0,
+        start_fold_Omega=folds[0].lam,
+        frc_wall_time=frc.wall_time,
+    )
     return result
 
 
@@ -229,15 +289,31 @@ def _check_range(name: str, value) -> tuple:
 def curve_json(result, case) -> dict:
     """``{"points": [{"Omega", "a_x", "level_g_rms", "w_tip", "psi_tip", "u_tip"}],
     "special_points": [{"kind", "Omega", "a_x", "level_g_rms"}], ...}``."""
-    def point(p):
-        return {"Omega": p["Omega"], "a_x": p["a_x"],
-                "level_g_rms": p["a_x"] / (2.0 ** 0.5 * case.Gamma),
-                "w_tip": p.get("w_tip_max", 0.0), "psi_tip": p.get("psi_tip_max", 0.0),
-                "u_tip": p.get("u_tip_max", 0.0)}
 
-    specials = [{"kind": sp["kind"], **{k: v for k, v in point(sp).items()
-                                        if k in ("Omega", "a_x", "level_g_rms")},
-                 "located": sp["located"]} for sp in result.special_points]
-    return {"kind": result.kind, "success": result.success, "message": result.message,
-            "wall_time": result.wall_time, "points": [point(p) for p in result.points],
-            "special_points": specials, **result.meta}
+    def point(p):
+        return {
+            "Omega": p["Omega"],
+            "a_x": p["a_x"],
+            "level_g_rms": p["a_x"] / (2.0**0.5 * case.Gamma),
+            "w_tip": p.get("w_tip_max", 0.0),
+            "psi_tip": p.get("psi_tip_max", 0.0),
+            "u_tip": p.get("u_tip_max", 0.0),
+        }
+
+    specials = [
+        {
+            "kind": sp["kind"],
+            **{k: v for k, v in point(sp).items() if k in ("Omega", "a_x", "level_g_rms")},
+            "located": sp["located"],
+        }
+        for sp in result.special_points
+    ]
+    return {
+        "kind": result.kind,
+        "success": result.success,
+        "message": result.message,
+        "wall_time": result.wall_time,
+        "points": [point(p) for p in result.points],
+        "special_points": specials,
+        **result.meta,
+    }

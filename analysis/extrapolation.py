@@ -18,6 +18,7 @@ as f(h) = f* + C h^p in its asymptotic range.
   left out), i.e. error ~ C h^p (for the modal model: ~ C N^-p). For N and harmonics an
   exponential law error ~ C exp(-c n) is fitted too and the better fit named.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
+
 from physics.errors import BadInput
 
 #: Relative agreement of successive order estimates for the asymptotic range.
@@ -45,8 +47,8 @@ def three_point_order(h, f) -> float | None:
     if math.isclose(r1, r2, rel_tol=1e-9):
         return math.log(ratio) / math.log(r2) if ratio > 1.0 else None
 
-    def g(p):   # (h1^p - h2^p) / (h2^p - h3^p) - ratio, scaled by h3^p
-        return ((r1 * r2) ** p - r2 ** p) / (r2 ** p - 1.0) - ratio
+    def g(p):  # (h1^p - h2^p) / (h2^p - h3^p) - ratio, scaled by h3^p
+        return ((r1 * r2) ** p - r2**p) / (r2**p - 1.0) - ratio
 
     lo, hi = 1e-6, 60.0
     if g(lo) * g(hi) > 0:
@@ -56,7 +58,7 @@ def three_point_order(h, f) -> float | None:
 
 def observed_orders(h, f) -> list:
     """Order of every consecutive triple (None where undefined)."""
-    return [three_point_order(h[i:i + 3], f[i:i + 3]) for i in range(len(f) - 2)]
+    return [three_point_order(h[i : i + 3], f[i : i + 3]) for i in range(len(f) - 2)]
 
 
 @dataclass(frozen=True)
@@ -79,10 +81,15 @@ class Extrapolation:
     message: str
 
     def to_dict(self) -> dict:
-        return {"value": self.value, "error_estimate": self.error_estimate,
-                "finest_error": self.finest_error, "order": self.order,
-                "orders": list(self.orders), "asymptotic": self.asymptotic,
-                "message": self.message}
+        return {
+            "value": self.value,
+            "error_estimate": self.error_estimate,
+            "finest_error": self.finest_error,
+            "order": self.order,
+            "orders": list(self.orders),
+            "asymptotic": self.asymptotic,
+            "message": self.message,
+        }
 
 
 def _extrapolate(h, f, p) -> float:
@@ -95,36 +102,70 @@ def richardson(h, f, order_tol: float = ORDER_TOL) -> Extrapolation:
     h = np.asarray(h, dtype=float)
     f = np.asarray(f, dtype=float)
     if h.size != f.size or h.size < 3 or np.any(np.diff(h) >= 0):
-        raise BadInput(f"richardson needs >= 3 points with strictly decreasing h, got "
-                         f"h = {h.tolist()}")
+        raise BadInput(
+            f"richardson needs >= 3 points with strictly decreasing h, got h = {h.tolist()}"
+        )
     orders = tuple(observed_orders(h, f))
     p = orders[-1]
     d = np.diff(f)
     scale = max(float(np.max(np.abs(f))), 1e-300)
     if np.all(np.abs(d[-2:]) <= ROUNDOFF * scale):
-        return Extrapolation(float(f[-1]), float(np.max(np.abs(d[-2:]))), 0.0, None, orders,
-                             True, "converged to round-off: the last differences are "
-                             f"{d[-2]:.3g} and {d[-1]:.3g}")
+        return Extrapolation(
+            float(f[-1]),
+            float(np.max(np.abs(d[-2:]))),
+            0.0,
+            None,
+            orders,
+            True,
+            f"converged to round-off: the last differences are {d[-2]:.3g} and {d[-1]:.3g}",
+        )
     if p is None:
-        return Extrapolation(None, None, None, None, orders, False,
-                             "not asymptotic: the last differences "
-                             f"{-d[-2]:.3g}, {-d[-1]:.3g} change sign or do not decrease")
+        return Extrapolation(
+            None,
+            None,
+            None,
+            None,
+            orders,
+            False,
+            "not asymptotic: the last differences "
+            f"{-d[-2]:.3g}, {-d[-1]:.3g} change sign or do not decrease",
+        )
     if h.size < 4:
-        return Extrapolation(None, None, None, p, orders, False,
-                             f"not asymptotic: observed order {p:.3g} from 3 points; need at "
-                             "least 4 to check that successive orders agree")
+        return Extrapolation(
+            None,
+            None,
+            None,
+            p,
+            orders,
+            False,
+            f"not asymptotic: observed order {p:.3g} from 3 points; need at "
+            "least 4 to check that successive orders agree",
+        )
     q = orders[-2]
     if q is None or abs(p - q) > order_tol * abs(p):
-        return Extrapolation(None, None, None, p, orders, False,
-                             f"not asymptotic: successive observed orders {q} and {p:.4g} "
-                             f"differ by more than {order_tol:.0%}")
+        return Extrapolation(
+            None,
+            None,
+            None,
+            p,
+            orders,
+            False,
+            f"not asymptotic: successive observed orders {q} and {p:.4g} "
+            f"differ by more than {order_tol:.0%}",
+        )
     value = _extrapolate(h, f, p)
     # the extrapolated values converge faster than h^p; their last change over
     # ((h_{n-1}/h_n)^p - 1) therefore bounds the error of the last one
     error = abs(value - _extrapolate(h[:-1], f[:-1], q)) / ((h[-2] / h[-1]) ** p - 1.0)
-    return Extrapolation(value, float(error), abs(value - float(f[-1])), p, orders, True,
-                         f"asymptotic: orders {q:.4g}, {p:.4g}; extrapolated {value:.12g} "
-                         f"+- {error:.2g}")
+    return Extrapolation(
+        value,
+        float(error),
+        abs(value - float(f[-1])),
+        p,
+        orders,
+        True,
+        f"asymptotic: orders {q:.4g}, {p:.4g}; extrapolated {value:.12g} +- {error:.2g}",
+    )
 
 
 @dataclass(frozen=True)
@@ -149,12 +190,19 @@ class Limit:
     message: str
 
     def to_dict(self) -> dict:
-        return {"value": self.value, "error": self.error, "status": self.status,
-                "order": self.order, "orders": list(self.orders), "message": self.message}
+        return {
+            "value": self.value,
+            "error": self.error,
+            "status": self.status,
+            "order": self.order,
+            "orders": list(self.orders),
+            "message": self.message,
+        }
 
 
-def limit(h, f, formal_order: float | None = None, order_tol: float = 0.1,
-          window: int = 3) -> Limit:
+def limit(
+    h, f, formal_order: float | None = None, order_tol: float = 0.1, window: int = 3
+) -> Limit:
     """Limit of f(h) (h strictly decreasing) with an error bar.
 
     With the observed orders p_i of the last ``window`` triples all defined and within
@@ -169,42 +217,76 @@ def limit(h, f, formal_order: float | None = None, order_tol: float = 0.1,
     h = np.asarray(h, dtype=float)
     f = np.asarray(f, dtype=float)
     if h.size != f.size or h.size < 2 or np.any(np.diff(h) >= 0):
-        raise BadInput(f"limit needs >= 2 points with strictly decreasing h, got "
-                         f"h = {h.tolist()}")
+        raise BadInput(f"limit needs >= 2 points with strictly decreasing h, got h = {h.tolist()}")
     d = np.abs(np.diff(f))
     scale = max(float(np.max(np.abs(f))), 1e-300)
     orders = tuple(observed_orders(h, f))
-    last_change = float(d[-1])
     if d.size >= 2 and np.all(d[-2:] <= ROUNDOFF * scale):
-        return Limit(float(f[-1]), float(max(d[-2:].max(), ROUNDOFF * scale)), "converged",
-                     None, orders, "converged to round-off")
+        return Limit(
+            float(f[-1]),
+            float(max(d[-2:].max(), ROUNDOFF * scale)),
+            "converged",
+            None,
+            orders,
+            "converged to round-off",
+        )
     recent = orders[-window:]
     if len(recent) >= 2:
         p = recent[-1]
-        if all(q is not None for q in recent) and                 max(abs(q - p) for q in recent) <= order_tol * abs(p):
+        if all(q is not None for q in recent) and max(
+            abs(q - p) for q in recent
+        ) <= order_tol * abs(p):
             k = len(recent)
-            values = [_extrapolate(h[:f.size - j], f[:f.size - j], recent[-1 - j])
-                      for j in range(k)]
+            values = [
+                _extrapolate(h[: f.size - j], f[: f.size - j], recent[-1 - j]) for j in range(k)
+            ]
             value = values[0]
             error = max(abs(value - float(f[-1])), max(values) - min(values))
-            return Limit(value, float(error), "extrapolated", p, orders,
-                         f"orders {', '.join(f'{q:.3g}' for q in recent)} stable within "
-                         f"{order_tol:.0%}")
+            return Limit(
+                value,
+                float(error),
+                "extrapolated",
+                p,
+                orders,
+                f"orders {', '.join(f'{q:.3g}' for q in recent)} stable within {order_tol:.0%}",
+            )
         shown = ", ".join("-" if q is None else f"{q:.3g}" for q in recent)
-        return Limit(float(f[-1]), _unresolved_error(h, d, recent), "unresolved", p, orders,
-                     f"observed orders {shown} not stable within {order_tol:.0%}")
+        return Limit(
+            float(f[-1]),
+            _unresolved_error(h, d, recent),
+            "unresolved",
+            p,
+            orders,
+            f"observed orders {shown} not stable within {order_tol:.0%}",
+        )
     if formal_order is None:
-        return Limit(float(f[-1]), _unresolved_error(h, d, recent), "unresolved",
-                     recent[-1] if recent else None, orders,
-                     f"{f.size} points: too few to check the order")
+        return Limit(
+            float(f[-1]),
+            _unresolved_error(h, d, recent),
+            "unresolved",
+            recent[-1] if recent else None,
+            orders,
+            f"{f.size} points: too few to check the order",
+        )
     if recent and (recent[-1] is None or abs(recent[-1] - formal_order) > order_tol * formal_order):
-        return Limit(float(f[-1]), _unresolved_error(h, d, recent), "unresolved", recent[-1],
-                     orders, f"observed order {recent[-1]} is not the formal order "
-                             f"{formal_order:g}")
+        return Limit(
+            float(f[-1]),
+            _unresolved_error(h, d, recent),
+            "unresolved",
+            recent[-1],
+            orders,
+            f"observed order {recent[-1]} is not the formal order {formal_order:g}",
+        )
     value = _extrapolate(h, f, formal_order)
-    return Limit(value, abs(value - float(f[-1])), "formal", formal_order, orders,
-                 f"Richardson with the formal order {formal_order:g} (not checked: "
-                 f"{f.size} points); the error bar is the whole correction")
+    return Limit(
+        value,
+        abs(value - float(f[-1])),
+        "formal",
+        formal_order,
+        orders,
+        f"Richardson with the formal order {formal_order:g} (not checked: "
+        f"{f.size} points); the error bar is the whole correction",
+    )
 
 
 def _unresolved_error(h, d, orders) -> float:
@@ -235,10 +317,13 @@ def fit_error_law(n, h, f, reference: float, kind: str, skip_last: bool = False)
         return None
     x = np.log(h[keep]) if kind == "algebraic" else n[keep]
     slope, intercept = np.polyfit(x, np.log(e[keep]), 1)
-    residual = float(np.sqrt(np.mean((np.polyval([slope, intercept], x)
-                                      - np.log(e[keep])) ** 2)))
-    out = {"kind": kind, "C": float(math.exp(intercept)), "rms_log_residual": residual,
-           "points": int(keep.sum())}
+    residual = float(np.sqrt(np.mean((np.polyval([slope, intercept], x) - np.log(e[keep])) ** 2)))
+    out = {
+        "kind": kind,
+        "C": float(math.exp(intercept)),
+        "rms_log_residual": residual,
+        "points": int(keep.sum()),
+    }
     if kind == "algebraic":
         out.update(p=float(slope), law=f"error ~ {out['C']:.3g} h^{slope:.3f}")
     else:
@@ -254,8 +339,13 @@ def analyse(axis: str, resolution, h, f, exact: float | None = None) -> dict:
     f = np.asarray(f, dtype=float)[order]
     out = {"values": f.tolist()}
     if f.size < 3:
-        out.update(observed_order=None, orders=[], extrapolated=None, fits=[],
-                   message=f"not asymptotic: {f.size} point(s); need at least 3 for an order")
+        out.update(
+            observed_order=None,
+            orders=[],
+            extrapolated=None,
+            fits=[],
+            message=f"not asymptotic: {f.size} point(s); need at least 3 for an order",
+        )
         return out
     ext = richardson(h, f)
     if exact is not None:
@@ -265,17 +355,35 @@ def analyse(axis: str, resolution, h, f, exact: float | None = None) -> dict:
     else:
         reference, source = float(f[-1]), "finest"
     kinds = ("algebraic", "exponential") if axis in ("N", "n_harmonics") else ("algebraic",)
-    fits = [fit for kind in kinds
-            if (fit := fit_error_law(n, h, f, reference, kind, skip_last=source == "finest"))]
+    fits = [
+        fit
+        for kind in kinds
+        if (fit := fit_error_law(n, h, f, reference, kind, skip_last=source == "finest"))
+    ]
     for fit in fits:
         fit["reference"] = source
     if exact is not None:
         out["finest_error_exact"] = abs(float(f[-1]) - float(exact))
-    out.update(reference={"value": reference, "source": source},
-               observed_order=ext.order, orders=list(ext.orders), extrapolated=ext.to_dict(),
-               fits=sorted(fits, key=lambda fit: fit["rms_log_residual"]),
-               message=ext.message)
+    out.update(
+        reference={"value": reference, "source": source},
+        observed_order=ext.order,
+        orders=list(ext.orders),
+        extrapolated=ext.to_dict(),
+        fits=sorted(fits, key=lambda fit: fit["rms_log_residual"]),
+        message=ext.message,
+    )
     return out
 
-__all__ = ["Extrapolation", "Limit", "ORDER_TOL", "ROUNDOFF", "analyse", "fit_error_law", "limit",
-           "observed_orders", "richardson", "three_point_order"]
+
+__all__ = [
+    "Extrapolation",
+    "Limit",
+    "ORDER_TOL",
+    "ROUNDOFF",
+    "analyse",
+    "fit_error_law",
+    "limit",
+    "observed_orders",
+    "richardson",
+    "three_point_order",
+]

@@ -13,6 +13,7 @@ unstable. The two branches coincide at a saddle-node bifurcation near the peak")
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip| (Eq. 1 at S = 1), the
 multipliers and the stability flag; the orbit at the step points is kept for plotting.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -24,11 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
+from physics.errors import BadInput
 from solvers.continuation import continuation, switch_at_period_doubling
 from solvers.options import ContinuationOptions, ShootingOptions
 from solvers.results import Branch, to_jsonable
 from solvers.shooting import ShootingProblem
-from physics.errors import BadInput
 
 log = logging.getLogger(__name__)
 
@@ -53,8 +54,9 @@ DEFAULT_SHOOTING = ShootingOptions(stages=3, steps_per_period=48)
 BRANCH_OMEGA_MAX = 1.6
 #: Continuation of the period-2 branch (its stop_on and Omega bounds are set per run),
 #: with Neimark-Sacker detection (a complex pair of multipliers leaving the unit circle).
-BRANCH_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=400,
-                                     detect=("fold", "BP", "PD", "NS"))
+BRANCH_OPTIONS = ContinuationOptions(
+    ds=0.02, ds_max=0.1, max_steps=400, detect=("fold", "BP", "PD", "NS")
+)
 
 
 def tongue_window(spec, case, Omega_min=None, Omega_max=None):
@@ -66,14 +68,19 @@ def tongue_window(spec, case, Omega_min=None, Omega_max=None):
     if Omega_min is None and Omega_max is None:
         return None
     from analysis.linear import natural_frequencies
+
     omega_1 = float(natural_frequencies(spec, case, 1)[0])
-    centre, factors = (2 * omega_1, TONGUE_SEARCH) if case.excitation == "parametric" \
+    centre, factors = (
+        (2 * omega_1, TONGUE_SEARCH)
+        if case.excitation == "parametric"
         else (omega_1, PRIMARY_WINDOW)
+    )
     lo = Omega_min if Omega_min is not None else centre * factors[0]
     hi = Omega_max if Omega_max is not None else centre * factors[1]
     if not 0 < lo < hi:
-        raise BadInput(f"Omega_min and Omega_max must satisfy 0 < Omega_min < Omega_max, got "
-                         f"{lo!r}, {hi!r}")
+        raise BadInput(
+            f"Omega_min and Omega_max must satisfy 0 < Omega_min < Omega_max, got {lo!r}, {hi!r}"
+        )
     return lo, hi
 
 
@@ -117,13 +124,24 @@ class FrequencyResponse:
         branch = self.branch.to_json() if self.branch is not None else {}
         specials = [sp.to_json("Omega") for sp in self.pd_points]
         specials += branch.get("special_points", [])
-        out = {"success": self.success, "message": self.message, "wall_time": self.wall_time,
-               "branch": branch.get("branch", []), "special_points": specials,
-               "trivial": {k: v for k, v in self.trivial.to_json().items()
-                           if k not in ("branch", "special_points")},
-               "counters": {k: v for k, v in branch.items()
-                            if k not in ("branch", "special_points", "provenance")},
-               **self.meta}
+        out = {
+            "success": self.success,
+            "message": self.message,
+            "wall_time": self.wall_time,
+            "branch": branch.get("branch", []),
+            "special_points": specials,
+            "trivial": {
+                k: v
+                for k, v in self.trivial.to_json().items()
+                if k not in ("branch", "special_points")
+            },
+            "counters": {
+                k: v
+                for k, v in branch.items()
+                if k not in ("branch", "special_points", "provenance")
+            },
+            **self.meta,
+        }
         return to_jsonable(out)
 
     def save(self, directory: str | Path) -> Path:
@@ -133,8 +151,12 @@ class FrequencyResponse:
         self.trivial.save(directory / "trivial")
         if self.branch is not None:
             self.branch.save(directory / "branch")
-        outcome = {"success": self.success, "message": self.message,
-                   "wall_time": self.wall_time, "meta": self.meta}
+        outcome = {
+            "success": self.success,
+            "message": self.message,
+            "wall_time": self.wall_time,
+            "meta": self.meta,
+        }
         (directory / "response.json").write_text(json.dumps(to_jsonable(outcome), indent=1))
         return directory
 
@@ -147,10 +169,18 @@ class FrequencyResponse:
         which picks the class)."""
         parts = cls.saved_parts(directory)
         if "n_harmonics" in parts["meta"]:
-            raise BadInput(f"{directory} holds a harmonic-balance response: load it with "
-                           f"HBFrequencyResponse.load or analysis.load_response")
-        return cls(parts["trivial"], parts["branch"], parts["success"], parts["message"],
-                   parts["wall_time"], parts["meta"])
+            raise BadInput(
+                f"{directory} holds a harmonic-balance response: load it with "
+                f"HBFrequencyResponse.load or analysis.load_response"
+            )
+        return cls(
+            parts["trivial"],
+            parts["branch"],
+            parts["success"],
+            parts["message"],
+            parts["wall_time"],
+            parts["meta"],
+        )
 
     @property
     def omega_1(self) -> float | None:
@@ -166,8 +196,7 @@ class FrequencyResponse:
 
     def label(self) -> str:
         """The model (when the problem is known) and the method, for legends."""
-        method = f"HB H={self.meta['n_harmonics']}" if "n_harmonics" in self.meta \
-            else "shooting"
+        method = f"HB H={self.meta['n_harmonics']}" if "n_harmonics" in self.meta else "shooting"
         system = getattr(self.problem, "system", None)
         if hasattr(system, "n_modes"):
             return f"modal N={system.n_modes} ({method})"
@@ -175,8 +204,16 @@ class FrequencyResponse:
             return f"FE {system.mesh.n_el} el. p={system.mesh.order} ({method})"
         return method
 
-    def plot(self, ax=None, key="w_tip_max", *, others: dict | None = None,
-             label: str | None = None, x: str = "Omega", special_points: bool = True):
+    def plot(
+        self,
+        ax=None,
+        key="w_tip_max",
+        *,
+        others: dict | None = None,
+        label: str | None = None,
+        x: str = "Omega",
+        special_points: bool = True,
+    ):
         """The tip maximum ``key`` ("w_tip_max", "psi_tip_max", "u_tip_max", or a
         sequence of them side by side) against ``x`` ("Omega" or "Omega/omega_1"), stable
         solid, unstable dashed, the PD / BP / fold / NS points marked and labelled; with
@@ -184,11 +221,15 @@ class FrequencyResponse:
         axes. The report draws the same (analysis.plotting). Returns the axes (a list
         for a sequence of keys)."""
         from analysis.plotting import plot_tip_maxima
+
         curves = {label or self.label(): self, **(others or {})}
         if x not in ("Omega", "Omega/omega_1"):
             raise BadInput(f"x must be 'Omega' or 'Omega/omega_1', got {x!r}")
-        scale = {name: _omega_1_of(name, r) for name, r in curves.items()} \
-            if x == "Omega/omega_1" else None
+        scale = (
+            {name: _omega_1_of(name, r) for name, r in curves.items()}
+            if x == "Omega/omega_1"
+            else None
+        )
         return plot_tip_maxima(curves, key, ax, scale, special_points)
 
     def to_dataframe(self, special: bool = False):
@@ -198,12 +239,16 @@ class FrequencyResponse:
         then those of the branch (kind, Omega, located, tip maxima ...). Needs pandas
         (the ``table`` extra)."""
         from solvers.tables import dataframe, scalar_entries
+
         columns = ["Omega", "w_tip_max", "psi_tip_max", "u_tip_max", "stable"]
         if special:
-            return dataframe([scalar_entries(sp) for sp in self.to_json()["special_points"]],
-                             ["kind"] + columns[:1] + ["located"] + columns[1:])
-        return dataframe(self.branch.table() if self.branch is not None else [],
-                         columns + ["special"])
+            return dataframe(
+                [scalar_entries(sp) for sp in self.to_json()["special_points"]],
+                ["kind"] + columns[:1] + ["located"] + columns[1:],
+            )
+        return dataframe(
+            self.branch.table() if self.branch is not None else [], columns + ["special"]
+        )
 
     def special_points_dataframe(self):
         """:meth:`to_dataframe` of the special points."""
@@ -213,20 +258,30 @@ class FrequencyResponse:
         n = len(self.branch) if self.branch is not None else 0
         specials = self.pd_points + (self.branch.special_points if n else [])
         kinds = ", ".join(sp.kind for sp in specials) or "none"
-        return (f"{type(self).__name__}({self.label()}: {n} points, special points {kinds}, "
-                f"success={self.success}, message={self.message!r})")
+        return (
+            f"{type(self).__name__}({self.label()}: {n} points, special points {kinds}, "
+            f"success={self.success}, message={self.message!r})"
+        )
 
     def _repr_html_(self) -> str:
         from solvers.tables import html_summary, scalar_entries
+
         data = self.to_json()
         low, high = data.get("Omega_range") or (None, None)
         return html_summary(
             f"Frequency response, {self.label()}",
-            [("a_x", data.get("case", {}).get("a_x")), ("Omega from", low), ("Omega to", high),
-             ("points", len(data["branch"])), ("success", self.success),
-             ("message", self.message), ("wall time [s]", self.wall_time)],
+            [
+                ("a_x", data.get("case", {}).get("a_x")),
+                ("Omega from", low),
+                ("Omega to", high),
+                ("points", len(data["branch"])),
+                ("success", self.success),
+                ("message", self.message),
+                ("wall time [s]", self.wall_time),
+            ],
             [scalar_entries(sp) for sp in data["special_points"]],
-            ["kind", "Omega", "w_tip_max", "psi_tip_max", "u_tip_max", "located"])
+            ["kind", "Omega", "w_tip_max", "psi_tip_max", "u_tip_max", "located"],
+        )
 
     @staticmethod
     def saved_parts(directory: str | Path) -> dict:
@@ -235,8 +290,9 @@ class FrequencyResponse:
         directory = Path(directory)
         parts = json.loads((directory / "response.json").read_text())
         parts["trivial"] = Branch.load(directory / "trivial")
-        parts["branch"] = Branch.load(directory / "branch") \
-            if (directory / "branch.json").exists() else None
+        parts["branch"] = (
+            Branch.load(directory / "branch") if (directory / "branch.json").exists() else None
+        )
         return parts
 
 
@@ -244,15 +300,21 @@ def _omega_1_of(label: str, response) -> float:
     """omega_1 of a response drawn against Omega/omega_1 (BadInput when unknown)."""
     omega_1 = response.omega_1 if hasattr(response, "omega_1") else response.get("omega_1")
     if omega_1 is None:
-        raise BadInput(f"the response {label!r} does not know omega_1 (a loaded shooting "
-                       f"response): draw it against Omega")
+        raise BadInput(
+            f"the response {label!r} does not know omega_1 (a loaded shooting "
+            f"response): draw it against Omega"
+        )
     return omega_1
 
 
-def frequency_response_shooting(system, Omega_range: tuple | None = None,
-                       shooting: ShootingOptions | None = None,
-                       options: ContinuationOptions | None = None, amplitude: float = 1e-3,
-                       progress=None) -> FrequencyResponse:
+def frequency_response_shooting(
+    system,
+    Omega_range: tuple | None = None,
+    shooting: ShootingOptions | None = None,
+    options: ContinuationOptions | None = None,
+    amplitude: float = 1e-3,
+    progress=None,
+) -> FrequencyResponse:
     """The period-2 frequency-response branch of the parametric resonance of ``system``.
 
     Parameters
@@ -281,51 +343,79 @@ def frequency_response_shooting(system, Omega_range: tuple | None = None,
     shooting = shooting or DEFAULT_SHOOTING
     Omega_min, Omega_max, Omega_top, step = _ranges(system, Omega_range)
     trivial_problem = ShootingProblem(system, p=1, parameter="Omega", options=shooting)
-    trivial_options = ContinuationOptions(ds=step, ds_max=step,
-                                          lam_min=Omega_min, lam_max=Omega_max,
-                                          detect=("PD",), max_steps=2000)
-    trivial = continuation(trivial_problem, np.zeros(2 * system.n_dof), Omega_min,
-                           trivial_options, progress=progress)
-    meta = {"case": _params_dict(system), "shooting": shooting.__dict__,
-            "Omega_range": [Omega_min, Omega_max]}
+    trivial_options = ContinuationOptions(
+        ds=step, ds_max=step, lam_min=Omega_min, lam_max=Omega_max, detect=("PD",), max_steps=2000
+    )
+    trivial = continuation(
+        trivial_problem, np.zeros(2 * system.n_dof), Omega_min, trivial_options, progress=progress
+    )
+    meta = {
+        "case": _params_dict(system),
+        "shooting": shooting.__dict__,
+        "Omega_range": [Omega_min, Omega_max],
+    }
     pds = [sp for sp in trivial.special_points if sp.kind == "PD" and sp.located]
     if len(pds) < 2:
-        message = (f"found {len(pds)} period-doubling points of the trivial solution in "
-                   f"Omega in [{Omega_min:.6g}, {Omega_max:.6g}]: no parametric resonance "
-                   f"tongue at this level (or widen Omega_range)")
-        log.info(message)         # the result carries it
-        return FrequencyResponse(trivial, None, False, message,
-                                 time.perf_counter() - start, meta)
+        message = (
+            f"found {len(pds)} period-doubling points of the trivial solution in "
+            f"Omega in [{Omega_min:.6g}, {Omega_max:.6g}]: no parametric resonance "
+            f"tongue at this level (or widen Omega_range)"
+        )
+        log.info(message)  # the result carries it
+        return FrequencyResponse(trivial, None, False, message, time.perf_counter() - start, meta)
     options = options or BRANCH_OPTIONS
-    options = _replace(options, stop_on=("BP",), lam_min=0.5 * Omega_min,
-                       lam_max=max(Omega_top, Omega_max))
+    options = _replace(
+        options, stop_on=("BP",), lam_min=0.5 * Omega_min, lam_max=max(Omega_top, Omega_max)
+    )
     branch_problem = trivial_problem.period_doubled()
-    branch = switch_at_period_doubling(trivial_problem, pds[0], amplitude, options,
-                                       progress=progress, doubled=branch_problem)
-    meta["shooting_counters"] = {"trivial": dict(trivial_problem.counters),
-                                 "branch": dict(branch_problem.counters)}
+    branch = switch_at_period_doubling(
+        trivial_problem, pds[0], amplitude, options, progress=progress, doubled=branch_problem
+    )
+    meta["shooting_counters"] = {
+        "trivial": dict(trivial_problem.counters),
+        "branch": dict(branch_problem.counters),
+    }
     bps = [sp for sp in branch.special_points if sp.kind == "BP"]
     closed = bool(bps) and abs(bps[-1].lam - pds[1].lam) < 1e-6 * pds[1].lam
-    message = outcome_message(branch, closed, "period-2 branch", ("PD", pds[0].lam),
-                              ("PD", pds[1].lam), bps[-1].lam if bps else None)
+    message = outcome_message(
+        branch,
+        closed,
+        "period-2 branch",
+        ("PD", pds[0].lam),
+        ("PD", pds[1].lam),
+        bps[-1].lam if bps else None,
+    )
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
-    return FrequencyResponse(trivial, branch, branch.success and closed, message,
-                             time.perf_counter() - start, meta, branch_problem, options)
+    return FrequencyResponse(
+        trivial,
+        branch,
+        branch.success and closed,
+        message,
+        time.perf_counter() - start,
+        meta,
+        branch_problem,
+        options,
+    )
 
 
-def outcome_message(branch, closed: bool, what: str, start: tuple, target: tuple,
-                    end: float | None) -> str:
+def outcome_message(
+    branch, closed: bool, what: str, start: tuple, target: tuple, end: float | None
+) -> str:
     """How a frequency-response branch ended: stopped early, did not return to the upper
     bifurcation point ``target`` = (kind, Omega), or closed there."""
     if not branch.success:
         return f"the {what} stopped early: {branch.message}"
     if not closed:
-        return (f"the {what} did not return to the upper {target[0]} point "
-                f"Omega={target[1]:.10g}: {branch.message}")
+        return (
+            f"the {what} did not return to the upper {target[0]} point "
+            f"Omega={target[1]:.10g}: {branch.message}"
+        )
     folds = sum(sp.kind == "fold" for sp in branch.special_points)
-    return (f"{what} from {start[0]} Omega={start[1]:.10g} through {folds} fold(s) to the "
-            f"branch point Omega={end:.10g}")
+    return (
+        f"{what} from {start[0]} Omega={start[1]:.10g} through {folds} fold(s) to the "
+        f"branch point Omega={end:.10g}"
+    )
 
 
 def _ranges(system, Omega_range):
@@ -334,13 +424,11 @@ def _ranges(system, Omega_range):
         omega_1 = float(system.natural_frequencies()[0])
     if Omega_range is None:
         if omega_1 is None:
-            raise BadInput("Omega_range is required for a system without "
-                             "natural_frequencies()")
+            raise BadInput("Omega_range is required for a system without natural_frequencies()")
         Omega_range = tuple(2.0 * omega_1 * f for f in TONGUE_SEARCH)
     Omega_min, Omega_max = (float(v) for v in Omega_range)
     if not 0.0 < Omega_min < Omega_max:
-        raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got "
-                         f"{Omega_range!r}")
+        raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {Omega_range!r}")
     centre = omega_1 if omega_1 is not None else 0.25 * (Omega_min + Omega_max)
     top = 2.0 * omega_1 * BRANCH_OMEGA_MAX if omega_1 is not None else Omega_max
     return Omega_min, Omega_max, top, 2.0 * centre * TONGUE_STEP

@@ -29,6 +29,7 @@ Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipl
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
 result has the JSON layout of the modal shooting ``frc`` (analysis.frc).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -40,16 +41,15 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse, outcome_message
+from analysis.models import ModelSpec
 from physics.errors import BadInput, NoSolution
-from solvers.continuation import (continuation, correct_along, switch_at_branch_point,
-                                  unknown_scale)
+from solvers.continuation import continuation, correct_along, switch_at_branch_point, unknown_scale
 from solvers.hb import HarmonicBalanceProblem, fill_stability, special_point_stability
 from solvers.hill import HillOptions
 from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint
-from analysis.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse, outcome_message
-from analysis.models import ModelSpec
 
 log = logging.getLogger(__name__)
 
@@ -68,13 +68,21 @@ TRIVIAL_HARMONICS = 6
 #: Hill's method at every STABILITY_STRIDE-th point of the lateral branch, and wherever the
 #: stability changes between two of them (solvers.hb fill_stability).
 STABILITY_STRIDE = 8
-LATERAL_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_steps=300,
-                                      newton_tol=1e-9, residual_tol=1e-6, max_newton=10,
-                                      fast_newton=4, locate_tol=1e-8,
-                                      detect=("fold", "BP"))
+LATERAL_OPTIONS = ContinuationOptions(
+    ds=0.05,
+    ds_min=1e-6,
+    ds_max=0.4,
+    max_steps=300,
+    newton_tol=1e-9,
+    residual_tol=1e-6,
+    max_newton=10,
+    fast_newton=4,
+    locate_tol=1e-8,
+    detect=("fold", "BP"),
+)
 
 
-@dataclass(repr=False)                  # FrequencyResponse's one-line repr
+@dataclass(repr=False)  # FrequencyResponse's one-line repr
 class HBFrequencyResponse(FrequencyResponse):
     """:class:`analysis.frc.FrequencyResponse` of the harmonic-balance driver.
 
@@ -92,8 +100,10 @@ class HBFrequencyResponse(FrequencyResponse):
         """Tongue edges on the trivial solution: each at the full H where located again,
         else from the scan."""
         scan = [sp for sp in self.trivial.special_points if sp.kind == "BP"]
-        full = [[sp for sp in e.special_points if sp.kind == "BP"] if e is not None else []
-                for e in (self.edge, self.edge_high)]
+        full = [
+            [sp for sp in e.special_points if sp.kind == "BP"] if e is not None else []
+            for e in (self.edge, self.edge_high)
+        ]
         return [f[0] if f else s for f, s in zip(full, scan)] + scan[2:]
 
     def to_json(self) -> dict:
@@ -110,10 +120,16 @@ class HBFrequencyResponse(FrequencyResponse):
         lateral branch, where the corrector is ill-conditioned at the pitchfork vertex,
         it had been off by 1e-4 to 2e-3 (modal N = 4 at H = 20 and 40) unless it merged
         with the fold of the path."""
-        edges = [[sp.lam for sp in e.special_points if sp.kind == "BP" and sp.located]
-                 if e is not None else [] for e in (self.edge, self.edge_high)]
-        return (edges[0][0] if edges[0] else None,
-                edges[1][0] if edges[1] and self.success else None)
+        edges = [
+            [sp.lam for sp in e.special_points if sp.kind == "BP" and sp.located]
+            if e is not None
+            else []
+            for e in (self.edge, self.edge_high)
+        ]
+        return (
+            edges[0][0] if edges[0] else None,
+            edges[1][0] if edges[1] and self.success else None,
+        )
 
     def save(self, directory: str | Path) -> Path:
         directory = super().save(directory)
@@ -130,31 +146,59 @@ class HBFrequencyResponse(FrequencyResponse):
         to locate points between its stored ones)."""
         directory = Path(directory)
         parts = cls.saved_parts(directory)
-        edges = {name: Branch.load(directory / name) if (directory / f"{name}.json").exists()
-                 else None for name in ("edge", "edge_high")}
+        edges = {
+            name: Branch.load(directory / name) if (directory / f"{name}.json").exists() else None
+            for name in ("edge", "edge_high")
+        }
         meta = parts["meta"]
-        problem = branch_problem(system, meta["n_harmonics"], meta["symmetric"]) \
-            if system is not None else None
-        options = ContinuationOptions(**{k: tuple(v) if isinstance(v, list) else v
-                                         for k, v in meta["continuation"].items()}) \
-            if "continuation" in meta else None
-        return cls(parts["trivial"], parts["branch"], parts["success"], parts["message"],
-                   parts["wall_time"], meta, problem, options, **edges)
+        problem = (
+            branch_problem(system, meta["n_harmonics"], meta["symmetric"])
+            if system is not None
+            else None
+        )
+        options = (
+            ContinuationOptions(
+                **{
+                    k: tuple(v) if isinstance(v, list) else v
+                    for k, v in meta["continuation"].items()
+                }
+            )
+            if "continuation" in meta
+            else None
+        )
+        return cls(
+            parts["trivial"],
+            parts["branch"],
+            parts["success"],
+            parts["message"],
+            parts["wall_time"],
+            meta,
+            problem,
+            options,
+            **edges,
+        )
 
 
-def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | None = None,
-                          trivial_harmonics: int = TRIVIAL_HARMONICS,
-                          trivial_step: float | None = None,
-                          options: ContinuationOptions | None = None,
-                          hill: HillOptions | None = None, amplitude: float = 0.05,
-                          symmetric: bool = True, stability: bool = True,
-                          progress=None) -> HBFrequencyResponse:
+def frequency_response_hb(
+    system,
+    n_harmonics: int = 30,
+    Omega_range: tuple | None = None,
+    trivial_harmonics: int = TRIVIAL_HARMONICS,
+    trivial_step: float | None = None,
+    options: ContinuationOptions | None = None,
+    hill: HillOptions | None = None,
+    amplitude: float = 0.05,
+    symmetric: bool = True,
+    stability: bool = True,
+    progress=None,
+) -> HBFrequencyResponse:
     """The p = 2 frequency-response branch of ``system`` by harmonic balance.
 
     Parameters
     ----------
     system : MechanicalSystem with ``params.Omega``; its trivial solution starts from
-        the static equilibrium when it is an FEBeam (fem.statics.static_equilibrium), else from q = 0.
+        the static equilibrium when it is an FEBeam (fem.statics.static_equilibrium), else from q =
+        0.
     n_harmonics : H of the lateral branch and of the located branch points.
     Omega_range : window of the tongue search; default TONGUE_SEARCH times 2 omega_1.
     trivial_harmonics : H of the trivial-branch scan (at most n_harmonics).
@@ -184,33 +228,65 @@ def frequency_response_hb(system, n_harmonics: int = 30, Omega_range: tuple | No
         raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
     scan = branch_problem(system, min(trivial_harmonics, n_harmonics), symmetric, hill)
-    scan.stability = False     # its branch points come from the BP test alone; Hill after
+    scan.stability = False  # its branch points come from the BP test alone; Hill after
     fine = branch_problem(system, n_harmonics, symmetric, hill)
-    trivial_options = replace(LATERAL_OPTIONS, ds=step, ds_max=step, lam_min=lo, lam_max=hi,
-                              detect=("BP",), max_steps=100000)
-    meta = {"case": system.params.to_dict(), "n_harmonics": n_harmonics, "p": 2,
-            "trivial_harmonics": scan.n_harmonics, "Omega_range": [lo, hi],
-            "omega_1": omega_1, "basis_harmonics": fine.n_harmonics,
-            "n_samples": fine.basis.N, "symmetric": fine.symmetric,
-            "n_unknowns": fine.n_unknowns}
+    trivial_options = replace(
+        LATERAL_OPTIONS,
+        ds=step,
+        ds_max=step,
+        lam_min=lo,
+        lam_max=hi,
+        detect=("BP",),
+        max_steps=100000,
+    )
+    meta = {
+        "case": system.params.to_dict(),
+        "n_harmonics": n_harmonics,
+        "p": 2,
+        "trivial_harmonics": scan.n_harmonics,
+        "Omega_range": [lo, hi],
+        "omega_1": omega_1,
+        "basis_harmonics": fine.n_harmonics,
+        "n_samples": fine.basis.N,
+        "symmetric": fine.symmetric,
+        "n_unknowns": fine.n_unknowns,
+    }
     # A second thread relocates the tongue edges at the full H (the lower one while the
     # scan goes on) and runs Hill's method, on problems of their own, while this one
     # continues; work not yet started is dropped when this one fails or is interrupted
-    run = _Run(system, scan, fine, ThreadPoolExecutor(max_workers=1,
-                                                      thread_name_prefix="beamcheck-side"),
-               step, trivial_options, options, hill, amplitude, symmetric, stability,
-               progress, meta, start)
+    run = _Run(
+        system,
+        scan,
+        fine,
+        ThreadPoolExecutor(max_workers=1, thread_name_prefix="beamcheck-side"),
+        step,
+        trivial_options,
+        options,
+        hill,
+        amplitude,
+        symmetric,
+        stability,
+        progress,
+        meta,
+        start,
+    )
     try:
         edges: dict = {}
-        trivial = continuation(scan, trivial_guess(system, scan), lo, trivial_options,
-                               progress=_relocate_first_edge(run, edges))
-        trivial_hill = run.side.submit(fill_stability, scan, trivial, STABILITY_STRIDE) \
-            if stability else None
+        trivial = continuation(
+            scan,
+            trivial_guess(system, scan),
+            lo,
+            trivial_options,
+            progress=_relocate_first_edge(run, edges),
+        )
+        trivial_hill = (
+            run.side.submit(fill_stability, scan, trivial, STABILITY_STRIDE) if stability else None
+        )
         result = _lateral_branch(run, trivial, edges)
         meta["trivial_hill_evaluations"] = trivial_hill.result() if stability else 0
     finally:
         run.side.shutdown(wait=True, cancel_futures=True)
-    result.wall_time = time.perf_counter() - start       # the side thread's work included
+    result.wall_time = time.perf_counter() - start  # the side thread's work included
     return result
 
 
@@ -244,6 +320,7 @@ def _relocate_first_edge(run: _Run, edges: dict):
     located branch point with the full H (on ``run.fine``, which nothing else uses until
     it is done) to the second thread as soon as it is appended (``edges``: its Omega ->
     Future), then calls the run's progress."""
+
     def hook(point):
         if point.special == "BP" and not edges:
             edges[point.lam] = run.side.submit(run.relocated, run.fine, point)
@@ -263,53 +340,87 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     n_harmonics = meta["n_harmonics"]
     bps = [sp for sp in trivial.special_points if sp.kind == "BP" and sp.located]
     if len(bps) < 2:
-        return _failed(trivial, f"found {len(bps)} branch points of the trivial solution in "
-                                f"Omega in [{lo:.6g}, {hi:.6g}]: no parametric resonance "
-                                f"tongue at this level (or widen Omega_range, or refine "
-                                f"trivial_step)", run.start, meta)
+        return _failed(
+            trivial,
+            f"found {len(bps)} branch points of the trivial solution in "
+            f"Omega in [{lo:.6g}, {hi:.6g}]: no parametric resonance "
+            f"tongue at this level (or widen Omega_range, or refine "
+            f"trivial_step)",
+            run.start,
+            meta,
+        )
     ahead = branch_problem(run.system, n_harmonics, run.symmetric, run.hill)  # the side's
     edge_high = run.side.submit(run.relocated, ahead, bps[1])
-    edge = edges[bps[0].lam].result() if bps[0].lam in edges else \
-        run.relocated(fine, bps[0], run.progress)
+    edge = (
+        edges[bps[0].lam].result()
+        if bps[0].lam in edges
+        else run.relocated(fine, bps[0], run.progress)
+    )
     lower = [sp for sp in edge.special_points if sp.kind == "BP" and sp.located]
     if not lower:
-        return _failed(trivial, f"the branch point at Omega={bps[0].lam:.10g} (H="
-                                f"{run.scan.n_harmonics}) was not found again with H="
-                                f"{n_harmonics}: {edge.message}", run.start, meta, edge)
-    options = replace(run.options or LATERAL_OPTIONS, stop_on=("BP",), bracket_stops=True,
-                      lam_min=lo, lam_max=max(hi, 2.0 * meta["omega_1"] * BRANCH_OMEGA_MAX))
+        return _failed(
+            trivial,
+            f"the branch point at Omega={bps[0].lam:.10g} (H="
+            f"{run.scan.n_harmonics}) was not found again with H="
+            f"{n_harmonics}: {edge.message}",
+            run.start,
+            meta,
+            edge,
+        )
+    options = replace(
+        run.options or LATERAL_OPTIONS,
+        stop_on=("BP",),
+        bracket_stops=True,
+        lam_min=lo,
+        lam_max=max(hi, 2.0 * meta["omega_1"] * BRANCH_OMEGA_MAX),
+    )
     # Hill afterwards, where the stability can change, unless a test function needs the
     # multipliers at every point
     deferred = not {"PD", "NS"} & set(options.detect)
     hill_later = deferred and run.stability
     fine.stability = not deferred
     hill_ahead = {}
-    hook = _hill_ahead(run.side, ahead, hill_ahead, run.progress) if hill_later \
-        else run.progress
+    hook = _hill_ahead(run.side, ahead, hill_ahead, run.progress) if hill_later else run.progress
     branch = switch_at_branch_point(fine, lower[0], run.amplitude, options, progress=hook)
     fine.stability = True
     if hill_later:
-        meta["hill_evaluations"] = run.side.submit(fill_stability, ahead, branch,
-                                                   STABILITY_STRIDE, hill_ahead,
-                                                   False).result()
+        meta["hill_evaluations"] = run.side.submit(
+            fill_stability, ahead, branch, STABILITY_STRIDE, hill_ahead, False
+        ).result()
     ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"
     edge_high = edge_high.result() if ends else None
     closed = edge_high is not None and _end_at_vertex(branch, edge_high, options, fine)
-    if hill_later:                      # after the end is replaced by the vertex
+    if hill_later:  # after the end is replaced by the vertex
         special_point_stability(ahead, branch)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
-    message = outcome_message(branch, closed, f"lateral branch (H={n_harmonics})",
-                              ("BP", lower[0].lam), ("BP", bps[1].lam),
-                              end[-1].lam if end else None)
+    message = outcome_message(
+        branch,
+        closed,
+        f"lateral branch (H={n_harmonics})",
+        ("BP", lower[0].lam),
+        ("BP", bps[1].lam),
+        end[-1].lam if end else None,
+    )
     if not closed:
-        message += (f" ({sum(sp.kind == 'fold' for sp in branch.special_points)} folds "
-                    f"located): with harmonic balance this usually means too few harmonics; "
-                    f"rerun with a larger H (the FE branch at 0.20 g needs ~30)")
+        message += (
+            f" ({sum(sp.kind == 'fold' for sp in branch.special_points)} folds "
+            f"located): with harmonic balance this usually means too few harmonics; "
+            f"rerun with a larger H (the FE branch at 0.20 g needs ~30)"
+        )
     log.info(message)
     meta["continuation"] = {k: v for k, v in options.__dict__.items()}
-    return HBFrequencyResponse(trivial, branch, branch.success and closed, message,
-                               time.perf_counter() - run.start, meta, fine, options,
-                               edge=edge, edge_high=edge_high)
+    return HBFrequencyResponse(
+        trivial,
+        branch,
+        branch.success and closed,
+        message,
+        time.perf_counter() - run.start,
+        meta,
+        fine,
+        options,
+        edge=edge,
+        edge_high=edge_high,
+    )
 
 
 def add_stability(res: HBFrequencyResponse) -> int:
@@ -319,7 +430,7 @@ def add_stability(res: HBFrequencyResponse) -> int:
     the pitchfork vertex that closes the branch (neutrally stable, left without), then at
     the special points. Returns the number of Hill evaluations."""
     branch = res.branch
-    vertex = branch.points.pop() if res.success else None       # _end_at_vertex's point
+    vertex = branch.points.pop() if res.success else None  # _end_at_vertex's point
     try:
         evaluations = fill_stability(res.problem, branch, STABILITY_STRIDE, specials=False)
     finally:
@@ -347,14 +458,20 @@ def _hill_ahead(side, problem, futures: dict, progress):
     return hook
 
 
-def branch_problem(system, n_harmonics: int, symmetric: bool = True,
-                   hill: HillOptions | None = None) -> HarmonicBalanceProblem:
+def branch_problem(
+    system, n_harmonics: int, symmetric: bool = True, hill: HillOptions | None = None
+) -> HarmonicBalanceProblem:
     """The p = 2 harmonic-balance problem whose unknowns the branches of
     :func:`frequency_response_hb` hold (in the symmetric subspace HB5 by default), its
     arclength measured by :func:`arclength_weights`."""
-    return HarmonicBalanceProblem.of(system, n_harmonics, p=2, hill=hill,
-                                     odd_dofs=system.lateral_dofs if symmetric else None,
-                                     arclength_weights=arclength_weights(system))
+    return HarmonicBalanceProblem.of(
+        system,
+        n_harmonics,
+        p=2,
+        hill=hill,
+        odd_dofs=system.lateral_dofs if symmetric else None,
+        arclength_weights=arclength_weights(system),
+    )
 
 
 #: The arclength of the FE branches (:func:`arclength_weights`) counts the unknowns as
@@ -375,14 +492,16 @@ def arclength_weights(system) -> np.ndarray | None:
     if not hasattr(system, "mesh"):
         return None
     from fem.model import FEBeam
+
     if not isinstance(system, FEBeam):
         return None
     mesh = system.mesh
     share, count = np.zeros(mesh.n_nodes), np.zeros(mesh.n_nodes)
-    np.add.at(share, mesh.element_nodes, np.broadcast_to(mesh.Le[:, None],
-                                                         mesh.element_nodes.shape))
+    np.add.at(
+        share, mesh.element_nodes, np.broadcast_to(mesh.Le[:, None], mesh.element_nodes.shape)
+    )
     np.add.at(count, mesh.element_nodes, 1.0)
-    nodal = np.repeat((share / count)[1:], 3)                  # node 0 is clamped
+    nodal = np.repeat((share / count)[1:], 3)  # node 0 is clamped
     resultants = np.repeat(mesh.Le, system.n_sigma // mesh.n_el)
     length = mesh.vertices[-1] - mesh.vertices[0]
     return ARCLENGTH_ELEMENTS / length * np.concatenate([nodal, resultants])
@@ -392,8 +511,9 @@ def arclength_weights(system) -> np.ndarray | None:
 WINDOW_MARGIN = 2
 
 
-def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
-                margin: int = WINDOW_MARGIN) -> tuple:
+def fold_window(
+    res: HBFrequencyResponse, fold, n_harmonics: int, margin: int = WINDOW_MARGIN
+) -> tuple:
     """The fold ``fold`` of ``res``'s branch (lateral, or forced: analysis.frc_primary)
     located again with ``n_harmonics`` (the same period and subspace), for the H-error
     of the fold values at a fraction of the cost of the whole branch:
@@ -408,24 +528,34 @@ def fold_window(res: HBFrequencyResponse, fold, n_harmonics: int,
     Raises NoSolution when the continuation does not reach the fold.
     """
     coarse, points = res.problem, res.branch.points
-    fine = HarmonicBalanceProblem.of(coarse.system, n_harmonics, p=coarse.p,
-                                     hill=coarse.hill_options, odd_dofs=coarse.odd_dofs)
+    fine = HarmonicBalanceProblem.of(
+        coarse.system, n_harmonics, p=coarse.p, hill=coarse.hill_options, odd_dofs=coarse.odd_dofs
+    )
     fine.stability = False
     first = max(fold.index - margin, 0)
     a, b = points[first], points[first + 1]
     secant = np.append(lifted(coarse, fine, b.x) - lifted(coarse, fine, a.x), b.lam - a.lam)
-    options = replace(res.options, detect=("fold",), stop_on=("fold",), bracket_stops=False,
-                      max_steps=4 * margin + 4, ds=max(b.ds, res.options.ds_min))
+    options = replace(
+        res.options,
+        detect=("fold",),
+        stop_on=("fold",),
+        bracket_stops=False,
+        max_steps=4 * margin + 4,
+        ds=max(b.ds, res.options.ds_min),
+    )
     branch = continuation(fine, lifted(coarse, fine, a.x), a.lam, options, tangent=secant)
     found = [sp for sp in branch.special_points if sp.kind == "fold" and sp.located]
     if not found:
-        raise NoSolution(f"the fold at Omega={fold.lam:.10g} was not located again with "
-                         f"H={n_harmonics}: {branch.message}")
+        raise NoSolution(
+            f"the fold at Omega={fold.lam:.10g} was not located again with "
+            f"H={n_harmonics}: {branch.message}"
+        )
     return fine, found[0]
 
 
-def solve_at_harmonics(res: HBFrequencyResponse, fine: HarmonicBalanceProblem,
-                       x: np.ndarray, lam: float) -> tuple:
+def solve_at_harmonics(
+    res: HBFrequencyResponse, fine: HarmonicBalanceProblem, x: np.ndarray, lam: float
+) -> tuple:
     """(x, lam) on ``fine``'s branch next to the point (x, lam) of ``res``'s problem: its
     lifted harmonics corrected on the hyperplane normal to the coarse branch's tangent
     there (solvers.continuation.correct_along; ArithmeticError when it fails). A
@@ -434,18 +564,17 @@ def solve_at_harmonics(res: HBFrequencyResponse, fine: HarmonicBalanceProblem,
     stationary point."""
     coarse = res.problem
     J, dR_dlam = coarse.jacobian(x, lam)
-    direction = np.append(lifted(coarse, fine, linear_solve(J, -dR_dlam, coarse.eliminable)),
-                          1.0)
-    x_fine, lam_fine, _ = correct_along(fine, lifted(coarse, fine, x), lam, direction,
-                                        res.options)
+    direction = np.append(lifted(coarse, fine, linear_solve(J, -dR_dlam, coarse.eliminable)), 1.0)
+    x_fine, lam_fine, _ = correct_along(fine, lifted(coarse, fine, x), lam, direction, res.options)
     return x_fine, lam_fine
 
 
-def lifted(coarse: HarmonicBalanceProblem, fine: HarmonicBalanceProblem,
-           x: np.ndarray) -> np.ndarray:
+def lifted(
+    coarse: HarmonicBalanceProblem, fine: HarmonicBalanceProblem, x: np.ndarray
+) -> np.ndarray:
     """The unknowns x of ``coarse`` as unknowns of ``fine`` (more harmonics, zero)."""
     X = np.zeros((fine.basis.m, fine.n_dof))
-    X[:coarse.basis.m] = coarse.coefficients(x)
+    X[: coarse.basis.m] = coarse.coefficients(x)
     return fine.unknowns(X)
 
 
@@ -470,15 +599,24 @@ def _end_at_vertex(branch, edge_high, options: ContinuationOptions, problem) -> 
     if not located:
         return False
     vertex, end = located[0], branch.special_points[-1]
-    distance = float(np.linalg.norm((np.append(end.x, end.lam) - np.append(vertex.x, vertex.lam))
-                                    / unknown_scale(options, end.x.size, problem)))
+    distance = float(
+        np.linalg.norm(
+            (np.append(end.x, end.lam) - np.append(vertex.x, vertex.lam))
+            / unknown_scale(options, end.x.size, problem)
+        )
+    )
     if distance > VERTEX_REACH * abs(end.interval[1]):
         return False
-    branch.points.append(BranchPoint(vertex.x, vertex.lam, vertex.record, vertex.tangent,
-                                     special="BP"))
+    branch.points.append(
+        BranchPoint(vertex.x, vertex.lam, vertex.record, vertex.tangent, special="BP")
+    )
     branch.special_points[-1] = replace(
-        vertex, index=len(branch.points) - 1, bracket=end.bracket, interval=end.interval,
-        message="the pitchfork vertex, located on the trivial solution")
+        vertex,
+        index=len(branch.points) - 1,
+        bracket=end.bracket,
+        interval=end.interval,
+        message="the pitchfork vertex, located on the trivial solution",
+    )
     return True
 
 
@@ -487,12 +625,17 @@ def _relocate(fine, scan, bp, step, trivial_options, progress):
     trivial solution from bp - step until its first branch point. Without Hill's
     stability (the straight solution's is the scan's; at the full H it cost 40 % of this
     relocation's time)."""
-    opts = replace(trivial_options, ds=0.5 * step, ds_max=0.5 * step, lam_min=bp.lam - step,
-                   lam_max=bp.lam + step, stop_on=("BP",))
+    opts = replace(
+        trivial_options,
+        ds=0.5 * step,
+        ds_max=0.5 * step,
+        lam_min=bp.lam - step,
+        lam_max=bp.lam + step,
+        stop_on=("BP",),
+    )
     stability, fine.stability = fine.stability, False
     try:
-        return continuation(fine, lifted(scan, fine, bp.x), bp.lam - step, opts,
-                            progress=progress)
+        return continuation(fine, lifted(scan, fine, bp.x), bp.lam - step, opts, progress=progress)
     finally:
         fine.stability = stability
 
@@ -502,8 +645,10 @@ def trivial_guess(system, problem) -> np.ndarray:
     modal model): the start of Newton on the trivial p = 2 solution."""
     X = np.zeros((problem.basis.m, problem.n_dof))
     from fem.model import FEBeam
+
     if isinstance(system, FEBeam):
         from fem.statics import static_equilibrium
+
         X[0] = static_equilibrium(system)
     return problem.unknowns(X)
 
@@ -518,6 +663,7 @@ def _omega_1(system) -> float:
 
 
 def _failed(trivial, message, start, meta, edge=None) -> HBFrequencyResponse:
-    log.info(message)                 # the result carries it
-    return HBFrequencyResponse(trivial, None, False, message, time.perf_counter() - start,
-                               meta, edge=edge)
+    log.info(message)  # the result carries it
+    return HBFrequencyResponse(
+        trivial, None, False, message, time.perf_counter() - start, meta, edge=edge
+    )

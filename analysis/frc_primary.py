@@ -25,6 +25,7 @@ Every point carries Omega, the maxima over the orbit of |w_tip|, u_tip, |psi_tip
 modal model's orbit observables), the multipliers and the stability flag: the JSON layout
 of analysis.frc, with the tongue's PD points left empty.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -57,12 +58,22 @@ STABILITY_STRIDE = 8
 #: Continuation of the harmonic-balance branch: the corrector tolerances of the parametric
 #: branches (analysis.frc_hb LATERAL_OPTIONS, a residual in force units) and folds and
 #: branch points detected (the full basis sees symmetry-breaking bifurcations).
-HB_OPTIONS = ContinuationOptions(ds=0.05, ds_min=1e-6, ds_max=0.4, max_steps=400,
-                                 newton_tol=1e-9, residual_tol=1e-6, max_newton=10,
-                                 fast_newton=4, locate_tol=1e-8, detect=("fold", "BP"))
+HB_OPTIONS = ContinuationOptions(
+    ds=0.05,
+    ds_min=1e-6,
+    ds_max=0.4,
+    max_steps=400,
+    newton_tol=1e-9,
+    residual_tol=1e-6,
+    max_newton=10,
+    fast_newton=4,
+    locate_tol=1e-8,
+    detect=("fold", "BP"),
+)
 #: Continuation of the shooting branch, with period-doubling and Neimark-Sacker detection.
-SHOOTING_OPTIONS = ContinuationOptions(ds=0.02, ds_max=0.2, max_steps=600,
-                                       detect=("fold", "BP", "PD", "NS"))
+SHOOTING_OPTIONS = ContinuationOptions(
+    ds=0.02, ds_max=0.2, max_steps=600, detect=("fold", "BP", "PD", "NS")
+)
 #: ``to_peaks``: the steps continued past the first fold at a time, and how often, until
 #: every amplitude's largest stored value lies inside the branch.
 PAST_FOLD_STEPS = 2
@@ -86,20 +97,33 @@ class PrimaryFrequencyResponse(FrequencyResponse):
         """The frc JSON (analysis.frc.FrequencyResponse.to_json): ``branch``,
         ``special_points`` (those of the branch), ``counters`` and the meta."""
         branch = self.branch.to_json() if self.branch is not None else {}
-        return to_jsonable({"success": self.success, "message": self.message,
-                          "wall_time": self.wall_time, "branch": branch.get("branch", []),
-                          "special_points": branch.get("special_points", []),
-                          "counters": {k: v for k, v in branch.items()
-                                       if k not in ("branch", "special_points", "provenance")},
-                          **self.meta})
+        return to_jsonable(
+            {
+                "success": self.success,
+                "message": self.message,
+                "wall_time": self.wall_time,
+                "branch": branch.get("branch", []),
+                "special_points": branch.get("special_points", []),
+                "counters": {
+                    k: v
+                    for k, v in branch.items()
+                    if k not in ("branch", "special_points", "provenance")
+                },
+                **self.meta,
+            }
+        )
 
     def save(self, directory: str | Path) -> Path:
         """``directory/branch.{npz,json}`` and ``directory/response.json``."""
         directory = Path(directory)
         if self.branch is not None:
             self.branch.save(directory / "branch")
-        outcome = {"success": self.success, "message": self.message,
-                   "wall_time": self.wall_time, "meta": self.meta}
+        outcome = {
+            "success": self.success,
+            "message": self.message,
+            "wall_time": self.wall_time,
+            "meta": self.meta,
+        }
         directory.mkdir(parents=True, exist_ok=True)
         (directory / "response.json").write_text(json.dumps(to_jsonable(outcome), indent=1))
         return directory
@@ -112,24 +136,47 @@ class PrimaryFrequencyResponse(FrequencyResponse):
         directory = Path(directory)
         parts = json.loads((directory / "response.json").read_text())
         meta = parts["meta"]
-        branch = Branch.load(directory / "branch") if (directory / "branch.json").exists() \
+        branch = Branch.load(directory / "branch") if (directory / "branch.json").exists() else None
+        problem = (
+            hb_problem(system, meta["n_harmonics"], meta["p"])
+            if system is not None and "n_harmonics" in meta
             else None
-        problem = hb_problem(system, meta["n_harmonics"], meta["p"]) \
-            if system is not None and "n_harmonics" in meta else None
-        options = ContinuationOptions(**{k: tuple(v) if isinstance(v, list) else v
-                                         for k, v in meta["continuation"].items()}) \
-            if "continuation" in meta else None
-        return cls(None, branch, parts["success"], parts["message"], parts["wall_time"],
-                   meta, problem, options)
+        )
+        options = (
+            ContinuationOptions(
+                **{
+                    k: tuple(v) if isinstance(v, list) else v
+                    for k, v in meta["continuation"].items()
+                }
+            )
+            if "continuation" in meta
+            else None
+        )
+        return cls(
+            None,
+            branch,
+            parts["success"],
+            parts["message"],
+            parts["wall_time"],
+            meta,
+            problem,
+            options,
+        )
 
 
-def frequency_response_primary(system, method: str = "hb", *,
-                               n_harmonics: int = PRIMARY_HARMONICS,
-                               p: int = 1, Omega_range: tuple | None = None,
-                               shooting: ShootingOptions | None = None,
-                               options: ContinuationOptions | None = None,
-                               stability: bool = True, to_peaks: bool = False,
-                               progress=None) -> PrimaryFrequencyResponse:
+def frequency_response_primary(
+    system,
+    method: str = "hb",
+    *,
+    n_harmonics: int = PRIMARY_HARMONICS,
+    p: int = 1,
+    Omega_range: tuple | None = None,
+    shooting: ShootingOptions | None = None,
+    options: ContinuationOptions | None = None,
+    stability: bool = True,
+    to_peaks: bool = False,
+    progress=None,
+) -> PrimaryFrequencyResponse:
     """The period-p frequency response of the forced ``system`` near omega_1.
 
     Parameters
@@ -161,9 +208,11 @@ def frequency_response_primary(system, method: str = "hb", *,
     """
     start = time.perf_counter()
     if system.params.excitation != "forced":
-        raise BadInput("the primary resonance needs a forced case (a transverse base "
-                       "acceleration a_z > 0, or a weight across the axis): this case is "
-                       "parametric, whose response analysis.response computes")
+        raise BadInput(
+            "the primary resonance needs a forced case (a transverse base "
+            "acceleration a_z > 0, or a weight across the axis): this case is "
+            "parametric, whose response analysis.response computes"
+        )
     if isinstance(p, bool) or not isinstance(p, int) or not 1 <= p <= 8:
         raise BadInput(f"period_multiple (p) must be an integer in [1, 8], got {p!r}")
     omega_1 = float(system_frequencies(system, 1)[0])
@@ -172,34 +221,54 @@ def frequency_response_primary(system, method: str = "hb", *,
         raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     if method == "hb":
         problem = hb_problem(system, n_harmonics, p)
-        problem.stability = False          # Hill afterwards, where the stability changes
+        problem.stability = False  # Hill afterwards, where the stability changes
         default = HB_OPTIONS
     elif method == "shooting":
-        problem = ShootingProblem(system, p=p, parameter="Omega",
-                                  options=shooting or DEFAULT_SHOOTING)
+        problem = ShootingProblem(
+            system, p=p, parameter="Omega", options=shooting or DEFAULT_SHOOTING
+        )
         default = SHOOTING_OPTIONS
     else:
         raise BadInput(f"method must be one of ('shooting', 'hb'), got {method!r}")
     options = options or default
     peak = float(np.max(np.abs(linear_forced_response(system, omega_1))))
-    options = dataclasses.replace(options, lam_min=lo, lam_max=hi, direction=1,
-                                  stop_on=("fold",) if to_peaks else (),
-                                  x_scale=_lowered(options.x_scale, peak))
-    branch = continuation(problem, linear_start(problem, system, lo), lo, options,
-                          progress=progress)
-    past = to_peaks and _stopped_at_fold(branch) and \
-        continue_past_peaks(problem, branch, options, progress)
-    meta = {"case": system.params.to_dict(), "excitation": "forced", "p": p,
-            "method": method, "Omega_range": [lo, hi], "omega_1": omega_1,
-            "continuation": dict(options.__dict__)}
+    options = dataclasses.replace(
+        options,
+        lam_min=lo,
+        lam_max=hi,
+        direction=1,
+        stop_on=("fold",) if to_peaks else (),
+        x_scale=_lowered(options.x_scale, peak),
+    )
+    branch = continuation(
+        problem, linear_start(problem, system, lo), lo, options, progress=progress
+    )
+    past = (
+        to_peaks
+        and _stopped_at_fold(branch)
+        and continue_past_peaks(problem, branch, options, progress)
+    )
+    meta = {
+        "case": system.params.to_dict(),
+        "excitation": "forced",
+        "p": p,
+        "method": method,
+        "Omega_range": [lo, hi],
+        "omega_1": omega_1,
+        "continuation": dict(options.__dict__),
+    }
     if method == "hb":
-        meta.update(n_harmonics=n_harmonics, basis_harmonics=problem.n_harmonics,
-                    n_samples=problem.basis.N, symmetric=False,
-                    n_unknowns=problem.n_unknowns)
+        meta.update(
+            n_harmonics=n_harmonics,
+            basis_harmonics=problem.n_harmonics,
+            n_samples=problem.basis.N,
+            symmetric=False,
+            n_unknowns=problem.n_unknowns,
+        )
         if stability and branch.points:
-            meta["hill_evaluations"] = fill_stability(problem, branch, STABILITY_STRIDE,
-                                                      specials=False) + \
-                between_folds_stability(problem, branch)
+            meta["hill_evaluations"] = fill_stability(
+                problem, branch, STABILITY_STRIDE, specials=False
+            ) + between_folds_stability(problem, branch)
             special_point_stability(problem, branch)
         problem.stability = True
     else:
@@ -208,18 +277,27 @@ def frequency_response_primary(system, method: str = "hb", *,
     folds = sum(sp.kind == "fold" for sp in branch.special_points)
     if to_peaks:
         success = branch.success and past
-        end = f"past the peaks to Omega={branch.points[-1].lam:.10g}" if success else \
-            f"the period-{p} branch did not pass a fold and the peaks: {branch.message}"
+        end = (
+            f"past the peaks to Omega={branch.points[-1].lam:.10g}"
+            if success
+            else f"the period-{p} branch did not pass a fold and the peaks: {branch.message}"
+        )
     else:
-        success = branch.success and bool(branch.points) and \
-            abs(branch.points[-1].lam - hi) <= 1e-9 * hi
-        end = f"to Omega={hi:.10g}" if success else \
-            f"the period-{p} branch did not reach Omega_max={hi:.10g}: {branch.message}"
-    message = f"period-{p} branch from Omega={lo:.10g} through {folds} fold(s) {end}" \
-        if success else end
+        success = (
+            branch.success and bool(branch.points) and abs(branch.points[-1].lam - hi) <= 1e-9 * hi
+        )
+        end = (
+            f"to Omega={hi:.10g}"
+            if success
+            else f"the period-{p} branch did not reach Omega_max={hi:.10g}: {branch.message}"
+        )
+    message = (
+        f"period-{p} branch from Omega={lo:.10g} through {folds} fold(s) {end}" if success else end
+    )
     log.info(message)
-    return PrimaryFrequencyResponse(None, branch, success, message,
-                                    time.perf_counter() - start, meta, problem, options)
+    return PrimaryFrequencyResponse(
+        None, branch, success, message, time.perf_counter() - start, meta, problem, options
+    )
 
 
 def _lowered(x_scale, peak: float):
@@ -232,8 +310,12 @@ def _lowered(x_scale, peak: float):
 
 
 def _stopped_at_fold(branch) -> bool:
-    return branch.success and bool(branch.special_points) and \
-        branch.special_points[-1].kind == "fold" and branch.points[-1].special == "fold"
+    return (
+        branch.success
+        and bool(branch.special_points)
+        and branch.special_points[-1].kind == "fold"
+        and branch.points[-1].special == "fold"
+    )
 
 
 def continue_past_peaks(problem, branch, options: ContinuationOptions, progress=None) -> bool:
@@ -246,18 +328,28 @@ def continue_past_peaks(problem, branch, options: ContinuationOptions, progress=
     scale = unknown_scale(options, int(problem.n_unknowns))
     more = dataclasses.replace(options, max_steps=PAST_FOLD_STEPS, stop_on=(), detect=())
     for _ in range(PAST_FOLD_ROUNDS):
-        if all(np.argmax([pt.record[n] for pt in branch.points]) < len(branch.points) - 1
-               for n in names):
+        if all(
+            np.argmax([pt.record[n] for pt in branch.points]) < len(branch.points) - 1
+            for n in names
+        ):
             return True
         last = branch.points[-1]
-        extension = continuation(problem, last.x, last.lam, more,
-                                 tangent=last.tangent * scale, progress=progress)
+        extension = continuation(
+            problem, last.x, last.lam, more, tangent=last.tangent * scale, progress=progress
+        )
         offset = len(branch.points) - 1
         branch.points.extend(extension.points[1:])
         for sp in extension.special_points:
             branch.special_points.append(dataclasses.replace(sp, index=sp.index + offset))
-        for counter in ("n_steps", "n_rejected", "n_newton", "n_chord", "n_residual",
-                        "n_jacobian", "wall_time"):
+        for counter in (
+            "n_steps",
+            "n_rejected",
+            "n_newton",
+            "n_chord",
+            "n_residual",
+            "n_jacobian",
+            "wall_time",
+        ):
             setattr(branch, counter, getattr(branch, counter) + getattr(extension, counter))
         if not extension.success or len(extension.points) < 2:
             branch.success, branch.message = False, extension.message
@@ -273,7 +365,7 @@ def between_folds_stability(problem, branch) -> int:
     folds = sorted(sp.index for sp in branch.special_points if sp.kind == "fold")
     count = 0
     for first, last in zip(folds, folds[1:]):
-        for point in branch.points[first + 1:last]:
+        for point in branch.points[first + 1 : last]:
             if point.record.get("stability", "").startswith("bracketed"):
                 point.record.update(problem.stability_record(point.x, point.lam))
                 count += 1
@@ -292,16 +384,24 @@ def linear_start(problem, system, Omega: float) -> np.ndarray:
     q_s = system.with_params(a_x=0.0, a_z=0.0).static_equilibrium()
     X = linear_forced_response(system, Omega, q_s)
     if isinstance(problem, ShootingProblem):
-        return np.concatenate([q_s + X.imag, Omega * X.real])     # (q, v) at tau = 0
+        return np.concatenate([q_s + X.imag, Omega * X.real])  # (q, v) at tau = 0
     coefficients = np.zeros((problem.basis.m, problem.n_dof))
     coefficients[0] = q_s
-    harmonic = problem.p                 # Omega is harmonic p of the response frequency
+    harmonic = problem.p  # Omega is harmonic p of the response frequency
     if harmonic <= problem.n_harmonics:
         coefficients[2 * harmonic - 1] = X.imag
         coefficients[2 * harmonic] = X.real
     return problem.unknowns(coefficients)
 
 
-__all__ = ["HB_OPTIONS", "PRIMARY_HARMONICS", "PRIMARY_WINDOW", "PrimaryFrequencyResponse",
-           "SHOOTING_OPTIONS", "between_folds_stability",
-           "frequency_response_primary", "hb_problem", "linear_start"]
+__all__ = [
+    "HB_OPTIONS",
+    "PRIMARY_HARMONICS",
+    "PRIMARY_WINDOW",
+    "PrimaryFrequencyResponse",
+    "SHOOTING_OPTIONS",
+    "between_folds_stability",
+    "frequency_response_primary",
+    "hb_problem",
+    "linear_start",
+]

@@ -18,6 +18,7 @@ solution; linearised about its static equilibrium q_s, with the forcing of ampli
 
 the small-amplitude limit of the primary resonance (:func:`linear_forced_response`).
 """
+
 from __future__ import annotations
 
 import functools
@@ -30,12 +31,11 @@ import scipy.optimize
 import scipy.sparse
 import scipy.sparse.linalg
 
+from analysis.models import ModelSpec
+from physics.case import Case
+from physics.errors import BadInput, ConvergenceFailure, NoSolution
 from solvers.floquet import ParametricStiffness, monodromy_linear
 from solvers.peaks import parabolic_minimum
-
-from physics.case import Case
-from analysis.models import ModelSpec
-from physics.errors import BadInput, ConvergenceFailure, NoSolution
 
 log = logging.getLogger(__name__)
 
@@ -68,6 +68,7 @@ def system_frequencies(system, n_modes: int = 1) -> np.ndarray:
     if hasattr(system, "natural_frequencies"):
         return system.natural_frequencies()[:n_modes]
     from fem.modes import natural_frequencies as fe_frequencies
+
     return fe_frequencies(system.with_params(a_x=0.0, a_z=0.0), n_modes)
 
 
@@ -96,8 +97,9 @@ def linear_forced_response(system, Omega: float | None = None, q_static=None) ->
     free = system.with_params(a_x=0.0, a_z=0.0)
     q_s = free.static_equilibrium() if q_static is None else np.asarray(q_static, dtype=float)
     zero = np.zeros(system.n_dof)
-    F = free.residual(q_s, zero, zero, 0.0) - system.residual(q_s, zero, zero,
-                                                              0.5 * math.pi / Omega)
+    F = free.residual(q_s, zero, zero, 0.0) - system.residual(
+        q_s, zero, zero, 0.5 * math.pi / Omega
+    )
     K, C, M = free.jacobians(q_s, zero, zero, 0.0)
     D = K - Omega**2 * M + 1j * Omega * C
     if scipy.sparse.issparse(D):
@@ -114,8 +116,13 @@ def monodromy(model, case: Case, n_steps: int = 256) -> np.ndarray:
     """
     require_straight(case)
     M0, C0, K0, G = _mathieu_matrices(model)
-    return monodromy_linear(M0, C0, ParametricStiffness(K0, case.a_x * G, case.Omega),
-                            case.forcing_period, n_steps=n_steps).monodromy
+    return monodromy_linear(
+        M0,
+        C0,
+        ParametricStiffness(K0, case.a_x * G, case.Omega),
+        case.forcing_period,
+        n_steps=n_steps,
+    ).monodromy
 
 
 @functools.lru_cache(maxsize=8)
@@ -132,10 +139,12 @@ def require_straight(case: Case) -> None:
     """BadInput unless the straight beam solves ``case`` (``Case.straight``): the tongue
     and the threshold are the instability of that solution."""
     if not case.straight:
-        raise BadInput(f"the instability threshold and tongue are those of the straight beam, "
-                       f"which needs no transverse body acceleration (a_z = 0 and the weight "
-                       f"along the axis, gravity_angle 0 or pi); got a_z = {case.a_z!r}, "
-                       f"gravity_angle = {case.gravity_angle!r}")
+        raise BadInput(
+            f"the instability threshold and tongue are those of the straight beam, "
+            f"which needs no transverse body acceleration (a_z = 0 and the weight "
+            f"along the axis, gravity_angle 0 or pi); got a_z = {case.a_z!r}, "
+            f"gravity_angle = {case.gravity_angle!r}"
+        )
 
 
 def pd_test(model, case: Case, n_steps: int = 256) -> float:
@@ -152,8 +161,9 @@ class Tongue:
     Omega_high: float
 
 
-def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int = 256,
-                 xtol: float = 1e-12) -> Tongue:
+def tongue_edges(
+    model, case: Case, omega_1: float | None = None, n_steps: int = 256, xtol: float = 1e-12
+) -> Tongue:
     """The edges of the principal instability tongue at ``case.a_x``: the two Omega where
     the straight solution loses and regains stability (period-doubling points).
 
@@ -177,11 +187,14 @@ def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int =
     omega_1 = omega_1 or model.natural_frequencies()[0]
     # cached: Brent evaluates the bracket ends again, already known from the search
     f = functools.lru_cache(maxsize=None)(
-        lambda Om: pd_test(model, case.replace(Omega=Om), n_steps))
+        lambda Om: pd_test(model, case.replace(Omega=Om), n_steps)
+    )
     centre, f_centre = _inside_tongue(f, omega_1)
     if f_centre >= 0:
-        raise NoSolution(f"a_x = {case.a_x:.6g} is below the instability threshold: the straight "
-                         "solution is stable at every Omega near 2 omega_1")
+        raise NoSolution(
+            f"a_x = {case.a_x:.6g} is below the instability threshold: the straight "
+            "solution is stable at every Omega near 2 omega_1"
+        )
     width = 0.02 * omega_1
     lo = centre - width
     while f(lo) < 0:
@@ -189,8 +202,11 @@ def tongue_edges(model, case: Case, omega_1: float | None = None, n_steps: int =
     hi = centre + width
     while f(hi) < 0:
         hi += width
-    return Tongue(case.a_x, scipy.optimize.brentq(f, lo, centre, xtol=xtol),
-                  scipy.optimize.brentq(f, centre, hi, xtol=xtol))
+    return Tongue(
+        case.a_x,
+        scipy.optimize.brentq(f, lo, centre, xtol=xtol),
+        scipy.optimize.brentq(f, centre, hi, xtol=xtol),
+    )
 
 
 def _inside_tongue(f, omega_1):
@@ -200,8 +216,9 @@ def _inside_tongue(f, omega_1):
     f_2w = f(2.0 * omega_1)
     if f_2w < 0:
         return 2.0 * omega_1, f_2w
-    res = scipy.optimize.minimize_scalar(f, bounds=(1.9 * omega_1, 2.1 * omega_1),
-                                         method="bounded", options={"xatol": 1e-9})
+    res = scipy.optimize.minimize_scalar(
+        f, bounds=(1.9 * omega_1, 2.1 * omega_1), method="bounded", options={"xatol": 1e-9}
+    )
     return float(res.x), float(res.fun)
 
 
@@ -226,8 +243,14 @@ def _critical_a_x(model, case, Omega, n_steps, a_hi, guess=None):
     neighbouring Omegas), or Brent in (1e-9, a_hi) without one or when the secant fails."""
     f = lambda ax: pd_test(model, case.replace(a_x=ax, Omega=Omega), n_steps)  # noqa: E731
     if guess is not None:
-        sol = scipy.optimize.root_scalar(f, x0=guess, x1=guess * (1.0 + 1e-6), method="secant",
-                                         xtol=CRITICAL_RTOL * guess, rtol=CRITICAL_RTOL)
+        sol = scipy.optimize.root_scalar(
+            f,
+            x0=guess,
+            x1=guess * (1.0 + 1e-6),
+            method="secant",
+            xtol=CRITICAL_RTOL * guess,
+            rtol=CRITICAL_RTOL,
+        )
         if sol.converged and 0.0 < sol.root < a_hi:
             return float(sol.root)
     if f(a_hi) > 0:
@@ -271,11 +294,22 @@ def threshold(model, case: Case, n_steps: int = 256) -> dict:
         y.append(_critical_a_x(model, case, Omega, n_steps, a_hi, y[-1] if y else None))
     try:
         Omega, a_x = parabolic_minimum(
-            lambda Om, guess: _critical_a_x(model, case, Om, n_steps, a_hi, guess), x, y,
-            (1.95 * omega_1, 2.05 * omega_1), THRESHOLD_OMEGA_RTOL * x[1],
-            THRESHOLD_SPAN * x[1], NOISE_SPAN * x[1], THRESHOLD_MAX_STEPS)
+            lambda Om, guess: _critical_a_x(model, case, Om, n_steps, a_hi, guess),
+            x,
+            y,
+            (1.95 * omega_1, 2.05 * omega_1),
+            THRESHOLD_OMEGA_RTOL * x[1],
+            THRESHOLD_SPAN * x[1],
+            NOISE_SPAN * x[1],
+            THRESHOLD_MAX_STEPS,
+        )
     except ArithmeticError as err:
         raise ConvergenceFailure(f"threshold: the critical a_x about 2 omega_1: {err}") from err
-    return {"a_x": a_x, "level_g_rms": a_x / (math.sqrt(2.0) * case.Gamma),
-            "Omega": Omega, "Omega_over_omega_1": Omega / omega_1,
-            "omega_1": float(omega_1), "n_steps": n_steps}
+    return {
+        "a_x": a_x,
+        "level_g_rms": a_x / (math.sqrt(2.0) * case.Gamma),
+        "Omega": Omega,
+        "Omega_over_omega_1": Omega / omega_1,
+        "omega_1": float(omega_1),
+        "n_steps": n_steps,
+    }

@@ -1,4 +1,5 @@
 """Build either model from one description, so every command treats them alike."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -57,20 +58,31 @@ class ModelSpec:
         if self.model == "fem" and self.element not in ELEMENTS:
             raise BadInput(f"element must be one of {ELEMENTS}, got {self.element!r}")
         if self.order is None:
-            object.__setattr__(self, "order",
-                               DEFAULT_ORDER if self.element == "reissner" else 1)
+            object.__setattr__(self, "order", DEFAULT_ORDER if self.element == "reissner" else 1)
 
     def build(self, case: Case, harmonic_balance: bool = False):
         """The model at ``case``; for ``harmonic_balance`` the FE model in its
         harmonic-balance form (mixed unless ``mixed`` is False)."""
         if self.model == "modal":
             from modal_model.model import ModalBeam
+
             return ModalBeam(case, self.N, self.n_quad)
         from fem.model import FEBeam
-        layout: dict = {} if self.centreline_harmonics is None else {
-            "centreline_harmonics": self.centreline_harmonics}
-        return FEBeam(case, n_el=self.n_el, element=self.element, grading=self.grading,
-                      order=self.order, mixed=harmonic_balance and self.mixed, **layout)
+
+        layout: dict = (
+            {}
+            if self.centreline_harmonics is None
+            else {"centreline_harmonics": self.centreline_harmonics}
+        )
+        return FEBeam(
+            case,
+            n_el=self.n_el,
+            element=self.element,
+            grading=self.grading,
+            order=self.order,
+            mixed=harmonic_balance and self.mixed,
+            **layout,
+        )
 
     @property
     def methods(self) -> tuple[str, ...]:
@@ -94,10 +106,16 @@ class ModelSpec:
     def to_dict(self) -> dict:
         if self.model == "modal":
             return {"model": "modal", "N": self.N, "n_quad": self.n_quad}
-        return {"model": "fem", "n_el": self.n_el, "element": self.element,
-                "grading": self.grading, "order": self.order, "mixed": self.mixed,
-                "centreline_harmonics": self.centreline_harmonics,
-                "n_unknowns": 3 * self.n_el * self.order}
+        return {
+            "model": "fem",
+            "n_el": self.n_el,
+            "element": self.element,
+            "grading": self.grading,
+            "order": self.order,
+            "mixed": self.mixed,
+            "centreline_harmonics": self.centreline_harmonics,
+            "n_unknowns": 3 * self.n_el * self.order,
+        }
 
     def label(self) -> str:
         if self.model == "modal":
@@ -126,6 +144,7 @@ def initial_state(system, w_tip: float):
         return system.initial_state(w_tip)
     from fem.model import FEBeam
     from fem.states import initial_state as fe_initial_state
+
     if not isinstance(system, FEBeam):
         raise BadInput(f"no initial state for {type(system).__name__}: give q0 and v0")
     return fe_initial_state(system, w_tip)

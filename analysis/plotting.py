@@ -9,6 +9,7 @@ or their JSON layouts (``to_json()``, :func:`analysis.curves.curve_json`), which
 the report reads from its saved files, draws into ``ax`` (a new figure when None) and
 returns the axes. matplotlib is imported on first use.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -17,8 +18,11 @@ from physics.errors import BadInput
 from solvers.plotting import axes, axes_row, mark_special_points, stability_lines
 
 #: The tip maxima a frequency response records, with their axis labels (Eq. 1 at S = 1).
-TIP_KEYS = {"w_tip_max": r"max $|w_{tip}|/L$", "psi_tip_max": r"max $|\psi_{tip}|$",
-            "u_tip_max": r"max $u_{tip}/L$"}
+TIP_KEYS = {
+    "w_tip_max": r"max $|w_{tip}|/L$",
+    "psi_tip_max": r"max $|\psi_{tip}|$",
+    "u_tip_max": r"max $u_{tip}/L$",
+}
 
 
 def response_data(response) -> tuple:
@@ -38,8 +42,13 @@ def _tip_label(key: str) -> str:
     return TIP_KEYS[key]
 
 
-def plot_frequency_response(curves: dict, key: str = "w_tip_max", ax=None,
-                            x_scale: dict | None = None, special_points: bool = True):
+def plot_frequency_response(
+    curves: dict,
+    key: str = "w_tip_max",
+    ax=None,
+    x_scale: dict | None = None,
+    special_points: bool = True,
+):
     """The tip maximum ``key`` against Omega of each curve of ``curves`` (label ->
     response, :func:`response_data`), stable solid, unstable dashed, one colour a curve
     (the axes' colour cycle); with ``x_scale`` (label -> omega_1) against Omega/omega_1;
@@ -52,8 +61,9 @@ def plot_frequency_response(curves: dict, key: str = "w_tip_max", ax=None,
         scale = (x_scale or {}).get(label, 1.0)
         Omega = np.array([p["Omega"] for p in points]) / scale
         stable = [p.get("stable", False) for p in points]
-        line, _ = stability_lines(ax, Omega, [p[key] for p in points], stable,
-                                  (f"{label} stable", f"{label} unstable"))
+        line, _ = stability_lines(
+            ax, Omega, [p[key] for p in points], stable, (f"{label} stable", f"{label} unstable")
+        )
         if special_points:
             mark_special_points(ax, specials, "Omega", key, line.get_color(), scale)
         ax.set_ylabel(name)
@@ -62,8 +72,13 @@ def plot_frequency_response(curves: dict, key: str = "w_tip_max", ax=None,
     return ax
 
 
-def frequency_response_figure(curves: dict, title: str, x_scale: dict | None = None,
-                              special_points: bool = False, keys=tuple(TIP_KEYS)):
+def frequency_response_figure(
+    curves: dict,
+    title: str,
+    x_scale: dict | None = None,
+    special_points: bool = False,
+    keys=tuple(TIP_KEYS),
+):
     """The report's frequency-response figure: :func:`plot_frequency_response` of each
     tip maximum side by side, the legend on the first, ``title`` above. Returns the
     figure."""
@@ -78,8 +93,9 @@ def frequency_response_figure(curves: dict, title: str, x_scale: dict | None = N
     return fig
 
 
-def plot_tip_maxima(curves: dict, key, ax=None, x_scale: dict | None = None,
-                    special_points: bool = True):
+def plot_tip_maxima(
+    curves: dict, key, ax=None, x_scale: dict | None = None, special_points: bool = True
+):
     """:func:`plot_frequency_response` of one key into ``ax``, or of a sequence of keys
     into as many axes (``ax`` a sequence, or a new row), the legend on the first. Returns
     the axes (a list for a sequence)."""
@@ -96,8 +112,9 @@ def plot_tip_maxima(curves: dict, key, ax=None, x_scale: dict | None = None,
     return row
 
 
-def plot_parameter_response(responses: list, key: str = "w_tip_max", ax=None,
-                            special_points: bool = False):
+def plot_parameter_response(
+    responses: list, key: str = "w_tip_max", ax=None, special_points: bool = False
+):
     """The tip maximum ``key`` against the continued parameter at fixed Omega of each
     response (analysis.frc_parameter ParameterResponse or its JSON; the level in g RMS),
     stable solid, unstable dotted. Returns the axes."""
@@ -106,9 +123,15 @@ def plot_parameter_response(responses: list, key: str = "w_tip_max", ax=None,
         data = response.to_json() if hasattr(response, "to_json") else response
         x = parameter_key(data)
         points = data["branch"]
-        line, _ = stability_lines(ax, [p[x] for p in points], [p[key] for p in points],
-                                  [p.get("stable", False) for p in points],
-                                  (f"Ω = {data['Omega']:g}", None), ("-", ":"), lw=1)
+        line, _ = stability_lines(
+            ax,
+            [p[x] for p in points],
+            [p[key] for p in points],
+            [p.get("stable", False) for p in points],
+            (f"Ω = {data['Omega']:g}", None),
+            ("-", ":"),
+            lw=1,
+        )
         if special_points:
             mark_special_points(ax, data["special_points"], x, key, line.get_color())
         ax.set_xlabel("level [g RMS]" if x == "level_g_rms" else x)
@@ -139,8 +162,16 @@ def parameter_response_figure(responses: list):
     return fig
 
 
-def plot_curves(tongue=None, fold=None, ax=None, y: str = "level_g_rms", case=None,
-                style: str = "-", label: str = "", cusps: bool = True):
+def plot_curves(
+    tongue=None,
+    fold=None,
+    ax=None,
+    y: str = "level_g_rms",
+    case=None,
+    style: str = "-",
+    label: str = "",
+    cusps: bool = True,
+):
     """The instability tongue and the fold curve in the (Omega, ``y``) plane (``y`` the
     level in g RMS or ``a_x``): the tongue black with its minimum (the threshold) as a
     star, the fold curve blue with its cusps marked (``cusps``), each in path order, in
@@ -151,15 +182,26 @@ def plot_curves(tongue=None, fold=None, ax=None, y: str = "level_g_rms", case=No
     tongue, fold = (None if c is None else _curve_data(c, case) for c in (tongue, fold))
     for data, color, name in ((tongue, "k", "tongue"), (fold, "b", "fold curve (jump-down)")):
         if data is not None:
-            ax.plot([p["Omega"] for p in data["points"]], [p[y] for p in data["points"]],
-                    color + style, lw=1, label=name + label)
+            ax.plot(
+                [p["Omega"] for p in data["points"]],
+                [p[y] for p in data["points"]],
+                color + style,
+                lw=1,
+                label=name + label,
+            )
     for sp in tongue["special_points"] if tongue is not None else ():
         if sp["kind"] == "minimum":
-            ax.plot(sp["Omega"], sp[y], "r*" if not label else "rx", ms=9,
-                    label=f"minimum {_level_text(sp, y)}{label}")
+            ax.plot(
+                sp["Omega"],
+                sp[y],
+                "r*" if not label else "rx",
+                ms=9,
+                label=f"minimum {_level_text(sp, y)}{label}",
+            )
     if cusps and fold is not None:
-        mark_special_points(ax, [sp for sp in fold["special_points"] if sp["kind"] == "cusp"],
-                            "Omega", y, "b")
+        mark_special_points(
+            ax, [sp for sp in fold["special_points"] if sp["kind"] == "cusp"], "Omega", y, "b"
+        )
     ax.set_xlabel(r"$\Omega$")
     ax.set_ylabel("level [g RMS]" if y == "level_g_rms" else r"$a_x$")
     return ax
@@ -181,8 +223,10 @@ def _curve_data(curve, case) -> dict:
             raise BadInput("case is required for a curve without its problem (a loaded one)")
         case = problem.family.system.params
     scale = 1.0 / (np.sqrt(2.0) * case.Gamma)
-    return {key: [{**p, "level_g_rms": p["a_x"] * scale} for p in getattr(curve, key)]
-            for key in ("points", "special_points")}
+    return {
+        key: [{**p, "level_g_rms": p["a_x"] * scale} for p in getattr(curve, key)]
+        for key in ("points", "special_points")
+    }
 
 
 def curves_figure(tongue: dict, fold: dict, folds: dict, fe: dict | None = None):
@@ -193,17 +237,30 @@ def curves_figure(tongue: dict, fold: dict, folds: dict, fe: dict | None = None)
     ax = axes(None)
     plot_curves(tongue, fold, ax, cusps=False)
     if fe is not None:
-        plot_curves(fe["tongue"], fe["fold"], ax, style="--", label=f" {fe['model']}",
-                    cusps=False)
+        plot_curves(fe["tongue"], fe["fold"], ax, style="--", label=f" {fe['model']}", cusps=False)
     if folds:
-        ax.plot(list(folds.values()), [float(k) for k in folds], "bo", mfc="none",
-                label="folds of the frequency-response curves")
+        ax.plot(
+            list(folds.values()),
+            [float(k) for k in folds],
+            "bo",
+            mfc="none",
+            label="folds of the frequency-response curves",
+        )
     ax.set_title("Tongue and fold curve" + (" (FE dashed)" if fe else " (modal N = 6)"))
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     return ax.figure
 
 
-__all__ = ["TIP_KEYS", "curves_figure", "frequency_response_figure", "parameter_response_figure",
-           "plot_curves", "plot_frequency_response", "plot_parameter_response",
-           "plot_tip_maxima", "parameter_key", "response_data"]
+__all__ = [
+    "TIP_KEYS",
+    "curves_figure",
+    "frequency_response_figure",
+    "parameter_response_figure",
+    "plot_curves",
+    "plot_frequency_response",
+    "plot_parameter_response",
+    "plot_tip_maxima",
+    "parameter_key",
+    "response_data",
+]

@@ -11,6 +11,7 @@ continues periodic orbits of the discrete flow with their Floquet multipliers
 coefficients with Hill's stability (:func:`analysis.frc_hb.frequency_response_hb`). All
 return a :class:`~analysis.frc.FrequencyResponse` with the same JSON layout.
 """
+
 from __future__ import annotations
 
 import json
@@ -34,7 +35,7 @@ from solvers.options import ContinuationOptions, ShootingOptions
 METHODS = ("shooting", "hb")
 MAX_HARMONICS = 60
 #: Default harmonics of the period-2 parametric branch (of Omega / 2; the FE branch at
-#: 0.20 g needs about 30, README); the forced response's are PRIMARY_HARMONICS (of Omega).
+#: 0.20 g needs about 30); the forced response's are PRIMARY_HARMONICS (of Omega).
 PARAMETRIC_HARMONICS = 30
 
 
@@ -43,20 +44,28 @@ def default_harmonics(case: Case) -> int:
     return PARAMETRIC_HARMONICS if case.excitation == "parametric" else PRIMARY_HARMONICS
 
 
-def check_method(method: str, spec: ModelSpec | None = None,
-                 n_harmonics: int | None = None) -> None:
+def check_method(
+    method: str, spec: ModelSpec | None = None, n_harmonics: int | None = None
+) -> None:
     """BadInput naming the option unless ``method`` (and ``n_harmonics`` for "hb") is
     allowed for the model ``spec`` describes (shooting: the modal model only)."""
     if method not in METHODS:
         raise BadInput(f"method must be one of {METHODS}, got {method!r}")
     if spec is not None and method not in spec.methods:
-        raise BadInput(f"method {method} is not available for the {spec.model} model; "
-                       f"use one of {spec.methods}")
-    if method == "hb" and n_harmonics is not None and (
-            isinstance(n_harmonics, bool) or not isinstance(n_harmonics, int)
-            or not 1 <= n_harmonics <= MAX_HARMONICS):
-        raise BadInput(f"harmonics must be an integer in [1, {MAX_HARMONICS}], got "
-                       f"{n_harmonics!r}")
+        raise BadInput(
+            f"method {method} is not available for the {spec.model} model; "
+            f"use one of {spec.methods}"
+        )
+    if (
+        method == "hb"
+        and n_harmonics is not None
+        and (
+            isinstance(n_harmonics, bool)
+            or not isinstance(n_harmonics, int)
+            or not 1 <= n_harmonics <= MAX_HARMONICS
+        )
+    ):
+        raise BadInput(f"harmonics must be an integer in [1, {MAX_HARMONICS}], got {n_harmonics!r}")
 
 
 def branch_options(method: str, case: Case | None = None) -> ContinuationOptions:
@@ -78,17 +87,27 @@ def period_multiple(case: Case, value: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 8:
         raise BadInput(f"period_multiple must be an integer in [1, 8], got {value!r}")
     if case.excitation == "parametric" and value != 2:
-        raise BadInput(f"period_multiple of a parametric case must be 2 (its subharmonic "
-                       f"response), got {value}")
+        raise BadInput(
+            f"period_multiple of a parametric case must be 2 (its subharmonic "
+            f"response), got {value}"
+        )
     return value
 
 
-def frequency_response(system, method: str = "shooting", *, n_harmonics: int | None = None,
-                       Omega_range: tuple | None = None,
-                       shooting: ShootingOptions | None = None,
-                       options: ContinuationOptions | None = None, symmetric: bool = True,
-                       stability: bool = True, period: int | None = None,
-                       to_peaks: bool = False, progress=None) -> FrequencyResponse:
+def frequency_response(
+    system,
+    method: str = "shooting",
+    *,
+    n_harmonics: int | None = None,
+    Omega_range: tuple | None = None,
+    shooting: ShootingOptions | None = None,
+    options: ContinuationOptions | None = None,
+    symmetric: bool = True,
+    stability: bool = True,
+    period: int | None = None,
+    to_peaks: bool = False,
+    progress=None,
+) -> FrequencyResponse:
     """The frequency-response branch of ``system`` by ``method``: the period-2 branch of
     a parametric case, the period-1 primary resonance of a forced one.
 
@@ -131,26 +150,41 @@ def frequency_response(system, method: str = "shooting", *, n_harmonics: int | N
     n_harmonics = default_harmonics(system.params) if n_harmonics is None else n_harmonics
     p = period_multiple(system.params, period)
     if system.params.excitation == "forced":
-        return frequency_response_primary(system, method, n_harmonics=n_harmonics, p=p,
-                                          Omega_range=Omega_range, shooting=shooting,
-                                          options=options, stability=stability,
-                                          to_peaks=to_peaks, progress=progress)
+        return frequency_response_primary(
+            system,
+            method,
+            n_harmonics=n_harmonics,
+            p=p,
+            Omega_range=Omega_range,
+            shooting=shooting,
+            options=options,
+            stability=stability,
+            to_peaks=to_peaks,
+            progress=progress,
+        )
     if method == "shooting":
-        return frequency_response_shooting(system, Omega_range, shooting=shooting,
-                                           options=options, progress=progress)
-    return frequency_response_hb(system, n_harmonics=n_harmonics, Omega_range=Omega_range,
-                                 options=options, symmetric=symmetric, stability=stability,
-                                 progress=progress)
+        return frequency_response_shooting(
+            system, Omega_range, shooting=shooting, options=options, progress=progress
+        )
+    return frequency_response_hb(
+        system,
+        n_harmonics=n_harmonics,
+        Omega_range=Omega_range,
+        options=options,
+        symmetric=symmetric,
+        stability=stability,
+        progress=progress,
+    )
 
 
-def model_response(spec: ModelSpec, case: Case, method: str | None = None,
-                   **kwargs) -> FrequencyResponse:
+def model_response(
+    spec: ModelSpec, case: Case, method: str | None = None, **kwargs
+) -> FrequencyResponse:
     """:func:`frequency_response` of the model ``spec`` describes at ``case`` (``method``
     default ``spec.default_method``), the method checked against the model first."""
     method = method or spec.default_method
     check_method(method, spec, kwargs.get("n_harmonics"))
-    return frequency_response(spec.build(case, harmonic_balance=method == "hb"), method,
-                              **kwargs)
+    return frequency_response(spec.build(case, harmonic_balance=method == "hb"), method, **kwargs)
 
 
 def load_response(directory, system=None) -> FrequencyResponse:
@@ -167,6 +201,14 @@ def load_response(directory, system=None) -> FrequencyResponse:
     return FrequencyResponse.load(directory)
 
 
-__all__ = ["METHODS", "PARAMETRIC_HARMONICS", "branch_options", "check_method",
-           "default_harmonics", "frequency_response", "load_response", "model_response",
-           "period_multiple"]
+__all__ = [
+    "METHODS",
+    "PARAMETRIC_HARMONICS",
+    "branch_options",
+    "check_method",
+    "default_harmonics",
+    "frequency_response",
+    "load_response",
+    "model_response",
+    "period_multiple",
+]

@@ -3,6 +3,7 @@
 The parametric response is subharmonic: its period is 2 forcing periods (4 pi / Omega,
 the quantities of the report). Maxima are taken over the last response period.
 """
+
 from __future__ import annotations
 
 import logging
@@ -11,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from analysis.models import initial_state
 from physics.errors import BadInput
 from solvers.peaks import periodic_peak
 from solvers.time import ORDER, TimeOptions, integrate
-from analysis.models import initial_state
 
 log = logging.getLogger(__name__)
 
@@ -63,16 +64,21 @@ class SimulationOptions:
     def __post_init__(self):
         _check_count("periods", self.periods, 2)
         _check_count("steps_per_period", self.steps_per_period, 4, MAX_STEPS_PER_PERIOD)
-        TimeOptions(method=self.integrator, rho_inf=self.rho_inf)   # validates both
+        TimeOptions(method=self.integrator, rho_inf=self.rho_inf)  # validates both
         if self.check_periods is not None:
             _check_count("check_periods", self.check_periods, 2)
         if self.rtol is not None:
-            if isinstance(self.rtol, bool) or not isinstance(self.rtol, (int, float)) \
-                    or not 0.0 < self.rtol < 1.0:
+            if (
+                isinstance(self.rtol, bool)
+                or not isinstance(self.rtol, (int, float))
+                or not 0.0 < self.rtol < 1.0
+            ):
                 raise BadInput(f"rtol must be a number in (0, 1), got {self.rtol!r}")
             if self.integrator == "dop853":
-                raise BadInput("rtol chooses the step of a fixed-step integrator (newmark or "
-                               "generalized-alpha), not of dop853")
+                raise BadInput(
+                    "rtol chooses the step of a fixed-step integrator (newmark or "
+                    "generalized-alpha), not of dop853"
+                )
 
     @property
     def checked(self) -> bool:
@@ -84,13 +90,21 @@ class SimulationOptions:
         return self.check_periods or max(2, -(-self.periods // 3))
 
     def time_options(self, steps_per_period: int, forcing_period: float) -> TimeOptions:
-        return TimeOptions(method=self.integrator, dt=forcing_period / steps_per_period,
-                           rho_inf=self.rho_inf, compiled=self.compiled)
+        return TimeOptions(
+            method=self.integrator,
+            dt=forcing_period / steps_per_period,
+            rho_inf=self.rho_inf,
+            compiled=self.compiled,
+        )
 
 
 def _check_count(name: str, value, low: int, high: int | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low \
-            or (high is not None and value > high):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int)
+        or value < low
+        or (high is not None and value > high)
+    ):
         allowed = f">= {low}" if high is None else f"in [{low}, {high}]"
         raise BadInput(f"{name} must be an integer {allowed}, got {value!r}")
 
@@ -99,15 +113,19 @@ def tip_maxima(system, q: np.ndarray) -> dict:
     """Maxima of |w_tip|, u_tip (shortening) and |psi_tip| over one response period sampled
     at q (n_dof, n_t), last sample = first, each refined by a parabola (solvers.peaks)."""
     u, w, psi = system.tip(q)
-    out = {"w_tip_max": periodic_peak(np.abs(w)), "u_tip_max": periodic_peak(u),
-           "psi_tip_max": periodic_peak(np.abs(psi))}
+    out = {
+        "w_tip_max": periodic_peak(np.abs(w)),
+        "u_tip_max": periodic_peak(u),
+        "psi_tip_max": periodic_peak(np.abs(psi)),
+    }
     if hasattr(system, "theta_tip"):
         out["theta_minus_psi_max"] = float(np.max(np.abs(system.theta_tip(q) - psi)))
     return out
 
 
-def steady_response(system, options: SimulationOptions | None = None, q0=None, v0=None,
-                    progress=None, a0=None) -> dict:
+def steady_response(
+    system, options: SimulationOptions | None = None, q0=None, v0=None, progress=None, a0=None
+) -> dict:
     """Integrate ``options.periods`` forcing periods and report the last response period.
 
     With ``options.error_check`` (or ``rtol``) the run is continued from its final state
@@ -149,25 +167,42 @@ def steady_response(system, options: SimulationOptions | None = None, q0=None, v
     if q0 is None:
         q0, v0 = initial_state(system, options.w_tip0)
     clock = _Clock(progress)
-    first = _steady_run(system, options, options.steps_per_period, options.periods,
-                        (q0, v0, a0), clock)
+    first = _steady_run(
+        system, options, options.steps_per_period, options.periods, (q0, v0, a0), clock
+    )
     if not first["success"] or not options.checked:
         return first
     return _checked(system, options, first, clock)
 
 
-def _steady_run(system, options: SimulationOptions, steps: int, periods: int, state,
-                clock: "_Clock") -> dict:
+def _steady_run(
+    system, options: SimulationOptions, steps: int, periods: int, state, clock: "_Clock"
+) -> dict:
     """One integration of ``periods`` forcing periods at ``steps`` per period from
     state = (q0, v0, a0): its last response period, maxima and counters."""
     q0, v0, a0 = state
     T = system.forcing_period
     tau1 = periods * T
-    hist = integrate(system, q0, v0, 0.0, tau1, options.time_options(steps, T),
-                     store_from=tau1 - 2.0 * T, progress=clock.of_run(), a0=a0)
+    hist = integrate(
+        system,
+        q0,
+        v0,
+        0.0,
+        tau1,
+        options.time_options(steps, T),
+        store_from=tau1 - 2.0 * T,
+        progress=clock.of_run(),
+        a0=a0,
+    )
     clock.finish(tau1)
-    result = {"success": hist.success, "message": hist.message, **hist.counters(),
-              "steps_per_period": steps, "periods": periods, "simulated_time": tau1}
+    result = {
+        "success": hist.success,
+        "message": hist.message,
+        **hist.counters(),
+        "steps_per_period": steps,
+        "periods": periods,
+        "simulated_time": tau1,
+    }
     if not hist.success or hist.tau.size < 2 or hist.tau[-1] < tau1 * (1 - 1e-12):
         result["success"] = False
         log.warning("simulation stopped early: %s", hist.message)
@@ -176,9 +211,17 @@ def _steady_run(system, options: SimulationOptions, steps: int, periods: int, st
     defect = float(np.max(np.abs(hist.q[:, -1] - hist.q[:, 0]))) / scale
     result.update(tip_maxima(system, hist.q))
     u, w, psi = system.tip(hist.q)
-    result.update(periodicity_defect=defect, tau=hist.tau, u_tip=u, w_tip=w, psi_tip=psi,
-                  q_final=hist.q[:, -1], v_final=hist.v[:, -1], a_final=hist.a_final,
-                  q_last_period=hist.q)
+    result.update(
+        periodicity_defect=defect,
+        tau=hist.tau,
+        u_tip=u,
+        w_tip=w,
+        psi_tip=psi,
+        q_final=hist.q[:, -1],
+        v_final=hist.v[:, -1],
+        a_final=hist.a_final,
+        q_last_period=hist.q,
+    )
     return result
 
 
@@ -206,14 +249,14 @@ def time_step_errors(coarse: dict, fine: dict) -> dict:
     h/2: the Richardson limit M* with its error bar (analysis.extrapolation.limit with
     the integrators' order) and the estimated error of either run's value,
     |M - M*| + bar, a bound while the order holds."""
-    from analysis.extrapolation import limit   # scipy.optimize: 0.6 s of imports
+    from analysis.extrapolation import limit  # scipy.optimize: 0.6 s of imports
+
     h = [1.0 / coarse["steps_per_period"], 1.0 / fine["steps_per_period"]]
     out = {}
     for key in AMPLITUDES:
         values = [coarse[key], fine[key]]
         lim = limit(h, values, formal_order=ORDER)
-        out[key] = {"limit": lim.value, "errors": [abs(v - lim.value) + lim.error
-                                                   for v in values]}
+        out[key] = {"limit": lim.value, "errors": [abs(v - lim.value) + lim.error for v in values]}
     return out
 
 
@@ -225,29 +268,44 @@ def _checked(system, options: SimulationOptions, coarse: dict, clock: _Clock) ->
     """The run (or a refinement) with its time-step error, as :func:`steady_response`."""
     runs = [coarse]
     for refinement in range(MAX_REFINEMENTS + 1):
-        fine = _steady_run(system, options, 2 * coarse["steps_per_period"],
-                           options.periods_per_check, _final_state(coarse), clock)
+        fine = _steady_run(
+            system,
+            options,
+            2 * coarse["steps_per_period"],
+            options.periods_per_check,
+            _final_state(coarse),
+            clock,
+        )
         runs.append(fine)
         if not fine["success"]:
-            return _summed(coarse, runs, f"the time-step check at {fine['steps_per_period']} "
-                                         f"steps per period failed: {fine['message']}")
+            return _summed(
+                coarse,
+                runs,
+                f"the time-step check at {fine['steps_per_period']} "
+                f"steps per period failed: {fine['message']}",
+            )
         errors = time_step_errors(coarse, fine)
         relative = [_relative_error(run, errors, i) for i, run in enumerate((coarse, fine))]
         if options.rtol is None or relative[0] <= options.rtol:
             return _summed(coarse, runs, coarse["message"], (errors, 0, coarse, fine))
         if relative[1] <= options.rtol:
             return _summed(fine, runs, fine["message"], (errors, 1, coarse, fine))
-        steps = math.ceil(coarse["steps_per_period"] * min(
-            MAX_STEP_GROWTH, STEP_MARGIN * math.sqrt(relative[0] / options.rtol)))
+        steps = math.ceil(
+            coarse["steps_per_period"]
+            * min(MAX_STEP_GROWTH, STEP_MARGIN * math.sqrt(relative[0] / options.rtol))
+        )
         if refinement == MAX_REFINEMENTS or steps > MAX_STEPS_PER_PERIOD:
             break
-        coarse = _steady_run(system, options, steps, options.periods_per_check,
-                             _final_state(fine), clock)
+        coarse = _steady_run(
+            system, options, steps, options.periods_per_check, _final_state(fine), clock
+        )
         runs.append(coarse)
         if not coarse["success"]:
             return _summed(coarse, runs, coarse["message"])
-    message = (f"rtol {options.rtol:g} not met: estimated relative time-step error "
-               f"{relative[1]:.2g} at {fine['steps_per_period']} steps per period")
+    message = (
+        f"rtol {options.rtol:g} not met: estimated relative time-step error "
+        f"{relative[1]:.2g} at {fine['steps_per_period']} steps per period"
+    )
     log.warning(message)
     result = _summed(fine, runs, message, (errors, 1, coarse, fine))
     result["success"] = False
@@ -270,10 +328,11 @@ def _summed(reported: dict, runs: list, message: str, check=None) -> dict:
     out["relative_time_step_error"] = _relative_error(reported, errors, which)
     out["step_converged"] = {k: errors[k]["limit"] for k in AMPLITUDES}
     out["time_step_check"] = {
-        "order": ORDER, "steps_per_period": [coarse["steps_per_period"],
-                                             fine["steps_per_period"]],
+        "order": ORDER,
+        "steps_per_period": [coarse["steps_per_period"], fine["steps_per_period"]],
         "periods": [coarse["periods"], fine["periods"]],
-        **{k: [coarse[k], fine[k]] for k in AMPLITUDES + ("periodicity_defect",)}}
+        **{k: [coarse[k], fine[k]] for k in AMPLITUDES + ("periodicity_defect",)},
+    }
     return out
 
 
@@ -315,10 +374,20 @@ def steady_sweep(spec, case, report_Omegas, options: SweepOptions | None = None)
     state, results = {}, []
     for Omega in grid:
         reported = any(abs(Omega - r) < 1e-12 for r in report_Omegas)
-        periods = (options.first_periods if not state
-                   else options.settle_periods if reported else options.carry_periods)
-        sim = SimulationOptions(periods=periods, steps_per_period=options.steps_per_period,
-                                integrator=method, rho_inf=rho_inf, w_tip0=options.w_tip0)
+        periods = (
+            options.first_periods
+            if not state
+            else options.settle_periods
+            if reported
+            else options.carry_periods
+        )
+        sim = SimulationOptions(
+            periods=periods,
+            steps_per_period=options.steps_per_period,
+            integrator=method,
+            rho_inf=rho_inf,
+            w_tip0=options.w_tip0,
+        )
         res = steady_response(spec.build(case.replace(Omega=float(Omega))), sim, **state)
         if not res["success"]:
             results.append({"Omega": float(Omega), **res})
@@ -333,11 +402,25 @@ def steady_sweep(spec, case, report_Omegas, options: SweepOptions | None = None)
 
 def _refined(spec, case, Omega, method, rho_inf, options: SweepOptions, state) -> dict:
     """The tip maxima of the finer run of :class:`SweepOptions` from ``state``."""
-    sim = SimulationOptions(periods=options.refine_periods,
-                            steps_per_period=options.refine_steps_per_period,
-                            integrator=method, rho_inf=rho_inf, w_tip0=options.w_tip0)
+    sim = SimulationOptions(
+        periods=options.refine_periods,
+        steps_per_period=options.refine_steps_per_period,
+        integrator=method,
+        rho_inf=rho_inf,
+        w_tip0=options.w_tip0,
+    )
     res = steady_response(spec.build(case.replace(Omega=float(Omega))), sim, **state)
-    keep = ("w_tip_max", "u_tip_max", "psi_tip_max", "periodicity_defect", "success",
-            "message", "wall_time")
-    return {"steps_per_period": options.refine_steps_per_period,
-            "periods": options.refine_periods, **{k: res[k] for k in keep if k in res}}
+    keep = (
+        "w_tip_max",
+        "u_tip_max",
+        "psi_tip_max",
+        "periodicity_defect",
+        "success",
+        "message",
+        "wall_time",
+    )
+    return {
+        "steps_per_period": options.refine_steps_per_period,
+        "periods": options.refine_periods,
+        **{k: res[k] for k in keep if k in res},
+    }

@@ -30,6 +30,7 @@ the stiff, overdamped axial and shear modes keep amplification factors near -1, 
 P_dt - I is nearly singular in their directions and every step needs many Newton
 iterations; rho_inf = 0.9 damps them by 0.9 per step.
 """
+
 from __future__ import annotations
 
 import logging
@@ -38,11 +39,11 @@ import time
 import numpy as np
 import scipy.linalg
 
-from solvers.time.generalized_alpha import consistent_acceleration
-from solvers.time.integrate import TimeOptions, integrate
 from analysis.extrapolation import limit
 from analysis.simulate import AMPLITUDES, tip_maxima
 from physics.errors import BadInput, ConvergenceFailure, NoSolution
+from solvers.time.generalized_alpha import consistent_acceleration
+from solvers.time.integrate import TimeOptions, integrate
 
 log = logging.getLogger(__name__)
 
@@ -65,24 +66,40 @@ STEP_TOL = 1e-12
 NONTRIVIAL = 0.05
 
 
-def period_map(system, y: np.ndarray, steps_per_period: int, method: str = "newmark",
-               rho_inf: float = 1.0, p: int = 2, sensitivity: bool = False):
+def period_map(
+    system,
+    y: np.ndarray,
+    steps_per_period: int,
+    method: str = "newmark",
+    rho_inf: float = 1.0,
+    p: int = 2,
+    sensitivity: bool = False,
+):
     """The state (q, v, a) after p forcing periods from y = (q, v, a) at tau = 0, and the
     history (with ``sensitivity``, its ``sensitivity``: the map's exact Jacobian)."""
     n = system.n_dof
     T = system.forcing_period
-    options = TimeOptions(method=method, dt=T / steps_per_period, rho_inf=rho_inf,
-                          newton_tol=STEP_TOL)
-    hist = integrate(system, y[:n], y[n:2 * n], 0.0, p * T, options, a0=y[2 * n:],
-                     sensitivity=sensitivity)
+    options = TimeOptions(
+        method=method, dt=T / steps_per_period, rho_inf=rho_inf, newton_tol=STEP_TOL
+    )
+    hist = integrate(
+        system, y[:n], y[n : 2 * n], 0.0, p * T, options, a0=y[2 * n :], sensitivity=sensitivity
+    )
     if not hist.success:
         raise ConvergenceFailure(f"time integration failed: {hist.message}")
     return np.concatenate([hist.q[:, -1], hist.v[:, -1], hist.a_final]), hist
 
 
-def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
-                            method: str = "newmark", rho_inf: float = 1.0, p: int = 2,
-                            tol: float = MAP_TOL, max_iter: int = 20) -> dict:
+def integrator_steady_state(
+    system,
+    y0: np.ndarray,
+    steps_per_period: int,
+    method: str = "newmark",
+    rho_inf: float = 1.0,
+    p: int = 2,
+    tol: float = MAP_TOL,
+    max_iter: int = 20,
+) -> dict:
     """Fixed point of the one-response-period map (Eq. TM1) from y0 by Newton's method.
 
     y0 : (q, v, a), or (q, v) with a from the equations of motion at tau = 0.
@@ -101,30 +118,40 @@ def integrator_steady_state(system, y0: np.ndarray, steps_per_period: int,
     if y.size != 3 * n:
         raise BadInput(f"y0 must have 2 n_dof or 3 n_dof = {3 * n} entries, got {y.size}")
     maps = _Maps(system, steps_per_period, method, rho_inf, p)
-    Py, hist = maps(y, sensitivity=True)          # the residual and the Jacobian at y0
+    Py, hist = maps(y, sensitivity=True)  # the residual and the Jacobian at y0
     R = Py - y
     residual = _residual(R, y, n)
     B, fresh, n_iter = hist.sensitivity - np.eye(y.size), True, 0
     while residual > tol:
         if n_iter == max_iter:
-            raise ConvergenceFailure(f"the fixed point of the period map at {steps_per_period} steps "
-                             f"per period did not converge in {max_iter} Newton iterations "
-                             f"(relative |P(y) - y| = {residual:.3g})")
+            raise ConvergenceFailure(
+                f"the fixed point of the period map at {steps_per_period} steps "
+                f"per period did not converge in {max_iter} Newton iterations "
+                f"(relative |P(y) - y| = {residual:.3g})"
+            )
         if B is None:
             B, fresh = maps.jacobian(y) - np.eye(y.size), True
         trial = _reducing_step(maps, y, -scipy.linalg.solve(B, R), residual)
         if trial is None:
             if fresh:
-                raise ConvergenceFailure(f"the period map at {steps_per_period} steps per period: "
-                                 f"no Newton step reduces |P(y) - y| = {residual:.3g}")
+                raise ConvergenceFailure(
+                    f"the period map at {steps_per_period} steps per period: "
+                    f"no Newton step reduces |P(y) - y| = {residual:.3g}"
+                )
             B = None
             continue
         y_new, Py, hist, R_new, residual = trial
         s = y_new - y
-        B = B + np.outer(R_new - R - B @ s, s) / (s @ s)          # Broyden's update
+        B = B + np.outer(R_new - R - B @ s, s) / (s @ s)  # Broyden's update
         y, R, fresh, n_iter = y_new, R_new, False, n_iter + 1
-    return {"y": y, "history": hist, "tip": tip_maxima(system, hist.q), "n_iter": n_iter,
-            "n_maps": maps.count, "residual": residual}
+    return {
+        "y": y,
+        "history": hist,
+        "tip": tip_maxima(system, hist.q),
+        "n_iter": n_iter,
+        "n_maps": maps.count,
+        "residual": residual,
+    }
 
 
 #: Halvings of a Newton step of the period map before its Jacobian is recomputed.
@@ -155,7 +182,7 @@ def _reducing_step(maps, y, step, residual):
         trial = y + step
         try:
             Py, hist = maps(trial)
-        except ValueError:             # the integration failed: too long a step
+        except ValueError:  # the integration failed: too long a step
             step = step / 2
             continue
         R = Py - trial
@@ -168,15 +195,22 @@ def _reducing_step(maps, y, step, residual):
 
 def _residual(R: np.ndarray, y: np.ndarray, n: int) -> float:
     """max over the q and v blocks of |R| / max(1, |y|) (MAP_TOL); a follows them."""
-    return max(float(np.max(np.abs(R[k:k + n]))) / max(1.0, float(np.max(np.abs(y[k:k + n]))))
-               for k in (0, n))
+    return max(
+        float(np.max(np.abs(R[k : k + n]))) / max(1.0, float(np.max(np.abs(y[k : k + n]))))
+        for k in (0, n)
+    )
 
 
 def stable_lateral_points(branch) -> list:
     """The stable, regular points of ``branch`` off the straight solution."""
     largest = max((pt.record.get("w_tip_max", 0.0) for pt in branch.points), default=0.0)
-    return [pt for pt in branch.points if pt.record.get("stable") and not pt.special
-            and pt.record.get("w_tip_max", 0.0) > NONTRIVIAL * largest]
+    return [
+        pt
+        for pt in branch.points
+        if pt.record.get("stable")
+        and not pt.special
+        and pt.record.get("w_tip_max", 0.0) > NONTRIVIAL * largest
+    ]
 
 
 def hb_orbit_at(problem, branch, Omega: float):
@@ -200,9 +234,14 @@ def hb_orbit_at(problem, branch, Omega: float):
 def _bracketed_start(branch, stable_ids: set, Omega: float):
     """x interpolated at Omega between consecutive stable branch points that bracket it
     (the one of largest amplitude when several do), or None."""
-    pairs = [(a, b) for a, b in zip(branch.points[:-1], branch.points[1:])
-             if id(a) in stable_ids and id(b) in stable_ids
-             and min(a.lam, b.lam) <= Omega <= max(a.lam, b.lam) and a.lam != b.lam]
+    pairs = [
+        (a, b)
+        for a, b in zip(branch.points[:-1], branch.points[1:])
+        if id(a) in stable_ids
+        and id(b) in stable_ids
+        and min(a.lam, b.lam) <= Omega <= max(a.lam, b.lam)
+        and a.lam != b.lam
+    ]
     if not pairs:
         return None
     a, b = max(pairs, key=lambda ab: ab[0].record.get("w_tip_max", 0.0))
@@ -210,9 +249,17 @@ def _bracketed_start(branch, stable_ids: set, Omega: float):
     return (1.0 - t) * np.asarray(a.x) + t * np.asarray(b.x)
 
 
-def compare_with_branch(problem, branch, Omegas=OMEGAS, steps=STEPS, method: str = "newmark",
-                        rho_inf: float = 1.0, names=AMPLITUDES, system=None,
-                        progress=None) -> list:
+def compare_with_branch(
+    problem,
+    branch,
+    Omegas=OMEGAS,
+    steps=STEPS,
+    method: str = "newmark",
+    rho_inf: float = 1.0,
+    names=AMPLITUDES,
+    system=None,
+    progress=None,
+) -> list:
     """At each Omega: the integrator's steady tip maxima ``names`` at every
     steps-per-period, their limit in dt (order checked; the schemes' formal order 2 when
     too few points), and the harmonic-balance values of the branch. One dict per Omega.
@@ -226,8 +273,7 @@ def compare_with_branch(problem, branch, Omegas=OMEGAS, steps=STEPS, method: str
     for Omega in Omegas:
         start = time.perf_counter()
         x, branch_tip = hb_orbit_at(problem, branch, Omega)
-        model = (problem.system_at(Omega) if system is None
-                 else system.with_params(Omega=Omega))
+        model = problem.system_at(Omega) if system is None else system.with_params(Omega=Omega)
         n = model.n_dof
         _, Q, V, A = problem.states(x, Omega)
         # the orbit at tau = 0: the fixed point's limit dt -> 0
@@ -242,21 +288,31 @@ def compare_with_branch(problem, branch, Omegas=OMEGAS, steps=STEPS, method: str
                 y = _predicted_state(y_limit, steps[:i], states, k)
             states[k] = integrator_steady_state(model, y, k, method, rho_inf, problem.p)
             if progress is not None:
-                progress(f"Omega={Omega:g}: {k} steps per period, "
-                         f"{states[k]['n_iter']} Newton iterations")
+                progress(
+                    f"Omega={Omega:g}: {k} steps per period, "
+                    f"{states[k]['n_iter']} Newton iterations"
+                )
         dt = np.array([model.forcing_period / k for k in steps])
-        row = {"Omega": Omega, "steps_per_period": list(steps), "method": method,
-               "rho_inf": rho_inf, "branch": branch_tip,
-               "newton_iterations": [states[k]["n_iter"] for k in steps],
-               "period_maps": sum(states[k]["n_maps"] for k in steps)}
+        row = {
+            "Omega": Omega,
+            "steps_per_period": list(steps),
+            "method": method,
+            "rho_inf": rho_inf,
+            "branch": branch_tip,
+            "newton_iterations": [states[k]["n_iter"] for k in steps],
+            "period_maps": sum(states[k]["n_maps"] for k in steps),
+        }
         for name in names:
             value = branch_tip[name]
             seq = [states[k]["tip"][name] for k in steps]
             lim = limit(dt, seq, formal_order=2.0)
-            row[name] = {"sequence": seq, "limit": lim.to_dict(),
-                         "difference": lim.value - value,
-                         "relative_difference": (lim.value - value) / abs(value),
-                         "finest_relative_difference": (seq[-1] - value) / abs(value)}
+            row[name] = {
+                "sequence": seq,
+                "limit": lim.to_dict(),
+                "difference": lim.value - value,
+                "relative_difference": (lim.value - value) / abs(value),
+                "finest_relative_difference": (seq[-1] - value) / abs(value),
+            }
         row["wall_time"] = time.perf_counter() - start
         rows.append(row)
         log.info("time integration at Omega=%g: %.1f s", Omega, row["wall_time"])
@@ -274,5 +330,12 @@ def _predicted_state(y_limit: np.ndarray, done: tuple, states: dict, steps: int)
     return y2 + (y2 - y1) * (h * h - h2 * h2) / (h2 * h2 - h1 * h1)
 
 
-__all__ = ["OMEGAS", "STEPS", "compare_with_branch", "hb_orbit_at",
-           "integrator_steady_state", "period_map", "stable_lateral_points"]
+__all__ = [
+    "OMEGAS",
+    "STEPS",
+    "compare_with_branch",
+    "hb_orbit_at",
+    "integrator_steady_state",
+    "period_map",
+    "stable_lateral_points",
+]

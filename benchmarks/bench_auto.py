@@ -18,6 +18,7 @@ AUTO / beamcheck; ``--processes`` adds whole processes (``beamcheck auto`` again
 benchmarks/results/auto.json (machine, commit, figures). Without AUTO-07p it says so and
 writes nothing.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,23 +51,33 @@ DEMO_TOLERANCES = AutoOptions(epsl=1e-7, epsu=1e-7, epss=1e-5)
 def time_auto(beam, options: AutoOptions) -> dict:
     frc = frequency_response_auto(beam, options)
     times = frc.meta["auto07p"]["times"]
-    return {"success": frc.success, "wall": times["driver"], "cpu": times["driver_cpu"],
-            "build_wall": times["build"], "build_cpu": times["build_cpu"],
-            "auto_reported": times["auto_total"], "points": len(frc.branch.points)
-            if frc.branch else 0, "fold_Omega": _fold(frc)}
+    return {
+        "success": frc.success,
+        "wall": times["driver"],
+        "cpu": times["driver_cpu"],
+        "build_wall": times["build"],
+        "build_cpu": times["build_cpu"],
+        "auto_reported": times["auto_total"],
+        "points": len(frc.branch.points) if frc.branch else 0,
+        "fold_Omega": _fold(frc),
+    }
 
 
 def time_beamcheck(beam, method: str) -> dict:
     wall, cpu = time.perf_counter(), time.process_time()
     frc = frequency_response(beam, method)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    return {"success": frc.success, "wall": wall, "cpu": cpu,
-            "points": len(frc.branch.points) if frc.branch else 0, "fold_Omega": _fold(frc)}
+    return {
+        "success": frc.success,
+        "wall": wall,
+        "cpu": cpu,
+        "points": len(frc.branch.points) if frc.branch else 0,
+        "fold_Omega": _fold(frc),
+    }
 
 
 def _fold(frc):
-    folds = [sp.lam for sp in frc.branch.special_points if sp.kind == "fold"] \
-        if frc.branch else []
+    folds = [sp.lam for sp in frc.branch.special_points if sp.kind == "fold"] if frc.branch else []
     return max(folds, default=None)
 
 
@@ -76,26 +87,53 @@ def time_process(argv: list) -> dict:
     start = time.perf_counter()
     child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     _, status, usage = os.wait4(child.pid, 0)
-    return {"command": " ".join(["beamcheck", *argv]), "exit": os.waitstatus_to_exitcode(status),
-            "wall": time.perf_counter() - start, "cpu": usage.ru_utime + usage.ru_stime,
-            "max_rss_mb": usage.ru_maxrss / 1024}
+    return {
+        "command": " ".join(["beamcheck", *argv]),
+        "exit": os.waitstatus_to_exitcode(status),
+        "wall": time.perf_counter() - start,
+        "cpu": usage.ru_utime + usage.ru_stime,
+        "max_rss_mb": usage.ru_maxrss / 1024,
+    }
 
 
 def machine() -> dict:
-    cpu = next((line.split(":", 1)[1].strip() for line in
-                Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")),
-               platform.processor()) if Path("/proc/cpuinfo").is_file() else platform.processor()
-    version = subprocess.run(["dpkg-query", "-W", "-f", "${Version}", "auto-07p"],
-                             capture_output=True, text=True).stdout or "unknown"
-    return {"cpu": cpu, "cores": os.cpu_count(), "load_average_at_end": os.getloadavg(),
-            "auto07p": version, "omp_threads": os.environ["OMP_NUM_THREADS"]}
+    cpu = (
+        next(
+            (
+                line.split(":", 1)[1].strip()
+                for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if line.startswith("model name")
+            ),
+            platform.processor(),
+        )
+        if Path("/proc/cpuinfo").is_file()
+        else platform.processor()
+    )
+    version = (
+        subprocess.run(
+            ["dpkg-query", "-W", "-f", "${Version}", "auto-07p"], capture_output=True, text=True
+        ).stdout
+        or "unknown"
+    )
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "load_average_at_end": os.getloadavg(),
+        "auto07p": version,
+        "omp_threads": os.environ["OMP_NUM_THREADS"],
+    }
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--N", type=int, nargs="+", default=[6, 12, 16])
-    parser.add_argument("--processes", type=int, nargs="*", default=[],
-                        help="N of the whole-process comparison (default none)")
+    parser.add_argument(
+        "--processes",
+        type=int,
+        nargs="*",
+        default=[],
+        help="N of the whole-process comparison (default none)",
+    )
     args = parser.parse_args(argv)
     missing = auto_missing()
     if missing:
@@ -107,17 +145,22 @@ def main(argv=None) -> int:
     for method in ("shooting", "hb"):
         frequency_response(warm, method)
     figures, ratios, processes = [], [], []
-    print(f"{'N':>3} {'solver':<22} {'wall [s]':>9} {'CPU [s]':>9} {'points':>7} "
-          f"{'fold Omega':>14}")
+    print(
+        f"{'N':>3} {'solver':<22} {'wall [s]':>9} {'CPU [s]':>9} {'points':>7} {'fold Omega':>14}"
+    )
     for N in args.N:
         beam = ModalBeam(case, n_modes=N)
-        rows = {"auto07p": time_auto(beam, AutoOptions()),
-                "auto07p_demo_tolerances": time_auto(beam, DEMO_TOLERANCES),
-                "shooting": time_beamcheck(beam, "shooting"),
-                "hb": time_beamcheck(beam, "hb")}
+        rows = {
+            "auto07p": time_auto(beam, AutoOptions()),
+            "auto07p_demo_tolerances": time_auto(beam, DEMO_TOLERANCES),
+            "shooting": time_beamcheck(beam, "shooting"),
+            "hb": time_beamcheck(beam, "hb"),
+        }
         for solver, row in rows.items():
-            print(f"{N:>3} {solver:<22} {row['wall']:>9.2f} {row['cpu']:>9.2f} "
-                  f"{row['points']:>7} {row['fold_Omega'] or float('nan'):>14.10f}")
+            print(
+                f"{N:>3} {solver:<22} {row['wall']:>9.2f} {row['cpu']:>9.2f} "
+                f"{row['points']:>7} {row['fold_Omega'] or float('nan'):>14.10f}"
+            )
             figures.append({"N": N, "solver": solver, **row})
         for method in ("shooting", "hb"):
             wall, cpu = (rows["auto07p"][k] / rows[method][k] for k in ("wall", "cpu"))
@@ -128,14 +171,22 @@ def main(argv=None) -> int:
         for argv in (["auto", *common], ["frc", *common], ["frc", *common, "--method", "hb"]):
             processes.append({"N": N, **time_process(argv)})
             p = processes[-1]
-            print(f"{p['command']:<45} wall {p['wall']:8.2f} s  CPU {p['cpu']:8.2f} s  "
-                  f"max RSS {p['max_rss_mb']:6.0f} MB  exit {p['exit']}")
+            print(
+                f"{p['command']:<45} wall {p['wall']:8.2f} s  CPU {p['cpu']:8.2f} s  "
+                f"max RSS {p['max_rss_mb']:6.0f} MB  exit {p['exit']}"
+            )
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / ".gitignore").write_text("*\n")
-    out = {"benchmark": "bench_auto", "level_g_rms": LEVEL,
-           "machine": {**machine(), "load_average_at_start": load_at_start},
-           "provenance": provenance(), "auto_options": dataclasses.asdict(AutoOptions()),
-           "figures": figures, "ratios": ratios, "processes": processes}
+    out = {
+        "benchmark": "bench_auto",
+        "level_g_rms": LEVEL,
+        "machine": {**machine(), "load_average_at_start": load_at_start},
+        "provenance": provenance(),
+        "auto_options": dataclasses.asdict(AutoOptions()),
+        "figures": figures,
+        "ratios": ratios,
+        "processes": processes,
+    }
     (RESULTS / "auto.json").write_text(json.dumps(out, indent=2))
     print(f"wrote {RESULTS / 'auto.json'}")
     return 0

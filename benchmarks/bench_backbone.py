@@ -13,6 +13,7 @@ times do. Printed: wall and CPU time, points and CPU time per point, and the rat
 modal harmonic-balance backbone. Writes benchmarks/results/backbone.json (machine, commit,
 load, figures).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,28 +32,43 @@ from physics import Case  # noqa: E402
 from solvers.provenance import provenance  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
-RUNS = {"modal N=6 hb": (ModelSpec("modal", N=6), "hb"),
-        "modal N=6 shooting": (ModelSpec("modal", N=6), "shooting"),
-        "FE default hb": (ModelSpec("fem"), "hb")}
+RUNS = {
+    "modal N=6 hb": (ModelSpec("modal", N=6), "hb"),
+    "modal N=6 shooting": (ModelSpec("modal", N=6), "shooting"),
+    "FE default hb": (ModelSpec("fem"), "hb"),
+}
 
 
 def time_run(spec: ModelSpec, method: str, end: float) -> dict:
-    backbone(spec if spec.model == "modal" else ModelSpec("fem", n_el=1, order=3),
-             Case.paper(), amplitude_range=(0.0, 0.05), method=method)      # warm-up
+    backbone(
+        spec if spec.model == "modal" else ModelSpec("fem", n_el=1, order=3),
+        Case.paper(),
+        amplitude_range=(0.0, 0.05),
+        method=method,
+    )  # warm-up
     wall, cpu = time.perf_counter(), time.process_time()
     res = backbone(spec, Case.paper(), amplitude_range=(0.0, end), method=method)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     n = len(res.branch.points)
-    return {"success": res.success, "message": res.message, "wall": wall, "cpu": cpu,
-            "points": n, "cpu_per_point": cpu / max(n, 1), "label": spec.label(),
-            "at_amplitudes": res.at_amplitudes()}
+    return {
+        "success": res.success,
+        "message": res.message,
+        "wall": wall,
+        "cpu": cpu,
+        "points": n,
+        "cpu_per_point": cpu / max(n, 1),
+        "label": spec.label(),
+        "at_amplitudes": res.at_amplitudes(),
+    }
 
 
 def _cpu_name() -> str:
     info = Path("/proc/cpuinfo")
     lines = info.read_text().splitlines() if info.is_file() else []
-    return next((line.split(":", 1)[1].strip() for line in lines
-                 if line.startswith("model name")), platform.processor())
+    return next(
+        (line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")),
+        platform.processor(),
+    )
 
 
 def main(argv=None) -> int:
@@ -67,19 +83,29 @@ def main(argv=None) -> int:
             continue
         figures[name] = time_run(spec, method, args.end)
         f = figures[name]
-        print(f"{name:>20}: {f['wall']:7.1f} s wall, {f['cpu']:7.1f} s CPU, {f['points']} "
-              f"points, {f['cpu_per_point']:.3f} s CPU per point ({f['message']})", flush=True)
+        print(
+            f"{name:>20}: {f['wall']:7.1f} s wall, {f['cpu']:7.1f} s CPU, {f['points']} "
+            f"points, {f['cpu_per_point']:.3f} s CPU per point ({f['message']})",
+            flush=True,
+        )
     base = figures["modal N=6 hb"]["cpu"]
     ratios = {name: f["cpu"] / base for name, f in figures.items()}
     for name, ratio in ratios.items():
         print(f"{name:>20}: {ratio:6.2f} x the CPU time of the modal harmonic balance")
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / ".gitignore").write_text("*\n")
-    out = {"end": args.end, "figures": figures, "cpu_ratios": ratios,
-           "machine": {"cpu": _cpu_name(), "cores": os.cpu_count(),
-                       "load_average_at_start": load_at_start,
-                       "load_average_at_end": os.getloadavg()},
-           "provenance": provenance()}
+    out = {
+        "end": args.end,
+        "figures": figures,
+        "cpu_ratios": ratios,
+        "machine": {
+            "cpu": _cpu_name(),
+            "cores": os.cpu_count(),
+            "load_average_at_start": load_at_start,
+            "load_average_at_end": os.getloadavg(),
+        },
+        "provenance": provenance(),
+    }
     (RESULTS / "backbone.json").write_text(json.dumps(out, indent=2))
     print(f"wrote {RESULTS / 'backbone.json'}")
     return 0

@@ -9,17 +9,18 @@ Run from the project root:
 Prints wall-clock times only (no assertions); their sum over the N-sequence (divided by
 the workers) is the cold-cache time of the modal side.
 """
+
 from __future__ import annotations
 
 import argparse
 import logging
 import time
 
-from modal_model.model import ModalBeam
-from solvers.extrema import locate_extrema
-from physics.case import Case
 from analysis.frc_hb import frequency_response_hb
 from analysis.models import ModelSpec
+from modal_model.model import ModalBeam
+from physics.case import Case
+from solvers.extrema import locate_extrema
 from verification.quantities import instability_threshold, tongue
 
 
@@ -36,16 +37,21 @@ def main() -> None:
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     case = Case.paper(level=0.20)
-    print(f"{'N':>3} {'branch':>8} {'points':>6} {'extrema':>8} {'threshold':>9} {'tongue':>7}  (s)")
+    print(
+        f"{'N':>3} {'branch':>8} {'points':>6} {'extrema':>8} {'threshold':>9} {'tongue':>7}  (s)"
+    )
     for N in (int(n) for n in args.N.split(",")):
         spec = ModelSpec("modal", N=N)
-        t_branch, res = timed(lambda: frequency_response_hb(ModalBeam(case, N),
-                                                            n_harmonics=args.harmonics))
+        t_branch, res = timed(
+            lambda: frequency_response_hb(ModalBeam(case, N), n_harmonics=args.harmonics)
+        )
         t_ext, _ = timed(lambda: locate_extrema(res.problem, res.branch, res.options))
         t_thr, _ = timed(lambda: instability_threshold(spec, case, 256))
         t_tongue, _ = timed(lambda: tongue(spec, case, 256))
-        print(f"{N:3d} {t_branch:8.1f} {len(res.branch.points):6d} {t_ext:8.1f} {t_thr:9.1f} "
-              f"{t_tongue:7.1f}")
+        print(
+            f"{N:3d} {t_branch:8.1f} {len(res.branch.points):6d} {t_ext:8.1f} {t_thr:9.1f} "
+            f"{t_tongue:7.1f}"
+        )
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ wall times do: the load average at start and end is recorded.
 Writes benchmarks/results/hb_scaling.json (machine, load, commit, figures, the command
 of each process).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,9 +41,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-
 from bench_auto import machine  # noqa: E402
 from bench_hb import best_of, lateral_state  # noqa: E402
+
 from analysis.models import ModelSpec  # noqa: E402
 from fem.model import FEBeam  # noqa: E402
 from physics.case import Case  # noqa: E402
@@ -63,27 +64,38 @@ def newton_step(n_el: int) -> dict:
     border = np.random.default_rng(0).standard_normal(problem.n_unknowns + 1)
 
     def jacobian():
-        problem._linearisation_key = None            # a new point: full assembly
+        problem._linearisation_key = None  # a new point: full assembly
         return problem.jacobian(x, Omega)
 
     def factorise():
         return factorization(bordered_matrix(J, dR, border), problem.eliminable)
 
     J, dR = jacobian()
-    lu = factorise()                                  # plans and kernels, once
+    lu = factorise()  # plans and kernels, once
     out = {"n_el": n_el, "unknowns": problem.n_unknowns, "nnz": int(J.nnz)}
     out["residual_s"], _ = best_of(lambda: problem.residual(x, Omega), clock=time.process_time)
     out["jacobian_s"], (J, dR) = best_of(jacobian, clock=time.process_time)
     out["factorisation_s"], lu = best_of(factorise, clock=time.process_time)
-    out["solve_s"], _ = best_of(lambda: lu.solve(np.ones(J.shape[0] + 1)),
-                                clock=time.process_time)
+    out["solve_s"], _ = best_of(lambda: lu.solve(np.ones(J.shape[0] + 1)), clock=time.process_time)
     out["newton_step_s"] = out["jacobian_s"] + out["factorisation_s"] + out["solve_s"]
     return out
 
 
 def branch_command(n_el: int) -> list:
-    return ["frc", "--model", "fem", "--elements", str(n_el), "--order", str(ORDER),
-            "--harmonics", str(HARMONICS), "--level", f"{LEVEL:.2f}", "--json"]
+    return [
+        "frc",
+        "--model",
+        "fem",
+        "--elements",
+        str(n_el),
+        "--order",
+        str(ORDER),
+        "--harmonics",
+        str(HARMONICS),
+        "--level",
+        f"{LEVEL:.2f}",
+        "--json",
+    ]
 
 
 def branch_processes(meshes, parallel: bool) -> dict:
@@ -91,7 +103,7 @@ def branch_processes(meshes, parallel: bool) -> dict:
     counters, the processes one after the other or (``parallel``) all at once: their
     CPU seconds are the same either way, their wall seconds only on an idle machine."""
     out = {}
-    for group in ([meshes] if parallel else [[n] for n in meshes]):
+    for group in [meshes] if parallel else [[n] for n in meshes]:
         started = {}
         for n_el in group:
             stdout = tempfile.TemporaryFile()
@@ -104,10 +116,16 @@ def branch_processes(meshes, parallel: bool) -> dict:
             wall, code = time.perf_counter() - start, os.waitstatus_to_exitcode(status)
             stdout.seek(0)
             counters = json.loads(stdout.read())["counters"] if code == 0 else {}
-            out[n_el] = {"exit": code, "wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime,
-                         "max_rss_mb": usage.ru_maxrss / 1024,
-                         **{k: counters.get(k) for k in ("n_points", "n_steps", "n_newton",
-                                                          "n_jacobian", "wall_time")}}
+            out[n_el] = {
+                "exit": code,
+                "wall_s": wall,
+                "cpu_s": usage.ru_utime + usage.ru_stime,
+                "max_rss_mb": usage.ru_maxrss / 1024,
+                **{
+                    k: counters.get(k)
+                    for k in ("n_points", "n_steps", "n_newton", "n_jacobian", "wall_time")
+                },
+            }
     return out
 
 
@@ -123,11 +141,15 @@ def exponent(n_el, seconds) -> float | None:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--elements", type=int, nargs="+", default=[2, 4, 8, 16, 32])
-    parser.add_argument("--repeat", type=int, default=1,
-                        help="whole-process runs per mesh, alternated (median)")
+    parser.add_argument(
+        "--repeat", type=int, default=1, help="whole-process runs per mesh, alternated (median)"
+    )
     parser.add_argument("--no-branch", action="store_true", help="the Newton steps only")
-    parser.add_argument("--parallel", action="store_true",
-                        help="the meshes' processes at once (CPU times only are comparable)")
+    parser.add_argument(
+        "--parallel",
+        action="store_true",
+        help="the meshes' processes at once (CPU times only are comparable)",
+    )
     args = parser.parse_args(argv)
     load_at_start = os.getloadavg()
     meshes = sorted(set(args.elements))
@@ -137,58 +159,98 @@ def main(argv=None) -> int:
             runs[n].append(run)
     steps = {n: newton_step(n) for n in meshes}
     figures = []
-    print(f"{'n_el':>4} {'unknowns':>8} {'Newton step':>11} {'points':>6} {'steps':>5} "
-          f"{'Newton':>6} {'Jacobians':>9} {'s/step':>7} {'process':>8} {'CPU':>7} "
-          f"{'CPU/step':>8}")
+    print(
+        f"{'n_el':>4} {'unknowns':>8} {'Newton step':>11} {'points':>6} {'steps':>5} "
+        f"{'Newton':>6} {'Jacobians':>9} {'s/step':>7} {'process':>8} {'CPU':>7} "
+        f"{'CPU/step':>8}"
+    )
     for n in meshes:
         row = dict(steps[n])
         ok = [r for r in runs[n] if r["exit"] == 0]
         if ok:
-            median = {k: float(np.median([r[k] for r in ok]))
-                      for k in ("wall_s", "cpu_s", "wall_time")}
+            median = {
+                k: float(np.median([r[k] for r in ok])) for k in ("wall_s", "cpu_s", "wall_time")
+            }
             last = ok[-1]
-            row.update(points=last["n_points"], steps=last["n_steps"],
-                       newton=last["n_newton"], jacobians=last["n_jacobian"],
-                       process_wall_s=median["wall_s"], process_cpu_s=median["cpu_s"],
-                       branch_s_per_step=median["wall_time"] / last["n_steps"],
-                       process_cpu_s_per_step=median["cpu_s"] / last["n_steps"],
-                       runs=runs[n], command="beamcheck " + " ".join(branch_command(n)))
+            row.update(
+                points=last["n_points"],
+                steps=last["n_steps"],
+                newton=last["n_newton"],
+                jacobians=last["n_jacobian"],
+                process_wall_s=median["wall_s"],
+                process_cpu_s=median["cpu_s"],
+                branch_s_per_step=median["wall_time"] / last["n_steps"],
+                process_cpu_s_per_step=median["cpu_s"] / last["n_steps"],
+                runs=runs[n],
+                command="beamcheck " + " ".join(branch_command(n)),
+            )
         figures.append(row)
-        print(f"{n:>4} {row['unknowns']:>8} {row['newton_step_s']:>10.3f}s "
-              f"{row.get('points', '-'):>6} {row.get('steps', '-'):>5} "
-              f"{row.get('newton', '-'):>6} {row.get('jacobians', '-'):>9} "
-              f"{row.get('branch_s_per_step', float('nan')):>7.3f} "
-              f"{row.get('process_wall_s', float('nan')):>7.1f}s "
-              f"{row.get('process_cpu_s', float('nan')):>6.1f}s "
-              f"{row.get('process_cpu_s_per_step', float('nan')):>7.2f}s")
+        print(
+            f"{n:>4} {row['unknowns']:>8} {row['newton_step_s']:>10.3f}s "
+            f"{row.get('points', '-'):>6} {row.get('steps', '-'):>5} "
+            f"{row.get('newton', '-'):>6} {row.get('jacobians', '-'):>9} "
+            f"{row.get('branch_s_per_step', float('nan')):>7.3f} "
+            f"{row.get('process_wall_s', float('nan')):>7.1f}s "
+            f"{row.get('process_cpu_s', float('nan')):>6.1f}s "
+            f"{row.get('process_cpu_s_per_step', float('nan')):>7.2f}s"
+        )
     first = next((r for r in figures if r["n_el"] == ModelSpec.n_el), figures[0])
-    ratios = [{"n_el": r["n_el"], "to_n_el": first["n_el"],
-               "newton_step": r["newton_step_s"] / first["newton_step_s"],
-               **({"process_wall": r["process_wall_s"] / first["process_wall_s"],
-                   "process_cpu": r["process_cpu_s"] / first["process_cpu_s"],
-                   "points": r["points"] / first["points"]} if "points" in r and "points"
-                  in first else {})} for r in figures if r is not first]
-    fits = {"newton_step": exponent(meshes, [r["newton_step_s"] for r in figures]),
-            "branch_s_per_step": exponent(meshes, [r.get("branch_s_per_step")
-                                                   for r in figures]),
-            "process_cpu_s_per_step": exponent(meshes, [r.get("process_cpu_s_per_step")
-                                                        for r in figures])}
+    ratios = [
+        {
+            "n_el": r["n_el"],
+            "to_n_el": first["n_el"],
+            "newton_step": r["newton_step_s"] / first["newton_step_s"],
+            **(
+                {
+                    "process_wall": r["process_wall_s"] / first["process_wall_s"],
+                    "process_cpu": r["process_cpu_s"] / first["process_cpu_s"],
+                    "points": r["points"] / first["points"],
+                }
+                if "points" in r and "points" in first
+                else {}
+            ),
+        }
+        for r in figures
+        if r is not first
+    ]
+    fits = {
+        "newton_step": exponent(meshes, [r["newton_step_s"] for r in figures]),
+        "branch_s_per_step": exponent(meshes, [r.get("branch_s_per_step") for r in figures]),
+        "process_cpu_s_per_step": exponent(
+            meshes, [r.get("process_cpu_s_per_step") for r in figures]
+        ),
+    }
     for r in ratios:
-        print(f"{r['n_el']:>4} / {r['to_n_el']} elements: Newton step x{r['newton_step']:.2f}"
-              + (f", process wall x{r['process_wall']:.2f}, CPU x{r['process_cpu']:.2f}, "
-                 f"points x{r['points']:.2f}"
-                 if "points" in r else ""))
-    print("power-law exponents (seconds ~ n_el^k): " + ", ".join(
-        f"{k} {v:.2f}" for k, v in fits.items() if v is not None))
+        print(
+            f"{r['n_el']:>4} / {r['to_n_el']} elements: Newton step x{r['newton_step']:.2f}"
+            + (
+                f", process wall x{r['process_wall']:.2f}, CPU x{r['process_cpu']:.2f}, "
+                f"points x{r['points']:.2f}"
+                if "points" in r
+                else ""
+            )
+        )
+    print(
+        "power-law exponents (seconds ~ n_el^k): "
+        + ", ".join(f"{k} {v:.2f}" for k, v in fits.items() if v is not None)
+    )
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / ".gitignore").write_text("*\n")
-    command = " ".join(["python benchmarks/bench_hb_scaling.py",
-                        *(sys.argv[1:] if argv is None else argv)])
-    out = {"benchmark": "bench_hb_scaling", "command": command, "level_g_rms": LEVEL,
-           "order": ORDER, "n_harmonics": HARMONICS,
-           "machine": {**machine(), "load_average_at_start": load_at_start},
-           "provenance": provenance(), "figures": figures, "ratios": ratios,
-           "exponents": fits}
+    command = " ".join(
+        ["python benchmarks/bench_hb_scaling.py", *(sys.argv[1:] if argv is None else argv)]
+    )
+    out = {
+        "benchmark": "bench_hb_scaling",
+        "command": command,
+        "level_g_rms": LEVEL,
+        "order": ORDER,
+        "n_harmonics": HARMONICS,
+        "machine": {**machine(), "load_average_at_start": load_at_start},
+        "provenance": provenance(),
+        "figures": figures,
+        "ratios": ratios,
+        "exponents": fits,
+    }
     (RESULTS / "hb_scaling.json").write_text(json.dumps(out, indent=2, allow_nan=False))
     print(f"wrote {RESULTS / 'hb_scaling.json'}")
     return 0

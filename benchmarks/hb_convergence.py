@@ -12,8 +12,10 @@ unknowns; displacement: the penalty form), H, whether the lateral branch closed,
 count, the values at the hardening fold (Omega, max w_tip, max psi_tip, max u_tip), the
 Newton iterations per continuation step and the wall time. ``--stiffness-scale`` divides
 L/h by sqrt(scale), i.e. multiplies EA and GA_s by ``scale`` (the FE truncation error
-that comes back through the stiff axial and shear constraints scales with them). ``--model modal`` gives the modal model's rows (N modes).
+that comes back through the stiff axial and shear constraints scales with them). ``--model modal``
+gives the modal model's rows (N modes).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,9 +24,9 @@ import logging
 import math
 import time
 
-from physics.case import Case
 from analysis.frc_hb import frequency_response_hb
 from analysis.models import ModelSpec
+from physics.case import Case
 
 
 def branch_row(spec: ModelSpec, case: Case, H: int) -> dict:
@@ -32,19 +34,31 @@ def branch_row(spec: ModelSpec, case: Case, H: int) -> dict:
     system = spec.build(case, harmonic_balance=True)
     start = time.perf_counter()
     frc = frequency_response_hb(system, n_harmonics=H)
-    row = {"model": spec.to_dict(), "slenderness": case.slenderness, "H": H,
-           "n_unknowns": frc.meta.get("n_unknowns"), "closed": frc.success,
-           "time": time.perf_counter() - start, "message": frc.message}
+    row = {
+        "model": spec.to_dict(),
+        "slenderness": case.slenderness,
+        "H": H,
+        "n_unknowns": frc.meta.get("n_unknowns"),
+        "closed": frc.success,
+        "time": time.perf_counter() - start,
+        "message": frc.message,
+    }
     if frc.branch is None:
         return row
     counters = frc.branch.counters()
     folds = [sp for sp in frc.branch.special_points if sp.kind == "fold" and sp.located]
-    row.update(n_folds=len(folds), newton_per_step=counters["n_newton"] / max(1, counters["n_steps"]),
-               n_points=counters["n_points"], branch_time=counters["wall_time"])
+    row.update(
+        n_folds=len(folds),
+        newton_per_step=counters["n_newton"] / max(1, counters["n_steps"]),
+        n_points=counters["n_points"],
+        branch_time=counters["wall_time"],
+    )
     if folds:
         fold = max(folds, key=lambda sp: sp.lam)
-        row["fold"] = {"Omega": fold.lam, **{k: fold.record[k] for k in
-                                             ("w_tip_max", "psi_tip_max", "u_tip_max")}}
+        row["fold"] = {
+            "Omega": fold.lam,
+            **{k: fold.record[k] for k in ("w_tip_max", "psi_tip_max", "u_tip_max")},
+        }
     return row
 
 
@@ -57,28 +71,41 @@ def main(argv=None) -> None:
     parser.add_argument("--form", default="mixed", choices=("mixed", "displacement"))
     parser.add_argument("--harmonics", default="10,15,20,25,30,40")
     parser.add_argument("--stiffness-scale", type=float, default=1.0)
-    parser.add_argument("--centreline-harmonics", type=float, default=None,
-                        help="harmonics of u, w and the resultants over theta's (FE; "
-                             "1 = one H for all DOFs; default 1.5)")
+    parser.add_argument(
+        "--centreline-harmonics",
+        type=float,
+        default=None,
+        help="harmonics of u, w and the resultants over theta's (FE; "
+        "1 = one H for all DOFs; default 1.5)",
+    )
     parser.add_argument("--level", type=float, default=0.20)
     parser.add_argument("--out", help="append the rows to this JSON-lines file")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     case = Case.paper(level=args.level)
     case = case.replace(slenderness=case.slenderness * math.sqrt(args.stiffness_scale))
-    spec = ModelSpec(args.model, N=args.N, n_el=args.elements, order=args.order,
-                     mixed=args.form == "mixed",
-                     centreline_harmonics=args.centreline_harmonics)
+    spec = ModelSpec(
+        args.model,
+        N=args.N,
+        n_el=args.elements,
+        order=args.order,
+        mixed=args.form == "mixed",
+        centreline_harmonics=args.centreline_harmonics,
+    )
     for H in (int(h) for h in args.harmonics.split(",")):
         row = branch_row(spec, case, H)
         fold = row.get("fold", {})
         form = args.form if args.model == "fem" else "-"
-        print(f"{spec.label():>24} {form:>12} H={H:3d} closed={row['closed']!s:5} "
-              f"folds={row.get('n_folds', 0):2d} " + " ".join(
-                  f"{fold.get(k, math.nan):.7f}" for k in
-                  ("Omega", "w_tip_max", "psi_tip_max", "u_tip_max"))
-              + f" newton/step={row.get('newton_per_step', math.nan):.2f} {row['time']:.1f} s",
-              flush=True)
+        print(
+            f"{spec.label():>24} {form:>12} H={H:3d} closed={row['closed']!s:5} "
+            f"folds={row.get('n_folds', 0):2d} "
+            + " ".join(
+                f"{fold.get(k, math.nan):.7f}"
+                for k in ("Omega", "w_tip_max", "psi_tip_max", "u_tip_max")
+            )
+            + f" newton/step={row.get('newton_per_step', math.nan):.2f} {row['time']:.1f} s",
+            flush=True,
+        )
         if args.out:
             with open(args.out, "a") as f:
                 f.write(json.dumps(row) + "\n")

@@ -1,4 +1,5 @@
 """Run every benchmarks/bench_*.py script in turn (what `make bench` does)."""
+
 from __future__ import annotations
 
 import runpy

@@ -11,20 +11,21 @@ line per level is appended to ``--out``:
     .venv/bin/python benchmarks/time_integration.py --model fem --levels 0.15,0.20,0.25 \\
         [--out time_integration.jsonl]
 """
+
 from __future__ import annotations
 
 import argparse
 import json
 import time
 
-from physics.case import Case
-from analysis.simulate import AMPLITUDES
-from solvers.provenance import provenance
-from solvers.results import to_jsonable
-from analysis.response import model_response
 from analysis.frc_hb import branch_problem
 from analysis.models import ModelSpec
+from analysis.response import model_response
+from analysis.simulate import AMPLITUDES
 from analysis.steady_map import STEPS, compare_with_branch, stable_lateral_points
+from physics.case import Case
+from solvers.provenance import provenance
+from solvers.results import to_jsonable
 
 HARMONICS = {"modal": 30, "fem": 20}
 FRACTIONS = (0.25, 0.5, 0.75)
@@ -48,14 +49,27 @@ def level_row(spec: ModelSpec, level: float) -> dict:
     branch_time = time.perf_counter() - start
     Omegas = stable_frequencies(frc.branch)
     method, rho_inf = spec.default_integrator
-    rows = compare_with_branch(branch_problem(spec.build(case, harmonic_balance=True), H),
-                               frc.branch, Omegas, STEPS, method, rho_inf,
-                               system=spec.build(case))
+    rows = compare_with_branch(
+        branch_problem(spec.build(case, harmonic_balance=True), H),
+        frc.branch,
+        Omegas,
+        STEPS,
+        method,
+        rho_inf,
+        system=spec.build(case),
+    )
     worst = max(abs(r[k]["relative_difference"]) for r in rows for k in AMPLITUDES)
-    return {"level": level, "model": spec.to_dict(), "H": H, "success": True,
-            "Omegas": Omegas, "rows": rows, "max_relative_difference": worst,
-            "branch_time": branch_time,
-            "time_integration_time": sum(r["wall_time"] for r in rows)}
+    return {
+        "level": level,
+        "model": spec.to_dict(),
+        "H": H,
+        "success": True,
+        "Omegas": Omegas,
+        "rows": rows,
+        "max_relative_difference": worst,
+        "branch_time": branch_time,
+        "time_integration_time": sum(r["wall_time"] for r in rows),
+    }
 
 
 def main(argv=None) -> int:
@@ -68,20 +82,27 @@ def main(argv=None) -> int:
     for level in (float(v) for v in args.levels.split(",")):
         try:
             row = level_row(spec, level)
-        except ValueError as err:           # one failed level must not lose the others
+        except ValueError as err:  # one failed level must not lose the others
             row = {"level": level, "success": False, "message": str(err)}
         with open(args.out, "a") as f:
             f.write(json.dumps(to_jsonable({**row, "provenance": provenance()})) + "\n")
         if not row["success"]:
             print(f"{level:.2f} g: failed: {row['message']}")
             continue
-        print(f"{level:.2f} g, {spec.label()}: Omega {row['Omegas']}: max relative difference "
-              f"{row['max_relative_difference']:.2e} (branch {row['branch_time']:.0f} s, time "
-              f"integration {row['time_integration_time']:.0f} s)", flush=True)
+        print(
+            f"{level:.2f} g, {spec.label()}: Omega {row['Omegas']}: max relative difference "
+            f"{row['max_relative_difference']:.2e} (branch {row['branch_time']:.0f} s, time "
+            f"integration {row['time_integration_time']:.0f} s)",
+            flush=True,
+        )
         for r in row["rows"]:
-            print("   Omega = {:.4f}: ".format(r["Omega"]) + ", ".join(
-                f"{k} {r[k]['limit']['value']:.8f} ({r[k]['relative_difference']:+.1e})"
-                for k in AMPLITUDES))
+            print(
+                "   Omega = {:.4f}: ".format(r["Omega"])
+                + ", ".join(
+                    f"{k} {r[k]['limit']['value']:.8f} ({r[k]['relative_difference']:+.1e})"
+                    for k in AMPLITUDES
+                )
+            )
     return 0
 
 

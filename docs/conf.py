@@ -1,4 +1,5 @@
 """Sphinx configuration of the beamcheck documentation (``make docs``)."""
+
 from __future__ import annotations
 
 import os
@@ -40,8 +41,15 @@ extensions = [
 # (docs/tutorials: ``file_format: mystnb``) at every build, failing it on an error
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
 # sphinx-gallery's notebooks of its examples are downloads, not pages
-exclude_patterns = ["_build", "_generated", "_gallery_src", "_data", "tools", "_ext",
-                    "gallery/*.ipynb"]
+exclude_patterns = [
+    "_build",
+    "_generated",
+    "_gallery_src",
+    "_data",
+    "tools",
+    "_ext",
+    "gallery/*.ipynb",
+]
 nitpicky = False
 
 myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "substitution"]

@@ -9,12 +9,18 @@ nonzero).
 
 Run: python examples/convergence_study.py
 """
+
 from physics import Case
 from verification import converge
 
 
-def main(Ns=(2, 3, 4, 5, 6, 8), quantities=("omega1", "fold_Omega"), level: float = 0.20,
-         cache: str = "results/cache", max_workers: int = 2) -> dict:
+def main(
+    Ns=(2, 3, 4, 5, 6, 8),
+    quantities=("omega1", "fold_Omega"),
+    level: float = 0.20,
+    cache: str = "results/cache",
+    max_workers: int = 2,
+) -> dict:
     """Run and print the refinement; returns the summary of ``verification.converge``.
 
     Parameters
@@ -25,14 +31,28 @@ def main(Ns=(2, 3, 4, 5, 6, 8), quantities=("omega1", "fold_Omega"), level: floa
     cache : the result store of the study points (finished points are not recomputed).
     max_workers : local processes.
     """
-    summary = converge("modal", "N", {"N": tuple(Ns)}, quantities, Case.paper(level=level),
-                       cache=cache, max_workers=max_workers, progress=False)
+    summary = converge(
+        "modal",
+        "N",
+        {"N": tuple(Ns)},
+        quantities,
+        Case.paper(level=level),
+        cache=cache,
+        max_workers=max_workers,
+        progress=False,
+    )
     for row in summary["rows"]:
-        print("  ".join(f"{k} = {v:.8g}" if isinstance(v, float) else f"{k} = {v}"
-                        for k, v in row.items()))
+        print(
+            "  ".join(
+                f"{k} = {v:.8g}" if isinstance(v, float) else f"{k} = {v}" for k, v in row.items()
+            )
+        )
     for name, ex in summary["extrapolated"].items():
-        result = (f"Richardson {ex['value']:.10g} +- {ex['error_estimate']:.2g}"
-                  if ex["value"] is not None else ex["message"])
+        result = (
+            f"Richardson {ex['value']:.10g} +- {ex['error_estimate']:.2g}"
+            if ex["value"] is not None
+            else ex["message"]
+        )
         print(f"{name}: observed order {summary['observed_order'][name]:.2f}; {result}")
     return summary
 

@@ -9,11 +9,17 @@ points to a running cluster. Every finished point is written to the result store
 
 Run: python examples/dask_study.py   (needs the ``distributed`` extra: pip install .[distributed])
 """
+
 from verification import Study, run_study
 
 
-def main(Ns: str = "2:6", levels=(0.15, 0.20), scheduler: str = "local", n_workers: int = 2,
-         cache: str = "results/cache"):
+def main(
+    Ns: str = "2:6",
+    levels=(0.15, 0.20),
+    scheduler: str = "local",
+    n_workers: int = 2,
+    cache: str = "results/cache",
+):
     """Run the study and print its rows; returns the
     :class:`verification.study.StudyResult`.
 
@@ -25,20 +31,34 @@ def main(Ns: str = "2:6", levels=(0.15, 0.20), scheduler: str = "local", n_worke
     n_workers : workers of the LocalCluster.
     cache : the result store of the points.
     """
-    study = Study.from_dict({
-        "name": "dask_example", "quantities": ["omega1", "threshold"], "models": ["modal"],
-        "resolution": {"N": Ns, "steps_per_period": [32]},
-        "cases": {"levels": list(levels), "gravity": [True, False]},
-        "run": {"cache": cache}})
+    study = Study.from_dict(
+        {
+            "name": "dask_example",
+            "quantities": ["omega1", "threshold"],
+            "models": ["modal"],
+            "resolution": {"N": Ns, "steps_per_period": [32]},
+            "cases": {"levels": list(levels), "gravity": [True, False]},
+            "run": {"cache": cache},
+        }
+    )
     result = run_study(study, scheduler=scheduler, max_workers=n_workers, progress=False)
-    print(f"{result.message}: {result.n_points} points, {result.n_computed} computed, "
-          f"{result.n_cached} from the store, {result.wall_time:.1f} s")
+    print(
+        f"{result.message}: {result.n_points} points, {result.n_computed} computed, "
+        f"{result.n_cached} from the store, {result.wall_time:.1f} s"
+    )
     for row in result.rows:
         value = row["value"]
-        shown = f"{value:.6f}" if isinstance(value, float) else \
-            f"{value['level']:.5f} g RMS" if isinstance(value, dict) else row["error"]
-        print(f"  {row['quantity']:9s} N={row['N']:2d} level={row['level']:.2f} "
-              f"gravity={row['gravity']!s:5s} {shown}")
+        shown = (
+            f"{value:.6f}"
+            if isinstance(value, float)
+            else f"{value['level']:.5f} g RMS"
+            if isinstance(value, dict)
+            else row["error"]
+        )
+        print(
+            f"  {row['quantity']:9s} N={row['N']:2d} level={row['level']:.2f} "
+            f"gravity={row['gravity']!s:5s} {shown}"
+        )
     return result
 
 

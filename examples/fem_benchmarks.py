@@ -13,6 +13,7 @@
 Run: python examples/fem_benchmarks.py [--out DIR]  (with --out, also writes the roll-up
 sequence as a VTU series and a PNG of it).
 """
+
 import argparse
 import math
 
@@ -20,9 +21,8 @@ import numpy as np
 
 from fem import FEBeam, natural_frequencies
 from fem.modes import frequency_convergence
-from fem.statics import critical_gravity, end_moment, tip_force
+from fem.statics import critical_gravity, end_moment
 from physics.case import Case
-from verification.elastica import end_loaded_cantilever
 
 
 def main(elements: int = 32, meshes=(4, 8, 16, 32, 64), out: str | None = None) -> None:
@@ -39,12 +39,16 @@ def main(elements: int = 32, meshes=(4, 8, 16, 32, 64), out: str | None = None) 
         beam = FEBeam(no_gravity, max(elements // 2, 2), element)
         rollup = end_moment(beam, 2 * math.pi, n_steps=16)
         u, w, psi = beam.tip(rollup.q)
-        print(f"[{element}] roll-up M = 2 pi: |tip - clamp| = {math.hypot(1 - u, w):.2e}, "
-              f"psi_tip / pi = {psi / math.pi:.12f}")
+        print(
+            f"[{element}] roll-up M = 2 pi: |tip - clamp| = {math.hypot(1 - u, w):.2e}, "
+            f"psi_tip / pi = {psi / math.pi:.12f}"
+        )
         g0 = critical_gravity(FEBeam(no_gravity.replace(gravity=True), elements, element)).Gamma_cr
         g1 = critical_gravity(FEBeam(Case.paper(), elements, element)).Gamma_cr
-        print(f"[{element}] Gamma_cr, {elements} el.: {g0:.6f} without tip mass (7.837347), "
-              f"{g1:.6f} with gamma = 0.570")
+        print(
+            f"[{element}] Gamma_cr, {elements} el.: {g0:.6f} without tip mass (7.837347), "
+            f"{g1:.6f} with gamma = 0.570"
+        )
         omega = natural_frequencies(FEBeam(Case.paper(), elements, element), 3)
         print(f"[{element}] omega_1..3 with gravity, {elements} el.: {np.round(omega, 6)}")
         print(frequency_convergence(Case.paper(gravity=False), element, meshes).format())

@@ -10,15 +10,16 @@ deflection, rotation and shortening maxima against Omega / omega_1.
 
 Run: python examples/modal_frc.py   (writes modal_frc.png)
 """
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from analysis import frequency_response  # noqa: E402
 from modal_model import ModalBeam  # noqa: E402
 from physics import Case  # noqa: E402
-from analysis import frequency_response  # noqa: E402
 
 
 def main(level: float = 0.20, N: int = 6, plot: str | None = "modal_frc.png"):
@@ -41,8 +42,11 @@ def main(level: float = 0.20, N: int = 6, plot: str | None = "modal_frc.png"):
         b = frc.branch
         x, stable = b.lam / omega_1, b.column("stable").astype(bool)
         fig, axes = plt.subplots(1, 3, figsize=(12, 3.5))
-        for ax, key, label in zip(axes, ("w_tip_max", "psi_tip_max", "u_tip_max"),
-                                  ("max |w_tip| / L", "max |psi_tip| [rad]", "max u_tip / L")):
+        for ax, key, label in zip(
+            axes,
+            ("w_tip_max", "psi_tip_max", "u_tip_max"),
+            ("max |w_tip| / L", "max |psi_tip| [rad]", "max u_tip / L"),
+        ):
             y = b.column(key)
             ax.plot(x, np.where(stable, y, np.nan), "b-", label="stable")
             ax.plot(x, np.where(stable, np.nan, y), "r--", label="unstable")

@@ -10,8 +10,9 @@ which the principal tongue opens, near Omega = 2 omega_1 (paper: 0.1233 g RMS).
 
 Run: python examples/modes_and_threshold.py
 """
-from physics import Case
+
 from analysis import ModelSpec, natural_frequencies, threshold
+from physics import Case
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
 
 
@@ -26,8 +27,10 @@ def main(N: int = 6, elements: int = 16, n_steps: int = 128) -> dict:
         512-step threshold to 1e-9).
     """
     case = Case.paper()
-    out = {"exact_gravity": heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 3),
-           "exact_no_gravity": tip_mass_frequencies(case.tip_mass_ratio, 3)}
+    out = {
+        "exact_gravity": heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 3),
+        "exact_no_gravity": tip_mass_frequencies(case.tip_mass_ratio, 3),
+    }
     for spec in (ModelSpec("modal", N=N), ModelSpec("fem", n_el=elements)):
         out[spec.label()] = natural_frequencies(spec, case, 3)
     for name, omega in out.items():
@@ -35,8 +38,10 @@ def main(N: int = 6, elements: int = 16, n_steps: int = 128) -> dict:
     modal = ModelSpec("modal", N=N)
     out["threshold"] = threshold(modal.build(case), case, n_steps)
     th = out["threshold"]
-    print(f"threshold (modal N={N}): a_x = {th['a_x']:.6f}, {th['level_g_rms']:.5f} g RMS "
-          f"(paper 0.1233) at Omega = {th['Omega']:.5f} = {th['Omega_over_omega_1']:.4f} omega_1")
+    print(
+        f"threshold (modal N={N}): a_x = {th['a_x']:.6f}, {th['level_g_rms']:.5f} g RMS "
+        f"(paper 0.1233) at Omega = {th['Omega']:.5f} = {th['Omega_over_omega_1']:.4f} omega_1"
+    )
     return out
 
 

@@ -8,10 +8,18 @@ imports).
 >>> round(float(natural_frequencies(beam, n_modes=1)[0]), 3)
 1.823
 """
+
 from fem.model import BatchJacobians, FEBeam
 from fem.modes import natural_frequencies, natural_modes, tip_mass_frequencies
 from fem.states import initial_state
 from fem.statics import static_equilibrium
 
-__all__ = ["BatchJacobians", "FEBeam", "initial_state", "natural_frequencies", "natural_modes",
-           "static_equilibrium", "tip_mass_frequencies"]
+__all__ = [
+    "BatchJacobians",
+    "FEBeam",
+    "initial_state",
+    "natural_frequencies",
+    "natural_modes",
+    "static_equilibrium",
+    "tip_mass_frequencies",
+]

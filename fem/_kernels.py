@@ -24,6 +24,7 @@ the exact tangent. The section matrix must not couple stiff and other strains (t
 both elements: D is diagonal for Simo-Reissner, and the corotational axial row is
 uncoupled).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -163,8 +164,29 @@ def _kinematics(kind, Nv, Nd, Le, d, e, B, H, tmp, hessian=True):
 
 # --------------------------------------------------------------------------- element
 @njit(cache=True, nogil=True)
-def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e, c_e, e, B,
-             H, tmp, c_k=1.0, c_c=1.0, combined=False):
+def _element(
+    kind,
+    Nv,
+    Nd,
+    Le,
+    D,
+    stiff,
+    eta,
+    d,
+    v,
+    sig,
+    want_matrices,
+    r_e,
+    k_e,
+    c_e,
+    e,
+    B,
+    H,
+    tmp,
+    c_k=1.0,
+    c_c=1.0,
+    combined=False,
+):
     """Residual r_e and, if want_matrices, the exact tangents k_e = d r_e / d(d, sigma),
     c_e = d r_e / d(v) of one element (overwritten), summed over its n_gp integration
     points (a residual alone skips the n_e^2 loops: a third of the cost). ``combined``:
@@ -185,7 +207,7 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
         k_e[:, :] = 0.0
         if not combined:
             c_e[:, :] = 0.0
-    k_w = c_k if combined else 1.0                 # the weight of d r_e / d(d, sigma)
+    k_w = c_k if combined else 1.0  # the weight of d r_e / d(d, sigma)
     Hv, total, sigma = tmp[3:6], tmp[6], tmp[7]
     is_stiff = np.zeros(3, dtype=np.bool_)
     for k in range(n_s):
@@ -219,8 +241,7 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
             for j in range(n):
                 k_e[j, row] = k_w * B[i, j]
                 if combined:
-                    k_e[row, j] = D[g, i, i] * ((c_k + c_c * eta) * B[i, j]
-                                                + c_k * eta * Hv[i, j])
+                    k_e[row, j] = D[g, i, i] * ((c_k + c_c * eta) * B[i, j] + c_k * eta * Hv[i, j])
                 else:
                     k_e[row, j] = D[g, i, i] * (B[i, j] + eta * Hv[i, j])
                     c_e[row, j] = eta * D[g, i, i] * B[i, j]
@@ -240,11 +261,11 @@ def _element(kind, Nv, Nd, Le, D, stiff, eta, d, v, sig, want_matrices, r_e, k_e
             for l in range(n):
                 DB[i, l] = B[i, l] + eta * Hv[i, l]
         _section_product(D[g], is_stiff, DB, DB)
-        if combined:                     # B^T (c_k DB + c_c eta DC): both in one product
+        if combined:  # B^T (c_k DB + c_c eta DC): both in one product
             for i in range(3):
                 for l in range(n):
                     DB[i, l] = c_k * DB[i, l] + c_c * eta * DC[i, l]
-        for j in range(n):               # rows as axpys over contiguous rows (vectorised)
+        for j in range(n):  # rows as axpys over contiguous rows (vectorised)
             k_row, c_row = k_e[j], c_e[j]
             for i in range(3):
                 s_i, b_ij, eb_ij = k_w * sigma[i], B[i, j], eta * B[i, j]
@@ -282,8 +303,26 @@ def _gather(edofs_e, x, out):
 
 
 @njit(cache=True, nogil=True)
-def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matrices,
-              r, k_data, c_data, c_k=1.0, c_c=1.0, combined=False):
+def _assemble(
+    kind,
+    Nv,
+    Nd,
+    Le,
+    edofs,
+    csr_map,
+    D,
+    stiff,
+    eta,
+    y,
+    v,
+    want_matrices,
+    r,
+    k_data,
+    c_data,
+    c_k=1.0,
+    c_c=1.0,
+    combined=False,
+):
     """Residual r and, if want_matrices, the CSR data of dr/dy and dr/dv of all elements
     (``combined``: of c_k dr/dy + c_c dr/dv in k_data, c_data unused; :func:`_element`).
 
@@ -307,8 +346,29 @@ def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matric
     for el in range(Le.shape[0]):
         _gather(edofs[el], y, yl)
         _gather(edofs[el], v, vl)
-        _element(kind, Nv, Nd, Le[el], D[el], stiff, eta, yl[:n], vl[:n], yl[n:],
-                 want_matrices, r_e, k_e, c_e, e, B, H, tmp, c_k, c_c, combined)
+        _element(
+            kind,
+            Nv,
+            Nd,
+            Le[el],
+            D[el],
+            stiff,
+            eta,
+            yl[:n],
+            vl[:n],
+            yl[n:],
+            want_matrices,
+            r_e,
+            k_e,
+            c_e,
+            e,
+            B,
+            H,
+            tmp,
+            c_k,
+            c_c,
+            combined,
+        )
         for i in range(n_l):
             gi = edofs[el, i]
             if gi < 0:
@@ -324,17 +384,32 @@ def _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, y, v, want_matric
 
 
 @njit(cache=True, nogil=True)
-def _assemble_batch(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, Y, V, want_matrices,
-                    R, K_data, C_data):
+def _assemble_batch(
+    kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta, Y, V, want_matrices, R, K_data, C_data
+):
     """_assemble at every column of Y, V (n, n_t); R (n, n_t), K_data and C_data
     (nnz, n_t) hold the residuals and the CSR data per time sample."""
     r = np.empty(Y.shape[0])
     k_data = np.empty(K_data.shape[0])
     c_data = np.empty(C_data.shape[0])
     for t in range(Y.shape[1]):
-        _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta,
-                  np.ascontiguousarray(Y[:, t]), np.ascontiguousarray(V[:, t]),
-                  want_matrices, r, k_data, c_data)
+        _assemble(
+            kind,
+            Nv,
+            Nd,
+            Le,
+            edofs,
+            csr_map,
+            D,
+            stiff,
+            eta,
+            np.ascontiguousarray(Y[:, t]),
+            np.ascontiguousarray(V[:, t]),
+            want_matrices,
+            r,
+            k_data,
+            c_data,
+        )
         R[:, t] = r
         if want_matrices:
             K_data[:, t] = k_data

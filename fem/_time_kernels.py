@@ -9,6 +9,7 @@ the same terms as FEBeam.residual and FEBeam.jacobians, from the same element ke
 pattern), then scattered into the band layout S[i, w + j - i] of the loop.
 Gamma_eff = Gamma_g - a_x sin(Omega tau).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -26,12 +27,50 @@ def residual_tangent(q, v, a, tau, data, c_q, c_v, c_a, want, r, S):
     fem._kernels._assemble, the CSR pattern with the data of M and C_visc on it, the load
     shapes g, g_z and the body acceleration (G_x, G_z) = (G_x0 - a_x sin(Omega tau),
     G_z0 - a_z sin(Omega tau)) of Eq. (B1)."""
-    (kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta_d, indptr, indices, M_data, C_data, g,
-     g_z, G_x0, G_z0, a_x, a_z, Omega) = data
+    (
+        kind,
+        Nv,
+        Nd,
+        Le,
+        edofs,
+        csr_map,
+        D,
+        stiff,
+        eta_d,
+        indptr,
+        indices,
+        M_data,
+        C_data,
+        g,
+        g_z,
+        G_x0,
+        G_z0,
+        a_x,
+        a_z,
+        Omega,
+    ) = data
     n = q.shape[0]
-    s_data = np.empty(M_data.shape[0] if want else 0)     # c_q df_int/dq + c_v df_int/dv
-    _assemble(kind, Nv, Nd, Le, edofs, csr_map, D, stiff, eta_d, q, v, want, r, s_data,
-              s_data, c_q, c_v, True)
+    s_data = np.empty(M_data.shape[0] if want else 0)  # c_q df_int/dq + c_v df_int/dv
+    _assemble(
+        kind,
+        Nv,
+        Nd,
+        Le,
+        edofs,
+        csr_map,
+        D,
+        stiff,
+        eta_d,
+        q,
+        v,
+        want,
+        r,
+        s_data,
+        s_data,
+        c_q,
+        c_v,
+        True,
+    )
     G_x = G_x0 - a_x * np.sin(Omega * tau)
     G_z = G_z0 - a_z * np.sin(Omega * tau)
     for i in range(n):

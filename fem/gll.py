@@ -6,10 +6,12 @@ p - 1 roots of P_p' (Legendre), mapped to xi in [0, 1]. GLL nodes keep the Lagra
 well conditioned up to high order (its Lebesgue constant grows like log p), and the GLL
 quadrature on the same nodes gives the diagonal (lumped) mass of spectral elements.
 """
+
 from __future__ import annotations
 
 import numpy as np
 from numpy.polynomial import legendre
+
 from physics.errors import BadInput
 
 MAX_ORDER = 10
@@ -44,12 +46,12 @@ def lagrange(nodes: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
     nodes = np.asarray(nodes, dtype=float)
     xi = np.asarray(xi, dtype=float)
     n = nodes.size
-    diff = xi[..., None] - nodes                                  # (..., n)
+    diff = xi[..., None] - nodes  # (..., n)
     denom = np.array([np.prod(nodes[i] - np.delete(nodes, i)) for i in range(n)])
     values = np.empty(xi.shape + (n,))
     derivs = np.empty(xi.shape + (n,))
     for i in range(n):
-        others = np.delete(diff, i, axis=-1)                      # (..., n - 1)
+        others = np.delete(diff, i, axis=-1)  # (..., n - 1)
         values[..., i] = np.prod(others, axis=-1) / denom[i]
         total = np.zeros(xi.shape)
         for j in range(n - 1):

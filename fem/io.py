@@ -13,6 +13,7 @@ transverse), at the times tau (n_t,). meshio and pyvista are imported lazily.
 
 The beam stands vertically in the pictures: the horizontal axis is z, the vertical x.
 """
+
 from __future__ import annotations
 
 import logging
@@ -20,6 +21,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+
 from physics.errors import BadInput
 
 logger = logging.getLogger(__name__)
@@ -31,8 +33,9 @@ def _check_xz(x, z):
     if x.ndim == 1:
         x, z = x[:, None], z[:, None]
     if x.ndim != 2 or x.shape != z.shape or x.shape[0] < 2:
-        raise BadInput(f"x and z must have the same shape (n_points >= 2, n_t), got "
-                         f"{x.shape} and {z.shape}")
+        raise BadInput(
+            f"x and z must have the same shape (n_points >= 2, n_t), got {x.shape} and {z.shape}"
+        )
     return x, z
 
 
@@ -68,8 +71,10 @@ def export_centreline_series(x, z, tau, path) -> Path:
     for k, t in enumerate(tau):
         points = np.column_stack([x[:, k], z[:, k], np.zeros(n_points)])
         name = f"{path.stem}_{k:05d}.vtu"
-        meshio.write(path.parent / name, meshio.Mesh(
-            points, cells, point_data={"S": S, "u": x[:, k] - S, "w": z[:, k]}))
+        meshio.write(
+            path.parent / name,
+            meshio.Mesh(points, cells, point_data={"S": S, "u": x[:, k] - S, "w": z[:, k]}),
+        )
         ET.SubElement(collection, "DataSet", timestep=repr(float(t)), part="0", file=name)
     ET.ElementTree(root).write(path, xml_declaration=True)
     logger.info("wrote %d centreline samples to %s", tau.size, path)
@@ -152,12 +157,10 @@ def render_animation(x, z, path, fps: int = 20, window_size=(480, 480)) -> Path:
     for k in range(x.shape[1]):
         if actor is not None:
             plotter.remove_actor(actor)
-        actor = plotter.add_mesh(pv.lines_from_points(_points(x, z, k)), color="navy",
-                                 line_width=4)
+        actor = plotter.add_mesh(pv.lines_from_points(_points(x, z, k)), color="navy", line_width=4)
         frames.append(Image.fromarray(plotter.screenshot(return_img=True)))
     plotter.close()
     path = Path(path).with_suffix(".gif")
     path.parent.mkdir(parents=True, exist_ok=True)
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(1000 / fps),
-                   loop=0)
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
     return path

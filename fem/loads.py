@@ -14,12 +14,13 @@ gamma on the tip translations (no rotary inertia of the tip mass). The viscous m
 c_d times the translational beam mass. Dead loads: no load stiffness; their consistent
 nodal values int l_i dS equal the GLL weights (exact: degree p).
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from fem.gll import gauss_points, gll_nodes, lagrange
-from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
+from fem.mesh import THETA, BeamMesh, CsrPattern, U, W
 from physics.errors import BadInput
 
 MASS_KINDS = ("lumped", "consistent")
@@ -37,8 +38,9 @@ def reference_mass(order: int, kind: str) -> np.ndarray:
     return Nv.T @ (w[:, None] * Nv)
 
 
-def _element_matrix(Le: float, m_ref: np.ndarray, translational: float,
-                    rotary: float) -> np.ndarray:
+def _element_matrix(
+    Le: float, m_ref: np.ndarray, translational: float, rotary: float
+) -> np.ndarray:
     """(n_e, n_e) element mass, DOF order node by node (u, w, theta)."""
     n_nodes = m_ref.shape[0]
     m = np.zeros((3 * n_nodes, 3 * n_nodes))
@@ -48,21 +50,23 @@ def _element_matrix(Le: float, m_ref: np.ndarray, translational: float,
     return m
 
 
-def _assemble_constant(mesh: BeamMesh, pattern: CsrPattern, m_ref: np.ndarray,
-                       translational: float, rotary: float) -> np.ndarray:
+def _assemble_constant(
+    mesh: BeamMesh, pattern: CsrPattern, m_ref: np.ndarray, translational: float, rotary: float
+) -> np.ndarray:
     """CSR data (nnz,) on ``pattern`` of the interpolation mass with weights."""
     data = np.zeros(pattern.nnz)
     for e, Le in enumerate(mesh.Le):
         m_e = _element_matrix(Le, m_ref, translational, rotary)
-        n = m_e.shape[0]                  # the element's DOFs (then any resultants)
+        n = m_e.shape[0]  # the element's DOFs (then any resultants)
         where = pattern.element_map[e][:n, :n]
         live = where >= 0
         np.add.at(data, where[live], m_e[live])
     return data
 
 
-def mass_data(mesh: BeamMesh, pattern: CsrPattern, J_d: float, gamma: float,
-              kind: str) -> np.ndarray:
+def mass_data(
+    mesh: BeamMesh, pattern: CsrPattern, J_d: float, gamma: float, kind: str
+) -> np.ndarray:
     """CSR data of M: beam (unit mass per length, rotary J_d) plus the tip mass gamma."""
     data = _assemble_constant(mesh, pattern, reference_mass(mesh.order, kind), 1.0, J_d)
     for comp in (U, W):

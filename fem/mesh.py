@@ -8,6 +8,7 @@ Each node carries (u, w, theta); the clamp's three DOFs are removed, so the redu
 has n_dof = 3 n_el p entries ordered node by node: DOF 3 (i - 1) + c is component c
 (0: u, 1: w, 2: theta) of node i >= 1.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -25,22 +26,32 @@ U, W, THETA = 0, 1, 2
 
 
 def _check_n_el(n_el) -> int:
-    if (isinstance(n_el, bool) or not isinstance(n_el, numbers.Integral)
-            or not 1 <= n_el <= MAX_ELEMENTS):
+    if (
+        isinstance(n_el, bool)
+        or not isinstance(n_el, numbers.Integral)
+        or not 1 <= n_el <= MAX_ELEMENTS
+    ):
         raise BadInput(f"n_el must be an integer in [1, {MAX_ELEMENTS}], got {n_el!r}")
     return int(n_el)
 
 
 def _check_order(order) -> int:
-    if (isinstance(order, bool) or not isinstance(order, numbers.Integral)
-            or not 1 <= order <= MAX_ORDER):
+    if (
+        isinstance(order, bool)
+        or not isinstance(order, numbers.Integral)
+        or not 1 <= order <= MAX_ORDER
+    ):
         raise BadInput(f"order must be an integer in [1, {MAX_ORDER}], got {order!r}")
     return int(order)
 
 
 def _check_grading(grading) -> float:
-    if (isinstance(grading, bool) or not isinstance(grading, numbers.Real)
-            or not np.isfinite(grading) or grading <= 0):
+    if (
+        isinstance(grading, bool)
+        or not isinstance(grading, numbers.Real)
+        or not np.isfinite(grading)
+        or grading <= 0
+    ):
         raise BadInput(f"grading must be a finite number in (0, inf), got {grading!r}")
     return float(grading)
 
@@ -112,8 +123,7 @@ class BeamMesh:
     def dof(self, node: int, component: int) -> int:
         """Reduced DOF index of component (U, W or THETA) at node >= 1."""
         if not 1 <= node <= self.tip_node:
-            raise BadInput(f"node must lie in [1, {self.tip_node}] (node 0 is clamped), "
-                             f"got {node}")
+            raise BadInput(f"node must lie in [1, {self.tip_node}] (node 0 is clamped), got {node}")
         return 3 * (node - 1) + component
 
     @property

@@ -12,6 +12,7 @@ dead loads, without load stiffness. The Jacobians
 are dr/dq = d f_int/dq, dr/dv = C_visc + d f_int/dv and dr/da = M, all CSR matrices on
 one sparsity pattern (that of the element couplings), assembled in numba kernels.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,12 +23,12 @@ import scipy.sparse as sp
 from fem import _kernels
 from fem.elements import get_element
 from fem.loads import MASS_KINDS, gravity_shape, mass_data, viscous_data
-from fem.mesh import THETA, U, W, BeamMesh, CsrPattern
+from fem.mesh import THETA, BeamMesh, CsrPattern, U, W
 from fem.section import Section
 from physics.case import Case, with_forcing
+from physics.errors import BadInput
 from solvers.observables import Observable
 from solvers.protocol import BatchJacobians
-from physics.errors import BadInput
 
 #: Harmonics of the centreline and the resultants over those of the rotation in harmonic
 #: balance (``harmonics_per_dof``). At 0.20 g (4 elements of order 4, rotation H = 20)
@@ -71,10 +72,17 @@ class FEBeam:
     0.05
     """
 
-    def __init__(self, case: Case | None = None, n_el: int = 16, element: str = "reissner",
-                 grading: float = 1.0, order: int = 1, mass: str | None = None,
-                 mixed: bool = False,
-                 centreline_harmonics: float = CENTRELINE_HARMONICS) -> None:
+    def __init__(
+        self,
+        case: Case | None = None,
+        n_el: int = 16,
+        element: str = "reissner",
+        grading: float = 1.0,
+        order: int = 1,
+        mass: str | None = None,
+        mixed: bool = False,
+        centreline_harmonics: float = CENTRELINE_HARMONICS,
+    ) -> None:
         case = Case.paper() if case is None else case
         if not isinstance(case, Case):
             raise BadInput(f"case must be a physics.case.Case, got {type(case).__name__}")
@@ -87,20 +95,25 @@ class FEBeam:
         if not isinstance(mixed, (bool, np.bool_)):
             raise BadInput(f"mixed must be True or False, got {mixed!r}")
         self.mixed = bool(mixed)
-        if isinstance(centreline_harmonics, bool) or not isinstance(
-                centreline_harmonics, (int, float)) or not 1.0 <= centreline_harmonics <= 4.0:
-            raise BadInput(f"centreline_harmonics must be a number in [1, 4], got "
-                             f"{centreline_harmonics!r}")
+        if (
+            isinstance(centreline_harmonics, bool)
+            or not isinstance(centreline_harmonics, (int, float))
+            or not 1.0 <= centreline_harmonics <= 4.0
+        ):
+            raise BadInput(
+                f"centreline_harmonics must be a number in [1, 4], got {centreline_harmonics!r}"
+            )
         self.centreline_harmonics = float(centreline_harmonics)
         self.section = Section.from_case(case)
         self._Le = np.ascontiguousarray(self.mesh.Le)
         Nv, Nd = self.element.shape_tables()
         self._Nv, self._Nd = np.ascontiguousarray(Nv), np.ascontiguousarray(Nd)
         self._D = np.ascontiguousarray(
-            [self.element.section_matrices(Le, self.section) for Le in self._Le])
+            [self.element.section_matrices(Le, self.section) for Le in self._Le]
+        )
         self._stiff = np.array(self.element.stiff if self.mixed else (), dtype=np.int64)
         self.n_q = self.mesh.n_dof
-        n_res = self._D.shape[1] * self._stiff.size          # resultants per element
+        n_res = self._D.shape[1] * self._stiff.size  # resultants per element
         self.n_sigma = self.mesh.n_el * n_res
         self.n_dof = self.n_q + self.n_sigma
         sigma_dofs = self.n_q + np.arange(self.n_sigma).reshape(self.mesh.n_el, n_res)
@@ -119,15 +132,29 @@ class FEBeam:
 
     # --- construction ---------------------------------------------------------------
     def _like(self, case: Case, n_el: int) -> "FEBeam":
-        return FEBeam(case, n_el=n_el, element=self.element.name, grading=self.mesh.grading,
-                      order=self.mesh.order, mass=self.mass, mixed=self.mixed,
-                      centreline_harmonics=self.centreline_harmonics)
+        return FEBeam(
+            case,
+            n_el=n_el,
+            element=self.element.name,
+            grading=self.mesh.grading,
+            order=self.mesh.order,
+            mass=self.mass,
+            mixed=self.mixed,
+            centreline_harmonics=self.centreline_harmonics,
+        )
 
     def with_form(self, mixed: bool) -> "FEBeam":
         """The same model in the mixed (True) or the displacement (False) form."""
-        return FEBeam(self.params, n_el=self.mesh.n_el, element=self.element.name,
-                      grading=self.mesh.grading, order=self.mesh.order, mass=self.mass,
-                      mixed=mixed, centreline_harmonics=self.centreline_harmonics)
+        return FEBeam(
+            self.params,
+            n_el=self.mesh.n_el,
+            element=self.element.name,
+            grading=self.mesh.grading,
+            order=self.mesh.order,
+            mass=self.mass,
+            mixed=mixed,
+            centreline_harmonics=self.centreline_harmonics,
+        )
 
     def displacements(self, y) -> np.ndarray:
         """The nodal DOFs q (n_q,) + time axes of the unknowns y (either form)."""
@@ -160,7 +187,7 @@ class FEBeam:
         v = np.zeros(self.n_q) if v is None else np.asarray(v, dtype=float)
         pad = np.zeros(self.n_sigma)
         r = self._assemble(np.concatenate([q, pad]), np.concatenate([v, pad]), False)[0]
-        return np.concatenate([q, r[self.n_q:]])    # rows D_s (e_s + eta_d e_s') - 0
+        return np.concatenate([q, r[self.n_q :]])  # rows D_s (e_s + eta_d e_s') - 0
 
     def with_params(self, **changes) -> "FEBeam":
         """The model with the case fields ``changes`` (Omega, a_x, Gamma...) replaced
@@ -172,9 +199,11 @@ class FEBeam:
         return self._like(self.params, 2 * self.mesh.n_el)
 
     def __repr__(self) -> str:
-        return (f"FEBeam(n_el={self.mesh.n_el}, element={self.element.name!r}, "
-                f"order={self.mesh.order}, mass={self.mass!r}, mixed={self.mixed}, "
-                f"grading={self.mesh.grading}, case={self.params!r})")
+        return (
+            f"FEBeam(n_el={self.mesh.n_el}, element={self.element.name!r}, "
+            f"order={self.mesh.order}, mass={self.mass!r}, mixed={self.mixed}, "
+            f"grading={self.mesh.grading}, case={self.params!r})"
+        )
 
     @property
     def order(self) -> int:
@@ -182,12 +211,11 @@ class FEBeam:
 
     def kernel_args(self) -> tuple:
         """The model's fixed kernel inputs (kind, Nv, Nd, Le, D, eta_d) of fem._kernels."""
-        return (self.element.kernel_id, self._Nv, self._Nd, self._Le, self._D,
-                self.section.eta_d)
+        return (self.element.kernel_id, self._Nv, self._Nd, self._Le, self._D, self.section.eta_d)
 
     def _sigma_shear(self) -> np.ndarray:
         """(n_sigma,) booleans: the resultants that change sign under the mirror."""
-        flips = np.array([k != 0 for k in self._stiff], dtype=bool)    # eps does not
+        flips = np.array([k != 0 for k in self._stiff], dtype=bool)  # eps does not
         return np.tile(flips, self.n_sigma // max(1, self._stiff.size))
 
     @property
@@ -209,8 +237,9 @@ class FEBeam:
         exactly from psi, so this layout gives both models the same truncation in the
         rotation."""
         wide = math.ceil(self.centreline_harmonics * n_harmonics)
-        rotation = np.concatenate([np.arange(self.n_q) % 3 == THETA,
-                                   np.zeros(self.n_sigma, dtype=bool)])
+        rotation = np.concatenate(
+            [np.arange(self.n_q) % 3 == THETA, np.zeros(self.n_sigma, dtype=bool)]
+        )
         return np.where(rotation, n_harmonics, wide)
 
     @property
@@ -229,8 +258,9 @@ class FEBeam:
 
     # --- matrices and vectors ---------------------------------------------------------
     def _csr(self, data: np.ndarray) -> sp.csr_matrix:
-        return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr),
-                             shape=(self.n_dof, self.n_dof))
+        return sp.csr_matrix(
+            (data, self._pattern.indices, self._pattern.indptr), shape=(self.n_dof, self.n_dof)
+        )
 
     def _vector(self, x, name: str) -> np.ndarray:
         x = np.ascontiguousarray(x, dtype=float)
@@ -249,9 +279,23 @@ class FEBeam:
         f = np.empty(self.n_dof)
         nnz = self._pattern.nnz if want_matrices else 0
         k_data, c_data = np.empty(nnz), np.empty(nnz)
-        _kernels._assemble(self.element.kernel_id, self._Nv, self._Nd, self._Le, self._edofs,
-                           self._pattern.element_map, self._D, self._stiff,
-                           self.section.eta_d, q, v, want_matrices, f, k_data, c_data)
+        _kernels._assemble(
+            self.element.kernel_id,
+            self._Nv,
+            self._Nd,
+            self._Le,
+            self._edofs,
+            self._pattern.element_map,
+            self._D,
+            self._stiff,
+            self.section.eta_d,
+            q,
+            v,
+            want_matrices,
+            f,
+            k_data,
+            c_data,
+        )
         return f, k_data, c_data
 
     @property
@@ -269,6 +313,7 @@ class FEBeam:
         """The equilibrium (n_dof,) under the weight alone (fem.statics.static_equilibrium):
         straight upright or hanging, sagged when the weight has a transverse component."""
         from fem.statics import static_equilibrium
+
         return static_equilibrium(self)
 
     def load_vector(self, tau: float) -> np.ndarray:
@@ -298,9 +343,14 @@ class FEBeam:
 
     def strains(self, q) -> np.ndarray:
         """Strain measures e at every integration point, (n_el, n_gp, 3)."""
-        return _kernels._strains(self.element.kernel_id, self._Nv, self._Nd, self._Le,
-                                 np.ascontiguousarray(self.mesh.edofs),
-                                 self.displacements(self._vector(q, "q")))
+        return _kernels._strains(
+            self.element.kernel_id,
+            self._Nv,
+            self._Nd,
+            self._Le,
+            np.ascontiguousarray(self.mesh.edofs),
+            self.displacements(self._vector(q, "q")),
+        )
 
     def strain_energy(self, q) -> float:
         """Elastic strain energy sum_g e_g^T D_g e_g / 2 at q."""
@@ -334,12 +384,26 @@ class FEBeam:
             return None
         from fem import _time_kernels
         from solvers.time.compiled import CompiledKernel
+
         p = self.params
-        data = (self.element.kernel_id, self._Nv, self._Nd, self._Le, self._edofs,
-                self._pattern.element_map, self._D, self._stiff, float(self.section.eta_d),
-                self._pattern.indptr.astype(np.int64), self._pattern.indices.astype(np.int64),
-                self._M_data, self._C_data, self._g, self._g_z,
-                *(float(x) for x in (*p.static_gravity, p.a_x, p.a_z, p.Omega)))
+        data = (
+            self.element.kernel_id,
+            self._Nv,
+            self._Nd,
+            self._Le,
+            self._edofs,
+            self._pattern.element_map,
+            self._D,
+            self._stiff,
+            float(self.section.eta_d),
+            self._pattern.indptr.astype(np.int64),
+            self._pattern.indices.astype(np.int64),
+            self._M_data,
+            self._C_data,
+            self._g,
+            self._g_z,
+            *(float(x) for x in (*p.static_gravity, p.a_x, p.a_z, p.Omega)),
+        )
         rows = np.repeat(np.arange(self.n_dof), np.diff(self._pattern.indptr))
         bandwidth = int(np.max(np.abs(self._pattern.indices - rows)))
         return CompiledKernel(_time_kernels.residual_tangent, data, bandwidth)
@@ -357,8 +421,13 @@ class FEBeam:
         """Jacobians at n_t samples (see :class:`BatchJacobians` for the format)."""
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
         _, K, C = self._assemble_batch(Q, V, tau, True)
-        return BatchJacobians(indptr=self._pattern.indptr, indices=self._pattern.indices,
-                              dq=K, dv=C + self._C_data[:, None], da=self._M_data.copy())
+        return BatchJacobians(
+            indptr=self._pattern.indptr,
+            indices=self._pattern.indices,
+            dq=K,
+            dv=C + self._C_data[:, None],
+            da=self._M_data.copy(),
+        )
 
     def _assemble_batch(self, Q, V, tau, want_matrices: bool):
         Q, V = self._batch(Q, "Q", tau.size), self._batch(V, "V", tau.size)
@@ -366,10 +435,23 @@ class FEBeam:
         F = np.empty((self.n_dof, n_t))
         nnz = self._pattern.nnz if want_matrices else 0
         K, C = np.empty((nnz, n_t)), np.empty((nnz, n_t))
-        _kernels._assemble_batch(self.element.kernel_id, self._Nv, self._Nd, self._Le,
-                                 self._edofs, self._pattern.element_map, self._D,
-                                 self._stiff, self.section.eta_d, Q, V, want_matrices,
-                                 F, K, C)
+        _kernels._assemble_batch(
+            self.element.kernel_id,
+            self._Nv,
+            self._Nd,
+            self._Le,
+            self._edofs,
+            self._pattern.element_map,
+            self._D,
+            self._stiff,
+            self.section.eta_d,
+            Q,
+            V,
+            want_matrices,
+            F,
+            K,
+            C,
+        )
         return F, K, C
 
     # --- post-processing --------------------------------------------------------------
@@ -377,8 +459,9 @@ class FEBeam:
         """Nodal (u, w, theta) of all nodes, clamp included: (n_nodes, 3) + time axes."""
         q = np.asarray(q, dtype=float)
         if q.shape[0] != self.n_dof or q.ndim > 2:
-            raise BadInput(f"q must have shape ({self.n_dof},) or ({self.n_dof}, n_t), "
-                             f"got {q.shape}")
+            raise BadInput(
+                f"q must have shape ({self.n_dof},) or ({self.n_dof}, n_t), got {q.shape}"
+            )
         full = np.zeros((3 * self.mesh.n_nodes,) + q.shape[1:])
         full[3:] = q[: self.n_q]
         return full.reshape((self.mesh.n_nodes, 3) + q.shape[1:])
@@ -399,8 +482,11 @@ class FEBeam:
     #: The tip response as solvers.observables: the deflection and the rotation change
     #: sign under the mirror w -> -w (their maxima are of the magnitude), the shortening
     #: does not.
-    observables = (Observable("w_tip", magnitude=True), Observable("psi_tip", magnitude=True),
-                   Observable("u_tip"))
+    observables = (
+        Observable("w_tip", magnitude=True),
+        Observable("psi_tip", magnitude=True),
+        Observable("u_tip"),
+    )
 
     def observe(self, q) -> np.ndarray:
         """:attr:`observables` at q (n_dof,) or (n_dof, n_t): the rows w_tip, psi_tip,
@@ -417,7 +503,11 @@ class FEBeam:
         """Deformed centreline (x, z) at n_points equally spaced S, relative to the clamp
         over L, sampled inside the elements by their own interpolation; shape
         (n_points,) or (n_points, n_t)."""
-        if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
+        if (
+            isinstance(n_points, bool)
+            or not isinstance(n_points, (int, np.integer))
+            or n_points < 2
+        ):
             raise BadInput(f"n_points must be an integer >= 2, got {n_points!r}")
         q = np.asarray(q, dtype=float)
         ends = self.mesh.vertices

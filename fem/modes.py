@@ -10,6 +10,7 @@ eigenvector, which is second-order accurate in the vector error.
 Reference: without gravity the inextensible, unshearable beam with tip mass gamma has
 omega = b^2, b the roots of 1 + cos b cosh b + gamma b (cos b sinh b - sin b cosh b) = 0.
 """
+
 from __future__ import annotations
 
 import math
@@ -19,16 +20,19 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
 
-#: Mixed-form systems up to this size are solved densely (:func:`_lowest_pairs`).
-DENSE_MODES_MAX = 200
-
 from fem.statics import static_equilibrium
 from physics.errors import BadInput, NoSolution
 
+#: Mixed-form systems up to this size are solved densely (:func:`_lowest_pairs`).
+DENSE_MODES_MAX = 200
+
 
 def _check_n_modes(n_modes, n_dof: int) -> None:
-    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) \
-            or not 1 <= n_modes < n_dof:
+    if (
+        isinstance(n_modes, bool)
+        or not isinstance(n_modes, (int, np.integer))
+        or not 1 <= n_modes < n_dof
+    ):
         raise BadInput(f"n_modes must be an integer in [1, {n_dof - 1}], got {n_modes!r}")
 
 
@@ -47,17 +51,19 @@ def natural_modes(beam, n_modes: int = 3, q_static=None):
         y_s = static_equilibrium(mixed)
     else:
         q_static = np.asarray(q_static, dtype=float)
-        y_s = q_static if q_static.size == mixed.n_dof else mixed.mixed_state(q_static[:beam.n_q])
+        y_s = q_static if q_static.size == mixed.n_dof else mixed.mixed_state(q_static[: beam.n_q])
     K, c = mixed.symmetric_tangent(y_s)
     M = mixed.mass_matrix
     omega2, vectors = _lowest_pairs(K, M, min(n_modes + 2, beam.n_q - 1))
     order = np.argsort(omega2)[:n_modes]
     if np.any(omega2[order] <= 0):
-        raise NoSolution(f"the equilibrium is unstable (omega^2 = {omega2[order]}): "
-                           f"gravity above the buckling load?")
+        raise NoSolution(
+            f"the equilibrium is unstable (omega^2 = {omega2[order]}): "
+            f"gravity above the buckling load?"
+        )
     shapes = c[:, None] * vectors[:, order]
     shapes /= np.sqrt(np.einsum("ik,ik->k", shapes, M @ shapes))
-    return np.sqrt(omega2[order]), shapes if beam.mixed else shapes[:beam.n_q]
+    return np.sqrt(omega2[order]), shapes if beam.mixed else shapes[: beam.n_q]
 
 
 def _lowest_pairs(K, M, k: int):
@@ -65,8 +71,9 @@ def _lowest_pairs(K, M, k: int):
     or for small systems (where ARPACK cannot build its Krylov space) the dense
     eigenvectors of K^-1 M (1 / omega^2; the massless resultants give 0)."""
     if K.shape[0] > DENSE_MODES_MAX:
-        return spla.eigsh(K.tocsc(), k=k, M=M.tocsc(), sigma=0.0, which="LM",
-                          v0=np.ones(K.shape[0]))
+        return spla.eigsh(
+            K.tocsc(), k=k, M=M.tocsc(), sigma=0.0, which="LM", v0=np.ones(K.shape[0])
+        )
     mu, vectors = scipy.linalg.eig(scipy.linalg.solve(K.toarray(), M.toarray()))
     top = np.argsort(-np.abs(mu))[:k]
     return 1.0 / mu[top].real, vectors[:, top].real
@@ -79,22 +86,31 @@ def natural_frequencies(beam, n_modes: int = 3) -> np.ndarray:
 
 
 def _frequency_equation(b: float, gamma: float) -> float:
-    return (1.0 + math.cos(b) * math.cosh(b)
-            + gamma * b * (math.cos(b) * math.sinh(b) - math.sin(b) * math.cosh(b)))
+    return (
+        1.0
+        + math.cos(b) * math.cosh(b)
+        + gamma * b * (math.cos(b) * math.sinh(b) - math.sin(b) * math.cosh(b))
+    )
 
 
 def tip_mass_frequencies(gamma: float, n_modes: int = 3) -> np.ndarray:
     """Exact no-gravity omega_k = b_k^2 of the Euler-Bernoulli cantilever with tip mass
     gamma (roots of the frequency equation above, bracketed on a fine grid of b and
     divided by cosh b for scaling)."""
-    import scipy.optimize      # only here: 0.4 s of imports every FE run would pay
+    import scipy.optimize  # only here: 0.4 s of imports every FE run would pay
+
     if not math.isfinite(gamma) or gamma < 0:
         raise BadInput(f"gamma must be a finite number in [0, inf), got {gamma!r}")
-    f = lambda b: _frequency_equation(b, gamma) / math.cosh(b)
+
+    def f(b):
+        return _frequency_equation(b, gamma) / math.cosh(b)
+
     grid = np.linspace(1e-3, math.pi * (n_modes + 1), 400 * (n_modes + 1))
     values = np.array([f(b) for b in grid])
-    roots = [scipy.optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15)
-             for i in np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]]
+    roots = [
+        scipy.optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15)
+        for i in np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]
+    ]
     return np.array(roots[:n_modes]) ** 2
 
 
@@ -117,8 +133,9 @@ class ConvergenceTable:
     def format(self) -> str:
         """Plain-text table (one row per mesh)."""
         n_modes = self.omega.shape[1]
-        head = "n_el " + " ".join(f"{'omega_' + str(k + 1):>14s} {'rel.err':>9s}"
-                                  for k in range(n_modes))
+        head = "n_el " + " ".join(
+            f"{'omega_' + str(k + 1):>14s} {'rel.err':>9s}" for k in range(n_modes)
+        )
         rows = [head]
         for n, om, err in zip(self.n_el, self.omega, self.error):
             rows.append(f"{n:4d} " + " ".join(f"{o:14.10f} {e:9.2e}" for o, e in zip(om, err)))
@@ -127,8 +144,9 @@ class ConvergenceTable:
         return "\n".join(rows)
 
 
-def frequency_convergence(case, element: str, n_els=(4, 8, 16, 32, 64), n_modes: int = 3,
-                          reference=None) -> ConvergenceTable:
+def frequency_convergence(
+    case, element: str, n_els=(4, 8, 16, 32, 64), n_modes: int = 3, reference=None
+) -> ConvergenceTable:
     """omega_k on a sequence of uniform meshes against ``reference`` (default: the exact
     no-gravity values when ``case.gravity`` is False, else the values on 8 x the finest
     mesh)."""
@@ -136,11 +154,16 @@ def frequency_convergence(case, element: str, n_els=(4, 8, 16, 32, 64), n_modes:
 
     omega = np.array([natural_frequencies(FEBeam(case, n, element), n_modes) for n in n_els])
     if reference is None:
-        reference = (tip_mass_frequencies(case.tip_mass_ratio, n_modes) if not case.gravity else
-                     natural_frequencies(FEBeam(case, 8 * max(n_els), element), n_modes))
+        reference = (
+            tip_mass_frequencies(case.tip_mass_ratio, n_modes)
+            if not case.gravity
+            else natural_frequencies(FEBeam(case, 8 * max(n_els), element), n_modes)
+        )
     reference = np.asarray(reference, dtype=float)
     error = np.abs(omega / reference - 1.0)
-    order = np.array([-np.polyfit(np.log(n_els), np.log(error[:, k]), 1)[0]
-                      for k in range(n_modes)])
-    return ConvergenceTable(element, case.gravity, np.asarray(n_els), omega, reference,
-                            error, order)
+    order = np.array(
+        [-np.polyfit(np.log(n_els), np.log(error[:, k]), 1)[0] for k in range(n_modes)]
+    )
+    return ConvergenceTable(
+        element, case.gravity, np.asarray(n_els), omega, reference, error, order
+    )

@@ -4,6 +4,7 @@ Kept apart from :mod:`fem.model`: building a state needs the static and modal an
 (:mod:`fem.statics`, :mod:`fem.modes`), which themselves use the model, so the model
 does not import them.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -12,6 +12,7 @@ buckling) are monotone in lam, so no arc-length control is needed.
 Buckling: along the straight gravity-loaded path the smallest eigenvalue of the tangent
 K_t(q_s(Gamma)) vanishes at Gamma_cr (Greenhill: m g L^3 / EI = 7.837 without tip mass).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -22,8 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from solvers.linalg import linear_solve
 from physics.errors import BadInput, ConvergenceFailure
+from solvers.linalg import linear_solve
 
 logger = logging.getLogger(__name__)
 
@@ -65,10 +66,14 @@ class StaticOptions:
         _positive("xtol", self.xtol)
         _positive("rtol", self.rtol)
         _positive("max_newton", self.max_newton, integer=True)
-        if isinstance(self.max_halvings, bool) or not isinstance(self.max_halvings, int) \
-                or self.max_halvings < 0:
-            raise BadInput(f"max_halvings must be an integer in [0, inf), "
-                             f"got {self.max_halvings!r}")
+        if (
+            isinstance(self.max_halvings, bool)
+            or not isinstance(self.max_halvings, int)
+            or self.max_halvings < 0
+        ):
+            raise BadInput(
+                f"max_halvings must be an integer in [0, inf), got {self.max_halvings!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -114,8 +119,14 @@ def newton(beam, f_ext: np.ndarray, q0: np.ndarray, options: StaticOptions, free
     return q, False, options.max_newton, norm_r
 
 
-def relaxed_shape(beam, q_static: np.ndarray, shape: np.ndarray, held, n_steps: int,
-                  options: StaticOptions | None = None) -> np.ndarray:
+def relaxed_shape(
+    beam,
+    q_static: np.ndarray,
+    shape: np.ndarray,
+    held,
+    n_steps: int,
+    options: StaticOptions | None = None,
+) -> np.ndarray:
     """The configuration with the DOFs ``held`` at q_static + shape and the others in
     static equilibrium under the gravity load (reached in n_steps amplitude steps).
 
@@ -131,13 +142,21 @@ def relaxed_shape(beam, q_static: np.ndarray, shape: np.ndarray, held, n_steps: 
         guess[free] += shape[free] / n_steps
         q, ok, _, norm_r = newton(beam, f_ext, guess, options, free=free)
         if not ok:
-            raise ConvergenceFailure(f"relaxing the initial shape failed at amplitude step {k}/"
-                               f"{n_steps} (|R|={norm_r:.3e})")
+            raise ConvergenceFailure(
+                f"relaxing the initial shape failed at amplitude step {k}/"
+                f"{n_steps} (|R|={norm_r:.3e})"
+            )
     return q
 
 
-def solve_static(beam, load, lam_end: float = 1.0, q0=None, n_steps: int | None = None,
-                 options: StaticOptions | None = None) -> StaticResult:
+def solve_static(
+    beam,
+    load,
+    lam_end: float = 1.0,
+    q0=None,
+    n_steps: int | None = None,
+    options: StaticOptions | None = None,
+) -> StaticResult:
     """Equilibrium under the load ``load(lam) -> f_ext (n_dof,)`` at lam = lam_end > 0.
 
     Parameters
@@ -171,14 +190,34 @@ def solve_static(beam, load, lam_end: float = 1.0, q0=None, n_steps: int | None 
         halvings += 1
         logger.debug("static increment to lam=%.6g failed (|R|=%.3e), halving", lam + step, norm_r)
         if halvings > options.max_halvings:
-            message = (f"Newton failed to converge at lam={lam + step:.6g} (|R|={norm_r:.3e}) "
-                       f"with the smallest increment {step:.3g}; stopped at lam={lam:.6g}")
+            message = (
+                f"Newton failed to converge at lam={lam + step:.6g} (|R|={norm_r:.3e}) "
+                f"with the smallest increment {step:.3g}; stopped at lam={lam:.6g}"
+            )
             logger.warning(message)
-            return StaticResult(q, lam, False, 1, message, len(path_lam) - 1, n_newton,
-                                np.array(path_lam), np.array(path_q).T)
+            return StaticResult(
+                q,
+                lam,
+                False,
+                1,
+                message,
+                len(path_lam) - 1,
+                n_newton,
+                np.array(path_lam),
+                np.array(path_q).T,
+            )
         step *= 0.5
-    return StaticResult(q, lam, True, 0, f"converged at lam={lam:.6g}", len(path_lam) - 1,
-                        n_newton, np.array(path_lam), np.array(path_q).T)
+    return StaticResult(
+        q,
+        lam,
+        True,
+        0,
+        f"converged at lam={lam:.6g}",
+        len(path_lam) - 1,
+        n_newton,
+        np.array(path_lam),
+        np.array(path_q).T,
+    )
 
 
 def static_equilibrium(beam) -> np.ndarray:
@@ -257,8 +296,9 @@ def _critical_eigenvalue(beam, Gamma: float) -> float:
     return float(w[np.argmin(np.abs(w))])
 
 
-def critical_gravity(beam, Gamma_probe: float = 1.0, tol: float = 1e-7,
-                     max_iter: int = 20) -> BucklingResult:
+def critical_gravity(
+    beam, Gamma_probe: float = 1.0, tol: float = 1e-7, max_iter: int = 20
+) -> BucklingResult:
     """Self-weight buckling load Gamma_cr of ``beam`` (its own tip mass gamma included).
 
     The linearised estimate solves (K_0 + Gamma K_G) x = 0 with K_G from the tangent at
@@ -273,19 +313,32 @@ def critical_gravity(beam, Gamma_probe: float = 1.0, tol: float = 1e-7,
     K_G = (K1 - K0) / Gamma_probe
     nu = scipy.linalg.eigh(K_G, K0, eigvals_only=True, subset_by_index=[0, 0])[0]
     if nu >= 0:
-        return BucklingResult(math.nan, math.nan, False, "no compressive geometric stiffness",
-                              0, math.nan)
+        return BucklingResult(
+            math.nan, math.nan, False, "no compressive geometric stiffness", 0, math.nan
+        )
     Gamma_lin = -1.0 / nu
     g0, g1 = Gamma_lin * (1 - 1e-4), Gamma_lin * (1 + 1e-4)
     s0 = _critical_eigenvalue(beam, g0)
     s1 = _critical_eigenvalue(beam, g1)
     for it in range(1, max_iter + 1):
-        if s1 == s0:          # both eigenvalues at their round-off floor: nothing to gain
-            return BucklingResult(g1, Gamma_lin, True, "converged to the round-off floor "
-                                  "of the lowest eigenvalue", it, s1)
+        if s1 == s0:  # both eigenvalues at their round-off floor: nothing to gain
+            return BucklingResult(
+                g1,
+                Gamma_lin,
+                True,
+                "converged to the round-off floor of the lowest eigenvalue",
+                it,
+                s1,
+            )
         g0, g1, s0 = g1, g1 - s1 * (g1 - g0) / (s1 - s0), s1
         s1 = _critical_eigenvalue(beam, g1)
         if abs(g1 - g0) <= tol * abs(g1):
             return BucklingResult(g1, Gamma_lin, True, "converged", it, s1)
-    return BucklingResult(g1, Gamma_lin, False, f"secant did not converge in {max_iter} "
-                          f"iterations (last change {abs(g1 - g0):.3e})", max_iter, s1)
+    return BucklingResult(
+        g1,
+        Gamma_lin,
+        False,
+        f"secant did not converge in {max_iter} iterations (last change {abs(g1 - g0):.3e})",
+        max_iter,
+        s1,
+    )

@@ -6,6 +6,7 @@
 >>> round(float(beam.natural_frequencies()[0]), 4)
 1.8235
 """
+
 from modal_model.model import ModalBeam
 
 __all__ = ["ModalBeam"]

@@ -1,13 +1,14 @@
 """Numba kernels of the modal model: residual and exact Jacobians of Eq. (11) in its
-Lagrangian form (the energies of the docs' modal model page), evaluated on the Chebyshev-Lobatto grid.
+Lagrangian form (the energies of the docs' modal model page), evaluated on the Chebyshev-Lobatto
+grid.
 
 Notation (all arrays on the n quadrature nodes, P[i, k] = Phi_k(S_i)):
   psi = P q,  x = C cos psi,  z = C sin psi                         # Eq. (1)
   B_x = dx/dq = -C (sin psi * P),  B_z = dz/dq = C (cos psi * P)
   x_tt = C (-sin psi psi_tt - cos psi psi_t^2),  z_tt = C (cos psi psi_tt - sin psi psi_t^2)
-  r = B_x^T (W_mu x_tt + c_d W x_t) + B_z^T (W_mu z_tt + c_d W z_t)   # inertia, Eq. (6) viscous
-      + J_d P^T W psi_tt + K (q + eta_d v)                             # rotary inertia, Eqs. (3), (6) KV
-      - Gamma_eff P^T W ((1 - S) + gamma) sin psi                      # Eq. (5)
+  r = B_x^T (W_mu x_tt + c_d W x_t) + B_z^T (W_mu z_tt + c_d W z_t)  # inertia, (6) viscous
+      + J_d P^T W psi_tt + K (q + eta_d v)                            # rotary, (3), (6) KV
+      - Gamma_eff P^T W ((1 - S) + gamma) sin psi                     # Eq. (5)
       + Gamma_z P^T W ((1 - S) + gamma) cos psi                        # Eq. (B3)
 W = diag(w) are the Clenshaw-Curtis weights, W_mu = W + gamma e_tip e_tip^T adds the tip
 mass (the Dirac delta of Eq. 7), K = diag(beta_k^2) = int Phi' Phi'^T. Gamma_eff and
@@ -28,6 +29,7 @@ B-form; the residual, P^T (cos psi C^T y_z - sin psi C^T y_x), costs O(n^2).
                       + w w_G (Gamma_eff cos psi + Gamma_z sin psi))] P + K                  (K3)
 with cos_ij = cos(psi_i - psi_j), sin_ij = sin(psi_i - psi_j), y = W_mu x_tt + c_d W x_t.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -51,7 +53,7 @@ def _loads(q, v, a, c_d, gamma, P, C, w):
     psi_tt = nodal[:, 2].copy()
     s = np.sin(psi)
     c = np.cos(psi)
-    rates = np.empty((n, 4))                  # integrands of x_t, z_t, x_tt, z_tt
+    rates = np.empty((n, 4))  # integrands of x_t, z_t, x_tt, z_tt
     for i in range(n):
         psi_t2 = psi_t[i] * psi_t[i]
         rates[i, 0] = -s[i] * psi_t[i]
@@ -69,10 +71,12 @@ def _loads(q, v, a, c_d, gamma, P, C, w):
 
 
 @njit(cache=True, nogil=True)
-def _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G,
-              K_diag):
-    nodal = c * tail_z - s * tail_x + J_d * w * psi_tt - Gamma_eff * w * w_G * s \
-        + Gamma_z * w * w_G * c                                              # Eq. (B3)
+def _residual(
+    q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag
+):
+    nodal = (
+        c * tail_z - s * tail_x + J_d * w * psi_tt - Gamma_eff * w * w_G * s + Gamma_z * w * w_G * c
+    )  # Eq. (B3)
     return P.T @ nodal + K_diag * (q + eta_d * v)
 
 
@@ -81,13 +85,13 @@ def modal_residual(q, v, a, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w,
     """r(q, v, a, tau) of Eq. (11) (Lagrangian form) with the body acceleration (Gamma_eff,
     Gamma_z) = (G_x, G_z)(tau) of Eq. (B1); upright Gamma_eff = Gamma - a_x sin(Omega tau)."""
     psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
-    return _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w,
-                     w_G, K_diag)
+    return _residual(
+        q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag
+    )
 
 
 @njit(cache=True, nogil=True)
-def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, w, w_G, G,
-             G_mu):
+def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, w, w_G, G, G_mu):
     """The middle matrices of Eqs. (K1)-(K3), stacked (3n, n): M, then C_v, then K_q."""
     n = s.size
     mid = np.empty((3 * n, n))
@@ -98,28 +102,33 @@ def _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, 
             gm, g = G_mu[i, j], c_d * G[i, j]
             mid[i, j] = gm * cos_ij
             mid[n + i, j] = 2.0 * gm * sin_ij * psi_t[j] + g * cos_ij
-            mid[2 * n + i, j] = gm * (sin_ij * psi_tt[j] - cos_ij * psi_t[j] * psi_t[j]) \
-                + g * sin_ij * psi_t[j]
+            mid[2 * n + i, j] = (
+                gm * (sin_ij * psi_tt[j] - cos_ij * psi_t[j] * psi_t[j]) + g * sin_ij * psi_t[j]
+            )
         mid[i, i] += J_d * w[i]
         mid[2 * n + i, i] -= c[i] * tail_x[i] + s[i] * tail_z[i] + Gamma_eff * w[i] * w_G[i] * c[i]
-        mid[2 * n + i, i] -= Gamma_z * w[i] * w_G[i] * s[i]                  # Eq. (B3)
+        mid[2 * n + i, i] -= Gamma_z * w[i] * w_G[i] * s[i]  # Eq. (B3)
     return mid
 
 
 @njit(cache=True, nogil=True)
-def modal_residual_jacobians(q, v, a, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w,
-                             w_G, K_diag, G, G_mu):
+def modal_residual_jacobians(
+    q, v, a, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G, G_mu
+):
     """r of :func:`modal_residual` and its exact (dr/dq, dr/dv, dr/da) of Eqs. (K1)-(K3),
     each (N, N); G = C^T W C and G_mu = C^T W_mu C."""
     psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
-    r = _residual(q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w,
-                  w_G, K_diag)
+    r = _residual(
+        q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag
+    )
     n, N = P.shape
-    MP = _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, w, w_G,
-                  G, G_mu) @ P
+    MP = (
+        _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, w, w_G, G, G_mu)
+        @ P
+    )
     M = P.T @ MP[:n]
-    Cv = P.T @ MP[n:2 * n]
-    Kq = P.T @ MP[2 * n:]
+    Cv = P.T @ MP[n : 2 * n]
+    Kq = P.T @ MP[2 * n :]
     for k in range(N):
         Kq[k, k] += K_diag[k]
         Cv[k, k] += eta_d * K_diag[k]
@@ -127,30 +136,57 @@ def modal_residual_jacobians(q, v, a, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma
 
 
 @njit(cache=True, nogil=True)
-def modal_residual_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G,
-                         K_diag):
+def modal_residual_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
     """:func:`modal_residual` at n_t samples: Q, V, A (N, n_t), Gamma_eff and Gamma_z (n_t,)
     -> (N, n_t)."""
     out = np.empty(Q.shape)
     for j in range(Q.shape[1]):
-        out[:, j] = modal_residual(np.ascontiguousarray(Q[:, j]), np.ascontiguousarray(V[:, j]),
-                                   np.ascontiguousarray(A[:, j]), Gamma_eff[j], Gamma_z[j],
-                                   J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag)
+        out[:, j] = modal_residual(
+            np.ascontiguousarray(Q[:, j]),
+            np.ascontiguousarray(V[:, j]),
+            np.ascontiguousarray(A[:, j]),
+            Gamma_eff[j],
+            Gamma_z[j],
+            J_d,
+            c_d,
+            eta_d,
+            gamma,
+            P,
+            C,
+            w,
+            w_G,
+            K_diag,
+        )
     return out
 
 
 @njit(cache=True, nogil=True)
-def modal_jacobians_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G,
-                          K_diag, G, G_mu):
+def modal_jacobians_batch(
+    Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G, G_mu
+):
     """The Jacobians of :func:`modal_residual_jacobians` at n_t samples, row-major
     flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t)."""
     N, n_t = Q.shape
     out = np.empty((3, N * N, n_t))
     for j in range(n_t):
         _, Kq, Cv, M = modal_residual_jacobians(
-            np.ascontiguousarray(Q[:, j]), np.ascontiguousarray(V[:, j]),
-            np.ascontiguousarray(A[:, j]), Gamma_eff[j], Gamma_z[j], J_d, c_d, eta_d, gamma,
-            P, C, w, w_G, K_diag, G, G_mu)
+            np.ascontiguousarray(Q[:, j]),
+            np.ascontiguousarray(V[:, j]),
+            np.ascontiguousarray(A[:, j]),
+            Gamma_eff[j],
+            Gamma_z[j],
+            J_d,
+            c_d,
+            eta_d,
+            gamma,
+            P,
+            C,
+            w,
+            w_G,
+            K_diag,
+            G,
+            G_mu,
+        )
         out[0, :, j] = Kq.ravel()
         out[1, :, j] = Cv.ravel()
         out[2, :, j] = M.ravel()

@@ -5,6 +5,7 @@ of Eqs. (K1)-(K3), from the kernels of ModalBeam.residual_and_jacobians
 The body acceleration (G_x, G_z) = (G_x0 - a_x sin(Omega tau), G_z0 - a_z sin(Omega tau))
 of Eq. (B1).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -25,8 +26,9 @@ def residual_tangent(q, v, a, tau, data, c_q, c_v, c_a, want, r, S):
     if not want:
         r[:] = modal_residual(q, v, a, G_x, G_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag)
         return
-    res, K, Cv, M = modal_residual_jacobians(q, v, a, G_x, G_z, J_d, c_d, eta_d, gamma, P, C,
-                                             w, w_G, K_diag, G, G_mu)
+    res, K, Cv, M = modal_residual_jacobians(
+        q, v, a, G_x, G_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G, G_mu
+    )
     r[:] = res
     N = q.shape[0]
     for i in range(N):

@@ -11,6 +11,7 @@ here the growing exponentials are rewritten as exp(b (S - 1)), which never excee
 
 Phi_k(0) = 0 and Phi_k'(1) = 0 for every k; int Phi_j' Phi_k' = beta_k^2 delta_jk.
 """
+
 from __future__ import annotations
 
 import functools
@@ -18,6 +19,7 @@ import math
 
 import numpy as np
 import scipy.optimize
+
 from physics.errors import BadInput
 
 MAX_MODES = 20
@@ -36,8 +38,14 @@ def beta_roots(n_modes: int) -> np.ndarray:
     roots = []
     for k in range(1, n_modes + 1):
         centre = (k - 0.5) * math.pi
-        root = scipy.optimize.brentq(_frequency_function, centre - 0.5, centre + 0.5,
-                                     xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+        root = scipy.optimize.brentq(
+            _frequency_function,
+            centre - 0.5,
+            centre + 0.5,
+            xtol=1e-15,
+            rtol=4 * np.finfo(float).eps,
+            maxiter=200,
+        )
         roots.append(root)
     out = np.array(roots)
     out.setflags(write=False)
@@ -60,8 +68,8 @@ def phi(S: np.ndarray, n_modes: int, derivative: int = 0) -> np.ndarray:
     beta = beta_roots(n_modes)[None, :]
     sigma, growth = _sigma_terms(beta)
     bS = beta * S
-    A = growth * np.exp(beta * (S - 1.0))      # (1 - sigma) e^{bS}
-    B = (1.0 + sigma) * np.exp(-bS)            # (1 + sigma) e^{-bS}
+    A = growth * np.exp(beta * (S - 1.0))  # (1 - sigma) e^{bS}
+    B = (1.0 + sigma) * np.exp(-bS)  # (1 + sigma) e^{-bS}
     sin, cos = np.sin(bS), np.cos(bS)
     if derivative == 0:
         return sin + sigma * cos + 0.5 * (A - B)

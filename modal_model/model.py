@@ -1,4 +1,5 @@
 """ModalBeam: the rotation-based modal model as a solvers.protocol.MechanicalSystem."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,9 +10,9 @@ from modal_model import _kernels, recovery, statics
 from modal_model.basis import MAX_MODES, beta_roots, phi
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case, with_forcing
+from physics.errors import BadInput, NoSolution
 from solvers.observables import Observable
 from solvers.protocol import BatchJacobians
-from physics.errors import BadInput, NoSolution
 
 
 def default_n_quad(n_modes: int) -> int:
@@ -42,8 +43,11 @@ class ModalBeam:
     """
 
     def __init__(self, case: Case, n_modes: int = 6, n_quad: int | None = None):
-        if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) \
-                or not 1 <= n_modes <= MAX_MODES:
+        if (
+            isinstance(n_modes, bool)
+            or not isinstance(n_modes, (int, np.integer))
+            or not 1 <= n_modes <= MAX_MODES
+        ):
             raise BadInput(f"n_modes (N) must be an integer in [1, {MAX_MODES}], got {n_modes!r}")
         if not isinstance(case, Case):
             raise BadInput(f"case must be a physics.case.Case, got {type(case).__name__}")
@@ -53,14 +57,16 @@ class ModalBeam:
         self.S, self.w, self.C = chebyshev_grid(self.n_quad)
         self.P = np.ascontiguousarray(phi(self.S, self.n_dof))
         self.beta = beta_roots(self.n_dof)
-        self.K_diag = self.beta**2                       # int Phi_j' Phi_k' = beta_k^2 delta_jk
-        self.w_G = (1.0 - self.S) + case.tip_mass_ratio           # Eq. (5): m (L - s) + M
+        self.K_diag = self.beta**2  # int Phi_j' Phi_k' = beta_k^2 delta_jk
+        self.w_G = (1.0 - self.S) + case.tip_mass_ratio  # Eq. (5): m (L - s) + M
         self.phi_tip = self.P[-1].copy()
         self._C = np.ascontiguousarray(self.C)
         self._w = np.ascontiguousarray(self.w)
         # G = C^T W C and G_mu = C^T W_mu C, constant, for the Jacobians (modal_model._kernels)
         self._G = np.ascontiguousarray(self.C.T @ (self.w[:, None] * self.C))
-        self._G_mu = np.ascontiguousarray(self._G + case.tip_mass_ratio * np.outer(self.C[-1], self.C[-1]))
+        self._G_mu = np.ascontiguousarray(
+            self._G + case.tip_mass_ratio * np.outer(self.C[-1], self.C[-1])
+        )
 
     # --- protocol -----------------------------------------------------------------
     def with_params(self, **changes) -> "ModalBeam":
@@ -86,10 +92,22 @@ class ModalBeam:
             body = (p.Gamma_eff(tau), p.Gamma_eff_z(tau))
         else:
             tau = np.atleast_1d(np.asarray(tau, dtype=float))
-            body = (np.array([p.Gamma_eff(float(t)) for t in tau]),
-                    np.array([p.Gamma_eff_z(float(t)) for t in tau]))
-        return (*body, p.J_d, p.c_d, p.eta_d, p.tip_mass_ratio, self.P, self._C, self._w,
-                self.w_G, self.K_diag)
+            body = (
+                np.array([p.Gamma_eff(float(t)) for t in tau]),
+                np.array([p.Gamma_eff_z(float(t)) for t in tau]),
+            )
+        return (
+            *body,
+            p.J_d,
+            p.c_d,
+            p.eta_d,
+            p.tip_mass_ratio,
+            self.P,
+            self._C,
+            self._w,
+            self.w_G,
+            self.K_diag,
+        )
 
     def residual(self, q, v, a, tau):
         """The residual of Eq. (11), r = M(q) a + f(q, v, tau).
@@ -114,7 +132,8 @@ class ModalBeam:
     def residual_and_jacobians(self, q, v, a, tau):
         """(r, (dr/dq, dr/dv, dr/da)) in one kernel call (protocol item 10)."""
         r, K, C, M = _kernels.modal_residual_jacobians(
-            _vec(q), _vec(v), _vec(a), *self._args(float(tau)), self._G, self._G_mu)
+            _vec(q), _vec(v), _vec(a), *self._args(float(tau)), self._G, self._G_mu
+        )
         return r, (K, C, M)
 
     def compiled_kernel(self):
@@ -122,28 +141,52 @@ class ModalBeam:
         modal_model._time_kernels); the tangents are dense (bandwidth N - 1)."""
         from modal_model import _time_kernels
         from solvers.time.compiled import CompiledKernel
+
         p = self.params
-        scalars = (*p.static_gravity, p.a_x, p.a_z, p.Omega, p.J_d, p.c_d, p.eta_d,
-                   p.tip_mass_ratio)
-        data = (*(float(x) for x in scalars), self.P, self._C, self._w, self.w_G, self.K_diag,
-                self._G, self._G_mu)
+        scalars = (
+            *p.static_gravity,
+            p.a_x,
+            p.a_z,
+            p.Omega,
+            p.J_d,
+            p.c_d,
+            p.eta_d,
+            p.tip_mass_ratio,
+        )
+        data = (
+            *(float(x) for x in scalars),
+            self.P,
+            self._C,
+            self._w,
+            self.w_G,
+            self.K_diag,
+            self._G,
+            self._G_mu,
+        )
         return CompiledKernel(_time_kernels.residual_tangent, data, self.n_dof - 1)
 
     def residual_batch(self, Q, V, A, tau) -> np.ndarray:
         """:meth:`residual` at n_t samples (protocol item 9): Q, V, A (N, n_t), tau
         (n_t,) -> (N, n_t), in one kernel call."""
-        return _kernels.modal_residual_batch(_batch(Q), _batch(V), _batch(A),
-                                             *self._args(np.atleast_1d(tau)))
+        return _kernels.modal_residual_batch(
+            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau))
+        )
 
     def jacobians_batch(self, Q, V, A, tau) -> BatchJacobians:
         """:meth:`jacobians` at n_t samples (protocol item 9), as dense N x N patterns in
         the :class:`solvers.protocol.BatchJacobians` format, in one kernel call."""
         K, C, M = _kernels.modal_jacobians_batch(
-            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G,
-            self._G_mu)
+            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G, self._G_mu
+        )
         N = self.n_dof
-        return BatchJacobians(indptr=np.arange(0, N * N + 1, N), indices=np.tile(np.arange(N), N),
-                              dq=K, dv=C, da=M, dense=True)
+        return BatchJacobians(
+            indptr=np.arange(0, N * N + 1, N),
+            indices=np.tile(np.arange(N), N),
+            dq=K,
+            dv=C,
+            da=M,
+            dense=True,
+        )
 
     def mass_matrix(self, q) -> np.ndarray:
         """M(q) (N, N) of Eq. (11): rotary, beam and tip-mass inertia."""
@@ -174,8 +217,11 @@ class ModalBeam:
     #: The tip response as solvers.observables: the deflection and the rotation change
     #: sign under the mirror psi -> -psi (their maxima are of the magnitude), the
     #: shortening does not.
-    observables = (Observable("w_tip", magnitude=True), Observable("psi_tip", magnitude=True),
-                   Observable("u_tip"))
+    observables = (
+        Observable("w_tip", magnitude=True),
+        Observable("psi_tip", magnitude=True),
+        Observable("u_tip"),
+    )
     #: The tip rotation recovered from the moment balance over a periodic orbit
     #: (modal_model.recovery): it converges in N like the integrals (N^-3), the series
     #: value of :meth:`tip` like N^-2.
@@ -215,8 +261,9 @@ class ModalBeam:
         x_nodes = self.C @ np.cos(psi)
         z_nodes = self.C @ np.sin(psi)
         S_out = np.linspace(0.0, 1.0, n_points)
-        interp = scipy.interpolate.BarycentricInterpolator(self.S, np.stack([x_nodes, z_nodes]),
-                                                           axis=1)
+        interp = scipy.interpolate.BarycentricInterpolator(
+            self.S, np.stack([x_nodes, z_nodes]), axis=1
+        )
         xz = interp(S_out)
         return xz[0], xz[1]
 
@@ -227,8 +274,13 @@ class ModalBeam:
         kinetic = 0.5 * v @ self.mass_matrix(q) @ v
         elastic = 0.5 * np.sum(self.K_diag * q * q)
         psi = self.psi(q)
-        body = self.w @ (self.w_G * (self.params.Gamma_eff(tau) * np.cos(psi)
-                                     + self.params.Gamma_eff_z(tau) * np.sin(psi)))
+        body = self.w @ (
+            self.w_G
+            * (
+                self.params.Gamma_eff(tau) * np.cos(psi)
+                + self.params.Gamma_eff_z(tau) * np.sin(psi)
+            )
+        )
         return float(kinetic + elastic + body)
 
     # --- linear analysis about the static equilibrium ---------------------------------
@@ -254,8 +306,10 @@ class ModalBeam:
         M, _, K = free.linear_matrices(q0=free.static_equilibrium())
         eig = scipy.linalg.eigh(K, M, eigvals_only=True)
         if eig[0] <= 0:
-            raise NoSolution(f"the equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
-                             f" Gamma = {self.params.Gamma_g} exceeds the critical load")
+            raise NoSolution(
+                f"the equilibrium is buckled (lowest eigenvalue {eig[0]:.3g});"
+                f" Gamma = {self.params.Gamma_g} exceeds the critical load"
+            )
         return np.sqrt(eig)
 
     def mode_shape(self, k: int = 0) -> np.ndarray:
@@ -280,8 +334,7 @@ class ModalBeam:
         -------
         q0, v0 : ndarray (N,) each; v0 = 0.
         """
-        return self._free().static_equilibrium() + w_tip * self.mode_shape(0), \
-            np.zeros(self.n_dof)
+        return self._free().static_equilibrium() + w_tip * self.mode_shape(0), np.zeros(self.n_dof)
 
 
 def _vec(x) -> np.ndarray:

@@ -5,12 +5,14 @@ the cumulative integration matrix for the nested integrals of Eq. (11).
 (exact for polynomials of degree < n); the last row of C is the Clenshaw-Curtis weight vector,
 since the last node is S = 1.
 """
+
 from __future__ import annotations
 
 import functools
 
 import numpy as np
 from numpy.polynomial import chebyshev
+
 from physics.errors import BadInput
 
 
@@ -19,15 +21,15 @@ def chebyshev_grid(n: int):
     """Nodes S (n,), increasing from 0 to 1, weights w (n,) and cumulative matrix C (n, n)."""
     if not (isinstance(n, int) and 4 <= n <= 1024):
         raise BadInput(f"n_quad must be an integer in [4, 1024], got {n!r}")
-    t = -np.cos(np.pi * np.arange(n) / (n - 1))          # Lobatto nodes on [-1, 1], increasing
-    V = chebyshev.chebvander(t, n - 1)                   # V[i, k] = T_k(t_i)
+    t = -np.cos(np.pi * np.arange(n) / (n - 1))  # Lobatto nodes on [-1, 1], increasing
+    V = chebyshev.chebvander(t, n - 1)  # V[i, k] = T_k(t_i)
     # Antiderivatives of T_k from -1, evaluated at the nodes; factor 1/2 maps [-1, 1] to [0, 1].
     Vint = np.empty_like(V)
     for k in range(n):
         coeff = np.zeros(n)
         coeff[k] = 1.0
         Vint[:, k] = chebyshev.chebval(t, chebyshev.chebint(coeff, lbnd=-1.0))
-    C = 0.5 * np.linalg.solve(V.T, Vint.T).T             # C = Vint V^{-1} / 2
+    C = 0.5 * np.linalg.solve(V.T, Vint.T).T  # C = Vint V^{-1} / 2
     S = 0.5 * (t + 1.0)
     S[0], S[-1] = 0.0, 1.0
     w = C[-1].copy()

@@ -32,6 +32,7 @@ then 4e-8 from H = 50 instead of 4e-6).
 The model offers it as its orbit observable ``psi_tip_balance`` (solvers.observables), a
 magnitude like the series value ``psi_tip``.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -73,8 +74,13 @@ def bending_moment(beam, q, v, a, tau) -> np.ndarray:
     fx = -x_tt - p.c_d * x_t - G_x
     fz = -z_tt - p.c_d * z_t - G_z
     Fx, Fz = -p.tip_mass_ratio * (x_tt[-1] + G_x), -p.tip_mass_ratio * (z_tt[-1] + G_z)
-    return (_tail(C, x * fz - z * fx) - (x * _tail(C, fz) - z * _tail(C, fx))
-            + (x[-1] - x) * Fz - (z[-1] - z) * Fx - p.J_d * _tail(C, psi_tt))
+    return (
+        _tail(C, x * fz - z * fx)
+        - (x * _tail(C, fz) - z * _tail(C, fx))
+        + (x[-1] - x) * Fz
+        - (z[-1] - z) * Fx
+        - p.J_d * _tail(C, psi_tt)
+    )
 
 
 def tip_rotation_from_moments(beam, q, v, a, tau, omega: float) -> np.ndarray:
@@ -91,7 +97,7 @@ def tip_rotation_from_moments(beam, q, v, a, tau, omega: float) -> np.ndarray:
     -------
     psi_tip : ndarray (n_t,), the tip rotation [rad] at the same times.
     """
-    rhs = beam.w @ bending_moment(beam, q, v, a, tau)       # int_0^1 m dS
+    rhs = beam.w @ bending_moment(beam, q, v, a, tau)  # int_0^1 m dS
     return kelvin_voigt_periodic(rhs, omega, beam.params.eta_d)
 
 

@@ -11,6 +11,7 @@ Newton with the exact tangent of the kernels (Eq. K3 at v = a = 0), the weight a
 load steps lam = k / n_steps (each from the last converged state; a step whose Newton
 fails is split in two, up to MAX_SPLITS times).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -46,9 +47,11 @@ def static_equilibrium(beam) -> np.ndarray:
             continue
         splits += 1
         if splits > MAX_SPLITS:
-            raise ConvergenceFailure(f"static equilibrium of the modal model: Newton failed "
-                                     f"from load factor {lam:.6g} to {target:.6g} of the "
-                                     f"weight (G_x, G_z) = ({G_x:.6g}, {G_z:.6g})")
+            raise ConvergenceFailure(
+                f"static equilibrium of the modal model: Newton failed "
+                f"from load factor {lam:.6g} to {target:.6g} of the "
+                f"weight (G_x, G_z) = ({G_x:.6g}, {G_z:.6g})"
+            )
         step *= 0.5
     return q
 
@@ -60,8 +63,23 @@ def _newton(beam, q0: np.ndarray, G_x: float, G_z: float):
     q = q0.copy()
     for _ in range(MAX_NEWTON):
         r, K, _, _ = _kernels.modal_residual_jacobians(
-            q, zero, zero, G_x, G_z, p.J_d, p.c_d, p.eta_d, p.tip_mass_ratio, beam.P,
-            beam._C, beam._w, beam.w_G, beam.K_diag, beam._G, beam._G_mu)
+            q,
+            zero,
+            zero,
+            G_x,
+            G_z,
+            p.J_d,
+            p.c_d,
+            p.eta_d,
+            p.tip_mass_ratio,
+            beam.P,
+            beam._C,
+            beam._w,
+            beam.w_G,
+            beam.K_diag,
+            beam._G,
+            beam._G_mu,
+        )
         dq = np.linalg.solve(K, -r)
         if not np.all(np.isfinite(dq)):
             return q, False

@@ -15,12 +15,14 @@ horizontal beam sags towards w < 0), and the base displacement along
 
 G_x being the paper's effective gravity of Eq. (10) (theta = 0, a_z = 0).
 """
+
 from __future__ import annotations
 
 import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
+
 from physics.errors import BadInput
 
 SQRT2 = math.sqrt(2.0)
@@ -70,8 +72,14 @@ class SIData:
         return self.L_si**2 * math.sqrt(self.m_si / self.EI_si)
 
 
-def _check(name: str, value, low: float | None = None, high: float | None = None,
-           low_open: bool = False, high_open: bool = False) -> None:
+def _check(
+    name: str,
+    value,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> None:
     """Raise BadInput naming ``name`` and its allowed range unless ``value`` fits."""
     lo = "(" if low_open else "["
     hi = ")" if high_open else "]"
@@ -162,8 +170,16 @@ class Case:
         return case.with_excitation(level=level, a_x=a_x, direction=direction)
 
     @classmethod
-    def from_si(cls, si: SIData | None = None, *, c_d: float = 0.034, eta_d: float = 0.0023,
-                level: float | None = None, a_x: float | None = None, **changes) -> "Case":
+    def from_si(
+        cls,
+        si: SIData | None = None,
+        *,
+        c_d: float = 0.034,
+        eta_d: float = 0.0023,
+        level: float | None = None,
+        a_x: float | None = None,
+        **changes,
+    ) -> "Case":
         """Groups computed from SI data (Table 1, tip mass, g) by Eq. (9).
 
         The paper gives its damping only in dimensionless form, so ``c_d`` and ``eta_d``
@@ -184,8 +200,9 @@ class Case:
         groups.update(changes)
         return cls(**groups).with_excitation(level=level, a_x=a_x, direction=direction)
 
-    def with_excitation(self, level: float | None = None, a_x: float | None = None,
-                        direction: float | None = None) -> "Case":
+    def with_excitation(
+        self, level: float | None = None, a_x: float | None = None, direction: float | None = None
+    ) -> "Case":
         """A copy excited at RMS ``level`` in g or at the axial amplitude ``a_x`` (not
         both; neither: unchanged).
 
@@ -208,8 +225,9 @@ class Case:
             _check("direction", direction, 0.0, 0.5 * math.pi)
         if level is not None:
             _check("level", level, 0.0)
-            cos, sin = quarter_turn_cos_sin(self.excitation_angle if direction is None
-                                            else direction)
+            cos, sin = quarter_turn_cos_sin(
+                self.excitation_angle if direction is None else direction
+            )
             amplitude = SQRT2 * level * self.Gamma
             return self.replace(a_x=amplitude * cos, a_z=amplitude * sin)
         if a_x is not None:
@@ -220,8 +238,10 @@ class Case:
         """A validated copy with the named fields changed (ValueError for unknown ones)."""
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
-            raise BadInput(f"unknown case field(s) {sorted(unknown)}; known: "
-                             f"{[f.name for f in dataclasses.fields(self)]}")
+            raise BadInput(
+                f"unknown case field(s) {sorted(unknown)}; known: "
+                f"{[f.name for f in dataclasses.fields(self)]}"
+            )
         return dataclasses.replace(self, **changes)
 
     # --- derived quantities -------------------------------------------------------
@@ -256,7 +276,7 @@ class Case:
 
     @property
     def excitation(self) -> str:
-        """"parametric" (:attr:`straight`: the period-2 response of a tongue near 2 omega_1)
+        """ "parametric" (:attr:`straight`: the period-2 response of a tongue near 2 omega_1)
         or "forced" (a transverse body acceleration: the period-1 primary resonance near
         omega_1)."""
         return "parametric" if self.straight else "forced"
@@ -269,8 +289,7 @@ class Case:
     @property
     def level_g_rms(self) -> float:
         """RMS base acceleration in g, hypot(a_x, a_z) / (sqrt(2) Gamma)."""
-        return math.hypot(self.a_x, self.a_z) / (SQRT2 * self.Gamma) if self.Gamma > 0 \
-            else math.nan
+        return math.hypot(self.a_x, self.a_z) / (SQRT2 * self.Gamma) if self.Gamma > 0 else math.nan
 
     @property
     def forcing_period(self) -> float:
@@ -290,8 +309,11 @@ class Case:
         """The fields, the RMS level and the SI data (with T0) as a JSON-ready dict; the
         fields of :data:`DIRECTION_FIELDS` only where they differ from the paper's upright,
         axially shaken beam (so that its records read as before they existed)."""
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "si"
-               and not (f.name in DIRECTION_FIELDS and getattr(self, f.name) == 0.0)}
+        out = {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if f.name != "si" and not (f.name in DIRECTION_FIELDS and getattr(self, f.name) == 0.0)
+        }
         out["level_g_rms"] = self.level_g_rms
         if self.si is not None:
             out["si"] = dataclasses.asdict(self.si)

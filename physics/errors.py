@@ -13,6 +13,7 @@ a computation that did not succeed, and both from a programming error.
 Anything else that escapes is a bug: the command line reports it in one line as an
 internal error (its traceback with ``--debug``).
 """
+
 from __future__ import annotations
 
 
@@ -36,5 +37,4 @@ class NoSolution(NumericalFailure):
     """The sought solution or special point does not exist for these inputs."""
 
 
-__all__ = ["BadInput", "BeamcheckError", "ConvergenceFailure", "NoSolution",
-           "NumericalFailure"]
+__all__ = ["BadInput", "BeamcheckError", "ConvergenceFailure", "NoSolution", "NumericalFailure"]

@@ -8,6 +8,7 @@ entries, the 4-element order-4 FE beam at H = 30). :func:`galerkin_fill` walks t
 block structure itself (as :func:`galerkin_pattern`), so that an entry costs its table
 reads and one write: no index arrays of the size of the Jacobian are read.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,8 +16,7 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def accumulate_galerkin(out, table, nonzero, p, kl, i1, w1, i2, w2, slot_factor, slot,
-                        factor):
+def accumulate_galerkin(out, table, nonzero, p, kl, i1, w1, i2, w2, slot_factor, slot, factor):
     """out[j] += factor slot_factor[slot[j]] (table[p[j], i1[kl[j]]] w1[kl[j]]
     + table[p[j], i2[kl[j]]] w2[kl[j]]) for every entry j (solvers.hb FourierBasis
     galerkin_entries, with the column factor of G D or G D^2), skipping the entries of
@@ -101,9 +101,28 @@ def _retained_slots(sub, m):
 
 
 @njit(cache=True, nogil=True)
-def galerkin_fill(rows, cols, order, m, row_sub, col_sub, n_out, tables, nonzeros,
-                  term_orders, term_factors, i1, w1, i2, w2, partner, d1w, d2w, row_scale,
-                  col_scale):
+def galerkin_fill(
+    rows,
+    cols,
+    order,
+    m,
+    row_sub,
+    col_sub,
+    n_out,
+    tables,
+    nonzeros,
+    term_orders,
+    term_factors,
+    i1,
+    w1,
+    i2,
+    w2,
+    partner,
+    d1w,
+    d2w,
+    row_scale,
+    col_scale,
+):
     """The data of a Galerkin matrix sum_t factor_t G[X_t] D^order_t on a subspace, in
     the CSR order of :func:`galerkin_pattern` (same arguments rows ... col_sub; n_out its
     entry count), scaled by row_scale[DOF of the row] col_scale[DOF of the column].
@@ -128,7 +147,7 @@ def galerkin_fill(rows, cols, order, m, row_sub, col_sub, n_out, tables, nonzero
                 entry = order[q]
                 c = cols[entry]
                 first, last = slot_ptr[c], slot_ptr[c + 1]
-                buffer[:last - first] = 0.0
+                buffer[: last - first] = 0.0
                 for term in range(term_orders.size):
                     if not nonzeros[term][entry]:
                         continue
@@ -138,8 +157,7 @@ def galerkin_fill(rows, cols, order, m, row_sub, col_sub, n_out, tables, nonzero
                         l = slots[j]
                         e = k * m + (partner[l] if o == 1 else l)
                         weight = f * (d1w[l] if o == 1 else d2w[l] if o == 2 else 1.0)
-                        buffer[j - first] += weight * (row[i1[e]] * w1[e]
-                                                       + row[i2[e]] * w2[e])
+                        buffer[j - first] += weight * (row[i1[e]] * w1[e] + row[i2[e]] * w2[e])
                 scale = row_scale[i] * col_scale[c]
                 for j in range(last - first):
                     out[t + j] = buffer[j] * scale

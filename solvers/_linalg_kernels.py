@@ -7,6 +7,7 @@ complement through dense copies of whole blocks cost more than the LU itself. Th
 touch every stored entry once and leave the flops to one BLAS product per group of
 eliminated unknowns.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,8 +15,21 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def dense_schur(rr_ptr, rr_i, rr_d, ry_col_ptr, ry_rows, ry_d, yr_ptr, yr_i, yr_d, d_inv,
-                group_ptr, group_ys, n_r):
+def dense_schur(
+    rr_ptr,
+    rr_i,
+    rr_d,
+    ry_col_ptr,
+    ry_rows,
+    ry_d,
+    yr_ptr,
+    yr_i,
+    yr_d,
+    d_inv,
+    group_ptr,
+    group_ys,
+    n_r,
+):
     """S = A_rr - A_ry diag(d_inv) A_yr as a dense (n_r, n_r) array: A_rr and A_yr in CSR,
     A_ry in CSC (ry_col_ptr, ry_rows). Each group of eliminated unknowns adds one dense
     product B C over the union of its rows and columns (any grouping is exact; unknowns
@@ -29,7 +43,7 @@ def dense_schur(rr_ptr, rr_i, rr_d, ry_col_ptr, ry_rows, ry_d, yr_ptr, yr_i, yr_
     rows = np.empty(n_r, np.int64)
     cols = np.empty(n_r, np.int64)
     for g in range(group_ptr.size - 1):
-        ys = group_ys[group_ptr[g]:group_ptr[g + 1]]
+        ys = group_ys[group_ptr[g] : group_ptr[g + 1]]
         n_rows = n_cols = 0
         for y in ys:
             for e in range(ry_col_ptr[y], ry_col_ptr[y + 1]):
@@ -171,8 +185,9 @@ def _add_to_separator(p, q, value, n_band, kl, ku, band, border_col, border_row,
 
 
 @njit(cache=True, nogil=True)
-def add_separator_entries(indptr, indices, data, separator, position, n_band, kl, ku, band,
-                          border_col, border_row, corner):
+def add_separator_entries(
+    indptr, indices, data, separator, position, n_band, kl, ku, band, border_col, border_row, corner
+):
     """Add the entries of the CSR matrix A between two separator unknowns (``separator``
     in their order; ``position``: index -> its place there, -1 elsewhere)."""
     for p in range(separator.size):
@@ -180,8 +195,9 @@ def add_separator_entries(indptr, indices, data, separator, position, n_band, kl
         for e in range(indptr[i], indptr[i + 1]):
             q = position[indices[e]]
             if q >= 0:
-                _add_to_separator(p, q, data[e], n_band, kl, ku, band, border_col,
-                                  border_row, corner)
+                _add_to_separator(
+                    p, q, data[e], n_band, kl, ku, band, border_col, border_row, corner
+                )
 
 
 @njit(cache=True, nogil=True)
@@ -189,5 +205,6 @@ def add_separator_block(G, where, n_band, kl, ku, band, border_col, border_row, 
     """Add the dense block G at the separator places ``where`` (rows and columns)."""
     for a in range(where.size):
         for b in range(where.size):
-            _add_to_separator(where[a], where[b], G[a, b], n_band, kl, ku, band, border_col,
-                              border_row, corner)
+            _add_to_separator(
+                where[a], where[b], G[a, b], n_band, kl, ku, band, border_col, border_row, corner
+            )

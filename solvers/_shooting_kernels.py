@@ -5,6 +5,7 @@ the thread pool of OpenBLAS turns each tiny LAPACK solve into milliseconds of wa
 and Python overhead would dominate anyway. Shapes: s stages, n degrees of freedom;
 Ks, Cs, Ms are (s, n, n) stacks of dr/dq, dr/dv, dr/da at the stages.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -35,6 +35,7 @@ sign where a further pair passes through +1: a branch point to another family (a
 internal resonance j:1 with a higher mode, whose multiplier exp(i omega_m T) reaches
 exp(2 pi i j)) or a fold of the family in its energy.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -62,10 +63,12 @@ def check_conservative(system, q_ref) -> None:
     forced = float(np.max(np.abs(r1 - r0)))
     damped = float(np.max(np.abs(to_dense(C))))
     if forced > CONSERVATIVE_TOL * scale or damped > CONSERVATIVE_TOL * scale:
-        raise BadInput(f"the system must be autonomous and undamped for free periodic "
-                       f"orbits: its residual changes by {forced:.3g} over tau (forcing) and "
-                       f"|dr/dv| = {damped:.3g} at rest (damping); set the excitation and "
-                       f"the damping to zero")
+        raise BadInput(
+            f"the system must be autonomous and undamped for free periodic "
+            f"orbits: its residual changes by {forced:.3g} over tau (forcing) and "
+            f"|dr/dv| = {damped:.3g} at rest (damping); set the excitation and "
+            f"the damping to zero"
+        )
 
 
 def conservative_reference(system, reference=None) -> np.ndarray:
@@ -153,13 +156,16 @@ def conservative_stability(mu, period: float, tol: float) -> dict:
     trivial, others = mu[order[:2]], mu[order[2:]]
     radius = float(np.max(np.abs(others))) if others.size else 1.0
     stable = radius <= 1.0 + tol
-    return {"multipliers": mu, "exponents": floquet_exponents(mu, period),
-            "max_abs_multiplier": radius, "stable": stable,
-            "stability": "stable" if stable else "unstable",
-            "trivial_multiplier_error": float(np.max(np.abs(trivial - 1.0))) if trivial.size
-            else None,
-            "floquet_test": float(np.real(np.prod(_unit_factor(others)))),
-            "nearest_one": float(np.min(np.abs(others - 1.0))) if others.size else None}
+    return {
+        "multipliers": mu,
+        "exponents": floquet_exponents(mu, period),
+        "max_abs_multiplier": radius,
+        "stable": stable,
+        "stability": "stable" if stable else "unstable",
+        "trivial_multiplier_error": float(np.max(np.abs(trivial - 1.0))) if trivial.size else None,
+        "floquet_test": float(np.real(np.prod(_unit_factor(others)))),
+        "nearest_one": float(np.min(np.abs(others - 1.0))) if others.size else None,
+    }
 
 
 def _unit_factor(mu: np.ndarray) -> np.ndarray:
@@ -179,8 +185,10 @@ def orbit_energy(system, Q, V) -> dict:
         return {}
     values = np.array([system.energy(Q[:, k], V[:, k]) for k in range(Q.shape[1])])
     mean = float(values.mean())
-    return {"energy": mean,
-            "energy_drift": float((values.max() - values.min()) / max(1.0, abs(mean)))}
+    return {
+        "energy": mean,
+        "energy_drift": float((values.max() - values.min()) / max(1.0, abs(mean))),
+    }
 
 
 def split_unknowns(y, n_unknowns: int) -> tuple:
@@ -197,11 +205,18 @@ def check_direction(name: str, c, n_dof: int) -> np.ndarray:
     finite numbers, not all zero."""
     c = np.asarray(c, dtype=float)
     if c.shape != (n_dof,) or not np.all(np.isfinite(c)) or not np.any(c):
-        raise BadInput(f"{name} must be {n_dof} finite numbers, not all zero, got shape "
-                       f"{c.shape}")
+        raise BadInput(f"{name} must be {n_dof} finite numbers, not all zero, got shape {c.shape}")
     return c
 
 
-__all__ = ["CONSERVATIVE_TOL", "UnfoldedSystem", "check_conservative", "conservative_reference",
-           "check_direction", "conservative_stability", "orbit_energy", "split_unknowns",
-           "unfolding_damping"]
+__all__ = [
+    "CONSERVATIVE_TOL",
+    "UnfoldedSystem",
+    "check_conservative",
+    "conservative_reference",
+    "check_direction",
+    "conservative_stability",
+    "orbit_energy",
+    "split_unknowns",
+    "unfolding_damping",
+]

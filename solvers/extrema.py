@@ -44,6 +44,7 @@ solvers.hb.HarmonicBalanceProblem (the Fourier series, parabolic interpolation o
 phase) and solvers.shooting.ShootingProblem (the discrete flow, Brent on the time with
 fractional Gauss-Legendre steps); the names to locate are keys of it.
 """
+
 from __future__ import annotations
 
 import logging
@@ -97,10 +98,19 @@ class Extremum:
     meta: dict = field(default_factory=dict)
 
     def to_json(self, parameter: str = "lam") -> dict:
-        return to_jsonable({"name": self.name, "value": self.value, parameter: self.lam,
-                            "stored_max": self.stored_max, "bracket": list(self.bracket),
-                            "index": self.index, "located": self.located,
-                            "message": self.message, "n_corrections": self.n_corrections})
+        return to_jsonable(
+            {
+                "name": self.name,
+                "value": self.value,
+                parameter: self.lam,
+                "stored_max": self.stored_max,
+                "bracket": list(self.bracket),
+                "index": self.index,
+                "located": self.located,
+                "message": self.message,
+                "n_corrections": self.n_corrections,
+            }
+        )
 
 
 class BranchPath:
@@ -111,23 +121,27 @@ class BranchPath:
         self.problem = problem
         self.corrector = Corrector(problem, options or ContinuationOptions())
         self.points, z = [], []
-        for pt in branch.points:             # a located point may repeat a stored one
+        for pt in branch.points:  # a located point may repeat a stored one
             zi = self.corrector.to_z(pt.x, pt.lam)
             if not z or np.any(zi != z[-1]):
                 self.points.append(pt)
                 z.append(zi)
         if len(self.points) < 2:
-            raise BadInput(f"branch must have at least 2 distinct points, got "
-                           f"{len(self.points)}")
+            raise BadInput(f"branch must have at least 2 distinct points, got {len(self.points)}")
         self.z = np.array(z)
         chords = np.diff(self.z, axis=0)
         self.length = np.linalg.norm(chords, axis=1)
         self.normal = chords / self.length[:, None]
-        self.t = np.array([_unit(pt.tangent) if np.size(pt.tangent) == self.z.shape[1]
-                           else self.normal[min(i, len(self.normal) - 1)]
-                           for i, pt in enumerate(self.points)])
+        self.t = np.array(
+            [
+                _unit(pt.tangent)
+                if np.size(pt.tangent) == self.z.shape[1]
+                else self.normal[min(i, len(self.normal) - 1)]
+                for i, pt in enumerate(self.points)
+            ]
+        )
         self.n_corrections = 0
-        self._lu = None                    # the last Newton corrector's factorisation
+        self._lu = None  # the last Newton corrector's factorisation
 
     def point(self, step: int, sigma: float):
         """(x, lam) at arclength sigma in [0, length[step]] along chord ``step``."""
@@ -138,11 +152,15 @@ class BranchPath:
         L, u = self.length[step], sigma / self.length[step]
         t0, t1 = self.t[step], self.t[step + 1]
         if t0 @ self.normal[step] <= 0.0 or t1 @ self.normal[step] <= 0.0:
-            t0 = t1 = self.normal[step]                 # tangents not along the chord
-        guess = ((2 * u**3 - 3 * u**2 + 1) * self.z[step] + (u**3 - 2 * u**2 + u) * L * t0
-                 + (-2 * u**3 + 3 * u**2) * self.z[step + 1] + (u**3 - u**2) * L * t1)
+            t0 = t1 = self.normal[step]  # tangents not along the chord
+        guess = (
+            (2 * u**3 - 3 * u**2 + 1) * self.z[step]
+            + (u**3 - 2 * u**2 + u) * L * t0
+            + (-2 * u**3 + 3 * u**2) * self.z[step + 1]
+            + (u**3 - u**2) * L * t1
+        )
         normal = self.normal[step]
-        guess += (self.z[step] + sigma * normal - guess) @ normal * normal   # on the plane
+        guess += (self.z[step] + sigma * normal - guess) @ normal * normal  # on the plane
         self.n_corrections += 1
         z = None if self._lu is None else self.corrector.chord_correct(guess, normal, self._lu)
         if z is None:
@@ -151,8 +169,13 @@ class BranchPath:
         return self.corrector.x_lam(z)
 
 
-def locate_extrema(problem, branch: Branch, options: ContinuationOptions | None = None,
-                   names=None, sigma_tol: float = SIGMA_TOL) -> dict:
+def locate_extrema(
+    problem,
+    branch: Branch,
+    options: ContinuationOptions | None = None,
+    names=None,
+    sigma_tol: float = SIGMA_TOL,
+) -> dict:
     """The maximum of each amplitude in ``names`` along ``branch``.
 
     Parameters
@@ -172,13 +195,17 @@ def locate_extrema(problem, branch: Branch, options: ContinuationOptions | None 
     {name: Extremum}.
     """
     if not hasattr(problem, "observable_maxima"):
-        raise BadInput(f"problem {type(problem).__name__} has no observable_maxima(x, lam): "
-                       "the amplitude functional of the extrema")
+        raise BadInput(
+            f"problem {type(problem).__name__} has no observable_maxima(x, lam): "
+            "the amplitude functional of the extrema"
+        )
     names = problem.observable_keys if names is None else tuple(names)
     unknown = set(names) - set(problem.observable_keys)
     if unknown:
-        raise BadInput(f"names must be among the problem's observable_keys "
-                       f"{problem.observable_keys}, got {sorted(unknown)}")
+        raise BadInput(
+            f"names must be among the problem's observable_keys "
+            f"{problem.observable_keys}, got {sorted(unknown)}"
+        )
     path = BranchPath(problem, branch, options)
     amplitudes = _Amplitudes(path)
     return {name: _locate_one(path, amplitudes, name, sigma_tol) for name in names}
@@ -220,30 +247,70 @@ def _locate_one(path: BranchPath, amplitudes, name: str, sigma_tol: float) -> Ex
         try:
             step, sigma, value = _search(path, amplitudes, name, steps, sigma_tol)
         except CorrectorFailure as fail:
-            return _stored(points, stored, name, i, f"not located ({fail}); the stored "
-                                                    f"point is kept", path, start)
+            return _stored(
+                points,
+                stored,
+                name,
+                i,
+                f"not located ({fail}); the stored point is kept",
+                path,
+                start,
+            )
         at_start = step == steps[0] and sigma <= 0.0
         at_end = step == steps[-1] and sigma >= path.length[step]
         if not (at_start or at_end):
             x, lam = path.point(step, sigma)
-            return Extremum(name, value, lam, x, float(stored.max()),
-                            (points[steps[0]].lam, points[steps[-1] + 1].lam),
-                            i, True, "", path.n_corrections - start)
+            return Extremum(
+                name,
+                value,
+                lam,
+                x,
+                float(stored.max()),
+                (points[steps[0]].lam, points[steps[-1] + 1].lam),
+                i,
+                True,
+                "",
+                path.n_corrections - start,
+            )
         j = steps[0] if at_start else steps[-1] + 1
         if j in (0, n_steps):
-            return _stored(points, stored, name, j, "the maximum lies at an end of the branch",
-                           path, start, value)
+            return _stored(
+                points,
+                stored,
+                name,
+                j,
+                "the maximum lies at an end of the branch",
+                path,
+                start,
+                value,
+            )
         i = j
-    return _stored(points, stored, name, i, f"no maximum inside the bracket after "
-                                            f"{len(seen)} moves", path, start)
+    return _stored(
+        points,
+        stored,
+        name,
+        i,
+        f"no maximum inside the bracket after {len(seen)} moves",
+        path,
+        start,
+    )
 
 
 def _stored(points, stored, name, i, message, path, start, value=None) -> Extremum:
     pt = points[i]
     log.info("%s maximum: %s", name, message)
-    return Extremum(name, float(stored[i] if value is None else value), pt.lam, pt.x,
-                    float(stored.max()), (pt.lam, pt.lam), i, False, message,
-                    path.n_corrections - start)
+    return Extremum(
+        name,
+        float(stored[i] if value is None else value),
+        pt.lam,
+        pt.x,
+        float(stored.max()),
+        (pt.lam, pt.lam),
+        i,
+        False,
+        message,
+        path.n_corrections - start,
+    )
 
 
 def _search(path: BranchPath, amplitudes, name: str, steps: list, sigma_tol: float):
@@ -260,8 +327,12 @@ def _search(path: BranchPath, amplitudes, name: str, steps: list, sigma_tol: flo
         return amplitudes(*where(sigma))[name]
 
     total = float(offsets[-1])
-    res = scipy.optimize.minimize_scalar(lambda s: -value(s), bounds=(0.0, total),
-                                         method="bounded", options={"xatol": sigma_tol * total})
+    res = scipy.optimize.minimize_scalar(
+        lambda s: -value(s),
+        bounds=(0.0, total),
+        method="bounded",
+        options={"xatol": sigma_tol * total},
+    )
     candidates = [(value(0.0), 0.0), (value(total), total), (-float(res.fun), float(res.x))]
     best, sigma = max(candidates, key=lambda c: c[0])
     step, s = where(sigma)

@@ -12,6 +12,7 @@ with a fourth-order Magnus integrator (Blanes, Casas, Oteo & Ros, Phys. Rep. 470
 Eq. 4.9) and one Richardson extrapolation; it shares no code with the shooting integrator,
 so the two check each other.
 """
+
 from __future__ import annotations
 
 import math
@@ -52,7 +53,7 @@ def floquet_exponents(mu: np.ndarray, period: float) -> np.ndarray:
 
 
 def classify(mu: np.ndarray, tol: float = STABILITY_TOL) -> str:
-    """"stable" if max |mu| < 1 - tol, "unstable" if max |mu| > 1 + tol, else "marginal"."""
+    """ "stable" if max |mu| < 1 - tol, "unstable" if max |mu| > 1 + tol, else "marginal"."""
     radius = float(np.max(np.abs(mu)))
     if radius < 1.0 - tol:
         return "stable"
@@ -143,8 +144,9 @@ class ParametricStiffness:
         return self.K0 + math.sin(self.Omega * tau) * self.K1
 
 
-def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
-                     tau0: float = 0.0, n_steps: int = 256) -> LinearFloquet:
+def monodromy_linear(
+    M: np.ndarray, C: np.ndarray, K_of_tau, period: float, tau0: float = 0.0, n_steps: int = 256
+) -> LinearFloquet:
     """Monodromy matrix of the linear periodic system M a + C v + K(tau) q = 0.
 
     First-order form y = (q, v), y' = A(tau) y with
@@ -179,8 +181,7 @@ def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
     >>> bool(abs(np.linalg.det(res.monodromy) - np.exp(-0.04 * np.pi)) < 1e-12)
     True
     """
-    if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 4 \
-            or n_steps % 2:
+    if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 4 or n_steps % 2:
         raise BadInput(f"n_steps must be an even integer >= 4, got {n_steps!r}")
     if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
         raise BadInput(f"period must be a finite number > 0, got {period!r}")
@@ -199,9 +200,9 @@ def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
         return A
 
     if isinstance(K_of_tau, ParametricStiffness):
-        exponents = _parametric_exponents(first_order(K_of_tau.K0),
-                                          first_order(K_of_tau.K1, damped=False),
-                                          K_of_tau.Omega)
+        exponents = _parametric_exponents(
+            first_order(K_of_tau.K0), first_order(K_of_tau.K1, damped=False), K_of_tau.Omega
+        )
     else:
         exponents = _generic_exponents(lambda tau: first_order(K_of_tau(tau)))
     fine = _magnus_monodromy(exponents(tau0, period, n_steps))
@@ -209,8 +210,7 @@ def monodromy_linear(M: np.ndarray, C: np.ndarray, K_of_tau, period: float,
     mu_fine = multipliers(fine)
     error = multiplier_distance(mu_fine, multipliers(coarse)) / 15.0
     extrapolated = fine + (fine - coarse) / 15.0
-    return LinearFloquet(extrapolated, multipliers(extrapolated), error, float(period),
-                         n_steps)
+    return LinearFloquet(extrapolated, multipliers(extrapolated), error, float(period), n_steps)
 
 
 _GAUSS = np.array([0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0])
@@ -225,11 +225,13 @@ def _gauss_times(tau0: float, period: float, n_steps: int):
 
 def _generic_exponents(A_of):
     """Magnus exponents of every step, A(tau) evaluated at the Gauss points."""
+
     def exponents(tau0, period, n_steps):
         h, taus = _gauss_times(tau0, period, n_steps)
         A1 = np.array([A_of(t) for t in taus[:, 0]])
         A2 = np.array([A_of(t) for t in taus[:, 1]])
         return 0.5 * h * (A1 + A2) + _COMMUTATOR * h * h * (A2 @ A1 - A1 @ A2)
+
     return exponents
 
 
@@ -240,8 +242,12 @@ def _parametric_exponents(A0, B, Omega):
     def exponents(tau0, period, n_steps):
         h, taus = _gauss_times(tau0, period, n_steps)
         s1, s2 = np.sin(Omega * taus[:, 0]), np.sin(Omega * taus[:, 1])
-        return (h * A0[None] + (0.5 * h * (s1 + s2))[:, None, None] * B[None]
-                + (_COMMUTATOR * h * h * (s1 - s2))[:, None, None] * commutator[None])
+        return (
+            h * A0[None]
+            + (0.5 * h * (s1 + s2))[:, None, None] * B[None]
+            + (_COMMUTATOR * h * h * (s1 - s2))[:, None, None] * commutator[None]
+        )
+
     return exponents
 
 

@@ -14,6 +14,7 @@ W_ij = h^2 (a^2)_ij K_i + h a_ij C_i + delta_ij M_i (K, C, M = dr/dq, dr/dv, dr/
 stage i, :class:`StageMatrix`), whose factorisation also gives the exact sensitivity of
 the step (solvers.shooting).
 """
+
 from __future__ import annotations
 
 import math
@@ -90,14 +91,22 @@ class StageMatrix:
 
     def __init__(self, jac, h, tab: GaussLegendre):
         self._jac = jac
-        if isinstance(jac, tuple):                  # dense (s, n, n) stacks
+        if isinstance(jac, tuple):  # dense (s, n, n) stacks
             LU, piv = _kernels.factor_newton_matrix(*jac, h, tab.a, tab.a2)
             self._solve = lambda B: _kernels.lu_solve(LU, piv, B)
             return
         s = tab.stages
-        blocks = [[combine((tab.a2[i, j] * h * h, jac[i][0]), (tab.a[i, j] * h, jac[i][1]),
-                           *([(1.0, jac[i][2])] if i == j else [])) for j in range(s)]
-                  for i in range(s)]
+        blocks = [
+            [
+                combine(
+                    (tab.a2[i, j] * h * h, jac[i][0]),
+                    (tab.a[i, j] * h, jac[i][1]),
+                    *([(1.0, jac[i][2])] if i == j else []),
+                )
+                for j in range(s)
+            ]
+            for i in range(s)
+        ]
         self._solve = factorize(sp.bmat(blocks, format="csc"))
 
     def solve(self, B: np.ndarray) -> np.ndarray:
@@ -141,8 +150,10 @@ def stage_newton(system, q0, v0, tau, h, tab: GaussLegendre, A, tol, max_newton)
     iteration; on failure it is None and ``message`` says why.
     """
     s, n = A.shape
-    scale = min(tol * max(1.0, float(np.max(np.abs(q0)))) / (h * h),
-                tol * max(1.0, float(np.max(np.abs(v0)))) / h)
+    scale = min(
+        tol * max(1.0, float(np.max(np.abs(q0)))) / (h * h),
+        tol * max(1.0, float(np.max(np.abs(v0)))) / h,
+    )
     taus = tau + tab.c * h
     step = previous = math.inf
     for it in range(1, max_newton + 1):
@@ -159,9 +170,22 @@ def stage_newton(system, q0, v0, tau, h, tab: GaussLegendre, A, tol, max_newton)
         theta = step / previous if it > 1 else 1.0
         if step <= scale or (theta < 0.5 and theta / (1.0 - theta) * step <= scale):
             return A, stage, it, ""
-    return A, None, max_newton, (f"no convergence in {max_newton} iterations, last "
-                                 f"update of the stage accelerations {step:.3g}")
+    return (
+        A,
+        None,
+        max_newton,
+        (
+            f"no convergence in {max_newton} iterations, last "
+            f"update of the stage accelerations {step:.3g}"
+        ),
+    )
 
 
-__all__ = ["GaussLegendre", "StageMatrix", "gauss_legendre", "residual_and_jacobians",
-           "stage_newton", "stage_states"]
+__all__ = [
+    "GaussLegendre",
+    "StageMatrix",
+    "gauss_legendre",
+    "residual_and_jacobians",
+    "stage_newton",
+    "stage_states",
+]

@@ -46,8 +46,10 @@ sits at Re = +5e-6, enough to flag a false instability. The central copy of an e
 family with imaginary part nu (mod w) lies at distance about sqrt(Re^2 + nu^2) from
 sigma = 0, so the slow, lightly damped families of the lowest modes, which decide
 stability, are among the eigenvalues nearest the shift; the heavily damped stiff families
-(axial, shear, higher bending modes of the FE model, |Re lambda| >> 1) are left out. The multipliers are exp(lambda T) over the response period T = 2 pi / w.
+(axial, shear, higher bending modes of the FE model, |Re lambda| >> 1) are left out. The
+multipliers are exp(lambda T) over the response period T = 2 pi / w.
 """
+
 from __future__ import annotations
 
 import logging
@@ -64,9 +66,9 @@ from solvers.linalg import factorization, with_substructures
 log = logging.getLogger(__name__)
 
 HILL_METHODS = ("auto", "dense", "sparse")
-CENTROID_SLACK = 1e-3     # sparse path: central copies |c| <= 1/2 + slack
-SHIFT_NUDGE = 1e-3        # a singular Q(sigma) is retried at sigma + SHIFT_NUDGE w
-COPY_TOL = 1e-7           # copies: equal real parts and imaginary parts k w apart, relative
+CENTROID_SLACK = 1e-3  # sparse path: central copies |c| <= 1/2 + slack
+SHIFT_NUDGE = 1e-3  # a singular Q(sigma) is retried at sigma + SHIFT_NUDGE w
+COPY_TOL = 1e-7  # copies: equal real parts and imaginary parts k w apart, relative
 
 
 @dataclass(frozen=True)
@@ -113,8 +115,9 @@ class HillOptions:
         if not np.isfinite(self.shift):
             raise BadInput(f"shift must be a finite real number, got {self.shift!r}")
         if not (np.isfinite(self.stability_tol) and self.stability_tol >= 0):
-            raise BadInput(f"stability_tol must be a finite number >= 0, got "
-                           f"{self.stability_tol!r}")
+            raise BadInput(
+                f"stability_tol must be a finite number >= 0, got {self.stability_tol!r}"
+            )
 
 
 @dataclass
@@ -144,8 +147,9 @@ class HillResult:
     n_computed: int
 
 
-def hill_floquet(blocks, n_dof: int, n_harmonics: int, omega: float,
-                 options: HillOptions | None = None) -> HillResult:
+def hill_floquet(
+    blocks, n_dof: int, n_harmonics: int, omega: float, options: HillOptions | None = None
+) -> HillResult:
     """Floquet exponents and multipliers by Hill's method, Eq. (H1).
 
     Parameters
@@ -177,28 +181,37 @@ def hill_floquet(blocks, n_dof: int, n_harmonics: int, omega: float,
     c = spectral_centroids(P, n_dof, n_harmonics)
     resolved = np.flatnonzero(np.isfinite(lam) & (np.abs(c) <= 0.5 * n_harmonics))
     if resolved.size == 0:
-        raise ConvergenceFailure("Hill's method found no resolved eigenvalue: increase "
-                                 "n_eigs or n_harmonics")
+        raise ConvergenceFailure(
+            "Hill's method found no resolved eigenvalue: increase n_eigs or n_harmonics"
+        )
     candidates = resolved[np.argsort(np.abs(c[resolved]), kind="stable")]
     if method == "sparse":
         candidates = candidates[np.abs(c[candidates]) <= 0.5 + CENTROID_SLACK]
     chosen = _one_copy_each(lam, candidates, omega, 2 * n_dof)
     if chosen.size == 0:
-        raise ConvergenceFailure("Hill's method found no central eigenvalue among the "
-                                 f"{lam.size} computed: increase n_eigs")
+        raise ConvergenceFailure(
+            "Hill's method found no central eigenvalue among the "
+            f"{lam.size} computed: increase n_eigs"
+        )
     if method == "sparse":
         chosen = _rightmost(lam, chosen, options.n_report)
     T = 2.0 * np.pi / omega
     order = chosen[np.argsort(-lam[chosen].real, kind="stable")]
     max_re = float(np.max(lam[chosen].real))
-    with np.errstate(over="ignore"):           # a wildly unstable orbit: inf is the answer
+    with np.errstate(over="ignore"):  # a wildly unstable orbit: inf is the answer
         max_mod = float(np.exp(max_re * T))
         multipliers = np.exp(lam[order] * T)
-    return HillResult(exponents=lam[order], multipliers=multipliers,
-                      centroids=c[order], period=T, max_real_part=max_re,
-                      max_abs_multiplier=max_mod,
-                      stable=bool(max_mod <= 1.0 + options.stability_tol),
-                      method=method, n_computed=int(lam.size))
+    return HillResult(
+        exponents=lam[order],
+        multipliers=multipliers,
+        centroids=c[order],
+        period=T,
+        max_real_part=max_re,
+        max_abs_multiplier=max_mod,
+        stable=bool(max_mod <= 1.0 + options.stability_tol),
+        method=method,
+        n_computed=int(lam.size),
+    )
 
 
 def _check_block(block, n: int, n_dof: int, n_harmonics: int):
@@ -206,9 +219,11 @@ def _check_block(block, n: int, n_dof: int, n_harmonics: int):
     mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
     size = int(mask.sum())
     if mask.shape != (n,) or any(J.shape != (size, size) for J in (J0, J1, J2)):
-        raise BadInput(f"every Hill block must have a mask of {n} booleans (n_dof={n_dof}, "
-                       f"H={n_harmonics}) and J0, J1, J2 of its size; got mask "
-                       f"{mask.shape}, {J0.shape}, {J1.shape}, {J2.shape}")
+        raise BadInput(
+            f"every Hill block must have a mask of {n} booleans (n_dof={n_dof}, "
+            f"H={n_harmonics}) and J0, J1, J2 of its size; got mask "
+            f"{mask.shape}, {J0.shape}, {J1.shape}, {J2.shape}"
+        )
     return J0, J1, J2, mask
 
 
@@ -219,7 +234,7 @@ def _block_spectrum(method, block, k, shift, omega, n):
     k = min(k, 2 * int(mask.sum()) - 2)
     try:
         lam, P = _spectrum(method, J0, J1, J2, shift, k)
-    except (RuntimeError, np.linalg.LinAlgError) as err:     # shift on an eigenvalue
+    except (RuntimeError, np.linalg.LinAlgError) as err:  # shift on an eigenvalue
         nudged = shift + SHIFT_NUDGE * omega
         log.info("Hill: Q(sigma) singular at sigma=%g (%s); retrying at %g", shift, err, nudged)
         lam, P = _spectrum(method, J0, J1, J2, nudged, k)
@@ -234,8 +249,12 @@ def _rightmost(lam, chosen, n_report):
     order = chosen[np.argsort(-lam[chosen].real, kind="stable")]
     keep = list(order[:n_report])
     rest = order[n_report:]
-    if keep and rest.size and abs(lam[rest[0]] - np.conj(lam[keep[-1]])) \
-            <= COPY_TOL * max(1.0, abs(lam[keep[-1]])) and lam[keep[-1]].imag != 0:
+    if (
+        keep
+        and rest.size
+        and abs(lam[rest[0]] - np.conj(lam[keep[-1]])) <= COPY_TOL * max(1.0, abs(lam[keep[-1]]))
+        and lam[keep[-1]].imag != 0
+    ):
         keep.append(rest[0])
     return np.asarray(keep, dtype=int)
 
@@ -250,8 +269,11 @@ def _one_copy_each(lam, candidates, omega, limit):
     for j in candidates:
         scale = max(1.0, abs(lam[j]))
         shift = (lam[j].imag - lam[kept].imag) / omega
-        copy = (np.abs(lam[j].real - lam[kept].real) <= COPY_TOL * scale) \
-            & (np.abs(shift - np.round(shift)) <= COPY_TOL * scale) & (np.round(shift) != 0)
+        copy = (
+            (np.abs(lam[j].real - lam[kept].real) <= COPY_TOL * scale)
+            & (np.abs(shift - np.round(shift)) <= COPY_TOL * scale)
+            & (np.round(shift) != 0)
+        )
         if not np.any(copy):
             kept.append(j)
             if len(kept) == limit:
@@ -267,7 +289,7 @@ def spectral_centroids(P: np.ndarray, n_dof: int, n_harmonics: int) -> np.ndarra
     """
     blocks = P.reshape(n_dof, 2 * n_harmonics + 1, -1).transpose(1, 0, 2)
     cos, sin = blocks[1::2], blocks[2::2]
-    plus = np.sum(np.abs(cos - 1j * sin) ** 2, axis=1) / 4.0     # (H, n_vec)
+    plus = np.sum(np.abs(cos - 1j * sin) ** 2, axis=1) / 4.0  # (H, n_vec)
     minus = np.sum(np.abs(cos + 1j * sin) ** 2, axis=1) / 4.0
     k = np.arange(1, n_harmonics + 1)[:, None]
     total = np.sum(np.abs(blocks[0]) ** 2, axis=0) + np.sum(plus + minus, axis=0)
@@ -279,7 +301,7 @@ def _shifted_operator(J0, J1, J2, sigma: float):
     (A - sigma B)^{-1} B:  z1 = -Q^{-1} ((J1 + sigma J2) y1 + J2 y2), z2 = y1 + sigma z1
     (Eq. H2). Sparse LU with the minimum-degree ordering of A^T + A, which suits the
     block-banded harmonic-balance matrices (half the time of COLAMD at 16 elements)."""
-    if not sp.issparse(J0):              # a dense condensed block (solvers.linalg)
+    if not sp.issparse(J0):  # a dense condensed block (solvers.linalg)
         J1, J2 = _dense(J1), _dense(J2)
     Q = J0 if sigma == 0 else J0 + sigma * J1 + sigma**2 * J2
     L1 = J1 if sigma == 0 else J1 + sigma * J2
@@ -298,7 +320,7 @@ def _dense_spectrum(J0, J1, J2, sigma):
     J0, J1, J2 = (_dense(J) for J in (J0, J1, J2))
     n = J0.shape[0]
     solve, L1 = _shifted_operator(J0, J1, J2, sigma)
-    z1 = -solve(np.hstack([L1, J2]))                              # Eq. (H2) on identity
+    z1 = -solve(np.hstack([L1, J2]))  # Eq. (H2) on identity
     z2 = np.hstack([np.eye(n), np.zeros((n, n))]) + sigma * z1
     mu, Z = scipy.linalg.eig(np.vstack([z1, z2]), check_finite=False)
     with np.errstate(divide="ignore"):
@@ -310,7 +332,7 @@ def _sparse_spectrum(J0, J1, J2, sigma, k):
     J0, J1, J2 = (J if isinstance(J, np.ndarray) else sp.csr_matrix(J) for J in (J0, J1, J2))
     if sp.issparse(J2):
         J2 = J2.copy()
-        J2.eliminate_zeros()          # a constant mass gives a block-diagonal G[M]
+        J2.eliminate_zeros()  # a constant mass gives a block-diagonal G[M]
     n = J0.shape[0]
     solve, L1 = _shifted_operator(J0, J1, J2, sigma)
 
@@ -321,12 +343,13 @@ def _sparse_spectrum(J0, J1, J2, sigma, k):
         return np.concatenate([z1, y1 + sigma * z1])
 
     op = spla.LinearOperator((2 * n, 2 * n), matvec=matvec, dtype=float)
-    v0 = np.ones(2 * n) / np.sqrt(2 * n)             # deterministic start vector
+    v0 = np.ones(2 * n) / np.sqrt(2 * n)  # deterministic start vector
     try:
         mu, Z = spla.eigs(op, k=k, which="LM", v0=v0, tol=1e-12, maxiter=50 * n)
-    except spla.ArpackNoConvergence as err:          # keep the converged pairs
-        log.warning("Hill: ARPACK converged %d of %d eigenvalues; using those",
-                    len(err.eigenvalues), k)
+    except spla.ArpackNoConvergence as err:  # keep the converged pairs
+        log.warning(
+            "Hill: ARPACK converged %d of %d eigenvalues; using those", len(err.eigenvalues), k
+        )
         mu, Z = err.eigenvalues, err.eigenvectors
         if len(mu) == 0:
             raise ConvergenceFailure("Hill's method: ARPACK converged no eigenvalue") from err

@@ -20,6 +20,7 @@ The contract (items of :class:`solvers.protocol.MechanicalSystem`):
    phases of one period, ``tau`` ``(n_t,)`` their times and ``omega`` the orbit's
    fundamental frequency (2 pi over its period). Harmonic balance records them.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -82,8 +83,10 @@ def observe(system, q) -> np.ndarray:
     values = np.asarray(system.observe(q), dtype=float)
     expected = (len(observables_of(system)),) + np.shape(q)[1:]
     if values.shape != expected:
-        raise BadInput(f"{type(system).__name__}.observe must return shape {expected} for q "
-                       f"of shape {np.shape(q)}, got {values.shape}")
+        raise BadInput(
+            f"{type(system).__name__}.observe must return shape {expected} for q "
+            f"of shape {np.shape(q)}, got {values.shape}"
+        )
     return values
 
 
@@ -93,10 +96,15 @@ def maximum_keys(system) -> tuple:
 
 
 def _checked(name: str, found, system) -> tuple:
-    if not isinstance(found, tuple) or not found \
-            or not all(isinstance(ob, Observable) for ob in found):
-        raise BadInput(f"{type(system).__name__}.{name} must be a non-empty tuple of "
-                       f"solvers.observables.Observable, got {found!r}")
+    if (
+        not isinstance(found, tuple)
+        or not found
+        or not all(isinstance(ob, Observable) for ob in found)
+    ):
+        raise BadInput(
+            f"{type(system).__name__}.{name} must be a non-empty tuple of "
+            f"solvers.observables.Observable, got {found!r}"
+        )
     return found
 
 

@@ -6,6 +6,7 @@ Problem, algorithm and options are separate (DESIGN.md, convention 4): a
 field is checked on construction; a bad value raises ``physics.errors.BadInput`` (a
 ``ValueError``) naming the field, the allowed range and the value received.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -23,9 +24,15 @@ SPECIAL_KINDS = ("fold", "BP", "PD", "NS")
 PREDICTORS = ("quadratic", "tangent")
 
 
-def check_number(name: str, value, low: float = -math.inf, high: float = math.inf,
-                 low_open: bool = False, allow_inf: bool = False,
-                 high_open: bool = False) -> None:
+def check_number(
+    name: str,
+    value,
+    low: float = -math.inf,
+    high: float = math.inf,
+    low_open: bool = False,
+    allow_inf: bool = False,
+    high_open: bool = False,
+) -> None:
     """BadInput naming ``name``, the range [low, high] (open at an end with ``low_open``,
     ``high_open``) and the value unless ``value`` is a real number in it (finite unless
     ``allow_inf``)."""
@@ -33,18 +40,22 @@ def check_number(name: str, value, low: float = -math.inf, high: float = math.in
     allowed = f"{lo}{low}, {high}{hi}"
     ok_type = isinstance(value, (int, float)) and not isinstance(value, bool)
     if not ok_type or math.isnan(value) or (math.isinf(value) and not allow_inf):
-        raise BadInput(f"{name} must be a {'' if allow_inf else 'finite '}number in "
-                       f"{allowed}, got {value!r}")
-    if value < low or value > high or (low_open and value == low) \
-            or (high_open and value == high):
+        raise BadInput(
+            f"{name} must be a {'' if allow_inf else 'finite '}number in {allowed}, got {value!r}"
+        )
+    if value < low or value > high or (low_open and value == low) or (high_open and value == high):
         raise BadInput(f"{name} must lie in {allowed}, got {value!r}")
 
 
 def check_integer(name: str, value, low: int, high: int | None = None) -> None:
     """BadInput naming ``name``, the range [low, high] (no upper bound for None) and the
     value unless ``value`` is an integer (Python or numpy) in it."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low \
-            or (high is not None and value > high):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, np.integer))
+        or value < low
+        or (high is not None and value > high)
+    ):
         allowed = f"[{low}, {'inf' if high is None else high}]"
         raise BadInput(f"{name} must be an integer in {allowed}, got {value!r}")
 
@@ -91,8 +102,9 @@ class ShootingOptions:
         check_number("stability_tol", self.stability_tol, 0.0, 0.1)
         check_number("fd_step", self.fd_step, 0.0, 1e-2, low_open=True)
         if not isinstance(self.check_multipliers, bool):
-            raise BadInput(f"check_multipliers must be True or False, "
-                           f"got {self.check_multipliers!r}")
+            raise BadInput(
+                f"check_multipliers must be True or False, got {self.check_multipliers!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -209,8 +221,11 @@ class ContinuationOptions:
         """These options with the step controls that are given (None: kept): ds_max
         alone caps ds, ds alone raises ds_max to it, and ds_min follows ds down; the
         record validates the result (BadInput naming the field and its range)."""
-        changes = {k: v for k, v in (("ds", ds), ("ds_max", ds_max), ("max_steps", max_steps))
-                   if v is not None}
+        changes = {
+            k: v
+            for k, v in (("ds", ds), ("ds_max", ds_max), ("max_steps", max_steps))
+            if v is not None
+        }
         for name in ("ds", "ds_max"):
             if name in changes:
                 check_number(name, changes[name], 0.0, low_open=True)
@@ -238,8 +253,10 @@ class ContinuationOptions:
         check_number("lam_min", self.lam_min, allow_inf=True)
         check_number("lam_max", self.lam_max, allow_inf=True)
         if not self.lam_min < self.lam_max:
-            raise BadInput(f"lam_min must be below lam_max, got lam_min={self.lam_min!r}, "
-                           f"lam_max={self.lam_max!r}")
+            raise BadInput(
+                f"lam_min must be below lam_max, got lam_min={self.lam_min!r}, "
+                f"lam_max={self.lam_max!r}"
+            )
         if self.direction not in (1, -1) or isinstance(self.direction, bool):
             raise BadInput(f"direction must be +1 or -1, got {self.direction!r}")
         scales = self.x_scale if isinstance(self.x_scale, tuple) else (self.x_scale,)
@@ -247,12 +264,16 @@ class ContinuationOptions:
             check_number("x_scale", value, 0.0, low_open=True)
         check_number("lam_scale", self.lam_scale, 0.0, low_open=True)
         if not isinstance(self.detect, tuple) or not set(self.detect) <= set(SPECIAL_KINDS):
-            raise BadInput(f"detect must be a tuple of kinds from {SPECIAL_KINDS}, got "
-                           f"{self.detect!r}")
-        if not isinstance(self.stop_on, tuple) \
-                or not all(isinstance(k, str) and k for k in self.stop_on):
-            raise BadInput(f"stop_on must be a tuple of kinds from {SPECIAL_KINDS} or names "
-                           f"of the problem's test functions, got {self.stop_on!r}")
+            raise BadInput(
+                f"detect must be a tuple of kinds from {SPECIAL_KINDS}, got {self.detect!r}"
+            )
+        if not isinstance(self.stop_on, tuple) or not all(
+            isinstance(k, str) and k for k in self.stop_on
+        ):
+            raise BadInput(
+                f"stop_on must be a tuple of kinds from {SPECIAL_KINDS} or names "
+                f"of the problem's test functions, got {self.stop_on!r}"
+            )
         if not isinstance(self.bracket_stops, bool):
             raise BadInput(f"bracket_stops must be True or False, got {self.bracket_stops!r}")
         check_number("locate_tol", self.locate_tol, 0.0, low_open=True)

@@ -1,6 +1,7 @@
 """Peaks of smooth functions: of a periodic signal from its samples (shared by shooting,
 harmonic balance and time integration so that every model reports maxima the same way),
 and the extremum of a smooth function refined by successive parabolic interpolation."""
+
 from __future__ import annotations
 
 import math
@@ -16,7 +17,7 @@ def periodic_peak(values: np.ndarray) -> float:
     i = int(np.argmax(samples))
     y = [samples[i - 1], samples[i], samples[(i + 1) % samples.size]]
     vertex, value, _ = _parabola((-1.0, 0.0, 1.0), [-v for v in y])
-    if vertex is None:                        # a kink (|.| through zero) or flat: no fit
+    if vertex is None:  # a kink (|.| through zero) or flat: no fit
         return float(y[1])
     return float(-value)
 
@@ -25,7 +26,7 @@ def _parabola(x, y):
     """(vertex, value there, curvature) of the parabola through three points (vertex and
     value None when it is not convex)."""
     (x0, x1, x2), (y0, y1, y2) = x, y
-    if not x0 < x1 < x2:                      # a repeated point: no parabola through them
+    if not x0 < x1 < x2:  # a repeated point: no parabola through them
         return None, None, math.nan
     d01, d12 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
     curvature = (d12 - d01) / (x2 - x0)
@@ -35,8 +36,16 @@ def _parabola(x, y):
     return vertex, y0 + d01 * (vertex - x0) + curvature * (vertex - x0) * (vertex - x1), curvature
 
 
-def parabolic_minimum(f, x, y, bounds: tuple, xtol: float, span_tol: float = math.inf,
-                      noise_span: float = 0.0, max_steps: int = 50) -> tuple:
+def parabolic_minimum(
+    f,
+    x,
+    y,
+    bounds: tuple,
+    xtol: float,
+    span_tol: float = math.inf,
+    noise_span: float = 0.0,
+    max_steps: int = 50,
+) -> tuple:
     """Minimum of a smooth function, locally convex, by successive parabolic interpolation.
 
     Each step evaluates ``f(vertex, predicted)`` at the vertex of the parabola through the
@@ -74,9 +83,11 @@ def parabolic_minimum(f, x, y, bounds: tuple, xtol: float, span_tol: float = mat
         if vertex is None and span < noise_span:
             break
         if vertex is None or not bounds[0] < vertex < bounds[1]:
-            raise ArithmeticError(f"the parabola through x = {x[0]:.10g}, {x[1]:.10g}, "
-                                  f"{x[2]:.10g} is not convex (curvature {curvature:.3g}) or "
-                                  f"its vertex left {bounds}")
+            raise ArithmeticError(
+                f"the parabola through x = {x[0]:.10g}, {x[1]:.10g}, "
+                f"{x[2]:.10g} is not convex (curvature {curvature:.3g}) or "
+                f"its vertex left {bounds}"
+            )
         if abs(vertex - x[best]) < xtol and span < span_tol:
             break
         farthest = int(np.argmax(np.abs(np.array(x) - vertex)))
@@ -84,7 +95,6 @@ def parabolic_minimum(f, x, y, bounds: tuple, xtol: float, span_tol: float = mat
         order = np.argsort(x)
         x, y = [x[i] for i in order], [y[i] for i in order]
     else:
-        raise ArithmeticError(f"no convergence after {max_steps} parabolic steps (last "
-                              f"points {x})")
+        raise ArithmeticError(f"no convergence after {max_steps} parabolic steps (last points {x})")
     best = int(np.argmin(y))
     return float(x[best]), float(y[best])

@@ -5,14 +5,22 @@ keys); matplotlib is imported on first use, so that importing the solvers stays 
 The frequency-response, two-parameter and convergence figures of the analyses and the
 report (analysis.plotting, verification.plotting) are drawn with these functions.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 #: Marker of each special-point kind (solvers.results.SpecialPoint, the curve special
 #: points of solvers.bifurcation_curves).
-MARKERS = {"fold": "o", "BP": "s", "PD": "D", "NS": "^", "cusp": "P", "minimum": "*",
-           "maximum": "v"}
+MARKERS = {
+    "fold": "o",
+    "BP": "s",
+    "PD": "D",
+    "NS": "^",
+    "cusp": "P",
+    "minimum": "*",
+    "maximum": "v",
+}
 
 
 def axes(ax=None, figsize=(5.5, 3.8)):
@@ -31,6 +39,7 @@ def axes_row(n: int, ax=None, figsize=None):
         ax = list(np.atleast_1d(ax))
         if len(ax) != n:
             from physics.errors import BadInput
+
             raise BadInput(f"ax must hold one axes per key ({n}), got {len(ax)}")
         return ax
     import matplotlib.pyplot as plt
@@ -38,22 +47,24 @@ def axes_row(n: int, ax=None, figsize=None):
     return list(plt.subplots(1, n, figsize=figsize or (4.0 * n, 3.4), squeeze=False)[1][0])
 
 
-def stability_lines(ax, x, y, stable, labels=(None, None), styles=("-", "--"), color=None,
-                    **line):
+def stability_lines(ax, x, y, stable, labels=(None, None), styles=("-", "--"), color=None, **line):
     """Draw y against x, solid where ``stable`` and dashed elsewhere (points without a
     stability, None, count as unstable), in one colour: ``color``, or the next of the
     axes' cycle. Returns the two Line2D (stable, unstable)."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     stable = np.array([bool(s) for s in stable], dtype=bool)
-    solid, = ax.plot(x, np.where(stable, y, np.nan), styles[0], color=color, label=labels[0],
-                     **line)
-    dashed, = ax.plot(x, np.where(~stable, y, np.nan), styles[1], color=solid.get_color(),
-                      label=labels[1], **line)
+    (solid,) = ax.plot(
+        x, np.where(stable, y, np.nan), styles[0], color=color, label=labels[0], **line
+    )
+    (dashed,) = ax.plot(
+        x, np.where(~stable, y, np.nan), styles[1], color=solid.get_color(), label=labels[1], **line
+    )
     return solid, dashed
 
 
-def mark_special_points(ax, points, x: str, y: str, color=None, x_scale: float = 1.0,
-                        annotate: bool = True) -> list:
+def mark_special_points(
+    ax, points, x: str, y: str, color=None, x_scale: float = 1.0, annotate: bool = True
+) -> list:
     """Mark each special point (a dict with ``kind`` and the entries ``x``, ``y``) with
     the marker of its kind, labelled once per kind in the legend and, with ``annotate``,
     its kind written beside it. Points missing either entry are skipped. Returns the
@@ -66,16 +77,31 @@ def mark_special_points(ax, points, x: str, y: str, color=None, x_scale: float =
         px, py = float(point[x]) / x_scale, float(point[y])
         label = kind if kind not in seen else None
         seen.add(kind)
-        mark, = ax.plot([px], [py], MARKERS.get(kind, "x"), ms=6, mfc="none",
-                        color=color or "k", ls="none", label=label)
+        (mark,) = ax.plot(
+            [px],
+            [py],
+            MARKERS.get(kind, "x"),
+            ms=6,
+            mfc="none",
+            color=color or "k",
+            ls="none",
+            label=label,
+        )
         drawn.append(mark)
         if annotate:
             ax.annotate(kind, (px, py), textcoords="offset points", xytext=(4, 4), fontsize=7)
     return drawn
 
 
-def plot_branch(branch, y: str, ax=None, x: str | None = None, special_points: bool = True,
-                label: str | None = None, color=None):
+def plot_branch(
+    branch,
+    y: str,
+    ax=None,
+    x: str | None = None,
+    special_points: bool = True,
+    label: str | None = None,
+    color=None,
+):
     """One record entry ``y`` of a :class:`~solvers.results.Branch` against its
     parameter (or the record entry ``x``), stable solid and unstable dashed (the record's
     ``stable``; a point without it counts as unstable, a branch without it is solid),
@@ -88,8 +114,10 @@ def plot_branch(branch, y: str, ax=None, x: str | None = None, special_points: b
     line, _ = stability_lines(ax, xs, branch.column(y), stable, labels, color=color)
     if special_points:
         x_key = x or branch.parameter
-        points = [{"kind": sp.kind, x_key: sp.lam if x is None else sp.record.get(x),
-                   y: sp.record.get(y)} for sp in branch.special_points]
+        points = [
+            {"kind": sp.kind, x_key: sp.lam if x is None else sp.record.get(x), y: sp.record.get(y)}
+            for sp in branch.special_points
+        ]
         mark_special_points(ax, points, x_key, y, color=line.get_color())
     ax.set_xlabel(x or branch.parameter)
     ax.set_ylabel(y)
@@ -97,5 +125,4 @@ def plot_branch(branch, y: str, ax=None, x: str | None = None, special_points: b
     return ax
 
 
-__all__ = ["MARKERS", "axes", "axes_row", "mark_special_points", "plot_branch",
-           "stability_lines"]
+__all__ = ["MARKERS", "axes", "axes_row", "mark_special_points", "plot_branch", "stability_lines"]

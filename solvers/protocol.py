@@ -7,6 +7,7 @@ A mechanical system is written, in dimensionless time tau, as
 with q the generalised coordinates (modal amplitudes or finite-element DOFs),
 v = dq/dtau and a = d^2q/dtau^2. The residual is linear in a.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

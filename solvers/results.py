@@ -3,6 +3,7 @@
 The solvers' records (time histories, periodic orbits, branches with their special
 points) are kept in one module, past 400 lines, because they share that file layout and
 its readers; their tables and drawings live in solvers.tables and solvers.plotting."""
+
 from __future__ import annotations
 
 import json
@@ -45,8 +46,9 @@ def save_npz_with_sidecar(path: str | Path, arrays: dict, meta: dict) -> Path:
     np.savez_compressed(path.with_suffix(".npz"), **arrays)
     sidecar = dict(meta)
     sidecar["provenance"] = provenance()
-    path.with_suffix(".json").write_text(json.dumps(to_jsonable(sidecar), indent=2,
-                                                     allow_nan=False))
+    path.with_suffix(".json").write_text(
+        json.dumps(to_jsonable(sidecar), indent=2, allow_nan=False)
+    )
     return path.with_suffix(".npz")
 
 
@@ -80,16 +82,23 @@ class TimeHistory:
     sensitivity: np.ndarray | None = None
 
     def counters(self) -> dict:
-        return {"success": self.success, "status": self.status, "message": self.message,
-                "n_steps": self.n_steps, "n_newton": self.n_newton,
-                "n_rejected": self.n_rejected, "wall_time": self.wall_time}
+        return {
+            "success": self.success,
+            "status": self.status,
+            "message": self.message,
+            "n_steps": self.n_steps,
+            "n_newton": self.n_newton,
+            "n_rejected": self.n_rejected,
+            "wall_time": self.wall_time,
+        }
 
     def to_json(self) -> dict:
         return to_jsonable({**self.counters(), **self.meta, "provenance": provenance()})
 
     def save(self, path: str | Path) -> Path:
-        return save_npz_with_sidecar(path, {"tau": self.tau, "q": self.q, "v": self.v},
-                                     {**self.counters(), **self.meta})
+        return save_npz_with_sidecar(
+            path, {"tau": self.tau, "q": self.q, "v": self.v}, {**self.counters(), **self.meta}
+        )
 
 
 # --- periodic orbits and continuation branches (solvers.shooting, solvers.continuation) ---
@@ -129,11 +138,19 @@ class PeriodicOrbit:
     def summary(self) -> dict:
         """Parameter, period, stability and the maximum of every observable over the
         orbit (under its ``key``)."""
-        return {"parameter": self.parameter, self.parameter: self.lam, "Omega": self.Omega,
-                "period": self.period, "stable": self.stable, "stability": self.stability,
-                "multipliers": self.multipliers,
-                **{ob.key: float(np.max(ob.measure(self.histories[ob.name])))
-                   for ob in self.observables}}
+        return {
+            "parameter": self.parameter,
+            self.parameter: self.lam,
+            "Omega": self.Omega,
+            "period": self.period,
+            "stable": self.stable,
+            "stability": self.stability,
+            "multipliers": self.multipliers,
+            **{
+                ob.key: float(np.max(ob.measure(self.histories[ob.name])))
+                for ob in self.observables
+            },
+        }
 
     def to_json(self) -> dict:
         return to_jsonable({**self.summary(), **self.meta, "provenance": provenance()})
@@ -141,8 +158,9 @@ class PeriodicOrbit:
     def save(self, path: str | Path) -> Path:
         """``path.npz`` (tau, q, v, multipliers, tau_dense and each observable's history
         under its name) and the ``path.json`` sidecar (:meth:`summary` and meta)."""
-        arrays = {name: getattr(self, name) for name in
-                  ("tau", "q", "v", "multipliers", "tau_dense")}
+        arrays = {
+            name: getattr(self, name) for name in ("tau", "q", "v", "multipliers", "tau_dense")
+        }
         arrays.update(self.histories)
         return save_npz_with_sidecar(path, arrays, {**self.summary(), **self.meta})
 
@@ -179,10 +197,19 @@ class SpecialPoint:
     message: str = ""
 
     def to_json(self, parameter: str = "lam") -> dict:
-        return to_jsonable({"kind": self.kind, parameter: self.lam, "bracket": list(self.bracket),
-                            "interval": list(self.interval), "test_values": self.test_values,
-                            "index": self.index, "located": self.located,
-                            "message": self.message, **_scalar_items(self.record)})
+        return to_jsonable(
+            {
+                "kind": self.kind,
+                parameter: self.lam,
+                "bracket": list(self.bracket),
+                "interval": list(self.interval),
+                "test_values": self.test_values,
+                "index": self.index,
+                "located": self.located,
+                "message": self.message,
+                **_scalar_items(self.record),
+            }
+        )
 
 
 @dataclass
@@ -250,11 +277,14 @@ class Branch:
         lam = self.lam
         span = f" in [{lam.min():.6g}, {lam.max():.6g}]" if lam.size else ""
         kinds = ", ".join(sp.kind for sp in self.special_points) or "none"
-        return (f"Branch({self.parameter}{span}: {len(self.points)} points, special points "
-                f"{kinds}, success={self.success}, message={self.message!r})")
+        return (
+            f"Branch({self.parameter}{span}: {len(self.points)} points, special points "
+            f"{kinds}, success={self.success}, message={self.message!r})"
+        )
 
     def _repr_html_(self) -> str:
         from solvers.tables import branch_html
+
         return branch_html(self)
 
     def table(self, special: bool = False) -> list:
@@ -263,11 +293,13 @@ class Branch:
         ...), or with ``special`` per special point (kind, the parameter, located, index,
         the bracket and the scalar record entries)."""
         from solvers.tables import branch_rows
+
         return branch_rows(self, special)
 
     def to_dataframe(self, special: bool = False):
         """:meth:`table` as a DataFrame (pandas: the ``table`` extra)."""
         from solvers.tables import dataframe
+
         first = ["kind", self.parameter, "located"] if special else [self.parameter, "special"]
         return dataframe(self.table(special), first)
 
@@ -275,31 +307,54 @@ class Branch:
         """:meth:`to_dataframe` of the special points."""
         return self.to_dataframe(special=True)
 
-    def plot(self, y: str, ax=None, x: str | None = None, special_points: bool = True,
-             label: str | None = None, color=None):
+    def plot(
+        self,
+        y: str,
+        ax=None,
+        x: str | None = None,
+        special_points: bool = True,
+        label: str | None = None,
+        color=None,
+    ):
         """The record entry ``y`` against the parameter (or the entry ``x``), stable solid
         and unstable dashed, special points marked (solvers.plotting.plot_branch).
         Returns the axes."""
         from solvers.plotting import plot_branch
+
         return plot_branch(self, y, ax, x, special_points, label, color)
 
     def counters(self) -> dict:
-        return {"success": self.success, "status": self.status, "message": self.message,
-                "n_points": len(self.points), "n_steps": self.n_steps,
-                "n_rejected": self.n_rejected, "n_newton": self.n_newton,
-                "n_chord": self.n_chord, "n_residual": self.n_residual, "n_jacobian": self.n_jacobian,
-                "wall_time": self.wall_time}
+        return {
+            "success": self.success,
+            "status": self.status,
+            "message": self.message,
+            "n_points": len(self.points),
+            "n_steps": self.n_steps,
+            "n_rejected": self.n_rejected,
+            "n_newton": self.n_newton,
+            "n_chord": self.n_chord,
+            "n_residual": self.n_residual,
+            "n_jacobian": self.n_jacobian,
+            "wall_time": self.wall_time,
+        }
 
     def to_json(self) -> dict:
         """Counters, meta, per-point scalars and small vectors (``branch``) and special
         points; bulky arrays (orbits) only go to :meth:`save`."""
-        branch = [{self.parameter: pt.lam, "special": pt.special, **_scalar_items(pt.record)}
-                  for pt in self.points]
-        return to_jsonable({"parameter": self.parameter, **self.counters(), **self.meta,
-                            "branch": branch,
-                            "special_points": [sp.to_json(self.parameter)
-                                               for sp in self.special_points],
-                            "provenance": provenance()})
+        branch = [
+            {self.parameter: pt.lam, "special": pt.special, **_scalar_items(pt.record)}
+            for pt in self.points
+        ]
+        return to_jsonable(
+            {
+                "parameter": self.parameter,
+                **self.counters(),
+                **self.meta,
+                "branch": branch,
+                "special_points": [sp.to_json(self.parameter) for sp in self.special_points],
+                "provenance": provenance(),
+            }
+        )
 
     def save(self, path: str | Path) -> Path:
         """``path.npz`` (x, lam, tangent, step ds and corrector iterations per point, every
@@ -307,21 +362,25 @@ class Branch:
         ``special_x``, ``special_lam``, ``special_tangent``) and the ``path.json`` sidecar
         (:meth:`to_json` without provenance, which it adds): :meth:`load` restores the
         branch, its special points with their scalar records."""
-        arrays = {"lam": self.lam, "x": self.x,
-                  "tangent": np.array([pt.tangent for pt in self.points]),
-                  "ds": np.array([pt.ds for pt in self.points], dtype=float),
-                  "n_newton": np.array([pt.n_newton for pt in self.points], dtype=int),
-                  "special": np.array([pt.special for pt in self.points], dtype=str),
-                  "special_x": np.array([sp.x for sp in self.special_points]),
-                  "special_lam": np.array([sp.lam for sp in self.special_points]),
-                  "special_tangent": _stack_padded([sp.tangent for sp in self.special_points])
-                  if self.special_points else np.empty(0)}
+        arrays = {
+            "lam": self.lam,
+            "x": self.x,
+            "tangent": np.array([pt.tangent for pt in self.points]),
+            "ds": np.array([pt.ds for pt in self.points], dtype=float),
+            "n_newton": np.array([pt.n_newton for pt in self.points], dtype=int),
+            "special": np.array([pt.special for pt in self.points], dtype=str),
+            "special_x": np.array([sp.x for sp in self.special_points]),
+            "special_lam": np.array([sp.lam for sp in self.special_points]),
+            "special_tangent": _stack_padded([sp.tangent for sp in self.special_points])
+            if self.special_points
+            else np.empty(0),
+        }
         keys = list(dict.fromkeys(k for pt in self.points for k in pt.record))
         missing = {}
         for key in keys:
             values = [pt.record.get(key, _MISSING) for pt in self.points]
             absent = [i for i, v in enumerate(values) if v is _MISSING]
-            if absent:         # a point without the entry (Hill's stability left out)
+            if absent:  # a point without the entry (Hill's stability left out)
                 missing[key] = absent
                 filler = _filler(next(v for v in values if v is not _MISSING))
                 values = [filler if v is _MISSING else v for v in values]
@@ -345,26 +404,51 @@ class Branch:
         n = arrays["lam"].size
         ds = arrays.get("ds", np.zeros(n))
         n_newton = arrays.get("n_newton", np.zeros(n, dtype=int))
-        points = [BranchPoint(arrays["x"][i], float(arrays["lam"][i]),
-                              {k: _item(arrays[f"record_{k}"][i]) for k in keys
-                               if i not in missing.get(k, ())},
-                              arrays["tangent"][i], int(n_newton[i]), float(ds[i]),
-                              special=str(arrays["special"][i]))
-                  for i in range(n)]
+        points = [
+            BranchPoint(
+                arrays["x"][i],
+                float(arrays["lam"][i]),
+                {k: _item(arrays[f"record_{k}"][i]) for k in keys if i not in missing.get(k, ())},
+                arrays["tangent"][i],
+                int(n_newton[i]),
+                float(ds[i]),
+                special=str(arrays["special"][i]),
+            )
+            for i in range(n)
+        ]
         parameter = meta.pop("parameter")
         tangents = arrays.get("special_tangent", np.empty(0))
-        specials = [SpecialPoint(d["kind"], float(arrays["special_lam"][j]),
-                                 arrays["special_x"][j], d["test_values"], tuple(d["bracket"]),
-                                 tuple(d["interval"]), d["index"],
-                                 tangents[j] if tangents.size else np.empty(0),
-                                 record={k: v for k, v in d.items()
-                                         if k not in _SPECIAL_FIELDS and k != parameter},
-                                 located=d["located"], message=d["message"])
-                    for j, d in enumerate(meta.pop("special_points"))]
-        counters = {k: meta.pop(k) for k in ("success", "status", "message", "n_steps",
-                                             "n_rejected", "n_newton", "n_residual",
-                                             "n_jacobian", "wall_time")}
-        counters["n_chord"] = meta.pop("n_chord", 0)       # saved before chord updates
+        specials = [
+            SpecialPoint(
+                d["kind"],
+                float(arrays["special_lam"][j]),
+                arrays["special_x"][j],
+                d["test_values"],
+                tuple(d["bracket"]),
+                tuple(d["interval"]),
+                d["index"],
+                tangents[j] if tangents.size else np.empty(0),
+                record={k: v for k, v in d.items() if k not in _SPECIAL_FIELDS and k != parameter},
+                located=d["located"],
+                message=d["message"],
+            )
+            for j, d in enumerate(meta.pop("special_points"))
+        ]
+        counters = {
+            k: meta.pop(k)
+            for k in (
+                "success",
+                "status",
+                "message",
+                "n_steps",
+                "n_rejected",
+                "n_newton",
+                "n_residual",
+                "n_jacobian",
+                "wall_time",
+            )
+        }
+        counters["n_chord"] = meta.pop("n_chord", 0)  # saved before chord updates
         for key in ("branch", "n_points", "provenance"):
             meta.pop(key, None)
         return cls(parameter, points, specials, meta=meta, **counters)
@@ -401,7 +485,7 @@ def _stack_padded(values: list) -> np.ndarray:
     dtype = np.result_type(*arrays, np.float64)
     out = np.full((len(arrays), width), np.nan, dtype=dtype)
     for row, a in zip(out, arrays):
-        row[:a.size] = a.ravel()
+        row[: a.size] = a.ravel()
     return out
 
 

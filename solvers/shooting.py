@@ -19,6 +19,7 @@ enters the residual only through the phase Omega tau). Other parameters enter th
 a central difference of r at the stages (exact to round-off for residuals affine in the
 parameter, like a_x, Gamma, c_d, eta_d of the modal model).
 """
+
 from __future__ import annotations
 
 import logging
@@ -33,12 +34,17 @@ import scipy.optimize
 from physics.errors import BadInput, ConvergenceFailure
 from solvers import _shooting_kernels as _kernels
 from solvers.floquet import classify, multiplier_distance, multipliers
-from solvers.gauss_legendre import (StageMatrix, gauss_legendre, residual_and_jacobians,
-                                    stage_newton, stage_states)
+from solvers.gauss_legendre import (
+    StageMatrix,
+    gauss_legendre,
+    residual_and_jacobians,
+    stage_newton,
+    stage_states,
+)
 from solvers.linalg import linear_solve
-from solvers.peaks import periodic_peak
 from solvers.observables import observables_of, observe
 from solvers.options import ShootingOptions
+from solvers.peaks import periodic_peak
 from solvers.protocol import with_parameter
 from solvers.results import PeriodicOrbit
 
@@ -53,15 +59,14 @@ class ShootingError(ConvergenceFailure):
     """The stage Newton iteration of a step failed; the message says where and why."""
 
 
-
 @dataclass
 class _Flow:
     """One integration over the period: end state, sensitivities, samples."""
 
-    y: np.ndarray          # (2n,) state at tau0 + T
-    Z: np.ndarray          # (2n, 2n + 1 + k): [d y / d x | d y / d lam | d y / d mu]
-    Y: np.ndarray          # (2n, n_steps + 1) states at the step points
-    stages: np.ndarray     # (n_steps, s, n) converged stage accelerations
+    y: np.ndarray  # (2n,) state at tau0 + T
+    Z: np.ndarray  # (2n, 2n + 1 + k): [d y / d x | d y / d lam | d y / d mu]
+    Y: np.ndarray  # (2n, n_steps + 1) states at the step points
+    stages: np.ndarray  # (n_steps, s, n) converged stage accelerations
     h: float
     n_newton: int
 
@@ -93,15 +98,22 @@ class ShootingProblem:
     stage tolerance.
     """
 
-    def __init__(self, system, p: int = 2, parameter: str = "Omega",
-                 options: ShootingOptions | None = None, tau0: float = 0.0,
-                 sensitivities: tuple = (), **kw):
+    def __init__(
+        self,
+        system,
+        p: int = 2,
+        parameter: str = "Omega",
+        options: ShootingOptions | None = None,
+        tau0: float = 0.0,
+        sensitivities: tuple = (),
+        **kw,
+    ):
         if isinstance(p, bool) or not isinstance(p, int) or p < 1:
-            raise BadInput(f"p (orbit period in forcing periods) must be an integer >= 1, "
-                           f"got {p!r}")
+            raise BadInput(
+                f"p (orbit period in forcing periods) must be an integer >= 1, got {p!r}"
+            )
         if not hasattr(system.params, parameter):
-            raise BadInput(f"parameter must be a field of the system's params, got "
-                           f"{parameter!r}")
+            raise BadInput(f"parameter must be a field of the system's params, got {parameter!r}")
         if not math.isfinite(tau0):
             raise BadInput(f"tau0 must be a finite number, got {tau0!r}")
         self.system = system
@@ -117,21 +129,28 @@ class ShootingProblem:
         self._systems: OrderedDict = OrderedDict()
         self._cache: tuple | None = None
         self._warm: dict = {}
-        self.counters = {"flows": 0, "steps": 0, "stage_newton": 0, "model_calls": 0,
-                         "flow_time": 0.0}
+        self.counters = {
+            "flows": 0,
+            "steps": 0,
+            "stage_newton": 0,
+            "model_calls": 0,
+            "flow_time": 0.0,
+        }
 
     # --- construction ---------------------------------------------------------------
     def period_doubled(self) -> "ShootingProblem":
         """The same problem for orbits of twice the period (branch switching at a PD)."""
-        return ShootingProblem(self.system, 2 * self.p, self.parameter, self.options,
-                               self.tau0, self.sensitivities)
+        return ShootingProblem(
+            self.system, 2 * self.p, self.parameter, self.options, self.tau0, self.sensitivities
+        )
 
     def with_system(self, system) -> "ShootingProblem":
         """The same problem for another system of the same size (a second parameter
         changed), warm-started from this one's last stages (they only seed the stage
         Newton iterations)."""
-        other = ShootingProblem(system, self.p, self.parameter, self.options, self.tau0,
-                                self.sensitivities)
+        other = ShootingProblem(
+            system, self.p, self.parameter, self.options, self.tau0, self.sensitivities
+        )
         other._warm = self._warm
         return other
 
@@ -162,11 +181,11 @@ class ShootingProblem:
 
     def parameter_sensitivities(self, x: np.ndarray, lam: float) -> np.ndarray:
         """d phi_T / d mu of the ``sensitivities``, (2 n_dof, k)."""
-        return self._evaluate(x, lam).Z[:, self.n_unknowns + 1:].copy()
+        return self._evaluate(x, lam).Z[:, self.n_unknowns + 1 :].copy()
 
     def monodromy(self, x: np.ndarray, lam: float, n_steps: int | None = None) -> np.ndarray:
         """Phi = d phi_T / d x, (2 n_dof, 2 n_dof)."""
-        return self._evaluate(x, lam, n_steps).Z[:, :self.n_unknowns].copy()
+        return self._evaluate(x, lam, n_steps).Z[:, : self.n_unknowns].copy()
 
     def record(self, x: np.ndarray, lam: float) -> dict:
         """Omega, the parameter, period, the maxima of the observables over the orbit
@@ -174,18 +193,28 @@ class ShootingProblem:
         points (``orbit_tau``, ``orbit_q``, ``orbit_v``; time on the last axis)."""
         flow = self._evaluate(x, lam)
         system = self.system_at(lam)
-        mu = multipliers(flow.Z[:, :self.n_unknowns])
+        mu = multipliers(flow.Z[:, : self.n_unknowns])
         radius = float(np.max(np.abs(mu)))
-        out = {"Omega": float(system.params.Omega), self.parameter: float(lam),
-               "period": self.period(lam)}
+        out = {
+            "Omega": float(system.params.Omega),
+            self.parameter: float(lam),
+            "period": self.period(lam),
+        }
         out.update(self._sampled_maxima(system, flow))
-        out.update(multipliers=mu, max_abs_multiplier=radius, stable=radius < 1.0,
-                   stability=classify(mu, self.options.stability_tol))
+        out.update(
+            multipliers=mu,
+            max_abs_multiplier=radius,
+            stable=radius < 1.0,
+            stability=classify(mu, self.options.stability_tol),
+        )
         if self.options.check_multipliers:
             out["multiplier_error"] = self.multiplier_error(x, lam)
         n = self.n_dof
-        out.update(orbit_tau=self.tau0 + flow.h * np.arange(self.n_steps + 1),
-                   orbit_q=flow.Y[:n].copy(), orbit_v=flow.Y[n:].copy())
+        out.update(
+            orbit_tau=self.tau0 + flow.h * np.arange(self.n_steps + 1),
+            orbit_q=flow.Y[:n].copy(),
+            orbit_v=flow.Y[n:].copy(),
+        )
         return out
 
     def multiplier_error(self, x: np.ndarray, lam: float) -> float:
@@ -207,12 +236,21 @@ class ShootingProblem:
         histories = dict(zip((ob.name for ob in observables), observe(system, Q_d)))
         n = self.n_dof
         return PeriodicOrbit(
-            tau=rec["orbit_tau"], q=flow.Y[:n].copy(), v=flow.Y[n:].copy(),
-            period=rec["period"], parameter=self.parameter, lam=float(lam),
-            Omega=rec["Omega"], multipliers=rec["multipliers"], stable=rec["stable"],
-            stability=rec["stability"], tau_dense=tau_d, observables=observables,
+            tau=rec["orbit_tau"],
+            q=flow.Y[:n].copy(),
+            v=flow.Y[n:].copy(),
+            period=rec["period"],
+            parameter=self.parameter,
+            lam=float(lam),
+            Omega=rec["Omega"],
+            multipliers=rec["multipliers"],
+            stable=rec["stable"],
+            stability=rec["stability"],
+            tau_dense=tau_d,
+            observables=observables,
             histories=histories,
-            meta={"p": self.p, "n_steps": self.n_steps, "stages": self.options.stages})
+            meta={"p": self.p, "n_steps": self.n_steps, "stages": self.options.stages},
+        )
 
     # --- the flow -----------------------------------------------------------------------
     def _evaluate(self, x, lam, n_steps=None) -> _Flow:
@@ -239,13 +277,12 @@ class ShootingProblem:
         dr_dlam = self._parameter_derivative(lam)
         q, v = x[:n].copy(), x[n:].copy()
         Z = np.zeros((2 * n, 2 * n + 1 + len(self.sensitivities)))
-        Z[:, :2 * n] = np.eye(2 * n)
+        Z[:, : 2 * n] = np.eye(2 * n)
         Y = np.empty((2 * n, n_steps + 1))
         Y[:, 0] = x
         stages = np.empty((n_steps, tab.stages, n))
         keep_sensitivity = n_steps * tab.stages * n * (2 * n + 1) <= _MAX_STORED_SENSITIVITY
-        sensitivity = np.empty((n_steps, tab.stages * n, 2 * n + 1)) if keep_sensitivity \
-            else None
+        sensitivity = np.empty((n_steps, tab.stages * n, 2 * n + 1)) if keep_sensitivity else None
         warm = self._warm.get(n_steps)
         n_newton = 0
         A = None
@@ -260,7 +297,7 @@ class ShootingProblem:
             Y[:n, k + 1], Y[n:, k + 1] = q, v
             stages[k] = A
             if keep_sensitivity:
-                sensitivity[k] = dA[:, :2 * n + 1]
+                sensitivity[k] = dA[:, : 2 * n + 1]
         self._warm[n_steps] = (stages, sensitivity, Y, lam)
         return _Flow(Y[:, -1].copy(), Z, Y, stages, h, n_newton)
 
@@ -290,14 +327,25 @@ class ShootingProblem:
     def _solve_step(self, system, q, v, tau, h, guesses, lam):
         failure = ""
         for A in guesses:
-            out = stage_newton(system, q, v, tau, h, self._tableau, A,
-                                self.options.newton_tol, self.options.max_newton)
+            out = stage_newton(
+                system,
+                q,
+                v,
+                tau,
+                h,
+                self._tableau,
+                A,
+                self.options.newton_tol,
+                self.options.max_newton,
+            )
             self.counters["model_calls"] += out[2] * self._tableau.stages
             if out[1] is not None:
                 return out[:3]
             failure = out[3]
-        raise ShootingError(f"stage Newton iteration failed at tau={tau:.6g} (step size "
-                            f"{h:.3g}) with {self.parameter}={lam:.10g}: {failure}")
+        raise ShootingError(
+            f"stage Newton iteration failed at tau={tau:.6g} (step size "
+            f"{h:.3g}) with {self.parameter}={lam:.10g}: {failure}"
+        )
 
     def _parameter_derivative(self, lam: float):
         """Callable (Q, V, A, tau) -> dr/dlam, or None when lam is Omega (handled through
@@ -323,15 +371,20 @@ class ShootingProblem:
             dG, dh_dlam = np.zeros(A.shape), -h / lam
         else:
             Q, V = stage_states(q0, v0, h, tab, A)
-            dG = np.array([dr_dlam(Q[i], V[i], A[i], tau + tab.c[i] * h)
-                           for i in range(tab.stages)])
+            dG = np.array(
+                [dr_dlam(Q[i], V[i], A[i], tau + tab.c[i] * h) for i in range(tab.stages)]
+            )
             dh_dlam = 0.0
         Ks, Cs = stage.dense_stiffness_damping()
         B = _kernels.sensitivity_rhs(Ks, Cs, A, v0, h, tab.c, tab.a, tab.a2, dG, dh_dlam)
         if self.sensitivities:
             Q, V = stage_states(q0, v0, h, tab, A)
-            dG_mu = [np.concatenate([dr(Q[i], V[i], A[i], tau + tab.c[i] * h)
-                                     for i in range(tab.stages)]) for dr in self.sensitivities]
+            dG_mu = [
+                np.concatenate(
+                    [dr(Q[i], V[i], A[i], tau + tab.c[i] * h) for i in range(tab.stages)]
+                )
+                for dr in self.sensitivities
+            ]
             B = np.column_stack([B] + dG_mu)
         dA = -stage.solve(B)
         return _kernels.step_matrix(dA, A, v0, h, tab.b, tab.ba, dh_dlam), dA
@@ -346,8 +399,12 @@ class ShootingProblem:
         h01 = -2 * theta**3 + 3 * theta**2
         h11 = theta**3 - theta**2
         q, v = flow.Y[:n], flow.Y[n:]
-        Q = (q[:, :-1, None] * h00 + h * v[:, :-1, None] * h10 + q[:, 1:, None] * h01
-             + h * v[:, 1:, None] * h11).reshape(n, -1)
+        Q = (
+            q[:, :-1, None] * h00
+            + h * v[:, :-1, None] * h10
+            + q[:, 1:, None] * h01
+            + h * v[:, 1:, None] * h11
+        ).reshape(n, -1)
         Q = np.concatenate([Q, q[:, -1:]], axis=1)
         tau = self.tau0 + h * (np.arange(Q.shape[1]) / n_sub)
         return tau, Q
@@ -384,8 +441,11 @@ class ShootingProblem:
 
             peak = tau_d[j] - self.tau0
             res = scipy.optimize.minimize_scalar(
-                negative, bounds=(peak - flow.h, peak + flow.h), method="bounded",
-                options={"xatol": xatol})
+                negative,
+                bounds=(peak - flow.h, peak + flow.h),
+                method="bounded",
+                options={"xatol": xatol},
+            )
             out[ob.key] = -float(res.fun)
         return out
 
@@ -398,9 +458,17 @@ class ShootingProblem:
         q, v = flow.Y[:n, k], flow.Y[n:, k]
         if h <= 0.0:
             return q.copy()
-        A, stage, _, why = stage_newton(system, q, v, self.tau0 + k * flow.h, h, tab,
-                                         flow.stages[k].copy(), self.options.newton_tol,
-                                         self.options.max_newton)
+        A, stage, _, why = stage_newton(
+            system,
+            q,
+            v,
+            self.tau0 + k * flow.h,
+            h,
+            tab,
+            flow.stages[k].copy(),
+            self.options.newton_tol,
+            self.options.max_newton,
+        )
         if stage is None:
             raise ShootingError(f"fractional step at tau={self.tau0 + t:.6g} failed: {why}")
         return q + h * v + h * h * (tab.ba @ A)
@@ -410,5 +478,7 @@ class ShootingProblem:
         refined by the parabola through the largest sample and its neighbours."""
         _, Q = self._dense(flow)
         samples = observe(system, Q)
-        return {ob.key: periodic_peak(ob.measure(values))
-                for ob, values in zip(observables_of(system), samples)}
+        return {
+            ob.key: periodic_peak(ob.measure(values))
+            for ob, values in zip(observables_of(system), samples)
+        }

@@ -14,15 +14,22 @@ error (Hairer, Lubich & Wanner, Geometric Numerical Integration, Sect. IX.8), so
 periodic orbits form families as the exact ones do, and the unfolding regularises the
 discrete problem as it does the continuous one.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from solvers.autonomous import (UnfoldedSystem, check_direction, conservative_reference,
-                                conservative_stability, orbit_energy, split_unknowns,
-                                unfolding_damping)
+from solvers.autonomous import (
+    UnfoldedSystem,
+    check_direction,
+    conservative_reference,
+    conservative_stability,
+    orbit_energy,
+    split_unknowns,
+    unfolding_damping,
+)
 from solvers.floquet import multipliers
 from solvers.linalg import bordered_matrix
 from solvers.options import ShootingOptions
@@ -53,8 +60,15 @@ class AutonomousShootingProblem:
 
     parameter = "Omega"
 
-    def __init__(self, system, phase_direction, damping=None, reference=None,
-                 options: ShootingOptions | None = None, **kw):
+    def __init__(
+        self,
+        system,
+        phase_direction,
+        damping=None,
+        reference=None,
+        options: ShootingOptions | None = None,
+        **kw,
+    ):
         n = int(system.n_dof)
         reference = conservative_reference(system, reference)
         self.system = system
@@ -62,9 +76,13 @@ class AutonomousShootingProblem:
         self.n_unknowns = 2 * n + 1
         self.phase_direction = check_direction("phase_direction", phase_direction, n)
         self.damping = unfolding_damping(system, reference) if damping is None else damping
-        self._base = ShootingProblem(system, p=1, parameter="Omega",
-                                     options=options or ShootingOptions(**kw),
-                                     sensitivities=(self._dr_deps,))
+        self._base = ShootingProblem(
+            system,
+            p=1,
+            parameter="Omega",
+            options=options or ShootingOptions(**kw),
+            sensitivities=(self._dr_deps,),
+        )
         self.options = self._base.options
         self._inner = (0.0, self._base)
 
@@ -77,8 +95,7 @@ class AutonomousShootingProblem:
         shares the warm starts of the others)."""
         eps = float(eps)
         if self._inner[0] != eps:
-            system = self.system if eps == 0.0 else \
-                UnfoldedSystem(self.system, self.damping, eps)
+            system = self.system if eps == 0.0 else UnfoldedSystem(self.system, self.damping, eps)
             self._inner = (eps, self._base.with_system(system))
         return self._inner[1]
 
@@ -93,7 +110,7 @@ class AutonomousShootingProblem:
         """(phi_T(x; eps) - x, c . v0), shape (2 n_dof + 1,)."""
         x, eps = self._split(y)
         periodic = self.shooting(eps).residual(x, Omega)
-        return np.append(periodic, self.phase_direction @ x[self.n_dof:])
+        return np.append(periodic, self.phase_direction @ x[self.n_dof :])
 
     def jacobian(self, y, Omega: float):
         """([[Phi - I, dphi/deps], [(0, c), 0]], (dphi/dOmega, 0)), exact."""
@@ -111,8 +128,9 @@ class AutonomousShootingProblem:
         problem = self.shooting(eps)
         out = problem.record(x, Omega)
         out["eps"] = eps
-        out.update(conservative_stability(out["multipliers"], out["period"],
-                                          self.options.stability_tol))
+        out.update(
+            conservative_stability(out["multipliers"], out["period"], self.options.stability_tol)
+        )
         out.update(orbit_energy(self.system, out["orbit_q"], out["orbit_v"]))
         return out
 
@@ -164,8 +182,7 @@ class FlowStability:
         """The conservative stability of the orbit through (q0, v0) of frequency Omega."""
         x = np.concatenate([np.asarray(q0, dtype=float), np.asarray(v0, dtype=float)])
         mu = multipliers(self.flow.monodromy(x, Omega))
-        return conservative_stability(mu, 2.0 * math.pi / Omega,
-                                      self.flow.options.stability_tol)
+        return conservative_stability(mu, 2.0 * math.pi / Omega, self.flow.options.stability_tol)
 
 
 __all__ = ["AutonomousShootingProblem", "FlowStability"]

@@ -1,5 +1,6 @@
 """Results as tables: pandas DataFrames (the optional ``table`` extra, imported on first
 use) and the short HTML summary a notebook shows for a result (``_repr_html_``)."""
+
 from __future__ import annotations
 
 import html
@@ -13,8 +14,9 @@ def pandas():
     try:
         import pandas as pd
     except ImportError as err:
-        raise ImportError("to_dataframe needs pandas: pip install 'beamcheck[table]' (or "
-                          "pip install pandas)") from err
+        raise ImportError(
+            "to_dataframe needs pandas: pip install 'beamcheck[table]' (or pip install pandas)"
+        ) from err
     return pd
 
 
@@ -28,10 +30,13 @@ def dataframe(rows: list, columns: list | None = None):
     if columns:
         first = [c for c in columns if c in frame.columns]
         frame = frame[first + [c for c in frame.columns if c not in first]]
-    for name in frame.columns:        # True / False / missing: pandas' nullable boolean,
+    for name in frame.columns:  # True / False / missing: pandas' nullable boolean,
         values = frame[name].dropna()  # whose missing entries select nothing in a mask
-        if frame[name].dtype == object and len(values) and \
-                all(isinstance(v, (bool, np.bool_)) for v in values):
+        if (
+            frame[name].dtype == object
+            and len(values)
+            and all(isinstance(v, (bool, np.bool_)) for v in values)
+        ):
             frame[name] = frame[name].astype("boolean")
     return frame
 
@@ -57,20 +62,27 @@ def cell(value, digits: int = 8) -> str:
     return str(value)
 
 
-def html_summary(title: str, items: list, table: list | None = None,
-                 columns: list | None = None) -> str:
+def html_summary(
+    title: str, items: list, table: list | None = None, columns: list | None = None
+) -> str:
     """The notebook display of a result: ``title``, a two-column list of (name, value)
     ``items`` and, when given, a ``table`` of rows (dicts) with ``columns``."""
     parts = [f"<div><strong>{html.escape(title)}</strong>", "<table>"]
-    parts += [f"<tr><th style='text-align:left'>{html.escape(str(k))}</th>"
-              f"<td style='text-align:left'>{html.escape(cell(v))}</td></tr>" for k, v in items]
+    parts += [
+        f"<tr><th style='text-align:left'>{html.escape(str(k))}</th>"
+        f"<td style='text-align:left'>{html.escape(cell(v))}</td></tr>"
+        for k, v in items
+    ]
     parts.append("</table>")
     if table:
         columns = columns or list(table[0])
-        parts.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in columns)
-                     + "</tr>")
-        parts += ["<tr>" + "".join(f"<td>{html.escape(cell(row.get(c)))}</td>" for c in columns)
-                  + "</tr>" for row in table]
+        parts.append(
+            "<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in columns) + "</tr>"
+        )
+        parts += [
+            "<tr>" + "".join(f"<td>{html.escape(cell(row.get(c)))}</td>" for c in columns) + "</tr>"
+            for row in table
+        ]
         parts.append("</table>")
     parts.append("</div>")
     return "\n".join(parts)
@@ -80,23 +92,46 @@ def branch_rows(branch, special: bool = False) -> list:
     """The rows of :meth:`solvers.results.Branch.table`."""
     name = branch.parameter
     if special:
-        return [{"kind": sp.kind, name: sp.lam, "located": sp.located, "index": sp.index,
-                 "bracket_low": min(sp.bracket), "bracket_high": max(sp.bracket),
-                 **scalar_entries(sp.record), "message": sp.message}
-                for sp in branch.special_points]
-    return [{**scalar_entries(pt.record), name: pt.lam, "special": pt.special}
-            for pt in branch.points]
+        return [
+            {
+                "kind": sp.kind,
+                name: sp.lam,
+                "located": sp.located,
+                "index": sp.index,
+                "bracket_low": min(sp.bracket),
+                "bracket_high": max(sp.bracket),
+                **scalar_entries(sp.record),
+                "message": sp.message,
+            }
+            for sp in branch.special_points
+        ]
+    return [
+        {**scalar_entries(pt.record), name: pt.lam, "special": pt.special} for pt in branch.points
+    ]
 
 
 def branch_html(branch) -> str:
     """The notebook display of a :class:`~solvers.results.Branch`."""
-    return html_summary(f"Branch in {branch.parameter}",
-                        [("points", len(branch.points)), ("steps", branch.n_steps),
-                         ("success", branch.success), ("message", branch.message),
-                         ("wall time [s]", branch.wall_time)],
-                        branch_rows(branch, special=True),
-                        ["kind", branch.parameter, "located"])
+    return html_summary(
+        f"Branch in {branch.parameter}",
+        [
+            ("points", len(branch.points)),
+            ("steps", branch.n_steps),
+            ("success", branch.success),
+            ("message", branch.message),
+            ("wall time [s]", branch.wall_time),
+        ],
+        branch_rows(branch, special=True),
+        ["kind", branch.parameter, "located"],
+    )
 
 
-__all__ = ["branch_html", "branch_rows", "cell", "dataframe", "html_summary", "pandas",
-           "scalar_entries"]
+__all__ = [
+    "branch_html",
+    "branch_rows",
+    "cell",
+    "dataframe",
+    "html_summary",
+    "pandas",
+    "scalar_entries",
+]

@@ -12,6 +12,7 @@ from pytest-xdist workers); the run ends with their table (``pytest -m accuracy`
 ``--accuracy-json PATH`` writes them with the git commit, so that accuracy can be
 compared from commit to commit.
 """
+
 from __future__ import annotations
 
 import json
@@ -48,8 +49,7 @@ class Accuracy:
     def __init__(self, node):
         self._node = node
 
-    def check(self, name: str, value, reference, tolerance: float,
-              relative: bool = True) -> float:
+    def check(self, name: str, value, reference, tolerance: float, relative: bool = True) -> float:
         """Record ``value`` against ``reference`` and assert error <= tolerance.
 
         Parameters
@@ -73,7 +73,8 @@ class Accuracy:
         self._node.user_properties.append((_KEY, asdict(row)))
         assert math.isfinite(error) and row.passed, (
             f"{name}: {value!r} vs {reference!r}, {'relative ' if relative else ''}error "
-            f"{error:.3g} > tolerance {tolerance:.3g}")
+            f"{error:.3g} > tolerance {tolerance:.3g}"
+        )
         return error
 
 
@@ -84,12 +85,16 @@ def accuracy(request) -> Accuracy:
 
 
 def pytest_addoption(parser):
-    parser.addoption("--accuracy-json", metavar="PATH", default=None,
-                     help="write the accuracy table (rows of the accuracy fixture) as JSON")
+    parser.addoption(
+        "--accuracy-json",
+        metavar="PATH",
+        default=None,
+        help="write the accuracy table (rows of the accuracy fixture) as JSON",
+    )
 
 
 def pytest_configure(config):
-    if not hasattr(config, "workerinput"):     # the controller (or a run without xdist)
+    if not hasattr(config, "workerinput"):  # the controller (or a run without xdist)
         config.pluginmanager.register(_Table(config), "accuracy-table")
 
 
@@ -111,13 +116,16 @@ class _Table:
         rows = sorted(self.rows, key=lambda r: (r.test, r.name))
         width = min(72, max(len(r.name) for r in rows))
         terminalreporter.section("accuracy")
-        terminalreporter.write_line(f"{'benchmark':<{width}}  {'value':>14}  {'reference':>14}  "
-                                    f"{'error':>9}  {'tolerance':>13}")
+        terminalreporter.write_line(
+            f"{'benchmark':<{width}}  {'value':>14}  {'reference':>14}  "
+            f"{'error':>9}  {'tolerance':>13}"
+        )
         for r in rows:
             terminalreporter.write_line(
                 f"{r.name[:width]:<{width}}  {r.value:14.8g}  {r.reference:14.8g}  "
                 f"{r.error:9.2e}  {r.tolerance:9.1e} {'rel' if r.relative else 'abs'}"
-                f"  {'ok' if r.passed else 'FAIL'}")
+                f"  {'ok' if r.passed else 'FAIL'}"
+            )
         path = self.config.getoption("--accuracy-json")
         if path:
             _write_json(rows, Path(path))
@@ -126,7 +134,11 @@ class _Table:
 
 def _write_json(rows: list, path: Path) -> None:
     from solvers.provenance import provenance
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"provenance": provenance(),
-                                "rows": [asdict(r) | {"passed": r.passed} for r in rows]},
-                               indent=1))
+    path.write_text(
+        json.dumps(
+            {"provenance": provenance(), "rows": [asdict(r) | {"passed": r.passed} for r in rows]},
+            indent=1,
+        )
+    )

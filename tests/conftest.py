@@ -1,5 +1,6 @@
 """Test-wide settings: one BLAS thread per process (two pytest workers share two cores;
 threaded OpenBLAS turns the many tiny LAPACK calls of the solvers into milliseconds each)."""
+
 import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

@@ -1,11 +1,12 @@
 """The accuracy plugin (tests/accuracy.py): a check records its row and asserts; the run
 ends with the table; --accuracy-json writes the rows; a row over tolerance fails."""
+
 import json
 import re
 
 pytest_plugins = ["pytester"]
 
-INNER = '''
+INNER = """
 import pytest
 
 @pytest.mark.accuracy
@@ -15,13 +16,15 @@ def test_good(accuracy):
 @pytest.mark.accuracy
 def test_bad(accuracy):
     accuracy.check("e, 2.7", 2.7, 2.718281828459045, 1e-3, relative=False)
-'''
+"""
 
 
 def test_accuracy_table_json_and_failure(pytester):
-    pytester.makeconftest("pytest_plugins = ['tests.accuracy']\n"
-                          "def pytest_configure(config):\n"
-                          "    config.addinivalue_line('markers', 'accuracy: benchmark')\n")
+    pytester.makeconftest(
+        "pytest_plugins = ['tests.accuracy']\n"
+        "def pytest_configure(config):\n"
+        "    config.addinivalue_line('markers', 'accuracy: benchmark')\n"
+    )
     pytester.makepyfile(INNER)
     out = pytester.path / "acc.json"
     result = pytester.runpytest_inprocess("-p", "no:cacheprovider", "--accuracy-json", str(out))

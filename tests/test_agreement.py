@@ -2,28 +2,27 @@
 accuracy benchmarks, at the report's settings and tolerances (0.20 g; modal N = 6, FE
 Simo-Reissner 4 elements of order 4, mixed harmonic balance, rotation H = 20). Slow: FE
 branches and long time integrations."""
+
 import pytest
 
+from analysis.frc_hb import branch_problem, frequency_response_hb
+from analysis.linear import tongue_edges
+from analysis.models import ModelSpec
+from analysis.response import frequency_response, model_response
+from analysis.simulate import AMPLITUDES, SweepOptions, steady_sweep
 from modal_model import ModalBeam
 from physics import Case
-from analysis.response import model_response
-from analysis.response import frequency_response
-from analysis.frc_hb import branch_problem, frequency_response_hb
-from analysis.models import ModelSpec
-from analysis.linear import tongue_edges
-from analysis.simulate import AMPLITUDES
 from verification.quantities import MAGNUS_STEPS
 from verification.report.sections.time import time_integration
 from verification.report.settings import ReportSettings
 from verification.verdicts import TIME_INTEGRATION_TOL as TIME_INTEGRATION_TOLERANCE
 from verification.verdicts import refinement_row, steady_tolerance
-from analysis.simulate import SweepOptions, steady_sweep
 
 pytestmark = [pytest.mark.slow, pytest.mark.accuracy]
 SETTINGS = ReportSettings()
 FE_HB_H, MODAL_HB_H = SETTINGS.fe_n_harmonics, SETTINGS.modal_n_harmonics
 CASE = Case.paper(level=0.20)
-FE = ModelSpec("fem")          # the report's FE model: 4 elements of order 4, mixed HB
+FE = ModelSpec("fem")  # the report's FE model: 4 elements of order 4, mixed HB
 MODAL = ModelSpec("modal", N=6)
 
 
@@ -57,8 +56,12 @@ def test_modal_hb_h40_matches_shooting_at_the_fold(modal_frc, accuracy):
     f_hb, f_sh = _fold(hb.branch), _fold(modal_frc.branch)
     accuracy.check("fold Omega 0.20 g, modal HB H=40 vs shooting", f_hb.lam, f_sh.lam, 2e-6)
     for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-        accuracy.check(f"{key} at the fold 0.20 g, modal HB H=40 vs shooting",
-                       f_hb.record[key], f_sh.record[key], 2e-6)
+        accuracy.check(
+            f"{key} at the fold 0.20 g, modal HB H=40 vs shooting",
+            f_hb.record[key],
+            f_sh.record[key],
+            2e-6,
+        )
 
 
 def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
@@ -69,13 +72,19 @@ def test_fe_branch_points_and_fold_match_modal(fe_frc, modal_frc, accuracy):
     row = refinement_row(fe_frc.to_json(), FE.n_el, FE.order, FE_HB_H)
     low, high = (sp.lam for sp in modal_frc.pd_points)
     for side, ref in (("low", low), ("high", high)):
-        accuracy.check(f"branch point Omega {side} 0.20 g, FE vs modal N=6",
-                       row[f"bp_{side}"], ref, 5e-4, relative=False)
+        accuracy.check(
+            f"branch point Omega {side} 0.20 g, FE vs modal N=6",
+            row[f"bp_{side}"],
+            ref,
+            5e-4,
+            relative=False,
+        )
     fold = _fold(modal_frc.branch)
     accuracy.check("fold Omega 0.20 g, FE vs modal N=6", row["fold_Omega"], fold.lam, 5e-3)
     for key in ("w_tip_max", "psi_tip_max", "u_tip_max"):
-        accuracy.check(f"{key} at the fold 0.20 g, FE vs modal N=6", row[key],
-                       fold.record[key], 5e-3)
+        accuracy.check(
+            f"{key} at the fold 0.20 g, FE vs modal N=6", row[key], fold.record[key], 5e-3
+        )
 
 
 def _time_integration_matches_branch(spec, problem, branch, accuracy):
@@ -87,9 +96,13 @@ def _time_integration_matches_branch(spec, problem, branch, accuracy):
     for row in result["rows"]:
         for key in AMPLITUDES:
             e = row[key]
-            accuracy.check(f"{spec.label()} {key} at Omega={row['Omega']:.2f}, "
-                           f"{row['method']} dt->0 vs HB H={problem.n_harmonics}",
-                           e["limit"]["value"], row["branch"][key], TIME_INTEGRATION_TOLERANCE)
+            accuracy.check(
+                f"{spec.label()} {key} at Omega={row['Omega']:.2f}, "
+                f"{row['method']} dt->0 vs HB H={problem.n_harmonics}",
+                e["limit"]["value"],
+                row["branch"][key],
+                TIME_INTEGRATION_TOLERANCE,
+            )
             assert abs(e["difference"]) <= e["limit"]["error"]
 
 
@@ -114,8 +127,12 @@ def test_fe_steady_time_integration_matches_modal(accuracy):
     fe, modal = (steady_sweep(spec, CASE, (3.65,), sweep)[0] for spec in (FE, MODAL))
     assert fe["success"] and modal["success"]
     for key in ("w_tip_max", "psi_tip_max"):
-        accuracy.check(f"steady {key} 0.20 g Omega=3.65, FE vs modal N=6", fe[key],
-                       modal[key], steady_tolerance(3.65))
+        accuracy.check(
+            f"steady {key} 0.20 g Omega=3.65, FE vs modal N=6",
+            fe[key],
+            modal[key],
+            steady_tolerance(3.65),
+        )
 
 
 @pytest.mark.parametrize("level", [0.15, 0.25])
@@ -128,5 +145,10 @@ def test_modal_pd_points_match_linear_floquet_tongue_edges(level, accuracy):
     frc = frequency_response(model)
     edges = tongue_edges(model, case, n_steps=MAGNUS_STEPS)
     for side, pd, edge in zip(("low", "high"), frc.pd_points, (edges.Omega_low, edges.Omega_high)):
-        accuracy.check(f"PD Omega {side} {level:.2f} g, shooting N=6 vs linear Floquet N=6",
-                       pd.lam, edge, 1e-6, relative=False)
+        accuracy.check(
+            f"PD Omega {side} {level:.2f} g, shooting N=6 vs linear Floquet N=6",
+            pd.lam,
+            edge,
+            1e-6,
+            relative=False,
+        )

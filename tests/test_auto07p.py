@@ -4,6 +4,7 @@ branch against beamcheck's shooting, the readers, and the command without AUTO.
 
 The equations are compiled with gfortran into a shared library (a stub stands in for
 AUTO's GETP) and called through ctypes; the AUTO runs need the auto-07p package."""
+
 import ctypes
 import json
 import shutil
@@ -24,8 +25,9 @@ from verification.cli import main
 from verification.quantities import last_fold
 
 GFORTRAN = shutil.which("gfortran")
-needs_gfortran = pytest.mark.skipif(GFORTRAN is None, reason="gfortran is not installed "
-                                    "(apt-get install gfortran)")
+needs_gfortran = pytest.mark.skipif(
+    GFORTRAN is None, reason="gfortran is not installed (apt-get install gfortran)"
+)
 needs_auto = pytest.mark.skipif(auto_missing() is not None, reason=str(auto_missing()))
 
 _GETP_STUB = """DOUBLE PRECISION FUNCTION GETP(CODE, IC, U)
@@ -45,8 +47,21 @@ class CompiledEquations:
         files = export(beam, directory)
         (directory / "getp.f90").write_text(_GETP_STUB)
         library = directory / "libbeam.so"
-        subprocess.run([GFORTRAN, "-O2", "-fPIC", "-shared", files.equations.name, "getp.f90",
-                        "-o", library.name], cwd=directory, check=True, capture_output=True)
+        subprocess.run(
+            [
+                GFORTRAN,
+                "-O2",
+                "-fPIC",
+                "-shared",
+                files.equations.name,
+                "getp.f90",
+                "-o",
+                library.name,
+            ],
+            cwd=directory,
+            check=True,
+            capture_output=True,
+        )
         self._func = ctypes.CDLL(str(library)).func_
         self.ndim = 2 * beam.n_dof + 2
 
@@ -55,8 +70,16 @@ class CompiledEquations:
         F, dfdu, dfdp = np.zeros(n), np.zeros((n, n), order="F"), np.zeros((n, 14), order="F")
         U, par = np.ascontiguousarray(U, dtype=float), np.ascontiguousarray(par, dtype=float)
         icp = np.array([1, 11], dtype=np.int32)
-        self._func(ctypes.byref(ctypes.c_int(n)), U.ctypes, icp.ctypes, par.ctypes,
-                   ctypes.byref(ctypes.c_int(ijac)), F.ctypes, dfdu.ctypes, dfdp.ctypes)
+        self._func(
+            ctypes.byref(ctypes.c_int(n)),
+            U.ctypes,
+            icp.ctypes,
+            par.ctypes,
+            ctypes.byref(ctypes.c_int(ijac)),
+            F.ctypes,
+            dfdu.ctypes,
+            dfdp.ctypes,
+        )
         return F, dfdu, dfdp
 
 
@@ -81,7 +104,7 @@ def _random_states(beam, rng, Omega, n=6):
 def compiled(request, tmp_path_factory):
     if GFORTRAN is None:
         pytest.skip("gfortran is not installed (apt-get install gfortran)")
-    case = Case.paper(level=0.20, J_d=9.3e-8)        # J_d of the SI data: its terms count
+    case = Case.paper(level=0.20, J_d=9.3e-8)  # J_d of the SI data: its terms count
     beam = ModalBeam(case, n_modes=request.param)
     return beam, CompiledEquations(beam, tmp_path_factory.mktemp(f"auto{request.param}"))
 
@@ -97,14 +120,14 @@ def test_exported_rhs_equals_modal_residual(compiled):
     system = beam.with_params(Omega=Omega)
     for U, tau in _random_states(beam, np.random.default_rng(0), Omega):
         F, _, _ = func(U, _parameters(beam.params, Omega))
-        q, v, a = U[:n], U[n:2 * n], F[n:2 * n]
+        q, v, a = U[:n], U[n : 2 * n], F[n : 2 * n]
         r0 = system.residual(q, v, np.zeros(n), tau)
         assert np.linalg.norm(system.residual(q, v, a, tau)) <= 1e-12 * np.linalg.norm(r0)
         expected = np.linalg.solve(system.mass_matrix(q), -r0)
         assert np.max(np.abs(a - expected)) <= 1e-12 * np.max(np.abs(expected))
         assert np.array_equal(F[:n], v)
-        x, y = U[2 * n:]
-        assert F[2 * n:] == pytest.approx([Omega * y, -Omega * x], abs=1e-14)
+        x, y = U[2 * n :]
+        assert F[2 * n :] == pytest.approx([Omega * y, -Omega * x], abs=1e-14)
 
 
 def _derivative(f, h):
@@ -125,12 +148,14 @@ def test_exported_derivatives_match_central_differences(compiled):
     for U, _ in _random_states(beam, np.random.default_rng(1), Omega, n=3):
         _, dfdu, dfdp = func(U, par, ijac=2)
         for k in range(func.ndim):
-            column = _derivative(lambda h: func(U + h * np.eye(func.ndim)[k], par)[0],
-                                 1e-5 * (1 + abs(U[k])))
+            column = _derivative(
+                lambda h: func(U + h * np.eye(func.ndim)[k], par)[0], 1e-5 * (1 + abs(U[k]))
+            )
             assert np.max(np.abs(dfdu[:, k] - column)) <= 1e-7 * max(np.max(np.abs(column)), 1)
         for k in range(7):
-            column = _derivative(lambda h: func(U, par + h * np.eye(14)[k])[0],
-                                 1e-5 * (1 + abs(par[k])))
+            column = _derivative(
+                lambda h: func(U, par + h * np.eye(14)[k])[0], 1e-5 * (1 + abs(par[k]))
+            )
             assert np.max(np.abs(dfdp[:, k] - column)) <= 1e-7 * np.max(np.abs(column))
         _, dfdu_only, _ = func(U, par, ijac=1)
         assert np.array_equal(dfdu_only, dfdu)
@@ -151,20 +176,25 @@ def test_collocation_states_reproduce_polynomials_of_degree_ncol():
     points and between them."""
     ntst, ncol = 7, 4
     mesh = np.sort(np.concatenate([[0.0, 1.0], np.random.default_rng(2).uniform(0, 1, 6)]))
-    t = np.concatenate([np.linspace(a, b, ncol + 1)[:-1] for a, b in zip(mesh, mesh[1:])]
-                       + [[1.0]])
+    t = np.concatenate([np.linspace(a, b, ncol + 1)[:-1] for a, b in zip(mesh, mesh[1:])] + [[1.0]])
     poly = np.polynomial.Polynomial([0.3, -1.0, 2.0, 0.5, -0.7])
-    solution = StoredSolution(1, 1, 0, 1, t, np.stack([poly(t), 2 * poly(t)]), np.zeros(14),
-                              ntst, ncol)
+    solution = StoredSolution(
+        1, 1, 0, 1, t, np.stack([poly(t), 2 * poly(t)]), np.zeros(14), ntst, ncol
+    )
     t_fine = np.linspace(0.0, 1.0, 1001)
-    assert np.allclose(collocation_states(solution, t_fine),
-                       [poly(t_fine), 2 * poly(t_fine)], atol=1e-12, rtol=0)
+    assert np.allclose(
+        collocation_states(solution, t_fine), [poly(t_fine), 2 * poly(t_fine)], atol=1e-12, rtol=0
+    )
 
 
 def test_options_are_validated_naming_the_constant():
-    for kwargs, name in ((dict(ntst=5), "ntst"), (dict(ncol=8), "ncol"),
-                         (dict(epss=0.0), "epss"), (dict(jac=2), "jac"),
-                         (dict(ds=0.5, ds_max=0.1), "ds")):
+    for kwargs, name in (
+        (dict(ntst=5), "ntst"),
+        (dict(ncol=8), "ncol"),
+        (dict(epss=0.0), "epss"),
+        (dict(jac=2), "jac"),
+        (dict(ds=0.5, ds_max=0.1), "ds"),
+    ):
         with pytest.raises(BadInput, match=name):
             AutoOptions(**kwargs)
 
@@ -175,8 +205,9 @@ def test_export_writes_the_constants_of_both_runs(tmp_path):
     and stops at the branch point."""
     beam = ModalBeam(Case.paper(level=0.20), n_modes=2)
     files = export(beam, tmp_path, AutoOptions(ntst=80))
-    trivial, period2 = (dict(line.split(" = ", 1) for line in p.read_text().splitlines())
-                        for p in files.constants)
+    trivial, period2 = (
+        dict(line.split(" = ", 1) for line in p.read_text().splitlines()) for p in files.constants
+    )
     assert (trivial["NTST"], period2["NTST"], period2["ISW"]) == ("40", "80", "-1")
     assert float(trivial["UZSTOP"].split(":")[1].strip(" }")) == files.windows.Omega_max
     assert period2["STOP"] == "['BP1']" and trivial["JAC"] == "1"
@@ -193,8 +224,9 @@ def test_cli_without_auto_fails_with_one_line(capsys, monkeypatch, tmp_path):
     out_dir = tmp_path / "files"
     assert main(["auto", "--N", "2", "--export-only", "--out", str(out_dir), "--json"]) == 0
     files = json.loads(capsys.readouterr().out)["files"]
-    assert all((out_dir / name).is_file() for name in ("beam.f90", "c.beam", "c.beam.2",
-                                                       "run_beam.py"))
+    assert all(
+        (out_dir / name).is_file() for name in ("beam.f90", "c.beam", "c.beam.2", "run_beam.py")
+    )
     assert files["options"]["ntst"] == 100
 
 
@@ -206,9 +238,19 @@ def test_cli_without_gfortran_fails_with_one_line(capsys, monkeypatch, tmp_path)
     assert len(err) == 1 and "gfortran" in err[0]
 
 
-@pytest.mark.parametrize("argv", [["--ntst", "5"], ["--ncol", "9"], ["--eps", "0"],
-                                  ["--epss", "1"], ["--ds", "-1"], ["--timeout", "0"],
-                                  ["--export-only"], ["--N", "0"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--ntst", "5"],
+        ["--ncol", "9"],
+        ["--eps", "0"],
+        ["--epss", "1"],
+        ["--ds", "-1"],
+        ["--timeout", "0"],
+        ["--export-only"],
+        ["--N", "0"],
+    ],
+)
 def test_cli_bad_options_exit_2(capsys, argv):
     assert main(["auto", *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -238,17 +280,33 @@ def test_auto_branch_matches_shooting_n4(branches_n4, accuracy):
     discretisation error there is ~1.4e-7 at N = 6, halving its step cuts it 64-fold,
     order 6) and its tip maxima within 2e-6."""
     auto, shooting, _ = branches_n4
-    for (ours, theirs), name in zip(zip(auto.tongue_edges(), shooting.tongue_edges()),
-                                    ("lower", "upper")):
-        accuracy.check(f"{name} PD point, AUTO-07p vs shooting (modal N=4, 0.20 g)", ours,
-                       theirs, 1e-8, relative=False)
+    for (ours, theirs), name in zip(
+        zip(auto.tongue_edges(), shooting.tongue_edges()), ("lower", "upper")
+    ):
+        accuracy.check(
+            f"{name} PD point, AUTO-07p vs shooting (modal N=4, 0.20 g)",
+            ours,
+            theirs,
+            1e-8,
+            relative=False,
+        )
     fold, reference = last_fold(auto.branch), last_fold(shooting.branch)
-    accuracy.check("fold Omega, AUTO-07p vs shooting (modal N=4, 0.20 g)", fold.lam,
-                   reference.lam, 1e-6, relative=False)
+    accuracy.check(
+        "fold Omega, AUTO-07p vs shooting (modal N=4, 0.20 g)",
+        fold.lam,
+        reference.lam,
+        1e-6,
+        relative=False,
+    )
     maxima = shooting.problem.observable_maxima(reference.x, reference.lam)
     for key, short in (("w_tip_max", "w"), ("psi_tip_max", "psi"), ("u_tip_max", "u")):
-        accuracy.check(f"fold {short}, AUTO-07p vs shooting (modal N=4, 0.20 g)",
-                       fold.record[key], maxima[key], 2e-6, relative=False)
+        accuracy.check(
+            f"fold {short}, AUTO-07p vs shooting (modal N=4, 0.20 g)",
+            fold.record[key],
+            maxima[key],
+            2e-6,
+            relative=False,
+        )
 
 
 @needs_auto
@@ -263,7 +321,7 @@ def test_auto_stability_matches_its_multipliers(branches_n4):
             assert rec["stable"] == (rec["max_abs_multiplier"] < 1)
     fold = next(i for i, pt in enumerate(auto.branch.points) if pt.special == "fold")
     assert all(rec["stable"] for rec in points[1:fold])
-    assert not any(rec["stable"] for rec in points[fold + 1:-1])
+    assert not any(rec["stable"] for rec in points[fold + 1 : -1])
 
 
 @needs_auto
@@ -279,10 +337,13 @@ def test_auto_solution_measures_are_the_maxima_of_its_stored_orbit(branches_n4):
     for sp in auto.branch.special_points:
         solution = stored[sp.record["auto_label"]]
         orbit = stored_orbit(beam, solution, sp.record, refine=500)
-        assert sp.record["w_tip_max"] == pytest.approx(np.max(np.abs(orbit.histories['w_tip'])), abs=1e-9)
-        assert sp.record["u_tip_max"] == pytest.approx(np.max(orbit.histories['u_tip']), abs=1e-9)
-        assert sp.record["psi_tip_max"] == pytest.approx(np.max(np.abs(orbit.histories['psi_tip'])),
-                                                         abs=1e-9)
+        assert sp.record["w_tip_max"] == pytest.approx(
+            np.max(np.abs(orbit.histories["w_tip"])), abs=1e-9
+        )
+        assert sp.record["u_tip_max"] == pytest.approx(np.max(orbit.histories["u_tip"]), abs=1e-9)
+        assert sp.record["psi_tip_max"] == pytest.approx(
+            np.max(np.abs(orbit.histories["psi_tip"])), abs=1e-9
+        )
         assert np.allclose(solution.U[8], np.sin(sp.lam * orbit.tau), atol=1e-9)
         assert orbit.tau[-1] - orbit.tau[0] == pytest.approx(4 * np.pi / sp.lam, rel=1e-10)
 
@@ -290,6 +351,7 @@ def test_auto_solution_measures_are_the_maxima_of_its_stored_orbit(branches_n4):
 def test_auto_crosscheck_is_skipped_without_auto(monkeypatch, tmp_path):
     """No AUTO-07p: no rows and the reason, not an error."""
     from verification.auto_check import auto_crosscheck
+
     monkeypatch.setenv("AUTO_DIR", str(tmp_path))
     out = auto_crosscheck(n_modes=(2,))
     assert out["skipped"] and "apt-get install auto-07p" in out["reason"]
@@ -302,6 +364,7 @@ def test_auto_crosscheck_rows_n2():
     """One row per quantity with AUTO's value, shooting's and their difference (JSON
     ready); the PD points within 1e-8, as at N = 4."""
     from verification.auto_check import QUANTITIES, auto_crosscheck, default_cases
+
     out = auto_crosscheck(default_cases((0.20,)), n_modes=(2,), methods=("shooting",))
     json.dumps(out, allow_nan=False)
     assert [row["quantity"] for row in out["rows"]] == list(QUANTITIES)

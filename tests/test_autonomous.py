@@ -2,6 +2,7 @@
 solvers.shooting_autonomous, solvers.hb.autonomous) against the exact backbone of the
 Duffing oscillator, with exact Jacobians, the unfolding parameter at zero and the energy
 conserved along each orbit."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -28,8 +29,9 @@ from tests.reference.oscillators import DuffingMathieu
 ALPHA = 1.0
 #: The family from the linear limit to Omega = 1.5 (amplitude 1.31, alpha A^2 = 1.7: far
 #: from the linear limit, the orbit's third harmonic 4 % of the first).
-OPTIONS = ContinuationOptions(ds=0.05, ds_max=0.1, max_steps=200, lam_max=1.5,
-                              newton_tol=1e-12, residual_tol=1e-11, detect=())
+OPTIONS = ContinuationOptions(
+    ds=0.05, ds_max=0.1, max_steps=200, lam_max=1.5, newton_tol=1e-12, residual_tol=1e-11, detect=()
+)
 
 
 class FreeDuffing(DuffingMathieu):
@@ -54,11 +56,12 @@ def exact_frequency(A: float) -> float:
 
 @functools.lru_cache(maxsize=None)
 def shooting_family(steps: int):
-    problem = AutonomousShootingProblem(free_duffing(), [1.0],
-                                        options=ShootingOptions(stages=3,
-                                                                steps_per_period=steps))
-    branch = continuation(problem, problem.guess([1e-3], [0.0]), 1.0, OPTIONS,
-                          tangent=np.array([1.0, 0.0, 0.0, 0.0]))
+    problem = AutonomousShootingProblem(
+        free_duffing(), [1.0], options=ShootingOptions(stages=3, steps_per_period=steps)
+    )
+    branch = continuation(
+        problem, problem.guess([1e-3], [0.0]), 1.0, OPTIONS, tangent=np.array([1.0, 0.0, 0.0, 0.0])
+    )
     assert branch.success, branch.message
     return branch, [abs(pt.x[0]) for pt in branch.points]
 
@@ -69,16 +72,18 @@ def hb_family(H: int):
     X = np.zeros((problem.hb.basis.m, 1))
     dX = X.copy()
     X[1, 0], dX[1, 0] = 1e-3, 1.0
-    branch = continuation(problem, problem.guess(X), 1.0, OPTIONS,
-                          tangent=np.append(problem.guess(dX), 0.0))
+    branch = continuation(
+        problem, problem.guess(X), 1.0, OPTIONS, tangent=np.append(problem.guess(dX), 0.0)
+    )
     assert branch.success, branch.message
     # the phase condition puts a turning point at tau = 0: q(0) is the amplitude
     return branch, [abs(problem.states(pt.x, pt.lam)[1][0, 0]) for pt in branch.points]
 
 
 def relative_errors(branch, amplitudes) -> np.ndarray:
-    return np.array([abs(pt.lam / exact_frequency(A) - 1.0)
-                     for pt, A in zip(branch.points, amplitudes)])
+    return np.array(
+        [abs(pt.lam / exact_frequency(A) - 1.0) for pt, A in zip(branch.points, amplitudes)]
+    )
 
 
 def test_shooting_backbone_of_duffing_converges_at_order_2s_to_the_elliptic_one():
@@ -116,7 +121,7 @@ def test_unfolding_parameter_stays_zero_and_energy_is_conserved(method):
     assert np.max(np.abs(eps)) < (1e-11 if method == "shooting" else 1e-15)
     assert np.max(drift) < 1e-9
     energies = [pt.record["energy"] for pt in branch.points]
-    assert np.all(np.diff(energies) > 0)                    # the family grows in energy
+    assert np.all(np.diff(energies) > 0)  # the family grows in energy
 
 
 def fd_jacobian(problem, y, lam, h=1e-6):
@@ -144,8 +149,9 @@ def test_shooting_jacobian_with_period_eps_and_phase_rows_matches_fd():
     of the largest entry)."""
     system = ModelSpec("modal", N=2).build(free_case(Case.paper()))
     c = system.mode_shape(0)
-    problem = AutonomousShootingProblem(system, c, options=ShootingOptions(stages=2,
-                                                                           steps_per_period=24))
+    problem = AutonomousShootingProblem(
+        system, c, options=ShootingOptions(stages=2, steps_per_period=24)
+    )
     y = np.concatenate([0.3 * c, [0.0, 0.05], [0.02]])
     assert_exact_jacobian(problem, y, 1.9, 1e-7)
 
@@ -158,8 +164,9 @@ def test_hb_jacobian_with_period_eps_and_phase_rows_matches_fd(model):
     system = spec.build(free_case(Case.paper()), harmonic_balance=True)
     q_eq = np.zeros(system.n_dof) if model == "modal" else static_equilibrium(system)
     rng = np.random.default_rng(3)
-    problem = AutonomousHarmonicBalance(system, 3, rng.standard_normal(system.n_dof),
-                                        reference=q_eq)
+    problem = AutonomousHarmonicBalance(
+        system, 3, rng.standard_normal(system.n_dof), reference=q_eq
+    )
     X = np.zeros((problem.hb.basis.m, system.n_dof))
     X[0] = q_eq
     X[1:] = 0.02 * rng.standard_normal((problem.hb.basis.m - 1, system.n_dof))
@@ -226,12 +233,15 @@ def test_pendulum_backbone_matches_the_complete_elliptic_integral():
     X[1, 0], dX[1, 0] = 1e-3, 1.0
     branch = continuation(hb, hb.guess(X), 1.0, options, tangent=np.append(hb.guess(dX), 0.0))
     assert branch.success and branch.points[-1].lam == pytest.approx(0.8)
-    errors = [abs(pt.lam / exact(abs(hb.states(pt.x, pt.lam)[1][0, 0])) - 1.0)
-              for pt in branch.points]
+    errors = [
+        abs(pt.lam / exact(abs(hb.states(pt.x, pt.lam)[1][0, 0])) - 1.0) for pt in branch.points
+    ]
     assert max(errors) < 1e-10
-    shot = AutonomousShootingProblem(system, [1.0], options=ShootingOptions(stages=3,
-                                                                            steps_per_period=64))
-    branch = continuation(shot, shot.guess([1e-3], [0.0]), 1.0, options,
-                          tangent=np.array([1.0, 0.0, 0.0, 0.0]))
+    shot = AutonomousShootingProblem(
+        system, [1.0], options=ShootingOptions(stages=3, steps_per_period=64)
+    )
+    branch = continuation(
+        shot, shot.guess([1e-3], [0.0]), 1.0, options, tangent=np.array([1.0, 0.0, 0.0, 0.0])
+    )
     assert branch.success and branch.points[-1].lam == pytest.approx(0.8)
     assert max(abs(pt.lam / exact(abs(pt.x[0])) - 1.0) for pt in branch.points) < 1e-10

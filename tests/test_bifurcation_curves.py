@@ -1,6 +1,7 @@
 """Two-parameter continuation (solvers.bifurcation_curves): fold curves against a closed
 form, tongues against linear Floquet edges, the derivatives of the minimally augmented
 system against finite differences, and Neimark-Sacker detection on a periodic branch."""
+
 from __future__ import annotations
 
 import math
@@ -9,8 +10,12 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from solvers.bifurcation_curves import (SingularityCurve, TwoParameterFamily, continue_curve,
-                                        points_at)
+from solvers.bifurcation_curves import (
+    SingularityCurve,
+    TwoParameterFamily,
+    continue_curve,
+    points_at,
+)
 from solvers.continuation import continuation
 from solvers.floquet import monodromy_linear, neimark_sacker_test, torus_pair
 from solvers.hb import HarmonicBalanceProblem
@@ -24,8 +29,10 @@ ZETA, ALPHA = 0.05, 1.0
 
 def _duffing_hb_family(F=0.3, Omega=0.8):
     system = DuffingMathieu(zeta=ZETA, alpha=ALPHA, F=F, Omega=Omega)
+
     def build(s, parameter):
         return HarmonicBalanceProblem(s, 1, p=1, parameter=parameter)
+
     return system, TwoParameterFamily(build, system, "Omega", "F")
 
 
@@ -49,12 +56,20 @@ def _duffing_fold_curve():
     system, fam = _duffing_hb_family()
     problem = fam.problem("Omega", 0.3)
     start = problem.solve(np.zeros(problem.n_unknowns), 0.8).x
-    branch = continuation(problem, start, 0.8, ContinuationOptions(
-        ds=0.05, ds_max=0.1, lam_max=2.5, detect=("fold",)))
+    branch = continuation(
+        problem, start, 0.8, ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.5, detect=("fold",))
+    )
     fold = [sp for sp in branch.special_points if sp.kind == "fold"][0]
     curve = SingularityCurve(fam, "fold")
-    return continue_curve(curve, fold.x, fold.lam, 0.3, ContinuationOptions(
-        ds=0.02, ds_max=0.1, lam_min=0.0, lam_max=0.4, newton_tol=1e-10, max_steps=200))
+    return continue_curve(
+        curve,
+        fold.x,
+        fold.lam,
+        0.3,
+        ContinuationOptions(
+            ds=0.02, ds_max=0.1, lam_min=0.0, lam_max=0.4, newton_tol=1e-10, max_steps=200
+        ),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -95,8 +110,12 @@ def test_fold_curve_jacobian_matches_finite_differences(duffing_fold_curve):
     mu = result.branches[0].points[3].lam + 1e-3
     J, J_mu = curve.jacobian(X, mu)
     h = 1e-6
-    fd = np.column_stack([(curve.residual(X + h * e, mu) - curve.residual(X - h * e, mu))
-                          / (2 * h) for e in np.eye(X.size)])
+    fd = np.column_stack(
+        [
+            (curve.residual(X + h * e, mu) - curve.residual(X - h * e, mu)) / (2 * h)
+            for e in np.eye(X.size)
+        ]
+    )
     fd_mu = (curve.residual(X, mu + h) - curve.residual(X, mu - h)) / (2 * h)
     scale = np.max(np.abs(J))
     assert np.max(np.abs(J - fd)) < 1e-6 * scale
@@ -108,8 +127,9 @@ def test_fold_curve_jacobian_matches_finite_differences(duffing_fold_curve):
 
 def _mathieu_pd_test(Omega, delta, zeta):
     K = lambda tau: np.array([[1.0 - delta * math.sin(Omega * tau)]])  # noqa: E731
-    Phi = monodromy_linear(np.eye(1), np.array([[2 * zeta]]), K, 2 * math.pi / Omega,
-                           n_steps=64).monodromy
+    Phi = monodromy_linear(
+        np.eye(1), np.array([[2 * zeta]]), K, 2 * math.pi / Omega, n_steps=64
+    ).monodromy
     return float(np.linalg.det(np.eye(2) + Phi))
 
 
@@ -128,15 +148,20 @@ def mathieu_floquet():
     for delta in MATHIEU_DELTAS:
         f = lambda Om, delta=delta: _mathieu_pd_test(Om, delta, zeta)  # noqa: E731
         centre = scipy.optimize.minimize_scalar(f, bounds=(1.95, 2.05), method="bounded").x
-        edges[delta] = (scipy.optimize.brentq(f, 1.8, centre, xtol=1e-14),
-                        scipy.optimize.brentq(f, centre, 2.2, xtol=1e-14))
+        edges[delta] = (
+            scipy.optimize.brentq(f, 1.8, centre, xtol=1e-14),
+            scipy.optimize.brentq(f, centre, 2.2, xtol=1e-14),
+        )
 
     def double_zero(z):
         Om, delta = z
         h = 1e-5
-        return [_mathieu_pd_test(Om, delta, zeta),
-                (_mathieu_pd_test(Om + h, delta, zeta) - _mathieu_pd_test(Om - h, delta, zeta))
-                / (2 * h)]
+        return [
+            _mathieu_pd_test(Om, delta, zeta),
+            (_mathieu_pd_test(Om + h, delta, zeta) - _mathieu_pd_test(Om - h, delta, zeta))
+            / (2 * h),
+        ]
+
     threshold = scipy.optimize.fsolve(double_zero, [2.0, 4 * zeta], xtol=1e-13)
     return edges, threshold
 
@@ -158,12 +183,18 @@ def test_damped_mathieu_tongue_matches_floquet_edges_and_threshold(kind, mathieu
         if kind == "PD":
             return ShootingProblem(s, p=1, parameter=parameter, options=options)
         return HarmonicBalanceProblem(s, 12, p=2, parameter=parameter, odd_dofs=[True])
+
     fam = TwoParameterFamily(build, system, "Omega", "delta")
     curve = SingularityCurve(fam, kind, free=[])
     top = max(MATHIEU_DELTAS)
-    result = continue_curve(curve, np.zeros(fam.n_unknowns), edges[top][0], top,
-                            ContinuationOptions(ds=0.02, ds_max=0.2, lam_min=0.0, lam_max=top,
-                                                newton_tol=1e-11), directions=(-1,))
+    result = continue_curve(
+        curve,
+        np.zeros(fam.n_unknowns),
+        edges[top][0],
+        top,
+        ContinuationOptions(ds=0.02, ds_max=0.2, lam_min=0.0, lam_max=top, newton_tol=1e-11),
+        directions=(-1,),
+    )
     assert result.success
     for delta in MATHIEU_DELTAS:
         got = sorted(X[-1] for X in points_at(result, delta))
@@ -182,11 +213,22 @@ def test_neimark_sacker_located_where_a_complex_pair_leaves_the_unit_circle():
     prod_{i<j} (mu_i mu_j - 1) changes sign there; located to 1e-9 in zeta with |mu| = 1
     to 1e-9 (observed 5e-13 and 2e-12). The branch has no fold, BP or PD."""
     system = DuffingMathieu(zeta=0.05, F=0.2, Omega=1.3)
-    problem = ShootingProblem(system, p=1, parameter="zeta",
-                              options=ShootingOptions(stages=3, steps_per_period=32))
-    branch = continuation(problem, np.zeros(2), 0.05, ContinuationOptions(
-        ds=0.01, ds_max=0.02, lam_min=-0.05, lam_max=0.05, direction=-1,
-        detect=("fold", "BP", "PD", "NS")))
+    problem = ShootingProblem(
+        system, p=1, parameter="zeta", options=ShootingOptions(stages=3, steps_per_period=32)
+    )
+    branch = continuation(
+        problem,
+        np.zeros(2),
+        0.05,
+        ContinuationOptions(
+            ds=0.01,
+            ds_max=0.02,
+            lam_min=-0.05,
+            lam_max=0.05,
+            direction=-1,
+            detect=("fold", "BP", "PD", "NS"),
+        ),
+    )
     assert branch.success
     (ns,) = branch.special_points
     assert ns.kind == "NS" and abs(ns.lam) < 1e-9
@@ -209,10 +251,17 @@ def test_neimark_sacker_test_ignores_real_multipliers_and_flags_neutral_saddles(
     assert neimark_sacker_test(inside) * neimark_sacker_test(outside) < 0
 
 
-@pytest.mark.parametrize("kw, message", [
-    ({"kind": "hopf"}, "kind"), ({"kind": "BP"}, "singular block"), ({"free": []}, "singular block"), ({"fd_step": 0.1}, "fd_step"),
-    ({"difference": "backward"}, "difference"), ({"free": [7]}, "free"),
-])
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        ({"kind": "hopf"}, "kind"),
+        ({"kind": "BP"}, "singular block"),
+        ({"free": []}, "singular block"),
+        ({"fd_step": 0.1}, "fd_step"),
+        ({"difference": "backward"}, "difference"),
+        ({"free": [7]}, "free"),
+    ],
+)
 def test_singularity_curve_rejects_bad_input(kw, message):
     _, fam = _duffing_hb_family()
     with pytest.raises(ValueError, match=message):

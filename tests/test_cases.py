@@ -1,4 +1,5 @@
 """Case construction and validation (Eq. 9)."""
+
 import math
 
 import pytest
@@ -31,8 +32,17 @@ def test_case_gamma_eff_combines_gravity_and_base_acceleration():
     assert case.replace(gravity=False).Gamma_eff(tau) == pytest.approx(-0.1 * math.sin(0.6))
 
 
-@pytest.mark.parametrize("field,value", [("c_d", -0.1), ("eta_d", -1e-3), ("Omega", 0.0),
-                                         ("a_x", float("nan")), ("tip_mass_ratio", "x"), ("nu", 0.5)])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("c_d", -0.1),
+        ("eta_d", -1e-3),
+        ("Omega", 0.0),
+        ("a_x", float("nan")),
+        ("tip_mass_ratio", "x"),
+        ("nu", 0.5),
+    ],
+)
 def test_case_rejects_bad_fields_with_named_message(field, value):
     with pytest.raises(ValueError, match=field):
         Case(**{field: value})
@@ -54,9 +64,13 @@ def test_with_params_of_the_forcing_shares_the_model_and_equals_a_rebuilt_one(mo
 
     from fem.model import FEBeam
     from modal_model.model import ModalBeam
+
     case = Case.paper(level=0.20, Omega=3.7)
-    build = (lambda c: ModalBeam(c, 4)) if model == "modal" else (
-        lambda c: FEBeam(c, n_el=2, order=2, mixed=True))
+    build = (
+        (lambda c: ModalBeam(c, 4))
+        if model == "modal"
+        else (lambda c: FEBeam(c, n_el=2, order=2, mixed=True))
+    )
     base = build(case)
     moved = base.with_params(Omega=3.6, a_x=0.1)
     assert moved.params == case.replace(Omega=3.6, a_x=0.1) and base.params == case
@@ -66,5 +80,7 @@ def test_with_params_of_the_forcing_shares_the_model_and_equals_a_rebuilt_one(mo
     assert np.array_equal(moved.residual(q, v, a, 0.7), fresh.residual(q, v, a, 0.7))
     assert not np.array_equal(base.residual(q, v, a, 0.7), moved.residual(q, v, a, 0.7))
     heavier = base.with_params(tip_mass_ratio=0.8)
-    assert np.array_equal(heavier.residual(q, v, a, 0.7),
-                          build(case.replace(tip_mass_ratio=0.8)).residual(q, v, a, 0.7))
+    assert np.array_equal(
+        heavier.residual(q, v, a, 0.7),
+        build(case.replace(tip_mass_ratio=0.8)).residual(q, v, a, 0.7),
+    )

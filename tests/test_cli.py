@@ -1,4 +1,5 @@
 """The CLI in-process: JSON shapes and one-line errors with exit code 2."""
+
 import json
 import subprocess
 import sys
@@ -31,8 +32,20 @@ def test_cli_simulate_json_and_vtu_export(capsys, tmp_path):
     """simulate writes the documented keys and a VTU series that reads back with one frame
     per stored sample of the last response period (two forcing periods)."""
     from fem.io import read_centreline_series
-    out = _json(capsys, ["simulate", "--periods", "2", "--steps-per-period", "20", "--json",
-                         "--vtu", str(tmp_path / "run")])
+
+    out = _json(
+        capsys,
+        [
+            "simulate",
+            "--periods",
+            "2",
+            "--steps-per-period",
+            "20",
+            "--json",
+            "--vtu",
+            str(tmp_path / "run"),
+        ],
+    )
     for key in ("w_tip_max", "u_tip_max", "psi_tip_max", "provenance", "case", "options"):
         assert key in out
     assert out["u_tip_max"] >= 0
@@ -46,8 +59,9 @@ def test_cli_curve_tongue_minimum_is_the_linear_floquet_threshold(capsys):
     """The modal (N = 2) tongue by PD-curve continuation has one special point, its
     minimum, equal to `beamcheck threshold` (Magnus, minimize_scalar to 1e-8 in Omega)
     within 1e-8 in a_x and 1e-6 in Omega; the points are on the straight solution."""
-    out = _json(capsys, ["curve", "--kind", "tongue", "--N", "2", "--level-range",
-                         "0.12:0.2", "--json"])
+    out = _json(
+        capsys, ["curve", "--kind", "tongue", "--N", "2", "--level-range", "0.12:0.2", "--json"]
+    )
     thr = _json(capsys, ["threshold", "--N", "2", "--json"])
     (minimum,) = out["special_points"]
     assert minimum["kind"] == "minimum"
@@ -61,12 +75,19 @@ def test_cli_help_lists_every_subcommand_without_importing_them():
     """``beamcheck --help`` lists the ten subcommands with the first line of their module
     docstrings and imports none of their modules, nor scipy or numba (in a fresh
     interpreter, so that the other tests' imports do not count)."""
-    code = ("import sys\nfrom verification.cli import main\ntry:\n    main(['--help'])\n"
-            "except SystemExit as exit:\n    assert exit.code == 0\n"
-            "print(sorted(m for m in sys.modules if m.startswith('verification.cli.')),"
-            " 'scipy' in sys.modules, 'numba' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=Path(__file__).parents[1]).stdout
+    code = (
+        "import sys\nfrom verification.cli import main\ntry:\n    main(['--help'])\n"
+        "except SystemExit as exit:\n    assert exit.code == 0\n"
+        "print(sorted(m for m in sys.modules if m.startswith('verification.cli.')),"
+        " 'scipy' in sys.modules, 'numba' in sys.modules)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=Path(__file__).parents[1],
+    ).stdout
     assert out.splitlines()[-1] == "[] False False"
     for name in SUBCOMMANDS:
         assert f"    {name} " in out

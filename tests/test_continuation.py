@@ -1,5 +1,6 @@
 """Pseudo-arclength continuation: folds, branch points, period doublings, switching,
 failure reporting and saved branches, on problems with known answers."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -12,11 +13,15 @@ import scipy.optimize
 import scipy.sparse
 
 from physics.errors import BadInput, ConvergenceFailure, NoSolution
-from solvers.continuation import (Corrector, continuation, switch_at_branch_point,
-                                  switch_at_period_doubling)
+from solvers.continuation import (
+    Corrector,
+    continuation,
+    switch_at_branch_point,
+    switch_at_period_doubling,
+)
 from solvers.continuation.tangent import tangent
-from solvers.linalg import bordered_matrix, factorization
 from solvers.floquet import monodromy_linear, multipliers, nearest_multiplier
+from solvers.linalg import bordered_matrix, factorization
 from solvers.options import ContinuationOptions
 from solvers.results import Branch
 from solvers.shooting import ShootingProblem
@@ -103,14 +108,16 @@ def test_bracketed_stop_ends_the_run_without_locating():
     branch point (lam = 0), reported unlocated at the bracket end nearer the zero of the
     test function, without the residuals of Brent's trial points; located, the same
     stop lies inside that bracket to 1e-8."""
-    options = ContinuationOptions(ds=0.05, ds_max=0.05, lam_max=1.0, stop_on=("BP",),
-                                  bracket_stops=True)
+    options = ContinuationOptions(
+        ds=0.05, ds_max=0.05, lam_max=1.0, stop_on=("BP",), bracket_stops=True
+    )
     branch = continuation(Pitchfork(), np.array([0.0]), -1.0, options)
     (bp,) = branch.special_points
     assert bp.kind == "BP" and not bp.located and "bracketed" in bp.message
     assert bp.lam in bp.bracket and bp.bracket[0] < 0.0 < bp.bracket[1]
-    located = continuation(Pitchfork(), np.array([0.0]), -1.0,
-                           dataclasses.replace(options, bracket_stops=False))
+    located = continuation(
+        Pitchfork(), np.array([0.0]), -1.0, dataclasses.replace(options, bracket_stops=False)
+    )
     (exact,) = located.special_points
     assert exact.located and abs(exact.lam) < 1e-8 and exact.bracket == bp.bracket
     assert branch.counters()["n_residual"] < located.counters()["n_residual"]
@@ -137,8 +144,9 @@ def test_initial_point_that_does_not_converge_reports_status_2():
 
 
 def test_branch_ends_exactly_on_the_parameter_bound():
-    branch = continuation(Circle(), np.array([1.0]), 0.0,
-                          ContinuationOptions(ds=0.07, lam_max=0.333))
+    branch = continuation(
+        Circle(), np.array([1.0]), 0.0, ContinuationOptions(ds=0.07, lam_max=0.333)
+    )
     assert branch.lam[-1] == pytest.approx(0.333, abs=1e-14) and "lam_max" in branch.message
 
 
@@ -156,13 +164,18 @@ def _dop853_orbit_check(dm, x, Omega):
         q, v, Phi = y[0], y[1], y[2:].reshape(2, 2)
         k = p.omega0**2 + 3 * p.alpha * q * q
         A = np.array([[0.0, 1.0], [-k, -2 * p.zeta * p.omega0]])
-        a = -2 * p.zeta * p.omega0 * v - p.omega0**2 * q - p.alpha * q**3 + p.F * math.cos(
-            Omega * tau)
+        a = (
+            -2 * p.zeta * p.omega0 * v
+            - p.omega0**2 * q
+            - p.alpha * q**3
+            + p.F * math.cos(Omega * tau)
+        )
         return np.concatenate([[v, a], (A @ Phi).ravel()])
 
     y0 = np.concatenate([x, np.eye(2).ravel()])
-    sol = scipy.integrate.solve_ivp(rhs, (0, 2 * math.pi / Omega), y0, method="DOP853",
-                                    rtol=1e-12, atol=1e-12)
+    sol = scipy.integrate.solve_ivp(
+        rhs, (0, 2 * math.pi / Omega), y0, method="DOP853", rtol=1e-12, atol=1e-12
+    )
     return sol.y[:2, -1], multipliers(sol.y[2:, -1].reshape(2, 2))
 
 
@@ -174,8 +187,9 @@ def test_forced_duffing_folds_located_and_independently_certified():
     multiplier defect 4e-8 (they shrink 10x at 48 steps, order 6). Stability changes at
     each fold."""
     dm, problem = _forced_duffing_problem()
-    branch = continuation(problem, np.zeros(2), 0.6,
-                          ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.0))
+    branch = continuation(
+        problem, np.zeros(2), 0.6, ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.0)
+    )
     folds = [sp for sp in branch.special_points if sp.kind == "fold"]
     assert branch.success and len(folds) == 2
     assert 1.2 < folds[0].lam < 1.26 and 1.14 < folds[1].lam < folds[0].lam
@@ -193,9 +207,12 @@ def test_forced_duffing_continuation_through_folds_and_back():
     _, problem = _forced_duffing_problem()
     options = ContinuationOptions(ds=0.05, ds_max=0.1, lam_min=0.6, lam_max=2.0)
     forward = continuation(problem, np.zeros(2), 0.6, options)
-    back = continuation(problem, forward.x[-1], forward.lam[-1],
-                        ContinuationOptions(ds=0.05, ds_max=0.1, lam_min=0.6, lam_max=2.0,
-                                            direction=-1))
+    back = continuation(
+        problem,
+        forward.x[-1],
+        forward.lam[-1],
+        ContinuationOptions(ds=0.05, ds_max=0.1, lam_min=0.6, lam_max=2.0, direction=-1),
+    )
     f_fwd = [sp.lam for sp in forward.special_points if sp.kind == "fold"]
     f_back = [sp.lam for sp in back.special_points if sp.kind == "fold"]
     assert len(f_back) == 2 and np.max(np.abs(np.array(f_fwd) - f_back[::-1])) < 1e-8
@@ -224,15 +241,18 @@ def test_chord_updates_save_jacobians_and_change_no_located_fold():
     needs fewer Jacobians; without ``cheap_residual`` the corrector takes none."""
     _, shooting = _forced_duffing_problem()
     problem = _CheapResidual(shooting)
-    plain = continuation(shooting, np.zeros(2), 0.6, ContinuationOptions(ds=0.05, ds_max=0.1,
-                                                                         lam_max=2.0))
+    plain = continuation(
+        shooting, np.zeros(2), 0.6, ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.0)
+    )
     assert plain.n_chord == 0
     runs = {}
     for max_chord in (0, 8):
         options = ContinuationOptions(ds=0.05, ds_max=0.1, lam_max=2.0, max_chord=max_chord)
         runs[max_chord] = continuation(problem, np.zeros(2), 0.6, options)
-    folds = {k: np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
-             for k, b in runs.items()}
+    folds = {
+        k: np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
+        for k, b in runs.items()
+    }
     assert folds[0].size == folds[8].size == 2
     assert np.max(np.abs(folds[0] - folds[8])) < 1e-9
     assert runs[0].n_chord == 0 < runs[8].n_chord
@@ -264,13 +284,15 @@ def test_steps_accepted_on_chord_updates_keep_the_folds_and_save_jacobians():
     chords = continuation(_CheapResidual(shooting), np.zeros(2), 0.6, options)
     problem = _WithJacobianOperator(shooting)
     refined = continuation(problem, np.zeros(2), 0.6, options)
-    folds = [np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
-             for b in (newton, refined)]
+    folds = [
+        np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
+        for b in (newton, refined)
+    ]
     assert folds[0].size == folds[1].size == 2
     assert np.max(np.abs(folds[0] - folds[1])) < 1e-9
     assert refined.n_jacobian < chords.n_jacobian
     corrector = Corrector(problem, options)
-    assert np.all(corrector.scale == 1.0)     # stored tangents are those of the steps
+    assert np.all(corrector.scale == 1.0)  # stored tangents are those of the steps
     for a, b in zip(refined.points, refined.points[1:]):
         assert np.max(np.abs(problem.residual(b.x, b.lam))) <= options.residual_tol
         if not b.special:
@@ -296,12 +318,12 @@ def test_chord_correct_with_a_nearby_factorisation_lands_on_the_exact_point():
         Jx, Jl = corrector.jacobian(z)
         return factorization(bordered_matrix(Jx, Jl, np.array([-z[1], z[0]])))
 
-    normal = np.array([-math.sin(0.4), math.cos(0.4)])           # the tangent at 0.4 rad
-    guess = 1.02 * on_circle(0.4)             # off the circle; the plane is the radius
+    normal = np.array([-math.sin(0.4), math.cos(0.4)])  # the tangent at 0.4 rad
+    guess = 1.02 * on_circle(0.4)  # off the circle; the plane is the radius
     n_jacobian = corrector.branch.n_jacobian
     z = corrector.chord_correct(guess, normal, factorised_at(0.45))
     exact = on_circle(0.4)
-    assert corrector.branch.n_jacobian == n_jacobian + 1             # only the one factorised
+    assert corrector.branch.n_jacobian == n_jacobian + 1  # only the one factorised
     assert np.max(np.abs(z - exact)) < 1e-11
     assert corrector.chord_correct(guess, normal, factorised_at(1.6)) is None
 
@@ -312,8 +334,9 @@ def _mathieu_pd_reference(dm, bracket):
 
     def test(Omega):
         K = lambda tau: np.array([[p.omega0**2 * (1 - p.delta * math.sin(Omega * tau))]])
-        Phi = monodromy_linear(np.eye(1), np.array([[2 * p.zeta * p.omega0]]), K,
-                               2 * math.pi / Omega, n_steps=64).monodromy
+        Phi = monodromy_linear(
+            np.eye(1), np.array([[2 * p.zeta * p.omega0]]), K, 2 * math.pi / Omega, n_steps=64
+        ).monodromy
         return np.linalg.det(np.eye(2) + Phi)
 
     return scipy.optimize.brentq(test, *bracket, xtol=1e-13)
@@ -326,9 +349,12 @@ def test_damped_mathieu_pd_points_match_linear_floquet():
     error; the located Omega agree to 1e-8."""
     dm = DuffingMathieu(delta=0.3, zeta=0.02, Omega=1.7)
     problem = ShootingProblem(dm, p=1, stages=3, steps_per_period=48)
-    trivial = continuation(problem, np.zeros(2), 1.7,
-                           ContinuationOptions(ds=0.02, ds_max=0.02, lam_max=2.3,
-                                               detect=("PD",)))
+    trivial = continuation(
+        problem,
+        np.zeros(2),
+        1.7,
+        ContinuationOptions(ds=0.02, ds_max=0.02, lam_max=2.3, detect=("PD",)),
+    )
     pds = [sp.lam for sp in trivial.special_points if sp.kind == "PD"]
     assert len(pds) == 2
     for lam in pds:
@@ -344,11 +370,13 @@ def test_period_doubling_switch_and_branch_point_switch_reach_same_branch():
     dm = DuffingMathieu(alpha=1.0, delta=0.3, zeta=0.02, Omega=1.8)
     p1 = ShootingProblem(dm, p=1, steps_per_period=32)
     scan = ContinuationOptions(ds=0.02, ds_max=0.02, lam_max=2.2, detect=("PD", "BP"))
-    pd = [sp for sp in continuation(p1, np.zeros(2), 1.8, scan).special_points
-          if sp.kind == "PD"][0]
+    pd = [sp for sp in continuation(p1, np.zeros(2), 1.8, scan).special_points if sp.kind == "PD"][
+        0
+    ]
     p2 = p1.period_doubled()
-    bp = [sp for sp in continuation(p2, np.zeros(2), 1.8, scan).special_points
-          if sp.kind == "BP"][0]
+    bp = [sp for sp in continuation(p2, np.zeros(2), 1.8, scan).special_points if sp.kind == "BP"][
+        0
+    ]
     assert abs(bp.lam - pd.lam) < 1e-8
     follow = ContinuationOptions(ds=0.02, ds_max=0.05, lam_max=2.2, max_steps=60)
     via_pd = switch_at_period_doubling(p1, pd, 1e-3, follow)
@@ -359,15 +387,18 @@ def test_period_doubling_switch_and_branch_point_switch_reach_same_branch():
         assert np.max(np.abs(check.residual(pt.x, pt.lam))) < 1e-9
     amp_pd, amp_bp = via_pd.column("w_tip_max"), via_bp.column("w_tip_max")
     grid = np.linspace(max(via_pd.lam[1], via_bp.lam[1]), 2.1, 5)
-    assert np.max(np.abs(np.interp(grid, via_pd.lam, amp_pd)
-                         - np.interp(grid, via_bp.lam, amp_bp))) < 1e-4
-    assert via_pd.column("w_tip_max")[-1] > 0.1          # a genuine period-2 response
+    assert (
+        np.max(np.abs(np.interp(grid, via_pd.lam, amp_pd) - np.interp(grid, via_bp.lam, amp_bp)))
+        < 1e-4
+    )
+    assert via_pd.column("w_tip_max")[-1] > 0.1  # a genuine period-2 response
 
 
 def test_branch_save_and_load_roundtrip(tmp_path):
     _, problem = _forced_duffing_problem()
-    branch = continuation(problem, np.zeros(2), 0.6,
-                          ContinuationOptions(ds=0.05, ds_max=0.1, max_steps=25))
+    branch = continuation(
+        problem, np.zeros(2), 0.6, ContinuationOptions(ds=0.05, ds_max=0.1, max_steps=25)
+    )
     path = branch.save(tmp_path / "duffing")
     loaded = Branch.load(path)
     assert np.array_equal(loaded.lam, branch.lam) and np.array_equal(loaded.x, branch.x)
@@ -379,23 +410,29 @@ def test_branch_save_and_load_roundtrip(tmp_path):
     assert "orbit_q" not in js["branch"][0] and "w_tip_max" in js["branch"][0]
 
 
-@pytest.mark.parametrize("kw, name", [({"ds": 1.0}, "ds"), ({"ds_min": 0.0}, "ds_min"),
-                                      ({"shrink": 1.0}, "shrink"), ({"direction": 0}, "direction"),
-                                      ({"lam_min": 2.0, "lam_max": 1.0}, "lam_min"),
-                                      ({"detect": ("hopf",)}, "detect"),
-                                      ({"x_scale": -1.0}, "x_scale"),
-                                      ({"max_steps": 0}, "max_steps"),
-                                      ({"max_chord": -1}, "max_chord"),
-                                      ({"quadratic_turn": -0.1}, r"quadratic_turn .*\[0\.0, "),
-                                      ({"update_limit": 0.0}, r"update_limit .*\(0\.0, "),
-                                      ({"locate_jump": 1.5}, r"locate_jump .*\(0\.0, 1\.0\]"),
-                                      ({"chord_rate": 1.0}, r"chord_rate .*\(0\.0, 1\.0\)"),
-                                      ({"chord_max_updates": 0}, r"chord_max_updates .*\[1, "),
-                                      ({"chord_target": 0.0}, r"chord_target .*\(0\.0, 1\.0\]"),
-                                      ({"tangent_tol": 0.1}, r"tangent_tol .*\(0\.0, 0\.01\]"),
-                                      ({"tangent_products": 2.5}, r"tangent_products .*\[1, "),
-                                      ({"branch_switch_iterations": 0},
-                                       r"branch_switch_iterations .*\[1, ")])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"ds": 1.0}, "ds"),
+        ({"ds_min": 0.0}, "ds_min"),
+        ({"shrink": 1.0}, "shrink"),
+        ({"direction": 0}, "direction"),
+        ({"lam_min": 2.0, "lam_max": 1.0}, "lam_min"),
+        ({"detect": ("hopf",)}, "detect"),
+        ({"x_scale": -1.0}, "x_scale"),
+        ({"max_steps": 0}, "max_steps"),
+        ({"max_chord": -1}, "max_chord"),
+        ({"quadratic_turn": -0.1}, r"quadratic_turn .*\[0\.0, "),
+        ({"update_limit": 0.0}, r"update_limit .*\(0\.0, "),
+        ({"locate_jump": 1.5}, r"locate_jump .*\(0\.0, 1\.0\]"),
+        ({"chord_rate": 1.0}, r"chord_rate .*\(0\.0, 1\.0\)"),
+        ({"chord_max_updates": 0}, r"chord_max_updates .*\[1, "),
+        ({"chord_target": 0.0}, r"chord_target .*\(0\.0, 1\.0\]"),
+        ({"tangent_tol": 0.1}, r"tangent_tol .*\(0\.0, 0\.01\]"),
+        ({"tangent_products": 2.5}, r"tangent_products .*\[1, "),
+        ({"branch_switch_iterations": 0}, r"branch_switch_iterations .*\[1, "),
+    ],
+)
 def test_continuation_options_reject_bad_values(kw, name):
     """Every field, the tuning knobs of the corrector, tangent, predictor and location
     included, is checked on construction: BadInput naming the field and its range."""
@@ -417,10 +454,15 @@ class _FailsOnce(Circle):
         return super().residual(x, lam)
 
 
-@pytest.mark.parametrize("error", [ConvergenceFailure("stage Newton failed"),
-                                   NoSolution("Omega outside the model's domain"),
-                                   np.linalg.LinAlgError("singular matrix"),
-                                   FloatingPointError("overflow")])
+@pytest.mark.parametrize(
+    "error",
+    [
+        ConvergenceFailure("stage Newton failed"),
+        NoSolution("Omega outside the model's domain"),
+        np.linalg.LinAlgError("singular matrix"),
+        FloatingPointError("overflow"),
+    ],
+)
 def test_a_numerical_failure_in_the_residual_halves_the_step(error):
     """A residual that cannot be evaluated once (a numerical failure: a failed inner
     Newton solve, a parameter outside the model's domain, a singular factorisation, an
@@ -429,21 +471,34 @@ def test_a_numerical_failure_in_the_residual_halves_the_step(error):
     options = ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=60)
     clean = continuation(Circle(), np.array([1.0]), 0.0, options)
     failed = continuation(_FailsOnce(error), np.array([1.0]), 0.0, options)
-    folds = [np.array([sp.lam for sp in b.special_points if sp.kind == "fold"])
-             for b in (clean, failed)]
+    folds = [
+        np.array([sp.lam for sp in b.special_points if sp.kind == "fold"]) for b in (clean, failed)
+    ]
     assert failed.success and failed.n_rejected == clean.n_rejected + 1
     assert folds[0].size == folds[1].size == 2
     assert np.max(np.abs(folds[0] - folds[1])) < 1e-12
 
 
-@pytest.mark.parametrize("error", [ValueError("a bug"), TypeError("a bug"), KeyError("a bug"),
-                                   RuntimeError("a bug"), ZeroDivisionError("a bug")])
+@pytest.mark.parametrize(
+    "error",
+    [
+        ValueError("a bug"),
+        TypeError("a bug"),
+        KeyError("a bug"),
+        RuntimeError("a bug"),
+        ZeroDivisionError("a bug"),
+    ],
+)
 def test_a_programming_error_in_the_residual_propagates(error):
     """Any other exception (a plain ValueError, a TypeError...) is a programming error:
     continuation raises it instead of halving the step around it."""
     with pytest.raises(type(error), match="a bug"):
-        continuation(_FailsOnce(error), np.array([1.0]), 0.0,
-                     ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=80))
+        continuation(
+            _FailsOnce(error),
+            np.array([1.0]),
+            0.0,
+            ContinuationOptions(ds=0.1, ds_max=0.1, max_steps=80),
+        )
 
 
 def test_a_parameter_the_model_rejects_is_a_numerical_failure():
@@ -470,11 +525,13 @@ def test_a_parameter_the_model_rejects_is_a_numerical_failure():
 
 def _linear_tongue_edge(model, Omega_guess):
     """Root of det(I + Phi) of the modal linearisation about psi = 0 (Magnus, order 6)."""
+
     def test(Omega):
         m = model.with_params(Omega=Omega)
         M, C, _ = m.linear_matrices(0.0)
-        mu = monodromy_linear(M, C, lambda tau: m.linear_matrices(tau)[2], m.forcing_period,
-                              n_steps=128).multipliers
+        mu = monodromy_linear(
+            M, C, lambda tau: m.linear_matrices(tau)[2], m.forcing_period, n_steps=128
+        ).multipliers
         return float(np.real(np.prod(1.0 + mu)))
 
     return scipy.optimize.brentq(test, Omega_guess - 1e-4, Omega_guess + 1e-4, xtol=1e-12)
@@ -488,21 +545,27 @@ def test_frc_modal_020g_branch_runs_from_pd_through_fold_to_pd(accuracy):
     2e-10); the period-2 branch has one fold above the tongue, with the tip slope beyond
     pi/2 there (the paper's 0.15 g response), is stable before the fold and unstable after it, and
     ends on the branch point at the upper PD point (1e-6)."""
+    from analysis.response import frequency_response
     from modal_model.model import ModalBeam
     from physics.case import Case
-    from analysis.response import frequency_response
+
     model = ModalBeam(Case.paper(level=0.20), 6)
     fr = frequency_response(model)
     assert fr.success, fr.message
     low, high = (sp.lam for sp in fr.pd_points)
     for side, lam in (("low", low), ("high", high)):
-        accuracy.check(f"PD Omega {side} 0.20 g, shooting N=6 vs linear Floquet N=6", lam,
-                       _linear_tongue_edge(model, lam), 1e-6, relative=False)
+        accuracy.check(
+            f"PD Omega {side} 0.20 g, shooting N=6 vs linear Floquet N=6",
+            lam,
+            _linear_tongue_edge(model, lam),
+            1e-6,
+            relative=False,
+        )
     folds = [sp for sp in fr.branch.special_points if sp.kind == "fold"]
     assert len(folds) == 1 and folds[0].lam > high
     assert folds[0].record["psi_tip_max"] > math.pi / 2
     stable, i = fr.branch.column("stable"), folds[0].index
-    assert stable[1:i - 1].all() and not stable[i + 1:-1].any()
+    assert stable[1 : i - 1].all() and not stable[i + 1 : -1].any()
     bp = fr.branch.special_points[-1]
     assert bp.kind == "BP" and abs(bp.lam - high) < 1e-6
     js = fr.to_json()
@@ -525,8 +588,10 @@ def test_predictor_error_order_on_the_unit_circle(predictor, order):
         z = np.array([math.cos(phi), math.sin(phi)])
         return State(z, np.array([-math.sin(phi), math.cos(phi)]), 0)
 
-    errors = [abs(np.linalg.norm(predict(on_circle(0.3), ds, on_circle(0.3 - ds), options))
-                  - 1.0) for ds in (0.02, 0.01)]
+    errors = [
+        abs(np.linalg.norm(predict(on_circle(0.3), ds, on_circle(0.3 - ds), options)) - 1.0)
+        for ds in (0.02, 0.01)
+    ]
     assert abs(math.log2(errors[0] / errors[1]) - order) < 0.1
 
 
@@ -535,17 +600,18 @@ def test_quadratic_predictor_closes_the_branch_at_the_pitchfork_vertex():
     turns sharply onto the trivial solution. Extrapolating the curvature there once sent
     the step onto the trivial branch near the lower PD point (a false BP at 3.6274); with
     the turn limit (quadratic_turn) both predictors end at the same branch point (1e-6)."""
-    from modal_model.model import ModalBeam
-    from solvers.options import ShootingOptions
-    from physics.case import Case
     from analysis.response import frequency_response
+    from modal_model.model import ModalBeam
+    from physics.case import Case
+    from solvers.options import ShootingOptions
 
     ends = []
     for predictor in ("tangent", "quadratic"):
-        frc = frequency_response(ModalBeam(Case.paper(level=0.20), 2),
-                                 shooting=ShootingOptions(stages=3, steps_per_period=32),
-                                 options=ContinuationOptions(ds=0.02, ds_max=0.1,
-                                                             predictor=predictor))
+        frc = frequency_response(
+            ModalBeam(Case.paper(level=0.20), 2),
+            shooting=ShootingOptions(stages=3, steps_per_period=32),
+            options=ContinuationOptions(ds=0.02, ds_max=0.1, predictor=predictor),
+        )
         assert frc.success, frc.message
         ends.append([sp.lam for sp in frc.branch.special_points if sp.kind == "BP"][-1])
     assert abs(ends[0] - ends[1]) < 1e-6 and abs(ends[0] - 3.6749) < 1e-3
@@ -559,9 +625,9 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     now bracketed (``bracket_stops``) and replaced by the branch point located on the
     trivial solution (analysis.frc_hb), which the scan found within 2e-4 in Omega,
     with w_tip < 1e-3."""
+    from analysis.frc_hb import frequency_response_hb
     from modal_model.model import ModalBeam
     from physics.case import Case
-    from analysis.frc_hb import frequency_response_hb
 
     frc = frequency_response_hb(ModalBeam(Case.paper(level=0.20), 2), n_harmonics=30)
     assert frc.success, frc.message
@@ -569,8 +635,9 @@ def test_a_test_function_jump_is_not_located_as_a_branch_point():
     scan = [sp.lam for sp in frc.trivial.special_points if sp.kind == "BP"][-1]
     assert end.kind == "BP" and abs(end.lam - scan) < 2e-4
     assert end.record["w_tip_max"] < 1e-3
-    assert abs(end.test_values["located"]) <= 1e-2 * max(abs(end.test_values["a"]),
-                                                         abs(end.test_values["b"]))
+    assert abs(end.test_values["located"]) <= 1e-2 * max(
+        abs(end.test_values["a"]), abs(end.test_values["b"])
+    )
 
 
 def test_bordered_factorisation_in_scaled_unknowns():

@@ -1,13 +1,14 @@
 """Observed orders and Richardson extrapolation: synthetic sequences of known order, the
 Newmark time step (order 2) and the modal omega_1 in N (algebraic, ~ N^-3)."""
+
 import json
 
 import numpy as np
 import pytest
 
+from analysis.extrapolation import analyse, richardson, three_point_order
 from physics.case import Case
 from verification.cli import main
-from analysis.extrapolation import analyse, richardson, three_point_order
 from verification.convergence import converge
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
 
@@ -18,7 +19,7 @@ def test_three_point_order_exact_for_power_laws():
     for h in (np.array([0.4, 0.2, 0.1]), 1.0 / np.array([7.0, 8.0, 10.0])):
         for p in (1.0, 2.0, 3.5):
             assert three_point_order(h, 1.5 + 0.7 * h**p) == pytest.approx(p, abs=1e-9)
-    assert three_point_order([0.4, 0.2, 0.1], [1.0, 1.1, 1.05]) is None   # oscillating
+    assert three_point_order([0.4, 0.2, 0.1], [1.0, 1.1, 1.05]) is None  # oscillating
 
 
 def test_richardson_recovers_order_2_and_the_limit():
@@ -40,11 +41,14 @@ def test_richardson_algebraic_in_N():
     assert abs(ext.value - 2.0) <= ext.error_estimate
 
 
-@pytest.mark.parametrize("f, why", [
-    ([1.0, 1.2, 1.1, 1.15, 1.12], "change sign"),
-    ([1.0, 1.5, 1.75, 1.875, 1.99], "successive observed orders"),
-    ([1.0, 1.25, 1.3125], "need at least 4"),
-])
+@pytest.mark.parametrize(
+    "f, why",
+    [
+        ([1.0, 1.2, 1.1, 1.15, 1.12], "change sign"),
+        ([1.0, 1.5, 1.75, 1.875, 1.99], "successive observed orders"),
+        ([1.0, 1.25, 1.3125], "need at least 4"),
+    ],
+)
 def test_richardson_says_not_asymptotic(f, why):
     """Oscillating differences, disagreeing orders (1, 1, 0.14) and too few points give
     no extrapolated value and a message that starts with 'not asymptotic'."""
@@ -70,11 +74,31 @@ def test_converge_newmark_tip_at_end_is_order_2(tmp_path, capsys):
     forcing periods (0.20 g, w_tip0 = 0.3, a nonlinear transient) with Newmark's average
     acceleration. Theory: order 2; observed 1.99-2.00 for 32..512 steps per period
     (tolerance 0.05: the pre-asymptotic drift of the last orders is ~0.01)."""
-    argv = ["converge", "--model", "modal", "--N", "1", "--steps-per-period",
-            "32,64,128,256,512", "--quantity", "end_w,end_psi", "--periods", "4",
-            "--w-tip0", "0.3", "--level", "0.2", "--cache", str(tmp_path / "cache"),
-            "--csv", str(tmp_path / "dt.csv"), "--plot", str(tmp_path / "dt.png"), "--json",
-            "--no-progress"]
+    argv = [
+        "converge",
+        "--model",
+        "modal",
+        "--N",
+        "1",
+        "--steps-per-period",
+        "32,64,128,256,512",
+        "--quantity",
+        "end_w,end_psi",
+        "--periods",
+        "4",
+        "--w-tip0",
+        "0.3",
+        "--level",
+        "0.2",
+        "--cache",
+        str(tmp_path / "cache"),
+        "--csv",
+        str(tmp_path / "dt.csv"),
+        "--plot",
+        str(tmp_path / "dt.png"),
+        "--json",
+        "--no-progress",
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     for name in ("end_w", "end_psi"):
@@ -97,16 +121,31 @@ def test_modal_omega1_converges_like_N_cubed(tmp_path):
     independent heavy-column shooting (verification.exact)."""
     case = Case.paper(gravity=False)
     exact = float(tip_mass_frequencies(case.tip_mass_ratio, 1)[0])
-    out = converge("modal", "N", {"N": tuple(range(4, 13))}, ["omega1"], case,
-                   exact={"omega1": exact}, cache=tmp_path / "cache", progress=False)
+    out = converge(
+        "modal",
+        "N",
+        {"N": tuple(range(4, 13))},
+        ["omega1"],
+        case,
+        exact={"omega1": exact},
+        cache=tmp_path / "cache",
+        progress=False,
+    )
     a = out["analysis"]["omega1"]
     fit = a["fits"][0]
     assert fit["kind"] == "algebraic" and fit["reference"] == "exact"
     assert fit["p"] == pytest.approx(2.95, abs=0.05)
     assert a["observed_order"] == pytest.approx(3.0, abs=0.05)
     assert abs(a["extrapolated"]["value"] - exact) <= a["extrapolated"]["error_estimate"]
-    gravity = converge("modal", "N", {"N": tuple(range(4, 17))}, ["omega1"], Case.paper(),
-                       cache=tmp_path / "cache", progress=False)
+    gravity = converge(
+        "modal",
+        "N",
+        {"N": tuple(range(4, 17))},
+        ["omega1"],
+        Case.paper(),
+        cache=tmp_path / "cache",
+        progress=False,
+    )
     assert gravity["messages"]["omega1"].startswith("not asymptotic: successive observed orders")
     N = np.arange(4, 17, 2)
     values = [row["omega1"] for row in gravity["rows"] if row["N"] % 2 == 0]
@@ -117,7 +156,18 @@ def test_modal_omega1_converges_like_N_cubed(tmp_path):
 
 def test_converge_rejects_an_axis_the_quantity_ignores(tmp_path, capsys):
     """omega1 does not depend on the time step: exit 2 with one line."""
-    code = main(["converge", "--N", "2", "--steps-per-period", "16,32,64", "--quantity",
-                 "omega1", "--cache", str(tmp_path)])
+    code = main(
+        [
+            "converge",
+            "--N",
+            "2",
+            "--steps-per-period",
+            "16,32,64",
+            "--quantity",
+            "omega1",
+            "--cache",
+            str(tmp_path),
+        ]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "used by none" in err[0]

@@ -1,16 +1,17 @@
 """The modal model's two-parameter curves (analysis.curves) against one-parameter
 branches: the fold curve through the folds of the frequency-response curves and through
 the fold of the response against the level at fixed Omega."""
+
 from __future__ import annotations
 
 import pytest
 
-from modal_model.model import ModalBeam
-from solvers.bifurcation_curves import points_at
-from physics.case import Case
 from analysis.curves import fold_curve, level_to_a_x
-from analysis.response import frequency_response
 from analysis.frc_parameter import parameter_response
+from analysis.response import frequency_response
+from modal_model.model import ModalBeam
+from physics.case import Case
+from solvers.bifurcation_curves import points_at
 
 
 @pytest.mark.slow
@@ -31,7 +32,7 @@ def test_modal_fold_curve_passes_through_one_parameter_folds_in_Omega_and_in_lev
     assert len(fold) == 1 and abs(X[-1] - fold[0]) < 1e-7
     a_x = level_to_a_x(case, 0.23)
     (X,) = points_at(curve, a_x)
-    start = model.with_params(a_x=level_to_a_x(case, 0.28))      # the start value
+    start = model.with_params(a_x=level_to_a_x(case, 0.28))  # the start value
     response = parameter_response(start, "level", float(X[-1]), (0.18, 0.30))
     folds = [sp for sp in response.to_json()["special_points"] if sp["kind"] == "fold"]
     assert response.success and len(folds) == 1
@@ -50,18 +51,27 @@ def test_fe_tongue_passes_through_the_branch_points_of_the_trivial_solution():
     at order 2 in the mesh, benchmarks/bench_curves.py --fem)."""
     import dataclasses
 
-    from solvers.continuation import continuation
     from analysis.curves import _trivial, tongue
     from analysis.frc_hb import LATERAL_OPTIONS, branch_problem
     from analysis.models import ModelSpec
+    from solvers.continuation import continuation
+
     case = Case.paper(level=0.20)
-    model = ModelSpec("fem", n_el=8).build(case, harmonic_balance=True)   # mixed form
-    result = tongue(model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.25)), method="hb",
-                    n_harmonics=6)
+    model = ModelSpec("fem", n_el=8).build(case, harmonic_balance=True)  # mixed form
+    result = tongue(
+        model, (level_to_a_x(case, 0.12), level_to_a_x(case, 0.25)), method="hb", n_harmonics=6
+    )
     assert result.success and [sp["kind"] for sp in result.special_points] == ["minimum"]
     problem = branch_problem(model, 6)
-    options = dataclasses.replace(LATERAL_OPTIONS, ds=0.005, ds_max=0.005, lam_min=3.6,
-                                  lam_max=3.7, detect=("BP",), max_steps=1000)
+    options = dataclasses.replace(
+        LATERAL_OPTIONS,
+        ds=0.005,
+        ds_max=0.005,
+        lam_min=3.6,
+        lam_max=3.7,
+        detect=("BP",),
+        max_steps=1000,
+    )
     trivial = continuation(problem, _trivial(problem, model, 3.6), 3.6, options)
     bps = [sp.lam for sp in trivial.special_points if sp.kind == "BP"]
     got = sorted(X[-1] for X in points_at(result, case.a_x))

@@ -2,6 +2,7 @@
 pages follow the code and the saved results they are made from, the JSON layouts of
 docs/reference/json.md hold, and the site's own tools (link checker, history lister,
 docstring transforms) find what they are meant to find."""
+
 import doctest
 import importlib
 import json
@@ -13,8 +14,16 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 sys.path.insert(0, str(ROOT / "docs" / "tools"))
-from beamcheck_docs import (api_reference, cli_reference, docstrings, figures,  # noqa: E402
-                            gallery, jsonkeys, results, study_reference)
+from beamcheck_docs import (  # noqa: E402
+    api_reference,
+    cli_reference,
+    docstrings,
+    figures,
+    gallery,
+    jsonkeys,
+    results,
+    study_reference,
+)
 
 PACKAGES = ("physics", "solvers", "fem", "modal_model", "analysis", "verification")
 SNAPSHOT = results.load_snapshot(ROOT / "docs" / "_data" / "report.json")
@@ -44,6 +53,7 @@ def test_docstring_examples_run(module, capsys):
 
 # --- generated pages ---------------------------------------------------------------------
 
+
 def test_cli_reference_lists_every_subcommand_and_option():
     text = cli_reference.markdown()
     for name, parser in cli_reference.subcommand_parsers():
@@ -67,12 +77,13 @@ def test_api_reference_lists_every_public_entry_point():
         for name in getattr(module, "__all__", ()):
             if not name.isupper():
                 assert f"   {name}\n" in text, (package, name)
-    assert "   continuation\n" in text          # solvers: its public modules
+    assert "   continuation\n" in text  # solvers: its public modules
 
 
 def test_study_reference_lists_every_key_and_quantity():
     from verification.quantities import QUANTITIES
     from verification.study import declaration
+
     text = study_reference.markdown()
     for key in declaration.TOP_KEYS + declaration.RESOLUTION_KEYS + declaration.CASE_LISTS:
         assert f"`{key}`" in text
@@ -93,7 +104,7 @@ def test_results_pages_render_every_saved_study():
     convergence = results.convergence_page(SNAPSHOT)
     for name, study in SNAPSHOT["sections"]["convergence"].items():
         assert results.STUDY_TITLES.get(name, name) in convergence
-        for q, order in study["observed_order"].items():
+        for _q, order in study["observed_order"].items():
             assert results.number(order, 3) in convergence
     accuracy = results.fe_accuracy_page(SNAPSHOT)
     for study in SNAPSHOT["sections"]["fe_order"]["studies"]:
@@ -113,15 +124,27 @@ def test_performance_page_renders_a_benchmark_record(tmp_path):
     assert "make bench" in results.performance_page(tmp_path, tmp_path / "docs")
     folder = tmp_path / "benchmarks" / "results"
     folder.mkdir(parents=True)
-    record = {"benchmark": "modal kernels", "command": "python benchmarks/bench_modal.py",
-              "machine": {"cpu": "x86_64", "cores": 2}, "git_commit": "abc123",
-              "figures": {"jacobian_us": 154.2, "ratio": [0.5, 0.25]}, "figure": "modal.png"}
+    record = {
+        "benchmark": "modal kernels",
+        "command": "python benchmarks/bench_modal.py",
+        "machine": {"cpu": "x86_64", "cores": 2},
+        "git_commit": "abc123",
+        "figures": {"jacobian_us": 154.2, "ratio": [0.5, 0.25]},
+        "figure": "modal.png",
+    }
     (folder / "bench_modal.json").write_text(json.dumps(record))
     (folder / "modal.png").write_bytes(b"\x89PNG\r\n\x1a\n")
     text = results.performance_page(tmp_path, tmp_path / "docs")
-    for piece in ("## modal kernels", "`python benchmarks/bench_modal.py`", "cores: 2",
-                  "`abc123`", "`figures.jacobian_us`", "154.2", "0.5, 0.25",
-                  "](bench/modal.png)"):
+    for piece in (
+        "## modal kernels",
+        "`python benchmarks/bench_modal.py`",
+        "cores: 2",
+        "`abc123`",
+        "`figures.jacobian_us`",
+        "154.2",
+        "0.5, 0.25",
+        "](bench/modal.png)",
+    ):
         assert piece in text, piece
     assert (tmp_path / "docs" / "_generated" / "bench" / "modal.png").exists()
 
@@ -129,6 +152,7 @@ def test_performance_page_renders_a_benchmark_record(tmp_path):
 def test_every_quoted_number_has_a_value():
     """Every ``{{ name }}`` of the prose pages is computed from the snapshot."""
     import re
+
     values = figures.substitutions(SNAPSHOT)
     for page in (ROOT / "docs").rglob("*.md"):
         for name in re.findall(r"\{\{\s*(\w+)\s*\}\}", page.read_text(encoding="utf-8")):
@@ -139,6 +163,7 @@ def test_gallery_runs_every_example_at_its_small_settings():
     """Every example has gallery settings; its gallery copy keeps its code, gains a title,
     and ends by calling main with them instead of the full-size __main__ block."""
     import ast
+
     assert set(gallery.SMALL) == {p.stem for p in (ROOT / "examples").glob("*.py")}
     for stem, arguments in gallery.SMALL.items():
         source = gallery.gallery_source(ROOT / "examples" / f"{stem}.py", arguments)
@@ -152,22 +177,62 @@ def test_gallery_runs_every_example_at_its_small_settings():
 
 # --- docstring transforms ----------------------------------------------------------------
 
+
 def test_docstrings_entries_become_descriptions():
     """``name : text`` entries of a field section: the text is the description (the
     project writes no types there); other sections and prose stay as they are."""
-    lines = ["Text : not an entry.", "", "Parameters", "----------", "n_el : elements, 1 to",
-             "    4096.", "", "Returns", "-------", "dict : the rows.", "", "Notes", "-----",
-             "a : b"]
+    lines = [
+        "Text : not an entry.",
+        "",
+        "Parameters",
+        "----------",
+        "n_el : elements, 1 to",
+        "    4096.",
+        "",
+        "Returns",
+        "-------",
+        "dict : the rows.",
+        "",
+        "Notes",
+        "-----",
+        "a : b",
+    ]
     assert docstrings.field_descriptions(lines) == [
-        "Text : not an entry.", "", "Parameters", "----------", "n_el", "    elements, 1 to",
-        "    4096.", "", "Returns", "-------", "dict", "    the rows.", "", "Notes", "-----",
-        "a : b"]
+        "Text : not an entry.",
+        "",
+        "Parameters",
+        "----------",
+        "n_el",
+        "    elements, 1 to",
+        "    4096.",
+        "",
+        "Returns",
+        "-------",
+        "dict",
+        "    the rows.",
+        "",
+        "Notes",
+        "-----",
+        "a : b",
+    ]
 
 
 def test_docstrings_keep_formulas_literal_and_escape_bars():
-    lines = ["Text about |x| and ``a | b``.", "", "    y = |z| + 1,     # Eq. (1)",
-             "        continued", "", "Parameters", "----------", "a : float",
-             "    |a| at most 1.", "", "- item", "", "  more of the item"]
+    lines = [
+        "Text about |x| and ``a | b``.",
+        "",
+        "    y = |z| + 1,     # Eq. (1)",
+        "        continued",
+        "",
+        "Parameters",
+        "----------",
+        "a : float",
+        "    |a| at most 1.",
+        "",
+        "- item",
+        "",
+        "  more of the item",
+    ]
     out = docstrings.escape_bars(docstrings.literal_formulas(lines))
     assert out[0] == r"Text about \|x\| and ``a | b``."
     assert out[2:5] == ["::", "", "    y = |z| + 1,     # Eq. (1)"]
@@ -177,11 +242,14 @@ def test_docstrings_keep_formulas_literal_and_escape_bars():
 
 # --- the site's tools --------------------------------------------------------------------
 
+
 def test_link_checker_finds_missing_pages_and_fragments(tmp_path):
     from check_links import broken_links
+
     (tmp_path / "index.html").write_text(
         '<a href="a.html#sec">ok</a><a href="b.html">gone</a><a href="a.html#nope">bad</a>'
-        '<a href="https://example.org/x">external</a><img src="_images/i.png">')
+        '<a href="https://example.org/x">external</a><img src="_images/i.png">'
+    )
     (tmp_path / "a.html").write_text('<h2 id="sec">S</h2><a href="index.html">back</a>')
     found = broken_links(tmp_path)
     assert len(found) == 3
@@ -192,24 +260,28 @@ def test_link_checker_finds_missing_pages_and_fragments(tmp_path):
 
 def test_history_lister_flags_narration_and_not_descriptions(tmp_path):
     from check_history import findings
-    text = "\n".join([
-        "The FE branch took 20.8 s instead of 33.3 s.",          # before/after timing
-        "Measured in the second " + "ses" + "sion of the day.",  # a history word
-        "as measured on 2026-" + "12-16 (see README, 'Cost').",  # date
-        "the tolerance of the agreement (iss" + "ue 12 acceptance)",
-        "groups of Eq. (9) (SPEC sec" + "tion 2)",
-        "The corrector converges quadratically (tests/test_newton.py).",
-        "a run with that resolution reads them from the cache",
-    ])
+
+    text = "\n".join(
+        [
+            "The FE branch took 20.8 s instead of 33.3 s.",  # before/after timing
+            "Measured in the second " + "ses" + "sion of the day.",  # a history word
+            "as measured on 2026-" + "12-16 (see README, 'Cost').",  # date
+            "the tolerance of the agreement (iss" + "ue 12 acceptance)",
+            "groups of Eq. (9) (SPEC sec" + "tion 2)",
+            "The corrector converges quadratically (tests/test_newton.py).",
+            "a run with that resolution reads them from the cache",
+        ]
+    )
     kinds = [kind for _, kind, _ in findings(tmp_path / "x.py", text)]
-    assert kinds == ["before/after timing", "history word", "date", "issue pointer",
-                     "spec section"]
+    assert kinds == ["before/after timing", "history word", "date", "issue pointer", "spec section"]
 
 
 # --- the JSON layouts ----------------------------------------------------------------------
 
+
 def _json_of(argv, capsys):
     from verification.cli import main
+
     assert main(argv) == 0
     return json.loads(capsys.readouterr().out)
 
@@ -219,16 +291,42 @@ DOCUMENTED = jsonkeys.documented_keys((ROOT / "docs/reference/json.md").read_tex
 
 def test_json_reference_documents_every_subcommand():
     from verification.cli import SUBCOMMANDS
+
     assert set(DOCUMENTED) == set(SUBCOMMANDS)
 
 
-@pytest.mark.parametrize("argv", [
-    ["simulate", "--periods", "2", "--steps-per-period", "20", "--json"],
-    ["converge", "--model", "modal", "--N", "2:4", "--quantity", "omega1", "--json",
-     "--no-progress", "--workers", "1"],
-    ["backbone", "--N", "2", "--amplitude-range", "0:0.3", "--targets", "0.2", "--cache",
-     "none", "--json"],
-], ids=lambda argv: argv[0])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--periods", "2", "--steps-per-period", "20", "--json"],
+        [
+            "converge",
+            "--model",
+            "modal",
+            "--N",
+            "2:4",
+            "--quantity",
+            "omega1",
+            "--json",
+            "--no-progress",
+            "--workers",
+            "1",
+        ],
+        [
+            "backbone",
+            "--N",
+            "2",
+            "--amplitude-range",
+            "0:0.3",
+            "--targets",
+            "0.2",
+            "--cache",
+            "none",
+            "--json",
+        ],
+    ],
+    ids=lambda argv: argv[0],
+)
 def test_json_reference_matches_the_output(argv, capsys, tmp_path):
     if argv[0] == "converge":
         argv = argv + ["--cache", str(tmp_path)]
@@ -243,9 +341,11 @@ def test_json_reference_of_crosscheck_rows_matches_the_saved_result():
 
 # --- the command line's help and version ---------------------------------------------------
 
+
 def test_version_names_the_version_and_the_commit(capsys):
     from solvers.provenance import provenance
     from verification.cli import main
+
     assert main(["--version"]) == 0
     out = capsys.readouterr().out
     info = provenance()
@@ -254,7 +354,10 @@ def test_version_names_the_version_and_the_commit(capsys):
 
 def test_subcommand_help_keeps_its_examples_one_per_line(capsys):
     from verification.cli import main
+
     assert main(["converge", "--help"]) == 0
     out = capsys.readouterr().out
-    assert "\n    beamcheck converge --model modal --N 1:10 --quantity omega1,threshold --json\n" \
+    assert (
+        "\n    beamcheck converge --model modal --N 1:10 --quantity omega1,threshold --json\n"
         in out
+    )

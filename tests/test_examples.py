@@ -1,5 +1,6 @@
 """Every script of the examples gallery runs at small settings (so that none rots) and
 returns what its docstring promises."""
+
 import importlib.util
 import re
 from pathlib import Path
@@ -40,29 +41,31 @@ def test_modal_frc(tmp_path):
 @pytest.mark.slow
 def test_fe_vs_modal(tmp_path):
     """Slow even at 2 elements and H = 6 (about 30 s: the FE harmonic-balance branch)."""
-    out = _load("fe_vs_modal").main(level=0.20, elements=2, harmonics=6, N=2,
-                                    plot=str(tmp_path / "cmp.png"))
+    out = _load("fe_vs_modal").main(
+        level=0.20, elements=2, harmonics=6, N=2, plot=str(tmp_path / "cmp.png")
+    )
     assert out["modal"].success and out["fe"].branch is not None
     assert (tmp_path / "cmp.png").stat().st_size > 0
 
 
 def test_convergence_study(tmp_path):
-    summary = _load("convergence_study").main(Ns=(2, 3, 4), quantities=("omega1",),
-                                              cache=str(tmp_path), max_workers=1)
+    summary = _load("convergence_study").main(
+        Ns=(2, 3, 4), quantities=("omega1",), cache=str(tmp_path), max_workers=1
+    )
     assert [row["N"] for row in summary["rows"]] == [2, 3, 4]
     assert summary["observed_order"]["omega1"] > 1.5
 
 
 def test_dask_study(tmp_path):
     pytest.importorskip("distributed")
-    result = _load("dask_study").main(Ns="2:3", levels=(0.20,), n_workers=1,
-                                      cache=str(tmp_path))
-    assert result.success and result.n_points == 8      # (omega1, threshold) x N x gravity
+    result = _load("dask_study").main(Ns="2:3", levels=(0.20,), n_workers=1, cache=str(tmp_path))
+    assert result.success and result.n_points == 8  # (omega1, threshold) x N x gravity
 
 
 def test_fe_animation(tmp_path):
-    path = _load("fe_animation").main(elements=2, periods=4, steps_per_period=20,
-                                      out=str(tmp_path), render=False)
+    path = _load("fe_animation").main(
+        elements=2, periods=4, steps_per_period=20, out=str(tmp_path), render=False
+    )
     assert path.suffix == ".pvd" and len(list(tmp_path.glob("*.vtu"))) == 41
 
 

@@ -2,6 +2,7 @@
 modal model's transverse terms (Eq. B3) against finite differences (their literal twin:
 tests/test_modal_model.py), the mirror symmetry, and both models' static sag against the
 linear closed form."""
+
 import math
 
 import numpy as np
@@ -14,8 +15,9 @@ from physics.errors import BadInput
 from tests.reference.finite_differences import residual_jacobians_fd
 
 #: An inclined beam (37 degrees) shaken at 40 degrees from its axis: every term of Eq. B1.
-INCLINED = Case.paper(level=0.3, direction=math.radians(40.0), Omega=1.9,
-                      gravity_angle=math.radians(37.0))
+INCLINED = Case.paper(
+    level=0.3, direction=math.radians(40.0), Omega=1.9, gravity_angle=math.radians(37.0)
+)
 HORIZONTAL = math.pi / 2
 
 
@@ -28,8 +30,11 @@ def _large_state(n_modes, seed, tip_rotation=2.5):
 
 # --- the case ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("field,value", [("a_z", -0.1), ("a_z", float("inf")),
-                                         ("gravity_angle", 3.2), ("gravity_angle", "x")])
+
+@pytest.mark.parametrize(
+    "field,value",
+    [("a_z", -0.1), ("a_z", float("inf")), ("gravity_angle", 3.2), ("gravity_angle", "x")],
+)
 def test_case_rejects_bad_direction_fields_naming_them_and_their_range(field, value):
     with pytest.raises(BadInput, match=rf"{field} must .*\[.*\]"):
         Case(**{field: value})
@@ -55,12 +60,19 @@ def test_case_body_acceleration_components_and_exact_quarter_turns():
     tau = 0.3
     phase = math.sin(INCLINED.Omega * tau)
     theta = math.radians(37.0)
-    assert INCLINED.Gamma_eff(tau) == pytest.approx(0.298 * math.cos(theta) - INCLINED.a_x * phase,
-                                                    rel=1e-15)
+    assert INCLINED.Gamma_eff(tau) == pytest.approx(
+        0.298 * math.cos(theta) - INCLINED.a_x * phase, rel=1e-15
+    )
     assert INCLINED.Gamma_eff_z(tau) == pytest.approx(
-        0.298 * math.sin(theta) - INCLINED.a_z * phase, rel=1e-15)
-    assert [quarter_turn_cos_sin(k * math.pi / 2) for k in (-2, -1, 0, 1, 2)] == \
-        [(-1.0, 0.0), (0.0, -1.0), (1.0, 0.0), (0.0, 1.0), (-1.0, 0.0)]
+        0.298 * math.sin(theta) - INCLINED.a_z * phase, rel=1e-15
+    )
+    assert [quarter_turn_cos_sin(k * math.pi / 2) for k in (-2, -1, 0, 1, 2)] == [
+        (-1.0, 0.0),
+        (0.0, -1.0),
+        (1.0, 0.0),
+        (0.0, 1.0),
+        (-1.0, 0.0),
+    ]
     assert Case.paper(gravity_angle=HORIZONTAL).static_gravity == (0.0, 0.298)
 
 
@@ -70,7 +82,7 @@ def test_case_excitation_kind_and_dict_of_the_paper_case():
     paper = Case.paper(level=0.2)
     assert paper.straight and paper.excitation == "parametric"
     assert "a_z" not in paper.to_dict() and "gravity_angle" not in paper.to_dict()
-    assert Case.paper(gravity_angle=math.pi).excitation == "parametric"     # hanging
+    assert Case.paper(gravity_angle=math.pi).excitation == "parametric"  # hanging
     assert Case.paper(gravity_angle=HORIZONTAL).excitation == "forced"
     assert Case.paper(gravity_angle=HORIZONTAL, gravity=False).excitation == "parametric"
     assert INCLINED.to_dict()["a_z"] == INCLINED.a_z
@@ -89,8 +101,10 @@ def test_an_axial_excitation_given_with_its_directions_is_the_paper_case_to_the_
     q, v, a = _large_state(6, 5)
     fast, given = ModalBeam(paper, 6), ModalBeam(explicit, 6)
     assert np.array_equal(fast.residual(q, v, a, 0.3), given.residual(q, v, a, 0.3))
-    assert all(np.array_equal(x, y) for x, y in zip(fast.jacobians(q, v, a, 0.3),
-                                                     given.jacobians(q, v, a, 0.3)))
+    assert all(
+        np.array_equal(x, y)
+        for x, y in zip(fast.jacobians(q, v, a, 0.3), given.jacobians(q, v, a, 0.3))
+    )
     fe, fe_given = FEBeam(paper, 2, order=3), FEBeam(explicit, 2, order=3)
     rng = np.random.default_rng(8)
     y = [0.3 * rng.normal(size=fe.n_dof) for _ in range(3)]
@@ -98,6 +112,7 @@ def test_an_axial_excitation_given_with_its_directions_is_the_paper_case_to_the_
 
 
 # --- the modal model's transverse terms -------------------------------------------------
+
 
 @pytest.mark.parametrize("n_modes", [1, 6])
 def test_modal_jacobians_with_transverse_body_force_match_finite_differences(n_modes):
@@ -128,6 +143,7 @@ def test_modal_batch_kernels_carry_the_transverse_body_force():
 
 # --- symmetries -------------------------------------------------------------------------
 
+
 def _mirror_shift(model, case, q, v, a, tau, flip):
     """r at the mirrored state half a forcing period later, and -r mirrored (Eq. B1:
     sin(Omega (tau + T/2)) = -sin(Omega tau) flips the transverse forcing, the mirror
@@ -154,8 +170,9 @@ def test_upright_transverse_forcing_is_mirror_symmetric_over_half_a_period():
     shifted, mirrored = _mirror_shift(fe, case, *y, 0.4, fe.lateral_dofs)
     assert np.max(np.abs(shifted - mirrored)) < 1e-12 * np.max(np.abs(mirrored))
     sagged = case.replace(gravity_angle=HORIZONTAL)
-    shifted, mirrored = _mirror_shift(ModalBeam(sagged, 5), sagged, q, v, a, 0.4,
-                                      np.ones(5, dtype=bool))
+    shifted, mirrored = _mirror_shift(
+        ModalBeam(sagged, 5), sagged, q, v, a, 0.4, np.ones(5, dtype=bool)
+    )
     assert np.max(np.abs(shifted - mirrored)) > 1e-2
 
 
@@ -172,6 +189,7 @@ def test_horizontal_beam_without_gravity_equals_the_upright_one(build):
 
 
 # --- the sagged equilibrium -------------------------------------------------------------
+
 
 @pytest.mark.parametrize("model", ["modal", "fem"])
 def test_horizontal_cantilever_sag_tends_to_the_linear_closed_form(model):

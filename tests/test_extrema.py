@@ -1,5 +1,6 @@
 """Located amplitude extrema along branches (solvers.extrema) against closed forms and
 dense resampling of the continuous branch."""
+
 from __future__ import annotations
 
 import math
@@ -26,7 +27,7 @@ def duffing_h1_peak(par: DuffingParams) -> float:
     fixed A gives w0^2 - W^2 + 3/4 alpha A^2 = 2 zeta^2 w0^2, hence
     3 zeta^2 w0^2 alpha A^4 + 4 zeta^2 w0^4 (1 - zeta^2) A^2 - F^2 = 0."""
     z, w0, a, F = par.zeta, par.omega0, par.alpha, par.F
-    roots = np.roots([3 * z**2 * w0**2 * a, 4 * z**2 * w0**4 * (1 - z**2), -F**2])
+    roots = np.roots([3 * z**2 * w0**2 * a, 4 * z**2 * w0**4 * (1 - z**2), -(F**2)])
     return math.sqrt(float(max(r.real for r in roots if abs(r.imag) == 0 and r.real > 0)))
 
 
@@ -47,7 +48,7 @@ def test_hb_duffing_peak_equals_single_harmonic_closed_form():
     assert abs(peak.value - exact) < 1e-11
     assert exact - peak.stored_max > 1e-4
     folds = [sp.lam for sp in branch.special_points if sp.kind == "fold"]
-    assert min(abs(f - peak.lam) for f in folds) > 1e-3          # the peak is not the fold
+    assert min(abs(f - peak.lam) for f in folds) > 1e-3  # the peak is not the fold
 
 
 def test_shooting_observable_maxima_converge_at_order_6_to_the_closed_form():
@@ -57,14 +58,14 @@ def test_shooting_observable_maxima_converge_at_order_6_to_the_closed_form():
     1.7e-5, 2.7e-7, 4.2e-9, 6.6e-11 at 8 to 64 steps), whereas the Hermite samples of
     ``record`` do not (2e-7 at 32 steps)."""
     par = DuffingParams(omega0=1.0, zeta=0.05, F=0.1, Omega=0.93)
-    exact = par.F / math.hypot(par.omega0**2 - par.Omega**2,
-                               2 * par.zeta * par.omega0 * par.Omega)
+    exact = par.F / math.hypot(par.omega0**2 - par.Omega**2, 2 * par.zeta * par.omega0 * par.Omega)
     errors = []
     for steps in (16, 32, 64):
-        problem = ShootingProblem(DuffingMathieu(par), p=1,
-                                  options=ShootingOptions(stages=3, steps_per_period=steps))
+        problem = ShootingProblem(
+            DuffingMathieu(par), p=1, options=ShootingOptions(stages=3, steps_per_period=steps)
+        )
         x = np.zeros(2)
-        for _ in range(3):                       # Newton on the linear problem
+        for _ in range(3):  # Newton on the linear problem
             R = problem.residual(x, par.Omega)
             x = x - np.linalg.solve(problem.jacobian(x, par.Omega)[0], R)
         errors.append(abs(problem.observable_maxima(x, par.Omega)["w_tip_max"] - exact))
@@ -79,8 +80,11 @@ def test_located_peak_equals_dense_resampling(kind):
     """The located maximum equals the maximum of the branch densely resampled (40 corrected
     points, 5e-5 of the bracket apart, around it) to 1e-8, and exceeds every sample."""
     system = DuffingMathieu(DUFFING)
-    problem = HarmonicBalanceProblem(system, 5, p=1) if kind == "hb" else \
-        ShootingProblem(system, p=1, options=ShootingOptions(stages=3, steps_per_period=32))
+    problem = (
+        HarmonicBalanceProblem(system, 5, p=1)
+        if kind == "hb"
+        else ShootingProblem(system, p=1, options=ShootingOptions(stages=3, steps_per_period=32))
+    )
     branch = _branch(problem)
     peak = locate_extrema(problem, branch, OPTIONS, names=("w_tip_max",))["w_tip_max"]
     path = BranchPath(problem, branch, OPTIONS)
@@ -107,8 +111,11 @@ def _resample_around(problem, path, peak, name="w_tip_max", n=40, width=1e-3) ->
     out = []
     for s in sigma + width * (L0 + L1) * np.linspace(-1.0, 1.0, n):
         step, local = (i - 1, s) if s <= L0 else (i, s - L0)
-        out.append(problem.observable_maxima(*path.point(step, min(max(local, 0.0),
-                                                            path.length[step])))[name])
+        out.append(
+            problem.observable_maxima(*path.point(step, min(max(local, 0.0), path.length[step])))[
+                name
+            ]
+        )
     return out
 
 
@@ -127,6 +134,7 @@ def test_maximum_at_the_end_of_a_monotone_branch_is_reported_as_such():
 def test_locate_extrema_refuses_a_problem_without_observable_maxima():
     class Bare:
         n_unknowns, parameter = 1, "lam"
+
     with pytest.raises(ValueError, match="observable_maxima"):
         locate_extrema(Bare(), None)
 
@@ -136,9 +144,9 @@ def test_modal_beam_located_peaks_equal_dense_resampling():
     """Modal beam (N = 3, H = 12, 0.20 g) harmonic-balance branch: each located peak of
     max |w_tip|, max |psi_tip|, max u_tip equals the dense resampling around it to 1e-8
     and exceeds the stored maximum (at N = 6, H = 40 by 1.5e-4, 1.0e-3 and 3.2e-4)."""
+    from analysis.frc_hb import frequency_response_hb
     from modal_model.model import ModalBeam
     from physics.case import Case
-    from analysis.frc_hb import frequency_response_hb
 
     res = frequency_response_hb(ModalBeam(Case.paper(level=0.2), 3), n_harmonics=12)
     assert res.success

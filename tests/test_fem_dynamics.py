@@ -1,6 +1,7 @@
 """Time integration of the finite-element beam with solvers.time.integrate: observed
 order 2 in dt, energy conservation of the average-acceleration rule (undamped,
 unforced, large amplitude) and numerical decay of generalized-alpha with rho_inf < 1."""
+
 import numpy as np
 import pytest
 
@@ -11,8 +12,9 @@ from physics.case import Case
 from solvers.time import integrate
 
 
-@pytest.mark.parametrize("element, method", [("corotational", "newmark"),
-                                             ("reissner", "generalized-alpha")])
+@pytest.mark.parametrize(
+    "element, method", [("corotational", "newmark"), ("reissner", "generalized-alpha")]
+)
 def test_fem_time_integration_converges_at_order_2(element, method):
     """Damped, excited beam (0.20 g, 8 elements) from a 0.3 L mode-shaped deflection:
     tip (w, psi) at tau = 1 against dt = 1e-3; dt = 0.02, 0.01, 0.005 give the observed
@@ -28,8 +30,9 @@ def test_fem_time_integration_converges_at_order_2(element, method):
 
 def _energy_history(beam, hist):
     E_static = beam.energy(static_equilibrium(beam), np.zeros(beam.n_dof))
-    return np.array([beam.energy(hist.q[:, k], hist.v[:, k]) - E_static
-                     for k in range(hist.tau.size)])
+    return np.array(
+        [beam.energy(hist.q[:, k], hist.v[:, k]) - E_static for k in range(hist.tau.size)]
+    )
 
 
 @pytest.mark.slow
@@ -52,7 +55,8 @@ def test_fem_newmark_conserves_energy_and_alpha_dissipates(element):
     newmark = integrate(beam, q0, v0, 0.0, 2 * T1, dt=T1 / 300)
     E = _energy_history(beam, newmark)
     assert newmark.success and np.max(np.abs(E / E[0] - 1)) < 2e-3
-    alpha = integrate(beam, q0, v0, 0.0, 2 * T1, dt=T1 / 50, method="generalized-alpha",
-                      rho_inf=0.5)
+    alpha = integrate(
+        beam, q0, v0, 0.0, 2 * T1, dt=T1 / 50, method="generalized-alpha", rho_inf=0.5
+    )
     E_alpha = _energy_history(beam, alpha)
     assert alpha.success and E_alpha[-1] < 0.99 * E_alpha[0]

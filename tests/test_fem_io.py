@@ -1,11 +1,16 @@
 """Export of deformed centrelines (VTU series + ParaView collection) and off-screen
 pictures (PNG snapshots, GIF animation)."""
+
 import numpy as np
 import pytest
 
 from fem import FEBeam
-from fem.io import (export_centreline_series, read_centreline_series, render_animation,
-                    render_snapshots)
+from fem.io import (
+    export_centreline_series,
+    read_centreline_series,
+    render_animation,
+    render_snapshots,
+)
 from fem.states import initial_state
 from physics.case import Case
 
@@ -43,8 +48,7 @@ def test_fem_renders_snapshots_png_and_animation_gif(tmp_path):
     from PIL import Image
 
     x, z = _shapes(4)
-    png = render_snapshots(x, z, tmp_path / "snap", title="FE, one period",
-                           window_size=(300, 300))
+    png = render_snapshots(x, z, tmp_path / "snap", title="FE, one period", window_size=(300, 300))
     image = np.asarray(Image.open(png).convert("RGB"))
     assert image.shape == (300, 300, 3) and np.count_nonzero(image.min(axis=2) < 200) > 100
     gif = render_animation(x, z, tmp_path / "anim", window_size=(200, 200))

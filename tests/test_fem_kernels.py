@@ -1,6 +1,7 @@
 """Element kernels of the finite-element beam: exact tangents against finite
 differences, objectivity under rigid rotations of any angle, the strain energy as the
 potential of the internal forces, and the batched evaluation against single calls."""
+
 import math
 
 import numpy as np
@@ -46,7 +47,8 @@ def test_fem_residual_jacobians_match_finite_differences_at_real_slenderness(ele
     """Full residual (mass, viscous and Kelvin-Voigt damping, loads) at L/h = 945:
     dr/dq against central differences with h = 1e-6 (the truncation error h^2 |f'''|
     shrinks 100-fold per decade of h, as it must, and is ~ 1e-3 here, round-off
-    ~ 1e-16 |f| / h ~ 1e-6; tolerance 1e-10 of the largest entry, ~ 1e8); dr/dv and dr/da are affine in v and a: differences with h = 1
+    ~ 1e-16 |f| / h ~ 1e-6; tolerance 1e-10 of the largest entry, ~ 1e8); dr/dv and dr/da are
+    affine in v and a: differences with h = 1
     are exact up to round-off of the forces (1e-9) on entries of O(1)."""
     beam = FEBeam(Case.paper(level=0.2), 4, element)
     q, v = _state(beam, 2, 1.0)
@@ -54,8 +56,9 @@ def test_fem_residual_jacobians_match_finite_differences_at_real_slenderness(ele
     a = np.random.default_rng(3).normal(size=beam.n_dof)
     Kq, Kv, Ka = (m.toarray() for m in beam.jacobians(q, v, a, 0.7))
     r = lambda q_, v_, a_: beam.residual(q_, v_, a_, 0.7)
-    assert np.max(np.abs(Kq - _central_difference(lambda x: r(x, v, a), q, 1e-6))) \
-        < 1e-10 * np.max(np.abs(Kq))
+    assert np.max(np.abs(Kq - _central_difference(lambda x: r(x, v, a), q, 1e-6))) < 1e-10 * np.max(
+        np.abs(Kq)
+    )
     assert np.max(np.abs(Kv - _central_difference(lambda x: r(q, x, a), v, 1.0))) < 1e-6
     assert np.max(np.abs(Ka - _central_difference(lambda x: r(q, v, x), a, 1.0))) < 1e-6
 
@@ -66,8 +69,12 @@ def test_fem_strain_energy_is_potential_of_internal_force(element):
     relative (slenderness 3)."""
     beam = FEBeam(Case.paper(slenderness=3.0, eta_d=0.0), 3, element)
     q, _ = _state(beam, 4, 1.3)
-    grad = np.array([(beam.strain_energy(q + 1e-6 * e) - beam.strain_energy(q - 1e-6 * e)) / 2e-6
-                     for e in np.eye(beam.n_dof)])
+    grad = np.array(
+        [
+            (beam.strain_energy(q + 1e-6 * e) - beam.strain_energy(q - 1e-6 * e)) / 2e-6
+            for e in np.eye(beam.n_dof)
+        ]
+    )
     f = beam.internal_force(q)
     assert np.max(np.abs(grad - f)) < 1e-7 * np.max(np.abs(f))
 
@@ -82,12 +89,31 @@ def _element_response(element, Le, d, v, order=1):
     e, B, H, tmp = np.empty(3), np.empty((3, n)), np.empty((3, n, n)), np.empty((8, n))
     f_e, k_e, c_e = np.empty(n), np.empty((n, n)), np.empty((n, n))
     stiff = np.empty(0, dtype=np.int64)
-    _kernels._element(kind, Nv, Nd, Le, D, stiff, eta, d, v, np.empty(0), True, f_e, k_e,
-                      c_e, e, B, H, tmp)
+    _kernels._element(
+        kind, Nv, Nd, Le, D, stiff, eta, d, v, np.empty(0), True, f_e, k_e, c_e, e, B, H, tmp
+    )
     residual_only = np.empty(n)
-    _kernels._element(kind, Nv, Nd, Le, D, stiff, eta, d, v, np.empty(0), False,
-                      residual_only, k_e, c_e, e, B, H, tmp)
-    assert np.array_equal(residual_only, f_e)       # the same sums, without the tangents
+    _kernels._element(
+        kind,
+        Nv,
+        Nd,
+        Le,
+        D,
+        stiff,
+        eta,
+        d,
+        v,
+        np.empty(0),
+        False,
+        residual_only,
+        k_e,
+        c_e,
+        e,
+        B,
+        H,
+        tmp,
+    )
+    assert np.array_equal(residual_only, f_e)  # the same sums, without the tangents
     _kernels._kinematics(kind, Nv[0], Nd[0], Le, d, e, B, H, tmp)
     return e, f_e
 

@@ -1,5 +1,6 @@
 """FEBeam construction, validation and post-processing (tip, centreline, energy,
 initial state)."""
+
 import math
 
 import numpy as np
@@ -16,11 +17,20 @@ from solvers.protocol import MechanicalSystem
 ELEMENTS = ["reissner", "corotational"]
 
 
-@pytest.mark.parametrize("kw, name", [
-    ({"n_el": 0}, "n_el"), ({"n_el": 4097}, "n_el"), ({"n_el": 2.5}, "n_el"),
-    ({"n_el": True}, "n_el"), ({"element": "timoshenko"}, "element"),
-    ({"grading": 0.0}, "grading"), ({"grading": -1.0}, "grading"),
-    ({"grading": float("nan")}, "grading"), ({"case": "paper"}, "case")])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"n_el": 0}, "n_el"),
+        ({"n_el": 4097}, "n_el"),
+        ({"n_el": 2.5}, "n_el"),
+        ({"n_el": True}, "n_el"),
+        ({"element": "timoshenko"}, "element"),
+        ({"grading": 0.0}, "grading"),
+        ({"grading": -1.0}, "grading"),
+        ({"grading": float("nan")}, "grading"),
+        ({"case": "paper"}, "case"),
+    ],
+)
 def test_fem_bad_input_raises_value_error_naming_parameter(kw, name):
     with pytest.raises(ValueError, match=name):
         FEBeam(**kw)
@@ -117,8 +127,13 @@ def test_fem_energy_splits_into_kinetic_strain_and_gravity(element):
     v = np.zeros(beam.n_dof)
     v[1::3] = beam.mesh.S[1:]
     integral = 1 / 3 + (1 / 16**2 / 6 if beam.mass == "lumped" else 0.0)
-    assert beam.energy(np.zeros(beam.n_dof), v) == pytest.approx((integral + case.tip_mass_ratio) / 2,
-                                                                 rel=1e-14)
+    assert beam.energy(np.zeros(beam.n_dof), v) == pytest.approx(
+        (integral + case.tip_mass_ratio) / 2, rel=1e-14
+    )
     q_s = static_equilibrium(beam)
-    exact = -case.Gamma**2 * (1 / 3 + case.tip_mass_ratio + case.tip_mass_ratio**2) / (2 * case.axial_stiffness)
+    exact = (
+        -(case.Gamma**2)
+        * (1 / 3 + case.tip_mass_ratio + case.tip_mass_ratio**2)
+        / (2 * case.axial_stiffness)
+    )
     assert beam.energy(q_s, 0 * v) == pytest.approx(exact, rel=1e-3)

@@ -1,15 +1,15 @@
 """Natural frequencies of the finite-element beam: convergence to the exact no-gravity
 values at the observed order, and agreement with the converged modal model with
 gravity (the exact tip-mass frequency equation and heavy-column shooting)."""
+
 import numpy as np
 import pytest
-
-from physics.errors import NoSolution
 
 from fem import FEBeam, natural_frequencies, natural_modes, tip_mass_frequencies
 from fem.modes import frequency_convergence
 from fem.statics import static_equilibrium
 from physics.case import Case
+from physics.errors import NoSolution
 
 ELEMENTS = ["reissner", "corotational"]
 
@@ -55,9 +55,12 @@ def test_fem_first_frequency_512_elements_matches_modal_to_1e5(element, accuracy
     from modal_model.model import ModalBeam
 
     omega_modal = ModalBeam(Case.paper(), 14).natural_frequencies()[0]
-    accuracy.check(f"omega_1 gravity, FE {element} 512 el. vs modal N=14",
-                   natural_frequencies(FEBeam(Case.paper(), 512, element), 1)[0], omega_modal,
-                   1e-5)
+    accuracy.check(
+        f"omega_1 gravity, FE {element} 512 el. vs modal N=14",
+        natural_frequencies(FEBeam(Case.paper(), 512, element), 1)[0],
+        omega_modal,
+        1e-5,
+    )
 
 
 @pytest.mark.accuracy
@@ -69,9 +72,12 @@ def test_fem_first_frequency_32_elements_matches_heavy_column_to_1e4(element, ac
     from verification.exact import heavy_column_frequencies
 
     case = Case.paper()
-    accuracy.check(f"omega_1 gravity, FE {element} 32 el. vs heavy-column shooting",
-                   natural_frequencies(FEBeam(case, 32, element), 1)[0],
-                   heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 1)[0], 1e-4)
+    accuracy.check(
+        f"omega_1 gravity, FE {element} 32 el. vs heavy-column shooting",
+        natural_frequencies(FEBeam(case, 32, element), 1)[0],
+        heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 1)[0],
+        1e-4,
+    )
 
 
 def test_fem_mode_shapes_are_mass_orthonormal():
@@ -83,7 +89,7 @@ def test_fem_mode_shapes_are_mass_orthonormal():
     M = beam.mass_matrix.toarray()
     K = beam.tangent_stiffness(q_s).toarray()
     assert np.allclose(Phi.T @ M @ Phi, np.eye(3), atol=1e-10)
-    assert np.allclose(Phi.T @ K @ Phi, np.diag(omega**2), rtol=1e-8, atol=1e-8 * omega[-1]**2)
+    assert np.allclose(Phi.T @ K @ Phi, np.diag(omega**2), rtol=1e-8, atol=1e-8 * omega[-1] ** 2)
 
 
 def test_fem_gravity_lowers_frequency_and_buckled_state_is_rejected():

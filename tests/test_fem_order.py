@@ -1,19 +1,19 @@
 """The order-p Simo-Reissner element (fem.elements.reissner) and the mixed form: exact
 tangents for p = 1..6, p = 1 equal to the classical one-point element, objectivity,
 exponential convergence in p and no locking over four decades of slenderness."""
+
 import math
 
 import numpy as np
 import pytest
-
 import scipy.linalg
 
 from fem import FEBeam, natural_frequencies, natural_modes
 from fem.mesh import THETA, U, W
 from fem.statics import critical_gravity, static_equilibrium, tip_force
-from verification.elastica import end_loaded_cantilever
-from tests.reference.linear_reissner import element_force_and_tangent
 from physics.case import Case
+from tests.reference.linear_reissner import element_force_and_tangent
+from verification.elastica import end_loaded_cantilever
 
 NO_GRAVITY = Case.paper(gravity=False, tip_mass_ratio=0.0)
 
@@ -21,7 +21,7 @@ NO_GRAVITY = Case.paper(gravity=False, tip_mass_ratio=0.0)
 def _state(beam, seed):
     rng = np.random.default_rng(seed)
     y = 0.2 * rng.normal(size=beam.n_dof)
-    y[THETA:beam.n_q:3] += np.linspace(0.3, 4.2, beam.n_q // 3)
+    y[THETA : beam.n_q : 3] += np.linspace(0.3, 4.2, beam.n_q // 3)
     return y, rng.normal(size=beam.n_dof)
 
 
@@ -40,8 +40,12 @@ def test_order_p_tangents_match_finite_differences(order, mixed):
     a = np.zeros(beam.n_dof)
     Ky, Kv, _ = (m.toarray() for m in beam.jacobians(y, v, a, 0.4))
     r = lambda y_, v_: beam.residual(y_, v_, a, 0.4)
-    assert np.max(np.abs(Ky - _central_difference(lambda x: r(x, v), y))) < 1e-7 * np.max(np.abs(Ky))
-    assert np.max(np.abs(Kv - _central_difference(lambda x: r(y, x), v))) < 1e-7 * np.max(np.abs(Kv))
+    assert np.max(np.abs(Ky - _central_difference(lambda x: r(x, v), y))) < 1e-7 * np.max(
+        np.abs(Ky)
+    )
+    assert np.max(np.abs(Kv - _central_difference(lambda x: r(y, x), v))) < 1e-7 * np.max(
+        np.abs(Kv)
+    )
 
 
 def test_order_1_reproduces_the_one_point_linear_element():
@@ -75,7 +79,7 @@ def test_order_p_rigid_rotation_gives_zero_strain_and_force(order, alpha):
     f = beam.internal_force(q)
     # the clamp section stays at theta = 0: only the first element is strained
     assert np.max(np.abs(beam.strains(q)[1:])) < 1e-12
-    assert np.max(np.abs(f[3 * order:])) < 1e-6
+    assert np.max(np.abs(f[3 * order :])) < 1e-6
 
 
 def _elastica_tip(beam, P=10.0):
@@ -95,8 +99,10 @@ def test_order_p_elastica_converges_exponentially():
     error falls at least 15x per order from p = 3 (measured 2.5e-4, 4.7e-6, 2.2e-7,
     1.1e-8, 7.4e-10 at p = 3..7), and 42 unknowns (p = 7) are within 1e-8."""
     reference = _elastica_tip(FEBeam(NO_GRAVITY, 2, order=10))
-    errors = [np.max(np.abs(_elastica_tip(FEBeam(NO_GRAVITY, 2, order=p)) - reference))
-              for p in range(3, 8)]
+    errors = [
+        np.max(np.abs(_elastica_tip(FEBeam(NO_GRAVITY, 2, order=p)) - reference))
+        for p in range(3, 8)
+    ]
     assert all(a > 15 * b for a, b in zip(errors, errors[1:]))
     assert errors[-1] < 1e-8
 
@@ -107,8 +113,10 @@ def test_order_p_elastica_has_no_locking_over_four_decades_of_slenderness():
     is the physics of extension and shear, O((h/L)^2): z_tip differs by 1.19e-2, 1.19e-4,
     1.19e-6, 1.19e-8 at L/h = 10, 100, 1000, 1e4, a factor 100 +- 1 % per decade (locking
     would make the error grow with L/h instead)."""
-    dz = [(_elastica_tip(FEBeam(NO_GRAVITY.replace(slenderness=s), 2, order=8))
-           - _exact_tip())[1] for s in (10.0, 100.0, 1000.0, 1e4)]
+    dz = [
+        (_elastica_tip(FEBeam(NO_GRAVITY.replace(slenderness=s), 2, order=8)) - _exact_tip())[1]
+        for s in (10.0, 100.0, 1000.0, 1e4)
+    ]
     ratios = np.array(dz[:-1]) / np.array(dz[1:])
     assert np.all(np.abs(ratios / 100.0 - 1.0) < 0.01)
 
@@ -133,7 +141,8 @@ def test_order_p_greenhill_within_60_unknowns():
     column = Case.paper(gravity=True, tip_mass_ratio=0.0)
     reference = critical_gravity(FEBeam(column, 4, order=10)).Gamma_cr
     assert critical_gravity(FEBeam(column, 2, order=6)).Gamma_cr == pytest.approx(
-        reference, rel=1e-8)
+        reference, rel=1e-8
+    )
     assert 1e-7 < abs(reference / 7.837347 - 1) < 2e-6
 
 
@@ -164,7 +173,7 @@ def test_mixed_form_has_the_displacement_form_equilibrium_and_modes():
     assert np.allclose(mixed.mixed_state(q), y, rtol=1e-9, atol=1e-12)
     _, shapes_mixed = natural_modes(mixed, 2)
     _, shapes = natural_modes(disp, 2)
-    assert np.allclose(shapes_mixed[:disp.n_dof], shapes, rtol=0, atol=1e-9)
+    assert np.allclose(shapes_mixed[: disp.n_dof], shapes, rtol=0, atol=1e-9)
 
 
 def test_converge_cli_refines_in_the_order(tmp_path, capsys):
@@ -174,9 +183,26 @@ def test_converge_cli_refines_in_the_order(tmp_path, capsys):
 
     from verification.cli import main
 
-    assert main(["converge", "--model", "fem", "--elements", "2", "--order", "2:5",
-                 "--quantity", "omega1", "--no-progress", "--cache", str(tmp_path),
-                 "--json"]) == 0
+    assert (
+        main(
+            [
+                "converge",
+                "--model",
+                "fem",
+                "--elements",
+                "2",
+                "--order",
+                "2:5",
+                "--quantity",
+                "omega1",
+                "--no-progress",
+                "--cache",
+                str(tmp_path),
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     values = [row["omega1"] for row in out["rows"]]
     assert [row["order"] for row in out["rows"]] == [2, 3, 4, 5]

@@ -1,13 +1,20 @@
 """Static benchmarks of the finite-element beam: roll-up under an end
 moment, the end-loaded elastica in closed form, Greenhill's self-weight buckling."""
+
 import math
 
 import numpy as np
 import pytest
 
 from fem import FEBeam
-from fem.statics import (StaticOptions, critical_gravity, end_moment, solve_static,
-                         static_equilibrium, tip_force)
+from fem.statics import (
+    StaticOptions,
+    critical_gravity,
+    end_moment,
+    solve_static,
+    static_equilibrium,
+    tip_force,
+)
 from physics.case import Case
 from verification.elastica import end_loaded_cantilever
 
@@ -63,10 +70,18 @@ def test_fem_elastica_tip_matches_elliptic_integrals(element, P, accuracy):
     assert result.success, result.message
     exact = end_loaded_cantilever(P)
     u_tip, w_tip, psi_tip = beam.tip(result.q)
-    for name, value, ref in (("x_tip", 1.0 - u_tip, exact.x_tip), ("z_tip", w_tip, exact.z_tip),
-                             ("psi_tip", psi_tip, exact.theta_tip)):
-        accuracy.check(f"elastica P={P:g} {name}, FE {element} 64 el. vs elliptic integrals",
-                       value, ref, 1e-4, relative=False)
+    for name, value, ref in (
+        ("x_tip", 1.0 - u_tip, exact.x_tip),
+        ("z_tip", w_tip, exact.z_tip),
+        ("psi_tip", psi_tip, exact.theta_tip),
+    ):
+        accuracy.check(
+            f"elastica P={P:g} {name}, FE {element} 64 el. vs elliptic integrals",
+            value,
+            ref,
+            1e-4,
+            relative=False,
+        )
 
 
 @pytest.mark.parametrize("element", ELEMENTS)
@@ -124,9 +139,15 @@ def test_fem_static_solver_reports_failure_and_keeps_last_point():
     assert np.linalg.norm(beam.internal_force(result.q) - result.lam * e) < 1e-6
 
 
-@pytest.mark.parametrize("kw, name", [({"n_steps": 0}, "n_steps"), ({"xtol": -1.0}, "xtol"),
-                                      ({"max_newton": 1.5}, "max_newton"),
-                                      ({"max_halvings": -1}, "max_halvings")])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"n_steps": 0}, "n_steps"),
+        ({"xtol": -1.0}, "xtol"),
+        ({"max_newton": 1.5}, "max_newton"),
+        ({"max_halvings": -1}, "max_halvings"),
+    ],
+)
 def test_fem_static_options_reject_bad_values(kw, name):
     with pytest.raises(ValueError, match=name):
         StaticOptions(**kw)

@@ -1,4 +1,5 @@
 """Floquet multipliers, stability classification and the linear Floquet helper."""
+
 from __future__ import annotations
 
 import math
@@ -7,10 +8,19 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from solvers.floquet import (ParametricStiffness, _generic_exponents, _magnus_monodromy,
-                             _parametric_exponents, classify, floquet_exponents,
-                             monodromy_linear, multiplier_distance, multipliers,
-                             nearest_multiplier, period_doubling_test)
+from solvers.floquet import (
+    ParametricStiffness,
+    _generic_exponents,
+    _magnus_monodromy,
+    _parametric_exponents,
+    classify,
+    floquet_exponents,
+    monodromy_linear,
+    multiplier_distance,
+    multipliers,
+    nearest_multiplier,
+    period_doubling_test,
+)
 
 ZETA, DELTA, OMEGA = 0.02, 0.3, 2.05
 
@@ -27,8 +37,9 @@ def _dop853_monodromy(A_of, period):
     def rhs(tau, y):
         return (A_of(tau) @ y.reshape(n, n)).ravel()
 
-    sol = scipy.integrate.solve_ivp(rhs, (0.0, period), np.eye(n).ravel(), method="DOP853",
-                                    rtol=1e-13, atol=1e-13)
+    sol = scipy.integrate.solve_ivp(
+        rhs, (0.0, period), np.eye(n).ravel(), method="DOP853", rtol=1e-13, atol=1e-13
+    )
     return sol.y[:, -1].reshape(n, n)
 
 
@@ -67,11 +78,15 @@ def test_magnus_monodromy_converges_at_order_4(form):
     points or from the constant parts of A = A0 + sin(Omega tau) B."""
     T = 2 * math.pi / OMEGA
     ref = monodromy_linear(np.eye(1), np.array([[2 * ZETA]]), _mathieu_K, T, n_steps=1024)
-    exponents = _generic_exponents(_mathieu_A) if form == "generic" else _parametric_exponents(
-        _mathieu_A(0.0), np.array([[0.0, 0.0], [DELTA, 0.0]]), OMEGA)
+    exponents = (
+        _generic_exponents(_mathieu_A)
+        if form == "generic"
+        else _parametric_exponents(_mathieu_A(0.0), np.array([[0.0, 0.0], [DELTA, 0.0]]), OMEGA)
+    )
     steps = np.array([16, 32, 64, 128])
-    errors = [np.max(np.abs(_magnus_monodromy(exponents(0.0, T, int(n))) - ref.monodromy))
-              for n in steps]
+    errors = [
+        np.max(np.abs(_magnus_monodromy(exponents(0.0, T, int(n))) - ref.monodromy)) for n in steps
+    ]
     slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]
     assert 3.8 < slope < 4.2
 
@@ -93,9 +108,11 @@ def test_parametric_stiffness_gives_the_generic_monodromy():
 def test_monodromy_linear_constant_coefficients_equal_matrix_exponential():
     """With K constant the Magnus step is exact: Phi = expm(A T) to round-off."""
     import scipy.linalg
+
     A = np.array([[0.0, 1.0], [-2.0, -0.1]])
-    res = monodromy_linear(np.eye(1), np.array([[0.1]]), lambda t: np.array([[2.0]]), 3.0,
-                           n_steps=8)
+    res = monodromy_linear(
+        np.eye(1), np.array([[0.1]]), lambda t: np.array([[2.0]]), 3.0, n_steps=8
+    )
     assert np.max(np.abs(res.monodromy - scipy.linalg.expm(3.0 * A))) < 1e-13
 
 
@@ -123,8 +140,10 @@ def test_multipliers_sorted_by_decreasing_modulus():
     assert np.allclose(multipliers(Phi), [-2.0, 0.5, 0.1])
 
 
-@pytest.mark.parametrize("kw, name", [({"n_steps": 7}, "n_steps"), ({"n_steps": 2}, "n_steps"),
-                                      ({"period": -1.0}, "period")])
+@pytest.mark.parametrize(
+    "kw, name",
+    [({"n_steps": 7}, "n_steps"), ({"n_steps": 2}, "n_steps"), ({"period": -1.0}, "period")],
+)
 def test_monodromy_linear_rejects_bad_input(kw, name):
     args = dict(M=np.eye(1), C=np.zeros((1, 1)), K_of_tau=_mathieu_K, period=1.0)
     args.update(kw)

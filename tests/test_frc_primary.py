@@ -2,6 +2,7 @@
 limit against the linear forced response (closed form for the modal model), the energy
 balance over a period of a large-amplitude orbit of each model, harmonic balance
 against shooting, and the dispatch by the case's excitation."""
+
 import dataclasses
 import math
 
@@ -50,15 +51,16 @@ def test_modal_primary_resonance_tends_to_the_closed_form_linear_response():
     resolve the resonance peak (1.5e-4) to 10 %."""
     case = Case.paper(level=1e-5, direction=TRANSVERSE)
     beam = ModalBeam(case, 4)
-    res = frequency_response_primary(beam, "hb", n_harmonics=3, stability=False,
-                                     options=TIGHT)
+    res = frequency_response_primary(beam, "hb", n_harmonics=3, stability=False, options=TIGHT)
     assert res.success and not [sp for sp in res.branch.special_points if sp.kind == "fold"]
     for point in res.branch.points:
         linear = abs(_modal_linear_closed_form(beam, point.lam))
         assert point.record["w_tip_max"] == pytest.approx(linear, rel=1e-6)
-    fine = max(abs(_modal_linear_closed_form(beam, Omega))
-               for Omega in np.linspace(res.branch.lam[0], res.branch.lam[-1], 2001))
-    assert max(res.branch.column("w_tip_max")) > 0.9 * fine       # the resonance resolved
+    fine = max(
+        abs(_modal_linear_closed_form(beam, Omega))
+        for Omega in np.linspace(res.branch.lam[0], res.branch.lam[-1], 2001)
+    )
+    assert max(res.branch.column("w_tip_max")) > 0.9 * fine  # the resonance resolved
 
 
 def test_fem_primary_resonance_of_the_sagged_beam_tends_to_its_linear_response():
@@ -67,8 +69,13 @@ def test_fem_primary_resonance_of_the_sagged_beam_tends_to_its_linear_response()
     form's Jacobians) at every point, to 1e-6 relative."""
     case = Case.paper(level=1e-5, direction=TRANSVERSE, gravity_angle=HORIZONTAL)
     fe = ModelSpec("fem", n_el=2, order=3).build(case, harmonic_balance=True)
-    res = frequency_response_primary(fe, "hb", n_harmonics=3, stability=False,
-                                     options=dataclasses.replace(TIGHT, residual_tol=1e-9))
+    res = frequency_response_primary(
+        fe,
+        "hb",
+        n_harmonics=3,
+        stability=False,
+        options=dataclasses.replace(TIGHT, residual_tol=1e-9),
+    )
     assert res.success
     q_s = fe.static_equilibrium()
     tip = fe.dof(fe.mesh.tip_node, "w")
@@ -89,8 +96,10 @@ def _power_balance(problem, x, lam, n_samples=512):
     free = system.with_params(a_x=0.0, a_z=0.0)
     undamped = free.with_params(c_d=0.0, eta_d=0.0)
     r, r_free, r_undamped = (s.residual_batch(Q, V, A, tau) for s in (system, free, undamped))
-    return (float(np.mean(np.sum(V * (r_free - r), axis=0))),
-            float(np.mean(np.sum(V * (r_free - r_undamped), axis=0))))
+    return (
+        float(np.mean(np.sum(V * (r_free - r), axis=0))),
+        float(np.mean(np.sum(V * (r_free - r_undamped), axis=0))),
+    )
 
 
 @pytest.mark.parametrize("model", ["modal", "fem"])
@@ -101,10 +110,10 @@ def test_energy_balance_over_a_period_at_the_fold(model):
     and weight forces, the transverse terms included, do no net work over a period (the
     FE model in its displacement form, whose Kelvin-Voigt stress is in its force rows)."""
     case = Case.paper(level=0.06, direction=TRANSVERSE, gravity_angle=HORIZONTAL)
-    system = ModalBeam(case, 4) if model == "modal" else \
-        ModelSpec("fem", n_el=2, order=3).build(case)
-    res = frequency_response_primary(system, "hb", n_harmonics=8, stability=False,
-                                     to_peaks=True)
+    system = (
+        ModalBeam(case, 4) if model == "modal" else ModelSpec("fem", n_el=2, order=3).build(case)
+    )
+    res = frequency_response_primary(system, "hb", n_harmonics=8, stability=False, to_peaks=True)
     fold = [sp for sp in res.branch.special_points if sp.kind == "fold"][0]
     assert fold.record["psi_tip_max"] > 1.0
     power_in, dissipated = _power_balance(res.problem, fold.x, fold.lam)
@@ -122,8 +131,8 @@ def test_the_middle_of_the_hysteresis_is_unstable_and_the_rest_stable():
     res = frequency_response_primary(ModalBeam(case, 20), "hb", n_harmonics=16)
     first, last = sorted(sp.index for sp in res.branch.special_points if sp.kind == "fold")
     stable = [point.record["stable"] for point in res.branch.points]
-    assert last - first >= 2 and not any(stable[first + 1:last])
-    assert all(stable[:first]) and all(stable[last + 1:])
+    assert last - first >= 2 and not any(stable[first + 1 : last])
+    assert all(stable[:first]) and all(stable[last + 1 :])
 
 
 def test_modal_harmonic_balance_and_shooting_find_the_same_fold():
@@ -134,12 +143,16 @@ def test_modal_harmonic_balance_and_shooting_find_the_same_fold():
     case = Case.paper(level=0.06, direction=TRANSVERSE)
     values = []
     for method in ("hb", "shooting"):
-        res = frequency_response_primary(ModalBeam(case, 3), method, n_harmonics=20,
-                                         stability=False, to_peaks=True)
+        res = frequency_response_primary(
+            ModalBeam(case, 3), method, n_harmonics=20, stability=False, to_peaks=True
+        )
         assert res.success
         fold, peaks = fold_and_peaks(res.problem, res.branch, res.options)
-        values.append(point_values(res.problem, fold, {k: v for k, v in peaks.items()
-                                                       if not k.endswith("balance_max")}))
+        values.append(
+            point_values(
+                res.problem, fold, {k: v for k, v in peaks.items() if not k.endswith("balance_max")}
+            )
+        )
     hb, shooting = values
     assert shooting["fold_Omega"] == pytest.approx(hb["fold_Omega"], rel=1e-9)
     for key in ("fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u"):

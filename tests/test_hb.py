@@ -1,5 +1,6 @@
 """Harmonic balance (solvers.hb): transforms, exact Jacobian, closed forms, time
 integration and aliasing."""
+
 from __future__ import annotations
 
 import math
@@ -23,7 +24,7 @@ def duffing_h1_amplitudes(par: DuffingParams) -> np.ndarray:
     R^2 [(omega0^2 - Omega^2 + 3/4 alpha R^2)^2 + (2 zeta omega0 Omega)^2] = F^2."""
     d = par.omega0**2 - par.Omega**2
     c = (2 * par.zeta * par.omega0 * par.Omega) ** 2
-    u = np.roots([(0.75 * par.alpha) ** 2, 1.5 * par.alpha * d, d * d + c, -par.F**2])
+    u = np.roots([(0.75 * par.alpha) ** 2, 1.5 * par.alpha * d, d * d + c, -(par.F**2)])
     return np.sort(np.sqrt(u[np.abs(u.imag) < 1e-12].real))
 
 
@@ -40,16 +41,21 @@ def duffing_h1_coefficients(par: DuffingParams) -> list:
 
 
 def fd_jacobian(problem, x, lam, h=1e-6):
-    cols = [(problem.residual(x + h * e, lam) - problem.residual(x - h * e, lam)) / (2 * h)
-            for e in np.eye(x.size)]
+    cols = [
+        (problem.residual(x + h * e, lam) - problem.residual(x - h * e, lam)) / (2 * h)
+        for e in np.eye(x.size)
+    ]
     return np.column_stack(cols)
 
 
 def h1_guess(problem, coefficients):
     """Unknowns with harmonic 1 set to (A, B) (or to A alone for a scalar)."""
     X = np.zeros((problem.basis.m, problem.n_dof))
-    X[1:3, 0] = np.broadcast_to(np.asarray(coefficients, dtype=float), (2,)) \
-        if np.ndim(coefficients) else [coefficients, 0.0]
+    X[1:3, 0] = (
+        np.broadcast_to(np.asarray(coefficients, dtype=float), (2,))
+        if np.ndim(coefficients)
+        else [coefficients, 0.0]
+    )
     return problem.unknowns(X)
 
 
@@ -63,7 +69,7 @@ def test_fourier_galerkin_blocks_equal_direct_sums():
     weights = np.r_[1.0, np.full(2 * basis.H, 2.0)] / basis.N
     direct = np.einsum("kt,pt,lt->pkl", E * weights[:, None], F, E)
     assert np.max(np.abs(basis.galerkin(F) - direct)) < 1e-14
-    constant = np.array([[2.0], [-3.0]]) * np.ones((1, basis.N))      # the fast path
+    constant = np.array([[2.0], [-3.0]]) * np.ones((1, basis.N))  # the fast path
     direct = np.einsum("kt,pt,lt->pkl", E * weights[:, None], constant, E)
     assert np.max(np.abs(basis.galerkin(constant) - direct)) < 1e-14
     X = np.random.default_rng(2).standard_normal((basis.m, 2))
@@ -120,12 +126,13 @@ def test_hb_jacobian_matches_finite_differences_fem_sparse():
 
     beam = FEBeam(Case.paper(level=0.20, Omega=3.7), n_el=2)
     weights = np.tile([1e-7, 1e-6, 1.0], 2)
-    problem = HarmonicBalanceProblem(beam, n_harmonics=3, p=2, residual_scale=weights,
-                                     dof_scale=np.tile([0.5, 1.0, 2.0], 2))
+    problem = HarmonicBalanceProblem(
+        beam, n_harmonics=3, p=2, residual_scale=weights, dof_scale=np.tile([0.5, 1.0, 2.0], 2)
+    )
     X = np.zeros((problem.basis.m, beam.n_dof))
-    X[1, 1::3] = [0.2, 0.6]               # w
-    X[1, 2::3] = [0.8, 1.0]               # theta
-    X[0, 0::3] = [-0.05, -0.15]           # u
+    X[1, 1::3] = [0.2, 0.6]  # w
+    X[1, 2::3] = [0.8, 1.0]  # theta
+    X[0, 0::3] = [-0.05, -0.15]  # u
     x = problem.unknowns(X)
     J, dR = problem.jacobian(x, 3.7)
     assert J.format == "csr"
@@ -175,17 +182,18 @@ def test_hb_duffing_converged_orbit_is_periodic_under_time_integration():
         assert sol.success, sol.message
         peaks.append(ref.observable_maxima(sol.x, 1.5)["w_tip_max"])
         X = ref.coefficients(sol.x)
-        sol15 = p15.solve(p15.unknowns(X[:p15.basis.m]), 1.5)
+        sol15 = p15.solve(p15.unknowns(X[: p15.basis.m]), 1.5)
         _, q, v = p15.orbit(sol15.x, 1.5, n_t=64)
         y0 = np.array([q[0, 0], v[0, 0]])
 
         def rhs(tau, y):
             return [y[1], -system.residual(y[:1], y[1:], np.zeros(1), tau)[0]]
 
-        out = scipy.integrate.solve_ivp(rhs, (0.0, p15.period(1.5)), y0, method="DOP853",
-                                        rtol=1e-12, atol=1e-14)
+        out = scipy.integrate.solve_ivp(
+            rhs, (0.0, p15.period(1.5)), y0, method="DOP853", rtol=1e-12, atol=1e-14
+        )
         assert np.max(np.abs(out.y[:, -1] - y0)) < 1e-9
-    assert np.all(np.diff(peaks) > 0.1)          # three distinct orbits
+    assert np.all(np.diff(peaks) > 0.1)  # three distinct orbits
     # geometric convergence in H of the upper-branch peak
     upper = ref.solve(h1_guess(ref, duffing_h1_coefficients(DUFFING)[-1]), 1.5)
     peak_ref = ref.observable_maxima(upper.x, 1.5)["w_tip_max"]
@@ -193,7 +201,7 @@ def test_hb_duffing_converged_orbit_is_periodic_under_time_integration():
     errors = []
     for H in Hs:
         pH = HarmonicBalanceProblem(system, n_harmonics=int(H), p=1)
-        solH = pH.solve(pH.unknowns(ref.coefficients(upper.x)[:pH.basis.m]), 1.5)
+        solH = pH.solve(pH.unknowns(ref.coefficients(upper.x)[: pH.basis.m]), 1.5)
         errors.append(abs(pH.observable_maxima(solH.x, 1.5)["w_tip_max"] - peak_ref))
     slope = np.polyfit(Hs, np.log(errors), 1)[0]
     assert slope < -1.0
@@ -210,15 +218,19 @@ def test_hb_parametric_subharmonic_orbit_p2_is_periodic():
     assert sol.success, sol.message
     X = problem.coefficients(sol.x)
     assert np.hypot(X[1, 0], X[2, 0]) > 0.1
-    assert np.max(np.abs(X[0])) < 1e-12 and np.max(np.abs(X[3::4])) < 1e-12 \
+    assert (
+        np.max(np.abs(X[0])) < 1e-12
+        and np.max(np.abs(X[3::4])) < 1e-12
         and np.max(np.abs(X[4::4])) < 1e-12
+    )
     _, q, v = problem.orbit(sol.x, 2.1, n_t=64)
 
     def rhs(tau, y):
         return [y[1], -system.residual(y[:1], y[1:], np.zeros(1), tau)[0]]
 
-    out = scipy.integrate.solve_ivp(rhs, (0.0, problem.period(2.1)), [q[0, 0], v[0, 0]],
-                                    method="DOP853", rtol=1e-12, atol=1e-14)
+    out = scipy.integrate.solve_ivp(
+        rhs, (0.0, problem.period(2.1)), [q[0, 0], v[0, 0]], method="DOP853", rtol=1e-12, atol=1e-14
+    )
     assert np.max(np.abs(out.y[:, -1] - [q[0, 0], v[0, 0]])) < 1e-9
 
 
@@ -236,8 +248,9 @@ def test_hb_aliasing_residual_unchanged_when_samples_doubled():
     rng = np.random.default_rng(4)
     X = np.zeros((pa.basis.m, 6))
     X[1, 0], X[2, 0] = 2.0, 0.8
-    X[1:, :] += 0.05 * rng.standard_normal((pa.basis.m - 1, 6)) \
-        / np.arange(1, pa.basis.m)[:, None] ** 2
+    X[1:, :] += (
+        0.05 * rng.standard_normal((pa.basis.m - 1, 6)) / np.arange(1, pa.basis.m)[:, None] ** 2
+    )
     x = pa.unknowns(X)
     Ra, Rb = pa.residual(x, 3.8), pb.residual(x, 3.8)
     assert np.max(np.abs(Ra - Rb)) < 1e-12 * np.max(np.abs(Ra))
@@ -247,8 +260,9 @@ def test_hb_solution_invariant_under_dof_scaling():
     """The unknown scaling changes x by dof_scale only: the same orbit (1e-12)."""
     system = DuffingMathieu(DUFFING)
     plain = HarmonicBalanceProblem(system, n_harmonics=5, p=1)
-    scaled = HarmonicBalanceProblem(system, n_harmonics=5, p=1, dof_scale=[7.0],
-                                    residual_scale=[0.01])
+    scaled = HarmonicBalanceProblem(
+        system, n_harmonics=5, p=1, dof_scale=[7.0], residual_scale=[0.01]
+    )
     AB = duffing_h1_coefficients(DUFFING)[-1]
     a = plain.solve(h1_guess(plain, AB), 1.5)
     b = scaled.solve(h1_guess(scaled, AB), 1.5)
@@ -267,8 +281,7 @@ def test_hb_guess_from_time_history_converges_fast():
     exact = problem.solve(h1_guess(problem, duffing_h1_coefficients(DUFFING)[-1]), 1.5)
     _, q0, v0 = problem.orbit(exact.x, 1.5)
     T = problem.period(1.5)
-    hist = integrate(system, q0[:, 0] * 1.01, v0[:, 0], 0.0, 60 * T, method="newmark",
-                     dt=T / 200)
+    hist = integrate(system, q0[:, 0] * 1.01, v0[:, 0], 0.0, 60 * T, method="newmark", dt=T / 200)
     assert hist.success
     guess = problem.guess_from_history(hist, 1.5)
     assert np.max(np.abs(guess - exact.x)) < 1e-3
@@ -316,11 +329,17 @@ def test_hb_fem_trivial_solution_has_only_even_harmonics():
     assert np.max(np.abs(X[odd])) < 1e-14 * axial
 
 
-@pytest.mark.parametrize("kw, name", [
-    ({"n_harmonics": 0}, "n_harmonics"), ({"p": 0}, "p"), ({"parameter": "omega"}, "parameter"),
-    ({"n_harmonics": 4, "n_samples": 16}, "n_samples"), ({"dof_scale": [0.0]}, "dof_scale"),
-    ({"residual_scale": [1.0, 2.0]}, "residual_scale"),
-])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"n_harmonics": 0}, "n_harmonics"),
+        ({"p": 0}, "p"),
+        ({"parameter": "omega"}, "parameter"),
+        ({"n_harmonics": 4, "n_samples": 16}, "n_samples"),
+        ({"dof_scale": [0.0]}, "dof_scale"),
+        ({"residual_scale": [1.0, 2.0]}, "residual_scale"),
+    ],
+)
 def test_hb_bad_options_raise_naming_the_parameter(kw, name):
     with pytest.raises(ValueError, match=name):
         HarmonicBalanceProblem(DuffingMathieu(DUFFING), **kw)
@@ -338,8 +357,10 @@ def test_hb_newton_failure_says_where_and_why():
 def symmetric_pair(system, H):
     """The same harmonic-balance problem in the full basis and in the half-period
     symmetric subspace (Eq. HB5)."""
-    return (HarmonicBalanceProblem(system, n_harmonics=H, p=2),
-            HarmonicBalanceProblem(system, n_harmonics=H, p=2, odd_dofs=system.lateral_dofs))
+    return (
+        HarmonicBalanceProblem(system, n_harmonics=H, p=2),
+        HarmonicBalanceProblem(system, n_harmonics=H, p=2, odd_dofs=system.lateral_dofs),
+    )
 
 
 def test_symmetric_subspace_is_invariant_and_its_jacobian_exact():
@@ -386,7 +407,7 @@ def test_symmetric_solution_solves_the_full_problem_with_the_same_stability():
     X = np.zeros((sym.basis.m, 1))
     X[1, 0] = 0.8
     sol = sym.solve(sym.unknowns(X), 2.1)
-    assert sol.success and np.max(np.abs(sym.coefficients(sol.x))) > 0.1   # not trivial
+    assert sol.success and np.max(np.abs(sym.coefficients(sol.x))) > 0.1  # not trivial
     x_full = full.unknowns(sym.coefficients(sol.x))
     assert np.max(np.abs(full.residual(x_full, 2.1))) < 1e-10
     a, b = sym.hill(sol.x, 2.1), full.hill(x_full, 2.1)
@@ -449,7 +470,7 @@ def test_dof_harmonics_jacobian_exact_and_residual_a_projection():
     uniform = FEBeam(beam.params, n_el=2, order=2, mixed=True, centreline_harmonics=1)
     assert HarmonicBalanceProblem.of(uniform, 3, p=2).n_harmonics == 3
     X = 0.3 * np.random.default_rng(7).standard_normal((full.basis.m, beam.n_dof))
-    X[:, beam.n_q:] = 0.0
+    X[:, beam.n_q :] = 0.0
     x = cut.unknowns(X)
     X_cut = cut.coefficients(x)
     harmonic = np.concatenate([[0], np.repeat(np.arange(1, 6), 2)])
@@ -461,8 +482,9 @@ def test_dof_harmonics_jacobian_exact_and_residual_a_projection():
     assert np.max(np.abs(Jd - fd_jacobian(cut, x, 3.7, h=1e-7))) < 1e-6 * np.max(np.abs(Jd))
 
 
-@pytest.mark.parametrize("counts", [np.array([3.0]), np.array([0]), np.array([4]),
-                                    np.array([3, 3])])
+@pytest.mark.parametrize(
+    "counts", [np.array([3.0]), np.array([0]), np.array([4]), np.array([3, 3])]
+)
 def test_dof_harmonics_rejects_bad_values(counts):
     """Non-integers, counts outside [1, H] and a wrong length name the parameter."""
     with pytest.raises(ValueError, match=r"dof_harmonics must be None or 1 integers in \[1, 3\]"):
@@ -496,9 +518,10 @@ def test_modal_branch_at_015g_closes_at_the_upper_tongue_edge_with_chord_updates
     ill-conditioned), and the fold equals that of Newton alone (max_chord = 0) to 1e-9."""
     import dataclasses
 
-    from physics.case import Case
     from analysis.frc_hb import LATERAL_OPTIONS, frequency_response_hb
     from analysis.models import ModelSpec
+    from physics.case import Case
+
     system = ModelSpec("modal", N=20).build(Case.paper(level=0.15), harmonic_balance=True)
     folds = []
     for options in (LATERAL_OPTIONS, dataclasses.replace(LATERAL_OPTIONS, max_chord=0)):

@@ -1,5 +1,6 @@
 """Harmonic balance of the mixed finite-element form (fem.model ``mixed``) and the
 condensed Hill problem (solvers.hb Eq. HB6); stability filled on a finished branch."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,12 +9,13 @@ import scipy.sparse as sp
 
 from fem.model import FEBeam
 from fem.statics import static_equilibrium
+from physics.case import Case
 from solvers import linalg
 from solvers.hb import HarmonicBalanceProblem, fill_stability
-from solvers.linalg import condensed as condensation, substructures, to_dense
+from solvers.linalg import condensed as condensation
+from solvers.linalg import substructures, to_dense
 from solvers.linalg.lu import DenseLU
 from solvers.linalg.patterns import stored
-from physics.case import Case
 
 
 def _bent_state(problem, beam):
@@ -23,7 +25,7 @@ def _bent_state(problem, beam):
     S, n_q = beam.mesh.S[1:], beam.n_q
     X[1, 1:n_q:3], X[1, 2:n_q:3] = 0.3 * S**2, 0.9 * S
     X[4, 0:n_q:3] = -0.05 * S
-    X[2, n_q:] = 0.05                     # some resultant harmonics
+    X[2, n_q:] = 0.05  # some resultant harmonics
     return problem.unknowns(X)
 
 
@@ -39,8 +41,12 @@ def test_mixed_hb_jacobian_matches_finite_differences(mixed_problem):
     central differences, 1e-7 relative (slenderness 20: EA ~ 5e3)."""
     _, problem, x = mixed_problem
     J, dR = problem.jacobian(x, 3.7)
-    fd = np.column_stack([(problem.residual(x + 1e-6 * e, 3.7) - problem.residual(x - 1e-6 * e, 3.7))
-                          / 2e-6 for e in np.eye(x.size)])
+    fd = np.column_stack(
+        [
+            (problem.residual(x + 1e-6 * e, 3.7) - problem.residual(x - 1e-6 * e, 3.7)) / 2e-6
+            for e in np.eye(x.size)
+        ]
+    )
     J = J.toarray()
     assert np.max(np.abs(J - fd)) < 1e-7 * np.max(np.abs(J))
     fd_lam = (problem.residual(x, 3.7 + 1e-6) - problem.residual(x, 3.7 - 1e-6)) / 2e-6
@@ -89,8 +95,10 @@ def test_condensed_hill_problem_is_the_schur_complement(mixed_problem, lam):
     entry = problem._linearisation(x, 3.7)
     w = problem.frequency(3.7)
     for subspace, (J0, J1, J2, mask) in zip(("kept", "dropped"), problem.hill_matrices(x, 3.7)):
-        full = [problem._assembly.block(entry, subspace, subspace, name, w).toarray()
-                for name in ("J0", "J1", "J2")]
+        full = [
+            problem._assembly.block(entry, subspace, subspace, name, w).toarray()
+            for name in ("J0", "J1", "J2")
+        ]
         Q = full[0] + lam * full[1] + lam**2 * full[2]
         masks = problem._space.masks
         is_q = masks[subspace + "_q"][masks[subspace]]
@@ -108,8 +116,8 @@ def test_fill_stability_equals_hill_at_every_point():
     evaluations than points; the branch's own stability (Hill in the side thread of
     frequency_response_hb, stride 8) equals it too, and its fold carries the stability of
     its point."""
-    from modal_model.model import ModalBeam
     from analysis.frc_hb import frequency_response_hb
+    from modal_model.model import ModalBeam
 
     beam = ModalBeam(Case.paper(level=0.20), 2)
     frc = frequency_response_hb(beam, n_harmonics=12)
@@ -153,8 +161,7 @@ def test_schur_pattern_by_kernel_is_the_product_of_the_patterns(mixed_problem):
     y = np.asarray(problem.eliminable)
     r = np.setdiff1d(np.arange(A.shape[0]), y)
     A_rr, A_ry, A_yr = A[r][:, r], sp.csc_matrix(A[r][:, y]), A[y][:, r]
-    by_kernel = condensation._schur_pattern(A_rr, A_ry, A_yr,
-                                             *condensation._cached_groups(A_yr))
+    by_kernel = condensation._schur_pattern(A_rr, A_ry, A_yr, *condensation._cached_groups(A_yr))
     by_product = stored(A_rr) + stored(A_ry) @ stored(A_yr)
     assert np.array_equal(by_kernel.toarray(), by_product.toarray() != 0)
 
@@ -166,8 +173,13 @@ def test_hill_by_substructures_equals_hill_by_dense_lu(mixed_problem, monkeypatc
     from solvers.hill import HillOptions
 
     beam, _, x = mixed_problem
-    problem = HarmonicBalanceProblem(beam, n_harmonics=4, p=2, odd_dofs=beam.lateral_dofs,
-                                     hill=HillOptions(method="sparse", n_eigs=12))
+    problem = HarmonicBalanceProblem(
+        beam,
+        n_harmonics=4,
+        p=2,
+        odd_dofs=beam.lateral_dofs,
+        hill=HillOptions(method="sparse", n_eigs=12),
+    )
     monkeypatch.setattr(condensation, "DENSE_FILL", 0.0)
     exponents = []
     for gain in (1.0, 0.0):

@@ -1,4 +1,5 @@
 """Hill's method (solvers/hill.py) against monodromy matrices and closed forms."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,6 +15,7 @@ from tests.reference.oscillators import DuffingMathieu, DuffingParams, Mathieu2D
 def monodromy_multipliers(matrices, n: int, period: float) -> np.ndarray:
     """Eigenvalues of the monodromy matrix of M y'' + C y' + K y = 0 over ``period``,
     ``matrices(tau) -> (K, C, M)``: DOP853 on the first-order form, rtol 1e-12."""
+
     def rhs(tau, y):
         K, C, M = matrices(tau)
         Y = y.reshape(2 * n, 2 * n)
@@ -21,8 +23,9 @@ def monodromy_multipliers(matrices, n: int, period: float) -> np.ndarray:
         A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
         return (A @ Y).ravel()
 
-    out = scipy.integrate.solve_ivp(rhs, (0.0, period), np.eye(2 * n).ravel(), method="DOP853",
-                                    rtol=1e-12, atol=1e-14)
+    out = scipy.integrate.solve_ivp(
+        rhs, (0.0, period), np.eye(2 * n).ravel(), method="DOP853", rtol=1e-12, atol=1e-14
+    )
     return np.linalg.eigvals(out.y[:, -1].reshape(2 * n, 2 * n))
 
 
@@ -48,8 +51,9 @@ def test_hill_damped_mathieu_matches_monodromy(Omega, p):
     Hill's error decays geometrically in H), and so does the stability flag."""
     system = DuffingMathieu(DuffingParams(delta=0.3, zeta=0.02, Omega=Omega))
     problem, hill = trivial_hill(system, Omega, p)
-    ref = monodromy_multipliers(lambda t: system.jacobians(np.zeros(1), 0, 0, t), 1,
-                                problem.period(Omega))
+    ref = monodromy_multipliers(
+        lambda t: system.jacobians(np.zeros(1), 0, 0, t), 1, problem.period(Omega)
+    )
     assert_same_multipliers(hill.multipliers, ref, 1e-8)
     assert hill.stable == bool(np.max(np.abs(ref)) < 1.0)
     assert np.all(np.abs(hill.centroids) <= 0.5 + 1e-9)
@@ -76,8 +80,9 @@ def test_hill_coupled_mathieu_2dof_matches_monodromy():
     path (ARPACK shift-invert, 12 eigenvalues) gives the same largest modulus (1e-9)."""
     system = Mathieu2DOF()
     problem, hill = trivial_hill(system, 2.0, 2, H=15)
-    ref = monodromy_multipliers(lambda t: system.jacobians(None, None, None, t), 2,
-                                 problem.period(2.0))
+    ref = monodromy_multipliers(
+        lambda t: system.jacobians(None, None, None, t), 2, problem.period(2.0)
+    )
     assert_same_multipliers(hill.multipliers, ref, 1e-8)
     assert not hill.stable
     _, sparse = trivial_hill(system, 2.0, 2, H=15, method="sparse", n_eigs=12)
@@ -122,15 +127,15 @@ def test_hill_centroid_shifts_by_one_per_harmonic():
     stays inside the truncation), the property the copy selection rests on."""
     H, n_dof = 6, 2
     rng = np.random.default_rng(5)
-    e = np.zeros((2 * H + 1, n_dof), dtype=complex)          # complex exponential coefs
-    e[H - 1:H + 2] = rng.standard_normal((3, n_dof)) + 1j * rng.standard_normal((3, n_dof))
+    e = np.zeros((2 * H + 1, n_dof), dtype=complex)  # complex exponential coefs
+    e[H - 1 : H + 2] = rng.standard_normal((3, n_dof)) + 1j * rng.standard_normal((3, n_dof))
 
     def real_basis(e):
         P = np.zeros((2 * H + 1, n_dof), dtype=complex)
         P[0] = e[H]
-        P[1::2] = e[H + 1:] + e[H - 1::-1]                    # cos: p_k + p_-k
-        P[2::2] = 1j * (e[H + 1:] - e[H - 1::-1])             # sin: i (p_k - p_-k)
-        return P.T.reshape(-1, 1)                              # DOF-major
+        P[1::2] = e[H + 1 :] + e[H - 1 :: -1]  # cos: p_k + p_-k
+        P[2::2] = 1j * (e[H + 1 :] - e[H - 1 :: -1])  # sin: i (p_k - p_-k)
+        return P.T.reshape(-1, 1)  # DOF-major
 
     c0 = spectral_centroids(real_basis(e), n_dof, H)[0]
     for k in (1, 2, -3):
@@ -140,10 +145,13 @@ def test_hill_centroid_shifts_by_one_per_harmonic():
 
 def test_hill_rejects_bad_shapes_and_options():
     with pytest.raises(ValueError, match="mask"):
-        hill_floquet([(np.eye(3), np.eye(3), np.eye(3), None)], n_dof=1, n_harmonics=2,
-                     omega=1.0)
-    for kw, name in [({"method": "qr"}, "method"), ({"n_eigs": 0}, "n_eigs"),
-                     ({"stability_tol": -1.0}, "stability_tol"), ({"dense_max": 1}, "dense_max")]:
+        hill_floquet([(np.eye(3), np.eye(3), np.eye(3), None)], n_dof=1, n_harmonics=2, omega=1.0)
+    for kw, name in [
+        ({"method": "qr"}, "method"),
+        ({"n_eigs": 0}, "n_eigs"),
+        ({"stability_tol": -1.0}, "stability_tol"),
+        ({"dense_max": 1}, "dense_max"),
+    ]:
         with pytest.raises(ValueError, match=name):
             HillOptions(**kw)
 
@@ -154,11 +162,11 @@ def test_hill_on_modal_beam_orbits_matches_the_shooting_monodromy():
     shooting orbit (Gauss-Legendre, 64 steps per forcing period, exact monodromy)
     started from the HB state converges next to it (1e-4), and Hill's dominant
     multipliers equal the monodromy's to 1e-6, with the same stability flag."""
+    from analysis.frc_hb import branch_problem, frequency_response_hb
     from modal_model.model import ModalBeam
+    from physics.case import Case
     from solvers.options import ShootingOptions
     from solvers.shooting import ShootingProblem
-    from physics.case import Case
-    from analysis.frc_hb import branch_problem, frequency_response_hb
 
     beam = ModalBeam(Case.paper(level=0.20), 3)
     frc = frequency_response_hb(beam, n_harmonics=24)
@@ -167,17 +175,27 @@ def test_hill_on_modal_beam_orbits_matches_the_shooting_monodromy():
     shooting = ShootingProblem(beam, p=2, options=ShootingOptions(stages=3, steps_per_period=64))
     points = frc.branch.points
     i_fold = int(np.argmax(frc.branch.lam))
-    middle = 0.5 * (points[i_fold].lam + points[-1].lam)       # of the lower branch
-    lower = min(points[i_fold + 1:], key=lambda pt: abs(pt.lam - middle))
+    middle = 0.5 * (points[i_fold].lam + points[-1].lam)  # of the lower branch
+    lower = min(points[i_fold + 1 :], key=lambda pt: abs(pt.lam - middle))
     for pt in (points[i_fold // 2], lower):
         _, Q, V = problem.orbit(pt.x, pt.lam)
         x = np.concatenate([Q[:, 0], V[:, 0]])
-        sol = scipy.optimize.root(lambda y: shooting.residual(y, pt.lam), x,
-                                  jac=lambda y: shooting.jacobian(y, pt.lam)[0], tol=1e-13)
+        sol = scipy.optimize.root(
+            lambda y: shooting.residual(y, pt.lam),
+            x,
+            jac=lambda y: shooting.jacobian(y, pt.lam)[0],
+            tol=1e-13,
+        )
         assert sol.success and np.max(np.abs(sol.x - x)) < 1e-4
         rec = shooting.record(sol.x, pt.lam)
         hill = np.asarray(problem.hill(pt.x, pt.lam).multipliers)  # the record may be bracketed
-        dominant = lambda mu: mu[np.argsort(-np.abs(mu))][:2]              # noqa: E731
-        assert np.max(np.abs(np.sort_complex(dominant(hill))
-                             - np.sort_complex(dominant(rec["multipliers"])))) < 1e-6
+        dominant = lambda mu: mu[np.argsort(-np.abs(mu))][:2]  # noqa: E731
+        assert (
+            np.max(
+                np.abs(
+                    np.sort_complex(dominant(hill)) - np.sort_complex(dominant(rec["multipliers"]))
+                )
+            )
+            < 1e-6
+        )
         assert pt.record["stable"] == rec["stable"]

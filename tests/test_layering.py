@@ -7,6 +7,7 @@ each importing only the floors below it,
 and no import cycle between modules (lazy imports inside functions count); and the solvers
 name no quantity of the beam.
 """
+
 from __future__ import annotations
 
 import ast
@@ -21,18 +22,23 @@ PACKAGES = ("physics", "solvers", "modal_model", "fem", "analysis", "verificatio
 SUBLAYERS = ("verification.report", "verification.cli")
 _MODELS = {"physics", "solvers", "modal_model", "fem"}
 #: what each layer may import (besides itself)
-ALLOWED = {"physics": set(), "solvers": {"physics"}, "modal_model": {"physics", "solvers"},
-           "fem": {"physics", "solvers"},
-           "analysis": _MODELS,
-           "verification": _MODELS | {"analysis"},
-           "verification.report": _MODELS | {"analysis", "verification"},
-           "verification.cli": _MODELS | {"analysis", "verification", "verification.report"}}
+ALLOWED = {
+    "physics": set(),
+    "solvers": {"physics"},
+    "modal_model": {"physics", "solvers"},
+    "fem": {"physics", "solvers"},
+    "analysis": _MODELS,
+    "verification": _MODELS | {"analysis"},
+    "verification.report": _MODELS | {"analysis", "verification"},
+    "verification.cli": _MODELS | {"analysis", "verification", "verification.report"},
+}
 
 
 def layer(module: str) -> str:
     """The layer of a module: its sublayer of verification, else its package."""
-    return next((s for s in SUBLAYERS if module == s or module.startswith(s + ".")),
-                module.split(".")[0])
+    return next(
+        (s for s in SUBLAYERS if module == s or module.startswith(s + ".")), module.split(".")[0]
+    )
 
 
 def _module_name(path: Path) -> str:
@@ -63,8 +69,12 @@ def graph() -> dict:
 def test_layers_import_only_downwards(graph):
     """No module imports a layer above its own (the report no CLI module, the analyses no
     verification, the solvers no model)."""
-    wrong = [(mod, dep) for mod, deps in graph.items() for dep in deps
-             if layer(dep) != layer(mod) and layer(dep) not in ALLOWED[layer(mod)]]
+    wrong = [
+        (mod, dep)
+        for mod, deps in graph.items()
+        for dep in deps
+        if layer(dep) != layer(mod) and layer(dep) not in ALLOWED[layer(mod)]
+    ]
     assert wrong == []
 
 
@@ -81,7 +91,7 @@ def test_no_import_cycles(graph):
         state[mod] = "open"
         for dep in sorted(graph[mod]):
             if state.get(dep) == "open":
-                cycles.append(stack[stack.index(dep):] + [dep])
+                cycles.append(stack[stack.index(dep) :] + [dep])
             elif dep not in state:
                 visit(dep, stack + [dep])
         state[mod] = "done"
@@ -100,8 +110,10 @@ _BEAM_OBSERVABLE = re.compile(r"(?<![A-Za-z0-9])(?:[uw]_|psi_)?tip(?![a-z])")
 def test_solvers_name_no_beam_observable():
     """The solvers see a model's outputs only through its observables
     (solvers.observables): no line of solvers/ names the tip or its response."""
-    hits = [f"{path.relative_to(ROOT)}:{number}: {line.strip()}"
-            for path in sorted((ROOT / "solvers").rglob("*.py"))
-            for number, line in enumerate(path.read_text().splitlines(), 1)
-            if _BEAM_OBSERVABLE.search(line)]
+    hits = [
+        f"{path.relative_to(ROOT)}:{number}: {line.strip()}"
+        for path in sorted((ROOT / "solvers").rglob("*.py"))
+        for number, line in enumerate(path.read_text().splitlines(), 1)
+        if _BEAM_OBSERVABLE.search(line)
+    ]
     assert hits == []

@@ -1,5 +1,6 @@
 """The LU by fronts of the mixed FE harmonic-balance Jacobian (solvers.linalg.frontal) and
 the bordered banded LU of its separator (solvers.linalg.banded), against dense LU."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -80,8 +81,7 @@ def test_bordered_band_lu_at_a_fold_of_its_band():
 
 def _problem(n_el, order=4, n_harmonics=4):
     beam = FEBeam(Case.paper(level=0.20, slenderness=20.0), n_el, order=order, mixed=True)
-    problem = HarmonicBalanceProblem(beam, n_harmonics=n_harmonics, p=2,
-                                     odd_dofs=beam.lateral_dofs)
+    problem = HarmonicBalanceProblem(beam, n_harmonics=n_harmonics, p=2, odd_dofs=beam.lateral_dofs)
     return beam, problem
 
 
@@ -136,12 +136,13 @@ def test_fronts_are_the_elements_and_the_separator_is_banded_at_any_mesh(monkeyp
             ends[:, [beam.dof(int(node), c) for c in ("u", "w", "theta")]] = 1.0
         assert len(plan.fronts) == n_el
         assert plan.separator.size == np.count_nonzero(problem.unknowns(ends)) + 1
-    sizes = [{(f.rows.size, f.n_interior, f.ys.size) for f in plan.fronts}
-             for plan in plans.values()]
-    assert sizes[0] == sizes[1] and len(sizes[0]) == 3     # first, inner, last element
+    sizes = [
+        {(f.rows.size, f.n_interior, f.ys.size) for f in plan.fronts} for plan in plans.values()
+    ]
+    assert sizes[0] == sizes[1] and len(sizes[0]) == 3  # first, inner, last element
     assert plans[8].kl == plans[16].kl > 0
     for plan in plans.values():
-        assert plan.n_band == plan.separator.size - 1          # the border: one row
+        assert plan.n_band == plan.separator.size - 1  # the border: one row
 
 
 def test_frontal_plan_of_the_straight_state_serves_the_bent_one(monkeypatch):

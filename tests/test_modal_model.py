@@ -1,23 +1,25 @@
 """The modal model: basis, quadrature, Lagrangian form vs literal Eq. (11), Jacobians,
 symmetry, linear frequencies and the instability threshold."""
+
 import math
 
 import numpy as np
 import pytest
 
+from analysis.linear import threshold
 from modal_model.basis import beta_roots, delta, phi
 from modal_model.direct import eq11_residual
 from modal_model.model import ModalBeam
 from modal_model.quadrature import chebyshev_grid
 from physics.case import Case
-from verification.exact import heavy_column_frequencies, tip_mass_frequencies
-from analysis.linear import threshold
 from tests.reference.finite_differences import residual_jacobians_fd
+from verification.exact import heavy_column_frequencies, tip_mass_frequencies
 
 CASE = Case.paper(level=0.20, Omega=3.7)
 #: An inclined beam (37 degrees) shaken at 40 degrees from its axis: every term of Eq. B1.
-INCLINED = Case.paper(level=0.3, direction=math.radians(40.0), Omega=1.9,
-                      gravity_angle=math.radians(37.0))
+INCLINED = Case.paper(
+    level=0.3, direction=math.radians(40.0), Omega=1.9, gravity_angle=math.radians(37.0)
+)
 
 
 def _large_state(n_modes, seed, tip_rotation=3.0):
@@ -151,11 +153,13 @@ def test_modal_omega1_converges_to_tip_mass_root(accuracy):
     while the tip mass makes psi''(1) nonzero)."""
     exact = tip_mass_frequencies(CASE.tip_mass_ratio, 1)[0]
     Ns = np.array([4, 6, 8, 10, 12])
-    errs = np.array([ModalBeam(CASE.replace(gravity=False), N).natural_frequencies()[0] / exact - 1
-                     for N in Ns])
-    assert np.all(errs > 0)                      # Rayleigh-Ritz: upper bounds
-    accuracy.check("omega_1 no gravity, modal N=12 vs exact tip-mass root",
-                   (1 + errs[-1]) * exact, exact, 2e-5)
+    errs = np.array(
+        [ModalBeam(CASE.replace(gravity=False), N).natural_frequencies()[0] / exact - 1 for N in Ns]
+    )
+    assert np.all(errs > 0)  # Rayleigh-Ritz: upper bounds
+    accuracy.check(
+        "omega_1 no gravity, modal N=12 vs exact tip-mass root", (1 + errs[-1]) * exact, exact, 2e-5
+    )
     rate = -np.polyfit(np.log(Ns), np.log(errs), 1)[0]
     assert 2.5 < rate < 3.5
 
@@ -174,8 +178,12 @@ def test_modal_omega1_within_0p2_percent_of_paper(accuracy):
     """The paper's omega_1 = 1.8250 (its N = 6 model, gravity) against N = 6 here:
     1.823513, 0.08 % low (the converged value is 1.823417); the report accepts
     2e-3."""
-    accuracy.check("omega_1 gravity, modal N=6 vs paper", ModalBeam(CASE, 6).natural_frequencies()[0],
-                   1.8250, 2e-3)
+    accuracy.check(
+        "omega_1 gravity, modal N=6 vs paper",
+        ModalBeam(CASE, 6).natural_frequencies()[0],
+        1.8250,
+        2e-3,
+    )
 
 
 @pytest.mark.accuracy
@@ -184,8 +192,9 @@ def test_modal_threshold_within_half_percent_of_paper(accuracy):
     steps per period: the threshold agrees with 512 steps to 1e-9.)"""
     result = threshold(ModalBeam(CASE, 6), CASE, n_steps=128)
     accuracy.check("threshold [g RMS], modal N=6 vs paper", result["level_g_rms"], 0.1233, 5e-3)
-    accuracy.check("threshold Omega / omega_1, modal N=6 vs 2", result["Omega_over_omega_1"],
-                   2.0, 1e-3)
+    accuracy.check(
+        "threshold Omega / omega_1, modal N=6 vs 2", result["Omega_over_omega_1"], 2.0, 1e-3
+    )
 
 
 def test_modal_threshold_is_the_stationary_point_of_the_critical_level():
@@ -194,16 +203,17 @@ def test_modal_threshold_is_the_stationary_point_of_the_critical_level():
     sides, with a central slope that puts the minimum within 1e-7 Omega of the returned
     Omega (the cubic term's bias on this stencil is ~1e-10 Omega)."""
     from analysis.linear import _critical_a_x, pd_test
+
     model = ModalBeam(CASE, 2)
     res = threshold(model, CASE, n_steps=128)
     a, Om = res["a_x"], res["Omega"]
-    below, above = (pd_test(model, CASE.replace(a_x=a * (1 + s * 1e-10), Omega=Om), 128)
-                    for s in (-1, 1))
+    below, above = (
+        pd_test(model, CASE.replace(a_x=a * (1 + s * 1e-10), Omega=Om), 128) for s in (-1, 1)
+    )
     assert below > 0 > above
     h = 1e-5 * Om
-    left, right = (_critical_a_x(model, CASE, Om + s * h, 128, 4 * CASE.Gamma, a)
-                   for s in (-1, 1))
-    curvature = (left + right - 2 * a) / h ** 2
+    left, right = (_critical_a_x(model, CASE, Om + s * h, 128, 4 * CASE.Gamma, a) for s in (-1, 1))
+    curvature = (left + right - 2 * a) / h**2
     assert left > a and right > a and curvature > 0
     offset = (right - left) / (2 * h) / curvature
     assert abs(offset) < 1e-7 * Om

@@ -1,5 +1,6 @@
 """The observables contract (solvers.observables): the periodic-orbit problems record the
 maxima of whatever observables a system names, against closed forms."""
+
 from __future__ import annotations
 
 import math
@@ -18,8 +19,9 @@ from tests.reference.oscillators import DuffingMathieu, DuffingParams
 
 #: A forced linear oscillator: its orbit is A cos(W tau - phi).
 LINEAR = DuffingParams(omega0=1.0, zeta=0.05, F=0.1, Omega=0.93)
-AMPLITUDE = LINEAR.F / math.hypot(LINEAR.omega0**2 - LINEAR.Omega**2,
-                                  2 * LINEAR.zeta * LINEAR.omega0 * LINEAR.Omega)
+AMPLITUDE = LINEAR.F / math.hypot(
+    LINEAR.omega0**2 - LINEAR.Omega**2, 2 * LINEAR.zeta * LINEAR.omega0 * LINEAR.Omega
+)
 
 
 class Displacement(DuffingMathieu):
@@ -70,8 +72,9 @@ def test_shooting_records_the_systems_pointwise_observables():
     observables, A and -A to the flow's accuracy (1e-9 here, the order-6 error of
     tests/test_extrema.py at 64 steps), from the sampled orbit and from the refined
     ``observable_maxima``; orbit observables are harmonic balance's, not recorded."""
-    problem = ShootingProblem(Displacement(LINEAR), p=1,
-                              options=ShootingOptions(stages=3, steps_per_period=64))
+    problem = ShootingProblem(
+        Displacement(LINEAR), p=1, options=ShootingOptions(stages=3, steps_per_period=64)
+    )
     x = _linear_solution(problem)
     refined = problem.observable_maxima(x, LINEAR.Omega)
     record = problem.record(x, LINEAR.Omega)

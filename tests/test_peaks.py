@@ -26,9 +26,17 @@ def test_parabolic_minimum_finds_an_exact_minimum_in_a_few_evaluations():
     def f(x, predicted):
         calls.append(x)
         return _exact_minimum_function(x)
+
     x = [0.22, 0.27, 0.32]
-    x_min, value = parabolic_minimum(f, x, [_exact_minimum_function(v) for v in x], (0.0, 1.0),
-                                     1e-9, span_tol=1e-6, noise_span=1e-6)
+    x_min, value = parabolic_minimum(
+        f,
+        x,
+        [_exact_minimum_function(v) for v in x],
+        (0.0, 1.0),
+        1e-9,
+        span_tol=1e-6,
+        noise_span=1e-6,
+    )
     assert abs(x_min - 0.3) < 1e-7
     assert abs(value + 0.9) < 1e-15
     assert len(calls) <= 8
@@ -36,11 +44,13 @@ def test_parabolic_minimum_finds_an_exact_minimum_in_a_few_evaluations():
 
 def test_parabolic_minimum_rejects_a_concave_function_and_a_vertex_out_of_bounds():
     with pytest.raises(ArithmeticError, match="not convex"):
-        parabolic_minimum(lambda x, p: -x * x, [-0.1, 0.0, 0.2], [-0.01, 0.0, -0.04],
-                          (-1.0, 1.0), 1e-9)
+        parabolic_minimum(
+            lambda x, p: -x * x, [-0.1, 0.0, 0.2], [-0.01, 0.0, -0.04], (-1.0, 1.0), 1e-9
+        )
     with pytest.raises(ArithmeticError, match="left"):
-        parabolic_minimum(lambda x, p: (x - 5.0) ** 2, [0.0, 0.1, 0.2], [25.0, 24.01, 23.04],
-                          (-1.0, 1.0), 1e-9)
+        parabolic_minimum(
+            lambda x, p: (x - 5.0) ** 2, [0.0, 0.1, 0.2], [25.0, 24.01, 23.04], (-1.0, 1.0), 1e-9
+        )
 
 
 def test_refined_orbit_maximum_equals_the_exact_maximum_of_a_trigonometric_polynomial():
@@ -48,19 +58,21 @@ def test_refined_orbit_maximum_equals_the_exact_maximum_of_a_trigonometric_polyn
     maximum equals the maximum found by Newton on its derivative from a 1e5-point grid to
     1e-13 (relative)."""
     rng = np.random.default_rng(3)
-    spectrum = np.concatenate([[0.2], (rng.normal(size=12) + 1j * rng.normal(size=12))
-                               / np.arange(1, 13) ** 2])
+    spectrum = np.concatenate(
+        [[0.2], (rng.normal(size=12) + 1j * rng.normal(size=12)) / np.arange(1, 13) ** 2]
+    )
     k = np.arange(spectrum.size)
 
     def value(theta):
         return trigonometric_value(spectrum, theta)
+
     theta = 2 * np.pi * np.arange(64) / 64
     samples = np.array([value(t) for t in theta])
     dense = np.linspace(0, 2 * np.pi, 100001)
     t = dense[np.argmax([value(v) for v in dense])]
-    for _ in range(20):                      # Newton on the derivative, from the grid
+    for _ in range(20):  # Newton on the derivative, from the grid
         d1 = -2 * (k * spectrum * np.exp(1j * k * t)).imag.sum()
-        d2 = -2 * (k ** 2 * spectrum * np.exp(1j * k * t)).real.sum()
+        d2 = -2 * (k**2 * spectrum * np.exp(1j * k * t)).real.sum()
         t -= d1 / d2
     exact = value(t)
     assert abs(refined_max(samples, value) - exact) < 1e-13 * abs(exact)

@@ -2,6 +2,7 @@
 is executed, the Python one in-process and each ``beamcheck`` line through
 ``verification.cli.main``; each must succeed (exit code 0) and, with ``--json``, write
 the keys docs/reference/json.md documents for its subcommand. No timing is asserted."""
+
 import contextlib
 import io
 import json
@@ -54,6 +55,7 @@ def test_readme_python_quick_start_runs():
 @pytest.mark.parametrize("argv", quick_start_commands(), ids=" ".join)
 def test_readme_command_runs(argv, capsys):
     from verification.cli import main
+
     assert main(argv) == 0
     if "--json" in argv:
         output = json.loads(capsys.readouterr().out)

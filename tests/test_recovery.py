@@ -1,4 +1,5 @@
 """The tip rotation recovered from the moment balance (modal_model.recovery)."""
+
 import numpy as np
 import pytest
 
@@ -33,8 +34,9 @@ def test_bending_moment_vanishes_at_the_tip_and_batches_over_time():
     assert m.shape == (beam.n_quad, 5)
     assert np.max(np.abs(m[-1])) <= 1e-14
     for j in range(5):
-        assert np.allclose(m[:, j], bending_moment(beam, Q[:, j], V[:, j], A[:, j], tau[j]),
-                           rtol=0, atol=1e-13)
+        assert np.allclose(
+            m[:, j], bending_moment(beam, Q[:, j], V[:, j], A[:, j], tau[j]), rtol=0, atol=1e-13
+        )
 
 
 def test_kelvin_voigt_periodic_inverts_the_operator():
@@ -57,23 +59,30 @@ def test_recovered_tip_rotation_converges_like_the_integrals():
 
     case = Case.paper(level=0.20)
     res = frequency_response_hb(ModalBeam(case, 4), n_harmonics=20, stability=False)
-    start = min((pt for pt in res.branch.points if pt.record["w_tip_max"] > 0.6),
-                key=lambda pt: abs(pt.lam - 3.78))
+    start = min(
+        (pt for pt in res.branch.points if pt.record["w_tip_max"] > 0.6),
+        key=lambda pt: abs(pt.lam - 3.78),
+    )
     X, Omega = res.problem.coefficients(start.x), start.lam
     values = {}
     for N in (8, 12, 16, 20):
         problem = branch_problem(ModalBeam(case, N), 20)
         guess = np.zeros((X.shape[0], N))
-        guess[:, :X.shape[1]] = X
+        guess[:, : X.shape[1]] = X
         sol = problem.solve(problem.unknowns(guess), Omega)
         assert sol.success
         X = problem.coefficients(sol.x)
         amplitudes = problem.observable_maxima(sol.x, Omega)
-        values[N] = (amplitudes["psi_tip_max"], amplitudes["psi_tip_balance_max"],
-                     amplitudes["w_tip_max"])
+        values[N] = (
+            amplitudes["psi_tip_max"],
+            amplitudes["psi_tip_balance_max"],
+            amplitudes["w_tip_max"],
+        )
     h = 1.0 / np.array([12.0, 16.0, 20.0])
-    order = {name: three_point_order(h, [values[N][i] for N in (12, 16, 20)])
-             for i, name in enumerate(("series", "balance", "w"))}
+    order = {
+        name: three_point_order(h, [values[N][i] for N in (12, 16, 20)])
+        for i, name in enumerate(("series", "balance", "w"))
+    }
     assert abs(order["balance"] - order["w"]) < 0.3
     assert order["balance"] > 2.7 and order["series"] < 2.4
     balance_error = abs(values[20][1] - values[16][1]) / ((20 / 16) ** order["balance"] - 1)

@@ -2,6 +2,7 @@
 lines the report's figure draws from the same saved data; ``to_dataframe`` holds the
 numbers of the JSON; every result type a command saves loads back in Python; the
 notebook display and the one-line repr; the CLI's JSON is the result's dict."""
+
 import json
 import subprocess
 import sys
@@ -32,8 +33,10 @@ TIPS = list(plotting.TIP_KEYS)
 
 def line_data(ax) -> list:
     """(x, y) of every line of ``ax``, NaN kept (the masked stable / unstable parts)."""
-    return [(np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float))
-            for line in ax.get_lines()]
+    return [
+        (np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float))
+        for line in ax.get_lines()
+    ]
 
 
 def assert_same_lines(a, b):
@@ -58,13 +61,30 @@ def saved_frc(tmp_path_factory):
     capture = tmp_path_factory.mktemp("frc_json") / "frc.json"
     with open(capture, "w") as handle, pytest.MonkeyPatch.context() as patch:
         patch.setattr(sys, "stdout", handle)
-        status = main(["frc", "--model", "modal", "--N", "2", "--level", "0.20", "--method",
-                       "hb", "--harmonics", "6", "--out", str(out), "--json"])
+        status = main(
+            [
+                "frc",
+                "--model",
+                "modal",
+                "--N",
+                "2",
+                "--level",
+                "0.20",
+                "--method",
+                "hb",
+                "--harmonics",
+                "6",
+                "--out",
+                str(out),
+                "--json",
+            ]
+        )
     assert status == 0
     return out, json.loads(capture.read_text())
 
 
 # --- frequency responses and branches -------------------------------------------------
+
 
 def test_saved_frequency_response_loads_and_tabulates_as_the_cli_printed(saved_frc):
     """load_response reads the harmonic-balance response of ``frc --out`` (without the
@@ -73,19 +93,23 @@ def test_saved_frequency_response_loads_and_tabulates_as_the_cli_printed(saved_f
     directory, printed = saved_frc
     frc = load_response(directory)
     assert isinstance(frc, HBFrequencyResponse) and frc.problem is None
-    assert frc.success and frc.tongue_edges() == (printed["tongue_edges"]["low"],
-                                                  printed["tongue_edges"]["high"])
+    assert frc.success and frc.tongue_edges() == (
+        printed["tongue_edges"]["low"],
+        printed["tongue_edges"]["high"],
+    )
     table = frc.to_dataframe()
     assert list(table.columns[:6]) == ["Omega", *TIPS, "stable", "special"][:6]
     assert len(table) == len(printed["branch"])
     for key in ["Omega", *TIPS]:
         np.testing.assert_array_equal(table[key], [p[key] for p in printed["branch"]])
-    assert [None if v is None or v is np.nan or str(v) == "<NA>" else bool(v)
-            for v in table["stable"]] == [p.get("stable") for p in printed["branch"]]
+    assert [
+        None if v is None or v is np.nan or str(v) == "<NA>" else bool(v) for v in table["stable"]
+    ] == [p.get("stable") for p in printed["branch"]]
     specials = frc.special_points_dataframe()
     assert list(specials["kind"]) == [sp["kind"] for sp in printed["special_points"]]
-    np.testing.assert_array_equal(specials["Omega"], [sp["Omega"] for sp in
-                                                      printed["special_points"]])
+    np.testing.assert_array_equal(
+        specials["Omega"], [sp["Omega"] for sp in printed["special_points"]]
+    )
 
 
 def test_branch_with_points_missing_a_record_entry_saves_and_loads(saved_frc, tmp_path):
@@ -138,8 +162,10 @@ def test_frequency_response_plot_marks_special_points_and_overlays_another(saved
     ax = frc.plot(others={"copy": saved_frc[1]})
     marks = [line for line in ax.get_lines() if len(line.get_xdata()) == 1]
     fold = next(sp for sp in saved_frc[1]["special_points"] if sp["kind"] == "fold")
-    assert any(line.get_xdata()[0] == fold["Omega"] and line.get_ydata()[0] ==
-               fold["w_tip_max"] for line in marks)
+    assert any(
+        line.get_xdata()[0] == fold["Omega"] and line.get_ydata()[0] == fold["w_tip_max"]
+        for line in marks
+    )
     assert {t.get_text() for t in ax.texts} == {"BP", "fold"}
     curves = [line for line in ax.get_lines() if len(line.get_xdata()) > 1]
     assert len(curves) == 4 and curves[0].get_color() != curves[2].get_color()
@@ -149,10 +175,13 @@ def test_branch_plot_and_tables():
     """A branch drawn against its parameter: the stable part solid, the unstable part
     dashed (NaN elsewhere), its special point marked; its table and special-point table
     hold the records."""
-    points = [BranchPoint(np.zeros(1), lam, {"y_max": lam ** 2, "stable": lam < 1.5},
-                          np.zeros(2)) for lam in (1.0, 1.5, 2.0)]
-    fold = SpecialPoint("fold", 1.25, np.zeros(1), {}, (1.0, 1.5), (0, 0.1), 1, np.zeros(2),
-                        {"y_max": 1.5625})
+    points = [
+        BranchPoint(np.zeros(1), lam, {"y_max": lam**2, "stable": lam < 1.5}, np.zeros(2))
+        for lam in (1.0, 1.5, 2.0)
+    ]
+    fold = SpecialPoint(
+        "fold", 1.25, np.zeros(1), {}, (1.0, 1.5), (0, 0.1), 1, np.zeros(2), {"y_max": 1.5625}
+    )
     branch = Branch("mu", points, [fold])
     ax = branch.plot("y_max")
     (x, solid), (_, dashed), (mx, my) = line_data(ax)
@@ -169,17 +198,30 @@ def test_branch_plot_and_tables():
 
 # --- two-parameter curves -----------------------------------------------------------
 
+
 def _curves():
-    tongue = BifurcationCurve("PD", "Omega", "a_x", [], True, "done", 0.0,
-                              [{"Omega": 3.6, "a_x": 0.08}, {"Omega": 3.65, "a_x": 0.05},
-                               {"Omega": 3.7, "a_x": 0.08}],
-                              [{"kind": "minimum", "Omega": 3.65, "a_x": 0.05,
-                                "located": True, "message": ""}])
-    fold = BifurcationCurve("fold", "Omega", "a_x", [], True, "done", 0.0,
-                            [{"Omega": 3.9, "a_x": 0.09}, {"Omega": 3.7, "a_x": 0.06},
-                             {"Omega": 3.8, "a_x": 0.07}],
-                            [{"kind": "cusp", "Omega": 3.7, "a_x": 0.06, "located": True,
-                              "message": ""}])
+    tongue = BifurcationCurve(
+        "PD",
+        "Omega",
+        "a_x",
+        [],
+        True,
+        "done",
+        0.0,
+        [{"Omega": 3.6, "a_x": 0.08}, {"Omega": 3.65, "a_x": 0.05}, {"Omega": 3.7, "a_x": 0.08}],
+        [{"kind": "minimum", "Omega": 3.65, "a_x": 0.05, "located": True, "message": ""}],
+    )
+    fold = BifurcationCurve(
+        "fold",
+        "Omega",
+        "a_x",
+        [],
+        True,
+        "done",
+        0.0,
+        [{"Omega": 3.9, "a_x": 0.09}, {"Omega": 3.7, "a_x": 0.06}, {"Omega": 3.8, "a_x": 0.07}],
+        [{"kind": "cusp", "Omega": 3.7, "a_x": 0.06, "located": True, "message": ""}],
+    )
     return tongue, fold
 
 
@@ -195,13 +237,14 @@ def test_curves_plot_draws_the_reports_lines_and_marks_the_cusp():
     report = plotting.curves_figure(curve_json(tongue, case), curve_json(fold, case), {})
     ax = plotting.plot_curves(tongue, fold, case=case)
     ours, theirs = line_data(ax), line_data(report.axes[0])
-    assert len(ours) == len(theirs) + 1                    # the cusp
+    assert len(ours) == len(theirs) + 1  # the cusp
     for (xa, ya), (xb, yb) in zip(ours, theirs):
         np.testing.assert_array_equal(xa, xb)
         np.testing.assert_allclose(ya, yb, rtol=1e-15)
-    np.testing.assert_allclose(ours[0][1], np.array([0.08, 0.05, 0.08]) /
-                               (np.sqrt(2) * case.Gamma), rtol=1e-14)
-    assert ours[-1][0][0] == 3.7                          # the cusp at its Omega
+    np.testing.assert_allclose(
+        ours[0][1], np.array([0.08, 0.05, 0.08]) / (np.sqrt(2) * case.Gamma), rtol=1e-14
+    )
+    assert ours[-1][0][0] == 3.7  # the cusp at its Omega
     own = tongue.plot()
     np.testing.assert_array_equal(line_data(own)[0][1], [0.08, 0.05, 0.08])
     assert [t.get_text() for t in own.texts] == ["minimum"]
@@ -212,26 +255,48 @@ def test_curves_plot_draws_the_reports_lines_and_marks_the_cusp():
 
 # --- cross-check and convergence results --------------------------------------------
 
+
 def _crosscheck_dict() -> dict:
     """A cross-check result with both sides and a sequence for every quantity."""
-    side = {"value": 1.0, "error": 1e-6, "status": "extrapolated", "resolution": "r",
-            "sequence": {"6": 1.1, "8": 1.05, "10": 1.02}, "limit": {"value": 1.0,
-                                                                     "order": 3.0}}
+    side = {
+        "value": 1.0,
+        "error": 1e-6,
+        "status": "extrapolated",
+        "resolution": "r",
+        "sequence": {"6": 1.1, "8": 1.05, "10": 1.02},
+        "limit": {"value": 1.0, "order": 3.0},
+    }
     fem = {**side, "sequence": {"2": 1.2, "4": 1.01}}
-    rows = [crosscheck_row(name, side, fem, crosscheck.TOLERANCE[name])
-            for name in crosscheck.QUANTITY_NAMES]
-    return {"case": {"level_g_rms": 0.2, "gravity": True}, "rows": rows,
-            "modal": {name: side for name in crosscheck.QUANTITY_NAMES},
-            "fem": {name: fem for name in crosscheck.QUANTITY_NAMES}, "success": True,
-            "failures": [], "settings": {"modal_N": [6, 8, 10], "modal_n_harmonics": 40,
-                                         "fem_n_el": [2, 4], "fem_order": 4,
-                                         "fem_n_harmonics": 30},
-            "timing": {"wall_time": 1.0, "computed_worker_time": 0.0,
-                       "modal_worker_time": 0.0, "fem_worker_time": 0.0}}
+    rows = [
+        crosscheck_row(name, side, fem, crosscheck.TOLERANCE[name])
+        for name in crosscheck.QUANTITY_NAMES
+    ]
+    return {
+        "case": {"level_g_rms": 0.2, "gravity": True},
+        "rows": rows,
+        "modal": {name: side for name in crosscheck.QUANTITY_NAMES},
+        "fem": {name: fem for name in crosscheck.QUANTITY_NAMES},
+        "success": True,
+        "failures": [],
+        "settings": {
+            "modal_N": [6, 8, 10],
+            "modal_n_harmonics": 40,
+            "fem_n_el": [2, 4],
+            "fem_order": 4,
+            "fem_n_harmonics": 30,
+        },
+        "timing": {
+            "wall_time": 1.0,
+            "computed_worker_time": 0.0,
+            "modal_worker_time": 0.0,
+            "fem_worker_time": 0.0,
+        },
+    }
 
 
-def test_crosscheck_result_is_its_json_and_draws_the_reports_histories(tmp_path, capsys,
-                                                                       monkeypatch):
+def test_crosscheck_result_is_its_json_and_draws_the_reports_histories(
+    tmp_path, capsys, monkeypatch
+):
     """``beamcheck crosscheck --out FILE`` writes the result's dict (to_json, unchanged)
     and --json prints it with the verdict summary; CrosscheckResult.load reads the file;
     its plot draws every history of the report's figure, and one quantity alone the same
@@ -271,9 +336,26 @@ def test_convergence_json_loads_tabulates_and_draws_its_order(tmp_path, capsys):
     with the fitted law and the observed order in the legend, and with reference
     "finest" the report's differences |f / f_finest - 1|. The modal omega_1 over even N
     converges at the order 3 (verification.convergence) within 0.3."""
-    assert main(["converge", "--model", "modal", "--N", "4,6,8,10", "--quantity", "omega1",
-                 "--cache", str(tmp_path / "cache"), "--workers", "1", "--no-progress",
-                 "--json"]) == 0
+    assert (
+        main(
+            [
+                "converge",
+                "--model",
+                "modal",
+                "--N",
+                "4,6,8,10",
+                "--quantity",
+                "omega1",
+                "--cache",
+                str(tmp_path / "cache"),
+                "--workers",
+                "1",
+                "--no-progress",
+                "--json",
+            ]
+        )
+        == 0
+    )
     path = tmp_path / "converge.json"
     path.write_text(capsys.readouterr().out)
     result = ConvergenceResult.load(path)
@@ -287,11 +369,14 @@ def test_convergence_json_loads_tabulates_and_draws_its_order(tmp_path, capsys):
     (x, e), (_, law) = line_data(ax)
     limit = result["analysis"]["omega1"]["reference"]["value"]
     np.testing.assert_allclose(e, [abs(r["omega1"] - limit) for r in rows], rtol=1e-12)
-    assert f"observed {result['observed_order']['omega1']:.2f}" in \
-        ax.get_legend().get_texts()[0].get_text()
-    (xf, ef), = line_data(result.plot(reference="finest"))
-    np.testing.assert_allclose(ef, [abs(r["omega1"] / rows[-1]["omega1"] - 1)
-                                    for r in rows[:-1]], rtol=1e-12)
+    assert (
+        f"observed {result['observed_order']['omega1']:.2f}"
+        in ax.get_legend().get_texts()[0].get_text()
+    )
+    ((xf, ef),) = line_data(result.plot(reference="finest"))
+    np.testing.assert_allclose(
+        ef, [abs(r["omega1"] / rows[-1]["omega1"] - 1) for r in rows[:-1]], rtol=1e-12
+    )
     assert "\n" not in repr(result) and "<table>" in result._repr_html_()
 
 
@@ -300,11 +385,28 @@ def test_study_saved_by_the_cli_loads_and_tabulates(tmp_path, capsys):
     rows, and the table has one row per point and value (a dict-valued quantity's
     entries as "threshold.a_x")."""
     toml = tmp_path / "s.toml"
-    toml.write_text('name = "tiny"\nquantities = ["omega1", "threshold"]\n'
-                    'models = ["modal"]\n[resolution]\nN = [2]\n'
-                    'steps_per_period = [32]\n[cases]\nlevels = [0.2]\n')
-    assert main(["study", str(toml), "--out", str(tmp_path / "out"), "--cache",
-                 str(tmp_path / "cache"), "--workers", "1", "--no-progress", "--json"]) == 0
+    toml.write_text(
+        'name = "tiny"\nquantities = ["omega1", "threshold"]\n'
+        'models = ["modal"]\n[resolution]\nN = [2]\n'
+        "steps_per_period = [32]\n[cases]\nlevels = [0.2]\n"
+    )
+    assert (
+        main(
+            [
+                "study",
+                str(toml),
+                "--out",
+                str(tmp_path / "out"),
+                "--cache",
+                str(tmp_path / "cache"),
+                "--workers",
+                "1",
+                "--no-progress",
+                "--json",
+            ]
+        )
+        == 0
+    )
     printed = json.loads(capsys.readouterr().out)
     study = StudyResult.load(tmp_path / "out" / "tiny.json")
     assert study.rows == printed["rows"] and study.success
@@ -319,6 +421,7 @@ def test_study_saved_by_the_cli_loads_and_tabulates(tmp_path, capsys):
 
 # --- packaging ----------------------------------------------------------------------
 
+
 def test_to_dataframe_without_pandas_names_the_extra(monkeypatch):
     """Without pandas, to_dataframe raises ImportError naming the ``table`` extra."""
     monkeypatch.setitem(sys.modules, "pandas", None)
@@ -329,9 +432,10 @@ def test_to_dataframe_without_pandas_names_the_extra(monkeypatch):
 def test_commands_that_do_not_plot_import_no_matplotlib():
     """The command line, the results and the analyses import matplotlib only when they
     draw (a fresh interpreter)."""
-    code = ("import sys, verification.cli, verification.convergence, verification.crosscheck, "
-            "analysis.frc, analysis.frc_hb, analysis.frc_parameter, solvers.results, "
-            "solvers.bifurcation_curves; print('matplotlib' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
+    code = (
+        "import sys, verification.cli, verification.convergence, verification.crosscheck, "
+        "analysis.frc, analysis.frc_hb, analysis.frc_parameter, solvers.results, "
+        "solvers.bifurcation_curves; print('matplotlib' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

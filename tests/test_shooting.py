@@ -1,4 +1,5 @@
 """Shooting with the Gauss-Legendre flow: order, exact sensitivities, multipliers."""
+
 from __future__ import annotations
 
 import math
@@ -55,8 +56,16 @@ def test_shooting_residual_converges_at_order_2s(s):
     within 0.3 of 2 s."""
     sl = StuartLandau()
     steps = np.array([16, 24, 32, 48, 64])
-    errors = [np.max(np.abs(ShootingProblem(sl, p=1, stages=s, steps_per_period=int(n))
-                            .residual(sl.cycle_state(), sl.params.Omega))) for n in steps]
+    errors = [
+        np.max(
+            np.abs(
+                ShootingProblem(sl, p=1, stages=s, steps_per_period=int(n)).residual(
+                    sl.cycle_state(), sl.params.Omega
+                )
+            )
+        )
+        for n in steps
+    ]
     slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]
     assert abs(slope - 2 * s) < 0.3
 
@@ -69,9 +78,12 @@ def test_shooting_jacobian_matches_finite_differences(parameter):
     problem = ShootingProblem(dm, p=2, parameter=parameter, steps_per_period=24)
     x, lam, eps = np.array([0.3, -0.2]), getattr(dm.params, parameter), 1e-6
     Jx, Jl = problem.jacobian(x, lam)
-    Jx_fd = np.column_stack([(problem.residual(x + eps * e, lam)
-                              - problem.residual(x - eps * e, lam)) / (2 * eps)
-                             for e in np.eye(2)])
+    Jx_fd = np.column_stack(
+        [
+            (problem.residual(x + eps * e, lam) - problem.residual(x - eps * e, lam)) / (2 * eps)
+            for e in np.eye(2)
+        ]
+    )
     Jl_fd = (problem.residual(x, lam + eps) - problem.residual(x, lam - eps)) / (2 * eps)
     assert np.max(np.abs(Jx - Jx_fd)) < 1e-7
     assert np.max(np.abs(Jl - Jl_fd)) < 1e-7
@@ -90,8 +102,9 @@ def test_shooting_monodromy_of_damped_mathieu_matches_dop853():
         A = np.array([[0.0, 1.0], [-K, -2 * dm.params.zeta * dm.params.omega0]])
         return (A @ y.reshape(2, 2)).ravel()
 
-    sol = scipy.integrate.solve_ivp(rhs, (0, dm.forcing_period), np.eye(2).ravel(),
-                                    method="DOP853", rtol=1e-13, atol=1e-13)
+    sol = scipy.integrate.solve_ivp(
+        rhs, (0, dm.forcing_period), np.eye(2).ravel(), method="DOP853", rtol=1e-13, atol=1e-13
+    )
     assert multiplier_distance(mu, multipliers(sol.y[:, -1].reshape(2, 2))) < 1e-9
 
 
@@ -102,8 +115,19 @@ def test_shooting_trivial_orbit_is_exact_and_record_is_complete():
     problem = ShootingProblem(dm, p=2)
     assert np.all(problem.residual(np.zeros(2), 2.0) == 0.0)
     rec = problem.record(np.zeros(2), 2.0)
-    for key in ("Omega", "period", "w_tip_max", "u_tip_max", "psi_tip_max", "multipliers",
-                "stable", "stability", "orbit_tau", "orbit_q", "orbit_v"):
+    for key in (
+        "Omega",
+        "period",
+        "w_tip_max",
+        "u_tip_max",
+        "psi_tip_max",
+        "multipliers",
+        "stable",
+        "stability",
+        "orbit_tau",
+        "orbit_q",
+        "orbit_v",
+    ):
         assert key in rec
     assert rec["w_tip_max"] == 0.0 and rec["orbit_q"].shape == (1, problem.n_steps + 1)
 
@@ -128,8 +152,9 @@ def test_shooting_multiplier_error_estimate_tracks_true_error():
     sl = StuartLandau()
     problem = ShootingProblem(sl, p=1, steps_per_period=16, check_multipliers=True)
     x = sl.cycle_state()
-    true = multiplier_distance(multipliers(problem.monodromy(x, sl.params.Omega)),
-                               sl.cycle_multipliers())
+    true = multiplier_distance(
+        multipliers(problem.monodromy(x, sl.params.Omega)), sl.cycle_multipliers()
+    )
     estimate = problem.record(x, sl.params.Omega)["multiplier_error"]
     assert true / 3 < estimate < 3 * true
 
@@ -140,21 +165,26 @@ def test_shooting_modal_trivial_multipliers_match_linear_floquet():
     linearisation to 1e-7 (the accuracy the PD cross-check to 1e-6 in Omega needs)."""
     from modal_model.model import ModalBeam
     from physics.case import Case
+
     model = ModalBeam(Case.paper(level=0.20, Omega=3.65), 6)
     problem = ShootingProblem(model, p=1, steps_per_period=32)
     mu = multipliers(problem.monodromy(np.zeros(12), 3.65))
     M, C, _ = model.linear_matrices(0.0)
-    lin = monodromy_linear(M, C, lambda tau: model.linear_matrices(tau)[2],
-                           model.forcing_period)
+    lin = monodromy_linear(M, C, lambda tau: model.linear_matrices(tau)[2], model.forcing_period)
     assert multiplier_distance(mu[:2], lin.multipliers[:2]) < 1e-7
 
 
-@pytest.mark.parametrize("kw, name", [({"steps_per_period": 2}, "steps_per_period"),
-                                      ({"stages": 4}, "stages"),
-                                      ({"newton_tol": 0.0}, "newton_tol"),
-                                      ({"max_newton": 0}, "max_newton"),
-                                      ({"n_sub": 0}, "n_sub"),
-                                      ({"check_multipliers": 1}, "check_multipliers")])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"steps_per_period": 2}, "steps_per_period"),
+        ({"stages": 4}, "stages"),
+        ({"newton_tol": 0.0}, "newton_tol"),
+        ({"max_newton": 0}, "max_newton"),
+        ({"n_sub": 0}, "n_sub"),
+        ({"check_multipliers": 1}, "check_multipliers"),
+    ],
+)
 def test_shooting_options_reject_bad_values(kw, name):
     with pytest.raises(ValueError, match=name):
         ShootingOptions(**kw)

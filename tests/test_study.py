@@ -1,6 +1,7 @@
 """Studies: local processes and a dask LocalCluster agree exactly; an interrupted study
 resumes without recomputing finished points; bad study files are rejected before
 anything runs, naming the file, the line and the reason."""
+
 import functools
 import json
 import textwrap
@@ -48,15 +49,22 @@ def _failing(spec, case):
 
 
 def _registry(marker_dir, limit=None):
-    counted = Quantity("counted", functools.partial(_counted, marker_dir=str(marker_dir),
-                                                    limit=limit), {"modal": ("N",)})
+    counted = Quantity(
+        "counted",
+        functools.partial(_counted, marker_dir=str(marker_dir), limit=limit),
+        {"modal": ("N",)},
+    )
     failing = Quantity("failing", _failing, {"modal": ("N",)})
     return {**QUANTITIES, "counted": counted, "failing": failing}
 
 
-COUNTED = {"name": "counted", "quantities": ["counted"], "models": ["modal"],
-           "resolution": {"N": "1:4"}, "cases": {"levels": [0.15, 0.20],
-                                                 "gravity": [True, False]}}
+COUNTED = {
+    "name": "counted",
+    "quantities": ["counted"],
+    "models": ["modal"],
+    "resolution": {"N": "1:4"},
+    "cases": {"levels": [0.15, 0.20], "gravity": [True, False]},
+}
 
 
 def test_study_same_rows_locally_and_on_dask_localcluster(tmp_path):
@@ -66,16 +74,18 @@ def test_study_same_rows_locally_and_on_dask_localcluster(tmp_path):
     distributed = pytest.importorskip("distributed")
     study = Study.from_toml(_write(tmp_path, SMALL))
     local = run_study(study, cache=tmp_path / "local", progress=False)
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                  dashboard_address=None) as cluster:
-        remote = run_study(study, scheduler=cluster.scheduler_address,
-                           cache=tmp_path / "dask", progress=False)
+    with distributed.LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        remote = run_study(
+            study, scheduler=cluster.scheduler_address, cache=tmp_path / "dask", progress=False
+        )
     assert local.success and remote.success, (local.message, remote.message)
     assert local.n_points == remote.n_points == 8
     assert [r["key"] for r in local.rows] == [r["key"] for r in remote.rows]
     assert [r["value"] for r in local.rows] == [r["value"] for r in remote.rows]
     omega1 = [r["value"] for r in local.rows if r["quantity"] == "omega1"]
-    assert omega1 == pytest.approx([1.8256279, 1.8241985], abs=1e-7)   # modal N = 2, 3
+    assert omega1 == pytest.approx([1.8256279, 1.8241985], abs=1e-7)  # modal N = 2, 3
 
 
 def test_interrupted_study_resumes_without_recomputing_finished_points(tmp_path):
@@ -100,18 +110,27 @@ def test_interrupted_study_resumes_without_recomputing_finished_points(tmp_path)
     assert len(done_second) == 16 - len(done_first) == result.n_computed
     assert result.n_cached == len(done_first)
     assert sorted(r["value"] for r in result.rows) == sorted(
-        n + Case.paper(level=lv).a_x + g for n in (1, 2, 3, 4) for lv in (0.15, 0.2)
-        for g in (0, 1))
+        n + Case.paper(level=lv).a_x + g for n in (1, 2, 3, 4) for lv in (0.15, 0.2) for g in (0, 1)
+    )
 
 
 def test_failed_points_are_reported_not_cached(tmp_path):
     """A quantity that raises ValueError gives rows with value None and the reason; the
     study reports failure, caches nothing for them and goes on with the other points."""
-    data = dict(COUNTED, quantities=["counted", "failing"], resolution={"N": [1, 2]},
-                cases={"levels": [0.2]})
+    data = dict(
+        COUNTED,
+        quantities=["counted", "failing"],
+        resolution={"N": [1, 2]},
+        cases={"levels": [0.2]},
+    )
     registry = _registry(tmp_path)
-    result = run_study(Study.from_dict(data, registry), registry, cache=tmp_path / "c",
-                       progress=False, max_workers=1)
+    result = run_study(
+        Study.from_dict(data, registry),
+        registry,
+        cache=tmp_path / "c",
+        progress=False,
+        max_workers=1,
+    )
     assert not result.success and result.n_failed == 2
     failed = [r for r in result.rows if r["quantity"] == "failing"]
     assert all(r["value"] is None and "no convergence at N" in r["error"] for r in failed)
@@ -120,47 +139,100 @@ def test_failed_points_are_reported_not_cached(tmp_path):
 
 def test_quantity_shared_by_cases_is_computed_once(tmp_path):
     """omega1 does not depend on the excitation: two levels give two rows, one point."""
-    data = {"quantities": ["counted"], "models": ["modal"], "resolution": {"N": 2},
-            "cases": {"levels": [0.1, 0.2]}}
-    counted = Quantity("counted", functools.partial(_counted, marker_dir=str(tmp_path)),
-                       {"modal": ("N",)}, ignores=("a_x", "Omega"))
+    data = {
+        "quantities": ["counted"],
+        "models": ["modal"],
+        "resolution": {"N": 2},
+        "cases": {"levels": [0.1, 0.2]},
+    }
+    counted = Quantity(
+        "counted",
+        functools.partial(_counted, marker_dir=str(tmp_path)),
+        {"modal": ("N",)},
+        ignores=("a_x", "Omega"),
+    )
     registry = {"counted": counted}
-    result = run_study(Study.from_dict(data, registry), registry, cache=tmp_path / "c",
-                       progress=False, max_workers=1)
+    result = run_study(
+        Study.from_dict(data, registry),
+        registry,
+        cache=tmp_path / "c",
+        progress=False,
+        max_workers=1,
+    )
     assert len(result.rows) == 2 and result.n_points == 1
     assert len(list(tmp_path.glob("*.done"))) == 1
 
 
 BAD = [
-    ('quantities = ["omega1", "omega9"]\nmodels = ["modal"]\n[resolution]\nN = 2\n', 1,
-     "unknown quantity 'omega9'"),
+    (
+        'quantities = ["omega1", "omega9"]\nmodels = ["modal"]\n[resolution]\nN = 2\n',
+        1,
+        "unknown quantity 'omega9'",
+    ),
     ('quantities = ["omega1"]\n[resolution]\nN = 2\n', None, "missing field 'models'"),
-    ('quantities = ["omega1"]\nmodels = ["modal"]\n\n[resolution]\nN = [2, 50]\n', 5,
-     "N must be an integer in [1, 20], got 50"),
-    ('quantities = ["omega1"]\nmodels = ["fem"]\n[resolution]\nN = 2\n', 3,
-     "missing field 'n_el'"),
-    ('quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\nstep = 3\n', 5,
-     "unknown key 'step' in [resolution]"),
-    ('quantities = ["omega1"]\nmodels = ["modal"]\ncolour = 1\n[resolution]\nN = 2\n', 3,
-     "unknown key 'colour'"),
-    ('quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = "4:2"\n', 4,
-     "must have A <= B"),
-    ('quantities = ["omega3"]\nmodels = ["modal"]\n[resolution]\nN = "2:4"\n', 4,
-     "needs N >= 3"),
-    ('quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
-     'steps_per_period = [16]\n', 5, "used by none of the quantities"),
-    ('quantities = ["steady_w"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
-     '[parameters]\nperiods = 1\n', 6, "periods must be an integer >= 2"),
-    ('quantities = ["fold_Omega"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
-     '[parameters]\nds_max = 0\n', 6, "ds_max must be a finite number > 0"),
-    ('quantities = ["fold_Omega"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
-     '[parameters]\nmax_steps = 2.5\n', 6, "max_steps must be an integer >= 1"),
-    ('quantities = ["threshold"]\nmodels = ["fem"]\n[resolution]\nn_el = 4\n', 1,
-     "not available for the model(s) fem"),
-    ('quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\n[cases]\n'
-     'levels = [0.2]\nc_d = -1.0\n', 7, "c_d must lie in"),
-    ('quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\n[dask]\n'
-     'scheduler = "localhost"\n', 6, "tcp://HOST:PORT"),
+    (
+        'quantities = ["omega1"]\nmodels = ["modal"]\n\n[resolution]\nN = [2, 50]\n',
+        5,
+        "N must be an integer in [1, 20], got 50",
+    ),
+    ('quantities = ["omega1"]\nmodels = ["fem"]\n[resolution]\nN = 2\n', 3, "missing field 'n_el'"),
+    (
+        'quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\nstep = 3\n',
+        5,
+        "unknown key 'step' in [resolution]",
+    ),
+    (
+        'quantities = ["omega1"]\nmodels = ["modal"]\ncolour = 1\n[resolution]\nN = 2\n',
+        3,
+        "unknown key 'colour'",
+    ),
+    (
+        'quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = "4:2"\n',
+        4,
+        "must have A <= B",
+    ),
+    ('quantities = ["omega3"]\nmodels = ["modal"]\n[resolution]\nN = "2:4"\n', 4, "needs N >= 3"),
+    (
+        'quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
+        "steps_per_period = [16]\n",
+        5,
+        "used by none of the quantities",
+    ),
+    (
+        'quantities = ["steady_w"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
+        "[parameters]\nperiods = 1\n",
+        6,
+        "periods must be an integer >= 2",
+    ),
+    (
+        'quantities = ["fold_Omega"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
+        "[parameters]\nds_max = 0\n",
+        6,
+        "ds_max must be a finite number > 0",
+    ),
+    (
+        'quantities = ["fold_Omega"]\nmodels = ["modal"]\n[resolution]\nN = 2\n'
+        "[parameters]\nmax_steps = 2.5\n",
+        6,
+        "max_steps must be an integer >= 1",
+    ),
+    (
+        'quantities = ["threshold"]\nmodels = ["fem"]\n[resolution]\nn_el = 4\n',
+        1,
+        "not available for the model(s) fem",
+    ),
+    (
+        'quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\n[cases]\n'
+        "levels = [0.2]\nc_d = -1.0\n",
+        7,
+        "c_d must lie in",
+    ),
+    (
+        'quantities = ["omega1"]\nmodels = ["modal"]\n[resolution]\nN = 2\n[dask]\n'
+        'scheduler = "localhost"\n',
+        6,
+        "tcp://HOST:PORT",
+    ),
     ('quantities = ["omega1"\nmodels = ["modal"]\n', None, "not valid TOML"),
 ]
 
@@ -181,8 +253,9 @@ def test_bad_study_file_rejected_with_line_and_reason(tmp_path, text, line, reas
 def test_cli_bad_study_exits_2_before_running(tmp_path, capsys):
     """One error line, exit code 2, and no cache or result written."""
     path = _write(tmp_path, BAD[2][0])
-    code = main(["study", str(path), "--cache", str(tmp_path / "cache"),
-                 "--out", str(tmp_path / "out")])
+    code = main(
+        ["study", str(path), "--cache", str(tmp_path / "cache"), "--out", str(tmp_path / "out")]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and f"{path}:5:" in err[0]
     assert not (tmp_path / "cache").exists() and not (tmp_path / "out").exists()
@@ -191,10 +264,21 @@ def test_cli_bad_study_exits_2_before_running(tmp_path, capsys):
 def test_cli_study_saves_rows_and_resumes_from_cache(tmp_path, capsys):
     """`beamcheck study FILE --json` saves DIR/<name>.json with every row; a second run
     takes every point from the cache."""
-    path = _write(tmp_path, 'name = "cli"\nquantities = ["omega1"]\nmodels = ["modal"]\n'
-                            '[resolution]\nN = [2, 3]\n[cases]\ngravity = [true, false]\n')
-    argv = ["study", str(path), "--cache", str(tmp_path / "cache"), "--out",
-            str(tmp_path / "out"), "--json", "--no-progress"]
+    path = _write(
+        tmp_path,
+        'name = "cli"\nquantities = ["omega1"]\nmodels = ["modal"]\n'
+        "[resolution]\nN = [2, 3]\n[cases]\ngravity = [true, false]\n",
+    )
+    argv = [
+        "study",
+        str(path),
+        "--cache",
+        str(tmp_path / "cache"),
+        "--out",
+        str(tmp_path / "out"),
+        "--json",
+        "--no-progress",
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     saved = json.loads((tmp_path / "out" / "cli.json").read_text())
@@ -217,15 +301,22 @@ def test_study_continuation_controls_reach_the_branch(tmp_path):
     continuation controls: a tongue window that misses the tongue, or too few steps for
     the branch to close, makes the point fail with the driver's reason; the defaults
     compute it (modal N = 2, harmonic balance H = 6)."""
-    base = {"quantities": ["fold_Omega"], "models": ["modal"],
-            "resolution": {"N": [2], "n_harmonics": [6]}}
-    for parameters, reason in (({"max_steps": 3}, "continuation failed"),
-                               ({"Omega_min": 1.0, "Omega_max": 2.0}, "tongue")):
-        study = Study.from_dict({**base, "parameters": {"method": "hb", **parameters}},
-                                cases=(Case.paper(level=0.2),))
+    base = {
+        "quantities": ["fold_Omega"],
+        "models": ["modal"],
+        "resolution": {"N": [2], "n_harmonics": [6]},
+    }
+    for parameters, reason in (
+        ({"max_steps": 3}, "continuation failed"),
+        ({"Omega_min": 1.0, "Omega_max": 2.0}, "tongue"),
+    ):
+        study = Study.from_dict(
+            {**base, "parameters": {"method": "hb", **parameters}}, cases=(Case.paper(level=0.2),)
+        )
         (row,) = run_study(study, cache=tmp_path, progress=False).rows
         assert row["value"] is None and reason in row["error"], row["error"]
-    study = Study.from_dict({**base, "parameters": {"method": "hb", "ds_max": 0.3}},
-                            cases=(Case.paper(level=0.2),))
+    study = Study.from_dict(
+        {**base, "parameters": {"method": "hb", "ds_max": 0.3}}, cases=(Case.paper(level=0.2),)
+    )
     (row,) = run_study(study, cache=tmp_path, progress=False).rows
     assert 3.7 < row["value"] < 4.0

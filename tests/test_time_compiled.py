@@ -2,6 +2,7 @@
 models' compiled kernels (protocol item 13) against their Python residual and Jacobians
 and against finite differences, the compiled trajectories against the Python loop's,
 step halving, and the schemes' energy behaviour and order."""
+
 import math
 
 import numpy as np
@@ -17,13 +18,18 @@ from solvers.time import TimeOptions, integrate
 from solvers.time._kernels import band_factor, band_solve
 from solvers.time.compiled import CHUNK_STEPS, compiled_kernel
 
-MODELS = {"modal": lambda case: ModalBeam(case, 3),
-          "fem": lambda case: FEBeam(case, n_el=2, order=3)}
+MODELS = {
+    "modal": lambda case: ModalBeam(case, 3),
+    "fem": lambda case: FEBeam(case, n_el=2, order=3),
+}
 #: the paper's upright beam shaken along its axis, and a beam inclined by 37 degrees shaken
 #: at 40 degrees from its axis (both components of the body acceleration of Eq. B1)
-CASES = {"paper": Case.paper(level=0.2),
-         "inclined": Case.paper(gravity_angle=math.radians(37.0)).with_excitation(
-             level=0.1, direction=math.radians(40.0))}
+CASES = {
+    "paper": Case.paper(level=0.2),
+    "inclined": Case.paper(gravity_angle=math.radians(37.0)).with_excitation(
+        level=0.1, direction=math.radians(40.0)
+    ),
+}
 
 
 def _band(A: np.ndarray, w: int) -> np.ndarray:
@@ -42,7 +48,7 @@ def test_band_lu_solves_like_dense_lu_with_pivoting(n, w):
     1e-12 times the condition number, relative."""
     rng = np.random.default_rng(n + w)
     A = rng.normal(size=(n, n)) * (np.abs(np.subtract.outer(np.arange(n), np.arange(n))) <= w)
-    A[np.diag_indices(n)] *= 1e-5         # below the pivoting threshold: rows swap
+    A[np.diag_indices(n)] *= 1e-5  # below the pivoting threshold: rows swap
     b = rng.normal(size=n)
     W, piv, ext = np.zeros((n, 3 * w + 1)), np.zeros(n, dtype=np.int64), np.zeros(n, np.int64)
     assert band_factor(_band(A, w), W, piv, ext)
@@ -92,8 +98,7 @@ def test_compiled_kernel_equals_residual_and_jacobians(model, case):
             rows, cols = np.nonzero(J)
             assert np.all(np.abs(rows - cols) <= w)
         r_only = np.empty(system.n_dof)
-        compiled.kernel(q, v, a, tau, compiled.data, 1.0, 0.0, 0.0, False, r_only,
-                        np.zeros((0, 0)))
+        compiled.kernel(q, v, a, tau, compiled.data, 1.0, 0.0, 0.0, False, r_only, np.zeros((0, 0)))
         assert np.array_equal(r_only, _kernel_call(compiled, q, v, a, tau, (1, 0, 0))[0])
 
 
@@ -121,21 +126,39 @@ def test_compiled_tangent_matches_finite_differences(model):
         assert np.all(column[outside] == 0.0)
 
 
-@pytest.mark.parametrize("element, order, mixed", [("reissner", 3, False),
-                                                   ("reissner", 2, True),
-                                                   ("corotational", 1, False),
-                                                   ("corotational", 1, True)])
+@pytest.mark.parametrize(
+    "element, order, mixed",
+    [
+        ("reissner", 3, False),
+        ("reissner", 2, True),
+        ("corotational", 1, False),
+        ("corotational", 1, True),
+    ],
+)
 def test_combined_element_tangent_is_the_weighted_sum(element, order, mixed):
     """fem._kernels._assemble with ``combined`` gives c_k dr/dy + c_c dr/dv of its two
     separate tangents (both elements, both forms, a moving state): to 1e-12 of the
     largest entry (the same products, summed in another order), the same residual."""
     from fem import _kernels
+
     beam = FEBeam(Case.paper(level=0.2), n_el=3, element=element, order=order, mixed=mixed)
     rng = np.random.default_rng(4)
     y, v = 0.2 * rng.normal(size=beam.n_dof), 0.3 * rng.normal(size=beam.n_dof)
     nnz = beam._pattern.nnz
-    args = (beam.element.kernel_id, beam._Nv, beam._Nd, beam._Le, beam._edofs,
-            beam._pattern.element_map, beam._D, beam._stiff, beam.section.eta_d, y, v, True)
+    args = (
+        beam.element.kernel_id,
+        beam._Nv,
+        beam._Nd,
+        beam._Le,
+        beam._edofs,
+        beam._pattern.element_map,
+        beam._D,
+        beam._stiff,
+        beam.section.eta_d,
+        y,
+        v,
+        True,
+    )
     r, k, c = np.empty(beam.n_dof), np.empty(nnz), np.empty(nnz)
     _kernels._assemble(*args, r, k, c)
     r_s, s = np.empty(beam.n_dof), np.empty(nnz)
@@ -165,15 +188,17 @@ def test_compiled_loop_follows_the_python_loop(model, method, rho_inf):
     system = MODELS[model](Case.paper(level=0.2))
     q0, v0 = initial_state(system, 0.3)
     T = system.forcing_period
-    compiled, python = _both_loops(system, q0, v0, 3 * T, method=method, rho_inf=rho_inf,
-                                   dt=T / 100, store_from=T)
+    compiled, python = _both_loops(
+        system, q0, v0, 3 * T, method=method, rho_inf=rho_inf, dt=T / 100, store_from=T
+    )
     assert compiled.q.shape == python.q.shape == (system.n_dof, 201)
     assert np.array_equal(compiled.tau, python.tau)
     for name in ("q", "v"):
         got, want = getattr(compiled, name), getattr(python, name)
         assert np.max(np.abs(got - want)) <= 1e-10 * np.max(np.abs(want))
     assert np.max(np.abs(compiled.a_final - python.a_final)) <= 1e-8 * np.max(
-        np.abs(python.a_final))
+        np.abs(python.a_final)
+    )
     assert compiled.n_newton == python.n_newton and compiled.n_steps == python.n_steps == 300
 
 
@@ -271,8 +296,9 @@ def test_reused_tangent_keeps_the_newton_tolerance():
     system = ModelSpec("modal", N=3).build(Case.paper(level=0.2))
     q0, v0 = system.initial_state(0.05)
     T = system.forcing_period
-    full, chord = (integrate(system, q0, v0, 0.0, T, dt=T / 100, reuse_tangent=r)
-                   for r in (False, True))
+    full, chord = (
+        integrate(system, q0, v0, 0.0, T, dt=T / 100, reuse_tangent=r) for r in (False, True)
+    )
     assert np.max(np.abs(full.q - chord.q)) < 1e-10 * 100 * max(1.0, np.max(np.abs(full.q)))
 
 
@@ -284,10 +310,15 @@ def test_simulated_tip_maxima_equal_the_python_loops(model):
     relative: the two loops take the same Newton iterates (observed ~1e-15)."""
     system = MODELS[model](Case.paper(level=0.2))
     method, rho_inf = ModelSpec(model).default_integrator
-    runs = [steady_response(system, SimulationOptions(periods=6, integrator=method,
-                                                      rho_inf=rho_inf, w_tip0=0.3,
-                                                      compiled=compiled))
-            for compiled in (True, False)]
+    runs = [
+        steady_response(
+            system,
+            SimulationOptions(
+                periods=6, integrator=method, rho_inf=rho_inf, w_tip0=0.3, compiled=compiled
+            ),
+        )
+        for compiled in (True, False)
+    ]
     assert all(run["success"] for run in runs)
     assert runs[0]["n_newton"] == runs[1]["n_newton"]
     for key in (*AMPLITUDES, "periodicity_defect"):

@@ -1,5 +1,6 @@
 """Newmark / generalized-alpha: order, energy behaviour, failure handling; DOP853 energy
 conservation of the modal model at large amplitude."""
+
 import math
 
 import numpy as np
@@ -16,8 +17,13 @@ def test_newmark_family_converges_at_order_2(method):
     """Undamped linear oscillator, q(10) against cos(10): observed order 2 +- 0.1."""
     system = DuffingMathieu(zeta=0.0)
     dts = np.array([0.1, 0.05, 0.025, 0.0125])
-    errs = [abs(integrate(system, [1.0], [0.0], 0.0, 10.0, dt=dt, method=method,
-                          rho_inf=0.8).q[0, -1] - math.cos(10.0)) for dt in dts]
+    errs = [
+        abs(
+            integrate(system, [1.0], [0.0], 0.0, 10.0, dt=dt, method=method, rho_inf=0.8).q[0, -1]
+            - math.cos(10.0)
+        )
+        for dt in dts
+    ]
     assert np.polyfit(np.log(dts), np.log(errs), 1)[0] == pytest.approx(2.0, abs=0.1)
 
 
@@ -31,8 +37,9 @@ def test_newmark_conserves_energy_of_nonlinear_oscillator_and_alpha_dissipates()
     hist = integrate(system, [1.5], [0.0], 0.0, 100 * 2 * math.pi, dt=2 * math.pi / 200)
     E = np.array([system.energy(hist.q[:, k], hist.v[:, k]) for k in range(hist.tau.size)])
     assert np.max(np.abs(E / E0 - 1)) < 1e-3
-    damped = integrate(system, [1.5], [0.0], 0.0, 20.0, dt=0.5, method="generalized-alpha",
-                       rho_inf=0.5)
+    damped = integrate(
+        system, [1.5], [0.0], 0.0, 20.0, dt=0.5, method="generalized-alpha", rho_inf=0.5
+    )
     Ed = np.array([system.energy(damped.q[:, k], damped.v[:, k]) for k in range(damped.tau.size)])
     assert Ed[-1] < 0.99 * E0
 
@@ -52,14 +59,15 @@ def test_sensitivity_is_the_derivative_of_the_discrete_flow(method, rho_inf):
     a0 = np.array([0.3, -0.2])
 
     def final(y):
-        hist = integrate(model, y[:n], y[n:2 * n], 0.0, T, options, a0=y[2 * n:])
+        hist = integrate(model, y[:n], y[n : 2 * n], 0.0, T, options, a0=y[2 * n :])
         return np.concatenate([hist.q[:, -1], hist.v[:, -1], hist.a_final])
 
     y0 = np.concatenate([q0, v0, a0])
     Z = integrate(model, q0, v0, 0.0, T, options, a0=a0, sensitivity=True).sensitivity
     step = 1e-6
-    fd = np.column_stack([(final(y0 + step * e) - final(y0 - step * e)) / (2 * step)
-                          for e in np.eye(3 * n)])
+    fd = np.column_stack(
+        [(final(y0 + step * e) - final(y0 - step * e)) / (2 * step) for e in np.eye(3 * n)]
+    )
     assert Z.shape == (3 * n, 3 * n)
     assert np.max(np.abs(Z - fd)) < 1e-9 * np.max(np.abs(fd))
     with pytest.raises(ValueError, match="sensitivity"):
@@ -67,8 +75,12 @@ def test_sensitivity_is_the_derivative_of_the_discrete_flow(method, rho_inf):
 
 
 def test_time_options_reject_bad_values():
-    for kw, name in (({"dt": 0.0}, "dt"), ({"dt": -1.0}, "dt"), ({"method": "euler"}, "method"),
-                     ({"rho_inf": 1.5}, "rho_inf")):
+    for kw, name in (
+        ({"dt": 0.0}, "dt"),
+        ({"dt": -1.0}, "dt"),
+        ({"method": "euler"}, "method"),
+        ({"rho_inf": 1.5}, "rho_inf"),
+    ):
         with pytest.raises(ValueError, match=name):
             TimeOptions(**kw)
 
@@ -98,10 +110,15 @@ def test_modal_free_oscillation_conserves_energy_at_large_rotation(n_modes, accu
     q0, v0 = model.initial_state(1.4)
     assert abs(model.tip(q0)[2]) > 2.0
     T1 = 2 * math.pi / model.natural_frequencies()[0]
-    hist = integrate(model, q0, v0, 0.0, 50 * T1, method="dop853", dt=T1 / 4, rtol=1e-12,
-                     atol=1e-13)
+    hist = integrate(
+        model, q0, v0, 0.0, 50 * T1, method="dop853", dt=T1 / 4, rtol=1e-12, atol=1e-13
+    )
     E0 = model.energy(q0, v0)
     E = np.array([model.energy(hist.q[:, k], hist.v[:, k]) for k in range(hist.tau.size)])
     assert hist.success
-    accuracy.check(f"energy over 50 periods, modal N={n_modes} DOP853 (conserved)",
-                   E[np.argmax(np.abs(E - E0))], E0, 1e-8)
+    accuracy.check(
+        f"energy over 50 periods, modal N={n_modes} DOP853 (conserved)",
+        E[np.argmax(np.abs(E - E0))],
+        E0,
+        1e-8,
+    )

@@ -1,6 +1,7 @@
 """The notebook tutorial (docs/tutorials/notebook.md, a MyST notebook the docs build
 executes): its code cells run top to bottom in one namespace, as a kernel runs them, and
 what they compute is what the tutorial says."""
+
 import re
 from pathlib import Path
 
@@ -19,6 +20,7 @@ def code_cells(path: Path) -> list:
 @pytest.fixture(scope="module")
 def namespace(tmp_path_factory, monkeypatch_module):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -52,8 +54,9 @@ def test_tutorial_runs_and_its_results_hold(namespace):
     verification.convergence) within 0.3."""
     modal, fe = namespace["modal"], namespace["fe"]
     assert modal.success and fe.success
-    folds = [next(sp.lam for sp in r.branch.special_points if sp.kind == "fold")
-             for r in (modal, fe)]
+    folds = [
+        next(sp.lam for sp in r.branch.special_points if sp.kind == "fold") for r in (modal, fe)
+    ]
     assert folds[1] == pytest.approx(folds[0], rel=1e-3)
     assert namespace["again"].to_dataframe().equals(namespace["points"])
     assert len(namespace["check"].to_dataframe()) == 12

@@ -14,6 +14,7 @@ still work for one version, with a DeprecationWarning.
 ...                  "resolution": {"N": [4, 6]}}).points())
 2
 """
+
 import importlib
 import warnings
 
@@ -29,18 +30,31 @@ _ENTRY_POINTS = {
     "main": "verification.cli",
 }
 #: names that moved to the analysis layer: still importable from here, with a warning
-_MOVED = ("ModelSpec", "initial_state", "natural_frequencies", "threshold", "tongue_edges",
-          "SimulationOptions", "steady_response", "FrequencyResponse", "frequency_response",
-          "frequency_response_hb", "richardson")
+_MOVED = (
+    "ModelSpec",
+    "initial_state",
+    "natural_frequencies",
+    "threshold",
+    "tongue_edges",
+    "SimulationOptions",
+    "steady_response",
+    "FrequencyResponse",
+    "frequency_response",
+    "frequency_response_hb",
+    "richardson",
+)
 
 __all__ = sorted(_ENTRY_POINTS)
 
 
 def __getattr__(name: str):
     if name in _MOVED:
-        warnings.warn(f"verification.{name} is deprecated and will be removed in 0.3; "
-                      f"import it from analysis (from analysis import {name})",
-                      DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            f"verification.{name} is deprecated and will be removed in 0.3; "
+            f"import it from analysis (from analysis import {name})",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return getattr(importlib.import_module("analysis"), name)
     if name not in _ENTRY_POINTS:
         raise AttributeError(f"module 'verification' has no attribute {name!r}")

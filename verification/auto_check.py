@@ -16,6 +16,7 @@ harmonic balance's tongue edges).
 :func:`auto_crosscheck` returns JSON-ready rows; without AUTO-07p it returns no rows and
 the reason (``skipped``), which is no error.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -50,8 +51,9 @@ def default_cases(levels=LEVELS) -> dict:
     return {f"{level:.2f} g": Case.paper(level=level) for level in levels}
 
 
-def auto_crosscheck(cases: dict | None = None, n_modes=N_MODES, methods=METHODS,
-                    options: AutoOptions | None = None) -> dict:
+def auto_crosscheck(
+    cases: dict | None = None, n_modes=N_MODES, methods=METHODS, options: AutoOptions | None = None
+) -> dict:
     """AUTO-07p's PD points, fold Omega and fold values next to beamcheck's.
 
     Parameters
@@ -72,24 +74,40 @@ def auto_crosscheck(cases: dict | None = None, n_modes=N_MODES, methods=METHODS,
         case, N, method, success, message, wall_time [s]; ``auto_options``.
     """
     options = options or AutoOptions()
-    out = {"skipped": False, "reason": "", "rows": [], "runs": [],
-           "auto_options": dataclasses.asdict(options)}
+    out = {
+        "skipped": False,
+        "reason": "",
+        "rows": [],
+        "runs": [],
+        "auto_options": dataclasses.asdict(options),
+    }
     reason = auto_missing()
     if reason:
         return {**out, "skipped": True, "reason": reason}
     for N in n_modes:
         for label, case in (cases or default_cases()).items():
             beam = ModalBeam(case, n_modes=N)
-            values = {"auto07p": _solve(out["runs"], label, N, "auto07p",
-                                        lambda: frequency_response_auto(beam, options),
-                                        auto_values)}
+            values = {
+                "auto07p": _solve(
+                    out["runs"],
+                    label,
+                    N,
+                    "auto07p",
+                    lambda beam=beam: frequency_response_auto(beam, options),
+                    auto_values,
+                )
+            }
             for method in methods:
-                values[method] = _solve(out["runs"], label, N, method,
-                                        lambda: frequency_response(beam, method),
-                                        beamcheck_values)
+                values[method] = _solve(
+                    out["runs"],
+                    label,
+                    N,
+                    method,
+                    lambda beam=beam, method=method: frequency_response(beam, method),
+                    beamcheck_values,
+                )
             if "shooting" in methods:
-                values[CONVERGED] = _step_converged(out["runs"], label, N, beam,
-                                                    values["shooting"])
+                values[CONVERGED] = _step_converged(out["runs"], label, N, beam, values["shooting"])
             out["rows"] += _rows(label, case, N, values)
     return to_jsonable(out)
 
@@ -97,11 +115,17 @@ def auto_crosscheck(cases: dict | None = None, n_modes=N_MODES, methods=METHODS,
 def _step_converged(runs: list, label: str, N: int, beam, coarse: dict | None) -> dict | None:
     """Shooting's values extrapolated in the step: at DEFAULT_SHOOTING (``coarse``) and
     at twice its steps per period, f* = f_2 + (f_2 - f_1) / (2^(2 s) - 1)."""
-    shooting = dataclasses.replace(DEFAULT_SHOOTING,
-                                   steps_per_period=2 * DEFAULT_SHOOTING.steps_per_period)
-    fine = _solve(runs, label, N, f"shooting {shooting.steps_per_period} steps",
-                  lambda: frequency_response(beam, "shooting", shooting=shooting),
-                  beamcheck_values)
+    shooting = dataclasses.replace(
+        DEFAULT_SHOOTING, steps_per_period=2 * DEFAULT_SHOOTING.steps_per_period
+    )
+    fine = _solve(
+        runs,
+        label,
+        N,
+        f"shooting {shooting.steps_per_period} steps",
+        lambda: frequency_response(beam, "shooting", shooting=shooting),
+        beamcheck_values,
+    )
     if coarse is None or fine is None:
         return None
     factor = 2.0 ** (2 * DEFAULT_SHOOTING.stages) - 1.0
@@ -113,8 +137,12 @@ def auto_values(frc) -> dict:
     solution measures of the located fold."""
     fold = last_fold(frc.branch)
     low, high = frc.tongue_edges()
-    return {"pd_low": low, "pd_high": high, "fold_Omega": fold.lam,
-            **{key: fold.record[name] for key, name in _MAXIMA.items()}}
+    return {
+        "pd_low": low,
+        "pd_high": high,
+        "fold_Omega": fold.lam,
+        **{key: fold.record[name] for key, name in _MAXIMA.items()},
+    }
 
 
 def beamcheck_values(frc) -> dict:
@@ -123,8 +151,12 @@ def beamcheck_values(frc) -> dict:
     fold = last_fold(frc.branch)
     low, high = frc.tongue_edges()
     maxima = frc.problem.observable_maxima(fold.x, fold.lam)
-    return {"pd_low": low, "pd_high": high, "fold_Omega": fold.lam,
-            **{key: maxima[name] for key, name in _MAXIMA.items()}}
+    return {
+        "pd_low": low,
+        "pd_high": high,
+        "fold_Omega": fold.lam,
+        **{key: maxima[name] for key, name in _MAXIMA.items()},
+    }
 
 
 def _solve(runs: list, label: str, N: int, method: str, compute, values) -> dict | None:
@@ -132,12 +164,28 @@ def _solve(runs: list, label: str, N: int, method: str, compute, values) -> dict
     try:
         frc = compute()
         result = values(frc) if frc.success else None
-        runs.append({"case": label, "N": N, "method": method, "success": frc.success,
-                     "message": frc.message, "wall_time": frc.wall_time})
+        runs.append(
+            {
+                "case": label,
+                "N": N,
+                "method": method,
+                "success": frc.success,
+                "message": frc.message,
+                "wall_time": frc.wall_time,
+            }
+        )
     except NumericalFailure as err:
         result = None
-        runs.append({"case": label, "N": N, "method": method, "success": False,
-                     "message": str(err).splitlines()[0], "wall_time": None})
+        runs.append(
+            {
+                "case": label,
+                "N": N,
+                "method": method,
+                "success": False,
+                "message": str(err).splitlines()[0],
+                "wall_time": None,
+            }
+        )
     return result
 
 
@@ -149,8 +197,11 @@ def _rows(label: str, case: Case, N: int, values: dict) -> list:
         for method, found in values.items():
             row[method] = None if found is None else found[quantity]
             if method != "auto07p":
-                row[f"{method}_minus_auto07p"] = None if found is None or reference is None \
+                row[f"{method}_minus_auto07p"] = (
+                    None
+                    if found is None or reference is None
                     else found[quantity] - reference[quantity]
+                )
         if CONVERGED in values:
             row["verdict"] = auto_verdict(quantity, row[CONVERGED], row["auto07p"])
         rows.append(row)

@@ -8,6 +8,7 @@ asked for, without Hill's stability (no cross-check value depends on it), saves 
 time; a caller that draws stability adds it to the loaded branch
 (:func:`analysis.frc_hb.add_stability`), which gives what the driver would have.
 """
+
 from __future__ import annotations
 
 import json
@@ -30,16 +31,22 @@ REVISION = 1
 
 def response_inputs(spec: ModelSpec, case: Case, n_harmonics: int) -> dict:
     """What a stored response depends on."""
-    return {"model": spec.to_dict(), "case": case_dict(case, ("Omega",)),
-            "method": "hb", "n_harmonics": n_harmonics, "revision": REVISION}
+    return {
+        "model": spec.to_dict(),
+        "case": case_dict(case, ("Omega",)),
+        "method": "hb",
+        "n_harmonics": n_harmonics,
+        "revision": REVISION,
+    }
 
 
 def response_key(spec: ModelSpec, case: Case, n_harmonics: int) -> str:
     return input_hash(response_inputs(spec, case, n_harmonics))
 
 
-def stored_response(spec: ModelSpec, case: Case, n_harmonics: int,
-                    root: str | Path | None) -> HBFrequencyResponse:
+def stored_response(
+    spec: ModelSpec, case: Case, n_harmonics: int, root: str | Path | None
+) -> HBFrequencyResponse:
     """The harmonic-balance frequency response of ``spec`` at ``case`` with
     ``n_harmonics`` (analysis.response.model_response, ``stability=False``), from
     ``root/responses/<key>`` when saved there, else computed and saved (a failed one is

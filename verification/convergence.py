@@ -11,6 +11,7 @@ gravity the error also alternates between odd and even N (local rates about 2.8 
 so a refinement over consecutive N is not in the asymptotic range by the order check, and
 one over even N is (tests/test_convergence.py measures both).
 """
+
 from __future__ import annotations
 
 import csv
@@ -20,15 +21,20 @@ import numpy as np
 
 from analysis.extrapolation import analyse
 from physics.case import Case
+from physics.errors import BadInput
 from solvers.provenance import provenance
 from verification.quantities import QUANTITIES, flatten
 from verification.results import JSONResult
 from verification.study import DEFAULT_CACHE, Study, run_study
-from physics.errors import BadInput
 
 #: Refinement axes of ``converge``: the study resolution key of each.
-REFINEMENT_KEYS = {"N": "N", "n_el": "n_el", "order": "order",
-                   "n_harmonics": "n_harmonics", "dt": "steps_per_period"}
+REFINEMENT_KEYS = {
+    "N": "N",
+    "n_el": "n_el",
+    "order": "order",
+    "n_harmonics": "n_harmonics",
+    "dt": "steps_per_period",
+}
 
 
 def step_sizes(axis: str, values, case: Case) -> np.ndarray:
@@ -46,11 +52,20 @@ def step_sizes(axis: str, values, case: Case) -> np.ndarray:
 # --- the refinement study -------------------------------------------------------------
 
 
-def converge(model: str, axis: str, resolution: dict, quantities, case: Case,
-             parameters: dict | None = None, exact: dict | None = None,
-             scheduler: str | None = None, max_workers: int = 2,
-             cache: str | Path = DEFAULT_CACHE, progress: bool = True,
-             registry: dict | None = None) -> ConvergenceResult:
+def converge(
+    model: str,
+    axis: str,
+    resolution: dict,
+    quantities,
+    case: Case,
+    parameters: dict | None = None,
+    exact: dict | None = None,
+    scheduler: str | None = None,
+    max_workers: int = 2,
+    cache: str | Path = DEFAULT_CACHE,
+    progress: bool = True,
+    registry: dict | None = None,
+) -> ConvergenceResult:
     """Run ``quantities`` over the refinement ``resolution[REFINEMENT_KEYS[axis]]`` of
     ``axis`` (other resolutions fixed) as a cached study and analyse every sequence.
 
@@ -60,15 +75,29 @@ def converge(model: str, axis: str, resolution: dict, quantities, case: Case,
     ("threshold.a_x").
     """
     study = convergence_study(model, axis, resolution, quantities, case, parameters, registry)
-    result = run_study(study, registry, scheduler=scheduler, max_workers=max_workers,
-                       cache=cache, progress=progress)
+    result = run_study(
+        study,
+        registry,
+        scheduler=scheduler,
+        max_workers=max_workers,
+        cache=cache,
+        progress=progress,
+    )
     key = REFINEMENT_KEYS[axis]
-    return ConvergenceResult(_summarise(result, axis, key, tuple(resolution[key]), case,
-                                        exact or {}, model))
+    return ConvergenceResult(
+        _summarise(result, axis, key, tuple(resolution[key]), case, exact or {}, model)
+    )
 
 
-def convergence_study(model: str, axis: str, resolution: dict, quantities, case: Case,
-                      parameters: dict | None = None, registry: dict | None = None) -> Study:
+def convergence_study(
+    model: str,
+    axis: str,
+    resolution: dict,
+    quantities,
+    case: Case,
+    parameters: dict | None = None,
+    registry: dict | None = None,
+) -> Study:
     """The validated study :func:`converge` runs (one axis refined, every quantity
     depending on it)."""
     key = REFINEMENT_KEYS.get(axis)
@@ -79,19 +108,28 @@ def convergence_study(model: str, axis: str, resolution: dict, quantities, case:
         raise BadInput(f"give a sequence of at least 2 values for {key}, got {list(levels)}")
     others = [k for k, v in resolution.items() if k != key and len(v) > 1]
     if others:
-        raise BadInput(f"refine one axis at a time: {key} and {others} both have several "
-                         "values")
-    study = Study.from_dict({"name": f"converge-{model}-{axis}", "quantities": list(quantities),
-                             "models": [model], "resolution": resolution,
-                             "parameters": parameters or {}},
-                            registry, source="<converge>", cases=(case,))
+        raise BadInput(f"refine one axis at a time: {key} and {others} both have several values")
+    study = Study.from_dict(
+        {
+            "name": f"converge-{model}-{axis}",
+            "quantities": list(quantities),
+            "models": [model],
+            "resolution": resolution,
+            "parameters": parameters or {},
+        },
+        registry,
+        source="<converge>",
+        cases=(case,),
+    )
     registry = QUANTITIES if registry is None else registry
     for name in study.quantities:
         quantity = registry[name]
         axes = quantity.resolution_axes(model, quantity.accepted(study.parameters))
         if axis not in axes:
-            raise BadInput(f"quantity {name} does not depend on {axis} for the {model} "
-                             f"model (it depends on {', '.join(axes)})")
+            raise BadInput(
+                f"quantity {name} does not depend on {axis} for the {model} "
+                f"model (it depends on {', '.join(axes)})"
+            )
     return study
 
 
@@ -104,25 +142,49 @@ def _summarise(result, axis, key, levels, case, exact, model) -> dict:
         for name, value in flatten(row["quantity"], row["value"]).items():
             table.setdefault(name, {})[row[key]] = value
     h_all = dict(zip(levels, step_sizes(axis, levels, case)))
-    rows = [{key: level, "h": float(h_all[level]),
-             **{name: values.get(level) for name, values in table.items()}}
-            for level in sorted(levels, key=lambda lv: -h_all[lv])]
+    rows = [
+        {
+            key: level,
+            "h": float(h_all[level]),
+            **{name: values.get(level) for name, values in table.items()},
+        }
+        for level in sorted(levels, key=lambda lv: -h_all[lv])
+    ]
     analysis = {}
     for name, values in table.items():
         res = sorted(values, key=lambda lv: -h_all[lv])
-        analysis[name] = analyse(axis, res, [h_all[r] for r in res], [values[r] for r in res],
-                                 exact.get(name))
-    return {"axis": axis, "model": model, "resolution_key": key, "resolution": list(levels),
-            "h": [float(h_all[lv]) for lv in levels], "rows": rows,
-            "observed_order": {n: a["observed_order"] for n, a in analysis.items()},
-            "extrapolated": {n: a["extrapolated"] for n, a in analysis.items()},
-            "fits": {n: a["fits"] for n, a in analysis.items()},
-            "messages": {n: a["message"] for n, a in analysis.items()},
-            "analysis": analysis, "failures": failures,
-            "study": {k: getattr(result, k) for k in ("name", "success", "message", "n_points",
-                                                       "n_computed", "n_cached", "n_failed",
-                                                       "wall_time")},
-            "case": case.to_dict(), "provenance": provenance()}
+        analysis[name] = analyse(
+            axis, res, [h_all[r] for r in res], [values[r] for r in res], exact.get(name)
+        )
+    return {
+        "axis": axis,
+        "model": model,
+        "resolution_key": key,
+        "resolution": list(levels),
+        "h": [float(h_all[lv]) for lv in levels],
+        "rows": rows,
+        "observed_order": {n: a["observed_order"] for n, a in analysis.items()},
+        "extrapolated": {n: a["extrapolated"] for n, a in analysis.items()},
+        "fits": {n: a["fits"] for n, a in analysis.items()},
+        "messages": {n: a["message"] for n, a in analysis.items()},
+        "analysis": analysis,
+        "failures": failures,
+        "study": {
+            k: getattr(result, k)
+            for k in (
+                "name",
+                "success",
+                "message",
+                "n_points",
+                "n_computed",
+                "n_cached",
+                "n_failed",
+                "wall_time",
+            )
+        },
+        "case": case.to_dict(),
+        "provenance": provenance(),
+    }
 
 
 def write_csv(summary: dict, path: str | Path) -> Path:
@@ -144,6 +206,7 @@ def plot(summary: dict, path: str | Path) -> Path:
     from matplotlib.figure import Figure
 
     from verification.plotting import plot_convergence
+
     fig = Figure(figsize=(6.4, 4.4))
     plot_convergence(summary, fig.add_subplot())
     path = Path(path)
@@ -169,11 +232,13 @@ class ConvergenceResult(JSONResult):
         estimate, whether the sequence is asymptotic, the best fitted law and the
         message. Needs pandas (the ``table`` extra)."""
         from solvers.tables import dataframe
+
         if not summary:
             return dataframe(self["rows"], [self["resolution_key"], "h"])
-        return dataframe([_summary_row(name, a) for name, a in self["analysis"].items()],
-                         ["quantity", "observed_order", "limit", "error_estimate",
-                          "asymptotic"])
+        return dataframe(
+            [_summary_row(name, a) for name, a in self["analysis"].items()],
+            ["quantity", "observed_order", "limit", "error_estimate", "asymptotic"],
+        )
 
     def plot(self, ax=None, reference: str = "limit", quantities=None):
         """The error of each quantity against the resolution, log-log: from the limit
@@ -181,28 +246,44 @@ class ConvergenceResult(JSONResult):
         the legend (``beamcheck converge --plot``), or with ``reference="finest"`` the
         difference from the finest resolution (the report's figure). Returns the axes."""
         from verification.plotting import plot_convergence
+
         return plot_convergence(self, ax, reference, quantities)
 
     def summary_items(self) -> list:
         levels = self["resolution"]
-        return [("model", self.get("model")),
-                ("refined", f"{self['resolution_key']} in {min(levels)}..{max(levels)}"),
-                ("success", (self.get("study") or {}).get("success")),
-                ("failures", len(self.get("failures", [])))]
+        return [
+            ("model", self.get("model")),
+            ("refined", f"{self['resolution_key']} in {min(levels)}..{max(levels)}"),
+            ("success", (self.get("study") or {}).get("success")),
+            ("failures", len(self.get("failures", []))),
+        ]
 
     def summary_table(self) -> tuple:
-        return ([_summary_row(name, a) for name, a in self["analysis"].items()],
-                ["quantity", "observed_order", "limit", "error_estimate", "asymptotic"])
+        return (
+            [_summary_row(name, a) for name, a in self["analysis"].items()],
+            ["quantity", "observed_order", "limit", "error_estimate", "asymptotic"],
+        )
 
 
 def _summary_row(name: str, analysis: dict) -> dict:
     extrapolated = analysis.get("extrapolated") or {}
-    return {"quantity": name, "observed_order": analysis.get("observed_order"),
-            "limit": extrapolated.get("value"),
-            "error_estimate": extrapolated.get("error_estimate"),
-            "asymptotic": bool(extrapolated.get("asymptotic")),
-            "fit": (analysis.get("fits") or [{}])[0].get("law"),
-            "message": analysis.get("message")}
+    return {
+        "quantity": name,
+        "observed_order": analysis.get("observed_order"),
+        "limit": extrapolated.get("value"),
+        "error_estimate": extrapolated.get("error_estimate"),
+        "asymptotic": bool(extrapolated.get("asymptotic")),
+        "fit": (analysis.get("fits") or [{}])[0].get("law"),
+        "message": analysis.get("message"),
+    }
 
 
-__all__ = ["ConvergenceResult", "REFINEMENT_KEYS", "converge", "convergence_study", "plot", "step_sizes", "write_csv"]
+__all__ = [
+    "ConvergenceResult",
+    "REFINEMENT_KEYS",
+    "converge",
+    "convergence_study",
+    "plot",
+    "step_sizes",
+    "write_csv",
+]

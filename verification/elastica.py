@@ -14,6 +14,7 @@ p^2 = (1 + sin theta_0) / 2, gives ds = dphi / (sqrt(k) sqrt(1 - p^2 sin^2 phi))
 (F, E incomplete and K, E complete elliptic integrals of modulus p; SciPy takes the
 parameter m = p^2). Valid for theta_0 < pi/2, which holds for every finite P.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 
 import scipy.optimize
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
+
 from physics.errors import BadInput
 
 
@@ -47,11 +49,18 @@ def end_loaded_cantilever(P: float) -> ElasticaTip:
     """Exact tip position and slope for the dimensionless tip force P = P L^2 / EI > 0."""
     if not math.isfinite(P) or P <= 0:
         raise BadInput(f"P must be a finite number in (0, inf), got {P!r}")
-    p = scipy.optimize.brentq(_length_equation, 1.0 / math.sqrt(2.0) + 1e-15, 1.0 - 1e-15,
-                              args=(P,), xtol=1e-15, rtol=1e-15)
+    p = scipy.optimize.brentq(
+        _length_equation,
+        1.0 / math.sqrt(2.0) + 1e-15,
+        1.0 - 1e-15,
+        args=(P,),
+        xtol=1e-15,
+        rtol=1e-15,
+    )
     m = p * p
     phi_1 = _phi_1(p)
     sin_theta_0 = 2.0 * m - 1.0
     z = (ellipk(m) - ellipkinc(phi_1, m) - 2.0 * (ellipe(m) - ellipeinc(phi_1, m))) / math.sqrt(P)
-    return ElasticaTip(x_tip=math.sqrt(2.0 * sin_theta_0 / P), z_tip=float(z),
-                       theta_tip=math.asin(sin_theta_0))
+    return ElasticaTip(
+        x_tip=math.sqrt(2.0 * sin_theta_0 / P), z_tip=float(z), theta_tip=math.asin(sin_theta_0)
+    )

@@ -16,6 +16,7 @@ unshearable limit where it is known in closed form (elliptic integrals, 2/pi, 7.
 heavy-column shooting), whose difference from the converged FE value is the physics of
 extension and shear, O((h/L)^2), not an error.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,9 +26,9 @@ import numpy as np
 from fem import FEBeam, natural_frequencies
 from fem.statics import critical_gravity, end_moment, tip_force
 from physics.case import Case
+from physics.errors import BadInput, ConvergenceFailure
 from verification.elastica import end_loaded_cantilever
 from verification.exact import greenhill_gamma, heavy_column_frequencies
-from physics.errors import BadInput, ConvergenceFailure
 
 NO_GRAVITY = Case.paper(gravity=False, tip_mass_ratio=0.0)
 BENCHMARKS = ("elastica", "semicircle", "greenhill", "omega1", "omega2", "omega3")
@@ -68,9 +69,11 @@ def inextensible_limit(benchmark: str) -> np.ndarray:
     if benchmark == "semicircle":
         return np.array([1.0, 2.0 / math.pi, math.pi])
     if benchmark == "greenhill":
-        return np.array([greenhill_gamma(0.0)])     # 7.837347, (9/4) j^2
+        return np.array([greenhill_gamma(0.0)])  # 7.837347, (9/4) j^2
     case = Case.paper()
-    return np.array([heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 3)[int(benchmark[-1]) - 1]])
+    return np.array(
+        [heavy_column_frequencies(case.Gamma, case.tip_mass_ratio, 3)[int(benchmark[-1]) - 1]]
+    )
 
 
 def _error(value: np.ndarray, reference: np.ndarray) -> float:
@@ -89,8 +92,13 @@ def observed_order(n_unknowns, errors) -> float:
     return float(-np.polyfit(np.log(n), np.log(e), 1)[0])
 
 
-def order_study(benchmark: str, reference_mesh: int = 4, h_meshes=(1, 2, 4, 8),
-                p_orders=tuple(range(1, 9)), p_mesh: int = 2) -> dict:
+def order_study(
+    benchmark: str,
+    reference_mesh: int = 4,
+    h_meshes=(1, 2, 4, 8),
+    p_orders=tuple(range(1, 9)),
+    p_mesh: int = 2,
+) -> dict:
     """Errors against the p-converged value versus the number of unknowns: h-refinement
     (``h_meshes`` elements) at each order of H_ORDERS, p-refinement (``p_orders``) on
     ``p_mesh`` elements; observed orders and the extension/shear difference."""
@@ -98,16 +106,29 @@ def order_study(benchmark: str, reference_mesh: int = 4, h_meshes=(1, 2, 4, 8),
     limit = inextensible_limit(benchmark)
 
     def row(n_el, p):
-        return {"n_el": n_el, "order": p, "n_unknowns": 3 * n_el * p,
-                "error": _error(evaluate(benchmark, n_el, p), reference)}
+        return {
+            "n_el": n_el,
+            "order": p,
+            "n_unknowns": 3 * n_el * p,
+            "error": _error(evaluate(benchmark, n_el, p), reference),
+        }
 
     h_rows = {p: [row(n, p) for n in h_meshes if 3 * n * p > 3] for p in H_ORDERS}
     p_rows = [row(p_mesh, p) for p in p_orders]
-    return {"benchmark": benchmark, "reference": reference.tolist(),
-            "reference_resolution": {"n_el": reference_mesh, "order": REFERENCE_ORDER},
-            "inextensible_limit": limit.tolist(),
-            "extension_and_shear": _error(reference, limit),
-            "h_refinement": {str(p): {"rows": rows, "observed_order": observed_order(
-                [r["n_unknowns"] for r in rows], [r["error"] for r in rows])}
-                for p, rows in h_rows.items()},
-            "p_refinement": p_rows}
+    return {
+        "benchmark": benchmark,
+        "reference": reference.tolist(),
+        "reference_resolution": {"n_el": reference_mesh, "order": REFERENCE_ORDER},
+        "inextensible_limit": limit.tolist(),
+        "extension_and_shear": _error(reference, limit),
+        "h_refinement": {
+            str(p): {
+                "rows": rows,
+                "observed_order": observed_order(
+                    [r["n_unknowns"] for r in rows], [r["error"] for r in rows]
+                ),
+            }
+            for p, rows in h_rows.items()
+        },
+        "p_refinement": p_rows,
+    }

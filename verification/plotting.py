@@ -5,6 +5,7 @@ verification.crosscheck CrosscheckResult), by ``beamcheck converge --plot`` and 
 report (verification.report.figures). They read the results' JSON layouts, which is what
 the report reads from its saved files; matplotlib is imported on first use.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -13,8 +14,9 @@ from physics.errors import BadInput
 from solvers.plotting import axes
 
 
-def plot_error_series(series: dict, xlabel: str, title: str, ax=None,
-                      ylabel: str = "relative error"):
+def plot_error_series(
+    series: dict, xlabel: str, title: str, ax=None, ylabel: str = "relative error"
+):
     """series: label -> (resolutions, errors); |error| against the resolution, log-log
     (zero errors left out). Returns the axes."""
     ax = axes(ax)
@@ -30,8 +32,9 @@ def plot_error_series(series: dict, xlabel: str, title: str, ax=None,
     return ax
 
 
-def plot_convergence(result: dict, ax=None, reference: str = "limit", quantities=None,
-                     title: str | None = None):
+def plot_convergence(
+    result: dict, ax=None, reference: str = "limit", quantities=None, title: str | None = None
+):
     """A convergence study (the dict of :func:`verification.convergence.converge`) on
     log-log axes against its resolution, one line a quantity (``quantities``, default
     all):
@@ -47,10 +50,10 @@ def plot_convergence(result: dict, ax=None, reference: str = "limit", quantities
     names = list(quantities or _quantities(result))
     if reference == "finest":
         finest, rows = result["rows"][-1], result["rows"][:-1]
-        series = {q: ([r[key] for r in rows], [abs(r[q] / finest[q] - 1) for r in rows])
-                  for q in names}
-        return plot_error_series(series, key, title or "difference from the finest resolution",
-                                 ax)
+        series = {
+            q: ([r[key] for r in rows], [abs(r[q] / finest[q] - 1) for r in rows]) for q in names
+        }
+        return plot_error_series(series, key, title or "difference from the finest resolution", ax)
     if reference != "limit":
         raise BadInput(f"reference must be 'limit' or 'finest', got {reference!r}")
     import matplotlib.ticker
@@ -66,8 +69,7 @@ def plot_convergence(result: dict, ax=None, reference: str = "limit", quantities
         h = np.array([r["h"] for r in rows])
         e = np.abs(np.array([r[name] for r in rows]) - analysis["reference"]["value"])
         keep = e > 0
-        (line,) = ax.loglog(x[keep], e[keep], "o-", label=_convergence_label(name, analysis,
-                                                                            fit))
+        (line,) = ax.loglog(x[keep], e[keep], "o-", label=_convergence_label(name, analysis, fit))
         ax.loglog(x, fit["C"] * h ** fit["p"], "--", color=line.get_color(), lw=0.8)
     ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel(key)
@@ -106,12 +108,16 @@ def plot_crosscheck_quantity(result: dict, quantity: str, ax=None, legend: bool 
 
     row = next((r for r in result["rows"] if r["quantity"] == quantity), None)
     if row is None or row["modal"]["value"] is None:
-        raise BadInput(f"quantity must be one of the cross-check's rows with a modal limit "
-                       f"({', '.join(_compared(result))}), got {quantity!r}")
+        raise BadInput(
+            f"quantity must be one of the cross-check's rows with a modal limit "
+            f"({', '.join(_compared(result))}), got {quantity!r}"
+        )
     ax = axes(ax, figsize=(3.2, 2.6))
     target = row["modal"]["value"]
-    for side, marker, label in (("modal", "o-", "modal, h = 1/N"),
-                                ("fem", "s-", "FE, h = 1/elements")):
+    for side, marker, label in (
+        ("modal", "o-", "modal, h = 1/N"),
+        ("fem", "s-", "FE, h = 1/elements"),
+    ):
         entry = result.get(side, {}).get(quantity, {})
         limit = entry.get("limit", {}).get("value")
         if not entry.get("sequence") or limit is None or entry["value"] is None:
@@ -150,7 +156,7 @@ def crosscheck_figure(result: dict, n_col: int = 4):
     fig, grid = plt.subplots(n_row, n_col, figsize=(12, 2.4 * n_row), squeeze=False)
     for ax, name in zip(grid.flat, names):
         plot_crosscheck_quantity(result, name, ax, legend=False)
-    for ax in grid.flat[len(names):]:
+    for ax in grid.flat[len(names) :]:
         ax.set_visible(False)
     grid.flat[0].legend(fontsize=7)
     fig.supxlabel("h", fontsize=9)
@@ -159,5 +165,4 @@ def crosscheck_figure(result: dict, n_col: int = 4):
     return fig
 
 
-__all__ = ["crosscheck_figure", "plot_convergence", "plot_crosscheck_quantity",
-           "plot_error_series"]
+__all__ = ["crosscheck_figure", "plot_convergence", "plot_crosscheck_quantity", "plot_error_series"]

@@ -2,6 +2,7 @@
 a terminal, else a few plain log records (start, about every tenth of the work, end) on the
 ``beamcheck.progress`` logger, so that a file or a pipe gets lines, not carriage-return
 frames."""
+
 from __future__ import annotations
 
 import logging
@@ -25,8 +26,9 @@ class PlainProgress:
     log records: one at the start, one per tenth of ``total`` (or every
     PLAIN_EVERY_UNITS units / PLAIN_EVERY_SECONDS without a total) and one at the end."""
 
-    def __init__(self, total: float | None = None, desc: str = "", unit: str = "it",
-                 initial: float = 0):
+    def __init__(
+        self, total: float | None = None, desc: str = "", unit: str = "it", initial: float = 0
+    ):
         self.total, self.desc, self.unit, self.n = total, desc, unit, initial
         self.start = self.last_time = time.perf_counter()
         self.last_n = initial
@@ -39,8 +41,10 @@ class PlainProgress:
         if self.total:
             due = int(10 * self.n / self.total) > int(10 * self.last_n / self.total)
         else:
-            due = (self.n - self.last_n >= PLAIN_EVERY_UNITS
-                   or now - self.last_time >= PLAIN_EVERY_SECONDS)
+            due = (
+                self.n - self.last_n >= PLAIN_EVERY_UNITS
+                or now - self.last_time >= PLAIN_EVERY_SECONDS
+            )
         if due and not (self.total and self.n >= self.total):
             done = f"{100 * self.n / self.total:.0f} %" if self.total else f"{self.n:g} {self.unit}"
             log.info("%s: %s after %.1f s", self.desc, done, now - self.start)
@@ -49,21 +53,41 @@ class PlainProgress:
     def close(self) -> None:
         if not self.closed:
             self.closed = True
-            log.info("%s: done, %g %s in %.1f s", self.desc, self.n, self.unit,
-                     time.perf_counter() - self.start)
+            log.info(
+                "%s: done, %g %s in %.1f s",
+                self.desc,
+                self.n,
+                self.unit,
+                time.perf_counter() - self.start,
+            )
 
 
-def progress_bar(total: float | None = None, desc: str = "", unit: str = "it",
-                 initial: float = 0, disable: bool = False, **tqdm_options):
+def progress_bar(
+    total: float | None = None,
+    desc: str = "",
+    unit: str = "it",
+    initial: float = 0,
+    disable: bool = False,
+    **tqdm_options,
+):
     """A tqdm bar on stderr when it is a terminal, else a :class:`PlainProgress`;
     ``disable``: neither (a bar that shows nothing)."""
     from tqdm import tqdm
+
     if disable:
         return tqdm(total=total, disable=True)
     if not on_terminal():
         return PlainProgress(total, desc, unit, initial)
-    return tqdm(total=total, desc=desc, unit=unit, initial=initial, file=sys.stderr,
-                dynamic_ncols=True, mininterval=0.5, **tqdm_options)
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit=unit,
+        initial=initial,
+        file=sys.stderr,
+        dynamic_ncols=True,
+        mininterval=0.5,
+        **tqdm_options,
+    )
 
 
 __all__ = ["PlainProgress", "on_terminal", "progress_bar"]

@@ -16,6 +16,7 @@ Resolution axes (``AXES``):
 Quantities that share one computation (``group``: the four frequency-response values, the
 two tongue edges, the three steady-response maxima) are computed once per point.
 """
+
 from __future__ import annotations
 
 import functools
@@ -25,20 +26,31 @@ from typing import Callable
 
 import numpy as np
 
+from analysis.models import ELEMENTS, MODELS, ModelSpec
 from modal_model.basis import MAX_MODES
 from physics.case import Case
 from physics.errors import BadInput, ConvergenceFailure, NoSolution
 from solvers.time.integrate import METHODS
-from analysis.models import ELEMENTS, MODELS, ModelSpec
 
 #: Resolution axes and the keyword parameter (or ModelSpec field) that carries each one.
-AXES = {"N": "N", "n_el": "n_el", "element": "element", "order": "order",
-        "n_harmonics": "n_harmonics", "dt": "steps_per_period"}
+AXES = {
+    "N": "N",
+    "n_el": "n_el",
+    "element": "element",
+    "order": "order",
+    "n_harmonics": "n_harmonics",
+    "dt": "steps_per_period",
+}
 #: Axes that are fields of ModelSpec, by model.
 MODEL_AXES = {"modal": ("N",), "fem": ("n_el", "element", "order")}
 #: Allowed integer ranges of the resolution parameters (inclusive).
-LIMITS = {"N": (1, MAX_MODES), "n_el": (1, 4096), "order": (1, 10), "n_harmonics": (1, 200),
-          "steps_per_period": (4, 100000)}
+LIMITS = {
+    "N": (1, MAX_MODES),
+    "n_el": (1, 4096),
+    "order": (1, 10),
+    "n_harmonics": (1, 200),
+    "steps_per_period": (4, 100000),
+}
 #: Frequency-response methods by model (analysis.response), the default first.
 FRC_METHODS = {model: ModelSpec(model).methods for model in MODELS}
 #: Resolution axis of each frequency-response method.
@@ -52,8 +64,11 @@ def check_resolution(name: str, value) -> None:
             raise BadInput(f"element must be one of {ELEMENTS}, got {value!r}")
         return
     low, high = LIMITS[name]
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-            or not low <= value <= high:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, np.integer))
+        or not low <= value <= high
+    ):
         raise BadInput(f"{name} must be an integer in [{low}, {high}], got {value!r}")
 
 
@@ -117,14 +132,19 @@ class Quantity:
     def accepted(self, parameters: dict) -> dict:
         """The entries of ``parameters`` this quantity takes (a study's parameters are
         shared by all its quantities)."""
-        return {k: v for k, v in parameters.items()
-                if k in self.defaults or (k == "method" and self.methods)}
+        return {
+            k: v
+            for k, v in parameters.items()
+            if k in self.defaults or (k == "method" and self.methods)
+        }
 
     def resolution_axes(self, model: str, parameters: dict | None = None) -> tuple:
         """The axes the quantity depends on for ``model`` (and the chosen method)."""
         if model not in self.axes:
-            raise BadInput(f"quantity {self.name} is not available for the {model} model "
-                             f"(models: {', '.join(self.models)})")
+            raise BadInput(
+                f"quantity {self.name} is not available for the {model} model "
+                f"(models: {', '.join(self.models)})"
+            )
         method = self.method(model, parameters or {})
         return tuple(self.axes[model]) + (METHOD_AXES[method] if method else ())
 
@@ -134,8 +154,11 @@ class Quantity:
         given = given or {}
         axes = self.resolution_axes(model, given)
         resolution = {AXES[a] for a in ("n_harmonics", "dt")}
-        out = {k: given.get(k, v) for k, v in self.defaults.items()
-               if k not in resolution or any(AXES[a] == k for a in axes)}
+        out = {
+            k: given.get(k, v)
+            for k, v in self.defaults.items()
+            if k not in resolution or any(AXES[a] == k for a in axes)
+        }
         method = self.method(model, given)
         if method:
             out["method"] = method
@@ -147,8 +170,10 @@ class Quantity:
         self.resolution_axes(spec.model, parameters)
         unknown = set(parameters) - set(self.defaults) - ({"method"} if self.methods else set())
         if unknown:
-            raise BadInput(f"quantity {self.name} takes no parameter(s) {sorted(unknown)}; "
-                             f"it takes {sorted(self.parameters(spec.model))}")
+            raise BadInput(
+                f"quantity {self.name} takes no parameter(s) {sorted(unknown)}; "
+                f"it takes {sorted(self.parameters(spec.model))}"
+            )
         if spec.model == "modal" and spec.N < self.min_N:
             raise BadInput(f"quantity {self.name} needs N >= {self.min_N}, got N = {spec.N}")
         method = self.method(spec.model, parameters)
@@ -160,8 +185,7 @@ class Quantity:
 
 def _check_method(model: str, method: str) -> None:
     if method not in FRC_METHODS[model]:
-        raise BadInput(f"method for {model} must be one of {FRC_METHODS[model]}, got "
-                       f"{method!r}")
+        raise BadInput(f"method for {model} must be one of {FRC_METHODS[model]}, got {method!r}")
 
 
 def _check_parameter(name: str, value) -> None:
@@ -179,13 +203,19 @@ def _check_parameter(name: str, value) -> None:
         if name == "max_steps":
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise BadInput(f"max_steps must be an integer >= 1, got {value!r}")
-        elif isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not 0 < value < math.inf:
+        elif (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not 0 < value < math.inf
+        ):
             raise BadInput(f"{name} must be a finite number > 0, got {value!r}")
     elif name in ("rho_inf", "w_tip0"):
         low, high = (0.0, 1.0) if name == "rho_inf" else (-1.0, 1.0)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not low <= value <= high:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not low <= value <= high
+        ):
             raise BadInput(f"{name} must be a number in [{low}, {high}], got {value!r}")
 
 
@@ -196,6 +226,7 @@ def natural_frequency(spec: ModelSpec, case: Case, k: int) -> float:
     """omega_k about the static equilibrium under the weight (straight upright, sagged
     across the vertical)."""
     from analysis.linear import natural_frequencies
+
     return float(natural_frequencies(spec, case, k)[k - 1])
 
 
@@ -216,6 +247,7 @@ def static_tip(spec: ModelSpec, case: Case) -> dict:
     out = {"static_w": float(w), "static_psi": float(psi), "static_u": float(u)}
     if spec.model == "modal":
         from modal_model.recovery import tip_rotation_at_rest
+
         out["static_psi_balance"] = float(tip_rotation_at_rest(model, q))
     return out
 
@@ -223,6 +255,7 @@ def static_tip(spec: ModelSpec, case: Case) -> dict:
 def instability_threshold(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
     """Smallest a_x (and its RMS level in g and Omega) of the principal tongue."""
     from analysis.linear import threshold
+
     res = threshold(spec.build(case), case, steps_per_period)
     return {"a_x": res["a_x"], "level": res["level_g_rms"], "Omega": res["Omega"]}
 
@@ -230,13 +263,23 @@ def instability_threshold(spec: ModelSpec, case: Case, steps_per_period: int) ->
 def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
     """Period-doubling points of the straight solution at the case's a_x."""
     from analysis.linear import tongue_edges
+
     edges = tongue_edges(spec.build(case), case, None, steps_per_period)
     return {"pd_low": edges.Omega_low, "pd_high": edges.Omega_high}
 
 
-def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_period: int = 32,
-                       n_harmonics: int = 30, Omega_min=None, Omega_max=None, ds=None,
-                       ds_max=None, max_steps=None) -> dict:
+def frequency_response(
+    spec: ModelSpec,
+    case: Case,
+    method: str,
+    steps_per_period: int = 32,
+    n_harmonics: int = 30,
+    Omega_min=None,
+    Omega_max=None,
+    ds=None,
+    ds_max=None,
+    max_steps=None,
+) -> dict:
     """Values of the frequency-response branch: the fold (its Omega and
     the tip maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along
     the continuous branch (located extrema, solvers.extrema) and the tongue edges the
@@ -251,30 +294,57 @@ def frequency_response(spec: ModelSpec, case: Case, method: str, steps_per_perio
     ``max_steps``: the period-2 branch's step controls (ContinuationOptions.with_steps);
     None keeps the drivers' defaults, as the CLI's --Omega-min ... --max-steps do.
     """
-    return branch_values(frequency_response_run(spec, case, method, steps_per_period,
-                                                n_harmonics, Omega_min, Omega_max, ds, ds_max,
-                                                max_steps))
+    return branch_values(
+        frequency_response_run(
+            spec,
+            case,
+            method,
+            steps_per_period,
+            n_harmonics,
+            Omega_min,
+            Omega_max,
+            ds,
+            ds_max,
+            max_steps,
+        )
+    )
 
 
-def frequency_response_run(spec: ModelSpec, case: Case, method: str,
-                           steps_per_period: int = 32, n_harmonics: int = 30, Omega_min=None,
-                           Omega_max=None, ds=None, ds_max=None, max_steps=None):
+def frequency_response_run(
+    spec: ModelSpec,
+    case: Case,
+    method: str,
+    steps_per_period: int = 32,
+    n_harmonics: int = 30,
+    Omega_min=None,
+    Omega_max=None,
+    ds=None,
+    ds_max=None,
+    max_steps=None,
+):
     """The successful frequency response (analysis.response) behind
     :func:`frequency_response` (same arguments); ConvergenceFailure when it fails."""
     from analysis.frc import tongue_window
     from analysis.response import branch_options, model_response
-    window = {"Omega_range": tongue_window(spec, case, Omega_min, Omega_max),
-              "options": branch_options(method, case).with_steps(ds, ds_max, max_steps)}
-    if case.excitation == "forced":        # only the fold of the peak and the peaks
+
+    window = {
+        "Omega_range": tongue_window(spec, case, Omega_min, Omega_max),
+        "options": branch_options(method, case).with_steps(ds, ds_max, max_steps),
+    }
+    if case.excitation == "forced":  # only the fold of the peak and the peaks
         window["to_peaks"] = True
     if method == "shooting":
         from solvers.options import ShootingOptions
-        res = model_response(spec, case, method,
-                             shooting=ShootingOptions(steps_per_period=steps_per_period),
-                             **window)
-    else:                  # without Hill: no value here depends on the stability
-        res = model_response(spec, case, method, n_harmonics=n_harmonics, stability=False,
-                             **window)
+
+        res = model_response(
+            spec,
+            case,
+            method,
+            shooting=ShootingOptions(steps_per_period=steps_per_period),
+            **window,
+        )
+    else:  # without Hill: no value here depends on the stability
+        res = model_response(spec, case, method, n_harmonics=n_harmonics, stability=False, **window)
     if not res.success:
         raise ConvergenceFailure(f"frequency-response continuation failed: {res.message}")
     return res
@@ -299,8 +369,12 @@ def last_fold(branch):
 
 
 #: Row name suffix of each amplitude (fold_w, peak_w, ...).
-_AMPLITUDE_ROWS = {"w_tip_max": "w", "psi_tip_max": "psi", "u_tip_max": "u",
-                   "psi_tip_balance_max": "psi_balance"}
+_AMPLITUDE_ROWS = {
+    "w_tip_max": "w",
+    "psi_tip_max": "psi",
+    "u_tip_max": "u",
+    "psi_tip_balance_max": "psi_balance",
+}
 
 
 def fold_and_peaks(problem, branch, options) -> tuple:
@@ -310,6 +384,7 @@ def fold_and_peaks(problem, branch, options) -> tuple:
     problem records it (the modal model's harmonic balance, modal_model.recovery), the
     tip rotation recovered from the moment balance."""
     from solvers.extrema import locate_extrema
+
     fold = last_fold(branch)
     names = tuple(n for n in _AMPLITUDE_ROWS if n in branch.points[0].record)
     return fold, locate_extrema(problem, branch, options, names=names)
@@ -327,25 +402,42 @@ def point_values(problem, fold, peaks: dict) -> dict:
     return out
 
 
-def steady(spec: ModelSpec, case: Case, steps_per_period: int, periods: int, integrator: str,
-           rho_inf: float, w_tip0: float) -> dict:
+def steady(
+    spec: ModelSpec,
+    case: Case,
+    steps_per_period: int,
+    periods: int,
+    integrator: str,
+    rho_inf: float,
+    w_tip0: float,
+) -> dict:
     """Maxima of |w_tip|, u_tip and |psi_tip| over the last response period (two forcing
     periods) after ``periods`` forcing periods of time integration, and
     the tip values at the final time tau = periods 2 pi / Omega (a grid point for every
     steps_per_period: they converge at the order of the integrator, which the maxima, being
     insensitive to the phase error, need not show)."""
     from analysis.simulate import SimulationOptions, steady_response
-    if integrator == "default":             # Newmark (modal) / generalized-alpha (fem)
+
+    if integrator == "default":  # Newmark (modal) / generalized-alpha (fem)
         integrator, rho_inf = spec.default_integrator
-    options = SimulationOptions(periods=periods, steps_per_period=steps_per_period,
-                                integrator=integrator, rho_inf=rho_inf, w_tip0=w_tip0)
+    options = SimulationOptions(
+        periods=periods,
+        steps_per_period=steps_per_period,
+        integrator=integrator,
+        rho_inf=rho_inf,
+        w_tip0=w_tip0,
+    )
     res = steady_response(spec.build(case), options)
     if not res["success"]:
         raise ConvergenceFailure(f"time integration failed: {res['message']}")
-    return {"steady_w": res["w_tip_max"], "steady_psi": res["psi_tip_max"],
-            "steady_u": res["u_tip_max"],
-            "end_w": float(res["w_tip"][-1]), "end_psi": float(res["psi_tip"][-1]),
-            "end_u": float(res["u_tip"][-1])}
+    return {
+        "steady_w": res["w_tip_max"],
+        "steady_psi": res["psi_tip_max"],
+        "steady_u": res["u_tip_max"],
+        "end_w": float(res["w_tip"][-1]),
+        "end_psi": float(res["psi_tip"][-1]),
+        "end_u": float(res["u_tip"][-1]),
+    }
 
 
 # --- the registry -------------------------------------------------------------------
@@ -359,71 +451,173 @@ _MODAL_DT = {"modal": ("N", "dt")}
 #: 256 (tests/test_modal_model.py)
 MAGNUS_STEPS = 128
 _MAGNUS = {"steps_per_period": MAGNUS_STEPS}
-_STEADY_DEFAULTS = {"steps_per_period": 100, "periods": 1500, "integrator": "default",
-                    "rho_inf": 0.95, "w_tip0": 0.01}
+_STEADY_DEFAULTS = {
+    "steps_per_period": 100,
+    "periods": 1500,
+    "integrator": "default",
+    "rho_inf": 0.95,
+    "w_tip0": 0.01,
+}
 #: the continuation controls (None: the drivers' defaults) as in ``beamcheck frc``
-_CONTINUATION = {"Omega_min": None, "Omega_max": None, "ds": None, "ds_max": None,
-                 "max_steps": None}
+_CONTINUATION = {
+    "Omega_min": None,
+    "Omega_max": None,
+    "ds": None,
+    "ds_max": None,
+    "max_steps": None,
+}
 _FRC_DEFAULTS = {"steps_per_period": 48, "n_harmonics": 30, **_CONTINUATION}
 
 
 def _registry() -> dict:
     q = []
     for k in (1, 2, 3):
-        q.append(Quantity(f"omega{k}", functools.partial(natural_frequency, k=k), _BOTH,
-                          ignores=_FREE, min_N=k,
-                          description=f"natural frequency omega_{k} (gravity-loaded)"))
-    q.append(Quantity("omega1_no_gravity", natural_frequency_no_gravity, _BOTH,
-                      ignores=_FREE + ("gravity_angle",),
-                      description="natural frequency omega_1 without gravity"))
-    for key, what in (("static_w", "w_tip"), ("static_psi", "psi_tip"),
-                      ("static_u", "u_tip (shortening)")):
-        q.append(Quantity(key, static_tip, _BOTH, key=key, ignores=_FREE, group="static",
-                          description=f"{what} at the static equilibrium under the weight"))
-    q.append(Quantity("static_psi_balance", static_tip, {"modal": MODEL_AXES["modal"]},
-                      key="static_psi_balance", ignores=_FREE, group="static",
-                      description="psi_tip at the static equilibrium, recovered from the "
-                                  "moment balance (modal)"))
-    q.append(Quantity("threshold", instability_threshold, _MODAL_DT, defaults=_MAGNUS,
-                      ignores=("a_x", "Omega"),
-                      description="instability threshold: a_x, level (g RMS) and Omega "
-                                  "(linear Floquet; dt = Magnus step)"))
+        q.append(
+            Quantity(
+                f"omega{k}",
+                functools.partial(natural_frequency, k=k),
+                _BOTH,
+                ignores=_FREE,
+                min_N=k,
+                description=f"natural frequency omega_{k} (gravity-loaded)",
+            )
+        )
+    q.append(
+        Quantity(
+            "omega1_no_gravity",
+            natural_frequency_no_gravity,
+            _BOTH,
+            ignores=_FREE + ("gravity_angle",),
+            description="natural frequency omega_1 without gravity",
+        )
+    )
+    for key, what in (
+        ("static_w", "w_tip"),
+        ("static_psi", "psi_tip"),
+        ("static_u", "u_tip (shortening)"),
+    ):
+        q.append(
+            Quantity(
+                key,
+                static_tip,
+                _BOTH,
+                key=key,
+                ignores=_FREE,
+                group="static",
+                description=f"{what} at the static equilibrium under the weight",
+            )
+        )
+    q.append(
+        Quantity(
+            "static_psi_balance",
+            static_tip,
+            {"modal": MODEL_AXES["modal"]},
+            key="static_psi_balance",
+            ignores=_FREE,
+            group="static",
+            description="psi_tip at the static equilibrium, recovered from the "
+            "moment balance (modal)",
+        )
+    )
+    q.append(
+        Quantity(
+            "threshold",
+            instability_threshold,
+            _MODAL_DT,
+            defaults=_MAGNUS,
+            ignores=("a_x", "Omega"),
+            description="instability threshold: a_x, level (g RMS) and Omega "
+            "(linear Floquet; dt = Magnus step)",
+        )
+    )
     for key, side in (("pd_low", "lower"), ("pd_high", "upper")):
-        q.append(Quantity(key, tongue, _MODAL_DT, key=key, defaults=_MAGNUS, ignores=("Omega",),
-                          group="tongue",
-                          description=f"{side} tongue edge (PD point of psi = 0) at a_x"))
-    frc = (("fold_Omega", "fold_Omega", "fold frequency"),
-           ("fold_w", "fold_w", "max |w_tip| at the fold"),
-           ("fold_psi", "fold_psi", "max |psi_tip| at the fold"),
-           ("fold_u", "fold_u", "max u_tip at the fold"),
-           ("peak_w", "peak_w", "peak max |w_tip| (located extremum)"),
-           ("peak_psi", "peak_psi", "peak max |psi_tip| (located extremum)"),
-           ("peak_u", "peak_u", "peak max u_tip (located extremum)"),
-           ("branch_pd_low", "pd_low", "lower tongue edge where the branch starts"),
-           ("branch_pd_high", "pd_high", "upper tongue edge where the branch ends"))
+        q.append(
+            Quantity(
+                key,
+                tongue,
+                _MODAL_DT,
+                key=key,
+                defaults=_MAGNUS,
+                ignores=("Omega",),
+                group="tongue",
+                description=f"{side} tongue edge (PD point of psi = 0) at a_x",
+            )
+        )
+    frc = (
+        ("fold_Omega", "fold_Omega", "fold frequency"),
+        ("fold_w", "fold_w", "max |w_tip| at the fold"),
+        ("fold_psi", "fold_psi", "max |psi_tip| at the fold"),
+        ("fold_u", "fold_u", "max u_tip at the fold"),
+        ("peak_w", "peak_w", "peak max |w_tip| (located extremum)"),
+        ("peak_psi", "peak_psi", "peak max |psi_tip| (located extremum)"),
+        ("peak_u", "peak_u", "peak max u_tip (located extremum)"),
+        ("branch_pd_low", "pd_low", "lower tongue edge where the branch starts"),
+        ("branch_pd_high", "pd_high", "upper tongue edge where the branch ends"),
+    )
     for name, key, what in frc:
-        q.append(Quantity(name, frequency_response, _BOTH, key=key, defaults=_FRC_DEFAULTS,
-                          methods=FRC_METHODS, ignores=("Omega",), group="frc", revision=2,
-                          description=f"{what} of the period-2 frequency-response branch"))
-    for name, what in (("fold_psi_balance", "max |psi_tip| at the fold"),
-                       ("peak_psi_balance", "peak max |psi_tip| (located extremum)")):
-        q.append(Quantity(name, frequency_response, {"modal": MODEL_AXES["modal"]}, key=name,
-                          defaults=_FRC_DEFAULTS, methods={"modal": ("hb",)},
-                          ignores=("Omega",), group="frc", revision=2,
-                          description=f"{what} of the period-2 frequency-response branch, "
-                                      "the tip rotation recovered from the moment balance "
-                                      "(modal harmonic balance)"))
+        q.append(
+            Quantity(
+                name,
+                frequency_response,
+                _BOTH,
+                key=key,
+                defaults=_FRC_DEFAULTS,
+                methods=FRC_METHODS,
+                ignores=("Omega",),
+                group="frc",
+                revision=2,
+                description=f"{what} of the period-2 frequency-response branch",
+            )
+        )
+    for name, what in (
+        ("fold_psi_balance", "max |psi_tip| at the fold"),
+        ("peak_psi_balance", "peak max |psi_tip| (located extremum)"),
+    ):
+        q.append(
+            Quantity(
+                name,
+                frequency_response,
+                {"modal": MODEL_AXES["modal"]},
+                key=name,
+                defaults=_FRC_DEFAULTS,
+                methods={"modal": ("hb",)},
+                ignores=("Omega",),
+                group="frc",
+                revision=2,
+                description=f"{what} of the period-2 frequency-response branch, "
+                "the tip rotation recovered from the moment balance "
+                "(modal harmonic balance)",
+            )
+        )
     steady_axes = {m: axes + ("dt",) for m, axes in _BOTH.items()}
-    for key, what in (("steady_w", "max |w_tip|"), ("steady_psi", "max |psi_tip|"),
-                      ("steady_u", "max u_tip")):
-        q.append(Quantity(key, steady, steady_axes, key=key, defaults=_STEADY_DEFAULTS,
-                          group="steady",
-                          description=f"{what} over the last response period at Omega "
-                                      "(time integration)"))
+    for key, what in (
+        ("steady_w", "max |w_tip|"),
+        ("steady_psi", "max |psi_tip|"),
+        ("steady_u", "max u_tip"),
+    ):
+        q.append(
+            Quantity(
+                key,
+                steady,
+                steady_axes,
+                key=key,
+                defaults=_STEADY_DEFAULTS,
+                group="steady",
+                description=f"{what} over the last response period at Omega (time integration)",
+            )
+        )
     for key, what in (("end_w", "w_tip"), ("end_psi", "psi_tip"), ("end_u", "u_tip")):
-        q.append(Quantity(key, steady, steady_axes, key=key, defaults=_STEADY_DEFAULTS,
-                          group="steady",
-                          description=f"{what} at the end of the time integration"))
+        q.append(
+            Quantity(
+                key,
+                steady,
+                steady_axes,
+                key=key,
+                defaults=_STEADY_DEFAULTS,
+                group="steady",
+                description=f"{what} at the end of the time integration",
+            )
+        )
     return {quantity.name: quantity for quantity in q}
 
 
@@ -439,8 +633,7 @@ def get(name: str, registry: dict | None = None) -> Quantity:
     return registry[name]
 
 
-def evaluate(name: str, spec: ModelSpec, case: Case, registry: dict | None = None,
-             **parameters):
+def evaluate(name: str, spec: ModelSpec, case: Case, registry: dict | None = None, **parameters):
     """Compute quantity ``name`` (float or dict of floats) for one model and case."""
     return get(name, registry)(spec, case, **parameters)
 
@@ -451,15 +644,17 @@ def case_dict(case: Case, ignores: tuple = ()) -> dict:
     out = case.to_dict()
     for name in ignores + (("level_g_rms",) if "a_x" in ignores else ()):
         out.pop(name, None)
-    return {k: None if isinstance(v, float) and not math.isfinite(v) else v
-            for k, v in out.items()}
+    return {k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in out.items()}
 
 
 def point_inputs(quantity: Quantity, spec: ModelSpec, case: Case, parameters: dict) -> dict:
     """The canonical inputs of one point: what its value depends on, nothing more."""
-    inputs = {"quantity": quantity.name, "model": spec.to_dict(),
-              "case": case_dict(case, quantity.ignores),
-              "parameters": dict(sorted(quantity.parameters(spec.model, parameters).items()))}
+    inputs = {
+        "quantity": quantity.name,
+        "model": spec.to_dict(),
+        "case": case_dict(case, quantity.ignores),
+        "parameters": dict(sorted(quantity.parameters(spec.model, parameters).items())),
+    }
     if quantity.revision:
         inputs["revision"] = quantity.revision
     return inputs
@@ -472,5 +667,16 @@ def flatten(name: str, value) -> dict:
     return {name: float(value)}
 
 
-__all__ = ["AXES", "LIMITS", "MODEL_AXES", "QUANTITIES", "Quantity", "case_dict",
-           "check_resolution", "evaluate", "flatten", "get", "point_inputs"]
+__all__ = [
+    "AXES",
+    "LIMITS",
+    "MODEL_AXES",
+    "QUANTITIES",
+    "Quantity",
+    "case_dict",
+    "check_resolution",
+    "evaluate",
+    "flatten",
+    "get",
+    "point_inputs",
+]

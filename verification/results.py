@@ -3,6 +3,7 @@ saves, unchanged) with methods to save, load, draw and tabulate it, as
 ``scipy.optimize.OptimizeResult`` is a dict with attribute access. The cross-check
 (verification.crosscheck CrosscheckResult) and the convergence study
 (verification.convergence ConvergenceResult) are of this kind."""
+
 from __future__ import annotations
 
 import json
@@ -39,10 +40,14 @@ class JSONResult(dict):
         try:
             data = json.loads(path.read_text())
         except (OSError, ValueError) as err:
-            raise BadInput(f"path must be a JSON file of a {cls.title}, got {str(path)!r}: "
-                           f"{err}") from err
-        missing = [k for k in cls.required if k not in data] if isinstance(data, dict) \
+            raise BadInput(
+                f"path must be a JSON file of a {cls.title}, got {str(path)!r}: {err}"
+            ) from err
+        missing = (
+            [k for k in cls.required if k not in data]
+            if isinstance(data, dict)
             else list(cls.required)
+        )
         if missing:
             raise BadInput(f"{str(path)!r} is not a {cls.title}: it lacks {missing}")
         return cls(data)
@@ -60,11 +65,13 @@ class JSONResult(dict):
 
     def __repr__(self) -> str:
         from solvers.tables import cell
+
         items = ", ".join(f"{k}={cell(v, 6)}" for k, v in self.summary_items()[:4])
         return f"{type(self).__name__}({items})"
 
     def _repr_html_(self) -> str:
         from solvers.tables import html_summary
+
         rows, columns = self.summary_table()
         return html_summary(self.title, self.summary_items(), rows, columns)
 

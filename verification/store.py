@@ -6,6 +6,7 @@ A record holds its inputs, its payload (a study point's ``value``, a report sect
 ``data``), its wall time and the provenance (version, git commit) of the code that made
 it. Records are strict JSON: a missing value is null, never NaN or Infinity.
 """
+
 from __future__ import annotations
 
 import json
@@ -59,8 +60,9 @@ class ResultStore:
         dict : the record as written (JSON types), with the provenance.
         A non-finite number in the payload is written as null (solvers.results.to_jsonable).
         """
-        record = to_jsonable({"inputs": inputs, **payload, "wall_time": wall_time,
-                              "provenance": provenance()})
+        record = to_jsonable(
+            {"inputs": inputs, **payload, "wall_time": wall_time, "provenance": provenance()}
+        )
         self.root.mkdir(parents=True, exist_ok=True)
         tmp = self.path(key).with_suffix(".tmp")
         tmp.write_text(json.dumps(record, allow_nan=False))

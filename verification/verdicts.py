@@ -15,6 +15,7 @@ The report computes the agreement rows from its saved sections after they are co
 saves them with their verdicts (section ``verdicts``); :func:`outcome` turns saved verdicts
 and failed sections into the command's exit status. Nothing here draws or formats.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,10 +26,14 @@ from dataclasses import dataclass
 #: Cross-check tolerance on the combined error bar, relative to the modal limit: 1e-5 for
 #: the frequencies, the threshold and the fold frequency, 1e-4 for the tip values at the
 #: fold and at the peaks, 1e-5 for the static tip values of a sagged beam.
-CROSSCHECK_TOLERANCE = {name: 1e-5 for name in ("omega1", "omega1_no_gravity", "threshold",
-                                                 "pd_low", "pd_high", "fold_Omega")} | \
-    {name: 1e-4 for name in ("fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")} | \
-    {name: 1e-5 for name in ("static_w", "static_psi", "static_u")}
+CROSSCHECK_TOLERANCE = (
+    {
+        name: 1e-5
+        for name in ("omega1", "omega1_no_gravity", "threshold", "pd_low", "pd_high", "fold_Omega")
+    }
+    | {name: 1e-4 for name in ("fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")}
+    | {name: 1e-5 for name in ("static_w", "static_psi", "static_u")}
+)
 #: Backbone cross-check tolerance, relative to the modal limit: 1e-5 for the frequencies at
 #: the compared tip rotations (verification.backbone_check).
 BACKBONE_TOLERANCE = {f"backbone_Omega_{a:g}": 1e-5 for a in (0.5, 1.0, 1.5, 2.0)}
@@ -66,8 +71,14 @@ FE_ORDER_UNKNOWNS = 60
 #: AUTO-07p against beamcheck's step-converged shooting of the same modal model
 #: (relative): the PD points, the fold Omega, the tip maxima at the fold (AUTO's
 #: collocation at NTST 100, NCOL 4 is converged to about 1e-9 in the fold Omega).
-AUTO_TOLERANCE = {"pd_low": 1e-8, "pd_high": 1e-8, "fold_Omega": 1e-7, "fold_w": 2e-6,
-                  "fold_psi": 2e-6, "fold_u": 2e-6}
+AUTO_TOLERANCE = {
+    "pd_low": 1e-8,
+    "pd_high": 1e-8,
+    "fold_Omega": 1e-7,
+    "fold_w": 2e-6,
+    "fold_psi": 2e-6,
+    "fold_u": 2e-6,
+}
 
 LEVELS = ("0.15", "0.20", "0.25")
 TIP_KEYS = ("w_tip_max", "psi_tip_max", "u_tip_max")
@@ -78,6 +89,7 @@ def steady_tolerance(Omega: float) -> float:
 
 
 # --- agreement rows -----------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Row:
@@ -92,10 +104,17 @@ class Row:
     relative: bool = True
 
     def to_dict(self) -> dict:
-        out = {"quantity": self.quantity, "label": self.label, "value": self.value,
-               "source": self.source, "reference": self.reference,
-               "tolerance": self.tolerance, "relative": self.relative,
-               "difference": None, "verdict": "missing"}
+        out = {
+            "quantity": self.quantity,
+            "label": self.label,
+            "value": self.value,
+            "source": self.source,
+            "reference": self.reference,
+            "tolerance": self.tolerance,
+            "relative": self.relative,
+            "difference": None,
+            "verdict": "missing",
+        }
         if self.value is None or self.reference is None:
             return out
         diff = abs(self.value - self.reference)
@@ -130,7 +149,7 @@ def pd_points(frc: dict) -> list:
 
 
 def method_label(frc: dict) -> str:
-    """"HB H=..." of a harmonic-balance frequency-response record, else "shooting"."""
+    """ "HB H=..." of a harmonic-balance frequency-response record, else "shooting"."""
     return f"HB H={frc['n_harmonics']}" if "n_harmonics" in frc else "shooting"
 
 
@@ -141,18 +160,45 @@ def _frequency_rows(results: dict) -> list:
     exact_ng, exact_g = d["exact_no_gravity"][0], d["exact_gravity"][0]
     modal = {r["N"]: r for r in d["modal"]}
     top = max(modal)
-    rows = [Row("ω1 no gravity", f"modal N={top}", modal[top]["no_gravity"][0], "exact root",
-                exact_ng, MODAL_FREQUENCY_TOL),
-            Row("ω1 gravity", f"modal N={top}", modal[top]["gravity"][0],
-                "heavy-column shooting", exact_g, MODAL_FREQUENCY_TOL),
-            Row("ω1 gravity", "modal N=6", modal.get(6, modal[top])["gravity"][0], "paper",
-                d["paper"]["omega_1_gravity"], PAPER_FREQUENCY_TOL)]
+    rows = [
+        Row(
+            "ω1 no gravity",
+            f"modal N={top}",
+            modal[top]["no_gravity"][0],
+            "exact root",
+            exact_ng,
+            MODAL_FREQUENCY_TOL,
+        ),
+        Row(
+            "ω1 gravity",
+            f"modal N={top}",
+            modal[top]["gravity"][0],
+            "heavy-column shooting",
+            exact_g,
+            MODAL_FREQUENCY_TOL,
+        ),
+        Row(
+            "ω1 gravity",
+            "modal N=6",
+            modal.get(6, modal[top])["gravity"][0],
+            "paper",
+            d["paper"]["omega_1_gravity"],
+            PAPER_FREQUENCY_TOL,
+        ),
+    ]
     for element in ("reissner", "corotational"):
         fine = [r for r in d["fem"] if r["element"] == element and r["n_el"] >= 32]
         if fine:
-            rows.append(Row("ω1 gravity", f"FE {element} {fine[0]['n_el']} el.",
-                            fine[0]["gravity"][0], "heavy-column shooting", exact_g,
-                            FE_FREQUENCY_TOL))
+            rows.append(
+                Row(
+                    "ω1 gravity",
+                    f"FE {element} {fine[0]['n_el']} el.",
+                    fine[0]["gravity"][0],
+                    "heavy-column shooting",
+                    exact_g,
+                    FE_FREQUENCY_TOL,
+                )
+            )
     return rows
 
 
@@ -161,8 +207,16 @@ def _threshold_row(results: dict) -> list:
     if d is None:
         return []
     th6 = next(r for r in d["rows"] if r["N"] == 6)
-    return [Row("threshold [g RMS]", "modal N=6", th6["level_g_rms"], "paper", d["paper"],
-                PAPER_THRESHOLD_TOL)]
+    return [
+        Row(
+            "threshold [g RMS]",
+            "modal N=6",
+            th6["level_g_rms"],
+            "paper",
+            d["paper"],
+            PAPER_THRESHOLD_TOL,
+        )
+    ]
 
 
 def curve_label(curves: dict) -> str:
@@ -178,12 +232,18 @@ def _curve_rows(results: dict) -> list:
     d, th = _data(results, "curves"), _data(results, "threshold")
     if d is None or th is None:
         return []
-    minimum = next((sp for sp in d["tongue"]["special_points"] if sp["kind"] == "minimum"),
-                   None)
+    minimum = next((sp for sp in d["tongue"]["special_points"] if sp["kind"] == "minimum"), None)
     th6 = next(r for r in th["rows"] if r["N"] == 6)
-    return [Row("tongue minimum a_x (curve) vs threshold", curve_label(d),
-                minimum["a_x"] if minimum else None, "linear Floquet N=6", th6["a_x"],
-                TONGUE_MINIMUM_TOL)]
+    return [
+        Row(
+            "tongue minimum a_x (curve) vs threshold",
+            curve_label(d),
+            minimum["a_x"] if minimum else None,
+            "linear Floquet N=6",
+            th6["a_x"],
+            TONGUE_MINIMUM_TOL,
+        )
+    ]
 
 
 def _steady_rows(results: dict) -> list:
@@ -209,17 +269,29 @@ def _steady_rows(results: dict) -> list:
         for Omega, run in by_Omega.items():
             reference = modal.get(Omega)
             for key in ("w_tip_max", "psi_tip_max"):
-                rows.append(Row(f"steady {key} (0.20 g, Ω={Omega:.2f}), transient", label,
-                                run.get(key), "modal N=6",
-                                reference.get(key) if reference else None,
-                                steady_tolerance(Omega)))
+                rows.append(
+                    Row(
+                        f"steady {key} (0.20 g, Ω={Omega:.2f}), transient",
+                        label,
+                        run.get(key),
+                        "modal N=6",
+                        reference.get(key) if reference else None,
+                        steady_tolerance(Omega),
+                    )
+                )
     for d in maps:
         for r in d["rows"]:
             for key in TIP_KEYS:
-                rows.append(Row(f"{key} (0.20 g, Ω={r['Omega']:.2f}), time integration "
-                                f"dt→0 vs HB", f"{d['label']} {r['method']}",
-                                r[key]["limit"]["value"], f"HB H={d['n_harmonics']}",
-                                r["branch"][key], TIME_INTEGRATION_TOL))
+                rows.append(
+                    Row(
+                        f"{key} (0.20 g, Ω={r['Omega']:.2f}), time integration dt→0 vs HB",
+                        f"{d['label']} {r['method']}",
+                        r[key]["limit"]["value"],
+                        f"HB H={d['n_harmonics']}",
+                        r["branch"][key],
+                        TIME_INTEGRATION_TOL,
+                    )
+                )
     return rows
 
 
@@ -229,11 +301,18 @@ def _hb_modal_rows(results: dict) -> list:
         return []
     fold = _fold(shooting)
     best = max(d["rows"], key=lambda r: r["H"])
-    reference = {"fold_Omega": fold["Omega"], **{k: fold[k] for k in TIP_KEYS}} if fold \
-        else {}
-    return [Row(f"modal HB H={best['H']} vs shooting: {key} at the fold 0.20 g", "HB",
-                best.get(key), "shooting", reference.get(key), HB_VS_SHOOTING_TOL)
-            for key in ("fold_Omega", *TIP_KEYS)]
+    reference = {"fold_Omega": fold["Omega"], **{k: fold[k] for k in TIP_KEYS}} if fold else {}
+    return [
+        Row(
+            f"modal HB H={best['H']} vs shooting: {key} at the fold 0.20 g",
+            "HB",
+            best.get(key),
+            "shooting",
+            reference.get(key),
+            HB_VS_SHOOTING_TOL,
+        )
+        for key in ("fold_Omega", *TIP_KEYS)
+    ]
 
 
 def _frc_rows(results: dict) -> list:
@@ -248,9 +327,17 @@ def _frc_rows(results: dict) -> list:
             continue
         pd, edges, label = pd_points(d), th["edges_N6"][lv], f"{method_label(d)} N=6"
         for i, side in enumerate(("low", "high")):
-            rows.append(Row(f"PD Ω {side} {lv} g", label, pd[i] if len(pd) == 2 else None,
-                            "linear Floquet N=6", edges[f"Omega_{side}"], PD_EDGE_TOL,
-                            relative=False))
+            rows.append(
+                Row(
+                    f"PD Ω {side} {lv} g",
+                    label,
+                    pd[i] if len(pd) == 2 else None,
+                    "linear Floquet N=6",
+                    edges[f"Omega_{side}"],
+                    PD_EDGE_TOL,
+                    relative=False,
+                )
+            )
     fe, modal = _data(results, "frc_fem_0.20"), _data(results, "frc_modal_0.20")
     if fe is None or modal is None:
         return rows
@@ -258,14 +345,39 @@ def _frc_rows(results: dict) -> list:
     label = f"FE HB {fe_row['n_el']} el. H={fe_row['H']}"
     pd = [sp["Omega"] for sp in modal.get("special_points", []) if sp["kind"] == "PD"]
     for i, side in enumerate(("low", "high")):
-        rows.append(Row(f"branch point Ω {side} 0.20 g", label, fe_row.get(f"bp_{side}"),
-                        "modal N=6", pd[i] if len(pd) == 2 else None, FE_EDGE_TOL,
-                        relative=False))
+        rows.append(
+            Row(
+                f"branch point Ω {side} 0.20 g",
+                label,
+                fe_row.get(f"bp_{side}"),
+                "modal N=6",
+                pd[i] if len(pd) == 2 else None,
+                FE_EDGE_TOL,
+                relative=False,
+            )
+        )
     fold = _fold(modal) or {}
-    rows.append(Row("fold Ω 0.20 g", label, fe_row.get("fold_Omega"), "modal N=6",
-                    fold.get("Omega"), FE_FOLD_TOL))
-    rows += [Row(f"{key} at the fold 0.20 g", label, fe_row.get(key), "modal N=6",
-                 fold.get(key), FE_FOLD_TOL) for key in TIP_KEYS]
+    rows.append(
+        Row(
+            "fold Ω 0.20 g",
+            label,
+            fe_row.get("fold_Omega"),
+            "modal N=6",
+            fold.get("Omega"),
+            FE_FOLD_TOL,
+        )
+    )
+    rows += [
+        Row(
+            f"{key} at the fold 0.20 g",
+            label,
+            fe_row.get(key),
+            "modal N=6",
+            fold.get(key),
+            FE_FOLD_TOL,
+        )
+        for key in TIP_KEYS
+    ]
     return rows
 
 
@@ -277,12 +389,21 @@ def refinement_row(frc: dict, n_el: int, order: int, H: int) -> dict:
     fold = max(folds, key=lambda sp: sp["Omega"], default=None)
     edges = frc.get("tongue_edges", {})
     branch = frc.get("branch") or []
-    row = {"n_el": n_el, "order": order, "n_unknowns": 3 * n_el * order, "H": H,
-           "success": frc["success"], "message": frc["message"],
-           "wall_time": frc["wall_time"], "n_points": len(branch), "n_folds": len(folds),
-           "n_newton": frc.get("counters", {}).get("n_newton"),
-           "bp_low": edges.get("low"), "bp_high": edges.get("high"),
-           "hb_tail_max": max((p.get("hb_tail", 0.0) for p in branch), default=None)}
+    row = {
+        "n_el": n_el,
+        "order": order,
+        "n_unknowns": 3 * n_el * order,
+        "H": H,
+        "success": frc["success"],
+        "message": frc["message"],
+        "wall_time": frc["wall_time"],
+        "n_points": len(branch),
+        "n_folds": len(folds),
+        "n_newton": frc.get("counters", {}).get("n_newton"),
+        "bp_low": edges.get("low"),
+        "bp_high": edges.get("high"),
+        "hb_tail_max": max((p.get("hb_tail", 0.0) for p in branch), default=None),
+    }
     if fold is not None and frc["success"]:
         row.update(fold_Omega=fold["Omega"], **{k: fold[k] for k in TIP_KEYS})
     return row
@@ -319,18 +440,26 @@ def _fe_order_rows(results: dict) -> list:
     for study in d["studies"]:
         within = [r for r in study["p_refinement"] if r["n_unknowns"] <= FE_ORDER_UNKNOWNS]
         best = min(within, key=lambda r: r["error"]) if within else None
-        rows.append(Row(f"FE {study['benchmark']}, <= {FE_ORDER_UNKNOWNS} unknowns vs "
-                        f"p-converged", f"{best['n_unknowns']} unknowns" if best else "-",
-                        best["error"] if best else None, "target", 0.0, FE_ORDER_TOL,
-                        relative=False))
+        rows.append(
+            Row(
+                f"FE {study['benchmark']}, <= {FE_ORDER_UNKNOWNS} unknowns vs p-converged",
+                f"{best['n_unknowns']} unknowns" if best else "-",
+                best["error"] if best else None,
+                "target",
+                0.0,
+                FE_ORDER_TOL,
+                relative=False,
+            )
+        )
     return rows
 
 
 def auto_verdict(quantity: str, value: float | None, auto: float | None) -> str:
-    """"pass" when ``value`` is within AUTO_TOLERANCE of AUTO-07p's ``auto`` (relative),
+    """ "pass" when ``value`` is within AUTO_TOLERANCE of AUTO-07p's ``auto`` (relative),
     "fail" when not, "missing" without both."""
-    return Row(quantity, "beamcheck", value, "AUTO-07p", auto,
-               AUTO_TOLERANCE[quantity]).to_dict()["verdict"]
+    return Row(quantity, "beamcheck", value, "AUTO-07p", auto, AUTO_TOLERANCE[quantity]).to_dict()[
+        "verdict"
+    ]
 
 
 def _auto_rows(results: dict) -> list:
@@ -338,14 +467,30 @@ def _auto_rows(results: dict) -> list:
     d = _data(results, "auto07p")
     if not d or d.get("skipped"):
         return []
-    return [Row(f"{r['quantity']} {r['case']} N={r['N']}, AUTO-07p", "shooting dt→0",
-                r.get("shooting_dt0"), "AUTO-07p", r["auto07p"],
-                AUTO_TOLERANCE[r["quantity"]]) for r in d["rows"]]
+    return [
+        Row(
+            f"{r['quantity']} {r['case']} N={r['N']}, AUTO-07p",
+            "shooting dt→0",
+            r.get("shooting_dt0"),
+            "AUTO-07p",
+            r["auto07p"],
+            AUTO_TOLERANCE[r["quantity"]],
+        )
+        for r in d["rows"]
+    ]
 
 
 #: The agreement rules in the report's order, each reading the saved sections.
-RULES = (_frequency_rows, _threshold_row, _curve_rows, _steady_rows, _frc_rows,
-         _fe_order_rows, _hb_modal_rows, _auto_rows)
+RULES = (
+    _frequency_rows,
+    _threshold_row,
+    _curve_rows,
+    _steady_rows,
+    _frc_rows,
+    _fe_order_rows,
+    _hb_modal_rows,
+    _auto_rows,
+)
 
 
 def agreement(results: dict) -> list:
@@ -356,17 +501,23 @@ def agreement(results: dict) -> list:
 
 # --- cross-check rows ---------------------------------------------------------------------
 
+
 def crosscheck_row(name: str, modal: dict, fem: dict, tolerance: float) -> dict:
     """One cross-check row: both limits, their difference, the combined error (root sum of
     squares) and the verdict: "agree" when the difference is within the combined error
     and the combined error within the tolerance (relative to the modal value), "disagree"
     when the difference exceeds the combined error, else "unresolved" (a side without a
     resolved limit, or error bars wider than the tolerance)."""
-    row = {"quantity": name,
-           "modal": {k: modal.get(k) for k in ("value", "error", "resolution")},
-           "fem": {k: fem.get(k) for k in ("value", "error", "resolution", "extensibility")},
-           "difference": None, "relative_difference": None, "combined_error": None,
-           "tolerance": tolerance, "verdict": "unresolved"}
+    row = {
+        "quantity": name,
+        "modal": {k: modal.get(k) for k in ("value", "error", "resolution")},
+        "fem": {k: fem.get(k) for k in ("value", "error", "resolution", "extensibility")},
+        "difference": None,
+        "relative_difference": None,
+        "combined_error": None,
+        "tolerance": tolerance,
+        "verdict": "unresolved",
+    }
     if modal.get("value") is None or fem.get("value") is None:
         return row
     difference = fem["value"] - modal["value"]
@@ -394,14 +545,33 @@ def outcome(agreement_rows=(), crosscheck_rows=(), failures=()) -> dict:
     must pass, every cross-check row agree, nothing may have failed (``failures``: (what,
     why) pairs); each problem is a one-line string naming what did not pass."""
     problems = [f"{what} failed: {reason}" for what, reason in failures]
-    problems += [f"{r['quantity']} ({r['label']} vs {r['source']}): {r['verdict']}"
-                 for r in agreement_rows if r["verdict"] not in PASSING]
-    problems += [f"cross-check {r['quantity']}: {r['verdict']}"
-                 for r in crosscheck_rows if r["verdict"] not in PASSING]
+    problems += [
+        f"{r['quantity']} ({r['label']} vs {r['source']}): {r['verdict']}"
+        for r in agreement_rows
+        if r["verdict"] not in PASSING
+    ]
+    problems += [
+        f"cross-check {r['quantity']}: {r['verdict']}"
+        for r in crosscheck_rows
+        if r["verdict"] not in PASSING
+    ]
     return {"passed": not problems, "problems": problems}
 
 
-__all__ = ["AUTO_TOLERANCE", "BACKBONE_TOLERANCE", "CROSSCHECK_TOLERANCE", "auto_verdict",
-           "RULES", "Row", "agreement", "crosscheck_row", "fe_rows", "finest_fe_row",
-           "method_label", "outcome", "pd_points", "refinement_row",
-           "steady_tolerance"]
+__all__ = [
+    "AUTO_TOLERANCE",
+    "BACKBONE_TOLERANCE",
+    "CROSSCHECK_TOLERANCE",
+    "auto_verdict",
+    "RULES",
+    "Row",
+    "agreement",
+    "crosscheck_row",
+    "fe_rows",
+    "finest_fe_row",
+    "method_label",
+    "outcome",
+    "pd_points",
+    "refinement_row",
+    "steady_tolerance",
+]

@@ -14,9 +14,16 @@ into beamcheck's FrequencyResponse (:mod:`analysis.auto07p.response`):
 >>> frc.tongue_edges()  # doctest: +SKIP
 (3.623549..., 3.671145...)
 """
+
 from analysis.auto07p.export import AutoOptions, export
 from analysis.auto07p.response import frequency_response_auto
 from analysis.auto07p.run import AutoNotFound, auto_missing, find_auto
 
-__all__ = ["AutoNotFound", "AutoOptions", "auto_missing", "export", "find_auto",
-           "frequency_response_auto"]
+__all__ = [
+    "AutoNotFound",
+    "AutoOptions",
+    "auto_missing",
+    "export",
+    "find_auto",
+    "frequency_response_auto",
+]

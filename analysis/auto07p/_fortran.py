@@ -18,6 +18,7 @@ cycle x = sin(Omega tau), y = cos(Omega tau) makes Gamma_eff = Gamma_g - a_x x a
 Its derivatives are exact: da/dU = -M^-1 dr/dU at fixed a (Eqs. K2, K3), da/dp = -M^-1
 dr/dp for the seven physical parameters.
 """
+
 from __future__ import annotations
 
 import string
@@ -368,12 +369,15 @@ def _data(name: str, array: np.ndarray) -> str:
     """DATA statements of a 1-D or 2-D array, one per column (a statement stays well
     under the 255 continuation lines of the standard)."""
     array = np.asarray(array, dtype=float)
-    columns = [(name, array)] if array.ndim == 1 else \
-        [(f"{name}(:, {j + 1})", array[:, j]) for j in range(array.shape[1])]
+    columns = (
+        [(name, array)]
+        if array.ndim == 1
+        else [(f"{name}(:, {j + 1})", array[:, j]) for j in range(array.shape[1])]
+    )
     out = []
     for target, values in columns:
         numbers = [_number(v) for v in values]
-        lines = [", ".join(numbers[i:i + _PER_LINE]) for i in range(0, len(numbers), _PER_LINE)]
+        lines = [", ".join(numbers[i : i + _PER_LINE]) for i in range(0, len(numbers), _PER_LINE)]
         out.append(f"  DATA {target} / &\n       " + ", &\n       ".join(lines) + " /")
     return "\n".join(out)
 
@@ -382,11 +386,33 @@ def fortran_source(beam, name: str, Omega: float) -> str:
     """The equations file of ``beam`` (a ModalBeam); STPNT starts at ``Omega``."""
     case = beam.params
     if not case.straight:
-        raise BadInput("the AUTO-07p equations are those of the axially excited beam (a_z = 0, "
-                       "the weight along the axis): this case has a transverse body acceleration")
-    data = "\n".join([_data("P", beam.P), _data("CQ", beam.C), _data("GQ", beam._G),
-                      _data("WQ", beam.w), _data("SQ", beam.S), _data("KD", beam.K_diag)])
-    parameters = [Omega, case.a_x, case.static_gravity[0], case.tip_mass_ratio, case.J_d,
-                  case.c_d, case.eta_d]
-    return _TEMPLATE.substitute(name=name, n_modes=beam.n_dof, n_quad=beam.n_quad, data=data,
-                                parameters=", &\n       ".join(_number(v) for v in parameters))
+        raise BadInput(
+            "the AUTO-07p equations are those of the axially excited beam (a_z = 0, "
+            "the weight along the axis): this case has a transverse body acceleration"
+        )
+    data = "\n".join(
+        [
+            _data("P", beam.P),
+            _data("CQ", beam.C),
+            _data("GQ", beam._G),
+            _data("WQ", beam.w),
+            _data("SQ", beam.S),
+            _data("KD", beam.K_diag),
+        ]
+    )
+    parameters = [
+        Omega,
+        case.a_x,
+        case.static_gravity[0],
+        case.tip_mass_ratio,
+        case.J_d,
+        case.c_d,
+        case.eta_d,
+    ]
+    return _TEMPLATE.substitute(
+        name=name,
+        n_modes=beam.n_dof,
+        n_quad=beam.n_quad,
+        data=data,
+        parameters=", &\n       ".join(_number(v) for v in parameters),
+    )

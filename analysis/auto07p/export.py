@@ -20,6 +20,7 @@ the trivial branch the arclength is the Omega step: the orbit's shape in scaled 
 not change), the period-2 branch may run from half the lower end to BRANCH_OMEGA_MAX
 2 omega_1.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,8 +32,19 @@ from analysis.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, TONGUE_STEP
 from physics.errors import BadInput
 
 #: AUTO's parameter indices (PAR(11) is its period) and the names the files give them.
-PARAMETERS = {1: "Omega", 2: "a_x", 3: "Gamma_g", 4: "gamma", 5: "J_d", 6: "c_d", 7: "eta_d",
-              11: "period", 12: "w_tip_max", 13: "u_tip_max", 14: "psi_tip_max"}
+PARAMETERS = {
+    1: "Omega",
+    2: "a_x",
+    3: "Gamma_g",
+    4: "gamma",
+    5: "J_d",
+    6: "c_d",
+    7: "eta_d",
+    11: "period",
+    12: "w_tip_max",
+    13: "u_tip_max",
+    14: "psi_tip_max",
+}
 #: The continued and the printed parameters of both runs (AUTO frees the first two).
 CONTINUED = ("Omega", "period", "w_tip_max", "u_tip_max", "psi_tip_max")
 
@@ -83,13 +95,15 @@ class AutoOptions:
         for name, high in (("epsl", 1e-4), ("epsu", 1e-4), ("epss", 1e-2)):
             _positive(name, getattr(self, name), high)
         if self.jac not in (0, 1):
-            raise BadInput(f"jac must be 0 (AUTO's differences) or 1 (exact derivatives), "
-                           f"got {self.jac!r}")
+            raise BadInput(
+                f"jac must be 0 (AUTO's differences) or 1 (exact derivatives), got {self.jac!r}"
+            )
         _positive("ds", self.ds, 1.0)
         _positive("ds_max", self.ds_max, 10.0)
         if self.ds > self.ds_max:
-            raise BadInput(f"ds must not exceed ds_max, got ds={self.ds!r} > "
-                           f"ds_max={self.ds_max!r}")
+            raise BadInput(
+                f"ds must not exceed ds_max, got ds={self.ds!r} > ds_max={self.ds_max!r}"
+            )
         _integer("max_steps", self.max_steps, 10, 100000)
 
 
@@ -99,8 +113,7 @@ def _integer(name: str, value, low: int, high: int) -> None:
 
 
 def _positive(name: str, value, high: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not 0.0 < value <= high:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value <= high:
         raise BadInput(f"{name} must be a number in (0, {high}], got {value!r}")
 
 
@@ -121,10 +134,14 @@ class Windows:
         omega_1 = float(beam.natural_frequencies()[0])
         lo, hi = Omega_range or tuple(2.0 * omega_1 * f for f in TONGUE_SEARCH)
         if not 0.0 < lo < hi:
-            raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got "
-                           f"{(lo, hi)!r}")
-        return cls(float(lo), float(hi), 2.0 * omega_1 * TONGUE_STEP, 0.5 * lo,
-                   max(hi, 2.0 * omega_1 * BRANCH_OMEGA_MAX))
+            raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
+        return cls(
+            float(lo),
+            float(hi),
+            2.0 * omega_1 * TONGUE_STEP,
+            0.5 * lo,
+            max(hi, 2.0 * omega_1 * BRANCH_OMEGA_MAX),
+        )
 
 
 @dataclass(frozen=True)
@@ -140,14 +157,24 @@ class ExportedFiles:
     options: AutoOptions
 
     def to_dict(self) -> dict:
-        return {"directory": str(self.directory), "name": self.name,
-                "equations": str(self.equations), "constants": [str(p) for p in self.constants],
-                "driver": str(self.driver), "windows": asdict(self.windows),
-                "options": asdict(self.options)}
+        return {
+            "directory": str(self.directory),
+            "name": self.name,
+            "equations": str(self.equations),
+            "constants": [str(p) for p in self.constants],
+            "driver": str(self.driver),
+            "windows": asdict(self.windows),
+            "options": asdict(self.options),
+        }
 
 
-def export(beam, directory, options: AutoOptions | None = None,
-           Omega_range: tuple | None = None, name: str = "beam") -> ExportedFiles:
+def export(
+    beam,
+    directory,
+    options: AutoOptions | None = None,
+    Omega_range: tuple | None = None,
+    name: str = "beam",
+) -> ExportedFiles:
     """Write the AUTO-07p files of ``beam`` (a ModalBeam) into ``directory``.
 
     Parameters
@@ -177,23 +204,37 @@ def export(beam, directory, options: AutoOptions | None = None,
     period2.write_text(_constants(beam.n_dof, name, options, _period2_run(options, windows)))
     driver = directory / f"run_{name}.py"
     driver.write_text(_DRIVER.format(name=name))
-    return ExportedFiles(directory, name, equations, (trivial, period2), driver, windows,
-                         options)
+    return ExportedFiles(directory, name, equations, (trivial, period2), driver, windows, options)
 
 
 def _trivial_run(options: AutoOptions, windows: Windows) -> dict:
     """The constants of the trivial branch: start at Omega_min, stop at Omega_max."""
-    return {"IRS": 0, "ISW": 1, "ILP": 0, "NTST": options.ntst // 2,
-            "DS": windows.step, "DSMIN": 1e-6 * windows.step, "DSMAX": windows.step,
-            "NMX": 4 * math.ceil((windows.Omega_max - windows.Omega_min) / windows.step),
-            "UZSTOP": {"Omega": windows.Omega_max}}
+    return {
+        "IRS": 0,
+        "ISW": 1,
+        "ILP": 0,
+        "NTST": options.ntst // 2,
+        "DS": windows.step,
+        "DSMIN": 1e-6 * windows.step,
+        "DSMAX": windows.step,
+        "NMX": 4 * math.ceil((windows.Omega_max - windows.Omega_min) / windows.step),
+        "UZSTOP": {"Omega": windows.Omega_max},
+    }
 
 
 def _period2_run(options: AutoOptions, windows: Windows) -> dict:
     """The constants of the period-2 branch: from a PD point, stop at the branch point."""
-    return {"ISW": -1, "ILP": 1, "NTST": options.ntst, "DS": options.ds,
-            "DSMIN": 1e-6 * options.ds, "DSMAX": options.ds_max, "NMX": options.max_steps,
-            "STOP": ["BP1"], "UZSTOP": {"Omega": [windows.branch_min, windows.branch_max]}}
+    return {
+        "ISW": -1,
+        "ILP": 1,
+        "NTST": options.ntst,
+        "DS": options.ds,
+        "DSMIN": 1e-6 * options.ds,
+        "DSMAX": options.ds_max,
+        "NMX": options.max_steps,
+        "STOP": ["BP1"],
+        "UZSTOP": {"Omega": [windows.branch_min, windows.branch_max]},
+    }
 
 
 def _constants(n_modes: int, name: str, options: AutoOptions, run: dict) -> str:
@@ -202,12 +243,34 @@ def _constants(n_modes: int, name: str, options: AutoOptions, run: dict) -> str:
     unames.update({n_modes + k + 1: f"v{k + 1}" for k in range(n_modes)})
     unames.update({2 * n_modes + 1: "x", 2 * n_modes + 2: "y"})
     constants = {
-        "e": name, "unames": unames, "parnames": PARAMETERS,
-        "NDIM": 2 * n_modes + 2, "IPS": 2, "ICP": list(CONTINUED), "NCOL": options.ncol,
-        "IAD": 3, "ISP": 2, "IPLT": 0, "NBC": 0, "NINT": 0, "NPR": 0, "MXBF": 0,
-        "IID": 2, "ITMX": 8, "ITNW": 7, "NWTN": 3, "JAC": options.jac,
-        "EPSL": options.epsl, "EPSU": options.epsu, "EPSS": options.epss, "IADS": 1,
-        "NPAR": max(PARAMETERS), "THL": {"period": 0.0}, "THU": {}, **run}
+        "e": name,
+        "unames": unames,
+        "parnames": PARAMETERS,
+        "NDIM": 2 * n_modes + 2,
+        "IPS": 2,
+        "ICP": list(CONTINUED),
+        "NCOL": options.ncol,
+        "IAD": 3,
+        "ISP": 2,
+        "IPLT": 0,
+        "NBC": 0,
+        "NINT": 0,
+        "NPR": 0,
+        "MXBF": 0,
+        "IID": 2,
+        "ITMX": 8,
+        "ITNW": 7,
+        "NWTN": 3,
+        "JAC": options.jac,
+        "EPSL": options.epsl,
+        "EPSU": options.epsu,
+        "EPSS": options.epss,
+        "IADS": 1,
+        "NPAR": max(PARAMETERS),
+        "THL": {"period": 0.0},
+        "THU": {},
+        **run,
+    }
     return "".join(f"{key} = {value!r}\n" for key, value in constants.items())
 
 

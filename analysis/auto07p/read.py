@@ -13,6 +13,7 @@ Layouts (AUTO-07p manual, "Output files"; written by its io.f90):
   NDIM + 1 values), the active parameter indices, their direction, NTPL rows of the
   direction of U, and the NPAR parameters.
 """
+
 from __future__ import annotations
 
 import re
@@ -73,11 +74,20 @@ def read_diagram(path: str | Path) -> list:
             raise NumericalFailure(f"{path}: a data line before the column names")
         values = [float(v) for v in fields[4:]]
         if len(values) != len(names):
-            raise NumericalFailure(f"{path}: {len(values)} values for the {len(names)} "
-                                   f"columns {names}")
+            raise NumericalFailure(
+                f"{path}: {len(values)} values for the {len(names)} columns {names}"
+            )
         pt = int(fields[1])
-        points.append(DiagramPoint(abs(int(fields[0])), abs(pt), int(fields[2]),
-                                   int(fields[3]), pt < 0, dict(zip(names, values))))
+        points.append(
+            DiagramPoint(
+                abs(int(fields[0])),
+                abs(pt),
+                int(fields[2]),
+                int(fields[3]),
+                pt < 0,
+                dict(zip(names, values)),
+            )
+        )
     return points
 
 
@@ -108,13 +118,24 @@ def read_solutions(path: str | Path) -> list:
         if len(header) < 12:
             raise NumericalFailure(f"{path}: line {i + 1} is no solution header")
         ntpl, nar, nrows, ntst, ncol, npar = header[6:12]
-        numbers = np.array(" ".join(lines[i + 1:i + 1 + nrows]).split(), dtype=float)
+        numbers = np.array(" ".join(lines[i + 1 : i + 1 + nrows]).split(), dtype=float)
         i += 1 + nrows
-        if ntpl == 0:                     # AUTO's empty record of the largest labels
+        if ntpl == 0:  # AUTO's empty record of the largest labels
             continue
-        ups = numbers[:ntpl * nar].reshape(ntpl, nar)
-        out.append(StoredSolution(header[0], header[1], header[2], header[3], ups[:, 0],
-                                  ups[:, 1:].T.copy(), numbers[-npar:].copy(), ntst, ncol))
+        ups = numbers[: ntpl * nar].reshape(ntpl, nar)
+        out.append(
+            StoredSolution(
+                header[0],
+                header[1],
+                header[2],
+                header[3],
+                ups[:, 0],
+                ups[:, 1:].T.copy(),
+                numbers[-npar:].copy(),
+                ntst,
+                ncol,
+            )
+        )
     return out
 
 

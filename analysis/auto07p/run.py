@@ -8,6 +8,7 @@ Fortran compiler those settings name (gfortran) on PATH. The equations are compi
 linked as AUTO's CLUI does it (the compiler and flags of cmds.make), and the driver is
 run by the current Python interpreter, in the exported directory.
 """
+
 from __future__ import annotations
 
 import os
@@ -53,18 +54,25 @@ class Installation:
 def find_auto() -> Installation:
     """The AUTO-07p installation (module docstring); AutoNotFound naming what is missing."""
     auto_dir = Path(os.environ.get("AUTO_DIR") or DEBIAN_AUTO_DIR)
-    missing = [part for part in ("cmds/cmds.make", "python/auto/__init__.py")
-               if not (auto_dir / part).is_file()]
+    missing = [
+        part
+        for part in ("cmds/cmds.make", "python/auto/__init__.py")
+        if not (auto_dir / part).is_file()
+    ]
     if missing or not list((auto_dir / "lib").glob("*.o")):
         where = "AUTO_DIR" if os.environ.get("AUTO_DIR") else "the Debian package's"
-        raise AutoNotFound(f"AUTO-07p not found ({where} directory {auto_dir} lacks "
-                           f"{', '.join(missing) or 'lib/*.o'}); {INSTALL_HINT}")
+        raise AutoNotFound(
+            f"AUTO-07p not found ({where} directory {auto_dir} lacks "
+            f"{', '.join(missing) or 'lib/*.o'}); {INSTALL_HINT}"
+        )
     settings = _make_variables(auto_dir / "cmds" / "cmds.make", auto_dir)
     compiler = (settings.get("FC") or ["gfortran"])[0]
     fortran = shutil.which(compiler)
     if fortran is None:
-        raise AutoNotFound(f"AUTO-07p needs the Fortran compiler {compiler} on PATH to build "
-                           f"its equations; {INSTALL_HINT}")
+        raise AutoNotFound(
+            f"AUTO-07p needs the Fortran compiler {compiler} on PATH to build "
+            f"its equations; {INSTALL_HINT}"
+        )
     flags = tuple(settings.get("FFLAGS", []) + settings.get("OPT", []))
     return Installation(auto_dir, fortran, flags)
 
@@ -104,9 +112,14 @@ class AutoRun:
     log: str
 
     def times(self) -> dict:
-        return {"build": self.build_time, "build_cpu": self.build_cpu,
-                "driver": self.run_time, "driver_cpu": self.run_cpu,
-                "auto_runs": list(self.auto_times), "auto_total": sum(self.auto_times)}
+        return {
+            "build": self.build_time,
+            "build_cpu": self.build_cpu,
+            "driver": self.run_time,
+            "driver_cpu": self.run_cpu,
+            "auto_runs": list(self.auto_times),
+            "auto_total": sum(self.auto_times),
+        }
 
 
 class _Stopwatch:
@@ -133,17 +146,18 @@ def build(files, installation: Installation) -> tuple:
     with the compiler's output when a step fails."""
     name = files.name
     library = sorted(str(p) for p in (installation.auto_dir / "lib").glob("*.o"))
-    commands = ([installation.fortran, *installation.flags, "-c", f"{name}.f90", "-o",
-                 f"{name}.o"],
-                [installation.fortran, *installation.flags, f"{name}.o", "-o", f"{name}.exe",
-                 *library])
+    commands = (
+        [installation.fortran, *installation.flags, "-c", f"{name}.f90", "-o", f"{name}.o"],
+        [installation.fortran, *installation.flags, f"{name}.o", "-o", f"{name}.exe", *library],
+    )
     with _Stopwatch() as watch:
         for command in commands:
-            done = subprocess.run(command, cwd=files.directory, capture_output=True,
-                                  text=True)
+            done = subprocess.run(command, cwd=files.directory, capture_output=True, text=True)
             if done.returncode != 0:
-                raise NumericalFailure(f"building {files.equations} failed: "
-                                       f"{' '.join(command)}\n{done.stdout}{done.stderr}")
+                raise NumericalFailure(
+                    f"building {files.equations} failed: "
+                    f"{' '.join(command)}\n{done.stdout}{done.stderr}"
+                )
     return watch.wall, watch.cpu
 
 
@@ -156,14 +170,28 @@ def run_driver(files, installation: Installation, timeout: float | None = None) 
     build_time, build_cpu = build(files, installation)
     with _Stopwatch() as watch:
         try:
-            done = subprocess.run([sys.executable, files.driver.name], cwd=files.directory,
-                                  env=installation.environment(), capture_output=True,
-                                  text=True, timeout=timeout)
+            done = subprocess.run(
+                [sys.executable, files.driver.name],
+                cwd=files.directory,
+                env=installation.environment(),
+                capture_output=True,
+                text=True,
+                timeout=timeout,
+            )
         except subprocess.TimeoutExpired as err:
-            raise NumericalFailure(f"AUTO-07p did not finish within {timeout} s in "
-                                   f"{files.directory}") from err
+            raise NumericalFailure(
+                f"AUTO-07p did not finish within {timeout} s in {files.directory}"
+            ) from err
     log = done.stdout + done.stderr
     (files.directory / "auto.log").write_text(log)
     auto_times = tuple(float(t.replace("D", "E")) for t in _TOTAL_TIME.findall(log))
-    return AutoRun(files.directory, build_time, build_cpu, watch.wall, watch.cpu, auto_times,
-                   done.returncode, log)
+    return AutoRun(
+        files.directory,
+        build_time,
+        build_cpu,
+        watch.wall,
+        watch.cpu,
+        auto_times,
+        done.returncode,
+        log,
+    )

@@ -11,6 +11,7 @@ Run: ``python docs/tools/browser_check.py docs/_build/html index.html reference/
 when a page fails. Chromium is
 ``/usr/bin/chromium`` unless ``--chromium`` names another.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,10 +38,19 @@ PAGE_STATE = """JSON.stringify({
 })"""
 #: Screenshots show the whole page down to this height (CSS pixels).
 MAX_SHOT_HEIGHT = 4000
-CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                  "--no-first-run", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync", "--hide-scrollbars",
-                  "--window-size=1280,900", "--remote-debugging-port=0")
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+    "--window-size=1280,900",
+    "--remote-debugging-port=0",
+)
 
 
 def serve(root: Path) -> tuple[http.server.ThreadingHTTPServer, int]:
@@ -58,9 +68,11 @@ class _QuietHandler(http.server.SimpleHTTPRequestHandler):
 
 def start_chromium(binary: str, profile: Path) -> tuple[subprocess.Popen, str]:
     """Chromium with a DevTools port, and the websocket address of its first page."""
-    proc = subprocess.Popen([binary, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
-                             "about:blank"], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [binary, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "about:blank"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     port_file = profile / "DevToolsActivePort"
     deadline = time.monotonic() + 30
     while not port_file.exists() or not port_file.read_text().strip():
@@ -91,8 +103,9 @@ class DevTools:
     async def call(self, method: str, **params) -> dict:
         self.next_id += 1
         ident = self.next_id
-        await self.socket.write_message(json.dumps({"id": ident, "method": method,
-                                                    "params": params}))
+        await self.socket.write_message(
+            json.dumps({"id": ident, "method": method, "params": params})
+        )
         while True:
             message = json.loads(await self.socket.read_message())
             if message.get("id") == ident:
@@ -108,8 +121,9 @@ class DevTools:
             return True
         while time.monotonic() < deadline:
             try:
-                raw = await asyncio.wait_for(self.socket.read_message(),
-                                             deadline - time.monotonic())
+                raw = await asyncio.wait_for(
+                    self.socket.read_message(), deadline - time.monotonic()
+                )
             except asyncio.TimeoutError:
                 return False
             message = json.loads(raw)
@@ -122,8 +136,9 @@ class DevTools:
         deadline = time.monotonic() + seconds
         while time.monotonic() < deadline:
             try:
-                raw = await asyncio.wait_for(self.socket.read_message(),
-                                             deadline - time.monotonic())
+                raw = await asyncio.wait_for(
+                    self.socket.read_message(), deadline - time.monotonic()
+                )
             except asyncio.TimeoutError:
                 return
             self.events.append(json.loads(raw))
@@ -135,12 +150,14 @@ def problems_in(events: list[dict]) -> list[str]:
     for event in events:
         method, params = event.get("method"), event.get("params", {})
         if method == "Runtime.consoleAPICalled" and params.get("type") in ("error", "assert"):
-            args = " ".join(str(a.get("value", a.get("description", "")))
-                            for a in params.get("args", []))
+            args = " ".join(
+                str(a.get("value", a.get("description", ""))) for a in params.get("args", [])
+            )
             out.append(f"console.{params['type']}: {args}")
         elif method == "Runtime.exceptionThrown":
             details = params.get("exceptionDetails", {})
-            out.append(f"exception: {details.get('exception', {}).get('description') or details.get('text')}")
+            text = details.get("exception", {}).get("description") or details.get("text")
+            out.append(f"exception: {text}")
         elif method == "Log.entryAdded" and params.get("entry", {}).get("level") == "error":
             entry = params["entry"]
             out.append(f"log error: {entry.get('text')} {entry.get('url', '')}".strip())
@@ -156,24 +173,34 @@ async def check_page(tools: DevTools, url: str, screenshot: Path | None) -> list
     if not await tools.wait_for("Page.loadEventFired", 60):
         return [f"{url}: no load event within 60 s"]
     await tools.drain(1.0)
-    state = json.loads((await tools.call("Runtime.evaluate", expression=PAGE_STATE,
-                                         returnByValue=True))["result"]["value"])
+    state = json.loads(
+        (await tools.call("Runtime.evaluate", expression=PAGE_STATE, returnByValue=True))["result"][
+            "value"
+        ]
+    )
     found = [f"{url}: {p}" for p in problems_in(tools.events)]
     if not state["title"] or state["text"] < 100:
         found.append(f"{url}: the page is empty (title {state['title']!r})")
     found += [f"{url}: image not loaded: {img['src']}" for img in state["images"] if not img["ok"]]
     if screenshot is not None:
         size = (await tools.call("Page.getLayoutMetrics"))["cssContentSize"]
-        clip = {"x": 0, "y": 0, "width": size["width"],
-                "height": min(size["height"], MAX_SHOT_HEIGHT), "scale": 1}
-        shot = await tools.call("Page.captureScreenshot", format="png", clip=clip,
-                                captureBeyondViewport=True)
+        clip = {
+            "x": 0,
+            "y": 0,
+            "width": size["width"],
+            "height": min(size["height"], MAX_SHOT_HEIGHT),
+            "scale": 1,
+        }
+        shot = await tools.call(
+            "Page.captureScreenshot", format="png", clip=clip, captureBeyondViewport=True
+        )
         screenshot.write_bytes(base64.b64decode(shot["data"]))
     return found
 
 
 async def check_pages(ws_url: str, base: str, pages, shots: Path | None) -> list[str]:
     from tornado.websocket import websocket_connect
+
     socket = await websocket_connect(ws_url, max_message_size=64 * 2**20)
     tools = DevTools(socket)
     for domain in ("Page", "Runtime", "Log", "Network"):
@@ -207,8 +234,9 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as profile:
         proc, ws_url = start_chromium(args.chromium, Path(profile))
         try:
-            found = asyncio.run(check_pages(ws_url, f"http://127.0.0.1:{port}", args.pages,
-                                            args.screenshots))
+            found = asyncio.run(
+                check_pages(ws_url, f"http://127.0.0.1:{port}", args.pages, args.screenshots)
+            )
         finally:
             proc.terminate()
             proc.wait(timeout=30)

@@ -11,12 +11,12 @@ Run: ``python docs/tools/check_history.py [PATH ...] [--strict]`` (default: ever
 text file); prints ``path:line: [kind] text`` and a count per kind; with ``--strict`` exits
 with 1 when it found any.
 """
+
 from __future__ import annotations
 
 import argparse
 import re
 import subprocess
-import sys
 from collections import Counter
 from pathlib import Path
 
@@ -29,23 +29,41 @@ PATTERNS = {
     "date": re.compile(r"\b20\d\d-[01]\d-[0-3]\d\b"),
     "before/after timing": re.compile(
         rf"{_TIME}[^.;]{{0,60}}?\b(?:instead of|against)\b[^.;]{{0,40}}?{_TIME}|"
-        rf"\b(?:instead of|was|were)\s+{_TIME}", re.I),
+        rf"\b(?:instead of|was|were)\s+{_TIME}",
+        re.I,
+    ),
     "run narration": re.compile(
         r"\bon this machine\b|\btoday\b|"
-        r"\bmeasured (?:cold|idle|warm)\b|\bfresh clone\b", re.I),
+        r"\bmeasured (?:cold|idle|warm)\b|\bfresh clone\b",
+        re.I,
+    ),
     "issue pointer": re.compile(r"\bissues?\b\s*(?:#?\d+|:)|\(issue\b", re.I),
     "spec section": re.compile(r"\bSPEC\s+sections?\s+\d", re.I),
     "README pointer": re.compile(r"\(README\b|\bREADME[,:)]|\bREADME\s+\"|see README", re.I),
 }
 #: files that hold the patterns themselves
 SKIP = {"docs/tools/check_history.py", "tests/test_docs.py"}
-TEXT_SUFFIXES = {".py", ".md", ".rst", ".txt", ".toml", ".cfg", ".ini", ".yml", ".yaml",
-                 ".html", ".css", ".js", ""}
+TEXT_SUFFIXES = {
+    ".py",
+    ".md",
+    ".rst",
+    ".txt",
+    ".toml",
+    ".cfg",
+    ".ini",
+    ".yml",
+    ".yaml",
+    ".html",
+    ".css",
+    ".js",
+    "",
+}
 
 
 def tracked_files(root: Path = ROOT) -> list[Path]:
-    names = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True,
-                           check=True).stdout.split()
+    names = subprocess.run(
+        ["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True
+    ).stdout.split()
     return [root / n for n in names if n not in SKIP and Path(n).suffix in TEXT_SUFFIXES]
 
 
@@ -77,8 +95,10 @@ def main(argv=None) -> int:
             shown = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
             print(f"{shown}:{number}: [{kind}] {line[:160]}")
     total = sum(kinds.values())
-    print(f"{total} lines" + (": " + ", ".join(f"{k} {v}" for k, v in kinds.most_common())
-                              if total else ""))
+    print(
+        f"{total} lines"
+        + (": " + ", ".join(f"{k} {v}" for k, v in kinds.most_common()) if total else "")
+    )
     return 1 if args.strict and total else 0
 
 

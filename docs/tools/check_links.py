@@ -5,6 +5,7 @@ target page. External links are not followed (the site must build without a netw
 Run: ``python docs/tools/check_links.py docs/_build/html``; prints the broken links and
 exits with 1 when there is one.
 """
+
 from __future__ import annotations
 
 import sys
@@ -13,8 +14,14 @@ from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 #: attributes that hold a link, by tag
-LINK_ATTRIBUTES = {"a": "href", "link": "href", "img": "src", "script": "src",
-                   "source": "src", "iframe": "src"}
+LINK_ATTRIBUTES = {
+    "a": "href",
+    "link": "href",
+    "img": "src",
+    "script": "src",
+    "source": "src",
+    "iframe": "src",
+}
 
 
 class _Page(HTMLParser):
@@ -47,8 +54,7 @@ def internal(link: str) -> bool:
 
 def site_pages(root: Path) -> list[Path]:
     """The pages of the site (not the theme's templates copied under _static)."""
-    return [p for p in sorted(root.rglob("*.html"))
-            if p.relative_to(root).parts[0] != "_static"]
+    return [p for p in sorted(root.rglob("*.html")) if p.relative_to(root).parts[0] != "_static"]
 
 
 def broken_links(root: Path) -> list[str]:

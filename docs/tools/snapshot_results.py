@@ -12,6 +12,7 @@
 Run from the repository root: ``python docs/tools/snapshot_results.py``
 (``--results DIR``, ``--report FILE`` for other locations).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,24 +27,49 @@ ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "docs" / "_data"
 #: the report's figures the documentation shows: file under docs/_static -> alt text in
 #: report/index.html
-FIGURES = {"tongue_and_fold.png": "curves",
-           "crosscheck_histories.png": "cross-check convergence histories"}
-CROSSCHECKS = ("crosscheck_0.20", "crosscheck_0.15", "crosscheck_0.25",
-               "crosscheck_0.20_no_gravity")
+FIGURES = {
+    "tongue_and_fold.png": "curves",
+    "crosscheck_histories.png": "cross-check convergence histories",
+}
+CROSSCHECKS = (
+    "crosscheck_0.20",
+    "crosscheck_0.15",
+    "crosscheck_0.25",
+    "crosscheck_0.20_no_gravity",
+)
 WHOLE = ("fe_order", "frequencies", "threshold")
 #: what the pages read of a cross-check side and of a convergence study
-SIDE_KEYS = ("value", "error", "status", "resolution", "sequence", "extensibility",
-             "finite_stiffness_value", "H_error")
-STUDY_KEYS = ("axis", "model", "resolution_key", "resolution", "rows", "observed_order",
-              "extrapolated", "failures", "case")
+SIDE_KEYS = (
+    "value",
+    "error",
+    "status",
+    "resolution",
+    "sequence",
+    "extensibility",
+    "finite_stiffness_value",
+    "H_error",
+)
+STUDY_KEYS = (
+    "axis",
+    "model",
+    "resolution_key",
+    "resolution",
+    "rows",
+    "observed_order",
+    "extrapolated",
+    "failures",
+    "case",
+)
 
 
 def trim_crosscheck(data: dict) -> dict:
     """The rows, settings and case of a saved cross-check, with each side's sequences."""
     out = {k: data[k] for k in ("case", "rows", "success", "failures", "settings")}
     for side in ("modal", "fem"):
-        out[side] = {name: {k: entry[k] for k in SIDE_KEYS if k in entry}
-                     for name, entry in data[side].items()}
+        out[side] = {
+            name: {k: entry[k] for k in SIDE_KEYS if k in entry}
+            for name, entry in data[side].items()
+        }
     return out
 
 
@@ -62,21 +88,31 @@ def snapshot(results: Path) -> dict:
         data = record["data"]
         if "unavailable" in data:
             continue
-        sections[name] = (trim_crosscheck(data) if name in CROSSCHECKS else
-                          trim_convergence(data) if name == "convergence" else data)
+        sections[name] = (
+            trim_crosscheck(data)
+            if name in CROSSCHECKS
+            else trim_convergence(data)
+            if name == "convergence"
+            else data
+        )
         provenance[name] = record["provenance"]
     commits = {p["git_commit"] for p in provenance.values()}
     if len(commits) > 1:
         raise SystemExit(f"the saved sections come from several commits: {sorted(commits)}")
     first = next(iter(provenance.values()), {})
-    return {"git_commit": first.get("git_commit"), "git_dirty": first.get("git_dirty"),
-            "beamcheck_version": first.get("beamcheck_version"),
-            "settings": "default (make report)", "sections": sections}
+    return {
+        "git_commit": first.get("git_commit"),
+        "git_dirty": first.get("git_dirty"),
+        "beamcheck_version": first.get("beamcheck_version"),
+        "settings": "default (make report)",
+        "sections": sections,
+    }
 
 
 def extract_figure(report: Path, alt: str, colours: int = 64) -> bytes:
     """The PNG with alt text ``alt`` in the self-contained report page, as a palette PNG."""
     from PIL import Image
+
     text = report.read_text(encoding="utf-8")
     match = re.search(rf"<img alt='{re.escape(alt)}' src='data:image/png;base64,([^']+)'", text)
     if match is None:

@@ -1,4 +1,5 @@
 """Element formulations behind one interface (:class:`fem.elements.base.ElementType`)."""
+
 from __future__ import annotations
 
 from fem.elements.base import ElementType

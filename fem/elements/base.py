@@ -11,6 +11,7 @@ Element DOFs are ``d = (u_0, w_0, theta_0, ..., u_p, w_p, theta_p)`` node by nod
 x towards z) at the element's p + 1 nodes (fem.mesh); ``d`` may carry a trailing time
 axis.
 """
+
 from __future__ import annotations
 
 import abc

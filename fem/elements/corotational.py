@@ -9,7 +9,8 @@ The chord angle itself is never formed modulo 2 pi, so a rigid rotation of any a
 (several full turns included) gives zero local deformation and zero forces exactly;
 the only limit is |theta_bar_i| < pi inside one element. The local element is the
 linear Euler-Bernoulli one: N = EA u_l / L0, (M1, M2) = EI/L0 [[4, 2], [2, 4]] theta_bar
-(Kelvin-Voigt on their rates: the axial and bending strain rates of the local element). Inextensible and unshearable limit: psi = theta at the
+(Kelvin-Voigt on their rates: the axial and bending strain rates of the local element).
+Inextensible and unshearable limit: psi = theta at the
 nodes, so psi_tip = theta_tip.
 
 Inertia: the constant consistent mass of linear interpolation of the translations plus
@@ -23,6 +24,7 @@ convective terms to the residual and its tangents. Measured on the default case
 (gravity, tip mass), the first-frequency error at 8/16/32/64 elements is 3.2e-4,
 7.9e-5, 1.9e-5, 4.5e-6 (the lumped mass gives 2.2e-3 ... 3.4e-5).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -40,8 +42,9 @@ class Corotational(ElementType):
 
     def __init__(self, order: int = 1):
         if order != 1:
-            raise BadInput(f"order must be 1 for the corotational element (two nodes), "
-                             f"got {order!r}")
+            raise BadInput(
+                f"order must be 1 for the corotational element (two nodes), got {order!r}"
+            )
 
     def points(self):
         """One nominal point: the local element's deformations are element-wide."""
@@ -54,8 +57,9 @@ class Corotational(ElementType):
         """Linear Euler-Bernoulli local element on (u_l, theta_bar1, theta_bar2):
         EA/L0 for the stretch, EI/L0 [[4, 2], [2, 4]] for the end rotations."""
         EI = section.EI / Le
-        return np.array([[[section.EA / Le, 0.0, 0.0], [0.0, 4.0 * EI, 2.0 * EI],
-                          [0.0, 2.0 * EI, 4.0 * EI]]])
+        return np.array(
+            [[[section.EA / Le, 0.0, 0.0], [0.0, 4.0 * EI, 2.0 * EI], [0.0, 2.0 * EI, 4.0 * EI]]]
+        )
 
     def tip_angle(self, Le, d):
         return np.asarray(d[5], dtype=float)

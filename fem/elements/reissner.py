@@ -32,6 +32,7 @@ Measured on the default case (gravity, tip mass) at p = 1, the first-frequency e
 integration the consistent mass adds its over-stiffening to the element's, the lumped
 mass largely cancels it (the classical pairing).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -49,8 +50,11 @@ class Reissner(ElementType):
     stiff = (0, 1)
 
     def __init__(self, order: int = 1):
-        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) \
-                or not 1 <= order <= MAX_ORDER:
+        if (
+            isinstance(order, bool)
+            or not isinstance(order, (int, np.integer))
+            or not 1 <= order <= MAX_ORDER
+        ):
             raise BadInput(f"order must be an integer in [1, {MAX_ORDER}], got {order!r}")
         self.order = int(order)
         self._nodes = gll_nodes(self.order)[0]
@@ -87,4 +91,5 @@ class Reissner(ElementType):
         xi = np.asarray(xi, dtype=float)
         Nv, _ = lagrange(self._nodes, xi)
         return xi.reshape(xi.shape + (1,) * (d.ndim - 1)) * Le + np.tensordot(
-            Nv, d[0::3], axes=1), np.tensordot(Nv, d[1::3], axes=1)
+            Nv, d[0::3], axes=1
+        ), np.tensordot(Nv, d[1::3], axes=1)

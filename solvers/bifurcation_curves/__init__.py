@@ -8,9 +8,16 @@ augmented (bordered) system (Govaerts 2000; the method of MatCont and Bifurcatio
 - :mod:`solvers.bifurcation_curves.curve`: :func:`continue_curve` (both directions, the
   extrema of mu and the cusps), :class:`BifurcationCurve`, :func:`points_at`.
 """
+
 from solvers.bifurcation_curves.augmented import CURVE_KINDS, SingularityCurve
 from solvers.bifurcation_curves.curve import BifurcationCurve, continue_curve, points_at
 from solvers.bifurcation_curves.family import TwoParameterFamily
 
-__all__ = ["BifurcationCurve", "CURVE_KINDS", "SingularityCurve", "TwoParameterFamily",
-           "continue_curve", "points_at"]
+__all__ = [
+    "BifurcationCurve",
+    "CURVE_KINDS",
+    "SingularityCurve",
+    "TwoParameterFamily",
+    "continue_curve",
+    "points_at",
+]

@@ -51,6 +51,7 @@ located by the engine: the minimum of the tongue in a_x is the instability thres
 on fold curves, cusps, where the quadratic coefficient w^T R_xx[v, v] of the normal form
 changes sign (two fold branches meet; Kuznetsov Sect. 8.2).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -82,7 +83,7 @@ class _Linearisation:
     """Everything (MA1)-(MA4) give at one point (cached per point)."""
 
     F: np.ndarray
-    J: object            # dense ndarray or CSR, as the family's R_x
+    J: object  # dense ndarray or CSR, as the family's R_x
     J_mu: np.ndarray
     v: np.ndarray
     w: np.ndarray
@@ -109,8 +110,15 @@ class SingularityCurve:
     :meth:`init_borders` at the start point (done by :func:`continue_curve`).
     """
 
-    def __init__(self, family: TwoParameterFamily, kind: str = "fold", free=None,
-                 x_fixed=None, fd_step: float = FD_STEP, difference: str = "central"):
+    def __init__(
+        self,
+        family: TwoParameterFamily,
+        kind: str = "fold",
+        free=None,
+        x_fixed=None,
+        fd_step: float = FD_STEP,
+        difference: str = "central",
+    ):
         if kind not in CURVE_KINDS:
             raise BadInput(f"kind must be one of {CURVE_KINDS}, got {kind!r}")
         n = family.n_unknowns
@@ -118,9 +126,11 @@ class SingularityCurve:
         self.free = _mask("free", free, n, default=True)
         self.crit = {"fold": self.free, "PD": np.ones(n, bool), "BP": ~self.free}[kind]
         if not self.crit.any():
-            raise BadInput(f"the singular block of the {kind} kind is empty: free must "
-                           f"leave out the symmetry-breaking unknowns for BP and must not "
-                           f"be empty for fold")
+            raise BadInput(
+                f"the singular block of the {kind} kind is empty: free must "
+                f"leave out the symmetry-breaking unknowns for BP and must not "
+                f"be empty for fold"
+            )
         self.x_fixed = np.zeros(n) if x_fixed is None else np.asarray(x_fixed, float).copy()
         if self.x_fixed.shape != (n,):
             raise BadInput(f"x_fixed must have shape ({n},), got {self.x_fixed.shape}")
@@ -185,8 +195,9 @@ class SingularityCurve:
     def null_vectors(self, A):
         """(v, w, g) of (MA1) from one factorisation (condensed for the mixed FE form)."""
         m = A.shape[0]
-        lu = factorization(bordered_matrix(A, self.b, np.append(self.c, 0.0)),
-                           self._crit_eliminable)
+        lu = factorization(
+            bordered_matrix(A, self.b, np.append(self.c, 0.0)), self._crit_eliminable
+        )
         e = np.zeros(m + 1)
         e[-1] = 1.0
         vg = lu.solve(e)
@@ -205,8 +216,14 @@ class SingularityCurve:
         x, lam = self.full_x(X), float(X[-1])
         lin = self._linearise(X, mu)
         out = dict(self.family.record(x, lam, mu))
-        out.update({self.family.lam: lam, self.family.mu: float(mu), "g": float(lin.F[-1]),
-                    "null_vector": lin.v / np.linalg.norm(lin.v)})
+        out.update(
+            {
+                self.family.lam: lam,
+                self.family.mu: float(mu),
+                "g": float(lin.F[-1]),
+                "null_vector": lin.v / np.linalg.norm(lin.v),
+            }
+        )
         if self.kind == "fold":
             out["cusp_test"] = lin.cusp
         return out
@@ -225,8 +242,9 @@ class SingularityCurve:
             raise RuntimeError("call init_borders before evaluating the curve")
         x, lam = self.full_x(X), float(X[-1])
         fam = self.family
-        R_x, R_lam, R_mu = fam.jacobian(x, lam, mu,
-                                        with_mu=self.n_free > 0 or self.difference != "central")
+        R_x, R_lam, R_mu = fam.jacobian(
+            x, lam, mu, with_mu=self.n_free > 0 or self.difference != "central"
+        )
         R = fam.residual(x, lam, mu)
         v, w, g = self.null_vectors(self.matrix(R_x))
         V, W = np.zeros(self.n), np.zeros(self.n)
@@ -237,7 +255,7 @@ class SingularityCurve:
             minus, h = fam.jacobian(x - eps * V, lam, mu), 2.0 * eps
         else:
             minus, h = (R_x, R_lam, R_mu), eps
-        grad_x = -(plus[0] - minus[0]).T @ W / h                                  # (MA3-4)
+        grad_x = -(plus[0] - minus[0]).T @ W / h  # (MA3-4)
         g_lam = -W @ (plus[1] - minus[1]) / h
         g_mu = -W @ (plus[2] - minus[2]) / h
         f = self.free
@@ -247,7 +265,6 @@ class SingularityCurve:
         self._cache = _Linearisation(np.append(R[f], g), J, J_mu, v, w, cusp)
         self._cache_key = key
         return self._cache
-
 
 
 def _block(M, rows: np.ndarray, cols: np.ndarray):
@@ -279,7 +296,6 @@ def _mask(name: str, value, n: int, default: bool) -> np.ndarray:
         raise BadInput(f"{name} indices must lie in [0, {n - 1}], got {value!r}")
     mask[value.astype(int)] = True
     return mask
-
 
 
 __all__ = ["CURVE_KINDS", "DIFFERENCES", "FD_STEP", "SingularityCurve"]

@@ -1,6 +1,7 @@
 """The continuation of a bifurcation curve (solvers.bifurcation_curves.augmented) in both
 directions from a start, its codimension-2 points (extrema of mu, cusps) and its points at
 a given mu."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -43,48 +44,82 @@ class BifurcationCurve:
     options: ContinuationOptions | None = None
 
     def to_json(self) -> dict:
-        return to_jsonable({"kind": self.kind, "lam": self.lam, "mu": self.mu,
-                            "success": self.success, "message": self.message,
-                            "wall_time": self.wall_time, "points": self.points,
-                            "special_points": self.special_points,
-                            "counters": [b.counters() for b in self.branches], **self.meta})
+        return to_jsonable(
+            {
+                "kind": self.kind,
+                "lam": self.lam,
+                "mu": self.mu,
+                "success": self.success,
+                "message": self.message,
+                "wall_time": self.wall_time,
+                "points": self.points,
+                "special_points": self.special_points,
+                "counters": [b.counters() for b in self.branches],
+                **self.meta,
+            }
+        )
 
     def __repr__(self) -> str:
         kinds = ", ".join(sp["kind"] for sp in self.special_points) or "none"
-        return (f"BifurcationCurve({self.kind} in ({self.lam}, {self.mu}): {len(self.points)} "
-                f"points, special points {kinds}, success={self.success}, "
-                f"message={self.message!r})")
+        return (
+            f"BifurcationCurve({self.kind} in ({self.lam}, {self.mu}): {len(self.points)} "
+            f"points, special points {kinds}, success={self.success}, "
+            f"message={self.message!r})"
+        )
 
     def _repr_html_(self) -> str:
         from solvers.tables import html_summary
-        return html_summary(f"{self.kind} curve in ({self.lam}, {self.mu})",
-                            [("points", len(self.points)), ("success", self.success),
-                             ("message", self.message), ("wall time [s]", self.wall_time)],
-                            self.special_points, ["kind", self.lam, self.mu, "located"])
+
+        return html_summary(
+            f"{self.kind} curve in ({self.lam}, {self.mu})",
+            [
+                ("points", len(self.points)),
+                ("success", self.success),
+                ("message", self.message),
+                ("wall time [s]", self.wall_time),
+            ],
+            self.special_points,
+            ["kind", self.lam, self.mu, "located"],
+        )
 
     def to_dataframe(self, special: bool = False):
         """One row per point of the curve (lam, mu and the family's record scalars), or
         with ``special`` its minima, maxima and cusps. Needs pandas (the ``table``
         extra)."""
         from solvers.tables import dataframe
-        return dataframe(self.special_points if special else self.points,
-                         (["kind"] if special else []) + [self.lam, self.mu])
+
+        return dataframe(
+            self.special_points if special else self.points,
+            (["kind"] if special else []) + [self.lam, self.mu],
+        )
 
     def special_points_dataframe(self):
         """:meth:`to_dataframe` of the special points."""
         return self.to_dataframe(special=True)
 
-    def plot(self, ax=None, y: str | None = None, color: str = "k", label: str | None = None,
-             special_points: bool = True):
+    def plot(
+        self,
+        ax=None,
+        y: str | None = None,
+        color: str = "k",
+        label: str | None = None,
+        special_points: bool = True,
+    ):
         """The curve in the (lam, ``y``) plane (``y`` default mu, or another entry of
         its points) in path order, its minima, maxima and cusps marked and labelled.
         Returns the axes (analysis.plotting.plot_curves draws tongue and fold curve
         together, against the level too)."""
         from solvers.plotting import axes, mark_special_points
+
         ax = axes(ax)
         y = y or self.mu
-        ax.plot([p[self.lam] for p in self.points], [p[y] for p in self.points], color + "-",
-                lw=1, label=label or f"{self.kind} curve")
+        ax.plot(
+            [p[self.lam] for p in self.points],
+            [p[y] for p in self.points],
+            color + "-",
+            lw=1,
+            label=label or f"{self.kind} curve",
+        )
         if special_points:
             mark_special_points(ax, self.special_points, self.lam, y, color)
         ax.set_xlabel(self.lam)
@@ -93,9 +128,15 @@ class BifurcationCurve:
         return ax
 
 
-def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
-                   options: ContinuationOptions | None = None, directions=(1, -1),
-                   progress=None) -> BifurcationCurve:
+def continue_curve(
+    curve: SingularityCurve,
+    x0,
+    lam0: float,
+    mu0: float,
+    options: ContinuationOptions | None = None,
+    directions=(1, -1),
+    progress=None,
+) -> BifurcationCurve:
     """Follow the bifurcation curve of ``curve`` through a guess (x0, lam0) at mu0.
 
     Parameters
@@ -117,7 +158,7 @@ def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
     X0, _ = correct_at(curve, X, mu0, options)
     curve.init_borders(X0, mu0)
     borders = (curve.b.copy(), curve.c.copy())
-    detect = ("fold",) if "fold" in options.detect else ()   # the family's PD/BP tests
+    detect = ("fold",) if "fold" in options.detect else ()  # the family's PD/BP tests
 
     def step_done(point):
         curve.update_borders(point.x, point.lam)
@@ -143,15 +184,27 @@ def continue_curve(curve: SingularityCurve, x0, lam0: float, mu0: float,
     success = all(b.success for _, b in runs)
     message = "; ".join(f"direction {d:+d}: {b.message}" for d, b in runs)
     log.info("%s curve: %d points, %s", curve.kind, len(points), message)
-    return BifurcationCurve(curve.kind, curve.family.lam, curve.family.mu, ordered, success,
-                            message, time.perf_counter() - start, points,
-                            [s for s in specials if s is not None], problem=curve,
-                            options=options)
+    return BifurcationCurve(
+        curve.kind,
+        curve.family.lam,
+        curve.family.mu,
+        ordered,
+        success,
+        message,
+        time.perf_counter() - start,
+        points,
+        [s for s in specials if s is not None],
+        problem=curve,
+        options=options,
+    )
 
 
 def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
-    out = {k: v for k, v in record.items()
-           if np.isscalar(v) and not isinstance(v, (complex, np.complexfloating))}
+    out = {
+        k: v
+        for k, v in record.items()
+        if np.isscalar(v) and not isinstance(v, (complex, np.complexfloating))
+    }
     out.update({curve.family.lam: float(X[-1]), curve.family.mu: float(mu)})
     if special:
         out["special"] = special
@@ -162,7 +215,7 @@ def _special(curve: SingularityCurve, point) -> dict | None:
     """A located special point of the engine as a curve special point: a fold of the
     curve in mu is a "minimum" or "maximum" of mu."""
     kind = point.kind
-    if kind == "fold":                # dmu/ds from - to + along the run: a minimum
+    if kind == "fold":  # dmu/ds from - to + along the run: a minimum
         kind = "minimum" if point.test_values["a"] < 0 < point.test_values["b"] else "maximum"
     elif kind != "cusp":
         return None
@@ -171,9 +224,9 @@ def _special(curve: SingularityCurve, point) -> dict | None:
     return out
 
 
-
-def points_at(result: BifurcationCurve, mu: float,
-              options: ContinuationOptions | None = None) -> list:
+def points_at(
+    result: BifurcationCurve, mu: float, options: ContinuationOptions | None = None
+) -> list:
     """The curve's points at the parameter value mu, one per crossing of mu by the
     computed curve, each corrected at fixed mu (Newton on (MA2)) from the linear
     interpolation of its two neighbours (with ``options``, default the curve's own); a

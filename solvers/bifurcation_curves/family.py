@@ -1,6 +1,7 @@
 """A two-parameter family R(x; lam, mu) = 0 built from the one-parameter AlgebraicProblems
 of a system, each with its own exact derivatives (the input of the bifurcation curves,
 solvers.bifurcation_curves.augmented)."""
+
 from __future__ import annotations
 
 from collections import OrderedDict
@@ -36,8 +37,7 @@ class TwoParameterFamily:
             raise BadInput(f"the two parameters must differ, got lam = mu = {lam!r}")
         for name in (lam, mu):
             if not hasattr(system.params, name):
-                raise BadInput(f"parameter must be a field of the system's params, got "
-                               f"{name!r}")
+                raise BadInput(f"parameter must be a field of the system's params, got {name!r}")
         self.build, self.system, self.lam, self.mu = build, system, lam, mu
         self._problems = {lam: OrderedDict(), mu: OrderedDict()}
         self.n_unknowns = int(self.problem(lam, getattr(system.params, mu)).n_unknowns)
@@ -50,8 +50,11 @@ class TwoParameterFamily:
             fixed = self.mu if parameter == self.lam else self.lam
             system = with_parameter(self.system, fixed, key)
             last = next(reversed(cache.values()), None)
-            cache[key] = last.with_system(system) if hasattr(last, "with_system") \
+            cache[key] = (
+                last.with_system(system)
+                if hasattr(last, "with_system")
                 else self.build(system, parameter)
+            )
             if len(cache) > _PROBLEM_CACHE:
                 cache.popitem(last=False)
         cache.move_to_end(key)
@@ -64,8 +67,9 @@ class TwoParameterFamily:
     def eliminable(self):
         """Unknowns the problems hold in a diagonal block of R_x (the resultants of the
         mixed FE form; solvers.linalg condenses them), or None."""
-        return getattr(self.problem(self.lam, getattr(self.system.params, self.mu)),
-                       "eliminable", None)
+        return getattr(
+            self.problem(self.lam, getattr(self.system.params, self.mu)), "eliminable", None
+        )
 
     def jacobian(self, x, lam: float, mu: float, with_mu: bool = True):
         """(R_x as the problem gives it, dense or sparse; R_lam; R_mu or None). R_mu from
@@ -74,13 +78,15 @@ class TwoParameterFamily:
         R_mu = None
         if with_mu:
             other = self.problem(self.mu, lam)
-            R_mu = (other.parameter_derivative(x, mu) if hasattr(other, "parameter_derivative")
-                    else other.jacobian(x, mu)[1])
+            R_mu = (
+                other.parameter_derivative(x, mu)
+                if hasattr(other, "parameter_derivative")
+                else other.jacobian(x, mu)[1]
+            )
         return R_x, np.asarray(R_lam, dtype=float), R_mu
 
     def record(self, x, lam: float, mu: float) -> dict:
         return self.problem(self.lam, mu).record(x, lam)
-
 
 
 __all__ = ["TwoParameterFamily"]

@@ -19,10 +19,24 @@ Palc, Tangents, Predictor, events and BranchSwitching):
 - :mod:`solvers.continuation.switching`: the start of a new branch at a period doubling
   or a branch point.
 """
-from solvers.continuation.corrector import (Corrector, CorrectorFailure, correct_along, correct_at,
-                                            unknown_scale)
+
+from solvers.continuation.corrector import (
+    Corrector,
+    CorrectorFailure,
+    correct_along,
+    correct_at,
+    unknown_scale,
+)
 from solvers.continuation.stepping import continuation
 from solvers.continuation.switching import switch_at_branch_point, switch_at_period_doubling
 
-__all__ = ["Corrector", "CorrectorFailure", "continuation", "correct_along", "correct_at",
-           "switch_at_branch_point", "switch_at_period_doubling", "unknown_scale"]
+__all__ = [
+    "Corrector",
+    "CorrectorFailure",
+    "continuation",
+    "correct_along",
+    "correct_at",
+    "switch_at_branch_point",
+    "switch_at_period_doubling",
+    "unknown_scale",
+]

@@ -20,6 +20,7 @@ solvers.protocol.with_parameter), a singular factorisation (numpy.linalg.LinAlgE
 which solvers.linalg raises for SuperLU's too), a floating-point overflow. Any other
 exception is a programming error and propagates: a step is never halved around a bug.
 """
+
 from __future__ import annotations
 
 import math
@@ -118,8 +119,15 @@ class Corrector:
         return Jx, np.asarray(Jl, dtype=float)
 
     # --- correctors -----------------------------------------------------------------
-    def correct(self, z_guess, t, max_update: float = math.inf, near_singular: bool = False,
-                chord: bool = True, accept_chord: bool = False):
+    def correct(
+        self,
+        z_guess,
+        t,
+        max_update: float = math.inf,
+        near_singular: bool = False,
+        chord: bool = True,
+        accept_chord: bool = False,
+    ):
         """Newton on R = 0, t . (z - z_guess) = 0 (Eq. C2); returns (z, Jx, Jl, updates)
         with the Jacobian at the accepted z (None, None when a chord update accepted it),
         or raises CorrectorFailure. The last factorisation, of [J; t^T], is kept for the
@@ -155,12 +163,17 @@ class Corrector:
                 bound = tol * (1.0 + np.max(np.abs(z)))
                 converged = r_norm <= self.opt.residual_tol and step <= bound
                 contracting = step <= rate * previous
-                if accept_chord and lu is not None and contracting \
-                        and r_norm <= self.opt.residual_tol and step <= (1.0 - rate) * bound:
+                if (
+                    accept_chord
+                    and lu is not None
+                    and contracting
+                    and r_norm <= self.opt.residual_tol
+                    and step <= (1.0 - rate) * bound
+                ):
                     self.branch.n_newton += its
                     return z, None, None, its + chords
                 if lu is None or converged or not contracting or chords >= budget:
-                    break                          # a Newton update at this z
+                    break  # a Newton update at this z
                 z, previous, chords = z + dz, step, chords + 1
                 self.branch.n_chord += 1
             try:
@@ -169,21 +182,26 @@ class Corrector:
                 self._last_factorization = (Jx, t, lu)
                 dz = -np.asarray(lu.solve(np.append(R, t @ (z - z_guess))))
             except EVALUATION_ERRORS as err:
-                raise CorrectorFailure(f"evaluation failed at {self.problem.parameter}="
-                                       f"{lam:.10g}: {err}") from err
+                raise CorrectorFailure(
+                    f"evaluation failed at {self.problem.parameter}={lam:.10g}: {err}"
+                ) from err
             self._check_finite(R, dz, lam)
             r_norm, step = float(np.max(np.abs(R))), float(np.max(np.abs(dz)))
             if r_norm <= self.opt.residual_tol and step <= tol * (1.0 + np.max(np.abs(z))):
                 self.branch.n_newton += its
                 return z, Jx, Jl, its + chords
             if step > max_update:
-                raise CorrectorFailure(f"Newton update {step:.3g} exceeds {max_update:.3g} "
-                                       f"at {self.problem.parameter}={lam:.10g}")
+                raise CorrectorFailure(
+                    f"Newton update {step:.3g} exceeds {max_update:.3g} "
+                    f"at {self.problem.parameter}={lam:.10g}"
+                )
             z, previous = z + dz, step
         self.branch.n_newton += self.opt.max_newton
-        raise CorrectorFailure(f"no convergence in {self.opt.max_newton} Newton iterations "
-                               f"near {self.problem.parameter}={lam:.10g} (|R| = {r_norm:.3g}, "
-                               f"last update {step:.3g})")
+        raise CorrectorFailure(
+            f"no convergence in {self.opt.max_newton} Newton iterations "
+            f"near {self.problem.parameter}={lam:.10g} (|R| = {r_norm:.3g}, "
+            f"last update {step:.3g})"
+        )
 
     def chord_correct(self, z_guess, t, lu):
         """The point of R = 0, t . (z - z_guess) = 0 by chord updates with a given
@@ -231,8 +249,9 @@ class Corrector:
             return last[2]
         if np.all(self.scale == 1.0):
             return factorization(bordered_matrix(Jx, Jl, t), self.eliminate)
-        return _ScaledFactorization(factorization(bordered_matrix(Jx, Jl, t / self.scale),
-                                                  self.eliminate), self.scale)
+        return _ScaledFactorization(
+            factorization(bordered_matrix(Jx, Jl, t / self.scale), self.eliminate), self.scale
+        )
 
     def _update(self, z, z_guess, t, lu):
         """R(z) and, when a factorisation ``lu`` is given, the chord update
@@ -241,18 +260,23 @@ class Corrector:
         try:
             R = np.asarray(self.problem.residual(x, lam), dtype=float)
             self.branch.n_residual += 1
-            dz = np.zeros(z.size) if lu is None else \
-                -np.asarray(chord_solver(lu)(np.append(R, t @ (z - z_guess))))
+            dz = (
+                np.zeros(z.size)
+                if lu is None
+                else -np.asarray(chord_solver(lu)(np.append(R, t @ (z - z_guess))))
+            )
         except EVALUATION_ERRORS as err:
-            raise CorrectorFailure(f"evaluation failed at {self.problem.parameter}="
-                                   f"{lam:.10g}: {err}") from err
+            raise CorrectorFailure(
+                f"evaluation failed at {self.problem.parameter}={lam:.10g}: {err}"
+            ) from err
         self._check_finite(R, dz, lam)
         return R, dz
 
     def _check_finite(self, R, dz, lam: float) -> None:
         if not (np.all(np.isfinite(R)) and np.all(np.isfinite(dz))):
-            raise CorrectorFailure(f"non-finite residual or update at "
-                                   f"{self.problem.parameter}={lam:.10g}")
+            raise CorrectorFailure(
+                f"non-finite residual or update at {self.problem.parameter}={lam:.10g}"
+            )
 
 
 class _ScaledFactorization:
@@ -295,5 +319,11 @@ def correct_along(problem, x0, lam0: float, direction, options: ContinuationOpti
     return x, lam, its
 
 
-__all__ = ["Corrector", "CorrectorFailure", "EVALUATION_ERRORS", "correct_along",
-           "correct_at", "unknown_scale"]
+__all__ = [
+    "Corrector",
+    "CorrectorFailure",
+    "EVALUATION_ERRORS",
+    "correct_along",
+    "correct_at",
+    "unknown_scale",
+]

@@ -20,6 +20,7 @@ A sign change between two consecutive points is located by Brent's method on the
 arclength sigma in (0, ds) along the chord, every trial point corrected with the
 constraint t_k . (z - z_k) = sigma.
 """
+
 from __future__ import annotations
 
 import logging
@@ -103,30 +104,36 @@ class Events:
         arclength; located points are appended to the branch (before b). Returns a stop
         message, after which nothing more is appended, when a kind in ``stop_on`` was
         located, else ""."""
-        changed = [kind for kind, value_a in a.tests.items()
-                   if kind in b.tests and _sign(value_a) * _sign(b.tests[kind]) < 0]
+        changed = [
+            kind
+            for kind, value_a in a.tests.items()
+            if kind in b.tests and _sign(value_a) * _sign(b.tests[kind]) < 0
+        ]
         stops = [kind for kind in changed if kind in self.opt.stop_on]
         if stops and self.opt.bracket_stops:
             found = {stops[0]: self.bracketed(stops[0], a, b)}
         else:
-            found = {kind: self.locate(kind, a, b, chord="BP" not in changed)
-                     for kind in changed}
+            found = {kind: self.locate(kind, a, b, chord="BP" not in changed) for kind in changed}
         found = _merge_pitchfork_vertex(found, math.sqrt(self.opt.newton_tol))
         for sigma, special, st in sorted(found.values(), key=lambda item: item[0]):
             if special.kind == "NS" and torus_pair(special.record["multipliers"]) is None:
-                log.info("NS test zero at %s=%.10g is a neutral saddle (no complex pair on "
-                         "the unit circle): not a special point", self.problem.parameter,
-                         special.lam)
+                log.info(
+                    "NS test zero at %s=%.10g is a neutral saddle (no complex pair on "
+                    "the unit circle): not a special point",
+                    self.problem.parameter,
+                    special.lam,
+                )
                 continue
             special.index = len(self.corrector.branch.points)
             self.corrector.branch.special_points.append(special)
             if st is not None:
                 self.append(st, sigma, special.kind)
-            log.info("%s located at %s=%.12g", special.kind, self.problem.parameter,
-                     special.lam)
+            log.info("%s located at %s=%.12g", special.kind, self.problem.parameter, special.lam)
             if special.kind in self.opt.stop_on:
-                return f"stopped at the {special.kind} point {self.problem.parameter}=" \
-                       f"{special.lam:.10g}"
+                return (
+                    f"stopped at the {special.kind} point {self.problem.parameter}="
+                    f"{special.lam:.10g}"
+                )
         return ""
 
     def locate(self, kind: str, a: State, b: State, chord: bool = True):
@@ -157,26 +164,37 @@ class Events:
             st = states[near]
             guess = st.z + (sigma - near) / float(a.t @ st.t) * st.t
             z, Jx, Jl, its = self.corrector.correct(
-                guess, a.t, max_update=self.opt.update_limit * self.opt.ds_max,
-                near_singular=near_singular, chord=chord)
+                guess,
+                a.t,
+                max_update=self.opt.update_limit * self.opt.ds_max,
+                near_singular=near_singular,
+                chord=chord,
+            )
             return self.state(z, *tangent(self.corrector, Jx, Jl, a.t), its, record=False)
 
         def f(sigma: float) -> float:
             if sigma not in states:
                 try:
                     states[sigma] = corrected(sigma)
-                except CorrectorFailure:      # exactly singular at sigma: step aside
+                except CorrectorFailure:  # exactly singular at sigma: step aside
                     states[sigma] = corrected(sigma + 0.5 * xtol)
             return value(states[sigma])
 
         values = {"a": value(a), "b": value(b)}
         try:
-            sigma, result = scipy.optimize.brentq(f, 0.0, sigma_b, xtol=xtol,
-                                                  maxiter=self.opt.max_locate,
-                                                  full_output=True, disp=False)
+            sigma, result = scipy.optimize.brentq(
+                f,
+                0.0,
+                sigma_b,
+                xtol=xtol,
+                maxiter=self.opt.max_locate,
+                full_output=True,
+                disp=False,
+            )
             if not result.converged:
-                raise CorrectorFailure(f"Brent's method did not converge in "
-                                       f"{result.iterations} iterations")
+                raise CorrectorFailure(
+                    f"Brent's method did not converge in {result.iterations} iterations"
+                )
             values["located"] = f(sigma)
             st = states[sigma]
             message = ""
@@ -192,7 +210,8 @@ class Events:
                 f"the {kind} test function jumps instead of crossing zero between "
                 f"{self.problem.parameter}={lam_a:.10g} and {lam_b:.10g} (value "
                 f"{values['located']:.3g} at the sign change, {values['a']:.3g} and "
-                f"{values['b']:.3g} at the ends): the step crossed onto another branch")
+                f"{values['b']:.3g} at the ends): the step crossed onto another branch"
+            )
         special = self.special_point(kind, st, a, b, values, message)
         inner = st if 0.0 < sigma < sigma_b and not message else None
         return sigma, special, inner
@@ -205,18 +224,33 @@ class Events:
         sigma_b = float(a.t @ (b.z - a.z))
         sigma, st = (0.0, a) if abs(values["a"]) < abs(values["b"]) else (sigma_b, b)
         values["located"] = values["a" if st is a else "b"]
-        return sigma, self.special_point(kind, st, a, b, values,
-                                         "bracketed, not located (bracket_stops)"), None
+        return (
+            sigma,
+            self.special_point(kind, st, a, b, values, "bracketed, not located (bracket_stops)"),
+            None,
+        )
 
-    def special_point(self, kind: str, st: State, a: State, b: State, values: dict,
-                      message: str) -> SpecialPoint:
+    def special_point(
+        self, kind: str, st: State, a: State, b: State, values: dict, message: str
+    ) -> SpecialPoint:
         """The SpecialPoint of ``kind`` at ``st`` (located unless there is a ``message``),
         bracketed by the consecutive points a and b."""
         st = self.add_record(st)
         x, lam = self.corrector.x_lam(st.z)
         bracket = (self.corrector.x_lam(a.z)[1], self.corrector.x_lam(b.z)[1])
-        return SpecialPoint(kind, lam, x, values, bracket, (0.0, float(a.t @ (b.z - a.z))),
-                            -1, st.t.copy(), st.record, located=not message, message=message)
+        return SpecialPoint(
+            kind,
+            lam,
+            x,
+            values,
+            bracket,
+            (0.0, float(a.t @ (b.z - a.z))),
+            -1,
+            st.t.copy(),
+            st.record,
+            located=not message,
+            message=message,
+        )
 
 
 def _test_value(kind: str, st: State, ref_bp: float) -> float:
@@ -240,8 +274,10 @@ def _merge_pitchfork_vertex(found: dict, tol: float) -> dict:
         return found
     bp.lam, bp.x, bp.tangent, bp.record = fold.lam, fold.x, fold.tangent, fold.record
     bp.test_values["fold_located"] = fold.test_values["located"]
-    bp.message = (f"coincides with a fold of the path (symmetric pitchfork); placed at the "
-                  f"fold, {abs(s_fold - s_bp):.2g} in arclength from the zero of the BP test")
+    bp.message = (
+        f"coincides with a fold of the path (symmetric pitchfork); placed at the "
+        f"fold, {abs(s_fold - s_bp):.2g} in arclength from the zero of the BP test"
+    )
     return {"BP": (s_fold, bp, st_fold)}
 
 

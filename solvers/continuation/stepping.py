@@ -13,6 +13,7 @@ corrector fails, whose tangent turns by more than max_angle or whose test functi
 is halved (``shrink``); one that converged in at most ``fast_newton`` iterations lets
 the next grow by ``grow``, up to ds_max.
 """
+
 from __future__ import annotations
 
 import logging
@@ -30,8 +31,14 @@ from solvers.results import Branch, BranchPoint
 log = logging.getLogger(__name__)
 
 
-def continuation(problem, x0, lam0: float, options: ContinuationOptions | None = None,
-                 tangent=None, progress=None) -> Branch:
+def continuation(
+    problem,
+    x0,
+    lam0: float,
+    options: ContinuationOptions | None = None,
+    tangent=None,
+    progress=None,
+) -> Branch:
     """Follow the branch of R(x, lam) = 0 through (x0, lam0).
 
     Parameters
@@ -114,15 +121,19 @@ class _Run:
                 log.debug("step rejected (%s); ds -> %.3g", fail, ds)
                 if ds < self.opt.ds_min:
                     _, lam = self.corrector.x_lam(a.z)
-                    self.finish(1, f"stopped at {self.problem.parameter}={lam:.10g} after "
-                                   f"{self.branch.n_steps} steps: the step size fell below "
-                                   f"ds_min={self.opt.ds_min:g} ({fail}); the "
-                                   f"{len(self.branch.points)} converged points computed so "
-                                   f"far are kept", start)
+                    self.finish(
+                        1,
+                        f"stopped at {self.problem.parameter}={lam:.10g} after "
+                        f"{self.branch.n_steps} steps: the step size fell below "
+                        f"ds_min={self.opt.ds_min:g} ({fail}); the "
+                        f"{len(self.branch.points)} converged points computed so "
+                        f"far are kept",
+                        start,
+                    )
                     return self.branch
                 continue
             self.branch.n_steps += 1
-            if stop:                       # the points beyond a stop point are dropped
+            if stop:  # the points beyond a stop point are dropped
                 self.finish(0, stop, start)
                 return self.branch
             self.append(b, ds)
@@ -145,21 +156,29 @@ class _Run:
         st = self.events.state(z, *tangent(corrector, Jx, Jl, t_ref), its)
         if direction is None and self.opt.direction < 0:
             st.t = -st.t
-            st.bp_test = (-st.bp_test[0], st.bp_test[1])     # det [J; -t^T] = -det [J; t^T]
+            st.bp_test = (-st.bp_test[0], st.bp_test[1])  # det [J; -t^T] = -det [J; t^T]
             st.tests = self.events.test_values(st)
         return st
 
     def step(self, a: State, ds: float, previous: State | None = None) -> State:
         """The next point at arclength ds from a (Eqs. C1, C2), or CorrectorFailure."""
         corrector = self.corrector
-        z, Jx, Jl, its = corrector.correct(predict(a, ds, previous, self.opt), a.t,
-                                           max_update=self.opt.update_limit * self.opt.ds_max,
-                                           accept_chord=corrector.refines_tangents)
-        t, bp_test = tangent(corrector, Jx, Jl, a.t) if Jx is not None \
+        z, Jx, Jl, its = corrector.correct(
+            predict(a, ds, previous, self.opt),
+            a.t,
+            max_update=self.opt.update_limit * self.opt.ds_max,
+            accept_chord=corrector.refines_tangents,
+        )
+        t, bp_test = (
+            tangent(corrector, Jx, Jl, a.t)
+            if Jx is not None
             else refined_tangent(corrector, z, a.t)
+        )
         if t @ a.t < math.cos(self.opt.max_angle):
-            raise CorrectorFailure(f"the tangent turned by {math.acos(min(1, t @ a.t)):.3g} "
-                                   f"rad > max_angle={self.opt.max_angle:g}")
+            raise CorrectorFailure(
+                f"the tangent turned by {math.acos(min(1, t @ a.t)):.3g} "
+                f"rad > max_angle={self.opt.max_angle:g}"
+            )
         return self.events.state(z, t, bp_test, its)
 
     def clip_to_bounds(self, a: State, b: State):
@@ -175,8 +194,10 @@ class _Run:
                     z, Jx, Jl, its = corrector.correct(z_guess, corrector.unit_normal(None))
                 except CorrectorFailure:
                     return b, f"{name}={bound:g} passed (the bound itself did not converge)"
-                return (self.events.state(z, *tangent(corrector, Jx, Jl, a.t), its),
-                        f"reached {name}={bound:g}")
+                return (
+                    self.events.state(z, *tangent(corrector, Jx, Jl, a.t), its),
+                    f"reached {name}={bound:g}",
+                )
         return b, ""
 
     def append(self, st: State, ds: float, special: str = "") -> None:

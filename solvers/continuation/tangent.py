@@ -5,6 +5,7 @@ the previous tangent, t = y / |y|, so its orientation follows t_ref; the same
 factorisation gives the branch-point test det [[R_x, R_lam], [t^T]] (Govaerts 2000,
 Sect. 3-4), which changes sign at a simple branch point.
 """
+
 from __future__ import annotations
 
 import math
@@ -56,9 +57,15 @@ def refined_tangent(corrector: Corrector, z, t_ref):
     rhs[-1] = 1.0
     start = lu.solve(rhs)
     options = corrector.opt
-    y, info = spla.gmres(spla.LinearOperator((n + 1,) * 2, matvec=preconditioned, dtype=float),
-                         start, x0=start.copy(), rtol=options.tangent_tol, atol=0.0,
-                         restart=options.tangent_products, maxiter=1)
+    y, info = spla.gmres(
+        spla.LinearOperator((n + 1,) * 2, matvec=preconditioned, dtype=float),
+        start,
+        x0=start.copy(),
+        rtol=options.tangent_tol,
+        atol=0.0,
+        restart=options.tangent_products,
+        maxiter=1,
+    )
     if info != 0:
         return tangent(corrector, *corrector.jacobian(z), t_ref)
     sign, logdet = lu.slogdet()

@@ -16,10 +16,19 @@ The package is cut along its seams:
 - :mod:`solvers.hb.stability`: Hill's stability scheduled along a finished branch
   (Hill's method itself is solvers.hill).
 """
+
 from solvers.hb.basis import FourierBasis, default_n_samples, harmonic_tail
 from solvers.hb.newton import HBSolution
 from solvers.hb.problem import HarmonicBalanceProblem
 from solvers.hb.stability import STABILITY_KEYS, fill_stability, special_point_stability
 
-__all__ = ["FourierBasis", "HBSolution", "HarmonicBalanceProblem", "STABILITY_KEYS",
-           "default_n_samples", "fill_stability", "harmonic_tail", "special_point_stability"]
+__all__ = [
+    "FourierBasis",
+    "HBSolution",
+    "HarmonicBalanceProblem",
+    "STABILITY_KEYS",
+    "default_n_samples",
+    "fill_stability",
+    "harmonic_tail",
+    "special_point_stability",
+]

@@ -30,6 +30,7 @@ rows hold no acceleration and the other rows no rate of y, so with S = J0_yy^{-1
 the exact Hill problem of the other DOFs, without the infinite eigenvalues of the
 massless rows and with fewer unknowns.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,9 +44,11 @@ from solvers.linalg import read_only, schur_complement
 
 #: The Hill matrices (solvers.hill Eq. H1; J0 is the Jacobian HB3) as sums of
 #: factor G[X] D^order over the tangents X = K (dr/dq), C (dr/dv), M (dr/da).
-_HILL_TERMS = {"J0": (("K", 0, 1.0), ("C", 1, 1.0), ("M", 2, 1.0)),
-               "J1": (("C", 0, 1.0), ("M", 1, 2.0)),
-               "J2": (("M", 0, 1.0),)}
+_HILL_TERMS = {
+    "J0": (("K", 0, 1.0), ("C", 1, 1.0), ("M", 2, 1.0)),
+    "J1": (("C", 0, 1.0), ("M", 1, 2.0)),
+    "J2": (("M", 0, 1.0),),
+}
 
 
 class GalerkinAssembly:
@@ -54,8 +57,13 @@ class GalerkinAssembly:
     and columns by ``dof_scale`` (both (n_dof,)), from a linearisation
     (:meth:`linearise`) that caches every block it gives."""
 
-    def __init__(self, basis: FourierBasis, space: CoefficientSpace,
-                 residual_scale: np.ndarray, dof_scale: np.ndarray):
+    def __init__(
+        self,
+        basis: FourierBasis,
+        space: CoefficientSpace,
+        residual_scale: np.ndarray,
+        dof_scale: np.ndarray,
+    ):
         self.basis, self.space = basis, space
         self.residual_scale, self.dof_scale = residual_scale, dof_scale
         self._pattern_key = None
@@ -67,10 +75,12 @@ class GalerkinAssembly:
         them."""
         tau, Q, V, A = states
         tan = sample_tangents(system, Q, V, A, tau)
-        tables = {name: self.basis.spectrum_table(getattr(tan, name))
-                  for name in ("K", "C", "M")}
-        return {"tan": tan, "tables": tables,
-                "nonzero": {name: nonzero_rows(t) for name, t in tables.items()}}
+        tables = {name: self.basis.spectrum_table(getattr(tan, name)) for name in ("K", "C", "M")}
+        return {
+            "tan": tan,
+            "tables": tables,
+            "nonzero": {name: nonzero_rows(t) for name, t in tables.items()},
+        }
 
     def hill_block(self, entry: dict, subspace: str, name: str, w: float):
         """Hill's matrix ``name`` (J0, J1, J2) on the non-algebraic DOFs of ``subspace``
@@ -108,10 +118,13 @@ class GalerkinAssembly:
         if (name, rows, cols) in entry:
             return entry[(name, rows, cols)]
         tan, pat = entry["tan"], self.pattern(entry["tan"], rows, cols)
-        terms = [(entry["tables"][t], entry["nonzero"][t], order, factor)
-                 for t, order, factor in _HILL_TERMS[name]]
-        data = self.basis.galerkin_block(tan.rows, tan.cols, pat, terms, w,
-                                         self.residual_scale, self.dof_scale)
+        terms = [
+            (entry["tables"][t], entry["nonzero"][t], order, factor)
+            for t, order, factor in _HILL_TERMS[name]
+        ]
+        data = self.basis.galerkin_block(
+            tan.rows, tan.cols, pat, terms, w, self.residual_scale, self.dof_scale
+        )
         J = sp.csr_matrix((data, pat["indices"], pat["indptr"]), shape=pat["shape"])
         entry[(name, rows, cols)] = J if entry["tan"].sparse else J.toarray()
         return entry[(name, rows, cols)]
@@ -128,16 +141,22 @@ class GalerkinAssembly:
             self._pattern_key = key
         if (rows, cols) not in self._pattern:
             m, r_mask, c_mask = self.basis.m, self.space.masks[rows], self.space.masks[cols]
-            row_sub = np.where(r_mask, np.cumsum(r_mask) - 1, -1)   # full -> subspace
+            row_sub = np.where(r_mask, np.cumsum(r_mask) - 1, -1)  # full -> subspace
             col_sub = np.where(c_mask, np.cumsum(c_mask) - 1, -1)
             order = np.lexsort((tan.cols, tan.rows))
             C, counts = galerkin_pattern(tan.rows, tan.cols, order, m, row_sub, col_sub)
             # read-only: solvers.linalg then finds its plans for them by their memory
-            indices, indptr = read_only(C.astype(np.int32),
-                                        np.concatenate([[0], np.cumsum(counts)]).astype(np.int32))
+            indices, indptr = read_only(
+                C.astype(np.int32), np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+            )
             self._pattern[(rows, cols)] = {
-                "order": order, "row_sub": row_sub, "col_sub": col_sub, "indices": indices,
-                "indptr": indptr, "shape": (counts.size, int(c_mask.sum()))}
+                "order": order,
+                "row_sub": row_sub,
+                "col_sub": col_sub,
+                "indices": indices,
+                "indptr": indptr,
+                "shape": (counts.size, int(c_mask.sum())),
+            }
         return self._pattern[(rows, cols)]
 
 

@@ -19,15 +19,21 @@ is the forced one with p = 2 and the system's Omega at twice the orbit's frequen
 harmonics are those of Omega_sys / 2 = Omega): the subspace HB5 is defined for p = 2, and
 with the forcing absent Omega_sys sets nothing but the period.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
 
 from physics.errors import BadInput
-from solvers.autonomous import (check_direction, conservative_reference,
-                                conservative_stability, orbit_energy, split_unknowns,
-                                unfolding_damping)
+from solvers.autonomous import (
+    check_direction,
+    conservative_reference,
+    conservative_stability,
+    orbit_energy,
+    split_unknowns,
+    unfolding_damping,
+)
 from solvers.hb.basis import harmonic_tail
 from solvers.hb.problem import HarmonicBalanceProblem
 from solvers.linalg import bordered_matrix, combine
@@ -63,14 +69,26 @@ class AutonomousHarmonicBalance:
     #: A residual costs far less than a Jacobian and its factorisation (solvers.hb).
     cheap_residual = True
 
-    def __init__(self, system, n_harmonics: int, phase_direction, damping=None,
-                 reference=None, symmetric: bool = True, hill=None):
+    def __init__(
+        self,
+        system,
+        n_harmonics: int,
+        phase_direction,
+        damping=None,
+        reference=None,
+        symmetric: bool = True,
+        hill=None,
+    ):
         n = int(system.n_dof)
         reference = conservative_reference(system, reference)
         self.system = system
         self.hb = HarmonicBalanceProblem.of(
-            system, n_harmonics, p=P_WRAPPED, hill=hill,
-            odd_dofs=system.lateral_dofs if symmetric else None)
+            system,
+            n_harmonics,
+            p=P_WRAPPED,
+            hill=hill,
+            odd_dofs=system.lateral_dofs if symmetric else None,
+        )
         self.n_harmonics = n_harmonics
         self.n_dof = n
         self.n_unknowns = self.hb.n_unknowns + 1
@@ -88,7 +106,7 @@ class AutonomousHarmonicBalance:
         b = self.hb.basis
         X = np.zeros((b.m, self.n_dof))
         X[2::2] = b.k[:, None] * c[None, :]
-        return self.hb.unknowns(X * self.hb.dof_scale ** 2)
+        return self.hb.unknowns(X * self.hb.dof_scale**2)
 
     def _damping_matrix(self, D):
         """G of Eq. (AH): D dq/dtheta projected, in the scaled unknowns and residual rows
@@ -97,8 +115,9 @@ class AutonomousHarmonicBalance:
         derivative = b.derivative(np.eye(b.m), 1.0)
         rows = np.repeat(hb.residual_scale, b.m)
         cols = np.repeat(hb.dof_scale, b.m)
-        full = sp.diags(rows) @ sp.kron(sp.csr_matrix(D), sp.csr_matrix(derivative)) \
-            @ sp.diags(cols)
+        full = (
+            sp.diags(rows) @ sp.kron(sp.csr_matrix(D), sp.csr_matrix(derivative)) @ sp.diags(cols)
+        )
         kept = hb._kept
         return sp.csr_matrix(full.tocsr()[kept][:, kept])
 
@@ -106,8 +125,7 @@ class AutonomousHarmonicBalance:
         """G on the sparsity pattern of the Jacobian J (G's entries lie in it: the mass
         couples harmonics of DOFs that the tangents couple), so that J + eps Omega G
         keeps J's pattern and the factorisation plans cached for it; dense for a dense J."""
-        key = (J.indices.ctypes.data, J.indptr.ctypes.data, J.nnz) if sp.issparse(J) \
-            else "dense"
+        key = (J.indices.ctypes.data, J.indptr.ctypes.data, J.nnz) if sp.issparse(J) else "dense"
         if key == "dense":
             if self._G_on is None:
                 self._G_on = (key, self._G.toarray())
@@ -117,8 +135,10 @@ class AutonomousHarmonicBalance:
             rows = np.repeat(np.arange(J.shape[0]), np.diff(J.indptr))
             data = np.asarray(self._G[rows, J.indices]).ravel()
             if not np.isclose(abs(data).sum(), abs(self._G.data).sum(), rtol=1e-12):
-                raise BadInput("the unfolding matrix D couples DOFs that the system's "
-                               "tangents do not: give a damping on their pattern")
+                raise BadInput(
+                    "the unfolding matrix D couples DOFs that the system's "
+                    "tangents do not: give a damping on their pattern"
+                )
             self._G_on = (key, sp.csr_matrix((data, J.indices, J.indptr), shape=J.shape))
         return self._G_on[1]
 
@@ -139,8 +159,7 @@ class AutonomousHarmonicBalance:
         Gx = self._G @ x
         J = combine((1.0, J), (eps * Omega, self._damping_on(J)))
         column = P_WRAPPED * dR + eps * Gx
-        return bordered_matrix(J, Omega * Gx, np.append(self._phase, 0.0)), \
-            np.append(column, 0.0)
+        return bordered_matrix(J, Omega * Gx, np.append(self._phase, 0.0)), np.append(column, 0.0)
 
     def jacobian_operator(self, y, Omega: float):
         """``apply(dy, dOmega)``: the product of the Jacobian of Eq. (AH) without
@@ -151,8 +170,11 @@ class AutonomousHarmonicBalance:
 
         def apply(dy, dOmega):
             dx, d_eps = np.asarray(dy[:-1], dtype=float), float(dy[-1])
-            top = inner(dx, P_WRAPPED * dOmega) + eps * Omega * (self._G @ dx) \
+            top = (
+                inner(dx, P_WRAPPED * dOmega)
+                + eps * Omega * (self._G @ dx)
                 + (Omega * d_eps + eps * dOmega) * Gx
+            )
             return np.append(top, self._phase @ dx)
 
         return apply
@@ -170,8 +192,7 @@ class AutonomousHarmonicBalance:
         out.update(orbit_energy(self.system, Q, V))
         if self.stability:
             out.update(self.stability_record(y, Omega))
-        out.update(hb_tail=harmonic_tail(self.hb.coefficients(x)),
-                   n_harmonics=self.n_harmonics)
+        out.update(hb_tail=harmonic_tail(self.hb.coefficients(x)), n_harmonics=self.n_harmonics)
         return out
 
     def stability_record(self, y, Omega: float) -> dict:
@@ -182,8 +203,12 @@ class AutonomousHarmonicBalance:
         out = self.hb.stability_record(x, P_WRAPPED * Omega)
         if out["stable"] is None:
             return out
-        return {**out, **conservative_stability(out["multipliers"], 2.0 * np.pi / Omega,
-                                                self.hb.hill_options.stability_tol)}
+        return {
+            **out,
+            **conservative_stability(
+                out["multipliers"], 2.0 * np.pi / Omega, self.hb.hill_options.stability_tol
+            ),
+        }
 
     # --- the orbit --------------------------------------------------------------------
     @property

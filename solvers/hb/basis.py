@@ -32,6 +32,7 @@ and the basis functions e_k of (HB1), is read off the DFT bins of F through the 
 formulas of cos / sin (:meth:`FourierBasis.galerkin_entries`); the derivative D in
 coefficient space is w k on the 2x2 block of harmonic k.
 """
+
 from __future__ import annotations
 
 import math
@@ -78,7 +79,7 @@ class FourierBasis:
         """Samples of the series (HB1), X (m, ...) -> (..., n) (n = N by default; a larger
         n is exact trigonometric interpolation)."""
         n = self.N if n_samples is None else int(n_samples)
-        if n < self.m:        # irfft would silently drop the harmonics above n / 2
+        if n < self.m:  # irfft would silently drop the harmonics above n / 2
             raise BadInput(f"n_samples must be at least 2H + 1 = {self.m}, got {n}")
         X = np.asarray(X, dtype=float)
         Z = np.zeros((self.H + 1,) + X.shape[1:], dtype=complex)
@@ -127,13 +128,13 @@ class FourierBasis:
         k = harm[:, None] * np.ones((1, m), dtype=int)
         l = np.ones((m, 1), dtype=int) * harm[None, :]
         rs, cs = is_sin[:, None] & np.ones((1, m), bool), np.ones((m, 1), bool) & is_sin[None, :]
-        n1 = np.where(~rs & cs, l - k, k - l)        # first term index
+        n1 = np.where(~rs & cs, l - k, k - l)  # first term index
         n2 = k + l
-        use_s = rs ^ cs                             # sin-cos and cos-sin use s
+        use_s = rs ^ cs  # sin-cos and cos-sin use s
         w2 = np.where(rs & cs, -1.0, 1.0)
         row_weight = np.where(harm == 0, 0.5, 1.0)[:, None] * np.ones((1, m))
-        offset = 2 * H                               # index n -> n + 2H in the full table
-        base = np.where(use_s, 4 * H + 1, 0)        # s table follows the c table
+        offset = 2 * H  # index n -> n + 2H in the full table
+        base = np.where(use_s, 4 * H + 1, 0)  # s table follows the c table
         self._i1 = (base + n1 + offset).ravel()
         self._i2 = (base + n2 + offset).ravel()
         self._w1 = row_weight.ravel()
@@ -156,10 +157,17 @@ class FourierBasis:
         c, s = C.real, -C.imag
         return np.concatenate([c[:, :0:-1], c, -s[:, :0:-1], s], axis=1)
 
-    def galerkin_entries(self, table: np.ndarray, p: np.ndarray, kl: np.ndarray,
-                         out: np.ndarray | None = None, slot_factor: np.ndarray | None = None,
-                         slot: np.ndarray | None = None, factor: float = 1.0,
-                         nonzero: np.ndarray | None = None) -> np.ndarray:
+    def galerkin_entries(
+        self,
+        table: np.ndarray,
+        p: np.ndarray,
+        kl: np.ndarray,
+        out: np.ndarray | None = None,
+        slot_factor: np.ndarray | None = None,
+        slot: np.ndarray | None = None,
+        factor: float = 1.0,
+        nonzero: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Entries (p, kl) of the Galerkin blocks of the functions of ``table``
         (:meth:`spectrum_table`): block p, flat entry kl = k m + l; with ``out``, added
         to it times factor slot_factor[slot] (the column factors of G D and G D^2).
@@ -169,23 +177,52 @@ class FourierBasis:
         slot_factor = np.ones(1) if slot_factor is None else slot_factor
         slot = np.zeros(np.size(p), dtype=np.int64) if slot is None else slot
         nonzero = nonzero_rows(table) if nonzero is None else nonzero
-        accumulate_galerkin(out, table, nonzero, p, kl, self._i1, self._w1, self._i2,
-                            self._w2, slot_factor, slot, float(factor))
+        accumulate_galerkin(
+            out,
+            table,
+            nonzero,
+            p,
+            kl,
+            self._i1,
+            self._w1,
+            self._i2,
+            self._w2,
+            slot_factor,
+            slot,
+            float(factor),
+        )
         return out
 
-    def galerkin_block(self, rows, cols, pattern: dict, terms, omega: float, row_scale,
-                       col_scale) -> np.ndarray:
+    def galerkin_block(
+        self, rows, cols, pattern: dict, terms, omega: float, row_scale, col_scale
+    ) -> np.ndarray:
         """The CSR data of sum_t factor_t G[X_t] D^order_t on a subspace pattern of
         :meth:`solvers.hb.assembly.GalerkinAssembly.pattern` (tangent entries ``rows``,
         ``cols``), rows and columns scaled by the DOF scales; ``terms``: (spectrum table, its
         nonzero rows, order 0-2, factor) per term, D at frequency ``omega``
         (solvers._hb_kernels galerkin_fill)."""
         return galerkin_fill(
-            rows, cols, pattern["order"], self.m, pattern["row_sub"], pattern["col_sub"],
-            pattern["indices"].size, tuple(t[0] for t in terms), tuple(t[1] for t in terms),
-            np.array([t[2] for t in terms]), np.array([t[3] for t in terms], dtype=float),
-            self._i1, self._w1, self._i2, self._w2, self.partner, omega * self.d1,
-            omega * omega * self.d2, row_scale, col_scale)
+            rows,
+            cols,
+            pattern["order"],
+            self.m,
+            pattern["row_sub"],
+            pattern["col_sub"],
+            pattern["indices"].size,
+            tuple(t[0] for t in terms),
+            tuple(t[1] for t in terms),
+            np.array([t[2] for t in terms]),
+            np.array([t[3] for t in terms], dtype=float),
+            self._i1,
+            self._w1,
+            self._i2,
+            self._w2,
+            self.partner,
+            omega * self.d1,
+            omega * omega * self.d2,
+            row_scale,
+            col_scale,
+        )
 
     def galerkin(self, F: np.ndarray) -> np.ndarray:
         """Galerkin matrices of sampled scalar functions, F (P, N) -> (P, m, m), exact for
@@ -209,8 +246,13 @@ def harmonic_tail(X: np.ndarray, fraction: float = 0.1) -> float:
     H = (X.shape[0] - 1) // 2
     n_top = max(1, math.ceil(fraction * H))
     total = np.linalg.norm(X[1:])
-    return float(np.linalg.norm(X[1 + 2 * (H - n_top):]) / total) if total > 0 else 0.0
+    return float(np.linalg.norm(X[1 + 2 * (H - n_top) :]) / total) if total > 0 else 0.0
 
 
-__all__ = ["FourierBasis", "default_n_samples", "harmonic_tail", "nonzero_rows",
-           "trigonometric_value"]
+__all__ = [
+    "FourierBasis",
+    "default_n_samples",
+    "harmonic_tail",
+    "nonzero_rows",
+    "trigonometric_value",
+]

@@ -7,6 +7,7 @@ the retained harmonics, where harmonic balance enforces the equations: above the
 truncated orbit's residual is not zero (kept, it made the modal model's orbit observable
 at H = 40, N = 20 4e-6 off, projected 4e-8).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -29,6 +30,7 @@ def series_maxima(system, basis: FourierBasis, X: np.ndarray, n_fine: int) -> di
     samples = observe(system, basis.to_time(X, n_fine))
     out = {}
     for i, ob in enumerate(observables_of(system)):
+
         def value(theta, i=i, ob=ob):
             return ob.measure(observe(system, basis.evaluate(X, theta))[i])
 
@@ -52,7 +54,8 @@ def orbit_maxima(system, states, omega: float, n_harmonics: int, n_fine: int) ->
         fine = np.fft.irfft(spectrum * n_fine, n=n_fine)
         out[ob.key] = refined_max(
             ob.measure(fine),
-            lambda theta, ob=ob, c=spectrum: ob.measure(trigonometric_value(c, theta)))
+            lambda theta, ob=ob, c=spectrum: ob.measure(trigonometric_value(c, theta)),
+        )
     return out
 
 
@@ -67,14 +70,23 @@ def refined_max(samples: np.ndarray, value) -> float:
     x = [(j - 1) * d_theta, j * d_theta, (j + 1) * d_theta]
     y = [-samples[j - 1], -samples[j], -samples[(j + 1) % samples.size]]
     try:
-        return -parabolic_minimum(lambda theta, _: -value(theta), x, y, (x[0], x[2]),
-                                  PEAK_PHASE_TOL, span_tol=PEAK_PHASE_SPAN,
-                                  noise_span=PEAK_PHASE_SPAN)[1]
+        return -parabolic_minimum(
+            lambda theta, _: -value(theta),
+            x,
+            y,
+            (x[0], x[2]),
+            PEAK_PHASE_TOL,
+            span_tol=PEAK_PHASE_SPAN,
+            noise_span=PEAK_PHASE_SPAN,
+        )[1]
     except ArithmeticError:
-        res = scipy.optimize.minimize_scalar(lambda theta: -value(theta), bounds=(x[0], x[2]),
-                                             method="bounded", options={"xatol": 1e-12})
+        res = scipy.optimize.minimize_scalar(
+            lambda theta: -value(theta),
+            bounds=(x[0], x[2]),
+            method="bounded",
+            options={"xatol": 1e-12},
+        )
         return float(max(samples[j], -res.fun))
 
 
-__all__ = ["PEAK_PHASE_SPAN", "PEAK_PHASE_TOL", "orbit_maxima", "refined_max",
-           "series_maxima"]
+__all__ = ["PEAK_PHASE_SPAN", "PEAK_PHASE_TOL", "orbit_maxima", "refined_max", "series_maxima"]

@@ -11,7 +11,7 @@ rows likewise, multiplied by the per-DOF ``residual_scale``; with ``odd_dofs`` a
 ``dof_harmonics`` they are restricted to a subspace (solvers.hb.subspace). DOF-major
 order keeps the Jacobian of a finite-element model banded (bandwidth m times that of its
 tangent), so SuperLU's default column ordering finds a fill-in close to the banded
-optimum: at 16 elements, H = 30 its factorisation takes 0.14 s against 1.06 s in
+optimum: at 16 elements, H = 30 its factorisation is about 7x faster than in
 harmonic-major order.
 
 The Jacobian dR/dX is exact (Eq. HB3, solvers.hb.assembly). Omega enters the residual
@@ -24,6 +24,7 @@ only through ``with_params``; their derivative is a central difference of the re
 that one scalar (exact to round-off for the parameters that enter affinely, as a_x,
 Gamma, c_d, eta_d do in both beam models), the only finite difference here.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -91,16 +92,29 @@ class HarmonicBalanceProblem:
     Hill's method; :func:`~solvers.hb.stability.fill_stability` does it afterwards on chosen points.
     """
 
-    def __init__(self, system, n_harmonics: int = 10, p: int = 2, parameter: str = "Omega",
-                 n_samples: int | None = None, dof_scale=None, residual_scale=None,
-                 hill: HillOptions | None = None, n_fine: int | None = None,
-                 odd_dofs=None, dof_harmonics=None, arclength_weights=None):
+    def __init__(
+        self,
+        system,
+        n_harmonics: int = 10,
+        p: int = 2,
+        parameter: str = "Omega",
+        n_samples: int | None = None,
+        dof_scale=None,
+        residual_scale=None,
+        hill: HillOptions | None = None,
+        n_fine: int | None = None,
+        odd_dofs=None,
+        dof_harmonics=None,
+        arclength_weights=None,
+    ):
         check_integer("n_harmonics", n_harmonics, 1, 200)
         check_integer("p", p, 1, 64)
         fields = {f.name for f in dataclasses.fields(system.params)}
         if parameter not in fields:
-            raise BadInput(f"parameter must be a field of the system's params "
-                           f"{sorted(fields)}, got {parameter!r}")
+            raise BadInput(
+                f"parameter must be a field of the system's params "
+                f"{sorted(fields)}, got {parameter!r}"
+            )
         H = int(n_harmonics)
         N = default_n_samples(H) if n_samples is None else n_samples
         check_integer("n_samples", N, 4 * H + 1, 1 << 16)
@@ -117,11 +131,20 @@ class HarmonicBalanceProblem:
         self.n_unknowns = int(np.count_nonzero(self._kept))
         self.dof_scale = _scale_vector("dof_scale", dof_scale, self.n_dof)
         self.residual_scale = _scale_vector("residual_scale", residual_scale, self.n_dof)
-        self.arclength_scale = None if arclength_weights is None else (1.0 / (np.sqrt(
-            _scale_vector("arclength_weights", arclength_weights, self.n_dof))
-            * self.dof_scale)).repeat(self.basis.m)[self._kept]
-        self._assembly = GalerkinAssembly(self.basis, self._space, self.residual_scale,
-                                          self.dof_scale)
+        self.arclength_scale = (
+            None
+            if arclength_weights is None
+            else (
+                1.0
+                / (
+                    np.sqrt(_scale_vector("arclength_weights", arclength_weights, self.n_dof))
+                    * self.dof_scale
+                )
+            ).repeat(self.basis.m)[self._kept]
+        )
+        self._assembly = GalerkinAssembly(
+            self.basis, self._space, self.residual_scale, self.dof_scale
+        )
         self.hill_options = hill or HillOptions()
         self.stability = True
         self.n_fine = max(256, 4 * N) if n_fine is None else n_fine
@@ -142,9 +165,11 @@ class HarmonicBalanceProblem:
         check_integer("n_harmonics", n_harmonics, 1, 200)
         counts = np.asarray(system.harmonics_per_dof(n_harmonics))
         if counts.max() > 200:
-            raise BadInput(f"n_harmonics must be at most {n_harmonics * 200 // counts.max()} "
-                             f"for this model, whose DOFs carry up to {counts.max()} harmonics "
-                             f"at n_harmonics={n_harmonics} (the basis allows 200)")
+            raise BadInput(
+                f"n_harmonics must be at most {n_harmonics * 200 // counts.max()} "
+                f"for this model, whose DOFs carry up to {counts.max()} harmonics "
+                f"at n_harmonics={n_harmonics} (the basis allows 200)"
+            )
         return cls(system, int(counts.max()), dof_harmonics=counts, **options)
 
     # --- coordinates ---------------------------------------------------------------
@@ -240,14 +265,17 @@ class HarmonicBalanceProblem:
         # the entries that are not zero on the whole orbit (of the FE beam's lumped mass
         # 36 of 1440, of its damping 424)
         kept = [nonzero_rows(values) for values in (tan.K, tan.C, tan.M)]
-        terms = [(tan.rows[k], tan.cols[k], values[k])
-                 for k, values in zip(kept, (tan.K, tan.C, tan.M))]
+        terms = [
+            (tan.rows[k], tan.cols[k], values[k]) for k, values in zip(kept, (tan.K, tan.C, tan.M))
+        ]
 
         def apply(dx: np.ndarray, dlam: float) -> np.ndarray:
             X = self.coefficients(dx)
             DX = b.derivative(X, w)
-            s = sum(apply_sampled(rows, cols, values, b.to_time(Y), self.n_dof)
-                    for (rows, cols, values), Y in zip(terms, (X, DX, b.derivative(DX, w))))
+            s = sum(
+                apply_sampled(rows, cols, values, b.to_time(Y), self.n_dof)
+                for (rows, cols, values), Y in zip(terms, (X, DX, b.derivative(DX, w)))
+            )
             product = (b.from_time(s) * self.residual_scale).T.ravel()[self._kept]
             return product + dR_dlam * float(dlam)
 
@@ -272,8 +300,10 @@ class HarmonicBalanceProblem:
 
     def _dR_dlam(self, x, lam, tan: Tangents, Q, V, A) -> np.ndarray:
         if self.parameter == "Omega":
-            s = (apply_sampled(tan.rows, tan.cols, tan.C, V, self.n_dof)
-                 + 2.0 * apply_sampled(tan.rows, tan.cols, tan.M, A, self.n_dof)) / float(lam)
+            s = (
+                apply_sampled(tan.rows, tan.cols, tan.C, V, self.n_dof)
+                + 2.0 * apply_sampled(tan.rows, tan.cols, tan.M, A, self.n_dof)
+            ) / float(lam)
             return (self.basis.from_time(s) * self.residual_scale).T.ravel()[self._kept]  # (HB4)
         h = 1e-6 * max(1.0, abs(float(lam)))
         return (self.residual(x, lam + h) - self.residual(x, lam - h)) / (2.0 * h)
@@ -285,8 +315,11 @@ class HarmonicBalanceProblem:
         :func:`~solvers.hb.stability.fill_stability` adds it to a finished branch)."""
         X = self.coefficients(x)
         system = self.system_at(lam)
-        out = {"Omega": float(system.params.Omega), self.parameter: float(lam),
-               "period": self.period(lam)}
+        out = {
+            "Omega": float(system.params.Omega),
+            self.parameter: float(lam),
+            "period": self.period(lam),
+        }
         out.update(self.observable_maxima(x, lam))
         if self.stability:
             out.update(self.stability_record(x, lam))
@@ -301,12 +334,20 @@ class HarmonicBalanceProblem:
             hill = self.hill(x, lam)
         except NumericalFailure as err:  # the point stands; only its stability is unknown
             log.warning("Hill's method failed at %s=%.8g: %s", self.parameter, lam, err)
-            return dict(multipliers=np.empty(0, dtype=complex),
-                        exponents=np.empty(0, dtype=complex), max_abs_multiplier=math.nan,
-                        stable=None, stability=f"unknown ({err})")
-        return dict(multipliers=hill.multipliers, exponents=hill.exponents,
-                    max_abs_multiplier=hill.max_abs_multiplier, stable=hill.stable,
-                    stability=classify(hill.multipliers, self.hill_options.stability_tol))
+            return dict(
+                multipliers=np.empty(0, dtype=complex),
+                exponents=np.empty(0, dtype=complex),
+                max_abs_multiplier=math.nan,
+                stable=None,
+                stability=f"unknown ({err})",
+            )
+        return dict(
+            multipliers=hill.multipliers,
+            exponents=hill.exponents,
+            max_abs_multiplier=hill.max_abs_multiplier,
+            stable=hill.stable,
+            stability=classify(hill.multipliers, self.hill_options.stability_tol),
+        )
 
     # --- analysis of a solution ----------------------------------------------------
     def hill_matrices(self, x: np.ndarray, lam: float) -> list:
@@ -319,14 +360,21 @@ class HarmonicBalanceProblem:
         entry = self._linearisation(x, lam)
         w = self.frequency(lam)
         subspaces = ("kept", "dropped") if self.symmetric else ("kept",)
-        return [tuple(self._assembly.hill_block(entry, name, J, w)
-                      for J in ("J0", "J1", "J2")) + (self._space.masks[name + "_q"],)
-                for name in subspaces]
+        return [
+            tuple(self._assembly.hill_block(entry, name, J, w) for J in ("J0", "J1", "J2"))
+            + (self._space.masks[name + "_q"],)
+            for name in subspaces
+        ]
 
     def hill(self, x: np.ndarray, lam: float) -> HillResult:
         """Floquet exponents and multipliers over the response period by Hill's method."""
-        return hill_floquet(self.hill_matrices(x, lam), self.n_dof, self.n_harmonics,
-                            self.frequency(lam), self.hill_options)
+        return hill_floquet(
+            self.hill_matrices(x, lam),
+            self.n_dof,
+            self.n_harmonics,
+            self.frequency(lam),
+            self.hill_options,
+        )
 
     def orbit(self, x: np.ndarray, lam: float, n_t: int = 256):
         """(tau, q, v) of the orbit at n_t phases of one response period, time last."""
@@ -347,13 +395,17 @@ class HarmonicBalanceProblem:
         system = self.system_at(lam)
         out = series_maxima(system, self.basis, self.coefficients(x), self.n_fine)
         if orbit_observables_of(system):
-            out.update(orbit_maxima(system, self.states(x, lam), self.frequency(lam),
-                                    self.basis.H, self.n_fine))
+            out.update(
+                orbit_maxima(
+                    system, self.states(x, lam), self.frequency(lam), self.basis.H, self.n_fine
+                )
+            )
         return out
 
     # --- Newton at a fixed parameter and initial guesses --------------------------------
-    def solve(self, x0: np.ndarray, lam: float, tol: float = 1e-10,
-              max_iter: int = 30) -> HBSolution:
+    def solve(
+        self, x0: np.ndarray, lam: float, tol: float = 1e-10, max_iter: int = 30
+    ) -> HBSolution:
         """Newton's method on R(x, lam) = 0 at fixed lam from x0
         (:func:`solvers.hb.newton.newton_at`, its convergence test and failures)."""
         return newton_at(self, x0, lam, tol, max_iter)
@@ -368,8 +420,10 @@ class HarmonicBalanceProblem:
         tau = np.asarray(history.tau)
         start = math.floor((tau[-1] - T) / T_f + 1e-9) * T_f
         if start < tau[0]:
-            raise BadInput(f"the history (tau {tau[0]:.6g} to {tau[-1]:.6g}) is shorter than "
-                           f"one response period T = {T:.6g}")
+            raise BadInput(
+                f"the history (tau {tau[0]:.6g} to {tau[-1]:.6g}) is shorter than "
+                f"one response period T = {T:.6g}"
+            )
         spline = scipy.interpolate.CubicSpline(tau, history.q, axis=1)
         samples = spline(start + self.basis.theta / self.frequency(lam))
         return self.unknowns(self.basis.from_time(samples))

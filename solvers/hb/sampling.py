@@ -6,6 +6,7 @@ theirs), entry p at (rows[p], cols[p]) with its N sampled values, which is what 
 Galerkin matrices of the exact Jacobian read (solvers.hb.assembly) and what
 :func:`apply_sampled` multiplies with.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -34,7 +35,7 @@ def sample_tangents(system, Q, V, A, tau) -> Tangents:
         return _batch_tangents(system.jacobians_batch(Q, V, A, tau), n, N)
     mats = [system.jacobians(Q[:, j], V[:, j], A[:, j], float(tau[j])) for j in range(N)]
     if not any(sp.issparse(M) for trio in mats for M in trio):
-        stack = np.asarray(mats, dtype=float)                       # (N, 3, n, n)
+        stack = np.asarray(mats, dtype=float)  # (N, 3, n, n)
         vals = stack.reshape(N, 3, n * n).transpose(1, 2, 0)
         rows, cols = np.divmod(np.arange(n * n), n)
         return Tangents(rows, cols, vals[0], vals[1], vals[2], sparse=False)
@@ -57,9 +58,14 @@ def _batch_tangents(batch, n: int, N: int) -> Tangents:
     rows = np.repeat(np.arange(n), np.diff(batch.indptr))
     M = np.asarray(batch.da, dtype=float)
     M = np.broadcast_to(M[:, None], (M.size, N)) if M.ndim == 1 else M
-    return Tangents(rows, np.asarray(batch.indices), np.asarray(batch.dq, dtype=float),
-                     np.asarray(batch.dv, dtype=float), M,
-                     sparse=not getattr(batch, "dense", False))
+    return Tangents(
+        rows,
+        np.asarray(batch.indices),
+        np.asarray(batch.dq, dtype=float),
+        np.asarray(batch.dv, dtype=float),
+        M,
+        sparse=not getattr(batch, "dense", False),
+    )
 
 
 def sample_residual(system, Q, V, A, tau) -> np.ndarray:
@@ -67,15 +73,18 @@ def sample_residual(system, Q, V, A, tau) -> np.ndarray:
     when the system has ``residual_batch`` (protocol item 9)."""
     if hasattr(system, "residual_batch"):
         return np.asarray(system.residual_batch(Q, V, A, tau), dtype=float)
-    return np.stack([system.residual(Q[:, j], V[:, j], A[:, j], float(tau[j]))
-                     for j in range(Q.shape[1])], axis=-1)
+    return np.stack(
+        [system.residual(Q[:, j], V[:, j], A[:, j], float(tau[j])) for j in range(Q.shape[1])],
+        axis=-1,
+    )
 
 
 def apply_sampled(rows, cols, values, X, n_dof) -> np.ndarray:
     """sum_p values[p, t] X[cols[p], t] into row rows[p]: sampled mat-vec, (n_dof, N)."""
     contrib = values * X[cols]
-    scatter = sp.csr_matrix((np.ones(rows.size), (rows, np.arange(rows.size))),
-                            shape=(n_dof, rows.size))
+    scatter = sp.csr_matrix(
+        (np.ones(rows.size), (rows, np.arange(rows.size))), shape=(n_dof, rows.size)
+    )
     return scatter @ contrib
 
 

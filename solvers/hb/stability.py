@@ -6,6 +6,7 @@ False and its stability filled in afterwards where it can change (:func:`fill_st
 then given to its special points (:func:`special_point_stability`). ``problem`` is a
 :class:`~solvers.hb.problem.HarmonicBalanceProblem` (its ``stability_record``).
 """
+
 from __future__ import annotations
 
 import math
@@ -15,8 +16,9 @@ import numpy as np
 from solvers.options import check_integer
 
 
-def fill_stability(problem, branch, stride: int = 8,
-                   ahead: dict | None = None, specials: bool = True) -> int:
+def fill_stability(
+    problem, branch, stride: int = 8, ahead: dict | None = None, specials: bool = True
+) -> int:
     """Hill's stability on a branch continued without it (``problem.stability`` False).
 
     Hill's method runs at every ``stride``-th point, the last one and every located
@@ -43,8 +45,11 @@ def fill_stability(problem, branch, stride: int = 8,
 
     def evaluate(i):
         if i not in done:
-            done[i] = ahead[i].result() if i in ahead else \
-                problem.stability_record(points[i].x, points[i].lam)
+            done[i] = (
+                ahead[i].result()
+                if i in ahead
+                else problem.stability_record(points[i].x, points[i].lam)
+            )
             points[i].record.update(done[i])
         return done[i]["stable"]
 
@@ -57,8 +62,9 @@ def fill_stability(problem, branch, stride: int = 8,
             return
         ends = [done[a], done[b]]
         decided = [e for e in ends if e["stability"] != "marginal"] or ends
-        if any(e["stable"] is None for e in ends) \
-                or any(e["stable"] != decided[0]["stable"] for e in decided):
+        if any(e["stable"] is None for e in ends) or any(
+            e["stable"] != decided[0]["stable"] for e in decided
+        ):
             mid = (a + b) // 2
             evaluate(mid)
             bracket(a, mid)
@@ -67,12 +73,18 @@ def fill_stability(problem, branch, stride: int = 8,
         where = "at both neighbours" if len(decided) == 2 else "beside a marginal point"
         for i in range(a + 1, b):
             points[i].record.update(
-                multipliers=np.empty(0, dtype=complex), exponents=np.empty(0, dtype=complex),
-                max_abs_multiplier=math.nan, stable=decided[0]["stable"],
-                stability=f"bracketed ({decided[0]['stability']} {where})")
+                multipliers=np.empty(0, dtype=complex),
+                exponents=np.empty(0, dtype=complex),
+                max_abs_multiplier=math.nan,
+                stable=decided[0]["stable"],
+                stability=f"bracketed ({decided[0]['stability']} {where})",
+            )
 
-    marks = sorted(set(range(0, len(points), stride)) | {len(points) - 1}
-                   | {i for i, pt in enumerate(points) if pt.special})
+    marks = sorted(
+        set(range(0, len(points), stride))
+        | {len(points) - 1}
+        | {i for i, pt in enumerate(points) if pt.special}
+    )
     for i in marks:
         evaluate(i)
     for a, b in zip(marks, marks[1:]):
@@ -92,8 +104,7 @@ def special_point_stability(problem, branch) -> None:
     and Hill's method runs at one that is none of them (a stop bracketed beyond the
     last point)."""
     for sp_ in branch.special_points:
-        same = [pt for pt in branch.points
-                if pt.lam == sp_.lam and np.array_equal(pt.x, sp_.x)]
+        same = [pt for pt in branch.points if pt.lam == sp_.lam and np.array_equal(pt.x, sp_.x)]
         if not same:
             sp_.record.update(problem.stability_record(sp_.x, sp_.lam))
         elif "stable" in same[0].record:

@@ -33,6 +33,7 @@ Algebraic DOFs (``system.algebraic_dofs``, optional): DOFs whose residual rows r
 g(q, v) - y (the resultants of the mixed finite-element form), eliminated from Hill's
 problem (Eq. HB6, solvers.hb.assembly).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -62,8 +63,7 @@ class CoefficientSpace:
         algebraic ("kept_y", "dropped_y") coefficients: the blocks of Hill's problem.
     """
 
-    def __init__(self, system, basis: FourierBasis, p: int, odd_dofs=None,
-                 dof_harmonics=None):
+    def __init__(self, system, basis: FourierBasis, p: int, odd_dofs=None, dof_harmonics=None):
         n_dof = int(system.n_dof)
         self.odd_dofs = None if odd_dofs is None else _odd_dof_mask(odd_dofs, n_dof, p)
         self.dof_harmonics = _dof_harmonics(dof_harmonics, n_dof, basis.H)
@@ -72,7 +72,7 @@ class CoefficientSpace:
         self.kept = symmetric & truncated
         self.algebraic = np.repeat(_algebraic_mask(system, n_dof), basis.m)
         self.masks = {"kept": self.kept, "dropped": ~symmetric & truncated}
-        for name in ("kept", "dropped"):             # Hill's blocks (Eq. HB6)
+        for name in ("kept", "dropped"):  # Hill's blocks (Eq. HB6)
             self.masks[name + "_q"] = self.masks[name] & ~self.algebraic
             self.masks[name + "_y"] = self.masks[name] & self.algebraic
 
@@ -109,10 +109,16 @@ def _dof_harmonics(dof_harmonics, n_dof: int, H: int) -> np.ndarray:
     if dof_harmonics is None:
         return np.full(n_dof, H)
     counts = np.asarray(dof_harmonics)
-    if counts.shape != (n_dof,) or not np.issubdtype(counts.dtype, np.integer) \
-            or counts.min() < 1 or counts.max() > H:
-        raise BadInput(f"dof_harmonics must be None or {n_dof} integers in [1, {H}] "
-                       f"(n_harmonics), got {dof_harmonics!r}")
+    if (
+        counts.shape != (n_dof,)
+        or not np.issubdtype(counts.dtype, np.integer)
+        or counts.min() < 1
+        or counts.max() > H
+    ):
+        raise BadInput(
+            f"dof_harmonics must be None or {n_dof} integers in [1, {H}] "
+            f"(n_harmonics), got {dof_harmonics!r}"
+        )
     return counts.astype(int)
 
 

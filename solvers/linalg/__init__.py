@@ -16,12 +16,24 @@
 - :mod:`solvers.linalg.patterns`: the caches keyed by sparsity patterns and
   :func:`bordered_matrix`.
 """
+
 from solvers.linalg.condensed import schur_complement
 from solvers.linalg.lu import DENSE_SOLVE_MAX, to_dense
 from solvers.linalg.patterns import bordered_matrix, read_only
 from solvers.linalg.solve import chord_solver, combine, factorization, factorize, linear_solve
 from solvers.linalg.substructures import SubstructuredArray, with_substructures
 
-__all__ = ["DENSE_SOLVE_MAX", "SubstructuredArray", "bordered_matrix", "chord_solver",
-           "combine", "factorization", "factorize", "linear_solve", "read_only",
-           "schur_complement", "to_dense", "with_substructures"]
+__all__ = [
+    "DENSE_SOLVE_MAX",
+    "SubstructuredArray",
+    "bordered_matrix",
+    "chord_solver",
+    "combine",
+    "factorization",
+    "factorize",
+    "linear_solve",
+    "read_only",
+    "schur_complement",
+    "to_dense",
+    "with_substructures",
+]

@@ -15,6 +15,7 @@ of a backward-stable LU of M (Govaerts & Pryce, BIT 30, 1990). The determinant i
 the computed factors, whose near-zero pivot of T and the large Delta it gives cancel in
 the product (the branch-point test takes its sign).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,13 +37,13 @@ class BorderedBandLU:
         if self.n_band == 0:
             self.corner_lu = DenseLU(corner)
             return
-        self.T = band[kl:].copy() if self.k else None        # for the refinement
+        self.T = band[kl:].copy() if self.k else None  # for the refinement
         self.lu, self.piv, info = lapack.dgbtrf(band, kl, ku, overwrite_ab=1)
         if info > 0:
             raise np.linalg.LinAlgError(f"banded LU: exactly singular pivot {info}")
         if self.k:
-            self.V = self._band_solve(border_col, False)         # T^-1 B
-            self.W = self._band_solve(border_row.T, True)        # T^-T C^T
+            self.V = self._band_solve(border_col, False)  # T^-1 B
+            self.W = self._band_solve(border_row.T, True)  # T^-T C^T
             self.corner_lu = DenseLU(corner - border_row @ self.V)
 
     def _band_solve(self, b, transposed: bool):

@@ -2,6 +2,7 @@
 finite-element form): the Schur complement of the others (the condensed Hill matrices of
 solvers.hb; the Newton solves condense inside the fronts of solvers.linalg.frontal).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -34,13 +35,28 @@ def schur_complement(A_rr, A_ry, d: np.ndarray, A_yr):
     group_ptr, group_ys = _cached_groups(A_yr)
     if A_rr.shape[0] > DENSE_SCHUR_MAX:
         return _sparse_schur(A_rr, A_ry, d, A_yr, group_ptr, group_ys)
-    S = dense_schur(A_rr.indptr, A_rr.indices, A_rr.data, A_ry.indptr, A_ry.indices,
-                    A_ry.data, A_yr.indptr, A_yr.indices, A_yr.data, 1.0 / d,
-                    group_ptr, group_ys, A_rr.shape[0])
+    S = dense_schur(
+        A_rr.indptr,
+        A_rr.indices,
+        A_rr.data,
+        A_ry.indptr,
+        A_ry.indices,
+        A_ry.data,
+        A_yr.indptr,
+        A_yr.indices,
+        A_yr.data,
+        1.0 / d,
+        group_ptr,
+        group_ys,
+        A_rr.shape[0],
+    )
     if np.count_nonzero(S) < DENSE_FILL * S.size:
         return sp.csr_matrix(S)
-    plan = exact_cached(_SUBSTRUCTURES, (A_rr, A_ry, A_yr), lambda: plan_substructures(
-        _schur_pattern(A_rr, A_ry, A_yr, group_ptr, group_ys)))
+    plan = exact_cached(
+        _SUBSTRUCTURES,
+        (A_rr, A_ry, A_yr),
+        lambda: plan_substructures(_schur_pattern(A_rr, A_ry, A_yr, group_ptr, group_ys)),
+    )
     return with_substructures(S, plan)
 
 
@@ -52,21 +68,21 @@ def _sparse_schur(A_rr, A_ry, d, A_yr, group_ptr, group_ys):
     (benchmarks/bench_hb_scaling.py)."""
     heads, tails, values = [A_rr.tocoo().row], [A_rr.tocoo().col], [A_rr.tocoo().data]
     for g in range(group_ptr.size - 1):
-        ys = group_ys[group_ptr[g]:group_ptr[g + 1]]
-        cols = A_yr.indices[A_yr.indptr[ys[0]]:A_yr.indptr[ys[0] + 1]]
-        C = np.stack([A_yr.data[A_yr.indptr[i]:A_yr.indptr[i + 1]] for i in ys]) \
-            / d[ys][:, None]
+        ys = group_ys[group_ptr[g] : group_ptr[g + 1]]
+        cols = A_yr.indices[A_yr.indptr[ys[0]] : A_yr.indptr[ys[0] + 1]]
+        C = np.stack([A_yr.data[A_yr.indptr[i] : A_yr.indptr[i + 1]] for i in ys]) / d[ys][:, None]
         R = A_ry[:, ys]
         rows = np.unique(R.indices)
         B = np.zeros((rows.size, ys.size))
-        B[np.searchsorted(rows, R.indices), np.repeat(np.arange(ys.size), np.diff(R.indptr))] \
-            = R.data
+        B[np.searchsorted(rows, R.indices), np.repeat(np.arange(ys.size), np.diff(R.indptr))] = (
+            R.data
+        )
         heads.append(np.repeat(rows, cols.size))
         tails.append(np.tile(cols, rows.size))
         values.append(-(B @ C).ravel())
-    return sp.csr_matrix((np.concatenate(values), (np.concatenate(heads),
-                                                   np.concatenate(tails))),
-                         shape=A_rr.shape)
+    return sp.csr_matrix(
+        (np.concatenate(values), (np.concatenate(heads), np.concatenate(tails))), shape=A_rr.shape
+    )
 
 
 _GROUPS: dict = {}
@@ -87,9 +103,21 @@ def _schur_pattern(A_rr, A_ry, A_yr, group_ptr, group_ys):
     20-30 ms where scipy's sparse product of the patterns took 0.64 s (3 el. p = 4,
     H = 30)."""
     ones = [np.ones(M.nnz) for M in (A_rr, A_ry, A_yr)]
-    S = dense_schur(A_rr.indptr, A_rr.indices, ones[0], A_ry.indptr, A_ry.indices, ones[1],
-                    A_yr.indptr, A_yr.indices, ones[2], -np.ones(A_yr.shape[0]), group_ptr,
-                    group_ys, A_rr.shape[0])
+    S = dense_schur(
+        A_rr.indptr,
+        A_rr.indices,
+        ones[0],
+        A_ry.indptr,
+        A_ry.indices,
+        ones[1],
+        A_yr.indptr,
+        A_yr.indices,
+        ones[2],
+        -np.ones(A_yr.shape[0]),
+        group_ptr,
+        group_ys,
+        A_rr.shape[0],
+    )
     return sp.csr_matrix(S != 0.0)
 
 

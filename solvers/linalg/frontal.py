@@ -22,6 +22,7 @@ a dense Schur complement of all nodes grew like its cube (benchmarks/bench_hb_sc
 One step of iterative refinement with A restores the digits the elimination of the stiff
 axial and shear resultants (EA / Le ~ 1e10 against bending ~ 1) costs.
 """
+
 from __future__ import annotations
 
 import zlib
@@ -47,6 +48,7 @@ class Front:
     """One front: the unknowns ``rows`` (indices of A), its interior first
     (``n_interior``), then its boundary, at places ``boundary`` of the separator; ``ys``
     the eliminated unknowns it condenses."""
+
     rows: np.ndarray
     n_interior: int
     ys: np.ndarray
@@ -58,6 +60,7 @@ class FrontalPlan:
     """The fronts of a pattern and its separator: ``separator`` (indices of A in their
     order, the last ``n_border`` the dense rows of the border) and the separator's band
     (kl, ku) when it is factorised banded (n_band > 0), else dense (n_band = 0)."""
+
     fronts: tuple
     separator: np.ndarray
     position: np.ndarray
@@ -78,31 +81,36 @@ def plan_fronts(A, y: np.ndarray) -> FrontalPlan:
     is_y = eliminated[members[ptr[:-1]]]
     r_groups, y_groups = np.flatnonzero(~is_y), np.flatnonzero(is_y)
     Q_rr, Q_ry = Q[r_groups][:, r_groups], Q[r_groups][:, y_groups]
-    C = ((Q_rr + Q_ry @ Q_ry.T) != 0).tocsr()          # after eliminating y
+    C = ((Q_rr + Q_ry @ Q_ry.T) != 0).tocsr()  # after eliminating y
     sizes = np.diff(ptr)[r_groups]
     interiors = _interiors(C, sizes)
     taken = np.zeros(r_groups.size, dtype=bool)
     taken[interiors] = True
     separator_groups = _separator_order(C, np.flatnonzero(~taken))
-    groups_rows = [members[ptr[g]:ptr[g + 1]] for g in r_groups]
-    separator = np.concatenate([groups_rows[g] for g in separator_groups[0]]
-                               + [np.zeros(0, np.int64)]).astype(np.int64)
+    groups_rows = [members[ptr[g] : ptr[g + 1]] for g in r_groups]
+    separator = np.concatenate(
+        [groups_rows[g] for g in separator_groups[0]] + [np.zeros(0, np.int64)]
+    ).astype(np.int64)
     position = np.full(n, -1, np.int64)
     position[separator] = np.arange(separator.size)
     n_band, kl = _band(C, separator_groups, sizes)
-    y_rows = [members[ptr[g]:ptr[g + 1]] for g in y_groups]
+    y_rows = [members[ptr[g] : ptr[g + 1]] for g in y_groups]
     fronts, assigned = [], np.zeros(y_groups.size, dtype=bool)
     for g in interiors:
-        near = np.setdiff1d(C.indices[C.indptr[g]:C.indptr[g + 1]], [g])
-        ys = Q_ry.indices[Q_ry.indptr[g]:Q_ry.indptr[g + 1]]
+        near = np.setdiff1d(C.indices[C.indptr[g] : C.indptr[g + 1]], [g])
+        ys = Q_ry.indices[Q_ry.indptr[g] : Q_ry.indptr[g + 1]]
         assigned[ys] = True
-        fronts.append(_front(groups_rows[g], [groups_rows[h] for h in near],
-                             [y_rows[k] for k in ys], position))
+        fronts.append(
+            _front(
+                groups_rows[g], [groups_rows[h] for h in near], [y_rows[k] for k in ys], position
+            )
+        )
     Q_yr = Q_ry.T.tocsr()
-    for k in np.flatnonzero(~assigned):                # y coupled to the separator only
-        near = Q_yr.indices[Q_yr.indptr[k]:Q_yr.indptr[k + 1]]
-        fronts.append(_front(np.zeros(0, np.int64), [groups_rows[h] for h in near],
-                             [y_rows[k]], position))
+    for k in np.flatnonzero(~assigned):  # y coupled to the separator only
+        near = Q_yr.indices[Q_yr.indptr[k] : Q_yr.indptr[k + 1]]
+        fronts.append(
+            _front(np.zeros(0, np.int64), [groups_rows[h] for h in near], [y_rows[k]], position)
+        )
     return FrontalPlan(tuple(fronts), separator, position, n_band, kl, kl)
 
 
@@ -122,7 +130,7 @@ def _groups(A, eliminated) -> tuple:
         A.sort_indices()
     keys: dict = {}
     for i in range(A.shape[0]):
-        cols = A.indices[A.indptr[i]:A.indptr[i + 1]]
+        cols = A.indices[A.indptr[i] : A.indptr[i + 1]]
         if eliminated[i]:
             cols = cols[~eliminated[cols]]
         keys.setdefault((bool(eliminated[i]), cols.tobytes()), []).append(i)
@@ -141,11 +149,13 @@ def _quotient(A, ptr, members, group_of):
     heads, tails = [], []
     for g in range(n_groups):
         i = members[ptr[g]]
-        hit = np.unique(group_of[A.indices[A.indptr[i]:A.indptr[i + 1]]])
+        hit = np.unique(group_of[A.indices[A.indptr[i] : A.indptr[i + 1]]])
         heads.append(np.full(hit.size, g))
         tails.append(hit)
-    heads, tails = np.concatenate(heads + [np.arange(n_groups)]), np.concatenate(
-        tails + [np.arange(n_groups)])
+    heads, tails = (
+        np.concatenate(heads + [np.arange(n_groups)]),
+        np.concatenate(tails + [np.arange(n_groups)]),
+    )
     Q = sp.csr_matrix((np.ones(heads.size), (heads, tails)), shape=(n_groups, n_groups))
     return ((Q + Q.T) != 0).astype(float).tocsr()
 
@@ -156,7 +166,7 @@ def _interiors(C, sizes) -> list:
     blocked = np.zeros(C.shape[0], dtype=bool)
     taken = []
     for g in np.argsort(-sizes, kind="stable"):
-        near = C.indices[C.indptr[g]:C.indptr[g + 1]]
+        near = C.indices[C.indptr[g] : C.indptr[g + 1]]
         if not blocked[g] and C[near][:, near].nnz == near.size**2:
             taken.append(int(g))
             blocked[near] = True
@@ -170,8 +180,11 @@ def _separator_order(C, groups) -> tuple:
     degree = np.diff(S.indptr) - 1
     border = degree > max(2, (groups.size - 1) // 2)
     inner = np.flatnonzero(~border)
-    order = inner[csgraph.reverse_cuthill_mckee(S[inner][:, inner], symmetric_mode=True)] \
-        if inner.size else inner
+    order = (
+        inner[csgraph.reverse_cuthill_mckee(S[inner][:, inner], symmetric_mode=True)]
+        if inner.size
+        else inner
+    )
     return groups[np.concatenate([order, np.flatnonzero(border)])], groups[inner].size
 
 
@@ -185,7 +198,7 @@ def _band(C, separator_groups, sizes) -> tuple:
     place = {int(g): p for p, g in enumerate(groups[:n_inner])}
     width = 0
     for p, g in enumerate(groups[:n_inner]):
-        for h in C.indices[C.indptr[g]:C.indptr[g + 1]]:
+        for h in C.indices[C.indptr[g] : C.indptr[g + 1]]:
             q = place.get(int(h))
             if q is not None and q >= p:
                 width = max(width, int(start[q + 1] - 1 - start[p]))
@@ -219,16 +232,18 @@ class FrontalLU:
         border_col, border_row = np.zeros((n_band, n_s - n_band)), np.zeros((n_s - n_band, n_band))
         corner = np.zeros((n_s - n_band,) * 2)
         storage = (n_band, kl, kl, band, border_col, border_row, corner)
-        add_separator_entries(A.indptr, A.indices, A.data, plan.separator, plan.position,
-                              *storage)
+        add_separator_entries(A.indptr, A.indices, A.data, plan.separator, plan.position, *storage)
         loc, yloc = np.full(A.shape[0], -1, np.int64), np.full(A.shape[0], -1, np.int64)
         self.factors = []
         for front in plan.fronts:
-            F, B, C, d, bad = front_blocks(A.indptr, A.indices, A.data, front.rows,
-                                           front.n_interior, front.ys, loc, yloc)
+            F, B, C, d, bad = front_blocks(
+                A.indptr, A.indices, A.data, front.rows, front.n_interior, front.ys, loc, yloc
+            )
             if bad:
-                raise BadInput("eliminate must index unknowns whose block of A is diagonal "
-                               "with a nonzero diagonal")
+                raise BadInput(
+                    "eliminate must index unknowns whose block of A is diagonal "
+                    "with a nonzero diagonal"
+                )
             m = front.n_interior
             lu = DenseLU(F[:m, :m]) if m else None
             X = lu.solve(F[:m, m:]) if m else None
@@ -270,8 +285,9 @@ class FrontalLU:
             m = front.n_interior
             x_B = x_s[front.boundary]
             if m:
-                x[front.rows[:m]] = (lu.solve(f[:m] - F_BI.T @ x_B, True) if transposed
-                                     else f[:m] - X @ x_B)
+                x[front.rows[:m]] = (
+                    lu.solve(f[:m] - F_BI.T @ x_B, True) if transposed else f[:m] - X @ x_B
+                )
             x_F = x[front.rows]
             b_y = b[front.ys]
             x[front.ys] = (b_y - B.T @ x_F) / d if transposed else b_y / d - C @ x_F

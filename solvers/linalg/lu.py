@@ -5,6 +5,7 @@ The condensed LU of the mixed finite-element form (solvers.linalg.condensed) fac
 its Schur complement with one of these (:func:`plain_factorization`), and
 solvers.linalg.factorization chooses among all four.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -61,21 +62,25 @@ class BandLU:
         self.perm = _cached_ordering(A)
         try:
             self.lu = spla.splu(A[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL")
-        except RuntimeError as err:          # SuperLU: "Factor is exactly singular"
+        except RuntimeError as err:  # SuperLU: "Factor is exactly singular"
             raise np.linalg.LinAlgError(f"sparse LU failed: {err}") from err
 
     def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
         """A^-1 b, or A^-T b when ``transposed``."""
         x = np.empty_like(np.asarray(b, dtype=float))
-        x[self.perm] = self.lu.solve(np.asarray(b, dtype=float)[self.perm],
-                                     trans="T" if transposed else "N")
+        x[self.perm] = self.lu.solve(
+            np.asarray(b, dtype=float)[self.perm], trans="T" if transposed else "N"
+        )
         return x
 
     def slogdet(self):
         """(sign, log|det A|): the symmetric permutation leaves the determinant as it is."""
         diag = self.lu.U.diagonal()
-        sign = (np.prod(np.sign(diag)) * _permutation_sign(self.lu.perm_r)
-                * _permutation_sign(self.lu.perm_c))
+        sign = (
+            np.prod(np.sign(diag))
+            * _permutation_sign(self.lu.perm_r)
+            * _permutation_sign(self.lu.perm_c)
+        )
         return float(sign), float(np.sum(np.log(np.abs(diag))))
 
 
@@ -89,16 +94,15 @@ class DenseLU:
 
     def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
         """A^-1 b, or A^-T b when ``transposed``."""
-        return scipy.linalg.lu_solve((self.lu, self.piv), b, trans=int(transposed),
-                                     check_finite=False)
+        return scipy.linalg.lu_solve(
+            (self.lu, self.piv), b, trans=int(transposed), check_finite=False
+        )
 
     def slogdet(self):
         diag = np.diag(self.lu)
         swaps = np.count_nonzero(self.piv != np.arange(self.piv.size))
         sign = np.prod(np.sign(diag)) * (-1.0) ** swaps
         return float(sign), float(np.sum(np.log(np.abs(diag))))
-
-
 
 
 class SubstructuredLU:
@@ -140,10 +144,14 @@ class SubstructuredLU:
                 b_s[B] -= A_BI @ y
                 inner.append(y)
         x[s] = x_s = self.separator.solve(b_s, transposed)
-        for k, (I, B, (lu, X, A_BI)) in enumerate(zip(self.plan.interiors, self.plan.boundaries,
-                                                       self.blocks)):
-            x[I] = (lu.solve(b[I] - A_BI.T @ x_s[B], transposed=True)
-                    if transposed else inner[k] - X @ x_s[B])
+        for k, (I, B, (lu, X, A_BI)) in enumerate(
+            zip(self.plan.interiors, self.plan.boundaries, self.blocks)
+        ):
+            x[I] = (
+                lu.solve(b[I] - A_BI.T @ x_s[B], transposed=True)
+                if transposed
+                else inner[k] - X @ x_s[B]
+            )
         return x
 
     def slogdet(self):
@@ -152,7 +160,6 @@ class SubstructuredLU:
             block_sign, block_logdet = lu.slogdet()
             sign, logdet = sign * block_sign, logdet + block_logdet
         return sign, logdet
-
 
 
 def _permutation_sign(perm: np.ndarray) -> float:
@@ -170,7 +177,6 @@ def _permutation_sign(perm: np.ndarray) -> float:
     return -1.0 if transpositions % 2 else 1.0
 
 
-
 def to_dense(A) -> np.ndarray:
     return A.toarray() if sp.issparse(A) else np.asarray(A)
 
@@ -186,5 +192,11 @@ def plain_factorization(A):
     return DenseLU(A)
 
 
-__all__ = ["BandLU", "DENSE_SOLVE_MAX", "DenseLU", "SubstructuredLU", "plain_factorization",
-           "to_dense"]
+__all__ = [
+    "BandLU",
+    "DENSE_SOLVE_MAX",
+    "DenseLU",
+    "SubstructuredLU",
+    "plain_factorization",
+    "to_dense",
+]

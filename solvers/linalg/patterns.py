@@ -6,6 +6,7 @@ pattern only (an ordering, a grouping of rows, a condensation or substructuring 
 bordered pattern itself) is built once and cached by the pattern, at most
 :data:`ORDERING_CACHE` entries per cache, shared by the threads of a process.
 """
+
 from __future__ import annotations
 
 import threading
@@ -48,8 +49,11 @@ def exact_cached(store: dict, key_matrices: tuple, build, extra=()):
     ORDERING_CACHE entries: unlike an ordering, a plan is only valid for its own
     pattern. The cache keeps the index arrays alive that are keyed by their memory."""
     key = tuple(pattern_key(m) for m in key_matrices) + tuple(extra)
-    alive = tuple((m.indices, m.indptr) for m in key_matrices
-                  if not (m.indices.flags.writeable or m.indptr.flags.writeable))
+    alive = tuple(
+        (m.indices, m.indptr)
+        for m in key_matrices
+        if not (m.indices.flags.writeable or m.indptr.flags.writeable)
+    )
     return cached(store, key, lambda: (alive, build()))[1]
 
 
@@ -60,10 +64,13 @@ def pattern_key(m) -> tuple:
     write them, and :func:`exact_cached` keeps them alive), else the CRC-32 of their
     contents (1-2 ms for the 2.6e6 entries of the FE Jacobian, 3 el. p = 4, H = 30)."""
     if not (m.indices.flags.writeable or m.indptr.flags.writeable):
-        return (m.shape, m.indices.ctypes.data, m.indices.size, m.indptr.ctypes.data,
-                m.indptr.size)
-    return (m.shape, m.nnz, zlib.crc32(np.ascontiguousarray(m.indptr)),
-            zlib.crc32(np.ascontiguousarray(m.indices)))
+        return (m.shape, m.indices.ctypes.data, m.indices.size, m.indptr.ctypes.data, m.indptr.size)
+    return (
+        m.shape,
+        m.nnz,
+        zlib.crc32(np.ascontiguousarray(m.indptr)),
+        zlib.crc32(np.ascontiguousarray(m.indices)),
+    )
 
 
 def pattern_groups(A) -> tuple:
@@ -71,10 +78,12 @@ def pattern_groups(A) -> tuple:
     arrays."""
     groups: dict = {}
     for i in range(A.shape[0]):
-        groups.setdefault(A.indices[A.indptr[i]:A.indptr[i + 1]].tobytes(), []).append(i)
+        groups.setdefault(A.indices[A.indptr[i] : A.indptr[i + 1]].tobytes(), []).append(i)
     rows = list(groups.values())
-    return (np.cumsum([0] + [len(g) for g in rows]).astype(np.int64),
-            np.concatenate(rows).astype(np.int64))
+    return (
+        np.cumsum([0] + [len(g) for g in rows]).astype(np.int64),
+        np.concatenate(rows).astype(np.int64),
+    )
 
 
 def stored(A):
@@ -94,10 +103,12 @@ def bordered_matrix(A, column: np.ndarray, row: np.ndarray):
     if not sp.issparse(A):
         return np.block([[A, column[:, None]], [row[None, :-1], row[-1]]])
     A = sp.csr_matrix(A)
-    ptr, indices = exact_cached(_BORDERS, (A,), lambda: read_only(
-        *bordered_pattern(A.indptr, A.indices)))
-    data = bordered_data(A.indptr, A.data, np.asarray(column, dtype=float),
-                         np.asarray(row, dtype=float))
+    ptr, indices = exact_cached(
+        _BORDERS, (A,), lambda: read_only(*bordered_pattern(A.indptr, A.indices))
+    )
+    data = bordered_data(
+        A.indptr, A.data, np.asarray(column, dtype=float), np.asarray(row, dtype=float)
+    )
     return sp.csr_matrix((data, indices, ptr), shape=(A.shape[0] + 1, A.shape[0] + 1))
 
 
@@ -108,5 +119,14 @@ def read_only(*arrays) -> tuple:
     return arrays
 
 
-__all__ = ["ORDERING_CACHE", "bordered_matrix", "by_pattern", "cached", "exact_cached",
-           "pattern_groups", "pattern_key", "read_only", "stored"]
+__all__ = [
+    "ORDERING_CACHE",
+    "bordered_matrix",
+    "by_pattern",
+    "cached",
+    "exact_cached",
+    "pattern_groups",
+    "pattern_key",
+    "read_only",
+    "stored",
+]

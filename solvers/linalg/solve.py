@@ -1,6 +1,7 @@
 """Linear solves for dense (modal) and sparse (finite-element) matrices: the one place that
 branches on the two, choosing the factorisation that suits a matrix.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -41,13 +42,13 @@ def factorize(A, eliminate=None):
     return factorization(A, eliminate).solve
 
 
-
 def _same_pattern(matrices) -> bool:
     first = matrices[0]
     return all(sp.isspmatrix_csr(m) or isinstance(m, sp.csr_array) for m in matrices) and all(
-        m.indptr is first.indptr or (np.array_equal(m.indptr, first.indptr)
-                                     and np.array_equal(m.indices, first.indices))
-        for m in matrices[1:])
+        m.indptr is first.indptr
+        or (np.array_equal(m.indptr, first.indptr) and np.array_equal(m.indices, first.indices))
+        for m in matrices[1:]
+    )
 
 
 def combine(*terms):

@@ -4,6 +4,7 @@ the element's resultants already condensed out), planned once from the pattern a
 carried by the matrix (:class:`SubstructuredArray`) to its factorisation
 (solvers.linalg.lu.SubstructuredLU).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,6 +24,7 @@ class Substructures:
     """Independent groups of unknowns (``interiors``) whose closed neighbourhood in the
     matrix graph is a clique, each with the positions of its neighbours within the
     remaining unknowns (``boundaries``, ``separator``)."""
+
     interiors: tuple
     boundaries: tuple
     separator: np.ndarray
@@ -45,12 +47,13 @@ def plan_substructures(pattern) -> Substructures | None:
     n_groups, n = ptr.size - 1, pattern.shape[0]
     group_of = np.empty(n, np.int64)
     for g in range(n_groups):
-        group_of[rows[ptr[g]:ptr[g + 1]]] = g
+        group_of[rows[ptr[g] : ptr[g + 1]]] = g
     adjacent = np.zeros((n_groups, n_groups), dtype=bool)
     for g in range(n_groups):
-        first = rows[ptr[g]]                    # a group's rows share one pattern
-        adjacent[g, group_of[pattern.indices[pattern.indptr[first]:
-                                             pattern.indptr[first + 1]]]] = True
+        first = rows[ptr[g]]  # a group's rows share one pattern
+        adjacent[
+            g, group_of[pattern.indices[pattern.indptr[first] : pattern.indptr[first + 1]]]
+        ] = True
     taken, blocked = [], np.zeros(n_groups, dtype=bool)
     for g in np.argsort(-np.diff(ptr), kind="stable"):
         near = np.flatnonzero(adjacent[g])
@@ -59,7 +62,7 @@ def plan_substructures(pattern) -> Substructures | None:
             blocked[near] = True
     interior = np.zeros(n, dtype=bool)
     for g in taken:
-        interior[rows[ptr[g]:ptr[g + 1]]] = True
+        interior[rows[ptr[g] : ptr[g + 1]]] = True
     separator = np.flatnonzero(~interior)
     position = np.full(n, -1, np.int64)
     position[separator] = np.arange(separator.size)
@@ -67,12 +70,24 @@ def plan_substructures(pattern) -> Substructures | None:
     is_taken[taken] = True
     interiors, boundaries = [], []
     for g in taken:
-        interiors.append(np.sort(rows[ptr[g]:ptr[g + 1]]))
+        interiors.append(np.sort(rows[ptr[g] : ptr[g + 1]]))
         near = np.flatnonzero(adjacent[g] & ~is_taken)
-        boundaries.append(np.sort(position[np.concatenate(
-            [rows[ptr[h]:ptr[h + 1]] for h in near] or [np.zeros(0, np.int64)])]))
-    flops = sum(i.size**3 / 1.5 + 2 * i.size * b.size * (i.size + b.size)
-                for i, b in zip(interiors, boundaries)) + separator.size**3 / 1.5
+        boundaries.append(
+            np.sort(
+                position[
+                    np.concatenate(
+                        [rows[ptr[h] : ptr[h + 1]] for h in near] or [np.zeros(0, np.int64)]
+                    )
+                ]
+            )
+        )
+    flops = (
+        sum(
+            i.size**3 / 1.5 + 2 * i.size * b.size * (i.size + b.size)
+            for i, b in zip(interiors, boundaries)
+        )
+        + separator.size**3 / 1.5
+    )
     if not taken or flops > SUBSTRUCTURE_GAIN * n**3 / 1.5:
         return None
     return Substructures(tuple(interiors), tuple(boundaries), separator)
@@ -101,5 +116,10 @@ def with_substructures(A: np.ndarray, plan) -> np.ndarray:
     return out
 
 
-__all__ = ["SUBSTRUCTURE_GAIN", "SubstructuredArray", "Substructures", "plan_substructures",
-           "with_substructures"]
+__all__ = [
+    "SUBSTRUCTURE_GAIN",
+    "SubstructuredArray",
+    "Substructures",
+    "plan_substructures",
+    "with_substructures",
+]

@@ -2,6 +2,7 @@
 
 ``integrate`` is the single entry point; the schemes live in their own modules.
 """
+
 from solvers.time.generalized_alpha import ORDER
 from solvers.time.integrate import TimeOptions, integrate
 

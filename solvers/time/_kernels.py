@@ -11,6 +11,7 @@ dgbtrf: a LAPACK routine is reachable from numba only through a function address
 keeps the caller out of numba's on-disk cache, and at these sizes (n = 48, w = 14) the
 call overhead would exceed the work.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -161,7 +162,7 @@ def alpha_step(kernel, data, q, v, a, tau, h, par, tol, max_newton, reuse, work,
             valid[0] = band_factor(S, W, piv, ext)
             if not valid[0]:
                 return False, it
-        band_solve(W, piv, ext, r)                 # r is now -da
+        band_solve(W, piv, ext, r)  # r is now -da
         update = b * h * h * _max_abs(r)
         for i in range(n):
             a_new[i] -= r[i]
@@ -177,8 +178,26 @@ def alpha_step(kernel, data, q, v, a, tau, h, par, tol, max_newton, reuse, work,
 
 
 @njit(cache=True, nogil=True)
-def alpha_chunk(kernel, data, q, v, a, tau0, h, k_start, k_stop, par, tol, max_newton, reuse,
-                work, Q, V, first_stored, counts):
+def alpha_chunk(
+    kernel,
+    data,
+    q,
+    v,
+    a,
+    tau0,
+    h,
+    k_start,
+    k_stop,
+    par,
+    tol,
+    max_newton,
+    reuse,
+    work,
+    Q,
+    V,
+    first_stored,
+    counts,
+):
     """Steps k_start .. k_stop - 1 of a fixed-step run from tau0 (step k from tau0 + k h),
     advancing (q, v, a) in place and storing the state after step k in column
     k + 1 - first_stored of Q, V (n, n_stored) when k + 1 >= first_stored.
@@ -187,8 +206,9 @@ def alpha_chunk(kernel, data, q, v, a, tau0, h, k_start, k_stop, par, tol, max_n
     iteration failed ((q, v, a) then hold the state before it, for the caller to redo
     and halve). counts[0] accumulates the Newton iterations of the completed steps."""
     for k in range(k_start, k_stop):
-        ok, iterations = alpha_step(kernel, data, q, v, a, tau0 + k * h, h, par, tol,
-                                    max_newton, reuse, work, counts)
+        ok, iterations = alpha_step(
+            kernel, data, q, v, a, tau0 + k * h, h, par, tol, max_newton, reuse, work, counts
+        )
         if not ok:
             return NEWTON_FAILED, k
         counts[0] += iterations

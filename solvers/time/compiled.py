@@ -8,6 +8,7 @@ handed to the Python step, which halves it as solvers.time.integrate does. The
 per-step arithmetic is that of solvers.time.generalized_alpha ``alpha_step``, so both
 loops give one trajectory up to round-off (tests/test_time_compiled.py).
 """
+
 from __future__ import annotations
 
 from typing import Any, NamedTuple
@@ -51,9 +52,19 @@ _ENTRIES: dict = {}
 
 def _kernel_signature(data_type):
     vector = types.float64[::1]
-    return types.none(vector, vector, vector, types.float64, data_type, types.float64,
-                      types.float64, types.float64, types.boolean, vector,
-                      types.float64[:, ::1])
+    return types.none(
+        vector,
+        vector,
+        vector,
+        types.float64,
+        data_type,
+        types.float64,
+        types.float64,
+        types.float64,
+        types.boolean,
+        vector,
+        types.float64[:, ::1],
+    )
 
 
 def _entry(kernel, args: tuple):
@@ -78,8 +89,7 @@ class CompiledLoop:
     in place over steps k .. k_stop - 1 and returns (status, k, newton_iterations) as
     solvers.time._kernels.alpha_chunk."""
 
-    def __init__(self, compiled: CompiledKernel, n: int, tau0: float, h: float, par,
-                 options):
+    def __init__(self, compiled: CompiledKernel, n: int, tau0: float, h: float, par, options):
         w = int(compiled.bandwidth)
         if not 0 <= w < n:
             raise ValueError(f"bandwidth must lie in [0, {n - 1}], got {w!r}")
@@ -89,16 +99,42 @@ class CompiledLoop:
         self.tol, self.max_newton = float(options.newton_tol), int(options.max_newton)
         self.reuse = bool(options.reuse_tangent)
         self.n_factorizations = 0
-        self.work = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-                     np.empty(n), np.empty(n), np.zeros((n, 2 * w + 1)),
-                     np.zeros((n, 3 * w + 1)), np.zeros(n, dtype=np.int64),
-                     np.zeros(n, dtype=np.int64), np.zeros(1, dtype=np.bool_))
+        self.work = (
+            np.empty(n),
+            np.empty(n),
+            np.empty(n),
+            np.empty(n),
+            np.empty(n),
+            np.empty(n),
+            np.empty(n),
+            np.zeros((n, 2 * w + 1)),
+            np.zeros((n, 3 * w + 1)),
+            np.zeros(n, dtype=np.int64),
+            np.zeros(n, dtype=np.int64),
+            np.zeros(1, dtype=np.bool_),
+        )
 
     def run(self, q, v, a, k: int, k_stop: int, Q, V, first_stored: int):
         counts = np.zeros(2, dtype=np.int64)
-        args = (self.data, q, v, a, self.tau0, self.h, int(k), int(k_stop), self.par,
-                self.tol, self.max_newton, self.reuse, self.work, Q, V, int(first_stored),
-                counts)
+        args = (
+            self.data,
+            q,
+            v,
+            a,
+            self.tau0,
+            self.h,
+            int(k),
+            int(k_stop),
+            self.par,
+            self.tol,
+            self.max_newton,
+            self.reuse,
+            self.work,
+            Q,
+            V,
+            int(first_stored),
+            counts,
+        )
         status, k = _entry(self.kernel, args)(self.kernel, *args)
         self.n_factorizations += int(counts[1])
         return int(status), int(k), int(counts[0])

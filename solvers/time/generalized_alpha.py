@@ -11,6 +11,7 @@ numerical dissipation, rho_inf < 1 damps the highest frequencies. Newmark's aver
 acceleration (trapezoidal) rule is alpha_m = alpha_f = 0, gamma = 1/2, beta = 1/4: it
 conserves the energy of linear undamped systems exactly.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -56,8 +57,18 @@ class StepOutcome:
     Z: np.ndarray | None = None
 
 
-def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
-               max_newton: int, Z: np.ndarray | None = None) -> StepOutcome:
+def alpha_step(
+    system,
+    q,
+    v,
+    a,
+    tau,
+    h,
+    par: AlphaParameters,
+    tol: float,
+    max_newton: int,
+    Z: np.ndarray | None = None,
+) -> StepOutcome:
     """One step of size h from (q, v, a) at tau; Newton on a_{n+1} with the exact
     effective tangent S = (1-af)(beta h^2 K + gamma h C) + (1-am) M.
 
@@ -91,8 +102,9 @@ def alpha_step(system, q, v, a, tau, h, par: AlphaParameters, tol: float,
             Z_new = None if Z is None else step_sensitivity(Z, h, par, (K, C, M), solve)
             return StepOutcome(q_new, v_new, a_new, True, it, res_norm, Z_new)
         previous = update
-    return StepOutcome(q_pred + b * h * h * a_new, v_pred + g * h * a_new, a_new, False,
-                       max_newton, res_norm)
+    return StepOutcome(
+        q_pred + b * h * h * a_new, v_pred + g * h * a_new, a_new, False, max_newton, res_norm
+    )
 
 
 class StepFailure(ConvergenceFailure):
@@ -113,8 +125,18 @@ def robust_step(system, q, v, a, Z, tau, h, par, options):
         qs, vs, as_, Zs = q, v, a, Z
         ok = True
         for j in range(n_sub):
-            out = alpha_step(system, qs, vs, as_, tau + j * hs, hs, par, options.newton_tol,
-                             options.max_newton, Zs)
+            out = alpha_step(
+                system,
+                qs,
+                vs,
+                as_,
+                tau + j * hs,
+                hs,
+                par,
+                options.newton_tol,
+                options.max_newton,
+                Zs,
+            )
             iterations += out.iterations
             if not out.converged:
                 ok = False
@@ -125,7 +147,9 @@ def robust_step(system, q, v, a, Z, tau, h, par, options):
     raise StepFailure(
         f"Newton did not converge at tau={tau + j * hs:.6g} with step {hs:.3g} after "
         f"{options.max_halvings} halvings (residual norm {out.residual_norm:.3g}); "
-        f"history kept up to tau={tau:.6g}", iterations)
+        f"history kept up to tau={tau:.6g}",
+        iterations,
+    )
 
 
 def _converged(update: float, previous: float, tol: float) -> bool:
@@ -136,7 +160,7 @@ def _converged(update: float, previous: float, tol: float) -> bool:
     second (its error 1e-14 in q) where the update alone needed the third."""
     if update <= tol:
         return True
-    if not np.isfinite(previous):            # no contraction measured yet
+    if not np.isfinite(previous):  # no contraction measured yet
         return False
     rho = update / previous
     return rho < 1.0 and update * rho / (1.0 - rho) <= tol
@@ -156,14 +180,22 @@ def step_sensitivity(Z: np.ndarray, h: float, par: AlphaParameters, tangents, so
     am, af, g, b = par.alpha_m, par.alpha_f, par.gamma, par.beta
     K, C, M = tangents
     n = Z.shape[0] // 3
-    if n <= DENSE_SOLVE_MAX:       # sparse products with 3 n columns cost 3x the dense ones
+    if n <= DENSE_SOLVE_MAX:  # sparse products with 3 n columns cost 3x the dense ones
         K, C, M = to_dense(K), to_dense(C), to_dense(M)
-    dq, dv, da = Z[:n], Z[n:2 * n], Z[2 * n:]
-    rhs = K @ (dq + (1.0 - af) * h * dv + (1.0 - af) * h * h * (0.5 - b) * da) \
-        + C @ (dv + (1.0 - af) * h * (1.0 - g) * da) + am * (M @ da)
+    dq, dv, da = Z[:n], Z[n : 2 * n], Z[2 * n :]
+    rhs = (
+        K @ (dq + (1.0 - af) * h * dv + (1.0 - af) * h * h * (0.5 - b) * da)
+        + C @ (dv + (1.0 - af) * h * (1.0 - g) * da)
+        + am * (M @ da)
+    )
     da_new = -solve(rhs)
-    return np.vstack([dq + h * dv + h * h * ((0.5 - b) * da + b * da_new),
-                      dv + h * ((1.0 - g) * da + g * da_new), da_new])
+    return np.vstack(
+        [
+            dq + h * dv + h * h * ((0.5 - b) * da + b * da_new),
+            dv + h * ((1.0 - g) * da + g * da_new),
+            da_new,
+        ]
+    )
 
 
 def residual_and_jacobians(system, q, v, a, tau):

@@ -1,4 +1,5 @@
 """The entry point ``integrate``: fixed-step implicit schemes and an adaptive reference."""
+
 from __future__ import annotations
 
 import logging
@@ -13,8 +14,13 @@ from solvers.linalg import linear_solve
 from solvers.results import TimeHistory
 from solvers.time._kernels import NEWTON_FAILED
 from solvers.time.compiled import CHUNK_STEPS, CompiledLoop, compiled_kernel
-from solvers.time.generalized_alpha import (AlphaParameters, StepFailure, consistent_acceleration,
-                                            residual_and_jacobians, robust_step)
+from solvers.time.generalized_alpha import (
+    AlphaParameters,
+    StepFailure,
+    consistent_acceleration,
+    residual_and_jacobians,
+    robust_step,
+)
 
 log = logging.getLogger(__name__)
 
@@ -80,9 +86,19 @@ class TimeOptions:
         return AlphaParameters.chung_hulbert(self.rho_inf)
 
 
-def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | None = None,
-              store_from: float | None = None, progress=None, a0=None,
-              sensitivity: bool = False, **kw) -> TimeHistory:
+def integrate(
+    system,
+    q0,
+    v0,
+    tau0: float,
+    tau1: float,
+    options: TimeOptions | None = None,
+    store_from: float | None = None,
+    progress=None,
+    a0=None,
+    sensitivity: bool = False,
+    **kw,
+) -> TimeHistory:
     """Integrate ``system`` from (q0, v0) at tau0 to tau1.
 
     Samples are stored at every step from ``store_from`` (default tau0) on. ``progress``
@@ -106,30 +122,47 @@ def integrate(system, q0, v0, tau0: float, tau1: float, options: TimeOptions | N
     start = time.perf_counter()
     if options.method == "dop853":
         if sensitivity:
-            raise BadInput("sensitivity needs a fixed-step method (newmark or "
-                             "generalized-alpha), not dop853")
+            raise BadInput(
+                "sensitivity needs a fixed-step method (newmark or generalized-alpha), not dop853"
+            )
         hist = _integrate_dop853(system, q0, v0, tau0, tau1, options, store_from)
     else:
-        hist = _integrate_alpha(system, q0, v0, tau0, tau1, options, store_from, progress, a0,
-                                sensitivity)
+        hist = _integrate_alpha(
+            system, q0, v0, tau0, tau1, options, store_from, progress, a0, sensitivity
+        )
     hist.wall_time = time.perf_counter() - start
-    hist.meta.update(method=options.method, dt=options.dt, rho_inf=options.rho_inf,
-                     tau0=tau0, tau1=tau1)
+    hist.meta.update(
+        method=options.method, dt=options.dt, rho_inf=options.rho_inf, tau0=tau0, tau1=tau1
+    )
     return hist
 
 
-def _integrate_alpha(system, q, v, tau0, tau1, options, store_from, progress, a0,
-                     sensitivity: bool = False) -> TimeHistory:
+def _integrate_alpha(
+    system, q, v, tau0, tau1, options, store_from, progress, a0, sensitivity: bool = False
+) -> TimeHistory:
     a = consistent_acceleration(system, q, v, tau0) if a0 is None else np.asarray(a0, float).copy()
     n_steps = int(math.ceil((tau1 - tau0) / options.dt - 1e-9))
-    run = _Run(q, v, a, np.eye(3 * q.size) if sensitivity else None, tau0,
-               (tau1 - tau0) / n_steps, n_steps, store_from)
+    run = _Run(
+        q,
+        v,
+        a,
+        np.eye(3 * q.size) if sensitivity else None,
+        tau0,
+        (tau1 - tau0) / n_steps,
+        n_steps,
+        store_from,
+    )
     compiled = None if sensitivity or not options.compiled else compiled_kernel(system)
     if compiled is None:
         _python_steps(system, run, options, progress)
     else:
-        _compiled_steps(system, CompiledLoop(compiled, q.size, tau0, run.h, options.alpha,
-                                             options), run, options, progress)
+        _compiled_steps(
+            system,
+            CompiledLoop(compiled, q.size, tau0, run.h, options.alpha, options),
+            run,
+            options,
+            progress,
+        )
     return run.history()
 
 
@@ -172,11 +205,19 @@ class _Run:
     def history(self) -> TimeHistory:
         stored = max(0, self.k + 1 - self.first)
         taus = self.tau0 + np.arange(self.first, self.first + stored) * self.h
-        return TimeHistory(taus, self.Q[:, :stored], self.V[:, :stored],
-                           success=self.status == 0, status=self.status,
-                           message=self.message, n_steps=self.k, n_newton=self.n_newton,
-                           n_rejected=self.n_rejected, a_final=self.a,
-                           sensitivity=self.Z if self.status == 0 else None)
+        return TimeHistory(
+            taus,
+            self.Q[:, :stored],
+            self.V[:, :stored],
+            success=self.status == 0,
+            status=self.status,
+            message=self.message,
+            n_steps=self.k,
+            n_newton=self.n_newton,
+            n_rejected=self.n_rejected,
+            a_final=self.a,
+            sensitivity=self.Z if self.status == 0 else None,
+        )
 
 
 def _first_stored(tau0: float, h: float, n_steps: int, store_from: float) -> int:
@@ -191,8 +232,11 @@ def _first_stored(tau0: float, h: float, n_steps: int, store_from: float) -> int
 def _robust(system, run: _Run, options):
     """Step run.k in Python (halved while Newton fails); False once it cannot be done."""
     try:
-        run.advance(robust_step(system, run.q, run.v, run.a, run.Z, run.tau(run.k), run.h,
-                                options.alpha, options))
+        run.advance(
+            robust_step(
+                system, run.q, run.v, run.a, run.Z, run.tau(run.k), run.h, options.alpha, options
+            )
+        )
     except StepFailure as failure:
         run.fail(failure)
         return False
@@ -209,9 +253,16 @@ def _compiled_steps(system, loop: CompiledLoop, run: _Run, options, progress):
     """Chunks of CHUNK_STEPS compiled steps; a step whose Newton iteration fails there
     is redone (and halved) in Python."""
     while run.k < run.n_steps:
-        status, run.k, iterations = loop.run(run.q, run.v, run.a, run.k,
-                                             min(run.n_steps, run.k + CHUNK_STEPS), run.Q,
-                                             run.V, run.first)
+        status, run.k, iterations = loop.run(
+            run.q,
+            run.v,
+            run.a,
+            run.k,
+            min(run.n_steps, run.k + CHUNK_STEPS),
+            run.Q,
+            run.V,
+            run.first,
+        )
         run.n_newton += iterations
         if status == NEWTON_FAILED and not _robust(system, run, options):
             return
@@ -220,7 +271,7 @@ def _compiled_steps(system, loop: CompiledLoop, run: _Run, options, progress):
 
 
 def _integrate_dop853(system, q, v, tau0, tau1, options, store_from) -> TimeHistory:
-    import scipy.integrate          # 0.4 s of imports that the fixed-step schemes do not need
+    import scipy.integrate  # 0.4 s of imports that the fixed-step schemes do not need
 
     n = q.size
     zeros = np.zeros(n)
@@ -233,8 +284,22 @@ def _integrate_dop853(system, q, v, tau0, tau1, options, store_from) -> TimeHist
     start = max(tau0, store_from)
     n_out = max(2, int(math.ceil((tau1 - start) / options.dt)) + 1)
     t_eval = np.linspace(start, tau1, n_out)
-    sol = scipy.integrate.solve_ivp(rhs, (tau0, tau1), np.concatenate([q, v]), method="DOP853",
-                                    t_eval=t_eval, rtol=options.rtol, atol=options.atol)
-    return TimeHistory(sol.t, sol.y[:n], sol.y[n:], success=bool(sol.success),
-                       status=0 if sol.success else 1, message=sol.message,
-                       n_steps=int(sol.nfev // 12), n_newton=0)
+    sol = scipy.integrate.solve_ivp(
+        rhs,
+        (tau0, tau1),
+        np.concatenate([q, v]),
+        method="DOP853",
+        t_eval=t_eval,
+        rtol=options.rtol,
+        atol=options.atol,
+    )
+    return TimeHistory(
+        sol.t,
+        sol.y[:n],
+        sol.y[n:],
+        success=bool(sol.success),
+        status=0 if sol.success else 1,
+        message=sol.message,
+        n_steps=int(sol.nfev // 12),
+        n_newton=0,
+    )

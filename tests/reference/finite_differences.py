@@ -1,5 +1,6 @@
 """Central finite differences of a residual r(q, v, a, tau): the reference of every exact
 Jacobian test."""
+
 from __future__ import annotations
 
 import numpy as np

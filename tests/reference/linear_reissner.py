@@ -5,6 +5,7 @@ Midpoint rotation theta_m = (theta_1 + theta_2) / 2, r' = (1 + u', w') constant;
 eps = r'.t - 1, gamma = r'.n, kappa = theta'; f = Le B^T D e, K = Le (B^T D B + sum_i
 sigma_i H_i) with B and H written out by hand (no Kelvin-Voigt rates: v = 0).
 """
+
 from __future__ import annotations
 
 import numpy as np

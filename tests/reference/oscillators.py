@@ -7,6 +7,7 @@ DuffingMathieu (Eq. numbers refer to nothing in the paper; this is a test system
 delta = 0 gives the forced Duffing oscillator; alpha = F = 0 the damped Mathieu equation.
 Mathieu2DOF: two linearly coupled damped Mathieu oscillators (a linear periodic system).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -23,8 +24,11 @@ class TipObservables:
     coordinate plays the tip deflection (``tip`` gives the shortening and the rotation as
     zeros): its periodic-orbit records carry the beam's keys (w_tip_max, ...)."""
 
-    observables = (Observable("w_tip", magnitude=True), Observable("psi_tip", magnitude=True),
-                   Observable("u_tip"))
+    observables = (
+        Observable("w_tip", magnitude=True),
+        Observable("psi_tip", magnitude=True),
+        Observable("u_tip"),
+    )
 
     def tip(self, q):
         q = np.asarray(q)
@@ -66,8 +70,13 @@ class DuffingMathieu(TipObservables):
 
     def residual(self, q, v, a, tau):
         p = self.params
-        return (a + 2 * p.zeta * p.omega0 * v + self._stiffness(tau) * q + p.alpha * q**3
-                - p.F * math.cos(p.Omega * tau))
+        return (
+            a
+            + 2 * p.zeta * p.omega0 * v
+            + self._stiffness(tau) * q
+            + p.alpha * q**3
+            - p.F * math.cos(p.Omega * tau)
+        )
 
     def jacobians(self, q, v, a, tau):
         p = self.params

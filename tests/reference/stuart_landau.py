@@ -14,6 +14,7 @@ exponents r +- i sqrt(omega^2 - r^2) (a + omega^2 q - 2 r v = 0).
 The system is autonomous; ``Omega`` only names the period 2 pi / Omega that shooting uses
 (set Omega = omega for the cycle).
 """
+
 from __future__ import annotations
 
 import dataclasses

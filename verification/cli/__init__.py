@@ -4,6 +4,7 @@ Results go to stdout (JSON with ``--json``); progress and logs go to stderr. Exi
 status: 0 success (every verdict passes), 1 a verdict that did not pass or a computation
 that failed, 2 bad input; each failure is one line on stderr (``--debug``: the traceback).
 """
+
 from __future__ import annotations
 
 import os
@@ -19,9 +20,20 @@ import logging  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-
-SUBCOMMANDS = ("case", "modes", "threshold", "simulate", "frc", "curve", "converge", "study",
-               "crosscheck", "report", "auto", "backbone")
+SUBCOMMANDS = (
+    "case",
+    "modes",
+    "threshold",
+    "simulate",
+    "frc",
+    "curve",
+    "converge",
+    "study",
+    "crosscheck",
+    "report",
+    "auto",
+    "backbone",
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -46,10 +58,12 @@ class _Version(argparse.Action):
 
     def __call__(self, parser, namespace, values, option_string=None):
         from solvers.provenance import provenance
+
         info = provenance()
         dirty = ", modified" if info["git_dirty"] else ""
-        sys.stdout.write(f"beamcheck {info['beamcheck_version']} "
-                         f"(git {info['git_commit']}{dirty})\n")
+        sys.stdout.write(
+            f"beamcheck {info['beamcheck_version']} (git {info['git_commit']}{dirty})\n"
+        )
         parser.exit()
 
 
@@ -60,16 +74,16 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     matplotlib and dask, took 3.5 s of every call; ``beamcheck --help`` 4.8 s)."""
     parser = _Parser(prog="beamcheck", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
-    parser.add_argument("--version", action=_Version,
-                        help="print the version and the git commit, then exit")
+    parser.add_argument(
+        "--version", action=_Version, help="print the version and the git commit, then exit"
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in SUBCOMMANDS:
         if name != command:
             sub.add_parser(name, help=_summary(name))
             continue
         module = importlib.import_module(f"verification.cli.{name}")
-        p = sub.add_parser(name, help=module.__doc__.splitlines()[0],
-                           description=module.__doc__)
+        p = sub.add_parser(name, help=module.__doc__.splitlines()[0], description=module.__doc__)
         module.add_args(p)
         p.set_defaults(_run=module.run)
     return parser
@@ -98,7 +112,7 @@ def main(argv=None) -> int:
     argv = [a for a in argv if a != "--debug"]
     try:
         args = build_parser(_command(argv)).parse_args(argv)
-    except SystemExit as stop:                    # --help, --version, or a bad option
+    except SystemExit as stop:  # --help, --version, or a bad option
         return int(stop.code or 0)
     _configure_logging(args.verbose)
     where = f"beamcheck {args.command}"
@@ -118,20 +132,23 @@ def main(argv=None) -> int:
 def _configure_logging(verbose: bool) -> None:
     """Warnings on stderr, and the progress lines (verification.progress) when stderr is
     no terminal; everything with ``-v``."""
-    logging.basicConfig(level=logging.DEBUG if verbose else logging.WARNING,
-                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=logging.DEBUG if verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
     logging.getLogger("beamcheck.progress").setLevel(logging.INFO)
 
 
 def _classify(err: Exception) -> tuple[int, str]:
     """(exit status, kind) of an exception that ends a command."""
     from physics.errors import BadInput, NumericalFailure
+
     if isinstance(err, BadInput):
         return 2, "error"
     if isinstance(err, NumericalFailure):
         return 1, "failed"
-    return 1, (f"internal error ({type(err).__name__}; rerun with --debug for the "
-               f"traceback)")
+    return 1, (f"internal error ({type(err).__name__}; rerun with --debug for the traceback)")
 
 
 def _one_line(err: Exception) -> str:

@@ -1,9 +1,10 @@
 """Show a case: the dimensionless groups of Eq. (9), T0 and the excitation."""
+
 from __future__ import annotations
 
 from solvers.provenance import provenance
-from verification.cli.output import emit
 from verification.cli.common import add_case_args, add_output_args, case_from_args
+from verification.cli.output import emit
 
 
 def add_args(p):

@@ -14,17 +14,23 @@ every point was computed, whatever the verdicts; 1 when a point failed (--allow-
     beamcheck converge --model modal --N 1 --steps-per-period 32,64,128,256,512 \\
         --quantity end_w --periods 4 --w-tip0 0.3
 """
+
 from __future__ import annotations
 
-from verification.cli.output import emit
-from verification.cli.common import (add_case_args, add_output_args, add_running_args,
-                                     add_verdict_args, api_name,
-                                          case_from_args)
-from verification.convergence import REFINEMENT_KEYS, converge, plot, write_csv
 from analysis.models import MODELS, ModelSpec
+from physics.errors import BadInput
+from verification.cli.common import (
+    add_case_args,
+    add_output_args,
+    add_running_args,
+    add_verdict_args,
+    api_name,
+    case_from_args,
+)
+from verification.cli.output import emit
+from verification.convergence import REFINEMENT_KEYS, converge, plot, write_csv
 from verification.quantities import QUANTITIES
 from verification.study import parse_values
-from physics.errors import BadInput
 
 SETTINGS = ("periods", "integrator", "rho_inf", "w_tip0", "method")
 
@@ -39,18 +45,25 @@ def add_args(p):
     g.add_argument("--order", help="Simo-Reissner element order, 1 to 10 (default 4)")
     g.add_argument("--grading", type=float, help="FE mesh grading (default 1)")
     g.add_argument("--harmonics", help="harmonic-balance harmonics H")
-    g.add_argument("--steps-per-period", dest="steps_per_period",
-                   help="time steps per forcing period (dt = (2 pi / Omega) / steps)")
-    p.add_argument("--quantity", required=True,
-                   help=f"comma list of: {', '.join(QUANTITIES)}")
+    g.add_argument(
+        "--steps-per-period",
+        dest="steps_per_period",
+        help="time steps per forcing period (dt = (2 pi / Omega) / steps)",
+    )
+    p.add_argument("--quantity", required=True, help=f"comma list of: {', '.join(QUANTITIES)}")
     s = p.add_argument_group("settings of the quantities")
     s.add_argument("--periods", type=int, help="forcing periods of time integration")
     s.add_argument("--integrator", help="newmark, generalized-alpha or dop853")
     s.add_argument("--rho-inf", dest="rho_inf", type=float)
     s.add_argument("--w-tip0", dest="w_tip0", type=float, help="initial tip deflection")
     s.add_argument("--method", help="frequency response: shooting or hb")
-    p.add_argument("--exact", action="append", default=[], metavar="QUANTITY=VALUE",
-                   help="known limit of a quantity (repeatable): errors are taken from it")
+    p.add_argument(
+        "--exact",
+        action="append",
+        default=[],
+        metavar="QUANTITY=VALUE",
+        help="known limit of a quantity (repeatable): errors are taken from it",
+    )
     add_case_args(p)
     add_running_args(p)
     add_verdict_args(p)
@@ -78,9 +91,11 @@ def _resolution(args) -> dict:
 def _axis(resolution: dict) -> str:
     axes = [axis for axis, key in REFINEMENT_KEYS.items() if len(resolution.get(key, ())) > 1]
     if len(axes) != 1:
-        raise BadInput("give several values (A:B or a,b,c) for exactly one of --N, "
-                         f"--elements, --order, --harmonics, --steps-per-period; got "
-                         f"{axes or 'none'}")
+        raise BadInput(
+            "give several values (A:B or a,b,c) for exactly one of --N, "
+            f"--elements, --order, --harmonics, --steps-per-period; got "
+            f"{axes or 'none'}"
+        )
     return axes[0]
 
 
@@ -102,8 +117,12 @@ def _text(summary: dict) -> str:
     names = list(summary["analysis"])
     lines = [f"{key:>8} " + " ".join(f"{n:>22}" for n in names)]
     for row in summary["rows"]:
-        lines.append(f"{row[key]:>8} " + " ".join(
-            f"{row[n]:>22.14g}" if row.get(n) is not None else f"{'failed':>22}" for n in names))
+        lines.append(
+            f"{row[key]:>8} "
+            + " ".join(
+                f"{row[n]:>22.14g}" if row.get(n) is not None else f"{'failed':>22}" for n in names
+            )
+        )
     for name, a in summary["analysis"].items():
         fit = (a["fits"] or [{}])[0].get("law", "no fit")
         status = "resolved" if (a.get("extrapolated") or {}).get("asymptotic") else "unresolved"
@@ -118,16 +137,27 @@ def run(args) -> int:
     resolution = _resolution(args)
     axis = _axis(resolution)
     parameters = {k: getattr(args, k) for k in SETTINGS if getattr(args, k) is not None}
-    summary = converge(args.model, axis, resolution, quantities, case_from_args(args),
-                       parameters=parameters, exact=_exact(args.exact),
-                       scheduler=args.scheduler, max_workers=args.workers, cache=args.cache,
-                       progress=args.progress)
+    summary = converge(
+        args.model,
+        axis,
+        resolution,
+        quantities,
+        case_from_args(args),
+        parameters=parameters,
+        exact=_exact(args.exact),
+        scheduler=args.scheduler,
+        max_workers=args.workers,
+        cache=args.cache,
+        progress=args.progress,
+    )
     if args.csv:
         summary["csv"] = str(write_csv(summary, args.csv))
     if args.plot:
         summary["plot"] = str(plot(summary, args.plot))
-    summary["verdicts"] = {name: "resolved" if (a.get("extrapolated") or {}).get("asymptotic")
-                           else "unresolved" for name, a in summary["analysis"].items()}
+    summary["verdicts"] = {
+        name: "resolved" if (a.get("extrapolated") or {}).get("asymptotic") else "unresolved"
+        for name, a in summary["analysis"].items()
+    }
     summary["passed"] = summary["study"]["success"]
     emit(summary, args.json, _text(summary))
     return 0 if summary["passed"] or args.allow_failures else 1

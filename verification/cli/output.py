@@ -1,4 +1,5 @@
 """How a command writes its result: JSON on stdout with ``--json``, else a summary."""
+
 from __future__ import annotations
 
 import json

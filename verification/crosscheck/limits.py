@@ -1,12 +1,13 @@
 """Each side's limit with its error bar, assembled from the study rows: the modal
 N-sequence and the FE mesh sequence extrapolated (analysis.extrapolation.limit), their
 H-errors added, and the FE limit carried to the inextensible limit of the modal model."""
+
 from __future__ import annotations
 
 import numpy as np
 
 from analysis.extrapolation import limit
-from verification.crosscheck.settings import BRANCH_NAMES, HCHECK, QUANTITY_NAMES, _MODAL_SOURCE
+from verification.crosscheck.settings import _MODAL_SOURCE, BRANCH_NAMES, HCHECK, QUANTITY_NAMES
 
 
 def _values(rows, quantity: str, key_name: str, key: str | None = None, **match) -> dict:
@@ -23,8 +24,9 @@ def _values(rows, quantity: str, key_name: str, key: str | None = None, **match)
     return out
 
 
-def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None,
-               names=QUANTITY_NAMES) -> dict:
+def modal_side(
+    rows, modal_N, harmonics: int, n_harmonics_check: int | None, names=QUANTITY_NAMES
+) -> dict:
     """Per quantity of ``names`` (the configuration's rows, settings.quantity_names): the
     N-sequence, its limit in N (h = 1/N) and, for the branch values, the H-error at the
     finest N (|f(H_check) - f(H)|), added to the error bar."""
@@ -37,8 +39,7 @@ def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None,
         seq = _values(rows, quantity, "N", key, **match)
         entry = _side(seq, "N", None, f"modal N={max(seq) if seq else '-'}")
         if name in BRANCH_NAMES and n_harmonics_check and seq:
-            check = _values(rows, quantity, "N", key, model="modal",
-                            n_harmonics=n_harmonics_check)
+            check = _values(rows, quantity, "N", key, model="modal", n_harmonics=n_harmonics_check)
             entry["resolution"] += f", HB H={harmonics}"
             if not _add_h_error(entry, seq, check, n_harmonics_check, "N"):
                 entry.update(H_error=None, error=None, status="unresolved")
@@ -49,8 +50,14 @@ def modal_side(rows, modal_N, harmonics: int, n_harmonics_check: int | None,
     return out
 
 
-def fem_side(rows, fem_n_el, fem_n_harmonics: int, order: int,
-             n_harmonics_check: int | None = None, names=QUANTITY_NAMES) -> dict:
+def fem_side(
+    rows,
+    fem_n_el,
+    fem_n_harmonics: int,
+    order: int,
+    n_harmonics_check: int | None = None,
+    names=QUANTITY_NAMES,
+) -> dict:
     """Per quantity of ``names``: the mesh sequence at fixed H and its limit (h =
     1/elements, the formal order 2p when too short to check); for the branch values the
     H-error on the finest mesh (|f(H_check) - f(H)|) is added to the error bar, or,
@@ -58,8 +65,13 @@ def fem_side(rows, fem_n_el, fem_n_harmonics: int, order: int,
     out = {}
     for name in names:
         if not fem_n_el:
-            out[name] = {"value": None, "error": None, "status": "not computed",
-                         "resolution": "not computed by the FE side", "sequence": {}}
+            out[name] = {
+                "value": None,
+                "error": None,
+                "status": "not computed",
+                "resolution": "not computed by the FE side",
+                "sequence": {},
+            }
             continue
         fem_rows = [r for r in rows if r.get("fem_n_harmonics", fem_n_harmonics) == fem_n_harmonics]
         seq = _values(fem_rows, f"fem_{name}", "n_el", None, model="fem")
@@ -71,13 +83,22 @@ def fem_side(rows, fem_n_el, fem_n_harmonics: int, order: int,
     return out
 
 
-def _add_fem_h_error(entry: dict, rows, name: str, seq: dict, harmonics: int,
-                     n_harmonics_check: int | None) -> None:
+def _add_fem_h_error(
+    entry: dict, rows, name: str, seq: dict, harmonics: int, n_harmonics_check: int | None
+) -> None:
     """The FE branch value's H-error on the finest mesh, added to its error bar; without
     the check the row is unresolved (its error unknown)."""
-    check = _values([r for r in rows if r.get("fem_n_harmonics") == harmonics],
-                    f"fem_{name}{HCHECK}", "n_el", None,
-                    model="fem") if n_harmonics_check else {}
+    check = (
+        _values(
+            [r for r in rows if r.get("fem_n_harmonics") == harmonics],
+            f"fem_{name}{HCHECK}",
+            "n_el",
+            None,
+            model="fem",
+        )
+        if n_harmonics_check
+        else {}
+    )
     if not _add_h_error(entry, seq, check, n_harmonics_check, "n_el"):
         entry.update(H_error=None, error=None, status="unresolved")
         entry["resolution"] += " (H-error not estimated: --fem-harmonics-check)"
@@ -98,8 +119,10 @@ def _add_h_error(entry: dict, seq: dict, check: dict, n_harmonics_check, axis: s
     entry["value"] += correction
     if entry["error"] is not None:
         entry["error"] += abs(correction)
-    entry["resolution"] += (f" (H-correction {correction:+.2g} from H={n_harmonics_check} at "
-                            f"{axis}={n}, its size added to the error bar)")
+    entry["resolution"] += (
+        f" (H-correction {correction:+.2g} from H={n_harmonics_check} at "
+        f"{axis}={n}, its size added to the error bar)"
+    )
     return True
 
 
@@ -128,9 +151,11 @@ def add_extensibility(fem: dict, stiff_rows, n_el: int, factor: float) -> None:
         entry["value"] += correction
         if entry["error"] is not None:
             entry["error"] += abs(correction) / factor
-        entry["resolution"] += (f" (inextensible limit: {correction:+.2g} from EA x {factor:g} "
-                                f"at n_el={n_el}, 1/{factor:g} of it added to the error "
-                                f"bar)")
+        entry["resolution"] += (
+            f" (inextensible limit: {correction:+.2g} from EA x {factor:g} "
+            f"at n_el={n_el}, 1/{factor:g} of it added to the error "
+            f"bar)"
+        )
 
 
 def extensibility_effect(row: dict) -> float | None:
@@ -145,13 +170,27 @@ def _side(seq: dict, axis: str, formal_order, label: str) -> dict:
     """{"value", "error", "status", "resolution", "sequence", "limit"} of one sequence."""
     levels = sorted(seq)
     if not levels:
-        return {"value": None, "error": None, "status": "failed", "resolution": label,
-                "sequence": {}}
+        return {
+            "value": None,
+            "error": None,
+            "status": "failed",
+            "resolution": label,
+            "sequence": {},
+        }
     if len(levels) == 1:
-        return {"value": seq[levels[0]], "error": None, "status": "unresolved",
-                "resolution": f"{label}: one resolution",
-                "sequence": {str(levels[0]): seq[levels[0]]}}
+        return {
+            "value": seq[levels[0]],
+            "error": None,
+            "status": "unresolved",
+            "resolution": f"{label}: one resolution",
+            "sequence": {str(levels[0]): seq[levels[0]]},
+        }
     lim = limit(1.0 / np.array(levels, dtype=float), [seq[n] for n in levels], formal_order)
-    return {"value": lim.value, "error": lim.error, "status": lim.status,
-            "resolution": f"{label}, {lim.status} ({lim.message})",
-            "sequence": {str(n): seq[n] for n in levels}, "limit": lim.to_dict()}
+    return {
+        "value": lim.value,
+        "error": lim.error,
+        "status": lim.status,
+        "resolution": f"{label}, {lim.status} ({lim.message})",
+        "sequence": {str(n): seq[n] for n in levels},
+        "limit": lim.to_dict(),
+    }

@@ -1,5 +1,6 @@
 """Running the cross-check: both sides as one cached study, their limits and the
 verdict of every row."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -14,9 +15,15 @@ from solvers.results import to_jsonable
 from verification.crosscheck.fe_points import REGISTRY, FEResolution, _fem_study, stiffened
 from verification.crosscheck.limits import add_extensibility, fem_side, modal_side
 from verification.crosscheck.result import CrosscheckResult
-from verification.crosscheck.settings import (BRANCH_NAMES, FE_THRESHOLD_HARMONICS,
-                                              TOLERANCE, _MODAL_SOURCE, Resolutions,
-                                              quantity_names, resolutions)
+from verification.crosscheck.settings import (
+    _MODAL_SOURCE,
+    BRANCH_NAMES,
+    FE_THRESHOLD_HARMONICS,
+    TOLERANCE,
+    Resolutions,
+    quantity_names,
+    resolutions,
+)
 from verification.study import DEFAULT_CACHE, Study, run_studies
 from verification.verdicts import crosscheck_row
 
@@ -35,23 +42,29 @@ def configuration(case: Case, **overrides) -> Resolutions:
     if len(modal_N) < 2:
         raise BadInput(f"modal_N needs at least 2 values, got {list(modal_N)}")
     FEResolution(fem_n_el[0] if fem_n_el else 1, res.fem_order, res.fem_n_harmonics)
-    for name, check, H in (("fem_n_harmonics_check", res.fem_n_harmonics_check,
-                            res.fem_n_harmonics),
-                           ("modal_n_harmonics_check", res.modal_n_harmonics_check,
-                            res.modal_n_harmonics)):
+    for name, check, H in (
+        ("fem_n_harmonics_check", res.fem_n_harmonics_check, res.fem_n_harmonics),
+        ("modal_n_harmonics_check", res.modal_n_harmonics_check, res.modal_n_harmonics),
+    ):
         if check and not (isinstance(check, (int, np.integer)) and H < check <= 200):
-            raise BadInput(f"{name} must be 0 (none) or an integer in ({H}, 200], got "
-                             f"{check!r}")
+            raise BadInput(f"{name} must be 0 (none) or an integer in ({H}, 200], got {check!r}")
     k = res.fem_stiffness_check
     if k and not (isinstance(k, (int, float, np.number)) and 2.0 <= k <= 1e4):
-        raise BadInput(f"fem_stiffness_check must be 0 (none) or a number in [2, 1e4], got "
-                         f"{k!r}")
-    stiff_mesh = res.fem_stiffness_n_el if res.fem_stiffness_n_el in fem_n_el else \
-        (fem_n_el[-1] if fem_n_el else None)
-    return dataclasses.replace(res, modal_N=modal_N, fem_n_el=fem_n_el,
-                               fem_n_harmonics_check=res.fem_n_harmonics_check or None,
-                               modal_n_harmonics_check=res.modal_n_harmonics_check or None,
-                               fem_stiffness_check=k or None, fem_stiffness_n_el=stiff_mesh)
+        raise BadInput(f"fem_stiffness_check must be 0 (none) or a number in [2, 1e4], got {k!r}")
+    stiff_mesh = (
+        res.fem_stiffness_n_el
+        if res.fem_stiffness_n_el in fem_n_el
+        else (fem_n_el[-1] if fem_n_el else None)
+    )
+    return dataclasses.replace(
+        res,
+        modal_N=modal_N,
+        fem_n_el=fem_n_el,
+        fem_n_harmonics_check=res.fem_n_harmonics_check or None,
+        modal_n_harmonics_check=res.modal_n_harmonics_check or None,
+        fem_stiffness_check=k or None,
+        fem_stiffness_n_el=stiff_mesh,
+    )
 
 
 def crosscheck_studies(case: Case, **overrides) -> list:
@@ -64,33 +77,70 @@ def crosscheck_studies(case: Case, **overrides) -> list:
     names = quantity_names(case)
     branch = [n for n in names if n in BRANCH_NAMES]
     modal_names = sorted({_MODAL_SOURCE[n][0] for n in names})
-    studies = [Study.from_dict({"name": "crosscheck-modal", "quantities": modal_names,
-                                "models": ["modal"],
-                                "resolution": {"N": list(res.modal_N),
-                                               "n_harmonics": [res.modal_n_harmonics]},
-                                "parameters": {"method": "hb"}},
-                               REGISTRY, source="<crosscheck>", cases=(case,))]
+    studies = [
+        Study.from_dict(
+            {
+                "name": "crosscheck-modal",
+                "quantities": modal_names,
+                "models": ["modal"],
+                "resolution": {"N": list(res.modal_N), "n_harmonics": [res.modal_n_harmonics]},
+                "parameters": {"method": "hb"},
+            },
+            REGISTRY,
+            source="<crosscheck>",
+            cases=(case,),
+        )
+    ]
     if res.modal_n_harmonics_check:
-        studies.append(Study.from_dict(
-            {"name": "crosscheck-modal-H", "quantities": [_MODAL_SOURCE[n][0] for n in branch],
-             "models": ["modal"],
-             "resolution": {"N": [res.modal_N[-1]], "n_harmonics": [res.modal_n_harmonics_check]},
-             "parameters": {"method": "hb"}}, REGISTRY, source="<crosscheck>", cases=(case,)))
+        studies.append(
+            Study.from_dict(
+                {
+                    "name": "crosscheck-modal-H",
+                    "quantities": [_MODAL_SOURCE[n][0] for n in branch],
+                    "models": ["modal"],
+                    "resolution": {
+                        "N": [res.modal_N[-1]],
+                        "n_harmonics": [res.modal_n_harmonics_check],
+                    },
+                    "parameters": {"method": "hb"},
+                },
+                REGISTRY,
+                source="<crosscheck>",
+                cases=(case,),
+            )
+        )
     fem_n_el = res.fem_n_el
-    if len(fem_n_el) > 1:     # the H-check only where it is used: the finest mesh
+    if len(fem_n_el) > 1:  # the H-check only where it is used: the finest mesh
         studies.append(_fem_study(case, fem_n_el[:-1], res.fem_n_harmonics, res.fem_order, None))
     if fem_n_el:
-        studies.append(_fem_study(case, fem_n_el[-1:], res.fem_n_harmonics, res.fem_order,
-                                  res.fem_n_harmonics_check))
+        studies.append(
+            _fem_study(
+                case, fem_n_el[-1:], res.fem_n_harmonics, res.fem_order, res.fem_n_harmonics_check
+            )
+        )
     if fem_n_el and res.fem_stiffness_check:
-        studies.append(_fem_study(stiffened(case, res.fem_stiffness_check),
-                                  (res.fem_stiffness_n_el,), res.fem_n_harmonics,
-                                  res.fem_order, None, "crosscheck-fem-stiff"))
+        studies.append(
+            _fem_study(
+                stiffened(case, res.fem_stiffness_check),
+                (res.fem_stiffness_n_el,),
+                res.fem_n_harmonics,
+                res.fem_order,
+                None,
+                "crosscheck-fem-stiff",
+            )
+        )
     return studies
 
 
-def run(case: Case, *, scheduler: str | None = None, max_workers: int = 2,
-        cache=DEFAULT_CACHE, progress: bool = True, **overrides) -> CrosscheckResult:
+def run(
+    case: Case,
+    *,
+    scheduler: str | None = None,
+    max_workers: int = 2,
+    cache=DEFAULT_CACHE,
+    progress: bool = True,
+    **overrides,
+) -> CrosscheckResult:
     """Compute both sides as one cached study and compare them.
 
     Parameters
@@ -112,36 +162,74 @@ def run(case: Case, *, scheduler: str | None = None, max_workers: int = 2,
     names = quantity_names(case)
     start = time.perf_counter()
     studies = crosscheck_studies(case, **dataclasses.asdict(res))
-    results = run_studies(studies, REGISTRY, scheduler=scheduler, max_workers=max_workers,
-                          cache=cache, progress=progress, cost=expected_cost)
+    results = run_studies(
+        studies,
+        REGISTRY,
+        scheduler=scheduler,
+        max_workers=max_workers,
+        cache=cache,
+        progress=progress,
+        cost=expected_cost,
+    )
     rows = [row for r in results for row in r.rows]
     own = [row for row in rows if row["case"]["slenderness"] == case.slenderness]
-    modal = modal_side(own, res.modal_N, res.modal_n_harmonics, res.modal_n_harmonics_check,
-                       names)
-    fem = fem_side(own, res.fem_n_el, res.fem_n_harmonics, res.fem_order,
-                   res.fem_n_harmonics_check, names)
+    modal = modal_side(own, res.modal_N, res.modal_n_harmonics, res.modal_n_harmonics_check, names)
+    fem = fem_side(
+        own, res.fem_n_el, res.fem_n_harmonics, res.fem_order, res.fem_n_harmonics_check, names
+    )
     if res.fem_n_el and res.fem_stiffness_check:
         stiff = [row for row in rows if row["case"]["slenderness"] != case.slenderness]
         add_extensibility(fem, stiff, res.fem_stiffness_n_el, res.fem_stiffness_check)
     table = [crosscheck_row(name, modal[name], fem[name], TOLERANCE[name]) for name in names]
-    timing = {"wall_time": time.perf_counter() - start,
-              "computed_worker_time": _task_time(r for r in rows if not r["cached"]),
-              "modal_worker_time": _task_time(r for r in rows if r.get("model") == "modal"),
-              "fem_worker_time": _task_time(r for r in rows if r.get("model") == "fem")}
-    failures = [{k: row.get(k) for k in ("quantity", "model", "N", "n_el", "n_harmonics",
-                                          "error")} for row in rows if row["value"] is None]
+    timing = {
+        "wall_time": time.perf_counter() - start,
+        "computed_worker_time": _task_time(r for r in rows if not r["cached"]),
+        "modal_worker_time": _task_time(r for r in rows if r.get("model") == "modal"),
+        "fem_worker_time": _task_time(r for r in rows if r.get("model") == "fem"),
+    }
+    failures = [
+        {k: row.get(k) for k in ("quantity", "model", "N", "n_el", "n_harmonics", "error")}
+        for row in rows
+        if row["value"] is None
+    ]
     settings = {k: v for k, v in dataclasses.asdict(res).items() if k != "level"}
-    if case.excitation == "parametric":        # the paper's record, as it always read
+    if case.excitation == "parametric":  # the paper's record, as it always read
         settings.pop("fem_stiffness_n_el")
-    return CrosscheckResult(to_jsonable({
-        "case": case.to_dict(), "rows": table, "modal": modal, "fem": fem,
-        "success": not failures, "failures": failures,
-        "settings": {**settings, "modal_N": list(res.modal_N), "fem_n_el": list(res.fem_n_el),
-                     "tolerance": {n: TOLERANCE[n] for n in names}},
-        "study": [{k: getattr(r, k) for k in ("name", "success", "message", "n_points",
-                                              "n_computed", "n_cached", "n_failed")}
-                  for r in results],
-        "timing": timing, "provenance": provenance()}))
+    return CrosscheckResult(
+        to_jsonable(
+            {
+                "case": case.to_dict(),
+                "rows": table,
+                "modal": modal,
+                "fem": fem,
+                "success": not failures,
+                "failures": failures,
+                "settings": {
+                    **settings,
+                    "modal_N": list(res.modal_N),
+                    "fem_n_el": list(res.fem_n_el),
+                    "tolerance": {n: TOLERANCE[n] for n in names},
+                },
+                "study": [
+                    {
+                        k: getattr(r, k)
+                        for k in (
+                            "name",
+                            "success",
+                            "message",
+                            "n_points",
+                            "n_computed",
+                            "n_cached",
+                            "n_failed",
+                        )
+                    }
+                    for r in results
+                ],
+                "timing": timing,
+                "provenance": provenance(),
+            }
+        )
+    )
 
 
 def expected_cost(point) -> float:
@@ -152,7 +240,7 @@ def expected_cost(point) -> float:
     branch at H = 30)."""
     H = point.parameters.get("fem_n_harmonics", point.parameters.get("n_harmonics", 20))
     if point.spec.model == "fem" and "fem_n_harmonics" not in point.parameters:
-        H = FE_THRESHOLD_HARMONICS                      # the linear rows: the H = 6 tongue
+        H = FE_THRESHOLD_HARMONICS  # the linear rows: the H = 6 tongue
     if point.spec.model == "fem":
         return 1e6 * (point.spec.n_el * H) ** 3
     return float(point.spec.N * H) ** 3
@@ -161,7 +249,15 @@ def expected_cost(point) -> float:
 def _task_time(rows) -> float:
     """Worker seconds of the tasks behind ``rows`` (the points of one group and case
     share one task and its time)."""
-    tasks = {(REGISTRY[r["quantity"]].group, r["key"] if REGISTRY[r["quantity"]].group ==
-              r["quantity"] else r.get("N"), r.get("n_el"), r.get("n_harmonics"), r["model"],
-              r["case"]["slenderness"]): r["wall_time"] or 0.0 for r in rows}
+    tasks = {
+        (
+            REGISTRY[r["quantity"]].group,
+            r["key"] if REGISTRY[r["quantity"]].group == r["quantity"] else r.get("N"),
+            r.get("n_el"),
+            r.get("n_harmonics"),
+            r["model"],
+            r["case"]["slenderness"],
+        ): r["wall_time"] or 0.0
+        for r in rows
+    }
     return float(sum(tasks.values()))

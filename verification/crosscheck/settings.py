@@ -3,16 +3,28 @@ configuration: the paper's parametric one (the upright beam shaken along its axi
 tongue and its period-2 branch) and the forced ones (a transverse body acceleration: the
 period-1 primary resonance near omega_1, and the static sag of a beam held across the
 vertical)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from verification.verdicts import CROSSCHECK_TOLERANCE
 
-
 #: The compared quantities (row names, as in the studies).
-QUANTITY_NAMES = ("omega1", "omega1_no_gravity", "threshold", "pd_low", "pd_high",
-                  "fold_Omega", "fold_w", "fold_psi", "fold_u", "peak_w", "peak_psi", "peak_u")
+QUANTITY_NAMES = (
+    "omega1",
+    "omega1_no_gravity",
+    "threshold",
+    "pd_low",
+    "pd_high",
+    "fold_Omega",
+    "fold_w",
+    "fold_psi",
+    "fold_u",
+    "peak_w",
+    "peak_psi",
+    "peak_u",
+)
 #: Quantities of the branch (they carry the harmonic-balance H-error).
 BRANCH_NAMES = QUANTITY_NAMES[5:]
 #: Rows that depend neither on H nor on the level (a_x): their own task per mesh, beside
@@ -93,8 +105,11 @@ FE_THRESHOLD_HARMONICS = 6
 #: rotation recovered from the moment balance (modal_model.recovery), which converges in N
 #: like the integrals (order 3) where the series value at the tip converges at order 1.7-2.
 _MODAL_SOURCE = {name: (name, None) for name in QUANTITY_NAMES + STATIC_NAMES} | {
-    "threshold": ("threshold", "a_x"), "fold_psi": ("fold_psi_balance", None),
-    "peak_psi": ("peak_psi_balance", None), "static_psi": ("static_psi_balance", None)}
+    "threshold": ("threshold", "a_x"),
+    "fold_psi": ("fold_psi_balance", None),
+    "peak_psi": ("peak_psi_balance", None),
+    "static_psi": ("static_psi_balance", None),
+}
 
 
 @dataclass(frozen=True)
@@ -124,8 +139,17 @@ class Resolutions:
 
 
 #: The paper's configuration at 0.20 g, resolved as the module constants above say.
-PARAMETRIC = Resolutions(0.20, MODAL_N, MODAL_HARMONICS, MODAL_HARMONICS_CHECK, FE_ELEMENTS,
-                         FE_ORDER, FE_HARMONICS, FE_HARMONICS_CHECK, FE_STIFFNESS_CHECK)
+PARAMETRIC = Resolutions(
+    0.20,
+    MODAL_N,
+    MODAL_HARMONICS,
+    MODAL_HARMONICS_CHECK,
+    FE_ELEMENTS,
+    FE_ORDER,
+    FE_HARMONICS,
+    FE_HARMONICS_CHECK,
+    FE_STIFFNESS_CHECK,
+)
 #: The forced configurations at 0.06 g transverse (upright and horizontal: the tip rotation
 #: at the peak's fold 1.14 and 1.17 rad). The period-1 orbit carries harmonics of Omega,
 #: not of Omega / 2: H = 10 leaves the fold's tip values 5e-6 from H = 14 (whose own error,

@@ -3,6 +3,7 @@ figures of the results a user also draws in Python (frequency responses, two-par
 curves, convergence and cross-check histories) are those of analysis.plotting and
 verification.plotting; the others (time histories, shapes, the linear tongue, the
 families and differences of branches) are the report's own."""
+
 from __future__ import annotations
 
 import base64
@@ -17,8 +18,7 @@ import numpy as np  # noqa: E402
 from analysis import plotting  # noqa: E402
 from analysis.compare import stable_difference  # noqa: E402
 from solvers.plotting import stability_lines  # noqa: E402
-from verification.plotting import (crosscheck_figure, plot_convergence,  # noqa: E402
-                                   plot_error_series)
+from verification.plotting import crosscheck_figure, plot_convergence, plot_error_series  # noqa: E402
 
 TIP_KEYS = tuple(plotting.TIP_KEYS.items())
 
@@ -65,8 +65,13 @@ def tongue_plot(tongue: list, threshold: dict, level_a_x: dict) -> str:
     a = [t["a_x"] for t in tongue]
     ax.plot([t["Omega_low"] for t in tongue], a, "k-")
     ax.plot([t["Omega_high"] for t in tongue], a, "k-", label="PD boundary (N = 6)")
-    ax.plot(threshold["Omega"], threshold["a_x"], "r*", ms=10,
-            label=f"threshold {threshold['level_g_rms']:.4f} g RMS")
+    ax.plot(
+        threshold["Omega"],
+        threshold["a_x"],
+        "r*",
+        ms=10,
+        label=f"threshold {threshold['level_g_rms']:.4f} g RMS",
+    )
     for lv, a_x in level_a_x.items():
         ax.axhline(a_x, color="0.6", lw=0.8, ls=":")
         ax.annotate(f"{lv} g", (ax.get_xlim()[0], a_x), fontsize=7, va="bottom")
@@ -85,8 +90,11 @@ def time_history_plot(runs: dict, title: str) -> str:
             continue
         tau = np.asarray(r["tau"])
         tn = (tau - tau[0]) / (tau[-1] - tau[0])
-        for ax, key, name in zip(axes, ("w_tip", "psi_tip", "u_tip"),
-                                 (r"$w_{tip}/L$", r"$\psi_{tip}$ [rad]", r"$u_{tip}/L$")):
+        for ax, key, name in zip(
+            axes,
+            ("w_tip", "psi_tip", "u_tip"),
+            (r"$w_{tip}/L$", r"$\psi_{tip}$ [rad]", r"$u_{tip}/L$"),
+        ):
             ax.plot(tn, r[key], label=label)
             ax.set_xlabel(r"$t_n$")
             ax.set_ylabel(name)
@@ -121,7 +129,7 @@ def family_plot(curves: dict) -> str:
     several a_x, with the locus of the peaks."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     peaks = []
-    for label, pts in sorted(curves.items()):
+    for _label, pts in sorted(curves.items()):
         Om = np.array([p["Omega"] for p in pts])
         stable = np.array([bool(p.get("stable", False)) for p in pts])
         for ax, key in zip(axes, ("w_tip_max", "psi_tip_max")):
@@ -157,8 +165,9 @@ def difference_plot(points_a: list, points_b: list, label: str, title: str) -> s
     """Branch a minus branch b (w, psi, u maxima) at equal Omega on their stable parts
     (:func:`analysis.compare.stable_difference`), where the overlaid curves cover each
     other; None when the stable parts do not overlap."""
-    return differences_plot({key: stable_difference(points_a, points_b, key)
-                             for key, _ in TIP_KEYS}, label, title)
+    return differences_plot(
+        {key: stable_difference(points_a, points_b, key) for key, _ in TIP_KEYS}, label, title
+    )
 
 
 def differences_plot(differences: dict, label: str, title: str) -> str | None:
@@ -193,6 +202,7 @@ def backbone_plot(curves: dict, responses: dict | None = None) -> str:
     """The backbones of ``curves`` with the forced ``responses`` at their response frequency
     Omega / 2 dotted over them (analysis.backbone_result.plot_backbones)."""
     from analysis.backbone_result import plot_backbones
+
     ax = plot_backbones(curves, dotted=responses)
     ax.set_xlabel(r"$\Omega/\omega_1$ (forced: $\Omega/2\omega_1$)")
     ax.set_title("backbone of mode 1 (free, undamped orbits)")
@@ -214,12 +224,15 @@ def crop_to_content(path, margin: int = 12):
     if not boxes:
         return path
     w, h = frames[0].size
-    box = (max(min(b[0] for b in boxes) - margin, 0), max(min(b[1] for b in boxes) - margin, 0),
-           min(max(b[2] for b in boxes) + margin, w), min(max(b[3] for b in boxes) + margin, h))
+    box = (
+        max(min(b[0] for b in boxes) - margin, 0),
+        max(min(b[1] for b in boxes) - margin, 0),
+        min(max(b[2] for b in boxes) + margin, w),
+        min(max(b[3] for b in boxes) + margin, h),
+    )
     cropped = [f.crop(box) for f in frames]
     if len(cropped) > 1:
-        cropped[0].save(path, save_all=True, append_images=cropped[1:], duration=duration,
-                        loop=0)
+        cropped[0].save(path, save_all=True, append_images=cropped[1:], duration=duration, loop=0)
     else:
         cropped[0].save(path)
     return path

@@ -1,6 +1,7 @@
 """What ``beamcheck report`` shows while it computes: one progress bar over the sections,
 weighted by their expected cost, with the time left; a line per finished section; the
 logs in a file instead of on the terminal."""
+
 from __future__ import annotations
 
 import contextlib
@@ -36,10 +37,17 @@ class SectionProgress:
     def __init__(self, expected: dict, disable: bool = False):
         self.expected = {name: max(float(cost), 1.0) for name, cost in expected.items()}
         self.running, self.done = {}, 0.0
-        self.bar = tqdm(total=sum(self.expected.values()), file=sys.stderr, disable=disable,
-                        desc="report", unit="s", dynamic_ncols=True, smoothing=0.0,
-                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed} elapsed, "
-                                   "{remaining} left{postfix}")
+        self.bar = tqdm(
+            total=sum(self.expected.values()),
+            file=sys.stderr,
+            disable=disable,
+            desc="report",
+            unit="s",
+            dynamic_ncols=True,
+            smoothing=0.0,
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed} elapsed, "
+            "{remaining} left{postfix}",
+        )
 
     def started(self, name: str) -> None:
         self.running[name] = time.perf_counter()
@@ -52,17 +60,23 @@ class SectionProgress:
         if not self.bar.disable:
             self.bar.write("  " + line, file=sys.stderr)
         else:
-            plain.info("report: %s (%.0f %% of the expected work)", line,
-                       100 * self.done / max(self.bar.total, 1.0))
+            plain.info(
+                "report: %s (%.0f %% of the expected work)",
+                line,
+                100 * self.done / max(self.bar.total, 1.0),
+            )
         self.refresh()
 
     def refresh(self) -> None:
         now = time.perf_counter()
-        partial = sum(min(now - start, RUNNING_CAP * self.expected[name])
-                      for name, start in self.running.items())
+        partial = sum(
+            min(now - start, RUNNING_CAP * self.expected[name])
+            for name, start in self.running.items()
+        )
         self.bar.n = min(self.done + partial, self.bar.total)
-        self.bar.set_postfix_str(("running: " + ", ".join(self.running)) if self.running
-                                 else "", refresh=False)
+        self.bar.set_postfix_str(
+            ("running: " + ", ".join(self.running)) if self.running else "", refresh=False
+        )
         self.bar.refresh()
 
     def close(self) -> None:
@@ -82,8 +96,9 @@ def log_to_file(path: str | Path, level: int = logging.INFO):
     path.parent.mkdir(parents=True, exist_ok=True)
     root = logging.getLogger()
     handler = logging.FileHandler(path, mode="w")
-    handler.setFormatter(logging.Formatter("%(asctime)s %(process)d %(levelname)s "
-                                           "%(name)s: %(message)s"))
+    handler.setFormatter(
+        logging.Formatter("%(asctime)s %(process)d %(levelname)s %(name)s: %(message)s")
+    )
     handler.setLevel(level)
     terminal = list(root.handlers)
     for h in terminal:

@@ -1,5 +1,6 @@
 """The pyvista renders of the report's peak orbits (snapshots and animation), drawn in a
 process of their own while the page's matplotlib figures are drawn."""
+
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
@@ -30,11 +31,13 @@ class Renders:
         for token, (label, job) in self.jobs.items():
             try:
                 png, gif = job.result()
-                html = (f"<figure><img alt='pyvista snapshots {label}' class='render' "
-                        f"src='{png}'><img alt='animation {label}' class='render' "
-                        f"src='{gif}'><figcaption>Peak response {label}: shapes over one "
-                        f"period (blue to red) and the animation (pyvista)</figcaption>"
-                        f"</figure>")
+                html = (
+                    f"<figure><img alt='pyvista snapshots {label}' class='render' "
+                    f"src='{png}'><img alt='animation {label}' class='render' "
+                    f"src='{gif}'><figcaption>Peak response {label}: shapes over one "
+                    f"period (blue to red) and the animation (pyvista)</figcaption>"
+                    f"</figure>"
+                )
             except Exception as err:  # noqa: BLE001 - shown on the page and in failures
                 reason = f"pyvista rendering of {label} failed: {type(err).__name__}: {err}"
                 self.failures.append(reason)
@@ -49,6 +52,7 @@ class Renders:
 def _rendered(x, z, stem: Path) -> tuple:
     """(PNG, GIF) data URIs of the snapshots and the animation, cropped to the beam."""
     from fem.io import render_animation, render_snapshots
+
     png = figures.crop_to_content(render_snapshots(x, z, stem.with_suffix(".png")))
     gif = figures.crop_to_content(render_animation(x, z, stem.with_suffix(".gif"), fps=12))
     return figures.file_to_data_uri(png), figures.file_to_data_uri(gif)

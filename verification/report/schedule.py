@@ -10,6 +10,7 @@ frequency-response section (verification.branches) waits for that section, so th
 is computed once. Last, the verdicts (verification.verdicts) are computed from the saved
 sections and saved beside them.
 """
+
 from __future__ import annotations
 
 import json
@@ -24,10 +25,11 @@ from physics.case import Case
 from solvers.provenance import provenance
 from verification import verdicts
 from verification.branches import response_key
-from verification.crosscheck import REGISTRY, expected_cost as point_cost, stored_response_key
+from verification.crosscheck import REGISTRY, stored_response_key
+from verification.crosscheck import expected_cost as point_cost
 from verification.report.progress import SectionProgress
-from verification.report.sections import (auto, backbone, linear, primary, response, studies,
-                                          time as time_sections)
+from verification.report.sections import auto, backbone, linear, primary, response, studies
+from verification.report.sections import time as time_sections
 from verification.report.settings import ReportSettings
 from verification.store import ResultStore
 from verification.study import evaluate_task, pending_tasks, store_outcome
@@ -70,54 +72,88 @@ def section_registry(settings: ReportSettings) -> dict:
         "case": Section(linear.section_case, cost=0.0),
         "frequencies": Section(linear.section_frequencies, cost=20.0),
         "threshold": Section(linear.section_threshold, cost=55.0),
-        "steady_modal": Section(time_sections.section_steady, (("model", "modal"),),
-                                cost=30.0),
+        "steady_modal": Section(time_sections.section_steady, (("model", "modal"),), cost=30.0),
         # without --quick the FE time integration is that of the frc_fem section
-        "steady_fem_reissner": Section(time_sections.section_steady, (("model", "fem"),),
-                                       cost=60.0, quick_only=True),
+        "steady_fem_reissner": Section(
+            time_sections.section_steady, (("model", "fem"),), cost=60.0, quick_only=True
+        ),
         "hb_modal": Section(response.section_hb_modal, cost=60.0, quick=False),
-        "fe_hb_harmonics": Section(response.section_fe_hb_refinement,
-                                   (("axis", "harmonics"),), cost=900.0, quick=False,
-                                   full_only=True),
-        "fe_hb_elements": Section(response.section_fe_hb_refinement, (("axis", "elements"),),
-                                  cost=600.0, quick=False, full_only=True),
+        "fe_hb_harmonics": Section(
+            response.section_fe_hb_refinement,
+            (("axis", "harmonics"),),
+            cost=900.0,
+            quick=False,
+            full_only=True,
+        ),
+        "fe_hb_elements": Section(
+            response.section_fe_hb_refinement,
+            (("axis", "elements"),),
+            cost=600.0,
+            quick=False,
+            full_only=True,
+        ),
         "fe_order": Section(linear.section_fe_order, cost=50.0, quick=False),
         "curves": Section(response.section_curves, cost=60.0, quick=False),
-        "curves_fem": Section(response.section_curves_fem, cost=300.0, quick=False,
-                              full_only=True),
-        "frc_modal_0.20_no_gravity": Section(frc, (("model", "modal"), ("level", 0.20),
-                                                   ("gravity", False)), cost=8.0),
+        "curves_fem": Section(response.section_curves_fem, cost=300.0, quick=False, full_only=True),
+        "frc_modal_0.20_no_gravity": Section(
+            frc, (("model", "modal"), ("level", 0.20), ("gravity", False)), cost=8.0
+        ),
         "auto07p": Section(auto.section_auto07p, cost=150.0, quick=False),
-        "backbone": Section(backbone.section_backbone, cost=900.0, quick=False,
-                            full_only=True, uses_cache=True),
+        "backbone": Section(
+            backbone.section_backbone, cost=900.0, quick=False, full_only=True, uses_cache=True
+        ),
     }
     for lv in settings.levels:
-        out[f"frc_fem_{lv:.2f}"] = Section(frc, fe + (("level", lv),),
-                                           cost=180.0 if lv == settings.steady_level else 80.0,
-                                           quick=False, uses_cache=True,
-                                           full_only=lv != settings.steady_level)
+        out[f"frc_fem_{lv:.2f}"] = Section(
+            frc,
+            fe + (("level", lv),),
+            cost=180.0 if lv == settings.steady_level else 80.0,
+            quick=False,
+            uses_cache=True,
+            full_only=lv != settings.steady_level,
+        )
         method = (("method", "shooting"),) if lv == settings.steady_level else ()
-        out[f"frc_modal_{lv:.2f}"] = Section(frc, (("model", "modal"), ("level", lv)) + method,
-                                             cost=8.0)
+        out[f"frc_modal_{lv:.2f}"] = Section(
+            frc, (("model", "modal"), ("level", lv)) + method, cost=8.0
+        )
     for lv in settings.fig13_levels:
-        out[f"frc13_modal_{lv:.3f}"] = Section(frc, (("model", "modal"), ("level", lv)),
-                                               cost=8.0, quick=False)
-    for name in primary.CONFIGURATIONS:        # the forced configurations, with --full
-        out[f"primary_{name}"] = Section(primary.section_primary, (("configuration", name),),
-                                         cost=400.0, quick=False, full_only=True)
+        out[f"frc13_modal_{lv:.3f}"] = Section(
+            frc, (("model", "modal"), ("level", lv)), cost=8.0, quick=False
+        )
+    for name in primary.CONFIGURATIONS:  # the forced configurations, with --full
+        out[f"primary_{name}"] = Section(
+            primary.section_primary,
+            (("configuration", name),),
+            cost=400.0,
+            quick=False,
+            full_only=True,
+        )
     return out
 
 
 def default_sections(settings: ReportSettings) -> tuple:
     """Every section --quick, the default or --full settings compute, the studies
     (convergence, cross-checks; not with --quick) last."""
-    checks = () if settings.quick else tuple(
-        name for name, (*_, full_only) in studies.CROSSCHECKS.items()
-        if settings.full or not full_only)
-    return tuple(k for k, sec in section_registry(settings).items()
-                 if (sec.quick or not settings.quick) and (settings.full or not sec.full_only)
-                 and (settings.quick or not sec.quick_only)) \
-        + (studies.CONVERGENCE,) + checks
+    checks = (
+        ()
+        if settings.quick
+        else tuple(
+            name
+            for name, (*_, full_only) in studies.CROSSCHECKS.items()
+            if settings.full or not full_only
+        )
+    )
+    return (
+        tuple(
+            k
+            for k, sec in section_registry(settings).items()
+            if (sec.quick or not settings.quick)
+            and (settings.full or not sec.full_only)
+            and (settings.quick or not sec.quick_only)
+        )
+        + (studies.CONVERGENCE,)
+        + checks
+    )
 
 
 def section_inputs(settings: ReportSettings, name: str, commit) -> dict:
@@ -132,8 +168,11 @@ def fresh(store: ResultStore, name: str, inputs: dict) -> bool:
 
 def failures(records: dict) -> list:
     """(name, reason) of the saved sections that failed."""
-    return [(name, rec.get("error", "failed")) for name, rec in records.items()
-            if rec is not None and rec.get("status") == "failed"]
+    return [
+        (name, rec.get("error", "failed"))
+        for name, rec in records.items()
+        if rec is not None and rec.get("status") == "failed"
+    ]
 
 
 def compute_verdicts(store: ResultStore, names) -> dict:
@@ -144,12 +183,19 @@ def compute_verdicts(store: ResultStore, names) -> dict:
     missing = [(name, "not computed") for name, rec in records.items() if rec is None]
     failed = [(f"section {name}", why) for name, why in failures(saved) + missing]
     rows = verdicts.agreement(saved)
-    checks = [{"section": name, **row} for name in names
-              if (name in studies.CROSSCHECKS or name == "backbone")
-              and saved.get(name, {}).get("status", "done") == "done"
-              for row in saved[name]["data"]["rows"]]
-    result = {"agreement": rows, "crosscheck": checks,
-              "failures": [list(f) for f in failed], **verdicts.outcome(rows, checks, failed)}
+    checks = [
+        {"section": name, **row}
+        for name in names
+        if (name in studies.CROSSCHECKS or name == "backbone")
+        and saved.get(name, {}).get("status", "done") == "done"
+        for row in saved[name]["data"]["rows"]
+    ]
+    result = {
+        "agreement": rows,
+        "crosscheck": checks,
+        "failures": [list(f) for f in failed],
+        **verdicts.outcome(rows, checks, failed),
+    }
     store.save(VERDICTS, {"sections": sorted(names)}, 0.0, data=result)
     return result
 
@@ -178,8 +224,7 @@ def study_tasks(names, settings: ReportSettings, cache_dir: str) -> dict:
     run in the report's pool beside the other sections; the sections then read them
     from the cache."""
     all_studies = [study for name in names for study in studies.section_studies(name, settings)]
-    tasks = pending_tasks(all_studies, ResultStore(cache_dir), REGISTRY,
-                          point_cost)
+    tasks = pending_tasks(all_studies, ResultStore(cache_dir), REGISTRY, point_cost)
     out = {}
     for task in tasks:
         point = task.first
@@ -224,8 +269,13 @@ def expected_cost(store: ResultStore, settings: ReportSettings, name: str) -> fl
     return CROSSCHECK_COST if name in studies.CROSSCHECKS else CONVERGENCE_COST
 
 
-def compute_all(store: ResultStore, settings: ReportSettings, sections=None,
-                progress: bool = False, max_workers: int = 2) -> dict:
+def compute_all(
+    store: ResultStore,
+    settings: ReportSettings,
+    sections=None,
+    progress: bool = False,
+    max_workers: int = 2,
+) -> dict:
     """Compute the ``sections`` (names; default: :func:`default_sections`) that the store
     does not hold for these settings and this commit, ``max_workers`` at a time, longest
     first, then their verdicts. Returns name -> saved record (and VERDICTS)."""
@@ -240,17 +290,26 @@ def compute_all(store: ResultStore, settings: ReportSettings, sections=None,
     study_names = [n for n in todo if n in studies.STUDY_SECTIONS]
     tasks = study_tasks(study_names, settings, cache_dir)
     producers = _response_sections(names, settings)
-    after = {label: {producers[key]} & set(todo) for label, task in tasks.items()
-             if (key := stored_response_key(task.first)) in producers}
-    expected = {n: STUDY_ASSEMBLY_COST if n in study_names else
-                expected_cost(store, settings, n) for n in todo}
-    expected.update({label: _previous_wall(cache_root, task.first.key, STUDY_TASK_COST)
-                     for label, task in tasks.items()})
+    after = {
+        label: {producers[key]} & set(todo)
+        for label, task in tasks.items()
+        if (key := stored_response_key(task.first)) in producers
+    }
+    expected = {
+        n: STUDY_ASSEMBLY_COST if n in study_names else expected_cost(store, settings, n)
+        for n in todo
+    }
+    expected.update(
+        {
+            label: _previous_wall(cache_root, task.first.key, STUDY_TASK_COST)
+            for label, task in tasks.items()
+        }
+    )
     bar = SectionProgress(expected, disable=not progress)
     study_store = ResultStore(cache_dir)
 
     def save(name, result, wall):
-        if name in tasks:      # a study point, to the cache its section reads (or retries)
+        if name in tasks:  # a study point, to the cache its section reads (or retries)
             store_outcome(tasks[name], result, study_store, {})
             bar.finished(name, wall, failed="error" in result)
             return
@@ -264,8 +323,13 @@ def compute_all(store: ResultStore, settings: ReportSettings, sections=None,
         with ProcessPoolExecutor(max_workers=max_workers) as pool:
             _drain(pool, jobs, max_workers, bar, save, after)
         with ThreadPoolExecutor(max_workers=1) as thread:
-            _drain(thread, [(n, _run_section, (n, settings, cache_dir)) for n in study_names],
-                   1, bar, save)
+            _drain(
+                thread,
+                [(n, _run_section, (n, settings, cache_dir)) for n in study_names],
+                1,
+                bar,
+                save,
+            )
     finally:
         bar.close()
     compute_verdicts(store, names)

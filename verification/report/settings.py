@@ -4,13 +4,18 @@ sections in one frozen record, the default and the ``--quick`` / ``--full`` vari
 A saved section is keyed by these settings (and the git commit), so changing any of them
 recomputes the sections it affects.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 #: The paper's published values (its N = 6 model; the measured frequency of its beam).
-PAPER = {"omega_1_gravity": 1.8250, "omega_1_no_gravity": 1.9288, "threshold_g_rms": 0.1233,
-         "measured_f1_Hz": 6.0}
+PAPER = {
+    "omega_1_gravity": 1.8250,
+    "omega_1_no_gravity": 1.9288,
+    "threshold_g_rms": 0.1233,
+    "measured_f1_Hz": 6.0,
+}
 
 
 @dataclass(frozen=True)
@@ -61,6 +66,7 @@ class ReportSettings:
     def __post_init__(self):
         if self.quick and self.full:
             from physics.errors import BadInput
+
             raise BadInput("--quick and --full exclude each other")
 
     @property
@@ -90,8 +96,13 @@ class ReportSettings:
     @property
     def results_dir(self) -> str:
         """The default directory of the saved sections."""
-        return ("results/report-quick" if self.quick else
-                "results/report-full" if self.full else "results/report")
+        return (
+            "results/report-quick"
+            if self.quick
+            else "results/report-full"
+            if self.full
+            else "results/report"
+        )
 
 
 __all__ = ["PAPER", "ReportSettings"]

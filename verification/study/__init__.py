@@ -23,7 +23,8 @@ BadInput naming the file, the line and the reason. Example (examples/study_small
 
 Points run in local processes (``ProcessPoolExecutor``, 2 workers, spawned so that they
 start clean) or on dask.distributed. Every finished point is written at once to the
-result store (:class:`verification.store.ResultStore`) as ``<sha256 of the canonical JSON of its inputs>.json`` with its inputs,
+result store (:class:`verification.store.ResultStore`) as ``<sha256 of the canonical JSON of its
+inputs>.json`` with its inputs,
 value, wall time and provenance, so an interrupted study (Ctrl-C, a killed worker) resumes
 without recomputing any finished point. Quantities of one group (the tongue edges, the
 frequency-response values, the steady maxima) are computed by one call per point.
@@ -33,10 +34,31 @@ their keys), :mod:`~verification.study.run` (tasks, execution, rows),
 :mod:`~verification.study.pools` (local processes, dask); the records live in
 :mod:`verification.store`.
 """
-from verification.study.declaration import DEFAULT_CACHE, Point, Study, input_hash, parse_values
-from verification.study.run import (DEFAULT_OUT, StudyResult, evaluate_task, pending_tasks,
-                                    run_studies, run_study, save_points, store_outcome)
 
-__all__ = ["DEFAULT_CACHE", "DEFAULT_OUT", "Point", "Study", "StudyResult", "evaluate_task", "save_points",
-           "input_hash", "parse_values", "pending_tasks", "run_studies", "run_study",
-           "store_outcome"]
+from verification.study.declaration import DEFAULT_CACHE, Point, Study, input_hash, parse_values
+from verification.study.run import (
+    DEFAULT_OUT,
+    StudyResult,
+    evaluate_task,
+    pending_tasks,
+    run_studies,
+    run_study,
+    save_points,
+    store_outcome,
+)
+
+__all__ = [
+    "DEFAULT_CACHE",
+    "DEFAULT_OUT",
+    "Point",
+    "Study",
+    "StudyResult",
+    "evaluate_task",
+    "save_points",
+    "input_hash",
+    "parse_values",
+    "pending_tasks",
+    "run_studies",
+    "run_study",
+    "store_outcome",
+]

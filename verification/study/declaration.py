@@ -6,35 +6,63 @@ BadInput naming the file, the line and the reason (see :mod:`verification.study`
 the file layout). A validated :class:`Study` expands into :class:`Point` objects, each
 keyed by the sha256 of its inputs (:func:`input_hash`), the key of its stored result.
 """
+
 from __future__ import annotations
 
 import hashlib
 import itertools
-import math
 import json
+import math
 import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from physics.case import Case, field_name
-from solvers.results import to_jsonable
 from analysis.models import MODELS, ModelSpec
-from verification.quantities import (AXES, LIMITS, MODEL_AXES, QUANTITIES, Quantity,
-                                     check_resolution, point_inputs)
+from physics.case import Case, field_name
 from physics.errors import BadInput
+from solvers.results import to_jsonable
+from verification.quantities import (
+    AXES,
+    LIMITS,
+    MODEL_AXES,
+    QUANTITIES,
+    Quantity,
+    check_resolution,
+    point_inputs,
+)
 
 DEFAULT_CACHE = Path("results/cache")
 #: Resolution keys of a study: the axes, with dt given as steps_per_period.
-RESOLUTION_KEYS = ("N", "n_quad", "n_el", "element", "order", "grading", "n_harmonics",
-                   "steps_per_period")
+RESOLUTION_KEYS = (
+    "N",
+    "n_quad",
+    "n_el",
+    "element",
+    "order",
+    "grading",
+    "n_harmonics",
+    "steps_per_period",
+)
 TOP_KEYS = ("name", "quantities", "models", "resolution", "cases", "parameters", "run", "dask")
 CASE_LISTS = ("levels", "a_x", "a_z", "gravity", "Omega")
 #: ``excitation`` (the direction of ``levels``: "axial", "transverse" or degrees from the
 #: beam's axis) and ``gravity_angle_deg`` (the axis from the upward vertical, degrees) as
 #: on the command line (--excitation, --gravity-angle).
-CASE_SCALARS = ("Gamma", "gamma", "tip_mass_ratio", "J_d", "c_d", "eta_d", "slenderness", "nu", "k_shear",
-                "from_si", "excitation", "gravity_angle_deg")
+CASE_SCALARS = (
+    "Gamma",
+    "gamma",
+    "tip_mass_ratio",
+    "J_d",
+    "c_d",
+    "eta_d",
+    "slenderness",
+    "nu",
+    "k_shear",
+    "from_si",
+    "excitation",
+    "gravity_angle_deg",
+)
 RUN_KEYS = ("max_workers", "cache")
 DASK_KEYS = ("scheduler", "local", "n_workers")
 MAX_WORKERS = 64
@@ -71,8 +99,7 @@ def _parse_text(text: str, name: str) -> list:
         return list(range(start, stop + 1, step))
     items = [t.strip() for t in text.split(",")]
     if any(not t for t in items):
-        raise BadInput(f"{name} must be a value, a list A,B,C or a range A:B[:step], "
-                         f"got {text!r}")
+        raise BadInput(f"{name} must be a value, a list A,B,C or a range A:B[:step], got {text!r}")
     return [_number_or_text(t) for t in items]
 
 
@@ -149,8 +176,10 @@ class Study:
         try:
             text = path.read_text(encoding="utf-8")
         except UnicodeDecodeError as err:
-            raise BadInput(f"{path}: not a TOML study file (not UTF-8 text: byte "
-                           f"{err.object[err.start]:#04x} at offset {err.start})") from None
+            raise BadInput(
+                f"{path}: not a TOML study file (not UTF-8 text: byte "
+                f"{err.object[err.start]:#04x} at offset {err.start})"
+            ) from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
@@ -159,8 +188,14 @@ class Study:
         return cls.from_dict(data, registry, source=str(path), text=text)
 
     @classmethod
-    def from_dict(cls, data: dict, registry: dict | None = None, source: str = "<study>",
-                  text: str | None = None, cases: tuple | None = None) -> "Study":
+    def from_dict(
+        cls,
+        data: dict,
+        registry: dict | None = None,
+        source: str = "<study>",
+        text: str | None = None,
+        cases: tuple | None = None,
+    ) -> "Study":
         """Validate a declaration with the layout of the TOML file (see the module doc).
 
         ``cases`` (Case objects) replaces a [cases] table, for studies built in code.
@@ -170,8 +205,10 @@ class Study:
         _check_keys(data, TOP_KEYS, "", where)
         for required in ("quantities", "models"):
             if required not in data:
-                raise where.error(f"missing field {required!r} (a list of "
-                                  f"{'quantity names' if required == 'quantities' else 'models'})")
+                raise where.error(
+                    f"missing field {required!r} (a list of "
+                    f"{'quantity names' if required == 'quantities' else 'models'})"
+                )
         quantities = _names(data["quantities"], "quantities", list(registry), where)
         models = _names(data["models"], "models", MODELS, where)
         resolution = _resolution(data.get("resolution", {}), models, where)
@@ -180,12 +217,18 @@ class Study:
         cases = tuple(cases) if cases is not None else _cases(data.get("cases", {}), where)
         run = _section(data, "run", RUN_KEYS, where)
         dask = _section(data, "dask", DASK_KEYS, where)
-        study = cls(name=str(data.get("name", "study")), quantities=quantities, models=models,
-                    resolution=resolution, cases=cases,
-                    parameters=dict(_section(data, "parameters", None, where)),
-                    scheduler=_scheduler(dask, where),
-                    max_workers=_workers(run, dask, where),
-                    cache=str(run.get("cache", DEFAULT_CACHE)), source=source)
+        study = cls(
+            name=str(data.get("name", "study")),
+            quantities=quantities,
+            models=models,
+            resolution=resolution,
+            cases=cases,
+            parameters=dict(_section(data, "parameters", None, where)),
+            scheduler=_scheduler(dask, where),
+            max_workers=_workers(run, dask, where),
+            cache=str(run.get("cache", DEFAULT_CACHE)),
+            source=source,
+        )
         _check_quantities(study, registry, where)
         return study
 
@@ -193,8 +236,9 @@ class Study:
         """The ModelSpec of every resolution of ``model`` ("modal" or "fem")."""
         keys = {"modal": ("N", "n_quad"), "fem": ("n_el", "element", "order", "grading")}[model]
         values = [self.resolution.get(k, (getattr(ModelSpec, k),)) for k in keys]
-        return [ModelSpec(model=model, **dict(zip(keys, combo)))
-                for combo in itertools.product(*values)]
+        return [
+            ModelSpec(model=model, **dict(zip(keys, combo))) for combo in itertools.product(*values)
+        ]
 
     def points(self, registry: dict | None = None) -> list:
         """Every (case, model resolution, quantity, parameters) point of the study, as
@@ -218,16 +262,24 @@ class Study:
         given = quantity.accepted(self.parameters)
         axes = quantity.resolution_axes(model, given)
         swept = [AXES[a] for a in ("n_harmonics", "dt") if a in axes and AXES[a] in self.resolution]
-        return [{**given, **dict(zip(swept, combo))}
-                for combo in itertools.product(*(self.resolution[k] for k in swept))]
+        return [
+            {**given, **dict(zip(swept, combo))}
+            for combo in itertools.product(*(self.resolution[k] for k in swept))
+        ]
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "quantities": list(self.quantities),
-                "models": list(self.models),
-                "resolution": {k: list(v) for k, v in self.resolution.items()},
-                "cases": [c.to_dict() for c in self.cases], "parameters": self.parameters,
-                "scheduler": self.scheduler, "max_workers": self.max_workers,
-                "cache": self.cache, "source": self.source}
+        return {
+            "name": self.name,
+            "quantities": list(self.quantities),
+            "models": list(self.models),
+            "resolution": {k: list(v) for k, v in self.resolution.items()},
+            "cases": [c.to_dict() for c in self.cases],
+            "parameters": self.parameters,
+            "scheduler": self.scheduler,
+            "max_workers": self.max_workers,
+            "cache": self.cache,
+            "source": self.source,
+        }
 
 
 @dataclass(frozen=True)
@@ -252,8 +304,7 @@ class Point:
 
 def input_hash(inputs: dict) -> str:
     """sha256 of the canonical JSON (sorted keys, no spaces) of a point's inputs."""
-    text = json.dumps(to_jsonable(inputs), sort_keys=True, separators=(",", ":"),
-                      allow_nan=False)
+    text = json.dumps(to_jsonable(inputs), sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -265,8 +316,12 @@ def _check_keys(table: dict, allowed, name: str, where: _Locator) -> None:
         raise where.error(f"{name or 'the study'} must be a table", *_split(name))
     for key in table:
         if key not in allowed:
-            raise where.error(f"unknown key {key!r}{' in [' + name + ']' if name else ''}; "
-                              f"allowed: {', '.join(allowed)}", name, key)
+            raise where.error(
+                f"unknown key {key!r}{' in [' + name + ']' if name else ''}; "
+                f"allowed: {', '.join(allowed)}",
+                name,
+                key,
+            )
 
 
 def _split(name: str) -> tuple:
@@ -309,10 +364,12 @@ def _resolution(table: dict, models: tuple, where: _Locator) -> dict:
         out[key] = values
     for model in models:
         for axis in MODEL_AXES[model]:
-            if axis not in out and axis not in ("element", "order"):     # these default
-                raise where.error(f"missing field {axis!r} in [resolution] (the {model} model "
-                                  f"needs it; allowed range {list(LIMITS[axis])})",
-                                  "resolution")
+            if axis not in out and axis not in ("element", "order"):  # these default
+                raise where.error(
+                    f"missing field {axis!r} in [resolution] (the {model} model "
+                    f"needs it; allowed range {list(LIMITS[axis])})",
+                    "resolution",
+                )
     return out
 
 
@@ -323,8 +380,7 @@ def _check_resolution_value(key: str, value) -> None:
         if isinstance(value, bool) or not isinstance(value, int) or not 8 <= value <= 4096:
             raise BadInput(f"n_quad must be an integer in [8, 4096], got {value!r}")
     elif key == "grading":
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not 0 < value <= 10:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 10:
             raise BadInput(f"grading must be a number in (0, 10], got {value!r}")
 
 
@@ -332,11 +388,11 @@ def _cases(table: dict, where: _Locator) -> tuple:
     _check_keys(table, CASE_LISTS + CASE_SCALARS, "cases", where)
     for amplitude in ("a_x", "a_z"):
         if "levels" in table and amplitude in table:
-            raise where.error(f"give either levels or {amplitude}, not both", "cases",
-                              amplitude)
+            raise where.error(f"give either levels or {amplitude}, not both", "cases", amplitude)
     if "excitation" in table and "levels" not in table:
-        raise where.error("excitation is the direction of levels: give levels", "cases",
-                          "excitation")
+        raise where.error(
+            "excitation is the direction of levels: give levels", "cases", "excitation"
+        )
     lists = {}
     defaults = {"gravity": [True], "Omega": [3.65]}
     if not {"a_x", "a_z"} & set(table):
@@ -373,17 +429,24 @@ def _directions(fixed: dict) -> None:
     if "excitation" in fixed:
         text = fixed.pop("excitation")
         degrees = {"axial": 0.0, "transverse": 90.0}.get(text, text)
-        if isinstance(degrees, bool) or not isinstance(degrees, (int, float)) \
-                or not 0.0 <= degrees <= 90.0:
-            raise BadInput(f"excitation must be axial, transverse or an angle in degrees in "
-                           f"[0, 90], got {text!r}")
+        if (
+            isinstance(degrees, bool)
+            or not isinstance(degrees, (int, float))
+            or not 0.0 <= degrees <= 90.0
+        ):
+            raise BadInput(
+                f"excitation must be axial, transverse or an angle in degrees in "
+                f"[0, 90], got {text!r}"
+            )
         fixed["direction"] = math.radians(degrees)
     if "gravity_angle_deg" in fixed:
         degrees = fixed.pop("gravity_angle_deg")
-        if isinstance(degrees, bool) or not isinstance(degrees, (int, float)) \
-                or not -180.0 <= degrees <= 180.0:
-            raise BadInput(f"gravity_angle_deg must be a number in [-180, 180], got "
-                           f"{degrees!r}")
+        if (
+            isinstance(degrees, bool)
+            or not isinstance(degrees, (int, float))
+            or not -180.0 <= degrees <= 180.0
+        ):
+            raise BadInput(f"gravity_angle_deg must be a number in [-180, 180], got {degrees!r}")
         fixed["gravity_angle"] = math.radians(degrees)
 
 
@@ -395,8 +458,7 @@ def _case(values: dict, fixed: dict, from_si: bool) -> Case:
     groups = dict(fixed, gravity=values["gravity"], Omega=values["Omega"])
     if values.get("a_z") is not None:
         groups["a_z"] = values["a_z"]
-    excitation = {"level": values.get("levels"), "a_x": values.get("a_x"),
-                  "direction": direction}
+    excitation = {"level": values.get("levels"), "a_x": values.get("a_x"), "direction": direction}
     if from_si:
         damping = {k: groups.pop(k) for k in ("c_d", "eta_d") if k in groups}
         return Case.from_si(**damping, **groups, **excitation)
@@ -409,8 +471,11 @@ def _scheduler(dask: dict, where: _Locator) -> str | None:
     if "scheduler" in dask:
         address = dask["scheduler"]
         if not isinstance(address, str) or not re.fullmatch(r"(tcp|tls|inproc)://\S+", address):
-            raise where.error(f"scheduler must be an address like 'tcp://HOST:PORT', got "
-                              f"{address!r}", "dask", "scheduler")
+            raise where.error(
+                f"scheduler must be an address like 'tcp://HOST:PORT', got {address!r}",
+                "dask",
+                "scheduler",
+            )
         return address
     if "local" in dask and not isinstance(dask["local"], bool):
         raise where.error(f"local must be true or false, got {dask['local']!r}", "dask", "local")
@@ -419,13 +484,13 @@ def _scheduler(dask: dict, where: _Locator) -> str | None:
 
 def _workers(run: dict, dask: dict, where: _Locator) -> int:
     if "max_workers" in run and "n_workers" in dask:
-        raise where.error("give either [run] max_workers or [dask] n_workers", "dask",
-                          "n_workers")
+        raise where.error("give either [run] max_workers or [dask] n_workers", "dask", "n_workers")
     table, key = ("dask", "n_workers") if "n_workers" in dask else ("run", "max_workers")
     value = (dask if table == "dask" else run).get(key, 2)
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_WORKERS:
-        raise where.error(f"{key} must be an integer in [1, {MAX_WORKERS}], got {value!r}",
-                          table, key)
+        raise where.error(
+            f"{key} must be an integer in [1, {MAX_WORKERS}], got {value!r}", table, key
+        )
     return value
 
 
@@ -437,9 +502,12 @@ def _check_quantities(study: Study, registry: dict, where: _Locator) -> None:
         quantity = registry[name]
         models = [m for m in study.models if m in quantity.axes]
         if not models:
-            raise where.error(f"quantity {name} is not available for the model(s) "
-                              f"{', '.join(study.models)} (it needs {', '.join(quantity.models)})",
-                              "", "quantities")
+            raise where.error(
+                f"quantity {name} is not available for the model(s) "
+                f"{', '.join(study.models)} (it needs {', '.join(quantity.models)})",
+                "",
+                "quantities",
+            )
         given = quantity.accepted(study.parameters)
         used_parameters |= set(given)
         for model in models:
@@ -453,13 +521,21 @@ def _check_quantities(study: Study, registry: dict, where: _Locator) -> None:
                         raise where.error(str(err), *_blame(str(err), study)) from None
     for key in study.parameters:
         if key not in used_parameters:
-            raise where.error(f"parameter {key!r} is taken by none of the quantities "
-                              f"{', '.join(study.quantities)}", "parameters", key)
+            raise where.error(
+                f"parameter {key!r} is taken by none of the quantities "
+                f"{', '.join(study.quantities)}",
+                "parameters",
+                key,
+            )
     for key in study.resolution:
         if key not in used_axes:
-            raise where.error(f"resolution {key!r} is used by none of the quantities "
-                              f"{', '.join(study.quantities)} for the model(s) "
-                              f"{', '.join(study.models)}", "resolution", key)
+            raise where.error(
+                f"resolution {key!r} is used by none of the quantities "
+                f"{', '.join(study.quantities)} for the model(s) "
+                f"{', '.join(study.models)}",
+                "resolution",
+                key,
+            )
 
 
 def _blame(message: str, study: Study) -> tuple:

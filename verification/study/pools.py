@@ -2,10 +2,12 @@
 cluster (a scheduler address, or a LocalCluster), behind one small interface:
 ``submit(task)``, ``as_completed(futures)``, ``finished(future)``, ``stop()``, ``close()``.
 """
+
 from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+
 from physics.errors import BadInput
 
 
@@ -14,7 +16,8 @@ class LocalPool:
 
     def __init__(self, max_workers: int):
         self.pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers, mp_context=multiprocessing.get_context("spawn"))
+            max_workers, mp_context=multiprocessing.get_context("spawn")
+        )
 
     def submit(self, fn, *args):
         return self.pool.submit(fn, *args)
@@ -44,8 +47,9 @@ class DaskPool:
             raise BadInput(f"a dask scheduler needs dask.distributed: {err}") from None
         self.cluster = None
         if scheduler == "local":
-            self.cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1,
-                                        processes=True, dashboard_address=None)
+            self.cluster = LocalCluster(
+                n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None
+            )
             self.client = Client(self.cluster)
         else:
             try:
@@ -58,6 +62,7 @@ class DaskPool:
 
     def as_completed(self, futures):
         from distributed import as_completed
+
         return as_completed(futures)
 
     def stop(self) -> None:

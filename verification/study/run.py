@@ -2,6 +2,7 @@
 every finished point written at once to the result store, so that an interrupted study
 resumes without recomputing anything; the rows and counters of the run.
 """
+
 from __future__ import annotations
 
 import json
@@ -54,7 +55,7 @@ def evaluate_task(task: Task) -> dict:
     extra = {"store": task.store} if point.quantity.uses_store else {}
     try:
         value = point.quantity.compute(point.spec, point.case, **point.parameters, **extra)
-    except Exception as err:   # noqa: BLE001 - reported in the row, the study goes on
+    except Exception as err:  # noqa: BLE001 - reported in the row, the study goes on
         return {"error": f"{type(err).__name__}: {err}", "wall_time": time.perf_counter() - start}
     return {"value": value, "wall_time": time.perf_counter() - start}
 
@@ -65,6 +66,7 @@ def _tasks(points: list, store: str | None = None) -> list:
         shared = {k: v for k, v in point.inputs.items() if k != "quantity"}
         groups.setdefault((point.quantity.group, input_hash(shared)), []).append(point)
     return [Task(tuple(group), store) for group in groups.values()]
+
 
 @dataclass
 class StudyResult:
@@ -91,11 +93,21 @@ class StudyResult:
     study: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
-        return to_jsonable({"name": self.name, "success": self.success, "message": self.message,
-                            "n_points": self.n_points, "n_computed": self.n_computed,
-                            "n_cached": self.n_cached, "n_failed": self.n_failed,
-                            "wall_time": self.wall_time, "study": self.study, "rows": self.rows,
-                            "provenance": provenance()})
+        return to_jsonable(
+            {
+                "name": self.name,
+                "success": self.success,
+                "message": self.message,
+                "n_points": self.n_points,
+                "n_computed": self.n_computed,
+                "n_cached": self.n_cached,
+                "n_failed": self.n_failed,
+                "wall_time": self.wall_time,
+                "study": self.study,
+                "rows": self.rows,
+                "provenance": provenance(),
+            }
+        )
 
     def save(self, directory: str | Path = DEFAULT_OUT) -> Path:
         """Write ``directory/<name>.json`` (what the report reads)."""
@@ -111,9 +123,23 @@ class StudyResult:
     def load(cls, path: str | Path) -> "StudyResult":
         """The study :meth:`save` wrote (``beamcheck study``: ``DIR/<name>.json``)."""
         data = json.loads(Path(path).read_text())
-        return cls(**{f: data[f] for f in ("name", "rows", "success", "message", "n_points",
-                                          "n_computed", "n_cached", "n_failed",
-                                          "wall_time")}, study=data.get("study", {}))
+        return cls(
+            **{
+                f: data[f]
+                for f in (
+                    "name",
+                    "rows",
+                    "success",
+                    "message",
+                    "n_points",
+                    "n_computed",
+                    "n_cached",
+                    "n_failed",
+                    "wall_time",
+                )
+            },
+            study=data.get("study", {}),
+        )
 
     def to_dataframe(self):
         """One row per point and value: the quantity (an entry of a dict-valued one as
@@ -121,31 +147,50 @@ class StudyResult:
         a_x, Omega, gravity), value, error, wall_time, cached. Needs pandas (the
         ``table`` extra)."""
         from solvers.tables import dataframe
+
         rows = []
         for row in self.rows:
             base = {k: v for k, v in row.items() if k not in ("case", "value")}
-            values = flatten(row["quantity"], row["value"]) if row["value"] is not None \
+            values = (
+                flatten(row["quantity"], row["value"])
+                if row["value"] is not None
                 else {row["quantity"]: None}
+            )
             rows += [{**base, "quantity": name, "value": value} for name, value in values.items()]
         return dataframe(rows, ["quantity", "model", "value", "error"])
 
     def __repr__(self) -> str:
-        return (f"StudyResult({self.name}: {self.n_points} points, {self.n_computed} "
-                f"computed, {self.n_cached} cached, {self.n_failed} failed, "
-                f"success={self.success})")
+        return (
+            f"StudyResult({self.name}: {self.n_points} points, {self.n_computed} "
+            f"computed, {self.n_cached} cached, {self.n_failed} failed, "
+            f"success={self.success})"
+        )
 
     def _repr_html_(self) -> str:
         from solvers.tables import html_summary
-        return html_summary(f"Study {self.name}",
-                            [("points", self.n_points), ("computed", self.n_computed),
-                             ("cached", self.n_cached), ("failed", self.n_failed),
-                             ("success", self.success), ("message", self.message),
-                             ("wall time [s]", self.wall_time)])
+
+        return html_summary(
+            f"Study {self.name}",
+            [
+                ("points", self.n_points),
+                ("computed", self.n_computed),
+                ("cached", self.n_cached),
+                ("failed", self.n_failed),
+                ("success", self.success),
+                ("message", self.message),
+                ("wall time [s]", self.wall_time),
+            ],
+        )
 
 
-def run_study(study: Study, registry: dict | None = None, scheduler: str | None = None,
-              max_workers: int | None = None, cache: str | Path | None = None,
-              progress: bool = True) -> StudyResult:
+def run_study(
+    study: Study,
+    registry: dict | None = None,
+    scheduler: str | None = None,
+    max_workers: int | None = None,
+    cache: str | Path | None = None,
+    progress: bool = True,
+) -> StudyResult:
     """Compute every point of ``study`` that is not in the result store, in parallel.
 
     Parameters
@@ -169,9 +214,15 @@ def run_study(study: Study, registry: dict | None = None, scheduler: str | None 
     return run_studies([study], registry, scheduler, max_workers, cache, progress)[0]
 
 
-def run_studies(studies: list, registry: dict | None = None, scheduler: str | None = None,
-                max_workers: int | None = None, cache: str | Path | None = None,
-                progress: bool = True, cost=None) -> list:
+def run_studies(
+    studies: list,
+    registry: dict | None = None,
+    scheduler: str | None = None,
+    max_workers: int | None = None,
+    cache: str | Path | None = None,
+    progress: bool = True,
+    cost=None,
+) -> list:
     """:func:`run_study` of several studies at once: their uncomputed tasks share one
     pool (so that one study's last long task does not leave the workers of the next
     idle), submitted longest first by ``cost(point) -> float`` of a task's first point
@@ -188,27 +239,35 @@ def run_studies(studies: list, registry: dict | None = None, scheduler: str | No
     scheduler = first.scheduler if scheduler is None else scheduler
     workers = max_workers or first.max_workers
     name = "+".join(study.name for study in studies)
-    log.info("study %s: %d distinct points, %d cached, %d tasks to run on %s", name,
-             len(unique), len(cached), len(tasks),
-             scheduler or f"{workers} local processes")
+    log.info(
+        "study %s: %d distinct points, %d cached, %d tasks to run on %s",
+        name,
+        len(unique),
+        len(cached),
+        len(tasks),
+        scheduler or f"{workers} local processes",
+    )
     errors, message = {}, "done"
     if tasks:
-        errors, message = _execute(tasks, store, scheduler, workers, progress, len(unique),
-                                   len(cached), name)
+        errors, message = _execute(
+            tasks, store, scheduler, workers, progress, len(unique), len(cached), name
+        )
     records = {key: store.load(key) for key in unique}
     wall = time.perf_counter() - start
-    return [_result(study, study_points, records, cached, errors, message, wall)
-            for study, study_points in zip(studies, points)]
+    return [
+        _result(study, study_points, records, cached, errors, message, wall)
+        for study, study_points in zip(studies, points)
+    ]
 
 
-def pending_tasks(studies: list, store: ResultStore, registry: dict | None = None,
-                  cost=None) -> list:
+def pending_tasks(
+    studies: list, store: ResultStore, registry: dict | None = None, cost=None
+) -> list:
     """The tasks of ``studies`` whose points ``store`` does not hold yet, longest first
     by ``cost(point)`` when given (for a caller that runs them on a pool of its own and
     writes them with :func:`save_points`)."""
     registry = QUANTITIES if registry is None else registry
-    return _pending({p.key: p for study in studies for p in study.points(registry)}, store,
-                    cost)
+    return _pending({p.key: p for study in studies for p in study.points(registry)}, store, cost)
 
 
 def _pending(unique: dict, store: ResultStore, cost) -> list:
@@ -219,8 +278,15 @@ def _pending(unique: dict, store: ResultStore, cost) -> list:
     return tasks
 
 
-def _result(study: Study, points: list, records: dict, cached: set, errors: dict,
-            message: str, wall_time: float) -> StudyResult:
+def _result(
+    study: Study,
+    points: list,
+    records: dict,
+    cached: set,
+    errors: dict,
+    message: str,
+    wall_time: float,
+) -> StudyResult:
     """The StudyResult of one study's ``points`` from the store's ``records``."""
     keys = {p.key for p in points}
     rows = [_row(p, records[p.key], p.key in cached, errors) for p in points]
@@ -228,18 +294,27 @@ def _result(study: Study, points: list, records: dict, cached: set, errors: dict
     n_cached = len(keys & cached)
     if n_failed and message == "done":
         message = f"{n_failed} of {len(keys)} distinct points failed (see the rows' error)"
-    return StudyResult(study.name, rows, n_failed == 0, message, len(keys),
-                       len(keys) - n_cached - n_failed, n_cached, n_failed, wall_time,
-                       study.to_dict())
+    return StudyResult(
+        study.name,
+        rows,
+        n_failed == 0,
+        message,
+        len(keys),
+        len(keys) - n_cached - n_failed,
+        n_cached,
+        n_failed,
+        wall_time,
+        study.to_dict(),
+    )
 
 
 def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
     """Run the tasks; write each finished point at once. Returns (errors, message)."""
-    pool = LocalPool(min(workers, len(tasks))) if scheduler is None \
-        else DaskPool(scheduler, workers)
+    pool = (
+        LocalPool(min(workers, len(tasks))) if scheduler is None else DaskPool(scheduler, workers)
+    )
     errors, message = {}, "done"
-    bar = progress_bar(total=total, initial=initial, desc=name, unit="pt",
-                       disable=not progress)
+    bar = progress_bar(total=total, initial=initial, desc=name, unit="pt", disable=not progress)
     futures = {}
     try:
         futures = {pool.submit(evaluate_task, task): task for task in tasks}
@@ -247,11 +322,18 @@ def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
             outcome = future.result()
             bar.update(store_outcome(futures.pop(future), outcome, store, errors))
     except BrokenProcessPool as err:
-        message = (f"a worker process died ({err}); {len(futures)} task(s) not run; the "
-                   f"finished points are cached: run the study again to resume")
+        message = (
+            f"a worker process died ({err}); {len(futures)} task(s) not run; the "
+            f"finished points are cached: run the study again to resume"
+        )
         log.error(message)
-        errors.update({p.key: "not computed: a worker process died"
-                       for task in futures.values() for p in task.points})
+        errors.update(
+            {
+                p.key: "not computed: a worker process died"
+                for task in futures.values()
+                for p in task.points
+            }
+        )
     except BaseException:
         pool.stop()
         for future, task in futures.items():
@@ -279,22 +361,34 @@ def save_points(points, value, wall_time: float, store: ResultStore) -> None:
     """Write the points computed together by one ``compute`` call (``value`` its result:
     a dict keyed by the quantities' ``key``, or the value of a single point)."""
     for point in points:
-        store.save(point.key, point.inputs, wall_time,
-                   value=value if point.quantity.key is None else value[point.quantity.key],
-                   computed_with=[p.quantity.name for p in points],
-                   finished=time.strftime("%Y-%m-%dT%H:%M:%S"))
+        store.save(
+            point.key,
+            point.inputs,
+            wall_time,
+            value=value if point.quantity.key is None else value[point.quantity.key],
+            computed_with=[p.quantity.name for p in points],
+            finished=time.strftime("%Y-%m-%dT%H:%M:%S"),
+        )
 
 
 def _row(point: Point, record: dict | None, cached: bool, errors: dict) -> dict:
     case = point.case
     level = case.level_g_rms
-    row = {"quantity": point.quantity.name, **point.spec.to_dict(), **point.parameters,
-           "level": round(level, 12) if math.isfinite(level) else None, "a_x": case.a_x,
-           "Omega": case.Omega, "gravity": case.gravity,
-           "value": None if record is None else record["value"],
-           "error": errors.get(point.key) if record is None else None,
-           "wall_time": None if record is None else record["wall_time"],
-           "cached": cached, "key": point.key, "case": case_dict(case)}
+    row = {
+        "quantity": point.quantity.name,
+        **point.spec.to_dict(),
+        **point.parameters,
+        "level": round(level, 12) if math.isfinite(level) else None,
+        "a_x": case.a_x,
+        "Omega": case.Omega,
+        "gravity": case.gravity,
+        "value": None if record is None else record["value"],
+        "error": errors.get(point.key) if record is None else None,
+        "wall_time": None if record is None else record["wall_time"],
+        "cached": cached,
+        "key": point.key,
+        "case": case_dict(case),
+    }
     if record is None and row["error"] is None:
         row["error"] = "not computed"
     return row

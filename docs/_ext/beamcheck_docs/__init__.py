@@ -14,12 +14,19 @@ code or the results are generated at every build, before Sphinx reads the source
 The committed pages include these fragments; ``docs/_generated``, ``docs/_gallery_src``
 and ``docs/reference/api.rst`` are build products.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
 
-from beamcheck_docs import (api_reference, cli_reference, docstrings, gallery, results,
-                            study_reference)
+from beamcheck_docs import (
+    api_reference,
+    cli_reference,
+    docstrings,
+    gallery,
+    results,
+    study_reference,
+)
 
 DOCS = Path(__file__).resolve().parents[2]
 SNAPSHOT = DOCS / "_data" / "report.json"
@@ -38,11 +45,14 @@ def generate(docs: Path = DOCS) -> list[Path]:
     out = docs / "_generated"
     out.mkdir(exist_ok=True)
     snapshot = results.load_snapshot(docs / "_data" / "report.json")
-    pages = {"cli.md": cli_reference.markdown(), "study.md": study_reference.markdown(),
-             "crosscheck.md": results.crosscheck_page(snapshot),
-             "convergence.md": results.convergence_page(snapshot),
-             "fe_accuracy.md": results.fe_accuracy_page(snapshot),
-             "performance.md": results.performance_page(docs.parent, docs)}
+    pages = {
+        "cli.md": cli_reference.markdown(),
+        "study.md": study_reference.markdown(),
+        "crosscheck.md": results.crosscheck_page(snapshot),
+        "convergence.md": results.convergence_page(snapshot),
+        "fe_accuracy.md": results.fe_accuracy_page(snapshot),
+        "performance.md": results.performance_page(docs.parent, docs),
+    }
     written = [_write(docs / "reference" / "api.rst", api_reference.rst())]
     written += [_write(out / name, text) for name, text in pages.items()]
     return written + gallery.write_sources(docs.parent / "examples", docs / "_gallery_src")

@@ -2,6 +2,7 @@
 package's ``__all__`` (its public entry points), and for ``solvers``, which exports
 modules rather than names, its public modules; nothing here lists a name by hand, so a
 name that moves or is added appears where it now is."""
+
 from __future__ import annotations
 
 import importlib
@@ -10,20 +11,23 @@ import pkgutil
 #: The six floors, bottom up, with what each holds.
 PACKAGES = {
     "physics": "The physical case: SI data, the dimensionless groups of Eq. (9), the frozen "
-               "Case, and the typed errors.",
+    "Case, and the typed errors.",
     "solvers": "Model-agnostic numerics: the model contract, time integration, shooting, "
-               "harmonic balance, Floquet and Hill stability, continuation, two-parameter "
-               "curves, linear algebra.",
+    "harmonic balance, Floquet and Hill stability, continuation, two-parameter "
+    "curves, linear algebra.",
     "modal_model": "The paper's rotation-based modal Galerkin model (Eqs. 1-11).",
     "fem": "The 2-D geometrically exact finite-element beam.",
     "analysis": "What a user computes with one model.",
     "verification": "What compares the two models: the cross-check, convergence studies, "
-                    "studies and their store, the report and the command line.",
+    "studies and their store, the report and the command line.",
 }
 #: Modules documented beside a package's entry points (the error types, the backbone
 #: curves, the CLI and the study file format, which the reference pages link to).
-EXTRA_MODULES = {"physics": ("physics.errors",), "analysis": ("analysis.backbone",),
-                 "verification": ("verification.cli", "verification.study.declaration")}
+EXTRA_MODULES = {
+    "physics": ("physics.errors",),
+    "analysis": ("analysis.backbone",),
+    "verification": ("verification.cli", "verification.study.declaration"),
+}
 
 
 def public_names(package: str) -> list[str]:
@@ -31,9 +35,12 @@ def public_names(package: str) -> list[str]:
     module = importlib.import_module(package)
     names = getattr(module, "__all__", None)
     if names:
-        return sorted(n for n in names if not n.isupper())      # constants stay out
-    return sorted(f"{package}.{m.name}" for m in pkgutil.iter_modules(module.__path__)
-                  if not m.name.startswith("_"))
+        return sorted(n for n in names if not n.isupper())  # constants stay out
+    return sorted(
+        f"{package}.{m.name}"
+        for m in pkgutil.iter_modules(module.__path__)
+        if not m.name.startswith("_")
+    )
 
 
 INTRO = """\
@@ -63,8 +70,14 @@ points on first use, so ``import analysis`` is cheap.
 
 
 def _autosummary(current: str, names) -> str:
-    lines = [f".. currentmodule:: {current}", "", ".. autosummary::", "   :toctree: generated",
-             "   :nosignatures:", ""]
+    lines = [
+        f".. currentmodule:: {current}",
+        "",
+        ".. autosummary::",
+        "   :toctree: generated",
+        "   :nosignatures:",
+        "",
+    ]
     return "\n".join(lines + [f"   {name}" for name in names]) + "\n"
 
 
@@ -82,6 +95,5 @@ def rst() -> str:
             parts.append(_autosummary(package, objects))
         extra = [*modules, *EXTRA_MODULES.get(package, ())]
         if extra:
-            parts += ["Modules:", "",
-                      _autosummary(package, [m[len(package) + 1:] for m in extra])]
+            parts += ["Modules:", "", _autosummary(package, [m[len(package) + 1 :] for m in extra])]
     return "\n".join(parts)

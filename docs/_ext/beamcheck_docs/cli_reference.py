@@ -1,5 +1,6 @@
 """The command-line reference, generated from the parsers the CLI itself builds
 (``verification.cli.build_parser(command)``), so that it cannot drift from ``--help``."""
+
 from __future__ import annotations
 
 import argparse
@@ -11,6 +12,7 @@ from beamcheck_docs.markdown import code, escape, fragment, table
 def subcommand_parsers():
     """(name, parser) of every subcommand, with its options added."""
     from verification.cli import SUBCOMMANDS, build_parser
+
     for name in SUBCOMMANDS:
         parser = build_parser(name)
         sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
@@ -19,6 +21,7 @@ def subcommand_parsers():
 
 def top_parser() -> argparse.ArgumentParser:
     from verification.cli import build_parser
+
     return build_parser()
 
 
@@ -62,16 +65,27 @@ def options(parser: argparse.ArgumentParser) -> str:
     defaults and help texts argparse shows."""
     parts = []
     for group in parser._action_groups:
-        actions = [a for a in group._group_actions
-                   if a.help is not argparse.SUPPRESS and not isinstance(
-                       a, (argparse._HelpAction, argparse._SubParsersAction))]
+        actions = [
+            a
+            for a in group._group_actions
+            if a.help is not argparse.SUPPRESS
+            and not isinstance(a, (argparse._HelpAction, argparse._SubParsersAction))
+        ]
         if not actions:
             continue
-        rows = [(", ".join(code(s) for s in a.option_strings) or code(a.dest), _value(a),
-                 _default(a), _help(parser, a)) for a in actions]
+        rows = [
+            (
+                ", ".join(code(s) for s in a.option_strings) or code(a.dest),
+                _value(a),
+                _default(a),
+                _help(parser, a),
+            )
+            for a in actions
+        ]
         title = escape(group.title[0].upper() + group.title[1:])
-        parts.append(f"**{title}**\n\n" + table(("option", "value", "default", "description"),
-                                                 rows))
+        parts.append(
+            f"**{title}**\n\n" + table(("option", "value", "default", "description"), rows)
+        )
     return "\n".join(parts)
 
 
@@ -84,6 +98,10 @@ def markdown() -> str:
     top = top_parser()
     parts = ["## Global options\n", usage(top), options(top)]
     for name, parser in subcommand_parsers():
-        parts += [f"## `beamcheck {name}`\n", description(parser.description), usage(parser),
-                  options(parser)]
+        parts += [
+            f"## `beamcheck {name}`\n",
+            description(parser.description),
+            usage(parser),
+            options(parser),
+        ]
     return fragment(*parts)

@@ -5,6 +5,7 @@ autodoc render a docstring (Sphinx's ``autodoc-process-docstring`` event) each e
 text moves to its description, every indented block that follows a paragraph becomes a
 literal block, so that a formula keeps its lines, and every bar outside a literal is
 escaped (reST would read |x| as a substitution)."""
+
 from __future__ import annotations
 
 import re

@@ -10,6 +10,7 @@ the scraper :func:`png_scraper` pick up the PNG files an example
 wrote while it ran: the examples save their figures and close them, so matplotlib's own
 scraper sees none.
 """
+
 from __future__ import annotations
 
 import ast
@@ -24,7 +25,7 @@ SMALL = {
     "modal_frc": "level=0.20, N=4, plot='modal_frc.png'",
     "fe_vs_modal": "level=0.20, elements=2, harmonics=6, N=2, plot='fe_vs_modal.png'",
     "convergence_study": "Ns=(2, 3, 4), quantities=('omega1',), cache=tempfile.mkdtemp(), "
-                         "max_workers=1",
+    "max_workers=1",
     "dask_study": "Ns='2:3', levels=(0.20,), n_workers=1, cache=tempfile.mkdtemp()",
     "fe_animation": "elements=4, periods=4, steps_per_period=20, out='fe_animation'",
     "fem_benchmarks": "elements=4, meshes=(2, 4), out='fem_benchmarks'",
@@ -64,12 +65,14 @@ def gallery_source(path: Path, arguments: str) -> str:
     text = path.read_text(encoding="utf-8")
     tree = ast.parse(text)
     docstring = ast.get_docstring(tree, clean=True)
-    body = _MAIN_BLOCK.sub("\n", "\n".join(text.splitlines()[tree.body[0].end_lineno:]))
+    body = _MAIN_BLOCK.sub("\n", "\n".join(text.splitlines()[tree.body[0].end_lineno :]))
     imports = "import tempfile\n\n" if "tempfile." in arguments else ""
-    return (f'r"""\n{titled_docstring(docstring)}"""\n{body.rstrip()}\n\n'
-            "# %%\n# Run at the gallery's small settings\n"
-            "# -----------------------------------\n"
-            f"{imports}main({arguments})\n")
+    return (
+        f'r"""\n{titled_docstring(docstring)}"""\n{body.rstrip()}\n\n'
+        "# %%\n# Run at the gallery's small settings\n"
+        "# -----------------------------------\n"
+        f"{imports}main({arguments})\n"
+    )
 
 
 def write_sources(examples: Path, target: Path) -> list[Path]:
@@ -103,10 +106,14 @@ def png_scraper(block, block_vars, gallery_conf) -> str:
     """The PNG files written under the example's folder since it started and not shown
     yet, copied to the gallery's image paths, as reST figures."""
     from sphinx_gallery.scrapers import figure_rst
+
     source = Path(block_vars["src_file"])
     started = _started.get(source.name, _started.get(str(source), 0.0))
-    new = sorted(p for p in source.parent.rglob("*.png")
-                 if p.stat().st_mtime >= started - 1 and p.resolve() not in _shown)
+    new = sorted(
+        p
+        for p in source.parent.rglob("*.png")
+        if p.stat().st_mtime >= started - 1 and p.resolve() not in _shown
+    )
     images = []
     for png, target in zip(new, block_vars["image_path_iterator"]):
         shutil.copyfile(png, target)

@@ -1,6 +1,7 @@
 """The JSON layouts documented in ``docs/reference/json.md``, read back so that the tests
 can check them against the commands' output: under each heading ``## `beamcheck NAME` ``
 the first column of the table holds key paths (``a``, ``a.b``, ``a[].b``)."""
+
 from __future__ import annotations
 
 import re

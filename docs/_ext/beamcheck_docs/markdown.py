@@ -1,4 +1,5 @@
 """Markdown building blocks of the generated pages (MyST reads them)."""
+
 from __future__ import annotations
 
 import math

@@ -2,6 +2,7 @@
 integrals, sums, Greek letters, accents, sub- and superscripts), embedded in the page as
 SVG images: the site shows its equations without loading a script from the network.
 Sphinx's ``html_math_renderer = "mathtext"`` selects it."""
+
 from __future__ import annotations
 
 import base64
@@ -22,11 +23,16 @@ def svg_uri(latex: str, kind: str) -> str:
     import matplotlib
     from matplotlib import mathtext
     from matplotlib.font_manager import FontProperties
+
     buffer = io.BytesIO()
     try:
-        with matplotlib.rc_context({"mathtext.fontset": "cm"}):   # Computer Modern glyphs
-            mathtext.math_to_image(f"${latex.strip()}$", buffer,
-                                   prop=FontProperties(size=FONT_SIZE[kind]), format="svg")
+        with matplotlib.rc_context({"mathtext.fontset": "cm"}):  # Computer Modern glyphs
+            mathtext.math_to_image(
+                f"${latex.strip()}$",
+                buffer,
+                prop=FontProperties(size=FONT_SIZE[kind]),
+                format="svg",
+            )
     except ValueError as err:
         raise ValueError(f"mathtext cannot render {latex!r}: {err}") from None
     return "data:image/svg+xml;base64," + base64.b64encode(buffer.getvalue()).decode()

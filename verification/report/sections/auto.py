@@ -1,6 +1,7 @@
 """AUTO-07p, the paper's own continuation code, as a third solver of the modal model beside
 beamcheck's shooting and harmonic balance (verification.auto_check); skipped, with the
 reason, where AUTO-07p is not installed."""
+
 from __future__ import annotations
 
 from verification.auto_check import auto_crosscheck, default_cases

@@ -3,6 +3,7 @@ converged frequencies at the compared tip rotations with verdicts
 (verification.backbone_check), and the two backbones at the default resolutions for the
 figure (analysis.backbone; kept on disk by their inputs, verification.backbone_check
 stored_backbone)."""
+
 from __future__ import annotations
 
 from analysis.models import ModelSpec
@@ -11,8 +12,7 @@ from verification import backbone_check
 from verification.report.settings import ReportSettings
 
 #: The drawn backbones: the default resolutions, to the last compared amplitude.
-DRAWN = {"modal N=6": ModelSpec("modal", N=6), "FE 4 el. p=4": ModelSpec("fem", n_el=4,
-                                                                          order=4)}
+DRAWN = {"modal N=6": ModelSpec("modal", N=6), "FE 4 el. p=4": ModelSpec("fem", n_el=4, order=4)}
 
 
 def section_backbone(settings: ReportSettings, cache_dir: str) -> dict:
@@ -24,7 +24,8 @@ def section_backbone(settings: ReportSettings, cache_dir: str) -> dict:
     end = max(backbone_check.BACKBONE_AMPLITUDES)
     curves = {}
     for label, spec in DRAWN.items():
-        res = backbone_check.stored_backbone(spec, case, cache_dir, amplitude_range=(0.0, end),
-                                             stability=False)
+        res = backbone_check.stored_backbone(
+            spec, case, cache_dir, amplitude_range=(0.0, end), stability=False
+        )
         curves[label] = {"omega_k": res.omega_k, "wall_time": res.wall_time, **res.curve()}
     return {**result, "curves": curves}

@@ -1,6 +1,7 @@
 """The forced configurations: the primary resonance of the upright beam shaken sideways and
 of the horizontal cantilever shaken vertically, by both models, beside their converged
 cross-checks (verification.crosscheck, the study sections ``crosscheck_<name>``)."""
+
 from __future__ import annotations
 
 import logging
@@ -22,8 +23,10 @@ log = logging.getLogger(__name__)
 #: the cross-check's default, FORCED.level, along the transverse direction) and a title.
 CONFIGURATIONS = {
     "transverse": ({"direction": 0.5 * math.pi}, "the upright beam shaken sideways"),
-    "horizontal": ({"direction": 0.5 * math.pi, "gravity_angle": 0.5 * math.pi},
-                   "the horizontal cantilever shaken vertically, across its axis"),
+    "horizontal": (
+        {"direction": 0.5 * math.pi, "gravity_angle": 0.5 * math.pi},
+        "the horizontal cantilever shaken vertically, across its axis",
+    ),
 }
 #: The models of the curves: the cross-check's finest resolutions (modal N = 20, FE 3
 #: elements of order 4), both at PRIMARY_HARMONICS, so that their difference along the
@@ -49,8 +52,12 @@ def section_primary(settings: ReportSettings, configuration: str) -> dict:
     omega_1 about the equilibrium, the static tip values of each model, and FE minus
     modal along each stable stretch (:func:`stable_differences`)."""
     case = configuration_case(configuration)
-    out = {"configuration": configuration, "title": CONFIGURATIONS[configuration][1],
-           "case": case.to_dict(), "n_harmonics": PRIMARY_HARMONICS}
+    out = {
+        "configuration": configuration,
+        "title": CONFIGURATIONS[configuration][1],
+        "case": case.to_dict(),
+        "n_harmonics": PRIMARY_HARMONICS,
+    }
     responses = {}
     for key, spec in (("modal", MODAL), ("fem", FEM)):
         frc = responses[key] = model_response(spec, case, "hb", n_harmonics=PRIMARY_HARMONICS)
@@ -58,8 +65,12 @@ def section_primary(settings: ReportSettings, configuration: str) -> dict:
         data["label"] = spec.label()
         data["omega_1"] = float(natural_frequencies(spec, case, 1)[0])
         system = spec.build(case)
-        data["static_tip"] = dict(zip(("u_tip", "w_tip", "psi_tip"),
-                                      (float(v) for v in system.tip(system.static_equilibrium()))))
+        data["static_tip"] = dict(
+            zip(
+                ("u_tip", "w_tip", "psi_tip"),
+                (float(v) for v in system.tip(system.static_equilibrium())),
+            )
+        )
         out[key] = data
     if all(r.branch is not None and len(r.branch) for r in responses.values()):
         out["differences"] = stable_differences(responses["fem"], responses["modal"])
@@ -102,8 +113,7 @@ def stable_differences(fem, modal) -> list:
             guess = np.array([np.interp(point.lam, lams, xs[:, k]) for k in range(xs.shape[1])])
             solution = problem.solve(guess, point.lam)
             if not solution.success:
-                log.warning("modal orbit at Omega=%.10g not found: %s", point.lam,
-                            solution.message)
+                log.warning("modal orbit at Omega=%.10g not found: %s", point.lam, solution.message)
                 continue
             maxima = problem.observable_maxima(solution.x, point.lam)
             rows["Omega"].append(point.lam)
@@ -114,5 +124,11 @@ def stable_differences(fem, modal) -> list:
     return out
 
 
-__all__ = ["CONFIGURATIONS", "configuration_case", "crosscheck_section", "section_primary",
-           "stable_differences", "stable_runs"]
+__all__ = [
+    "CONFIGURATIONS",
+    "configuration_case",
+    "crosscheck_section",
+    "section_primary",
+    "stable_differences",
+    "stable_runs",
+]

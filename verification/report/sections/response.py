@@ -1,5 +1,6 @@
 """Frequency-response curves of both models, the modal harmonic balance against shooting,
 the FE refinement tables and the two-parameter curves."""
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -23,8 +24,14 @@ from verification.verdicts import refinement_row
 PEAK_ORBIT_SAMPLES = 128
 
 
-def section_frc(settings: ReportSettings, model: str, level: float, gravity: bool = True,
-                method: str = "hb", cache_dir: str | None = None) -> dict:
+def section_frc(
+    settings: ReportSettings,
+    model: str,
+    level: float,
+    gravity: bool = True,
+    method: str = "hb",
+    cache_dir: str | None = None,
+) -> dict:
     """The frequency-response curve at one level: the modal model (N = 6) by harmonic
     balance (its tangent turn and step limited so the curve draws smoothly) or by
     shooting, with the time histories and centreline snapshots of the orbit at peak
@@ -35,10 +42,16 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
     case = Case.paper(level=level, gravity=gravity)
     spec = ModelSpec("modal", N=6) if model == "modal" else ModelSpec("fem")
     if model == "modal":
-        options = replace(branch_options(method), max_angle=settings.frc_max_angle,
-                          ds_max=settings.frc_ds_max) if method == "hb" else None
-        frc = model_response(spec, case, method, n_harmonics=settings.modal_n_harmonics,
-                             options=options)
+        options = (
+            replace(
+                branch_options(method), max_angle=settings.frc_max_angle, ds_max=settings.frc_ds_max
+            )
+            if method == "hb"
+            else None
+        )
+        frc = model_response(
+            spec, case, method, n_harmonics=settings.modal_n_harmonics, options=options
+        )
     else:
         frc = stored_response(spec, case, settings.fe_n_harmonics, cache_dir)
         if frc.success:
@@ -52,9 +65,12 @@ def section_frc(settings: ReportSettings, model: str, level: float, gravity: boo
         out["peak_orbit"] = _peak_orbit(spec.build(case, harmonic_balance=method == "hb"), frc)
     elif level == settings.steady_level:
         out["time_integration"] = time_integration(
-            spec, case, branch_problem(spec.build(case, harmonic_balance=True),
-                                       settings.fe_n_harmonics), frc.branch,
-            settings.steady_Omegas)
+            spec,
+            case,
+            branch_problem(spec.build(case, harmonic_balance=True), settings.fe_n_harmonics),
+            frc.branch,
+            settings.steady_Omegas,
+        )
     return out
 
 
@@ -71,8 +87,15 @@ def _peak_orbit(system, frc, n_snapshots: int = 16) -> dict:
     u, w, psi = system.tip(q)
     idx = np.linspace(0, q.shape[1] - 1, n_snapshots).round().astype(int)
     x, z = system.centreline(q[:, idx], 41)
-    return {"Omega": float(point.lam), "tau": tau, "u_tip": u, "w_tip": w,
-            "psi_tip": psi, "x": x, "z": z}
+    return {
+        "Omega": float(point.lam),
+        "tau": tau,
+        "u_tip": u,
+        "w_tip": w,
+        "psi_tip": psi,
+        "x": x,
+        "z": z,
+    }
 
 
 def section_hb_modal(settings: ReportSettings) -> dict:
@@ -84,10 +107,18 @@ def section_hb_modal(settings: ReportSettings) -> dict:
     for H in settings.hb_modal_n_harmonics:
         d = model_response(spec, case, "hb", n_harmonics=H).to_json()
         fold = next(sp for sp in d["special_points"] if sp["kind"] == "fold")
-        rows.append({"method": "hb", "H": H, "fold_Omega": fold["Omega"],
-                     "w_tip_max": fold["w_tip_max"], "psi_tip_max": fold["psi_tip_max"],
-                     "u_tip_max": fold["u_tip_max"], "wall_time": d["wall_time"],
-                     "hb_tail": max((p.get("hb_tail", 0.0) for p in d["branch"]), default=None)})
+        rows.append(
+            {
+                "method": "hb",
+                "H": H,
+                "fold_Omega": fold["Omega"],
+                "w_tip_max": fold["w_tip_max"],
+                "psi_tip_max": fold["psi_tip_max"],
+                "u_tip_max": fold["u_tip_max"],
+                "wall_time": d["wall_time"],
+                "hb_tail": max((p.get("hb_tail", 0.0) for p in d["branch"]), default=None),
+            }
+        )
     return {"rows": rows}
 
 
@@ -99,18 +130,30 @@ def section_fe_hb_refinement(settings: ReportSettings, axis: str) -> dict:
     a run too coarse to close its branch, or whose continuation fails, is a row that says
     so (too few harmonics is what the table shows)."""
     case = Case.paper(level=0.20)
-    runs = [(ModelSpec("fem"), H) for H in settings.fe_refinement_n_harmonics] \
-        if axis == "harmonics" else \
-        [(ModelSpec("fem", n_el=n, order=p), settings.fe_n_harmonics)
-         for n, p in settings.fe_refinement_meshes]
+    runs = (
+        [(ModelSpec("fem"), H) for H in settings.fe_refinement_n_harmonics]
+        if axis == "harmonics"
+        else [
+            (ModelSpec("fem", n_el=n, order=p), settings.fe_n_harmonics)
+            for n, p in settings.fe_refinement_meshes
+        ]
+    )
     rows = []
     for spec, H in runs:
         try:
             frc = model_response(spec, case, "hb", n_harmonics=H)
         except NumericalFailure as err:
-            rows.append({"n_el": spec.n_el, "order": spec.order, "H": H, "success": False,
-                         "message": f"{type(err).__name__}: {err}", "wall_time": None,
-                         "n_points": 0})
+            rows.append(
+                {
+                    "n_el": spec.n_el,
+                    "order": spec.order,
+                    "H": H,
+                    "success": False,
+                    "message": f"{type(err).__name__}: {err}",
+                    "wall_time": None,
+                    "n_points": 0,
+                }
+            )
             continue
         rows.append(refinement_row(frc.to_json(), spec.n_el, spec.order, H))
     return {"axis": axis, "rows": rows}
@@ -126,35 +169,62 @@ def section_curves(settings: ReportSettings) -> dict:
     H = settings.modal_n_harmonics
     system = spec.build(Case.paper(level=START_LEVEL), harmonic_balance=True)
     start = frequency_response(system, "hb", n_harmonics=H)
-    out = _two_parameter_curves(spec, {"tongue": settings.tongue_n_harmonics, "fold": H},
-                                settings.curve_levels, settings.curve_levels, start)
-    out["response"] = [parameter_response(system, "level", Omega, settings.curve_levels,
-                                          method="hb", n_harmonics=H, start=start).to_json()
-                       for Omega in settings.response_Omegas]
+    out = _two_parameter_curves(
+        spec,
+        {"tongue": settings.tongue_n_harmonics, "fold": H},
+        settings.curve_levels,
+        settings.curve_levels,
+        start,
+    )
+    out["response"] = [
+        parameter_response(
+            system, "level", Omega, settings.curve_levels, method="hb", n_harmonics=H, start=start
+        ).to_json()
+        for Omega in settings.response_Omegas
+    ]
     return out
 
 
 def section_curves_fem(settings: ReportSettings) -> dict:
     """The same tongue and fold curve of the default FE model (mixed form, harmonic
     balance), drawn over the modal ones (the FE fold curve over its own levels)."""
-    return _two_parameter_curves(ModelSpec("fem"), {"tongue": settings.tongue_n_harmonics,
-                                                    "fold": settings.fe_n_harmonics},
-                                 settings.curve_levels, settings.fe_fold_levels)
+    return _two_parameter_curves(
+        ModelSpec("fem"),
+        {"tongue": settings.tongue_n_harmonics, "fold": settings.fe_n_harmonics},
+        settings.curve_levels,
+        settings.fe_fold_levels,
+    )
 
 
-def _two_parameter_curves(spec: ModelSpec, harmonics: dict, levels: tuple,
-                          fold_levels: tuple, start=None) -> dict:
+def _two_parameter_curves(
+    spec: ModelSpec, harmonics: dict, levels: tuple, fold_levels: tuple, start=None
+) -> dict:
     """{"levels", "model", "tongue", "fold"}: the tongue over ``levels`` and the fold curve
     over ``fold_levels`` by harmonic balance, as ``beamcheck curve`` computes them
     (``harmonics`` H by kind; ``start``: the fold curve's start frequency response at
     START_LEVEL when already computed)."""
     case = Case.paper()
-    a_x_range, fold_range = (tuple(level_to_a_x(case, v) for v in lv)
-                             for lv in (levels, fold_levels))
-    edges = tongue(spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=True),
-                   a_x_range, method="hb", n_harmonics=harmonics["tongue"])
-    fold = fold_curve(spec.build(Case.paper(level=START_LEVEL), harmonic_balance=True),
-                      fold_range, method="hb", frc=start, n_harmonics=harmonics["fold"])
-    return {"levels": list(levels), "model": spec.label(), "method": "hb",
-            "harmonics": harmonics, "tongue": curve_json(edges, case),
-            "fold": curve_json(fold, case)}
+    a_x_range, fold_range = (
+        tuple(level_to_a_x(case, v) for v in lv) for lv in (levels, fold_levels)
+    )
+    edges = tongue(
+        spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=True),
+        a_x_range,
+        method="hb",
+        n_harmonics=harmonics["tongue"],
+    )
+    fold = fold_curve(
+        spec.build(Case.paper(level=START_LEVEL), harmonic_balance=True),
+        fold_range,
+        method="hb",
+        frc=start,
+        n_harmonics=harmonics["fold"],
+    )
+    return {
+        "levels": list(levels),
+        "model": spec.label(),
+        "method": "hb",
+        "harmonics": harmonics,
+        "tongue": curve_json(edges, case),
+        "fold": curve_json(fold, case),
+    }

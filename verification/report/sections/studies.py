@@ -1,6 +1,7 @@
 """The sections that run as cached studies: the convergence studies and the converged
 cross-checks. Their points are computed by the report's pool (verification.report.schedule)
 before the sections read them from the study cache."""
+
 from __future__ import annotations
 
 from physics.case import Case
@@ -16,9 +17,12 @@ from verification.report.settings import ReportSettings
 CONVERGENCE = "convergence"
 #: The converged cross-checks by section name: (level, gravity, only with --full); the
 #: 0.20 g one leads the report.
-CROSSCHECKS = {"crosscheck_0.20": (0.20, True, False), "crosscheck_0.15": (0.15, True, True),
-               "crosscheck_0.25": (0.25, True, True),
-               "crosscheck_0.20_no_gravity": (0.20, False, True)}
+CROSSCHECKS = {
+    "crosscheck_0.20": (0.20, True, False),
+    "crosscheck_0.15": (0.15, True, True),
+    "crosscheck_0.25": (0.25, True, True),
+    "crosscheck_0.20_no_gravity": (0.20, False, True),
+}
 #: The cross-checks of the forced configurations (verification.report.sections.primary),
 #: with --full, at their configuration's default resolutions.
 FORCED_CROSSCHECKS = {crosscheck_section(name): name for name in CONFIGURATIONS}
@@ -30,8 +34,10 @@ def section_convergence(settings: ReportSettings, cache_dir: str) -> dict:
     """Refinement studies through verification.convergence: the fold and peaks of the
     0.20 g modal branch against N, and the time-step order of Newmark (tip values at the
     final time of a large-amplitude N = 1 run, where the phase error shows)."""
-    return {key: converge(**kwargs, cache=cache_dir, progress=False)
-            for key, kwargs in convergence_runs(settings)}
+    return {
+        key: converge(**kwargs, cache=cache_dir, progress=False)
+        for key, kwargs in convergence_runs(settings)
+    }
 
 
 def convergence_runs(settings: ReportSettings) -> list:
@@ -40,19 +46,36 @@ def convergence_runs(settings: ReportSettings) -> list:
     balance at the modal harmonics, the cross-check's N: computed once for both
     sections); with it shooting at N = 2 to 5."""
     case = Case.paper(level=0.20)
-    branch = {"resolution": {"N": (2, 3, 4, 5)}} if settings.quick else {
-        "resolution": {"N": crosscheck.MODAL_N, "n_harmonics": (settings.modal_n_harmonics,)},
-        "parameters": {"method": "hb"}}
+    branch = (
+        {"resolution": {"N": (2, 3, 4, 5)}}
+        if settings.quick
+        else {
+            "resolution": {"N": crosscheck.MODAL_N, "n_harmonics": (settings.modal_n_harmonics,)},
+            "parameters": {"method": "hb"},
+        }
+    )
     # the tip rotation twice: the series value and the moment-balance recovery, which the
     # cross-check compares (modal_model.recovery; harmonic balance only)
-    quantities = ("fold_Omega", "peak_w", "peak_psi", "peak_u") + \
-        (() if settings.quick else ("peak_psi_balance",))
-    return [("frc_vs_N", {"model": "modal", "axis": "N", **branch, "quantities": quantities,
-                          "case": case}),
-            ("dt", {"model": "modal", "axis": "dt",
-                    "resolution": {"N": (1,), "steps_per_period": (32, 64, 128, 256, 512)},
-                    "quantities": ("end_w", "end_psi"), "case": case,
-                    "parameters": {"periods": 4, "w_tip0": 0.3, "integrator": "newmark"}})]
+    quantities = ("fold_Omega", "peak_w", "peak_psi", "peak_u") + (
+        () if settings.quick else ("peak_psi_balance",)
+    )
+    return [
+        (
+            "frc_vs_N",
+            {"model": "modal", "axis": "N", **branch, "quantities": quantities, "case": case},
+        ),
+        (
+            "dt",
+            {
+                "model": "modal",
+                "axis": "dt",
+                "resolution": {"N": (1,), "steps_per_period": (32, 64, 128, 256, 512)},
+                "quantities": ("end_w", "end_psi"),
+                "case": case,
+                "parameters": {"periods": 4, "w_tip0": 0.3, "integrator": "newmark"},
+            },
+        ),
+    ]
 
 
 def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> dict:
@@ -69,8 +92,10 @@ def crosscheck_arguments(settings: ReportSettings, name: str) -> tuple:
         return configuration_case(FORCED_CROSSCHECKS[name]), {}
     level, gravity, _ = CROSSCHECKS[name]
     return Case.paper(level=level, gravity=gravity), {
-        "fem_n_harmonics": settings.fe_n_harmonics, "modal_n_harmonics": settings.modal_n_harmonics,
-        "modal_n_harmonics_check": settings.modal_n_harmonics_check}
+        "fem_n_harmonics": settings.fe_n_harmonics,
+        "modal_n_harmonics": settings.modal_n_harmonics,
+        "modal_n_harmonics_check": settings.modal_n_harmonics_check,
+    }
 
 
 def section_studies(name: str, settings: ReportSettings) -> list:
