@@ -27,6 +27,9 @@ u_tip over the orbit, the energy and its drift over the orbit, eps and, where co
 the Floquet multipliers with the conservative classification (solvers.autonomous). The
 special points are the folds and branch points of the family (internal resonances with
 higher modes show up as such) and the orbits at the ``targets``.
+
+The module is long because the backbone's start (the linear mode), its continuation by either
+method and the record of its special points are one driver.
 """
 
 from __future__ import annotations

@@ -12,6 +12,9 @@ zero-amplitude branch, giving rise to periodic solution branches, one stable and
 unstable. The two branches coincide at a saddle-node bifurcation near the peak").
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip| (Eq. 1 at S = 1), the
 multipliers and the stability flag; the orbit at the step points is kept for plotting.
+
+The module is long because it holds the frequency-response result type that every method
+returns (its JSON layout, save and load, tables, plots) beside the shooting driver.
 """
 
 from __future__ import annotations

@@ -28,6 +28,11 @@ measures the branch).
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
 result has the JSON layout of the modal shooting ``frc`` (analysis.frc).
+
+The module is long because the parametric branch is one algorithm in three stages that share
+its run state (the trivial scan, the relocated branch point, the lateral branch with Hill's
+method alongside), with the windows the cross-check reuses; its result type is the shooting
+one's (analysis.frc).
 """
 
 from __future__ import annotations

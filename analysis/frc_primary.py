@@ -24,6 +24,9 @@ branch, found thus:
 Every point carries Omega, the maxima over the orbit of |w_tip|, u_tip, |psi_tip| (and the
 modal model's orbit observables), the multipliers and the stability flag: the JSON layout
 of analysis.frc, with the tongue's PD points left empty.
+
+The module is long because the period-1 branch, its start from the linear forced response and
+its stability between folds are one driver, parallel to analysis.frc_hb.
 """
 
 from __future__ import annotations

@@ -2,6 +2,9 @@
 
 The parametric response is subharmonic: its period is 2 forcing periods (4 pi / Omega,
 the quantities of the report). Maxima are taken over the last response period.
+
+The module is long because a steady response, its time-step error estimate and the sweeps of
+both share one integration driver and its options.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ from analysis.models import ModelSpec
 from modal_model.model import ModalBeam
 from physics.case import Case
 from solvers.extrema import locate_extrema
-from verification.quantities import instability_threshold, tongue
+from verification.evaluations import instability_threshold, tongue
 
 
 def timed(f):

@@ -23,6 +23,9 @@ resultant is ``stiffness * (strain + eta_d * strain_rate)``. The strain rate is
 the exact tangent. The section matrix must not couple stiff and other strains (true of
 both elements: D is diagonal for Simo-Reissner, and the corotational axial row is
 uncoupled).
+
+The module is long because the element kernels of both formulations share their quadrature
+loops and one assembly routine, which numba compiles together.
 """
 
 from __future__ import annotations

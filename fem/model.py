@@ -11,6 +11,10 @@ physics.case Eq. B1, upright G_x = Gamma_eff of Eq. 10 and G_z = -a_z sin(Omega 
 dead loads, without load stiffness. The Jacobians
 are dr/dq = d f_int/dq, dr/dv = C_visc + d f_int/dv and dr/da = M, all CSR matrices on
 one sparsity pattern (that of the element couplings), assembled in numba kernels.
+
+The module is long because FEBeam implements the whole model protocol (solvers.protocol) for
+both elements and both forms: residual, Jacobians, batches, statics, loads and the compiled
+kernel share its assembled arrays.
 """
 
 from __future__ import annotations

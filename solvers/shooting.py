@@ -18,6 +18,9 @@ derivative through h alone (this assumes, as every model here satisfies, that Om
 enters the residual only through the phase Omega tau). Other parameters enter through
 a central difference of r at the stages (exact to round-off for residuals affine in the
 parameter, like a_x, Gamma, c_d, eta_d of the modal model).
+
+The module is long because the periodic-orbit problem, its exact monodromy and its parameter
+derivatives share one Gauss-Legendre flow and its cached factorisations.
 """
 
 from __future__ import annotations

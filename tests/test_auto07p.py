@@ -22,7 +22,7 @@ from modal_model import ModalBeam
 from physics import Case
 from physics.errors import BadInput
 from verification.cli import main
-from verification.quantities import last_fold
+from verification.evaluations import last_fold
 
 GFORTRAN = shutil.which("gfortran")
 needs_gfortran = pytest.mark.skipif(

@@ -372,7 +372,7 @@ def test_the_fe_branch_rows_share_one_stored_response(tmp_path, monkeypatch):
     values to the last digit."""
     from analysis.models import ModelSpec
     from verification import branches
-    from verification.quantities import branch_values
+    from verification.evaluations import branch_values
 
     case = Case.paper(level=0.20)
     spec = ModelSpec("fem", n_el=1, order=4)
@@ -409,7 +409,7 @@ def test_h_check_values_equal_the_whole_branch_at_the_new_harmonics():
     values, stationary along the branch, to 1e-3 of their change from H = 12 to 16."""
     from analysis.frc_hb import frequency_response_hb
     from modal_model import ModalBeam
-    from verification.quantities import branch_values, fold_and_peaks
+    from verification.evaluations import branch_values, fold_and_peaks
 
     beam = ModalBeam(Case.paper(level=0.20), 3)
     coarse = frequency_response_hb(beam, n_harmonics=12, stability=False)

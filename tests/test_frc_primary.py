@@ -16,7 +16,7 @@ from analysis.response import frequency_response, period_multiple
 from modal_model.model import ModalBeam
 from physics.case import Case
 from physics.errors import BadInput
-from verification.quantities import fold_and_peaks, point_values
+from verification.evaluations import fold_and_peaks, point_values
 
 TRANSVERSE = math.pi / 2
 HORIZONTAL = math.pi / 2

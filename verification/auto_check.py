@@ -30,7 +30,7 @@ from modal_model import ModalBeam
 from physics.case import Case
 from physics.errors import NumericalFailure
 from solvers.results import to_jsonable
-from verification.quantities import last_fold
+from verification.evaluations import last_fold
 from verification.verdicts import auto_verdict
 
 #: The excitation levels [g RMS] and the numbers of modes of the default comparison.

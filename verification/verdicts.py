@@ -14,6 +14,9 @@ Two kinds of verdict:
 The report computes the agreement rows from its saved sections after they are computed and
 saves them with their verdicts (section ``verdicts``); :func:`outcome` turns saved verdicts
 and failed sections into the command's exit status. Nothing here draws or formats.
+
+The module is long because it is the one table of every compared quantity, its tolerance and
+its rule, kept together so that a verdict is read in one place.
 """
 
 from __future__ import annotations

@@ -17,6 +17,9 @@ x' = x + Omega y - x (x^2 + y^2), y' = -Omega x + y - y (x^2 + y^2), whose stabl
 cycle x = sin(Omega tau), y = cos(Omega tau) makes Gamma_eff = Gamma_g - a_x x autonomous.
 Its derivatives are exact: da/dU = -M^-1 dr/dU at fixed a (Eqs. K2, K3), da/dp = -M^-1
 dr/dp for the seven physical parameters.
+
+The module is long because it writes one Fortran source: the model's right-hand side and its
+exact derivatives, generated together so that they cannot drift apart.
 """
 
 from __future__ import annotations

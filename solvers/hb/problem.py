@@ -23,6 +23,9 @@ P the projection (HB2). Other continuation parameters (a_x, Gamma...) enter the 
 only through ``with_params``; their derivative is a central difference of the residual in
 that one scalar (exact to round-off for the parameters that enter affinely, as a_x,
 Gamma, c_d, eta_d do in both beam models), the only finite difference here.
+
+The module is long because the harmonic-balance problem implements the whole continuation
+problem protocol (residual, exact Jacobian, scaling, subspaces, records) on one sample grid.
 """
 
 from __future__ import annotations

@@ -30,15 +30,14 @@ from verification.crosscheck.settings import (
     STATIC_NAMES,
     quantity_names,
 )
-from verification.quantities import (
-    QUANTITIES,
-    Quantity,
+from verification.evaluations import (
     branch_values,
     fold_and_peaks,
     natural_frequency,
     point_values,
     static_tip,
 )
+from verification.quantities import QUANTITIES, Quantity
 from verification.study import Study
 
 log = logging.getLogger(__name__)
@@ -79,7 +78,7 @@ def fem_quantities(
 ) -> dict:
     """The FE side of the cross-check at one resolution: omega1, omega1_no_gravity, the
     threshold (:func:`fem_threshold`) and the branch values
-    (verification.quantities.branch_values of the harmonic-balance frequency response of
+    (verification.evaluations.branch_values of the harmonic-balance frequency response of
     the mixed form, analysis.frc_hb), keyed by row name; with ``n_harmonics_check``
     also the branch rows at that H (:func:`h_check_values`), keyed ``name + HCHECK``."""
     return fem_branch_quantities(case, resolution, _branch(case, resolution), n_harmonics_check)
@@ -89,7 +88,7 @@ def _fem_linear(spec: ModelSpec, case: Case) -> dict:
     """omega1, omega1_no_gravity and, for a parametric case, the threshold (None, with a
     warning, when the tongue cannot be followed on this mesh: its row then lacks this
     resolution, the others keep their values), for a forced one the static tip values
-    (verification.quantities.static_tip)."""
+    (verification.evaluations.static_tip)."""
     out = {
         "omega1": natural_frequency(spec, case, 1),
         "omega1_no_gravity": natural_frequency(spec, case.replace(gravity=False), 1),
@@ -137,7 +136,7 @@ def fem_branch_quantities(
 
 
 def _fem_branch_rows(frc, n_harmonics_check: int | None) -> dict:
-    """The branch rows of ``frc`` (verification.quantities.branch_values) and, with
+    """The branch rows of ``frc`` (verification.evaluations.branch_values) and, with
     ``n_harmonics_check``, their H-check values (:func:`h_check_values`)."""
     located = fold_and_peaks(frc.problem, frc.branch, frc.options)
     out = branch_values(frc, located)

@@ -5,6 +5,9 @@ An unknown key or quantity, a missing field or a resolution out of range raises
 BadInput naming the file, the line and the reason (see :mod:`verification.study` for
 the file layout). A validated :class:`Study` expands into :class:`Point` objects, each
 keyed by the sha256 of its inputs (:func:`input_hash`), the key of its stored result.
+
+The module is long because every key of a study file is validated here, each with its own
+message naming the file and line.
 """
 
 from __future__ import annotations
