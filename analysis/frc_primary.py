@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.frc import DEFAULT_SHOOTING, PRIMARY_WINDOW, FrequencyResponse
+from analysis.frc_hb import LATERAL_OPTIONS, STABILITY_STRIDE
 from analysis.linear import linear_forced_response, system_frequencies
 from physics.errors import BadInput
 from solvers.continuation import continuation, unknown_scale
@@ -55,24 +56,11 @@ log = logging.getLogger(__name__)
 #: the fold's tip values at H = 16 are within 3e-7 of H = 20-24 (modal N = 3), those at
 #: H = 10 and 12 within 6e-7 and 1e-5 (the error is not monotone in H).
 PRIMARY_HARMONICS = 16
-#: Hill's method at every STABILITY_STRIDE-th point of a harmonic-balance branch, and
-#: wherever the stability changes between two of them.
-STABILITY_STRIDE = 8
-#: Continuation of the harmonic-balance branch: the corrector tolerances of the parametric
-#: branches (analysis.frc_hb LATERAL_OPTIONS, a residual in force units) and folds and
-#: branch points detected (the full basis sees symmetry-breaking bifurcations).
-HB_OPTIONS = ContinuationOptions(
-    ds=0.05,
-    ds_min=1e-6,
-    ds_max=0.4,
-    max_steps=400,
-    newton_tol=1e-9,
-    residual_tol=1e-6,
-    max_newton=10,
-    fast_newton=4,
-    locate_tol=1e-8,
-    detect=("fold", "BP"),
-)
+#: Continuation of the harmonic-balance branch: the corrector tolerances and detected
+#: events of the parametric branches (a residual in force units; the full basis sees
+#: symmetry-breaking bifurcations), with room for the longer forced curves; Hill's method
+#: at the parametric branches' STABILITY_STRIDE.
+HB_OPTIONS = dataclasses.replace(LATERAL_OPTIONS, max_steps=400)
 #: Continuation of the shooting branch, with period-doubling and Neimark-Sacker detection.
 SHOOTING_OPTIONS = ContinuationOptions(
     ds=0.02, ds_max=0.2, max_steps=600, detect=("fold", "BP", "PD", "NS")

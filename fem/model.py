@@ -279,11 +279,11 @@ class FEBeam:
             raise BadInput(f"{name} must have shape {want}, got {X.shape}")
         return X
 
-    def _assemble(self, q, v, want_matrices: bool):
-        f = np.empty(self.n_dof)
-        nnz = self._pattern.nnz if want_matrices else 0
-        k_data, c_data = np.empty(nnz), np.empty(nnz)
-        _kernels._assemble(
+    def _element_inputs(self) -> tuple:
+        """The element inputs of the assembly kernels (fem._kernels._assemble): the
+        formulation, shape functions, lengths, DOF map, pattern map, section matrices,
+        stiff-strain flags and the Kelvin-Voigt eta_d."""
+        return (
             self.element.kernel_id,
             self._Nv,
             self._Nd,
@@ -292,7 +292,15 @@ class FEBeam:
             self._pattern.element_map,
             self._D,
             self._stiff,
-            self.section.eta_d,
+            float(self.section.eta_d),
+        )
+
+    def _assemble(self, q, v, want_matrices: bool):
+        f = np.empty(self.n_dof)
+        nnz = self._pattern.nnz if want_matrices else 0
+        k_data, c_data = np.empty(nnz), np.empty(nnz)
+        _kernels._assemble(
+            *self._element_inputs(),
             q,
             v,
             want_matrices,
@@ -391,15 +399,7 @@ class FEBeam:
 
         p = self.params
         data = (
-            self.element.kernel_id,
-            self._Nv,
-            self._Nd,
-            self._Le,
-            self._edofs,
-            self._pattern.element_map,
-            self._D,
-            self._stiff,
-            float(self.section.eta_d),
+            *self._element_inputs(),
             self._pattern.indptr.astype(np.int64),
             self._pattern.indices.astype(np.int64),
             self._M_data,
@@ -440,15 +440,7 @@ class FEBeam:
         nnz = self._pattern.nnz if want_matrices else 0
         K, C = np.empty((nnz, n_t)), np.empty((nnz, n_t))
         _kernels._assemble_batch(
-            self.element.kernel_id,
-            self._Nv,
-            self._Nd,
-            self._Le,
-            self._edofs,
-            self._pattern.element_map,
-            self._D,
-            self._stiff,
-            self.section.eta_d,
+            *self._element_inputs(),
             Q,
             V,
             want_matrices,
