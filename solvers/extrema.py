@@ -56,7 +56,7 @@ import scipy.optimize
 from physics.errors import BadInput
 from solvers.continuation import Corrector, CorrectorFailure
 from solvers.options import ContinuationOptions
-from solvers.results import Branch, to_jsonable
+from solvers.results import Branch, BranchPoint, to_jsonable
 
 log = logging.getLogger(__name__)
 
@@ -120,7 +120,8 @@ class BranchPath:
     def __init__(self, problem, branch: Branch, options: ContinuationOptions | None = None):
         self.problem = problem
         self.corrector = Corrector(problem, options or ContinuationOptions())
-        self.points, z = [], []
+        self.points: list[BranchPoint] = []
+        z: list[np.ndarray] = []
         for pt in branch.points:  # a located point may repeat a stored one
             zi = self.corrector.to_z(pt.x, pt.lam)
             if not z or np.any(zi != z[-1]):
@@ -216,7 +217,8 @@ class _Amplitudes:
 
     def __init__(self, path: BranchPath):
         self.path = path
-        self.cache = {}
+        # the maxima at the stored points ("point", index) and at (step, sigma)
+        self.cache: dict[tuple[str | int, int | float], dict] = {}
 
     def __call__(self, step: int, sigma: float) -> dict:
         path = self.path
@@ -227,10 +229,10 @@ class _Amplitudes:
                 pt = path.points[index]
                 self.cache[key] = path.problem.observable_maxima(pt.x, pt.lam)
             return self.cache[key]
-        key = (step, sigma)
-        if key not in self.cache:
-            self.cache[key] = path.problem.observable_maxima(*path.point(step, sigma))
-        return self.cache[key]
+        at = (step, sigma)
+        if at not in self.cache:
+            self.cache[at] = path.problem.observable_maxima(*path.point(step, sigma))
+        return self.cache[at]
 
 
 def _locate_one(path: BranchPath, amplitudes, name: str, sigma_tol: float) -> Extremum:
@@ -240,7 +242,7 @@ def _locate_one(path: BranchPath, amplitudes, name: str, sigma_tol: float) -> Ex
     n_steps = stored.size - 1
     i = int(np.argmax(stored))
     start = path.n_corrections
-    seen = set()
+    seen: set[int] = set()
     while i not in seen and len(seen) < MAX_MOVES:
         seen.add(i)
         steps = [s for s in (i - 1, i) if 0 <= s < n_steps]

@@ -92,7 +92,8 @@ class StageMatrix:
     def __init__(self, jac, h, tab: GaussLegendre):
         self._jac = jac
         if isinstance(jac, tuple):  # dense (s, n, n) stacks
-            LU, piv = _kernels.factor_newton_matrix(*jac, h, tab.a, tab.a2)
+            Ks, Cs, Ms = jac
+            LU, piv = _kernels.factor_newton_matrix(Ks, Cs, Ms, h, tab.a, tab.a2)
             self._solve = lambda B: _kernels.lu_solve(LU, piv, B)
             return
         s = tab.stages

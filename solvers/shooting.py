@@ -27,6 +27,7 @@ import math
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.optimize
@@ -195,7 +196,7 @@ class ShootingProblem:
         system = self.system_at(lam)
         mu = multipliers(flow.Z[:, : self.n_unknowns])
         radius = float(np.max(np.abs(mu)))
-        out = {
+        out: dict[str, Any] = {
             "Omega": float(system.params.Omega),
             self.parameter: float(lam),
             "period": self.period(lam),
@@ -296,7 +297,7 @@ class ShootingProblem:
             q, v = (q + h * v + h * h * (tab.ba @ A), v + h * (tab.b @ A))
             Y[:n, k + 1], Y[n:, k + 1] = q, v
             stages[k] = A
-            if keep_sensitivity:
+            if sensitivity is not None:  # keep_sensitivity
                 sensitivity[k] = dA[:, : 2 * n + 1]
         self._warm[n_steps] = (stages, sensitivity, Y, lam)
         return _Flow(Y[:, -1].copy(), Z, Y, stages, h, n_newton)

@@ -143,9 +143,12 @@ class SingularityCurve:
         self.n_free = int(np.count_nonzero(self.free))
         self.n_unknowns = self.n_free + 1
         self.parameter = family.mu
-        self.b = self.c = None
-        self._cache_key = None
-        self._cache = None
+        # the bordering vectors, set by init_borders
+        self.b: np.ndarray | None = None
+        self.c: np.ndarray | None = None
+        # the last linearisation (_linearise) and its key (None: nothing cached)
+        self._cache_key: tuple[bytes, float, bytes | None] | None = None
+        self._cache: _Linearisation | None = None
         # the condensable unknowns among the curve's unknowns and among A's
         self.eliminable = _positions(family.eliminable, self.free)
         self._crit_eliminable = _positions(family.eliminable, self.crit)
@@ -237,6 +240,7 @@ class SingularityCurve:
         X = np.asarray(X, dtype=float)
         key = (X.tobytes(), float(mu), None if self.b is None else self.b.tobytes())
         if self._cache_key == key:
+            assert self._cache is not None  # set together with its key
             return self._cache
         if self.b is None:
             raise RuntimeError("call init_borders before evaluating the curve")

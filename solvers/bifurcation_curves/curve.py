@@ -8,6 +8,7 @@ import dataclasses
 import logging
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -157,6 +158,7 @@ def continue_curve(
     curve.init_borders(X, mu0)
     X0, _ = correct_at(curve, X, mu0, options)
     curve.init_borders(X0, mu0)
+    assert curve.b is not None and curve.c is not None  # set by init_borders
     borders = (curve.b.copy(), curve.c.copy())
     detect = ("fold",) if "fold" in options.detect else ()  # the family's PD/BP tests
 
@@ -171,7 +173,8 @@ def continue_curve(
         opts = dataclasses.replace(options, direction=int(direction), detect=detect)
         runs.append((direction, continuation(curve, X0, mu0, opts, progress=step_done)))
     ordered = [b for d, b in runs if d < 0] + [b for d, b in runs if d > 0]
-    points, specials = [], []
+    points: list[dict] = []
+    specials: list[dict | None] = []
     for direction, branch in runs:
         pts = [_point(curve, p.x, p.lam, p.record, p.special) for p in branch.points]
         sps = [_special(curve, point) for point in branch.special_points]
@@ -200,7 +203,7 @@ def continue_curve(
 
 
 def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
-    out = {
+    out: dict[str, Any] = {
         k: v
         for k, v in record.items()
         if np.isscalar(v) and not isinstance(v, (complex, np.complexfloating))
@@ -231,7 +234,8 @@ def points_at(
     computed curve, each corrected at fixed mu (Newton on (MA2)) from the linear
     interpolation of its two neighbours (with ``options``, default the curve's own); a
     list of curve unknowns X = (x[free], lam)."""
-    curve, out = result.problem, []
+    curve = result.problem
+    out: list[np.ndarray] = []
     options = options or result.options
     for branch in result.branches:
         for p, q in zip(branch.points, branch.points[1:]):

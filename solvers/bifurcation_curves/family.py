@@ -5,6 +5,7 @@ solvers.bifurcation_curves.augmented)."""
 from __future__ import annotations
 
 from collections import OrderedDict
+from typing import Any
 
 import numpy as np
 
@@ -39,7 +40,11 @@ class TwoParameterFamily:
             if not hasattr(system.params, name):
                 raise BadInput(f"parameter must be a field of the system's params, got {name!r}")
         self.build, self.system, self.lam, self.mu = build, system, lam, mu
-        self._problems = {lam: OrderedDict(), mu: OrderedDict()}
+        # the problems continued in each parameter, by the other parameter's value
+        self._problems: dict[str, OrderedDict[float, Any]] = {
+            lam: OrderedDict(),
+            mu: OrderedDict(),
+        }
         self.n_unknowns = int(self.problem(lam, getattr(system.params, mu)).n_unknowns)
 
     def problem(self, parameter: str, other: float):
@@ -52,7 +57,7 @@ class TwoParameterFamily:
             last = next(reversed(cache.values()), None)
             cache[key] = (
                 last.with_system(system)
-                if hasattr(last, "with_system")
+                if last is not None and hasattr(last, "with_system")
                 else self.build(system, parameter)
             )
             if len(cache) > _PROBLEM_CACHE:

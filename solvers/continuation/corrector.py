@@ -24,6 +24,7 @@ exception is a programming error and propagates: a step is never halved around a
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -88,7 +89,8 @@ class Corrector:
         # and accepting a step on a chord update needs the Jacobian's products for its
         # tangent (solvers.continuation.tangent.refined_tangent)
         self.refines_tangents = self.max_chord > 0 and hasattr(problem, "jacobian_operator")
-        self._last_factorization = None
+        # (R_x, t, factorisation) of the last Newton corrector's bordered matrix
+        self._last_factorization: tuple[Any, np.ndarray, Any] | None = None
 
     # --- scaled unknowns ------------------------------------------------------------
     def to_z(self, x, lam) -> np.ndarray:
@@ -110,7 +112,7 @@ class Corrector:
         normal = np.asarray(direction, dtype=float) / self.scale
         return normal / np.linalg.norm(normal)
 
-    def jacobian(self, z):
+    def jacobian(self, z) -> tuple[Any, np.ndarray]:
         """(R_x, R_lam) at z as the problem gives them, unscaled: the factorisations of
         :meth:`bordered_factorization` carry the scales."""
         x, lam = self.x_lam(z)

@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.optimize
@@ -47,9 +48,9 @@ class State:
     z: np.ndarray
     t: np.ndarray
     n_newton: int
-    record: dict | None = None
-    tests: dict | None = None
-    bp_test: tuple | None = None
+    record: dict | None = None  # evaluated on demand (Events.add_record)
+    tests: dict[str, Any] = field(default_factory=dict)
+    bp_test: tuple[float, float] | None = None
 
 
 class Events:
@@ -68,33 +69,41 @@ class Events:
         self.opt = corrector.opt
         self.append = append
 
-    def state(self, z, t, bp_test, n_newton, record: bool = True) -> State:
+    def state(
+        self,
+        z: np.ndarray,
+        t: np.ndarray,
+        bp_test: tuple[float, float],
+        n_newton: int,
+        record: bool = True,
+    ) -> State:
         """A converged point with tangent, test functions and (``record``, always for
         the PD test, which reads the multipliers) the problem's record."""
-        st = State(z, t, n_newton)
-        st.bp_test = bp_test
+        st = State(z, t, n_newton, bp_test=bp_test)
         if record or {"PD", "NS"} & set(self.opt.detect):
             self.add_record(st)
         st.tests = self.test_values(st)
         return st
 
-    def add_record(self, st: State) -> State:
-        """st with the problem's record at its point (evaluated once)."""
+    def add_record(self, st: State) -> dict:
+        """The problem's record at st's point, evaluated once and kept on st."""
         if st.record is None:
             st.record = self.problem.record(*self.corrector.x_lam(st.z))
-        return st
+        return st.record
 
     def test_values(self, st: State) -> dict:
         """The test functions of ``detect`` (and the problem's own) at st."""
-        out = {}
+        out: dict[str, Any] = {}  # floats, and the BP test's (sign, log|det|)
         if "fold" in self.opt.detect:
             out["fold"] = float(st.t[-1])
         if "BP" in self.opt.detect:
             out["BP"] = st.bp_test
-        if "PD" in self.opt.detect and "multipliers" in st.record:
-            out["PD"] = period_doubling_test(st.record["multipliers"])
-        if "NS" in self.opt.detect and "multipliers" in st.record:
-            out["NS"] = neimark_sacker_test(st.record["multipliers"])
+        if {"PD", "NS"} & set(self.opt.detect):  # Events.state has added the record
+            record = self.add_record(st)
+            if "PD" in self.opt.detect and "multipliers" in record:
+                out["PD"] = period_doubling_test(record["multipliers"])
+            if "NS" in self.opt.detect and "multipliers" in record:
+                out["NS"] = neimark_sacker_test(record["multipliers"])
         if hasattr(self.problem, "test_functions"):
             out.update(self.problem.test_functions(*self.corrector.x_lam(st.z)))
         return out
@@ -235,7 +244,7 @@ class Events:
     ) -> SpecialPoint:
         """The SpecialPoint of ``kind`` at ``st`` (located unless there is a ``message``),
         bracketed by the consecutive points a and b."""
-        st = self.add_record(st)
+        record = self.add_record(st)
         x, lam = self.corrector.x_lam(st.z)
         bracket = (self.corrector.x_lam(a.z)[1], self.corrector.x_lam(b.z)[1])
         return SpecialPoint(
@@ -247,7 +256,7 @@ class Events:
             (0.0, float(a.t @ (b.z - a.z))),
             -1,
             st.t.copy(),
-            st.record,
+            record,
             located=not message,
             message=message,
         )

@@ -153,12 +153,10 @@ class _Run:
         corrector = self.corrector
         t_ref = corrector.unit_normal(direction)
         z, Jx, Jl, its = corrector.correct(corrector.to_z(x0, lam0), t_ref)
-        st = self.events.state(z, *tangent(corrector, Jx, Jl, t_ref), its)
+        t, bp_test = tangent(corrector, Jx, Jl, t_ref)
         if direction is None and self.opt.direction < 0:
-            st.t = -st.t
-            st.bp_test = (-st.bp_test[0], st.bp_test[1])  # det [J; -t^T] = -det [J; t^T]
-            st.tests = self.events.test_values(st)
-        return st
+            t, bp_test = -t, (-bp_test[0], bp_test[1])  # det [J; -t^T] = -det [J; t^T]
+        return self.events.state(z, t, bp_test, its)
 
     def step(self, a: State, ds: float, previous: State | None = None) -> State:
         """The next point at arclength ds from a (Eqs. C1, C2), or CorrectorFailure."""
@@ -203,6 +201,8 @@ class _Run:
     def append(self, st: State, ds: float, special: str = "") -> None:
         """Store the converged point st, reached by a step ds, on the branch."""
         x, lam = self.corrector.x_lam(st.z)
+        # every stored state has its record (Events.state, Events.special_point)
+        assert st.record is not None
         point = BranchPoint(x, lam, st.record, st.t.copy(), st.n_newton, ds, special)
         self.branch.points.append(point)
         if self.progress is not None:

@@ -16,7 +16,7 @@ import scipy.sparse.linalg as spla
 from solvers.continuation.corrector import Corrector
 
 
-def tangent(corrector: Corrector, Jx, Jl, t_ref):
+def tangent(corrector: Corrector, Jx, Jl, t_ref) -> tuple[np.ndarray, tuple[float, float]]:
     """Unit tangent t (t . t_ref > 0) and the branch-point test (sign, log|det|) of
     [J; t^T], both from one factorisation of B = [J; t_ref^T] (the corrector's last one
     when it was of this B): B y = e_{n+1} gives t = y / |y|, and
@@ -30,7 +30,7 @@ def tangent(corrector: Corrector, Jx, Jl, t_ref):
     return y / norm, (sign, logdet + math.log(norm))
 
 
-def refined_tangent(corrector: Corrector, z, t_ref):
+def refined_tangent(corrector: Corrector, z, t_ref) -> tuple[np.ndarray, tuple[float, float]]:
     """:func:`tangent` at a z accepted on a chord update, without its Jacobian: B y =
     e_{n+1} for B = [J(z); t_ref^T] by GMRES on B_0^-1 B y = B_0^-1 e_{n+1} from
     y = B_0^-1 e_{n+1}, with B_0 the corrector's last factorisation (at a point

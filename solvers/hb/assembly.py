@@ -66,8 +66,9 @@ class GalerkinAssembly:
     ):
         self.basis, self.space = basis, space
         self.residual_scale, self.dof_scale = residual_scale, dof_scale
-        self._pattern_key = None
-        self._pattern = None
+        # the CSR patterns of the Galerkin blocks of the last tangent pattern (its key)
+        self._pattern_key: tuple[bytes, bytes] | None = None
+        self._pattern: dict[tuple[str, str], dict] = {}
 
     def linearise(self, system, states) -> dict:
         """The time-domain tangents of ``system`` at the samples ``states`` = (tau, Q, V,

@@ -149,10 +149,11 @@ class HarmonicBalanceProblem:
         self.stability = True
         self.n_fine = max(256, 4 * N) if n_fine is None else n_fine
         check_integer("n_fine", self.n_fine, 8, 1 << 20)
-        self._cache_key = None
+        self._cache_key: float | None = None
         self._cache_system = None
-        self._linearisation_key = None
-        self._linearisation_cache = None
+        # the last linearisation and its (x bytes, lam) key (None: nothing cached)
+        self._linearisation_key: tuple[bytes, float] | None = None
+        self._linearisation_cache: dict = {}
 
     @classmethod
     def of(cls, system, n_harmonics: int, **options) -> "HarmonicBalanceProblem":
@@ -272,9 +273,11 @@ class HarmonicBalanceProblem:
         def apply(dx: np.ndarray, dlam: float) -> np.ndarray:
             X = self.coefficients(dx)
             DX = b.derivative(X, w)
-            s = sum(
-                apply_sampled(rows, cols, values, b.to_time(Y), self.n_dof)
-                for (rows, cols, values), Y in zip(terms, (X, DX, b.derivative(DX, w)))
+            s = np.asarray(  # a sum of three arrays, never sum's start 0
+                sum(
+                    apply_sampled(rows, cols, values, b.to_time(Y), self.n_dof)
+                    for (rows, cols, values), Y in zip(terms, (X, DX, b.derivative(DX, w)))
+                )
             )
             product = (b.from_time(s) * self.residual_scale).T.ravel()[self._kept]
             return product + dR_dlam * float(dlam)
@@ -298,8 +301,11 @@ class HarmonicBalanceProblem:
             self._linearisation_key = key
         return self._linearisation_cache
 
-    def _dR_dlam(self, x, lam, tan: Tangents, Q, V, A) -> np.ndarray:
+    def _dR_dlam(self, x, lam, tan: Tangents | None, Q, V, A) -> np.ndarray:
+        """dR/dlam (HB4) from the tangents and the sampled orbit (V, A) when lam is Omega,
+        else by central differences of the residual (tan, Q, V, A unused, may be None)."""
         if self.parameter == "Omega":
+            assert tan is not None
             s = (
                 apply_sampled(tan.rows, tan.cols, tan.C, V, self.n_dof)
                 + 2.0 * apply_sampled(tan.rows, tan.cols, tan.M, A, self.n_dof)

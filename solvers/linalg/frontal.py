@@ -214,7 +214,7 @@ _PLANS: dict = {}
 
 def _plan_of(A, y: np.ndarray) -> FrontalPlan:
     """:func:`plan_fronts` of A, cached by A's exact pattern and y."""
-    return exact_cached(_PLANS, (A,), lambda: plan_fronts(A, y), extra=(y.size, zlib.crc32(y)))
+    return exact_cached(_PLANS, (A,), lambda: plan_fronts(A, y), extra=(y.size, zlib.crc32(y.data)))
 
 
 class FrontalLU:

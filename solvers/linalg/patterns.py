@@ -68,8 +68,8 @@ def pattern_key(m) -> tuple:
     return (
         m.shape,
         m.nnz,
-        zlib.crc32(np.ascontiguousarray(m.indptr)),
-        zlib.crc32(np.ascontiguousarray(m.indices)),
+        zlib.crc32(np.ascontiguousarray(m.indptr).data),
+        zlib.crc32(np.ascontiguousarray(m.indices).data),
     )
 
 

@@ -78,7 +78,8 @@ def _entry(kernel, args: tuple):
         kernel.compile(signature)
         full = (types.FunctionType(signature),) + arg_types
         _kernels.alpha_chunk.compile(full)
-        _ENTRIES[key] = _kernels.alpha_chunk.overloads[full].entry_point
+        # numba's CompileResult is a namedtuple of a field list its stubs do not spell out
+        _ENTRIES[key] = _kernels.alpha_chunk.overloads[full].entry_point  # type: ignore[attr-defined]
     return _ENTRIES[key]
 
 
