@@ -13,10 +13,20 @@ disagree / unresolved, and the FE effect of extension and shear
 (verification.crosscheck). Finished points are cached like a study's, so an interrupted
 run resumes.
 
-Exit status: 0 when every row agrees; 1 when a row disagrees or is unresolved, or a point
-failed (--allow-failures: 0); 2 for bad input. Examples:
+An unresolved row is refined by default: the resolution that dominates its error bar is
+raised one step and the cross-check run again (the cache keeps the other points), until
+every row is decided, --budget seconds are spent or a resolution reaches its cap
+(verification.crosscheck.refine); rows decided earlier are kept as they were. The
+refinements made, and what a row still unresolved would need, are listed. --no-refine:
+one run at the given resolutions. --levels runs the cross-check at each level and adds,
+per quantity, the difference and the combined error against the level.
+
+Exit status: 0 when every row (at every level) agrees; 1 when a row disagrees or is
+unresolved, or a point failed (--allow-failures: 0); 2 for bad input. Examples:
 
     beamcheck crosscheck --level 0.20 --json
+    beamcheck crosscheck --level 0.25 --budget 300
+    beamcheck crosscheck --levels 0.13:0.30:8
     beamcheck crosscheck --excitation transverse
     beamcheck crosscheck --gravity-angle 90 --excitation transverse --level 0.06
     beamcheck crosscheck --level 0.20 --no-gravity --fem-elements 2,4,6 --fem-order 4
@@ -40,6 +50,8 @@ from verification.cli.common import (
     excitation_direction,
 )
 from verification.cli.output import emit
+from verification.crosscheck import refine
+from verification.crosscheck.levels import level_summary, parse_levels
 from verification.study import parse_values
 
 
@@ -109,6 +121,27 @@ def add_args(p):
         "of the modal model (0: none, the FE side keeps its finite stiffness) "
         f"{_defaults('fem_stiffness_check')}",
     )
+    r = p.add_argument_group("refinement and levels")
+    r.add_argument(
+        "--no-refine",
+        dest="refine",
+        action="store_false",
+        help="one run at the given resolutions: unresolved rows stay unresolved",
+    )
+    r.add_argument(
+        "--budget",
+        type=float,
+        default=refine.DEFAULT_BUDGET,
+        help="wall time (s, per level) after which no further refinement round starts "
+        "(default %(default)g; caps: "
+        + ", ".join(f"{k} {v:g}" for k, v in refine.CAPS.items())
+        + ")",
+    )
+    r.add_argument(
+        "--levels",
+        help="the cross-check at each of these levels (g RMS along --excitation): "
+        "A:B:n (n levels from A to B) or a,b,c; not with --level / --a-x / --a-z",
+    )
     a = p.add_argument_group("AUTO-07p (the paper's solver) on the modal model")
     a.add_argument(
         "--auto",
@@ -163,6 +196,7 @@ def _text(result: dict) -> str:
             f"failed: {fail['quantity']} {fail['model']} N={fail['N']} "
             f"n_el={fail['n_el']}: {fail['error']}"
         )
+    lines += _refinement_text(result.get("refinement"))
     t = result["timing"]
     lines.append(
         f"{t['wall_time']:.1f} s; worker time of the computed points "
@@ -172,14 +206,59 @@ def _text(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _refinement_text(refinement: dict | None) -> list:
+    """The refinements made and what each row still unresolved would need."""
+    if refinement is None:
+        return []
+    lines = []
+    for r in refinement["refinements"]:
+        raised = ", ".join(f"{k} {v['from']} -> {v['to']}" for k, v in r["raised"].items())
+        lines.append(f"refined (round {r['round']}, {', '.join(r['rows'])}): {raised}: {r['reason']}")
+    for need in refinement["needs"]:
+        raised = need["raise"] and ", ".join(f"{k} -> {v['to']}" for k, v in need["raise"].items())
+        lines.append(f"unresolved {need['quantity']}: needs {raised or '-'} ({need['why']})")
+    return lines
+
+
+def _levels_text(results: list, summary: dict) -> str:
+    """Each level's table, then per quantity the difference and the combined error against
+    the level."""
+    blocks = [f"level {r['case']['level_g_rms']:.6g} g\n{_text(r)}" for r in results]
+    lines = [f"{'quantity':>17} {'level':>8} {'difference':>11} {'comb. error':>11} verdict"]
+    for name, entries in summary.items():
+        for e in entries:
+            diff, comb = e["difference"], e["combined_error"]
+            lines.append(
+                f"{name:>17} {e['level']:8.4f} {'-' if diff is None else f'{diff:.2e}':>11} "
+                f"{'-' if comb is None else f'{comb:.2e}':>11} {e['verdict']}"
+            )
+    return "\n\n".join(blocks + ["\n".join(lines)])
+
+
+def _budget(args) -> float:
+    budget = args.budget
+    if not (budget >= 0.0 and budget < float("inf")):
+        raise BadInput(f"--budget must be a number of seconds >= 0, got {budget!r}")
+    return budget
+
+
+def _levels(args) -> tuple | None:
+    if args.levels is None:
+        return None
+    if args.level is not None or args.a_x is not None or args.a_z is not None:
+        raise BadInput("--levels goes alone, not with --level, --a-x or --a-z")
+    return parse_levels(args.levels)
+
+
 def run(args) -> int:
     if not 1 <= args.workers <= 64:
         raise BadInput(f"--workers must be in [1, 64], got {args.workers}")
     if args.auto:
         return _run_auto(args)
+    budget, levels = _budget(args), _levels(args)
     case = case_from_args(args)
+    direction = excitation_direction(args)
     if args.level is None and args.a_x is None and args.a_z is None:
-        direction = excitation_direction(args)
         probe = case.with_excitation(level=1.0, direction=direction)
         case = case.with_excitation(level=crosscheck.resolutions(probe).level, direction=direction)
     given = {
@@ -198,25 +277,53 @@ def run(args) -> int:
         given["modal_N"] = _integers(args.modal_N, "modal-N")
     if args.fem_n_el is not None:
         given["fem_n_el"] = _integers(args.fem_n_el, "fem-elements")
-    result = crosscheck.run(
-        case,
-        scheduler=args.scheduler,
-        max_workers=args.workers,
-        cache=args.cache,
-        progress=args.progress,
-        **given,
+    cases = (
+        [case]
+        if levels is None
+        else [case.with_excitation(level=v, direction=direction) for v in levels]
+    )
+    for c in cases:  # bad overrides are refused before anything runs
+        crosscheck.configuration(c, **given)
+    running = {
+        "scheduler": args.scheduler,
+        "max_workers": args.workers,
+        "cache": args.cache,
+        "progress": args.progress,
+    }
+    results = [
+        refine.run_refined(c, budget=budget, **running, **given)
+        if args.refine
+        else crosscheck.run(c, **running, **given)
+        for c in cases
+    ]
+    if levels is None:
+        result, text = results[0], _text(results[0])
+    else:
+        summary = level_summary(levels, results)
+        result, text = {"levels": results, "summary": summary}, _levels_text(results, summary)
+    outcome = verdicts.outcome(
+        (),
+        [row for r in results for row in _level_rows(r, levels is not None)],
+        [
+            (f"{f['quantity']} {f['model']}", f["error"])
+            for r in results
+            for f in r["failures"]
+        ],
     )
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(result, indent=1, allow_nan=False))
-    outcome = verdicts.outcome(
-        (),
-        result["rows"],
-        [(f"{f['quantity']} {f['model']}", f["error"]) for f in result["failures"]],
-    )
     result["passed"], result["problems"] = outcome["passed"], outcome["problems"]
-    emit(result, args.json, _text(result))
+    emit(result, args.json, text)
     return 0 if outcome["passed"] or args.allow_failures else 1
+
+
+def _level_rows(result: dict, tagged: bool) -> list:
+    """The rows of one level's result, named with their level when there are several."""
+    if not tagged:
+        return result["rows"]
+    level = result["case"]["level_g_rms"]
+    return [dict(row, quantity=f"{row['quantity']} at {level:.6g} g") for row in result["rows"]]
 
 
 def _run_auto(args) -> int:

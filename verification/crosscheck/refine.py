@@ -1,0 +1,272 @@
+"""Adaptive refinement of the cross-check: rerun it with the resolution that dominates the
+error bar of each unresolved row raised one step, until every row is resolved, a budget
+of wall time is spent or the resolution would pass its cap.
+
+Each side's error bar is the sum of parts that :mod:`verification.crosscheck.limits`
+records in its entry: the limit of the sequence (``limit["error"]``: the modal
+N-extrapolation, the FE mesh extrapolation), the H-correction of a branch value
+(``H_error``) and, on the FE side, a 1/k of the extensibility correction. A side whose
+status is "unresolved" (its sequence not extrapolated, an H-check or stiffness check that
+failed) blocks the verdict whatever its size: its cause is refined first; otherwise the
+largest part of either side is. One round raises, together, what every unresolved row
+asks for; the study cache keeps every point that did not change, so a round computes the
+new resolutions only. A row is kept from the first round whose verdict is not
+"unresolved": refinement never changes a row that was already decided.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+from verification.crosscheck.run import configuration
+from verification.crosscheck.run import run as run_once
+from verification.crosscheck.settings import BRANCH_NAMES
+
+#: Default budget of wall time (s); it is checked before each round (a round that has
+#: started is finished).
+DEFAULT_BUDGET = 600.0
+#: Harmonics added to a branch's H and to the H of its check per refinement.
+HARMONICS_STEP = 10
+#: The largest resolution refinement may reach: H of each model's branches, the finest
+#: FE mesh (elements), the finest modal N (the basis limit) and the stiffness factor k.
+CAPS = {
+    "fem_n_harmonics": 60,
+    "modal_n_harmonics": 60,
+    "fem_n_el": 8,
+    "modal_N": 20,
+    "fem_stiffness_check": 1000.0,
+}
+#: Why a row without a value on one side cannot be refined.
+NO_VALUE = "a side has no value (a point failed or was not computed)"
+#: The parts of an error bar: the side they belong to and what they are.
+PARTS = {
+    "modal_N": ("modal", "the modal N-extrapolation"),
+    "modal_harmonics": ("modal", "the modal H-correction"),
+    "fem_mesh": ("fem", "the FE mesh extrapolation"),
+    "fem_harmonics": ("fem", "the FE H-correction"),
+    "fem_stiffness": ("fem", "the FE 1/EA extrapolation"),
+}
+
+
+def error_parts(name: str, modal: dict, fem: dict, settings: dict) -> dict:
+    """{part: size} of row ``name``'s error bars (the keys of :data:`PARTS` that apply to
+    it), from the side entries of :func:`~verification.crosscheck.limits.modal_side` and
+    :func:`~verification.crosscheck.limits.fem_side`; None where the size is unknown (a
+    sequence without a limit, a check that failed or was not run)."""
+    parts = {"modal_N": _sequence_error(modal)}
+    if name in BRANCH_NAMES:
+        parts["modal_harmonics"] = modal.get("H_error")
+    if fem.get("status") == "not computed":
+        return parts
+    parts["fem_mesh"] = _sequence_error(fem)
+    if name in BRANCH_NAMES:
+        parts["fem_harmonics"] = fem.get("H_error")
+    k = settings.get("fem_stiffness_check")
+    if k:
+        effect = fem.get("extensibility")
+        parts["fem_stiffness"] = None if effect is None else abs(effect) / k
+    return parts
+
+
+def _sequence_error(entry: dict) -> float | None:
+    """The error of a side's limit in its sequence; None when the sequence gives none
+    (one resolution, or a limit whose status is "unresolved")."""
+    lim = entry.get("limit")
+    if not lim or lim.get("status") == "unresolved":
+        return None
+    return lim.get("error")
+
+
+def dominant_parts(row: dict, modal: dict, fem: dict, settings: dict) -> list:
+    """What an unresolved row asks to refine: [(part, size, reason)], the causes of each
+    side whose part is unknown (they block the verdict whatever the sizes), else the
+    single largest part; [] when nothing can help (a side without a value: a failed or
+    not computed point)."""
+    if modal.get("value") is None or fem.get("value") is None:
+        return []
+    parts = error_parts(row["quantity"], modal, fem, settings)
+    blocking = [p for p, size in parts.items() if size is None]
+    if blocking:
+        return [(p, None, f"{PARTS[p][1]} is unknown, so the row cannot be decided") for p in blocking]
+    part = max(parts, key=parts.get)
+    allowed = row["tolerance"] * abs(modal["value"])
+    reason = (
+        f"{PARTS[part][1]} {parts[part]:.2g} dominates the combined error "
+        f"{row['combined_error']:.2g} > tolerance {allowed:.2g}"
+    )
+    return [(part, parts[part], reason)]
+
+
+def next_resolution(part: str, res, caps: dict = CAPS) -> dict | None:
+    """{field: (from, to)}: the one-step raise of ``part`` from the resolutions ``res``
+    (a configured :class:`~verification.crosscheck.settings.Resolutions`), or None when
+    it would pass its cap (``caps``, as :data:`CAPS`)."""
+    if part in ("fem_harmonics", "modal_harmonics"):
+        model = part.split("_")[0]
+        H = getattr(res, f"{model}_n_harmonics")
+        check = getattr(res, f"{model}_n_harmonics_check")
+        if check is None:  # the H-error not measured: measure it first
+            return {f"{model}_n_harmonics_check": (None, H + HARMONICS_STEP)}
+        if H + HARMONICS_STEP > caps[f"{model}_n_harmonics"]:
+            return None
+        return {
+            f"{model}_n_harmonics": (H, H + HARMONICS_STEP),
+            f"{model}_n_harmonics_check": (check, check + HARMONICS_STEP),
+        }
+    if part == "fem_mesh":
+        finest = res.fem_n_el[-1] + 1
+        return (
+            None if finest > caps["fem_n_el"] else {"fem_n_el": (res.fem_n_el, res.fem_n_el + (finest,))}
+        )
+    if part == "modal_N":  # even N (settings.MODAL_N)
+        finest = res.modal_N[-1] + 2
+        return None if finest > caps["modal_N"] else {"modal_N": (res.modal_N, res.modal_N + (finest,))}
+    k = res.fem_stiffness_check
+    return None if 10.0 * k > caps["fem_stiffness_check"] else {"fem_stiffness_check": (k, 10.0 * k)}
+
+
+def run_refined(
+    case, *, budget: float = DEFAULT_BUDGET, caps: dict = CAPS, runner=run_once, **kwargs
+) -> dict:
+    """:func:`verification.crosscheck.run` of ``case`` (``kwargs``: its running options
+    and Resolutions overrides), then rounds of refinement (module docstring) while a row
+    is unresolved, ``budget`` seconds are not spent and a raise stays within ``caps``.
+
+    Returns the last round's result with each row (and its side entries) taken from the
+    first round that decided it, the failures of every round, the total wall time, and
+    ``refinement``: {"budget", "caps", "rounds", "refinements": [{"round", "rows",
+    "part", "raised": {field: {"from", "to"}}, "reason"}], "needs": [{"quantity",
+    "part", "raise", "why"}] (each row still unresolved: what it would need next, and why
+    it was not done), "row_rounds": {quantity: round}}.
+    """
+    running = {k: kwargs.pop(k) for k in ("scheduler", "max_workers", "cache", "progress") if k in kwargs}
+    overrides = dict(kwargs)
+    start = time.perf_counter()
+    result = runner(case, **running, **overrides)
+    kept, rounds, refinements = _decided(result, 0, {}), 0, []
+    worker_time = result["timing"]["computed_worker_time"]
+    failures = list(result["failures"])
+    while True:
+        res = configuration(case, **overrides)
+        asks = _asks(result, kept, res, caps)
+        raises = {part: ask for part, ask in asks.items() if ask["raise"] is not None}
+        if not raises or time.perf_counter() - start >= budget:
+            break
+        rounds += 1
+        for part, ask in raises.items():
+            overrides.update({field: to for field, (_, to) in ask["raise"].items()})
+            refinements.append(_record(rounds, part, ask))
+        result = runner(case, **running, **overrides)
+        worker_time += result["timing"]["computed_worker_time"]
+        failures += [f for f in result["failures"] if f not in failures]
+        kept = _decided(result, rounds, kept)
+    spent = time.perf_counter() - start
+    asked = {name for ask in asks.values() for name in ask["rows"]}
+    needs = [
+        {
+            "quantity": name,
+            "part": part,
+            "raise": _jsonable_raise(ask["raise"]),
+            "why": _why_not(ask, spent, budget),
+        }
+        for part, ask in asks.items()
+        for name in ask["rows"]
+    ] + [
+        {"quantity": r["quantity"], "part": None, "raise": None, "why": NO_VALUE}
+        for r in result["rows"]
+        if r["quantity"] not in kept and r["quantity"] not in asked
+    ]
+    out = _merged(result, kept, failures, spent, worker_time)
+    out["refinement"] = {
+        "budget": budget,
+        "caps": dict(caps),
+        "rounds": rounds,
+        "refinements": refinements,
+        "needs": needs,
+        "row_rounds": {name: r for name, (r, _, _, _) in kept.items()},
+    }
+    return out
+
+
+def _decided(result: dict, round_: int, kept: dict) -> dict:
+    """``kept`` with every row of ``result`` decided (not "unresolved") that it lacks:
+    {quantity: (round, row, modal entry, fem entry)}."""
+    out = dict(kept)
+    for row in result["rows"]:
+        name = row["quantity"]
+        if name not in out and row["verdict"] != "unresolved":
+            out[name] = (round_, row, result["modal"][name], result["fem"][name])
+    return out
+
+
+def _asks(result: dict, kept: dict, res, caps: dict) -> dict:
+    """{part: {"rows", "size", "reason", "raise"}} of the rows still unresolved: for each
+    part, the rows that ask for it, the reason of the one whose part is largest, and the
+    raise (None at the cap)."""
+    asks: dict = {}
+    for row in result["rows"]:
+        name = row["quantity"]
+        if name in kept:
+            continue
+        for part, size, reason in dominant_parts(
+            row, result["modal"][name], result["fem"][name], result["settings"]
+        ):
+            ask = asks.setdefault(
+                part, {"rows": [], "size": size, "reason": reason, "raise": next_resolution(part, res, caps)}
+            )
+            ask["rows"].append(name)
+            if size is not None and (ask["size"] is None or size > ask["size"]):
+                ask.update(size=size, reason=reason)
+    return asks
+
+
+def _record(round_: int, part: str, ask: dict) -> dict:
+    return {
+        "round": round_,
+        "rows": list(ask["rows"]),
+        "part": part,
+        "raised": _jsonable_raise(ask["raise"]),
+        "reason": ask["reason"],
+    }
+
+
+def _jsonable_raise(raise_: dict | None) -> dict | None:
+    if raise_ is None:
+        return None
+    return {
+        field: {"from": list(a) if isinstance(a, tuple) else a, "to": list(b) if isinstance(b, tuple) else b}
+        for field, (a, b) in raise_.items()
+    }
+
+
+def _why_not(ask: dict, spent: float, budget: float) -> str:
+    if ask["raise"] is None:
+        return f"{ask['reason']}; its next step would pass the cap"
+    return f"{ask['reason']}; the budget of {budget:g} s was spent ({spent:.0f} s)"
+
+
+def _merged(result: dict, kept: dict, failures: list, wall: float, worker_time: float) -> dict:
+    """The last round's result with the decided rows and side entries of ``kept``."""
+    out = type(result)(result)
+    out["rows"] = [kept[r["quantity"]][1] if r["quantity"] in kept else r for r in result["rows"]]
+    for index, side in ((2, "modal"), (3, "fem")):
+        out[side] = {
+            name: kept[name][index] if name in kept else entry for name, entry in result[side].items()
+        }
+    out["failures"] = failures
+    out["success"] = not failures
+    out["timing"] = dict(result["timing"], wall_time=wall, computed_worker_time=worker_time)
+    return out
+
+
+__all__ = [
+    "CAPS",
+    "DEFAULT_BUDGET",
+    "HARMONICS_STEP",
+    "PARTS",
+    "dominant_parts",
+    "error_parts",
+    "next_resolution",
+    "run_refined",
+]
