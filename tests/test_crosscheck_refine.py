@@ -58,9 +58,7 @@ class Synthetic:
             "fold_w": _entry(0.5 + 1e-6 * (H - 30), 1e-8, H_error=1e-9, extensibility=1e-7),
             "peak_psi": _entry(1.0, 1e-7, H_error=h_error, extensibility=1e-6),
         }
-        rows = [
-            crosscheck_row(n, modal[n], fem[n], crosscheck.TOLERANCE[n]) for n in NAMES
-        ]
+        rows = [crosscheck_row(n, modal[n], fem[n], crosscheck.TOLERANCE[n]) for n in NAMES]
         return {
             "rows": rows,
             "modal": modal,
@@ -102,7 +100,9 @@ def test_next_resolution_raises_one_step_and_stops_at_the_cap():
     }
     assert refine.next_resolution("fem_mesh", res) == {"fem_n_el": ((3, 4), (3, 4, 5))}
     assert refine.next_resolution("modal_N", res) is None  # N = 20 is the basis limit
-    assert refine.next_resolution("fem_harmonics", res, dict(refine.CAPS, fem_n_harmonics=30)) is None
+    assert (
+        refine.next_resolution("fem_harmonics", res, dict(refine.CAPS, fem_n_harmonics=30)) is None
+    )
     unchecked = crosscheck.configuration(Case(), fem_n_harmonics_check=0)
     assert refine.next_resolution("fem_harmonics", unchecked) == {
         "fem_n_harmonics_check": (None, 40)

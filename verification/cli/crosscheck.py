@@ -213,7 +213,9 @@ def _refinement_text(refinement: dict | None) -> list:
     lines = []
     for r in refinement["refinements"]:
         raised = ", ".join(f"{k} {v['from']} -> {v['to']}" for k, v in r["raised"].items())
-        lines.append(f"refined (round {r['round']}, {', '.join(r['rows'])}): {raised}: {r['reason']}")
+        lines.append(
+            f"refined (round {r['round']}, {', '.join(r['rows'])}): {raised}: {r['reason']}"
+        )
     for need in refinement["needs"]:
         raised = need["raise"] and ", ".join(f"{k} -> {v['to']}" for k, v in need["raise"].items())
         lines.append(f"unresolved {need['quantity']}: needs {raised or '-'} ({need['why']})")
@@ -304,11 +306,7 @@ def run(args) -> int:
     outcome = verdicts.outcome(
         (),
         [row for r in results for row in _level_rows(r, levels is not None)],
-        [
-            (f"{f['quantity']} {f['model']}", f["error"])
-            for r in results
-            for f in r["failures"]
-        ],
+        [(f"{f['quantity']} {f['model']}", f["error"]) for r in results for f in r["failures"]],
     )
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)

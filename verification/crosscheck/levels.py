@@ -20,7 +20,9 @@ def parse_levels(text: str) -> tuple:
     if ":" in text:
         match = re.fullmatch(rf"({_NUMBER}):({_NUMBER}):\s*([0-9]+)\s*", text)
         if not match:
-            raise BadInput(f"--levels must be A:B:n (n an integer >= 2) or a list a,b,c, got {text!r}")
+            raise BadInput(
+                f"--levels must be A:B:n (n an integer >= 2) or a list a,b,c, got {text!r}"
+            )
         low, high, count = float(match[1]), float(match[2]), int(match[3])
         if not (0.0 < low < high and math.isfinite(high)) or count < 2:
             raise BadInput(f"--levels A:B:n needs 0 < A < B and n >= 2, got {text!r}")

@@ -16,7 +16,6 @@ new resolutions only. A row is kept from the first round whose verdict is not
 
 from __future__ import annotations
 
-import dataclasses
 import time
 
 from verification.crosscheck.run import configuration
@@ -88,7 +87,9 @@ def dominant_parts(row: dict, modal: dict, fem: dict, settings: dict) -> list:
     parts = error_parts(row["quantity"], modal, fem, settings)
     blocking = [p for p, size in parts.items() if size is None]
     if blocking:
-        return [(p, None, f"{PARTS[p][1]} is unknown, so the row cannot be decided") for p in blocking]
+        return [
+            (p, None, f"{PARTS[p][1]} is unknown, so the row cannot be decided") for p in blocking
+        ]
     part = max(parts, key=parts.get)
     allowed = row["tolerance"] * abs(modal["value"])
     reason = (
@@ -117,13 +118,21 @@ def next_resolution(part: str, res, caps: dict = CAPS) -> dict | None:
     if part == "fem_mesh":
         finest = res.fem_n_el[-1] + 1
         return (
-            None if finest > caps["fem_n_el"] else {"fem_n_el": (res.fem_n_el, res.fem_n_el + (finest,))}
+            None
+            if finest > caps["fem_n_el"]
+            else {"fem_n_el": (res.fem_n_el, res.fem_n_el + (finest,))}
         )
     if part == "modal_N":  # even N (settings.MODAL_N)
         finest = res.modal_N[-1] + 2
-        return None if finest > caps["modal_N"] else {"modal_N": (res.modal_N, res.modal_N + (finest,))}
+        return (
+            None
+            if finest > caps["modal_N"]
+            else {"modal_N": (res.modal_N, res.modal_N + (finest,))}
+        )
     k = res.fem_stiffness_check
-    return None if 10.0 * k > caps["fem_stiffness_check"] else {"fem_stiffness_check": (k, 10.0 * k)}
+    return (
+        None if 10.0 * k > caps["fem_stiffness_check"] else {"fem_stiffness_check": (k, 10.0 * k)}
+    )
 
 
 def run_refined(
@@ -140,7 +149,9 @@ def run_refined(
     "part", "raise", "why"}] (each row still unresolved: what it would need next, and why
     it was not done), "row_rounds": {quantity: round}}.
     """
-    running = {k: kwargs.pop(k) for k in ("scheduler", "max_workers", "cache", "progress") if k in kwargs}
+    running = {
+        k: kwargs.pop(k) for k in ("scheduler", "max_workers", "cache", "progress") if k in kwargs
+    }
     overrides = dict(kwargs)
     start = time.perf_counter()
     result = runner(case, **running, **overrides)
@@ -213,7 +224,13 @@ def _asks(result: dict, kept: dict, res, caps: dict) -> dict:
             row, result["modal"][name], result["fem"][name], result["settings"]
         ):
             ask = asks.setdefault(
-                part, {"rows": [], "size": size, "reason": reason, "raise": next_resolution(part, res, caps)}
+                part,
+                {
+                    "rows": [],
+                    "size": size,
+                    "reason": reason,
+                    "raise": next_resolution(part, res, caps),
+                },
             )
             ask["rows"].append(name)
             if size is not None and (ask["size"] is None or size > ask["size"]):
@@ -235,7 +252,10 @@ def _jsonable_raise(raise_: dict | None) -> dict | None:
     if raise_ is None:
         return None
     return {
-        field: {"from": list(a) if isinstance(a, tuple) else a, "to": list(b) if isinstance(b, tuple) else b}
+        field: {
+            "from": list(a) if isinstance(a, tuple) else a,
+            "to": list(b) if isinstance(b, tuple) else b,
+        }
         for field, (a, b) in raise_.items()
     }
 
@@ -252,7 +272,8 @@ def _merged(result: dict, kept: dict, failures: list, wall: float, worker_time: 
     out["rows"] = [kept[r["quantity"]][1] if r["quantity"] in kept else r for r in result["rows"]]
     for index, side in ((2, "modal"), (3, "fem")):
         out[side] = {
-            name: kept[name][index] if name in kept else entry for name, entry in result[side].items()
+            name: kept[name][index] if name in kept else entry
+            for name, entry in result[side].items()
         }
     out["failures"] = failures
     out["success"] = not failures
