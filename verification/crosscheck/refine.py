@@ -36,6 +36,14 @@ CAPS = {
     "modal_N": 20,
     "fem_stiffness_check": 1000.0,
 }
+#: Why a part's size is unknown.
+UNKNOWN = {
+    "modal_N": "has no limit (the N-sequence does not extrapolate)",
+    "fem_mesh": "has no limit (the mesh sequence does not extrapolate)",
+    "modal_harmonics": "is not measured (its H-check failed or was not run)",
+    "fem_harmonics": "is not measured (its H-check failed or was not run)",
+    "fem_stiffness": "is not measured (the stiffness check failed)",
+}
 #: Why a row without a value on one side cannot be refined.
 NO_VALUE = "a side has no value (a point failed or was not computed)"
 #: The parts of an error bar: the side they belong to and what they are.
@@ -88,13 +96,14 @@ def dominant_parts(row: dict, modal: dict, fem: dict, settings: dict) -> list:
     blocking = [p for p, size in parts.items() if size is None]
     if blocking:
         return [
-            (p, None, f"{PARTS[p][1]} is unknown, so the row cannot be decided") for p in blocking
+            (p, None, f"{PARTS[p][1]} {UNKNOWN[p]}: the row cannot be decided") for p in blocking
         ]
     part = max(parts, key=parts.get)
     allowed = row["tolerance"] * abs(modal["value"])
+    combined = row.get("combined_error")
     reason = (
         f"{PARTS[part][1]} {parts[part]:.2g} dominates the combined error "
-        f"{row['combined_error']:.2g} > tolerance {allowed:.2g}"
+        f"{'-' if combined is None else f'{combined:.2g}'} > tolerance {allowed:.2g}"
     )
     return [(part, parts[part], reason)]
 
@@ -173,8 +182,22 @@ def run_refined(
         failures += [f for f in result["failures"] if f not in failures]
         kept = _decided(result, rounds, kept)
     spent = time.perf_counter() - start
+    out = _merged(result, kept, failures, spent, worker_time)
+    out["refinement"] = {
+        "budget": budget,
+        "caps": dict(caps),
+        "rounds": rounds,
+        "refinements": refinements,
+        "needs": _needs(result, kept, asks, spent, budget),
+        "row_rounds": {name: r for name, (r, _, _, _) in kept.items()},
+    }
+    return out
+
+
+def _needs(result: dict, kept: dict, asks: dict, spent: float, budget: float) -> list:
+    """What each row still unresolved would need next, and why it was not done."""
     asked = {name for ask in asks.values() for name in ask["rows"]}
-    needs = [
+    return [
         {
             "quantity": name,
             "part": part,
@@ -188,16 +211,6 @@ def run_refined(
         for r in result["rows"]
         if r["quantity"] not in kept and r["quantity"] not in asked
     ]
-    out = _merged(result, kept, failures, spent, worker_time)
-    out["refinement"] = {
-        "budget": budget,
-        "caps": dict(caps),
-        "rounds": rounds,
-        "refinements": refinements,
-        "needs": needs,
-        "row_rounds": {name: r for name, (r, _, _, _) in kept.items()},
-    }
-    return out
 
 
 def _decided(result: dict, round_: int, kept: dict) -> dict:
