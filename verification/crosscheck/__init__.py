@@ -29,8 +29,10 @@ processes or a dask scheduler).
 
 Modules: ``settings`` (quantities, tolerances, default resolutions), ``fe_points`` (the FE
 quantities as study groups), ``limits`` (each side's limit and error bar), ``run`` (the
-studies and the rows), ``result`` (the result: its dict drawn and tabulated); the verdict rule is
-verification.verdicts.crosscheck_row.
+studies and the rows), ``result`` (the result: its dict drawn and tabulated), ``refine``
+(the rounds that raise the resolution dominating an unresolved row's error bar:
+:func:`run_refined`), ``levels`` (the cross-check over a range of levels); the verdict rule
+is verification.verdicts.crosscheck_row.
 """
 
 from verification.crosscheck.fe_points import (
@@ -50,6 +52,7 @@ from verification.crosscheck.limits import (
     fem_side,
     modal_side,
 )
+from verification.crosscheck.refine import run_refined
 from verification.crosscheck.result import CrosscheckResult
 from verification.crosscheck.run import configuration, crosscheck_studies, expected_cost, run
 from verification.crosscheck.settings import (
@@ -110,6 +113,7 @@ __all__ = [
     "quantity_names",
     "resolutions",
     "run",
+    "run_refined",
     "stiffened",
     "stored_response_key",
 ]
