@@ -124,6 +124,7 @@ def test_refinement_raises_the_fe_harmonics_until_the_row_is_decided():
     assert result["refinement"]["row_rounds"] == {"omega1": 0, "fold_w": 0, "peak_psi": 2}
     assert result["fem"]["fold_w"]["value"] == result["rows"][1]["fem"]["value"] == 0.5
     assert result["refinement"]["needs"] == []
+    assert len(result["refinement"]["round_wall_times"]) == 3
 
 
 def test_refinement_stops_at_the_budget_and_at_a_cap_saying_what_is_needed():

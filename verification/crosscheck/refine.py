@@ -153,7 +153,8 @@ def run_refined(
 
     Returns the last round's result with each row (and its side entries) taken from the
     first round that decided it, the failures of every round, the total wall time, and
-    ``refinement``: {"budget", "caps", "rounds", "refinements": [{"round", "rows",
+    ``refinement``: {"budget", "caps", "rounds", "round_wall_times" (s, the first run's
+    and each round's), "refinements": [{"round", "rows",
     "part", "raised": {field: {"from", "to"}}, "reason"}], "needs": [{"quantity",
     "part", "raise", "why"}] (each row still unresolved: what it would need next, and why
     it was not done), "row_rounds": {quantity: round}}.
@@ -165,6 +166,7 @@ def run_refined(
     start = time.perf_counter()
     result = runner(case, **running, **overrides)
     kept, rounds, refinements = _decided(result, 0, {}), 0, []
+    round_times = [time.perf_counter() - start]
     worker_time = result["timing"]["computed_worker_time"]
     failures = list(result["failures"])
     while True:
@@ -178,6 +180,7 @@ def run_refined(
             overrides.update({field: to for field, (_, to) in ask["raise"].items()})
             refinements.append(_record(rounds, part, ask))
         result = runner(case, **running, **overrides)
+        round_times.append(time.perf_counter() - start - sum(round_times))
         worker_time += result["timing"]["computed_worker_time"]
         failures += [f for f in result["failures"] if f not in failures]
         kept = _decided(result, rounds, kept)
@@ -187,6 +190,7 @@ def run_refined(
         "budget": budget,
         "caps": dict(caps),
         "rounds": rounds,
+        "round_wall_times": round_times,
         "refinements": refinements,
         "needs": _needs(result, kept, asks, spent, budget),
         "row_rounds": {name: r for name, (r, _, _, _) in kept.items()},
