@@ -99,9 +99,11 @@ def test_next_resolution_raises_one_step_and_stops_at_the_cap():
         "fem_n_harmonics_check": (40, 50),
     }
     assert refine.next_resolution("fem_mesh", res) == {"fem_n_el": ((3, 4), (3, 4, 5))}
-    assert refine.next_resolution("modal_N", res) is None  # N = 20 is the basis limit
+    assert refine.over_cap(refine.next_resolution("modal_N", res)) == "modal_N"  # N <= 20
+    assert refine.over_cap(refine.next_resolution("fem_mesh", res)) is None
+    capped = dict(refine.CAPS, fem_n_harmonics=30)
     assert (
-        refine.next_resolution("fem_harmonics", res, dict(refine.CAPS, fem_n_harmonics=30)) is None
+        refine.over_cap(refine.next_resolution("fem_harmonics", res), capped) == "fem_n_harmonics"
     )
     unchecked = crosscheck.configuration(Case(), fem_n_harmonics_check=0)
     assert refine.next_resolution("fem_harmonics", unchecked) == {
@@ -138,7 +140,8 @@ def test_refinement_stops_at_the_budget_and_at_a_cap_saying_what_is_needed():
     capped = refine.run_refined(Case(), runner=runner, caps=dict(refine.CAPS, fem_n_harmonics=40))
     assert len(runner.calls) == 2 and capped["refinement"]["rounds"] == 1
     (need,) = capped["refinement"]["needs"]
-    assert need["raise"] is None and "cap" in need["why"]
+    assert need["raise"]["fem_n_harmonics"] == {"from": 40, "to": 50}
+    assert "cap fem_n_harmonics 40" in need["why"]
 
 
 def test_a_decided_cross_check_is_run_once_and_returned_unchanged():

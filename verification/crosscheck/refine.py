@@ -108,40 +108,35 @@ def dominant_parts(row: dict, modal: dict, fem: dict, settings: dict) -> list:
     return [(part, parts[part], reason)]
 
 
-def next_resolution(part: str, res, caps: dict = CAPS) -> dict | None:
+def next_resolution(part: str, res) -> dict:
     """{field: (from, to)}: the one-step raise of ``part`` from the resolutions ``res``
-    (a configured :class:`~verification.crosscheck.settings.Resolutions`), or None when
-    it would pass its cap (``caps``, as :data:`CAPS`)."""
+    (a configured :class:`~verification.crosscheck.settings.Resolutions`)."""
     if part in ("fem_harmonics", "modal_harmonics"):
         model = part.split("_")[0]
         H = getattr(res, f"{model}_n_harmonics")
         check = getattr(res, f"{model}_n_harmonics_check")
         if check is None:  # the H-error not measured: measure it first
             return {f"{model}_n_harmonics_check": (None, H + HARMONICS_STEP)}
-        if H + HARMONICS_STEP > caps[f"{model}_n_harmonics"]:
-            return None
         return {
             f"{model}_n_harmonics": (H, H + HARMONICS_STEP),
             f"{model}_n_harmonics_check": (check, check + HARMONICS_STEP),
         }
     if part == "fem_mesh":
-        finest = res.fem_n_el[-1] + 1
-        return (
-            None
-            if finest > caps["fem_n_el"]
-            else {"fem_n_el": (res.fem_n_el, res.fem_n_el + (finest,))}
-        )
+        return {"fem_n_el": (res.fem_n_el, res.fem_n_el + (res.fem_n_el[-1] + 1,))}
     if part == "modal_N":  # even N (settings.MODAL_N)
-        finest = res.modal_N[-1] + 2
-        return (
-            None
-            if finest > caps["modal_N"]
-            else {"modal_N": (res.modal_N, res.modal_N + (finest,))}
-        )
+        return {"modal_N": (res.modal_N, res.modal_N + (res.modal_N[-1] + 2,))}
     k = res.fem_stiffness_check
-    return (
-        None if 10.0 * k > caps["fem_stiffness_check"] else {"fem_stiffness_check": (k, 10.0 * k)}
-    )
+    return {"fem_stiffness_check": (k, 10.0 * k)}
+
+
+def over_cap(raise_: dict, caps: dict = CAPS) -> str | None:
+    """The first field of a raise (:func:`next_resolution`) that would pass its cap
+    (``caps``, as :data:`CAPS`; a sequence by its finest entry), None when all stay within."""
+    for field, (_, to) in raise_.items():
+        top = max(to) if isinstance(to, tuple) else to
+        if field in caps and top > caps[field]:
+            return field
+    return None
 
 
 def run_refined(
@@ -156,8 +151,8 @@ def run_refined(
     ``refinement``: {"budget", "caps", "rounds", "round_wall_times" (s, the first run's
     and each round's), "refinements": [{"round", "rows",
     "part", "raised": {field: {"from", "to"}}, "reason"}], "needs": [{"quantity",
-    "part", "raise", "why"}] (each row still unresolved: what it would need next, and why
-    it was not done), "row_rounds": {quantity: round}}.
+    "part", "raise", "why"}] (each row still unresolved: the raise it would need next, and
+    why it was not made: the budget, or the cap it would pass), "row_rounds": {quantity: round}}.
     """
     running = {
         k: kwargs.pop(k) for k in ("scheduler", "max_workers", "cache", "progress") if k in kwargs
@@ -172,7 +167,7 @@ def run_refined(
     while True:
         res = configuration(case, **overrides)
         asks = _asks(result, kept, res, caps)
-        raises = {part: ask for part, ask in asks.items() if ask["raise"] is not None}
+        raises = {part: ask for part, ask in asks.items() if ask["over_cap"] is None}
         if not raises or time.perf_counter() - start >= budget:
             break
         rounds += 1
@@ -192,13 +187,13 @@ def run_refined(
         "rounds": rounds,
         "round_wall_times": round_times,
         "refinements": refinements,
-        "needs": _needs(result, kept, asks, spent, budget),
+        "needs": _needs(result, kept, asks, spent, budget, caps),
         "row_rounds": {name: r for name, (r, _, _, _) in kept.items()},
     }
     return out
 
 
-def _needs(result: dict, kept: dict, asks: dict, spent: float, budget: float) -> list:
+def _needs(result: dict, kept: dict, asks: dict, spent: float, budget: float, caps: dict) -> list:
     """What each row still unresolved would need next, and why it was not done."""
     asked = {name for ask in asks.values() for name in ask["rows"]}
     return [
@@ -206,7 +201,7 @@ def _needs(result: dict, kept: dict, asks: dict, spent: float, budget: float) ->
             "quantity": name,
             "part": part,
             "raise": _jsonable_raise(ask["raise"]),
-            "why": _why_not(ask, spent, budget),
+            "why": _why_not(ask, spent, budget, caps),
         }
         for part, ask in asks.items()
         for name in ask["rows"]
@@ -229,9 +224,9 @@ def _decided(result: dict, round_: int, kept: dict) -> dict:
 
 
 def _asks(result: dict, kept: dict, res, caps: dict) -> dict:
-    """{part: {"rows", "size", "reason", "raise"}} of the rows still unresolved: for each
-    part, the rows that ask for it, the reason of the one whose part is largest, and the
-    raise (None at the cap)."""
+    """{part: {"rows", "size", "reason", "raise", "over_cap"}} of the rows still
+    unresolved: for each part, the rows that ask for it, the reason of the one whose part
+    is largest, the raise and the field of it that would pass its cap (None: none)."""
     asks: dict = {}
     for row in result["rows"]:
         name = row["quantity"]
@@ -240,13 +235,15 @@ def _asks(result: dict, kept: dict, res, caps: dict) -> dict:
         for part, size, reason in dominant_parts(
             row, result["modal"][name], result["fem"][name], result["settings"]
         ):
+            raise_ = next_resolution(part, res)
             ask = asks.setdefault(
                 part,
                 {
                     "rows": [],
                     "size": size,
                     "reason": reason,
-                    "raise": next_resolution(part, res, caps),
+                    "raise": raise_,
+                    "over_cap": over_cap(raise_, caps),
                 },
             )
             ask["rows"].append(name)
@@ -277,9 +274,10 @@ def _jsonable_raise(raise_: dict | None) -> dict | None:
     }
 
 
-def _why_not(ask: dict, spent: float, budget: float) -> str:
-    if ask["raise"] is None:
-        return f"{ask['reason']}; its next step would pass the cap"
+def _why_not(ask: dict, spent: float, budget: float, caps: dict) -> str:
+    field = ask["over_cap"]
+    if field is not None:
+        return f"{ask['reason']}; its next step would pass the cap {field} {caps[field]:g}"
     return f"{ask['reason']}; the budget of {budget:g} s was spent ({spent:.0f} s)"
 
 
@@ -306,5 +304,6 @@ __all__ = [
     "dominant_parts",
     "error_parts",
     "next_resolution",
+    "over_cap",
     "run_refined",
 ]
