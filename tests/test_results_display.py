@@ -304,7 +304,7 @@ def test_crosscheck_result_is_its_json_and_draws_the_reports_histories(
     result = CrosscheckResult(_crosscheck_dict())
     monkeypatch.setattr(crosscheck, "run", lambda *a, **k: CrosscheckResult(result))
     out = tmp_path / "cc.json"
-    main(["crosscheck", "--out", str(out), "--json", "--no-progress"])
+    main(["crosscheck", "--out", str(out), "--json", "--no-progress", "--no-refine"])
     printed = json.loads(capsys.readouterr().out)
     assert json.loads(out.read_text()) == result.to_json() == dict(result)
     assert {k: v for k, v in printed.items() if k not in ("passed", "problems")} == dict(result)

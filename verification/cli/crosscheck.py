@@ -293,7 +293,7 @@ def run(args) -> int:
         "progress": args.progress,
     }
     results = [
-        refine.run_refined(c, budget=budget, **running, **given)
+        refine.run_refined(c, budget=budget, runner=crosscheck.run, **running, **given)
         if args.refine
         else crosscheck.run(c, **running, **given)
         for c in cases
