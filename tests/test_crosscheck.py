@@ -157,8 +157,9 @@ def test_crosscheck_cli_bad_input_exits_2(capsys):
 @pytest.mark.slow
 def test_crosscheck_cli_small_run_rows_and_cache(tmp_path, capsys):
     """A small run without refinement (modal N = 2, 3, 4 at H = 10, FE 2 and 3 elements
-    at H = 10, without the FE H-check: on these linear-element branches its fold window does not converge,
-    and test_h_check_values_equal_the_whole_branch_at_the_new_harmonics tests it) writes
+    at H = 10, without the FE H-check: on these linear-element branches its fold window
+    does not converge, and test_h_check_values_equal_the_whole_branch_at_the_new_harmonics
+    tests it) writes
     one row per quantity with the documented fields, and a second run reads every point
     from the cache."""
     args = [
