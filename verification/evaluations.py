@@ -57,18 +57,7 @@ def tongue(spec: ModelSpec, case: Case, steps_per_period: int) -> dict:
     return {"pd_low": edges.Omega_low, "pd_high": edges.Omega_high}
 
 
-def frequency_response(
-    spec: ModelSpec,
-    case: Case,
-    method: str,
-    steps_per_period: int = 32,
-    n_harmonics: int = 30,
-    Omega_min=None,
-    Omega_max=None,
-    ds=None,
-    ds_max=None,
-    max_steps=None,
-) -> dict:
+def frequency_response(spec: ModelSpec, case: Case, method: str, **settings) -> dict:
     """Values of the frequency-response branch: the fold (its Omega and
     the tip maxima of its orbit), the peaks of max |w_tip|, max |psi_tip|, max u_tip along
     the continuous branch (located extrema, solvers.extrema) and the tongue edges the
@@ -76,27 +65,15 @@ def frequency_response(
     resonance of a forced one, up to its peak's fold and the peaks (no tongue edges,
     None).
 
-    ``method`` "shooting": analysis.frc (Gauss-Legendre shooting with
-    ``steps_per_period`` steps per forcing period); "hb": analysis.frc_hb (harmonic
+    ``settings`` are the keywords of :func:`frequency_response_run`: with ``method``
+    "shooting", analysis.frc (Gauss-Legendre shooting with ``steps_per_period`` steps per
+    forcing period); "hb": analysis.frc_hb (harmonic
     balance with ``n_harmonics`` harmonics of Omega/2). ``Omega_min``, ``Omega_max``: the
     window the tongue is sought in (analysis.frc.tongue_window); ``ds``, ``ds_max``,
     ``max_steps``: the period-2 branch's step controls (ContinuationOptions.with_steps);
     None keeps the drivers' defaults, as the CLI's --Omega-min ... --max-steps do.
     """
-    return branch_values(
-        frequency_response_run(
-            spec,
-            case,
-            method,
-            steps_per_period,
-            n_harmonics,
-            Omega_min,
-            Omega_max,
-            ds,
-            ds_max,
-            max_steps,
-        )
-    )
+    return branch_values(frequency_response_run(spec, case, method, **settings))
 
 
 def frequency_response_run(
