@@ -10,11 +10,13 @@ Run from the project root:
 For each N: AUTO-07p (analysis.auto07p with its default constants and exact derivatives;
 the driver's wall and CPU time with AUTO's executable, the build apart), AUTO-07p with
 the tolerances of its demos (EPSL = EPSU = 1e-7, EPSS = 1e-5: PD points to ~1e-5 only),
-beamcheck's shooting and harmonic balance (their defaults; warmed up at N = 2, so that
-loading the compiled kernels does not count). One thread each; CPU times do not depend on
-the load of a shared machine, wall times do. Printed: the times and the ratios
-AUTO / beamcheck; ``--processes`` adds whole processes (``beamcheck auto`` against
-``beamcheck frc``, interpreter start and imports included). Writes
+beamcheck's shooting and harmonic balance (their defaults, and harmonic balance at
+EQUAL_ACCURACY_H; warmed up at N = 2, so that loading the compiled kernels does not
+count), each with its fold Omega and fold tip rotation minus AUTO-07p's. One thread
+each; CPU times do not depend on the load of a shared machine, wall times do. Printed:
+the times and the ratios AUTO / beamcheck; ``--processes`` adds whole processes
+(``beamcheck auto`` against ``beamcheck frc``, by shooting and by harmonic balance at
+EQUAL_ACCURACY_H, interpreter start and imports included). Writes
 benchmarks/results/auto.json (machine, commit, figures). Without AUTO-07p it says so and
 writes nothing.
 """
@@ -43,6 +45,10 @@ from physics import Case  # noqa: E402
 from solvers.provenance import provenance  # noqa: E402
 
 LEVEL = 0.20
+#: H of the harmonic balance whose fold Omega and fold values match AUTO-07p's defaults
+#: (NTST = 100, NCOL = 4) and the step-converged shooting to 2e-7 at N = 6; the default
+#: H = 30 leaves 7e-7 in the fold Omega and 2e-5 in the tip rotation there.
+EQUAL_ACCURACY_H = 50
 RESULTS = Path(__file__).parent / "results"
 #: The constants of AUTO's demos (most use these tolerances).
 DEMO_TOLERANCES = AutoOptions(epsl=1e-7, epsu=1e-7, epss=1e-5)
@@ -59,26 +65,39 @@ def time_auto(beam, options: AutoOptions) -> dict:
         "build_cpu": times["build_cpu"],
         "auto_reported": times["auto_total"],
         "points": len(frc.branch.points) if frc.branch else 0,
-        "fold_Omega": _fold(frc),
+        **_fold(frc),
     }
 
 
-def time_beamcheck(beam, method: str) -> dict:
+def time_beamcheck(beam, method: str, **options) -> dict:
     wall, cpu = time.perf_counter(), time.process_time()
-    frc = frequency_response(beam, method)
+    frc = frequency_response(beam, method, **options)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     return {
         "success": frc.success,
         "wall": wall,
         "cpu": cpu,
         "points": len(frc.branch.points) if frc.branch else 0,
-        "fold_Omega": _fold(frc),
+        **_fold(frc),
     }
 
 
-def _fold(frc):
-    folds = [sp.lam for sp in frc.branch.special_points if sp.kind == "fold"] if frc.branch else []
-    return max(folds, default=None)
+def _fold(frc) -> dict:
+    """{"fold_Omega", "fold_psi"}: the (largest) fold of the branch and its tip rotation."""
+    folds = [sp for sp in (frc.branch.special_points if frc.branch else []) if sp.kind == "fold"]
+    fold = max(folds, key=lambda sp: sp.lam, default=None)
+    if fold is None:
+        return {"fold_Omega": None, "fold_psi": None}
+    return {"fold_Omega": fold.lam, "fold_psi": fold.record.get("psi_tip_max")}
+
+
+def _minus(a, b):
+    return None if a is None or b is None else a - b
+
+
+def _number(value, spec: str) -> str:
+    width = spec.split(".")[0]
+    return f"{'-':>{width}}" if value is None else format(value, spec)
 
 
 def time_process(argv: list) -> dict:
@@ -146,7 +165,8 @@ def main(argv=None) -> int:
         frequency_response(warm, method)
     figures, ratios, processes = [], [], []
     print(
-        f"{'N':>3} {'solver':<22} {'wall [s]':>9} {'CPU [s]':>9} {'points':>7} {'fold Omega':>14}"
+        f"{'N':>3} {'solver':<24} {'wall [s]':>9} {'CPU [s]':>9} {'points':>7} "
+        f"{'fold Omega':>14} {'- AUTO':>9} {'fold psi - AUTO':>16}"
     )
     for N in args.N:
         beam = ModalBeam(case, n_modes=N)
@@ -155,20 +175,27 @@ def main(argv=None) -> int:
             "auto07p_demo_tolerances": time_auto(beam, DEMO_TOLERANCES),
             "shooting": time_beamcheck(beam, "shooting"),
             "hb": time_beamcheck(beam, "hb"),
+            "hb_equal_accuracy": time_beamcheck(beam, "hb", n_harmonics=EQUAL_ACCURACY_H),
         }
         for solver, row in rows.items():
+            row["fold_Omega_minus_auto07p"], row["fold_psi_minus_auto07p"] = (
+                _minus(row[key], rows["auto07p"][key]) for key in ("fold_Omega", "fold_psi")
+            )
             print(
-                f"{N:>3} {solver:<22} {row['wall']:>9.2f} {row['cpu']:>9.2f} "
-                f"{row['points']:>7} {row['fold_Omega'] or float('nan'):>14.10f}"
+                f"{N:>3} {solver:<24} {row['wall']:>9.2f} {row['cpu']:>9.2f} "
+                f"{row['points']:>7} {_number(row['fold_Omega'], '14.10f')} "
+                f"{_number(row['fold_Omega_minus_auto07p'], '9.1e')} "
+                f"{_number(row['fold_psi_minus_auto07p'], '16.1e')}"
             )
             figures.append({"N": N, "solver": solver, **row})
-        for method in ("shooting", "hb"):
+        for method in ("shooting", "hb", "hb_equal_accuracy"):
             wall, cpu = (rows["auto07p"][k] / rows[method][k] for k in ("wall", "cpu"))
             ratios.append({"N": N, "ratio": f"auto07p / {method}", "wall": wall, "cpu": cpu})
-            print(f"{N:>3} AUTO-07p / {method:<11} wall {wall:6.2f}  CPU {cpu:6.2f}")
+            print(f"{N:>3} AUTO-07p / {method:<17} wall {wall:6.2f}  CPU {cpu:6.2f}")
     for N in args.processes:
         common = ["--N", str(N), "--level", str(LEVEL)]
-        for argv in (["auto", *common], ["frc", *common], ["frc", *common, "--method", "hb"]):
+        hb = ["--method", "hb", "--harmonics", str(EQUAL_ACCURACY_H)]
+        for argv in (["auto", *common], ["frc", *common], ["frc", *common, *hb]):
             processes.append({"N": N, **time_process(argv)})
             p = processes[-1]
             print(

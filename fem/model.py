@@ -417,9 +417,7 @@ class FEBeam:
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
         F, _, _ = self._assemble_batch(Q, V, tau, False)
         A = self._batch(A, "A", tau.size)
-        G_x = np.array([self.params.Gamma_eff(t) for t in tau])
-        G_z = np.array([self.params.Gamma_eff_z(t) for t in tau])
-        return self._M @ A + self._C @ V + F - self._body_load(G_x, G_z)
+        return self._M @ A + self._C @ V + F - self._body_load(*self.params.body_acceleration(tau))
 
     def jacobians_batch(self, Q, V, A, tau) -> BatchJacobians:
         """Jacobians at n_t samples (see :class:`BatchJacobians` for the format)."""

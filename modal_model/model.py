@@ -91,11 +91,7 @@ class ModalBeam:
         if np.ndim(tau) == 0:
             body = (p.Gamma_eff(tau), p.Gamma_eff_z(tau))
         else:
-            tau = np.atleast_1d(np.asarray(tau, dtype=float))
-            body = (
-                np.array([p.Gamma_eff(float(t)) for t in tau]),
-                np.array([p.Gamma_eff_z(float(t)) for t in tau]),
-            )
+            body = p.body_acceleration(np.atleast_1d(tau))
         return (
             *body,
             p.J_d,

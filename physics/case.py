@@ -23,6 +23,8 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from physics.errors import BadInput
 
 SQRT2 = math.sqrt(2.0)
@@ -266,6 +268,14 @@ class Case:
         """G_z(tau) = Gamma_g sin(theta) - a_z sin(Omega tau), the transverse component of
         the body acceleration (Eq. B1)."""
         return self.static_gravity[1] - self.a_z * math.sin(self.Omega * tau)
+
+    def body_acceleration(self, tau) -> tuple:
+        """(G_x, G_z)(tau) of Eq. (B1) at an array of times ``tau`` (units of T0): the
+        vectorised :meth:`Gamma_eff` and :meth:`Gamma_eff_z`, for the sample loops of
+        harmonic balance."""
+        sin = np.sin(self.Omega * np.asarray(tau, dtype=float))
+        G_x, G_z = self.static_gravity
+        return G_x - self.a_x * sin, G_z - self.a_z * sin
 
     @property
     def straight(self) -> bool:
