@@ -84,8 +84,8 @@ def test_duffing_fold_curve_matches_first_harmonic_closed_form_and_its_cusp(duff
     tolerance (observed 2e-11; bound 1e-8), both branches of it are traced from one
     start, and the cusp where they meet, Omega_c^2 - 1 = sqrt(3) c Omega_c, is located
     to 1e-8 (observed 5e-11) as the minimum of F: the cusp test w^T R_xx[v, v] changes
-    sign in the same step, and a cusp is a stationary point of the curve in the parameter
-    plane, so the engine places the cusp at the located minimum (one point, both kinds)."""
+    sign next to it, and a cusp is a stationary point of the curve in the parameter
+    plane, so the cusp is placed at the located minimum (one point, both kinds)."""
     result = duffing_fold_curve
     assert result.success and len(result.points) > 20
     errors = [min(abs(p["F"] - f) for f in _duffing_fold_F(p["Omega"])) for p in result.points]

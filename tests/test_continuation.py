@@ -150,6 +150,18 @@ def test_branch_ends_exactly_on_the_parameter_bound():
     assert branch.lam[-1] == pytest.approx(0.333, abs=1e-14) and "lam_max" in branch.message
 
 
+def test_a_run_started_on_the_bound_and_heading_out_ends_there():
+    """Started on lam_max with the tangent pointing beyond it, the run ends at its first
+    point (it must not go round the circle outside the range and come back); heading
+    in, it runs to the other bound."""
+    x0 = np.array([math.sqrt(1.0 - 0.3**2)])  # on the circle at lam = 0.3
+    options = ContinuationOptions(ds=0.05, lam_min=-0.3, lam_max=0.3)  # direction +1: lam up
+    out = continuation(Circle(), x0, 0.3, options)
+    assert len(out.points) == 1 and "lam_max" in out.message and out.success
+    inward = continuation(Circle(), x0, 0.3, dataclasses.replace(options, direction=-1))
+    assert inward.success and inward.lam[-1] == pytest.approx(-0.3, abs=1e-14)
+
+
 def _forced_duffing_problem():
     dm = DuffingMathieu(omega0=1.0, zeta=0.05, alpha=1.0, F=0.1, Omega=0.6)
     return dm, ShootingProblem(dm, p=1, stages=3, steps_per_period=32)

@@ -76,3 +76,34 @@ def test_fe_tongue_passes_through_the_branch_points_of_the_trivial_solution():
     bps = [sp.lam for sp in trivial.special_points if sp.kind == "BP"]
     got = sorted(X[-1] for X in points_at(result, case.a_x))
     assert len(bps) == 2 and max(abs(a - b) for a, b in zip(got, bps)) < 1e-6
+
+
+@pytest.mark.slow
+def test_fe_fold_curve_turns_at_its_cusp_on_the_tongue_edge():
+    """FE beam (2 Reissner elements of order 4, mixed form, harmonic balance H = 10):
+    the fold curve started at 0.13 g and continued down reaches its cusp, where the
+    period-2 orbit shrinks to the straight beam, and climbs back as its mirror image to
+    0.14 g. The cusp
+    is the curve's minimum in a_x (one point) and, an orbit of zero amplitude, lies on
+    the edge of the tongue of the same discretisation: within 1e-6 in Omega of the
+    tongue's edge at its a_x (both are located to ~1e-9 there; the tongue's edges are
+    7e-4 apart at that level), with a tip rotation below 1e-2 of the curve's largest."""
+    from analysis.curves import tongue
+    from analysis.models import ModelSpec
+
+    case = Case.paper(level=0.13)
+    model = ModelSpec("fem", n_el=2).build(case, harmonic_balance=True)
+    a_x_range = (level_to_a_x(case, 0.12), level_to_a_x(case, 0.14))
+    curve = fold_curve(model, a_x_range, method="hb", n_harmonics=10)
+    assert curve.success
+    kinds = {sp["kind"]: sp for sp in curve.special_points}
+    assert set(kinds) == {"cusp", "minimum"}
+    cusp = kinds["cusp"]
+    assert cusp["located"] and (cusp["a_x"], cusp["Omega"]) == (
+        kinds["minimum"]["a_x"],
+        kinds["minimum"]["Omega"],
+    )
+    assert cusp["psi_tip_max"] < 1e-2 * max(p["psi_tip_max"] for p in curve.points)
+    edges = tongue(model, a_x_range, method="hb", n_harmonics=6)
+    Omegas = [X[-1] for X in points_at(edges, cusp["a_x"])]
+    assert min(abs(Om - cusp["Omega"]) for Om in Omegas) < 1e-6

@@ -231,12 +231,6 @@ class SingularityCurve:
             out["cusp_test"] = lin.cusp
         return out
 
-    @property
-    def tests_at_extrema(self) -> tuple:
-        """The test functions whose zeros are extrema of mu along the curve (the engine
-        places them there): the cusp of a fold curve."""
-        return ("cusp",) if self.kind == "fold" else ()
-
     def test_functions(self, X, mu: float) -> dict:
         """The cusp coefficient w^T R_xx[v, v] / (|v|^2 |w|) of a fold curve (its sign
         change is located by the engine like its own test functions)."""

@@ -176,6 +176,7 @@ def continue_curve(
     points: list[dict] = []
     specials: list[dict | None] = []
     for direction, branch in runs:
+        _merge_cusps_and_extrema(branch.special_points, curve.family.mu)
         pts = [_point(curve, p.x, p.lam, p.record, p.special) for p in branch.points]
         sps = [_special(curve, point) for point in branch.special_points]
         if direction < 0:
@@ -212,6 +213,44 @@ def _point(curve: SingularityCurve, X, mu, record, special="") -> dict:
     if special:
         out["special"] = special
     return out
+
+
+#: Branch points between a cusp test's sign change and the extremum of mu it coincides with.
+CUSP_EXTREMUM_POINTS = 2
+
+
+def _merge_cusps_and_extrema(specials: list, mu: str) -> None:
+    """Give each cusp and the extremum of mu next to it (within CUSP_EXTREMUM_POINTS
+    branch points) one location: the extremum's when it is located, else the cusp's.
+
+    A cusp is a stationary point of the fold curve in the parameter plane, so mu(s) has an
+    extremum exactly there: in the normal form 0 = beta_1 + beta_2 x - x^3 the curve is
+    (beta_1, beta_2) = (-2 x^3, 3 x^2) (Kuznetsov Sect. 8.2), and in the mirror-symmetric
+    one, 0 = A (mu + c A^2 + d A^4), where the fold curve of the nontrivial orbits ends on
+    the line mu = 0 of singular trivial ones, it is (mu, c) = (d A^4, -2 d A^2). The
+    symmetric end point is a singular point of the fold system: near it the corrector's
+    round-off floor rises, and Brent's method on either test function (dmu/ds, or the
+    cusp coefficient, a second difference of the bordered system) may fail to converge or
+    find the zero a step away.
+    """
+    extrema = [sp for sp in specials if sp.kind == "fold"]
+    for cusp in (sp for sp in specials if sp.kind == "cusp"):
+        near = [e for e in extrema if abs(e.index - cusp.index) <= CUSP_EXTREMUM_POINTS]
+        if not near:
+            continue
+        extremum = min(near, key=lambda e: (not e.located, abs(e.index - cusp.index)))
+        if extremum.located:
+            _place(cusp, extremum, f"the extremum of {mu} next to it")
+        elif cusp.located:
+            _place(extremum, cusp, "the cusp next to it")
+
+
+def _place(point, at, what: str) -> None:
+    """Move the special point ``point`` to the located special point ``at``."""
+    how = "its own zero located" if point.located else "its own zero not located"
+    point.lam, point.x, point.tangent, point.record = at.lam, at.x, at.tangent, at.record
+    point.located, point.index = True, at.index
+    point.message = f"placed at {what} ({how})"
 
 
 def _special(curve: SingularityCurve, point) -> dict | None:

@@ -124,8 +124,6 @@ class Events:
         else:
             found = {kind: self.locate(kind, a, b, chord="BP" not in changed) for kind in changed}
         found = _merge_pitchfork_vertex(found, math.sqrt(self.opt.newton_tol))
-        found = _merge_at_extremum(found, getattr(self.problem, "tests_at_extrema", ()))
-        appended: dict = {}  # id of a state appended -> its index (merged points share one)
         for sigma, special, st in sorted(found.values(), key=lambda item: item[0]):
             if special.kind == "NS" and torus_pair(special.record["multipliers"]) is None:
                 log.info(
@@ -135,10 +133,9 @@ class Events:
                     special.lam,
                 )
                 continue
-            special.index = appended.get(id(st), len(self.corrector.branch.points))
+            special.index = len(self.corrector.branch.points)
             self.corrector.branch.special_points.append(special)
-            if st is not None and id(st) not in appended:
-                appended[id(st)] = special.index
+            if st is not None:
                 self.append(st, sigma, special.kind)
             log.info("%s located at %s=%.12g", special.kind, self.problem.parameter, special.lam)
             if special.kind in self.opt.stop_on:
@@ -291,38 +288,6 @@ def _merge_pitchfork_vertex(found: dict, tol: float) -> dict:
         f"fold, {abs(s_fold - s_bp):.2g} in arclength from the zero of the BP test"
     )
     return {"BP": (s_fold, bp, st_fold)}
-
-
-def _merge_at_extremum(found: dict, kinds) -> dict:
-    """Test functions of the problem (``kinds``, its ``tests_at_extrema``) whose zeros are
-    fold points of the path itself: a cusp of a fold curve, where the curve's velocity in
-    the parameter plane vanishes (in the normal form 0 = beta_1 + beta_2 x - x^3 the fold
-    curve is (beta_1, beta_2) = (-2 x^3, 3 x^2), stationary at x = 0; Kuznetsov Sect.
-    8.2), so lam(s) has an extremum exactly there. When such a test and the path's fold
-    change sign in one step and the fold is located, the test's point is placed at the
-    fold (Brent on dlam/ds is well conditioned there; the cusp coefficient's corrector,
-    through second differences of a nearly singular system, may not converge)."""
-    fold = found.get("fold")
-    if fold is None or not fold[1].located:
-        return found
-    s_fold, at_fold, st_fold = fold
-    for kind in set(kinds) & set(found):
-        sigma, special, _ = found[kind]
-        special.lam, special.x, special.tangent = at_fold.lam, at_fold.x, at_fold.tangent
-        special.record = at_fold.record
-        special.test_values["fold_located"] = at_fold.test_values["located"]
-        located_apart = (
-            f"{abs(s_fold - sigma):.2g} in arclength from"
-            if special.located
-            else "where Brent's method failed on"
-        )
-        special.message = (
-            f"placed at the extremum of the path's parameter ({located_apart} the zero of "
-            f"the {kind} test)"
-        )
-        special.located = True
-        found[kind] = (s_fold, special, st_fold)
-    return found
 
 
 def _sign(value) -> float:

@@ -108,6 +108,10 @@ class _Run:
             self.finish(2, f"the initial point did not converge: {fail}", start)
             return self.branch
         self.append(a, 0.0)
+        outward = self.leaves_bounds(a)
+        if outward:  # started on a bound, heading out of the range
+            self.finish(0, outward, start)
+            return self.branch
         ds = self.opt.ds
         previous = None
         while self.branch.n_steps < self.opt.max_steps:
@@ -178,6 +182,16 @@ class _Run:
                 f"rad > max_angle={self.opt.max_angle:g}"
             )
         return self.events.state(z, t, bp_test, its)
+
+    def leaves_bounds(self, a: State) -> str:
+        """A message when a lies on lam_min or lam_max and its tangent points out of the
+        range (no step would come back inside before crossing it again), else ""."""
+        lam, dlam = self.corrector.x_lam(a.z)[1], a.t[-1]
+        if lam >= self.opt.lam_max and dlam > 0:
+            return f"reached lam_max={self.opt.lam_max:g} (started on it)"
+        if lam <= self.opt.lam_min and dlam < 0:
+            return f"reached lam_min={self.opt.lam_min:g} (started on it)"
+        return ""
 
     def clip_to_bounds(self, a: State, b: State):
         """Replace b by the point on lam_min / lam_max when b lies beyond it."""

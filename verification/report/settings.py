@@ -35,8 +35,11 @@ class ReportSettings:
     fe_refinement_n_harmonics, fe_refinement_meshes : the FE refinement tables (--full): H on
         the default mesh, and (elements, order) at ``fe_n_harmonics``.
     hb_modal_n_harmonics : H of the modal harmonic balance against shooting.
-    curve_levels : the level range of the two-parameter curves (the threshold inside);
-        fe_fold_levels : that of the FE fold curve.
+    curve_levels : the level range of the two-parameter curves (the threshold and the fold
+        curve's cusp inside).
+    fe_curve_n_harmonics : H of the FE fold curve (--full), which passes through its cusp
+        near the threshold at H = 20; at H = 30 the round-off of the bordered FE system
+        there exceeds the test of the curve's minimum in a_x.
     tongue_n_harmonics : H of the tongues (the straight solution converges in H at once).
     response_Omegas : frequencies of the response against the level (inside the hysteresis
         of 0.20 g).
@@ -57,7 +60,7 @@ class ReportSettings:
     fe_refinement_meshes: tuple = ((2, 4), (6, 4), (4, 6))
     hb_modal_n_harmonics: tuple = (10, 20, 30, 40)
     curve_levels: tuple = (0.12, 0.30)
-    fe_fold_levels: tuple = (0.13, 0.30)
+    fe_curve_n_harmonics: int = 20
     tongue_n_harmonics: int = 6
     response_Omegas: tuple = (3.75, 3.80)
     frc_max_angle: float = 0.2

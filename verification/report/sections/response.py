@@ -173,7 +173,6 @@ def section_curves(settings: ReportSettings) -> dict:
         spec,
         {"tongue": settings.tongue_n_harmonics, "fold": H},
         settings.curve_levels,
-        settings.curve_levels,
         start,
     )
     out["response"] = [
@@ -187,26 +186,21 @@ def section_curves(settings: ReportSettings) -> dict:
 
 def section_curves_fem(settings: ReportSettings) -> dict:
     """The same tongue and fold curve of the default FE model (mixed form, harmonic
-    balance), drawn over the modal ones (the FE fold curve over its own levels)."""
+    balance), drawn over the modal ones."""
     return _two_parameter_curves(
         ModelSpec("fem"),
-        {"tongue": settings.tongue_n_harmonics, "fold": settings.fe_n_harmonics},
+        {"tongue": settings.tongue_n_harmonics, "fold": settings.fe_curve_n_harmonics},
         settings.curve_levels,
-        settings.fe_fold_levels,
     )
 
 
-def _two_parameter_curves(
-    spec: ModelSpec, harmonics: dict, levels: tuple, fold_levels: tuple, start=None
-) -> dict:
-    """{"levels", "model", "tongue", "fold"}: the tongue over ``levels`` and the fold curve
-    over ``fold_levels`` by harmonic balance, as ``beamcheck curve`` computes them
-    (``harmonics`` H by kind; ``start``: the fold curve's start frequency response at
-    START_LEVEL when already computed)."""
+def _two_parameter_curves(spec: ModelSpec, harmonics: dict, levels: tuple, start=None) -> dict:
+    """{"levels", "model", "tongue", "fold"}: the tongue and the fold curve over ``levels``
+    by harmonic balance, as ``beamcheck curve`` computes them (``harmonics`` H by kind;
+    ``start``: the fold curve's start frequency response at START_LEVEL when already
+    computed)."""
     case = Case.paper()
-    a_x_range, fold_range = (
-        tuple(level_to_a_x(case, v) for v in lv) for lv in (levels, fold_levels)
-    )
+    a_x_range = tuple(level_to_a_x(case, v) for v in levels)
     edges = tongue(
         spec.build(case.replace(a_x=a_x_range[1]), harmonic_balance=True),
         a_x_range,
@@ -215,7 +209,7 @@ def _two_parameter_curves(
     )
     fold = fold_curve(
         spec.build(Case.paper(level=START_LEVEL), harmonic_balance=True),
-        fold_range,
+        a_x_range,
         method="hb",
         frc=start,
         n_harmonics=harmonics["fold"],
