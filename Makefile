@@ -12,16 +12,21 @@ TEST_EXTRAS ?= test
 .PHONY: test test-all report bench lint lock docs docs-check docs-data clean
 
 # The venv, with uv (from pip, into the venv: nothing is installed outside it), which
-# fetches and unpacks the packages in parallel and does not byte-compile them.
+# fetches and unpacks the packages in parallel.
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q 'uv>=0.5' || true
 
 # One stamp per set of extras (the part after the dash); where uv cannot be had, pip
-# installs the same set.
+# installs the same set. Everything is byte-compiled at install, the project's packages
+# too: where PYTHONDONTWRITEBYTECODE is set (containers, CI) Python would otherwise
+# compile numpy, scipy, numba and the project from source at every start, about 1.7 s of
+# CPU per command.
+PACKAGES := physics solvers fem modal_model analysis verification
 $(BIN)/.installed-%: pyproject.toml $(LOCK) | $(BIN)/python
-	$(BIN)/uv pip install -q --python $(BIN)/python -c $(LOCK) -e '.[$*]' || \
-	$(BIN)/python -m pip install -q --no-compile -c $(LOCK) -e '.[$*]'
+	$(BIN)/uv pip install -q --compile-bytecode --python $(BIN)/python -c $(LOCK) -e '.[$*]' || \
+	$(BIN)/python -m pip install -q -c $(LOCK) -e '.[$*]'
+	$(BIN)/python -m compileall -q -j 0 $(PACKAGES) > /dev/null
 	touch $@
 
 # One BLAS thread per pytest worker: two workers on two cores, no oversubscription.

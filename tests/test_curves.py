@@ -78,7 +78,6 @@ def test_fe_tongue_passes_through_the_branch_points_of_the_trivial_solution():
     assert len(bps) == 2 and max(abs(a - b) for a, b in zip(got, bps)) < 1e-6
 
 
-@pytest.mark.slow
 def test_fe_fold_curve_turns_at_its_cusp_on_the_tongue_edge():
     """FE beam (2 Reissner elements of order 4, mixed form, harmonic balance H = 10):
     the fold curve started at 0.13 g and continued down reaches its cusp, where the
