@@ -165,4 +165,74 @@ def crosscheck_figure(result: dict, n_col: int = 4):
     return fig
 
 
-__all__ = ["crosscheck_figure", "plot_convergence", "plot_crosscheck_quantity", "plot_error_series"]
+def levels_figure(summary: dict, prefix: str = "fold_"):
+    """The cross-check along the level (the ``summary`` of
+    verification.crosscheck.levels.level_summary): per quantity named ``prefix...`` a
+    column, both models' limits against the level above, and below their difference
+    relative to the modal limit with the combined error bar and the tolerance band
+    (shaded); a level whose row is unresolved without a combined error is a hollow
+    marker. Returns the figure, or None when no such quantity has a value."""
+    import matplotlib.pyplot as plt
+
+    names = [
+        name
+        for name, entries in summary.items()
+        if name.startswith(prefix) and any(e["modal"] is not None for e in entries)
+    ]
+    if not names:
+        return None
+    fig, grid = plt.subplots(
+        2, len(names), figsize=(3.2 * len(names), 5.0), sharex=True, squeeze=False
+    )
+    for (top, bottom), name in zip(grid.T, names):
+        _plot_level_values(top, summary[name])
+        _plot_level_difference(bottom, summary[name])
+        top.set_title(name, fontsize=9)
+    grid[0, 0].legend(fontsize=7)
+    grid[1, 0].set_ylabel("(FE - modal) / |modal|", fontsize=8)
+    fig.supxlabel("level [g RMS]", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _plot_level_values(ax, entries: list) -> None:
+    for side, marker, label in (("modal", "o-", "modal limit"), ("fem", "s--", "FE limit")):
+        points = [(e["level"], e[side]) for e in entries if e[side] is not None]
+        if points:
+            ax.plot(*zip(*points), marker, ms=3, lw=1, label=label)
+    ax.grid(alpha=0.3)
+    ax.tick_params(labelsize=7)
+
+
+def _plot_level_difference(ax, entries: list) -> None:
+    """Relative difference with the relative combined error bar, the tolerance shaded."""
+    levels = np.array([e["level"] for e in entries], dtype=float)
+    tolerance = np.array([e["tolerance"] for e in entries], dtype=float)
+    ax.fill_between(levels, -tolerance, tolerance, color="0.85", label="tolerance")
+    for e in entries:
+        if e["relative_difference"] is None:
+            continue
+        bar = None if e["combined_error"] is None else e["combined_error"] / abs(e["modal"])
+        ax.errorbar(
+            e["level"],
+            e["relative_difference"],
+            yerr=bar,
+            fmt="o",
+            mfc=None if bar is not None else "none",
+            color="C3",
+            ms=4,
+            capsize=2,
+        )
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.grid(alpha=0.3)
+    ax.tick_params(labelsize=7)
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+
+
+__all__ = [
+    "crosscheck_figure",
+    "levels_figure",
+    "plot_convergence",
+    "plot_crosscheck_quantity",
+    "plot_error_series",
+]

@@ -538,6 +538,32 @@ def crosscheck_row(name: str, modal: dict, fem: dict, tolerance: float) -> dict:
     return row
 
 
+def level_rows(results: list) -> list:
+    """The cross-check rows of the cross-check at several levels (one result per level,
+    verification.crosscheck.levels), each named with its level ("fold_w at 0.2 g"),
+    with ``level`` and, for a row its refinement left unresolved, ``need``: the raise it
+    needs and why it was not made (verification.crosscheck.refine)."""
+    rows = []
+    for result in results:
+        level = result["case"]["level_g_rms"]
+        needs = _needs(result.get("refinement"))
+        rows += [
+            dict(row, quantity=f"{row['quantity']} at {level:.6g} g", level=level)
+            | ({"need": needs[row["quantity"]]} if row["quantity"] in needs else {})
+            for row in result["rows"]
+        ]
+    return rows
+
+
+def _needs(refinement: dict | None) -> dict:
+    """{quantity: "needs <raise> (<why>)"} of a refinement record's unresolved rows."""
+    out = {}
+    for need in (refinement or {}).get("needs", []):
+        raised = need["raise"] and ", ".join(f"{k} -> {v['to']}" for k, v in need["raise"].items())
+        out[need["quantity"]] = f"needs {raised or '-'} ({need['why']})"
+    return out
+
+
 # --- the outcome of a command -------------------------------------------------------------
 
 PASSING = ("pass", "agree")
@@ -554,7 +580,7 @@ def outcome(agreement_rows=(), crosscheck_rows=(), failures=()) -> dict:
         if r["verdict"] not in PASSING
     ]
     problems += [
-        f"cross-check {r['quantity']}: {r['verdict']}"
+        f"cross-check {r['quantity']}: {r['verdict']}" + (f", {r['need']}" if r.get("need") else "")
         for r in crosscheck_rows
         if r["verdict"] not in PASSING
     ]
@@ -571,6 +597,7 @@ __all__ = [
     "agreement",
     "crosscheck_row",
     "fe_rows",
+    "level_rows",
     "finest_fe_row",
     "method_label",
     "outcome",

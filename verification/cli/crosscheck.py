@@ -51,7 +51,7 @@ from verification.cli.common import (
 )
 from verification.cli.output import emit
 from verification.crosscheck import refine
-from verification.crosscheck.levels import level_summary, parse_levels
+from verification.crosscheck.levels import level_cases, level_summary, parse_levels, run_cases
 from verification.study import parse_values
 
 
@@ -216,6 +216,18 @@ def _refinement_text(refinement: dict | None) -> list:
         lines.append(
             f"refined (round {r['round']}, {', '.join(r['rows'])}): {raised}: {r['reason']}"
         )
+    if refinement.get("interrupted"):
+        stopped = refinement["round_points"][-1]["not_started"]
+        lines.append(
+            f"round {refinement['interrupted']} stopped by the budget: {stopped} point(s) not "
+            f"started; its rows not decided keep the previous round's entries"
+        )
+    points = refinement.get("round_points", [])
+    if len(points) > 1:
+        lines.append(
+            "points computed / from the cache per run: "
+            + ", ".join(f"{p['computed']} / {p['cached']}" for p in points)
+        )
     for need in refinement["needs"]:
         raised = need["raise"] and ", ".join(f"{k} -> {v['to']}" for k, v in need["raise"].items())
         lines.append(f"unresolved {need['quantity']}: needs {raised or '-'} ({need['why']})")
@@ -279,11 +291,7 @@ def run(args) -> int:
         given["modal_N"] = _integers(args.modal_N, "modal-N")
     if args.fem_n_el is not None:
         given["fem_n_el"] = _integers(args.fem_n_el, "fem-elements")
-    cases = (
-        [case]
-        if levels is None
-        else [case.with_excitation(level=v, direction=direction) for v in levels]
-    )
+    cases = [case] if levels is None else level_cases(case, levels, direction)
     for c in cases:  # bad overrides are refused before anything runs
         crosscheck.configuration(c, **given)
     running = {
@@ -292,12 +300,9 @@ def run(args) -> int:
         "cache": args.cache,
         "progress": args.progress,
     }
-    results = [
-        refine.run_refined(c, budget=budget, runner=crosscheck.run, **running, **given)
-        if args.refine
-        else crosscheck.run(c, **running, **given)
-        for c in cases
-    ]
+    results = run_cases(
+        cases, refined=args.refine, budget=budget, runner=crosscheck.run, **running, **given
+    )
     if levels is None:
         result, text = results[0], _text(results[0])
     else:
@@ -305,7 +310,7 @@ def run(args) -> int:
         result, text = {"levels": results, "summary": summary}, _levels_text(results, summary)
     outcome = verdicts.outcome(
         (),
-        [row for r in results for row in _level_rows(r, levels is not None)],
+        results[0]["rows"] if levels is None else verdicts.level_rows(results),
         [(f"{f['quantity']} {f['model']}", f["error"]) for r in results for f in r["failures"]],
     )
     if args.out:
@@ -314,14 +319,6 @@ def run(args) -> int:
     result["passed"], result["problems"] = outcome["passed"], outcome["problems"]
     emit(result, args.json, text)
     return 0 if outcome["passed"] or args.allow_failures else 1
-
-
-def _level_rows(result: dict, tagged: bool) -> list:
-    """The rows of one level's result, named with their level when there are several."""
-    if not tagged:
-        return result["rows"]
-    level = result["case"]["level_g_rms"]
-    return [dict(row, quantity=f"{row['quantity']} at {level:.6g} g") for row in result["rows"]]
 
 
 def _run_auto(args) -> int:

@@ -10,8 +10,12 @@ status is "unresolved" (its sequence not extrapolated, an H-check or stiffness c
 failed) blocks the verdict whatever its size: its cause is refined first; otherwise the
 largest part of either side is. One round raises, together, what every unresolved row
 asks for; the study cache keeps every point that did not change, so a round computes the
-new resolutions only. A row is kept from the first round whose verdict is not
-"unresolved": refinement never changes a row that was already decided.
+new resolutions only. A row is kept from the first round that decides it: refinement
+never changes a row that was already decided. An agreement decides a row; a
+disagreement only once it is seen again after a refinement of the row's dominant part
+(a coarse resolution can underestimate its own error: an H-correction from H = 6 to 8
+harmonics leaves FE tip values of the forced horizontal cantilever 3e-4 off their
+H = 16 values, outside a bar of 7e-6).
 """
 
 from __future__ import annotations
@@ -22,8 +26,8 @@ from verification.crosscheck.run import configuration
 from verification.crosscheck.run import run as run_once
 from verification.crosscheck.settings import BRANCH_NAMES
 
-#: Default budget of wall time (s); it is checked before each round (a round that has
-#: started is finished).
+#: Default budget of wall time (s): no refinement round starts, and no point of a round,
+#: once it is spent (a point that has started is finished).
 DEFAULT_BUDGET = 600.0
 #: Harmonics added to a branch's H and to the H of its check per refinement.
 HARMONICS_STEP = 10
@@ -146,51 +150,78 @@ def run_refined(
     and Resolutions overrides), then rounds of refinement (module docstring) while a row
     is unresolved, ``budget`` seconds are not spent and a raise stays within ``caps``.
 
-    Returns the last round's result with each row (and its side entries) taken from the
-    first round that decided it, the failures of every round, the total wall time, and
-    ``refinement``: {"budget", "caps", "rounds", "round_wall_times" (s, the first run's
-    and each round's), "refinements": [{"round", "rows",
+    The first run is always complete; a round submits no new point once the budget is
+    spent (its finished points stay in the cache). The rows such a round could not
+    decide keep their entries of the last complete round and are reported with the
+    raise they need.
+
+    Returns the last complete round's result with each row (and its side entries) taken
+    from the first round that decided it, the failures of every round, the total wall
+    time, and ``refinement``: {"budget", "caps", "rounds", "round_wall_times" (s, the
+    first run's and each round's), "round_points": [{"computed", "cached",
+    "not_started"}] (distinct points, per run), "refinements": [{"round", "rows",
     "part", "raised": {field: {"from", "to"}}, "reason"}], "needs": [{"quantity",
     "part", "raise", "why"}] (each row still unresolved: the raise it would need next, and
-    why it was not made: the budget, or the cap it would pass), "row_rounds": {quantity: round}}.
+    why it was not made: the budget, or the cap it would pass), "row_rounds": {quantity:
+    round}, "interrupted": the round the budget stopped, or None}.
     """
     running = {
         k: kwargs.pop(k) for k in ("scheduler", "max_workers", "cache", "progress") if k in kwargs
     }
     overrides = dict(kwargs)
-    start = time.perf_counter()
-    result = runner(case, **running, **overrides)
-    kept, rounds, refinements = _decided(result, 0, {}), 0, []
-    round_times = [time.perf_counter() - start]
+    start = time.monotonic()
+    result = complete = runner(case, **running, **overrides)
+    kept, rounds, refinements, interrupted = _decided(result, 0, {}), 0, [], None
+    disagreed = _disagreeing(result)
+    round_times, points = [time.monotonic() - start], [_points(result)]
     worker_time = result["timing"]["computed_worker_time"]
     failures = list(result["failures"])
     while True:
         res = configuration(case, **overrides)
         asks = _asks(result, kept, res, caps)
         raises = {part: ask for part, ask in asks.items() if ask["over_cap"] is None}
-        if not raises or time.perf_counter() - start >= budget:
+        if not raises or time.monotonic() - start >= budget:
             break
         rounds += 1
         for part, ask in raises.items():
             overrides.update({field: to for field, (_, to) in ask["raise"].items()})
             refinements.append(_record(rounds, part, ask))
-        result = runner(case, **running, **overrides)
-        round_times.append(time.perf_counter() - start - sum(round_times))
+        result = runner(case, **running, **overrides, deadline=start + budget)
+        round_times.append(time.monotonic() - start - sum(round_times))
+        points.append(_points(result))
         worker_time += result["timing"]["computed_worker_time"]
         failures += [f for f in result["failures"] if f not in failures]
-        kept = _decided(result, rounds, kept)
-    spent = time.perf_counter() - start
-    out = _merged(result, kept, failures, spent, worker_time)
+        kept = _decided(result, rounds, kept, disagreed)
+        disagreed |= _disagreeing(result)
+        if result.get("not_started"):
+            interrupted = rounds
+            asks = {part: dict(ask, over_cap=None) for part, ask in raises.items()}
+            break
+        complete = result
+    spent = time.monotonic() - start
+    out = _merged(complete, kept, failures, spent, worker_time)
     out["refinement"] = {
         "budget": budget,
         "caps": dict(caps),
         "rounds": rounds,
         "round_wall_times": round_times,
+        "round_points": points,
         "refinements": refinements,
-        "needs": _needs(result, kept, asks, spent, budget, caps),
+        "needs": _needs(complete, kept, asks, spent, budget, caps),
         "row_rounds": {name: r for name, (r, _, _, _) in kept.items()},
+        "interrupted": interrupted,
     }
     return out
+
+
+def _points(result: dict) -> dict:
+    """Distinct points of one run: computed, read from the cache and not started."""
+    studies = result.get("study", [])
+    return {
+        "computed": sum(s["n_computed"] for s in studies),
+        "cached": sum(s["n_cached"] for s in studies),
+        "not_started": result.get("not_started", 0),
+    }
 
 
 def _needs(result: dict, kept: dict, asks: dict, spent: float, budget: float, caps: dict) -> list:
@@ -205,6 +236,7 @@ def _needs(result: dict, kept: dict, asks: dict, spent: float, budget: float, ca
         }
         for part, ask in asks.items()
         for name in ask["rows"]
+        if name not in kept
     ] + [
         {"quantity": r["quantity"], "part": None, "raise": None, "why": NO_VALUE}
         for r in result["rows"]
@@ -212,15 +244,24 @@ def _needs(result: dict, kept: dict, asks: dict, spent: float, budget: float, ca
     ]
 
 
-def _decided(result: dict, round_: int, kept: dict) -> dict:
-    """``kept`` with every row of ``result`` decided (not "unresolved") that it lacks:
-    {quantity: (round, row, modal entry, fem entry)}."""
+def _decided(result: dict, round_: int, kept: dict, disagreed: set = frozenset()) -> dict:
+    """``kept`` with every row of ``result`` decided that it lacks: {quantity: (round,
+    row, modal entry, fem entry)}. A row that agrees is decided; one that disagrees only
+    when it also disagreed in an earlier round (``disagreed``): a first disagreement is
+    refined once more, as an error bar too small at a coarse resolution (an H-correction
+    from too few harmonics) gives one too."""
     out = dict(kept)
     for row in result["rows"]:
-        name = row["quantity"]
-        if name not in out and row["verdict"] != "unresolved":
+        name, verdict = row["quantity"], row["verdict"]
+        if name in out or verdict == "unresolved":
+            continue
+        if verdict == "agree" or name in disagreed:
             out[name] = (round_, row, result["modal"][name], result["fem"][name])
     return out
+
+
+def _disagreeing(result: dict) -> set:
+    return {row["quantity"] for row in result["rows"] if row["verdict"] == "disagree"}
 
 
 def _asks(result: dict, kept: dict, res, caps: dict) -> dict:

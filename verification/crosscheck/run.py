@@ -24,7 +24,7 @@ from verification.crosscheck.settings import (
     quantity_names,
     resolutions,
 )
-from verification.study import DEFAULT_CACHE, Study, run_studies
+from verification.study import DEFAULT_CACHE, NOT_STARTED, Study, run_studies
 from verification.verdicts import crosscheck_row
 
 
@@ -139,6 +139,7 @@ def run(
     max_workers: int = 2,
     cache=DEFAULT_CACHE,
     progress: bool = True,
+    deadline: float | None = None,
     **overrides,
 ) -> CrosscheckResult:
     """Compute both sides as one cached study and compare them.
@@ -148,12 +149,14 @@ def run(
     case : the case; its configuration (settings.quantity_names, settings.resolutions)
         sets the rows and the default resolutions.
     scheduler, max_workers, cache, progress : how the studies run (verification.study).
+    deadline : a time.monotonic() value after which no point starts (verification.study
+        run_studies); the points not started are counted in ``not_started``, not failed.
     **overrides : Resolutions fields (modal_N, fem_n_el, fem_n_harmonics, ...; a check
         of 0 or None is not run).
 
     Returns a :class:`~verification.crosscheck.result.CrosscheckResult`, the dict
-    {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
-    "settings", "provenance"}: ``rows`` one dict per quantity
+    {"case", "rows", "modal", "fem", "success", "failures", "not_started", "study",
+    "timing", "settings", "provenance"}: ``rows`` one dict per quantity
     (verification.verdicts.crosscheck_row),
     ``modal`` / ``fem`` the sequences and limits (a failed point leaves its resolution out
     of the sequence), ``failures`` the points that failed and why.
@@ -170,6 +173,7 @@ def run(
         cache=cache,
         progress=progress,
         cost=expected_cost,
+        deadline=deadline,
     )
     rows = [row for r in results for row in r.rows]
     own = [row for row in rows if row["case"]["slenderness"] == case.slenderness]
@@ -190,8 +194,9 @@ def run(
     failures = [
         {k: row.get(k) for k in ("quantity", "model", "N", "n_el", "n_harmonics", "error")}
         for row in rows
-        if row["value"] is None
+        if row["value"] is None and row["error"] != NOT_STARTED
     ]
+    not_started = len({row["key"] for row in rows if row["error"] == NOT_STARTED})
     settings = {k: v for k, v in dataclasses.asdict(res).items() if k != "level"}
     if case.excitation == "parametric":  # the paper's record, as it always read
         settings.pop("fem_stiffness_n_el")
@@ -204,6 +209,7 @@ def run(
                 "fem": fem,
                 "success": not failures,
                 "failures": failures,
+                "not_started": not_started,
                 "settings": {
                     **settings,
                     "modal_N": list(res.modal_N),

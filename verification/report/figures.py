@@ -18,7 +18,12 @@ import numpy as np  # noqa: E402
 from analysis import plotting  # noqa: E402
 from analysis.compare import stable_difference  # noqa: E402
 from solvers.plotting import stability_lines  # noqa: E402
-from verification.plotting import crosscheck_figure, plot_convergence, plot_error_series  # noqa: E402
+from verification.plotting import (  # noqa: E402
+    crosscheck_figure,
+    levels_figure,
+    plot_convergence,
+    plot_error_series,
+)
 
 TIP_KEYS = tuple(plotting.TIP_KEYS.items())
 
@@ -195,6 +200,14 @@ def crosscheck_history_plot(result: dict) -> str | None:
     convergence histories approaching the common limit with the combined error bar
     (verification.plotting.crosscheck_figure). None without sequences."""
     fig = crosscheck_figure(result)
+    return None if fig is None else to_data_uri(fig)
+
+
+def crosscheck_levels_plot(summary: dict) -> str | None:
+    """The fold Omega and fold values of both models against the level, and below each
+    their difference with the combined error bar and the tolerance band
+    (verification.plotting.levels_figure). None without fold rows."""
+    fig = levels_figure(summary)
     return None if fig is None else to_data_uri(fig)
 
 

@@ -22,7 +22,11 @@ from verification.report import figures
 from verification.report.renders import Renders
 from verification.report.schedule import VERDICTS
 from verification.report.sections.primary import CONFIGURATIONS, crosscheck_section
-from verification.report.sections.studies import CROSSCHECKS, FORCED_CROSSCHECKS
+from verification.report.sections.studies import (
+    CROSSCHECK_LEVELS,
+    CROSSCHECKS,
+    FORCED_CROSSCHECKS,
+)
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;
 color:#222}
@@ -248,23 +252,6 @@ def view_threshold(results: dict) -> dict:
     }
 
 
-def _relative_to_curve(point: dict, path: list) -> float | None:
-    """Omega of ``point`` relative to the fold curve ``path`` (points in path order) at its
-    level, minus 1: the curve turns at its lowest level (the cusp near the threshold, two
-    fold branches over the same levels), so each side is interpolated linearly in the
-    level and the nearer one taken; None outside the curve's levels."""
-    turn = int(np.argmin([p["level_g_rms"] for p in path]))
-    values = []
-    for side in (path[: turn + 1], path[turn:]):
-        side = sorted(side, key=lambda p: p["level_g_rms"])
-        levels = [p["level_g_rms"] for p in side]
-        if len(side) > 1 and levels[0] <= point["level_g_rms"] <= levels[-1]:
-            values.append(np.interp(point["level_g_rms"], levels, [p["Omega"] for p in side]))
-    if not values:
-        return None
-    return point["Omega"] / min(values, key=lambda v: abs(v - point["Omega"])) - 1.0
-
-
 def _minimum(tongue: dict):
     return next((sp for sp in tongue["special_points"] if sp["kind"] == "minimum"), None)
 
@@ -296,11 +283,6 @@ def view_curves(results: dict) -> dict:
     }
     if fe:
         view["minima"] = [_minimum(c["tongue"]) for c in (d, fe)]
-        view["fold_diffs"] = [
-            x
-            for x in (_relative_to_curve(p, d["fold"]["points"]) for p in fe["fold"]["points"])
-            if x is not None
-        ]
     return view
 
 
@@ -680,6 +662,76 @@ def view_crosscheck(results: dict, name: str) -> dict | None:
     }
 
 
+def view_crosscheck_levels(results: dict) -> dict:
+    """The cross-check along the level (--full): the fold rows of both models against
+    the level with their differences drawn, per quantity and level the relative
+    difference, the relative combined error and the verdict, each level's refinements
+    and, from the saved verdicts, what an unresolved row needs."""
+    d, err = _data(results, CROSSCHECK_LEVELS)
+    if err:
+        return {"error": None if "not computed" in err else err}
+    levels = sorted({e["level"] for entries in d["summary"].values() for e in entries})
+    rows = []
+    for name, entries in d["summary"].items():
+        by_level = {e["level"]: e for e in entries}
+        cells = [_level_cell(by_level.get(level)) for level in levels]
+        rows.append([name, entries[0]["tolerance"], *cells])
+    saved = (results.get(VERDICTS, {}).get("data") or {}).get("crosscheck", [])
+    return {
+        "levels": levels,
+        "header": [f"{level:.4g} g" for level in levels],
+        "rows": rows,
+        "plot": figures.crosscheck_levels_plot(d["summary"]),
+        "refinements": [_level_refinements(r) for r in d["levels"]],
+        "needs": [
+            [r["quantity"], r["need"]]
+            for r in saved
+            if r.get("section") == CROSSCHECK_LEVELS and r.get("need")
+        ],
+        "resolution": _level_resolution(d["levels"][0]["settings"] if d["levels"] else {}),
+    }
+
+
+def _level_resolution(settings: dict) -> str:
+    def listed(key):
+        value = settings.get(key)
+        return "—" if value is None else ", ".join(map(str, value))
+
+    return (
+        f"modal N = {listed('modal_N')} (H = {number(settings.get('modal_n_harmonics'))}), FE "
+        f"elements {listed('fem_n_el')} (H = {number(settings.get('fem_n_harmonics'))})"
+    )
+
+
+def _level_cell(entry: dict | None) -> Markup:
+    """relative difference ± relative combined error, and the verdict."""
+    if entry is None:
+        return Markup("—")
+    modal, rel, comb = entry["modal"], entry["relative_difference"], entry["combined_error"]
+    bar = None if comb is None or not modal else comb / abs(modal)
+    text = f"{number(rel, 2)} ± {number(bar, 2)} "
+    return escape(text) + verdict_span(entry["verdict"])
+
+
+def _level_refinements(result: dict) -> str:
+    """One line of a level's refinement record: its rounds, raises and points."""
+    ref = result.get("refinement") or {}
+    level = f"{result['case']['level_g_rms']:.4g} g"
+    raised = "; ".join(
+        f"round {r['round']} ({', '.join(r['rows'])}): "
+        + ", ".join(f"{k} {v['from']} → {v['to']}" for k, v in r["raised"].items())
+        for r in ref.get("refinements", [])
+    )
+    points = ", ".join(f"{p['computed']} / {p['cached']}" for p in ref.get("round_points", []))
+    stopped = (
+        f"; round {ref['interrupted']} stopped by the budget" if ref.get("interrupted") else ""
+    )
+    return (
+        f"{level}: {raised or 'no refinement'}; points computed / from the cache per run: "
+        f"{points or '—'}{stopped}"
+    )
+
+
 def _primary_row(d: dict) -> list:
     folds = [sp["Omega"] for sp in d.get("special_points", []) if sp["kind"] == "fold"]
     branch = d["branch"]
@@ -824,6 +876,7 @@ def view_provenance(results: dict) -> dict:
 
 #: (template, view) of the body's sections in order; a view taking ``renders`` gets it.
 BODY = (
+    ("crosscheck_levels", view_crosscheck_levels),
     ("agreement", view_verdicts),
     ("case", view_case),
     ("frequencies", view_frequencies),

@@ -153,6 +153,7 @@ def default_sections(settings: ReportSettings) -> tuple:
         )
         + (studies.CONVERGENCE,)
         + checks
+        + ((studies.CROSSCHECK_LEVELS,) if settings.full else ())
     )
 
 
@@ -183,12 +184,19 @@ def compute_verdicts(store: ResultStore, names) -> dict:
     missing = [(name, "not computed") for name, rec in records.items() if rec is None]
     failed = [(f"section {name}", why) for name, why in failures(saved) + missing]
     rows = verdicts.agreement(saved)
+    done = {n for n in names if saved.get(n, {}).get("status", "done") == "done" and n in saved}
     checks = [
         {"section": name, **row}
         for name in names
-        if (name in studies.CROSSCHECKS or name == "backbone")
-        and saved.get(name, {}).get("status", "done") == "done"
+        if (name in studies.CROSSCHECKS or name == "backbone") and name in done
         for row in saved[name]["data"]["rows"]
+    ] + [
+        {"section": studies.CROSSCHECK_LEVELS, **row}
+        for row in (
+            verdicts.level_rows(saved[studies.CROSSCHECK_LEVELS]["data"]["levels"])
+            if studies.CROSSCHECK_LEVELS in done
+            else []
+        )
     ]
     result = {
         "agreement": rows,
@@ -209,6 +217,8 @@ def _run_section(name: str, settings: ReportSettings, cache_dir: str):
             payload = {"data": studies.section_convergence(settings, cache_dir)}
         elif name in studies.CROSSCHECKS:
             payload = {"data": studies.section_crosscheck(settings, cache_dir, name)}
+        elif name == studies.CROSSCHECK_LEVELS:
+            payload = {"data": studies.section_crosscheck_levels(settings, cache_dir)}
         else:
             payload = {"data": section_registry(settings)[name](settings, cache_dir)}
     except Exception as err:  # noqa: BLE001 - recorded as failed; the report shows it
@@ -266,6 +276,8 @@ def expected_cost(store: ResultStore, settings: ReportSettings, name: str) -> fl
     registry = section_registry(settings)
     if name in registry:
         return registry[name].cost
+    if name == studies.CROSSCHECK_LEVELS:
+        return CROSSCHECK_COST * len(settings.crosscheck_levels)
     return CROSSCHECK_COST if name in studies.CROSSCHECKS else CONVERGENCE_COST
 
 

@@ -9,6 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from verification.crosscheck.levels import parse_levels
+from verification.crosscheck.refine import DEFAULT_BUDGET
+
 #: The paper's published values (its N = 6 model; the measured frequency of its beam).
 PAPER = {
     "omega_1_gravity": 1.8250,
@@ -42,6 +45,9 @@ class ReportSettings:
         of 0.20 g).
     frc_max_angle, frc_ds_max : tangent turn and step of the modal harmonic-balance curves
         (41-65 points: no visible polygons).
+    crosscheck_levels, crosscheck_levels_budget : the levels (g RMS) of the cross-check
+        along the level (--full; ``beamcheck crosscheck --levels 0.13:0.30:8``) and its
+        refinement budget per level (s).
     """
 
     quick: bool = False
@@ -62,6 +68,8 @@ class ReportSettings:
     response_Omegas: tuple = (3.75, 3.80)
     frc_max_angle: float = 0.2
     frc_ds_max: float = 0.1
+    crosscheck_levels: tuple = parse_levels("0.13:0.30:8")
+    crosscheck_levels_budget: float = DEFAULT_BUDGET
 
     def __post_init__(self):
         if self.quick and self.full:

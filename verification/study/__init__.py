@@ -38,6 +38,7 @@ their keys), :mod:`~verification.study.run` (tasks, execution, rows),
 from verification.study.declaration import DEFAULT_CACHE, Point, Study, input_hash, parse_values
 from verification.study.run import (
     DEFAULT_OUT,
+    NOT_STARTED,
     StudyResult,
     evaluate_task,
     pending_tasks,
@@ -50,6 +51,7 @@ from verification.study.run import (
 __all__ = [
     "DEFAULT_CACHE",
     "DEFAULT_OUT",
+    "NOT_STARTED",
     "Point",
     "Study",
     "StudyResult",

@@ -1,6 +1,7 @@
 """Where the tasks of a study run: spawned local processes or a dask.distributed
 cluster (a scheduler address, or a LocalCluster), behind one small interface:
-``submit(task)``, ``as_completed(futures)``, ``finished(future)``, ``stop()``, ``close()``.
+``submit(task)``, ``first_completed(futures)``, ``finished(future)``, ``stop()``,
+``close()`` and ``slots`` (how many tasks run at once).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ class LocalPool:
     """Spawned local processes (clean interpreters, no inherited threads)."""
 
     def __init__(self, max_workers: int):
+        self.slots = max_workers
         self.pool = concurrent.futures.ProcessPoolExecutor(
             max_workers, mp_context=multiprocessing.get_context("spawn")
         )
@@ -22,8 +24,10 @@ class LocalPool:
     def submit(self, fn, *args):
         return self.pool.submit(fn, *args)
 
-    def as_completed(self, futures):
-        return concurrent.futures.as_completed(futures)
+    @staticmethod
+    def first_completed(futures) -> set:
+        """The finished ones of ``futures``, once at least one has finished."""
+        return concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_COMPLETED).done
 
     def stop(self) -> None:
         """Cancel what has not started and wait for what is running."""
@@ -56,14 +60,17 @@ class DaskPool:
                 self.client = Client(scheduler, timeout="10s")
             except OSError as err:
                 raise BadInput(f"cannot reach the dask scheduler {scheduler}: {err}") from None
+        self.slots = max(sum(self.client.nthreads().values()), 1)
 
     def submit(self, fn, *args):
         return self.client.submit(fn, *args, pure=False)
 
-    def as_completed(self, futures):
-        from distributed import as_completed
+    @staticmethod
+    def first_completed(futures) -> set:
+        """The finished ones of ``futures``, once at least one has finished."""
+        from distributed import wait
 
-        return as_completed(futures)
+        return wait(list(futures), return_when="FIRST_COMPLETED").done
 
     def stop(self) -> None:
         pass

@@ -24,6 +24,9 @@ from verification.study.pools import DaskPool, LocalPool
 log = logging.getLogger(__name__)
 
 DEFAULT_OUT = Path("results/studies")
+#: The error of a point whose task was not started because the run's deadline had passed
+#: (:func:`run_studies`): not a failure, and computed when the study runs again.
+NOT_STARTED = "not computed: the deadline passed before it started"
 
 
 @dataclass(frozen=True)
@@ -222,11 +225,14 @@ def run_studies(
     cache: str | Path | None = None,
     progress: bool = True,
     cost=None,
+    deadline: float | None = None,
 ) -> list:
     """:func:`run_study` of several studies at once: their uncomputed tasks share one
     pool (so that one study's last long task does not leave the workers of the next
     idle), submitted longest first by ``cost(point) -> float`` of a task's first point
     when given. The scheduler, workers and cache are the first study's unless given.
+    With ``deadline`` (a time.monotonic() value) no task starts after it: the points of
+    those not started have no value and the error :data:`NOT_STARTED`.
     Returns one StudyResult per study (its wall time: the whole run's)."""
     registry = QUANTITIES if registry is None else registry
     start = time.perf_counter()
@@ -250,7 +256,7 @@ def run_studies(
     errors, message = {}, "done"
     if tasks:
         errors, message = _execute(
-            tasks, store, scheduler, workers, progress, len(unique), len(cached), name
+            tasks, store, scheduler, workers, progress, len(unique), len(cached), name, deadline
         )
     records = {key: store.load(key) for key in unique}
     wall = time.perf_counter() - start
@@ -308,42 +314,60 @@ def _result(
     )
 
 
-def _execute(tasks, store, scheduler, workers, progress, total, initial, name):
-    """Run the tasks; write each finished point at once. Returns (errors, message)."""
+def _execute(tasks, store, scheduler, workers, progress, total, initial, name, deadline=None):
+    """Run the tasks; write each finished point at once. Returns (errors, message).
+
+    Without ``deadline`` every task is submitted at once; with it (a time.monotonic()
+    value) no more tasks than the pool runs at a time, and none once it has passed: the
+    tasks not started are reported :data:`NOT_STARTED` (the finished ones are cached)."""
     pool = (
         LocalPool(min(workers, len(tasks))) if scheduler is None else DaskPool(scheduler, workers)
     )
     errors, message = {}, "done"
     bar = progress_bar(total=total, initial=initial, desc=name, unit="pt", disable=not progress)
-    futures = {}
+    pending, running = list(tasks), {}
+    window = len(tasks) if deadline is None else pool.slots
     try:
-        futures = {pool.submit(evaluate_task, task): task for task in tasks}
-        for future in pool.as_completed(list(futures)):
-            outcome = future.result()
-            bar.update(store_outcome(futures.pop(future), outcome, store, errors))
+        while pending or running:
+            while pending and len(running) < window and _before(deadline):
+                task = pending.pop(0)
+                running[pool.submit(evaluate_task, task)] = task
+            if not running:
+                break
+            for future in pool.first_completed(running):
+                bar.update(store_outcome(running.pop(future), future.result(), store, errors))
     except BrokenProcessPool as err:
         message = (
-            f"a worker process died ({err}); {len(futures)} task(s) not run; the "
-            f"finished points are cached: run the study again to resume"
+            f"a worker process died ({err}); {len(running) + len(pending)} task(s) not run; "
+            f"the finished points are cached: run the study again to resume"
         )
         log.error(message)
         errors.update(
             {
                 p.key: "not computed: a worker process died"
-                for task in futures.values()
+                for task in [*running.values(), *pending]
                 for p in task.points
             }
         )
+        pending = []
     except BaseException:
         pool.stop()
-        for future, task in futures.items():
+        for future, task in running.items():
             if pool.finished(future):
                 store_outcome(task, future.result(), store, errors)
         raise
     finally:
         bar.close()
         pool.close()
+    if pending:
+        message = f"{len(pending)} task(s) not started: the deadline passed"
+        log.info("study %s: %s", name, message)
+        errors.update({p.key: NOT_STARTED for task in pending for p in task.points})
     return errors, message
+
+
+def _before(deadline: float | None) -> bool:
+    return deadline is None or time.monotonic() < deadline
 
 
 def store_outcome(task: Task, outcome: dict, store: ResultStore, errors: dict) -> int:

@@ -1,12 +1,14 @@
-"""The sections that run as cached studies: the convergence studies and the converged
-cross-checks. Their points are computed by the report's pool (verification.report.schedule)
-before the sections read them from the study cache."""
+"""The sections that run as cached studies: the convergence studies, the converged
+cross-checks and the cross-check along the level. Their points (the first round's, for the
+self-refining cross-check along the level) are computed by the report's pool
+(verification.report.schedule) before the sections read them from the study cache."""
 
 from __future__ import annotations
 
 from physics.case import Case
 from verification import crosscheck
 from verification.convergence import converge, convergence_study
+from verification.crosscheck.levels import crosscheck_levels, level_cases
 from verification.report.sections.primary import (
     CONFIGURATIONS,
     configuration_case,
@@ -27,7 +29,10 @@ CROSSCHECKS = {
 #: with --full, at their configuration's default resolutions.
 FORCED_CROSSCHECKS = {crosscheck_section(name): name for name in CONFIGURATIONS}
 CROSSCHECKS |= {name: (None, True, True) for name in FORCED_CROSSCHECKS}
-STUDY_SECTIONS = (CONVERGENCE, *CROSSCHECKS)
+#: The cross-check of the paper's case at each of ``settings.crosscheck_levels``, refined
+#: (``beamcheck crosscheck --levels``), with --full.
+CROSSCHECK_LEVELS = "crosscheck_levels"
+STUDY_SECTIONS = (CONVERGENCE, *CROSSCHECKS, CROSSCHECK_LEVELS)
 
 
 def section_convergence(settings: ReportSettings, cache_dir: str) -> dict:
@@ -86,12 +91,32 @@ def section_crosscheck(settings: ReportSettings, cache_dir: str, name: str) -> d
     return crosscheck.run(case, **kwargs, cache=cache_dir, progress=False)
 
 
+def section_crosscheck_levels(settings: ReportSettings, cache_dir: str) -> dict:
+    """The cross-check of the paper's case at each of ``settings.crosscheck_levels``,
+    refined within ``settings.crosscheck_levels_budget`` seconds per level, at the
+    resolutions of the other cross-checks (verification.crosscheck.levels, as
+    ``beamcheck crosscheck --levels``): {"levels": [one result per level], "summary"}."""
+    return crosscheck_levels(
+        Case.paper(),
+        settings.crosscheck_levels,
+        budget=settings.crosscheck_levels_budget,
+        cache=cache_dir,
+        progress=False,
+        **_resolutions(settings),
+    )
+
+
 def crosscheck_arguments(settings: ReportSettings, name: str) -> tuple:
     """(case, keyword arguments of verification.crosscheck.run) of the section ``name``."""
     if name in FORCED_CROSSCHECKS:
         return configuration_case(FORCED_CROSSCHECKS[name]), {}
     level, gravity, _ = CROSSCHECKS[name]
-    return Case.paper(level=level, gravity=gravity), {
+    return Case.paper(level=level, gravity=gravity), _resolutions(settings)
+
+
+def _resolutions(settings: ReportSettings) -> dict:
+    """The report's harmonics of the paper's cross-checks (Resolutions overrides)."""
+    return {
         "fem_n_harmonics": settings.fe_n_harmonics,
         "modal_n_harmonics": settings.modal_n_harmonics,
         "modal_n_harmonics_check": settings.modal_n_harmonics_check,
@@ -99,8 +124,15 @@ def crosscheck_arguments(settings: ReportSettings, name: str) -> tuple:
 
 
 def section_studies(name: str, settings: ReportSettings) -> list:
-    """The studies (verification.study) a study section runs."""
+    """The studies (verification.study) a study section runs (the cross-check along the
+    level: its first round at every level; refinement adds its rounds' points itself)."""
     if name == CONVERGENCE:
         return [convergence_study(**kwargs) for _, kwargs in convergence_runs(settings)]
+    if name == CROSSCHECK_LEVELS:
+        return [
+            study
+            for case in level_cases(Case.paper(), settings.crosscheck_levels)
+            for study in crosscheck.crosscheck_studies(case, **_resolutions(settings))
+        ]
     case, kwargs = crosscheck_arguments(settings, name)
     return crosscheck.crosscheck_studies(case, **kwargs)
