@@ -22,11 +22,12 @@ from verification.study import NOT_STARTED, Study, run_study
 
 from .test_crosscheck_refine import Synthetic
 
-#: A forced configuration resolved coarsely (modal N = 6, 8; FE 1 and 2 elements of order
-#: 4) with the FE branches at H = 4 checked at H = 6: the FE H-correction of the tip
-#: values dominates their error bars, and one raise of the FE harmonics decides them.
+#: A forced configuration resolved coarsely (modal N = 6 to 12; FE 1 and 2 elements of
+#: order 4) with the FE branches at H = 4 checked at H = 6: the FE H-correction of the
+#: branch rows (0.0014 of the tip rotation) dominates their error bars, and one raise of
+#: the FE harmonics decides them.
 COARSE = {
-    "modal_N": (6, 8),
+    "modal_N": (6, 8, 10, 12),
     "fem_n_el": (1, 2),
     "fem_n_harmonics": 4,
     "fem_n_harmonics_check": 6,
@@ -75,29 +76,52 @@ def test_a_study_starts_no_point_after_its_deadline(tmp_path):
     assert again.success and again.n_cached == 1 and again.n_computed == 3
 
 
-def test_refinement_of_a_forced_cross_check_raises_the_fe_harmonics_and_decides_it(tmp_path):
-    """Round 1 raises the FE harmonics (4 -> 14, check 6 -> 16) for the tip rows the FE
+@pytest.fixture(scope="module")
+def refined(tmp_path_factory):
+    """The refined cross-check of COARSE, in local processes."""
+    cache = tmp_path_factory.mktemp("refined") / "cache"
+    return refine.run_refined(TRANSVERSE, cache=cache, progress=False, **COARSE)
+
+
+def test_refinement_of_a_forced_cross_check_raises_the_fe_harmonics_and_decides_it(refined):
+    """Round 1 raises the FE harmonics (4 -> 14, check 6 -> 16) for the branch rows the FE
     H-correction leaves unresolved; it recomputes the FE branches only (the modal points
-    and the FE linear rows come from the cache) and every row is decided."""
-    result = refine.run_refined(
-        TRANSVERSE, cache=tmp_path / "cache", progress=False, max_workers=2, **COARSE
-    )
-    ref = result["refinement"]
+    and the FE linear rows come from the cache) and every row agrees."""
+    ref = refined["refinement"]
     (first,) = ref["refinements"]
     assert first["part"] == "fem_harmonics" and first["round"] == 1
     assert first["raised"] == {
         "fem_n_harmonics": {"from": 4, "to": 14},
         "fem_n_harmonics_check": {"from": 6, "to": 16},
     }
-    assert set(first["rows"]) >= {"fold_w", "fold_psi", "peak_w"}
+    assert set(first["rows"]) == set(crosscheck.BRANCH_NAMES)
     assert ref["needs"] == [] and ref["interrupted"] is None
-    assert all(r["verdict"] == "agree" for r in result["rows"]), result["rows"]
-    assert all(ref["row_rounds"][name] == 1 for name in first["rows"])
-    by_study = {s["name"]: s for s in result["study"]}
+    assert all(r["verdict"] == "agree" for r in refined["rows"]), refined["rows"]
+    assert ref["row_rounds"] == {
+        name: int(name in crosscheck.BRANCH_NAMES) for name in crosscheck.quantity_names(TRANSVERSE)
+    }
+    by_study = {s["name"]: s for s in refined["study"]}
     assert by_study["crosscheck-modal"]["n_computed"] == 0  # round 1: cached
+    assert by_study["crosscheck-modal-H"]["n_computed"] == 0
     fem = [s for name, s in by_study.items() if name.startswith("crosscheck-fem")]
-    assert sum(s["n_cached"] for s in fem) == 2  # the linear rows of the coarser mesh
+    assert sum(s["n_cached"] for s in fem) == 2 * len(fem)  # omega1 with and without gravity
     assert ref["round_points"][1]["computed"] == sum(s["n_computed"] for s in fem)
+
+
+def test_a_refined_cross_check_on_a_dask_cluster_equals_the_local_one(refined, tmp_path):
+    """The same rows (to round-off: the same code on other processes) and the same
+    refinement record on a dask LocalCluster of two workers."""
+    pytest.importorskip("distributed")
+    remote = refine.run_refined(
+        TRANSVERSE, scheduler="local", cache=tmp_path / "dask", progress=False, **COARSE
+    )
+    for local_row, remote_row in zip(refined["rows"], remote["rows"], strict=True):
+        for key in ("difference", "combined_error"):
+            assert remote_row[key] == pytest.approx(local_row[key], rel=1e-12, abs=1e-15)
+        assert remote_row["verdict"] == local_row["verdict"]
+    for key in ("refinements", "needs", "row_rounds", "rounds"):
+        assert remote["refinement"][key] == refined["refinement"][key]
+    assert remote["settings"] == refined["settings"]
 
 
 def test_a_round_stopped_by_the_budget_keeps_its_undecided_rows_with_their_need(tmp_path):

@@ -15,8 +15,10 @@ run resumes.
 
 An unresolved row is refined by default: the resolution that dominates its error bar is
 raised one step and the cross-check run again (the cache keeps the other points), until
-every row is decided, --budget seconds are spent or a resolution reaches its cap
-(verification.crosscheck.refine); rows decided earlier are kept as they were. The
+every row is decided, --budget seconds are spent (a round then starts no new point, and
+the rows it could not decide stay unresolved with the resolution they need) or a
+resolution reaches its cap (verification.crosscheck.refine); rows decided earlier are kept
+as they were, a disagreement once it is seen again after one more refinement. The
 refinements made, and what a row still unresolved would need, are listed. --no-refine:
 one run at the given resolutions. --levels runs the cross-check at each level and adds,
 per quantity, the difference and the combined error against the level.
@@ -132,7 +134,8 @@ def add_args(p):
         "--budget",
         type=float,
         default=refine.DEFAULT_BUDGET,
-        help="wall time (s, per level) after which no further refinement round starts "
+        help="wall time (s, per level) after which no refinement round, and no new point "
+        "of a round, starts "
         "(default %(default)g; caps: "
         + ", ".join(f"{k} {v:g}" for k, v in refine.CAPS.items())
         + ")",
