@@ -7,7 +7,9 @@ configuration's cross-check at small resolutions."""
 from __future__ import annotations
 
 import functools
+import json
 import math
+import shutil
 import time
 from pathlib import Path
 
@@ -77,10 +79,15 @@ def test_a_study_starts_no_point_after_its_deadline(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def refined(tmp_path_factory):
-    """The refined cross-check of COARSE, in local processes."""
+def refined_run(tmp_path_factory):
+    """The refined cross-check of COARSE in local processes, and its cache."""
     cache = tmp_path_factory.mktemp("refined") / "cache"
-    return refine.run_refined(TRANSVERSE, cache=cache, progress=False, **COARSE)
+    return refine.run_refined(TRANSVERSE, cache=cache, progress=False, **COARSE), cache
+
+
+@pytest.fixture
+def refined(refined_run):
+    return refined_run[0]
 
 
 def test_refinement_of_a_forced_cross_check_raises_the_fe_harmonics_and_decides_it(refined):
@@ -124,22 +131,32 @@ def test_a_refined_cross_check_on_a_dask_cluster_equals_the_local_one(refined, t
     assert remote["settings"] == refined["settings"]
 
 
-def test_a_round_stopped_by_the_budget_keeps_its_undecided_rows_with_their_need(tmp_path):
-    """The budget is spent as round 1 starts (its deadline now): no point of it starts,
-    nothing fails, and the rows it was to refine keep their round-0 entries, unresolved,
-    each with the raise it needs and the budget named."""
+def test_a_round_stopped_by_the_budget_keeps_its_undecided_rows_with_their_need(
+    refined_run, tmp_path
+):
+    """The budget is spent as round 1 starts (its deadline now; the cache holds the first
+    run's points, those of the refined run without its round-1 points): no point of it
+    starts, nothing fails, and the rows it was to refine keep their round-0 entries,
+    unresolved, each with the raise it needs and the budget named."""
+    _, source = refined_run
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    for path in source.glob("*.json"):
+        parameters = json.loads(path.read_text())["inputs"].get("parameters", {})
+        if parameters.get("fem_n_harmonics") != 14:
+            shutil.copy(path, cache)
 
     def no_time_left(case, deadline=None, **kwargs):
         return crosscheck.run(
             case, deadline=None if deadline is None else time.monotonic(), **kwargs
         )
 
-    cache = tmp_path / "cache"
-    once = crosscheck.run(TRANSVERSE, cache=cache, progress=False, **COARSE)
     result = refine.run_refined(
         TRANSVERSE, budget=60.0, runner=no_time_left, cache=cache, progress=False, **COARSE
     )
+    once = crosscheck.run(TRANSVERSE, cache=cache, progress=False, **COARSE)
     ref = result["refinement"]
+    assert ref["round_points"][0]["computed"] == 0  # the first run: cached
     assert ref["interrupted"] == 1 and ref["rounds"] == 1
     assert ref["round_points"][1]["computed"] == 0 and ref["round_points"][1]["not_started"] > 0
     assert result["failures"] == [] and result["settings"] == once["settings"]
