@@ -424,10 +424,8 @@ def test_curves_rows_check_the_tongue_minimum_against_the_threshold(tmp_path):
         and html.count("alt='curves'") == 1
         and html.count("alt='response against the level'") == 1
     )
-    # with the FE curves (report --full) drawn over them: their fold curve's Omega against
-    # the modal one at the FE levels, on the nearer of the modal curve's two sides (it
-    # turns at its lowest level): 1e-4 above the upper side at its ends and in between
-    # (interpolated), 2e-4 above the lower side
+    # with the FE curves (report --full) drawn over them; FE minus modal fold Omega
+    # against the level is the cross-check along the level's, which the section points to
     curves["fold"]["points"] = [point(3.85, 0.3), point(3.70, 0.13), point(3.60, 0.3)]
     fe = {
         "model": "FE reissner 4 el. p=4",
@@ -450,7 +448,7 @@ def test_curves_rows_check_the_tongue_minimum_against_the_threshold(tmp_path):
         0
     ].read_text()
     assert "FE reissner 4 el. p=4" in html
-    assert "1.00e-04\nto 2.00e-04 over 4 FE points" in html
+    assert "“Cross-check along the level”" in html and "FE points" not in html
 
 
 def test_steady_rows_check_time_integration_extrapolated_against_the_branch(tmp_path):
