@@ -189,6 +189,7 @@ def levels_figure(summary: dict, prefix: str = "fold_"):
         _plot_level_difference(bottom, summary[name])
         top.set_title(name, fontsize=9)
     grid[0, 0].legend(fontsize=7)
+    grid[1, 0].legend(fontsize=7)
     grid[1, 0].set_ylabel("(FE - modal) / |modal|", fontsize=8)
     fig.supxlabel("level [g RMS]", fontsize=9)
     fig.tight_layout()
@@ -209,6 +210,7 @@ def _plot_level_difference(ax, entries: list) -> None:
     levels = np.array([e["level"] for e in entries], dtype=float)
     tolerance = np.array([e["tolerance"] for e in entries], dtype=float)
     ax.fill_between(levels, -tolerance, tolerance, color="0.85", label="tolerance")
+    label = "FE - modal, combined error"
     for e in entries:
         if e["relative_difference"] is None:
             continue
@@ -222,7 +224,9 @@ def _plot_level_difference(ax, entries: list) -> None:
             color="C3",
             ms=4,
             capsize=2,
+            label=label,
         )
+        label = None
     ax.axhline(0.0, color="k", lw=0.5)
     ax.grid(alpha=0.3)
     ax.tick_params(labelsize=7)

@@ -194,8 +194,7 @@ def run_refined(
         kept = _decided(result, rounds, kept, disagreed)
         disagreed |= _disagreeing(result)
         if result.get("not_started"):
-            interrupted = rounds
-            asks = {part: dict(ask, over_cap=None) for part, ask in raises.items()}
+            interrupted, asks = rounds, raises  # what the stopped round was to raise
             break
         complete = result
     spent = time.monotonic() - start
