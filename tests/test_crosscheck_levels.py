@@ -90,6 +90,29 @@ def refined(refined_run):
     return refined_run[0]
 
 
+@pytest.mark.parametrize("case", [TRANSVERSE, Case.paper(level=0.2)])
+def test_a_mesh_raise_finds_every_fe_point_of_the_coarser_meshes_in_the_cache(case):
+    """Raising the FE mesh keeps the H-check on the finest mesh it raises from: every FE
+    point of the meshes before the raise is a point after it (the same key, so cached),
+    but those of the stiffness check where it moves to the new finest mesh."""
+
+    def keys(**overrides):
+        studies = crosscheck.crosscheck_studies(case, **overrides)
+        return {p.key for s in studies if "fem" in s.name for p in s.points(crosscheck.REGISTRY)}
+
+    res = crosscheck.configuration(case)
+    raise_ = refine.next_resolution("fem_mesh", res)
+    before, after = keys(), keys(**{field: to for field, (_, to) in raise_.items()})
+    stiff = {
+        p.key
+        for s in crosscheck.crosscheck_studies(case)
+        if s.name == "crosscheck-fem-stiff"
+        for p in s.points(crosscheck.REGISTRY)
+    }
+    moved = stiff if res.fem_stiffness_n_el == res.fem_n_el[-1] else set()
+    assert before - moved <= after and len(after) > len(before)
+
+
 def test_refinement_of_a_forced_cross_check_raises_the_fe_harmonics_and_decides_it(refined):
     """Round 1 raises the FE harmonics (4 -> 14, check 6 -> 16) for the branch rows the FE
     H-correction leaves unresolved; it recomputes the FE branches only (the modal points

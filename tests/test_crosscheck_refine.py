@@ -98,7 +98,10 @@ def test_next_resolution_raises_one_step_and_stops_at_the_cap():
         "fem_n_harmonics": (30, 40),
         "fem_n_harmonics_check": (40, 50),
     }
-    assert refine.next_resolution("fem_mesh", res) == {"fem_n_el": ((3, 4), (3, 4, 5))}
+    assert refine.next_resolution("fem_mesh", res) == {
+        "fem_n_el": ((3, 4), (3, 4, 5)),
+        "fem_checked_n_el": ((), (4,)),
+    }
     assert refine.over_cap(refine.next_resolution("modal_N", res)) == "modal_N"  # N <= 20
     assert refine.over_cap(refine.next_resolution("fem_mesh", res)) is None
     capped = dict(refine.CAPS, fem_n_harmonics=30)

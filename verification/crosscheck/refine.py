@@ -125,8 +125,12 @@ def next_resolution(part: str, res) -> dict:
             f"{model}_n_harmonics": (H, H + HARMONICS_STEP),
             f"{model}_n_harmonics_check": (check, check + HARMONICS_STEP),
         }
-    if part == "fem_mesh":
-        return {"fem_n_el": (res.fem_n_el, res.fem_n_el + (res.fem_n_el[-1] + 1,))}
+    if part == "fem_mesh":  # the H-check kept on the old finest mesh: its points cached
+        finest = res.fem_n_el[-1]
+        return {
+            "fem_n_el": (res.fem_n_el, res.fem_n_el + (finest + 1,)),
+            "fem_checked_n_el": (res.fem_checked_n_el, res.fem_checked_n_el + (finest,)),
+        }
     if part == "modal_N":  # even N (settings.MODAL_N)
         return {"modal_N": (res.modal_N, res.modal_N + (res.modal_N[-1] + 2,))}
     k = res.fem_stiffness_check

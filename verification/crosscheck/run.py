@@ -60,6 +60,7 @@ def configuration(case: Case, **overrides) -> Resolutions:
         res,
         modal_N=modal_N,
         fem_n_el=fem_n_el,
+        fem_checked_n_el=tuple(n for n in fem_n_el[:-1] if n in set(res.fem_checked_n_el)),
         fem_n_harmonics_check=res.fem_n_harmonics_check or None,
         modal_n_harmonics_check=res.modal_n_harmonics_check or None,
         fem_stiffness_check=k or None,
@@ -110,13 +111,14 @@ def crosscheck_studies(case: Case, **overrides) -> list:
             )
         )
     fem_n_el = res.fem_n_el
-    if len(fem_n_el) > 1:  # the H-check only where it is used: the finest mesh
-        studies.append(_fem_study(case, fem_n_el[:-1], res.fem_n_harmonics, res.fem_order, None))
+    # the H-check only where it is used, the finest mesh (and where refinement keeps it)
+    checked = res.fem_checked_n_el + fem_n_el[-1:]
+    unchecked = [n for n in fem_n_el if n not in checked]
+    if unchecked:
+        studies.append(_fem_study(case, unchecked, res.fem_n_harmonics, res.fem_order, None))
     if fem_n_el:
         studies.append(
-            _fem_study(
-                case, fem_n_el[-1:], res.fem_n_harmonics, res.fem_order, res.fem_n_harmonics_check
-            )
+            _fem_study(case, checked, res.fem_n_harmonics, res.fem_order, res.fem_n_harmonics_check)
         )
     if fem_n_el and res.fem_stiffness_check:
         studies.append(
@@ -200,6 +202,8 @@ def run(
     settings = {k: v for k, v in dataclasses.asdict(res).items() if k != "level"}
     if case.excitation == "parametric":  # the paper's record, as it always read
         settings.pop("fem_stiffness_n_el")
+    if not res.fem_checked_n_el:
+        settings.pop("fem_checked_n_el")
     return CrosscheckResult(
         to_jsonable(
             {

@@ -124,6 +124,9 @@ class Resolutions:
         order-p elements, its H and the H of the check on the finest mesh.
     fem_stiffness_check : the factor k of the extensibility check, on the mesh
         ``fem_stiffness_n_el`` (None: the finest).
+    fem_checked_n_el : coarser meshes that carry the H-check too (its value is read on
+        the finest): refinement keeps it on the finest mesh it raises from, so that the
+        points computed there are found in the cache again.
     """
 
     level: float
@@ -136,6 +139,7 @@ class Resolutions:
     fem_n_harmonics_check: int | None
     fem_stiffness_check: float | None
     fem_stiffness_n_el: int | None = None
+    fem_checked_n_el: tuple = ()
 
 
 #: The paper's configuration at 0.20 g, resolved as the module constants above say.
