@@ -39,7 +39,8 @@ log = logging.getLogger(__name__)
 #: The record of the verdicts, saved after the sections.
 VERDICTS = "verdicts"
 #: Seconds the progress bar expects for a study section whose points the pool computed,
-#: a study point never timed before, a cross-check and the convergence section.
+#: a study point never timed before, a cross-check (or the refinement rounds of the
+#: cross-check along the level, after the pool) and the convergence section.
 STUDY_ASSEMBLY_COST = 2.0
 STUDY_TASK_COST = 10.0
 CROSSCHECK_COST = 300.0
@@ -276,9 +277,8 @@ def expected_cost(store: ResultStore, settings: ReportSettings, name: str) -> fl
     registry = section_registry(settings)
     if name in registry:
         return registry[name].cost
-    if name == studies.CROSSCHECK_LEVELS:
-        return CROSSCHECK_COST * len(settings.crosscheck_levels)
-    return CROSSCHECK_COST if name in studies.CROSSCHECKS else CONVERGENCE_COST
+    checks = (*studies.CROSSCHECKS, studies.CROSSCHECK_LEVELS)
+    return CROSSCHECK_COST if name in checks else CONVERGENCE_COST
 
 
 def compute_all(
@@ -308,7 +308,9 @@ def compute_all(
         if (key := stored_response_key(task.first)) in producers
     }
     expected = {
-        n: STUDY_ASSEMBLY_COST if n in study_names else expected_cost(store, settings, n)
+        n: STUDY_ASSEMBLY_COST
+        if n in study_names and n != studies.CROSSCHECK_LEVELS  # it refines after the pool
+        else expected_cost(store, settings, n)
         for n in todo
     }
     expected.update(
