@@ -74,8 +74,9 @@ class Synthetic:
 
 def test_the_dominant_part_is_the_largest_or_the_one_whose_size_is_unknown():
     """peak_psi's bar is 4e-4 of FE H-correction against parts below 1e-6: that part;
-    with the FE mesh limit unresolved the mesh (it blocks the verdict whatever the sizes);
-    a side without a value: nothing to refine."""
+    with the FE mesh limit unresolved the mesh (it blocks the verdict whatever the sizes)
+    and the H-correction too, which alone exceeds the tolerance 1e-4 (but not one of
+    1e-5, within it); a side without a value: nothing to refine."""
     result = Synthetic()(Case())
     row = result["rows"][2]
     modal, fem = result["modal"]["peak_psi"], result["fem"]["peak_psi"]
@@ -85,9 +86,11 @@ def test_the_dominant_part_is_the_largest_or_the_one_whose_size_is_unknown():
     assert [(p, s) for p, s, _ in asks] == [("fem_harmonics", pytest.approx(4e-4))]
     assert "tolerance 0.0001" in asks[0][2]
     blocked = dict(fem, limit={"error": 1e-9, "status": "unresolved"})
-    assert [p for p, *_ in refine.dominant_parts(row, modal, blocked, result["settings"])] == [
-        "fem_mesh"
-    ]
+    asks = refine.dominant_parts(row, modal, blocked, result["settings"])
+    assert [p for p, *_ in asks] == ["fem_mesh", "fem_harmonics"]  # 4e-4 > 1e-4 besides
+    small = dict(blocked, H_error=1e-5)
+    asks = refine.dominant_parts(row, modal, small, result["settings"])
+    assert [p for p, *_ in asks] == ["fem_mesh"]  # 1e-5 within the tolerance: the mesh only
     assert refine.dominant_parts(row, modal, dict(fem, value=None), result["settings"]) == []
     assert "fem_harmonics" not in refine.error_parts("omega1", modal, fem, {})
 

@@ -7,8 +7,9 @@ records in its entry: the limit of the sequence (``limit["error"]``: the modal
 N-extrapolation, the FE mesh extrapolation), the H-correction of a branch value
 (``H_error``) and, on the FE side, a 1/k of the extensibility correction. A side whose
 status is "unresolved" (its sequence not extrapolated, an H-check or stiffness check that
-failed) blocks the verdict whatever its size: its cause is refined first; otherwise the
-largest part of either side is. One round raises, together, what every unresolved row
+failed) blocks the verdict whatever its size: its cause is refined, and with it the
+largest known part if that alone exceeds the tolerance; otherwise the largest part of
+either side is. One round raises, together, what every unresolved row
 asks for; the study cache keeps every point that did not change, so a round computes the
 new resolutions only. A row is kept from the first round that decides it: refinement
 never changes a row that was already decided. An agreement decides a row; a
@@ -91,25 +92,31 @@ def _sequence_error(entry: dict) -> float | None:
 
 def dominant_parts(row: dict, modal: dict, fem: dict, settings: dict) -> list:
     """What an unresolved row asks to refine: [(part, size, reason)], the causes of each
-    side whose part is unknown (they block the verdict whatever the sizes), else the
-    single largest part; [] when nothing can help (a side without a value: a failed or
-    not computed point)."""
+    side whose part is unknown (they block the verdict whatever the sizes) with, beside
+    them, the largest known part when it alone exceeds the tolerance (the row cannot
+    agree before it shrinks), else the single largest part; [] when nothing can help (a
+    side without a value: a failed or not computed point)."""
     if modal.get("value") is None or fem.get("value") is None:
         return []
     parts = error_parts(row["quantity"], modal, fem, settings)
-    blocking = [p for p, size in parts.items() if size is None]
-    if blocking:
-        return [
-            (p, None, f"{PARTS[p][1]} {UNKNOWN[p]}: the row cannot be decided") for p in blocking
-        ]
-    part = max(parts, key=parts.get)
     allowed = row["tolerance"] * abs(modal["value"])
+    known = {p: size for p, size in parts.items() if size is not None}
+    largest = max(known, key=known.__getitem__) if known else None
     combined = row.get("combined_error")
-    reason = (
-        f"{PARTS[part][1]} {parts[part]:.2g} dominates the combined error "
+    reason = largest and (
+        f"{PARTS[largest][1]} {known[largest]:.2g} dominates the combined error "
         f"{'-' if combined is None else f'{combined:.2g}'} > tolerance {allowed:.2g}"
     )
-    return [(part, parts[part], reason)]
+    blocking = [
+        (p, None, f"{PARTS[p][1]} {UNKNOWN[p]}: the row cannot be decided")
+        for p in parts
+        if p not in known
+    ]
+    if not blocking:
+        return [(largest, known[largest], reason)]
+    if largest is not None and known[largest] > allowed:
+        return blocking + [(largest, known[largest], reason)]
+    return blocking
 
 
 def next_resolution(part: str, res) -> dict:
