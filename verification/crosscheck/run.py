@@ -24,7 +24,7 @@ from verification.crosscheck.settings import (
     quantity_names,
     resolutions,
 )
-from verification.study import DEFAULT_CACHE, Study, run_studies
+from verification.study import DEFAULT_CACHE, NOT_STARTED, Study, run_studies
 from verification.verdicts import crosscheck_row
 
 
@@ -60,6 +60,7 @@ def configuration(case: Case, **overrides) -> Resolutions:
         res,
         modal_N=modal_N,
         fem_n_el=fem_n_el,
+        fem_checked_n_el=tuple(n for n in fem_n_el[:-1] if n in set(res.fem_checked_n_el)),
         fem_n_harmonics_check=res.fem_n_harmonics_check or None,
         modal_n_harmonics_check=res.modal_n_harmonics_check or None,
         fem_stiffness_check=k or None,
@@ -110,13 +111,14 @@ def crosscheck_studies(case: Case, **overrides) -> list:
             )
         )
     fem_n_el = res.fem_n_el
-    if len(fem_n_el) > 1:  # the H-check only where it is used: the finest mesh
-        studies.append(_fem_study(case, fem_n_el[:-1], res.fem_n_harmonics, res.fem_order, None))
+    # the H-check only where it is used, the finest mesh (and where refinement keeps it)
+    checked = res.fem_checked_n_el + fem_n_el[-1:]
+    unchecked = [n for n in fem_n_el if n not in checked]
+    if unchecked:
+        studies.append(_fem_study(case, unchecked, res.fem_n_harmonics, res.fem_order, None))
     if fem_n_el:
         studies.append(
-            _fem_study(
-                case, fem_n_el[-1:], res.fem_n_harmonics, res.fem_order, res.fem_n_harmonics_check
-            )
+            _fem_study(case, checked, res.fem_n_harmonics, res.fem_order, res.fem_n_harmonics_check)
         )
     if fem_n_el and res.fem_stiffness_check:
         studies.append(
@@ -139,6 +141,7 @@ def run(
     max_workers: int = 2,
     cache=DEFAULT_CACHE,
     progress: bool = True,
+    deadline: float | None = None,
     **overrides,
 ) -> CrosscheckResult:
     """Compute both sides as one cached study and compare them.
@@ -148,12 +151,14 @@ def run(
     case : the case; its configuration (settings.quantity_names, settings.resolutions)
         sets the rows and the default resolutions.
     scheduler, max_workers, cache, progress : how the studies run (verification.study).
+    deadline : a time.monotonic() value after which no point starts (verification.study
+        run_studies); the points not started are counted in ``not_started``, not failed.
     **overrides : Resolutions fields (modal_N, fem_n_el, fem_n_harmonics, ...; a check
         of 0 or None is not run).
 
     Returns a :class:`~verification.crosscheck.result.CrosscheckResult`, the dict
-    {"case", "rows", "modal", "fem", "success", "failures", "study", "timing",
-    "settings", "provenance"}: ``rows`` one dict per quantity
+    {"case", "rows", "modal", "fem", "success", "failures", "not_started", "study",
+    "timing", "settings", "provenance"}: ``rows`` one dict per quantity
     (verification.verdicts.crosscheck_row),
     ``modal`` / ``fem`` the sequences and limits (a failed point leaves its resolution out
     of the sequence), ``failures`` the points that failed and why.
@@ -170,6 +175,7 @@ def run(
         cache=cache,
         progress=progress,
         cost=expected_cost,
+        deadline=deadline,
     )
     rows = [row for r in results for row in r.rows]
     own = [row for row in rows if row["case"]["slenderness"] == case.slenderness]
@@ -190,11 +196,14 @@ def run(
     failures = [
         {k: row.get(k) for k in ("quantity", "model", "N", "n_el", "n_harmonics", "error")}
         for row in rows
-        if row["value"] is None
+        if row["value"] is None and row["error"] != NOT_STARTED
     ]
+    not_started = len({row["key"] for row in rows if row["error"] == NOT_STARTED})
     settings = {k: v for k, v in dataclasses.asdict(res).items() if k != "level"}
     if case.excitation == "parametric":  # the paper's record, as it always read
         settings.pop("fem_stiffness_n_el")
+    if not res.fem_checked_n_el:
+        settings.pop("fem_checked_n_el")
     return CrosscheckResult(
         to_jsonable(
             {
@@ -204,6 +213,7 @@ def run(
                 "fem": fem,
                 "success": not failures,
                 "failures": failures,
+                "not_started": not_started,
                 "settings": {
                     **settings,
                     "modal_N": list(res.modal_N),
