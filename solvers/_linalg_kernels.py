@@ -1,76 +1,15 @@
-"""Numba kernels of solvers.linalg: the Schur complement of the static condensation, the
-bordered matrices, and the fronts of the frontal LU with its separator.
+"""Numba kernels of solvers.linalg: the bordered matrices, and the fronts of the frontal LU
+with its separator.
 
 The harmonic-balance Jacobian of the mixed FE beam holds ~40 % of its entries (dense
-harmonic blocks): slicing it into blocks with scipy's fancy indexing and forming the Schur
-complement through dense copies of whole blocks cost more than the LU itself. These loops
-touch every stored entry once and leave the flops to one BLAS product per group of
-eliminated unknowns.
+harmonic blocks): slicing it into blocks with scipy's fancy indexing cost more than the
+LU itself. These loops touch every stored entry once and leave the flops to BLAS.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
-
-
-@njit(cache=True, nogil=True)
-def dense_schur(
-    rr_ptr,
-    rr_i,
-    rr_d,
-    ry_col_ptr,
-    ry_rows,
-    ry_d,
-    yr_ptr,
-    yr_i,
-    yr_d,
-    d_inv,
-    group_ptr,
-    group_ys,
-    n_r,
-):
-    """S = A_rr - A_ry diag(d_inv) A_yr as a dense (n_r, n_r) array: A_rr and A_yr in CSR,
-    A_ry in CSC (ry_col_ptr, ry_rows). Each group of eliminated unknowns adds one dense
-    product B C over the union of its rows and columns (any grouping is exact; unknowns
-    of one pattern in one group keep the products dense)."""
-    S = np.zeros((n_r, n_r))
-    for i in range(n_r):
-        for e in range(rr_ptr[i], rr_ptr[i + 1]):
-            S[i, rr_i[e]] += rr_d[e]
-    row_at = np.full(n_r, -1, np.int64)
-    col_at = np.full(n_r, -1, np.int64)
-    rows = np.empty(n_r, np.int64)
-    cols = np.empty(n_r, np.int64)
-    for g in range(group_ptr.size - 1):
-        ys = group_ys[group_ptr[g] : group_ptr[g + 1]]
-        n_rows = n_cols = 0
-        for y in ys:
-            for e in range(ry_col_ptr[y], ry_col_ptr[y + 1]):
-                if row_at[ry_rows[e]] < 0:
-                    row_at[ry_rows[e]] = n_rows
-                    rows[n_rows] = ry_rows[e]
-                    n_rows += 1
-            for e in range(yr_ptr[y], yr_ptr[y + 1]):
-                if col_at[yr_i[e]] < 0:
-                    col_at[yr_i[e]] = n_cols
-                    cols[n_cols] = yr_i[e]
-                    n_cols += 1
-        B = np.zeros((n_rows, ys.size))
-        C = np.zeros((ys.size, n_cols))
-        for k in range(ys.size):
-            y = ys[k]
-            for e in range(ry_col_ptr[y], ry_col_ptr[y + 1]):
-                B[row_at[ry_rows[e]], k] = ry_d[e]
-            for e in range(yr_ptr[y], yr_ptr[y + 1]):
-                C[k, col_at[yr_i[e]]] = yr_d[e] * d_inv[y]
-        P = B @ C
-        for a in range(n_rows):
-            for c in range(n_cols):
-                S[rows[a], cols[c]] -= P[a, c]
-        row_at[rows[:n_rows]] = -1
-        col_at[cols[:n_cols]] = -1
-    return S
 
 
 @njit(cache=True, nogil=True)

@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -61,7 +62,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from physics.errors import BadInput, ConvergenceFailure
-from solvers.linalg import factorization, with_substructures
+from solvers.linalg import combine, factorization
 
 log = logging.getLogger(__name__)
 
@@ -69,6 +70,10 @@ HILL_METHODS = ("auto", "dense", "sparse")
 CENTROID_SLACK = 1e-3  # sparse path: central copies |c| <= 1/2 + slack
 SHIFT_NUDGE = 1e-3  # a singular Q(sigma) is retried at sigma + SHIFT_NUDGE w
 COPY_TOL = 1e-7  # copies: equal real parts and imaginary parts k w apart, relative
+#: ARPACK's relative tolerance on the shift-inverted eigenvalues (sparse path): 1e-12
+#: moves no multiplier of the 4-element FE branch by more than 1e-14 and costs 15 % more
+#: solves; the solves themselves are accurate to about 1e-11 (_refined_solve).
+ARPACK_TOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -147,6 +152,35 @@ class HillResult:
     n_computed: int
 
 
+class HillBlock(NamedTuple):
+    """One diagonal block of Hill's problem (Eq. H1) on a subspace of the basis.
+
+    J0, J1, J2 : (size, size) dense or sparse matrices of the block's unknowns.
+    mask : (n,) booleans of the block's basis functions, n = n_dof (2H + 1), in the
+        DOF-major real basis of solvers.hb (index i (2H + 1) + k for DOF i and basis
+        function k of [const, cos w t, sin w t, ..., cos H w t, sin H w t]); None: all.
+    algebraic : None, or (size,) booleans of the unknowns that are harmonics of algebraic
+        DOFs (the resultants of the mixed finite-element form, solvers.hb Eq. HB6): their
+        block of J0 is diagonal and J1, J2 hold nothing in their columns (nor J2 in their
+        rows), so that with Q = J0 + lambda J1 + lambda^2 J2 and y those unknowns
+
+            Q' = Q_qq - J0_qy J0_yy^-1 Q_yq                                     # Eq. (H3)
+
+        is Hill's quadratic of the others, whose exponents are computed; the eigenvectors
+        are reported with zeros at the algebraic unknowns. The sparse path never forms
+        Q' (dense within every element): Q'(sigma)^-1 b is the q-part of
+        Q(sigma)^-1 (b, 0), solved by fronts with y condensed in them
+        (solvers.linalg.frontal), the factorisation of Newton's Jacobian, which Q(0) = J0
+        is on the block.
+    """
+
+    J0: object
+    J1: object
+    J2: object
+    mask: np.ndarray | None
+    algebraic: np.ndarray | None = None
+
+
 def hill_floquet(
     blocks, n_dof: int, n_harmonics: int, omega: float, options: HillOptions | None = None
 ) -> HillResult:
@@ -154,15 +188,13 @@ def hill_floquet(
 
     Parameters
     ----------
-    blocks : list of (J0, J1, J2, mask): the diagonal blocks of Hill's matrices on
-        subspaces of the basis that the linearisation does not couple (one block of the
-        whole basis, mask None, in general; the half-period symmetric subspace of
-        solvers.hb and its complement for a symmetric orbit). mask: (n,) booleans of the
-        block's basis functions, n = n_dof (2H + 1), in the DOF-major real basis of
-        solvers.hb: index i (2H + 1) + k for DOF i and basis function k of
-        [const, cos w t, sin w t, ..., cos H w t, sin H w t]; J0, J1, J2 dense or sparse.
-        Every family of copies lambda + i k w has members in every block it touches, so
-        the sparse path asks each of B blocks for ceil(n_eigs / B) eigenvalues.
+    blocks : list of :class:`HillBlock` (or tuples (J0, J1, J2, mask[, algebraic])): the
+        diagonal blocks of Hill's matrices on subspaces of the basis that the
+        linearisation does not couple (one block of the whole basis, mask None, in
+        general; the half-period symmetric subspace of solvers.hb and its complement for
+        a symmetric orbit). Every family of copies lambda + i k w has members in every
+        block it touches, so the sparse path asks each of B blocks for ceil(n_eigs / B)
+        eigenvalues.
     n_dof, n_harmonics : sizes of the basis.
     omega : w, the fundamental frequency of the orbit (T = 2 pi / w).
     options : :class:`HillOptions`.
@@ -172,7 +204,7 @@ def hill_floquet(
     blocks = [_check_block(block, n, n_dof, n_harmonics) for block in blocks]
     method = options.method
     if method == "auto":
-        largest = max(int(mask.sum()) for *_, mask in blocks)
+        largest = max(int(np.count_nonzero(~block.algebraic)) for block in blocks)
         method = "dense" if 2 * largest <= options.dense_max else "sparse"
     k = -(-options.n_eigs // len(blocks))
     spectra = [_block_spectrum(method, block, k, options.shift, omega, n) for block in blocks]
@@ -214,32 +246,42 @@ def hill_floquet(
     )
 
 
-def _check_block(block, n: int, n_dof: int, n_harmonics: int):
-    J0, J1, J2, mask = block
-    mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+def _check_block(block, n: int, n_dof: int, n_harmonics: int) -> HillBlock:
+    block = HillBlock(*block)
+    mask = np.ones(n, dtype=bool) if block.mask is None else np.asarray(block.mask, dtype=bool)
     size = int(mask.sum())
-    if mask.shape != (n,) or any(J.shape != (size, size) for J in (J0, J1, J2)):
+    algebraic = (
+        np.zeros(size, dtype=bool)
+        if block.algebraic is None
+        else np.asarray(block.algebraic, dtype=bool)
+    )
+    if (
+        mask.shape != (n,)
+        or algebraic.shape != (size,)
+        or any(J.shape != (size, size) for J in block[:3])
+    ):
         raise BadInput(
             f"every Hill block must have a mask of {n} booleans (n_dof={n_dof}, "
-            f"H={n_harmonics}) and J0, J1, J2 of its size; got mask "
-            f"{mask.shape}, {J0.shape}, {J1.shape}, {J2.shape}"
+            f"H={n_harmonics}), J0, J1, J2 of its size and algebraic None or of its size; "
+            f"got mask {mask.shape}, {block.J0.shape}, {block.J1.shape}, {block.J2.shape}, "
+            f"algebraic {algebraic.shape}"
         )
-    return J0, J1, J2, mask
+    return HillBlock(block.J0, block.J1, block.J2, mask, algebraic)
 
 
-def _block_spectrum(method, block, k, shift, omega, n):
+def _block_spectrum(method, block: HillBlock, k, shift, omega, n):
     """Eigenvalues of one block and their eigenvectors in the full basis (zeros outside
-    the block)."""
-    J0, J1, J2, mask = block
-    k = min(k, 2 * int(mask.sum()) - 2)
+    the block and at its algebraic unknowns)."""
+    unknowns = np.flatnonzero(block.mask)[~block.algebraic]
+    k = min(k, 2 * unknowns.size - 2)
     try:
-        lam, P = _spectrum(method, J0, J1, J2, shift, k)
+        lam, P = _spectrum(method, block, shift, k)
     except (RuntimeError, np.linalg.LinAlgError) as err:  # shift on an eigenvalue
         nudged = shift + SHIFT_NUDGE * omega
         log.info("Hill: Q(sigma) singular at sigma=%g (%s); retrying at %g", shift, err, nudged)
-        lam, P = _spectrum(method, J0, J1, J2, nudged, k)
+        lam, P = _spectrum(method, block, nudged, k)
     full = np.zeros((n, P.shape[1]), dtype=complex)
-    full[mask] = P
+    full[unknowns] = P
     return lam, full
 
 
@@ -296,30 +338,63 @@ def spectral_centroids(P: np.ndarray, n_dof: int, n_harmonics: int) -> np.ndarra
     return np.sum(k * (plus - minus), axis=0) / np.where(total > 0, total, 1.0)
 
 
-def _shifted_operator(J0, J1, J2, sigma: float):
-    """Factorised Q(sigma) = J0 + sigma J1 + sigma^2 J2 and the two blocks of
-    (A - sigma B)^{-1} B:  z1 = -Q^{-1} ((J1 + sigma J2) y1 + J2 y2), z2 = y1 + sigma z1
-    (Eq. H2). Sparse LU with the minimum-degree ordering of A^T + A, which suits the
-    block-banded harmonic-balance matrices (half the time of COLAMD at 16 elements)."""
-    if not sp.issparse(J0):  # a dense condensed block (solvers.linalg)
-        J1, J2 = _dense(J1), _dense(J2)
-    Q = J0 if sigma == 0 else J0 + sigma * J1 + sigma**2 * J2
-    L1 = J1 if sigma == 0 else J1 + sigma * J2
+def _shifted_operator(J0, J1, J2, algebraic: np.ndarray, sigma: float):
+    """Factorised Q(sigma) = J0 + sigma J1 + sigma^2 J2 and L1 = J1 + sigma J2, the two
+    blocks of (A - sigma B)^{-1} B:  z1 = -Q^{-1} ((J1 + sigma J2) y1 + J2 y2),
+    z2 = y1 + sigma z1 (Eq. H2). With ``algebraic`` unknowns (Eq. H3) Q is the
+    uncondensed matrix, factorised by fronts with them condensed in them; else a sparse
+    Q by SuperLU with the minimum-degree ordering of A^T + A, which suits the
+    block-banded harmonic-balance matrices (half the time of COLAMD), a dense one by
+    LU."""
+    Q = J0 if sigma == 0 else combine((1.0, J0), (sigma, J1), (sigma**2, J2))
+    L1 = J1 if sigma == 0 else combine((1.0, J1), (sigma, J2))
+    if algebraic.any():
+        return _refined_solve(factorization(sp.csr_matrix(Q), np.flatnonzero(algebraic)), Q), L1
     if sp.issparse(Q):
         return spla.splu(sp.csc_matrix(Q), permc_spec="MMD_AT_PLUS_A").solve, L1
-    return factorization(with_substructures(Q, J0)).solve, L1
+    return factorization(Q).solve, L1
 
 
-def _spectrum(method, J0, J1, J2, sigma, k):
+def _refined_solve(lu, Q):
+    """The solve of the frontal LU of Q with its step of iterative refinement
+    (solvers.linalg.frontal) taking the residual with Q without its stored zeros (a third
+    of the entries of the FE beam's uncondensed Q(0): harmonics its tangents do not
+    couple). Without the refinement the multipliers of the 4-element branch move by up
+    to 8e-7; with it a second step moves them by 1e-11 away from a fold."""
+    residual_matrix = _without_zeros(Q)
+
+    def solve(b):
+        x = lu.unrefined_solve(b)
+        return x + lu.unrefined_solve(b - residual_matrix @ x)
+
+    return solve
+
+
+def _spectrum(method, block: HillBlock, sigma, k):
     if method == "dense":
-        return _dense_spectrum(J0, J1, J2, sigma)
-    return _sparse_spectrum(J0, J1, J2, sigma, k)
+        return _dense_spectrum(*_condensed(block), sigma)
+    return _sparse_spectrum(block, sigma, k)
+
+
+def _condensed(block: HillBlock) -> tuple:
+    """Dense J0', J1', J2' of the block's non-algebraic unknowns (Eq. H3: J0' + lambda
+    J1' + lambda^2 J2' = Q')."""
+    J0, J1, J2 = (_dense(J) for J in block[:3])
+    y = block.algebraic
+    if not y.any():
+        return J0, J1, J2
+    q = ~y
+    coupling = J0[np.ix_(q, y)] / np.diag(J0)[y]  # J0_qy J0_yy^-1
+    return (
+        J0[np.ix_(q, q)] - coupling @ J0[np.ix_(y, q)],
+        J1[np.ix_(q, q)] - coupling @ J1[np.ix_(y, q)],
+        J2[np.ix_(q, q)],
+    )
 
 
 def _dense_spectrum(J0, J1, J2, sigma):
-    J0, J1, J2 = (_dense(J) for J in (J0, J1, J2))
     n = J0.shape[0]
-    solve, L1 = _shifted_operator(J0, J1, J2, sigma)
+    solve, L1 = _shifted_operator(J0, J1, J2, np.zeros(n, dtype=bool), sigma)
     z1 = -solve(np.hstack([L1, J2]))  # Eq. (H2) on identity
     z2 = np.hstack([np.eye(n), np.zeros((n, n))]) + sigma * z1
     mu, Z = scipy.linalg.eig(np.vstack([z1, z2]), check_finite=False)
@@ -328,24 +403,29 @@ def _dense_spectrum(J0, J1, J2, sigma):
     return lam, Z[:n]
 
 
-def _sparse_spectrum(J0, J1, J2, sigma, k):
-    J0, J1, J2 = (J if isinstance(J, np.ndarray) else sp.csr_matrix(J) for J in (J0, J1, J2))
-    if sp.issparse(J2):
-        J2 = J2.copy()
-        J2.eliminate_zeros()  # a constant mass gives a block-diagonal G[M]
-    n = J0.shape[0]
-    solve, L1 = _shifted_operator(J0, J1, J2, sigma)
+def _sparse_spectrum(block: HillBlock, sigma, k):
+    """The k eigenvalues of Eq. (H1) nearest sigma (ARPACK on the shift-inverted linear
+    form of the non-algebraic unknowns, Eqs. H2, H3) and their eigenvectors there."""
+    J0, J1, J2 = (
+        J if isinstance(J, np.ndarray) or sp.isspmatrix_csr(J) else sp.csr_matrix(J)
+        for J in block[:3]
+    )
+    solve, L1 = _shifted_operator(J0, J1, J2, block.algebraic, sigma)
+    L1, J2 = (_without_zeros(J) for J in (L1, J2))
+    q = np.flatnonzero(~block.algebraic)
+    n, n_q = J0.shape[0], q.size
+    y1, y2 = np.zeros(n), np.zeros(n)  # the block's unknowns, zero at the algebraic ones
 
     def matvec(y):
         y = np.asarray(y).ravel()
-        y1, y2 = y[:n], y[n:]
-        z1 = -solve(L1 @ y1 + J2 @ y2)
-        return np.concatenate([z1, y1 + sigma * z1])
+        y1[q], y2[q] = y[:n_q], y[n_q:]
+        z1 = -solve(L1 @ y1 + J2 @ y2)[q]
+        return np.concatenate([z1, y[:n_q] + sigma * z1])
 
-    op = spla.LinearOperator((2 * n, 2 * n), matvec=matvec, dtype=float)
-    v0 = np.ones(2 * n) / np.sqrt(2 * n)  # deterministic start vector
+    op = spla.LinearOperator((2 * n_q, 2 * n_q), matvec=matvec, dtype=float)
+    v0 = np.ones(2 * n_q) / np.sqrt(2 * n_q)  # deterministic start vector
     try:
-        mu, Z = spla.eigs(op, k=k, which="LM", v0=v0, tol=1e-12, maxiter=50 * n)
+        mu, Z = spla.eigs(op, k=k, which="LM", v0=v0, tol=ARPACK_TOL, maxiter=50 * n_q)
     except spla.ArpackNoConvergence as err:  # keep the converged pairs
         log.warning(
             "Hill: ARPACK converged %d of %d eigenvalues; using those", len(err.eigenvalues), k
@@ -353,7 +433,18 @@ def _sparse_spectrum(J0, J1, J2, sigma, k):
         mu, Z = err.eigenvalues, err.eigenvectors
         if len(mu) == 0:
             raise ConvergenceFailure("Hill's method: ARPACK converged no eigenvalue") from err
-    return sigma + 1.0 / mu, Z[:n]
+    return sigma + 1.0 / mu, Z[:n_q]
+
+
+def _without_zeros(J):
+    """J without its stored zeros: the harmonic-balance matrices share the pattern of J0,
+    where G[M] of a constant mass is block-diagonal and G[C] of the FE beam's damping
+    holds a fraction of it, and every product walks the stored entries."""
+    if not sp.issparse(J):
+        return J
+    J = J.copy()
+    J.eliminate_zeros()
+    return J
 
 
 def _dense(J) -> np.ndarray:

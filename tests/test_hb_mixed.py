@@ -1,5 +1,6 @@
-"""Harmonic balance of the mixed finite-element form (fem.model ``mixed``) and the
-condensed Hill problem (solvers.hb Eq. HB6); stability filled on a finished branch."""
+"""Harmonic balance of the mixed finite-element form (fem.model ``mixed``) and its
+condensed Hill problem (solvers.hb Eq. HB6, solved by fronts: solvers.hill Eq. H3);
+stability filled on a finished branch."""
 
 from __future__ import annotations
 
@@ -12,10 +13,8 @@ from fem.statics import static_equilibrium
 from physics.case import Case
 from solvers import linalg
 from solvers.hb import HarmonicBalanceProblem, fill_stability
-from solvers.linalg import condensed as condensation
-from solvers.linalg import substructures, to_dense
+from solvers.linalg import to_dense
 from solvers.linalg.lu import DenseLU
-from solvers.linalg.patterns import stored
 
 
 def _bent_state(problem, beam):
@@ -88,26 +87,58 @@ def test_unrefined_frontal_solve_is_close_and_refinement_restores_it(mixed_probl
 
 @pytest.mark.parametrize("lam", [0.3, 0.2 + 1.1j, -0.7j])
 def test_condensed_hill_problem_is_the_schur_complement(mixed_problem, lam):
-    """Hill's quadratic Q(lam) = J0 + lam J1 + lam^2 J2 on the nodal DOFs (Eq. HB6) equals
-    the Schur complement of the resultants in the uncondensed Q(lam) (both subspaces),
-    to 1e-12 relative."""
-    beam, problem, x = mixed_problem
-    entry = problem._linearisation(x, 3.7)
-    w = problem.frequency(3.7)
-    for subspace, (J0, J1, J2, mask) in zip(("kept", "dropped"), problem.hill_matrices(x, 3.7)):
-        full = [
-            problem._assembly.block(entry, subspace, subspace, name, w).toarray()
-            for name in ("J0", "J1", "J2")
-        ]
-        Q = full[0] + lam * full[1] + lam**2 * full[2]
-        masks = problem._space.masks
+    """Hill's quadratic on the nodal DOFs, J0' + lam J1' + lam^2 J2' of the blocks' dense
+    condensation (solvers.hill Eq. H3, the dense path), equals the Schur complement of the
+    resultants in the uncondensed Q(lam) of the blocks (both subspaces), to 1e-12
+    relative; the blocks mark exactly the harmonics of the resultants as algebraic."""
+    from solvers.hill import _condensed
+
+    _, problem, x = mixed_problem
+    masks = problem._space.masks
+    for subspace, block in zip(("kept", "dropped"), problem.hill_matrices(x, 3.7)):
+        J0, J1, J2 = (to_dense(J) for J in block[:3])
+        Q = J0 + lam * J1 + lam**2 * J2
         is_q = masks[subspace + "_q"][masks[subspace]]
+        assert np.array_equal(block.algebraic, ~is_q)
         Qqq, Qqy = Q[np.ix_(is_q, is_q)], Q[np.ix_(is_q, ~is_q)]
         Qyq, Qyy = Q[np.ix_(~is_q, is_q)], Q[np.ix_(~is_q, ~is_q)]
         schur = Qqq - Qqy @ np.linalg.solve(Qyy, Qyq)
-        condensed = to_dense(J0) + lam * to_dense(J1) + lam**2 * to_dense(J2)
+        C0, C1, C2 = _condensed(block)
+        condensed = C0 + lam * C1 + lam**2 * C2
         assert np.max(np.abs(condensed - schur)) < 1e-12 * np.max(np.abs(schur))
-        assert mask.sum() == is_q.sum()
+
+
+@pytest.mark.parametrize("shift", [0.0, 0.37])
+def test_hill_by_fronts_equals_hill_of_the_condensed_matrices(mixed_problem, shift):
+    """The sparse path's shift-invert solves by fronts on the uncondensed blocks
+    (solvers.linalg.frontal, the resultants condensed inside each element) give the
+    exponents, and so the multipliers, of the same path on the explicitly condensed
+    matrices (Eq. H3, SuperLU), to 1e-10 relative, at the default shift and off it;
+    and the eigenvectors' zeros at the resultants leave the centroids those of the
+    condensed problem."""
+    from solvers.hill import HillBlock, HillOptions, _condensed, hill_floquet
+
+    _, problem, x = mixed_problem
+    options = HillOptions(method="sparse", n_eigs=12, shift=shift)
+    blocks = problem.hill_matrices(x, 3.7)
+    condensed = [
+        HillBlock(
+            *(sp.csr_matrix(J) for J in _condensed(block)),
+            np.flatnonzero(block.mask)[~block.algebraic],
+        )
+        for block in blocks
+    ]
+    masks = [np.zeros(problem.n_full, dtype=bool) for _ in condensed]
+    for mask, block in zip(masks, condensed):
+        mask[block.mask] = True
+    condensed = [block._replace(mask=mask) for block, mask in zip(condensed, masks)]
+    w = problem.frequency(3.7)
+    by_fronts = hill_floquet(blocks, problem.n_dof, problem.n_harmonics, w, options)
+    direct = hill_floquet(condensed, problem.n_dof, problem.n_harmonics, w, options)
+    assert by_fronts.exponents.size == direct.exponents.size > 0
+    scale = np.max(np.abs(direct.exponents))
+    assert np.max(np.abs(by_fronts.exponents - direct.exponents)) < 1e-10 * scale
+    assert np.max(np.abs(by_fronts.centroids - direct.centroids)) < 1e-8
 
 
 def test_fill_stability_equals_hill_at_every_point():
@@ -152,46 +183,6 @@ def test_mixed_fe_branch_closes_at_20_harmonics():
     assert counters["n_newton"] / counters["n_steps"] <= 4.0
 
 
-def test_schur_pattern_by_kernel_is_the_product_of_the_patterns(mixed_problem):
-    """The pattern of the condensed Hill matrices (solvers.linalg.condensed
-    _schur_pattern, summed by the Schur kernel on ones) equals that of
-    A_rr + A_ry A_yr from scipy's product of the stored patterns."""
-    _, problem, x = mixed_problem
-    A = sp.csr_matrix(problem.jacobian(x, 3.7)[0])
-    y = np.asarray(problem.eliminable)
-    r = np.setdiff1d(np.arange(A.shape[0]), y)
-    A_rr, A_ry, A_yr = A[r][:, r], sp.csc_matrix(A[r][:, y]), A[y][:, r]
-    by_kernel = condensation._schur_pattern(A_rr, A_ry, A_yr, *condensation._cached_groups(A_yr))
-    by_product = stored(A_rr) + stored(A_ry) @ stored(A_yr)
-    assert np.array_equal(by_kernel.toarray(), by_product.toarray() != 0)
-
-
-def test_hill_by_substructures_equals_hill_by_dense_lu(mixed_problem, monkeypatch):
-    """The shift-invert Hill problem (sparse path) of the mixed beam factorised by
-    substructures (solvers.linalg.lu.SubstructuredLU, the plan carried by the condensed J0)
-    gives the exponents of the dense LU to 1e-10 relative."""
-    from solvers.hill import HillOptions
-
-    beam, _, x = mixed_problem
-    problem = HarmonicBalanceProblem(
-        beam,
-        n_harmonics=4,
-        p=2,
-        odd_dofs=beam.lateral_dofs,
-        hill=HillOptions(method="sparse", n_eigs=12),
-    )
-    monkeypatch.setattr(condensation, "DENSE_FILL", 0.0)
-    exponents = []
-    for gain in (1.0, 0.0):
-        monkeypatch.setattr(substructures, "SUBSTRUCTURE_GAIN", gain)
-        monkeypatch.setattr(condensation, "_SUBSTRUCTURES", {})
-        problem._linearisation_key = None
-        J0 = problem.hill_matrices(x, 3.7)[0][0]
-        assert (getattr(J0, "substructures", None) is not None) == (gain == 1.0)
-        exponents.append(np.sort_complex(problem.hill(x, 3.7).exponents))
-    assert np.max(np.abs(exponents[0] - exponents[1])) < 1e-10 * np.max(np.abs(exponents[1]))
-
-
 def test_arclength_of_a_field_does_not_grow_with_the_mesh():
     """The arclength norm of branch_problem (analysis.frc_hb arclength_weights) of one
     field, a bent state sampled at 4 and at 16 elements of order 4: equal to 5 % (two
@@ -213,19 +204,3 @@ def test_arclength_of_a_field_does_not_grow_with_the_mesh():
     assert norms[16][0] == pytest.approx(norms[4][0], rel=0.05)
     assert norms[16][1] == pytest.approx(2.0 * norms[4][1], rel=0.05)
     assert branch_problem(ModalBeam(Case.paper(level=0.20), 2), 4).arclength_scale is None
-
-
-def test_sparse_schur_complement_is_the_sparse_product(mixed_problem, monkeypatch):
-    """Above DENSE_SCHUR_MAX the Schur complement is summed as CSR one block product per
-    group of resultants: equal to scipy's A_rr - A_ry D^-1 A_yr to 1e-14 relative."""
-    _, problem, x = mixed_problem
-    monkeypatch.setattr(condensation, "DENSE_SCHUR_MAX", 0)
-    A = sp.csr_matrix(problem.jacobian(x, 3.7)[0])
-    y = np.asarray(problem.eliminable)
-    r = np.setdiff1d(np.arange(A.shape[0]), y)
-    A_rr, A_ry, A_yr = A[r][:, r], A[r][:, y], A[y][:, r]
-    d = A.diagonal()[y]
-    exact = (A_rr - A_ry @ sp.diags(1.0 / d) @ A_yr).toarray()
-    S = linalg.schur_complement(A_rr, A_ry, d, A_yr)
-    assert sp.issparse(S)
-    assert np.max(np.abs(S.toarray() - exact)) < 1e-14 * np.max(np.abs(exact))

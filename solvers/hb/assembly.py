@@ -27,8 +27,10 @@ rows hold no acceleration and the other rows no rate of y, so with S = J0_yy^{-1
 
     J0' = J0_qq - J0_qy S J0_yq,  J1' = J1_qq - J0_qy S J1_yq,  J2' = J2_qq,    # Eq. (HB6)
 
-the exact Hill problem of the other DOFs, without the infinite eigenvalues of the
-massless rows and with fewer unknowns.
+is the exact Hill problem of the other DOFs, without the infinite eigenvalues of the
+massless rows and with fewer unknowns. The blocks are given to solvers.hill uncondensed,
+with their algebraic unknowns marked (its Eq. H3): J0' is dense within every element,
+and its sparse path solves with the uncondensed matrix by fronts instead.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from solvers._hb_kernels import galerkin_pattern
 from solvers.hb.basis import FourierBasis, nonzero_rows
 from solvers.hb.sampling import Tangents, sample_tangents
 from solvers.hb.subspace import CoefficientSpace
-from solvers.linalg import read_only, schur_complement
+from solvers.linalg import read_only
 
 #: The Hill matrices (solvers.hill Eq. H1; J0 is the Jacobian HB3) as sums of
 #: factor G[X] D^order over the tangents X = K (dr/dq), C (dr/dv), M (dr/da).
@@ -82,33 +84,6 @@ class GalerkinAssembly:
             "tables": tables,
             "nonzero": {name: nonzero_rows(t) for name, t in tables.items()},
         }
-
-    def hill_block(self, entry: dict, subspace: str, name: str, w: float):
-        """Hill's matrix ``name`` (J0, J1, J2) on the non-algebraic DOFs of ``subspace``
-        ("kept": the symmetric subspace HB5, or the whole basis; "dropped": its
-        complement), with the algebraic DOFs of the same subspace condensed out
-        (Eq. HB6). Sparse (CSR) for a sparse tangent pattern, else dense."""
-        q = subspace + "_q"
-        J = self.block(entry, q, q, name, w)
-        if not self.space.algebraic.any() or name == "J2":
-            return J
-        key = ("condensed", name, subspace)
-        if key not in entry:
-            y = subspace + "_y"
-            d = self._y_diagonal(y)
-            J_qy = self.block(entry, q, y, "J0", w)
-            J_yq = self.block(entry, y, q, name, w)
-            if sp.issparse(J):
-                entry[key] = schur_complement(J, J_qy, d, J_yq)
-            else:
-                entry[key] = J - (J_qy / d) @ J_yq
-        return entry[key]
-
-    def _y_diagonal(self, y: str) -> np.ndarray:
-        """The J0 block of the algebraic DOFs of ``y``, diagonal by the contract of
-        Eq. (HB6): rows g - y give -residual_scale dof_scale of each coefficient's DOF."""
-        dof = np.flatnonzero(self.space.masks[y]) // self.basis.m
-        return -(self.residual_scale * self.dof_scale)[dof]
 
     def block(self, entry: dict, rows: str, cols: str, name: str, w: float):
         """Hill's matrix ``name`` (J0, J1, J2: sum of factor G[X] D^order, Eqs. HB3, H1)

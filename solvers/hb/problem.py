@@ -45,7 +45,7 @@ from solvers.hb.maxima import orbit_maxima, series_maxima
 from solvers.hb.newton import HBSolution, newton_at
 from solvers.hb.sampling import Tangents, apply_sampled, sample_residual, sample_tangents
 from solvers.hb.subspace import CoefficientSpace
-from solvers.hill import HillOptions, HillResult, hill_floquet
+from solvers.hill import HillBlock, HillOptions, HillResult, hill_floquet
 from solvers.observables import maximum_keys, orbit_observables_of
 from solvers.options import check_integer
 from solvers.protocol import with_parameter
@@ -361,17 +361,23 @@ class HarmonicBalanceProblem:
     # --- analysis of a solution ----------------------------------------------------
     def hill_matrices(self, x: np.ndarray, lam: float) -> list:
         """Hill's problem (solvers.hill Eq. H1) in the scaled full basis, as a list of
-        (J0, J1, J2, mask) diagonal blocks: one block of the unknowns (the whole basis),
-        or with ``odd_dofs`` the symmetric subspace (HB5) and its complement, which the
-        linearisation about a symmetric orbit does not couple. Both are kept:
-        perturbations that break the symmetry belong to the stability question. The J0
-        block of the unknowns is the Jacobian the corrector just used."""
+        :class:`~solvers.hill.HillBlock` diagonal blocks: one block of the unknowns (the
+        whole basis), or with ``odd_dofs`` the symmetric subspace (HB5) and its
+        complement, which the linearisation about a symmetric orbit does not couple.
+        Both are kept: perturbations that break the symmetry belong to the stability
+        question. The harmonics of algebraic DOFs stay in the blocks, marked (Eq. HB6,
+        solvers.hill Eq. H3); the J0 block of the unknowns is the Jacobian the corrector
+        just used."""
         entry = self._linearisation(x, lam)
         w = self.frequency(lam)
         subspaces = ("kept", "dropped") if self.symmetric else ("kept",)
+        masks = self._space.masks
         return [
-            tuple(self._assembly.hill_block(entry, name, J, w) for J in ("J0", "J1", "J2"))
-            + (self._space.masks[name + "_q"],)
+            HillBlock(
+                *(self._assembly.block(entry, name, name, J, w) for J in ("J0", "J1", "J2")),
+                masks[name],
+                self._space.algebraic[masks[name]] if self.has_algebraic else None,
+            )
             for name in subspaces
         ]
 

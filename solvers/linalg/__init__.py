@@ -4,28 +4,20 @@
 - :mod:`solvers.linalg.solve`: :func:`factorization` (the factorisation that suits a
   matrix), :func:`linear_solve`, :func:`factorize`, :func:`chord_solver`,
   :func:`combine`;
-- :mod:`solvers.linalg.lu`: the factorisations (dense LU, banded sparse LU, dense LU by
-  substructures);
+- :mod:`solvers.linalg.lu`: the factorisations (dense LU, banded sparse LU);
 - :mod:`solvers.linalg.frontal`: the LU by fronts of the mixed finite-element Jacobian
   (its resultants condensed inside each element), at a cost linear in the mesh, with
   its separator factorised by :mod:`solvers.linalg.banded`;
-- :mod:`solvers.linalg.condensed`: static condensation of unknowns with a diagonal block
-  (the resultants of the mixed finite-element form), :func:`schur_complement`;
-- :mod:`solvers.linalg.substructures`: the substructuring plans a dense matrix carries
-  (:func:`with_substructures`);
 - :mod:`solvers.linalg.patterns`: the caches keyed by sparsity patterns and
   :func:`bordered_matrix`.
 """
 
-from solvers.linalg.condensed import schur_complement
 from solvers.linalg.lu import DENSE_SOLVE_MAX, to_dense
 from solvers.linalg.patterns import bordered_matrix, read_only
 from solvers.linalg.solve import chord_solver, combine, factorization, factorize, linear_solve
-from solvers.linalg.substructures import SubstructuredArray, with_substructures
 
 __all__ = [
     "DENSE_SOLVE_MAX",
-    "SubstructuredArray",
     "bordered_matrix",
     "chord_solver",
     "combine",
@@ -33,7 +25,5 @@ __all__ = [
     "factorize",
     "linear_solve",
     "read_only",
-    "schur_complement",
     "to_dense",
-    "with_substructures",
 ]

@@ -1,9 +1,7 @@
-"""The factorisations: dense LU (LAPACK), banded sparse LU (SuperLU) and dense LU by
-substructures, each an object with ``solve(b, transposed=False)`` and ``slogdet()``.
-
-The condensed LU of the mixed finite-element form (solvers.linalg.condensed) factorises
-its Schur complement with one of these (:func:`plain_factorization`), and
-solvers.linalg.factorization chooses among all four.
+"""The factorisations without condensation: dense LU (LAPACK) and banded sparse LU
+(SuperLU), each an object with ``solve(b, transposed=False)`` and ``slogdet()``;
+solvers.linalg.factorization chooses between them and the frontal LU
+(solvers.linalg.frontal).
 """
 
 from __future__ import annotations
@@ -15,7 +13,6 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
 from solvers.linalg.patterns import by_pattern
-from solvers.linalg.substructures import Substructures
 
 #: Below this size a sparse system is solved densely: LAPACK on a 48 x 48 matrix costs
 #: about 40 us, SuperLU with the CSC conversion about 100 us (benchmarks/bench_fem.py).
@@ -105,63 +102,6 @@ class DenseLU:
         return float(sign), float(np.sum(np.log(np.abs(diag))))
 
 
-class SubstructuredLU:
-    """LU of a dense matrix A by :class:`Substructures`: with I a substructure, B its
-    neighbours in the separator s,
-
-        X_I = A_II^-1 A_IB,   S = A_ss - sum_I A_BI X_I,   det A = det S prod det A_II,
-
-    exact (the substructures couple only through their neighbours). The 4-element, order-4
-    FE harmonic balance (H = 30) factorises its 2432 condensed unknowns and the border as
-    four blocks of 363-484 and a separator of 364 (the three inner element ends and the
-    border)."""
-
-    def __init__(self, A: np.ndarray, plan: Substructures):
-        self.plan, A = plan, np.asarray(A).view(np.ndarray)
-        s = plan.separator
-        S = A[np.ix_(s, s)]
-        self.blocks = []
-        for I, B in zip(plan.interiors, plan.boundaries):
-            lu = DenseLU(A[np.ix_(I, I)])
-            X = lu.solve(A[np.ix_(I, s[B])])
-            A_BI = A[np.ix_(s[B], I)]
-            S[np.ix_(B, B)] -= A_BI @ X
-            self.blocks.append((lu, X, A_BI))
-        self.separator = DenseLU(S)
-
-    def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
-        """A^-1 b, or A^-T b when ``transposed``."""
-        b = np.asarray(b, dtype=float)
-        x = np.empty_like(b)
-        s = self.plan.separator
-        b_s = b[s].copy()
-        inner = []
-        for I, B, (lu, X, A_BI) in zip(self.plan.interiors, self.plan.boundaries, self.blocks):
-            if transposed:
-                b_s[B] -= X.T @ b[I]
-            else:
-                y = lu.solve(b[I])
-                b_s[B] -= A_BI @ y
-                inner.append(y)
-        x[s] = x_s = self.separator.solve(b_s, transposed)
-        for k, (I, B, (lu, X, A_BI)) in enumerate(
-            zip(self.plan.interiors, self.plan.boundaries, self.blocks)
-        ):
-            x[I] = (
-                lu.solve(b[I] - A_BI.T @ x_s[B], transposed=True)
-                if transposed
-                else inner[k] - X @ x_s[B]
-            )
-        return x
-
-    def slogdet(self):
-        sign, logdet = self.separator.slogdet()
-        for lu, _, _ in self.blocks:
-            block_sign, block_logdet = lu.slogdet()
-            sign, logdet = sign * block_sign, logdet + block_logdet
-        return sign, logdet
-
-
 def _permutation_sign(perm: np.ndarray) -> float:
     """(-1)^(n - number of cycles) of a permutation."""
     seen = np.zeros(perm.size, dtype=bool)
@@ -183,12 +123,9 @@ def to_dense(A) -> np.ndarray:
 
 def plain_factorization(A):
     """The factorisation of A without condensation: banded sparse LU above
-    DENSE_SOLVE_MAX, by substructures for a SubstructuredArray that has them
-    (solvers.linalg.substructures), else dense LU."""
+    DENSE_SOLVE_MAX, else dense LU."""
     if sp.issparse(A) and A.shape[0] > DENSE_SOLVE_MAX:
         return BandLU(A)
-    if getattr(A, "substructures", None) is not None:
-        return SubstructuredLU(A, A.substructures)
     return DenseLU(A)
 
 
@@ -196,7 +133,6 @@ __all__ = [
     "BandLU",
     "DENSE_SOLVE_MAX",
     "DenseLU",
-    "SubstructuredLU",
     "plain_factorization",
     "to_dense",
 ]

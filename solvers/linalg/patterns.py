@@ -1,8 +1,7 @@
 """Sparsity patterns and the caches keyed by them.
 
 A continuation factorises matrices of a few fixed patterns over and over (the Jacobian,
-its bordered system, their condensed and substructured forms): what depends on the
-pattern only (an ordering, a grouping of rows, a condensation or substructuring plan, the
+its bordered system): what depends on the pattern only (an ordering, a frontal plan, the
 bordered pattern itself) is built once and cached by the pattern, at most
 :data:`ORDERING_CACHE` entries per cache, shared by the threads of a process.
 """
@@ -73,25 +72,6 @@ def pattern_key(m) -> tuple:
     )
 
 
-def pattern_groups(A) -> tuple:
-    """Rows of a CSR matrix grouped by identical column patterns, as (pointer, rows)
-    arrays."""
-    groups: dict = {}
-    for i in range(A.shape[0]):
-        groups.setdefault(A.indices[A.indptr[i] : A.indptr[i + 1]].tobytes(), []).append(i)
-    rows = list(groups.values())
-    return (
-        np.cumsum([0] + [len(g) for g in rows]).astype(np.int64),
-        np.concatenate(rows).astype(np.int64),
-    )
-
-
-def stored(A):
-    """The pattern of the stored entries of a sparse matrix, as ones."""
-    A = sp.csr_matrix(A)
-    return sp.csr_matrix((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
-
-
 _BORDERS: dict = {}
 
 
@@ -125,8 +105,6 @@ __all__ = [
     "by_pattern",
     "cached",
     "exact_cached",
-    "pattern_groups",
     "pattern_key",
     "read_only",
-    "stored",
 ]

@@ -15,8 +15,7 @@ def factorization(A, eliminate=None):
     """The factorisation of A that suits it (an object with ``solve(b)`` and
     ``slogdet()``): by fronts with the unknowns ``eliminate`` (whose block is diagonal)
     condensed in them when it names any (solvers.linalg.frontal), else banded sparse LU
-    above DENSE_SOLVE_MAX, by substructures for a SubstructuredArray that has them,
-    dense LU otherwise (solvers.linalg.lu)."""
+    above DENSE_SOLVE_MAX, dense LU otherwise (solvers.linalg.lu)."""
     if eliminate is not None and len(eliminate) and sp.issparse(A):
         return FrontalLU(A, eliminate)
     return plain_factorization(A)
