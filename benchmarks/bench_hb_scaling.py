@@ -10,7 +10,9 @@ Two measurements per mesh, one thread each:
 
 - a Newton step in-process (CPU time, best of 3, after a warm-up): the residual, the Jacobian
   (HB3) and its bordered factorisation (solvers.linalg.frontal), one solve, at a large
-  lateral state of the mixed beam at 0.20 g (benchmarks/bench_hb.py lateral_state);
+  lateral state of the mixed beam at 0.20 g (benchmarks/bench_hb.py lateral_state); and
+  one evaluation of Hill's stability there (solvers.hill, both blocks, the linearisation
+  assembled afresh; best of 2) with the shift-invert solves it took;
 - the branch as a new user runs it, a whole process: ``beamcheck frc --model fem
   --elements N --order 4 --harmonics 30 --level 0.20 --json`` (interpreter start, imports
   and compiled kernels loaded from their cache included), ``--repeat`` times with the
@@ -47,6 +49,7 @@ from bench_hb import best_of, lateral_state  # noqa: E402
 from analysis.models import ModelSpec  # noqa: E402
 from fem.model import FEBeam  # noqa: E402
 from physics.case import Case  # noqa: E402
+from solvers import hill as hill_module  # noqa: E402
 from solvers.hb import HarmonicBalanceProblem  # noqa: E402
 from solvers.linalg import bordered_matrix, factorization  # noqa: E402
 from solvers.provenance import provenance  # noqa: E402
@@ -78,7 +81,31 @@ def newton_step(n_el: int) -> dict:
     out["factorisation_s"], lu = best_of(factorise, clock=time.process_time)
     out["solve_s"], _ = best_of(lambda: lu.solve(np.ones(J.shape[0] + 1)), clock=time.process_time)
     out["newton_step_s"] = out["jacobian_s"] + out["factorisation_s"] + out["solve_s"]
+    out["hill_s"], out["hill_solves"] = min(hill_evaluation(problem, x, Omega) for _ in range(2))
     return out
+
+
+def hill_evaluation(problem, x, Omega) -> tuple:
+    """(CPU seconds, shift-invert solves) of Hill's method at (x, Omega), its blocks
+    assembled from a fresh linearisation."""
+    solves = []
+    eigs = hill_module.spla.eigs
+
+    def counted(op, **options):
+        def matvec(v):
+            solves.append(1)
+            return op.matvec(v)
+
+        return eigs(hill_module.spla.LinearOperator(op.shape, matvec, dtype=float), **options)
+
+    hill_module.spla.eigs = counted
+    try:
+        start = time.process_time()
+        problem._linearisation_key = None
+        problem.hill(x, Omega)
+        return time.process_time() - start, len(solves)
+    finally:
+        hill_module.spla.eigs = eigs
 
 
 def branch_command(n_el: int) -> list:
@@ -160,7 +187,7 @@ def main(argv=None) -> int:
     steps = {n: newton_step(n) for n in meshes}
     figures = []
     print(
-        f"{'n_el':>4} {'unknowns':>8} {'Newton step':>11} {'points':>6} {'steps':>5} "
+        f"{'n_el':>4} {'unknowns':>8} {'Newton step':>11} {'Hill':>7} {'points':>6} {'steps':>5} "
         f"{'Newton':>6} {'Jacobians':>9} {'s/step':>7} {'process':>8} {'CPU':>7} "
         f"{'CPU/step':>8}"
     )
@@ -186,7 +213,7 @@ def main(argv=None) -> int:
             )
         figures.append(row)
         print(
-            f"{n:>4} {row['unknowns']:>8} {row['newton_step_s']:>10.3f}s "
+            f"{n:>4} {row['unknowns']:>8} {row['newton_step_s']:>10.3f}s {row['hill_s']:>6.2f}s "
             f"{row.get('points', '-'):>6} {row.get('steps', '-'):>5} "
             f"{row.get('newton', '-'):>6} {row.get('jacobians', '-'):>9} "
             f"{row.get('branch_s_per_step', float('nan')):>7.3f} "
@@ -200,6 +227,7 @@ def main(argv=None) -> int:
             "n_el": r["n_el"],
             "to_n_el": first["n_el"],
             "newton_step": r["newton_step_s"] / first["newton_step_s"],
+            "hill": r["hill_s"] / first["hill_s"],
             **(
                 {
                     "process_wall": r["process_wall_s"] / first["process_wall_s"],
@@ -215,6 +243,7 @@ def main(argv=None) -> int:
     ]
     fits = {
         "newton_step": exponent(meshes, [r["newton_step_s"] for r in figures]),
+        "hill": exponent(meshes, [r["hill_s"] for r in figures]),
         "branch_s_per_step": exponent(meshes, [r.get("branch_s_per_step") for r in figures]),
         "process_cpu_s_per_step": exponent(
             meshes, [r.get("process_cpu_s_per_step") for r in figures]
@@ -222,7 +251,8 @@ def main(argv=None) -> int:
     }
     for r in ratios:
         print(
-            f"{r['n_el']:>4} / {r['to_n_el']} elements: Newton step x{r['newton_step']:.2f}"
+            f"{r['n_el']:>4} / {r['to_n_el']} elements: Newton step x{r['newton_step']:.2f}, "
+            f"Hill x{r['hill']:.2f}"
             + (
                 f", process wall x{r['process_wall']:.2f}, CPU x{r['process_cpu']:.2f}, "
                 f"points x{r['points']:.2f}"
@@ -245,7 +275,11 @@ def main(argv=None) -> int:
         "level_g_rms": LEVEL,
         "order": ORDER,
         "n_harmonics": HARMONICS,
-        "machine": {**machine(), "load_average_at_start": load_at_start},
+        "machine": {
+            **machine(),
+            "load_average_at_start": load_at_start,
+            "load_average_at_end": os.getloadavg(),
+        },
         "provenance": provenance(),
         "figures": figures,
         "ratios": ratios,
