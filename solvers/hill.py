@@ -38,7 +38,9 @@ beyond H w.
 
 Two paths (:class:`HillOptions`): "dense" computes the whole spectrum (small problems, e.g.
 the modal model), "sparse" only the ``n_eigs`` eigenvalues nearest the shift (ARPACK,
-shift-invert with a sparse LU of Q(sigma); the finite-element model), and reports, among
+shift-invert with a sparse LU of Q(sigma); the finite-element model, whose mixed form's
+resultants are eliminated inside the LU, Eq. H3 of :class:`HillBlock`, at a cost linear
+in the mesh: benchmarks/bench_hb_scaling.py), and reports, among
 the central copies found (|c| <= 1/2), the ``n_report`` of largest real part. Only central
 copies are used because the off-centre ones are less accurate: at a branch point of the
 FE trivial solution (16 elements, H = 20) the copy two harmonics away from lambda = -9e-9
@@ -54,7 +56,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -174,11 +176,11 @@ class HillBlock(NamedTuple):
         is on the block.
     """
 
-    J0: object
-    J1: object
-    J2: object
-    mask: np.ndarray | None
-    algebraic: np.ndarray | None = None
+    J0: Any
+    J1: Any
+    J2: Any
+    mask: Any
+    algebraic: Any = None
 
 
 def hill_floquet(
@@ -376,7 +378,7 @@ def _spectrum(method, block: HillBlock, sigma, k):
     return _sparse_spectrum(block, sigma, k)
 
 
-def _condensed(block: HillBlock) -> tuple:
+def _condensed(block: HillBlock) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Dense J0', J1', J2' of the block's non-algebraic unknowns (Eq. H3: J0' + lambda
     J1' + lambda^2 J2' = Q')."""
     J0, J1, J2 = (_dense(J) for J in block[:3])

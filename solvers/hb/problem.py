@@ -372,14 +372,12 @@ class HarmonicBalanceProblem:
         w = self.frequency(lam)
         subspaces = ("kept", "dropped") if self.symmetric else ("kept",)
         masks = self._space.masks
-        return [
-            HillBlock(
-                *(self._assembly.block(entry, name, name, J, w) for J in ("J0", "J1", "J2")),
-                masks[name],
-                self._space.algebraic[masks[name]] if self.has_algebraic else None,
-            )
-            for name in subspaces
-        ]
+        blocks = []
+        for name in subspaces:
+            J0, J1, J2 = (self._assembly.block(entry, name, name, J, w) for J in ("J0", "J1", "J2"))
+            algebraic = self._space.algebraic[masks[name]] if self.has_algebraic else None
+            blocks.append(HillBlock(J0, J1, J2, masks[name], algebraic))
+        return blocks
 
     def hill(self, x: np.ndarray, lam: float) -> HillResult:
         """Floquet exponents and multipliers over the response period by Hill's method."""
