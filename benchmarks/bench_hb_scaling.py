@@ -275,11 +275,7 @@ def main(argv=None) -> int:
         "level_g_rms": LEVEL,
         "order": ORDER,
         "n_harmonics": HARMONICS,
-        "machine": {
-            **machine(),
-            "load_average_at_start": load_at_start,
-            "load_average_at_end": os.getloadavg(),
-        },
+        "machine": {**machine(), "load_average_at_start": load_at_start},
         "provenance": provenance(),
         "figures": figures,
         "ratios": ratios,
