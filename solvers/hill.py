@@ -50,6 +50,9 @@ sigma = 0, so the slow, lightly damped families of the lowest modes, which decid
 stability, are among the eigenvalues nearest the shift; the heavily damped stiff families
 (axial, shear, higher bending modes of the FE model, |Re lambda| >> 1) are left out. The
 multipliers are exp(lambda T) over the response period T = 2 pi / w.
+
+The module is long because it is one method: its block structure, the two paths with the
+elimination of algebraic unknowns each needs, and the selection of copies both share.
 """
 
 from __future__ import annotations
