@@ -389,6 +389,35 @@ def test_symmetric_subspace_is_invariant_and_its_jacobian_exact():
     assert np.max(np.abs(dR - fd)) < 1e-6 * np.max(np.abs(dR))
 
 
+@pytest.mark.parametrize("model", ["modal", "fem"])
+def test_mirrored_half_of_the_samples_equals_sampling_them_all(model):
+    """On the symmetric subspace (HB5) the residual and tangents at phases theta + pi are
+    the mirror images of those at theta (solvers.hb.sampling): evaluating the first half
+    and mirroring equals evaluating all N samples, to round-off (1e-13 relative), for the
+    modal beam (every DOF odd) and the FE beam (u even), at a random symmetric orbit of
+    large amplitude, with the excitation on."""
+    from fem.model import FEBeam
+    from modal_model import ModalBeam
+    from physics.case import Case
+    from solvers.hb.sampling import sample_residual, sample_tangents
+
+    case = Case.paper(level=0.20, Omega=3.8)
+    beam = ModalBeam(case, n_modes=4) if model == "modal" else FEBeam(case, n_el=2)
+    sym = symmetric_pair(beam, 6)[1]
+    X = 0.3 * np.random.default_rng(11).standard_normal((sym.basis.m, beam.n_dof))
+    tau, Q, V, A = sym.states(sym.unknowns(X), 3.8)
+    mirror = np.where(beam.lateral_dofs, -1.0, 1.0)
+    assert (mirror > 0).any() == (model == "fem")
+
+    def close(a, b):
+        return np.max(np.abs(a - b)) <= 1e-13 * np.max(np.abs(b))
+
+    assert close(sample_residual(beam, Q, V, A, tau, mirror), sample_residual(beam, Q, V, A, tau))
+    half, full = sample_tangents(beam, Q, V, A, tau, mirror), sample_tangents(beam, Q, V, A, tau)
+    assert np.array_equal(half.rows, full.rows) and np.array_equal(half.cols, full.cols)
+    assert all(close(getattr(half, k), getattr(full, k)) for k in ("K", "C", "M"))
+
+
 def test_symmetric_solution_solves_the_full_problem_with_the_same_stability():
     """Parametric Duffing-Mathieu (F = 0, hardening, inside its tongue): Newton in the
     symmetric subspace converges to a period-2 orbit that solves the full problem (1e-10)

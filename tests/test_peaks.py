@@ -76,3 +76,20 @@ def test_refined_orbit_maximum_equals_the_exact_maximum_of_a_trigonometric_polyn
         t -= d1 / d2
     exact = value(t)
     assert abs(refined_max(samples, value) - exact) < 1e-13 * abs(exact)
+
+
+def test_refined_maximum_of_a_flat_orbit_is_its_value_and_the_series_evaluates_vectorised():
+    """A constant series (the trivial branch): the refined maximum is that constant, with
+    no interior maximum to find; the series at an array of phases equals its values
+    phase by phase (FourierBasis.evaluate, trigonometric_value)."""
+    from solvers.hb.basis import FourierBasis
+
+    assert refined_max(np.zeros(64), lambda theta: np.zeros_like(theta)) == 0.0
+    basis = FourierBasis(5, 32)
+    X = np.random.default_rng(2).standard_normal((basis.m, 3))
+    theta = np.array([0.1, 1.7, 4.0])
+    by_phase = np.column_stack([basis.evaluate(X, t) for t in theta])
+    assert np.allclose(basis.evaluate(X, theta), by_phase, rtol=0, atol=1e-14)
+    spectrum = np.fft.rfft(basis.to_time(X)[0])[:6] / basis.N
+    values = [trigonometric_value(spectrum, t) for t in theta]
+    assert np.allclose(trigonometric_value(spectrum, theta), values, rtol=0, atol=1e-14)

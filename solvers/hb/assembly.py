@@ -72,12 +72,12 @@ class GalerkinAssembly:
         self._pattern_key: tuple[bytes, bytes] | None = None
         self._pattern: dict[tuple[str, str], dict] = {}
 
-    def linearise(self, system, states) -> dict:
+    def linearise(self, system, states, mirror=None) -> dict:
         """The time-domain tangents of ``system`` at the samples ``states`` = (tau, Q, V,
-        A) and the DFT tables of their entries, the cache of the blocks assembled from
-        them."""
+        A) (half of them evaluated with ``mirror``, solvers.hb.sampling) and the DFT
+        tables of their entries, the cache of the blocks assembled from them."""
         tau, Q, V, A = states
-        tan = sample_tangents(system, Q, V, A, tau)
+        tan = sample_tangents(system, Q, V, A, tau, mirror)
         tables = {name: self.basis.spectrum_table(getattr(tan, name)) for name in ("K", "C", "M")}
         return {
             "tan": tan,

@@ -48,12 +48,14 @@ def default_n_samples(n_harmonics: int) -> int:
     return max(8, 1 << math.ceil(math.log2(4 * n_harmonics + 1)))
 
 
-def trigonometric_value(spectrum: np.ndarray, theta: float) -> float:
+def trigonometric_value(spectrum: np.ndarray, theta):
     """The real trigonometric polynomial sum_k c_k exp(i k theta) + c.c. (the constant
-    once) at phase theta, ``spectrum`` = (c_0, ..., c_H) as numpy's ``rfft`` divided by
-    the number of samples (below the Nyquist frequency)."""
-    terms = spectrum * np.exp(1j * np.arange(spectrum.size) * theta)
-    return float(terms[0].real + 2.0 * terms[1:].real.sum())
+    once) at phase theta (a float, or an array of phases: an array), ``spectrum`` =
+    (c_0, ..., c_H) as numpy's ``rfft`` divided by the number of samples (below the
+    Nyquist frequency)."""
+    terms = spectrum * np.exp(1j * np.multiply.outer(theta, np.arange(spectrum.size)))
+    values = terms[..., 0].real + 2.0 * terms[..., 1:].real.sum(axis=-1)
+    return float(values) if np.ndim(theta) == 0 else values
 
 
 class FourierBasis:
@@ -105,10 +107,12 @@ class FourierBasis:
         out[2::2] = -kw * X[1::2]
         return out
 
-    def evaluate(self, X: np.ndarray, theta: float) -> np.ndarray:
-        """The series (HB1) at one phase theta, X (m, n_dof) -> (n_dof,)."""
-        ang = self.k * theta
-        return X[0] + np.cos(ang) @ X[1::2] + np.sin(ang) @ X[2::2]
+    def evaluate(self, X: np.ndarray, theta) -> np.ndarray:
+        """The series (HB1) at phase theta, X (m, n_dof) -> (n_dof,); at an array of n
+        phases -> (n_dof, n)."""
+        ang = np.multiply.outer(theta, self.k)
+        values = X[0] + np.cos(ang) @ X[1::2] + np.sin(ang) @ X[2::2]
+        return values.T
 
     # Galerkin matrices
     def _build_galerkin_tables(self) -> None:

@@ -11,16 +11,17 @@ at H = 40, N = 20 4e-6 off, projected 4e-8).
 from __future__ import annotations
 
 import numpy as np
-import scipy.optimize
+from numpy.polynomial.polynomial import polyval
 
 from solvers.hb.basis import FourierBasis, trigonometric_value
 from solvers.observables import observables_of, observe, orbit_observables_of
-from solvers.peaks import parabolic_minimum
 
-#: Phase tolerance of the located maxima (the value's error is quadratic in it), and the
-#: span of the three phases below which they are converged.
+#: Phase tolerance of the located maxima (the value's error is quadratic in it).
 PEAK_PHASE_TOL = 1e-9
-PEAK_PHASE_SPAN = 1e-6
+#: Chebyshev points (odd: the middle one is the bracket's centre) of the interpolant
+#: whose maximum refines a peak, and the most refinements.
+PEAK_NODES = 9
+PEAK_PASSES = 6
 
 
 def series_maxima(system, basis: FourierBasis, X: np.ndarray, n_fine: int) -> dict:
@@ -60,33 +61,54 @@ def orbit_maxima(system, states, omega: float, n_harmonics: int, n_fine: int) ->
 
 
 def refined_max(samples: np.ndarray, value) -> float:
-    """The maximum of a smooth periodic function of the phase: the largest of its
-    equispaced ``samples``, refined from it and its two neighbours by successive
-    parabolic interpolation on ``value(theta)`` to 1e-9 in theta (the value is quadratic
-    in that error); Brent's bounded search over the neighbouring phases where the
-    parabola fails (a flat or kinked top)."""
+    """The maximum of a smooth periodic function of the phase from its equispaced
+    ``samples``, refined on ``value`` (a function of an array of phases).
+
+    Around the largest sample, the function at PEAK_NODES Chebyshev points spanning its
+    two neighbours is interpolated, and the interpolant's maximum (Newton on its
+    derivative) becomes the centre of a bracket eight times narrower, until the centre
+    moves less than PEAK_PHASE_TOL. Over a couple of grid spacings the degree-8
+    interpolant resolves the series to round-off, so a pass or two suffice, each one
+    vectorised call of ``value``. The result is the largest value evaluated (a flat top,
+    as on the trivial branch, is its samples' maximum).
+    """
     d_theta = 2.0 * np.pi / samples.size
     j = int(np.argmax(samples))
-    x = [(j - 1) * d_theta, j * d_theta, (j + 1) * d_theta]
-    y = [-samples[j - 1], -samples[j], -samples[(j + 1) % samples.size]]
-    try:
-        return -parabolic_minimum(
-            lambda theta, _: -value(theta),
-            x,
-            y,
-            (x[0], x[2]),
-            PEAK_PHASE_TOL,
-            span_tol=PEAK_PHASE_SPAN,
-            noise_span=PEAK_PHASE_SPAN,
-        )[1]
-    except ArithmeticError:
-        res = scipy.optimize.minimize_scalar(
-            lambda theta: -value(theta),
-            bounds=(x[0], x[2]),
-            method="bounded",
-            options={"xatol": 1e-12},
-        )
-        return float(max(samples[j], -res.fun))
+    best = float(samples[j])
+    centre, half = j * d_theta, d_theta
+    for _ in range(PEAK_PASSES):
+        values = np.asarray(value(centre + half * _UNIT), dtype=float)
+        best = max(best, float(values.max()))
+        u = _interpolant_maximum(values)
+        if u is None or abs(u) * half < PEAK_PHASE_TOL:
+            break
+        centre, half = centre + half * u, half / 8.0
+    return best
 
 
-__all__ = ["PEAK_PHASE_SPAN", "PEAK_PHASE_TOL", "orbit_maxima", "refined_max", "series_maxima"]
+#: The Chebyshev points on [-1, 1] and the map of the values there to the power-series
+#: coefficients of their interpolant (the Vandermonde matrix of nine Chebyshev points is
+#: well conditioned, about 1e3).
+_UNIT = np.cos(np.pi * np.arange(PEAK_NODES) / (PEAK_NODES - 1))
+_TO_POWERS = np.linalg.inv(np.vander(_UNIT, increasing=True))
+_ORDERS = np.arange(1, PEAK_NODES)
+
+
+def _interpolant_maximum(values: np.ndarray) -> float | None:
+    """The abscissa u in [-1, 1] of the maximum of the interpolant of ``values`` at
+    ``_UNIT`` (Newton on its derivative from the largest value), None when Newton finds
+    no maximum there."""
+    d1 = (_TO_POWERS @ values)[1:] * _ORDERS
+    d2 = d1[1:] * _ORDERS[:-1]
+    u = float(_UNIT[np.argmax(values)])
+    for _ in range(PEAK_NODES):
+        slope, curvature = polyval(u, d1), polyval(u, d2)
+        if not curvature < 0.0:
+            return None
+        u -= slope / curvature
+        if abs(slope / curvature) < 1e-13:
+            return u if abs(u) <= 1.0 else None
+    return None
+
+
+__all__ = ["PEAK_PHASE_TOL", "orbit_maxima", "refined_max", "series_maxima"]

@@ -131,6 +131,9 @@ class HarmonicBalanceProblem:
         self._space = CoefficientSpace(system, self.basis, self.p, odd_dofs, dof_harmonics)
         self.odd_dofs, self.dof_harmonics = self._space.odd_dofs, self._space.dof_harmonics
         self._kept = self._space.kept
+        # the DOFs' signs under the half-period symmetry (HB5): the system is then
+        # evaluated at half the samples (solvers.hb.sampling)
+        self._mirror = None if self.odd_dofs is None else np.where(self.odd_dofs, -1.0, 1.0)
         self.n_unknowns = int(np.count_nonzero(self._kept))
         self.dof_scale = _scale_vector("dof_scale", dof_scale, self.n_dof)
         self.residual_scale = _scale_vector("residual_scale", residual_scale, self.n_dof)
@@ -245,7 +248,7 @@ class HarmonicBalanceProblem:
     def residual(self, x: np.ndarray, lam: float) -> np.ndarray:
         """Projected residual (HB2), scaled by ``residual_scale``, shape (n_unknowns,)."""
         tau, Q, V, A = self.states(x, lam)
-        r = sample_residual(self.system_at(lam), Q, V, A, tau)
+        r = sample_residual(self.system_at(lam), Q, V, A, tau, self._mirror)
         return (self.basis.from_time(r) * self.residual_scale).T.ravel()[self._kept]
 
     def jacobian(self, x: np.ndarray, lam: float):
@@ -263,7 +266,7 @@ class HarmonicBalanceProblem:
         3-element order-4 FE beam at H = 30, where the Jacobian takes 55 ms and its
         factorisation as long (AlgebraicProblem item 8)."""
         tau, Q, V, A = self.states(x, lam)
-        tan = sample_tangents(self.system_at(lam), Q, V, A, tau)
+        tan = sample_tangents(self.system_at(lam), Q, V, A, tau, self._mirror)
         dR_dlam = self._dR_dlam(x, lam, tan, Q, V, A)
         b, w = self.basis, self.frequency(lam)
         # the entries that are not zero on the whole orbit (of the FE beam's lumped mass
@@ -300,7 +303,9 @@ class HarmonicBalanceProblem:
         key = (np.asarray(x, dtype=float).tobytes(), float(lam))
         if key != self._linearisation_key:
             states = self.states(x, lam) if states is None else states
-            self._linearisation_cache = self._assembly.linearise(self.system_at(lam), states)
+            self._linearisation_cache = self._assembly.linearise(
+                self.system_at(lam), states, self._mirror
+            )
             self._linearisation_key = key
         return self._linearisation_cache
 

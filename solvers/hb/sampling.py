@@ -5,11 +5,19 @@ The tangents dr/dq, dr/dv, dr/da of all samples are stored on one pattern (the u
 theirs), entry p at (rows[p], cols[p]) with its N sampled values, which is what the
 Galerkin matrices of the exact Jacobian read (solvers.hb.assembly) and what
 :func:`apply_sampled` multiplies with.
+
+Half-period symmetry. On the symmetric subspace (Eq. HB5, solvers.hb.subspace) the state
+at phase theta + pi is the mirror image S q of the state at theta (S = diag(mirror), +1
+and -1), and the system is equivariant, r(S q, S v, S a, tau + T/2) = S r(q, v, a, tau):
+its forcing has period T/2. Given ``mirror`` and an even N, the system is therefore
+evaluated at the first N/2 samples only, and the others are their images: S r for the
+residual and S K S (entry (i, j) times mirror_i mirror_j) for each tangent. That halves
+the model's work, the largest part of a Newton step of the modal model.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -17,7 +25,8 @@ import scipy.sparse as sp
 
 @dataclass
 class Tangents:
-    """Entries (rows[p], cols[p]) of dr/dq, dr/dv, dr/da at every sample, (P, N) each."""
+    """Entries (rows[p], cols[p]) of dr/dq, dr/dv, dr/da at every sample, (P, N) each,
+    in ascending rows (row-major order, as every constructor below gives them)."""
 
     rows: np.ndarray
     cols: np.ndarray
@@ -27,9 +36,17 @@ class Tangents:
     sparse: bool
 
 
-def sample_tangents(system, Q, V, A, tau) -> Tangents:
+def sample_tangents(system, Q, V, A, tau, mirror=None) -> Tangents:
     """dr/dq, dr/dv, dr/da at every sample on the union of their sparsity patterns (one
-    batched call when the system has ``jacobians_batch``)."""
+    batched call when the system has ``jacobians_batch``); with ``mirror`` ((n_dof,)
+    signs, or None) the second half of an even number of samples are the images of the
+    first (module docstring)."""
+    half = _half(Q, mirror)
+    if half:
+        tan = sample_tangents(system, Q[:, :half], V[:, :half], A[:, :half], tau[:half])
+        sign = (mirror[tan.rows] * mirror[tan.cols])[:, None]
+        K, C, M = (np.hstack([v, sign * v]) for v in (tan.K, tan.C, tan.M))
+        return replace(tan, K=K, C=C, M=M)
     n, N = Q.shape
     if hasattr(system, "jacobians_batch"):
         return _batch_tangents(system.jacobians_batch(Q, V, A, tau), n, N)
@@ -68,9 +85,14 @@ def _batch_tangents(batch, n: int, N: int) -> Tangents:
     )
 
 
-def sample_residual(system, Q, V, A, tau) -> np.ndarray:
+def sample_residual(system, Q, V, A, tau, mirror=None) -> np.ndarray:
     """The residual r(q_j, v_j, a_j, tau_j) at every sample, (n_dof, N): one batched call
-    when the system has ``residual_batch`` (protocol item 9)."""
+    when the system has ``residual_batch`` (protocol item 9); with ``mirror`` the second
+    half of an even number of samples are the images of the first (module docstring)."""
+    half = _half(Q, mirror)
+    if half:
+        r = sample_residual(system, Q[:, :half], V[:, :half], A[:, :half], tau[:half])
+        return np.hstack([r, mirror[:, None] * r])
     if hasattr(system, "residual_batch"):
         return np.asarray(system.residual_batch(Q, V, A, tau), dtype=float)
     return np.stack(
@@ -79,13 +101,22 @@ def sample_residual(system, Q, V, A, tau) -> np.ndarray:
     )
 
 
+def _half(Q, mirror) -> int:
+    """N / 2 when the images of the first half of the N samples give the second half
+    (``mirror`` given, N even), else 0."""
+    N = Q.shape[1]
+    return N // 2 if mirror is not None and N % 2 == 0 else 0
+
+
 def apply_sampled(rows, cols, values, X, n_dof) -> np.ndarray:
-    """sum_p values[p, t] X[cols[p], t] into row rows[p]: sampled mat-vec, (n_dof, N)."""
-    contrib = values * X[cols]
-    scatter = sp.csr_matrix(
-        (np.ones(rows.size), (rows, np.arange(rows.size))), shape=(n_dof, rows.size)
-    )
-    return scatter @ contrib
+    """sum_p values[p, t] X[cols[p], t] into row rows[p]: sampled mat-vec, (n_dof, N).
+    ``rows`` ascending, as every :class:`Tangents` (and any subset of it) holds them:
+    each row's products are then one contiguous run, summed by ``reduceat``."""
+    out = np.zeros((n_dof, X.shape[1]))
+    if rows.size:
+        starts = np.flatnonzero(np.diff(rows, prepend=-1))
+        out[rows[starts]] = np.add.reduceat(values * X[cols], starts, axis=0)
+    return out
 
 
 __all__ = ["Tangents", "apply_sampled", "sample_residual", "sample_tangents"]
