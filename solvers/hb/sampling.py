@@ -45,7 +45,7 @@ def sample_tangents(system, Q, V, A, tau, mirror=None) -> Tangents:
     if half:
         tan = sample_tangents(system, Q[:, :half], V[:, :half], A[:, :half], tau[:half])
         sign = (mirror[tan.rows] * mirror[tan.cols])[:, None]
-        K, C, M = (np.hstack([v, sign * v]) for v in (tan.K, tan.C, tan.M))
+        K, C, M = (_with_images(v, sign) for v in (tan.K, tan.C, tan.M))
         return replace(tan, K=K, C=C, M=M)
     n, N = Q.shape
     if hasattr(system, "jacobians_batch"):
@@ -99,6 +99,15 @@ def sample_residual(system, Q, V, A, tau, mirror=None) -> np.ndarray:
         [system.residual(Q[:, j], V[:, j], A[:, j], float(tau[j])) for j in range(Q.shape[1])],
         axis=-1,
     )
+
+
+def _with_images(values: np.ndarray, sign: np.ndarray) -> np.ndarray:
+    """Sampled tangent entries (P, N/2) followed by their images (sign times them). A
+    constant entry set (a view broadcast over the samples, as a constant mass) stays a
+    view: an equivariant system's constant entries sit where the signs agree."""
+    if values.strides[1] == 0:
+        return np.broadcast_to(values[:, :1], (values.shape[0], 2 * values.shape[1]))
+    return np.hstack([values, sign * values])
 
 
 def _half(Q, mirror) -> int:
