@@ -108,7 +108,7 @@ def galerkin_fill(
     m,
     row_sub,
     col_sub,
-    n_out,
+    out,
     tables,
     nonzeros,
     term_orders,
@@ -124,8 +124,9 @@ def galerkin_fill(
     col_scale,
 ):
     """The data of a Galerkin matrix sum_t factor_t G[X_t] D^order_t on a subspace, in
-    the CSR order of :func:`galerkin_pattern` (same arguments rows ... col_sub; n_out its
-    entry count), scaled by row_scale[DOF of the row] col_scale[DOF of the column].
+    the CSR order of :func:`galerkin_pattern` (same arguments rows ... col_sub), scaled by
+    row_scale[DOF of the row] col_scale[DOF of the column], written into ``out`` (its
+    entry count; allocated by the caller, see solvers.hb.basis galerkin_block).
 
     tables, nonzeros : per term, the spectrum table (solvers.hb spectrum_table) of the
     tangent entries and its rows that are not zero; term_orders : 0 (G), 1 (G D: column
@@ -135,7 +136,6 @@ def galerkin_fill(
     in one pass each."""
     groups = _row_groups(rows, order)
     slot_ptr, slots = _retained_slots(col_sub, m)
-    out = np.empty(n_out)
     buffer = np.empty(m)
     t = 0
     for g in range(groups.size - 1):

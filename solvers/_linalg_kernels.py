@@ -1,5 +1,5 @@
-"""Numba kernels of solvers.linalg: the bordered matrices, and the fronts of the frontal LU
-with its separator.
+"""Numba kernels of solvers.linalg: the bordered matrices, CSR matrices without their
+stored zeros, and the fronts of the frontal LU with its separator.
 
 The harmonic-balance Jacobian of the mixed FE beam holds ~40 % of its entries (dense
 harmonic blocks): slicing it into blocks with scipy's fancy indexing cost more than the
@@ -36,10 +36,10 @@ def bordered_pattern(indptr, indices):
 
 
 @njit(cache=True, nogil=True)
-def bordered_data(indptr, data, column, row):
-    """The data array of [[A, column], [row^T]] in the order of :func:`bordered_pattern`."""
+def bordered_data(indptr, data, column, row, out):
+    """The data array of [[A, column], [row^T]] in the order of :func:`bordered_pattern`,
+    written into ``out`` (nnz(A) + 2 n + 1 entries, allocated by the caller)."""
     n = indptr.size - 1
-    out = np.empty(indptr[-1] + 2 * n + 1)
     k = 0
     for i in range(n):
         for e in range(indptr[i], indptr[i + 1]):
@@ -49,6 +49,23 @@ def bordered_data(indptr, data, column, row):
         k += 1
     out[k:] = row
     return out
+
+
+@njit(cache=True, nogil=True)
+def without_zeros(indptr, indices, data, out_indices, out_data):
+    """The CSR matrix (indptr, indices, data) without its stored zeros, written into
+    out_indices and out_data (as many entries as data has nonzeros); returns its indptr."""
+    out_ptr = np.empty_like(indptr)
+    out_ptr[0] = 0
+    k = 0
+    for i in range(indptr.size - 1):
+        for e in range(indptr[i], indptr[i + 1]):
+            if data[e] != 0.0:
+                out_indices[k] = indices[e]
+                out_data[k] = data[e]
+                k += 1
+        out_ptr[i + 1] = k
+    return out_ptr
 
 
 @njit(cache=True, nogil=True)

@@ -67,7 +67,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from physics.errors import BadInput, ConvergenceFailure
-from solvers.linalg import combine, factorization
+from solvers.linalg import combine, factorization, without_stored_zeros
 
 log = logging.getLogger(__name__)
 
@@ -447,12 +447,7 @@ def _without_zeros(J):
     holds a fraction of it, and every product walks the stored entries."""
     if not sp.issparse(J):
         return J
-    J = sp.csr_matrix(J)
-    kept = np.flatnonzero(J.data)  # takes by index: a third of the time of a boolean mask
-    return sp.csr_matrix(
-        (J.data.take(kept), J.indices.take(kept), np.searchsorted(kept, J.indptr)),
-        shape=J.shape,
-    )
+    return without_stored_zeros(J)
 
 
 def _dense(J) -> np.ndarray:

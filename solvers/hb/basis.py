@@ -41,6 +41,7 @@ import numpy as np
 
 from physics.errors import BadInput
 from solvers._hb_kernels import accumulate_galerkin, galerkin_fill
+from solvers.linalg import buffers
 
 
 def default_n_samples(n_harmonics: int) -> int:
@@ -204,7 +205,7 @@ class FourierBasis:
         :meth:`solvers.hb.assembly.GalerkinAssembly.pattern` (tangent entries ``rows``,
         ``cols``), rows and columns scaled by the DOF scales; ``terms``: (spectrum table, its
         nonzero rows, order 0-2, factor) per term, D at frequency ``omega``
-        (solvers._hb_kernels galerkin_fill)."""
+        (solvers._hb_kernels galerkin_fill), into an array of solvers.linalg.buffers."""
         return galerkin_fill(
             rows,
             cols,
@@ -212,7 +213,7 @@ class FourierBasis:
             self.m,
             pattern["row_sub"],
             pattern["col_sub"],
-            pattern["indices"].size,
+            buffers.empty(pattern["indices"].size),
             tuple(t[0] for t in terms),
             tuple(t[1] for t in terms),
             np.array([t[2] for t in terms]),

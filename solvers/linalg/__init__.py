@@ -8,12 +8,13 @@
 - :mod:`solvers.linalg.frontal`: the LU by fronts of the mixed finite-element Jacobian
   (its resultants condensed inside each element), at a cost linear in the mesh, with
   its separator factorised by :mod:`solvers.linalg.banded`;
-- :mod:`solvers.linalg.patterns`: the caches keyed by sparsity patterns and
-  :func:`bordered_matrix`.
+- :mod:`solvers.linalg.patterns`: the caches keyed by sparsity patterns,
+  :func:`bordered_matrix` and :func:`without_stored_zeros`;
+- :mod:`solvers.linalg.buffers`: large work arrays reused once nothing refers to them.
 """
 
 from solvers.linalg.lu import DENSE_SOLVE_MAX, to_dense
-from solvers.linalg.patterns import bordered_matrix, read_only
+from solvers.linalg.patterns import bordered_matrix, read_only, without_stored_zeros
 from solvers.linalg.solve import chord_solver, combine, factorization, factorize, linear_solve
 
 __all__ = [
@@ -26,4 +27,5 @@ __all__ = [
     "linear_solve",
     "read_only",
     "to_dense",
+    "without_stored_zeros",
 ]

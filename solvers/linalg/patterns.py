@@ -14,7 +14,8 @@ import zlib
 import numpy as np
 import scipy.sparse as sp
 
-from solvers._linalg_kernels import bordered_data, bordered_pattern
+from solvers._linalg_kernels import bordered_data, bordered_pattern, without_zeros
+from solvers.linalg import buffers
 
 #: Entries kept per cache: a continuation alternates between a few patterns (the
 #: Jacobian, the bordered system); an ordering costs as much as a factorisation.
@@ -87,9 +88,23 @@ def bordered_matrix(A, column: np.ndarray, row: np.ndarray):
         _BORDERS, (A,), lambda: read_only(*bordered_pattern(A.indptr, A.indices))
     )
     data = bordered_data(
-        A.indptr, A.data, np.asarray(column, dtype=float), np.asarray(row, dtype=float)
+        A.indptr,
+        A.data,
+        np.asarray(column, dtype=float),
+        np.asarray(row, dtype=float),
+        buffers.empty(A.nnz + 2 * A.shape[0] + 1),
     )
     return sp.csr_matrix((data, indices, ptr), shape=(A.shape[0] + 1, A.shape[0] + 1))
+
+
+def without_stored_zeros(A):
+    """The CSR matrix A without its stored zeros, in arrays of solvers.linalg.buffers
+    (one pass over A, no index array of its size)."""
+    A = sp.csr_matrix(A)
+    n = np.count_nonzero(A.data)
+    data, indices = buffers.empty(n), buffers.empty(n, A.indices.dtype)
+    indptr = without_zeros(A.indptr, A.indices, A.data, indices, data)
+    return sp.csr_matrix((data, indices, indptr), shape=A.shape)
 
 
 def read_only(*arrays) -> tuple:
@@ -107,4 +122,5 @@ __all__ = [
     "exact_cached",
     "pattern_key",
     "read_only",
+    "without_stored_zeros",
 ]

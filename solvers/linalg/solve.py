@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from solvers.linalg import buffers
 from solvers.linalg.frontal import FrontalLU
 from solvers.linalg.lu import plain_factorization
 
@@ -55,8 +56,11 @@ def combine(*terms):
     on one sparsity pattern are summed through their data arrays."""
     matrices = [m for _, m in terms]
     if sp.issparse(matrices[0]) and _same_pattern(matrices):
-        data = sum(c * m.data for c, m in terms)
         first = matrices[0]
+        data = np.multiply(first.data, terms[0][0], out=buffers.empty(first.nnz))
+        term = buffers.empty(first.nnz)
+        for c, m in terms[1:]:
+            data += np.multiply(m.data, c, out=term)
         return sp.csr_matrix((data, first.indices, first.indptr), shape=first.shape)
     total = None
     for coefficient, matrix in terms:
