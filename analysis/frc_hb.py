@@ -19,11 +19,12 @@ problem holds both the trivial solution and the subharmonic (period-2) branch:
 
 Hill's method and the relocation of the upper branch point run in a second thread, on a
 harmonic-balance problem of their own, while the lateral branch is continued: Hill at
-every STABILITY_STRIDE-th and every special point as soon as it is appended, the
-bisection afterwards (the numba kernels release the GIL; solvers.linalg locks its shared
-caches). The results are those of the sequential order: every evaluation is a function
-of its point alone; Hill's method leaves the critical path (benchmarks/bench_hb.py
-measures the branch).
+every STABILITY_STRIDE-th and every special point as soon as it is appended; once the
+branch ends, the second thread takes its last point while this one bisects the brackets
+(the numba kernels release the GIL; solvers.linalg locks its shared caches). The
+results are those of the sequential order: every evaluation is a function of its point
+alone; Hill's method leaves the critical path (benchmarks/bench_hb.py measures the
+branch).
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
@@ -388,10 +389,12 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     hook = _hill_ahead(run.side, ahead, hill_ahead, run.progress) if hill_later else run.progress
     branch = switch_at_branch_point(fine, lower[0], run.amplitude, options, progress=hook)
     fine.stability = True
-    if hill_later:
-        meta["hill_evaluations"] = run.side.submit(
-            fill_stability, ahead, branch, STABILITY_STRIDE, hill_ahead, False
-        ).result()
+    if hill_later:  # the last point on the second thread, the brackets on this one
+        last = len(branch.points) - 1
+        if last not in hill_ahead:
+            point = branch.points[last]
+            hill_ahead[last] = run.side.submit(ahead.stability_record, point.x, point.lam)
+        meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE, hill_ahead, False)
     ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"
     edge_high = edge_high.result() if ends else None
     closed = edge_high is not None and _end_at_vertex(branch, edge_high, options, fine)

@@ -36,8 +36,10 @@ def fill_stability(
     at H = 30, whose fold would otherwise be bisected against its unstable side.
     ``ahead``: point index -> Future of ``problem.stability_record`` at that point,
     evaluations started while the branch was continued (analysis.frc_hb), used
-    instead of evaluating again; ``specials`` False leaves the special points to
-    :func:`special_point_stability`. Returns the number of Hill evaluations at points."""
+    instead of evaluating again; each bracket is bisected as soon as its two ends are
+    evaluated, so that later evaluations still under way elsewhere overlap it.
+    ``specials`` False leaves the special points to :func:`special_point_stability`.
+    Returns the number of Hill evaluations at points."""
     check_integer("stride", stride, 1, 1 << 20)
     points = branch.points
     done = {}
@@ -85,9 +87,9 @@ def fill_stability(
         | {len(points) - 1}
         | {i for i, pt in enumerate(points) if pt.special}
     )
-    for i in marks:
-        evaluate(i)
-    for a, b in zip(marks, marks[1:]):
+    evaluate(marks[0])
+    for a, b in zip(marks, marks[1:]):  # a bracket as soon as its ends are known
+        evaluate(b)
         bracket(a, b)
     if specials:
         special_point_stability(problem, branch)
