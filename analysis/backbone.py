@@ -48,6 +48,7 @@ from physics.errors import BadInput, NumericalFailure
 from solvers.continuation import continuation, unknown_scale
 from solvers.hb import fill_stability
 from solvers.hb.autonomous import P_WRAPPED, AutonomousHarmonicBalance
+from solvers.linalg import buffers
 from solvers.options import ContinuationOptions, ShootingOptions, check_integer, check_number
 from solvers.shooting_autonomous import AutonomousShootingProblem, FlowStability
 
@@ -120,6 +121,7 @@ def free_case(case: Case) -> Case:
     return case.replace(a_x=0.0, a_z=0.0, c_d=0.0, eta_d=0.0)
 
 
+@buffers.released
 def backbone(
     spec: ModelSpec,
     case: Case,

@@ -33,6 +33,7 @@ from solvers.bifurcation_curves import (
     continue_curve,
 )
 from solvers.hb import HarmonicBalanceProblem
+from solvers.linalg import buffers
 from solvers.options import ContinuationOptions, ShootingOptions
 from solvers.shooting import ShootingProblem
 
@@ -113,6 +114,7 @@ def family(
     return TwoParameterFamily(build, system, "Omega", "a_x")
 
 
+@buffers.released
 def tongue(
     system,
     a_x_range: tuple,
@@ -219,6 +221,7 @@ def _trivial(problem: HarmonicBalanceProblem, system, Omega: float) -> np.ndarra
     return solution.x
 
 
+@buffers.released
 def fold_curve(
     system,
     a_x_range: tuple,

@@ -22,6 +22,7 @@ import numpy as np
 
 from physics.errors import BadInput, NoSolution
 from solvers.continuation import continuation, correct_at
+from solvers.linalg import buffers
 from solvers.options import ContinuationOptions
 from solvers.results import to_jsonable
 
@@ -155,6 +156,7 @@ class ParameterResponse:
         return plot_parameter_response([self], key, ax, special_points)
 
 
+@buffers.released
 def parameter_response(
     system,
     parameter: str,

@@ -29,6 +29,7 @@ from analysis.frc_primary import (
 from analysis.models import ModelSpec
 from physics.case import Case
 from physics.errors import BadInput
+from solvers.linalg import buffers
 from solvers.options import ContinuationOptions, ShootingOptions
 
 #: The methods, and the largest number of harmonics a command accepts.
@@ -94,6 +95,7 @@ def period_multiple(case: Case, value: int | None = None) -> int:
     return value
 
 
+@buffers.released
 def frequency_response(
     system,
     method: str = "shooting",

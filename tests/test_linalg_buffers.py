@@ -72,6 +72,24 @@ def test_free_arrays_are_let_go_beyond_the_byte_limit(monkeypatch):
     assert buffers._kept[-1].size == LARGE + 5  # the newest stays
 
 
+def test_release_lets_go_of_the_free_arrays_only():
+    held = buffers.empty(LARGE)
+    buffers.empty(LARGE + 1)  # released at once
+    buffers.release()
+    assert len(buffers._kept) == 1 and buffers._kept[0] is held
+
+
+def test_a_released_analysis_leaves_no_free_array():
+    @buffers.released
+    def analysis(n):
+        work = buffers.empty(n)
+        work[:] = 1.0
+        return float(work.sum())
+
+    assert analysis(LARGE) == LARGE
+    assert buffers._kept == []
+
+
 def test_threads_never_share_an_array():
     taken, barrier = [], threading.Barrier(4)
 

@@ -8,11 +8,14 @@ method several more: page faults then took a fifth of the CPU time of the branch
 times their share at 4 elements, whose arrays stay below the threshold and are recycled
 by malloc. :func:`empty` hands out an array of a kept set instead when one of the
 requested size and type is free: held by this module alone (CPython's reference count
-says so; a view, a sparse matrix on it or any name keeps it taken).
+says so; a view, a sparse matrix on it or any name keeps it taken). The analyses that
+use them (decorated :func:`released`) let the free ones go when they return, so that a
+long-lived process does not hold them after the work.
 """
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 
@@ -47,12 +50,31 @@ def empty(n: int, dtype=float) -> np.ndarray:
         return array
 
 
+def release() -> None:
+    """Let go of every free kept array (the taken ones stay)."""
+    with _lock:
+        _let_go(0)
+
+
+def released(function):
+    """``function``, calling :func:`release` whenever it returns or raises."""
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        finally:
+            release()
+
+    return wrapper
+
+
 def _let_go(limit: int) -> None:
     """Drop free kept arrays, least recently handed out first, until the kept ones hold
-    at most ``limit`` bytes or none is free."""
+    at most ``limit`` bytes or none is free (one just handed out is not)."""
     total = sum(a.nbytes for a in _kept)
     i = 0
-    while total > limit and i < len(_kept) - 1:  # the newest is taken
+    while total > limit and i < len(_kept):
         if _is_free(i):
             total -= _kept[i].nbytes
             del _kept[i]
@@ -66,4 +88,4 @@ def _is_free(i: int) -> bool:
     return sys.getrefcount(_kept[i]) == 2
 
 
-__all__ = ["KEPT_BYTES", "POOLED_BYTES", "empty"]
+__all__ = ["KEPT_BYTES", "POOLED_BYTES", "empty", "release", "released"]
