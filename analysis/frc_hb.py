@@ -19,9 +19,11 @@ problem holds both the trivial solution and the subharmonic (period-2) branch:
 
 Hill's method and the relocation of the upper branch point run in a second thread, on a
 harmonic-balance problem of their own, while the lateral branch is continued: Hill at
-every STABILITY_STRIDE-th and every special point as soon as it is appended; once the
-branch ends, the second thread takes its last point while this one bisects the brackets
-(the numba kernels release the GIL; solvers.linalg locks its shared caches). The
+every STABILITY_STRIDE-th and every special point as soon as it is appended, and
+halfway between two evaluated neighbours as soon as they are found to differ; once the
+branch ends, this one evaluates the last point and bisects what remains while the second
+finishes its queue (the numba kernels release the GIL; solvers.linalg locks its shared
+caches). The
 results are those of the sequential order: every evaluation is a function of its point
 alone; Hill's method leaves the critical path (benchmarks/bench_hb.py measures the
 branch).
@@ -38,7 +40,6 @@ one's (analysis.frc).
 
 from __future__ import annotations
 
-import itertools
 import logging
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -51,7 +52,12 @@ from analysis.frc import BRANCH_OMEGA_MAX, TONGUE_SEARCH, FrequencyResponse, out
 from analysis.models import ModelSpec
 from physics.errors import BadInput, NoSolution
 from solvers.continuation import continuation, correct_along, switch_at_branch_point, unknown_scale
-from solvers.hb import HarmonicBalanceProblem, fill_stability, special_point_stability
+from solvers.hb import (
+    HarmonicBalanceProblem,
+    fill_stability,
+    needs_bisection,
+    special_point_stability,
+)
 from solvers.hill import HillOptions
 from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
@@ -389,11 +395,7 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     hook = _hill_ahead(run.side, ahead, hill_ahead, run.progress) if hill_later else run.progress
     branch = switch_at_branch_point(fine, lower[0], run.amplitude, options, progress=hook)
     fine.stability = True
-    if hill_later:  # the last point on the second thread, the brackets on this one
-        last = len(branch.points) - 1
-        if last not in hill_ahead:
-            point = branch.points[last]
-            hill_ahead[last] = run.side.submit(ahead.stability_record, point.x, point.lam)
+    if hill_later:  # the last point here, while the second thread finishes its queue
         meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE, hill_ahead, False)
     ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"
     edge_high = edge_high.result() if ends else None
@@ -452,14 +454,31 @@ def add_stability(res: HBFrequencyResponse) -> int:
 def _hill_ahead(side, problem, futures: dict, progress):
     """A progress hook for the lateral branch that submits Hill's method
     (``problem.stability_record``) to the thread pool ``side`` at every
-    STABILITY_STRIDE-th point and every special point as it is appended (``futures``:
-    point index -> Future, for solvers.hb fill_stability), then calls ``progress``."""
-    count = itertools.count()
+    STABILITY_STRIDE-th point and every special point as it is appended, and at the point
+    halfway between two such evaluated neighbours wherever solvers.hb fill_stability will
+    bisect between them (``futures``: point index -> Future, for fill_stability), then
+    calls ``progress``."""
+    points: list = []
+    bisected: set = set()
+
+    def submit(index):
+        point = points[index]
+        futures[index] = side.submit(problem.stability_record, point.x, point.lam)
 
     def hook(point):
-        index = next(count)
+        points.append(point)
+        index = len(points) - 1
         if index % STABILITY_STRIDE == 0 or point.special:
-            futures[index] = side.submit(problem.stability_record, point.x, point.lam)
+            submit(index)
+        marks = sorted(futures)
+        for a, b in zip(marks, marks[1:]):
+            ends = futures[a], futures[b]
+            if b - a > 1 and (a, b) not in bisected and all(f.done() for f in ends):
+                bisected.add((a, b))
+                if not any(f.exception() for f in ends) and needs_bisection(
+                    *(f.result() for f in ends)
+                ):
+                    submit((a + b) // 2)
         if progress is not None:
             progress(point)
 

@@ -12,7 +12,7 @@ from fem.model import FEBeam
 from fem.statics import static_equilibrium
 from physics.case import Case
 from solvers import linalg
-from solvers.hb import HarmonicBalanceProblem, fill_stability
+from solvers.hb import HarmonicBalanceProblem, fill_stability, needs_bisection
 from solvers.linalg import to_dense
 from solvers.linalg.lu import DenseLU
 
@@ -164,6 +164,74 @@ def test_fill_stability_equals_hill_at_every_point():
     n = fill_stability(problem, branch, stride=3)
     assert [pt.record["stable"] for pt in branch.points] == exact
     assert n < len(branch.points) and len(set(exact)) == 2
+
+
+class _Changing:
+    """A stand-in for a problem along a branch of 30 points: stable up to point 13,
+    unstable after it, Hill's records read by point; ``evaluated`` lists the points."""
+
+    def __init__(self):
+        self.evaluated = []
+
+    def stability_record(self, x, lam):
+        self.evaluated.append(int(lam))
+        stable = lam <= 13
+        return {
+            "multipliers": np.array([0.5 + 0.1 * lam]),
+            "exponents": np.array([lam]),
+            "max_abs_multiplier": 0.5 + 0.1 * lam,
+            "stable": stable,
+            "stability": "stable" if stable else "unstable",
+        }
+
+
+def _points(n):
+    from types import SimpleNamespace
+
+    return [SimpleNamespace(x=np.array([i]), lam=float(i), special="", record={}) for i in range(n)]
+
+
+def test_needs_bisection_lets_a_marginal_end_agree_with_either():
+    def record(stable, stability):
+        return {"stable": stable, "stability": stability}
+
+    stable, unstable = record(True, "stable"), record(False, "unstable")
+    marginal, unknown = record(True, "marginal"), record(None, "unknown")
+    assert not needs_bisection(stable, stable) and not needs_bisection(unstable, unstable)
+    assert needs_bisection(stable, unstable) and needs_bisection(unstable, stable)
+    assert not needs_bisection(marginal, unstable) and not needs_bisection(stable, marginal)
+    assert needs_bisection(unknown, stable) and needs_bisection(marginal, unknown)
+
+
+def test_bisections_started_ahead_give_the_records_of_fill_stability():
+    """The lateral branch's hook (analysis.frc_hb _hill_ahead) evaluates the stride marks
+    and, as soon as two of them differ, the points fill_stability bisects at: with those
+    evaluations fill_stability gives every point the record it gives alone, from the
+    same points and no others."""
+    from concurrent.futures import ThreadPoolExecutor
+    from types import SimpleNamespace
+
+    from analysis.frc_hb import STABILITY_STRIDE, _hill_ahead
+
+    alone, problem = _Changing(), _Changing()
+    branch_alone = SimpleNamespace(points=_points(30), special_points=[])
+    n_alone = fill_stability(alone, branch_alone, STABILITY_STRIDE)
+    branch = SimpleNamespace(points=_points(30), special_points=[])
+    futures = {}
+    with ThreadPoolExecutor(max_workers=1) as side:
+        hook = _hill_ahead(side, problem, futures, None)
+        for point in branch.points:
+            hook(point)
+            for future in list(futures.values()):
+                future.result()  # every evaluation done before the next point
+        ahead = sorted(problem.evaluated)
+        n = fill_stability(_Changing(), branch, STABILITY_STRIDE, futures)
+    assert n == n_alone
+    assert sorted(alone.evaluated) == sorted(set(ahead) | {29})  # the last point after
+    assert {12, 14} <= set(ahead)  # bisected ahead between the marks 8 and 16
+    for a, b in zip(branch_alone.points, branch.points):
+        assert a.record["stability"] == b.record["stability"]
+        assert np.array_equal(a.record["multipliers"], b.record["multipliers"])
 
 
 @pytest.mark.slow

@@ -20,7 +20,12 @@ The package is cut along its seams:
 from solvers.hb.basis import FourierBasis, default_n_samples, harmonic_tail
 from solvers.hb.newton import HBSolution
 from solvers.hb.problem import HarmonicBalanceProblem
-from solvers.hb.stability import STABILITY_KEYS, fill_stability, special_point_stability
+from solvers.hb.stability import (
+    STABILITY_KEYS,
+    fill_stability,
+    needs_bisection,
+    special_point_stability,
+)
 
 __all__ = [
     "FourierBasis",
@@ -29,6 +34,7 @@ __all__ = [
     "STABILITY_KEYS",
     "default_n_samples",
     "fill_stability",
+    "needs_bisection",
     "harmonic_tail",
     "special_point_stability",
 ]

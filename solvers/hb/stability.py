@@ -36,8 +36,9 @@ def fill_stability(
     at H = 30, whose fold would otherwise be bisected against its unstable side.
     ``ahead``: point index -> Future of ``problem.stability_record`` at that point,
     evaluations started while the branch was continued (analysis.frc_hb), used
-    instead of evaluating again; each bracket is bisected as soon as its two ends are
-    evaluated, so that later evaluations still under way elsewhere overlap it.
+    instead of evaluating again; the marks not among them are evaluated first and each
+    bracket is bisected as soon as its two ends are known, so that this thread's work
+    overlaps the evaluations still under way elsewhere.
     ``specials`` False leaves the special points to :func:`special_point_stability`.
     Returns the number of Hill evaluations at points."""
     check_integer("stride", stride, 1, 1 << 20)
@@ -62,16 +63,14 @@ def fill_stability(
         changes) agrees with either."""
         if b - a < 2:
             return
-        ends = [done[a], done[b]]
-        decided = [e for e in ends if e["stability"] != "marginal"] or ends
-        if any(e["stable"] is None for e in ends) or any(
-            e["stable"] != decided[0]["stable"] for e in decided
-        ):
+        if needs_bisection(done[a], done[b]):
             mid = (a + b) // 2
             evaluate(mid)
             bracket(a, mid)
             bracket(mid, b)
             return
+        ends = [done[a], done[b]]
+        decided = [e for e in ends if e["stability"] != "marginal"] or ends
         where = "at both neighbours" if len(decided) == 2 else "beside a marginal point"
         for i in range(a + 1, b):
             points[i].record.update(
@@ -87,6 +86,9 @@ def fill_stability(
         | {len(points) - 1}
         | {i for i, pt in enumerate(points) if pt.special}
     )
+    for i in marks:  # this thread's own marks first, while the others finish theirs
+        if i not in ahead:
+            evaluate(i)
     evaluate(marks[0])
     for a, b in zip(marks, marks[1:]):  # a bracket as soon as its ends are known
         evaluate(b)
@@ -94,6 +96,17 @@ def fill_stability(
     if specials:
         special_point_stability(problem, branch)
     return len(done)
+
+
+def needs_bisection(a: dict, b: dict) -> bool:
+    """Whether :func:`fill_stability` bisects between two evaluated points with the
+    stability records ``a`` and ``b``: one is unknown, or they differ, a marginal end
+    agreeing with either; the point it evaluates next is the one halfway between them."""
+    ends = [a, b]
+    decided = [e for e in ends if e["stability"] != "marginal"] or ends
+    return any(e["stable"] is None for e in ends) or any(
+        e["stable"] != decided[0]["stable"] for e in decided
+    )
 
 
 #: The keys of :meth:`~solvers.hb.problem.HarmonicBalanceProblem.stability_record`.
@@ -113,4 +126,4 @@ def special_point_stability(problem, branch) -> None:
             sp_.record.update({key: same[0].record[key] for key in STABILITY_KEYS})
 
 
-__all__ = ["STABILITY_KEYS", "fill_stability", "special_point_stability"]
+__all__ = ["STABILITY_KEYS", "fill_stability", "needs_bisection", "special_point_stability"]
