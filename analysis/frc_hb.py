@@ -23,10 +23,9 @@ every STABILITY_STRIDE-th and every special point as soon as it is appended, and
 halfway between two evaluated neighbours as soon as they are found to differ; once the
 branch ends, this one evaluates the last point and bisects what remains while the second
 finishes its queue (the numba kernels release the GIL; solvers.linalg locks its shared
-caches). The
-results are those of the sequential order: every evaluation is a function of its point
-alone; Hill's method leaves the critical path (benchmarks/bench_hb.py measures the
-branch).
+caches). The results are those of the sequential order: every evaluation is a function
+of its point alone; Hill's method leaves the critical path (benchmarks/bench_hb.py
+measures the branch).
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the

@@ -34,7 +34,7 @@ __all__ = [
     "STABILITY_KEYS",
     "default_n_samples",
     "fill_stability",
-    "needs_bisection",
     "harmonic_tail",
+    "needs_bisection",
     "special_point_stability",
 ]

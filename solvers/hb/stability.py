@@ -69,8 +69,7 @@ def fill_stability(
             bracket(a, mid)
             bracket(mid, b)
             return
-        ends = [done[a], done[b]]
-        decided = [e for e in ends if e["stability"] != "marginal"] or ends
+        decided = _decided(done[a], done[b])
         where = "at both neighbours" if len(decided) == 2 else "beside a marginal point"
         for i in range(a + 1, b):
             points[i].record.update(
@@ -102,11 +101,16 @@ def needs_bisection(a: dict, b: dict) -> bool:
     """Whether :func:`fill_stability` bisects between two evaluated points with the
     stability records ``a`` and ``b``: one is unknown, or they differ, a marginal end
     agreeing with either; the point it evaluates next is the one halfway between them."""
-    ends = [a, b]
-    decided = [e for e in ends if e["stability"] != "marginal"] or ends
-    return any(e["stable"] is None for e in ends) or any(
+    decided = _decided(a, b)
+    return any(e["stable"] is None for e in (a, b)) or any(
         e["stable"] != decided[0]["stable"] for e in decided
     )
+
+
+def _decided(a: dict, b: dict) -> list:
+    """The records of two neighbours that decide their stability: the ones not marginal,
+    or both when both are."""
+    return [e for e in (a, b) if e["stability"] != "marginal"] or [a, b]
 
 
 #: The keys of :meth:`~solvers.hb.problem.HarmonicBalanceProblem.stability_record`.

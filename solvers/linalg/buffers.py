@@ -4,13 +4,13 @@ glibc maps every allocation above its largest mmap threshold (32 MiB) afresh and
 it when freed, so each new array that large faults in all its pages again on first
 touch. A Newton step of the FE harmonic balance at 16 elements of order 4 (H = 30)
 makes two of them (the Jacobian's data, 117 MB, and its bordered copy), and Hill's
-method several more: page faults then took a fifth of the CPU time of the branch, ten
-times their share at 4 elements, whose arrays stay below the threshold and are recycled
-by malloc. :func:`empty` hands out an array of a kept set instead when one of the
-requested size and type is free: held by this module alone (CPython's reference count
-says so; a view, a sparse matrix on it or any name keeps it taken). The analyses that
-use them (decorated :func:`released`) let the free ones go when they return, so that a
-long-lived process does not hold them after the work.
+method several more, so page faults take a large share of such a branch's CPU time,
+where the arrays of 4 elements stay below the threshold and malloc recycles them.
+:func:`empty` hands out an array of a kept set instead when one of the requested size
+and type is free: held by this module alone (CPython's reference count says so; a view,
+a sparse matrix on it or any name keeps it taken). The analyses that use them (decorated
+:func:`released`) let the free ones go when they return, so that a long-lived process
+does not hold them after the work.
 """
 
 from __future__ import annotations
