@@ -124,43 +124,52 @@ def front_blocks(indptr, indices, data, rows, n_interior, ys, loc, yloc):
 
 
 @njit(cache=True, nogil=True)
-def _add_to_separator(p, q, value, n_band, kl, ku, band, border_col, border_row, corner):
-    """A[p, q] += value in the storage of solvers.linalg.banded.BorderedBandLU: the band
-    (LAPACK dgbtrf layout, kl extra rows on top) for p, q < n_band, else the border
-    column, row or corner."""
-    if p < n_band and q < n_band:
-        if p - q > kl or q - p > ku:
-            raise ValueError("separator entry outside its band")
-        band[kl + ku + p - q, q] += value
-    elif p < n_band:
-        border_col[p, q - n_band] += value
-    elif q < n_band:
-        border_row[p - n_band, q] += value
-    else:
-        corner[p - n_band, q - n_band] += value
+def _separator_slot(p, q, lp, lq, a, c, n_levels, b, n_inner, k):
+    """The index of A[p, q] in the flat storage of the separator of
+    solvers.linalg.frontal (``separator_storage``): the diagonal, lower or upper block of
+    p's level ``lp`` when p and q are in blocks (levels lp, lq >= 0, at offsets a, c
+    within them; -1 when lq is not lp or a neighbour), else the border column, row or
+    corner (at the offsets in the border, the places in the blocks). Scalars only: an
+    array argument would cost two reference-count updates per entry."""
+    if lp >= 0 and lq >= 0:
+        kind = 0 if lq == lp else 1 if lq == lp - 1 else 2 if lq == lp + 1 else -1
+        return ((kind * n_levels + lp) * b + a) * b + c if kind >= 0 else -1
+    base = 3 * n_levels * b * b
+    if lp >= 0:  # the blocks' unknowns come first in the separator
+        return base + p * k + c
+    if lq >= 0:
+        return base + n_inner * k + a * n_inner + q
+    return base + 2 * n_inner * k + a * k + c
 
 
 @njit(cache=True, nogil=True)
 def add_separator_entries(
-    indptr, indices, data, separator, position, n_band, kl, ku, band, border_col, border_row, corner
+    indptr, indices, data, separator, position, level, offset, store, n_levels, b, n_inner, k
 ):
     """Add the entries of the CSR matrix A between two separator unknowns (``separator``
-    in their order; ``position``: index -> its place there, -1 elsewhere)."""
+    in their order; ``position``: index -> its place there, -1 elsewhere) to ``store``
+    (:func:`_separator_slot`)."""
     for p in range(separator.size):
-        i = separator[p]
+        i, lp, a = separator[p], level[p], offset[p]
         for e in range(indptr[i], indptr[i + 1]):
             q = position[indices[e]]
             if q >= 0:
-                _add_to_separator(
-                    p, q, data[e], n_band, kl, ku, band, border_col, border_row, corner
-                )
+                slot = _separator_slot(p, q, lp, level[q], a, offset[q], n_levels, b, n_inner, k)
+                if slot < 0:
+                    raise ValueError("separator entry outside its block tridiagonal")
+                store[slot] += data[e]
 
 
 @njit(cache=True, nogil=True)
-def add_separator_block(G, where, n_band, kl, ku, band, border_col, border_row, corner):
-    """Add the dense block G at the separator places ``where`` (rows and columns)."""
-    for a in range(where.size):
-        for b in range(where.size):
-            _add_to_separator(
-                where[a], where[b], G[a, b], n_band, kl, ku, band, border_col, border_row, corner
-            )
+def add_separator_block(G, where, level, offset, store, n_levels, b, n_inner, k):
+    """Add the dense block G at the separator places ``where`` (rows and columns) to
+    ``store`` (:func:`_separator_slot`)."""
+    for r in range(where.size):
+        p = where[r]
+        lp, a = level[p], offset[p]
+        for s in range(where.size):
+            q = where[s]
+            slot = _separator_slot(p, q, lp, level[q], a, offset[q], n_levels, b, n_inner, k)
+            if slot < 0:
+                raise ValueError("separator entry outside its block tridiagonal")
+            store[slot] += G[r, s]

@@ -1,5 +1,6 @@
 """The LU by fronts of the mixed FE harmonic-balance Jacobian (solvers.linalg.frontal) and
-the bordered banded LU of its separator (solvers.linalg.banded), against dense LU."""
+the bordered block-tridiagonal LU of its separator (solvers.linalg.blocktridiagonal),
+against dense LU."""
 
 from __future__ import annotations
 
@@ -13,27 +14,27 @@ from physics.case import Case
 from solvers import linalg
 from solvers.hb import HarmonicBalanceProblem
 from solvers.linalg import frontal
-from solvers.linalg.banded import BorderedBandLU
+from solvers.linalg.blocktridiagonal import BlockTridiagonalLU, BorderedLU
 from solvers.linalg.frontal import FrontalLU, plan_fronts
 from solvers.linalg.lu import DenseLU
 from tests.test_hb_mixed import _bent_state
 
 
-def _band_storage(T, kl, ku):
-    """T in the layout of LAPACK's dgbtrf (kl extra rows on top)."""
-    n = T.shape[0]
-    band = np.zeros((2 * kl + ku + 1, n))
-    for i in range(n):
-        for j in range(max(0, i - kl), min(n, i + ku + 1)):
-            band[kl + ku + i - j, j] = T[i, j]
-    return band
-
-
-def _banded(n, kl, ku, rng):
-    T = np.zeros((n, n))
-    for k in range(-kl, ku + 1):
-        T += np.diag(rng.standard_normal(n - abs(k)), k)
-    return T
+def _block_tridiagonal(sizes, rng, shift):
+    """A random block-tridiagonal T with diagonal blocks of ``sizes`` (plus ``shift`` I)
+    and its blocks in the padded layout of BlockTridiagonalLU."""
+    starts, b = np.concatenate([[0], np.cumsum(sizes)]), max(sizes)
+    T = np.zeros((starts[-1],) * 2)
+    blocks = np.zeros((3, len(sizes), b, b))
+    for l, size in enumerate(sizes):
+        for kind, m in ((0, l), (1, l - 1), (2, l + 1)):
+            if 0 <= m < len(sizes):
+                block = rng.standard_normal((size, sizes[m])) + (
+                    shift * np.eye(size) if kind == 0 else 0
+                )
+                blocks[kind, l, :size, : sizes[m]] = block
+                T[starts[l] : starts[l + 1], starts[m] : starts[m + 1]] = block
+    return T, blocks
 
 
 def _relative_error(x, exact):
@@ -41,42 +42,73 @@ def _relative_error(x, exact):
 
 
 @pytest.mark.parametrize("k", [0, 2])
-def test_bordered_band_lu_equals_dense_lu(k):
-    """M = [[T, B], [C, D]] with T banded (kl = 3, ku = 2): solve, transposed solve and
-    (sign, log|det|) equal dense LU to 1e-12 relative (cond M ~ 1e2, random entries)."""
+def test_bordered_block_tridiagonal_lu_equals_dense_lu(k):
+    """M = [[T, B], [C, E]] with T block tridiagonal (blocks of 4, 6, 5 and 3 unknowns):
+    solve, transposed solve (of one vector and of several), the product with M and
+    M^T, and (sign, log|det|) equal dense LU to 1e-12 relative (cond M ~ 1e2, random
+    entries)."""
     rng = np.random.default_rng(1)
-    n, kl, ku = 40, 3, 2
-    T = _banded(n, kl, ku, rng) + 6.0 * np.eye(n)
-    B, C, D = (rng.standard_normal(s) for s in ((n, k), (k, n), (k, k)))
-    M = np.block([[T, B], [C, D]])
-    lu = BorderedBandLU(_band_storage(T, kl, ku), kl, ku, B, C, D)
+    T, blocks = _block_tridiagonal([4, 6, 5, 3], rng, shift=6.0)
+    n = T.shape[0]
+    B, C, E = (rng.standard_normal(s) for s in ((n, k), (k, n), (k, k)))
+    M = np.block([[T, B], [C, E]])
+    lu = BorderedLU(BlockTridiagonalLU(*blocks, [4, 6, 5, 3]), B, C, E)
     dense = DenseLU(M)
     b = rng.standard_normal(n + k)
     for transposed in (False, True):
         assert _relative_error(lu.solve(b, transposed), dense.solve(b, transposed)) < 1e-12
+        assert _relative_error(lu.matvec(b, transposed), (M.T if transposed else M) @ b) < 1e-14
+    several = rng.standard_normal((n, 3))
+    inner = BlockTridiagonalLU(
+        *_block_tridiagonal([4, 6, 5, 3], np.random.default_rng(1), 6.0)[1], [4, 6, 5, 3]
+    )
+    assert _relative_error(inner.solve(several, True), np.linalg.solve(T.T, several)) < 1e-12
     (s1, l1), (s2, l2) = lu.slogdet(), dense.slogdet()
     assert s1 == s2 and abs(l1 - l2) < 1e-12 * abs(l1)
 
 
-def test_bordered_band_lu_at_a_fold_of_its_band():
+def test_bordered_block_tridiagonal_lu_at_a_fold_of_its_blocks():
     """T singular to 1e-13 of its norm (a fold of the Jacobian) while the bordered M is
     not: block elimination with one refinement step solves M to the 1e-10 relative of a
     dense LU of M (cond M ~ 1e3), where T alone amplifies round-off by 1e13; the sign of
     det M is the dense LU's."""
     rng = np.random.default_rng(2)
-    n, kl = 30, 2
-    T = _banded(n, kl, kl, rng) + 5.0 * np.eye(n)
+    sizes = [5, 5, 5, 5, 5, 5]
+    T, blocks = _block_tridiagonal(sizes, rng, shift=5.0)
+    n = T.shape[0]
     # det(T + delta e e^T) = det T (1 + delta (T^-1)_nn), e the last unit vector
-    T[-1, -1] -= np.linalg.solve(T, np.eye(n)[:, -1])[-1] ** -1 * (1.0 - 1e-13)
+    delta = -(np.linalg.solve(T, np.eye(n)[:, -1])[-1] ** -1) * (1.0 - 1e-13)
+    T[-1, -1] += delta
+    blocks[0, -1, 4, 4] += delta
     assert np.linalg.cond(T) > 1e12
-    B, C, D = rng.standard_normal((n, 1)), rng.standard_normal((1, n)), np.zeros((1, 1))
-    M = np.block([[T, B], [C, D]])
+    B, C, E = rng.standard_normal((n, 1)), rng.standard_normal((1, n)), np.zeros((1, 1))
+    M = np.block([[T, B], [C, E]])
     assert np.linalg.cond(M) < 1e5
-    lu = BorderedBandLU(_band_storage(T, kl, kl), kl, kl, B, C, D)
+    lu = BorderedLU(BlockTridiagonalLU(*blocks, sizes), B, C, E)
     b = rng.standard_normal(n + 1)
     dense = DenseLU(M)
     assert _relative_error(lu.solve(b), dense.solve(b)) < 1e-10
     assert lu.slogdet()[0] == dense.slogdet()[0]
+
+
+def test_levels_make_a_shuffled_path_block_tridiagonal():
+    """The level structure of a path whose vertices are shuffled, beside a second
+    component (a triangle): every edge joins one level to itself or the next, the path
+    takes one level per vertex from one of its ends, the triangle two levels after it."""
+    rng = np.random.default_rng(6)
+    n = 9
+    label = rng.permutation(n + 3)
+    edges = [(label[i], label[i + 1]) for i in range(n - 1)]
+    edges += [(label[n], label[n + 1]), (label[n + 1], label[n + 2]), (label[n], label[n + 2])]
+    heads, tails = np.array(edges).T
+    S = sp.csr_matrix((np.ones(2 * len(edges)), (np.r_[heads, tails], np.r_[tails, heads])))
+    S = (S + sp.eye(n + 3)).tocsr()
+    levels = frontal._levels(S)
+    rows, cols = S.nonzero()
+    assert np.all(np.abs(levels[rows] - levels[cols]) <= 1)
+    path = levels[label[:n]]
+    assert sorted(path) == list(range(n)) and abs(path[-1] - path[0]) == n - 1
+    assert sorted(levels[label[n:]]) == [n, n + 1, n + 1]
 
 
 def _problem(n_el, order=4, n_harmonics=4):
@@ -94,18 +126,18 @@ def bordered():
     return problem, J, linalg.bordered_matrix(J, dR, border)
 
 
-@pytest.mark.parametrize("gain", [np.inf, 0.0], ids=["banded", "dense"])
+@pytest.mark.parametrize("gain", [np.inf, 0.0], ids=["blocks", "dense"])
 def test_frontal_lu_equals_dense_lu(bordered, monkeypatch, gain):
-    """The bordered mixed Jacobian solved by fronts (separator banded, or dense), for A
+    """The bordered mixed Jacobian solved by fronts (separator by blocks, or dense), for A
     and A^T, equals dense LU to 1e-11 relative (cond A ~ 1e9 at slenderness 20, the
     digits the dense LU itself keeps), with the sign and log|det| of the dense LU to
     1e-12 (the branch-point test); the unrefined solve (chord updates) within 1e-6; a
     block named for elimination that is not diagonal is refused."""
-    monkeypatch.setattr(frontal, "BAND_GAIN", gain)
+    monkeypatch.setattr(frontal, "BLOCK_GAIN", gain)
     monkeypatch.setattr(frontal, "_PLANS", {})
     problem, _, A = bordered
     lu = linalg.factorization(A, problem.eliminable)
-    assert isinstance(lu, FrontalLU) and (lu.plan.n_band > 0) == (gain == np.inf)
+    assert isinstance(lu, FrontalLU) and (lu.plan.sizes.size > 0) == (gain == np.inf)
     dense = DenseLU(A.toarray())
     b = np.random.default_rng(4).standard_normal(A.shape[0])
     for transposed in (False, True):
@@ -117,32 +149,42 @@ def test_frontal_lu_equals_dense_lu(bordered, monkeypatch, gain):
         linalg.factorization(A, np.arange(problem.n_unknowns // 2))
 
 
-def test_fronts_are_the_elements_and_the_separator_is_banded_at_any_mesh(monkeypatch):
+def test_fronts_are_the_elements_and_the_separator_one_block_per_element_end(monkeypatch):
     """Order 4: one front per element (its 3 inner nodes, and the tip in the last one,
     with their resultants), each of the same size at 8 and at 16 elements; the separator
-    holds the element ends between two elements and the border, banded with the same
-    band at both meshes (the cost of the factorisation is linear in the number of
-    elements; BAND_GAIN forces the band, which the planner skips where a dense LU of
-    the separator costs less)."""
-    monkeypatch.setattr(frontal, "BAND_GAIN", np.inf)
+    holds the element ends between two elements, one diagonal block each in the order
+    along the beam, and the border, one dense row (the cost of the factorisation is
+    linear in the number of elements; BLOCK_GAIN forces the blocks, which the planner
+    skips where a dense LU of the separator costs less)."""
+    monkeypatch.setattr(frontal, "BLOCK_GAIN", np.inf)
     plans = {}
     for n_el in (8, 16):
         beam, problem = _problem(n_el)
         J, dR = problem.jacobian(_bent_state(problem, beam), 3.7)
         A = linalg.bordered_matrix(J, dR, np.ones(J.shape[1] + 1))
         plans[n_el] = plan = plan_fronts(A, problem.eliminable)
-        ends = np.zeros((problem.basis.m, beam.n_dof))
-        for node in beam.mesh.order * np.arange(1, n_el):
-            ends[:, [beam.dof(int(node), c) for c in ("u", "w", "theta")]] = 1.0
+        ends = [
+            set(np.flatnonzero(problem.unknowns(_marked(problem, beam, node))))
+            for node in beam.mesh.order * np.arange(1, n_el)
+        ]
         assert len(plan.fronts) == n_el
-        assert plan.separator.size == np.count_nonzero(problem.unknowns(ends)) + 1
+        assert plan.separator.size == sum(len(end) for end in ends) + 1
+        starts = np.concatenate([[0], np.cumsum(plan.sizes)])
+        blocks = [set(plan.separator[a:b]) for a, b in zip(starts, starts[1:])]
+        assert blocks in (ends, ends[::-1])  # from one end of the beam or the other
     sizes = [
         {(f.rows.size, f.n_interior, f.ys.size) for f in plan.fronts} for plan in plans.values()
     ]
     assert sizes[0] == sizes[1] and len(sizes[0]) == 3  # first, inner, last element
-    assert plans[8].kl == plans[16].kl > 0
-    for plan in plans.values():
-        assert plan.n_band == plan.separator.size - 1  # the border: one row
+    assert set(plans[8].sizes) == set(plans[16].sizes)
+
+
+def _marked(problem, beam, node):
+    """The coefficients (m, n_dof) with ones at every harmonic of the node's u, w and
+    theta."""
+    X = np.zeros((problem.basis.m, beam.n_dof))
+    X[:, [beam.dof(int(node), c) for c in ("u", "w", "theta")]] = 1.0
+    return X
 
 
 def test_frontal_plan_of_the_straight_state_serves_the_bent_one(monkeypatch):

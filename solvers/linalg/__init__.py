@@ -7,7 +7,7 @@
 - :mod:`solvers.linalg.lu`: the factorisations (dense LU, banded sparse LU);
 - :mod:`solvers.linalg.frontal`: the LU by fronts of the mixed finite-element Jacobian
   (its resultants condensed inside each element), at a cost linear in the mesh, with
-  its separator factorised by :mod:`solvers.linalg.banded`;
+  its separator factorised block by block by :mod:`solvers.linalg.blocktridiagonal`;
 - :mod:`solvers.linalg.patterns`: the caches keyed by sparsity patterns,
   :func:`bordered_matrix` and :func:`without_stored_zeros`;
 - :mod:`solvers.linalg.buffers`: large work arrays reused once nothing refers to them.

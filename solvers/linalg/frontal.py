@@ -14,8 +14,9 @@ border) and the y coupled to I:
 where A_ss counts once the entries between separator unknowns and F_BB holds only the
 front's share of the y-elimination. Eliminating I creates no fill beyond B, so every
 product is dense within one front and S_ss has the pattern of the separator's graph:
-block-tridiagonal along a beam (its element ends) plus the border, factorised banded
-(solvers.linalg.banded). Exact: det A = det D prod det F_II det S_ss. A front costs a
+block-tridiagonal along a beam (its element ends, the levels of a level structure of
+that graph) plus the border, factorised block by block (solvers.linalg.blocktridiagonal).
+Exact: det A = det D prod det F_II det S_ss. A front costs a
 fixed number of dense products (at order 4 and H = 30: 606 unknowns, the y-elimination a
 GEMM of 606 x 364 x 606), so the factorisation grows like the number of elements, where
 a dense Schur complement of all nodes grew like its cube (benchmarks/bench_hb_scaling.py).
@@ -34,13 +35,14 @@ import scipy.sparse.csgraph as csgraph
 
 from physics.errors import BadInput
 from solvers._linalg_kernels import add_separator_block, add_separator_entries, front_blocks
-from solvers.linalg.banded import BorderedBandLU
+from solvers.linalg.blocktridiagonal import BlockTridiagonalLU, BorderedLU
 from solvers.linalg.lu import DenseLU
 from solvers.linalg.patterns import exact_cached
 
-#: The separator is factorised banded when that costs less than this share of the flops
-#: of its dense LU (at 4 elements of order 4, H = 30, the dense LU of its 485 unknowns).
-BAND_GAIN = 0.5
+#: The separator is factorised by blocks when that costs less than this share of the
+#: flops of its dense LU (at 4 elements of order 4, H = 30, the dense LU of its 364
+#: unknowns).
+BLOCK_GAIN = 0.5
 
 
 @dataclass(frozen=True)
@@ -58,15 +60,18 @@ class Front:
 @dataclass(frozen=True)
 class FrontalPlan:
     """The fronts of a pattern and its separator: ``separator`` (indices of A in their
-    order, the last ``n_border`` the dense rows of the border) and the separator's band
-    (kl, ku) when it is factorised banded (n_band > 0), else dense (n_band = 0)."""
+    order), ``position`` (index of A -> its place in the separator, -1 elsewhere) and,
+    for every place, its ``level`` among the diagonal blocks of the separator (-1: the
+    dense part, the border or the whole separator when it is factorised dense) and its
+    ``offset`` within that block or the dense part; ``sizes`` the blocks' sizes (none
+    when the separator is factorised dense)."""
 
     fronts: tuple
     separator: np.ndarray
     position: np.ndarray
-    n_band: int
-    kl: int
-    ku: int
+    level: np.ndarray
+    offset: np.ndarray
+    sizes: np.ndarray
 
 
 def plan_fronts(A, y: np.ndarray) -> FrontalPlan:
@@ -86,14 +91,14 @@ def plan_fronts(A, y: np.ndarray) -> FrontalPlan:
     interiors = _interiors(C, sizes)
     taken = np.zeros(r_groups.size, dtype=bool)
     taken[interiors] = True
-    separator_groups = _separator_order(C, np.flatnonzero(~taken))
+    order, group_levels = _separator_order(C, np.flatnonzero(~taken))
     groups_rows = [members[ptr[g] : ptr[g + 1]] for g in r_groups]
-    separator = np.concatenate(
-        [groups_rows[g] for g in separator_groups[0]] + [np.zeros(0, np.int64)]
-    ).astype(np.int64)
+    separator = np.concatenate([groups_rows[g] for g in order] + [np.zeros(0, np.int64)]).astype(
+        np.int64
+    )
     position = np.full(n, -1, np.int64)
     position[separator] = np.arange(separator.size)
-    n_band, kl = _band(C, separator_groups, sizes)
+    level, offset, level_sizes = _blocks(np.repeat(group_levels, sizes[order]))
     y_rows = [members[ptr[g] : ptr[g + 1]] for g in y_groups]
     fronts, assigned = [], np.zeros(y_groups.size, dtype=bool)
     for g in interiors:
@@ -111,7 +116,7 @@ def plan_fronts(A, y: np.ndarray) -> FrontalPlan:
         fronts.append(
             _front(np.zeros(0, np.int64), [groups_rows[h] for h in near], [y_rows[k]], position)
         )
-    return FrontalPlan(tuple(fronts), separator, position, n_band, kl, kl)
+    return FrontalPlan(tuple(fronts), separator, position, level, offset, level_sizes)
 
 
 def _front(interior, boundary_groups, y_groups, position) -> Front:
@@ -174,39 +179,65 @@ def _interiors(C, sizes) -> list:
 
 
 def _separator_order(C, groups) -> tuple:
-    """The separator's groups in a banded order (reverse Cuthill-McKee of their graph)
-    followed by the border: groups adjacent to more than half of the others."""
+    """The separator's groups ordered by the levels of :func:`_levels` (the diagonal
+    blocks of its block-tridiagonal form), followed by the border: groups adjacent to
+    more than half of the others; and the level of each (-1 on the border)."""
     S = C[groups][:, groups]
     degree = np.diff(S.indptr) - 1
     border = degree > max(2, (groups.size - 1) // 2)
     inner = np.flatnonzero(~border)
-    order = (
-        inner[csgraph.reverse_cuthill_mckee(S[inner][:, inner], symmetric_mode=True)]
-        if inner.size
-        else inner
+    levels = _levels(S[inner][:, inner])
+    order = np.concatenate([inner[np.argsort(levels, kind="stable")], np.flatnonzero(border)])
+    return groups[order], np.concatenate([np.sort(levels), np.full(np.count_nonzero(border), -1)])
+
+
+def _levels(S) -> np.ndarray:
+    """The level of every vertex of the symmetric graph S in a level structure rooted at a
+    pseudo-peripheral vertex of its component (George & Liu, 1979), the components one
+    after the other: every edge joins two vertices of one level or of consecutive
+    levels, so S ordered by level is block tridiagonal (along a beam: one element end a
+    level)."""
+    n_components, component = csgraph.connected_components(S, directed=False)
+    degree = np.diff(S.indptr)
+    levels, first = np.zeros(S.shape[0], np.int64), 0
+    for c in range(n_components):
+        members = np.flatnonzero(component == c)
+        root, depth = members[np.argmin(degree[members])], -1
+        while True:  # restart from a vertex of least degree in the last level
+            distance = csgraph.shortest_path(S, directed=False, unweighted=True, indices=root)
+            if distance[members].max() <= depth:
+                break
+            best, depth = distance, distance[members].max()
+            last = members[distance[members] == depth]
+            root = last[np.argmin(degree[last])]
+        levels[members] = first + best[members].astype(np.int64)
+        first = int(levels[members].max()) + 1
+    return levels
+
+
+def _blocks(unknown_levels) -> tuple:
+    """The separator's (level, offset) of each of its unknowns (``unknown_levels``: the
+    level of its group, -1 on the border) and its blocks' sizes, or every unknown in the
+    dense part (level -1) when its dense LU costs less than 1 / BLOCK_GAIN times the
+    block elimination of solvers.linalg.blocktridiagonal."""
+    inner = unknown_levels >= 0
+    sizes = np.bincount(unknown_levels[inner]) if inner.any() else np.zeros(0, np.int64)
+    n_s, k = unknown_levels.size, np.count_nonzero(~inner)
+    b = sizes.astype(float)
+    block_flops = (
+        np.sum(2.0 * b**3 / 3)
+        + np.sum(2.0 * b[:-1] ** 2 * b[1:] + 2.0 * b[1:] ** 2 * b[:-1])
+        + np.sum(4.0 * b**2 * k)
+        + 2.0 * k**3 / 3
     )
-    return groups[np.concatenate([order, np.flatnonzero(border)])], groups[inner].size
-
-
-def _band(C, separator_groups, sizes) -> tuple:
-    """(n_band, kl = ku) of the separator's banded part, or (0, 0) when its dense LU costs
-    less than 1 / BAND_GAIN times the banded one."""
-    groups, n_inner = separator_groups
-    length = sizes[groups]
-    start = np.concatenate([[0], np.cumsum(length)])
-    n_s, n_band = int(start[-1]), int(start[n_inner])
-    place = {int(g): p for p, g in enumerate(groups[:n_inner])}
-    width = 0
-    for p, g in enumerate(groups[:n_inner]):
-        for h in C.indices[C.indptr[g] : C.indptr[g + 1]]:
-            q = place.get(int(h))
-            if q is not None and q >= p:
-                width = max(width, int(start[q + 1] - 1 - start[p]))
-    k = n_s - n_band
-    band_flops = 2.0 * n_band * width * 2 * width + 8.0 * n_band * width * k + 2.0 * k**3 / 3
-    if n_band == 0 or band_flops > BAND_GAIN * 2.0 * n_s**3 / 3:
-        return 0, 0
-    return n_band, width
+    if sizes.size < 2 or block_flops > BLOCK_GAIN * 2.0 * n_s**3 / 3:
+        return np.full(n_s, -1, np.int64), np.arange(n_s, dtype=np.int64), np.zeros(0, np.int64)
+    starts = np.concatenate([[0], np.cumsum(sizes)])
+    level = unknown_levels.copy()
+    offset = np.empty(n_s, np.int64)
+    offset[inner] = np.arange(inner.sum()) - starts[unknown_levels[inner]]
+    offset[~inner] = np.arange(k)
+    return level, offset, sizes
 
 
 _PLANS: dict = {}
@@ -215,6 +246,21 @@ _PLANS: dict = {}
 def _plan_of(A, y: np.ndarray) -> FrontalPlan:
     """:func:`plan_fronts` of A, cached by A's exact pattern and y."""
     return exact_cached(_PLANS, (A,), lambda: plan_fronts(A, y), extra=(y.size, zlib.crc32(y.data)))
+
+
+def separator_storage(plan: FrontalPlan) -> tuple:
+    """Zeroed storage of the separator of ``plan``, one flat array ``store`` (what the
+    kernels add to, solvers._linalg_kernels ``_separator_slot``) and its ``shape``
+    (n_levels, b, n_inner, k: b the largest block, k the dense part's size), with its
+    views: the (n_levels, b, b) diagonal, lower and upper blocks and the border column
+    (n_inner, k), row (k, n_inner) and corner (k, k)."""
+    n_levels, n_inner = plan.sizes.size, int(plan.sizes.sum())
+    b, k = int(plan.sizes.max(initial=0)), plan.separator.size - n_inner
+    store = np.zeros(3 * n_levels * b * b + 2 * n_inner * k + k * k)
+    blocks = store[: 3 * n_levels * b * b].reshape(3, n_levels, b, b)
+    col, row, corner = np.split(store[blocks.size :], [n_inner * k, 2 * n_inner * k])
+    border = (col.reshape(n_inner, k), row.reshape(k, n_inner), corner.reshape(k, k))
+    return store, (n_levels, b, n_inner, k), tuple(blocks), border
 
 
 class FrontalLU:
@@ -227,11 +273,8 @@ class FrontalLU:
         A = self.A = sp.csr_matrix(A)
         y = np.asarray(eliminate, dtype=np.int64)
         plan = self.plan = _plan_of(A, y)
-        n_s, n_band, kl = plan.separator.size, plan.n_band, plan.kl
-        band = np.zeros((3 * kl + 1, n_band))
-        border_col, border_row = np.zeros((n_band, n_s - n_band)), np.zeros((n_s - n_band, n_band))
-        corner = np.zeros((n_s - n_band,) * 2)
-        storage = (n_band, kl, kl, band, border_col, border_row, corner)
+        store, shape, blocks, border = separator_storage(plan)
+        storage = (plan.level, plan.offset, store, *shape)
         add_separator_entries(A.indptr, A.indices, A.data, plan.separator, plan.position, *storage)
         loc, yloc = np.full(A.shape[0], -1, np.int64), np.full(A.shape[0], -1, np.int64)
         self.factors = []
@@ -250,7 +293,8 @@ class FrontalLU:
             F_BI = np.ascontiguousarray(F[m:, :m])
             add_separator_block(F[m:, m:] - F_BI @ X if m else F, front.boundary, *storage)
             self.factors.append((lu, X, F_BI, B, C, d))
-        self.separator = BorderedBandLU(band, kl, kl, border_col, border_row, corner)
+        inner = BlockTridiagonalLU(*blocks, plan.sizes) if plan.sizes.size else None
+        self.separator = BorderedLU(inner, *border)
 
     def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
         """A^-1 b, or A^-T b when ``transposed``, with one step of iterative refinement."""
@@ -303,4 +347,4 @@ class FrontalLU:
         return sign, logdet
 
 
-__all__ = ["BAND_GAIN", "Front", "FrontalLU", "FrontalPlan", "plan_fronts"]
+__all__ = ["BLOCK_GAIN", "Front", "FrontalLU", "FrontalPlan", "plan_fronts", "separator_storage"]
