@@ -163,3 +163,15 @@ def galerkin_fill(
                     out[t + j] = buffer[j] * scale
                 t += last - first
     return out
+
+
+@njit(cache=True, nogil=True)
+def sampled_product(rows, cols, values, X, out):
+    """out[rows[p], t] += values[p, t] X[cols[p], t] for every tangent entry p and sample
+    t (solvers.hb.sampling apply_sampled): one pass over the sampled values, where the
+    numpy form builds two temporaries of their size."""
+    for p in range(rows.size):
+        i, j = rows[p], cols[p]
+        for t in range(X.shape[1]):
+            out[i, t] += values[p, t] * X[j, t]
+    return out

@@ -72,6 +72,12 @@ def test_fourier_galerkin_blocks_equal_direct_sums():
     constant = np.array([[2.0], [-3.0]]) * np.ones((1, basis.N))  # the fast path
     direct = np.einsum("kt,pt,lt->pkl", E * weights[:, None], constant, E)
     assert np.max(np.abs(basis.galerkin(constant) - direct)) < 1e-14
+    broadcast = np.broadcast_to(constant[:, :1], constant.shape)  # a constant mass
+    assert np.array_equal(basis.spectrum_table(broadcast), basis.spectrum_table(constant))
+    for mixed in (np.vstack([constant, constant, F[:1]]), np.vstack([constant[:1], F])):
+        # most rows constant (the varying ones transformed apart), most varying
+        direct = np.einsum("kt,pt,lt->pkl", E * weights[:, None], mixed, E)
+        assert np.max(np.abs(basis.galerkin(mixed) - direct)) < 1e-14
     X = np.random.default_rng(2).standard_normal((basis.m, 2))
     assert np.max(np.abs(basis.to_time(X) - (E.T @ X).T)) < 1e-14
     assert np.max(np.abs(basis.from_time(basis.to_time(X)) - X)) < 1e-14

@@ -152,15 +152,34 @@ class FourierBasis:
     def spectrum_table(self, F: np.ndarray) -> np.ndarray:
         """The DFT bins of sampled scalar functions F (P, N) that the Galerkin entries
         read: (P, 8H + 2), [c_n, n = -2H..2H; s_n, n = -2H..2H] (exact zeros beyond the
-        mean for a constant row, e.g. a constant mass)."""
+        mean for a constant row, e.g. a constant mass; a view broadcast over the samples
+        is constant without looking). Each bin is written once into the table, from the
+        transform of the rows that vary."""
         F = np.asarray(F, dtype=float)
-        constant = np.all(F == F[:, :1], axis=1)
-        C = np.zeros((F.shape[0], 2 * self.H + 1), dtype=complex)
-        C[constant, 0] = F[constant, 0]
-        if not np.all(constant):
-            C[~constant] = np.fft.rfft(F[~constant], axis=-1)[:, : 2 * self.H + 1] / self.N
-        c, s = C.real, -C.imag
-        return np.concatenate([c[:, :0:-1], c, -s[:, :0:-1], s], axis=1)
+        n = 2 * self.H
+        table = np.zeros((F.shape[0], 4 * n + 2))
+        constant = (
+            np.ones(F.shape[0], dtype=bool) if F.strides[1] == 0 else np.all(F == F[:, :1], axis=1)
+        )
+        if constant.all():
+            table[:, n] = F[:, 0]
+            return table
+        # the rows that vary transformed, or all of them when most vary (a gather and a
+        # scatter of the table then cost more than the transforms they save)
+        gather = np.count_nonzero(constant) > constant.size // 2
+        C = np.fft.rfft(F[~constant] if gather else F, axis=-1)[:, : n + 1]
+        C /= self.N
+        rows = np.empty((C.shape[0], table.shape[1])) if gather else table
+        rows[:, n : 2 * n + 1] = C.real  # c_k, k = 0..2H, and c_-k = c_k
+        rows[:, :n] = C.real[:, :0:-1]
+        rows[:, 3 * n + 1 :] = -C.imag  # s_k = -Im, and s_-k = -s_k
+        rows[:, 2 * n + 1 : 3 * n + 1] = C.imag[:, :0:-1]
+        if gather:
+            table[~constant] = rows
+        else:
+            table[constant] = 0.0
+        table[constant, n] = F[constant, 0]
+        return table
 
     def galerkin_entries(
         self,

@@ -22,6 +22,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.sparse as sp
 
+from solvers._hb_kernels import sampled_product
+
 
 @dataclass
 class Tangents:
@@ -118,14 +120,10 @@ def _half(Q, mirror) -> int:
 
 
 def apply_sampled(rows, cols, values, X, n_dof) -> np.ndarray:
-    """sum_p values[p, t] X[cols[p], t] into row rows[p]: sampled mat-vec, (n_dof, N).
-    ``rows`` ascending, as every :class:`Tangents` (and any subset of it) holds them:
-    each row's products are then one contiguous run, summed by ``reduceat``."""
-    out = np.zeros((n_dof, X.shape[1]))
-    if rows.size:
-        starts = np.flatnonzero(np.diff(rows, prepend=-1))
-        out[rows[starts]] = np.add.reduceat(values * X[cols], starts, axis=0)
-    return out
+    """sum_p values[p, t] X[cols[p], t] into row rows[p]: sampled mat-vec, (n_dof, N),
+    compiled (solvers._hb_kernels sampled_product)."""
+    X = np.ascontiguousarray(X, dtype=float)
+    return sampled_product(rows, cols, values, X, np.zeros((n_dof, X.shape[1])))
 
 
 __all__ = ["Tangents", "apply_sampled", "sample_residual", "sample_tangents"]
