@@ -215,3 +215,17 @@ def test_a_dense_matrix_is_not_factorised_by_fronts():
     A = np.eye(3) + 0.1
     assert not isinstance(linalg.factorization(A, np.array([0])), FrontalLU)
     assert not isinstance(linalg.factorization(sp.csr_matrix(A)), FrontalLU)
+
+
+def test_dense_lu_solves_like_numpy_for_every_right_side():
+    """DenseLU (LAPACK getrs on its factors): one and several right sides, transposed,
+    and a complex right side of a real matrix, against numpy.linalg.solve to 1e-13."""
+    rng = np.random.default_rng(7)
+    A = rng.standard_normal((12, 12)) + 4.0 * np.eye(12)
+    lu = DenseLU(A)
+    b, several = rng.standard_normal(12), rng.standard_normal((12, 3))
+    z = b + 1j * rng.standard_normal(12)
+    for transposed in (False, True):
+        M = A.T if transposed else A
+        for rhs in (b, several, z):
+            assert _relative_error(lu.solve(rhs, transposed), np.linalg.solve(M, rhs)) < 1e-13

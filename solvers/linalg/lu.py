@@ -88,12 +88,22 @@ class DenseLU:
 
     def __init__(self, A):
         self.lu, self.piv = scipy.linalg.lu_factor(to_dense(A), check_finite=False)
+        (self._getrs,) = scipy.linalg.get_lapack_funcs(("getrs",), (self.lu,))
 
     def solve(self, b: np.ndarray, transposed: bool = False) -> np.ndarray:
-        """A^-1 b, or A^-T b when ``transposed``."""
-        return scipy.linalg.lu_solve(
-            (self.lu, self.piv), b, trans=int(transposed), check_finite=False
-        )
+        """A^-1 b, or A^-T b when ``transposed``: LAPACK's getrs called directly (the
+        frontal solves make thousands of these calls on small blocks, where
+        scipy.linalg.lu_solve's checks cost as much as the solve), lu_solve for a right
+        side of another type."""
+        b = np.asarray(b)
+        if b.dtype != self.lu.dtype:
+            return scipy.linalg.lu_solve(
+                (self.lu, self.piv), b, trans=int(transposed), check_finite=False
+            )
+        x, info = self._getrs(self.lu, self.piv, b, trans=int(transposed))
+        if info < 0:
+            raise ValueError(f"getrs: illegal argument {-info}")
+        return x
 
     def slogdet(self):
         diag = np.diag(self.lu)
