@@ -62,22 +62,23 @@ class BlockTridiagonalLU:
         """T^-1 b, or T^-T b when ``transposed``."""
         b = np.asarray(b, dtype=float)
         parts, last = self._levels(b), self.sizes.size - 1
-        x = [None] * (last + 1)
+        x = np.empty_like(b)
+        xs = self._levels(x)
         if not transposed:  # forward through D'_l and L_l, back through X_l
-            g = []
+            g: list[np.ndarray] = []
             for l, part in enumerate(parts):
                 g.append(self.factors[l].solve(part if l == 0 else part - self.L[l] @ g[l - 1]))
-            x[last] = g[last]
+            xs[last][...] = g[last]
             for l in range(last - 1, -1, -1):
-                x[l] = g[l] - self.X[l] @ x[l + 1]
+                xs[l][...] = g[l] - self.X[l] @ xs[l + 1]
         else:  # T^T = (unit upper X)^T (lower D', L)^T
             h = [parts[0]]
             for l in range(1, last + 1):
                 h.append(parts[l] - self.X[l - 1].T @ h[l - 1])
-            x[last] = self.factors[last].solve(h[last], True)
+            xs[last][...] = self.factors[last].solve(h[last], True)
             for l in range(last - 1, -1, -1):
-                x[l] = self.factors[l].solve(h[l] - self.L[l + 1].T @ x[l + 1], True)
-        return np.concatenate(x)
+                xs[l][...] = self.factors[l].solve(h[l] - self.L[l + 1].T @ xs[l + 1], True)
+        return x
 
     def matvec(self, x, transposed: bool = False):
         """T x, or T^T x."""
