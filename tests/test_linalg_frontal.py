@@ -219,7 +219,8 @@ def test_a_dense_matrix_is_not_factorised_by_fronts():
 
 def test_dense_lu_solves_like_numpy_for_every_right_side():
     """DenseLU (LAPACK getrs on its factors): one and several right sides, transposed,
-    and a complex right side of a real matrix, against numpy.linalg.solve to 1e-13."""
+    and a complex right side of a real matrix, against numpy.linalg.solve to 1e-13; no
+    right side at all gives an empty solution."""
     rng = np.random.default_rng(7)
     A = rng.standard_normal((12, 12)) + 4.0 * np.eye(12)
     lu = DenseLU(A)
@@ -229,3 +230,4 @@ def test_dense_lu_solves_like_numpy_for_every_right_side():
         M = A.T if transposed else A
         for rhs in (b, several, z):
             assert _relative_error(lu.solve(rhs, transposed), np.linalg.solve(M, rhs)) < 1e-13
+        assert lu.solve(np.zeros((12, 0)), transposed).shape == (12, 0)  # a front without boundary

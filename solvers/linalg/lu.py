@@ -94,9 +94,9 @@ class DenseLU:
         """A^-1 b, or A^-T b when ``transposed``: LAPACK's getrs called directly (the
         frontal solves make thousands of these calls on small blocks, where
         scipy.linalg.lu_solve's checks cost as much as the solve), lu_solve for a right
-        side of another type."""
+        side of another type or an empty one (no columns), which getrs refuses."""
         b = np.asarray(b)
-        if b.dtype != self.lu.dtype:
+        if b.dtype != self.lu.dtype or b.size == 0:
             return scipy.linalg.lu_solve(
                 (self.lu, self.piv), b, trans=int(transposed), check_finite=False
             )
