@@ -129,8 +129,9 @@ def _separator_slot(p, q, lp, lq, a, c, n_levels, b, n_inner, k):
     solvers.linalg.frontal (``separator_storage``): the diagonal, lower or upper block of
     p's level ``lp`` when p and q are in blocks (levels lp, lq >= 0, at offsets a, c
     within them; -1 when lq is not lp or a neighbour), else the border column, row or
-    corner (at the offsets in the border, the places in the blocks). Scalars only: an
-    array argument would cost two reference-count updates per entry."""
+    corner (at the offsets in the border, the places in the blocks). Scalars only: a
+    helper called per entry with the storage arrays among its arguments costs many times
+    the add itself (numba counts the references of array arguments at every call)."""
     if lp >= 0 and lq >= 0:
         kind = 0 if lq == lp else 1 if lq == lp - 1 else 2 if lq == lp + 1 else -1
         return ((kind * n_levels + lp) * b + a) * b + c if kind >= 0 else -1
