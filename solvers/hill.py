@@ -74,6 +74,8 @@ log = logging.getLogger(__name__)
 HILL_METHODS = ("auto", "dense", "sparse")
 CENTROID_SLACK = 1e-3  # sparse path: central copies |c| <= 1/2 + slack
 SHIFT_NUDGE = 1e-3  # a singular Q(sigma) is retried at sigma + SHIFT_NUDGE w
+#: The default shift, in units of the response frequency w (HillOptions ``shift``).
+DEFAULT_SHIFT = 1e-2
 COPY_TOL = 1e-7  # copies: equal real parts and imaginary parts k w apart, relative
 #: ARPACK's relative tolerance on the shift-inverted eigenvalues (sparse path): 1e-12
 #: moves no multiplier of the 4-element FE branch by more than 1e-14 and costs 15 % more
@@ -100,7 +102,15 @@ class HillOptions:
         among the distinct ones found (a conjugate pair is never split), so that the
         reported set, and the period-doubling test of solvers.continuation built on it,
         does not change size from point to point.
-    shift : the real shift sigma of the shift-invert transform.
+    shift : the real shift sigma of the shift-invert transform; None (the default):
+        DEFAULT_SHIFT w, off zero. Zero is an exact exponent at every fold and branch
+        point of a branch (multiplier 1: Q(0) = J0 is singular there, with the branch's
+        tangent or the bifurcating direction as null vector), and a solve with a
+        singular Q is only as exact as its factorisation: the FE beam's frontal LU
+        condenses stiff resultants whose round-off then becomes the near-zero
+        exponent's error, growing with the mesh. Off zero Q(sigma)
+        is regular and one refinement step makes its solves exact to round-off; the
+        eigenvalues nearest the shift are the same.
     stability_tol : the orbit is unstable when the largest multiplier modulus exceeds
         1 + stability_tol. Converged Hill multipliers of the test problems match the
         monodromy matrix to 1e-8 (tests/test_hill.py), so 1e-6 flags only real growth.
@@ -110,7 +120,7 @@ class HillOptions:
     dense_max: int = 300
     n_eigs: int = 24
     n_report: int = 8
-    shift: float = 0.0
+    shift: float | None = None
     stability_tol: float = 1e-6
 
     def __post_init__(self):
@@ -122,7 +132,7 @@ class HillOptions:
             raise BadInput(f"n_eigs must be an integer >= 1, got {self.n_eigs!r}")
         if not (isinstance(self.n_report, (int, np.integer)) and self.n_report >= 1):
             raise BadInput(f"n_report must be an integer >= 1, got {self.n_report!r}")
-        if not np.isfinite(self.shift):
+        if self.shift is not None and not np.isfinite(self.shift):
             raise BadInput(f"shift must be a finite real number, got {self.shift!r}")
         if not (np.isfinite(self.stability_tol) and self.stability_tol >= 0):
             raise BadInput(
@@ -212,7 +222,8 @@ def hill_floquet(
         largest = max(int(np.count_nonzero(~block.algebraic)) for block in blocks)
         method = "dense" if 2 * largest <= options.dense_max else "sparse"
     k = -(-options.n_eigs // len(blocks))
-    spectra = [_block_spectrum(method, block, k, options.shift, omega, n) for block in blocks]
+    shift = DEFAULT_SHIFT * omega if options.shift is None else options.shift
+    spectra = [_block_spectrum(method, block, k, shift, omega, n) for block in blocks]
     lam = np.concatenate([s[0] for s in spectra])
     P = np.hstack([s[1] for s in spectra])
     c = spectral_centroids(P, n_dof, n_harmonics)

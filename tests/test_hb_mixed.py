@@ -108,12 +108,12 @@ def test_condensed_hill_problem_is_the_schur_complement(mixed_problem, lam):
         assert np.max(np.abs(condensed - schur)) < 1e-12 * np.max(np.abs(schur))
 
 
-@pytest.mark.parametrize("shift", [0.0, 0.37])
+@pytest.mark.parametrize("shift", [None, 0.0, 0.37])
 def test_hill_by_fronts_equals_hill_of_the_condensed_matrices(mixed_problem, shift):
     """The sparse path's shift-invert solves by fronts on the uncondensed blocks
     (solvers.linalg.frontal, the resultants condensed inside each element) give the
     exponents, and so the multipliers, of the same path on the explicitly condensed
-    matrices (Eq. H3, SuperLU), to 1e-10 relative, at the default shift and off it;
+    matrices (Eq. H3, SuperLU), to 1e-10 relative, at the default shift, at 0 and off;
     and the eigenvectors' zeros at the resultants leave the centroids those of the
     condensed problem."""
     from solvers.hill import HillBlock, HillOptions, _condensed, hill_floquet
@@ -272,3 +272,18 @@ def test_arclength_of_a_field_does_not_grow_with_the_mesh():
     assert norms[16][0] == pytest.approx(norms[4][0], rel=0.05)
     assert norms[16][1] == pytest.approx(2.0 * norms[4][1], rel=0.05)
     assert branch_problem(ModalBeam(Case.paper(level=0.20), 2), 4).arclength_scale is None
+
+
+def test_marginal_multiplier_at_the_fold_is_one():
+    """At the fold of the FE lateral branch (2 elements of order 4, H = 10) zero is an
+    exact Floquet exponent (J0 singular, the branch's tangent its null vector): with the
+    default shift, off zero, Hill's largest multiplier there is 1 to 1e-9 (a shift of
+    exactly zero leaves the frontal solves of the singular Q(0) the round-off of the
+    condensed resultants, 5e-8 here)."""
+    from analysis.frc_hb import branch_problem, frequency_response_hb
+
+    beam = FEBeam(Case.paper(level=0.20), 2, order=4, mixed=True)
+    frc = frequency_response_hb(beam, n_harmonics=10, stability=False)
+    fold = next(sp_ for sp_ in frc.branch.special_points if sp_.kind == "fold")
+    record = branch_problem(beam, 10).stability_record(fold.x, fold.lam)
+    assert abs(np.max(np.abs(record["multipliers"])) - 1.0) < 1e-9
