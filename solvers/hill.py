@@ -108,9 +108,9 @@ class HillOptions:
         tangent or the bifurcating direction as null vector), and a solve with a
         singular Q is only as exact as its factorisation: the FE beam's frontal LU
         condenses stiff resultants whose round-off then becomes the near-zero
-        exponent's error, growing with the mesh. Off zero Q(sigma)
-        is regular and one refinement step makes its solves exact to round-off; the
-        eigenvalues nearest the shift are the same.
+        exponent's error, growing with the mesh. Off zero Q(sigma) is regular and one
+        refinement step makes its solves exact to round-off; the eigenvalues nearest
+        the shift are the same.
     stability_tol : the orbit is unstable when the largest multiplier modulus exceeds
         1 + stability_tol. Converged Hill multipliers of the test problems match the
         monodromy matrix to 1e-8 (tests/test_hill.py), so 1e-6 flags only real growth.
