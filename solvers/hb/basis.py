@@ -43,6 +43,10 @@ from physics.errors import BadInput
 from solvers._hb_kernels import accumulate_galerkin, galerkin_fill
 from solvers.linalg import buffers
 
+#: Rows of sampled functions that FourierBasis.spectrum_table transforms at a time: 512
+#: rows of 256 samples and their transforms (about 1 MB each) stay in a core's cache.
+SPECTRUM_ROWS = 512
+
 
 def default_n_samples(n_harmonics: int) -> int:
     """The smallest power of two >= 4H + 1, at least 8 (see the module docstring)."""
@@ -76,6 +80,8 @@ class FourierBasis:
         #: the harmonic of each coefficient slot [const, cos 1, sin 1, ..., cos H, sin H]
         self.slot_harmonic = np.concatenate([[0], np.repeat(self.k, 2)])
         self._build_galerkin_tables()
+        # the last constant table (spectrum_table): its values and the table
+        self._kept_constant: tuple[np.ndarray, np.ndarray] | None = None
 
     # transforms
     def to_time(self, X: np.ndarray, n_samples: int | None = None) -> np.ndarray:
@@ -152,34 +158,49 @@ class FourierBasis:
     def spectrum_table(self, F: np.ndarray) -> np.ndarray:
         """The DFT bins of sampled scalar functions F (P, N) that the Galerkin entries
         read: (P, 8H + 2), [c_n, n = -2H..2H; s_n, n = -2H..2H] (exact zeros beyond the
-        mean for a constant row, e.g. a constant mass; a view broadcast over the samples
-        is constant without looking). Each bin is written once into the table, from the
-        transform of the rows that vary."""
+        mean for a constant row, e.g. a constant mass). A view broadcast over the samples
+        is constant without looking, and its table is kept for the next call with the
+        same values (the FE mass, at every linearisation; not to be written). The rows
+        are transformed SPECTRUM_ROWS at a time: the temporaries of all of them at once
+        (8200 rows at 16 elements of order 4, H = 30) would go to memory and back."""
         F = np.asarray(F, dtype=float)
-        n = 2 * self.H
-        table = np.zeros((F.shape[0], 4 * n + 2))
-        constant = (
-            np.ones(F.shape[0], dtype=bool) if F.strides[1] == 0 else np.all(F == F[:, :1], axis=1)
-        )
-        if constant.all():
-            table[:, n] = F[:, 0]
-            return table
-        # the rows that vary transformed, or all of them when most vary (a gather and a
-        # scatter of the table then cost more than the transforms they save)
-        gather = np.count_nonzero(constant) > constant.size // 2
-        C = np.fft.rfft(F[~constant] if gather else F, axis=-1)[:, : n + 1]
-        C /= self.N
-        rows = np.empty((C.shape[0], table.shape[1])) if gather else table
-        rows[:, n : 2 * n + 1] = C.real  # c_k, k = 0..2H, and c_-k = c_k
-        rows[:, :n] = C.real[:, :0:-1]
-        rows[:, 3 * n + 1 :] = -C.imag  # s_k = -Im, and s_-k = -s_k
-        rows[:, 2 * n + 1 : 3 * n + 1] = C.imag[:, :0:-1]
-        if gather:
-            table[~constant] = rows
-        else:
-            table[constant] = 0.0
-        table[constant, n] = F[constant, 0]
+        if F.strides[1] == 0:
+            return self._constant_table(F[:, 0])
+        table = np.zeros((F.shape[0], 8 * self.H + 2))
+        for start in range(0, F.shape[0], SPECTRUM_ROWS):
+            rows = slice(start, start + SPECTRUM_ROWS)
+            self._spectrum_rows(F[rows], table[rows])
         return table
+
+    def _constant_table(self, values: np.ndarray) -> np.ndarray:
+        kept = self._kept_constant
+        if kept is not None and np.array_equal(kept[0], values):
+            return kept[1]
+        table = np.zeros((values.size, 8 * self.H + 2))
+        table[:, 2 * self.H] = values
+        self._kept_constant = (values.copy(), table)
+        return table
+
+    def _spectrum_rows(self, F: np.ndarray, out: np.ndarray) -> None:
+        """The rows ``out`` of :meth:`spectrum_table` (zeros on entry) of the samples F:
+        from the transforms of the rows that vary, or of all of them when most vary (a
+        gather and a scatter then cost more than the transforms they save)."""
+        n = 2 * self.H
+        constant = np.all(F == F[:, :1], axis=1)
+        if not constant.all():
+            gather = np.count_nonzero(constant) > constant.size // 2
+            C = np.fft.rfft(F[~constant] if gather else F, axis=-1)[:, : n + 1]
+            C /= self.N
+            rows = np.empty((C.shape[0], out.shape[1])) if gather else out
+            rows[:, n : 2 * n + 1] = C.real  # c_k, k = 0..2H, and c_-k = c_k
+            rows[:, :n] = C.real[:, :0:-1]
+            rows[:, 3 * n + 1 :] = -C.imag  # s_k = -Im, and s_-k = -s_k
+            rows[:, 2 * n + 1 : 3 * n + 1] = C.imag[:, :0:-1]
+            if gather:
+                out[~constant] = rows
+            else:
+                out[constant] = 0.0
+        out[constant, n] = F[constant, 0]
 
     def galerkin_entries(
         self,
