@@ -13,7 +13,7 @@ from fem.statics import static_equilibrium
 from physics.case import Case
 from solvers import linalg
 from solvers.hb import HarmonicBalanceProblem
-from solvers.linalg import frontal
+from solvers.linalg import frontal, threads
 from solvers.linalg.blocktridiagonal import BlockTridiagonalLU, BorderedLU
 from solvers.linalg.frontal import FrontalLU, plan_fronts
 from solvers.linalg.lu import DenseLU
@@ -147,6 +147,38 @@ def test_frontal_lu_equals_dense_lu(bordered, monkeypatch, gain):
     assert s1 == s2 and abs(l1 - l2) < 1e-12 * abs(l1)
     with pytest.raises(ValueError, match="eliminate"):
         linalg.factorization(A, np.arange(problem.n_unknowns // 2))
+
+
+def test_fronts_eliminated_in_threads_give_the_factors_of_one_thread(bordered, monkeypatch):
+    """The fronts eliminated by a pool of 3 threads (solvers.linalg.threads) and in the
+    calling thread alone give the same factors and solves, bit for bit: each front is
+    eliminated alone and the separator adds their shares in the fronts' order."""
+    problem, _, A = bordered
+    b = np.random.default_rng(5).standard_normal(A.shape[0])
+    results = []
+    for n in ("1", "3"):
+        monkeypatch.setenv("BEAMCHECK_THREADS", n)
+        lu = FrontalLU(A, problem.eliminable)
+        results.append((lu.solve(b), lu.solve(b, True), lu.slogdet()))
+    assert all(np.array_equal(x, y) for x, y in zip(results[0][:2], results[1][:2]))
+    assert results[0][2] == results[1][2]
+
+
+def test_thread_count_is_the_cores_or_beamcheck_threads(monkeypatch):
+    """BEAMCHECK_THREADS sets the pool's size, an integer >= 1 (else a ValueError that
+    names it); unset, the cores the process may use. map_in_threads keeps the order of
+    its items and raises the first exception of a thread."""
+    monkeypatch.delenv("BEAMCHECK_THREADS", raising=False)
+    assert threads.thread_count() >= 1
+    monkeypatch.setenv("BEAMCHECK_THREADS", "2")
+    assert threads.thread_count() == 2
+    assert threads.map_in_threads(lambda k: k * k, range(7)) == [k * k for k in range(7)]
+    with pytest.raises(ZeroDivisionError):
+        threads.map_in_threads(lambda k: 1 / (k - 3), range(7))
+    for bad in ("0", "two", "-1"):
+        monkeypatch.setenv("BEAMCHECK_THREADS", bad)
+        with pytest.raises(ValueError, match="BEAMCHECK_THREADS must be an integer >= 1"):
+            threads.thread_count()
 
 
 def test_fronts_are_the_elements_and_the_separator_one_block_per_element_end(monkeypatch):

@@ -26,6 +26,7 @@ axial and shear resultants (EA / Le ~ 1e10 against bending ~ 1) costs.
 
 from __future__ import annotations
 
+import functools
 import zlib
 from dataclasses import dataclass
 
@@ -38,6 +39,7 @@ from solvers._linalg_kernels import add_separator_block, add_separator_entries, 
 from solvers.linalg.blocktridiagonal import BlockTridiagonalLU, BorderedLU
 from solvers.linalg.lu import DenseLU
 from solvers.linalg.patterns import exact_cached
+from solvers.linalg.threads import map_in_threads
 
 #: The separator is factorised by blocks when that costs less than this share of the
 #: flops of its dense LU (at 4 elements of order 4, H = 30, the dense LU of its 364
@@ -276,23 +278,11 @@ class FrontalLU:
         store, shape, blocks, border = separator_storage(plan)
         storage = (plan.level, plan.offset, store, *shape)
         add_separator_entries(A.indptr, A.indices, A.data, plan.separator, plan.position, *storage)
-        loc, yloc = np.full(A.shape[0], -1, np.int64), np.full(A.shape[0], -1, np.int64)
+        eliminated = map_in_threads(functools.partial(_eliminate_front, A), plan.fronts)
         self.factors = []
-        for front in plan.fronts:
-            F, B, C, d, bad = front_blocks(
-                A.indptr, A.indices, A.data, front.rows, front.n_interior, front.ys, loc, yloc
-            )
-            if bad:
-                raise BadInput(
-                    "eliminate must index unknowns whose block of A is diagonal "
-                    "with a nonzero diagonal"
-                )
-            m = front.n_interior
-            lu = DenseLU(F[:m, :m]) if m else None
-            X = lu.solve(F[:m, m:]) if m else None
-            F_BI = np.ascontiguousarray(F[m:, :m])
-            add_separator_block(F[m:, m:] - F_BI @ X if m else F, front.boundary, *storage)
-            self.factors.append((lu, X, F_BI, B, C, d))
+        for front, (schur, factors) in zip(plan.fronts, eliminated):
+            add_separator_block(schur, front.boundary, *storage)
+            self.factors.append(factors)
         inner = BlockTridiagonalLU(*blocks, plan.sizes) if plan.sizes.size else None
         self.separator = BorderedLU(inner, *border)
 
@@ -345,6 +335,27 @@ class FrontalLU:
             sign *= s * float(np.prod(np.sign(d)))
             logdet += l + float(np.sum(np.log(np.abs(d))))
         return sign, logdet
+
+
+def _eliminate_front(A, front: Front) -> tuple:
+    """The elimination of one front's interior (in any thread, solvers.linalg.threads):
+    its share of the separator, F_BB - F_BI F_II^-1 F_IB, and its factors (lu of F_II,
+    X = F_II^-1 F_IB, F_BI, and the y-elimination's B, C, d)."""
+    loc, yloc = np.full(A.shape[0], -1, np.int64), np.full(A.shape[0], -1, np.int64)
+    F, B, C, d, bad = front_blocks(
+        A.indptr, A.indices, A.data, front.rows, front.n_interior, front.ys, loc, yloc
+    )
+    if bad:
+        raise BadInput(
+            "eliminate must index unknowns whose block of A is diagonal with a nonzero diagonal"
+        )
+    m = front.n_interior
+    F_BI = np.ascontiguousarray(F[m:, :m])
+    if not m:  # a front without interior: all of it goes to the separator
+        return F, (None, None, F_BI, B, C, d)
+    lu = DenseLU(F[:m, :m])
+    X = lu.solve(F[:m, m:])
+    return F[m:, m:] - F_BI @ X, (lu, X, F_BI, B, C, d)
 
 
 __all__ = ["BLOCK_GAIN", "Front", "FrontalLU", "FrontalPlan", "plan_fronts", "separator_storage"]
