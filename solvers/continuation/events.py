@@ -32,7 +32,7 @@ import numpy as np
 import scipy.optimize
 
 from solvers.continuation.corrector import Corrector, CorrectorFailure
-from solvers.continuation.tangent import tangent
+from solvers.continuation.tangent import refined_tangent, tangent
 from solvers.floquet import neimark_sacker_test, period_doubling_test, torus_pair
 from solvers.results import SpecialPoint
 
@@ -152,8 +152,10 @@ class Events:
         tangent predictor at the nearest point already corrected. Branch points are
         located to max(locate_tol, sqrt(newton_tol) ds): there the corrector is
         ill-conditioned, and at a pitchfork vertex the error in lam is quadratic in the
-        error in sigma. ``chord``: the trial correctors may use chord updates (not in a
-        step where a branch point is located, Corrector.correct). A located zero whose
+        error in sigma. ``chord``: the trial correctors may use chord updates and accept
+        a point on one, with a refined tangent, as the steps of a run do (not in a step
+        where a branch point is located: its test reads the determinant of a
+        factorisation at the trial point; Corrector.correct). A located zero whose
         value exceeds ``locate_jump`` of the larger end value is a jump: the step is
         rejected (CorrectorFailure).
         """
@@ -178,8 +180,14 @@ class Events:
                 max_update=self.opt.update_limit * self.opt.ds_max,
                 near_singular=near_singular,
                 chord=chord,
+                accept_chord=chord and self.corrector.refines_tangents,
             )
-            return self.state(z, *tangent(self.corrector, Jx, Jl, a.t), its, record=False)
+            t = (
+                tangent(self.corrector, Jx, Jl, a.t)
+                if Jx is not None
+                else refined_tangent(self.corrector, z, a.t)
+            )
+            return self.state(z, *t, its, record=False)
 
         def f(sigma: float) -> float:
             if sigma not in states:

@@ -42,9 +42,9 @@ def refined_tangent(corrector: Corrector, z, t_ref) -> tuple[np.ndarray, tuple[f
     eigenvalues of B_0^-1 B are then positive); the chord updates that accepted z
     contracted by ``chord_rate`` under that iteration matrix (with B between their
     iterates). Its log|det| is taken from B_0 (the magnitude only scales the jump check
-    of a location, whose trial points are factorised). When GMRES has not converged in
-    ``tangent_products`` products (a Jacobian and its factorisation cost about 12 on the
-    FE branch), the Jacobian at z is assembled instead."""
+    of a branch point's location, whose trial points are factorised). When GMRES has not
+    converged in ``tangent_products`` products (a Jacobian and its factorisation cost
+    about 12 on the FE branch), the Jacobian at z is assembled instead."""
     lu = corrector.last_factorization
     x, lam = corrector.x_lam(z)
     apply = corrector.problem.jacobian_operator(x, lam)
