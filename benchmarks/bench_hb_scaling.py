@@ -6,14 +6,16 @@ Run from the project root:
     .venv/bin/python benchmarks/bench_hb_scaling.py                    # 2 ... 32 elements
     .venv/bin/python benchmarks/bench_hb_scaling.py --elements 4 16 --repeat 3
 
-Two measurements per mesh, one thread each:
+Two measurements per mesh:
 
-- a Newton step in-process (CPU time, best of 3, after a warm-up): the residual, the Jacobian
-  (HB3) and its bordered factorisation (solvers.linalg.frontal), one solve, at a large
-  lateral state of the mixed beam at 0.20 g (benchmarks/bench_hb.py lateral_state); and
+- a Newton step in-process, on one thread (CPU time, best of 3, after a warm-up): the
+  residual, the Jacobian (HB3) and its bordered factorisation (solvers.linalg.frontal),
+  one solve, at a large lateral state of the mixed beam at 0.20 g
+  (benchmarks/bench_hb.py lateral_state); and
   one evaluation of Hill's stability there (solvers.hill, both blocks, the linearisation
   assembled afresh; best of 2) with the shift-invert solves it took;
-- the branch as a new user runs it, a whole process: ``beamcheck frc --model fem
+- the branch as a new user runs it (the fronts in their pool of threads,
+  solvers.linalg.threads), a whole process: ``beamcheck frc --model fem
   --elements N --order 4 --harmonics 30 --level 0.20 --json`` (interpreter start, imports
   and compiled kernels loaded from their cache included), ``--repeat`` times with the
   meshes alternated (median), one after the other or (``--parallel``) all at once; its
@@ -39,6 +41,10 @@ import tempfile
 import time
 from pathlib import Path
 
+#: The branch processes run as a new user's (the fronts in their pool of threads); the
+#: Newton step and Hill's evaluation in this process are timed on one thread.
+PROCESS_ENV = dict(os.environ)
+os.environ.setdefault("BEAMCHECK_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -135,7 +141,9 @@ def branch_processes(meshes, parallel: bool) -> dict:
         for n_el in group:
             stdout = tempfile.TemporaryFile()
             command = [str(Path(sys.executable).with_name("beamcheck")), *branch_command(n_el)]
-            child = subprocess.Popen(command, stdout=stdout, stderr=subprocess.DEVNULL)
+            child = subprocess.Popen(
+                command, stdout=stdout, stderr=subprocess.DEVNULL, env=PROCESS_ENV
+            )
             started[child.pid] = (n_el, stdout, time.perf_counter())
         while started:
             pid, status, usage = os.wait4(-1, 0)
