@@ -7,7 +7,8 @@
 - :mod:`solvers.linalg.lu`: the factorisations (dense LU, banded sparse LU);
 - :mod:`solvers.linalg.frontal`: the LU by fronts of the mixed finite-element Jacobian
   (its resultants condensed inside each element), at a cost linear in the mesh, with
-  its separator factorised block by block by :mod:`solvers.linalg.blocktridiagonal`;
+  its separator factorised block by block by :mod:`solvers.linalg.blocktridiagonal` and
+  its fronts eliminated side by side by the threads of :mod:`solvers.linalg.threads`;
 - :mod:`solvers.linalg.patterns`: the caches keyed by sparsity patterns,
   :func:`bordered_matrix` and :func:`without_stored_zeros`;
 - :mod:`solvers.linalg.buffers`: large work arrays reused once nothing refers to them.
