@@ -4,6 +4,8 @@ against dense LU."""
 
 from __future__ import annotations
 
+import multiprocessing
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -179,6 +181,17 @@ def test_thread_count_is_the_cores_or_beamcheck_threads(monkeypatch):
         monkeypatch.setenv("BEAMCHECK_THREADS", bad)
         with pytest.raises(ValueError, match="BEAMCHECK_THREADS must be an integer >= 1"):
             threads.thread_count()
+
+
+def test_a_forked_child_eliminates_its_fronts_with_a_pool_of_its_own(monkeypatch):
+    """A process forked after the pool started (a process pool's worker) gets a pool of
+    its own: the parent's threads do not exist in it, and their pool would queue the
+    child's work for ever."""
+    monkeypatch.setenv("BEAMCHECK_THREADS", "2")
+    assert threads.map_in_threads(abs, [-1, -2]) == [1, 2]
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        child = pool.apply_async(threads.map_in_threads, (abs, [-3, -4, -5]))
+        assert child.get(timeout=60) == [3, 4, 5]
 
 
 def test_fronts_are_the_elements_and_the_separator_one_block_per_element_end(monkeypatch):

@@ -9,7 +9,8 @@ sets the number of threads (1: every front in the calling thread), for processes
 share their cores (parallel tests, the report's workers, a cluster's).
 
 Every result is that of the serial loop: each front is eliminated alone, and the caller
-adds up what they give in the fronts' order.
+adds up what they give in the fronts' order. A forked child (a process pool's worker)
+starts a pool of its own.
 """
 
 from __future__ import annotations
@@ -45,6 +46,16 @@ def map_in_threads(function, items) -> list:
     if pool is None or len(items) < 2:
         return [function(item) for item in items]
     return list(pool.map(function, items))
+
+
+def _forget_pool() -> None:
+    """In a forked child: the parent's threads do not exist there, so its pool would
+    queue work that no thread runs; the child makes its own when it needs one."""
+    global _pool, _lock
+    _pool, _lock = None, threading.Lock()
+
+
+os.register_at_fork(after_in_child=_forget_pool)
 
 
 def _shared_pool() -> ThreadPoolExecutor | None:
