@@ -32,7 +32,7 @@ import numpy as np
 import scipy.optimize
 
 from solvers.continuation.corrector import Corrector, CorrectorFailure
-from solvers.continuation.tangent import refined_tangent, tangent
+from solvers.continuation.tangent import accepted_tangent
 from solvers.floquet import neimark_sacker_test, period_doubling_test, torus_pair
 from solvers.results import SpecialPoint
 
@@ -182,11 +182,7 @@ class Events:
                 chord=chord,
                 accept_chord=chord and self.corrector.refines_tangents,
             )
-            t = (
-                tangent(self.corrector, Jx, Jl, a.t)
-                if Jx is not None
-                else refined_tangent(self.corrector, z, a.t)
-            )
+            t = accepted_tangent(self.corrector, z, Jx, Jl, a.t)
             return self.state(z, *t, its, record=False)
 
         def f(sigma: float) -> float:

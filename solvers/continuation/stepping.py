@@ -24,7 +24,7 @@ import numpy as np
 
 from solvers.continuation.corrector import Corrector, CorrectorFailure
 from solvers.continuation.events import Events, State
-from solvers.continuation.tangent import refined_tangent, tangent
+from solvers.continuation.tangent import accepted_tangent, tangent
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint
 
@@ -171,11 +171,7 @@ class _Run:
             max_update=self.opt.update_limit * self.opt.ds_max,
             accept_chord=corrector.refines_tangents,
         )
-        t, bp_test = (
-            tangent(corrector, Jx, Jl, a.t)
-            if Jx is not None
-            else refined_tangent(corrector, z, a.t)
-        )
+        t, bp_test = accepted_tangent(corrector, z, Jx, Jl, a.t)
         if t @ a.t < math.cos(self.opt.max_angle):
             raise CorrectorFailure(
                 f"the tangent turned by {math.acos(min(1, t @ a.t)):.3g} "

@@ -73,4 +73,15 @@ def refined_tangent(corrector: Corrector, z, t_ref) -> tuple[np.ndarray, tuple[f
     return y / norm, (sign, logdet + math.log(norm))
 
 
-__all__ = ["refined_tangent", "tangent"]
+def accepted_tangent(
+    corrector: Corrector, z, Jx, Jl, t_ref
+) -> tuple[np.ndarray, tuple[float, float]]:
+    """The tangent and branch-point test at a point z the corrector accepted: from its
+    Jacobian (Jx, Jl) when a Newton update accepted it, else (Jx None, a chord update)
+    refined (:func:`refined_tangent`)."""
+    if Jx is not None:
+        return tangent(corrector, Jx, Jl, t_ref)
+    return refined_tangent(corrector, z, t_ref)
+
+
+__all__ = ["accepted_tangent", "refined_tangent", "tangent"]

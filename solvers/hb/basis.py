@@ -173,6 +173,8 @@ class FourierBasis:
         return table
 
     def _constant_table(self, values: np.ndarray) -> np.ndarray:
+        """The table of the constant functions ``values``, the kept one when they are the
+        values it was made of."""
         kept = self._kept_constant
         if kept is not None and np.array_equal(kept[0], values):
             return kept[1]
