@@ -86,15 +86,22 @@ class ModelSpec:
 
     @property
     def methods(self) -> tuple[str, ...]:
-        """The frequency-response methods of this model (analysis.response), the default
-        first: shooting and harmonic balance for the modal model, harmonic balance for
-        the FE model (its stiff axial and shear modes make shooting's implicit steps
-        costly)."""
+        """The frequency-response methods of this model (analysis.response): shooting and
+        harmonic balance for the modal model, harmonic balance for the FE model (its stiff
+        axial and shear modes make shooting's implicit steps costly). The first is the
+        convergence studies' default (verification.quantities), whose modal axis is
+        shooting's time step."""
         return ("shooting", "hb") if self.model == "modal" else ("hb",)
 
     @property
     def default_method(self) -> str:
-        return self.methods[0]
+        """The method of :func:`analysis.response.model_response` and of ``beamcheck frc``
+        when none is given: harmonic balance, for both models. For the modal model at its
+        default harmonics (analysis.response.MODAL_HARMONICS) it is closer to the exact
+        orbit than shooting at its default step (the 0.20 g fold within 1e-11 in Omega
+        and 2e-9 in the tip values of shooting's converged limit, where shooting's default
+        is 1.4e-7 and 1e-6 off) and several times faster."""
+        return "hb"
 
     @property
     def default_integrator(self) -> tuple[str, float]:

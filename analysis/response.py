@@ -35,14 +35,21 @@ from solvers.options import ContinuationOptions, ShootingOptions
 #: The methods, and the largest number of harmonics a command accepts.
 METHODS = ("shooting", "hb")
 MAX_HARMONICS = 60
-#: Default harmonics of the period-2 parametric branch (of Omega / 2; the FE branch at
-#: 0.20 g needs about 30); the forced response's are PRIMARY_HARMONICS (of Omega).
+#: Default harmonics of the period-2 parametric branch (of Omega / 2): the FE branch at
+#: 0.20 g needs about 30 (its fold values within 5e-7 of its limit in H), the modal one
+#: 56, where its fold lies within 1e-11 in Omega and 2e-9 in the tip values of
+#: shooting's converged limit (the tip rotation's spectrum is the widest). The forced
+#: response's are PRIMARY_HARMONICS (of Omega).
 PARAMETRIC_HARMONICS = 30
+MODAL_HARMONICS = 56
 
 
-def default_harmonics(case: Case) -> int:
-    """PARAMETRIC_HARMONICS or, for a forced case, PRIMARY_HARMONICS."""
-    return PARAMETRIC_HARMONICS if case.excitation == "parametric" else PRIMARY_HARMONICS
+def default_harmonics(case: Case, model: str | None = None) -> int:
+    """PARAMETRIC_HARMONICS (MODAL_HARMONICS for the "modal" ``model``; None, any model:
+    :func:`frequency_response`'s default) or, for a forced case, PRIMARY_HARMONICS."""
+    if case.excitation != "parametric":
+        return PRIMARY_HARMONICS
+    return MODAL_HARMONICS if model == "modal" else PARAMETRIC_HARMONICS
 
 
 def check_method(
@@ -183,8 +190,11 @@ def model_response(
     spec: ModelSpec, case: Case, method: str | None = None, **kwargs
 ) -> FrequencyResponse:
     """:func:`frequency_response` of the model ``spec`` describes at ``case`` (``method``
-    default ``spec.default_method``), the method checked against the model first."""
+    default ``spec.default_method``, ``n_harmonics`` default :func:`default_harmonics`
+    of the model), the method checked against the model first."""
     method = method or spec.default_method
+    if method == "hb" and kwargs.get("n_harmonics") is None:
+        kwargs["n_harmonics"] = default_harmonics(case, spec.model)
     check_method(method, spec, kwargs.get("n_harmonics"))
     return frequency_response(spec.build(case, harmonic_balance=method == "hb"), method, **kwargs)
 
@@ -205,6 +215,7 @@ def load_response(directory, system=None) -> FrequencyResponse:
 
 __all__ = [
     "METHODS",
+    "MODAL_HARMONICS",
     "PARAMETRIC_HARMONICS",
     "branch_options",
     "check_method",

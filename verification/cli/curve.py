@@ -9,7 +9,7 @@ the threshold) or the fold of the period-2 branch against the excitation level.
 from __future__ import annotations
 
 from analysis.curves import CURVES, START_LEVEL, curve_json, curve_options
-from analysis.response import check_method
+from analysis.response import check_method, default_harmonics
 from physics.errors import BadInput, NoSolution
 from solvers.provenance import provenance
 from verification.cli.common import (
@@ -47,9 +47,15 @@ def add_args(p):
     p.add_argument(
         "--method",
         default=None,
-        help="shooting (modal default) or hb (harmonic balance; fem default)",
+        help="hb (harmonic balance, the default) or shooting (the modal model only)",
     )
-    p.add_argument("--harmonics", type=int, default=30, help="harmonic balance H (default 30)")
+    p.add_argument(
+        "--harmonics",
+        type=int,
+        default=None,
+        help="harmonic-balance harmonics H (default, of Omega/2: 56 for the modal model, "
+        "30 for the FE model)",
+    )
     add_continuation_args(p)
     add_output_args(p)
 
@@ -67,6 +73,8 @@ def run(args) -> int:
     case = case_from_args(args)
     spec = spec_from_args(args)
     method = args.method or spec.default_method
+    if args.harmonics is None:
+        args.harmonics = default_harmonics(case, spec.model)
     check_curve(spec, args.kind, method, args.harmonics)
     hb = method == "hb"  # the FE model's harmonic balance is in its mixed form
     levels = parse_range("--level-range", args.level_range)

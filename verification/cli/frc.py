@@ -49,14 +49,15 @@ def add_args(p):
     p.add_argument(
         "--method",
         default=None,
-        help="shooting (modal default) or hb (harmonic balance; fem default)",
+        help="hb (harmonic balance, the default) or shooting (the modal model only)",
     )
     p.add_argument(
         "--harmonics",
         type=int,
         default=None,
-        help="harmonic-balance harmonics H (default 30 of Omega/2: the FE branch at "
-        "0.20 g needs about 30; forced: 16 of Omega)",
+        help="harmonic-balance harmonics H (default, of Omega/2: 56 for the modal "
+        "model, whose 0.20 g fold they resolve to 2e-9, 30 for the FE model, whose "
+        "fold values need about 30; forced: 16 of Omega)",
     )
     p.add_argument(
         "--full-basis",
@@ -148,7 +149,7 @@ def run(args) -> int:
     spec = spec_from_args(args)
     method = args.method or spec.default_method
     if args.harmonics is None:
-        args.harmonics = default_harmonics(case)
+        args.harmonics = default_harmonics(case, spec.model)
     check_method(method, spec, args.harmonics)
     _check_parameter_args(args, case)
     period = period_multiple(case, args.period_multiple)
