@@ -515,11 +515,7 @@ def arclength_weights(system) -> np.ndarray | None:
     takes the same steps at any mesh (benchmarks/bench_hb_scaling.py), where unit
     weights made its arclength grow like the square root of the number of elements. On
     the default mesh every weight is exactly 1 (its steps are those of unit weights)."""
-    if not hasattr(system, "mesh"):
-        return None
-    from fem.model import FEBeam
-
-    if not isinstance(system, FEBeam):
+    if not _is_fe_beam(system):
         return None
     mesh = system.mesh
     share, count = np.zeros(mesh.n_nodes), np.zeros(mesh.n_nodes)
@@ -670,13 +666,21 @@ def trivial_guess(system, problem) -> np.ndarray:
     """Unknowns of ``problem`` at the static equilibrium of ``system`` (zero for the
     modal model): the start of Newton on the trivial p = 2 solution."""
     X = np.zeros((problem.basis.m, problem.n_dof))
-    from fem.model import FEBeam
-
-    if isinstance(system, FEBeam):
+    if _is_fe_beam(system):
         from fem.statics import static_equilibrium
 
         X[0] = static_equilibrium(system)
     return problem.unknowns(X)
+
+
+def _is_fe_beam(system) -> bool:
+    """Whether ``system`` is an FEBeam, without importing fem for another model (only an
+    FEBeam has a mesh among the models)."""
+    if not hasattr(system, "mesh"):
+        return False
+    from fem.model import FEBeam
+
+    return isinstance(system, FEBeam)
 
 
 def _omega_1(system) -> float:

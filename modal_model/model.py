@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.interpolate
 import scipy.linalg
 
 from modal_model import _kernels, recovery, statics
@@ -257,6 +256,8 @@ class ModalBeam:
         x_nodes = self.C @ np.cos(psi)
         z_nodes = self.C @ np.sin(psi)
         S_out = np.linspace(0.0, 1.0, n_points)
+        import scipy.interpolate  # here, its one use: most runs never need the import
+
         interp = scipy.interpolate.BarycentricInterpolator(
             self.S, np.stack([x_nodes, z_nodes]), axis=1
         )

@@ -35,7 +35,6 @@ import logging
 import math
 
 import numpy as np
-import scipy.interpolate
 
 from physics.errors import BadInput, NumericalFailure
 from solvers.floquet import classify
@@ -442,6 +441,8 @@ class HarmonicBalanceProblem:
                 f"the history (tau {tau[0]:.6g} to {tau[-1]:.6g}) is shorter than "
                 f"one response period T = {T:.6g}"
             )
+        import scipy.interpolate  # here, its one use: most runs never need the import
+
         spline = scipy.interpolate.CubicSpline(tau, history.q, axis=1)
         samples = spline(start + self.basis.theta / self.frequency(lam))
         return self.unknowns(self.basis.from_time(samples))
