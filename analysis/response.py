@@ -36,10 +36,10 @@ from solvers.options import ContinuationOptions, ShootingOptions
 METHODS = ("shooting", "hb")
 MAX_HARMONICS = 60
 #: Default harmonics of the period-2 parametric branch (of Omega / 2): the FE branch at
-#: 0.20 g needs about 30 (its fold values within 5e-7 of its limit in H), the modal one
-#: 56, where its fold lies within 1e-11 in Omega and 2e-9 in the tip values of
-#: shooting's converged limit (the tip rotation's spectrum is the widest). The forced
-#: response's are PRIMARY_HARMONICS (of Omega).
+#: 0.20 g needs about 30, the modal one 56, where its fold lies within 1e-11 in Omega and
+#: 2e-9 in the tip values of shooting's step-converged fold (the tip rotation, with the
+#: widest spectrum, needs the most). The forced response's are PRIMARY_HARMONICS (of
+#: Omega).
 PARAMETRIC_HARMONICS = 30
 MODAL_HARMONICS = 56
 
