@@ -96,11 +96,11 @@ class ModelSpec:
     @property
     def default_method(self) -> str:
         """The method of :func:`analysis.response.model_response`, ``beamcheck frc`` and
-        ``beamcheck curve`` when none is given: harmonic balance, for both models. For the modal model at its
-        default harmonics (analysis.response.MODAL_HARMONICS) it is closer to the exact
-        orbit than shooting at its default step (the 0.20 g fold within 1e-11 in Omega
-        and 2e-9 in the tip values of shooting's converged limit, where shooting's default
-        is 1.4e-7 and 1e-6 off) and several times faster."""
+        ``beamcheck curve`` when none is given: harmonic balance, for both models. For the
+        modal model at its default harmonics (analysis.response.MODAL_HARMONICS) it is
+        closer to the exact orbit than shooting at its default step (the 0.20 g fold
+        within 1e-11 in Omega and 2e-9 in the tip values of shooting's converged limit,
+        where shooting's default is 1.4e-7 and 1e-6 off) and several times faster."""
         return "hb"
 
     @property

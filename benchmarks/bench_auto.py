@@ -15,8 +15,8 @@ EQUAL_ACCURACY_H; warmed up at N = 2, so that loading the compiled kernels does 
 count), each with its fold Omega and fold tip rotation minus AUTO-07p's. One thread
 each; CPU times do not depend on the load of a shared machine, wall times do. Printed:
 the times and the ratios AUTO / beamcheck; ``--processes`` adds whole processes
-(``beamcheck auto`` against ``beamcheck frc``, by shooting and by harmonic balance at
-EQUAL_ACCURACY_H, interpreter start and imports included). Writes
+(``beamcheck auto`` against ``beamcheck frc``, by its default, harmonic balance at
+EQUAL_ACCURACY_H, and by shooting, interpreter start and imports included). Writes
 benchmarks/results/auto.json (machine, commit, figures). Without AUTO-07p it says so and
 writes nothing.
 """
@@ -39,16 +39,18 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from analysis.auto07p.export import AutoOptions  # noqa: E402
 from analysis.auto07p.response import frequency_response_auto  # noqa: E402
 from analysis.auto07p.run import auto_missing  # noqa: E402
-from analysis.response import frequency_response  # noqa: E402
+from analysis.response import MODAL_HARMONICS, frequency_response  # noqa: E402
 from modal_model import ModalBeam  # noqa: E402
 from physics import Case  # noqa: E402
 from solvers.provenance import provenance  # noqa: E402
 
 LEVEL = 0.20
-#: H of the harmonic balance whose fold Omega and fold values match AUTO-07p's defaults
-#: (NTST = 100, NCOL = 4) and the step-converged shooting to 2e-7 at N = 6; the default
-#: H = 30 leaves 7e-7 in the fold Omega and 2e-5 in the tip rotation there.
-EQUAL_ACCURACY_H = 50
+#: H of the harmonic balance at equal accuracy: the modal model's default
+#: (analysis.response.MODAL_HARMONICS), whose fold Omega and fold values lie within 2e-9
+#: of the step-converged shooting at N = 6, where AUTO-07p's defaults (NTST = 100,
+#: NCOL = 4) are within 4e-8; frequency_response's own default H = 30 leaves 7e-7 in the
+#: fold Omega and 2e-5 in the tip rotation there.
+EQUAL_ACCURACY_H = MODAL_HARMONICS
 RESULTS = Path(__file__).parent / "results"
 #: The constants of AUTO's demos (most use these tolerances).
 DEMO_TOLERANCES = AutoOptions(epsl=1e-7, epsu=1e-7, epss=1e-5)
@@ -194,8 +196,8 @@ def main(argv=None) -> int:
             print(f"{N:>3} AUTO-07p / {method:<17} wall {wall:6.2f}  CPU {cpu:6.2f}")
     for N in args.processes:
         common = ["--N", str(N), "--level", str(LEVEL)]
-        hb = ["--method", "hb", "--harmonics", str(EQUAL_ACCURACY_H)]
-        for argv in (["auto", *common], ["frc", *common], ["frc", *common, *hb]):
+        shooting = ["--method", "shooting"]  # frc's default is hb at EQUAL_ACCURACY_H
+        for argv in (["auto", *common], ["frc", *common], ["frc", *common, *shooting]):
             processes.append({"N": N, **time_process(argv)})
             p = processes[-1]
             print(
