@@ -82,7 +82,10 @@ def bordered_matrix(A, column: np.ndarray, row: np.ndarray):
     cached by A's exact pattern, so that the orderings, groups and condensation plans
     cached here stay valid (and the plans are found by identity) along a continuation."""
     if not sp.issparse(A):
-        return np.block([[A, column[:, None]], [row[None, :-1], row[-1]]])
+        n = A.shape[0]
+        bordered = np.empty((n + 1, n + 1), dtype=np.result_type(A, column, row))
+        bordered[:n, :n], bordered[:n, n], bordered[n] = A, column, row
+        return bordered
     A = sp.csr_matrix(A)
     ptr, indices = exact_cached(
         _BORDERS, (A,), lambda: read_only(*bordered_pattern(A.indptr, A.indices))
