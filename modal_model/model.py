@@ -7,7 +7,7 @@ import scipy.linalg
 
 from modal_model import _kernels, recovery, statics
 from modal_model.basis import MAX_MODES, beta_roots, phi
-from modal_model.quadrature import chebyshev_grid
+from modal_model.quadrature import barycentric_weights, chebyshev_grid
 from physics.case import Case, with_forcing
 from physics.errors import BadInput, NoSolution
 from solvers.observables import Observable
@@ -259,7 +259,7 @@ class ModalBeam:
         import scipy.interpolate  # here, its one use: most runs never need the import
 
         interp = scipy.interpolate.BarycentricInterpolator(
-            self.S, np.stack([x_nodes, z_nodes]), axis=1
+            self.S, np.stack([x_nodes, z_nodes]), axis=1, wi=barycentric_weights(self.n_quad)
         )
         xz = interp(S_out)
         return xz[0], xz[1]

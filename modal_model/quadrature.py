@@ -3,7 +3,8 @@ the cumulative integration matrix for the nested integrals of Eq. (11).
 
 ``C @ f`` gives int_0^{S_i} f(zeta) d zeta of the polynomial interpolant of f at the nodes
 (exact for polynomials of degree < n); the last row of C is the Clenshaw-Curtis weight vector,
-since the last node is S = 1.
+since the last node is S = 1. The same interpolant is evaluated between the nodes with the
+closed-form barycentric weights of :func:`barycentric_weights`.
 """
 
 from __future__ import annotations
@@ -36,3 +37,14 @@ def chebyshev_grid(n: int):
     for arr in (S, w, C):
         arr.setflags(write=False)
     return S, w, C
+
+
+def barycentric_weights(n: int) -> np.ndarray:
+    """The barycentric interpolation weights of the n nodes of :func:`chebyshev_grid`:
+    (-1)^j, halved at both ends, the closed form for Chebyshev-Lobatto points (Berrut &
+    Trefethen 2004, Barycentric Lagrange Interpolation, section 5). Given explicitly, they
+    make the interpolant the same at every call, where weights computed from the nodes
+    depend on a random ordering of them."""
+    weights = (-1.0) ** np.arange(n)
+    weights[[0, -1]] *= 0.5
+    return weights

@@ -5,12 +5,13 @@ import math
 
 import numpy as np
 import pytest
+import scipy.interpolate
 
 from analysis.linear import threshold
 from modal_model.basis import beta_roots, delta, phi
 from modal_model.direct import eq11_residual
 from modal_model.model import ModalBeam
-from modal_model.quadrature import chebyshev_grid
+from modal_model.quadrature import barycentric_weights, chebyshev_grid
 from physics.case import Case
 from tests.reference.finite_differences import residual_jacobians_fd
 from verification.exact import heavy_column_frequencies, tip_mass_frequencies
@@ -144,6 +145,42 @@ def test_modal_rigid_straight_tip_kinematics():
     psi = phi(S, 6) @ q
     assert 1 - u == pytest.approx(wq @ np.cos(psi), abs=1e-13)
     assert w == pytest.approx(wq @ np.sin(psi), abs=1e-13)
+
+
+def test_modal_barycentric_weights_interpolate_the_nodes_polynomials_exactly():
+    """The closed-form weights are those of the nodes (as computed from them, up to a
+    factor) and reproduce a polynomial of degree n - 1 between the nodes to round-off."""
+    S, _, _ = chebyshev_grid(33)
+    weights = barycentric_weights(33)
+    products = np.array([np.prod(np.delete(S[j] - S, j)) for j in range(33)])
+    computed = 1.0 / products
+    assert weights / weights[0] == pytest.approx(computed / computed[0], rel=1e-10)
+    coefficients = np.random.default_rng(3).normal(size=33)
+    x = np.linspace(0.0, 1.0, 101)
+    exact = np.polynomial.chebyshev.chebval(2.0 * x - 1.0, coefficients)
+    nodal = np.polynomial.chebyshev.chebval(2.0 * S - 1.0, coefficients)
+    interpolant = scipy.interpolate.BarycentricInterpolator(S, nodal, wi=weights)
+    assert interpolant(x) == pytest.approx(exact, abs=1e-13 * np.abs(exact).max())
+
+
+def test_modal_centreline_is_exact_for_a_uniform_rotation_and_the_same_at_every_call():
+    """psi = theta uniform (not in the basis, but the centreline integrates whatever psi
+    the nodes hold): x = S cos theta, z = S sin theta; and the interpolation between the
+    nodes does not depend on numpy's global random state."""
+    model = ModalBeam(CASE, 6)
+    q, _, _ = _large_state(6, 11)
+    np.random.seed(1)
+    first = model.centreline(q, 57)
+    np.random.seed(2)
+    second = model.centreline(q, 57)
+    assert all(np.array_equal(a, b) for a, b in zip(first, second))
+    theta = 0.7
+    straight = ModalBeam(CASE, 6)
+    straight.psi = lambda q: np.full(straight.n_quad, theta)
+    x, z = straight.centreline(q, 57)
+    S_out = np.linspace(0.0, 1.0, 57)
+    assert x == pytest.approx(S_out * math.cos(theta), abs=1e-14)
+    assert z == pytest.approx(S_out * math.sin(theta), abs=1e-14)
 
 
 @pytest.mark.accuracy
