@@ -101,8 +101,11 @@ class GalerkinAssembly:
         data = self.basis.galerkin_block(
             tan.rows, tan.cols, pat, terms, w, self.residual_scale, self.dof_scale
         )
-        J = sp.csr_matrix((data, pat["indices"], pat["indptr"]), shape=pat["shape"])
-        entry[(name, rows, cols)] = J if entry["tan"].sparse else J.toarray()
+        if pat["full"] and not tan.sparse:  # every row holds every column, in order
+            entry[(name, rows, cols)] = data.reshape(pat["shape"])
+        else:
+            J = sp.csr_matrix((data, pat["indices"], pat["indptr"]), shape=pat["shape"])
+            entry[(name, rows, cols)] = J if tan.sparse else J.toarray()
         return entry[(name, rows, cols)]
 
     def pattern(self, tan: Tangents, rows: str, cols: str) -> dict:
@@ -125,13 +128,16 @@ class GalerkinAssembly:
             indices, indptr = read_only(
                 C.astype(np.int32), np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
             )
+            n_cols = int(c_mask.sum())
             self._pattern[(rows, cols)] = {
                 "order": order,
                 "row_sub": row_sub,
                 "col_sub": col_sub,
                 "indices": indices,
                 "indptr": indptr,
-                "shape": (counts.size, int(c_mask.sum())),
+                "shape": (counts.size, n_cols),
+                # the CSR data is then the dense matrix, row by row (columns ascend)
+                "full": bool(np.all(counts == n_cols)),
             }
         return self._pattern[(rows, cols)]
 
