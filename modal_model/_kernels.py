@@ -121,6 +121,49 @@ def modal_residual_jacobians(
     r = _residual(
         q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag
     )
+    Kq, Cv, M = _jacobians(
+        psi_t,
+        psi_tt,
+        s,
+        c,
+        tail_x,
+        tail_z,
+        Gamma_eff,
+        Gamma_z,
+        J_d,
+        c_d,
+        eta_d,
+        P,
+        w,
+        w_G,
+        K_diag,
+        G,
+        G_mu,
+    )
+    return r, Kq, Cv, M
+
+
+@njit(cache=True, nogil=True)
+def _jacobians(
+    psi_t,
+    psi_tt,
+    s,
+    c,
+    tail_x,
+    tail_z,
+    Gamma_eff,
+    Gamma_z,
+    J_d,
+    c_d,
+    eta_d,
+    P,
+    w,
+    w_G,
+    K_diag,
+    G,
+    G_mu,
+):
+    """(dr/dq, dr/dv, dr/da) of Eqs. (K1)-(K3) from the nodal values of :func:`_loads`."""
     n, N = P.shape
     MP = (
         _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, w, w_G, G, G_mu)
@@ -132,31 +175,65 @@ def modal_residual_jacobians(
     for k in range(N):
         Kq[k, k] += K_diag[k]
         Cv[k, k] += eta_d * K_diag[k]
-    return r, Kq, Cv, M
+    return Kq, Cv, M
+
+
+@njit(cache=True, nogil=True)
+def _loads_batch(Q, V, A, c_d, gamma, P, C, w):
+    """:func:`_loads` at the n_t samples of Q, V, A (N, n_t), each product with P and C
+    one matrix product over all samples: psi_t, psi_tt, sin psi, cos psi and the moments
+    C^T y_x, C^T y_z, each (n, n_t)."""
+    N, n_t = Q.shape
+    n = w.size
+    qva = np.empty((N, 3 * n_t))
+    qva[:, :n_t] = Q
+    qva[:, n_t : 2 * n_t] = V
+    qva[:, 2 * n_t :] = A
+    nodal = P @ qva
+    psi_t = nodal[:, n_t : 2 * n_t].copy()
+    psi_tt = nodal[:, 2 * n_t :].copy()
+    s = np.sin(nodal[:, :n_t])
+    c = np.cos(nodal[:, :n_t])
+    rates = np.empty((n, 4 * n_t))  # integrands of x_t, z_t, x_tt, z_tt
+    for i in range(n):
+        for j in range(n_t):
+            psi_t2 = psi_t[i, j] * psi_t[i, j]
+            rates[i, j] = -s[i, j] * psi_t[i, j]
+            rates[i, n_t + j] = c[i, j] * psi_t[i, j]
+            rates[i, 2 * n_t + j] = -s[i, j] * psi_tt[i, j] - c[i, j] * psi_t2
+            rates[i, 3 * n_t + j] = c[i, j] * psi_tt[i, j] - s[i, j] * psi_t2
+    xz = C @ rates
+    y = np.empty((n, 2 * n_t))
+    for i in range(n):
+        w_mu = w[i] + (gamma if i == n - 1 else 0.0)
+        for j in range(n_t):
+            y[i, j] = w_mu * xz[i, 2 * n_t + j] + c_d * w[i] * xz[i, j]
+            y[i, n_t + j] = w_mu * xz[i, 3 * n_t + j] + c_d * w[i] * xz[i, n_t + j]
+    tails = C.T @ y
+    return psi_t, psi_tt, s, c, tails[:, :n_t].copy(), tails[:, n_t:].copy()
 
 
 @njit(cache=True, nogil=True)
 def modal_residual_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
     """:func:`modal_residual` at n_t samples: Q, V, A (N, n_t), Gamma_eff and Gamma_z (n_t,)
-    -> (N, n_t)."""
-    out = np.empty(Q.shape)
-    for j in range(Q.shape[1]):
-        out[:, j] = modal_residual(
-            np.ascontiguousarray(Q[:, j]),
-            np.ascontiguousarray(V[:, j]),
-            np.ascontiguousarray(A[:, j]),
-            Gamma_eff[j],
-            Gamma_z[j],
-            J_d,
-            c_d,
-            eta_d,
-            gamma,
-            P,
-            C,
-            w,
-            w_G,
-            K_diag,
-        )
+    -> (N, n_t), the products with P and C taken over all samples at once (the same sums
+    in another order: equal to round-off)."""
+    _, psi_tt, s, c, tail_x, tail_z = _loads_batch(Q, V, A, c_d, gamma, P, C, w)
+    n, n_t = s.shape
+    nodal = np.empty((n, n_t))
+    for i in range(n):
+        for j in range(n_t):
+            nodal[i, j] = (
+                c[i, j] * tail_z[i, j]
+                - s[i, j] * tail_x[i, j]
+                + J_d * w[i] * psi_tt[i, j]
+                - Gamma_eff[j] * w[i] * w_G[i] * s[i, j]
+                + Gamma_z[j] * w[i] * w_G[i] * c[i, j]
+            )  # Eq. (B3)
+    out = P.T @ nodal
+    for k in range(Q.shape[0]):
+        for j in range(n_t):
+            out[k, j] += K_diag[k] * (Q[k, j] + eta_d * V[k, j])
     return out
 
 
@@ -165,22 +242,25 @@ def modal_jacobians_batch(
     Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G, G_mu
 ):
     """The Jacobians of :func:`modal_residual_jacobians` at n_t samples, row-major
-    flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t)."""
+    flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t); the loads of all samples from
+    :func:`_loads_batch`."""
     N, n_t = Q.shape
+    psi_t, psi_tt, s, c, tail_x, tail_z = _loads_batch(Q, V, A, c_d, gamma, P, C, w)
     out = np.empty((3, N * N, n_t))
     for j in range(n_t):
-        _, Kq, Cv, M = modal_residual_jacobians(
-            np.ascontiguousarray(Q[:, j]),
-            np.ascontiguousarray(V[:, j]),
-            np.ascontiguousarray(A[:, j]),
+        Kq, Cv, M = _jacobians(
+            np.ascontiguousarray(psi_t[:, j]),
+            np.ascontiguousarray(psi_tt[:, j]),
+            np.ascontiguousarray(s[:, j]),
+            np.ascontiguousarray(c[:, j]),
+            np.ascontiguousarray(tail_x[:, j]),
+            np.ascontiguousarray(tail_z[:, j]),
             Gamma_eff[j],
             Gamma_z[j],
             J_d,
             c_d,
             eta_d,
-            gamma,
             P,
-            C,
             w,
             w_G,
             K_diag,

@@ -88,8 +88,10 @@ def test_modal_jacobians_match_finite_differences(n_modes):
 @pytest.mark.parametrize("n_modes", [1, 6, 20])
 def test_modal_batched_kernels_equal_the_sample_by_sample_ones(n_modes):
     """residual_batch and jacobians_batch (one kernel call for all harmonic-balance samples)
-    give, at every sample, exactly the per-sample residual and Jacobians, in the dense
-    row-major BatchJacobians layout (the finite-difference test above checks the values)."""
+    give, at every sample, the per-sample residual and Jacobians to round-off (their
+    products with P and C run over all samples at once, the same sums in another order),
+    in the dense row-major BatchJacobians layout (the finite-difference test above checks
+    the values)."""
     model = ModalBeam(CASE, n_modes)
     rng = np.random.default_rng(5)
     Q, V, A = (rng.normal(size=(n_modes, 9)) for _ in range(3))
@@ -99,9 +101,11 @@ def test_modal_batched_kernels_equal_the_sample_by_sample_ones(n_modes):
     assert batch.dense and batch.shape == (n_modes, n_modes)
     for j in range(tau.size):
         args = Q[:, j], V[:, j], A[:, j], tau[j]
-        assert np.array_equal(R[:, j], model.residual(*args))
+        single = model.residual(*args)
+        assert R[:, j] == pytest.approx(single, rel=0, abs=1e-13 * np.abs(single).max())
         for name, exact in zip(("dq", "dv", "da"), model.jacobians(*args)):
-            assert np.array_equal(batch.matrix(name, j).toarray(), exact)
+            scale = 1e-13 * np.abs(exact).max()
+            assert batch.matrix(name, j).toarray() == pytest.approx(exact, rel=0, abs=scale)
 
 
 def test_modal_mass_matrix_symmetric_positive_definite():
