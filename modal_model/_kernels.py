@@ -121,49 +121,16 @@ def modal_residual_jacobians(
     r = _residual(
         q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag
     )
-    Kq, Cv, M = _jacobians(
-        psi_t,
-        psi_tt,
-        s,
-        c,
-        tail_x,
-        tail_z,
-        Gamma_eff,
-        Gamma_z,
-        J_d,
-        c_d,
-        eta_d,
-        P,
-        w,
-        w_G,
-        K_diag,
-        G,
-        G_mu,
-    )
+    nodal = (psi_t, psi_tt, s, c, tail_x, tail_z)
+    Kq, Cv, M = _jacobians(nodal, Gamma_eff, Gamma_z, J_d, c_d, eta_d, P, w, w_G, K_diag, G, G_mu)
     return r, Kq, Cv, M
 
 
 @njit(cache=True, nogil=True)
-def _jacobians(
-    psi_t,
-    psi_tt,
-    s,
-    c,
-    tail_x,
-    tail_z,
-    Gamma_eff,
-    Gamma_z,
-    J_d,
-    c_d,
-    eta_d,
-    P,
-    w,
-    w_G,
-    K_diag,
-    G,
-    G_mu,
-):
-    """(dr/dq, dr/dv, dr/da) of Eqs. (K1)-(K3) from the nodal values of :func:`_loads`."""
+def _jacobians(nodal, Gamma_eff, Gamma_z, J_d, c_d, eta_d, P, w, w_G, K_diag, G, G_mu):
+    """(dr/dq, dr/dv, dr/da) of Eqs. (K1)-(K3) from the nodal values of :func:`_loads`,
+    ``nodal`` = (psi_t, psi_tt, sin psi, cos psi, C^T y_x, C^T y_z)."""
+    psi_t, psi_tt, s, c, tail_x, tail_z = nodal
     n, N = P.shape
     MP = (
         _middles(psi_t, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, c_d, w, w_G, G, G_mu)
@@ -248,24 +215,16 @@ def modal_jacobians_batch(
     psi_t, psi_tt, s, c, tail_x, tail_z = _loads_batch(Q, V, A, c_d, gamma, P, C, w)
     out = np.empty((3, N * N, n_t))
     for j in range(n_t):
-        Kq, Cv, M = _jacobians(
+        nodal = (
             np.ascontiguousarray(psi_t[:, j]),
             np.ascontiguousarray(psi_tt[:, j]),
             np.ascontiguousarray(s[:, j]),
             np.ascontiguousarray(c[:, j]),
             np.ascontiguousarray(tail_x[:, j]),
             np.ascontiguousarray(tail_z[:, j]),
-            Gamma_eff[j],
-            Gamma_z[j],
-            J_d,
-            c_d,
-            eta_d,
-            P,
-            w,
-            w_G,
-            K_diag,
-            G,
-            G_mu,
+        )
+        Kq, Cv, M = _jacobians(
+            nodal, Gamma_eff[j], Gamma_z[j], J_d, c_d, eta_d, P, w, w_G, K_diag, G, G_mu
         )
         out[0, :, j] = Kq.ravel()
         out[1, :, j] = Cv.ravel()
