@@ -127,8 +127,8 @@ def test_modal_jacobians_with_transverse_body_force_match_finite_differences(n_m
 
 
 def test_modal_batch_kernels_carry_the_transverse_body_force():
-    """residual_batch and jacobians_batch equal the per-sample calls exactly under a
-    time-varying G_z."""
+    """residual_batch and jacobians_batch equal the per-sample calls under a
+    time-varying G_z, to round-off (their products run over all samples at once)."""
     model = ModalBeam(INCLINED, 4)
     rng = np.random.default_rng(7)
     Q, V, A = (rng.normal(size=(4, 5)) for _ in range(3))
@@ -137,8 +137,11 @@ def test_modal_batch_kernels_carry_the_transverse_body_force():
     batch = model.jacobians_batch(Q, V, A, tau)
     for j in range(tau.size):
         args = Q[:, j], V[:, j], A[:, j], tau[j]
-        assert np.array_equal(R[:, j], model.residual(*args))
-        assert np.array_equal(batch.matrix("dq", j).toarray(), model.jacobians(*args)[0])
+        r, dq = model.residual(*args), model.jacobians(*args)[0]
+        assert R[:, j] == pytest.approx(r, rel=0, abs=1e-13 * np.abs(r).max())
+        assert batch.matrix("dq", j).toarray() == pytest.approx(
+            dq, rel=0, abs=1e-13 * np.abs(dq).max()
+        )
 
 
 # --- symmetries -------------------------------------------------------------------------
