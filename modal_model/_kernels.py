@@ -38,45 +38,39 @@ from numba import njit
 
 @njit(cache=True, nogil=True)
 def _loads(q, v, a, c_d, gamma, P, C, w):
-    """psi, psi_t, psi_tt, sin, cos at the nodes and C^T y_x, C^T y_z (the moments of the
-    inertial and viscous loads outboard of each node, y of the module docstring). The
-    products with P and C are taken a few columns at a time (one matrix traversal each)."""
+    """:func:`_loads_batch` of one state q, v, a (N,): psi_t, psi_tt, sin psi, cos psi and
+    the moments C^T y_x, C^T y_z, each (n,)."""
     N = q.size
-    n = w.size
-    qva = np.empty((N, 3))
-    qva[:, 0] = q
-    qva[:, 1] = v
-    qva[:, 2] = a
-    nodal = P @ qva
-    psi = nodal[:, 0].copy()
-    psi_t = nodal[:, 1].copy()
-    psi_tt = nodal[:, 2].copy()
-    s = np.sin(psi)
-    c = np.cos(psi)
-    rates = np.empty((n, 4))  # integrands of x_t, z_t, x_tt, z_tt
-    for i in range(n):
-        psi_t2 = psi_t[i] * psi_t[i]
-        rates[i, 0] = -s[i] * psi_t[i]
-        rates[i, 1] = c[i] * psi_t[i]
-        rates[i, 2] = -s[i] * psi_tt[i] - c[i] * psi_t2
-        rates[i, 3] = c[i] * psi_tt[i] - s[i] * psi_t2
-    xz = C @ rates
-    y = np.empty((n, 2))
-    for i in range(n):
-        w_mu = w[i] + (gamma if i == n - 1 else 0.0)
-        y[i, 0] = w_mu * xz[i, 2] + c_d * w[i] * xz[i, 0]
-        y[i, 1] = w_mu * xz[i, 3] + c_d * w[i] * xz[i, 1]
-    tails = C.T @ y
-    return psi, psi_t, psi_tt, s, c, tails[:, 0].copy(), tails[:, 1].copy()
+    loads = _loads_batch(
+        q.reshape((N, 1)), v.reshape((N, 1)), a.reshape((N, 1)), c_d, gamma, P, C, w
+    )
+    psi_t, psi_tt, s, c, tail_x, tail_z = loads
+    return (
+        psi_t[:, 0].copy(),
+        psi_tt[:, 0].copy(),
+        s[:, 0].copy(),
+        c[:, 0].copy(),
+        tail_x[:, 0].copy(),
+        tail_z[:, 0].copy(),
+    )
+
+
+@njit(cache=True, nogil=True)
+def _moment(c, s, tail_x, tail_z, psi_tt, G_x, G_z, J_d, w, w_G):
+    """The nodal load of the residual at one node, Eq. (B3): inertia, viscous and rotary
+    terms and the body acceleration (G_x, G_z)."""
+    return c * tail_z - s * tail_x + J_d * w * psi_tt - G_x * w * w_G * s + G_z * w * w_G * c
 
 
 @njit(cache=True, nogil=True)
 def _residual(
     q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag
 ):
-    nodal = (
-        c * tail_z - s * tail_x + J_d * w * psi_tt - Gamma_eff * w * w_G * s + Gamma_z * w * w_G * c
-    )  # Eq. (B3)
+    nodal = np.empty(w.size)
+    for i in range(w.size):
+        nodal[i] = _moment(
+            c[i], s[i], tail_x[i], tail_z[i], psi_tt[i], Gamma_eff, Gamma_z, J_d, w[i], w_G[i]
+        )
     return P.T @ nodal + K_diag * (q + eta_d * v)
 
 
@@ -84,7 +78,7 @@ def _residual(
 def modal_residual(q, v, a, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
     """r(q, v, a, tau) of Eq. (11) (Lagrangian form) with the body acceleration (Gamma_eff,
     Gamma_z) = (G_x, G_z)(tau) of Eq. (B1); upright Gamma_eff = Gamma - a_x sin(Omega tau)."""
-    psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
+    _, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
     return _residual(
         q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag
     )
@@ -117,7 +111,7 @@ def modal_residual_jacobians(
 ):
     """r of :func:`modal_residual` and its exact (dr/dq, dr/dv, dr/da) of Eqs. (K1)-(K3),
     each (N, N); G = C^T W C and G_mu = C^T W_mu C."""
-    psi, psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
+    psi_t, psi_tt, s, c, tail_x, tail_z = _loads(q, v, a, c_d, gamma, P, C, w)
     r = _residual(
         q, v, psi_tt, s, c, tail_x, tail_z, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag
     )
@@ -147,9 +141,10 @@ def _jacobians(nodal, Gamma_eff, Gamma_z, J_d, c_d, eta_d, P, w, w_G, K_diag, G,
 
 @njit(cache=True, nogil=True)
 def _loads_batch(Q, V, A, c_d, gamma, P, C, w):
-    """:func:`_loads` at the n_t samples of Q, V, A (N, n_t), each product with P and C
-    one matrix product over all samples: psi_t, psi_tt, sin psi, cos psi and the moments
-    C^T y_x, C^T y_z, each (n, n_t)."""
+    """psi_t, psi_tt, sin psi, cos psi at the nodes and C^T y_x, C^T y_z (the moments of
+    the inertial and viscous loads outboard of each node, y of the module docstring) at
+    the n_t samples of Q, V, A (N, n_t), each (n, n_t); each product with P and with C is
+    one matrix product over all samples."""
     N, n_t = Q.shape
     n = w.size
     qva = np.empty((N, 3 * n_t))
@@ -190,13 +185,18 @@ def modal_residual_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P,
     nodal = np.empty((n, n_t))
     for i in range(n):
         for j in range(n_t):
-            nodal[i, j] = (
-                c[i, j] * tail_z[i, j]
-                - s[i, j] * tail_x[i, j]
-                + J_d * w[i] * psi_tt[i, j]
-                - Gamma_eff[j] * w[i] * w_G[i] * s[i, j]
-                + Gamma_z[j] * w[i] * w_G[i] * c[i, j]
-            )  # Eq. (B3)
+            nodal[i, j] = _moment(
+                c[i, j],
+                s[i, j],
+                tail_x[i, j],
+                tail_z[i, j],
+                psi_tt[i, j],
+                Gamma_eff[j],
+                Gamma_z[j],
+                J_d,
+                w[i],
+                w_G[i],
+            )
     out = P.T @ nodal
     for k in range(Q.shape[0]):
         for j in range(n_t):
