@@ -38,21 +38,39 @@ from numba import njit
 
 @njit(cache=True, nogil=True)
 def _loads(q, v, a, c_d, gamma, P, C, w):
-    """:func:`_loads_batch` of one state q, v, a (N,): psi_t, psi_tt, sin psi, cos psi and
-    the moments C^T y_x, C^T y_z, each (n,)."""
+    """psi_t, psi_tt, sin, cos at the nodes and C^T y_x, C^T y_z (the moments of the
+    inertial and viscous loads outboard of each node, y of the module docstring) of one
+    state q, v, a (N,), each (n,): :func:`_loads_batch` for one sample, written for it
+    because the per-step kernels of shooting and time integration call it at every
+    Newton iteration, where the batched one's (n, 1) arrays and column copies make them
+    measurably slower. The products with P and C are taken a few columns at a
+    time (one matrix traversal each)."""
     N = q.size
-    loads = _loads_batch(
-        q.reshape((N, 1)), v.reshape((N, 1)), a.reshape((N, 1)), c_d, gamma, P, C, w
-    )
-    psi_t, psi_tt, s, c, tail_x, tail_z = loads
-    return (
-        psi_t[:, 0].copy(),
-        psi_tt[:, 0].copy(),
-        s[:, 0].copy(),
-        c[:, 0].copy(),
-        tail_x[:, 0].copy(),
-        tail_z[:, 0].copy(),
-    )
+    n = w.size
+    qva = np.empty((N, 3))
+    qva[:, 0] = q
+    qva[:, 1] = v
+    qva[:, 2] = a
+    nodal = P @ qva
+    psi_t = nodal[:, 1].copy()
+    psi_tt = nodal[:, 2].copy()
+    s = np.sin(nodal[:, 0])
+    c = np.cos(nodal[:, 0])
+    rates = np.empty((n, 4))  # integrands of x_t, z_t, x_tt, z_tt
+    for i in range(n):
+        psi_t2 = psi_t[i] * psi_t[i]
+        rates[i, 0] = -s[i] * psi_t[i]
+        rates[i, 1] = c[i] * psi_t[i]
+        rates[i, 2] = -s[i] * psi_tt[i] - c[i] * psi_t2
+        rates[i, 3] = c[i] * psi_tt[i] - s[i] * psi_t2
+    xz = C @ rates
+    y = np.empty((n, 2))
+    for i in range(n):
+        w_mu = w[i] + (gamma if i == n - 1 else 0.0)
+        y[i, 0] = w_mu * xz[i, 2] + c_d * w[i] * xz[i, 0]
+        y[i, 1] = w_mu * xz[i, 3] + c_d * w[i] * xz[i, 1]
+    tails = C.T @ y
+    return psi_t, psi_tt, s, c, tails[:, 0].copy(), tails[:, 1].copy()
 
 
 @njit(cache=True, nogil=True)
