@@ -72,7 +72,7 @@ def test_cli_curve_tongue_minimum_is_the_linear_floquet_threshold(capsys):
 
 
 def test_cli_help_lists_every_subcommand_without_importing_them():
-    """``beamcheck --help`` lists the ten subcommands with the first line of their module
+    """``beamcheck --help`` lists every subcommand with the first line of its module
     docstrings and imports none of their modules, nor scipy or numba (in a fresh
     interpreter, so that the other tests' imports do not count)."""
     code = (
@@ -92,3 +92,41 @@ def test_cli_help_lists_every_subcommand_without_importing_them():
     for name in SUBCOMMANDS:
         assert f"    {name} " in out
     assert "Show a case: the dimensionless groups of Eq. (9)" in out
+
+
+def test_cli_reads_the_other_summaries_only_to_list_them(monkeypatch, capsys):
+    """A command reads no other subcommand's source for its summary line (only the
+    top-level help prints them); a help option before the command still lists them all."""
+    import verification.cli as cli
+
+    read = []
+    monkeypatch.setattr(cli, "_summary", lambda name: read.append(name) or f"<{name}>")
+    assert cli.main(["case", "--json"]) == 0
+    assert read == []
+    capsys.readouterr()
+    assert cli.main(["-v", "--help", "case"]) == 0
+    assert sorted(read) == sorted(set(SUBCOMMANDS) - {"case"})
+    out = capsys.readouterr().out
+    assert all(f"<{name}>" in out for name in read)
+
+
+def test_cli_freezes_the_collector_only_as_the_process_command():
+    """Run as the process's command (no argv), main freezes the objects it leaves for the
+    exit out of the garbage collector; called with argv (by a test or a script) it leaves
+    the caller's collector as it was."""
+    code = (
+        "import gc, sys\nfrom verification.cli import main\n"
+        "assert main(['case', '--json']) == 0\nkept = gc.get_freeze_count()\n"
+        "sys.argv = ['beamcheck', 'case', '--json']\nassert main() == 0\n"
+        "print(kept, gc.get_freeze_count())"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=Path(__file__).parents[1],
+    ).stdout
+    kept, frozen = map(int, out.splitlines()[-1].split())
+    assert kept == 0
+    assert frozen > 10000  # the modules of numpy and the project at least

@@ -15,6 +15,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import ast  # noqa: E402
+import gc  # noqa: E402
 import importlib  # noqa: E402
 import logging  # noqa: E402
 import sys  # noqa: E402
@@ -67,11 +68,13 @@ class _Version(argparse.Action):
         parser.exit()
 
 
-def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+def build_parser(command: str | None = None, summaries: bool = True) -> argparse.ArgumentParser:
     """The parser with every subcommand listed, but only ``command``'s module imported
     and its options added: the others are listed with the first line of their module's
-    docstring, read from the source (importing all ten modules, and so scipy, numba,
-    matplotlib and dask, took 3.5 s of every call; ``beamcheck --help`` 4.8 s)."""
+    docstring, read from the source (importing every module would load scipy, numba,
+    matplotlib and dask on every call, ``--help`` included). ``summaries`` False leaves
+    those lines out, for a call that will not print the list (parsing the sources takes
+    longer than many a command)."""
     parser = _Parser(prog="beamcheck", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
     parser.add_argument(
@@ -80,7 +83,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in SUBCOMMANDS:
         if name != command:
-            sub.add_parser(name, help=_summary(name))
+            sub.add_parser(name, help=_summary(name) if summaries else None)
             continue
         module = importlib.import_module(f"verification.cli.{name}")
         p = sub.add_parser(name, help=module.__doc__.splitlines()[0], description=module.__doc__)
@@ -101,20 +104,48 @@ def _command(argv: list) -> str | None:
     return next((a for a in argv if not a.startswith("-")), None)
 
 
+def _lists_commands(argv: list, command: str | None) -> bool:
+    """Whether parsing ``argv`` may print the list of subcommands: no known subcommand,
+    or a help option before it."""
+    if command not in SUBCOMMANDS:
+        return True
+    return any(a in ("-h", "--help") for a in argv[: argv.index(command)])
+
+
 def main(argv=None) -> int:
     """Run ``beamcheck`` with ``argv`` (default: the process's arguments) and return its
     exit status: 0 success, 1 a verdict that did not pass or a computation that failed
     (numerical failure, or an internal error), 2 bad input, 130 interrupted. Every
     failure is one line on stderr naming the command; ``--debug`` raises it instead (the
-    traceback)."""
+    traceback).
+
+    Called without ``argv`` it runs as the process's own command (the ``beamcheck``
+    script), and the process ends when it returns. The objects it creates (the
+    libraries' modules first) then live until that exit, so they are frozen out of the
+    garbage collector (``gc.freeze``): its full passes, the last one at the interpreter's
+    exit, would otherwise traverse them all. A caller that passes ``argv`` (a test, a
+    script) keeps its collector as it was."""
+    own_process = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     argv = [a for a in argv if a != "--debug"]
     try:
-        args = build_parser(_command(argv)).parse_args(argv)
+        command = _command(argv)
+        args = build_parser(command, _lists_commands(argv, command)).parse_args(argv)
     except SystemExit as stop:  # --help, --version, or a bad option
         return int(stop.code or 0)
     _configure_logging(args.verbose)
+    if own_process:
+        gc.freeze()
+    try:
+        return _run(args, debug)
+    finally:
+        if own_process:
+            gc.freeze()
+
+
+def _run(args: argparse.Namespace, debug: bool) -> int:
+    """Run the parsed command; its exit status (see ``main``)."""
     where = f"beamcheck {args.command}"
     try:
         return int(args._run(args) or 0)
