@@ -131,9 +131,10 @@ def galerkin_fill(
     tables, nonzeros : per term, the spectrum table (solvers.hb spectrum_table) of the
     tangent entries and its rows that are not zero; term_orders : 0 (G), 1 (G D: column
     slot l read at its partner slot, times d1w[l] = w d1[l]) or 2 (G D^2: times
-    d2w[l] = w^2 d2[l]); i1, w1, i2, w2 : the product-formula tables of the basis. The
-    terms of one row of one block are summed over the block's retained column slots
-    in one pass each."""
+    d2w[l] = w^2 d2[l]); term_factors : their factors, 0 for a term left out (the
+    caller passes every tangent, so that one signature serves every matrix); i1, w1, i2,
+    w2 : the product-formula tables of the basis. The terms of one row of one block are
+    summed over the block's retained column slots in one pass each."""
     groups = _row_groups(rows, order)
     slot_ptr, slots = _retained_slots(col_sub, m)
     buffer = np.empty(m)
@@ -149,7 +150,7 @@ def galerkin_fill(
                 first, last = slot_ptr[c], slot_ptr[c + 1]
                 buffer[: last - first] = 0.0
                 for term in range(term_orders.size):
-                    if not nonzeros[term][entry]:
+                    if term_factors[term] == 0.0 or not nonzeros[term][entry]:
                         continue
                     row = tables[term][entry]
                     f, o = term_factors[term], term_orders[term]

@@ -44,12 +44,15 @@ from solvers.hb.sampling import Tangents, sample_tangents
 from solvers.hb.subspace import CoefficientSpace
 from solvers.linalg import read_only
 
-#: The Hill matrices (solvers.hill Eq. H1; J0 is the Jacobian HB3) as sums of
-#: factor G[X] D^order over the tangents X = K (dr/dq), C (dr/dv), M (dr/da).
+#: The tangents X = K (dr/dq), C (dr/dv), M (dr/da) and the Hill matrices (solvers.hill
+#: Eq. H1; J0 is the Jacobian HB3) as sums of factor G[X] D^order over them: (order,
+#: factor) per tangent, factor 0 where it takes no part (every matrix is given all three,
+#: so that the compiled fill has one signature).
+_TANGENTS = ("K", "C", "M")
 _HILL_TERMS = {
-    "J0": (("K", 0, 1.0), ("C", 1, 1.0), ("M", 2, 1.0)),
-    "J1": (("C", 0, 1.0), ("M", 1, 2.0)),
-    "J2": (("M", 0, 1.0),),
+    "J0": ((0, 1.0), (1, 1.0), (2, 1.0)),
+    "J1": ((0, 0.0), (0, 1.0), (1, 2.0)),
+    "J2": ((0, 0.0), (0, 0.0), (0, 1.0)),
 }
 
 
@@ -78,7 +81,7 @@ class GalerkinAssembly:
         tables of their entries, the cache of the blocks assembled from them."""
         tau, Q, V, A = states
         tan = sample_tangents(system, Q, V, A, tau, mirror)
-        tables = {name: self.basis.spectrum_table(getattr(tan, name)) for name in ("K", "C", "M")}
+        tables = {name: self.basis.spectrum_table(getattr(tan, name)) for name in _TANGENTS}
         return {
             "tan": tan,
             "tables": tables,
@@ -96,7 +99,7 @@ class GalerkinAssembly:
         tan, pat = entry["tan"], self.pattern(entry["tan"], rows, cols)
         terms = [
             (entry["tables"][t], entry["nonzero"][t], order, factor)
-            for t, order, factor in _HILL_TERMS[name]
+            for t, (order, factor) in zip(_TANGENTS, _HILL_TERMS[name])
         ]
         data = self.basis.galerkin_block(
             tan.rows, tan.cols, pat, terms, w, self.residual_scale, self.dof_scale
