@@ -20,8 +20,8 @@ $(BIN)/python:
 # One stamp per set of extras (the part after the dash); where uv cannot be had, pip
 # installs the same set. Everything is byte-compiled at install, the project's packages
 # too: where PYTHONDONTWRITEBYTECODE is set (containers, CI) Python would otherwise
-# compile numpy, scipy, numba and the project from source at every start, about 1.7 s of
-# CPU per command.
+# compile numpy, scipy, numba and the project from source at every start, in every
+# command.
 PACKAGES := physics solvers fem modal_model analysis verification
 $(BIN)/.installed-%: pyproject.toml $(LOCK) | $(BIN)/python
 	$(BIN)/uv pip install -q --compile-bytecode --python $(BIN)/python -c $(LOCK) -e '.[$*]' || \
