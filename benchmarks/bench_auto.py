@@ -36,6 +36,8 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import children  # noqa: E402
+
 from analysis.auto07p.export import AutoOptions  # noqa: E402
 from analysis.auto07p.response import frequency_response_auto  # noqa: E402
 from analysis.auto07p.run import auto_missing  # noqa: E402
@@ -103,18 +105,10 @@ def _number(value, spec: str) -> str:
 
 
 def time_process(argv: list) -> dict:
-    """Wall, CPU time and peak memory of one ``beamcheck`` process."""
+    """Wall, CPU time and peak memory of one ``beamcheck`` process (benchmarks.children)."""
     command = [str(Path(sys.executable).with_name("beamcheck")), *argv, "--json"]
-    start = time.perf_counter()
-    child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _, status, usage = os.wait4(child.pid, 0)
-    return {
-        "command": " ".join(["beamcheck", *argv]),
-        "exit": os.waitstatus_to_exitcode(status),
-        "wall": time.perf_counter() - start,
-        "cpu": usage.ru_utime + usage.ru_stime,
-        "max_rss_mb": usage.ru_maxrss / 1024,
-    }
+    child = children.start(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return {"command": " ".join(["beamcheck", *argv]), **child.wait()}
 
 
 def machine() -> dict:

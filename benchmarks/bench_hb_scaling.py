@@ -48,6 +48,7 @@ os.environ.setdefault("BEAMCHECK_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import children  # noqa: E402
 import numpy as np  # noqa: E402
 from bench_auto import machine  # noqa: E402
 from bench_hb import best_of, lateral_state  # noqa: E402
@@ -141,21 +142,21 @@ def branch_processes(meshes, parallel: bool) -> dict:
         for n_el in group:
             stdout = tempfile.TemporaryFile()
             command = [str(Path(sys.executable).with_name("beamcheck")), *branch_command(n_el)]
-            child = subprocess.Popen(
+            child = children.start(
                 command, stdout=stdout, stderr=subprocess.DEVNULL, env=PROCESS_ENV
             )
-            started[child.pid] = (n_el, stdout, time.perf_counter())
+            started[child.launcher.pid] = (n_el, stdout, child)
         while started:
-            pid, status, usage = os.wait4(-1, 0)
-            n_el, stdout, start = started.pop(pid)
-            wall, code = time.perf_counter() - start, os.waitstatus_to_exitcode(status)
+            pid, _, _ = os.wait4(-1, 0)
+            n_el, stdout, child = started.pop(pid)
+            figures = child.figures()
             stdout.seek(0)
-            counters = json.loads(stdout.read())["counters"] if code == 0 else {}
+            counters = json.loads(stdout.read())["counters"] if figures["exit"] == 0 else {}
             out[n_el] = {
-                "exit": code,
-                "wall_s": wall,
-                "cpu_s": usage.ru_utime + usage.ru_stime,
-                "max_rss_mb": usage.ru_maxrss / 1024,
+                "exit": figures["exit"],
+                "wall_s": figures["wall"],
+                "cpu_s": figures["cpu"],
+                "max_rss_mb": figures["max_rss_mb"],
                 **{
                     k: counters.get(k)
                     for k in ("n_points", "n_steps", "n_newton", "n_jacobian", "wall_time")
