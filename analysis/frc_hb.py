@@ -17,15 +17,17 @@ problem holds both the trivial solution and the subharmonic (period-2) branch:
    at every STABILITY_STRIDE-th point and wherever it changes (solvers.hb fill_stability),
    on the trivial scan as on the lateral branch.
 
-Hill's method and the relocation of the upper branch point run in a second thread, on a
-harmonic-balance problem of their own, while the lateral branch is continued: Hill at
-every STABILITY_STRIDE-th and every special point as soon as it is appended, and
-halfway between two evaluated neighbours as soon as they are found to differ; once the
-branch ends, this one evaluates the last point and bisects what remains while the second
+Hill's method, the maxima of the observables and the relocation of the upper branch
+point run in a second thread, on a harmonic-balance problem of their own, while the
+lateral branch is continued: the maxima at every point and Hill at every
+STABILITY_STRIDE-th and every special point as soon as it is appended, and halfway
+between two evaluated neighbours as soon as they are found to differ; once the branch
+ends, this one evaluates the last point and bisects what remains while the second
 finishes its queue (the numba kernels release the GIL; solvers.linalg locks its shared
-caches). The results are those of the sequential order: every evaluation is a function
-of its point alone; Hill's method leaves the critical path (benchmarks/bench_hb.py
-measures the branch).
+caches). The maxima of the trivial scan's points are computed there too, once it is
+done. The results are those of the sequential order: every evaluation is a function of
+its point alone; the records leave the critical path (benchmarks/bench_hb.py measures
+the branch).
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
@@ -53,6 +55,7 @@ from physics.errors import BadInput, NoSolution
 from solvers.continuation import continuation, correct_along, switch_at_branch_point, unknown_scale
 from solvers.hb import (
     HarmonicBalanceProblem,
+    fill_maxima,
     fill_stability,
     needs_bisection,
     special_point_stability,
@@ -239,7 +242,8 @@ def frequency_response_hb(
         raise BadInput(f"Omega_range must satisfy 0 < Omega_min < Omega_max, got {(lo, hi)!r}")
     step = trivial_step or TRIVIAL_STEP * 2.0 * omega_1
     scan = branch_problem(system, min(trivial_harmonics, n_harmonics), symmetric, hill)
-    scan.stability = False  # its branch points come from the BP test alone; Hill after
+    # its branch points come from the BP test alone; Hill and the maxima after
+    scan.stability = scan.maxima = False
     fine = branch_problem(system, n_harmonics, symmetric, hill)
     trivial_options = replace(
         LATERAL_OPTIONS,
@@ -290,10 +294,12 @@ def frequency_response_hb(
             trivial_options,
             progress=_relocate_first_edge(run, edges),
         )
+        trivial_maxima = run.side.submit(fill_maxima, scan, trivial)
         trivial_hill = (
             run.side.submit(fill_stability, scan, trivial, STABILITY_STRIDE) if stability else None
         )
         result = _lateral_branch(run, trivial, edges)
+        trivial_maxima.result()
         meta["trivial_hill_evaluations"] = trivial_hill.result() if stability else 0
     finally:
         run.side.shutdown(wait=True, cancel_futures=True)
@@ -389,16 +395,19 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     # multipliers at every point
     deferred = not {"PD", "NS"} & set(options.detect)
     hill_later = deferred and run.stability
-    fine.stability = not deferred
-    hill_ahead = {}
+    fine.stability, fine.maxima = not deferred, False
+    hill_ahead: dict = {}
+    maxima_ahead: dict = {}
     hook = _hill_ahead(run.side, ahead, hill_ahead, run.progress) if hill_later else run.progress
+    hook = _maxima_ahead(run.side, ahead, maxima_ahead, hook)
     branch = switch_at_branch_point(fine, lower[0], run.amplitude, options, progress=hook)
-    fine.stability = True
+    fine.stability = fine.maxima = True
     if hill_later:  # the last point here, while the second thread finishes its queue
         meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE, hill_ahead, False)
     ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"
     edge_high = edge_high.result() if ends else None
     closed = edge_high is not None and _end_at_vertex(branch, edge_high, options, fine)
+    fill_maxima(fine, branch, maxima_ahead)  # the second thread's, once they are done
     if hill_later:  # after the end is replaced by the vertex
         special_point_stability(ahead, branch)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
@@ -448,6 +457,22 @@ def add_stability(res: HBFrequencyResponse) -> int:
     special_point_stability(res.problem, branch)
     res.meta["hill_evaluations"] = evaluations
     return evaluations
+
+
+def _maxima_ahead(side, problem, futures: dict, progress):
+    """A progress hook for the lateral branch, continued without the maxima of the
+    observables (``maxima`` False), that calls ``progress`` and then submits them
+    (``problem.observable_maxima``) to the thread pool ``side`` at every point as it is
+    appended (``futures``: id of its record -> (the record, Future), for solvers.hb
+    fill_maxima)."""
+
+    def hook(point):
+        if progress is not None:
+            progress(point)
+        future = side.submit(problem.observable_maxima, point.x, point.lam)
+        futures[id(point.record)] = (point.record, future)
+
+    return hook
 
 
 def _hill_ahead(side, problem, futures: dict, progress):

@@ -166,6 +166,45 @@ def test_fill_stability_equals_hill_at_every_point():
     assert n < len(branch.points) and len(set(exact)) == 2
 
 
+def test_maxima_filled_after_the_branch_equal_those_of_every_point():
+    """The maxima of the observables, computed beside the branches of
+    frequency_response_hb (the trivial scan's after it, the lateral branch's in the side
+    thread as its points come), equal problem.observable_maxima at every point and special
+    point bit for bit; fill_maxima alone, on records left without them (maxima False),
+    gives the same and evaluates each point once."""
+    from types import SimpleNamespace
+
+    from analysis.frc_hb import frequency_response_hb
+    from modal_model.model import ModalBeam
+    from solvers.hb import fill_maxima
+
+    beam = ModalBeam(Case.paper(level=0.20), 2)
+    frc = frequency_response_hb(beam, n_harmonics=12, stability=False)
+    assert frc.success, frc.message
+    problem = HarmonicBalanceProblem(beam, 12, p=2, odd_dofs=beam.lateral_dofs)
+    keys = problem.observable_keys
+    assert keys and problem.maxima  # restored after the lateral branch
+    for branch, H in ((frc.trivial, frc.meta["trivial_harmonics"]), (frc.branch, 12)):
+        exact = HarmonicBalanceProblem(beam, H, p=2, odd_dofs=beam.lateral_dofs)
+        for pt in [*branch.points, *branch.special_points]:
+            expected = exact.observable_maxima(pt.x, pt.lam)
+            assert all(pt.record[key] == expected[key] for key in keys)
+    problem.maxima = False
+    points = frc.branch.points[:5]
+    branch = SimpleNamespace(
+        points=[
+            SimpleNamespace(x=pt.x, lam=pt.lam, record=problem.record(pt.x, pt.lam))
+            for pt in points
+        ],
+        special_points=[],
+    )
+    assert all(pt.record[key] is None for pt in branch.points for key in keys)
+    assert fill_maxima(problem, branch) == len(points)
+    assert fill_maxima(problem, branch) == 0
+    for a, b in zip(points, branch.points):
+        assert all(a.record[key] == b.record[key] for key in keys)
+
+
 class _Changing:
     """A stand-in for a problem along a branch of 30 points: stable up to point 13,
     unstable after it, Hill's records read by point; ``evaluated`` lists the points."""

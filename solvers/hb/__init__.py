@@ -12,12 +12,14 @@ The package is cut along its seams:
   subspaces, the algebraic DOFs condensed out of Hill's problem (HB6);
 - :mod:`solvers.hb.problem`: :class:`HarmonicBalanceProblem` (HB4: dR/dOmega);
 - :mod:`solvers.hb.newton`: Newton's method at a fixed parameter;
-- :mod:`solvers.hb.maxima`: the maxima of the system's observables over an orbit;
+- :mod:`solvers.hb.maxima`: the maxima of the system's observables over an orbit, and
+  along a branch continued without them;
 - :mod:`solvers.hb.stability`: Hill's stability scheduled along a finished branch
   (Hill's method itself is solvers.hill).
 """
 
 from solvers.hb.basis import FourierBasis, default_n_samples, harmonic_tail
+from solvers.hb.maxima import fill_maxima
 from solvers.hb.newton import HBSolution
 from solvers.hb.problem import HarmonicBalanceProblem
 from solvers.hb.stability import (
@@ -33,6 +35,7 @@ __all__ = [
     "HarmonicBalanceProblem",
     "STABILITY_KEYS",
     "default_n_samples",
+    "fill_maxima",
     "fill_stability",
     "harmonic_tail",
     "needs_bisection",

@@ -60,6 +60,27 @@ def orbit_maxima(system, states, omega: float, n_harmonics: int, n_fine: int) ->
     return out
 
 
+def fill_maxima(problem, branch, ahead: dict | None = None) -> int:
+    """The maxima of the observables in the records of a branch continued without them
+    (``problem.maxima`` False, which leaves their keys None), at every point and special
+    point still without them: from ``ahead`` (id of a record -> (the record, a Future of
+    ``problem.observable_maxima`` at its point) started while the branch was continued,
+    analysis.frc_hb) or evaluated here with ``problem``. Returns the number evaluated
+    here."""
+    keys, ahead, evaluated = problem.observable_keys, ahead or {}, 0
+    for point in [*branch.points, *branch.special_points]:
+        record = point.record
+        if not any(record.get(key) is None for key in keys):
+            continue
+        started, future = ahead.get(id(record), (None, None))
+        if started is record:
+            record.update(future.result())
+        else:
+            record.update(problem.observable_maxima(point.x, point.lam))
+            evaluated += 1
+    return evaluated
+
+
 def refined_max(samples: np.ndarray, value) -> float:
     """The maximum of a smooth periodic function of the phase from its equispaced
     ``samples``, refined on ``value`` (a function of an array of phases).
@@ -111,4 +132,4 @@ def _interpolant_maximum(values: np.ndarray) -> float | None:
     return None
 
 
-__all__ = ["PEAK_PHASE_TOL", "orbit_maxima", "refined_max", "series_maxima"]
+__all__ = ["PEAK_PHASE_TOL", "fill_maxima", "orbit_maxima", "refined_max", "series_maxima"]

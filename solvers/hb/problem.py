@@ -92,6 +92,9 @@ class HarmonicBalanceProblem:
     A system with ``algebraic_dofs`` has those DOFs eliminated from Hill's problem
     (Eq. HB6). ``stability`` (attribute, True by default): whether :meth:`record` runs
     Hill's method; :func:`~solvers.hb.stability.fill_stability` does it afterwards on chosen points.
+    ``maxima`` (attribute, True by default): whether :meth:`record` computes the maxima of
+    the observables; False leaves their keys None, for
+    :func:`~solvers.hb.maxima.fill_maxima` to fill in (or another thread).
     """
 
     def __init__(
@@ -152,6 +155,7 @@ class HarmonicBalanceProblem:
         )
         self.hill_options = hill or HillOptions()
         self.stability = True
+        self.maxima = True
         self.n_fine = max(256, 4 * N) if n_fine is None else n_fine
         check_integer("n_fine", self.n_fine, 8, 1 << 20)
         self._cache_key: float | None = None
@@ -325,7 +329,8 @@ class HarmonicBalanceProblem:
         """Omega, the maxima of the observables over the orbit, Hill's multipliers, the
         stability flag and the harmonic-tail convergence indicator of a converged point
         (the stability only when ``stability`` is True;
-        :func:`~solvers.hb.stability.fill_stability` adds it to a finished branch)."""
+        :func:`~solvers.hb.stability.fill_stability` adds it to a finished branch; the
+        maxima None unless ``maxima`` is True, :func:`~solvers.hb.maxima.fill_maxima`)."""
         X = self.coefficients(x)
         system = self.system_at(lam)
         out = {
@@ -333,7 +338,9 @@ class HarmonicBalanceProblem:
             self.parameter: float(lam),
             "period": self.period(lam),
         }
-        out.update(self.observable_maxima(x, lam))
+        out.update(
+            self.observable_maxima(x, lam) if self.maxima else dict.fromkeys(self.observable_keys)
+        )
         if self.stability:
             out.update(self.stability_record(x, lam))
         out.update(hb_tail=harmonic_tail(X), n_harmonics=self.n_harmonics, p=self.p)
