@@ -131,17 +131,21 @@ def test_exported_rhs_equals_modal_residual(compiled):
 
 
 def _derivative(f, h):
-    """df/dh at 0: central differences at h and h / 2, extrapolated (error O(h^4))."""
-    coarse, fine = ((f(s) - f(-s)) / (2 * s) for s in (h, h / 2))
-    return (4 * fine - coarse) / 3
+    """df/dh at 0: central differences at h, h / 2 and h / 4, extrapolated twice (Richardson,
+    error O(h^6))."""
+    d = [(f(s) - f(-s)) / (2 * s) for s in (h, h / 2, h / 4)]
+    once = [(4 * fine - coarse) / 3 for coarse, fine in zip(d, d[1:])]
+    return (16 * once[1] - once[0]) / 15
 
 
 @needs_gfortran
 def test_exported_derivatives_match_central_differences(compiled):
     """DFDU and the DFDP of the seven physical parameters against central differences
-    extrapolated once (error O(h^4): J_d and gamma enter nonlinearly, and da/dJ_d is
-    ~200 |a|), step 1e-5 (1 + |p|), round-off eps |F| / h ~ 1e-10 of the largest entry;
-    tolerance 1e-7 of each column's largest entry."""
+    extrapolated twice (error O(h^6): J_d and gamma enter nonlinearly, and da/dJ_d is
+    ~200 |a|) with step 3e-4 (1 + |p|). The round-off of the differences, about
+    10 eps |F| / h, sets that step: a column such as dF/da_x (~0.3) is ~1e3 times smaller
+    than F, and at a step of 1e-5 the round-off is 1e-7 of it. At 3e-4 both errors stay
+    below 3e-9 of each column's largest entry; the tolerance is 1e-7 of it."""
     beam, func = compiled
     Omega = 3.7
     par = _parameters(beam.params, Omega)
@@ -149,12 +153,12 @@ def test_exported_derivatives_match_central_differences(compiled):
         _, dfdu, dfdp = func(U, par, ijac=2)
         for k in range(func.ndim):
             column = _derivative(
-                lambda h: func(U + h * np.eye(func.ndim)[k], par)[0], 1e-5 * (1 + abs(U[k]))
+                lambda h: func(U + h * np.eye(func.ndim)[k], par)[0], 3e-4 * (1 + abs(U[k]))
             )
             assert np.max(np.abs(dfdu[:, k] - column)) <= 1e-7 * max(np.max(np.abs(column)), 1)
         for k in range(7):
             column = _derivative(
-                lambda h: func(U, par + h * np.eye(14)[k])[0], 1e-5 * (1 + abs(par[k]))
+                lambda h: func(U, par + h * np.eye(14)[k])[0], 3e-4 * (1 + abs(par[k]))
             )
             assert np.max(np.abs(dfdp[:, k] - column)) <= 1e-7 * np.max(np.abs(column))
         _, dfdu_only, _ = func(U, par, ijac=1)
