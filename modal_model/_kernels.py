@@ -28,6 +28,25 @@ B-form; the residual, P^T (cos psi C^T y_z - sin psi C^T y_x), costs O(n^2).
                - diag(cos psi C^T y_x + sin psi C^T y_z
                       + w w_G (Gamma_eff cos psi + Gamma_z sin psi))] P + K                  (K3)
 with cos_ij = cos(psi_i - psi_j), sin_ij = sin(psi_i - psi_j), y = W_mu x_tt + c_d W x_t.
+
+The batched Jacobians factor the middle matrices instead of forming them: with
+cos_ij = c_i c_j + s_i s_j and sin_ij = s_i c_j - c_i s_j each term of (K1)-(K3) is
+(u o P)^T G (v o P) or (u o P)^T G_mu (v o P) for nodal vectors u, v; so with
+A_c = G_mu (c o P), A_s = G_mu (s o P), B_c = G (c o P), B_s = G (s o P) (G and G_mu
+symmetric) and d the diagonal term of (K3),
+
+  dr/da = P^T Z_M,          Z_M = c o A_c + s o A_s + J_d w o P                     (K4)
+  dr/dv = (P^T Z_C)^T + eta_d K,
+          Z_C = 2 psi_t o (c o A_s - s o A_c) + c_d (c o B_c + s o B_s)                (K5)
+  dr/dq = (P^T Z_K)^T + K,
+          Z_K = psi_tt o (c o A_s - s o A_c) - psi_t^2 o (c o A_c + s o A_s)
+                + c_d psi_t o (c o B_s - s o B_c) - d o P                              (K6)
+
+(o scales the rows, the nodes); G_mu = G + gamma C_tip^T C_tip adds the tip mass to G
+by a rank-one term. For a block of n_b samples that is one product with G of n x 2N n_b
+and one with P^T of n x 3N n_b, instead of a product with P of each sample's 3n x n
+middle matrices. The moments C^T y of the batched loads are G-products too (no product
+with C).
 """
 
 from __future__ import annotations
@@ -158,13 +177,15 @@ def _jacobians(nodal, Gamma_eff, Gamma_z, J_d, c_d, eta_d, P, w, w_G, K_diag, G,
 
 
 @njit(cache=True, nogil=True)
-def _loads_batch(Q, V, A, c_d, gamma, P, C, w):
+def _loads_batch(Q, V, A, c_d, gamma, P, C, G):
     """psi_t, psi_tt, sin psi, cos psi at the nodes and C^T y_x, C^T y_z (the moments of
     the inertial and viscous loads outboard of each node, y of the module docstring) at
-    the n_t samples of Q, V, A (N, n_t), each (n, n_t); each product with P and with C is
-    one matrix product over all samples."""
+    the n_t samples of Q, V, A (N, n_t), each (n, n_t). The moments are
+    C^T y = G_mu r_tt + c_d G r_t = G (r_tt + c_d r_t) + gamma C_tip^T (C_tip r_tt), with
+    r_t, r_tt the integrands of x_t, x_tt (z_t, z_tt): one product with G over all
+    samples instead of one with C and one with C^T."""
     N, n_t = Q.shape
-    n = w.size
+    n = P.shape[0]
     qva = np.empty((N, 3 * n_t))
     qva[:, :n_t] = Q
     qva[:, n_t : 2 * n_t] = V
@@ -174,31 +195,33 @@ def _loads_batch(Q, V, A, c_d, gamma, P, C, w):
     psi_tt = nodal[:, 2 * n_t :].copy()
     s = np.sin(nodal[:, :n_t])
     c = np.cos(nodal[:, :n_t])
-    rates = np.empty((n, 4 * n_t))  # integrands of x_t, z_t, x_tt, z_tt
+    tip = C[n - 1]
+    loads = np.empty((n, 2 * n_t))  # r_tt + c_d r_t of x, then of z
+    tip_tt = np.zeros(2 * n_t)  # C_tip r_tt of x, then of z
     for i in range(n):
         for j in range(n_t):
             psi_t2 = psi_t[i, j] * psi_t[i, j]
-            rates[i, j] = -s[i, j] * psi_t[i, j]
-            rates[i, n_t + j] = c[i, j] * psi_t[i, j]
-            rates[i, 2 * n_t + j] = -s[i, j] * psi_tt[i, j] - c[i, j] * psi_t2
-            rates[i, 3 * n_t + j] = c[i, j] * psi_tt[i, j] - s[i, j] * psi_t2
-    xz = C @ rates
-    y = np.empty((n, 2 * n_t))
+            x_tt = -s[i, j] * psi_tt[i, j] - c[i, j] * psi_t2
+            z_tt = c[i, j] * psi_tt[i, j] - s[i, j] * psi_t2
+            loads[i, j] = x_tt - c_d * s[i, j] * psi_t[i, j]
+            loads[i, n_t + j] = z_tt + c_d * c[i, j] * psi_t[i, j]
+            tip_tt[j] += tip[i] * x_tt
+            tip_tt[n_t + j] += tip[i] * z_tt
+    tails = G @ loads
     for i in range(n):
-        w_mu = w[i] + (gamma if i == n - 1 else 0.0)
-        for j in range(n_t):
-            y[i, j] = w_mu * xz[i, 2 * n_t + j] + c_d * w[i] * xz[i, j]
-            y[i, n_t + j] = w_mu * xz[i, 3 * n_t + j] + c_d * w[i] * xz[i, n_t + j]
-    tails = C.T @ y
+        for j in range(2 * n_t):
+            tails[i, j] += gamma * tip[i] * tip_tt[j]
     return psi_t, psi_tt, s, c, tails[:, :n_t].copy(), tails[:, n_t:].copy()
 
 
 @njit(cache=True, nogil=True)
-def modal_residual_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag):
+def modal_residual_batch(
+    Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G
+):
     """:func:`modal_residual` at n_t samples: Q, V, A (N, n_t), Gamma_eff and Gamma_z (n_t,)
-    -> (N, n_t), the products with P and C taken over all samples at once (the same sums
-    in another order: equal to round-off)."""
-    _, psi_tt, s, c, tail_x, tail_z = _loads_batch(Q, V, A, c_d, gamma, P, C, w)
+    -> (N, n_t), the products with P and G taken over all samples at once (the same sums
+    in another order: equal to round-off); G = C^T W C."""
+    _, psi_tt, s, c, tail_x, tail_z = _loads_batch(Q, V, A, c_d, gamma, P, C, G)
     n, n_t = s.shape
     nodal = np.empty((n, n_t))
     for i in range(n):
@@ -222,29 +245,70 @@ def modal_residual_batch(Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P,
     return out
 
 
+#: Samples per block of :func:`modal_jacobians_batch`: its work arrays of a block (about
+#: 20 kB a sample at n = 64, N = 6) stay within a core's L2 cache.
+SAMPLES_PER_BLOCK = 32
+
+
 @njit(cache=True, nogil=True)
 def modal_jacobians_batch(
-    Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G, G_mu
+    Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G
 ):
     """The Jacobians of :func:`modal_residual_jacobians` at n_t samples, row-major
-    flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t); the loads of all samples from
-    :func:`_loads_batch`."""
+    flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t), in the factored form (K4)-(K6):
+    per block of SAMPLES_PER_BLOCK samples one product with G and one with P^T, G_mu
+    from G by its rank-one tip term."""
     N, n_t = Q.shape
-    psi_t, psi_tt, s, c, tail_x, tail_z = _loads_batch(Q, V, A, c_d, gamma, P, C, w)
+    loads = _loads_batch(Q, V, A, c_d, gamma, P, C, G)
+    PT = np.ascontiguousarray(P.T)
     out = np.empty((3, N * N, n_t))
-    for j in range(n_t):
-        nodal = (
-            np.ascontiguousarray(psi_t[:, j]),
-            np.ascontiguousarray(psi_tt[:, j]),
-            np.ascontiguousarray(s[:, j]),
-            np.ascontiguousarray(c[:, j]),
-            np.ascontiguousarray(tail_x[:, j]),
-            np.ascontiguousarray(tail_z[:, j]),
+    for first in range(0, n_t, SAMPLES_PER_BLOCK):
+        samples = np.arange(first, min(first + SAMPLES_PER_BLOCK, n_t))
+        R = _factored_products(
+            loads, samples, Gamma_eff, Gamma_z, J_d, c_d, gamma, P, PT, C, w, w_G, G
         )
-        Kq, Cv, M = _jacobians(
-            nodal, Gamma_eff[j], Gamma_z[j], J_d, c_d, eta_d, P, w, w_G, K_diag, G, G_mu
-        )
-        out[0, :, j] = Kq.ravel()
-        out[1, :, j] = Cv.ravel()
-        out[2, :, j] = M.ravel()
+        for b, j in enumerate(samples):
+            for k in range(N):
+                for l in range(N):
+                    out[0, k * N + l, j] = R[l, 3 * N * b + 2 * N + k]
+                    out[1, k * N + l, j] = R[l, 3 * N * b + N + k]
+                    out[2, k * N + l, j] = R[k, 3 * N * b + l]
+                out[0, k * N + k, j] += K_diag[k]
+                out[1, k * N + k, j] += eta_d * K_diag[k]
     return out
+
+
+@njit(cache=True, nogil=True)
+def _factored_products(loads, samples, Gamma_eff, Gamma_z, J_d, c_d, gamma, P, PT, C, w, w_G, G):
+    """P^T [Z_M, Z_C, Z_K] of Eqs. (K4)-(K6) at the given samples, (N, 3N per sample),
+    from the nodal values ``loads`` of :func:`_loads_batch`."""
+    psi_t, psi_tt, s, c, tail_x, tail_z = loads
+    n, N = P.shape
+    X = np.empty((n, 2 * N * samples.size))  # [c o P, s o P] of every sample
+    for i in range(n):
+        for b, j in enumerate(samples):
+            for k in range(N):
+                X[i, 2 * N * b + k] = c[i, j] * P[i, k]
+                X[i, 2 * N * b + N + k] = s[i, j] * P[i, k]
+    GX = G @ X
+    tip = C[n - 1]  # G_mu = G + gamma tip tip^T, as W_mu = W + gamma e_tip e_tip^T
+    tip_X = tip @ X
+    Z = np.empty((n, 3 * N * samples.size))  # Z_M, Z_C, Z_K of every sample
+    for i in range(n):
+        rotary = J_d * w[i]
+        body = w[i] * w_G[i]
+        for b, j in enumerate(samples):
+            ci, si, pt, ptt = c[i, j], s[i, j], psi_t[i, j], psi_tt[i, j]
+            d = ci * tail_x[i, j] + si * tail_z[i, j] + body * (Gamma_eff[j] * ci + Gamma_z[j] * si)
+            for k in range(N):
+                b_c, b_s = GX[i, 2 * N * b + k], GX[i, 2 * N * b + N + k]
+                a_c = b_c + gamma * tip[i] * tip_X[2 * N * b + k]
+                a_s = b_s + gamma * tip[i] * tip_X[2 * N * b + N + k]
+                sin_a = ci * a_s - si * a_c
+                cos_a = ci * a_c + si * a_s
+                Z[i, 3 * N * b + k] = cos_a + rotary * P[i, k]
+                Z[i, 3 * N * b + N + k] = 2.0 * pt * sin_a + c_d * (ci * b_c + si * b_s)
+                Z[i, 3 * N * b + 2 * N + k] = (
+                    ptt * sin_a - pt * pt * cos_a + c_d * pt * (ci * b_s - si * b_c) - d * P[i, k]
+                )
+    return PT @ Z

@@ -164,14 +164,14 @@ class ModalBeam:
         """:meth:`residual` at n_t samples (protocol item 9): Q, V, A (N, n_t), tau
         (n_t,) -> (N, n_t), in one kernel call."""
         return _kernels.modal_residual_batch(
-            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau))
+            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G
         )
 
     def jacobians_batch(self, Q, V, A, tau) -> BatchJacobians:
         """:meth:`jacobians` at n_t samples (protocol item 9), as dense N x N patterns in
         the :class:`solvers.protocol.BatchJacobians` format, in one kernel call."""
         K, C, M = _kernels.modal_jacobians_batch(
-            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G, self._G_mu
+            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G
         )
         N = self.n_dof
         return BatchJacobians(

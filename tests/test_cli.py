@@ -118,15 +118,19 @@ def test_cli_reads_the_other_summaries_only_to_list_them(monkeypatch, capsys):
 
 def test_cli_freezes_the_collector_only_as_the_process_command():
     """Run as the process's command (no argv), main freezes the objects it leaves for the
-    exit out of the garbage collector; called with argv (by a test or a script) it leaves
-    the caller's collector as it was."""
+    exit out of the garbage collector, and collects again after the imports; called with
+    argv (by a test or a script) it leaves the caller's collector as it was. A bad option
+    (exit 2) turns the collector back on as well."""
     code = (
         "import gc, sys\nfrom verification.cli import main\n"
         "assert main(['case', '--json']) == 0\nkept = gc.get_freeze_count()\n"
         "sys.argv = ['beamcheck', 'case', '--json']\nassert main() == 0\n"
-        "print(kept, gc.get_freeze_count())"
+        "enabled = gc.isenabled()\n"
+        "sys.argv = ['beamcheck', 'case', '--no-such-option']\nassert main() == 2\n"
+        "print(kept, gc.get_freeze_count(), enabled, gc.isenabled())"
     )
     out = _fresh_interpreter(code)
-    kept, frozen = map(int, out.splitlines()[-1].split())
-    assert kept == 0
-    assert frozen > 10000  # the modules of numpy and the project at least
+    kept, frozen, enabled, after_error = out.splitlines()[-1].split()
+    assert int(kept) == 0
+    assert int(frozen) > 10000  # the modules of numpy and the project at least
+    assert enabled == after_error == "True"

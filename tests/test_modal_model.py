@@ -8,6 +8,7 @@ import pytest
 import scipy.interpolate
 
 from analysis.linear import threshold
+from modal_model._kernels import SAMPLES_PER_BLOCK
 from modal_model.basis import beta_roots, delta, phi
 from modal_model.direct import eq11_residual
 from modal_model.model import ModalBeam
@@ -88,14 +89,16 @@ def test_modal_jacobians_match_finite_differences(n_modes):
 @pytest.mark.parametrize("n_modes", [1, 6, 20])
 def test_modal_batched_kernels_equal_the_sample_by_sample_ones(n_modes):
     """residual_batch and jacobians_batch (one kernel call for all harmonic-balance samples)
-    give, at every sample, the per-sample residual and Jacobians to round-off (their
-    products with P and C run over all samples at once, the same sums in another order),
-    in the dense row-major BatchJacobians layout (the finite-difference test above checks
-    the values)."""
+    give, at every sample, the per-sample residual and Jacobians to round-off (they take
+    their products over many samples at once, and the Jacobians in the factored form of
+    modal_model._kernels, the same sums in another order), in the dense row-major
+    BatchJacobians layout (the finite-difference test above checks the values), over
+    more samples than one block of the Jacobians' kernel."""
     model = ModalBeam(CASE, n_modes)
     rng = np.random.default_rng(5)
-    Q, V, A = (rng.normal(size=(n_modes, 9)) for _ in range(3))
-    tau = rng.uniform(0.0, 2.0, size=9)
+    n_t = 2 * SAMPLES_PER_BLOCK + 3
+    Q, V, A = (rng.normal(size=(n_modes, n_t)) for _ in range(3))
+    tau = rng.uniform(0.0, 2.0, size=n_t)
     R = model.residual_batch(Q, V, A, tau)
     batch = model.jacobians_batch(Q, V, A, tau)
     assert batch.dense and batch.shape == (n_modes, n_modes)

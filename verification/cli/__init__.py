@@ -123,20 +123,26 @@ def main(argv=None) -> int:
     script), and the process ends when it returns. The objects it creates (the
     libraries' modules first) then live until that exit, so they are frozen out of the
     garbage collector (``gc.freeze``): its full passes, the last one at the interpreter's
-    exit, would otherwise traverse them all. A caller that passes ``argv`` (a test, a
-    script) keeps its collector as it was."""
+    exit, would otherwise traverse them all. Until then, while the command's module and
+    the libraries are imported, the collector is off: the objects of those imports live on,
+    and its passes over them would free next to nothing. A caller that passes ``argv`` (a test,
+    a script) keeps its collector as it was."""
     own_process = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     argv = [a for a in argv if a != "--debug"]
+    if own_process:
+        gc.disable()
     try:
         command = _command(argv)
         args = build_parser(command, _lists_commands(argv, command)).parse_args(argv)
     except SystemExit as stop:  # --help, --version, or a bad option
         return int(stop.code or 0)
+    finally:
+        if own_process:
+            gc.freeze()
+            gc.enable()
     _configure_logging(args.verbose)
-    if own_process:
-        gc.freeze()
     try:
         return _run(args, debug)
     finally:
