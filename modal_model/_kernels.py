@@ -245,9 +245,18 @@ def modal_residual_batch(
     return out
 
 
-#: Samples per block of :func:`modal_jacobians_batch`: its work arrays of a block (about
-#: 20 kB a sample at n = 64, N = 6) stay within a core's L2 cache.
-SAMPLES_PER_BLOCK = 32
+#: Bytes of the work arrays of one block of :func:`modal_jacobians_batch` (7 N n doubles a
+#: sample: 21 kB at N = 6, 134 kB at N = 20): a part of a core's L2 cache (0.5-2 MB), which
+#: also holds G and P. Larger blocks spill to L3 (at 128 samples of N = 6 a single block
+#: costs 2.7 times as much per sample). And the most samples of a block.
+BLOCK_BYTES = 256 * 1024
+MAX_BLOCK_SAMPLES = 32
+
+
+@njit(cache=True, nogil=True)
+def samples_per_block(N, n):
+    """The samples of a block of :func:`modal_jacobians_batch` for N modes on n nodes."""
+    return max(1, min(MAX_BLOCK_SAMPLES, BLOCK_BYTES // (7 * N * n * 8)))
 
 
 @njit(cache=True, nogil=True)
@@ -256,14 +265,15 @@ def modal_jacobians_batch(
 ):
     """The Jacobians of :func:`modal_residual_jacobians` at n_t samples, row-major
     flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t), in the factored form (K4)-(K6):
-    per block of SAMPLES_PER_BLOCK samples one product with G and one with P^T, G_mu
+    per block of :func:`samples_per_block` samples one product with G and one with P^T, G_mu
     from G by its rank-one tip term."""
     N, n_t = Q.shape
     loads = _loads_batch(Q, V, A, c_d, gamma, P, C, G)
     PT = np.ascontiguousarray(P.T)
     out = np.empty((3, N * N, n_t))
-    for first in range(0, n_t, SAMPLES_PER_BLOCK):
-        samples = np.arange(first, min(first + SAMPLES_PER_BLOCK, n_t))
+    block = samples_per_block(N, P.shape[0])
+    for first in range(0, n_t, block):
+        samples = np.arange(first, min(first + block, n_t))
         R = _factored_products(
             loads, samples, Gamma_eff, Gamma_z, J_d, c_d, gamma, P, PT, C, w, w_G, G
         )

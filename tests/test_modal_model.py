@@ -8,7 +8,7 @@ import pytest
 import scipy.interpolate
 
 from analysis.linear import threshold
-from modal_model._kernels import SAMPLES_PER_BLOCK
+from modal_model._kernels import samples_per_block
 from modal_model.basis import beta_roots, delta, phi
 from modal_model.direct import eq11_residual
 from modal_model.model import ModalBeam
@@ -96,7 +96,7 @@ def test_modal_batched_kernels_equal_the_sample_by_sample_ones(n_modes):
     more samples than one block of the Jacobians' kernel."""
     model = ModalBeam(CASE, n_modes)
     rng = np.random.default_rng(5)
-    n_t = 2 * SAMPLES_PER_BLOCK + 3
+    n_t = 2 * samples_per_block(n_modes, model.n_quad) + 3
     Q, V, A = (rng.normal(size=(n_modes, n_t)) for _ in range(3))
     tau = rng.uniform(0.0, 2.0, size=n_t)
     R = model.residual_batch(Q, V, A, tau)
