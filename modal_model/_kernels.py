@@ -59,11 +59,12 @@ from numba import njit
 def _loads(q, v, a, c_d, gamma, P, C, w):
     """psi_t, psi_tt, sin, cos at the nodes and C^T y_x, C^T y_z (the moments of the
     inertial and viscous loads outboard of each node, y of the module docstring) of one
-    state q, v, a (N,), each (n,): :func:`_loads_batch` for one sample, written for it
-    because the per-step kernels of shooting and time integration call it at every
-    Newton iteration, where the batched one's (n, 1) arrays and column copies make them
-    measurably slower. The products with P and C are taken a few columns at a
-    time (one matrix traversal each)."""
+    state q, v, a (N,), each (n,): the values of :func:`_loads_batch` for one sample,
+    written for it because the per-step kernels of shooting and time integration call it
+    at every Newton iteration, where the batched one's (n, 1) arrays and column copies
+    make them measurably slower. The products with P and C are taken a few columns at a
+    time (one matrix traversal each); the batched kernel takes the moments as products
+    with G instead (equal to round-off)."""
     N = q.size
     n = w.size
     qva = np.empty((N, 3))
@@ -209,8 +210,9 @@ def _loads_batch(Q, V, A, c_d, gamma, P, C, G):
             tip_tt[n_t + j] += tip[i] * z_tt
     tails = G @ loads
     for i in range(n):
+        tip_mass = gamma * tip[i]
         for j in range(2 * n_t):
-            tails[i, j] += gamma * tip[i] * tip_tt[j]
+            tails[i, j] += tip_mass * tip_tt[j]
     return psi_t, psi_tt, s, c, tails[:, :n_t].copy(), tails[:, n_t:].copy()
 
 
@@ -307,13 +309,14 @@ def _factored_products(loads, samples, Gamma_eff, Gamma_z, J_d, c_d, gamma, P, P
     for i in range(n):
         rotary = J_d * w[i]
         body = w[i] * w_G[i]
+        tip_mass = gamma * tip[i]
         for b, j in enumerate(samples):
             ci, si, pt, ptt = c[i, j], s[i, j], psi_t[i, j], psi_tt[i, j]
             d = ci * tail_x[i, j] + si * tail_z[i, j] + body * (Gamma_eff[j] * ci + Gamma_z[j] * si)
             for k in range(N):
                 b_c, b_s = GX[i, 2 * N * b + k], GX[i, 2 * N * b + N + k]
-                a_c = b_c + gamma * tip[i] * tip_X[2 * N * b + k]
-                a_s = b_s + gamma * tip[i] * tip_X[2 * N * b + N + k]
+                a_c = b_c + tip_mass * tip_X[2 * N * b + k]
+                a_s = b_s + tip_mass * tip_X[2 * N * b + N + k]
                 sin_a = ci * a_s - si * a_c
                 cos_a = ci * a_c + si * a_s
                 Z[i, 3 * N * b + k] = cos_a + rotary * P[i, k]
