@@ -79,6 +79,11 @@ class FourierBasis:
         self.k = np.arange(1, self.H + 1)
         #: the harmonic of each coefficient slot [const, cos 1, sin 1, ..., cos H, sin H]
         self.slot_harmonic = np.concatenate([[0], np.repeat(self.k, 2)])
+        # the coefficient slots [const, cos k, sin k] in the (re, im) pairs of the bins
+        # 0..H of a real FFT, and their factors: bin k = (N / 2) (X_k^c - i X_k^s), bin 0
+        # = N X_0 (the imaginary part of bin 0 stays zero)
+        self._bin_slots = np.r_[0, 2 : 2 * self.H + 2]
+        self._bin_scale = np.r_[1.0, np.tile([0.5, -0.5], self.H)]
         self._build_galerkin_tables()
         # the last constant table (spectrum_table): its values and the table
         self._kept_constant: tuple[np.ndarray, np.ndarray] | None = None
@@ -87,24 +92,37 @@ class FourierBasis:
     def to_time(self, X: np.ndarray, n_samples: int | None = None) -> np.ndarray:
         """Samples of the series (HB1), X (m, ...) -> (..., n) (n = N by default; a larger
         n is exact trigonometric interpolation)."""
+        return self.derivative_samples(X, 0.0, 1, n_samples)[0]
+
+    def derivative_samples(
+        self, X: np.ndarray, omega: float, orders: int = 3, n_samples: int | None = None
+    ) -> np.ndarray:
+        """Samples of the series (HB1) and of its first ``orders`` - 1 derivatives d/dtau
+        at fundamental frequency omega, X (m, ...) -> (orders, ..., n): the bins of
+        derivative o are those of X times (i k omega)^o, and all of them go through one
+        inverse real FFT (the orbit q, v, a of a harmonic-balance state in one call)."""
         n = self.N if n_samples is None else int(n_samples)
         if n < self.m:  # irfft would silently drop the harmonics above n / 2
             raise BadInput(f"n_samples must be at least 2H + 1 = {self.m}, got {n}")
         X = np.asarray(X, dtype=float)
-        Z = np.zeros((self.H + 1,) + X.shape[1:], dtype=complex)
-        Z[0] = n * X[0]
-        Z[1:] = 0.5 * n * (X[1::2] - 1j * X[2::2])
-        return np.moveaxis(np.fft.irfft(Z, n=n, axis=0), 0, -1)
+        bins = np.zeros(X.shape[1:] + (2 * self.H + 2,))  # (re, im) of bins 0..H
+        bins[..., self._bin_slots] = _last_axis_first(X, inverse=True) * (n * self._bin_scale)
+        Z = bins.view(complex)
+        if orders > 1:
+            Z = Z * (1j * omega * np.arange(self.H + 1)) ** np.arange(orders).reshape(
+                (orders,) + (1,) * Z.ndim
+            )
+        else:
+            Z = Z[None]
+        return np.fft.irfft(Z, n=n, axis=-1)
 
     def from_time(self, r: np.ndarray) -> np.ndarray:
         """Projection (HB2) of samples r (..., N) -> coefficients (m, ...)."""
-        C = np.fft.rfft(np.asarray(r, dtype=float), axis=-1)[..., : self.H + 1] / self.N
-        C = np.moveaxis(C, -1, 0)
-        X = np.empty((self.m,) + C.shape[1:])
-        X[0] = C[0].real
-        X[1::2] = 2.0 * C[1:].real
-        X[2::2] = -2.0 * C[1:].imag
-        return X
+        C = np.fft.rfft(np.asarray(r, dtype=float), axis=-1)[..., : self.H + 1]
+        X = np.ascontiguousarray(C).view(float)[..., self._bin_slots] * (
+            1.0 / (self.N * self._bin_scale)
+        )
+        return _last_axis_first(X)
 
     def derivative(self, X: np.ndarray, omega: float) -> np.ndarray:
         """Coefficients of d/dtau of the series with fundamental frequency omega."""
@@ -277,6 +295,14 @@ class FourierBasis:
         P, mm = F.shape[0], self.m * self.m
         p, kl = np.divmod(np.arange(P * mm), mm)
         return self.galerkin_entries(self.spectrum_table(F), p, kl).reshape(P, self.m, self.m)
+
+
+def _last_axis_first(X: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """X with its last axis moved to the front (a view; ``inverse``: the first to the
+    back), as numpy.moveaxis without its argument checks, which cost as much as a
+    transform of a few DOFs."""
+    axes = tuple(range(1, X.ndim)) + (0,) if inverse else (X.ndim - 1,) + tuple(range(X.ndim - 1))
+    return X.transpose(axes)
 
 
 def nonzero_rows(table: np.ndarray) -> np.ndarray:

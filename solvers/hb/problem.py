@@ -239,13 +239,11 @@ class HarmonicBalanceProblem:
 
     def states(self, x: np.ndarray, lam: float, n_samples: int | None = None):
         """(tau, q, v, a) at n_samples (default N) phases of one response period."""
-        X = self.coefficients(x)
         w = self.frequency(lam)
-        b = self.basis
-        DX = b.derivative(X, w)
-        n = b.N if n_samples is None else int(n_samples)
+        n = self.basis.N if n_samples is None else int(n_samples)
         tau = 2.0 * np.pi * np.arange(n) / n / w
-        return tau, b.to_time(X, n), b.to_time(DX, n), b.to_time(b.derivative(DX, w), n)
+        Q, V, A = self.basis.derivative_samples(self.coefficients(x), w, 3, n)
+        return tau, Q, V, A
 
     # --- AlgebraicProblem ------------------------------------------------------------
     def residual(self, x: np.ndarray, lam: float) -> np.ndarray:
@@ -280,12 +278,11 @@ class HarmonicBalanceProblem:
         ]
 
         def apply(dx: np.ndarray, dlam: float) -> np.ndarray:
-            X = self.coefficients(dx)
-            DX = b.derivative(X, w)
+            samples = b.derivative_samples(self.coefficients(dx), w)
             s = np.asarray(  # a sum of three arrays, never sum's start 0
                 sum(
-                    apply_sampled(rows, cols, values, b.to_time(Y), self.n_dof)
-                    for (rows, cols, values), Y in zip(terms, (X, DX, b.derivative(DX, w)))
+                    apply_sampled(rows, cols, values, Y, self.n_dof)
+                    for (rows, cols, values), Y in zip(terms, samples)
                 )
             )
             product = (b.from_time(s) * self.residual_scale).T.ravel()[self._kept]
