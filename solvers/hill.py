@@ -62,7 +62,6 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -413,7 +412,10 @@ def _dense_spectrum(J0, J1, J2, sigma):
     solve, L1 = _shifted_operator(J0, J1, J2, np.zeros(n, dtype=bool), sigma)
     z1 = -solve(np.hstack([L1, J2]))  # Eq. (H2) on identity
     z2 = np.hstack([np.eye(n), np.zeros((n, n))]) + sigma * z1
-    mu, Z = scipy.linalg.eig(np.vstack([z1, z2]), check_finite=False)
+    # numpy's eig releases the GIL (scipy.linalg.eig holds it): Hill may run on a thread
+    # beside a continuation (solvers.workers)
+    mu, Z = np.linalg.eig(np.vstack([z1, z2]))
+    mu, Z = mu.astype(complex, copy=False), Z.astype(complex, copy=False)
     with np.errstate(divide="ignore"):
         lam = np.where(np.abs(mu) > 0, sigma + 1.0 / mu, np.inf)
     return lam, Z[:n]
