@@ -17,17 +17,16 @@ problem holds both the trivial solution and the subharmonic (period-2) branch:
    at every STABILITY_STRIDE-th point and wherever it changes (solvers.hb fill_stability),
    on the trivial scan as on the lateral branch.
 
-Hill's method, the maxima of the observables and the relocation of the upper branch
-point run in a second thread, on a harmonic-balance problem of their own, while the
-lateral branch is continued: the maxima at every point and Hill at every
-STABILITY_STRIDE-th and every special point as soon as it is appended, and halfway
-between two evaluated neighbours as soon as they are found to differ; once the branch
-ends, this one evaluates the last point and bisects what remains while the second
-finishes its queue (the numba kernels release the GIL; solvers.linalg locks its shared
-caches). The maxima of the trivial scan's points are computed there too, once it is
-done. The results are those of the sequential order: every evaluation is a function of
-its point alone; the records leave the critical path (benchmarks/bench_hb.py measures
-the branch).
+Hill's method, the maxima of the observables and the relocation of the branch points
+run in a second worker (solvers.workers: a forked process, or a thread), on
+harmonic-balance problems of their own, while the lateral branch is continued: the
+maxima at every point and Hill at every STABILITY_STRIDE-th and every special point as
+soon as it is appended, and halfway between two evaluated neighbours as soon as they are
+found to differ; once the branch ends, this one evaluates the last point and bisects what
+remains while the second finishes its queue. The maxima and the stability of the trivial
+scan's points are computed there too, once it is done. The results are those of the
+sequential order: every evaluation is a function of its point alone; the records leave
+the critical path (benchmarks/bench_hb.py measures the branch).
 
 Every point carries Omega, max |w_tip|, max u_tip, max |psi_tip|, Hill's multipliers, the
 stability flag and the harmonic-tail convergence indicator (solvers.hb record); the
@@ -43,7 +42,6 @@ from __future__ import annotations
 
 import logging
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -64,6 +62,7 @@ from solvers.hill import HillOptions
 from solvers.linalg import linear_solve
 from solvers.options import ContinuationOptions
 from solvers.results import Branch, BranchPoint
+from solvers.workers import SideWorker
 
 log = logging.getLogger(__name__)
 
@@ -245,6 +244,7 @@ def frequency_response_hb(
     # its branch points come from the BP test alone; Hill and the maxima after
     scan.stability = scan.maxima = False
     fine = branch_problem(system, n_harmonics, symmetric, hill)
+    ahead = branch_problem(system, n_harmonics, symmetric, hill)  # the second worker's
     trivial_options = replace(
         LATERAL_OPTIONS,
         ds=step,
@@ -266,14 +266,15 @@ def frequency_response_hb(
         "symmetric": fine.symmetric,
         "n_unknowns": fine.n_unknowns,
     }
-    # A second thread relocates the tongue edges at the full H (the lower one while the
+    # A second worker relocates the tongue edges at the full H (the lower one while the
     # scan goes on) and runs Hill's method, on problems of their own, while this one
     # continues; work not yet started is dropped when this one fails or is interrupted
     run = _Run(
         system,
         scan,
         fine,
-        ThreadPoolExecutor(max_workers=1, thread_name_prefix="beamcheck-side"),
+        ahead,
+        SideWorker({"scan": scan, "fine": fine, "ahead": ahead}),
         step,
         trivial_options,
         options,
@@ -294,28 +295,26 @@ def frequency_response_hb(
             trivial_options,
             progress=_relocate_first_edge(run, edges),
         )
-        trivial_maxima = run.side.submit(fill_maxima, scan, trivial)
-        trivial_hill = (
-            run.side.submit(fill_stability, scan, trivial, STABILITY_STRIDE) if stability else None
-        )
+        trivial_records = run.side.submit(_trivial_records, trivial, stability)
         result = _lateral_branch(run, trivial, edges)
-        trivial_maxima.result()
-        meta["trivial_hill_evaluations"] = trivial_hill.result() if stability else 0
+        meta["trivial_hill_evaluations"] = _update_records(trivial, trivial_records.result())
     finally:
-        run.side.shutdown(wait=True, cancel_futures=True)
-    result.wall_time = time.perf_counter() - start  # the side thread's work included
+        run.side.shutdown()
+    result.wall_time = time.perf_counter() - start  # the second worker's work included
     return result
 
 
 @dataclass
 class _Run:
     """The settings of one :func:`frequency_response_hb` call, its problems (``scan`` of
-    the trivial scan, ``fine`` of the lateral branch) and its second thread ``side``."""
+    the trivial scan, ``fine`` of the lateral branch, ``ahead`` of the second worker's
+    evaluations on it) and its second worker ``side``."""
 
     system: object
     scan: HarmonicBalanceProblem
     fine: HarmonicBalanceProblem
-    side: ThreadPoolExecutor
+    ahead: HarmonicBalanceProblem
+    side: SideWorker
     step: float
     trivial_options: ContinuationOptions
     options: ContinuationOptions | None
@@ -331,16 +330,55 @@ class _Run:
         """:func:`_relocate` of the branch point ``bp`` on ``problem``."""
         return _relocate(problem, self.scan, bp, self.step, self.trivial_options, progress)
 
+    def relocation_ahead(self, name: str, bp):
+        """A Future of :meth:`relocated` of ``bp`` on the second worker's problem
+        ``name``."""
+        return self.side.submit(_relocation, name, bp, self.step, self.trivial_options)
+
+
+def _relocation(problems: dict, name: str, bp, step, trivial_options):
+    """The second worker's task of :meth:`_Run.relocation_ahead`."""
+    return _relocate(problems[name], problems["scan"], bp, step, trivial_options, None)
+
+
+def _trivial_records(problems: dict, trivial, stability: bool):
+    """The second worker's task on the trivial scan: the maxima of its points, and
+    Hill's stability (solvers.hb fill_stability) when ``stability``; returns their records
+    (points, then special points) and the number of Hill evaluations."""
+    fill_maxima(problems["scan"], trivial)
+    evaluations = fill_stability(problems["scan"], trivial, STABILITY_STRIDE) if stability else 0
+    points, specials = trivial.points, trivial.special_points
+    return [p.record for p in points], [sp.record for sp in specials], evaluations
+
+
+def _update_records(branch, records) -> int:
+    """The records :func:`_trivial_records` returned (copies from a forked worker) into
+    ``branch``; the number of Hill evaluations."""
+    points, specials, evaluations = records
+    for point, record in zip([*branch.points, *branch.special_points], [*points, *specials]):
+        point.record.update(record)
+    return evaluations
+
+
+def _observable_maxima(problems: dict, x, lam: float) -> dict:
+    """The second worker's maxima of the observables at a point of the lateral branch."""
+    return problems["ahead"].observable_maxima(x, lam)
+
+
+def _stability_record(problems: dict, x, lam: float) -> dict:
+    """The second worker's Hill stability at a point of the lateral branch."""
+    return problems["ahead"].stability_record(x, lam)
+
 
 def _relocate_first_edge(run: _Run, edges: dict):
     """A progress hook for the trivial scan that submits the relocation of its first
-    located branch point with the full H (on ``run.fine``, which nothing else uses until
-    it is done) to the second thread as soon as it is appended (``edges``: its Omega ->
-    Future), then calls the run's progress."""
+    located branch point with the full H (on the second worker's ``fine``, which nothing
+    else uses until it is done) to the second worker as soon as it is appended
+    (``edges``: its Omega -> Future), then calls the run's progress."""
 
     def hook(point):
         if point.special == "BP" and not edges:
-            edges[point.lam] = run.side.submit(run.relocated, run.fine, point)
+            edges[point.lam] = run.relocation_ahead("fine", point)
         if run.progress is not None:
             run.progress(point)
 
@@ -351,7 +389,7 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     """Steps 2 and 3 of :func:`frequency_response_hb` after the trivial scan: the tongue
     edges located again with the full H (the lower one started by the scan, in
     ``edges``), the lateral branch between them and its stability, with the edges and
-    Hill's method on the second thread."""
+    Hill's method on the second worker."""
     meta, fine = run.meta, run.fine
     lo, hi = meta["Omega_range"]
     n_harmonics = meta["n_harmonics"]
@@ -366,8 +404,8 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
             run.start,
             meta,
         )
-    ahead = branch_problem(run.system, n_harmonics, run.symmetric, run.hill)  # the side's
-    edge_high = run.side.submit(run.relocated, ahead, bps[1])
+    ahead = run.ahead
+    edge_high = run.relocation_ahead("ahead", bps[1])
     edge = (
         edges[bps[0].lam].result()
         if bps[0].lam in edges
@@ -398,16 +436,16 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     fine.stability, fine.maxima = not deferred, False
     hill_ahead: dict = {}
     maxima_ahead: dict = {}
-    hook = _hill_ahead(run.side, ahead, hill_ahead, run.progress) if hill_later else run.progress
-    hook = _maxima_ahead(run.side, ahead, maxima_ahead, hook)
+    hook = _hill_ahead(run.side, hill_ahead, run.progress) if hill_later else run.progress
+    hook = _maxima_ahead(run.side, maxima_ahead, hook)
     branch = switch_at_branch_point(fine, lower[0], run.amplitude, options, progress=hook)
     fine.stability = fine.maxima = True
-    if hill_later:  # the last point here, while the second thread finishes its queue
+    if hill_later:  # the last point here, while the second worker finishes its queue
         meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE, hill_ahead, False)
     ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"
     edge_high = edge_high.result() if ends else None
     closed = edge_high is not None and _end_at_vertex(branch, edge_high, options, fine)
-    fill_maxima(fine, branch, maxima_ahead)  # the second thread's, once they are done
+    fill_maxima(fine, branch, maxima_ahead)  # the second worker's, once they are done
     if hill_later:  # after the end is replaced by the vertex
         special_point_stability(ahead, branch)
     end = [sp for sp in branch.special_points if sp.kind == "BP"]
@@ -459,25 +497,25 @@ def add_stability(res: HBFrequencyResponse) -> int:
     return evaluations
 
 
-def _maxima_ahead(side, problem, futures: dict, progress):
+def _maxima_ahead(side, futures: dict, progress):
     """A progress hook for the lateral branch, continued without the maxima of the
     observables (``maxima`` False), that calls ``progress`` and then submits them
-    (``problem.observable_maxima``) to the thread pool ``side`` at every point as it is
+    (:func:`_observable_maxima`) to the second worker ``side`` at every point as it is
     appended (``futures``: id of its record -> (the record, Future), for solvers.hb
     fill_maxima)."""
 
     def hook(point):
         if progress is not None:
             progress(point)
-        future = side.submit(problem.observable_maxima, point.x, point.lam)
+        future = side.submit(_observable_maxima, point.x, point.lam)
         futures[id(point.record)] = (point.record, future)
 
     return hook
 
 
-def _hill_ahead(side, problem, futures: dict, progress):
+def _hill_ahead(side, futures: dict, progress):
     """A progress hook for the lateral branch that submits Hill's method
-    (``problem.stability_record``) to the thread pool ``side`` at every
+    (:func:`_stability_record`) to the second worker ``side`` at every
     STABILITY_STRIDE-th point and every special point as it is appended, and at the point
     halfway between two such evaluated neighbours wherever solvers.hb fill_stability will
     bisect between them (``futures``: point index -> Future, for fill_stability), then
@@ -487,7 +525,7 @@ def _hill_ahead(side, problem, futures: dict, progress):
 
     def submit(index):
         point = points[index]
-        futures[index] = side.submit(problem.stability_record, point.x, point.lam)
+        futures[index] = side.submit(_stability_record, point.x, point.lam)
 
     def hook(point):
         points.append(point)

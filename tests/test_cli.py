@@ -1,12 +1,10 @@
 """The CLI in-process: JSON shapes and one-line errors with exit code 2."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
+from tests.reference.interpreter import fresh_interpreter
 from verification.cli import SUBCOMMANDS, main
 
 
@@ -71,18 +69,6 @@ def test_cli_curve_tongue_minimum_is_the_linear_floquet_threshold(capsys):
     assert max(p["w_tip"] for p in out["points"]) < 1e-12
 
 
-def _fresh_interpreter(code: str) -> str:
-    """What ``code`` prints, run in a new interpreter from the project's root (so that the
-    imports and the collector of this test process do not count)."""
-    return subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        check=True,
-        cwd=Path(__file__).parents[1],
-    ).stdout
-
-
 def test_cli_help_lists_every_subcommand_without_importing_them():
     """``beamcheck --help`` lists every subcommand with the first line of its module
     docstrings and imports none of their modules, nor scipy or numba (in a fresh
@@ -93,7 +79,7 @@ def test_cli_help_lists_every_subcommand_without_importing_them():
         "print(sorted(m for m in sys.modules if m.startswith('verification.cli.')),"
         " 'scipy' in sys.modules, 'numba' in sys.modules)"
     )
-    out = _fresh_interpreter(code)
+    out = fresh_interpreter(code)
     assert out.splitlines()[-1] == "[] False False"
     for name in SUBCOMMANDS:
         assert f"    {name} " in out
@@ -129,7 +115,7 @@ def test_cli_freezes_the_collector_only_as_the_process_command():
         "sys.argv = ['beamcheck', 'case', '--no-such-option']\nassert main() == 2\n"
         "print(kept, gc.get_freeze_count(), enabled, gc.isenabled())"
     )
-    out = _fresh_interpreter(code)
+    out = fresh_interpreter(code)
     kept, frozen, enabled, after_error = out.splitlines()[-1].split()
     assert int(kept) == 0
     assert int(frozen) > 10000  # the modules of numpy and the project at least

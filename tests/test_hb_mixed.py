@@ -144,7 +144,7 @@ def test_hill_by_fronts_equals_hill_of_the_condensed_matrices(mixed_problem, shi
 def test_fill_stability_equals_hill_at_every_point():
     """Modal beam (N = 2, H = 12) lateral branch at 0.20 g: stability filled with stride 3
     equals Hill at every point (each change bracketed by evaluated neighbours) with fewer
-    evaluations than points; the branch's own stability (Hill in the side thread of
+    evaluations than points; the branch's own stability (Hill in the second worker of
     frequency_response_hb, stride 8) equals it too, and its fold carries the stability of
     its point."""
     from analysis.frc_hb import frequency_response_hb
@@ -168,8 +168,8 @@ def test_fill_stability_equals_hill_at_every_point():
 
 def test_maxima_filled_after_the_branch_equal_those_of_every_point():
     """The maxima of the observables, computed beside the branches of
-    frequency_response_hb (the trivial scan's after it, the lateral branch's in the side
-    thread as its points come), equal problem.observable_maxima at every point and special
+    frequency_response_hb (the trivial scan's after it, the lateral branch's in the second
+    worker as its points come), equal problem.observable_maxima at every point and special
     point bit for bit; fill_maxima alone, on records left without them (maxima False),
     gives the same and evaluates each point once."""
     from types import SimpleNamespace
@@ -247,24 +247,27 @@ def test_bisections_started_ahead_give_the_records_of_fill_stability():
     and, as soon as two of them differ, the points fill_stability bisects at: with those
     evaluations fill_stability gives every point the record it gives alone, from the
     same points and no others."""
-    from concurrent.futures import ThreadPoolExecutor
     from types import SimpleNamespace
 
     from analysis.frc_hb import STABILITY_STRIDE, _hill_ahead
+    from solvers.workers import SideWorker
 
     alone, problem = _Changing(), _Changing()
     branch_alone = SimpleNamespace(points=_points(30), special_points=[])
     n_alone = fill_stability(alone, branch_alone, STABILITY_STRIDE)
     branch = SimpleNamespace(points=_points(30), special_points=[])
     futures = {}
-    with ThreadPoolExecutor(max_workers=1) as side:
-        hook = _hill_ahead(side, problem, futures, None)
+    side = SideWorker({"ahead": problem}, "thread")  # its evaluations seen here
+    try:
+        hook = _hill_ahead(side, futures, None)
         for point in branch.points:
             hook(point)
             for future in list(futures.values()):
                 future.result()  # every evaluation done before the next point
         ahead = sorted(problem.evaluated)
         n = fill_stability(_Changing(), branch, STABILITY_STRIDE, futures)
+    finally:
+        side.shutdown()
     assert n == n_alone
     assert sorted(alone.evaluated) == sorted(set(ahead) | {29})  # the last point after
     assert {12, 14} <= set(ahead)  # bisected ahead between the marks 8 and 16
