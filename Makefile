@@ -55,7 +55,8 @@ lint: $(BIN)/.installed-lint
 
 # The pinned versions of every extra (after a change of pyproject.toml's dependencies).
 lock: | $(BIN)/python
-	$(BIN)/uv pip compile pyproject.toml --all-extras --python-version 3.11 -q -o $(LOCK)
+	$(BIN)/uv pip compile pyproject.toml --all-extras --python-version 3.11 \
+	    -c requirements/constraints.txt -q -o $(LOCK)
 
 # The site, docs/_build/html: Sphinx with warnings as errors (the gallery runs the examples
 # at small settings; the results pages read the committed snapshot docs/_data), then a
