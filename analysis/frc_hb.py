@@ -440,6 +440,7 @@ def _lateral_branch(run: _Run, trivial, edges: dict):
     hook = _maxima_ahead(run.side, maxima_ahead, hook)
     branch = switch_at_branch_point(fine, lower[0], run.amplitude, options, progress=hook)
     fine.stability = fine.maxima = True
+    fill_maxima(fine, branch, maxima_ahead, wait=False)  # the queued ones here, at once
     if hill_later:  # the last point here, while the second worker finishes its queue
         meta["hill_evaluations"] = fill_stability(fine, branch, STABILITY_STRIDE, hill_ahead, False)
     ends = bool(branch.special_points) and branch.special_points[-1].kind == "BP"

@@ -12,7 +12,7 @@ from fem.model import FEBeam
 from fem.statics import static_equilibrium
 from physics.case import Case
 from solvers import linalg
-from solvers.hb import HarmonicBalanceProblem, fill_stability, needs_bisection
+from solvers.hb import HarmonicBalanceProblem, fill_maxima, fill_stability, needs_bisection
 from solvers.linalg import to_dense
 from solvers.linalg.lu import DenseLU
 
@@ -176,7 +176,6 @@ def test_maxima_filled_after_the_branch_equal_those_of_every_point():
 
     from analysis.frc_hb import frequency_response_hb
     from modal_model.model import ModalBeam
-    from solvers.hb import fill_maxima
 
     beam = ModalBeam(Case.paper(level=0.20), 2)
     frc = frequency_response_hb(beam, n_harmonics=12, stability=False)
@@ -274,6 +273,50 @@ def test_bisections_started_ahead_give_the_records_of_fill_stability():
     for a, b in zip(branch_alone.points, branch.points):
         assert a.record["stability"] == b.record["stability"]
         assert np.array_equal(a.record["multipliers"], b.record["multipliers"])
+
+
+def test_fill_stability_takes_the_queued_evaluations_and_waits_for_the_others():
+    """Of the evaluations started ahead, fill_stability uses the finished one, cancels
+    one still queued and evaluates its point itself, and waits for the running one; the
+    records are those it gives alone."""
+    from concurrent.futures import Future
+    from threading import Timer
+    from types import SimpleNamespace
+
+    alone = SimpleNamespace(points=_points(30), special_points=[])
+    fill_stability(_Changing(), alone, 8)
+    finished, queued, running = Future(), Future(), Future()
+    finished.set_result(_Changing().stability_record(None, 8.0))
+    running.set_running_or_notify_cancel()
+    Timer(0.05, running.set_result, [_Changing().stability_record(None, 16.0)]).start()
+    here = _Changing()
+    branch = SimpleNamespace(points=_points(30), special_points=[])
+    fill_stability(here, branch, 8, {8: finished, 24: queued, 16: running})
+    assert queued.cancelled() and 24 in here.evaluated
+    assert 8 not in here.evaluated and 16 not in here.evaluated
+    for a, b in zip(alone.points, branch.points):
+        assert a.record["stability"] == b.record["stability"]
+
+
+def test_fill_maxima_takes_the_queued_maxima_and_leaves_the_running_ones_unless_waiting():
+    """fill_maxima cancels a queued evaluation and evaluates its point here, uses a
+    finished one, and with ``wait`` False leaves a running one's point for a later call."""
+    from concurrent.futures import Future
+    from types import SimpleNamespace
+
+    problem = SimpleNamespace(
+        observable_keys=("w_max",), observable_maxima=lambda x, lam: {"w_max": 2.0 * lam}
+    )
+    points = [SimpleNamespace(x=None, lam=float(i), record={"w_max": None}) for i in range(3)]
+    branch = SimpleNamespace(points=points, special_points=[])
+    futures = [Future() for _ in points]
+    futures[0].set_result({"w_max": 0.0})
+    futures[2].set_running_or_notify_cancel()
+    ahead = {id(pt.record): (pt.record, f) for pt, f in zip(points, futures)}
+    assert fill_maxima(problem, branch, ahead, wait=False) == 1
+    assert futures[1].cancelled() and [pt.record["w_max"] for pt in points] == [0.0, 2.0, None]
+    futures[2].set_result({"w_max": 4.0})
+    assert fill_maxima(problem, branch, ahead) == 0 and points[2].record["w_max"] == 4.0
 
 
 @pytest.mark.slow

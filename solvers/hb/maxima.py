@@ -60,21 +60,24 @@ def orbit_maxima(system, states, omega: float, n_harmonics: int, n_fine: int) ->
     return out
 
 
-def fill_maxima(problem, branch, ahead: dict | None = None) -> int:
+def fill_maxima(problem, branch, ahead: dict | None = None, wait: bool = True) -> int:
     """The maxima of the observables in the records of a branch continued without them
     (``problem.maxima`` False, which leaves their keys None), at every point and special
     point still without them: from ``ahead`` (id of a record -> (the record, a Future of
     ``problem.observable_maxima`` at its point) started while the branch was continued,
-    analysis.frc_hb) or evaluated here with ``problem``. Returns the number evaluated
-    here."""
+    analysis.frc_hb) or evaluated here with ``problem``: a Future still queued is
+    cancelled and its point evaluated here (this thread takes its share of the queue).
+    ``wait`` False leaves the points whose Future is running without them (for a later
+    call). Returns the number evaluated here."""
     keys, ahead, evaluated = problem.observable_keys, ahead or {}, 0
     for point in [*branch.points, *branch.special_points]:
         record = point.record
         if not any(record.get(key) is None for key in keys):
             continue
         started, future = ahead.get(id(record), (None, None))
-        if started is record:
-            record.update(future.result())
+        if started is record and not future.cancel():
+            if wait or future.done():
+                record.update(future.result())
         else:
             record.update(problem.observable_maxima(point.x, point.lam))
             evaluated += 1

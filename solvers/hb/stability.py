@@ -38,7 +38,9 @@ def fill_stability(
     evaluations started while the branch was continued (analysis.frc_hb), used
     instead of evaluating again; the marks not among them are evaluated first and each
     bracket is bisected as soon as its two ends are known, so that this thread's work
-    overlaps the evaluations still under way elsewhere.
+    overlaps the evaluations still under way elsewhere, and a Future still queued when
+    this thread needs it is cancelled and evaluated here (this thread takes its share of
+    the queue).
     ``specials`` False leaves the special points to :func:`special_point_stability`.
     Returns the number of Hill evaluations at points."""
     check_integer("stride", stride, 1, 1 << 20)
@@ -48,9 +50,10 @@ def fill_stability(
 
     def evaluate(i):
         if i not in done:
+            future = ahead.get(i)
             done[i] = (
-                ahead[i].result()
-                if i in ahead
+                future.result()
+                if future is not None and not future.cancel()
                 else problem.stability_record(points[i].x, points[i].lam)
             )
             points[i].record.update(done[i])
