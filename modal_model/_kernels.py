@@ -217,13 +217,30 @@ def _loads_batch(Q, V, A, c_d, gamma, P, C, G):
 
 
 @njit(cache=True, nogil=True)
-def modal_residual_batch(
-    Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G
+def modal_batch(
+    Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G, jacobians
 ):
-    """:func:`modal_residual` at n_t samples: Q, V, A (N, n_t), Gamma_eff and Gamma_z (n_t,)
-    -> (N, n_t), the products with P and G taken over all samples at once (the same sums
-    in another order: equal to round-off); G = C^T W C."""
-    _, psi_tt, s, c, tail_x, tail_z = _loads_batch(Q, V, A, c_d, gamma, P, C, G)
+    """:func:`modal_residual` at n_t samples, (N, n_t), or with ``jacobians`` the Jacobians
+    of :func:`modal_residual_jacobians` there, (3, N*N, n_t) (:func:`_batch_jacobians`),
+    the other array of the pair empty: Q, V, A (N, n_t), Gamma_eff and Gamma_z (n_t,);
+    G = C^T W C. One compiled entry for both, so that harmonic balance loads one kernel
+    from the cache; the products with P and G are taken over all samples at once (the
+    same sums as the single-sample kernels in another order: equal to round-off)."""
+    loads = _loads_batch(Q, V, A, c_d, gamma, P, C, G)
+    N, n_t = Q.shape
+    if jacobians:
+        J = _batch_jacobians(
+            loads, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G
+        )
+        return np.empty((N, 0)), J
+    r = _batch_residual(Q, V, loads, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag)
+    return r, np.empty((3, N * N, 0))
+
+
+@njit(cache=True, nogil=True)
+def _batch_residual(Q, V, loads, Gamma_eff, Gamma_z, J_d, eta_d, P, w, w_G, K_diag):
+    """The residual of :func:`modal_batch` from the nodal values of :func:`_loads_batch`."""
+    _, psi_tt, s, c, tail_x, tail_z = loads
     n, n_t = s.shape
     nodal = np.empty((n, n_t))
     for i in range(n):
@@ -247,7 +264,7 @@ def modal_residual_batch(
     return out
 
 
-#: Bytes of the work arrays of one block of :func:`modal_jacobians_batch` (7 N n doubles a
+#: Bytes of the work arrays of one block of :func:`_batch_jacobians` (7 N n doubles a
 #: sample: 21 kB at N = 6, 134 kB at N = 20): a part of a core's L2 cache (0.5-2 MB), which
 #: also holds G and P. Larger blocks spill to L3 (at 128 samples of N = 6 a single block
 #: costs 2.7 times as much per sample). And the most samples of a block.
@@ -257,23 +274,22 @@ MAX_BLOCK_SAMPLES = 32
 
 @njit(cache=True, nogil=True)
 def samples_per_block(N, n):
-    """The samples of a block of :func:`modal_jacobians_batch` for N modes on n nodes."""
+    """The samples of a block of :func:`_batch_jacobians` for N modes on n nodes."""
     return max(1, min(MAX_BLOCK_SAMPLES, BLOCK_BYTES // (7 * N * n * 8)))
 
 
 @njit(cache=True, nogil=True)
-def modal_jacobians_batch(
-    Q, V, A, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G
-):
-    """The Jacobians of :func:`modal_residual_jacobians` at n_t samples, row-major
-    flattened: (dr/dq, dr/dv, dr/da), each (N*N, n_t), in the factored form (K4)-(K6):
-    per block of :func:`samples_per_block` samples one product with G and one with P^T, G_mu
-    from G by its rank-one tip term."""
-    N, n_t = Q.shape
-    loads = _loads_batch(Q, V, A, c_d, gamma, P, C, G)
+def _batch_jacobians(loads, Gamma_eff, Gamma_z, J_d, c_d, eta_d, gamma, P, C, w, w_G, K_diag, G):
+    """The Jacobians of :func:`modal_residual_jacobians` at the n_t samples of the nodal
+    values ``loads`` of :func:`_loads_batch`, row-major flattened: (dr/dq, dr/dv, dr/da),
+    each (N*N, n_t), in the factored form (K4)-(K6): per block of
+    :func:`samples_per_block` samples one product with G and one with P^T, G_mu from G by
+    its rank-one tip term."""
+    n, N = P.shape
+    n_t = loads[0].shape[1]
     PT = np.ascontiguousarray(P.T)
     out = np.empty((3, N * N, n_t))
-    block = samples_per_block(N, P.shape[0])
+    block = samples_per_block(N, n)
     for first in range(0, n_t, block):
         samples = np.arange(first, min(first + block, n_t))
         R = _factored_products(

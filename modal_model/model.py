@@ -163,16 +163,12 @@ class ModalBeam:
     def residual_batch(self, Q, V, A, tau) -> np.ndarray:
         """:meth:`residual` at n_t samples (protocol item 9): Q, V, A (N, n_t), tau
         (n_t,) -> (N, n_t), in one kernel call."""
-        return _kernels.modal_residual_batch(
-            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G
-        )
+        return self._batched(Q, V, A, tau, False)[0]
 
     def jacobians_batch(self, Q, V, A, tau) -> BatchJacobians:
         """:meth:`jacobians` at n_t samples (protocol item 9), as dense N x N patterns in
         the :class:`solvers.protocol.BatchJacobians` format, in one kernel call."""
-        K, C, M = _kernels.modal_jacobians_batch(
-            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G
-        )
+        K, C, M = self._batched(Q, V, A, tau, True)[1]
         N = self.n_dof
         return BatchJacobians(
             indptr=np.arange(0, N * N + 1, N),
@@ -181,6 +177,11 @@ class ModalBeam:
             dv=C,
             da=M,
             dense=True,
+        )
+
+    def _batched(self, Q, V, A, tau, jacobians: bool):
+        return _kernels.modal_batch(
+            _batch(Q), _batch(V), _batch(A), *self._args(np.atleast_1d(tau)), self._G, jacobians
         )
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -287,9 +288,15 @@ class ModalBeam:
         return statics.static_equilibrium(self)
 
     def linear_matrices(self, tau: float = 0.0, q0=None):
-        """(M0, C0, K(tau)) of the system linearised about q0 (default psi = 0)."""
-        z = np.zeros(self.n_dof)
-        K, C, M = self.jacobians(z if q0 is None else _vec(q0), z, z, tau)
+        """(M0, C0, K(tau)) of the system linearised about q0 (default psi = 0): the
+        batched Jacobians at one sample, the kernel that harmonic balance calls (a
+        frequency response, which starts from the natural frequencies, then loads one
+        compiled kernel from the cache, not two)."""
+        N = self.n_dof
+        q = np.zeros((N, 1)) if q0 is None else _vec(q0).reshape(N, 1)
+        z = np.zeros((N, 1))
+        batch = self.jacobians_batch(q, z, z, np.array([float(tau)]))
+        K, C, M = (np.ascontiguousarray(d.reshape(N, N)) for d in (batch.dq, batch.dv, batch.da))
         return M, C, K
 
     def _free(self) -> "ModalBeam":
