@@ -1,6 +1,8 @@
 """The CLI in-process: JSON shapes and one-line errors with exit code 2."""
 
 import json
+import subprocess
+import sys
 
 import pytest
 
@@ -120,3 +122,26 @@ def test_cli_freezes_the_collector_only_as_the_process_command():
     assert int(kept) == 0
     assert int(frozen) > 10000  # the modules of numpy and the project at least
     assert enabled == after_error == "True"
+
+
+def test_console_script_ends_the_process_with_its_output_and_exit_handlers():
+    """``command`` (the console script) leaves without the interpreter's teardown, but
+    with the exit handlers run and stdout complete: the JSON of a command parses and an
+    atexit handler registered before it has printed; a bad option still exits 2 with one
+    line on stderr."""
+    code = (
+        "import atexit, sys\n"
+        "atexit.register(lambda: print('handler ran', file=sys.stderr))\n"
+        "from verification.cli import command\n"
+        "sys.argv = ['beamcheck'] + sys.argv[1:]\n"
+        "command()\n"
+        "print('never reached')\n"
+    )
+    run = [sys.executable, "-c", code]
+    ok = subprocess.run([*run, "case", "--json"], capture_output=True, text=True)
+    assert ok.returncode == 0 and "never reached" not in ok.stdout
+    assert json.loads(ok.stdout)["case"]["Gamma"] > 0
+    assert ok.stderr.strip().splitlines()[-1] == "handler ran"
+    bad = subprocess.run([*run, "case", "--no-such-option"], capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert bad.stderr.splitlines()[0].startswith("beamcheck: error: unrecognized arguments")

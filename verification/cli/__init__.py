@@ -1,4 +1,5 @@
-"""``beamcheck`` command line: ``main(argv=None)``, one module per subcommand.
+"""``beamcheck`` command line: ``main(argv=None)``, one module per subcommand; the console
+script is :func:`command`.
 
 Results go to stdout (JSON with ``--json``); progress and logs go to stderr. Exit
 status: 0 success (every verdict passes), 1 a verdict that did not pass or a computation
@@ -15,6 +16,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import ast  # noqa: E402
+import atexit  # noqa: E402
 import gc  # noqa: E402
 import importlib  # noqa: E402
 import logging  # noqa: E402
@@ -150,6 +152,25 @@ def main(argv=None) -> int:
             gc.freeze()
 
 
+def command() -> None:
+    """The ``beamcheck`` console script: :func:`main` as the process's own command, then
+    the end of the process without the interpreter's teardown. That teardown frees every
+    module's objects one by one (after a frequency response, thousands of arrays and
+    compiled kernels, in pages a forked worker has left copy-on-write) and gives the
+    system back nothing it would not take back at the exit itself. What an exit owes
+    still happens: the exit handlers run (logging's flush, weakref finalizers, those of
+    the libraries), then the standard streams are flushed. Every command shuts down the
+    worker pools it started before it returns."""
+    status = main()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (BrokenPipeError, ValueError):  # a reader that has gone, a closed stream
+            pass
+    os._exit(status)
+
+
 def _run(args: argparse.Namespace, debug: bool) -> int:
     """Run the parsed command; its exit status (see ``main``)."""
     where = f"beamcheck {args.command}"
@@ -193,4 +214,4 @@ def _one_line(err: Exception) -> str:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    command()
