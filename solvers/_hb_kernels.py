@@ -117,7 +117,7 @@ def galerkin_fill(
     w1,
     i2,
     w2,
-    partner,
+    partner_tables,
     d1w,
     d2w,
     row_scale,
@@ -132,11 +132,18 @@ def galerkin_fill(
     tangent entries and its rows that are not zero; term_orders : 0 (G), 1 (G D: column
     slot l read at its partner slot, times d1w[l] = w d1[l]) or 2 (G D^2: times
     d2w[l] = w^2 d2[l]); term_factors : their factors, 0 for a term left out (the
-    caller passes every tangent, so that one signature serves every matrix); i1, w1, i2,
-    w2 : the product-formula tables of the basis. The terms of one row of one block are
-    summed over the block's retained column slots in one pass each."""
+    caller passes the three tangents K, C, M, so that one signature serves every
+    matrix); i1, w1, i2, w2 : the product-formula tables of the basis, and
+    ``partner_tables`` the same four read at the partner slot (entry k m + l holds entry
+    k m + partner[l]: the tables of order 1). The terms of one row of one block are
+    summed over the block's retained column slots, in one pass where all three are there
+    with the orders 0, 1, 2 of the Jacobian J0 (every entry of the modal model's), else
+    in one pass each; the sums are the same in either."""
     groups = _row_groups(rows, order)
     slot_ptr, slots = _retained_slots(col_sub, m)
+    weights = _column_weights(term_orders, term_factors, d1w, d2w)
+    fused = term_orders.size == 3 and term_orders[0] == 0 and term_orders[1] == 1
+    fused = fused and term_orders[2] == 2
     buffer = np.empty(m)
     t = 0
     for g in range(groups.size - 1):
@@ -148,22 +155,108 @@ def galerkin_fill(
                 entry = order[q]
                 c = cols[entry]
                 first, last = slot_ptr[c], slot_ptr[c + 1]
-                buffer[: last - first] = 0.0
+                every = fused
                 for term in range(term_orders.size):
-                    if term_factors[term] == 0.0 or not nonzeros[term][entry]:
-                        continue
-                    row = tables[term][entry]
-                    f, o = term_factors[term], term_orders[term]
-                    for j in range(first, last):
-                        l = slots[j]
-                        e = k * m + (partner[l] if o == 1 else l)
-                        weight = f * (d1w[l] if o == 1 else d2w[l] if o == 2 else 1.0)
-                        buffer[j - first] += weight * (row[i1[e]] * w1[e] + row[i2[e]] * w2[e])
+                    every = every and term_factors[term] != 0.0 and nonzeros[term][entry]
+                if every:
+                    _fused_terms(
+                        buffer,
+                        tables,
+                        entry,
+                        k * m,
+                        slots[first:last],
+                        weights,
+                        i1,
+                        w1,
+                        i2,
+                        w2,
+                        partner_tables,
+                    )
+                else:
+                    _term_by_term(
+                        buffer,
+                        tables,
+                        nonzeros,
+                        entry,
+                        k * m,
+                        slots[first:last],
+                        weights,
+                        term_orders,
+                        term_factors,
+                        i1,
+                        w1,
+                        i2,
+                        w2,
+                        partner_tables,
+                    )
                 scale = row_scale[i] * col_scale[c]
                 for j in range(last - first):
                     out[t + j] = buffer[j] * scale
                 t += last - first
     return out
+
+
+@njit(cache=True, nogil=True)
+def _column_weights(term_orders, term_factors, d1w, d2w):
+    """factor_t times the derivative factor of column slot l of term t's order."""
+    weights = np.empty((term_orders.size, d1w.size))
+    for term in range(term_orders.size):
+        f, o = term_factors[term], term_orders[term]
+        for l in range(d1w.size):
+            weights[term, l] = f * (d1w[l] if o == 1 else d2w[l] if o == 2 else 1.0)
+    return weights
+
+
+@njit(cache=True, nogil=True)
+def _fused_terms(buffer, tables, entry, base, slots, weights, i1, w1, i2, w2, partner_tables):
+    """buffer[j] = the three terms G[K] + G[C] D + G[M] D^2 of entry (k, slots[j]) (base
+    = k m), in one pass, added in the order of :func:`_term_by_term`."""
+    r0, r1, r2 = tables[0][entry], tables[1][entry], tables[2][entry]
+    p1, pw1, p2, pw2 = partner_tables
+    f0, f1, f2 = weights[0], weights[1], weights[2]
+    for j in range(slots.size):
+        l = slots[j]
+        e = base + l
+        v = 0.0
+        v += f0[l] * (r0[i1[e]] * w1[e] + r0[i2[e]] * w2[e])
+        v += f1[l] * (r1[p1[e]] * pw1[e] + r1[p2[e]] * pw2[e])
+        v += f2[l] * (r2[i1[e]] * w1[e] + r2[i2[e]] * w2[e])
+        buffer[j] = v
+
+
+@njit(cache=True, nogil=True)
+def _term_by_term(
+    buffer,
+    tables,
+    nonzeros,
+    entry,
+    base,
+    slots,
+    weights,
+    term_orders,
+    term_factors,
+    i1,
+    w1,
+    i2,
+    w2,
+    partner_tables,
+):
+    """buffer[j] = the terms of entry (k, slots[j]) (base = k m), one pass each, the
+    terms left out or zero on this entry skipped."""
+    p1, pw1, p2, pw2 = partner_tables
+    buffer[: slots.size] = 0.0
+    for term in range(term_orders.size):
+        if term_factors[term] == 0.0 or not nonzeros[term][entry]:
+            continue
+        row, f = tables[term][entry], weights[term]
+        if term_orders[term] == 1:
+            for j in range(slots.size):
+                e = base + slots[j]
+                buffer[j] += f[slots[j]] * (row[p1[e]] * pw1[e] + row[p2[e]] * pw2[e])
+        else:
+            for j in range(slots.size):
+                e = base + slots[j]
+                buffer[j] += f[slots[j]] * (row[i1[e]] * w1[e] + row[i2[e]] * w2[e])
 
 
 @njit(cache=True, nogil=True)

@@ -170,6 +170,12 @@ class FourierBasis:
         self._w2 = (row_weight * w2).ravel()
         slot = np.arange(m)
         self.partner = np.where(slot == 0, 0, np.where(is_sin, slot - 1, slot + 1))
+        # the same tables read at the partner slot (the column of G D): entry k m + l of
+        # these is entry k m + partner[l] of those
+        at_partner = (np.arange(m)[:, None] * m + self.partner[None, :]).ravel()
+        self._partner_tables = tuple(
+            np.ascontiguousarray(t[at_partner]) for t in (self._i1, self._w1, self._i2, self._w2)
+        )
         self.d1 = np.where(slot == 0, 0.0, np.where(is_sin, harm, -harm)).astype(float)
         self.d2 = -(harm.astype(float) ** 2)
 
@@ -282,7 +288,7 @@ class FourierBasis:
             self._w1,
             self._i2,
             self._w2,
-            self.partner,
+            self._partner_tables,
             omega * self.d1,
             omega * omega * self.d2,
             row_scale,
