@@ -24,12 +24,9 @@ def chebyshev_grid(n: int):
         raise BadInput(f"n_quad must be an integer in [4, 1024], got {n!r}")
     t = -np.cos(np.pi * np.arange(n) / (n - 1))  # Lobatto nodes on [-1, 1], increasing
     V = chebyshev.chebvander(t, n - 1)  # V[i, k] = T_k(t_i)
-    # Antiderivatives of T_k from -1, evaluated at the nodes; factor 1/2 maps [-1, 1] to [0, 1].
-    Vint = np.empty_like(V)
-    for k in range(n):
-        coeff = np.zeros(n)
-        coeff[k] = 1.0
-        Vint[:, k] = chebyshev.chebval(t, chebyshev.chebint(coeff, lbnd=-1.0))
+    # Antiderivatives of T_k from -1 (the columns of the identity's coefficients, all at
+    # once), evaluated at the nodes; factor 1/2 maps [-1, 1] to [0, 1].
+    Vint = chebyshev.chebval(t, chebyshev.chebint(np.eye(n), lbnd=-1.0)).T
     C = 0.5 * np.linalg.solve(V.T, Vint.T).T  # C = Vint V^{-1} / 2
     S = 0.5 * (t + 1.0)
     S[0], S[-1] = 0.0, 1.0
