@@ -71,13 +71,14 @@ def progress_bar(
     **tqdm_options,
 ):
     """A tqdm bar on stderr when it is a terminal, else a :class:`PlainProgress`;
-    ``disable``: neither (a bar that shows nothing)."""
+    ``disable``: neither (a bar that shows nothing). tqdm is imported only for a bar (its
+    import reads the installed packages' metadata)."""
+    if not disable and not on_terminal():
+        return PlainProgress(total, desc, unit, initial)
     from tqdm import tqdm
 
     if disable:
         return tqdm(total=total, disable=True)
-    if not on_terminal():
-        return PlainProgress(total, desc, unit, initial)
     return tqdm(
         total=total,
         desc=desc,
