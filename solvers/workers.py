@@ -86,7 +86,7 @@ class SideWorker:
 def _checked_kind(kind: str | None) -> str:
     kind = kind or os.environ.get("BEAMCHECK_SIDE", "").strip() or "process"
     if kind not in SIDE_KINDS:
-        raise BadInput(f"BEAMCHECK_SIDE must be one of {SIDE_KINDS}, got {kind!r}")
+        raise BadInput(f"kind (BEAMCHECK_SIDE) must be one of {SIDE_KINDS}, got {kind!r}")
     return kind
 
 
