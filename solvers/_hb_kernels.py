@@ -142,6 +142,7 @@ def galerkin_fill(
     groups = _row_groups(rows, order)
     slot_ptr, slots = _retained_slots(col_sub, m)
     weights = _column_weights(term_orders, term_factors, d1w, d2w)
+    plain = (i1, w1, i2, w2)
     fused = term_orders.size == 3 and term_orders[0] == 0 and term_orders[1] == 1
     fused = fused and term_orders[2] == 2
     buffer = np.empty(m)
@@ -158,35 +159,19 @@ def galerkin_fill(
                 every = fused
                 for term in range(term_orders.size):
                     every = every and term_factors[term] != 0.0 and nonzeros[term][entry]
+                cells = (entry, k * m, slots[first:last])
                 if every:
-                    _fused_terms(
-                        buffer,
-                        tables,
-                        entry,
-                        k * m,
-                        slots[first:last],
-                        weights,
-                        i1,
-                        w1,
-                        i2,
-                        w2,
-                        partner_tables,
-                    )
+                    _fused_terms(buffer, tables, cells, weights, plain, partner_tables)
                 else:
                     _term_by_term(
                         buffer,
                         tables,
                         nonzeros,
-                        entry,
-                        k * m,
-                        slots[first:last],
+                        cells,
                         weights,
                         term_orders,
                         term_factors,
-                        i1,
-                        w1,
-                        i2,
-                        w2,
+                        plain,
                         partner_tables,
                     )
                 scale = row_scale[i] * col_scale[c]
@@ -208,10 +193,13 @@ def _column_weights(term_orders, term_factors, d1w, d2w):
 
 
 @njit(cache=True, nogil=True)
-def _fused_terms(buffer, tables, entry, base, slots, weights, i1, w1, i2, w2, partner_tables):
-    """buffer[j] = the three terms G[K] + G[C] D + G[M] D^2 of entry (k, slots[j]) (base
-    = k m), in one pass, added in the order of :func:`_term_by_term`."""
+def _fused_terms(buffer, tables, cells, weights, plain, partner_tables):
+    """buffer[j] = the three terms G[K] + G[C] D + G[M] D^2 of the entries (k, slots[j])
+    of tangent entry ``entry`` (``cells`` = (entry, k m, slots)), in one pass, added in
+    the order of :func:`_term_by_term`; ``plain`` = (i1, w1, i2, w2)."""
+    entry, base, slots = cells
     r0, r1, r2 = tables[0][entry], tables[1][entry], tables[2][entry]
+    i1, w1, i2, w2 = plain
     p1, pw1, p2, pw2 = partner_tables
     f0, f1, f2 = weights[0], weights[1], weights[2]
     for j in range(slots.size):
@@ -226,37 +214,21 @@ def _fused_terms(buffer, tables, entry, base, slots, weights, i1, w1, i2, w2, pa
 
 @njit(cache=True, nogil=True)
 def _term_by_term(
-    buffer,
-    tables,
-    nonzeros,
-    entry,
-    base,
-    slots,
-    weights,
-    term_orders,
-    term_factors,
-    i1,
-    w1,
-    i2,
-    w2,
-    partner_tables,
+    buffer, tables, nonzeros, cells, weights, term_orders, term_factors, plain, partner_tables
 ):
-    """buffer[j] = the terms of entry (k, slots[j]) (base = k m), one pass each, the
-    terms left out or zero on this entry skipped."""
-    p1, pw1, p2, pw2 = partner_tables
+    """buffer[j] = the terms of the entries (k, slots[j]) of tangent entry ``entry``
+    (``cells`` = (entry, k m, slots)), one pass each, the terms left out or zero on this
+    entry skipped; a term of order 1 reads the tables at the partner slot."""
+    entry, base, slots = cells
     buffer[: slots.size] = 0.0
     for term in range(term_orders.size):
         if term_factors[term] == 0.0 or not nonzeros[term][entry]:
             continue
         row, f = tables[term][entry], weights[term]
-        if term_orders[term] == 1:
-            for j in range(slots.size):
-                e = base + slots[j]
-                buffer[j] += f[slots[j]] * (row[p1[e]] * pw1[e] + row[p2[e]] * pw2[e])
-        else:
-            for j in range(slots.size):
-                e = base + slots[j]
-                buffer[j] += f[slots[j]] * (row[i1[e]] * w1[e] + row[i2[e]] * w2[e])
+        a1, b1, a2, b2 = partner_tables if term_orders[term] == 1 else plain
+        for j in range(slots.size):
+            e = base + slots[j]
+            buffer[j] += f[slots[j]] * (row[a1[e]] * b1[e] + row[a2[e]] * b2[e])
 
 
 @njit(cache=True, nogil=True)
